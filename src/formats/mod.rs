@@ -1,0 +1,1 @@
+//! File formats: ASF, AMC, Pinocchio files and OBJ. Pure CPU, no Vulkan.

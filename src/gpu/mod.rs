@@ -1,0 +1,1 @@
+//! The Vulkan layer on raw ash. It knows nothing of skeletons.

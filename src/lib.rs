@@ -1,0 +1,17 @@
+//! marionette: a low-level Vulkan renderer for skeletal animation.
+//!
+//! The modules follow the data flow, and the layers do not leak into each other:
+//!
+//! - [`formats`]: readers and writers for ASF, AMC, Pinocchio's files and OBJ (pure CPU);
+//! - [`rig`]: the skeleton, the motion, forward kinematics and the adaptation to a fitted skeleton (pure CPU);
+//! - [`skin`]: skinning weights and the CPU reference skinning (pure CPU);
+//! - [`gpu`]: the Vulkan layer on ash; it knows nothing of skeletons;
+//! - [`render`]: the one place where rig and skin meet the GPU.
+//!
+//! `docs/architecture.md` walks through the layers.
+
+pub mod formats;
+pub mod gpu;
+pub mod render;
+pub mod rig;
+pub mod skin;

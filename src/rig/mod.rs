@@ -1,0 +1,1 @@
+//! The rig: skeleton, motion, forward kinematics and adaptation. Pure CPU, no Vulkan.

@@ -1,0 +1,1 @@
+//! Skinning weights and the CPU reference skinning. Pure CPU, no Vulkan.
