@@ -1,1 +1,43 @@
-fn main() {}
+//! The `marionette` command line: one subcommand per file under `src/commands/`, each a thin
+//! layer over the library. Errors are reported with their context chain and exit code 1.
+
+mod commands;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "marionette",
+    version,
+    about = "Offscreen Vulkan renderer for skeletal animation"
+)]
+struct Cli {
+    /// More detail on stderr (repeat for more).
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    verbose: u8,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Show the chosen Vulkan device, the limits marionette depends on, and the memory types.
+    Info(commands::info::Args),
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let globals = commands::Globals {
+        verbose: cli.verbose,
+    };
+    let result = match cli.command {
+        Command::Info(args) => commands::info::run(args, &globals),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,8 @@
+//! Subcommands. Each file holds a clap `Args` struct and a `run` function.
+
+pub mod info;
+
+/// Options shared by every subcommand.
+pub struct Globals {
+    pub verbose: u8,
+}
