@@ -2,7 +2,44 @@
 
 pub mod info;
 
+use marionette::gpu::{ContextOptions, Validation};
+
 /// Options shared by every subcommand.
 pub struct Globals {
     pub verbose: u8,
+}
+
+/// The GPU options every Vulkan subcommand takes.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct GpuArgs {
+    /// Turn on VK_LAYER_KHRONOS_validation (also: MARIONETTE_VALIDATION=1); any message then makes
+    /// the run fail after reporting how many there were.
+    #[arg(long)]
+    pub validate: bool,
+    /// Add synchronization validation to --validate (also: MARIONETTE_VALIDATION=sync).
+    #[arg(long)]
+    pub validate_sync: bool,
+    /// Use the first Vulkan device whose name contains this text (case-insensitive).
+    #[arg(long, value_name = "SUBSTRING")]
+    pub device: Option<String>,
+}
+
+impl GpuArgs {
+    pub fn validation(&self) -> Validation {
+        let env = std::env::var("MARIONETTE_VALIDATION").unwrap_or_default();
+        if self.validate_sync || env.eq_ignore_ascii_case("sync") {
+            Validation::Synchronization
+        } else if self.validate || matches!(env.as_str(), "1" | "true" | "on" | "yes") {
+            Validation::On
+        } else {
+            Validation::Off
+        }
+    }
+
+    pub fn options(&self) -> ContextOptions {
+        ContextOptions {
+            validation: self.validation(),
+            device: self.device.clone(),
+        }
+    }
 }

@@ -1,0 +1,146 @@
+//! Command pools, command buffers and fences: recording and submitting work.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::context::Context;
+use super::error::{GpuResult, VkCall};
+
+/// A pool whose command buffers can be reset one by one (each frame in flight re-records its own).
+pub struct CommandPool {
+    ctx: Arc<Context>,
+    raw: vk::CommandPool,
+}
+
+impl CommandPool {
+    pub fn new(ctx: &Arc<Context>, name: &str) -> GpuResult<CommandPool> {
+        let info = vk::CommandPoolCreateInfo::default()
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER)
+            .queue_family_index(ctx.queue_family());
+        // SAFETY: valid create info; destroyed in Drop.
+        let raw =
+            unsafe { ctx.device().create_command_pool(&info, None) }.call("vkCreateCommandPool")?;
+        ctx.name(raw, name);
+        Ok(CommandPool {
+            ctx: ctx.clone(),
+            raw,
+        })
+    }
+
+    /// A primary command buffer; it is freed with the pool.
+    pub fn allocate(&self, name: &str) -> GpuResult<vk::CommandBuffer> {
+        let info = vk::CommandBufferAllocateInfo::default()
+            .command_pool(self.raw)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: the pool is live and used from one thread at a time (it is not Sync-shared).
+        let buffers = unsafe { self.ctx.device().allocate_command_buffers(&info) }
+            .call("vkAllocateCommandBuffers")?;
+        let cmd = buffers[0];
+        self.ctx.name(cmd, name);
+        Ok(cmd)
+    }
+
+    /// Records `record` into `cmd` from a fresh begin to end (one-time submit).
+    pub fn record(
+        &self,
+        cmd: vk::CommandBuffer,
+        record: impl FnOnce(&ash::Device, vk::CommandBuffer) -> GpuResult<()>,
+    ) -> GpuResult<()> {
+        let device = self.ctx.device();
+        // SAFETY: the caller has waited for the fence of the last submission of cmd, so it is
+        // not pending; the pool was created with RESET_COMMAND_BUFFER.
+        unsafe {
+            device
+                .reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
+                .call("vkResetCommandBuffer")?;
+            let begin = vk::CommandBufferBeginInfo::default()
+                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            device
+                .begin_command_buffer(cmd, &begin)
+                .call("vkBeginCommandBuffer")?;
+        }
+        record(device, cmd)?;
+        // SAFETY: cmd is in the recording state.
+        unsafe { device.end_command_buffer(cmd) }.call("vkEndCommandBuffer")
+    }
+
+    /// Records, submits and waits: for set-up work (uploads) and single frames.
+    pub fn run_once(
+        &self,
+        name: &str,
+        record: impl FnOnce(&ash::Device, vk::CommandBuffer) -> GpuResult<()>,
+    ) -> GpuResult<()> {
+        let cmd = self.allocate(name)?;
+        let fence = Fence::new(&self.ctx, &format!("{name} fence"), false)?;
+        let result = self
+            .record(cmd, record)
+            .and_then(|()| self.ctx.submit(cmd, fence.raw()))
+            .and_then(|()| fence.wait());
+        // SAFETY: either the fence signalled (the buffer is done) or submission failed (it was
+        // never pending); on a wait error the device is lost and freeing is still allowed.
+        unsafe { self.ctx.device().free_command_buffers(self.raw, &[cmd]) };
+        result
+    }
+}
+
+impl Drop for CommandPool {
+    fn drop(&mut self) {
+        // SAFETY: owners wait for their fences before dropping the pool, so none of its command
+        // buffers is pending; destroying the pool frees them.
+        unsafe { self.ctx.device().destroy_command_pool(self.raw, None) };
+    }
+}
+
+pub struct Fence {
+    ctx: Arc<Context>,
+    raw: vk::Fence,
+}
+
+impl Fence {
+    pub fn new(ctx: &Arc<Context>, name: &str, signalled: bool) -> GpuResult<Fence> {
+        let flags = if signalled {
+            vk::FenceCreateFlags::SIGNALED
+        } else {
+            vk::FenceCreateFlags::empty()
+        };
+        // SAFETY: valid create info; destroyed in Drop.
+        let raw = unsafe {
+            ctx.device()
+                .create_fence(&vk::FenceCreateInfo::default().flags(flags), None)
+        }
+        .call("vkCreateFence")?;
+        ctx.name(raw, name);
+        Ok(Fence {
+            ctx: ctx.clone(),
+            raw,
+        })
+    }
+
+    pub fn raw(&self) -> vk::Fence {
+        self.raw
+    }
+
+    pub fn wait(&self) -> GpuResult<()> {
+        // SAFETY: the fence is live.
+        unsafe {
+            self.ctx
+                .device()
+                .wait_for_fences(&[self.raw], true, u64::MAX)
+        }
+        .call("vkWaitForFences")
+    }
+
+    pub fn reset(&self) -> GpuResult<()> {
+        // SAFETY: callers reset only after a wait, so the fence is not in use by a pending submit.
+        unsafe { self.ctx.device().reset_fences(&[self.raw]) }.call("vkResetFences")
+    }
+}
+
+impl Drop for Fence {
+    fn drop(&mut self) {
+        // SAFETY: owners wait on the fence (or never submitted it) before dropping it.
+        unsafe { self.ctx.device().destroy_fence(self.raw, None) };
+    }
+}

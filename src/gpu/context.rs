@@ -1,0 +1,534 @@
+//! The Vulkan context: instance, debug messenger, the chosen physical device, the logical device
+//! with its one queue, and the memory allocator. Everything else in the gpu layer holds an
+//! `Arc<Context>`, so the context is destroyed last, after every object made from it.
+
+use std::ffi::{CStr, CString, c_char, c_void};
+use std::mem::ManuallyDrop;
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+
+use super::error::{GpuError, GpuResult, VkCall};
+use super::validation::{self, Validation, ValidationCounter};
+
+const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+
+/// What the caller asks of the context.
+#[derive(Clone, Debug, Default)]
+pub struct ContextOptions {
+    pub validation: Validation,
+    /// Pick the first device whose name contains this (case-insensitive), instead of the ranking.
+    pub device: Option<String>,
+}
+
+/// Facts about the chosen device that the rest of the program reads.
+#[derive(Clone, Debug)]
+pub struct DeviceInfo {
+    pub name: String,
+    pub device_type: vk::PhysicalDeviceType,
+    pub api_version: u32,
+    pub driver_version: u32,
+    pub driver_name: String,
+    pub driver_info: String,
+    pub limits: vk::PhysicalDeviceLimits,
+    pub memory: vk::PhysicalDeviceMemoryProperties,
+    /// Valid timestamp bits of the queue family in use (0: no timestamps).
+    pub timestamp_valid_bits: u32,
+    pub push_descriptor: bool,
+}
+
+impl DeviceInfo {
+    /// "1.3.230" from a packed Vulkan version.
+    pub fn api_version_string(&self) -> String {
+        version_string(self.api_version)
+    }
+
+    pub fn memory_types(&self) -> &[vk::MemoryType] {
+        let count = (self.memory.memory_type_count as usize).min(vk::MAX_MEMORY_TYPES);
+        &self.memory.memory_types[..count]
+    }
+
+    pub fn memory_heaps(&self) -> &[vk::MemoryHeap] {
+        let count = (self.memory.memory_heap_count as usize).min(vk::MAX_MEMORY_HEAPS);
+        &self.memory.memory_heaps[..count]
+    }
+}
+
+pub fn version_string(v: u32) -> String {
+    format!(
+        "{}.{}.{}",
+        vk::api_version_major(v),
+        vk::api_version_minor(v),
+        vk::api_version_patch(v)
+    )
+}
+
+pub struct Context {
+    // Field order is not destruction order: `Drop` below destroys explicitly, in reverse.
+    _entry: ash::Entry,
+    instance: ash::Instance,
+    debug_instance: Option<ash::ext::debug_utils::Instance>,
+    messenger: vk::DebugUtilsMessengerEXT,
+    debug_device: Option<ash::ext::debug_utils::Device>,
+    push_descriptor: Option<ash::khr::push_descriptor::Device>,
+    physical_device: vk::PhysicalDevice,
+    info: DeviceInfo,
+    device: ash::Device,
+    queue: Mutex<vk::Queue>,
+    queue_family: u32,
+    allocator: ManuallyDrop<Mutex<Allocator>>,
+    validation: Validation,
+    counter: Arc<ValidationCounter>,
+    // Keeps the counter the messenger's user-data pointer refers to alive until the messenger dies.
+    _counter_for_messenger: Arc<ValidationCounter>,
+}
+
+impl Context {
+    /// Creates the instance, picks a device and creates it with Vulkan 1.3 dynamic rendering and
+    /// synchronization2.
+    pub fn new(options: &ContextOptions) -> GpuResult<Arc<Context>> {
+        // SAFETY: loading libvulkan.so.1 runs its initialisers; the loader is a well-behaved
+        // library, and a failure is returned as an error.
+        let entry = unsafe { ash::Entry::load() }.map_err(|e| GpuError::NoLoader(e.to_string()))?;
+
+        // SAFETY: `entry` holds a loaded loader; these enumerations have no other preconditions.
+        let layers = unsafe { entry.enumerate_instance_layer_properties() }
+            .call("vkEnumerateInstanceLayerProperties")?;
+        let has_layer = layers
+            .iter()
+            .any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER));
+        if options.validation.enabled() && !has_layer {
+            return Err(GpuError::NoValidationLayer);
+        }
+        // SAFETY: as above.
+        let extensions = unsafe { entry.enumerate_instance_extension_properties(None) }
+            .call("vkEnumerateInstanceExtensionProperties")?;
+        let has_debug_utils = extensions
+            .iter()
+            .any(|e| e.extension_name_as_c_str().ok() == Some(ash::ext::debug_utils::NAME));
+        if options.validation.enabled() && !has_debug_utils {
+            return Err(GpuError::Unsupported(
+                "validation needs VK_EXT_debug_utils, which this loader does not offer".into(),
+            ));
+        }
+
+        let app_name = c"marionette";
+        let app_info = vk::ApplicationInfo::default()
+            .application_name(app_name)
+            .application_version(vk::make_api_version(0, 0, 1, 0))
+            .engine_name(app_name)
+            .api_version(vk::API_VERSION_1_3);
+
+        let mut layer_names: Vec<*const c_char> = Vec::new();
+        if options.validation.enabled() {
+            layer_names.push(VALIDATION_LAYER.as_ptr());
+        }
+        let mut extension_names: Vec<*const c_char> = Vec::new();
+        if has_debug_utils {
+            extension_names.push(ash::ext::debug_utils::NAME.as_ptr());
+        }
+        if options.validation == Validation::Synchronization {
+            extension_names.push(ash::ext::validation_features::NAME.as_ptr());
+        }
+
+        let counter = Arc::new(ValidationCounter::default());
+        let counter_ptr = Arc::as_ptr(&counter) as *mut c_void;
+        // The same messenger description goes into the instance's pNext chain, so messages
+        // from vkCreateInstance and vkDestroyInstance are counted too.
+        let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
+            .message_severity(validation::subscribed_severities())
+            .message_type(validation::subscribed_types())
+            .pfn_user_callback(Some(validation::messenger_callback))
+            .user_data(counter_ptr);
+        let sync_features = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let mut validation_features =
+            vk::ValidationFeaturesEXT::default().enabled_validation_features(&sync_features);
+
+        let mut instance_info = vk::InstanceCreateInfo::default()
+            .application_info(&app_info)
+            .enabled_layer_names(&layer_names)
+            .enabled_extension_names(&extension_names);
+        if has_debug_utils {
+            instance_info = instance_info.push_next(&mut messenger_info);
+        }
+        if options.validation == Validation::Synchronization {
+            instance_info = instance_info.push_next(&mut validation_features);
+        }
+
+        // SAFETY: every pointer in instance_info refers to locals that outlive this call.
+        let instance = match unsafe { entry.create_instance(&instance_info, None) } {
+            Ok(instance) => instance,
+            Err(vk::Result::ERROR_INCOMPATIBLE_DRIVER) => return Err(GpuError::NoDriver),
+            Err(vk::Result::ERROR_LAYER_NOT_PRESENT) => return Err(GpuError::NoValidationLayer),
+            Err(result) => {
+                return Err(GpuError::Vulkan {
+                    call: "vkCreateInstance",
+                    result,
+                });
+            }
+        };
+
+        // From here on, a failure must destroy what was created: `PartialInstance` does it.
+        let mut partial = PartialInstance {
+            instance: Some(instance),
+            debug_instance: None,
+            messenger: vk::DebugUtilsMessengerEXT::null(),
+        };
+        let instance = partial.instance.as_ref().expect("just set").clone();
+        if has_debug_utils {
+            let debug_instance = ash::ext::debug_utils::Instance::new(&entry, &instance);
+            // SAFETY: the instance is live; messenger_info's user data outlives the messenger.
+            partial.messenger =
+                unsafe { debug_instance.create_debug_utils_messenger(&messenger_info, None) }
+                    .call("vkCreateDebugUtilsMessengerEXT")?;
+            partial.debug_instance = Some(debug_instance);
+        }
+
+        let chosen = choose_device(&instance, options.device.as_deref())?;
+        let queue_priorities = [1.0f32];
+        let queue_infos = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(chosen.queue_family)
+            .queue_priorities(&queue_priorities)];
+        let mut device_extensions: Vec<*const c_char> = Vec::new();
+        if chosen.info.push_descriptor {
+            device_extensions.push(ash::khr::push_descriptor::NAME.as_ptr());
+        }
+        let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
+            .dynamic_rendering(true)
+            .synchronization2(true);
+        let device_info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_infos)
+            .enabled_extension_names(&device_extensions)
+            .push_next(&mut features13);
+        // SAFETY: the physical device belongs to `instance`; the create info points at locals.
+        let device = unsafe { instance.create_device(chosen.physical_device, &device_info, None) }
+            .call("vkCreateDevice")?;
+        // SAFETY: family and index 0 were requested in queue_infos above.
+        let queue = unsafe { device.get_device_queue(chosen.queue_family, 0) };
+
+        let allocator = match Allocator::new(&AllocatorCreateDesc {
+            instance: instance.clone(),
+            device: device.clone(),
+            physical_device: chosen.physical_device,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        }) {
+            Ok(allocator) => allocator,
+            Err(source) => {
+                // SAFETY: nothing was created from the device yet.
+                unsafe { device.destroy_device(None) };
+                return Err(GpuError::Allocation {
+                    what: "the allocator".into(),
+                    source,
+                });
+            }
+        };
+
+        let debug_device =
+            has_debug_utils.then(|| ash::ext::debug_utils::Device::new(&instance, &device));
+        let push_descriptor = chosen
+            .info
+            .push_descriptor
+            .then(|| ash::khr::push_descriptor::Device::new(&instance, &device));
+        let (instance, debug_instance, messenger) = partial.release();
+        let context = Context {
+            _entry: entry,
+            instance,
+            debug_instance,
+            messenger,
+            debug_device,
+            push_descriptor,
+            physical_device: chosen.physical_device,
+            info: chosen.info,
+            device,
+            queue: Mutex::new(queue),
+            queue_family: chosen.queue_family,
+            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            validation: options.validation,
+            _counter_for_messenger: counter.clone(),
+            counter,
+        };
+        context.name(context.device.handle(), "marionette device");
+        context.name(queue, "graphics queue");
+        Ok(Arc::new(context))
+    }
+
+    pub fn device(&self) -> &ash::Device {
+        &self.device
+    }
+
+    pub fn instance(&self) -> &ash::Instance {
+        &self.instance
+    }
+
+    pub fn physical_device(&self) -> vk::PhysicalDevice {
+        self.physical_device
+    }
+
+    pub fn info(&self) -> &DeviceInfo {
+        &self.info
+    }
+
+    pub fn limits(&self) -> &vk::PhysicalDeviceLimits {
+        &self.info.limits
+    }
+
+    pub fn queue_family(&self) -> u32 {
+        self.queue_family
+    }
+
+    pub fn validation(&self) -> Validation {
+        self.validation
+    }
+
+    /// The message counter; it outlives the context when the caller keeps the `Arc`.
+    pub fn validation_counter(&self) -> Arc<ValidationCounter> {
+        self.counter.clone()
+    }
+
+    pub fn push_descriptor(&self) -> Option<&ash::khr::push_descriptor::Device> {
+        self.push_descriptor.as_ref()
+    }
+
+    pub(crate) fn allocator(&self) -> MutexGuard<'_, Allocator> {
+        // A poisoned lock only means another thread panicked mid-allocation; the allocator's
+        // own state is still consistent, so carry on rather than cascade the panic.
+        self.allocator
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+
+    /// Gives a Vulkan object a debug name, so validation messages and RenderDoc captures read like
+    /// the code. A no-op without `VK_EXT_debug_utils`.
+    pub fn name<H: vk::Handle>(&self, handle: H, name: &str) {
+        let Some(debug) = &self.debug_device else {
+            return;
+        };
+        let Ok(name) = CString::new(name.replace('\0', " ")) else {
+            return;
+        };
+        let info = vk::DebugUtilsObjectNameInfoEXT::default()
+            .object_handle(handle)
+            .object_name(&name);
+        // SAFETY: the handle belongs to this device; naming has no other precondition. A failure
+        // to name is not worth failing the program for.
+        let _ = unsafe { debug.set_debug_utils_object_name(&info) };
+    }
+
+    /// Opens a labelled region in a command buffer (a pass, as RenderDoc shows it).
+    pub fn begin_label(&self, cmd: vk::CommandBuffer, label: &str) {
+        let Some(debug) = &self.debug_device else {
+            return;
+        };
+        let Ok(label) = CString::new(label.replace('\0', " ")) else {
+            return;
+        };
+        let info = vk::DebugUtilsLabelEXT::default().label_name(&label);
+        // SAFETY: cmd is in the recording state (callers label only while recording).
+        unsafe { debug.cmd_begin_debug_utils_label(cmd, &info) };
+    }
+
+    pub fn end_label(&self, cmd: vk::CommandBuffer) {
+        let Some(debug) = &self.debug_device else {
+            return;
+        };
+        // SAFETY: pairs with begin_label on the same recording command buffer.
+        unsafe { debug.cmd_end_debug_utils_label(cmd) };
+    }
+
+    /// Submits one command buffer; `fence` signals when it completes.
+    pub fn submit(&self, cmd: vk::CommandBuffer, fence: vk::Fence) -> GpuResult<()> {
+        let cmd_infos = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
+        let submit = vk::SubmitInfo2::default().command_buffer_infos(&cmd_infos);
+        let queue = self.queue.lock().unwrap_or_else(|p| p.into_inner());
+        // SAFETY: the queue is externally synchronised by the mutex; cmd is executable and the
+        // fence unsignalled (the callers reset it before reuse).
+        unsafe { self.device.queue_submit2(*queue, &[submit], fence) }.call("vkQueueSubmit2")
+    }
+
+    /// Waits until the queue is idle (before destroying objects it may still use).
+    pub fn wait_idle(&self) -> GpuResult<()> {
+        // SAFETY: waiting has no precondition beyond a live device.
+        unsafe { self.device.device_wait_idle() }.call("vkDeviceWaitIdle")
+    }
+}
+
+impl Drop for Context {
+    fn drop(&mut self) {
+        // SAFETY: every object made from this device holds an Arc<Context>, so when this runs they
+        // are all destroyed. Destruction is in reverse order of creation: allocator (frees its
+        // memory blocks), device, messenger, instance.
+        unsafe {
+            let _ = self.device.device_wait_idle();
+            ManuallyDrop::drop(&mut self.allocator);
+            self.device.destroy_device(None);
+            if let Some(debug) = &self.debug_instance {
+                debug.destroy_debug_utils_messenger(self.messenger, None);
+            }
+            self.instance.destroy_instance(None);
+        }
+    }
+}
+
+/// Destroys a half-built instance when context creation fails part-way.
+struct PartialInstance {
+    instance: Option<ash::Instance>,
+    debug_instance: Option<ash::ext::debug_utils::Instance>,
+    messenger: vk::DebugUtilsMessengerEXT,
+}
+
+impl PartialInstance {
+    fn release(
+        mut self,
+    ) -> (
+        ash::Instance,
+        Option<ash::ext::debug_utils::Instance>,
+        vk::DebugUtilsMessengerEXT,
+    ) {
+        let instance = self.instance.take().expect("release is called once");
+        (instance, self.debug_instance.take(), self.messenger)
+    }
+}
+
+impl Drop for PartialInstance {
+    fn drop(&mut self) {
+        if let Some(instance) = self.instance.take() {
+            // SAFETY: nothing else was created from the instance besides the messenger.
+            unsafe {
+                if let Some(debug) = &self.debug_instance {
+                    debug.destroy_debug_utils_messenger(self.messenger, None);
+                }
+                instance.destroy_instance(None);
+            }
+        }
+    }
+}
+
+struct ChosenDevice {
+    physical_device: vk::PhysicalDevice,
+    queue_family: u32,
+    info: DeviceInfo,
+}
+
+/// Ranking: discrete, then integrated, then virtual, then CPU (lavapipe), then anything else.
+fn type_rank(t: vk::PhysicalDeviceType) -> u32 {
+    match t {
+        vk::PhysicalDeviceType::DISCRETE_GPU => 0,
+        vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
+        vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+        vk::PhysicalDeviceType::CPU => 3,
+        _ => 4,
+    }
+}
+
+fn choose_device(instance: &ash::Instance, filter: Option<&str>) -> GpuResult<ChosenDevice> {
+    // SAFETY: the instance is live.
+    let devices =
+        unsafe { instance.enumerate_physical_devices() }.call("vkEnumeratePhysicalDevices")?;
+    if devices.is_empty() {
+        return Err(GpuError::NoDevice(
+            "the Vulkan loader found no physical device".into(),
+        ));
+    }
+    let mut candidates = Vec::new();
+    let mut rejected = Vec::new();
+    for physical_device in devices {
+        match describe_device(instance, physical_device) {
+            Ok(chosen) => candidates.push(chosen),
+            Err(reason) => rejected.push(reason),
+        }
+    }
+    if let Some(filter) = filter {
+        let needle = filter.to_lowercase();
+        candidates.retain(|c| c.info.name.to_lowercase().contains(&needle));
+        if candidates.is_empty() {
+            return Err(GpuError::NoDevice(format!(
+                "no usable device's name contains {filter:?}{}",
+                rejected_suffix(&rejected)
+            )));
+        }
+    }
+    candidates.sort_by_key(|c| type_rank(c.info.device_type));
+    candidates.into_iter().next().ok_or_else(|| {
+        GpuError::NoDevice(format!("no device qualifies{}", rejected_suffix(&rejected)))
+    })
+}
+
+fn rejected_suffix(rejected: &[String]) -> String {
+    if rejected.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", rejected.join("; "))
+    }
+}
+
+fn describe_device(
+    instance: &ash::Instance,
+    pd: vk::PhysicalDevice,
+) -> Result<ChosenDevice, String> {
+    let mut driver = vk::PhysicalDeviceDriverProperties::default();
+    let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+    // SAFETY: pd comes from this instance; props2 chains a struct that lives across the call.
+    unsafe { instance.get_physical_device_properties2(pd, &mut props2) };
+    let props = props2.properties;
+    let name = props
+        .device_name_as_c_str()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|_| "(unnamed device)".into());
+    if props.api_version < vk::API_VERSION_1_3 {
+        return Err(format!(
+            "{name} offers Vulkan {} only",
+            version_string(props.api_version)
+        ));
+    }
+    let mut features13 = vk::PhysicalDeviceVulkan13Features::default();
+    let mut features2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut features13);
+    // SAFETY: as above.
+    unsafe { instance.get_physical_device_features2(pd, &mut features2) };
+    if features13.dynamic_rendering == vk::FALSE || features13.synchronization2 == vk::FALSE {
+        return Err(format!(
+            "{name} lacks dynamic rendering or synchronization2"
+        ));
+    }
+    // SAFETY: as above.
+    let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
+    let Some((family, family_props)) = families
+        .iter()
+        .enumerate()
+        .find(|(_, f)| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))
+    else {
+        return Err(format!("{name} has no graphics queue"));
+    };
+    // SAFETY: as above.
+    let extensions =
+        unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
+    let push_descriptor = extensions
+        .iter()
+        .any(|e| e.extension_name_as_c_str().ok() == Some(ash::khr::push_descriptor::NAME));
+    // SAFETY: as above.
+    let memory = unsafe { instance.get_physical_device_memory_properties(pd) };
+    let c_str = |bytes: &[c_char]| {
+        // SAFETY: the driver fills these fixed arrays with NUL-terminated strings.
+        unsafe { CStr::from_ptr(bytes.as_ptr()) }
+            .to_string_lossy()
+            .into_owned()
+    };
+    Ok(ChosenDevice {
+        physical_device: pd,
+        queue_family: family as u32,
+        info: DeviceInfo {
+            name,
+            device_type: props.device_type,
+            api_version: props.api_version,
+            driver_version: props.driver_version,
+            driver_name: c_str(&driver.driver_name),
+            driver_info: c_str(&driver.driver_info),
+            limits: props.limits,
+            memory,
+            timestamp_valid_bits: family_props.timestamp_valid_bits,
+            push_descriptor,
+        },
+    })
+}

@@ -1,0 +1,122 @@
+//! Descriptor set layouts, pools and sets: how shaders find their buffers.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::context::Context;
+use super::error::{GpuResult, VkCall};
+
+pub struct DescriptorSetLayout {
+    ctx: Arc<Context>,
+    raw: vk::DescriptorSetLayout,
+}
+
+impl DescriptorSetLayout {
+    pub fn new(
+        ctx: &Arc<Context>,
+        name: &str,
+        bindings: &[vk::DescriptorSetLayoutBinding<'_>],
+        flags: vk::DescriptorSetLayoutCreateFlags,
+    ) -> GpuResult<DescriptorSetLayout> {
+        let info = vk::DescriptorSetLayoutCreateInfo::default()
+            .flags(flags)
+            .bindings(bindings);
+        // SAFETY: valid create info; destroyed in Drop.
+        let raw = unsafe { ctx.device().create_descriptor_set_layout(&info, None) }
+            .call("vkCreateDescriptorSetLayout")?;
+        ctx.name(raw, name);
+        Ok(DescriptorSetLayout {
+            ctx: ctx.clone(),
+            raw,
+        })
+    }
+
+    pub fn raw(&self) -> vk::DescriptorSetLayout {
+        self.raw
+    }
+}
+
+impl Drop for DescriptorSetLayout {
+    fn drop(&mut self) {
+        // SAFETY: layouts may be destroyed once no further pipeline or set is created from them.
+        unsafe {
+            self.ctx
+                .device()
+                .destroy_descriptor_set_layout(self.raw, None)
+        };
+    }
+}
+
+/// A pool sized for a known set of descriptors; its sets are freed with it.
+pub struct DescriptorPool {
+    ctx: Arc<Context>,
+    raw: vk::DescriptorPool,
+}
+
+impl DescriptorPool {
+    pub fn new(
+        ctx: &Arc<Context>,
+        name: &str,
+        max_sets: u32,
+        sizes: &[vk::DescriptorPoolSize],
+    ) -> GpuResult<DescriptorPool> {
+        let info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(max_sets)
+            .pool_sizes(sizes);
+        // SAFETY: valid create info; destroyed in Drop.
+        let raw = unsafe { ctx.device().create_descriptor_pool(&info, None) }
+            .call("vkCreateDescriptorPool")?;
+        ctx.name(raw, name);
+        Ok(DescriptorPool {
+            ctx: ctx.clone(),
+            raw,
+        })
+    }
+
+    pub fn allocate(
+        &self,
+        name: &str,
+        layout: &DescriptorSetLayout,
+    ) -> GpuResult<vk::DescriptorSet> {
+        let layouts = [layout.raw()];
+        let info = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(self.raw)
+            .set_layouts(&layouts);
+        // SAFETY: pool and layout are live; the pool was sized by its creator for its sets.
+        let sets = unsafe { self.ctx.device().allocate_descriptor_sets(&info) }
+            .call("vkAllocateDescriptorSets")?;
+        self.ctx.name(sets[0], name);
+        Ok(sets[0])
+    }
+}
+
+impl Drop for DescriptorPool {
+    fn drop(&mut self) {
+        // SAFETY: owners wait for the GPU before dropping; destroying the pool frees its sets.
+        unsafe { self.ctx.device().destroy_descriptor_pool(self.raw, None) };
+    }
+}
+
+/// Points `binding` of `set` at a buffer range.
+pub fn write_buffer(
+    ctx: &Context,
+    set: vk::DescriptorSet,
+    binding: u32,
+    kind: vk::DescriptorType,
+    buffer: vk::Buffer,
+    offset: u64,
+    range: u64,
+) {
+    let buffer_info = [vk::DescriptorBufferInfo::default()
+        .buffer(buffer)
+        .offset(offset)
+        .range(range)];
+    let write = vk::WriteDescriptorSet::default()
+        .dst_set(set)
+        .dst_binding(binding)
+        .descriptor_type(kind)
+        .buffer_info(&buffer_info);
+    // SAFETY: the set is not in use by a pending command buffer (sets are written at set-up).
+    unsafe { ctx.device().update_descriptor_sets(&[write], &[]) };
+}

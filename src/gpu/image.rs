@@ -1,0 +1,207 @@
+//! Images with their views, and the offscreen colour + depth target every frame renders into.
+
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+
+use super::context::Context;
+use super::error::{GpuError, GpuResult, VkCall};
+
+pub struct Image {
+    ctx: Arc<Context>,
+    raw: vk::Image,
+    view: vk::ImageView,
+    allocation: Option<Allocation>,
+    format: vk::Format,
+    extent: vk::Extent2D,
+}
+
+impl Image {
+    /// A device-local 2D image with one mip level and a view over all of it.
+    pub fn new_2d(
+        ctx: &Arc<Context>,
+        name: &str,
+        extent: vk::Extent2D,
+        format: vk::Format,
+        usage: vk::ImageUsageFlags,
+        aspect: vk::ImageAspectFlags,
+    ) -> GpuResult<Image> {
+        let device = ctx.device();
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(format)
+            .extent(vk::Extent3D {
+                width: extent.width,
+                height: extent.height,
+                depth: 1,
+            })
+            .mip_levels(1)
+            .array_layers(1)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid create info; destroyed in Drop or below on failure.
+        let raw = unsafe { device.create_image(&info, None) }.call("vkCreateImage")?;
+        // SAFETY: raw is a live image of this device.
+        let requirements = unsafe { device.get_image_memory_requirements(raw) };
+        let allocation = match ctx.allocator().allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location: MemoryLocation::GpuOnly,
+            linear: false,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        }) {
+            Ok(a) => a,
+            Err(source) => {
+                // SAFETY: no memory bound, no other user.
+                unsafe { device.destroy_image(raw, None) };
+                return Err(GpuError::Allocation {
+                    what: format!("image {name:?}"),
+                    source,
+                });
+            }
+        };
+        let mut image = Image {
+            ctx: ctx.clone(),
+            raw,
+            view: vk::ImageView::null(),
+            allocation: Some(allocation),
+            format,
+            extent,
+        };
+        let alloc = image.allocation.as_ref().expect("just set");
+        // SAFETY: the allocation satisfies the image's requirements.
+        unsafe { device.bind_image_memory(raw, alloc.memory(), alloc.offset()) }
+            .call("vkBindImageMemory")?;
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(raw)
+            .view_type(vk::ImageViewType::TYPE_2D)
+            .format(format)
+            .subresource_range(subresource_range(aspect));
+        // SAFETY: the image is live with bound memory; the view is destroyed before it in Drop.
+        image.view =
+            unsafe { device.create_image_view(&view_info, None) }.call("vkCreateImageView")?;
+        ctx.name(raw, name);
+        ctx.name(image.view, &format!("{name} view"));
+        Ok(image)
+    }
+
+    pub fn raw(&self) -> vk::Image {
+        self.raw
+    }
+
+    pub fn view(&self) -> vk::ImageView {
+        self.view
+    }
+
+    pub fn format(&self) -> vk::Format {
+        self.format
+    }
+
+    pub fn extent(&self) -> vk::Extent2D {
+        self.extent
+    }
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        // SAFETY: the owner guarantees the GPU is done with the image; view before image.
+        unsafe {
+            if self.view != vk::ImageView::null() {
+                self.ctx.device().destroy_image_view(self.view, None);
+            }
+            self.ctx.device().destroy_image(self.raw, None);
+        }
+        if let Some(allocation) = self.allocation.take() {
+            let _ = self.ctx.allocator().free(allocation);
+        }
+    }
+}
+
+pub fn subresource_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange::default()
+        .aspect_mask(aspect)
+        .base_mip_level(0)
+        .level_count(1)
+        .base_array_layer(0)
+        .layer_count(1)
+}
+
+/// The colour format of every frame: 8-bit sRGB, so shaders work in linear light and the bytes
+/// read back are ready for a PNG.
+pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
+
+/// A colour + depth pair of any size, rendered with dynamic rendering and copied out for readback.
+pub struct OffscreenTarget {
+    pub color: Image,
+    pub depth: Image,
+}
+
+impl OffscreenTarget {
+    pub fn new(
+        ctx: &Arc<Context>,
+        name: &str,
+        width: u32,
+        height: u32,
+    ) -> GpuResult<OffscreenTarget> {
+        let limits = ctx.limits();
+        if width == 0
+            || height == 0
+            || width > limits.max_image_dimension2_d
+            || height > limits.max_image_dimension2_d
+        {
+            return Err(GpuError::Unsupported(format!(
+                "a {width}x{height} target is outside this device's 1..={} pixels per side",
+                limits.max_image_dimension2_d
+            )));
+        }
+        let extent = vk::Extent2D { width, height };
+        let color = Image::new_2d(
+            ctx,
+            &format!("{name} colour"),
+            extent,
+            COLOR_FORMAT,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            vk::ImageAspectFlags::COLOR,
+        )?;
+        let depth = Image::new_2d(
+            ctx,
+            &format!("{name} depth"),
+            extent,
+            depth_format(ctx)?,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+            vk::ImageAspectFlags::DEPTH,
+        )?;
+        Ok(OffscreenTarget { color, depth })
+    }
+
+    pub fn extent(&self) -> vk::Extent2D {
+        self.color.extent()
+    }
+}
+
+/// The first depth format the device can attach (the spec guarantees one of these).
+pub fn depth_format(ctx: &Context) -> GpuResult<vk::Format> {
+    for format in [
+        vk::Format::D32_SFLOAT,
+        vk::Format::X8_D24_UNORM_PACK32,
+        vk::Format::D16_UNORM,
+    ] {
+        // SAFETY: querying format properties of the context's physical device.
+        let props = unsafe {
+            ctx.instance()
+                .get_physical_device_format_properties(ctx.physical_device(), format)
+        };
+        if props
+            .optimal_tiling_features
+            .contains(vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT)
+        {
+            return Ok(format);
+        }
+    }
+    Err(GpuError::Unsupported("no depth attachment format".into()))
+}

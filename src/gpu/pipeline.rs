@@ -1,0 +1,157 @@
+//! Pipeline layouts and graphics pipelines for dynamic rendering (no render passes).
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::context::Context;
+use super::error::{GpuResult, VkCall};
+use super::shaders::ShaderModule;
+
+pub struct PipelineLayout {
+    ctx: Arc<Context>,
+    raw: vk::PipelineLayout,
+}
+
+impl PipelineLayout {
+    pub fn new(
+        ctx: &Arc<Context>,
+        name: &str,
+        set_layouts: &[vk::DescriptorSetLayout],
+        push_constants: &[vk::PushConstantRange],
+    ) -> GpuResult<PipelineLayout> {
+        let info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(set_layouts)
+            .push_constant_ranges(push_constants);
+        // SAFETY: valid create info; destroyed in Drop.
+        let raw = unsafe { ctx.device().create_pipeline_layout(&info, None) }
+            .call("vkCreatePipelineLayout")?;
+        ctx.name(raw, name);
+        Ok(PipelineLayout {
+            ctx: ctx.clone(),
+            raw,
+        })
+    }
+
+    pub fn raw(&self) -> vk::PipelineLayout {
+        self.raw
+    }
+}
+
+impl Drop for PipelineLayout {
+    fn drop(&mut self) {
+        // SAFETY: owners drop pipelines and wait for the GPU before dropping the layout.
+        unsafe { self.ctx.device().destroy_pipeline_layout(self.raw, None) };
+    }
+}
+
+/// Everything that varies between marionette's graphics pipelines.
+pub struct GraphicsPipelineDesc<'a> {
+    pub name: &'a str,
+    pub layout: &'a PipelineLayout,
+    pub vertex: &'a ShaderModule,
+    pub fragment: &'a ShaderModule,
+    pub vertex_specialization: Option<&'a vk::SpecializationInfo<'a>>,
+    pub vertex_bindings: &'a [vk::VertexInputBindingDescription],
+    pub vertex_attributes: &'a [vk::VertexInputAttributeDescription],
+    pub topology: vk::PrimitiveTopology,
+    pub cull_mode: vk::CullModeFlags,
+    pub depth_test: bool,
+    pub depth_write: bool,
+    pub color_format: vk::Format,
+    pub depth_format: vk::Format,
+}
+
+pub struct Pipeline {
+    ctx: Arc<Context>,
+    raw: vk::Pipeline,
+}
+
+impl Pipeline {
+    pub fn graphics(ctx: &Arc<Context>, desc: &GraphicsPipelineDesc<'_>) -> GpuResult<Pipeline> {
+        let entry = c"main";
+        let mut vertex_stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::VERTEX)
+            .module(desc.vertex.raw())
+            .name(entry);
+        if let Some(spec) = desc.vertex_specialization {
+            vertex_stage = vertex_stage.specialization_info(spec);
+        }
+        let stages = [
+            vertex_stage,
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(desc.fragment.raw())
+                .name(entry),
+        ];
+        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+            .vertex_binding_descriptions(desc.vertex_bindings)
+            .vertex_attribute_descriptions(desc.vertex_attributes);
+        let input_assembly =
+            vk::PipelineInputAssemblyStateCreateInfo::default().topology(desc.topology);
+        // Viewport and scissor are dynamic, so one pipeline serves every target size.
+        let viewport = vk::PipelineViewportStateCreateInfo::default()
+            .viewport_count(1)
+            .scissor_count(1);
+        // The projection flips Y (Vulkan's NDC points down), which mirrors the winding on screen:
+        // counter-clockwise OBJ faces seen from outside arrive clockwise in framebuffer space.
+        let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(desc.cull_mode)
+            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+            .line_width(1.0);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(desc.depth_test)
+            .depth_write_enable(desc.depth_write)
+            .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
+        let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
+            .blend_enable(false)
+            .color_write_mask(vk::ColorComponentFlags::RGBA)];
+        let blend =
+            vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
+        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+        let color_formats = [desc.color_format];
+        let mut rendering = vk::PipelineRenderingCreateInfo::default()
+            .color_attachment_formats(&color_formats)
+            .depth_attachment_format(desc.depth_format);
+        let info = vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex_input)
+            .input_assembly_state(&input_assembly)
+            .viewport_state(&viewport)
+            .rasterization_state(&raster)
+            .multisample_state(&multisample)
+            .depth_stencil_state(&depth)
+            .color_blend_state(&blend)
+            .dynamic_state(&dynamic)
+            .layout(desc.layout.raw())
+            .push_next(&mut rendering);
+        // SAFETY: all referenced state lives across the call; the pipeline is destroyed in Drop.
+        let pipelines = unsafe {
+            ctx.device()
+                .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+        }
+        .map_err(|(_, result)| result)
+        .call("vkCreateGraphicsPipelines")?;
+        let raw = pipelines[0];
+        ctx.name(raw, desc.name);
+        Ok(Pipeline {
+            ctx: ctx.clone(),
+            raw,
+        })
+    }
+
+    pub fn raw(&self) -> vk::Pipeline {
+        self.raw
+    }
+}
+
+impl Drop for Pipeline {
+    fn drop(&mut self) {
+        // SAFETY: owners wait for the GPU before dropping pipelines.
+        unsafe { self.ctx.device().destroy_pipeline(self.raw, None) };
+    }
+}

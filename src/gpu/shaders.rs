@@ -1,0 +1,50 @@
+//! The SPIR-V that `build.rs` compiled from `shaders/`, embedded in the binary.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::context::Context;
+use super::error::{GpuError, GpuResult, VkCall};
+
+macro_rules! spirv {
+    ($file:literal) => {
+        include_bytes!(concat!(env!("OUT_DIR"), "/", $file, ".spv"))
+    };
+}
+
+pub const MESH_VERT: &[u8] = spirv!("mesh.vert");
+pub const SHADE_FRAG: &[u8] = spirv!("shade.frag");
+
+pub struct ShaderModule {
+    ctx: Arc<Context>,
+    raw: vk::ShaderModule,
+}
+
+impl ShaderModule {
+    pub fn new(ctx: &Arc<Context>, name: &str, spirv: &[u8]) -> GpuResult<ShaderModule> {
+        // include_bytes! gives no 4-byte alignment; read_spv copies into aligned words and checks the magic.
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
+            .map_err(|e| GpuError::Unsupported(format!("shader {name}: invalid SPIR-V: {e}")))?;
+        let info = vk::ShaderModuleCreateInfo::default().code(&words);
+        // SAFETY: words is SPIR-V produced by glslang at build time; destroyed in Drop.
+        let raw = unsafe { ctx.device().create_shader_module(&info, None) }
+            .call("vkCreateShaderModule")?;
+        ctx.name(raw, name);
+        Ok(ShaderModule {
+            ctx: ctx.clone(),
+            raw,
+        })
+    }
+
+    pub fn raw(&self) -> vk::ShaderModule {
+        self.raw
+    }
+}
+
+impl Drop for ShaderModule {
+    fn drop(&mut self) {
+        // SAFETY: modules are only needed while pipelines are created; no pipeline refers to them later.
+        unsafe { self.ctx.device().destroy_shader_module(self.raw, None) };
+    }
+}
