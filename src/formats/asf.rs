@@ -1,0 +1,1169 @@
+//! ASF (Acclaim skeleton file): units, root, bones and hierarchy. See `docs/formats.md`.
+//!
+//! The reader works by keyword, never by line position (producers reorder the fields), treats
+//! parentheses and commas as whitespace, and stores every angle in radians.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+
+use super::error::{FormatError, Warning};
+use super::text::{
+    FileKind, asf_tokens, hint_wrong_kind, last_line, number, numbered_lines, parse_extended,
+    parse_finite, parse_integer, quote, read_text, strip_comment,
+};
+
+/// How much a direction's length may differ from 1 before the reader warns that it
+/// normalised it. CMU's six-digit directions are within 1e-6 of unit length.
+const DIRECTION_TOLERANCE: f64 = 1e-3;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AngleUnit {
+    Degrees,
+    Radians,
+}
+
+impl AngleUnit {
+    /// The factor that turns a value in this unit into radians.
+    pub fn to_radians_factor(self) -> f64 {
+        match self {
+            AngleUnit::Degrees => std::f64::consts::PI / 180.0,
+            AngleUnit::Radians => 1.0,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Axis {
+    X,
+    Y,
+    Z,
+}
+
+impl Axis {
+    pub fn name(self) -> &'static str {
+        match self {
+            Axis::X => "X",
+            Axis::Y => "Y",
+            Axis::Z => "Z",
+        }
+    }
+
+    /// An order such as `XYZ` (any case): the three axes, each once.
+    pub fn parse_order(token: &str) -> Option<[Axis; 3]> {
+        let mut axes = [Axis::X; 3];
+        let mut count = 0;
+        for c in token.chars() {
+            let axis = match c.to_ascii_uppercase() {
+                'X' => Axis::X,
+                'Y' => Axis::Y,
+                'Z' => Axis::Z,
+                _ => return None,
+            };
+            if count == 3 || axes[..count].contains(&axis) {
+                return None;
+            }
+            axes[count] = axis;
+            count += 1;
+        }
+        (count == 3).then_some(axes)
+    }
+
+    pub fn order_name(order: &[Axis; 3]) -> String {
+        order.iter().map(|axis| axis.name()).collect()
+    }
+}
+
+/// A degree of freedom: the meaning of one AMC value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Dof {
+    Rx,
+    Ry,
+    Rz,
+    Tx,
+    Ty,
+    Tz,
+    /// `l`: a change of bone length. Kept; the rig treats it as 0.
+    L,
+}
+
+impl Dof {
+    /// `rx`, `TX`, `l`, ... in any case.
+    pub fn parse(token: &str) -> Option<Dof> {
+        Some(match token.to_ascii_lowercase().as_str() {
+            "rx" => Dof::Rx,
+            "ry" => Dof::Ry,
+            "rz" => Dof::Rz,
+            "tx" => Dof::Tx,
+            "ty" => Dof::Ty,
+            "tz" => Dof::Tz,
+            "l" => Dof::L,
+            _ => return None,
+        })
+    }
+
+    /// The lowercase name used in bone `dof` lines.
+    pub fn name(self) -> &'static str {
+        match self {
+            Dof::Rx => "rx",
+            Dof::Ry => "ry",
+            Dof::Rz => "rz",
+            Dof::Tx => "tx",
+            Dof::Ty => "ty",
+            Dof::Tz => "tz",
+            Dof::L => "l",
+        }
+    }
+
+    /// Whether the value is an angle (converted to radians on reading).
+    pub fn is_rotation(self) -> bool {
+        matches!(self, Dof::Rx | Dof::Ry | Dof::Rz)
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Units {
+    pub mass: f64,
+    pub length: f64,
+    /// The unit the file's angles were in (stored values are radians regardless).
+    pub angle: AngleUnit,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct AsfRoot {
+    /// The 6 root channels in AMC value order, e.g. `[Tx, Ty, Tz, Rx, Ry, Rz]`.
+    pub order: Vec<Dof>,
+    /// Order in which the root rotations are applied (fixed axes), e.g. XYZ.
+    pub axis: [Axis; 3],
+    pub position: DVec3,
+    /// Radians.
+    pub orientation: DVec3,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct AsfBone {
+    pub id: Option<i64>,
+    pub name: String,
+    /// Unit vector in the global frame, rest pose (normalised, with a warning if it was not).
+    pub direction: DVec3,
+    pub length: f64,
+    /// The `axis` angles, radians.
+    pub axis: DVec3,
+    /// e.g. XYZ: rotations about fixed axes, X first.
+    pub axis_order: [Axis; 3],
+    /// In AMC value order.
+    pub dofs: Vec<Dof>,
+    /// One per dof, in file units except that rotations are in radians; may be infinite.
+    pub limits: Vec<(f64, f64)>,
+    /// Index into [`Asf::bones`]; `None` when the parent is the root.
+    pub parent: Option<usize>,
+    /// In `:hierarchy` file order.
+    pub children: Vec<usize>,
+    /// Line of the bone's `begin`.
+    pub line: usize,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Asf {
+    pub path: PathBuf,
+    pub name: String,
+    pub units: Units,
+    pub root: AsfRoot,
+    /// In `:bonedata` order (CMU: parents before children).
+    pub bones: Vec<AsfBone>,
+    /// In `:hierarchy` file order.
+    pub root_children: Vec<usize>,
+    pub warnings: Vec<Warning>,
+}
+
+impl Asf {
+    pub fn load(path: &Path) -> Result<Asf, FormatError> {
+        let text = read_text(path)?;
+        Asf::parse(&text, path)
+    }
+
+    /// Parses ASF text; `path` only names the source in messages.
+    pub fn parse(text: &str, path: &Path) -> Result<Asf, FormatError> {
+        Parser::new(path)
+            .run(text)
+            .map_err(|error| hint_wrong_kind(error, text, FileKind::Asf))
+    }
+
+    pub fn bone_index(&self, name: &str) -> Option<usize> {
+        self.bones.iter().position(|bone| bone.name == name)
+    }
+
+    /// Bone indices with every parent before its children: bonedata order when it already is,
+    /// otherwise a depth-first walk of the hierarchy in file order.
+    pub fn topological_order(&self) -> Vec<usize> {
+        let in_order = self
+            .bones
+            .iter()
+            .enumerate()
+            .all(|(i, bone)| bone.parent.is_none_or(|p| p < i));
+        if in_order {
+            return (0..self.bones.len()).collect();
+        }
+        let mut order = Vec::with_capacity(self.bones.len());
+        let mut stack: Vec<usize> = self.root_children.iter().rev().copied().collect();
+        while let Some(bone) = stack.pop() {
+            order.push(bone);
+            if let Some(b) = self.bones.get(bone) {
+                stack.extend(b.children.iter().rev().copied());
+            }
+        }
+        order
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Section {
+    Start,
+    Version,
+    Name,
+    Units,
+    Documentation,
+    Root,
+    Bonedata,
+    Hierarchy,
+    Unknown,
+}
+
+/// A bone between `begin` and `end`; each field remembers the line it came from.
+#[derive(Default)]
+struct BoneDraft {
+    line: usize,
+    id: Option<(i64, usize)>,
+    name: Option<(String, usize)>,
+    direction: Option<(DVec3, usize)>,
+    length: Option<(f64, usize)>,
+    axis: Option<(DVec3, [Axis; 3], usize)>,
+    dofs: Option<(Vec<Dof>, usize)>,
+    /// Limit numbers as read (pairs), and the `limits` line.
+    limits: Option<(Vec<f64>, usize)>,
+    /// The last keyword was `limits`: lines that start with a number continue it.
+    in_limits: bool,
+}
+
+struct HierarchyLine {
+    line: usize,
+    names: Vec<String>,
+}
+
+struct Parser<'p> {
+    path: &'p Path,
+    warnings: Vec<Warning>,
+    section: Section,
+    name: String,
+    mass: f64,
+    length: f64,
+    angle: Option<AngleUnit>,
+    angle_line: usize,
+    seen_root: Option<usize>,
+    seen_bonedata: Option<usize>,
+    seen_hierarchy: Option<usize>,
+    order: Option<Vec<Dof>>,
+    axis: Option<[Axis; 3]>,
+    position: (DVec3, usize),
+    orientation: (DVec3, usize),
+    bones: Vec<BoneDraft>,
+    open_bone: Option<BoneDraft>,
+    hierarchy: Vec<HierarchyLine>,
+    hierarchy_begun: Option<usize>,
+    hierarchy_ended: bool,
+}
+
+impl<'p> Parser<'p> {
+    fn new(path: &'p Path) -> Self {
+        Parser {
+            path,
+            warnings: Vec::new(),
+            section: Section::Start,
+            name: String::new(),
+            mass: 1.0,
+            length: 1.0,
+            angle: None,
+            angle_line: 0,
+            seen_root: None,
+            seen_bonedata: None,
+            seen_hierarchy: None,
+            order: None,
+            axis: None,
+            position: (DVec3::ZERO, 0),
+            orientation: (DVec3::ZERO, 0),
+            bones: Vec::new(),
+            open_bone: None,
+            hierarchy: Vec::new(),
+            hierarchy_begun: None,
+            hierarchy_ended: false,
+        }
+    }
+
+    fn error(&self, line: usize, message: impl Into<String>) -> FormatError {
+        FormatError::at(self.path, line, message)
+    }
+
+    fn warn(&mut self, line: usize, message: impl Into<String>) {
+        self.warnings.push(Warning::at(self.path, line, message));
+    }
+
+    fn run(mut self, text: &str) -> Result<Asf, FormatError> {
+        for (line_no, raw) in numbered_lines(text) {
+            if self.section == Section::Documentation && !raw.trim_start().starts_with(':') {
+                continue;
+            }
+            let content = strip_comment(raw);
+            let mut tokens = asf_tokens(content);
+            let Some(first) = tokens.next() else {
+                continue;
+            };
+            if let Some(keyword) = first.strip_prefix(':') {
+                self.section_keyword(keyword, content, line_no)?;
+                continue;
+            }
+            let rest: Vec<&str> = tokens.collect();
+            match self.section {
+                Section::Start => {
+                    return Err(self.error(
+                        line_no,
+                        format!(
+                            "expected a section keyword such as `:version` or `:root`, found {}",
+                            quote(first)
+                        ),
+                    ));
+                }
+                Section::Version | Section::Name => {
+                    return Err(self.error(
+                        line_no,
+                        format!(
+                            "expected the next section keyword (a line starting with `:`), found {}",
+                            quote(first)
+                        ),
+                    ));
+                }
+                Section::Units => self.units_line(first, &rest, line_no)?,
+                Section::Root => self.root_line(first, &rest, line_no)?,
+                Section::Bonedata => self.bone_line(first, &rest, line_no)?,
+                Section::Hierarchy => self.hierarchy_line(first, &rest, line_no)?,
+                Section::Documentation | Section::Unknown => {}
+            }
+        }
+        self.finish(text)
+    }
+
+    fn section_keyword(
+        &mut self,
+        keyword: &str,
+        content: &str,
+        line: usize,
+    ) -> Result<(), FormatError> {
+        if let Some(bone) = &self.open_bone {
+            return Err(self.error(
+                bone.line,
+                format!(
+                    "expected `end` for the bone that begins here, found the section `:{keyword}` on line {line}"
+                ),
+            ));
+        }
+        if self.hierarchy_begun.is_some() && !self.hierarchy_ended {
+            return Err(self.error(
+                self.hierarchy_begun.unwrap_or(line),
+                format!(
+                    "expected `end` for the :hierarchy that begins here, found `:{keyword}` on line {line}"
+                ),
+            ));
+        }
+        let lower = keyword.to_ascii_lowercase();
+        let once = |seen: &mut Option<usize>, path: &Path| -> Result<(), FormatError> {
+            match *seen {
+                Some(first) => Err(FormatError::at(
+                    path,
+                    line,
+                    format!(
+                        "expected one `:{lower}` section, found a second one (the first is on line {first})"
+                    ),
+                )),
+                None => {
+                    *seen = Some(line);
+                    Ok(())
+                }
+            }
+        };
+        self.section = match lower.as_str() {
+            "version" => Section::Version,
+            "name" => {
+                // The name is the rest of the line, which may hold spaces.
+                let after = content.trim_start();
+                self.name = after
+                    .get(1 + keyword.len()..)
+                    .unwrap_or("")
+                    .trim()
+                    .to_string();
+                Section::Name
+            }
+            "units" => Section::Units,
+            "documentation" => Section::Documentation,
+            "root" => {
+                once(&mut self.seen_root, self.path)?;
+                Section::Root
+            }
+            "bonedata" => {
+                once(&mut self.seen_bonedata, self.path)?;
+                Section::Bonedata
+            }
+            "hierarchy" => {
+                once(&mut self.seen_hierarchy, self.path)?;
+                Section::Hierarchy
+            }
+            _ => {
+                self.warn(
+                    line,
+                    format!(
+                        "ignored the unknown section {}",
+                        quote(&format!(":{keyword}"))
+                    ),
+                );
+                Section::Unknown
+            }
+        };
+        Ok(())
+    }
+
+    fn one_value<'t>(
+        &self,
+        key: &str,
+        rest: &[&'t str],
+        line: usize,
+    ) -> Result<&'t str, FormatError> {
+        match rest {
+            [value] => Ok(value),
+            [] => Err(self.error(line, format!("expected a value after `{key}`, found none"))),
+            [_, extra, ..] => Err(self.error(
+                line,
+                format!(
+                    "expected one value after `{key}`, found also {}",
+                    quote(extra)
+                ),
+            )),
+        }
+    }
+
+    fn positive(&self, key: &str, rest: &[&str], line: usize) -> Result<f64, FormatError> {
+        let token = self.one_value(key, rest, line)?;
+        let value = parse_finite(token, self.path, line, &format!("the {key} unit"))?;
+        if value > 0.0 {
+            Ok(value)
+        } else {
+            Err(self.error(
+                line,
+                format!("expected a positive {key} unit, found {}", quote(token)),
+            ))
+        }
+    }
+
+    fn units_line(&mut self, key: &str, rest: &[&str], line: usize) -> Result<(), FormatError> {
+        match key.to_ascii_lowercase().as_str() {
+            "mass" => self.mass = self.positive("mass", rest, line)?,
+            "length" => self.length = self.positive("length", rest, line)?,
+            "angle" => {
+                let token = self.one_value("angle", rest, line)?;
+                self.angle = Some(match token.to_ascii_lowercase().as_str() {
+                    "deg" | "degree" | "degrees" => AngleUnit::Degrees,
+                    "rad" | "radian" | "radians" => AngleUnit::Radians,
+                    _ => {
+                        return Err(self.error(
+                            line,
+                            format!(
+                                "expected the angle unit `deg` or `rad`, found {}",
+                                quote(token)
+                            ),
+                        ));
+                    }
+                });
+                self.angle_line = line;
+            }
+            _ => self.warn(line, format!("ignored the unknown unit {}", quote(key))),
+        }
+        Ok(())
+    }
+
+    fn vector(&self, key: &str, rest: &[&str], line: usize) -> Result<DVec3, FormatError> {
+        if rest.len() != 3 {
+            return Err(self.error(
+                line,
+                format!("expected 3 numbers after `{key}`, found {}", rest.len()),
+            ));
+        }
+        let mut v = [0.0; 3];
+        for (slot, token) in v.iter_mut().zip(rest) {
+            *slot = parse_finite(token, self.path, line, &format!("a `{key}` component"))?;
+        }
+        Ok(DVec3::from_array(v))
+    }
+
+    fn axis_order(&self, key: &str, token: &str, line: usize) -> Result<[Axis; 3], FormatError> {
+        Axis::parse_order(token).ok_or_else(|| {
+            self.error(
+                line,
+                format!(
+                    "expected an axis order after `{key}` (X, Y and Z once each, e.g. `XYZ`), found {}",
+                    quote(token)
+                ),
+            )
+        })
+    }
+
+    fn root_line(&mut self, key: &str, rest: &[&str], line: usize) -> Result<(), FormatError> {
+        match key.to_ascii_lowercase().as_str() {
+            "order" => {
+                let mut order = Vec::with_capacity(6);
+                for token in rest {
+                    let dof = Dof::parse(token)
+                        .filter(|dof| *dof != Dof::L)
+                        .ok_or_else(|| {
+                            self.error(
+                                line,
+                                format!(
+                                    "expected a root channel (TX TY TZ RX RY RZ), found {}",
+                                    quote(token)
+                                ),
+                            )
+                        })?;
+                    if order.contains(&dof) {
+                        return Err(self.error(
+                            line,
+                            format!(
+                                "expected each root channel once, found {} twice",
+                                quote(token)
+                            ),
+                        ));
+                    }
+                    order.push(dof);
+                }
+                if order.len() != 6 {
+                    return Err(self.error(
+                        line,
+                        format!(
+                            "expected 6 root channels (TX TY TZ RX RY RZ in some order), found {}",
+                            order.len()
+                        ),
+                    ));
+                }
+                self.order = Some(order);
+            }
+            "axis" => {
+                let joined: String = rest.concat();
+                self.axis = Some(self.axis_order("axis", &joined, line)?);
+            }
+            "position" => self.position = (self.vector("position", rest, line)?, line),
+            "orientation" => self.orientation = (self.vector("orientation", rest, line)?, line),
+            _ => self.warn(
+                line,
+                format!("ignored the unknown root keyword {}", quote(key)),
+            ),
+        }
+        Ok(())
+    }
+
+    fn bone_line(&mut self, key: &str, rest: &[&str], line: usize) -> Result<(), FormatError> {
+        let lower = key.to_ascii_lowercase();
+        let Some(mut bone) = self.open_bone.take() else {
+            if lower == "begin" {
+                self.open_bone = Some(BoneDraft {
+                    line,
+                    ..BoneDraft::default()
+                });
+                return Ok(());
+            }
+            return Err(self.error(
+                line,
+                format!(
+                    "expected `begin` (the start of a bone), found {}",
+                    quote(key)
+                ),
+            ));
+        };
+        if bone.in_limits && key.parse::<f64>().is_ok() {
+            if let Some((numbers, _)) = &mut bone.limits {
+                for token in std::iter::once(&key).chain(rest) {
+                    numbers.push(parse_extended(token, self.path, line, "a limit")?);
+                }
+            }
+            self.open_bone = Some(bone);
+            return Ok(());
+        }
+        bone.in_limits = false;
+        let duplicate = |first: Option<usize>| -> Result<(), FormatError> {
+            match first {
+                Some(first) => Err(FormatError::at(
+                    self.path,
+                    line,
+                    format!(
+                        "expected one `{lower}` in the bone, found a second one (the first is on line {first})"
+                    ),
+                )),
+                None => Ok(()),
+            }
+        };
+        match lower.as_str() {
+            "begin" => {
+                return Err(self.error(
+                    line,
+                    format!(
+                        "expected `end` for the bone that begins on line {}, found another `begin`",
+                        bone.line
+                    ),
+                ));
+            }
+            "end" => {
+                let finished = self.finish_bone(bone)?;
+                self.bones.push(finished);
+                return Ok(());
+            }
+            "id" => {
+                duplicate(bone.id.map(|(_, l)| l))?;
+                let token = self.one_value("id", rest, line)?;
+                bone.id = Some((parse_integer(token, self.path, line, "a bone id")?, line));
+            }
+            "name" => {
+                duplicate(bone.name.as_ref().map(|(_, l)| *l))?;
+                let token = self.one_value("name", rest, line)?;
+                bone.name = Some((token.to_string(), line));
+            }
+            "direction" => {
+                duplicate(bone.direction.map(|(_, l)| l))?;
+                bone.direction = Some((self.vector("direction", rest, line)?, line));
+            }
+            "length" => {
+                duplicate(bone.length.map(|(_, l)| l))?;
+                let token = self.one_value("length", rest, line)?;
+                let length = parse_finite(token, self.path, line, "a bone length")?;
+                if length < 0.0 {
+                    return Err(self.error(
+                        line,
+                        format!(
+                            "expected a bone length of 0 or more, found {}",
+                            quote(token)
+                        ),
+                    ));
+                }
+                bone.length = Some((length, line));
+            }
+            "axis" => {
+                duplicate(bone.axis.map(|(_, _, l)| l))?;
+                if rest.len() < 4 {
+                    return Err(self.error(
+                        line,
+                        format!(
+                            "expected 3 angles and an order after `axis` (e.g. `axis 0 0 20 XYZ`), found {} values",
+                            rest.len()
+                        ),
+                    ));
+                }
+                let angles = self.vector("axis", &rest[..3], line)?;
+                let order = self.axis_order("axis", &rest[3..].concat(), line)?;
+                bone.axis = Some((angles, order, line));
+            }
+            "dof" => {
+                duplicate(bone.dofs.as_ref().map(|(_, l)| *l))?;
+                let mut dofs = Vec::with_capacity(rest.len().min(7));
+                for token in rest {
+                    let dof = Dof::parse(token).ok_or_else(|| {
+                        self.error(
+                            line,
+                            format!(
+                                "expected a dof (rx ry rz tx ty tz l), found {}",
+                                quote(token)
+                            ),
+                        )
+                    })?;
+                    if dofs.contains(&dof) {
+                        return Err(self.error(
+                            line,
+                            format!("expected each dof once, found {} twice", quote(token)),
+                        ));
+                    }
+                    dofs.push(dof);
+                }
+                bone.dofs = Some((dofs, line));
+            }
+            "limits" => {
+                duplicate(bone.limits.as_ref().map(|(_, l)| *l))?;
+                let mut numbers = Vec::new();
+                for token in rest {
+                    numbers.push(parse_extended(token, self.path, line, "a limit")?);
+                }
+                bone.limits = Some((numbers, line));
+                bone.in_limits = true;
+            }
+            _ => {
+                if key.parse::<f64>().is_ok() {
+                    return Err(self.error(
+                        line,
+                        format!(
+                            "expected a bone keyword (id, name, direction, length, axis, dof, limits, end), found the number {}",
+                            quote(key)
+                        ),
+                    ));
+                }
+                self.warn(
+                    line,
+                    format!("ignored the unknown bone keyword {}", quote(key)),
+                );
+            }
+        }
+        self.open_bone = Some(bone);
+        Ok(())
+    }
+
+    fn finish_bone(&mut self, bone: BoneDraft) -> Result<BoneDraft, FormatError> {
+        let missing = |what: &str| {
+            FormatError::at(
+                self.path,
+                bone.line,
+                format!("expected `{what}` in the bone that begins here, found `end` without it"),
+            )
+        };
+        let (name, name_line) = bone.name.as_ref().ok_or_else(|| missing("name"))?;
+        bone.direction.ok_or_else(|| missing("direction"))?;
+        bone.length.ok_or_else(|| missing("length"))?;
+        bone.axis.ok_or_else(|| missing("axis"))?;
+        if name.eq_ignore_ascii_case("root") {
+            return Err(self.error(
+                *name_line,
+                "expected a bone name other than `root` (the root is not a bone)",
+            ));
+        }
+        if let Some(other) = self
+            .bones
+            .iter()
+            .find(|other| other.name.as_ref().is_some_and(|(n, _)| n == name))
+        {
+            return Err(self.error(
+                *name_line,
+                format!(
+                    "expected a new bone name, found {} again (first defined on line {})",
+                    quote(name),
+                    other.line
+                ),
+            ));
+        }
+        let dof_count = bone.dofs.as_ref().map_or(0, |(d, _)| d.len());
+        if let Some((numbers, limits_line)) = &bone.limits {
+            if numbers.len() != 2 * dof_count {
+                let found = if numbers.len() % 2 == 0 {
+                    format!("{} limits", numbers.len() / 2)
+                } else {
+                    format!("{} numbers (not pairs)", numbers.len())
+                };
+                return Err(self.error(
+                    *limits_line,
+                    format!(
+                        "expected {dof_count} limits (one `(min max)` per dof of {}), found {found}",
+                        quote(name)
+                    ),
+                ));
+            }
+        }
+        if let (Some((id, id_line)), Some(other)) = (
+            bone.id,
+            self.bones.iter().find(|other| {
+                other
+                    .id
+                    .is_some_and(|(i, _)| Some(i) == bone.id.map(|b| b.0))
+            }),
+        ) {
+            let other_line = other.line;
+            self.warn(
+                id_line,
+                format!("bone id {id} is also used by the bone on line {other_line}"),
+            );
+        }
+        Ok(bone)
+    }
+
+    fn hierarchy_line(&mut self, key: &str, rest: &[&str], line: usize) -> Result<(), FormatError> {
+        let lower = key.to_ascii_lowercase();
+        if self.hierarchy_ended {
+            return Err(self.error(
+                line,
+                format!(
+                    "expected nothing after the :hierarchy `end`, found {}",
+                    quote(key)
+                ),
+            ));
+        }
+        if self.hierarchy_begun.is_none() {
+            if lower == "begin" && rest.is_empty() {
+                self.hierarchy_begun = Some(line);
+                return Ok(());
+            }
+            return Err(self.error(
+                line,
+                format!(
+                    "expected `begin` to open the :hierarchy, found {}",
+                    quote(key)
+                ),
+            ));
+        }
+        if lower == "end" && rest.is_empty() {
+            self.hierarchy_ended = true;
+            return Ok(());
+        }
+        let names = std::iter::once(key)
+            .chain(rest.iter().copied())
+            .map(str::to_string)
+            .collect();
+        self.hierarchy.push(HierarchyLine { line, names });
+        Ok(())
+    }
+
+    fn finish(mut self, text: &str) -> Result<Asf, FormatError> {
+        let end = last_line(text);
+        if let Some(bone) = &self.open_bone {
+            return Err(self.error(
+                bone.line,
+                "expected `end` for the bone that begins here, found the end of the file",
+            ));
+        }
+        let root_line = self.seen_root.ok_or_else(|| {
+            self.error(end, "expected a `:root` section, found the end of the file")
+        })?;
+        let order = self.order.clone().ok_or_else(|| {
+            self.error(
+                root_line,
+                "expected `order` (e.g. `order TX TY TZ RX RY RZ`) in :root, found none",
+            )
+        })?;
+        let axis = match self.axis {
+            Some(axis) => axis,
+            None => {
+                self.warn(root_line, "no `axis` in :root; assuming XYZ");
+                [Axis::X, Axis::Y, Axis::Z]
+            }
+        };
+        let angle = match self.angle {
+            Some(angle) => angle,
+            None => {
+                self.warn(
+                    1,
+                    "no `angle` in :units; assuming degrees (the Acclaim default)",
+                );
+                AngleUnit::Degrees
+            }
+        };
+        let to_radians = angle.to_radians_factor();
+        if self.position.0 != DVec3::ZERO {
+            let line = self.position.1;
+            self.warn(line, "the root position is not zero (CMU's is)");
+        }
+        if self.orientation.0 != DVec3::ZERO {
+            let line = self.orientation.1;
+            self.warn(line, "the root orientation is not zero (CMU's is)");
+        }
+
+        let mut bones = Vec::with_capacity(self.bones.len());
+        let drafts = std::mem::take(&mut self.bones);
+        for draft in drafts {
+            bones.push(self.bone_from_draft(draft, to_radians)?);
+        }
+
+        let root_children = self.resolve_hierarchy(&mut bones, end)?;
+        Ok(Asf {
+            path: self.path.to_path_buf(),
+            name: self.name,
+            units: Units {
+                mass: self.mass,
+                length: self.length,
+                angle,
+            },
+            root: AsfRoot {
+                order,
+                axis,
+                position: self.position.0,
+                orientation: self.orientation.0 * to_radians,
+            },
+            bones,
+            root_children,
+            warnings: self.warnings,
+        })
+    }
+
+    fn bone_from_draft(
+        &mut self,
+        draft: BoneDraft,
+        to_radians: f64,
+    ) -> Result<AsfBone, FormatError> {
+        // finish_bone checked that these are present; report rather than panic regardless.
+        let missing = || FormatError::at(self.path, draft.line, "incomplete bone");
+        let (name, _) = draft.name.ok_or_else(missing)?;
+        let (direction, direction_line) = draft.direction.ok_or_else(missing)?;
+        let (length, _) = draft.length.ok_or_else(missing)?;
+        let (axis, axis_order, _) = draft.axis.ok_or_else(missing)?;
+        let norm = direction.length();
+        if !(norm > 0.0 && norm.is_finite()) {
+            return Err(self.error(
+                direction_line,
+                format!(
+                    "expected a non-zero direction for bone {}, found (0, 0, 0)",
+                    quote(&name)
+                ),
+            ));
+        }
+        if (norm - 1.0).abs() > DIRECTION_TOLERANCE {
+            self.warn(
+                direction_line,
+                format!(
+                    "the direction of bone {} has length {norm}, not 1; normalised it",
+                    quote(&name)
+                ),
+            );
+        }
+        let dofs = draft.dofs.map(|(d, _)| d).unwrap_or_default();
+        let limits = match draft.limits {
+            Some((numbers, _)) => numbers
+                .chunks_exact(2)
+                .zip(&dofs)
+                .map(|(pair, dof)| {
+                    let factor = if dof.is_rotation() { to_radians } else { 1.0 };
+                    (pair[0] * factor, pair[1] * factor)
+                })
+                .collect(),
+            None => vec![(f64::NEG_INFINITY, f64::INFINITY); dofs.len()],
+        };
+        Ok(AsfBone {
+            id: draft.id.map(|(id, _)| id),
+            name,
+            direction: direction / norm,
+            length,
+            axis: axis * to_radians,
+            axis_order,
+            dofs,
+            limits,
+            parent: None,
+            children: Vec::new(),
+            line: draft.line,
+        })
+    }
+
+    /// Sets parents and children from the `:hierarchy` lines and checks that they form one
+    /// tree rooted at `root` that holds every bone. Returns the root's children.
+    fn resolve_hierarchy(
+        &self,
+        bones: &mut [AsfBone],
+        end: usize,
+    ) -> Result<Vec<usize>, FormatError> {
+        if let Some(begun) = self.hierarchy_begun {
+            if !self.hierarchy_ended {
+                return Err(self.error(
+                    begun,
+                    "expected `end` for the :hierarchy that begins here, found the end of the file",
+                ));
+            }
+        }
+        if self.seen_hierarchy.is_none() && !bones.is_empty() {
+            return Err(self.error(
+                end,
+                "expected a `:hierarchy` section, found the end of the file",
+            ));
+        }
+        let index: HashMap<&str, usize> = bones
+            .iter()
+            .enumerate()
+            .map(|(i, bone)| (bone.name.as_str(), i))
+            .collect();
+        // None = root.
+        let lookup = |name: &str, line: usize| -> Result<Option<usize>, FormatError> {
+            if name == "root" {
+                return Ok(None);
+            }
+            index.get(name).map(|&i| Some(i)).ok_or_else(|| {
+                FormatError::at(
+                    self.path,
+                    line,
+                    format!(
+                        "expected a bone from :bonedata or `root`, found the unknown bone {}",
+                        quote(name)
+                    ),
+                )
+            })
+        };
+        let mut root_children = Vec::new();
+        let mut parent_line: Vec<Option<usize>> = vec![None; bones.len()];
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); bones.len()];
+        let mut parents: Vec<Option<usize>> = vec![None; bones.len()];
+        for entry in &self.hierarchy {
+            let Some((parent_name, child_names)) = entry.names.split_first() else {
+                continue;
+            };
+            let parent = lookup(parent_name, entry.line)?;
+            for child_name in child_names {
+                let Some(child) = lookup(child_name, entry.line)? else {
+                    return Err(self.error(
+                        entry.line,
+                        "expected child bones, found `root` as a child (the root has no parent)",
+                    ));
+                };
+                if parent == Some(child) {
+                    return Err(self.error(
+                        entry.line,
+                        format!(
+                            "expected a bone other than {} as its own child",
+                            quote(child_name)
+                        ),
+                    ));
+                }
+                if let Some(first) = parent_line[child] {
+                    return Err(self.error(
+                        entry.line,
+                        format!(
+                            "expected one parent for bone {}, found a second (it is already a child on line {first})",
+                            quote(child_name)
+                        ),
+                    ));
+                }
+                parent_line[child] = Some(entry.line);
+                parents[child] = parent;
+                match parent {
+                    None => root_children.push(child),
+                    Some(p) => children[p].push(child),
+                }
+            }
+        }
+        for (bone, line) in bones.iter().zip(&parent_line) {
+            if line.is_none() {
+                return Err(self.error(
+                    bone.line,
+                    format!(
+                        "expected bone {} to have a parent in :hierarchy, found it in no hierarchy line",
+                        quote(&bone.name)
+                    ),
+                ));
+            }
+        }
+        // Every bone has exactly one parent; it is a tree exactly when all are reachable.
+        let mut reached = vec![false; bones.len()];
+        let mut stack = root_children.clone();
+        while let Some(bone) = stack.pop() {
+            if let Some(seen) = reached.get_mut(bone) {
+                if !*seen {
+                    *seen = true;
+                    stack.extend(children[bone].iter().copied());
+                }
+            }
+        }
+        if let Some(lost) = reached.iter().position(|r| !r) {
+            return Err(self.error(
+                parent_line[lost].unwrap_or(end),
+                format!(
+                    "expected a tree rooted at `root`, found a cycle through bone {}",
+                    quote(&bones[lost].name)
+                ),
+            ));
+        }
+        drop(index);
+        for ((bone, kids), parent) in bones.iter_mut().zip(children).zip(parents) {
+            bone.children = kids;
+            bone.parent = parent;
+        }
+        Ok(root_children)
+    }
+}
+
+/// Writes an ASF that [`Asf::parse`] reads back to the same values (angles in the file's own
+/// unit, converted back from radians).
+pub fn write_asf(asf: &Asf) -> String {
+    let from_radians = 1.0 / asf.units.angle.to_radians_factor();
+    let vec = |v: DVec3| format!("{} {} {}", number(v.x), number(v.y), number(v.z));
+    let mut out = String::new();
+    let _ = writeln!(out, "# written by marionette");
+    let _ = writeln!(out, ":version 1.10");
+    let _ = writeln!(out, ":name {}", asf.name);
+    let _ = writeln!(out, ":units");
+    let _ = writeln!(out, "  mass {}", number(asf.units.mass));
+    let _ = writeln!(out, "  length {}", number(asf.units.length));
+    let angle = match asf.units.angle {
+        AngleUnit::Degrees => "deg",
+        AngleUnit::Radians => "rad",
+    };
+    let _ = writeln!(out, "  angle {angle}");
+    let _ = writeln!(out, ":root");
+    let order: Vec<String> = asf
+        .root
+        .order
+        .iter()
+        .map(|dof| dof.name().to_ascii_uppercase())
+        .collect();
+    let _ = writeln!(out, "   order {}", order.join(" "));
+    let _ = writeln!(out, "   axis {}", Axis::order_name(&asf.root.axis));
+    let _ = writeln!(out, "   position {}", vec(asf.root.position));
+    let _ = writeln!(
+        out,
+        "   orientation {}",
+        vec(asf.root.orientation * from_radians)
+    );
+    let _ = writeln!(out, ":bonedata");
+    for bone in &asf.bones {
+        let _ = writeln!(out, "  begin");
+        if let Some(id) = bone.id {
+            let _ = writeln!(out, "     id {id}");
+        }
+        let _ = writeln!(out, "     name {}", bone.name);
+        let _ = writeln!(out, "     direction {}", vec(bone.direction));
+        let _ = writeln!(out, "     length {}", number(bone.length));
+        let _ = writeln!(
+            out,
+            "     axis {} {}",
+            vec(bone.axis * from_radians),
+            Axis::order_name(&bone.axis_order)
+        );
+        if !bone.dofs.is_empty() {
+            let dofs: Vec<&str> = bone.dofs.iter().map(|dof| dof.name()).collect();
+            let _ = writeln!(out, "     dof {}", dofs.join(" "));
+            for (i, ((lo, hi), dof)) in bone.limits.iter().zip(&bone.dofs).enumerate() {
+                let factor = if dof.is_rotation() { from_radians } else { 1.0 };
+                let keyword = if i == 0 { "limits" } else { "      " };
+                let _ = writeln!(
+                    out,
+                    "     {keyword} ({} {})",
+                    number(lo * factor),
+                    number(hi * factor)
+                );
+            }
+        }
+        let _ = writeln!(out, "  end");
+    }
+    let _ = writeln!(out, ":hierarchy");
+    let _ = writeln!(out, "  begin");
+    let name = |i: &usize| asf.bones.get(*i).map_or("?", |b| b.name.as_str());
+    if !asf.root_children.is_empty() {
+        let kids: Vec<&str> = asf.root_children.iter().map(name).collect();
+        let _ = writeln!(out, "    root {}", kids.join(" "));
+    }
+    for i in asf.topological_order() {
+        let Some(bone) = asf.bones.get(i) else {
+            continue;
+        };
+        if !bone.children.is_empty() {
+            let kids: Vec<&str> = bone.children.iter().map(name).collect();
+            let _ = writeln!(out, "    {} {}", bone.name, kids.join(" "));
+        }
+    }
+    let _ = writeln!(out, "  end");
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axis_orders_are_permutations_of_xyz() {
+        assert_eq!(Axis::parse_order("zyx"), Some([Axis::Z, Axis::Y, Axis::X]));
+        assert_eq!(Axis::parse_order("XXY"), None);
+        assert_eq!(Axis::parse_order("XY"), None);
+        assert_eq!(Axis::parse_order("XYZX"), None);
+    }
+}

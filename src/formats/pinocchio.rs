@@ -1,0 +1,551 @@
+//! Pinocchio's files: the input skeleton it is given (`name x y z parentName`), the fitted
+//! skeleton it writes (`skeleton.out`), the bone weights it writes (`attachment.out`), and our
+//! joint map (`joint_names.txt`: which ASF bone ends at each Pinocchio joint).
+//! See `docs/formats.md` and REFERENCE §5.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+
+use super::error::{FormatError, Warning};
+use super::text::{
+    FileKind, hint_wrong_kind, last_line, number, numbered_lines, parse_finite, parse_integer,
+    quote, read_text, strip_comment,
+};
+
+/// Negative weights down to this are rounding noise and read as 0; below it they are an error.
+/// Pinocchio rounds to 4 decimals, so its own noise is under 5e-5.
+pub const NEGATIVE_WEIGHT_TOLERANCE: f64 = 1e-3;
+
+/// Lines of a Pinocchio-style text file that hold something: `#` comments and blank lines
+/// are skipped.
+fn content_lines(text: &str) -> impl Iterator<Item = (usize, Vec<&str>)> {
+    numbered_lines(text).filter_map(|(line, raw)| {
+        let tokens: Vec<&str> = strip_comment(raw).split_ascii_whitespace().collect();
+        (!tokens.is_empty()).then_some((line, tokens))
+    })
+}
+
+/// A parent index: `-1` (none) or an earlier joint.
+fn parent_index(
+    token: &str,
+    index: usize,
+    path: &Path,
+    line: usize,
+) -> Result<Option<usize>, FormatError> {
+    let parent = parse_integer(token, path, line, "a parent index")?;
+    match (index, parent) {
+        (0, -1) => Ok(None),
+        (0, _) => Err(FormatError::at(
+            path,
+            line,
+            format!(
+                "expected parent -1 for joint 0 (the root), found {}",
+                quote(token)
+            ),
+        )),
+        (_, -1) => Err(FormatError::at(
+            path,
+            line,
+            format!("expected one root (parent -1, joint 0), found a second root at joint {index}"),
+        )),
+        (_, p) if p >= 0 && (p as u64) < index as u64 => Ok(Some(p as usize)),
+        _ => Err(FormatError::at(
+            path,
+            line,
+            format!(
+                "expected a parent from 0 to {} (an earlier joint), found {}",
+                index - 1,
+                quote(token)
+            ),
+        )),
+    }
+}
+
+fn index_in_order(
+    token: &str,
+    expected: usize,
+    path: &Path,
+    line: usize,
+) -> Result<(), FormatError> {
+    let index = parse_integer(token, path, line, "a joint index")?;
+    if index >= 0 && index as u64 == expected as u64 {
+        Ok(())
+    } else {
+        Err(FormatError::at(
+            path,
+            line,
+            format!(
+                "expected joint index {expected} (joints are numbered 0, 1, 2, ... in order), found {}",
+                quote(token)
+            ),
+        ))
+    }
+}
+
+fn position(tokens: &[&str], path: &Path, line: usize) -> Result<DVec3, FormatError> {
+    let mut v = [0.0; 3];
+    for (slot, (token, axis)) in v.iter_mut().zip(tokens.iter().zip(["x", "y", "z"])) {
+        *slot = parse_finite(token, path, line, &format!("the {axis} coordinate"))?;
+    }
+    Ok(DVec3::from_array(v))
+}
+
+// ---------------------------------------------------------------------------------------------
+// skeleton.out
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct FittedJoint {
+    pub position: DVec3,
+    pub parent: Option<usize>,
+}
+
+/// Pinocchio's fitted skeleton: joint positions in the mesh's coordinates. Joint 0 is the root.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FittedSkeleton {
+    pub path: PathBuf,
+    pub joints: Vec<FittedJoint>,
+}
+
+impl FittedSkeleton {
+    pub fn load(path: &Path) -> Result<Self, FormatError> {
+        let text = read_text(path)?;
+        Self::parse(&text, path)
+    }
+
+    /// `index x y z parent` per line; indices 0..n-1 in order, joint 0 the only root (-1),
+    /// every parent earlier than its child, finite coordinates.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, FormatError> {
+        parse_fitted(text, path).map_err(|e| hint_wrong_kind(e, text, FileKind::FittedSkeleton))
+    }
+}
+
+fn parse_fitted(text: &str, path: &Path) -> Result<FittedSkeleton, FormatError> {
+    let mut joints = Vec::new();
+    for (line, tokens) in content_lines(text) {
+        if tokens.len() != 5 {
+            return Err(FormatError::at(
+                path,
+                line,
+                format!(
+                    "expected 5 values `index x y z parent`, found {}",
+                    tokens.len()
+                ),
+            ));
+        }
+        index_in_order(tokens[0], joints.len(), path, line)?;
+        let position = position(&tokens[1..4], path, line)?;
+        let parent = parent_index(tokens[4], joints.len(), path, line)?;
+        joints.push(FittedJoint { position, parent });
+    }
+    if joints.is_empty() {
+        return Err(FormatError::at(
+            path,
+            last_line(text),
+            "expected joints (`index x y z parent` lines), found none",
+        ));
+    }
+    Ok(FittedSkeleton {
+        path: path.to_path_buf(),
+        joints,
+    })
+}
+
+/// `index x y z parent` lines, root parent `-1`, as Pinocchio writes `skeleton.out`.
+pub fn write_fitted_skeleton(joints: &[FittedJoint]) -> String {
+    let mut out = String::new();
+    for (i, joint) in joints.iter().enumerate() {
+        let p = joint.position;
+        let parent = joint.parent.map_or(-1, |p| p as i64);
+        let _ = writeln!(
+            out,
+            "{i} {} {} {} {parent}",
+            number(p.x),
+            number(p.y),
+            number(p.z)
+        );
+    }
+    out
+}
+
+// ---------------------------------------------------------------------------------------------
+// The input skeleton (`-skel FILE`)
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputJoint {
+    pub name: String,
+    pub position: DVec3,
+    pub parent: Option<usize>,
+}
+
+/// `name x y z parentName` lines, root first with parent `-1`, parents before children.
+/// Names are single tokens (whitespace in a name is written as `_`).
+pub fn write_input_skeleton(joints: &[InputJoint]) -> String {
+    let clean = |name: &str| -> String {
+        name.chars()
+            .map(|c| if c.is_whitespace() { '_' } else { c })
+            .collect()
+    };
+    let mut out = String::new();
+    for joint in joints {
+        let p = joint.position;
+        let parent = joint
+            .parent
+            .and_then(|p| joints.get(p))
+            .map_or_else(|| "-1".to_string(), |parent| clean(&parent.name));
+        let _ = writeln!(
+            out,
+            "{} {} {} {} {parent}",
+            clean(&joint.name),
+            number(p.x),
+            number(p.y),
+            number(p.z)
+        );
+    }
+    out
+}
+
+/// Reads an input skeleton. Pinocchio silently attaches a joint with an unknown parent to
+/// joint 0; this reader rejects it instead.
+pub fn parse_input_skeleton(text: &str, path: &Path) -> Result<Vec<InputJoint>, FormatError> {
+    parse_input(text, path).map_err(|e| hint_wrong_kind(e, text, FileKind::InputSkeleton))
+}
+
+fn parse_input(text: &str, path: &Path) -> Result<Vec<InputJoint>, FormatError> {
+    let mut joints: Vec<InputJoint> = Vec::new();
+    let mut index: HashMap<String, usize> = HashMap::new();
+    for (line, tokens) in content_lines(text) {
+        if tokens.len() != 5 {
+            return Err(FormatError::at(
+                path,
+                line,
+                format!(
+                    "expected 5 values `name x y z parentName`, found {}",
+                    tokens.len()
+                ),
+            ));
+        }
+        let name = tokens[0];
+        let position = position(&tokens[1..4], path, line)?;
+        let parent_name = tokens[4];
+        let parent = if parent_name == "-1" {
+            if !joints.is_empty() {
+                return Err(FormatError::at(
+                    path,
+                    line,
+                    format!(
+                        "expected one root (parent -1, the first joint), found a second root {}",
+                        quote(name)
+                    ),
+                ));
+            }
+            None
+        } else {
+            if joints.is_empty() {
+                return Err(FormatError::at(
+                    path,
+                    line,
+                    format!(
+                        "expected the root first (parent -1), found parent {}",
+                        quote(parent_name)
+                    ),
+                ));
+            }
+            match index.get(parent_name) {
+                Some(&p) => Some(p),
+                None => {
+                    return Err(FormatError::at(
+                        path,
+                        line,
+                        format!(
+                            "expected the parent to be an earlier joint, found the unknown parent {}",
+                            quote(parent_name)
+                        ),
+                    ));
+                }
+            }
+        };
+        if index.insert(name.to_string(), joints.len()).is_some() {
+            return Err(FormatError::at(
+                path,
+                line,
+                format!("expected a new joint name, found {} again", quote(name)),
+            ));
+        }
+        joints.push(InputJoint {
+            name: name.to_string(),
+            position,
+            parent,
+        });
+    }
+    if joints.is_empty() {
+        return Err(FormatError::at(
+            path,
+            last_line(text),
+            "expected joints (`name x y z parentName` lines), found none",
+        ));
+    }
+    Ok(joints)
+}
+
+// ---------------------------------------------------------------------------------------------
+// The joint map (`joint_names.txt`)
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointMapEntry {
+    /// The Pinocchio joint index (entries are in this order, 0..n-1).
+    pub joint: usize,
+    /// The ASF bone that ends at this joint; `root` for joint 0.
+    pub bone_name: String,
+    /// The ASF bone id (`-` in the file when the ASF bone has none).
+    pub bone_id: Option<i64>,
+    pub parent: Option<usize>,
+}
+
+/// Which ASF bone ends at each Pinocchio joint. Entry 0 is `0 root 0 -1`; weight column i-1 of
+/// `attachment.out` belongs to the bone of entry i.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointMap {
+    pub entries: Vec<JointMapEntry>,
+}
+
+impl JointMap {
+    pub fn load(path: &Path) -> Result<Self, FormatError> {
+        let text = read_text(path)?;
+        Self::parse(&text, path)
+    }
+
+    /// `joint bone_name bone_id parent` lines, `#` comments.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, FormatError> {
+        parse_joint_map(text, path).map_err(|e| hint_wrong_kind(e, text, FileKind::JointMap))
+    }
+
+    /// The format of `../shared/data/.../joint_names.txt`, with its header comment.
+    pub fn write(&self) -> String {
+        let mut out = String::new();
+        out.push_str("# pinocchio_joint_index asf_bone_name asf_bone_id parent_index\n");
+        out.push_str("# joint i (i>0) sits at the END of ASF bone <name>; weight column i-1 in attachment.out = bone ending at joint i\n");
+        for entry in &self.entries {
+            let id = entry
+                .bone_id
+                .map_or_else(|| "-".to_string(), |id| id.to_string());
+            let parent = entry.parent.map_or(-1, |p| p as i64);
+            let _ = writeln!(out, "{} {} {id} {parent}", entry.joint, entry.bone_name);
+        }
+        out
+    }
+
+    /// The entry whose bone is `name`.
+    pub fn by_bone(&self, name: &str) -> Option<&JointMapEntry> {
+        self.entries.iter().find(|entry| entry.bone_name == name)
+    }
+}
+
+fn parse_joint_map(text: &str, path: &Path) -> Result<JointMap, FormatError> {
+    let mut entries: Vec<JointMapEntry> = Vec::new();
+    for (line, tokens) in content_lines(text) {
+        if tokens.len() != 4 {
+            return Err(FormatError::at(
+                path,
+                line,
+                format!(
+                    "expected 4 values `joint bone_name bone_id parent`, found {}",
+                    tokens.len()
+                ),
+            ));
+        }
+        let joint = entries.len();
+        index_in_order(tokens[0], joint, path, line)?;
+        let bone_name = tokens[1];
+        if joint == 0 && bone_name != "root" {
+            return Err(FormatError::at(
+                path,
+                line,
+                format!("expected joint 0 to be `root`, found {}", quote(bone_name)),
+            ));
+        }
+        if let Some(other) = entries.iter().find(|e| e.bone_name == bone_name) {
+            return Err(FormatError::at(
+                path,
+                line,
+                format!(
+                    "expected each bone once, found {} again (joint {} has it)",
+                    quote(bone_name),
+                    other.joint
+                ),
+            ));
+        }
+        let bone_id = match tokens[2] {
+            "-" => None,
+            token => Some(parse_integer(token, path, line, "a bone id or `-`")?),
+        };
+        let parent = parent_index(tokens[3], joint, path, line)?;
+        entries.push(JointMapEntry {
+            joint,
+            bone_name: bone_name.to_string(),
+            bone_id,
+            parent,
+        });
+    }
+    if entries.is_empty() {
+        return Err(FormatError::at(
+            path,
+            last_line(text),
+            "expected joint map lines (`joint bone_name bone_id parent`), found none",
+        ));
+    }
+    Ok(JointMap { entries })
+}
+
+// ---------------------------------------------------------------------------------------------
+// attachment.out
+
+/// Pinocchio's bone weights: one row per *referenced* mesh vertex (Pinocchio drops vertices no
+/// face uses and renumbers the rest), `bones` = fitted joints - 1 columns; column j belongs to
+/// the bone that ends at joint j+1.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Attachment {
+    pub path: PathBuf,
+    /// Columns per row.
+    pub bones: usize,
+    /// `rows * bones`, row-major.
+    pub weights: Vec<f64>,
+    /// E.g. the count of tiny negative weights read as 0.
+    pub warnings: Vec<Warning>,
+}
+
+impl Attachment {
+    pub fn load(path: &Path, joints: usize) -> Result<Self, FormatError> {
+        let text = read_text(path)?;
+        Self::parse(&text, path, joints)
+    }
+
+    /// Every row has exactly `joints - 1` finite, non-negative values (negatives down to
+    /// [`NEGATIVE_WEIGHT_TOLERANCE`] are rounding noise and read as 0). Blank lines are
+    /// accepted only at the end of the file.
+    pub fn parse(text: &str, path: &Path, joints: usize) -> Result<Self, FormatError> {
+        parse_attachment(text, path, joints)
+            .map_err(|e| hint_wrong_kind(e, text, FileKind::Attachment))
+    }
+
+    pub fn rows(&self) -> usize {
+        self.weights.len().checked_div(self.bones).unwrap_or(0)
+    }
+
+    /// Row `r` (the r-th referenced vertex). Panics if `r >= rows()`, like slice indexing.
+    pub fn row(&self, r: usize) -> &[f64] {
+        &self.weights[r * self.bones..(r + 1) * self.bones]
+    }
+}
+
+fn parse_attachment(text: &str, path: &Path, joints: usize) -> Result<Attachment, FormatError> {
+    if joints < 2 {
+        return Err(FormatError::whole_file(
+            path,
+            format!(
+                "expected a skeleton of at least 2 joints (weights are per bone = joints - 1), was given {joints}"
+            ),
+        ));
+    }
+    let bones = joints - 1;
+    // Grows with the input, never with the declared joint count.
+    let mut weights = Vec::new();
+    let mut clamped = 0usize;
+    let mut first_clamped = 0usize;
+    let mut blank_since: Option<usize> = None;
+    for (line, raw) in numbered_lines(text) {
+        let mut tokens = raw.split_ascii_whitespace().peekable();
+        if tokens.peek().is_none() {
+            blank_since.get_or_insert(line);
+            continue;
+        }
+        if let Some(blank) = blank_since {
+            return Err(FormatError::at(
+                path,
+                blank,
+                "expected a row of weights, found a blank line (rows are vertices: a blank line would shift them)",
+            ));
+        }
+        let start = weights.len();
+        let mut count = 0usize;
+        for token in tokens {
+            count += 1;
+            if count > bones {
+                break;
+            }
+            let mut w = parse_finite(token, path, line, &format!("weight {count}"))?;
+            if w < 0.0 {
+                if w < -NEGATIVE_WEIGHT_TOLERANCE {
+                    return Err(FormatError::at(
+                        path,
+                        line,
+                        format!(
+                            "expected weight {count} to be 0 or more, found {}",
+                            quote(token)
+                        ),
+                    ));
+                }
+                if clamped == 0 {
+                    first_clamped = line;
+                }
+                clamped += 1;
+                w = 0.0;
+            }
+            weights.push(w);
+        }
+        if count != bones {
+            let found = if count > bones {
+                "more".to_string()
+            } else {
+                count.to_string()
+            };
+            weights.truncate(start);
+            return Err(FormatError::at(
+                path,
+                line,
+                format!("expected {bones} weights (joints - 1) in each row, found {found}"),
+            ));
+        }
+    }
+    if weights.is_empty() {
+        return Err(FormatError::at(
+            path,
+            last_line(text),
+            "expected rows of weights, found none",
+        ));
+    }
+    let mut warnings = Vec::new();
+    if clamped > 0 {
+        warnings.push(Warning::at(
+            path,
+            first_clamped,
+            format!("read {clamped} tiny negative weights as 0 (the first on this line)"),
+        ));
+    }
+    Ok(Attachment {
+        path: path.to_path_buf(),
+        bones,
+        weights,
+        warnings,
+    })
+}
+
+/// Pinocchio's exact format: each weight rounded to 4 decimals, printed like C++'s default
+/// stream format (`0.9682`, `0`, `1`), each followed by a space, one row per line.
+pub fn write_attachment(weights: &[f64], bones: usize) -> String {
+    let mut out = String::with_capacity(weights.len() * 3);
+    if bones == 0 {
+        return out;
+    }
+    for row in weights.chunks(bones) {
+        for &w in row {
+            // Pinocchio: floor(0.5 + w * 10000) / 10000; + 0.0 turns -0 into 0.
+            let rounded = (0.5 + w * 10000.0).floor() / 10000.0 + 0.0;
+            let _ = write!(out, "{rounded} ");
+        }
+        out.push('\n');
+    }
+    out
+}
