@@ -7,12 +7,14 @@
 pub mod amc;
 pub mod asf;
 pub mod error;
+pub mod obj;
 pub mod pinocchio;
 pub mod text;
 
 pub use amc::{Amc, AmcFrame, write_amc};
 pub use asf::{AngleUnit, Asf, AsfBone, AsfRoot, Axis, Dof, Units, write_asf};
 pub use error::{FormatError, Warning};
+pub use obj::{ObjMesh, ObjVertex, write_obj};
 pub use pinocchio::{
     Attachment, FittedJoint, FittedSkeleton, InputJoint, JointMap, JointMapEntry,
     parse_input_skeleton, write_attachment, write_fitted_skeleton, write_input_skeleton,

@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 
 use super::error::{FormatError, Warning};
+use super::obj::ObjMesh;
 use super::text::{
     FileKind, hint_wrong_kind, last_line, number, numbered_lines, parse_finite, parse_integer,
     quote, read_text, strip_comment,
@@ -437,6 +438,47 @@ impl Attachment {
     /// Row `r` (the r-th referenced vertex). Panics if `r >= rows()`, like slice indexing.
     pub fn row(&self, r: usize) -> &[f64] {
         &self.weights[r * self.bones..(r + 1) * self.bones]
+    }
+
+    /// Checks the row count against the mesh: one row per referenced vertex (REFERENCE §5).
+    pub fn check_against(&self, mesh: &ObjMesh) -> Result<(), FormatError> {
+        let rows = self.rows();
+        let referenced = mesh.referenced.len();
+        if rows == referenced {
+            return Ok(());
+        }
+        let vertices = mesh.positions.len();
+        let mut message = format!(
+            "expected {referenced} weight rows (one per vertex that a face of {} uses), found {rows}",
+            mesh.path.display()
+        );
+        let unreferenced = vertices - referenced.min(vertices);
+        if unreferenced > 0 {
+            let _ = write!(
+                message,
+                "; the mesh has {vertices} `v` lines of which {unreferenced} are used by no face, \
+                 and Pinocchio drops those and renumbers the rest"
+            );
+        }
+        let mut error = FormatError::whole_file(&self.path, message);
+        if rows == vertices && unreferenced > 0 {
+            error = error.with_hint(
+                "the rows match the `v` lines, not the referenced vertices: was this file written by another tool, or for a mesh without unused vertices?",
+            );
+        } else {
+            error = error.with_hint(
+                "were the weights computed for another mesh? Rerun Pinocchio on this OBJ",
+            );
+        }
+        Err(error)
+    }
+
+    /// The weight row of an OBJ position index (`None` for a vertex no face uses, or one past
+    /// the rows).
+    pub fn row_for_position(&self, mesh: &ObjMesh, position_index: usize) -> Option<&[f64]> {
+        let index = u32::try_from(position_index).ok()?;
+        let r = mesh.referenced.binary_search(&index).ok()?;
+        self.weights.get(r * self.bones..(r + 1) * self.bones)
     }
 }
 

@@ -1,0 +1,547 @@
+//! OBJ meshes, loaded through tobj. See `docs/formats.md`.
+//!
+//! tobj parses and triangulates, and builds the GPU vertices (one per distinct corner). It
+//! does not say which `v` line a vertex came from, and its errors carry no line number, so a
+//! scan of the text runs first: it checks every line tobj will read (finite coordinates,
+//! indices that name an earlier `v`/`vt`/`vn` line) and records the position index of every
+//! triangle corner, triangulated the way tobj does (a fan from the first corner). tobj's
+//! index stream is then matched corner for corner against the scan, which gives each GPU
+//! vertex its original position index (the weights are looked up by it), and the matched
+//! positions are checked against each other.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+
+use super::error::{FormatError, Warning};
+use super::text::{FileKind, hint_wrong_kind, last_line, number, numbered_lines, quote, read_text};
+
+/// One GPU vertex: a distinct (position, normal) pair.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObjVertex {
+    /// Index into [`ObjMesh::positions`] (0-based `v` line).
+    pub position_index: u32,
+    /// Unit length: the file's normal, or the smooth area-weighted normal when the file has
+    /// none.
+    pub normal: DVec3,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjMesh {
+    pub path: PathBuf,
+    /// Every `v` line, in file order.
+    pub positions: Vec<DVec3>,
+    /// GPU vertices (distinct position/normal pairs).
+    pub vertices: Vec<ObjVertex>,
+    /// Triangles into `vertices`, counter-clockwise as in the file.
+    pub indices: Vec<u32>,
+    /// The same triangles as position indices.
+    pub triangles: Vec<[u32; 3]>,
+    /// Position indices used by some face, ascending: Pinocchio's renumbering of the vertices.
+    pub referenced: Vec<u32>,
+    pub warnings: Vec<Warning>,
+}
+
+impl ObjMesh {
+    pub fn load(path: &Path) -> Result<Self, FormatError> {
+        let text = read_text(path)?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses OBJ text. `path` names the source in messages and is where `mtllib` files are
+    /// looked for (only to warn when one is missing: materials are not used).
+    pub fn parse(text: &str, path: &Path) -> Result<Self, FormatError> {
+        load(text, path).map_err(|e| hint_wrong_kind(e, text, FileKind::Obj))
+    }
+}
+
+/// `v` lines then `f` lines (1-based), as Pinocchio reads them.
+pub fn write_obj(positions: &[DVec3], triangles: &[[u32; 3]]) -> String {
+    let mut out = String::with_capacity(positions.len() * 32 + triangles.len() * 20);
+    for p in positions {
+        let _ = writeln!(out, "v {} {} {}", number(p.x), number(p.y), number(p.z));
+    }
+    for [a, b, c] in triangles {
+        let _ = writeln!(
+            out,
+            "f {} {} {}",
+            u64::from(*a) + 1,
+            u64::from(*b) + 1,
+            u64::from(*c) + 1
+        );
+    }
+    out
+}
+
+/// What the scan learns from the text.
+struct Scan {
+    positions: Vec<DVec3>,
+    /// Position index of each triangle corner, in tobj's triangulation order.
+    corners: Vec<u32>,
+    /// Whether every triangle corner names a normal (`v//vn` or `v/vt/vn`).
+    all_corners_have_normals: bool,
+    any_corner_has_normal: bool,
+    warnings: Vec<Warning>,
+}
+
+fn scan(text: &str, path: &Path) -> Result<Scan, FormatError> {
+    let error = |line: usize, message: String| FormatError::at(path, line, message);
+    let mut positions: Vec<DVec3> = Vec::new();
+    let mut texcoords = 0usize;
+    let mut normals = 0usize;
+    // Whether `v` lines carry colours: tobj needs all or none.
+    let mut colored: Option<(bool, usize)> = None;
+    let mut corners: Vec<u32> = Vec::new();
+    let mut face: Vec<u32> = Vec::new();
+    let mut all_normals = true;
+    let mut any_normal = false;
+    let mut short_faces: Option<(usize, usize)> = None;
+    let mut warnings = Vec::new();
+
+    let number = |token: &str, line: usize, what: &str| -> Result<f64, FormatError> {
+        match token.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(FormatError::at(
+                path,
+                line,
+                format!("expected {what} (a finite number), found {}", quote(token)),
+            )),
+        }
+    };
+
+    for (line, raw) in numbered_lines(text) {
+        // Tokenised exactly as tobj does, so that both read the same values.
+        let mut words = raw.split_whitespace();
+        let Some(keyword) = words.next() else {
+            continue;
+        };
+        let rest: Vec<&str> = words.collect();
+        match keyword {
+            "v" => {
+                let kind = match rest.len() {
+                    3 | 4 => false,
+                    6 => true,
+                    n => {
+                        return Err(error(
+                            line,
+                            format!(
+                                "expected `v x y z` (optionally `w`, or `r g b`), found {n} values"
+                            ),
+                        ));
+                    }
+                };
+                let mut p = DVec3::ZERO;
+                for (i, token) in rest.iter().take(3).enumerate() {
+                    p[i] = number(token, line, "a vertex coordinate")?;
+                }
+                if let Some(w) = rest.get(3).filter(|_| rest.len() == 4) {
+                    let w = number(w, line, "the vertex weight w")?;
+                    if w == 0.0 {
+                        return Err(error(line, "expected a non-zero w, found 0".to_string()));
+                    }
+                    p /= w;
+                    if !p.is_finite() {
+                        return Err(error(
+                            line,
+                            "expected finite coordinates after dividing by w, found an overflow"
+                                .to_string(),
+                        ));
+                    }
+                }
+                if kind {
+                    for token in &rest[3..] {
+                        number(token, line, "a colour component")?;
+                    }
+                }
+                match colored {
+                    None => colored = Some((kind, line)),
+                    Some((first, first_line)) if first != kind => {
+                        return Err(error(
+                            line,
+                            format!(
+                                "expected every `v` line to have colours or none, found {} here but {} on line {first_line}",
+                                if kind { "colours" } else { "none" },
+                                if first { "colours" } else { "none" },
+                            ),
+                        ));
+                    }
+                    Some(_) => {}
+                }
+                positions.push(p);
+            }
+            "vt" => {
+                if rest.len() < 2 {
+                    return Err(error(
+                        line,
+                        format!("expected `vt u v`, found {} values", rest.len()),
+                    ));
+                }
+                for token in rest.iter().take(2) {
+                    number(token, line, "a texture coordinate")?;
+                }
+                texcoords += 1;
+            }
+            "vn" => {
+                if rest.len() < 3 {
+                    return Err(error(
+                        line,
+                        format!("expected `vn x y z`, found {} values", rest.len()),
+                    ));
+                }
+                for token in rest.iter().take(3) {
+                    number(token, line, "a normal component")?;
+                }
+                normals += 1;
+            }
+            "f" | "l" => {
+                face.clear();
+                let mut has_normal = Vec::with_capacity(rest.len());
+                for token in &rest {
+                    let (v, vn) = corner(token, line, path, positions.len(), texcoords, normals)?;
+                    face.push(v);
+                    has_normal.push(vn);
+                }
+                if keyword == "l" {
+                    if face.len() > 2 {
+                        return Err(error(
+                            line,
+                            format!(
+                                "expected a line element of 2 vertices (polylines are not supported), found {}",
+                                face.len()
+                            ),
+                        ));
+                    }
+                    continue;
+                }
+                if face.len() < 3 {
+                    match &mut short_faces {
+                        Some((_, count)) => *count += 1,
+                        None => short_faces = Some((line, 1)),
+                    }
+                    continue;
+                }
+                // tobj's triangulation: a fan from the first corner.
+                for i in 1..face.len() - 1 {
+                    corners.extend([face[0], face[i], face[i + 1]]);
+                    for has in [has_normal[0], has_normal[i], has_normal[i + 1]] {
+                        all_normals &= has;
+                        any_normal |= has;
+                    }
+                }
+            }
+            // tobj takes the name after the first space and rejects an empty one.
+            "usemtl" if raw.split_once(' ').unwrap_or_default().1.trim().is_empty() => {
+                return Err(error(
+                    line,
+                    "expected a material name after `usemtl`, found none".to_string(),
+                ));
+            }
+            "mtllib" => {
+                let name = raw.split_once(' ').unwrap_or_default().1.trim();
+                let file = path.parent().unwrap_or(Path::new("")).join(name);
+                if name.is_empty() || !file.is_file() {
+                    warnings.push(Warning::at(
+                        path,
+                        line,
+                        format!(
+                            "material library {} not found; materials are not used",
+                            quote(name)
+                        ),
+                    ));
+                }
+            }
+            _ => {}
+        }
+    }
+    if let Some((line, count)) = short_faces {
+        warnings.push(Warning::at(
+            path,
+            line,
+            format!("ignored {count} faces of fewer than 3 vertices (the first is here)"),
+        ));
+    }
+    if corners.is_empty() {
+        return Err(error(
+            last_line(text),
+            "expected faces (`f` lines of 3 or more vertices), found none".to_string(),
+        ));
+    }
+    Ok(Scan {
+        positions,
+        corners,
+        all_corners_have_normals: all_normals,
+        any_corner_has_normal: any_normal,
+        warnings,
+    })
+}
+
+/// One face corner `v`, `v/vt`, `v//vn` or `v/vt/vn`: returns the 0-based position index and
+/// whether it names a normal. Indices must name earlier lines;
+/// negative ones count back from the last.
+fn corner(
+    token: &str,
+    line: usize,
+    path: &Path,
+    positions: usize,
+    texcoords: usize,
+    normals: usize,
+) -> Result<(u32, bool), FormatError> {
+    let mut parts = token.split('/');
+    let resolve =
+        |part: Option<&str>, count: usize, what: &str| -> Result<Option<usize>, FormatError> {
+            let part = match part {
+                None | Some("") => return Ok(None),
+                Some(part) => part,
+            };
+            let range = || {
+                if count == 0 {
+                    format!("no `{what}` line comes before it")
+                } else {
+                    format!("1 to {count} or -1 to -{count} (the `{what}` lines before it)")
+                }
+            };
+            let index: i64 = part.parse().map_err(|_| {
+                FormatError::at(
+                    path,
+                    line,
+                    format!(
+                        "expected a `{what}` index (an integer), found {} in {}",
+                        quote(part),
+                        quote(token)
+                    ),
+                )
+            })?;
+            let resolved = if index > 0 {
+                usize::try_from(index - 1).ok().filter(|&i| i < count)
+            } else if index < 0 {
+                usize::try_from(index.unsigned_abs())
+                    .ok()
+                    .and_then(|back| count.checked_sub(back))
+            } else {
+                None
+            };
+            resolved.map(Some).ok_or_else(|| {
+                FormatError::at(
+                    path,
+                    line,
+                    format!(
+                        "expected a `{what}` index from {}, found {} in {}",
+                        range(),
+                        quote(part),
+                        quote(token)
+                    ),
+                )
+            })
+        };
+    let v = resolve(parts.next(), positions, "v")?;
+    resolve(parts.next(), texcoords, "vt")?;
+    let vn = resolve(parts.next(), normals, "vn")?;
+    if parts.next().is_some() {
+        return Err(FormatError::at(
+            path,
+            line,
+            format!(
+                "expected a face corner `v`, `v/vt`, `v//vn` or `v/vt/vn`, found {}",
+                quote(token)
+            ),
+        ));
+    }
+    let v = v.ok_or_else(|| {
+        FormatError::at(
+            path,
+            line,
+            format!(
+                "expected a vertex index in the face corner, found {}",
+                quote(token)
+            ),
+        )
+    })?;
+    let v = u32::try_from(v).map_err(|_| {
+        FormatError::at(path, line, "expected fewer than 2^32 vertices".to_string())
+    })?;
+    Ok((v, vn.is_some()))
+}
+
+/// Smooth normals at each position: the sum of the adjacent triangles' normals weighted by
+/// their area (the unnormalised cross product is twice the area), normalised. Positions no
+/// triangle of non-zero area touches get `None`.
+fn area_weighted_normals(positions: &[DVec3], corners: &[u32]) -> Vec<Option<DVec3>> {
+    let mut sums = vec![DVec3::ZERO; positions.len()];
+    for tri in corners.chunks_exact(3) {
+        let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| i as usize);
+        let (Some(pa), Some(pb), Some(pc)) = (positions.get(a), positions.get(b), positions.get(c))
+        else {
+            continue;
+        };
+        let n = (*pb - *pa).cross(*pc - *pa);
+        if !n.is_finite() {
+            continue;
+        }
+        for i in [a, b, c] {
+            sums[i] += n;
+        }
+    }
+    sums.into_iter().map(|n| n.try_normalize()).collect()
+}
+
+fn load(text: &str, path: &Path) -> Result<ObjMesh, FormatError> {
+    let Scan {
+        positions,
+        corners,
+        all_corners_have_normals,
+        any_corner_has_normal,
+        mut warnings,
+    } = scan(text, path)?;
+    let internal = |what: String| {
+        FormatError::whole_file(
+            path,
+            format!("internal: tobj and the index scan disagree ({what})"),
+        )
+        .with_hint("please report this file")
+    };
+
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    // Materials are never used: the loader reports every library as absent (the scan warned).
+    let (models, _materials) = tobj::load_obj_buf(&mut text.as_bytes(), &options, |_| {
+        Err(tobj::LoadError::OpenFileFailed)
+    })
+    .map_err(|e| internal(format!("tobj: {e}")))?;
+
+    let use_file_normals = all_corners_have_normals;
+    if any_corner_has_normal && !all_corners_have_normals {
+        warnings.push(Warning::whole_file(
+            path,
+            "some faces have normals and some do not; computed smooth normals for the whole mesh",
+        ));
+    }
+    let smooth = if use_file_normals {
+        Vec::new()
+    } else {
+        area_weighted_normals(&positions, &corners)
+    };
+
+    let mut vertices: Vec<ObjVertex> = Vec::new();
+    let mut distinct: HashMap<(u32, [u64; 3]), u32> = HashMap::new();
+    let mut indices: Vec<u32> = Vec::with_capacity(corners.len());
+    let mut flat_normals = 0usize;
+    let mut stream = corners.iter();
+    for model in &models {
+        let mesh = &model.mesh;
+        let locals = mesh.positions.len() / 3;
+        // Original position index and GPU vertex of each of tobj's vertices in this model.
+        let mut origin: Vec<Option<u32>> = vec![None; locals];
+        let mut gpu: Vec<Option<u32>> = vec![None; locals];
+        for &local in &mesh.indices {
+            let local = local as usize;
+            let &position = stream
+                .next()
+                .ok_or_else(|| internal("tobj has more corners".into()))?;
+            let slot = origin
+                .get_mut(local)
+                .ok_or_else(|| internal("index past tobj's vertices".into()))?;
+            match *slot {
+                Some(known) if known != position => {
+                    return Err(internal(format!(
+                        "vertex {local} is both position {known} and {position}"
+                    )));
+                }
+                Some(_) => {}
+                None => {
+                    *slot = Some(position);
+                    let ours = positions
+                        .get(position as usize)
+                        .copied()
+                        .ok_or_else(|| internal("position index past the `v` lines".into()))?;
+                    let theirs = DVec3::new(
+                        f64::from(mesh.positions[3 * local]),
+                        f64::from(mesh.positions[3 * local + 1]),
+                        f64::from(mesh.positions[3 * local + 2]),
+                    );
+                    // tobj reads f32: agree to f32 precision.
+                    if (ours - theirs).abs().max_element()
+                        > 1e-6 * ours.abs().max_element().max(1.0)
+                    {
+                        return Err(internal(format!(
+                            "position {position} is {ours} here and {theirs} in tobj"
+                        )));
+                    }
+                    let normal = if use_file_normals {
+                        mesh.normals
+                            .get(3 * local..3 * local + 3)
+                            .map(|n| DVec3::new(n[0].into(), n[1].into(), n[2].into()))
+                            .and_then(DVec3::try_normalize)
+                    } else {
+                        smooth.get(position as usize).copied().flatten()
+                    };
+                    let normal = normal.unwrap_or_else(|| {
+                        flat_normals += 1;
+                        DVec3::Y
+                    });
+                    let key = (position, normal.to_array().map(f64::to_bits));
+                    let next = vertices.len() as u32;
+                    let id = *distinct.entry(key).or_insert_with(|| {
+                        vertices.push(ObjVertex {
+                            position_index: position,
+                            normal,
+                        });
+                        next
+                    });
+                    gpu[local] = Some(id);
+                }
+            }
+            let id = gpu[local].ok_or_else(|| internal("vertex without an id".into()))?;
+            indices.push(id);
+        }
+    }
+    if stream.next().is_some() {
+        return Err(internal("tobj has fewer corners".into()));
+    }
+    if flat_normals > 0 {
+        warnings.push(Warning::whole_file(
+            path,
+            format!(
+                "{flat_normals} vertices have no defined normal (a zero normal, or only degenerate triangles); set to +Y"
+            ),
+        ));
+    }
+
+    let triangles: Vec<[u32; 3]> = corners
+        .chunks_exact(3)
+        .map(|t| [t[0], t[1], t[2]])
+        .collect();
+    let mut used = vec![false; positions.len()];
+    for &c in &corners {
+        if let Some(u) = used.get_mut(c as usize) {
+            *u = true;
+        }
+    }
+    let referenced: Vec<u32> = (0..positions.len() as u32)
+        .filter(|&i| used[i as usize])
+        .collect();
+    let unused = positions.len() - referenced.len();
+    if unused > 0 {
+        warnings.push(Warning::whole_file(
+            path,
+            format!(
+                "{unused} of {} `v` lines are used by no face (Pinocchio drops them and renumbers the rest)",
+                positions.len()
+            ),
+        ));
+    }
+    Ok(ObjMesh {
+        path: path.to_path_buf(),
+        positions,
+        vertices,
+        indices,
+        triangles,
+        referenced,
+        warnings,
+    })
+}
