@@ -1,10 +1,17 @@
-// Layout constants shared by the shaders and by Rust (src/gpu/layout.rs mirrors them; the test
-// `shader_layout_constants_match_rust` checks that the two agree).
+// Layout constants shared by the shaders and by Rust. The Rust mirror is
+// `marionette::render::layout`; `tests/shader_layout.rs` checks that the two agree (the
+// #defines below are parsed, the block offsets are read from the compiled SPIR-V).
 #ifndef MARIONETTE_LAYOUT_GLSL
 #define MARIONETTE_LAYOUT_GLSL
 
-// Descriptor set 0 binding of the per-frame scene uniforms (camera and light).
+// Descriptor set 0: the scene uniforms, the bone palette, the captured positions.
 #define SCENE_BINDING 0
+#define BONES_BINDING 1
+#define CAPTURE_BINDING 2
+
+// Bones in one palette. 1024 mat4 = 65536 bytes, the smallest maxUniformBufferRange that
+// lavapipe and most desktop GPUs offer; the renderer checks the device limit at start-up.
+#define MAX_BONES 1024
 
 // std140 block with the camera and the light, rewritten every frame.
 layout(std140, set = 0, binding = SCENE_BINDING) uniform Scene {

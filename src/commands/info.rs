@@ -5,7 +5,7 @@ use ash::vk;
 
 use marionette::gpu::{Context, context::version_string};
 
-use super::GpuArgs;
+use super::{GpuArgs, finish_validation};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -15,6 +15,7 @@ pub struct Args {
 
 pub fn run(args: Args, _globals: &super::Globals) -> anyhow::Result<()> {
     let ctx = Context::new(&args.gpu.options()).context("cannot set up Vulkan")?;
+    let counter = ctx.validation_counter();
     let info = ctx.info();
     let limits = ctx.limits();
     println!("device:    {} ({:?})", info.name, info.device_type);
@@ -79,5 +80,6 @@ pub fn run(args: Args, _globals: &super::Globals) -> anyhow::Result<()> {
     for (i, ty) in info.memory_types().iter().enumerate() {
         println!("  type {i}: heap {} {:?}", ty.heap_index, ty.property_flags);
     }
-    Ok(())
+    drop(ctx);
+    finish_validation(&counter, &args.gpu)
 }

@@ -43,3 +43,33 @@ impl GpuArgs {
         }
     }
 }
+
+/// Parses `WxH` (e.g. `512x512`).
+pub fn parse_size(text: &str) -> Result<(u32, u32), String> {
+    let (w, h) = text
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("expected WxH such as 512x512, found {text:?}"))?;
+    let parse = |s: &str| {
+        s.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|&v| (1..=16384).contains(&v))
+            .ok_or_else(|| format!("expected a size of 1 to 16384 pixels, found {s:?} in {text:?}"))
+    };
+    Ok((parse(w)?, parse(h)?))
+}
+
+/// With `--validate`, any validation message fails the run (after saying how many there were).
+pub fn finish_validation(
+    counter: &marionette::gpu::ValidationCounter,
+    gpu: &GpuArgs,
+) -> anyhow::Result<()> {
+    if gpu.validation().enabled() {
+        let count = counter.count();
+        eprintln!("validation: {count} message(s)");
+        if count > 0 {
+            anyhow::bail!("the validation layer reported {count} message(s); see the log above");
+        }
+    }
+    Ok(())
+}

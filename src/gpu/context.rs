@@ -36,6 +36,8 @@ pub struct DeviceInfo {
     /// Valid timestamp bits of the queue family in use (0: no timestamps).
     pub timestamp_valid_bits: u32,
     pub push_descriptor: bool,
+    /// `vertexPipelineStoresAndAtomics`: the vertex shader may write storage buffers.
+    pub vertex_stores: bool,
 }
 
 impl DeviceInfo {
@@ -197,9 +199,14 @@ impl Context {
         let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
             .dynamic_rendering(true)
             .synchronization2(true);
+        // Vertex-stage storage writes let the skinning shader capture its own output
+        // (`skin --gpu`); every desktop driver and lavapipe offer them.
+        let core_features = vk::PhysicalDeviceFeatures::default()
+            .vertex_pipeline_stores_and_atomics(chosen.info.vertex_stores);
         let device_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_infos)
             .enabled_extension_names(&device_extensions)
+            .enabled_features(&core_features)
             .push_next(&mut features13);
         // SAFETY: the physical device belongs to `instance`; the create info points at locals.
         let device = unsafe { instance.create_device(chosen.physical_device, &device_info, None) }
@@ -487,6 +494,7 @@ fn describe_device(
     let mut features2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut features13);
     // SAFETY: as above.
     unsafe { instance.get_physical_device_features2(pd, &mut features2) };
+    let vertex_stores = features2.features.vertex_pipeline_stores_and_atomics == vk::TRUE;
     if features13.dynamic_rendering == vk::FALSE || features13.synchronization2 == vk::FALSE {
         return Err(format!(
             "{name} lacks dynamic rendering or synchronization2"
@@ -529,6 +537,7 @@ fn describe_device(
             memory,
             timestamp_valid_bits: family_props.timestamp_valid_bits,
             push_descriptor,
+            vertex_stores,
         },
     })
 }

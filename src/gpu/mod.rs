@@ -12,7 +12,9 @@ pub mod error;
 pub mod image;
 pub mod pass;
 pub mod pipeline;
+pub mod ring;
 pub mod shaders;
+pub mod upload;
 pub mod validation;
 
 pub use context::{Context, ContextOptions, DeviceInfo};

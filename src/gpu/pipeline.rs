@@ -60,6 +60,8 @@ pub struct GraphicsPipelineDesc<'a> {
     pub depth_write: bool,
     pub color_format: vk::Format,
     pub depth_format: vk::Format,
+    /// Drop every primitive after the vertex stage (vertex-throughput measurements).
+    pub rasterizer_discard: bool,
 }
 
 pub struct Pipeline {
@@ -96,6 +98,7 @@ impl Pipeline {
         // The projection flips Y (Vulkan's NDC points down), which mirrors the winding on screen:
         // counter-clockwise OBJ faces seen from outside arrive clockwise in framebuffer space.
         let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .rasterizer_discard_enable(desc.rasterizer_discard)
             .polygon_mode(vk::PolygonMode::FILL)
             .cull_mode(desc.cull_mode)
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)

@@ -15,6 +15,9 @@ macro_rules! spirv {
 
 pub const MESH_VERT: &[u8] = spirv!("mesh.vert");
 pub const SHADE_FRAG: &[u8] = spirv!("shade.frag");
+pub const SKIN_VERT: &[u8] = spirv!("skin.vert");
+pub const GRID_VERT: &[u8] = spirv!("grid.vert");
+pub const GRID_FRAG: &[u8] = spirv!("grid.frag");
 
 pub struct ShaderModule {
     ctx: Arc<Context>,

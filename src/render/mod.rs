@@ -1,1 +1,11 @@
 //! Where the rig and the skin meet the GPU: scenes, cameras, passes and output.
+
+pub mod camera;
+pub mod error;
+pub mod first_scene;
+pub mod layout;
+pub mod output;
+pub mod scene;
+pub mod skinned;
+
+pub use error::{RenderError, RenderResult};

@@ -1,1 +1,6 @@
 //! Skinning weights and the CPU reference skinning. Pure CPU, no Vulkan.
+
+pub mod influences;
+pub mod lbs;
+
+pub use influences::Influences;

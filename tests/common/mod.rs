@@ -1,6 +1,9 @@
 //! Shared test harness. Each integration test file does `mod common;`.
 #![allow(dead_code)]
 
+pub mod gpu;
+pub mod reference;
+
 use std::io::Write;
 use std::path::PathBuf;
 

@@ -1,0 +1,71 @@
+//! Getting static data (meshes, index lists) into device-local buffers.
+//!
+//! Host-visible staging, then `vkCmdCopyBuffer`, then a barrier that makes the copy visible to
+//! the stage that reads the data. On lavapipe every memory type is device-local and host-visible,
+//! so staging is pure overhead there, but on a discrete GPU it is how data reaches fast memory.
+
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use super::buffer::Buffer;
+use super::command::CommandPool;
+use super::context::Context;
+use super::error::GpuResult;
+
+/// Creates a device-local buffer holding `bytes`, ready for `dst_stage`/`dst_access` reads.
+pub fn upload_static(
+    ctx: &Arc<Context>,
+    pool: &CommandPool,
+    name: &str,
+    bytes: &[u8],
+    usage: vk::BufferUsageFlags,
+    dst_stage: vk::PipelineStageFlags2,
+    dst_access: vk::AccessFlags2,
+) -> GpuResult<Buffer> {
+    let size = bytes.len() as u64;
+    let mut staging = Buffer::new(
+        ctx,
+        &format!("{name} staging"),
+        size,
+        vk::BufferUsageFlags::TRANSFER_SRC,
+        MemoryLocation::CpuToGpu,
+    )?;
+    staging.write(0, bytes)?;
+    let buffer = Buffer::new(
+        ctx,
+        name,
+        size,
+        usage | vk::BufferUsageFlags::TRANSFER_DST,
+        MemoryLocation::GpuOnly,
+    )?;
+    pool.run_once(&format!("upload {name}"), |device, cmd| {
+        let region = vk::BufferCopy::default().size(size);
+        // The copy's writes must be visible to whoever reads the buffer next (vertex input,
+        // index fetch or a shader); host writes to staging are made visible by the submit itself.
+        let barrier = [vk::BufferMemoryBarrier2::default()
+            .src_stage_mask(vk::PipelineStageFlags2::COPY)
+            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+            .dst_stage_mask(dst_stage)
+            .dst_access_mask(dst_access)
+            .buffer(buffer.raw())
+            .offset(0)
+            .size(vk::WHOLE_SIZE)];
+        // SAFETY: cmd is recording; both buffers are live and large enough for the region.
+        unsafe {
+            device.cmd_copy_buffer(cmd, staging.raw(), buffer.raw(), &[region]);
+            device.cmd_pipeline_barrier2(
+                cmd,
+                &vk::DependencyInfo::default().buffer_memory_barriers(&barrier),
+            );
+        }
+        Ok(())
+    })?;
+    Ok(buffer)
+}
+
+/// Views a slice of plain-old-data values as bytes for upload.
+pub fn as_bytes<T: bytemuck::Pod>(values: &[T]) -> &[u8] {
+    bytemuck::cast_slice(values)
+}

@@ -1,0 +1,62 @@
+//! The camera: a perspective view framed on a bounding box from a 3/4 front view.
+
+use glam::{Mat4, Vec3};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    pub eye: Vec3,
+    pub target: Vec3,
+    pub up: Vec3,
+    /// Vertical field of view, radians.
+    pub fov_y: f32,
+    pub near: f32,
+    pub far: f32,
+}
+
+/// The vertical field of view of every framed camera (40°).
+pub const FOV_Y: f32 = 40.0 * std::f32::consts::PI / 180.0;
+
+impl Camera {
+    /// Frames the box `[min, max]` (Y up, the subject facing +Z) from the front-left 3/4 view:
+    /// 35° around Y from the front, 15° above the box centre, far enough that the bounding
+    /// sphere fits the smaller field of view with a 10% margin.
+    pub fn three_quarter(min: Vec3, max: Vec3, aspect: f32) -> Camera {
+        let center = (min + max) * 0.5;
+        let radius = ((max - min).length() * 0.5).max(1e-6);
+        let fov_x = 2.0 * ((FOV_Y * 0.5).tan() * aspect).atan();
+        let half_fov = 0.5 * FOV_Y.min(fov_x);
+        let distance = 1.1 * radius / half_fov.sin();
+        let (yaw, pitch) = (35f32.to_radians(), 15f32.to_radians());
+        let direction = Vec3::new(
+            yaw.sin() * pitch.cos(),
+            pitch.sin(),
+            yaw.cos() * pitch.cos(),
+        );
+        Camera {
+            eye: center + direction * distance,
+            target: center,
+            up: Vec3::Y,
+            fov_y: FOV_Y,
+            near: (distance - radius * 1.5).max(distance * 0.01),
+            far: distance + radius * 1.5,
+        }
+    }
+
+    /// The same view moved so that it looks at `target` (for `--camera follow`).
+    pub fn looking_at(self, target: Vec3) -> Camera {
+        let offset = target - self.target;
+        Camera {
+            eye: self.eye + offset,
+            target,
+            ..self
+        }
+    }
+
+    /// `clip = view_proj * world`, with Vulkan's depth range 0..1 and Y pointing down in NDC.
+    pub fn view_proj(&self, aspect: f32) -> Mat4 {
+        let view = glam::camera::rh::view::look_at_mat4(self.eye, self.target, self.up);
+        let proj =
+            glam::camera::rh::proj::vulkan::perspective(self.fov_y, aspect, self.near, self.far);
+        proj * view
+    }
+}

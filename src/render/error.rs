@@ -1,0 +1,28 @@
+//! Errors of the render layer: what went wrong in the GPU, in an input file, or in the output.
+
+use std::path::PathBuf;
+
+use crate::formats::FormatError;
+use crate::gpu::GpuError;
+
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    #[error(transparent)]
+    Format(#[from] FormatError),
+    #[error("interrupted after {frames} complete frame(s)")]
+    Interrupted { frames: usize },
+    #[error("cannot write {path}: {source}")]
+    Output {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot encode {path}: {message}")]
+    Encode { path: PathBuf, message: String },
+    #[error("{0}")]
+    Input(String),
+}
+
+pub type RenderResult<T> = Result<T, RenderError>;

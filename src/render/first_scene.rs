@@ -1,0 +1,193 @@
+//! The first scene: a lit torus from a project-authored OBJ, drawn through a real vertex and
+//! fragment shader with a uniform buffer. It proves the whole path (OBJ, upload, pipeline,
+//! dynamic rendering, readback) before any skeleton is involved.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3};
+use gpu_allocator::MemoryLocation;
+
+use crate::formats::obj::ObjMesh;
+use crate::gpu::Context;
+use crate::gpu::buffer::Buffer;
+use crate::gpu::command::CommandPool;
+use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
+use crate::gpu::image::{COLOR_FORMAT, OffscreenTarget};
+use crate::gpu::pass::{self, Readback};
+use crate::gpu::pipeline::{GraphicsPipelineDesc, Pipeline, PipelineLayout};
+use crate::gpu::shaders::{self, ShaderModule};
+use crate::gpu::upload::{as_bytes, upload_static};
+
+use super::camera::Camera;
+use super::error::RenderResult;
+use super::scene::{BACKGROUND, SceneUniforms};
+
+/// The torus, authored for this scene (see the header of the file).
+pub const TORUS_OBJ: &str = include_str!("assets/torus.obj");
+
+/// Position and normal, as `mesh.vert` reads them.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct StaticVertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+}
+
+/// Renders the first scene at `width` x `height` and reads it back.
+pub fn render_first_scene(
+    ctx: &Arc<Context>,
+    width: u32,
+    height: u32,
+) -> RenderResult<image::RgbaImage> {
+    let mesh = ObjMesh::parse(TORUS_OBJ, Path::new("src/render/assets/torus.obj"))?;
+    let vertices: Vec<StaticVertex> = mesh
+        .vertices
+        .iter()
+        .map(|v| StaticVertex {
+            position: mesh.positions[v.position_index as usize]
+                .as_vec3()
+                .to_array(),
+            normal: v.normal.as_vec3().to_array(),
+        })
+        .collect();
+
+    let pool = CommandPool::new(ctx, "first scene commands")?;
+    let vertex_buffer = upload_static(
+        ctx,
+        &pool,
+        "torus vertices",
+        as_bytes(&vertices),
+        vk::BufferUsageFlags::VERTEX_BUFFER,
+        vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT,
+        vk::AccessFlags2::VERTEX_ATTRIBUTE_READ,
+    )?;
+    let index_buffer = upload_static(
+        ctx,
+        &pool,
+        "torus indices",
+        as_bytes(&mesh.indices),
+        vk::BufferUsageFlags::INDEX_BUFFER,
+        vk::PipelineStageFlags2::INDEX_INPUT,
+        vk::AccessFlags2::INDEX_READ,
+    )?;
+
+    // The torus tilted towards the camera so that its hole and both sides of the tube show.
+    let model = Mat4::from_rotation_x(1.1) * Mat4::from_rotation_z(0.35);
+    let camera = Camera::three_quarter(
+        Vec3::splat(-1.05),
+        Vec3::splat(1.05),
+        width as f32 / height as f32,
+    );
+    let uniforms = SceneUniforms::lit(camera.view_proj(width as f32 / height as f32), model);
+    let mut uniform_buffer = Buffer::new(
+        ctx,
+        "first scene uniforms",
+        std::mem::size_of::<SceneUniforms>() as u64,
+        vk::BufferUsageFlags::UNIFORM_BUFFER,
+        MemoryLocation::CpuToGpu,
+    )?;
+    uniform_buffer.write(0, bytemuck::bytes_of(&uniforms))?;
+
+    let set_layout = DescriptorSetLayout::new(
+        ctx,
+        "scene set layout",
+        &[vk::DescriptorSetLayoutBinding::default()
+            .binding(0)
+            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+            .descriptor_count(1)
+            .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT)],
+        vk::DescriptorSetLayoutCreateFlags::empty(),
+    )?;
+    let descriptor_pool = DescriptorPool::new(
+        ctx,
+        "first scene descriptors",
+        1,
+        &[vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::UNIFORM_BUFFER,
+            descriptor_count: 1,
+        }],
+    )?;
+    let set = descriptor_pool.allocate("scene set", &set_layout)?;
+    descriptor::write_buffer(
+        ctx,
+        set,
+        0,
+        vk::DescriptorType::UNIFORM_BUFFER,
+        uniform_buffer.raw(),
+        0,
+        uniform_buffer.size(),
+    );
+
+    let layout = PipelineLayout::new(ctx, "first scene layout", &[set_layout.raw()], &[])?;
+    let vert = ShaderModule::new(ctx, "mesh.vert", shaders::MESH_VERT)?;
+    let frag = ShaderModule::new(ctx, "shade.frag", shaders::SHADE_FRAG)?;
+    let target = OffscreenTarget::new(ctx, "first scene target", width, height)?;
+    let pipeline = Pipeline::graphics(
+        ctx,
+        &GraphicsPipelineDesc {
+            name: "first scene pipeline",
+            layout: &layout,
+            vertex: &vert,
+            fragment: &frag,
+            vertex_specialization: None,
+            vertex_bindings: &[vk::VertexInputBindingDescription {
+                binding: 0,
+                stride: std::mem::size_of::<StaticVertex>() as u32,
+                input_rate: vk::VertexInputRate::VERTEX,
+            }],
+            vertex_attributes: &[
+                vk::VertexInputAttributeDescription {
+                    location: 0,
+                    binding: 0,
+                    format: vk::Format::R32G32B32_SFLOAT,
+                    offset: 0,
+                },
+                vk::VertexInputAttributeDescription {
+                    location: 1,
+                    binding: 0,
+                    format: vk::Format::R32G32B32_SFLOAT,
+                    offset: 12,
+                },
+            ],
+            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+            cull_mode: vk::CullModeFlags::BACK,
+            depth_test: true,
+            depth_write: true,
+            color_format: COLOR_FORMAT,
+            depth_format: target.depth.format(),
+            rasterizer_discard: false,
+        },
+    )?;
+    let mut readback = Readback::new(ctx, "first scene readback", target.extent())?;
+
+    pool.run_once("first scene frame", |device, cmd| {
+        ctx.begin_label(cmd, "first scene pass");
+        pass::begin_offscreen(device, cmd, &target, BACKGROUND);
+        // SAFETY: cmd is recording inside the pass; every bound object is live until the
+        // submission's fence has signalled (run_once waits for it).
+        unsafe {
+            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw());
+            device.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                layout.raw(),
+                0,
+                &[set],
+                &[],
+            );
+            device.cmd_bind_vertex_buffers(cmd, 0, &[vertex_buffer.raw()], &[0]);
+            device.cmd_bind_index_buffer(cmd, index_buffer.raw(), 0, vk::IndexType::UINT32);
+            device.cmd_draw_indexed(cmd, mesh.indices.len() as u32, 1, 0, 0, 0);
+        }
+        pass::end_offscreen(device, cmd);
+        ctx.end_label(cmd);
+        ctx.begin_label(cmd, "readback");
+        readback.record_copy(device, cmd, &target);
+        ctx.end_label(cmd);
+        Ok(())
+    })?;
+    Ok(readback.to_image()?)
+}

@@ -1,0 +1,211 @@
+//! Writing frames: every file goes to a temporary name first and is renamed into place, so an
+//! interrupted run leaves only complete files.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use super::error::{RenderError, RenderResult};
+
+/// The temporary name a file is written under before the rename: `.NAME.partial` beside it.
+pub fn partial_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.partial"))
+}
+
+/// Writes `bytes` to `path` atomically (temporary file, sync, rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> RenderResult<()> {
+    let partial = partial_path(path);
+    let io = |source| RenderError::Output {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut file = std::fs::File::create(&partial).map_err(io)?;
+    file.write_all(bytes).map_err(io)?;
+    file.sync_all().map_err(io)?;
+    drop(file);
+    std::fs::rename(&partial, path).map_err(io)
+}
+
+/// Encodes an RGBA image as PNG and writes it atomically.
+pub fn write_png(path: &Path, image: &image::RgbaImage) -> RenderResult<()> {
+    let mut bytes = Vec::new();
+    image
+        .write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| RenderError::Encode {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+    write_atomic(path, &bytes)
+}
+
+/// The name of output frame `index` inside the output folder.
+pub fn frame_file_name(index: usize) -> String {
+    format!("frame_{index:05}.png")
+}
+
+/// GIF frame delays are whole centiseconds: `fps` is rounded to the nearest representable delay
+/// (30 fps gives 3 cs, i.e. 33.3 fps on playback; GIF cannot say 3.33 cs).
+pub fn gif_delay_centiseconds(fps: f64) -> u16 {
+    (100.0 / fps).round().clamp(1.0, u16::MAX as f64) as u16
+}
+
+/// What the writer did, for the run's summary.
+#[derive(Clone, Debug, Default)]
+pub struct WriterStats {
+    pub pngs: usize,
+    pub gif_frames: usize,
+    /// Seconds the worker spent encoding and writing.
+    pub encode_seconds: f64,
+}
+
+enum Job {
+    Frame(usize, image::RgbaImage),
+}
+
+/// Encodes frames on a worker thread, so PNG (and GIF) encoding overlaps rendering.
+///
+/// The channel holds at most two frames: if encoding is slower than rendering, the renderer
+/// waits instead of queueing unbounded memory.
+pub struct FrameWriter {
+    sender: Option<std::sync::mpsc::SyncSender<Job>>,
+    worker: Option<std::thread::JoinHandle<RenderResult<WriterStats>>>,
+}
+
+/// Where the frames go.
+#[derive(Clone, Debug)]
+pub struct OutputPlan {
+    /// Folder for `frame_NNNNN.png`; `None` writes no PNGs.
+    pub png_dir: Option<PathBuf>,
+    /// Animated GIF path and playback rate.
+    pub gif: Option<(PathBuf, f64)>,
+}
+
+impl FrameWriter {
+    pub fn spawn(plan: OutputPlan) -> RenderResult<FrameWriter> {
+        if let Some(dir) = &plan.png_dir {
+            std::fs::create_dir_all(dir).map_err(|source| RenderError::Output {
+                path: dir.clone(),
+                source,
+            })?;
+        }
+        if let Some((gif, _)) = &plan.gif {
+            if let Some(parent) = gif.parent().filter(|p| !p.as_os_str().is_empty()) {
+                std::fs::create_dir_all(parent).map_err(|source| RenderError::Output {
+                    path: parent.to_path_buf(),
+                    source,
+                })?;
+            }
+        }
+        let (sender, receiver) = std::sync::mpsc::sync_channel::<Job>(2);
+        let worker = std::thread::Builder::new()
+            .name("frame writer".into())
+            .spawn(move || write_frames(plan, receiver))
+            .map_err(|source| RenderError::Output {
+                path: PathBuf::from("(frame writer thread)"),
+                source,
+            })?;
+        Ok(FrameWriter {
+            sender: Some(sender),
+            worker: Some(worker),
+        })
+    }
+
+    /// Queues frame `index`; blocks while two frames are already waiting.
+    pub fn send(&mut self, index: usize, image: image::RgbaImage) -> RenderResult<()> {
+        let sent = self
+            .sender
+            .as_ref()
+            .map(|s| s.send(Job::Frame(index, image)).is_ok())
+            .unwrap_or(false);
+        if sent {
+            Ok(())
+        } else {
+            // The worker stopped early: its error says why.
+            Err(self
+                .join()
+                .err()
+                .unwrap_or_else(|| RenderError::Input("the frame writer stopped".into())))
+        }
+    }
+
+    /// Waits for every queued frame to be written and returns the totals.
+    pub fn finish(mut self) -> RenderResult<WriterStats> {
+        self.join()
+    }
+
+    fn join(&mut self) -> RenderResult<WriterStats> {
+        self.sender = None;
+        match self.worker.take() {
+            Some(worker) => worker.join().unwrap_or_else(|_| {
+                Err(RenderError::Input(
+                    "the frame writer thread panicked".into(),
+                ))
+            }),
+            None => Ok(WriterStats::default()),
+        }
+    }
+}
+
+impl Drop for FrameWriter {
+    fn drop(&mut self) {
+        let _ = self.join();
+    }
+}
+
+fn write_frames(
+    plan: OutputPlan,
+    receiver: std::sync::mpsc::Receiver<Job>,
+) -> RenderResult<WriterStats> {
+    use image::codecs::gif::{GifEncoder, Repeat};
+    let mut stats = WriterStats::default();
+    let mut gif = match &plan.gif {
+        Some((path, fps)) => {
+            let partial = partial_path(path);
+            let file = std::fs::File::create(&partial).map_err(|source| RenderError::Output {
+                path: path.clone(),
+                source,
+            })?;
+            // Speed 10 of 1..=30 is the gif crate's default quantiser setting: good colours for
+            // the shaded gradients at a cost the worker thread hides behind rendering.
+            let mut encoder = GifEncoder::new_with_speed(std::io::BufWriter::new(file), 10);
+            encoder
+                .set_repeat(Repeat::Infinite)
+                .map_err(|e| RenderError::Encode {
+                    path: path.clone(),
+                    message: e.to_string(),
+                })?;
+            Some((encoder, path.clone(), partial, gif_delay_centiseconds(*fps)))
+        }
+        None => None,
+    };
+    for Job::Frame(index, image) in receiver {
+        let started = std::time::Instant::now();
+        if let Some(dir) = &plan.png_dir {
+            write_png(&dir.join(frame_file_name(index)), &image)?;
+            stats.pngs += 1;
+        }
+        if let Some((encoder, path, _, delay)) = &mut gif {
+            let delay = image::Delay::from_numer_denom_ms(u32::from(*delay) * 10, 1);
+            encoder
+                .encode_frame(image::Frame::from_parts(image, 0, 0, delay))
+                .map_err(|e| RenderError::Encode {
+                    path: path.clone(),
+                    message: e.to_string(),
+                })?;
+            stats.gif_frames += 1;
+        }
+        stats.encode_seconds += started.elapsed().as_secs_f64();
+    }
+    if let Some((encoder, path, partial, _)) = gif {
+        // Dropping the encoder writes the GIF trailer; then the finished file is renamed into place.
+        drop(encoder);
+        std::fs::rename(&partial, &path).map_err(|source| RenderError::Output { path, source })?;
+    }
+    Ok(stats)
+}
