@@ -417,6 +417,15 @@ impl<'p> Parser<'p> {
                 once(&mut self.seen_hierarchy, self.path)?;
                 Section::Hierarchy
             }
+            "fully-specified" | "degrees" | "radians" => {
+                return Err(self.error(
+                    line,
+                    format!(
+                        "expected an ASF section such as `:root` or `:bonedata`, found the AMC header keyword {}",
+                        quote(&format!(":{keyword}"))
+                    ),
+                ));
+            }
             _ => {
                 self.warn(
                     line,
