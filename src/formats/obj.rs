@@ -203,6 +203,13 @@ fn scan(text: &str, path: &Path) -> Result<Scan, FormatError> {
                     face.push(v);
                     has_normal.push(vn);
                 }
+                if face.is_empty() {
+                    // tobj fails on it ("invalid polygon"), without saying where.
+                    return Err(error(
+                        line,
+                        format!("expected vertex indices after `{keyword}`, found none"),
+                    ));
+                }
                 if keyword == "l" {
                     if face.len() > 2 {
                         return Err(error(
