@@ -302,6 +302,13 @@ fn corner(
                 None | Some("") => return Ok(None),
                 Some(part) => part,
             };
+            let within = || {
+                if part == token {
+                    quote(part)
+                } else {
+                    format!("{} in {}", quote(part), quote(token))
+                }
+            };
             let range = || {
                 if count == 0 {
                     format!("no `{what}` line comes before it")
@@ -313,11 +320,7 @@ fn corner(
                 FormatError::at(
                     path,
                     line,
-                    format!(
-                        "expected a `{what}` index (an integer), found {} in {}",
-                        quote(part),
-                        quote(token)
-                    ),
+                    format!("expected a `{what}` index (an integer), found {}", within()),
                 )
             })?;
             let resolved = if index > 0 {
@@ -334,10 +337,9 @@ fn corner(
                     path,
                     line,
                     format!(
-                        "expected a `{what}` index from {}, found {} in {}",
+                        "expected a `{what}` index from {}, found {}",
                         range(),
-                        quote(part),
-                        quote(token)
+                        within()
                     ),
                 )
             })

@@ -456,8 +456,8 @@ impl Attachment {
         if unreferenced > 0 {
             let _ = write!(
                 message,
-                "; the mesh has {vertices} `v` lines of which {unreferenced} are used by no face, \
-                 and Pinocchio drops those and renumbers the rest"
+                "; the mesh has {vertices} `v` lines but faces use only {referenced}, \
+                 and Pinocchio drops unused vertices and renumbers the rest"
             );
         }
         let mut error = FormatError::whole_file(&self.path, message);
@@ -517,7 +517,11 @@ fn parse_attachment(text: &str, path: &Path, joints: usize) -> Result<Attachment
             if count > bones {
                 break;
             }
-            let mut w = parse_finite(token, path, line, &format!("weight {count}"))?;
+            // The message is only formatted on failure: this loop runs once per weight.
+            let mut w = match token.parse::<f64>() {
+                Ok(w) if w.is_finite() => w,
+                _ => parse_finite(token, path, line, &format!("weight {count}"))?,
+            };
             if w < 0.0 {
                 if w < -NEGATIVE_WEIGHT_TOLERANCE {
                     return Err(FormatError::at(
