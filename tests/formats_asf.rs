@@ -6,7 +6,7 @@ mod common;
 use std::path::Path;
 
 use glam::DVec3;
-use marionette::formats::{AngleUnit, Asf, Axis, Dof, write_asf};
+use marionette::formats::{AngleUnit, Asf, AsfBone, Axis, Dof, write_asf};
 
 fn load(dir: &Path, name: &str) -> Asf {
     let path = dir.join("mocap").join(name);
@@ -129,4 +129,47 @@ fn written_asf_reads_back_to_the_same_skeleton() {
             assert!((x.0 - y.0).abs() < 1e-12 && (x.1 - y.1).abs() < 1e-12);
         }
     }
+}
+
+#[test]
+fn topological_order_puts_parents_first_when_bonedata_does_not() {
+    // `knee` is defined before its parent `hip`.
+    let text = "\
+:units
+  angle deg
+:root
+  order TX TY TZ RX RY RZ
+  axis XYZ
+:bonedata
+  begin
+    name knee
+    direction 0 -1 0
+    length 3
+    axis 0 0 0 XYZ
+    dof rx
+  end
+  begin
+    name hip
+    direction 0 -1 0
+    length 2
+    axis 0 0 0 XYZ
+  end
+:hierarchy
+  begin
+    root hip
+    hip knee
+  end
+";
+    let asf = Asf::parse(text, Path::new("t.asf")).unwrap();
+    assert_eq!(asf.bones[0].parent, Some(1));
+    assert_eq!(asf.topological_order(), vec![1, 0]);
+    let again = Asf::parse(&write_asf(&asf), Path::new("t.asf")).unwrap();
+    let without_lines = |asf: &Asf| -> Vec<_> {
+        asf.bones
+            .iter()
+            .cloned()
+            .map(|b| AsfBone { line: 0, ..b })
+            .collect()
+    };
+    assert_eq!(without_lines(&again), without_lines(&asf));
 }
