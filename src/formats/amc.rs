@@ -124,12 +124,11 @@ fn parse(text: &str, path: &Path, asf: &Asf) -> Result<Amc, FormatError> {
     let mut line_no = 0usize;
     for raw in text.split('\n') {
         line_no += 1;
-        let line = raw.strip_suffix('\r').unwrap_or(raw);
-        let line = match line.find('#') {
-            Some(at) => &line[..at],
-            None => line,
-        };
-        let mut tokens = line.split_ascii_whitespace();
+        // A token starting with `#` begins a comment. Checking tokens rather than searching
+        // each line for `#` saves a pass over the bytes (`3#x` is then a bad number, not 3).
+        let mut tokens = raw
+            .split_ascii_whitespace()
+            .take_while(|token| !token.starts_with('#'));
         let Some(first) = tokens.next() else {
             continue;
         };
