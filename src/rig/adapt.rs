@@ -1,0 +1,510 @@
+//! Adapting the ASF skeleton to a Pinocchio-fitted skeleton, and placing the root in mesh
+//! space (docs/math.md §4 and §6).
+
+use glam::{DQuat, DVec3};
+
+use crate::formats::pinocchio::FittedSkeleton;
+use crate::rig::RigError;
+use crate::rig::fk::Rig;
+use crate::rig::mapping::{
+    JointMapping, ZERO_LENGTH_FRACTION, check_fitted, fitted_bone, fitted_size,
+};
+use crate::rig::motion::Motion;
+use crate::rig::skeleton::Skeleton;
+
+/// How the capture's rotations drive the fitted skeleton (`--retarget`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Retarget {
+    /// REFERENCE §4: each bone takes the fitted direction and length, its axis frame turns
+    /// with it (`C := A C`), so the local rotations keep their meaning and every rest-pose
+    /// difference between the mesh and the capture stays in the motion.
+    Seed,
+    /// The capture's absolute bone orientations with the fitted lengths; the skinning
+    /// matrices first turn the fitted rest pose onto the ASF's (`A_k^T`).
+    Absolute,
+}
+
+/// `--root-motion`: whether the root travels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RootMotion {
+    /// The root follows the capture (scaled by `s`).
+    #[default]
+    Full,
+    /// x and z stay at the rest root; only the height follows the capture.
+    InPlace,
+}
+
+/// A unit direction and whether the vector had one (zero-length vectors do not).
+fn unit(v: DVec3) -> Option<DVec3> {
+    let length = v.length();
+    (length > 0.0 && length.is_finite()).then(|| v / length)
+}
+
+impl Rig {
+    /// Adapts `skeleton` to `fitted` through `mapping` (docs/math.md §4, REFERENCE §4).
+    ///
+    /// For every bone k mapped to fitted joint j, with its start at the fitted joint of its
+    /// parent: `v = P[j] - P[start]`, `d_new = v / |v|`, `A_k = rotation_arc(d_old, d_new)`.
+    /// Seed: `C_k := A_k C_k`, `direction_k := d_new`, `length_k := |v|`.
+    /// Absolute: direction and axis stay the ASF's, `length_k := |v|`, and the skinning
+    /// matrices apply `A_k^T` first.
+    /// A zero-length fitted bone keeps direction and axis (`A = I`, length 0); an ASF bone of
+    /// zero length has no direction to keep, so it takes `d_new` with `A = I`. Dropped bones
+    /// keep direction and axis and scale their length by `s`. The root rests at `P[0]`.
+    pub fn adapt(
+        skeleton: &Skeleton,
+        fitted: &FittedSkeleton,
+        mapping: &JointMapping,
+        retarget: Retarget,
+    ) -> Result<Rig, RigError> {
+        check_fitted(fitted)?;
+        let n = skeleton.len();
+        let zero = ZERO_LENGTH_FRACTION * fitted_size(fitted);
+        let joint_of = |bone: usize| mapping.joint_of_bone.get(bone).copied().flatten();
+
+        // s (docs/math.md eq. (10)): over bones with a non-zero length on both sides.
+        let mut fitted_sum = 0.0;
+        let mut asf_sum = 0.0;
+        for (k, bone) in skeleton.bones.iter().enumerate().skip(1) {
+            if let Some(j) = joint_of(k) {
+                let v = fitted_bone(fitted, j);
+                if v.length() > zero && bone.length > 0.0 && unit(bone.direction).is_some() {
+                    fitted_sum += v.length();
+                    asf_sum += bone.length;
+                }
+            }
+        }
+        if asf_sum <= 0.0 {
+            return Err(RigError::NoScale {
+                path: fitted.path.clone(),
+            });
+        }
+        let scale = fitted_sum / asf_sum;
+
+        let mut seed = skeleton.clone();
+        let mut absolute = skeleton.clone();
+        let mut adaptation = vec![DQuat::IDENTITY; n];
+        for (k, bone) in skeleton.bones.iter().enumerate().skip(1) {
+            let Some(j) = joint_of(k) else {
+                // Dropped at export: keep direction and axis, follow the parent, scale by s.
+                seed.bones[k].length = bone.length * scale;
+                absolute.bones[k].length = bone.length * scale;
+                continue;
+            };
+            let parent_bone = bone.parent.unwrap_or(0);
+            if joint_of(parent_bone).is_none() {
+                return Err(RigError::DroppedMidChain {
+                    bone: bone.name.clone(),
+                    parent: skeleton.bones[parent_bone].name.clone(),
+                    joint: j,
+                });
+            }
+            let v = fitted_bone(fitted, j);
+            let length = v.length();
+            seed.bones[k].length = length;
+            absolute.bones[k].length = length;
+            if length <= zero {
+                seed.bones[k].length = 0.0;
+                absolute.bones[k].length = 0.0;
+                continue;
+            }
+            let d_new = v / length;
+            match unit(bone.direction).filter(|_| bone.length > 0.0) {
+                None => {
+                    seed.bones[k].direction = d_new;
+                    absolute.bones[k].direction = d_new;
+                }
+                Some(d_old) => {
+                    // glam handles the antiparallel case with an axis perpendicular to d_old.
+                    let a = DQuat::from_rotation_arc(d_old, d_new);
+                    adaptation[k] = a;
+                    seed.bones[k].axis = (a * bone.axis).normalize();
+                    seed.bones[k].direction = d_new;
+                }
+            }
+        }
+
+        let rest_root = fitted
+            .joints
+            .first()
+            .map(|j| j.position)
+            .unwrap_or(DVec3::ZERO);
+        let attachment_bones = mapping.bone_of_joint.iter().skip(1).copied().collect();
+        let mut rig = Rig {
+            skeleton: seed,
+            retarget: Some(retarget),
+            mapping: Some(mapping.clone()),
+            scale,
+            root_height: skeleton.rest_root_height(),
+            asf_root_position: skeleton.root_position,
+            rest_root,
+            adaptation,
+            attachment_bones,
+            parents: Vec::new(),
+            axes: Vec::new(),
+            axes_inverse: Vec::new(),
+            offsets: Vec::new(),
+            bind_starts: Vec::new(),
+            bind_rotations: vec![DQuat::IDENTITY; n],
+            bind_is_identity: true,
+            rest: crate::rig::fk::GlobalPose {
+                rotations: Vec::new(),
+                starts: Vec::new(),
+                ends: Vec::new(),
+            },
+        };
+        // The mesh is bound to the seed rest pose (the fitted joints) in both methods.
+        rig.precompute();
+        rig.bind_starts = rig.rest.starts.clone();
+        if retarget == Retarget::Absolute {
+            rig.skeleton = absolute;
+            rig.bind_rotations = rig.adaptation.iter().map(|a| a.conjugate()).collect();
+            rig.bind_is_identity = false;
+            rig.precompute();
+        }
+        Ok(rig)
+    }
+}
+
+/// Where the root goes each frame (docs/math.md eq. (11)):
+/// `p_root(t) = origin + s (r(t) - ref)`, with `r(t)` = ASF `position` + AMC root translation.
+/// For an adapted rig `origin = P[0]` and `ref = (r_x(first frame), h, r_z(first frame))`, so
+/// the character starts where the mesh stands with its feet on the mesh's floor; for an
+/// unadapted rig the root is simply `r(t)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RootPlacement {
+    pub origin: DVec3,
+    pub scale: f64,
+    pub reference: DVec3,
+    /// The ASF `:root position`, added to the AMC translation.
+    pub asf_position: DVec3,
+    pub mode: RootMotion,
+}
+
+impl RootPlacement {
+    /// The placement of `motion` on `rig`; `ref` uses the motion's first selected frame.
+    pub fn new(rig: &Rig, motion: &Motion, mode: RootMotion) -> RootPlacement {
+        let first = rig.asf_root_position + motion.root_translation(0);
+        Self::with_first_root(rig, first, mode)
+    }
+
+    /// The placement given `r(first frame)` directly.
+    pub fn with_first_root(rig: &Rig, first: DVec3, mode: RootMotion) -> RootPlacement {
+        match rig.retarget() {
+            None => RootPlacement {
+                origin: rig.asf_root_position,
+                scale: 1.0,
+                reference: rig.asf_root_position,
+                asf_position: rig.asf_root_position,
+                mode,
+            },
+            Some(_) => RootPlacement {
+                origin: rig.rest_root(),
+                scale: rig.scale(),
+                reference: DVec3::new(first.x, rig.root_height(), first.z),
+                asf_position: rig.asf_root_position,
+                mode,
+            },
+        }
+    }
+
+    /// `p_root` for an AMC root translation.
+    pub fn root_position(&self, translation: DVec3) -> DVec3 {
+        let r = self.asf_position + translation;
+        let p = self.origin + self.scale * (r - self.reference);
+        match self.mode {
+            RootMotion::Full => p,
+            RootMotion::InPlace => DVec3::new(self.origin.x, p.y, self.origin.z),
+        }
+    }
+
+    /// The height the capture's floor (y = 0) maps to: `origin.y - s ref.y`, i.e.
+    /// `P[0].y - s h` for an adapted rig and 0 for an unadapted one. The ground is drawn here.
+    pub fn floor_height(&self) -> f64 {
+        self.origin.y + self.scale * (0.0 - self.reference.y)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::formats::asf::Dof;
+    use crate::rig::fk::quat_angle;
+    use crate::rig::motion::LocalPose;
+    use crate::rig::testing::{Spec, asf, fitted};
+    use std::f64::consts::PI;
+
+    const R: &[Dof] = &[Dof::Rx, Dof::Ry, Dof::Rz];
+
+    /// root → a (+x, 2) → b (+x, 1) → c (+y, 1); axes chosen non-trivial.
+    fn chain() -> Skeleton {
+        Skeleton::from_asf(&asf(&[
+            Spec {
+                name: "a",
+                parent: "root",
+                direction: [1.0, 0.0, 0.0],
+                length: 2.0,
+                axis_degrees: [0.0, 0.0, 20.0],
+                dofs: R,
+            },
+            Spec {
+                name: "b",
+                parent: "a",
+                direction: [1.0, 0.0, 0.0],
+                length: 1.0,
+                axis_degrees: [10.0, 0.0, 0.0],
+                dofs: R,
+            },
+            Spec {
+                name: "c",
+                parent: "b",
+                direction: [0.0, 1.0, 0.0],
+                length: 1.0,
+                axis_degrees: [0.0, 30.0, 0.0],
+                dofs: R,
+            },
+        ]))
+        .unwrap()
+    }
+
+    fn mapping_of(bones: &[usize], n: usize) -> JointMapping {
+        let mut joint_of_bone = vec![None; n];
+        for (j, &k) in bones.iter().enumerate() {
+            joint_of_bone[k] = Some(j);
+        }
+        JointMapping {
+            bone_of_joint: bones.to_vec(),
+            joint_of_bone,
+        }
+    }
+
+    #[test]
+    fn an_antiparallel_fitted_bone_turns_the_frame_half_a_turn() {
+        let skeleton = chain();
+        // a points along -x in the fitted skeleton: exactly opposite; b and c keep their directions.
+        let fitted = fitted(&[
+            ([0.0; 3], None),
+            ([-2.0, 0.0, 0.0], Some(0)),
+            ([-1.0, 0.0, 0.0], Some(1)),
+            ([-1.0, 1.0, 0.0], Some(2)),
+        ]);
+        let rig = Rig::adapt(
+            &skeleton,
+            &fitted,
+            &JointMapping::identity(4),
+            Retarget::Seed,
+        )
+        .unwrap();
+        let a = rig.adaptation_rotation(1);
+        assert!(a.is_finite() && a.is_normalized());
+        assert!((quat_angle(a) - PI).abs() < 1e-12);
+        assert!((a * DVec3::X + DVec3::X).length() < 1e-12);
+        // The local direction is kept: C_new^T d_new = C_old^T d_old.
+        let old = skeleton.bones[1].axis.conjugate() * skeleton.bones[1].direction;
+        let new = rig.skeleton().bones[1].axis.conjugate() * rig.skeleton().bones[1].direction;
+        assert!((old - new).length() < 1e-12);
+        for (j, joint) in fitted.joints.iter().enumerate() {
+            assert!((rig.rest_pose().ends[j] - joint.position).length() < 1e-12);
+        }
+        assert_eq!(rig.largest_adaptation().map(|(k, _)| k), Some(1));
+    }
+
+    #[test]
+    fn a_zero_length_fitted_bone_keeps_direction_and_axis() {
+        let skeleton = chain();
+        // b has zero length in the fitted skeleton (joints 1 and 2 coincide).
+        let fitted = fitted(&[
+            ([0.0; 3], None),
+            ([2.0, 0.0, 0.0], Some(0)),
+            ([2.0, 0.0, 0.0], Some(1)),
+            ([2.0, 1.0, 0.0], Some(2)),
+        ]);
+        let rig = Rig::adapt(
+            &skeleton,
+            &fitted,
+            &JointMapping::identity(4),
+            Retarget::Seed,
+        )
+        .unwrap();
+        let b = &rig.skeleton().bones[2];
+        assert_eq!(b.length, 0.0);
+        assert_eq!(b.direction, skeleton.bones[2].direction);
+        assert_eq!(b.axis, skeleton.bones[2].axis);
+        assert_eq!(rig.adaptation_rotation(2), DQuat::IDENTITY);
+        assert!((rig.rest_pose().ends[3] - DVec3::new(2.0, 1.0, 0.0)).length() < 1e-12);
+    }
+
+    #[test]
+    fn a_zero_length_asf_bone_takes_the_fitted_direction_without_turning_its_frame() {
+        let mut skeleton = chain();
+        skeleton.bones[2].length = 0.0;
+        let fitted = fitted(&[
+            ([0.0; 3], None),
+            ([2.0, 0.0, 0.0], Some(0)),
+            ([2.0, 0.0, 1.0], Some(1)),
+            ([2.0, 1.0, 1.0], Some(2)),
+        ]);
+        let rig = Rig::adapt(
+            &skeleton,
+            &fitted,
+            &JointMapping::identity(4),
+            Retarget::Seed,
+        )
+        .unwrap();
+        assert_eq!(rig.adaptation_rotation(2), DQuat::IDENTITY);
+        assert_eq!(rig.skeleton().bones[2].axis, skeleton.bones[2].axis);
+        assert!((rig.rest_pose().ends[2] - DVec3::new(2.0, 0.0, 1.0)).length() < 1e-12);
+    }
+
+    #[test]
+    fn scale_is_the_ratio_of_summed_lengths_and_scales_dropped_bones() {
+        let skeleton = chain();
+        // c is dropped; a and b are fitted with lengths 3 and 3 where the ASF has 2 and 1:
+        // s = 6 / 3 = 2, so c (length 1) becomes 2 long, along +y, following b.
+        let fitted = fitted(&[
+            ([0.0; 3], None),
+            ([0.0, 0.0, 3.0], Some(0)),
+            ([0.0, 0.0, 6.0], Some(1)),
+        ]);
+        let rig = Rig::adapt(
+            &skeleton,
+            &fitted,
+            &mapping_of(&[0, 1, 2], 4),
+            Retarget::Seed,
+        )
+        .unwrap();
+        assert!((rig.scale() - 2.0).abs() < 1e-15);
+        let c = &rig.skeleton().bones[3];
+        assert!((c.length - 2.0).abs() < 1e-15);
+        assert_eq!(c.direction, skeleton.bones[3].direction);
+        assert_eq!(c.axis, skeleton.bones[3].axis);
+        assert!((rig.rest_pose().ends[3] - DVec3::new(0.0, 2.0, 6.0)).length() < 1e-12);
+    }
+
+    #[test]
+    fn zero_length_bones_do_not_count_towards_the_scale() {
+        let skeleton = chain();
+        // b is zero in the fitted skeleton: s = |a_fit| / |a_asf| = 4 / 2, c counted too: (4 + 1) / (2 + 1).
+        let fitted = fitted(&[
+            ([0.0; 3], None),
+            ([4.0, 0.0, 0.0], Some(0)),
+            ([4.0, 0.0, 0.0], Some(1)),
+            ([4.0, 1.0, 0.0], Some(2)),
+        ]);
+        let rig = Rig::adapt(
+            &skeleton,
+            &fitted,
+            &JointMapping::identity(4),
+            Retarget::Seed,
+        )
+        .unwrap();
+        assert!((rig.scale() - 5.0 / 3.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_mapping_that_drops_a_bone_mid_chain_is_an_error() {
+        let skeleton = chain();
+        // Joint 2 claims to be the end of c while b has no joint.
+        let fitted = fitted(&[
+            ([0.0; 3], None),
+            ([2.0, 0.0, 0.0], Some(0)),
+            ([2.0, 1.0, 0.0], Some(1)),
+        ]);
+        let error = Rig::adapt(
+            &skeleton,
+            &fitted,
+            &mapping_of(&[0, 1, 3], 4),
+            Retarget::Seed,
+        )
+        .unwrap_err();
+        assert!(matches!(error, RigError::DroppedMidChain { .. }), "{error}");
+    }
+
+    #[test]
+    fn absolute_keeps_asf_directions_and_binds_through_a_transposed() {
+        let skeleton = chain();
+        let fitted = fitted(&[
+            ([0.0; 3], None),
+            ([0.0, 2.0, 0.0], Some(0)),
+            ([0.0, 3.0, 0.0], Some(1)),
+            ([-1.0, 3.0, 0.0], Some(2)),
+        ]);
+        let rig = Rig::adapt(
+            &skeleton,
+            &fitted,
+            &JointMapping::identity(4),
+            Retarget::Absolute,
+        )
+        .unwrap();
+        for k in 1..4 {
+            assert_eq!(
+                rig.skeleton().bones[k].direction,
+                skeleton.bones[k].direction
+            );
+            assert_eq!(rig.skeleton().bones[k].axis, skeleton.bones[k].axis);
+        }
+        // The FK rest pose points along the ASF (a along +x, 2 long) ...
+        assert!((rig.rest_pose().ends[1] - DVec3::new(2.0, 0.0, 0.0)).length() < 1e-12);
+        // ... and the rest skinning matrices carry the fitted bones onto it.
+        let mut s = vec![glam::DMat4::ZERO; 4];
+        rig.skinning_matrices(rig.rest_pose(), &mut s);
+        for (k, s_k) in s.iter().enumerate().skip(1) {
+            let start = fitted.joints[fitted.joints[k].parent.unwrap()].position;
+            let end = fitted.joints[k].position;
+            assert!((s_k.transform_point3(start) - rig.rest_pose().starts[k]).length() < 1e-12);
+            assert!((s_k.transform_point3(end) - rig.rest_pose().ends[k]).length() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn the_root_starts_on_the_mesh_with_its_feet_on_the_mesh_floor() {
+        // P[0] = (1, 2, 3), s = 2 (a: ASF 2, fitted 4), h = 0: the chain never goes below the root.
+        let skeleton = chain();
+        let fitted = fitted(&[
+            ([1.0, 2.0, 3.0], None),
+            ([5.0, 2.0, 3.0], Some(0)),
+            ([7.0, 2.0, 3.0], Some(1)),
+            ([7.0, 4.0, 3.0], Some(2)),
+        ]);
+        let rig = Rig::adapt(
+            &skeleton,
+            &fitted,
+            &JointMapping::identity(4),
+            Retarget::Seed,
+        )
+        .unwrap();
+        assert!((rig.scale() - 2.0).abs() < 1e-15);
+        assert_eq!(rig.root_height(), 0.0);
+        let first = DVec3::new(10.0, 17.0, -30.0);
+        let root = RootPlacement::with_first_root(&rig, first, RootMotion::Full);
+        // p = P0 + s (r - (r_x(first), h, r_z(first))).
+        assert!(
+            (root.root_position(first) - DVec3::new(1.0, 2.0 + 2.0 * 17.0, 3.0)).length() < 1e-12
+        );
+        let later = DVec3::new(11.0, 16.0, -20.0);
+        assert!((root.root_position(later) - DVec3::new(3.0, 34.0, 23.0)).length() < 1e-12);
+        assert_eq!(root.floor_height(), 2.0);
+        let in_place = RootPlacement::with_first_root(&rig, first, RootMotion::InPlace);
+        assert!((in_place.root_position(later) - DVec3::new(1.0, 34.0, 3.0)).length() < 1e-12);
+        let mut pose = rig.new_pose();
+        rig.pose(
+            &LocalPose {
+                root_translation: later,
+                ..LocalPose::rest(4)
+            },
+            &root,
+            &mut pose,
+        );
+        assert!((pose.ends[0] - DVec3::new(3.0, 34.0, 23.0)).length() < 1e-12);
+    }
+
+    #[test]
+    fn an_unadapted_rig_places_the_root_at_the_capture_position() {
+        let rig = Rig::unadapted(&chain());
+        let root =
+            RootPlacement::with_first_root(&rig, DVec3::new(5.0, 5.0, 5.0), RootMotion::Full);
+        let r = DVec3::new(7.466, 15.994, -36.732);
+        assert_eq!(root.root_position(r), r);
+        assert_eq!(root.floor_height(), 0.0);
+    }
+}

@@ -1,0 +1,174 @@
+//! Test-only builders: small hand-made ASF skeletons and fitted skeletons.
+
+use std::path::PathBuf;
+
+use glam::DVec3;
+
+use crate::formats::asf::{AngleUnit, Asf, AsfBone, AsfRoot, Axis, Dof, Units};
+use crate::formats::pinocchio::{FittedJoint, FittedSkeleton};
+
+/// One bone: name, parent name (`root` for the root), direction, length, `axis` in degrees
+/// (order XYZ), rotation dofs.
+pub struct Spec<'a> {
+    pub name: &'a str,
+    pub parent: &'a str,
+    pub direction: [f64; 3],
+    pub length: f64,
+    pub axis_degrees: [f64; 3],
+    pub dofs: &'a [Dof],
+}
+
+/// An `Asf` with the root at the origin, CMU root order and units, and the given bones in
+/// the given (bonedata) order.
+pub fn asf(specs: &[Spec]) -> Asf {
+    let mut bones: Vec<AsfBone> = specs
+        .iter()
+        .enumerate()
+        .map(|(i, spec)| AsfBone {
+            id: Some(i as i64 + 1),
+            name: spec.name.to_string(),
+            direction: DVec3::from_array(spec.direction).normalize_or_zero(),
+            length: spec.length,
+            axis: DVec3::from_array(spec.axis_degrees) * (std::f64::consts::PI / 180.0),
+            axis_order: [Axis::X, Axis::Y, Axis::Z],
+            dofs: spec.dofs.to_vec(),
+            limits: vec![(f64::NEG_INFINITY, f64::INFINITY); spec.dofs.len()],
+            parent: None,
+            children: Vec::new(),
+            line: 0,
+        })
+        .collect();
+    let mut root_children = Vec::new();
+    for (i, spec) in specs.iter().enumerate() {
+        if spec.parent == "root" {
+            root_children.push(i);
+        } else {
+            let p = specs
+                .iter()
+                .position(|s| s.name == spec.parent)
+                .expect("test skeleton: unknown parent");
+            bones[i].parent = Some(p);
+            bones[p].children.push(i);
+        }
+    }
+    Asf {
+        path: PathBuf::from("test.asf"),
+        name: "test".to_string(),
+        units: Units {
+            mass: 1.0,
+            length: 0.45,
+            angle: AngleUnit::Degrees,
+        },
+        root: AsfRoot {
+            order: vec![Dof::Tx, Dof::Ty, Dof::Tz, Dof::Rx, Dof::Ry, Dof::Rz],
+            axis: [Axis::X, Axis::Y, Axis::Z],
+            position: DVec3::ZERO,
+            orientation: DVec3::ZERO,
+        },
+        bones,
+        root_children,
+        warnings: Vec::new(),
+    }
+}
+
+/// A fitted skeleton from (position, parent) pairs.
+pub fn fitted(joints: &[([f64; 3], Option<usize>)]) -> FittedSkeleton {
+    FittedSkeleton {
+        path: PathBuf::from("test_skeleton.out"),
+        joints: joints
+            .iter()
+            .map(|(p, parent)| FittedJoint {
+                position: DVec3::from_array(*p),
+                parent: *parent,
+            })
+            .collect(),
+    }
+}
+
+/// A small humanoid-like tree: two legs of two bones, a spine with a head and two arms.
+/// Bonedata order; every bone points along a distinct direction.
+pub fn small_humanoid() -> Asf {
+    const R: &[Dof] = &[Dof::Rx, Dof::Ry, Dof::Rz];
+    asf(&[
+        Spec {
+            name: "lfemur",
+            parent: "root",
+            direction: [0.3, -1.0, 0.0],
+            length: 4.0,
+            axis_degrees: [0.0, 0.0, 20.0],
+            dofs: R,
+        },
+        Spec {
+            name: "ltibia",
+            parent: "lfemur",
+            direction: [0.0, -1.0, 0.0],
+            length: 4.0,
+            axis_degrees: [0.0, 0.0, 20.0],
+            dofs: &[Dof::Rx],
+        },
+        Spec {
+            name: "rfemur",
+            parent: "root",
+            direction: [-0.3, -1.0, 0.0],
+            length: 4.0,
+            axis_degrees: [0.0, 0.0, -20.0],
+            dofs: R,
+        },
+        Spec {
+            name: "rtibia",
+            parent: "rfemur",
+            direction: [0.0, -1.0, 0.0],
+            length: 4.0,
+            axis_degrees: [0.0, 0.0, -20.0],
+            dofs: &[Dof::Rx],
+        },
+        Spec {
+            name: "spine",
+            parent: "root",
+            direction: [0.0, 1.0, 0.0],
+            length: 3.0,
+            axis_degrees: [0.0, 0.0, 0.0],
+            dofs: R,
+        },
+        Spec {
+            name: "head",
+            parent: "spine",
+            direction: [0.0, 1.0, 0.1],
+            length: 1.0,
+            axis_degrees: [0.0, 0.0, 0.0],
+            dofs: R,
+        },
+        Spec {
+            name: "larm",
+            parent: "spine",
+            direction: [1.0, 0.0, 0.0],
+            length: 3.0,
+            axis_degrees: [180.0, -30.0, -90.0],
+            dofs: R,
+        },
+        Spec {
+            name: "lhand",
+            parent: "larm",
+            direction: [1.0, 0.0, 0.0],
+            length: 1.0,
+            axis_degrees: [0.0, 90.0, 90.0],
+            dofs: R,
+        },
+        Spec {
+            name: "rarm",
+            parent: "spine",
+            direction: [-1.0, 0.0, 0.0],
+            length: 3.0,
+            axis_degrees: [180.0, 30.0, 90.0],
+            dofs: R,
+        },
+        Spec {
+            name: "rhand",
+            parent: "rarm",
+            direction: [-1.0, 0.0, 0.0],
+            length: 1.0,
+            axis_degrees: [0.0, -90.0, -90.0],
+            dofs: R,
+        },
+    ])
+}
