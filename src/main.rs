@@ -23,6 +23,10 @@ struct Cli {
 enum Command {
     /// Show the chosen Vulkan device, the limits marionette depends on, and the memory types.
     Info(commands::info::Args),
+    /// Print every joint position per frame (CSV or JSON), optionally adapted to a fitted skeleton.
+    Pose(commands::pose::Args),
+    /// Write the ASF rest pose as a Pinocchio input skeleton, with its joint map.
+    ExportPinocchio(commands::export_pinocchio::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -32,6 +36,8 @@ fn main() -> std::process::ExitCode {
     };
     let result = match cli.command {
         Command::Info(args) => commands::info::run(args, &globals),
+        Command::Pose(args) => commands::pose::run(args, &globals),
+        Command::ExportPinocchio(args) => commands::export_pinocchio::run(args, &globals),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -1,0 +1,86 @@
+//! `marionette export-pinocchio`: the ASF rest pose as a Pinocchio input skeleton
+//! (`-skel FILE`), with the joint map that ties Pinocchio's joints back to ASF bones.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, bail};
+
+use marionette::formats::asf::Asf;
+use marionette::formats::pinocchio::write_input_skeleton;
+use marionette::rig::Skeleton;
+use marionette::rig::export::{default_drops, drop_subtrees, pinocchio_input};
+
+/// Writes joint 0 at the root and one joint at each bone's end (bonedata order), scaled into
+/// the unit cube, and the joint map beside it.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The ASF skeleton.
+    #[arg(long, value_name = "S.asf")]
+    pub asf: PathBuf,
+    /// Bones whose whole subtrees to leave out, comma-separated, or `none`.
+    /// Default: `lthumb,rthumb` where present (Pinocchio's search explodes on the full CMU skeleton).
+    #[arg(long, value_name = "bone,...|none")]
+    pub drop: Option<String>,
+    /// Where to write the input skeleton.
+    #[arg(long, value_name = "skeleton_in.txt")]
+    pub out: PathBuf,
+    /// Where to write the joint map. Default: `joint_names.txt` beside --out.
+    #[arg(long, value_name = "joint_names.txt")]
+    pub map: Option<PathBuf>,
+}
+
+pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
+    let asf = Asf::load(&args.asf).context("reading the skeleton (--asf)")?;
+    for warning in &asf.warnings {
+        eprintln!("warning: {warning}");
+    }
+    let skeleton = Skeleton::from_asf(&asf).context("building the skeleton")?;
+    let names: Vec<String> = match args.drop.as_deref().map(str::trim) {
+        None => default_drops(&skeleton),
+        Some("none") => Vec::new(),
+        Some(list) => list
+            .split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .map(str::to_string)
+            .collect(),
+    };
+    let dropped =
+        drop_subtrees(&skeleton, &names).context("choosing the bones to drop (--drop)")?;
+    let export = pinocchio_input(&skeleton, &dropped);
+
+    let map_path = args
+        .map
+        .clone()
+        .unwrap_or_else(|| args.out.with_file_name("joint_names.txt"));
+    if map_path == args.out {
+        bail!(
+            "the joint map and the input skeleton would both be written to {}; pass --map",
+            args.out.display()
+        );
+    }
+    std::fs::write(&args.out, write_input_skeleton(&export.joints))
+        .with_context(|| format!("writing the input skeleton to {}", args.out.display()))?;
+    std::fs::write(&map_path, export.map.write())
+        .with_context(|| format!("writing the joint map to {}", map_path.display()))?;
+
+    let dropped_names: Vec<&str> = (0..skeleton.len())
+        .filter(|&k| export.dropped[k])
+        .map(|k| skeleton.bones[k].name.as_str())
+        .collect();
+    eprintln!(
+        "wrote {} joints to {} and the joint map to {}",
+        export.joints.len(),
+        args.out.display(),
+        map_path.display()
+    );
+    if globals.verbose > 0 || !dropped_names.is_empty() {
+        let list = if dropped_names.is_empty() {
+            "none".to_string()
+        } else {
+            dropped_names.join(", ")
+        };
+        eprintln!("dropped bones: {list}");
+    }
+    Ok(())
+}

@@ -1,0 +1,361 @@
+//! `marionette pose`: every joint position per frame, as CSV or JSON.
+//!
+//! The argument groups [`MotionArgs`] and [`RigArgs`] and the loader [`load_animation`] are
+//! shared with `render`, so both commands read, adapt and report a rig the same way.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::PathBuf;
+
+use anyhow::{Context, bail};
+
+use marionette::formats::amc::Amc;
+use marionette::formats::asf::Asf;
+use marionette::formats::pinocchio::{FittedSkeleton, JointMap};
+use marionette::rig::{
+    FrameRange, JointMapping, Motion, Retarget, Rig, RootMotion, RootPlacement, Skeleton,
+};
+
+/// Above this per-bone angle of `A` (degrees) the seed method carries a visible rest-pose
+/// difference into every frame, so `pose` and `render` suggest `--retarget absolute`.
+pub const SUGGEST_ABSOLUTE_DEGREES: f64 = 15.0;
+
+/// The skeleton and motion to read.
+#[derive(clap::Args, Debug, Clone)]
+pub struct MotionArgs {
+    /// The ASF skeleton.
+    #[arg(long, value_name = "S.asf")]
+    pub asf: PathBuf,
+    /// The AMC motion; without it the rest pose is used (frame 0).
+    #[arg(long, value_name = "M.amc")]
+    pub amc: Option<PathBuf>,
+    /// AMC frame numbers to use, half-open: `A..B`, `A..` or `..B`.
+    #[arg(long, value_name = "A..B", requires = "amc")]
+    pub frames: Option<FrameRange>,
+}
+
+/// `--retarget`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RetargetArg {
+    /// Take each bone's direction and length from the fitted skeleton; keep the local rotations.
+    #[default]
+    Seed,
+    /// Reproduce the capture's absolute bone orientations with the fitted lengths.
+    Absolute,
+}
+
+/// `--root-motion`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RootMotionArg {
+    /// The root travels as in the capture (scaled to the mesh).
+    #[default]
+    Full,
+    /// x and z stay where the mesh stands.
+    InPlace,
+}
+
+/// Adapting to a Pinocchio-fitted skeleton.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RigArgs {
+    /// Pinocchio's fitted skeleton (`skeleton.out`); coordinates become the mesh's.
+    #[arg(long, value_name = "skeleton.out")]
+    pub rig: Option<PathBuf>,
+    /// Which ASF bone ends at each fitted joint (`joint_names.txt` format); inferred without it.
+    #[arg(long, value_name = "FILE", requires = "rig")]
+    pub joint_map: Option<PathBuf>,
+    /// How the capture drives the fitted skeleton.
+    #[arg(long, value_enum, default_value_t)]
+    pub retarget: RetargetArg,
+    /// Whether the root travels.
+    #[arg(long, value_enum, default_value_t)]
+    pub root_motion: RootMotionArg,
+}
+
+/// What `pose` and `render` work from.
+pub struct Animation {
+    pub skeleton: Skeleton,
+    /// `None` without `--amc`: the rest pose.
+    pub motion: Option<Motion>,
+    pub rig: Rig,
+    pub root: RootPlacement,
+}
+
+/// Reads the ASF (and AMC), builds the rig (adapted with `--rig`) and reports on stderr:
+/// reader warnings, the largest bone turn of the adaptation with the `--retarget absolute`
+/// suggestion in seed mode, and with `-v` the mapping and the dropped bones.
+pub fn load_animation(
+    motion_args: &MotionArgs,
+    rig_args: &RigArgs,
+    globals: &super::Globals,
+) -> anyhow::Result<Animation> {
+    let asf = Asf::load(&motion_args.asf).context("reading the skeleton (--asf)")?;
+    for warning in &asf.warnings {
+        eprintln!("warning: {warning}");
+    }
+    let skeleton = Skeleton::from_asf(&asf).context("building the skeleton")?;
+    let motion = match &motion_args.amc {
+        None => None,
+        Some(path) => {
+            let amc = Amc::load(path, &asf).context("reading the motion (--amc)")?;
+            for warning in &amc.warnings {
+                eprintln!("warning: {warning}");
+            }
+            let range = motion_args.frames.unwrap_or(FrameRange::ALL);
+            Some(Motion::from_amc(&skeleton, &amc, range).context("selecting frames (--frames)")?)
+        }
+    };
+
+    let rig = match &rig_args.rig {
+        None => Rig::unadapted(&skeleton),
+        Some(path) => {
+            let fitted =
+                FittedSkeleton::load(path).context("reading the fitted skeleton (--rig)")?;
+            let mapping = match &rig_args.joint_map {
+                Some(map_path) => {
+                    let map =
+                        JointMap::load(map_path).context("reading the joint map (--joint-map)")?;
+                    JointMapping::from_joint_map(&skeleton, &fitted, &map, map_path)
+                        .context("checking the joint map against the ASF and the fitted skeleton")?
+                }
+                None => JointMapping::infer(&skeleton, &fitted)
+                    .context("matching the fitted joints to ASF bones")?,
+            };
+            let retarget = match rig_args.retarget {
+                RetargetArg::Seed => Retarget::Seed,
+                RetargetArg::Absolute => Retarget::Absolute,
+            };
+            let rig = Rig::adapt(&skeleton, &fitted, &mapping, retarget)
+                .context("adapting the ASF skeleton to the fitted skeleton")?;
+            report_adaptation(&rig, &mapping, globals);
+            rig
+        }
+    };
+    let mode = match rig_args.root_motion {
+        RootMotionArg::Full => RootMotion::Full,
+        RootMotionArg::InPlace => RootMotion::InPlace,
+    };
+    let root = match &motion {
+        Some(motion) => RootPlacement::new(&rig, motion, mode),
+        None => RootPlacement::with_first_root(&rig, skeleton.root_position, mode),
+    };
+    Ok(Animation {
+        skeleton,
+        motion,
+        rig,
+        root,
+    })
+}
+
+fn report_adaptation(rig: &Rig, mapping: &JointMapping, globals: &super::Globals) {
+    let skeleton = rig.skeleton();
+    let name = |k: usize| skeleton.bones.get(k).map_or("?", |b| b.name.as_str());
+    if globals.verbose > 0 {
+        eprintln!("mapping (fitted joint = end of ASF bone):");
+        for (j, &k) in mapping.bone_of_joint.iter().enumerate() {
+            eprintln!("  {j:>3} = {}", name(k));
+        }
+        let dropped: Vec<&str> = mapping.dropped_bones().into_iter().map(name).collect();
+        if dropped.is_empty() {
+            eprintln!("dropped bones: none");
+        } else {
+            eprintln!("dropped bones: {}", dropped.join(", "));
+        }
+        eprintln!("scale s = {:.6}", rig.scale());
+    }
+    match rig.largest_adaptation() {
+        None => eprintln!(
+            "adaptation: no bone turns (the fitted skeleton has the ASF's rest directions)"
+        ),
+        Some((k, angle)) => {
+            let degrees = angle.to_degrees();
+            eprintln!("adaptation: largest bone turn {degrees:.1}° ({})", name(k));
+            if rig.retarget() == Some(Retarget::Seed) && degrees > SUGGEST_ABSOLUTE_DEGREES {
+                eprintln!(
+                    "hint: `{}` turns {degrees:.1}° from the capture's rest pose to the mesh's; the seed method keeps that \
+                     difference in every frame (arms or legs may cross); try --retarget absolute",
+                    name(k)
+                );
+            }
+        }
+    }
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Format {
+    #[default]
+    Csv,
+    Json,
+}
+
+/// Prints every joint position per frame: the root, then the end of every ASF bone in
+/// bonedata order. Coordinates are in ASF units, in metres with `--meters`, or in the mesh's
+/// coordinates with `--rig`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub motion: MotionArgs,
+    #[command(flatten)]
+    pub rig: RigArgs,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t)]
+    pub format: Format,
+    /// Convert ASF units to metres (CMU: x 0.0564444); not with --rig.
+    #[arg(long, conflicts_with = "rig")]
+    pub meters: bool,
+}
+
+/// At least 7 significant digits (10 here); exponent form for very small or large values.
+fn number(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return if v.is_finite() {
+            "0".into()
+        } else {
+            format!("{v}")
+        };
+    }
+    let magnitude = v.abs().log10().floor();
+    if !(-4.0..15.0).contains(&magnitude) {
+        return format!("{v:.9e}");
+    }
+    let decimals = (9.0 - magnitude).max(0.0) as usize;
+    format!("{v:.decimals$}")
+}
+
+fn frame_label(frame: f64) -> String {
+    if frame.fract() == 0.0 {
+        format!("{frame:.0}")
+    } else {
+        number(frame)
+    }
+}
+
+fn json_string(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            c if (c as u32) < 0x20 => {
+                let _ = write!(out, "\\u{:04x}", c as u32);
+            }
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+fn json_number(v: f64) -> String {
+    if v.is_finite() {
+        number(v)
+    } else {
+        "null".into()
+    }
+}
+
+pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
+    if args.meters && args.rig.rig.is_some() {
+        bail!("--meters converts ASF units; with --rig the coordinates are the mesh's");
+    }
+    let animation = load_animation(&args.motion, &args.rig, globals)?;
+    let rig = &animation.rig;
+    let factor = if args.meters {
+        animation.skeleton.meters_per_unit
+    } else {
+        1.0
+    };
+    let order = rig.skeleton().bonedata_order().to_vec();
+    let names: Vec<&str> = order
+        .iter()
+        .map(|&k| rig.skeleton().bones[k].name.as_str())
+        .collect();
+
+    // One (frame label, joint positions) per frame.
+    let mut frames: Vec<(String, Vec<glam::DVec3>)> = Vec::new();
+    match &animation.motion {
+        None => {
+            let rest = rig.rest_pose();
+            frames.push((
+                "0".into(),
+                order.iter().map(|&k| rest.ends[k] * factor).collect(),
+            ));
+        }
+        Some(motion) => {
+            let mut local = motion.new_local_pose();
+            let mut pose = rig.new_pose();
+            for i in 0..motion.len() {
+                motion.frame(i, &mut local);
+                rig.pose(&local, &animation.root, &mut pose);
+                frames.push((
+                    frame_label(local.frame),
+                    order.iter().map(|&k| pose.ends[k] * factor).collect(),
+                ));
+            }
+        }
+    }
+
+    let mut out = String::new();
+    match args.format {
+        Format::Csv => {
+            out.push_str("frame,joint,x,y,z\n");
+            for (label, joints) in &frames {
+                for (name, p) in names.iter().zip(joints) {
+                    let _ = writeln!(
+                        out,
+                        "{label},{name},{},{},{}",
+                        number(p.x),
+                        number(p.y),
+                        number(p.z)
+                    );
+                }
+            }
+        }
+        Format::Json => {
+            let units = if args.rig.rig.is_some() {
+                "mesh"
+            } else if args.meters {
+                "metres"
+            } else {
+                "asf"
+            };
+            let _ = writeln!(out, "{{");
+            let _ = writeln!(out, "  \"units\": \"{units}\",");
+            let _ = writeln!(
+                out,
+                "  \"floor_y\": {},",
+                json_number(animation.root.floor_height() * factor)
+            );
+            let joint_list: Vec<String> = names.iter().map(|n| json_string(n)).collect();
+            let _ = writeln!(out, "  \"joints\": [{}],", joint_list.join(", "));
+            let _ = writeln!(out, "  \"frames\": [");
+            for (i, (label, joints)) in frames.iter().enumerate() {
+                let positions: Vec<String> = joints
+                    .iter()
+                    .map(|p| {
+                        format!(
+                            "[{}, {}, {}]",
+                            json_number(p.x),
+                            json_number(p.y),
+                            json_number(p.z)
+                        )
+                    })
+                    .collect();
+                let comma = if i + 1 < frames.len() { "," } else { "" };
+                let _ = writeln!(
+                    out,
+                    "    {{\"frame\": {label}, \"positions\": [{}]}}{comma}",
+                    positions.join(", ")
+                );
+            }
+            let _ = writeln!(out, "  ]");
+            let _ = writeln!(out, "}}");
+        }
+    }
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(out.as_bytes())
+        .and_then(|()| stdout.flush())
+        .context("writing the joint positions to stdout")?;
+    Ok(())
+}
