@@ -1,0 +1,136 @@
+//! Benchmark: forward kinematics plus skinning matrices for the 31-bone CMU skeleton.
+//!
+//! `cargo bench --bench fk`. Reads subject 02, its 02_01 walk and the shared Pinocchio rig from
+//! `../shared/data` (skips with a message when absent). Each figure is the median over
+//! repeated runs of the per-frame (or per-batch) time; the machine is noisy.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use glam::{DMat4, Mat4};
+use marionette::formats::pinocchio::FittedSkeleton;
+use marionette::formats::{amc::Amc, asf::Asf};
+use marionette::rig::{
+    FrameRange, JointMapping, LocalPose, Motion, Retarget, Rig, RootMotion, RootPlacement,
+    Skeleton, Timing,
+};
+
+const REPEATS: usize = 201;
+const CHARACTERS: usize = 1000;
+
+fn median(mut samples: Vec<f64>) -> f64 {
+    samples.sort_by(f64::total_cmp);
+    samples[samples.len() / 2]
+}
+
+/// Median over `REPEATS` runs of `run`, which does `per_run` units of work; seconds per unit.
+fn time_per_unit(per_run: usize, mut run: impl FnMut()) -> f64 {
+    run(); // warm up
+    let samples = (0..REPEATS)
+        .map(|_| {
+            let start = Instant::now();
+            run();
+            start.elapsed().as_secs_f64() / per_run as f64
+        })
+        .collect();
+    median(samples)
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let data = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data"));
+    if !data.is_dir() {
+        eprintln!("SKIPPED fk benchmark: ../shared/data not found");
+        return Ok(());
+    }
+    let asf = Asf::load(&data.join("mocap/02.asf"))?;
+    let amc = Amc::load(&data.join("mocap/02_01.amc"), &asf)?;
+    let fitted = FittedSkeleton::load(&data.join("pinocchio/cmu02_nothumbs/skeleton.out"))?;
+    let skeleton = Skeleton::from_asf(&asf)?;
+    let motion = Motion::from_amc(&skeleton, &amc, FrameRange::ALL)?;
+    let mapping = JointMapping::infer(&skeleton, &fitted)?;
+    let frames: Vec<LocalPose> = (0..motion.len())
+        .map(|i| {
+            let mut local = motion.new_local_pose();
+            motion.frame(i, &mut local);
+            local
+        })
+        .collect();
+    println!(
+        "fk: {} bones, {} frames of 02_01, median of {REPEATS} runs",
+        skeleton.len(),
+        frames.len()
+    );
+
+    for (label, rig) in [
+        ("unadapted", Rig::unadapted(&skeleton)),
+        (
+            "seed",
+            Rig::adapt(&skeleton, &fitted, &mapping, Retarget::Seed)?,
+        ),
+        (
+            "absolute",
+            Rig::adapt(&skeleton, &fitted, &mapping, Retarget::Absolute)?,
+        ),
+    ] {
+        let root = RootPlacement::new(&rig, &motion, RootMotion::Full);
+        let mut pose = rig.new_pose();
+        let mut matrices = vec![DMat4::IDENTITY; rig.len()];
+        let fk_only = time_per_unit(frames.len(), || {
+            for local in &frames {
+                rig.pose(black_box(local), &root, &mut pose);
+                black_box(&pose);
+            }
+        });
+        let fk_skin = time_per_unit(frames.len(), || {
+            for local in &frames {
+                rig.pose(black_box(local), &root, &mut pose);
+                rig.skinning_matrices(&pose, &mut matrices);
+                black_box(&matrices);
+            }
+        });
+        println!(
+            "{label:>9}: FK {:.3} us/frame, FK + {} skinning matrices (f64) {:.3} us/frame",
+            fk_only * 1e6,
+            rig.len(),
+            fk_skin * 1e6
+        );
+    }
+
+    // The renderer's path: sample at 30 fps, FK, and the f32 palette in weight-column order,
+    // for 1000 characters each on its own frame.
+    let rig = Rig::adapt(&skeleton, &fitted, &mapping, Retarget::Seed)?;
+    let root = RootPlacement::new(&rig, &motion, RootMotion::Full);
+    let timing = Timing::default();
+    let samples = motion.sample_count(&timing);
+    let columns = rig.attachment_bones().len();
+    let mut palette = vec![Mat4::IDENTITY; CHARACTERS * columns];
+    let mut local = motion.new_local_pose();
+    let mut pose = rig.new_pose();
+    let batch = time_per_unit(1, || {
+        for (c, out) in palette.chunks_exact_mut(columns).enumerate() {
+            motion.sample((c * 7) % samples, &timing, &mut local);
+            rig.pose(&local, &root, &mut pose);
+            rig.attachment_palette(&pose, out);
+        }
+        black_box(&palette);
+    });
+    println!(
+        "{CHARACTERS} characters (sample + FK + {columns}-matrix f32 palette each): {:.3} ms per batch ({:.3} us per character)",
+        batch * 1e3,
+        batch * 1e6 / CHARACTERS as f64
+    );
+    let fractional = Timing::new(120.0, 25.0)?;
+    let sample_time = time_per_unit(motion.sample_count(&fractional), || {
+        for i in 0..motion.sample_count(&fractional) {
+            motion.sample(i, &fractional, &mut local);
+            black_box(&local);
+        }
+    });
+    println!(
+        "sampling at 25 fps (slerp of {} rotations): {:.3} us/frame",
+        skeleton.len(),
+        sample_time * 1e6
+    );
+    Ok(())
+}
