@@ -23,6 +23,10 @@ struct Cli {
 enum Command {
     /// Show the chosen Vulkan device, the limits marionette depends on, and the memory types.
     Info(commands::info::Args),
+    /// Render a Pinocchio-rigged mesh animated by an AMC clip to PNG frames (and a GIF).
+    Render(Box<commands::render::Args>),
+    /// Write the mesh skinned at one AMC frame as OBJ (CPU reference, or --gpu).
+    Skin(Box<commands::skin::Args>),
     /// Print every joint position per frame (CSV or JSON), optionally adapted to a fitted skeleton.
     Pose(commands::pose::Args),
     /// Write the ASF rest pose as a Pinocchio input skeleton, with its joint map.
@@ -36,6 +40,8 @@ fn main() -> std::process::ExitCode {
     };
     let result = match cli.command {
         Command::Info(args) => commands::info::run(args, &globals),
+        Command::Render(args) => commands::render::run(*args, &globals),
+        Command::Skin(args) => commands::skin::run(*args, &globals),
         Command::Pose(args) => commands::pose::run(args, &globals),
         Command::ExportPinocchio(args) => commands::export_pinocchio::run(args, &globals),
     };

@@ -3,6 +3,8 @@
 pub mod export_pinocchio;
 pub mod info;
 pub mod pose;
+pub mod render;
+pub mod skin;
 
 use marionette::gpu::{ContextOptions, Validation};
 

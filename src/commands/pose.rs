@@ -126,7 +126,7 @@ pub fn load_animation(
             };
             let rig = Rig::adapt(&skeleton, &fitted, &mapping, retarget)
                 .context("adapting the ASF skeleton to the fitted skeleton")?;
-            report_adaptation(&rig, &mapping, globals);
+            report_adaptation(&rig, globals);
             rig
         }
     };
@@ -146,10 +146,12 @@ pub fn load_animation(
     })
 }
 
-fn report_adaptation(rig: &Rig, mapping: &JointMapping, globals: &super::Globals) {
+/// Reports the adaptation on stderr: with `-v` the mapping, the dropped bones and `s`; always
+/// the largest bone turn, with the `--retarget absolute` suggestion in seed mode.
+pub fn report_adaptation(rig: &Rig, globals: &super::Globals) {
     let skeleton = rig.skeleton();
     let name = |k: usize| skeleton.bones.get(k).map_or("?", |b| b.name.as_str());
-    if globals.verbose > 0 {
+    if let (true, Some(mapping)) = (globals.verbose > 0, rig.mapping()) {
         eprintln!("mapping (fitted joint = end of ASF bone):");
         for (j, &k) in mapping.bone_of_joint.iter().enumerate() {
             eprintln!("  {j:>3} = {}", name(k));

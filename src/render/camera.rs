@@ -18,27 +18,43 @@ pub const FOV_Y: f32 = 40.0 * std::f32::consts::PI / 180.0;
 
 impl Camera {
     /// Frames the box `[min, max]` (Y up, the subject facing +Z) from the front-left 3/4 view:
-    /// 35° around Y from the front, 15° above the box centre, far enough that the bounding
-    /// sphere fits the smaller field of view with a 10% margin.
+    /// 35° around Y from the front, 15° above the box centre. The distance is the smallest at
+    /// which all 8 corners of the box fall inside the field of view (with a 6% margin): for a
+    /// corner at view-space offset (x, y, z) from the centre, `d >= z + |x| / tan(fov_x / 2)`
+    /// and `d >= z + |y| / tan(fov_y / 2)`.
     pub fn three_quarter(min: Vec3, max: Vec3, aspect: f32) -> Camera {
         let center = (min + max) * 0.5;
         let radius = ((max - min).length() * 0.5).max(1e-6);
-        let fov_x = 2.0 * ((FOV_Y * 0.5).tan() * aspect).atan();
-        let half_fov = 0.5 * FOV_Y.min(fov_x);
-        let distance = 1.1 * radius / half_fov.sin();
         let (yaw, pitch) = (35f32.to_radians(), 15f32.to_radians());
-        let direction = Vec3::new(
+        let back = Vec3::new(
             yaw.sin() * pitch.cos(),
             pitch.sin(),
             yaw.cos() * pitch.cos(),
         );
+        let right = Vec3::Y.cross(back).normalize();
+        let up = back.cross(right);
+        let tan_y = (FOV_Y * 0.5).tan();
+        let tan_x = tan_y * aspect;
+        let mut distance: f32 = 0.0;
+        for corner in 0..8 {
+            let p = Vec3::new(
+                if corner & 1 == 0 { min.x } else { max.x },
+                if corner & 2 == 0 { min.y } else { max.y },
+                if corner & 4 == 0 { min.z } else { max.z },
+            ) - center;
+            // z: towards the camera along `back`.
+            let (x, y, z) = (p.dot(right), p.dot(up), p.dot(back));
+            distance = distance.max(z + x.abs() / tan_x).max(z + y.abs() / tan_y);
+        }
+        let distance = (distance * 1.06).max(radius * 0.1);
         Camera {
-            eye: center + direction * distance,
+            eye: center + back * distance,
             target: center,
             up: Vec3::Y,
             fov_y: FOV_Y,
             near: (distance - radius * 1.5).max(distance * 0.01),
-            far: distance + radius * 1.5,
+            // Generous: the ground grid reaches well beyond the framed box.
+            far: 4.0 * (distance + radius),
         }
     }
 

@@ -11,6 +11,8 @@ pub enum RenderError {
     Gpu(#[from] GpuError),
     #[error(transparent)]
     Format(#[from] FormatError),
+    #[error(transparent)]
+    Rig(#[from] crate::rig::RigError),
     #[error("interrupted after {frames} complete frame(s)")]
     Interrupted { frames: usize },
     #[error("cannot write {path}: {source}")]

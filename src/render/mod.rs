@@ -1,6 +1,8 @@
 //! Where the rig and the skin meet the GPU: scenes, cameras, passes and output.
 
+pub mod animation;
 pub mod camera;
+pub mod character;
 pub mod error;
 pub mod first_scene;
 pub mod layout;

@@ -1,0 +1,195 @@
+//! `marionette render`: a Pinocchio-rigged mesh animated by an AMC clip, skinned on the GPU,
+//! written as PNG frames (and an animated GIF).
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::Context as _;
+
+use marionette::gpu::Context;
+use marionette::render::RenderError;
+use marionette::render::animation::{
+    AnimationOptions, CameraMode, default_render_dir, render_animation,
+};
+use marionette::render::character::{Character, CharacterSpec};
+use marionette::render::output::OutputPlan;
+use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
+
+use super::pose::{RetargetArg, RootMotionArg, report_adaptation};
+use super::{Globals, GpuArgs, finish_validation, parse_size};
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub inputs: CharacterArgs,
+    /// Output size in pixels.
+    #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// Folder for frame_NNNNN.png.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Also write an animated GIF at the output frame rate.
+    #[arg(long, value_name = "FILE")]
+    pub gif: Option<PathBuf>,
+    /// Camera: fixed (framed on all joints of the clip) or follow (tracks the root horizontally).
+    #[arg(long, value_enum, default_value = "fixed")]
+    pub camera: CameraArg,
+    /// No progress line.
+    #[arg(long)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub gpu: GpuArgs,
+}
+
+/// The inputs and animation choices `render` and `skin` share.
+#[derive(clap::Args, Clone)]
+pub struct CharacterArgs {
+    /// The mesh (OBJ).
+    #[arg(long, value_name = "M.obj")]
+    pub mesh: PathBuf,
+    /// Pinocchio's weights (attachment.out).
+    #[arg(long, value_name = "attachment.out")]
+    pub weights: PathBuf,
+    /// Pinocchio's fitted skeleton (skeleton.out).
+    #[arg(long, value_name = "skeleton.out")]
+    pub rig: PathBuf,
+    /// The ASF skeleton.
+    #[arg(long, value_name = "S.asf")]
+    pub asf: PathBuf,
+    /// The AMC motion.
+    #[arg(long, value_name = "M.amc")]
+    pub amc: PathBuf,
+    /// Which ASF bone ends at each fitted joint (joint_names.txt format); inferred when absent.
+    #[arg(long, value_name = "FILE")]
+    pub joint_map: Option<PathBuf>,
+    /// seed: the fitted rest pose with the capture's local rotations; absolute: the capture's
+    /// absolute bone orientations.
+    #[arg(long, value_enum, default_value_t)]
+    pub retarget: RetargetArg,
+    /// full: the root travels as captured; in-place: x and z stay put.
+    #[arg(long, value_enum, default_value_t)]
+    pub root_motion: RootMotionArg,
+    /// AMC frame numbers A..B (half-open), A.. or ..B.
+    #[arg(long, value_name = "A..B")]
+    pub frames: Option<FrameRange>,
+    /// Output frames per second.
+    #[arg(long, default_value_t = 30.0)]
+    pub fps: f64,
+    /// Frames per second of the capture.
+    #[arg(long, default_value_t = 120.0)]
+    pub source_fps: f64,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum CameraArg {
+    Fixed,
+    Follow,
+}
+
+impl CharacterArgs {
+    pub fn spec(&self) -> anyhow::Result<CharacterSpec> {
+        Ok(CharacterSpec {
+            mesh: self.mesh.clone(),
+            weights: self.weights.clone(),
+            rig: self.rig.clone(),
+            asf: self.asf.clone(),
+            amc: self.amc.clone(),
+            joint_map: self.joint_map.clone(),
+            retarget: match self.retarget {
+                RetargetArg::Seed => Retarget::Seed,
+                RetargetArg::Absolute => Retarget::Absolute,
+            },
+            root_motion: match self.root_motion {
+                RootMotionArg::Full => RootMotion::Full,
+                RootMotionArg::InPlace => RootMotion::InPlace,
+            },
+            frames: self.frames.unwrap_or(FrameRange::ALL),
+            timing: Timing::new(self.source_fps, self.fps)?,
+        })
+    }
+}
+
+/// Loads the character and reports what the user should know (warnings, the retarget advice).
+pub fn load_character(args: &CharacterArgs, globals: &Globals) -> anyhow::Result<Character> {
+    let spec = args.spec()?;
+    let character = Character::load(&spec)?;
+    for warning in &character.warnings {
+        eprintln!("warning: {warning}");
+    }
+    report_adaptation(&character.rig, globals);
+    Ok(character)
+}
+
+pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
+    // Every input is read and checked before any GPU work starts.
+    let character = load_character(&args.inputs, globals)?;
+    let out = args.out.clone().unwrap_or_else(default_render_dir);
+    let options = AnimationOptions {
+        width: args.size.0,
+        height: args.size.1,
+        camera: match args.camera {
+            CameraArg::Fixed => CameraMode::Fixed,
+            CameraArg::Follow => CameraMode::Follow,
+        },
+        output: OutputPlan {
+            png_dir: Some(out.clone()),
+            gif: args.gif.clone().map(|g| (g, args.inputs.fps)),
+        },
+        progress: !args.quiet && std::io::stderr().is_terminal(),
+    };
+    render_with_gpu(
+        &character,
+        &options,
+        &args.gpu,
+        &out,
+        args.gif.as_deref(),
+        args.quiet,
+    )
+}
+
+/// The GPU half shared by `render` and `demo`: context, frames, summary, validation verdict.
+pub fn render_with_gpu(
+    character: &Character,
+    options: &AnimationOptions,
+    gpu: &GpuArgs,
+    out: &std::path::Path,
+    gif: Option<&std::path::Path>,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    let interrupt = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupt.clone();
+        // A second handler cannot be installed (demo then render in one process never happens);
+        // failing to install one only loses the clean stop on Ctrl-C.
+        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    }
+    let ctx = Context::new(&gpu.options()).context("cannot set up Vulkan")?;
+    let counter = ctx.validation_counter();
+    let result = render_animation(&ctx, character, options, &interrupt);
+    drop(ctx);
+    let summary = match result {
+        Ok(summary) => summary,
+        Err(RenderError::Interrupted { frames }) => {
+            finish_validation(&counter, gpu)?;
+            anyhow::bail!(
+                "interrupted: {frames} complete frame(s) in {}; no partial file was left behind",
+                out.display()
+            );
+        }
+        Err(e) => return Err(e.into()),
+    };
+    if !quiet {
+        println!(
+            "{} frames in {:.2} s ({:.1} frames/s) -> {}{}",
+            summary.frames,
+            summary.seconds,
+            summary.frames_per_second(),
+            out.display(),
+            gif.map(|g| format!(" and {}", g.display()))
+                .unwrap_or_default()
+        );
+    }
+    finish_validation(&counter, gpu)
+}

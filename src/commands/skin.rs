@@ -1,0 +1,75 @@
+//! `marionette skin`: the mesh skinned at one AMC frame, written as OBJ. The CPU reference
+//! (f64 LBS) by default; `--gpu` reads the positions back from the drawing vertex shader.
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use glam::{DMat4, Mat4};
+
+use marionette::formats::obj::write_obj;
+use marionette::gpu::Context;
+use marionette::render::output::write_atomic;
+use marionette::render::skinned::{RendererOptions, SkinnedRenderer};
+
+use super::render::{CharacterArgs, load_character};
+use super::{Globals, GpuArgs, finish_validation};
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub inputs: CharacterArgs,
+    /// The AMC frame number to pose.
+    #[arg(long)]
+    pub frame: u64,
+    /// Where the posed OBJ goes.
+    #[arg(long, value_name = "posed.obj")]
+    pub out: PathBuf,
+    /// Skin on the GPU (the vertex shader that draws), instead of the CPU reference.
+    #[arg(long)]
+    pub gpu: bool,
+    #[command(flatten)]
+    pub gpu_args: GpuArgs,
+}
+
+pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
+    let character = load_character(&args.inputs, globals)?;
+    let mut animator = character.animator();
+    if animator.pose_amc_frame(args.frame).is_none() {
+        let numbers = character.motion.frame_numbers();
+        anyhow::bail!(
+            "{}: frame {} is not among the selected frames ({}..={})",
+            args.inputs.amc.display(),
+            args.frame,
+            numbers.first().copied().unwrap_or(0),
+            numbers.last().copied().unwrap_or(0)
+        );
+    }
+    let positions = if args.gpu {
+        let mut palette = vec![Mat4::IDENTITY; character.rig.len()];
+        animator.current_palette_f32(&mut palette);
+        let ctx = Context::new(&args.gpu_args.options()).context("cannot set up Vulkan")?;
+        let counter = ctx.validation_counter();
+        let captured = {
+            let mut renderer = SkinnedRenderer::new(
+                &ctx,
+                &character.mesh,
+                RendererOptions {
+                    width: 256,
+                    height: 256,
+                    readback: false,
+                },
+            )?;
+            renderer.capture_positions(&palette)?
+        };
+        drop(ctx);
+        finish_validation(&counter, &args.gpu_args)?;
+        character.scatter_to_positions(&captured)
+    } else {
+        let mut palette = vec![DMat4::IDENTITY; character.rig.len()];
+        animator.current_palette_f64(&mut palette);
+        character.skin_cpu(&palette)
+    };
+    let text = write_obj(&positions, &character.obj.triangles);
+    write_atomic(&args.out, text.as_bytes())?;
+    Ok(())
+}

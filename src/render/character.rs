@@ -1,0 +1,293 @@
+//! A rigged, animated character: the one place where formats, rig and skin come together
+//! before anything reaches the GPU. Everything here is CPU work and runs before a Vulkan
+//! context exists, so bad input fails fast with the formats' and rig's errors.
+
+use std::path::PathBuf;
+
+use glam::{DMat4, DVec3, Mat4};
+
+use crate::formats::Warning;
+use crate::formats::amc::Amc;
+use crate::formats::asf::Asf;
+use crate::formats::obj::ObjMesh;
+use crate::formats::pinocchio::{Attachment, FittedSkeleton, JointMap};
+use crate::rig::{
+    FrameRange, GlobalPose, JointMapping, LocalPose, Motion, Retarget, Rig, RootMotion,
+    RootPlacement, Skeleton, Timing,
+};
+use crate::skin::Influences;
+use crate::skin::influences::influences_for_row;
+
+use super::error::{RenderError, RenderResult};
+use super::skinned::{SkinVertex, SkinnedMesh};
+
+/// The input files and the choices that turn them into an animation.
+#[derive(Clone, Debug)]
+pub struct CharacterSpec {
+    pub mesh: PathBuf,
+    pub weights: PathBuf,
+    pub rig: PathBuf,
+    pub asf: PathBuf,
+    pub amc: PathBuf,
+    pub joint_map: Option<PathBuf>,
+    pub retarget: Retarget,
+    pub root_motion: RootMotion,
+    pub frames: FrameRange,
+    pub timing: Timing,
+}
+
+/// Everything parsed, checked and prepared: ready to hand to the GPU and to animate.
+pub struct Character {
+    pub obj: ObjMesh,
+    pub fitted: FittedSkeleton,
+    pub rig: Rig,
+    pub motion: Motion,
+    pub root: RootPlacement,
+    pub timing: Timing,
+    /// Per GPU vertex (`obj.vertices`), its 4 influences in rig bone indices.
+    pub influences: Vec<Influences>,
+    /// The GPU-ready vertices, joints and triangles.
+    pub mesh: SkinnedMesh,
+    pub warnings: Vec<Warning>,
+}
+
+/// Parts that are already in memory (the built-in demo), in the same form as the files.
+pub struct CharacterParts {
+    pub obj: ObjMesh,
+    pub attachment: Attachment,
+    pub fitted: FittedSkeleton,
+    pub asf: Asf,
+    pub amc: Amc,
+    pub joint_map: Option<(JointMap, PathBuf)>,
+}
+
+impl Character {
+    /// Reads and checks every input file, then prepares the character.
+    pub fn load(spec: &CharacterSpec) -> RenderResult<Character> {
+        let asf = Asf::load(&spec.asf)?;
+        let amc = Amc::load(&spec.amc, &asf)?;
+        let obj = ObjMesh::load(&spec.mesh)?;
+        let fitted = FittedSkeleton::load(&spec.rig)?;
+        let attachment = Attachment::load(&spec.weights, fitted.joints.len())?;
+        let joint_map = match &spec.joint_map {
+            Some(path) => Some((JointMap::load(path)?, path.clone())),
+            None => None,
+        };
+        Character::from_parts(
+            CharacterParts {
+                obj,
+                attachment,
+                fitted,
+                asf,
+                amc,
+                joint_map,
+            },
+            spec,
+        )
+    }
+
+    /// Prepares a character from parsed parts (the file names in `spec` only label errors).
+    pub fn from_parts(parts: CharacterParts, spec: &CharacterSpec) -> RenderResult<Character> {
+        let CharacterParts {
+            obj,
+            attachment,
+            fitted,
+            asf,
+            amc,
+            joint_map,
+        } = parts;
+        attachment.check_against(&obj)?;
+        let skeleton = Skeleton::from_asf(&asf).map_err(rig_error)?;
+        let mapping = match &joint_map {
+            Some((map, path)) => JointMapping::from_joint_map(&skeleton, &fitted, map, path),
+            None => JointMapping::infer(&skeleton, &fitted),
+        }
+        .map_err(rig_error)?;
+        let rig = Rig::adapt(&skeleton, &fitted, &mapping, spec.retarget).map_err(rig_error)?;
+        let motion = Motion::from_amc(&skeleton, &amc, spec.frames).map_err(rig_error)?;
+        let root = RootPlacement::new(&rig, &motion, spec.root_motion);
+
+        // Weight column j belongs to the bone ending at fitted joint j + 1; the palette is
+        // indexed by rig bone, so each column is renamed to its bone.
+        let column_bone = rig.attachment_bones().to_vec();
+        let segments = fitted_segments(&fitted, rig.len(), &column_bone);
+        let mut influences = Vec::with_capacity(obj.vertices.len());
+        let mut mesh = SkinnedMesh {
+            bone_count: rig.len(),
+            cull_back_faces: true,
+            indices: obj.indices.clone(),
+            ..Default::default()
+        };
+        for v in &obj.vertices {
+            let index = v.position_index as usize;
+            let position = obj.positions[index];
+            let row = attachment.row_for_position(&obj, index).ok_or_else(|| {
+                RenderError::Input(format!(
+                    "{}: no weight row for vertex {} of {}",
+                    spec.weights.display(),
+                    index + 1,
+                    spec.mesh.display()
+                ))
+            })?;
+            let inf = influences_for_row(row, &column_bone, position, &segments);
+            mesh.vertices.push(SkinVertex {
+                position: position.as_vec3().to_array(),
+                normal: v.normal.as_vec3().to_array(),
+                weights: inf.weights.map(|w| w as f32),
+            });
+            mesh.joints.push(inf.bones);
+            influences.push(inf);
+        }
+        let mut warnings = Vec::new();
+        warnings.extend(asf.warnings.iter().cloned());
+        warnings.extend(amc.warnings.iter().cloned());
+        warnings.extend(obj.warnings.iter().cloned());
+        Ok(Character {
+            obj,
+            fitted,
+            rig,
+            motion,
+            root,
+            timing: spec.timing,
+            influences,
+            mesh,
+            warnings,
+        })
+    }
+
+    /// Output frames at the chosen rate.
+    pub fn frame_count(&self) -> usize {
+        self.motion.sample_count(&self.timing)
+    }
+
+    /// The capture's floor (y = 0) in mesh space, where the ground is drawn.
+    pub fn floor_height(&self) -> f64 {
+        self.root.floor_height()
+    }
+
+    /// The box around every joint over the selected frames.
+    pub fn joint_bounds(&self) -> crate::rig::Bounds {
+        self.rig.joint_bounds(&self.motion, &self.root)
+    }
+
+    /// The mesh's `v` positions skinned by `palette` on the CPU (f64 LBS); positions no face
+    /// references are returned unchanged.
+    pub fn skin_cpu(&self, palette: &[DMat4]) -> Vec<DVec3> {
+        let mut out = self.obj.positions.clone();
+        for (v, inf) in self.obj.vertices.iter().zip(&self.influences) {
+            let index = v.position_index as usize;
+            out[index] = crate::skin::lbs::skin_point(self.obj.positions[index], inf, palette);
+        }
+        out
+    }
+
+    /// Scatters per-GPU-vertex positions (the capture path) back to the mesh's `v` order;
+    /// unreferenced positions stay as in the file.
+    pub fn scatter_to_positions(&self, per_vertex: &[glam::Vec4]) -> Vec<DVec3> {
+        let mut out = self.obj.positions.clone();
+        for (v, p) in self.obj.vertices.iter().zip(per_vertex) {
+            out[v.position_index as usize] = p.truncate().as_dvec3();
+        }
+        out
+    }
+
+    /// A reusable per-frame evaluator (no allocation per frame).
+    pub fn animator(&self) -> Animator<'_> {
+        Animator {
+            character: self,
+            local: self.motion.new_local_pose(),
+            pose: self.rig.new_pose(),
+        }
+    }
+}
+
+/// Evaluates output frames: FK, then the skinning matrices.
+pub struct Animator<'a> {
+    character: &'a Character,
+    local: LocalPose,
+    pose: GlobalPose,
+}
+
+impl Animator<'_> {
+    /// Poses output frame `i` (FK) and returns the pose.
+    pub fn pose(&mut self, i: usize) -> &GlobalPose {
+        let c = self.character;
+        c.motion.sample(i, &c.timing, &mut self.local);
+        c.rig.pose(&self.local, &c.root, &mut self.pose);
+        &self.pose
+    }
+
+    /// Poses the AMC frame with number `number` exactly (no resampling); `None` when the
+    /// selected frames do not include it.
+    pub fn pose_amc_frame(&mut self, number: u64) -> Option<&GlobalPose> {
+        let c = self.character;
+        let index = c.motion.frame_numbers().iter().position(|&n| n == number)?;
+        c.motion.frame(index, &mut self.local);
+        c.rig.pose(&self.local, &c.root, &mut self.pose);
+        Some(&self.pose)
+    }
+
+    /// The skinning matrices of the last posed frame, f32 for the GPU.
+    pub fn current_palette_f32(&self, palette: &mut [Mat4]) {
+        self.character
+            .rig
+            .skinning_matrices_f32(&self.pose, palette);
+    }
+
+    /// The skinning matrices of the last posed frame, f64 for the CPU reference.
+    pub fn current_palette_f64(&self, palette: &mut [DMat4]) {
+        self.character.rig.skinning_matrices(&self.pose, palette);
+    }
+
+    /// The AMC frame number output frame `i` samples (fractional when interpolated).
+    pub fn frame_number(&mut self, i: usize) -> f64 {
+        let c = self.character;
+        c.motion.sample(i, &c.timing, &mut self.local);
+        self.local.frame
+    }
+
+    /// Fills `palette` with output frame `i`'s skinning matrices for the GPU.
+    pub fn palette_f32(&mut self, i: usize, palette: &mut [Mat4]) {
+        self.pose(i);
+        self.current_palette_f32(palette);
+    }
+
+    /// The same in f64, for the CPU reference.
+    pub fn palette_f64(&mut self, i: usize, palette: &mut [DMat4]) {
+        self.pose(i);
+        self.current_palette_f64(palette);
+    }
+
+    /// The root's position at the last posed frame.
+    pub fn root_position(&self) -> DVec3 {
+        self.pose.ends.first().copied().unwrap_or(DVec3::ZERO)
+    }
+}
+
+/// Per rig bone its rest segment in the fitted skeleton (start at the parent joint, end at the
+/// bone's joint); bones without a weight column get a degenerate far-away segment so that no
+/// orphan vertex binds to them.
+fn fitted_segments(
+    fitted: &FittedSkeleton,
+    bones: usize,
+    column_bone: &[usize],
+) -> Vec<(DVec3, DVec3)> {
+    let far = DVec3::splat(f64::MAX / 4.0);
+    let mut segments = vec![(far, far); bones];
+    for (column, &bone) in column_bone.iter().enumerate() {
+        let joint = column + 1;
+        if let (Some(end), Some(slot)) = (fitted.joints.get(joint), segments.get_mut(bone)) {
+            let start = end
+                .parent
+                .and_then(|p| fitted.joints.get(p))
+                .map(|j| j.position)
+                .unwrap_or(end.position);
+            *slot = (start, end.position);
+        }
+    }
+    segments
+}
+
+fn rig_error(e: crate::rig::RigError) -> RenderError {
+    RenderError::Rig(e)
+}

@@ -1,0 +1,417 @@
+//! GPU skinning of the shared Pinocchio-rigged mesh (sveta + cmu02_nothumbs + 02_01): the
+//! vertex shader against the CPU reference, reference frames, validation over a 60-frame run,
+//! the GIF, interruption, and bad inputs caught before any GPU work.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+use common::gpu::{assert_validation_clean, validated_context};
+use common::reference::{Tolerance, assert_matches_reference, driver_string};
+use glam::{DMat4, Mat4};
+use marionette::gpu::Validation;
+use marionette::render::animation::{AnimationOptions, CameraMode, Framing, render_animation};
+use marionette::render::character::{Character, CharacterSpec};
+use marionette::render::output::OutputPlan;
+use marionette::render::skinned::{RendererOptions, SkinnedRenderer};
+use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
+
+fn spec(data: &Path, retarget: Retarget) -> CharacterSpec {
+    CharacterSpec {
+        mesh: data.join("mesh/sveta.obj"),
+        weights: data.join("pinocchio/cmu02_nothumbs/attachment.out"),
+        rig: data.join("pinocchio/cmu02_nothumbs/skeleton.out"),
+        asf: data.join("mocap/02.asf"),
+        amc: data.join("mocap/02_01.amc"),
+        joint_map: None,
+        retarget,
+        root_motion: RootMotion::Full,
+        frames: FrameRange::ALL,
+        timing: Timing::default(),
+    }
+}
+
+fn bounding_diagonal(character: &Character) -> f64 {
+    let (mut min, mut max) = (glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY);
+    for p in &character.obj.positions {
+        min = min.min(*p);
+        max = max.max(*p);
+    }
+    (max - min).length()
+}
+
+#[test]
+fn gpu_positions_match_the_cpu_reference_in_both_retarget_modes() {
+    let data = require_shared_data!("gpu_positions_match_the_cpu_reference_in_both_retarget_modes");
+    let (ctx, counter) = validated_context(Validation::On);
+    for retarget in [Retarget::Seed, Retarget::Absolute] {
+        let character = Character::load(&spec(&data, retarget)).expect("load sveta");
+        let diagonal = bounding_diagonal(&character);
+        let mut renderer = SkinnedRenderer::new(
+            &ctx,
+            &character.mesh,
+            RendererOptions {
+                width: 256,
+                height: 256,
+                readback: false,
+            },
+        )
+        .expect("renderer");
+        let mut animator = character.animator();
+        for frame in [1u64, 86, 171, 256, 343] {
+            animator.pose_amc_frame(frame).expect("frame exists");
+            let mut p32 = vec![Mat4::IDENTITY; character.rig.len()];
+            let mut p64 = vec![DMat4::IDENTITY; character.rig.len()];
+            animator.current_palette_f32(&mut p32);
+            animator.current_palette_f64(&mut p64);
+            let gpu =
+                character.scatter_to_positions(&renderer.capture_positions(&p32).expect("capture"));
+            let cpu = character.skin_cpu(&p64);
+            let worst = gpu
+                .iter()
+                .zip(&cpu)
+                .map(|(g, c)| g.distance(*c))
+                .fold(0.0, f64::max);
+            assert!(
+                worst <= 1e-5 * diagonal,
+                "{retarget:?} frame {frame}: GPU and CPU differ by {worst} (> 1e-5 of the diagonal {diagonal})"
+            );
+        }
+    }
+    drop(ctx);
+    assert_validation_clean(&counter, "capture");
+}
+
+/// Renders the given AMC frames with the default fixed camera of the whole clip.
+fn render_amc_frames(
+    character: &Character,
+    frames: &[u64],
+    camera: CameraMode,
+    validation: Validation,
+) -> (Vec<image::RgbaImage>, String) {
+    let (ctx, counter) = validated_context(validation);
+    let driver = driver_string(ctx.info());
+    let framing = Framing::new(character, 256, 256, camera);
+    let mut renderer = SkinnedRenderer::new(
+        &ctx,
+        &character.mesh,
+        RendererOptions {
+            width: 256,
+            height: 256,
+            readback: true,
+        },
+    )
+    .expect("renderer");
+    let mut animator = character.animator();
+    let mut images = Vec::new();
+    renderer
+        .render_frames(
+            frames.len(),
+            |i, input| {
+                animator.pose_amc_frame(frames[i]).expect("frame");
+                animator.current_palette_f32(input.palette);
+                let cam = framing.camera_for(animator.root_position());
+                input.view_proj = cam.view_proj(framing.aspect());
+                input.ground = framing.ground_for(animator.root_position());
+                Ok(())
+            },
+            |_, image| {
+                images.push(image);
+                Ok(())
+            },
+        )
+        .expect("render");
+    drop(renderer);
+    drop(ctx);
+    assert_validation_clean(&counter, "reference frames");
+    (images, driver)
+}
+
+#[test]
+fn seed_walk_frames_match_their_references() {
+    let data = require_shared_data!("seed_walk_frames_match_their_references");
+    let character = Character::load(&spec(&data, Retarget::Seed)).expect("load");
+    let frames = [1, 100, 200, 300];
+    let (images, driver) =
+        render_amc_frames(&character, &frames, CameraMode::Fixed, Validation::On);
+    for (frame, image) in frames.iter().zip(&images) {
+        assert_matches_reference(
+            &format!("sveta_seed_{frame:03}"),
+            image,
+            &driver,
+            Tolerance::default(),
+        );
+    }
+}
+
+#[test]
+fn absolute_walk_frames_match_their_references() {
+    let data = require_shared_data!("absolute_walk_frames_match_their_references");
+    let character = Character::load(&spec(&data, Retarget::Absolute)).expect("load");
+    let frames = [1, 100, 200, 300];
+    let (images, driver) =
+        render_amc_frames(&character, &frames, CameraMode::Fixed, Validation::On);
+    for (frame, image) in frames.iter().zip(&images) {
+        assert_matches_reference(
+            &format!("sveta_absolute_{frame:03}"),
+            image,
+            &driver,
+            Tolerance::default(),
+        );
+    }
+}
+
+#[test]
+fn follow_camera_frame_matches_its_reference() {
+    let data = require_shared_data!("follow_camera_frame_matches_its_reference");
+    let character = Character::load(&spec(&data, Retarget::Absolute)).expect("load");
+    let (images, driver) =
+        render_amc_frames(&character, &[300], CameraMode::Follow, Validation::On);
+    assert_matches_reference(
+        "sveta_follow_300",
+        &images[0],
+        &driver,
+        Tolerance::default(),
+    );
+}
+
+#[test]
+fn sixty_frames_of_the_walk_are_clean_under_synchronization_validation() {
+    let data =
+        require_shared_data!("sixty_frames_of_the_walk_are_clean_under_synchronization_validation");
+    let mut s = spec(&data, Retarget::Seed);
+    // 60 output frames at 30 fps from 120 fps: 237 source frames (1 + 59 * 4).
+    s.frames = "1..238".parse().expect("range");
+    let character = Character::load(&s).expect("load");
+    assert_eq!(character.frame_count(), 60);
+    let (ctx, counter) = validated_context(Validation::Synchronization);
+    let out = scratch("sync60");
+    let summary = render_animation(
+        &ctx,
+        &character,
+        &AnimationOptions {
+            width: 256,
+            height: 256,
+            camera: CameraMode::Fixed,
+            output: OutputPlan {
+                png_dir: Some(out.clone()),
+                gif: None,
+            },
+            progress: false,
+        },
+        &AtomicBool::new(false),
+    )
+    .expect("render 60 frames");
+    drop(ctx);
+    assert_validation_clean(&counter, "60 frames under synchronization validation");
+    assert_eq!(summary.frames, 60);
+    assert_eq!(summary.writer.pngs, 60);
+    assert!(out.join("frame_00059.png").exists());
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/target/test-scratch")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+fn marionette() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_marionette"))
+}
+
+fn render_command(data: &Path) -> std::process::Command {
+    let mut cmd = marionette();
+    cmd.arg("render")
+        .arg("--mesh")
+        .arg(data.join("mesh/sveta.obj"))
+        .arg("--weights")
+        .arg(data.join("pinocchio/cmu02_nothumbs/attachment.out"))
+        .arg("--rig")
+        .arg(data.join("pinocchio/cmu02_nothumbs/skeleton.out"))
+        .arg("--asf")
+        .arg(data.join("mocap/02.asf"))
+        .arg("--amc")
+        .arg(data.join("mocap/02_01.amc"));
+    cmd
+}
+
+#[test]
+fn gif_decodes_to_the_right_number_of_frames_at_the_right_delay() {
+    use image::AnimationDecoder;
+    let data = require_shared_data!("gif_decodes_to_the_right_number_of_frames_at_the_right_delay");
+    let dir = scratch("gif");
+    let gif = dir.join("walk.gif");
+    // AMC frames 1..41 at 120 -> 30 fps: source frames 1, 5, ..., 37: 10 output frames.
+    let output = render_command(&data)
+        .args([
+            "--frames",
+            "1..41",
+            "--size",
+            "256x256",
+            "--quiet",
+            "--validate",
+            "--out",
+        ])
+        .arg(&dir)
+        .arg("--gif")
+        .arg(&gif)
+        .output()
+        .expect("run render");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let file = std::io::BufReader::new(std::fs::File::open(&gif).expect("gif exists"));
+    let frames = image::codecs::gif::GifDecoder::new(file)
+        .expect("decode")
+        .into_frames()
+        .collect_frames()
+        .expect("frames");
+    assert_eq!(frames.len(), 10);
+    for frame in &frames {
+        // 30 fps is 3.33 cs; GIF stores whole centiseconds: 3 cs = 30 ms.
+        let (num, den) = frame.delay().numer_denom_ms();
+        assert_eq!(num as f64 / den as f64, 30.0);
+    }
+    let pngs = std::fs::read_dir(&dir)
+        .expect("dir")
+        .filter(|e| {
+            e.as_ref()
+                .is_ok_and(|e| e.path().extension().is_some_and(|x| x == "png"))
+        })
+        .count();
+    assert_eq!(pngs, 10);
+}
+
+#[test]
+fn an_interrupted_render_leaves_only_complete_pngs_and_fails() {
+    let data = require_shared_data!("an_interrupted_render_leaves_only_complete_pngs_and_fails");
+    let dir = scratch("interrupt");
+    let mut child = render_command(&data)
+        .args(["--size", "256x256", "--quiet", "--out"])
+        .arg(&dir)
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn render");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while !dir.join("frame_00003.png").exists() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "render made no frames"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let status = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill -INT");
+    assert!(status.success());
+    let output = child.wait_with_output().expect("wait");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        !output.status.success(),
+        "an interrupted run exits non-zero"
+    );
+    assert!(stderr.contains("interrupted"), "and says so: {stderr}");
+    let mut count = 0;
+    for entry in std::fs::read_dir(&dir).expect("dir") {
+        let path = entry.expect("entry").path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        assert!(
+            name.starts_with("frame_") && name.ends_with(".png"),
+            "only frames remain, found {name}"
+        );
+        image::open(&path).unwrap_or_else(|e| panic!("{name} is a complete PNG: {e}"));
+        count += 1;
+    }
+    assert!(
+        count >= 4 && count < 86,
+        "stopped part-way ({count} frames)"
+    );
+}
+
+/// Runs `render` with no Vulkan driver: an input error must win, proving no GPU work started.
+fn fails_before_gpu(mut cmd: std::process::Command, expected: &str) {
+    let output = cmd
+        .env("VK_DRIVER_FILES", "/nonexistent")
+        .env("VK_ICD_FILENAMES", "/nonexistent")
+        .output()
+        .expect("run");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(expected),
+        "expected {expected:?} in: {stderr}"
+    );
+    assert!(
+        !stderr.contains("mesa-vulkan-drivers"),
+        "the input error comes first: {stderr}"
+    );
+}
+
+#[test]
+fn weights_with_the_wrong_row_count_fail_before_gpu_work() {
+    let data = require_shared_data!("weights_with_the_wrong_row_count_fail_before_gpu_work");
+    let dir = scratch("bad_weights");
+    let text = std::fs::read_to_string(data.join("pinocchio/cmu02_nothumbs/attachment.out"))
+        .expect("read");
+    let short: String = text.lines().take(7000).map(|l| format!("{l}\n")).collect();
+    let bad = dir.join("attachment.out");
+    std::fs::write(&bad, short).expect("write");
+    let mut cmd = marionette();
+    cmd.arg("render")
+        .arg("--mesh")
+        .arg(data.join("mesh/sveta.obj"))
+        .arg("--weights")
+        .arg(&bad)
+        .arg("--rig")
+        .arg(data.join("pinocchio/cmu02_nothumbs/skeleton.out"))
+        .arg("--asf")
+        .arg(data.join("mocap/02.asf"))
+        .arg("--amc")
+        .arg(data.join("mocap/02_01.amc"));
+    fails_before_gpu(cmd, "7000");
+}
+
+#[test]
+fn a_joint_map_that_disagrees_with_the_rig_fails_before_gpu_work() {
+    let data =
+        require_shared_data!("a_joint_map_that_disagrees_with_the_rig_fails_before_gpu_work");
+    let dir = scratch("bad_map");
+    let text = std::fs::read_to_string(data.join("pinocchio/cmu02_nothumbs/joint_names.txt"))
+        .expect("read");
+    // Drop the last joint: 28 joints in the map against 29 in skeleton.out.
+    let lines: Vec<&str> = text.lines().collect();
+    let bad = dir.join("joint_names.txt");
+    std::fs::write(&bad, lines[..lines.len() - 1].join("\n") + "\n").expect("write");
+    let mut cmd = render_command(&data);
+    cmd.arg("--joint-map").arg(&bad);
+    fails_before_gpu(cmd, "joint");
+}
+
+#[test]
+fn an_amc_that_does_not_match_the_asf_fails_before_gpu_work() {
+    let data = require_shared_data!("an_amc_that_does_not_match_the_asf_fails_before_gpu_work");
+    let dir = scratch("bad_amc");
+    let text = std::fs::read_to_string(data.join("mocap/02_01.amc")).expect("read");
+    let bad_text = text.replacen("lfemur", "lfemurr", 1);
+    let bad = dir.join("bad.amc");
+    std::fs::write(&bad, bad_text).expect("write");
+    let mut cmd = marionette();
+    cmd.arg("render")
+        .arg("--mesh")
+        .arg(data.join("mesh/sveta.obj"))
+        .arg("--weights")
+        .arg(data.join("pinocchio/cmu02_nothumbs/attachment.out"))
+        .arg("--rig")
+        .arg(data.join("pinocchio/cmu02_nothumbs/skeleton.out"))
+        .arg("--asf")
+        .arg(data.join("mocap/02.asf"))
+        .arg("--amc")
+        .arg(&bad);
+    fails_before_gpu(cmd, "lfemurr");
+}
