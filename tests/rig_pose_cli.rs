@@ -90,6 +90,52 @@ fn pose_prints_each_selected_frame_with_at_least_7_significant_digits() {
 }
 
 #[test]
+fn pose_at_an_output_rate_samples_every_4th_frame_or_interpolates() {
+    let dir =
+        require_shared_data!("pose_at_an_output_rate_samples_every_4th_frame_or_interpolates");
+    let (asf, amc) = (dir.join("mocap/07.asf"), dir.join("mocap/07_05.amc"));
+    let frames_of = |fps: &str| -> Vec<String> {
+        let rows = rows(&marionette(&[
+            "pose",
+            "--asf",
+            s(&asf),
+            "--amc",
+            s(&amc),
+            "--frames",
+            "1..11",
+            "--fps",
+            fps,
+        ]));
+        rows.iter()
+            .filter(|r| r.1 == "root")
+            .map(|r| r.0.clone())
+            .collect()
+    };
+    // 120 → 30 fps over frames 1..=10: every 4th frame.
+    assert_eq!(frames_of("30"), ["1", "5", "9"]);
+    // 120 → 80 fps: a step of 1.5 source frames.
+    let frames: Vec<f64> = frames_of("80").iter().map(|f| f.parse().unwrap()).collect();
+    assert_eq!(frames, [1.0, 2.5, 4.0, 5.5, 7.0, 8.5, 10.0]);
+    // The interpolated root lies between its neighbours' (root translation is lerped).
+    let rows = rows(&marionette(&[
+        "pose",
+        "--asf",
+        s(&asf),
+        "--amc",
+        s(&amc),
+        "--frames",
+        "1..3",
+        "--fps",
+        "240",
+    ]));
+    let roots: Vec<[f64; 3]> = rows.iter().filter(|r| r.1 == "root").map(|r| r.2).collect();
+    assert_eq!(roots.len(), 3);
+    for ((a, mid), b) in roots[0].iter().zip(&roots[1]).zip(&roots[2]) {
+        assert!((mid - (a + b) / 2.0).abs() < 1e-6);
+    }
+}
+
+#[test]
 fn pose_json_lists_joints_and_frames() {
     let dir = require_shared_data!("pose_json_lists_joints_and_frames");
     let output = marionette(&[

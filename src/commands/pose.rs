@@ -13,7 +13,7 @@ use marionette::formats::amc::Amc;
 use marionette::formats::asf::Asf;
 use marionette::formats::pinocchio::{FittedSkeleton, JointMap};
 use marionette::rig::{
-    FrameRange, JointMapping, Motion, Retarget, Rig, RootMotion, RootPlacement, Skeleton,
+    FrameRange, JointMapping, Motion, Retarget, Rig, RootMotion, RootPlacement, Skeleton, Timing,
 };
 
 /// Above this per-bone angle of `A` (degrees) the seed method carries a visible rest-pose
@@ -32,6 +32,28 @@ pub struct MotionArgs {
     /// AMC frame numbers to use, half-open: `A..B`, `A..` or `..B`.
     #[arg(long, value_name = "A..B", requires = "amc")]
     pub frames: Option<FrameRange>,
+}
+
+/// Frame rates. `pose` prints every AMC frame unless `--fps` is given; `render` passes its
+/// default output rate to [`TimingArgs::timing`].
+#[derive(clap::Args, Debug, Clone)]
+pub struct TimingArgs {
+    /// Output frame rate: resample the motion (slerp of rotations, lerp of the root) at this rate.
+    #[arg(long, value_name = "FPS", requires = "amc")]
+    pub fps: Option<f64>,
+    /// Frame rate of the capture (AMC files do not say; CMU records at 120).
+    #[arg(long, value_name = "FPS", default_value_t = marionette::rig::motion::DEFAULT_SOURCE_FPS)]
+    pub source_fps: f64,
+}
+
+impl TimingArgs {
+    /// The timing with `--fps`, or `default_fps` without it; `None` when neither is given.
+    pub fn timing(&self, default_fps: Option<f64>) -> anyhow::Result<Option<Timing>> {
+        match self.fps.or(default_fps) {
+            None => Ok(None),
+            Some(fps) => Ok(Some(Timing::new(self.source_fps, fps)?)),
+        }
+    }
 }
 
 /// `--retarget`.
@@ -188,14 +210,17 @@ pub enum Format {
 }
 
 /// Prints every joint position per frame: the root, then the end of every ASF bone in
-/// bonedata order. Coordinates are in ASF units, in metres with `--meters`, or in the mesh's
-/// coordinates with `--rig`.
+/// bonedata order. Frames are the selected AMC frames, or samples at `--fps` (labelled with
+/// their fractional AMC frame number). Coordinates are in ASF units, in metres with
+/// `--meters`, or in the mesh's coordinates with `--rig`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     #[command(flatten)]
     pub motion: MotionArgs,
     #[command(flatten)]
     pub rig: RigArgs,
+    #[command(flatten)]
+    pub timing: TimingArgs,
     /// Output format.
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
@@ -258,6 +283,7 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
     if args.meters && args.rig.rig.is_some() {
         bail!("--meters converts ASF units; with --rig the coordinates are the mesh's");
     }
+    let timing = args.timing.timing(None)?;
     let animation = load_animation(&args.motion, &args.rig, globals)?;
     let rig = &animation.rig;
     let factor = if args.meters {
@@ -284,8 +310,12 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         Some(motion) => {
             let mut local = motion.new_local_pose();
             let mut pose = rig.new_pose();
-            for i in 0..motion.len() {
-                motion.frame(i, &mut local);
+            let count = timing.map_or(motion.len(), |t| motion.sample_count(&t));
+            for i in 0..count {
+                match &timing {
+                    None => motion.frame(i, &mut local),
+                    Some(t) => motion.sample(i, t, &mut local),
+                }
                 rig.pose(&local, &animation.root, &mut pose);
                 frames.push((
                     frame_label(local.frame),
