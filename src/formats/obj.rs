@@ -203,6 +203,13 @@ fn scan(text: &str, path: &Path) -> Result<Scan, FormatError> {
                     face.push(v);
                     has_normal.push(vn);
                 }
+                if face.is_empty() {
+                    // tobj fails on it ("invalid polygon"), without saying where.
+                    return Err(error(
+                        line,
+                        format!("expected vertex indices after `{keyword}`, found none"),
+                    ));
+                }
                 if keyword == "l" {
                     if face.len() > 2 {
                         return Err(error(
@@ -295,6 +302,13 @@ fn corner(
                 None | Some("") => return Ok(None),
                 Some(part) => part,
             };
+            let within = || {
+                if part == token {
+                    quote(part)
+                } else {
+                    format!("{} in {}", quote(part), quote(token))
+                }
+            };
             let range = || {
                 if count == 0 {
                     format!("no `{what}` line comes before it")
@@ -306,11 +320,7 @@ fn corner(
                 FormatError::at(
                     path,
                     line,
-                    format!(
-                        "expected a `{what}` index (an integer), found {} in {}",
-                        quote(part),
-                        quote(token)
-                    ),
+                    format!("expected a `{what}` index (an integer), found {}", within()),
                 )
             })?;
             let resolved = if index > 0 {
@@ -327,10 +337,9 @@ fn corner(
                     path,
                     line,
                     format!(
-                        "expected a `{what}` index from {}, found {} in {}",
+                        "expected a `{what}` index from {}, found {}",
                         range(),
-                        quote(part),
-                        quote(token)
+                        within()
                     ),
                 )
             })
