@@ -2,7 +2,8 @@
 //!
 //! `cargo bench --bench fk`. Reads subject 02, its 02_01 walk and the shared Pinocchio rig from
 //! `../shared/data` (skips with a message when absent). Each figure is the median over
-//! repeated runs of the per-frame (or per-batch) time; the machine is noisy.
+//! repeated runs of the per-frame (or per-batch) time, with the minimum beside it; the
+//! machine is noisy.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -16,25 +17,39 @@ use marionette::rig::{
     Skeleton, Timing,
 };
 
-const REPEATS: usize = 201;
+const REPEATS: usize = 501;
 const CHARACTERS: usize = 1000;
 
-fn median(mut samples: Vec<f64>) -> f64 {
-    samples.sort_by(f64::total_cmp);
-    samples[samples.len() / 2]
+/// Median and minimum of a set of timings.
+#[derive(Clone, Copy)]
+struct Figure {
+    median: f64,
+    min: f64,
 }
 
-/// Median over `REPEATS` runs of `run`, which does `per_run` units of work; seconds per unit.
-fn time_per_unit(per_run: usize, mut run: impl FnMut()) -> f64 {
+impl Figure {
+    /// `median (min)` in the unit given by `scale` (1e6 for microseconds).
+    fn show(self, scale: f64) -> String {
+        format!("{:.3} (min {:.3})", self.median * scale, self.min * scale)
+    }
+}
+
+/// Over `REPEATS` runs of `run`, which does `per_run` units of work: seconds per unit. The
+/// median is the figure to report; the minimum shows what a quiet machine gives.
+fn time_per_unit(per_run: usize, mut run: impl FnMut()) -> Figure {
     run(); // warm up
-    let samples = (0..REPEATS)
+    let mut samples: Vec<f64> = (0..REPEATS)
         .map(|_| {
             let start = Instant::now();
             run();
             start.elapsed().as_secs_f64() / per_run as f64
         })
         .collect();
-    median(samples)
+    samples.sort_by(f64::total_cmp);
+    Figure {
+        median: samples[samples.len() / 2],
+        min: samples[0],
+    }
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -90,10 +105,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
         });
         println!(
-            "{label:>9}: FK {:.3} us/frame, FK + {} skinning matrices (f64) {:.3} us/frame",
-            fk_only * 1e6,
+            "{label:>9}: FK {} us/frame, FK + {} skinning matrices (f64) {} us/frame",
+            fk_only.show(1e6),
             rig.len(),
-            fk_skin * 1e6
+            fk_skin.show(1e6)
         );
     }
 
@@ -116,9 +131,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         black_box(&palette);
     });
     println!(
-        "{CHARACTERS} characters (sample + FK + {columns}-matrix f32 palette each): {:.3} ms per batch ({:.3} us per character)",
-        batch * 1e3,
-        batch * 1e6 / CHARACTERS as f64
+        "{CHARACTERS} characters (sample + FK + {columns}-matrix f32 palette each): {} ms per batch",
+        batch.show(1e3),
     );
     let fractional = Timing::new(120.0, 25.0)?;
     let sample_time = time_per_unit(motion.sample_count(&fractional), || {
@@ -128,9 +142,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     });
     println!(
-        "sampling at 25 fps (slerp of {} rotations): {:.3} us/frame",
+        "sampling at 25 fps (slerp of {} rotations): {} us/frame",
         skeleton.len(),
-        sample_time * 1e6
+        sample_time.show(1e6)
     );
     Ok(())
 }
