@@ -100,33 +100,40 @@ fn main() {
     let character = Character::load(&spec).expect("load sveta");
     let ctx = Context::new(&ContextOptions::default()).expect("vulkan");
     let info = ctx.info();
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
-        "device: {} ({}), LP_NUM_THREADS={}",
+        "device: {} ({}), LP_NUM_THREADS={}, load average {}",
         info.name,
         info.driver_info,
-        std::env::var("LP_NUM_THREADS").unwrap_or_else(|_| "unset".into())
+        std::env::var("LP_NUM_THREADS").unwrap_or_else(|_| "unset".into()),
+        load.split_whitespace()
+            .take(3)
+            .collect::<Vec<_>>()
+            .join(" ")
     );
     let size = 512;
-    let repeats = 5;
+    let repeats = 7;
     let frames = character.frame_count();
     println!(
         "sveta walk 02_01: {frames} frames at {size}x{size}, {} GPU vertices, {} bones; median of {repeats} runs",
         character.mesh.vertices.len(),
         character.rig.len()
     );
-    let mut results = Vec::new();
+    // The three modes take turns within each repeat, so load changes on the shared machine
+    // hit all of them alike and the ratios stay fair.
+    let modes = [Capture::RenderOnly, Capture::Readback, Capture::ReadbackPng];
+    let mut fps: Vec<Vec<f64>> = vec![Vec::new(); modes.len()];
     let mut uploads = Vec::new();
-    for capture in [Capture::RenderOnly, Capture::Readback, Capture::ReadbackPng] {
-        let mut fps: Vec<f64> = Vec::new();
-        for _ in 0..repeats {
+    for _ in 0..repeats {
+        for (m, &capture) in modes.iter().enumerate() {
             let (f, up) = run(&ctx, &character, size, capture);
-            fps.push(f);
+            fps[m].push(f);
             if capture == Capture::RenderOnly {
                 uploads.extend(up);
             }
         }
-        results.push(median(&mut fps));
     }
+    let results: Vec<f64> = fps.iter_mut().map(|v| median(v)).collect();
     let labels = ["render only", "with readback", "readback + PNG"];
     for (label, fps) in labels.iter().zip(&results) {
         println!(

@@ -30,12 +30,20 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> RenderResult<()> {
 }
 
 /// Encodes an RGBA image as PNG and writes it atomically.
+///
+/// Fast (fdeflate) compression with adaptive filtering: several times quicker than the default
+/// at a modest size cost, which keeps PNG encoding from dominating a capture (docs/performance.md).
+/// The pixels are the same either way; only the compressed bytes differ.
 pub fn write_png(path: &Path, image: &image::RgbaImage) -> RenderResult<()> {
-    let mut bytes = Vec::new();
-    image
-        .write_to(
-            &mut std::io::Cursor::new(&mut bytes),
-            image::ImageFormat::Png,
+    use image::ImageEncoder;
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    let mut bytes = Vec::with_capacity(image.as_raw().len() / 4);
+    PngEncoder::new_with_quality(&mut bytes, CompressionType::Fast, FilterType::Adaptive)
+        .write_image(
+            image.as_raw(),
+            image.width(),
+            image.height(),
+            image::ExtendedColorType::Rgba8,
         )
         .map_err(|e| RenderError::Encode {
             path: path.to_path_buf(),
