@@ -74,9 +74,14 @@ impl Framing {
         } else {
             (bounds.min, bounds.max)
         };
-        let (mut min, max) = (min.as_vec3(), max.as_vec3());
+        let (mut min, mut max) = (min.as_vec3(), max.as_vec3());
         // The floor is part of the picture: include it in the framed box.
         min.y = min.y.min(floor);
+        // The skin reaches past the joints (the top of the head, the toes, the hands): pad
+        // the box by a tenth of its height on every side.
+        let pad = Vec3::splat(0.1 * (max.y - min.y).max(1e-3));
+        min -= pad;
+        max += pad;
         let size = max - min;
         let height_span = size.y.max(1e-3);
         let (min_view, max_view) = match mode {
