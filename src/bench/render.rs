@@ -31,7 +31,12 @@ enum Capture {
     ReadbackPng,
 }
 
-fn run(ctx: &Arc<Context>, character: &Character, size: u32, capture: Capture) -> (f64, Vec<f64>) {
+fn run(
+    ctx: &Arc<Context>,
+    character: &Character,
+    size: u32,
+    capture: Capture,
+) -> (f64, Vec<f64>, f64) {
     let framing = Framing::new(character, size, size, CameraMode::Fixed);
     let mut renderer = SkinnedRenderer::new(
         ctx,
@@ -71,12 +76,16 @@ fn run(ctx: &Arc<Context>, character: &Character, size: u32, capture: Capture) -
             },
         )
         .expect("render");
-    if let Some(w) = writer {
-        w.finish().expect("finish");
-    }
+    let encode = writer
+        .map(|w| w.finish().expect("finish").encode_seconds / frames as f64)
+        .unwrap_or(0.0);
     let seconds = started.elapsed().as_secs_f64();
     let _ = std::fs::remove_dir_all(&dir);
-    (frames as f64 / seconds, renderer.upload_seconds().to_vec())
+    (
+        frames as f64 / seconds,
+        renderer.upload_seconds().to_vec(),
+        encode,
+    )
 }
 
 fn main() {
@@ -124,10 +133,14 @@ fn main() {
     let modes = [Capture::RenderOnly, Capture::Readback, Capture::ReadbackPng];
     let mut fps: Vec<Vec<f64>> = vec![Vec::new(); modes.len()];
     let mut uploads = Vec::new();
+    let mut encodes = Vec::new();
     for _ in 0..repeats {
         for (m, &capture) in modes.iter().enumerate() {
-            let (f, up) = run(&ctx, &character, size, capture);
+            let (f, up, encode) = run(&ctx, &character, size, capture);
             fps[m].push(f);
+            if capture == Capture::ReadbackPng {
+                encodes.push(encode);
+            }
             if capture == Capture::RenderOnly {
                 uploads.extend(up);
             }
@@ -142,6 +155,10 @@ fn main() {
             100.0 * (results[0] / fps - 1.0)
         );
     }
+    println!(
+        "  PNG encoding     {:7.2} ms/frame on the writer thread (overlaps rendering when a core is free)",
+        median(&mut encodes) * 1e3
+    );
     let upload = median(&mut uploads);
     println!(
         "  palette upload   {:7.2} µs/frame ({} bytes), {:.3}% of the render-only frame",

@@ -31,20 +31,22 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> RenderResult<()> {
 
 /// Encodes an RGBA image as PNG and writes it atomically.
 ///
-/// Fast (fdeflate) compression with adaptive filtering: several times quicker than the default
+/// Fast (fdeflate) compression with the Sub filter: several times quicker than the default
 /// at a modest size cost, which keeps PNG encoding from dominating a capture (docs/performance.md).
-/// The pixels are the same either way; only the compressed bytes differ.
+/// The pixels are the same either way; only the compressed bytes differ. Frames are written
+/// as RGB: the renderer's alpha is always 1.
 pub fn write_png(path: &Path, image: &image::RgbaImage) -> RenderResult<()> {
     use image::ImageEncoder;
     use image::codecs::png::{CompressionType, FilterType, PngEncoder};
-    let mut bytes = Vec::with_capacity(image.as_raw().len() / 4);
-    PngEncoder::new_with_quality(&mut bytes, CompressionType::Fast, FilterType::Adaptive)
-        .write_image(
-            image.as_raw(),
-            image.width(),
-            image.height(),
-            image::ExtendedColorType::Rgba8,
-        )
+    // Frames are opaque: dropping the alpha channel saves a quarter of the bytes to encode.
+    let rgb: Vec<u8> = image
+        .as_raw()
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+    let mut bytes = Vec::with_capacity(rgb.len() / 4);
+    PngEncoder::new_with_quality(&mut bytes, CompressionType::Fast, FilterType::Sub)
+        .write_image(&rgb, image.width(), image.height(), image::ExtendedColorType::Rgb8)
         .map_err(|e| RenderError::Encode {
             path: path.to_path_buf(),
             message: e.to_string(),
