@@ -1,1 +1,3 @@
 //! Skinning weights and the CPU reference skinning. Pure CPU, no Vulkan.
+
+pub mod heat;

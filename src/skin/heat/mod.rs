@@ -1,0 +1,572 @@
+//! Automatic skinning weights by bone heat diffusion (Baran and Popović 2007, §4), a drop-in for
+//! Pinocchio's `attachment.out`. docs/weights.md describes the method and its robustness rules.
+//!
+//! For each bone `i`, `(-Δ + H) w_i = H p_i` over the mesh vertices, where `Δ` is the cotangent
+//! Laplacian, `H_jj = c / d_j²` with `d_j` the distance from vertex `j` to the nearest bone
+//! visible from it, and `p_i(j)` says whether that bone is `i`. The matrix is shared by all
+//! bones: one sparse Cholesky factorisation, one solve per bone. The weights are then clamped
+//! to `[0, 1]`, each row normalised to sum 1, and rounded to 4 decimals like Pinocchio's.
+//!
+//! The input is plain slices (positions, triangles, joints and parents), so the algorithm
+//! knows nothing of file formats.
+
+pub mod bvh;
+pub mod diffusion;
+pub mod laplacian;
+pub mod topology;
+pub mod visibility;
+
+use bvh::TriangleBvh;
+use glam::DVec3;
+use laplacian::CotangentLaplacian;
+use std::fmt;
+use std::time::{Duration, Instant};
+use visibility::{Bone, SeenBones};
+
+pub use visibility::VisibilityRule;
+
+/// Pinocchio's visibility tolerance, 0.002 in its normalised frame where the longest side of
+/// the bounding box is 0.9: a segment may poke this far outside the mesh.
+const EXCURSION_PER_LONGEST_SIDE: f64 = 0.002 / 0.9;
+
+/// Distances to bones are floored at this fraction of the bounding-box diagonal, so that a
+/// vertex lying on a bone gets a large but finite `H` (Pinocchio adds 1e-8 in its frame).
+const DISTANCE_FLOOR_PER_DIAGONAL: f64 = 1e-6;
+
+/// How the weights are computed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeatOptions {
+    /// `c` in `H_jj = c / d_j²`: larger values bind vertices more tightly to their nearest
+    /// visible bone. 1 by default.
+    pub stiffness: f64,
+    /// Accept a mesh with holes (boundary edges) instead of failing. Visibility then sees
+    /// through the holes; the Laplacian treats the boundary as insulated.
+    pub allow_open: bool,
+    /// Which bone heats a vertex whose nearest bone it cannot see.
+    pub visibility: VisibilityRule,
+}
+
+impl Default for HeatOptions {
+    fn default() -> Self {
+        HeatOptions {
+            stiffness: 1.0,
+            allow_open: false,
+            visibility: VisibilityRule::NearestVisible,
+        }
+    }
+}
+
+/// Why no weights could be computed. Vertex indices are 0-based positions of the input.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum HeatError {
+    #[error("the mesh has no triangles")]
+    EmptyMesh,
+    #[error("triangle {triangle} refers to position {index}, but there are only {count} positions")]
+    IndexOutOfRange {
+        triangle: usize,
+        index: u32,
+        count: usize,
+    },
+    #[error("position {position} is not finite ({value})")]
+    NonFinitePosition { position: usize, value: DVec3 },
+    #[error(
+        "the mesh is open: {count} boundary edge(s), the first between positions {} and {}; \
+         bone heat needs a closed surface to tell the inside of the mesh from the outside \
+         (close the holes, or pass --allow-open to see through them)",
+        edge[0], edge[1]
+    )]
+    OpenMesh { count: usize, edge: [u32; 2] },
+    #[error(
+        "the mesh is not manifold: {count} edge(s) are shared by three or more triangles, the \
+         first between positions {} and {}; inside and outside are undefined there",
+        edge[0], edge[1]
+    )]
+    NonManifoldEdges { count: usize, edge: [u32; 2] },
+    #[error(
+        "the mesh is not consistently oriented: {count} edge(s) are traversed the same way by \
+         both of their triangles, the first between positions {} and {} (a flipped face)",
+        edge[0], edge[1]
+    )]
+    InconsistentOrientation { count: usize, edge: [u32; 2] },
+    #[error("the rig has {joints} joint(s); bone heat needs at least 2 (one bone)")]
+    TooFewJoints { joints: usize },
+    #[error("the rig has {joints} joint positions but {parents} parent entries")]
+    ParentCountMismatch { joints: usize, parents: usize },
+    #[error(
+        "joint {joint} has parent {parent:?}; every joint but 0 needs an existing parent other than itself"
+    )]
+    BadParent { joint: usize, parent: Option<usize> },
+    #[error("joint {joint} is not finite ({value})")]
+    NonFiniteJoint { joint: usize, value: DVec3 },
+    #[error("stiffness must be a positive finite number, found {0}")]
+    BadStiffness(f64),
+    #[error(
+        "the rig lies outside the mesh: {detail} (is skeleton.out for this mesh, in its coordinates?)"
+    )]
+    RigOutsideMesh { detail: String },
+    #[error("the heat system could not be solved: {0}")]
+    Solve(String),
+}
+
+/// Something the computation worked around; the weights are still usable.
+#[derive(Debug, Clone, PartialEq)]
+pub enum HeatWarning {
+    /// Positions used by no triangle: they get no weight row (as in Pinocchio).
+    UnreferencedPositions { count: usize },
+    /// Triangles with a repeated corner index, dropped before anything else.
+    RepeatedCornerTriangles { count: usize, first: usize },
+    /// Zero-area triangles: no cotangents, a small fixed edge weight instead.
+    DegenerateTriangles { count: usize, first: usize },
+    /// The faces wind clockwise seen from outside (negative volume); normals were flipped.
+    InwardFacing,
+    /// The mesh has several connected components; each diffuses its own heat.
+    SeveralComponents { count: usize },
+    /// A component in which no vertex sees a bone; its vertices take heat from their nearest
+    /// bone regardless of visibility.
+    ComponentSeesNoBone {
+        first_position: usize,
+        vertices: usize,
+    },
+    /// Joints that are outside the mesh.
+    JointsOutside { joints: Vec<usize> },
+    /// Open mesh accepted because of [`HeatOptions::allow_open`].
+    OpenMeshAccepted { boundary_edges: usize },
+    /// The cotangent system failed to factor (rounding on an extreme mesh; in exact
+    /// arithmetic it is positive definite); it was solved again with the negative
+    /// (non-Delaunay) edge weights set to zero, which makes it an M-matrix.
+    NegativeWeightsClamped { edges: usize },
+}
+
+impl fmt::Display for HeatWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            HeatWarning::UnreferencedPositions { count } => write!(
+                f,
+                "{count} position(s) are used by no triangle and get no weight row"
+            ),
+            HeatWarning::RepeatedCornerTriangles { count, first } => write!(
+                f,
+                "{count} triangle(s) repeat a corner (the first is triangle {first}); dropped"
+            ),
+            HeatWarning::DegenerateTriangles { count, first } => write!(
+                f,
+                "{count} triangle(s) have zero area (the first is triangle {first}); they couple \
+                 their corners with a small fixed weight instead of cotangents"
+            ),
+            HeatWarning::InwardFacing => write!(
+                f,
+                "the faces wind clockwise seen from outside; normals were flipped"
+            ),
+            HeatWarning::SeveralComponents { count } => write!(
+                f,
+                "the mesh has {count} connected components; heat does not flow between them"
+            ),
+            HeatWarning::ComponentSeesNoBone {
+                first_position,
+                vertices,
+            } => write!(
+                f,
+                "no vertex of the {vertices}-vertex component containing position \
+                 {first_position} sees a bone; it takes heat from the nearest bones regardless \
+                 of visibility"
+            ),
+            HeatWarning::JointsOutside { joints } => {
+                write!(f, "joint(s) {joints:?} lie outside the mesh")
+            }
+            HeatWarning::OpenMeshAccepted { boundary_edges } => write!(
+                f,
+                "the mesh is open ({boundary_edges} boundary edges); visibility sees through \
+                 its holes"
+            ),
+            HeatWarning::NegativeWeightsClamped { edges } => write!(
+                f,
+                "the cotangent system was not positive definite; solved again with {edges} \
+                 negative edge weight(s) set to zero"
+            ),
+        }
+    }
+}
+
+/// Wall-clock time of each phase.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PhaseTimings {
+    /// Checks, compaction and edge/component analysis.
+    pub topology: Duration,
+    /// Cotangent weights and vertex areas.
+    pub laplacian: Duration,
+    /// BVH build, normals, inside tests and the nearest visible bone of every vertex.
+    pub visibility: Duration,
+    /// Assembly and sparse Cholesky factorisation.
+    pub factorisation: Duration,
+    /// All bones' triangular solves, then clamping, normalising and rounding.
+    pub solves: Duration,
+}
+
+impl PhaseTimings {
+    pub fn total(&self) -> Duration {
+        self.topology + self.laplacian + self.visibility + self.factorisation + self.solves
+    }
+}
+
+/// The weights, one row per referenced position (ascending position index, which is
+/// Pinocchio's renumbering), one column per bone.
+#[derive(Debug, Clone)]
+pub struct BoneHeatWeights {
+    /// Columns per row: joints - 1. Column `b` is the bone ending at joint `b + 1`.
+    pub bones: usize,
+    /// The position index of each row.
+    pub rows: Vec<u32>,
+    /// `rows.len() * bones`, row-major; every value a multiple of 1e-4 in `[0, 1]`.
+    pub weights: Vec<f64>,
+    /// Vertices that see no bone (their weights come from diffusion alone).
+    pub unseen_vertices: usize,
+    pub warnings: Vec<HeatWarning>,
+    pub timings: PhaseTimings,
+}
+
+impl BoneHeatWeights {
+    /// The weights of row `r` (the `r`-th referenced position).
+    pub fn row(&self, r: usize) -> &[f64] {
+        &self.weights[r * self.bones..(r + 1) * self.bones]
+    }
+}
+
+/// The bones of a rig: bone `b` runs from joint `parent(b + 1)` to joint `b + 1`.
+pub fn bones_of_rig(joints: &[DVec3], parents: &[Option<usize>]) -> Result<Vec<Bone>, HeatError> {
+    if joints.len() != parents.len() {
+        return Err(HeatError::ParentCountMismatch {
+            joints: joints.len(),
+            parents: parents.len(),
+        });
+    }
+    if joints.len() < 2 {
+        return Err(HeatError::TooFewJoints {
+            joints: joints.len(),
+        });
+    }
+    if let Some((joint, &value)) = joints.iter().enumerate().find(|(_, j)| !j.is_finite()) {
+        return Err(HeatError::NonFiniteJoint { joint, value });
+    }
+    (1..joints.len())
+        .map(|j| match parents[j] {
+            Some(p) if p < joints.len() && p != j => Ok(Bone {
+                head: joints[p],
+                tail: joints[j],
+            }),
+            parent => Err(HeatError::BadParent { joint: j, parent }),
+        })
+        .collect()
+}
+
+/// Computes bone heat weights for the mesh (`positions`, counter-clockwise `triangles` of
+/// position indices) and the rig (`joints` with `parents`, joint 0 the root).
+pub fn bone_heat_weights(
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    joints: &[DVec3],
+    parents: &[Option<usize>],
+    options: &HeatOptions,
+) -> Result<BoneHeatWeights, HeatError> {
+    let mut timings = PhaseTimings::default();
+    let mut warnings = Vec::new();
+    let clock = Instant::now();
+
+    if !(options.stiffness.is_finite() && options.stiffness > 0.0) {
+        return Err(HeatError::BadStiffness(options.stiffness));
+    }
+    let bones = bones_of_rig(joints, parents)?;
+    let mesh = CompactMesh::new(positions, triangles, &mut warnings)?;
+    let topology = topology::analyse(mesh.positions.len(), &mesh.triangles);
+    if let Some(&edge) = topology.non_manifold_edges.first() {
+        return Err(HeatError::NonManifoldEdges {
+            count: topology.non_manifold_edges.len(),
+            edge: edge.map(|v| mesh.rows[v as usize]),
+        });
+    }
+    if let Some(&edge) = topology.boundary_edges.first() {
+        if !options.allow_open {
+            return Err(HeatError::OpenMesh {
+                count: topology.boundary_edges.len(),
+                edge: edge.map(|v| mesh.rows[v as usize]),
+            });
+        }
+        warnings.push(HeatWarning::OpenMeshAccepted {
+            boundary_edges: topology.boundary_edges.len(),
+        });
+    }
+    if let Some(&edge) = topology.misoriented_edges.first() {
+        return Err(HeatError::InconsistentOrientation {
+            count: topology.misoriented_edges.len(),
+            edge: edge.map(|v| mesh.rows[v as usize]),
+        });
+    }
+    if topology.components > 1 {
+        warnings.push(HeatWarning::SeveralComponents {
+            count: topology.components,
+        });
+    }
+    timings.topology = clock.elapsed();
+
+    let clock = Instant::now();
+    let laplacian = CotangentLaplacian::new(&mesh.positions, &mesh.triangles);
+    if let Some(&first) = laplacian.degenerate_triangles.first() {
+        warnings.push(HeatWarning::DegenerateTriangles {
+            count: laplacian.degenerate_triangles.len(),
+            first: mesh.triangle_origin[first],
+        });
+    }
+    timings.laplacian = clock.elapsed();
+
+    let clock = Instant::now();
+    let flip = signed_volume(&mesh.positions, &mesh.triangles) < 0.0;
+    if flip {
+        warnings.push(HeatWarning::InwardFacing);
+    }
+    let bvh = TriangleBvh::new(&mesh.positions, &mesh.triangles);
+    let (lo, hi) = bounding_box(&mesh.positions);
+    let tolerance = EXCURSION_PER_LONGEST_SIDE * (hi - lo).max_element();
+    let distance_floor = DISTANCE_FLOOR_PER_DIAGONAL * (hi - lo).length();
+
+    let outside: Vec<usize> = (0..joints.len())
+        .filter(|&j| !visibility::is_inside(&bvh, joints[j], flip))
+        .collect();
+    if outside.len() == joints.len() {
+        return Err(HeatError::RigOutsideMesh {
+            detail: format!("none of its {} joints is inside", joints.len()),
+        });
+    }
+    if !outside.is_empty() {
+        warnings.push(HeatWarning::JointsOutside { joints: outside });
+    }
+
+    let normals = visibility::vertex_normals(&mesh.positions, &mesh.triangles, flip);
+    let mut seen = visibility::nearest_visible_bones(
+        &mesh.positions,
+        &normals,
+        &bvh,
+        &bones,
+        tolerance,
+        flip,
+        options.visibility,
+    );
+    let unseen_vertices = seen.iter().filter(|s| s.is_none()).count();
+    if unseen_vertices == seen.len() {
+        return Err(HeatError::RigOutsideMesh {
+            detail: "no vertex sees any bone from inside the mesh".to_string(),
+        });
+    }
+    // A component where nobody sees a bone would make the system singular: fall back to the
+    // nearest bones, visible or not, for all its vertices.
+    let mut component_seen = vec![false; topology.components];
+    for (v, s) in seen.iter().enumerate() {
+        if s.is_some() {
+            component_seen[topology.component_of_vertex[v] as usize] = true;
+        }
+    }
+    for (c, _) in component_seen.iter().enumerate().filter(|(_, s)| !**s) {
+        let members: Vec<usize> = (0..seen.len())
+            .filter(|&v| topology.component_of_vertex[v] as usize == c)
+            .collect();
+        for &v in &members {
+            seen[v] = Some(visibility::nearest_bones(mesh.positions[v], &bones));
+        }
+        warnings.push(HeatWarning::ComponentSeesNoBone {
+            first_position: mesh.rows[members[0]] as usize,
+            vertices: members.len(),
+        });
+    }
+    timings.visibility = clock.elapsed();
+
+    // H and p: heat c / d² towards the nearest visible bone(s), shared equally among ties so
+    // that the p vectors sum to 1 at every heated vertex (docs/weights.md, eq. 1).
+    let mh: Vec<f64> = seen
+        .iter()
+        .zip(&laplacian.areas)
+        .map(|(s, &area)| match s {
+            Some(SeenBones { distance, .. }) => {
+                area * options.stiffness / distance.max(distance_floor).powi(2)
+            }
+            None => 0.0,
+        })
+        .collect();
+    let sources: Vec<Vec<(usize, f64)>> = seen
+        .iter()
+        .map(|s| match s {
+            Some(s) => {
+                let share = 1.0 / s.bones.len() as f64;
+                s.bones.iter().map(|&b| (b, share)).collect()
+            }
+            None => Vec::new(),
+        })
+        .collect();
+
+    let solution = match diffusion::solve(&laplacian, &mh, &sources, bones.len()) {
+        Ok(s) => s,
+        Err(_) => {
+            let edges = laplacian.negative_edges();
+            let clamped = laplacian.without_negative_weights();
+            let s = diffusion::solve(&clamped, &mh, &sources, bones.len())
+                .map_err(|e| HeatError::Solve(format!("{e:?}")))?;
+            warnings.push(HeatWarning::NegativeWeightsClamped { edges });
+            s
+        }
+    };
+    timings.factorisation = solution.factorisation;
+    let clock = Instant::now();
+    let mut weights = solution.weights;
+    for row in weights.chunks_mut(bones.len()) {
+        finish_row(row);
+    }
+    timings.solves = solution.solves + clock.elapsed();
+
+    Ok(BoneHeatWeights {
+        bones: bones.len(),
+        rows: mesh.rows,
+        weights,
+        unseen_vertices,
+        warnings,
+        timings,
+    })
+}
+
+/// Clamps to `[0, 1]`, normalises to sum 1 (an all-zero row stays zero), and rounds to 4
+/// decimals, half up, as Pinocchio's `floor(0.5 + w * 10000) / 10000`.
+pub fn finish_row(row: &mut [f64]) {
+    for w in row.iter_mut() {
+        *w = if w.is_finite() {
+            w.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+    }
+    let sum: f64 = row.iter().sum();
+    for w in row.iter_mut() {
+        if sum > 0.0 {
+            *w /= sum;
+        }
+        *w = (0.5 + *w * 10_000.0).floor() / 10_000.0;
+    }
+}
+
+/// The mesh restricted to referenced positions, without triangles that repeat a corner.
+struct CompactMesh {
+    positions: Vec<DVec3>,
+    triangles: Vec<[u32; 3]>,
+    /// Input position index of each compact vertex (ascending).
+    rows: Vec<u32>,
+    /// Input triangle index of each compact triangle.
+    triangle_origin: Vec<usize>,
+}
+
+impl CompactMesh {
+    fn new(
+        positions: &[DVec3],
+        triangles: &[[u32; 3]],
+        warnings: &mut Vec<HeatWarning>,
+    ) -> Result<Self, HeatError> {
+        let mut used = vec![false; positions.len()];
+        let mut kept = Vec::with_capacity(triangles.len());
+        let mut repeated = Vec::new();
+        for (index, t) in triangles.iter().enumerate() {
+            for &v in t {
+                if v as usize >= positions.len() {
+                    return Err(HeatError::IndexOutOfRange {
+                        triangle: index,
+                        index: v,
+                        count: positions.len(),
+                    });
+                }
+            }
+            if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+                repeated.push(index);
+                continue;
+            }
+            for &v in t {
+                used[v as usize] = true;
+            }
+            kept.push(index);
+        }
+        if let Some(&first) = repeated.first() {
+            warnings.push(HeatWarning::RepeatedCornerTriangles {
+                count: repeated.len(),
+                first,
+            });
+        }
+        if kept.is_empty() {
+            return Err(HeatError::EmptyMesh);
+        }
+        let mut row_of = vec![u32::MAX; positions.len()];
+        let mut rows = Vec::new();
+        for (p, _) in used.iter().enumerate().filter(|(_, u)| **u) {
+            if !positions[p].is_finite() {
+                return Err(HeatError::NonFinitePosition {
+                    position: p,
+                    value: positions[p],
+                });
+            }
+            row_of[p] = rows.len() as u32;
+            rows.push(p as u32);
+        }
+        let unreferenced = positions.len() - rows.len();
+        if unreferenced > 0 {
+            warnings.push(HeatWarning::UnreferencedPositions {
+                count: unreferenced,
+            });
+        }
+        Ok(CompactMesh {
+            positions: rows.iter().map(|&p| positions[p as usize]).collect(),
+            triangles: kept
+                .iter()
+                .map(|&t| triangles[t].map(|v| row_of[v as usize]))
+                .collect(),
+            rows,
+            triangle_origin: kept,
+        })
+    }
+}
+
+/// Six times the enclosed volume; negative when the faces wind clockwise seen from outside.
+fn signed_volume(positions: &[DVec3], triangles: &[[u32; 3]]) -> f64 {
+    // Relative to the centroid, for precision far from the origin.
+    let centre = positions.iter().sum::<DVec3>() / positions.len().max(1) as f64;
+    triangles
+        .iter()
+        .map(|t| {
+            let p = t.map(|v| positions[v as usize] - centre);
+            p[0].dot(p[1].cross(p[2]))
+        })
+        .sum()
+}
+
+fn bounding_box(positions: &[DVec3]) -> (DVec3, DVec3) {
+    positions.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finishing_a_row_clamps_normalises_and_rounds_to_4_decimals() {
+        let mut row = [-0.2, 0.5, 0.25, 0.25];
+        finish_row(&mut row);
+        assert_eq!(row, [0.0, 0.5, 0.25, 0.25]);
+        // 1/3 each -> 0.3333 (Pinocchio's rows sum to 1 +- 0.0005 for this reason).
+        let mut row = [1.0, 1.0, 1.0];
+        finish_row(&mut row);
+        assert_eq!(row, [0.3333, 0.3333, 0.3333]);
+        let mut row = [0.123_46, 0.876_54];
+        finish_row(&mut row);
+        assert_eq!(row, [0.1235, 0.8765]);
+    }
+
+    #[test]
+    fn all_zero_row_stays_zero() {
+        let mut row = [0.0, -1.0, f64::NAN];
+        finish_row(&mut row);
+        assert_eq!(row, [0.0, 0.0, 0.0]);
+    }
+}

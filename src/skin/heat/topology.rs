@@ -1,0 +1,148 @@
+//! Edge and component structure of a triangle mesh: is it closed, edge-manifold and
+//! consistently oriented, and how many connected pieces does it have?
+//!
+//! Bone heat needs all of this: the inside of the mesh (for visibility) is only defined for a
+//! closed, consistently oriented surface, and the heat equation decouples into one problem per
+//! connected component (docs/weights.md, "Robustness").
+
+/// What [`analyse`] found. Edges are given as vertex pairs `[low, high]`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Topology {
+    /// Edges used by exactly one triangle (holes in the surface).
+    pub boundary_edges: Vec<[u32; 2]>,
+    /// Edges used by three or more triangles.
+    pub non_manifold_edges: Vec<[u32; 2]>,
+    /// Edges used by two triangles that traverse it in the same direction (one of them is flipped).
+    pub misoriented_edges: Vec<[u32; 2]>,
+    /// Connected component of each vertex, numbered 0.. in order of the lowest vertex.
+    pub component_of_vertex: Vec<u32>,
+    /// Number of connected components among vertices used by some triangle.
+    pub components: usize,
+}
+
+/// Classifies every edge of `triangles` (indices must be `< vertex_count`) and labels the
+/// connected components. Vertices used by no triangle form components of their own.
+pub fn analyse(vertex_count: usize, triangles: &[[u32; 3]]) -> Topology {
+    // One entry per half-edge: the undirected key, and whether it runs low -> high.
+    let mut half_edges: Vec<(u64, bool)> = Vec::with_capacity(triangles.len() * 3);
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+            half_edges.push(((u64::from(lo) << 32) | u64::from(hi), a < b));
+        }
+    }
+    half_edges.sort_unstable();
+
+    let mut boundary_edges = Vec::new();
+    let mut non_manifold_edges = Vec::new();
+    let mut misoriented_edges = Vec::new();
+    for group in half_edges.chunk_by(|x, y| x.0 == y.0) {
+        let key = group[0].0;
+        let edge = [(key >> 32) as u32, key as u32];
+        match group {
+            [_] => boundary_edges.push(edge),
+            [(_, d1), (_, d2)] => {
+                if d1 == d2 {
+                    misoriented_edges.push(edge);
+                }
+            }
+            _ => non_manifold_edges.push(edge),
+        }
+    }
+
+    let (component_of_vertex, components) = label_components(vertex_count, triangles);
+    Topology {
+        boundary_edges,
+        non_manifold_edges,
+        misoriented_edges,
+        component_of_vertex,
+        components,
+    }
+}
+
+/// Union-find over the triangles' vertices; returns the label of each vertex and the count.
+fn label_components(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, usize) {
+    let mut parent: Vec<u32> = (0..vertex_count as u32).collect();
+    fn find(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            let up = parent[parent[x as usize] as usize];
+            parent[x as usize] = up;
+            x = up;
+        }
+        x
+    }
+    for t in triangles {
+        for k in 1..3 {
+            let (ra, rb) = (find(&mut parent, t[0]), find(&mut parent, t[k]));
+            if ra != rb {
+                // Keep the lower root so labels come out in order of the lowest vertex.
+                let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
+                parent[hi as usize] = lo;
+            }
+        }
+    }
+    let mut label = vec![u32::MAX; vertex_count];
+    let mut count = 0u32;
+    for v in 0..vertex_count as u32 {
+        let root = find(&mut parent, v);
+        if label[root as usize] == u32::MAX {
+            label[root as usize] = count;
+            count += 1;
+        }
+        label[v as usize] = label[root as usize];
+    }
+    (label, count as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A tetrahedron with outward (counter-clockwise seen from outside) faces.
+    fn tetrahedron() -> Vec<[u32; 3]> {
+        vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]]
+    }
+
+    #[test]
+    fn tetrahedron_is_closed_manifold_and_oriented() {
+        let t = analyse(4, &tetrahedron());
+        assert!(t.boundary_edges.is_empty());
+        assert!(t.non_manifold_edges.is_empty());
+        assert!(t.misoriented_edges.is_empty());
+        assert_eq!(t.components, 1);
+    }
+
+    #[test]
+    fn missing_face_leaves_its_three_edges_on_the_boundary() {
+        let mut tris = tetrahedron();
+        tris.pop(); // [0, 3, 2]
+        let t = analyse(4, &tris);
+        assert_eq!(t.boundary_edges, vec![[0, 2], [0, 3], [2, 3]]);
+    }
+
+    #[test]
+    fn flipped_face_makes_its_edges_misoriented() {
+        let mut tris = tetrahedron();
+        tris[0] = [0, 1, 2];
+        let t = analyse(4, &tris);
+        assert_eq!(t.misoriented_edges, vec![[0, 1], [0, 2], [1, 2]]);
+    }
+
+    #[test]
+    fn third_face_on_an_edge_is_non_manifold() {
+        let mut tris = tetrahedron();
+        tris.push([0, 1, 4]);
+        let t = analyse(5, &tris);
+        assert_eq!(t.non_manifold_edges, vec![[0, 1]]);
+    }
+
+    #[test]
+    fn two_tetrahedra_are_two_components() {
+        let mut tris = tetrahedron();
+        tris.extend(tetrahedron().iter().map(|t| t.map(|v| v + 4)));
+        let t = analyse(8, &tris);
+        assert_eq!(t.components, 2);
+        assert_eq!(t.component_of_vertex, vec![0, 0, 0, 0, 1, 1, 1, 1]);
+    }
+}
