@@ -23,6 +23,8 @@ struct Cli {
 enum Command {
     /// Show the chosen Vulkan device, the limits marionette depends on, and the memory types.
     Info(commands::info::Args),
+    /// Compute bone heat weights for a mesh and a fitted skeleton (writes attachment.out).
+    Weights(commands::weights::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -32,6 +34,7 @@ fn main() -> std::process::ExitCode {
     };
     let result = match cli.command {
         Command::Info(args) => commands::info::run(args, &globals),
+        Command::Weights(args) => commands::weights::run(args, &globals),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -32,14 +32,25 @@ impl Aabb {
         self.max = self.max.max(p);
     }
 
-    /// Slab test of the segment `origin + t dir`, `t in [0, t_max]`.
+    /// Slab test of the segment `origin + t dir`, `t in [0, t_max]`, inclusive of the faces
+    /// (a segment running in the plane of a face touches the box).
     fn hit_by(&self, origin: DVec3, inv_dir: DVec3, t_max: f64) -> bool {
-        let t0 = (self.min - origin) * inv_dir;
-        let t1 = (self.max - origin) * inv_dir;
-        // NaN (0 * inf on a slab boundary) must not reject: min/max below ignore NaN.
-        let near = t0.min(t1).max_element().max(0.0);
-        let far = t0.max(t1).min_element().min(t_max);
-        near <= far * (1.0 + 1e-12) + 1e-300
+        let (mut near, mut far) = (0.0_f64, t_max);
+        for k in 0..3 {
+            if inv_dir[k].is_infinite() {
+                // Parallel to this slab: inside it or not, whatever t.
+                if origin[k] < self.min[k] || origin[k] > self.max[k] {
+                    return false;
+                }
+                continue;
+            }
+            let t0 = (self.min[k] - origin[k]) * inv_dir[k];
+            let t1 = (self.max[k] - origin[k]) * inv_dir[k];
+            near = near.max(t0.min(t1));
+            far = far.min(t0.max(t1));
+        }
+        // Relative slack: the box and the triangle in it may meet the segment at one point.
+        near <= far + 1e-12 * (near.abs() + far.abs())
     }
 }
 
@@ -79,7 +90,6 @@ pub struct TriangleBvh {
     /// Triangle indices in leaf order.
     order: Vec<u32>,
     corners: Vec<[DVec3; 3]>,
-    triangles: Vec<[u32; 3]>,
 }
 
 impl TriangleBvh {
@@ -94,7 +104,6 @@ impl TriangleBvh {
             nodes: Vec::with_capacity(2 * triangles.len() / LEAF_SIZE + 1),
             order: (0..triangles.len() as u32).collect(),
             corners,
-            triangles: triangles.to_vec(),
         };
         if !triangles.is_empty() {
             bvh.build(0, triangles.len(), &centroids);
@@ -144,14 +153,8 @@ impl TriangleBvh {
     }
 
     /// Every hit of the segment `origin + t dir`, `0 < t <= t_max` (use `f64::INFINITY` for a
-    /// ray), skipping the triangles that have `skip_vertex` as a corner. Unsorted.
-    pub fn hits(
-        &self,
-        origin: DVec3,
-        dir: DVec3,
-        t_max: f64,
-        skip_vertex: Option<u32>,
-    ) -> Vec<Hit> {
+    /// ray). Unsorted.
+    pub fn hits(&self, origin: DVec3, dir: DVec3, t_max: f64) -> Vec<Hit> {
         let mut out = Vec::new();
         if self.nodes.is_empty() {
             return out;
@@ -169,11 +172,6 @@ impl TriangleBvh {
                 continue;
             }
             for &t in &self.order[node.start as usize..(node.start + node.count) as usize] {
-                if let Some(v) = skip_vertex {
-                    if self.triangles[t as usize].contains(&v) {
-                        continue;
-                    }
-                }
                 if let Some((s, crossing)) = intersect(&self.corners[t as usize], origin, dir) {
                     if s > 0.0 && s <= t_max {
                         out.push(Hit {
@@ -273,11 +271,7 @@ mod tests {
         for _ in 0..200 {
             let a = DVec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)) * 11.0;
             let b = DVec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)) * 11.0;
-            let mut got: Vec<u32> = bvh
-                .hits(a, b - a, 1.0, None)
-                .iter()
-                .map(|h| h.triangle)
-                .collect();
+            let mut got: Vec<u32> = bvh.hits(a, b - a, 1.0).iter().map(|h| h.triangle).collect();
             got.sort_unstable();
             let want: Vec<u32> = (0..triangles.len() as u32)
                 .filter(|&t| {
@@ -290,12 +284,32 @@ mod tests {
     }
 
     #[test]
-    fn triangles_at_the_skipped_vertex_are_ignored() {
+    fn hits_beyond_the_end_of_the_segment_are_left_out() {
         let positions = [DVec3::ZERO, DVec3::X, DVec3::Y];
         let bvh = TriangleBvh::new(&positions, &[[0, 1, 2]]);
         let origin = DVec3::new(0.25, 0.25, -1.0);
-        assert_eq!(bvh.hits(origin, DVec3::Z, 2.0, None).len(), 1);
-        assert!(bvh.hits(origin, DVec3::Z, 2.0, Some(1)).is_empty());
-        assert!(bvh.hits(origin, DVec3::Z, 0.5, None).is_empty());
+        assert_eq!(bvh.hits(origin, DVec3::Z, 2.0).len(), 1);
+        assert_eq!(bvh.hits(origin, DVec3::Z, f64::INFINITY).len(), 1);
+        assert!(bvh.hits(origin, DVec3::Z, 0.5).is_empty());
+        assert!(bvh.hits(origin, -DVec3::Z, f64::INFINITY).is_empty());
+    }
+
+    #[test]
+    fn segment_in_the_plane_of_a_flat_box_still_reaches_the_triangle() {
+        // The triangle lies in y = 0, so its box is flat in y; the segment runs in that plane
+        // (dir.y = 0), where 0 * inf in a naive slab test would cull the box.
+        let positions = [DVec3::ZERO, DVec3::X, DVec3::Z];
+        let bvh = TriangleBvh::new(&positions, &[[0, 1, 2]]);
+        let inv_dir = DVec3::ONE / DVec3::Z;
+        assert!(
+            bvh.nodes[0]
+                .bounds
+                .hit_by(DVec3::new(0.2, 0.0, -1.0), inv_dir, 2.0)
+        );
+        assert!(
+            !bvh.nodes[0]
+                .bounds
+                .hit_by(DVec3::new(0.2, 0.1, -1.0), inv_dir, 2.0)
+        );
     }
 }

@@ -113,7 +113,8 @@ pub enum HeatError {
 pub enum HeatWarning {
     /// Positions used by no triangle: they get no weight row (as in Pinocchio).
     UnreferencedPositions { count: usize },
-    /// Triangles with a repeated corner index, dropped before anything else.
+    /// Triangles with a repeated corner index, dropped before anything else; a vertex used
+    /// only by such triangles takes its nearest bone(s).
     RepeatedCornerTriangles { count: usize, first: usize },
     /// Zero-area triangles: no cotangents, a small fixed edge weight instead.
     DegenerateTriangles { count: usize, first: usize },
@@ -146,7 +147,8 @@ impl fmt::Display for HeatWarning {
             ),
             HeatWarning::RepeatedCornerTriangles { count, first } => write!(
                 f,
-                "{count} triangle(s) repeat a corner (the first is triangle {first}); dropped"
+                "{count} triangle(s) repeat a corner (the first is triangle {first}); dropped \
+                 (a vertex used only by them takes its nearest bone)"
             ),
             HeatWarning::DegenerateTriangles { count, first } => write!(
                 f,
@@ -340,24 +342,39 @@ pub fn bone_heat_weights(
     }
 
     let normals = visibility::vertex_normals(&mesh.positions, &mesh.triangles, flip);
+    let shortest = visibility::shortest_edges(&mesh.positions, &mesh.triangles);
     let mut seen = visibility::nearest_visible_bones(
         &mesh.positions,
         &normals,
+        &shortest,
         &bvh,
         &bones,
         tolerance,
         flip,
         options.visibility,
     );
-    let unseen_vertices = seen.iter().filter(|s| s.is_none()).count();
-    if unseen_vertices == seen.len() {
+    // A vertex in no kept triangle (only in dropped ones) is decoupled from the rest: it
+    // takes its nearest bone(s) outright (w = p, with any positive diagonal).
+    let mut coupled = vec![false; seen.len()];
+    for t in &mesh.triangles {
+        for &v in t {
+            coupled[v as usize] = true;
+        }
+    }
+    let unseen_vertices = (0..seen.len())
+        .filter(|&v| coupled[v] && seen[v].is_none())
+        .count();
+    if unseen_vertices == coupled.iter().filter(|c| **c).count() {
         return Err(HeatError::RigOutsideMesh {
             detail: "no vertex sees any bone from inside the mesh".to_string(),
         });
     }
+    for (v, _) in coupled.iter().enumerate().filter(|(_, c)| !**c) {
+        seen[v] = Some(visibility::nearest_bones(mesh.positions[v], &bones));
+    }
     // A component where nobody sees a bone would make the system singular: fall back to the
     // nearest bones, visible or not, for all its vertices.
-    let mut component_seen = vec![false; topology.components];
+    let mut component_seen = vec![false; topology.labels];
     for (v, s) in seen.iter().enumerate() {
         if s.is_some() {
             component_seen[topology.component_of_vertex[v] as usize] = true;
@@ -382,7 +399,9 @@ pub fn bone_heat_weights(
     let mh: Vec<f64> = seen
         .iter()
         .zip(&laplacian.areas)
-        .map(|(s, &area)| match s {
+        .zip(&coupled)
+        .map(|((s, &area), &coupled)| match s {
+            Some(_) if !coupled => 1.0,
             Some(SeenBones { distance, .. }) => {
                 area * options.stiffness / distance.max(distance_floor).powi(2)
             }
@@ -477,12 +496,14 @@ impl CompactMesh {
                     });
                 }
             }
+            // Every corner counts as referenced, as in the OBJ reader and in Pinocchio, so
+            // that the rows line up with `ObjMesh::referenced`.
+            for &v in t {
+                used[v as usize] = true;
+            }
             if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
                 repeated.push(index);
                 continue;
-            }
-            for &v in t {
-                used[v as usize] = true;
             }
             kept.push(index);
         }

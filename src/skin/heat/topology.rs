@@ -14,10 +14,13 @@ pub struct Topology {
     pub non_manifold_edges: Vec<[u32; 2]>,
     /// Edges used by two triangles that traverse it in the same direction (one of them is flipped).
     pub misoriented_edges: Vec<[u32; 2]>,
-    /// Connected component of each vertex, numbered 0.. in order of the lowest vertex.
+    /// Connected component of each vertex, numbered 0.. in order of the lowest vertex; a
+    /// vertex used by no triangle gets a label of its own, after all the others.
     pub component_of_vertex: Vec<u32>,
     /// Number of connected components among vertices used by some triangle.
     pub components: usize,
+    /// Number of labels in `component_of_vertex` (components plus unused vertices).
+    pub labels: usize,
 }
 
 /// Classifies every edge of `triangles` (indices must be `< vertex_count`) and labels the
@@ -51,18 +54,26 @@ pub fn analyse(vertex_count: usize, triangles: &[[u32; 3]]) -> Topology {
         }
     }
 
-    let (component_of_vertex, components) = label_components(vertex_count, triangles);
+    let (component_of_vertex, components, labels) = label_components(vertex_count, triangles);
     Topology {
         boundary_edges,
         non_manifold_edges,
         misoriented_edges,
         component_of_vertex,
         components,
+        labels,
     }
 }
 
-/// Union-find over the triangles' vertices; returns the label of each vertex and the count.
-fn label_components(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, usize) {
+/// Union-find over the triangles' vertices; returns the label of each vertex, the number of
+/// components with a triangle, and the number of labels.
+fn label_components(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, usize, usize) {
+    let mut used = vec![false; vertex_count];
+    for t in triangles {
+        for &v in t {
+            used[v as usize] = true;
+        }
+    }
     let mut parent: Vec<u32> = (0..vertex_count as u32).collect();
     fn find(parent: &mut [u32], mut x: u32) -> u32 {
         while parent[x as usize] != x {
@@ -84,7 +95,7 @@ fn label_components(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, u
     }
     let mut label = vec![u32::MAX; vertex_count];
     let mut count = 0u32;
-    for v in 0..vertex_count as u32 {
+    for v in (0..vertex_count as u32).filter(|&v| used[v as usize]) {
         let root = find(&mut parent, v);
         if label[root as usize] == u32::MAX {
             label[root as usize] = count;
@@ -92,7 +103,12 @@ fn label_components(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, u
         }
         label[v as usize] = label[root as usize];
     }
-    (label, count as usize)
+    let components = count as usize;
+    for v in (0..vertex_count).filter(|&v| !used[v]) {
+        label[v] = count;
+        count += 1;
+    }
+    (label, components, count as usize)
 }
 
 #[cfg(test)]
@@ -144,5 +160,19 @@ mod tests {
         let t = analyse(8, &tris);
         assert_eq!(t.components, 2);
         assert_eq!(t.component_of_vertex, vec![0, 0, 0, 0, 1, 1, 1, 1]);
+    }
+
+    #[test]
+    fn unused_vertex_is_labelled_after_the_components_and_not_counted() {
+        let t = analyse(
+            5,
+            &tetrahedron()
+                .iter()
+                .map(|t| t.map(|v| v + 1))
+                .collect::<Vec<_>>(),
+        );
+        assert_eq!(t.components, 1);
+        assert_eq!(t.labels, 2);
+        assert_eq!(t.component_of_vertex, vec![1, 0, 0, 0, 0]);
     }
 }

@@ -8,11 +8,17 @@
 //!    side can be reached through a thin sliver of the inside, but it is not the bone the skin
 //!    there belongs to.
 //! 2. **Segment.** The segment `v → p` does not leave the mesh, checked by intersecting it
-//!    with the triangles (through the [`TriangleBvh`]). Like Pinocchio, which marches a distance
-//!    field with a tolerance, short excursions are forgiven: the segment may leave the mesh for
-//!    a chord of at most `2 tolerance` (so no point of it is deeper outside than `tolerance`),
-//!    and may end outside within `tolerance` of the surface (a bone that pokes out slightly,
-//!    such as a finger tip).
+//!    with the triangles (through the [`TriangleBvh`]). Like Pinocchio, which marches a
+//!    distance field with a tolerance, short excursions are forgiven: the segment may leave the
+//!    mesh for a chord of at most `2 tolerance` (so no point of it is deeper outside than
+//!    `tolerance`), and may end outside within `tolerance` of the surface (a bone that pokes
+//!    out slightly, such as a finger tip).
+//!
+//! The segment starts on the surface, where "inside" is undecided, so the test starts a tiny
+//! step along it (a thousandth of the vertex's shortest edge) and takes the winding number of
+//! that point from a ray to infinity. At a sharp rim (the edge of a cylinder's cap) the cone
+//! test can pass while the segment leaves through the cap at once: the step then lands
+//! outside, and the segment counts as outside from its start.
 
 use super::bvh::{Crossing, Hit, TriangleBvh};
 use glam::DVec3;
@@ -75,13 +81,14 @@ pub fn vertex_normals(positions: &[DVec3], triangles: &[[u32; 3]], flip: bool) -
 }
 
 /// Sorts `hits` by `t` and drops the second of two hits with the same crossing at the same
-/// point: a segment through a shared edge or vertex meets every triangle there once.
-fn merged(mut hits: Vec<Hit>, length: f64) -> Vec<Hit> {
+/// point: a segment through a shared edge or vertex meets every triangle there once. `scale`
+/// is the length below which differences in `t` are rounding (relative to it).
+fn merged(mut hits: Vec<Hit>, scale: f64) -> Vec<Hit> {
     hits.sort_by(|a, b| a.t.total_cmp(&b.t));
     let mut out: Vec<Hit> = Vec::with_capacity(hits.len());
     for h in hits {
         if let Some(last) = out.last() {
-            if last.crossing == h.crossing && (h.t - last.t) * length <= 1e-12 * length.max(1.0) {
+            if last.crossing == h.crossing && h.t - last.t <= 1e-10 * scale.max(h.t.abs()) {
                 continue;
             }
         }
@@ -90,43 +97,73 @@ fn merged(mut hits: Vec<Hit>, length: f64) -> Vec<Hit> {
     out
 }
 
-/// Whether the segment from mesh vertex `vertex` (at `from`) to `to` stays inside the mesh,
-/// forgiving excursions up to `tolerance` deep (see the module documentation). `flip` as in
-/// [`vertex_normals`].
+/// +1 for a crossing that leaves the mesh, -1 for one that enters it.
+fn exit_sign(h: &Hit, flip: bool) -> i32 {
+    if (h.crossing == Crossing::Leaving) != flip {
+        1
+    } else {
+        -1
+    }
+}
+
+/// Whether the segment from a surface point `from` to `to` stays inside the mesh, forgiving
+/// excursions up to `tolerance` deep (see the module documentation). The inside test starts
+/// `step` along the segment (at most half of it). `flip` as in [`vertex_normals`].
 pub fn segment_stays_inside(
     bvh: &TriangleBvh,
-    vertex: u32,
     from: DVec3,
     to: DVec3,
+    step: f64,
     tolerance: f64,
     flip: bool,
 ) -> bool {
-    let dir = to - from;
-    let length = dir.length();
+    let length = (to - from).length();
     if length == 0.0 {
         return true;
     }
-    let hits = merged(bvh.hits(from, dir, 1.0, Some(vertex)), length);
-    // Winding depth: 1 just inside the surface at `from`; 0 or less is outside.
-    let mut depth = 1i32;
-    let mut outside_since: Option<f64> = None;
-    for h in hits {
-        let leaving = (h.crossing == Crossing::Leaving) != flip;
-        depth += if leaving { -1 } else { 1 };
+    let dir = (to - from) / length;
+    let step = step.min(0.5 * length);
+    let start = from + step * dir;
+    // t is the distance from `start`; the segment ends at t = length - step.
+    let end = length - step;
+    let hits = merged(bvh.hits(start, dir, f64::INFINITY), length);
+    // The winding number at `start`: crossings out minus crossings in, on to infinity.
+    let mut depth: i32 = hits.iter().map(|h| exit_sign(h, flip)).sum();
+    let mut outside_since: Option<f64> = (depth <= 0).then_some(-step);
+    for h in hits.iter().take_while(|h| h.t <= end) {
+        depth -= exit_sign(h, flip);
         if depth <= 0 && outside_since.is_none() {
             outside_since = Some(h.t);
         } else if depth >= 1 {
             if let Some(t0) = outside_since.take() {
-                if (h.t - t0) * length > 2.0 * tolerance {
+                if h.t - t0 > 2.0 * tolerance {
                     return false;
                 }
             }
         }
     }
     match outside_since {
-        Some(t0) => (1.0 - t0) * length <= tolerance,
+        Some(t0) => end - t0 <= tolerance,
         None => true,
     }
+}
+
+/// The fraction of a vertex's shortest edge that the segment test steps in before it decides
+/// whether it is inside.
+pub const START_STEP: f64 = 1e-3;
+
+/// The length of the shortest edge at each vertex (infinite for a vertex in no triangle).
+pub fn shortest_edges(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<f64> {
+    let mut shortest = vec![f64::INFINITY; positions.len()];
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
+            let l = (positions[a] - positions[b]).length();
+            shortest[a] = shortest[a].min(l);
+            shortest[b] = shortest[b].min(l);
+        }
+    }
+    shortest
 }
 
 /// Which bone heats a vertex.
@@ -142,9 +179,12 @@ pub enum VisibilityRule {
 }
 
 /// For each vertex, the nearest bone(s) it sees under `rule`, or `None` if it sees none.
+/// `shortest` is [`shortest_edges`].
+#[allow(clippy::too_many_arguments)]
 pub fn nearest_visible_bones(
     positions: &[DVec3],
     normals: &[DVec3],
+    shortest: &[f64],
     bvh: &TriangleBvh,
     bones: &[Bone],
     tolerance: f64,
@@ -179,7 +219,8 @@ pub fn nearest_visible_bones(
                 let p = bones[b].closest_point(pos);
                 let out = pos - p;
                 let in_cone = out.dot(normal) >= CONE_COS * out.length();
-                if in_cone && segment_stays_inside(bvh, v as u32, pos, p, tolerance, flip) {
+                let step = START_STEP * shortest[v];
+                if in_cone && segment_stays_inside(bvh, pos, p, step, tolerance, flip) {
                     match &mut seen {
                         Some(s) => s.bones.push(b),
                         None => {
@@ -224,15 +265,9 @@ pub fn is_inside(bvh: &TriangleBvh, p: DVec3, flip: bool) -> bool {
     let inside_votes = DIRECTIONS
         .iter()
         .filter(|&&dir| {
-            let winding: i32 = merged(bvh.hits(p, dir, f64::INFINITY, None), 1.0)
+            let winding: i32 = merged(bvh.hits(p, dir, f64::INFINITY), 1.0)
                 .iter()
-                .map(|h| {
-                    if (h.crossing == Crossing::Leaving) != flip {
-                        1
-                    } else {
-                        -1
-                    }
-                })
+                .map(|h| exit_sign(h, flip))
                 .sum();
             winding > 0
         })
@@ -309,7 +344,14 @@ mod tests {
     fn segment_from_a_corner_to_the_centre_stays_inside() {
         let (p, t) = cube();
         let bvh = TriangleBvh::new(&p, &t);
-        assert!(segment_stays_inside(&bvh, 0, p[0], DVec3::ZERO, 0.0, false));
+        assert!(segment_stays_inside(
+            &bvh,
+            p[0],
+            DVec3::ZERO,
+            1e-3,
+            0.0,
+            false
+        ));
     }
 
     #[test]
@@ -318,7 +360,18 @@ mod tests {
         let bvh = TriangleBvh::new(&p, &t);
         // From corner 0 (-1,-1,-1) to a point 0.1 beyond the +x face.
         let target = DVec3::new(1.1, 0.0, 0.0);
-        assert!(!segment_stays_inside(&bvh, 0, p[0], target, 0.05, false));
-        assert!(segment_stays_inside(&bvh, 0, p[0], target, 0.2, false));
+        assert!(!segment_stays_inside(&bvh, p[0], target, 1e-3, 0.05, false));
+        assert!(segment_stays_inside(&bvh, p[0], target, 1e-3, 0.2, false));
+    }
+
+    #[test]
+    fn segment_leaving_through_a_face_at_its_start_is_outside_from_the_start() {
+        // From the cube corner (-1,-1,-1) down through the -z face at once: however close the
+        // target is to the surface, the whole segment is outside.
+        let (p, t) = cube();
+        let bvh = TriangleBvh::new(&p, &t);
+        let target = DVec3::new(-0.9, -0.9, -1.05);
+        assert!(!segment_stays_inside(&bvh, p[0], target, 1e-3, 0.05, false));
+        assert!(segment_stays_inside(&bvh, p[0], target, 1e-3, 0.2, false));
     }
 }
