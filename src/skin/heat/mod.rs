@@ -380,16 +380,26 @@ pub fn bone_heat_weights(
             component_seen[topology.component_of_vertex[v] as usize] = true;
         }
     }
-    for (c, _) in component_seen.iter().enumerate().filter(|(_, s)| !**s) {
-        let members: Vec<usize> = (0..seen.len())
-            .filter(|&v| topology.component_of_vertex[v] as usize == c)
-            .collect();
-        for &v in &members {
-            seen[v] = Some(visibility::nearest_bones(mesh.positions[v], &bones));
+    // One pass over the vertices, so a soup of many pieces stays linear: per unseen
+    // component, its first vertex and its size, in order of the first vertex.
+    let mut unseen_components: Vec<(usize, usize)> = Vec::new();
+    let mut slot = vec![usize::MAX; topology.labels];
+    for (v, s) in seen.iter_mut().enumerate() {
+        let c = topology.component_of_vertex[v] as usize;
+        if component_seen[c] {
+            continue;
         }
+        *s = Some(visibility::nearest_bones(mesh.positions[v], &bones));
+        if slot[c] == usize::MAX {
+            slot[c] = unseen_components.len();
+            unseen_components.push((v, 0));
+        }
+        unseen_components[slot[c]].1 += 1;
+    }
+    for (first, vertices) in unseen_components {
         warnings.push(HeatWarning::ComponentSeesNoBone {
-            first_position: mesh.rows[members[0]] as usize,
-            vertices: members.len(),
+            first_position: mesh.rows[first] as usize,
+            vertices,
         });
     }
     timings.visibility = clock.elapsed();
