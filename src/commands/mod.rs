@@ -5,6 +5,7 @@ pub mod info;
 pub mod pose;
 pub mod render;
 pub mod skin;
+pub mod weights;
 
 use marionette::gpu::{ContextOptions, Validation};
 
