@@ -1,7 +1,7 @@
 //! Issue 8's third acceptance figure: sveta skinned with our bone heat weights against sveta
 //! skinned with Pinocchio's, on frames 100 and 200 of the 02_01 walk.
 //!
-//! Both use the 4-largest rule of REFERENCE §6 and linear blend skinning with the rig's
+//! Both use the library's 4-largest rule (REFERENCE §6) and linear blend skinning with the rig's
 //! skinning matrices (seed adaptation, joint map from `joint_names.txt`); the two skinned meshes
 //! must differ by a median vertex distance under 0.5% of the mesh's bounding-box diagonal.
 
@@ -14,36 +14,9 @@ use marionette::formats::{Attachment, FittedSkeleton, JointMap, ObjMesh};
 use marionette::rig::{
     FrameRange, JointMapping, Motion, Retarget, Rig, RootMotion, RootPlacement, Skeleton,
 };
-use marionette::skin::heat::visibility::Bone;
 use marionette::skin::heat::{HeatOptions, bone_heat_weights};
-
-/// REFERENCE §6: clamp negatives, keep the 4 largest (ties: lower bone), divide by their sum;
-/// an all-zero row is bound with weight 1 to the bone whose rest segment is nearest.
-fn four_largest(row: &[f64], position: DVec3, bones: &[Bone]) -> Vec<(usize, f64)> {
-    let mut order: Vec<(usize, f64)> = row.iter().map(|&w| w.max(0.0)).enumerate().collect();
-    order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-    order.truncate(4);
-    let sum: f64 = order.iter().map(|x| x.1).sum();
-    if sum > 0.0 {
-        order.iter().map(|&(b, w)| (b, w / sum)).collect()
-    } else {
-        let nearest = (0..bones.len())
-            .min_by(|&a, &b| {
-                bones[a]
-                    .distance(position)
-                    .total_cmp(&bones[b].distance(position))
-            })
-            .unwrap_or(0);
-        vec![(nearest, 1.0)]
-    }
-}
-
-fn skin(p: DVec3, influences: &[(usize, f64)], palette: &[DMat4]) -> DVec3 {
-    influences
-        .iter()
-        .map(|&(b, w)| w * palette[b].transform_point3(p))
-        .sum()
-}
+use marionette::skin::influences::influences_for_row;
+use marionette::skin::lbs::skin_point;
 
 fn median_and_max(mut d: Vec<f64>) -> (f64, f64) {
     d.sort_by(f64::total_cmp);
@@ -72,6 +45,9 @@ fn sveta_skinned_with_our_weights_matches_pinocchio_weights_on_02_01() {
     )
     .unwrap();
     let rest_bones = marionette::skin::heat::bones_of_rig(&joints, &parents).unwrap();
+    // The library's 4-largest rule (REFERENCE §6), with the palette in weight-column order.
+    let segments: Vec<(DVec3, DVec3)> = rest_bones.iter().map(|b| (b.head, b.tail)).collect();
+    let columns: Vec<usize> = (0..segments.len()).collect();
 
     let asf = Asf::load(&dir.join("mocap/02.asf")).unwrap();
     let amc = Amc::load(&dir.join("mocap/02_01.amc"), &asf).unwrap();
@@ -115,8 +91,16 @@ fn sveta_skinned_with_our_weights_matches_pinocchio_weights_on_02_01() {
             .enumerate()
             .map(|(r, &v)| {
                 let p = mesh.positions[v as usize];
-                let a = skin(p, &four_largest(ours.row(r), p, &rest_bones), &palette);
-                let b = skin(p, &four_largest(reference.row(r), p, &rest_bones), &palette);
+                let a = skin_point(
+                    p,
+                    &influences_for_row(ours.row(r), &columns, p, &segments),
+                    &palette,
+                );
+                let b = skin_point(
+                    p,
+                    &influences_for_row(reference.row(r), &columns, p, &segments),
+                    &palette,
+                );
                 (a - b).length()
             })
             .collect();

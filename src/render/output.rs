@@ -46,7 +46,12 @@ pub fn write_png(path: &Path, image: &image::RgbaImage) -> RenderResult<()> {
         .collect();
     let mut bytes = Vec::with_capacity(rgb.len() / 4);
     PngEncoder::new_with_quality(&mut bytes, CompressionType::Fast, FilterType::Sub)
-        .write_image(&rgb, image.width(), image.height(), image::ExtendedColorType::Rgb8)
+        .write_image(
+            &rgb,
+            image.width(),
+            image.height(),
+            image::ExtendedColorType::Rgb8,
+        )
         .map_err(|e| RenderError::Encode {
             path: path.to_path_buf(),
             message: e.to_string(),
