@@ -10,6 +10,7 @@
 //!
 //! `docs/architecture.md` walks through the layers.
 
+pub mod demo;
 pub mod formats;
 pub mod gpu;
 pub mod render;
