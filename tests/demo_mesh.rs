@@ -7,12 +7,13 @@ use std::sync::OnceLock;
 
 use glam::DVec3;
 use marionette::demo::body_plan::{METRES_PER_ASF_UNIT, bone_plan};
+use marionette::demo::body_shape::BodyShape;
 use marionette::demo::mesh::body_mesh;
 use marionette::demo::surface_nets::TriangleMesh;
 
 fn mesh() -> &'static TriangleMesh {
     static MESH: OnceLock<TriangleMesh> = OnceLock::new();
-    MESH.get_or_init(|| body_mesh(&bone_plan()).expect("the demo mesh builds"))
+    MESH.get_or_init(|| body_mesh(&BodyShape::around(&bone_plan())).expect("the demo mesh builds"))
 }
 
 /// Directed edge -> how many triangles use it in that direction.

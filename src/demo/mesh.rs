@@ -1,16 +1,15 @@
 //! The demo character's mesh: the implicit body polygonised with surface nets, in ASF units.
 
-use super::body_plan::{BonePlan, METRES_PER_ASF_UNIT};
+use super::body_plan::METRES_PER_ASF_UNIT;
 use super::body_shape::BodyShape;
 use super::surface_nets::{Grid, PolygoniseError, TriangleMesh, polygonise};
 
-/// Grid spacing in metres: about 1 cm gives 20-25 thousand vertices, a hand 3-4 cells thick.
+/// Grid spacing in metres: about 1 cm gives 20 thousand vertices and a hand 3-4 cells thick.
 pub const CELL_METRES: f64 = 0.0105;
 
-/// The body around `plan`'s rest skeleton, in ASF units (metres / `METRES_PER_ASF_UNIT`), root at
-/// the origin like the rest skeleton.
-pub fn body_mesh(plan: &[BonePlan]) -> Result<TriangleMesh, PolygoniseError> {
-    let shape = BodyShape::around(plan);
+/// The body, in ASF units (metres / `METRES_PER_ASF_UNIT`), root at the origin like the rest
+/// skeleton it was built around.
+pub fn body_mesh(shape: &BodyShape) -> Result<TriangleMesh, PolygoniseError> {
     let (lo, hi) = shape.bounds();
     let grid = Grid::covering(lo, hi, CELL_METRES, 3);
     let samples = shape.sample(&grid);
