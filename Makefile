@@ -7,7 +7,7 @@ CARGO ?= cargo
 # Run apt-get directly as root, through sudo otherwise.
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps test build clean
+.PHONY: deps test demo build clean
 
 deps:
 	@missing=""; \
@@ -27,6 +27,10 @@ build: deps
 
 test: deps
 	$(CARGO) test --release --locked
+
+# The built-in character walking: out/demo/frame_*.png and out/demo/demo.gif.
+demo: deps
+	$(CARGO) run --release --locked -- demo
 
 clean:
 	$(CARGO) clean

@@ -23,6 +23,8 @@ struct Cli {
 enum Command {
     /// Show the chosen Vulkan device, the limits marionette depends on, and the memory types.
     Info(commands::info::Args),
+    /// Render the built-in character's walk (no input files): out/demo/frame_*.png and demo.gif.
+    Demo(Box<commands::demo::Args>),
     /// Render a Pinocchio-rigged mesh animated by an AMC clip to PNG frames (and a GIF).
     Render(Box<commands::render::Args>),
     /// Write the mesh skinned at one AMC frame as OBJ (CPU reference, or --gpu).
@@ -42,6 +44,7 @@ fn main() -> std::process::ExitCode {
     };
     let result = match cli.command {
         Command::Info(args) => commands::info::run(args, &globals),
+        Command::Demo(args) => commands::demo::run(*args, &globals),
         Command::Render(args) => commands::render::run(*args, &globals),
         Command::Skin(args) => commands::skin::run(*args, &globals),
         Command::Pose(args) => commands::pose::run(args, &globals),

@@ -1,0 +1,169 @@
+//! `marionette demo`: the built-in, project-authored character walking, rendered through
+//! exactly the path `render` takes with real data. No input files.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context as _;
+
+use marionette::demo::DemoCharacter;
+use marionette::render::animation::{AnimationOptions, CameraMode};
+use marionette::render::character::{Character, CharacterParts, CharacterSpec};
+use marionette::render::output::OutputPlan;
+use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
+
+use super::render::render_with_gpu;
+use super::{Globals, GpuArgs, parse_size};
+
+/// The demo's output rate; its walk is authored at 120 fps like CMU's captures.
+pub const DEMO_FPS: f64 = 30.0;
+
+/// The camera follows the walker, so the character fills the frame over the whole cycle.
+pub const DEMO_CAMERA: CameraMode = CameraMode::Follow;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Folder for frame_NNNNN.png.
+    #[arg(long, value_name = "DIR", default_value = "out/demo")]
+    pub out: PathBuf,
+    /// Render only the first N output frames (default: the whole walk cycle).
+    #[arg(long, value_name = "N")]
+    pub frames: Option<usize>,
+    /// Output size in pixels.
+    #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// The animated GIF (default: demo.gif in the output folder).
+    #[arg(long, value_name = "FILE")]
+    pub gif: Option<PathBuf>,
+    /// Also write the character's files (demo.obj, demo.asf, demo.amc, skeleton_in.txt,
+    /// skeleton.out, attachment.out, joint_names.txt) here, for `marionette render`.
+    #[arg(long, value_name = "DIR")]
+    pub export: Option<PathBuf>,
+    /// No progress line.
+    #[arg(long)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub gpu: GpuArgs,
+}
+
+/// The spec `render` would get from the exported files with default options: the demo is
+/// rendered with exactly these, so `render` on the export reproduces its frames.
+pub fn demo_spec(
+    dir: &Path,
+    demo: &DemoCharacter,
+    frames: FrameRange,
+) -> anyhow::Result<CharacterSpec> {
+    let files = demo.files();
+    let path = |i: usize| dir.join(files[i].0);
+    Ok(CharacterSpec {
+        mesh: path(0),
+        asf: path(1),
+        amc: path(2),
+        rig: path(4),
+        weights: path(5),
+        joint_map: Some(path(6)),
+        retarget: Retarget::Seed,
+        root_motion: RootMotion::Full,
+        frames,
+        timing: Timing::new(demo.source_fps, DEMO_FPS)?,
+    })
+}
+
+pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let demo = DemoCharacter::build().context("building the demo character")?;
+    let generated = started.elapsed().as_secs_f64();
+    if let Some(dir) = &args.export {
+        demo.export(dir)
+            .with_context(|| format!("exporting the demo to {}", dir.display()))?;
+    }
+    let export_dir = args.export.clone().unwrap_or_else(|| PathBuf::from("demo"));
+    let all = demo_spec(&export_dir, &demo, FrameRange::ALL)?;
+    let step = all.timing.step();
+    let first = demo.amc.frames.first().map(|f| f.number).unwrap_or(1);
+    let available = ((demo.amc.frames.len().saturating_sub(1)) as f64 / step).floor() as usize + 1;
+    let frames = match args.frames {
+        None => FrameRange::ALL,
+        Some(n) if (1..=available).contains(&n) => FrameRange {
+            start: None,
+            // Output frame n-1 samples AMC frame first + step (n-1); the range is half-open.
+            end: Some(first + (step * (n - 1) as f64).ceil() as u64 + 1),
+        },
+        Some(n) => anyhow::bail!("--frames {n}: the demo walk has 1 to {available} output frames"),
+    };
+    let spec = CharacterSpec { frames, ..all };
+    let character = Character::from_parts(
+        CharacterParts {
+            obj: demo.obj.clone(),
+            attachment: demo.attachment.clone(),
+            fitted: demo.fitted.clone(),
+            asf: demo.asf.clone(),
+            amc: demo.amc.clone(),
+            joint_map: Some((
+                demo.joint_map.clone(),
+                spec.joint_map.clone().unwrap_or_default(),
+            )),
+        },
+        &spec,
+    )
+    .context("preparing the demo character")?;
+    let prepared = started.elapsed().as_secs_f64();
+    let gif = args
+        .gif
+        .clone()
+        .unwrap_or_else(|| args.out.join("demo.gif"));
+    let options = AnimationOptions {
+        width: args.size.0,
+        height: args.size.1,
+        camera: DEMO_CAMERA,
+        output: OutputPlan {
+            png_dir: Some(args.out.clone()),
+            gif: Some((gif.clone(), DEMO_FPS)),
+        },
+        progress: !args.quiet && std::io::stderr().is_terminal(),
+    };
+    render_with_gpu(
+        &character,
+        &options,
+        &args.gpu,
+        &args.out,
+        Some(&gif),
+        args.quiet,
+    )?;
+    if !args.quiet {
+        println!(
+            "demo: character generated in {:.2} s (skeleton, walk, mesh, weights), prepared in {:.2} s, total {:.2} s",
+            generated,
+            prepared - generated,
+            started.elapsed().as_secs_f64()
+        );
+        if let Some(dir) = &args.export {
+            println!(
+                "exported to {}; `marionette render` on those files reproduces these frames:\n  {}",
+                dir.display(),
+                render_command_line(dir, &demo, args.frames.map(|_| spec.frames))
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The `render` command that reproduces the demo from its exported files.
+pub fn render_command_line(dir: &Path, demo: &DemoCharacter, frames: Option<FrameRange>) -> String {
+    let files = demo.files();
+    let path = |i: usize| dir.join(files[i].0).display().to_string();
+    let mut line = format!(
+        "marionette render --mesh {} --weights {} --rig {} --joint-map {} --asf {} --amc {} --camera follow --out out/render",
+        path(0),
+        path(5),
+        path(4),
+        path(6),
+        path(1),
+        path(2)
+    );
+    if let Some(range) = frames {
+        line.push_str(&format!(" --frames {range}"));
+    }
+    line
+}
