@@ -1,10 +1,11 @@
-//! The demo's skinning weights (issue 6, "Rig and weights"): normalised rows of at most four
-//! bones, each body part bound to its own bones, varying smoothly over the mesh.
+//! The demo's skinning weights (issue 6, "Rig and weights"): bone heat rows that sum to one,
+//! each body part bound to its own bones, varying smoothly over the mesh.
 
 use std::sync::OnceLock;
 
 use glam::DVec3;
 use marionette::demo::DemoCharacter;
+use marionette::demo::character::WeightsSource;
 
 fn character() -> &'static DemoCharacter {
     static CHARACTER: OnceLock<DemoCharacter> = OnceLock::new();
@@ -46,15 +47,19 @@ fn one_row_per_vertex_and_one_column_per_fitted_bone() {
 }
 
 #[test]
-fn rows_sum_to_one_with_at_most_four_bones() {
+fn the_weights_come_from_bone_heat() {
+    assert_eq!(character().weights_source, WeightsSource::BoneHeat);
+}
+
+#[test]
+fn rows_sum_to_one_and_are_never_negative() {
     // Pinocchio's rounding to 4 decimals leaves the sums within 0.0005 of 1 (REFERENCE §5).
+    // Bone heat gives full rows; the renderer keeps the 4 largest (skin::influences).
     for v in 0..character().attachment.rows() {
         let r = row(v);
         let sum: f64 = r.iter().sum();
         assert!((sum - 1.0).abs() <= 0.0005, "vertex {v}: sum {sum}");
         assert!(r.iter().all(|&w| w >= 0.0), "vertex {v}: {r:?}");
-        let used = r.iter().filter(|&&w| w > 0.0).count();
-        assert!((1..=4).contains(&used), "vertex {v}: {used} bones");
     }
 }
 
@@ -96,9 +101,10 @@ fn a_knee_blends_thigh_and_shin() {
 
 #[test]
 fn the_left_half_never_follows_the_right_limbs() {
-    // A vertex well left of the middle (x > 10 cm) has no weight on a bone of the right arm
-    // (from the humerus on) or leg (from the femur on): the line of sight to them leaves the
-    // body. The clavicles and hip joints start at the middle and may reach across.
+    // A vertex well left of the middle (x > 10 cm) carries less than 10% of its weight on the
+    // bones of the right arm (from the humerus on) and leg (from the femur on): no right bone is
+    // visible from it, so only a little heat diffuses across the body. The clavicles and hip
+    // joints start at the middle and may reach across.
     let c = character();
     let right: Vec<usize> = c
         .joint_map
@@ -116,18 +122,22 @@ fn the_left_half_never_follows_the_right_limbs() {
         .collect();
     for (v, p) in c.mesh.positions.iter().enumerate() {
         if p.x * 0.0564444 > 0.1 {
-            for &j in &right {
-                assert_eq!(row(v)[j], 0.0, "vertex {v} at {p}, column {j}");
-            }
+            let across: f64 = right.iter().map(|&j| row(v)[j]).sum();
+            assert!(
+                across < 0.1,
+                "vertex {v} at {p}: {across} on the right limbs"
+            );
         }
     }
 }
 
 #[test]
 fn weights_vary_smoothly_across_every_edge() {
-    // Neighbouring vertices (about a centimetre apart) differ by at most 0.4 in any bone's weight,
-    // so the skin does not crease between them. The two hip joints count as one bone: both are
-    // rigid with the root, so which one carries the weight cannot show.
+    // Neighbouring vertices (about a centimetre apart) differ by at most 0.5 in any bone's weight,
+    // and 99% of edges by at most 0.2, so the skin does not crease. Bone heat changes a
+    // vertex's nearest visible bone abruptly in the thin hands, which is where the largest
+    // steps are. The two hip joints count as one bone: both are rigid with the root, so which
+    // one carries the weight cannot show.
     let c = character();
     let (l, r) = (column("lhipjoint"), column("rhipjoint"));
     let merged = |v: u32| {
@@ -136,17 +146,27 @@ fn weights_vary_smoothly_across_every_edge() {
         w[r] = 0.0;
         w
     };
+    let mut steps = Vec::new();
     for t in &c.mesh.triangles {
         for e in 0..3 {
             let (a, b) = (merged(t[e]), merged(t[(e + 1) % 3]));
             for (j, (x, y)) in a.iter().zip(&b).enumerate() {
                 assert!(
-                    (x - y).abs() <= 0.4,
+                    (x - y).abs() <= 0.5,
                     "edge {}-{}: column {j} goes {x} -> {y}",
                     t[e],
                     t[(e + 1) % 3]
                 );
             }
+            steps.push(
+                a.iter()
+                    .zip(&b)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max),
+            );
         }
     }
+    steps.sort_by(f64::total_cmp);
+    let p99 = steps[steps.len() * 99 / 100];
+    assert!(p99 <= 0.2, "99% of edges step by at most 0.2, found {p99}");
 }

@@ -74,6 +74,11 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
     let started = Instant::now();
     let demo = DemoCharacter::build().context("building the demo character")?;
     let generated = started.elapsed().as_secs_f64();
+    if let marionette::demo::character::WeightsSource::Falloff(reason) = &demo.weights_source {
+        eprintln!(
+            "warning: bone heat weights failed ({reason}); the demo uses the distance falloff"
+        );
+    }
     if let Some(dir) = &args.export {
         demo.export(dir)
             .with_context(|| format!("exporting the demo to {}", dir.display()))?;

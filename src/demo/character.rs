@@ -18,6 +18,7 @@ use crate::formats::{
     Amc, Asf, Attachment, FittedSkeleton, JointMap, ObjMesh, write_attachment,
     write_fitted_skeleton, write_input_skeleton, write_obj,
 };
+use crate::skin::heat::{HeatOptions, bone_heat_weights};
 
 /// File names of the export, as `render` takes them.
 pub const OBJ_FILE: &str = "demo.obj";
@@ -56,6 +57,17 @@ pub struct DemoCharacter {
     pub attachment: Attachment,
     /// `skeleton_in.txt`: the input skeleton, for running Pinocchio on `demo.obj` yourself.
     pub skeleton_in_text: String,
+    /// Where the weights came from.
+    pub weights_source: WeightsSource,
+}
+
+/// How the demo's weights were made.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum WeightsSource {
+    /// Bone heat (`skin::heat`), the method Pinocchio uses.
+    BoneHeat,
+    /// The distance falloff of `demo::weights`, because bone heat failed for the given reason.
+    Falloff(String),
 }
 
 impl DemoCharacter {
@@ -79,7 +91,23 @@ impl DemoCharacter {
 
         // Every mesh vertex is used by a face, so attachment rows follow the `v` lines one to one
         // (Pinocchio's renumbering of unreferenced vertices changes nothing here).
-        let weights = falloff_weights(&mesh.positions, &rig.segments, &rig.weight_groups, &shape);
+        // The weights come from bone heat, as Pinocchio's would (docs/weights.md); should the
+        // solver refuse the mesh, the documented distance falloff stands in and says why.
+        let joints: Vec<DVec3> = rig.joints.iter().map(|j| j.position).collect();
+        let parents: Vec<Option<usize>> = rig.joints.iter().map(|j| j.parent).collect();
+        let (weights, weights_source) = match bone_heat_weights(
+            &mesh.positions,
+            &mesh.triangles,
+            &joints,
+            &parents,
+            &HeatOptions::default(),
+        ) {
+            Ok(heat) => (heat.weights, WeightsSource::BoneHeat),
+            Err(e) => (
+                falloff_weights(&mesh.positions, &rig.segments, &rig.weight_groups, &shape),
+                WeightsSource::Falloff(e.to_string()),
+            ),
+        };
         let attachment_text = write_attachment(&weights, rig.segments.len());
         let attachment = Attachment::parse(
             &attachment_text,
@@ -106,6 +134,7 @@ impl DemoCharacter {
             attachment_text,
             attachment,
             skeleton_in_text,
+            weights_source,
         })
     }
 
