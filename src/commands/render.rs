@@ -190,6 +190,10 @@ pub fn render_with_gpu(
             gif.map(|g| format!(" and {}", g.display()))
                 .unwrap_or_default()
         );
+        println!(
+            "encoding: {:.2} s on the writer thread ({} PNG, {} GIF frames), overlapping rendering",
+            summary.writer.encode_seconds, summary.writer.pngs, summary.writer.gif_frames
+        );
     }
     finish_validation(&counter, gpu)
 }
