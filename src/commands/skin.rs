@@ -8,6 +8,7 @@ use glam::{DMat4, Mat4};
 
 use marionette::formats::obj::write_obj;
 use marionette::gpu::Context;
+use marionette::render::character::Skinning;
 use marionette::render::output::write_atomic;
 use marionette::render::skinned::{RendererOptions, SkinnedRenderer};
 
@@ -27,11 +28,30 @@ pub struct Args {
     /// Skin on the GPU (the vertex shader that draws), instead of the CPU reference.
     #[arg(long)]
     pub gpu: bool,
+    /// lbs: linear blend skinning; dqs: dual quaternion skinning (keeps volume under twist).
+    #[arg(long, value_enum, default_value_t)]
+    pub skinning: SkinningArg,
     #[command(flatten)]
     pub gpu_args: GpuArgs,
 }
 
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SkinningArg {
+    #[default]
+    Lbs,
+    Dqs,
+}
+
 pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
+    let method = match args.skinning {
+        SkinningArg::Lbs => Skinning::Lbs,
+        SkinningArg::Dqs => Skinning::Dqs,
+    };
+    if args.gpu && method == Skinning::Dqs {
+        anyhow::bail!(
+            "--gpu --skinning dqs: the GPU path skins with LBS only so far; drop --gpu for the CPU dual quaternion reference"
+        );
+    }
     let character = load_character(&args.inputs, globals)?;
     let mut animator = character.animator();
     if animator.pose_amc_frame(args.frame).is_none() {
@@ -67,7 +87,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     } else {
         let mut palette = vec![DMat4::IDENTITY; character.rig.len()];
         animator.current_palette_f64(&mut palette);
-        character.skin_cpu(&palette)
+        character.skin_cpu_with(&palette, method)
     };
     let text = write_obj(&positions, &character.obj.triangles);
     write_atomic(&args.out, text.as_bytes())?;

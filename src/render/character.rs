@@ -21,6 +21,16 @@ use crate::skin::influences::influences_for_row;
 use super::error::{RenderError, RenderResult};
 use super::skinned::{SkinVertex, SkinnedMesh};
 
+/// How vertices follow their bones.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Skinning {
+    /// Linear blend skinning (docs/math.md §8).
+    #[default]
+    Lbs,
+    /// Dual quaternion skinning (docs/math.md §9).
+    Dqs,
+}
+
 /// The input files and the choices that turn them into an animation.
 #[derive(Clone, Debug)]
 pub struct CharacterSpec {
@@ -173,10 +183,23 @@ impl Character {
     /// The mesh's `v` positions skinned by `palette` on the CPU (f64 LBS); positions no face
     /// references are returned unchanged.
     pub fn skin_cpu(&self, palette: &[DMat4]) -> Vec<DVec3> {
+        self.skin_cpu_with(palette, Skinning::Lbs)
+    }
+
+    /// [`Character::skin_cpu`] with a choice of method: LBS or dual quaternion skinning.
+    pub fn skin_cpu_with(&self, palette: &[DMat4], method: Skinning) -> Vec<DVec3> {
+        let dual = match method {
+            Skinning::Lbs => Vec::new(),
+            Skinning::Dqs => crate::skin::dqs::palette(palette),
+        };
         let mut out = self.obj.positions.clone();
         for (v, inf) in self.obj.vertices.iter().zip(&self.influences) {
             let index = v.position_index as usize;
-            out[index] = crate::skin::lbs::skin_point(self.obj.positions[index], inf, palette);
+            let p = self.obj.positions[index];
+            out[index] = match method {
+                Skinning::Lbs => crate::skin::lbs::skin_point(p, inf, palette),
+                Skinning::Dqs => crate::skin::dqs::skin_point(p, inf, &dual),
+            };
         }
         out
     }
