@@ -128,16 +128,16 @@ fn render_amc_frames(
     (images, driver)
 }
 
-#[test]
-fn seed_walk_frames_match_their_references() {
-    let data = require_shared_data!("seed_walk_frames_match_their_references");
-    let character = Character::load(&spec(&data, Retarget::Seed)).expect("load");
+/// Frames 1, 100, 200 and 300 of the walk against `sveta_{mode}_{frame}.png`.
+fn walk_frames_match_references(test: &str, retarget: Retarget, mode: &str) {
+    let data = require_shared_data!(test);
+    let character = Character::load(&spec(&data, retarget)).expect("load");
     let frames = [1, 100, 200, 300];
     let (images, driver) =
         render_amc_frames(&character, &frames, CameraMode::Fixed, Validation::On);
     for (frame, image) in frames.iter().zip(&images) {
         assert_matches_reference(
-            &format!("sveta_seed_{frame:03}"),
+            &format!("sveta_{mode}_{frame:03}"),
             image,
             &driver,
             Tolerance::default(),
@@ -146,20 +146,21 @@ fn seed_walk_frames_match_their_references() {
 }
 
 #[test]
+fn seed_walk_frames_match_their_references() {
+    walk_frames_match_references(
+        "seed_walk_frames_match_their_references",
+        Retarget::Seed,
+        "seed",
+    );
+}
+
+#[test]
 fn absolute_walk_frames_match_their_references() {
-    let data = require_shared_data!("absolute_walk_frames_match_their_references");
-    let character = Character::load(&spec(&data, Retarget::Absolute)).expect("load");
-    let frames = [1, 100, 200, 300];
-    let (images, driver) =
-        render_amc_frames(&character, &frames, CameraMode::Fixed, Validation::On);
-    for (frame, image) in frames.iter().zip(&images) {
-        assert_matches_reference(
-            &format!("sveta_absolute_{frame:03}"),
-            image,
-            &driver,
-            Tolerance::default(),
-        );
-    }
+    walk_frames_match_references(
+        "absolute_walk_frames_match_their_references",
+        Retarget::Absolute,
+        "absolute",
+    );
 }
 
 #[test]
