@@ -292,7 +292,8 @@ fn an_interrupted_render_leaves_only_complete_pngs_and_fails() {
     let data = require_shared_data!("an_interrupted_render_leaves_only_complete_pngs_and_fails");
     let dir = scratch("interrupt");
     let mut child = render_command(&data)
-        .args(["--size", "256x256", "--quiet", "--out"])
+        // 512x512 keeps the run long enough (about 3 s) for the signal to land mid-way.
+        .args(["--size", "512x512", "--quiet", "--out"])
         .arg(&dir)
         .stderr(std::process::Stdio::piped())
         .stdout(std::process::Stdio::piped())
