@@ -36,7 +36,11 @@ pub enum RigError {
     NoFrames { path: PathBuf },
 
     /// A frame rate that is not a positive finite number.
-    #[error("invalid frame rate {value} for {what}: expected a positive number")]
+    #[error(
+        "invalid frame rate {value:?} for {what}: expected a positive number of at most {max} frames per second, and --fps at most {up} times --source-fps",
+        max = crate::rig::motion::MAX_FPS,
+        up = crate::rig::motion::MAX_UPSAMPLING
+    )]
     InvalidFrameRate { what: &'static str, value: f64 },
 
     /// The fitted skeleton is not a tree whose parents come before their children.

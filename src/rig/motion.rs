@@ -15,6 +15,10 @@ use crate::rig::skeleton::Skeleton;
 pub const DEFAULT_SOURCE_FPS: f64 = 120.0;
 /// The default output rate: every 4th frame of a 120 fps capture.
 pub const DEFAULT_FPS: f64 = 30.0;
+/// The highest frame rate accepted for either rate.
+pub const MAX_FPS: f64 = 100_000.0;
+/// The output rate may be at most this many times the source rate.
+pub const MAX_UPSAMPLING: f64 = 100.0;
 
 /// `--frames A..B`: AMC frame numbers, half-open. `A..` runs to the end, `..B` from the start.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -96,12 +100,17 @@ impl Default for Timing {
 }
 
 impl Timing {
-    /// Checks both rates are positive and finite.
+    /// Checks both rates are positive, finite and at most [`MAX_FPS`], and that the output
+    /// rate is at most [`MAX_UPSAMPLING`] times the source rate (so a clip's output frame count
+    /// stays bounded by its source frame count).
     pub fn new(source_fps: f64, fps: f64) -> Result<Timing, RigError> {
         for (what, value) in [("--source-fps", source_fps), ("--fps", fps)] {
-            if !(value.is_finite() && value > 0.0) {
+            if !(value.is_finite() && value > 0.0 && value <= MAX_FPS) {
                 return Err(RigError::InvalidFrameRate { what, value });
             }
+        }
+        if fps > source_fps * MAX_UPSAMPLING {
+            return Err(RigError::InvalidFrameRate { what: "--fps", value: fps });
         }
         Ok(Timing { source_fps, fps })
     }
@@ -439,5 +448,16 @@ mod tests {
     fn a_non_positive_frame_rate_is_an_error() {
         assert!(Timing::new(120.0, 0.0).is_err());
         assert!(Timing::new(f64::NAN, 30.0).is_err());
+    }
+
+    #[test]
+    fn absurd_frame_rates_are_errors_not_endless_runs() {
+        // 1e300 fps would make the output frame count overflow; 1e9 would ask for 3e9 frames.
+        assert!(Timing::new(120.0, 1e300).is_err());
+        assert!(Timing::new(120.0, 1e9).is_err());
+        assert!(Timing::new(1e300, 30.0).is_err());
+        // Up to 100 times the source rate is fine.
+        assert!(Timing::new(120.0, 12_000.0).is_ok());
+        assert!(Timing::new(120.0, 12_001.0).is_err());
     }
 }
