@@ -28,7 +28,7 @@ pub enum DemoError {
     Format(#[from] FormatError),
     #[error("demo rig: {0}")]
     Rig(#[from] RigError),
-    #[error("{path}: {source}")]
+    #[error("{path}")]
     Io {
         path: std::path::PathBuf,
         source: std::io::Error,

@@ -309,13 +309,8 @@ fn corner(
                     format!("{} in {}", quote(part), quote(token))
                 }
             };
-            let range = || {
-                if count == 0 {
-                    format!("no `{what}` line comes before it")
-                } else {
-                    format!("1 to {count} or -1 to -{count} (the `{what}` lines before it)")
-                }
-            };
+            let range =
+                || format!("from 1 to {count} or -1 to -{count} (the `{what}` lines before it)");
             let index: i64 = part.parse().map_err(|_| {
                 FormatError::at(
                     path,
@@ -336,11 +331,14 @@ fn corner(
                 FormatError::at(
                     path,
                     line,
-                    format!(
-                        "expected a `{what}` index from {}, found {}",
-                        range(),
-                        within()
-                    ),
+                    if count == 0 {
+                        format!(
+                            "found a `{what}` index, {}, but no `{what}` line comes before it",
+                            within()
+                        )
+                    } else {
+                        format!("expected a `{what}` index {}, found {}", range(), within())
+                    },
                 )
             })
         };

@@ -26,7 +26,7 @@ pub enum GpuError {
         call: &'static str,
         result: vk::Result,
     },
-    #[error("allocating memory for {what} failed: {source}")]
+    #[error("allocating memory for {what} failed")]
     Allocation {
         what: String,
         #[source]

@@ -15,7 +15,7 @@ pub enum RenderError {
     Rig(#[from] crate::rig::RigError),
     #[error("interrupted after {frames} complete frame(s)")]
     Interrupted { frames: usize },
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}")]
     Output {
         path: PathBuf,
         #[source]

@@ -110,7 +110,10 @@ impl Timing {
             }
         }
         if fps > source_fps * MAX_UPSAMPLING {
-            return Err(RigError::InvalidFrameRate { what: "--fps", value: fps });
+            return Err(RigError::InvalidFrameRate {
+                what: "--fps",
+                value: fps,
+            });
         }
         Ok(Timing { source_fps, fps })
     }

@@ -61,31 +61,37 @@ impl Default for HeatOptions {
 pub enum HeatError {
     #[error("the mesh has no triangles")]
     EmptyMesh,
-    #[error("triangle {triangle} refers to position {index}, but there are only {count} positions")]
+    #[error(
+        "triangle {} refers to vertex {}, but there are only {count} vertices (numbered from 1)",
+        triangle + 1,
+        *index as u64 + 1
+    )]
     IndexOutOfRange {
         triangle: usize,
         index: u32,
         count: usize,
     },
-    #[error("position {position} is not finite ({value})")]
+    #[error("vertex {} (numbered from 1) is not finite ({value})", position + 1)]
     NonFinitePosition { position: usize, value: DVec3 },
     #[error(
-        "the mesh is open: {count} boundary edge(s), the first between positions {} and {}; \
+        "the mesh is open: {count} boundary edge(s), the first between vertices {} and {} (numbered as in the OBJ's `f` lines); \
          bone heat needs a closed surface to tell the inside of the mesh from the outside \
          (close the holes, or pass --allow-open to see through them)",
-        edge[0], edge[1]
+        edge[0] + 1, edge[1] + 1
     )]
     OpenMesh { count: usize, edge: [u32; 2] },
     #[error(
         "the mesh is not manifold: {count} edge(s) are shared by three or more triangles, the \
-         first between positions {} and {}; inside and outside are undefined there",
-        edge[0], edge[1]
+         first between vertices {} and {} (numbered as in the OBJ's `f` lines); inside and outside \
+         are undefined there",
+        edge[0] + 1, edge[1] + 1
     )]
     NonManifoldEdges { count: usize, edge: [u32; 2] },
     #[error(
         "the mesh is not consistently oriented: {count} edge(s) are traversed the same way by \
-         both of their triangles, the first between positions {} and {} (a flipped face)",
-        edge[0], edge[1]
+         both of their triangles, the first between vertices {} and {} (numbered as in the OBJ's \
+         `f` lines; a flipped face)",
+        edge[0] + 1, edge[1] + 1
     )]
     InconsistentOrientation { count: usize, edge: [u32; 2] },
     #[error("the rig has {joints} joint(s); bone heat needs at least 2 (one bone)")]
@@ -98,7 +104,9 @@ pub enum HeatError {
     BadParent { joint: usize, parent: Option<usize> },
     #[error("joint {joint} is not finite ({value})")]
     NonFiniteJoint { joint: usize, value: DVec3 },
-    #[error("stiffness must be a positive finite number, found {0}")]
+    #[error(
+        "stiffness must be a positive finite number small enough that c / d² stays finite, found {0}"
+    )]
     BadStiffness(f64),
     #[error(
         "the rig lies outside the mesh: {detail} (is skeleton.out for this mesh, in its coordinates?)"
@@ -418,6 +426,10 @@ pub fn bone_heat_weights(
             None => 0.0,
         })
         .collect();
+    // A huge stiffness over a tiny distance overflows: refuse it rather than write zeros.
+    if mh.iter().any(|h| !h.is_finite()) {
+        return Err(HeatError::BadStiffness(options.stiffness));
+    }
     let sources: Vec<Vec<(usize, f64)>> = seen
         .iter()
         .map(|s| match s {
