@@ -87,3 +87,19 @@ fn truncated_mass_is_what_the_four_largest_leave_out() {
     assert!((truncated_mass(&row) - 0.1).abs() < 1e-12);
     assert_eq!(truncated_mass(&[0.0, 0.0]), 0.0);
 }
+
+#[test]
+fn back_faces_are_culled_only_on_closed_outward_meshes() {
+    use marionette::formats::obj::ObjMesh;
+    use marionette::render::character::closed_and_outward;
+    use std::path::Path;
+    // A tetrahedron wound outwards (signed volume +1/6), the same flipped, and with a face missing.
+    let v = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n";
+    let outward = format!("{v}f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n");
+    let inward = format!("{v}f 1 2 3\nf 1 4 2\nf 1 3 4\nf 2 4 3\n");
+    let open = format!("{v}f 1 3 2\nf 1 2 4\nf 1 4 3\n");
+    let parse = |t: &str| ObjMesh::parse(t, Path::new("tetra.obj")).expect("parses");
+    assert!(closed_and_outward(&parse(&outward)));
+    assert!(!closed_and_outward(&parse(&inward)));
+    assert!(!closed_and_outward(&parse(&open)));
+}

@@ -124,7 +124,7 @@ impl Character {
         let mut influences = Vec::with_capacity(obj.vertices.len());
         let mut mesh = SkinnedMesh {
             bone_count: rig.len(),
-            cull_back_faces: true,
+            cull_back_faces: closed_and_outward(&obj),
             indices: obj.indices.clone(),
             ..Default::default()
         };
@@ -285,6 +285,28 @@ impl Animator<'_> {
     pub fn root_position(&self) -> DVec3 {
         self.pose.ends.first().copied().unwrap_or(DVec3::ZERO)
     }
+}
+
+/// Whether back faces may be culled: the mesh is closed, edge-manifold, consistently oriented
+/// and wound outwards (positive signed volume). Anything else (an open or flipped mesh) is drawn
+/// two-sided, so no part of it vanishes.
+pub fn closed_and_outward(obj: &ObjMesh) -> bool {
+    let topology = crate::skin::heat::topology::analyse(obj.positions.len(), &obj.triangles);
+    if !(topology.boundary_edges.is_empty()
+        && topology.non_manifold_edges.is_empty()
+        && topology.misoriented_edges.is_empty())
+    {
+        return false;
+    }
+    let volume: f64 = obj
+        .triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| obj.positions[i as usize]);
+            a.dot(b.cross(c)) / 6.0
+        })
+        .sum();
+    volume > 0.0
 }
 
 /// Per rig bone its rest segment in the fitted skeleton (start at the parent joint, end at the
