@@ -87,15 +87,19 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
     let all = demo_spec(&export_dir, &demo, FrameRange::ALL)?;
     let step = all.timing.step();
     let first = demo.amc.frames.first().map(|f| f.number).unwrap_or(1);
-    let available = ((demo.amc.frames.len().saturating_sub(1)) as f64 / step).floor() as usize + 1;
-    let frames = match args.frames {
-        None => FrameRange::ALL,
-        Some(n) if (1..=available).contains(&n) => FrameRange {
-            start: None,
-            // Output frame n-1 samples AMC frame first + step (n-1); the range is half-open.
-            end: Some(first + (step * (n - 1) as f64).ceil() as u64 + 1),
-        },
-        Some(n) => anyhow::bail!("--frames {n}: the demo walk has 1 to {available} output frames"),
+    // The clip's last frame is its first moved forward by one loop: leaving it out makes the
+    // animation (and the GIF) loop without showing the seam pose twice.
+    let seam = first + demo.loop_frames as u64;
+    let available = ((demo.loop_frames.saturating_sub(1)) as f64 / step).floor() as usize + 1;
+    let n = args.frames.unwrap_or(available);
+    if !(1..=available).contains(&n) {
+        anyhow::bail!("--frames {n}: the demo walk has 1 to {available} output frames");
+    }
+    // Output frame n-1 samples AMC frame first + step (n-1); the range is half-open.
+    let end = (first + (step * (n - 1) as f64).ceil() as u64 + 1).min(seam);
+    let frames = FrameRange {
+        start: Some(first),
+        end: Some(end),
     };
     let spec = CharacterSpec { frames, ..all };
     let character = Character::from_parts(
@@ -147,7 +151,7 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
             println!(
                 "exported to {}; `marionette render` on those files reproduces these frames:\n  {}",
                 dir.display(),
-                render_command_line(dir, &demo, args.frames.map(|_| spec.frames))
+                render_command_line(dir, &demo, spec.frames, args.size)
             );
         }
     }
@@ -155,20 +159,24 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
 }
 
 /// The `render` command that reproduces the demo from its exported files.
-pub fn render_command_line(dir: &Path, demo: &DemoCharacter, frames: Option<FrameRange>) -> String {
+pub fn render_command_line(
+    dir: &Path,
+    demo: &DemoCharacter,
+    frames: FrameRange,
+    size: (u32, u32),
+) -> String {
     let files = demo.files();
     let path = |i: usize| dir.join(files[i].0).display().to_string();
-    let mut line = format!(
-        "marionette render --mesh {} --weights {} --rig {} --joint-map {} --asf {} --amc {} --camera follow --out out/render",
+    format!(
+        "marionette render --mesh {} --weights {} --rig {} --joint-map {} --asf {} --amc {} \
+         --frames {frames} --size {}x{} --camera follow --out out/render",
         path(0),
         path(5),
         path(4),
         path(6),
         path(1),
-        path(2)
-    );
-    if let Some(range) = frames {
-        line.push_str(&format!(" --frames {range}"));
-    }
-    line
+        path(2),
+        size.0,
+        size.1
+    )
 }

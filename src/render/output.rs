@@ -22,11 +22,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> RenderResult<()> {
         path: path.to_path_buf(),
         source,
     };
-    let mut file = std::fs::File::create(&partial).map_err(io)?;
-    file.write_all(bytes).map_err(io)?;
-    file.sync_all().map_err(io)?;
-    drop(file);
-    std::fs::rename(&partial, path).map_err(io)
+    let result = (|| {
+        let mut file = std::fs::File::create(&partial)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        drop(file);
+        std::fs::rename(&partial, path)
+    })();
+    if result.is_err() {
+        // Leave nothing half-written behind.
+        let _ = std::fs::remove_file(&partial);
+    }
+    result.map_err(io)
 }
 
 /// Encodes an RGBA image as PNG and writes it atomically.
@@ -70,6 +77,34 @@ pub fn gif_delay_centiseconds(fps: f64) -> u16 {
     (100.0 / fps).round().clamp(1.0, u16::MAX as f64) as u16
 }
 
+/// Removes `frame_NNNNN.png` files (exactly that pattern) from `dir`, so that a run never
+/// leaves frames of an earlier, longer run beside its own. Returns how many it removed.
+pub fn remove_earlier_frames(dir: &Path) -> RenderResult<usize> {
+    let io = |source| RenderError::Output {
+        path: dir.to_path_buf(),
+        source,
+    };
+    let mut removed = 0;
+    for entry in std::fs::read_dir(dir).map_err(io)? {
+        let path = entry.map_err(io)?.path();
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let is_frame = name.len() == "frame_00000.png".len()
+            && name.starts_with("frame_")
+            && name.ends_with(".png")
+            && name["frame_".len()..name.len() - 4]
+                .bytes()
+                .all(|b| b.is_ascii_digit());
+        if is_frame && path.is_file() {
+            std::fs::remove_file(&path).map_err(|source| RenderError::Output { path, source })?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
+}
+
 /// What the writer did, for the run's summary.
 #[derive(Clone, Debug, Default)]
 pub struct WriterStats {
@@ -108,6 +143,13 @@ impl FrameWriter {
                 path: dir.clone(),
                 source,
             })?;
+            let removed = remove_earlier_frames(dir)?;
+            if removed > 0 {
+                eprintln!(
+                    "note: removed {removed} frame_*.png of an earlier run from {}",
+                    dir.display()
+                );
+            }
         }
         if let Some((gif, _)) = &plan.gif {
             if let Some(parent) = gif.parent().filter(|p| !p.as_os_str().is_empty()) {
@@ -117,10 +159,15 @@ impl FrameWriter {
                 })?;
             }
         }
+        let gif = match &plan.gif {
+            Some((path, fps)) => Some(GifOut::create(path, *fps)?),
+            None => None,
+        };
         let (sender, receiver) = std::sync::mpsc::sync_channel::<Job>(2);
+        let png_dir = plan.png_dir.clone();
         let worker = std::thread::Builder::new()
             .name("frame writer".into())
-            .spawn(move || write_frames(plan, receiver))
+            .spawn(move || write_frames(png_dir, gif, receiver))
             .map_err(|source| RenderError::Output {
                 path: PathBuf::from("(frame writer thread)"),
                 source,
@@ -173,54 +220,102 @@ impl Drop for FrameWriter {
     }
 }
 
+/// The GIF being written: its encoder over the partial file, the final path, the delay.
+struct GifOut {
+    encoder: image::codecs::gif::GifEncoder<std::io::BufWriter<std::fs::File>>,
+    path: PathBuf,
+    partial: PathBuf,
+    delay_cs: u16,
+}
+
+impl GifOut {
+    /// Creates the partial file now, so that a bad GIF path fails before any frame is rendered.
+    fn create(path: &Path, fps: f64) -> RenderResult<GifOut> {
+        use image::codecs::gif::{GifEncoder, Repeat};
+        let partial = partial_path(path);
+        let file = std::fs::File::create(&partial).map_err(|source| RenderError::Output {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        // Speed 10 of 1..=30 is the gif crate's default quantiser setting: good colours for
+        // the shaded gradients at a cost the worker thread hides behind rendering.
+        let mut encoder = GifEncoder::new_with_speed(std::io::BufWriter::new(file), 10);
+        if let Err(e) = encoder.set_repeat(Repeat::Infinite) {
+            let _ = std::fs::remove_file(&partial);
+            return Err(RenderError::Encode {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            });
+        }
+        Ok(GifOut {
+            encoder,
+            path: path.to_path_buf(),
+            partial,
+            delay_cs: gif_delay_centiseconds(fps),
+        })
+    }
+
+    fn add(&mut self, image: image::RgbaImage) -> RenderResult<()> {
+        let delay = image::Delay::from_numer_denom_ms(u32::from(self.delay_cs) * 10, 1);
+        self.encoder
+            .encode_frame(image::Frame::from_parts(image, 0, 0, delay))
+            .map_err(|e| RenderError::Encode {
+                path: self.path.clone(),
+                message: e.to_string(),
+            })
+    }
+
+    /// Writes the trailer and renames the finished file into place.
+    fn finish(self) -> RenderResult<()> {
+        let GifOut {
+            encoder,
+            path,
+            partial,
+            ..
+        } = self;
+        // Dropping the encoder writes the GIF trailer.
+        drop(encoder);
+        std::fs::rename(&partial, &path).map_err(|source| RenderError::Output { path, source })
+    }
+
+    /// Gives up: the partial file is removed.
+    fn abandon(self) {
+        let partial = self.partial.clone();
+        drop(self);
+        let _ = std::fs::remove_file(partial);
+    }
+}
+
 fn write_frames(
-    plan: OutputPlan,
+    png_dir: Option<PathBuf>,
+    mut gif: Option<GifOut>,
     receiver: std::sync::mpsc::Receiver<Job>,
 ) -> RenderResult<WriterStats> {
-    use image::codecs::gif::{GifEncoder, Repeat};
     let mut stats = WriterStats::default();
-    let mut gif = match &plan.gif {
-        Some((path, fps)) => {
-            let partial = partial_path(path);
-            let file = std::fs::File::create(&partial).map_err(|source| RenderError::Output {
-                path: path.clone(),
-                source,
-            })?;
-            // Speed 10 of 1..=30 is the gif crate's default quantiser setting: good colours for
-            // the shaded gradients at a cost the worker thread hides behind rendering.
-            let mut encoder = GifEncoder::new_with_speed(std::io::BufWriter::new(file), 10);
-            encoder
-                .set_repeat(Repeat::Infinite)
-                .map_err(|e| RenderError::Encode {
-                    path: path.clone(),
-                    message: e.to_string(),
-                })?;
-            Some((encoder, path.clone(), partial, gif_delay_centiseconds(*fps)))
+    let result = (|| {
+        for Job::Frame(index, image) in receiver {
+            let started = std::time::Instant::now();
+            if let Some(dir) = &png_dir {
+                write_png(&dir.join(frame_file_name(index)), &image)?;
+                stats.pngs += 1;
+            }
+            if let Some(gif) = &mut gif {
+                gif.add(image)?;
+                stats.gif_frames += 1;
+            }
+            stats.encode_seconds += started.elapsed().as_secs_f64();
         }
-        None => None,
-    };
-    for Job::Frame(index, image) in receiver {
-        let started = std::time::Instant::now();
-        if let Some(dir) = &plan.png_dir {
-            write_png(&dir.join(frame_file_name(index)), &image)?;
-            stats.pngs += 1;
+        Ok(())
+    })();
+    match (result, gif) {
+        (Ok(()), Some(gif)) => gif.finish()?,
+        (Ok(()), None) => {}
+        (Err(e), gif) => {
+            if let Some(gif) = gif {
+                gif.abandon();
+            }
+            return Err(e);
         }
-        if let Some((encoder, path, _, delay)) = &mut gif {
-            let delay = image::Delay::from_numer_denom_ms(u32::from(*delay) * 10, 1);
-            encoder
-                .encode_frame(image::Frame::from_parts(image, 0, 0, delay))
-                .map_err(|e| RenderError::Encode {
-                    path: path.clone(),
-                    message: e.to_string(),
-                })?;
-            stats.gif_frames += 1;
-        }
-        stats.encode_seconds += started.elapsed().as_secs_f64();
-    }
-    if let Some((encoder, path, partial, _)) = gif {
-        // Dropping the encoder writes the GIF trailer; then the finished file is renamed into place.
-        drop(encoder);
-        std::fs::rename(&partial, &path).map_err(|source| RenderError::Output { path, source })?;
     }
     Ok(stats)
 }
