@@ -120,7 +120,11 @@ fn render_on_the_exported_files_reproduces_the_demo_byte_for_byte() {
             .arg(export.join("demo.asf"))
             .arg("--amc")
             .arg(export.join("demo.amc"))
+            // The demo leaves out the clip's last frame (the first, one loop on): 1..262 at
+            // 120 -> 30 fps.
             .args([
+                "--frames",
+                "1..262",
                 "--camera",
                 "follow",
                 "--size",
