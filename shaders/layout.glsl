@@ -4,10 +4,18 @@
 #ifndef MARIONETTE_LAYOUT_GLSL
 #define MARIONETTE_LAYOUT_GLSL
 
-// Descriptor set 0: the scene uniforms, the bone palette, the captured positions.
+// Descriptor set 0 (the renderer's): the scene uniforms and the captured positions.
 #define SCENE_BINDING 0
-#define BONES_BINDING 1
 #define CAPTURE_BINDING 2
+
+// Descriptor set 1 (the upload strategy's, src/gpu/palette/): the bone palette.
+#define PALETTE_SET 1
+#define BONES_BINDING 0
+
+// Push constants: the ground (grid.vert, grid.frag) in bytes 0..48, then the per-draw instance
+// data of the strategies that index one big palette (skin_ssbo_indexed.vert).
+#define INSTANCE_PUSH_OFFSET 48
+#define PUSH_CONSTANT_BYTES 64
 
 // Bones in one palette. 1024 mat4 = 65536 bytes, the smallest maxUniformBufferRange that
 // lavapipe and most desktop GPUs offer; the renderer checks the device limit at start-up.

@@ -9,9 +9,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::Context as _;
 
 use marionette::gpu::Context;
+use marionette::gpu::palette::UploadStrategy;
 use marionette::render::RenderError;
 use marionette::render::animation::{
-    AnimationOptions, CameraMode, default_render_dir, render_animation,
+    AnimationOptions, CameraMode, default_render_dir, render_animation_with,
 };
 use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::output::OutputPlan;
@@ -39,8 +40,20 @@ pub struct Args {
     /// No progress line.
     #[arg(long)]
     pub quiet: bool,
+    /// How the bone palette reaches the GPU each frame (docs/profiling.md); every strategy
+    /// renders the same pixels.
+    #[arg(long, value_name = "STRATEGY", default_value = "ubo-dynamic", value_parser = parse_upload)]
+    pub upload: UploadStrategy,
     #[command(flatten)]
     pub gpu: GpuArgs,
+}
+
+/// Parses an upload strategy name (`ubo-dynamic`, ..., `cpu-skinning`).
+pub fn parse_upload(text: &str) -> Result<UploadStrategy, String> {
+    UploadStrategy::from_name(text).ok_or_else(|| {
+        let names: Vec<&str> = UploadStrategy::ALL.iter().map(|s| s.name()).collect();
+        format!("expected one of {}, found {text:?}", names.join(", "))
+    })
 }
 
 /// The inputs and animation choices `render` and `skin` share.
@@ -146,10 +159,12 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
         &out,
         args.gif.as_deref(),
         args.quiet,
+        args.upload,
     )
 }
 
-/// The GPU half shared by `render` and `demo`: context, frames, summary, validation verdict.
+/// The GPU half shared by `render` and `demo`: context, frames, summary, validation verdict;
+/// `upload` is how the palette reaches the GPU (`render --upload`).
 pub fn render_with_gpu(
     character: &Character,
     options: &AnimationOptions,
@@ -157,6 +172,7 @@ pub fn render_with_gpu(
     out: &std::path::Path,
     gif: Option<&std::path::Path>,
     quiet: bool,
+    upload: UploadStrategy,
 ) -> anyhow::Result<()> {
     let interrupt = Arc::new(AtomicBool::new(false));
     {
@@ -167,7 +183,7 @@ pub fn render_with_gpu(
     }
     let ctx = Context::new(&gpu.options()).context("cannot set up Vulkan")?;
     let counter = ctx.validation_counter();
-    let result = render_animation(&ctx, character, options, &interrupt);
+    let result = render_animation_with(&ctx, character, options, upload, &interrupt);
     drop(ctx);
     let summary = match result {
         Ok(summary) => summary,

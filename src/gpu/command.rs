@@ -6,6 +6,7 @@ use ash::vk;
 
 use super::context::Context;
 use super::error::{GpuResult, VkCall};
+use super::recorder::Recorder;
 
 /// A pool whose command buffers can be reset one by one (each frame in flight re-records its own).
 pub struct CommandPool {
@@ -64,6 +65,31 @@ impl CommandPool {
         record(device, cmd)?;
         // SAFETY: cmd is in the recording state.
         unsafe { device.end_command_buffer(cmd) }.call("vkEndCommandBuffer")
+    }
+
+    /// Like `record`, through a `Recorder` (the safe command methods).
+    pub fn record_with(
+        &self,
+        cmd: vk::CommandBuffer,
+        record: impl FnOnce(&Recorder<'_>) -> GpuResult<()>,
+    ) -> GpuResult<()> {
+        let ctx = &self.ctx;
+        self.record(cmd, |_, cmd| record(&Recorder::new(ctx, cmd)))
+    }
+
+    /// An empty command buffer, recorded once, for measuring the bare submit + fence cost.
+    pub fn allocate_empty(&self, name: &str) -> GpuResult<vk::CommandBuffer> {
+        let cmd = self.allocate(name)?;
+        // Without ONE_TIME_SUBMIT it may be submitted again and again.
+        let device = self.ctx.device();
+        // SAFETY: cmd is freshly allocated (initial state); it is begun and ended right away.
+        unsafe {
+            device
+                .begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())
+                .call("vkBeginCommandBuffer")?;
+            device.end_command_buffer(cmd).call("vkEndCommandBuffer")?;
+        }
+        Ok(cmd)
     }
 
     /// Records, submits and waits: for set-up work (uploads) and single frames.

@@ -20,7 +20,7 @@ pub struct UniformRing {
     slice_size: u64,
     stride: u64,
     slices: u32,
-    kind: vk::DescriptorType,
+    kind: Option<vk::DescriptorType>,
 }
 
 /// Rounds `size` up to a multiple of `alignment` (a power of two, or 0/1 for none).
@@ -65,11 +65,26 @@ impl UniformRing {
                 "ring {name:?}: a slice of {slice_size} bytes exceeds this device's range limit of {max_range} bytes"
             )));
         }
-        let stride = align_up(slice_size, alignment);
+        let mut ring = UniformRing::with_usage(ctx, name, slice_size, slices, usage, alignment)?;
+        ring.kind = Some(kind);
+        Ok(ring)
+    }
+
+    /// A ring for data that no descriptor type describes (vertex data, transfer sources): `usage`
+    /// says what the buffer is for, `alignment` where each slice must start.
+    pub fn with_usage(
+        ctx: &Arc<Context>,
+        name: &str,
+        slice_size: u64,
+        slices: u32,
+        usage: vk::BufferUsageFlags,
+        alignment: u64,
+    ) -> GpuResult<UniformRing> {
+        let stride = align_up(slice_size.max(1), alignment);
         let buffer = Buffer::new(
             ctx,
             name,
-            stride * u64::from(slices),
+            stride * u64::from(slices.max(1)),
             usage,
             MemoryLocation::CpuToGpu,
         )?;
@@ -77,8 +92,8 @@ impl UniformRing {
             buffer,
             slice_size,
             stride,
-            slices,
-            kind,
+            slices: slices.max(1),
+            kind: None,
         })
     }
 
@@ -99,7 +114,8 @@ impl UniformRing {
         self.slices
     }
 
-    pub fn descriptor_type(&self) -> vk::DescriptorType {
+    /// The descriptor type the ring was made for (`None` for `with_usage` rings).
+    pub fn descriptor_type(&self) -> Option<vk::DescriptorType> {
         self.kind
     }
 
@@ -132,6 +148,32 @@ impl UniformRing {
             .mapped()
             .map(|m| &mut m[offset..offset + size])
             .ok_or_else(|| GpuError::Unsupported(format!("ring {name:?} is not mapped")))
+    }
+
+    /// The mapped bytes of `count` consecutive slices from `first` on (padding included), for
+    /// callers that fill several slices at once; call `flush_slices` after.
+    pub fn slices_mut(&mut self, first: u32, count: u32) -> GpuResult<&mut [u8]> {
+        let start = self.stride * u64::from(first);
+        let end = self.stride * u64::from(first + count);
+        let name = self.buffer.name().to_owned();
+        if count == 0 || end > self.buffer.size() {
+            return Err(GpuError::Unsupported(format!(
+                "ring {name:?}: slices {first}..{} do not exist",
+                first + count
+            )));
+        }
+        self.buffer
+            .mapped()
+            .map(|m| &mut m[start as usize..end as usize])
+            .ok_or_else(|| GpuError::Unsupported(format!("ring {name:?} is not mapped")))
+    }
+
+    /// Makes `count` slices from `first` on visible to the device (one flush for all of them).
+    pub fn flush_slices(&self, first: u32, count: u32) -> GpuResult<()> {
+        self.buffer.flush(
+            self.stride * u64::from(first),
+            self.stride * u64::from(count),
+        )
     }
 
     /// Makes `len` bytes at the start of slice `slot` visible to the device (non-coherent memory).

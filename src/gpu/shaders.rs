@@ -15,7 +15,17 @@ macro_rules! spirv {
 
 pub const MESH_VERT: &[u8] = spirv!("mesh.vert");
 pub const SHADE_FRAG: &[u8] = spirv!("shade.frag");
+/// GPU skinning, palette in a uniform buffer of mat4 (ubo-dynamic, push-descriptor,
+/// staging-copy, update-buffer).
 pub const SKIN_VERT: &[u8] = spirv!("skin.vert");
+/// GPU skinning, one instance's palette in a storage buffer (ssbo-dynamic).
+pub const SKIN_SSBO_VERT: &[u8] = spirv!("skin_ssbo.vert");
+/// GPU skinning, every instance's palette in one storage buffer, base index pushed (ssbo-indexed).
+pub const SKIN_SSBO_INDEXED_VERT: &[u8] = spirv!("skin_ssbo_indexed.vert");
+/// GPU skinning, 48-byte palette entries (ubo-mat3x4).
+pub const SKIN_MAT3X4_VERT: &[u8] = spirv!("skin_mat3x4.vert");
+/// Pass-through for CPU-skinned vertices (cpu-skinning).
+pub const CPU_SKINNED_VERT: &[u8] = spirv!("cpu_skinned.vert");
 pub const GRID_VERT: &[u8] = spirv!("grid.vert");
 pub const GRID_FRAG: &[u8] = spirv!("grid.frag");
 

@@ -13,7 +13,8 @@ use super::camera::Camera;
 use super::character::Character;
 use super::error::{RenderError, RenderResult};
 use super::output::{FrameWriter, OutputPlan, WriterStats};
-use super::skinned::{GroundPush, RendererOptions, SkinnedRenderer};
+use super::skinned::{GroundPush, RendererOptions, SkinnedRenderer, UploadOptions};
+use crate::gpu::palette::UploadStrategy;
 
 /// How the camera moves.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -161,15 +162,36 @@ pub fn render_animation(
     options: &AnimationOptions,
     interrupt: &AtomicBool,
 ) -> RenderResult<AnimationSummary> {
+    render_animation_with(
+        ctx,
+        character,
+        options,
+        UploadStrategy::default(),
+        interrupt,
+    )
+}
+
+/// `render_animation` with the palette uploaded by `upload` (`render --upload`).
+pub fn render_animation_with(
+    ctx: &Arc<Context>,
+    character: &Character,
+    options: &AnimationOptions,
+    upload: UploadStrategy,
+    interrupt: &AtomicBool,
+) -> RenderResult<AnimationSummary> {
     let frames = character.frame_count();
     let framing = Framing::new(character, options.width, options.height, options.camera);
-    let mut renderer = SkinnedRenderer::new(
+    let mut renderer = SkinnedRenderer::with_upload(
         ctx,
         &character.mesh,
         RendererOptions {
             width: options.width,
             height: options.height,
             readback: true,
+        },
+        UploadOptions {
+            strategy: upload,
+            ..UploadOptions::default()
         },
     )?;
     let mut writer = FrameWriter::spawn(options.output.clone())?;

@@ -2,14 +2,21 @@
 //! palette, over a ground grid, with two frames in flight and overlapped readback.
 //!
 //! Per frame `i` (slot `i % 2`):
-//! 1. wait for the slot's fence: the GPU is done with frame `i - 2`, so its palette slice, its
+//! 1. wait for the slot's fence: the GPU is done with frame `i - 2`, so its palette slices, its
 //!    target and its readback buffer may be reused;
 //! 2. hand frame `i - 2`'s pixels, now in the slot's readback buffer, to the caller (who passes
 //!    them to the PNG worker), so encoding overlaps rendering;
-//! 3. write frame `i`'s palette and scene uniforms into the slot's ring slices;
-//! 4. record the pass (grid, mesh) and the copy to the readback buffer, submit with the fence.
+//! 3. write frame `i`'s palettes (through the upload strategy) and scene uniforms;
+//! 4. record the strategy's transfers, the pass (grid, one draw per instance) and the copy to
+//!    the readback buffer, submit with the fence.
+//!
+//! How the palettes travel is the upload strategy's business (`crate::gpu::palette`): the
+//! default, `ubo-dynamic`, writes them into a persistently mapped ring that the shader reads as
+//! a uniform buffer. `cpu-skinning` skins the vertices on the CPU instead (`crate::skin::batch`)
+//! and streams them through the same kind of ring.
 
 use std::sync::Arc;
+use std::time::Instant;
 
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
@@ -20,15 +27,21 @@ use crate::gpu::buffer::Buffer;
 use crate::gpu::command::{CommandPool, Fence};
 use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
 use crate::gpu::image::{COLOR_FORMAT, OffscreenTarget};
+use crate::gpu::palette::{self, PaletteSource, PaletteSpec, UploadStrategy, VertexStream};
 use crate::gpu::pass::{self, Readback};
 use crate::gpu::pipeline::{GraphicsPipelineDesc, Pipeline, PipelineLayout};
+use crate::gpu::query::TimestampPool;
 use crate::gpu::ring::UniformRing;
 use crate::gpu::shaders::{self, ShaderModule};
 use crate::gpu::upload::{as_bytes, upload_static};
 use crate::gpu::{Context, GpuError};
+use crate::skin::batch::{self, RestVertex, SkinnedVertex};
 
 use super::error::{RenderError, RenderResult};
-use super::layout::{BONES_BINDING, CAPTURE_BINDING, MAX_BONES, PALETTE_BYTES, SCENE_BINDING};
+use super::layout::{
+    BONES_BINDING, CAPTURE_BINDING, INSTANCE_PUSH_OFFSET, MAX_BONES, PALETTE_SET,
+    PUSH_CONSTANT_BYTES, SCENE_BINDING,
+};
 use super::scene::{BACKGROUND, SceneUniforms};
 
 /// Frames the CPU may prepare while the GPU still works on earlier ones.
@@ -57,6 +70,22 @@ pub struct SkinnedMesh {
     pub cull_back_faces: bool,
 }
 
+impl SkinnedMesh {
+    /// The vertices with their influences, as the CPU skinning reads them.
+    pub fn rest_vertices(&self) -> Vec<RestVertex> {
+        self.vertices
+            .iter()
+            .zip(&self.joints)
+            .map(|(v, j)| RestVertex {
+                position: Vec3::from_array(v.position),
+                normal: Vec3::from_array(v.normal),
+                weights: Vec4::from_array(v.weights),
+                joints: *j,
+            })
+            .collect()
+    }
+}
+
 /// The ground under the character: a grid quad at the floor height.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
@@ -80,10 +109,15 @@ impl GroundPush {
 
 /// What the caller supplies for each frame.
 pub struct FrameInput<'a> {
-    /// Fill `palette[..bone_count]` with the skinning matrices of the frame.
+    /// Fill `palette[i * bone_count..(i + 1) * bone_count]` with the skinning matrices of
+    /// instance `i` (one instance unless `UploadOptions::instances` says more).
     pub palette: &'a mut [Mat4],
     pub view_proj: Mat4,
     pub ground: GroundPush,
+    /// Draw the ground grid (on by default; the benchmark turns it off).
+    pub draw_ground: bool,
+    /// Instances to draw this frame, 1 to `UploadOptions::instances`.
+    pub instances: u32,
 }
 
 /// The joints vertex format: 8-bit indices up to 256 bones, 16-bit above (both have mandatory
@@ -101,8 +135,63 @@ struct FrameSlot {
     fence: Fence,
     target: OffscreenTarget,
     readback: Readback,
+    timestamps: Option<TimestampPool>,
     /// The output frame whose pixels this slot's readback buffer will hold once the fence signals.
     pending: Option<usize>,
+}
+
+/// Where the skinning happens and how its input reaches the GPU.
+enum Deformation {
+    /// GPU skinning; the palettes travel by the source's strategy.
+    Palette(Box<dyn PaletteSource>),
+    /// CPU skinning (`cpu-skinning`): skinned vertices stream to a pass-through shader.
+    Cpu(CpuSkinning),
+}
+
+struct CpuSkinning {
+    stream: VertexStream,
+    rest: Vec<RestVertex>,
+    skinned: Vec<SkinnedVertex>,
+    threads: usize,
+}
+
+/// How the renderer uploads its animation, and for how many instances.
+#[derive(Clone, Copy, Debug)]
+pub struct UploadOptions {
+    pub strategy: UploadStrategy,
+    /// The most instances a frame draws (each with its own palette).
+    pub instances: u32,
+    /// Write GPU timestamps around each frame's transfers and pass (the benchmark).
+    pub timestamps: bool,
+}
+
+impl Default for UploadOptions {
+    fn default() -> Self {
+        UploadOptions {
+            strategy: UploadStrategy::default(),
+            instances: 1,
+            timestamps: false,
+        }
+    }
+}
+
+/// Host-side spans of one frame, in seconds, and the GPU's (from timestamps) when enabled.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FrameTimings {
+    /// The caller's `prepare` (forward kinematics and palette fill).
+    pub prepare: f64,
+    /// Skinning the vertices on the CPU (cpu-skinning only).
+    pub cpu_skinning: f64,
+    /// Writing the palettes (or skinned vertices) for the GPU: copies into mapped memory, flushes.
+    pub host_write: f64,
+    /// Recording the command buffer.
+    pub record: f64,
+    /// Submission to the fence's signal, waited for at once (`timed_frame` only).
+    pub submit_wait: f64,
+    /// GPU time from the start of the command buffer to the end of its transfers, and to the
+    /// end of the pass.
+    pub gpu_transfer: Option<f64>,
+    pub gpu_total: Option<f64>,
 }
 
 pub struct SkinnedRenderer {
@@ -118,7 +207,7 @@ pub struct SkinnedRenderer {
     _descriptor_pool: DescriptorPool,
     _set_layout: DescriptorSetLayout,
     scene_ring: UniformRing,
-    bones_ring: UniformRing,
+    deformation: Deformation,
     capture: Buffer,
     vertex_buffer: Buffer,
     joint_buffer: Buffer,
@@ -126,6 +215,7 @@ pub struct SkinnedRenderer {
     index_count: u32,
     vertex_count: u32,
     bone_count: usize,
+    instances: u32,
     palette: Vec<Mat4>,
     pool: CommandPool,
     extent: vk::Extent2D,
@@ -143,11 +233,95 @@ pub struct RendererOptions {
     pub readback: bool,
 }
 
+/// The vertex input of the GPU-skinning shaders: binding 0 the rest vertices, binding 1 the joints.
+fn skin_vertex_input(
+    bone_count: usize,
+) -> (
+    [vk::VertexInputBindingDescription; 2],
+    [vk::VertexInputAttributeDescription; 4],
+) {
+    let (joint_format, joint_stride) = joint_format(bone_count);
+    let bindings = [
+        vk::VertexInputBindingDescription {
+            binding: 0,
+            stride: std::mem::size_of::<SkinVertex>() as u32,
+            input_rate: vk::VertexInputRate::VERTEX,
+        },
+        vk::VertexInputBindingDescription {
+            binding: 1,
+            stride: joint_stride,
+            input_rate: vk::VertexInputRate::VERTEX,
+        },
+    ];
+    let attributes = [
+        attribute(
+            0,
+            0,
+            vk::Format::R32G32B32_SFLOAT,
+            std::mem::offset_of!(SkinVertex, position),
+        ),
+        attribute(
+            1,
+            0,
+            vk::Format::R32G32B32_SFLOAT,
+            std::mem::offset_of!(SkinVertex, normal),
+        ),
+        attribute(
+            2,
+            0,
+            vk::Format::R32G32B32A32_SFLOAT,
+            std::mem::offset_of!(SkinVertex, weights),
+        ),
+        attribute(3, 1, joint_format, 0),
+    ];
+    (bindings, attributes)
+}
+
+/// The vertex input of `cpu_skinned.vert`: one binding of `SkinnedVertex`.
+fn cpu_vertex_input() -> (
+    [vk::VertexInputBindingDescription; 1],
+    [vk::VertexInputAttributeDescription; 2],
+) {
+    (
+        [vk::VertexInputBindingDescription {
+            binding: 0,
+            stride: std::mem::size_of::<SkinnedVertex>() as u32,
+            input_rate: vk::VertexInputRate::VERTEX,
+        }],
+        [
+            attribute(
+                0,
+                0,
+                vk::Format::R32G32B32A32_SFLOAT,
+                std::mem::offset_of!(SkinnedVertex, position),
+            ),
+            attribute(
+                1,
+                0,
+                vk::Format::R32G32B32_SFLOAT,
+                std::mem::offset_of!(SkinnedVertex, normal),
+            ),
+        ],
+    )
+}
+
 impl SkinnedRenderer {
+    /// A renderer with the default upload (`ubo-dynamic`, one instance).
     pub fn new(
         ctx: &Arc<Context>,
         mesh: &SkinnedMesh,
         options: RendererOptions,
+    ) -> RenderResult<SkinnedRenderer> {
+        SkinnedRenderer::with_upload(ctx, mesh, options, UploadOptions::default())
+    }
+
+    /// A renderer that uploads its animation with `upload.strategy`, for up to
+    /// `upload.instances` instances a frame.
+    pub fn with_upload(
+        ctx: &Arc<Context>,
+        mesh: &SkinnedMesh,
+        options: RendererOptions,
+        upload: UploadOptions,
     ) -> RenderResult<SkinnedRenderer> {
         if mesh.vertices.is_empty() || mesh.indices.is_empty() {
             return Err(RenderError::Input(
@@ -167,11 +341,22 @@ impl SkinnedRenderer {
                 mesh.bone_count
             )));
         }
-        let range = ctx.limits().max_uniform_buffer_range as usize;
-        if PALETTE_BYTES > range {
-            return Err(RenderError::Gpu(GpuError::Unsupported(format!(
-                "the bone palette needs {PALETTE_BYTES} bytes of uniform range, but this device's maxUniformBufferRange is {range}"
-            ))));
+        if let Some(j) = mesh
+            .joints
+            .iter()
+            .flatten()
+            .find(|&&j| j as usize >= mesh.bone_count)
+        {
+            return Err(RenderError::Input(format!(
+                "a vertex refers to bone {j}, but the palette has {} bones",
+                mesh.bone_count
+            )));
+        }
+        if upload.instances == 0 {
+            return Err(RenderError::Input("at least one instance is drawn".into()));
+        }
+        if let Some(reason) = upload.strategy.unsupported_reason(ctx) {
+            return Err(RenderError::Gpu(GpuError::Unsupported(reason)));
         }
         if !ctx.info().vertex_stores {
             return Err(RenderError::Gpu(GpuError::Unsupported(
@@ -188,7 +373,7 @@ impl SkinnedRenderer {
             vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT,
             vk::AccessFlags2::VERTEX_ATTRIBUTE_READ,
         )?;
-        let (joint_format, joint_stride) = joint_format(mesh.bone_count);
+        let (_, joint_stride) = joint_format(mesh.bone_count);
         let joint_bytes: Vec<u8> = if joint_stride == 4 {
             mesh.joints
                 .iter()
@@ -230,29 +415,48 @@ impl SkinnedRenderer {
             slots,
             vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
         )?;
-        let bones_ring = UniformRing::new(
-            ctx,
-            "bone palette ring",
-            PALETTE_BYTES as u64,
-            slots,
-            vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
-        )?;
+        let push_stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let deformation = if upload.strategy == UploadStrategy::CpuSkinning {
+            let rest = mesh.rest_vertices();
+            let per_instance = (rest.len() * std::mem::size_of::<SkinnedVertex>()) as u64;
+            Deformation::Cpu(CpuSkinning {
+                stream: VertexStream::new(
+                    ctx,
+                    "cpu-skinned vertex ring",
+                    per_instance,
+                    upload.instances,
+                    slots,
+                )?,
+                skinned: vec![SkinnedVertex::default(); rest.len() * upload.instances as usize],
+                rest,
+                threads: batch::default_threads(),
+            })
+        } else {
+            Deformation::Palette(palette::create(
+                ctx,
+                upload.strategy,
+                PaletteSpec {
+                    entries: mesh.bone_count as u32,
+                    instances: upload.instances,
+                    frames: slots,
+                    set: PALETTE_SET,
+                    binding: BONES_BINDING,
+                    max_entries: MAX_BONES as u32,
+                    push_offset: INSTANCE_PUSH_OFFSET,
+                    push_stages,
+                },
+            )?)
+        };
 
-        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         let set_layout = DescriptorSetLayout::new(
             ctx,
-            "skinning set layout",
+            "frame set layout",
             &[
                 vk::DescriptorSetLayoutBinding::default()
                     .binding(SCENE_BINDING)
                     .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC)
                     .descriptor_count(1)
-                    .stage_flags(stages),
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(BONES_BINDING)
-                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC)
-                    .descriptor_count(1)
-                    .stage_flags(vk::ShaderStageFlags::VERTEX),
+                    .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT),
                 vk::DescriptorSetLayoutBinding::default()
                     .binding(CAPTURE_BINDING)
                     .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
@@ -263,12 +467,12 @@ impl SkinnedRenderer {
         )?;
         let descriptor_pool = DescriptorPool::new(
             ctx,
-            "skinning descriptors",
+            "frame descriptors",
             1,
             &[
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
-                    descriptor_count: 2,
+                    descriptor_count: 1,
                 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::STORAGE_BUFFER,
@@ -276,7 +480,7 @@ impl SkinnedRenderer {
                 },
             ],
         )?;
-        let set = descriptor_pool.allocate("skinning set", &set_layout)?;
+        let set = descriptor_pool.allocate("frame set", &set_layout)?;
         descriptor::write_buffer(
             ctx,
             set,
@@ -289,15 +493,6 @@ impl SkinnedRenderer {
         descriptor::write_buffer(
             ctx,
             set,
-            BONES_BINDING,
-            vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
-            bones_ring.buffer().raw(),
-            0,
-            bones_ring.slice_size(),
-        );
-        descriptor::write_buffer(
-            ctx,
-            set,
             CAPTURE_BINDING,
             vk::DescriptorType::STORAGE_BUFFER,
             capture.raw(),
@@ -305,51 +500,36 @@ impl SkinnedRenderer {
             capture.size(),
         );
         let push_range = [vk::PushConstantRange {
-            stage_flags: stages,
+            stage_flags: push_stages,
             offset: 0,
-            size: std::mem::size_of::<GroundPush>() as u32,
+            size: PUSH_CONSTANT_BYTES,
         }];
+        // Set 0 is the renderer's, set 1 the palette's (none for cpu-skinning).
+        let mut set_layouts = vec![set_layout.raw()];
+        if let Deformation::Palette(source) = &deformation {
+            set_layouts.push(source.set_layout());
+        }
         let pipeline_layout =
-            PipelineLayout::new(ctx, "skinning layout", &[set_layout.raw()], &push_range)?;
+            PipelineLayout::new(ctx, "skinning layout", &set_layouts, &push_range)?;
 
-        let skin_vert = ShaderModule::new(ctx, "skin.vert", shaders::SKIN_VERT)?;
+        let vertex_spirv = match &deformation {
+            Deformation::Palette(source) => source.vertex_shader(),
+            Deformation::Cpu(_) => shaders::CPU_SKINNED_VERT,
+        };
+        let skin_vert = ShaderModule::new(ctx, "skinning vertex shader", vertex_spirv)?;
         let shade_frag = ShaderModule::new(ctx, "shade.frag", shaders::SHADE_FRAG)?;
         let grid_vert = ShaderModule::new(ctx, "grid.vert", shaders::GRID_VERT)?;
         let grid_frag = ShaderModule::new(ctx, "grid.frag", shaders::GRID_FRAG)?;
         let depth_format = crate::gpu::image::depth_format(ctx)?;
-        let bindings = [
-            vk::VertexInputBindingDescription {
-                binding: 0,
-                stride: std::mem::size_of::<SkinVertex>() as u32,
-                input_rate: vk::VertexInputRate::VERTEX,
-            },
-            vk::VertexInputBindingDescription {
-                binding: 1,
-                stride: joint_stride,
-                input_rate: vk::VertexInputRate::VERTEX,
-            },
-        ];
-        let attributes = [
-            attribute(
-                0,
-                0,
-                vk::Format::R32G32B32_SFLOAT,
-                std::mem::offset_of!(SkinVertex, position),
-            ),
-            attribute(
-                1,
-                0,
-                vk::Format::R32G32B32_SFLOAT,
-                std::mem::offset_of!(SkinVertex, normal),
-            ),
-            attribute(
-                2,
-                0,
-                vk::Format::R32G32B32A32_SFLOAT,
-                std::mem::offset_of!(SkinVertex, weights),
-            ),
-            attribute(3, 1, joint_format, 0),
-        ];
+        let (skin_bindings, skin_attributes) = skin_vertex_input(mesh.bone_count);
+        let (cpu_bindings, cpu_attributes) = cpu_vertex_input();
+        let (bindings, attributes): (
+            &[vk::VertexInputBindingDescription],
+            &[vk::VertexInputAttributeDescription],
+        ) = match &deformation {
+            Deformation::Palette(_) => (&skin_bindings, &skin_attributes),
+            Deformation::Cpu(_) => (&cpu_bindings, &cpu_attributes),
+        };
         let cull_mode = if mesh.cull_back_faces {
             vk::CullModeFlags::BACK
         } else {
@@ -361,8 +541,8 @@ impl SkinnedRenderer {
             vertex: &skin_vert,
             fragment: &shade_frag,
             vertex_specialization: specialization,
-            vertex_bindings: &bindings,
-            vertex_attributes: &attributes,
+            vertex_bindings: bindings,
+            vertex_attributes: attributes,
             topology: vk::PrimitiveTopology::TRIANGLE_LIST,
             cull_mode,
             depth_test: true,
@@ -373,20 +553,26 @@ impl SkinnedRenderer {
         };
         let pipeline = Pipeline::graphics(ctx, &skin_desc("skinned mesh pipeline", None))?;
         // CAPTURE_POSITIONS (constant_id 0) = true: the same shader also stores its positions.
-        let capture_on: vk::Bool32 = vk::TRUE;
-        let spec_entries = [vk::SpecializationMapEntry {
-            constant_id: 0,
-            offset: 0,
-            size: std::mem::size_of::<vk::Bool32>(),
-        }];
-        let spec_data = capture_on.to_ne_bytes();
-        let spec = vk::SpecializationInfo::default()
-            .map_entries(&spec_entries)
-            .data(&spec_data);
-        let capture_pipeline = Some(Pipeline::graphics(
-            ctx,
-            &skin_desc("skinned mesh capture pipeline", Some(&spec)),
-        )?);
+        // Only the GPU-skinning shaders have it; the CPU's positions are known on the host.
+        let capture_pipeline = match &deformation {
+            Deformation::Palette(_) => {
+                let capture_on: vk::Bool32 = vk::TRUE;
+                let spec_entries = [vk::SpecializationMapEntry {
+                    constant_id: 0,
+                    offset: 0,
+                    size: std::mem::size_of::<vk::Bool32>(),
+                }];
+                let spec_data = capture_on.to_ne_bytes();
+                let spec = vk::SpecializationInfo::default()
+                    .map_entries(&spec_entries)
+                    .data(&spec_data);
+                Some(Pipeline::graphics(
+                    ctx,
+                    &skin_desc("skinned mesh capture pipeline", Some(&spec)),
+                )?)
+            }
+            Deformation::Cpu(_) => None,
+        };
         let grid_pipeline = Pipeline::graphics(
             ctx,
             &GraphicsPipelineDesc {
@@ -416,12 +602,22 @@ impl SkinnedRenderer {
                 options.height,
             )?;
             let readback = Readback::new(ctx, &format!("frame {slot} readback"), target.extent())?;
+            let timestamps = if upload.timestamps {
+                Some(TimestampPool::new(
+                    ctx,
+                    &format!("frame {slot} timestamps"),
+                    TIMESTAMPS,
+                )?)
+            } else {
+                None
+            };
             frames.push(FrameSlot {
                 cmd: pool.allocate(&format!("frame {slot} commands"))?,
                 // Signalled at creation, so the first wait on each slot returns at once.
                 fence: Fence::new(ctx, &format!("frame {slot} fence"), true)?,
                 target,
                 readback,
+                timestamps,
                 pending: None,
             });
         }
@@ -436,7 +632,7 @@ impl SkinnedRenderer {
             _descriptor_pool: descriptor_pool,
             _set_layout: set_layout,
             scene_ring,
-            bones_ring,
+            deformation,
             capture,
             vertex_buffer,
             joint_buffer,
@@ -444,7 +640,8 @@ impl SkinnedRenderer {
             index_count: mesh.indices.len() as u32,
             vertex_count: mesh.vertices.len() as u32,
             bone_count: mesh.bone_count,
-            palette: vec![Mat4::IDENTITY; mesh.bone_count],
+            instances: upload.instances,
+            palette: vec![Mat4::IDENTITY; mesh.bone_count * upload.instances as usize],
             pool,
             extent: vk::Extent2D {
                 width: options.width,
@@ -463,6 +660,34 @@ impl SkinnedRenderer {
         self.extent
     }
 
+    /// The most instances a frame may draw.
+    pub fn instances(&self) -> u32 {
+        self.instances
+    }
+
+    pub fn strategy(&self) -> UploadStrategy {
+        match &self.deformation {
+            Deformation::Palette(source) => source.strategy(),
+            Deformation::Cpu(_) => UploadStrategy::CpuSkinning,
+        }
+    }
+
+    /// The property flags of the memory the host writes each frame.
+    pub fn upload_memory(&self) -> vk::MemoryPropertyFlags {
+        match &self.deformation {
+            Deformation::Palette(source) => source.memory_properties(),
+            Deformation::Cpu(cpu) => cpu.stream.memory_properties(),
+        }
+    }
+
+    /// Bytes the host writes per frame for `instances` instances (palettes or skinned vertices).
+    pub fn bytes_per_frame(&self, instances: u32) -> u64 {
+        match &self.deformation {
+            Deformation::Palette(source) => source.bytes_per_frame(instances),
+            Deformation::Cpu(cpu) => cpu.stream.bytes_per_frame(instances),
+        }
+    }
+
     /// Renders `count` frames. `prepare(i, input)` fills frame `i`'s palette, camera and ground;
     /// `deliver(i, image)` receives frame `i`'s pixels (in order, two frames later than its
     /// submission, so that the caller's encoding overlaps the GPU's rendering). `deliver` is not
@@ -477,14 +702,7 @@ impl SkinnedRenderer {
             for i in 0..count {
                 let slot = i % FRAMES_IN_FLIGHT;
                 self.retire(slot, &mut deliver)?;
-                let mut input = FrameInput {
-                    palette: &mut self.palette,
-                    view_proj: Mat4::IDENTITY,
-                    ground: GroundPush::new(Vec3::ZERO, 0.0, 1.0, 1.0),
-                };
-                prepare(i, &mut input)?;
-                let (view_proj, ground) = (input.view_proj, input.ground);
-                self.submit_frame(slot, view_proj, ground, i, false)?;
+                self.prepare_and_submit(slot, i, false, |input| prepare(i, input))?;
             }
             // Drain: the last frames in submission order.
             for i in count.saturating_sub(FRAMES_IN_FLIGHT)..count {
@@ -500,8 +718,53 @@ impl SkinnedRenderer {
         result.and(idle.map_err(RenderError::from))
     }
 
+    /// Benchmark mode: renders frame `index` and waits for it before returning, timing each
+    /// step on the host (and on the GPU when timestamps are on). No readback is delivered.
+    pub fn timed_frame(
+        &mut self,
+        index: usize,
+        prepare: impl FnOnce(&mut FrameInput<'_>) -> RenderResult<()>,
+    ) -> RenderResult<FrameTimings> {
+        let slot = index % FRAMES_IN_FLIGHT;
+        self.frames[slot].fence.wait()?;
+        self.frames[slot].pending = None;
+        let mut timings = self.prepare_and_submit(slot, index, false, prepare)?;
+        let started = Instant::now();
+        self.frames[slot].fence.wait()?;
+        timings.submit_wait += started.elapsed().as_secs_f64();
+        self.frames[slot].pending = None;
+        if let Some(pool) = &self.frames[slot].timestamps {
+            let t = pool.read_nanoseconds()?;
+            timings.gpu_transfer = Some((t[1] - t[0]).max(0.0) * 1e-9);
+            timings.gpu_total = Some((t[2] - t[0]).max(0.0) * 1e-9);
+        }
+        Ok(timings)
+    }
+
+    /// The bare cost of a submission: seconds from `vkQueueSubmit2` of an empty command buffer
+    /// to its fence's signal, `repeats` times.
+    pub fn time_empty_submits(&mut self, repeats: usize) -> RenderResult<Vec<f64>> {
+        for frame in &mut self.frames {
+            frame.fence.wait()?;
+            frame.pending = None;
+        }
+        let cmd = self.pool.allocate_empty("empty command buffer")?;
+        let fence = Fence::new(&self.ctx, "empty submit fence", false)?;
+        let mut seconds = Vec::with_capacity(repeats);
+        for _ in 0..repeats {
+            let started = Instant::now();
+            self.ctx.submit(cmd, fence.raw())?;
+            fence.wait()?;
+            seconds.push(started.elapsed().as_secs_f64());
+            fence.reset()?;
+        }
+        // The command buffer is freed with the pool; the fence signalled, so nothing is pending.
+        Ok(seconds)
+    }
+
     /// Renders one frame with the capture pipeline and returns the skinned object-space positions
-    /// the vertex shader computed, one per vertex.
+    /// the vertex shader computed, one per vertex (instance 0). With `cpu-skinning` they are the
+    /// CPU's positions, the ones that are drawn.
     pub fn capture_positions(&mut self, palette: &[Mat4]) -> RenderResult<Vec<Vec4>> {
         if palette.len() != self.bone_count {
             return Err(RenderError::Input(format!(
@@ -510,12 +773,22 @@ impl SkinnedRenderer {
                 self.bone_count
             )));
         }
-        self.palette.copy_from_slice(palette);
+        if let Deformation::Cpu(cpu) = &self.deformation {
+            return Ok(cpu
+                .rest
+                .iter()
+                .map(|v| Vec4::from_array(batch::skin_vertex_f32(v, palette).position))
+                .collect());
+        }
         let slot = 0;
         self.frames[slot].fence.wait()?;
         self.frames[slot].pending = None;
-        let ground = GroundPush::new(Vec3::ZERO, 0.0, 1.0, 1.0);
-        self.submit_frame(slot, Mat4::IDENTITY, ground, 0, true)?;
+        self.prepare_and_submit(slot, 0, true, |input| {
+            input.palette[..palette.len()].copy_from_slice(palette);
+            input.instances = 1;
+            input.view_proj = Mat4::IDENTITY;
+            Ok(())
+        })?;
         self.frames[slot].fence.wait()?;
         self.frames[slot].pending = None;
         let bytes = self.capture.read()?;
@@ -526,6 +799,7 @@ impl SkinnedRenderer {
     /// Benchmark mode: the wall time (submit to fence, seconds) of drawing every vertex of the
     /// mesh `instances` times with rasterization discarded, so only vertex work counts. With
     /// `passthrough` the vertex shader is `mesh.vert` (no skinning) on the same vertex buffer.
+    /// Needs a GPU-skinning strategy.
     pub fn time_vertex_stage(
         &mut self,
         passthrough: bool,
@@ -533,46 +807,22 @@ impl SkinnedRenderer {
         repeats: usize,
     ) -> RenderResult<Vec<f64>> {
         let ctx = self.ctx.clone();
+        let Deformation::Palette(source) = &mut self.deformation else {
+            return Err(RenderError::Input(
+                "vertex-stage timing compares GPU skinning with pass-through; cpu-skinning has no GPU skinning".into(),
+            ));
+        };
         let shader = if passthrough {
             ShaderModule::new(&ctx, "mesh.vert (timing)", shaders::MESH_VERT)?
         } else {
-            ShaderModule::new(&ctx, "skin.vert (timing)", shaders::SKIN_VERT)?
+            ShaderModule::new(
+                &ctx,
+                "skinning vertex shader (timing)",
+                source.vertex_shader(),
+            )?
         };
         let frag = ShaderModule::new(&ctx, "shade.frag (timing)", shaders::SHADE_FRAG)?;
-        let (joint_format, joint_stride) = joint_format(self.bone_count);
-        let bindings = [
-            vk::VertexInputBindingDescription {
-                binding: 0,
-                stride: std::mem::size_of::<SkinVertex>() as u32,
-                input_rate: vk::VertexInputRate::VERTEX,
-            },
-            vk::VertexInputBindingDescription {
-                binding: 1,
-                stride: joint_stride,
-                input_rate: vk::VertexInputRate::VERTEX,
-            },
-        ];
-        let skin_attributes = [
-            attribute(
-                0,
-                0,
-                vk::Format::R32G32B32_SFLOAT,
-                std::mem::offset_of!(SkinVertex, position),
-            ),
-            attribute(
-                1,
-                0,
-                vk::Format::R32G32B32_SFLOAT,
-                std::mem::offset_of!(SkinVertex, normal),
-            ),
-            attribute(
-                2,
-                0,
-                vk::Format::R32G32B32A32_SFLOAT,
-                std::mem::offset_of!(SkinVertex, weights),
-            ),
-            attribute(3, 1, joint_format, 0),
-        ];
+        let (bindings, skin_attributes) = skin_vertex_input(self.bone_count);
         let attributes: &[vk::VertexInputAttributeDescription] = if passthrough {
             &skin_attributes[..2]
         } else {
@@ -607,47 +857,29 @@ impl SkinnedRenderer {
             frame.pending = None;
         }
         let ring_slot = slot as u32;
-        self.bones_ring.write(
-            ring_slot,
-            bytemuck::cast_slice(&self.palette[..self.bone_count]),
-        )?;
+        source.write(ring_slot, &self.palette[..self.bone_count])?;
         let scene = SceneUniforms::lit(Mat4::IDENTITY, Mat4::IDENTITY);
         self.scene_ring
             .write(ring_slot, bytemuck::bytes_of(&scene))?;
-        let offsets = [
-            self.scene_ring.offset(ring_slot),
-            self.bones_ring.offset(ring_slot),
-        ];
+        let scene_offset = [self.scene_ring.offset(ring_slot)];
         let mut seconds = Vec::with_capacity(repeats);
         for _ in 0..repeats {
             let frame = &self.frames[slot];
             frame.fence.reset()?;
-            self.pool.record(frame.cmd, |device, cmd| {
-                pass::begin_offscreen(device, cmd, &frame.target, BACKGROUND);
-                // SAFETY: recording inside the pass; every object outlives the fence wait below.
-                unsafe {
-                    device.cmd_bind_descriptor_sets(
-                        cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        self.pipeline_layout.raw(),
-                        0,
-                        &[self.set],
-                        &offsets,
-                    );
-                    device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw());
-                    device.cmd_bind_vertex_buffers(
-                        cmd,
-                        0,
-                        &[self.vertex_buffer.raw(), self.joint_buffer.raw()],
-                        &[0, 0],
-                    );
-                    // Non-indexed: every vertex runs exactly once per instance.
-                    device.cmd_draw(cmd, self.vertex_count, instances, 0, 0);
-                }
-                pass::end_offscreen(device, cmd);
+            self.pool.record_with(frame.cmd, |rec| {
+                source.record_transfers(rec, ring_slot)?;
+                pass::begin_offscreen(rec.device(), rec.raw(), &frame.target, BACKGROUND);
+                rec.bind_descriptor_sets(&self.pipeline_layout, 0, &[self.set], &scene_offset);
+                rec.bind_graphics_pipeline(&pipeline);
+                rec.bind_vertex_buffers(0, &[(&self.vertex_buffer, 0), (&self.joint_buffer, 0)]);
+                source.bind_frame(rec, &self.pipeline_layout, ring_slot);
+                source.bind_instance(rec, &self.pipeline_layout, ring_slot, 0)?;
+                // Non-indexed: every vertex runs exactly once per instance.
+                rec.draw(self.vertex_count, instances);
+                pass::end_offscreen(rec.device(), rec.raw());
                 Ok(())
             })?;
-            let started = std::time::Instant::now();
+            let started = Instant::now();
             self.ctx.submit(frame.cmd, frame.fence.raw())?;
             frame.fence.wait()?;
             seconds.push(started.elapsed().as_secs_f64());
@@ -681,87 +913,128 @@ impl SkinnedRenderer {
         Ok(())
     }
 
-    fn submit_frame(
+    /// Lets `prepare` fill the frame's input, writes it for the GPU, records and submits.
+    /// The slot's fence has signalled (the caller waited): its slices are free to overwrite.
+    fn prepare_and_submit(
         &mut self,
         slot: usize,
-        view_proj: Mat4,
-        ground: GroundPush,
         index: usize,
         capture: bool,
-    ) -> RenderResult<()> {
-        // The slot's fence has signalled (retire waited): its ring slices are free to overwrite.
+        prepare: impl FnOnce(&mut FrameInput<'_>) -> RenderResult<()>,
+    ) -> RenderResult<FrameTimings> {
+        let mut timings = FrameTimings::default();
+        let started = Instant::now();
+        let mut input = FrameInput {
+            palette: &mut self.palette,
+            view_proj: Mat4::IDENTITY,
+            ground: GroundPush::new(Vec3::ZERO, 0.0, 1.0, 1.0),
+            draw_ground: true,
+            instances: 1,
+        };
+        prepare(&mut input)?;
+        let (view_proj, ground, draw_ground) = (input.view_proj, input.ground, input.draw_ground);
+        let instances = input.instances;
+        if instances == 0 || instances > self.instances {
+            return Err(RenderError::Input(format!(
+                "a frame draws 1 to {} instances, not {instances}",
+                self.instances
+            )));
+        }
+        timings.prepare = started.elapsed().as_secs_f64();
+
         let ring_slot = slot as u32;
-        let upload = std::time::Instant::now();
-        self.bones_ring.write(
-            ring_slot,
-            bytemuck::cast_slice(&self.palette[..self.bone_count]),
-        )?;
-        self.upload_seconds.push(upload.elapsed().as_secs_f64());
+        let palettes = &self.palette[..self.bone_count * instances as usize];
+        match &mut self.deformation {
+            Deformation::Palette(source) => {
+                let upload = Instant::now();
+                source.write(ring_slot, palettes)?;
+                timings.host_write = upload.elapsed().as_secs_f64();
+            }
+            Deformation::Cpu(cpu) => {
+                let skinning = Instant::now();
+                let vertices = cpu.rest.len() * instances as usize;
+                batch::skin_instances(
+                    &cpu.rest,
+                    palettes,
+                    self.bone_count,
+                    &mut cpu.skinned[..vertices],
+                    cpu.threads,
+                );
+                timings.cpu_skinning = skinning.elapsed().as_secs_f64();
+                let upload = Instant::now();
+                cpu.stream
+                    .write(ring_slot, bytemuck::cast_slice(&cpu.skinned[..vertices]))?;
+                timings.host_write = upload.elapsed().as_secs_f64();
+            }
+        }
+        self.upload_seconds.push(timings.host_write);
         let scene = SceneUniforms::lit(view_proj, Mat4::IDENTITY);
         self.scene_ring
             .write(ring_slot, bytemuck::bytes_of(&scene))?;
+
+        let recording = Instant::now();
         let frame = &self.frames[slot];
         frame.fence.reset()?;
-        let offsets = [
-            self.scene_ring.offset(ring_slot),
-            self.bones_ring.offset(ring_slot),
-        ];
-        let ctx = &self.ctx;
+        let scene_offset = [self.scene_ring.offset(ring_slot)];
         let pipeline = if capture {
             self.capture_pipeline.as_ref().unwrap_or(&self.pipeline)
         } else {
             &self.pipeline
         };
         let readback = self.readback && !capture;
-        self.pool.record(frame.cmd, |device, cmd| {
-            ctx.begin_label(cmd, &format!("frame {index}"));
-            pass::begin_offscreen(device, cmd, &frame.target, BACKGROUND);
-            // SAFETY: cmd is recording inside the pass; all bound objects live in `self` and
-            // outlive the submission (render_frames and Drop wait for the fences).
-            unsafe {
-                device.cmd_bind_descriptor_sets(
-                    cmd,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    self.pipeline_layout.raw(),
-                    0,
-                    &[self.set],
-                    &offsets,
-                );
-                device.cmd_push_constants(
-                    cmd,
-                    self.pipeline_layout.raw(),
-                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                    0,
-                    bytemuck::bytes_of(&ground),
-                );
-                if !capture {
-                    ctx.begin_label(cmd, "ground grid");
-                    device.cmd_bind_pipeline(
-                        cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        self.grid_pipeline.raw(),
-                    );
-                    device.cmd_draw(cmd, 4, 1, 0, 0);
-                    ctx.end_label(cmd);
-                }
-                ctx.begin_label(cmd, "skinned mesh");
-                device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw());
-                device.cmd_bind_vertex_buffers(
-                    cmd,
-                    0,
-                    &[self.vertex_buffer.raw(), self.joint_buffer.raw()],
-                    &[0, 0],
-                );
-                device.cmd_bind_index_buffer(
-                    cmd,
-                    self.index_buffer.raw(),
-                    0,
-                    vk::IndexType::UINT32,
-                );
-                device.cmd_draw_indexed(cmd, self.index_count, 1, 0, 0, 0);
-                ctx.end_label(cmd);
+        let layout = &self.pipeline_layout;
+        self.pool.record_with(frame.cmd, |rec| {
+            rec.begin_label(&format!("frame {index}"));
+            if let Some(pool) = &frame.timestamps {
+                rec.reset_queries(pool);
+                rec.write_timestamp(vk::PipelineStageFlags2::TOP_OF_PIPE, pool, 0);
             }
-            pass::end_offscreen(device, cmd);
+            if let Deformation::Palette(source) = &self.deformation {
+                rec.begin_label("palette transfers");
+                source.record_transfers(rec, ring_slot)?;
+                rec.end_label();
+            }
+            if let Some(pool) = &frame.timestamps {
+                rec.write_timestamp(vk::PipelineStageFlags2::ALL_COMMANDS, pool, 1);
+            }
+            pass::begin_offscreen(rec.device(), rec.raw(), &frame.target, BACKGROUND);
+            rec.bind_descriptor_sets(layout, 0, &[self.set], &scene_offset);
+            rec.push_constants(
+                layout,
+                vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                0,
+                bytemuck::bytes_of(&ground),
+            );
+            if !capture && draw_ground {
+                rec.begin_label("ground grid");
+                rec.bind_graphics_pipeline(&self.grid_pipeline);
+                rec.draw(4, 1);
+                rec.end_label();
+            }
+            rec.begin_label("skinned mesh");
+            rec.bind_graphics_pipeline(pipeline);
+            rec.bind_index_buffer(&self.index_buffer, 0, vk::IndexType::UINT32);
+            match &self.deformation {
+                Deformation::Palette(source) => {
+                    rec.bind_vertex_buffers(
+                        0,
+                        &[(&self.vertex_buffer, 0), (&self.joint_buffer, 0)],
+                    );
+                    source.bind_frame(rec, layout, ring_slot);
+                    for instance in 0..instances {
+                        source.bind_instance(rec, layout, ring_slot, instance)?;
+                        rec.draw_indexed(self.index_count, 1);
+                    }
+                }
+                Deformation::Cpu(cpu) => {
+                    for instance in 0..instances {
+                        cpu.stream.bind_instance(rec, 0, ring_slot, instance);
+                        rec.draw_indexed(self.index_count, 1);
+                    }
+                }
+            }
+            rec.end_label();
+            pass::end_offscreen(rec.device(), rec.raw());
             if capture {
                 // The vertex shader's storage writes must reach the host after the fence.
                 let barrier = [vk::BufferMemoryBarrier2::default()
@@ -772,27 +1045,32 @@ impl SkinnedRenderer {
                     .buffer(self.capture.raw())
                     .offset(0)
                     .size(vk::WHOLE_SIZE)];
-                // SAFETY: recording outside the pass; the buffer is live.
-                unsafe {
-                    device.cmd_pipeline_barrier2(
-                        cmd,
-                        &vk::DependencyInfo::default().buffer_memory_barriers(&barrier),
-                    )
-                };
+                rec.buffer_barriers(&barrier);
             }
             if readback {
-                ctx.begin_label(cmd, "readback");
-                frame.readback.record_copy(device, cmd, &frame.target);
-                ctx.end_label(cmd);
+                rec.begin_label("readback");
+                frame
+                    .readback
+                    .record_copy(rec.device(), rec.raw(), &frame.target);
+                rec.end_label();
             }
-            ctx.end_label(cmd);
+            if let Some(pool) = &frame.timestamps {
+                rec.write_timestamp(vk::PipelineStageFlags2::ALL_COMMANDS, pool, 2);
+            }
+            rec.end_label();
             Ok(())
         })?;
+        timings.record = recording.elapsed().as_secs_f64();
+        let submitting = Instant::now();
         self.ctx.submit(frame.cmd, frame.fence.raw())?;
+        timings.submit_wait = submitting.elapsed().as_secs_f64();
         self.frames[slot].pending = Some(index);
-        Ok(())
+        Ok(timings)
     }
 }
+
+/// Timestamps per frame: start, after the transfers, after the pass (and readback).
+const TIMESTAMPS: u32 = 3;
 
 impl Drop for SkinnedRenderer {
     fn drop(&mut self) {

@@ -1,0 +1,60 @@
+//! How a matrix is laid out in a palette entry.
+
+use glam::Mat4;
+
+/// The byte layout of one palette entry.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Encoding {
+    /// A column-major `mat4`, 64 bytes: glam's `Mat4` as raw bytes (std140 and std430 alike).
+    Mat4,
+    /// The top three rows of an affine matrix, 48 bytes: row r in the r-th vec4 of a std140
+    /// `mat3x4` (shaders/skin_mat3x4.vert). The last row, 0 0 0 1, is not stored.
+    AffineRows,
+}
+
+impl Encoding {
+    pub fn entry_bytes(self) -> usize {
+        match self {
+            Encoding::Mat4 => 64,
+            Encoding::AffineRows => 48,
+        }
+    }
+
+    /// Writes `matrices` into `out`, `entry_bytes()` each; `out` holds exactly that many bytes.
+    pub fn encode(self, matrices: &[Mat4], out: &mut [u8]) {
+        debug_assert_eq!(out.len(), matrices.len() * self.entry_bytes());
+        match self {
+            Encoding::Mat4 => out.copy_from_slice(bytemuck::cast_slice(matrices)),
+            Encoding::AffineRows => {
+                for (m, entry) in matrices.iter().zip(out.chunks_exact_mut(48)) {
+                    let rows = affine_rows(m);
+                    entry.copy_from_slice(bytemuck::cast_slice(&rows));
+                }
+            }
+        }
+    }
+}
+
+/// Rows 0..3 of `m`, each as (m[r][0], m[r][1], m[r][2], m[r][3]) with columns indexed.
+pub fn affine_rows(m: &Mat4) -> [f32; 12] {
+    let r = |i: usize| [m.x_axis[i], m.y_axis[i], m.z_axis[i], m.w_axis[i]];
+    let (a, b, c) = (r(0), r(1), r(2));
+    [
+        a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3], c[0], c[1], c[2], c[3],
+    ]
+}
+
+/// Writes palette `i` of `palettes` (`entries` matrices each) at byte `i * stride` of `dst`.
+pub(super) fn scatter(
+    encoding: Encoding,
+    palettes: &[Mat4],
+    entries: usize,
+    stride: usize,
+    dst: &mut [u8],
+) {
+    let bytes = entries * encoding.entry_bytes();
+    for (i, palette) in palettes.chunks_exact(entries).enumerate() {
+        let at = i * stride;
+        encoding.encode(palette, &mut dst[at..at + bytes]);
+    }
+}

@@ -1,0 +1,115 @@
+//! `staging-copy`: the host writes the palettes into a host-visible staging ring, and the
+//! command buffer copies the frame's region into a device-local uniform buffer
+//! (`vkCmdCopyBuffer`) before the pass. The path to fast memory on a discrete GPU, where
+//! host-visible memory is read over the bus; on lavapipe, whose one memory type is both, the copy
+//! is pure overhead (docs/profiling.md).
+//!
+//! Synchronization: host writes to the staging ring are visible to the copy through the submit
+//! itself (a queue submission makes earlier host writes available); barriers order the copy
+//! after the last reads of the device region and before this frame's vertex shaders.
+
+use std::sync::Arc;
+
+use ash::vk;
+use glam::Mat4;
+
+use super::device_palette::DevicePalette;
+use super::encoding::{Encoding, scatter};
+use super::{PaletteSource, PaletteSpec, UploadStrategy, check_palette_len};
+use crate::gpu::context::Context;
+use crate::gpu::error::GpuResult;
+use crate::gpu::pipeline::PipelineLayout;
+use crate::gpu::recorder::Recorder;
+use crate::gpu::ring::UniformRing;
+use crate::gpu::shaders;
+
+pub struct StagingCopy {
+    device: DevicePalette,
+    /// Host-visible; the same slice layout as the device-local buffer, so one copy moves a frame.
+    staging: UniformRing,
+    /// Palettes written per frame slot (the copy moves only those).
+    written: Vec<u32>,
+}
+
+impl StagingCopy {
+    pub fn new(ctx: &Arc<Context>, spec: PaletteSpec) -> GpuResult<StagingCopy> {
+        let device = DevicePalette::new(ctx, "staging-copy", spec)?;
+        let staging = UniformRing::with_usage(
+            ctx,
+            "staging-copy staging ring",
+            u64::from(spec.entries) * 64,
+            spec.frames * spec.instances,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            device.stride,
+        )?;
+        Ok(StagingCopy {
+            device,
+            staging,
+            written: vec![0; spec.frames as usize],
+        })
+    }
+}
+
+impl PaletteSource for StagingCopy {
+    fn strategy(&self) -> UploadStrategy {
+        UploadStrategy::StagingCopy
+    }
+
+    fn set_layout(&self) -> vk::DescriptorSetLayout {
+        self.device.set_layout()
+    }
+
+    fn vertex_shader(&self) -> &'static [u8] {
+        shaders::SKIN_VERT
+    }
+
+    fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
+        let spec = self.device.spec;
+        let instances = check_palette_len(&spec, palettes)?;
+        let slot = frame % spec.frames;
+        let first = slot * spec.instances;
+        let stride = self.staging.stride() as usize;
+        let dst = self.staging.slices_mut(first, instances)?;
+        scatter(Encoding::Mat4, palettes, spec.entries as usize, stride, dst);
+        self.staging.flush_slices(first, instances)?;
+        self.written[slot as usize] = instances;
+        Ok(())
+    }
+
+    fn record_transfers(&self, rec: &Recorder<'_>, frame: u32) -> GpuResult<()> {
+        let slot = frame % self.device.spec.frames;
+        let instances = self.written[slot as usize];
+        if instances == 0 {
+            return Ok(());
+        }
+        let stage = vk::PipelineStageFlags2::COPY;
+        self.device.before_transfer(rec, frame, instances, stage);
+        let offset = self.device.offset(frame, 0);
+        let region = vk::BufferCopy::default()
+            .src_offset(offset)
+            .dst_offset(offset)
+            .size(self.device.frame_span(instances));
+        rec.copy_buffer(self.staging.buffer(), &self.device.buffer, &[region])?;
+        self.device.after_transfer(rec, frame, instances, stage);
+        Ok(())
+    }
+
+    fn bind_instance(
+        &self,
+        rec: &Recorder<'_>,
+        layout: &PipelineLayout,
+        frame: u32,
+        instance: u32,
+    ) -> GpuResult<()> {
+        self.device.bind_instance(rec, layout, frame, instance);
+        Ok(())
+    }
+
+    fn memory_properties(&self) -> vk::MemoryPropertyFlags {
+        self.staging.buffer().memory_properties()
+    }
+
+    fn bytes_per_frame(&self, instances: u32) -> u64 {
+        u64::from(instances) * u64::from(self.device.spec.entries) * 64
+    }
+}

@@ -1,0 +1,114 @@
+//! `update-buffer`: the palettes travel inside the command buffer. The host packs the frame's
+//! palettes (with the device's offset alignment between them) into memory of its own, and
+//! recording turns them into `vkCmdUpdateBuffer` calls of at most 65536 bytes each (the Vulkan
+//! limit) into a device-local uniform buffer; the driver copies the bytes into the command
+//! buffer while recording. Meant for small, infrequent updates: a frame of 1024 palettes of 1024
+//! bones is a thousand such calls.
+
+use std::sync::Arc;
+
+use ash::vk;
+use glam::Mat4;
+
+use super::device_palette::DevicePalette;
+use super::encoding::{Encoding, scatter};
+use super::{PaletteSource, PaletteSpec, UploadStrategy, check_palette_len};
+use crate::gpu::context::Context;
+use crate::gpu::error::GpuResult;
+use crate::gpu::pipeline::PipelineLayout;
+use crate::gpu::recorder::{Recorder, UPDATE_BUFFER_MAX_BYTES};
+use crate::gpu::shaders;
+
+pub struct UpdateBuffer {
+    device: DevicePalette,
+    /// Per frame slot, the packed bytes of its palettes, laid out as in the device buffer.
+    packed: Vec<Vec<u8>>,
+    written: Vec<u32>,
+}
+
+impl UpdateBuffer {
+    pub fn new(ctx: &Arc<Context>, spec: PaletteSpec) -> GpuResult<UpdateBuffer> {
+        let device = DevicePalette::new(ctx, "update-buffer", spec)?;
+        let span = device.frame_span(spec.instances) as usize;
+        Ok(UpdateBuffer {
+            device,
+            packed: vec![vec![0; span]; spec.frames as usize],
+            written: vec![0; spec.frames as usize],
+        })
+    }
+}
+
+impl PaletteSource for UpdateBuffer {
+    fn strategy(&self) -> UploadStrategy {
+        UploadStrategy::UpdateBuffer
+    }
+
+    fn set_layout(&self) -> vk::DescriptorSetLayout {
+        self.device.set_layout()
+    }
+
+    fn vertex_shader(&self) -> &'static [u8] {
+        shaders::SKIN_VERT
+    }
+
+    fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
+        let spec = self.device.spec;
+        let instances = check_palette_len(&spec, palettes)?;
+        let slot = (frame % spec.frames) as usize;
+        let stride = self.device.stride as usize;
+        scatter(
+            Encoding::Mat4,
+            palettes,
+            spec.entries as usize,
+            stride,
+            &mut self.packed[slot],
+        );
+        self.written[slot] = instances;
+        Ok(())
+    }
+
+    fn record_transfers(&self, rec: &Recorder<'_>, frame: u32) -> GpuResult<()> {
+        let slot = (frame % self.device.spec.frames) as usize;
+        let instances = self.written[slot];
+        if instances == 0 {
+            return Ok(());
+        }
+        // vkCmdUpdateBuffer is a transfer command (the clear stage in synchronization2's terms);
+        // ALL_TRANSFER names it whichever transfer stage a driver files it under.
+        let stage = vk::PipelineStageFlags2::ALL_TRANSFER;
+        self.device.before_transfer(rec, frame, instances, stage);
+        let base = self.device.offset(frame as u32, 0);
+        let span = self.device.frame_span(instances) as usize;
+        // Every piece is a multiple of 4 bytes: palettes are 64-byte matrices and the stride
+        // is a multiple of the (power-of-two) offset alignment.
+        for (k, piece) in self.packed[slot][..span]
+            .chunks(UPDATE_BUFFER_MAX_BYTES)
+            .enumerate()
+        {
+            let offset = base + (k * UPDATE_BUFFER_MAX_BYTES) as u64;
+            rec.update_buffer(&self.device.buffer, offset, piece)?;
+        }
+        self.device.after_transfer(rec, frame, instances, stage);
+        Ok(())
+    }
+
+    fn bind_instance(
+        &self,
+        rec: &Recorder<'_>,
+        layout: &PipelineLayout,
+        frame: u32,
+        instance: u32,
+    ) -> GpuResult<()> {
+        self.device.bind_instance(rec, layout, frame, instance);
+        Ok(())
+    }
+
+    fn memory_properties(&self) -> vk::MemoryPropertyFlags {
+        // The host writes ordinary memory; the device buffer is what the shader reads.
+        self.device.buffer.memory_properties()
+    }
+
+    fn bytes_per_frame(&self, instances: u32) -> u64 {
+        u64::from(instances) * u64::from(self.device.spec.entries) * 64
+    }
+}

@@ -1,0 +1,90 @@
+//! The upload half of `cpu-skinning`: skinned vertices, recomputed on the CPU every frame
+//! (`crate::skin::batch`), written into a persistently mapped ring of vertex-buffer slices, one
+//! per (frame slot, instance), and bound as vertex buffer 0 before each draw. The same ring
+//! discipline as the palettes, with the mesh's whole vertex data in place of the palette.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::gpu::context::Context;
+use crate::gpu::error::{GpuError, GpuResult};
+use crate::gpu::recorder::Recorder;
+use crate::gpu::ring::UniformRing;
+
+/// Slices start on 16 bytes: every vertex attribute format marionette uses is 4-byte aligned,
+/// and 16 keeps each slice on a vec4 boundary.
+const SLICE_ALIGNMENT: u64 = 16;
+
+pub struct VertexStream {
+    ring: UniformRing,
+    frames: u32,
+    instances: u32,
+}
+
+impl VertexStream {
+    /// `bytes_per_instance` bytes of vertex data for each of `instances` draws per frame.
+    pub fn new(
+        ctx: &Arc<Context>,
+        name: &str,
+        bytes_per_instance: u64,
+        instances: u32,
+        frames: u32,
+    ) -> GpuResult<VertexStream> {
+        let ring = UniformRing::with_usage(
+            ctx,
+            name,
+            bytes_per_instance,
+            frames * instances,
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            SLICE_ALIGNMENT,
+        )?;
+        Ok(VertexStream {
+            ring,
+            frames,
+            instances,
+        })
+    }
+
+    fn slot(&self, frame: u32, instance: u32) -> u32 {
+        (frame % self.frames) * self.instances + instance
+    }
+
+    /// Writes frame slot `frame`'s vertices: `bytes` holds one instance's data after another.
+    pub fn write(&mut self, frame: u32, bytes: &[u8]) -> GpuResult<()> {
+        let per = self.ring.slice_size() as usize;
+        let instances = bytes.len() / per.max(1);
+        if bytes.len() % per.max(1) != 0 || instances == 0 || instances > self.instances as usize {
+            return Err(GpuError::Unsupported(format!(
+                "{} bytes are not 1 to {} instances of {per} bytes",
+                bytes.len(),
+                self.instances
+            )));
+        }
+        let first = self.slot(frame, 0);
+        let stride = self.ring.stride() as usize;
+        let dst = self.ring.slices_mut(first, instances as u32)?;
+        if stride == per {
+            dst[..bytes.len()].copy_from_slice(bytes);
+        } else {
+            for (i, chunk) in bytes.chunks_exact(per).enumerate() {
+                dst[i * stride..i * stride + per].copy_from_slice(chunk);
+            }
+        }
+        self.ring.flush_slices(first, instances as u32)
+    }
+
+    /// Binds instance `instance`'s vertices of frame slot `frame` as vertex buffer `binding`.
+    pub fn bind_instance(&self, rec: &Recorder<'_>, binding: u32, frame: u32, instance: u32) {
+        let offset = u64::from(self.ring.offset(self.slot(frame, instance)));
+        rec.bind_vertex_buffers(binding, &[(self.ring.buffer(), offset)]);
+    }
+
+    pub fn memory_properties(&self) -> vk::MemoryPropertyFlags {
+        self.ring.buffer().memory_properties()
+    }
+
+    pub fn bytes_per_frame(&self, instances: u32) -> u64 {
+        u64::from(instances) * self.ring.slice_size()
+    }
+}

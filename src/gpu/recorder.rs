@@ -1,0 +1,265 @@
+//! `Recorder`: a command buffer in the recording state, with one safe method per command that
+//! marionette records. The render layer draws through it, so the `unsafe` of command recording
+//! stays here.
+//!
+//! Every method takes the wrapper (`Buffer`, `Pipeline`, `PipelineLayout`, `TimestampPool`) of
+//! each object it names, so the object is alive while the command is recorded. Keeping it alive
+//! until the submission's fence has signalled is the owner's rule (docs/architecture.md,
+//! "Ownership and destruction"). State rules that only the driver can see (a draw outside a
+//! rendering pass, a missing binding) are the validation layer's to catch; the size and
+//! alignment rules a method can check itself, it checks, and returns an error.
+
+use ash::vk;
+
+use super::buffer::Buffer;
+use super::context::Context;
+use super::error::{GpuError, GpuResult};
+use super::pipeline::{Pipeline, PipelineLayout};
+use super::query::TimestampPool;
+
+/// The most bytes one `vkCmdUpdateBuffer` may write (the Vulkan limit, not a device limit).
+pub const UPDATE_BUFFER_MAX_BYTES: usize = 65536;
+
+pub struct Recorder<'a> {
+    ctx: &'a Context,
+    cmd: vk::CommandBuffer,
+}
+
+impl<'a> Recorder<'a> {
+    /// Wraps `cmd`, which the caller has begun (see `CommandPool::record_with`).
+    pub(crate) fn new(ctx: &'a Context, cmd: vk::CommandBuffer) -> Recorder<'a> {
+        Recorder { ctx, cmd }
+    }
+
+    pub fn ctx(&self) -> &Context {
+        self.ctx
+    }
+
+    pub fn device(&self) -> &ash::Device {
+        self.ctx.device()
+    }
+
+    pub fn raw(&self) -> vk::CommandBuffer {
+        self.cmd
+    }
+
+    pub fn begin_label(&self, label: &str) {
+        self.ctx.begin_label(self.cmd, label);
+    }
+
+    pub fn end_label(&self) {
+        self.ctx.end_label(self.cmd);
+    }
+
+    pub fn bind_graphics_pipeline(&self, pipeline: &Pipeline) {
+        // SAFETY: the command buffer is recording; the pipeline is alive (borrowed).
+        unsafe {
+            self.device().cmd_bind_pipeline(
+                self.cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                pipeline.raw(),
+            )
+        };
+    }
+
+    /// Binds `sets` from `first_set` on; one dynamic offset per dynamic descriptor, in order.
+    pub fn bind_descriptor_sets(
+        &self,
+        layout: &PipelineLayout,
+        first_set: u32,
+        sets: &[vk::DescriptorSet],
+        dynamic_offsets: &[u32],
+    ) {
+        // SAFETY: recording; the layout is alive and the sets were allocated with layouts
+        // compatible with it by their owner, who keeps them alive until the fence.
+        unsafe {
+            self.device().cmd_bind_descriptor_sets(
+                self.cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                layout.raw(),
+                first_set,
+                sets,
+                dynamic_offsets,
+            )
+        };
+    }
+
+    pub fn push_constants(
+        &self,
+        layout: &PipelineLayout,
+        stages: vk::ShaderStageFlags,
+        offset: u32,
+        bytes: &[u8],
+    ) {
+        // SAFETY: recording; the layout is alive; the range lies in the layout's push range
+        // (the validation layer checks it).
+        unsafe {
+            self.device()
+                .cmd_push_constants(self.cmd, layout.raw(), stages, offset, bytes)
+        };
+    }
+
+    /// `VK_KHR_push_descriptor`: writes one buffer descriptor of `set` straight into the command
+    /// buffer, with no descriptor set object.
+    #[allow(clippy::too_many_arguments)]
+    pub fn push_buffer_descriptor(
+        &self,
+        layout: &PipelineLayout,
+        set: u32,
+        binding: u32,
+        kind: vk::DescriptorType,
+        buffer: &Buffer,
+        offset: u64,
+        range: u64,
+    ) -> GpuResult<()> {
+        let push = self.ctx.push_descriptor().ok_or_else(|| {
+            GpuError::Unsupported("this device does not offer VK_KHR_push_descriptor".into())
+        })?;
+        let info = [vk::DescriptorBufferInfo::default()
+            .buffer(buffer.raw())
+            .offset(offset)
+            .range(range)];
+        let write = [vk::WriteDescriptorSet::default()
+            .dst_binding(binding)
+            .descriptor_type(kind)
+            .buffer_info(&info)];
+        // SAFETY: recording; the extension is enabled (push_descriptor() is Some only then);
+        // the layout's set `set` was created with the PUSH_DESCRIPTOR flag by the caller.
+        unsafe {
+            push.cmd_push_descriptor_set(
+                self.cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                layout.raw(),
+                set,
+                &write,
+            )
+        };
+        Ok(())
+    }
+
+    /// Binds vertex buffers from binding `first` on, each at its byte offset.
+    pub fn bind_vertex_buffers(&self, first: u32, buffers: &[(&Buffer, u64)]) {
+        let raw: Vec<vk::Buffer> = buffers.iter().map(|(b, _)| b.raw()).collect();
+        let offsets: Vec<u64> = buffers.iter().map(|&(_, o)| o).collect();
+        // SAFETY: recording; every buffer is alive (borrowed) and was created for vertex input.
+        unsafe {
+            self.device()
+                .cmd_bind_vertex_buffers(self.cmd, first, &raw, &offsets)
+        };
+    }
+
+    pub fn bind_index_buffer(&self, buffer: &Buffer, offset: u64, kind: vk::IndexType) {
+        // SAFETY: recording; the buffer is alive and was created for index input.
+        unsafe {
+            self.device()
+                .cmd_bind_index_buffer(self.cmd, buffer.raw(), offset, kind)
+        };
+    }
+
+    pub fn draw(&self, vertex_count: u32, instance_count: u32) {
+        // SAFETY: recording inside a rendering pass with a pipeline bound (validation checks).
+        unsafe {
+            self.device()
+                .cmd_draw(self.cmd, vertex_count, instance_count, 0, 0)
+        };
+    }
+
+    pub fn draw_indexed(&self, index_count: u32, instance_count: u32) {
+        // SAFETY: as in draw, with an index buffer bound.
+        unsafe {
+            self.device()
+                .cmd_draw_indexed(self.cmd, index_count, instance_count, 0, 0, 0)
+        };
+    }
+
+    pub fn copy_buffer(
+        &self,
+        src: &Buffer,
+        dst: &Buffer,
+        regions: &[vk::BufferCopy],
+    ) -> GpuResult<()> {
+        for r in regions {
+            if r.src_offset + r.size > src.size() || r.dst_offset + r.size > dst.size() {
+                return Err(GpuError::Unsupported(format!(
+                    "copy of {} bytes from {:?}+{} to {:?}+{} overruns a buffer",
+                    r.size,
+                    src.name(),
+                    r.src_offset,
+                    dst.name(),
+                    r.dst_offset
+                )));
+            }
+        }
+        // SAFETY: recording outside a rendering pass; both buffers are alive; the regions lie
+        // inside them (checked above).
+        unsafe {
+            self.device()
+                .cmd_copy_buffer(self.cmd, src.raw(), dst.raw(), regions)
+        };
+        Ok(())
+    }
+
+    /// `vkCmdUpdateBuffer`: the bytes travel inside the command buffer. At most
+    /// `UPDATE_BUFFER_MAX_BYTES` per call, offset and size multiples of 4.
+    pub fn update_buffer(&self, dst: &Buffer, offset: u64, bytes: &[u8]) -> GpuResult<()> {
+        let len = bytes.len() as u64;
+        if bytes.is_empty()
+            || bytes.len() > UPDATE_BUFFER_MAX_BYTES
+            || len % 4 != 0
+            || offset % 4 != 0
+            || offset + len > dst.size()
+        {
+            return Err(GpuError::Unsupported(format!(
+                "vkCmdUpdateBuffer of {len} bytes at {offset} into {:?} ({} bytes): size must be 4..=65536 and a multiple of 4, offset a multiple of 4, inside the buffer",
+                dst.name(),
+                dst.size()
+            )));
+        }
+        // SAFETY: recording outside a rendering pass; the buffer is alive and created with
+        // TRANSFER_DST by its owner; size and offset satisfy the rules checked above.
+        unsafe {
+            self.device()
+                .cmd_update_buffer(self.cmd, dst.raw(), offset, bytes)
+        };
+        Ok(())
+    }
+
+    /// Records buffer memory barriers (synchronization2). Callers comment what each orders.
+    pub fn buffer_barriers(&self, barriers: &[vk::BufferMemoryBarrier2<'_>]) {
+        // SAFETY: recording; the barriers name live buffers (their owners keep them).
+        unsafe {
+            self.device().cmd_pipeline_barrier2(
+                self.cmd,
+                &vk::DependencyInfo::default().buffer_memory_barriers(barriers),
+            )
+        };
+    }
+
+    /// Resets every query of `pool`; must precede the first timestamp written in this buffer.
+    pub fn reset_queries(&self, pool: &TimestampPool) {
+        // SAFETY: recording outside a rendering pass; the pool is alive.
+        unsafe {
+            self.device()
+                .cmd_reset_query_pool(self.cmd, pool.raw(), 0, pool.count())
+        };
+    }
+
+    /// Writes the GPU clock into query `query` once the work before it in `stage` is done.
+    pub fn write_timestamp(
+        &self,
+        stage: vk::PipelineStageFlags2,
+        pool: &TimestampPool,
+        query: u32,
+    ) {
+        debug_assert!(query < pool.count());
+        // SAFETY: recording; the pool is alive and the query was reset earlier in this buffer.
+        unsafe {
+            self.device().cmd_write_timestamp2(
+                self.cmd,
+                stage,
+                pool.raw(),
+                query.min(pool.count() - 1),
+            )
+        };
+    }
+}
