@@ -12,6 +12,7 @@
 
 pub mod formats;
 pub mod gpu;
+pub mod profiling;
 pub mod render;
 pub mod rig;
 pub mod skin;

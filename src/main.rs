@@ -31,6 +31,8 @@ enum Command {
     Pose(commands::pose::Args),
     /// Write the ASF rest pose as a Pinocchio input skeleton, with its joint map.
     ExportPinocchio(commands::export_pinocchio::Args),
+    /// Measure the palette upload strategies side by side (docs/profiling.md).
+    Bench(Box<commands::bench::Args>),
 }
 
 fn main() -> std::process::ExitCode {
@@ -44,6 +46,7 @@ fn main() -> std::process::ExitCode {
         Command::Skin(args) => commands::skin::run(*args, &globals),
         Command::Pose(args) => commands::pose::run(args, &globals),
         Command::ExportPinocchio(args) => commands::export_pinocchio::run(args, &globals),
+        Command::Bench(args) => commands::bench::run(*args, &globals),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -1,5 +1,6 @@
 //! Subcommands. Each file holds a clap `Args` struct and a `run` function.
 
+pub mod bench;
 pub mod export_pinocchio;
 pub mod info;
 pub mod pose;

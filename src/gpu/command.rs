@@ -119,6 +119,46 @@ impl Drop for CommandPool {
     }
 }
 
+/// An empty command buffer and its fence, for measuring the bare cost of a submission: the
+/// floor under any frame's submit + fence wait.
+pub struct EmptySubmission {
+    ctx: Arc<Context>,
+    _pool: CommandPool,
+    cmd: vk::CommandBuffer,
+    fence: Fence,
+}
+
+impl EmptySubmission {
+    pub fn new(ctx: &Arc<Context>) -> GpuResult<EmptySubmission> {
+        let pool = CommandPool::new(ctx, "empty submission commands")?;
+        let cmd = pool.allocate_empty("empty command buffer")?;
+        let fence = Fence::new(ctx, "empty submission fence", false)?;
+        Ok(EmptySubmission {
+            ctx: ctx.clone(),
+            _pool: pool,
+            cmd,
+            fence,
+        })
+    }
+
+    /// Seconds from `vkQueueSubmit2` of the empty command buffer to its fence's signal.
+    pub fn time(&self) -> GpuResult<f64> {
+        let started = std::time::Instant::now();
+        self.ctx.submit(self.cmd, self.fence.raw())?;
+        self.fence.wait()?;
+        let seconds = started.elapsed().as_secs_f64();
+        self.fence.reset()?;
+        Ok(seconds)
+    }
+}
+
+impl Drop for EmptySubmission {
+    fn drop(&mut self) {
+        // The command buffer is freed with the pool (dropped after this); it must not be pending.
+        let _ = self.ctx.wait_idle();
+    }
+}
+
 pub struct Fence {
     ctx: Arc<Context>,
     raw: vk::Fence,

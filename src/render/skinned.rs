@@ -741,27 +741,6 @@ impl SkinnedRenderer {
         Ok(timings)
     }
 
-    /// The bare cost of a submission: seconds from `vkQueueSubmit2` of an empty command buffer
-    /// to its fence's signal, `repeats` times.
-    pub fn time_empty_submits(&mut self, repeats: usize) -> RenderResult<Vec<f64>> {
-        for frame in &mut self.frames {
-            frame.fence.wait()?;
-            frame.pending = None;
-        }
-        let cmd = self.pool.allocate_empty("empty command buffer")?;
-        let fence = Fence::new(&self.ctx, "empty submit fence", false)?;
-        let mut seconds = Vec::with_capacity(repeats);
-        for _ in 0..repeats {
-            let started = Instant::now();
-            self.ctx.submit(cmd, fence.raw())?;
-            fence.wait()?;
-            seconds.push(started.elapsed().as_secs_f64());
-            fence.reset()?;
-        }
-        // The command buffer is freed with the pool; the fence signalled, so nothing is pending.
-        Ok(seconds)
-    }
-
     /// Renders one frame with the capture pipeline and returns the skinned object-space positions
     /// the vertex shader computed, one per vertex (instance 0). With `cpu-skinning` they are the
     /// CPU's positions, the ones that are drawn.

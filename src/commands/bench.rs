@@ -1,0 +1,199 @@
+//! `marionette bench`: the upload-path matrix (docs/profiling.md). Every strategy first passes
+//! the correctness gate; then each cell is timed and the report goes to stdout, and optionally
+//! to JSON, CSV and a plot.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context as _;
+
+use marionette::gpu::Context;
+use marionette::gpu::palette::UploadStrategy;
+use marionette::profiling::plan::{MeshKind, Plan};
+use marionette::profiling::{self, plot};
+use marionette::render::character::{Character, CharacterSpec};
+use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
+
+use super::render::parse_upload;
+use super::{Globals, GpuArgs, finish_validation, parse_size};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The quick preset: bones 31,1024 x instances 1,128 x every strategy, tiny mesh.
+    #[arg(long)]
+    pub quick: bool,
+    /// Strategies to measure (comma-separated); default all.
+    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_upload)]
+    pub strategies: Option<Vec<UploadStrategy>>,
+    /// Palette sizes (comma-separated), 1 to 1024.
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub bones: Option<Vec<u32>>,
+    /// Instance counts (comma-separated), 1 to 4096.
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub instances: Option<Vec<u32>>,
+    /// Meshes (comma-separated): tiny, sveta.
+    #[arg(long, value_name = "LIST", value_delimiter = ',', value_enum)]
+    pub mesh: Option<Vec<MeshArg>>,
+    /// The most sveta instances (the full preset stops at 128: vertex work alone grows with it).
+    #[arg(long, value_name = "N")]
+    pub sveta_max_instances: Option<u32>,
+    /// Timed frames per cell (the report's medians and p90s need at least 40).
+    #[arg(long, value_name = "N")]
+    pub frames: Option<usize>,
+    /// Warm-up frames per cell, thrown away.
+    #[arg(long, value_name = "N")]
+    pub warmup: Option<usize>,
+    /// Frame size in pixels.
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    /// The shared data folder with sveta, the Pinocchio rig and the CMU walk.
+    #[arg(long, value_name = "DIR", default_value = "../shared/data")]
+    pub data: PathBuf,
+    /// Write every figure as JSON.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Write one CSV row per cell.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Plot frame time against bytes per frame (PNG).
+    #[arg(long, value_name = "FILE.png")]
+    pub plot: Option<PathBuf>,
+    /// No progress lines on stderr.
+    #[arg(long)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub gpu: GpuArgs,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MeshArg {
+    Tiny,
+    Sveta,
+}
+
+impl Args {
+    fn plan(&self) -> anyhow::Result<Plan> {
+        let mut plan = if self.quick {
+            Plan::quick()
+        } else {
+            Plan::full()
+        };
+        if let Some(s) = &self.strategies {
+            plan.strategies = s.clone();
+            plan.strategies.dedup();
+        }
+        if let Some(b) = &self.bones {
+            anyhow::ensure!(
+                b.iter().all(|&n| (1..=1024).contains(&n)),
+                "--bones: each palette size must be 1 to 1024 (MAX_BONES), found {b:?}"
+            );
+            plan.bones = b.clone();
+        }
+        if let Some(i) = &self.instances {
+            anyhow::ensure!(
+                i.iter().all(|&n| (1..=4096).contains(&n)),
+                "--instances: each count must be 1 to 4096, found {i:?}"
+            );
+            plan.instances = i.clone();
+        }
+        if let Some(m) = &self.mesh {
+            plan.meshes = m
+                .iter()
+                .map(|m| match m {
+                    MeshArg::Tiny => MeshKind::Tiny,
+                    MeshArg::Sveta => MeshKind::Character,
+                })
+                .collect();
+            plan.meshes.dedup();
+        }
+        if let Some(n) = self.sveta_max_instances {
+            plan.character_instance_limit = Some(n);
+        }
+        if let Some(n) = self.frames {
+            anyhow::ensure!(n >= 1, "--frames must be at least 1");
+            plan.frames = n;
+        }
+        if let Some(n) = self.warmup {
+            plan.warmup = n;
+        }
+        if let Some((w, h)) = self.size {
+            plan.width = w;
+            plan.height = h;
+        }
+        if self.strategies.is_some() || self.bones.is_some() || self.instances.is_some() {
+            plan.name = format!("{} (customised)", plan.name);
+        }
+        Ok(plan)
+    }
+}
+
+/// sveta walking in place (each instance stays in its grid cell).
+fn load_sveta(data: &Path) -> Result<Character, String> {
+    if !data.is_dir() {
+        return Err(format!(
+            "{} not found, so the real-mesh (sveta) cells are skipped; only the tiny mesh is measured",
+            data.display()
+        ));
+    }
+    let spec = CharacterSpec {
+        mesh: data.join("mesh/sveta.obj"),
+        weights: data.join("pinocchio/cmu02_nothumbs/attachment.out"),
+        rig: data.join("pinocchio/cmu02_nothumbs/skeleton.out"),
+        asf: data.join("mocap/02.asf"),
+        amc: data.join("mocap/02_01.amc"),
+        joint_map: None,
+        retarget: Retarget::Seed,
+        root_motion: RootMotion::InPlace,
+        frames: FrameRange::ALL,
+        timing: Timing::default(),
+    };
+    Character::load(&spec).map_err(|e| format!("cannot load sveta from {}: {e}", data.display()))
+}
+
+pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
+    let plan = args.plan()?;
+    if plan.frames < 40 {
+        eprintln!(
+            "note: {} timed frames per cell; the documented figures use at least 40",
+            plan.frames
+        );
+    }
+    let character = if plan.meshes.contains(&MeshKind::Character) {
+        load_sveta(&args.data)
+    } else {
+        Err("the sveta mesh is not in this plan".into())
+    };
+    if let Err(reason) = &character {
+        if plan.meshes.contains(&MeshKind::Character) {
+            eprintln!("note: {reason}");
+        }
+    }
+    let ctx = Context::new(&args.gpu.options()).context("cannot set up Vulkan")?;
+    let counter = ctx.validation_counter();
+    let quiet = args.quiet;
+    let report = profiling::run(
+        &ctx,
+        &plan,
+        character.as_ref().map_err(|e| e.clone()),
+        &mut |line| {
+            if !quiet {
+                eprintln!("{line}");
+            }
+        },
+    );
+    drop(ctx);
+    let report = report.context("the benchmark failed")?;
+    print!("{}", report.table());
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&report.json()).context("encoding JSON")?;
+        std::fs::write(path, text + "\n")
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if let Some(path) = &args.csv {
+        std::fs::write(path, report.csv())
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if let Some(path) = &args.plot {
+        plot::write_plot(&report, path).map_err(anyhow::Error::msg)?;
+    }
+    finish_validation(&counter, &args.gpu)
+}

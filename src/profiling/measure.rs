@@ -1,0 +1,211 @@
+//! Timing one cell of the matrix: one strategy, one mesh, one palette size, one instance count.
+//!
+//! Frames run one at a time (`SkinnedRenderer::timed_frame`: prepare, write, record, submit,
+//! wait), so each span is the cost of its own step and the frame is their sum. `warmup` frames
+//! are thrown away (caches, first-touch page faults, lavapipe's lazily started threads), then
+//! `frames` are kept. Beside them, a plain `memcpy` of the same byte count, measured the same
+//! number of times, gives the physical limit the host write is compared with.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use glam::Mat4;
+
+use super::crowd::Crowd;
+use super::plan::MeshKind;
+use crate::gpu::command::EmptySubmission;
+use crate::gpu::palette::UploadStrategy;
+use crate::render::RenderResult;
+use crate::render::skinned::{FrameTimings, SkinnedRenderer};
+
+/// Median and 90th percentile of a set of samples (seconds).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Stats {
+    pub median: f64,
+    pub p90: f64,
+}
+
+impl Stats {
+    /// The median is the middle sample (the upper one of an even count); p90 the sample at
+    /// rank ceil(0.9 n). Empty input gives zeros.
+    pub fn of(samples: &[f64]) -> Stats {
+        if samples.is_empty() {
+            return Stats::default();
+        }
+        let mut sorted = samples.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        let n = sorted.len();
+        let p90_rank = ((n as f64 * 0.9).ceil() as usize).clamp(1, n);
+        Stats {
+            median: sorted[n / 2],
+            p90: sorted[p90_rank - 1],
+        }
+    }
+}
+
+/// Every figure of one cell.
+#[derive(Clone, Debug)]
+pub struct CellResult {
+    pub strategy: UploadStrategy,
+    pub mesh: MeshKind,
+    pub bones: u32,
+    pub instances: u32,
+    pub frames: usize,
+    /// Bytes the host writes per frame: palettes (or skinned vertices for cpu-skinning).
+    pub bytes_per_frame: u64,
+    /// CPU palette computation: FK of every instance plus its placement in the grid.
+    pub fk: Stats,
+    pub cpu_skinning: Stats,
+    pub host_write: Stats,
+    pub record: Stats,
+    pub submit_wait: Stats,
+    /// The whole frame on the host: from before FK to after the fence.
+    pub frame: Stats,
+    pub gpu_transfer: Option<Stats>,
+    pub gpu_total: Option<Stats>,
+    /// A `memcpy` of `bytes_per_frame` bytes between two ordinary host buffers.
+    pub memcpy: Stats,
+    /// The floor: an empty command buffer's submit + fence, timed after each frame of the cell
+    /// (so it sees the same machine load as the frames).
+    pub floor: Stats,
+}
+
+impl CellResult {
+    /// Effective host-write bandwidth, bytes per second (median).
+    pub fn write_bandwidth(&self) -> f64 {
+        self.bytes_per_frame as f64 / self.host_write.median.max(1e-12)
+    }
+
+    pub fn memcpy_bandwidth(&self) -> f64 {
+        self.bytes_per_frame as f64 / self.memcpy.median.max(1e-12)
+    }
+
+    /// The frame's median over the floor's.
+    pub fn frame_vs_floor(&self) -> f64 {
+        self.frame.median / self.floor.median.max(1e-12)
+    }
+
+    /// `upload GB/s / memcpy GB/s`.
+    pub fn write_vs_memcpy(&self) -> f64 {
+        self.write_bandwidth() / self.memcpy_bandwidth().max(1e-12)
+    }
+}
+
+/// What a cell needs besides the renderer.
+pub struct CellSettings {
+    pub mesh: MeshKind,
+    pub instances: u32,
+    pub warmup: usize,
+    pub frames: usize,
+    pub view_proj: Mat4,
+}
+
+/// Times `settings.frames` frames of `renderer` drawing `crowd`; `first_frame` numbers them
+/// (it advances, so that consecutive cells keep moving).
+pub fn measure_cell(
+    renderer: &mut SkinnedRenderer,
+    crowd: &mut Crowd<'_>,
+    settings: &CellSettings,
+    empty: &EmptySubmission,
+    first_frame: &mut usize,
+) -> RenderResult<CellResult> {
+    let instances = settings.instances;
+    let mut kept: Vec<(FrameTimings, f64)> = Vec::with_capacity(settings.frames);
+    let mut floor = Vec::with_capacity(settings.frames);
+    for k in 0..settings.warmup + settings.frames {
+        let index = *first_frame;
+        *first_frame += 1;
+        let started = Instant::now();
+        let timings = renderer.timed_frame(index, |input| {
+            crowd.fill(index, instances as usize, input.palette);
+            input.instances = instances;
+            input.view_proj = settings.view_proj;
+            input.draw_ground = false;
+            Ok(())
+        })?;
+        let frame = started.elapsed().as_secs_f64();
+        let empty_submit = empty.time()?;
+        if k >= settings.warmup {
+            kept.push((timings, frame));
+            floor.push(empty_submit);
+        }
+    }
+    let bytes = renderer.bytes_per_frame(instances);
+    let of = |f: &dyn Fn(&FrameTimings) -> f64| {
+        Stats::of(&kept.iter().map(|(t, _)| f(t)).collect::<Vec<_>>())
+    };
+    let gpu = |f: &dyn Fn(&FrameTimings) -> Option<f64>| {
+        let samples: Option<Vec<f64>> = kept.iter().map(|(t, _)| f(t)).collect();
+        samples.map(|s| Stats::of(&s))
+    };
+    Ok(CellResult {
+        strategy: renderer.strategy(),
+        mesh: settings.mesh,
+        bones: renderer.bone_count() as u32,
+        instances,
+        frames: kept.len(),
+        bytes_per_frame: bytes,
+        fk: of(&|t| t.prepare),
+        cpu_skinning: of(&|t| t.cpu_skinning),
+        host_write: of(&|t| t.host_write),
+        record: of(&|t| t.record),
+        submit_wait: of(&|t| t.submit_wait),
+        frame: Stats::of(&kept.iter().map(|(_, f)| *f).collect::<Vec<_>>()),
+        gpu_transfer: gpu(&|t| t.gpu_transfer),
+        gpu_total: gpu(&|t| t.gpu_total),
+        memcpy: time_memcpy(bytes as usize, settings.frames.max(1)),
+        floor: Stats::of(&floor),
+    })
+}
+
+/// `repeats` copies of `bytes` bytes between ordinary host buffers, in the upload's access
+/// pattern: the source is rewritten before each copy (as FK rewrites the palettes), and the
+/// copies go to one of two destination slots in turn (as the ring's frame slots do). Both are
+/// touched beforehand, so no page fault is timed.
+pub fn time_memcpy(bytes: usize, repeats: usize) -> Stats {
+    let bytes = bytes.max(1);
+    let mut src: Vec<u8> = (0..bytes).map(|i| i as u8).collect();
+    let mut slots = [vec![0u8; bytes], vec![0u8; bytes]];
+    let samples: Vec<f64> = (0..repeats + 2)
+        .map(|k| {
+            src.fill(k as u8);
+            black_box(&mut src);
+            let dst = &mut slots[k % 2];
+            let started = Instant::now();
+            dst.copy_from_slice(black_box(&src));
+            black_box(dst);
+            started.elapsed().as_secs_f64()
+        })
+        .collect();
+    // The first copy into each slot is its warm-up.
+    Stats::of(&samples[2..])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_and_p90_of_ten_samples() {
+        let samples: Vec<f64> = (1..=10).rev().map(f64::from).collect();
+        // Sorted 1..10: the median is the upper middle (6), p90 the 9th (9).
+        assert_eq!(
+            Stats::of(&samples),
+            Stats {
+                median: 6.0,
+                p90: 9.0
+            }
+        );
+    }
+
+    #[test]
+    fn one_sample_is_its_own_median_and_p90() {
+        assert_eq!(
+            Stats::of(&[2.5]),
+            Stats {
+                median: 2.5,
+                p90: 2.5
+            }
+        );
+    }
+}

@@ -1,0 +1,125 @@
+//! What a benchmark run measures: the presets and the matrix of cells.
+
+use crate::gpu::palette::UploadStrategy;
+
+/// The two meshes of the matrix.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum MeshKind {
+    /// One back-facing quad: upload and per-draw cost only (`crowd::tiny_mesh`).
+    Tiny,
+    /// The real skinned mesh (sveta with the shared Pinocchio rig and the 02_01 walk).
+    Character,
+}
+
+impl MeshKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            MeshKind::Tiny => "tiny",
+            MeshKind::Character => "sveta",
+        }
+    }
+}
+
+/// The matrix to run.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    pub name: String,
+    pub strategies: Vec<UploadStrategy>,
+    pub bones: Vec<u32>,
+    pub instances: Vec<u32>,
+    pub meshes: Vec<MeshKind>,
+    /// The most instances of the character mesh: its vertex work alone grows with the count
+    /// (7201 vertices each), and above this the run would not fit its time budget on lavapipe.
+    pub character_instance_limit: Option<u32>,
+    pub warmup: usize,
+    pub frames: usize,
+    /// The frame size of the character mesh's cells.
+    pub width: u32,
+    pub height: u32,
+    /// The frame size of the tiny mesh's cells: one llvmpipe tile, so that clearing the target
+    /// costs next to nothing and the upload and per-draw costs stand out.
+    pub tiny_size: (u32, u32),
+}
+
+/// Timed frames per cell (the issue asks for at least 40 after warm-up).
+pub const FRAMES: usize = 40;
+pub const WARMUP: usize = 10;
+
+impl Plan {
+    /// `--quick`: bones {31, 1024} x instances {1, 128} x every strategy on the tiny mesh.
+    pub fn quick() -> Plan {
+        Plan {
+            name: "quick".into(),
+            strategies: UploadStrategy::ALL.to_vec(),
+            bones: vec![31, 1024],
+            instances: vec![1, 128],
+            meshes: vec![MeshKind::Tiny],
+            character_instance_limit: None,
+            warmup: WARMUP,
+            frames: FRAMES,
+            width: 256,
+            height: 256,
+            tiny_size: (64, 64),
+        }
+    }
+
+    /// The full matrix: bones {31, 64, 256, 1024} x instances {1, 16, 128, 1024} x every
+    /// strategy x both meshes, the character up to 128 instances.
+    pub fn full() -> Plan {
+        Plan {
+            name: "full".into(),
+            bones: vec![31, 64, 256, 1024],
+            instances: vec![1, 16, 128, 1024],
+            meshes: vec![MeshKind::Tiny, MeshKind::Character],
+            character_instance_limit: Some(128),
+            ..Plan::quick()
+        }
+    }
+
+    /// The instance counts measured on `mesh`.
+    pub fn instances_for(&self, mesh: MeshKind) -> Vec<u32> {
+        let limit = match mesh {
+            MeshKind::Character => self.character_instance_limit.unwrap_or(u32::MAX),
+            MeshKind::Tiny => u32::MAX,
+        };
+        self.instances
+            .iter()
+            .copied()
+            .filter(|&n| n <= limit)
+            .collect()
+    }
+
+    /// The frame size of `mesh`'s cells.
+    pub fn frame_size(&self, mesh: MeshKind) -> (u32, u32) {
+        match mesh {
+            MeshKind::Tiny => self.tiny_size,
+            MeshKind::Character => (self.width, self.height),
+        }
+    }
+
+    /// Every cell of the plan, in run order.
+    pub fn cell_count(&self) -> usize {
+        self.meshes
+            .iter()
+            .map(|&m| self.instances_for(m).len() * self.bones.len() * self.strategies.len())
+            .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_quick_preset_is_2_by_2_by_every_strategy() {
+        assert_eq!(Plan::quick().cell_count(), 2 * 2 * 8);
+    }
+
+    #[test]
+    fn the_full_matrix_limits_only_the_character() {
+        let full = Plan::full();
+        assert_eq!(full.instances_for(MeshKind::Tiny), vec![1, 16, 128, 1024]);
+        assert_eq!(full.instances_for(MeshKind::Character), vec![1, 16, 128]);
+        assert_eq!(full.cell_count(), (4 + 3) * 4 * 8);
+    }
+}

@@ -1,0 +1,375 @@
+//! The report of a run: the acceptance targets, a table for the terminal, JSON and CSV.
+
+use std::fmt::Write as _;
+
+use serde_json::{Value, json};
+
+use super::Report;
+use super::measure::{CellResult, Stats};
+use super::plan::MeshKind;
+use crate::gpu::palette::UploadStrategy;
+
+/// ubo-dynamic's host write at 1024 bones x 128 instances reaches this share of memcpy.
+pub const WRITE_TARGET: f64 = 0.5;
+/// At 31 bones x 1 instance on the tiny mesh, the frame stays within this multiple of the floor.
+pub const FLOOR_TARGET: f64 = 1.5;
+
+/// One acceptance target of the issue, as measured.
+#[derive(Clone, Debug)]
+pub struct Acceptance {
+    pub name: String,
+    pub measured: Option<f64>,
+    pub target: String,
+    pub passed: Option<bool>,
+    pub detail: String,
+}
+
+impl Report {
+    pub fn cell(
+        &self,
+        strategy: UploadStrategy,
+        mesh: MeshKind,
+        bones: u32,
+        instances: u32,
+    ) -> Option<&CellResult> {
+        self.cells.iter().find(|c| {
+            c.strategy == strategy && c.mesh == mesh && c.bones == bones && c.instances == instances
+        })
+    }
+
+    /// The issue's two targets, from this run's own figures.
+    pub fn acceptance(&self) -> Vec<Acceptance> {
+        let write = self
+            .cell(UploadStrategy::UboDynamic, MeshKind::Tiny, 1024, 128)
+            .map(|c| {
+                let ratio = c.write_vs_memcpy();
+                (
+                    ratio,
+                    format!(
+                        "host write {:.2} GB/s ({:.1} µs for {} KiB), memcpy {:.2} GB/s",
+                        c.write_bandwidth() / 1e9,
+                        c.host_write.median * 1e6,
+                        c.bytes_per_frame / 1024,
+                        c.memcpy_bandwidth() / 1e9
+                    ),
+                )
+            });
+        let floor = self
+            .cell(UploadStrategy::UboDynamic, MeshKind::Tiny, 31, 1)
+            .map(|c| {
+                (
+                    c.frame_vs_floor(),
+                    format!(
+                        "frame {:.1} µs, floor (empty submit + fence, timed after each of its frames) {:.1} µs; the frame's GPU work alone {}",
+                        c.frame.median * 1e6,
+                        c.floor.median * 1e6,
+                        c.gpu_total
+                            .map(|g| format!("{:.1} µs", g.median * 1e6))
+                            .unwrap_or_else(|| "not timed".into())
+                    ),
+                )
+            });
+        let make =
+            |name: &str, target: String, m: Option<(f64, String)>, ok: &dyn Fn(f64) -> bool| {
+                Acceptance {
+                    name: name.into(),
+                    measured: m.as_ref().map(|(r, _)| *r),
+                    target,
+                    passed: m.as_ref().map(|(r, _)| ok(*r)),
+                    detail: m
+                        .map(|(_, d)| d)
+                        .unwrap_or_else(|| "not measured in this run".into()),
+                }
+            };
+        vec![
+            make(
+                "ubo-dynamic 1024 bones x 128 instances: host write / memcpy",
+                format!(">= {WRITE_TARGET}"),
+                write,
+                &|r| r >= WRITE_TARGET,
+            ),
+            make(
+                "ubo-dynamic 31 bones x 1 instance, tiny mesh: frame / floor",
+                format!("<= {FLOOR_TARGET}"),
+                floor,
+                &|r| r <= FLOOR_TARGET,
+            ),
+        ]
+    }
+
+    /// The readable table: environment, floor, gate, one table per mesh, targets.
+    pub fn table(&self) -> String {
+        let mut out = String::new();
+        let e = &self.environment;
+        let _ = writeln!(
+            out,
+            "marionette bench ({} preset, {:.1} s)",
+            self.plan.name, self.seconds
+        );
+        let _ = writeln!(
+            out,
+            "  device          {} ({}), Vulkan {}",
+            e.device, e.device_type, e.api_version
+        );
+        let _ = writeln!(out, "  driver          {}", e.driver);
+        let _ = writeln!(out, "  upload memory   {}", e.upload_memory);
+        let _ = writeln!(out, "  memory types    {}", e.memory_types.join("; "));
+        let _ = writeln!(
+            out,
+            "  alignment       uniform offset {} B, storage offset {} B, non-coherent atom {} B; maxUniformBufferRange {} B",
+            e.min_uniform_offset_alignment,
+            e.min_storage_offset_alignment,
+            e.non_coherent_atom_size,
+            e.max_uniform_buffer_range
+        );
+        let _ = writeln!(
+            out,
+            "  timestamps      {} valid bits, period {} ns; push descriptors {}",
+            e.timestamp_valid_bits,
+            e.timestamp_period_ns,
+            if e.push_descriptor { "yes" } else { "no" }
+        );
+        let _ = writeln!(
+            out,
+            "  host            {} ({} threads), LP_NUM_THREADS={}",
+            e.cpu_model,
+            e.cpu_threads,
+            e.lp_num_threads.as_deref().unwrap_or("unset")
+        );
+        let _ = writeln!(
+            out,
+            "  frame           {}x{} (sveta), {}x{} (tiny); {} timed frames after {} warm-up, one at a time",
+            e.frame_width,
+            e.frame_height,
+            e.tiny_frame.0,
+            e.tiny_frame.1,
+            self.plan.frames,
+            self.plan.warmup
+        );
+        let _ = writeln!(
+            out,
+            "  load average    {} at the start, {} at the end",
+            e.load_before, e.load_after
+        );
+        let _ = writeln!(
+            out,
+            "  floor           empty submit + fence {:.1} µs median, {:.1} µs p90",
+            self.floor.median * 1e6,
+            self.floor.p90 * 1e6
+        );
+        let _ = writeln!(
+            out,
+            "\ngate (same scene, every strategy; reference ubo-dynamic)"
+        );
+        for g in &self.gate {
+            let _ = writeln!(out, "  {:<16} {}", g.strategy.name(), g.verdict.describe());
+        }
+        for &mesh in &self.plan.meshes {
+            let cells: Vec<&CellResult> = self.cells.iter().filter(|c| c.mesh == mesh).collect();
+            if cells.is_empty() {
+                continue;
+            }
+            let _ = writeln!(
+                out,
+                "\n{} mesh: medians in µs (frame also p90); write and memcpy in GB/s; ratio = write / memcpy",
+                mesh.name()
+            );
+            let _ = writeln!(
+                out,
+                "  {:<16} {:>5} {:>5} {:>10} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8} {:>7} {:>7} {:>7} {:>6} {:>6}",
+                "strategy",
+                "bones",
+                "inst",
+                "KiB/frame",
+                "fk",
+                "cpuskin",
+                "write",
+                "record",
+                "sub+wait",
+                "frame",
+                "p90",
+                "gpu",
+                "floor",
+                "write",
+                "memcpy",
+                "ratio",
+                "/floor"
+            );
+            for c in cells {
+                let us = |s: Stats| s.median * 1e6;
+                let _ = writeln!(
+                    out,
+                    "  {:<16} {:>5} {:>5} {:>10.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>9.1} {:>9.1} {:>9.1} {:>8} {:>7.1} {:>7.2} {:>7.2} {:>6.2} {:>6.1}",
+                    c.strategy.name(),
+                    c.bones,
+                    c.instances,
+                    c.bytes_per_frame as f64 / 1024.0,
+                    us(c.fk),
+                    us(c.cpu_skinning),
+                    us(c.host_write),
+                    us(c.record),
+                    us(c.submit_wait),
+                    us(c.frame),
+                    c.frame.p90 * 1e6,
+                    c.gpu_total
+                        .map(|g| format!("{:.1}", g.median * 1e6))
+                        .unwrap_or_else(|| "-".into()),
+                    c.floor.median * 1e6,
+                    c.write_bandwidth() / 1e9,
+                    c.memcpy_bandwidth() / 1e9,
+                    c.write_vs_memcpy(),
+                    c.frame_vs_floor()
+                );
+            }
+        }
+        if !self.skipped.is_empty() {
+            let _ = writeln!(out, "\nnot measured");
+            for s in &self.skipped {
+                let _ = writeln!(
+                    out,
+                    "  {} {} {}: {}",
+                    s.strategy.map(|x| x.name()).unwrap_or("every strategy"),
+                    s.mesh.map(|m| m.name()).unwrap_or("every mesh"),
+                    s.bones
+                        .map(|b| format!("{b} bones"))
+                        .unwrap_or_else(|| "every size".into()),
+                    s.reason
+                );
+            }
+        }
+        let _ = writeln!(out, "\nacceptance targets (this run)");
+        for a in self.acceptance() {
+            let verdict = match a.passed {
+                Some(true) => "PASS",
+                Some(false) => "FAIL",
+                None => "n/a ",
+            };
+            let _ = writeln!(
+                out,
+                "  {verdict} {}: {} (target {}); {}",
+                a.name,
+                a.measured
+                    .map(|m| format!("{m:.2}"))
+                    .unwrap_or_else(|| "-".into()),
+                a.target,
+                a.detail
+            );
+        }
+        out
+    }
+
+    /// Every figure, seconds throughout.
+    pub fn json(&self) -> Value {
+        let stats = |s: Stats| json!({ "median_s": s.median, "p90_s": s.p90 });
+        let e = &self.environment;
+        json!({
+            "preset": self.plan.name,
+            "seconds": self.seconds,
+            "environment": {
+                "device": e.device,
+                "device_type": e.device_type,
+                "driver": e.driver,
+                "api_version": e.api_version,
+                "memory_types": e.memory_types,
+                "upload_memory": e.upload_memory,
+                "min_uniform_buffer_offset_alignment": e.min_uniform_offset_alignment,
+                "min_storage_buffer_offset_alignment": e.min_storage_offset_alignment,
+                "non_coherent_atom_size": e.non_coherent_atom_size,
+                "max_uniform_buffer_range": e.max_uniform_buffer_range,
+                "timestamp_period_ns": e.timestamp_period_ns,
+                "timestamp_valid_bits": e.timestamp_valid_bits,
+                "push_descriptor": e.push_descriptor,
+                "lp_num_threads": e.lp_num_threads,
+                "cpu_threads": e.cpu_threads,
+                "cpu_model": e.cpu_model,
+                "frame_size": [e.frame_width, e.frame_height],
+                "tiny_frame_size": [e.tiny_frame.0, e.tiny_frame.1],
+                "load_average_start": e.load_before,
+                "load_average_end": e.load_after,
+                "warmup_frames": self.plan.warmup,
+                "timed_frames": self.plan.frames,
+            },
+            "floor": stats(self.floor),
+            "gate": self.gate.iter().map(|g| json!({
+                "strategy": g.strategy.name(),
+                "passed": g.verdict.passed(),
+                "verdict": g.verdict.describe(),
+            })).collect::<Vec<_>>(),
+            "cells": self.cells.iter().map(|c| json!({
+                "strategy": c.strategy.name(),
+                "mesh": c.mesh.name(),
+                "bones": c.bones,
+                "instances": c.instances,
+                "frames": c.frames,
+                "bytes_per_frame": c.bytes_per_frame,
+                "fk": stats(c.fk),
+                "cpu_skinning": stats(c.cpu_skinning),
+                "host_write": stats(c.host_write),
+                "record": stats(c.record),
+                "submit_wait": stats(c.submit_wait),
+                "frame": stats(c.frame),
+                "gpu_transfer": c.gpu_transfer.map(stats),
+                "gpu_total": c.gpu_total.map(stats),
+                "memcpy": stats(c.memcpy),
+                "floor": stats(c.floor),
+                "frame_over_floor": c.frame_vs_floor(),
+                "write_gb_per_s": c.write_bandwidth() / 1e9,
+                "memcpy_gb_per_s": c.memcpy_bandwidth() / 1e9,
+                "write_over_memcpy": c.write_vs_memcpy(),
+            })).collect::<Vec<_>>(),
+            "skipped": self.skipped.iter().map(|s| json!({
+                "strategy": s.strategy.map(|x| x.name()),
+                "mesh": s.mesh.map(|m| m.name()),
+                "bones": s.bones,
+                "reason": s.reason,
+            })).collect::<Vec<_>>(),
+            "acceptance": self.acceptance().iter().map(|a| json!({
+                "name": a.name,
+                "measured": a.measured,
+                "target": a.target,
+                "passed": a.passed,
+                "detail": a.detail,
+            })).collect::<Vec<_>>(),
+        })
+    }
+
+    /// One row per cell; times in microseconds.
+    pub fn csv(&self) -> String {
+        let mut out = String::from(
+            "strategy,mesh,bones,instances,frames,bytes_per_frame,fk_us,fk_p90_us,cpu_skinning_us,host_write_us,host_write_p90_us,record_us,submit_wait_us,frame_us,frame_p90_us,gpu_transfer_us,gpu_total_us,memcpy_us,write_gb_s,memcpy_gb_s,write_over_memcpy,floor_us\n",
+        );
+        let opt = |s: Option<Stats>| {
+            s.map(|s| format!("{:.3}", s.median * 1e6))
+                .unwrap_or_default()
+        };
+        for c in &self.cells {
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{},{:.3},{:.4},{:.4},{:.4},{:.3}",
+                c.strategy.name(),
+                c.mesh.name(),
+                c.bones,
+                c.instances,
+                c.frames,
+                c.bytes_per_frame,
+                c.fk.median * 1e6,
+                c.fk.p90 * 1e6,
+                c.cpu_skinning.median * 1e6,
+                c.host_write.median * 1e6,
+                c.host_write.p90 * 1e6,
+                c.record.median * 1e6,
+                c.submit_wait.median * 1e6,
+                c.frame.median * 1e6,
+                c.frame.p90 * 1e6,
+                opt(c.gpu_transfer),
+                opt(c.gpu_total),
+                c.memcpy.median * 1e6,
+                c.write_bandwidth() / 1e9,
+                c.memcpy_bandwidth() / 1e9,
+                c.write_vs_memcpy(),
+                c.floor.median * 1e6
+            );
+        }
+        out
+    }
+}
