@@ -1,7 +1,7 @@
 # marionette: the two set-up commands a new user runs are `make demo` and `make test`.
 # Both start with `deps`, which installs only the Debian packages that are missing.
 
-DEBIAN_PACKAGES := libshaderc-dev libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools
+DEBIAN_PACKAGES := libshaderc-dev libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools fonts-dejavu-core
 CARGO ?= cargo
 
 # Run apt-get directly as root, through sudo otherwise.

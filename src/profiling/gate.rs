@@ -322,3 +322,102 @@ fn judge(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frames(value: u8) -> Vec<image::RgbaImage> {
+        (0..GATE_FRAMES)
+            .map(|_| {
+                image::RgbaImage::from_pixel(100, 100, image::Rgba([value, value, value, 255]))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn identical_frames_pass_as_identical() {
+        let reference = frames(10);
+        let verdict = judge(
+            UploadStrategy::SsboDynamic,
+            Verdict::Identical,
+            &reference,
+            Ok(frames(10)),
+            31,
+        );
+        assert_eq!(verdict, Verdict::Identical);
+    }
+
+    #[test]
+    fn one_pixel_off_refuses_a_gpu_strategy() {
+        let reference = frames(10);
+        let mut images = frames(10);
+        images[1].put_pixel(3, 4, image::Rgba([11, 10, 10, 255]));
+        let verdict = judge(
+            UploadStrategy::StagingCopy,
+            Verdict::Identical,
+            &reference,
+            Ok(images),
+            64,
+        );
+        assert!(
+            matches!(verdict, Verdict::Refused(ref r) if r.contains("frame 1") && r.contains("1 pixel")),
+            "{verdict:?}"
+        );
+    }
+
+    #[test]
+    fn cpu_skinning_may_differ_by_one_level_on_a_few_pixels() {
+        let reference = frames(10);
+        let mut images = frames(10);
+        images[0].put_pixel(0, 0, image::Rgba([11, 10, 10, 255]));
+        let verdict = judge(
+            UploadStrategy::CpuSkinning,
+            Verdict::Identical,
+            &reference,
+            Ok(images),
+            31,
+        );
+        assert_eq!(
+            verdict,
+            Verdict::WithinTolerance {
+                worst_fraction: 0.0,
+                any_difference: 1,
+                max_channel: 1
+            }
+        );
+    }
+
+    #[test]
+    fn cpu_skinning_beyond_its_tolerance_is_refused() {
+        // 0.2% of 10000 pixels is 20: 21 pixels off by 2 exceed it.
+        let reference = frames(10);
+        let mut images = frames(10);
+        for x in 0..21 {
+            images[2].put_pixel(x, 0, image::Rgba([12, 10, 10, 255]));
+        }
+        let verdict = judge(
+            UploadStrategy::CpuSkinning,
+            Verdict::Identical,
+            &reference,
+            Ok(images),
+            31,
+        );
+        assert!(matches!(verdict, Verdict::Refused(_)), "{verdict:?}");
+    }
+
+    #[test]
+    fn a_missing_frame_is_refused() {
+        let reference = frames(10);
+        let mut images = frames(10);
+        images.pop();
+        let verdict = judge(
+            UploadStrategy::UboMat3x4,
+            Verdict::Identical,
+            &reference,
+            Ok(images),
+            31,
+        );
+        assert!(matches!(verdict, Verdict::Refused(_)));
+    }
+}

@@ -1,0 +1,162 @@
+//! Every palette upload strategy renders the same pixels (the benchmark's correctness gate, run
+//! under validation), the transfer strategies are clean under synchronization validation with
+//! two frames in flight, `bench --quick` runs validation-clean and reports every strategy, and
+//! `render --upload` changes nothing in the frames.
+
+mod common;
+
+use std::path::Path;
+
+use common::gpu::{assert_validation_clean, validated_context};
+use marionette::gpu::Validation;
+use marionette::gpu::palette::UploadStrategy;
+use marionette::profiling::gate::{self, Verdict};
+
+#[test]
+fn every_strategy_renders_the_gate_scene_like_ubo_dynamic() {
+    let (ctx, counter) = validated_context(Validation::On);
+    // 31 bones: 8-bit joints, small palettes; 1024: 16-bit joints, the largest uniform block.
+    let outcomes = gate::run_gate(&ctx, &UploadStrategy::ALL, &[31, 1024]);
+    drop(ctx);
+    assert_validation_clean(&counter, "the gate");
+    assert_eq!(outcomes.len(), UploadStrategy::ALL.len());
+    for outcome in &outcomes {
+        match (&outcome.strategy, &outcome.verdict) {
+            (_, Verdict::Identical) => {}
+            // CPU f32 skinning rounds differently from the GPU's (docs/profiling.md).
+            (UploadStrategy::CpuSkinning, Verdict::WithinTolerance { .. }) => {}
+            (UploadStrategy::PushDescriptor, Verdict::Skipped(reason)) => {
+                eprintln!("push-descriptor skipped: {reason}");
+            }
+            (strategy, verdict) => panic!("{strategy}: {}", verdict.describe()),
+        }
+    }
+}
+
+#[test]
+fn transfer_strategies_are_clean_under_synchronization_validation() {
+    let (ctx, counter) = validated_context(Validation::Synchronization);
+    for strategy in [
+        UploadStrategy::StagingCopy,
+        UploadStrategy::UpdateBuffer,
+        UploadStrategy::SsboIndexed,
+        UploadStrategy::CpuSkinning,
+    ] {
+        let frames = gate::render_gate_frames(&ctx, strategy, 64).expect("gate frames");
+        assert_eq!(frames.len(), gate::GATE_FRAMES, "{strategy}");
+    }
+    drop(ctx);
+    assert_validation_clean(&counter, "transfer strategies, synchronization validation");
+}
+
+fn marionette() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_marionette"))
+}
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("target/test-scratch")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+#[test]
+fn quick_bench_is_validation_clean_and_reports_every_strategy() {
+    let dir = scratch("bench_quick");
+    let json = dir.join("out.json");
+    // The quick preset with fewer frames: the figures are not the point here, the report is.
+    let output = marionette()
+        .args([
+            "bench",
+            "--quick",
+            "--frames",
+            "3",
+            "--warmup",
+            "1",
+            "--quiet",
+            "--validate",
+            "--json",
+        ])
+        .arg(&json)
+        .output()
+        .expect("run bench");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("json written"))
+            .expect("valid JSON");
+    let gate = report["gate"].as_array().expect("gate");
+    assert_eq!(gate.len(), 8, "every strategy went through the gate");
+    let cells = report["cells"].as_array().expect("cells");
+    for strategy in UploadStrategy::ALL {
+        let measured = cells
+            .iter()
+            .filter(|c| c["strategy"] == strategy.name())
+            .count();
+        let skipped = report["skipped"]
+            .as_array()
+            .expect("skipped")
+            .iter()
+            .any(|s| s["strategy"] == strategy.name());
+        // bones {31, 1024} x instances {1, 128}, or skipped with its reason.
+        assert!(
+            measured == 4 || (measured == 0 && skipped),
+            "{strategy}: {measured} cells"
+        );
+    }
+    assert_eq!(report["acceptance"].as_array().map(Vec::len), Some(2));
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(stdout.contains("acceptance targets"), "{stdout}");
+}
+
+#[test]
+fn render_upload_changes_no_pixel() {
+    let data = require_shared_data!("render_upload_changes_no_pixel");
+    let render = |upload: &str, dir: &Path| {
+        let output = marionette()
+            .arg("render")
+            .arg("--mesh")
+            .arg(data.join("mesh/sveta.obj"))
+            .arg("--weights")
+            .arg(data.join("pinocchio/cmu02_nothumbs/attachment.out"))
+            .arg("--rig")
+            .arg(data.join("pinocchio/cmu02_nothumbs/skeleton.out"))
+            .arg("--asf")
+            .arg(data.join("mocap/02.asf"))
+            .arg("--amc")
+            .arg(data.join("mocap/02_01.amc"))
+            .args([
+                "--frames",
+                "1..13",
+                "--size",
+                "256x256",
+                "--quiet",
+                "--validate",
+                "--upload",
+                upload,
+                "--out",
+            ])
+            .arg(dir)
+            .output()
+            .expect("run render");
+        assert!(
+            output.status.success(),
+            "{upload}: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+    };
+    let reference = scratch("upload_default");
+    render("ubo-dynamic", &reference);
+    for upload in ["ssbo-indexed", "staging-copy", "ubo-mat3x4"] {
+        let dir = scratch(&format!("upload_{upload}"));
+        render(upload, &dir);
+        for frame in ["frame_00000.png", "frame_00001.png", "frame_00002.png"] {
+            let a = std::fs::read(reference.join(frame)).expect("reference frame");
+            let b = std::fs::read(dir.join(frame)).expect("frame");
+            assert!(a == b, "{upload}: {frame} differs from ubo-dynamic's");
+        }
+    }
+}
