@@ -229,9 +229,9 @@ fn the_instance_push_constant_sits_after_the_ground() {
         std::mem::size_of::<GroundPush>() as u32,
         INSTANCE_PUSH_OFFSET
     );
-    assert!(INSTANCE_PUSH_OFFSET + 4 <= PUSH_CONSTANT_BYTES);
+    const { assert!(INSTANCE_PUSH_OFFSET + 4 <= PUSH_CONSTANT_BYTES) };
     // Vulkan guarantees 128 bytes of push constants on every device.
-    assert!(PUSH_CONSTANT_BYTES <= 128);
+    const { assert!(PUSH_CONSTANT_BYTES <= 128) };
 }
 
 #[test]

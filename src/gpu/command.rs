@@ -77,6 +77,16 @@ impl CommandPool {
         self.record(cmd, |_, cmd| record(&Recorder::new(ctx, cmd)))
     }
 
+    /// Like `run_once`, through a `Recorder`.
+    pub fn run_once_with(
+        &self,
+        name: &str,
+        record: impl FnOnce(&Recorder<'_>) -> GpuResult<()>,
+    ) -> GpuResult<()> {
+        let ctx = &self.ctx;
+        self.run_once(name, |_, cmd| record(&Recorder::new(ctx, cmd)))
+    }
+
     /// An empty command buffer, recorded once, for measuring the bare submit + fence cost.
     pub fn allocate_empty(&self, name: &str) -> GpuResult<vk::CommandBuffer> {
         let cmd = self.allocate(name)?;

@@ -163,30 +163,20 @@ pub fn render_first_scene(
     )?;
     let mut readback = Readback::new(ctx, "first scene readback", target.extent())?;
 
-    pool.run_once("first scene frame", |device, cmd| {
-        ctx.begin_label(cmd, "first scene pass");
-        pass::begin_offscreen(device, cmd, &target, BACKGROUND);
-        // SAFETY: cmd is recording inside the pass; every bound object is live until the
-        // submission's fence has signalled (run_once waits for it).
-        unsafe {
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw());
-            device.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                layout.raw(),
-                0,
-                &[set],
-                &[],
-            );
-            device.cmd_bind_vertex_buffers(cmd, 0, &[vertex_buffer.raw()], &[0]);
-            device.cmd_bind_index_buffer(cmd, index_buffer.raw(), 0, vk::IndexType::UINT32);
-            device.cmd_draw_indexed(cmd, mesh.indices.len() as u32, 1, 0, 0, 0);
-        }
-        pass::end_offscreen(device, cmd);
-        ctx.end_label(cmd);
-        ctx.begin_label(cmd, "readback");
-        readback.record_copy(device, cmd, &target);
-        ctx.end_label(cmd);
+    // run_once waits for the fence, so every bound object outlives the submission.
+    pool.run_once_with("first scene frame", |rec| {
+        rec.begin_label("first scene pass");
+        pass::begin_offscreen(rec.device(), rec.raw(), &target, BACKGROUND);
+        rec.bind_graphics_pipeline(&pipeline);
+        rec.bind_descriptor_sets(&layout, 0, &[set], &[]);
+        rec.bind_vertex_buffers(0, &[(&vertex_buffer, 0)]);
+        rec.bind_index_buffer(&index_buffer, 0, vk::IndexType::UINT32);
+        rec.draw_indexed(mesh.indices.len() as u32, 1);
+        pass::end_offscreen(rec.device(), rec.raw());
+        rec.end_label();
+        rec.begin_label("readback");
+        readback.record_copy(rec.device(), rec.raw(), &target);
+        rec.end_label();
         Ok(())
     })?;
     Ok(readback.to_image()?)

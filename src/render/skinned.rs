@@ -145,7 +145,7 @@ enum Deformation {
     /// GPU skinning; the palettes travel by the source's strategy.
     Palette(Box<dyn PaletteSource>),
     /// CPU skinning (`cpu-skinning`): skinned vertices stream to a pass-through shader.
-    Cpu(CpuSkinning),
+    Cpu(Box<CpuSkinning>),
 }
 
 struct CpuSkinning {
@@ -419,7 +419,7 @@ impl SkinnedRenderer {
         let deformation = if upload.strategy == UploadStrategy::CpuSkinning {
             let rest = mesh.rest_vertices();
             let per_instance = (rest.len() * std::mem::size_of::<SkinnedVertex>()) as u64;
-            Deformation::Cpu(CpuSkinning {
+            Deformation::Cpu(Box::new(CpuSkinning {
                 stream: VertexStream::new(
                     ctx,
                     "cpu-skinned vertex ring",
@@ -430,7 +430,7 @@ impl SkinnedRenderer {
                 skinned: vec![SkinnedVertex::default(); rest.len() * upload.instances as usize],
                 rest,
                 threads: batch::default_threads(),
-            })
+            }))
         } else {
             Deformation::Palette(palette::create(
                 ctx,

@@ -53,6 +53,15 @@ pub(super) fn scatter(
     dst: &mut [u8],
 ) {
     let bytes = entries * encoding.entry_bytes();
+    if stride == bytes {
+        // No alignment padding between palettes: one copy for the whole frame.
+        let total = palettes.len() / entries * bytes;
+        encoding.encode(
+            &palettes[..total / encoding.entry_bytes()],
+            &mut dst[..total],
+        );
+        return;
+    }
     for (i, palette) in palettes.chunks_exact(entries).enumerate() {
         let at = i * stride;
         encoding.encode(palette, &mut dst[at..at + bytes]);

@@ -77,7 +77,7 @@ impl PaletteSource for UpdateBuffer {
         // ALL_TRANSFER names it whichever transfer stage a driver files it under.
         let stage = vk::PipelineStageFlags2::ALL_TRANSFER;
         self.device.before_transfer(rec, frame, instances, stage);
-        let base = self.device.offset(frame as u32, 0);
+        let base = self.device.offset(frame, 0);
         let span = self.device.frame_span(instances) as usize;
         // Every piece is a multiple of 4 bytes: palettes are 64-byte matrices and the stride
         // is a multiple of the (power-of-two) offset alignment.
