@@ -33,7 +33,7 @@ pub struct Args {
     /// Meshes (comma-separated): tiny, sveta.
     #[arg(long, value_name = "LIST", value_delimiter = ',', value_enum)]
     pub mesh: Option<Vec<MeshArg>>,
-    /// The most sveta instances (the full preset stops at 128: vertex work alone grows with it).
+    /// The most sveta instances (the full preset stops at 16: each one is 14k triangles to set up).
     #[arg(long, value_name = "N")]
     pub sveta_max_instances: Option<u32>,
     /// Timed frames per cell (the report's medians and p90s need at least 40).
@@ -107,6 +107,9 @@ impl Args {
         }
         if let Some(n) = self.sveta_max_instances {
             plan.character_instance_limit = Some(n);
+        } else if self.instances.is_some() {
+            // Asked for explicitly: measured as asked.
+            plan.character_instance_limit = None;
         }
         if let Some(n) = self.frames {
             anyhow::ensure!(n >= 1, "--frames must be at least 1");

@@ -43,7 +43,7 @@ pub struct Plan {
 
 /// Timed frames per cell (the issue asks for at least 40 after warm-up).
 pub const FRAMES: usize = 40;
-pub const WARMUP: usize = 10;
+pub const WARMUP: usize = 5;
 
 impl Plan {
     /// `--quick`: bones {31, 1024} x instances {1, 128} x every strategy on the tiny mesh.
@@ -64,14 +64,16 @@ impl Plan {
     }
 
     /// The full matrix: bones {31, 64, 256, 1024} x instances {1, 16, 128, 1024} x every
-    /// strategy x both meshes, the character up to 128 instances.
+    /// strategy x both meshes, the character up to 16 instances: on lavapipe 16 sveta take about
+    /// 40 ms a frame (230k triangles to set up), 128 about 0.35 s, which would put the run far
+    /// past its 3-minute budget (`--mesh sveta --instances 128,1024` measures them on purpose).
     pub fn full() -> Plan {
         Plan {
             name: "full".into(),
             bones: vec![31, 64, 256, 1024],
             instances: vec![1, 16, 128, 1024],
             meshes: vec![MeshKind::Tiny, MeshKind::Character],
-            character_instance_limit: Some(128),
+            character_instance_limit: Some(16),
             ..Plan::quick()
         }
     }
@@ -119,7 +121,7 @@ mod tests {
     fn the_full_matrix_limits_only_the_character() {
         let full = Plan::full();
         assert_eq!(full.instances_for(MeshKind::Tiny), vec![1, 16, 128, 1024]);
-        assert_eq!(full.instances_for(MeshKind::Character), vec![1, 16, 128]);
-        assert_eq!(full.cell_count(), (4 + 3) * 4 * 8);
+        assert_eq!(full.instances_for(MeshKind::Character), vec![1, 16]);
+        assert_eq!(full.cell_count(), (4 + 2) * 4 * 8);
     }
 }

@@ -18,7 +18,7 @@ use crate::gpu::palette::UploadStrategy;
 /// The font the plot's text is set in.
 pub const FONT_PATH: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
 const FONT: &str = "sans-serif";
-const WIDTH: u32 = 1400;
+const WIDTH: u32 = 1500;
 const HEIGHT: u32 = 560;
 
 /// Registers DejaVu Sans with plotters, once per process.
@@ -39,14 +39,20 @@ fn ensure_font() -> Result<(), String> {
         .clone()
 }
 
+/// Decimal units: the axis ticks fall on powers of ten.
 fn human_bytes(v: f64) -> String {
-    if v >= 1024.0 * 1024.0 {
-        format!("{:.0} MiB", v / (1024.0 * 1024.0))
-    } else if v >= 1024.0 {
-        format!("{:.0} KiB", v / 1024.0)
+    if v >= 1e6 {
+        format!("{:.0} MB", v / 1e6)
+    } else if v >= 1e3 {
+        format!("{:.0} kB", v / 1e3)
     } else {
         format!("{v:.0} B")
     }
+}
+
+/// The power of ten at or below `v` (v > 0).
+fn decade_below(v: f64) -> f64 {
+    10f64.powf(v.max(1e-9).log10().floor())
 }
 
 /// Writes the plot of `report` to `path` (PNG).
@@ -79,14 +85,16 @@ fn draw(
     let root = BitMapBackend::with_buffer(buffer, (WIDTH, HEIGHT)).into_drawing_area();
     root.fill(&WHITE)?;
     let title = format!(
-        "marionette bench: frame time against bytes per frame ({}, {}x{}, median of {} frames)",
+        "marionette bench: frame time against bytes per frame ({}; sveta {}x{}, tiny {}x{}; median of {} frames; one strand per instance count, through the palette sizes)",
         report.environment.device,
         report.environment.frame_width,
         report.environment.frame_height,
+        report.environment.tiny_frame.0,
+        report.environment.tiny_frame.1,
         report.plan.frames
     );
     let (top, body) = root.split_vertically(36);
-    top.draw(&Text::new(title, (16, 10), (FONT, 18).into_font()))?;
+    top.draw(&Text::new(title, (16, 10), (FONT, 15).into_font()))?;
     let panels = body.split_evenly((1, meshes.len()));
     for (panel, &mesh) in panels.iter().zip(meshes) {
         let cells: Vec<_> = report.cells.iter().filter(|c| c.mesh == mesh).collect();
@@ -94,56 +102,67 @@ fn draw(
         for c in &cells {
             x0 = x0.min(c.bytes_per_frame.max(1) as f64);
             x1 = x1.max(c.bytes_per_frame.max(1) as f64);
-            y0 = y0.min(c.frame.median * 1e3);
-            y1 = y1.max(c.frame.median * 1e3);
+            y0 = y0.min(c.frame.median * 1e6);
+            y1 = y1.max(c.frame.median * 1e6);
         }
         let mut chart = ChartBuilder::on(panel)
             .caption(format!("{} mesh", mesh.name()), (FONT, 16))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(56)
+            // Ranges from a power of ten: plotters labels a log axis from its first decade.
             .build_cartesian_2d(
-                (x0 / 1.5..x1 * 1.5).log_scale(),
-                (y0 / 1.3..y1 * 1.3).log_scale(),
+                (decade_below(x0)..x1 * 1.5).log_scale(),
+                (decade_below(y0)..y1 * 1.3).log_scale(),
             )?;
         chart
             .configure_mesh()
             .x_desc("bytes written per frame (palettes, or skinned vertices)")
-            .y_desc("frame time, ms")
+            .y_desc("frame time, µs")
             .x_label_formatter(&|v| human_bytes(*v))
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .light_line_style(RGBAColor(0, 0, 0, 0.04))
             .label_style((FONT, 12))
             .draw()?;
         for (k, strategy) in UploadStrategy::ALL.iter().enumerate() {
-            let mut points: Vec<(f64, f64, u32)> = cells
+            let color = Palette99::pick(k).to_rgba();
+            let mut instance_counts: Vec<u32> = cells
                 .iter()
                 .filter(|c| c.strategy == *strategy)
-                .map(|c| {
-                    (
-                        c.bytes_per_frame.max(1) as f64,
-                        c.frame.median * 1e3,
-                        c.instances,
-                    )
-                })
+                .map(|c| c.instances)
                 .collect();
-            if points.is_empty() {
-                continue;
-            }
-            points.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
-            let color = Palette99::pick(k).to_rgba();
-            chart
-                .draw_series(LineSeries::new(
+            instance_counts.sort_unstable();
+            instance_counts.dedup();
+            // One strand per instance count, through the palette sizes: bytes grow with the
+            // bones at a fixed number of draws. The strategy is named once in the legend.
+            for (strand, &instances) in instance_counts.iter().enumerate() {
+                let mut points: Vec<(f64, f64, u32)> = cells
+                    .iter()
+                    .filter(|c| c.strategy == *strategy && c.instances == instances)
+                    .map(|c| {
+                        (
+                            c.bytes_per_frame.max(1) as f64,
+                            c.frame.median * 1e6,
+                            c.bones,
+                        )
+                    })
+                    .collect();
+                points.sort_by_key(|p| p.2);
+                let series = chart.draw_series(LineSeries::new(
                     points.iter().map(|p| (p.0, p.1)),
                     color.stroke_width(2),
-                ))?
-                .label(strategy.name())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-                });
-            chart.draw_series(
-                points
-                    .iter()
-                    .map(|p| Circle::new((p.0, p.1), 3, color.filled())),
-            )?;
+                ))?;
+                if strand == 0 {
+                    series.label(strategy.name()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                    });
+                }
+                chart.draw_series(
+                    points
+                        .iter()
+                        .map(|p| Circle::new((p.0, p.1), 3, color.filled())),
+                )?;
+            }
         }
         chart
             .configure_series_labels()
