@@ -72,9 +72,17 @@ pub fn write_plot(report: &Report, path: &Path) -> Result<(), String> {
     draw(report, &meshes, &mut buffer).map_err(|e| format!("drawing the plot: {e}"))?;
     let image = image::RgbImage::from_raw(WIDTH, HEIGHT, buffer)
         .ok_or_else(|| "the plot buffer has the wrong size".to_string())?;
+    // Best compression: the plot is committed under docs/, so it should stay small.
+    let file =
+        std::fs::File::create(path).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    let encoder = image::codecs::png::PngEncoder::new_with_quality(
+        std::io::BufWriter::new(file),
+        image::codecs::png::CompressionType::Best,
+        image::codecs::png::FilterType::Adaptive,
+    );
     image
-        .save(path)
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))
+        .write_with_encoder(encoder)
+        .map_err(|e| format!("cannot encode {}: {e}", path.display()))
 }
 
 fn draw(
