@@ -15,6 +15,7 @@ use marionette::gpu::palette::Encoding;
 use marionette::profiling::crowd::{Crowd, SyntheticRig};
 use marionette::render::character::{Character, CharacterSpec};
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
+use marionette::skin::batch::{self, SkinnedVertex};
 
 const REPEATS: usize = 201;
 const INSTANCES: usize = 128;
@@ -125,4 +126,26 @@ fn main() {
         fk * 1e6,
         fill * 1e6
     );
+    // cpu-skinning's CPU half: where does a second thread pay?
+    let rest = character.mesh.rest_vertices();
+    let available = batch::default_threads();
+    for copies in [1usize, 2, 4, 16] {
+        let mut out = vec![SkinnedVertex::default(); rest.len() * copies];
+        let mut line = format!(
+            "  f32 skinning of {copies:>2} sveta ({:>6} vertices):",
+            rest.len() * copies
+        );
+        for threads in 1..=available.min(4) {
+            let t = median_seconds(|| {
+                batch::skin_instances(&rest, &palettes, bones, &mut out, threads);
+                black_box(&out);
+            });
+            line += &format!(
+                " {threads} thread(s) {:8.1} µs ({:4.1} ns/vertex)",
+                t * 1e6,
+                t * 1e9 / (rest.len() * copies) as f64
+            );
+        }
+        println!("{line}");
+    }
 }

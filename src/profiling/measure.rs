@@ -1,9 +1,9 @@
 //! Timing one cell of the matrix: one strategy, one mesh, one palette size, one instance count.
 //!
 //! Frames run one at a time (`SkinnedRenderer::timed_frame`: prepare, write, record, submit,
-//! wait), so each span is the cost of its own step and the frame is their sum. `warmup` frames
-//! are thrown away (caches, first-touch page faults, lavapipe's lazily started threads), then
-//! `frames` are kept. Beside them, a plain `memcpy` of the same byte count, measured the same
+//! wait), so each span is the cost of its own step and the frame is their sum. `warmup` frames,
+//! and at least `MIN_WARMUP_SECONDS`, are thrown away (caches, first-touch page faults,
+//! lavapipe's lazily compiled shader variants and sleeping threads), then `frames` are kept. Beside them, a plain `memcpy` of the same byte count, measured the same
 //! number of times, gives the physical limit the host write is compared with.
 
 use std::hint::black_box;
@@ -91,6 +91,10 @@ impl CellResult {
     }
 }
 
+/// Warm-up lasts at least this long as well as `warmup` frames: a few frames of a 100 µs cell
+/// are too short for lavapipe's worker threads and the caches to settle.
+pub const MIN_WARMUP_SECONDS: f64 = 0.02;
+
 /// What a cell needs besides the renderer.
 pub struct CellSettings {
     pub mesh: MeshKind,
@@ -112,7 +116,14 @@ pub fn measure_cell(
     let instances = settings.instances;
     let mut kept: Vec<(FrameTimings, f64)> = Vec::with_capacity(settings.frames);
     let mut floor = Vec::with_capacity(settings.frames);
-    for k in 0..settings.warmup + settings.frames {
+    let warming = Instant::now();
+    let mut warm_frames = 0;
+    loop {
+        let warm =
+            warm_frames >= settings.warmup && warming.elapsed().as_secs_f64() >= MIN_WARMUP_SECONDS;
+        if warm && kept.len() == settings.frames {
+            break;
+        }
         let index = *first_frame;
         *first_frame += 1;
         let started = Instant::now();
@@ -125,9 +136,11 @@ pub fn measure_cell(
         })?;
         let frame = started.elapsed().as_secs_f64();
         let empty_submit = empty.time()?;
-        if k >= settings.warmup {
+        if warm {
             kept.push((timings, frame));
             floor.push(empty_submit);
+        } else {
+            warm_frames += 1;
         }
     }
     let bytes = renderer.bytes_per_frame(instances);

@@ -937,7 +937,7 @@ impl SkinnedRenderer {
                     palettes,
                     self.bone_count,
                     &mut cpu.skinned[..vertices],
-                    cpu.threads,
+                    batch::threads_for(vertices, cpu.threads),
                 );
                 timings.cpu_skinning = skinning.elapsed().as_secs_f64();
                 let upload = Instant::now();

@@ -55,9 +55,20 @@ pub fn skin_vertex_f32(v: &RestVertex, palette: &[Mat4]) -> SkinnedVertex {
     }
 }
 
+/// The threads worth using for `vertices` vertices when `available` are there: one below
+/// `PARALLEL_THRESHOLD`, all of them above.
+pub fn threads_for(vertices: usize, available: usize) -> usize {
+    if vertices < PARALLEL_THRESHOLD {
+        1
+    } else {
+        available.clamp(1, 64)
+    }
+}
+
 /// Skins `palettes.len() / bones` copies of the mesh `rest`, copy `i` with palette `i` (`bones`
-/// matrices from `i * bones`), into `out` (one copy after another), on up to `threads` threads.
-/// `out` must hold `rest.len()` vertices per copy; extra palettes or output are ignored.
+/// matrices from `i * bones`), into `out` (one copy after another), on `threads` threads
+/// (`threads_for` says how many pay). `out` must hold `rest.len()` vertices per copy; extra
+/// palettes or output are ignored.
 pub fn skin_instances(
     rest: &[RestVertex],
     palettes: &[Mat4],
@@ -70,11 +81,7 @@ pub fn skin_instances(
     }
     let copies = (palettes.len() / bones).min(out.len() / rest.len());
     let out = &mut out[..copies * rest.len()];
-    let threads = if out.len() < PARALLEL_THRESHOLD {
-        1
-    } else {
-        threads.clamp(1, 64)
-    };
+    let threads = threads.clamp(1, 64).min(out.len());
     let skin_range = |start: usize, chunk: &mut [SkinnedVertex]| {
         for (k, dst) in chunk.iter_mut().enumerate() {
             let global = start + k;
@@ -83,7 +90,7 @@ pub fn skin_instances(
             *dst = skin_vertex_f32(&rest[vertex], palette);
         }
     };
-    if threads == 1 {
+    if threads <= 1 {
         skin_range(0, out);
         return;
     }
