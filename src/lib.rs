@@ -13,6 +13,7 @@
 pub mod demo;
 pub mod formats;
 pub mod gpu;
+pub mod profiling;
 pub mod render;
 pub mod rig;
 pub mod skin;

@@ -35,6 +35,8 @@ enum Command {
     ExportPinocchio(commands::export_pinocchio::Args),
     /// Compute bone heat weights for a mesh and a fitted skeleton (writes attachment.out).
     Weights(commands::weights::Args),
+    /// Measure the palette upload strategies side by side (docs/profiling.md).
+    Bench(Box<commands::bench::Args>),
 }
 
 fn main() -> std::process::ExitCode {
@@ -50,6 +52,7 @@ fn main() -> std::process::ExitCode {
         Command::Pose(args) => commands::pose::run(args, &globals),
         Command::ExportPinocchio(args) => commands::export_pinocchio::run(args, &globals),
         Command::Weights(args) => commands::weights::run(args, &globals),
+        Command::Bench(args) => commands::bench::run(*args, &globals),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -291,7 +291,7 @@ fn gif_decodes_to_the_right_number_of_frames_at_the_right_delay() {
 fn an_interrupted_render_leaves_only_complete_pngs_and_fails() {
     let data = require_shared_data!("an_interrupted_render_leaves_only_complete_pngs_and_fails");
     let dir = scratch("interrupt");
-    let mut child = render_command(&data)
+    let child = render_command(&data)
         // 512x512 keeps the run long enough (about 3 s) for the signal to land mid-way.
         .args(["--size", "512x512", "--quiet", "--out"])
         .arg(&dir)

@@ -15,6 +15,7 @@ use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 
 use super::render::render_with_gpu;
 use super::{Globals, GpuArgs, parse_size};
+use marionette::gpu::palette::UploadStrategy;
 
 /// The demo's output rate; its walk is authored at 120 fps like CMU's captures.
 pub const DEMO_FPS: f64 = 30.0;
@@ -139,6 +140,7 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
         &args.out,
         Some(&gif),
         args.quiet,
+        UploadStrategy::default(),
     )?;
     if !args.quiet {
         println!(

@@ -6,6 +6,7 @@ use ash::vk;
 
 use super::context::Context;
 use super::error::{GpuResult, VkCall};
+use super::recorder::Recorder;
 
 /// A pool whose command buffers can be reset one by one (each frame in flight re-records its own).
 pub struct CommandPool {
@@ -66,6 +67,41 @@ impl CommandPool {
         unsafe { device.end_command_buffer(cmd) }.call("vkEndCommandBuffer")
     }
 
+    /// Like `record`, through a `Recorder` (the safe command methods).
+    pub fn record_with(
+        &self,
+        cmd: vk::CommandBuffer,
+        record: impl FnOnce(&Recorder<'_>) -> GpuResult<()>,
+    ) -> GpuResult<()> {
+        let ctx = &self.ctx;
+        self.record(cmd, |_, cmd| record(&Recorder::new(ctx, cmd)))
+    }
+
+    /// Like `run_once`, through a `Recorder`.
+    pub fn run_once_with(
+        &self,
+        name: &str,
+        record: impl FnOnce(&Recorder<'_>) -> GpuResult<()>,
+    ) -> GpuResult<()> {
+        let ctx = &self.ctx;
+        self.run_once(name, |_, cmd| record(&Recorder::new(ctx, cmd)))
+    }
+
+    /// An empty command buffer, recorded once, for measuring the bare submit + fence cost.
+    pub fn allocate_empty(&self, name: &str) -> GpuResult<vk::CommandBuffer> {
+        let cmd = self.allocate(name)?;
+        // Without ONE_TIME_SUBMIT it may be submitted again and again.
+        let device = self.ctx.device();
+        // SAFETY: cmd is freshly allocated (initial state); it is begun and ended right away.
+        unsafe {
+            device
+                .begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())
+                .call("vkBeginCommandBuffer")?;
+            device.end_command_buffer(cmd).call("vkEndCommandBuffer")?;
+        }
+        Ok(cmd)
+    }
+
     /// Records, submits and waits: for set-up work (uploads) and single frames.
     pub fn run_once(
         &self,
@@ -90,6 +126,46 @@ impl Drop for CommandPool {
         // SAFETY: owners wait for their fences before dropping the pool, so none of its command
         // buffers is pending; destroying the pool frees them.
         unsafe { self.ctx.device().destroy_command_pool(self.raw, None) };
+    }
+}
+
+/// An empty command buffer and its fence, for measuring the bare cost of a submission: the
+/// floor under any frame's submit + fence wait.
+pub struct EmptySubmission {
+    ctx: Arc<Context>,
+    _pool: CommandPool,
+    cmd: vk::CommandBuffer,
+    fence: Fence,
+}
+
+impl EmptySubmission {
+    pub fn new(ctx: &Arc<Context>) -> GpuResult<EmptySubmission> {
+        let pool = CommandPool::new(ctx, "empty submission commands")?;
+        let cmd = pool.allocate_empty("empty command buffer")?;
+        let fence = Fence::new(ctx, "empty submission fence", false)?;
+        Ok(EmptySubmission {
+            ctx: ctx.clone(),
+            _pool: pool,
+            cmd,
+            fence,
+        })
+    }
+
+    /// Seconds from `vkQueueSubmit2` of the empty command buffer to its fence's signal.
+    pub fn time(&self) -> GpuResult<f64> {
+        let started = std::time::Instant::now();
+        self.ctx.submit(self.cmd, self.fence.raw())?;
+        self.fence.wait()?;
+        let seconds = started.elapsed().as_secs_f64();
+        self.fence.reset()?;
+        Ok(seconds)
+    }
+}
+
+impl Drop for EmptySubmission {
+    fn drop(&mut self) {
+        // The command buffer is freed with the pool (dropped after this); it must not be pending.
+        let _ = self.ctx.wait_idle();
     }
 }
 
