@@ -186,6 +186,8 @@ pub fn render_animation_with(
 ) -> RenderResult<AnimationSummary> {
     let frames = character.frame_count();
     let framing = Framing::new(character, options.width, options.height, options.camera);
+    // The output folder and the GIF file are made first: a bad path fails before any GPU work.
+    let mut writer = FrameWriter::spawn(options.output.clone())?;
     let mut renderer = SkinnedRenderer::with_upload(
         ctx,
         &character.mesh,
@@ -199,7 +201,6 @@ pub fn render_animation_with(
             ..UploadOptions::default()
         },
     )?;
-    let mut writer = FrameWriter::spawn(options.output.clone())?;
     let mut animator = character.animator();
     let started = Instant::now();
     let progress = options.progress;

@@ -138,19 +138,7 @@ pub struct OutputPlan {
 
 impl FrameWriter {
     pub fn spawn(plan: OutputPlan) -> RenderResult<FrameWriter> {
-        if let Some(dir) = &plan.png_dir {
-            std::fs::create_dir_all(dir).map_err(|source| RenderError::Output {
-                path: dir.clone(),
-                source,
-            })?;
-            let removed = remove_earlier_frames(dir)?;
-            if removed > 0 {
-                eprintln!(
-                    "note: removed {removed} frame_*.png of an earlier run from {}",
-                    dir.display()
-                );
-            }
-        }
+        // The GIF first: if its path is unusable, nothing in the frame folder has been touched.
         if let Some((gif, _)) = &plan.gif {
             if let Some(parent) = gif.parent().filter(|p| !p.as_os_str().is_empty()) {
                 std::fs::create_dir_all(parent).map_err(|source| RenderError::Output {
@@ -163,6 +151,27 @@ impl FrameWriter {
             Some((path, fps)) => Some(GifOut::create(path, *fps)?),
             None => None,
         };
+        if let Some(dir) = &plan.png_dir {
+            let prepared = std::fs::create_dir_all(dir)
+                .map_err(|source| RenderError::Output {
+                    path: dir.clone(),
+                    source,
+                })
+                .and_then(|()| remove_earlier_frames(dir));
+            match prepared {
+                Ok(0) => {}
+                Ok(removed) => eprintln!(
+                    "note: removed {removed} frame_*.png of an earlier run from {}",
+                    dir.display()
+                ),
+                Err(e) => {
+                    if let Some(gif) = gif {
+                        gif.abandon();
+                    }
+                    return Err(e);
+                }
+            }
+        }
         let (sender, receiver) = std::sync::mpsc::sync_channel::<Job>(2);
         let png_dir = plan.png_dir.clone();
         let worker = std::thread::Builder::new()
@@ -232,6 +241,15 @@ impl GifOut {
     /// Creates the partial file now, so that a bad GIF path fails before any frame is rendered.
     fn create(path: &Path, fps: f64) -> RenderResult<GifOut> {
         use image::codecs::gif::{GifEncoder, Repeat};
+        if path.is_dir() {
+            return Err(RenderError::Output {
+                path: path.to_path_buf(),
+                source: std::io::Error::new(
+                    std::io::ErrorKind::IsADirectory,
+                    "is a folder; --gif takes a file name such as walk.gif",
+                ),
+            });
+        }
         let partial = partial_path(path);
         let file = std::fs::File::create(&partial).map_err(|source| RenderError::Output {
             path: path.to_path_buf(),
@@ -275,7 +293,10 @@ impl GifOut {
         } = self;
         // Dropping the encoder writes the GIF trailer.
         drop(encoder);
-        std::fs::rename(&partial, &path).map_err(|source| RenderError::Output { path, source })
+        std::fs::rename(&partial, &path).map_err(|source| {
+            let _ = std::fs::remove_file(&partial);
+            RenderError::Output { path, source }
+        })
     }
 
     /// Gives up: the partial file is removed.
