@@ -147,3 +147,53 @@ fn sixty_frames_with_two_in_flight_are_clean_under_synchronization_validation() 
         ))
         .ok();
 }
+
+#[test]
+fn above_256_bones_the_joints_travel_as_16_bit_indices() {
+    // The same torus with its two bones moved to palette entries 7 and 299 of a 300-bone
+    // palette: the joints no longer fit R8G8B8A8_UINT, so R16G16B16A16_UINT carries them.
+    // Every other entry holds a wild transform, so a wrong index shows at once.
+    let (mut mesh, points, _) = two_bone_torus();
+    mesh.bone_count = 300;
+    for j in &mut mesh.joints {
+        *j = [7, 299, 0, 0];
+    }
+    let (ctx, counter) = validated_context(Validation::On);
+    let mut renderer = SkinnedRenderer::new(
+        &ctx,
+        &mesh,
+        RendererOptions {
+            width: 256,
+            height: 256,
+            readback: false,
+        },
+    )
+    .expect("renderer");
+    let bent = bend(1.0);
+    let mut palette64 = vec![DMat4::from_translation(DVec3::splat(100.0)); 300];
+    palette64[7] = bent[0];
+    palette64[299] = bent[1];
+    let palette: Vec<Mat4> = palette64.iter().map(|m| m.as_mat4()).collect();
+    let gpu = renderer.capture_positions(&palette).expect("capture");
+    let cpu_influences: Vec<Influences> = mesh
+        .vertices
+        .iter()
+        .map(|v| Influences {
+            bones: [7, 299, 0, 0],
+            weights: [f64::from(v.weights[0]), f64::from(v.weights[1]), 0.0, 0.0],
+        })
+        .collect();
+    let worst = points
+        .iter()
+        .zip(&cpu_influences)
+        .zip(&gpu)
+        .map(|((&p, inf), g)| skin_point(p, inf, &palette64).distance(g.truncate().as_dvec3()))
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 1e-4,
+        "16-bit joints pick the right palette entries (worst {worst})"
+    );
+    drop(renderer);
+    drop(ctx);
+    assert_validation_clean(&counter, "300-bone capture");
+}
