@@ -8,9 +8,11 @@ layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
 
 layout(location = 0) out vec3 out_normal;
+layout(location = 1) out vec4 out_albedo;   // the static mesh has one colour: white
 
 void main() {
     vec4 world = scene.model * vec4(in_position, 1.0);
     out_normal = mat3(scene.model) * in_normal;
+    out_albedo = vec4(1.0);
     gl_Position = scene.view_proj * world;
 }

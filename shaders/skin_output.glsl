@@ -7,8 +7,13 @@
 #include "layout.glsl"
 
 layout(location = 0) out vec3 out_normal;
+layout(location = 1) out vec4 out_albedo;
+
+// Per-vertex albedo: white, or a weight view's colour (render --view).
+layout(location = 4) in vec4 in_albedo;
 
 void emit_skinned(vec4 skinned, vec3 skinned_normal) {
+    out_albedo = in_albedo;
     vec4 world = scene.model * skinned;
     out_normal = mat3(scene.model) * skinned_normal;
     gl_Position = scene.view_proj * world;

@@ -417,3 +417,27 @@ fn an_amc_that_does_not_match_the_asf_fails_before_gpu_work() {
         .arg(&bad);
     fails_before_gpu(cmd, "lfemurr");
 }
+
+#[test]
+fn weight_views_match_their_references() {
+    use marionette::render::views::{View, view_colors};
+    let data = require_shared_data!("weight_views_match_their_references");
+    let mut character = Character::load(&spec(&data, Retarget::Absolute)).expect("load");
+    for (name, view) in [
+        ("sveta_view_dominant_100", View::Dominant),
+        (
+            "sveta_view_weights_lfemur_100",
+            View::Weights("lfemur".into()),
+        ),
+        ("sveta_view_truncation_100", View::Truncation),
+    ] {
+        character.mesh.colors = view_colors(&character, &view).expect("colours");
+        let (images, driver) =
+            render_amc_frames(&character, &[100], CameraMode::Fixed, Validation::On);
+        assert_matches_reference(name, &images[0], &driver, Tolerance::default());
+    }
+    assert!(
+        view_colors(&character, &View::Weights("lthumb".into())).is_err(),
+        "a dropped bone has no column"
+    );
+}

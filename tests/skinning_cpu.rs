@@ -103,3 +103,21 @@ fn back_faces_are_culled_only_on_closed_outward_meshes() {
     assert!(!closed_and_outward(&parse(&inward)));
     assert!(!closed_and_outward(&parse(&open)));
 }
+
+#[test]
+fn view_colour_maps_hit_their_published_end_points() {
+    use marionette::render::views::{categorical, dominant_column, viridis};
+    // matplotlib's viridis starts at #440154 and ends at #fde725.
+    assert_eq!(viridis(0.0), [0x44, 0x01, 0x54]);
+    assert_eq!(viridis(1.0), [0xfd, 0xe7, 0x25]);
+    assert_eq!(viridis(f64::NAN), viridis(0.0));
+    // Neighbouring bones never share a colour.
+    for k in 0..40 {
+        assert_ne!(categorical(k), categorical(k + 1));
+    }
+    assert_eq!(
+        dominant_column(&[0.1, 0.5, 0.5, 0.2]),
+        1,
+        "ties go to the lower column"
+    );
+}

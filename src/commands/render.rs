@@ -16,6 +16,7 @@ use marionette::render::animation::{
 };
 use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::output::OutputPlan;
+use marionette::render::views::{View, view_colors};
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 
 use super::pose::{RetargetArg, RootMotionArg, report_adaptation};
@@ -37,6 +38,8 @@ pub struct Args {
     /// Camera: fixed (framed on all joints of the clip) or follow (tracks the root horizontally).
     #[arg(long, value_enum, default_value = "fixed")]
     pub camera: CameraArg,
+    #[command(flatten)]
+    pub view: ViewArgs,
     /// No progress line.
     #[arg(long)]
     pub quiet: bool,
@@ -95,6 +98,40 @@ pub struct CharacterArgs {
     pub source_fps: f64,
 }
 
+/// `--view` and `--bone`: what the mesh is coloured by.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct ViewArgs {
+    /// shaded (clay), dominant (the bone with the largest weight), weights (one bone's weight,
+    /// with --bone) or truncation (the weight mass the 4-largest rule drops).
+    #[arg(long, value_enum, default_value_t)]
+    pub view: ViewArg,
+    /// The bone whose weight `--view weights` shows (an ASF bone name, e.g. lfemur).
+    #[arg(long, value_name = "NAME")]
+    pub bone: Option<String>,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ViewArg {
+    #[default]
+    Shaded,
+    Dominant,
+    Weights,
+    Truncation,
+}
+
+impl ViewArgs {
+    pub fn view(&self) -> anyhow::Result<View> {
+        Ok(match (self.view, &self.bone) {
+            (ViewArg::Weights, Some(bone)) => View::Weights(bone.clone()),
+            (ViewArg::Weights, None) => anyhow::bail!("--view weights needs --bone NAME"),
+            (_, Some(_)) => anyhow::bail!("--bone goes with --view weights"),
+            (ViewArg::Shaded, None) => View::Shaded,
+            (ViewArg::Dominant, None) => View::Dominant,
+            (ViewArg::Truncation, None) => View::Truncation,
+        })
+    }
+}
+
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
 pub enum CameraArg {
     Fixed,
@@ -137,7 +174,8 @@ pub fn load_character(args: &CharacterArgs, globals: &Globals) -> anyhow::Result
 
 pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     // Every input is read and checked before any GPU work starts.
-    let character = load_character(&args.inputs, globals)?;
+    let mut character = load_character(&args.inputs, globals)?;
+    character.mesh.colors = view_colors(&character, &args.view.view()?)?;
     let out = args.out.clone().unwrap_or_else(default_render_dir);
     let options = AnimationOptions {
         width: args.size.0,

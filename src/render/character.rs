@@ -49,6 +49,8 @@ pub struct CharacterSpec {
 /// Everything parsed, checked and prepared: ready to hand to the GPU and to animate.
 pub struct Character {
     pub obj: ObjMesh,
+    /// The weights as read (every column, before the 4-largest rule), for the weight views.
+    pub attachment: Attachment,
     pub fitted: FittedSkeleton,
     pub rig: Rig,
     pub motion: Motion,
@@ -154,6 +156,7 @@ impl Character {
         warnings.extend(obj.warnings.iter().cloned());
         Ok(Character {
             obj,
+            attachment,
             fitted,
             rig,
             motion,

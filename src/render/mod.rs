@@ -9,5 +9,6 @@ pub mod layout;
 pub mod output;
 pub mod scene;
 pub mod skinned;
+pub mod views;
 
 pub use error::{RenderError, RenderResult};

@@ -68,6 +68,9 @@ pub struct SkinnedMesh {
     pub bone_count: usize,
     /// Whether back faces may be culled (a closed, consistently oriented mesh).
     pub cull_back_faces: bool,
+    /// Per-vertex albedo (linear RGBA8) for the weight views; empty draws every vertex in the
+    /// house clay colour.
+    pub colors: Vec<[u8; 4]>,
 }
 
 impl SkinnedMesh {
@@ -212,6 +215,10 @@ pub struct SkinnedRenderer {
     vertex_buffer: Buffer,
     joint_buffer: Buffer,
     index_buffer: Buffer,
+    /// Per-vertex albedo (white unless a weight view colours the mesh).
+    albedo_buffer: Buffer,
+    /// Whether the albedo stream carries view colours (then the scene's base colour is white).
+    colored: bool,
     index_count: u32,
     vertex_count: u32,
     bone_count: usize,
@@ -233,12 +240,13 @@ pub struct RendererOptions {
     pub readback: bool,
 }
 
-/// The vertex input of the GPU-skinning shaders: binding 0 the rest vertices, binding 1 the joints.
+/// The vertex input of the GPU-skinning shaders: binding 0 the rest vertices, binding 1 the
+/// joints, binding 2 the per-vertex albedo.
 fn skin_vertex_input(
     bone_count: usize,
 ) -> (
-    [vk::VertexInputBindingDescription; 2],
-    [vk::VertexInputAttributeDescription; 4],
+    [vk::VertexInputBindingDescription; 3],
+    [vk::VertexInputAttributeDescription; 5],
 ) {
     let (joint_format, joint_stride) = joint_format(bone_count);
     let bindings = [
@@ -250,6 +258,11 @@ fn skin_vertex_input(
         vk::VertexInputBindingDescription {
             binding: 1,
             stride: joint_stride,
+            input_rate: vk::VertexInputRate::VERTEX,
+        },
+        vk::VertexInputBindingDescription {
+            binding: 2,
+            stride: 4,
             input_rate: vk::VertexInputRate::VERTEX,
         },
     ];
@@ -273,21 +286,34 @@ fn skin_vertex_input(
             std::mem::offset_of!(SkinVertex, weights),
         ),
         attribute(3, 1, joint_format, 0),
+        attribute(ALBEDO_LOCATION, 2, vk::Format::R8G8B8A8_UNORM, 0),
     ];
     (bindings, attributes)
 }
 
-/// The vertex input of `cpu_skinned.vert`: one binding of `SkinnedVertex`.
+/// `layout(location = 4) in vec4 in_albedo` of skin_output.glsl: per-vertex albedo, RGBA8
+/// (binding 2 for GPU skinning, binding 1 for cpu-skinning).
+const ALBEDO_LOCATION: u32 = 4;
+
+/// The vertex input of `cpu_skinned.vert`: binding 0 the skinned `SkinnedVertex`, binding 1
+/// the per-vertex albedo.
 fn cpu_vertex_input() -> (
-    [vk::VertexInputBindingDescription; 1],
-    [vk::VertexInputAttributeDescription; 2],
+    [vk::VertexInputBindingDescription; 2],
+    [vk::VertexInputAttributeDescription; 3],
 ) {
     (
-        [vk::VertexInputBindingDescription {
-            binding: 0,
-            stride: std::mem::size_of::<SkinnedVertex>() as u32,
-            input_rate: vk::VertexInputRate::VERTEX,
-        }],
+        [
+            vk::VertexInputBindingDescription {
+                binding: 0,
+                stride: std::mem::size_of::<SkinnedVertex>() as u32,
+                input_rate: vk::VertexInputRate::VERTEX,
+            },
+            vk::VertexInputBindingDescription {
+                binding: 1,
+                stride: 4,
+                input_rate: vk::VertexInputRate::VERTEX,
+            },
+        ],
         [
             attribute(
                 0,
@@ -301,6 +327,7 @@ fn cpu_vertex_input() -> (
                 vk::Format::R32G32B32_SFLOAT,
                 std::mem::offset_of!(SkinnedVertex, normal),
             ),
+            attribute(ALBEDO_LOCATION, 1, vk::Format::R8G8B8A8_UNORM, 0),
         ],
     )
 }
@@ -387,6 +414,27 @@ impl SkinnedRenderer {
             &pool,
             "skinned joints",
             &joint_bytes,
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT,
+            vk::AccessFlags2::VERTEX_ATTRIBUTE_READ,
+        )?;
+        if !mesh.colors.is_empty() && mesh.colors.len() != mesh.vertices.len() {
+            return Err(RenderError::Input(format!(
+                "{} colours for {} vertices",
+                mesh.colors.len(),
+                mesh.vertices.len()
+            )));
+        }
+        let albedo: Vec<[u8; 4]> = if mesh.colors.is_empty() {
+            vec![[255; 4]; mesh.vertices.len()]
+        } else {
+            mesh.colors.clone()
+        };
+        let albedo_buffer = upload_static(
+            ctx,
+            &pool,
+            "vertex albedo",
+            as_bytes(&albedo),
             vk::BufferUsageFlags::VERTEX_BUFFER,
             vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT,
             vk::AccessFlags2::VERTEX_ATTRIBUTE_READ,
@@ -637,6 +685,8 @@ impl SkinnedRenderer {
             vertex_buffer,
             joint_buffer,
             index_buffer,
+            albedo_buffer,
+            colored: !mesh.colors.is_empty(),
             index_count: mesh.indices.len() as u32,
             vertex_count: mesh.vertices.len() as u32,
             bone_count: mesh.bone_count,
@@ -850,7 +900,14 @@ impl SkinnedRenderer {
                 pass::begin_offscreen(rec.device(), rec.raw(), &frame.target, BACKGROUND);
                 rec.bind_descriptor_sets(&self.pipeline_layout, 0, &[self.set], &scene_offset);
                 rec.bind_graphics_pipeline(&pipeline);
-                rec.bind_vertex_buffers(0, &[(&self.vertex_buffer, 0), (&self.joint_buffer, 0)]);
+                rec.bind_vertex_buffers(
+                    0,
+                    &[
+                        (&self.vertex_buffer, 0),
+                        (&self.joint_buffer, 0),
+                        (&self.albedo_buffer, 0),
+                    ],
+                );
                 source.bind_frame(rec, &self.pipeline_layout, ring_slot);
                 source.bind_instance(rec, &self.pipeline_layout, ring_slot, 0)?;
                 // Non-indexed: every vertex runs exactly once per instance.
@@ -947,7 +1004,11 @@ impl SkinnedRenderer {
             }
         }
         self.upload_seconds.push(timings.host_write);
-        let scene = SceneUniforms::lit(view_proj, Mat4::IDENTITY);
+        let mut scene = SceneUniforms::lit(view_proj, Mat4::IDENTITY);
+        if self.colored {
+            // A weight view: the vertex colours are the albedo, untinted.
+            scene.base_color = glam::Vec4::ONE;
+        }
         self.scene_ring
             .write(ring_slot, bytemuck::bytes_of(&scene))?;
 
@@ -997,7 +1058,11 @@ impl SkinnedRenderer {
                 Deformation::Palette(source) => {
                     rec.bind_vertex_buffers(
                         0,
-                        &[(&self.vertex_buffer, 0), (&self.joint_buffer, 0)],
+                        &[
+                            (&self.vertex_buffer, 0),
+                            (&self.joint_buffer, 0),
+                            (&self.albedo_buffer, 0),
+                        ],
                     );
                     source.bind_frame(rec, layout, ring_slot);
                     for instance in 0..instances {
@@ -1006,6 +1071,7 @@ impl SkinnedRenderer {
                     }
                 }
                 Deformation::Cpu(cpu) => {
+                    rec.bind_vertex_buffers(1, &[(&self.albedo_buffer, 0)]);
                     for instance in 0..instances {
                         cpu.stream.bind_instance(rec, 0, ring_slot, instance);
                         rec.draw_indexed(self.index_count, 1);
