@@ -9,7 +9,7 @@ use ash::vk;
 use glam::Mat4;
 
 use super::encoding::{Encoding, scatter};
-use super::{PaletteSpec, check_palette_len};
+use super::{PaletteSource, PaletteSpec, UploadStrategy, check_palette_len};
 use crate::gpu::context::Context;
 use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
 use crate::gpu::error::{GpuError, GpuResult};
@@ -17,7 +17,11 @@ use crate::gpu::pipeline::PipelineLayout;
 use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
 
+/// One implementation for the three strategies; each strategy's file says what it chooses
+/// (descriptor type, entry encoding, shader).
 pub(super) struct DynamicPalette {
+    strategy: UploadStrategy,
+    shader: &'static [u8],
     spec: PaletteSpec,
     encoding: Encoding,
     ring: UniformRing,
@@ -27,14 +31,17 @@ pub(super) struct DynamicPalette {
 }
 
 impl DynamicPalette {
-    /// `kind` is `UNIFORM_BUFFER_DYNAMIC` or `STORAGE_BUFFER_DYNAMIC`.
+    /// `kind` is `UNIFORM_BUFFER_DYNAMIC` or `STORAGE_BUFFER_DYNAMIC`; `shader` is the vertex
+    /// shader that reads the palette in that form.
     pub(super) fn new(
         ctx: &Arc<Context>,
-        name: &str,
+        strategy: UploadStrategy,
         spec: PaletteSpec,
         kind: vk::DescriptorType,
         encoding: Encoding,
+        shader: &'static [u8],
     ) -> GpuResult<DynamicPalette> {
+        let name = &format!("{} palette", strategy.name());
         let palette_bytes = u64::from(spec.entries) * encoding.entry_bytes() as u64;
         if kind == vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC && spec.entries > spec.max_entries {
             return Err(GpuError::Unsupported(format!(
@@ -82,6 +89,8 @@ impl DynamicPalette {
             palette_bytes,
         );
         Ok(DynamicPalette {
+            strategy,
+            shader,
             spec,
             encoding,
             ring,
@@ -91,16 +100,26 @@ impl DynamicPalette {
         })
     }
 
-    pub(super) fn set_layout(&self) -> vk::DescriptorSetLayout {
-        self.layout.raw()
-    }
-
     fn slot(&self, frame: u32, instance: u32) -> u32 {
         (frame % self.spec.frames) * self.spec.instances + instance
     }
+}
+
+impl PaletteSource for DynamicPalette {
+    fn strategy(&self) -> UploadStrategy {
+        self.strategy
+    }
+
+    fn vertex_shader(&self) -> &'static [u8] {
+        self.shader
+    }
+
+    fn set_layout(&self) -> vk::DescriptorSetLayout {
+        self.layout.raw()
+    }
 
     /// Writes every instance's palette into its slice and flushes the frame's slices at once.
-    pub(super) fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
+    fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
         let instances = check_palette_len(&self.spec, palettes)?;
         let first = self.slot(frame, 0);
         let stride = self.ring.stride() as usize;
@@ -110,7 +129,7 @@ impl DynamicPalette {
         self.ring.flush_slices(first, instances)
     }
 
-    pub(super) fn bind_instance(
+    fn bind_instance(
         &self,
         rec: &Recorder<'_>,
         layout: &PipelineLayout,
@@ -122,11 +141,11 @@ impl DynamicPalette {
         Ok(())
     }
 
-    pub(super) fn memory_properties(&self) -> vk::MemoryPropertyFlags {
+    fn memory_properties(&self) -> vk::MemoryPropertyFlags {
         self.ring.buffer().memory_properties()
     }
 
-    pub(super) fn bytes_per_frame(&self, instances: u32) -> u64 {
+    fn bytes_per_frame(&self, instances: u32) -> u64 {
         u64::from(instances) * u64::from(self.spec.entries) * self.encoding.entry_bytes() as u64
     }
 }

@@ -221,15 +221,15 @@ pub fn create(
         return Err(GpuError::Unsupported(reason));
     }
     Ok(match strategy {
-        UploadStrategy::UboDynamic => Box::new(ubo_dynamic::UboDynamic::new(ctx, spec)?),
-        UploadStrategy::SsboDynamic => Box::new(ssbo_dynamic::SsboDynamic::new(ctx, spec)?),
+        UploadStrategy::UboDynamic => Box::new(ubo_dynamic::new(ctx, spec)?),
+        UploadStrategy::SsboDynamic => Box::new(ssbo_dynamic::new(ctx, spec)?),
         UploadStrategy::SsboIndexed => Box::new(ssbo_indexed::SsboIndexed::new(ctx, spec)?),
         UploadStrategy::PushDescriptor => {
             Box::new(push_descriptor::PushDescriptor::new(ctx, spec)?)
         }
         UploadStrategy::StagingCopy => Box::new(staging_copy::StagingCopy::new(ctx, spec)?),
         UploadStrategy::UpdateBuffer => Box::new(update_buffer::UpdateBuffer::new(ctx, spec)?),
-        UploadStrategy::UboMat3x4 => Box::new(ubo_mat3x4::UboMat3x4::new(ctx, spec)?),
+        UploadStrategy::UboMat3x4 => Box::new(ubo_mat3x4::new(ctx, spec)?),
         UploadStrategy::CpuSkinning => {
             return Err(GpuError::Unsupported(
                 "cpu-skinning uploads vertices (VertexStream), not a palette".into(),
