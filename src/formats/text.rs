@@ -11,10 +11,31 @@ const MAX_QUOTED_CHARS: usize = 40;
 
 /// Reads a file as text. Errors name the file; invalid UTF-8 names the line it is on.
 pub fn read_text(path: &Path) -> Result<String, FormatError> {
-    let bytes = std::fs::read(path)
-        .map_err(|error| FormatError::whole_file(path, format!("cannot read the file: {error}")))?;
+    use std::io::Read;
+    let cannot = |error: std::io::Error| {
+        FormatError::whole_file(path, format!("cannot read the file: {error}"))
+    };
+    let file = std::fs::File::open(path).map_err(cannot)?;
+    // At most MAX_FILE_BYTES are read: a device such as /dev/zero, or a runaway file, is an
+    // error instead of an allocation without bound.
+    let mut bytes = Vec::new();
+    file.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(cannot)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(FormatError::whole_file(
+            path,
+            format!(
+                "expected a text file of at most {} MiB, found more",
+                MAX_FILE_BYTES >> 20
+            ),
+        ));
+    }
     decode(&bytes, path).map(str::to_owned)
 }
+
+/// The largest input file read (1 GiB; the largest real inputs are under 1 MiB).
+pub const MAX_FILE_BYTES: u64 = 1 << 30;
 
 /// Bytes to text: UTF-8, a leading byte-order mark dropped. Invalid UTF-8 is an error on the
 /// line holding the first bad byte.
