@@ -52,7 +52,9 @@ pub enum RigError {
     },
 
     /// The joint map names a bone the ASF does not have, or disagrees with the fitted skeleton.
-    #[error("{path}: joint map entry for joint {joint}: {detail}\n  hint: {JOINT_MAP_HINT}")]
+    #[error(
+        "{path}: joint map entry for joint {joint}: {detail}\n  hint: the joint map must name, for every joint of skeleton.out in order, the ASF bone that ends there (`joint bone_name bone_id parent_joint`); `marionette export-pinocchio` writes one that matches its skeleton_in.txt"
+    )]
     JointMap {
         path: PathBuf,
         joint: usize,
