@@ -9,19 +9,7 @@
 // With the specialization constant CAPTURE_POSITIONS the same shader also stores each skinned
 // position (object space) in a storage buffer, which `marionette skin --gpu` reads back: the
 // positions that are checked are the ones that are drawn.
-#include "layout.glsl"
-
-layout(std430, set = 0, binding = CAPTURE_BINDING) writeonly buffer Captured {
-    vec4 positions[];
-} captured;
-
-layout(constant_id = 0) const bool CAPTURE_POSITIONS = false;
-
-layout(location = 0) in vec3 in_position;
-layout(location = 1) in vec3 in_normal;
-layout(location = 2) in vec4 in_weights;
-layout(location = 3) in uvec4 in_joints;
-
+#include "skin_inputs.glsl"
 #include "skin_output.glsl"
 
 void main() {

@@ -8,9 +8,10 @@ use glam::{DMat4, Mat4};
 
 use marionette::formats::obj::write_obj;
 use marionette::gpu::Context;
+use marionette::gpu::palette::UploadStrategy;
 use marionette::render::character::Skinning;
 use marionette::render::output::write_atomic;
-use marionette::render::skinned::{RendererOptions, SkinnedRenderer};
+use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
 
 use super::render::{CharacterArgs, load_character};
 use super::{Globals, GpuArgs, finish_validation};
@@ -47,11 +48,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
         SkinningArg::Lbs => Skinning::Lbs,
         SkinningArg::Dqs => Skinning::Dqs,
     };
-    if args.gpu && method == Skinning::Dqs {
-        anyhow::bail!(
-            "--gpu --skinning dqs: the GPU path skins with LBS only so far; drop --gpu for the CPU dual quaternion reference"
-        );
-    }
+
     let character = load_character(&args.inputs, globals)?;
     let mut animator = character.animator();
     if animator.pose_amc_frame(args.frame).is_none() {
@@ -70,13 +67,22 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
         let ctx = Context::new(&args.gpu_args.options()).context("cannot set up Vulkan")?;
         let counter = ctx.validation_counter();
         let captured = {
-            let mut renderer = SkinnedRenderer::new(
+            // The skinning method is the palette's form: matrices for LBS, dual quaternions for DQS.
+            let strategy = match method {
+                Skinning::Lbs => UploadStrategy::UboDynamic,
+                Skinning::Dqs => UploadStrategy::UboDualQuat,
+            };
+            let mut renderer = SkinnedRenderer::with_upload(
                 &ctx,
                 &character.mesh,
                 RendererOptions {
                     width: 256,
                     height: 256,
                     readback: false,
+                },
+                UploadOptions {
+                    strategy,
+                    ..UploadOptions::default()
                 },
             )?;
             renderer.capture_positions(&palette)?

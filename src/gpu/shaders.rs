@@ -24,6 +24,7 @@ pub const SKIN_SSBO_VERT: &[u8] = spirv!("skin_ssbo.vert");
 pub const SKIN_SSBO_INDEXED_VERT: &[u8] = spirv!("skin_ssbo_indexed.vert");
 /// GPU skinning, 48-byte palette entries (ubo-mat3x4).
 pub const SKIN_MAT3X4_VERT: &[u8] = spirv!("skin_mat3x4.vert");
+pub const SKIN_DQS_VERT: &[u8] = spirv!("skin_dqs.vert");
 /// Pass-through for CPU-skinned vertices (cpu-skinning).
 pub const CPU_SKINNED_VERT: &[u8] = spirv!("cpu_skinned.vert");
 pub const GRID_VERT: &[u8] = spirv!("grid.vert");

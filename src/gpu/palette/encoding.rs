@@ -10,6 +10,10 @@ pub enum Encoding {
     /// The top three rows of an affine matrix, 48 bytes: row r in the r-th vec4 of a std140
     /// `mat3x4` (shaders/skin_mat3x4.vert). The last row, 0 0 0 1, is not stored.
     AffineRows,
+    /// A unit dual quaternion, 32 bytes: the real part (the rotation) then the dual part
+    /// `0.5 * (t, 0) * real`, each as (x, y, z, w) (shaders/skin_dqs.vert). The matrix must be
+    /// rigid (every skinning matrix is).
+    DualQuat,
 }
 
 impl Encoding {
@@ -17,6 +21,7 @@ impl Encoding {
         match self {
             Encoding::Mat4 => 64,
             Encoding::AffineRows => 48,
+            Encoding::DualQuat => 32,
         }
     }
 
@@ -31,8 +36,23 @@ impl Encoding {
                     entry.copy_from_slice(bytemuck::cast_slice(&rows));
                 }
             }
+            Encoding::DualQuat => {
+                for (m, entry) in matrices.iter().zip(out.chunks_exact_mut(32)) {
+                    entry.copy_from_slice(bytemuck::cast_slice(&dual_quat(m)));
+                }
+            }
         }
     }
+}
+
+/// The unit dual quaternion of a rigid `m` as (real xyzw, dual xyzw): `real = quat(R)`,
+/// `dual = 0.5 * (t, 0) * real`, computed in f64 as the CPU reference (`skin::dqs`) does.
+pub fn dual_quat(m: &Mat4) -> [f32; 8] {
+    let (_, rotation, translation) = m.as_dmat4().to_scale_rotation_translation();
+    let r = rotation.normalize();
+    let t = glam::DQuat::from_xyzw(translation.x, translation.y, translation.z, 0.0);
+    let d = (t * r) * 0.5;
+    [r.x, r.y, r.z, r.w, d.x, d.y, d.z, d.w].map(|v| v as f32)
 }
 
 /// Rows 0..3 of `m`, each as (m[r][0], m[r][1], m[r][2], m[r][3]) with columns indexed.

@@ -32,6 +32,7 @@ mod push_descriptor;
 mod ssbo_dynamic;
 mod ssbo_indexed;
 mod staging_copy;
+mod ubo_dualquat;
 mod ubo_dynamic;
 mod ubo_mat3x4;
 mod update_buffer;
@@ -63,6 +64,10 @@ pub enum UploadStrategy {
     UpdateBuffer,
     UboMat3x4,
     CpuSkinning,
+    /// Dual quaternion skinning's palette (`--skinning dqs`): 2 vec4 a bone in a dynamic UBO.
+    /// A skinning method rather than an upload path, so not in `ALL`: `bench` compares LBS
+    /// uploads, which must all render the same image.
+    UboDualQuat,
 }
 
 impl UploadStrategy {
@@ -88,6 +93,7 @@ impl UploadStrategy {
             UploadStrategy::UpdateBuffer => "update-buffer",
             UploadStrategy::UboMat3x4 => "ubo-mat3x4",
             UploadStrategy::CpuSkinning => "cpu-skinning",
+            UploadStrategy::UboDualQuat => "ubo-dualquat",
         }
     }
 
@@ -99,6 +105,7 @@ impl UploadStrategy {
     pub fn entry_bytes(self) -> u64 {
         match self {
             UploadStrategy::UboMat3x4 => 48,
+            UploadStrategy::UboDualQuat => 32,
             UploadStrategy::CpuSkinning => 0,
             _ => 64,
         }
@@ -230,6 +237,7 @@ pub fn create(
         UploadStrategy::StagingCopy => Box::new(staging_copy::StagingCopy::new(ctx, spec)?),
         UploadStrategy::UpdateBuffer => Box::new(update_buffer::UpdateBuffer::new(ctx, spec)?),
         UploadStrategy::UboMat3x4 => Box::new(ubo_mat3x4::new(ctx, spec)?),
+        UploadStrategy::UboDualQuat => Box::new(ubo_dualquat::new(ctx, spec)?),
         UploadStrategy::CpuSkinning => {
             return Err(GpuError::Unsupported(
                 "cpu-skinning uploads vertices (VertexStream), not a palette".into(),
