@@ -47,6 +47,9 @@ pub struct Args {
     /// renders the same pixels.
     #[arg(long, value_name = "STRATEGY", default_value = "ubo-dynamic", value_parser = parse_upload)]
     pub upload: UploadStrategy,
+    /// lbs: linear blend skinning; dqs: dual quaternion skinning (keeps volume under twist).
+    #[arg(long, value_enum, default_value_t)]
+    pub skinning: super::skin::SkinningArg,
     #[command(flatten)]
     pub gpu: GpuArgs,
 }
@@ -190,6 +193,17 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
         },
         progress: !args.quiet && std::io::stderr().is_terminal(),
     };
+    // Dual quaternion skinning has its own palette form (2 vec4 a bone); the upload
+    // strategies compare ways of uploading matrices.
+    let upload = match (args.skinning, args.upload) {
+        (super::skin::SkinningArg::Lbs, upload) => upload,
+        (super::skin::SkinningArg::Dqs, UploadStrategy::UboDynamic) => UploadStrategy::UboDualQuat,
+        (super::skin::SkinningArg::Dqs, other) => {
+            anyhow::bail!(
+                "--skinning dqs uploads its own dual quaternion palette; it does not combine with --upload {other}"
+            )
+        }
+    };
     render_with_gpu(
         &character,
         &options,
@@ -197,7 +211,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
         &out,
         args.gif.as_deref(),
         args.quiet,
-        args.upload,
+        upload,
     )
 }
 
