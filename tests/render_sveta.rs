@@ -331,7 +331,7 @@ fn an_interrupted_render_leaves_only_complete_pngs_and_fails() {
         count += 1;
     }
     assert!(
-        count >= 4 && count < 86,
+        (4..86).contains(&count),
         "stopped part-way ({count} frames)"
     );
 }
