@@ -13,7 +13,7 @@ use marionette::render::character::{Character, CharacterParts, CharacterSpec};
 use marionette::render::output::OutputPlan;
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 
-use super::render::render_with_gpu;
+use super::render::{OverlayArg, render_with_gpu};
 use super::{Globals, GpuArgs, parse_size};
 use marionette::gpu::palette::UploadStrategy;
 
@@ -41,6 +41,10 @@ pub struct Args {
     /// skeleton.out, attachment.out, joint_names.txt) here, for `marionette render`.
     #[arg(long, value_name = "DIR")]
     pub export: Option<PathBuf>,
+    /// Draw over the mesh: none, skeleton (bones and joints, seen through the body) or
+    /// skeleton-depth (hidden where the mesh is in front).
+    #[arg(long, value_enum, default_value_t)]
+    pub overlay: OverlayArg,
     /// No progress line.
     #[arg(long)]
     pub quiet: bool,
@@ -141,6 +145,7 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
         Some(&gif),
         args.quiet,
         UploadStrategy::default(),
+        args.overlay.overlay(),
     )?;
     if !args.quiet {
         println!(

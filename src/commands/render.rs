@@ -12,10 +12,11 @@ use marionette::gpu::Context;
 use marionette::gpu::palette::UploadStrategy;
 use marionette::render::RenderError;
 use marionette::render::animation::{
-    AnimationOptions, CameraMode, default_render_dir, render_animation_with,
+    AnimationOptions, CameraMode, default_render_dir, render_animation_overlay,
 };
 use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::output::OutputPlan;
+use marionette::render::overlay::Overlay;
 use marionette::render::views::{View, view_colors};
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 
@@ -40,6 +41,10 @@ pub struct Args {
     pub camera: CameraArg,
     #[command(flatten)]
     pub view: ViewArgs,
+    /// Draw over the mesh: none, skeleton (bones as lines and joints as points, seen through
+    /// the body) or skeleton-depth (the same, hidden where the mesh is in front).
+    #[arg(long, value_enum, default_value_t)]
+    pub overlay: OverlayArg,
     /// No progress line.
     #[arg(long)]
     pub quiet: bool,
@@ -132,6 +137,25 @@ impl ViewArgs {
     }
 }
 
+/// `--overlay`: what is drawn over the shaded mesh.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum OverlayArg {
+    #[default]
+    None,
+    Skeleton,
+    SkeletonDepth,
+}
+
+impl OverlayArg {
+    pub fn overlay(self) -> Overlay {
+        match self {
+            OverlayArg::None => Overlay::None,
+            OverlayArg::Skeleton => Overlay::Skeleton,
+            OverlayArg::SkeletonDepth => Overlay::SkeletonDepth,
+        }
+    }
+}
+
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
 pub enum CameraArg {
     Fixed,
@@ -198,11 +222,14 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
         args.gif.as_deref(),
         args.quiet,
         args.upload,
+        args.overlay.overlay(),
     )
 }
 
 /// The GPU half shared by `render` and `demo`: context, frames, summary, validation verdict;
-/// `upload` is how the palette reaches the GPU (`render --upload`).
+/// `upload` is how the palette reaches the GPU (`render --upload`), `overlay` what is drawn over
+/// the mesh (`--overlay`).
+#[allow(clippy::too_many_arguments)]
 pub fn render_with_gpu(
     character: &Character,
     options: &AnimationOptions,
@@ -211,6 +238,7 @@ pub fn render_with_gpu(
     gif: Option<&std::path::Path>,
     quiet: bool,
     upload: UploadStrategy,
+    overlay: Overlay,
 ) -> anyhow::Result<()> {
     let interrupt = Arc::new(AtomicBool::new(false));
     {
@@ -221,7 +249,7 @@ pub fn render_with_gpu(
     }
     let ctx = Context::new(&gpu.options()).context("cannot set up Vulkan")?;
     let counter = ctx.validation_counter();
-    let result = render_animation_with(&ctx, character, options, upload, &interrupt);
+    let result = render_animation_overlay(&ctx, character, options, upload, overlay, &interrupt);
     drop(ctx);
     let summary = match result {
         Ok(summary) => summary,

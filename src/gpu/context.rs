@@ -38,6 +38,9 @@ pub struct DeviceInfo {
     pub push_descriptor: bool,
     /// `vertexPipelineStoresAndAtomics`: the vertex shader may write storage buffers.
     pub vertex_stores: bool,
+    /// `largePoints`: points wider than one pixel (enabled when offered; the skeleton overlay's
+    /// joints, clamped to `limits.point_size_range`).
+    pub large_points: bool,
 }
 
 impl DeviceInfo {
@@ -202,7 +205,8 @@ impl Context {
         // Vertex-stage storage writes let the skinning shader capture its own output
         // (`skin --gpu`); every desktop driver and lavapipe offer them.
         let core_features = vk::PhysicalDeviceFeatures::default()
-            .vertex_pipeline_stores_and_atomics(chosen.info.vertex_stores);
+            .vertex_pipeline_stores_and_atomics(chosen.info.vertex_stores)
+            .large_points(chosen.info.large_points);
         let device_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_infos)
             .enabled_extension_names(&device_extensions)
@@ -495,6 +499,7 @@ fn describe_device(
     // SAFETY: as above.
     unsafe { instance.get_physical_device_features2(pd, &mut features2) };
     let vertex_stores = features2.features.vertex_pipeline_stores_and_atomics == vk::TRUE;
+    let large_points = features2.features.large_points == vk::TRUE;
     if features13.dynamic_rendering == vk::FALSE || features13.synchronization2 == vk::FALSE {
         return Err(format!(
             "{name} lacks dynamic rendering or synchronization2"
@@ -538,6 +543,7 @@ fn describe_device(
             timestamp_valid_bits: family_props.timestamp_valid_bits,
             push_descriptor,
             vertex_stores,
+            large_points,
         },
     })
 }

@@ -28,6 +28,9 @@ pub const SKIN_MAT3X4_VERT: &[u8] = spirv!("skin_mat3x4.vert");
 pub const CPU_SKINNED_VERT: &[u8] = spirv!("cpu_skinned.vert");
 pub const GRID_VERT: &[u8] = spirv!("grid.vert");
 pub const GRID_FRAG: &[u8] = spirv!("grid.frag");
+/// The skeleton overlay: world-space lines and points in a flat colour.
+pub const LINES_VERT: &[u8] = spirv!("lines.vert");
+pub const LINES_FRAG: &[u8] = spirv!("lines.frag");
 
 pub struct ShaderModule {
     ctx: Arc<Context>,

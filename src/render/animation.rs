@@ -13,6 +13,7 @@ use super::camera::Camera;
 use super::character::Character;
 use super::error::{RenderError, RenderResult};
 use super::output::{FrameWriter, OutputPlan, WriterStats};
+use super::overlay::{Overlay, skeleton_geometry, skeleton_vertex_capacity};
 use super::skinned::{GroundPush, RendererOptions, SkinnedRenderer, UploadOptions};
 use crate::gpu::palette::UploadStrategy;
 
@@ -184,6 +185,18 @@ pub fn render_animation_with(
     upload: UploadStrategy,
     interrupt: &AtomicBool,
 ) -> RenderResult<AnimationSummary> {
+    render_animation_overlay(ctx, character, options, upload, Overlay::None, interrupt)
+}
+
+/// `render_animation_with` with `overlay` drawn over the mesh (`render --overlay`).
+pub fn render_animation_overlay(
+    ctx: &Arc<Context>,
+    character: &Character,
+    options: &AnimationOptions,
+    upload: UploadStrategy,
+    overlay: Overlay,
+    interrupt: &AtomicBool,
+) -> RenderResult<AnimationSummary> {
     let frames = character.frame_count();
     let framing = Framing::new(character, options.width, options.height, options.camera);
     // The output folder and the GIF file are made first: a bad path fails before any GPU work.
@@ -201,6 +214,7 @@ pub fn render_animation_with(
             ..UploadOptions::default()
         },
     )?;
+    renderer.enable_overlay(overlay, skeleton_vertex_capacity(character.rig.len()))?;
     let mut animator = character.animator();
     let started = Instant::now();
     let progress = options.progress;
@@ -212,6 +226,9 @@ pub fn render_animation_with(
                 return Err(RenderError::Interrupted { frames: 0 });
             }
             animator.palette_f32(i, input.palette);
+            if overlay != Overlay::None {
+                skeleton_geometry(&character.rig, animator.current_pose(), input.overlay);
+            }
             let camera = framing.camera_for(animator.root_position());
             input.view_proj = camera.view_proj(framing.aspect());
             input.ground = framing.ground_for(animator.root_position());

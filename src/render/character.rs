@@ -284,6 +284,11 @@ impl Animator<'_> {
         self.current_palette_f64(palette);
     }
 
+    /// The last posed frame's global pose (the joint positions its palette comes from).
+    pub fn current_pose(&self) -> &GlobalPose {
+        &self.pose
+    }
+
     /// The root's position at the last posed frame.
     pub fn root_position(&self) -> DVec3 {
         self.pose.ends.first().copied().unwrap_or(DVec3::ZERO)

@@ -7,6 +7,7 @@ pub mod error;
 pub mod first_scene;
 pub mod layout;
 pub mod output;
+pub mod overlay;
 pub mod scene;
 pub mod skinned;
 pub mod views;

@@ -42,6 +42,7 @@ use super::layout::{
     BONES_BINDING, CAPTURE_BINDING, INSTANCE_PUSH_OFFSET, MAX_BONES, PALETTE_SET,
     PUSH_CONSTANT_BYTES, SCENE_BINDING,
 };
+use super::overlay::{Overlay, OverlayGeometry, SkeletonOverlay};
 use super::scene::{BACKGROUND, SceneUniforms};
 
 /// Frames the CPU may prepare while the GPU still works on earlier ones.
@@ -121,6 +122,9 @@ pub struct FrameInput<'a> {
     pub draw_ground: bool,
     /// Instances to draw this frame, 1 to `UploadOptions::instances`.
     pub instances: u32,
+    /// The frame's overlay vertices (empty at the start of each frame); drawn only after
+    /// `SkinnedRenderer::enable_overlay`.
+    pub overlay: &'a mut OverlayGeometry,
 }
 
 /// The joints vertex format: 8-bit indices up to 256 bones, 16-bit above (both have mandatory
@@ -229,6 +233,9 @@ pub struct SkinnedRenderer {
     readback: bool,
     /// Seconds each frame's palette write (host copy + flush) took, for the benchmark.
     upload_seconds: Vec<f64>,
+    /// The skeleton overlay's pipelines and buffers, once enabled.
+    overlay: Option<SkeletonOverlay>,
+    overlay_geometry: OverlayGeometry,
 }
 
 /// Options of a renderer.
@@ -699,7 +706,30 @@ impl SkinnedRenderer {
             },
             readback: options.readback,
             upload_seconds: Vec::new(),
+            overlay: None,
+            overlay_geometry: OverlayGeometry::default(),
         })
+    }
+
+    /// Draws `overlay` over the mesh from now on, from the vertices `prepare` puts in
+    /// `FrameInput::overlay` (at most `capacity` a frame). `Overlay::None` turns it off.
+    pub fn enable_overlay(&mut self, overlay: Overlay, capacity: usize) -> RenderResult<()> {
+        for frame in &mut self.frames {
+            // The old overlay's buffers may still be read by a frame in flight.
+            frame.fence.wait()?;
+        }
+        self.overlay = match overlay {
+            Overlay::None => None,
+            _ => Some(SkeletonOverlay::new(
+                &self.ctx,
+                overlay,
+                &self.pipeline_layout,
+                self.frames[0].target.depth.format(),
+                FRAMES_IN_FLIGHT,
+                capacity,
+            )?),
+        };
+        Ok(())
     }
 
     pub fn bone_count(&self) -> usize {
@@ -960,12 +990,14 @@ impl SkinnedRenderer {
     ) -> RenderResult<FrameTimings> {
         let mut timings = FrameTimings::default();
         let started = Instant::now();
+        self.overlay_geometry.clear();
         let mut input = FrameInput {
             palette: &mut self.palette,
             view_proj: Mat4::IDENTITY,
             ground: GroundPush::new(Vec3::ZERO, 0.0, 1.0, 1.0),
             draw_ground: true,
             instances: 1,
+            overlay: &mut self.overlay_geometry,
         };
         prepare(&mut input)?;
         let (view_proj, ground, draw_ground) = (input.view_proj, input.ground, input.draw_ground);
@@ -1011,6 +1043,13 @@ impl SkinnedRenderer {
         }
         self.scene_ring
             .write(ring_slot, bytemuck::bytes_of(&scene))?;
+        let overlay = match &mut self.overlay {
+            Some(overlay) if !capture => {
+                overlay.write(slot, &self.overlay_geometry)?;
+                Some(&*overlay)
+            }
+            _ => None,
+        };
 
         let recording = Instant::now();
         let frame = &self.frames[slot];
@@ -1079,6 +1118,9 @@ impl SkinnedRenderer {
                 }
             }
             rec.end_label();
+            if let Some(overlay) = overlay {
+                overlay.record(rec, slot);
+            }
             pass::end_offscreen(rec.device(), rec.raw());
             if capture {
                 // The vertex shader's storage writes must reach the host after the fence.
