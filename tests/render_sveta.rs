@@ -14,6 +14,9 @@ use marionette::gpu::Validation;
 use marionette::render::animation::{AnimationOptions, CameraMode, Framing, render_animation};
 use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::output::OutputPlan;
+use marionette::render::overlay::{
+    ADAPTED_COLOR, DROPPED_COLOR, Overlay, skeleton_geometry, skeleton_vertex_capacity,
+};
 use marionette::render::skinned::{RendererOptions, SkinnedRenderer};
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 
@@ -90,6 +93,17 @@ fn render_amc_frames(
     camera: CameraMode,
     validation: Validation,
 ) -> (Vec<image::RgbaImage>, String) {
+    render_amc_frames_with(character, frames, camera, validation, Overlay::None)
+}
+
+/// `render_amc_frames` with `overlay` drawn over the mesh.
+fn render_amc_frames_with(
+    character: &Character,
+    frames: &[u64],
+    camera: CameraMode,
+    validation: Validation,
+    overlay: Overlay,
+) -> (Vec<image::RgbaImage>, String) {
     let (ctx, counter) = validated_context(validation);
     let driver = driver_string(ctx.info());
     let framing = Framing::new(character, 256, 256, camera);
@@ -103,6 +117,9 @@ fn render_amc_frames(
         },
     )
     .expect("renderer");
+    renderer
+        .enable_overlay(overlay, skeleton_vertex_capacity(character.rig.len()))
+        .expect("overlay");
     let mut animator = character.animator();
     let mut images = Vec::new();
     renderer
@@ -111,6 +128,9 @@ fn render_amc_frames(
             |i, input| {
                 animator.pose_amc_frame(frames[i]).expect("frame");
                 animator.current_palette_f32(input.palette);
+                if overlay != Overlay::None {
+                    skeleton_geometry(&character.rig, animator.current_pose(), input.overlay);
+                }
                 let cam = framing.camera_for(animator.root_position());
                 input.view_proj = cam.view_proj(framing.aspect());
                 input.ground = framing.ground_for(animator.root_position());
@@ -439,5 +459,66 @@ fn weight_views_match_their_references() {
     assert!(
         view_colors(&character, &View::Weights("lthumb".into())).is_err(),
         "a dropped bone has no column"
+    );
+}
+
+/// Pixels of `image` whose colour is exactly `srgb` (the overlay's colours are flat and unlit).
+fn pixels_of(image: &image::RgbaImage, srgb: [u8; 3]) -> usize {
+    image.pixels().filter(|p| p.0[..3] == srgb).count()
+}
+
+#[test]
+fn skeleton_overlay_frame_matches_its_reference() {
+    let data = require_shared_data!("skeleton_overlay_frame_matches_its_reference");
+    let character = Character::load(&spec(&data, Retarget::Absolute)).expect("load");
+    let (images, driver) = render_amc_frames_with(
+        &character,
+        &[100],
+        CameraMode::Fixed,
+        Validation::On,
+        Overlay::Skeleton,
+    );
+    assert_matches_reference(
+        "sveta_overlay_skeleton_100",
+        &images[0],
+        &driver,
+        Tolerance::default(),
+    );
+}
+
+#[test]
+fn skeleton_overlay_draws_adapted_and_dropped_bones_in_their_colours() {
+    let data =
+        require_shared_data!("skeleton_overlay_draws_adapted_and_dropped_bones_in_their_colours");
+    let character = Character::load(&spec(&data, Retarget::Absolute)).expect("load");
+    let render = |overlay| {
+        render_amc_frames_with(
+            &character,
+            &[100],
+            CameraMode::Fixed,
+            Validation::On,
+            overlay,
+        )
+        .0
+        .remove(0)
+    };
+    let plain = render(Overlay::None);
+    let through = render(Overlay::Skeleton);
+    let depth = render(Overlay::SkeletonDepth);
+    // Pure cyan and magenta appear nowhere in the clay mesh or the grey grid.
+    assert_eq!(pixels_of(&plain, ADAPTED_COLOR), 0);
+    assert_eq!(pixels_of(&plain, DROPPED_COLOR), 0);
+    // The 28 fitted bones (skeleton.out has 29 joints) as lines, each joint a 5 px point: even
+    // where points overlap, far more than 100 pixels.
+    let adapted = pixels_of(&through, ADAPTED_COLOR);
+    assert!(adapted > 100, "{adapted} adapted-bone pixels");
+    // lthumb and rthumb have no fitted joint on cmu02_nothumbs: each draws at least its point.
+    let dropped = pixels_of(&through, DROPPED_COLOR);
+    assert!(dropped >= 2, "{dropped} dropped-bone pixels");
+    // With the depth test on, the mesh hides the bones inside it.
+    let hidden = pixels_of(&depth, ADAPTED_COLOR);
+    assert!(
+        hidden < adapted,
+        "depth-tested overlay shows {hidden} pixels, not fewer than {adapted}"
     );
 }
