@@ -268,3 +268,33 @@ impl SkeletonOverlay {
         rec.end_label();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_overlay_vertex_is_the_16_bytes_lines_vert_reads() {
+        // location 0: R32G32B32_SFLOAT at 0 (12 bytes); location 1: R8G8B8A8_UNORM at 12.
+        assert_eq!(std::mem::size_of::<OverlayVertex>(), 16);
+        assert_eq!(std::mem::offset_of!(OverlayVertex, position), 0);
+        assert_eq!(std::mem::offset_of!(OverlayVertex, color), 12);
+    }
+
+    #[test]
+    fn a_skeleton_needs_two_line_vertices_per_bone_but_the_root_and_a_point_per_joint() {
+        // 31 CMU bones: 30 lines (60 vertices) and 31 points.
+        assert_eq!(skeleton_vertex_capacity(31), 91);
+        assert_eq!(skeleton_vertex_capacity(1), 1);
+    }
+
+    #[test]
+    fn the_overlay_colours_survive_srgb_encoding_unchanged() {
+        // Every channel is 0 or 255, the two values linear and sRGB share, so the rendered
+        // pixels carry exactly these values (the tests count them).
+        for c in ADAPTED_COLOR.iter().chain(&DROPPED_COLOR) {
+            assert!(*c == 0 || *c == 255);
+        }
+        assert_ne!(ADAPTED_COLOR, DROPPED_COLOR);
+    }
+}
