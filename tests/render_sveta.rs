@@ -522,3 +522,37 @@ fn skeleton_overlay_draws_adapted_and_dropped_bones_in_their_colours() {
         "depth-tested overlay shows {hidden} pixels, not fewer than {adapted}"
     );
 }
+
+#[test]
+fn render_accepts_both_skeleton_overlays_and_stays_validation_clean() {
+    let data =
+        require_shared_data!("render_accepts_both_skeleton_overlays_and_stays_validation_clean");
+    for overlay in ["skeleton", "skeleton-depth"] {
+        let dir = scratch(&format!("overlay_{overlay}"));
+        // AMC frames 1..5 at 120 -> 30 fps: one output frame.
+        let output = render_command(&data)
+            .args([
+                "--frames",
+                "1..5",
+                "--size",
+                "128x128",
+                "--quiet",
+                "--validate",
+                "--overlay",
+                overlay,
+                "--out",
+            ])
+            .arg(&dir)
+            .output()
+            .expect("run render");
+        assert!(
+            output.status.success(),
+            "--overlay {overlay}: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let frame = image::open(dir.join("frame_00000.png"))
+            .expect("frame written")
+            .to_rgba8();
+        assert!(pixels_of(&frame, ADAPTED_COLOR) > 0, "--overlay {overlay}");
+    }
+}
