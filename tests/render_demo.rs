@@ -151,3 +151,17 @@ fn render_on_the_exported_files_reproduces_the_demo_byte_for_byte() {
         "render reproduces every demo frame byte for byte"
     );
 }
+
+#[test]
+fn demo_takes_the_weight_views() {
+    let (shaded, view) = (scratch("demo_shaded_view"), scratch("demo_weights_view"));
+    demo(&shaded, &["--frames", "2"]);
+    let log = demo(
+        &view,
+        &["--frames", "2", "--view", "weights", "--bone", "lfemur"],
+    );
+    assert!(log.contains("validation: 0 message(s)"), "{log}");
+    let (a, b) = (frames_in(&shaded), frames_in(&view));
+    assert_eq!(a.len(), b.len());
+    assert!(a[0].1 != b[0].1, "the weights view colours the mesh");
+}

@@ -45,6 +45,8 @@ pub struct Args {
     /// skeleton-depth (hidden where the mesh is in front).
     #[arg(long, value_enum, default_value_t)]
     pub overlay: OverlayArg,
+    #[command(flatten)]
+    pub view: super::render::ViewArgs,
     /// No progress line.
     #[arg(long)]
     pub quiet: bool,
@@ -107,7 +109,7 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
         end: Some(end),
     };
     let spec = CharacterSpec { frames, ..all };
-    let character = Character::from_parts(
+    let mut character = Character::from_parts(
         CharacterParts {
             obj: demo.obj.clone(),
             attachment: demo.attachment.clone(),
@@ -122,6 +124,7 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
         &spec,
     )
     .context("preparing the demo character")?;
+    character.mesh.colors = marionette::render::views::view_colors(&character, &args.view.view()?)?;
     let prepared = started.elapsed().as_secs_f64();
     let gif = args
         .gif
