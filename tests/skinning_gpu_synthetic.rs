@@ -48,6 +48,24 @@ fn two_bone_torus() -> (SkinnedMesh, Vec<DVec3>, Vec<Influences>) {
     (mesh, points, influences)
 }
 
+/// A 256x256 renderer for `mesh`.
+fn renderer_256(
+    ctx: &std::sync::Arc<marionette::gpu::Context>,
+    mesh: &SkinnedMesh,
+    readback: bool,
+) -> SkinnedRenderer {
+    SkinnedRenderer::new(
+        ctx,
+        mesh,
+        RendererOptions {
+            width: 256,
+            height: 256,
+            readback,
+        },
+    )
+    .expect("renderer")
+}
+
 fn bend(t: f64) -> [DMat4; 2] {
     let pivot = DVec3::new(0.2, 0.0, 0.0);
     [
@@ -62,16 +80,7 @@ fn bend(t: f64) -> [DMat4; 2] {
 fn gpu_skinned_positions_match_the_cpu_reference() {
     let (mesh, points, influences) = two_bone_torus();
     let (ctx, counter) = validated_context(Validation::On);
-    let mut renderer = SkinnedRenderer::new(
-        &ctx,
-        &mesh,
-        RendererOptions {
-            width: 256,
-            height: 256,
-            readback: true,
-        },
-    )
-    .expect("renderer");
+    let mut renderer = renderer_256(&ctx, &mesh, true);
     let diagonal = 2.0 * (1.42f64 * 1.42 * 2.0 + 0.42 * 0.42).sqrt();
     for t in [0.0, 0.5, 1.0] {
         let palette64 = bend(t);
@@ -98,16 +107,7 @@ fn gpu_skinned_positions_match_the_cpu_reference() {
 fn sixty_frames_with_two_in_flight_are_clean_under_synchronization_validation() {
     let (mesh, _, _) = two_bone_torus();
     let (ctx, counter) = validated_context(Validation::Synchronization);
-    let mut renderer = SkinnedRenderer::new(
-        &ctx,
-        &mesh,
-        RendererOptions {
-            width: 256,
-            height: 256,
-            readback: true,
-        },
-    )
-    .expect("renderer");
+    let mut renderer = renderer_256(&ctx, &mesh, true);
     let camera = Camera::three_quarter(Vec3::splat(-1.6), Vec3::splat(1.6), 1.0);
     let mut delivered = Vec::new();
     renderer
@@ -159,16 +159,7 @@ fn above_256_bones_the_joints_travel_as_16_bit_indices() {
         *j = [7, 299, 0, 0];
     }
     let (ctx, counter) = validated_context(Validation::On);
-    let mut renderer = SkinnedRenderer::new(
-        &ctx,
-        &mesh,
-        RendererOptions {
-            width: 256,
-            height: 256,
-            readback: false,
-        },
-    )
-    .expect("renderer");
+    let mut renderer = renderer_256(&ctx, &mesh, false);
     let bent = bend(1.0);
     let mut palette64 = vec![DMat4::from_translation(DVec3::splat(100.0)); 300];
     palette64[7] = bent[0];

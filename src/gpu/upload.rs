@@ -69,3 +69,39 @@ pub fn upload_static(
 pub fn as_bytes<T: bytemuck::Pod>(values: &[T]) -> &[u8] {
     bytemuck::cast_slice(values)
 }
+
+/// A device-local vertex buffer holding `bytes`, ready for vertex attribute fetch.
+pub fn upload_vertices(
+    ctx: &Arc<Context>,
+    pool: &CommandPool,
+    name: &str,
+    bytes: &[u8],
+) -> GpuResult<Buffer> {
+    upload_static(
+        ctx,
+        pool,
+        name,
+        bytes,
+        vk::BufferUsageFlags::VERTEX_BUFFER,
+        vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT,
+        vk::AccessFlags2::VERTEX_ATTRIBUTE_READ,
+    )
+}
+
+/// A device-local index buffer holding `indices`, ready for index fetch.
+pub fn upload_indices(
+    ctx: &Arc<Context>,
+    pool: &CommandPool,
+    name: &str,
+    indices: &[u32],
+) -> GpuResult<Buffer> {
+    upload_static(
+        ctx,
+        pool,
+        name,
+        as_bytes(indices),
+        vk::BufferUsageFlags::INDEX_BUFFER,
+        vk::PipelineStageFlags2::INDEX_INPUT,
+        vk::AccessFlags2::INDEX_READ,
+    )
+}

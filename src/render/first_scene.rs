@@ -19,7 +19,7 @@ use crate::gpu::image::{COLOR_FORMAT, OffscreenTarget};
 use crate::gpu::pass::{self, Readback};
 use crate::gpu::pipeline::{GraphicsPipelineDesc, Pipeline, PipelineLayout};
 use crate::gpu::shaders::{self, ShaderModule};
-use crate::gpu::upload::{as_bytes, upload_static};
+use crate::gpu::upload::{as_bytes, upload_indices, upload_vertices};
 
 use super::camera::Camera;
 use super::error::RenderResult;
@@ -55,24 +55,8 @@ pub fn render_first_scene(
         .collect();
 
     let pool = CommandPool::new(ctx, "first scene commands")?;
-    let vertex_buffer = upload_static(
-        ctx,
-        &pool,
-        "torus vertices",
-        as_bytes(&vertices),
-        vk::BufferUsageFlags::VERTEX_BUFFER,
-        vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT,
-        vk::AccessFlags2::VERTEX_ATTRIBUTE_READ,
-    )?;
-    let index_buffer = upload_static(
-        ctx,
-        &pool,
-        "torus indices",
-        as_bytes(&mesh.indices),
-        vk::BufferUsageFlags::INDEX_BUFFER,
-        vk::PipelineStageFlags2::INDEX_INPUT,
-        vk::AccessFlags2::INDEX_READ,
-    )?;
+    let vertex_buffer = upload_vertices(ctx, &pool, "torus vertices", as_bytes(&vertices))?;
+    let index_buffer = upload_indices(ctx, &pool, "torus indices", &mesh.indices)?;
 
     // The torus tilted towards the camera so that its hole and both sides of the tube show.
     let model = Mat4::from_rotation_x(1.1) * Mat4::from_rotation_z(0.35);

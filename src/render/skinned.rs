@@ -33,7 +33,7 @@ use crate::gpu::pipeline::{GraphicsPipelineDesc, Pipeline, PipelineLayout};
 use crate::gpu::query::TimestampPool;
 use crate::gpu::ring::UniformRing;
 use crate::gpu::shaders::{self, ShaderModule};
-use crate::gpu::upload::{as_bytes, upload_static};
+use crate::gpu::upload::{as_bytes, upload_indices, upload_vertices};
 use crate::gpu::{Context, GpuError};
 use crate::skin::batch::{self, RestVertex, SkinnedVertex};
 
@@ -398,15 +398,8 @@ impl SkinnedRenderer {
             )));
         }
         let pool = CommandPool::new(ctx, "skinned renderer commands")?;
-        let vertex_buffer = upload_static(
-            ctx,
-            &pool,
-            "skinned vertices",
-            as_bytes(&mesh.vertices),
-            vk::BufferUsageFlags::VERTEX_BUFFER,
-            vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT,
-            vk::AccessFlags2::VERTEX_ATTRIBUTE_READ,
-        )?;
+        let vertex_buffer =
+            upload_vertices(ctx, &pool, "skinned vertices", as_bytes(&mesh.vertices))?;
         let (_, joint_stride) = joint_format(mesh.bone_count);
         let joint_bytes: Vec<u8> = if joint_stride == 4 {
             mesh.joints
@@ -416,15 +409,7 @@ impl SkinnedRenderer {
         } else {
             as_bytes(&mesh.joints).to_vec()
         };
-        let joint_buffer = upload_static(
-            ctx,
-            &pool,
-            "skinned joints",
-            &joint_bytes,
-            vk::BufferUsageFlags::VERTEX_BUFFER,
-            vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT,
-            vk::AccessFlags2::VERTEX_ATTRIBUTE_READ,
-        )?;
+        let joint_buffer = upload_vertices(ctx, &pool, "skinned joints", &joint_bytes)?;
         if !mesh.colors.is_empty() && mesh.colors.len() != mesh.vertices.len() {
             return Err(RenderError::Input(format!(
                 "{} colours for {} vertices",
@@ -437,24 +422,8 @@ impl SkinnedRenderer {
         } else {
             mesh.colors.clone()
         };
-        let albedo_buffer = upload_static(
-            ctx,
-            &pool,
-            "vertex albedo",
-            as_bytes(&albedo),
-            vk::BufferUsageFlags::VERTEX_BUFFER,
-            vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT,
-            vk::AccessFlags2::VERTEX_ATTRIBUTE_READ,
-        )?;
-        let index_buffer = upload_static(
-            ctx,
-            &pool,
-            "skinned indices",
-            as_bytes(&mesh.indices),
-            vk::BufferUsageFlags::INDEX_BUFFER,
-            vk::PipelineStageFlags2::INDEX_INPUT,
-            vk::AccessFlags2::INDEX_READ,
-        )?;
+        let albedo_buffer = upload_vertices(ctx, &pool, "vertex albedo", as_bytes(&albedo))?;
+        let index_buffer = upload_indices(ctx, &pool, "skinned indices", &mesh.indices)?;
         let capture = Buffer::new(
             ctx,
             "captured positions",
