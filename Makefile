@@ -7,7 +7,7 @@ CARGO ?= cargo
 # Run apt-get directly as root, through sudo otherwise.
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps test demo build clean
+.PHONY: deps test demo build clean views
 
 deps:
 	@missing=""; \
@@ -31,6 +31,24 @@ test: deps
 # The built-in character walking: out/demo/frame_*.png and out/demo/demo.gif.
 demo: deps
 	$(CARGO) run --release --locked -- demo
+
+# The pictures of docs/views.md, remade from the demo character by the commands shown there:
+# $(call view_shot,NAME,FLAGS) renders the demo's first frame with FLAGS as docs/views/NAME.png.
+comma := ,
+define view_shot
+	./target/release/marionette demo --frames 1 --size 256x256 $(2) --quiet --out out/views/$(1)
+	cp out/views/$(1)/frame_00000.png docs/views/$(1).png
+endef
+
+views: deps
+	$(CARGO) build --release --locked
+	mkdir -p docs/views
+	$(call view_shot,dominant,--view dominant)
+	$(call view_shot,weights,--view weights --bone lfemur)
+	$(call view_shot,truncation,--view truncation)
+	$(call view_shot,skeleton,--overlay skeleton)
+	$(call view_shot,skeleton-depth,--overlay skeleton-depth)
+	$(call view_shot,compare,--compare lbs$(comma)dqs)
 
 clean:
 	$(CARGO) clean

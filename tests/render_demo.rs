@@ -165,3 +165,86 @@ fn demo_takes_the_weight_views() {
     assert_eq!(a.len(), b.len());
     assert!(a[0].1 != b[0].1, "the weights view colours the mesh");
 }
+
+/// The first frame of `dir` as an image.
+fn first_frame(dir: &Path) -> image::RgbaImage {
+    image::open(dir.join("frame_00000.png"))
+        .expect("frame written")
+        .to_rgba8()
+}
+
+fn assert_near(actual: [u8; 4], srgb: [u8; 3], within: u8, what: &str) {
+    for c in 0..3 {
+        assert!(
+            actual[c].abs_diff(srgb[c]) <= within,
+            "{what}: {actual:?}, expected within {within} of {srgb:?}"
+        );
+    }
+}
+
+#[test]
+fn the_weights_legend_runs_through_viridis_from_0_at_the_bottom_to_1_at_the_top() {
+    let dir = scratch("demo_legend");
+    demo(
+        &dir,
+        &["--frames", "1", "--view", "weights", "--bone", "lfemur"],
+    );
+    let frame = first_frame(&dir);
+    // The layout of docs/views.md at 256 rows (8-pixel glyphs): the bar's right edge 12 pixels
+    // from the image's (8 margin + 4 padding), 8 wide, so x 236..244; its top under the title
+    // row at 8 + 4 + 8 + 2 * 4 = 28, and 0.3 * 256 = 77 rows high, down to 105.
+    // Viridis's ends (matplotlib): (253, 231, 37) at 1, (68, 1, 84) at 0; the end rows sit half
+    // a row inside them, and the colour passes through 8-bit linear on its way to the sRGB
+    // target, so allow 6 levels.
+    assert_near(frame.get_pixel(240, 28).0, [253, 231, 37], 6, "top row");
+    assert_near(frame.get_pixel(240, 104).0, [68, 1, 84], 6, "bottom row");
+    // Viridis's middle, (33, 144, 141), halfway down.
+    assert_near(frame.get_pixel(240, 66).0, [33, 144, 141], 6, "middle row");
+    // The title is drawn: pixels of the text colour in its row.
+    let text = (0..256)
+        .flat_map(|x| (12..20).map(move |y| (x, y)))
+        .filter(|&(x, y)| {
+            frame.get_pixel(x, y).0[..3]
+                .iter()
+                .all(|&c| c.abs_diff(235) <= 1)
+        })
+        .count();
+    assert!(text > 50, "{text} title pixels");
+}
+
+#[test]
+fn demo_compare_renders_two_panels_and_prints_the_reproducing_flags() {
+    let (out, export) = (scratch("demo_compare"), scratch("demo_compare_export"));
+    let output = marionette()
+        .arg("demo")
+        .arg("--out")
+        .arg(&out)
+        .arg("--export")
+        .arg(&export)
+        .args([
+            "--size",
+            "128x96",
+            "--frames",
+            "1",
+            "--validate",
+            "--compare",
+            "dqs,lbs",
+            "--overlay",
+            "skeleton-depth",
+        ])
+        .output()
+        .expect("run demo");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+    assert_eq!(
+        first_frame(&out).dimensions(),
+        (256, 96),
+        "two 128x96 panels"
+    );
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        stdout.contains("--overlay skeleton-depth --compare dqs,lbs"),
+        "the printed render command carries the look: {stdout}"
+    );
+}

@@ -11,13 +11,16 @@ use common::gpu::{assert_validation_clean, validated_context};
 use common::reference::{Tolerance, assert_matches_reference, driver_string};
 use glam::{DMat4, Mat4};
 use marionette::gpu::Validation;
-use marionette::render::animation::{AnimationOptions, CameraMode, Framing, render_animation};
+use marionette::gpu::palette::UploadStrategy;
+use marionette::render::animation::{
+    AnimationOptions, CameraMode, FrameLook, Framing, render_animation,
+};
 use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::output::OutputPlan;
 use marionette::render::overlay::{
     ADAPTED_COLOR, DROPPED_COLOR, Overlay, skeleton_geometry, skeleton_vertex_capacity,
 };
-use marionette::render::skinned::{RendererOptions, SkinnedRenderer};
+use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 
 fn spec(data: &Path, retarget: Retarget) -> CharacterSpec {
@@ -93,21 +96,23 @@ fn render_amc_frames(
     camera: CameraMode,
     validation: Validation,
 ) -> (Vec<image::RgbaImage>, String) {
-    render_amc_frames_with(character, frames, camera, validation, Overlay::None)
+    render_amc_frames_with(character, frames, camera, validation, &FrameLook::default())
 }
 
-/// `render_amc_frames` with `overlay` drawn over the mesh.
+/// `render_amc_frames` with the frames' `look` (overlay, legend, compared panel), 256x256 a
+/// panel, set up as `render` sets it up.
 fn render_amc_frames_with(
     character: &Character,
     frames: &[u64],
     camera: CameraMode,
     validation: Validation,
-    overlay: Overlay,
+    look: &FrameLook,
 ) -> (Vec<image::RgbaImage>, String) {
+    let overlay = look.overlay;
     let (ctx, counter) = validated_context(validation);
     let driver = driver_string(ctx.info());
     let framing = Framing::new(character, 256, 256, camera);
-    let mut renderer = SkinnedRenderer::new(
+    let mut renderer = SkinnedRenderer::with_upload(
         &ctx,
         &character.mesh,
         RendererOptions {
@@ -115,11 +120,17 @@ fn render_amc_frames_with(
             height: 256,
             readback: true,
         },
+        UploadOptions {
+            strategy: look.upload,
+            compare: look.compare.as_ref().map(|(strategy, _)| *strategy),
+            ..UploadOptions::default()
+        },
     )
     .expect("renderer");
     renderer
         .enable_overlay(overlay, skeleton_vertex_capacity(character.rig.len()))
         .expect("overlay");
+    renderer.set_hud(&look.hud(256, 256)).expect("hud");
     let mut animator = character.animator();
     let mut images = Vec::new();
     renderer
@@ -220,6 +231,7 @@ fn sixty_frames_of_the_walk_are_clean_under_synchronization_validation() {
                 gif: None,
             },
             progress: false,
+            look: FrameLook::default(),
         },
         &AtomicBool::new(false),
     )
@@ -357,6 +369,17 @@ fn an_interrupted_render_leaves_only_complete_pngs_and_fails() {
 }
 
 /// Runs `render` with no Vulkan driver: an input error must win, proving no GPU work started.
+/// The argument parser refuses `cmd` (exit status 2) with `expected` in its message.
+fn rejected_by_the_command_line(mut cmd: std::process::Command, expected: &str) {
+    let output = cmd.output().expect("run");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(expected),
+        "expected {expected:?} in: {stderr}"
+    );
+}
+
 fn fails_before_gpu(mut cmd: std::process::Command, expected: &str) {
     let output = cmd
         .env("VK_DRIVER_FILES", "/nonexistent")
@@ -440,7 +463,7 @@ fn an_amc_that_does_not_match_the_asf_fails_before_gpu_work() {
 
 #[test]
 fn weight_views_match_their_references() {
-    use marionette::render::views::{View, view_colors};
+    use marionette::render::views::{View, view_colors, view_legend};
     let data = require_shared_data!("weight_views_match_their_references");
     let mut character = Character::load(&spec(&data, Retarget::Absolute)).expect("load");
     for (name, view) in [
@@ -452,14 +475,186 @@ fn weight_views_match_their_references() {
         ("sveta_view_truncation_100", View::Truncation),
     ] {
         character.mesh.colors = view_colors(&character, &view).expect("colours");
+        let look = FrameLook {
+            legend: view_legend(&view),
+            ..FrameLook::default()
+        };
         let (images, driver) =
-            render_amc_frames(&character, &[100], CameraMode::Fixed, Validation::On);
+            render_amc_frames_with(&character, &[100], CameraMode::Fixed, Validation::On, &look);
         assert_matches_reference(name, &images[0], &driver, Tolerance::default());
     }
     assert!(
         view_colors(&character, &View::Weights("lthumb".into())).is_err(),
         "a dropped bone has no column"
     );
+}
+
+fn with_overlay(overlay: Overlay) -> FrameLook {
+    FrameLook {
+        overlay,
+        ..FrameLook::default()
+    }
+}
+
+/// The look of `--compare lbs,dqs`.
+fn lbs_dqs() -> FrameLook {
+    FrameLook {
+        compare: Some((UploadStrategy::UboDualQuat, ["LBS".into(), "DQS".into()])),
+        ..FrameLook::default()
+    }
+}
+
+#[test]
+fn compare_lbs_dqs_frame_matches_its_reference() {
+    let data = require_shared_data!("compare_lbs_dqs_frame_matches_its_reference");
+    let character = Character::load(&spec(&data, Retarget::Absolute)).expect("load");
+    let (images, driver) = render_amc_frames_with(
+        &character,
+        &[100],
+        CameraMode::Fixed,
+        Validation::On,
+        &lbs_dqs(),
+    );
+    assert_eq!(images[0].dimensions(), (512, 256), "two 256x256 panels");
+    assert_matches_reference(
+        "sveta_compare_lbs_dqs_100",
+        &images[0],
+        &driver,
+        Tolerance::default(),
+    );
+}
+
+/// Pixels of `panel` (0 left, 1 right) of the 512x256 `compared` image that differ from
+/// `single`, outside the HUD (the panel's label, within 40x24 pixels of its top left corner,
+/// and the 2-pixel seam between the panels): how many differ at all, and how many by more than
+/// 2/255 in some channel.
+fn panel_differences(
+    compared: &image::RgbaImage,
+    panel: u32,
+    single: &image::RgbaImage,
+) -> (usize, usize) {
+    let (mut differing, mut beyond) = (0, 0);
+    for y in 0..256 {
+        for x in 0..256 {
+            let in_label = x < 40 && y < 24;
+            let in_seam = (panel == 0 && x == 255) || (panel == 1 && x == 0);
+            let a = compared.get_pixel(x + 256 * panel, y).0;
+            let b = single.get_pixel(x, y).0;
+            if in_label || in_seam || a == b {
+                continue;
+            }
+            differing += 1;
+            if a.iter().zip(&b).any(|(p, q)| p.abs_diff(*q) > 2) {
+                beyond += 1;
+            }
+        }
+    }
+    (differing, beyond)
+}
+
+#[test]
+fn each_compared_panel_is_the_frame_its_skinning_renders_alone() {
+    let data = require_shared_data!("each_compared_panel_is_the_frame_its_skinning_renders_alone");
+    let character = Character::load(&spec(&data, Retarget::Absolute)).expect("load");
+    let render = |look: &FrameLook| {
+        render_amc_frames_with(&character, &[100], CameraMode::Fixed, Validation::On, look)
+            .0
+            .remove(0)
+    };
+    let compared = render(&lbs_dqs());
+    let lbs = render(&FrameLook::default());
+    let dqs = render(&FrameLook {
+        upload: UploadStrategy::UboDualQuat,
+        ..FrameLook::default()
+    });
+    // Same frame, same camera. The left panel's viewport is the single frame's: pixel for pixel
+    // the same.
+    assert_eq!(panel_differences(&compared, 0, &lbs), (0, 0), "LBS panel");
+    // The right panel's viewport starts 256 pixels in, and the viewport transform then rounds
+    // window coordinates at a larger magnitude: a few edge pixels change coverage. Within the
+    // reference tolerance (0.5% of pixels beyond 2/255); measured: 80 pixels differ (0.12%).
+    let (differing, beyond) = panel_differences(&compared, 1, &dqs);
+    assert!(
+        beyond <= 256 * 256 / 200,
+        "DQS panel: {beyond} pixels beyond 2/255 ({differing} differ at all)"
+    );
+    // And the two skinnings do differ on this frame (the elbows and knees bend).
+    let (changed, _) = panel_differences(&compared, 1, &lbs);
+    assert!(
+        changed > 4 * differing.max(50),
+        "DQS differs from LBS in only {changed} pixels"
+    );
+}
+
+/// Runs `render` on the shared data for one output frame (AMC frames 1..5 at 120 -> 30 fps)
+/// under validation, with `args`, into the scratch folder `name`; the run must succeed and the
+/// frame is returned.
+fn render_one_frame(data: &Path, name: &str, args: &[&str]) -> image::RgbaImage {
+    let dir = scratch(name);
+    let output = render_command(data)
+        .args(["--frames", "1..5", "--quiet", "--validate"])
+        .args(args)
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .expect("run render");
+    assert!(
+        output.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    image::open(dir.join("frame_00000.png"))
+        .expect("frame written")
+        .to_rgba8()
+}
+
+#[test]
+fn render_compare_writes_double_width_frames_and_stays_validation_clean() {
+    let data = require_shared_data!(
+        "render_compare_writes_double_width_frames_and_stays_validation_clean"
+    );
+    let frame = render_one_frame(
+        &data,
+        "compare_cli",
+        &[
+            "--size",
+            "160x120",
+            "--compare",
+            "lbs,dqs",
+            "--view",
+            "weights",
+            "--bone",
+            "lfemur",
+            "--overlay",
+            "skeleton",
+        ],
+    );
+    assert_eq!(frame.dimensions(), (320, 120));
+}
+
+#[test]
+fn compare_rejects_a_pair_that_is_not_two_different_skinnings() {
+    let data = require_shared_data!("compare_rejects_a_pair_that_is_not_two_different_skinnings");
+    for (value, expected) in [
+        ("lbs,lbs", "two different skinnings"),
+        ("lbs", "separated by a comma"),
+        ("lbs,dq", "expected lbs or dqs"),
+    ] {
+        let mut cmd = render_command(&data);
+        cmd.args(["--compare", value, "--out"])
+            .arg(scratch("compare_bad"));
+        rejected_by_the_command_line(cmd, expected);
+    }
+    let mut with_skinning = render_command(&data);
+    with_skinning
+        .args(["--compare", "lbs,dqs", "--skinning", "dqs", "--out"])
+        .arg(scratch("compare_bad"));
+    rejected_by_the_command_line(with_skinning, "--skinning");
+    let mut with_upload = render_command(&data);
+    with_upload
+        .args(["--compare", "lbs,dqs", "--upload", "ssbo-dynamic", "--out"])
+        .arg(scratch("compare_bad"));
+    fails_before_gpu(with_upload, "--upload ssbo-dynamic");
 }
 
 /// Pixels of `image` whose colour is exactly `srgb` (the overlay's colours are flat and unlit).
@@ -476,7 +671,7 @@ fn skeleton_overlay_frame_matches_its_reference() {
         &[100],
         CameraMode::Fixed,
         Validation::On,
-        Overlay::Skeleton,
+        &with_overlay(Overlay::Skeleton),
     );
     assert_matches_reference(
         "sveta_overlay_skeleton_100",
@@ -497,7 +692,7 @@ fn skeleton_overlay_draws_adapted_and_dropped_bones_in_their_colours() {
             &[100],
             CameraMode::Fixed,
             Validation::On,
-            overlay,
+            &with_overlay(overlay),
         )
         .0
         .remove(0)
@@ -528,31 +723,11 @@ fn render_accepts_both_skeleton_overlays_and_stays_validation_clean() {
     let data =
         require_shared_data!("render_accepts_both_skeleton_overlays_and_stays_validation_clean");
     for overlay in ["skeleton", "skeleton-depth"] {
-        let dir = scratch(&format!("overlay_{overlay}"));
-        // AMC frames 1..5 at 120 -> 30 fps: one output frame.
-        let output = render_command(&data)
-            .args([
-                "--frames",
-                "1..5",
-                "--size",
-                "128x128",
-                "--quiet",
-                "--validate",
-                "--overlay",
-                overlay,
-                "--out",
-            ])
-            .arg(&dir)
-            .output()
-            .expect("run render");
-        assert!(
-            output.status.success(),
-            "--overlay {overlay}: {}",
-            String::from_utf8_lossy(&output.stderr)
+        let frame = render_one_frame(
+            &data,
+            &format!("overlay_{overlay}"),
+            &["--size", "128x128", "--overlay", overlay],
         );
-        let frame = image::open(dir.join("frame_00000.png"))
-            .expect("frame written")
-            .to_rgba8();
         assert!(pixels_of(&frame, ADAPTED_COLOR) > 0, "--overlay {overlay}");
     }
 }

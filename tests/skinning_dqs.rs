@@ -1,6 +1,8 @@
 //! Dual quaternion skinning against LBS: the candy wrapper (measured from `skin` output), rigid
 //! poses where the two must agree, and single-bone transforms against the matrix.
 
+mod common;
+
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -88,7 +90,8 @@ const ASF: &str = "\
   end
 ";
 
-/// Frame 1 is the rest pose; frame 2 twists `lower` 180° about its own axis (x).
+/// Frame 1 is the rest pose; frame 2 twists `lower` 180° about its own axis (x); frame 3 is
+/// frame 2 stood upright (the root turned 90° about z), for the picture.
 const AMC: &str = "\
 :FULLY-SPECIFIED
 :DEGREES
@@ -98,6 +101,10 @@ upper 0 0 0
 lower 0 0 0
 2
 root 0 0 0 0 0 0
+upper 0 0 0
+lower 180 0 0
+3
+root 0 0 0 0 0 90
 upper 0 0 0
 lower 180 0 0
 ";
@@ -244,4 +251,54 @@ fn dqs_flips_antipodal_influences() {
     };
     let p = DVec3::new(1.0, 0.0, 0.0);
     assert!(dqs::skin_point(p, &inf, &palette).distance(m.transform_point3(p)) < 1e-12);
+}
+
+#[test]
+fn candy_wrapper_side_by_side_matches_its_reference() {
+    // docs/math.md §9 shows this image: `render --compare lbs,dqs` of the upright twist.
+    let dir = scratch("candy_wrapper_compare");
+    write_rig(&dir);
+    let out = dir.join("frames");
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_marionette"))
+        .current_dir(&dir)
+        .args([
+            "render",
+            "--mesh",
+            "cylinder.obj",
+            "--weights",
+            "attachment.out",
+            "--rig",
+            "skeleton.out",
+            "--asf",
+            "cylinder.asf",
+            "--amc",
+            "twist.amc",
+            "--frames",
+            "3..4",
+            "--compare",
+            "lbs,dqs",
+            "--size",
+            "256x256",
+            "--quiet",
+            "--validate",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .expect("run render");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    let frame = image::open(out.join("frame_00000.png"))
+        .expect("frame written")
+        .to_rgba8();
+    let driver = {
+        let (ctx, _) = common::gpu::validated_context(marionette::gpu::Validation::On);
+        common::reference::driver_string(ctx.info())
+    };
+    common::reference::assert_matches_reference(
+        "candy_wrapper_lbs_dqs",
+        &frame,
+        &driver,
+        common::reference::Tolerance::default(),
+    );
 }

@@ -13,7 +13,7 @@ use marionette::render::character::{Character, CharacterParts, CharacterSpec};
 use marionette::render::output::OutputPlan;
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 
-use super::render::{OverlayArg, render_with_gpu};
+use super::render::{LookArgs, render_with_gpu};
 use super::{Globals, GpuArgs, parse_size};
 use marionette::gpu::palette::UploadStrategy;
 
@@ -41,12 +41,8 @@ pub struct Args {
     /// skeleton.out, attachment.out, joint_names.txt) here, for `marionette render`.
     #[arg(long, value_name = "DIR")]
     pub export: Option<PathBuf>,
-    /// Draw over the mesh: none, skeleton (bones and joints, seen through the body) or
-    /// skeleton-depth (hidden where the mesh is in front).
-    #[arg(long, value_enum, default_value_t)]
-    pub overlay: OverlayArg,
     #[command(flatten)]
-    pub view: super::render::ViewArgs,
+    pub look: LookArgs,
     /// No progress line.
     #[arg(long)]
     pub quiet: bool,
@@ -124,7 +120,7 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
         &spec,
     )
     .context("preparing the demo character")?;
-    character.mesh.colors = marionette::render::views::view_colors(&character, &args.view.view()?)?;
+    let look = args.look.apply(&mut character, UploadStrategy::default())?;
     let prepared = started.elapsed().as_secs_f64();
     let gif = args
         .gif
@@ -139,6 +135,7 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
             gif: Some((gif.clone(), DEMO_FPS)),
         },
         progress: !args.quiet && std::io::stderr().is_terminal(),
+        look,
     };
     render_with_gpu(
         &character,
@@ -147,8 +144,6 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
         &args.out,
         Some(&gif),
         args.quiet,
-        UploadStrategy::default(),
-        args.overlay.overlay(),
     )?;
     if !args.quiet {
         println!(
@@ -161,7 +156,7 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
             println!(
                 "exported to {}; `marionette render` on those files reproduces these frames:\n  {}",
                 dir.display(),
-                render_command_line(dir, &demo, spec.frames, args.size)
+                render_command_line(dir, &demo, spec.frames, args.size, &args.look)
             );
         }
     }
@@ -174,12 +169,14 @@ pub fn render_command_line(
     demo: &DemoCharacter,
     frames: FrameRange,
     size: (u32, u32),
+    look: &LookArgs,
 ) -> String {
     let files = demo.files();
     let path = |i: usize| dir.join(files[i].0).display().to_string();
+    let look_flags: String = look.flags().iter().map(|f| format!(" {f}")).collect();
     format!(
         "marionette render --mesh {} --weights {} --rig {} --joint-map {} --asf {} --amc {} \
-         --frames {frames} --size {}x{} --camera follow --out out/render",
+         --frames {frames} --size {}x{} --camera follow{look_flags} --out out/render",
         path(0),
         path(5),
         path(4),

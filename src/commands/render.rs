@@ -12,15 +12,16 @@ use marionette::gpu::Context;
 use marionette::gpu::palette::UploadStrategy;
 use marionette::render::RenderError;
 use marionette::render::animation::{
-    AnimationOptions, CameraMode, default_render_dir, render_animation_overlay,
+    AnimationOptions, CameraMode, FrameLook, default_render_dir, render_animation,
 };
 use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::output::OutputPlan;
 use marionette::render::overlay::Overlay;
-use marionette::render::views::{View, view_colors};
+use marionette::render::views::{View, view_colors, view_legend};
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 
 use super::pose::{RetargetArg, RootMotionArg, report_adaptation};
+use super::skin::SkinningArg;
 use super::{Globals, GpuArgs, finish_validation, parse_size};
 
 #[derive(clap::Args)]
@@ -40,11 +41,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "fixed")]
     pub camera: CameraArg,
     #[command(flatten)]
-    pub view: ViewArgs,
-    /// Draw over the mesh: none, skeleton (bones as lines and joints as points, seen through
-    /// the body) or skeleton-depth (the same, hidden where the mesh is in front).
-    #[arg(long, value_enum, default_value_t)]
-    pub overlay: OverlayArg,
+    pub look: LookArgs,
     /// No progress line.
     #[arg(long)]
     pub quiet: bool,
@@ -52,11 +49,147 @@ pub struct Args {
     /// renders the same pixels.
     #[arg(long, value_name = "STRATEGY", default_value = "ubo-dynamic", value_parser = parse_upload)]
     pub upload: UploadStrategy,
-    /// lbs: linear blend skinning; dqs: dual quaternion skinning (keeps volume under twist).
-    #[arg(long, value_enum, default_value_t)]
-    pub skinning: super::skin::SkinningArg,
     #[command(flatten)]
     pub gpu: GpuArgs,
+}
+
+/// What the frames show, shared by `render` and `demo`: `--view`, `--bone`, `--overlay`,
+/// `--skinning` and `--compare`.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct LookArgs {
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// Draw over the mesh: none, skeleton (bones as lines and joints as discs, seen through
+    /// the body) or skeleton-depth (the same, hidden where the mesh is in front).
+    #[arg(long, value_enum, default_value_t)]
+    pub overlay: OverlayArg,
+    /// lbs: linear blend skinning; dqs: dual quaternion skinning (keeps volume under twist).
+    #[arg(long, value_enum, default_value_t)]
+    pub skinning: SkinningArg,
+    /// Two skinnings side by side in one image, same frame and camera, e.g. lbs,dqs (each
+    /// panel has the --size; the image is twice as wide).
+    #[arg(long, value_name = "A,B", value_parser = parse_compare, conflicts_with = "skinning")]
+    pub compare: Option<Compare>,
+}
+
+/// `--compare A,B`: the skinning of the left and of the right panel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Compare(pub [SkinningArg; 2]);
+
+/// Parses `lbs,dqs` or `dqs,lbs`.
+pub fn parse_compare(text: &str) -> Result<Compare, String> {
+    let parse = |name: &str| match name.trim() {
+        "lbs" => Ok(SkinningArg::Lbs),
+        "dqs" => Ok(SkinningArg::Dqs),
+        other => Err(format!("expected lbs or dqs, found {other:?}")),
+    };
+    let Some((a, b)) = text.split_once(',') else {
+        return Err(format!(
+            "expected two skinnings separated by a comma (lbs,dqs), found {text:?}"
+        ));
+    };
+    let pair = [parse(a)?, parse(b)?];
+    if pair[0] == pair[1] {
+        return Err(format!(
+            "expected two different skinnings (lbs,dqs), found {text:?}"
+        ));
+    }
+    Ok(Compare(pair))
+}
+
+impl SkinningArg {
+    /// The palette strategy this skinning draws with, given the `--upload` choice for matrices.
+    fn strategy(self, upload: UploadStrategy) -> anyhow::Result<UploadStrategy> {
+        // Dual quaternion skinning has its own palette form (2 vec4 a bone); the upload
+        // strategies compare ways of uploading matrices.
+        match (self, upload) {
+            (SkinningArg::Lbs, upload) => Ok(upload),
+            (SkinningArg::Dqs, UploadStrategy::UboDynamic) => Ok(UploadStrategy::UboDualQuat),
+            (SkinningArg::Dqs, other) => anyhow::bail!(
+                "--skinning dqs uploads its own dual quaternion palette; it does not combine with --upload {other}"
+            ),
+        }
+    }
+
+    fn label(self) -> &'static str {
+        match self {
+            SkinningArg::Lbs => "LBS",
+            SkinningArg::Dqs => "DQS",
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            SkinningArg::Lbs => "lbs",
+            SkinningArg::Dqs => "dqs",
+        }
+    }
+}
+
+impl LookArgs {
+    /// Colours `character` for the view and returns the frames' look, with the palette
+    /// uploaded by `upload` (`render --upload`).
+    pub fn apply(
+        &self,
+        character: &mut Character,
+        upload: UploadStrategy,
+    ) -> anyhow::Result<FrameLook> {
+        let view = self.view.view()?;
+        character.mesh.colors = view_colors(character, &view)?;
+        let (upload, compare) = match self.compare {
+            None => (self.skinning.strategy(upload)?, None),
+            Some(Compare([left, right])) => {
+                if upload != UploadStrategy::UboDynamic {
+                    anyhow::bail!(
+                        "--compare draws matrices with ubo-dynamic and dual quaternions with ubo-dualquat; it does not combine with --upload {upload}"
+                    );
+                }
+                (
+                    left.strategy(upload)?,
+                    Some((
+                        right.strategy(upload)?,
+                        [left.label().to_string(), right.label().to_string()],
+                    )),
+                )
+            }
+        };
+        Ok(FrameLook {
+            upload,
+            compare,
+            overlay: self.overlay.overlay(),
+            legend: view_legend(&view),
+        })
+    }
+
+    /// The command-line flags that give this look (empty for the defaults).
+    pub fn flags(&self) -> Vec<String> {
+        let mut flags = Vec::new();
+        let mut push = |flag: &str, value: &str| {
+            flags.push(flag.to_string());
+            flags.push(value.to_string());
+        };
+        match self.view.view {
+            ViewArg::Shaded => {}
+            ViewArg::Dominant => push("--view", "dominant"),
+            ViewArg::Weights => push("--view", "weights"),
+            ViewArg::Truncation => push("--view", "truncation"),
+        }
+        if let Some(bone) = &self.view.bone {
+            push("--bone", bone);
+        }
+        match self.overlay {
+            OverlayArg::None => {}
+            OverlayArg::Skeleton => push("--overlay", "skeleton"),
+            OverlayArg::SkeletonDepth => push("--overlay", "skeleton-depth"),
+        }
+        if self.skinning != SkinningArg::Lbs {
+            push("--skinning", self.skinning.name());
+        }
+        if let Some(Compare([a, b])) = self.compare {
+            push("--compare", &format!("{},{}", a.name(), b.name()));
+        }
+        flags
+    }
 }
 
 /// Parses an upload strategy name (`ubo-dynamic`, ..., `cpu-skinning`).
@@ -202,7 +335,7 @@ pub fn load_character(args: &CharacterArgs, globals: &Globals) -> anyhow::Result
 pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     // Every input is read and checked before any GPU work starts.
     let mut character = load_character(&args.inputs, globals)?;
-    character.mesh.colors = view_colors(&character, &args.view.view()?)?;
+    let look = args.look.apply(&mut character, args.upload)?;
     let out = args.out.clone().unwrap_or_else(default_render_dir);
     let options = AnimationOptions {
         width: args.size.0,
@@ -216,17 +349,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
             gif: args.gif.clone().map(|g| (g, args.inputs.fps)),
         },
         progress: !args.quiet && std::io::stderr().is_terminal(),
-    };
-    // Dual quaternion skinning has its own palette form (2 vec4 a bone); the upload
-    // strategies compare ways of uploading matrices.
-    let upload = match (args.skinning, args.upload) {
-        (super::skin::SkinningArg::Lbs, upload) => upload,
-        (super::skin::SkinningArg::Dqs, UploadStrategy::UboDynamic) => UploadStrategy::UboDualQuat,
-        (super::skin::SkinningArg::Dqs, other) => {
-            anyhow::bail!(
-                "--skinning dqs uploads its own dual quaternion palette; it does not combine with --upload {other}"
-            )
-        }
+        look,
     };
     render_with_gpu(
         &character,
@@ -235,15 +358,10 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
         &out,
         args.gif.as_deref(),
         args.quiet,
-        upload,
-        args.overlay.overlay(),
     )
 }
 
-/// The GPU half shared by `render` and `demo`: context, frames, summary, validation verdict;
-/// `upload` is how the palette reaches the GPU (`render --upload`), `overlay` what is drawn over
-/// the mesh (`--overlay`).
-#[allow(clippy::too_many_arguments)]
+/// The GPU half shared by `render` and `demo`: context, frames, summary, validation verdict.
 pub fn render_with_gpu(
     character: &Character,
     options: &AnimationOptions,
@@ -251,8 +369,6 @@ pub fn render_with_gpu(
     out: &std::path::Path,
     gif: Option<&std::path::Path>,
     quiet: bool,
-    upload: UploadStrategy,
-    overlay: Overlay,
 ) -> anyhow::Result<()> {
     let interrupt = Arc::new(AtomicBool::new(false));
     {
@@ -263,7 +379,7 @@ pub fn render_with_gpu(
     }
     let ctx = Context::new(&gpu.options()).context("cannot set up Vulkan")?;
     let counter = ctx.validation_counter();
-    let result = render_animation_overlay(&ctx, character, options, upload, overlay, &interrupt);
+    let result = render_animation(&ctx, character, options, &interrupt);
     drop(ctx);
     let summary = match result {
         Ok(summary) => summary,

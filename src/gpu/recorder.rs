@@ -156,6 +156,25 @@ impl<'a> Recorder<'a> {
         };
     }
 
+    /// Restricts drawing to `area` of the target: the viewport maps NDC onto it (depth 0..1) and
+    /// the scissor clips to it. Used for side-by-side panels; `pass::begin_offscreen` sets the
+    /// whole target.
+    pub fn set_viewport(&self, area: vk::Rect2D) {
+        let viewport = vk::Viewport {
+            x: area.offset.x as f32,
+            y: area.offset.y as f32,
+            width: area.extent.width as f32,
+            height: area.extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        // SAFETY: recording; the pipelines declare viewport and scissor dynamic.
+        unsafe {
+            self.device().cmd_set_viewport(self.cmd, 0, &[viewport]);
+            self.device().cmd_set_scissor(self.cmd, 0, &[area]);
+        }
+    }
+
     pub fn draw(&self, vertex_count: u32, instance_count: u32) {
         // SAFETY: recording inside a rendering pass with a pipeline bound (validation checks).
         unsafe {

@@ -32,6 +32,11 @@ pub const GRID_FRAG: &[u8] = spirv!("grid.frag");
 /// The skeleton overlay: world-space lines and points in a flat colour.
 pub const LINES_VERT: &[u8] = spirv!("lines.vert");
 pub const LINES_FRAG: &[u8] = spirv!("lines.frag");
+/// The overlay's joints: round discs cut from the point squares.
+pub const JOINTS_FRAG: &[u8] = spirv!("joints.frag");
+/// The HUD: legends and panel labels in pixel coordinates, with an 8x8 bitmap font.
+pub const HUD_VERT: &[u8] = spirv!("hud.vert");
+pub const HUD_FRAG: &[u8] = spirv!("hud.frag");
 
 pub struct ShaderModule {
     ctx: Arc<Context>,

@@ -116,6 +116,7 @@ pub fn render_gate_frames(
             strategy,
             instances: GATE_INSTANCES,
             timestamps: false,
+            compare: None,
         },
     )?;
     let mut crowd = Crowd::synthetic(bones, GATE_SPACING, n);

@@ -155,6 +155,7 @@ pub fn run(
                         strategy,
                         instances: capacity,
                         timestamps: ctx.info().timestamp_valid_bits > 0,
+                        compare: None,
                     },
                 ) {
                     Ok(r) => r,

@@ -12,6 +12,7 @@ use crate::gpu::Context;
 use super::camera::Camera;
 use super::character::Character;
 use super::error::{RenderError, RenderResult};
+use super::hud::{HudLayout, Legend, frame_hud};
 use super::output::{FrameWriter, OutputPlan, WriterStats};
 use super::overlay::{Overlay, skeleton_geometry, skeleton_vertex_capacity};
 use super::skinned::{GroundPush, RendererOptions, SkinnedRenderer, UploadOptions};
@@ -29,12 +30,38 @@ pub enum CameraMode {
 
 #[derive(Clone, Debug)]
 pub struct AnimationOptions {
+    /// The size of one panel (the whole frame unless `look.compare` adds a second).
     pub width: u32,
     pub height: u32,
     pub camera: CameraMode,
     pub output: OutputPlan,
     /// Draw a progress line on stderr.
     pub progress: bool,
+    pub look: FrameLook,
+}
+
+/// What a frame shows besides the shaded mesh, and how its palettes reach the GPU.
+#[derive(Clone, Debug, Default)]
+pub struct FrameLook {
+    /// `render --upload`; for dual quaternion skinning, `ubo-dualquat`.
+    pub upload: UploadStrategy,
+    /// `--compare`: a second panel, right of the first, drawn from the same palettes by this
+    /// strategy; and the labels of the two panels (e.g. "LBS", "DQS").
+    pub compare: Option<(UploadStrategy, [String; 2])>,
+    pub overlay: Overlay,
+    /// The colour bar of a continuous weight view.
+    pub legend: Option<Legend>,
+}
+
+impl FrameLook {
+    /// The HUD of `width` x `height` panels: the panel labels and the legend.
+    pub fn hud(&self, width: u32, height: u32) -> HudLayout {
+        let labels: Vec<&str> = match &self.compare {
+            Some((_, labels)) => labels.iter().map(String::as_str).collect(),
+            None => Vec::new(),
+        };
+        frame_hud(width, height, &labels, self.legend.as_ref())
+    }
 }
 
 /// What a run did.
@@ -168,35 +195,8 @@ pub fn render_animation(
     options: &AnimationOptions,
     interrupt: &AtomicBool,
 ) -> RenderResult<AnimationSummary> {
-    render_animation_with(
-        ctx,
-        character,
-        options,
-        UploadStrategy::default(),
-        interrupt,
-    )
-}
-
-/// `render_animation` with the palette uploaded by `upload` (`render --upload`).
-pub fn render_animation_with(
-    ctx: &Arc<Context>,
-    character: &Character,
-    options: &AnimationOptions,
-    upload: UploadStrategy,
-    interrupt: &AtomicBool,
-) -> RenderResult<AnimationSummary> {
-    render_animation_overlay(ctx, character, options, upload, Overlay::None, interrupt)
-}
-
-/// `render_animation_with` with `overlay` drawn over the mesh (`render --overlay`).
-pub fn render_animation_overlay(
-    ctx: &Arc<Context>,
-    character: &Character,
-    options: &AnimationOptions,
-    upload: UploadStrategy,
-    overlay: Overlay,
-    interrupt: &AtomicBool,
-) -> RenderResult<AnimationSummary> {
+    let look = &options.look;
+    let overlay = look.overlay;
     let frames = character.frame_count();
     let framing = Framing::new(character, options.width, options.height, options.camera);
     // The output folder and the GIF file are made first: a bad path fails before any GPU work.
@@ -210,11 +210,13 @@ pub fn render_animation_overlay(
             readback: true,
         },
         UploadOptions {
-            strategy: upload,
+            strategy: look.upload,
+            compare: look.compare.as_ref().map(|(strategy, _)| *strategy),
             ..UploadOptions::default()
         },
     )?;
     renderer.enable_overlay(overlay, skeleton_vertex_capacity(character.rig.len()))?;
+    renderer.set_hud(&look.hud(options.width, options.height))?;
     let mut animator = character.animator();
     let started = Instant::now();
     let progress = options.progress;

@@ -5,6 +5,7 @@ pub mod camera;
 pub mod character;
 pub mod error;
 pub mod first_scene;
+pub mod hud;
 pub mod layout;
 pub mod output;
 pub mod overlay;

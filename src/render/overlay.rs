@@ -1,5 +1,5 @@
 //! The skeleton overlay (`render --overlay skeleton|skeleton-depth`): every bone of the animated
-//! skeleton as a line from its start to its end, its joints as points, drawn over the shaded
+//! skeleton as a line from its start to its end, its joints as round discs, drawn over the shaded
 //! mesh in the same pass by a second pipeline (`lines.vert`, `lines.frag`).
 //!
 //! The host builds the frame's vertices from the frame's `GlobalPose` (the joint positions the
@@ -40,8 +40,9 @@ pub enum Overlay {
 pub const ADAPTED_COLOR: [u8; 3] = [0, 255, 255];
 /// The colour of dropped bones (no fitted joint) and their joints.
 pub const DROPPED_COLOR: [u8; 3] = [255, 0, 255];
-/// The joint diameter asked for, in pixels (clamped to the device's `pointSizeRange`).
-pub const JOINT_POINT_SIZE: f32 = 5.0;
+/// The joint diameter asked for, in pixels (clamped to the device's `pointSizeRange`): joints
+/// are round discs of this diameter, which joints.frag cuts from the point squares.
+pub const JOINT_POINT_SIZE: f32 = 7.0;
 
 /// One overlay vertex: a world-space position and a colour (`R8G8B8A8_UNORM`, linear).
 #[repr(C)]
@@ -144,7 +145,8 @@ impl SkeletonOverlay {
         };
         let capacity = capacity.max(1);
         let vert = ShaderModule::new(ctx, "lines.vert", shaders::LINES_VERT)?;
-        let frag = ShaderModule::new(ctx, "lines.frag", shaders::LINES_FRAG)?;
+        let line_frag = ShaderModule::new(ctx, "lines.frag", shaders::LINES_FRAG)?;
+        let joint_frag = ShaderModule::new(ctx, "joints.frag", shaders::JOINTS_FRAG)?;
         let bindings = [vk::VertexInputBindingDescription {
             binding: 0,
             stride: std::mem::size_of::<OverlayVertex>() as u32,
@@ -175,11 +177,11 @@ impl SkeletonOverlay {
         let spec = vk::SpecializationInfo::default()
             .map_entries(&spec_entries)
             .data(&spec_data);
-        let desc = |name, topology| GraphicsPipelineDesc {
+        let desc = |name, topology, fragment| GraphicsPipelineDesc {
             name,
             layout,
             vertex: &vert,
-            fragment: &frag,
+            fragment,
             vertex_specialization: Some(&spec),
             vertex_bindings: &bindings,
             vertex_attributes: &attributes,
@@ -194,11 +196,19 @@ impl SkeletonOverlay {
         };
         let lines = Pipeline::graphics(
             ctx,
-            &desc("skeleton overlay lines", vk::PrimitiveTopology::LINE_LIST),
+            &desc(
+                "skeleton overlay lines",
+                vk::PrimitiveTopology::LINE_LIST,
+                &line_frag,
+            ),
         )?;
         let points = Pipeline::graphics(
             ctx,
-            &desc("skeleton overlay points", vk::PrimitiveTopology::POINT_LIST),
+            &desc(
+                "skeleton overlay joints",
+                vk::PrimitiveTopology::POINT_LIST,
+                &joint_frag,
+            ),
         )?;
         let bytes = (capacity * std::mem::size_of::<OverlayVertex>()) as u64;
         let buffers = (0..slots)

@@ -31,6 +31,7 @@ use crate::gpu::palette::{self, PaletteSource, PaletteSpec, UploadStrategy, Vert
 use crate::gpu::pass::{self, Readback};
 use crate::gpu::pipeline::{GraphicsPipelineDesc, Pipeline, PipelineLayout};
 use crate::gpu::query::TimestampPool;
+use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
 use crate::gpu::shaders::{self, ShaderModule};
 use crate::gpu::upload::{as_bytes, upload_indices, upload_vertices};
@@ -38,6 +39,7 @@ use crate::gpu::{Context, GpuError};
 use crate::skin::batch::{self, RestVertex, SkinnedVertex};
 
 use super::error::{RenderError, RenderResult};
+use super::hud::{HudLayout, HudPass};
 use super::layout::{
     BONES_BINDING, CAPTURE_BINDING, INSTANCE_PUSH_OFFSET, MAX_BONES, PALETTE_SET,
     PUSH_CONSTANT_BYTES, SCENE_BINDING,
@@ -162,6 +164,15 @@ struct CpuSkinning {
     threads: usize,
 }
 
+/// The second panel of `--compare`: the same mesh, palettes, camera and overlay, drawn to the
+/// right of the first by another palette strategy (dual quaternions against matrices) with its
+/// own shader, pipeline and pipeline layout (set 0 is shared, set 1 is the strategy's).
+struct ComparePanel {
+    pipeline: Pipeline,
+    layout: PipelineLayout,
+    source: Box<dyn PaletteSource>,
+}
+
 /// How the renderer uploads its animation, and for how many instances.
 #[derive(Clone, Copy, Debug)]
 pub struct UploadOptions {
@@ -170,6 +181,10 @@ pub struct UploadOptions {
     pub instances: u32,
     /// Write GPU timestamps around each frame's transfers and pass (the benchmark).
     pub timestamps: bool,
+    /// Draw a second panel to the right of the first, from the same palettes through this
+    /// strategy (a GPU-skinning one, e.g. `ubo-dualquat` for `--compare lbs,dqs`): the target
+    /// is then two panels wide.
+    pub compare: Option<UploadStrategy>,
 }
 
 impl Default for UploadOptions {
@@ -178,6 +193,7 @@ impl Default for UploadOptions {
             strategy: UploadStrategy::default(),
             instances: 1,
             timestamps: false,
+            compare: None,
         }
     }
 }
@@ -215,6 +231,7 @@ pub struct SkinnedRenderer {
     _set_layout: DescriptorSetLayout,
     scene_ring: UniformRing,
     deformation: Deformation,
+    compare: Option<ComparePanel>,
     capture: Buffer,
     vertex_buffer: Buffer,
     joint_buffer: Buffer,
@@ -229,18 +246,23 @@ pub struct SkinnedRenderer {
     instances: u32,
     palette: Vec<Mat4>,
     pool: CommandPool,
+    /// The whole target: `panels` panels of `panel` side by side.
     extent: vk::Extent2D,
+    panel: vk::Extent2D,
     readback: bool,
     /// Seconds each frame's palette write (host copy + flush) took, for the benchmark.
     upload_seconds: Vec<f64>,
     /// The skeleton overlay's pipelines and buffers, once enabled.
     overlay: Option<SkeletonOverlay>,
     overlay_geometry: OverlayGeometry,
+    /// Legends and panel labels, once set.
+    hud: Option<HudPass>,
 }
 
 /// Options of a renderer.
 #[derive(Clone, Copy, Debug)]
 pub struct RendererOptions {
+    /// The size of one panel: the whole target unless `UploadOptions::compare` adds a second.
     pub width: u32,
     pub height: u32,
     /// Copy every frame back to the host (off only for render-only benchmarks).
@@ -392,6 +414,16 @@ impl SkinnedRenderer {
         if let Some(reason) = upload.strategy.unsupported_reason(ctx) {
             return Err(RenderError::Gpu(GpuError::Unsupported(reason)));
         }
+        if let Some(compare) = upload.compare {
+            if compare == UploadStrategy::CpuSkinning {
+                return Err(RenderError::Input(
+                    "the compared panel skins on the GPU; cpu-skinning cannot be compared".into(),
+                ));
+            }
+            if let Some(reason) = compare.unsupported_reason(ctx) {
+                return Err(RenderError::Gpu(GpuError::Unsupported(reason)));
+            }
+        }
         if !ctx.info().vertex_stores {
             return Err(RenderError::Gpu(GpuError::Unsupported(
                 "the device lacks vertexPipelineStoresAndAtomics, which the skinning shader's capture path needs".into(),
@@ -440,6 +472,16 @@ impl SkinnedRenderer {
             vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
         )?;
         let push_stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let palette_spec = PaletteSpec {
+            entries: mesh.bone_count as u32,
+            instances: upload.instances,
+            frames: slots,
+            set: PALETTE_SET,
+            binding: BONES_BINDING,
+            max_entries: MAX_BONES as u32,
+            push_offset: INSTANCE_PUSH_OFFSET,
+            push_stages,
+        };
         let deformation = if upload.strategy == UploadStrategy::CpuSkinning {
             let rest = mesh.rest_vertices();
             let per_instance = (rest.len() * std::mem::size_of::<SkinnedVertex>()) as u64;
@@ -456,20 +498,7 @@ impl SkinnedRenderer {
                 threads: batch::default_threads(),
             }))
         } else {
-            Deformation::Palette(palette::create(
-                ctx,
-                upload.strategy,
-                PaletteSpec {
-                    entries: mesh.bone_count as u32,
-                    instances: upload.instances,
-                    frames: slots,
-                    set: PALETTE_SET,
-                    binding: BONES_BINDING,
-                    max_entries: MAX_BONES as u32,
-                    push_offset: INSTANCE_PUSH_OFFSET,
-                    push_stages,
-                },
-            )?)
+            Deformation::Palette(palette::create(ctx, upload.strategy, palette_spec)?)
         };
 
         let set_layout = DescriptorSetLayout::new(
@@ -576,6 +605,38 @@ impl SkinnedRenderer {
             rasterizer_discard: false,
         };
         let pipeline = Pipeline::graphics(ctx, &skin_desc("skinned mesh pipeline", None))?;
+        let compare = match upload.compare {
+            None => None,
+            Some(strategy) => {
+                let source = palette::create(ctx, strategy, palette_spec)?;
+                let layout = PipelineLayout::new(
+                    ctx,
+                    "compared skinning layout",
+                    &[set_layout.raw(), source.set_layout()],
+                    &push_range,
+                )?;
+                let vert = ShaderModule::new(
+                    ctx,
+                    "compared skinning vertex shader",
+                    source.vertex_shader(),
+                )?;
+                let pipeline = Pipeline::graphics(
+                    ctx,
+                    &GraphicsPipelineDesc {
+                        layout: &layout,
+                        vertex: &vert,
+                        vertex_bindings: &skin_bindings,
+                        vertex_attributes: &skin_attributes,
+                        ..skin_desc("compared skinned mesh pipeline", None)
+                    },
+                )?;
+                Some(ComparePanel {
+                    pipeline,
+                    layout,
+                    source,
+                })
+            }
+        };
         // CAPTURE_POSITIONS (constant_id 0) = true: the same shader also stores its positions.
         // Only the GPU-skinning shaders have it; the CPU's positions are known on the host.
         let capture_pipeline = match &deformation {
@@ -617,13 +678,27 @@ impl SkinnedRenderer {
             },
         )?;
 
+        let panel = vk::Extent2D {
+            width: options.width,
+            height: options.height,
+        };
+        let panels = if compare.is_some() { 2 } else { 1 };
+        let extent = vk::Extent2D {
+            width: options.width.checked_mul(panels).ok_or_else(|| {
+                RenderError::Input(format!(
+                    "{panels} panels of width {} overflow",
+                    options.width
+                ))
+            })?,
+            height: options.height,
+        };
         let mut frames = Vec::with_capacity(FRAMES_IN_FLIGHT);
         for slot in 0..FRAMES_IN_FLIGHT {
             let target = OffscreenTarget::new(
                 ctx,
                 &format!("frame {slot} target"),
-                options.width,
-                options.height,
+                extent.width,
+                extent.height,
             )?;
             let readback = Readback::new(ctx, &format!("frame {slot} readback"), target.extent())?;
             let timestamps = if upload.timestamps {
@@ -657,6 +732,7 @@ impl SkinnedRenderer {
             _set_layout: set_layout,
             scene_ring,
             deformation,
+            compare,
             capture,
             vertex_buffer,
             joint_buffer,
@@ -669,15 +745,35 @@ impl SkinnedRenderer {
             instances: upload.instances,
             palette: vec![Mat4::IDENTITY; mesh.bone_count * upload.instances as usize],
             pool,
-            extent: vk::Extent2D {
-                width: options.width,
-                height: options.height,
-            },
+            extent,
+            panel,
             readback: options.readback,
             upload_seconds: Vec::new(),
             overlay: None,
             overlay_geometry: OverlayGeometry::default(),
+            hud: None,
         })
+    }
+
+    /// Draws `hud` (legends, panel labels; pixels of the whole target) over every frame from
+    /// now on; an empty layout removes it.
+    pub fn set_hud(&mut self, hud: &HudLayout) -> RenderResult<()> {
+        for frame in &mut self.frames {
+            // The old HUD's vertex buffer may still be read by a frame in flight.
+            frame.fence.wait()?;
+        }
+        self.hud = if hud.is_empty() {
+            None
+        } else {
+            Some(HudPass::new(
+                &self.ctx,
+                &self.pool,
+                hud,
+                self.frames[0].target.depth.format(),
+                self.extent,
+            )?)
+        };
+        Ok(())
     }
 
     /// Draws `overlay` over the mesh from now on, from the vertices `prepare` puts in
@@ -705,8 +801,19 @@ impl SkinnedRenderer {
         self.bone_count
     }
 
+    /// The whole target (and every delivered image): all panels.
     pub fn extent(&self) -> vk::Extent2D {
         self.extent
+    }
+
+    /// One panel: the camera's aspect is this one's.
+    pub fn panel_extent(&self) -> vk::Extent2D {
+        self.panel
+    }
+
+    /// Panels side by side: 2 with `UploadOptions::compare`, else 1.
+    pub fn panels(&self) -> u32 {
+        if self.compare.is_some() { 2 } else { 1 }
     }
 
     /// The most instances a frame may draw.
@@ -1004,6 +1111,11 @@ impl SkinnedRenderer {
                 timings.host_write = upload.elapsed().as_secs_f64();
             }
         }
+        if let Some(compare) = &mut self.compare {
+            let upload = Instant::now();
+            compare.source.write(ring_slot, palettes)?;
+            timings.host_write += upload.elapsed().as_secs_f64();
+        }
         self.upload_seconds.push(timings.host_write);
         let mut scene = SceneUniforms::lit(view_proj, Mat4::IDENTITY);
         if self.colored {
@@ -1012,13 +1124,12 @@ impl SkinnedRenderer {
         }
         self.scene_ring
             .write(ring_slot, bytemuck::bytes_of(&scene))?;
-        let overlay = match &mut self.overlay {
-            Some(overlay) if !capture => {
+        if let Some(overlay) = &mut self.overlay {
+            if !capture {
                 overlay.write(slot, &self.overlay_geometry)?;
-                Some(&*overlay)
             }
-            _ => None,
-        };
+        }
+        let overlay = self.overlay.as_ref().filter(|_| !capture);
 
         let recording = Instant::now();
         let frame = &self.frames[slot];
@@ -1042,53 +1153,79 @@ impl SkinnedRenderer {
                 source.record_transfers(rec, ring_slot)?;
                 rec.end_label();
             }
+            if let Some(compare) = &self.compare {
+                rec.begin_label("compared palette transfers");
+                compare.source.record_transfers(rec, ring_slot)?;
+                rec.end_label();
+            }
             if let Some(pool) = &frame.timestamps {
                 rec.write_timestamp(vk::PipelineStageFlags2::ALL_COMMANDS, pool, 1);
             }
             pass::begin_offscreen(rec.device(), rec.raw(), &frame.target, BACKGROUND);
-            rec.bind_descriptor_sets(layout, 0, &[self.set], &scene_offset);
-            rec.push_constants(
-                layout,
-                vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                0,
-                bytemuck::bytes_of(&ground),
-            );
-            if !capture && draw_ground {
-                rec.begin_label("ground grid");
-                rec.bind_graphics_pipeline(&self.grid_pipeline);
-                rec.draw(4, 1);
+            let panels = if capture { 1 } else { self.panels() };
+            for panel in 0..panels {
+                let compare = if panel == 0 {
+                    None
+                } else {
+                    self.compare.as_ref()
+                };
+                if panels > 1 {
+                    rec.begin_label(&format!("panel {panel}"));
+                    rec.set_viewport(self.panel_rect(panel));
+                }
+                let layout = compare.map_or(layout, |c| &c.layout);
+                rec.bind_descriptor_sets(layout, 0, &[self.set], &scene_offset);
+                rec.push_constants(
+                    layout,
+                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                    0,
+                    bytemuck::bytes_of(&ground),
+                );
+                if !capture && draw_ground {
+                    rec.begin_label("ground grid");
+                    rec.bind_graphics_pipeline(&self.grid_pipeline);
+                    rec.draw(4, 1);
+                    rec.end_label();
+                }
+                rec.begin_label("skinned mesh");
+                rec.bind_index_buffer(&self.index_buffer, 0, vk::IndexType::UINT32);
+                match (compare, &self.deformation) {
+                    (Some(compare), _) => {
+                        rec.bind_graphics_pipeline(&compare.pipeline);
+                        self.draw_palette_instances(
+                            rec,
+                            &*compare.source,
+                            layout,
+                            ring_slot,
+                            instances,
+                        )?;
+                    }
+                    (None, Deformation::Palette(source)) => {
+                        rec.bind_graphics_pipeline(pipeline);
+                        self.draw_palette_instances(rec, &**source, layout, ring_slot, instances)?;
+                    }
+                    (None, Deformation::Cpu(cpu)) => {
+                        rec.bind_graphics_pipeline(pipeline);
+                        rec.bind_vertex_buffers(1, &[(&self.albedo_buffer, 0)]);
+                        for instance in 0..instances {
+                            cpu.stream.bind_instance(rec, 0, ring_slot, instance);
+                            rec.draw_indexed(self.index_count, 1);
+                        }
+                    }
+                }
                 rec.end_label();
-            }
-            rec.begin_label("skinned mesh");
-            rec.bind_graphics_pipeline(pipeline);
-            rec.bind_index_buffer(&self.index_buffer, 0, vk::IndexType::UINT32);
-            match &self.deformation {
-                Deformation::Palette(source) => {
-                    rec.bind_vertex_buffers(
-                        0,
-                        &[
-                            (&self.vertex_buffer, 0),
-                            (&self.joint_buffer, 0),
-                            (&self.albedo_buffer, 0),
-                        ],
-                    );
-                    source.bind_frame(rec, layout, ring_slot);
-                    for instance in 0..instances {
-                        source.bind_instance(rec, layout, ring_slot, instance)?;
-                        rec.draw_indexed(self.index_count, 1);
-                    }
+                if let Some(overlay) = overlay {
+                    overlay.record(rec, slot);
                 }
-                Deformation::Cpu(cpu) => {
-                    rec.bind_vertex_buffers(1, &[(&self.albedo_buffer, 0)]);
-                    for instance in 0..instances {
-                        cpu.stream.bind_instance(rec, 0, ring_slot, instance);
-                        rec.draw_indexed(self.index_count, 1);
-                    }
+                if panels > 1 {
+                    rec.end_label();
                 }
             }
-            rec.end_label();
-            if let Some(overlay) = overlay {
-                overlay.record(rec, slot);
+            if let Some(hud) = &self.hud {
+                if !capture {
+                    rec.set_viewport(self.full_rect());
+                    hud.record(rec);
+                }
             }
             pass::end_offscreen(rec.device(), rec.raw());
             if capture {
@@ -1122,6 +1259,51 @@ impl SkinnedRenderer {
         timings.submit_wait = submitting.elapsed().as_secs_f64();
         self.frames[slot].pending = Some(index);
         Ok(timings)
+    }
+}
+
+impl SkinnedRenderer {
+    /// Draws every instance with `source`'s palettes; the pipeline and index buffer are bound.
+    fn draw_palette_instances(
+        &self,
+        rec: &Recorder<'_>,
+        source: &dyn PaletteSource,
+        layout: &PipelineLayout,
+        ring_slot: u32,
+        instances: u32,
+    ) -> Result<(), GpuError> {
+        rec.bind_vertex_buffers(
+            0,
+            &[
+                (&self.vertex_buffer, 0),
+                (&self.joint_buffer, 0),
+                (&self.albedo_buffer, 0),
+            ],
+        );
+        source.bind_frame(rec, layout, ring_slot);
+        for instance in 0..instances {
+            source.bind_instance(rec, layout, ring_slot, instance)?;
+            rec.draw_indexed(self.index_count, 1);
+        }
+        Ok(())
+    }
+
+    /// Panel `panel`'s part of the target.
+    fn panel_rect(&self, panel: u32) -> vk::Rect2D {
+        vk::Rect2D {
+            offset: vk::Offset2D {
+                x: (panel * self.panel.width) as i32,
+                y: 0,
+            },
+            extent: self.panel,
+        }
+    }
+
+    fn full_rect(&self) -> vk::Rect2D {
+        vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent: self.extent,
+        }
     }
 }
 

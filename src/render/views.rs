@@ -76,7 +76,7 @@ pub fn categorical(index: usize) -> [u8; 3] {
 }
 
 /// sRGB 8-bit to the linear RGBA8 the shader multiplies with (the target encodes sRGB again).
-fn linear_rgba(srgb: [u8; 3]) -> [u8; 4] {
+pub fn linear_rgba(srgb: [u8; 3]) -> [u8; 4] {
     let lin = |c: u8| {
         let c = f64::from(c) / 255.0;
         let l = if c <= 0.04045 {
@@ -151,4 +151,28 @@ pub fn dominant_column(row: &[f64]) -> usize {
         }
     }
     best
+}
+
+/// The legend drawn on frames of `view`: a colour bar for the continuous views, none for the
+/// shaded and categorical ones.
+pub fn view_legend(view: &View) -> Option<super::hud::Legend> {
+    let tick = |t: f64, text: &str| (t, text.to_string());
+    match view {
+        View::Shaded | View::Dominant => None,
+        View::Weights(bone) => Some(super::hud::Legend {
+            title: format!("{bone} weight"),
+            colormap: viridis,
+            ticks: vec![tick(0.0, "0"), tick(0.5, "0.5"), tick(1.0, "1")],
+        }),
+        View::Truncation => Some(super::hud::Legend {
+            title: "dropped weight".into(),
+            // The bar runs over 0..TRUNCATION_SCALE, as the mesh's colours do.
+            colormap: viridis,
+            ticks: vec![
+                tick(0.0, "0"),
+                tick(0.5, &format!("{}", TRUNCATION_SCALE / 2.0)),
+                tick(1.0, &format!("{TRUNCATION_SCALE}+")),
+            ],
+        }),
+    }
 }
