@@ -307,9 +307,19 @@ pub struct JointMapEntry {
 
 /// Which ASF bone ends at each Pinocchio joint. Entry 0 is `0 root 0 -1`; weight column i-1 of
 /// `attachment.out` belongs to the bone of entry i.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct JointMap {
     pub entries: Vec<JointMapEntry>,
+    /// The file line (1-based) each entry was read from, for error messages about what the
+    /// entry says; empty for a map made in memory.
+    pub lines: Vec<usize>,
+}
+
+/// Two maps are equal when they map the same joints; where they were read from does not count.
+impl PartialEq for JointMap {
+    fn eq(&self, other: &Self) -> bool {
+        self.entries == other.entries
+    }
 }
 
 impl JointMap {
@@ -338,14 +348,29 @@ impl JointMap {
         out
     }
 
+    /// A map made in memory (no file lines).
+    pub fn new(entries: Vec<JointMapEntry>) -> Self {
+        JointMap {
+            entries,
+            lines: Vec::new(),
+        }
+    }
+
     /// The entry whose bone is `name`.
     pub fn by_bone(&self, name: &str) -> Option<&JointMapEntry> {
         self.entries.iter().find(|entry| entry.bone_name == name)
+    }
+
+    /// The file line of the entry for `joint`, when the map was read from a file.
+    pub fn line_of(&self, joint: usize) -> Option<usize> {
+        let index = self.entries.iter().position(|e| e.joint == joint)?;
+        self.lines.get(index).copied()
     }
 }
 
 fn parse_joint_map(text: &str, path: &Path) -> Result<JointMap, FormatError> {
     let mut entries: Vec<JointMapEntry> = Vec::new();
+    let mut lines = Vec::new();
     for (line, tokens) in content_lines(text) {
         if tokens.len() != 4 {
             return Err(FormatError::at(
@@ -389,6 +414,7 @@ fn parse_joint_map(text: &str, path: &Path) -> Result<JointMap, FormatError> {
             bone_id,
             parent,
         });
+        lines.push(line);
     }
     if entries.is_empty() {
         return Err(FormatError::at(
@@ -397,7 +423,7 @@ fn parse_joint_map(text: &str, path: &Path) -> Result<JointMap, FormatError> {
             "expected joint map lines (`joint bone_name bone_id parent`), found none",
         ));
     }
-    Ok(JointMap { entries })
+    Ok(JointMap { entries, lines })
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -53,10 +53,13 @@ pub enum RigError {
 
     /// The joint map names a bone the ASF does not have, or disagrees with the fitted skeleton.
     #[error(
-        "{path}: joint map entry for joint {joint}: {detail}\n  hint: the joint map must name, for every joint of skeleton.out in order, the ASF bone that ends there (`joint bone_name bone_id parent_joint`); `marionette export-pinocchio` writes one that matches its skeleton_in.txt"
+        "{}: joint map entry for joint {joint}: {detail}\n  hint: the joint map must name, for every joint of skeleton.out in order, the ASF bone that ends there (`joint bone_name bone_id parent_joint`); `marionette export-pinocchio` writes one that matches its skeleton_in.txt",
+        location(.path, *.line)
     )]
     JointMap {
         path: PathBuf,
+        /// The line of the joint's entry, when known.
+        line: Option<usize>,
         joint: usize,
         detail: String,
     },
@@ -108,4 +111,12 @@ pub enum RigError {
         name: String,
         detail: String,
     },
+}
+
+/// `path:line`, or `path` when the line is not known.
+fn location(path: &std::path::Path, line: Option<usize>) -> String {
+    match line {
+        Some(line) => format!("{}:{line}", path.display()),
+        None => path.display().to_string(),
+    }
 }

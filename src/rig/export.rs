@@ -104,7 +104,7 @@ pub fn pinocchio_input(skeleton: &Skeleton, dropped: &[bool]) -> PinocchioExport
     }
     PinocchioExport {
         joints,
-        map: JointMap { entries },
+        map: JointMap::new(entries),
         dropped: (0..skeleton.len()).map(is_dropped).collect(),
     }
 }

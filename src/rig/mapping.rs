@@ -137,6 +137,7 @@ impl JointMapping {
         check_fitted(fitted)?;
         let error = |joint: usize, detail: String| RigError::JointMap {
             path: map_path.to_path_buf(),
+            line: map.line_of(joint),
             joint,
             detail,
         };
@@ -222,7 +223,22 @@ impl JointMapping {
             bone_of_joint: complete,
             joint_of_bone,
         };
-        mapping.check_hierarchy(skeleton, fitted, Some(map_path))?;
+        mapping
+            .check_hierarchy(skeleton, fitted, Some(map_path))
+            .map_err(|e| match e {
+                RigError::JointMap {
+                    path,
+                    line: None,
+                    joint,
+                    detail,
+                } => RigError::JointMap {
+                    path,
+                    line: map.line_of(joint),
+                    joint,
+                    detail,
+                },
+                other => other,
+            })?;
         Ok(mapping)
     }
 
@@ -258,6 +274,7 @@ impl JointMapping {
                     return Err(match map_path {
                         Some(path) => RigError::JointMap {
                             path: path.to_path_buf(),
+                            line: None,
                             joint: j,
                             detail,
                         },
@@ -707,8 +724,8 @@ mod tests {
     }
 
     fn map_of(skeleton: &Skeleton, fitted: &FittedSkeleton, bones: &[usize]) -> JointMap {
-        JointMap {
-            entries: bones
+        JointMap::new(
+            bones
                 .iter()
                 .enumerate()
                 .map(|(j, &k)| JointMapEntry {
@@ -718,7 +735,7 @@ mod tests {
                     parent: fitted.joints[j].parent,
                 })
                 .collect(),
-        }
+        )
     }
 
     #[test]
@@ -774,6 +791,53 @@ mod tests {
             matches!(error, RigError::JointMap { joint: 2, .. }),
             "{error}"
         );
+    }
+
+    /// `map` as a file would hold it (two comment lines first), read back: entry i on line i + 3.
+    fn read_back(map: &JointMap) -> JointMap {
+        JointMap::parse(&map.write(), Path::new("map.txt")).unwrap()
+    }
+
+    #[test]
+    fn a_joint_map_error_names_the_line_of_the_entry() {
+        let skeleton = skeleton();
+        let (fitted, bones) = exported(&skeleton, &[]);
+        let mut map = map_of(&skeleton, &fitted, &bones);
+        map.entries[3].bone_name = "tail".into();
+        let error = JointMapping::from_joint_map(
+            &skeleton,
+            &fitted,
+            &read_back(&map),
+            Path::new("map.txt"),
+        )
+        .unwrap_err();
+        // write() puts two comment lines first: entry 3 is on line 6.
+        assert!(
+            error
+                .to_string()
+                .starts_with("map.txt:6: joint map entry for joint 3"),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn a_hierarchy_error_of_a_joint_map_names_the_line_of_the_entry() {
+        let skeleton = skeleton();
+        let (fitted, mut bones) = exported(&skeleton, &[]);
+        // Joints 1 and 2 swap bones: each then sits under the other's parent.
+        bones.swap(1, 2);
+        let map = map_of(&skeleton, &fitted, &bones);
+        let error = JointMapping::from_joint_map(
+            &skeleton,
+            &fitted,
+            &read_back(&map),
+            Path::new("map.txt"),
+        )
+        .unwrap_err();
+        let RigError::JointMap { line, joint, .. } = &error else {
+            panic!("expected a joint map error, got {error}");
+        };
+        assert_eq!(*line, Some(joint + 3), "{error}");
     }
 
     #[test]
