@@ -110,6 +110,18 @@ fn crlf_and_lf_parse_to_identical_values() {
 }
 
 #[test]
+fn written_asf_gives_angles_as_the_file_did() {
+    let dir = require_shared_data!("written_asf_gives_angles_as_the_file_did");
+    let asf = load(&dir, "02.asf");
+    let written = write_asf(&asf);
+    // 02.asf's lowerback: `limits (-20.0 45.0)` then `(-30.0 30.0)` and `(-30.0 30.0)`; the
+    // round trip through radians must not print them as -19.999999999999996 and the like.
+    assert!(written.contains("limits (-20 45)"), "{written}");
+    assert!(!written.contains("99999999"), "{written}");
+    assert!(!written.contains("00000000"), "{written}");
+}
+
+#[test]
 fn written_asf_reads_back_to_the_same_skeleton() {
     let dir = require_shared_data!("written_asf_reads_back_to_the_same_skeleton");
     let asf = load(&dir, "02.asf");

@@ -1083,9 +1083,21 @@ impl<'p> Parser<'p> {
 
 /// Writes an ASF that [`Asf::parse`] reads back to the same values (angles in the file's own
 /// unit, converted back from radians).
+/// An angle converted back from radians, rounded to 1e-9 of its unit: far below any capture's
+/// precision, and enough to undo the conversion's last-bit error.
+fn tidy_angle(value: f64) -> f64 {
+    if value.abs() < 1e6 {
+        (value * 1e9).round() / 1e9
+    } else {
+        value
+    }
+}
+
 pub fn write_asf(asf: &Asf) -> String {
     let from_radians = 1.0 / asf.units.angle.to_radians_factor();
     let vec = |v: DVec3| format!("{} {} {}", number(v.x), number(v.y), number(v.z));
+    // Angles are held in radians; converted back, -120° comes out as -119.99999999999999.
+    let angles = |v: DVec3| vec(DVec3::new(tidy_angle(v.x), tidy_angle(v.y), tidy_angle(v.z)));
     let mut out = String::new();
     let _ = writeln!(out, "# written by marionette");
     let _ = writeln!(out, ":version 1.10");
@@ -1111,7 +1123,7 @@ pub fn write_asf(asf: &Asf) -> String {
     let _ = writeln!(
         out,
         "   orientation {}",
-        vec(asf.root.orientation * from_radians)
+        angles(asf.root.orientation * from_radians)
     );
     let _ = writeln!(out, ":bonedata");
     for bone in &asf.bones {
@@ -1125,21 +1137,20 @@ pub fn write_asf(asf: &Asf) -> String {
         let _ = writeln!(
             out,
             "     axis {} {}",
-            vec(bone.axis * from_radians),
+            angles(bone.axis * from_radians),
             Axis::order_name(&bone.axis_order)
         );
         if !bone.dofs.is_empty() {
             let dofs: Vec<&str> = bone.dofs.iter().map(|dof| dof.name()).collect();
             let _ = writeln!(out, "     dof {}", dofs.join(" "));
             for (i, ((lo, hi), dof)) in bone.limits.iter().zip(&bone.dofs).enumerate() {
-                let factor = if dof.is_rotation() { from_radians } else { 1.0 };
                 let keyword = if i == 0 { "limits" } else { "      " };
-                let _ = writeln!(
-                    out,
-                    "     {keyword} ({} {})",
-                    number(lo * factor),
-                    number(hi * factor)
-                );
+                let (lo, hi) = if dof.is_rotation() {
+                    (tidy_angle(lo * from_radians), tidy_angle(hi * from_radians))
+                } else {
+                    (*lo, *hi)
+                };
+                let _ = writeln!(out, "     {keyword} ({} {})", number(lo), number(hi));
             }
         }
         let _ = writeln!(out, "  end");
