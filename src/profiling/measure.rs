@@ -3,8 +3,14 @@
 //! Frames run one at a time (`SkinnedRenderer::timed_frame`: prepare, write, record, submit,
 //! wait), so each span is the cost of its own step and the frame is their sum. `warmup` frames,
 //! and at least `MIN_WARMUP_SECONDS`, are thrown away (caches, first-touch page faults,
-//! lavapipe's lazily compiled shader variants and sleeping threads), then `frames` are kept. Beside them, a plain `memcpy` of the same byte count, measured the same
-//! number of times, gives the physical limit the host write is compared with.
+//! lavapipe's lazily compiled shader variants and sleeping threads), then `frames` are kept.
+//! After each kept frame the two references are timed (`floor`). Beside them, a plain `memcpy`
+//! of the same byte count, measured the same number of times, gives the physical limit the host
+//! write is compared with.
+//!
+//! The host spans come from frames that write no GPU timestamps (`measure_cell`); the
+//! timestamps come from as many frames of their own (`measure_gpu`), because on lavapipe
+//! writing and reading them back costs as much as a small frame itself.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -12,11 +18,12 @@ use std::time::Instant;
 use glam::Mat4;
 
 use super::crowd::Crowd;
+use super::floor::EmptyPass;
 use super::plan::MeshKind;
 use crate::gpu::command::EmptySubmission;
 use crate::gpu::palette::UploadStrategy;
-use crate::render::RenderResult;
 use crate::render::skinned::{FrameTimings, SkinnedRenderer};
+use crate::render::{RenderError, RenderResult};
 
 /// Median and 90th percentile of a set of samples (seconds).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -61,6 +68,8 @@ pub struct CellResult {
     pub submit_wait: Stats,
     /// The whole frame on the host: from before FK to after the fence.
     pub frame: Stats,
+    /// GPU timestamps (`measure_gpu`), from frames of their own: none when the device has
+    /// no timestamps.
     pub gpu_transfer: Option<Stats>,
     pub gpu_total: Option<Stats>,
     /// A `memcpy` of `bytes_per_frame` bytes between two ordinary host buffers.
@@ -68,6 +77,9 @@ pub struct CellResult {
     /// The floor: an empty command buffer's submit + fence, timed after each frame of the cell
     /// (so it sees the same machine load as the frames).
     pub floor: Stats,
+    /// The empty pass: the frame's rendering pass alone (no upload, no draws) into a target of
+    /// the same size, timed after each frame of the cell like `floor`.
+    pub pass_floor: Stats,
 }
 
 impl CellResult {
@@ -83,6 +95,12 @@ impl CellResult {
     /// The frame's median over the floor's.
     pub fn frame_vs_floor(&self) -> f64 {
         self.frame.median / self.floor.median.max(1e-12)
+    }
+
+    /// The frame's median over the empty pass's: what the upload and the draws add over the
+    /// pass no strategy can remove.
+    pub fn frame_vs_pass(&self) -> f64 {
+        self.frame.median / self.pass_floor.median.max(1e-12)
     }
 
     /// `upload GB/s / memcpy GB/s`.
@@ -104,25 +122,26 @@ pub struct CellSettings {
     pub view_proj: Mat4,
 }
 
-/// Times `settings.frames` frames of `renderer` drawing `crowd`; `first_frame` numbers them
-/// (it advances, so that consecutive cells keep moving).
-pub fn measure_cell(
+/// Renders `settings.warmup` frames (and at least `MIN_WARMUP_SECONDS` of them), then
+/// `settings.frames` more; `after` hears about each frame with its host wall time and whether it
+/// is kept (past the warm-up). `first_frame` numbers the frames (it advances, so that
+/// consecutive cells keep moving).
+fn run_frames(
     renderer: &mut SkinnedRenderer,
     crowd: &mut Crowd<'_>,
     settings: &CellSettings,
-    empty: &EmptySubmission,
     first_frame: &mut usize,
-) -> RenderResult<CellResult> {
+    mut after: impl FnMut(usize, FrameTimings, f64, bool) -> RenderResult<()>,
+) -> RenderResult<()> {
     let instances = settings.instances;
-    let mut kept: Vec<(FrameTimings, f64)> = Vec::with_capacity(settings.frames);
-    let mut floor = Vec::with_capacity(settings.frames);
     let warming = Instant::now();
     let mut warm_frames = 0;
+    let mut kept = 0;
     loop {
         let warm =
             warm_frames >= settings.warmup && warming.elapsed().as_secs_f64() >= MIN_WARMUP_SECONDS;
-        if warm && kept.len() == settings.frames {
-            break;
+        if warm && kept == settings.frames {
+            return Ok(());
         }
         let index = *first_frame;
         *first_frame += 1;
@@ -135,21 +154,61 @@ pub fn measure_cell(
             Ok(())
         })?;
         let frame = started.elapsed().as_secs_f64();
-        let empty_submit = empty.time()?;
+        after(index, timings, frame, warm)?;
         if warm {
-            kept.push((timings, frame));
-            floor.push(empty_submit);
+            kept += 1;
         } else {
             warm_frames += 1;
         }
     }
+}
+
+/// Times `settings.frames` frames of `renderer` drawing `crowd`, each followed by the two
+/// references (`empty`, `empty_pass`). `renderer` should write no timestamps (they would be
+/// part of every span); the GPU figures come from `measure_gpu`.
+pub fn measure_cell(
+    renderer: &mut SkinnedRenderer,
+    crowd: &mut Crowd<'_>,
+    settings: &CellSettings,
+    empty: &EmptySubmission,
+    empty_pass: &EmptyPass,
+    first_frame: &mut usize,
+) -> RenderResult<CellResult> {
+    let instances = settings.instances;
+    let mut kept: Vec<(FrameTimings, f64)> = Vec::with_capacity(settings.frames);
+    let mut floor = Vec::with_capacity(settings.frames);
+    let mut pass_floor = Vec::with_capacity(settings.frames);
+    run_frames(
+        renderer,
+        crowd,
+        settings,
+        first_frame,
+        |index, timings, frame, warm| {
+            // Both references right after the frame, in alternating order so that neither
+            // always follows the frame's own tail.
+            let (empty_submit, pass) = if index % 2 == 0 {
+                let e = empty.time()?;
+                (e, empty_pass.time()?)
+            } else {
+                let p = empty_pass.time()?;
+                (empty.time()?, p)
+            };
+            if warm {
+                kept.push((timings, frame));
+                floor.push(empty_submit);
+                pass_floor.push(pass);
+            }
+            Ok(())
+        },
+    )?;
+    if kept.iter().any(|(t, _)| t.gpu_total.is_some()) {
+        return Err(RenderError::Input(
+            "measure_cell times the host spans of frames without timestamps; this renderer writes them (use measure_gpu)".into(),
+        ));
+    }
     let bytes = renderer.bytes_per_frame(instances);
     let of = |f: &dyn Fn(&FrameTimings) -> f64| {
         Stats::of(&kept.iter().map(|(t, _)| f(t)).collect::<Vec<_>>())
-    };
-    let gpu = |f: &dyn Fn(&FrameTimings) -> Option<f64>| {
-        let samples: Option<Vec<f64>> = kept.iter().map(|(t, _)| f(t)).collect();
-        samples.map(|s| Stats::of(&s))
     };
     Ok(CellResult {
         strategy: renderer.strategy(),
@@ -164,10 +223,55 @@ pub fn measure_cell(
         record: of(&|t| t.record),
         submit_wait: of(&|t| t.submit_wait),
         frame: Stats::of(&kept.iter().map(|(_, f)| *f).collect::<Vec<_>>()),
-        gpu_transfer: gpu(&|t| t.gpu_transfer),
-        gpu_total: gpu(&|t| t.gpu_total),
+        gpu_transfer: None,
+        gpu_total: None,
         memcpy: time_memcpy(bytes as usize, settings.frames.max(1)),
         floor: Stats::of(&floor),
+        pass_floor: Stats::of(&pass_floor),
+    })
+}
+
+/// The GPU timestamps of one cell: from the start of the command buffer to after the
+/// transfers, and to the end of the pass.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GpuSpans {
+    pub transfer: Option<Stats>,
+    pub total: Option<Stats>,
+}
+
+/// Times the same frames as `measure_cell` on a renderer that writes timestamps, and keeps
+/// only what the timestamps say (the host spans of these frames include the timestamps' own
+/// cost). `None` where the renderer writes none.
+pub fn measure_gpu(
+    renderer: &mut SkinnedRenderer,
+    crowd: &mut Crowd<'_>,
+    settings: &CellSettings,
+    first_frame: &mut usize,
+) -> RenderResult<GpuSpans> {
+    let mut transfer = Vec::with_capacity(settings.frames);
+    let mut total = Vec::with_capacity(settings.frames);
+    run_frames(
+        renderer,
+        crowd,
+        settings,
+        first_frame,
+        |_, timings, _, warm| {
+            if warm {
+                transfer.push(timings.gpu_transfer);
+                total.push(timings.gpu_total);
+            }
+            Ok(())
+        },
+    )?;
+    let stats = |samples: Vec<Option<f64>>| {
+        samples
+            .into_iter()
+            .collect::<Option<Vec<f64>>>()
+            .map(|s| Stats::of(&s))
+    };
+    Ok(GpuSpans {
+        transfer: stats(transfer),
+        total: stats(total),
     })
 }
 

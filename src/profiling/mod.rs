@@ -1,17 +1,20 @@
 //! `marionette bench`: the upload-path matrix (docs/profiling.md).
 //!
 //! A run measures, in this order and in one process:
-//! 1. the floor: an empty command buffer's submit + fence wait (`CommandPool::time_empty_submits`);
+//! 1. the references (`floor`): an empty command buffer's submit + fence wait, the floor of the
+//!    acceptance target, and the empty pass, the frame's rendering pass with no draws;
 //! 2. the correctness gate (`gate`): every strategy renders the same scene, and a strategy whose
 //!    frames differ is refused, so a broken path can never be timed;
 //! 3. every cell of the plan (`plan`): strategy x mesh x palette size x instance count, each
-//!    `plan.frames` frames after `plan.warmup`, with a `memcpy` of the same bytes (`measure`);
+//!    `plan.frames` frames after `plan.warmup`, with a `memcpy` of the same bytes (`measure`),
+//!    then as many frames again on a renderer that writes GPU timestamps, for the GPU column;
 //! 4. the floor again, and the acceptance targets (`report`).
 //!
 //! The scene is a grid of instances, each its own palette and motion phase (`crowd`).
 
 pub mod crowd;
 pub mod environment;
+pub mod floor;
 pub mod gate;
 pub mod measure;
 pub mod plan;
@@ -33,6 +36,7 @@ use crate::render::skinned::{RendererOptions, SkinnedMesh, SkinnedRenderer, Uplo
 
 use crowd::Crowd;
 use environment::Environment;
+use floor::EmptyPass;
 use gate::GateOutcome;
 use measure::{CellResult, CellSettings, Stats};
 use plan::{MeshKind, Plan};
@@ -56,6 +60,9 @@ pub struct Report {
     pub environment: Environment,
     /// Submit + fence of an empty command buffer, before and after the cells together.
     pub floor: Stats,
+    /// Submit + fence of the tiny mesh's rendering pass alone (`EmptyPass`), before and after
+    /// the cells together.
+    pub pass_floor: Stats,
     pub gate: Vec<GateOutcome>,
     pub cells: Vec<CellResult>,
     pub skipped: Vec<Skip>,
@@ -78,9 +85,15 @@ pub fn run(
     let mut floor = (0..FLOOR_REPEATS)
         .map(|_| empty.time())
         .collect::<Result<Vec<f64>, _>>()?;
+    let (tiny_width, tiny_height) = plan.frame_size(MeshKind::Tiny);
+    let tiny_pass = EmptyPass::new(ctx, tiny_width, tiny_height)?;
+    let mut pass_floor = (0..FLOOR_REPEATS)
+        .map(|_| tiny_pass.time())
+        .collect::<Result<Vec<f64>, _>>()?;
     progress(&format!(
-        "floor: empty submit + fence {:.1} µs (median of {FLOOR_REPEATS})",
-        Stats::of(&floor).median * 1e6
+        "floor: empty submit + fence {:.1} µs, empty {tiny_width}x{tiny_height} pass {:.1} µs (medians of {FLOOR_REPEATS})",
+        Stats::of(&floor).median * 1e6,
+        Stats::of(&pass_floor).median * 1e6
     ));
 
     progress("gate: every strategy renders the gate scene");
@@ -131,32 +144,41 @@ pub fn run(
             (MeshKind::Character, Ok(c)) => Some(*c),
             (MeshKind::Tiny, _) => None,
         };
+        let (width, height) = plan.frame_size(mesh_kind);
+        let empty_pass = EmptyPass::new(ctx, width, height)?;
         for &bones in &plan.bones {
             let mesh = match character {
                 Some(c) => crowd::padded(&c.mesh, bones as usize),
                 None => crowd::tiny_mesh(bones as usize),
             };
-            let (width, height) = plan.frame_size(mesh_kind);
             let (spacing, view_proj) = framing(&mesh, capacity as usize, width, height);
             for &strategy in &plan.strategies {
                 if !measured.contains(&strategy) {
                     done += instance_counts.len();
                     continue;
                 }
-                let mut renderer = match SkinnedRenderer::with_upload(
-                    ctx,
-                    &mesh,
-                    RendererOptions {
-                        width,
-                        height,
-                        readback: false,
-                    },
-                    UploadOptions {
-                        strategy,
-                        instances: capacity,
-                        timestamps: ctx.info().timestamp_valid_bits > 0,
-                    },
-                ) {
+                let make_renderer = |timestamps: bool| {
+                    SkinnedRenderer::with_upload(
+                        ctx,
+                        &mesh,
+                        RendererOptions {
+                            width,
+                            height,
+                            readback: false,
+                        },
+                        UploadOptions {
+                            strategy,
+                            instances: capacity,
+                            timestamps,
+                        },
+                    )
+                };
+                // The host spans come from frames without timestamps: on lavapipe each
+                // timestamp past the top of the pipe flushes the frame into a rendering pass
+                // of its own, and reading them back waits for the device, which doubled a
+                // small frame (docs/profiling.md). The GPU column comes from a second
+                // renderer's frames below.
+                let mut renderer = match make_renderer(false) {
                     Ok(r) => r,
                     Err(e) => {
                         skipped.push(Skip {
@@ -177,6 +199,7 @@ pub fn run(
                     Some(c) => Crowd::character(c, bones_in_palette, spacing, capacity as usize),
                     None => Crowd::synthetic(bones_in_palette, spacing, capacity as usize),
                 };
+                let first_cell = cells.len();
                 for &instances in &instance_counts {
                     done += 1;
                     let settings = CellSettings {
@@ -191,6 +214,7 @@ pub fn run(
                         &mut crowd,
                         &settings,
                         &empty,
+                        &empty_pass,
                         &mut frame_counter,
                     ) {
                         Ok(cell) => {
@@ -213,17 +237,51 @@ pub fn run(
                         }),
                     }
                 }
+                drop(renderer);
+                if ctx.info().timestamp_valid_bits == 0 || cells.len() == first_cell {
+                    continue;
+                }
+                let mut timed = match make_renderer(true) {
+                    Ok(r) => r,
+                    Err(e) => {
+                        progress(&format!(
+                            "  {} {} bones: no GPU timestamps ({e})",
+                            strategy.name(),
+                            bones
+                        ));
+                        continue;
+                    }
+                };
+                for cell in &mut cells[first_cell..] {
+                    let settings = CellSettings {
+                        mesh: mesh_kind,
+                        instances: cell.instances,
+                        warmup: plan.warmup,
+                        frames: plan.frames,
+                        view_proj,
+                    };
+                    let gpu = measure::measure_gpu(
+                        &mut timed,
+                        &mut crowd,
+                        &settings,
+                        &mut frame_counter,
+                    )?;
+                    cell.gpu_transfer = gpu.transfer;
+                    cell.gpu_total = gpu.total;
+                }
             }
         }
     }
     for _ in 0..FLOOR_REPEATS {
         floor.push(empty.time()?);
+        pass_floor.push(tiny_pass.time()?);
     }
     environment.load_after = environment::load_average();
     Ok(Report {
         plan: plan.clone(),
         environment,
         floor: Stats::of(&floor),
+        pass_floor: Stats::of(&pass_floor),
         gate,
         cells,
         skipped,

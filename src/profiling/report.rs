@@ -60,12 +60,14 @@ impl Report {
                 (
                     c.frame_vs_floor(),
                     format!(
-                        "frame {:.1} µs, floor (empty submit + fence, timed after each of its frames) {:.1} µs; the frame's GPU work alone {}",
+                        "frame {:.1} µs, floor (empty submit + fence, timed after each of its frames) {:.1} µs; the frame's GPU work alone {}; for reference, the empty pass (the same pass, no upload, no draws) {:.1} µs, frame / empty pass {:.2}",
                         c.frame.median * 1e6,
                         c.floor.median * 1e6,
                         c.gpu_total
                             .map(|g| format!("{:.1} µs", g.median * 1e6))
-                            .unwrap_or_else(|| "not timed".into())
+                            .unwrap_or_else(|| "not timed".into()),
+                        c.pass_floor.median * 1e6,
+                        c.frame_vs_pass()
                     ),
                 )
             });
@@ -159,6 +161,12 @@ impl Report {
         );
         let _ = writeln!(
             out,
+            "  empty pass      the tiny mesh's pass alone, no draws: {:.1} µs median, {:.1} µs p90",
+            self.pass_floor.median * 1e6,
+            self.pass_floor.p90 * 1e6
+        );
+        let _ = writeln!(
+            out,
             "\ngate (same scene, every strategy; reference ubo-dynamic)"
         );
         for g in &self.gate {
@@ -171,12 +179,12 @@ impl Report {
             }
             let _ = writeln!(
                 out,
-                "\n{} mesh: medians in µs (frame also p90); write and memcpy in GB/s; ratio = write / memcpy",
+                "\n{} mesh: medians in µs (frame also p90); write and memcpy in GB/s; ratio = write / memcpy; pass = the empty pass",
                 mesh.name()
             );
             let _ = writeln!(
                 out,
-                "  {:<16} {:>5} {:>5} {:>10} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8} {:>7} {:>7} {:>7} {:>6} {:>6}",
+                "  {:<16} {:>5} {:>5} {:>10} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8} {:>7} {:>7} {:>7} {:>7} {:>6} {:>6} {:>6}",
                 "strategy",
                 "bones",
                 "inst",
@@ -190,16 +198,18 @@ impl Report {
                 "p90",
                 "gpu",
                 "floor",
+                "pass",
                 "write",
                 "memcpy",
                 "ratio",
-                "/floor"
+                "/floor",
+                "/pass"
             );
             for c in cells {
                 let us = |s: Stats| s.median * 1e6;
                 let _ = writeln!(
                     out,
-                    "  {:<16} {:>5} {:>5} {:>10.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>9.1} {:>9.1} {:>9.1} {:>8} {:>7.1} {:>7.2} {:>7.2} {:>6.2} {:>6.1}",
+                    "  {:<16} {:>5} {:>5} {:>10.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>9.1} {:>9.1} {:>9.1} {:>8} {:>7.1} {:>7.1} {:>7.2} {:>7.2} {:>6.2} {:>6.1} {:>6.1}",
                     c.strategy.name(),
                     c.bones,
                     c.instances,
@@ -215,10 +225,12 @@ impl Report {
                         .map(|g| format!("{:.1}", g.median * 1e6))
                         .unwrap_or_else(|| "-".into()),
                     c.floor.median * 1e6,
+                    c.pass_floor.median * 1e6,
                     c.write_bandwidth() / 1e9,
                     c.memcpy_bandwidth() / 1e9,
                     c.write_vs_memcpy(),
-                    c.frame_vs_floor()
+                    c.frame_vs_floor(),
+                    c.frame_vs_pass()
                 );
             }
         }
@@ -290,6 +302,7 @@ impl Report {
                 "timed_frames": self.plan.frames,
             },
             "floor": stats(self.floor),
+            "pass_floor": stats(self.pass_floor),
             "gate": self.gate.iter().map(|g| json!({
                 "strategy": g.strategy.name(),
                 "passed": g.verdict.passed(),
@@ -313,6 +326,8 @@ impl Report {
                 "memcpy": stats(c.memcpy),
                 "floor": stats(c.floor),
                 "frame_over_floor": c.frame_vs_floor(),
+                "pass_floor": stats(c.pass_floor),
+                "frame_over_pass_floor": c.frame_vs_pass(),
                 "write_gb_per_s": c.write_bandwidth() / 1e9,
                 "memcpy_gb_per_s": c.memcpy_bandwidth() / 1e9,
                 "write_over_memcpy": c.write_vs_memcpy(),
@@ -336,7 +351,7 @@ impl Report {
     /// One row per cell; times in microseconds.
     pub fn csv(&self) -> String {
         let mut out = String::from(
-            "strategy,mesh,bones,instances,frames,bytes_per_frame,fk_us,fk_p90_us,cpu_skinning_us,host_write_us,host_write_p90_us,record_us,submit_wait_us,frame_us,frame_p90_us,gpu_transfer_us,gpu_total_us,memcpy_us,write_gb_s,memcpy_gb_s,write_over_memcpy,floor_us\n",
+            "strategy,mesh,bones,instances,frames,bytes_per_frame,fk_us,fk_p90_us,cpu_skinning_us,host_write_us,host_write_p90_us,record_us,submit_wait_us,frame_us,frame_p90_us,gpu_transfer_us,gpu_total_us,memcpy_us,write_gb_s,memcpy_gb_s,write_over_memcpy,floor_us,pass_floor_us\n",
         );
         let opt = |s: Option<Stats>| {
             s.map(|s| format!("{:.3}", s.median * 1e6))
@@ -345,7 +360,7 @@ impl Report {
         for c in &self.cells {
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{},{:.3},{:.4},{:.4},{:.4},{:.3}",
+                "{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{},{:.3},{:.4},{:.4},{:.4},{:.3},{:.3}",
                 c.strategy.name(),
                 c.mesh.name(),
                 c.bones,
@@ -367,7 +382,8 @@ impl Report {
                 c.write_bandwidth() / 1e9,
                 c.memcpy_bandwidth() / 1e9,
                 c.write_vs_memcpy(),
-                c.floor.median * 1e6
+                c.floor.median * 1e6,
+                c.pass_floor.median * 1e6
             );
         }
         out

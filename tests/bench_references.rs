@@ -1,0 +1,144 @@
+//! How `marionette bench` times a cell: the host spans come from frames without GPU timestamps
+//! (on lavapipe writing and reading them back costs as much as a small frame), the GPU column
+//! from frames of their own, and every cell is compared with two references, the bare submit
+//! and the empty pass, both validation-clean.
+
+mod common;
+
+use common::gpu::{assert_validation_clean, validated_context};
+use marionette::gpu::Validation;
+use marionette::gpu::command::EmptySubmission;
+use marionette::gpu::palette::UploadStrategy;
+use marionette::profiling::crowd::{self, Crowd};
+use marionette::profiling::floor::EmptyPass;
+use marionette::profiling::measure::{self, CellSettings};
+use marionette::profiling::plan::{MeshKind, Plan};
+use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
+
+const TINY: (u32, u32) = (64, 64);
+
+fn tiny_renderer(
+    ctx: &std::sync::Arc<marionette::gpu::Context>,
+    timestamps: bool,
+) -> SkinnedRenderer {
+    SkinnedRenderer::with_upload(
+        ctx,
+        &crowd::tiny_mesh(31),
+        RendererOptions {
+            width: TINY.0,
+            height: TINY.1,
+            readback: false,
+        },
+        UploadOptions {
+            strategy: UploadStrategy::UboDynamic,
+            instances: 1,
+            timestamps,
+        },
+    )
+    .expect("tiny renderer")
+}
+
+fn settings() -> CellSettings {
+    CellSettings {
+        mesh: MeshKind::Tiny,
+        instances: 1,
+        warmup: 1,
+        frames: 3,
+        view_proj: glam::Mat4::IDENTITY,
+    }
+}
+
+#[test]
+fn host_spans_are_never_timed_on_frames_that_write_timestamps() {
+    let (ctx, counter) = validated_context(Validation::On);
+    let empty = EmptySubmission::new(&ctx).expect("empty submission");
+    let pass = EmptyPass::new(&ctx, TINY.0, TINY.1).expect("empty pass");
+    let mut renderer = tiny_renderer(&ctx, true);
+    let mut crowd = Crowd::synthetic(31, 1.0, 1);
+    let mut frame = 0;
+    let refused = measure::measure_cell(
+        &mut renderer,
+        &mut crowd,
+        &settings(),
+        &empty,
+        &pass,
+        &mut frame,
+    );
+    let message = match refused {
+        Ok(_) => panic!("measure_cell timed the host spans of frames that write timestamps"),
+        Err(e) => e.to_string(),
+    };
+    assert!(message.contains("timestamps"), "{message}");
+    drop((renderer, pass, empty, ctx));
+    assert_validation_clean(&counter, "measure_cell on a timestamped renderer");
+}
+
+#[test]
+fn the_gpu_column_comes_from_frames_of_its_own() {
+    let (ctx, counter) = validated_context(Validation::On);
+    let empty = EmptySubmission::new(&ctx).expect("empty submission");
+    let pass = EmptyPass::new(&ctx, TINY.0, TINY.1).expect("empty pass");
+    let mut crowd = Crowd::synthetic(31, 1.0, 1);
+    let mut frame = 0;
+    let mut host = tiny_renderer(&ctx, false);
+    let cell = measure::measure_cell(
+        &mut host,
+        &mut crowd,
+        &settings(),
+        &empty,
+        &pass,
+        &mut frame,
+    )
+    .expect("host frames");
+    assert_eq!(cell.frames, 3);
+    assert_eq!(cell.gpu_total, None, "host frames carry no GPU figures");
+    let mut timed = tiny_renderer(&ctx, true);
+    let gpu = measure::measure_gpu(&mut timed, &mut crowd, &settings(), &mut frame)
+        .expect("timestamped frames");
+    let has_timestamps = ctx.info().timestamp_valid_bits > 0;
+    assert_eq!(gpu.total.is_some(), has_timestamps);
+    assert_eq!(gpu.transfer.is_some(), has_timestamps);
+    drop((host, timed, pass, empty, ctx));
+    assert_validation_clean(&counter, "host and timestamped frames");
+}
+
+#[test]
+fn a_run_reports_both_references_for_every_cell() {
+    let (ctx, counter) = validated_context(Validation::On);
+    let plan = Plan {
+        name: "test".into(),
+        strategies: vec![UploadStrategy::UboDynamic],
+        bones: vec![31],
+        instances: vec![1],
+        meshes: vec![MeshKind::Tiny],
+        warmup: 1,
+        frames: 3,
+        ..Plan::quick()
+    };
+    let report = marionette::profiling::run(&ctx, &plan, Err("no character".into()), &mut |_| {})
+        .expect("run");
+    drop(ctx);
+    assert_validation_clean(&counter, "a run with both references");
+    assert!(report.floor.median > 0.0);
+    assert!(report.pass_floor.median > 0.0);
+    assert_eq!(report.cells.len(), 1);
+    let cell = &report.cells[0];
+    assert!(cell.floor.median > 0.0 && cell.pass_floor.median > 0.0);
+    // The two ratios are the frame over each reference, nothing else.
+    assert_eq!(cell.frame_vs_floor(), cell.frame.median / cell.floor.median);
+    assert_eq!(
+        cell.frame_vs_pass(),
+        cell.frame.median / cell.pass_floor.median
+    );
+    let floor_target = report
+        .acceptance()
+        .into_iter()
+        .find(|a| a.name.contains("31 bones x 1 instance"))
+        .expect("the floor target");
+    assert_eq!(floor_target.measured, Some(cell.frame_vs_floor()));
+    assert!(
+        floor_target.detail.contains("empty pass"),
+        "{}",
+        floor_target.detail
+    );
+}
