@@ -1,7 +1,7 @@
-//! How `marionette bench` times a cell: the host spans come from frames without GPU timestamps
-//! (on lavapipe writing and reading them back costs as much as a small frame), the GPU column
-//! from frames of their own, and every cell is compared with two references, the bare submit
-//! and the empty pass, both validation-clean.
+//! How `marionette bench` times a cell: the GPU column from frames that write timestamps, the
+//! host spans of fast cells from frames that write none (on lavapipe the timestamps cost as much
+//! as a small frame), and every cell is compared with two references, the bare submit and the
+//! empty pass, all validation-clean.
 
 mod common;
 
@@ -50,57 +50,44 @@ fn settings() -> CellSettings {
 }
 
 #[test]
-fn host_spans_are_never_timed_on_frames_that_write_timestamps() {
-    let (ctx, counter) = validated_context(Validation::On);
-    let empty = EmptySubmission::new(&ctx).expect("empty submission");
-    let pass = EmptyPass::new(&ctx, TINY.0, TINY.1).expect("empty pass");
-    let mut renderer = tiny_renderer(&ctx, true);
-    let mut crowd = Crowd::synthetic(31, 1.0, 1);
-    let mut frame = 0;
-    let refused = measure::measure_cell(
-        &mut renderer,
-        &mut crowd,
-        &settings(),
-        &empty,
-        &pass,
-        &mut frame,
-    );
-    let message = match refused {
-        Ok(_) => panic!("measure_cell timed the host spans of frames that write timestamps"),
-        Err(e) => e.to_string(),
-    };
-    assert!(message.contains("timestamps"), "{message}");
-    drop((renderer, pass, empty, ctx));
-    assert_validation_clean(&counter, "measure_cell on a timestamped renderer");
-}
-
-#[test]
-fn the_gpu_column_comes_from_frames_of_its_own() {
+fn a_cell_timed_with_timestamps_says_its_host_spans_include_them() {
     let (ctx, counter) = validated_context(Validation::On);
     let empty = EmptySubmission::new(&ctx).expect("empty submission");
     let pass = EmptyPass::new(&ctx, TINY.0, TINY.1).expect("empty pass");
     let mut crowd = Crowd::synthetic(31, 1.0, 1);
     let mut frame = 0;
-    let mut host = tiny_renderer(&ctx, false);
+    let has_timestamps = ctx.info().timestamp_valid_bits > 0;
+    let mut timed = tiny_renderer(&ctx, true);
     let cell = measure::measure_cell(
-        &mut host,
+        &mut timed,
         &mut crowd,
         &settings(),
         &empty,
         &pass,
         &mut frame,
     )
-    .expect("host frames");
+    .expect("timestamped frames");
     assert_eq!(cell.frames, 3);
-    assert_eq!(cell.gpu_total, None, "host frames carry no GPU figures");
-    let mut timed = tiny_renderer(&ctx, true);
-    let gpu = measure::measure_gpu(&mut timed, &mut crowd, &settings(), &mut frame)
-        .expect("timestamped frames");
-    let has_timestamps = ctx.info().timestamp_valid_bits > 0;
-    assert_eq!(gpu.total.is_some(), has_timestamps);
-    assert_eq!(gpu.transfer.is_some(), has_timestamps);
-    drop((host, timed, pass, empty, ctx));
-    assert_validation_clean(&counter, "host and timestamped frames");
+    assert_eq!(cell.gpu_total.is_some(), has_timestamps);
+    assert_eq!(cell.gpu_transfer.is_some(), has_timestamps);
+    assert_eq!(cell.host_timestamped, has_timestamps);
+    let mut plain = tiny_renderer(&ctx, false);
+    let cell = measure::measure_cell(
+        &mut plain,
+        &mut crowd,
+        &settings(),
+        &empty,
+        &pass,
+        &mut frame,
+    )
+    .expect("plain frames");
+    assert_eq!(
+        cell.gpu_total, None,
+        "frames without timestamps carry no GPU figures"
+    );
+    assert!(!cell.host_timestamped);
+    drop((timed, plain, pass, empty, ctx));
+    assert_validation_clean(&counter, "timestamped and plain frames");
 }
 
 #[test]
@@ -125,6 +112,14 @@ fn a_run_reports_both_references_for_every_cell() {
     assert_eq!(report.cells.len(), 1);
     let cell = &report.cells[0];
     assert!(cell.floor.median > 0.0 && cell.pass_floor.median > 0.0);
+    // A tiny cell is far faster than RETIME_BELOW: its host spans come from frames without
+    // timestamps, its GPU column (where the device has timestamps) from frames with them.
+    assert!(cell.frame.median < measure::RETIME_BELOW);
+    assert!(!cell.host_timestamped);
+    assert_eq!(
+        cell.gpu_total.is_some(),
+        report.environment.timestamp_valid_bits > 0
+    );
     // The two ratios are the frame over each reference, nothing else.
     assert_eq!(cell.frame_vs_floor(), cell.frame.median / cell.floor.median);
     assert_eq!(

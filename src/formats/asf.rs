@@ -1097,7 +1097,13 @@ pub fn write_asf(asf: &Asf) -> String {
     let from_radians = 1.0 / asf.units.angle.to_radians_factor();
     let vec = |v: DVec3| format!("{} {} {}", number(v.x), number(v.y), number(v.z));
     // Angles are held in radians; converted back, -120° comes out as -119.99999999999999.
-    let angles = |v: DVec3| vec(DVec3::new(tidy_angle(v.x), tidy_angle(v.y), tidy_angle(v.z)));
+    let angles = |v: DVec3| {
+        vec(DVec3::new(
+            tidy_angle(v.x),
+            tidy_angle(v.y),
+            tidy_angle(v.z),
+        ))
+    };
     let mut out = String::new();
     let _ = writeln!(out, "# written by marionette");
     let _ = writeln!(out, ":version 1.10");

@@ -22,8 +22,8 @@ use super::floor::EmptyPass;
 use super::plan::MeshKind;
 use crate::gpu::command::EmptySubmission;
 use crate::gpu::palette::UploadStrategy;
+use crate::render::RenderResult;
 use crate::render::skinned::{FrameTimings, SkinnedRenderer};
-use crate::render::{RenderError, RenderResult};
 
 /// Median and 90th percentile of a set of samples (seconds).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -68,10 +68,12 @@ pub struct CellResult {
     pub submit_wait: Stats,
     /// The whole frame on the host: from before FK to after the fence.
     pub frame: Stats,
-    /// GPU timestamps (`measure_gpu`), from frames of their own: none when the device has
-    /// no timestamps.
+    /// GPU timestamps: none when the device has no timestamps.
     pub gpu_transfer: Option<Stats>,
     pub gpu_total: Option<Stats>,
+    /// Whether the host spans above come from frames that also wrote the timestamps (and so
+    /// include their cost). The run keeps them only for cells slower than `RETIME_BELOW`.
+    pub host_timestamped: bool,
     /// A `memcpy` of `bytes_per_frame` bytes between two ordinary host buffers.
     pub memcpy: Stats,
     /// The floor: an empty command buffer's submit + fence, timed after each frame of the cell
@@ -108,6 +110,13 @@ impl CellResult {
         self.write_bandwidth() / self.memcpy_bandwidth().max(1e-12)
     }
 }
+
+/// A cell whose timestamped frames take less than this (median) is timed again on a renderer
+/// without timestamps, and its host spans come from those frames. On lavapipe writing the
+/// timestamps and reading them back costs about 10 µs a frame (docs/profiling.md): more than
+/// 0.5% of a frame below 2 ms, which the second timing removes; above it, the cost is within
+/// the noise, and the second timing would only double the run.
+pub const RETIME_BELOW: f64 = 2e-3;
 
 /// Warm-up lasts at least this long as well as `warmup` frames: a few frames of a 100 µs cell
 /// are too short for lavapipe's worker threads and the caches to settle.
@@ -164,8 +173,9 @@ fn run_frames(
 }
 
 /// Times `settings.frames` frames of `renderer` drawing `crowd`, each followed by the two
-/// references (`empty`, `empty_pass`). `renderer` should write no timestamps (they would be
-/// part of every span); the GPU figures come from `measure_gpu`.
+/// references (`empty`, `empty_pass`). When `renderer` writes timestamps, the cell's GPU
+/// figures come from the same frames, and its host spans include the timestamps' cost
+/// (`CellResult::host_timestamped`).
 pub fn measure_cell(
     renderer: &mut SkinnedRenderer,
     crowd: &mut Crowd<'_>,
@@ -201,11 +211,14 @@ pub fn measure_cell(
             Ok(())
         },
     )?;
-    if kept.iter().any(|(t, _)| t.gpu_total.is_some()) {
-        return Err(RenderError::Input(
-            "measure_cell times the host spans of frames without timestamps; this renderer writes them (use measure_gpu)".into(),
-        ));
-    }
+    let gpu = |f: &dyn Fn(&FrameTimings) -> Option<f64>| {
+        kept.iter()
+            .map(|(t, _)| f(t))
+            .collect::<Option<Vec<f64>>>()
+            .map(|s| Stats::of(&s))
+    };
+    let gpu_transfer = gpu(&|t| t.gpu_transfer);
+    let gpu_total = gpu(&|t| t.gpu_total);
     let bytes = renderer.bytes_per_frame(instances);
     let of = |f: &dyn Fn(&FrameTimings) -> f64| {
         Stats::of(&kept.iter().map(|(t, _)| f(t)).collect::<Vec<_>>())
@@ -223,55 +236,12 @@ pub fn measure_cell(
         record: of(&|t| t.record),
         submit_wait: of(&|t| t.submit_wait),
         frame: Stats::of(&kept.iter().map(|(_, f)| *f).collect::<Vec<_>>()),
-        gpu_transfer: None,
-        gpu_total: None,
+        host_timestamped: gpu_total.is_some(),
+        gpu_transfer,
+        gpu_total,
         memcpy: time_memcpy(bytes as usize, settings.frames.max(1)),
         floor: Stats::of(&floor),
         pass_floor: Stats::of(&pass_floor),
-    })
-}
-
-/// The GPU timestamps of one cell: from the start of the command buffer to after the
-/// transfers, and to the end of the pass.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct GpuSpans {
-    pub transfer: Option<Stats>,
-    pub total: Option<Stats>,
-}
-
-/// Times the same frames as `measure_cell` on a renderer that writes timestamps, and keeps
-/// only what the timestamps say (the host spans of these frames include the timestamps' own
-/// cost). `None` where the renderer writes none.
-pub fn measure_gpu(
-    renderer: &mut SkinnedRenderer,
-    crowd: &mut Crowd<'_>,
-    settings: &CellSettings,
-    first_frame: &mut usize,
-) -> RenderResult<GpuSpans> {
-    let mut transfer = Vec::with_capacity(settings.frames);
-    let mut total = Vec::with_capacity(settings.frames);
-    run_frames(
-        renderer,
-        crowd,
-        settings,
-        first_frame,
-        |_, timings, _, warm| {
-            if warm {
-                transfer.push(timings.gpu_transfer);
-                total.push(timings.gpu_total);
-            }
-            Ok(())
-        },
-    )?;
-    let stats = |samples: Vec<Option<f64>>| {
-        samples
-            .into_iter()
-            .collect::<Option<Vec<f64>>>()
-            .map(|s| Stats::of(&s))
-    };
-    Ok(GpuSpans {
-        transfer: stats(transfer),
-        total: stats(total),
     })
 }
 

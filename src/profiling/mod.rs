@@ -6,8 +6,10 @@
 //! 2. the correctness gate (`gate`): every strategy renders the same scene, and a strategy whose
 //!    frames differ is refused, so a broken path can never be timed;
 //! 3. every cell of the plan (`plan`): strategy x mesh x palette size x instance count, each
-//!    `plan.frames` frames after `plan.warmup`, with a `memcpy` of the same bytes (`measure`),
-//!    then as many frames again on a renderer that writes GPU timestamps, for the GPU column;
+//!    `plan.frames` frames after `plan.warmup` on a renderer that writes GPU timestamps, with a
+//!    `memcpy` of the same bytes (`measure`); the cells faster than `measure::RETIME_BELOW` are
+//!    then timed again on a renderer that writes none, so that their host spans leave out the
+//!    timestamps' cost, while the slow cells, where it is noise, are timed once;
 //! 4. the floor again, and the acceptance targets (`report`).
 //!
 //! The scene is a grid of instances, each its own palette and motion phase (`crowd`).
@@ -38,7 +40,7 @@ use crowd::Crowd;
 use environment::Environment;
 use floor::EmptyPass;
 use gate::GateOutcome;
-use measure::{CellResult, CellSettings, Stats};
+use measure::{CellResult, CellSettings, RETIME_BELOW, Stats};
 use plan::{MeshKind, Plan};
 
 /// Empty submits per floor measurement.
@@ -174,12 +176,11 @@ pub fn run(
                         },
                     )
                 };
-                // The host spans come from frames without timestamps: on lavapipe each
-                // timestamp past the top of the pipe flushes the frame into a rendering pass
-                // of its own, and reading them back waits for the device, which doubled a
-                // small frame (docs/profiling.md). The GPU column comes from a second
-                // renderer's frames below.
-                let mut renderer = match make_renderer(false) {
+                // The first timing writes timestamps (when the device has them), for the GPU
+                // column; the cells faster than RETIME_BELOW are then timed again without them,
+                // for host spans free of their cost (docs/profiling.md).
+                let timestamps = ctx.info().timestamp_valid_bits > 0;
+                let mut renderer = match make_renderer(timestamps) {
                     Ok(r) => r,
                     Err(e) => {
                         skipped.push(Skip {
@@ -239,36 +240,43 @@ pub fn run(
                     }
                 }
                 drop(renderer);
-                if ctx.info().timestamp_valid_bits == 0 || cells.len() == first_cell {
+                let fast: Vec<usize> = (first_cell..cells.len())
+                    .filter(|&k| cells[k].host_timestamped && cells[k].frame.median < RETIME_BELOW)
+                    .collect();
+                if fast.is_empty() {
                     continue;
                 }
-                let mut timed = match make_renderer(true) {
+                let mut plain = match make_renderer(false) {
                     Ok(r) => r,
                     Err(e) => {
                         progress(&format!(
-                            "  {} {} bones: no GPU timestamps ({e})",
+                            "  {} {} bones: host spans keep the timestamps' cost ({e})",
                             strategy.name(),
                             bones
                         ));
                         continue;
                     }
                 };
-                for cell in &mut cells[first_cell..] {
+                for k in fast {
+                    let timed = &cells[k];
                     let settings = CellSettings {
                         mesh: mesh_kind,
-                        instances: cell.instances,
+                        instances: timed.instances,
                         warmup: plan.warmup,
                         frames: plan.frames,
                         view_proj,
                     };
-                    let gpu = measure::measure_gpu(
-                        &mut timed,
+                    let mut host = measure::measure_cell(
+                        &mut plain,
                         &mut crowd,
                         &settings,
+                        &empty,
+                        &empty_pass,
                         &mut frame_counter,
                     )?;
-                    cell.gpu_transfer = gpu.transfer;
-                    cell.gpu_total = gpu.total;
+                    host.gpu_transfer = timed.gpu_transfer;
+                    host.gpu_total = timed.gpu_total;
+                    cells[k] = host;
                 }
             }
         }

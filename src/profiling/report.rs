@@ -209,7 +209,7 @@ impl Report {
                 let us = |s: Stats| s.median * 1e6;
                 let _ = writeln!(
                     out,
-                    "  {:<16} {:>5} {:>5} {:>10.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>9.1} {:>9.1} {:>9.1} {:>8} {:>7.1} {:>7.1} {:>7.2} {:>7.2} {:>6.2} {:>6.1} {:>6.1}",
+                    "  {:<16} {:>5} {:>5} {:>10.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>9.1} {:>9} {:>9.1} {:>8} {:>7.1} {:>7.1} {:>7.2} {:>7.2} {:>6.2} {:>6.1} {:>6.1}",
                     c.strategy.name(),
                     c.bones,
                     c.instances,
@@ -219,7 +219,11 @@ impl Report {
                     us(c.host_write),
                     us(c.record),
                     us(c.submit_wait),
-                    us(c.frame),
+                    format!(
+                        "{:.1}{}",
+                        us(c.frame),
+                        if c.host_timestamped { "*" } else { "" }
+                    ),
                     c.frame.p90 * 1e6,
                     c.gpu_total
                         .map(|g| format!("{:.1}", g.median * 1e6))
@@ -233,6 +237,13 @@ impl Report {
                     c.frame_vs_pass()
                 );
             }
+        }
+        if self.cells.iter().any(|c| c.host_timestamped) {
+            let _ = writeln!(
+                out,
+                "\n  * host spans from the frames that also wrote the GPU timestamps (cells slower than {:.0} ms, where their cost is under 0.5%); the others were timed again without them",
+                super::measure::RETIME_BELOW * 1e3
+            );
         }
         if !self.skipped.is_empty() {
             let _ = writeln!(out, "\nnot measured");
@@ -323,6 +334,7 @@ impl Report {
                 "frame": stats(c.frame),
                 "gpu_transfer": c.gpu_transfer.map(stats),
                 "gpu_total": c.gpu_total.map(stats),
+                "host_spans_timestamped": c.host_timestamped,
                 "memcpy": stats(c.memcpy),
                 "floor": stats(c.floor),
                 "frame_over_floor": c.frame_vs_floor(),
@@ -351,7 +363,7 @@ impl Report {
     /// One row per cell; times in microseconds.
     pub fn csv(&self) -> String {
         let mut out = String::from(
-            "strategy,mesh,bones,instances,frames,bytes_per_frame,fk_us,fk_p90_us,cpu_skinning_us,host_write_us,host_write_p90_us,record_us,submit_wait_us,frame_us,frame_p90_us,gpu_transfer_us,gpu_total_us,memcpy_us,write_gb_s,memcpy_gb_s,write_over_memcpy,floor_us,pass_floor_us\n",
+            "strategy,mesh,bones,instances,frames,bytes_per_frame,fk_us,fk_p90_us,cpu_skinning_us,host_write_us,host_write_p90_us,record_us,submit_wait_us,frame_us,frame_p90_us,gpu_transfer_us,gpu_total_us,memcpy_us,write_gb_s,memcpy_gb_s,write_over_memcpy,floor_us,pass_floor_us,host_spans_timestamped\n",
         );
         let opt = |s: Option<Stats>| {
             s.map(|s| format!("{:.3}", s.median * 1e6))
@@ -360,7 +372,7 @@ impl Report {
         for c in &self.cells {
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{},{:.3},{:.4},{:.4},{:.4},{:.3},{:.3}",
+                "{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{},{:.3},{:.4},{:.4},{:.4},{:.3},{:.3},{}",
                 c.strategy.name(),
                 c.mesh.name(),
                 c.bones,
@@ -383,7 +395,8 @@ impl Report {
                 c.memcpy_bandwidth() / 1e9,
                 c.write_vs_memcpy(),
                 c.floor.median * 1e6,
-                c.pass_floor.median * 1e6
+                c.pass_floor.median * 1e6,
+                c.host_timestamped
             );
         }
         out
