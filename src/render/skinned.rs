@@ -219,29 +219,23 @@ pub struct FrameTimings {
 
 pub struct SkinnedRenderer {
     ctx: Arc<Context>,
-    // Declared in creation order; Drop waits for the GPU, then fields drop top to bottom, which
-    // is fine because none of them depends on a later one.
+    // Drop waits for the GPU, then the fields drop top to bottom, which is fine because no
+    // field needs one declared above it to be destroyed: the frames go before the pool that
+    // frees their command buffers, the mesh pipelines before their layout, the frame set before
+    // the buffers it points at.
     frames: Vec<FrameSlot>,
     pipeline: Pipeline,
     capture_pipeline: Option<Pipeline>,
     grid_pipeline: Pipeline,
     pipeline_layout: PipelineLayout,
-    set: vk::DescriptorSet,
-    _descriptor_pool: DescriptorPool,
-    _set_layout: DescriptorSetLayout,
+    frame_set: FrameSet,
     scene_ring: UniformRing,
     deformation: Deformation,
     compare: Option<ComparePanel>,
     capture: Buffer,
-    vertex_buffer: Buffer,
-    joint_buffer: Buffer,
-    index_buffer: Buffer,
-    /// Per-vertex albedo (white unless a weight view colours the mesh).
-    albedo_buffer: Buffer,
+    mesh: MeshBuffers,
     /// Whether the albedo stream carries view colours (then the scene's base colour is white).
     colored: bool,
-    index_count: u32,
-    vertex_count: u32,
     bone_count: usize,
     instances: u32,
     palette: Vec<Mat4>,
@@ -379,59 +373,164 @@ impl SkinnedRenderer {
         options: RendererOptions,
         upload: UploadOptions,
     ) -> RenderResult<SkinnedRenderer> {
-        if mesh.vertices.is_empty() || mesh.indices.is_empty() {
+        check_inputs(ctx, mesh, &upload)?;
+        let pool = CommandPool::new(ctx, "skinned renderer commands")?;
+        let mesh_buffers = MeshBuffers::upload(ctx, &pool, mesh)?;
+        let capture = capture_buffer(ctx, mesh)?;
+        let scene_ring = UniformRing::new(
+            ctx,
+            "scene uniforms ring",
+            std::mem::size_of::<SceneUniforms>() as u64,
+            FRAMES_IN_FLIGHT as u32,
+            vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
+        )?;
+        let palette_spec = palette_spec(mesh, &upload);
+        let deformation = Deformation::new(ctx, mesh, &upload, palette_spec)?;
+        let frame_set = FrameSet::new(ctx, &scene_ring, &capture)?;
+        let pipeline_layout = skinning_layout(
+            ctx,
+            "skinning layout",
+            &frame_set.layout,
+            deformation
+                .palette_source()
+                .map(|source| source.set_layout()),
+        )?;
+
+        let parts = PipelineParts::new(ctx, mesh, &deformation)?;
+        let mesh_desc = parts.mesh_desc(&pipeline_layout, &deformation);
+        let pipeline = Pipeline::graphics(ctx, &mesh_desc)?;
+        let compare = match upload.compare {
+            None => None,
+            Some(strategy) => Some(ComparePanel::new(
+                ctx,
+                strategy,
+                palette_spec,
+                &frame_set.layout,
+                &parts,
+                &mesh_desc,
+            )?),
+        };
+        let capture_pipeline = capture_pipeline(ctx, &deformation, &mesh_desc)?;
+        let grid_pipeline = Pipeline::graphics(ctx, &parts.grid_desc(&pipeline_layout))?;
+
+        let (panel, extent) = target_extents(&options, compare.is_some())?;
+        let frames = (0..FRAMES_IN_FLIGHT)
+            .map(|slot| FrameSlot::new(ctx, &pool, slot, extent, upload.timestamps))
+            .collect::<RenderResult<Vec<_>>>()?;
+        Ok(SkinnedRenderer {
+            ctx: ctx.clone(),
+            frames,
+            pipeline,
+            capture_pipeline,
+            grid_pipeline,
+            pipeline_layout,
+            frame_set,
+            scene_ring,
+            deformation,
+            compare,
+            capture,
+            mesh: mesh_buffers,
+            colored: !mesh.colors.is_empty(),
+            bone_count: mesh.bone_count,
+            instances: upload.instances,
+            palette: vec![Mat4::IDENTITY; mesh.bone_count * upload.instances as usize],
+            pool,
+            extent,
+            panel,
+            readback: options.readback,
+            upload_seconds: Vec::new(),
+            overlay: None,
+            overlay_geometry: OverlayGeometry::default(),
+            hud: None,
+        })
+    }
+}
+
+// The steps of `SkinnedRenderer::with_upload`, in the order it takes them.
+
+/// Rejects what the renderer cannot draw before any Vulkan object exists: an empty or
+/// inconsistent mesh, a skeleton the palette cannot hold, no instances, and strategies or
+/// shader features the device lacks.
+fn check_inputs(ctx: &Context, mesh: &SkinnedMesh, upload: &UploadOptions) -> RenderResult<()> {
+    if mesh.vertices.is_empty() || mesh.indices.is_empty() {
+        return Err(RenderError::Input(
+            "the mesh has no triangles to draw".into(),
+        ));
+    }
+    if mesh.joints.len() != mesh.vertices.len() {
+        return Err(RenderError::Input(format!(
+            "{} joint rows for {} vertices",
+            mesh.joints.len(),
+            mesh.vertices.len()
+        )));
+    }
+    if mesh.bone_count == 0 || mesh.bone_count > MAX_BONES {
+        return Err(RenderError::Input(format!(
+            "the skeleton has {} bones; the palette holds 1 to {MAX_BONES} (MAX_BONES in shaders/layout.glsl)",
+            mesh.bone_count
+        )));
+    }
+    if let Some(j) = mesh
+        .joints
+        .iter()
+        .flatten()
+        .find(|&&j| j as usize >= mesh.bone_count)
+    {
+        return Err(RenderError::Input(format!(
+            "a vertex refers to bone {j}, but the palette has {} bones",
+            mesh.bone_count
+        )));
+    }
+    if upload.instances == 0 {
+        return Err(RenderError::Input("at least one instance is drawn".into()));
+    }
+    if let Some(reason) = upload.strategy.unsupported_reason(ctx) {
+        return Err(RenderError::Gpu(GpuError::Unsupported(reason)));
+    }
+    if let Some(compare) = upload.compare {
+        if compare == UploadStrategy::CpuSkinning {
             return Err(RenderError::Input(
-                "the mesh has no triangles to draw".into(),
+                "the compared panel skins on the GPU; cpu-skinning cannot be compared".into(),
             ));
         }
-        if mesh.joints.len() != mesh.vertices.len() {
-            return Err(RenderError::Input(format!(
-                "{} joint rows for {} vertices",
-                mesh.joints.len(),
-                mesh.vertices.len()
-            )));
-        }
-        if mesh.bone_count == 0 || mesh.bone_count > MAX_BONES {
-            return Err(RenderError::Input(format!(
-                "the skeleton has {} bones; the palette holds 1 to {MAX_BONES} (MAX_BONES in shaders/layout.glsl)",
-                mesh.bone_count
-            )));
-        }
-        if let Some(j) = mesh
-            .joints
-            .iter()
-            .flatten()
-            .find(|&&j| j as usize >= mesh.bone_count)
-        {
-            return Err(RenderError::Input(format!(
-                "a vertex refers to bone {j}, but the palette has {} bones",
-                mesh.bone_count
-            )));
-        }
-        if upload.instances == 0 {
-            return Err(RenderError::Input("at least one instance is drawn".into()));
-        }
-        if let Some(reason) = upload.strategy.unsupported_reason(ctx) {
+        if let Some(reason) = compare.unsupported_reason(ctx) {
             return Err(RenderError::Gpu(GpuError::Unsupported(reason)));
         }
-        if let Some(compare) = upload.compare {
-            if compare == UploadStrategy::CpuSkinning {
-                return Err(RenderError::Input(
-                    "the compared panel skins on the GPU; cpu-skinning cannot be compared".into(),
-                ));
-            }
-            if let Some(reason) = compare.unsupported_reason(ctx) {
-                return Err(RenderError::Gpu(GpuError::Unsupported(reason)));
-            }
-        }
-        if !ctx.info().vertex_stores {
-            return Err(RenderError::Gpu(GpuError::Unsupported(
-                "the device lacks vertexPipelineStoresAndAtomics, which the skinning shader's capture path needs".into(),
-            )));
-        }
-        let pool = CommandPool::new(ctx, "skinned renderer commands")?;
-        let vertex_buffer =
-            upload_vertices(ctx, &pool, "skinned vertices", as_bytes(&mesh.vertices))?;
+    }
+    if !ctx.info().vertex_stores {
+        return Err(RenderError::Gpu(GpuError::Unsupported(
+            "the device lacks vertexPipelineStoresAndAtomics, which the skinning shader's capture path needs".into(),
+        )));
+    }
+    if !mesh.colors.is_empty() && mesh.colors.len() != mesh.vertices.len() {
+        return Err(RenderError::Input(format!(
+            "{} colours for {} vertices",
+            mesh.colors.len(),
+            mesh.vertices.len()
+        )));
+    }
+    Ok(())
+}
+
+/// The mesh's static buffers, uploaded once to device-local memory: the vertex streams the
+/// GPU-skinning shaders read (rest vertices, joints, albedo) and the triangles.
+struct MeshBuffers {
+    /// `SkinVertex`es: binding 0 of the GPU-skinning pipelines.
+    vertices: Buffer,
+    /// The joint indices of each vertex, 8 or 16 bits each (`joint_format`): binding 1.
+    joints: Buffer,
+    indices: Buffer,
+    /// Per-vertex albedo (white unless a weight view colours the mesh).
+    albedo: Buffer,
+    vertex_count: u32,
+    index_count: u32,
+}
+
+impl MeshBuffers {
+    /// Uploads `mesh` through `pool`'s transfers; the joints are narrowed to 8 bits where the
+    /// palette allows it, and a mesh without colours gets white albedo.
+    fn upload(ctx: &Arc<Context>, pool: &CommandPool, mesh: &SkinnedMesh) -> RenderResult<Self> {
+        let vertices = upload_vertices(ctx, pool, "skinned vertices", as_bytes(&mesh.vertices))?;
         let (_, joint_stride) = joint_format(mesh.bone_count);
         let joint_bytes: Vec<u8> = if joint_stride == 4 {
             mesh.joints
@@ -441,48 +540,77 @@ impl SkinnedRenderer {
         } else {
             as_bytes(&mesh.joints).to_vec()
         };
-        let joint_buffer = upload_vertices(ctx, &pool, "skinned joints", &joint_bytes)?;
-        if !mesh.colors.is_empty() && mesh.colors.len() != mesh.vertices.len() {
-            return Err(RenderError::Input(format!(
-                "{} colours for {} vertices",
-                mesh.colors.len(),
-                mesh.vertices.len()
-            )));
-        }
+        let joints = upload_vertices(ctx, pool, "skinned joints", &joint_bytes)?;
         let albedo: Vec<[u8; 4]> = if mesh.colors.is_empty() {
             vec![[255; 4]; mesh.vertices.len()]
         } else {
             mesh.colors.clone()
         };
-        let albedo_buffer = upload_vertices(ctx, &pool, "vertex albedo", as_bytes(&albedo))?;
-        let index_buffer = upload_indices(ctx, &pool, "skinned indices", &mesh.indices)?;
-        let capture = Buffer::new(
-            ctx,
-            "captured positions",
-            (mesh.vertices.len() * 16) as u64,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-            MemoryLocation::GpuToCpu,
-        )?;
-        let slots = FRAMES_IN_FLIGHT as u32;
-        let scene_ring = UniformRing::new(
-            ctx,
-            "scene uniforms ring",
-            std::mem::size_of::<SceneUniforms>() as u64,
-            slots,
-            vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
-        )?;
-        let push_stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-        let palette_spec = PaletteSpec {
-            entries: mesh.bone_count as u32,
-            instances: upload.instances,
-            frames: slots,
-            set: PALETTE_SET,
-            binding: BONES_BINDING,
-            max_entries: MAX_BONES as u32,
-            push_offset: INSTANCE_PUSH_OFFSET,
-            push_stages,
-        };
-        let deformation = if upload.strategy == UploadStrategy::CpuSkinning {
+        let albedo = upload_vertices(ctx, pool, "vertex albedo", as_bytes(&albedo))?;
+        let indices = upload_indices(ctx, pool, "skinned indices", &mesh.indices)?;
+        Ok(MeshBuffers {
+            vertices,
+            joints,
+            indices,
+            albedo,
+            vertex_count: mesh.vertices.len() as u32,
+            index_count: mesh.indices.len() as u32,
+        })
+    }
+
+    /// Binds the three vertex streams of the GPU-skinning shaders (`skin_vertex_input`).
+    fn bind_skinning_inputs(&self, rec: &Recorder<'_>) {
+        rec.bind_vertex_buffers(
+            0,
+            &[(&self.vertices, 0), (&self.joints, 0), (&self.albedo, 0)],
+        );
+    }
+}
+
+/// The storage buffer the capture pipeline writes its skinned positions to (a `vec4` per
+/// vertex), in host-readable memory so that `capture_positions` can read it after the fence.
+fn capture_buffer(ctx: &Arc<Context>, mesh: &SkinnedMesh) -> RenderResult<Buffer> {
+    Ok(Buffer::new(
+        ctx,
+        "captured positions",
+        (mesh.vertices.len() * 16) as u64,
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        MemoryLocation::GpuToCpu,
+    )?)
+}
+
+/// The stages that read the push constants (the ground, then the instance's first bone).
+const PUSH_STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
+    vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
+);
+
+/// What a palette source holds (the mesh's bones for each instance, a slice per frame in
+/// flight) and where the shaders expect it (set 1, and the instance's first bone pushed at
+/// `INSTANCE_PUSH_OFFSET`).
+fn palette_spec(mesh: &SkinnedMesh, upload: &UploadOptions) -> PaletteSpec {
+    PaletteSpec {
+        entries: mesh.bone_count as u32,
+        instances: upload.instances,
+        frames: FRAMES_IN_FLIGHT as u32,
+        set: PALETTE_SET,
+        binding: BONES_BINDING,
+        max_entries: MAX_BONES as u32,
+        push_offset: INSTANCE_PUSH_OFFSET,
+        push_stages: PUSH_STAGES,
+    }
+}
+
+impl Deformation {
+    /// The deformation `upload.strategy` names: a palette source for the GPU-skinning
+    /// strategies, or for `cpu-skinning` a ring of skinned vertices (one slice per instance and
+    /// frame in flight) with the rest vertices it skins from.
+    fn new(
+        ctx: &Arc<Context>,
+        mesh: &SkinnedMesh,
+        upload: &UploadOptions,
+        palette_spec: PaletteSpec,
+    ) -> RenderResult<Deformation> {
+        Ok(if upload.strategy == UploadStrategy::CpuSkinning {
             let rest = mesh.rest_vertices();
             let per_instance = (rest.len() * std::mem::size_of::<SkinnedVertex>()) as u64;
             Deformation::Cpu(Box::new(CpuSkinning {
@@ -491,7 +619,7 @@ impl SkinnedRenderer {
                     "cpu-skinned vertex ring",
                     per_instance,
                     upload.instances,
-                    slots,
+                    FRAMES_IN_FLIGHT as u32,
                 )?,
                 skinned: vec![SkinnedVertex::default(); rest.len() * upload.instances as usize],
                 rest,
@@ -499,9 +627,31 @@ impl SkinnedRenderer {
             }))
         } else {
             Deformation::Palette(palette::create(ctx, upload.strategy, palette_spec)?)
-        };
+        })
+    }
 
-        let set_layout = DescriptorSetLayout::new(
+    /// The palette source when the GPU skins; none for `cpu-skinning`.
+    fn palette_source(&self) -> Option<&dyn PaletteSource> {
+        match self {
+            Deformation::Palette(source) => Some(&**source),
+            Deformation::Cpu(_) => None,
+        }
+    }
+}
+
+/// Descriptor set 0, the renderer's, with the layout and pool it comes from: the scene
+/// uniforms (a dynamic uniform buffer: each frame in flight picks its slice of the ring by the
+/// dynamic offset, so one set serves both) and the captured positions.
+struct FrameSet {
+    // The pool (which frees the set) drops before the layout the set was allocated with.
+    set: vk::DescriptorSet,
+    _pool: DescriptorPool,
+    layout: DescriptorSetLayout,
+}
+
+impl FrameSet {
+    fn new(ctx: &Arc<Context>, scene_ring: &UniformRing, capture: &Buffer) -> RenderResult<Self> {
+        let layout = DescriptorSetLayout::new(
             ctx,
             "frame set layout",
             &[
@@ -518,7 +668,7 @@ impl SkinnedRenderer {
             ],
             vk::DescriptorSetLayoutCreateFlags::empty(),
         )?;
-        let descriptor_pool = DescriptorPool::new(
+        let pool = DescriptorPool::new(
             ctx,
             "frame descriptors",
             1,
@@ -533,7 +683,7 @@ impl SkinnedRenderer {
                 },
             ],
         )?;
-        let set = descriptor_pool.allocate("frame set", &set_layout)?;
+        let set = pool.allocate("frame set", &layout)?;
         descriptor::write_buffer(
             ctx,
             set,
@@ -552,20 +702,61 @@ impl SkinnedRenderer {
             0,
             capture.size(),
         );
-        let push_range = [vk::PushConstantRange {
-            stage_flags: push_stages,
-            offset: 0,
-            size: PUSH_CONSTANT_BYTES,
-        }];
-        // Set 0 is the renderer's, set 1 the palette's (none for cpu-skinning).
-        let mut set_layouts = vec![set_layout.raw()];
-        if let Deformation::Palette(source) = &deformation {
-            set_layouts.push(source.set_layout());
-        }
-        let pipeline_layout =
-            PipelineLayout::new(ctx, "skinning layout", &set_layouts, &push_range)?;
+        Ok(FrameSet {
+            set,
+            _pool: pool,
+            layout,
+        })
+    }
+}
 
-        let vertex_spirv = match &deformation {
+/// A pipeline layout that draws the mesh: set 0 the frame set, set 1 the palette's (none for
+/// cpu-skinning), and the push constants (the ground, then the instance's first bone).
+fn skinning_layout(
+    ctx: &Arc<Context>,
+    name: &str,
+    frame_set: &DescriptorSetLayout,
+    palette_set: Option<vk::DescriptorSetLayout>,
+) -> RenderResult<PipelineLayout> {
+    let push_range = [vk::PushConstantRange {
+        stage_flags: PUSH_STAGES,
+        offset: 0,
+        size: PUSH_CONSTANT_BYTES,
+    }];
+    // Set 0 is the renderer's, set 1 the palette's (none for cpu-skinning).
+    let mut set_layouts = vec![frame_set.raw()];
+    set_layouts.extend(palette_set);
+    Ok(PipelineLayout::new(ctx, name, &set_layouts, &push_range)?)
+}
+
+/// What the pass's own pipelines are made of: its shader modules, both vertex inputs (GPU
+/// skinning's and cpu-skinning's), the mesh's cull mode and the depth format. The modules may
+/// be destroyed once the pipelines exist, so this lives only through `with_upload`.
+struct PipelineParts {
+    /// The deformation's vertex shader: the palette source's, or `cpu_skinned.vert`.
+    skin_vert: ShaderModule,
+    shade_frag: ShaderModule,
+    grid_vert: ShaderModule,
+    grid_frag: ShaderModule,
+    depth_format: vk::Format,
+    skin_input: (
+        [vk::VertexInputBindingDescription; 3],
+        [vk::VertexInputAttributeDescription; 5],
+    ),
+    cpu_input: (
+        [vk::VertexInputBindingDescription; 2],
+        [vk::VertexInputAttributeDescription; 3],
+    ),
+    cull_mode: vk::CullModeFlags,
+}
+
+impl PipelineParts {
+    fn new(
+        ctx: &Arc<Context>,
+        mesh: &SkinnedMesh,
+        deformation: &Deformation,
+    ) -> RenderResult<PipelineParts> {
+        let vertex_spirv = match deformation {
             Deformation::Palette(source) => source.vertex_shader(),
             Deformation::Cpu(_) => shaders::CPU_SKINNED_VERT,
         };
@@ -573,188 +764,214 @@ impl SkinnedRenderer {
         let shade_frag = ShaderModule::new(ctx, "shade.frag", shaders::SHADE_FRAG)?;
         let grid_vert = ShaderModule::new(ctx, "grid.vert", shaders::GRID_VERT)?;
         let grid_frag = ShaderModule::new(ctx, "grid.frag", shaders::GRID_FRAG)?;
-        let depth_format = crate::gpu::image::depth_format(ctx)?;
-        let (skin_bindings, skin_attributes) = skin_vertex_input(mesh.bone_count);
-        let (cpu_bindings, cpu_attributes) = cpu_vertex_input();
-        let (bindings, attributes): (
-            &[vk::VertexInputBindingDescription],
-            &[vk::VertexInputAttributeDescription],
-        ) = match &deformation {
-            Deformation::Palette(_) => (&skin_bindings, &skin_attributes),
-            Deformation::Cpu(_) => (&cpu_bindings, &cpu_attributes),
-        };
-        let cull_mode = if mesh.cull_back_faces {
-            vk::CullModeFlags::BACK
-        } else {
-            vk::CullModeFlags::NONE
-        };
-        let skin_desc = |name, specialization| GraphicsPipelineDesc {
-            name,
-            layout: &pipeline_layout,
-            vertex: &skin_vert,
-            fragment: &shade_frag,
-            vertex_specialization: specialization,
-            vertex_bindings: bindings,
-            vertex_attributes: attributes,
-            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
-            cull_mode,
-            depth_test: true,
-            depth_write: true,
-            color_format: COLOR_FORMAT,
-            depth_format,
-            rasterizer_discard: false,
-        };
-        let pipeline = Pipeline::graphics(ctx, &skin_desc("skinned mesh pipeline", None))?;
-        let compare = match upload.compare {
-            None => None,
-            Some(strategy) => {
-                let source = palette::create(ctx, strategy, palette_spec)?;
-                let layout = PipelineLayout::new(
-                    ctx,
-                    "compared skinning layout",
-                    &[set_layout.raw(), source.set_layout()],
-                    &push_range,
-                )?;
-                let vert = ShaderModule::new(
-                    ctx,
-                    "compared skinning vertex shader",
-                    source.vertex_shader(),
-                )?;
-                let pipeline = Pipeline::graphics(
-                    ctx,
-                    &GraphicsPipelineDesc {
-                        layout: &layout,
-                        vertex: &vert,
-                        vertex_bindings: &skin_bindings,
-                        vertex_attributes: &skin_attributes,
-                        ..skin_desc("compared skinned mesh pipeline", None)
-                    },
-                )?;
-                Some(ComparePanel {
-                    pipeline,
-                    layout,
-                    source,
-                })
-            }
-        };
-        // CAPTURE_POSITIONS (constant_id 0) = true: the same shader also stores its positions.
-        // Only the GPU-skinning shaders have it; the CPU's positions are known on the host.
-        let capture_pipeline = match &deformation {
-            Deformation::Palette(_) => {
-                let capture_on: vk::Bool32 = vk::TRUE;
-                let spec_entries = [vk::SpecializationMapEntry {
-                    constant_id: 0,
-                    offset: 0,
-                    size: std::mem::size_of::<vk::Bool32>(),
-                }];
-                let spec_data = capture_on.to_ne_bytes();
-                let spec = vk::SpecializationInfo::default()
-                    .map_entries(&spec_entries)
-                    .data(&spec_data);
-                Some(Pipeline::graphics(
-                    ctx,
-                    &skin_desc("skinned mesh capture pipeline", Some(&spec)),
-                )?)
-            }
-            Deformation::Cpu(_) => None,
-        };
-        let grid_pipeline = Pipeline::graphics(
-            ctx,
-            &GraphicsPipelineDesc {
-                name: "ground grid pipeline",
-                layout: &pipeline_layout,
-                vertex: &grid_vert,
-                fragment: &grid_frag,
-                vertex_specialization: None,
-                vertex_bindings: &[],
-                vertex_attributes: &[],
-                topology: vk::PrimitiveTopology::TRIANGLE_STRIP,
-                cull_mode: vk::CullModeFlags::NONE,
-                depth_test: true,
-                depth_write: true,
-                color_format: COLOR_FORMAT,
-                depth_format,
-                rasterizer_discard: false,
-            },
-        )?;
-
-        let panel = vk::Extent2D {
-            width: options.width,
-            height: options.height,
-        };
-        let panels = if compare.is_some() { 2 } else { 1 };
-        let extent = vk::Extent2D {
-            width: options.width.checked_mul(panels).ok_or_else(|| {
-                RenderError::Input(format!(
-                    "{panels} panels of width {} overflow",
-                    options.width
-                ))
-            })?,
-            height: options.height,
-        };
-        let mut frames = Vec::with_capacity(FRAMES_IN_FLIGHT);
-        for slot in 0..FRAMES_IN_FLIGHT {
-            let target = OffscreenTarget::new(
-                ctx,
-                &format!("frame {slot} target"),
-                extent.width,
-                extent.height,
-            )?;
-            let readback = Readback::new(ctx, &format!("frame {slot} readback"), target.extent())?;
-            let timestamps = if upload.timestamps {
-                Some(TimestampPool::new(
-                    ctx,
-                    &format!("frame {slot} timestamps"),
-                    TIMESTAMPS,
-                )?)
+        Ok(PipelineParts {
+            skin_vert,
+            shade_frag,
+            grid_vert,
+            grid_frag,
+            depth_format: crate::gpu::image::depth_format(ctx)?,
+            skin_input: skin_vertex_input(mesh.bone_count),
+            cpu_input: cpu_vertex_input(),
+            cull_mode: if mesh.cull_back_faces {
+                vk::CullModeFlags::BACK
             } else {
-                None
-            };
-            frames.push(FrameSlot {
-                cmd: pool.allocate(&format!("frame {slot} commands"))?,
-                // Signalled at creation, so the first wait on each slot returns at once.
-                fence: Fence::new(ctx, &format!("frame {slot} fence"), true)?,
-                target,
-                readback,
-                timestamps,
-                pending: None,
-            });
-        }
-        Ok(SkinnedRenderer {
-            ctx: ctx.clone(),
-            frames,
-            pipeline,
-            capture_pipeline,
-            grid_pipeline,
-            pipeline_layout,
-            set,
-            _descriptor_pool: descriptor_pool,
-            _set_layout: set_layout,
-            scene_ring,
-            deformation,
-            compare,
-            capture,
-            vertex_buffer,
-            joint_buffer,
-            index_buffer,
-            albedo_buffer,
-            colored: !mesh.colors.is_empty(),
-            index_count: mesh.indices.len() as u32,
-            vertex_count: mesh.vertices.len() as u32,
-            bone_count: mesh.bone_count,
-            instances: upload.instances,
-            palette: vec![Mat4::IDENTITY; mesh.bone_count * upload.instances as usize],
-            pool,
-            extent,
-            panel,
-            readback: options.readback,
-            upload_seconds: Vec::new(),
-            overlay: None,
-            overlay_geometry: OverlayGeometry::default(),
-            hud: None,
+                vk::CullModeFlags::NONE
+            },
         })
     }
 
+    /// The skinned mesh pipeline: the deformation's vertex shader and vertex input, lit by
+    /// `shade.frag`, depth tested and written. The capture and compared pipelines are variants.
+    fn mesh_desc<'a>(
+        &'a self,
+        layout: &'a PipelineLayout,
+        deformation: &Deformation,
+    ) -> GraphicsPipelineDesc<'a> {
+        let (bindings, attributes): (
+            &[vk::VertexInputBindingDescription],
+            &[vk::VertexInputAttributeDescription],
+        ) = match deformation {
+            Deformation::Palette(_) => (&self.skin_input.0, &self.skin_input.1),
+            Deformation::Cpu(_) => (&self.cpu_input.0, &self.cpu_input.1),
+        };
+        GraphicsPipelineDesc {
+            name: "skinned mesh pipeline",
+            layout,
+            vertex: &self.skin_vert,
+            fragment: &self.shade_frag,
+            vertex_specialization: None,
+            vertex_bindings: bindings,
+            vertex_attributes: attributes,
+            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+            cull_mode: self.cull_mode,
+            depth_test: true,
+            depth_write: true,
+            color_format: COLOR_FORMAT,
+            depth_format: self.depth_format,
+            rasterizer_discard: false,
+        }
+    }
+
+    /// The ground grid pipeline: a strip of 4 vertices made in `grid.vert` from the ground push
+    /// constants, so it has no vertex input.
+    fn grid_desc<'a>(&'a self, layout: &'a PipelineLayout) -> GraphicsPipelineDesc<'a> {
+        GraphicsPipelineDesc {
+            name: "ground grid pipeline",
+            layout,
+            vertex: &self.grid_vert,
+            fragment: &self.grid_frag,
+            vertex_specialization: None,
+            vertex_bindings: &[],
+            vertex_attributes: &[],
+            topology: vk::PrimitiveTopology::TRIANGLE_STRIP,
+            cull_mode: vk::CullModeFlags::NONE,
+            depth_test: true,
+            depth_write: true,
+            color_format: COLOR_FORMAT,
+            depth_format: self.depth_format,
+            rasterizer_discard: false,
+        }
+    }
+}
+
+impl ComparePanel {
+    /// The compared panel of `strategy`: its own palette source, a pipeline layout with that
+    /// source's set 1, and the mesh pipeline `mesh_desc` describes with the source's vertex
+    /// shader and the GPU-skinning vertex input (the first panel may be cpu-skinned).
+    fn new(
+        ctx: &Arc<Context>,
+        strategy: UploadStrategy,
+        palette_spec: PaletteSpec,
+        frame_set: &DescriptorSetLayout,
+        parts: &PipelineParts,
+        mesh_desc: &GraphicsPipelineDesc<'_>,
+    ) -> RenderResult<ComparePanel> {
+        let source = palette::create(ctx, strategy, palette_spec)?;
+        let layout = skinning_layout(
+            ctx,
+            "compared skinning layout",
+            frame_set,
+            Some(source.set_layout()),
+        )?;
+        let vert = ShaderModule::new(
+            ctx,
+            "compared skinning vertex shader",
+            source.vertex_shader(),
+        )?;
+        let pipeline = Pipeline::graphics(
+            ctx,
+            &GraphicsPipelineDesc {
+                name: "compared skinned mesh pipeline",
+                layout: &layout,
+                vertex: &vert,
+                vertex_bindings: &parts.skin_input.0,
+                vertex_attributes: &parts.skin_input.1,
+                ..*mesh_desc
+            },
+        )?;
+        Ok(ComparePanel {
+            pipeline,
+            layout,
+            source,
+        })
+    }
+}
+
+/// The mesh pipeline with its shader's positions capture on, for `capture_positions`.
+fn capture_pipeline(
+    ctx: &Arc<Context>,
+    deformation: &Deformation,
+    mesh_desc: &GraphicsPipelineDesc<'_>,
+) -> RenderResult<Option<Pipeline>> {
+    // CAPTURE_POSITIONS (constant_id 0) = true: the same shader also stores its positions.
+    // Only the GPU-skinning shaders have it; the CPU's positions are known on the host.
+    Ok(match deformation {
+        Deformation::Palette(_) => {
+            let capture_on: vk::Bool32 = vk::TRUE;
+            let spec_entries = [vk::SpecializationMapEntry {
+                constant_id: 0,
+                offset: 0,
+                size: std::mem::size_of::<vk::Bool32>(),
+            }];
+            let spec_data = capture_on.to_ne_bytes();
+            let spec = vk::SpecializationInfo::default()
+                .map_entries(&spec_entries)
+                .data(&spec_data);
+            Some(Pipeline::graphics(
+                ctx,
+                &GraphicsPipelineDesc {
+                    name: "skinned mesh capture pipeline",
+                    vertex_specialization: Some(&spec),
+                    ..*mesh_desc
+                },
+            )?)
+        }
+        Deformation::Cpu(_) => None,
+    })
+}
+
+/// One panel's extent (the size the options ask for) and the whole target's: two panels side
+/// by side with a compared panel, else one.
+fn target_extents(
+    options: &RendererOptions,
+    compared: bool,
+) -> RenderResult<(vk::Extent2D, vk::Extent2D)> {
+    let panel = vk::Extent2D {
+        width: options.width,
+        height: options.height,
+    };
+    let panels = if compared { 2 } else { 1 };
+    let extent = vk::Extent2D {
+        width: options.width.checked_mul(panels).ok_or_else(|| {
+            RenderError::Input(format!(
+                "{panels} panels of width {} overflow",
+                options.width
+            ))
+        })?,
+        height: options.height,
+    };
+    Ok((panel, extent))
+}
+
+impl FrameSlot {
+    /// Frame slot `slot`: its target and readback buffer at the whole target's `extent`, its
+    /// timestamp pool (with `timestamps`), its command buffer and its fence.
+    fn new(
+        ctx: &Arc<Context>,
+        pool: &CommandPool,
+        slot: usize,
+        extent: vk::Extent2D,
+        timestamps: bool,
+    ) -> RenderResult<FrameSlot> {
+        let target = OffscreenTarget::new(
+            ctx,
+            &format!("frame {slot} target"),
+            extent.width,
+            extent.height,
+        )?;
+        let readback = Readback::new(ctx, &format!("frame {slot} readback"), target.extent())?;
+        let timestamps = if timestamps {
+            Some(TimestampPool::new(
+                ctx,
+                &format!("frame {slot} timestamps"),
+                TIMESTAMPS,
+            )?)
+        } else {
+            None
+        };
+        Ok(FrameSlot {
+            cmd: pool.allocate(&format!("frame {slot} commands"))?,
+            // Signalled at creation, so the first wait on each slot returns at once.
+            fence: Fence::new(ctx, &format!("frame {slot} fence"), true)?,
+            target,
+            readback,
+            timestamps,
+            pending: None,
+        })
+    }
+}
+
+impl SkinnedRenderer {
     /// Draws `hud` (legends, panel labels; pixels of the whole target) over every frame from
     /// now on; an empty layout removes it.
     pub fn set_hud(&mut self, hud: &HudLayout) -> RenderResult<()> {
@@ -1004,20 +1221,18 @@ impl SkinnedRenderer {
             self.pool.record_with(frame.cmd, |rec| {
                 source.record_transfers(rec, ring_slot)?;
                 pass::begin_offscreen(rec.device(), rec.raw(), &frame.target, BACKGROUND);
-                rec.bind_descriptor_sets(&self.pipeline_layout, 0, &[self.set], &scene_offset);
-                rec.bind_graphics_pipeline(&pipeline);
-                rec.bind_vertex_buffers(
+                rec.bind_descriptor_sets(
+                    &self.pipeline_layout,
                     0,
-                    &[
-                        (&self.vertex_buffer, 0),
-                        (&self.joint_buffer, 0),
-                        (&self.albedo_buffer, 0),
-                    ],
+                    &[self.frame_set.set],
+                    &scene_offset,
                 );
+                rec.bind_graphics_pipeline(&pipeline);
+                self.mesh.bind_skinning_inputs(rec);
                 source.bind_frame(rec, &self.pipeline_layout, ring_slot);
                 source.bind_instance(rec, &self.pipeline_layout, ring_slot, 0)?;
                 // Non-indexed: every vertex runs exactly once per instance.
-                rec.draw(self.vertex_count, instances);
+                rec.draw(self.mesh.vertex_count, instances);
                 pass::end_offscreen(rec.device(), rec.raw());
                 Ok(())
             })?;
@@ -1035,7 +1250,7 @@ impl SkinnedRenderer {
     }
 
     pub fn vertex_count(&self) -> u32 {
-        self.vertex_count
+        self.mesh.vertex_count
     }
 
     /// Waits for `slot`'s last submission and delivers its pixels.
@@ -1087,6 +1302,51 @@ impl SkinnedRenderer {
         timings.prepare = started.elapsed().as_secs_f64();
 
         let ring_slot = slot as u32;
+        self.write_deformation(ring_slot, instances, &mut timings)?;
+        self.upload_seconds.push(timings.host_write);
+        let mut scene = SceneUniforms::lit(view_proj, Mat4::IDENTITY);
+        if self.colored {
+            // A weight view: the vertex colours are the albedo, untinted.
+            scene.base_color = glam::Vec4::ONE;
+        }
+        self.scene_ring
+            .write(ring_slot, bytemuck::bytes_of(&scene))?;
+        if let Some(overlay) = &mut self.overlay {
+            if !capture {
+                overlay.write(slot, &self.overlay_geometry)?;
+            }
+        }
+
+        let recording = Instant::now();
+        let frame = &self.frames[slot];
+        frame.fence.reset()?;
+        let draw = FrameDraw {
+            slot,
+            ring_slot,
+            scene_offset: self.scene_ring.offset(ring_slot),
+            ground,
+            draw_ground,
+            instances,
+            capture,
+        };
+        self.pool
+            .record_with(frame.cmd, |rec| self.record_frame(rec, index, &draw))?;
+        timings.record = recording.elapsed().as_secs_f64();
+        let submitting = Instant::now();
+        self.ctx.submit(frame.cmd, frame.fence.raw())?;
+        timings.submit_wait = submitting.elapsed().as_secs_f64();
+        self.frames[slot].pending = Some(index);
+        Ok(timings)
+    }
+
+    /// Writes the frame's palettes into `ring_slot` for the GPU (with cpu-skinning, skins the
+    /// vertices and writes those instead), then the compared panel's, timing both.
+    fn write_deformation(
+        &mut self,
+        ring_slot: u32,
+        instances: u32,
+        timings: &mut FrameTimings,
+    ) -> RenderResult<()> {
         let palettes = &self.palette[..self.bone_count * instances as usize];
         match &mut self.deformation {
             Deformation::Palette(source) => {
@@ -1116,174 +1376,167 @@ impl SkinnedRenderer {
             compare.source.write(ring_slot, palettes)?;
             timings.host_write += upload.elapsed().as_secs_f64();
         }
-        self.upload_seconds.push(timings.host_write);
-        let mut scene = SceneUniforms::lit(view_proj, Mat4::IDENTITY);
-        if self.colored {
-            // A weight view: the vertex colours are the albedo, untinted.
-            scene.base_color = glam::Vec4::ONE;
+        Ok(())
+    }
+}
+
+/// What recording one frame needs besides the renderer: the caller's input and the frame's
+/// slot.
+struct FrameDraw {
+    slot: usize,
+    /// The frame's slice of every ring (its slot).
+    ring_slot: u32,
+    /// The scene uniforms' dynamic offset: the frame's slice of the scene ring.
+    scene_offset: u32,
+    ground: GroundPush,
+    draw_ground: bool,
+    instances: u32,
+    /// Recording for `capture_positions`: the capture pipeline, one panel, no ground, overlay,
+    /// HUD or readback.
+    capture: bool,
+}
+
+impl SkinnedRenderer {
+    /// Records frame `index`: the palette transfers, the pass (each panel, then the HUD), the
+    /// capture barrier or the readback copy, with timestamps around them when enabled.
+    fn record_frame(
+        &self,
+        rec: &Recorder<'_>,
+        index: usize,
+        draw: &FrameDraw,
+    ) -> Result<(), GpuError> {
+        let frame = &self.frames[draw.slot];
+        rec.begin_label(&format!("frame {index}"));
+        if let Some(pool) = &frame.timestamps {
+            rec.reset_queries(pool);
+            rec.write_timestamp(vk::PipelineStageFlags2::TOP_OF_PIPE, pool, 0);
         }
-        self.scene_ring
-            .write(ring_slot, bytemuck::bytes_of(&scene))?;
-        if let Some(overlay) = &mut self.overlay {
-            if !capture {
-                overlay.write(slot, &self.overlay_geometry)?;
+        if let Deformation::Palette(source) = &self.deformation {
+            rec.begin_label("palette transfers");
+            source.record_transfers(rec, draw.ring_slot)?;
+            rec.end_label();
+        }
+        if let Some(compare) = &self.compare {
+            rec.begin_label("compared palette transfers");
+            compare.source.record_transfers(rec, draw.ring_slot)?;
+            rec.end_label();
+        }
+        if let Some(pool) = &frame.timestamps {
+            rec.write_timestamp(vk::PipelineStageFlags2::ALL_COMMANDS, pool, 1);
+        }
+        pass::begin_offscreen(rec.device(), rec.raw(), &frame.target, BACKGROUND);
+        let panels = if draw.capture { 1 } else { self.panels() };
+        for panel in 0..panels {
+            if panels > 1 {
+                rec.begin_label(&format!("panel {panel}"));
+                rec.set_viewport(self.panel_rect(panel));
+            }
+            self.record_panel(rec, panel, draw)?;
+            if panels > 1 {
+                rec.end_label();
             }
         }
-        let overlay = self.overlay.as_ref().filter(|_| !capture);
+        if let Some(hud) = &self.hud {
+            if !draw.capture {
+                rec.set_viewport(self.full_rect());
+                hud.record(rec);
+            }
+        }
+        pass::end_offscreen(rec.device(), rec.raw());
+        if draw.capture {
+            // The vertex shader's storage writes must reach the host after the fence.
+            let barrier = [vk::BufferMemoryBarrier2::default()
+                .src_stage_mask(vk::PipelineStageFlags2::VERTEX_SHADER)
+                .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
+                .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+                .dst_access_mask(vk::AccessFlags2::HOST_READ)
+                .buffer(self.capture.raw())
+                .offset(0)
+                .size(vk::WHOLE_SIZE)];
+            rec.buffer_barriers(&barrier);
+        }
+        if self.readback && !draw.capture {
+            rec.begin_label("readback");
+            frame
+                .readback
+                .record_copy(rec.device(), rec.raw(), &frame.target);
+            rec.end_label();
+        }
+        if let Some(pool) = &frame.timestamps {
+            rec.write_timestamp(vk::PipelineStageFlags2::ALL_COMMANDS, pool, 2);
+        }
+        rec.end_label();
+        Ok(())
+    }
 
-        let recording = Instant::now();
-        let frame = &self.frames[slot];
-        frame.fence.reset()?;
-        let scene_offset = [self.scene_ring.offset(ring_slot)];
-        let pipeline = if capture {
+    /// Records one panel, in the viewport the caller set: the ground grid, every instance of
+    /// the mesh deformed by the renderer's deformation (panel 0) or the compared one (panel 1),
+    /// and the overlay.
+    fn record_panel(
+        &self,
+        rec: &Recorder<'_>,
+        panel: u32,
+        draw: &FrameDraw,
+    ) -> Result<(), GpuError> {
+        let compare = if panel == 0 {
+            None
+        } else {
+            self.compare.as_ref()
+        };
+        let layout = compare.map_or(&self.pipeline_layout, |c| &c.layout);
+        rec.bind_descriptor_sets(layout, 0, &[self.frame_set.set], &[draw.scene_offset]);
+        rec.push_constants(layout, PUSH_STAGES, 0, bytemuck::bytes_of(&draw.ground));
+        if !draw.capture && draw.draw_ground {
+            rec.begin_label("ground grid");
+            rec.bind_graphics_pipeline(&self.grid_pipeline);
+            rec.draw(4, 1);
+            rec.end_label();
+        }
+        rec.begin_label("skinned mesh");
+        rec.bind_index_buffer(&self.mesh.indices, 0, vk::IndexType::UINT32);
+        let pipeline = if draw.capture {
             self.capture_pipeline.as_ref().unwrap_or(&self.pipeline)
         } else {
             &self.pipeline
         };
-        let readback = self.readback && !capture;
-        let layout = &self.pipeline_layout;
-        self.pool.record_with(frame.cmd, |rec| {
-            rec.begin_label(&format!("frame {index}"));
-            if let Some(pool) = &frame.timestamps {
-                rec.reset_queries(pool);
-                rec.write_timestamp(vk::PipelineStageFlags2::TOP_OF_PIPE, pool, 0);
+        match (compare, &self.deformation) {
+            (Some(compare), _) => {
+                rec.bind_graphics_pipeline(&compare.pipeline);
+                self.draw_palette_instances(rec, &*compare.source, layout, draw)?;
             }
-            if let Deformation::Palette(source) = &self.deformation {
-                rec.begin_label("palette transfers");
-                source.record_transfers(rec, ring_slot)?;
-                rec.end_label();
+            (None, Deformation::Palette(source)) => {
+                rec.bind_graphics_pipeline(pipeline);
+                self.draw_palette_instances(rec, &**source, layout, draw)?;
             }
-            if let Some(compare) = &self.compare {
-                rec.begin_label("compared palette transfers");
-                compare.source.record_transfers(rec, ring_slot)?;
-                rec.end_label();
-            }
-            if let Some(pool) = &frame.timestamps {
-                rec.write_timestamp(vk::PipelineStageFlags2::ALL_COMMANDS, pool, 1);
-            }
-            pass::begin_offscreen(rec.device(), rec.raw(), &frame.target, BACKGROUND);
-            let panels = if capture { 1 } else { self.panels() };
-            for panel in 0..panels {
-                let compare = if panel == 0 {
-                    None
-                } else {
-                    self.compare.as_ref()
-                };
-                if panels > 1 {
-                    rec.begin_label(&format!("panel {panel}"));
-                    rec.set_viewport(self.panel_rect(panel));
-                }
-                let layout = compare.map_or(layout, |c| &c.layout);
-                rec.bind_descriptor_sets(layout, 0, &[self.set], &scene_offset);
-                rec.push_constants(
-                    layout,
-                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                    0,
-                    bytemuck::bytes_of(&ground),
-                );
-                if !capture && draw_ground {
-                    rec.begin_label("ground grid");
-                    rec.bind_graphics_pipeline(&self.grid_pipeline);
-                    rec.draw(4, 1);
-                    rec.end_label();
-                }
-                rec.begin_label("skinned mesh");
-                rec.bind_index_buffer(&self.index_buffer, 0, vk::IndexType::UINT32);
-                match (compare, &self.deformation) {
-                    (Some(compare), _) => {
-                        rec.bind_graphics_pipeline(&compare.pipeline);
-                        self.draw_palette_instances(
-                            rec,
-                            &*compare.source,
-                            layout,
-                            ring_slot,
-                            instances,
-                        )?;
-                    }
-                    (None, Deformation::Palette(source)) => {
-                        rec.bind_graphics_pipeline(pipeline);
-                        self.draw_palette_instances(rec, &**source, layout, ring_slot, instances)?;
-                    }
-                    (None, Deformation::Cpu(cpu)) => {
-                        rec.bind_graphics_pipeline(pipeline);
-                        rec.bind_vertex_buffers(1, &[(&self.albedo_buffer, 0)]);
-                        for instance in 0..instances {
-                            cpu.stream.bind_instance(rec, 0, ring_slot, instance);
-                            rec.draw_indexed(self.index_count, 1);
-                        }
-                    }
-                }
-                rec.end_label();
-                if let Some(overlay) = overlay {
-                    overlay.record(rec, slot);
-                }
-                if panels > 1 {
-                    rec.end_label();
+            (None, Deformation::Cpu(cpu)) => {
+                rec.bind_graphics_pipeline(pipeline);
+                rec.bind_vertex_buffers(1, &[(&self.mesh.albedo, 0)]);
+                for instance in 0..draw.instances {
+                    cpu.stream.bind_instance(rec, 0, draw.ring_slot, instance);
+                    rec.draw_indexed(self.mesh.index_count, 1);
                 }
             }
-            if let Some(hud) = &self.hud {
-                if !capture {
-                    rec.set_viewport(self.full_rect());
-                    hud.record(rec);
-                }
-            }
-            pass::end_offscreen(rec.device(), rec.raw());
-            if capture {
-                // The vertex shader's storage writes must reach the host after the fence.
-                let barrier = [vk::BufferMemoryBarrier2::default()
-                    .src_stage_mask(vk::PipelineStageFlags2::VERTEX_SHADER)
-                    .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
-                    .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-                    .dst_access_mask(vk::AccessFlags2::HOST_READ)
-                    .buffer(self.capture.raw())
-                    .offset(0)
-                    .size(vk::WHOLE_SIZE)];
-                rec.buffer_barriers(&barrier);
-            }
-            if readback {
-                rec.begin_label("readback");
-                frame
-                    .readback
-                    .record_copy(rec.device(), rec.raw(), &frame.target);
-                rec.end_label();
-            }
-            if let Some(pool) = &frame.timestamps {
-                rec.write_timestamp(vk::PipelineStageFlags2::ALL_COMMANDS, pool, 2);
-            }
-            rec.end_label();
-            Ok(())
-        })?;
-        timings.record = recording.elapsed().as_secs_f64();
-        let submitting = Instant::now();
-        self.ctx.submit(frame.cmd, frame.fence.raw())?;
-        timings.submit_wait = submitting.elapsed().as_secs_f64();
-        self.frames[slot].pending = Some(index);
-        Ok(timings)
+        }
+        rec.end_label();
+        if let Some(overlay) = self.overlay.as_ref().filter(|_| !draw.capture) {
+            overlay.record(rec, draw.slot);
+        }
+        Ok(())
     }
-}
 
-impl SkinnedRenderer {
     /// Draws every instance with `source`'s palettes; the pipeline and index buffer are bound.
     fn draw_palette_instances(
         &self,
         rec: &Recorder<'_>,
         source: &dyn PaletteSource,
         layout: &PipelineLayout,
-        ring_slot: u32,
-        instances: u32,
+        draw: &FrameDraw,
     ) -> Result<(), GpuError> {
-        rec.bind_vertex_buffers(
-            0,
-            &[
-                (&self.vertex_buffer, 0),
-                (&self.joint_buffer, 0),
-                (&self.albedo_buffer, 0),
-            ],
-        );
-        source.bind_frame(rec, layout, ring_slot);
-        for instance in 0..instances {
-            source.bind_instance(rec, layout, ring_slot, instance)?;
-            rec.draw_indexed(self.index_count, 1);
+        self.mesh.bind_skinning_inputs(rec);
+        source.bind_frame(rec, layout, draw.ring_slot);
+        for instance in 0..draw.instances {
+            source.bind_instance(rec, layout, draw.ring_slot, instance)?;
+            rec.draw_indexed(self.mesh.index_count, 1);
         }
         Ok(())
     }
