@@ -237,6 +237,19 @@ impl JointMapping {
                     joint,
                     detail,
                 },
+                // The map chose that bone for that joint: point at the entry.
+                RigError::DroppedMidChain {
+                    bone,
+                    parent,
+                    joint,
+                } => RigError::JointMap {
+                    path: map_path.to_path_buf(),
+                    line: map.line_of(joint),
+                    joint,
+                    detail: format!(
+                        "bone `{bone}` ends here but its parent bone `{parent}` has no fitted joint: only whole subtrees may be dropped, not a bone in the middle of a chain"
+                    ),
+                },
                 other => other,
             })?;
         Ok(mapping)
@@ -751,9 +764,21 @@ mod tests {
         });
         bones.push(8); // lhand
         let map = map_of(&skeleton, &fitted, &bones);
-        let error = JointMapping::from_joint_map(&skeleton, &fitted, &map, Path::new("map.txt"))
-            .unwrap_err();
-        assert!(matches!(error, RigError::DroppedMidChain { .. }), "{error}");
+        let error = JointMapping::from_joint_map(
+            &skeleton,
+            &fitted,
+            &read_back(&map),
+            Path::new("map.txt"),
+        )
+        .unwrap_err();
+        // The last entry gives lhand without larm: joint `last`, on line last + 3 (after the
+        // two comment lines that write() puts first).
+        let last = bones.len() - 1;
+        assert!(
+            matches!(&error, RigError::JointMap { line: Some(l), joint, .. } if *joint == last && *l == last + 3),
+            "{error}"
+        );
+        assert!(error.to_string().contains("whole subtrees"), "{error}");
     }
 
     #[test]
