@@ -266,17 +266,28 @@ pub fn run(
                         frames: plan.frames,
                         view_proj,
                     };
-                    let mut host = measure::measure_cell(
+                    match measure::measure_cell(
                         &mut plain,
                         &mut crowd,
                         &settings,
                         &empty,
                         &empty_pass,
                         &mut frame_counter,
-                    )?;
-                    host.gpu_transfer = timed.gpu_transfer;
-                    host.gpu_total = timed.gpu_total;
-                    cells[k] = host;
+                    ) {
+                        Ok(mut host) => {
+                            host.gpu_transfer = timed.gpu_transfer;
+                            host.gpu_total = timed.gpu_total;
+                            cells[k] = host;
+                        }
+                        // The timestamped timing stands (marked *): losing the run for the
+                        // second timing of one cell would be worse.
+                        Err(e) => progress(&format!(
+                            "  {} {} bones {} instances: host spans keep the timestamps' cost ({e})",
+                            strategy.name(),
+                            bones,
+                            timed.instances
+                        )),
+                    }
                 }
             }
         }

@@ -241,7 +241,7 @@ impl Report {
         if self.cells.iter().any(|c| c.host_timestamped) {
             let _ = writeln!(
                 out,
-                "\n  * host spans from the frames that also wrote the GPU timestamps (cells slower than {:.0} ms, where their cost is under 0.5%); the others were timed again without them",
+                "\n  * host spans from the frames that also wrote the GPU timestamps, so they include their cost: the cells slower than {:.0} ms, and any faster one whose second timing without them could not run (its progress line says why); the others were timed again without them",
                 super::measure::RETIME_BELOW * 1e3
             );
         }
