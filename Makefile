@@ -48,6 +48,7 @@ views: deps
 	$(call view_shot,truncation,--view truncation)
 	$(call view_shot,skeleton,--overlay skeleton)
 	$(call view_shot,skeleton-depth,--overlay skeleton-depth)
+	$(call view_shot,dqs,--skinning dqs)
 	$(call view_shot,compare,--compare lbs$(comma)dqs)
 
 clean:

@@ -703,7 +703,7 @@ fn skeleton_overlay_draws_adapted_and_dropped_bones_in_their_colours() {
     // Pure cyan and magenta appear nowhere in the clay mesh or the grey grid.
     assert_eq!(pixels_of(&plain, ADAPTED_COLOR), 0);
     assert_eq!(pixels_of(&plain, DROPPED_COLOR), 0);
-    // The 28 fitted bones (skeleton.out has 29 joints) as lines, each joint a 5 px point: even
+    // The 28 fitted bones (skeleton.out has 29 joints) as lines, each joint a 7 px disc: even
     // where points overlap, far more than 100 pixels.
     let adapted = pixels_of(&through, ADAPTED_COLOR);
     assert!(adapted > 100, "{adapted} adapted-bone pixels");

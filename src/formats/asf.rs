@@ -1081,8 +1081,6 @@ impl<'p> Parser<'p> {
     }
 }
 
-/// Writes an ASF that [`Asf::parse`] reads back to the same values (angles in the file's own
-/// unit, converted back from radians).
 /// An angle converted back from radians, rounded to 1e-9 of its unit: far below any capture's
 /// precision, and enough to undo the conversion's last-bit error.
 fn tidy_angle(value: f64) -> f64 {
@@ -1093,6 +1091,8 @@ fn tidy_angle(value: f64) -> f64 {
     }
 }
 
+/// Writes an ASF that [`Asf::parse`] reads back to the same values (angles in the file's own
+/// unit, converted back from radians and rounded to 1e-9 of that unit).
 pub fn write_asf(asf: &Asf) -> String {
     let from_radians = 1.0 / asf.units.angle.to_radians_factor();
     let vec = |v: DVec3| format!("{} {} {}", number(v.x), number(v.y), number(v.z));

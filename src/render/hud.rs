@@ -144,10 +144,10 @@ pub fn text_width(text: &str, scale: u32) -> f32 {
     (text.chars().count() as u32 * 8 * scale) as f32
 }
 
-/// The glyph scale for a panel `height` pixels high: 8-pixel glyphs up to 511 rows, 16 from
-/// 512, and so on.
-pub fn scale_for(height: u32) -> u32 {
-    (height / 256).max(1)
+/// The glyph scale for a panel of `width` x `height` pixels: 8-pixel glyphs while its smaller
+/// side is under 512, 16 from 512, 24 from 768, and so on (so a narrow panel keeps small text).
+pub fn scale_for(width: u32, height: u32) -> u32 {
+    (width.min(height) / 256).max(1)
 }
 
 /// The HUD of a frame of `panels` panels of `width` x `height` side by side: each panel's label
@@ -155,7 +155,7 @@ pub fn scale_for(height: u32) -> u32 {
 /// right of the whole image.
 pub fn frame_hud(width: u32, height: u32, labels: &[&str], legend: Option<&Legend>) -> HudLayout {
     let mut hud = HudLayout::default();
-    let s = scale_for(height);
+    let s = scale_for(width, height);
     let sf = s as f32;
     let margin = 8.0 * sf;
     let pad = 4.0 * sf;
@@ -390,10 +390,12 @@ mod tests {
     }
 
     #[test]
-    fn the_glyph_scale_doubles_at_512_rows() {
-        assert_eq!(scale_for(64), 1);
-        assert_eq!(scale_for(511), 1);
-        assert_eq!(scale_for(512), 2);
+    fn the_glyph_scale_grows_by_one_every_256_pixels_of_the_smaller_side() {
+        assert_eq!(scale_for(64, 64), 1);
+        assert_eq!(scale_for(511, 511), 1);
+        assert_eq!(scale_for(512, 512), 2);
+        assert_eq!(scale_for(768, 1024), 3);
+        assert_eq!(scale_for(100, 2048), 1);
     }
 
     #[test]
@@ -409,7 +411,7 @@ mod tests {
             colormap: crate::render::views::viridis,
             ticks: vec![(0.0, "0".into()), (0.5, "0.5".into()), (1.0, "1".into())],
         };
-        for (w, h) in [(256, 256), (512, 512), (640, 360)] {
+        for (w, h) in [(256, 256), (512, 512), (640, 360), (160, 2048)] {
             let hud = frame_hud(w, h, &["LBS", "DQS"], Some(&legend));
             for v in hud.vertices() {
                 assert!((0.0..=(2 * w) as f32).contains(&v.position[0]), "{v:?}");

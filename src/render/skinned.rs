@@ -228,10 +228,10 @@ pub struct SkinnedRenderer {
     capture_pipeline: Option<Pipeline>,
     grid_pipeline: Pipeline,
     pipeline_layout: PipelineLayout,
+    compare: Option<ComparePanel>,
     frame_set: FrameSet,
     scene_ring: UniformRing,
     deformation: Deformation,
-    compare: Option<ComparePanel>,
     capture: Buffer,
     mesh: MeshBuffers,
     /// Whether the albedo stream carries view colours (then the scene's base colour is white).
