@@ -275,6 +275,15 @@ pub fn run(
                         &mut frame_counter,
                     ) {
                         Ok(mut host) => {
+                            progress(&format!(
+                                "      {:<16} {:<5} {:>4} bones {:>4} instances: again without timestamps, frame {:>9.1} µs, write {:>8.1} µs",
+                                strategy.name(),
+                                mesh_kind.name(),
+                                bones,
+                                timed.instances,
+                                host.frame.median * 1e6,
+                                host.host_write.median * 1e6
+                            ));
                             host.gpu_transfer = timed.gpu_transfer;
                             host.gpu_total = timed.gpu_total;
                             cells[k] = host;
