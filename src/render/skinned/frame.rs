@@ -1,0 +1,295 @@
+//! One frame of `SkinnedRenderer`: the caller's input written for the GPU, then the command
+//! buffer recorded (transfers, the pass with each panel and the HUD, readback) and submitted.
+
+use super::*;
+
+impl SkinnedRenderer {
+    /// Lets `prepare` fill the frame's input, writes it for the GPU, records and submits.
+    /// The slot's fence has signalled (the caller waited): its slices are free to overwrite.
+    pub(super) fn prepare_and_submit(
+        &mut self,
+        slot: usize,
+        index: usize,
+        capture: bool,
+        prepare: impl FnOnce(&mut FrameInput<'_>) -> RenderResult<()>,
+    ) -> RenderResult<FrameTimings> {
+        let mut timings = FrameTimings::default();
+        let started = Instant::now();
+        self.overlay_geometry.clear();
+        let mut input = FrameInput {
+            palette: &mut self.palette,
+            view_proj: Mat4::IDENTITY,
+            ground: GroundPush::new(Vec3::ZERO, 0.0, 1.0, 1.0),
+            draw_ground: true,
+            instances: 1,
+            overlay: &mut self.overlay_geometry,
+        };
+        prepare(&mut input)?;
+        let (view_proj, ground, draw_ground) = (input.view_proj, input.ground, input.draw_ground);
+        let instances = input.instances;
+        if instances == 0 || instances > self.instances {
+            return Err(RenderError::Input(format!(
+                "a frame draws 1 to {} instances, not {instances}",
+                self.instances
+            )));
+        }
+        timings.prepare = started.elapsed().as_secs_f64();
+
+        let ring_slot = slot as u32;
+        self.write_deformation(ring_slot, instances, &mut timings)?;
+        self.upload_seconds.push(timings.host_write);
+        let mut scene = SceneUniforms::lit(view_proj, Mat4::IDENTITY);
+        if self.colored {
+            // A weight view: the vertex colours are the albedo, untinted.
+            scene.base_color = glam::Vec4::ONE;
+        }
+        self.scene_ring
+            .write(ring_slot, bytemuck::bytes_of(&scene))?;
+        if let Some(overlay) = &mut self.overlay {
+            if !capture {
+                overlay.write(slot, &self.overlay_geometry)?;
+            }
+        }
+
+        let recording = Instant::now();
+        let frame = &self.frames[slot];
+        frame.fence.reset()?;
+        let draw = FrameDraw {
+            slot,
+            ring_slot,
+            scene_offset: self.scene_ring.offset(ring_slot),
+            ground,
+            draw_ground,
+            instances,
+            capture,
+        };
+        self.pool
+            .record_with(frame.cmd, |rec| self.record_frame(rec, index, &draw))?;
+        timings.record = recording.elapsed().as_secs_f64();
+        let submitting = Instant::now();
+        self.ctx.submit(frame.cmd, frame.fence.raw())?;
+        timings.submit_wait = submitting.elapsed().as_secs_f64();
+        self.frames[slot].pending = Some(index);
+        Ok(timings)
+    }
+
+    /// Writes the frame's palettes into `ring_slot` for the GPU (with cpu-skinning, skins the
+    /// vertices and writes those instead), then the compared panel's, timing both.
+    pub(super) fn write_deformation(
+        &mut self,
+        ring_slot: u32,
+        instances: u32,
+        timings: &mut FrameTimings,
+    ) -> RenderResult<()> {
+        let palettes = &self.palette[..self.bone_count * instances as usize];
+        match &mut self.deformation {
+            Deformation::Palette(source) => {
+                let upload = Instant::now();
+                source.write(ring_slot, palettes)?;
+                timings.host_write = upload.elapsed().as_secs_f64();
+            }
+            Deformation::Cpu(cpu) => {
+                let skinning = Instant::now();
+                let vertices = cpu.rest.len() * instances as usize;
+                batch::skin_instances(
+                    &cpu.rest,
+                    palettes,
+                    self.bone_count,
+                    &mut cpu.skinned[..vertices],
+                    batch::threads_for(vertices, cpu.threads),
+                );
+                timings.cpu_skinning = skinning.elapsed().as_secs_f64();
+                let upload = Instant::now();
+                cpu.stream
+                    .write(ring_slot, bytemuck::cast_slice(&cpu.skinned[..vertices]))?;
+                timings.host_write = upload.elapsed().as_secs_f64();
+            }
+        }
+        if let Some(compare) = &mut self.compare {
+            let upload = Instant::now();
+            compare.source.write(ring_slot, palettes)?;
+            timings.host_write += upload.elapsed().as_secs_f64();
+        }
+        Ok(())
+    }
+}
+
+/// What recording one frame needs besides the renderer: the caller's input and the frame's
+/// slot.
+pub(super) struct FrameDraw {
+    pub(super) slot: usize,
+    /// The frame's slice of every ring (its slot).
+    pub(super) ring_slot: u32,
+    /// The scene uniforms' dynamic offset: the frame's slice of the scene ring.
+    pub(super) scene_offset: u32,
+    pub(super) ground: GroundPush,
+    pub(super) draw_ground: bool,
+    pub(super) instances: u32,
+    /// Recording for `capture_positions`: the capture pipeline, one panel, no ground, overlay,
+    /// HUD or readback.
+    pub(super) capture: bool,
+}
+
+impl SkinnedRenderer {
+    /// Records frame `index`: the palette transfers, the pass (each panel, then the HUD), the
+    /// capture barrier or the readback copy, with timestamps around them when enabled.
+    pub(super) fn record_frame(
+        &self,
+        rec: &Recorder<'_>,
+        index: usize,
+        draw: &FrameDraw,
+    ) -> Result<(), GpuError> {
+        let frame = &self.frames[draw.slot];
+        rec.begin_label(&format!("frame {index}"));
+        if let Some(pool) = &frame.timestamps {
+            rec.reset_queries(pool);
+            rec.write_timestamp(vk::PipelineStageFlags2::TOP_OF_PIPE, pool, 0);
+        }
+        if let Deformation::Palette(source) = &self.deformation {
+            rec.begin_label("palette transfers");
+            source.record_transfers(rec, draw.ring_slot)?;
+            rec.end_label();
+        }
+        if let Some(compare) = &self.compare {
+            rec.begin_label("compared palette transfers");
+            compare.source.record_transfers(rec, draw.ring_slot)?;
+            rec.end_label();
+        }
+        if let Some(pool) = &frame.timestamps {
+            rec.write_timestamp(vk::PipelineStageFlags2::ALL_COMMANDS, pool, 1);
+        }
+        pass::begin_offscreen(rec.device(), rec.raw(), &frame.target, BACKGROUND);
+        let panels = if draw.capture { 1 } else { self.panels() };
+        for panel in 0..panels {
+            if panels > 1 {
+                rec.begin_label(&format!("panel {panel}"));
+                rec.set_viewport(self.panel_rect(panel));
+            }
+            self.record_panel(rec, panel, draw)?;
+            if panels > 1 {
+                rec.end_label();
+            }
+        }
+        if let Some(hud) = &self.hud {
+            if !draw.capture {
+                rec.set_viewport(self.full_rect());
+                hud.record(rec);
+            }
+        }
+        pass::end_offscreen(rec.device(), rec.raw());
+        if draw.capture {
+            // The vertex shader's storage writes must reach the host after the fence.
+            let barrier = [vk::BufferMemoryBarrier2::default()
+                .src_stage_mask(vk::PipelineStageFlags2::VERTEX_SHADER)
+                .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
+                .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+                .dst_access_mask(vk::AccessFlags2::HOST_READ)
+                .buffer(self.capture.raw())
+                .offset(0)
+                .size(vk::WHOLE_SIZE)];
+            rec.buffer_barriers(&barrier);
+        }
+        if self.readback && !draw.capture {
+            rec.begin_label("readback");
+            frame
+                .readback
+                .record_copy(rec.device(), rec.raw(), &frame.target);
+            rec.end_label();
+        }
+        if let Some(pool) = &frame.timestamps {
+            rec.write_timestamp(vk::PipelineStageFlags2::ALL_COMMANDS, pool, 2);
+        }
+        rec.end_label();
+        Ok(())
+    }
+
+    /// Records one panel, in the viewport the caller set: the ground grid, every instance of
+    /// the mesh deformed by the renderer's deformation (panel 0) or the compared one (panel 1),
+    /// and the overlay.
+    pub(super) fn record_panel(
+        &self,
+        rec: &Recorder<'_>,
+        panel: u32,
+        draw: &FrameDraw,
+    ) -> Result<(), GpuError> {
+        let compare = if panel == 0 {
+            None
+        } else {
+            self.compare.as_ref()
+        };
+        let layout = compare.map_or(&self.pipeline_layout, |c| &c.layout);
+        rec.bind_descriptor_sets(layout, 0, &[self.frame_set.set], &[draw.scene_offset]);
+        rec.push_constants(layout, PUSH_STAGES, 0, bytemuck::bytes_of(&draw.ground));
+        if !draw.capture && draw.draw_ground {
+            rec.begin_label("ground grid");
+            rec.bind_graphics_pipeline(&self.grid_pipeline);
+            rec.draw(4, 1);
+            rec.end_label();
+        }
+        rec.begin_label("skinned mesh");
+        rec.bind_index_buffer(&self.mesh.indices, 0, vk::IndexType::UINT32);
+        let pipeline = if draw.capture {
+            self.capture_pipeline.as_ref().unwrap_or(&self.pipeline)
+        } else {
+            &self.pipeline
+        };
+        match (compare, &self.deformation) {
+            (Some(compare), _) => {
+                rec.bind_graphics_pipeline(&compare.pipeline);
+                self.draw_palette_instances(rec, &*compare.source, layout, draw)?;
+            }
+            (None, Deformation::Palette(source)) => {
+                rec.bind_graphics_pipeline(pipeline);
+                self.draw_palette_instances(rec, &**source, layout, draw)?;
+            }
+            (None, Deformation::Cpu(cpu)) => {
+                rec.bind_graphics_pipeline(pipeline);
+                rec.bind_vertex_buffers(1, &[(&self.mesh.albedo, 0)]);
+                for instance in 0..draw.instances {
+                    cpu.stream.bind_instance(rec, 0, draw.ring_slot, instance);
+                    rec.draw_indexed(self.mesh.index_count, 1);
+                }
+            }
+        }
+        rec.end_label();
+        if let Some(overlay) = self.overlay.as_ref().filter(|_| !draw.capture) {
+            overlay.record(rec, draw.slot);
+        }
+        Ok(())
+    }
+
+    /// Draws every instance with `source`'s palettes; the pipeline and index buffer are bound.
+    pub(super) fn draw_palette_instances(
+        &self,
+        rec: &Recorder<'_>,
+        source: &dyn PaletteSource,
+        layout: &PipelineLayout,
+        draw: &FrameDraw,
+    ) -> Result<(), GpuError> {
+        self.mesh.bind_skinning_inputs(rec);
+        source.bind_frame(rec, layout, draw.ring_slot);
+        for instance in 0..draw.instances {
+            source.bind_instance(rec, layout, draw.ring_slot, instance)?;
+            rec.draw_indexed(self.mesh.index_count, 1);
+        }
+        Ok(())
+    }
+
+    /// Panel `panel`'s part of the target.
+    pub(super) fn panel_rect(&self, panel: u32) -> vk::Rect2D {
+        vk::Rect2D {
+            offset: vk::Offset2D {
+                x: (panel * self.panel.width) as i32,
+                y: 0,
+            },
+            extent: self.panel,
+        }
+    }
+
+    pub(super) fn full_rect(&self) -> vk::Rect2D {
+        vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent: self.extent,
+        }
+    }
+}

@@ -1,0 +1,783 @@
+//! The skinned-mesh pass: the character, skinned in the vertex shader from a per-frame bone
+//! palette, over a ground grid, with two frames in flight and overlapped readback.
+//!
+//! Per frame `i` (slot `i % 2`):
+//! 1. wait for the slot's fence: the GPU is done with frame `i - 2`, so its palette slices, its
+//!    target and its readback buffer may be reused;
+//! 2. hand frame `i - 2`'s pixels, now in the slot's readback buffer, to the caller (who passes
+//!    them to the PNG worker), so encoding overlaps rendering;
+//! 3. write frame `i`'s palettes (through the upload strategy) and scene uniforms;
+//! 4. record the strategy's transfers, the pass (grid, one draw per instance) and the copy to
+//!    the readback buffer, submit with the fence.
+//!
+//! How the palettes travel is the upload strategy's business (`crate::gpu::palette`): the
+//! default, `ubo-dynamic`, writes them into a persistently mapped ring that the shader reads as
+//! a uniform buffer. `cpu-skinning` skins the vertices on the CPU instead (`crate::skin::batch`)
+//! and streams them through the same kind of ring.
+//!
+//! This file holds the types, the constructor (a list of steps) and the public API;
+//! `setup.rs` the constructor's steps, each creating one group of Vulkan objects; `frame.rs`
+//! one frame: the writes for the GPU and the recording of its command buffer.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3, Vec4};
+use gpu_allocator::MemoryLocation;
+
+use crate::gpu::buffer::Buffer;
+use crate::gpu::command::{CommandPool, Fence};
+use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
+use crate::gpu::image::{COLOR_FORMAT, OffscreenTarget};
+use crate::gpu::palette::{self, PaletteSource, PaletteSpec, UploadStrategy, VertexStream};
+use crate::gpu::pass::{self, Readback};
+use crate::gpu::pipeline::{GraphicsPipelineDesc, Pipeline, PipelineLayout};
+use crate::gpu::query::TimestampPool;
+use crate::gpu::recorder::Recorder;
+use crate::gpu::ring::UniformRing;
+use crate::gpu::shaders::{self, ShaderModule};
+use crate::gpu::upload::{as_bytes, upload_indices, upload_vertices};
+use crate::gpu::{Context, GpuError};
+use crate::skin::batch::{self, RestVertex, SkinnedVertex};
+
+use super::error::{RenderError, RenderResult};
+use super::hud::{HudLayout, HudPass};
+use super::layout::{
+    BONES_BINDING, CAPTURE_BINDING, INSTANCE_PUSH_OFFSET, MAX_BONES, PALETTE_SET,
+    PUSH_CONSTANT_BYTES, SCENE_BINDING,
+};
+use super::overlay::{Overlay, OverlayGeometry, SkeletonOverlay};
+use super::scene::{BACKGROUND, SceneUniforms};
+
+mod frame;
+mod setup;
+
+use setup::{
+    FrameSet, MeshBuffers, PUSH_STAGES, PipelineParts, capture_buffer, capture_pipeline,
+    check_inputs, palette_spec, skinning_layout, target_extents,
+};
+
+/// Frames the CPU may prepare while the GPU still works on earlier ones.
+pub const FRAMES_IN_FLIGHT: usize = 2;
+
+/// Per-vertex attributes of binding 0, as `skin.vert` reads them.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct SkinVertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+    /// The 4 largest weights, renormalised to sum 1 (unused slots 0).
+    pub weights: [f32; 4],
+}
+
+/// A mesh ready for the GPU: vertices, the palette index of each weight, triangles.
+#[derive(Clone, Debug, Default)]
+pub struct SkinnedMesh {
+    pub vertices: Vec<SkinVertex>,
+    /// Palette indices of the 4 weights of each vertex.
+    pub joints: Vec<[u16; 4]>,
+    pub indices: Vec<u32>,
+    /// Palette entries the mesh refers to (every joint index is below this).
+    pub bone_count: usize,
+    /// Whether back faces may be culled (a closed, consistently oriented mesh).
+    pub cull_back_faces: bool,
+    /// Per-vertex albedo (linear RGBA8) for the weight views; empty draws every vertex in the
+    /// house clay colour.
+    pub colors: Vec<[u8; 4]>,
+}
+
+impl SkinnedMesh {
+    /// The vertices with their influences, as the CPU skinning reads them.
+    pub fn rest_vertices(&self) -> Vec<RestVertex> {
+        self.vertices
+            .iter()
+            .zip(&self.joints)
+            .map(|(v, j)| RestVertex {
+                position: Vec3::from_array(v.position),
+                normal: Vec3::from_array(v.normal),
+                weights: Vec4::from_array(v.weights),
+                joints: *j,
+            })
+            .collect()
+    }
+}
+
+/// The ground under the character: a grid quad at the floor height.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GroundPush {
+    /// x, z: centre; y: floor height; w: half extent.
+    pub center_floor_extent: Vec4,
+    /// x: grid spacing.
+    pub spacing: Vec4,
+    pub background: Vec4,
+}
+
+impl GroundPush {
+    pub fn new(center: Vec3, floor_y: f32, half_extent: f32, spacing: f32) -> GroundPush {
+        GroundPush {
+            center_floor_extent: Vec4::new(center.x, floor_y, center.z, half_extent),
+            spacing: Vec4::new(spacing, 0.0, 0.0, 0.0),
+            background: Vec4::from(BACKGROUND),
+        }
+    }
+}
+
+/// What the caller supplies for each frame.
+pub struct FrameInput<'a> {
+    /// Fill `palette[i * bone_count..(i + 1) * bone_count]` with the skinning matrices of
+    /// instance `i` (one instance unless `UploadOptions::instances` says more).
+    pub palette: &'a mut [Mat4],
+    pub view_proj: Mat4,
+    pub ground: GroundPush,
+    /// Draw the ground grid (on by default; the benchmark turns it off).
+    pub draw_ground: bool,
+    /// Instances to draw this frame, 1 to `UploadOptions::instances`.
+    pub instances: u32,
+    /// The frame's overlay vertices (empty at the start of each frame); drawn only after
+    /// `SkinnedRenderer::enable_overlay`.
+    pub overlay: &'a mut OverlayGeometry,
+}
+
+/// The joints vertex format: 8-bit indices up to 256 bones, 16-bit above (both have mandatory
+/// vertex-buffer support).
+fn joint_format(bone_count: usize) -> (vk::Format, u32) {
+    if bone_count <= 256 {
+        (vk::Format::R8G8B8A8_UINT, 4)
+    } else {
+        (vk::Format::R16G16B16A16_UINT, 8)
+    }
+}
+
+struct FrameSlot {
+    cmd: vk::CommandBuffer,
+    fence: Fence,
+    target: OffscreenTarget,
+    readback: Readback,
+    timestamps: Option<TimestampPool>,
+    /// The output frame whose pixels this slot's readback buffer will hold once the fence signals.
+    pending: Option<usize>,
+}
+
+/// Where the skinning happens and how its input reaches the GPU.
+enum Deformation {
+    /// GPU skinning; the palettes travel by the source's strategy.
+    Palette(Box<dyn PaletteSource>),
+    /// CPU skinning (`cpu-skinning`): skinned vertices stream to a pass-through shader.
+    Cpu(Box<CpuSkinning>),
+}
+
+struct CpuSkinning {
+    stream: VertexStream,
+    rest: Vec<RestVertex>,
+    skinned: Vec<SkinnedVertex>,
+    threads: usize,
+}
+
+/// The second panel of `--compare`: the same mesh, palettes, camera and overlay, drawn to the
+/// right of the first by another palette strategy (dual quaternions against matrices) with its
+/// own shader, pipeline and pipeline layout (set 0 is shared, set 1 is the strategy's).
+struct ComparePanel {
+    pipeline: Pipeline,
+    layout: PipelineLayout,
+    source: Box<dyn PaletteSource>,
+}
+
+/// How the renderer uploads its animation, and for how many instances.
+#[derive(Clone, Copy, Debug)]
+pub struct UploadOptions {
+    pub strategy: UploadStrategy,
+    /// The most instances a frame draws (each with its own palette).
+    pub instances: u32,
+    /// Write GPU timestamps around each frame's transfers and pass (the benchmark).
+    pub timestamps: bool,
+    /// Draw a second panel to the right of the first, from the same palettes through this
+    /// strategy (a GPU-skinning one, e.g. `ubo-dualquat` for `--compare lbs,dqs`): the target
+    /// is then two panels wide.
+    pub compare: Option<UploadStrategy>,
+}
+
+impl Default for UploadOptions {
+    fn default() -> Self {
+        UploadOptions {
+            strategy: UploadStrategy::default(),
+            instances: 1,
+            timestamps: false,
+            compare: None,
+        }
+    }
+}
+
+/// Host-side spans of one frame, in seconds, and the GPU's (from timestamps) when enabled.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FrameTimings {
+    /// The caller's `prepare` (forward kinematics and palette fill).
+    pub prepare: f64,
+    /// Skinning the vertices on the CPU (cpu-skinning only).
+    pub cpu_skinning: f64,
+    /// Writing the palettes (or skinned vertices) for the GPU: copies into mapped memory, flushes.
+    pub host_write: f64,
+    /// Recording the command buffer.
+    pub record: f64,
+    /// Submission to the fence's signal, waited for at once (`timed_frame` only).
+    pub submit_wait: f64,
+    /// GPU time from the start of the command buffer to the end of its transfers, and to the
+    /// end of the pass.
+    pub gpu_transfer: Option<f64>,
+    pub gpu_total: Option<f64>,
+}
+
+pub struct SkinnedRenderer {
+    ctx: Arc<Context>,
+    // Drop waits for the GPU, then the fields drop top to bottom, which is fine because no
+    // field needs one declared above it to be destroyed: the frames go before the pool that
+    // frees their command buffers, the mesh pipelines before their layout, the frame set before
+    // the buffers it points at.
+    frames: Vec<FrameSlot>,
+    pipeline: Pipeline,
+    capture_pipeline: Option<Pipeline>,
+    grid_pipeline: Pipeline,
+    pipeline_layout: PipelineLayout,
+    compare: Option<ComparePanel>,
+    frame_set: FrameSet,
+    scene_ring: UniformRing,
+    deformation: Deformation,
+    capture: Buffer,
+    mesh: MeshBuffers,
+    /// Whether the albedo stream carries view colours (then the scene's base colour is white).
+    colored: bool,
+    bone_count: usize,
+    instances: u32,
+    palette: Vec<Mat4>,
+    pool: CommandPool,
+    /// The whole target: `panels` panels of `panel` side by side.
+    extent: vk::Extent2D,
+    panel: vk::Extent2D,
+    readback: bool,
+    /// Seconds each frame's palette write (host copy + flush) took, for the benchmark.
+    upload_seconds: Vec<f64>,
+    /// The skeleton overlay's pipelines and buffers, once enabled.
+    overlay: Option<SkeletonOverlay>,
+    overlay_geometry: OverlayGeometry,
+    /// Legends and panel labels, once set.
+    hud: Option<HudPass>,
+}
+
+/// Options of a renderer.
+#[derive(Clone, Copy, Debug)]
+pub struct RendererOptions {
+    /// The size of one panel: the whole target unless `UploadOptions::compare` adds a second.
+    pub width: u32,
+    pub height: u32,
+    /// Copy every frame back to the host (off only for render-only benchmarks).
+    pub readback: bool,
+}
+
+/// The vertex input of the GPU-skinning shaders: binding 0 the rest vertices, binding 1 the
+/// joints, binding 2 the per-vertex albedo.
+fn skin_vertex_input(
+    bone_count: usize,
+) -> (
+    [vk::VertexInputBindingDescription; 3],
+    [vk::VertexInputAttributeDescription; 5],
+) {
+    let (joint_format, joint_stride) = joint_format(bone_count);
+    let bindings = [
+        vk::VertexInputBindingDescription {
+            binding: 0,
+            stride: std::mem::size_of::<SkinVertex>() as u32,
+            input_rate: vk::VertexInputRate::VERTEX,
+        },
+        vk::VertexInputBindingDescription {
+            binding: 1,
+            stride: joint_stride,
+            input_rate: vk::VertexInputRate::VERTEX,
+        },
+        vk::VertexInputBindingDescription {
+            binding: 2,
+            stride: 4,
+            input_rate: vk::VertexInputRate::VERTEX,
+        },
+    ];
+    let attributes = [
+        attribute(
+            0,
+            0,
+            vk::Format::R32G32B32_SFLOAT,
+            std::mem::offset_of!(SkinVertex, position),
+        ),
+        attribute(
+            1,
+            0,
+            vk::Format::R32G32B32_SFLOAT,
+            std::mem::offset_of!(SkinVertex, normal),
+        ),
+        attribute(
+            2,
+            0,
+            vk::Format::R32G32B32A32_SFLOAT,
+            std::mem::offset_of!(SkinVertex, weights),
+        ),
+        attribute(3, 1, joint_format, 0),
+        attribute(ALBEDO_LOCATION, 2, vk::Format::R8G8B8A8_UNORM, 0),
+    ];
+    (bindings, attributes)
+}
+
+/// `layout(location = 4) in vec4 in_albedo` of skin_output.glsl: per-vertex albedo, RGBA8
+/// (binding 2 for GPU skinning, binding 1 for cpu-skinning).
+const ALBEDO_LOCATION: u32 = 4;
+
+/// The vertex input of `cpu_skinned.vert`: binding 0 the skinned `SkinnedVertex`, binding 1
+/// the per-vertex albedo.
+fn cpu_vertex_input() -> (
+    [vk::VertexInputBindingDescription; 2],
+    [vk::VertexInputAttributeDescription; 3],
+) {
+    (
+        [
+            vk::VertexInputBindingDescription {
+                binding: 0,
+                stride: std::mem::size_of::<SkinnedVertex>() as u32,
+                input_rate: vk::VertexInputRate::VERTEX,
+            },
+            vk::VertexInputBindingDescription {
+                binding: 1,
+                stride: 4,
+                input_rate: vk::VertexInputRate::VERTEX,
+            },
+        ],
+        [
+            attribute(
+                0,
+                0,
+                vk::Format::R32G32B32A32_SFLOAT,
+                std::mem::offset_of!(SkinnedVertex, position),
+            ),
+            attribute(
+                1,
+                0,
+                vk::Format::R32G32B32_SFLOAT,
+                std::mem::offset_of!(SkinnedVertex, normal),
+            ),
+            attribute(ALBEDO_LOCATION, 1, vk::Format::R8G8B8A8_UNORM, 0),
+        ],
+    )
+}
+
+impl SkinnedRenderer {
+    /// A renderer with the default upload (`ubo-dynamic`, one instance).
+    pub fn new(
+        ctx: &Arc<Context>,
+        mesh: &SkinnedMesh,
+        options: RendererOptions,
+    ) -> RenderResult<SkinnedRenderer> {
+        SkinnedRenderer::with_upload(ctx, mesh, options, UploadOptions::default())
+    }
+
+    /// A renderer that uploads its animation with `upload.strategy`, for up to
+    /// `upload.instances` instances a frame.
+    pub fn with_upload(
+        ctx: &Arc<Context>,
+        mesh: &SkinnedMesh,
+        options: RendererOptions,
+        upload: UploadOptions,
+    ) -> RenderResult<SkinnedRenderer> {
+        check_inputs(ctx, mesh, &upload)?;
+        let pool = CommandPool::new(ctx, "skinned renderer commands")?;
+        let mesh_buffers = MeshBuffers::upload(ctx, &pool, mesh)?;
+        let capture = capture_buffer(ctx, mesh)?;
+        let scene_ring = UniformRing::new(
+            ctx,
+            "scene uniforms ring",
+            std::mem::size_of::<SceneUniforms>() as u64,
+            FRAMES_IN_FLIGHT as u32,
+            vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
+        )?;
+        let palette_spec = palette_spec(mesh, &upload);
+        let deformation = Deformation::new(ctx, mesh, &upload, palette_spec)?;
+        let frame_set = FrameSet::new(ctx, &scene_ring, &capture)?;
+        let pipeline_layout = skinning_layout(
+            ctx,
+            "skinning layout",
+            &frame_set.layout,
+            deformation
+                .palette_source()
+                .map(|source| source.set_layout()),
+        )?;
+
+        let parts = PipelineParts::new(ctx, mesh, &deformation)?;
+        let mesh_desc = parts.mesh_desc(&pipeline_layout, &deformation);
+        let pipeline = Pipeline::graphics(ctx, &mesh_desc)?;
+        let compare = match upload.compare {
+            None => None,
+            Some(strategy) => Some(ComparePanel::new(
+                ctx,
+                strategy,
+                palette_spec,
+                &frame_set.layout,
+                &parts,
+                &mesh_desc,
+            )?),
+        };
+        let capture_pipeline = capture_pipeline(ctx, &deformation, &mesh_desc)?;
+        let grid_pipeline = Pipeline::graphics(ctx, &parts.grid_desc(&pipeline_layout))?;
+
+        let (panel, extent) = target_extents(&options, compare.is_some())?;
+        let frames = (0..FRAMES_IN_FLIGHT)
+            .map(|slot| FrameSlot::new(ctx, &pool, slot, extent, upload.timestamps))
+            .collect::<RenderResult<Vec<_>>>()?;
+        Ok(SkinnedRenderer {
+            ctx: ctx.clone(),
+            frames,
+            pipeline,
+            capture_pipeline,
+            grid_pipeline,
+            pipeline_layout,
+            frame_set,
+            scene_ring,
+            deformation,
+            compare,
+            capture,
+            mesh: mesh_buffers,
+            colored: !mesh.colors.is_empty(),
+            bone_count: mesh.bone_count,
+            instances: upload.instances,
+            palette: vec![Mat4::IDENTITY; mesh.bone_count * upload.instances as usize],
+            pool,
+            extent,
+            panel,
+            readback: options.readback,
+            upload_seconds: Vec::new(),
+            overlay: None,
+            overlay_geometry: OverlayGeometry::default(),
+            hud: None,
+        })
+    }
+}
+
+impl SkinnedRenderer {
+    /// Draws `hud` (legends, panel labels; pixels of the whole target) over every frame from
+    /// now on; an empty layout removes it.
+    pub fn set_hud(&mut self, hud: &HudLayout) -> RenderResult<()> {
+        for frame in &mut self.frames {
+            // The old HUD's vertex buffer may still be read by a frame in flight.
+            frame.fence.wait()?;
+        }
+        self.hud = if hud.is_empty() {
+            None
+        } else {
+            Some(HudPass::new(
+                &self.ctx,
+                &self.pool,
+                hud,
+                self.frames[0].target.depth.format(),
+                self.extent,
+            )?)
+        };
+        Ok(())
+    }
+
+    /// Draws `overlay` over the mesh from now on, from the vertices `prepare` puts in
+    /// `FrameInput::overlay` (at most `capacity` a frame). `Overlay::None` turns it off.
+    pub fn enable_overlay(&mut self, overlay: Overlay, capacity: usize) -> RenderResult<()> {
+        for frame in &mut self.frames {
+            // The old overlay's buffers may still be read by a frame in flight.
+            frame.fence.wait()?;
+        }
+        self.overlay = match overlay {
+            Overlay::None => None,
+            _ => Some(SkeletonOverlay::new(
+                &self.ctx,
+                overlay,
+                &self.pipeline_layout,
+                self.frames[0].target.depth.format(),
+                FRAMES_IN_FLIGHT,
+                capacity,
+            )?),
+        };
+        Ok(())
+    }
+
+    pub fn bone_count(&self) -> usize {
+        self.bone_count
+    }
+
+    /// The whole target (and every delivered image): all panels.
+    pub fn extent(&self) -> vk::Extent2D {
+        self.extent
+    }
+
+    /// One panel: the camera's aspect is this one's.
+    pub fn panel_extent(&self) -> vk::Extent2D {
+        self.panel
+    }
+
+    /// Panels side by side: 2 with `UploadOptions::compare`, else 1.
+    pub fn panels(&self) -> u32 {
+        if self.compare.is_some() { 2 } else { 1 }
+    }
+
+    /// The most instances a frame may draw.
+    pub fn instances(&self) -> u32 {
+        self.instances
+    }
+
+    pub fn strategy(&self) -> UploadStrategy {
+        match &self.deformation {
+            Deformation::Palette(source) => source.strategy(),
+            Deformation::Cpu(_) => UploadStrategy::CpuSkinning,
+        }
+    }
+
+    /// The property flags of the memory the host writes each frame.
+    pub fn upload_memory(&self) -> vk::MemoryPropertyFlags {
+        match &self.deformation {
+            Deformation::Palette(source) => source.memory_properties(),
+            Deformation::Cpu(cpu) => cpu.stream.memory_properties(),
+        }
+    }
+
+    /// Bytes the host writes per frame for `instances` instances (palettes or skinned vertices).
+    pub fn bytes_per_frame(&self, instances: u32) -> u64 {
+        match &self.deformation {
+            Deformation::Palette(source) => source.bytes_per_frame(instances),
+            Deformation::Cpu(cpu) => cpu.stream.bytes_per_frame(instances),
+        }
+    }
+
+    /// Renders `count` frames. `prepare(i, input)` fills frame `i`'s palette, camera and ground;
+    /// `deliver(i, image)` receives frame `i`'s pixels (in order, two frames later than its
+    /// submission, so that the caller's encoding overlaps the GPU's rendering). `deliver` is not
+    /// called when readback is off.
+    pub fn render_frames(
+        &mut self,
+        count: usize,
+        mut prepare: impl FnMut(usize, &mut FrameInput<'_>) -> RenderResult<()>,
+        mut deliver: impl FnMut(usize, image::RgbaImage) -> RenderResult<()>,
+    ) -> RenderResult<()> {
+        let result = (|| {
+            for i in 0..count {
+                let slot = i % FRAMES_IN_FLIGHT;
+                self.retire(slot, &mut deliver)?;
+                self.prepare_and_submit(slot, i, false, |input| prepare(i, input))?;
+            }
+            // Drain: the last frames in submission order.
+            for i in count.saturating_sub(FRAMES_IN_FLIGHT)..count {
+                self.retire(i % FRAMES_IN_FLIGHT, &mut deliver)?;
+            }
+            Ok(())
+        })();
+        // Whatever happened, no submission may still be pending when the caller drops resources.
+        let idle = self.ctx.wait_idle();
+        for frame in &mut self.frames {
+            frame.pending = None;
+        }
+        result.and(idle.map_err(RenderError::from))
+    }
+
+    /// Benchmark mode: renders frame `index` and waits for it before returning, timing each
+    /// step on the host (and on the GPU when timestamps are on). No readback is delivered.
+    pub fn timed_frame(
+        &mut self,
+        index: usize,
+        prepare: impl FnOnce(&mut FrameInput<'_>) -> RenderResult<()>,
+    ) -> RenderResult<FrameTimings> {
+        let slot = index % FRAMES_IN_FLIGHT;
+        self.frames[slot].fence.wait()?;
+        self.frames[slot].pending = None;
+        let mut timings = self.prepare_and_submit(slot, index, false, prepare)?;
+        let started = Instant::now();
+        self.frames[slot].fence.wait()?;
+        timings.submit_wait += started.elapsed().as_secs_f64();
+        self.frames[slot].pending = None;
+        if let Some(pool) = &self.frames[slot].timestamps {
+            let t = pool.read_nanoseconds()?;
+            timings.gpu_transfer = Some((t[1] - t[0]).max(0.0) * 1e-9);
+            timings.gpu_total = Some((t[2] - t[0]).max(0.0) * 1e-9);
+        }
+        Ok(timings)
+    }
+
+    /// Renders one frame with the capture pipeline and returns the skinned object-space positions
+    /// the vertex shader computed, one per vertex (instance 0). With `cpu-skinning` they are the
+    /// CPU's positions, the ones that are drawn.
+    pub fn capture_positions(&mut self, palette: &[Mat4]) -> RenderResult<Vec<Vec4>> {
+        if palette.len() != self.bone_count {
+            return Err(RenderError::Input(format!(
+                "{} palette entries for {} bones",
+                palette.len(),
+                self.bone_count
+            )));
+        }
+        if let Deformation::Cpu(cpu) = &self.deformation {
+            return Ok(cpu
+                .rest
+                .iter()
+                .map(|v| Vec4::from_array(batch::skin_vertex_f32(v, palette).position))
+                .collect());
+        }
+        let slot = 0;
+        self.frames[slot].fence.wait()?;
+        self.frames[slot].pending = None;
+        self.prepare_and_submit(slot, 0, true, |input| {
+            input.palette[..palette.len()].copy_from_slice(palette);
+            input.instances = 1;
+            input.view_proj = Mat4::IDENTITY;
+            Ok(())
+        })?;
+        self.frames[slot].fence.wait()?;
+        self.frames[slot].pending = None;
+        let bytes = self.capture.read()?;
+        let floats: &[f32] = bytemuck::cast_slice(bytes);
+        Ok(floats.chunks_exact(4).map(Vec4::from_slice).collect())
+    }
+
+    /// Benchmark mode: the wall time (submit to fence, seconds) of drawing every vertex of the
+    /// mesh `instances` times with rasterization discarded, so only vertex work counts. With
+    /// `passthrough` the vertex shader is `mesh.vert` (no skinning) on the same vertex buffer.
+    /// Needs a GPU-skinning strategy.
+    pub fn time_vertex_stage(
+        &mut self,
+        passthrough: bool,
+        instances: u32,
+        repeats: usize,
+    ) -> RenderResult<Vec<f64>> {
+        let ctx = self.ctx.clone();
+        let Deformation::Palette(source) = &mut self.deformation else {
+            return Err(RenderError::Input(
+                "vertex-stage timing compares GPU skinning with pass-through; cpu-skinning has no GPU skinning".into(),
+            ));
+        };
+        let shader = if passthrough {
+            ShaderModule::new(&ctx, "mesh.vert (timing)", shaders::MESH_VERT)?
+        } else {
+            ShaderModule::new(
+                &ctx,
+                "skinning vertex shader (timing)",
+                source.vertex_shader(),
+            )?
+        };
+        let frag = ShaderModule::new(&ctx, "shade.frag (timing)", shaders::SHADE_FRAG)?;
+        let (bindings, skin_attributes) = skin_vertex_input(self.bone_count);
+        let attributes: &[vk::VertexInputAttributeDescription] = if passthrough {
+            &skin_attributes[..2]
+        } else {
+            &skin_attributes
+        };
+        let pipeline = Pipeline::graphics(
+            &ctx,
+            &GraphicsPipelineDesc {
+                name: if passthrough {
+                    "pass-through timing pipeline"
+                } else {
+                    "skinning timing pipeline"
+                },
+                layout: &self.pipeline_layout,
+                vertex: &shader,
+                fragment: &frag,
+                vertex_specialization: None,
+                vertex_bindings: &bindings,
+                vertex_attributes: attributes,
+                topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+                cull_mode: vk::CullModeFlags::NONE,
+                depth_test: true,
+                depth_write: true,
+                color_format: COLOR_FORMAT,
+                depth_format: self.frames[0].target.depth.format(),
+                rasterizer_discard: true,
+            },
+        )?;
+        let slot = 0;
+        for frame in &mut self.frames {
+            frame.fence.wait()?;
+            frame.pending = None;
+        }
+        let ring_slot = slot as u32;
+        source.write(ring_slot, &self.palette[..self.bone_count])?;
+        let scene = SceneUniforms::lit(Mat4::IDENTITY, Mat4::IDENTITY);
+        self.scene_ring
+            .write(ring_slot, bytemuck::bytes_of(&scene))?;
+        let scene_offset = [self.scene_ring.offset(ring_slot)];
+        let mut seconds = Vec::with_capacity(repeats);
+        for _ in 0..repeats {
+            let frame = &self.frames[slot];
+            frame.fence.reset()?;
+            self.pool.record_with(frame.cmd, |rec| {
+                source.record_transfers(rec, ring_slot)?;
+                pass::begin_offscreen(rec.device(), rec.raw(), &frame.target, BACKGROUND);
+                rec.bind_descriptor_sets(
+                    &self.pipeline_layout,
+                    0,
+                    &[self.frame_set.set],
+                    &scene_offset,
+                );
+                rec.bind_graphics_pipeline(&pipeline);
+                self.mesh.bind_skinning_inputs(rec);
+                source.bind_frame(rec, &self.pipeline_layout, ring_slot);
+                source.bind_instance(rec, &self.pipeline_layout, ring_slot, 0)?;
+                // Non-indexed: every vertex runs exactly once per instance.
+                rec.draw(self.mesh.vertex_count, instances);
+                pass::end_offscreen(rec.device(), rec.raw());
+                Ok(())
+            })?;
+            let started = Instant::now();
+            self.ctx.submit(frame.cmd, frame.fence.raw())?;
+            frame.fence.wait()?;
+            seconds.push(started.elapsed().as_secs_f64());
+        }
+        Ok(seconds)
+    }
+
+    /// How long each frame's palette upload took (seconds), in submission order.
+    pub fn upload_seconds(&self) -> &[f64] {
+        &self.upload_seconds
+    }
+
+    pub fn vertex_count(&self) -> u32 {
+        self.mesh.vertex_count
+    }
+
+    /// Waits for `slot`'s last submission and delivers its pixels.
+    fn retire(
+        &mut self,
+        slot: usize,
+        deliver: &mut impl FnMut(usize, image::RgbaImage) -> RenderResult<()>,
+    ) -> RenderResult<()> {
+        let frame = &mut self.frames[slot];
+        frame.fence.wait()?;
+        if let Some(index) = frame.pending.take() {
+            if self.readback {
+                let image = frame.readback.to_image()?;
+                deliver(index, image)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Timestamps per frame: start, after the transfers, after the pass (and readback).
+const TIMESTAMPS: u32 = 3;
+
+impl Drop for SkinnedRenderer {
+    fn drop(&mut self) {
+        // Nothing may be destroyed while a frame is still in flight.
+        let _ = self.ctx.wait_idle();
+    }
+}
+
+fn attribute(
+    location: u32,
+    binding: u32,
+    format: vk::Format,
+    offset: usize,
+) -> vk::VertexInputAttributeDescription {
+    vk::VertexInputAttributeDescription {
+        location,
+        binding,
+        format,
+        offset: offset as u32,
+    }
+}

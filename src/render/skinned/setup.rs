@@ -1,0 +1,539 @@
+//! The steps of `SkinnedRenderer::with_upload`, in the order it takes them: each creates one
+//! group of Vulkan objects and says why.
+
+use super::*;
+
+/// Rejects what the renderer cannot draw before any Vulkan object exists: an empty or
+/// inconsistent mesh, a skeleton the palette cannot hold, no instances, and strategies or
+/// shader features the device lacks.
+pub(super) fn check_inputs(
+    ctx: &Context,
+    mesh: &SkinnedMesh,
+    upload: &UploadOptions,
+) -> RenderResult<()> {
+    if mesh.vertices.is_empty() || mesh.indices.is_empty() {
+        return Err(RenderError::Input(
+            "the mesh has no triangles to draw".into(),
+        ));
+    }
+    if mesh.joints.len() != mesh.vertices.len() {
+        return Err(RenderError::Input(format!(
+            "{} joint rows for {} vertices",
+            mesh.joints.len(),
+            mesh.vertices.len()
+        )));
+    }
+    if mesh.bone_count == 0 || mesh.bone_count > MAX_BONES {
+        return Err(RenderError::Input(format!(
+            "the skeleton has {} bones; the palette holds 1 to {MAX_BONES} (MAX_BONES in shaders/layout.glsl)",
+            mesh.bone_count
+        )));
+    }
+    if let Some(j) = mesh
+        .joints
+        .iter()
+        .flatten()
+        .find(|&&j| j as usize >= mesh.bone_count)
+    {
+        return Err(RenderError::Input(format!(
+            "a vertex refers to bone {j}, but the palette has {} bones",
+            mesh.bone_count
+        )));
+    }
+    if upload.instances == 0 {
+        return Err(RenderError::Input("at least one instance is drawn".into()));
+    }
+    if let Some(reason) = upload.strategy.unsupported_reason(ctx) {
+        return Err(RenderError::Gpu(GpuError::Unsupported(reason)));
+    }
+    if let Some(compare) = upload.compare {
+        if compare == UploadStrategy::CpuSkinning {
+            return Err(RenderError::Input(
+                "the compared panel skins on the GPU; cpu-skinning cannot be compared".into(),
+            ));
+        }
+        if let Some(reason) = compare.unsupported_reason(ctx) {
+            return Err(RenderError::Gpu(GpuError::Unsupported(reason)));
+        }
+    }
+    if !ctx.info().vertex_stores {
+        return Err(RenderError::Gpu(GpuError::Unsupported(
+            "the device lacks vertexPipelineStoresAndAtomics, which the skinning shader's capture path needs".into(),
+        )));
+    }
+    if !mesh.colors.is_empty() && mesh.colors.len() != mesh.vertices.len() {
+        return Err(RenderError::Input(format!(
+            "{} colours for {} vertices",
+            mesh.colors.len(),
+            mesh.vertices.len()
+        )));
+    }
+    Ok(())
+}
+
+/// The mesh's static buffers, uploaded once to device-local memory: the vertex streams the
+/// GPU-skinning shaders read (rest vertices, joints, albedo) and the triangles.
+pub(super) struct MeshBuffers {
+    /// `SkinVertex`es: binding 0 of the GPU-skinning pipelines.
+    pub(super) vertices: Buffer,
+    /// The joint indices of each vertex, 8 or 16 bits each (`joint_format`): binding 1.
+    pub(super) joints: Buffer,
+    pub(super) indices: Buffer,
+    /// Per-vertex albedo (white unless a weight view colours the mesh).
+    pub(super) albedo: Buffer,
+    pub(super) vertex_count: u32,
+    pub(super) index_count: u32,
+}
+
+impl MeshBuffers {
+    /// Uploads `mesh` through `pool`'s transfers; the joints are narrowed to 8 bits where the
+    /// palette allows it, and a mesh without colours gets white albedo.
+    pub(super) fn upload(
+        ctx: &Arc<Context>,
+        pool: &CommandPool,
+        mesh: &SkinnedMesh,
+    ) -> RenderResult<Self> {
+        let vertices = upload_vertices(ctx, pool, "skinned vertices", as_bytes(&mesh.vertices))?;
+        let (_, joint_stride) = joint_format(mesh.bone_count);
+        let joint_bytes: Vec<u8> = if joint_stride == 4 {
+            mesh.joints
+                .iter()
+                .flat_map(|j| j.map(|x| x as u8))
+                .collect()
+        } else {
+            as_bytes(&mesh.joints).to_vec()
+        };
+        let joints = upload_vertices(ctx, pool, "skinned joints", &joint_bytes)?;
+        let albedo: Vec<[u8; 4]> = if mesh.colors.is_empty() {
+            vec![[255; 4]; mesh.vertices.len()]
+        } else {
+            mesh.colors.clone()
+        };
+        let albedo = upload_vertices(ctx, pool, "vertex albedo", as_bytes(&albedo))?;
+        let indices = upload_indices(ctx, pool, "skinned indices", &mesh.indices)?;
+        Ok(MeshBuffers {
+            vertices,
+            joints,
+            indices,
+            albedo,
+            vertex_count: mesh.vertices.len() as u32,
+            index_count: mesh.indices.len() as u32,
+        })
+    }
+
+    /// Binds the three vertex streams of the GPU-skinning shaders (`skin_vertex_input`).
+    pub(super) fn bind_skinning_inputs(&self, rec: &Recorder<'_>) {
+        rec.bind_vertex_buffers(
+            0,
+            &[(&self.vertices, 0), (&self.joints, 0), (&self.albedo, 0)],
+        );
+    }
+}
+
+/// The storage buffer the capture pipeline writes its skinned positions to (a `vec4` per
+/// vertex), in host-readable memory so that `capture_positions` can read it after the fence.
+pub(super) fn capture_buffer(ctx: &Arc<Context>, mesh: &SkinnedMesh) -> RenderResult<Buffer> {
+    Ok(Buffer::new(
+        ctx,
+        "captured positions",
+        (mesh.vertices.len() * 16) as u64,
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        MemoryLocation::GpuToCpu,
+    )?)
+}
+
+/// The stages that read the push constants (the ground, then the instance's first bone).
+pub(super) const PUSH_STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
+    vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
+);
+
+/// What a palette source holds (the mesh's bones for each instance, a slice per frame in
+/// flight) and where the shaders expect it (set 1, and the instance's first bone pushed at
+/// `INSTANCE_PUSH_OFFSET`).
+pub(super) fn palette_spec(mesh: &SkinnedMesh, upload: &UploadOptions) -> PaletteSpec {
+    PaletteSpec {
+        entries: mesh.bone_count as u32,
+        instances: upload.instances,
+        frames: FRAMES_IN_FLIGHT as u32,
+        set: PALETTE_SET,
+        binding: BONES_BINDING,
+        max_entries: MAX_BONES as u32,
+        push_offset: INSTANCE_PUSH_OFFSET,
+        push_stages: PUSH_STAGES,
+    }
+}
+
+impl Deformation {
+    /// The deformation `upload.strategy` names: a palette source for the GPU-skinning
+    /// strategies, or for `cpu-skinning` a ring of skinned vertices (one slice per instance and
+    /// frame in flight) with the rest vertices it skins from.
+    pub(super) fn new(
+        ctx: &Arc<Context>,
+        mesh: &SkinnedMesh,
+        upload: &UploadOptions,
+        palette_spec: PaletteSpec,
+    ) -> RenderResult<Deformation> {
+        Ok(if upload.strategy == UploadStrategy::CpuSkinning {
+            let rest = mesh.rest_vertices();
+            let per_instance = (rest.len() * std::mem::size_of::<SkinnedVertex>()) as u64;
+            Deformation::Cpu(Box::new(CpuSkinning {
+                stream: VertexStream::new(
+                    ctx,
+                    "cpu-skinned vertex ring",
+                    per_instance,
+                    upload.instances,
+                    FRAMES_IN_FLIGHT as u32,
+                )?,
+                skinned: vec![SkinnedVertex::default(); rest.len() * upload.instances as usize],
+                rest,
+                threads: batch::default_threads(),
+            }))
+        } else {
+            Deformation::Palette(palette::create(ctx, upload.strategy, palette_spec)?)
+        })
+    }
+
+    /// The palette source when the GPU skins; none for `cpu-skinning`.
+    pub(super) fn palette_source(&self) -> Option<&dyn PaletteSource> {
+        match self {
+            Deformation::Palette(source) => Some(&**source),
+            Deformation::Cpu(_) => None,
+        }
+    }
+}
+
+/// Descriptor set 0, the renderer's, with the layout and pool it comes from: the scene
+/// uniforms (a dynamic uniform buffer: each frame in flight picks its slice of the ring by the
+/// dynamic offset, so one set serves both) and the captured positions.
+pub(super) struct FrameSet {
+    // The pool (which frees the set) drops before the layout the set was allocated with.
+    pub(super) set: vk::DescriptorSet,
+    pub(super) _pool: DescriptorPool,
+    pub(super) layout: DescriptorSetLayout,
+}
+
+impl FrameSet {
+    pub(super) fn new(
+        ctx: &Arc<Context>,
+        scene_ring: &UniformRing,
+        capture: &Buffer,
+    ) -> RenderResult<Self> {
+        let layout = DescriptorSetLayout::new(
+            ctx,
+            "frame set layout",
+            &[
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(SCENE_BINDING)
+                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT),
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(CAPTURE_BINDING)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::VERTEX),
+            ],
+            vk::DescriptorSetLayoutCreateFlags::empty(),
+        )?;
+        let pool = DescriptorPool::new(
+            ctx,
+            "frame descriptors",
+            1,
+            &[
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
+                    descriptor_count: 1,
+                },
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::STORAGE_BUFFER,
+                    descriptor_count: 1,
+                },
+            ],
+        )?;
+        let set = pool.allocate("frame set", &layout)?;
+        descriptor::write_buffer(
+            ctx,
+            set,
+            SCENE_BINDING,
+            vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
+            scene_ring.buffer().raw(),
+            0,
+            scene_ring.slice_size(),
+        );
+        descriptor::write_buffer(
+            ctx,
+            set,
+            CAPTURE_BINDING,
+            vk::DescriptorType::STORAGE_BUFFER,
+            capture.raw(),
+            0,
+            capture.size(),
+        );
+        Ok(FrameSet {
+            set,
+            _pool: pool,
+            layout,
+        })
+    }
+}
+
+/// A pipeline layout that draws the mesh: set 0 the frame set, set 1 the palette's (none for
+/// cpu-skinning), and the push constants (the ground, then the instance's first bone).
+pub(super) fn skinning_layout(
+    ctx: &Arc<Context>,
+    name: &str,
+    frame_set: &DescriptorSetLayout,
+    palette_set: Option<vk::DescriptorSetLayout>,
+) -> RenderResult<PipelineLayout> {
+    let push_range = [vk::PushConstantRange {
+        stage_flags: PUSH_STAGES,
+        offset: 0,
+        size: PUSH_CONSTANT_BYTES,
+    }];
+    // Set 0 is the renderer's, set 1 the palette's (none for cpu-skinning).
+    let mut set_layouts = vec![frame_set.raw()];
+    set_layouts.extend(palette_set);
+    Ok(PipelineLayout::new(ctx, name, &set_layouts, &push_range)?)
+}
+
+/// What the pass's own pipelines are made of: its shader modules, both vertex inputs (GPU
+/// skinning's and cpu-skinning's), the mesh's cull mode and the depth format. The modules may
+/// be destroyed once the pipelines exist, so this lives only through `with_upload`.
+pub(super) struct PipelineParts {
+    /// The deformation's vertex shader: the palette source's, or `cpu_skinned.vert`.
+    pub(super) skin_vert: ShaderModule,
+    pub(super) shade_frag: ShaderModule,
+    pub(super) grid_vert: ShaderModule,
+    pub(super) grid_frag: ShaderModule,
+    pub(super) depth_format: vk::Format,
+    pub(super) skin_input: (
+        [vk::VertexInputBindingDescription; 3],
+        [vk::VertexInputAttributeDescription; 5],
+    ),
+    pub(super) cpu_input: (
+        [vk::VertexInputBindingDescription; 2],
+        [vk::VertexInputAttributeDescription; 3],
+    ),
+    pub(super) cull_mode: vk::CullModeFlags,
+}
+
+impl PipelineParts {
+    pub(super) fn new(
+        ctx: &Arc<Context>,
+        mesh: &SkinnedMesh,
+        deformation: &Deformation,
+    ) -> RenderResult<PipelineParts> {
+        let vertex_spirv = match deformation {
+            Deformation::Palette(source) => source.vertex_shader(),
+            Deformation::Cpu(_) => shaders::CPU_SKINNED_VERT,
+        };
+        let skin_vert = ShaderModule::new(ctx, "skinning vertex shader", vertex_spirv)?;
+        let shade_frag = ShaderModule::new(ctx, "shade.frag", shaders::SHADE_FRAG)?;
+        let grid_vert = ShaderModule::new(ctx, "grid.vert", shaders::GRID_VERT)?;
+        let grid_frag = ShaderModule::new(ctx, "grid.frag", shaders::GRID_FRAG)?;
+        Ok(PipelineParts {
+            skin_vert,
+            shade_frag,
+            grid_vert,
+            grid_frag,
+            depth_format: crate::gpu::image::depth_format(ctx)?,
+            skin_input: skin_vertex_input(mesh.bone_count),
+            cpu_input: cpu_vertex_input(),
+            cull_mode: if mesh.cull_back_faces {
+                vk::CullModeFlags::BACK
+            } else {
+                vk::CullModeFlags::NONE
+            },
+        })
+    }
+
+    /// The skinned mesh pipeline: the deformation's vertex shader and vertex input, lit by
+    /// `shade.frag`, depth tested and written. The capture and compared pipelines are variants.
+    pub(super) fn mesh_desc<'a>(
+        &'a self,
+        layout: &'a PipelineLayout,
+        deformation: &Deformation,
+    ) -> GraphicsPipelineDesc<'a> {
+        let (bindings, attributes): (
+            &[vk::VertexInputBindingDescription],
+            &[vk::VertexInputAttributeDescription],
+        ) = match deformation {
+            Deformation::Palette(_) => (&self.skin_input.0, &self.skin_input.1),
+            Deformation::Cpu(_) => (&self.cpu_input.0, &self.cpu_input.1),
+        };
+        GraphicsPipelineDesc {
+            name: "skinned mesh pipeline",
+            layout,
+            vertex: &self.skin_vert,
+            fragment: &self.shade_frag,
+            vertex_specialization: None,
+            vertex_bindings: bindings,
+            vertex_attributes: attributes,
+            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+            cull_mode: self.cull_mode,
+            depth_test: true,
+            depth_write: true,
+            color_format: COLOR_FORMAT,
+            depth_format: self.depth_format,
+            rasterizer_discard: false,
+        }
+    }
+
+    /// The ground grid pipeline: a strip of 4 vertices made in `grid.vert` from the ground push
+    /// constants, so it has no vertex input.
+    pub(super) fn grid_desc<'a>(&'a self, layout: &'a PipelineLayout) -> GraphicsPipelineDesc<'a> {
+        GraphicsPipelineDesc {
+            name: "ground grid pipeline",
+            layout,
+            vertex: &self.grid_vert,
+            fragment: &self.grid_frag,
+            vertex_specialization: None,
+            vertex_bindings: &[],
+            vertex_attributes: &[],
+            topology: vk::PrimitiveTopology::TRIANGLE_STRIP,
+            cull_mode: vk::CullModeFlags::NONE,
+            depth_test: true,
+            depth_write: true,
+            color_format: COLOR_FORMAT,
+            depth_format: self.depth_format,
+            rasterizer_discard: false,
+        }
+    }
+}
+
+impl ComparePanel {
+    /// The compared panel of `strategy`: its own palette source, a pipeline layout with that
+    /// source's set 1, and the mesh pipeline `mesh_desc` describes with the source's vertex
+    /// shader and the GPU-skinning vertex input (the first panel may be cpu-skinned).
+    pub(super) fn new(
+        ctx: &Arc<Context>,
+        strategy: UploadStrategy,
+        palette_spec: PaletteSpec,
+        frame_set: &DescriptorSetLayout,
+        parts: &PipelineParts,
+        mesh_desc: &GraphicsPipelineDesc<'_>,
+    ) -> RenderResult<ComparePanel> {
+        let source = palette::create(ctx, strategy, palette_spec)?;
+        let layout = skinning_layout(
+            ctx,
+            "compared skinning layout",
+            frame_set,
+            Some(source.set_layout()),
+        )?;
+        let vert = ShaderModule::new(
+            ctx,
+            "compared skinning vertex shader",
+            source.vertex_shader(),
+        )?;
+        let pipeline = Pipeline::graphics(
+            ctx,
+            &GraphicsPipelineDesc {
+                name: "compared skinned mesh pipeline",
+                layout: &layout,
+                vertex: &vert,
+                vertex_bindings: &parts.skin_input.0,
+                vertex_attributes: &parts.skin_input.1,
+                ..*mesh_desc
+            },
+        )?;
+        Ok(ComparePanel {
+            pipeline,
+            layout,
+            source,
+        })
+    }
+}
+
+/// The mesh pipeline with its shader's positions capture on, for `capture_positions`.
+pub(super) fn capture_pipeline(
+    ctx: &Arc<Context>,
+    deformation: &Deformation,
+    mesh_desc: &GraphicsPipelineDesc<'_>,
+) -> RenderResult<Option<Pipeline>> {
+    // CAPTURE_POSITIONS (constant_id 0) = true: the same shader also stores its positions.
+    // Only the GPU-skinning shaders have it; the CPU's positions are known on the host.
+    Ok(match deformation {
+        Deformation::Palette(_) => {
+            let capture_on: vk::Bool32 = vk::TRUE;
+            let spec_entries = [vk::SpecializationMapEntry {
+                constant_id: 0,
+                offset: 0,
+                size: std::mem::size_of::<vk::Bool32>(),
+            }];
+            let spec_data = capture_on.to_ne_bytes();
+            let spec = vk::SpecializationInfo::default()
+                .map_entries(&spec_entries)
+                .data(&spec_data);
+            Some(Pipeline::graphics(
+                ctx,
+                &GraphicsPipelineDesc {
+                    name: "skinned mesh capture pipeline",
+                    vertex_specialization: Some(&spec),
+                    ..*mesh_desc
+                },
+            )?)
+        }
+        Deformation::Cpu(_) => None,
+    })
+}
+
+/// One panel's extent (the size the options ask for) and the whole target's: two panels side
+/// by side with a compared panel, else one.
+pub(super) fn target_extents(
+    options: &RendererOptions,
+    compared: bool,
+) -> RenderResult<(vk::Extent2D, vk::Extent2D)> {
+    let panel = vk::Extent2D {
+        width: options.width,
+        height: options.height,
+    };
+    let panels = if compared { 2 } else { 1 };
+    let extent = vk::Extent2D {
+        width: options.width.checked_mul(panels).ok_or_else(|| {
+            RenderError::Input(format!(
+                "{panels} panels of width {} overflow",
+                options.width
+            ))
+        })?,
+        height: options.height,
+    };
+    Ok((panel, extent))
+}
+
+impl FrameSlot {
+    /// Frame slot `slot`: its target and readback buffer at the whole target's `extent`, its
+    /// timestamp pool (with `timestamps`), its command buffer and its fence.
+    pub(super) fn new(
+        ctx: &Arc<Context>,
+        pool: &CommandPool,
+        slot: usize,
+        extent: vk::Extent2D,
+        timestamps: bool,
+    ) -> RenderResult<FrameSlot> {
+        let target = OffscreenTarget::new(
+            ctx,
+            &format!("frame {slot} target"),
+            extent.width,
+            extent.height,
+        )?;
+        let readback = Readback::new(ctx, &format!("frame {slot} readback"), target.extent())?;
+        let timestamps = if timestamps {
+            Some(TimestampPool::new(
+                ctx,
+                &format!("frame {slot} timestamps"),
+                TIMESTAMPS,
+            )?)
+        } else {
+            None
+        };
+        Ok(FrameSlot {
+            cmd: pool.allocate(&format!("frame {slot} commands"))?,
+            // Signalled at creation, so the first wait on each slot returns at once.
+            fence: Fence::new(ctx, &format!("frame {slot} fence"), true)?,
+            target,
+            readback,
+            timestamps,
+            pending: None,
+        })
+    }
+}
