@@ -21,21 +21,10 @@ use marionette::render::overlay::{
     ADAPTED_COLOR, DROPPED_COLOR, Overlay, skeleton_geometry, skeleton_vertex_capacity,
 };
 use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
-use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
+use marionette::rig::{Retarget, RootMotion};
 
 fn spec(data: &Path, retarget: Retarget) -> CharacterSpec {
-    CharacterSpec {
-        mesh: data.join("mesh/sveta.obj"),
-        weights: data.join("pinocchio/cmu02_nothumbs/attachment.out"),
-        rig: data.join("pinocchio/cmu02_nothumbs/skeleton.out"),
-        asf: data.join("mocap/02.asf"),
-        amc: data.join("mocap/02_01.amc"),
-        joint_map: None,
-        retarget,
-        root_motion: RootMotion::Full,
-        frames: FrameRange::ALL,
-        timing: Timing::default(),
-    }
+    CharacterSpec::shared_walk(data, retarget, RootMotion::Full)
 }
 
 fn bounding_diagonal(character: &Character) -> f64 {
@@ -250,24 +239,9 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-fn marionette() -> std::process::Command {
-    std::process::Command::new(env!("CARGO_BIN_EXE_marionette"))
-}
-
+/// `render` on the shared walk's files, with the CLI's defaults.
 fn render_command(data: &Path) -> std::process::Command {
-    let mut cmd = marionette();
-    cmd.arg("render")
-        .arg("--mesh")
-        .arg(data.join("mesh/sveta.obj"))
-        .arg("--weights")
-        .arg(data.join("pinocchio/cmu02_nothumbs/attachment.out"))
-        .arg("--rig")
-        .arg(data.join("pinocchio/cmu02_nothumbs/skeleton.out"))
-        .arg("--asf")
-        .arg(data.join("mocap/02.asf"))
-        .arg("--amc")
-        .arg(data.join("mocap/02_01.amc"));
-    cmd
+    common::render_command(&spec(data, Retarget::Seed))
 }
 
 #[test]
@@ -407,18 +381,10 @@ fn weights_with_the_wrong_row_count_fail_before_gpu_work() {
     let short: String = text.lines().take(7000).map(|l| format!("{l}\n")).collect();
     let bad = dir.join("attachment.out");
     std::fs::write(&bad, short).expect("write");
-    let mut cmd = marionette();
-    cmd.arg("render")
-        .arg("--mesh")
-        .arg(data.join("mesh/sveta.obj"))
-        .arg("--weights")
-        .arg(&bad)
-        .arg("--rig")
-        .arg(data.join("pinocchio/cmu02_nothumbs/skeleton.out"))
-        .arg("--asf")
-        .arg(data.join("mocap/02.asf"))
-        .arg("--amc")
-        .arg(data.join("mocap/02_01.amc"));
+    let cmd = common::render_command(&CharacterSpec {
+        weights: bad,
+        ..spec(&data, Retarget::Seed)
+    });
     fails_before_gpu(cmd, "7000");
 }
 
@@ -446,18 +412,10 @@ fn an_amc_that_does_not_match_the_asf_fails_before_gpu_work() {
     let bad_text = text.replacen("lfemur", "lfemurr", 1);
     let bad = dir.join("bad.amc");
     std::fs::write(&bad, bad_text).expect("write");
-    let mut cmd = marionette();
-    cmd.arg("render")
-        .arg("--mesh")
-        .arg(data.join("mesh/sveta.obj"))
-        .arg("--weights")
-        .arg(data.join("pinocchio/cmu02_nothumbs/attachment.out"))
-        .arg("--rig")
-        .arg(data.join("pinocchio/cmu02_nothumbs/skeleton.out"))
-        .arg("--asf")
-        .arg(data.join("mocap/02.asf"))
-        .arg("--amc")
-        .arg(&bad);
+    let cmd = common::render_command(&CharacterSpec {
+        amc: bad,
+        ..spec(&data, Retarget::Seed)
+    });
     fails_before_gpu(cmd, "lfemurr");
 }
 

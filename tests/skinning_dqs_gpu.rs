@@ -9,23 +9,12 @@ use marionette::gpu::Validation;
 use marionette::gpu::palette::UploadStrategy;
 use marionette::render::character::{Character, CharacterSpec, Skinning};
 use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
-use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
+use marionette::rig::{Retarget, RootMotion};
 
 #[test]
 fn gpu_dqs_matches_the_cpu_reference_at_three_frames() {
     let data = require_shared_data!("gpu_dqs_matches_the_cpu_reference_at_three_frames");
-    let spec = CharacterSpec {
-        mesh: data.join("mesh/sveta.obj"),
-        weights: data.join("pinocchio/cmu02_nothumbs/attachment.out"),
-        rig: data.join("pinocchio/cmu02_nothumbs/skeleton.out"),
-        asf: data.join("mocap/02.asf"),
-        amc: data.join("mocap/02_01.amc"),
-        joint_map: None,
-        retarget: Retarget::Absolute,
-        root_motion: RootMotion::Full,
-        frames: FrameRange::ALL,
-        timing: Timing::default(),
-    };
+    let spec = CharacterSpec::shared_walk(&data, Retarget::Absolute, RootMotion::Full);
     let character = Character::load(&spec).expect("load sveta");
     let (lo, hi) = character.obj.positions.iter().fold(
         (glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY),

@@ -11,6 +11,8 @@ use common::gpu::{assert_validation_clean, validated_context};
 use marionette::gpu::Validation;
 use marionette::gpu::palette::UploadStrategy;
 use marionette::profiling::gate::{self, Verdict};
+use marionette::render::character::CharacterSpec;
+use marionette::rig::{Retarget, RootMotion};
 
 #[test]
 fn every_strategy_renders_the_gate_scene_like_ubo_dynamic() {
@@ -116,32 +118,25 @@ fn quick_bench_is_validation_clean_and_reports_every_strategy() {
 fn render_upload_changes_no_pixel() {
     let data = require_shared_data!("render_upload_changes_no_pixel");
     let render = |upload: &str, dir: &Path| {
-        let output = marionette()
-            .arg("render")
-            .arg("--mesh")
-            .arg(data.join("mesh/sveta.obj"))
-            .arg("--weights")
-            .arg(data.join("pinocchio/cmu02_nothumbs/attachment.out"))
-            .arg("--rig")
-            .arg(data.join("pinocchio/cmu02_nothumbs/skeleton.out"))
-            .arg("--asf")
-            .arg(data.join("mocap/02.asf"))
-            .arg("--amc")
-            .arg(data.join("mocap/02_01.amc"))
-            .args([
-                "--frames",
-                "1..13",
-                "--size",
-                "256x256",
-                "--quiet",
-                "--validate",
-                "--upload",
-                upload,
-                "--out",
-            ])
-            .arg(dir)
-            .output()
-            .expect("run render");
+        let output = common::render_command(&CharacterSpec::shared_walk(
+            &data,
+            Retarget::Seed,
+            RootMotion::Full,
+        ))
+        .args([
+            "--frames",
+            "1..13",
+            "--size",
+            "256x256",
+            "--quiet",
+            "--validate",
+            "--upload",
+            upload,
+            "--out",
+        ])
+        .arg(dir)
+        .output()
+        .expect("run render");
         assert!(
             output.status.success(),
             "{upload}: {}",

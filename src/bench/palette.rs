@@ -14,7 +14,7 @@ use glam::Mat4;
 use marionette::gpu::palette::Encoding;
 use marionette::profiling::crowd::{Crowd, SyntheticRig};
 use marionette::render::character::{Character, CharacterSpec};
-use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
+use marionette::rig::{Retarget, RootMotion};
 use marionette::skin::batch::{self, SkinnedVertex};
 
 const REPEATS: usize = 201;
@@ -85,18 +85,7 @@ fn main() {
         println!("  the CMU rig: SKIPPED (../shared/data not found)");
         return;
     }
-    let spec = CharacterSpec {
-        mesh: data.join("mesh/sveta.obj"),
-        weights: data.join("pinocchio/cmu02_nothumbs/attachment.out"),
-        rig: data.join("pinocchio/cmu02_nothumbs/skeleton.out"),
-        asf: data.join("mocap/02.asf"),
-        amc: data.join("mocap/02_01.amc"),
-        joint_map: None,
-        retarget: Retarget::Seed,
-        root_motion: RootMotion::InPlace,
-        frames: FrameRange::ALL,
-        timing: Timing::default(),
-    };
+    let spec = CharacterSpec::shared_walk(&data, Retarget::Seed, RootMotion::InPlace);
     let character = match Character::load(&spec) {
         Ok(c) => c,
         Err(e) => {

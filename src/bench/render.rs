@@ -17,7 +17,7 @@ use marionette::render::animation::{CameraMode, Framing};
 use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::output::{FrameWriter, OutputPlan};
 use marionette::render::skinned::{RendererOptions, SkinnedRenderer};
-use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
+use marionette::rig::{Retarget, RootMotion};
 
 fn median(values: &mut [f64]) -> f64 {
     values.sort_by(f64::total_cmp);
@@ -94,18 +94,7 @@ fn main() {
         eprintln!("SKIPPED: ../shared/data not found; the render benchmark needs the sveta walk");
         return;
     }
-    let spec = CharacterSpec {
-        mesh: data.join("mesh/sveta.obj"),
-        weights: data.join("pinocchio/cmu02_nothumbs/attachment.out"),
-        rig: data.join("pinocchio/cmu02_nothumbs/skeleton.out"),
-        asf: data.join("mocap/02.asf"),
-        amc: data.join("mocap/02_01.amc"),
-        joint_map: None,
-        retarget: Retarget::Seed,
-        root_motion: RootMotion::Full,
-        frames: FrameRange::ALL,
-        timing: Timing::default(),
-    };
+    let spec = CharacterSpec::shared_walk(&data, Retarget::Seed, RootMotion::Full);
     let character = Character::load(&spec).expect("load sveta");
     let ctx = Context::new(&ContextOptions::default()).expect("vulkan");
     let info = ctx.info();

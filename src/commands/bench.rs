@@ -11,7 +11,7 @@ use marionette::gpu::palette::UploadStrategy;
 use marionette::profiling::plan::{MeshKind, Plan};
 use marionette::profiling::{self, plot};
 use marionette::render::character::{Character, CharacterSpec};
-use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
+use marionette::rig::{Retarget, RootMotion};
 
 use super::render::parse_upload;
 use super::{Globals, GpuArgs, finish_validation, parse_size};
@@ -137,18 +137,7 @@ fn load_sveta(data: &Path) -> Result<Character, String> {
             data.display()
         ));
     }
-    let spec = CharacterSpec {
-        mesh: data.join("mesh/sveta.obj"),
-        weights: data.join("pinocchio/cmu02_nothumbs/attachment.out"),
-        rig: data.join("pinocchio/cmu02_nothumbs/skeleton.out"),
-        asf: data.join("mocap/02.asf"),
-        amc: data.join("mocap/02_01.amc"),
-        joint_map: None,
-        retarget: Retarget::Seed,
-        root_motion: RootMotion::InPlace,
-        frames: FrameRange::ALL,
-        timing: Timing::default(),
-    };
+    let spec = CharacterSpec::shared_walk(data, Retarget::Seed, RootMotion::InPlace);
     Character::load(&spec).map_err(|e| format!("cannot load sveta from {}: {e}", data.display()))
 }
 

@@ -78,10 +78,9 @@ pub struct Compare(pub [SkinningArg; 2]);
 
 /// Parses `lbs,dqs` or `dqs,lbs`.
 pub fn parse_compare(text: &str) -> Result<Compare, String> {
-    let parse = |name: &str| match name.trim() {
-        "lbs" => Ok(SkinningArg::Lbs),
-        "dqs" => Ok(SkinningArg::Dqs),
-        other => Err(format!("expected lbs or dqs, found {other:?}")),
+    let parse = |name: &str| {
+        <SkinningArg as clap::ValueEnum>::from_str(name.trim(), false)
+            .map_err(|_| format!("expected lbs or dqs, found {:?}", name.trim()))
     };
     let Some((a, b)) = text.split_once(',') else {
         return Err(format!(
@@ -117,13 +116,14 @@ impl SkinningArg {
             SkinningArg::Dqs => "DQS",
         }
     }
+}
 
-    fn name(self) -> &'static str {
-        match self {
-            SkinningArg::Lbs => "lbs",
-            SkinningArg::Dqs => "dqs",
-        }
-    }
+/// The command-line spelling clap gives `value` (e.g. `skeleton-depth`).
+fn value_name(value: impl clap::ValueEnum) -> String {
+    value
+        .to_possible_value()
+        .map(|v| v.get_name().to_string())
+        .unwrap_or_default()
 }
 
 impl LookArgs {
@@ -168,25 +168,21 @@ impl LookArgs {
             flags.push(flag.to_string());
             flags.push(value.to_string());
         };
-        match self.view.view {
-            ViewArg::Shaded => {}
-            ViewArg::Dominant => push("--view", "dominant"),
-            ViewArg::Weights => push("--view", "weights"),
-            ViewArg::Truncation => push("--view", "truncation"),
+        // Defaults are left out, so the default look adds nothing.
+        if self.view.view != ViewArg::default() {
+            push("--view", &value_name(self.view.view));
         }
         if let Some(bone) = &self.view.bone {
             push("--bone", bone);
         }
-        match self.overlay {
-            OverlayArg::None => {}
-            OverlayArg::Skeleton => push("--overlay", "skeleton"),
-            OverlayArg::SkeletonDepth => push("--overlay", "skeleton-depth"),
+        if self.overlay != OverlayArg::default() {
+            push("--overlay", &value_name(self.overlay));
         }
-        if self.skinning != SkinningArg::Lbs {
-            push("--skinning", self.skinning.name());
+        if self.skinning != SkinningArg::default() {
+            push("--skinning", &value_name(self.skinning));
         }
         if let Some(Compare([a, b])) = self.compare {
-            push("--compare", &format!("{},{}", a.name(), b.name()));
+            push("--compare", &format!("{},{}", value_name(a), value_name(b)));
         }
         flags
     }

@@ -158,3 +158,27 @@ impl Drop for Pipeline {
         unsafe { self.ctx.device().destroy_pipeline(self.raw, None) };
     }
 }
+
+/// Vertex-rate binding `binding` whose records are `stride` bytes apart.
+pub fn vertex_binding(binding: u32, stride: usize) -> vk::VertexInputBindingDescription {
+    vk::VertexInputBindingDescription {
+        binding,
+        stride: stride as u32,
+        input_rate: vk::VertexInputRate::VERTEX,
+    }
+}
+
+/// Shader input `location`, read from `binding` as `format` at byte `offset` of each record.
+pub fn vertex_attribute(
+    location: u32,
+    binding: u32,
+    format: vk::Format,
+    offset: usize,
+) -> vk::VertexInputAttributeDescription {
+    vk::VertexInputAttributeDescription {
+        location,
+        binding,
+        format,
+        offset: offset as u32,
+    }
+}

@@ -46,6 +46,31 @@ pub struct CharacterSpec {
     pub timing: Timing,
 }
 
+impl CharacterSpec {
+    /// The shared third-party data's rigged character walking (`../shared/data/README.md`):
+    /// the sveta mesh with Pinocchio's `cmu02_nothumbs` rig and weights, CMU subject 02's
+    /// skeleton and its 02_01 walk, every frame at the default timing, the joint map inferred.
+    /// The tests and benchmarks that use real data all start from it.
+    pub fn shared_walk(
+        data: &std::path::Path,
+        retarget: Retarget,
+        root_motion: RootMotion,
+    ) -> CharacterSpec {
+        CharacterSpec {
+            mesh: data.join("mesh/sveta.obj"),
+            weights: data.join("pinocchio/cmu02_nothumbs/attachment.out"),
+            rig: data.join("pinocchio/cmu02_nothumbs/skeleton.out"),
+            asf: data.join("mocap/02.asf"),
+            amc: data.join("mocap/02_01.amc"),
+            joint_map: None,
+            retarget,
+            root_motion,
+            frames: FrameRange::ALL,
+            timing: Timing::default(),
+        }
+    }
+}
+
 /// Everything parsed, checked and prepared: ready to hand to the GPU and to animate.
 pub struct Character {
     pub obj: ObjMesh,

@@ -17,7 +17,9 @@ use crate::gpu::command::CommandPool;
 use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
 use crate::gpu::image::{COLOR_FORMAT, OffscreenTarget};
 use crate::gpu::pass::{self, Readback};
-use crate::gpu::pipeline::{GraphicsPipelineDesc, Pipeline, PipelineLayout};
+use crate::gpu::pipeline::{
+    GraphicsPipelineDesc, Pipeline, PipelineLayout, vertex_attribute, vertex_binding,
+};
 use crate::gpu::shaders::{self, ShaderModule};
 use crate::gpu::upload::{as_bytes, upload_indices, upload_vertices};
 
@@ -117,24 +119,10 @@ pub fn render_first_scene(
             vertex: &vert,
             fragment: &frag,
             vertex_specialization: None,
-            vertex_bindings: &[vk::VertexInputBindingDescription {
-                binding: 0,
-                stride: std::mem::size_of::<StaticVertex>() as u32,
-                input_rate: vk::VertexInputRate::VERTEX,
-            }],
+            vertex_bindings: &[vertex_binding(0, std::mem::size_of::<StaticVertex>())],
             vertex_attributes: &[
-                vk::VertexInputAttributeDescription {
-                    location: 0,
-                    binding: 0,
-                    format: vk::Format::R32G32B32_SFLOAT,
-                    offset: 0,
-                },
-                vk::VertexInputAttributeDescription {
-                    location: 1,
-                    binding: 0,
-                    format: vk::Format::R32G32B32_SFLOAT,
-                    offset: 12,
-                },
+                vertex_attribute(0, 0, vk::Format::R32G32B32_SFLOAT, 0),
+                vertex_attribute(1, 0, vk::Format::R32G32B32_SFLOAT, 12),
             ],
             topology: vk::PrimitiveTopology::TRIANGLE_LIST,
             cull_mode: vk::CullModeFlags::BACK,

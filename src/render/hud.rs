@@ -21,7 +21,9 @@ use crate::gpu::Context;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::command::CommandPool;
 use crate::gpu::image::COLOR_FORMAT;
-use crate::gpu::pipeline::{GraphicsPipelineDesc, Pipeline, PipelineLayout};
+use crate::gpu::pipeline::{
+    GraphicsPipelineDesc, Pipeline, PipelineLayout, vertex_attribute, vertex_binding,
+};
 use crate::gpu::recorder::Recorder;
 use crate::gpu::shaders::{self, ShaderModule};
 use crate::gpu::upload::{as_bytes, upload_vertices};
@@ -258,17 +260,8 @@ impl HudPass {
         let layout = PipelineLayout::new(ctx, "hud layout", &[], &push)?;
         let vert = ShaderModule::new(ctx, "hud.vert", shaders::HUD_VERT)?;
         let frag = ShaderModule::new(ctx, "hud.frag", shaders::HUD_FRAG)?;
-        let bindings = [vk::VertexInputBindingDescription {
-            binding: 0,
-            stride: std::mem::size_of::<HudVertex>() as u32,
-            input_rate: vk::VertexInputRate::VERTEX,
-        }];
-        let attribute = |location, format, offset: usize| vk::VertexInputAttributeDescription {
-            location,
-            binding: 0,
-            format,
-            offset: offset as u32,
-        };
+        let bindings = [vertex_binding(0, std::mem::size_of::<HudVertex>())];
+        let attribute = |location, format, offset| vertex_attribute(location, 0, format, offset);
         let attributes = [
             attribute(
                 0,

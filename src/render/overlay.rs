@@ -17,7 +17,9 @@ use gpu_allocator::MemoryLocation;
 
 use crate::gpu::buffer::Buffer;
 use crate::gpu::image::COLOR_FORMAT;
-use crate::gpu::pipeline::{GraphicsPipelineDesc, Pipeline, PipelineLayout};
+use crate::gpu::pipeline::{
+    GraphicsPipelineDesc, Pipeline, PipelineLayout, vertex_attribute, vertex_binding,
+};
 use crate::gpu::recorder::Recorder;
 use crate::gpu::shaders::{self, ShaderModule};
 use crate::gpu::{Context, GpuError};
@@ -147,24 +149,20 @@ impl SkeletonOverlay {
         let vert = ShaderModule::new(ctx, "lines.vert", shaders::LINES_VERT)?;
         let line_frag = ShaderModule::new(ctx, "lines.frag", shaders::LINES_FRAG)?;
         let joint_frag = ShaderModule::new(ctx, "joints.frag", shaders::JOINTS_FRAG)?;
-        let bindings = [vk::VertexInputBindingDescription {
-            binding: 0,
-            stride: std::mem::size_of::<OverlayVertex>() as u32,
-            input_rate: vk::VertexInputRate::VERTEX,
-        }];
+        let bindings = [vertex_binding(0, std::mem::size_of::<OverlayVertex>())];
         let attributes = [
-            vk::VertexInputAttributeDescription {
-                location: 0,
-                binding: 0,
-                format: vk::Format::R32G32B32_SFLOAT,
-                offset: std::mem::offset_of!(OverlayVertex, position) as u32,
-            },
-            vk::VertexInputAttributeDescription {
-                location: 1,
-                binding: 0,
-                format: vk::Format::R8G8B8A8_UNORM,
-                offset: std::mem::offset_of!(OverlayVertex, color) as u32,
-            },
+            vertex_attribute(
+                0,
+                0,
+                vk::Format::R32G32B32_SFLOAT,
+                std::mem::offset_of!(OverlayVertex, position),
+            ),
+            vertex_attribute(
+                1,
+                0,
+                vk::Format::R8G8B8A8_UNORM,
+                std::mem::offset_of!(OverlayVertex, color),
+            ),
         ];
         // POINT_SIZE (constant_id 0 of lines.vert).
         let point_size = device_point_size(ctx, JOINT_POINT_SIZE);

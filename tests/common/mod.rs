@@ -28,6 +28,29 @@ pub fn shared_data(test: &str) -> Option<PathBuf> {
     None
 }
 
+/// `marionette render` on `spec`'s input files (the mesh, weights, rig, ASF, AMC and joint
+/// map, if any); every other choice is left to the caller's flags.
+pub fn render_command(
+    spec: &marionette::render::character::CharacterSpec,
+) -> std::process::Command {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_marionette"));
+    cmd.arg("render")
+        .arg("--mesh")
+        .arg(&spec.mesh)
+        .arg("--weights")
+        .arg(&spec.weights)
+        .arg("--rig")
+        .arg(&spec.rig)
+        .arg("--asf")
+        .arg(&spec.asf)
+        .arg("--amc")
+        .arg(&spec.amc);
+    if let Some(map) = &spec.joint_map {
+        cmd.arg("--joint-map").arg(map);
+    }
+    cmd
+}
+
 /// Early-return from a test when the shared data is absent.
 #[macro_export]
 macro_rules! require_shared_data {

@@ -33,7 +33,9 @@ use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
 use crate::gpu::image::{COLOR_FORMAT, OffscreenTarget};
 use crate::gpu::palette::{self, PaletteSource, PaletteSpec, UploadStrategy, VertexStream};
 use crate::gpu::pass::{self, Readback};
-use crate::gpu::pipeline::{GraphicsPipelineDesc, Pipeline, PipelineLayout};
+use crate::gpu::pipeline::{
+    GraphicsPipelineDesc, Pipeline, PipelineLayout, vertex_attribute, vertex_binding,
+};
 use crate::gpu::query::TimestampPool;
 use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
@@ -285,43 +287,31 @@ fn skin_vertex_input(
 ) {
     let (joint_format, joint_stride) = joint_format(bone_count);
     let bindings = [
-        vk::VertexInputBindingDescription {
-            binding: 0,
-            stride: std::mem::size_of::<SkinVertex>() as u32,
-            input_rate: vk::VertexInputRate::VERTEX,
-        },
-        vk::VertexInputBindingDescription {
-            binding: 1,
-            stride: joint_stride,
-            input_rate: vk::VertexInputRate::VERTEX,
-        },
-        vk::VertexInputBindingDescription {
-            binding: 2,
-            stride: 4,
-            input_rate: vk::VertexInputRate::VERTEX,
-        },
+        vertex_binding(0, std::mem::size_of::<SkinVertex>()),
+        vertex_binding(1, joint_stride as usize),
+        vertex_binding(2, 4),
     ];
     let attributes = [
-        attribute(
+        vertex_attribute(
             0,
             0,
             vk::Format::R32G32B32_SFLOAT,
             std::mem::offset_of!(SkinVertex, position),
         ),
-        attribute(
+        vertex_attribute(
             1,
             0,
             vk::Format::R32G32B32_SFLOAT,
             std::mem::offset_of!(SkinVertex, normal),
         ),
-        attribute(
+        vertex_attribute(
             2,
             0,
             vk::Format::R32G32B32A32_SFLOAT,
             std::mem::offset_of!(SkinVertex, weights),
         ),
-        attribute(3, 1, joint_format, 0),
-        attribute(ALBEDO_LOCATION, 2, vk::Format::R8G8B8A8_UNORM, 0),
+        vertex_attribute(3, 1, joint_format, 0),
+        vertex_attribute(ALBEDO_LOCATION, 2, vk::Format::R8G8B8A8_UNORM, 0),
     ];
     (bindings, attributes)
 }
@@ -338,31 +328,23 @@ fn cpu_vertex_input() -> (
 ) {
     (
         [
-            vk::VertexInputBindingDescription {
-                binding: 0,
-                stride: std::mem::size_of::<SkinnedVertex>() as u32,
-                input_rate: vk::VertexInputRate::VERTEX,
-            },
-            vk::VertexInputBindingDescription {
-                binding: 1,
-                stride: 4,
-                input_rate: vk::VertexInputRate::VERTEX,
-            },
+            vertex_binding(0, std::mem::size_of::<SkinnedVertex>()),
+            vertex_binding(1, 4),
         ],
         [
-            attribute(
+            vertex_attribute(
                 0,
                 0,
                 vk::Format::R32G32B32A32_SFLOAT,
                 std::mem::offset_of!(SkinnedVertex, position),
             ),
-            attribute(
+            vertex_attribute(
                 1,
                 0,
                 vk::Format::R32G32B32_SFLOAT,
                 std::mem::offset_of!(SkinnedVertex, normal),
             ),
-            attribute(ALBEDO_LOCATION, 1, vk::Format::R8G8B8A8_UNORM, 0),
+            vertex_attribute(ALBEDO_LOCATION, 1, vk::Format::R8G8B8A8_UNORM, 0),
         ],
     )
 }
@@ -765,19 +747,5 @@ impl Drop for SkinnedRenderer {
     fn drop(&mut self) {
         // Nothing may be destroyed while a frame is still in flight.
         let _ = self.ctx.wait_idle();
-    }
-}
-
-fn attribute(
-    location: u32,
-    binding: u32,
-    format: vk::Format,
-    offset: usize,
-) -> vk::VertexInputAttributeDescription {
-    vk::VertexInputAttributeDescription {
-        location,
-        binding,
-        format,
-        offset: offset as u32,
     }
 }
