@@ -106,7 +106,8 @@ fn back_faces_are_culled_only_on_closed_outward_meshes() {
 
 #[test]
 fn view_colour_maps_hit_their_published_end_points() {
-    use marionette::render::views::{categorical, dominant_column, viridis};
+    use marionette::render::colors::{categorical, viridis};
+    use marionette::render::views::dominant_column;
     // matplotlib's viridis starts at #440154 and ends at #fde725.
     assert_eq!(viridis(0.0), [0x44, 0x01, 0x54]);
     assert_eq!(viridis(1.0), [0xfd, 0xe7, 0x25]);

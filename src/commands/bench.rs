@@ -13,7 +13,7 @@ use marionette::profiling::{self, plot};
 use marionette::render::character::{Character, CharacterSpec};
 use marionette::rig::{Retarget, RootMotion};
 
-use super::render::parse_upload;
+use super::args::parse_upload;
 use super::{Globals, GpuArgs, finish_validation, parse_size};
 
 #[derive(clap::Args)]

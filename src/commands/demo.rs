@@ -13,7 +13,8 @@ use marionette::render::character::{Character, CharacterParts, CharacterSpec};
 use marionette::render::output::OutputPlan;
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 
-use super::render::{LookArgs, render_with_gpu};
+use super::args::LookArgs;
+use super::render::render_with_gpu;
 use super::{Globals, GpuArgs, parse_size};
 use marionette::gpu::palette::UploadStrategy;
 

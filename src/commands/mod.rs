@@ -1,6 +1,8 @@
 //! Subcommands. Each file holds a clap `Args` struct and a `run` function.
 
+pub mod args;
 pub mod bench;
+pub mod character;
 pub mod demo;
 pub mod export_pinocchio;
 pub mod info;

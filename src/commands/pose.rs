@@ -12,13 +12,10 @@ use anyhow::{Context, bail};
 use marionette::formats::amc::Amc;
 use marionette::formats::asf::Asf;
 use marionette::formats::pinocchio::{FittedSkeleton, JointMap};
-use marionette::rig::{
-    FrameRange, JointMapping, Motion, Retarget, Rig, RootMotion, RootPlacement, Skeleton, Timing,
-};
+use marionette::rig::{FrameRange, JointMapping, Motion, Rig, RootPlacement, Skeleton, Timing};
 
-/// Above this per-bone angle of `A` (degrees) the seed method carries a visible rest-pose
-/// difference into every frame, so `pose` and `render` suggest `--retarget absolute`.
-pub const SUGGEST_ABSOLUTE_DEGREES: f64 = 15.0;
+use super::args::{RetargetArg, RootMotionArg};
+use super::character::report_adaptation;
 
 /// The skeleton and motion to read.
 #[derive(clap::Args, Debug, Clone)]
@@ -54,26 +51,6 @@ impl TimingArgs {
             Some(fps) => Ok(Some(Timing::new(self.source_fps, fps)?)),
         }
     }
-}
-
-/// `--retarget`.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum RetargetArg {
-    /// Take each bone's direction and length from the fitted skeleton; keep the local rotations.
-    #[default]
-    Seed,
-    /// Reproduce the capture's absolute bone orientations with the fitted lengths.
-    Absolute,
-}
-
-/// `--root-motion`.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum RootMotionArg {
-    /// The root travels as in the capture (scaled to the mesh).
-    #[default]
-    Full,
-    /// x and z stay where the mesh stands.
-    InPlace,
 }
 
 /// Adapting to a Pinocchio-fitted skeleton.
@@ -142,20 +119,13 @@ pub fn load_animation(
                 None => JointMapping::infer(&skeleton, &fitted)
                     .context("matching the fitted joints to ASF bones")?,
             };
-            let retarget = match rig_args.retarget {
-                RetargetArg::Seed => Retarget::Seed,
-                RetargetArg::Absolute => Retarget::Absolute,
-            };
-            let rig = Rig::adapt(&skeleton, &fitted, &mapping, retarget)
+            let rig = Rig::adapt(&skeleton, &fitted, &mapping, rig_args.retarget.retarget())
                 .context("adapting the ASF skeleton to the fitted skeleton")?;
             report_adaptation(&rig, globals);
             rig
         }
     };
-    let mode = match rig_args.root_motion {
-        RootMotionArg::Full => RootMotion::Full,
-        RootMotionArg::InPlace => RootMotion::InPlace,
-    };
+    let mode = rig_args.root_motion.root_motion();
     let root = match &motion {
         Some(motion) => RootPlacement::new(&rig, motion, mode),
         None => RootPlacement::with_first_root(&rig, skeleton.root_position, mode),
@@ -166,42 +136,6 @@ pub fn load_animation(
         rig,
         root,
     })
-}
-
-/// Reports the adaptation on stderr: with `-v` the mapping, the dropped bones and `s`; always
-/// the largest bone turn, with the `--retarget absolute` suggestion in seed mode.
-pub fn report_adaptation(rig: &Rig, globals: &super::Globals) {
-    let skeleton = rig.skeleton();
-    let name = |k: usize| skeleton.bones.get(k).map_or("?", |b| b.name.as_str());
-    if let (true, Some(mapping)) = (globals.verbose > 0, rig.mapping()) {
-        eprintln!("mapping (fitted joint = end of ASF bone):");
-        for (j, &k) in mapping.bone_of_joint.iter().enumerate() {
-            eprintln!("  {j:>3} = {}", name(k));
-        }
-        let dropped: Vec<&str> = mapping.dropped_bones().into_iter().map(name).collect();
-        if dropped.is_empty() {
-            eprintln!("dropped bones: none");
-        } else {
-            eprintln!("dropped bones: {}", dropped.join(", "));
-        }
-        eprintln!("scale s = {:.6}", rig.scale());
-    }
-    match rig.largest_adaptation() {
-        None => eprintln!(
-            "adaptation: no bone turns (the fitted skeleton has the ASF's rest directions)"
-        ),
-        Some((k, angle)) => {
-            let degrees = angle.to_degrees();
-            eprintln!("adaptation: largest bone turn {degrees:.1}° ({})", name(k));
-            if rig.retarget() == Some(Retarget::Seed) && degrees > SUGGEST_ABSOLUTE_DEGREES {
-                eprintln!(
-                    "hint: `{}` turns {degrees:.1}° from the capture's rest pose to the mesh's; the seed method keeps that \
-                     difference in every frame (arms or legs may cross); try --retarget absolute",
-                    name(k)
-                );
-            }
-        }
-    }
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -13,7 +13,8 @@ use marionette::render::character::Skinning;
 use marionette::render::output::write_atomic;
 use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
 
-use super::render::{CharacterArgs, load_character};
+use super::args::{CharacterArgs, SkinningArg};
+use super::character::load_character;
 use super::{Globals, GpuArgs, finish_validation};
 
 #[derive(clap::Args)]
@@ -36,18 +37,8 @@ pub struct Args {
     pub gpu_args: GpuArgs,
 }
 
-#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum SkinningArg {
-    #[default]
-    Lbs,
-    Dqs,
-}
-
 pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
-    let method = match args.skinning {
-        SkinningArg::Lbs => Skinning::Lbs,
-        SkinningArg::Dqs => Skinning::Dqs,
-    };
+    let method = args.skinning.method();
 
     let character = load_character(&args.inputs, globals)?;
     let mut animator = character.animator();

@@ -28,8 +28,8 @@ use crate::gpu::recorder::Recorder;
 use crate::gpu::shaders::{self, ShaderModule};
 use crate::gpu::upload::{as_bytes, upload_vertices};
 
+use super::colors::{Legend, linear_rgba};
 use super::error::RenderResult;
-use super::views::linear_rgba;
 
 /// One HUD vertex, as `hud.vert` reads it (binding 0, 28 bytes).
 #[repr(C)]
@@ -52,16 +52,6 @@ const SOLID: [u32; 2] = [u32::MAX; 2];
 pub const TEXT_COLOR: [u8; 3] = [235, 235, 235];
 /// Backing of labels and legends (sRGB), a little darker than the scene's background.
 pub const BACKING_COLOR: [u8; 3] = [24, 26, 30];
-
-/// A colour scale explained on the frame: a vertical bar with labelled ticks under a title.
-#[derive(Clone, Debug)]
-pub struct Legend {
-    pub title: String,
-    /// The colour of the scale at `t` in 0..=1 (sRGB): the same function that paints the mesh.
-    pub colormap: fn(f64) -> [u8; 3],
-    /// Labelled ticks: where on the scale (0 at the bottom, 1 at the top), and the text.
-    pub ticks: Vec<(f64, String)>,
-}
 
 /// The HUD's geometry, in pixels of the whole target.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -401,7 +391,7 @@ mod tests {
     fn the_legend_stays_inside_the_image() {
         let legend = Legend {
             title: "lfemur weight".into(),
-            colormap: crate::render::views::viridis,
+            colormap: crate::render::colors::viridis,
             ticks: vec![(0.0, "0".into()), (0.5, "0.5".into()), (1.0, "1".into())],
         };
         for (w, h) in [(256, 256), (512, 512), (640, 360), (160, 2048)] {

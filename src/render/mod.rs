@@ -3,6 +3,7 @@
 pub mod animation;
 pub mod camera;
 pub mod character;
+pub mod colors;
 pub mod error;
 pub mod first_scene;
 pub mod hud;

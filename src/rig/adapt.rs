@@ -10,29 +10,8 @@ use crate::rig::mapping::{
     JointMapping, ZERO_LENGTH_FRACTION, check_fitted, fitted_bone, fitted_size,
 };
 use crate::rig::motion::Motion;
+use crate::rig::retarget::{Retarget, RootMotion, RootPlacement};
 use crate::rig::skeleton::Skeleton;
-
-/// How the capture's rotations drive the fitted skeleton (`--retarget`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Retarget {
-    /// REFERENCE §4: each bone takes the fitted direction and length, its axis frame turns
-    /// with it (`C := A C`), so the local rotations keep their meaning and every rest-pose
-    /// difference between the mesh and the capture stays in the motion.
-    Seed,
-    /// The capture's absolute bone orientations with the fitted lengths; the skinning
-    /// matrices first turn the fitted rest pose onto the ASF's (`A_k^T`).
-    Absolute,
-}
-
-/// `--root-motion`: whether the root travels.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum RootMotion {
-    /// The root follows the capture (scaled by `s`).
-    #[default]
-    Full,
-    /// x and z stay at the rest root; only the height follows the capture.
-    InPlace,
-}
 
 /// A unit direction and whether the vector had one (zero-length vectors do not).
 fn unit(v: DVec3) -> Option<DVec3> {
@@ -166,21 +145,6 @@ impl Rig {
     }
 }
 
-/// Where the root goes each frame (docs/math.md eq. (11)):
-/// `p_root(t) = origin + s (r(t) - ref)`, with `r(t)` = ASF `position` + AMC root translation.
-/// For an adapted rig `origin = P[0]` and `ref = (r_x(first frame), h, r_z(first frame))`, so
-/// the character starts where the mesh stands with its feet on the mesh's floor; for an
-/// unadapted rig the root is simply `r(t)`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RootPlacement {
-    pub origin: DVec3,
-    pub scale: f64,
-    pub reference: DVec3,
-    /// The ASF `:root position`, added to the AMC translation.
-    pub asf_position: DVec3,
-    pub mode: RootMotion,
-}
-
 impl RootPlacement {
     /// The placement of `motion` on `rig`; `ref` uses the motion's first selected frame.
     pub fn new(rig: &Rig, motion: &Motion, mode: RootMotion) -> RootPlacement {
@@ -206,22 +170,6 @@ impl RootPlacement {
                 mode,
             },
         }
-    }
-
-    /// `p_root` for an AMC root translation.
-    pub fn root_position(&self, translation: DVec3) -> DVec3 {
-        let r = self.asf_position + translation;
-        let p = self.origin + self.scale * (r - self.reference);
-        match self.mode {
-            RootMotion::Full => p,
-            RootMotion::InPlace => DVec3::new(self.origin.x, p.y, self.origin.z),
-        }
-    }
-
-    /// The height the capture's floor (y = 0) maps to: `origin.y - s ref.y`, i.e.
-    /// `P[0].y - s h` for an adapted rig and 0 for an unadapted one. The ground is drawn here.
-    pub fn floor_height(&self) -> f64 {
-        self.origin.y + self.scale * (0.0 - self.reference.y)
     }
 }
 

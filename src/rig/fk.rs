@@ -6,9 +6,9 @@
 
 use glam::{DMat3, DMat4, DQuat, DVec3, Mat4};
 
-use crate::rig::adapt::{Retarget, RootPlacement};
 use crate::rig::mapping::JointMapping;
 use crate::rig::motion::{LocalPose, Motion};
+use crate::rig::retarget::{Retarget, RootPlacement};
 use crate::rig::skeleton::Skeleton;
 
 /// The global state of one frame: what forward kinematics produces.
@@ -343,7 +343,7 @@ pub fn quat_angle(q: DQuat) -> f64 {
 mod tests {
     use super::*;
     use crate::formats::asf::Dof;
-    use crate::rig::adapt::RootMotion;
+    use crate::rig::retarget::RootMotion;
     use crate::rig::testing::{Spec, asf, small_humanoid};
     use std::f64::consts::FRAC_PI_2;
 

@@ -20,13 +20,14 @@ pub mod export;
 pub mod fk;
 pub mod mapping;
 pub mod motion;
+pub mod retarget;
 pub mod skeleton;
 
-pub use adapt::{Retarget, RootMotion, RootPlacement};
 pub use error::RigError;
 pub use fk::{Bounds, GlobalPose, Rig};
 pub use mapping::JointMapping;
 pub use motion::{FrameRange, LocalPose, Motion, Timing};
+pub use retarget::{Retarget, RootMotion, RootPlacement};
 pub use skeleton::{Bone, Skeleton};
 
 #[cfg(test)]
