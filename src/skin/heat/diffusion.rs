@@ -5,21 +5,17 @@
 //! per-triangle stiffness matrices, each positive semi-definite even where an edge weight is
 //! negative (laplacian.rs keeps it so on slivers), with only the constants in its null space
 //! on a connected mesh; adding `M H ≥ 0`, non-zero somewhere on every component, makes the
-//! matrix positive definite. So it is factored by sparse Cholesky (faer, AMD ordering) once,
+//! matrix positive definite. So it is factored by sparse Cholesky (`cholesky.rs`) once,
 //! and the right-hand sides of all bones are solved together against that one factor.
 
+use super::cholesky::SparseLdl;
 use super::laplacian::CotangentLaplacian;
-use faer::Side;
-use faer::linalg::solvers::Solve;
-use faer::sparse::{SparseColMat, Triplet};
 use std::time::{Duration, Instant};
 
 /// Why the system could not be solved.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SolveFailure {
-    /// The sparse matrix could not be assembled (faer's message).
-    Assembly(String),
-    /// Cholesky found the matrix not positive definite, or ran out of memory (faer's message).
+    /// Cholesky found the matrix not positive definite, or an entry outside it (the message).
     Factorisation(String),
 }
 
@@ -41,40 +37,29 @@ pub fn solve(
     let n = mh.len();
     let start = Instant::now();
     let mut diagonal = mh.to_vec();
-    let mut entries: Vec<Triplet<usize, usize, f64>> =
-        Vec::with_capacity(n + laplacian.edges.len());
+    let mut off_diagonal = Vec::with_capacity(laplacian.edges.len());
     for &(i, j, w) in &laplacian.edges {
-        let (i, j) = (i as usize, j as usize);
-        diagonal[i] += w;
-        diagonal[j] += w;
-        // Lower triangle only (row > column): faer's Cholesky reads the side it is told to.
-        entries.push(Triplet::new(j, i, -w));
+        diagonal[i as usize] += w;
+        diagonal[j as usize] += w;
+        off_diagonal.push((i, j, -w));
     }
-    entries.extend(
-        diagonal
-            .iter()
-            .enumerate()
-            .map(|(i, &d)| Triplet::new(i, i, d)),
-    );
-    let matrix = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &entries)
-        .map_err(|e| SolveFailure::Assembly(format!("{e:?}")))?;
-    let llt = matrix
-        .sp_cholesky(Side::Lower)
-        .map_err(|e| SolveFailure::Factorisation(format!("{e:?}")))?;
+    let ldl = SparseLdl::factor(&diagonal, &off_diagonal)
+        .map_err(|e| SolveFailure::Factorisation(e.to_string()))?;
     let factorisation = start.elapsed();
 
     let start = Instant::now();
-    let mut rhs = faer::Mat::<f64>::zeros(n, bones);
+    // One right-hand side per bone, solved against the one factor.
+    let mut rhs = vec![vec![0.0; n]; bones];
     for (v, list) in sources.iter().enumerate() {
         for &(b, p) in list {
-            rhs[(v, b)] = mh[v] * p;
+            rhs[b][v] = mh[v] * p;
         }
     }
-    llt.solve_in_place(rhs.as_mut());
     let mut weights = vec![0.0; n * bones];
-    for b in 0..bones {
-        for v in 0..n {
-            weights[v * bones + b] = rhs[(v, b)];
+    for (b, column) in rhs.iter_mut().enumerate() {
+        ldl.solve_in_place(column);
+        for (v, &w) in column.iter().enumerate() {
+            weights[v * bones + b] = w;
         }
     }
     Ok(Solution {

@@ -11,6 +11,7 @@
 //! knows nothing of file formats.
 
 pub mod bvh;
+pub mod cholesky;
 pub mod diffusion;
 pub mod laplacian;
 pub mod topology;
