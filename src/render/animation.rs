@@ -11,8 +11,8 @@ use crate::gpu::Context;
 
 use super::camera::Camera;
 use super::character::Character;
-use super::error::{RenderError, RenderResult};
 use super::colors::Legend;
+use super::error::{RenderError, RenderResult};
 use super::hud::{HudLayout, frame_hud};
 use super::output::{FrameWriter, OutputPlan, WriterStats};
 use super::overlay::{Overlay, skeleton_geometry, skeleton_vertex_capacity};
