@@ -13,14 +13,12 @@ use glam::{DMat4, Mat4};
 use marionette::gpu::Validation;
 use marionette::gpu::palette::UploadStrategy;
 use marionette::render::animation::{
-    AnimationOptions, CameraMode, FrameLook, Framing, render_animation,
+    AnimationOptions, CameraMode, FrameLook, FrameSelection, render_animation,
 };
 use marionette::render::character::{Character, CharacterSpec};
-use marionette::render::output::OutputPlan;
-use marionette::render::overlay::{
-    ADAPTED_COLOR, DROPPED_COLOR, Overlay, skeleton_geometry, skeleton_vertex_capacity,
-};
-use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
+use marionette::render::output::{FrameWriter, OutputPlan};
+use marionette::render::overlay::{ADAPTED_COLOR, DROPPED_COLOR, Overlay};
+use marionette::render::skinned::{RendererOptions, SkinnedRenderer};
 use marionette::rig::{Retarget, RootMotion};
 
 fn spec(data: &Path, retarget: Retarget) -> CharacterSpec {
@@ -78,7 +76,7 @@ fn gpu_positions_match_the_cpu_reference_in_both_retarget_modes() {
     assert_validation_clean(&counter, "capture");
 }
 
-/// Renders the given AMC frames with the default fixed camera of the whole clip.
+/// Renders the given AMC frames with the camera of the whole clip.
 fn render_amc_frames(
     character: &Character,
     frames: &[u64],
@@ -89,7 +87,7 @@ fn render_amc_frames(
 }
 
 /// `render_amc_frames` with the frames' `look` (overlay, legend, compared panel), 256x256 a
-/// panel, set up as `render` sets it up.
+/// panel, through `render`'s own frame loop with the frames kept in memory.
 fn render_amc_frames_with(
     character: &Character,
     frames: &[u64],
@@ -97,54 +95,29 @@ fn render_amc_frames_with(
     validation: Validation,
     look: &FrameLook,
 ) -> (Vec<image::RgbaImage>, String) {
-    let overlay = look.overlay;
     let (ctx, counter) = validated_context(validation);
     let driver = driver_string(ctx.info());
-    let framing = Framing::new(character, 256, 256, camera);
-    let mut renderer = SkinnedRenderer::with_upload(
+    let mut images: Vec<image::RgbaImage> = Vec::new();
+    let options = AnimationOptions {
+        width: 256,
+        height: 256,
+        camera,
+        frames: FrameSelection::Amc(frames.to_vec()),
+        progress: false,
+        look: look.clone(),
+    };
+    let summary = render_animation(
         &ctx,
-        &character.mesh,
-        RendererOptions {
-            width: 256,
-            height: 256,
-            readback: true,
-        },
-        UploadOptions {
-            strategy: look.upload,
-            compare: look.compare.as_ref().map(|(strategy, _)| *strategy),
-            ..UploadOptions::default()
-        },
+        character,
+        &options,
+        &mut images,
+        &AtomicBool::new(false),
     )
-    .expect("renderer");
-    renderer
-        .enable_overlay(overlay, skeleton_vertex_capacity(character.rig.len()))
-        .expect("overlay");
-    renderer.set_hud(&look.hud(256, 256)).expect("hud");
-    let mut animator = character.animator();
-    let mut images = Vec::new();
-    renderer
-        .render_frames(
-            frames.len(),
-            |i, input| {
-                animator.pose_amc_frame(frames[i]).expect("frame");
-                animator.current_palette_f32(input.palette);
-                if overlay != Overlay::None {
-                    skeleton_geometry(&character.rig, animator.current_pose(), input.overlay);
-                }
-                let cam = framing.camera_for(animator.root_position());
-                input.view_proj = cam.view_proj(framing.aspect());
-                input.ground = framing.ground_for(animator.root_position());
-                Ok(())
-            },
-            |_, image| {
-                images.push(image);
-                Ok(())
-            },
-        )
-        .expect("render");
-    drop(renderer);
+    .expect("render");
     drop(ctx);
     assert_validation_clean(&counter, "reference frames");
+    assert_eq!(summary.frames, frames.len());
+    assert_eq!(images.len(), frames.len());
     (images, driver)
 }
 
@@ -208,6 +181,11 @@ fn sixty_frames_of_the_walk_are_clean_under_synchronization_validation() {
     assert_eq!(character.frame_count(), 60);
     let (ctx, counter) = validated_context(Validation::Synchronization);
     let out = scratch("sync60");
+    let mut writer = FrameWriter::spawn(OutputPlan {
+        png_dir: Some(out.clone()),
+        gif: None,
+    })
+    .expect("writer");
     let summary = render_animation(
         &ctx,
         &character,
@@ -215,20 +193,19 @@ fn sixty_frames_of_the_walk_are_clean_under_synchronization_validation() {
             width: 256,
             height: 256,
             camera: CameraMode::Fixed,
-            output: OutputPlan {
-                png_dir: Some(out.clone()),
-                gif: None,
-            },
+            frames: FrameSelection::Output,
             progress: false,
             look: FrameLook::default(),
         },
+        &mut writer,
         &AtomicBool::new(false),
     )
     .expect("render 60 frames");
     drop(ctx);
     assert_validation_clean(&counter, "60 frames under synchronization validation");
+    let written = writer.finish().expect("write 60 frames");
     assert_eq!(summary.frames, 60);
-    assert_eq!(summary.writer.pngs, 60);
+    assert_eq!(written.pngs, 60);
     assert!(out.join("frame_00059.png").exists());
 }
 

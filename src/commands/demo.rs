@@ -8,9 +8,8 @@ use std::time::Instant;
 use anyhow::Context as _;
 
 use marionette::demo::DemoCharacter;
-use marionette::render::animation::{AnimationOptions, CameraMode};
+use marionette::render::animation::{AnimationOptions, CameraMode, FrameSelection};
 use marionette::render::character::{Character, CharacterParts, CharacterSpec};
-use marionette::render::output::OutputPlan;
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 
 use super::render::{LookArgs, render_with_gpu};
@@ -130,10 +129,7 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
         width: args.size.0,
         height: args.size.1,
         camera: DEMO_CAMERA,
-        output: OutputPlan {
-            png_dir: Some(args.out.clone()),
-            gif: Some((gif.clone(), DEMO_FPS)),
-        },
+        frames: FrameSelection::Output,
         progress: !args.quiet && std::io::stderr().is_terminal(),
         look,
     };

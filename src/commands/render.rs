@@ -12,10 +12,10 @@ use marionette::gpu::Context;
 use marionette::gpu::palette::UploadStrategy;
 use marionette::render::RenderError;
 use marionette::render::animation::{
-    AnimationOptions, CameraMode, FrameLook, default_render_dir, render_animation,
+    AnimationOptions, CameraMode, FrameLook, FrameSelection, default_render_dir, render_animation,
 };
 use marionette::render::character::{Character, CharacterSpec};
-use marionette::render::output::OutputPlan;
+use marionette::render::output::{FrameWriter, OutputPlan};
 use marionette::render::overlay::Overlay;
 use marionette::render::views::{View, view_colors, view_legend};
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
@@ -340,10 +340,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
             CameraArg::Fixed => CameraMode::Fixed,
             CameraArg::Follow => CameraMode::Follow,
         },
-        output: OutputPlan {
-            png_dir: Some(out.clone()),
-            gif: args.gif.clone().map(|g| (g, args.inputs.fps)),
-        },
+        frames: FrameSelection::Output,
         progress: !args.quiet && std::io::stderr().is_terminal(),
         look,
     };
@@ -357,7 +354,8 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     )
 }
 
-/// The GPU half shared by `render` and `demo`: context, frames, summary, validation verdict.
+/// The GPU half shared by `render` and `demo`: context, frames (PNGs in `out`, and the GIF at
+/// the character's output rate), summary, validation verdict.
 pub fn render_with_gpu(
     character: &Character,
     options: &AnimationOptions,
@@ -375,11 +373,20 @@ pub fn render_with_gpu(
     }
     let ctx = Context::new(&gpu.options()).context("cannot set up Vulkan")?;
     let counter = ctx.validation_counter();
-    let result = render_animation(&ctx, character, options, &interrupt);
+    // The output folder and the GIF file are made before the first frame: a bad path fails
+    // before any GPU work.
+    let mut writer = FrameWriter::spawn(OutputPlan {
+        png_dir: Some(out.to_path_buf()),
+        gif: gif.map(|g| (g.to_path_buf(), character.timing.fps)),
+    })?;
+    let result = render_animation(&ctx, character, options, &mut writer, &interrupt);
     drop(ctx);
+    // The frames already handed over are written whether or not the run completed.
+    let written = writer.finish();
     let summary = match result {
         Ok(summary) => summary,
-        Err(RenderError::Interrupted { frames }) => {
+        Err(RenderError::Interrupted { .. }) => {
+            let frames = written.map(|s| s.pngs.max(s.gif_frames)).unwrap_or(0);
             finish_validation(&counter, gpu)?;
             anyhow::bail!(
                 "interrupted: {frames} complete frame(s) in {}; no partial file was left behind",
@@ -388,6 +395,7 @@ pub fn render_with_gpu(
         }
         Err(e) => return Err(e.into()),
     };
+    let writer = written?;
     if !quiet {
         println!(
             "{} frames in {:.2} s ({:.1} frames/s) -> {}{}",
@@ -400,7 +408,7 @@ pub fn render_with_gpu(
         );
         println!(
             "encoding: {:.2} s on the writer thread ({} PNG, {} GIF frames), overlapping rendering",
-            summary.writer.encode_seconds, summary.writer.pngs, summary.writer.gif_frames
+            writer.encode_seconds, writer.pngs, writer.gif_frames
         );
     }
     finish_validation(&counter, gpu)

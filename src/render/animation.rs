@@ -13,8 +13,8 @@ use super::camera::Camera;
 use super::character::Character;
 use super::error::{RenderError, RenderResult};
 use super::hud::{HudLayout, Legend, frame_hud};
-use super::output::{FrameWriter, OutputPlan, WriterStats};
 use super::overlay::{Overlay, skeleton_geometry, skeleton_vertex_capacity};
+use super::sink::FrameSink;
 use super::skinned::{GroundPush, RendererOptions, SkinnedRenderer, UploadOptions};
 use crate::gpu::palette::UploadStrategy;
 
@@ -34,10 +34,23 @@ pub struct AnimationOptions {
     pub width: u32,
     pub height: u32,
     pub camera: CameraMode,
-    pub output: OutputPlan,
+    pub frames: FrameSelection,
     /// Draw a progress line on stderr.
     pub progress: bool,
     pub look: FrameLook,
+}
+
+/// Which frames a run renders. Either way the camera is framed on the character's whole clip
+/// (every frame its `--frames` range selects), so a frame looks the same whichever frames are
+/// rendered beside it.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum FrameSelection {
+    /// Every output frame, sampled at the character's timing (`render`, `demo`).
+    #[default]
+    Output,
+    /// These AMC frames, by frame number, exactly as captured (no resampling), in this order:
+    /// the stills the reference images are made of.
+    Amc(Vec<u64>),
 }
 
 /// What a frame shows besides the shaded mesh, and how its palettes reach the GPU.
@@ -69,7 +82,6 @@ impl FrameLook {
 pub struct AnimationSummary {
     pub frames: usize,
     pub seconds: f64,
-    pub writer: WriterStats,
 }
 
 impl AnimationSummary {
@@ -185,22 +197,23 @@ pub fn grid_spacing(body_height: f32) -> f32 {
     nice * decade
 }
 
-/// Renders every output frame of `character` and hands them to the writer.
+/// Renders the selected frames of `character` and hands each to `sink`: the frame loop of
+/// `render` and `demo` (whose sink is the PNG/GIF writer) and of the reference tests (whose
+/// sink is memory).
 ///
-/// `interrupt` is polled between frames; when set, the frames already queued are finished and
-/// the call returns `RenderError::Interrupted`.
+/// `interrupt` is polled between frames; when set, the frames already submitted are finished
+/// and handed over, and the call returns `RenderError::Interrupted` with the count handed over.
 pub fn render_animation(
     ctx: &Arc<Context>,
     character: &Character,
     options: &AnimationOptions,
+    sink: &mut dyn FrameSink,
     interrupt: &AtomicBool,
 ) -> RenderResult<AnimationSummary> {
     let look = &options.look;
     let overlay = look.overlay;
-    let frames = character.frame_count();
+    let frames = selected_frames(character, &options.frames)?;
     let framing = Framing::new(character, options.width, options.height, options.camera);
-    // The output folder and the GIF file are made first: a bad path fails before any GPU work.
-    let mut writer = FrameWriter::spawn(options.output.clone())?;
     let mut renderer = SkinnedRenderer::with_upload(
         ctx,
         &character.mesh,
@@ -220,14 +233,24 @@ pub fn render_animation(
     let mut animator = character.animator();
     let started = Instant::now();
     let progress = options.progress;
+    let mut delivered = 0;
     let result = renderer.render_frames(
         frames,
         |i, input| {
             if interrupt.load(Ordering::SeqCst) {
-                // The count of written frames is filled in below, from the writer.
+                // The count of delivered frames is filled in below.
                 return Err(RenderError::Interrupted { frames: 0 });
             }
-            animator.palette_f32(i, input.palette);
+            match &options.frames {
+                FrameSelection::Output => {
+                    animator.pose(i);
+                }
+                FrameSelection::Amc(numbers) => {
+                    // Checked by `selected_frames` before any GPU work.
+                    let _ = animator.pose_amc_frame(numbers[i]);
+                }
+            }
+            animator.current_palette_f32(input.palette);
             if overlay != Overlay::None {
                 skeleton_geometry(&character.rig, animator.current_pose(), input.overlay);
             }
@@ -237,7 +260,8 @@ pub fn render_animation(
             Ok(())
         },
         |i, image| {
-            writer.send(i, image)?;
+            sink.take(i, image)?;
+            delivered += 1;
             if progress {
                 let elapsed = started.elapsed().as_secs_f64().max(1e-9);
                 eprint!(
@@ -252,19 +276,32 @@ pub fn render_animation(
     if progress {
         eprintln!();
     }
-    // The frames already handed over are written whether or not the run completed.
-    let writer_stats = writer.finish();
     match result {
-        Err(RenderError::Interrupted { .. }) => {
-            let written = writer_stats.map(|s| s.pngs.max(s.gif_frames)).unwrap_or(0);
-            Err(RenderError::Interrupted { frames: written })
-        }
+        Err(RenderError::Interrupted { .. }) => Err(RenderError::Interrupted { frames: delivered }),
         Err(e) => Err(e),
         Ok(()) => Ok(AnimationSummary {
             frames,
             seconds: started.elapsed().as_secs_f64(),
-            writer: writer_stats?,
         }),
+    }
+}
+
+/// How many frames `selection` renders; an AMC frame outside the character's clip is an error,
+/// found before any GPU work.
+fn selected_frames(character: &Character, selection: &FrameSelection) -> RenderResult<usize> {
+    match selection {
+        FrameSelection::Output => Ok(character.frame_count()),
+        FrameSelection::Amc(numbers) => {
+            let clip = character.motion.frame_numbers();
+            match numbers.iter().find(|n| !clip.contains(n)) {
+                None => Ok(numbers.len()),
+                Some(missing) => Err(RenderError::Input(format!(
+                    "AMC frame {missing} is not in the clip (frames {} to {})",
+                    clip.first().copied().unwrap_or(0),
+                    clip.last().copied().unwrap_or(0)
+                ))),
+            }
+        }
     }
 }
 

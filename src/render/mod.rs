@@ -10,6 +10,7 @@ pub mod layout;
 pub mod output;
 pub mod overlay;
 pub mod scene;
+pub mod sink;
 pub mod skinned;
 pub mod views;
 

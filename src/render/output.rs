@@ -5,6 +5,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use super::error::{RenderError, RenderResult};
+use super::sink::FrameSink;
 
 /// The temporary name a file is written under before the rename: `.NAME.partial` beside it.
 pub fn partial_path(path: &Path) -> PathBuf {
@@ -220,6 +221,13 @@ impl FrameWriter {
             }),
             None => Ok(WriterStats::default()),
         }
+    }
+}
+
+/// `render` and `demo`: each frame is queued for the writer thread.
+impl FrameSink for FrameWriter {
+    fn take(&mut self, index: usize, image: image::RgbaImage) -> RenderResult<()> {
+        self.send(index, image)
     }
 }
 
