@@ -57,7 +57,7 @@ fn main() {
 fn options(shader_dir: &Path) -> shaderc::CompileOptions<'static> {
     let mut options = shaderc::CompileOptions::new().expect("shaderc options");
     // Vulkan 1.3 gives SPIR-V 1.6; `Vulkan1_4` silently yields SPIR-V 1.0 with Debian's
-    // libshaderc (REFERENCE §7).
+    // libshaderc (docs/architecture.md, "Shaders").
     options.set_target_env(
         shaderc::TargetEnv::Vulkan,
         shaderc::EnvVersion::Vulkan1_3 as u32,

@@ -9,7 +9,7 @@ use marionette::demo::DemoCharacter;
 use marionette::formats::{AngleUnit, Asf, Axis, Dof};
 use marionette::rig::Skeleton;
 
-/// Metres per ASF unit (REFERENCE §1).
+/// Metres per ASF unit (docs/formats.md, "CMU's skeletons").
 const METRES: f64 = 0.0564444;
 
 fn asf() -> &'static Asf {
@@ -19,7 +19,7 @@ fn asf() -> &'static Asf {
         .asf
 }
 
-/// CMU's 30 bones in bonedata order (ids 1..=30) with their parents (REFERENCE §1, `02.asf`).
+/// CMU's 30 bones in bonedata order (ids 1..=30) with their parents (`02.asf`).
 const CMU: [(&str, &str); 30] = [
     ("lhipjoint", "root"),
     ("lfemur", "lhipjoint"),
@@ -68,7 +68,7 @@ fn has_cmus_thirty_bones_ids_and_hierarchy() {
         assert_eq!(bone.id, Some(i as i64 + 1), "{name}");
         assert_eq!(parent_name(asf, i), parent, "{name}");
     }
-    // REFERENCE §1: thorax has three children, lwrist two.
+    // docs/formats.md, "CMU's skeletons": thorax has three children, lwrist two.
     let children = |name: &str| asf.bones[asf.bone_index(name).unwrap()].children.len();
     assert_eq!(children("thorax"), 3);
     assert_eq!(children("lwrist"), 2);
@@ -144,7 +144,7 @@ fn rest_pose_is_a_t_pose_facing_plus_z_with_the_left_at_plus_x() {
 
 #[test]
 fn stands_like_an_adult() {
-    // Toes to head joint 1.5-1.8 m (subject 07 of CMU measures 1.512 m, REFERENCE §1; the demo
+    // Toes to head joint 1.5-1.8 m (subject 07 of CMU measures 1.512 m, docs/formats.md; the demo
     // is a little taller), the hip joints near half of it, thighs longer than shins' half.
     let skeleton = Skeleton::from_asf(asf()).unwrap();
     let rest = skeleton.rest_joints();

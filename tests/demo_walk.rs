@@ -8,7 +8,7 @@ use glam::DVec3;
 use marionette::demo::DemoCharacter;
 use marionette::rig::{FrameRange, GlobalPose, Motion, Rig, Skeleton};
 
-/// Metres per ASF unit (REFERENCE §1).
+/// Metres per ASF unit (docs/formats.md, "CMU's skeletons").
 const METRES: f64 = 0.0564444;
 
 struct Clip {

@@ -53,8 +53,9 @@ fn the_weights_come_from_bone_heat() {
 
 #[test]
 fn rows_sum_to_one_and_are_never_negative() {
-    // Pinocchio's rounding to 4 decimals leaves the sums within 0.0005 of 1 (REFERENCE §5).
-    // Bone heat gives full rows; the renderer keeps the 4 largest (skin::influences).
+    // Pinocchio's rounding to 4 decimals leaves the sums within 0.0005 of 1 (docs/formats.md,
+    // `attachment.out`). Bone heat gives full rows; the renderer keeps the 4 largest
+    // (skin::influences).
     for v in 0..character().attachment.rows() {
         let r = row(v);
         let sum: f64 = r.iter().sum();

@@ -1,5 +1,5 @@
 //! AMC reading against the real CMU files, line endings, and the writer's round trip.
-//! Facts come from ../shared/REFERENCE.md §2 and ../shared/data/README.md.
+//! Facts come from docs/formats.md ("AMC") and ../shared/data/README.md.
 
 mod common;
 

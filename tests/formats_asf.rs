@@ -1,5 +1,5 @@
 //! ASF reading: the real CMU skeletons, line endings, and the writer's round trip.
-//! Facts come from ../shared/REFERENCE.md §1 and ../shared/data/README.md.
+//! Facts come from docs/formats.md ("ASF", "CMU's skeletons") and ../shared/data/README.md.
 
 mod common;
 

@@ -1,5 +1,5 @@
 //! Pinocchio's files: the real fitted skeleton, weights and joint map, and the writers.
-//! Facts come from ../shared/REFERENCE.md §5 and ../shared/data/README.md.
+//! Facts come from docs/formats.md (the Pinocchio sections) and ../shared/data/README.md.
 
 mod common;
 
@@ -38,7 +38,7 @@ fn real_attachment_has_7201_rows_of_28_weights() {
     assert_eq!(weights.rows(), 7201);
     // Line 1: `0 0 0.9682 0.0314 0.0005 0 ...`.
     assert_eq!(&weights.row(0)[..5], &[0.0, 0.0, 0.9682, 0.0314, 0.0005]);
-    // REFERENCE §5: rows sum to 1 +- 0.0005, or are all zero.
+    // docs/formats.md, `attachment.out`: rows sum to 1 +- 0.0005, or are all zero.
     for r in 0..weights.rows() {
         let sum: f64 = weights.row(r).iter().sum();
         assert!(

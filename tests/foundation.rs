@@ -117,6 +117,6 @@ fn info_shows_the_device_and_the_limits_marionette_depends_on() {
     ] {
         assert!(stdout.contains(needle), "info prints {needle:?}:\n{stdout}");
     }
-    // lavapipe's documented limits (REFERENCE §7).
+    // lavapipe's limits (docs/architecture.md, "The platform").
     assert!(stdout.contains("65536 bytes (1024 mat4)"), "{stdout}");
 }

@@ -169,7 +169,7 @@ fn pose_in_metres_scales_by_the_cmu_factor() {
         "--meters",
     ]));
     let y = |name: &str| rows.iter().find(|r| r.1 == name).unwrap().2[1];
-    // REFERENCE §1: subject 07 is 1.512 m from toes to head joint.
+    // docs/formats.md, "CMU's skeletons": subject 07 is 1.512 m from toes to head joint.
     assert!((y("head") - y("ltoes").min(y("rtoes")) - 1.512).abs() < 0.001);
 }
 

@@ -1,5 +1,5 @@
-//! The ASF rest pose against facts from REFERENCE §1 (subject 07 stands 26.78 units from toes
-//! to head joint; T-pose, Y up, facing +Z, the character's left at +X).
+//! The ASF rest pose against facts from docs/formats.md, "CMU's skeletons" (subject 07 stands 26.78
+//! units from toes to head joint; T-pose, Y up, facing +Z, the character's left at +X).
 
 mod common;
 

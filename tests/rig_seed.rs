@@ -1,4 +1,4 @@
-//! The seed adaptation (REFERENCE §4) on the shared Pinocchio rig: subject 02 fitted to sveta.
+//! The seed adaptation (docs/math.md §4.2) on the shared Pinocchio rig: subject 02 fitted to sveta.
 
 mod common;
 
@@ -89,7 +89,7 @@ fn the_inferred_mapping_is_the_one_in_joint_names_txt() {
 
 #[test]
 fn seed_keeps_each_bone_direction_in_its_local_frame() {
-    // C_new^T d_new = C_old^T d_old (REFERENCE §4), so the motion's local rotations keep
+    // C_new^T d_new = C_old^T d_old (docs/math.md §4.2), so the motion's local rotations keep
     // their meaning.
     let dir = require_shared_data!("seed_keeps_each_bone_direction_in_its_local_frame");
     let (_, skeleton) = skeleton_02(&dir);

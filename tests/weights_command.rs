@@ -49,7 +49,8 @@ fn weights_command_writes_pinocchio_format_for_sveta() {
         assert!(stderr.contains(phase), "-v should time {phase}: {stderr}");
     }
     let text = std::fs::read_to_string(&out).unwrap();
-    // REFERENCE §5: one line per vertex, 28 weights each, every line ending in a space.
+    // docs/formats.md, `attachment.out`: one line per vertex, 28 weights each, every line ending in
+    // a space.
     assert_eq!(text.lines().count(), 7201);
     for line in text.lines() {
         assert!(line.ends_with(' '));

@@ -72,8 +72,8 @@ fn ring_mean(w: &BoneHeatWeights, r: u32, b: usize) -> f64 {
         / f64::from(SEGMENTS)
 }
 
-/// Rows sum to 1 within Pinocchio's rounding (REFERENCE §5: 1 +- 0.0005), every value in
-/// [0, 1] and a multiple of 1e-4.
+/// Rows sum to 1 within Pinocchio's rounding (docs/formats.md, `attachment.out`: 1 +- 0.0005),
+/// every value in [0, 1] and a multiple of 1e-4.
 fn assert_rows_are_partitions_of_unity(w: &BoneHeatWeights) {
     for r in 0..w.rows.len() {
         let row = w.row(r);

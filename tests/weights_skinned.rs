@@ -1,7 +1,7 @@
 //! Issue 8's third acceptance figure: sveta skinned with our bone heat weights against sveta
 //! skinned with Pinocchio's, on frames 100 and 200 of the 02_01 walk.
 //!
-//! Both use the library's 4-largest rule (REFERENCE §6) and linear blend skinning with the rig's
+//! Both use the library's 4-largest rule (docs/math.md §8) and linear blend skinning with the rig's
 //! skinning matrices (seed adaptation, joint map from `joint_names.txt`); the two skinned meshes
 //! must differ by a median vertex distance under 0.5% of the mesh's bounding-box diagonal.
 
@@ -45,7 +45,7 @@ fn sveta_skinned_with_our_weights_matches_pinocchio_weights_on_02_01() {
     )
     .unwrap();
     let rest_bones = marionette::skin::heat::bones_of_rig(&joints, &parents).unwrap();
-    // The library's 4-largest rule (REFERENCE §6), with the palette in weight-column order.
+    // The library's 4-largest rule (docs/math.md §8), with the palette in weight-column order.
     let segments: Vec<(DVec3, DVec3)> = rest_bones.iter().map(|b| (b.head, b.tail)).collect();
     let columns: Vec<usize> = (0..segments.len()).collect();
 

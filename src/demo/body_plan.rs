@@ -8,7 +8,7 @@
 use glam::DVec3;
 
 /// Metres per ASF length unit in the CMU convention: `:units length 0.45` means a unit is
-/// 1/0.45 inch, so metres = value x 0.0254 / 0.45 (REFERENCE §1).
+/// 1/0.45 inch, so metres = value x 0.0254 / 0.45 (docs/formats.md, "CMU's skeletons").
 pub const METRES_PER_ASF_UNIT: f64 = 0.0254 / 0.45;
 
 /// One bone of the plan, in metres.

@@ -19,7 +19,7 @@ pub const EPSILON: f64 = 0.5;
 /// `CANDIDATE_FADE` times on the weight fades out smoothly to that limit, so there is no jump.
 pub const CANDIDATE_REACH: f64 = 3.0;
 pub const CANDIDATE_FADE: f64 = 2.0;
-/// Influences kept per vertex, as the skinning shader takes them (REFERENCE §6). The fifth
+/// Influences kept per vertex, as the skinning shader takes them (docs/math.md §8). The fifth
 /// largest weight is subtracted from the four kept before normalising, so a bone entering or
 /// leaving the four does so at weight 0 and the weights stay continuous over the mesh.
 pub const KEPT: usize = 4;

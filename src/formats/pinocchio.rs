@@ -1,7 +1,7 @@
 //! Pinocchio's files: the input skeleton it is given (`name x y z parentName`), the fitted
 //! skeleton it writes (`skeleton.out`), the bone weights it writes (`attachment.out`), and our
 //! joint map (`joint_names.txt`: which ASF bone ends at each Pinocchio joint).
-//! See `docs/formats.md` and REFERENCE §5.
+//! See `docs/formats.md`.
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -466,7 +466,8 @@ impl Attachment {
         &self.weights[r * self.bones..(r + 1) * self.bones]
     }
 
-    /// Checks the row count against the mesh: one row per referenced vertex (REFERENCE §5).
+    /// Checks the row count against the mesh: one row per referenced vertex (docs/formats.md,
+    /// "Rows follow the referenced vertices").
     pub fn check_against(&self, mesh: &ObjMesh) -> Result<(), FormatError> {
         let rows = self.rows();
         let referenced = mesh.referenced.len();

@@ -1,9 +1,9 @@
 //! GPU timestamps: a query pool of `TIMESTAMP` queries, read after the submission's fence.
 //!
-//! A timestamp records when all work submitted before it has passed `stage`. On lavapipe the
-//! clock is the CPU's (timestampPeriod 1 ns), and transfer commands (copies, updates) run on the
-//! host before the draw they feed, outside any timestamp pair (REFERENCE §7): there the
-//! host-side spans are the figures to trust.
+//! A timestamp records when all work submitted before it has passed `stage`. On lavapipe the clock
+//! is the CPU's (timestampPeriod 1 ns), and transfer commands (copies, updates) run on the host
+//! before the draw they feed, outside any timestamp pair (docs/architecture.md, "The platform"):
+//! there the host-side spans are the figures to trust.
 
 use std::sync::Arc;
 

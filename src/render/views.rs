@@ -5,7 +5,7 @@
 //! - `dominant`: the bone with the largest weight, from a categorical palette in which bones
 //!   next to each other in the skeleton (consecutive in bonedata order) get different colours;
 //! - `weights`: one bone's weight before the 4-largest truncation, through viridis;
-//! - `truncation`: the weight mass the 4-largest rule drops (REFERENCE §5: up to 0.26 on sveta),
+//! - `truncation`: the weight mass the 4-largest rule drops (docs/math.md §8: up to 0.26 on sveta),
 //!   through viridis over 0..0.3.
 
 use super::character::Character;

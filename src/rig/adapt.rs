@@ -20,7 +20,7 @@ fn unit(v: DVec3) -> Option<DVec3> {
 }
 
 impl Rig {
-    /// Adapts `skeleton` to `fitted` through `mapping` (docs/math.md §4, REFERENCE §4).
+    /// Adapts `skeleton` to `fitted` through `mapping` (docs/math.md §4).
     ///
     /// For every bone k mapped to fitted joint j, with its start at the fitted joint of its
     /// parent: `v = P[j] - P[start]`, `d_new = v / |v|`, `A_k = rotation_arc(d_old, d_new)`.

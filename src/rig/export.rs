@@ -8,8 +8,8 @@ use crate::rig::RigError;
 use crate::rig::fk::Bounds;
 use crate::rig::skeleton::Skeleton;
 
-/// The bones dropped by default: Pinocchio's embedding search explodes on the full CMU
-/// skeleton, and the thumbs are enough to make it finish (REFERENCE §5).
+/// The bones dropped by default: Pinocchio's embedding search explodes on the full CMU skeleton,
+/// and the thumbs are enough to make it finish (docs/formats.md, "Pinocchio's input skeleton").
 pub const DEFAULT_DROPS: [&str; 2] = ["lthumb", "rthumb"];
 
 /// An exported skeleton: the joints, the joint map, and which bones were dropped.

@@ -8,7 +8,7 @@ use glam::DVec3;
 /// How the capture's rotations drive the fitted skeleton (`--retarget`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Retarget {
-    /// REFERENCE §4: each bone takes the fitted direction and length, its axis frame turns
+    /// docs/math.md §4.2: each bone takes the fitted direction and length, its axis frame turns
     /// with it (`C := A C`), so the local rotations keep their meaning and every rest-pose
     /// difference between the mesh and the capture stays in the motion.
     Seed,

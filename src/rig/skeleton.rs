@@ -8,7 +8,8 @@ use glam::{DMat3, DQuat, DVec3};
 use crate::formats::asf::{Asf, Axis, Dof};
 use crate::rig::RigError;
 
-/// Metres per inch; ASF `:units length L` means one file unit is `1/L` inches (REFERENCE §1).
+/// Metres per inch; ASF `:units length L` means one file unit is `1/L` inches (docs/formats.md,
+/// "CMU's skeletons").
 const METRES_PER_INCH: f64 = 0.0254;
 
 /// One rotation channel of an AMC line: the axis it turns about and the index of its value.
@@ -462,7 +463,7 @@ mod tests {
 
     #[test]
     fn cmu_units_convert_to_metres_by_0_0564444() {
-        // REFERENCE §1: metres = value x (1/0.45) x 0.0254.
+        // docs/formats.md, "CMU's skeletons": metres = value x (1/0.45) x 0.0254.
         let skeleton = Skeleton::from_asf(&small_humanoid()).unwrap();
         assert!((skeleton.meters_per_unit - 0.056444444).abs() < 1e-8);
     }

@@ -1,5 +1,5 @@
-//! CPU reference dual quaternion skinning (Kavan et al. 2007/2008; REFERENCE §6,
-//! docs/math.md "Dual quaternion skinning").
+//! CPU reference dual quaternion skinning (Kavan et al. 2007/2008;
+//! docs/math.md §9, "Dual quaternion skinning").
 //!
 //! Each rigid skinning matrix `S = [R | t]` becomes a unit dual quaternion `q0 + ε qe` with
 //! `q0 = quat(R)` and `qe = ½ (0, t) q0`. A vertex blends its bones' dual quaternions, after
@@ -36,8 +36,8 @@ impl DualQuat {
         }
     }
 
-    /// The blend of `palette` by `influences`, normalised (REFERENCE §6). The influence with
-    /// the largest weight decides the hemisphere.
+    /// The blend of `palette` by `influences`, normalised (docs/math.md §9, (14)-(15)). The
+    /// influence with the largest weight decides the hemisphere.
     pub fn blend(influences: &Influences, palette: &[DualQuat]) -> DualQuat {
         let mut pivot = 0;
         for k in 1..4 {

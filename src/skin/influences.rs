@@ -1,4 +1,4 @@
-//! Per-vertex influences for the GPU: the 4 largest weights of a row (REFERENCE §6).
+//! Per-vertex influences for the GPU: the 4 largest weights of a row (docs/math.md §8).
 //!
 //! - negative weights are clamped to 0;
 //! - the 4 largest are kept, ties going to the lower bone index;
