@@ -187,30 +187,11 @@ mod tests {
     /// root → a (+x, 2) → b (+x, 1) → c (+y, 1); axes chosen non-trivial.
     fn chain() -> Skeleton {
         Skeleton::from_asf(&asf(&[
-            Spec {
-                name: "a",
-                parent: "root",
-                direction: [1.0, 0.0, 0.0],
-                length: 2.0,
-                axis_degrees: [0.0, 0.0, 20.0],
-                dofs: R,
-            },
-            Spec {
-                name: "b",
-                parent: "a",
-                direction: [1.0, 0.0, 0.0],
-                length: 1.0,
-                axis_degrees: [10.0, 0.0, 0.0],
-                dofs: R,
-            },
-            Spec {
-                name: "c",
-                parent: "b",
-                direction: [0.0, 1.0, 0.0],
-                length: 1.0,
-                axis_degrees: [0.0, 30.0, 0.0],
-                dofs: R,
-            },
+            Spec::bone("a", "root", [1.0, 0.0, 0.0])
+                .length(2.0)
+                .axis([0.0, 0.0, 20.0]),
+            Spec::bone("b", "a", [1.0, 0.0, 0.0]).axis([10.0, 0.0, 0.0]),
+            Spec::bone("c", "b", [0.0, 1.0, 0.0]).axis([0.0, 30.0, 0.0]),
         ]))
         .unwrap()
     }
@@ -226,6 +207,12 @@ mod tests {
         }
     }
 
+    /// `skeleton` adapted to `fitted`, joint j being the end of bone j.
+    fn adapted(skeleton: &Skeleton, fitted: &FittedSkeleton, retarget: Retarget) -> Rig {
+        let mapping = JointMapping::identity(fitted.joints.len());
+        Rig::adapt(skeleton, fitted, &mapping, retarget).unwrap()
+    }
+
     #[test]
     fn an_antiparallel_fitted_bone_turns_the_frame_half_a_turn() {
         let skeleton = chain();
@@ -236,13 +223,7 @@ mod tests {
             ([-1.0, 0.0, 0.0], Some(1)),
             ([-1.0, 1.0, 0.0], Some(2)),
         ]);
-        let rig = Rig::adapt(
-            &skeleton,
-            &fitted,
-            &JointMapping::identity(4),
-            Retarget::Seed,
-        )
-        .unwrap();
+        let rig = adapted(&skeleton, &fitted, Retarget::Seed);
         let a = rig.adaptation_rotation(1);
         assert!(a.is_finite() && a.is_normalized());
         assert!((quat_angle(a) - PI).abs() < 1e-12);
@@ -267,13 +248,7 @@ mod tests {
             ([2.0, 0.0, 0.0], Some(1)),
             ([2.0, 1.0, 0.0], Some(2)),
         ]);
-        let rig = Rig::adapt(
-            &skeleton,
-            &fitted,
-            &JointMapping::identity(4),
-            Retarget::Seed,
-        )
-        .unwrap();
+        let rig = adapted(&skeleton, &fitted, Retarget::Seed);
         let b = &rig.skeleton().bones[2];
         assert_eq!(b.length, 0.0);
         assert_eq!(b.direction, skeleton.bones[2].direction);
@@ -292,13 +267,7 @@ mod tests {
             ([2.0, 0.0, 1.0], Some(1)),
             ([2.0, 1.0, 1.0], Some(2)),
         ]);
-        let rig = Rig::adapt(
-            &skeleton,
-            &fitted,
-            &JointMapping::identity(4),
-            Retarget::Seed,
-        )
-        .unwrap();
+        let rig = adapted(&skeleton, &fitted, Retarget::Seed);
         assert_eq!(rig.adaptation_rotation(2), DQuat::IDENTITY);
         assert_eq!(rig.skeleton().bones[2].axis, skeleton.bones[2].axis);
         assert!((rig.rest_pose().ends[2] - DVec3::new(2.0, 0.0, 1.0)).length() < 1e-12);
@@ -339,13 +308,7 @@ mod tests {
             ([4.0, 0.0, 0.0], Some(1)),
             ([4.0, 1.0, 0.0], Some(2)),
         ]);
-        let rig = Rig::adapt(
-            &skeleton,
-            &fitted,
-            &JointMapping::identity(4),
-            Retarget::Seed,
-        )
-        .unwrap();
+        let rig = adapted(&skeleton, &fitted, Retarget::Seed);
         assert!((rig.scale() - 5.0 / 3.0).abs() < 1e-15);
     }
 
@@ -377,13 +340,7 @@ mod tests {
             ([0.0, 3.0, 0.0], Some(1)),
             ([-1.0, 3.0, 0.0], Some(2)),
         ]);
-        let rig = Rig::adapt(
-            &skeleton,
-            &fitted,
-            &JointMapping::identity(4),
-            Retarget::Absolute,
-        )
-        .unwrap();
+        let rig = adapted(&skeleton, &fitted, Retarget::Absolute);
         for k in 1..4 {
             assert_eq!(
                 rig.skeleton().bones[k].direction,
@@ -414,13 +371,7 @@ mod tests {
             ([7.0, 2.0, 3.0], Some(1)),
             ([7.0, 4.0, 3.0], Some(2)),
         ]);
-        let rig = Rig::adapt(
-            &skeleton,
-            &fitted,
-            &JointMapping::identity(4),
-            Retarget::Seed,
-        )
-        .unwrap();
+        let rig = adapted(&skeleton, &fitted, Retarget::Seed);
         assert!((rig.scale() - 2.0).abs() < 1e-15);
         assert_eq!(rig.root_height(), 0.0);
         let first = DVec3::new(10.0, 17.0, -30.0);

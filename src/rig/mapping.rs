@@ -868,22 +868,8 @@ mod tests {
     #[test]
     fn identical_siblings_are_ambiguous() {
         let asf = asf(&[
-            Spec {
-                name: "left",
-                parent: "root",
-                direction: [1.0, 0.0, 0.0],
-                length: 1.0,
-                axis_degrees: [0.0; 3],
-                dofs: &[Dof::Rz],
-            },
-            Spec {
-                name: "right",
-                parent: "root",
-                direction: [1.0, 0.0, 0.0],
-                length: 1.0,
-                axis_degrees: [0.0; 3],
-                dofs: &[Dof::Rz],
-            },
+            Spec::bone("left", "root", [1.0, 0.0, 0.0]).dofs(&[Dof::Rz]),
+            Spec::bone("right", "root", [1.0, 0.0, 0.0]).dofs(&[Dof::Rz]),
         ]);
         let skeleton = Skeleton::from_asf(&asf).unwrap();
         let fitted = fitted(&[([0.0; 3], None), ([1.0, 0.0, 0.0], Some(0))]);
@@ -909,22 +895,8 @@ mod tests {
     fn the_sibling_pointing_the_fitted_way_wins() {
         // One fitted child pointing down-left: it is `left` (45° off), not `right` (135°).
         let asf = asf(&[
-            Spec {
-                name: "left",
-                parent: "root",
-                direction: [1.0, 0.0, 0.0],
-                length: 1.0,
-                axis_degrees: [0.0; 3],
-                dofs: &[Dof::Rz],
-            },
-            Spec {
-                name: "right",
-                parent: "root",
-                direction: [-1.0, 0.0, 0.0],
-                length: 1.0,
-                axis_degrees: [0.0; 3],
-                dofs: &[Dof::Rz],
-            },
+            Spec::bone("left", "root", [1.0, 0.0, 0.0]).dofs(&[Dof::Rz]),
+            Spec::bone("right", "root", [-1.0, 0.0, 0.0]).dofs(&[Dof::Rz]),
         ]);
         let skeleton = Skeleton::from_asf(&asf).unwrap();
         let fitted = fitted(&[([0.0; 3], None), ([1.0, -1.0, 0.0], Some(0))]);
@@ -934,14 +906,7 @@ mod tests {
 
     #[test]
     fn a_fitted_bone_more_than_90_degrees_off_does_not_match() {
-        let asf = asf(&[Spec {
-            name: "only",
-            parent: "root",
-            direction: [1.0, 0.0, 0.0],
-            length: 1.0,
-            axis_degrees: [0.0; 3],
-            dofs: &[Dof::Rz],
-        }]);
+        let asf = asf(&[Spec::bone("only", "root", [1.0, 0.0, 0.0]).dofs(&[Dof::Rz])]);
         let skeleton = Skeleton::from_asf(&asf).unwrap();
         let fitted = fitted(&[([0.0; 3], None), ([-1.0, 0.1, 0.0], Some(0))]);
         let error = JointMapping::infer(&skeleton, &fitted).unwrap_err();

@@ -407,22 +407,10 @@ mod tests {
     #[test]
     fn a_child_listed_before_its_parent_is_moved_after_it() {
         let asf = asf(&[
-            Spec {
-                name: "child",
-                parent: "parent",
-                direction: [0.0, 1.0, 0.0],
-                length: 1.0,
-                axis_degrees: [0.0; 3],
-                dofs: &[],
-            },
-            Spec {
-                name: "parent",
-                parent: "root",
-                direction: [1.0, 0.0, 0.0],
-                length: 2.0,
-                axis_degrees: [0.0; 3],
-                dofs: &[],
-            },
+            Spec::bone("child", "parent", [0.0, 1.0, 0.0]).dofs(&[]),
+            Spec::bone("parent", "root", [1.0, 0.0, 0.0])
+                .length(2.0)
+                .dofs(&[]),
         ]);
         let skeleton = Skeleton::from_asf(&asf).unwrap();
         assert_eq!(skeleton.bones[1].name, "parent");
@@ -437,22 +425,8 @@ mod tests {
     #[test]
     fn a_cycle_in_the_hierarchy_is_an_error() {
         let asf = asf(&[
-            Spec {
-                name: "a",
-                parent: "b",
-                direction: [0.0, 1.0, 0.0],
-                length: 1.0,
-                axis_degrees: [0.0; 3],
-                dofs: &[],
-            },
-            Spec {
-                name: "b",
-                parent: "a",
-                direction: [1.0, 0.0, 0.0],
-                length: 2.0,
-                axis_degrees: [0.0; 3],
-                dofs: &[],
-            },
+            Spec::bone("a", "b", [0.0, 1.0, 0.0]).dofs(&[]),
+            Spec::bone("b", "a", [1.0, 0.0, 0.0]).length(2.0).dofs(&[]),
         ]);
         let error = Skeleton::from_asf(&asf).unwrap_err();
         assert!(

@@ -18,6 +18,36 @@ pub struct Spec<'a> {
     pub dofs: &'a [Dof],
 }
 
+impl<'a> Spec<'a> {
+    /// A bone of length 1 with no axis rotation and the three rotation dofs (`rx ry rz`):
+    /// what most tests need, changed with the methods below.
+    pub const fn bone(name: &'a str, parent: &'a str, direction: [f64; 3]) -> Spec<'a> {
+        Spec {
+            name,
+            parent,
+            direction,
+            length: 1.0,
+            axis_degrees: [0.0; 3],
+            dofs: &[Dof::Rx, Dof::Ry, Dof::Rz],
+        }
+    }
+
+    pub const fn length(mut self, length: f64) -> Spec<'a> {
+        self.length = length;
+        self
+    }
+
+    pub const fn axis(mut self, degrees: [f64; 3]) -> Spec<'a> {
+        self.axis_degrees = degrees;
+        self
+    }
+
+    pub const fn dofs(mut self, dofs: &'a [Dof]) -> Spec<'a> {
+        self.dofs = dofs;
+        self
+    }
+}
+
 /// An `Asf` with the root at the origin, CMU root order and units, and the given bones in
 /// the given (bonedata) order.
 pub fn asf(specs: &[Spec]) -> Asf {
