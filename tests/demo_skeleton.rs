@@ -91,7 +91,7 @@ fn has_cmus_dofs_per_bone() {
 #[test]
 fn matches_the_structure_of_a_real_cmu_skeleton() {
     // Names, ids, parents and dofs, bone by bone, as subject 02's ASF has them; no numbers.
-    let dir = require_shared_data!("matches_the_structure_of_a_real_cmu_skeleton");
+    let dir = require_shared_data!();
     let cmu = Asf::load(&dir.join("mocap/02.asf")).unwrap();
     let ours = asf();
     assert_eq!(ours.bones.len(), cmu.bones.len());

@@ -7,7 +7,7 @@ use marionette::formats::{Amc, AngleUnit, Asf, write_amc};
 
 #[test]
 fn every_real_amc_parses_against_its_asf() {
-    let dir = require_shared_data!("every_real_amc_parses_against_its_asf");
+    let dir = require_shared_data!();
     let pairs = [
         ("02.asf", "02_01.amc", 343),
         ("02.asf", "02_03.amc", 173),
@@ -30,7 +30,7 @@ fn every_real_amc_parses_against_its_asf() {
 
 #[test]
 fn cmu_02_01_has_343_frames_of_root_plus_28_bones() {
-    let dir = require_shared_data!("cmu_02_01_has_343_frames_of_root_plus_28_bones");
+    let dir = require_shared_data!();
     let asf = Asf::load(&dir.join("mocap/02.asf")).unwrap();
     let amc = Amc::load(&dir.join("mocap/02_01.amc"), &asf).unwrap();
     assert_eq!(amc.frames.len(), 343);
@@ -48,7 +48,7 @@ fn cmu_02_01_has_343_frames_of_root_plus_28_bones() {
 
 #[test]
 fn cmu_02_01_first_frame_values_in_radians() {
-    let dir = require_shared_data!("cmu_02_01_first_frame_values_in_radians");
+    let dir = require_shared_data!();
     let asf = Asf::load(&dir.join("mocap/02.asf")).unwrap();
     let amc = Amc::load(&dir.join("mocap/02_01.amc"), &asf).unwrap();
     let first = &amc.frames[0];
@@ -74,7 +74,7 @@ fn cmu_02_01_first_frame_values_in_radians() {
 
 #[test]
 fn crlf_and_lf_parse_to_identical_values() {
-    let dir = require_shared_data!("crlf_and_lf_parse_to_identical_values");
+    let dir = require_shared_data!();
     let asf = Asf::load(&dir.join("mocap/02.asf")).unwrap();
     let path = dir.join("mocap/02_01.amc");
     let crlf = std::fs::read_to_string(&path).unwrap();
@@ -91,7 +91,7 @@ fn crlf_and_lf_parse_to_identical_values() {
 
 #[test]
 fn written_amc_reads_back_to_the_same_motion() {
-    let dir = require_shared_data!("written_amc_reads_back_to_the_same_motion");
+    let dir = require_shared_data!();
     let asf = Asf::load(&dir.join("mocap/02.asf")).unwrap();
     let amc = Amc::load(&dir.join("mocap/02_01.amc"), &asf).unwrap();
     let again = Amc::parse(&write_amc(&amc, &asf), &amc.path, &asf).unwrap();

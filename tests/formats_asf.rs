@@ -15,7 +15,7 @@ fn load(dir: &Path, name: &str) -> Asf {
 
 #[test]
 fn every_real_asf_parses() {
-    let dir = require_shared_data!("every_real_asf_parses");
+    let dir = require_shared_data!();
     for name in ["02.asf", "07.asf", "09.asf", "131.asf"] {
         let asf = load(&dir, name);
         assert_eq!(asf.bones.len(), 30, "{name}: CMU skeletons have 30 bones");
@@ -25,7 +25,7 @@ fn every_real_asf_parses() {
 
 #[test]
 fn cmu_02_has_30_bones_plus_the_root_in_bonedata_order() {
-    let dir = require_shared_data!("cmu_02_has_30_bones_plus_the_root_in_bonedata_order");
+    let dir = require_shared_data!();
     let asf = load(&dir, "02.asf");
     assert_eq!(asf.bones.len(), 30);
     assert_eq!(asf.bones[0].name, "lhipjoint");
@@ -42,7 +42,7 @@ fn cmu_02_has_30_bones_plus_the_root_in_bonedata_order() {
 
 #[test]
 fn cmu_02_lfemur_direction_axis_and_dofs() {
-    let dir = require_shared_data!("cmu_02_lfemur_direction_axis_and_dofs");
+    let dir = require_shared_data!();
     let asf = load(&dir, "02.asf");
     let lfemur = &asf.bones[asf.bone_index("lfemur").unwrap()];
     assert!((lfemur.direction - DVec3::new(0.34202, -0.939693, 0.0)).length() < 1e-5);
@@ -62,7 +62,7 @@ fn cmu_02_lfemur_direction_axis_and_dofs() {
 
 #[test]
 fn cmu_02_lfoot_has_rx_rz_and_lhipjoint_no_dof() {
-    let dir = require_shared_data!("cmu_02_lfoot_has_rx_rz_and_lhipjoint_no_dof");
+    let dir = require_shared_data!();
     let asf = load(&dir, "02.asf");
     let lfoot = &asf.bones[asf.bone_index("lfoot").unwrap()];
     assert_eq!(lfoot.dofs, vec![Dof::Rx, Dof::Rz]);
@@ -74,7 +74,7 @@ fn cmu_02_lfoot_has_rx_rz_and_lhipjoint_no_dof() {
 
 #[test]
 fn cmu_02_hierarchy_keeps_children_in_file_order() {
-    let dir = require_shared_data!("cmu_02_hierarchy_keeps_children_in_file_order");
+    let dir = require_shared_data!();
     let asf = load(&dir, "02.asf");
     let names = |list: &[usize]| -> Vec<String> {
         list.iter().map(|&i| asf.bones[i].name.clone()).collect()
@@ -99,7 +99,7 @@ fn cmu_02_hierarchy_keeps_children_in_file_order() {
 
 #[test]
 fn crlf_and_lf_parse_to_identical_values() {
-    let dir = require_shared_data!("crlf_and_lf_parse_to_identical_values");
+    let dir = require_shared_data!();
     let path = dir.join("mocap/02.asf");
     let crlf = std::fs::read_to_string(&path).unwrap();
     assert!(crlf.contains("\r\n"), "the data README says 02.asf is CRLF");
@@ -111,7 +111,7 @@ fn crlf_and_lf_parse_to_identical_values() {
 
 #[test]
 fn written_asf_gives_angles_as_the_file_did() {
-    let dir = require_shared_data!("written_asf_gives_angles_as_the_file_did");
+    let dir = require_shared_data!();
     let asf = load(&dir, "02.asf");
     let written = write_asf(&asf);
     // 02.asf's lowerback: `limits (-20.0 45.0)` then `(-30.0 30.0)` and `(-30.0 30.0)`; the
@@ -123,7 +123,7 @@ fn written_asf_gives_angles_as_the_file_did() {
 
 #[test]
 fn written_asf_reads_back_to_the_same_skeleton() {
-    let dir = require_shared_data!("written_asf_reads_back_to_the_same_skeleton");
+    let dir = require_shared_data!();
     let asf = load(&dir, "02.asf");
     let again = Asf::parse(&write_asf(&asf), &asf.path).unwrap();
     assert_eq!(again.bones.len(), asf.bones.len());

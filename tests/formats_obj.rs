@@ -15,7 +15,7 @@ fn parse(text: &str) -> ObjMesh {
 
 #[test]
 fn sveta_has_7201_vertices_and_14406_triangles() {
-    let dir = require_shared_data!("sveta_has_7201_vertices_and_14406_triangles");
+    let dir = require_shared_data!();
     let mesh = ObjMesh::load(&dir.join("mesh/sveta.obj")).unwrap();
     assert_eq!(mesh.positions.len(), 7201);
     assert_eq!(mesh.triangles.len(), 14406);
@@ -27,7 +27,7 @@ fn sveta_has_7201_vertices_and_14406_triangles() {
 
 #[test]
 fn sveta_missing_mtl_is_a_warning() {
-    let dir = require_shared_data!("sveta_missing_mtl_is_a_warning");
+    let dir = require_shared_data!();
     let mesh = ObjMesh::load(&dir.join("mesh/sveta.obj")).unwrap();
     assert!(
         mesh.warnings
@@ -40,7 +40,7 @@ fn sveta_missing_mtl_is_a_warning() {
 
 #[test]
 fn sveta_gpu_triangles_match_the_position_triangles() {
-    let dir = require_shared_data!("sveta_gpu_triangles_match_the_position_triangles");
+    let dir = require_shared_data!();
     let mesh = ObjMesh::load(&dir.join("mesh/sveta.obj")).unwrap();
     // The first face line is `f 1 3 2`.
     assert_eq!(mesh.triangles[0], [0, 2, 1]);
@@ -53,7 +53,7 @@ fn sveta_gpu_triangles_match_the_position_triangles() {
 
 #[test]
 fn sveta_smooth_normals_are_unit_and_point_outwards() {
-    let dir = require_shared_data!("sveta_smooth_normals_are_unit_and_point_outwards");
+    let dir = require_shared_data!();
     let mesh = ObjMesh::load(&dir.join("mesh/sveta.obj")).unwrap();
     for v in &mesh.vertices {
         assert!((v.normal.length() - 1.0).abs() < 1e-12);
@@ -163,7 +163,7 @@ fn written_obj_reads_back() {
 
 #[test]
 fn real_weights_match_the_real_mesh() {
-    let dir = require_shared_data!("real_weights_match_the_real_mesh");
+    let dir = require_shared_data!();
     let mesh = ObjMesh::load(&dir.join("mesh/sveta.obj")).unwrap();
     let weights =
         Attachment::load(&dir.join("pinocchio/cmu02_nothumbs/attachment.out"), 29).unwrap();

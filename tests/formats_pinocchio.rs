@@ -13,7 +13,7 @@ use marionette::formats::{
 
 #[test]
 fn real_skeleton_out_has_29_joints_rooted_at_0() {
-    let dir = require_shared_data!("real_skeleton_out_has_29_joints_rooted_at_0");
+    let dir = require_shared_data!();
     let skeleton =
         FittedSkeleton::load(&dir.join("pinocchio/cmu02_nothumbs/skeleton.out")).unwrap();
     assert_eq!(skeleton.joints.len(), 29);
@@ -31,7 +31,7 @@ fn real_skeleton_out_has_29_joints_rooted_at_0() {
 
 #[test]
 fn real_attachment_has_7201_rows_of_28_weights() {
-    let dir = require_shared_data!("real_attachment_has_7201_rows_of_28_weights");
+    let dir = require_shared_data!();
     let weights =
         Attachment::load(&dir.join("pinocchio/cmu02_nothumbs/attachment.out"), 29).unwrap();
     assert_eq!(weights.bones, 28);
@@ -50,7 +50,7 @@ fn real_attachment_has_7201_rows_of_28_weights() {
 
 #[test]
 fn written_attachment_is_byte_identical_to_pinocchios() {
-    let dir = require_shared_data!("written_attachment_is_byte_identical_to_pinocchios");
+    let dir = require_shared_data!();
     let path = dir.join("pinocchio/cmu02_nothumbs/attachment.out");
     let weights = Attachment::load(&path, 29).unwrap();
     let original = std::fs::read_to_string(&path).unwrap();
@@ -59,7 +59,7 @@ fn written_attachment_is_byte_identical_to_pinocchios() {
 
 #[test]
 fn real_joint_map_starts_at_root_and_follows_the_asf_ids() {
-    let dir = require_shared_data!("real_joint_map_starts_at_root_and_follows_the_asf_ids");
+    let dir = require_shared_data!();
     let map = JointMap::load(&dir.join("pinocchio/cmu02_nothumbs/joint_names.txt")).unwrap();
     assert_eq!(map.entries.len(), 29);
     let root = &map.entries[0];
@@ -84,7 +84,7 @@ fn real_joint_map_starts_at_root_and_follows_the_asf_ids() {
 
 #[test]
 fn real_input_skeleton_reads_and_writes_back() {
-    let dir = require_shared_data!("real_input_skeleton_reads_and_writes_back");
+    let dir = require_shared_data!();
     let path = dir.join("pinocchio/cmu02_nothumbs/skeleton_in.txt");
     let text = std::fs::read_to_string(&path).unwrap();
     let joints = parse_input_skeleton(&text, &path).unwrap();
@@ -120,7 +120,7 @@ fn input_skeleton_writer_names_parents_and_marks_the_root() {
 
 #[test]
 fn fitted_skeleton_writer_reads_back() {
-    let dir = require_shared_data!("fitted_skeleton_writer_reads_back");
+    let dir = require_shared_data!();
     let path = dir.join("pinocchio/cmu02_nothumbs/skeleton.out");
     let skeleton = FittedSkeleton::load(&path).unwrap();
     let again = FittedSkeleton::parse(&write_fitted_skeleton(&skeleton.joints), &path).unwrap();

@@ -208,7 +208,7 @@ fn read(dir: &Path, path: &str) -> String {
 
 #[test]
 fn mutated_real_files_never_panic_and_errors_name_a_line() {
-    let dir = require_shared_data!("mutated_real_files_never_panic_and_errors_name_a_line");
+    let dir = require_shared_data!();
     let asf_02 = Asf::load(&dir.join("mocap/02.asf")).unwrap();
     let asf_131 = Asf::load(&dir.join("mocap/131.asf")).unwrap();
     let amc_02 = first_frames(&read(&dir, "mocap/02_01.amc"), 30);

@@ -36,7 +36,7 @@ fn bounding_diagonal(character: &Character) -> f64 {
 
 #[test]
 fn gpu_positions_match_the_cpu_reference_in_both_retarget_modes() {
-    let data = require_shared_data!("gpu_positions_match_the_cpu_reference_in_both_retarget_modes");
+    let data = require_shared_data!();
     let (ctx, counter) = validated_context(Validation::On);
     for retarget in [Retarget::Seed, Retarget::Absolute] {
         let character = Character::load(&spec(&data, retarget)).expect("load sveta");
@@ -158,7 +158,7 @@ fn absolute_walk_frames_match_their_references() {
 
 #[test]
 fn follow_camera_frame_matches_its_reference() {
-    let data = require_shared_data!("follow_camera_frame_matches_its_reference");
+    let data = require_shared_data!();
     let character = Character::load(&spec(&data, Retarget::Absolute)).expect("load");
     let (images, driver) =
         render_amc_frames(&character, &[300], CameraMode::Follow, Validation::On);
@@ -173,7 +173,7 @@ fn follow_camera_frame_matches_its_reference() {
 #[test]
 fn sixty_frames_of_the_walk_are_clean_under_synchronization_validation() {
     let data =
-        require_shared_data!("sixty_frames_of_the_walk_are_clean_under_synchronization_validation");
+        require_shared_data!();
     let mut s = spec(&data, Retarget::Seed);
     // 60 output frames at 30 fps from 120 fps: 237 source frames (1 + 59 * 4).
     s.frames = "1..238".parse().expect("range");
@@ -224,7 +224,7 @@ fn render_command(data: &Path) -> std::process::Command {
 #[test]
 fn gif_decodes_to_the_right_number_of_frames_at_the_right_delay() {
     use image::AnimationDecoder;
-    let data = require_shared_data!("gif_decodes_to_the_right_number_of_frames_at_the_right_delay");
+    let data = require_shared_data!();
     let dir = scratch("gif");
     let gif = dir.join("walk.gif");
     // AMC frames 1..41 at 120 -> 30 fps: source frames 1, 5, ..., 37: 10 output frames.
@@ -272,7 +272,7 @@ fn gif_decodes_to_the_right_number_of_frames_at_the_right_delay() {
 
 #[test]
 fn an_interrupted_render_leaves_only_complete_pngs_and_fails() {
-    let data = require_shared_data!("an_interrupted_render_leaves_only_complete_pngs_and_fails");
+    let data = require_shared_data!();
     let dir = scratch("interrupt");
     let child = render_command(&data)
         // 512x512 keeps the run long enough (about 3 s) for the signal to land mid-way.
@@ -351,7 +351,7 @@ fn fails_before_gpu(mut cmd: std::process::Command, expected: &str) {
 
 #[test]
 fn weights_with_the_wrong_row_count_fail_before_gpu_work() {
-    let data = require_shared_data!("weights_with_the_wrong_row_count_fail_before_gpu_work");
+    let data = require_shared_data!();
     let dir = scratch("bad_weights");
     let text = std::fs::read_to_string(data.join("pinocchio/cmu02_nothumbs/attachment.out"))
         .expect("read");
@@ -368,7 +368,7 @@ fn weights_with_the_wrong_row_count_fail_before_gpu_work() {
 #[test]
 fn a_joint_map_that_disagrees_with_the_rig_fails_before_gpu_work() {
     let data =
-        require_shared_data!("a_joint_map_that_disagrees_with_the_rig_fails_before_gpu_work");
+        require_shared_data!();
     let dir = scratch("bad_map");
     let text = std::fs::read_to_string(data.join("pinocchio/cmu02_nothumbs/joint_names.txt"))
         .expect("read");
@@ -383,7 +383,7 @@ fn a_joint_map_that_disagrees_with_the_rig_fails_before_gpu_work() {
 
 #[test]
 fn an_amc_that_does_not_match_the_asf_fails_before_gpu_work() {
-    let data = require_shared_data!("an_amc_that_does_not_match_the_asf_fails_before_gpu_work");
+    let data = require_shared_data!();
     let dir = scratch("bad_amc");
     let text = std::fs::read_to_string(data.join("mocap/02_01.amc")).expect("read");
     let bad_text = text.replacen("lfemur", "lfemurr", 1);
@@ -399,7 +399,7 @@ fn an_amc_that_does_not_match_the_asf_fails_before_gpu_work() {
 #[test]
 fn weight_views_match_their_references() {
     use marionette::render::views::{View, view_colors, view_legend};
-    let data = require_shared_data!("weight_views_match_their_references");
+    let data = require_shared_data!();
     let mut character = Character::load(&spec(&data, Retarget::Absolute)).expect("load");
     for (name, view) in [
         ("sveta_view_dominant_100", View::Dominant),
@@ -441,7 +441,7 @@ fn lbs_dqs() -> FrameLook {
 
 #[test]
 fn compare_lbs_dqs_frame_matches_its_reference() {
-    let data = require_shared_data!("compare_lbs_dqs_frame_matches_its_reference");
+    let data = require_shared_data!();
     let character = Character::load(&spec(&data, Retarget::Absolute)).expect("load");
     let (images, driver) = render_amc_frames_with(
         &character,
@@ -489,7 +489,7 @@ fn panel_differences(
 
 #[test]
 fn each_compared_panel_is_the_frame_its_skinning_renders_alone() {
-    let data = require_shared_data!("each_compared_panel_is_the_frame_its_skinning_renders_alone");
+    let data = require_shared_data!();
     let character = Character::load(&spec(&data, Retarget::Absolute)).expect("load");
     let render = |look: &FrameLook| {
         render_amc_frames_with(&character, &[100], CameraMode::Fixed, Validation::On, look)
@@ -545,9 +545,7 @@ fn render_one_frame(data: &Path, name: &str, args: &[&str]) -> image::RgbaImage 
 
 #[test]
 fn render_compare_writes_double_width_frames_and_stays_validation_clean() {
-    let data = require_shared_data!(
-        "render_compare_writes_double_width_frames_and_stays_validation_clean"
-    );
+    let data = require_shared_data!();
     let frame = render_one_frame(
         &data,
         "compare_cli",
@@ -569,7 +567,7 @@ fn render_compare_writes_double_width_frames_and_stays_validation_clean() {
 
 #[test]
 fn compare_rejects_a_pair_that_is_not_two_different_skinnings() {
-    let data = require_shared_data!("compare_rejects_a_pair_that_is_not_two_different_skinnings");
+    let data = require_shared_data!();
     for (value, expected) in [
         ("lbs,lbs", "two different skinnings"),
         ("lbs", "separated by a comma"),
@@ -599,7 +597,7 @@ fn pixels_of(image: &image::RgbaImage, srgb: [u8; 3]) -> usize {
 
 #[test]
 fn skeleton_overlay_frame_matches_its_reference() {
-    let data = require_shared_data!("skeleton_overlay_frame_matches_its_reference");
+    let data = require_shared_data!();
     let character = Character::load(&spec(&data, Retarget::Absolute)).expect("load");
     let (images, driver) = render_amc_frames_with(
         &character,
@@ -619,7 +617,7 @@ fn skeleton_overlay_frame_matches_its_reference() {
 #[test]
 fn skeleton_overlay_draws_adapted_and_dropped_bones_in_their_colours() {
     let data =
-        require_shared_data!("skeleton_overlay_draws_adapted_and_dropped_bones_in_their_colours");
+        require_shared_data!();
     let character = Character::load(&spec(&data, Retarget::Absolute)).expect("load");
     let render = |overlay| {
         render_amc_frames_with(
@@ -656,7 +654,7 @@ fn skeleton_overlay_draws_adapted_and_dropped_bones_in_their_colours() {
 #[test]
 fn render_accepts_both_skeleton_overlays_and_stays_validation_clean() {
     let data =
-        require_shared_data!("render_accepts_both_skeleton_overlays_and_stays_validation_clean");
+        require_shared_data!();
     for overlay in ["skeleton", "skeleton-depth"] {
         let frame = render_one_frame(
             &data,

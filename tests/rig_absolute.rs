@@ -48,7 +48,7 @@ fn each_frame(setup: &Setup, rig: &Rig, mut check: impl FnMut(f64, &GlobalPose))
 
 #[test]
 fn absolute_bones_point_as_the_capture_with_the_fitted_lengths() {
-    let dir = require_shared_data!("absolute_bones_point_as_the_capture_with_the_fitted_lengths");
+    let dir = require_shared_data!();
     let setup = setup(&dir);
     let absolute = Rig::adapt(
         &setup.skeleton,
@@ -108,9 +108,7 @@ fn left_minus_right_x(
 
 #[test]
 fn absolute_keeps_left_knee_and_wrist_left_of_the_right_ones_on_every_frame() {
-    let dir = require_shared_data!(
-        "absolute_keeps_left_knee_and_wrist_left_of_the_right_ones_on_every_frame"
-    );
+    let dir = require_shared_data!();
     let setup = setup(&dir);
     for (left, right) in [("lfemur", "rfemur"), ("lradius", "rradius")] {
         for (frame, dx) in left_minus_right_x(&setup, Retarget::Absolute, left, right) {
@@ -126,7 +124,7 @@ fn absolute_keeps_left_knee_and_wrist_left_of_the_right_ones_on_every_frame() {
 fn seed_crosses_knees_and_wrists_on_every_frame_of_the_walk() {
     // The A-pose mesh fitted from the T-pose capture: seed keeps the rest-pose difference in
     // every frame, so the arms cross over the chest and the legs at the knees.
-    let dir = require_shared_data!("seed_crosses_knees_and_wrists_on_every_frame_of_the_walk");
+    let dir = require_shared_data!();
     let setup = setup(&dir);
     for (left, right) in [("lfemur", "rfemur"), ("lradius", "rradius")] {
         for (frame, dx) in left_minus_right_x(&setup, Retarget::Seed, left, right) {
@@ -141,7 +139,7 @@ fn seed_crosses_knees_and_wrists_on_every_frame_of_the_walk() {
 #[test]
 fn the_shared_rig_turns_some_bone_more_than_15_degrees() {
     // Why `pose` and `render` suggest `--retarget absolute` here: the humeri go from T to A.
-    let dir = require_shared_data!("the_shared_rig_turns_some_bone_more_than_15_degrees");
+    let dir = require_shared_data!();
     let setup = setup(&dir);
     let rig = Rig::adapt(
         &setup.skeleton,

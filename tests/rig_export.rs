@@ -52,7 +52,7 @@ fn marionette(args: &[&str]) -> std::process::Output {
 
 #[test]
 fn export_of_02_without_thumbs_reproduces_skeleton_in_txt() {
-    let dir = require_shared_data!("export_of_02_without_thumbs_reproduces_skeleton_in_txt");
+    let dir = require_shared_data!();
     let skeleton = Skeleton::from_asf(&Asf::load(&dir.join("mocap/02.asf")).unwrap()).unwrap();
     assert_eq!(default_drops(&skeleton), ["lthumb", "rthumb"]);
     let export = pinocchio_input(
@@ -66,7 +66,7 @@ fn export_of_02_without_thumbs_reproduces_skeleton_in_txt() {
 #[test]
 fn export_command_writes_the_skeleton_and_the_joint_map_beside_it() {
     let dir =
-        require_shared_data!("export_command_writes_the_skeleton_and_the_joint_map_beside_it");
+        require_shared_data!();
     let out = scratch("export_default");
     let skel = out.join("skeleton_in.txt");
     let asf = dir.join("mocap/02.asf");
@@ -94,7 +94,7 @@ fn export_command_writes_the_skeleton_and_the_joint_map_beside_it() {
 
 #[test]
 fn export_with_drop_none_keeps_all_31_joints_and_honours_map() {
-    let dir = require_shared_data!("export_with_drop_none_keeps_all_31_joints_and_honours_map");
+    let dir = require_shared_data!();
     let out = scratch("export_none");
     let skel = out.join("full.txt");
     let map_path = out.join("full_map.txt");
@@ -131,7 +131,7 @@ fn export_with_drop_none_keeps_all_31_joints_and_honours_map() {
 
 #[test]
 fn export_dropping_an_unknown_bone_fails_naming_it() {
-    let dir = require_shared_data!("export_dropping_an_unknown_bone_fails_naming_it");
+    let dir = require_shared_data!();
     let out = scratch("export_unknown");
     let asf = dir.join("mocap/02.asf");
     let skel = out.join("s.txt");

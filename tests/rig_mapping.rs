@@ -59,7 +59,7 @@ fn fitted_from(skeleton: &Skeleton, kept: &[usize], turn: DQuat) -> (FittedSkele
 
 #[test]
 fn every_drop_set_of_whole_subtrees_is_inferred() {
-    let dir = require_shared_data!("every_drop_set_of_whole_subtrees_is_inferred");
+    let dir = require_shared_data!();
     let skeleton = Skeleton::from_asf(&Asf::load(&dir.join("mocap/02.asf")).unwrap()).unwrap();
     let sets = kept_sets(&skeleton, 0);
     // Legs 6 x 6 ways, the spine 3 + 4 x 10 x 10 ways (neck 4, each arm 10): 14508.

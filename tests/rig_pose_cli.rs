@@ -44,7 +44,7 @@ fn significant_digits(text: &str) -> usize {
 
 #[test]
 fn pose_without_amc_prints_the_rest_pose_as_frame_0() {
-    let dir = require_shared_data!("pose_without_amc_prints_the_rest_pose_as_frame_0");
+    let dir = require_shared_data!();
     let rows = rows(&marionette(&[
         "pose",
         "--asf",
@@ -61,7 +61,7 @@ fn pose_without_amc_prints_the_rest_pose_as_frame_0() {
 #[test]
 fn pose_prints_each_selected_frame_with_at_least_7_significant_digits() {
     let dir =
-        require_shared_data!("pose_prints_each_selected_frame_with_at_least_7_significant_digits");
+        require_shared_data!();
     let output = marionette(&[
         "pose",
         "--asf",
@@ -92,7 +92,7 @@ fn pose_prints_each_selected_frame_with_at_least_7_significant_digits() {
 #[test]
 fn pose_at_an_output_rate_samples_every_4th_frame_or_interpolates() {
     let dir =
-        require_shared_data!("pose_at_an_output_rate_samples_every_4th_frame_or_interpolates");
+        require_shared_data!();
     let (asf, amc) = (dir.join("mocap/07.asf"), dir.join("mocap/07_05.amc"));
     let frames_of = |fps: &str| -> Vec<String> {
         let rows = rows(&marionette(&[
@@ -137,7 +137,7 @@ fn pose_at_an_output_rate_samples_every_4th_frame_or_interpolates() {
 
 #[test]
 fn pose_json_lists_joints_and_frames() {
-    let dir = require_shared_data!("pose_json_lists_joints_and_frames");
+    let dir = require_shared_data!();
     let output = marionette(&[
         "pose",
         "--asf",
@@ -161,7 +161,7 @@ fn pose_json_lists_joints_and_frames() {
 
 #[test]
 fn pose_in_metres_scales_by_the_cmu_factor() {
-    let dir = require_shared_data!("pose_in_metres_scales_by_the_cmu_factor");
+    let dir = require_shared_data!();
     let rows = rows(&marionette(&[
         "pose",
         "--asf",
@@ -176,7 +176,7 @@ fn pose_in_metres_scales_by_the_cmu_factor() {
 #[test]
 fn pose_on_the_rig_reports_mapping_dropped_bones_and_suggests_absolute() {
     let dir =
-        require_shared_data!("pose_on_the_rig_reports_mapping_dropped_bones_and_suggests_absolute");
+        require_shared_data!();
     let rig = dir.join("pinocchio/cmu02_nothumbs/skeleton.out");
     let asf = dir.join("mocap/02.asf");
     let output = marionette(&["-v", "pose", "--asf", s(&asf), "--rig", s(&rig)]);
@@ -209,7 +209,7 @@ fn pose_on_the_rig_reports_mapping_dropped_bones_and_suggests_absolute() {
 
 #[test]
 fn pose_with_the_joint_map_matches_the_inferred_mapping() {
-    let dir = require_shared_data!("pose_with_the_joint_map_matches_the_inferred_mapping");
+    let dir = require_shared_data!();
     let base = dir.join("pinocchio/cmu02_nothumbs");
     let (asf, amc, rig) = (
         dir.join("mocap/02.asf"),
@@ -238,7 +238,7 @@ fn pose_with_the_joint_map_matches_the_inferred_mapping() {
 
 #[test]
 fn pose_with_an_unmatchable_rig_fails_suggesting_joint_map() {
-    let dir = require_shared_data!("pose_with_an_unmatchable_rig_fails_suggesting_joint_map");
+    let dir = require_shared_data!();
     let scratch = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("pose_unmatchable");
     std::fs::create_dir_all(&scratch).unwrap();
     let stub = scratch.join("skeleton.out");

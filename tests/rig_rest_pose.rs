@@ -13,7 +13,7 @@ fn subject_07(dir: &std::path::Path) -> Skeleton {
 
 #[test]
 fn subject_07_stands_26_78_units_from_toes_to_head() {
-    let dir = require_shared_data!("subject_07_stands_26_78_units_from_toes_to_head");
+    let dir = require_shared_data!();
     let skeleton = subject_07(&dir);
     let joints = skeleton.rest_joints();
     let at = |name: &str| joints[skeleton.bone_index(name).unwrap()];
@@ -26,7 +26,7 @@ fn subject_07_stands_26_78_units_from_toes_to_head() {
 
 #[test]
 fn subject_07_rests_in_a_t_pose_with_the_left_at_plus_x() {
-    let dir = require_shared_data!("subject_07_rests_in_a_t_pose_with_the_left_at_plus_x");
+    let dir = require_shared_data!();
     let skeleton = subject_07(&dir);
     let joints = skeleton.rest_joints();
     let at = |name: &str| joints[skeleton.bone_index(name).unwrap()];
@@ -51,7 +51,7 @@ fn subject_07_rests_in_a_t_pose_with_the_left_at_plus_x() {
 
 #[test]
 fn subject_07_toes_point_to_plus_z() {
-    let dir = require_shared_data!("subject_07_toes_point_to_plus_z");
+    let dir = require_shared_data!();
     let skeleton = subject_07(&dir);
     let joints = skeleton.rest_joints();
     for (foot, toes) in [("lfoot", "ltoes"), ("rfoot", "rtoes")] {

@@ -45,7 +45,7 @@ fn assert_rest_reproduces_fitted(rig: &Rig, mapping: &JointMapping, fitted: &Fit
 #[test]
 fn seed_rest_pose_reproduces_skeleton_out_with_an_inferred_mapping() {
     let dir =
-        require_shared_data!("seed_rest_pose_reproduces_skeleton_out_with_an_inferred_mapping");
+        require_shared_data!();
     let (_, skeleton) = skeleton_02(&dir);
     let fitted = fitted(&dir);
     let mapping = JointMapping::infer(&skeleton, &fitted).unwrap();
@@ -55,7 +55,7 @@ fn seed_rest_pose_reproduces_skeleton_out_with_an_inferred_mapping() {
 
 #[test]
 fn seed_rest_pose_reproduces_skeleton_out_with_the_joint_map() {
-    let dir = require_shared_data!("seed_rest_pose_reproduces_skeleton_out_with_the_joint_map");
+    let dir = require_shared_data!();
     let (_, skeleton) = skeleton_02(&dir);
     let fitted = fitted(&dir);
     let map_path = dir.join("pinocchio/cmu02_nothumbs/joint_names.txt");
@@ -67,7 +67,7 @@ fn seed_rest_pose_reproduces_skeleton_out_with_the_joint_map() {
 
 #[test]
 fn the_inferred_mapping_is_the_one_in_joint_names_txt() {
-    let dir = require_shared_data!("the_inferred_mapping_is_the_one_in_joint_names_txt");
+    let dir = require_shared_data!();
     let (_, skeleton) = skeleton_02(&dir);
     let fitted = fitted(&dir);
     let map = JointMap::load(&dir.join("pinocchio/cmu02_nothumbs/joint_names.txt")).unwrap();
@@ -91,7 +91,7 @@ fn the_inferred_mapping_is_the_one_in_joint_names_txt() {
 fn seed_keeps_each_bone_direction_in_its_local_frame() {
     // C_new^T d_new = C_old^T d_old (docs/math.md §4.2), so the motion's local rotations keep
     // their meaning.
-    let dir = require_shared_data!("seed_keeps_each_bone_direction_in_its_local_frame");
+    let dir = require_shared_data!();
     let (_, skeleton) = skeleton_02(&dir);
     let fitted = fitted(&dir);
     let mapping = JointMapping::infer(&skeleton, &fitted).unwrap();
@@ -119,7 +119,7 @@ fn seed_keeps_each_bone_direction_in_its_local_frame() {
 #[test]
 fn dropped_thumbs_keep_direction_and_follow_their_wrists_scaled_by_s() {
     let dir =
-        require_shared_data!("dropped_thumbs_keep_direction_and_follow_their_wrists_scaled_by_s");
+        require_shared_data!();
     let (_, skeleton) = skeleton_02(&dir);
     let fitted = fitted(&dir);
     let mapping = JointMapping::infer(&skeleton, &fitted).unwrap();
@@ -147,7 +147,7 @@ fn dropped_thumbs_keep_direction_and_follow_their_wrists_scaled_by_s() {
 fn adapting_to_the_asf_own_rest_joints_changes_nothing() {
     // Fitted = the ASF's own rest joints: A = I for every bone and s = 1, so every frame of
     // 02_01 must pose exactly as the unadapted skeleton (same root placement).
-    let dir = require_shared_data!("adapting_to_the_asf_own_rest_joints_changes_nothing");
+    let dir = require_shared_data!();
     let (asf, skeleton) = skeleton_02(&dir);
     let amc = Amc::load(&dir.join("mocap/02_01.amc"), &asf).unwrap();
     let motion = Motion::from_amc(&skeleton, &amc, FrameRange::ALL).unwrap();
@@ -199,9 +199,7 @@ fn adapting_to_the_asf_own_rest_joints_changes_nothing() {
 
 #[test]
 fn the_adapted_root_starts_on_the_mesh_and_the_capture_floor_meets_the_feet() {
-    let dir = require_shared_data!(
-        "the_adapted_root_starts_on_the_mesh_and_the_capture_floor_meets_the_feet"
-    );
+    let dir = require_shared_data!();
     let (asf, skeleton) = skeleton_02(&dir);
     let amc = Amc::load(&dir.join("mocap/02_01.amc"), &asf).unwrap();
     let motion = Motion::from_amc(&skeleton, &amc, FrameRange::ALL).unwrap();

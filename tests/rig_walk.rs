@@ -30,7 +30,7 @@ fn walk_07_05(dir: &std::path::Path) -> Walk {
 
 #[test]
 fn frame_1_root_is_where_the_amc_puts_it() {
-    let dir = require_shared_data!("frame_1_root_is_where_the_amc_puts_it");
+    let dir = require_shared_data!();
     let walk = walk_07_05(&dir);
     assert_eq!(walk.motion.frame_numbers()[0], 1);
     let mut local = walk.motion.new_local_pose();
@@ -45,7 +45,7 @@ fn frame_1_root_is_where_the_amc_puts_it() {
 
 #[test]
 fn head_rides_10_to_12_units_above_the_root_on_every_frame() {
-    let dir = require_shared_data!("head_rides_10_to_12_units_above_the_root_on_every_frame");
+    let dir = require_shared_data!();
     let walk = walk_07_05(&dir);
     let head = walk.skeleton.bone_index("head").unwrap();
     let mut local = walk.motion.new_local_pose();
@@ -65,7 +65,7 @@ fn head_rides_10_to_12_units_above_the_root_on_every_frame() {
 
 #[test]
 fn the_feet_walk_on_y_zero() {
-    let dir = require_shared_data!("the_feet_walk_on_y_zero");
+    let dir = require_shared_data!();
     let walk = walk_07_05(&dir);
     let feet: Vec<usize> = ["lfoot", "ltoes", "rfoot", "rtoes"]
         .iter()

@@ -13,7 +13,7 @@ use marionette::rig::{Retarget, RootMotion};
 
 #[test]
 fn gpu_dqs_matches_the_cpu_reference_at_three_frames() {
-    let data = require_shared_data!("gpu_dqs_matches_the_cpu_reference_at_three_frames");
+    let data = require_shared_data!();
     let spec = CharacterSpec::shared_walk(&data, Retarget::Absolute, RootMotion::Full);
     let character = Character::load(&spec).expect("load sveta");
     let (lo, hi) = character.obj.positions.iter().fold(

@@ -116,7 +116,7 @@ fn quick_bench_is_validation_clean_and_reports_every_strategy() {
 
 #[test]
 fn render_upload_changes_no_pixel() {
-    let data = require_shared_data!("render_upload_changes_no_pixel");
+    let data = require_shared_data!();
     let render = |upload: &str, dir: &Path| {
         let output = common::render_command(&CharacterSpec::shared_walk(
             &data,

@@ -27,7 +27,7 @@ impl Drop for Scratch {
 
 #[test]
 fn weights_command_writes_pinocchio_format_for_sveta() {
-    let dir = require_shared_data!("weights_command_writes_pinocchio_format_for_sveta");
+    let dir = require_shared_data!();
     let mesh = ObjMesh::load(&dir.join("mesh/sveta.obj")).unwrap();
     let rig = FittedSkeleton::load(&dir.join("pinocchio/cmu02_nothumbs/skeleton.out")).unwrap();
     let scratch = Scratch::new("sveta");

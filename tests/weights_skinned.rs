@@ -26,7 +26,7 @@ fn median_and_max(mut d: Vec<f64>) -> (f64, f64) {
 #[test]
 fn sveta_skinned_with_our_weights_matches_pinocchio_weights_on_02_01() {
     let dir =
-        require_shared_data!("sveta_skinned_with_our_weights_matches_pinocchio_weights_on_02_01");
+        require_shared_data!();
     let pinocchio = dir.join("pinocchio/cmu02_nothumbs");
     let mesh = ObjMesh::load(&dir.join("mesh/sveta.obj")).unwrap();
     let fitted = FittedSkeleton::load(&pinocchio.join("skeleton.out")).unwrap();

@@ -106,7 +106,7 @@ fn report(name: &str, c: &Comparison, w: &BoneHeatWeights) {
 
 #[test]
 fn sveta_weights_agree_with_pinocchio() {
-    let dir = require_shared_data!("sveta_weights_agree_with_pinocchio");
+    let dir = require_shared_data!();
     let (inputs, ours) = shared(&dir);
     assert_eq!(ours.rows, inputs.mesh.referenced);
     assert!(ours.warnings.is_empty(), "{:?}", ours.warnings);
@@ -120,7 +120,7 @@ fn sveta_weights_agree_with_pinocchio() {
 #[test]
 fn sveta_weights_with_pinocchio_visibility_rule_agree_more_closely() {
     let dir =
-        require_shared_data!("sveta_weights_with_pinocchio_visibility_rule_agree_more_closely");
+        require_shared_data!();
     let (inputs, default) = shared(&dir);
     let options = HeatOptions {
         visibility: VisibilityRule::NearestIfVisible,
@@ -137,7 +137,7 @@ fn sveta_weights_with_pinocchio_visibility_rule_agree_more_closely() {
 
 #[test]
 fn sveta_weights_take_under_two_seconds() {
-    let dir = require_shared_data!("sveta_weights_take_under_two_seconds");
+    let dir = require_shared_data!();
     let clock = Instant::now();
     let inputs = inputs(&dir);
     let read = clock.elapsed();

@@ -51,9 +51,28 @@ pub fn render_command(
     cmd
 }
 
-/// Early-return from a test when the shared data is absent.
+/// The name of the test function this is expanded in (the last path segment of a local
+/// item's type name), so a test never has to type its own name.
+#[macro_export]
+macro_rules! test_name {
+    () => {{
+        fn here() {}
+        let path = std::any::type_name_of_val(&here);
+        let path = path.strip_suffix("::here").unwrap_or(path);
+        path.rsplit("::").next().unwrap_or(path)
+    }};
+}
+
+/// Early-return from a test when the shared data is absent; the skip message names the test.
+/// (The form with an explicit name is kept for tests written before the name was derived.)
 #[macro_export]
 macro_rules! require_shared_data {
+    () => {
+        match common::shared_data($crate::test_name!()) {
+            Some(dir) => dir,
+            None => return,
+        }
+    };
     ($test:expr) => {
         match common::shared_data($test) {
             Some(dir) => dir,
