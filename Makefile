@@ -2,6 +2,8 @@
 # Both start with `deps`, which installs only the Debian packages that are missing.
 
 DEBIAN_PACKAGES := libshaderc-dev libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools fonts-dejavu-core
+# The glTF export's checks (docs/gltf.md): Node for Khronos' validator, Blender for the import.
+DEBIAN_PACKAGES += nodejs npm blender python3-numpy
 CARGO ?= cargo
 
 # Run apt-get directly as root, through sudo otherwise.
@@ -9,10 +11,13 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: deps test demo build clean views
 
+# A package also counts as present when a command of its name is (NodeSource's nodejs
+# brings npm and conflicts with Debian's npm package).
 deps:
 	@missing=""; \
 	for p in $(DEBIAN_PACKAGES); do \
-	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || \
+	    command -v $$p >/dev/null || missing="$$missing $$p"; \
 	done; \
 	if [ -z "$$missing" ]; then \
 	  echo "deps: all Debian packages present ($(DEBIAN_PACKAGES))"; \
@@ -21,6 +26,8 @@ deps:
 	  $(SUDO) apt-get update -q && \
 	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -q --no-install-recommends $$missing; \
 	fi
+	@# The validator, pinned by tests/gltf/package-lock.json.
+	@[ -d tests/gltf/node_modules/gltf-validator ] || (cd tests/gltf && npm ci --no-audit --no-fund)
 
 build: deps
 	$(CARGO) build --release --locked

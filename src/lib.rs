@@ -6,11 +6,13 @@
 //! - [`rig`]: the skeleton, the motion, forward kinematics and the adaptation to a fitted skeleton (pure CPU);
 //! - [`skin`]: skinning weights and the CPU reference skinning (pure CPU);
 //! - [`gpu`]: the Vulkan layer on ash; it knows nothing of skeletons;
-//! - [`render`]: the one place where rig and skin meet the GPU.
+//! - [`render`]: the one place where rig and skin meet the GPU;
+//! - [`export`]: the rigged, animated character as glTF 2.0 for other tools (pure CPU).
 //!
 //! `docs/architecture.md` walks through the layers.
 
 pub mod demo;
+pub mod export;
 pub mod formats;
 pub mod gpu;
 pub mod profiling;

@@ -31,6 +31,8 @@ enum Command {
     Skin(Box<commands::skin::Args>),
     /// Print every joint position per frame (CSV or JSON), optionally adapted to a fitted skeleton.
     Pose(commands::pose::Args),
+    /// Write the rigged, animated character as glTF 2.0 (.glb, or .gltf with a .bin).
+    ExportGltf(Box<commands::export_gltf::Args>),
     /// Write the ASF rest pose as a Pinocchio input skeleton, with its joint map.
     ExportPinocchio(commands::export_pinocchio::Args),
     /// Compute bone heat weights for a mesh and a fitted skeleton (writes attachment.out).
@@ -50,6 +52,7 @@ fn main() -> std::process::ExitCode {
         Command::Render(args) => commands::render::run(*args, &globals),
         Command::Skin(args) => commands::skin::run(*args, &globals),
         Command::Pose(args) => commands::pose::run(args, &globals),
+        Command::ExportGltf(args) => commands::export_gltf::run(*args, &globals),
         Command::ExportPinocchio(args) => commands::export_pinocchio::run(args, &globals),
         Command::Weights(args) => commands::weights::run(args, &globals),
         Command::Bench(args) => commands::bench::run(*args, &globals),

@@ -38,7 +38,8 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub gif: Option<PathBuf>,
     /// Also write the character's files (demo.obj, demo.asf, demo.amc, skeleton_in.txt,
-    /// skeleton.out, attachment.out, joint_names.txt) here, for `marionette render`.
+    /// skeleton.out, attachment.out, joint_names.txt) here, for `marionette render`, and the
+    /// rendered walk as demo.glb (glTF 2.0, docs/gltf.md).
     #[arg(long, value_name = "DIR")]
     pub export: Option<PathBuf>,
     #[command(flatten)]
@@ -120,6 +121,11 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
         &spec,
     )
     .context("preparing the demo character")?;
+    if let Some(dir) = &args.export {
+        // The same character, frames and rate the PNGs show, for Blender and other tools.
+        marionette::export::write_gltf(&character, &dir.join("demo.glb"))
+            .context("exporting the demo as glTF")?;
+    }
     let look = args.look.apply(&mut character, UploadStrategy::default())?;
     let prepared = started.elapsed().as_secs_f64();
     let gif = args

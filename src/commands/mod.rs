@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod demo;
+pub mod export_gltf;
 pub mod export_pinocchio;
 pub mod info;
 pub mod pose;

@@ -1,0 +1,13 @@
+//! Writing a rigged, animated character for other tools (pure CPU).
+//!
+//! - [`joints`]: marionette's skinning matrices as a glTF joint hierarchy, inverse bind
+//!   matrices and node-local animation (docs/math.md §10);
+//! - [`gltf`]: the glTF 2.0 document (mesh, skin, animation) and its binary buffer, written as
+//!   `.glb` or as `.gltf` with a `.bin` beside it (docs/gltf.md);
+//! - [`glb`]: the GLB container's chunks and their alignment.
+
+pub mod glb;
+pub mod gltf;
+pub mod joints;
+
+pub use gltf::{GltfSummary, write_gltf};
