@@ -54,11 +54,11 @@ floor.data.materials.append(ground)
 world = bpy.data.worlds.new("sky")
 world.use_nodes = True
 world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.55, 0.6, 0.7, 1.0)
-world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.6
+world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.4
 scene.world = world
 
 bpy.ops.object.light_add(type="SUN", rotation=(math.radians(50), 0.0, math.radians(35)))
-bpy.context.object.data.energy = 3.0
+bpy.context.object.data.energy = 2.0
 
 # A three-quarter view from the front left, framing the whole body.
 direction = Vector((0.8, -1.6, 0.6)).normalized()
@@ -70,7 +70,9 @@ scene.camera = camera
 
 scene.render.engine = "CYCLES"
 scene.cycles.device = "CPU"
-scene.cycles.samples = 32
+scene.cycles.samples = 64
+# Debian builds Cycles without OpenImageDenoise.
+scene.cycles.use_denoising = False
 scene.render.resolution_x = 480
 scene.render.resolution_y = 480
 scene.render.filepath = png
