@@ -13,6 +13,7 @@ use json::validation::USize64;
 use crate::render::character::Character;
 use crate::render::output::write_atomic;
 use crate::render::{RenderError, RenderResult};
+use crate::skin::Influences;
 
 use super::glb::glb_bytes;
 use super::joints::JointHierarchy;
@@ -293,23 +294,7 @@ impl Document {
         let normal = self.floats(&normals, 3, Type::Vec3, Some(Target::ArrayBuffer), false);
         let weight = self.floats(&weights, 4, Type::Vec4, Some(Target::ArrayBuffer), false);
 
-        // u8 joint indices reach 256 bones; larger rigs need u16 (docs/gltf.md).
-        let (joint_bytes, joint_type) = if joint_count <= 256 {
-            let bytes: Vec<u8> = character
-                .influences
-                .iter()
-                .flat_map(|inf| inf.bones.map(|b| b as u8))
-                .collect();
-            (bytes, ComponentType::U8)
-        } else {
-            let bytes: Vec<u8> = character
-                .influences
-                .iter()
-                .flat_map(|inf| inf.bones)
-                .flat_map(u16::to_le_bytes)
-                .collect();
-            (bytes, ComponentType::U16)
-        };
+        let (joint_bytes, joint_type) = joint_indices(&character.influences, joint_count);
         let joints_view = self.view(&joint_bytes, Some(Target::ArrayBuffer));
         let joints = self.accessor(
             joints_view,
@@ -450,6 +435,28 @@ fn stem(path: &Path, fallback: &str) -> String {
         .unwrap_or_else(|| fallback.to_string())
 }
 
+/// JOINTS_0's bytes and component type: u8 while every joint index fits (at most 256 joints),
+/// u16 beyond (docs/gltf.md).
+fn joint_indices(
+    influences: &[Influences],
+    joint_count: usize,
+) -> (Vec<u8>, json::accessor::ComponentType) {
+    if joint_count <= 256 {
+        let bytes = influences
+            .iter()
+            .flat_map(|inf| inf.bones.map(|b| b as u8))
+            .collect();
+        (bytes, json::accessor::ComponentType::U8)
+    } else {
+        let bytes = influences
+            .iter()
+            .flat_map(|inf| inf.bones)
+            .flat_map(u16::to_le_bytes)
+            .collect();
+        (bytes, json::accessor::ComponentType::U16)
+    }
+}
+
 /// Little-endian bytes of `values` (glTF buffers are little-endian, §3.6.2.1).
 fn f32_bytes(values: &[f32]) -> Vec<u8> {
     values.iter().flat_map(|v| v.to_le_bytes()).collect()
@@ -499,7 +506,30 @@ fn uri_escape(name: &str) -> String {
 mod tests {
     use std::path::Path;
 
-    use super::{GltfFormat, component_bounds, unit_sum_f32, uri_escape};
+    use gltf_json::accessor::ComponentType;
+
+    use super::{GltfFormat, component_bounds, joint_indices, unit_sum_f32, uri_escape};
+    use crate::skin::Influences;
+
+    #[test]
+    fn joints_are_bytes_up_to_256_bones_and_u16_beyond() {
+        let influences = [Influences {
+            bones: [255, 1, 0, 0],
+            weights: [0.5, 0.5, 0.0, 0.0],
+        }];
+        let (bytes, kind) = joint_indices(&influences, 256);
+        assert_eq!((bytes, kind), (vec![255, 1, 0, 0], ComponentType::U8));
+        let wide = [Influences {
+            bones: [300, 1, 0, 0],
+            weights: [0.5, 0.5, 0.0, 0.0],
+        }];
+        let (bytes, kind) = joint_indices(&wide, 301);
+        // 300 = 0x012C, little-endian.
+        assert_eq!(
+            (bytes, kind),
+            (vec![0x2C, 0x01, 1, 0, 0, 0, 0, 0], ComponentType::U16)
+        );
+    }
 
     #[test]
     fn the_extension_chooses_the_format() {
