@@ -400,8 +400,16 @@ struct Skinned {
     skin_joints: Vec<usize>,
     inverse_bind: Vec<DMat4>,
     times: Vec<f32>,
-    /// (node, rotation?, keyframe values as f64 tuples of 3 or 4).
-    channels: Vec<(usize, bool, Vec<f32>, Vec<Vec<f64>>)>,
+    channels: Vec<Channel>,
+}
+
+/// One animation channel: its node, whether it animates the rotation (else the translation),
+/// its key times and its values (3 or 4 components each).
+struct Channel {
+    node: usize,
+    rotation: bool,
+    times: Vec<f32>,
+    values: Vec<Vec<f64>>,
 }
 
 impl Skinned {
@@ -476,7 +484,12 @@ impl Skinned {
                     _ => panic!("only translations and rotations are exported"),
                 };
             times = inputs.clone();
-            channels.push((node, rotation, inputs, values));
+            channels.push(Channel {
+                node,
+                rotation,
+                times: inputs,
+                values,
+            });
         }
         Skinned {
             buffer,
@@ -496,7 +509,13 @@ impl Skinned {
     /// for rotations between the neighbouring keys).
     fn skin_at(&self, time: f32) -> Vec<DVec3> {
         let mut local = self.rest.clone();
-        for (node, rotation, inputs, values) in &self.channels {
+        for Channel {
+            node,
+            rotation,
+            times: inputs,
+            values,
+        } in &self.channels
+        {
             let i = inputs.partition_point(|&t| t <= time).saturating_sub(1);
             let j = (i + 1).min(inputs.len() - 1);
             let u = if j > i {
