@@ -296,6 +296,53 @@ fn joints_and_weights_are_the_gpu_s_four_largest() {
     }
 }
 
+#[test]
+fn frames_rate_root_motion_and_names_follow_render_s_flags() {
+    let data = require_shared_data!("frames_rate_root_motion_and_names_follow_render_s_flags");
+    let dir = scratch("flags");
+    let spec = CharacterSpec::shared_walk(&data, Retarget::Seed, RootMotion::InPlace);
+    let glb = dir.join("walk.glb");
+    run_ok(
+        on_inputs("export-gltf", &spec)
+            .args([
+                "--frames",
+                "100..110",
+                "--fps",
+                "120",
+                "--root-motion",
+                "in-place",
+            ])
+            .arg("--out")
+            .arg(&glb)
+            .arg("--quiet"),
+    );
+    let file = gltf::Gltf::open(&glb).unwrap();
+    let animation = file.animations().next().unwrap();
+    assert_eq!(animation.name(), Some("02_01"));
+    assert_eq!(file.meshes().next().unwrap().name(), Some("sveta"));
+    // CMU's 02.asf: the root and 30 bones, named as in the file.
+    let names: Vec<&str> = file.nodes().filter_map(|n| n.name()).collect();
+    assert_eq!(names.len(), 32, "31 joints and the mesh node");
+    assert_eq!(&names[..4], ["root", "lhipjoint", "lfemur", "ltibia"]);
+    // Frames 100 to 109 at the capture's rate: 10 keys, 1/120 s apart.
+    let skinned = Skinned::read(&glb);
+    let expected: Vec<f32> = (0..10).map(|i| (i as f64 / 120.0) as f32).collect();
+    assert_eq!(skinned.times, expected);
+    // In place: the root's x and z keys never move.
+    let root = skinned
+        .channels
+        .iter()
+        .find(|c| c.node == 0 && !c.rotation)
+        .expect("the root's translation channel");
+    for key in &root.values {
+        assert_eq!((key[0], key[2]), (root.values[0][0], root.values[0][2]));
+    }
+    assert!(
+        root.values.iter().any(|k| k[1] != root.values[0][1]),
+        "y still moves"
+    );
+}
+
 // ---------------------------------------------------------------------------------------------
 // Bad input and output
 
