@@ -172,8 +172,7 @@ fn follow_camera_frame_matches_its_reference() {
 
 #[test]
 fn sixty_frames_of_the_walk_are_clean_under_synchronization_validation() {
-    let data =
-        require_shared_data!();
+    let data = require_shared_data!();
     let mut s = spec(&data, Retarget::Seed);
     // 60 output frames at 30 fps from 120 fps: 237 source frames (1 + 59 * 4).
     s.frames = "1..238".parse().expect("range");
@@ -367,8 +366,7 @@ fn weights_with_the_wrong_row_count_fail_before_gpu_work() {
 
 #[test]
 fn a_joint_map_that_disagrees_with_the_rig_fails_before_gpu_work() {
-    let data =
-        require_shared_data!();
+    let data = require_shared_data!();
     let dir = scratch("bad_map");
     let text = std::fs::read_to_string(data.join("pinocchio/cmu02_nothumbs/joint_names.txt"))
         .expect("read");
@@ -616,8 +614,7 @@ fn skeleton_overlay_frame_matches_its_reference() {
 
 #[test]
 fn skeleton_overlay_draws_adapted_and_dropped_bones_in_their_colours() {
-    let data =
-        require_shared_data!();
+    let data = require_shared_data!();
     let character = Character::load(&spec(&data, Retarget::Absolute)).expect("load");
     let render = |overlay| {
         render_amc_frames_with(
@@ -653,8 +650,7 @@ fn skeleton_overlay_draws_adapted_and_dropped_bones_in_their_colours() {
 
 #[test]
 fn render_accepts_both_skeleton_overlays_and_stays_validation_clean() {
-    let data =
-        require_shared_data!();
+    let data = require_shared_data!();
     for overlay in ["skeleton", "skeleton-depth"] {
         let frame = render_one_frame(
             &data,

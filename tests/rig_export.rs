@@ -65,8 +65,7 @@ fn export_of_02_without_thumbs_reproduces_skeleton_in_txt() {
 
 #[test]
 fn export_command_writes_the_skeleton_and_the_joint_map_beside_it() {
-    let dir =
-        require_shared_data!();
+    let dir = require_shared_data!();
     let out = scratch("export_default");
     let skel = out.join("skeleton_in.txt");
     let asf = dir.join("mocap/02.asf");

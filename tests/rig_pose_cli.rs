@@ -60,8 +60,7 @@ fn pose_without_amc_prints_the_rest_pose_as_frame_0() {
 
 #[test]
 fn pose_prints_each_selected_frame_with_at_least_7_significant_digits() {
-    let dir =
-        require_shared_data!();
+    let dir = require_shared_data!();
     let output = marionette(&[
         "pose",
         "--asf",
@@ -91,8 +90,7 @@ fn pose_prints_each_selected_frame_with_at_least_7_significant_digits() {
 
 #[test]
 fn pose_at_an_output_rate_samples_every_4th_frame_or_interpolates() {
-    let dir =
-        require_shared_data!();
+    let dir = require_shared_data!();
     let (asf, amc) = (dir.join("mocap/07.asf"), dir.join("mocap/07_05.amc"));
     let frames_of = |fps: &str| -> Vec<String> {
         let rows = rows(&marionette(&[
@@ -175,8 +173,7 @@ fn pose_in_metres_scales_by_the_cmu_factor() {
 
 #[test]
 fn pose_on_the_rig_reports_mapping_dropped_bones_and_suggests_absolute() {
-    let dir =
-        require_shared_data!();
+    let dir = require_shared_data!();
     let rig = dir.join("pinocchio/cmu02_nothumbs/skeleton.out");
     let asf = dir.join("mocap/02.asf");
     let output = marionette(&["-v", "pose", "--asf", s(&asf), "--rig", s(&rig)]);

@@ -44,8 +44,7 @@ fn assert_rest_reproduces_fitted(rig: &Rig, mapping: &JointMapping, fitted: &Fit
 
 #[test]
 fn seed_rest_pose_reproduces_skeleton_out_with_an_inferred_mapping() {
-    let dir =
-        require_shared_data!();
+    let dir = require_shared_data!();
     let (_, skeleton) = skeleton_02(&dir);
     let fitted = fitted(&dir);
     let mapping = JointMapping::infer(&skeleton, &fitted).unwrap();
@@ -118,8 +117,7 @@ fn seed_keeps_each_bone_direction_in_its_local_frame() {
 
 #[test]
 fn dropped_thumbs_keep_direction_and_follow_their_wrists_scaled_by_s() {
-    let dir =
-        require_shared_data!();
+    let dir = require_shared_data!();
     let (_, skeleton) = skeleton_02(&dir);
     let fitted = fitted(&dir);
     let mapping = JointMapping::infer(&skeleton, &fitted).unwrap();

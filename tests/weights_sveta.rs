@@ -119,8 +119,7 @@ fn sveta_weights_agree_with_pinocchio() {
 
 #[test]
 fn sveta_weights_with_pinocchio_visibility_rule_agree_more_closely() {
-    let dir =
-        require_shared_data!();
+    let dir = require_shared_data!();
     let (inputs, default) = shared(&dir);
     let options = HeatOptions {
         visibility: VisibilityRule::NearestIfVisible,

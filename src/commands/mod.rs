@@ -4,6 +4,7 @@ pub mod args;
 pub mod bench;
 pub mod character;
 pub mod demo;
+pub mod export_gltf;
 pub mod export_pinocchio;
 pub mod info;
 pub mod pose;

@@ -176,13 +176,10 @@ impl RootPlacement {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::formats::asf::Dof;
     use crate::rig::fk::quat_angle;
     use crate::rig::motion::LocalPose;
     use crate::rig::testing::{Spec, asf, fitted};
     use std::f64::consts::PI;
-
-    const R: &[Dof] = &[Dof::Rx, Dof::Ry, Dof::Rz];
 
     /// root → a (+x, 2) → b (+x, 1) → c (+y, 1); axes chosen non-trivial.
     fn chain() -> Skeleton {
