@@ -1,42 +1,52 @@
 # marionette: the two set-up commands a new user runs are `make demo` and `make test`.
-# Both start with `deps`, which installs only the Debian packages that are missing.
+# Each starts by installing only the Debian packages it needs that are missing: `make demo`
+# what building and rendering need (`build-deps`), `make test` those and the test tools too
+# (`deps`).
 
-DEBIAN_PACKAGES := libshaderc-dev libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools fonts-dejavu-core
+BUILD_PACKAGES := libshaderc-dev libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools fonts-dejavu-core
 # The glTF export's checks (docs/gltf.md): Node for Khronos' validator, Blender for the import.
-DEBIAN_PACKAGES += nodejs npm blender python3-numpy
+TEST_PACKAGES := nodejs npm blender python3-numpy
 CARGO ?= cargo
 
 # Run apt-get directly as root, through sudo otherwise.
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps test demo build clean views
+.PHONY: build-deps deps test demo build clean views
 
 # A package also counts as present when a command of its name is (NodeSource's nodejs
 # brings npm and conflicts with Debian's npm package).
-deps:
+# $(call install_missing,PACKAGES)
+define install_missing
 	@missing=""; \
-	for p in $(DEBIAN_PACKAGES); do \
+	for p in $(1); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || \
 	    command -v $$p >/dev/null || missing="$$missing $$p"; \
 	done; \
 	if [ -z "$$missing" ]; then \
-	  echo "deps: all Debian packages present ($(DEBIAN_PACKAGES))"; \
+	  echo "deps: all Debian packages present ($(1))"; \
 	else \
 	  echo "deps: installing missing Debian packages:$$missing"; \
 	  $(SUDO) apt-get update -q && \
 	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -q --no-install-recommends $$missing; \
 	fi
+endef
+
+build-deps:
+	$(call install_missing,$(BUILD_PACKAGES))
+
+deps: build-deps
+	$(call install_missing,$(TEST_PACKAGES))
 	@# The validator, pinned by tests/gltf/package-lock.json.
 	@[ -d tests/gltf/node_modules/gltf-validator ] || (cd tests/gltf && npm ci --no-audit --no-fund)
 
-build: deps
+build: build-deps
 	$(CARGO) build --release --locked
 
 test: deps
 	$(CARGO) test --release --locked
 
 # The built-in character walking: out/demo/frame_*.png and out/demo/demo.gif.
-demo: deps
+demo: build-deps
 	$(CARGO) run --release --locked -- demo
 
 # The pictures of docs/views.md, remade from the demo character by the commands shown there:
@@ -47,7 +57,7 @@ define view_shot
 	cp out/views/$(1)/frame_00000.png docs/views/$(1).png
 endef
 
-views: deps
+views: build-deps
 	$(CARGO) build --release --locked
 	mkdir -p docs/views
 	$(call view_shot,dominant,--view dominant)
