@@ -14,6 +14,7 @@ use marionette::profiling::floor::EmptyPass;
 use marionette::profiling::measure::{self, CellSettings};
 use marionette::profiling::plan::{MeshKind, Plan};
 use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
+use marionette::render::upload::UploadPath;
 
 const TINY: (u32, u32) = (64, 64);
 
@@ -30,10 +31,10 @@ fn tiny_renderer(
             readback: false,
         },
         UploadOptions {
-            strategy: UploadStrategy::UboDynamic,
+            upload: UploadPath::Palette(UploadStrategy::UboDynamic),
             instances: 1,
             timestamps,
-            compare: None,
+            ..UploadOptions::default()
         },
     )
     .expect("tiny renderer")
@@ -95,7 +96,7 @@ fn a_run_reports_both_references_for_every_cell() {
     let (ctx, counter) = validated_context(Validation::On);
     let plan = Plan {
         name: "test".into(),
-        strategies: vec![UploadStrategy::UboDynamic],
+        strategies: vec![UploadPath::Palette(UploadStrategy::UboDynamic)],
         bones: vec![31],
         instances: vec![1],
         meshes: vec![MeshKind::Tiny],

@@ -11,7 +11,6 @@ use common::gpu::{assert_validation_clean, validated_context};
 use common::reference::{Tolerance, assert_matches_reference, driver_string};
 use glam::{DMat4, Mat4};
 use marionette::gpu::Validation;
-use marionette::gpu::palette::UploadStrategy;
 use marionette::render::animation::{
     AnimationOptions, CameraMode, FrameLook, Framing, render_animation,
 };
@@ -21,6 +20,7 @@ use marionette::render::overlay::{
     ADAPTED_COLOR, DROPPED_COLOR, Overlay, skeleton_geometry, skeleton_vertex_capacity,
 };
 use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
+use marionette::render::upload::Skinning;
 use marionette::rig::{Retarget, RootMotion};
 
 fn spec(data: &Path, retarget: Retarget) -> CharacterSpec {
@@ -110,8 +110,9 @@ fn render_amc_frames_with(
             readback: true,
         },
         UploadOptions {
-            strategy: look.upload,
-            compare: look.compare.as_ref().map(|(strategy, _)| *strategy),
+            upload: look.upload,
+            skinning: look.skinning,
+            compare: look.compare.as_ref().map(|(skinning, _)| *skinning),
             ..UploadOptions::default()
         },
     )
@@ -457,7 +458,7 @@ fn with_overlay(overlay: Overlay) -> FrameLook {
 /// The look of `--compare lbs,dqs`.
 fn lbs_dqs() -> FrameLook {
     FrameLook {
-        compare: Some((UploadStrategy::UboDualQuat, ["LBS".into(), "DQS".into()])),
+        compare: Some((Skinning::Dqs, ["LBS".into(), "DQS".into()])),
         ..FrameLook::default()
     }
 }
@@ -522,7 +523,7 @@ fn each_compared_panel_is_the_frame_its_skinning_renders_alone() {
     let compared = render(&lbs_dqs());
     let lbs = render(&FrameLook::default());
     let dqs = render(&FrameLook {
-        upload: UploadStrategy::UboDualQuat,
+        skinning: Skinning::Dqs,
         ..FrameLook::default()
     });
     // Same frame, same camera. The left panel's viewport is the single frame's: pixel for pixel

@@ -6,9 +6,9 @@ mod common;
 use common::gpu::{assert_validation_clean, validated_context};
 use glam::{DMat4, Mat4};
 use marionette::gpu::Validation;
-use marionette::gpu::palette::UploadStrategy;
-use marionette::render::character::{Character, CharacterSpec, Skinning};
+use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
+use marionette::render::upload::Skinning;
 use marionette::rig::{Retarget, RootMotion};
 
 #[test]
@@ -31,7 +31,7 @@ fn gpu_dqs_matches_the_cpu_reference_at_three_frames() {
             readback: false,
         },
         UploadOptions {
-            strategy: UploadStrategy::UboDualQuat,
+            skinning: Skinning::Dqs,
             ..UploadOptions::default()
         },
     )

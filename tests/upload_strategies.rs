@@ -12,22 +12,23 @@ use marionette::gpu::Validation;
 use marionette::gpu::palette::UploadStrategy;
 use marionette::profiling::gate::{self, Verdict};
 use marionette::render::character::CharacterSpec;
+use marionette::render::upload::UploadPath;
 use marionette::rig::{Retarget, RootMotion};
 
 #[test]
 fn every_strategy_renders_the_gate_scene_like_ubo_dynamic() {
     let (ctx, counter) = validated_context(Validation::On);
     // 31 bones: 8-bit joints, small palettes; 1024: 16-bit joints, the largest uniform block.
-    let outcomes = gate::run_gate(&ctx, &UploadStrategy::ALL, &[31, 1024]);
+    let outcomes = gate::run_gate(&ctx, &UploadPath::ALL, &[31, 1024]);
     drop(ctx);
     assert_validation_clean(&counter, "the gate");
-    assert_eq!(outcomes.len(), UploadStrategy::ALL.len());
+    assert_eq!(outcomes.len(), UploadPath::ALL.len());
     for outcome in &outcomes {
         match (&outcome.strategy, &outcome.verdict) {
             (_, Verdict::Identical) => {}
             // CPU f32 skinning rounds differently from the GPU's (docs/profiling.md).
-            (UploadStrategy::CpuSkinning, Verdict::WithinTolerance { .. }) => {}
-            (UploadStrategy::PushDescriptor, Verdict::Skipped(reason)) => {
+            (UploadPath::CpuSkinning, Verdict::WithinTolerance { .. }) => {}
+            (UploadPath::Palette(UploadStrategy::PushDescriptor), Verdict::Skipped(reason)) => {
                 eprintln!("push-descriptor skipped: {reason}");
             }
             (strategy, verdict) => panic!("{strategy}: {}", verdict.describe()),
@@ -39,10 +40,10 @@ fn every_strategy_renders_the_gate_scene_like_ubo_dynamic() {
 fn transfer_strategies_are_clean_under_synchronization_validation() {
     let (ctx, counter) = validated_context(Validation::Synchronization);
     for strategy in [
-        UploadStrategy::StagingCopy,
-        UploadStrategy::UpdateBuffer,
-        UploadStrategy::SsboIndexed,
-        UploadStrategy::CpuSkinning,
+        UploadPath::Palette(UploadStrategy::StagingCopy),
+        UploadPath::Palette(UploadStrategy::UpdateBuffer),
+        UploadPath::Palette(UploadStrategy::SsboIndexed),
+        UploadPath::CpuSkinning,
     ] {
         let frames = gate::render_gate_frames(&ctx, strategy, 64).expect("gate frames");
         assert_eq!(frames.len(), gate::GATE_FRAMES, "{strategy}");
@@ -93,7 +94,7 @@ fn quick_bench_is_validation_clean_and_reports_every_strategy() {
     let gate = report["gate"].as_array().expect("gate");
     assert_eq!(gate.len(), 8, "every strategy went through the gate");
     let cells = report["cells"].as_array().expect("cells");
-    for strategy in UploadStrategy::ALL {
+    for strategy in UploadPath::ALL {
         let measured = cells
             .iter()
             .filter(|c| c["strategy"] == strategy.name())

@@ -8,8 +8,9 @@ use std::path::PathBuf;
 
 use marionette::gpu::palette::UploadStrategy;
 use marionette::render::animation::FrameLook;
-use marionette::render::character::{Character, CharacterSpec, Skinning};
+use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::overlay::Overlay;
+use marionette::render::upload::{Skinning, UploadPath};
 use marionette::render::views::{View, view_colors, view_legend};
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 
@@ -222,19 +223,6 @@ pub fn parse_compare(text: &str) -> Result<Compare, String> {
 }
 
 impl SkinningArg {
-    /// The palette strategy this skinning draws with, given the `--upload` choice for matrices.
-    fn strategy(self, upload: UploadStrategy) -> anyhow::Result<UploadStrategy> {
-        // Dual quaternion skinning has its own palette form (2 vec4 a bone); the upload
-        // strategies compare ways of uploading matrices.
-        match (self, upload) {
-            (SkinningArg::Lbs, upload) => Ok(upload),
-            (SkinningArg::Dqs, UploadStrategy::UboDynamic) => Ok(UploadStrategy::UboDualQuat),
-            (SkinningArg::Dqs, other) => anyhow::bail!(
-                "--skinning dqs uploads its own dual quaternion palette; it does not combine with --upload {other}"
-            ),
-        }
-    }
-
     fn label(self) -> &'static str {
         match self {
             SkinningArg::Lbs => "LBS",
@@ -252,34 +240,38 @@ fn value_name(value: impl clap::ValueEnum) -> String {
 }
 
 impl LookArgs {
-    /// Colours `character` for the view and returns the frames' look, with the palette
+    /// Colours `character` for the view and returns the frames' look, with the animation
     /// uploaded by `upload` (`render --upload`).
     pub fn apply(
         &self,
         character: &mut Character,
-        upload: UploadStrategy,
+        upload: UploadPath,
     ) -> anyhow::Result<FrameLook> {
         let view = self.view.view()?;
         character.mesh.colors = view_colors(character, &view)?;
-        let (upload, compare) = match self.compare {
-            None => (self.skinning.strategy(upload)?, None),
+        let (skinning, compare) = match self.compare {
+            None => (self.skinning.method(), None),
             Some(Compare([left, right])) => {
-                if upload != UploadStrategy::UboDynamic {
+                if upload != UploadPath::Palette(UploadStrategy::UboDynamic) {
                     anyhow::bail!(
                         "--compare draws matrices with ubo-dynamic and dual quaternions with ubo-dualquat; it does not combine with --upload {upload}"
                     );
                 }
                 (
-                    left.strategy(upload)?,
+                    left.method(),
                     Some((
-                        right.strategy(upload)?,
+                        right.method(),
                         [left.label().to_string(), right.label().to_string()],
                     )),
                 )
             }
         };
+        // Dual quaternions have their own palette, which travels one way: refuse any other
+        // before the renderer would (and before any GPU work).
+        upload.palette(skinning).map_err(anyhow::Error::msg)?;
         Ok(FrameLook {
             upload,
+            skinning,
             compare,
             overlay: self.overlay.overlay(),
             legend: view_legend(&view),
@@ -313,10 +305,10 @@ impl LookArgs {
     }
 }
 
-/// Parses an upload strategy name (`ubo-dynamic`, ..., `cpu-skinning`).
-pub fn parse_upload(text: &str) -> Result<UploadStrategy, String> {
-    UploadStrategy::from_name(text).ok_or_else(|| {
-        let names: Vec<&str> = UploadStrategy::ALL.iter().map(|s| s.name()).collect();
+/// Parses an upload path name (`ubo-dynamic`, ..., `cpu-skinning`).
+pub fn parse_upload(text: &str) -> Result<UploadPath, String> {
+    UploadPath::from_name(text).ok_or_else(|| {
+        let names: Vec<&str> = UploadPath::ALL.iter().map(|s| s.name()).collect();
         format!("expected one of {}, found {text:?}", names.join(", "))
     })
 }

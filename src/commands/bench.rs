@@ -7,10 +7,10 @@ use std::path::{Path, PathBuf};
 use anyhow::Context as _;
 
 use marionette::gpu::Context;
-use marionette::gpu::palette::UploadStrategy;
 use marionette::profiling::plan::{MeshKind, Plan};
 use marionette::profiling::{self, plot};
 use marionette::render::character::{Character, CharacterSpec};
+use marionette::render::upload::UploadPath;
 use marionette::rig::{Retarget, RootMotion};
 
 use super::args::parse_upload;
@@ -23,7 +23,7 @@ pub struct Args {
     pub quick: bool,
     /// Strategies to measure (comma-separated); default all.
     #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_upload)]
-    pub strategies: Option<Vec<UploadStrategy>>,
+    pub strategies: Option<Vec<UploadPath>>,
     /// Palette sizes (comma-separated), 1 to 1024.
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub bones: Option<Vec<u32>>,

@@ -11,12 +11,12 @@ use marionette::demo::DemoCharacter;
 use marionette::render::animation::{AnimationOptions, CameraMode};
 use marionette::render::character::{Character, CharacterParts, CharacterSpec};
 use marionette::render::output::OutputPlan;
+use marionette::render::upload::UploadPath;
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 
 use super::args::LookArgs;
 use super::render::render_with_gpu;
 use super::{Globals, GpuArgs, parse_size};
-use marionette::gpu::palette::UploadStrategy;
 
 /// The demo's output rate; its walk is authored at 120 fps like CMU's captures.
 pub const DEMO_FPS: f64 = 30.0;
@@ -121,7 +121,7 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
         &spec,
     )
     .context("preparing the demo character")?;
-    let look = args.look.apply(&mut character, UploadStrategy::default())?;
+    let look = args.look.apply(&mut character, UploadPath::default())?;
     let prepared = started.elapsed().as_secs_f64();
     let gif = args
         .gif

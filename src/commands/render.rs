@@ -9,13 +9,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::Context as _;
 
 use marionette::gpu::Context;
-use marionette::gpu::palette::UploadStrategy;
 use marionette::render::RenderError;
 use marionette::render::animation::{
     AnimationOptions, CameraMode, default_render_dir, render_animation,
 };
 use marionette::render::character::Character;
 use marionette::render::output::OutputPlan;
+use marionette::render::upload::UploadPath;
 
 use super::args::{CharacterArgs, LookArgs, parse_upload};
 use super::character::load_character;
@@ -45,7 +45,7 @@ pub struct Args {
     /// How the bone palette reaches the GPU each frame (docs/profiling.md); every strategy
     /// renders the same pixels.
     #[arg(long, value_name = "STRATEGY", default_value = "ubo-dynamic", value_parser = parse_upload)]
-    pub upload: UploadStrategy,
+    pub upload: UploadPath,
     #[command(flatten)]
     pub gpu: GpuArgs,
 }

@@ -8,8 +8,6 @@ use glam::{DMat4, Mat4};
 
 use marionette::formats::obj::write_obj;
 use marionette::gpu::Context;
-use marionette::gpu::palette::UploadStrategy;
-use marionette::render::character::Skinning;
 use marionette::render::output::write_atomic;
 use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
 
@@ -58,11 +56,6 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
         let ctx = Context::new(&args.gpu_args.options()).context("cannot set up Vulkan")?;
         let counter = ctx.validation_counter();
         let captured = {
-            // The skinning method is the palette's form: matrices for LBS, dual quaternions for DQS.
-            let strategy = match method {
-                Skinning::Lbs => UploadStrategy::UboDynamic,
-                Skinning::Dqs => UploadStrategy::UboDualQuat,
-            };
             let mut renderer = SkinnedRenderer::with_upload(
                 &ctx,
                 &character.mesh,
@@ -71,8 +64,10 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
                     height: 256,
                     readback: false,
                 },
+                // The skinning method is the palette's form: matrices for LBS, dual
+                // quaternions for DQS, both uploaded the default (ubo-dynamic) way.
                 UploadOptions {
-                    strategy,
+                    skinning: method,
                     ..UploadOptions::default()
                 },
             )?;

@@ -18,6 +18,7 @@ use crate::gpu::Context;
 use crate::gpu::palette::UploadStrategy;
 use crate::render::camera::Camera;
 use crate::render::skinned::{GroundPush, RendererOptions, SkinnedRenderer, UploadOptions};
+use crate::render::upload::UploadPath;
 use crate::render::{RenderError, RenderResult};
 use crate::skin::batch;
 
@@ -88,14 +89,14 @@ impl Verdict {
 
 #[derive(Clone, Debug)]
 pub struct GateOutcome {
-    pub strategy: UploadStrategy,
+    pub strategy: UploadPath,
     pub verdict: Verdict,
 }
 
 /// Renders the gate scene with `strategy` for a palette of `bones`.
 pub fn render_gate_frames(
     ctx: &Arc<Context>,
-    strategy: UploadStrategy,
+    strategy: UploadPath,
     bones: usize,
 ) -> RenderResult<Vec<image::RgbaImage>> {
     let mesh = crowd::gate_mesh(bones);
@@ -113,10 +114,9 @@ pub fn render_gate_frames(
             readback: true,
         },
         UploadOptions {
-            strategy,
+            upload: strategy,
             instances: GATE_INSTANCES,
-            timestamps: false,
-            compare: None,
+            ..UploadOptions::default()
         },
     )?;
     let mut crowd = Crowd::synthetic(bones, GATE_SPACING, n);
@@ -199,7 +199,7 @@ pub fn compare(a: &image::RgbaImage, b: &image::RgbaImage, channel: u8) -> (usiz
 /// Runs the gate for `strategies` over every palette size in `bone_counts`.
 pub fn run_gate(
     ctx: &Arc<Context>,
-    strategies: &[UploadStrategy],
+    strategies: &[UploadPath],
     bone_counts: &[u32],
 ) -> Vec<GateOutcome> {
     let mut verdicts: Vec<Verdict> = strategies
@@ -211,8 +211,9 @@ pub fn run_gate(
         .collect();
     for &bones in bone_counts {
         let bones = bones as usize;
-        let reference = check_reference(ctx, bones)
-            .and_then(|()| render_gate_frames(ctx, UploadStrategy::UboDynamic, bones));
+        let reference = check_reference(ctx, bones).and_then(|()| {
+            render_gate_frames(ctx, UploadPath::Palette(UploadStrategy::UboDynamic), bones)
+        });
         let reference = match reference {
             Ok(images) if images.len() == GATE_FRAMES => images,
             Ok(images) => {
@@ -235,7 +236,7 @@ pub fn run_gate(
             if !verdict.passed() {
                 continue;
             }
-            let images = if *strategy == UploadStrategy::UboDynamic {
+            let images = if *strategy == UploadPath::Palette(UploadStrategy::UboDynamic) {
                 Ok(reference.clone())
             } else {
                 render_gate_frames(ctx, *strategy, bones)
@@ -258,7 +259,7 @@ fn refuse_all(verdicts: &mut [Verdict], reason: &str) {
 
 /// The verdict after one more palette size, given the verdict so far.
 fn judge(
-    strategy: UploadStrategy,
+    strategy: UploadPath,
     so_far: Verdict,
     reference: &[image::RgbaImage],
     images: RenderResult<Vec<image::RgbaImage>>,
@@ -296,7 +297,7 @@ fn judge(
             continue;
         }
         let fraction = beyond as f64 / (a.width() * a.height()) as f64;
-        if strategy != UploadStrategy::CpuSkinning {
+        if strategy != UploadPath::CpuSkinning {
             return Verdict::Refused(format!(
                 "frame {frame} at {bones} bones differs from ubo-dynamic in {any} pixel(s), by up to {max_channel}/255"
             ));
@@ -340,7 +341,7 @@ mod tests {
     fn identical_frames_pass_as_identical() {
         let reference = frames(10);
         let verdict = judge(
-            UploadStrategy::SsboDynamic,
+            UploadPath::Palette(UploadStrategy::SsboDynamic),
             Verdict::Identical,
             &reference,
             Ok(frames(10)),
@@ -355,7 +356,7 @@ mod tests {
         let mut images = frames(10);
         images[1].put_pixel(3, 4, image::Rgba([11, 10, 10, 255]));
         let verdict = judge(
-            UploadStrategy::StagingCopy,
+            UploadPath::Palette(UploadStrategy::StagingCopy),
             Verdict::Identical,
             &reference,
             Ok(images),
@@ -373,7 +374,7 @@ mod tests {
         let mut images = frames(10);
         images[0].put_pixel(0, 0, image::Rgba([11, 10, 10, 255]));
         let verdict = judge(
-            UploadStrategy::CpuSkinning,
+            UploadPath::CpuSkinning,
             Verdict::Identical,
             &reference,
             Ok(images),
@@ -398,7 +399,7 @@ mod tests {
             images[2].put_pixel(x, 0, image::Rgba([12, 10, 10, 255]));
         }
         let verdict = judge(
-            UploadStrategy::CpuSkinning,
+            UploadPath::CpuSkinning,
             Verdict::Identical,
             &reference,
             Ok(images),
@@ -413,7 +414,7 @@ mod tests {
         let mut images = frames(10);
         images.pop();
         let verdict = judge(
-            UploadStrategy::UboMat3x4,
+            UploadPath::Palette(UploadStrategy::UboMat3x4),
             Verdict::Identical,
             &reference,
             Ok(images),

@@ -21,9 +21,9 @@ use super::crowd::Crowd;
 use super::floor::EmptyPass;
 use super::plan::MeshKind;
 use crate::gpu::command::EmptySubmission;
-use crate::gpu::palette::UploadStrategy;
 use crate::render::RenderResult;
 use crate::render::skinned::{FrameTimings, SkinnedRenderer};
+use crate::render::upload::UploadPath;
 
 /// Median and 90th percentile of a set of samples (seconds).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -53,7 +53,7 @@ impl Stats {
 /// Every figure of one cell.
 #[derive(Clone, Debug)]
 pub struct CellResult {
-    pub strategy: UploadStrategy,
+    pub strategy: UploadPath,
     pub mesh: MeshKind,
     pub bones: u32,
     pub instances: u32,
@@ -224,7 +224,7 @@ pub fn measure_cell(
         Stats::of(&kept.iter().map(|(t, _)| f(t)).collect::<Vec<_>>())
     };
     Ok(CellResult {
-        strategy: renderer.strategy(),
+        strategy: renderer.upload(),
         mesh: settings.mesh,
         bones: renderer.bone_count() as u32,
         instances,

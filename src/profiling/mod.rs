@@ -35,6 +35,7 @@ use crate::render::RenderResult;
 use crate::render::camera::Camera;
 use crate::render::character::Character;
 use crate::render::skinned::{RendererOptions, SkinnedMesh, SkinnedRenderer, UploadOptions};
+use crate::render::upload::UploadPath;
 
 use crowd::Crowd;
 use environment::Environment;
@@ -49,7 +50,7 @@ const FLOOR_REPEATS: usize = 200;
 /// A cell, strategy or mesh that was not measured, and why.
 #[derive(Clone, Debug)]
 pub struct Skip {
-    pub strategy: Option<UploadStrategy>,
+    pub strategy: Option<UploadPath>,
     pub mesh: Option<MeshKind>,
     pub bones: Option<u32>,
     pub reason: String,
@@ -117,7 +118,7 @@ pub fn run(
             reason: o.verdict.describe(),
         })
         .collect();
-    let measured: Vec<UploadStrategy> = gate
+    let measured: Vec<UploadPath> = gate
         .iter()
         .filter(|o| o.verdict.passed())
         .map(|o| o.strategy)
@@ -169,10 +170,10 @@ pub fn run(
                             readback: false,
                         },
                         UploadOptions {
-                            strategy,
+                            upload: strategy,
                             instances: capacity,
                             timestamps,
-                            compare: None,
+                            ..UploadOptions::default()
                         },
                     )
                 };
@@ -193,7 +194,9 @@ pub fn run(
                         continue;
                     }
                 };
-                if strategy == UploadStrategy::UboDynamic && environment.upload_memory.is_empty() {
+                if strategy == UploadPath::Palette(UploadStrategy::UboDynamic)
+                    && environment.upload_memory.is_empty()
+                {
                     environment.upload_memory = format!("{:?}", renderer.upload_memory());
                 }
                 let bones_in_palette = mesh.bone_count;

@@ -1,6 +1,6 @@
 //! What a benchmark run measures: the presets and the matrix of cells.
 
-use crate::gpu::palette::UploadStrategy;
+use crate::render::upload::UploadPath;
 
 /// The two meshes of the matrix.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -24,7 +24,7 @@ impl MeshKind {
 #[derive(Clone, Debug)]
 pub struct Plan {
     pub name: String,
-    pub strategies: Vec<UploadStrategy>,
+    pub strategies: Vec<UploadPath>,
     pub bones: Vec<u32>,
     pub instances: Vec<u32>,
     pub meshes: Vec<MeshKind>,
@@ -50,7 +50,7 @@ impl Plan {
     pub fn quick() -> Plan {
         Plan {
             name: "quick".into(),
-            strategies: UploadStrategy::ALL.to_vec(),
+            strategies: UploadPath::ALL.to_vec(),
             bones: vec![31, 1024],
             instances: vec![1, 128],
             meshes: vec![MeshKind::Tiny],

@@ -13,7 +13,7 @@ use plotters::prelude::*;
 
 use super::Report;
 use super::plan::MeshKind;
-use crate::gpu::palette::UploadStrategy;
+use crate::render::upload::UploadPath;
 
 /// The font the plot's text is set in.
 pub const FONT_PATH: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
@@ -132,7 +132,7 @@ fn draw(
             .light_line_style(RGBAColor(0, 0, 0, 0.04))
             .label_style((FONT, 12))
             .draw()?;
-        for (k, strategy) in UploadStrategy::ALL.iter().enumerate() {
+        for (k, strategy) in UploadPath::ALL.iter().enumerate() {
             let color = Palette99::pick(k).to_rgba();
             let mut instance_counts: Vec<u32> = cells
                 .iter()

@@ -8,6 +8,7 @@ use super::Report;
 use super::measure::{CellResult, Stats};
 use super::plan::MeshKind;
 use crate::gpu::palette::UploadStrategy;
+use crate::render::upload::UploadPath;
 
 /// ubo-dynamic's host write at 1024 bones x 128 instances reaches this share of memcpy.
 pub const WRITE_TARGET: f64 = 0.5;
@@ -27,7 +28,7 @@ pub struct Acceptance {
 impl Report {
     pub fn cell(
         &self,
-        strategy: UploadStrategy,
+        strategy: UploadPath,
         mesh: MeshKind,
         bones: u32,
         instances: u32,
@@ -40,7 +41,12 @@ impl Report {
     /// The two targets, from this run's own figures.
     pub fn acceptance(&self) -> Vec<Acceptance> {
         let write = self
-            .cell(UploadStrategy::UboDynamic, MeshKind::Tiny, 1024, 128)
+            .cell(
+                UploadPath::Palette(UploadStrategy::UboDynamic),
+                MeshKind::Tiny,
+                1024,
+                128,
+            )
             .map(|c| {
                 let ratio = c.write_vs_memcpy();
                 (
@@ -55,7 +61,7 @@ impl Report {
                 )
             });
         let floor = self
-            .cell(UploadStrategy::UboDynamic, MeshKind::Tiny, 31, 1)
+            .cell(UploadPath::Palette(UploadStrategy::UboDynamic), MeshKind::Tiny, 31, 1)
             .map(|c| {
                 (
                     c.frame_vs_floor(),

@@ -11,13 +11,13 @@ use crate::gpu::Context;
 
 use super::camera::Camera;
 use super::character::Character;
-use super::error::{RenderError, RenderResult};
 use super::colors::Legend;
+use super::error::{RenderError, RenderResult};
 use super::hud::{HudLayout, frame_hud};
 use super::output::{FrameWriter, OutputPlan, WriterStats};
 use super::overlay::{Overlay, skeleton_geometry, skeleton_vertex_capacity};
 use super::skinned::{GroundPush, RendererOptions, SkinnedRenderer, UploadOptions};
-use crate::gpu::palette::UploadStrategy;
+use super::upload::{Skinning, UploadPath};
 
 /// How the camera moves.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -44,11 +44,13 @@ pub struct AnimationOptions {
 /// What a frame shows besides the shaded mesh, and how its palettes reach the GPU.
 #[derive(Clone, Debug, Default)]
 pub struct FrameLook {
-    /// `render --upload`; for dual quaternion skinning, `ubo-dualquat`.
-    pub upload: UploadStrategy,
-    /// `--compare`: a second panel, right of the first, drawn from the same palettes by this
-    /// strategy; and the labels of the two panels (e.g. "LBS", "DQS").
-    pub compare: Option<(UploadStrategy, [String; 2])>,
+    /// `render --upload`.
+    pub upload: UploadPath,
+    /// `--skinning`, or the left panel's of `--compare`.
+    pub skinning: Skinning,
+    /// `--compare`: a second panel, right of the first, drawn from the same palettes with this
+    /// skinning; and the labels of the two panels (e.g. "LBS", "DQS").
+    pub compare: Option<(Skinning, [String; 2])>,
     pub overlay: Overlay,
     /// The colour bar of a continuous weight view.
     pub legend: Option<Legend>,
@@ -211,8 +213,9 @@ pub fn render_animation(
             readback: true,
         },
         UploadOptions {
-            strategy: look.upload,
-            compare: look.compare.as_ref().map(|(strategy, _)| *strategy),
+            upload: look.upload,
+            skinning: look.skinning,
+            compare: look.compare.as_ref().map(|(skinning, _)| *skinning),
             ..UploadOptions::default()
         },
     )?;

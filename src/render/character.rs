@@ -20,16 +20,7 @@ use crate::skin::influences::influences_for_row;
 
 use super::error::{RenderError, RenderResult};
 use super::skinned::{SkinVertex, SkinnedMesh};
-
-/// How vertices follow their bones.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Skinning {
-    /// Linear blend skinning (docs/math.md §8).
-    #[default]
-    Lbs,
-    /// Dual quaternion skinning (docs/math.md §9).
-    Dqs,
-}
+use super::upload::Skinning;
 
 /// The input files and the choices that turn them into an animation.
 #[derive(Clone, Debug)]

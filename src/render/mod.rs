@@ -12,6 +12,7 @@ pub mod output;
 pub mod overlay;
 pub mod scene;
 pub mod skinned;
+pub mod upload;
 pub mod views;
 
 pub use error::{RenderError, RenderResult};

@@ -8,57 +8,60 @@ use std::sync::Arc;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use super::PaletteSpec;
+use super::encoding::Encoding;
+use super::layout::{PaletteLayout, offset_alignment};
+use super::{PaletteSpec, UploadStrategy};
 use crate::gpu::buffer::Buffer;
 use crate::gpu::context::Context;
 use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
 use crate::gpu::error::{GpuError, GpuResult};
 use crate::gpu::pipeline::PipelineLayout;
 use crate::gpu::recorder::Recorder;
-use crate::gpu::ring::align_up;
-
-const KIND: vk::DescriptorType = vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC;
 
 pub(super) struct DevicePalette {
     pub(super) spec: PaletteSpec,
+    /// Each palette on minUniformBufferOffsetAlignment, so that a dynamic offset selects it.
+    pub(super) layout: PaletteLayout,
     pub(super) buffer: Buffer,
-    /// Distance between palettes: one palette rounded up to minUniformBufferOffsetAlignment.
-    pub(super) stride: u64,
     set: vk::DescriptorSet,
     _pool: DescriptorPool,
-    layout: DescriptorSetLayout,
+    set_layout: DescriptorSetLayout,
 }
 
 impl DevicePalette {
+    /// The device half of `strategy` (staging-copy or update-buffer), whose table row gives the
+    /// name, the descriptor type and the entry encoding.
     pub(super) fn new(
         ctx: &Arc<Context>,
-        name: &str,
+        strategy: UploadStrategy,
         spec: PaletteSpec,
     ) -> GpuResult<DevicePalette> {
+        let props = strategy.properties();
+        let (name, kind) = (props.name, props.descriptor);
+        debug_assert_eq!(props.encoding, Encoding::Mat4);
         let limits = ctx.limits();
-        let palette_bytes = u64::from(spec.entries) * 64;
+        let layout = PaletteLayout::of(&spec, props.encoding, offset_alignment(limits, kind));
         if spec.entries > spec.max_entries
-            || palette_bytes > u64::from(limits.max_uniform_buffer_range)
+            || layout.palette_bytes() > u64::from(limits.max_uniform_buffer_range)
         {
             return Err(GpuError::Unsupported(format!(
                 "{name}: {} entries exceed the uniform block ({} entries) or maxUniformBufferRange ({} bytes)",
                 spec.entries, spec.max_entries, limits.max_uniform_buffer_range
             )));
         }
-        let stride = align_up(palette_bytes, limits.min_uniform_buffer_offset_alignment);
         let buffer = Buffer::new(
             ctx,
             &format!("{name} device-local palettes"),
-            stride * u64::from(spec.frames * spec.instances),
+            layout.buffer_bytes(),
             vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuOnly,
         )?;
-        let layout = DescriptorSetLayout::new(
+        let set_layout = DescriptorSetLayout::new(
             ctx,
             &format!("{name} set layout"),
             &[vk::DescriptorSetLayoutBinding::default()
                 .binding(spec.binding)
-                .descriptor_type(KIND)
+                .descriptor_type(kind)
                 .descriptor_count(1)
                 .stage_flags(vk::ShaderStageFlags::VERTEX)],
             vk::DescriptorSetLayoutCreateFlags::empty(),
@@ -68,34 +71,25 @@ impl DevicePalette {
             &format!("{name} descriptors"),
             1,
             &[vk::DescriptorPoolSize {
-                ty: KIND,
+                ty: kind,
                 descriptor_count: 1,
             }],
         )?;
-        let set = pool.allocate(&format!("{name} set"), &layout)?;
-        descriptor::write_buffer(ctx, set, spec.binding, KIND, buffer.raw(), 0, palette_bytes);
+        let set = pool.allocate(&format!("{name} set"), &set_layout)?;
+        let range = layout.palette_bytes();
+        descriptor::write_buffer(ctx, set, spec.binding, kind, buffer.raw(), 0, range);
         Ok(DevicePalette {
             spec,
+            layout,
             buffer,
-            stride,
             set,
             _pool: pool,
-            layout,
+            set_layout,
         })
     }
 
     pub(super) fn set_layout(&self) -> vk::DescriptorSetLayout {
-        self.layout.raw()
-    }
-
-    /// Byte offset of palette `instance` of frame slot `frame`.
-    pub(super) fn offset(&self, frame: u32, instance: u32) -> u64 {
-        u64::from((frame % self.spec.frames) * self.spec.instances + instance) * self.stride
-    }
-
-    /// Bytes of frame slot `frame`'s region for `instances` palettes (padding between them included).
-    pub(super) fn frame_span(&self, instances: u32) -> u64 {
-        u64::from(instances.saturating_sub(1)) * self.stride + u64::from(self.spec.entries) * 64
+        self.set_layout.raw()
     }
 
     /// Before the transfer overwrites frame slot `frame`'s region: the vertex shaders of the
@@ -115,8 +109,8 @@ impl DevicePalette {
             .dst_stage_mask(transfer_stage)
             .dst_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
             .buffer(self.buffer.raw())
-            .offset(self.offset(frame, 0))
-            .size(self.frame_span(instances))];
+            .offset(self.layout.offset(frame, 0))
+            .size(self.layout.frame_span(instances))];
         rec.buffer_barriers(&barrier);
     }
 
@@ -135,8 +129,8 @@ impl DevicePalette {
             .dst_stage_mask(vk::PipelineStageFlags2::VERTEX_SHADER)
             .dst_access_mask(vk::AccessFlags2::UNIFORM_READ)
             .buffer(self.buffer.raw())
-            .offset(self.offset(frame, 0))
-            .size(self.frame_span(instances))];
+            .offset(self.layout.offset(frame, 0))
+            .size(self.layout.frame_span(instances))];
         rec.buffer_barriers(&barrier);
     }
 
@@ -147,7 +141,7 @@ impl DevicePalette {
         frame: u32,
         instance: u32,
     ) {
-        let offset = self.offset(frame, instance) as u32;
+        let offset = self.layout.offset(frame, instance) as u32;
         rec.bind_descriptor_sets(layout, self.spec.set, &[self.set], &[offset]);
     }
 }

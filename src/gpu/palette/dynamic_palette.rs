@@ -1,15 +1,17 @@
-//! The shared core of the dynamic-offset strategies (ubo-dynamic, ssbo-dynamic, ubo-mat3x4):
-//! a persistently mapped ring with one slice per (frame slot, instance), one descriptor set
-//! whose single dynamic descriptor covers one palette, and a dynamic offset per draw that
-//! selects the slice.
+//! The dynamic-offset palettes (`ubo-dynamic`, `ssbo-dynamic`, `ubo-mat3x4` and the dual
+//! quaternions of `--skinning dqs`): a persistently mapped ring with one slice per (frame slot,
+//! instance), one descriptor set whose single dynamic descriptor covers one palette, and a
+//! dynamic offset per draw that selects the slice. The host writes where the shader reads; no
+//! copy. The four differ only in their row of the properties table: the descriptor type
+//! (uniform or storage buffer), the entry encoding and the shader.
 
 use std::sync::Arc;
 
 use ash::vk;
 use glam::Mat4;
 
-use super::encoding::{Encoding, scatter};
-use super::{PaletteSource, PaletteSpec, UploadStrategy, check_palette_len};
+use super::layout::{PaletteLayout, offset_alignment};
+use super::{Palette, PaletteSource, PaletteSpec};
 use crate::gpu::context::Context;
 use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
 use crate::gpu::error::{GpuError, GpuResult};
@@ -17,48 +19,43 @@ use crate::gpu::pipeline::PipelineLayout;
 use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
 
-/// One implementation for the three strategies; each strategy's file says what it chooses
-/// (descriptor type, entry encoding, shader).
 pub(super) struct DynamicPalette {
-    strategy: UploadStrategy,
-    shader: &'static [u8],
+    palette: Palette,
     spec: PaletteSpec,
-    encoding: Encoding,
+    layout: PaletteLayout,
     ring: UniformRing,
     set: vk::DescriptorSet,
     _pool: DescriptorPool,
-    layout: DescriptorSetLayout,
+    set_layout: DescriptorSetLayout,
 }
 
 impl DynamicPalette {
-    /// `kind` is `UNIFORM_BUFFER_DYNAMIC` or `STORAGE_BUFFER_DYNAMIC`; `shader` is the vertex
-    /// shader that reads the palette in that form.
     pub(super) fn new(
         ctx: &Arc<Context>,
-        strategy: UploadStrategy,
+        palette: Palette,
         spec: PaletteSpec,
-        kind: vk::DescriptorType,
-        encoding: Encoding,
-        shader: &'static [u8],
     ) -> GpuResult<DynamicPalette> {
-        let name = &format!("{} palette", strategy.name());
-        let palette_bytes = u64::from(spec.entries) * encoding.entry_bytes() as u64;
+        let props = palette.properties();
+        let kind = props.descriptor;
+        let name = &format!("{} palette", props.name);
         if kind == vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC && spec.entries > spec.max_entries {
             return Err(GpuError::Unsupported(format!(
                 "{name}: {} entries, but the shader's uniform block holds {}",
                 spec.entries, spec.max_entries
             )));
         }
+        let layout = PaletteLayout::of(&spec, props.encoding, offset_alignment(ctx.limits(), kind));
         // UniformRing checks the slice against the device's range limit and aligns each slice
-        // to the device's offset alignment.
+        // to the same offset alignment, so its slices are the layout's slots.
         let ring = UniformRing::new(
             ctx,
             &format!("{name} ring"),
-            palette_bytes,
-            spec.frames * spec.instances,
+            layout.palette_bytes(),
+            layout.slots(),
             kind,
         )?;
-        let layout = DescriptorSetLayout::new(
+        debug_assert_eq!(ring.stride(), layout.stride());
+        let set_layout = DescriptorSetLayout::new(
             ctx,
             &format!("{name} set layout"),
             &[vk::DescriptorSetLayoutBinding::default()
@@ -77,7 +74,7 @@ impl DynamicPalette {
                 descriptor_count: 1,
             }],
         )?;
-        let set = pool.allocate(&format!("{name} set"), &layout)?;
+        let set = pool.allocate(&format!("{name} set"), &set_layout)?;
         // The descriptor covers one palette; the dynamic offset chooses which.
         descriptor::write_buffer(
             ctx,
@@ -86,46 +83,40 @@ impl DynamicPalette {
             kind,
             ring.buffer().raw(),
             0,
-            palette_bytes,
+            layout.palette_bytes(),
         );
         Ok(DynamicPalette {
-            strategy,
-            shader,
+            palette,
             spec,
-            encoding,
+            layout,
             ring,
             set,
             _pool: pool,
-            layout,
+            set_layout,
         })
-    }
-
-    fn slot(&self, frame: u32, instance: u32) -> u32 {
-        (frame % self.spec.frames) * self.spec.instances + instance
     }
 }
 
 impl PaletteSource for DynamicPalette {
-    fn strategy(&self) -> UploadStrategy {
-        self.strategy
+    fn palette(&self) -> Palette {
+        self.palette
     }
 
     fn vertex_shader(&self) -> &'static [u8] {
-        self.shader
+        self.palette.properties().shader
     }
 
     fn set_layout(&self) -> vk::DescriptorSetLayout {
-        self.layout.raw()
+        self.set_layout.raw()
     }
 
     /// Writes every instance's palette into its slice and flushes the frame's slices at once.
     fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
-        let instances = check_palette_len(&self.spec, palettes)?;
-        let first = self.slot(frame, 0);
-        let stride = self.ring.stride() as usize;
-        let entries = self.spec.entries as usize;
+        let instances = self.layout.count(palettes)?;
+        let first = self.layout.slot(frame, 0);
         let dst = self.ring.slices_mut(first, instances)?;
-        scatter(self.encoding, palettes, entries, stride, dst);
+        self.layout
+            .scatter(self.palette.properties().encoding, palettes, dst);
         self.ring.flush_slices(first, instances)
     }
 
@@ -136,7 +127,7 @@ impl PaletteSource for DynamicPalette {
         frame: u32,
         instance: u32,
     ) -> GpuResult<()> {
-        let offset = self.ring.offset(self.slot(frame, instance));
+        let offset = self.ring.offset(self.layout.slot(frame, instance));
         rec.bind_descriptor_sets(layout, self.spec.set, &[self.set], &[offset]);
         Ok(())
     }
@@ -146,6 +137,6 @@ impl PaletteSource for DynamicPalette {
     }
 
     fn bytes_per_frame(&self, instances: u32) -> u64 {
-        u64::from(instances) * u64::from(self.spec.entries) * self.encoding.entry_bytes() as u64
+        self.layout.payload(instances)
     }
 }

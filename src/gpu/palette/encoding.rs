@@ -63,27 +63,3 @@ pub fn affine_rows(m: &Mat4) -> [f32; 12] {
         a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3], c[0], c[1], c[2], c[3],
     ]
 }
-
-/// Writes palette `i` of `palettes` (`entries` matrices each) at byte `i * stride` of `dst`.
-pub(super) fn scatter(
-    encoding: Encoding,
-    palettes: &[Mat4],
-    entries: usize,
-    stride: usize,
-    dst: &mut [u8],
-) {
-    let bytes = entries * encoding.entry_bytes();
-    if stride == bytes {
-        // No alignment padding between palettes: one copy for the whole frame.
-        let total = palettes.len() / entries * bytes;
-        encoding.encode(
-            &palettes[..total / encoding.entry_bytes()],
-            &mut dst[..total],
-        );
-        return;
-    }
-    for (i, palette) in palettes.chunks_exact(entries).enumerate() {
-        let at = i * stride;
-        encoding.encode(palette, &mut dst[at..at + bytes]);
-    }
-}

@@ -1,5 +1,5 @@
-//! How per-instance matrix palettes reach the vertex shader: one upload strategy per file,
-//! behind the `PaletteSource` trait that the skinned renderer drives. `marionette render
+//! How per-instance palettes reach the vertex shader: the upload strategies behind the
+//! `PaletteSource` trait that the skinned renderer drives. `marionette render
 //! --upload STRATEGY` picks one; `marionette bench` measures them side by side
 //! (docs/profiling.md).
 //!
@@ -18,8 +18,13 @@
 //! | `update-buffer` | device-local uniform buffer, filled by `vkCmdUpdateBuffer` | dynamic offset |
 //! | `ubo-mat3x4` | host-visible ring, uniform buffer, 48-byte entries | dynamic offset |
 //!
-//! The eighth, `cpu-skinning`, uploads skinned vertices instead of palettes
-//! (`VertexStream` here, the skinning in `crate::skin::batch`).
+//! Their fixed facts (name, entry encoding, descriptor type, shader, what the device must offer)
+//! are rows of one table (`properties`), and every slot, offset and size comes from one
+//! `PaletteLayout` (`layout`). Dual quaternion skinning's palette (`Palette::DualQuats`) is a
+//! different palette rather than an upload strategy: it has one row of its own and travels the
+//! `ubo-dynamic` way. `cpu-skinning`, which `bench` measures beside the strategies, uploads
+//! skinned vertices instead of a palette (`VertexStream` here, the skinning in
+//! `crate::skin::batch`; the render layer chooses between them).
 //!
 //! The palette set is descriptor set `spec.set`; the renderer owns the sets before it.
 //! Frame slots: the caller writes slot `frame` only after the fence of the submission that last
@@ -28,17 +33,14 @@
 mod device_palette;
 mod dynamic_palette;
 mod encoding;
+mod layout;
+mod properties;
 mod push_descriptor;
-mod ssbo_dynamic;
 mod ssbo_indexed;
 mod staging_copy;
-mod ubo_dualquat;
-mod ubo_dynamic;
-mod ubo_mat3x4;
 mod update_buffer;
 mod vertex_stream;
 
-use std::fmt;
 use std::sync::Arc;
 
 use ash::vk;
@@ -48,86 +50,16 @@ use super::context::Context;
 use super::error::{GpuError, GpuResult};
 use super::pipeline::PipelineLayout;
 use super::recorder::Recorder;
+use dynamic_palette::DynamicPalette;
+use push_descriptor::PushDescriptor;
+use ssbo_indexed::SsboIndexed;
+use staging_copy::StagingCopy;
+use update_buffer::UpdateBuffer;
 
 pub use encoding::Encoding;
+pub use layout::{PaletteLayout, offset_alignment};
+pub use properties::{Palette, PaletteProperties, Requirement, UploadStrategy};
 pub use vertex_stream::VertexStream;
-
-/// The eight ways of getting animation to the vertex shader that `bench` compares.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, PartialOrd, Ord)]
-pub enum UploadStrategy {
-    #[default]
-    UboDynamic,
-    SsboDynamic,
-    SsboIndexed,
-    PushDescriptor,
-    StagingCopy,
-    UpdateBuffer,
-    UboMat3x4,
-    CpuSkinning,
-    /// Dual quaternion skinning's palette (`--skinning dqs`): 2 vec4 a bone in a dynamic UBO.
-    /// A skinning method rather than an upload path, so not in `ALL`: `bench` compares LBS
-    /// uploads, which must all render the same image.
-    UboDualQuat,
-}
-
-impl UploadStrategy {
-    pub const ALL: [UploadStrategy; 8] = [
-        UploadStrategy::UboDynamic,
-        UploadStrategy::SsboDynamic,
-        UploadStrategy::SsboIndexed,
-        UploadStrategy::PushDescriptor,
-        UploadStrategy::StagingCopy,
-        UploadStrategy::UpdateBuffer,
-        UploadStrategy::UboMat3x4,
-        UploadStrategy::CpuSkinning,
-    ];
-
-    /// The command-line name.
-    pub fn name(self) -> &'static str {
-        match self {
-            UploadStrategy::UboDynamic => "ubo-dynamic",
-            UploadStrategy::SsboDynamic => "ssbo-dynamic",
-            UploadStrategy::SsboIndexed => "ssbo-indexed",
-            UploadStrategy::PushDescriptor => "push-descriptor",
-            UploadStrategy::StagingCopy => "staging-copy",
-            UploadStrategy::UpdateBuffer => "update-buffer",
-            UploadStrategy::UboMat3x4 => "ubo-mat3x4",
-            UploadStrategy::CpuSkinning => "cpu-skinning",
-            UploadStrategy::UboDualQuat => "ubo-dualquat",
-        }
-    }
-
-    pub fn from_name(name: &str) -> Option<UploadStrategy> {
-        UploadStrategy::ALL.into_iter().find(|s| s.name() == name)
-    }
-
-    /// Bytes of one palette entry as this strategy uploads it (0: no palette is uploaded).
-    pub fn entry_bytes(self) -> u64 {
-        match self {
-            UploadStrategy::UboMat3x4 => 48,
-            UploadStrategy::UboDualQuat => 32,
-            UploadStrategy::CpuSkinning => 0,
-            _ => 64,
-        }
-    }
-
-    /// Why this device cannot run the strategy, if it cannot.
-    pub fn unsupported_reason(self, ctx: &Context) -> Option<String> {
-        match self {
-            UploadStrategy::PushDescriptor if ctx.push_descriptor().is_none() => Some(format!(
-                "{} does not offer VK_KHR_push_descriptor",
-                ctx.info().name
-            )),
-            _ => None,
-        }
-    }
-}
-
-impl fmt::Display for UploadStrategy {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
 
 /// What a palette source holds and where the shader expects it.
 #[derive(Clone, Copy, Debug)]
@@ -160,26 +92,12 @@ impl PaletteSpec {
     }
 }
 
-/// The number of palettes in `palettes`: a whole number of palettes, at most `spec.instances`.
-pub(crate) fn check_palette_len(spec: &PaletteSpec, palettes: &[Mat4]) -> GpuResult<u32> {
-    let entries = spec.entries as usize;
-    let instances = palettes.len() / entries;
-    if palettes.len() % entries != 0 || instances == 0 || instances > spec.instances as usize {
-        return Err(GpuError::Unsupported(format!(
-            "{} matrices are not 1 to {} palettes of {} entries",
-            palettes.len(),
-            spec.instances,
-            spec.entries
-        )));
-    }
-    Ok(instances as u32)
-}
-
 /// One way of uploading per-instance palettes, as the renderer drives it each frame:
 /// `write` (host), then inside the command buffer `record_transfers` (before the rendering pass),
 /// `bind_frame` once and `bind_instance` before each draw.
 pub trait PaletteSource {
-    fn strategy(&self) -> UploadStrategy;
+    /// The palette this source uploads (its row of the properties table).
+    fn palette(&self) -> Palette;
 
     /// The layout of the palette's descriptor set (set `spec.set` of the pipeline layout).
     fn set_layout(&self) -> vk::DescriptorSetLayout;
@@ -216,32 +134,29 @@ pub trait PaletteSource {
     fn bytes_per_frame(&self, instances: u32) -> u64;
 }
 
-/// Creates the palette source of `strategy` (not `cpu-skinning`, which uploads vertices through
-/// a `VertexStream`).
+/// Creates the source that uploads `palette`: one implementation per way up, chosen here, each
+/// reading the rest of what it needs from `palette.properties()`.
 pub fn create(
     ctx: &Arc<Context>,
-    strategy: UploadStrategy,
+    palette: Palette,
     spec: PaletteSpec,
 ) -> GpuResult<Box<dyn PaletteSource>> {
     spec.check()?;
-    if let Some(reason) = strategy.unsupported_reason(ctx) {
+    if let Some(reason) = palette.properties().requires.unmet(ctx) {
         return Err(GpuError::Unsupported(reason));
     }
-    Ok(match strategy {
-        UploadStrategy::UboDynamic => Box::new(ubo_dynamic::new(ctx, spec)?),
-        UploadStrategy::SsboDynamic => Box::new(ssbo_dynamic::new(ctx, spec)?),
-        UploadStrategy::SsboIndexed => Box::new(ssbo_indexed::SsboIndexed::new(ctx, spec)?),
-        UploadStrategy::PushDescriptor => {
-            Box::new(push_descriptor::PushDescriptor::new(ctx, spec)?)
+    use UploadStrategy::{
+        PushDescriptor as Push, SsboDynamic, SsboIndexed as Indexed, StagingCopy as Staging,
+        UboDynamic, UboMat3x4, UpdateBuffer as Update,
+    };
+    // The dynamic-offset ring serves every palette that differs only in its table row.
+    Ok(match palette {
+        Palette::DualQuats | Palette::Matrices(UboDynamic | SsboDynamic | UboMat3x4) => {
+            Box::new(DynamicPalette::new(ctx, palette, spec)?)
         }
-        UploadStrategy::StagingCopy => Box::new(staging_copy::StagingCopy::new(ctx, spec)?),
-        UploadStrategy::UpdateBuffer => Box::new(update_buffer::UpdateBuffer::new(ctx, spec)?),
-        UploadStrategy::UboMat3x4 => Box::new(ubo_mat3x4::new(ctx, spec)?),
-        UploadStrategy::UboDualQuat => Box::new(ubo_dualquat::new(ctx, spec)?),
-        UploadStrategy::CpuSkinning => {
-            return Err(GpuError::Unsupported(
-                "cpu-skinning uploads vertices (VertexStream), not a palette".into(),
-            ));
-        }
+        Palette::Matrices(Indexed) => Box::new(SsboIndexed::new(ctx, spec)?),
+        Palette::Matrices(Push) => Box::new(PushDescriptor::new(ctx, spec)?),
+        Palette::Matrices(Staging) => Box::new(StagingCopy::new(ctx, spec)?),
+        Palette::Matrices(Update) => Box::new(UpdateBuffer::new(ctx, spec)?),
     })
 }

@@ -10,23 +10,23 @@ use std::sync::Arc;
 use ash::vk;
 use glam::Mat4;
 
-use super::encoding::{Encoding, scatter};
-use super::{PaletteSource, PaletteSpec, UploadStrategy, check_palette_len};
+use super::layout::{PaletteLayout, offset_alignment};
+use super::{Palette, PaletteSource, PaletteSpec, UploadStrategy};
 use crate::gpu::context::Context;
 use crate::gpu::descriptor::DescriptorSetLayout;
 use crate::gpu::error::{GpuError, GpuResult};
 use crate::gpu::pipeline::PipelineLayout;
 use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
-use crate::gpu::shaders;
 
-const KIND: vk::DescriptorType = vk::DescriptorType::UNIFORM_BUFFER;
+const PALETTE: Palette = Palette::Matrices(UploadStrategy::PushDescriptor);
 
 pub struct PushDescriptor {
     spec: PaletteSpec,
+    layout: PaletteLayout,
     /// One slice per (frame slot, instance), as in ubo-dynamic.
     ring: UniformRing,
-    layout: DescriptorSetLayout,
+    set_layout: DescriptorSetLayout,
 }
 
 impl PushDescriptor {
@@ -37,8 +37,14 @@ impl PushDescriptor {
                 spec.entries, spec.max_entries
             )));
         }
-        let palette_bytes = u64::from(spec.entries) * 64;
+        let props = PALETTE.properties();
         let limits = ctx.limits();
+        let layout = PaletteLayout::of(
+            &spec,
+            props.encoding,
+            offset_alignment(limits, props.descriptor),
+        );
+        let palette_bytes = layout.palette_bytes();
         if palette_bytes > u64::from(limits.max_uniform_buffer_range) {
             return Err(GpuError::Unsupported(format!(
                 "push-descriptor: a palette of {palette_bytes} bytes exceeds maxUniformBufferRange {}",
@@ -49,53 +55,48 @@ impl PushDescriptor {
             ctx,
             "push-descriptor palettes",
             palette_bytes,
-            spec.frames * spec.instances,
+            layout.slots(),
             vk::BufferUsageFlags::UNIFORM_BUFFER,
-            limits.min_uniform_buffer_offset_alignment,
+            layout.stride(),
         )?;
-        let layout = DescriptorSetLayout::new(
+        let set_layout = DescriptorSetLayout::new(
             ctx,
             "push-descriptor set layout",
             &[vk::DescriptorSetLayoutBinding::default()
                 .binding(spec.binding)
-                .descriptor_type(KIND)
+                .descriptor_type(props.descriptor)
                 .descriptor_count(1)
                 .stage_flags(vk::ShaderStageFlags::VERTEX)],
             vk::DescriptorSetLayoutCreateFlags::PUSH_DESCRIPTOR_KHR,
         )?;
-        Ok(PushDescriptor { spec, ring, layout })
-    }
-
-    fn slot(&self, frame: u32, instance: u32) -> u32 {
-        (frame % self.spec.frames) * self.spec.instances + instance
+        Ok(PushDescriptor {
+            spec,
+            layout,
+            ring,
+            set_layout,
+        })
     }
 }
 
 impl PaletteSource for PushDescriptor {
-    fn strategy(&self) -> UploadStrategy {
-        UploadStrategy::PushDescriptor
+    fn palette(&self) -> Palette {
+        PALETTE
     }
 
     fn set_layout(&self) -> vk::DescriptorSetLayout {
-        self.layout.raw()
+        self.set_layout.raw()
     }
 
     fn vertex_shader(&self) -> &'static [u8] {
-        shaders::SKIN_VERT
+        PALETTE.properties().shader
     }
 
     fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
-        let instances = check_palette_len(&self.spec, palettes)?;
-        let first = self.slot(frame, 0);
-        let stride = self.ring.stride() as usize;
+        let instances = self.layout.count(palettes)?;
+        let first = self.layout.slot(frame, 0);
         let dst = self.ring.slices_mut(first, instances)?;
-        scatter(
-            Encoding::Mat4,
-            palettes,
-            self.spec.entries as usize,
-            stride,
-            dst,
-        );
+        let encoding = PALETTE.properties().encoding;
+        self.layout.scatter(encoding, palettes, dst);
         self.ring.flush_slices(first, instances)
     }
 
@@ -106,15 +107,14 @@ impl PaletteSource for PushDescriptor {
         frame: u32,
         instance: u32,
     ) -> GpuResult<()> {
-        let offset = u64::from(self.ring.offset(self.slot(frame, instance)));
         rec.push_buffer_descriptor(
             layout,
             self.spec.set,
             self.spec.binding,
-            KIND,
+            PALETTE.properties().descriptor,
             self.ring.buffer(),
-            offset,
-            self.ring.slice_size(),
+            self.layout.offset(frame, instance),
+            self.layout.palette_bytes(),
         )
     }
 
@@ -123,6 +123,6 @@ impl PaletteSource for PushDescriptor {
     }
 
     fn bytes_per_frame(&self, instances: u32) -> u64 {
-        u64::from(instances) * u64::from(self.spec.entries) * 64
+        self.layout.payload(instances)
     }
 }

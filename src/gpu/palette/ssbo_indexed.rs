@@ -8,37 +8,42 @@ use std::sync::Arc;
 use ash::vk;
 use glam::Mat4;
 
-use super::encoding::Encoding;
-use super::{PaletteSource, PaletteSpec, UploadStrategy, check_palette_len};
+use super::layout::PaletteLayout;
+use super::{Palette, PaletteSource, PaletteSpec, UploadStrategy};
 use crate::gpu::context::Context;
 use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
 use crate::gpu::error::GpuResult;
 use crate::gpu::pipeline::PipelineLayout;
 use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
-use crate::gpu::shaders;
 
-const KIND: vk::DescriptorType = vk::DescriptorType::STORAGE_BUFFER_DYNAMIC;
+const PALETTE: Palette = Palette::Matrices(UploadStrategy::SsboIndexed);
 
 pub struct SsboIndexed {
     spec: PaletteSpec,
-    /// One slice per frame slot, holding `spec.instances` palettes.
+    /// The palettes of a frame slot back to back, without padding: a draw finds its palette by
+    /// index, not by offset.
+    layout: PaletteLayout,
+    /// One slice per frame slot, holding `spec.instances` palettes; the ring aligns the slices.
     ring: UniformRing,
     set: vk::DescriptorSet,
     _pool: DescriptorPool,
-    layout: DescriptorSetLayout,
+    set_layout: DescriptorSetLayout,
 }
 
 impl SsboIndexed {
     pub fn new(ctx: &Arc<Context>, spec: PaletteSpec) -> GpuResult<SsboIndexed> {
-        let frame_bytes = u64::from(spec.instances) * u64::from(spec.entries) * 64;
-        let ring = UniformRing::new(ctx, "ssbo-indexed palettes", frame_bytes, spec.frames, KIND)?;
-        let layout = DescriptorSetLayout::new(
+        let props = PALETTE.properties();
+        let kind = props.descriptor;
+        let layout = PaletteLayout::of(&spec, props.encoding, 1);
+        let frame_bytes = layout.payload(spec.instances);
+        let ring = UniformRing::new(ctx, "ssbo-indexed palettes", frame_bytes, spec.frames, kind)?;
+        let set_layout = DescriptorSetLayout::new(
             ctx,
             "ssbo-indexed set layout",
             &[vk::DescriptorSetLayoutBinding::default()
                 .binding(spec.binding)
-                .descriptor_type(KIND)
+                .descriptor_type(kind)
                 .descriptor_count(1)
                 .stage_flags(vk::ShaderStageFlags::VERTEX)],
             vk::DescriptorSetLayoutCreateFlags::empty(),
@@ -48,55 +53,58 @@ impl SsboIndexed {
             "ssbo-indexed descriptors",
             1,
             &[vk::DescriptorPoolSize {
-                ty: KIND,
+                ty: kind,
                 descriptor_count: 1,
             }],
         )?;
-        let set = pool.allocate("ssbo-indexed set", &layout)?;
+        let set = pool.allocate("ssbo-indexed set", &set_layout)?;
         // The descriptor covers a whole frame's palettes; the dynamic offset picks the frame.
         descriptor::write_buffer(
             ctx,
             set,
             spec.binding,
-            KIND,
+            kind,
             ring.buffer().raw(),
             0,
             frame_bytes,
         );
         Ok(SsboIndexed {
             spec,
+            layout,
             ring,
             set,
             _pool: pool,
-            layout,
+            set_layout,
         })
     }
 }
 
 impl PaletteSource for SsboIndexed {
-    fn strategy(&self) -> UploadStrategy {
-        UploadStrategy::SsboIndexed
+    fn palette(&self) -> Palette {
+        PALETTE
     }
 
     fn set_layout(&self) -> vk::DescriptorSetLayout {
-        self.layout.raw()
+        self.set_layout.raw()
     }
 
     fn vertex_shader(&self) -> &'static [u8] {
-        shaders::SKIN_SSBO_INDEXED_VERT
+        PALETTE.properties().shader
     }
 
     fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
-        let instances = check_palette_len(&self.spec, palettes)?;
-        let len = u64::from(instances) * u64::from(self.spec.entries) * 64;
-        let slot = frame % self.spec.frames;
+        let instances = self.layout.count(palettes)?;
+        let len = self.layout.payload(instances);
+        let slot = self.layout.frame_slot(frame);
         let dst = self.ring.slice_mut(slot)?;
-        Encoding::Mat4.encode(palettes, &mut dst[..len as usize]);
+        let encoding = PALETTE.properties().encoding;
+        self.layout
+            .scatter(encoding, palettes, &mut dst[..len as usize]);
         self.ring.flush(slot, len)
     }
 
     fn bind_frame(&self, rec: &Recorder<'_>, layout: &PipelineLayout, frame: u32) {
-        let offset = self.ring.offset(frame % self.spec.frames);
+        let offset = self.ring.offset(self.layout.frame_slot(frame));
         rec.bind_descriptor_sets(layout, self.spec.set, &[self.set], &[offset]);
     }
 
@@ -107,7 +115,7 @@ impl PaletteSource for SsboIndexed {
         _frame: u32,
         instance: u32,
     ) -> GpuResult<()> {
-        let bone_base = instance * self.spec.entries;
+        let bone_base = instance * self.layout.entries();
         rec.push_constants(
             layout,
             self.spec.push_stages,
@@ -122,6 +130,6 @@ impl PaletteSource for SsboIndexed {
     }
 
     fn bytes_per_frame(&self, instances: u32) -> u64 {
-        u64::from(instances) * u64::from(self.spec.entries) * 64
+        self.layout.payload(instances)
     }
 }

@@ -14,14 +14,12 @@ use ash::vk;
 use glam::Mat4;
 
 use super::device_palette::DevicePalette;
-use super::encoding::{Encoding, scatter};
-use super::{PaletteSource, PaletteSpec, UploadStrategy, check_palette_len};
+use super::{Palette, PaletteSource, PaletteSpec, UploadStrategy};
 use crate::gpu::context::Context;
 use crate::gpu::error::GpuResult;
 use crate::gpu::pipeline::PipelineLayout;
 use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
-use crate::gpu::shaders;
 
 pub struct StagingCopy {
     device: DevicePalette,
@@ -33,14 +31,17 @@ pub struct StagingCopy {
 
 impl StagingCopy {
     pub fn new(ctx: &Arc<Context>, spec: PaletteSpec) -> GpuResult<StagingCopy> {
-        let device = DevicePalette::new(ctx, "staging-copy", spec)?;
+        let device = DevicePalette::new(ctx, UploadStrategy::StagingCopy, spec)?;
+        let layout = device.layout;
+        // Aligned to the device buffer's stride, so that its slices sit where the device
+        // buffer's do and one copy moves a frame.
         let staging = UniformRing::with_usage(
             ctx,
             "staging-copy staging ring",
-            u64::from(spec.entries) * 64,
-            spec.frames * spec.instances,
+            layout.palette_bytes(),
+            layout.slots(),
             vk::BufferUsageFlags::TRANSFER_SRC,
-            device.stride,
+            layout.stride(),
         )?;
         Ok(StagingCopy {
             device,
@@ -51,8 +52,8 @@ impl StagingCopy {
 }
 
 impl PaletteSource for StagingCopy {
-    fn strategy(&self) -> UploadStrategy {
-        UploadStrategy::StagingCopy
+    fn palette(&self) -> Palette {
+        Palette::Matrices(UploadStrategy::StagingCopy)
     }
 
     fn set_layout(&self) -> vk::DescriptorSetLayout {
@@ -60,35 +61,34 @@ impl PaletteSource for StagingCopy {
     }
 
     fn vertex_shader(&self) -> &'static [u8] {
-        shaders::SKIN_VERT
+        self.palette().properties().shader
     }
 
     fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
-        let spec = self.device.spec;
-        let instances = check_palette_len(&spec, palettes)?;
-        let slot = frame % spec.frames;
-        let first = slot * spec.instances;
-        let stride = self.staging.stride() as usize;
+        let layout = self.device.layout;
+        let instances = layout.count(palettes)?;
+        let first = layout.slot(frame, 0);
+        let encoding = self.palette().properties().encoding;
         let dst = self.staging.slices_mut(first, instances)?;
-        scatter(Encoding::Mat4, palettes, spec.entries as usize, stride, dst);
+        layout.scatter(encoding, palettes, dst);
         self.staging.flush_slices(first, instances)?;
-        self.written[slot as usize] = instances;
+        self.written[layout.frame_slot(frame) as usize] = instances;
         Ok(())
     }
 
     fn record_transfers(&self, rec: &Recorder<'_>, frame: u32) -> GpuResult<()> {
-        let slot = frame % self.device.spec.frames;
-        let instances = self.written[slot as usize];
+        let layout = self.device.layout;
+        let instances = self.written[layout.frame_slot(frame) as usize];
         if instances == 0 {
             return Ok(());
         }
         let stage = vk::PipelineStageFlags2::COPY;
         self.device.before_transfer(rec, frame, instances, stage);
-        let offset = self.device.offset(frame, 0);
+        let offset = layout.offset(frame, 0);
         let region = vk::BufferCopy::default()
             .src_offset(offset)
             .dst_offset(offset)
-            .size(self.device.frame_span(instances));
+            .size(layout.frame_span(instances));
         rec.copy_buffer(self.staging.buffer(), &self.device.buffer, &[region])?;
         self.device.after_transfer(rec, frame, instances, stage);
         Ok(())
@@ -110,6 +110,6 @@ impl PaletteSource for StagingCopy {
     }
 
     fn bytes_per_frame(&self, instances: u32) -> u64 {
-        u64::from(instances) * u64::from(self.device.spec.entries) * 64
+        self.device.layout.payload(instances)
     }
 }

@@ -11,13 +11,11 @@ use ash::vk;
 use glam::Mat4;
 
 use super::device_palette::DevicePalette;
-use super::encoding::{Encoding, scatter};
-use super::{PaletteSource, PaletteSpec, UploadStrategy, check_palette_len};
+use super::{Palette, PaletteSource, PaletteSpec, UploadStrategy};
 use crate::gpu::context::Context;
 use crate::gpu::error::GpuResult;
 use crate::gpu::pipeline::PipelineLayout;
 use crate::gpu::recorder::{Recorder, UPDATE_BUFFER_MAX_BYTES};
-use crate::gpu::shaders;
 
 pub struct UpdateBuffer {
     device: DevicePalette,
@@ -28,8 +26,8 @@ pub struct UpdateBuffer {
 
 impl UpdateBuffer {
     pub fn new(ctx: &Arc<Context>, spec: PaletteSpec) -> GpuResult<UpdateBuffer> {
-        let device = DevicePalette::new(ctx, "update-buffer", spec)?;
-        let span = device.frame_span(spec.instances) as usize;
+        let device = DevicePalette::new(ctx, UploadStrategy::UpdateBuffer, spec)?;
+        let span = device.layout.frame_span(spec.instances) as usize;
         Ok(UpdateBuffer {
             device,
             packed: vec![vec![0; span]; spec.frames as usize],
@@ -39,8 +37,8 @@ impl UpdateBuffer {
 }
 
 impl PaletteSource for UpdateBuffer {
-    fn strategy(&self) -> UploadStrategy {
-        UploadStrategy::UpdateBuffer
+    fn palette(&self) -> Palette {
+        Palette::Matrices(UploadStrategy::UpdateBuffer)
     }
 
     fn set_layout(&self) -> vk::DescriptorSetLayout {
@@ -48,27 +46,22 @@ impl PaletteSource for UpdateBuffer {
     }
 
     fn vertex_shader(&self) -> &'static [u8] {
-        shaders::SKIN_VERT
+        self.palette().properties().shader
     }
 
     fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
-        let spec = self.device.spec;
-        let instances = check_palette_len(&spec, palettes)?;
-        let slot = (frame % spec.frames) as usize;
-        let stride = self.device.stride as usize;
-        scatter(
-            Encoding::Mat4,
-            palettes,
-            spec.entries as usize,
-            stride,
-            &mut self.packed[slot],
-        );
+        let layout = self.device.layout;
+        let instances = layout.count(palettes)?;
+        let slot = layout.frame_slot(frame) as usize;
+        let encoding = self.palette().properties().encoding;
+        layout.scatter(encoding, palettes, &mut self.packed[slot]);
         self.written[slot] = instances;
         Ok(())
     }
 
     fn record_transfers(&self, rec: &Recorder<'_>, frame: u32) -> GpuResult<()> {
-        let slot = (frame % self.device.spec.frames) as usize;
+        let layout = self.device.layout;
+        let slot = layout.frame_slot(frame) as usize;
         let instances = self.written[slot];
         if instances == 0 {
             return Ok(());
@@ -77,8 +70,8 @@ impl PaletteSource for UpdateBuffer {
         // ALL_TRANSFER names it whichever transfer stage a driver files it under.
         let stage = vk::PipelineStageFlags2::ALL_TRANSFER;
         self.device.before_transfer(rec, frame, instances, stage);
-        let base = self.device.offset(frame, 0);
-        let span = self.device.frame_span(instances) as usize;
+        let base = layout.offset(frame, 0);
+        let span = layout.frame_span(instances) as usize;
         // Every piece is a multiple of 4 bytes: palettes are 64-byte matrices and the stride
         // is a multiple of the (power-of-two) offset alignment.
         for (k, piece) in self.packed[slot][..span]
@@ -109,6 +102,6 @@ impl PaletteSource for UpdateBuffer {
     }
 
     fn bytes_per_frame(&self, instances: u32) -> u64 {
-        u64::from(instances) * u64::from(self.device.spec.entries) * 64
+        self.device.layout.payload(instances)
     }
 }

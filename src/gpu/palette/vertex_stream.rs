@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use super::layout::PaletteLayout;
 use crate::gpu::context::Context;
 use crate::gpu::error::{GpuError, GpuResult};
 use crate::gpu::recorder::Recorder;
@@ -18,8 +19,8 @@ const SLICE_ALIGNMENT: u64 = 16;
 
 pub struct VertexStream {
     ring: UniformRing,
-    frames: u32,
-    instances: u32,
+    /// The slots of the palettes' layout, each holding one instance's vertices as its one entry.
+    layout: PaletteLayout,
 }
 
 impl VertexStream {
@@ -31,38 +32,34 @@ impl VertexStream {
         instances: u32,
         frames: u32,
     ) -> GpuResult<VertexStream> {
+        let layout = PaletteLayout::new(frames, instances, 1, bytes_per_instance, SLICE_ALIGNMENT);
         let ring = UniformRing::with_usage(
             ctx,
             name,
             bytes_per_instance,
-            frames * instances,
+            layout.slots(),
             vk::BufferUsageFlags::VERTEX_BUFFER,
             SLICE_ALIGNMENT,
         )?;
-        Ok(VertexStream {
-            ring,
-            frames,
-            instances,
-        })
-    }
-
-    fn slot(&self, frame: u32, instance: u32) -> u32 {
-        (frame % self.frames) * self.instances + instance
+        Ok(VertexStream { ring, layout })
     }
 
     /// Writes frame slot `frame`'s vertices: `bytes` holds one instance's data after another.
     pub fn write(&mut self, frame: u32, bytes: &[u8]) -> GpuResult<()> {
-        let per = self.ring.slice_size() as usize;
+        let per = self.layout.palette_bytes() as usize;
         let instances = bytes.len() / per.max(1);
-        if bytes.len() % per.max(1) != 0 || instances == 0 || instances > self.instances as usize {
+        if bytes.len() % per.max(1) != 0
+            || instances == 0
+            || instances > self.layout.instances() as usize
+        {
             return Err(GpuError::Unsupported(format!(
                 "{} bytes are not 1 to {} instances of {per} bytes",
                 bytes.len(),
-                self.instances
+                self.layout.instances()
             )));
         }
-        let first = self.slot(frame, 0);
-        let stride = self.ring.stride() as usize;
+        let first = self.layout.slot(frame, 0);
+        let stride = self.layout.stride() as usize;
         let dst = self.ring.slices_mut(first, instances as u32)?;
         if stride == per {
             dst[..bytes.len()].copy_from_slice(bytes);
@@ -76,7 +73,7 @@ impl VertexStream {
 
     /// Binds instance `instance`'s vertices of frame slot `frame` as vertex buffer `binding`.
     pub fn bind_instance(&self, rec: &Recorder<'_>, binding: u32, frame: u32, instance: u32) {
-        let offset = u64::from(self.ring.offset(self.slot(frame, instance)));
+        let offset = self.layout.offset(frame, instance);
         rec.bind_vertex_buffers(binding, &[(self.ring.buffer(), offset)]);
     }
 
@@ -85,6 +82,6 @@ impl VertexStream {
     }
 
     pub fn bytes_per_frame(&self, instances: u32) -> u64 {
-        u64::from(instances) * self.ring.slice_size()
+        self.layout.payload(instances)
     }
 }

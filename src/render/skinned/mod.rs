@@ -31,7 +31,7 @@ use crate::gpu::buffer::Buffer;
 use crate::gpu::command::{CommandPool, Fence};
 use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
 use crate::gpu::image::{COLOR_FORMAT, OffscreenTarget};
-use crate::gpu::palette::{self, PaletteSource, PaletteSpec, UploadStrategy, VertexStream};
+use crate::gpu::palette::{self, Palette, PaletteSource, PaletteSpec, VertexStream};
 use crate::gpu::pass::{self, Readback};
 use crate::gpu::pipeline::{
     GraphicsPipelineDesc, Pipeline, PipelineLayout, vertex_attribute, vertex_binding,
@@ -52,6 +52,7 @@ use super::layout::{
 };
 use super::overlay::{Overlay, OverlayGeometry, SkeletonOverlay};
 use super::scene::{BACKGROUND, SceneUniforms};
+use super::upload::{Skinning, UploadPath};
 
 mod frame;
 mod setup;
@@ -187,24 +188,29 @@ struct ComparePanel {
     source: Box<dyn PaletteSource>,
 }
 
-/// How the renderer uploads its animation, and for how many instances.
+/// How the renderer skins and uploads its animation, and for how many instances.
 #[derive(Clone, Copy, Debug)]
 pub struct UploadOptions {
-    pub strategy: UploadStrategy,
+    /// How the animation reaches the vertex shader (`render --upload`, the rows of `bench`).
+    pub upload: UploadPath,
+    /// The blend: LBS's matrices, or DQS's dual quaternions (which travel the `ubo-dynamic`
+    /// way only).
+    pub skinning: Skinning,
     /// The most instances a frame draws (each with its own palette).
     pub instances: u32,
     /// Write GPU timestamps around each frame's transfers and pass (the benchmark).
     pub timestamps: bool,
-    /// Draw a second panel to the right of the first, from the same palettes through this
-    /// strategy (a GPU-skinning one, e.g. `ubo-dualquat` for `--compare lbs,dqs`): the target
-    /// is then two panels wide.
-    pub compare: Option<UploadStrategy>,
+    /// Draw a second panel to the right of the first, from the same palettes skinned by this
+    /// method on the GPU, through the same upload path (e.g. `Dqs` for `--compare lbs,dqs`):
+    /// the target is then two panels wide.
+    pub compare: Option<Skinning>,
 }
 
 impl Default for UploadOptions {
     fn default() -> Self {
         UploadOptions {
-            strategy: UploadStrategy::default(),
+            upload: UploadPath::default(),
+            skinning: Skinning::default(),
             instances: 1,
             timestamps: false,
             compare: None,
@@ -246,6 +252,8 @@ pub struct SkinnedRenderer {
     frame_set: FrameSet,
     scene_ring: UniformRing,
     deformation: Deformation,
+    /// The upload path `deformation` was made for.
+    upload: UploadPath,
     capture: Buffer,
     mesh: MeshBuffers,
     /// Whether the albedo stream carries view colours (then the scene's base colour is white).
@@ -359,7 +367,7 @@ impl SkinnedRenderer {
         SkinnedRenderer::with_upload(ctx, mesh, options, UploadOptions::default())
     }
 
-    /// A renderer that uploads its animation with `upload.strategy`, for up to
+    /// A renderer that skins with `upload.skinning` and uploads by `upload.upload`, for up to
     /// `upload.instances` instances a frame.
     pub fn with_upload(
         ctx: &Arc<Context>,
@@ -367,7 +375,7 @@ impl SkinnedRenderer {
         options: RendererOptions,
         upload: UploadOptions,
     ) -> RenderResult<SkinnedRenderer> {
-        check_inputs(ctx, mesh, &upload)?;
+        let palettes = check_inputs(ctx, mesh, &upload)?;
         let pool = CommandPool::new(ctx, "skinned renderer commands")?;
         let mesh_buffers = MeshBuffers::upload(ctx, &pool, mesh)?;
         let capture = capture_buffer(ctx, mesh)?;
@@ -379,7 +387,7 @@ impl SkinnedRenderer {
             vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
         )?;
         let palette_spec = palette_spec(mesh, &upload);
-        let deformation = Deformation::new(ctx, mesh, &upload, palette_spec)?;
+        let deformation = Deformation::new(ctx, mesh, &upload, palettes.first, palette_spec)?;
         let frame_set = FrameSet::new(ctx, &scene_ring, &capture)?;
         let pipeline_layout = skinning_layout(
             ctx,
@@ -393,11 +401,11 @@ impl SkinnedRenderer {
         let parts = PipelineParts::new(ctx, mesh, &deformation)?;
         let mesh_desc = parts.mesh_desc(&pipeline_layout, &deformation);
         let pipeline = Pipeline::graphics(ctx, &mesh_desc)?;
-        let compare = match upload.compare {
+        let compare = match palettes.compared {
             None => None,
-            Some(strategy) => Some(ComparePanel::new(
+            Some(palette) => Some(ComparePanel::new(
                 ctx,
-                strategy,
+                palette,
                 palette_spec,
                 &frame_set.layout,
                 &parts,
@@ -421,6 +429,7 @@ impl SkinnedRenderer {
             frame_set,
             scene_ring,
             deformation,
+            upload: upload.upload,
             compare,
             capture,
             mesh: mesh_buffers,
@@ -507,11 +516,9 @@ impl SkinnedRenderer {
         self.instances
     }
 
-    pub fn strategy(&self) -> UploadStrategy {
-        match &self.deformation {
-            Deformation::Palette(source) => source.strategy(),
-            Deformation::Cpu(_) => UploadStrategy::CpuSkinning,
-        }
+    /// How the animation reaches the vertex shader (the skinning method aside).
+    pub fn upload(&self) -> UploadPath {
+        self.upload
     }
 
     /// The property flags of the memory the host writes each frame.

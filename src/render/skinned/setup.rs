@@ -3,14 +3,22 @@
 
 use super::*;
 
+/// The palettes the upload options name: the first panel's (none when the CPU skins) and the
+/// compared panel's.
+pub(super) struct Palettes {
+    pub(super) first: Option<Palette>,
+    pub(super) compared: Option<Palette>,
+}
+
 /// Rejects what the renderer cannot draw before any Vulkan object exists: an empty or
-/// inconsistent mesh, a skeleton the palette cannot hold, no instances, and strategies or
-/// shader features the device lacks.
+/// inconsistent mesh, a skeleton the palette cannot hold, no instances, a skinning method the
+/// upload path cannot carry, and strategies or shader features the device lacks. Returns the
+/// palettes to create.
 pub(super) fn check_inputs(
     ctx: &Context,
     mesh: &SkinnedMesh,
     upload: &UploadOptions,
-) -> RenderResult<()> {
+) -> RenderResult<Palettes> {
     if mesh.vertices.is_empty() || mesh.indices.is_empty() {
         return Err(RenderError::Input(
             "the mesh has no triangles to draw".into(),
@@ -43,19 +51,33 @@ pub(super) fn check_inputs(
     if upload.instances == 0 {
         return Err(RenderError::Input("at least one instance is drawn".into()));
     }
-    if let Some(reason) = upload.strategy.unsupported_reason(ctx) {
+    if let Some(reason) = upload.upload.unsupported_reason(ctx) {
         return Err(RenderError::Gpu(GpuError::Unsupported(reason)));
     }
-    if let Some(compare) = upload.compare {
-        if compare == UploadStrategy::CpuSkinning {
-            return Err(RenderError::Input(
-                "the compared panel skins on the GPU; cpu-skinning cannot be compared".into(),
-            ));
-        }
-        if let Some(reason) = compare.unsupported_reason(ctx) {
-            return Err(RenderError::Gpu(GpuError::Unsupported(reason)));
-        }
-    }
+    let first = upload
+        .upload
+        .palette(upload.skinning)
+        .map_err(RenderError::Input)?;
+    let compared = match upload.compare {
+        None => None,
+        Some(skinning) => match upload
+            .upload
+            .palette(skinning)
+            .map_err(RenderError::Input)?
+        {
+            None => {
+                return Err(RenderError::Input(
+                    "the compared panel skins on the GPU; cpu-skinning cannot be compared".into(),
+                ));
+            }
+            Some(palette) => {
+                if let Some(reason) = palette.properties().requires.unmet(ctx) {
+                    return Err(RenderError::Gpu(GpuError::Unsupported(reason)));
+                }
+                Some(palette)
+            }
+        },
+    };
     if !ctx.info().vertex_stores {
         return Err(RenderError::Gpu(GpuError::Unsupported(
             "the device lacks vertexPipelineStoresAndAtomics, which the skinning shader's capture path needs".into(),
@@ -68,7 +90,7 @@ pub(super) fn check_inputs(
             mesh.vertices.len()
         )));
     }
-    Ok(())
+    Ok(Palettes { first, compared })
 }
 
 /// The mesh's static buffers, uploaded once to device-local memory: the vertex streams the
@@ -164,16 +186,19 @@ pub(super) fn palette_spec(mesh: &SkinnedMesh, upload: &UploadOptions) -> Palett
 }
 
 impl Deformation {
-    /// The deformation `upload.strategy` names: a palette source for the GPU-skinning
-    /// strategies, or for `cpu-skinning` a ring of skinned vertices (one slice per instance and
-    /// frame in flight) with the rest vertices it skins from.
+    /// The deformation that uploads `palette` (GPU skinning), or with none (`cpu-skinning`) a
+    /// ring of skinned vertices (one slice per instance and frame in flight) with the rest
+    /// vertices it skins from.
     pub(super) fn new(
         ctx: &Arc<Context>,
         mesh: &SkinnedMesh,
         upload: &UploadOptions,
+        palette: Option<Palette>,
         palette_spec: PaletteSpec,
     ) -> RenderResult<Deformation> {
-        Ok(if upload.strategy == UploadStrategy::CpuSkinning {
+        Ok(if let Some(palette) = palette {
+            Deformation::Palette(palette::create(ctx, palette, palette_spec)?)
+        } else {
             let rest = mesh.rest_vertices();
             let per_instance = (rest.len() * std::mem::size_of::<SkinnedVertex>()) as u64;
             Deformation::Cpu(Box::new(CpuSkinning {
@@ -188,8 +213,6 @@ impl Deformation {
                 rest,
                 threads: batch::default_threads(),
             }))
-        } else {
-            Deformation::Palette(palette::create(ctx, upload.strategy, palette_spec)?)
         })
     }
 
@@ -402,18 +425,18 @@ impl PipelineParts {
 }
 
 impl ComparePanel {
-    /// The compared panel of `strategy`: its own palette source, a pipeline layout with that
+    /// The compared panel of `palette`: its own palette source, a pipeline layout with that
     /// source's set 1, and the mesh pipeline `mesh_desc` describes with the source's vertex
     /// shader and the GPU-skinning vertex input (the first panel may be cpu-skinned).
     pub(super) fn new(
         ctx: &Arc<Context>,
-        strategy: UploadStrategy,
+        palette: Palette,
         palette_spec: PaletteSpec,
         frame_set: &DescriptorSetLayout,
         parts: &PipelineParts,
         mesh_desc: &GraphicsPipelineDesc<'_>,
     ) -> RenderResult<ComparePanel> {
-        let source = palette::create(ctx, strategy, palette_spec)?;
+        let source = palette::create(ctx, palette, palette_spec)?;
         let layout = skinning_layout(
             ctx,
             "compared skinning layout",

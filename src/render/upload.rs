@@ -1,0 +1,144 @@
+//! The two choices behind a frame's deformation, kept apart: the skinning method (`Skinning`,
+//! the blend: LBS or DQS) and the upload path (`UploadPath`, how the frame's animation reaches
+//! the vertex shader, `render --upload`). `bench` measures the upload paths with LBS, all of
+//! which must render the same image (docs/profiling.md); the method changes the image.
+//!
+//! `cpu-skinning` is an upload path, not a skinning method: it runs the same LBS, on the CPU,
+//! and uploads the skinned vertices instead of a palette. So it sits beside the seven palette
+//! strategies here, while `gpu::palette::UploadStrategy` holds only ways of uploading palettes
+//! and its `create` accepts every value it is given.
+
+use std::fmt;
+
+use crate::gpu::Context;
+use crate::gpu::palette::{Palette, UploadStrategy};
+
+/// How vertices follow their bones.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Skinning {
+    /// Linear blend skinning (docs/math.md §8).
+    #[default]
+    Lbs,
+    /// Dual quaternion skinning (docs/math.md §9).
+    Dqs,
+}
+
+/// How each frame's animation reaches the vertex shader: the rows of `bench`'s matrix and the
+/// values of `render --upload`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum UploadPath {
+    /// GPU skinning; the palettes travel by this strategy.
+    Palette(UploadStrategy),
+    /// CPU skinning (`cpu-skinning`): LBS on the CPU, the skinned vertices uploaded each frame
+    /// (`gpu::palette::VertexStream`, `skin::batch`).
+    CpuSkinning,
+}
+
+impl Default for UploadPath {
+    fn default() -> Self {
+        UploadPath::Palette(UploadStrategy::default())
+    }
+}
+
+const CPU_SKINNING: &str = "cpu-skinning";
+
+impl UploadPath {
+    /// Every palette strategy in its order, then `cpu-skinning`.
+    pub const ALL: [UploadPath; UploadStrategy::ALL.len() + 1] = {
+        let mut all = [UploadPath::CpuSkinning; UploadStrategy::ALL.len() + 1];
+        let mut k = 0;
+        while k < UploadStrategy::ALL.len() {
+            all[k] = UploadPath::Palette(UploadStrategy::ALL[k]);
+            k += 1;
+        }
+        all
+    };
+
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            UploadPath::Palette(strategy) => strategy.name(),
+            UploadPath::CpuSkinning => CPU_SKINNING,
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<UploadPath> {
+        UploadPath::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// Why this device cannot run the path, if it cannot.
+    pub fn unsupported_reason(self, ctx: &Context) -> Option<String> {
+        match self {
+            UploadPath::Palette(strategy) => strategy.unsupported_reason(ctx),
+            UploadPath::CpuSkinning => None,
+        }
+    }
+
+    /// The palette this path uploads for `skinning`, or `None` when the CPU skins. Dual
+    /// quaternions have one way up, the `ubo-dynamic` way, and the CPU path skins with LBS only;
+    /// any other pair is refused with the reason.
+    pub fn palette(self, skinning: Skinning) -> Result<Option<Palette>, String> {
+        match (skinning, self) {
+            (Skinning::Lbs, UploadPath::Palette(strategy)) => Ok(Some(Palette::Matrices(strategy))),
+            (Skinning::Lbs, UploadPath::CpuSkinning) => Ok(None),
+            (Skinning::Dqs, UploadPath::Palette(UploadStrategy::UboDynamic)) => {
+                Ok(Some(Palette::DualQuats))
+            }
+            (Skinning::Dqs, other) => Err(format!(
+                "--skinning dqs uploads its own dual quaternion palette; it does not combine with --upload {other}"
+            )),
+        }
+    }
+}
+
+impl fmt::Display for UploadPath {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Skinning, UploadPath};
+    use crate::gpu::palette::{Palette, UploadStrategy};
+
+    #[test]
+    fn every_upload_path_has_its_command_line_name() {
+        let names: Vec<&str> = UploadPath::ALL.iter().map(|p| p.name()).collect();
+        assert_eq!(
+            names,
+            [
+                "ubo-dynamic",
+                "ssbo-dynamic",
+                "ssbo-indexed",
+                "push-descriptor",
+                "staging-copy",
+                "update-buffer",
+                "ubo-mat3x4",
+                "cpu-skinning"
+            ]
+        );
+        for path in UploadPath::ALL {
+            assert_eq!(UploadPath::from_name(path.name()), Some(path));
+        }
+        // The dual quaternion palette is not an upload path.
+        assert_eq!(UploadPath::from_name("ubo-dualquat"), None);
+    }
+
+    #[test]
+    fn dual_quaternions_go_up_the_ubo_dynamic_way_only() {
+        let ubo = UploadPath::Palette(UploadStrategy::UboDynamic);
+        assert_eq!(ubo.palette(Skinning::Dqs), Ok(Some(Palette::DualQuats)));
+        assert_eq!(
+            UploadPath::Palette(UploadStrategy::SsboIndexed).palette(Skinning::Lbs),
+            Ok(Some(Palette::Matrices(UploadStrategy::SsboIndexed)))
+        );
+        assert_eq!(UploadPath::CpuSkinning.palette(Skinning::Lbs), Ok(None));
+        assert!(UploadPath::CpuSkinning.palette(Skinning::Dqs).is_err());
+        assert!(
+            UploadPath::Palette(UploadStrategy::UboMat3x4)
+                .palette(Skinning::Dqs)
+                .is_err()
+        );
+    }
+}
