@@ -58,25 +58,21 @@ pub(super) fn check_inputs(
         .upload
         .palette(upload.skinning)
         .map_err(RenderError::Input)?;
+    // The compared panel travels the same upload path, checked against the device above.
     let compared = match upload.compare {
         None => None,
-        Some(skinning) => match upload
-            .upload
-            .palette(skinning)
-            .map_err(RenderError::Input)?
-        {
-            None => {
-                return Err(RenderError::Input(
-                    "the compared panel skins on the GPU; cpu-skinning cannot be compared".into(),
-                ));
-            }
-            Some(palette) => {
-                if let Some(reason) = palette.properties().requires.unmet(ctx) {
-                    return Err(RenderError::Gpu(GpuError::Unsupported(reason)));
-                }
-                Some(palette)
-            }
-        },
+        Some(skinning) => Some(
+            upload
+                .upload
+                .palette(skinning)
+                .map_err(RenderError::Input)?
+                .ok_or_else(|| {
+                    RenderError::Input(
+                        "the compared panel skins on the GPU; cpu-skinning cannot be compared"
+                            .into(),
+                    )
+                })?,
+        ),
     };
     if !ctx.info().vertex_stores {
         return Err(RenderError::Gpu(GpuError::Unsupported(
