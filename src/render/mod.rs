@@ -13,6 +13,7 @@ pub mod overlay;
 pub mod scene;
 pub mod sink;
 pub mod skinned;
+pub mod upload;
 pub mod views;
 
 pub use error::{RenderError, RenderResult};
