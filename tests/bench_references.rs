@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::gpu::{assert_validation_clean, validated_context};
+use common::gpu::with_validated_context;
 use marionette::gpu::Validation;
 use marionette::gpu::command::EmptySubmission;
 use marionette::gpu::palette::UploadStrategy;
@@ -51,48 +51,46 @@ fn settings() -> CellSettings {
 
 #[test]
 fn a_cell_timed_with_timestamps_says_its_host_spans_include_them() {
-    let (ctx, counter) = validated_context(Validation::On);
-    let empty = EmptySubmission::new(&ctx).expect("empty submission");
-    let pass = EmptyPass::new(&ctx, TINY.0, TINY.1).expect("empty pass");
-    let mut crowd = Crowd::synthetic(31, 1.0, 1);
-    let mut frame = 0;
-    let has_timestamps = ctx.info().timestamp_valid_bits > 0;
-    let mut timed = tiny_renderer(&ctx, true);
-    let cell = measure::measure_cell(
-        &mut timed,
-        &mut crowd,
-        &settings(),
-        &empty,
-        &pass,
-        &mut frame,
-    )
-    .expect("timestamped frames");
-    assert_eq!(cell.frames, 3);
-    assert_eq!(cell.gpu_total.is_some(), has_timestamps);
-    assert_eq!(cell.gpu_transfer.is_some(), has_timestamps);
-    assert_eq!(cell.host_timestamped, has_timestamps);
-    let mut plain = tiny_renderer(&ctx, false);
-    let cell = measure::measure_cell(
-        &mut plain,
-        &mut crowd,
-        &settings(),
-        &empty,
-        &pass,
-        &mut frame,
-    )
-    .expect("plain frames");
-    assert_eq!(
-        cell.gpu_total, None,
-        "frames without timestamps carry no GPU figures"
-    );
-    assert!(!cell.host_timestamped);
-    drop((timed, plain, pass, empty, ctx));
-    assert_validation_clean(&counter, "timestamped and plain frames");
+    with_validated_context(Validation::On, "timestamped and plain frames", |ctx| {
+        let empty = EmptySubmission::new(ctx).expect("empty submission");
+        let pass = EmptyPass::new(ctx, TINY.0, TINY.1).expect("empty pass");
+        let mut crowd = Crowd::synthetic(31, 1.0, 1);
+        let mut frame = 0;
+        let has_timestamps = ctx.info().timestamp_valid_bits > 0;
+        let mut timed = tiny_renderer(ctx, true);
+        let cell = measure::measure_cell(
+            &mut timed,
+            &mut crowd,
+            &settings(),
+            &empty,
+            &pass,
+            &mut frame,
+        )
+        .expect("timestamped frames");
+        assert_eq!(cell.frames, 3);
+        assert_eq!(cell.gpu_total.is_some(), has_timestamps);
+        assert_eq!(cell.gpu_transfer.is_some(), has_timestamps);
+        assert_eq!(cell.host_timestamped, has_timestamps);
+        let mut plain = tiny_renderer(ctx, false);
+        let cell = measure::measure_cell(
+            &mut plain,
+            &mut crowd,
+            &settings(),
+            &empty,
+            &pass,
+            &mut frame,
+        )
+        .expect("plain frames");
+        assert_eq!(
+            cell.gpu_total, None,
+            "frames without timestamps carry no GPU figures"
+        );
+        assert!(!cell.host_timestamped);
+    });
 }
 
 #[test]
 fn a_run_reports_both_references_for_every_cell() {
-    let (ctx, counter) = validated_context(Validation::On);
     let plan = Plan {
         name: "test".into(),
         strategies: vec![UploadStrategy::UboDynamic],
@@ -103,10 +101,10 @@ fn a_run_reports_both_references_for_every_cell() {
         frames: 3,
         ..Plan::quick()
     };
-    let report = marionette::profiling::run(&ctx, &plan, Err("no character".into()), &mut |_| {})
-        .expect("run");
-    drop(ctx);
-    assert_validation_clean(&counter, "a run with both references");
+    let report = with_validated_context(Validation::On, "a run with both references", |ctx| {
+        marionette::profiling::run(ctx, &plan, Err("no character".into()), &mut |_| {})
+            .expect("run")
+    });
     assert!(report.floor.median > 0.0);
     assert!(report.pass_floor.median > 0.0);
     assert_eq!(report.cells.len(), 1);

@@ -291,10 +291,11 @@ fn candy_wrapper_side_by_side_matches_its_reference() {
     let frame = image::open(out.join("frame_00000.png"))
         .expect("frame written")
         .to_rgba8();
-    let driver = {
-        let (ctx, _) = common::gpu::validated_context(marionette::gpu::Validation::On);
-        common::reference::driver_string(ctx.info())
-    };
+    let driver = common::gpu::with_validated_context(
+        marionette::gpu::Validation::On,
+        "the driver string",
+        |ctx| common::reference::driver_string(ctx.info()),
+    );
     common::reference::assert_matches_reference(
         "candy_wrapper_lbs_dqs",
         &frame,

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::gpu::{assert_validation_clean, validated_context};
+use common::gpu::with_validated_context;
 use glam::{DMat4, Mat4};
 use marionette::gpu::Validation;
 use marionette::gpu::palette::UploadStrategy;
@@ -21,53 +21,51 @@ fn gpu_dqs_matches_the_cpu_reference_at_three_frames() {
         |(lo, hi), p| (lo.min(*p), hi.max(*p)),
     );
     let diagonal = (hi - lo).length();
-    let (ctx, counter) = validated_context(Validation::On);
-    let mut renderer = SkinnedRenderer::with_upload(
-        &ctx,
-        &character.mesh,
-        RendererOptions {
-            width: 256,
-            height: 256,
-            readback: false,
-        },
-        UploadOptions {
-            strategy: UploadStrategy::UboDualQuat,
-            ..UploadOptions::default()
-        },
-    )
-    .expect("renderer");
-    let mut animator = character.animator();
-    for frame in [1u64, 150, 300] {
-        animator.pose_amc_frame(frame).expect("frame");
-        let mut p32 = vec![Mat4::IDENTITY; character.rig.len()];
-        let mut p64 = vec![DMat4::IDENTITY; character.rig.len()];
-        animator.current_palette_f32(&mut p32);
-        animator.current_palette_f64(&mut p64);
-        let gpu =
-            character.scatter_to_positions(&renderer.capture_positions(&p32).expect("capture"));
-        let cpu = character.skin_cpu_with(&p64, Skinning::Dqs);
-        let worst = gpu
-            .iter()
-            .zip(&cpu)
-            .map(|(g, c)| g.distance(*c))
-            .fold(0.0, f64::max);
-        assert!(
-            worst <= 1e-5 * diagonal,
-            "frame {frame}: GPU and CPU DQS differ by {worst} (> 1e-5 of the diagonal {diagonal})"
-        );
-        // And DQS is not LBS: the two differ visibly on a walking character.
-        let lbs = character.skin_cpu(&p64);
-        let apart = lbs
-            .iter()
-            .zip(&cpu)
-            .map(|(a, b)| a.distance(*b))
-            .fold(0.0, f64::max);
-        assert!(
-            apart > 1e-3 * diagonal,
-            "frame {frame}: DQS differs from LBS ({apart})"
-        );
-    }
-    drop(renderer);
-    drop(ctx);
-    assert_validation_clean(&counter, "GPU DQS capture");
+    with_validated_context(Validation::On, "GPU DQS capture", |ctx| {
+        let mut renderer = SkinnedRenderer::with_upload(
+            &ctx,
+            &character.mesh,
+            RendererOptions {
+                width: 256,
+                height: 256,
+                readback: false,
+            },
+            UploadOptions {
+                strategy: UploadStrategy::UboDualQuat,
+                ..UploadOptions::default()
+            },
+        )
+        .expect("renderer");
+        let mut animator = character.animator();
+        for frame in [1u64, 150, 300] {
+            animator.pose_amc_frame(frame).expect("frame");
+            let mut p32 = vec![Mat4::IDENTITY; character.rig.len()];
+            let mut p64 = vec![DMat4::IDENTITY; character.rig.len()];
+            animator.current_palette_f32(&mut p32);
+            animator.current_palette_f64(&mut p64);
+            let gpu =
+                character.scatter_to_positions(&renderer.capture_positions(&p32).expect("capture"));
+            let cpu = character.skin_cpu_with(&p64, Skinning::Dqs);
+            let worst = gpu
+                .iter()
+                .zip(&cpu)
+                .map(|(g, c)| g.distance(*c))
+                .fold(0.0, f64::max);
+            assert!(
+                worst <= 1e-5 * diagonal,
+                "frame {frame}: GPU and CPU DQS differ by {worst} (> 1e-5 of the diagonal {diagonal})"
+            );
+            // And DQS is not LBS: the two differ visibly on a walking character.
+            let lbs = character.skin_cpu(&p64);
+            let apart = lbs
+                .iter()
+                .zip(&cpu)
+                .map(|(a, b)| a.distance(*b))
+                .fold(0.0, f64::max);
+            assert!(
+                apart > 1e-3 * diagonal,
+                "frame {frame}: DQS differs from LBS ({apart})"
+            );
+        }
+    });
 }

@@ -6,7 +6,7 @@ mod common;
 
 use std::path::Path;
 
-use common::gpu::{assert_validation_clean, validated_context};
+use common::gpu::with_validated_context;
 use glam::{DMat4, DVec3, Mat4, Vec3};
 use marionette::formats::obj::ObjMesh;
 use marionette::gpu::Validation;
@@ -79,58 +79,61 @@ fn bend(t: f64) -> [DMat4; 2] {
 #[test]
 fn gpu_skinned_positions_match_the_cpu_reference() {
     let (mesh, points, influences) = two_bone_torus();
-    let (ctx, counter) = validated_context(Validation::On);
-    let mut renderer = renderer_256(&ctx, &mesh, true);
-    let diagonal = 2.0 * (1.42f64 * 1.42 * 2.0 + 0.42 * 0.42).sqrt();
-    for t in [0.0, 0.5, 1.0] {
-        let palette64 = bend(t);
-        let palette: Vec<Mat4> = palette64.iter().map(|m| m.as_mat4()).collect();
-        let gpu = renderer.capture_positions(&palette).expect("capture");
-        assert_eq!(gpu.len(), points.len());
-        let worst = points
-            .iter()
-            .zip(&influences)
-            .zip(&gpu)
-            .map(|((&p, inf), g)| skin_point(p, inf, &palette64).distance(g.truncate().as_dvec3()))
-            .fold(0.0, f64::max);
-        assert!(
-            worst <= 1e-5 * diagonal,
-            "t={t}: worst distance {worst} > 1e-5 of the diagonal"
-        );
-    }
-    drop(renderer);
-    drop(ctx);
-    assert_validation_clean(&counter, "capture");
+    with_validated_context(Validation::On, "capture", |ctx| {
+        let mut renderer = renderer_256(ctx, &mesh, true);
+        let diagonal = 2.0 * (1.42f64 * 1.42 * 2.0 + 0.42 * 0.42).sqrt();
+        for t in [0.0, 0.5, 1.0] {
+            let palette64 = bend(t);
+            let palette: Vec<Mat4> = palette64.iter().map(|m| m.as_mat4()).collect();
+            let gpu = renderer.capture_positions(&palette).expect("capture");
+            assert_eq!(gpu.len(), points.len());
+            let worst = points
+                .iter()
+                .zip(&influences)
+                .zip(&gpu)
+                .map(|((&p, inf), g)| {
+                    skin_point(p, inf, &palette64).distance(g.truncate().as_dvec3())
+                })
+                .fold(0.0, f64::max);
+            assert!(
+                worst <= 1e-5 * diagonal,
+                "t={t}: worst distance {worst} > 1e-5 of the diagonal"
+            );
+        }
+    });
 }
 
 #[test]
 fn sixty_frames_with_two_in_flight_are_clean_under_synchronization_validation() {
     let (mesh, _, _) = two_bone_torus();
-    let (ctx, counter) = validated_context(Validation::Synchronization);
-    let mut renderer = renderer_256(&ctx, &mesh, true);
-    let camera = Camera::three_quarter(Vec3::splat(-1.6), Vec3::splat(1.6), 1.0);
-    let mut delivered = Vec::new();
-    renderer
-        .render_frames(
-            60,
-            |i, input| {
-                let palette = bend(i as f64 / 59.0);
-                for (dst, src) in input.palette.iter_mut().zip(&palette) {
-                    *dst = src.as_mat4();
-                }
-                input.view_proj = camera.view_proj(1.0);
-                input.ground = GroundPush::new(Vec3::ZERO, -0.6, 3.0, 0.5);
-                Ok(())
-            },
-            |i, image| {
-                delivered.push((i, image));
-                Ok(())
-            },
-        )
-        .expect("render 60 frames");
-    drop(renderer);
-    drop(ctx);
-    assert_validation_clean(&counter, "60 frames, synchronization validation");
+    let delivered = with_validated_context(
+        Validation::Synchronization,
+        "60 frames, synchronization validation",
+        |ctx| {
+            let mut renderer = renderer_256(ctx, &mesh, true);
+            let camera = Camera::three_quarter(Vec3::splat(-1.6), Vec3::splat(1.6), 1.0);
+            let mut delivered = Vec::new();
+            renderer
+                .render_frames(
+                    60,
+                    |i, input| {
+                        let palette = bend(i as f64 / 59.0);
+                        for (dst, src) in input.palette.iter_mut().zip(&palette) {
+                            *dst = src.as_mat4();
+                        }
+                        input.view_proj = camera.view_proj(1.0);
+                        input.ground = GroundPush::new(Vec3::ZERO, -0.6, 3.0, 0.5);
+                        Ok(())
+                    },
+                    |i, image| {
+                        delivered.push((i, image));
+                        Ok(())
+                    },
+                )
+                .expect("render 60 frames");
+            delivered
+        },
+    );
     let order: Vec<usize> = delivered.iter().map(|(i, _)| *i).collect();
     assert_eq!(
         order,
@@ -158,33 +161,31 @@ fn above_256_bones_the_joints_travel_as_16_bit_indices() {
     for j in &mut mesh.joints {
         *j = [7, 299, 0, 0];
     }
-    let (ctx, counter) = validated_context(Validation::On);
-    let mut renderer = renderer_256(&ctx, &mesh, false);
-    let bent = bend(1.0);
-    let mut palette64 = vec![DMat4::from_translation(DVec3::splat(100.0)); 300];
-    palette64[7] = bent[0];
-    palette64[299] = bent[1];
-    let palette: Vec<Mat4> = palette64.iter().map(|m| m.as_mat4()).collect();
-    let gpu = renderer.capture_positions(&palette).expect("capture");
-    let cpu_influences: Vec<Influences> = mesh
-        .vertices
-        .iter()
-        .map(|v| Influences {
-            bones: [7, 299, 0, 0],
-            weights: [f64::from(v.weights[0]), f64::from(v.weights[1]), 0.0, 0.0],
-        })
-        .collect();
-    let worst = points
-        .iter()
-        .zip(&cpu_influences)
-        .zip(&gpu)
-        .map(|((&p, inf), g)| skin_point(p, inf, &palette64).distance(g.truncate().as_dvec3()))
-        .fold(0.0, f64::max);
-    assert!(
-        worst < 1e-4,
-        "16-bit joints pick the right palette entries (worst {worst})"
-    );
-    drop(renderer);
-    drop(ctx);
-    assert_validation_clean(&counter, "300-bone capture");
+    with_validated_context(Validation::On, "300-bone capture", |ctx| {
+        let mut renderer = renderer_256(ctx, &mesh, false);
+        let bent = bend(1.0);
+        let mut palette64 = vec![DMat4::from_translation(DVec3::splat(100.0)); 300];
+        palette64[7] = bent[0];
+        palette64[299] = bent[1];
+        let palette: Vec<Mat4> = palette64.iter().map(|m| m.as_mat4()).collect();
+        let gpu = renderer.capture_positions(&palette).expect("capture");
+        let cpu_influences: Vec<Influences> = mesh
+            .vertices
+            .iter()
+            .map(|v| Influences {
+                bones: [7, 299, 0, 0],
+                weights: [f64::from(v.weights[0]), f64::from(v.weights[1]), 0.0, 0.0],
+            })
+            .collect();
+        let worst = points
+            .iter()
+            .zip(&cpu_influences)
+            .zip(&gpu)
+            .map(|((&p, inf), g)| skin_point(p, inf, &palette64).distance(g.truncate().as_dvec3()))
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1e-4,
+            "16-bit joints pick the right palette entries (worst {worst})"
+        );
+    });
 }

@@ -7,7 +7,7 @@ mod common;
 
 use std::path::Path;
 
-use common::gpu::{assert_validation_clean, validated_context};
+use common::gpu::with_validated_context;
 use marionette::gpu::Validation;
 use marionette::gpu::palette::UploadStrategy;
 use marionette::profiling::gate::{self, Verdict};
@@ -16,11 +16,10 @@ use marionette::rig::{Retarget, RootMotion};
 
 #[test]
 fn every_strategy_renders_the_gate_scene_like_ubo_dynamic() {
-    let (ctx, counter) = validated_context(Validation::On);
     // 31 bones: 8-bit joints, small palettes; 1024: 16-bit joints, the largest uniform block.
-    let outcomes = gate::run_gate(&ctx, &UploadStrategy::ALL, &[31, 1024]);
-    drop(ctx);
-    assert_validation_clean(&counter, "the gate");
+    let outcomes = with_validated_context(Validation::On, "the gate", |ctx| {
+        gate::run_gate(ctx, &UploadStrategy::ALL, &[31, 1024])
+    });
     assert_eq!(outcomes.len(), UploadStrategy::ALL.len());
     for outcome in &outcomes {
         match (&outcome.strategy, &outcome.verdict) {
@@ -37,18 +36,21 @@ fn every_strategy_renders_the_gate_scene_like_ubo_dynamic() {
 
 #[test]
 fn transfer_strategies_are_clean_under_synchronization_validation() {
-    let (ctx, counter) = validated_context(Validation::Synchronization);
-    for strategy in [
-        UploadStrategy::StagingCopy,
-        UploadStrategy::UpdateBuffer,
-        UploadStrategy::SsboIndexed,
-        UploadStrategy::CpuSkinning,
-    ] {
-        let frames = gate::render_gate_frames(&ctx, strategy, 64).expect("gate frames");
-        assert_eq!(frames.len(), gate::GATE_FRAMES, "{strategy}");
-    }
-    drop(ctx);
-    assert_validation_clean(&counter, "transfer strategies, synchronization validation");
+    with_validated_context(
+        Validation::Synchronization,
+        "transfer strategies, synchronization validation",
+        |ctx| {
+            for strategy in [
+                UploadStrategy::StagingCopy,
+                UploadStrategy::UpdateBuffer,
+                UploadStrategy::SsboIndexed,
+                UploadStrategy::CpuSkinning,
+            ] {
+                let frames = gate::render_gate_frames(ctx, strategy, 64).expect("gate frames");
+                assert_eq!(frames.len(), gate::GATE_FRAMES, "{strategy}");
+            }
+        },
+    );
 }
 
 fn marionette() -> std::process::Command {

@@ -52,14 +52,17 @@ pub fn render_command(
 }
 
 /// The name of the test function this is expanded in (the last path segment of a local
-/// item's type name), so a test never has to type its own name.
+/// item's type name, past any `{{closure}}` segments the expansion sits in), so a test never
+/// has to type its own name.
 #[macro_export]
 macro_rules! test_name {
     () => {{
         fn here() {}
         let path = std::any::type_name_of_val(&here);
         let path = path.strip_suffix("::here").unwrap_or(path);
-        path.rsplit("::").next().unwrap_or(path)
+        path.rsplit("::")
+            .find(|segment| *segment != "{{closure}}")
+            .unwrap_or(path)
     }};
 }
 
