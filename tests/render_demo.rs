@@ -70,10 +70,11 @@ fn demo_runs_validation_clean_and_gives_identical_frames_twice() {
 fn demo_frames_match_their_references() {
     let out = scratch("demo_reference");
     demo(&out, &[]);
-    let driver = {
-        let (ctx, _) = common::gpu::validated_context(marionette::gpu::Validation::On);
-        common::reference::driver_string(ctx.info())
-    };
+    let driver = common::gpu::with_validated_context(
+        marionette::gpu::Validation::On,
+        "the driver's name",
+        |ctx| common::reference::driver_string(ctx.info()),
+    );
     for index in [0usize, 22, 44] {
         let path = out.join(format!("frame_{index:05}.png"));
         let image = image::open(&path).expect("frame").to_rgba8();

@@ -7,7 +7,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-use common::gpu::{assert_validation_clean, validated_context};
+use common::gpu::with_validated_context;
 use common::reference::{Tolerance, assert_matches_reference, driver_string};
 use glam::{DMat4, Mat4};
 use marionette::gpu::Validation;
@@ -37,43 +37,42 @@ fn bounding_diagonal(character: &Character) -> f64 {
 #[test]
 fn gpu_positions_match_the_cpu_reference_in_both_retarget_modes() {
     let data = require_shared_data!();
-    let (ctx, counter) = validated_context(Validation::On);
-    for retarget in [Retarget::Seed, Retarget::Absolute] {
-        let character = Character::load(&spec(&data, retarget)).expect("load sveta");
-        let diagonal = bounding_diagonal(&character);
-        let mut renderer = SkinnedRenderer::new(
-            &ctx,
-            &character.mesh,
-            RendererOptions {
-                width: 256,
-                height: 256,
-                readback: false,
-            },
-        )
-        .expect("renderer");
-        let mut animator = character.animator();
-        for frame in [1u64, 86, 171, 256, 343] {
-            animator.pose_amc_frame(frame).expect("frame exists");
-            let mut p32 = vec![Mat4::IDENTITY; character.rig.len()];
-            let mut p64 = vec![DMat4::IDENTITY; character.rig.len()];
-            animator.current_palette_f32(&mut p32);
-            animator.current_palette_f64(&mut p64);
-            let gpu =
-                character.scatter_to_positions(&renderer.capture_positions(&p32).expect("capture"));
-            let cpu = character.skin_cpu(&p64);
-            let worst = gpu
-                .iter()
-                .zip(&cpu)
-                .map(|(g, c)| g.distance(*c))
-                .fold(0.0, f64::max);
-            assert!(
-                worst <= 1e-5 * diagonal,
-                "{retarget:?} frame {frame}: GPU and CPU differ by {worst} (> 1e-5 of the diagonal {diagonal})"
-            );
+    with_validated_context(Validation::On, "capture", |ctx| {
+        for retarget in [Retarget::Seed, Retarget::Absolute] {
+            let character = Character::load(&spec(&data, retarget)).expect("load sveta");
+            let diagonal = bounding_diagonal(&character);
+            let mut renderer = SkinnedRenderer::new(
+                &ctx,
+                &character.mesh,
+                RendererOptions {
+                    width: 256,
+                    height: 256,
+                    readback: false,
+                },
+            )
+            .expect("renderer");
+            let mut animator = character.animator();
+            for frame in [1u64, 86, 171, 256, 343] {
+                animator.pose_amc_frame(frame).expect("frame exists");
+                let mut p32 = vec![Mat4::IDENTITY; character.rig.len()];
+                let mut p64 = vec![DMat4::IDENTITY; character.rig.len()];
+                animator.current_palette_f32(&mut p32);
+                animator.current_palette_f64(&mut p64);
+                let gpu = character
+                    .scatter_to_positions(&renderer.capture_positions(&p32).expect("capture"));
+                let cpu = character.skin_cpu(&p64);
+                let worst = gpu
+                    .iter()
+                    .zip(&cpu)
+                    .map(|(g, c)| g.distance(*c))
+                    .fold(0.0, f64::max);
+                assert!(
+                    worst <= 1e-5 * diagonal,
+                    "{retarget:?} frame {frame}: GPU and CPU differ by {worst} (> 1e-5 of the diagonal {diagonal})"
+                );
+            }
         }
-    }
-    drop(ctx);
-    assert_validation_clean(&counter, "capture");
+    });
 }
 
 /// Renders the given AMC frames with the camera of the whole clip.
@@ -95,8 +94,6 @@ fn render_amc_frames_with(
     validation: Validation,
     look: &FrameLook,
 ) -> (Vec<image::RgbaImage>, String) {
-    let (ctx, counter) = validated_context(validation);
-    let driver = driver_string(ctx.info());
     let mut images: Vec<image::RgbaImage> = Vec::new();
     let options = AnimationOptions {
         width: 256,
@@ -106,16 +103,17 @@ fn render_amc_frames_with(
         progress: false,
         look: look.clone(),
     };
-    let summary = render_animation(
-        &ctx,
-        character,
-        &options,
-        &mut images,
-        &AtomicBool::new(false),
-    )
-    .expect("render");
-    drop(ctx);
-    assert_validation_clean(&counter, "reference frames");
+    let (summary, driver) = with_validated_context(validation, "reference frames", |ctx| {
+        let summary = render_animation(
+            ctx,
+            character,
+            &options,
+            &mut images,
+            &AtomicBool::new(false),
+        )
+        .expect("render");
+        (summary, driver_string(ctx.info()))
+    });
     assert_eq!(summary.frames, frames.len());
     assert_eq!(images.len(), frames.len());
     (images, driver)
@@ -178,30 +176,33 @@ fn sixty_frames_of_the_walk_are_clean_under_synchronization_validation() {
     s.frames = "1..238".parse().expect("range");
     let character = Character::load(&s).expect("load");
     assert_eq!(character.frame_count(), 60);
-    let (ctx, counter) = validated_context(Validation::Synchronization);
     let out = scratch("sync60");
     let mut writer = FrameWriter::spawn(OutputPlan {
         png_dir: Some(out.clone()),
         gif: None,
     })
     .expect("writer");
-    let summary = render_animation(
-        &ctx,
-        &character,
-        &AnimationOptions {
-            width: 256,
-            height: 256,
-            camera: CameraMode::Fixed,
-            frames: FrameSelection::Output,
-            progress: false,
-            look: FrameLook::default(),
+    let summary = with_validated_context(
+        Validation::Synchronization,
+        "60 frames under synchronization validation",
+        |ctx| {
+            render_animation(
+                ctx,
+                &character,
+                &AnimationOptions {
+                    width: 256,
+                    height: 256,
+                    camera: CameraMode::Fixed,
+                    frames: FrameSelection::Output,
+                    progress: false,
+                    look: FrameLook::default(),
+                },
+                &mut writer,
+                &AtomicBool::new(false),
+            )
+            .expect("render 60 frames")
         },
-        &mut writer,
-        &AtomicBool::new(false),
-    )
-    .expect("render 60 frames");
-    drop(ctx);
-    assert_validation_clean(&counter, "60 frames under synchronization validation");
+    );
     let written = writer.finish().expect("write 60 frames");
     assert_eq!(summary.frames, 60);
     assert_eq!(written.pngs, 60);
