@@ -10,3 +10,12 @@
 //! 5. the embedding is refined continuously.
 
 pub mod field;
+pub mod graph;
+pub mod penalty;
+pub mod reduce;
+pub mod search;
+pub mod skeleton;
+pub mod split;
+
+#[cfg(test)]
+pub(crate) mod testing;
