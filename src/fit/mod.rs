@@ -17,5 +17,6 @@ pub mod search;
 pub mod skeleton;
 pub mod split;
 
+pub mod refine;
 #[cfg(test)]
 pub(crate) mod testing;
