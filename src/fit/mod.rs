@@ -9,4 +9,15 @@
 //! 4. the reduced skeleton is embedded into that graph by a bounded best-first search;
 //! 5. the embedding is refined continuously.
 
+pub mod discretize;
+pub mod error;
 pub mod field;
+pub mod medial;
+pub mod mesh;
+pub mod octree;
+pub mod surface;
+pub mod winding;
+
+pub use discretize::{Discretization, DiscretizeOptions, discretize};
+pub use error::FitError;
+pub use mesh::{FitMesh, Normalisation};

@@ -5,6 +5,10 @@
 //! a plain binary BVH split at the median centroid of the widest axis, leaves of up to
 //! [`LEAF_SIZE`] triangles. Intersection is Möller–Trumbore in f64, two-sided, and each hit
 //! records whether the segment leaves or enters the surface (sign against the face normal).
+//!
+//! The skeleton fit (`fit`) asks the same tree for the nearest point on the surface
+//! ([`TriangleBvh::nearest`]) and walks its nodes ([`TriangleBvh::node`]) to sum winding numbers
+//! hierarchically, so both layers share one tree (docs/rigging.md, "Distance field").
 
 use glam::DVec3;
 
@@ -30,6 +34,12 @@ impl Aabb {
     fn grow(&mut self, p: DVec3) {
         self.min = self.min.min(p);
         self.max = self.max.max(p);
+    }
+
+    /// Squared distance from `p` to the box (0 inside).
+    fn distance_squared(&self, p: DVec3) -> f64 {
+        let d = (self.min - p).max(p - self.max).max(DVec3::ZERO);
+        d.length_squared()
     }
 
     /// Slab test of the segment `origin + t dir`, `t in [0, t_max]`, inclusive of the faces
@@ -81,6 +91,23 @@ pub struct Hit {
     pub t: f64,
     pub triangle: u32,
     pub crossing: Crossing,
+}
+
+/// The point of the surface nearest to a query point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Nearest {
+    pub point: DVec3,
+    pub distance_squared: f64,
+    pub triangle: u32,
+}
+
+/// A node of the tree, as [`TriangleBvh::node`] shows it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NodeView<'a> {
+    /// Two children, by node index.
+    Inner { left: usize, right: usize },
+    /// Triangle indices (into the `triangles` the tree was built from).
+    Leaf { triangles: &'a [u32] },
 }
 
 /// The tree. Holds its own copy of the triangles' corners.
@@ -187,6 +214,158 @@ impl TriangleBvh {
     }
 }
 
+impl TriangleBvh {
+    /// The nearest point of the triangles to `p` among those closer than `max_distance` (use
+    /// `f64::INFINITY` for no bound), or `None` when there is none. Children are visited nearer
+    /// box first and boxes no nearer than the best so far are skipped, so a good bound (say the
+    /// distance of a neighbouring point plus the way to it) prunes most of the tree. Ties go to
+    /// the triangle met first, which makes the answer deterministic.
+    pub fn nearest(&self, p: DVec3, max_distance: f64) -> Option<Nearest> {
+        let mut best: Option<Nearest> = None;
+        let mut best_d2 = max_distance * max_distance;
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let mut stack = vec![(0u32, self.nodes[0].bounds.distance_squared(p))];
+        while let Some((n, box_d2)) = stack.pop() {
+            if box_d2 >= best_d2 {
+                continue;
+            }
+            let node = &self.nodes[n as usize];
+            if node.count == 0 {
+                let (a, b) = (node.start, node.right);
+                let da = self.nodes[a as usize].bounds.distance_squared(p);
+                let db = self.nodes[b as usize].bounds.distance_squared(p);
+                // The nearer child goes on top so that it tightens the bound first.
+                if da <= db {
+                    stack.push((b, db));
+                    stack.push((a, da));
+                } else {
+                    stack.push((a, da));
+                    stack.push((b, db));
+                }
+                continue;
+            }
+            for &t in &self.order[node.start as usize..(node.start + node.count) as usize] {
+                let q = closest_point_on_triangle(&self.corners[t as usize], p);
+                let d2 = (q - p).length_squared();
+                if d2 < best_d2 {
+                    best_d2 = d2;
+                    best = Some(Nearest {
+                        point: q,
+                        distance_squared: d2,
+                        triangle: t,
+                    });
+                }
+            }
+        }
+        best
+    }
+
+    /// Number of nodes; node 0 is the root, and every node comes before its children.
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// The box of node `n` as `(min, max)`.
+    pub fn node_bounds(&self, n: usize) -> (DVec3, DVec3) {
+        let b = self.nodes[n].bounds;
+        (b.min, b.max)
+    }
+
+    /// What node `n` holds.
+    pub fn node(&self, n: usize) -> NodeView<'_> {
+        let node = &self.nodes[n];
+        if node.count == 0 {
+            NodeView::Inner {
+                left: node.start as usize,
+                right: node.right as usize,
+            }
+        } else {
+            NodeView::Leaf {
+                triangles: &self.order[node.start as usize..(node.start + node.count) as usize],
+            }
+        }
+    }
+
+    /// The corners of triangle `t` (an index into the `triangles` the tree was built from).
+    pub fn corners(&self, t: u32) -> &[DVec3; 3] {
+        &self.corners[t as usize]
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.corners.len()
+    }
+}
+
+/// The point of triangle `c` nearest to `p`, by the Voronoi regions of its corners, edges and
+/// face (Ericson, "Real-Time Collision Detection", §5.1.5). A degenerate triangle gives the
+/// nearest point of its corners and edges.
+pub fn closest_point_on_triangle(c: &[DVec3; 3], p: DVec3) -> DVec3 {
+    let (a, b, cc) = (c[0], c[1], c[2]);
+    let ab = b - a;
+    let ac = cc - a;
+    let ap = p - a;
+    let d1 = ab.dot(ap);
+    let d2 = ac.dot(ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let d3 = ab.dot(bp);
+    let d4 = ac.dot(bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return a + ab * v;
+    }
+    let cp = p - cc;
+    let d5 = ab.dot(cp);
+    let d6 = ac.dot(cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return cc;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return a + ac * w;
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return b + (cc - b) * w;
+    }
+    let denom = va + vb + vc;
+    if denom <= 0.0 || !denom.is_finite() {
+        // Degenerate (collinear corners): the nearest point of the three edges.
+        return [(a, b), (b, cc), (cc, a)]
+            .iter()
+            .map(|&(s, e)| closest_point_on_segment(s, e, p))
+            .min_by(|x, y| {
+                (*x - p)
+                    .length_squared()
+                    .total_cmp(&(*y - p).length_squared())
+            })
+            .unwrap_or(a);
+    }
+    let v = vb / denom;
+    let w = vc / denom;
+    a + ab * v + ac * w
+}
+
+fn closest_point_on_segment(a: DVec3, b: DVec3, p: DVec3) -> DVec3 {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    if len2 == 0.0 {
+        return a;
+    }
+    a + ab * ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+}
+
 /// Möller–Trumbore: the line parameter where `origin + t dir` meets the triangle, if it does,
 /// and on which side. Edges count as inside (within [`BARYCENTRIC_SLACK`]); a line in the
 /// triangle's plane is no hit.
@@ -255,18 +434,24 @@ mod tests {
         (*state >> 11) as f64 / (1u64 << 53) as f64
     }
 
-    #[test]
-    fn tree_query_finds_exactly_what_a_linear_scan_finds() {
-        let mut s = 7u64;
+    /// `count` random unit-sized triangles scattered over a 10-unit cube.
+    fn triangle_soup(s: &mut u64, count: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
         let mut positions = Vec::new();
         let mut triangles = Vec::new();
-        for i in 0..300u32 {
-            let centre = DVec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)) * 10.0;
+        for i in 0..count {
+            let centre = DVec3::new(lcg(s), lcg(s), lcg(s)) * 10.0;
             for _ in 0..3 {
-                positions.push(centre + DVec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)));
+                positions.push(centre + DVec3::new(lcg(s), lcg(s), lcg(s)));
             }
             triangles.push([3 * i, 3 * i + 1, 3 * i + 2]);
         }
+        (positions, triangles)
+    }
+
+    #[test]
+    fn tree_query_finds_exactly_what_a_linear_scan_finds() {
+        let mut s = 7u64;
+        let (positions, triangles) = triangle_soup(&mut s, 300);
         let bvh = TriangleBvh::new(&positions, &triangles);
         for _ in 0..200 {
             let a = DVec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)) * 11.0;
@@ -281,6 +466,39 @@ mod tests {
                 .collect();
             assert_eq!(got, want);
         }
+    }
+
+    #[test]
+    fn nearest_point_matches_a_linear_scan_and_respects_the_bound() {
+        let mut s = 11u64;
+        let (positions, triangles) = triangle_soup(&mut s, 200);
+        let bvh = TriangleBvh::new(&positions, &triangles);
+        for _ in 0..200 {
+            let p = DVec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)) * 12.0 - DVec3::ONE;
+            let want = (0..triangles.len())
+                .map(|t| {
+                    let c = triangles[t].map(|v| positions[v as usize]);
+                    (closest_point_on_triangle(&c, p) - p).length_squared()
+                })
+                .fold(f64::INFINITY, f64::min);
+            let got = bvh.nearest(p, f64::INFINITY).unwrap();
+            assert_eq!(got.distance_squared, want);
+            assert!(bvh.nearest(p, want.sqrt() * 0.999).is_none());
+        }
+    }
+
+    #[test]
+    fn closest_point_lands_in_each_voronoi_region_of_the_triangle() {
+        // The unit right triangle in z = 0: above the face, beyond an edge, beyond a corner.
+        let near = |p: DVec3| closest_point_on_triangle(&TRI, p);
+        assert_eq!(
+            near(DVec3::new(0.25, 0.25, 3.0)),
+            DVec3::new(0.25, 0.25, 0.0)
+        );
+        assert_eq!(near(DVec3::new(0.5, -2.0, 1.0)), DVec3::new(0.5, 0.0, 0.0));
+        assert_eq!(near(DVec3::new(-1.0, -1.0, 0.0)), DVec3::ZERO);
+        assert_eq!(near(DVec3::new(2.0, 2.0, 0.0)), DVec3::new(0.5, 0.5, 0.0));
+        assert_eq!(near(DVec3::new(3.0, -0.5, 0.0)), DVec3::X);
     }
 
     #[test]

@@ -569,7 +569,7 @@ impl CompactMesh {
 }
 
 /// Six times the enclosed volume; negative when the faces wind clockwise seen from outside.
-fn signed_volume(positions: &[DVec3], triangles: &[[u32; 3]]) -> f64 {
+pub fn signed_volume(positions: &[DVec3], triangles: &[[u32; 3]]) -> f64 {
     // Relative to the centroid, for precision far from the origin.
     let centre = positions.iter().sum::<DVec3>() / positions.len().max(1) as f64;
     triangles
