@@ -33,6 +33,8 @@ enum Command {
     Pose(commands::pose::Args),
     /// Write the ASF rest pose as a Pinocchio input skeleton, with its joint map.
     ExportPinocchio(commands::export_pinocchio::Args),
+    /// Fit a skeleton into a mesh and weight it: skeleton.out, attachment.out, joint_names.txt.
+    Rig(commands::rig::Args),
     /// Compute bone heat weights for a mesh and a fitted skeleton (writes attachment.out).
     Weights(commands::weights::Args),
     /// Measure the palette upload strategies side by side (docs/profiling.md).
@@ -51,6 +53,7 @@ fn main() -> std::process::ExitCode {
         Command::Skin(args) => commands::skin::run(*args, &globals),
         Command::Pose(args) => commands::pose::run(args, &globals),
         Command::ExportPinocchio(args) => commands::export_pinocchio::run(args, &globals),
+        Command::Rig(args) => commands::rig::run(args, &globals),
         Command::Weights(args) => commands::weights::run(args, &globals),
         Command::Bench(args) => commands::bench::run(*args, &globals),
     };

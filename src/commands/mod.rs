@@ -6,6 +6,7 @@ pub mod export_pinocchio;
 pub mod info;
 pub mod pose;
 pub mod render;
+pub mod rig;
 pub mod skin;
 pub mod weights;
 

@@ -9,14 +9,26 @@
 //! 4. the reduced skeleton is embedded into that graph by a bounded best-first search;
 //! 5. the embedding is refined continuously.
 
+pub mod discretize;
+pub mod embed;
+pub mod error;
 pub mod field;
 pub mod graph;
+pub mod medial;
+pub mod mesh;
+pub mod octree;
 pub mod penalty;
 pub mod reduce;
+pub mod refine;
 pub mod search;
 pub mod skeleton;
 pub mod split;
+pub mod surface;
+pub mod winding;
 
-pub mod refine;
+pub use discretize::{Discretization, DiscretizeOptions, discretize};
+pub use error::FitError;
+pub use mesh::{FitMesh, Normalisation};
+
 #[cfg(test)]
 pub(crate) mod testing;

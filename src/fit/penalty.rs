@@ -46,9 +46,10 @@ pub const SHORTEST_FRACTION: f64 = 0.5;
 pub const MAX_TURN: f64 = 150.0 * std::f64::consts::PI / 180.0;
 
 /// Length: the graph distance `graph` of a chain against its rest length `rest` (both in the
-/// unit frame, the rest skeleton scaled to the mesh's height). Too short costs four times as
-/// much as too long: a shortest path through sphere centres zigzags, so it is rarely shorter
-/// than the limb, while a chain that is too short has been put into the wrong, smaller part.
+/// unit frame, the rest skeleton scaled to the mesh's height). Too short costs twenty times as
+/// much as too long: a shortest path through sphere centres zigzags and characters' necks and
+/// limbs vary in proportion, so a long path is common, while a chain that is too short has been
+/// put into the wrong, smaller part.
 /// Below [`SHORTEST_FRACTION`] of the rest length the chain is rejected.
 pub fn length(rest: f64, graph: f64) -> Option<f64> {
     if !(graph >= SHORTEST_FRACTION * rest) {
@@ -58,7 +59,7 @@ pub fn length(rest: f64, graph: f64) -> Option<f64> {
     Some(if relative < 0.0 {
         20.0 * relative * relative
     } else {
-        5.0 * relative * relative
+        relative * relative
     })
 }
 
@@ -187,9 +188,9 @@ mod tests {
     fn length_costs_nothing_at_rest_length_and_rejects_below_half() {
         assert_eq!(length(0.4, 0.4), Some(0.0));
         assert_eq!(length(0.4, 0.19), None);
-        // 25 % short: 20 × 0.0625 = 1.25; 25 % long: 5 × 0.0625 = 0.3125.
+        // 25 % short: 20 × 0.0625 = 1.25; 25 % long: 0.0625.
         assert!((length(0.4, 0.3).unwrap() - 1.25).abs() < 1e-12);
-        assert!((length(0.4, 0.5).unwrap() - 0.3125).abs() < 1e-12);
+        assert!((length(0.4, 0.5).unwrap() - 0.0625).abs() < 1e-12);
     }
 
     #[test]

@@ -42,8 +42,8 @@ pub struct FitSkeleton {
     pub mirror: Vec<Option<usize>>,
     /// Leaves at the bottom of the skeleton: the search wants them at the lowest sphere.
     pub foot: Vec<bool>,
-    /// Joints in wide parts of the body: the root, the branch joints, the head. The search only
-    /// offers them the largest spheres.
+    /// Joints in wide parts of the body: the root and the branch joints. The search only offers
+    /// them the largest spheres.
     pub fat: Vec<bool>,
     /// Joints of short side branches: placed after the search, not by it.
     pub placed_after: Vec<bool>,
@@ -276,27 +276,18 @@ impl FitSkeleton {
             .collect()
     }
 
-    /// Rule: the root, every searched joint with two or more searched children (the pelvis,
-    /// the thorax where neck and arms branch), and the head: the highest searched leaf when it
-    /// lies above every branch joint.
+    /// Rule: the root and every searched joint with two or more searched children (the
+    /// thorax where neck and arms branch; a pelvis joint where the legs do). The head is a leaf
+    /// and, like every leaf, goes to the end of a limb-like run of the graph: the end of CMU's
+    /// `head` bone is the top of the skull, not the middle of the head's largest sphere.
     fn fat_joints(&self) -> Vec<bool> {
         let n = self.len();
         let mut fat = vec![false; n];
         fat[0] = true;
-        let mut highest_branch = f64::NEG_INFINITY;
         for j in 0..n {
             if !self.placed_after[j] && self.searched_children(j).count() >= 2 {
                 fat[j] = true;
-                highest_branch = highest_branch.max(self.rest[j].y);
             }
-        }
-        let head = (1..n)
-            .filter(|&j| !self.placed_after[j] && self.searched_children(j).next().is_none())
-            .max_by(|&a, &b| self.rest[a].y.total_cmp(&self.rest[b].y));
-        if let Some(head) = head
-            && self.rest[head].y > highest_branch
-        {
-            fat[head] = true;
         }
         fat
     }
@@ -390,13 +381,13 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn root_chest_and_head_are_fat() {
+    fn root_and_chest_are_fat() {
         let skeleton = FitSkeleton::new(&stick_figure(), None, 0.9).unwrap();
         let fat: Vec<&str> = (0..skeleton.len())
             .filter(|&j| skeleton.fat[j])
             .map(|j| skeleton.names[j].as_str())
             .collect();
-        assert_eq!(fat, ["root", "chest", "head"]);
+        assert_eq!(fat, ["root", "chest"]);
     }
 
     #[test]

@@ -1,0 +1,172 @@
+//! `marionette rig`: fits an ASF skeleton (or a Pinocchio input skeleton) into a closed mesh and
+//! writes Pinocchio's three rig files, with bone heat weights (docs/rigging.md).
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail};
+
+use marionette::fit::embed::{FitOptions, SkeletonSource, Stage, rig_files};
+use marionette::formats::ObjMesh;
+use marionette::formats::asf::Asf;
+use marionette::formats::pinocchio::{JointMap, parse_input_skeleton};
+use marionette::rig::Skeleton;
+use marionette::rig::export::drop_subtrees;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The mesh (OBJ): one closed, consistently oriented surface, standing along +Y, facing +Z.
+    #[arg(long, value_name = "M.obj")]
+    pub mesh: PathBuf,
+    /// The ASF skeleton whose rest pose is fitted.
+    #[arg(long, value_name = "S.asf", required_unless_present = "skeleton")]
+    pub asf: Option<PathBuf>,
+    /// A Pinocchio input skeleton instead of an ASF (`name x y z parent` lines). A
+    /// `joint_names.txt` beside it names its joints and is written out again.
+    #[arg(long, value_name = "skeleton_in.txt", conflicts_with_all = ["asf", "drop"])]
+    pub skeleton: Option<PathBuf>,
+    /// ASF bones whose whole subtrees to leave out, comma-separated. Default: none (the full
+    /// skeleton fits; short side branches such as thumbs are placed after the search).
+    #[arg(long, value_name = "bone,...")]
+    pub drop: Option<String>,
+    /// The folder to write skeleton.out, attachment.out and joint_names.txt into.
+    #[arg(long, value_name = "DIR", default_value = ".")]
+    pub out: PathBuf,
+    /// Partial embeddings the search may expand before it gives up.
+    #[arg(long, value_name = "N", default_value_t = FitOptions::default().search.max_nodes)]
+    pub max_nodes: usize,
+    /// Seconds the search may run before it gives up.
+    #[arg(long, value_name = "S", default_value_t = FitOptions::default().search.max_time.as_secs_f64())]
+    pub max_seconds: f64,
+}
+
+pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
+    let clock = Instant::now();
+    let obj = ObjMesh::load(&args.mesh).context("reading the mesh (--mesh)")?;
+    for warning in &obj.warnings {
+        eprintln!("warning: {warning}");
+    }
+    if !(args.max_seconds > 0.0 && args.max_seconds.is_finite()) {
+        bail!(
+            "--max-seconds: expected a positive number of seconds, found {}",
+            args.max_seconds
+        );
+    }
+    let mut options = FitOptions::default();
+    options.search.max_nodes = args.max_nodes;
+    options.search.max_time = Duration::from_secs_f64(args.max_seconds);
+
+    let mut progress = |stage: Stage, took: Duration| {
+        eprintln!(
+            "rig: {:<34} {:8.1} ms",
+            stage.name(),
+            took.as_secs_f64() * 1e3
+        );
+    };
+    let what = format!("fitting the skeleton into {}", args.mesh.display());
+    let files = if let Some(path) = &args.skeleton {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("reading the input skeleton {}", path.display()))?;
+        let joints =
+            parse_input_skeleton(&text, path).context("reading the input skeleton (--skeleton)")?;
+        let map_path = path.with_file_name("joint_names.txt");
+        let map = if map_path.is_file() {
+            Some(JointMap::load(&map_path).context("reading the joint map beside --skeleton")?)
+        } else {
+            None
+        };
+        if let Some(map) = &map
+            && map.entries.len() != joints.len()
+        {
+            bail!(
+                "{}: {} entries for the {} joints of {}: the joint map beside --skeleton must describe it",
+                map_path.display(),
+                map.entries.len(),
+                joints.len(),
+                path.display()
+            );
+        }
+        let source = SkeletonSource::Input {
+            joints: &joints,
+            map: map.as_ref(),
+        };
+        rig_files(&obj, source, &options, &mut progress).context(what)?
+    } else {
+        let Some(asf_path) = &args.asf else {
+            bail!("pass --asf S.asf or --skeleton skeleton_in.txt");
+        };
+        let asf = Asf::load(asf_path).context("reading the skeleton (--asf)")?;
+        for warning in &asf.warnings {
+            eprintln!("warning: {warning}");
+        }
+        let skeleton = Skeleton::from_asf(&asf).context("building the skeleton")?;
+        let names: Vec<String> = args
+            .drop
+            .as_deref()
+            .unwrap_or("")
+            .split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty() && *s != "none")
+            .map(str::to_string)
+            .collect();
+        let dropped =
+            drop_subtrees(&skeleton, &names).context("choosing the bones to drop (--drop)")?;
+        let source = SkeletonSource::Asf {
+            skeleton: &skeleton,
+            dropped: &dropped,
+        };
+        rig_files(&obj, source, &options, &mut progress).context(what)?
+    };
+
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating the output folder {}", args.out.display()))?;
+    write(&args.out.join("skeleton.out"), &files.skeleton)?;
+    write(&args.out.join("attachment.out"), &files.attachment)?;
+    match &files.joint_names {
+        Some(text) => write(&args.out.join("joint_names.txt"), text)?,
+        None => eprintln!(
+            "rig: no joint_names.txt written: the input skeleton's joints have no bone names (put a joint_names.txt beside --skeleton)"
+        ),
+    }
+
+    let fit = &files.fit;
+    let f = &fit.figures;
+    eprintln!(
+        "rig: fitted {} joints ({} in the search) into {} in {:.2} s; wrote {}",
+        fit.joints.len(),
+        f.reduced_joints,
+        args.mesh.display(),
+        clock.elapsed().as_secs_f64(),
+        args.out.display()
+    );
+    if globals.verbose > 0 {
+        let ms = |d: Duration| d.as_secs_f64() * 1e3;
+        let t = &fit.timings;
+        eprintln!(
+            "  octree cells      {:>10} ({} leaves)",
+            f.octree_cells, f.octree_leaves
+        );
+        eprintln!("  spheres           {:>10}", f.spheres);
+        eprintln!("  graph edges       {:>10}", f.graph_edges);
+        eprintln!(
+            "  search nodes      {:>10} (cost {:.4})",
+            f.search_nodes, f.search_cost
+        );
+        eprintln!(
+            "  energy            {:>10.4} -> {:.4}",
+            f.energy_before, f.energy_after
+        );
+        eprintln!("  distance field    {:8.1} ms", ms(t.distance_field));
+        eprintln!("  spheres           {:8.1} ms", ms(t.spheres));
+        eprintln!("  graph             {:8.1} ms", ms(t.graph));
+        eprintln!("  search            {:8.1} ms", ms(t.search));
+        eprintln!("  refinement        {:8.1} ms", ms(t.refine));
+        eprintln!("  weights           {:8.1} ms", ms(t.weights));
+        eprintln!("  total             {:8.1} ms", ms(t.total()));
+    }
+    Ok(())
+}
+
+fn write(path: &Path, text: &str) -> anyhow::Result<()> {
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+}

@@ -1,0 +1,399 @@
+//! The whole fit in one call: mesh → distance field and medial spheres → graph → search →
+//! split → refinement → short branches → joints in mesh coordinates; and the rig files made from
+//! it, in memory (docs/rigging.md, "The pipeline"). Deterministic.
+
+use std::time::{Duration, Instant};
+
+use glam::{DQuat, DVec3};
+
+use crate::fit::discretize::{Discretization, DiscretizeOptions, discretize};
+use crate::fit::error::FitError;
+use crate::fit::graph::SphereGraph;
+use crate::fit::mesh::FitMesh;
+use crate::fit::reduce::ReducedSkeleton;
+use crate::fit::refine::{Energy, RefinedBone, refine};
+use crate::fit::search::{Embedding, Search, SearchFailure, SearchOptions};
+use crate::fit::skeleton::{FitSkeleton, SkeletonProblem};
+use crate::fit::split::points_along;
+use crate::formats::pinocchio::{FittedJoint, InputJoint, JointMap};
+use crate::formats::{ObjMesh, write_attachment, write_fitted_skeleton};
+use crate::rig::export::pinocchio_input;
+use crate::rig::skeleton::Skeleton;
+use crate::skin::heat::{HeatOptions, bone_heat_weights};
+
+/// Where the skeleton comes from.
+#[derive(Clone, Copy, Debug)]
+pub enum SkeletonSource<'a> {
+    /// An ASF rest pose without the dropped subtrees (per bone, as `rig::export` marks them).
+    Asf {
+        skeleton: &'a Skeleton,
+        dropped: &'a [bool],
+    },
+    /// A Pinocchio input skeleton, with the joint map that names its joints when there is one.
+    Input {
+        joints: &'a [InputJoint],
+        map: Option<&'a JointMap>,
+    },
+}
+
+/// The options of every stage.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FitOptions {
+    pub discretize: DiscretizeOptions,
+    pub search: SearchOptions,
+    /// Rounds of the refinement (each: all joints, then joint by joint).
+    pub refine_passes: usize,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions {
+            discretize: DiscretizeOptions::default(),
+            search: SearchOptions::default(),
+            refine_passes: 10,
+        }
+    }
+}
+
+/// The stages, as progress reports name them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stage {
+    Discretize,
+    Graph,
+    Search,
+    Refine,
+    Weights,
+}
+
+impl Stage {
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Discretize => "distance field and medial spheres",
+            Stage::Graph => "sphere graph and shortest paths",
+            Stage::Search => "embedding search",
+            Stage::Refine => "refinement",
+            Stage::Weights => "bone heat weights",
+        }
+    }
+}
+
+/// The figures of one fit, for `-v`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FitFigures {
+    pub octree_cells: usize,
+    pub octree_leaves: usize,
+    pub spheres: usize,
+    pub graph_edges: usize,
+    pub reduced_joints: usize,
+    pub search_nodes: usize,
+    pub search_cost: f64,
+    pub energy_before: f64,
+    pub energy_after: f64,
+}
+
+/// Wall-clock time per stage.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FitTimings {
+    pub distance_field: Duration,
+    pub spheres: Duration,
+    pub graph: Duration,
+    pub search: Duration,
+    pub refine: Duration,
+    pub weights: Duration,
+}
+
+impl FitTimings {
+    pub fn total(&self) -> Duration {
+        self.distance_field + self.spheres + self.graph + self.search + self.refine + self.weights
+    }
+}
+
+/// A fitted skeleton.
+#[derive(Clone, Debug)]
+pub struct Fit {
+    /// Pinocchio's `skeleton.out` joints, in mesh coordinates.
+    pub joints: Vec<FittedJoint>,
+    /// Per joint: its name (the ASF bone ending there, or the input file's name).
+    pub names: Vec<String>,
+    /// The joint map for `joint_names.txt` (an ASF source, or an input with its map).
+    pub joint_map: Option<JointMap>,
+    pub figures: FitFigures,
+    pub timings: FitTimings,
+}
+
+/// Fits the skeleton into the mesh. `progress` hears of each stage as it ends.
+pub fn fit_skeleton(
+    mesh: &FitMesh,
+    source: SkeletonSource,
+    options: &FitOptions,
+    progress: &mut dyn FnMut(Stage, Duration),
+) -> Result<Fit, FitError> {
+    let clock = Instant::now();
+    let geometry = discretize(mesh, &options.discretize)?;
+    progress(Stage::Discretize, clock.elapsed());
+    let mut timings = FitTimings {
+        distance_field: geometry.timings.surface + geometry.timings.field,
+        spheres: geometry.timings.samples + geometry.timings.spheres + geometry.timings.edges,
+        ..FitTimings::default()
+    };
+    let unit_height = mesh.mesh_height() * mesh.normalisation.scale;
+    let (skeleton, joint_map) = match source {
+        SkeletonSource::Asf { skeleton, dropped } => (
+            FitSkeleton::from_asf(skeleton, dropped, unit_height),
+            Some(pinocchio_input(skeleton, dropped).map),
+        ),
+        SkeletonSource::Input { joints, map } => (
+            FitSkeleton::from_input(joints, map, unit_height),
+            map.filter(|m| m.entries.len() == joints.len()).cloned(),
+        ),
+    };
+    let skeleton = skeleton.map_err(|problem| match problem {
+        SkeletonProblem::Flat => FitError::FlatSkeleton,
+        SkeletonProblem::NoFeet => FitError::NoFeet,
+    })?;
+    let reduced = ReducedSkeleton::new(&skeleton);
+
+    let clock = Instant::now();
+    let graph = SphereGraph::new(&geometry.medial);
+    timings.graph = clock.elapsed();
+    progress(Stage::Graph, timings.graph);
+
+    let clock = Instant::now();
+    let search = Search::new(&graph, &skeleton, &reduced, options.search);
+    let name_of = |r: usize| skeleton.names[reduced.joints[r].joint].clone();
+    let embedding = search.run().map_err(|failure| match failure {
+        SearchFailure::NoEmbedding { joint } => FitError::NoEmbedding {
+            joint: name_of(joint),
+        },
+        SearchFailure::NodeBudget { joint, nodes } => FitError::SearchNodeBudget {
+            joint: name_of(joint),
+            nodes,
+        },
+        SearchFailure::TimeBudget { joint, nodes } => FitError::SearchTimeBudget {
+            joint: name_of(joint),
+            seconds: clock.elapsed().as_secs_f64(),
+            nodes,
+        },
+    })?;
+    timings.search = clock.elapsed();
+    progress(Stage::Search, timings.search);
+
+    let clock = Instant::now();
+    let (mut unit, medial_paths) = split_embedding(&graph, &skeleton, &reduced, &embedding);
+    let (energy_before, energy_after) = refine_embedding(
+        &geometry,
+        &skeleton,
+        &mut unit,
+        &medial_paths,
+        options.refine_passes,
+    );
+    place_short_branches(&skeleton, &mut unit);
+    timings.refine = clock.elapsed();
+    progress(Stage::Refine, timings.refine);
+
+    let joints = unit
+        .iter()
+        .zip(&skeleton.parents)
+        .map(|(&p, &parent)| FittedJoint {
+            position: mesh.normalisation.to_mesh(p),
+            parent,
+        })
+        .collect();
+    Ok(Fit {
+        joints,
+        names: skeleton.names.clone(),
+        joint_map,
+        figures: FitFigures {
+            octree_cells: geometry.octree_figures.cells,
+            octree_leaves: geometry.octree_figures.leaves,
+            spheres: graph.len(),
+            graph_edges: graph.edge_count(),
+            reduced_joints: reduced.len(),
+            search_nodes: embedding.nodes,
+            search_cost: embedding.cost,
+            energy_before,
+            energy_after,
+        },
+        timings,
+    })
+}
+
+/// Joint positions of the discrete embedding (unit frame): every reduced joint at its vertex,
+/// the joints of its chain along the path there at their rest fractions; and per joint, the
+/// medial path of its chain (centres and radii). Joints placed after the search stay NaN.
+fn split_embedding(
+    graph: &SphereGraph,
+    skeleton: &FitSkeleton,
+    reduced: &ReducedSkeleton,
+    embedding: &Embedding,
+) -> (Vec<DVec3>, Vec<Vec<(DVec3, f64)>>) {
+    let mut unit = vec![DVec3::NAN; skeleton.len()];
+    let mut paths = vec![Vec::new(); skeleton.len()];
+    unit[0] = graph.centre(embedding.vertices[0]);
+    for (r, joint) in reduced.joints.iter().enumerate().skip(1) {
+        let Some(parent) = joint.parent else { continue };
+        let path = graph.path(embedding.vertices[parent], embedding.vertices[r]);
+        let medial: Vec<(DVec3, f64)> = path
+            .iter()
+            .map(|&v| (graph.centre(v), graph.sphere(v).radius))
+            .collect();
+        let centres: Vec<DVec3> = medial.iter().map(|m| m.0).collect();
+        let lengths: Vec<f64> = joint
+            .chain
+            .iter()
+            .map(|&j| skeleton.bone_length(j))
+            .collect();
+        let fractions = crate::fit::split::cumulative_fractions(&lengths);
+        for (&j, p) in joint.chain.iter().zip(points_along(&centres, &fractions)) {
+            unit[j] = p;
+            paths[j] = medial.clone();
+        }
+    }
+    (unit, paths)
+}
+
+/// Refines the searched joints; returns the energy before and after.
+fn refine_embedding(
+    geometry: &Discretization,
+    skeleton: &FitSkeleton,
+    unit: &mut [DVec3],
+    medial_paths: &[Vec<(DVec3, f64)>],
+    passes: usize,
+) -> (f64, f64) {
+    let searched: Vec<usize> = (0..skeleton.len())
+        .filter(|&j| !skeleton.placed_after[j])
+        .collect();
+    let scale = embedded_scale(skeleton, unit);
+    let mut bones = Vec::new();
+    let mut bone_of = vec![None; skeleton.len()];
+    for &j in &searched {
+        let Some(p) = skeleton.parents[j] else {
+            continue;
+        };
+        bone_of[j] = Some(bones.len());
+        bones.push(RefinedBone {
+            joint: j,
+            parent: p,
+            target_length: skeleton.bone_length(j) * scale,
+            direction: (unit[j] - unit[p]).normalize_or_zero(),
+            medial: medial_paths[j].clone(),
+        });
+    }
+    let mut pairs = Vec::new();
+    for &j in &searched {
+        if let (Some(m), Some(a)) = (skeleton.mirror[j], bone_of[j])
+            && m > j
+            && let Some(b) = bone_of[m]
+        {
+            pairs.push((a, b));
+        }
+    }
+    let energy = Energy {
+        distance: &geometry.field,
+        bones,
+        pairs,
+    };
+    let report = refine(&energy, unit, &searched, passes);
+    (report.start, report.end)
+}
+
+/// The embedding's size relative to the rest skeleton: total fitted bone length over total
+/// rest bone length, over the searched bones.
+fn embedded_scale(skeleton: &FitSkeleton, unit: &[DVec3]) -> f64 {
+    let (mut fitted, mut rest) = (0.0, 0.0);
+    for j in 1..skeleton.len() {
+        if skeleton.placed_after[j] {
+            continue;
+        }
+        if let Some(p) = skeleton.parents[j] {
+            fitted += unit[j].distance(unit[p]);
+            rest += skeleton.bone_length(j);
+        }
+    }
+    if rest > 0.0 && fitted > 0.0 {
+        fitted / rest
+    } else {
+        1.0
+    }
+}
+
+/// Places the joints of short side branches: each bone's rest offset turned by the rotation that
+/// takes its parent bone's rest direction to its fitted one, at the embedding's scale.
+fn place_short_branches(skeleton: &FitSkeleton, unit: &mut [DVec3]) {
+    let scale = embedded_scale(skeleton, unit);
+    for j in 0..skeleton.len() {
+        if !skeleton.placed_after[j] {
+            continue;
+        }
+        let Some(p) = skeleton.parents[j] else {
+            continue;
+        };
+        let turn = match skeleton.parents[p] {
+            Some(pp) => {
+                let rest = (skeleton.rest[p] - skeleton.rest[pp]).normalize_or_zero();
+                let fitted = (unit[p] - unit[pp]).normalize_or_zero();
+                if rest == DVec3::ZERO || fitted == DVec3::ZERO {
+                    DQuat::IDENTITY
+                } else {
+                    DQuat::from_rotation_arc(rest, fitted)
+                }
+            }
+            None => DQuat::IDENTITY,
+        };
+        unit[j] = unit[p] + turn * (skeleton.rest[j] - skeleton.rest[p]) * scale;
+    }
+}
+
+/// The three rig files, as text.
+#[derive(Clone, Debug)]
+pub struct RigFiles {
+    /// `skeleton.out`.
+    pub skeleton: String,
+    /// `attachment.out`.
+    pub attachment: String,
+    /// `joint_names.txt`, when the joints have bone names.
+    pub joint_names: Option<String>,
+    pub fit: Fit,
+}
+
+/// Fits the skeleton into the OBJ mesh and computes its bone heat weights: the content of
+/// `skeleton.out`, `attachment.out` and `joint_names.txt`, as `marionette rig` writes them.
+pub fn rig_files(
+    obj: &ObjMesh,
+    source: SkeletonSource,
+    options: &FitOptions,
+    progress: &mut dyn FnMut(Stage, Duration),
+) -> Result<RigFiles, FitError> {
+    let mesh = FitMesh::from_obj(obj)?;
+    let mut fit = fit_skeleton(&mesh, source, options, progress)?;
+    let clock = Instant::now();
+    let joints: Vec<DVec3> = fit.joints.iter().map(|j| j.position).collect();
+    let parents: Vec<Option<usize>> = fit.joints.iter().map(|j| j.parent).collect();
+    let weights = bone_heat_weights(
+        &obj.positions,
+        &obj.triangles,
+        &joints,
+        &parents,
+        &HeatOptions::default(),
+    )
+    .map_err(|e| FitError::Weights {
+        detail: e.to_string(),
+    })?;
+    if weights.rows != obj.referenced {
+        return Err(FitError::Weights {
+            detail: format!(
+                "{} weight rows for {} referenced vertices",
+                weights.rows.len(),
+                obj.referenced.len()
+            ),
+        });
+    }
+    fit.timings.weights = clock.elapsed();
+    progress(Stage::Weights, fit.timings.weights);
+    Ok(RigFiles {
+        skeleton: write_fitted_skeleton(&fit.joints),
+        attachment: write_attachment(&weights.weights, weights.bones),
+        joint_names: fit.joint_map.as_ref().map(JointMap::write),
+        fit,
+    })
+}
