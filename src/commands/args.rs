@@ -14,18 +14,24 @@ use marionette::render::upload::{Skinning, UploadPath};
 use marionette::render::views::{View, view_colors, view_legend};
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 
+/// How errors name the rig files that `render` and `skin` compute when they are not given.
+pub const RIGGED_SKELETON: &str = "skeleton.out (fitted by marionette)";
+pub const RIGGED_ATTACHMENT: &str = "attachment.out (computed by marionette)";
+pub const RIGGED_JOINT_MAP: &str = "joint_names.txt (written by marionette)";
+
 /// The inputs and animation choices `render` and `skin` share.
 #[derive(clap::Args, Clone)]
 pub struct CharacterArgs {
     /// The mesh (OBJ).
     #[arg(long, value_name = "M.obj")]
     pub mesh: PathBuf,
-    /// Pinocchio's weights (attachment.out).
-    #[arg(long, value_name = "attachment.out")]
-    pub weights: PathBuf,
-    /// Pinocchio's fitted skeleton (skeleton.out).
-    #[arg(long, value_name = "skeleton.out")]
-    pub rig: PathBuf,
+    /// The bone weights (attachment.out, from `marionette rig` or Pinocchio). Without --rig and
+    /// --weights the mesh is rigged first, as `marionette rig` would (about a second).
+    #[arg(long, value_name = "attachment.out", requires = "rig")]
+    pub weights: Option<PathBuf>,
+    /// The skeleton fitted into the mesh (skeleton.out, from `marionette rig` or Pinocchio).
+    #[arg(long, value_name = "skeleton.out", requires = "weights")]
+    pub rig: Option<PathBuf>,
     /// The ASF skeleton.
     #[arg(long, value_name = "S.asf")]
     pub asf: PathBuf,
@@ -33,7 +39,7 @@ pub struct CharacterArgs {
     #[arg(long, value_name = "M.amc")]
     pub amc: PathBuf,
     /// Which ASF bone ends at each fitted joint (joint_names.txt format); inferred when absent.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", requires = "rig")]
     pub joint_map: Option<PathBuf>,
     /// seed: the fitted rest pose with the capture's local rotations; absolute: the capture's
     /// absolute bone orientations.
@@ -110,8 +116,15 @@ impl CharacterArgs {
     pub fn spec(&self) -> anyhow::Result<CharacterSpec> {
         Ok(CharacterSpec {
             mesh: self.mesh.clone(),
-            weights: self.weights.clone(),
-            rig: self.rig.clone(),
+            // Without the files, these name what the fit computes in their place.
+            weights: self
+                .weights
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(RIGGED_ATTACHMENT)),
+            rig: self
+                .rig
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(RIGGED_SKELETON)),
             asf: self.asf.clone(),
             amc: self.amc.clone(),
             joint_map: self.joint_map.clone(),

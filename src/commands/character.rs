@@ -1,20 +1,37 @@
-//! Loading the character for `render` and `skin`, and the reports on stderr that go with it
-//! (reader warnings, the adaptation and its retarget advice), shared with `pose`.
+//! Loading the character for `render`, `skin` and `export-gltf` (rigging the mesh first when
+//! no rig files are given), and the reports on stderr that go with it (reader warnings, the
+//! adaptation and its retarget advice), shared with `pose`.
 
-use marionette::render::character::Character;
-use marionette::rig::{Retarget, Rig};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use anyhow::Context as _;
+
+use marionette::fit::embed::{FitOptions, SkeletonSource, Stage, rig_files};
+use marionette::formats::ObjMesh;
+use marionette::formats::amc::Amc;
+use marionette::formats::asf::Asf;
+use marionette::formats::pinocchio::{Attachment, FittedSkeleton, JointMap};
+use marionette::render::character::{Character, CharacterParts};
+use marionette::rig::{Retarget, Rig, Skeleton};
 
 use super::Globals;
-use super::args::CharacterArgs;
+use super::args::{CharacterArgs, RIGGED_JOINT_MAP};
 
 /// Above this per-bone angle of `A` (degrees) the seed method carries a visible rest-pose
 /// difference into every frame, so `pose` and `render` suggest `--retarget absolute`.
 pub const SUGGEST_ABSOLUTE_DEGREES: f64 = 15.0;
 
 /// Loads the character and reports what the user should know (warnings, the retarget advice).
+/// Without `--rig` and `--weights`, the mesh is rigged here first, as `marionette rig` does.
 pub fn load_character(args: &CharacterArgs, globals: &Globals) -> anyhow::Result<Character> {
     let spec = args.spec()?;
-    let character = Character::load(&spec)?;
+    let character = if args.rig.is_some() {
+        Character::load(&spec)?
+    } else {
+        let parts = rig_here(args, globals)?;
+        Character::from_parts(parts, &spec)?
+    };
     for warning in &character.warnings {
         eprintln!("warning: {warning}");
     }
@@ -56,4 +73,67 @@ pub fn report_adaptation(rig: &Rig, globals: &Globals) {
             }
         }
     }
+}
+
+/// Reads the inputs and fits the whole ASF skeleton into the mesh, with the weights: the
+/// files `marionette rig` would write, kept in memory. Says so, and how long it took.
+fn rig_here(args: &CharacterArgs, globals: &Globals) -> anyhow::Result<CharacterParts> {
+    let asf = Asf::load(&args.asf).context("reading the skeleton (--asf)")?;
+    let amc = Amc::load(&args.amc, &asf).context("reading the motion (--amc)")?;
+    let obj = ObjMesh::load(&args.mesh).context("reading the mesh (--mesh)")?;
+    let skeleton = Skeleton::from_asf(&asf).context("building the skeleton")?;
+    let dropped = vec![false; skeleton.len()];
+    eprintln!(
+        "rig: no --rig/--weights given, so fitting {} into {} first",
+        args.asf.display(),
+        args.mesh.display()
+    );
+    let clock = Instant::now();
+    let verbose = globals.verbose > 0;
+    let mut progress = |stage: Stage, took: Duration| {
+        if verbose {
+            eprintln!(
+                "rig: {:<34} {:8.1} ms",
+                stage.name(),
+                took.as_secs_f64() * 1e3
+            );
+        }
+    };
+    let source = SkeletonSource::Asf {
+        skeleton: &skeleton,
+        dropped: &dropped,
+    };
+    let files =
+        rig_files(&obj, source, &FitOptions::default(), &mut progress).with_context(|| {
+            format!(
+                "rigging {} (or pass a rig: --rig skeleton.out --weights attachment.out)",
+                args.mesh.display()
+            )
+        })?;
+    eprintln!(
+        "rig: fitted {} joints and computed their weights in {:.2} s; `marionette rig --mesh {} --asf {} --out DIR` \
+         writes them for --rig, --weights and --joint-map next time",
+        files.fit.joints.len(),
+        clock.elapsed().as_secs_f64(),
+        args.mesh.display(),
+        args.asf.display()
+    );
+    let spec = args.spec()?;
+    let fitted = FittedSkeleton::parse(&files.skeleton, &spec.rig)?;
+    let attachment = Attachment::parse(&files.attachment, &spec.weights, fitted.joints.len())?;
+    let joint_map = match &files.joint_names {
+        Some(text) => {
+            let label = Path::new(RIGGED_JOINT_MAP);
+            Some((JointMap::parse(text, label)?, label.to_path_buf()))
+        }
+        None => None,
+    };
+    Ok(CharacterParts {
+        obj,
+        attachment,
+        fitted,
+        asf,
+        amc,
+        joint_map,
+    })
 }
