@@ -1,7 +1,22 @@
 //! One frame of `SkinnedRenderer`: the caller's input written for the GPU, then the command
 //! buffer recorded (transfers, the pass with each panel and the HUD, readback) and submitted.
 
-use super::*;
+use std::time::Instant;
+
+use ash::vk;
+use glam::{Mat4, Vec3};
+
+use crate::gpu::GpuError;
+use crate::gpu::palette::PaletteSource;
+use crate::gpu::pass;
+use crate::gpu::pipeline::PipelineLayout;
+use crate::gpu::recorder::Recorder;
+use crate::render::error::{RenderError, RenderResult};
+use crate::render::scene::{BACKGROUND, SceneUniforms};
+use crate::skin::batch;
+
+use super::setup::PUSH_STAGES;
+use super::{Deformation, FrameInput, FrameTimings, GroundPush, SkinnedRenderer};
 
 impl SkinnedRenderer {
     /// Lets `prepare` fill the frame's input, writes it for the GPU, records and submits.

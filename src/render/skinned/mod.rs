@@ -25,31 +25,23 @@ use std::time::Instant;
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
-use gpu_allocator::MemoryLocation;
 
+use crate::gpu::Context;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::command::{CommandPool, Fence};
-use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
 use crate::gpu::image::{COLOR_FORMAT, OffscreenTarget};
-use crate::gpu::palette::{self, PaletteSource, PaletteSpec, UploadStrategy, VertexStream};
+use crate::gpu::palette::{PaletteSource, UploadStrategy, VertexStream};
 use crate::gpu::pass::{self, Readback};
 use crate::gpu::pipeline::{
     GraphicsPipelineDesc, Pipeline, PipelineLayout, vertex_attribute, vertex_binding,
 };
 use crate::gpu::query::TimestampPool;
-use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
 use crate::gpu::shaders::{self, ShaderModule};
-use crate::gpu::upload::{as_bytes, upload_indices, upload_vertices};
-use crate::gpu::{Context, GpuError};
 use crate::skin::batch::{self, RestVertex, SkinnedVertex};
 
 use super::error::{RenderError, RenderResult};
 use super::hud::{HudLayout, HudPass};
-use super::layout::{
-    BONES_BINDING, CAPTURE_BINDING, INSTANCE_PUSH_OFFSET, MAX_BONES, PALETTE_SET,
-    PUSH_CONSTANT_BYTES, SCENE_BINDING,
-};
 use super::overlay::{Overlay, OverlayGeometry, SkeletonOverlay};
 use super::scene::{BACKGROUND, SceneUniforms};
 
@@ -57,8 +49,8 @@ mod frame;
 mod setup;
 
 use setup::{
-    FrameSet, MeshBuffers, PUSH_STAGES, PipelineParts, capture_buffer, capture_pipeline,
-    check_inputs, palette_spec, skinning_layout, target_extents,
+    FrameSet, MeshBuffers, PipelineParts, capture_buffer, capture_pipeline, check_inputs,
+    palette_spec, skinning_layout, target_extents,
 };
 
 /// Frames the CPU may prepare while the GPU still works on earlier ones.

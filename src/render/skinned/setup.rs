@@ -1,7 +1,35 @@
 //! The steps of `SkinnedRenderer::with_upload`, in the order it takes them: each creates one
 //! group of Vulkan objects and says why.
 
-use super::*;
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use crate::gpu::buffer::Buffer;
+use crate::gpu::command::{CommandPool, Fence};
+use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
+use crate::gpu::image::{COLOR_FORMAT, OffscreenTarget};
+use crate::gpu::palette::{self, PaletteSource, PaletteSpec, UploadStrategy, VertexStream};
+use crate::gpu::pass::Readback;
+use crate::gpu::pipeline::{GraphicsPipelineDesc, Pipeline, PipelineLayout};
+use crate::gpu::query::TimestampPool;
+use crate::gpu::recorder::Recorder;
+use crate::gpu::ring::UniformRing;
+use crate::gpu::shaders::{self, ShaderModule};
+use crate::gpu::upload::{as_bytes, upload_indices, upload_vertices};
+use crate::gpu::{Context, GpuError};
+use crate::render::error::{RenderError, RenderResult};
+use crate::render::layout::{
+    BONES_BINDING, CAPTURE_BINDING, INSTANCE_PUSH_OFFSET, MAX_BONES, PALETTE_SET,
+    PUSH_CONSTANT_BYTES, SCENE_BINDING,
+};
+use crate::skin::batch::{self, SkinnedVertex};
+
+use super::{
+    ComparePanel, CpuSkinning, Deformation, FRAMES_IN_FLIGHT, FrameSlot, RendererOptions,
+    SkinnedMesh, TIMESTAMPS, UploadOptions, cpu_vertex_input, joint_format, skin_vertex_input,
+};
 
 /// Rejects what the renderer cannot draw before any Vulkan object exists: an empty or
 /// inconsistent mesh, a skeleton the palette cannot hold, no instances, and strategies or
