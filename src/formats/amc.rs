@@ -66,229 +66,251 @@ struct Missing {
 }
 
 fn parse(text: &str, path: &Path, asf: &Asf) -> Result<Amc, FormatError> {
-    let error = |line: usize, message: String| FormatError::at(path, line, message);
-    let mut warnings = Vec::new();
-    let names: HashMap<&str, Target> = asf
-        .bones
-        .iter()
-        .enumerate()
-        .map(|(i, bone)| (bone.name.as_str(), Target::Bone(i)))
-        .chain(std::iter::once(("root", Target::Root)))
-        .collect();
-    // Rotation-to-radian factors per value, fixed once the header names the unit.
-    let mut angle: Option<AngleUnit> = None;
-    let mut factors: Vec<Vec<f64>> = Vec::new();
-    let mut root_factors = [1.0; 6];
+    let mut parser = Parser::new(path, asf);
+    for (index, raw) in text.split('\n').enumerate() {
+        parser.line(index + 1, raw)?;
+    }
+    parser.finish(text)
+}
 
-    let mut frames: Vec<AmcFrame> = Vec::new();
-    // The bone order of the previous frame: the next line is almost always the same bone
-    // as in the previous frame, which saves a hash lookup per line.
-    let mut previous_order: Vec<Target> = Vec::new();
-    let mut current_order: Vec<Target> = Vec::new();
-    // Line on which each target was set in the current frame (0 = not yet).
-    let mut seen_bone: Vec<usize> = vec![0; asf.bones.len()];
-    let mut seen_root = 0usize;
-    let mut missing: Vec<Option<Missing>> = (0..asf.bones.len()).map(|_| None).collect();
-    let mut root_missing: Option<Missing> = None;
+/// The reader's state between lines: the header's unit, the frames so far, and the
+/// bookkeeping behind the "bone twice in a frame" errors and "missing" warnings.
+struct Parser<'a> {
+    path: &'a Path,
+    asf: &'a Asf,
+    names: HashMap<&'a str, Target>,
+    /// Set by the header; fixed (defaulting to degrees) at the first frame.
+    angle: Option<AngleUnit>,
+    /// Rotation-to-radian factors per value, fixed once the header names the unit.
+    factors: Vec<Vec<f64>>,
+    root_factors: [f64; 6],
+    frames: Vec<AmcFrame>,
+    /// The bone order of the previous frame: the next line is almost always the same bone
+    /// as in the previous frame, which saves a hash lookup per line.
+    previous_order: Vec<Target>,
+    current_order: Vec<Target>,
+    /// Line on which each target was set in the current frame (0 = not yet).
+    seen_bone: Vec<usize>,
+    seen_root: usize,
+    missing: Vec<Option<Missing>>,
+    root_missing: Option<Missing>,
+    warnings: Vec<Warning>,
+}
 
-    let close_frame = |frame: &AmcFrame,
-                       seen_bone: &mut [usize],
-                       seen_root: &mut usize,
-                       missing: &mut [Option<Missing>],
-                       root_missing: &mut Option<Missing>| {
-        let note = |slot: &mut Option<Missing>| match slot {
-            Some(m) => m.frames += 1,
-            None => {
-                *slot = Some(Missing {
-                    frames: 1,
-                    first_frame: frame.number,
-                    first_line: frame.line,
-                })
-            }
-        };
-        for (i, seen) in seen_bone.iter_mut().enumerate() {
-            let has_dofs = asf.bones.get(i).is_some_and(|b| !b.dofs.is_empty());
-            if *seen == 0 && has_dofs {
-                if let Some(slot) = missing.get_mut(i) {
-                    note(slot);
-                }
-            }
-            *seen = 0;
+impl<'a> Parser<'a> {
+    fn new(path: &'a Path, asf: &'a Asf) -> Parser<'a> {
+        let names = asf
+            .bones
+            .iter()
+            .enumerate()
+            .map(|(i, bone)| (bone.name.as_str(), Target::Bone(i)))
+            .chain(std::iter::once(("root", Target::Root)))
+            .collect();
+        Parser {
+            path,
+            asf,
+            names,
+            angle: None,
+            factors: Vec::new(),
+            root_factors: [1.0; 6],
+            frames: Vec::new(),
+            previous_order: Vec::new(),
+            current_order: Vec::new(),
+            seen_bone: vec![0; asf.bones.len()],
+            seen_root: 0,
+            missing: (0..asf.bones.len()).map(|_| None).collect(),
+            root_missing: None,
+            warnings: Vec::new(),
         }
-        if *seen_root == 0 {
-            note(root_missing);
-        }
-        *seen_root = 0;
-    };
+    }
 
-    let mut line_no = 0usize;
-    for raw in text.split('\n') {
-        line_no += 1;
+    fn error(&self, line: usize, message: String) -> FormatError {
+        FormatError::at(self.path, line, message)
+    }
+
+    /// One line: a header keyword, a frame number alone on its line, or a bone line.
+    fn line(&mut self, line_no: usize, raw: &str) -> Result<(), FormatError> {
         // A token starting with `#` begins a comment. Checking tokens rather than searching
         // each line for `#` saves a pass over the bytes (`3#x` is then a bad number, not 3).
         let mut tokens = raw
             .split_ascii_whitespace()
             .take_while(|token| !token.starts_with('#'));
         let Some(first) = tokens.next() else {
-            continue;
+            return Ok(());
         };
-        let is_keyword = first.starts_with(':');
-        let is_digit = first.as_bytes().first().is_some_and(u8::is_ascii_digit);
+        if first.starts_with(':') {
+            return self.header_keyword(line_no, first);
+        }
+        let second = tokens.next();
+        if first.as_bytes().first().is_some_and(u8::is_ascii_digit) && second.is_none() {
+            return self.frame_number(line_no, first);
+        }
+        self.bone_line(line_no, first, second.into_iter().chain(tokens))
+    }
 
-        if is_keyword {
-            if !frames.is_empty() {
-                return Err(error(
+    fn header_keyword(&mut self, line_no: usize, keyword: &str) -> Result<(), FormatError> {
+        if !self.frames.is_empty() {
+            return Err(self.error(
+                line_no,
+                format!(
+                    "expected a bone line or a frame number, found the header keyword {} after the first frame",
+                    quote(keyword)
+                ),
+            ));
+        }
+        match keyword.to_ascii_uppercase().as_str() {
+            ":FULLY-SPECIFIED" => {}
+            ":DEGREES" => self.angle = Some(AngleUnit::Degrees),
+            ":RADIANS" => self.angle = Some(AngleUnit::Radians),
+            _ => self.warnings.push(Warning::at(
+                self.path,
+                line_no,
+                format!("ignored the unknown header keyword {}", quote(keyword)),
+            )),
+        }
+        Ok(())
+    }
+
+    /// Starts a frame: closes the previous one, or ends the header before the first.
+    fn frame_number(&mut self, line_no: usize, token: &str) -> Result<(), FormatError> {
+        let number: u64 = token
+            .parse()
+            .ok()
+            .filter(|n| *n <= MAX_FRAME_NUMBER)
+            .ok_or_else(|| {
+                self.error(
                     line_no,
                     format!(
-                        "expected a bone line or a frame number, found the header keyword {} after the first frame",
-                        quote(first)
+                        "expected a frame number from 0 to {MAX_FRAME_NUMBER}, found {}",
+                        quote(token)
+                    ),
+                )
+            })?;
+        if let Some(last) = self.frames.last() {
+            if number <= last.number {
+                return Err(self.error(
+                    line_no,
+                    format!(
+                        "expected a frame number above {} (frame numbers must increase), found {number}",
+                        last.number
                     ),
                 ));
             }
-            match first.to_ascii_uppercase().as_str() {
-                ":FULLY-SPECIFIED" => {}
-                ":DEGREES" => angle = Some(AngleUnit::Degrees),
-                ":RADIANS" => angle = Some(AngleUnit::Radians),
-                _ => warnings.push(Warning::at(
-                    path,
+            self.close_frame();
+            std::mem::swap(&mut self.previous_order, &mut self.current_order);
+            self.current_order.clear();
+        } else {
+            self.fix_angle_unit(line_no);
+        }
+        self.frames.push(AmcFrame {
+            number,
+            line: line_no,
+            root: [0.0; 6],
+            bones: self
+                .asf
+                .bones
+                .iter()
+                .map(|bone| vec![0.0; bone.dofs.len()])
+                .collect(),
+        });
+        Ok(())
+    }
+
+    /// The header is over: fixes the unit and the per-value factors to radians.
+    fn fix_angle_unit(&mut self, line_no: usize) {
+        let unit = match self.angle {
+            Some(unit) => unit,
+            None => {
+                self.warnings.push(Warning::at(
+                    self.path,
                     line_no,
-                    format!("ignored the unknown header keyword {}", quote(first)),
-                )),
+                    "no :DEGREES or :RADIANS before the first frame; assuming degrees",
+                ));
+                AngleUnit::Degrees
             }
-            continue;
+        };
+        self.angle = Some(unit);
+        let to_radians = unit.to_radians_factor();
+        let factor = |dof: &Dof| if dof.is_rotation() { to_radians } else { 1.0 };
+        self.factors = self
+            .asf
+            .bones
+            .iter()
+            .map(|bone| bone.dofs.iter().map(factor).collect())
+            .collect();
+        for (slot, dof) in self.root_factors.iter_mut().zip(&self.asf.root.order) {
+            *slot = factor(dof);
         }
+    }
 
-        let second = tokens.next();
-        if is_digit && second.is_none() {
-            // A frame number, alone on its line.
-            let number: u64 = first
-                .parse()
-                .ok()
-                .filter(|n| *n <= MAX_FRAME_NUMBER)
-                .ok_or_else(|| {
-                    error(
-                        line_no,
-                        format!(
-                            "expected a frame number from 0 to {MAX_FRAME_NUMBER}, found {}",
-                            quote(first)
-                        ),
-                    )
-                })?;
-            if let Some(last) = frames.last() {
-                if number <= last.number {
-                    return Err(error(
-                        line_no,
-                        format!(
-                            "expected a frame number above {} (frame numbers must increase), found {number}",
-                            last.number
-                        ),
-                    ));
-                }
-                close_frame(
-                    last,
-                    &mut seen_bone,
-                    &mut seen_root,
-                    &mut missing,
-                    &mut root_missing,
-                );
-                std::mem::swap(&mut previous_order, &mut current_order);
-                current_order.clear();
-            } else {
-                // The header is over: fix the unit.
-                let unit = match angle {
-                    Some(unit) => unit,
-                    None => {
-                        warnings.push(Warning::at(
-                            path,
-                            line_no,
-                            "no :DEGREES or :RADIANS before the first frame; assuming degrees",
-                        ));
-                        AngleUnit::Degrees
-                    }
-                };
-                angle = Some(unit);
-                let to_radians = unit.to_radians_factor();
-                let factor = |dof: &Dof| if dof.is_rotation() { to_radians } else { 1.0 };
-                factors = asf
-                    .bones
-                    .iter()
-                    .map(|bone| bone.dofs.iter().map(factor).collect())
-                    .collect();
-                for (slot, dof) in root_factors.iter_mut().zip(&asf.root.order) {
-                    *slot = factor(dof);
+    /// Counts the bones (with dofs) and the root that the last frame left out, and resets the
+    /// per-frame "seen" lines.
+    fn close_frame(&mut self) {
+        let Some(frame) = self.frames.last() else {
+            return;
+        };
+        let (number, line) = (frame.number, frame.line);
+        let note = |slot: &mut Option<Missing>| match slot {
+            Some(m) => m.frames += 1,
+            None => {
+                *slot = Some(Missing {
+                    frames: 1,
+                    first_frame: number,
+                    first_line: line,
+                })
+            }
+        };
+        for (i, seen) in self.seen_bone.iter_mut().enumerate() {
+            let has_dofs = self.asf.bones.get(i).is_some_and(|b| !b.dofs.is_empty());
+            if *seen == 0 && has_dofs {
+                if let Some(slot) = self.missing.get_mut(i) {
+                    note(slot);
                 }
             }
-            frames.push(AmcFrame {
-                number,
-                line: line_no,
-                root: [0.0; 6],
-                bones: asf
-                    .bones
-                    .iter()
-                    .map(|bone| vec![0.0; bone.dofs.len()])
-                    .collect(),
-            });
-            continue;
+            *seen = 0;
         }
+        if self.seen_root == 0 {
+            note(&mut self.root_missing);
+        }
+        self.seen_root = 0;
+    }
 
-        // A bone line.
-        let Some(frame) = frames.last_mut() else {
-            return Err(error(
+    /// `name v1 v2 ...`: the values into the current frame's slot for that bone.
+    fn bone_line<'t>(
+        &mut self,
+        line_no: usize,
+        first: &str,
+        tokens: impl Iterator<Item = &'t str>,
+    ) -> Result<(), FormatError> {
+        if self.frames.is_empty() {
+            return Err(self.error(
                 line_no,
                 format!(
                     "expected a frame number before the first bone line, found {}",
                     quote(first)
                 ),
             ));
+        }
+        let target = self.target_of(line_no, first)?;
+        self.current_order.push(target);
+        let asf = self.asf;
+        let path = self.path;
+        let error = |message: String| FormatError::at(path, line_no, message);
+        let Some(frame) = self.frames.last_mut() else {
+            return Err(error(format!("internal: no frame for {}", quote(first))));
         };
-        let position = current_order.len();
-        let predicted = previous_order
-            .get(position)
-            .copied()
-            .filter(|target| match target {
-                Target::Root => first == "root",
-                Target::Bone(i) => asf.bones.get(*i).is_some_and(|b| b.name == first),
-            });
-        let target = match predicted.or_else(|| names.get(first).copied()) {
-            Some(target) => target,
-            None => {
-                let mut e = error(
-                    line_no,
-                    format!(
-                        "expected a bone of the skeleton {}, found the unknown bone {}",
-                        asf.path.display(),
-                        quote(first)
-                    ),
-                );
-                if first.parse::<u64>().is_ok() {
-                    e.message = format!(
-                        "expected a frame number alone on its line or a bone name, found {} followed by values",
-                        quote(first)
-                    );
-                } else if let Some(close) = asf
-                    .bones
-                    .iter()
-                    .find(|b| b.name.eq_ignore_ascii_case(first))
-                {
-                    e = e.with_hint(format!(
-                        "bone names are case-sensitive; the skeleton has {}",
-                        quote(&close.name)
-                    ));
-                } else {
-                    e = e.with_hint("is this motion for another skeleton (ASF)?");
-                }
-                return Err(e);
-            }
-        };
-        current_order.push(target);
-        let tokens = second.into_iter().chain(tokens);
         let (values, scale, seen, bone_name): (&mut [f64], &[f64], &mut usize, &str) = match target
         {
-            Target::Root => (&mut frame.root, &root_factors, &mut seen_root, "root"),
+            Target::Root => (
+                &mut frame.root,
+                &self.root_factors,
+                &mut self.seen_root,
+                "root",
+            ),
             Target::Bone(i) => match (
                 frame.bones.get_mut(i),
-                factors.get(i),
-                seen_bone.get_mut(i),
+                self.factors.get(i),
+                self.seen_bone.get_mut(i),
                 asf.bones.get(i),
             ) {
                 (Some(values), Some(scale), Some(seen), Some(bone)) => (
@@ -298,131 +320,179 @@ fn parse(text: &str, path: &Path, asf: &Asf) -> Result<Amc, FormatError> {
                     bone.name.as_str(),
                 ),
                 _ => {
-                    return Err(error(
-                        line_no,
-                        format!("internal: no slot for {}", quote(first)),
-                    ));
+                    return Err(error(format!("internal: no slot for {}", quote(first))));
                 }
             },
         };
         if *seen != 0 {
-            return Err(error(
-                line_no,
-                format!(
-                    "expected each bone once per frame, found {} again (first on line {} in frame {})",
-                    quote(bone_name),
-                    *seen,
-                    frame.number
-                ),
-            ));
+            return Err(error(format!(
+                "expected each bone once per frame, found {} again (first on line {} in frame {})",
+                quote(bone_name),
+                *seen,
+                frame.number
+            )));
         }
         *seen = line_no;
         let expected = values.len();
-        let mut count = 0;
-        for token in tokens {
-            if count == expected {
-                count += 1;
-                break;
-            }
-            let value: f64 = match token.parse::<f64>() {
-                Ok(v) if v.is_finite() => v,
-                Ok(_) => {
-                    return Err(error(
-                        line_no,
-                        format!(
-                            "expected a finite number as value {} of {}, found {}",
-                            count + 1,
-                            quote(bone_name),
-                            quote(token)
-                        ),
-                    ));
-                }
-                Err(_) => {
-                    return Err(error(
-                        line_no,
-                        format!(
-                            "expected a number as value {} of {}, found {}",
-                            count + 1,
-                            quote(bone_name),
-                            quote(token)
-                        ),
-                    ));
-                }
-            };
-            values[count] = value * scale[count];
-            count += 1;
-        }
+        let count = read_values(values, scale, tokens, bone_name, error)?;
         if count != expected {
             let what = if count > expected {
                 "more".to_string()
             } else {
                 count.to_string()
             };
-            let dofs = match target {
-                Target::Root => "root order".to_string(),
-                Target::Bone(i) => {
-                    let names: Vec<&str> = asf
-                        .bones
-                        .get(i)
-                        .map(|b| b.dofs.iter().map(|d| d.name()).collect())
-                        .unwrap_or_default();
-                    if names.is_empty() {
-                        "no dof in the ASF".to_string()
-                    } else {
-                        format!("dof {}", names.join(" "))
-                    }
-                }
-            };
-            return Err(error(
-                line_no,
-                format!(
-                    "expected {expected} values for {} ({dofs}), found {what}",
-                    quote(bone_name)
-                ),
+            return Err(error(format!(
+                "expected {expected} values for {} ({}), found {what}",
+                quote(bone_name),
+                self.dof_description(target)
+            )));
+        }
+        Ok(())
+    }
+
+    /// The root or bone a line names; the previous frame's order predicts it.
+    fn target_of(&self, line_no: usize, name: &str) -> Result<Target, FormatError> {
+        let asf = self.asf;
+        let predicted = self
+            .previous_order
+            .get(self.current_order.len())
+            .copied()
+            .filter(|target| match target {
+                Target::Root => name == "root",
+                Target::Bone(i) => asf.bones.get(*i).is_some_and(|b| b.name == name),
+            });
+        predicted
+            .or_else(|| self.names.get(name).copied())
+            .ok_or_else(|| self.unknown_bone(line_no, name))
+    }
+
+    /// The error for a line whose first token names no bone, with a hint at the likely cause.
+    fn unknown_bone(&self, line_no: usize, name: &str) -> FormatError {
+        let asf = self.asf;
+        let mut e = self.error(
+            line_no,
+            format!(
+                "expected a bone of the skeleton {}, found the unknown bone {}",
+                asf.path.display(),
+                quote(name)
+            ),
+        );
+        if name.parse::<u64>().is_ok() {
+            e.message = format!(
+                "expected a frame number alone on its line or a bone name, found {} followed by values",
+                quote(name)
+            );
+        } else if let Some(close) = asf.bones.iter().find(|b| b.name.eq_ignore_ascii_case(name)) {
+            e = e.with_hint(format!(
+                "bone names are case-sensitive; the skeleton has {}",
+                quote(&close.name)
             ));
+        } else {
+            e = e.with_hint("is this motion for another skeleton (ASF)?");
+        }
+        e
+    }
+
+    /// What a line for `target` should hold, for the value-count error.
+    fn dof_description(&self, target: Target) -> String {
+        match target {
+            Target::Root => "root order".to_string(),
+            Target::Bone(i) => {
+                let names: Vec<&str> = self
+                    .asf
+                    .bones
+                    .get(i)
+                    .map(|b| b.dofs.iter().map(|d| d.name()).collect())
+                    .unwrap_or_default();
+                if names.is_empty() {
+                    "no dof in the ASF".to_string()
+                } else {
+                    format!("dof {}", names.join(" "))
+                }
+            }
         }
     }
 
-    let Some(last) = frames.last() else {
-        return Err(error(
-            last_line(text),
-            "expected at least one frame (a line holding a frame number), found none".to_string(),
-        ));
-    };
-    close_frame(
-        last,
-        &mut seen_bone,
-        &mut seen_root,
-        &mut missing,
-        &mut root_missing,
-    );
-    let mut note_missing = |name: &str, m: &Missing| {
-        warnings.push(Warning::at(
-            path,
-            m.first_line,
-            format!(
-                "bone {} is missing from {} of {} frames (the first is frame {}); its values are 0 there",
-                quote(name),
-                m.frames,
-                frames.len(),
-                m.first_frame
-            ),
-        ))
-    };
-    if let Some(m) = &root_missing {
-        note_missing("root", m);
-    }
-    for (bone, m) in asf.bones.iter().zip(&missing) {
-        if let Some(m) = m {
-            note_missing(&bone.name, m);
+    /// After the last line: closes the last frame and warns once per bone missing from frames.
+    fn finish(mut self, text: &str) -> Result<Amc, FormatError> {
+        if self.frames.is_empty() {
+            return Err(self.error(
+                last_line(text),
+                "expected at least one frame (a line holding a frame number), found none"
+                    .to_string(),
+            ));
         }
+        self.close_frame();
+        let frame_count = self.frames.len();
+        let path = self.path;
+        let mut note_missing = |name: &str, m: &Missing| {
+            self.warnings.push(Warning::at(
+                path,
+                m.first_line,
+                format!(
+                    "bone {} is missing from {} of {} frames (the first is frame {}); its values are 0 there",
+                    quote(name),
+                    m.frames,
+                    frame_count,
+                    m.first_frame
+                ),
+            ))
+        };
+        if let Some(m) = &self.root_missing {
+            note_missing("root", m);
+        }
+        for (bone, m) in self.asf.bones.iter().zip(&self.missing) {
+            if let Some(m) = m {
+                note_missing(&bone.name, m);
+            }
+        }
+        Ok(Amc {
+            path: path.to_path_buf(),
+            angle: self.angle.unwrap_or(AngleUnit::Degrees),
+            frames: self.frames,
+            warnings: self.warnings,
+        })
     }
-    Ok(Amc {
-        path: path.to_path_buf(),
-        angle: angle.unwrap_or(AngleUnit::Degrees),
-        frames,
-        warnings,
-    })
+}
+
+/// Reads a line's values into `values`, scaled to radians by `scale`; returns how many the
+/// line holds (one past `values.len()` as soon as there are more).
+fn read_values<'t>(
+    values: &mut [f64],
+    scale: &[f64],
+    tokens: impl Iterator<Item = &'t str>,
+    bone_name: &str,
+    error: impl Fn(String) -> FormatError,
+) -> Result<usize, FormatError> {
+    let expected = values.len();
+    let mut count = 0;
+    for token in tokens {
+        if count == expected {
+            return Ok(count + 1);
+        }
+        let value: f64 = match token.parse::<f64>() {
+            Ok(v) if v.is_finite() => v,
+            Ok(_) => {
+                return Err(error(format!(
+                    "expected a finite number as value {} of {}, found {}",
+                    count + 1,
+                    quote(bone_name),
+                    quote(token)
+                )));
+            }
+            Err(_) => {
+                return Err(error(format!(
+                    "expected a number as value {} of {}, found {}",
+                    count + 1,
+                    quote(bone_name),
+                    quote(token)
+                )));
+            }
+        };
+        values[count] = value * scale[count];
+        count += 1;
+    }
+    Ok(count)
 }
 
 /// Writes `:FULLY-SPECIFIED :DEGREES` AMC text that [`Amc::parse`] reads back to the same values
