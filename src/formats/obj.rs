@@ -87,201 +87,270 @@ struct Scan {
 }
 
 fn scan(text: &str, path: &Path) -> Result<Scan, FormatError> {
-    let error = |line: usize, message: String| FormatError::at(path, line, message);
-    let mut positions: Vec<DVec3> = Vec::new();
-    let mut texcoords = 0usize;
-    let mut normals = 0usize;
-    // Whether `v` lines carry colours: tobj needs all or none.
-    let mut colored: Option<(bool, usize)> = None;
-    let mut corners: Vec<u32> = Vec::new();
-    let mut face: Vec<u32> = Vec::new();
-    let mut all_normals = true;
-    let mut any_normal = false;
-    let mut short_faces: Option<(usize, usize)> = None;
-    let mut warnings = Vec::new();
+    let mut scanner = Scanner::new(path);
+    for (line, raw) in numbered_lines(text) {
+        scanner.line(line, raw)?;
+    }
+    scanner.finish(text)
+}
 
-    let number = |token: &str, line: usize, what: &str| -> Result<f64, FormatError> {
+/// The scan's state between lines.
+struct Scanner<'a> {
+    path: &'a Path,
+    positions: Vec<DVec3>,
+    texcoords: usize,
+    normals: usize,
+    /// Whether `v` lines carry colours: tobj needs all or none.
+    colored: Option<(bool, usize)>,
+    corners: Vec<u32>,
+    /// The current face's position indices, reused from face to face.
+    face: Vec<u32>,
+    all_normals: bool,
+    any_normal: bool,
+    /// The first face of fewer than 3 vertices, and how many there are.
+    short_faces: Option<(usize, usize)>,
+    warnings: Vec<Warning>,
+}
+
+impl<'a> Scanner<'a> {
+    fn new(path: &'a Path) -> Scanner<'a> {
+        Scanner {
+            path,
+            positions: Vec::new(),
+            texcoords: 0,
+            normals: 0,
+            colored: None,
+            corners: Vec::new(),
+            face: Vec::new(),
+            all_normals: true,
+            any_normal: false,
+            short_faces: None,
+            warnings: Vec::new(),
+        }
+    }
+
+    fn error(&self, line: usize, message: String) -> FormatError {
+        FormatError::at(self.path, line, message)
+    }
+
+    fn number(&self, token: &str, line: usize, what: &str) -> Result<f64, FormatError> {
         match token.parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(v),
-            _ => Err(FormatError::at(
-                path,
+            _ => Err(self.error(
                 line,
                 format!("expected {what} (a finite number), found {}", quote(token)),
             )),
         }
-    };
+    }
 
-    for (line, raw) in numbered_lines(text) {
+    /// One line, dispatched on its keyword; the ones tobj ignores are skipped.
+    fn line(&mut self, line: usize, raw: &str) -> Result<(), FormatError> {
         // Tokenised exactly as tobj does, so that both read the same values.
         let mut words = raw.split_whitespace();
         let Some(keyword) = words.next() else {
-            continue;
+            return Ok(());
         };
         let rest: Vec<&str> = words.collect();
         match keyword {
-            "v" => {
-                let kind = match rest.len() {
-                    3 | 4 => false,
-                    6 => true,
-                    n => {
-                        return Err(error(
-                            line,
-                            format!(
-                                "expected `v x y z` (optionally `w`, or `r g b`), found {n} values"
-                            ),
-                        ));
-                    }
-                };
-                let mut p = DVec3::ZERO;
-                for (i, token) in rest.iter().take(3).enumerate() {
-                    p[i] = number(token, line, "a vertex coordinate")?;
-                }
-                if let Some(w) = rest.get(3).filter(|_| rest.len() == 4) {
-                    let w = number(w, line, "the vertex weight w")?;
-                    if w == 0.0 {
-                        return Err(error(line, "expected a non-zero w, found 0".to_string()));
-                    }
-                    p /= w;
-                    if !p.is_finite() {
-                        return Err(error(
-                            line,
-                            "expected finite coordinates after dividing by w, found an overflow"
-                                .to_string(),
-                        ));
-                    }
-                }
-                if kind {
-                    for token in &rest[3..] {
-                        number(token, line, "a colour component")?;
-                    }
-                }
-                match colored {
-                    None => colored = Some((kind, line)),
-                    Some((first, first_line)) if first != kind => {
-                        return Err(error(
-                            line,
-                            format!(
-                                "expected every `v` line to have colours or none, found {} here but {} on line {first_line}",
-                                if kind { "colours" } else { "none" },
-                                if first { "colours" } else { "none" },
-                            ),
-                        ));
-                    }
-                    Some(_) => {}
-                }
-                positions.push(p);
-            }
-            "vt" => {
-                if rest.len() < 2 {
-                    return Err(error(
-                        line,
-                        format!("expected `vt u v`, found {} values", rest.len()),
-                    ));
-                }
-                for token in rest.iter().take(2) {
-                    number(token, line, "a texture coordinate")?;
-                }
-                texcoords += 1;
-            }
-            "vn" => {
-                if rest.len() < 3 {
-                    return Err(error(
-                        line,
-                        format!("expected `vn x y z`, found {} values", rest.len()),
-                    ));
-                }
-                for token in rest.iter().take(3) {
-                    number(token, line, "a normal component")?;
-                }
-                normals += 1;
-            }
-            "f" | "l" => {
-                face.clear();
-                let mut has_normal = Vec::with_capacity(rest.len());
-                for token in &rest {
-                    let (v, vn) = corner(token, line, path, positions.len(), texcoords, normals)?;
-                    face.push(v);
-                    has_normal.push(vn);
-                }
-                if face.is_empty() {
-                    // tobj fails on it ("invalid polygon"), without saying where.
-                    return Err(error(
-                        line,
-                        format!("expected vertex indices after `{keyword}`, found none"),
-                    ));
-                }
-                if keyword == "l" {
-                    if face.len() > 2 {
-                        return Err(error(
-                            line,
-                            format!(
-                                "expected a line element of 2 vertices (polylines are not supported), found {}",
-                                face.len()
-                            ),
-                        ));
-                    }
-                    continue;
-                }
-                if face.len() < 3 {
-                    match &mut short_faces {
-                        Some((_, count)) => *count += 1,
-                        None => short_faces = Some((line, 1)),
-                    }
-                    continue;
-                }
-                // tobj's triangulation: a fan from the first corner.
-                for i in 1..face.len() - 1 {
-                    corners.extend([face[0], face[i], face[i + 1]]);
-                    for has in [has_normal[0], has_normal[i], has_normal[i + 1]] {
-                        all_normals &= has;
-                        any_normal |= has;
-                    }
-                }
-            }
+            "v" => self.vertex(line, &rest),
+            "vt" => self.texcoord(line, &rest),
+            "vn" => self.normal(line, &rest),
+            "f" | "l" => self.element(line, keyword, &rest),
             // tobj takes the name after the first space and rejects an empty one.
-            "usemtl" if raw.split_once(' ').unwrap_or_default().1.trim().is_empty() => {
-                return Err(error(
+            "usemtl" if raw.split_once(' ').unwrap_or_default().1.trim().is_empty() => Err(self
+                .error(
                     line,
                     "expected a material name after `usemtl`, found none".to_string(),
-                ));
-            }
+                )),
             "mtllib" => {
-                let name = raw.split_once(' ').unwrap_or_default().1.trim();
-                let file = path.parent().unwrap_or(Path::new("")).join(name);
-                if name.is_empty() || !file.is_file() {
-                    warnings.push(Warning::at(
-                        path,
-                        line,
-                        format!(
-                            "material library {} not found; materials are not used",
-                            quote(name)
-                        ),
-                    ));
-                }
+                self.material_library(line, raw);
+                Ok(())
             }
-            _ => {}
+            _ => Ok(()),
         }
     }
-    if let Some((line, count)) = short_faces {
-        warnings.push(Warning::at(
-            path,
-            line,
-            format!("ignored {count} faces of fewer than 3 vertices (the first is here)"),
-        ));
+
+    /// `v x y z`, `v x y z w` or `v x y z r g b`.
+    fn vertex(&mut self, line: usize, rest: &[&str]) -> Result<(), FormatError> {
+        let kind = match rest.len() {
+            3 | 4 => false,
+            6 => true,
+            n => {
+                return Err(self.error(
+                    line,
+                    format!("expected `v x y z` (optionally `w`, or `r g b`), found {n} values"),
+                ));
+            }
+        };
+        let mut p = DVec3::ZERO;
+        for (i, token) in rest.iter().take(3).enumerate() {
+            p[i] = self.number(token, line, "a vertex coordinate")?;
+        }
+        if let Some(w) = rest.get(3).filter(|_| rest.len() == 4) {
+            let w = self.number(w, line, "the vertex weight w")?;
+            if w == 0.0 {
+                return Err(self.error(line, "expected a non-zero w, found 0".to_string()));
+            }
+            p /= w;
+            if !p.is_finite() {
+                return Err(self.error(
+                    line,
+                    "expected finite coordinates after dividing by w, found an overflow"
+                        .to_string(),
+                ));
+            }
+        }
+        if kind {
+            for token in &rest[3..] {
+                self.number(token, line, "a colour component")?;
+            }
+        }
+        match self.colored {
+            None => self.colored = Some((kind, line)),
+            Some((first, first_line)) if first != kind => {
+                return Err(self.error(
+                    line,
+                    format!(
+                        "expected every `v` line to have colours or none, found {} here but {} on line {first_line}",
+                        if kind { "colours" } else { "none" },
+                        if first { "colours" } else { "none" },
+                    ),
+                ));
+            }
+            Some(_) => {}
+        }
+        self.positions.push(p);
+        Ok(())
     }
-    if corners.is_empty() {
-        return Err(error(
-            last_line(text),
-            "expected faces (`f` lines of 3 or more vertices), found none".to_string(),
-        ));
+
+    /// `vt u v ...`: two finite numbers at least.
+    fn texcoord(&mut self, line: usize, rest: &[&str]) -> Result<(), FormatError> {
+        self.leading_numbers(line, rest, 2, "vt u v", "a texture coordinate")?;
+        self.texcoords += 1;
+        Ok(())
     }
-    Ok(Scan {
-        positions,
-        corners,
-        all_corners_have_normals: all_normals,
-        any_corner_has_normal: any_normal,
-        warnings,
-    })
+
+    /// `vn x y z ...`: three finite numbers at least.
+    fn normal(&mut self, line: usize, rest: &[&str]) -> Result<(), FormatError> {
+        self.leading_numbers(line, rest, 3, "vn x y z", "a normal component")?;
+        self.normals += 1;
+        Ok(())
+    }
+
+    /// Checks that `rest` starts with `count` finite numbers, as tobj will read them.
+    fn leading_numbers(
+        &self,
+        line: usize,
+        rest: &[&str],
+        count: usize,
+        form: &str,
+        what: &str,
+    ) -> Result<(), FormatError> {
+        if rest.len() < count {
+            return Err(self.error(
+                line,
+                format!("expected `{form}`, found {} values", rest.len()),
+            ));
+        }
+        for token in rest.iter().take(count) {
+            self.number(token, line, what)?;
+        }
+        Ok(())
+    }
+
+    /// An `f` (face) or `l` (line) element: every corner checked, faces triangulated.
+    fn element(&mut self, line: usize, keyword: &str, rest: &[&str]) -> Result<(), FormatError> {
+        self.face.clear();
+        let mut has_normal = Vec::with_capacity(rest.len());
+        for token in rest {
+            let (v, vn) = corner(
+                token,
+                line,
+                self.path,
+                self.positions.len(),
+                self.texcoords,
+                self.normals,
+            )?;
+            self.face.push(v);
+            has_normal.push(vn);
+        }
+        if self.face.is_empty() {
+            // tobj fails on it ("invalid polygon"), without saying where.
+            return Err(self.error(
+                line,
+                format!("expected vertex indices after `{keyword}`, found none"),
+            ));
+        }
+        if keyword == "l" {
+            if self.face.len() > 2 {
+                return Err(self.error(
+                    line,
+                    format!(
+                        "expected a line element of 2 vertices (polylines are not supported), found {}",
+                        self.face.len()
+                    ),
+                ));
+            }
+            return Ok(());
+        }
+        if self.face.len() < 3 {
+            match &mut self.short_faces {
+                Some((_, count)) => *count += 1,
+                None => self.short_faces = Some((line, 1)),
+            }
+            return Ok(());
+        }
+        // tobj's triangulation: a fan from the first corner.
+        let face = &self.face;
+        for i in 1..face.len() - 1 {
+            self.corners.extend([face[0], face[i], face[i + 1]]);
+            for has in [has_normal[0], has_normal[i], has_normal[i + 1]] {
+                self.all_normals &= has;
+                self.any_normal |= has;
+            }
+        }
+        Ok(())
+    }
+
+    /// `mtllib NAME`: materials are not used, but a missing library is worth a warning.
+    fn material_library(&mut self, line: usize, raw: &str) {
+        let name = raw.split_once(' ').unwrap_or_default().1.trim();
+        let file = self.path.parent().unwrap_or(Path::new("")).join(name);
+        if name.is_empty() || !file.is_file() {
+            self.warnings.push(Warning::at(
+                self.path,
+                line,
+                format!(
+                    "material library {} not found; materials are not used",
+                    quote(name)
+                ),
+            ));
+        }
+    }
+
+    /// After the last line: the short-face warning, and at least one triangle required.
+    fn finish(mut self, text: &str) -> Result<Scan, FormatError> {
+        if let Some((line, count)) = self.short_faces {
+            self.warnings.push(Warning::at(
+                self.path,
+                line,
+                format!("ignored {count} faces of fewer than 3 vertices (the first is here)"),
+            ));
+        }
+        if self.corners.is_empty() {
+            return Err(self.error(
+                last_line(text),
+                "expected faces (`f` lines of 3 or more vertices), found none".to_string(),
+            ));
+        }
+        Ok(Scan {
+            positions: self.positions,
+            corners: self.corners,
+            all_corners_have_normals: self.all_normals,
+            any_corner_has_normal: self.any_normal,
+            warnings: self.warnings,
+        })
+    }
 }
 
 /// One face corner `v`, `v/vt`, `v//vn` or `v/vt/vn`: returns the 0-based position index and
