@@ -279,13 +279,58 @@ pub fn bone_heat_weights(
 ) -> Result<BoneHeatWeights, HeatError> {
     let mut timings = PhaseTimings::default();
     let mut warnings = Vec::new();
-    let clock = Instant::now();
 
+    let clock = Instant::now();
     if !(options.stiffness.is_finite() && options.stiffness > 0.0) {
         return Err(HeatError::BadStiffness(options.stiffness));
     }
     let bones = bones_of_rig(joints, parents)?;
     let mesh = CompactMesh::new(positions, triangles, &mut warnings)?;
+    let topology = checked_topology(&mesh, options.allow_open, &mut warnings)?;
+    timings.topology = clock.elapsed();
+
+    let clock = Instant::now();
+    let laplacian = cotangent_laplacian(&mesh, &mut warnings);
+    timings.laplacian = clock.elapsed();
+
+    let clock = Instant::now();
+    let visibility = Visibility::find(
+        &mesh,
+        &topology,
+        &bones,
+        joints,
+        options.visibility,
+        &mut warnings,
+    )?;
+    timings.visibility = clock.elapsed();
+
+    let (mh, sources) = heat_sources(&mesh, &visibility, &laplacian.areas, options.stiffness)?;
+    let solution = solve_diffusion(&laplacian, &mh, &sources, bones.len(), &mut warnings)?;
+    timings.factorisation = solution.factorisation;
+    let clock = Instant::now();
+    let mut weights = solution.weights;
+    for row in weights.chunks_mut(bones.len()) {
+        finish_row(row);
+    }
+    timings.solves = solution.solves + clock.elapsed();
+
+    Ok(BoneHeatWeights {
+        bones: bones.len(),
+        rows: mesh.rows,
+        weights,
+        unseen_vertices: visibility.unseen_vertices,
+        warnings,
+        timings,
+    })
+}
+
+/// The mesh's topology, refused when the heat equation would be ill-posed on it: edges of
+/// three or more triangles, holes (unless `allow_open`), inconsistent orientation.
+fn checked_topology(
+    mesh: &CompactMesh,
+    allow_open: bool,
+    warnings: &mut Vec<HeatWarning>,
+) -> Result<topology::Topology, HeatError> {
     let topology = topology::analyse(mesh.positions.len(), &mesh.triangles);
     if let Some(&edge) = topology.non_manifold_edges.first() {
         return Err(HeatError::NonManifoldEdges {
@@ -294,7 +339,7 @@ pub fn bone_heat_weights(
         });
     }
     if let Some(&edge) = topology.boundary_edges.first() {
-        if !options.allow_open {
+        if !allow_open {
             return Err(HeatError::OpenMesh {
                 count: topology.boundary_edges.len(),
                 edge: edge.map(|v| mesh.rows[v as usize]),
@@ -315,9 +360,11 @@ pub fn bone_heat_weights(
             count: topology.components,
         });
     }
-    timings.topology = clock.elapsed();
+    Ok(topology)
+}
 
-    let clock = Instant::now();
+/// The cotangent Laplacian, with a warning naming the first triangle too thin to contribute.
+fn cotangent_laplacian(mesh: &CompactMesh, warnings: &mut Vec<HeatWarning>) -> CotangentLaplacian {
     let laplacian = CotangentLaplacian::new(&mesh.positions, &mesh.triangles);
     if let Some(&first) = laplacian.degenerate_triangles.first() {
         warnings.push(HeatWarning::DegenerateTriangles {
@@ -325,20 +372,86 @@ pub fn bone_heat_weights(
             first: mesh.triangle_origin[first],
         });
     }
-    timings.laplacian = clock.elapsed();
+    laplacian
+}
 
-    let clock = Instant::now();
-    let flip = signed_volume(&mesh.positions, &mesh.triangles) < 0.0;
-    if flip {
-        warnings.push(HeatWarning::InwardFacing);
+/// Which bones heat each vertex (docs/weights.md, "Visibility").
+struct Visibility {
+    /// The nearest bone(s) each vertex sees, or falls back to; `None`: no heat.
+    seen: Vec<Option<SeenBones>>,
+    /// Whether the vertex is in some kept triangle (coupled to the others by the Laplacian).
+    coupled: Vec<bool>,
+    /// Coupled vertices that see no bone before the fallbacks.
+    unseen_vertices: usize,
+}
+
+impl Visibility {
+    fn find(
+        mesh: &CompactMesh,
+        topology: &topology::Topology,
+        bones: &[Bone],
+        joints: &[DVec3],
+        rule: VisibilityRule,
+        warnings: &mut Vec<HeatWarning>,
+    ) -> Result<Visibility, HeatError> {
+        let flip = signed_volume(&mesh.positions, &mesh.triangles) < 0.0;
+        if flip {
+            warnings.push(HeatWarning::InwardFacing);
+        }
+        let bvh = TriangleBvh::new(&mesh.positions, &mesh.triangles);
+        let (lo, hi) = bounding_box(&mesh.positions);
+        let tolerance = EXCURSION_PER_LONGEST_SIDE * (hi - lo).max_element();
+        check_joints_inside(&bvh, joints, flip, warnings)?;
+
+        let normals = visibility::vertex_normals(&mesh.positions, &mesh.triangles, flip);
+        let shortest = visibility::shortest_edges(&mesh.positions, &mesh.triangles);
+        let mut seen = visibility::nearest_visible_bones(
+            &mesh.positions,
+            &normals,
+            &shortest,
+            &bvh,
+            bones,
+            tolerance,
+            flip,
+            rule,
+        );
+        // A vertex in no kept triangle (only in dropped ones) is decoupled from the rest: it
+        // takes its nearest bone(s) outright (w = p, with any positive diagonal).
+        let mut coupled = vec![false; seen.len()];
+        for t in &mesh.triangles {
+            for &v in t {
+                coupled[v as usize] = true;
+            }
+        }
+        let unseen_vertices = (0..seen.len())
+            .filter(|&v| coupled[v] && seen[v].is_none())
+            .count();
+        if unseen_vertices == coupled.iter().filter(|c| **c).count() {
+            return Err(HeatError::RigOutsideMesh {
+                detail: "no vertex sees any bone from inside the mesh".to_string(),
+            });
+        }
+        for (v, _) in coupled.iter().enumerate().filter(|(_, c)| !**c) {
+            seen[v] = Some(visibility::nearest_bones(mesh.positions[v], bones));
+        }
+        heat_unseen_components(&mut seen, mesh, topology, bones, warnings);
+        Ok(Visibility {
+            seen,
+            coupled,
+            unseen_vertices,
+        })
     }
-    let bvh = TriangleBvh::new(&mesh.positions, &mesh.triangles);
-    let (lo, hi) = bounding_box(&mesh.positions);
-    let tolerance = EXCURSION_PER_LONGEST_SIDE * (hi - lo).max_element();
-    let distance_floor = DISTANCE_FLOOR_PER_DIAGONAL * (hi - lo).length();
+}
 
+/// Refuses a rig with no joint inside the mesh, and warns about the joints outside it.
+fn check_joints_inside(
+    bvh: &TriangleBvh,
+    joints: &[DVec3],
+    flip: bool,
+    warnings: &mut Vec<HeatWarning>,
+) -> Result<(), HeatError> {
     let outside: Vec<usize> = (0..joints.len())
-        .filter(|&j| !visibility::is_inside(&bvh, joints[j], flip))
+        .filter(|&j| !visibility::is_inside(bvh, joints[j], flip))
         .collect();
     if outside.len() == joints.len() {
         return Err(HeatError::RigOutsideMesh {
@@ -348,40 +461,18 @@ pub fn bone_heat_weights(
     if !outside.is_empty() {
         warnings.push(HeatWarning::JointsOutside { joints: outside });
     }
+    Ok(())
+}
 
-    let normals = visibility::vertex_normals(&mesh.positions, &mesh.triangles, flip);
-    let shortest = visibility::shortest_edges(&mesh.positions, &mesh.triangles);
-    let mut seen = visibility::nearest_visible_bones(
-        &mesh.positions,
-        &normals,
-        &shortest,
-        &bvh,
-        &bones,
-        tolerance,
-        flip,
-        options.visibility,
-    );
-    // A vertex in no kept triangle (only in dropped ones) is decoupled from the rest: it
-    // takes its nearest bone(s) outright (w = p, with any positive diagonal).
-    let mut coupled = vec![false; seen.len()];
-    for t in &mesh.triangles {
-        for &v in t {
-            coupled[v as usize] = true;
-        }
-    }
-    let unseen_vertices = (0..seen.len())
-        .filter(|&v| coupled[v] && seen[v].is_none())
-        .count();
-    if unseen_vertices == coupled.iter().filter(|c| **c).count() {
-        return Err(HeatError::RigOutsideMesh {
-            detail: "no vertex sees any bone from inside the mesh".to_string(),
-        });
-    }
-    for (v, _) in coupled.iter().enumerate().filter(|(_, c)| !**c) {
-        seen[v] = Some(visibility::nearest_bones(mesh.positions[v], &bones));
-    }
-    // A component where nobody sees a bone would make the system singular: fall back to the
-    // nearest bones, visible or not, for all its vertices.
+/// A component where nobody sees a bone would make the system singular: its vertices fall
+/// back to the nearest bones, visible or not, with one warning per such component.
+fn heat_unseen_components(
+    seen: &mut [Option<SeenBones>],
+    mesh: &CompactMesh,
+    topology: &topology::Topology,
+    bones: &[Bone],
+    warnings: &mut Vec<HeatWarning>,
+) {
     let mut component_seen = vec![false; topology.labels];
     for (v, s) in seen.iter().enumerate() {
         if s.is_some() {
@@ -397,7 +488,7 @@ pub fn bone_heat_weights(
         if component_seen[c] {
             continue;
         }
-        *s = Some(visibility::nearest_bones(mesh.positions[v], &bones));
+        *s = Some(visibility::nearest_bones(mesh.positions[v], bones));
         if slot[c] == usize::MAX {
             slot[c] = unseen_components.len();
             unseen_components.push((v, 0));
@@ -410,27 +501,39 @@ pub fn bone_heat_weights(
             vertices,
         });
     }
-    timings.visibility = clock.elapsed();
+}
 
-    // H and p: heat c / d² towards the nearest visible bone(s), shared equally among ties so
-    // that the p vectors sum to 1 at every heated vertex (docs/weights.md, eq. 1).
-    let mh: Vec<f64> = seen
+/// `H` (times the vertex areas) and the `p` vectors: heat c / d² towards the nearest visible
+/// bone(s), shared equally among ties so that the p vectors sum to 1 at every heated vertex
+/// (docs/weights.md, eq. 1).
+#[allow(clippy::type_complexity)]
+fn heat_sources(
+    mesh: &CompactMesh,
+    visibility: &Visibility,
+    areas: &[f64],
+    stiffness: f64,
+) -> Result<(Vec<f64>, Vec<Vec<(usize, f64)>>), HeatError> {
+    let (lo, hi) = bounding_box(&mesh.positions);
+    let distance_floor = DISTANCE_FLOOR_PER_DIAGONAL * (hi - lo).length();
+    let mh: Vec<f64> = visibility
+        .seen
         .iter()
-        .zip(&laplacian.areas)
-        .zip(&coupled)
+        .zip(areas)
+        .zip(&visibility.coupled)
         .map(|((s, &area), &coupled)| match s {
             Some(_) if !coupled => 1.0,
             Some(SeenBones { distance, .. }) => {
-                area * options.stiffness / distance.max(distance_floor).powi(2)
+                area * stiffness / distance.max(distance_floor).powi(2)
             }
             None => 0.0,
         })
         .collect();
     // A huge stiffness over a tiny distance overflows: refuse it rather than write zeros.
     if mh.iter().any(|h| !h.is_finite()) {
-        return Err(HeatError::BadStiffness(options.stiffness));
+        return Err(HeatError::BadStiffness(stiffness));
     }
-    let sources: Vec<Vec<(usize, f64)>> = seen
+    let sources: Vec<Vec<(usize, f64)>> = visibility
+        .seen
         .iter()
         .map(|s| match s {
             Some(s) => {
@@ -440,34 +543,29 @@ pub fn bone_heat_weights(
             None => Vec::new(),
         })
         .collect();
+    Ok((mh, sources))
+}
 
-    let solution = match diffusion::solve(&laplacian, &mh, &sources, bones.len()) {
-        Ok(s) => s,
+/// The diffusion solve; when the factorisation fails, once more with the Laplacian's
+/// negative (obtuse) weights clamped to zero, with a warning.
+fn solve_diffusion(
+    laplacian: &CotangentLaplacian,
+    mh: &[f64],
+    sources: &[Vec<(usize, f64)>],
+    bones: usize,
+    warnings: &mut Vec<HeatWarning>,
+) -> Result<diffusion::Solution, HeatError> {
+    match diffusion::solve(laplacian, mh, sources, bones) {
+        Ok(s) => Ok(s),
         Err(_) => {
             let edges = laplacian.negative_edges();
             let clamped = laplacian.without_negative_weights();
-            let s = diffusion::solve(&clamped, &mh, &sources, bones.len())
+            let s = diffusion::solve(&clamped, mh, sources, bones)
                 .map_err(|e| HeatError::Solve(format!("{e:?}")))?;
             warnings.push(HeatWarning::NegativeWeightsClamped { edges });
-            s
+            Ok(s)
         }
-    };
-    timings.factorisation = solution.factorisation;
-    let clock = Instant::now();
-    let mut weights = solution.weights;
-    for row in weights.chunks_mut(bones.len()) {
-        finish_row(row);
     }
-    timings.solves = solution.solves + clock.elapsed();
-
-    Ok(BoneHeatWeights {
-        bones: bones.len(),
-        rows: mesh.rows,
-        weights,
-        unseen_vertices,
-        warnings,
-        timings,
-    })
 }
 
 /// Clamps to `[0, 1]`, normalises to sum 1 (an all-zero row stays zero), and rounds to 4
