@@ -84,20 +84,75 @@ pub fn run(
     let started = Instant::now();
     let mut environment = Environment::new(ctx, plan);
     let empty = EmptySubmission::new(ctx)?;
-    let mut floor = (0..FLOOR_REPEATS)
-        .map(|_| empty.time())
-        .collect::<Result<Vec<f64>, _>>()?;
     let (tiny_width, tiny_height) = plan.frame_size(MeshKind::Tiny);
     let tiny_pass = EmptyPass::new(ctx, tiny_width, tiny_height)?;
-    let mut pass_floor = (0..FLOOR_REPEATS)
-        .map(|_| tiny_pass.time())
-        .collect::<Result<Vec<f64>, _>>()?;
+    let mut floors = Floors::before(&empty, &tiny_pass)?;
     progress(&format!(
         "floor: empty submit + fence {:.1} µs, empty {tiny_width}x{tiny_height} pass {:.1} µs (medians of {FLOOR_REPEATS})",
-        Stats::of(&floor).median * 1e6,
-        Stats::of(&pass_floor).median * 1e6
+        Stats::of(&floors.submit).median * 1e6,
+        Stats::of(&floors.pass).median * 1e6
     ));
 
+    let gate = run_gate(ctx, plan, progress);
+    let mut matrix = Matrix::new(ctx, plan, &empty, &gate, progress);
+    for &mesh_kind in &plan.meshes {
+        matrix.measure_mesh(mesh_kind, &character)?;
+    }
+    let Matrix {
+        cells,
+        skipped,
+        upload_memory,
+        ..
+    } = matrix;
+    if !upload_memory.is_empty() {
+        environment.upload_memory = upload_memory;
+    }
+
+    floors.after(&empty, &tiny_pass)?;
+    environment.load_after = environment::load_average();
+    Ok(Report {
+        plan: plan.clone(),
+        environment,
+        floor: Stats::of(&floors.submit),
+        pass_floor: Stats::of(&floors.pass),
+        gate,
+        cells,
+        skipped,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// The two references, sampled before and after the cells together.
+struct Floors {
+    /// Submit + fence of an empty command buffer.
+    submit: Vec<f64>,
+    /// Submit + fence of the tiny mesh's rendering pass alone.
+    pass: Vec<f64>,
+}
+
+impl Floors {
+    fn before(empty: &EmptySubmission, pass: &EmptyPass) -> RenderResult<Floors> {
+        let submit = (0..FLOOR_REPEATS)
+            .map(|_| empty.time())
+            .collect::<Result<Vec<f64>, _>>()?;
+        let pass = (0..FLOOR_REPEATS)
+            .map(|_| pass.time())
+            .collect::<Result<Vec<f64>, _>>()?;
+        Ok(Floors { submit, pass })
+    }
+
+    /// Interleaved, so that both see the same state of the machine after the cells.
+    fn after(&mut self, empty: &EmptySubmission, pass: &EmptyPass) -> RenderResult<()> {
+        for _ in 0..FLOOR_REPEATS {
+            self.submit.push(empty.time()?);
+            self.pass.push(pass.time()?);
+        }
+        Ok(())
+    }
+}
+
+/// The correctness gate, reported strategy by strategy.
+fn run_gate(ctx: &Arc<Context>, plan: &Plan, progress: &mut dyn FnMut(&str)) -> Vec<GateOutcome> {
     progress("gate: every strategy renders the gate scene");
     let gate = gate::run_gate(ctx, &plan.strategies, &plan.bones);
     for outcome in &gate {
@@ -107,215 +162,334 @@ pub fn run(
             outcome.verdict.describe()
         ));
     }
-    let mut skipped: Vec<Skip> = gate
-        .iter()
-        .filter(|o| !o.verdict.passed())
-        .map(|o| Skip {
-            strategy: Some(o.strategy),
-            mesh: None,
-            bones: None,
-            reason: o.verdict.describe(),
-        })
-        .collect();
-    let measured: Vec<UploadStrategy> = gate
-        .iter()
-        .filter(|o| o.verdict.passed())
-        .map(|o| o.strategy)
-        .collect();
+    gate
+}
 
-    let mut cells = Vec::new();
-    let total = plan.cell_count();
-    let mut done = 0usize;
-    let mut frame_counter = 0usize;
-    for &mesh_kind in &plan.meshes {
-        let instance_counts = plan.instances_for(mesh_kind);
+/// One mesh kind at one palette size, shared by the strategies timed on it.
+struct MeshCase<'c> {
+    kind: MeshKind,
+    character: Option<&'c Character>,
+    mesh: SkinnedMesh,
+    bones: u32,
+    instance_counts: Vec<u32>,
+    capacity: u32,
+    width: u32,
+    height: u32,
+    spacing: f32,
+    view_proj: glam::Mat4,
+}
+
+/// The cells of the matrix as they are measured, with the count for the progress lines.
+struct Matrix<'a> {
+    ctx: &'a Arc<Context>,
+    plan: &'a Plan,
+    empty: &'a EmptySubmission,
+    progress: &'a mut dyn FnMut(&str),
+    /// The strategies that passed the gate.
+    measured: Vec<UploadStrategy>,
+    cells: Vec<CellResult>,
+    skipped: Vec<Skip>,
+    /// `ubo-dynamic`'s memory, for the environment (empty until it is seen).
+    upload_memory: String,
+    total: usize,
+    done: usize,
+    frame_counter: usize,
+}
+
+impl<'a> Matrix<'a> {
+    /// Starts with the gate's refusals as skips.
+    fn new(
+        ctx: &'a Arc<Context>,
+        plan: &'a Plan,
+        empty: &'a EmptySubmission,
+        gate: &[GateOutcome],
+        progress: &'a mut dyn FnMut(&str),
+    ) -> Matrix<'a> {
+        let skipped = gate
+            .iter()
+            .filter(|o| !o.verdict.passed())
+            .map(|o| Skip {
+                strategy: Some(o.strategy),
+                mesh: None,
+                bones: None,
+                reason: o.verdict.describe(),
+            })
+            .collect();
+        let measured = gate
+            .iter()
+            .filter(|o| o.verdict.passed())
+            .map(|o| o.strategy)
+            .collect();
+        Matrix {
+            ctx,
+            plan,
+            empty,
+            progress,
+            measured,
+            cells: Vec::new(),
+            skipped,
+            upload_memory: String::new(),
+            total: plan.cell_count(),
+            done: 0,
+            frame_counter: 0,
+        }
+    }
+
+    /// Every palette size and strategy on one mesh kind; the character's cells are skipped,
+    /// with the reason, when there is no character.
+    fn measure_mesh(&mut self, kind: MeshKind, character: &CharacterInput<'_>) -> RenderResult<()> {
+        let plan = self.plan;
+        let instance_counts = plan.instances_for(kind);
         let Some(&capacity) = instance_counts.iter().max() else {
-            continue;
+            return Ok(());
         };
-        let character = match (mesh_kind, &character) {
+        let character = match (kind, character) {
             (MeshKind::Character, Err(reason)) => {
-                skipped.push(Skip {
+                self.skipped.push(Skip {
                     strategy: None,
-                    mesh: Some(mesh_kind),
+                    mesh: Some(kind),
                     bones: None,
                     reason: reason.clone(),
                 });
-                done += instance_counts.len() * plan.bones.len() * plan.strategies.len();
-                continue;
+                self.done += instance_counts.len() * plan.bones.len() * plan.strategies.len();
+                return Ok(());
             }
             (MeshKind::Character, Ok(c)) => Some(*c),
             (MeshKind::Tiny, _) => None,
         };
-        let (width, height) = plan.frame_size(mesh_kind);
-        let empty_pass = EmptyPass::new(ctx, width, height)?;
+        let (width, height) = plan.frame_size(kind);
+        let empty_pass = EmptyPass::new(self.ctx, width, height)?;
         for &bones in &plan.bones {
             let mesh = match character {
                 Some(c) => crowd::padded(&c.mesh, bones as usize),
                 None => crowd::tiny_mesh(bones as usize),
             };
             let (spacing, view_proj) = framing(&mesh, capacity as usize, width, height);
+            let case = MeshCase {
+                kind,
+                character,
+                mesh,
+                bones,
+                instance_counts: instance_counts.clone(),
+                capacity,
+                width,
+                height,
+                spacing,
+                view_proj,
+            };
             for &strategy in &plan.strategies {
-                if !measured.contains(&strategy) {
-                    done += instance_counts.len();
-                    continue;
+                self.measure_strategy(&case, strategy, &empty_pass);
+            }
+        }
+        Ok(())
+    }
+
+    fn make_renderer(
+        &self,
+        case: &MeshCase<'_>,
+        strategy: UploadStrategy,
+        timestamps: bool,
+    ) -> RenderResult<SkinnedRenderer> {
+        SkinnedRenderer::with_upload(
+            self.ctx,
+            &case.mesh,
+            RendererOptions {
+                width: case.width,
+                height: case.height,
+                readback: false,
+            },
+            UploadOptions {
+                strategy,
+                instances: case.capacity,
+                timestamps,
+                compare: None,
+            },
+        )
+    }
+
+    /// One strategy's cells on `case`: every instance count, then the fast ones again.
+    fn measure_strategy(
+        &mut self,
+        case: &MeshCase<'_>,
+        strategy: UploadStrategy,
+        empty_pass: &EmptyPass,
+    ) {
+        if !self.measured.contains(&strategy) {
+            self.done += case.instance_counts.len();
+            return;
+        }
+        // The first timing writes timestamps (when the device has them), for the GPU
+        // column; the cells faster than RETIME_BELOW are then timed again without them,
+        // for host spans free of their cost (docs/profiling.md).
+        let timestamps = self.ctx.info().timestamp_valid_bits > 0;
+        let mut renderer = match self.make_renderer(case, strategy, timestamps) {
+            Ok(r) => r,
+            Err(e) => {
+                self.skipped.push(Skip {
+                    strategy: Some(strategy),
+                    mesh: Some(case.kind),
+                    bones: Some(case.bones),
+                    reason: e.to_string(),
+                });
+                self.done += case.instance_counts.len();
+                return;
+            }
+        };
+        if strategy == UploadStrategy::UboDynamic && self.upload_memory.is_empty() {
+            self.upload_memory = format!("{:?}", renderer.upload_memory());
+        }
+        let bones_in_palette = case.mesh.bone_count;
+        let layout_instances = case.capacity as usize;
+        let mut crowd = match case.character {
+            Some(c) => Crowd::character(c, bones_in_palette, case.spacing, layout_instances),
+            None => Crowd::synthetic(bones_in_palette, case.spacing, layout_instances),
+        };
+        let first_cell = self.cells.len();
+        for &instances in &case.instance_counts {
+            self.done += 1;
+            self.time_cell(
+                &mut renderer,
+                &mut crowd,
+                case,
+                strategy,
+                instances,
+                empty_pass,
+            );
+        }
+        drop(renderer);
+        self.retime_without_timestamps(case, strategy, &mut crowd, first_cell, empty_pass);
+    }
+
+    /// The first (timestamped) timing of one cell.
+    fn time_cell(
+        &mut self,
+        renderer: &mut SkinnedRenderer,
+        crowd: &mut Crowd<'_>,
+        case: &MeshCase<'_>,
+        strategy: UploadStrategy,
+        instances: u32,
+        empty_pass: &EmptyPass,
+    ) {
+        let settings = self.settings(case, instances);
+        match measure::measure_cell(
+            renderer,
+            crowd,
+            &settings,
+            self.empty,
+            empty_pass,
+            &mut self.frame_counter,
+        ) {
+            Ok(cell) => {
+                (self.progress)(&format!(
+                    "[{:>3}/{}] {}: {}",
+                    self.done,
+                    self.total,
+                    cell_name(strategy, case, instances),
+                    cell_timing(&cell)
+                ));
+                self.cells.push(cell);
+            }
+            Err(e) => self.skipped.push(Skip {
+                strategy: Some(strategy),
+                mesh: Some(case.kind),
+                bones: Some(case.bones),
+                reason: format!("{instances} instances: {e}"),
+            }),
+        }
+    }
+
+    /// Times the cells from `first_cell` on that were faster than `RETIME_BELOW` again, on a
+    /// renderer without timestamps, keeping the GPU columns of the first timing.
+    fn retime_without_timestamps(
+        &mut self,
+        case: &MeshCase<'_>,
+        strategy: UploadStrategy,
+        crowd: &mut Crowd<'_>,
+        first_cell: usize,
+        empty_pass: &EmptyPass,
+    ) {
+        let fast: Vec<usize> = (first_cell..self.cells.len())
+            .filter(|&k| {
+                self.cells[k].host_timestamped && self.cells[k].frame.median < RETIME_BELOW
+            })
+            .collect();
+        if fast.is_empty() {
+            return;
+        }
+        let mut plain = match self.make_renderer(case, strategy, false) {
+            Ok(r) => r,
+            Err(e) => {
+                (self.progress)(&format!(
+                    "  {} {} bones: host spans keep the timestamps' cost ({e})",
+                    strategy.name(),
+                    case.bones
+                ));
+                return;
+            }
+        };
+        for k in fast {
+            let instances = self.cells[k].instances;
+            let settings = self.settings(case, instances);
+            match measure::measure_cell(
+                &mut plain,
+                crowd,
+                &settings,
+                self.empty,
+                empty_pass,
+                &mut self.frame_counter,
+            ) {
+                Ok(mut host) => {
+                    (self.progress)(&format!(
+                        "      {}: again without timestamps, {}",
+                        cell_name(strategy, case, instances),
+                        cell_timing(&host)
+                    ));
+                    let timed = &self.cells[k];
+                    host.gpu_transfer = timed.gpu_transfer;
+                    host.gpu_total = timed.gpu_total;
+                    self.cells[k] = host;
                 }
-                let make_renderer = |timestamps: bool| {
-                    SkinnedRenderer::with_upload(
-                        ctx,
-                        &mesh,
-                        RendererOptions {
-                            width,
-                            height,
-                            readback: false,
-                        },
-                        UploadOptions {
-                            strategy,
-                            instances: capacity,
-                            timestamps,
-                            compare: None,
-                        },
-                    )
-                };
-                // The first timing writes timestamps (when the device has them), for the GPU
-                // column; the cells faster than RETIME_BELOW are then timed again without them,
-                // for host spans free of their cost (docs/profiling.md).
-                let timestamps = ctx.info().timestamp_valid_bits > 0;
-                let mut renderer = match make_renderer(timestamps) {
-                    Ok(r) => r,
-                    Err(e) => {
-                        skipped.push(Skip {
-                            strategy: Some(strategy),
-                            mesh: Some(mesh_kind),
-                            bones: Some(bones),
-                            reason: e.to_string(),
-                        });
-                        done += instance_counts.len();
-                        continue;
-                    }
-                };
-                if strategy == UploadStrategy::UboDynamic && environment.upload_memory.is_empty() {
-                    environment.upload_memory = format!("{:?}", renderer.upload_memory());
-                }
-                let bones_in_palette = mesh.bone_count;
-                let mut crowd = match character {
-                    Some(c) => Crowd::character(c, bones_in_palette, spacing, capacity as usize),
-                    None => Crowd::synthetic(bones_in_palette, spacing, capacity as usize),
-                };
-                let first_cell = cells.len();
-                for &instances in &instance_counts {
-                    done += 1;
-                    let settings = CellSettings {
-                        mesh: mesh_kind,
-                        instances,
-                        warmup: plan.warmup,
-                        frames: plan.frames,
-                        view_proj,
-                    };
-                    match measure::measure_cell(
-                        &mut renderer,
-                        &mut crowd,
-                        &settings,
-                        &empty,
-                        &empty_pass,
-                        &mut frame_counter,
-                    ) {
-                        Ok(cell) => {
-                            progress(&format!(
-                                "[{done:>3}/{total}] {:<16} {:<5} {:>4} bones {:>4} instances: frame {:>9.1} µs, write {:>8.1} µs",
-                                strategy.name(),
-                                mesh_kind.name(),
-                                bones,
-                                instances,
-                                cell.frame.median * 1e6,
-                                cell.host_write.median * 1e6
-                            ));
-                            cells.push(cell);
-                        }
-                        Err(e) => skipped.push(Skip {
-                            strategy: Some(strategy),
-                            mesh: Some(mesh_kind),
-                            bones: Some(bones),
-                            reason: format!("{instances} instances: {e}"),
-                        }),
-                    }
-                }
-                drop(renderer);
-                let fast: Vec<usize> = (first_cell..cells.len())
-                    .filter(|&k| cells[k].host_timestamped && cells[k].frame.median < RETIME_BELOW)
-                    .collect();
-                if fast.is_empty() {
-                    continue;
-                }
-                let mut plain = match make_renderer(false) {
-                    Ok(r) => r,
-                    Err(e) => {
-                        progress(&format!(
-                            "  {} {} bones: host spans keep the timestamps' cost ({e})",
-                            strategy.name(),
-                            bones
-                        ));
-                        continue;
-                    }
-                };
-                for k in fast {
-                    let timed = &cells[k];
-                    let settings = CellSettings {
-                        mesh: mesh_kind,
-                        instances: timed.instances,
-                        warmup: plan.warmup,
-                        frames: plan.frames,
-                        view_proj,
-                    };
-                    match measure::measure_cell(
-                        &mut plain,
-                        &mut crowd,
-                        &settings,
-                        &empty,
-                        &empty_pass,
-                        &mut frame_counter,
-                    ) {
-                        Ok(mut host) => {
-                            progress(&format!(
-                                "      {:<16} {:<5} {:>4} bones {:>4} instances: again without timestamps, frame {:>9.1} µs, write {:>8.1} µs",
-                                strategy.name(),
-                                mesh_kind.name(),
-                                bones,
-                                timed.instances,
-                                host.frame.median * 1e6,
-                                host.host_write.median * 1e6
-                            ));
-                            host.gpu_transfer = timed.gpu_transfer;
-                            host.gpu_total = timed.gpu_total;
-                            cells[k] = host;
-                        }
-                        // The timestamped timing stands (marked *): losing the run for the
-                        // second timing of one cell would be worse.
-                        Err(e) => progress(&format!(
-                            "  {} {} bones {} instances: host spans keep the timestamps' cost ({e})",
-                            strategy.name(),
-                            bones,
-                            timed.instances
-                        )),
-                    }
-                }
+                // The timestamped timing stands (marked *): losing the run for the
+                // second timing of one cell would be worse.
+                Err(e) => (self.progress)(&format!(
+                    "  {} {} bones {} instances: host spans keep the timestamps' cost ({e})",
+                    strategy.name(),
+                    case.bones,
+                    instances
+                )),
             }
         }
     }
-    for _ in 0..FLOOR_REPEATS {
-        floor.push(empty.time()?);
-        pass_floor.push(tiny_pass.time()?);
+
+    fn settings(&self, case: &MeshCase<'_>, instances: u32) -> CellSettings {
+        CellSettings {
+            mesh: case.kind,
+            instances,
+            warmup: self.plan.warmup,
+            frames: self.plan.frames,
+            view_proj: case.view_proj,
+        }
     }
-    environment.load_after = environment::load_average();
-    Ok(Report {
-        plan: plan.clone(),
-        environment,
-        floor: Stats::of(&floor),
-        pass_floor: Stats::of(&pass_floor),
-        gate,
-        cells,
-        skipped,
-        seconds: started.elapsed().as_secs_f64(),
-    })
+}
+
+/// A cell as the progress lines name it, in aligned columns.
+fn cell_name(strategy: UploadStrategy, case: &MeshCase<'_>, instances: u32) -> String {
+    format!(
+        "{:<16} {:<5} {:>4} bones {:>4} instances",
+        strategy.name(),
+        case.kind.name(),
+        case.bones,
+        instances
+    )
+}
+
+/// A cell's median frame and host write, for the progress lines.
+fn cell_timing(cell: &CellResult) -> String {
+    format!(
+        "frame {:>9.1} µs, write {:>8.1} µs",
+        cell.frame.median * 1e6,
+        cell.host_write.median * 1e6
+    )
 }
 
 /// The grid spacing for `mesh` and a camera that sees `instances` of them.
