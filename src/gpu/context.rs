@@ -93,149 +93,15 @@ impl Context {
     /// Creates the instance, picks a device and creates it with Vulkan 1.3 dynamic rendering and
     /// synchronization2.
     pub fn new(options: &ContextOptions) -> GpuResult<Arc<Context>> {
-        // SAFETY: loading libvulkan.so.1 runs its initialisers; the loader is a well-behaved
-        // library, and a failure is returned as an error.
-        let entry = unsafe { ash::Entry::load() }.map_err(|e| GpuError::NoLoader(e.to_string()))?;
-
-        // SAFETY: `entry` holds a loaded loader; these enumerations have no other preconditions.
-        let layers = unsafe { entry.enumerate_instance_layer_properties() }
-            .call("vkEnumerateInstanceLayerProperties")?;
-        let has_layer = layers
-            .iter()
-            .any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER));
-        if options.validation.enabled() && !has_layer {
-            return Err(GpuError::NoValidationLayer);
-        }
-        // SAFETY: as above.
-        let extensions = unsafe { entry.enumerate_instance_extension_properties(None) }
-            .call("vkEnumerateInstanceExtensionProperties")?;
-        let has_debug_utils = extensions
-            .iter()
-            .any(|e| e.extension_name_as_c_str().ok() == Some(ash::ext::debug_utils::NAME));
-        if options.validation.enabled() && !has_debug_utils {
-            return Err(GpuError::Unsupported(
-                "validation needs VK_EXT_debug_utils, which this loader does not offer".into(),
-            ));
-        }
-
-        let app_name = c"marionette";
-        let app_info = vk::ApplicationInfo::default()
-            .application_name(app_name)
-            .application_version(vk::make_api_version(0, 0, 1, 0))
-            .engine_name(app_name)
-            .api_version(vk::API_VERSION_1_3);
-
-        let mut layer_names: Vec<*const c_char> = Vec::new();
-        if options.validation.enabled() {
-            layer_names.push(VALIDATION_LAYER.as_ptr());
-        }
-        let mut extension_names: Vec<*const c_char> = Vec::new();
-        if has_debug_utils {
-            extension_names.push(ash::ext::debug_utils::NAME.as_ptr());
-        }
-        if options.validation == Validation::Synchronization {
-            extension_names.push(ash::ext::validation_features::NAME.as_ptr());
-        }
-
+        let entry = load_entry()?;
+        let has_debug_utils = check_instance_support(&entry, options.validation)?;
         let counter = Arc::new(ValidationCounter::default());
-        let counter_ptr = Arc::as_ptr(&counter) as *mut c_void;
-        // The same messenger description goes into the instance's pNext chain, so messages
-        // from vkCreateInstance and vkDestroyInstance are counted too.
-        let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
-            .message_severity(validation::subscribed_severities())
-            .message_type(validation::subscribed_types())
-            .pfn_user_callback(Some(validation::messenger_callback))
-            .user_data(counter_ptr);
-        let sync_features = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
-        let mut validation_features =
-            vk::ValidationFeaturesEXT::default().enabled_validation_features(&sync_features);
-
-        let mut instance_info = vk::InstanceCreateInfo::default()
-            .application_info(&app_info)
-            .enabled_layer_names(&layer_names)
-            .enabled_extension_names(&extension_names);
-        if has_debug_utils {
-            instance_info = instance_info.push_next(&mut messenger_info);
-        }
-        if options.validation == Validation::Synchronization {
-            instance_info = instance_info.push_next(&mut validation_features);
-        }
-
-        // SAFETY: every pointer in instance_info refers to locals that outlive this call.
-        let instance = match unsafe { entry.create_instance(&instance_info, None) } {
-            Ok(instance) => instance,
-            Err(vk::Result::ERROR_INCOMPATIBLE_DRIVER) => return Err(GpuError::NoDriver),
-            Err(vk::Result::ERROR_LAYER_NOT_PRESENT) => return Err(GpuError::NoValidationLayer),
-            Err(result) => {
-                return Err(GpuError::Vulkan {
-                    call: "vkCreateInstance",
-                    result,
-                });
-            }
-        };
-
         // From here on, a failure must destroy what was created: `PartialInstance` does it.
-        let mut partial = PartialInstance {
-            instance: Some(instance),
-            debug_instance: None,
-            messenger: vk::DebugUtilsMessengerEXT::null(),
-        };
+        let partial = create_instance(&entry, options.validation, has_debug_utils, &counter)?;
         let instance = partial.instance.as_ref().expect("just set").clone();
-        if has_debug_utils {
-            let debug_instance = ash::ext::debug_utils::Instance::new(&entry, &instance);
-            // SAFETY: the instance is live; messenger_info's user data outlives the messenger.
-            partial.messenger =
-                unsafe { debug_instance.create_debug_utils_messenger(&messenger_info, None) }
-                    .call("vkCreateDebugUtilsMessengerEXT")?;
-            partial.debug_instance = Some(debug_instance);
-        }
-
         let chosen = choose_device(&instance, options.device.as_deref())?;
-        let queue_priorities = [1.0f32];
-        let queue_infos = [vk::DeviceQueueCreateInfo::default()
-            .queue_family_index(chosen.queue_family)
-            .queue_priorities(&queue_priorities)];
-        let mut device_extensions: Vec<*const c_char> = Vec::new();
-        if chosen.info.push_descriptor {
-            device_extensions.push(ash::khr::push_descriptor::NAME.as_ptr());
-        }
-        let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
-            .dynamic_rendering(true)
-            .synchronization2(true);
-        // Vertex-stage storage writes let the skinning shader capture its own output
-        // (`skin --gpu`); every desktop driver and lavapipe offer them.
-        let core_features = vk::PhysicalDeviceFeatures::default()
-            .vertex_pipeline_stores_and_atomics(chosen.info.vertex_stores)
-            .large_points(chosen.info.large_points);
-        let device_info = vk::DeviceCreateInfo::default()
-            .queue_create_infos(&queue_infos)
-            .enabled_extension_names(&device_extensions)
-            .enabled_features(&core_features)
-            .push_next(&mut features13);
-        // SAFETY: the physical device belongs to `instance`; the create info points at locals.
-        let device = unsafe { instance.create_device(chosen.physical_device, &device_info, None) }
-            .call("vkCreateDevice")?;
-        // SAFETY: family and index 0 were requested in queue_infos above.
-        let queue = unsafe { device.get_device_queue(chosen.queue_family, 0) };
-
-        let allocator = match Allocator::new(&AllocatorCreateDesc {
-            instance: instance.clone(),
-            device: device.clone(),
-            physical_device: chosen.physical_device,
-            debug_settings: Default::default(),
-            buffer_device_address: false,
-            allocation_sizes: Default::default(),
-        }) {
-            Ok(allocator) => allocator,
-            Err(source) => {
-                // SAFETY: nothing was created from the device yet.
-                unsafe { device.destroy_device(None) };
-                return Err(GpuError::Allocation {
-                    what: "the allocator".into(),
-                    source,
-                });
-            }
-        };
+        let (device, queue) = create_device(&instance, &chosen)?;
+        let allocator = create_allocator(&instance, &device, chosen.physical_device)?;
 
         let debug_device =
             has_debug_utils.then(|| ash::ext::debug_utils::Device::new(&instance, &device));
@@ -381,6 +247,179 @@ impl Drop for Context {
             self.instance.destroy_instance(None);
         }
     }
+}
+
+/// Loads the Vulkan loader, `libvulkan.so.1`.
+fn load_entry() -> GpuResult<ash::Entry> {
+    // SAFETY: loading libvulkan.so.1 runs its initialisers; the loader is a well-behaved
+    // library, and a failure is returned as an error.
+    unsafe { ash::Entry::load() }.map_err(|e| GpuError::NoLoader(e.to_string()))
+}
+
+/// Whether the loader offers `VK_EXT_debug_utils`; refuses validation when the layer or that
+/// extension is missing.
+fn check_instance_support(entry: &ash::Entry, validation: Validation) -> GpuResult<bool> {
+    // SAFETY: `entry` holds a loaded loader; these enumerations have no other preconditions.
+    let layers = unsafe { entry.enumerate_instance_layer_properties() }
+        .call("vkEnumerateInstanceLayerProperties")?;
+    let has_layer = layers
+        .iter()
+        .any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER));
+    if validation.enabled() && !has_layer {
+        return Err(GpuError::NoValidationLayer);
+    }
+    // SAFETY: as above.
+    let extensions = unsafe { entry.enumerate_instance_extension_properties(None) }
+        .call("vkEnumerateInstanceExtensionProperties")?;
+    let has_debug_utils = extensions
+        .iter()
+        .any(|e| e.extension_name_as_c_str().ok() == Some(ash::ext::debug_utils::NAME));
+    if validation.enabled() && !has_debug_utils {
+        return Err(GpuError::Unsupported(
+            "validation needs VK_EXT_debug_utils, which this loader does not offer".into(),
+        ));
+    }
+    Ok(has_debug_utils)
+}
+
+/// The instance, with the validation layer (and synchronization validation) when asked for,
+/// and the messenger that counts into `counter` whenever the loader has debug utils.
+fn create_instance(
+    entry: &ash::Entry,
+    validation: Validation,
+    has_debug_utils: bool,
+    counter: &Arc<ValidationCounter>,
+) -> GpuResult<PartialInstance> {
+    let app_name = c"marionette";
+    let app_info = vk::ApplicationInfo::default()
+        .application_name(app_name)
+        .application_version(vk::make_api_version(0, 0, 1, 0))
+        .engine_name(app_name)
+        .api_version(vk::API_VERSION_1_3);
+
+    let mut layer_names: Vec<*const c_char> = Vec::new();
+    if validation.enabled() {
+        layer_names.push(VALIDATION_LAYER.as_ptr());
+    }
+    let mut extension_names: Vec<*const c_char> = Vec::new();
+    if has_debug_utils {
+        extension_names.push(ash::ext::debug_utils::NAME.as_ptr());
+    }
+    if validation == Validation::Synchronization {
+        extension_names.push(ash::ext::validation_features::NAME.as_ptr());
+    }
+
+    let counter_ptr = Arc::as_ptr(counter) as *mut c_void;
+    // The same messenger description goes into the instance's pNext chain, so messages
+    // from vkCreateInstance and vkDestroyInstance are counted too.
+    let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
+        .message_severity(validation::subscribed_severities())
+        .message_type(validation::subscribed_types())
+        .pfn_user_callback(Some(validation::messenger_callback))
+        .user_data(counter_ptr);
+    let sync_features = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+    let mut validation_features =
+        vk::ValidationFeaturesEXT::default().enabled_validation_features(&sync_features);
+
+    let mut instance_info = vk::InstanceCreateInfo::default()
+        .application_info(&app_info)
+        .enabled_layer_names(&layer_names)
+        .enabled_extension_names(&extension_names);
+    if has_debug_utils {
+        instance_info = instance_info.push_next(&mut messenger_info);
+    }
+    if validation == Validation::Synchronization {
+        instance_info = instance_info.push_next(&mut validation_features);
+    }
+
+    // SAFETY: every pointer in instance_info refers to locals that outlive this call.
+    let instance = match unsafe { entry.create_instance(&instance_info, None) } {
+        Ok(instance) => instance,
+        Err(vk::Result::ERROR_INCOMPATIBLE_DRIVER) => return Err(GpuError::NoDriver),
+        Err(vk::Result::ERROR_LAYER_NOT_PRESENT) => return Err(GpuError::NoValidationLayer),
+        Err(result) => {
+            return Err(GpuError::Vulkan {
+                call: "vkCreateInstance",
+                result,
+            });
+        }
+    };
+
+    let mut partial = PartialInstance {
+        instance: Some(instance),
+        debug_instance: None,
+        messenger: vk::DebugUtilsMessengerEXT::null(),
+    };
+    if has_debug_utils {
+        let instance = partial.instance.as_ref().expect("just set");
+        let debug_instance = ash::ext::debug_utils::Instance::new(entry, instance);
+        // SAFETY: the instance is live; messenger_info's user data (the counter) outlives the
+        // messenger: the context keeps it until the messenger is destroyed.
+        partial.messenger =
+            unsafe { debug_instance.create_debug_utils_messenger(&messenger_info, None) }
+                .call("vkCreateDebugUtilsMessengerEXT")?;
+        partial.debug_instance = Some(debug_instance);
+    }
+    Ok(partial)
+}
+
+/// The logical device with one graphics queue, dynamic rendering, synchronization2, and
+/// the optional features the chosen device offers.
+fn create_device(
+    instance: &ash::Instance,
+    chosen: &ChosenDevice,
+) -> GpuResult<(ash::Device, vk::Queue)> {
+    let queue_priorities = [1.0f32];
+    let queue_infos = [vk::DeviceQueueCreateInfo::default()
+        .queue_family_index(chosen.queue_family)
+        .queue_priorities(&queue_priorities)];
+    let mut device_extensions: Vec<*const c_char> = Vec::new();
+    if chosen.info.push_descriptor {
+        device_extensions.push(ash::khr::push_descriptor::NAME.as_ptr());
+    }
+    let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
+        .dynamic_rendering(true)
+        .synchronization2(true);
+    // Vertex-stage storage writes let the skinning shader capture its own output
+    // (`skin --gpu`); every desktop driver and lavapipe offer them.
+    let core_features = vk::PhysicalDeviceFeatures::default()
+        .vertex_pipeline_stores_and_atomics(chosen.info.vertex_stores)
+        .large_points(chosen.info.large_points);
+    let device_info = vk::DeviceCreateInfo::default()
+        .queue_create_infos(&queue_infos)
+        .enabled_extension_names(&device_extensions)
+        .enabled_features(&core_features)
+        .push_next(&mut features13);
+    // SAFETY: the physical device belongs to `instance`; the create info points at locals.
+    let device = unsafe { instance.create_device(chosen.physical_device, &device_info, None) }
+        .call("vkCreateDevice")?;
+    // SAFETY: family and index 0 were requested in queue_infos above.
+    let queue = unsafe { device.get_device_queue(chosen.queue_family, 0) };
+    Ok((device, queue))
+}
+
+/// The memory allocator; on failure the device is destroyed, as nothing else owns it yet.
+fn create_allocator(
+    instance: &ash::Instance,
+    device: &ash::Device,
+    physical_device: vk::PhysicalDevice,
+) -> GpuResult<Allocator> {
+    Allocator::new(&AllocatorCreateDesc {
+        instance: instance.clone(),
+        device: device.clone(),
+        physical_device,
+        debug_settings: Default::default(),
+        buffer_device_address: false,
+        allocation_sizes: Default::default(),
+    })
+    .map_err(|source| {
+        // SAFETY: nothing was created from the device yet.
+        unsafe { device.destroy_device(None) };
+        GpuError::Allocation {
+            what: "the allocator".into(),
+            source,
+        }
+    })
 }
 
 /// Destroys a half-built instance when context creation fails part-way.
