@@ -7,11 +7,13 @@
 //! - [`skin`]: skinning weights and the CPU reference skinning (pure CPU);
 //! - [`fit`]: skeleton fitting, embedding an ASF skeleton into a closed mesh (pure CPU);
 //! - [`gpu`]: the Vulkan layer on ash; it knows nothing of skeletons;
-//! - [`render`]: the one place where rig and skin meet the GPU.
+//! - [`render`]: the one place where rig and skin meet the GPU;
+//! - [`files`]: atomic writes and the output-folder lock, below every layer (pure std).
 //!
 //! `docs/architecture.md` walks through the layers.
 
 pub mod demo;
+pub mod files;
 pub mod fit;
 pub mod formats;
 pub mod gpu;

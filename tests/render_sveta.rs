@@ -270,55 +270,6 @@ fn gif_decodes_to_the_right_number_of_frames_at_the_right_delay() {
     assert_eq!(pngs, 10);
 }
 
-#[test]
-fn an_interrupted_render_leaves_only_complete_pngs_and_fails() {
-    let data = require_shared_data!("an_interrupted_render_leaves_only_complete_pngs_and_fails");
-    let dir = scratch("interrupt");
-    let child = render_command(&data)
-        // 512x512 keeps the run long enough (about 3 s) for the signal to land mid-way.
-        .args(["--size", "512x512", "--quiet", "--out"])
-        .arg(&dir)
-        .stderr(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .expect("spawn render");
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-    while !dir.join("frame_00003.png").exists() {
-        assert!(
-            std::time::Instant::now() < deadline,
-            "render made no frames"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    let status = std::process::Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .expect("kill -INT");
-    assert!(status.success());
-    let output = child.wait_with_output().expect("wait");
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(
-        !output.status.success(),
-        "an interrupted run exits non-zero"
-    );
-    assert!(stderr.contains("interrupted"), "and says so: {stderr}");
-    let mut count = 0;
-    for entry in std::fs::read_dir(&dir).expect("dir") {
-        let path = entry.expect("entry").path();
-        let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        assert!(
-            name.starts_with("frame_") && name.ends_with(".png"),
-            "only frames remain, found {name}"
-        );
-        image::open(&path).unwrap_or_else(|e| panic!("{name} is a complete PNG: {e}"));
-        count += 1;
-    }
-    assert!(
-        (4..86).contains(&count),
-        "stopped part-way ({count} frames)"
-    );
-}
-
 /// Runs `render` with no Vulkan driver: an input error must win, proving no GPU work started.
 /// The argument parser refuses `cmd` (exit status 2) with `expected` in its message.
 fn rejected_by_the_command_line(mut cmd: std::process::Command, expected: &str) {

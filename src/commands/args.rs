@@ -52,6 +52,21 @@ pub struct CharacterArgs {
     pub source_fps: f64,
 }
 
+impl CharacterArgs {
+    /// Every input file, for refusing an output that would overwrite one.
+    pub fn paths(&self) -> Vec<&std::path::Path> {
+        let mut paths = vec![
+            self.mesh.as_path(),
+            self.weights.as_path(),
+            self.rig.as_path(),
+            self.asf.as_path(),
+            self.amc.as_path(),
+        ];
+        paths.extend(self.joint_map.as_deref());
+        paths
+    }
+}
+
 /// `--view` and `--bone`: what the mesh is coloured by.
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct ViewArgs {

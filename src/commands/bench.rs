@@ -177,11 +177,11 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
     print!("{}", report.table());
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&report.json()).context("encoding JSON")?;
-        std::fs::write(path, text + "\n")
+        marionette::files::write_atomic(path, (text + "\n").as_bytes())
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
     if let Some(path) = &args.csv {
-        std::fs::write(path, report.csv())
+        marionette::files::write_atomic(path, report.csv().as_bytes())
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
     if let Some(path) = &args.plot {

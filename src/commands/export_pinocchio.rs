@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, bail};
 
+use marionette::files::{is_same_file, write_atomic_creating_folder};
 use marionette::formats::asf::Asf;
 use marionette::formats::pinocchio::write_input_skeleton;
 use marionette::rig::Skeleton;
@@ -59,9 +60,17 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
             args.out.display()
         );
     }
-    std::fs::write(&args.out, write_input_skeleton(&export.joints))
+    for out in [&args.out, &map_path] {
+        if is_same_file(out, &args.asf) {
+            bail!(
+                "{}: that is the input ASF (--asf); it would be overwritten",
+                out.display()
+            );
+        }
+    }
+    write_atomic_creating_folder(&args.out, write_input_skeleton(&export.joints).as_bytes())
         .with_context(|| format!("writing the input skeleton to {}", args.out.display()))?;
-    std::fs::write(&map_path, export.map.write())
+    write_atomic_creating_folder(&map_path, export.map.write().as_bytes())
         .with_context(|| format!("writing the joint map to {}", map_path.display()))?;
 
     let dropped_names: Vec<&str> = (0..skeleton.len())

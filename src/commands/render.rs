@@ -2,12 +2,13 @@
 //! written as PNG frames (and an animated GIF).
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Context as _;
 
+use marionette::files::is_same_file;
 use marionette::gpu::Context;
 use marionette::gpu::palette::UploadStrategy;
 use marionette::render::RenderError;
@@ -15,7 +16,7 @@ use marionette::render::animation::{
     AnimationOptions, CameraMode, FrameSelection, default_render_dir, render_animation,
 };
 use marionette::render::character::Character;
-use marionette::render::output::{FrameWriter, OutputPlan};
+use marionette::render::output::{FrameWriter, OutputPlan, is_frame_file_name};
 
 use super::args::{CharacterArgs, LookArgs, parse_upload};
 use super::character::load_character;
@@ -57,10 +58,11 @@ pub enum CameraArg {
 }
 
 pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
+    let out = args.out.clone().unwrap_or_else(default_render_dir);
+    refuse_clashing_outputs(&out, args.gif.as_deref(), &args.inputs.paths())?;
     // Every input is read and checked before any GPU work starts.
     let mut character = load_character(&args.inputs, globals)?;
     let look = args.look.apply(&mut character, args.upload)?;
-    let out = args.out.clone().unwrap_or_else(default_render_dir);
     let options = AnimationOptions {
         width: args.size.0,
         height: args.size.1,
@@ -82,6 +84,43 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     )
 }
 
+/// Refuses, before any work, outputs that would destroy something: a GIF named like one of
+/// the frames (`--gif out/frame_00001.png`), and a GIF or frame folder that is an input file.
+pub fn refuse_clashing_outputs(
+    out: &Path,
+    gif: Option<&Path>,
+    inputs: &[&Path],
+) -> anyhow::Result<()> {
+    if let Some(gif) = gif {
+        let in_out = gif.parent().is_some_and(|p| {
+            is_same_file(p, out) || (p.as_os_str().is_empty() && is_same_file(Path::new("."), out))
+        });
+        let name = gif.file_name().map(|n| n.to_string_lossy().into_owned());
+        if in_out && name.as_deref().is_some_and(is_frame_file_name) {
+            anyhow::bail!(
+                "--gif {}: that is the path of one of the frames in {}; name the GIF differently (walk.gif)",
+                gif.display(),
+                out.display()
+            );
+        }
+        if let Some(input) = inputs.iter().find(|i| is_same_file(i, gif)) {
+            anyhow::bail!(
+                "--gif {}: that is an input file ({}); the GIF would overwrite it",
+                gif.display(),
+                input.display()
+            );
+        }
+    }
+    if let Some(input) = inputs.iter().find(|i| is_same_file(i, out)) {
+        anyhow::bail!(
+            "--out {}: that is an input file ({}); --out takes a folder for the frames",
+            out.display(),
+            input.display()
+        );
+    }
+    Ok(())
+}
+
 /// The GPU half shared by `render` and `demo`: context, frames (PNGs in `out`, and the GIF at
 /// the character's output rate), summary, validation verdict.
 pub fn render_with_gpu(
@@ -95,8 +134,10 @@ pub fn render_with_gpu(
     let interrupt = Arc::new(AtomicBool::new(false));
     {
         let flag = interrupt.clone();
-        // A second handler cannot be installed (demo then render in one process never happens);
-        // failing to install one only loses the clean stop on Ctrl-C.
+        // Ctrl-C (SIGINT), SIGTERM and SIGHUP all land here (ctrlc's `termination` feature) and
+        // stop the run between frames (README, "Signals"). A second handler cannot be installed
+        // (demo then render in one process never happens); failing to install one only loses
+        // the clean stop.
         let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
     }
     let ctx = Context::new(&gpu.options()).context("cannot set up Vulkan")?;
@@ -109,15 +150,29 @@ pub fn render_with_gpu(
     })?;
     let result = render_animation(&ctx, character, options, &mut writer, &interrupt);
     drop(ctx);
-    // The frames already handed over are written whether or not the run completed.
-    let written = writer.finish();
+    // The frames already handed over are written whether or not the run completed; the GIF is
+    // published only by a complete run (README, "Signals").
+    let interrupted = matches!(result, Err(RenderError::Interrupted { .. }));
+    let written = if interrupted {
+        writer.abandon()
+    } else {
+        writer.finish()
+    };
     let summary = match result {
         Ok(summary) => summary,
         Err(RenderError::Interrupted { .. }) => {
-            let frames = written.map(|s| s.pngs.max(s.gif_frames)).unwrap_or(0);
+            let frames = written.map(|s| s.pngs).unwrap_or(0);
             finish_validation(&counter, gpu)?;
+            let gif_note = gif
+                .map(|g| {
+                    format!(
+                        "; {} was not written (it would hold only part of the clip)",
+                        g.display()
+                    )
+                })
+                .unwrap_or_default();
             anyhow::bail!(
-                "interrupted: {frames} complete frame(s) in {}; no partial file was left behind",
+                "interrupted: {frames} complete frame(s) in {}{gif_note}; no partial file was left behind",
                 out.display()
             );
         }

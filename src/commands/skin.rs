@@ -6,11 +6,11 @@ use std::path::PathBuf;
 use anyhow::Context as _;
 use glam::{DMat4, Mat4};
 
+use marionette::files::{is_same_file, write_atomic_creating_folder};
 use marionette::formats::obj::write_obj;
 use marionette::gpu::Context;
 use marionette::gpu::palette::UploadStrategy;
 use marionette::render::character::Skinning;
-use marionette::render::output::write_atomic;
 use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
 
 use super::args::{CharacterArgs, SkinningArg};
@@ -39,6 +39,18 @@ pub struct Args {
 
 pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let method = args.skinning.method();
+    if let Some(input) = args
+        .inputs
+        .paths()
+        .into_iter()
+        .find(|i| is_same_file(i, &args.out))
+    {
+        anyhow::bail!(
+            "--out {}: that is an input file ({}); the posed OBJ would overwrite it",
+            args.out.display(),
+            input.display()
+        );
+    }
 
     let character = load_character(&args.inputs, globals)?;
     let mut animator = character.animator();
@@ -87,6 +99,8 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
         character.skin_cpu_with(&palette, method)
     };
     let text = write_obj(&positions, &character.obj.triangles);
-    write_atomic(&args.out, text.as_bytes())?;
+    // Like `render`, `skin` creates the folder its output goes in.
+    write_atomic_creating_folder(&args.out, text.as_bytes())
+        .with_context(|| format!("writing the posed mesh to {}", args.out.display()))?;
     Ok(())
 }

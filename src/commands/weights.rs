@@ -7,6 +7,7 @@ use std::time::Instant;
 use anyhow::{Context, bail};
 use glam::DVec3;
 
+use marionette::files::{is_same_file, write_atomic_creating_folder};
 use marionette::formats::{FittedSkeleton, ObjMesh, write_attachment};
 use marionette::skin::heat::{HeatOptions, VisibilityRule, bone_heat_weights};
 
@@ -41,6 +42,14 @@ enum Visibility {
 }
 
 pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
+    for input in [&args.mesh, &args.rig] {
+        if is_same_file(input, &args.out) {
+            bail!(
+                "--out {}: that is an input file; the weights would overwrite it",
+                args.out.display()
+            );
+        }
+    }
     let clock = Instant::now();
     let mesh = ObjMesh::load(&args.mesh).context("reading the mesh")?;
     let rig = FittedSkeleton::load(&args.rig).context("reading the rig")?;
@@ -86,7 +95,7 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
 
     let clock = Instant::now();
     let text = write_attachment(&weights.weights, weights.bones);
-    std::fs::write(&args.out, text)
+    write_atomic_creating_folder(&args.out, text.as_bytes())
         .with_context(|| format!("writing the weights to {}", args.out.display()))?;
     let written = clock.elapsed();
 

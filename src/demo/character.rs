@@ -163,9 +163,7 @@ impl DemoCharacter {
         let mut written = Vec::new();
         for (name, text) in self.files() {
             let target = dir.join(name);
-            let temporary = dir.join(format!(".{name}.tmp"));
-            std::fs::write(&temporary, text).map_err(io(&temporary))?;
-            std::fs::rename(&temporary, &target).map_err(io(&target))?;
+            crate::files::write_atomic(&target, text.as_bytes()).map_err(io(&target))?;
             written.push(target);
         }
         Ok(written)

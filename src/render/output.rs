@@ -1,40 +1,19 @@
 //! Writing frames: every file goes to a temporary name first and is renamed into place, so an
-//! interrupted run leaves only complete files.
+//! interrupted run leaves only complete files; the frame folder is locked for the run.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
+
+use crate::files::{self, FolderLock, partial_path};
 
 use super::error::{RenderError, RenderResult};
 use super::sink::FrameSink;
 
-/// The temporary name a file is written under before the rename: `.NAME.partial` beside it.
-pub fn partial_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.partial"))
-}
-
-/// Writes `bytes` to `path` atomically (temporary file, sync, rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> RenderResult<()> {
-    let partial = partial_path(path);
-    let io = |source| RenderError::Output {
+/// Writes `bytes` to `path` atomically through the one helper every command uses.
+fn write_atomic(path: &Path, bytes: &[u8]) -> RenderResult<()> {
+    files::write_atomic(path, bytes).map_err(|source| RenderError::Output {
         path: path.to_path_buf(),
         source,
-    };
-    let result = (|| {
-        let mut file = std::fs::File::create(&partial)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        drop(file);
-        std::fs::rename(&partial, path)
-    })();
-    if result.is_err() {
-        // Leave nothing half-written behind.
-        let _ = std::fs::remove_file(&partial);
-    }
-    result.map_err(io)
+    })
 }
 
 /// Encodes an RGBA image as PNG and writes it atomically.
@@ -72,6 +51,16 @@ pub fn frame_file_name(index: usize) -> String {
     format!("frame_{index:05}.png")
 }
 
+/// Whether `name` is an output frame's name: `frame_` then five or more digits then `.png`.
+pub fn is_frame_file_name(name: &str) -> bool {
+    name.len() >= "frame_00000.png".len()
+        && name.starts_with("frame_")
+        && name.ends_with(".png")
+        && name["frame_".len()..name.len() - 4]
+            .bytes()
+            .all(|b| b.is_ascii_digit())
+}
+
 /// GIF frame delays are whole centiseconds: `fps` is rounded to the nearest representable delay
 /// (30 fps gives 3 cs, i.e. 33.3 fps on playback; GIF cannot say 3.33 cs).
 pub fn gif_delay_centiseconds(fps: f64) -> u16 {
@@ -92,13 +81,7 @@ pub fn remove_earlier_frames(dir: &Path) -> RenderResult<usize> {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let is_frame = name.len() == "frame_00000.png".len()
-            && name.starts_with("frame_")
-            && name.ends_with(".png")
-            && name["frame_".len()..name.len() - 4]
-                .bytes()
-                .all(|b| b.is_ascii_digit());
-        if is_frame && path.is_file() {
+        if is_frame_file_name(&name) && path.is_file() {
             std::fs::remove_file(&path).map_err(|source| RenderError::Output { path, source })?;
             removed += 1;
         }
@@ -117,6 +100,9 @@ pub struct WriterStats {
 
 enum Job {
     Frame(usize, image::RgbaImage),
+    /// The run was interrupted: write no more, and do not publish the GIF (it would hold only
+    /// part of the clip under the final name).
+    Abandon,
 }
 
 /// Encodes frames on a worker thread, so PNG (and GIF) encoding overlaps rendering.
@@ -126,6 +112,8 @@ enum Job {
 pub struct FrameWriter {
     sender: Option<std::sync::mpsc::SyncSender<Job>>,
     worker: Option<std::thread::JoinHandle<RenderResult<WriterStats>>>,
+    /// Held while frames are written; dropped after the worker has finished.
+    _lock: Option<FolderLock>,
 }
 
 /// Where the frames go.
@@ -141,38 +129,36 @@ impl FrameWriter {
     pub fn spawn(plan: OutputPlan) -> RenderResult<FrameWriter> {
         // The GIF first: if its path is unusable, nothing in the frame folder has been touched.
         if let Some((gif, _)) = &plan.gif {
-            if let Some(parent) = gif.parent().filter(|p| !p.as_os_str().is_empty()) {
-                std::fs::create_dir_all(parent).map_err(|source| RenderError::Output {
-                    path: parent.to_path_buf(),
-                    source,
-                })?;
-            }
+            let parent = gif
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            std::fs::create_dir_all(parent).map_err(|source| RenderError::Output {
+                path: parent.to_path_buf(),
+                source,
+            })?;
+            let gif_name = gif.file_name().map(|n| n.to_string_lossy().into_owned());
+            report_stale(
+                parent,
+                files::remove_stale_partials(parent, |n| Some(n) == gif_name.as_deref()),
+            )?;
         }
         let gif = match &plan.gif {
             Some((path, fps)) => Some(GifOut::create(path, *fps)?),
             None => None,
         };
-        if let Some(dir) = &plan.png_dir {
-            let prepared = std::fs::create_dir_all(dir)
-                .map_err(|source| RenderError::Output {
-                    path: dir.clone(),
-                    source,
-                })
-                .and_then(|()| remove_earlier_frames(dir));
-            match prepared {
-                Ok(0) => {}
-                Ok(removed) => eprintln!(
-                    "note: removed {removed} frame_*.png of an earlier run from {}",
-                    dir.display()
-                ),
+        let lock = match &plan.png_dir {
+            Some(dir) => match prepare_frame_folder(dir) {
+                Ok(lock) => Some(lock),
                 Err(e) => {
                     if let Some(gif) = gif {
                         gif.abandon();
                     }
                     return Err(e);
                 }
-            }
-        }
+            },
+            None => None,
+        };
         let (sender, receiver) = std::sync::mpsc::sync_channel::<Job>(2);
         let png_dir = plan.png_dir.clone();
         let worker = std::thread::Builder::new()
@@ -185,7 +171,18 @@ impl FrameWriter {
         Ok(FrameWriter {
             sender: Some(sender),
             worker: Some(worker),
+            _lock: lock,
         })
+    }
+
+    /// Waits for the frames already queued to be written as PNGs, then removes the GIF's
+    /// partial file instead of publishing it: an interrupted run's GIF would hold only part of
+    /// the clip (README, "Signals").
+    pub fn abandon(mut self) -> RenderResult<WriterStats> {
+        if let Some(sender) = &self.sender {
+            let _ = sender.send(Job::Abandon);
+        }
+        self.join()
     }
 
     /// Queues frame `index`; blocks while two frames are already waiting.
@@ -235,6 +232,43 @@ impl Drop for FrameWriter {
     fn drop(&mut self) {
         let _ = self.join();
     }
+}
+
+/// Locks the frame folder (creating it), then removes what earlier runs left there: partial
+/// files of runs that were killed, and frames of an earlier, longer run.
+fn prepare_frame_folder(dir: &Path) -> RenderResult<FolderLock> {
+    let io = |source| RenderError::Output {
+        path: dir.to_path_buf(),
+        source,
+    };
+    files::prepare_output_folder(dir).map_err(io)?;
+    let lock = FolderLock::acquire(dir).map_err(io)?;
+    report_stale(dir, files::remove_stale_partials(dir, is_frame_file_name))?;
+    match remove_earlier_frames(dir)? {
+        0 => {}
+        removed => eprintln!(
+            "note: removed {removed} frame_*.png of an earlier run from {}",
+            dir.display()
+        ),
+    }
+    Ok(lock)
+}
+
+/// Says which stale partial files were removed from `dir`.
+fn report_stale(dir: &Path, removed: std::io::Result<Vec<String>>) -> RenderResult<()> {
+    let removed = removed.map_err(|source| RenderError::Output {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    if !removed.is_empty() {
+        eprintln!(
+            "note: removed {} partial file(s) left in {} by a run that was killed: {}",
+            removed.len(),
+            dir.display(),
+            removed.join(", ")
+        );
+    }
+    Ok(())
 }
 
 /// The GIF being written: its encoder over the partial file, the final path, the delay.
@@ -322,7 +356,10 @@ fn write_frames(
 ) -> RenderResult<WriterStats> {
     let mut stats = WriterStats::default();
     let result = (|| {
-        for Job::Frame(index, image) in receiver {
+        for job in receiver {
+            let Job::Frame(index, image) = job else {
+                return Ok(false);
+            };
             let started = std::time::Instant::now();
             if let Some(dir) = &png_dir {
                 write_png(&dir.join(frame_file_name(index)), &image)?;
@@ -334,11 +371,12 @@ fn write_frames(
             }
             stats.encode_seconds += started.elapsed().as_secs_f64();
         }
-        Ok(())
+        Ok(true)
     })();
     match (result, gif) {
-        (Ok(()), Some(gif)) => gif.finish()?,
-        (Ok(()), None) => {}
+        (Ok(true), Some(gif)) => gif.finish()?,
+        (Ok(false), Some(gif)) => gif.abandon(),
+        (Ok(_), None) => {}
         (Err(e), gif) => {
             if let Some(gif) = gif {
                 gif.abandon();
