@@ -12,7 +12,7 @@ use glam::DVec3;
 use super::error::{FormatError, Warning};
 use super::text::{
     FileKind, asf_tokens, hint_wrong_kind, last_line, number, numbered_lines, parse_extended,
-    parse_finite, parse_integer, quote, read_text, strip_comment,
+    parse_integer, parse_magnitude, quote, read_text, strip_comment,
 };
 
 /// How much a direction's length may differ from 1 before the reader warns that it
@@ -461,7 +461,7 @@ impl<'p> Parser<'p> {
 
     fn positive(&self, key: &str, rest: &[&str], line: usize) -> Result<f64, FormatError> {
         let token = self.one_value(key, rest, line)?;
-        let value = parse_finite(token, self.path, line, &format!("the {key} unit"))?;
+        let value = parse_magnitude(token, self.path, line, &format!("the {key} unit"))?;
         if value > 0.0 {
             Ok(value)
         } else {
@@ -507,7 +507,7 @@ impl<'p> Parser<'p> {
         }
         let mut v = [0.0; 3];
         for (slot, token) in v.iter_mut().zip(rest) {
-            *slot = parse_finite(token, self.path, line, &format!("a `{key}` component"))?;
+            *slot = parse_magnitude(token, self.path, line, &format!("a `{key}` component"))?;
         }
         Ok(DVec3::from_array(v))
     }
@@ -648,7 +648,7 @@ impl<'p> Parser<'p> {
             "length" => {
                 duplicate(bone.length.map(|(_, l)| l))?;
                 let token = self.one_value("length", rest, line)?;
-                let length = parse_finite(token, self.path, line, "a bone length")?;
+                let length = parse_magnitude(token, self.path, line, "a bone length")?;
                 if length < 0.0 {
                     return Err(self.error(
                         line,

@@ -13,7 +13,7 @@ use super::error::{FormatError, Warning};
 use super::obj::ObjMesh;
 use super::text::{
     FileKind, hint_wrong_kind, last_line, number, numbered_lines, parse_finite, parse_integer,
-    quote, read_text, strip_comment,
+    parse_magnitude, quote, read_text, strip_comment,
 };
 
 /// Negative weights down to this are rounding noise and read as 0; below it they are an error.
@@ -89,7 +89,7 @@ fn index_in_order(
 fn position(tokens: &[&str], path: &Path, line: usize) -> Result<DVec3, FormatError> {
     let mut v = [0.0; 3];
     for (slot, (token, axis)) in v.iter_mut().zip(tokens.iter().zip(["x", "y", "z"])) {
-        *slot = parse_finite(token, path, line, &format!("the {axis} coordinate"))?;
+        *slot = parse_magnitude(token, path, line, &format!("the {axis} coordinate"))?;
     }
     Ok(DVec3::from_array(v))
 }
@@ -449,6 +449,26 @@ impl Attachment {
         Self::parse(&text, path, joints)
     }
 
+    /// Reads the weights for `rig`. When every row has one width that does not fit the rig,
+    /// the error names `skeleton.out` with the joint count found and the count the weights
+    /// expect: the skeleton is then what changed, not the weights.
+    pub fn load_for(path: &Path, rig: &FittedSkeleton) -> Result<Self, FormatError> {
+        let text = read_text(path)?;
+        let joints = rig.joints.len();
+        Self::parse(&text, path, joints).map_err(|error| match Self::uniform_row_width(&text) {
+            Some(width) if width + 1 != joints => FormatError::whole_file(
+                &rig.path,
+                format!(
+                    "expected {} joints (every row of {} has {width} weights, one per bone = joints - 1), found {joints}",
+                    width + 1,
+                    path.display()
+                ),
+            )
+            .with_hint("was the skeleton refitted or edited after the weights were computed?"),
+            _ => error,
+        })
+    }
+
     /// Every row has exactly `joints - 1` finite, non-negative values (negatives down to
     /// [`NEGATIVE_WEIGHT_TOLERANCE`] are rounding noise and read as 0). Blank lines are
     /// accepted only at the end of the file.
@@ -464,6 +484,25 @@ impl Attachment {
     /// Row `r` (the r-th referenced vertex). Panics if `r >= rows()`, like slice indexing.
     pub fn row(&self, r: usize) -> &[f64] {
         &self.weights[r * self.bones..(r + 1) * self.bones]
+    }
+
+    /// The number of weights every row of `text` has, when all rows agree: a file whose rows
+    /// are all one width other than `joints - 1` was written for a skeleton of another size,
+    /// which makes the skeleton, not the weights, the suspect.
+    pub fn uniform_row_width(text: &str) -> Option<usize> {
+        let mut width = None;
+        for (_, raw) in numbered_lines(text) {
+            let n = raw.split_ascii_whitespace().count();
+            if n == 0 {
+                continue;
+            }
+            match width {
+                None => width = Some(n),
+                Some(w) if w != n => return None,
+                Some(_) => {}
+            }
+        }
+        width
     }
 
     /// Checks the row count against the mesh: one row per referenced vertex (docs/formats.md,
@@ -492,10 +531,16 @@ impl Attachment {
             error = error.with_hint(
                 "the rows match the `v` lines, not the referenced vertices: was this file written by another tool, or for a mesh without unused vertices?",
             );
+        } else if rows < referenced {
+            error = error.with_hint(format!(
+                "the file holds {rows} rows and {referenced} were expected: it may have been cut short \
+                 (its last row is row {rows}), or computed for another mesh; rerun Pinocchio on this OBJ"
+            ));
         } else {
-            error = error.with_hint(
-                "were the weights computed for another mesh? Rerun Pinocchio on this OBJ",
-            );
+            error = error.with_hint(format!(
+                "the file holds {rows} rows and {referenced} were expected: were the weights computed for another mesh? \
+                 Rerun Pinocchio on this OBJ"
+            ));
         }
         Err(error)
     }
@@ -506,6 +551,32 @@ impl Attachment {
         let index = u32::try_from(position_index).ok()?;
         let r = mesh.referenced.binary_search(&index).ok()?;
         self.weights.get(r * self.bones..(r + 1) * self.bones)
+    }
+}
+
+/// How far a row's sum may be from 1 before it is renormalised and counted in the warning.
+/// Pinocchio rounds each weight to 4 decimals, so 30 bones can drift by 30 * 0.00005 = 0.0015.
+pub const ROW_SUM_TOLERANCE: f64 = 0.01;
+
+/// The rows whose sums were far from 1, for the one summary warning.
+#[derive(Default)]
+struct OffSums {
+    rows: usize,
+    first_line: usize,
+    min: f64,
+    max: f64,
+}
+
+impl OffSums {
+    fn note(&mut self, line: usize, sum: f64) {
+        if self.rows == 0 {
+            self.first_line = line;
+            self.min = sum;
+            self.max = sum;
+        }
+        self.rows += 1;
+        self.min = self.min.min(sum);
+        self.max = self.max.max(sum);
     }
 }
 
@@ -524,6 +595,7 @@ fn parse_attachment(text: &str, path: &Path, joints: usize) -> Result<Attachment
     let mut clamped = 0usize;
     let mut first_clamped = 0usize;
     let mut blank_since: Option<usize> = None;
+    let mut off_sums = OffSums::default();
     for (line, raw) in numbered_lines(text) {
         let mut tokens = raw.split_ascii_whitespace().peekable();
         if tokens.peek().is_none() {
@@ -539,7 +611,7 @@ fn parse_attachment(text: &str, path: &Path, joints: usize) -> Result<Attachment
         }
         let start = weights.len();
         let mut count = 0usize;
-        for token in tokens {
+        for token in tokens.by_ref() {
             count += 1;
             if count > bones {
                 break;
@@ -569,17 +641,31 @@ fn parse_attachment(text: &str, path: &Path, joints: usize) -> Result<Attachment
             weights.push(w);
         }
         if count != bones {
-            let found = if count > bones {
-                "more".to_string()
-            } else {
-                count.to_string()
-            };
-            weights.truncate(start);
+            // Only on failure: count the rest, so the message gives the row's real width.
+            let found = count + tokens.count();
             return Err(FormatError::at(
                 path,
                 line,
                 format!("expected {bones} weights (joints - 1) in each row, found {found}"),
             ));
+        }
+        // Plausibility (docs/formats.md, "Plausibility"): a row's sum must be finite, or
+        // skinning divides by infinity and the vertex collapses to the origin. An all-zero row
+        // is Pinocchio's "no bone visible" and is bound to the nearest bone later
+        // (docs/weights.md); any other sum far from 1 is renormalised, with one summary warning.
+        let sum: f64 = weights[start..].iter().sum();
+        if !sum.is_finite() {
+            return Err(FormatError::at(
+                path,
+                line,
+                format!("expected the row's weights to have a finite sum (about 1), found {sum:e}"),
+            ));
+        }
+        if sum > 0.0 && (sum - 1.0).abs() > ROW_SUM_TOLERANCE {
+            off_sums.note(line, sum);
+            for w in &mut weights[start..] {
+                *w /= sum;
+            }
         }
     }
     if weights.is_empty() {
@@ -595,6 +681,20 @@ fn parse_attachment(text: &str, path: &Path, joints: usize) -> Result<Attachment
             path,
             first_clamped,
             format!("read {clamped} tiny negative weights as 0 (the first on this line)"),
+        ));
+    }
+    if off_sums.rows > 0 {
+        let name = path
+            .file_name()
+            .unwrap_or(path.as_os_str())
+            .to_string_lossy();
+        warnings.push(Warning::at(
+            path,
+            off_sums.first_line,
+            format!(
+                "{} rows of {name} do not sum to 1 (min {}, max {}; the first on this line); renormalised",
+                off_sums.rows, off_sums.min, off_sums.max
+            ),
         ));
     }
     Ok(Attachment {

@@ -108,6 +108,36 @@ pub fn parse_finite(token: &str, path: &Path, line: usize, what: &str) -> Result
     }
 }
 
+/// The largest coordinate, length or translation magnitude a reader accepts, in the file's own
+/// units (docs/formats.md, "Plausibility"). The renderer works in f32, whose spacing at 1e6 is
+/// 1/16 of a unit: beyond it a character of ordinary size (a few units) is quantised to a few
+/// f32 steps, and framing a scene that holds such a value leaves the character a dot or the
+/// frame one flat colour. No capture, rig or mesh we know comes within four orders of it.
+pub const MAX_MAGNITUDE: f64 = 1.0e6;
+
+/// A finite number whose magnitude is at most [`MAX_MAGNITUDE`]: a coordinate, length or
+/// translation. Beyond it is an error naming the line and the value.
+pub fn parse_magnitude(
+    token: &str,
+    path: &Path,
+    line: usize,
+    what: &str,
+) -> Result<f64, FormatError> {
+    let value = parse_finite(token, path, line, what)?;
+    if value.abs() <= MAX_MAGNITUDE {
+        Ok(value)
+    } else {
+        Err(FormatError::at(
+            path,
+            line,
+            format!(
+                "expected {what} of magnitude at most 1e6 (what f32 rendering can represent), found {}",
+                quote(token)
+            ),
+        ))
+    }
+}
+
 /// A number that may be infinite (`inf`, `-inf`, as in ASF limits) but not NaN.
 pub fn parse_extended(
     token: &str,

@@ -105,7 +105,7 @@ impl Character {
         let amc = Amc::load(&spec.amc, &asf)?;
         let obj = ObjMesh::load(&spec.mesh)?;
         let fitted = FittedSkeleton::load(&spec.rig)?;
-        let attachment = Attachment::load(&spec.weights, fitted.joints.len())?;
+        let attachment = Attachment::load_for(&spec.weights, &fitted)?;
         let joint_map = match &spec.joint_map {
             Some(path) => Some((JointMap::load(path)?, path.clone())),
             None => None,

@@ -189,8 +189,10 @@ impl JointMapping {
                 return Err(error(
                     j,
                     format!(
-                        "the map gives parent {}, the fitted skeleton {}",
+                        "the map gives parent {}, {} gives parent {}: one of the two files changed \
+                         since they were written together",
                         show_parent(entry.parent),
+                        fitted.path.display(),
                         show_parent(fitted.joints[j].parent)
                     ),
                 ));
