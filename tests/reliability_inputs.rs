@@ -172,3 +172,51 @@ fn a_changed_parent_in_skeleton_out_names_skeleton_out() {
     };
     assert!(error.contains(&rig.display().to_string()), "{error}");
 }
+
+#[test]
+fn an_obj_coordinate_beyond_f32_is_an_error_on_its_line() {
+    let text = "v 0 0 0\nv 1 0 0\nv 0 1e308 0\nf 1 2 3\n";
+    let error = marionette::formats::ObjMesh::parse(text, Path::new("m.obj")).unwrap_err();
+    let message = error.to_string();
+    assert!(message.starts_with("m.obj:3:"), "{message}");
+    assert!(message.contains("`1e308`"), "{message}");
+    assert!(!message.contains("internal"), "{message}");
+}
+
+#[test]
+fn an_amc_root_translation_of_1e30_and_a_lost_bone_name_are_clear_errors() {
+    let data = require_shared_data!(
+        "an_amc_root_translation_of_1e30_and_a_lost_bone_name_are_clear_errors"
+    );
+    let asf = Asf::load(&data.join("mocap/02.asf")).expect("asf");
+    let text = std::fs::read_to_string(data.join("mocap/02_01.amc")).expect("amc");
+    let lines: Vec<&str> = text.lines().collect();
+    let root = lines
+        .iter()
+        .position(|l| l.starts_with("root "))
+        .expect("a root line");
+    let with = |index: usize, replacement: String| {
+        let mut changed: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+        changed[index] = replacement;
+        changed.join("\n")
+    };
+    let path = Path::new("02_01.amc");
+    let far = with(root, "root 1e30 17.0 -20.0 -1.0 2.0 3.0".into());
+    let error = marionette::formats::Amc::parse(&far, path, &asf)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.starts_with(&format!("02_01.amc:{}:", root + 1)),
+        "{error}"
+    );
+    assert!(error.contains("`1e30`"), "{error}");
+    // The line after the root names a bone; without its name it starts with a number.
+    let bone_line = lines[root + 1];
+    let (_, values) = bone_line.split_once(' ').expect("bone values");
+    let lost = with(root + 1, values.to_string());
+    let error = marionette::formats::Amc::parse(&lost, path, &asf)
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("expected a bone name"), "{error}");
+    assert!(error.contains("found the number"), "{error}");
+}

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use super::asf::{AngleUnit, Asf, Dof};
 use super::error::{FormatError, Warning};
-use super::text::{FileKind, hint_wrong_kind, last_line, number, quote, read_text};
+use super::text::{FileKind, MAX_MAGNITUDE, hint_wrong_kind, last_line, number, quote, read_text};
 
 /// The largest frame number accepted: 2^32 - 1 frames is over a year at 120 fps, and keeps
 /// frame numbers exact in `f64` and `u32` arithmetic downstream.
@@ -382,6 +382,11 @@ impl<'a> Parser<'a> {
                 "expected a frame number alone on its line or a bone name, found {} followed by values",
                 quote(name)
             );
+        } else if name.parse::<f64>().is_ok() {
+            e.message = format!(
+                "expected a bone name at the start of the line, found the number {}: the line has lost its bone name",
+                quote(name)
+            );
         } else if let Some(close) = asf.bones.iter().find(|b| b.name.eq_ignore_ascii_case(name)) {
             e = e.with_hint(format!(
                 "bone names are case-sensitive; the skeleton has {}",
@@ -471,7 +476,16 @@ fn read_values<'t>(
             return Ok(count + 1);
         }
         let value: f64 = match token.parse::<f64>() {
-            Ok(v) if v.is_finite() => v,
+            Ok(v) if v.abs() <= MAX_MAGNITUDE => v,
+            // docs/formats.md, "Plausibility": a root translation of 1e30 renders blank frames.
+            Ok(v) if v.is_finite() => {
+                return Err(error(format!(
+                    "expected value {} of {} of magnitude at most 1e6 (what f32 rendering can represent), found {}",
+                    count + 1,
+                    quote(bone_name),
+                    quote(token)
+                )));
+            }
             Ok(_) => {
                 return Err(error(format!(
                     "expected a finite number as value {} of {}, found {}",

@@ -16,7 +16,9 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 
 use super::error::{FormatError, Warning};
-use super::text::{FileKind, hint_wrong_kind, last_line, number, numbered_lines, quote, read_text};
+use super::text::{
+    FileKind, hint_wrong_kind, last_line, number, numbered_lines, parse_magnitude, quote, read_text,
+};
 
 /// One GPU vertex: a distinct (position, normal) pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -184,7 +186,9 @@ impl<'a> Scanner<'a> {
         };
         let mut p = DVec3::ZERO;
         for (i, token) in rest.iter().take(3).enumerate() {
-            p[i] = self.number(token, line, "a vertex coordinate")?;
+            // docs/formats.md, "Plausibility": also keeps every coordinate within f32, which
+            // tobj reads, so the two readers agree.
+            p[i] = parse_magnitude(token, self.path, line, "a vertex coordinate")?;
         }
         if let Some(w) = rest.get(3).filter(|_| rest.len() == 4) {
             let w = self.number(w, line, "the vertex weight w")?;

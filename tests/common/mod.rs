@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod gpu;
+pub mod mutation;
 pub mod reference;
 
 use std::io::Write;
