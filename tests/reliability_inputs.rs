@@ -220,3 +220,59 @@ fn an_amc_root_translation_of_1e30_and_a_lost_bone_name_are_clear_errors() {
     assert!(error.contains("expected a bone name"), "{error}");
     assert!(error.contains("found the number"), "{error}");
 }
+
+#[test]
+fn one_far_root_translation_does_not_reframe_the_clip_and_is_warned_about() {
+    let data = require_shared_data!(
+        "one_far_root_translation_does_not_reframe_the_clip_and_is_warned_about"
+    );
+    let clean = Character::load(&spec(&data)).expect("the shared walk");
+    let text = std::fs::read_to_string(data.join("mocap/02_01.amc")).expect("amc");
+    // Frame 21's root line: its x translation becomes 1e4.
+    let mut in_frame_21 = false;
+    let changed: String = text
+        .lines()
+        .map(|l| {
+            if l.trim().bytes().all(|b| b.is_ascii_digit()) && !l.trim().is_empty() {
+                in_frame_21 = l.trim() == "21";
+            }
+            if in_frame_21 && l.starts_with("root ") {
+                let mut values: Vec<&str> = l.split_whitespace().collect();
+                values[1] = "1e4";
+                values.join(" ") + "\n"
+            } else {
+                l.to_string() + "\n"
+            }
+        })
+        .collect();
+    let dir = scratch("outlier");
+    let amc = dir.join("02_01.amc");
+    std::fs::write(&amc, changed).expect("write");
+    let mut outlier_spec = spec(&data);
+    outlier_spec.amc = amc.clone();
+    let outlier = Character::load(&outlier_spec).expect("loads, with a warning");
+    let warnings: Vec<String> = outlier.warnings.iter().map(|w| w.to_string()).collect();
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.starts_with(&amc.display().to_string())
+                && w.contains("the first is frame 21")),
+        "{warnings:?}"
+    );
+    // The framed box leaves frame 21 out: it is the clean clip's box, or inside it.
+    let (a, b) = (clean.joint_bounds(), outlier.joint_bounds());
+    assert!(
+        b.min.cmpge(a.min - 1e-9).all() && b.max.cmple(a.max + 1e-9).all(),
+        "{a:?} vs {b:?}"
+    );
+    assert!(
+        (b.size() - a.size()).abs().max_element() < 0.05 * a.size().max_element(),
+        "{a:?} vs {b:?}"
+    );
+    assert!(
+        clean
+            .warnings
+            .iter()
+            .all(|w| !w.to_string().contains("root path"))
+    );
+}

@@ -179,6 +179,21 @@ impl Character {
         warnings.extend(asf.warnings.iter().cloned());
         warnings.extend(amc.warnings.iter().cloned());
         warnings.extend(obj.warnings.iter().cloned());
+        warnings.extend(attachment.warnings.iter().cloned());
+        let (_, outliers) = rig.robust_joint_bounds(&motion, &root);
+        if let Some(&first) = outliers.first() {
+            let numbers = motion.frame_numbers();
+            let number = |i: usize| numbers.get(i).copied().unwrap_or(i as u64);
+            warnings.push(Warning::whole_file(
+                &spec.amc,
+                format!(
+                    "{} frame(s) lie far off the rest of the root path (the first is frame {}); \
+                     the camera frames the rest of the clip and ignores them",
+                    outliers.len(),
+                    number(first)
+                ),
+            ));
+        }
         Ok(Character {
             obj,
             attachment,
@@ -203,7 +218,8 @@ impl Character {
         self.root.floor_height()
     }
 
-    /// The box around every joint over the selected frames.
+    /// The box of every joint over the clip, outlier frames of the root path left out
+    /// (docs/formats.md, "Plausibility").
     pub fn joint_bounds(&self) -> crate::rig::Bounds {
         self.rig.joint_bounds(&self.motion, &self.root)
     }

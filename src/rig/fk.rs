@@ -320,18 +320,79 @@ impl Rig {
 
     /// The box around every joint over all frames of `motion` (for framing a camera).
     pub fn joint_bounds(&self, motion: &Motion, root: &RootPlacement) -> Bounds {
-        let mut bounds = Bounds::EMPTY;
+        self.robust_joint_bounds(motion, root).0
+    }
+
+    /// The box of every joint over the frames whose pose is not an outlier of the path, and
+    /// the indices of the outlier frames (docs/formats.md, "Plausibility").
+    ///
+    /// Each frame's pose has a centre (the middle of its joint box). Per axis, the centres'
+    /// 5th and 95th percentiles bound the bulk of the path; a frame whose centre lies further
+    /// outside them than the path's spread plus two body sizes is an outlier: one bad root
+    /// translation (1e4 in frame 21 of a walk) must not shrink the character in every frame.
+    pub fn robust_joint_bounds(
+        &self,
+        motion: &Motion,
+        root: &RootPlacement,
+    ) -> (Bounds, Vec<usize>) {
         let mut local = motion.new_local_pose();
         let mut pose = self.new_pose();
+        let mut frames = Vec::with_capacity(motion.len());
         for i in 0..motion.len() {
             motion.frame(i, &mut local);
             self.pose(&local, root, &mut pose);
+            let mut frame = Bounds::EMPTY;
             for p in &pose.ends {
-                bounds.include(*p);
+                frame.include(*p);
+            }
+            frames.push(frame);
+        }
+        let outliers = path_outliers(&frames);
+        let mut bounds = Bounds::EMPTY;
+        for (i, frame) in frames.iter().enumerate() {
+            if outliers.binary_search(&i).is_err() {
+                bounds.include(frame.min);
+                bounds.include(frame.max);
             }
         }
-        bounds
+        (bounds, outliers)
     }
+}
+
+/// The frames (sorted indices) whose box centre is an outlier of the path the centres make;
+/// see [`Rig::robust_joint_bounds`].
+fn path_outliers(frames: &[Bounds]) -> Vec<usize> {
+    let usable: Vec<&Bounds> = frames.iter().filter(|b| !b.is_empty()).collect();
+    if usable.len() < 3 {
+        return Vec::new();
+    }
+    let percentile = |values: &mut Vec<f64>, q: f64| {
+        values.sort_by(f64::total_cmp);
+        values[((values.len() - 1) as f64 * q).round() as usize]
+    };
+    let mut sizes: Vec<f64> = usable.iter().map(|b| b.size().length()).collect();
+    let body = percentile(&mut sizes, 0.5);
+    let mut low = DVec3::ZERO;
+    let mut high = DVec3::ZERO;
+    for axis in 0..3 {
+        let mut centres: Vec<f64> = usable.iter().map(|b| b.centre()[axis]).collect();
+        let (q05, q95) = (
+            percentile(&mut centres, 0.05),
+            percentile(&mut centres, 0.95),
+        );
+        let margin = (q95 - q05) + 2.0 * body;
+        low[axis] = q05 - margin;
+        high[axis] = q95 + margin;
+    }
+    frames
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| {
+            let c = b.centre();
+            !b.is_empty() && (c.cmplt(low).any() || c.cmpgt(high).any())
+        })
+        .map(|(i, _)| i)
+        .collect()
 }
 
 /// The rotation angle of a unit quaternion in [0, pi].
