@@ -357,3 +357,28 @@ fn skin_creates_its_output_folder_like_render() {
         "no partial left"
     );
 }
+
+#[test]
+fn after_sigkill_the_next_run_leaves_only_frames() {
+    let data = require_shared_data!("after_sigkill_the_next_run_leaves_only_frames");
+    let dir = scratch("sigkill");
+    let (code, _) = interrupt_render(&data, &dir, &[], "KILL");
+    assert_eq!(code, None, "SIGKILL cannot be caught");
+    // Whatever it left (a partial frame, the unlocked lock file) never looks like a frame.
+    for name in names_in(&dir) {
+        let frame = name.starts_with("frame_") && name.ends_with(".png");
+        assert!(frame || name.starts_with('.'), "{name}");
+    }
+    let output = common::render_command(&spec(&data))
+        .args(["--frames", "1..9", "--size", "64x64", "--quiet", "--out"])
+        .arg(&dir)
+        .output()
+        .expect("run");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    // 1..9 at 120 -> 30 fps: two frames; the killed run's frames and partials are gone.
+    assert_eq!(names_in(&dir), vec!["frame_00000.png", "frame_00001.png"]);
+}
