@@ -1,5 +1,5 @@
 //! Files on disk, below every other layer: atomic writes, the temporary names they use, and the
-//! lock that keeps two runs out of one output folder (docs/architecture.md, "Output files").
+//! lock that keeps two runs out of one output folder (docs/formats.md, "Output files").
 //!
 //! Every command that writes a file goes through [`write_atomic`] or the same temporary names,
 //! so that an interrupted, killed or failed run never leaves a half-written file under a final
