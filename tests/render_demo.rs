@@ -121,12 +121,10 @@ fn render_on_the_exported_files_reproduces_the_demo_byte_for_byte() {
             .arg("--amc")
             .arg(export.join("demo.amc"))
             // The demo leaves out the clip's last frame (the first, one loop on): 1..262 at
-            // 120 -> 30 fps.
+            // 120 -> 30 fps. No --camera: render's default choice is the demo's.
             .args([
                 "--frames",
                 "1..262",
-                "--camera",
-                "follow",
                 "--size",
                 "256x256",
                 "--quiet",

@@ -9,13 +9,15 @@ use std::sync::atomic::AtomicBool;
 
 use common::gpu::{assert_validation_clean, validated_context};
 use common::reference::{Tolerance, assert_matches_reference, driver_string};
+use common::stills::render_stills;
 use glam::{DMat4, Mat4};
 use marionette::gpu::Validation;
 use marionette::gpu::palette::UploadStrategy;
 use marionette::render::animation::{
-    AnimationOptions, CameraMode, FrameLook, FrameSelection, render_animation,
+    AnimationOptions, FrameLook, FrameSelection, render_animation,
 };
 use marionette::render::character::{Character, CharacterSpec};
+use marionette::render::framing::CameraMode;
 use marionette::render::output::{FrameWriter, OutputPlan};
 use marionette::render::overlay::{ADAPTED_COLOR, DROPPED_COLOR, Overlay};
 use marionette::render::skinned::{RendererOptions, SkinnedRenderer};
@@ -97,27 +99,9 @@ fn render_amc_frames_with(
 ) -> (Vec<image::RgbaImage>, String) {
     let (ctx, counter) = validated_context(validation);
     let driver = driver_string(ctx.info());
-    let mut images: Vec<image::RgbaImage> = Vec::new();
-    let options = AnimationOptions {
-        width: 256,
-        height: 256,
-        camera,
-        frames: FrameSelection::Amc(frames.to_vec()),
-        progress: false,
-        look: look.clone(),
-    };
-    let summary = render_animation(
-        &ctx,
-        character,
-        &options,
-        &mut images,
-        &AtomicBool::new(false),
-    )
-    .expect("render");
+    let images = render_stills(&ctx, character, frames, (256, 256), camera, look);
     drop(ctx);
     assert_validation_clean(&counter, "reference frames");
-    assert_eq!(summary.frames, frames.len());
-    assert_eq!(images.len(), frames.len());
     (images, driver)
 }
 

@@ -13,8 +13,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use marionette::gpu::{Context, ContextOptions};
-use marionette::render::animation::{CameraMode, Framing};
 use marionette::render::character::{Character, CharacterSpec};
+use marionette::render::framing::{CameraMode, Framing};
 use marionette::render::output::{FrameWriter, OutputPlan};
 use marionette::render::skinned::{RendererOptions, SkinnedRenderer};
 use marionette::rig::{Retarget, RootMotion};

@@ -8,19 +8,16 @@ use std::time::Instant;
 use anyhow::Context as _;
 
 use marionette::demo::DemoCharacter;
-use marionette::render::animation::{AnimationOptions, CameraMode, FrameSelection};
+use marionette::render::animation::{AnimationOptions, FrameSelection};
 use marionette::render::character::{Character, CharacterParts, CharacterSpec};
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 
-use super::render::{LookArgs, render_with_gpu};
+use super::render::{LookArgs, camera_mode, render_with_gpu};
 use super::{Globals, GpuArgs, parse_size};
 use marionette::gpu::palette::UploadStrategy;
 
 /// The demo's output rate; its walk is authored at 120 fps like CMU's captures.
 pub const DEMO_FPS: f64 = 30.0;
-
-/// The camera follows the walker, so the character fills the frame over the whole cycle.
-pub const DEMO_CAMERA: CameraMode = CameraMode::Follow;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -128,7 +125,8 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
     let options = AnimationOptions {
         width: args.size.0,
         height: args.size.1,
-        camera: DEMO_CAMERA,
+        // The default of `render`: the demo is what `render` makes of its files.
+        camera: camera_mode(None, &character, args.size),
         frames: FrameSelection::Output,
         progress: !args.quiet && std::io::stderr().is_terminal(),
         look,
@@ -159,7 +157,9 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The `render` command that reproduces the demo from its exported files.
+/// The `render` command that reproduces the demo from its exported files. It names no
+/// `--camera`: `render`'s default, a function of the clip, the frame range and the size, is the
+/// camera the demo was rendered with.
 pub fn render_command_line(
     dir: &Path,
     demo: &DemoCharacter,
@@ -172,7 +172,7 @@ pub fn render_command_line(
     let look_flags: String = look.flags().iter().map(|f| format!(" {f}")).collect();
     format!(
         "marionette render --mesh {} --weights {} --rig {} --joint-map {} --asf {} --amc {} \
-         --frames {frames} --size {}x{} --camera follow{look_flags} --out out/render",
+         --frames {frames} --size {}x{}{look_flags} --out out/render",
         path(0),
         path(5),
         path(4),

@@ -12,9 +12,10 @@ use marionette::gpu::Context;
 use marionette::gpu::palette::UploadStrategy;
 use marionette::render::RenderError;
 use marionette::render::animation::{
-    AnimationOptions, CameraMode, FrameLook, FrameSelection, default_render_dir, render_animation,
+    AnimationOptions, FrameLook, FrameSelection, default_render_dir, render_animation,
 };
 use marionette::render::character::{Character, CharacterSpec};
+use marionette::render::framing::{CameraChoice, CameraMode};
 use marionette::render::output::{FrameWriter, OutputPlan};
 use marionette::render::overlay::Overlay;
 use marionette::render::views::{View, view_colors, view_legend};
@@ -37,9 +38,12 @@ pub struct Args {
     /// Also write an animated GIF at the output frame rate.
     #[arg(long, value_name = "FILE")]
     pub gif: Option<PathBuf>,
-    /// Camera: fixed (framed on all joints of the clip) or follow (tracks the root horizontally).
-    #[arg(long, value_enum, default_value = "fixed")]
-    pub camera: CameraArg,
+    /// Camera: fixed (frames the whole clip, the root's path included) or follow (tracks the
+    /// root, the character at 70% of the frame's height). Default: fixed when the whole path
+    /// fits with the character at 45% of the height or more, follow otherwise; the run says
+    /// which it chose and why.
+    #[arg(long, value_enum)]
+    pub camera: Option<CameraArg>,
     #[command(flatten)]
     pub look: LookArgs,
     /// No progress line.
@@ -294,6 +298,20 @@ pub enum CameraArg {
     Follow,
 }
 
+/// The `--camera` mode, or when absent the default for the character at `size`, said on
+/// stderr with its reason.
+pub fn camera_mode(arg: Option<CameraArg>, character: &Character, size: (u32, u32)) -> CameraMode {
+    match arg {
+        Some(CameraArg::Fixed) => CameraMode::Fixed,
+        Some(CameraArg::Follow) => CameraMode::Follow,
+        None => {
+            let choice = CameraChoice::for_character(character, size.0, size.1);
+            eprintln!("{choice}");
+            choice.mode
+        }
+    }
+}
+
 impl CharacterArgs {
     pub fn spec(&self) -> anyhow::Result<CharacterSpec> {
         Ok(CharacterSpec {
@@ -336,10 +354,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let options = AnimationOptions {
         width: args.size.0,
         height: args.size.1,
-        camera: match args.camera {
-            CameraArg::Fixed => CameraMode::Fixed,
-            CameraArg::Follow => CameraMode::Follow,
-        },
+        camera: camera_mode(args.camera, &character, args.size),
         frames: FrameSelection::Output,
         progress: !args.quiet && std::io::stderr().is_terminal(),
         look,

@@ -5,28 +5,16 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use glam::{DVec3, Vec3};
-
 use crate::gpu::Context;
 
-use super::camera::Camera;
 use super::character::Character;
 use super::error::{RenderError, RenderResult};
+use super::framing::{CameraMode, Framing};
 use super::hud::{HudLayout, Legend, frame_hud};
 use super::overlay::{Overlay, skeleton_geometry, skeleton_vertex_capacity};
 use super::sink::FrameSink;
-use super::skinned::{GroundPush, RendererOptions, SkinnedRenderer, UploadOptions};
+use super::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
 use crate::gpu::palette::UploadStrategy;
-
-/// How the camera moves.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum CameraMode {
-    /// Framed once on every joint over the selected frames.
-    #[default]
-    Fixed,
-    /// The fixed framing's distance and angle, tracking the root horizontally.
-    Follow,
-}
 
 #[derive(Clone, Debug)]
 pub struct AnimationOptions {
@@ -92,109 +80,6 @@ impl AnimationSummary {
             0.0
         }
     }
-}
-
-/// The framing of a character: the camera and the ground it stands on.
-pub struct Framing {
-    pub camera: Camera,
-    pub ground: GroundPush,
-    aspect: f32,
-    mode: CameraMode,
-    rest_center: Vec3,
-}
-
-impl Framing {
-    /// Frames the box of every joint over the selected frames, 3/4 front view; the ground is a
-    /// grid at the mapped floor, centred under the box and large enough to hold it.
-    pub fn new(character: &Character, width: u32, height: u32, mode: CameraMode) -> Framing {
-        let aspect = width as f32 / height as f32;
-        let bounds = character.joint_bounds();
-        let floor = character.floor_height() as f32;
-        let (min, max) = if bounds.is_empty() {
-            (DVec3::splat(-1.0), DVec3::splat(1.0))
-        } else {
-            (bounds.min, bounds.max)
-        };
-        let (mut min, mut max) = (min.as_vec3(), max.as_vec3());
-        // The floor is part of the picture: include it in the framed box.
-        min.y = min.y.min(floor);
-        // The skin reaches past the joints (the top of the head, the toes, the hands): pad
-        // the box by a tenth of its height on every side.
-        let pad = Vec3::splat(0.1 * (max.y - min.y).max(1e-3));
-        min -= pad;
-        max += pad;
-        let size = max - min;
-        let height_span = size.y.max(1e-3);
-        let (min_view, max_view) = match mode {
-            CameraMode::Fixed => (min, max),
-            // Following, only one body's width around the root needs to fit.
-            CameraMode::Follow => {
-                let c = (min + max) * 0.5;
-                let half = Vec3::new(height_span * 0.4, height_span * 0.5, height_span * 0.4);
-                (
-                    Vec3::new(c.x, min.y, c.z) - Vec3::new(half.x, 0.0, half.z),
-                    Vec3::new(c.x, max.y, c.z) + Vec3::new(half.x, 0.0, half.z),
-                )
-            }
-        };
-        let camera = Camera::three_quarter(min_view, max_view, aspect);
-        let center = (min + max) * 0.5;
-        let extent = 0.5 * size.x.max(size.z).max(height_span) + height_span;
-        let spacing = grid_spacing(height_span);
-        Framing {
-            camera,
-            ground: GroundPush::new(center, floor, extent, spacing),
-            aspect,
-            mode,
-            rest_center: camera.target,
-        }
-    }
-
-    /// The camera of a frame whose root is at `root`.
-    pub fn camera_for(&self, root: DVec3) -> Camera {
-        match self.mode {
-            CameraMode::Fixed => self.camera,
-            CameraMode::Follow => {
-                let target = Vec3::new(root.x as f32, self.rest_center.y, root.z as f32);
-                self.camera.looking_at(target)
-            }
-        }
-    }
-
-    /// The ground of a frame whose root is at `root`: following, the grid quad moves with the
-    /// root (its lines stay fixed in the world, so the motion over the floor still shows).
-    pub fn ground_for(&self, root: DVec3) -> GroundPush {
-        match self.mode {
-            CameraMode::Fixed => self.ground,
-            CameraMode::Follow => {
-                let mut ground = self.ground;
-                ground.center_floor_extent.x = root.x as f32;
-                ground.center_floor_extent.z = root.z as f32;
-                ground
-            }
-        }
-    }
-
-    pub fn aspect(&self) -> f32 {
-        self.aspect
-    }
-}
-
-/// A grid line spacing of about a tenth of the body height, rounded to 1, 2 or 5 times a power of ten.
-pub fn grid_spacing(body_height: f32) -> f32 {
-    let raw = (body_height / 10.0).max(1e-6);
-    let decade = 10f32.powf(raw.log10().floor());
-    let mantissa = raw / decade;
-    let nice = if mantissa < 1.5 {
-        1.0
-    } else if mantissa < 3.5 {
-        2.0
-    } else if mantissa < 7.5 {
-        5.0
-    } else {
-        10.0
-    };
-    nice * decade
 }
 
 /// Renders the selected frames of `character` and hands each to `sink`: the frame loop of

@@ -1,4 +1,5 @@
-//! The camera: a perspective view framed on a bounding box from a 3/4 front view.
+//! The camera: a perspective view from a 3/4 front view, framed on a bounding box or placed by
+//! the character's framing (`render::framing`).
 
 use glam::{Mat4, Vec3};
 
@@ -16,15 +17,18 @@ pub struct Camera {
 /// The vertical field of view of every framed camera (40°).
 pub const FOV_Y: f32 = 40.0 * std::f32::consts::PI / 180.0;
 
-impl Camera {
-    /// Frames the box `[min, max]` (Y up, the subject facing +Z) from the front-left 3/4 view:
-    /// 35° around Y from the front, 15° above the box centre. The distance is the smallest at
-    /// which all 8 corners of the box fall inside the field of view (with a 6% margin): for a
-    /// corner at view-space offset (x, y, z) from the centre, `d >= z + |x| / tan(fov_x / 2)`
-    /// and `d >= z + |y| / tan(fov_y / 2)`.
-    pub fn three_quarter(min: Vec3, max: Vec3, aspect: f32) -> Camera {
-        let center = (min + max) * 0.5;
-        let radius = ((max - min).length() * 0.5).max(1e-6);
+/// The axes of the 3/4 front view (Y up, the subject facing +Z): 35° around Y from the front,
+/// 15° above the target. `back` points from the target to the eye; `right` and `up` span the
+/// image plane.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ViewAxes {
+    pub right: Vec3,
+    pub up: Vec3,
+    pub back: Vec3,
+}
+
+impl ViewAxes {
+    pub fn three_quarter() -> ViewAxes {
         let (yaw, pitch) = (35f32.to_radians(), 15f32.to_radians());
         let back = Vec3::new(
             yaw.sin() * pitch.cos(),
@@ -33,6 +37,20 @@ impl Camera {
         );
         let right = Vec3::Y.cross(back).normalize();
         let up = back.cross(right);
+        ViewAxes { right, up, back }
+    }
+}
+
+impl Camera {
+    /// Frames the box `[min, max]` from the 3/4 front view ([`ViewAxes::three_quarter`]),
+    /// looking at the box centre. The distance is the smallest at which all 8 corners of the
+    /// box fall inside the field of view (with a 6% margin): for a corner at view-space offset
+    /// (x, y, z) from the centre, `d >= z + |x| / tan(fov_x / 2)` and
+    /// `d >= z + |y| / tan(fov_y / 2)`.
+    pub fn three_quarter(min: Vec3, max: Vec3, aspect: f32) -> Camera {
+        let center = (min + max) * 0.5;
+        let radius = ((max - min).length() * 0.5).max(1e-6);
+        let ViewAxes { right, up, back } = ViewAxes::three_quarter();
         let tan_y = (FOV_Y * 0.5).tan();
         let tan_x = tan_y * aspect;
         let mut distance: f32 = 0.0;
@@ -46,10 +64,15 @@ impl Camera {
             let (x, y, z) = (p.dot(right), p.dot(up), p.dot(back));
             distance = distance.max(z + x.abs() / tan_x).max(z + y.abs() / tan_y);
         }
-        let distance = (distance * 1.06).max(radius * 0.1);
+        Camera::three_quarter_at(center, (distance * 1.06).max(radius * 0.1), radius)
+    }
+
+    /// The 3/4 front view of `target` from `distance`, for a scene within `radius` of the
+    /// target.
+    pub fn three_quarter_at(target: Vec3, distance: f32, radius: f32) -> Camera {
         Camera {
-            eye: center + back * distance,
-            target: center,
+            eye: target + ViewAxes::three_quarter().back * distance,
+            target,
             up: Vec3::Y,
             fov_y: FOV_Y,
             near: (distance - radius * 1.5).max(distance * 0.01),

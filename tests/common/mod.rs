@@ -1,8 +1,10 @@
 //! Shared test harness. Each integration test file does `mod common;`.
 #![allow(dead_code)]
 
+pub mod framing;
 pub mod gpu;
 pub mod reference;
+pub mod stills;
 
 use std::io::Write;
 use std::path::PathBuf;
