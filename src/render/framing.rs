@@ -75,6 +75,22 @@ fn whole_view(lens: &Lens, silhouettes: &Silhouettes) -> View {
     view
 }
 
+/// The fixed camera's view: the whole clip, but never closer than the follow camera would
+/// stand. A clip that hardly moves (a single frame, a jump on the spot) would otherwise fill
+/// the frame to its 6% margin, leaving no room for the HUD's legend or the floor around the
+/// feet.
+fn fixed_view(lens: &Lens, silhouettes: &Silhouettes) -> View {
+    let mut view = whole_view(lens, silhouettes);
+    for _ in 0..REFINEMENTS {
+        let fill = median(lens.coverages(view, silhouettes).iter().map(|c| c.fill));
+        if fill <= FOLLOW_FILL {
+            break;
+        }
+        view.distance *= fill / FOLLOW_FILL;
+    }
+    view
+}
+
 /// The follow camera's view of the character around its root: centred on the median sampled
 /// frame, at the distance where that frame fills `FOLLOW_FILL` of the height (the projected
 /// height shrinks as the distance grows, so each round scales the distance by the ratio of the
@@ -117,7 +133,7 @@ impl CameraChoice {
     pub fn for_character(character: &Character, width: u32, height: u32) -> CameraChoice {
         let silhouettes = Silhouettes::sample(character);
         let lens = Lens::three_quarter(f64::from(width) / f64::from(height));
-        let view = whole_view(&lens, &silhouettes);
+        let view = fixed_view(&lens, &silhouettes);
         let fixed_fill = median(lens.coverages(view, &silhouettes).iter().map(|c| c.fill));
         CameraChoice {
             mode: if fixed_fill >= FIXED_MIN_FILL {
@@ -169,7 +185,7 @@ impl Framing {
         let lens = Lens::three_quarter(f64::from(aspect));
         let silhouettes = Silhouettes::sample(character);
         let (view, framed) = match mode {
-            CameraMode::Fixed => (whole_view(&lens, &silhouettes), silhouettes),
+            CameraMode::Fixed => (fixed_view(&lens, &silhouettes), silhouettes),
             CameraMode::Follow => {
                 let around_root = silhouettes.around_root();
                 (follow_view(&lens, &around_root), around_root)
