@@ -96,18 +96,27 @@ pub fn symmetry(a: f64, b: f64) -> f64 {
 
 /// Double use: two chains whose shortest paths share graph vertices (a leg running down the
 /// other leg). The vertices each path starts from (where the chain leaves its parent, shared
-/// by siblings by construction) do not count. `10 × shared / shorter path's vertex count`.
-pub fn double_use(a: &[usize], b: &[usize]) -> f64 {
+/// by siblings by construction) do not count. `10 × shared / shorter path's vertex count`;
+/// rejected when more than [`MAX_SHARED`] of the shorter path is shared: a limb that hangs
+/// from the thorax does not run up the neck first (the cartoon ear taking an arm's place).
+pub fn double_use(a: &[usize], b: &[usize]) -> Option<f64> {
     if a.len() < 2 || b.len() < 2 {
-        return 0.0;
+        return Some(0.0);
     }
     let (start_a, start_b) = (a[0], b[0]);
     let shared = a[1..]
         .iter()
         .filter(|&&v| v != start_a && v != start_b && b[1..].contains(&v))
         .count();
-    10.0 * shared as f64 / (a.len().min(b.len()) - 1) as f64
+    let fraction = shared as f64 / (a.len().min(b.len()) - 1) as f64;
+    if fraction > MAX_SHARED {
+        return None;
+    }
+    Some(10.0 * fraction)
 }
+
+/// The share of a chain's path another chain may run along before the pair is rejected.
+pub const MAX_SHARED: f64 = 1.0 / 3.0;
 
 /// Foot: a foot above the lowest sphere centre, `(Δy / 10τ)²` in the unit frame (a foot 3 cm
 /// up a 1.8 m character's ankle costs about 1).
@@ -228,11 +237,13 @@ mod tests {
     #[test]
     fn double_use_counts_shared_vertices_past_the_start() {
         // Siblings from vertex 0 that part at once share nothing.
-        assert_eq!(double_use(&[0, 1, 2], &[0, 3, 4]), 0.0);
-        // Running down the same limb: vertices 1 and 2 shared of the shorter's 2 steps.
-        assert!((double_use(&[0, 1, 2], &[0, 1, 2, 5]) - 10.0).abs() < 1e-12);
+        assert_eq!(double_use(&[0, 1, 2], &[0, 3, 4]), Some(0.0));
+        // One vertex of the shorter path's 4 steps shared: 10 / 4.
+        assert_eq!(double_use(&[0, 1, 2, 3, 4], &[0, 1, 5, 6, 7, 8]), Some(2.5));
+        // Running down the same limb: all of the shorter path shared, rejected.
+        assert_eq!(double_use(&[0, 1, 2], &[0, 1, 2, 5]), None);
         // A child's path leaving its parent's end shares only that start.
-        assert_eq!(double_use(&[0, 1, 2], &[2, 6, 7]), 0.0);
+        assert_eq!(double_use(&[0, 1, 2], &[2, 6, 7]), Some(0.0));
     }
 
     #[test]

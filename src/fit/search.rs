@@ -110,7 +110,8 @@ pub struct Search<'a> {
     /// Graph distance from the largest sphere, the body's centre.
     from_centre: Vec<f64>,
     fat_set: Vec<usize>,
-    leaf_set: Vec<usize>,
+    /// Per reduced joint that is a leaf, its candidates.
+    leaf_sets: Vec<Vec<usize>>,
     all: Vec<usize>,
     /// Per reduced joint: the rest bone vectors of its chain and their cumulative fractions.
     rest_bones: Vec<Vec<DVec3>>,
@@ -148,7 +149,8 @@ impl<'a> Search<'a> {
             .copied()
             .take(options.fat_candidates)
             .collect();
-        // The end of a limb-like run: no neighbour lies farther from the body's centre.
+        // The end of a limb-like run: no neighbour lies farther from the body's centre
+        // (ascending, as the filter keeps the order).
         let leaf_set: Vec<usize> = (0..n)
             .filter(|&v| {
                 from_centre[v].is_finite()
@@ -156,6 +158,29 @@ impl<'a> Search<'a> {
                         .neighbours(v)
                         .iter()
                         .all(|&(u, _)| from_centre[u] <= from_centre[v])
+            })
+            .collect();
+        // Per leaf, also the ends of runs along its own rest direction (the top of the head,
+        // which cartoon ears can make no end of a run away from the body's centre).
+        let leaf_sets = reduced
+            .joints
+            .iter()
+            .map(|joint| {
+                if !joint.leaf {
+                    return Vec::new();
+                }
+                let along = joint.rest_vector.normalize_or_zero();
+                let mut set: Vec<usize> = (0..n)
+                    .filter(|&v| {
+                        leaf_set.binary_search(&v).is_ok()
+                            || (from_centre[v].is_finite()
+                                && graph.neighbours(v).iter().all(|&(u, _)| {
+                                    (graph.centre(u) - graph.centre(v)).dot(along) <= 0.0
+                                }))
+                    })
+                    .collect();
+                set.dedup();
+                set
             })
             .collect();
         let mut rest_bones = Vec::with_capacity(reduced.len());
@@ -180,7 +205,7 @@ impl<'a> Search<'a> {
             lowest,
             from_centre,
             fat_set,
-            leaf_set,
+            leaf_sets,
             all: (0..n).collect(),
             rest_bones,
             fractions,
@@ -194,7 +219,7 @@ impl<'a> Search<'a> {
         if joint.fat {
             &self.fat_set
         } else if joint.leaf {
-            &self.leaf_set
+            &self.leaf_sets[r]
         } else {
             &self.all
         }
@@ -295,7 +320,7 @@ impl<'a> Search<'a> {
                 symmetry += penalty::symmetry(own_length, chain_length(k));
             }
             if k > 0 {
-                double_use += penalty::double_use(&own_path, &chain_path(k));
+                double_use += penalty::double_use(&own_path, &chain_path(k))?;
             }
             if !self.is_ancestor(k, r) {
                 let via = self.via_common_ancestor(r, k, &chain_length);
@@ -572,6 +597,40 @@ mod tests {
         assert!(
             matches!(failure, SearchFailure::NodeBudget { nodes: 2, .. }),
             "{failure:?}"
+        );
+    }
+
+    /// An A-pose (arms 45° below the T of the rest pose) with cartoon ears nearly as long as
+    /// the arms, as thick as upper arms, pointing out and 14° up from the sides of the head.
+    /// The ears are leaves at the end of limb-like runs, 31° from the arms' rest direction
+    /// against the arms' 45°; what makes them lose is what the ASF says beyond Pinocchio's
+    /// input: the arm chain's rest bones leave the thorax sideways (per-bone direction, the
+    /// ears' paths run up the neck first), the arms lie below the head at rest (sibling
+    /// direction), and a chain may not run along a third of another's path (double use).
+    /// docs/rigging.md ("Cartoon protrusions") gives the case where they still win.
+    #[test]
+    fn big_ears_lose_against_the_real_arms() {
+        let figure = Figure::humanoid(45f64.to_radians());
+        let ears = 0.3;
+        let graph = SphereGraph::new(&figure.body_with_ears(ears).medial_spheres());
+        let skeleton = FitSkeleton::from_input(&Figure::t_pose().joints, None, 0.91).unwrap();
+        let reduced = ReducedSkeleton::new(&skeleton);
+        let hand_of = |options: SearchOptions| {
+            let search = Search::new(&graph, &skeleton, &reduced, options);
+            let embedding = search.run().unwrap();
+            let r = reduced
+                .joints
+                .iter()
+                .position(|j| skeleton.names[j.joint] == "lfingers")
+                .unwrap();
+            graph.centre(embedding.vertices[r])
+        };
+        let left_ear = figure.ears(ears)[0].1;
+        let left_hand = figure.position("lfingers");
+        let found = hand_of(SearchOptions::default());
+        assert!(
+            found.distance(left_hand) < 0.05,
+            "the left arm went to {found:?}; hand {left_hand:?}, ear {left_ear:?}"
         );
     }
 }

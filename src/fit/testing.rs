@@ -170,4 +170,30 @@ impl Figure {
         capsules.push((head, head, 0.06));
         Capsules(capsules)
     }
+
+    /// The figure's body with two big cartoon ears: thick capsules from the sides of the head,
+    /// out and a little up, `length` long, as thick as the upper arms; the head rises to a
+    /// crown above them.
+    pub fn body_with_ears(&self, length: f64) -> Capsules {
+        let mut body = self.body();
+        let head = self.position("head");
+        body.0
+            .push((head, head + DVec3::new(0.0, 0.08, 0.0), 0.045));
+        for (root, tip) in self.ears(length) {
+            body.0.push((root, tip, 0.035));
+        }
+        body
+    }
+
+    /// Where the ears of [`Figure::body_with_ears`] start and end, left then right.
+    pub fn ears(&self, length: f64) -> [(DVec3, DVec3); 2] {
+        let head = self.position("head");
+        [1.0, -1.0].map(|side| {
+            let root = head + DVec3::new(0.03 * side, 0.0, 0.0);
+            (
+                root,
+                root + DVec3::new(side, 0.25, 0.0).normalize() * length,
+            )
+        })
+    }
 }
