@@ -1,17 +1,463 @@
 //! The geometric half of skeleton fitting (`marionette::fit`): the mesh checks, the exact and
-//! the octree distance, the medial spheres and their graph (docs/rigging.md).
+//! the octree distance, the medial spheres and their graph, and the demo variants it is tested
+//! on (docs/rigging.md, "Distance field" and "Medial spheres and graph").
 
 mod common;
 
-use marionette::demo::DemoCharacter;
-use marionette::fit::{Discretization, DiscretizeOptions, FitMesh, discretize};
+use std::f64::consts::PI;
+
+use glam::DVec3;
+use marionette::demo::{DemoCharacter, variants};
+use marionette::fit::field::SignedDistance;
+use marionette::fit::octree::{OctreeField, OctreeOptions};
+use marionette::fit::surface::SurfaceDistance;
+use marionette::fit::{Discretization, DiscretizeOptions, FitError, FitMesh, discretize};
+
+const TAU: f64 = 0.003;
+
+/// The box `lo..hi` as 12 triangles, counter-clockwise seen from outside (or from inside when
+/// `inward`), vertices numbered from `first`.
+fn cuboid(lo: DVec3, hi: DVec3, first: u32, inward: bool) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+    let positions = (0..8)
+        .map(|c| {
+            DVec3::new(
+                if c & 1 == 0 { lo.x } else { hi.x },
+                if c & 2 == 0 { lo.y } else { hi.y },
+                if c & 4 == 0 { lo.z } else { hi.z },
+            )
+        })
+        .collect();
+    // Each face's corners counter-clockwise seen from outside (corner bits x, y, z).
+    let faces = [
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+    ];
+    let mut triangles = Vec::new();
+    for [a, b, c, d] in faces {
+        for mut t in [[a, b, c], [a, c, d]] {
+            if inward {
+                t.swap(1, 2);
+            }
+            triangles.push(t.map(|v| v + first));
+        }
+    }
+    (positions, triangles)
+}
+
+/// A capsule: the points within `radius` of the segment from `-half_length` to `half_length`
+/// on the x axis, as rings of `segments` vertices (hemispherical caps of `segments / 4` rings)
+/// closed by a pole at each end; outward counter-clockwise.
+fn capsule(half_length: f64, radius: f64, segments: usize) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+    let cap_rings = segments / 4;
+    // (x of the ring's centre, ring radius), from the -x pole to the +x pole.
+    let mut rings = Vec::new();
+    for i in 1..=cap_rings {
+        let a = PI / 2.0 * (1.0 - i as f64 / cap_rings as f64);
+        rings.push((-half_length - radius * a.sin(), radius * a.cos()));
+    }
+    for i in 0..=cap_rings - 1 {
+        let a = PI / 2.0 * (i as f64 / cap_rings as f64);
+        rings.push((half_length + radius * a.sin(), radius * a.cos()));
+    }
+    let mut positions = vec![DVec3::new(-half_length - radius, 0.0, 0.0)];
+    for &(x, r) in &rings {
+        for s in 0..segments {
+            let a = 2.0 * PI * s as f64 / segments as f64;
+            positions.push(DVec3::new(x, r * a.cos(), r * a.sin()));
+        }
+    }
+    positions.push(DVec3::new(half_length + radius, 0.0, 0.0));
+    let n = segments as u32;
+    let ring = |i: usize, s: u32| 1 + i as u32 * n + s % n;
+    let last = positions.len() as u32 - 1;
+    let mut triangles = Vec::new();
+    for s in 0..n {
+        // Seen from -x, the first ring runs clockwise as s grows (y, z right-handed about +x).
+        triangles.push([0, ring(0, s + 1), ring(0, s)]);
+        triangles.push([last, ring(rings.len() - 1, s), ring(rings.len() - 1, s + 1)]);
+    }
+    for i in 0..rings.len() - 1 {
+        for s in 0..n {
+            let (a, b, c, d) = (
+                ring(i, s),
+                ring(i, s + 1),
+                ring(i + 1, s + 1),
+                ring(i + 1, s),
+            );
+            triangles.push([a, b, c]);
+            triangles.push([a, c, d]);
+        }
+    }
+    (positions, triangles)
+}
+
+/// A deterministic pseudo-random point in `lo..hi` (an LCG).
+fn random_point(state: &mut u64, lo: f64, hi: f64) -> DVec3 {
+    let mut next = || {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        lo + (hi - lo) * ((*state >> 11) as f64 / (1u64 << 53) as f64)
+    };
+    DVec3::new(next(), next(), next())
+}
+
+/// Signed distance to the axis-aligned box of centre `c` and half extents `h`.
+fn box_distance(p: DVec3, c: DVec3, h: DVec3) -> f64 {
+    let q = (p - c).abs() - h;
+    q.max(DVec3::ZERO).length() + q.max_element().min(0.0)
+}
+
+#[test]
+fn exact_distance_to_a_cube_is_the_box_distance() {
+    let (positions, triangles) = cuboid(DVec3::ZERO, DVec3::ONE, 0, false);
+    let mesh = FitMesh::new(&positions, &triangles).unwrap();
+    // Normalised: the unit cube becomes the cube of side 0.9 centred at 0.5.
+    let surface = SurfaceDistance::new(&mesh);
+    let mut s = 1;
+    for _ in 0..2000 {
+        let p = random_point(&mut s, -0.3, 1.3);
+        let want = box_distance(p, DVec3::splat(0.5), DVec3::splat(0.45));
+        let got = surface.signed_distance(p);
+        assert!((got - want).abs() < 1e-12, "{p}: {got} against {want}");
+    }
+}
+
+#[test]
+fn exact_distance_to_a_capsule_is_within_its_facets_of_the_true_capsule() {
+    // Half length 1, radius 0.5: extent 3, so the unit frame scales by 0.3.
+    let segments = 64;
+    let (positions, triangles) = capsule(1.0, 0.5, segments);
+    let mesh = FitMesh::new(&positions, &triangles).unwrap();
+    assert!(!mesh.reversed, "the capsule is wound outward");
+    let surface = SurfaceDistance::new(&mesh);
+    let (half, radius) = (0.3, 0.15);
+    // The facets lie inside the smooth capsule by at most the sagitta of a ring segment and of
+    // a cap ring step: radius (1 - cos(pi / segments)) each, so twice that bounds the gap.
+    let gap = 2.0 * radius * (1.0 - (PI / segments as f64).cos());
+    let mut s = 2;
+    for _ in 0..2000 {
+        let p = random_point(&mut s, 0.0, 1.0);
+        let q = p - DVec3::splat(0.5);
+        let on_axis = DVec3::new(q.x.clamp(-half, half), 0.0, 0.0);
+        let want = (q - on_axis).length() - radius;
+        let got = surface.signed_distance(p);
+        assert!(
+            got >= want - 1e-12 && got <= want + gap,
+            "{p}: {got} against {want} (facets within {gap})"
+        );
+    }
+}
+
+#[test]
+fn nested_shells_are_inside_between_them_and_outside_in_the_cavity() {
+    // A hollow box: the outer wall outward, the inner wall facing into the cavity.
+    let (mut positions, mut triangles) = cuboid(DVec3::splat(0.1), DVec3::splat(0.9), 0, false);
+    let (inner, inner_triangles) = cuboid(DVec3::splat(0.35), DVec3::splat(0.65), 8, true);
+    positions.extend(inner);
+    triangles.extend(inner_triangles);
+    let surface = SurfaceDistance::from_triangles(&positions, &triangles);
+    let field = OctreeField::build(&surface, &OctreeOptions::default());
+    for (p, want) in [
+        (DVec3::new(0.2, 0.5, 0.5), -0.1), // in the wall, 0.1 from both shells
+        (DVec3::new(0.5, 0.5, 0.5), 0.15), // the middle of the cavity
+        (DVec3::new(0.5, 0.4, 0.45), 0.05), // off centre in the cavity
+        (DVec3::new(0.95, 0.5, 0.5), 0.05), // outside
+        (DVec3::new(0.5, 0.8, 0.3), -0.1), // in the wall, above the cavity
+    ] {
+        let exact = surface.signed_distance(p);
+        assert!((exact - want).abs() < 1e-12, "exact at {p}: {exact}");
+        let interpolated = field.signed_distance(p);
+        assert!(
+            (interpolated - want).abs() <= TAU,
+            "field at {p}: {interpolated}"
+        );
+    }
+}
+
+#[test]
+fn field_interpolates_the_exact_distance_within_tolerance() {
+    let (positions, triangles) = capsule(1.0, 0.5, 48);
+    let mesh = FitMesh::new(&positions, &triangles).unwrap();
+    let surface = SurfaceDistance::new(&mesh);
+    let field = OctreeField::build(&surface, &OctreeOptions::default());
+    // Inside the mesh no cell is pruned, so every lattice point the build evaluated there is a
+    // leaf corner (reproduced exactly) or a point of a leaf that passed the split test (within
+    // tau).
+    let inside: Vec<(DVec3, f64)> = field
+        .exact_points()
+        .iter()
+        .copied()
+        .filter(|&(_, v)| v < 0.0)
+        .collect();
+    let worst_lattice = inside
+        .iter()
+        .map(|&(p, exact)| (field.signed_distance(p) - exact).abs())
+        .fold(0.0, f64::max);
+    assert!(inside.len() > 1000);
+    assert!(worst_lattice <= TAU, "worst {worst_lattice}");
+    // Between lattice points, inside the mesh and near it, the error stays of the order of tau.
+    let mut s = 3;
+    let (mut worst, mut sum, mut count) = (0.0_f64, 0.0, 0);
+    for _ in 0..20000 {
+        let p = random_point(&mut s, 0.0, 1.0);
+        let exact = surface.signed_distance(p);
+        if exact > 0.05 {
+            continue;
+        }
+        let error = (field.signed_distance(p) - exact).abs();
+        worst = worst.max(error);
+        sum += error;
+        count += 1;
+    }
+    assert!(count > 1000);
+    assert!(worst <= 2.0 * TAU, "largest error {worst}");
+    assert!(
+        sum / count as f64 <= TAU / 2.0,
+        "mean error {}",
+        sum / count as f64
+    );
+}
+
+#[test]
+fn capsule_spheres_lie_on_its_axis_with_its_radius_and_form_one_chain() {
+    let (positions, triangles) = capsule(1.0, 0.5, 64);
+    let mesh = FitMesh::new(&positions, &triangles).unwrap();
+    let d = discretize(&mesh, &DiscretizeOptions::default()).unwrap();
+    let (half, radius) = (0.3, 0.15);
+    let spheres = &d.medial.spheres;
+    assert!(spheres.len() >= 4, "{} spheres", spheres.len());
+    for s in spheres {
+        let q = s.centre - DVec3::splat(0.5);
+        let axis = DVec3::new(q.x.clamp(-half, half), 0.0, 0.0);
+        assert!(
+            (q - axis).length() <= 3.0 * TAU,
+            "centre {} off the axis",
+            s.centre
+        );
+        assert!(
+            s.radius <= radius + 1e-9 && s.radius >= radius - 3.0 * TAU,
+            "radius {}",
+            s.radius
+        );
+    }
+    for w in spheres.windows(2) {
+        // Largest first, radii compared to 2^-32 (docs/rigging.md, "Medial spheres and graph").
+        assert!(w[0].radius >= w[1].radius - 1e-9, "largest first");
+    }
+    // One connected graph over all the spheres.
+    let mut reached = vec![false; spheres.len()];
+    reached[0] = true;
+    let mut changed = true;
+    while changed {
+        changed = false;
+        for &(a, b) in &d.medial.edges {
+            assert!(a < b);
+            if reached[a] != reached[b] {
+                reached[a] = true;
+                reached[b] = true;
+                changed = true;
+            }
+        }
+    }
+    assert!(reached.iter().all(|&r| r), "the graph is not connected");
+}
+
+#[test]
+fn a_scaled_and_moved_copy_gives_the_same_spheres() {
+    let (positions, triangles) = capsule(1.0, 0.5, 48);
+    let moved: Vec<DVec3> = positions
+        .iter()
+        .map(|&p| p * 100.0 + DVec3::new(-37.5, 1200.25, 3.0))
+        .collect();
+    let a = discretize(
+        &FitMesh::new(&positions, &triangles).unwrap(),
+        &DiscretizeOptions::default(),
+    )
+    .unwrap();
+    let b = discretize(
+        &FitMesh::new(&moved, &triangles).unwrap(),
+        &DiscretizeOptions::with_threads(1),
+    )
+    .unwrap();
+    assert_eq!(a.medial.spheres.len(), b.medial.spheres.len());
+    assert_eq!(a.medial.edges, b.medial.edges);
+    for (x, y) in a.medial.spheres.iter().zip(&b.medial.spheres) {
+        assert!((x.centre - y.centre).length() < 1e-9 && (x.radius - y.radius).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn normalisation_puts_the_largest_extent_at_0_9_around_the_centre_and_back() {
+    let (positions, triangles) = cuboid(
+        DVec3::new(-4.0, 2.0, 0.0),
+        DVec3::new(6.0, 7.0, 2.0),
+        0,
+        false,
+    );
+    let mesh = FitMesh::new(&positions, &triangles).unwrap();
+    let n = mesh.normalisation;
+    // Largest extent 10 -> 0.9: scale 0.09; centre (1, 4.5, 1) -> (0.5, 0.5, 0.5).
+    assert!((n.scale - 0.09).abs() < 1e-15);
+    assert!((n.to_unit(DVec3::new(1.0, 4.5, 1.0)) - DVec3::splat(0.5)).length() < 1e-15);
+    assert!(
+        (n.to_unit(DVec3::new(6.0, 7.0, 2.0)) - DVec3::new(0.95, 0.725, 0.59)).length() < 1e-15
+    );
+    for &p in &positions {
+        assert!((n.to_mesh(n.to_unit(p)) - p).length() < 1e-12);
+    }
+    assert_eq!(mesh.mesh_height(), 5.0);
+}
+
+#[test]
+fn inward_wound_mesh_is_turned_outward() {
+    let (positions, triangles) = cuboid(DVec3::ZERO, DVec3::ONE, 0, true);
+    let mesh = FitMesh::new(&positions, &triangles).unwrap();
+    assert!(mesh.reversed);
+    let surface = SurfaceDistance::new(&mesh);
+    assert!((surface.signed_distance(DVec3::splat(0.5)) + 0.45).abs() < 1e-12);
+}
+
+#[test]
+fn open_mesh_is_refused_naming_a_boundary_edge() {
+    let (positions, mut triangles) = cuboid(DVec3::ZERO, DVec3::ONE, 0, false);
+    triangles.truncate(10); // the top face (+z) is missing
+    let e = FitMesh::new(&positions, &triangles).unwrap_err();
+    assert!(matches!(e, FitError::OpenMesh { count: 4, .. }), "{e:?}");
+    let message = e.to_string();
+    assert!(
+        message.contains("the mesh is open: 4 boundary edge(s)"),
+        "{message}"
+    );
+    assert!(message.contains("closed surface"), "{message}");
+}
+
+#[test]
+fn two_pieces_are_refused_naming_a_vertex_of_each() {
+    let (mut positions, mut triangles) = cuboid(DVec3::ZERO, DVec3::ONE, 0, false);
+    let (more, more_triangles) = cuboid(DVec3::splat(2.0), DVec3::splat(3.0), 8, false);
+    positions.extend(more);
+    triangles.extend(more_triangles);
+    let e = FitMesh::new(&positions, &triangles).unwrap_err();
+    assert_eq!(
+        e,
+        FitError::SeveralComponents {
+            count: 2,
+            first: [0, 8]
+        }
+    );
+    let message = e.to_string();
+    assert!(message.contains("2 separate pieces"), "{message}");
+    assert!(
+        message.contains("vertex 1 is in the first, vertex 9 in another"),
+        "{message}"
+    );
+}
+
+#[test]
+fn flipped_face_and_shared_edge_are_refused() {
+    let (positions, mut triangles) = cuboid(DVec3::ZERO, DVec3::ONE, 0, false);
+    triangles[0].swap(1, 2);
+    let e = FitMesh::new(&positions, &triangles).unwrap_err();
+    assert!(
+        matches!(e, FitError::InconsistentOrientation { .. }),
+        "{e:?}"
+    );
+    let (positions, mut triangles) = cuboid(DVec3::ZERO, DVec3::ONE, 0, false);
+    let mut positions = positions;
+    positions.push(DVec3::new(0.5, -1.0, 0.5));
+    triangles.push([0, 1, 8]); // a fin on the edge between corners 0 and 1
+    let e = FitMesh::new(&positions, &triangles).unwrap_err();
+    assert!(matches!(e, FitError::NonManifoldEdges { .. }), "{e:?}");
+}
+
+#[test]
+fn degenerate_input_is_refused() {
+    assert_eq!(FitMesh::new(&[], &[]).unwrap_err(), FitError::EmptyMesh);
+    let e = FitMesh::new(&[DVec3::ZERO], &[[0, 1, 2]]).unwrap_err();
+    assert!(e.to_string().contains("refers to vertex 2"), "{e}");
+    let (mut positions, triangles) = cuboid(DVec3::ZERO, DVec3::ONE, 0, false);
+    positions[3].y = f64::NAN;
+    let e = FitMesh::new(&positions, &triangles).unwrap_err();
+    assert!(
+        matches!(e, FitError::NonFinitePosition { position: 3, .. }),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn variants_are_closed_connected_manifolds_around_their_skeletons() {
+    let all = variants().unwrap();
+    let names: Vec<&str> = all.iter().map(|v| v.name).collect();
+    assert_eq!(
+        names,
+        ["t-pose", "a-pose", "tall-thin", "short-wide", "big-head"]
+    );
+    let demo = DemoCharacter::build().unwrap();
+    for v in &all {
+        // FitMesh checks closed, manifold, consistently oriented and one piece.
+        let mesh = FitMesh::new(&v.mesh.positions, &v.mesh.triangles)
+            .unwrap_or_else(|e| panic!("{}: {e}", v.name));
+        assert!(!mesh.reversed, "{}", v.name);
+        let surface = SurfaceDistance::new(&mesh);
+        // Every joint inside; the toe tips sit 4 mm above the soles, which the polygonisation
+        // may cut to less than nothing: within tau of the surface then.
+        for (j, joint) in v.rest.joints.iter().enumerate() {
+            let d = surface.signed_distance(mesh.normalisation.to_unit(joint.position));
+            assert!(d < TAU, "{}: joint {j} is outside the mesh ({d})", v.name);
+        }
+        assert_eq!(v.rest.joints.len(), demo.fitted.joints.len(), "{}", v.name);
+    }
+    // The T-pose is the demo character itself.
+    assert_eq!(all[0].mesh, demo.mesh);
+    assert_eq!(all[0].asf_text, demo.asf_text);
+}
+
+#[test]
+fn variants_move_the_joints_as_their_names_say() {
+    let all = variants().unwrap();
+    let joint = |v: usize, name: &str| {
+        let k = all[v]
+            .rest
+            .joint_map
+            .entries
+            .iter()
+            .position(|e| e.bone_name == name)
+            .unwrap();
+        all[v].rest.joints[k].position
+    };
+    let height = |v: usize| joint(v, "head").y - joint(v, "ltoes").y;
+    // Tall and thin: heights x 1.15, widths x 0.8; short and wide: x 0.85 and x 1.3.
+    assert!((height(2) / height(0) - 1.15).abs() < 1e-9);
+    assert!((joint(2, "lhumerus").x / joint(0, "lhumerus").x - 0.8).abs() < 1e-9);
+    assert!((height(3) / height(0) - 0.85).abs() < 1e-9);
+    assert!((joint(3, "lhipjoint").x / joint(0, "lhipjoint").x - 1.3).abs() < 1e-9);
+    // A-pose: the elbow 40 degrees below the shoulder's horizontal, the upper arm as long.
+    let (shoulder, elbow) = (joint(1, "lclavicle"), joint(1, "lhumerus"));
+    let drop = (shoulder.y - elbow.y)
+        .atan2(elbow.x - shoulder.x)
+        .to_degrees();
+    assert!((drop - 40.0).abs() < 1e-9, "{drop}");
+    let upper_arm = |v: usize| (joint(v, "lhumerus") - joint(v, "lclavicle")).length();
+    assert!((upper_arm(1) - upper_arm(0)).abs() < 1e-9);
+    // Big head: the head bone 1.6 times as long, the legs as they were.
+    let head_bone = |v: usize| (joint(v, "head") - joint(v, "upperneck")).length();
+    assert!((head_bone(4) / head_bone(0) - 1.6).abs() < 1e-9);
+    assert_eq!(joint(4, "ltoes"), joint(0, "ltoes"));
+}
 
 fn report(name: &str, d: &Discretization) {
     let o = d.octree_figures;
     let m = d.medial_figures;
     let t = d.timings;
     eprintln!(
-        "{name}: cells {} leaves {} depth {} exact {} winding {} pruned {} | candidates {} samples {} spheres {} edges {}+{} | surface {:?} field {:?} samples {:?} spheres {:?} edges {:?} total {:?}",
+        "{name}: cells {} leaves {} depth {} exact {} winding {} pruned {} | candidates {} \
+         samples {} spheres {} edges {}+{} | surface {:?} field {:?} samples {:?} spheres {:?} \
+         edges {:?} total {:?}",
         o.cells,
         o.leaves,
         o.depth,
@@ -32,14 +478,17 @@ fn report(name: &str, d: &Discretization) {
     );
 }
 
-/// Stage figures and times on sveta and the demo character (`--ignored --nocapture`).
+/// Stage figures and times on sveta and the demo character (`--ignored --nocapture`); the
+/// benchmark `cargo bench --bench rig` measures them properly.
 #[test]
 #[ignore = "prints stage times; speed is measured in benchmarks"]
 fn stage_figures() {
     let data = require_shared_data!("stage_figures");
     let mesh = FitMesh::load(&data.join("mesh/sveta.obj")).unwrap();
-    let d = discretize(&mesh, &DiscretizeOptions::default()).unwrap();
-    report("sveta", &d);
+    for threads in [1, 2] {
+        let d = discretize(&mesh, &DiscretizeOptions::with_threads(threads)).unwrap();
+        report(&format!("sveta, {threads} thread(s)"), &d);
+    }
     let demo = DemoCharacter::build().unwrap();
     let mesh = FitMesh::new(&demo.mesh.positions, &demo.mesh.triangles).unwrap();
     let d = discretize(&mesh, &DiscretizeOptions::default()).unwrap();

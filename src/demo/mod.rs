@@ -8,10 +8,12 @@ pub mod mesh;
 pub mod rig;
 pub mod skeleton;
 pub mod surface_nets;
+pub mod variants;
 pub mod walk;
 pub mod weights;
 
 pub use character::DemoCharacter;
+pub use variants::{Variant, variants};
 
 use crate::formats::FormatError;
 use crate::rig::RigError;

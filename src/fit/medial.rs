@@ -96,10 +96,19 @@ pub fn medial_samples(field: &OctreeField, options: &MedialOptions) -> (Vec<Sphe
         .filter(|(_, on)| **on)
         .map(|(&(centre, v), _)| Sphere { centre, radius: -v })
         .collect();
-    // Stable: equal radii keep lattice order, so the packing is deterministic.
-    samples.sort_by(|a, b| b.radius.total_cmp(&a.radius));
+    // Deepest first. Radii are compared on a grid of 2^-32 (about 2e-10) and ties keep lattice
+    // order (the sort is stable): a symmetric mesh has exactly equal radii on both sides, and a
+    // copy of it scaled and moved must break those ties the same way despite rounding.
+    samples.sort_by_key(|s| std::cmp::Reverse(radius_key(s.radius)));
     (samples, candidates.len())
 }
+
+/// The radius on a grid of 2^-32 unit-frame lengths, for ordering.
+fn radius_key(radius: f64) -> i64 {
+    (radius * RADIUS_QUANTUM_INVERSE).round() as i64
+}
+
+const RADIUS_QUANTUM_INVERSE: f64 = (1u64 << 32) as f64;
 
 /// Greedy packing, largest first: a sample whose centre lies inside an accepted sphere is
 /// rejected. At most `max_spheres`.

@@ -58,6 +58,8 @@ struct Node {
     children: u32,
     /// Exact signed distances at the corners, ordered as [`CORNERS`].
     corners: [f64; 8],
+    /// The nearest triangle of each corner, for the next level's searches.
+    triangles: [u32; 8],
 }
 
 /// What the build did, for `-v` and the benchmark.
@@ -100,20 +102,24 @@ impl OctreeField {
         let to_point =
             |k: [u32; 3]| DVec3::new(k[0] as f64, k[1] as f64, k[2] as f64) / resolution as f64;
         let mut figures = OctreeFigures::default();
-        let mut values: HashMap<u64, f64, BuildHasherDefault<LatticeHasher>> = HashMap::default();
+        // Per lattice point: the signed distance and the nearest triangle.
+        let mut values: HashMap<u64, (f64, u32), BuildHasherDefault<LatticeHasher>> =
+            HashMap::default();
 
         let root_corners: Vec<[u32; 3]> =
             CORNERS.iter().map(|c| c.map(|x| x * resolution)).collect();
         let mut root = Node {
             children: 0,
             corners: [0.0; 8],
+            triangles: [u32::MAX; 8],
         };
         for (c, &k) in root_corners.iter().enumerate() {
             let e = surface.evaluate(to_point(k), &[]);
             figures.exact_evaluations += 1;
             figures.winding_evaluations += usize::from(e.winding);
             root.corners[c] = e.value;
-            values.insert(key(k), e.value);
+            root.triangles[c] = e.triangle;
+            values.insert(key(k), (e.value, e.triangle));
         }
         let mut nodes = vec![root];
         let mut frontier = vec![Cell {
@@ -161,7 +167,7 @@ impl OctreeField {
             wanted.dedup_by_key(|w| w.0);
             let evaluations = parallel_map(&wanted, options.threads, |&(_, p, index)| {
                 let cell = &tested[index];
-                let corners = &nodes[cell.node as usize].corners;
+                let node = &nodes[cell.node as usize];
                 let known: [Known; 8] = std::array::from_fn(|c| Known {
                     point: to_point(lattice(
                         cell,
@@ -169,12 +175,13 @@ impl OctreeField {
                         2 * CORNERS[c][1],
                         2 * CORNERS[c][2],
                     )),
-                    value: corners[c],
+                    value: node.corners[c],
+                    triangle: node.triangles[c],
                 });
                 surface.evaluate(to_point(p), &known)
             });
             for (w, e) in wanted.iter().zip(&evaluations) {
-                values.insert(w.0, e.value);
+                values.insert(w.0, (e.value, e.triangle));
                 figures.exact_evaluations += 1;
                 figures.winding_evaluations += usize::from(e.winding);
             }
@@ -182,7 +189,7 @@ impl OctreeField {
             let mut next = Vec::new();
             for cell in &tested {
                 let corners = nodes[cell.node as usize].corners;
-                let mut lattice_values = [0.0; 27];
+                let mut lattice_values = [(0.0, 0u32); 27];
                 let mut worst = 0.0_f64;
                 for k in 0..3u32 {
                     for j in 0..3u32 {
@@ -190,7 +197,7 @@ impl OctreeField {
                             let v = values[&key(lattice(cell, i, j, k))];
                             lattice_values[(i + 3 * j + 9 * k) as usize] = v;
                             let t = DVec3::new(i as f64, j as f64, k as f64) * 0.5;
-                            worst = worst.max((trilinear(&corners, t) - v).abs());
+                            worst = worst.max((trilinear(&corners, t) - v.0).abs());
                         }
                     }
                 }
@@ -200,14 +207,15 @@ impl OctreeField {
                 let first = nodes.len() as u32;
                 nodes[cell.node as usize].children = first;
                 for c in CORNERS {
-                    let child_corners: [f64; 8] = std::array::from_fn(|d| {
+                    let child: [(f64, u32); 8] = std::array::from_fn(|d| {
                         let [i, j, k] = [0, 1, 2].map(|a| c[a] + CORNERS[d][a]);
                         lattice_values[(i + 3 * j + 9 * k) as usize]
                     });
                     let node = nodes.len() as u32;
                     nodes.push(Node {
                         children: 0,
-                        corners: child_corners,
+                        corners: child.map(|v| v.0),
+                        triangles: child.map(|v| v.1),
                     });
                     next.push(Cell {
                         node,
@@ -224,11 +232,11 @@ impl OctreeField {
 
         figures.cells = nodes.len();
         figures.leaves = nodes.iter().filter(|n| n.children == 0).count();
-        let mut points: Vec<(u64, f64)> = values.into_iter().collect();
+        let mut points: Vec<(u64, (f64, u32))> = values.into_iter().collect();
         points.sort_unstable_by_key(|p| p.0);
         let points = points
             .into_iter()
-            .map(|(k, v)| (to_point(unkey(k)), v))
+            .map(|(k, v)| (to_point(unkey(k)), v.0))
             .collect();
         OctreeField {
             nodes,

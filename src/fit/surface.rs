@@ -15,6 +15,8 @@ use crate::skin::heat::bvh::TriangleBvh;
 pub struct Known {
     pub point: DVec3,
     pub value: f64,
+    /// The triangle nearest to `point`.
+    pub triangle: u32,
 }
 
 /// Relative slack on bounds derived from a [`Known`] point, far above rounding.
@@ -24,6 +26,8 @@ const BOUND_SLACK: f64 = 1e-9;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Evaluation {
     pub value: f64,
+    /// The triangle holding the nearest point (`u32::MAX` for an empty mesh).
+    pub triangle: u32,
     /// The sign needed a winding number (no known neighbour decided it).
     pub winding: bool,
 }
@@ -37,7 +41,13 @@ pub struct SurfaceDistance {
 
 impl SurfaceDistance {
     pub fn new(mesh: &FitMesh) -> SurfaceDistance {
-        let bvh = TriangleBvh::new(&mesh.positions, &mesh.triangles);
+        SurfaceDistance::from_triangles(&mesh.positions, &mesh.triangles)
+    }
+
+    /// Any triangles, unchecked (counter-clockwise seen from outside; indices in range): for
+    /// surfaces a [`FitMesh`] refuses, such as nested shells in tests.
+    pub fn from_triangles(positions: &[DVec3], triangles: &[[u32; 3]]) -> SurfaceDistance {
+        let bvh = TriangleBvh::new(positions, triangles);
         let winding = WindingNumber::new(&bvh);
         SurfaceDistance { bvh, winding }
     }
@@ -55,35 +65,41 @@ impl SurfaceDistance {
     }
 
     /// The signed distance at `p`, using `known` (nearby points already evaluated) to bound
-    /// the nearest-point search and, when one of them can, to settle the sign.
+    /// the nearest-point search and, when one of them can, to settle the sign. The nearest
+    /// triangle of the known point closest to `p` is tried first: it is usually `p`'s own.
     pub fn evaluate(&self, p: DVec3, known: &[Known]) -> Evaluation {
         let mut bound = f64::INFINITY;
         let mut sign = None;
+        let mut hint = None;
+        let mut closest_gap = f64::INFINITY;
         for k in known {
             let gap = (p - k.point).length();
             bound = bound.min(k.value.abs() + gap);
             if sign.is_none() && gap < k.value.abs() * (1.0 - BOUND_SLACK) {
                 sign = Some(k.value.signum());
             }
+            if gap < closest_gap {
+                closest_gap = gap;
+                hint = Some(k.triangle);
+            }
         }
         let bound = bound * (1.0 + BOUND_SLACK) + f64::MIN_POSITIVE;
-        let distance = self
+        let nearest = self
             .bvh
-            .nearest(p, bound)
-            .map_or_else(|| self.unsigned_distance(p), |n| n.distance_squared.sqrt());
-        match sign {
-            Some(s) => Evaluation {
-                value: s * distance,
-                winding: false,
-            },
-            None => Evaluation {
-                value: if self.is_inside(p) {
-                    -distance
-                } else {
-                    distance
-                },
-                winding: true,
-            },
+            .nearest_from(p, hint, bound)
+            .or_else(|| self.bvh.nearest(p, f64::INFINITY));
+        let (distance, triangle) = nearest.map_or((f64::INFINITY, u32::MAX), |n| {
+            (n.distance_squared.sqrt(), n.triangle)
+        });
+        let (value, winding) = match sign {
+            Some(s) => (s * distance, false),
+            None if self.is_inside(p) => (-distance, true),
+            None => (distance, true),
+        };
+        Evaluation {
+            value,
+            triangle,
+            winding,
         }
     }
 

@@ -122,3 +122,79 @@ pub fn triangle_solid_angle(c: &[DVec3; 3], p: DVec3) -> f64 {
     let denominator = la * lb * ld + a.dot(b) * ld + b.dot(d) * la + d.dot(a) * lb;
     2.0 * numerator.atan2(denominator)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn octant_triangle_subtends_an_eighth_of_the_sphere() {
+        // The triangle (X, Y, Z) cuts the first octant: from the origin it covers 4 pi / 8,
+        // and its counter-clockwise normal points away from the origin.
+        let c = [DVec3::X, DVec3::Y, DVec3::Z];
+        assert!((triangle_solid_angle(&c, DVec3::ZERO) - PI / 2.0).abs() < 1e-12);
+        assert!((triangle_solid_angle(&[c[0], c[2], c[1]], DVec3::ZERO) + PI / 2.0).abs() < 1e-12);
+    }
+
+    /// A closed surface of many small triangles: the faces of the unit cube, each split into
+    /// an n x n grid of quads, outward.
+    fn tessellated_cube(n: usize) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        let mut positions = Vec::new();
+        let mut triangles = Vec::new();
+        for axis in 0..3 {
+            for side in [0.0, 1.0] {
+                let first = positions.len() as u32;
+                let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+                for j in 0..=n {
+                    for i in 0..=n {
+                        let mut p = DVec3::ZERO;
+                        p[axis] = side;
+                        p[u] = i as f64 / n as f64;
+                        p[v] = j as f64 / n as f64;
+                        positions.push(p);
+                    }
+                }
+                let at = |i: usize, j: usize| first + (i + (n + 1) * j) as u32;
+                for j in 0..n {
+                    for i in 0..n {
+                        // (u, v, axis) is right-handed, so u then v winds about +axis.
+                        let mut quad = [
+                            [at(i, j), at(i + 1, j), at(i + 1, j + 1)],
+                            [at(i, j), at(i + 1, j + 1), at(i, j + 1)],
+                        ];
+                        if side == 0.0 {
+                            for t in &mut quad {
+                                t.swap(1, 2);
+                            }
+                        }
+                        triangles.extend(quad);
+                    }
+                }
+            }
+        }
+        (positions, triangles)
+    }
+
+    /// Exactly 1 and 0 when every triangle is summed; the dipoles of far nodes cost a few
+    /// hundredths, while the sign only needs the right side of 1/2.
+    #[test]
+    fn winding_number_is_one_inside_a_closed_surface_and_zero_outside() {
+        let (positions, triangles) = tessellated_cube(12);
+        let bvh = TriangleBvh::new(&positions, &triangles);
+        let w = WindingNumber::new(&bvh);
+        for p in [
+            DVec3::splat(0.5),
+            DVec3::new(0.01, 0.5, 0.99),
+            DVec3::new(0.3, 0.999, 0.2),
+        ] {
+            assert!((w.at(&bvh, p) - 1.0).abs() < 0.05, "{p}: {}", w.at(&bvh, p));
+        }
+        for p in [
+            DVec3::splat(1.5),
+            DVec3::new(-0.001, 0.5, 0.5),
+            DVec3::new(20.0, -3.0, 0.5),
+        ] {
+            assert!(w.at(&bvh, p).abs() < 0.05, "{p}: {}", w.at(&bvh, p));
+        }
+    }
+}

@@ -15,6 +15,9 @@ use glam::DVec3;
 /// Most triangles in a leaf.
 const LEAF_SIZE: usize = 4;
 
+/// Entries of the nearest-point query's stack (see [`TriangleBvh::nearest_from`]).
+const NEAREST_STACK: usize = 96;
+
 /// Relative tolerance of the barycentric tests: a hit that lands on a shared edge is reported
 /// by both triangles rather than by neither (the caller merges duplicates).
 const BARYCENTRIC_SLACK: f64 = 1e-12;
@@ -221,13 +224,42 @@ impl TriangleBvh {
     /// distance of a neighbouring point plus the way to it) prunes most of the tree. Ties go to
     /// the triangle met first, which makes the answer deterministic.
     pub fn nearest(&self, p: DVec3, max_distance: f64) -> Option<Nearest> {
-        let mut best: Option<Nearest> = None;
-        let mut best_d2 = max_distance * max_distance;
+        self.nearest_from(p, None, max_distance)
+    }
+
+    /// [`TriangleBvh::nearest`], starting from triangle `hint` (say, the nearest triangle of a
+    /// neighbouring point): its distance bounds the search from the first node on. The answer
+    /// is the same with or without a hint, up to ties.
+    pub fn nearest_from(&self, p: DVec3, hint: Option<u32>, max_distance: f64) -> Option<Nearest> {
         if self.nodes.is_empty() {
             return None;
         }
-        let mut stack = vec![(0u32, self.nodes[0].bounds.distance_squared(p))];
-        while let Some((n, box_d2)) = stack.pop() {
+        let mut best: Option<Nearest> = None;
+        let mut best_d2 = max_distance * max_distance;
+        let consider = |t: u32, best: &mut Option<Nearest>, best_d2: &mut f64| {
+            let q = closest_point_on_triangle(&self.corners[t as usize], p);
+            let d2 = (q - p).length_squared();
+            if d2 < *best_d2 {
+                *best_d2 = d2;
+                *best = Some(Nearest {
+                    point: q,
+                    distance_squared: d2,
+                    triangle: t,
+                });
+            }
+        };
+        if let Some(t) = hint.filter(|&t| (t as usize) < self.corners.len()) {
+            consider(t, &mut best, &mut best_d2);
+        }
+        // A fixed stack, no allocation per query: the median split keeps the depth within
+        // log2 of the triangle count plus one (at most 33 for u32 indices), and the walk holds
+        // at most one entry per level plus one.
+        let mut stack = [(0u32, 0.0f64); NEAREST_STACK];
+        stack[0] = (0, self.nodes[0].bounds.distance_squared(p));
+        let mut len = 1;
+        while len > 0 {
+            len -= 1;
+            let (n, box_d2) = stack[len];
             if box_d2 >= best_d2 {
                 continue;
             }
@@ -237,26 +269,18 @@ impl TriangleBvh {
                 let da = self.nodes[a as usize].bounds.distance_squared(p);
                 let db = self.nodes[b as usize].bounds.distance_squared(p);
                 // The nearer child goes on top so that it tightens the bound first.
-                if da <= db {
-                    stack.push((b, db));
-                    stack.push((a, da));
+                let (near, far) = if da <= db {
+                    ((a, da), (b, db))
                 } else {
-                    stack.push((a, da));
-                    stack.push((b, db));
-                }
+                    ((b, db), (a, da))
+                };
+                stack[len] = far;
+                stack[len + 1] = near;
+                len += 2;
                 continue;
             }
             for &t in &self.order[node.start as usize..(node.start + node.count) as usize] {
-                let q = closest_point_on_triangle(&self.corners[t as usize], p);
-                let d2 = (q - p).length_squared();
-                if d2 < best_d2 {
-                    best_d2 = d2;
-                    best = Some(Nearest {
-                        point: q,
-                        distance_squared: d2,
-                        triangle: t,
-                    });
-                }
+                consider(t, &mut best, &mut best_d2);
             }
         }
         best
