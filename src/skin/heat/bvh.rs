@@ -120,6 +120,9 @@ pub struct TriangleBvh {
     /// Triangle indices in leaf order.
     order: Vec<u32>,
     corners: Vec<[DVec3; 3]>,
+    /// Unit normal of each triangle (zero when degenerate), for a quick lower bound on the
+    /// distance in nearest-point queries.
+    normals: Vec<DVec3>,
 }
 
 impl TriangleBvh {
@@ -130,10 +133,15 @@ impl TriangleBvh {
             .map(|t| t.map(|v| positions[v as usize]))
             .collect();
         let centroids: Vec<DVec3> = corners.iter().map(|c| (c[0] + c[1] + c[2]) / 3.0).collect();
+        let normals = corners
+            .iter()
+            .map(|c| (c[1] - c[0]).cross(c[2] - c[0]).normalize_or_zero())
+            .collect();
         let mut bvh = TriangleBvh {
             nodes: Vec::with_capacity(2 * triangles.len() / LEAF_SIZE + 1),
             order: (0..triangles.len() as u32).collect(),
             corners,
+            normals,
         };
         if !triangles.is_empty() {
             bvh.build(0, triangles.len(), &centroids);
@@ -237,7 +245,13 @@ impl TriangleBvh {
         let mut best: Option<Nearest> = None;
         let mut best_d2 = max_distance * max_distance;
         let consider = |t: u32, best: &mut Option<Nearest>, best_d2: &mut f64| {
-            let q = closest_point_on_triangle(&self.corners[t as usize], p);
+            let c = &self.corners[t as usize];
+            // The distance to the triangle's plane bounds the distance to the triangle.
+            let plane = self.normals[t as usize].dot(p - c[0]);
+            if plane * plane >= *best_d2 {
+                return;
+            }
+            let q = closest_point_on_triangle(c, p);
             let d2 = (q - p).length_squared();
             if d2 < *best_d2 {
                 *best_d2 = d2;
