@@ -10,6 +10,7 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
 use super::error::{GpuError, GpuResult, VkCall};
+use super::submit::Semaphores;
 use super::validation::{self, Validation, ValidationCounter};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
@@ -349,13 +350,47 @@ impl Context {
         unsafe { debug.cmd_end_debug_utils_label(cmd) };
     }
 
-    /// Submits one command buffer; `fence` signals when it completes.
+    /// Submits one command buffer with no semaphores; `fence` signals when it completes.
     pub fn submit(&self, cmd: vk::CommandBuffer, fence: vk::Fence) -> GpuResult<()> {
+        self.submit_with(cmd, &Semaphores::default(), fence)
+    }
+
+    /// Submits one command buffer that waits on and signals `semaphores`; `fence` signals when
+    /// it completes.
+    pub fn submit_with(
+        &self,
+        cmd: vk::CommandBuffer,
+        semaphores: &Semaphores<'_>,
+        fence: vk::Fence,
+    ) -> GpuResult<()> {
         let cmd_infos = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
-        let submit = vk::SubmitInfo2::default().command_buffer_infos(&cmd_infos);
+        let waits: Vec<vk::SemaphoreSubmitInfo<'_>> = semaphores
+            .wait
+            .iter()
+            .map(|&(semaphore, stages)| {
+                vk::SemaphoreSubmitInfo::default()
+                    .semaphore(semaphore)
+                    .stage_mask(stages)
+            })
+            .collect();
+        let signals: Vec<vk::SemaphoreSubmitInfo<'_>> = semaphores
+            .signal
+            .iter()
+            .map(|&semaphore| {
+                vk::SemaphoreSubmitInfo::default()
+                    .semaphore(semaphore)
+                    .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
+            })
+            .collect();
+        let submit = vk::SubmitInfo2::default()
+            .wait_semaphore_infos(&waits)
+            .command_buffer_infos(&cmd_infos)
+            .signal_semaphore_infos(&signals);
         let queue = self.queue.lock().unwrap_or_else(|p| p.into_inner());
-        // SAFETY: the queue is externally synchronised by the mutex; cmd is executable and the
-        // fence unsignalled (the callers reset it before reuse).
+        // SAFETY: the queue is externally synchronised by the mutex; cmd is executable, the
+        // fence unsignalled (the callers reset it before reuse), each wait semaphore has a
+        // pending signal and each signal semaphore no pending one (the callers' frame rotation
+        // guarantees both).
         unsafe { self.device.queue_submit2(*queue, &[submit], fence) }.call("vkQueueSubmit2")
     }
 
@@ -446,7 +481,7 @@ fn choose_device(instance: &ash::Instance, filter: Option<&str>) -> GpuResult<Ch
     let mut candidates = Vec::new();
     let mut rejected = Vec::new();
     for physical_device in devices {
-        match describe_device(instance, physical_device) {
+        match describe_device(instance, physical_device, None) {
             Ok(chosen) => candidates.push(chosen),
             Err(reason) => rejected.push(reason),
         }
@@ -475,9 +510,25 @@ fn rejected_suffix(rejected: &[String]) -> String {
     }
 }
 
+/// The first queue family with graphics, and with presentation to the window's surface when
+/// `can_present` asks (docs/viewer.md, "The queue"): one queue then draws, copies and presents,
+/// so no ownership transfer between families is ever needed.
+fn graphics_family<'a>(
+    families: &'a [vk::QueueFamilyProperties],
+    can_present: Option<&dyn Fn(u32) -> bool>,
+) -> Option<(usize, &'a vk::QueueFamilyProperties)> {
+    families.iter().enumerate().find(|(index, family)| {
+        family.queue_flags.contains(vk::QueueFlags::GRAPHICS)
+            && can_present.is_none_or(|present| present(*index as u32))
+    })
+}
+
+/// Whether the device qualifies, and what the rest of the program needs to know of it.
+/// `can_present(family)`, when given, must hold for the chosen queue family.
 fn describe_device(
     instance: &ash::Instance,
     pd: vk::PhysicalDevice,
+    can_present: Option<&dyn Fn(u32) -> bool>,
 ) -> Result<ChosenDevice, String> {
     let mut driver = vk::PhysicalDeviceDriverProperties::default();
     let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
@@ -507,12 +558,12 @@ fn describe_device(
     }
     // SAFETY: as above.
     let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
-    let Some((family, family_props)) = families
-        .iter()
-        .enumerate()
-        .find(|(_, f)| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))
-    else {
-        return Err(format!("{name} has no graphics queue"));
+    let Some((family, family_props)) = graphics_family(&families, can_present) else {
+        return Err(if can_present.is_some() {
+            format!("{name} has no graphics queue that can present to the window")
+        } else {
+            format!("{name} has no graphics queue")
+        });
     };
     // SAFETY: as above.
     let extensions =

@@ -1,4 +1,4 @@
-//! Images with their views, and the offscreen colour + depth target every frame renders into.
+//! Images with their views, and the colour + depth target every frame renders into.
 
 use std::sync::Arc;
 
@@ -131,23 +131,36 @@ pub fn subresource_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRa
         .layer_count(1)
 }
 
-/// The colour format of every frame: 8-bit sRGB, so shaders work in linear light and the bytes
-/// read back are ready for a PNG.
-pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
+/// The colour format of every offscreen target: 8-bit sRGB, so shaders work in linear light and
+/// the bytes read back are ready for a PNG. A window's frames are rendered in it too and then
+/// copied to the swapchain image, so the window shows the bytes `render` writes
+/// (docs/viewer.md, "Presentation path").
+pub const OFFSCREEN_COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
 
-/// A colour + depth pair of any size, rendered with dynamic rendering and copied out for readback.
-pub struct OffscreenTarget {
+/// The attachment formats a pipeline is built for: those of the target it draws into.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TargetFormats {
+    pub color: vk::Format,
+    pub depth: vk::Format,
+}
+
+/// Where a frame draws: a colour + depth pair of any size, rendered with dynamic rendering.
+/// What happens to the colour afterwards (readback into a buffer, a copy to a swapchain image)
+/// is the caller's business, not the target's.
+pub struct RenderTarget {
     pub color: Image,
     pub depth: Image,
 }
 
-impl OffscreenTarget {
-    pub fn new(
+impl RenderTarget {
+    /// An offscreen target: `OFFSCREEN_COLOR_FORMAT` colour (readable by copies) and the first
+    /// depth format the device can attach.
+    pub fn offscreen(
         ctx: &Arc<Context>,
         name: &str,
         width: u32,
         height: u32,
-    ) -> GpuResult<OffscreenTarget> {
+    ) -> GpuResult<RenderTarget> {
         let limits = ctx.limits();
         if width == 0
             || height == 0
@@ -164,7 +177,7 @@ impl OffscreenTarget {
             ctx,
             &format!("{name} colour"),
             extent,
-            COLOR_FORMAT,
+            OFFSCREEN_COLOR_FORMAT,
             vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
             vk::ImageAspectFlags::COLOR,
         )?;
@@ -176,12 +189,29 @@ impl OffscreenTarget {
             vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
             vk::ImageAspectFlags::DEPTH,
         )?;
-        Ok(OffscreenTarget { color, depth })
+        Ok(RenderTarget { color, depth })
     }
 
     pub fn extent(&self) -> vk::Extent2D {
         self.color.extent()
     }
+
+    /// The formats a pipeline drawing into this target must be built for.
+    pub fn formats(&self) -> TargetFormats {
+        TargetFormats {
+            color: self.color.format(),
+            depth: self.depth.format(),
+        }
+    }
+}
+
+/// The formats of every offscreen target on `ctx` (`RenderTarget::offscreen`), for pipelines
+/// built before their targets.
+pub fn offscreen_formats(ctx: &Context) -> GpuResult<TargetFormats> {
+    Ok(TargetFormats {
+        color: OFFSCREEN_COLOR_FORMAT,
+        depth: depth_format(ctx)?,
+    })
 }
 
 /// The first depth format the device can attach (the spec guarantees one of these).

@@ -16,7 +16,9 @@ pub mod pipeline;
 pub mod query;
 pub mod recorder;
 pub mod ring;
+pub mod semaphore;
 pub mod shaders;
+pub mod submit;
 pub mod upload;
 pub mod validation;
 

@@ -1,4 +1,5 @@
-//! Recording an offscreen pass with dynamic rendering, and copying its colour out for readback.
+//! Recording a pass into a render target with dynamic rendering, and copying its colour out for
+//! readback.
 //! Each barrier says what it orders and why.
 
 use ash::vk;
@@ -9,19 +10,19 @@ use std::sync::Arc;
 use super::buffer::Buffer;
 use super::context::Context;
 use super::error::GpuResult;
-use super::image::{OffscreenTarget, subresource_range};
+use super::image::{RenderTarget, subresource_range};
 
 /// Clears `target` and begins rendering into it; viewport and scissor cover the whole target.
-pub fn begin_offscreen(
+pub fn begin_pass(
     device: &ash::Device,
     cmd: vk::CommandBuffer,
-    target: &OffscreenTarget,
+    target: &RenderTarget,
     clear: [f32; 4],
 ) {
     let extent = target.extent();
     let barriers = [
-        // Colour: the previous use of this image was the readback copy (or nothing). Wait for that
-        // copy to finish reading before the attachment is overwritten (write-after-read), and
+        // Colour: the previous use of this image was a copy out of it (into a readback
+        // buffer or a swapchain image) or nothing. Wait for that copy to finish reading before the attachment is overwritten (write-after-read), and
         // discard the old contents (UNDEFINED): the pass clears it anyway.
         vk::ImageMemoryBarrier2::default()
             .src_stage_mask(
@@ -98,8 +99,8 @@ pub fn begin_offscreen(
     }
 }
 
-pub fn end_offscreen(device: &ash::Device, cmd: vk::CommandBuffer) {
-    // SAFETY: pairs with begin_offscreen on the same recording command buffer.
+pub fn end_pass(device: &ash::Device, cmd: vk::CommandBuffer) {
+    // SAFETY: pairs with begin_pass on the same recording command buffer.
     unsafe { device.cmd_end_rendering(cmd) };
 }
 
@@ -123,12 +124,7 @@ impl Readback {
     }
 
     /// Records the copy of `target`'s colour into this buffer, after the pass that rendered it.
-    pub fn record_copy(
-        &self,
-        device: &ash::Device,
-        cmd: vk::CommandBuffer,
-        target: &OffscreenTarget,
-    ) {
+    pub fn record_copy(&self, device: &ash::Device, cmd: vk::CommandBuffer, target: &RenderTarget) {
         // The pass's colour writes must land before the copy reads the image, which moves to
         // TRANSFER_SRC_OPTIMAL for the copy.
         let to_copy = [vk::ImageMemoryBarrier2::default()

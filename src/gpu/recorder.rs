@@ -157,7 +157,7 @@ impl<'a> Recorder<'a> {
     }
 
     /// Restricts drawing to `area` of the target: the viewport maps NDC onto it (depth 0..1) and
-    /// the scissor clips to it. Used for side-by-side panels; `pass::begin_offscreen` sets the
+    /// the scissor clips to it. Used for side-by-side panels; `pass::begin_pass` sets the
     /// whole target.
     pub fn set_viewport(&self, area: vk::Rect2D) {
         let viewport = vk::Viewport {

@@ -15,7 +15,7 @@ use ash::vk;
 use crate::gpu::Context;
 use crate::gpu::command::{CommandPool, Fence};
 use crate::gpu::error::GpuResult;
-use crate::gpu::image::OffscreenTarget;
+use crate::gpu::image::RenderTarget;
 use crate::gpu::pass;
 use crate::render::scene::BACKGROUND;
 
@@ -26,7 +26,7 @@ pub struct EmptyPass {
     pool: CommandPool,
     cmd: vk::CommandBuffer,
     fence: Fence,
-    target: OffscreenTarget,
+    target: RenderTarget,
 }
 
 impl EmptyPass {
@@ -35,7 +35,7 @@ impl EmptyPass {
         let pool = CommandPool::new(ctx, "empty pass commands")?;
         let cmd = pool.allocate("empty pass command buffer")?;
         let fence = Fence::new(ctx, "empty pass fence", false)?;
-        let target = OffscreenTarget::new(ctx, "empty pass target", width, height)?;
+        let target = RenderTarget::offscreen(ctx, "empty pass target", width, height)?;
         Ok(EmptyPass {
             ctx: ctx.clone(),
             pool,
@@ -50,8 +50,8 @@ impl EmptyPass {
     pub fn time(&self) -> GpuResult<f64> {
         let target = &self.target;
         self.pool.record_with(self.cmd, |rec| {
-            pass::begin_offscreen(rec.device(), rec.raw(), target, BACKGROUND);
-            pass::end_offscreen(rec.device(), rec.raw());
+            pass::begin_pass(rec.device(), rec.raw(), target, BACKGROUND);
+            pass::end_pass(rec.device(), rec.raw());
             Ok(())
         })?;
         let started = Instant::now();

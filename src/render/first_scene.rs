@@ -15,7 +15,7 @@ use crate::gpu::Context;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::command::CommandPool;
 use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
-use crate::gpu::image::{COLOR_FORMAT, OffscreenTarget};
+use crate::gpu::image::RenderTarget;
 use crate::gpu::pass::{self, Readback};
 use crate::gpu::pipeline::{
     GraphicsPipelineDesc, Pipeline, PipelineLayout, vertex_attribute, vertex_binding,
@@ -110,7 +110,7 @@ pub fn render_first_scene(
     let layout = PipelineLayout::new(ctx, "first scene layout", &[set_layout.raw()], &[])?;
     let vert = ShaderModule::new(ctx, "mesh.vert", shaders::MESH_VERT)?;
     let frag = ShaderModule::new(ctx, "shade.frag", shaders::SHADE_FRAG)?;
-    let target = OffscreenTarget::new(ctx, "first scene target", width, height)?;
+    let target = RenderTarget::offscreen(ctx, "first scene target", width, height)?;
     let pipeline = Pipeline::graphics(
         ctx,
         &GraphicsPipelineDesc {
@@ -128,8 +128,8 @@ pub fn render_first_scene(
             cull_mode: vk::CullModeFlags::BACK,
             depth_test: true,
             depth_write: true,
-            color_format: COLOR_FORMAT,
-            depth_format: target.depth.format(),
+            color_format: target.formats().color,
+            depth_format: target.formats().depth,
             rasterizer_discard: false,
         },
     )?;
@@ -138,13 +138,13 @@ pub fn render_first_scene(
     // run_once waits for the fence, so every bound object outlives the submission.
     pool.run_once_with("first scene frame", |rec| {
         rec.begin_label("first scene pass");
-        pass::begin_offscreen(rec.device(), rec.raw(), &target, BACKGROUND);
+        pass::begin_pass(rec.device(), rec.raw(), &target, BACKGROUND);
         rec.bind_graphics_pipeline(&pipeline);
         rec.bind_descriptor_sets(&layout, 0, &[set], &[]);
         rec.bind_vertex_buffers(0, &[(&vertex_buffer, 0)]);
         rec.bind_index_buffer(&index_buffer, 0, vk::IndexType::UINT32);
         rec.draw_indexed(mesh.indices.len() as u32, 1);
-        pass::end_offscreen(rec.device(), rec.raw());
+        pass::end_pass(rec.device(), rec.raw());
         rec.end_label();
         rec.begin_label("readback");
         readback.record_copy(rec.device(), rec.raw(), &target);

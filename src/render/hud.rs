@@ -20,7 +20,7 @@ use bytemuck::{Pod, Zeroable};
 use crate::gpu::Context;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::command::CommandPool;
-use crate::gpu::image::COLOR_FORMAT;
+use crate::gpu::image::TargetFormats;
 use crate::gpu::pipeline::{
     GraphicsPipelineDesc, Pipeline, PipelineLayout, vertex_attribute, vertex_binding,
 };
@@ -239,7 +239,7 @@ impl HudPass {
         ctx: &Arc<Context>,
         pool: &CommandPool,
         hud: &HudLayout,
-        depth_format: vk::Format,
+        formats: TargetFormats,
         target: vk::Extent2D,
     ) -> RenderResult<HudPass> {
         let push = [vk::PushConstantRange {
@@ -289,8 +289,8 @@ impl HudPass {
                 // Over everything, and leaving depth alone.
                 depth_test: false,
                 depth_write: false,
-                color_format: COLOR_FORMAT,
-                depth_format,
+                color_format: formats.color,
+                depth_format: formats.depth,
                 rasterizer_discard: false,
             },
         )?;

@@ -16,7 +16,7 @@ use bytemuck::{Pod, Zeroable};
 use gpu_allocator::MemoryLocation;
 
 use crate::gpu::buffer::Buffer;
-use crate::gpu::image::COLOR_FORMAT;
+use crate::gpu::image::TargetFormats;
 use crate::gpu::pipeline::{
     GraphicsPipelineDesc, Pipeline, PipelineLayout, vertex_attribute, vertex_binding,
 };
@@ -132,7 +132,7 @@ impl SkeletonOverlay {
         ctx: &Arc<Context>,
         overlay: Overlay,
         layout: &PipelineLayout,
-        depth_format: vk::Format,
+        formats: TargetFormats,
         slots: usize,
         capacity: usize,
     ) -> RenderResult<SkeletonOverlay> {
@@ -188,8 +188,8 @@ impl SkeletonOverlay {
             depth_test,
             // The overlay is the last thing drawn; it leaves the depth buffer to the scene.
             depth_write: false,
-            color_format: COLOR_FORMAT,
-            depth_format,
+            color_format: formats.color,
+            depth_format: formats.depth,
             rasterizer_discard: false,
         };
         let lines = Pipeline::graphics(

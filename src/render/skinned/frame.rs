@@ -1,18 +1,53 @@
 //! One frame of `SkinnedRenderer`: the caller's input written for the GPU, then the command
-//! buffer recorded (transfers, the pass with each panel and the HUD, readback) and submitted.
+//! buffer recorded into a render target (transfers, the pass with each panel and the HUD, the
+//! copy out of the target) and submitted.
 
 use super::*;
 
 impl SkinnedRenderer {
-    /// Lets `prepare` fill the frame's input, writes it for the GPU, records and submits.
-    /// The slot's fence has signalled (the caller waited): its slices are free to overwrite.
+    /// Lets `prepare` fill the frame's input, writes it for the GPU, records the frame into the
+    /// slot's offscreen target (copying it to the slot's readback buffer when readback is on) and
+    /// submits. The slot's fence has signalled (the caller waited): its slices are free to
+    /// overwrite.
     pub(super) fn prepare_and_submit(
         &mut self,
         slot: usize,
         index: usize,
-        capture: bool,
+        purpose: FramePurpose,
         prepare: impl FnOnce(&mut FrameInput<'_>) -> RenderResult<()>,
     ) -> RenderResult<FrameTimings> {
+        let (draw, mut timings) = self.write_frame_input(slot, purpose, prepare)?;
+        let output = &self.outputs[slot];
+        let copy_out = self.readback && purpose == FramePurpose::Picture;
+        let finish = |rec: &Recorder<'_>| {
+            if copy_out {
+                rec.begin_label("readback");
+                output
+                    .readback
+                    .record_copy(rec.device(), rec.raw(), &output.target);
+                rec.end_label();
+            }
+        };
+        self.record_and_submit(
+            index,
+            &draw,
+            &output.target,
+            &finish,
+            &Semaphores::default(),
+            &mut timings,
+        )?;
+        self.frames[slot].pending = Some(index);
+        Ok(timings)
+    }
+
+    /// The first half of a frame: `prepare` fills the input, which is checked and written into
+    /// the slot's slices of the rings (palettes or skinned vertices, scene uniforms, overlay).
+    pub(super) fn write_frame_input(
+        &mut self,
+        slot: usize,
+        purpose: FramePurpose,
+        prepare: impl FnOnce(&mut FrameInput<'_>) -> RenderResult<()>,
+    ) -> RenderResult<(FrameDraw, FrameTimings)> {
         let mut timings = FrameTimings::default();
         let started = Instant::now();
         self.overlay_geometry.clear();
@@ -46,14 +81,10 @@ impl SkinnedRenderer {
         self.scene_ring
             .write(ring_slot, bytemuck::bytes_of(&scene))?;
         if let Some(overlay) = &mut self.overlay {
-            if !capture {
+            if purpose == FramePurpose::Picture {
                 overlay.write(slot, &self.overlay_geometry)?;
             }
         }
-
-        let recording = Instant::now();
-        let frame = &self.frames[slot];
-        frame.fence.reset()?;
         let draw = FrameDraw {
             slot,
             ring_slot,
@@ -61,16 +92,35 @@ impl SkinnedRenderer {
             ground,
             draw_ground,
             instances,
-            capture,
+            purpose,
         };
-        self.pool
-            .record_with(frame.cmd, |rec| self.record_frame(rec, index, &draw))?;
+        Ok((draw, timings))
+    }
+
+    /// The second half of a frame: resets the slot's fence, records the frame into `target`
+    /// followed by `finish` (the copy to wherever the frame goes), and submits it with
+    /// `semaphores`; the fence signals when it completes.
+    pub(super) fn record_and_submit(
+        &self,
+        index: usize,
+        draw: &FrameDraw,
+        target: &RenderTarget,
+        finish: &dyn Fn(&Recorder<'_>),
+        semaphores: &Semaphores<'_>,
+        timings: &mut FrameTimings,
+    ) -> RenderResult<()> {
+        let recording = Instant::now();
+        let frame = &self.frames[draw.slot];
+        frame.fence.reset()?;
+        self.pool.record_with(frame.cmd, |rec| {
+            self.record_frame(rec, index, draw, target, finish)
+        })?;
         timings.record = recording.elapsed().as_secs_f64();
         let submitting = Instant::now();
-        self.ctx.submit(frame.cmd, frame.fence.raw())?;
+        self.ctx
+            .submit_with(frame.cmd, semaphores, frame.fence.raw())?;
         timings.submit_wait = submitting.elapsed().as_secs_f64();
-        self.frames[slot].pending = Some(index);
-        Ok(timings)
+        Ok(())
     }
 
     /// Writes the frame's palettes into `ring_slot` for the GPU (with cpu-skinning, skins the
@@ -125,20 +175,22 @@ pub(super) struct FrameDraw {
     pub(super) ground: GroundPush,
     pub(super) draw_ground: bool,
     pub(super) instances: u32,
-    /// Recording for `capture_positions`: the capture pipeline, one panel, no ground, overlay,
-    /// HUD or readback.
-    pub(super) capture: bool,
+    pub(super) purpose: FramePurpose,
 }
 
 impl SkinnedRenderer {
-    /// Records frame `index`: the palette transfers, the pass (each panel, then the HUD), the
-    /// capture barrier or the readback copy, with timestamps around them when enabled.
+    /// Records frame `index` into `target`: the palette transfers, the pass (each panel, then
+    /// the HUD), then the capture barrier or `finish` (the copy out of the target), with
+    /// timestamps around them when enabled.
     pub(super) fn record_frame(
         &self,
         rec: &Recorder<'_>,
         index: usize,
         draw: &FrameDraw,
+        target: &RenderTarget,
+        finish: &dyn Fn(&Recorder<'_>),
     ) -> Result<(), GpuError> {
+        let capture = draw.purpose == FramePurpose::CapturePositions;
         let frame = &self.frames[draw.slot];
         rec.begin_label(&format!("frame {index}"));
         if let Some(pool) = &frame.timestamps {
@@ -158,8 +210,8 @@ impl SkinnedRenderer {
         if let Some(pool) = &frame.timestamps {
             rec.write_timestamp(vk::PipelineStageFlags2::ALL_COMMANDS, pool, 1);
         }
-        pass::begin_offscreen(rec.device(), rec.raw(), &frame.target, BACKGROUND);
-        let panels = if draw.capture { 1 } else { self.panels() };
+        pass::begin_pass(rec.device(), rec.raw(), target, BACKGROUND);
+        let panels = if capture { 1 } else { self.panels() };
         for panel in 0..panels {
             if panels > 1 {
                 rec.begin_label(&format!("panel {panel}"));
@@ -171,13 +223,13 @@ impl SkinnedRenderer {
             }
         }
         if let Some(hud) = &self.hud {
-            if !draw.capture {
+            if !capture {
                 rec.set_viewport(self.full_rect());
                 hud.record(rec);
             }
         }
-        pass::end_offscreen(rec.device(), rec.raw());
-        if draw.capture {
+        pass::end_pass(rec.device(), rec.raw());
+        if capture {
             // The vertex shader's storage writes must reach the host after the fence.
             let barrier = [vk::BufferMemoryBarrier2::default()
                 .src_stage_mask(vk::PipelineStageFlags2::VERTEX_SHADER)
@@ -189,12 +241,8 @@ impl SkinnedRenderer {
                 .size(vk::WHOLE_SIZE)];
             rec.buffer_barriers(&barrier);
         }
-        if self.readback && !draw.capture {
-            rec.begin_label("readback");
-            frame
-                .readback
-                .record_copy(rec.device(), rec.raw(), &frame.target);
-            rec.end_label();
+        if !capture {
+            finish(rec);
         }
         if let Some(pool) = &frame.timestamps {
             rec.write_timestamp(vk::PipelineStageFlags2::ALL_COMMANDS, pool, 2);
@@ -212,6 +260,7 @@ impl SkinnedRenderer {
         panel: u32,
         draw: &FrameDraw,
     ) -> Result<(), GpuError> {
+        let capture = draw.purpose == FramePurpose::CapturePositions;
         let compare = if panel == 0 {
             None
         } else {
@@ -220,7 +269,7 @@ impl SkinnedRenderer {
         let layout = compare.map_or(&self.pipeline_layout, |c| &c.layout);
         rec.bind_descriptor_sets(layout, 0, &[self.frame_set.set], &[draw.scene_offset]);
         rec.push_constants(layout, PUSH_STAGES, 0, bytemuck::bytes_of(&draw.ground));
-        if !draw.capture && draw.draw_ground {
+        if !capture && draw.draw_ground {
             rec.begin_label("ground grid");
             rec.bind_graphics_pipeline(&self.grid_pipeline);
             rec.draw(4, 1);
@@ -228,7 +277,7 @@ impl SkinnedRenderer {
         }
         rec.begin_label("skinned mesh");
         rec.bind_index_buffer(&self.mesh.indices, 0, vk::IndexType::UINT32);
-        let pipeline = if draw.capture {
+        let pipeline = if capture {
             self.capture_pipeline.as_ref().unwrap_or(&self.pipeline)
         } else {
             &self.pipeline
@@ -252,7 +301,7 @@ impl SkinnedRenderer {
             }
         }
         rec.end_label();
-        if let Some(overlay) = self.overlay.as_ref().filter(|_| !draw.capture) {
+        if let Some(overlay) = self.overlay.as_ref().filter(|_| !capture) {
             overlay.record(rec, draw.slot);
         }
         Ok(())

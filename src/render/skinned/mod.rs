@@ -30,7 +30,7 @@ use gpu_allocator::MemoryLocation;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::command::{CommandPool, Fence};
 use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
-use crate::gpu::image::{COLOR_FORMAT, OffscreenTarget};
+use crate::gpu::image::{RenderTarget, TargetFormats, offscreen_formats};
 use crate::gpu::palette::{self, Palette, PaletteSource, PaletteSpec, VertexStream};
 use crate::gpu::pass::{self, Readback};
 use crate::gpu::pipeline::{
@@ -40,6 +40,7 @@ use crate::gpu::query::TimestampPool;
 use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
 use crate::gpu::shaders::{self, ShaderModule};
+use crate::gpu::submit::Semaphores;
 use crate::gpu::upload::{as_bytes, upload_indices, upload_vertices};
 use crate::gpu::{Context, GpuError};
 use crate::skin::batch::{self, RestVertex, SkinnedVertex};
@@ -154,14 +155,30 @@ fn joint_format(bone_count: usize) -> (vk::Format, u32) {
     }
 }
 
+/// One frame in flight's own resources: what a submission needs apart from where it draws
+/// (docs/architecture.md, "Frames in flight"). The target is another type, so that the same
+/// recording draws into an offscreen target for `render` or for a window.
 struct FrameSlot {
     cmd: vk::CommandBuffer,
     fence: Fence,
-    target: OffscreenTarget,
-    readback: Readback,
     timestamps: Option<TimestampPool>,
     /// The output frame whose pixels this slot's readback buffer will hold once the fence signals.
     pending: Option<usize>,
+}
+
+/// Where one slot's offscreen frames go: the target the pass draws into, and the host-visible
+/// buffer its colour is copied to.
+struct OffscreenOutput {
+    target: RenderTarget,
+    readback: Readback,
+}
+
+/// What a frame is recorded for: a picture, or `capture_positions`' skinned positions (the
+/// capture pipeline, one panel, no ground, overlay, HUD or copy out).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum FramePurpose {
+    Picture,
+    CapturePositions,
 }
 
 /// Where the skinning happens and how its input reaches the GPU.
@@ -244,6 +261,9 @@ pub struct SkinnedRenderer {
     // frees their command buffers, the mesh pipelines before their layout, the frame set before
     // the buffers it points at.
     frames: Vec<FrameSlot>,
+    outputs: Vec<OffscreenOutput>,
+    /// The attachment formats of every pipeline, those of the offscreen targets.
+    formats: TargetFormats,
     pipeline: Pipeline,
     capture_pipeline: Option<Pipeline>,
     grid_pipeline: Pipeline,
@@ -398,7 +418,8 @@ impl SkinnedRenderer {
                 .map(|source| source.set_layout()),
         )?;
 
-        let parts = PipelineParts::new(ctx, mesh, &deformation)?;
+        let formats = offscreen_formats(ctx)?;
+        let parts = PipelineParts::new(ctx, mesh, &deformation, formats)?;
         let mesh_desc = parts.mesh_desc(&pipeline_layout, &deformation);
         let pipeline = Pipeline::graphics(ctx, &mesh_desc)?;
         let compare = match palettes.compared {
@@ -417,11 +438,16 @@ impl SkinnedRenderer {
 
         let (panel, extent) = target_extents(&options, compare.is_some())?;
         let frames = (0..FRAMES_IN_FLIGHT)
-            .map(|slot| FrameSlot::new(ctx, &pool, slot, extent, upload.timestamps))
+            .map(|slot| FrameSlot::new(ctx, &pool, slot, upload.timestamps))
+            .collect::<RenderResult<Vec<_>>>()?;
+        let outputs = (0..FRAMES_IN_FLIGHT)
+            .map(|slot| OffscreenOutput::new(ctx, slot, extent))
             .collect::<RenderResult<Vec<_>>>()?;
         Ok(SkinnedRenderer {
             ctx: ctx.clone(),
             frames,
+            outputs,
+            formats,
             pipeline,
             capture_pipeline,
             grid_pipeline,
@@ -464,7 +490,7 @@ impl SkinnedRenderer {
                 &self.ctx,
                 &self.pool,
                 hud,
-                self.frames[0].target.depth.format(),
+                self.formats,
                 self.extent,
             )?)
         };
@@ -484,7 +510,7 @@ impl SkinnedRenderer {
                 &self.ctx,
                 overlay,
                 &self.pipeline_layout,
-                self.frames[0].target.depth.format(),
+                self.formats,
                 FRAMES_IN_FLIGHT,
                 capacity,
             )?),
@@ -551,7 +577,7 @@ impl SkinnedRenderer {
             for i in 0..count {
                 let slot = i % FRAMES_IN_FLIGHT;
                 self.retire(slot, &mut deliver)?;
-                self.prepare_and_submit(slot, i, false, |input| prepare(i, input))?;
+                self.prepare_and_submit(slot, i, FramePurpose::Picture, |input| prepare(i, input))?;
             }
             // Drain: the last frames in submission order.
             for i in count.saturating_sub(FRAMES_IN_FLIGHT)..count {
@@ -577,7 +603,7 @@ impl SkinnedRenderer {
         let slot = index % FRAMES_IN_FLIGHT;
         self.frames[slot].fence.wait()?;
         self.frames[slot].pending = None;
-        let mut timings = self.prepare_and_submit(slot, index, false, prepare)?;
+        let mut timings = self.prepare_and_submit(slot, index, FramePurpose::Picture, prepare)?;
         let started = Instant::now();
         self.frames[slot].fence.wait()?;
         timings.submit_wait += started.elapsed().as_secs_f64();
@@ -611,7 +637,7 @@ impl SkinnedRenderer {
         let slot = 0;
         self.frames[slot].fence.wait()?;
         self.frames[slot].pending = None;
-        self.prepare_and_submit(slot, 0, true, |input| {
+        self.prepare_and_submit(slot, 0, FramePurpose::CapturePositions, |input| {
             input.palette[..palette.len()].copy_from_slice(palette);
             input.instances = 1;
             input.view_proj = Mat4::IDENTITY;
@@ -674,8 +700,8 @@ impl SkinnedRenderer {
                 cull_mode: vk::CullModeFlags::NONE,
                 depth_test: true,
                 depth_write: true,
-                color_format: COLOR_FORMAT,
-                depth_format: self.frames[0].target.depth.format(),
+                color_format: self.formats.color,
+                depth_format: self.formats.depth,
                 rasterizer_discard: true,
             },
         )?;
@@ -693,10 +719,11 @@ impl SkinnedRenderer {
         let mut seconds = Vec::with_capacity(repeats);
         for _ in 0..repeats {
             let frame = &self.frames[slot];
+            let target = &self.outputs[slot].target;
             frame.fence.reset()?;
             self.pool.record_with(frame.cmd, |rec| {
                 source.record_transfers(rec, ring_slot)?;
-                pass::begin_offscreen(rec.device(), rec.raw(), &frame.target, BACKGROUND);
+                pass::begin_pass(rec.device(), rec.raw(), target, BACKGROUND);
                 rec.bind_descriptor_sets(
                     &self.pipeline_layout,
                     0,
@@ -709,7 +736,7 @@ impl SkinnedRenderer {
                 source.bind_instance(rec, &self.pipeline_layout, ring_slot, 0)?;
                 // Non-indexed: every vertex runs exactly once per instance.
                 rec.draw(self.mesh.vertex_count, instances);
-                pass::end_offscreen(rec.device(), rec.raw());
+                pass::end_pass(rec.device(), rec.raw());
                 Ok(())
             })?;
             let started = Instant::now();
@@ -739,7 +766,7 @@ impl SkinnedRenderer {
         frame.fence.wait()?;
         if let Some(index) = frame.pending.take() {
             if self.readback {
-                let image = frame.readback.to_image()?;
+                let image = self.outputs[slot].readback.to_image()?;
                 deliver(index, image)?;
             }
         }

@@ -316,7 +316,7 @@ pub(super) fn skinning_layout(
 }
 
 /// What the pass's own pipelines are made of: its shader modules, both vertex inputs (GPU
-/// skinning's and cpu-skinning's), the mesh's cull mode and the depth format. The modules may
+/// skinning's and cpu-skinning's), the mesh's cull mode and the target's formats. The modules may
 /// be destroyed once the pipelines exist, so this lives only through `with_upload`.
 pub(super) struct PipelineParts {
     /// The deformation's vertex shader: the palette source's, or `cpu_skinned.vert`.
@@ -324,7 +324,8 @@ pub(super) struct PipelineParts {
     pub(super) shade_frag: ShaderModule,
     pub(super) grid_vert: ShaderModule,
     pub(super) grid_frag: ShaderModule,
-    pub(super) depth_format: vk::Format,
+    /// The attachment formats of the target the pipelines draw into.
+    pub(super) formats: TargetFormats,
     pub(super) skin_input: (
         [vk::VertexInputBindingDescription; 3],
         [vk::VertexInputAttributeDescription; 5],
@@ -341,6 +342,7 @@ impl PipelineParts {
         ctx: &Arc<Context>,
         mesh: &SkinnedMesh,
         deformation: &Deformation,
+        formats: TargetFormats,
     ) -> RenderResult<PipelineParts> {
         let vertex_spirv = match deformation {
             Deformation::Palette(source) => source.vertex_shader(),
@@ -355,7 +357,7 @@ impl PipelineParts {
             shade_frag,
             grid_vert,
             grid_frag,
-            depth_format: crate::gpu::image::depth_format(ctx)?,
+            formats,
             skin_input: skin_vertex_input(mesh.bone_count),
             cpu_input: cpu_vertex_input(),
             cull_mode: if mesh.cull_back_faces {
@@ -392,8 +394,8 @@ impl PipelineParts {
             cull_mode: self.cull_mode,
             depth_test: true,
             depth_write: true,
-            color_format: COLOR_FORMAT,
-            depth_format: self.depth_format,
+            color_format: self.formats.color,
+            depth_format: self.formats.depth,
             rasterizer_discard: false,
         }
     }
@@ -413,8 +415,8 @@ impl PipelineParts {
             cull_mode: vk::CullModeFlags::NONE,
             depth_test: true,
             depth_write: true,
-            color_format: COLOR_FORMAT,
-            depth_format: self.depth_format,
+            color_format: self.formats.color,
+            depth_format: self.formats.depth,
             rasterizer_discard: false,
         }
     }
@@ -520,22 +522,14 @@ pub(super) fn target_extents(
 }
 
 impl FrameSlot {
-    /// Frame slot `slot`: its target and readback buffer at the whole target's `extent`, its
-    /// timestamp pool (with `timestamps`), its command buffer and its fence.
+    /// Frame slot `slot`: its timestamp pool (with `timestamps`), its command buffer and its
+    /// fence.
     pub(super) fn new(
         ctx: &Arc<Context>,
         pool: &CommandPool,
         slot: usize,
-        extent: vk::Extent2D,
         timestamps: bool,
     ) -> RenderResult<FrameSlot> {
-        let target = OffscreenTarget::new(
-            ctx,
-            &format!("frame {slot} target"),
-            extent.width,
-            extent.height,
-        )?;
-        let readback = Readback::new(ctx, &format!("frame {slot} readback"), target.extent())?;
         let timestamps = if timestamps {
             Some(TimestampPool::new(
                 ctx,
@@ -549,10 +543,26 @@ impl FrameSlot {
             cmd: pool.allocate(&format!("frame {slot} commands"))?,
             // Signalled at creation, so the first wait on each slot returns at once.
             fence: Fence::new(ctx, &format!("frame {slot} fence"), true)?,
-            target,
-            readback,
             timestamps,
             pending: None,
         })
+    }
+}
+
+impl OffscreenOutput {
+    /// Slot `slot`'s offscreen target and readback buffer, at the whole target's `extent`.
+    pub(super) fn new(
+        ctx: &Arc<Context>,
+        slot: usize,
+        extent: vk::Extent2D,
+    ) -> RenderResult<OffscreenOutput> {
+        let target = RenderTarget::offscreen(
+            ctx,
+            &format!("frame {slot} target"),
+            extent.width,
+            extent.height,
+        )?;
+        let readback = Readback::new(ctx, &format!("frame {slot} readback"), target.extent())?;
+        Ok(OffscreenOutput { target, readback })
     }
 }
