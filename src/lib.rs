@@ -21,3 +21,4 @@ pub mod profiling;
 pub mod render;
 pub mod rig;
 pub mod skin;
+pub mod viewer;

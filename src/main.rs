@@ -39,6 +39,9 @@ enum Command {
     Weights(commands::weights::Args),
     /// Measure the palette upload strategies side by side (docs/profiling.md).
     Bench(Box<commands::bench::Args>),
+    /// Show the character in a window, through a real swapchain (docs/viewer.md); the same
+    /// inputs and look flags as `render`, the demo character without input files.
+    View(Box<commands::view::Args>),
 }
 
 fn main() -> std::process::ExitCode {
@@ -56,6 +59,7 @@ fn main() -> std::process::ExitCode {
         Command::ExportPinocchio(args) => commands::export_pinocchio::run(args, &globals),
         Command::Weights(args) => commands::weights::run(args, &globals),
         Command::Bench(args) => commands::bench::run(*args, &globals),
+        Command::View(args) => commands::view::run(*args, &globals),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -12,9 +12,11 @@ use marionette::render::animation::{AnimationOptions, CameraMode, FrameSelection
 use marionette::render::character::{Character, CharacterParts, CharacterSpec};
 use marionette::render::upload::UploadPath;
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
+use marionette::viewer::state::Look;
 
 use super::args::LookArgs;
 use super::render::render_with_gpu;
+use super::window::{WindowArgs, view_window};
 use super::{Globals, GpuArgs, parse_size};
 
 /// The demo's output rate; its walk is authored at 120 fps like CMU's captures.
@@ -47,6 +49,12 @@ pub struct Args {
     /// No progress line.
     #[arg(long)]
     pub quiet: bool,
+    /// Show the walk in a window instead of writing frames (the same as `marionette view`
+    /// with no input files; docs/viewer.md).
+    #[arg(long)]
+    pub window: bool,
+    #[command(flatten)]
+    pub window_args: WindowArgs,
     #[command(flatten)]
     pub gpu: GpuArgs,
 }
@@ -88,45 +96,24 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
             .with_context(|| format!("exporting the demo to {}", dir.display()))?;
     }
     let export_dir = args.export.clone().unwrap_or_else(|| PathBuf::from("demo"));
-    let all = demo_spec(&export_dir, &demo, FrameRange::ALL)?;
-    let step = all.timing.step();
-    let first = demo.amc.frames.first().map(|f| f.number).unwrap_or(1);
-    // The clip's last frame is its first moved forward by one loop: leaving it out makes the
-    // animation (and the GIF) loop without showing the seam pose twice.
-    let seam = first + demo.loop_frames as u64;
-    let available = ((demo.loop_frames.saturating_sub(1)) as f64 / step).floor() as usize + 1;
-    let n = args.frames.unwrap_or(available);
-    if !(1..=available).contains(&n) {
-        anyhow::bail!("--frames {n}: the demo walk has 1 to {available} output frames");
-    }
-    // Output frame n-1 samples AMC frame first + step (n-1); the range is half-open.
-    let end = (first + (step * (n - 1) as f64).ceil() as u64 + 1).min(seam);
-    let frames = FrameRange {
-        start: Some(first),
-        end: Some(end),
-    };
-    let spec = CharacterSpec { frames, ..all };
-    let mut character = Character::from_parts(
-        CharacterParts {
-            obj: demo.obj.clone(),
-            attachment: demo.attachment.clone(),
-            fitted: demo.fitted.clone(),
-            asf: demo.asf.clone(),
-            amc: demo.amc.clone(),
-            joint_map: Some((
-                demo.joint_map.clone(),
-                spec.joint_map.clone().unwrap_or_default(),
-            )),
-        },
-        &spec,
-    )
-    .context("preparing the demo character")?;
+    let (mut character, spec) = demo_parts(&demo, &export_dir, args.frames)?;
     if let Some(dir) = &args.export {
         // The same character, frames and rate the PNGs show, for Blender and other tools.
         marionette::export::write_gltf(&character, &dir.join("demo.glb"))
             .context("exporting the demo as glTF")?;
     }
     let look = args.look.apply(&mut character, UploadPath::default())?;
+    if args.window {
+        let look = Look::new(args.look.view.view()?, look, &character);
+        return view_window(
+            character,
+            look,
+            DEMO_CAMERA,
+            args.size,
+            &args.window_args,
+            &args.gpu,
+        );
+    }
     let prepared = started.elapsed().as_secs_f64();
     let gif = args
         .gif
@@ -164,6 +151,55 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The demo character over its first `frames` output frames (default: the whole walk cycle)
+/// and the spec `render` gets from its files exported to `export_dir`.
+pub fn demo_parts(
+    demo: &DemoCharacter,
+    export_dir: &Path,
+    frames: Option<usize>,
+) -> anyhow::Result<(Character, CharacterSpec)> {
+    let all = demo_spec(export_dir, demo, FrameRange::ALL)?;
+    let step = all.timing.step();
+    let first = demo.amc.frames.first().map(|f| f.number).unwrap_or(1);
+    // The clip's last frame is its first moved forward by one loop: leaving it out makes the
+    // animation (and the GIF) loop without showing the seam pose twice.
+    let seam = first + demo.loop_frames as u64;
+    let available = ((demo.loop_frames.saturating_sub(1)) as f64 / step).floor() as usize + 1;
+    let n = frames.unwrap_or(available);
+    if !(1..=available).contains(&n) {
+        anyhow::bail!("--frames {n}: the demo walk has 1 to {available} output frames");
+    }
+    // Output frame n-1 samples AMC frame first + step (n-1); the range is half-open.
+    let end = (first + (step * (n - 1) as f64).ceil() as u64 + 1).min(seam);
+    let frames = FrameRange {
+        start: Some(first),
+        end: Some(end),
+    };
+    let spec = CharacterSpec { frames, ..all };
+    let character = Character::from_parts(
+        CharacterParts {
+            obj: demo.obj.clone(),
+            attachment: demo.attachment.clone(),
+            fitted: demo.fitted.clone(),
+            asf: demo.asf.clone(),
+            amc: demo.amc.clone(),
+            joint_map: Some((
+                demo.joint_map.clone(),
+                spec.joint_map.clone().unwrap_or_default(),
+            )),
+        },
+        &spec,
+    )
+    .context("preparing the demo character")?;
+    Ok((character, spec))
+}
+
+/// The whole demo walk, as `marionette view` with no input files shows it.
+pub fn demo_character() -> anyhow::Result<Character> {
+    let demo = DemoCharacter::build().context("building the demo character")?;
+    Ok(demo_parts(&demo, Path::new("demo"), None)?.0)
 }
 
 /// The `render` command that reproduces the demo from its exported files.

@@ -10,7 +10,9 @@ pub mod info;
 pub mod pose;
 pub mod render;
 pub mod skin;
+pub mod view;
 pub mod weights;
+pub mod window;
 
 use marionette::gpu::{ContextOptions, Validation};
 

@@ -11,6 +11,7 @@ use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
 use super::error::{GpuError, GpuResult, VkCall};
 use super::submit::Semaphores;
+use super::surface::{self, SurfaceParts, WindowHandles};
 use super::validation::{self, Validation, ValidationCounter};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
@@ -78,6 +79,10 @@ pub struct Context {
     messenger: vk::DebugUtilsMessengerEXT,
     debug_device: Option<ash::ext::debug_utils::Device>,
     push_descriptor: Option<ash::khr::push_descriptor::Device>,
+    /// The window's surface (destroyed after the device, before the instance) and the
+    /// swapchain functions, with `ContextOptions::window` only.
+    surface: Option<SurfaceParts>,
+    swapchain: Option<ash::khr::swapchain::Device>,
     physical_device: vk::PhysicalDevice,
     info: DeviceInfo,
     device: ash::Device,
@@ -94,6 +99,17 @@ impl Context {
     /// Creates the instance, picks a device and creates it with Vulkan 1.3 dynamic rendering and
     /// synchronization2.
     pub fn new(options: &ContextOptions) -> GpuResult<Arc<Context>> {
+        Context::create(options, None)
+    }
+
+    /// A context that can present to `window` (`marionette view`): it also creates the
+    /// window's surface, picks a queue family that can present to it and enables
+    /// `VK_KHR_swapchain` (docs/viewer.md, "The queue").
+    pub fn for_window(options: &ContextOptions, window: &WindowHandles) -> GpuResult<Arc<Context>> {
+        Context::create(options, Some(window))
+    }
+
+    fn create(options: &ContextOptions, window: Option<&WindowHandles>) -> GpuResult<Arc<Context>> {
         // SAFETY: loading libvulkan.so.1 runs its initialisers; the loader is a well-behaved
         // library, and a failure is returned as an error.
         let entry = unsafe { ash::Entry::load() }.map_err(|e| GpuError::NoLoader(e.to_string()))?;
@@ -136,6 +152,9 @@ impl Context {
         }
         if options.validation == Validation::Synchronization {
             extension_names.push(ash::ext::validation_features::NAME.as_ptr());
+        }
+        if let Some(window) = window {
+            extension_names.extend_from_slice(surface::required_extensions(window)?);
         }
 
         let counter = Arc::new(ValidationCounter::default());
@@ -180,6 +199,7 @@ impl Context {
             instance: Some(instance),
             debug_instance: None,
             messenger: vk::DebugUtilsMessengerEXT::null(),
+            surface: None,
         };
         let instance = partial.instance.as_ref().expect("just set").clone();
         if has_debug_utils {
@@ -191,7 +211,14 @@ impl Context {
             partial.debug_instance = Some(debug_instance);
         }
 
-        let chosen = choose_device(&instance, options.device.as_deref())?;
+        if let Some(window) = window {
+            partial.surface = Some(surface::create_surface(&entry, &instance, window)?);
+        }
+        let chosen = choose_device(
+            &instance,
+            options.device.as_deref(),
+            partial.surface.as_ref(),
+        )?;
         let queue_priorities = [1.0f32];
         let queue_infos = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(chosen.queue_family)
@@ -199,6 +226,9 @@ impl Context {
         let mut device_extensions: Vec<*const c_char> = Vec::new();
         if chosen.info.push_descriptor {
             device_extensions.push(ash::khr::push_descriptor::NAME.as_ptr());
+        }
+        if partial.surface.is_some() {
+            device_extensions.push(ash::khr::swapchain::NAME.as_ptr());
         }
         let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
             .dynamic_rendering(true)
@@ -244,7 +274,11 @@ impl Context {
             .info
             .push_descriptor
             .then(|| ash::khr::push_descriptor::Device::new(&instance, &device));
-        let (instance, debug_instance, messenger) = partial.release();
+        let swapchain = partial
+            .surface
+            .is_some()
+            .then(|| ash::khr::swapchain::Device::new(&instance, &device));
+        let (instance, debug_instance, messenger, surface) = partial.release();
         let context = Context {
             _entry: entry,
             instance,
@@ -252,6 +286,8 @@ impl Context {
             messenger,
             debug_device,
             push_descriptor,
+            surface,
+            swapchain,
             physical_device: chosen.physical_device,
             info: chosen.info,
             device,
@@ -302,6 +338,21 @@ impl Context {
 
     pub fn push_descriptor(&self) -> Option<&ash::khr::push_descriptor::Device> {
         self.push_descriptor.as_ref()
+    }
+
+    /// The window's surface, with `ContextOptions::window`.
+    pub fn surface(&self) -> Option<&SurfaceParts> {
+        self.surface.as_ref()
+    }
+
+    /// The swapchain functions, with `ContextOptions::window`.
+    pub fn swapchain_loader(&self) -> Option<&ash::khr::swapchain::Device> {
+        self.swapchain.as_ref()
+    }
+
+    /// The queue, locked, for presentation (which must not overlap a submission on it).
+    pub(crate) fn queue(&self) -> MutexGuard<'_, vk::Queue> {
+        self.queue.lock().unwrap_or_else(|p| p.into_inner())
     }
 
     pub(crate) fn allocator(&self) -> MutexGuard<'_, Allocator> {
@@ -405,11 +456,15 @@ impl Drop for Context {
     fn drop(&mut self) {
         // SAFETY: every object made from this device holds an Arc<Context>, so when this runs they
         // are all destroyed. Destruction is in reverse order of creation: allocator (frees its
-        // memory blocks), device, messenger, instance.
+        // memory blocks), device, surface (its swapchains, which hold an Arc<Context>, are gone),
+        // messenger, instance.
         unsafe {
             let _ = self.device.device_wait_idle();
             ManuallyDrop::drop(&mut self.allocator);
             self.device.destroy_device(None);
+            if let Some(surface) = &self.surface {
+                surface.loader.destroy_surface(surface.raw, None);
+            }
             if let Some(debug) = &self.debug_instance {
                 debug.destroy_debug_utils_messenger(self.messenger, None);
             }
@@ -423,6 +478,7 @@ struct PartialInstance {
     instance: Option<ash::Instance>,
     debug_instance: Option<ash::ext::debug_utils::Instance>,
     messenger: vk::DebugUtilsMessengerEXT,
+    surface: Option<SurfaceParts>,
 }
 
 impl PartialInstance {
@@ -432,17 +488,27 @@ impl PartialInstance {
         ash::Instance,
         Option<ash::ext::debug_utils::Instance>,
         vk::DebugUtilsMessengerEXT,
+        Option<SurfaceParts>,
     ) {
         let instance = self.instance.take().expect("release is called once");
-        (instance, self.debug_instance.take(), self.messenger)
+        (
+            instance,
+            self.debug_instance.take(),
+            self.messenger,
+            self.surface.take(),
+        )
     }
 }
 
 impl Drop for PartialInstance {
     fn drop(&mut self) {
         if let Some(instance) = self.instance.take() {
-            // SAFETY: nothing else was created from the instance besides the messenger.
+            // SAFETY: nothing else was created from the instance besides the messenger and the
+            // surface.
             unsafe {
+                if let Some(surface) = self.surface.take() {
+                    surface.loader.destroy_surface(surface.raw, None);
+                }
                 if let Some(debug) = &self.debug_instance {
                     debug.destroy_debug_utils_messenger(self.messenger, None);
                 }
@@ -469,7 +535,11 @@ fn type_rank(t: vk::PhysicalDeviceType) -> u32 {
     }
 }
 
-fn choose_device(instance: &ash::Instance, filter: Option<&str>) -> GpuResult<ChosenDevice> {
+fn choose_device(
+    instance: &ash::Instance,
+    filter: Option<&str>,
+    surface: Option<&SurfaceParts>,
+) -> GpuResult<ChosenDevice> {
     // SAFETY: the instance is live.
     let devices =
         unsafe { instance.enumerate_physical_devices() }.call("vkEnumeratePhysicalDevices")?;
@@ -481,7 +551,11 @@ fn choose_device(instance: &ash::Instance, filter: Option<&str>) -> GpuResult<Ch
     let mut candidates = Vec::new();
     let mut rejected = Vec::new();
     for physical_device in devices {
-        match describe_device(instance, physical_device, None) {
+        let present = |family: u32| {
+            surface.is_some_and(|surface| surface::can_present(surface, physical_device, family))
+        };
+        let can_present: Option<&dyn Fn(u32) -> bool> = surface.map(|_| &present as _);
+        match describe_device(instance, physical_device, can_present) {
             Ok(chosen) => candidates.push(chosen),
             Err(reason) => rejected.push(reason),
         }

@@ -13,12 +13,15 @@ pub mod image;
 pub mod palette;
 pub mod pass;
 pub mod pipeline;
+pub mod present;
 pub mod query;
 pub mod recorder;
 pub mod ring;
 pub mod semaphore;
 pub mod shaders;
 pub mod submit;
+pub mod surface;
+pub mod swapchain;
 pub mod upload;
 pub mod validation;
 

@@ -26,7 +26,9 @@ pub fn begin_pass(
         // discard the old contents (UNDEFINED): the pass clears it anyway.
         vk::ImageMemoryBarrier2::default()
             .src_stage_mask(
-                vk::PipelineStageFlags2::COPY | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                // ALL_TRANSFER: the copy out may be a blit (a BGRA swapchain image).
+                vk::PipelineStageFlags2::ALL_TRANSFER
+                    | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
             )
             .src_access_mask(vk::AccessFlags2::NONE)
             .dst_stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)

@@ -25,6 +25,9 @@ pub enum RenderError {
     Encode { path: PathBuf, message: String },
     #[error("{0}")]
     Input(String),
+    /// The window or its event loop (`marionette view`).
+    #[error("{0}")]
+    Window(String),
 }
 
 pub type RenderResult<T> = Result<T, RenderError>;

@@ -37,6 +37,7 @@ impl SkinnedRenderer {
             &mut timings,
         )?;
         self.frames[slot].pending = Some(index);
+        self.frames[slot].submitted = true;
         Ok(timings)
     }
 

@@ -164,6 +164,8 @@ struct FrameSlot {
     timestamps: Option<TimestampPool>,
     /// The output frame whose pixels this slot's readback buffer will hold once the fence signals.
     pending: Option<usize>,
+    /// Whether a frame was ever submitted from this slot (its timestamps hold values).
+    submitted: bool,
 }
 
 /// Where one slot's offscreen frames go: the target the pass draws into, and the host-visible
@@ -745,6 +747,48 @@ impl SkinnedRenderer {
             seconds.push(started.elapsed().as_secs_f64());
         }
         Ok(seconds)
+    }
+
+    /// Waits until slot `slot`'s last submission has completed, so its target, its slices of
+    /// the rings and whatever its copy wrote are free (a window's frame loop).
+    pub fn wait_slot(&mut self, slot: usize) -> RenderResult<()> {
+        self.frames[slot].fence.wait()?;
+        self.frames[slot].pending = None;
+        Ok(())
+    }
+
+    /// The GPU time of slot `slot`'s last frame (start to the end of its copy out), from its
+    /// timestamps; call after `wait_slot`. `None` without timestamps or before a first frame.
+    pub fn slot_gpu_seconds(&self, slot: usize) -> RenderResult<Option<f64>> {
+        let frame = &self.frames[slot];
+        match (&frame.timestamps, frame.submitted) {
+            (Some(pool), true) => {
+                let t = pool.read_nanoseconds()?;
+                Ok(Some((t[2] - t[0]).max(0.0) * 1e-9))
+            }
+            _ => Ok(None),
+        }
+    }
+
+    /// A window's frame: `prepare` fills frame `index`'s input as for `render_frames`, the frame
+    /// is recorded into slot `slot`'s offscreen target exactly as `render` records it, then
+    /// `finish(rec, target)` records the copy out of the target (to a swapchain image), and the
+    /// submission waits on and signals `semaphores`. The caller waited for the slot
+    /// (`wait_slot`). Nothing is read back.
+    pub fn render_to(
+        &mut self,
+        slot: usize,
+        index: usize,
+        prepare: impl FnOnce(&mut FrameInput<'_>) -> RenderResult<()>,
+        finish: &dyn Fn(&Recorder<'_>, &RenderTarget),
+        semaphores: &Semaphores<'_>,
+    ) -> RenderResult<FrameTimings> {
+        let (draw, mut timings) = self.write_frame_input(slot, FramePurpose::Picture, prepare)?;
+        let target = &self.outputs[slot].target;
+        let copy = |rec: &Recorder<'_>| finish(rec, target);
+        self.record_and_submit(index, &draw, target, &copy, semaphores, &mut timings)?;
+        self.frames[slot].submitted = true;
+        Ok(timings)
     }
 
     /// How long each frame's palette upload took (seconds), in submission order.

@@ -545,6 +545,7 @@ impl FrameSlot {
             fence: Fence::new(ctx, &format!("frame {slot} fence"), true)?,
             timestamps,
             pending: None,
+            submitted: false,
         })
     }
 }

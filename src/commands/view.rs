@@ -1,0 +1,143 @@
+//! `marionette view`: the character in a window, through a real swapchain (docs/viewer.md).
+//! The same inputs and look flags as `render`; with no input files, the demo character.
+
+use std::path::PathBuf;
+
+use marionette::render::animation::CameraMode;
+use marionette::render::upload::UploadPath;
+use marionette::viewer::controls::controls_help;
+use marionette::viewer::display_available;
+use marionette::viewer::state::Look;
+
+use marionette::rig::FrameRange;
+
+use super::args::{CharacterArgs, LookArgs, RetargetArg, RootMotionArg, parse_upload};
+use super::character::load_character;
+use super::render::CameraArg;
+use super::window::{NO_DISPLAY, WindowArgs, view_window};
+use super::{Globals, GpuArgs, parse_size};
+
+#[derive(clap::Args)]
+#[command(after_help = controls_help())]
+pub struct Args {
+    #[command(flatten)]
+    pub inputs: ViewFiles,
+    /// The window's initial size in pixels.
+    #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// Camera: fixed (framed on all joints of the clip) or follow (tracks the root
+    /// horizontally). Default: fixed for input files (as `render`), follow for the demo (as
+    /// `demo`).
+    #[arg(long, value_enum)]
+    pub camera: Option<CameraArg>,
+    #[command(flatten)]
+    pub look: LookArgs,
+    /// How the bone palette reaches the GPU each frame (docs/profiling.md); U cycles it live.
+    #[arg(long, value_name = "STRATEGY", default_value = "ubo-dynamic", value_parser = parse_upload)]
+    pub upload: UploadPath,
+    #[command(flatten)]
+    pub window: WindowArgs,
+    #[command(flatten)]
+    pub gpu: GpuArgs,
+}
+
+/// `render`'s inputs, each optional: all five files give that character, none the built-in
+/// demo character (clap cannot make `CharacterArgs`' required files optional as a group).
+#[derive(clap::Args, Clone)]
+pub struct ViewFiles {
+    /// The mesh (OBJ); with --weights, --rig, --asf and --amc. None of the five: the demo.
+    #[arg(long, value_name = "M.obj")]
+    pub mesh: Option<PathBuf>,
+    /// Pinocchio's weights (attachment.out).
+    #[arg(long, value_name = "attachment.out")]
+    pub weights: Option<PathBuf>,
+    /// Pinocchio's fitted skeleton (skeleton.out).
+    #[arg(long, value_name = "skeleton.out")]
+    pub rig: Option<PathBuf>,
+    /// The ASF skeleton.
+    #[arg(long, value_name = "S.asf")]
+    pub asf: Option<PathBuf>,
+    /// The AMC motion.
+    #[arg(long, value_name = "M.amc")]
+    pub amc: Option<PathBuf>,
+    /// Which ASF bone ends at each fitted joint (joint_names.txt format); inferred when absent.
+    #[arg(long, value_name = "FILE")]
+    pub joint_map: Option<PathBuf>,
+    /// As for `render`.
+    #[arg(long, value_enum, default_value_t)]
+    pub retarget: RetargetArg,
+    /// As for `render`.
+    #[arg(long, value_enum, default_value_t)]
+    pub root_motion: RootMotionArg,
+    /// AMC frame numbers A..B (half-open), A.. or ..B.
+    #[arg(long, value_name = "A..B")]
+    pub frames: Option<FrameRange>,
+    /// Output frames per second.
+    #[arg(long, default_value_t = 30.0)]
+    pub fps: f64,
+    /// Frames per second of the capture.
+    #[arg(long, default_value_t = 120.0)]
+    pub source_fps: f64,
+}
+
+impl ViewFiles {
+    /// `render`'s inputs when all five files are named, `None` when none is; some but not all
+    /// is an error naming the missing ones.
+    pub fn character_args(&self) -> anyhow::Result<Option<CharacterArgs>> {
+        let files = [
+            ("--mesh", &self.mesh),
+            ("--weights", &self.weights),
+            ("--rig", &self.rig),
+            ("--asf", &self.asf),
+            ("--amc", &self.amc),
+        ];
+        let missing: Vec<&str> = files
+            .iter()
+            .filter(|(_, f)| f.is_none())
+            .map(|(name, _)| *name)
+            .collect();
+        if missing.len() == files.len() {
+            return Ok(None);
+        }
+        if !missing.is_empty() {
+            anyhow::bail!(
+                "a character needs all five files; missing {} (or name none for the demo character)",
+                missing.join(", ")
+            );
+        }
+        let file = |f: &Option<PathBuf>| f.clone().unwrap_or_default();
+        Ok(Some(CharacterArgs {
+            mesh: file(&self.mesh),
+            weights: file(&self.weights),
+            rig: file(&self.rig),
+            asf: file(&self.asf),
+            amc: file(&self.amc),
+            joint_map: self.joint_map.clone(),
+            retarget: self.retarget,
+            root_motion: self.root_motion,
+            frames: self.frames,
+            fps: self.fps,
+            source_fps: self.source_fps,
+        }))
+    }
+}
+
+pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
+    // Before anything else: without a display nothing below can work.
+    if !display_available() {
+        anyhow::bail!(NO_DISPLAY);
+    }
+    let (mut character, default_camera) = match &args.inputs.character_args()? {
+        Some(inputs) => (load_character(inputs, globals)?, CameraMode::Fixed),
+        None => (super::demo::demo_character()?, super::demo::DEMO_CAMERA),
+    };
+    let camera = match args.camera {
+        None => default_camera,
+        Some(CameraArg::Fixed) => CameraMode::Fixed,
+        Some(CameraArg::Follow) => CameraMode::Follow,
+    };
+    let look = args.look.apply(&mut character, args.upload)?;
+    let view = args.look.view.view()?;
+    let look = Look::new(view, look, &character);
+    view_window(character, look, camera, args.size, &args.window, &args.gpu)
+}
