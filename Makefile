@@ -5,7 +5,8 @@
 
 BUILD_PACKAGES := libshaderc-dev libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools fonts-dejavu-core
 # The glTF export's checks (docs/gltf.md): Node for Khronos' validator, Blender for the import.
-TEST_PACKAGES := nodejs npm blender python3-numpy
+# The window tests (docs/viewer.md): an Xvfb server and xdotool for keys and resizes.
+TEST_PACKAGES := nodejs npm blender python3-numpy xvfb xdotool
 CARGO ?= cargo
 
 # Run apt-get directly as root, through sudo otherwise.
