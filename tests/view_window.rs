@@ -1,19 +1,25 @@
 //! `marionette view` under Xvfb: the window shows `render`'s pixels (read back from the
-//! swapchain image) with no validation message, and without a display it says what to do
-//! instead (docs/viewer.md, "Test-only flags").
+//! swapchain image), survives resizes, answers keys, and reports no validation message, plain
+//! or with synchronization validation (docs/viewer.md, "Tests").
 //!
 //! Each test starts its own Xvfb server on a free display number and kills it at the end.
-//! Xvfb does not pace presentation, so nothing here is timed: frames are counted.
+//! Xvfb does not pace presentation, so nothing here is timed: the tests wait for the viewer's
+//! own lines on stdout ("key ...", "screenshot ..."). xdotool's `key --window` does not reach
+//! winit; the window is focused first and the keys are then sent to the focus.
 
 mod common;
 
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::mpsc::{Receiver, channel};
 use std::time::Duration;
 
 use common::reference::Tolerance;
 
 const BIN: &str = env!("CARGO_BIN_EXE_marionette");
+/// Generous: every frame runs under the validation layer on a CPU driver.
+const WAIT: Duration = Duration::from_secs(120);
 
 /// A private X server; killed on drop.
 struct Xvfb {
@@ -23,13 +29,16 @@ struct Xvfb {
 
 impl Xvfb {
     fn start() -> Xvfb {
-        for tool in ["Xvfb"] {
+        for tool in ["Xvfb", "xdotool"] {
             let found = Command::new("sh")
                 .arg("-c")
                 .arg(format!("command -v {tool}"))
                 .output()
                 .is_ok_and(|o| o.status.success());
-            assert!(found, "{tool} is not installed (`make deps` installs xvfb)");
+            assert!(
+                found,
+                "{tool} is not installed (`make deps` installs xvfb and xdotool)"
+            );
         }
         // A display number no other server holds: its lock file and socket are absent.
         let base = 70 + std::process::id() % 200;
@@ -69,6 +78,20 @@ impl Xvfb {
         let mut cmd = Command::new(program);
         cmd.env("DISPLAY", &self.display);
         cmd
+    }
+
+    fn xdotool(&self, args: &[&str]) -> String {
+        let out = self
+            .command("xdotool")
+            .args(args)
+            .output()
+            .expect("xdotool");
+        assert!(
+            out.status.success(),
+            "xdotool {args:?} failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).trim().to_string()
     }
 }
 
@@ -175,4 +198,130 @@ fn a_presented_frame_is_renders_frame() {
         "{beyond} pixels differ by more than {}",
         tolerance.channel
     );
+}
+
+/// The viewer's stdout, line by line, as it comes.
+fn lines_of(child: &mut Child) -> Receiver<String> {
+    let stdout = child.stdout.take().expect("piped stdout");
+    let (send, receive) = channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+            if send.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    receive
+}
+
+/// Waits for the next line that starts with `prefix`.
+fn expect_line(lines: &Receiver<String>, prefix: &str) -> String {
+    loop {
+        match lines.recv_timeout(WAIT) {
+            Ok(line) if line.starts_with(prefix) => return line,
+            Ok(_) => continue,
+            Err(e) => panic!("no line starting with {prefix:?} from the viewer: {e}"),
+        }
+    }
+}
+
+struct Session<'a> {
+    xvfb: &'a Xvfb,
+    lines: Receiver<String>,
+}
+
+impl Session<'_> {
+    /// Presses `key` and waits for the viewer to report the action.
+    fn key(&self, key: &str, action: &str) -> String {
+        self.xvfb.xdotool(&["key", key]);
+        expect_line(&self.lines, &format!("key {action}:"))
+    }
+
+    /// P, and the saved image with its line.
+    fn shot(&self) -> (image::RgbaImage, String) {
+        self.xvfb.xdotool(&["key", "p"]);
+        let line = expect_line(&self.lines, "screenshot ");
+        let path = line.split_whitespace().nth(1).expect("a path").to_string();
+        (load(Path::new(&path)), line)
+    }
+}
+
+#[test]
+fn resizes_and_keys_under_synchronization_validation() {
+    let xvfb = Xvfb::start();
+    let dir = out_dir("keys");
+    let mut child = xvfb
+        .command(BIN)
+        .args(["view", "--size", "200x150", "--no-hud", "--validate-sync"])
+        .arg("--screenshot-dir")
+        .arg(&dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start view");
+    let lines = lines_of(&mut child);
+    let wid = xvfb.xdotool(&["search", "--sync", "--name", "marionette view"]);
+    let wid = wid.lines().next().expect("a window id").to_string();
+    xvfb.xdotool(&["windowfocus", "--sync", &wid]);
+    let s = Session { xvfb: &xvfb, lines };
+
+    // Space pauses: two screenshots some frames apart are equal.
+    assert!(s.key("space", "PlayPause").contains("paused true"));
+    let (a, _) = s.shot();
+    let (b, _) = s.shot();
+    assert_eq!(a.dimensions(), (200, 150));
+    assert!(a == b, "paused, two screenshots must be equal");
+
+    // V, S change the image; U keeps it and names another strategy; D changes it.
+    s.key("v", "CycleView");
+    let (viewed, _) = s.shot();
+    assert!(viewed != b, "V (dominant view) must change the image");
+    s.key("s", "CycleOverlay");
+    let (overlaid, before_u) = s.shot();
+    assert!(
+        overlaid != viewed,
+        "S (skeleton overlay) must change the image"
+    );
+    let line = s.key("u", "CycleUpload");
+    let (uploaded, after_u) = s.shot();
+    let upload = |l: &str| {
+        l.split_whitespace()
+            .skip_while(|w| *w != "upload")
+            .nth(1)
+            .unwrap_or_default()
+            .to_string()
+    };
+    assert_ne!(upload(&before_u), upload(&after_u), "{line}");
+    assert!(uploaded == overlaid, "U must keep the image byte-identical");
+    s.key("d", "ToggleSkinning");
+    let (dqs, _) = s.shot();
+    assert!(dqs != uploaded, "D (DQS) must change the image");
+
+    // Three resizes: each next screenshot has the new size.
+    for (w, h) in [(240, 180), (130, 170), (320, 200)] {
+        xvfb.xdotool(&["windowsize", "--sync", &wid, &w.to_string(), &h.to_string()]);
+        let (resized, line) = s.shot();
+        assert_eq!(resized.dimensions(), (w, h), "{line}");
+    }
+
+    xvfb.xdotool(&["key", "Escape"]);
+    let summary = expect_line(&s.lines, "view:");
+    let words: Vec<&str> = summary.split_whitespace().collect();
+    let at = words
+        .iter()
+        .position(|w| w.starts_with("swapchain(s)"))
+        .unwrap_or_else(|| panic!("no swapchain count in {summary:?}"));
+    let swapchains: usize = words[at - 1].parse().expect("a count");
+    assert!(
+        swapchains >= 4,
+        "one swapchain and one per resize: {summary}"
+    );
+    let status = child.wait().expect("view exits");
+    let mut stderr = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        use std::io::Read;
+        let _ = e.read_to_string(&mut stderr);
+    }
+    assert!(status.success(), "view failed: {stderr}");
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
 }

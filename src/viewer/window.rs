@@ -716,7 +716,13 @@ impl ApplicationHandler for App {
                     event_loop.exit();
                 }
             }
-            WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
+            // Synthetic presses (keys already held when the window gains focus) and auto-repeat
+            // are not presses: a toggle must flip once per key press.
+            WindowEvent::KeyboardInput {
+                event,
+                is_synthetic: false,
+                ..
+            } if event.state == ElementState::Pressed && !event.repeat => {
                 let action = match &event.logical_key {
                     Key::Named(named) => key_action(Some(&format!("{named:?}")), None),
                     Key::Character(c) => key_action(None, Some(c.as_str())),
