@@ -23,3 +23,4 @@ pub mod profiling;
 pub mod render;
 pub mod rig;
 pub mod skin;
+pub mod viewer;

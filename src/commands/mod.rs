@@ -11,7 +11,9 @@ pub mod pose;
 pub mod render;
 pub mod rig;
 pub mod skin;
+pub mod view;
 pub mod weights;
+pub mod window;
 
 use marionette::gpu::{ContextOptions, Validation};
 

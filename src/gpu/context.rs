@@ -10,6 +10,8 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
 use super::error::{GpuError, GpuResult, VkCall};
+use super::submit::Semaphores;
+use super::surface::{self, SurfaceParts, WindowHandles};
 use super::validation::{self, Validation, ValidationCounter};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
@@ -77,6 +79,10 @@ pub struct Context {
     messenger: vk::DebugUtilsMessengerEXT,
     debug_device: Option<ash::ext::debug_utils::Device>,
     push_descriptor: Option<ash::khr::push_descriptor::Device>,
+    /// The window's surface (destroyed after the device, before the instance) and the
+    /// swapchain functions, with `ContextOptions::window` only.
+    surface: Option<SurfaceParts>,
+    swapchain: Option<ash::khr::swapchain::Device>,
     physical_device: vk::PhysicalDevice,
     info: DeviceInfo,
     device: ash::Device,
@@ -93,14 +99,38 @@ impl Context {
     /// Creates the instance, picks a device and creates it with Vulkan 1.3 dynamic rendering and
     /// synchronization2.
     pub fn new(options: &ContextOptions) -> GpuResult<Arc<Context>> {
+        Context::create(options, None)
+    }
+
+    /// A context that can present to `window` (`marionette view`): it also creates the
+    /// window's surface, picks a queue family that can present to it and enables
+    /// `VK_KHR_swapchain` (docs/viewer.md, "The queue").
+    pub fn for_window(options: &ContextOptions, window: &WindowHandles) -> GpuResult<Arc<Context>> {
+        Context::create(options, Some(window))
+    }
+
+    fn create(options: &ContextOptions, window: Option<&WindowHandles>) -> GpuResult<Arc<Context>> {
         let entry = load_entry()?;
         let has_debug_utils = check_instance_support(&entry, options.validation)?;
         let counter = Arc::new(ValidationCounter::default());
         // From here on, a failure must destroy what was created: `PartialInstance` does it.
-        let partial = create_instance(&entry, options.validation, has_debug_utils, &counter)?;
+        let mut partial = create_instance(
+            &entry,
+            options.validation,
+            has_debug_utils,
+            &counter,
+            window,
+        )?;
         let instance = partial.instance.as_ref().expect("just set").clone();
-        let chosen = choose_device(&instance, options.device.as_deref())?;
-        let (device, queue) = create_device(&instance, &chosen)?;
+        if let Some(window) = window {
+            partial.surface = Some(surface::create_surface(&entry, &instance, window)?);
+        }
+        let chosen = choose_device(
+            &instance,
+            options.device.as_deref(),
+            partial.surface.as_ref(),
+        )?;
+        let (device, queue) = create_device(&instance, &chosen, partial.surface.is_some())?;
         let allocator = create_allocator(&instance, &device, chosen.physical_device)?;
 
         let debug_device =
@@ -109,7 +139,11 @@ impl Context {
             .info
             .push_descriptor
             .then(|| ash::khr::push_descriptor::Device::new(&instance, &device));
-        let (instance, debug_instance, messenger) = partial.release();
+        let swapchain = partial
+            .surface
+            .is_some()
+            .then(|| ash::khr::swapchain::Device::new(&instance, &device));
+        let (instance, debug_instance, messenger, surface) = partial.release();
         let context = Context {
             _entry: entry,
             instance,
@@ -117,6 +151,8 @@ impl Context {
             messenger,
             debug_device,
             push_descriptor,
+            surface,
+            swapchain,
             physical_device: chosen.physical_device,
             info: chosen.info,
             device,
@@ -169,6 +205,21 @@ impl Context {
         self.push_descriptor.as_ref()
     }
 
+    /// The window's surface, with `ContextOptions::window`.
+    pub fn surface(&self) -> Option<&SurfaceParts> {
+        self.surface.as_ref()
+    }
+
+    /// The swapchain functions, with `ContextOptions::window`.
+    pub fn swapchain_loader(&self) -> Option<&ash::khr::swapchain::Device> {
+        self.swapchain.as_ref()
+    }
+
+    /// The queue, locked, for presentation (which must not overlap a submission on it).
+    pub(crate) fn queue(&self) -> MutexGuard<'_, vk::Queue> {
+        self.queue.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
     pub(crate) fn allocator(&self) -> MutexGuard<'_, Allocator> {
         // A poisoned lock only means another thread panicked mid-allocation; the allocator's
         // own state is still consistent, so carry on rather than cascade the panic.
@@ -215,13 +266,47 @@ impl Context {
         unsafe { debug.cmd_end_debug_utils_label(cmd) };
     }
 
-    /// Submits one command buffer; `fence` signals when it completes.
+    /// Submits one command buffer with no semaphores; `fence` signals when it completes.
     pub fn submit(&self, cmd: vk::CommandBuffer, fence: vk::Fence) -> GpuResult<()> {
+        self.submit_with(cmd, &Semaphores::default(), fence)
+    }
+
+    /// Submits one command buffer that waits on and signals `semaphores`; `fence` signals when
+    /// it completes.
+    pub fn submit_with(
+        &self,
+        cmd: vk::CommandBuffer,
+        semaphores: &Semaphores<'_>,
+        fence: vk::Fence,
+    ) -> GpuResult<()> {
         let cmd_infos = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
-        let submit = vk::SubmitInfo2::default().command_buffer_infos(&cmd_infos);
+        let waits: Vec<vk::SemaphoreSubmitInfo<'_>> = semaphores
+            .wait
+            .iter()
+            .map(|&(semaphore, stages)| {
+                vk::SemaphoreSubmitInfo::default()
+                    .semaphore(semaphore)
+                    .stage_mask(stages)
+            })
+            .collect();
+        let signals: Vec<vk::SemaphoreSubmitInfo<'_>> = semaphores
+            .signal
+            .iter()
+            .map(|&semaphore| {
+                vk::SemaphoreSubmitInfo::default()
+                    .semaphore(semaphore)
+                    .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
+            })
+            .collect();
+        let submit = vk::SubmitInfo2::default()
+            .wait_semaphore_infos(&waits)
+            .command_buffer_infos(&cmd_infos)
+            .signal_semaphore_infos(&signals);
         let queue = self.queue.lock().unwrap_or_else(|p| p.into_inner());
-        // SAFETY: the queue is externally synchronised by the mutex; cmd is executable and the
-        // fence unsignalled (the callers reset it before reuse).
+        // SAFETY: the queue is externally synchronised by the mutex; cmd is executable, the
+        // fence unsignalled (the callers reset it before reuse), each wait semaphore has a
+        // pending signal and each signal semaphore no pending one (the callers' frame rotation
+        // guarantees both).
         unsafe { self.device.queue_submit2(*queue, &[submit], fence) }.call("vkQueueSubmit2")
     }
 
@@ -236,11 +321,15 @@ impl Drop for Context {
     fn drop(&mut self) {
         // SAFETY: every object made from this device holds an Arc<Context>, so when this runs they
         // are all destroyed. Destruction is in reverse order of creation: allocator (frees its
-        // memory blocks), device, messenger, instance.
+        // memory blocks), device, surface (its swapchains, which hold an Arc<Context>, are gone),
+        // messenger, instance.
         unsafe {
             let _ = self.device.device_wait_idle();
             ManuallyDrop::drop(&mut self.allocator);
             self.device.destroy_device(None);
+            if let Some(surface) = &self.surface {
+                surface.loader.destroy_surface(surface.raw, None);
+            }
             if let Some(debug) = &self.debug_instance {
                 debug.destroy_debug_utils_messenger(self.messenger, None);
             }
@@ -289,6 +378,7 @@ fn create_instance(
     validation: Validation,
     has_debug_utils: bool,
     counter: &Arc<ValidationCounter>,
+    window: Option<&WindowHandles>,
 ) -> GpuResult<PartialInstance> {
     let app_name = c"marionette";
     let app_info = vk::ApplicationInfo::default()
@@ -307,6 +397,9 @@ fn create_instance(
     }
     if validation == Validation::Synchronization {
         extension_names.push(ash::ext::validation_features::NAME.as_ptr());
+    }
+    if let Some(window) = window {
+        extension_names.extend_from_slice(surface::required_extensions(window)?);
     }
 
     let counter_ptr = Arc::as_ptr(counter) as *mut c_void;
@@ -349,6 +442,7 @@ fn create_instance(
         instance: Some(instance),
         debug_instance: None,
         messenger: vk::DebugUtilsMessengerEXT::null(),
+        surface: None,
     };
     if has_debug_utils {
         let instance = partial.instance.as_ref().expect("just set");
@@ -363,11 +457,12 @@ fn create_instance(
     Ok(partial)
 }
 
-/// The logical device with one graphics queue, dynamic rendering, synchronization2, and
-/// the optional features the chosen device offers.
+/// The logical device with one graphics queue, dynamic rendering, synchronization2, the
+/// optional features the chosen device offers, and `VK_KHR_swapchain` when it will `present`.
 fn create_device(
     instance: &ash::Instance,
     chosen: &ChosenDevice,
+    present: bool,
 ) -> GpuResult<(ash::Device, vk::Queue)> {
     let queue_priorities = [1.0f32];
     let queue_infos = [vk::DeviceQueueCreateInfo::default()
@@ -376,6 +471,9 @@ fn create_device(
     let mut device_extensions: Vec<*const c_char> = Vec::new();
     if chosen.info.push_descriptor {
         device_extensions.push(ash::khr::push_descriptor::NAME.as_ptr());
+    }
+    if present {
+        device_extensions.push(ash::khr::swapchain::NAME.as_ptr());
     }
     let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
         .dynamic_rendering(true)
@@ -427,6 +525,7 @@ struct PartialInstance {
     instance: Option<ash::Instance>,
     debug_instance: Option<ash::ext::debug_utils::Instance>,
     messenger: vk::DebugUtilsMessengerEXT,
+    surface: Option<SurfaceParts>,
 }
 
 impl PartialInstance {
@@ -436,17 +535,27 @@ impl PartialInstance {
         ash::Instance,
         Option<ash::ext::debug_utils::Instance>,
         vk::DebugUtilsMessengerEXT,
+        Option<SurfaceParts>,
     ) {
         let instance = self.instance.take().expect("release is called once");
-        (instance, self.debug_instance.take(), self.messenger)
+        (
+            instance,
+            self.debug_instance.take(),
+            self.messenger,
+            self.surface.take(),
+        )
     }
 }
 
 impl Drop for PartialInstance {
     fn drop(&mut self) {
         if let Some(instance) = self.instance.take() {
-            // SAFETY: nothing else was created from the instance besides the messenger.
+            // SAFETY: nothing else was created from the instance besides the messenger and the
+            // surface.
             unsafe {
+                if let Some(surface) = self.surface.take() {
+                    surface.loader.destroy_surface(surface.raw, None);
+                }
                 if let Some(debug) = &self.debug_instance {
                     debug.destroy_debug_utils_messenger(self.messenger, None);
                 }
@@ -473,7 +582,11 @@ fn type_rank(t: vk::PhysicalDeviceType) -> u32 {
     }
 }
 
-fn choose_device(instance: &ash::Instance, filter: Option<&str>) -> GpuResult<ChosenDevice> {
+fn choose_device(
+    instance: &ash::Instance,
+    filter: Option<&str>,
+    surface: Option<&SurfaceParts>,
+) -> GpuResult<ChosenDevice> {
     // SAFETY: the instance is live.
     let devices =
         unsafe { instance.enumerate_physical_devices() }.call("vkEnumeratePhysicalDevices")?;
@@ -485,7 +598,11 @@ fn choose_device(instance: &ash::Instance, filter: Option<&str>) -> GpuResult<Ch
     let mut candidates = Vec::new();
     let mut rejected = Vec::new();
     for physical_device in devices {
-        match describe_device(instance, physical_device) {
+        let present = |family: u32| {
+            surface.is_some_and(|surface| surface::can_present(surface, physical_device, family))
+        };
+        let can_present: Option<&dyn Fn(u32) -> bool> = surface.map(|_| &present as _);
+        match describe_device(instance, physical_device, can_present) {
             Ok(chosen) => candidates.push(chosen),
             Err(reason) => rejected.push(reason),
         }
@@ -514,9 +631,25 @@ fn rejected_suffix(rejected: &[String]) -> String {
     }
 }
 
+/// The first queue family with graphics, and with presentation to the window's surface when
+/// `can_present` asks (docs/viewer.md, "The queue"): one queue then draws, copies and presents,
+/// so no ownership transfer between families is ever needed.
+fn graphics_family<'a>(
+    families: &'a [vk::QueueFamilyProperties],
+    can_present: Option<&dyn Fn(u32) -> bool>,
+) -> Option<(usize, &'a vk::QueueFamilyProperties)> {
+    families.iter().enumerate().find(|(index, family)| {
+        family.queue_flags.contains(vk::QueueFlags::GRAPHICS)
+            && can_present.is_none_or(|present| present(*index as u32))
+    })
+}
+
+/// Whether the device qualifies, and what the rest of the program needs to know of it.
+/// `can_present(family)`, when given, must hold for the chosen queue family.
 fn describe_device(
     instance: &ash::Instance,
     pd: vk::PhysicalDevice,
+    can_present: Option<&dyn Fn(u32) -> bool>,
 ) -> Result<ChosenDevice, String> {
     let mut driver = vk::PhysicalDeviceDriverProperties::default();
     let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
@@ -546,12 +679,12 @@ fn describe_device(
     }
     // SAFETY: as above.
     let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
-    let Some((family, family_props)) = families
-        .iter()
-        .enumerate()
-        .find(|(_, f)| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))
-    else {
-        return Err(format!("{name} has no graphics queue"));
+    let Some((family, family_props)) = graphics_family(&families, can_present) else {
+        return Err(if can_present.is_some() {
+            format!("{name} has no graphics queue that can present to the window")
+        } else {
+            format!("{name} has no graphics queue")
+        });
     };
     // SAFETY: as above.
     let extensions =
