@@ -40,7 +40,12 @@ impl Xvfb {
                 "{tool} is not installed (`make deps` installs xvfb and xdotool)"
             );
         }
-        // A display number no other server holds: its lock file and socket are absent.
+        // A display number no other server holds: its lock file and socket are absent. The
+        // tests of this file run in parallel threads of one process, so the choice and the
+        // start are serialised, and a server only counts as ours once its lock file names it
+        // (otherwise a second server that failed to start would see the first one's socket).
+        static CHOOSING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+        let _choosing = CHOOSING.lock().unwrap_or_else(|p| p.into_inner());
         let base = 70 + std::process::id() % 200;
         for n in (base..base + 100).map(|n| n % 300 + 20) {
             if Path::new(&format!("/tmp/.X{n}-lock")).exists()
@@ -60,7 +65,12 @@ impl Xvfb {
                 display: format!(":{n}"),
             };
             for _ in 0..200 {
-                if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists() {
+                let owner = std::fs::read_to_string(format!("/tmp/.X{n}-lock"))
+                    .ok()
+                    .and_then(|pid| pid.trim().parse::<u32>().ok());
+                if owner == Some(server.child.id())
+                    && Path::new(&format!("/tmp/.X11-unix/X{n}")).exists()
+                {
                     return server;
                 }
                 if let Ok(Some(_)) = server.child.try_wait() {
