@@ -28,26 +28,11 @@ fn marionette() -> Command {
 
 /// `marionette SUBCOMMAND` on `spec`'s input files and retarget mode.
 fn on_inputs(subcommand: &str, spec: &CharacterSpec) -> Command {
-    let mut cmd = marionette();
-    cmd.arg(subcommand)
-        .arg("--mesh")
-        .arg(&spec.mesh)
-        .arg("--weights")
-        .arg(&spec.weights)
-        .arg("--rig")
-        .arg(&spec.rig)
-        .arg("--asf")
-        .arg(&spec.asf)
-        .arg("--amc")
-        .arg(&spec.amc)
-        .arg("--retarget")
-        .arg(match spec.retarget {
-            Retarget::Seed => "seed",
-            Retarget::Absolute => "absolute",
-        });
-    if let Some(map) = &spec.joint_map {
-        cmd.arg("--joint-map").arg(map);
-    }
+    let mut cmd = common::character_command(subcommand, spec);
+    cmd.arg("--retarget").arg(match spec.retarget {
+        Retarget::Seed => "seed",
+        Retarget::Absolute => "absolute",
+    });
     cmd
 }
 

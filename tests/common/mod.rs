@@ -31,13 +31,14 @@ pub fn shared_data(test: &str) -> Option<PathBuf> {
     None
 }
 
-/// `marionette render` on `spec`'s input files (the mesh, weights, rig, ASF, AMC and joint
+/// `marionette SUBCOMMAND` on `spec`'s input files (the mesh, weights, rig, ASF, AMC and joint
 /// map, if any); every other choice is left to the caller's flags.
-pub fn render_command(
+pub fn character_command(
+    subcommand: &str,
     spec: &marionette::render::character::CharacterSpec,
 ) -> std::process::Command {
     let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_marionette"));
-    cmd.arg("render")
+    cmd.arg(subcommand)
         .arg("--mesh")
         .arg(&spec.mesh)
         .arg("--weights")
@@ -52,6 +53,13 @@ pub fn render_command(
         cmd.arg("--joint-map").arg(map);
     }
     cmd
+}
+
+/// `marionette render` on `spec`'s input files.
+pub fn render_command(
+    spec: &marionette::render::character::CharacterSpec,
+) -> std::process::Command {
+    character_command("render", spec)
 }
 
 /// The name of the test function this is expanded in (the last path segment of a local
