@@ -6,6 +6,8 @@
 //! Xvfb does not pace presentation, so nothing here is timed: the tests wait for the viewer's
 //! own lines on stdout ("key ...", "screenshot ..."). xdotool's `key --window` does not reach
 //! winit; the window is focused first and the keys are then sent to the focus.
+// The window is the `window` feature (on by default; docs/architecture.md, "Build").
+#![cfg(feature = "window")]
 
 mod common;
 

@@ -3,14 +3,19 @@
 
 use std::path::PathBuf;
 
+#[cfg(feature = "window")]
 use anyhow::Context as _;
 
 use marionette::render::character::Character;
 use marionette::render::framing::CameraMode;
+use marionette::viewer::display_available;
 use marionette::viewer::state::Look;
-use marionette::viewer::{ViewerOptions, display_available, run_viewer};
+#[cfg(feature = "window")]
+use marionette::viewer::{ViewerOptions, run_viewer};
 
-use super::{GpuArgs, finish_validation};
+use super::GpuArgs;
+#[cfg(feature = "window")]
+use super::finish_validation;
 
 /// The window's own flags, shared with `demo --window`.
 #[derive(clap::Args, Clone, Debug)]
@@ -62,8 +67,29 @@ fn parse_screenshot(text: &str) -> Result<(usize, PathBuf), String> {
 /// The error without a display, with the two ways forward.
 pub const NO_DISPLAY: &str = "no display: marionette view opens a window, and neither DISPLAY nor WAYLAND_DISPLAY is set\n  hint: write the frames to PNG files with `marionette render` (or `marionette demo`), or run the window on a virtual display: `xvfb-run marionette view`";
 
+/// The error of a build without the `window` feature.
+#[cfg(not(feature = "window"))]
+pub const NO_WINDOW: &str = "this marionette was built without its window (cargo's `--no-default-features` leaves out the `window` feature and winit)\n  hint: write the frames to PNG files with `marionette render`, or rebuild with the default features: `cargo build --release`";
+
+/// Without the `window` feature: the clear error, after the same display check.
+#[cfg(not(feature = "window"))]
+pub fn view_window(
+    _character: Character,
+    _look: Look,
+    _camera: CameraMode,
+    _size: (u32, u32),
+    _window: &WindowArgs,
+    _gpu: &GpuArgs,
+) -> anyhow::Result<()> {
+    if !display_available() {
+        anyhow::bail!(NO_DISPLAY);
+    }
+    anyhow::bail!(NO_WINDOW)
+}
+
 /// The window half shared by `view` and `demo --window`: runs it, then prints the summary and
 /// the validation verdict.
+#[cfg(feature = "window")]
 pub fn view_window(
     character: Character,
     look: Look,
@@ -91,7 +117,7 @@ pub fn view_window(
     }
     let summary = run_viewer(character, look, options)?;
     println!(
-        "view: {} frames in {:.2} s ({:.1} frames/s), present mode {}, {} swapchain(s); per frame (median): cpu {:.3} ms, acquire {:.3} ms, present {:.3} ms, gpu {}",
+        "view: {} frames in {:.2} s ({:.1} frames/s), present mode {}, {} swapchain(s); per frame (median): cpu {:.3} ms, acquire {:.3} ms, present {:.3} ms, gpu {} (copy to the swapchain image {})",
         summary.presented,
         summary.seconds,
         summary.presented as f64 / summary.seconds.max(1e-9),
@@ -100,9 +126,8 @@ pub fn view_window(
         summary.cpu * 1e3,
         summary.acquire * 1e3,
         summary.present * 1e3,
-        summary
-            .gpu
-            .map_or("-".to_string(), |g| format!("{:.3} ms", g * 1e3)),
+        milliseconds(summary.gpu),
+        milliseconds(summary.copy),
     );
     match summary.validation {
         Some(counter) => finish_validation(&counter, gpu),
@@ -110,6 +135,12 @@ pub fn view_window(
     }
 }
 
+#[cfg(feature = "window")]
+fn milliseconds(seconds: Option<f64>) -> String {
+    seconds.map_or("-".to_string(), |s| format!("{:.3} ms", s * 1e3))
+}
+
+#[cfg(feature = "window")]
 impl PresentArg {
     pub fn mode(self) -> marionette::gpu::swapchain::PresentMode {
         use marionette::gpu::swapchain::PresentMode;

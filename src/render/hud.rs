@@ -3,7 +3,10 @@
 //! `--view truncation`, and the panel labels of `--compare`.
 //!
 //! Everything is made of quads, two triangles each, in a static vertex buffer uploaded once per
-//! run (the HUD does not change from frame to frame):
+//! run (`render`'s HUD does not change from frame to frame). The window's HUD changes every
+//! frame (frame number, timings): it writes each frame's vertices into that frame slot's own
+//! host-visible buffer (`HudPass::write_slot`), once the slot's fence has signalled, so no
+//! other frame in flight is waited for.
 //! - text is one quad per character, carrying its 8x8 glyph from the public-domain font of the
 //!   `font8x8` crate as two flat `uint`s; the fragment shader discards the pixels whose bit is
 //!   clear. Glyphs are drawn at a whole multiple of 8 pixels at whole-pixel positions, so every
@@ -27,6 +30,7 @@ use crate::gpu::pipeline::{
 use crate::gpu::recorder::Recorder;
 use crate::gpu::shaders::{self, ShaderModule};
 use crate::gpu::upload::{as_bytes, upload_vertices};
+use gpu_allocator::MemoryLocation;
 
 use super::colors::{Legend, linear_rgba};
 use super::error::RenderResult;
@@ -232,6 +236,17 @@ pub(crate) struct HudPass {
     vertices: Buffer,
     count: u32,
     target: [f32; 2],
+    /// Per frame slot, once `write_slot` has been called for it: a host-visible buffer that
+    /// replaces `vertices` for that slot's frames.
+    slots: Vec<Option<SlotVertices>>,
+}
+
+/// One frame slot's own HUD vertices (`HudPass::write_slot`).
+struct SlotVertices {
+    buffer: Buffer,
+    /// Vertices the buffer holds room for.
+    capacity: usize,
+    count: u32,
 }
 
 impl HudPass {
@@ -301,11 +316,60 @@ impl HudPass {
             vertices,
             count: hud.vertices().len() as u32,
             target: [target.width as f32, target.height as f32],
+            slots: Vec::new(),
         })
     }
 
-    /// Records the HUD's draw; the viewport must cover the whole target.
-    pub(crate) fn record(&self, rec: &Recorder<'_>) {
+    /// From now on frame slot `slot` draws `hud` instead of the HUD the pass was made with.
+    /// The caller has waited for the slot's fence, so the GPU no longer reads the slot's
+    /// buffer: it is written in place (host-coherent or flushed by `Buffer::write`), or replaced
+    /// by a larger one when `hud` has more vertices than it holds.
+    pub(crate) fn write_slot(
+        &mut self,
+        ctx: &Arc<Context>,
+        slot: usize,
+        hud: &HudLayout,
+    ) -> RenderResult<()> {
+        if self.slots.len() <= slot {
+            self.slots.resize_with(slot + 1, || None);
+        }
+        let bytes = as_bytes(hud.vertices());
+        let needed = hud.vertices().len().max(1);
+        let entry = &mut self.slots[slot];
+        if entry.as_ref().is_none_or(|v| v.capacity < needed) {
+            // Room for growth, so a longer line does not make a new buffer every frame.
+            let capacity = needed.next_power_of_two().max(1024);
+            let buffer = Buffer::new(
+                ctx,
+                &format!("frame {slot} hud vertices"),
+                (capacity * std::mem::size_of::<HudVertex>()) as u64,
+                vk::BufferUsageFlags::VERTEX_BUFFER,
+                MemoryLocation::CpuToGpu,
+            )?;
+            *entry = Some(SlotVertices {
+                buffer,
+                capacity,
+                count: 0,
+            });
+        }
+        let Some(vertices) = entry.as_mut() else {
+            return Ok(());
+        };
+        vertices.buffer.write(0, bytes)?;
+        vertices.count = hud.vertices().len() as u32;
+        Ok(())
+    }
+
+    /// Records the HUD's draw for a frame in slot `slot`; the viewport must cover the whole
+    /// target.
+    pub(crate) fn record(&self, rec: &Recorder<'_>, slot: usize) {
+        let (buffer, count) = match self.slots.get(slot) {
+            Some(Some(own)) => (&own.buffer, own.count),
+            _ => (&self.vertices, self.count),
+        };
+        if count == 0 {
+            return;
+        }
         rec.begin_label("hud");
         rec.bind_graphics_pipeline(&self.pipeline);
         rec.push_constants(
@@ -314,8 +378,8 @@ impl HudPass {
             0,
             bytemuck::bytes_of(&self.target),
         );
-        rec.bind_vertex_buffers(0, &[(&self.vertices, 0)]);
-        rec.draw(self.count, 1);
+        rec.bind_vertex_buffers(0, &[(buffer, 0)]);
+        rec.draw(count, 1);
         rec.end_label();
     }
 }

@@ -18,9 +18,23 @@
 //! size before the next frame. A minimised window (size 0) presents nothing and requests no
 //! redraw, so the event loop sleeps until the next event.
 
+//!
+//! The window itself (winit) is the cargo feature `window`, on by default; without it
+//! (`--no-default-features`) the rest of marionette builds without winit's crates
+//! (docs/architecture.md, "Build"), and `view` says how to get it.
+
 pub mod controls;
 pub mod state;
 pub mod stats;
+#[cfg(feature = "window")]
 mod window;
 
-pub use window::{ViewerOptions, ViewerSummary, display_available, run_viewer};
+#[cfg(feature = "window")]
+pub use window::{ViewerOptions, ViewerSummary, run_viewer};
+
+/// Whether a display server is named in the environment (X11 or Wayland).
+pub fn display_available() -> bool {
+    ["DISPLAY", "WAYLAND_DISPLAY"]
+        .iter()
+        .any(|name| std::env::var_os(name).is_some_and(|v| !v.is_empty()))
+}

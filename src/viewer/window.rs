@@ -67,15 +67,10 @@ pub struct ViewerSummary {
     /// Median CPU frame time and GPU frame time over the whole run.
     pub cpu: f64,
     pub gpu: Option<f64>,
+    /// Median GPU seconds of the copy (or blit) into the swapchain image, part of `gpu`.
+    pub copy: Option<f64>,
     pub swapchains_created: usize,
     pub validation: Option<Arc<ValidationCounter>>,
-}
-
-/// Whether a display server is named in the environment (X11 or Wayland).
-pub fn display_available() -> bool {
-    ["DISPLAY", "WAYLAND_DISPLAY"]
-        .iter()
-        .any(|name| std::env::var_os(name).is_some_and(|v| !v.is_empty()))
 }
 
 /// Opens the window and runs until it is closed, `Esc` is pressed or `options.frames` frames
@@ -140,13 +135,16 @@ struct App {
     last_frame: Instant,
     stats: FrameStats,
     summary: Summary,
+    /// What the HUD prints: `summary` as of its last refresh (four times a second).
+    shown: Summary,
     /// Every frame's numbers, for the closing summary.
     acquire_times: Vec<f64>,
     present_times: Vec<f64>,
     cpu_times: Vec<f64>,
     gpu_times: Vec<f64>,
+    /// GPU seconds of each frame's copy into its swapchain image (timestamps).
+    copy_times: Vec<f64>,
     hud_refreshed: Option<Instant>,
-    hud_dirty: bool,
     shots_taken: usize,
     shot_requested: bool,
     last_saved: Option<String>,
@@ -178,12 +176,13 @@ impl App {
             last_frame: Instant::now(),
             stats: FrameStats::default(),
             summary: Summary::default(),
+            shown: Summary::default(),
             acquire_times: Vec::new(),
             present_times: Vec::new(),
             cpu_times: Vec::new(),
             gpu_times: Vec::new(),
+            copy_times: Vec::new(),
             hud_refreshed: None,
-            hud_dirty: true,
             shots_taken: 0,
             shot_requested: false,
             last_saved: None,
@@ -215,6 +214,7 @@ impl App {
             present: median(&mut self.present_times),
             cpu: median(&mut self.cpu_times),
             gpu: (!self.gpu_times.is_empty()).then(|| median(&mut self.gpu_times)),
+            copy: (!self.copy_times.is_empty()).then(|| median(&mut self.copy_times)),
             swapchains_created: self.swapchains_created,
             validation: self.counter.clone(),
         }
@@ -312,7 +312,6 @@ impl App {
             extent.height,
             self.camera.mode,
         );
-        self.hud_dirty = true;
         Ok((renderer, framing))
     }
 
@@ -375,19 +374,21 @@ impl App {
             };
             let frame = self.playback.frame();
             let fps = self.character.timing.fps;
+            // Output frame `frame` samples the capture at index `frame * step` (docs/math.md):
+            // the HUD names the AMC frame nearest to it, as numbered in the file.
+            let index = (frame as f64 * self.character.timing.step()).round() as usize;
+            let numbers = self.character.motion.frame_numbers();
+            let amc = numbers
+                .get(index.min(numbers.len().saturating_sub(1)))
+                .copied()
+                .unwrap_or(index as u64);
             lines.push(format!(
-                "frame {} ({:.2} s){}  x{}",
-                self.character
-                    .motion
-                    .frame_numbers()
-                    .get(frame)
-                    .copied()
-                    .unwrap_or(frame as u64),
+                "AMC frame {amc} ({:.2} s){}  x{}",
                 frame as f64 / fps.max(1e-9),
                 if self.playback.paused { "  paused" } else { "" },
                 self.playback.speed
             ));
-            let s = &self.summary;
+            let s = &self.shown;
             lines.push(format!(
                 "{:.0} fps  cpu {:.2} ms  gpu {}",
                 s.fps,
@@ -448,25 +449,20 @@ impl App {
         } else if self.rebuild {
             self.rebuild_renderer()?;
         }
+        // The HUD's figures (fps, frame times) change four times a second, so they can be
+        // read; the frame number and everything else follow every frame.
         let now = Instant::now();
-        let hud_due = self
+        if self
             .hud_refreshed
-            .is_none_or(|at| now.duration_since(at).as_secs_f64() >= 0.25);
-        if self.hud_dirty || (self.options.hud && hud_due) {
-            let gfx = self.gfx.as_ref().expect("checked above");
-            let extent = gfx.swapchain.extent();
-            let panel = gfx.renderer.panel_extent().width;
-            let hud = self.hud_layout(extent, panel);
-            // A new HUD waits for the frames in flight (its old buffer may be in use): it is
-            // refreshed four times a second, not every frame.
-            self.gfx
-                .as_mut()
-                .expect("checked above")
-                .renderer
-                .set_hud(&hud)?;
+            .is_none_or(|at| now.duration_since(at).as_secs_f64() >= 0.25)
+        {
+            self.shown = self.summary;
             self.hud_refreshed = Some(now);
-            self.hud_dirty = false;
         }
+        let hud = {
+            let gfx = self.gfx.as_ref().expect("checked above");
+            self.hud_layout(gfx.swapchain.extent(), gfx.renderer.panel_extent().width)
+        };
 
         let index = self.presented;
         let slot = index % FRAMES_IN_FLIGHT;
@@ -477,9 +473,12 @@ impl App {
         let gfx = self.gfx.as_mut().expect("checked above");
         // 1. The slot's previous frame is done: its semaphore, target and slices are free.
         gfx.renderer.wait_slot(slot)?;
-        if let Some(gpu) = gfx.renderer.slot_gpu_seconds(slot)? {
-            self.gpu_times.push(gpu);
+        if let Some(gpu) = gfx.renderer.slot_gpu_times(slot)? {
+            self.gpu_times.push(gpu.total);
+            self.copy_times.push(gpu.copy_out);
         }
+        // The slot's own HUD buffer is free too: no other frame in flight is waited for.
+        gfx.renderer.update_hud(slot, &hud)?;
         // 2. An image to draw into.
         let acquiring = Instant::now();
         let image_available = gfx.image_available[slot].raw();
@@ -579,7 +578,6 @@ impl App {
                 self.shot_requested = false;
                 self.shots_taken += 1;
             }
-            self.hud_dirty = true;
         }
 
         self.presented += 1;
@@ -658,7 +656,6 @@ impl App {
             Action::Orbit | Action::Zoom | Action::Pan => {}
         }
         self.rebuild |= rebuild;
-        self.hud_dirty = true;
         println!(
             "key {action:?}: upload {} skinning {} overlay {:?} view {:?} paused {}",
             self.look.frame.upload,

@@ -19,7 +19,10 @@ use crate::render::scene::{BACKGROUND, SceneUniforms};
 use crate::skin::batch;
 
 use super::setup::PUSH_STAGES;
-use super::{Deformation, FrameInput, FramePurpose, FrameTimings, GroundPush, SkinnedRenderer};
+use super::{
+    Deformation, FrameInput, FramePurpose, FrameTimings, GroundPush, SkinnedRenderer, TS_END,
+    TS_PASS_END,
+};
 
 impl SkinnedRenderer {
     /// Lets `prepare` fill the frame's input, writes it for the GPU, records the frame into the
@@ -243,10 +246,15 @@ impl SkinnedRenderer {
         if let Some(hud) = &self.hud {
             if !capture {
                 rec.set_viewport(self.full_rect());
-                hud.record(rec);
+                hud.record(rec, draw.slot);
             }
         }
         pass::end_pass(rec.device(), rec.raw());
+        // Written out of index order: the pass's end (3) comes before the frame's end (2), so
+        // the copy out is `t[2] - t[3]` and the readers of 0..=2 are unchanged.
+        if let Some(pool) = &frame.timestamps {
+            rec.write_timestamp(vk::PipelineStageFlags2::ALL_COMMANDS, pool, TS_PASS_END);
+        }
         if capture {
             // The vertex shader's storage writes must reach the host after the fence.
             let barrier = [vk::BufferMemoryBarrier2::default()
@@ -263,7 +271,7 @@ impl SkinnedRenderer {
             finish(rec);
         }
         if let Some(pool) = &frame.timestamps {
-            rec.write_timestamp(vk::PipelineStageFlags2::ALL_COMMANDS, pool, 2);
+            rec.write_timestamp(vk::PipelineStageFlags2::ALL_COMMANDS, pool, TS_END);
         }
         rec.end_label();
         Ok(())

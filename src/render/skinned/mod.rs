@@ -492,6 +492,16 @@ impl SkinnedRenderer {
         Ok(())
     }
 
+    /// Frame slot `slot` draws `hud` from its next frame on, without waiting for the other
+    /// frames in flight (the window's HUD, which changes every frame). The caller has waited
+    /// for the slot (`wait_slot`). The first call makes the HUD pass, as `set_hud` does.
+    pub fn update_hud(&mut self, slot: usize, hud: &HudLayout) -> RenderResult<()> {
+        match &mut self.hud {
+            Some(pass) => pass.write_slot(&self.ctx, slot, hud),
+            None => self.set_hud(hud),
+        }
+    }
+
     /// Draws `overlay` over the mesh from now on, from the vertices `prepare` puts in
     /// `FrameInput::overlay` (at most `capacity` a frame). `Overlay::None` turns it off.
     pub fn enable_overlay(&mut self, overlay: Overlay, capacity: usize) -> RenderResult<()> {
@@ -750,14 +760,18 @@ impl SkinnedRenderer {
         Ok(())
     }
 
-    /// The GPU time of slot `slot`'s last frame (start to the end of its copy out), from its
-    /// timestamps; call after `wait_slot`. `None` without timestamps or before a first frame.
-    pub fn slot_gpu_seconds(&self, slot: usize) -> RenderResult<Option<f64>> {
+    /// The GPU times of slot `slot`'s last frame, from its timestamps; call after `wait_slot`.
+    /// `None` without timestamps or before a first frame.
+    pub fn slot_gpu_times(&self, slot: usize) -> RenderResult<Option<SlotGpuTimes>> {
         let frame = &self.frames[slot];
         match (&frame.timestamps, frame.submitted) {
             (Some(pool), true) => {
                 let t = pool.read_nanoseconds()?;
-                Ok(Some((t[2] - t[0]).max(0.0) * 1e-9))
+                let seconds = |from: usize, to: usize| (t[to] - t[from]).max(0.0) * 1e-9;
+                Ok(Some(SlotGpuTimes {
+                    total: seconds(0, TS_END as usize),
+                    copy_out: seconds(TS_PASS_END as usize, TS_END as usize),
+                }))
             }
             _ => Ok(None),
         }
@@ -812,7 +826,21 @@ impl SkinnedRenderer {
 }
 
 /// Timestamps per frame: start, after the transfers, after the pass (and readback).
-const TIMESTAMPS: u32 = 3;
+/// Timestamps per frame slot: 0 the frame's start, 1 after the palette transfers,
+/// `TS_END` after everything, `TS_PASS_END` after the pass, before `finish`'s copy out
+/// (window frames only).
+const TIMESTAMPS: u32 = 4;
+const TS_END: u32 = 2;
+const TS_PASS_END: u32 = 3;
+
+/// A window frame's GPU times (`slot_gpu_times`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SlotGpuTimes {
+    /// From the frame's start to the end of its copy out.
+    pub total: f64,
+    /// The copy out of the offscreen target alone (into the swapchain image).
+    pub copy_out: f64,
+}
 
 impl Drop for SkinnedRenderer {
     fn drop(&mut self) {
