@@ -1,6 +1,5 @@
 //! `render` and `skin` without `--rig`/`--weights`: the mesh is rigged by marionette first, and
-//! the posed mesh stays near the same clip on Pinocchio's rig (issue 14's render test, with
-//! the figures it does not meet yet named where they are asserted).
+//! the posed mesh stays near the same clip on Pinocchio's rig (issue 14's render test).
 
 mod common;
 
@@ -120,11 +119,8 @@ fn skin_rigs_the_mesh_itself_and_poses_it_near_pinocchio_s_rig() {
             "frame {frame}: median vertex distance {median:.5} ({:.3}% of the {rest_diagonal:.3} diagonal)",
             100.0 * median / rest_diagonal
         );
-        // Issue 14 asks for under 1.5% of the bounding-box diagonal at both frames. Frame 100
-        // meets it (1.3%); frame 200 does not yet (2.4%): the fitted legs are 3.5% shorter
-        // than Pinocchio's, so the root's scale s is 3% smaller and the walk covers 4.5 cm
-        // less by then (docs/rigging.md, "Figures"). The bound below guards what holds.
-        let bound = if frame == "100" { 0.015 } else { 0.025 };
+        // Issue 14's bound: under 1.5% of the bounding-box diagonal at both frames.
+        let bound = 0.015;
         assert!(
             median < bound * rest_diagonal,
             "frame {frame}: median {median} against {rest_diagonal}"

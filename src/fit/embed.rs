@@ -233,10 +233,14 @@ fn split_embedding(
     for (r, joint) in reduced.joints.iter().enumerate().skip(1) {
         let Some(parent) = joint.parent else { continue };
         let path = graph.path(embedding.vertices[parent], embedding.vertices[r]);
-        let medial: Vec<(DVec3, f64)> = path
+        let mut medial: Vec<(DVec3, f64)> = path
             .iter()
             .map(|&v| (graph.centre(v), graph.sphere(v).radius))
             .collect();
+        if joint.leaf {
+            let start = graph.centre(embedding.vertices[parent]);
+            extend_to_extremity(&mut medial, start, joint.rest_length);
+        }
         let centres: Vec<DVec3> = medial.iter().map(|m| m.0).collect();
         let lengths: Vec<f64> = joint
             .chain
@@ -252,6 +256,34 @@ fn split_embedding(
     (unit, paths)
 }
 
+/// A leaf's medial path ends at the centre of its last sphere, up to a whole radius short of
+/// the extremity the leaf's joint stands for (a toe tip, a finger tip), and splitting it there
+/// shortens every bone of the chain by its share of that gap. So where the path from `start`
+/// is shorter than the chain's `rest_length` (at the scale the search embedded), it goes on
+/// through that sphere along its last step, by the shortfall but at most to the sphere's
+/// surface, its radius tapering to zero. The chain is then split along the whole limb, and the
+/// refinement's surface term pulls the leaf back inside by its margin (docs/rigging.md,
+/// "Splitting").
+fn extend_to_extremity(medial: &mut Vec<(DVec3, f64)>, start: DVec3, rest_length: f64) {
+    let Some(&(end, radius)) = medial.last() else {
+        return;
+    };
+    let from = match medial.len() {
+        1 => start,
+        n => medial[n - 2].0,
+    };
+    let mut length = start.distance(medial[0].0);
+    length += medial
+        .windows(2)
+        .map(|w| w[0].0.distance(w[1].0))
+        .sum::<f64>();
+    let reach = (rest_length - length).clamp(0.0, radius);
+    let direction = (end - from).normalize_or_zero();
+    if direction != DVec3::ZERO && reach > 0.0 {
+        medial.push((end + direction * reach, radius - reach));
+    }
+}
+
 /// Refines the searched joints; returns the energy before and after.
 fn refine_embedding(
     geometry: &Discretization,
@@ -263,7 +295,6 @@ fn refine_embedding(
     let searched: Vec<usize> = (0..skeleton.len())
         .filter(|&j| !skeleton.placed_after[j])
         .collect();
-    let scale = embedded_scale(skeleton, unit);
     let mut bones = Vec::new();
     let mut bone_of = vec![None; skeleton.len()];
     for &j in &searched {
@@ -274,7 +305,10 @@ fn refine_embedding(
         bones.push(RefinedBone {
             joint: j,
             parent: p,
-            target_length: skeleton.bone_length(j) * scale,
+            // The rest length at the scale the search embedded (the skeleton's height fitted
+            // to the mesh's), not the discrete embedding's own size: that is short by the
+            // extremities' radii and would hold the chains at their shortfall.
+            target_length: skeleton.bone_length(j),
             direction: (unit[j] - unit[p]).normalize_or_zero(),
             medial: medial_paths[j].clone(),
         });
@@ -396,4 +430,30 @@ pub fn rig_files(
         joint_names: fit.joint_map.as_ref().map(JointMap::write),
         fit,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A path of two centres 0.1 apart, the last of radius 0.05: a chain of rest length 0.12
+    /// goes on 0.02 past the last centre along the path; one of 0.3 stops at the sphere's
+    /// surface (0.05 past); one of 0.08 is not extended.
+    #[test]
+    fn a_leaf_path_reaches_on_by_its_shortfall_up_to_the_last_sphere_s_surface() {
+        let path = vec![(DVec3::ZERO, 0.08), (DVec3::new(0.0, -0.1, 0.0), 0.05)];
+        let extended = |rest: f64| {
+            let mut p = path.clone();
+            extend_to_extremity(&mut p, DVec3::ZERO, rest);
+            p
+        };
+        let short = extended(0.12);
+        assert_eq!(short.len(), 3);
+        assert!((short[2].0 - DVec3::new(0.0, -0.12, 0.0)).length() < 1e-12);
+        assert!((short[2].1 - 0.03).abs() < 1e-12);
+        let long = extended(0.3);
+        assert!((long[2].0 - DVec3::new(0.0, -0.15, 0.0)).length() < 1e-12);
+        assert!(long[2].1.abs() < 1e-12);
+        assert_eq!(extended(0.08), path);
+    }
 }

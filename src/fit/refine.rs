@@ -1,5 +1,5 @@
 //! Continuous refinement of the split embedding: gradient descent with a backtracking line
-//! search on `15000·surface + 0.25·length + 2·angle + 1·symmetry`, first over all joints at
+//! search on `15000·surface + 1·length + 2·angle + 1·symmetry`, first over all joints at
 //! once, then joint by joint (docs/rigging.md, "Refinement"). A step is taken only when it
 //! lowers the energy, so the energy never rises.
 
@@ -8,9 +8,12 @@ use glam::DVec3;
 use crate::fit::field::SignedDistance;
 use crate::fit::skeleton::TAU;
 
-/// The weights of the energy's four terms (Baran and Popović's).
+/// The weights of the energy's four terms: Baran and Popović's, except length (theirs is 0.25).
+/// At 0.25 our relative shortfall term cannot move a joint against the medial term, and the
+/// chains stay where the split put them, short of their extremities; at 1 the limbs reach their
+/// rest lengths (docs/rigging.md, "Refinement", has the figures for 0.25, 1 and 2).
 pub const SURFACE_WEIGHT: f64 = 15000.0;
-pub const LENGTH_WEIGHT: f64 = 0.25;
+pub const LENGTH_WEIGHT: f64 = 1.0;
 pub const ANGLE_WEIGHT: f64 = 2.0;
 pub const SYMMETRY_WEIGHT: f64 = 1.0;
 
