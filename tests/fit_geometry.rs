@@ -395,7 +395,14 @@ fn variants_are_closed_connected_manifolds_around_their_skeletons() {
     let names: Vec<&str> = all.iter().map(|v| v.name).collect();
     assert_eq!(
         names,
-        ["t-pose", "a-pose", "tall-thin", "short-wide", "big-head"]
+        [
+            "t-pose",
+            "a-pose",
+            "tall-thin",
+            "short-wide",
+            "big-head",
+            "big-ears"
+        ]
     );
     let demo = DemoCharacter::build().unwrap();
     for v in &all {

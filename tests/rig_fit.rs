@@ -314,3 +314,160 @@ fn the_rig_command_writes_files_that_pinocchios_readers_take() {
     weights.check_against(&obj).unwrap();
     std::fs::remove_dir_all(&work).ok();
 }
+
+/// Issue 14's cartoon case (docs/rigging.md, "Cartoon protrusions"): the big-ears variant is
+/// the A-pose body with ears longer than half an arm, level, exactly along the T-pose arms'
+/// rest direction, while the real arms hang 40° below it. The ears' tips are on offer to the
+/// finger tips (ends of limb-like runs), and the embedding that takes them costs more than the
+/// one the search returns, which puts the finger tips in the hands.
+#[test]
+fn big_ears_offer_a_worse_pair_of_arms_than_the_arms() {
+    use marionette::demo::body_plan::METRES_PER_ASF_UNIT;
+    use marionette::demo::variants::{EAR_LENGTH, EAR_ROOT, variant};
+    use marionette::fit::discretize::{DiscretizeOptions, discretize};
+    use marionette::fit::graph::SphereGraph;
+    use marionette::fit::reduce::ReducedSkeleton;
+    use marionette::fit::search::{Search, SearchOptions};
+    use marionette::fit::skeleton::FitSkeleton;
+
+    let ears = variant("big-ears").unwrap();
+    let mesh = FitMesh::new(&ears.mesh.positions, &ears.mesh.triangles).unwrap();
+    let geometry = discretize(&mesh, &DiscretizeOptions::default()).unwrap();
+    let skeleton = Skeleton::from_asf(&ears.asf).unwrap();
+    let dropped = drop_subtrees(&skeleton, &default_drops(&skeleton)).unwrap();
+    let unit_height = mesh.mesh_height() * mesh.normalisation.scale;
+    let fit_skeleton = FitSkeleton::from_asf(&skeleton, &dropped, unit_height).unwrap();
+    let reduced = ReducedSkeleton::new(&fit_skeleton);
+    let graph = SphereGraph::new(&geometry.medial);
+    let search = Search::new(&graph, &fit_skeleton, &reduced, SearchOptions::default());
+    let found = search.run().unwrap();
+
+    let nearest = |p: DVec3| {
+        (0..graph.len())
+            .min_by(|&a, &b| {
+                graph
+                    .centre(a)
+                    .distance(p)
+                    .total_cmp(&graph.centre(b).distance(p))
+            })
+            .unwrap()
+    };
+    let reduced_of = |name: &str| {
+        reduced
+            .joints
+            .iter()
+            .position(|j| fit_skeleton.names[j.joint] == name)
+            .unwrap()
+    };
+    let true_joint = |name: &str| {
+        let k = ears
+            .rest
+            .joint_map
+            .entries
+            .iter()
+            .position(|e| e.bone_name == name);
+        mesh.normalisation
+            .to_unit(ears.rest.joints[k.unwrap()].position)
+    };
+    let mut wrong = found.vertices.clone();
+    for (side, mirror) in [("l", 1.0), ("r", -1.0)] {
+        let tip = EAR_ROOT + DVec3::X * EAR_LENGTH;
+        let tip = DVec3::new(mirror * tip.x, tip.y, tip.z) / METRES_PER_ASF_UNIT;
+        let ear = nearest(mesh.normalisation.to_unit(tip));
+        let fingers = reduced_of(&format!("{side}fingers"));
+        assert!(
+            search.candidates(fingers).contains(&ear),
+            "the {side} ear's tip is a candidate for the {side} finger tips"
+        );
+        wrong[fingers] = ear;
+        let parent = reduced.joints[fingers].parent.unwrap();
+        eprintln!(
+            "big ears: {side} finger tips at the ear: local cost {:?}, at the hand {:?}",
+            search.local_cost(fingers, ear, found.vertices[parent]),
+            search.local_cost(fingers, found.vertices[fingers], found.vertices[parent])
+        );
+        // The search's finger tips are in the hand: nearer the true finger tips than the
+        // hand's length (fingers to wrist at rest).
+        let hand =
+            true_joint(&format!("{side}fingers")).distance(true_joint(&format!("{side}wrist")));
+        let gap = graph
+            .centre(found.vertices[fingers])
+            .distance(true_joint(&format!("{side}fingers")));
+        assert!(gap < hand, "{side} finger tips {gap} from the truth");
+    }
+    match search.total_cost(&wrong) {
+        None => eprintln!("big ears: the ears-for-arms embedding is rejected"),
+        Some(cost) => {
+            eprintln!(
+                "big ears: ears for arms cost {cost:.4}, the arms {:.4}",
+                found.cost
+            );
+            assert!(cost > found.cost);
+        }
+    }
+}
+
+/// `marionette rig --debug-picture` writes a PNG of the asked size with the spheres (blue),
+/// the graph (orange) and the skeleton (red) drawn over the mesh.
+#[test]
+fn the_debug_picture_is_a_png_with_spheres_graph_and_skeleton() {
+    let work = std::env::temp_dir().join(format!("rig_fit_picture_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    DemoCharacter::build().unwrap().export(&work).unwrap();
+    let picture = work.join("fit.png");
+    let rig = |size: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_marionette"))
+            .arg("rig")
+            .arg("--mesh")
+            .arg(work.join("demo.obj"))
+            .arg("--asf")
+            .arg(work.join("demo.asf"))
+            .arg("--out")
+            .arg(work.join("rig"))
+            .arg("--debug-picture")
+            .arg(&picture)
+            .args(["--debug-picture-size", size])
+            .output()
+            .unwrap()
+    };
+    let output = rig("300");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    let image = image::open(&picture).unwrap().to_rgb8();
+    assert_eq!(image.dimensions(), (300, 300));
+    // The colours docs/rigging.md names: sphere blue, graph orange, bone red.
+    for (what, colour) in [
+        ("spheres", [68, 119, 170]),
+        ("graph", [238, 119, 51]),
+        ("bones", [170, 20, 60]),
+    ] {
+        assert!(
+            image.pixels().any(|p| p.0 == colour),
+            "no {what} pixel in the picture"
+        );
+    }
+    // A size the picture cannot have is refused before the fit.
+    let small = rig("4");
+    assert!(!small.status.success());
+    assert!(String::from_utf8_lossy(&small.stderr).contains("--debug-picture-size"));
+    std::fs::remove_dir_all(&work).ok();
+}
+
+/// docs/rigging.md's picture of the cartoon case:
+/// `cargo test --release --test rig_fit -- --ignored --exact draw_the_big_ears_picture`.
+#[test]
+#[ignore]
+fn draw_the_big_ears_picture() {
+    let ears = marionette::demo::variants::variant("big-ears").unwrap();
+    let mesh = FitMesh::new(&ears.mesh.positions, &ears.mesh.triangles).unwrap();
+    let skeleton = Skeleton::from_asf(&ears.asf).unwrap();
+    let fitted = fit_asf(&mesh, &ears.asf, &default_drops(&skeleton)).unwrap();
+    let picture = marionette::fit::picture::front_view(
+        &ears.mesh.positions,
+        &ears.mesh.triangles,
+        &fitted,
+        512,
+    );
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/rigging_big_ears.png");
+    marionette::render::output::write_png(&path, &picture).unwrap();
+}

@@ -7,9 +7,11 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 
 use marionette::fit::embed::{FitOptions, SkeletonSource, Stage, rig_files};
+use marionette::fit::picture::front_view;
 use marionette::formats::ObjMesh;
 use marionette::formats::asf::Asf;
 use marionette::formats::pinocchio::{JointMap, parse_input_skeleton};
+use marionette::render::output::write_png;
 use marionette::rig::Skeleton;
 use marionette::rig::export::drop_subtrees;
 
@@ -32,6 +34,18 @@ pub struct Args {
     /// The folder to write skeleton.out, attachment.out and joint_names.txt into.
     #[arg(long, value_name = "DIR", default_value = ".")]
     pub out: PathBuf,
+    /// Also draw the fit into this PNG: the mesh from the front, the medial spheres (blue
+    /// circles), their graph (orange) and the fitted skeleton (red), seen through the body.
+    #[arg(long, value_name = "PATH.png")]
+    pub debug_picture: Option<PathBuf>,
+    /// The debug picture's width and height in pixels.
+    #[arg(
+        long,
+        value_name = "PIXELS",
+        default_value_t = 512,
+        requires = "debug_picture"
+    )]
+    pub debug_picture_size: u32,
     /// Partial embeddings the search may expand before it gives up.
     #[arg(long, value_name = "N", default_value_t = FitOptions::default().search.max_nodes)]
     pub max_nodes: usize,
@@ -50,6 +64,12 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         bail!(
             "--max-seconds: expected a positive number of seconds, found {}",
             args.max_seconds
+        );
+    }
+    if !(16..=8192).contains(&args.debug_picture_size) {
+        bail!(
+            "--debug-picture-size: expected 16 to 8192 pixels, found {}",
+            args.debug_picture_size
         );
     }
     let mut options = FitOptions::default();
@@ -130,6 +150,15 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
     }
 
     let fit = &files.fit;
+    if let Some(path) = &args.debug_picture {
+        let picture = front_view(&obj.positions, &obj.triangles, fit, args.debug_picture_size);
+        write_png(path, &picture)
+            .with_context(|| format!("writing the debug picture {}", path.display()))?;
+        eprintln!(
+            "rig: drew the spheres, graph and skeleton into {}",
+            path.display()
+        );
+    }
     let f = &fit.figures;
     eprintln!(
         "rig: fitted {} joints ({} in the search) into {} in {:.2} s; wrote {}",

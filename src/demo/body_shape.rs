@@ -55,7 +55,7 @@ impl Primitive {
         }
     }
 
-    fn mirrored(&self) -> Primitive {
+    pub(super) fn mirrored(&self) -> Primitive {
         let m = |v: DVec3| DVec3::new(-v.x, v.y, v.z);
         match self.clone() {
             Primitive::RoundCone { a, b, ra, rb } => Primitive::RoundCone {

@@ -1,6 +1,7 @@
 //! Variants of the demo character with known true skeletons, for testing skeleton fitting on
 //! more than one body (docs/demo.md, "Variants"): the default in its T-pose, the arms lowered
-//! into an A-pose, tall and thin, short and wide, and big-headed.
+//! into an A-pose, tall and thin, short and wide, big-headed, and in the A-pose with big
+//! cartoon ears.
 //!
 //! Each is the default body deformed by a map of space: the true skeleton is the default rest
 //! skeleton carried by the map, and the mesh is the zero set of the default field pulled back
@@ -12,7 +13,7 @@ use glam::DVec3;
 
 use super::DemoError;
 use super::body_plan::{BonePlan, METRES_PER_ASF_UNIT, bone_plan};
-use super::body_shape::{BodyShape, Primitive};
+use super::body_shape::{BodyShape, Part, Primitive, smooth_min};
 use super::mesh::{CELL_METRES, body_mesh};
 use super::rig::{RestRig, rest_rig};
 use super::skeleton::demo_asf;
@@ -33,7 +34,14 @@ pub struct Variant {
 }
 
 /// The variants' names, in the order [`variants`] returns them.
-pub const VARIANT_NAMES: [&str; 5] = ["t-pose", "a-pose", "tall-thin", "short-wide", "big-head"];
+pub const VARIANT_NAMES: [&str; 6] = [
+    "t-pose",
+    "a-pose",
+    "tall-thin",
+    "short-wide",
+    "big-head",
+    "big-ears",
+];
 
 /// How far the A-pose lowers each arm from the T-pose, about the front-back axis through the
 /// shoulder joint.
@@ -50,6 +58,17 @@ pub const SHORT_WIDE: DVec3 = DVec3::new(1.3, 0.85, 1.3);
 
 /// How much larger the big head is, about the point under its chin.
 pub const BIG_HEAD: f64 = 1.6;
+
+/// The big ears (metres), on the A-pose body: each leaves the side of the head at
+/// [`EAR_ROOT`] (the left one; the right mirrors it), [`EAR_LENGTH`] long and level, as thick
+/// as an upper arm at its root and a forearm at its tip. Longer than half an arm and exactly
+/// along the T-pose arms' rest direction, while the real arms hang 40° below it, they look like
+/// a better pair of arms to a search that only sees limb-like runs and their directions.
+pub const EAR_ROOT: DVec3 = DVec3::new(0.06, 0.645, 0.0);
+pub const EAR_LENGTH: f64 = 0.35;
+pub const EAR_RADII: (f64, f64) = (0.05, 0.03);
+/// The blend between the ears and the head (metres).
+const EAR_BLEND: f64 = 0.02;
 
 /// Every variant.
 pub fn variants() -> Result<Vec<Variant>, DemoError> {
@@ -91,6 +110,17 @@ pub fn variant(name: &str) -> Result<Variant, DemoError> {
             });
             ("big-head", moved, body_mesh(&big)?)
         }
+        "big-ears" => {
+            let lower = ArmLowering::new(&plan);
+            let moved = move_joints(&plan, |p| lower.target(p));
+            let ears = big_ears();
+            let (lo, hi) = shape.bounds();
+            // The ears are added after the lowering, which would turn them down with the arms.
+            let field =
+                |p: DVec3| smooth_min(shape.value(lower.source(p)), ears.value(p), EAR_BLEND);
+            let mesh = field_mesh(lo, hi, A_POSE_CELL_METRES, &field)?;
+            ("big-ears", moved, mesh)
+        }
         other => {
             return Err(DemoError::Plan(format!(
                 "no variant {other:?} (the variants are {})",
@@ -129,8 +159,17 @@ fn warped_mesh(
     cell: f64,
     source: &dyn Fn(DVec3) -> DVec3,
 ) -> Result<TriangleMesh, DemoError> {
+    field_mesh(lo, hi, cell, &|p: DVec3| shape.value(source(p)))
+}
+
+/// The zero set of `field` (metres, negative inside) over `lo..hi`, in ASF units.
+fn field_mesh(
+    lo: DVec3,
+    hi: DVec3,
+    cell: f64,
+    field: &dyn Fn(DVec3) -> f64,
+) -> Result<TriangleMesh, DemoError> {
     let grid = Grid::covering(lo, hi, cell, 3);
-    let field = |p: DVec3| shape.value(source(p));
     let [nx, ny, nz] = grid.dims;
     let mut samples = Vec::with_capacity(grid.len());
     for k in 0..nz {
@@ -140,7 +179,7 @@ fn warped_mesh(
             }
         }
     }
-    let mut mesh = polygonise(&grid, &samples, &field)?;
+    let mut mesh = polygonise(&grid, &samples, field)?;
     for p in &mut mesh.positions {
         *p /= METRES_PER_ASF_UNIT;
     }
@@ -231,6 +270,25 @@ impl ArmLowering {
 fn smoothstep(edge0: f64, edge1: f64, x: f64) -> f64 {
     let t = ((x - edge0) / (edge1 - edge0)).clamp(0.0, 1.0);
     t * t * (3.0 - 2.0 * t)
+}
+
+/// The two big ears alone; the skeleton has no bones in them.
+fn big_ears() -> BodyShape {
+    let ear = Part {
+        name: "ear",
+        primitive: Primitive::RoundCone {
+            a: EAR_ROOT,
+            b: EAR_ROOT + DVec3::X * EAR_LENGTH,
+            ra: EAR_RADII.0,
+            rb: EAR_RADII.1,
+        },
+        blend: 0.0,
+    };
+    let mirrored = Part {
+        primitive: ear.primitive.mirrored(),
+        ..ear.clone()
+    };
+    BodyShape::new(vec![ear, mirrored])
 }
 
 /// The default body with the head, jaw and nose scaled by [`BIG_HEAD`] about the point under

@@ -8,6 +8,7 @@ use glam::{DQuat, DVec3};
 
 use crate::fit::discretize::{Discretization, DiscretizeOptions, discretize};
 use crate::fit::error::FitError;
+use crate::fit::field::{MedialSpheres, Sphere};
 use crate::fit::graph::SphereGraph;
 use crate::fit::mesh::FitMesh;
 use crate::fit::reduce::ReducedSkeleton;
@@ -117,6 +118,8 @@ pub struct Fit {
     pub names: Vec<String>,
     /// The joint map for `joint_names.txt` (an ASF source, or an input with its map).
     pub joint_map: Option<JointMap>,
+    /// The medial spheres and their graph's edges, in mesh coordinates (for pictures).
+    pub medial: MedialSpheres,
     pub figures: FitFigures,
     pub timings: FitTimings,
 }
@@ -199,10 +202,23 @@ pub fn fit_skeleton(
             parent,
         })
         .collect();
+    let medial = MedialSpheres {
+        spheres: geometry
+            .medial
+            .spheres
+            .iter()
+            .map(|s| Sphere {
+                centre: mesh.normalisation.to_mesh(s.centre),
+                radius: mesh.normalisation.length_to_mesh(s.radius),
+            })
+            .collect(),
+        edges: geometry.medial.edges.clone(),
+    };
     Ok(Fit {
         joints,
         names: skeleton.names.clone(),
         joint_map,
+        medial,
         figures: FitFigures {
             octree_cells: geometry.octree_figures.cells,
             octree_leaves: geometry.octree_figures.leaves,

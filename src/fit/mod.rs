@@ -18,6 +18,7 @@ pub mod medial;
 pub mod mesh;
 pub mod octree;
 pub mod penalty;
+pub mod picture;
 pub mod reduce;
 pub mod refine;
 pub mod search;
