@@ -152,8 +152,9 @@ fn the_demo_variants_fit_their_true_rest_skeletons() {
             max * 100.0,
             fitted.names[worst]
         );
-        // Known miss (docs/rigging.md, "Figures"): on the short, wide variant the left arm's
-        // leaf stops short of the finger tips; it fits, but outside the bounds.
+        // Known miss (docs/rigging.md, "Figures"): the short, wide variant's flat hands are
+        // too thin in the unit frame for medial spheres, so the finger tips stop at the wrists;
+        // it fits, but outside the bounds.
         if variant.name == "short-wide" {
             continue;
         }
