@@ -1,6 +1,9 @@
 // The end of every skinning vertex shader, GPU- or CPU-skinned: an object-space skinned position
 // and normal to clip space (docs/math.md, "Skinning"):
 //   world = model * p',   n_world = mat3(model) * n',   clip = view_proj * world
+// The world position also travels to the fragment shader, which looks it up in the shadow map
+// when shadows are on (shade_shadowed.frag). A shadow pass binds the light's scene uniforms, so
+// the same code puts the vertex in the light's clip space.
 // One copy of this code for all of them, so the variants cannot drift apart.
 #ifndef MARIONETTE_SKIN_OUTPUT_GLSL
 #define MARIONETTE_SKIN_OUTPUT_GLSL
@@ -8,6 +11,7 @@
 
 layout(location = 0) out vec3 out_normal;
 layout(location = 1) out vec4 out_albedo;
+layout(location = 2) out vec3 out_world;
 
 // Per-vertex albedo: white, or a weight view's colour (render --view).
 layout(location = 4) in vec4 in_albedo;
@@ -16,6 +20,7 @@ void emit_skinned(vec4 skinned, vec3 skinned_normal) {
     out_albedo = in_albedo;
     vec4 world = scene.model * skinned;
     out_normal = mat3(scene.model) * skinned_normal;
+    out_world = world.xyz;
     gl_Position = scene.view_proj * world;
 }
 

@@ -29,6 +29,7 @@ fn tiny_renderer(
             width: TINY.0,
             height: TINY.1,
             readback: false,
+            shadows: false,
         },
         UploadOptions {
             upload: UploadPath::Palette(UploadStrategy::UboDynamic),

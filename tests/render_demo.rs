@@ -69,7 +69,8 @@ fn demo_runs_validation_clean_and_gives_identical_frames_twice() {
 #[test]
 fn demo_frames_match_their_references() {
     let out = scratch("demo_reference");
-    demo(&out, &[]);
+    // The references predate the shadow pass (tests/render_shadows.rs has the shadowed ones).
+    demo(&out, &["--shadows", "off"]);
     let driver = common::gpu::with_validated_context(
         marionette::gpu::Validation::On,
         "the driver's name",

@@ -50,6 +50,7 @@ fn gpu_positions_match_the_cpu_reference_in_both_retarget_modes() {
                     width: 256,
                     height: 256,
                     readback: false,
+                    shadows: false,
                 },
             )
             .expect("renderer");

@@ -234,21 +234,24 @@ fn the_instance_push_constant_sits_after_the_ground() {
     const { assert!(PUSH_CONSTANT_BYTES <= 128) };
 }
 
+/// The value of `#define NAME VALUE` in `shaders/FILE`.
+fn define(file: &str, name: &str) -> u32 {
+    let path = format!("{}/shaders/{file}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    text.lines()
+        .find_map(|l| {
+            let mut words = l.split_whitespace();
+            (words.next() == Some("#define") && words.next() == Some(name))
+                .then(|| words.next().and_then(|v| v.parse().ok()))
+                .flatten()
+        })
+        .unwrap_or_else(|| panic!("#define {name} in {file}"))
+}
+
 #[test]
 fn the_layout_defines_match_their_rust_mirrors() {
     use marionette::render::layout as rust;
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/layout.glsl"))
-        .expect("layout.glsl");
-    let define = |name: &str| -> u64 {
-        text.lines()
-            .find_map(|l| {
-                let mut words = l.split_whitespace();
-                (words.next() == Some("#define") && words.next() == Some(name))
-                    .then(|| words.next().and_then(|v| v.parse().ok()))
-                    .flatten()
-            })
-            .unwrap_or_else(|| panic!("#define {name} in layout.glsl"))
-    };
+    let define = |name: &str| -> u64 { u64::from(define("layout.glsl", name)) };
     assert_eq!(define("SCENE_BINDING"), u64::from(rust::SCENE_BINDING));
     assert_eq!(define("CAPTURE_BINDING"), u64::from(rust::CAPTURE_BINDING));
     assert_eq!(define("PALETTE_SET"), u64::from(rust::PALETTE_SET));
@@ -271,4 +274,49 @@ fn cpu_skinned_vertices_match_the_pass_through_shaders_inputs() {
     assert_eq!(std::mem::offset_of!(SkinnedVertex, position), 0);
     assert_eq!(std::mem::offset_of!(SkinnedVertex, normal), 16);
     assert_eq!(std::mem::size_of::<SkinnedVertex>(), 28);
+}
+
+#[test]
+fn the_shadow_light_block_matches_its_rust_mirror_in_both_receivers() {
+    use marionette::render::light::ShadowUniforms;
+    let rust: Vec<(String, usize)> = vec![
+        (
+            "view_proj".into(),
+            std::mem::offset_of!(ShadowUniforms, view_proj),
+        ),
+        ("texel".into(), std::mem::offset_of!(ShadowUniforms, texel)),
+    ];
+    for (shader, spirv) in [
+        ("shade_shadowed.frag", shaders::SHADE_SHADOWED_FRAG),
+        ("grid_shadowed.frag", shaders::GRID_SHADOWED_FRAG),
+    ] {
+        let blocks = block_offsets(spirv);
+        let block = blocks
+            .get("ShadowLight")
+            .unwrap_or_else(|| panic!("{shader} declares the ShadowLight block: {blocks:?}"));
+        let members: Vec<(String, usize)> = block
+            .iter()
+            .map(|(n, o)| (n.clone(), *o as usize))
+            .collect();
+        assert_eq!(members, rust, "{shader}: ShadowLight block layout");
+    }
+    assert_eq!(
+        std::mem::size_of::<ShadowUniforms>(),
+        80,
+        "mat4 + vec4, std140"
+    );
+}
+
+#[test]
+fn the_shadow_defines_match_their_rust_mirrors() {
+    use marionette::render::light as rust;
+    let define = |name: &str| define("shadow.glsl", name);
+    assert_eq!(define("SHADOW_SET"), rust::SHADOW_SET);
+    assert_eq!(define("SHADOW_MAP_BINDING"), rust::SHADOW_MAP_BINDING);
+    assert_eq!(define("SHADOW_LIGHT_BINDING"), rust::SHADOW_LIGHT_BINDING);
+    // Set 2 follows the renderer's set 0 and the palette's set 1.
+    assert_eq!(
+        rust::SHADOW_SET,
+        marionette::render::layout::PALETTE_SET + 1
+    );
 }

@@ -277,6 +277,9 @@ fn candy_wrapper_side_by_side_matches_its_reference() {
             "3..4",
             "--compare",
             "lbs,dqs",
+            // The reference predates the shadow pass.
+            "--shadows",
+            "off",
             "--size",
             "256x256",
             "--quiet",

@@ -29,6 +29,7 @@ fn gpu_dqs_matches_the_cpu_reference_at_three_frames() {
                 width: 256,
                 height: 256,
                 readback: false,
+                shadows: false,
             },
             UploadOptions {
                 skinning: Skinning::Dqs,

@@ -61,6 +61,7 @@ fn renderer_256(
             width: 256,
             height: 256,
             readback,
+            shadows: false,
         },
     )
     .expect("renderer")

@@ -45,6 +45,7 @@ fn run(
             width: size,
             height: size,
             readback: capture != Capture::RenderOnly,
+            shadows: false,
         },
     )
     .expect("renderer");
@@ -163,6 +164,7 @@ fn main() {
             width: 256,
             height: 256,
             readback: false,
+            shadows: false,
         },
     )
     .expect("renderer");

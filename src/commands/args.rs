@@ -203,8 +203,8 @@ impl SkinningArg {
     }
 }
 
-/// What the frames show, shared by `render` and `demo`: `--view`, `--bone`, `--overlay`,
-/// `--skinning` and `--compare`.
+/// What the frames show, shared by `render`, `demo` and `view`: `--view`, `--bone`,
+/// `--overlay`, `--skinning`, `--compare` and `--shadows`.
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct LookArgs {
     #[command(flatten)]
@@ -220,6 +220,18 @@ pub struct LookArgs {
     /// panel has the --size; the image is twice as wide).
     #[arg(long, value_name = "A,B", value_parser = parse_compare, conflicts_with = "skinning")]
     pub compare: Option<Compare>,
+    /// on: the key light casts the character's shadow on itself and on the ground (a shadow
+    /// map drawn before each frame); off: no shadow pass, the frames of earlier releases.
+    #[arg(long, value_enum, default_value_t)]
+    pub shadows: ShadowsArg,
+}
+
+/// `--shadows`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ShadowsArg {
+    #[default]
+    On,
+    Off,
 }
 
 /// `--compare A,B`: the skinning of the left and of the right panel.
@@ -299,6 +311,7 @@ impl LookArgs {
             compare,
             overlay: self.overlay.overlay(),
             legend: view_legend(&view),
+            shadows: self.shadows == ShadowsArg::On,
         })
     }
 
@@ -324,6 +337,9 @@ impl LookArgs {
         }
         if let Some(Compare([a, b])) = self.compare {
             push("--compare", &format!("{},{}", value_name(a), value_name(b)));
+        }
+        if self.shadows != ShadowsArg::default() {
+            push("--shadows", &value_name(self.shadows));
         }
         flags
     }

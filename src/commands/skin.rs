@@ -75,6 +75,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
                     width: 256,
                     height: 256,
                     readback: false,
+                    shadows: false,
                 },
                 // The skinning method is the palette's form: matrices for LBS, dual
                 // quaternions for DQS, both uploaded the default (ubo-dynamic) way.

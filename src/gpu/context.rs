@@ -475,9 +475,13 @@ fn create_device(
     if present {
         device_extensions.push(ash::khr::swapchain::NAME.as_ptr());
     }
+    // maintenance4 (which Vulkan 1.3 requires every device to offer) lets a vertex shader write
+    // outputs that a fragment shader does not read: the skinning shaders' world position,
+    // which only the shadow-receiving fragment shaders read (docs/architecture.md, "Shadows").
     let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
         .dynamic_rendering(true)
-        .synchronization2(true);
+        .synchronization2(true)
+        .maintenance4(true);
     // Vertex-stage storage writes let the skinning shader capture its own output
     // (`skin --gpu`); every desktop driver and lavapipe offer them.
     let core_features = vk::PhysicalDeviceFeatures::default()

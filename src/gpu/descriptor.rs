@@ -120,3 +120,26 @@ pub fn write_buffer(
     // SAFETY: the set is not in use by a pending command buffer (sets are written at set-up).
     unsafe { ctx.device().update_descriptor_sets(&[write], &[]) };
 }
+
+/// Points `binding` of `set` at an image sampled through `sampler` (a combined image sampler),
+/// in the layout the image will be in when it is read.
+pub fn write_sampled_image(
+    ctx: &Context,
+    set: vk::DescriptorSet,
+    binding: u32,
+    view: vk::ImageView,
+    sampler: vk::Sampler,
+    layout: vk::ImageLayout,
+) {
+    let image_info = [vk::DescriptorImageInfo::default()
+        .image_view(view)
+        .sampler(sampler)
+        .image_layout(layout)];
+    let write = vk::WriteDescriptorSet::default()
+        .dst_set(set)
+        .dst_binding(binding)
+        .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+        .image_info(&image_info);
+    // SAFETY: the set is not in use by a pending command buffer (sets are written at set-up).
+    unsafe { ctx.device().update_descriptor_sets(&[write], &[]) };
+}

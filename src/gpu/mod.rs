@@ -19,6 +19,7 @@ pub mod recorder;
 pub mod ring;
 pub mod semaphore;
 pub mod shaders;
+pub mod shadow_map;
 pub mod submit;
 pub mod surface;
 pub mod swapchain;

@@ -64,17 +64,41 @@ pub fn begin_pass(
         .clear_value(vk::ClearValue {
             color: vk::ClearColorValue { float32: clear },
         })];
-    let depth_attachment = vk::RenderingAttachmentInfo::default()
-        .image_view(target.depth.view())
+    let depth_attachment =
+        cleared_depth_attachment(target.depth.view(), vk::AttachmentStoreOp::DONT_CARE);
+    // SAFETY: cmd is recording; the target's images are live.
+    unsafe { device.cmd_pipeline_barrier2(cmd, &dependency) };
+    begin_rendering(device, cmd, extent, &color_attachments, &depth_attachment);
+}
+
+/// A depth attachment in `DEPTH_ATTACHMENT_OPTIMAL`, cleared to 1 (the far plane) at the start
+/// of the pass, its contents kept or dropped at the end by `store`.
+pub fn cleared_depth_attachment(
+    view: vk::ImageView,
+    store: vk::AttachmentStoreOp,
+) -> vk::RenderingAttachmentInfo<'static> {
+    vk::RenderingAttachmentInfo::default()
+        .image_view(view)
         .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
         .load_op(vk::AttachmentLoadOp::CLEAR)
-        .store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .store_op(store)
         .clear_value(vk::ClearValue {
             depth_stencil: vk::ClearDepthStencilValue {
                 depth: 1.0,
                 stencil: 0,
             },
-        });
+        })
+}
+
+/// Begins dynamic rendering over the whole of `extent` into the attachments, whose images the
+/// caller has moved into their layouts; viewport and scissor cover the whole area.
+pub fn begin_rendering(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    extent: vk::Extent2D,
+    colors: &[vk::RenderingAttachmentInfo<'_>],
+    depth: &vk::RenderingAttachmentInfo<'_>,
+) {
     let area = vk::Rect2D {
         offset: vk::Offset2D { x: 0, y: 0 },
         extent,
@@ -82,8 +106,8 @@ pub fn begin_pass(
     let rendering = vk::RenderingInfo::default()
         .render_area(area)
         .layer_count(1)
-        .color_attachments(&color_attachments)
-        .depth_attachment(&depth_attachment);
+        .color_attachments(colors)
+        .depth_attachment(depth);
     let viewport = vk::Viewport {
         x: 0.0,
         y: 0.0,
@@ -92,9 +116,9 @@ pub fn begin_pass(
         min_depth: 0.0,
         max_depth: 1.0,
     };
-    // SAFETY: cmd is recording; the target's images are live and in the layouts set above.
+    // SAFETY: cmd is recording outside a rendering pass; the attachments' images are live and
+    // in the layouts the attachments name (the caller's barriers).
     unsafe {
-        device.cmd_pipeline_barrier2(cmd, &dependency);
         device.cmd_begin_rendering(cmd, &rendering);
         device.cmd_set_viewport(cmd, 0, &[viewport]);
         device.cmd_set_scissor(cmd, 0, &[area]);

@@ -64,6 +64,48 @@ pub struct GraphicsPipelineDesc<'a> {
     pub rasterizer_discard: bool,
 }
 
+/// A depth-only pipeline (`Pipeline::depth_only`): the vertex side of a mesh pipeline, drawing
+/// into a depth attachment alone.
+pub struct DepthPipelineDesc<'a> {
+    pub name: &'a str,
+    pub layout: &'a PipelineLayout,
+    pub vertex: &'a ShaderModule,
+    pub vertex_specialization: Option<&'a vk::SpecializationInfo<'a>>,
+    pub vertex_bindings: &'a [vk::VertexInputBindingDescription],
+    pub vertex_attributes: &'a [vk::VertexInputAttributeDescription],
+    pub cull_mode: vk::CullModeFlags,
+    pub depth_format: vk::Format,
+    pub depth_bias: DepthBias,
+}
+
+/// `depth = z + constant * r + slope * max(|dz/dx|, |dz/dy|)`, r the format's smallest
+/// resolvable difference: what keeps a surface from shadowing itself where the map's texels
+/// are coarser than its slope.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DepthBias {
+    pub constant: f32,
+    pub slope: f32,
+}
+
+/// The front face of every pipeline. The projections flip Y (Vulkan's NDC points down), which
+/// mirrors the winding on screen: counter-clockwise OBJ faces seen from outside arrive clockwise
+/// in framebuffer space.
+const FRONT_FACE: vk::FrontFace = vk::FrontFace::COUNTER_CLOCKWISE;
+
+/// What varies between the pipelines `Pipeline::create` builds.
+struct FixedFunction<'a> {
+    layout: &'a PipelineLayout,
+    stages: &'a [vk::PipelineShaderStageCreateInfo<'a>],
+    vertex_bindings: &'a [vk::VertexInputBindingDescription],
+    vertex_attributes: &'a [vk::VertexInputAttributeDescription],
+    topology: vk::PrimitiveTopology,
+    raster: vk::PipelineRasterizationStateCreateInfo<'a>,
+    depth: vk::PipelineDepthStencilStateCreateInfo<'a>,
+    /// None without colour attachments.
+    blend: Option<vk::PipelineColorBlendStateCreateInfo<'a>>,
+    rendering: vk::PipelineRenderingCreateInfo<'a>,
+}
+
 pub struct Pipeline {
     ctx: Arc<Context>,
     raw: vk::Pipeline,
@@ -71,40 +113,19 @@ pub struct Pipeline {
 
 impl Pipeline {
     pub fn graphics(ctx: &Arc<Context>, desc: &GraphicsPipelineDesc<'_>) -> GpuResult<Pipeline> {
-        let entry = c"main";
-        let mut vertex_stage = vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::VERTEX)
-            .module(desc.vertex.raw())
-            .name(entry);
-        if let Some(spec) = desc.vertex_specialization {
-            vertex_stage = vertex_stage.specialization_info(spec);
-        }
         let stages = [
-            vertex_stage,
+            vertex_stage(desc.vertex, desc.vertex_specialization),
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::FRAGMENT)
                 .module(desc.fragment.raw())
-                .name(entry),
+                .name(c"main"),
         ];
-        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
-            .vertex_binding_descriptions(desc.vertex_bindings)
-            .vertex_attribute_descriptions(desc.vertex_attributes);
-        let input_assembly =
-            vk::PipelineInputAssemblyStateCreateInfo::default().topology(desc.topology);
-        // Viewport and scissor are dynamic, so one pipeline serves every target size.
-        let viewport = vk::PipelineViewportStateCreateInfo::default()
-            .viewport_count(1)
-            .scissor_count(1);
-        // The projection flips Y (Vulkan's NDC points down), which mirrors the winding on screen:
-        // counter-clockwise OBJ faces seen from outside arrive clockwise in framebuffer space.
         let raster = vk::PipelineRasterizationStateCreateInfo::default()
             .rasterizer_discard_enable(desc.rasterizer_discard)
             .polygon_mode(vk::PolygonMode::FILL)
             .cull_mode(desc.cull_mode)
-            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+            .front_face(FRONT_FACE)
             .line_width(1.0);
-        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(desc.depth_test)
             .depth_write_enable(desc.depth_write)
@@ -114,24 +135,94 @@ impl Pipeline {
             .color_write_mask(vk::ColorComponentFlags::RGBA)];
         let blend =
             vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
-        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
-        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
         let color_formats = [desc.color_format];
-        let mut rendering = vk::PipelineRenderingCreateInfo::default()
+        let rendering = vk::PipelineRenderingCreateInfo::default()
             .color_attachment_formats(&color_formats)
             .depth_attachment_format(desc.depth_format);
-        let info = vk::GraphicsPipelineCreateInfo::default()
-            .stages(&stages)
+        Pipeline::create(
+            ctx,
+            desc.name,
+            &FixedFunction {
+                layout: desc.layout,
+                stages: &stages,
+                vertex_bindings: desc.vertex_bindings,
+                vertex_attributes: desc.vertex_attributes,
+                topology: desc.topology,
+                raster,
+                depth,
+                blend: Some(blend),
+                rendering,
+            },
+        )
+    }
+
+    /// A depth-only pipeline: a vertex stage and no fragment stage or colour attachment, depth
+    /// tested and written with a slope-scaled bias (a shadow map's pass, docs/architecture.md,
+    /// "Shadows").
+    pub fn depth_only(ctx: &Arc<Context>, desc: &DepthPipelineDesc<'_>) -> GpuResult<Pipeline> {
+        let stages = [vertex_stage(desc.vertex, desc.vertex_specialization)];
+        let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(desc.cull_mode)
+            .front_face(FRONT_FACE)
+            .depth_bias_enable(true)
+            .depth_bias_constant_factor(desc.depth_bias.constant)
+            .depth_bias_slope_factor(desc.depth_bias.slope)
+            .line_width(1.0);
+        let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(true)
+            .depth_write_enable(true)
+            .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
+        let rendering =
+            vk::PipelineRenderingCreateInfo::default().depth_attachment_format(desc.depth_format);
+        Pipeline::create(
+            ctx,
+            desc.name,
+            &FixedFunction {
+                layout: desc.layout,
+                stages: &stages,
+                vertex_bindings: desc.vertex_bindings,
+                vertex_attributes: desc.vertex_attributes,
+                topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+                raster,
+                depth,
+                blend: None,
+                rendering,
+            },
+        )
+    }
+
+    /// The state every pipeline here shares (dynamic viewport and scissor, one sample) around
+    /// what `desc` varies, then `vkCreateGraphicsPipelines`.
+    fn create(ctx: &Arc<Context>, name: &str, desc: &FixedFunction<'_>) -> GpuResult<Pipeline> {
+        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+            .vertex_binding_descriptions(desc.vertex_bindings)
+            .vertex_attribute_descriptions(desc.vertex_attributes);
+        let input_assembly =
+            vk::PipelineInputAssemblyStateCreateInfo::default().topology(desc.topology);
+        // Viewport and scissor are dynamic, so one pipeline serves every target size.
+        let viewport = vk::PipelineViewportStateCreateInfo::default()
+            .viewport_count(1)
+            .scissor_count(1);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+        let mut rendering = desc.rendering;
+        let mut info = vk::GraphicsPipelineCreateInfo::default()
+            .stages(desc.stages)
             .vertex_input_state(&vertex_input)
             .input_assembly_state(&input_assembly)
             .viewport_state(&viewport)
-            .rasterization_state(&raster)
+            .rasterization_state(&desc.raster)
             .multisample_state(&multisample)
-            .depth_stencil_state(&depth)
-            .color_blend_state(&blend)
+            .depth_stencil_state(&desc.depth)
             .dynamic_state(&dynamic)
             .layout(desc.layout.raw())
             .push_next(&mut rendering);
+        if let Some(blend) = &desc.blend {
+            info = info.color_blend_state(blend);
+        }
         // SAFETY: all referenced state lives across the call; the pipeline is destroyed in Drop.
         let pipelines = unsafe {
             ctx.device()
@@ -140,7 +231,7 @@ impl Pipeline {
         .map_err(|(_, result)| result)
         .call("vkCreateGraphicsPipelines")?;
         let raw = pipelines[0];
-        ctx.name(raw, desc.name);
+        ctx.name(raw, name);
         Ok(Pipeline {
             ctx: ctx.clone(),
             raw,
@@ -156,6 +247,21 @@ impl Drop for Pipeline {
     fn drop(&mut self) {
         // SAFETY: owners wait for the GPU before dropping pipelines.
         unsafe { self.ctx.device().destroy_pipeline(self.raw, None) };
+    }
+}
+
+/// The vertex stage of `module`'s `main`, specialized by `spec`.
+fn vertex_stage<'a>(
+    module: &ShaderModule,
+    spec: Option<&'a vk::SpecializationInfo<'a>>,
+) -> vk::PipelineShaderStageCreateInfo<'a> {
+    let stage = vk::PipelineShaderStageCreateInfo::default()
+        .stage(vk::ShaderStageFlags::VERTEX)
+        .module(module.raw())
+        .name(c"main");
+    match spec {
+        Some(spec) => stage.specialization_info(spec),
+        None => stage,
     }
 }
 

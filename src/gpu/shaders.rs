@@ -29,6 +29,9 @@ pub const SKIN_DQS_VERT: &[u8] = spirv!("skin_dqs.vert");
 pub const CPU_SKINNED_VERT: &[u8] = spirv!("cpu_skinned.vert");
 pub const GRID_VERT: &[u8] = spirv!("grid.vert");
 pub const GRID_FRAG: &[u8] = spirv!("grid.frag");
+/// The lit surface and the ground with the directional light's shadow map (`--shadows on`).
+pub const SHADE_SHADOWED_FRAG: &[u8] = spirv!("shade_shadowed.frag");
+pub const GRID_SHADOWED_FRAG: &[u8] = spirv!("grid_shadowed.frag");
 /// The skeleton overlay: world-space lines and points in a flat colour.
 pub const LINES_VERT: &[u8] = spirv!("lines.vert");
 pub const LINES_FRAG: &[u8] = spirv!("lines.frag");

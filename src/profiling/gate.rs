@@ -112,6 +112,7 @@ pub fn render_gate_frames(
             width: GATE_SIZE,
             height: GATE_SIZE,
             readback: true,
+            shadows: false,
         },
         UploadOptions {
             upload: strategy,
@@ -151,6 +152,7 @@ fn check_reference(ctx: &Arc<Context>, bones: usize) -> RenderResult<()> {
             width: 64,
             height: 64,
             readback: false,
+            shadows: false,
         },
     )?;
     let mut palette = vec![Mat4::IDENTITY; bones];

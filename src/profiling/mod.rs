@@ -298,6 +298,7 @@ impl<'a> Matrix<'a> {
                 width: case.width,
                 height: case.height,
                 readback: false,
+                shadows: false,
             },
             UploadOptions {
                 upload: strategy,

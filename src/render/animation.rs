@@ -55,6 +55,10 @@ pub struct FrameLook {
     pub overlay: Overlay,
     /// The colour bar of a continuous weight view.
     pub legend: Option<Legend>,
+    /// `--shadows`: the directional light's shadow on the character and the ground
+    /// (`RendererOptions::shadows`). Off by default here, so that a library caller gets the
+    /// frames of the references; the commands turn it on.
+    pub shadows: bool,
 }
 
 impl FrameLook {
@@ -109,6 +113,7 @@ pub fn render_animation(
             width: options.width,
             height: options.height,
             readback: true,
+            shadows: look.shadows,
         },
         UploadOptions {
             upload: look.upload,
@@ -146,6 +151,7 @@ pub fn render_animation(
             let camera = framing.camera_for(animator.root_position());
             input.view_proj = camera.view_proj(framing.aspect());
             input.ground = framing.ground_for(animator.root_position());
+            input.light = framing.light.view(animator.current_pose().joints());
             Ok(())
         },
         |i, image| {

@@ -1,12 +1,14 @@
 //! The framing of a character: where the camera stands and what the ground covers, chosen once
 //! from the clip (docs/architecture.md, "Camera framing"). It is a pure function of the
 //! character and its selected frames: no clock, and nothing depends on which frames a run
-//! renders or in what order, so frames stay reproducible.
+//! renders or in what order, so frames stay reproducible. The light's fit for the shadow map
+//! (`render::light`) is chosen here too, from the same character.
 
 use glam::{DVec3, Vec3};
 
 use super::camera::Camera;
 use super::character::Character;
+use super::light::LightFit;
 use super::silhouette::{Lens, Silhouettes, View, median};
 use super::skinned::GroundPush;
 
@@ -170,6 +172,8 @@ impl std::fmt::Display for CameraChoice {
 pub struct Framing {
     pub camera: Camera,
     pub ground: GroundPush,
+    /// The light's view of each frame, for the shadow map (docs/architecture.md, "Shadows").
+    pub light: LightFit,
     aspect: f32,
     mode: CameraMode,
     /// Following: the camera's target, horizontally relative to the root, its height absolute.
@@ -200,6 +204,7 @@ impl Framing {
         Framing {
             camera,
             ground: ground_under(character),
+            light: light_fit(character),
             aspect,
             mode,
             follow_target: camera.target,
@@ -257,6 +262,17 @@ fn ground_under(character: &Character) -> GroundPush {
     let center = (min + max) * 0.5;
     let extent = 0.5 * size.x.max(size.z).max(height_span) + height_span;
     GroundPush::new(center, floor, extent, grid_spacing(height_span))
+}
+
+/// The light's fit to the character: its height, the joints' box over the clip, and its floor.
+fn light_fit(character: &Character) -> LightFit {
+    let bounds = character.joint_bounds();
+    let height = if bounds.is_empty() {
+        1.0
+    } else {
+        bounds.max.y - bounds.min.y
+    };
+    LightFit::new(height as f32, character.floor_height() as f32)
 }
 
 /// A grid line spacing of about a tenth of the body height, rounded to 1, 2 or 5 times a power of ten.

@@ -9,6 +9,7 @@ pub mod first_scene;
 pub mod framing;
 pub mod hud;
 pub mod layout;
+pub mod light;
 pub mod output;
 pub mod overlay;
 pub mod scene;

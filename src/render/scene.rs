@@ -22,6 +22,9 @@ pub const BASE_COLOR: Vec3 = Vec3::new(0.55, 0.47, 0.40);
 /// Hemispheric ambient: cool from the sky, warm and dim from the ground.
 pub const SKY_COLOR: Vec3 = Vec3::new(0.32, 0.35, 0.42);
 pub const GROUND_COLOR: Vec3 = Vec3::new(0.12, 0.10, 0.09);
+/// Towards the key light, from the upper front-left (world space; normalised where used). The
+/// shadow map looks along it (`render::light`).
+pub const LIGHT_TOWARDS: Vec3 = Vec3::new(0.4, 0.8, 0.45);
 /// The plain background (linear; the sRGB target encodes it).
 pub const BACKGROUND: [f32; 4] = [0.045, 0.05, 0.06, 1.0];
 
@@ -31,7 +34,7 @@ impl SceneUniforms {
         SceneUniforms {
             view_proj,
             model,
-            light_dir: Vec3::new(0.4, 0.8, 0.45).normalize().extend(0.0),
+            light_dir: LIGHT_TOWARDS.normalize().extend(0.0),
             base_color: BASE_COLOR.extend(1.0),
             sky_color: SKY_COLOR.extend(1.0),
             ground_color: GROUND_COLOR.extend(1.0),

@@ -293,6 +293,7 @@ impl App {
                 width: panel_width,
                 height: extent.height,
                 readback: false,
+                shadows: frame.shadows,
             },
             UploadOptions {
                 upload: frame.upload,
@@ -533,6 +534,7 @@ impl App {
                 let view = camera.apply(framing.camera_for(root));
                 input.view_proj = view.view_proj(framing.aspect());
                 input.ground = framing.ground_for(root);
+                input.light = framing.light.view(animator.current_pose().joints());
                 Ok(())
             },
             &|rec, rendered| {

@@ -15,11 +15,16 @@ use crate::gpu::pipeline::PipelineLayout;
 use crate::gpu::recorder::Recorder;
 use crate::gpu::submit::Semaphores;
 use crate::render::error::{RenderError, RenderResult};
+use crate::render::light::{LightView, SHADOW_SET};
 use crate::render::scene::{BACKGROUND, SceneUniforms};
 use crate::skin::batch;
 
 use super::setup::PUSH_STAGES;
-use super::{Deformation, FrameInput, FramePurpose, FrameTimings, GroundPush, SkinnedRenderer};
+use super::shadow::ShadowPass;
+use super::{
+    ComparePanel, Deformation, FRAMES_IN_FLIGHT, FrameInput, FramePurpose, FrameTimings,
+    GroundPush, SkinnedRenderer,
+};
 
 impl SkinnedRenderer {
     /// Lets `prepare` fill the frame's input, writes it for the GPU, records the frame into the
@@ -75,10 +80,12 @@ impl SkinnedRenderer {
             ground: GroundPush::new(Vec3::ZERO, 0.0, 1.0, 1.0),
             draw_ground: true,
             instances: 1,
+            light: LightView::default(),
             overlay: &mut self.overlay_geometry,
         };
         prepare(&mut input)?;
         let (view_proj, ground, draw_ground) = (input.view_proj, input.ground, input.draw_ground);
+        let light = input.light;
         let instances = input.instances;
         if instances == 0 || instances > self.instances {
             return Err(RenderError::Input(format!(
@@ -98,6 +105,15 @@ impl SkinnedRenderer {
         }
         self.scene_ring
             .write(ring_slot, bytemuck::bytes_of(&scene))?;
+        // With shadows the ring holds a second slice per slot: the light's view, which the
+        // shadow pass draws with.
+        let light_slot = ring_slot + FRAMES_IN_FLIGHT as u32;
+        if let Some(shadow) = &mut self.shadow {
+            let light_scene = SceneUniforms::lit(light.view_proj, Mat4::IDENTITY);
+            self.scene_ring
+                .write(light_slot, bytemuck::bytes_of(&light_scene))?;
+            shadow.write(ring_slot, &light)?;
+        }
         if let Some(overlay) = &mut self.overlay {
             if purpose == FramePurpose::Picture {
                 overlay.write(slot, &self.overlay_geometry)?;
@@ -107,6 +123,7 @@ impl SkinnedRenderer {
             slot,
             ring_slot,
             scene_offset: self.scene_ring.offset(ring_slot),
+            light_scene_offset: self.scene_ring.offset(light_slot),
             ground,
             draw_ground,
             instances,
@@ -190,6 +207,8 @@ pub(super) struct FrameDraw {
     pub(super) ring_slot: u32,
     /// The scene uniforms' dynamic offset: the frame's slice of the scene ring.
     pub(super) scene_offset: u32,
+    /// The light's slice of the scene ring (with shadows; the shadow pass's set 0 offset).
+    pub(super) light_scene_offset: u32,
     pub(super) ground: GroundPush,
     pub(super) draw_ground: bool,
     pub(super) instances: u32,
@@ -227,6 +246,11 @@ impl SkinnedRenderer {
         }
         if let Some(pool) = &frame.timestamps {
             rec.write_timestamp(vk::PipelineStageFlags2::ALL_COMMANDS, pool, 1);
+        }
+        if let Some(shadow) = self.shadow.as_ref().filter(|_| !capture) {
+            rec.begin_label("shadow pass");
+            self.record_shadow_maps(rec, shadow, draw)?;
+            rec.end_label();
         }
         pass::begin_pass(rec.device(), rec.raw(), target, BACKGROUND);
         let panels = if capture { 1 } else { self.panels() };
@@ -286,6 +310,10 @@ impl SkinnedRenderer {
         };
         let layout = compare.map_or(&self.pipeline_layout, |c| &c.layout);
         rec.bind_descriptor_sets(layout, 0, &[self.frame_set.set], &[draw.scene_offset]);
+        if let Some(shadow) = self.shadow.as_ref().filter(|_| !capture) {
+            // The map this frame's shadow pass drew, for the grid's and the mesh's shading.
+            rec.bind_descriptor_sets(layout, SHADOW_SET, &[shadow.set(draw.slot, panel)], &[]);
+        }
         rec.push_constants(layout, PUSH_STAGES, 0, bytemuck::bytes_of(&draw.ground));
         if !capture && draw.draw_ground {
             rec.begin_label("ground grid");
@@ -294,35 +322,45 @@ impl SkinnedRenderer {
             rec.end_label();
         }
         rec.begin_label("skinned mesh");
-        rec.bind_index_buffer(&self.mesh.indices, 0, vk::IndexType::UINT32);
-        let pipeline = if capture {
-            self.capture_pipeline.as_ref().unwrap_or(&self.pipeline)
-        } else {
-            &self.pipeline
+        let pipeline = match compare {
+            Some(compare) => &compare.pipeline,
+            None if capture => self.capture_pipeline.as_ref().unwrap_or(&self.pipeline),
+            None => &self.pipeline,
         };
-        match (compare, &self.deformation) {
-            (Some(compare), _) => {
-                rec.bind_graphics_pipeline(&compare.pipeline);
-                self.draw_palette_instances(rec, &*compare.source, layout, draw)?;
-            }
-            (None, Deformation::Palette(source)) => {
-                rec.bind_graphics_pipeline(pipeline);
-                self.draw_palette_instances(rec, &**source, layout, draw)?;
-            }
-            (None, Deformation::Cpu(cpu)) => {
-                rec.bind_graphics_pipeline(pipeline);
-                rec.bind_vertex_buffers(1, &[(&self.mesh.albedo, 0)]);
-                for instance in 0..draw.instances {
-                    cpu.stream.bind_instance(rec, 0, draw.ring_slot, instance);
-                    rec.draw_indexed(self.mesh.index_count, 1);
-                }
-            }
-        }
+        rec.bind_graphics_pipeline(pipeline);
+        self.draw_mesh(rec, compare, layout, draw)?;
         rec.end_label();
         if let Some(overlay) = self.overlay.as_ref().filter(|_| !capture) {
             overlay.record(rec, draw.slot);
         }
         Ok(())
+    }
+
+    /// Draws every instance of the mesh as deformed for the compared panel (`compare`) or the
+    /// first: with the palette source's palettes, or from the pre-skinned vertex stream. The
+    /// pipeline is bound; the main pass and the shadow pass draw the same calls.
+    pub(super) fn draw_mesh(
+        &self,
+        rec: &Recorder<'_>,
+        compare: Option<&ComparePanel>,
+        layout: &PipelineLayout,
+        draw: &FrameDraw,
+    ) -> Result<(), GpuError> {
+        rec.bind_index_buffer(&self.mesh.indices, 0, vk::IndexType::UINT32);
+        match (compare, &self.deformation) {
+            (Some(compare), _) => self.draw_palette_instances(rec, &*compare.source, layout, draw),
+            (None, Deformation::Palette(source)) => {
+                self.draw_palette_instances(rec, &**source, layout, draw)
+            }
+            (None, Deformation::Cpu(cpu)) => {
+                rec.bind_vertex_buffers(1, &[(&self.mesh.albedo, 0)]);
+                for instance in 0..draw.instances {
+                    cpu.stream.bind_instance(rec, 0, draw.ring_slot, instance);
+                    rec.draw_indexed(self.mesh.index_count, 1);
+                }
+                Ok(())
+            }
+        }
     }
 
     /// Draws every instance with `source`'s palettes; the pipeline and index buffer are bound.
@@ -358,5 +396,38 @@ impl SkinnedRenderer {
             offset: vk::Offset2D { x: 0, y: 0 },
             extent: self.extent,
         }
+    }
+}
+
+impl SkinnedRenderer {
+    /// Records every panel's shadow pass for `draw` (docs/architecture.md, "Shadows"): its map
+    /// cleared and drawn, depth only, by the panel's shadow pipeline with the draws of its main
+    /// pass, set 0 at the light's slice of the scene ring.
+    pub(super) fn record_shadow_maps(
+        &self,
+        rec: &Recorder<'_>,
+        shadow: &ShadowPass,
+        draw: &FrameDraw,
+    ) -> Result<(), GpuError> {
+        for panel in 0..self.panels() {
+            let compare = if panel == 0 {
+                None
+            } else {
+                self.compare.as_ref()
+            };
+            let layout = compare.map_or(&self.pipeline_layout, |c| &c.layout);
+            let pipeline = compare
+                .and_then(|c| c.shadow_pipeline.as_ref())
+                .unwrap_or(&shadow.pipeline);
+            let map = shadow.map(draw.slot, panel);
+            rec.begin_label(&format!("shadow map, panel {panel}"));
+            map.begin_pass(rec.device(), rec.raw());
+            rec.bind_descriptor_sets(layout, 0, &[self.frame_set.set], &[draw.light_scene_offset]);
+            rec.bind_graphics_pipeline(pipeline);
+            self.draw_mesh(rec, compare, layout, draw)?;
+            map.end_pass(rec.device(), rec.raw());
+            rec.end_label();
+        }
+        Ok(())
     }
 }

@@ -44,17 +44,20 @@ use crate::skin::batch::{self, RestVertex, SkinnedVertex};
 
 use super::error::{RenderError, RenderResult};
 use super::hud::{HudLayout, HudPass};
+use super::light::LightView;
 use super::overlay::{Overlay, OverlayGeometry, SkeletonOverlay};
 use super::scene::{BACKGROUND, SceneUniforms};
 use super::upload::{Skinning, UploadPath};
 
 mod frame;
 mod setup;
+mod shadow;
 
 use setup::{
     FrameSet, MeshBuffers, PipelineParts, capture_buffer, capture_pipeline, check_inputs,
     palette_spec, skinning_layout, target_extents,
 };
+use shadow::{ShadowPass, ShadowSetLayouts};
 
 /// Frames the CPU may prepare while the GPU still works on earlier ones.
 pub const FRAMES_IN_FLIGHT: usize = 2;
@@ -133,6 +136,9 @@ pub struct FrameInput<'a> {
     pub draw_ground: bool,
     /// Instances to draw this frame, 1 to `UploadOptions::instances`.
     pub instances: u32,
+    /// The light's view for the shadow map (`Framing::light`); read only with
+    /// `RendererOptions::shadows`. The default is a light over a unit sphere at the origin.
+    pub light: LightView,
     /// The frame's overlay vertices (empty at the start of each frame); drawn only after
     /// `SkinnedRenderer::enable_overlay`.
     pub overlay: &'a mut OverlayGeometry,
@@ -196,6 +202,8 @@ struct CpuSkinning {
 /// own shader, pipeline and pipeline layout (set 0 is shared, set 1 is the strategy's).
 struct ComparePanel {
     pipeline: Pipeline,
+    /// Its mesh drawn into its own shadow map (with `RendererOptions::shadows`).
+    shadow_pipeline: Option<Pipeline>,
     layout: PipelineLayout,
     source: Box<dyn PaletteSource>,
 }
@@ -262,6 +270,8 @@ pub struct SkinnedRenderer {
     pipeline: Pipeline,
     capture_pipeline: Option<Pipeline>,
     grid_pipeline: Pipeline,
+    /// The shadow maps and their pass, with `RendererOptions::shadows`.
+    shadow: Option<ShadowPass>,
     pipeline_layout: PipelineLayout,
     compare: Option<ComparePanel>,
     frame_set: FrameSet,
@@ -298,6 +308,10 @@ pub struct RendererOptions {
     pub height: u32,
     /// Copy every frame back to the host (off only for render-only benchmarks).
     pub readback: bool,
+    /// Draw the directional light's shadow map before the main pass and shade with it
+    /// (docs/architecture.md, "Shadows"). Off, the frames are those of a renderer without the
+    /// shadow pass, byte for byte. The commands turn it on by default (`--shadows`).
+    pub shadows: bool,
 }
 
 /// The vertex input of the GPU-skinning shaders: binding 0 the rest vertices, binding 1 the
@@ -394,16 +408,24 @@ impl SkinnedRenderer {
         let pool = CommandPool::new(ctx, "skinned renderer commands")?;
         let mesh_buffers = MeshBuffers::upload(ctx, &pool, mesh)?;
         let capture = capture_buffer(ctx, mesh)?;
+        // A slice per frame in flight; with shadows a second one each, the light's view
+        // (slot + FRAMES_IN_FLIGHT), which the shadow pass selects by its dynamic offset.
+        let views = if options.shadows { 2 } else { 1 };
         let scene_ring = UniformRing::new(
             ctx,
             "scene uniforms ring",
             std::mem::size_of::<SceneUniforms>() as u64,
-            FRAMES_IN_FLIGHT as u32,
+            (FRAMES_IN_FLIGHT * views) as u32,
             vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
         )?;
         let palette_spec = palette_spec(mesh, &upload);
         let deformation = Deformation::new(ctx, mesh, &upload, palettes.first, palette_spec)?;
         let frame_set = FrameSet::new(ctx, &scene_ring, &capture)?;
+        let shadow_layouts = if options.shadows {
+            Some(ShadowSetLayouts::new(ctx)?)
+        } else {
+            None
+        };
         let pipeline_layout = skinning_layout(
             ctx,
             "skinning layout",
@@ -411,10 +433,11 @@ impl SkinnedRenderer {
             deformation
                 .palette_source()
                 .map(|source| source.set_layout()),
+            shadow_layouts.as_ref(),
         )?;
 
         let formats = offscreen_formats(ctx)?;
-        let parts = PipelineParts::new(ctx, mesh, &deformation, formats)?;
+        let parts = PipelineParts::new(ctx, mesh, &deformation, formats, options.shadows)?;
         let mesh_desc = parts.mesh_desc(&pipeline_layout, &deformation);
         let pipeline = Pipeline::graphics(ctx, &mesh_desc)?;
         let compare = match palettes.compared {
@@ -426,10 +449,16 @@ impl SkinnedRenderer {
                 &frame_set.layout,
                 &parts,
                 &mesh_desc,
+                shadow_layouts.as_ref(),
             )?),
         };
-        let capture_pipeline = capture_pipeline(ctx, &deformation, &mesh_desc)?;
+        let capture_pipeline = capture_pipeline(ctx, &deformation, &mesh_desc, &parts)?;
         let grid_pipeline = Pipeline::graphics(ctx, &parts.grid_desc(&pipeline_layout))?;
+        let panels = if compare.is_some() { 2 } else { 1 };
+        let shadow = match shadow_layouts {
+            None => None,
+            Some(layouts) => Some(ShadowPass::new(ctx, layouts, panels, &mesh_desc)?),
+        };
 
         let (panel, extent) = target_extents(&options, compare.is_some())?;
         let frames = (0..FRAMES_IN_FLIGHT)
@@ -446,6 +475,7 @@ impl SkinnedRenderer {
             pipeline,
             capture_pipeline,
             grid_pipeline,
+            shadow,
             pipeline_layout,
             frame_set,
             scene_ring,

@@ -26,6 +26,7 @@ use crate::render::layout::{
 };
 use crate::skin::batch::{self, SkinnedVertex};
 
+use super::shadow::ShadowSetLayouts;
 use super::{
     ComparePanel, CpuSkinning, Deformation, FRAMES_IN_FLIGHT, FrameSlot, OffscreenOutput,
     RendererOptions, SkinnedMesh, TIMESTAMPS, UploadOptions, cpu_vertex_input, joint_format,
@@ -326,21 +327,31 @@ impl FrameSet {
 }
 
 /// A pipeline layout that draws the mesh: set 0 the frame set, set 1 the palette's (none for
-/// cpu-skinning), and the push constants (the ground, then the instance's first bone).
+/// cpu-skinning), with shadows set 2 the shadow map's, and the push constants (the ground, then
+/// the instance's first bone).
 pub(super) fn skinning_layout(
     ctx: &Arc<Context>,
     name: &str,
     frame_set: &DescriptorSetLayout,
     palette_set: Option<vk::DescriptorSetLayout>,
+    shadow: Option<&ShadowSetLayouts>,
 ) -> RenderResult<PipelineLayout> {
     let push_range = [vk::PushConstantRange {
         stage_flags: PUSH_STAGES,
         offset: 0,
         size: PUSH_CONSTANT_BYTES,
     }];
-    // Set 0 is the renderer's, set 1 the palette's (none for cpu-skinning).
+    // Set 0 is the renderer's, set 1 the palette's (none for cpu-skinning: an empty layout
+    // holds its place when set 2 follows), set 2 the shadow map's.
     let mut set_layouts = vec![frame_set.raw()];
-    set_layouts.extend(palette_set);
+    match (palette_set, shadow) {
+        (Some(palette), _) => set_layouts.push(palette),
+        (None, Some(shadow)) => set_layouts.push(shadow.placeholder.raw()),
+        (None, None) => {}
+    }
+    if let Some(shadow) = shadow {
+        set_layouts.push(shadow.shadow.raw());
+    }
     Ok(PipelineLayout::new(ctx, name, &set_layouts, &push_range)?)
 }
 
@@ -353,6 +364,9 @@ pub(super) struct PipelineParts {
     pub(super) shade_frag: ShaderModule,
     pub(super) grid_vert: ShaderModule,
     pub(super) grid_frag: ShaderModule,
+    /// With shadows, the fragment shaders that sample the shadow map (`shade_shadowed.frag`,
+    /// `grid_shadowed.frag`), in place of `shade_frag` and `grid_frag`.
+    pub(super) shadowed_frags: Option<(ShaderModule, ShaderModule)>,
     /// The attachment formats of the target the pipelines draw into.
     pub(super) formats: TargetFormats,
     pub(super) skin_input: (
@@ -372,6 +386,7 @@ impl PipelineParts {
         mesh: &SkinnedMesh,
         deformation: &Deformation,
         formats: TargetFormats,
+        shadows: bool,
     ) -> RenderResult<PipelineParts> {
         let vertex_spirv = match deformation {
             Deformation::Palette(source) => source.vertex_shader(),
@@ -381,11 +396,20 @@ impl PipelineParts {
         let shade_frag = ShaderModule::new(ctx, "shade.frag", shaders::SHADE_FRAG)?;
         let grid_vert = ShaderModule::new(ctx, "grid.vert", shaders::GRID_VERT)?;
         let grid_frag = ShaderModule::new(ctx, "grid.frag", shaders::GRID_FRAG)?;
+        let shadowed_frags = if shadows {
+            Some((
+                ShaderModule::new(ctx, "shade_shadowed.frag", shaders::SHADE_SHADOWED_FRAG)?,
+                ShaderModule::new(ctx, "grid_shadowed.frag", shaders::GRID_SHADOWED_FRAG)?,
+            ))
+        } else {
+            None
+        };
         Ok(PipelineParts {
             skin_vert,
             shade_frag,
             grid_vert,
             grid_frag,
+            shadowed_frags,
             formats,
             skin_input: skin_vertex_input(mesh.bone_count),
             cpu_input: cpu_vertex_input(),
@@ -398,7 +422,8 @@ impl PipelineParts {
     }
 
     /// The skinned mesh pipeline: the deformation's vertex shader and vertex input, lit by
-    /// `shade.frag`, depth tested and written. The capture and compared pipelines are variants.
+    /// `shade.frag` (`shade_shadowed.frag` with shadows), depth tested and written. The capture,
+    /// compared and shadow pipelines are variants.
     pub(super) fn mesh_desc<'a>(
         &'a self,
         layout: &'a PipelineLayout,
@@ -415,7 +440,10 @@ impl PipelineParts {
             name: "skinned mesh pipeline",
             layout,
             vertex: &self.skin_vert,
-            fragment: &self.shade_frag,
+            fragment: self
+                .shadowed_frags
+                .as_ref()
+                .map_or(&self.shade_frag, |f| &f.0),
             vertex_specialization: None,
             vertex_bindings: bindings,
             vertex_attributes: attributes,
@@ -436,7 +464,10 @@ impl PipelineParts {
             name: "ground grid pipeline",
             layout,
             vertex: &self.grid_vert,
-            fragment: &self.grid_frag,
+            fragment: self
+                .shadowed_frags
+                .as_ref()
+                .map_or(&self.grid_frag, |f| &f.1),
             vertex_specialization: None,
             vertex_bindings: &[],
             vertex_attributes: &[],
@@ -462,6 +493,7 @@ impl ComparePanel {
         frame_set: &DescriptorSetLayout,
         parts: &PipelineParts,
         mesh_desc: &GraphicsPipelineDesc<'_>,
+        shadow: Option<&ShadowSetLayouts>,
     ) -> RenderResult<ComparePanel> {
         let source = palette::create(ctx, palette, palette_spec)?;
         let layout = skinning_layout(
@@ -469,36 +501,42 @@ impl ComparePanel {
             "compared skinning layout",
             frame_set,
             Some(source.set_layout()),
+            shadow,
         )?;
         let vert = ShaderModule::new(
             ctx,
             "compared skinning vertex shader",
             source.vertex_shader(),
         )?;
-        let pipeline = Pipeline::graphics(
-            ctx,
-            &GraphicsPipelineDesc {
-                name: "compared skinned mesh pipeline",
-                layout: &layout,
-                vertex: &vert,
-                vertex_bindings: &parts.skin_input.0,
-                vertex_attributes: &parts.skin_input.1,
-                ..*mesh_desc
-            },
-        )?;
+        let desc = GraphicsPipelineDesc {
+            name: "compared skinned mesh pipeline",
+            layout: &layout,
+            vertex: &vert,
+            vertex_bindings: &parts.skin_input.0,
+            vertex_attributes: &parts.skin_input.1,
+            ..*mesh_desc
+        };
+        let pipeline = Pipeline::graphics(ctx, &desc)?;
+        let shadow_pipeline = match shadow {
+            None => None,
+            Some(shadow) => Some(shadow.pipeline(ctx, "compared shadow map pipeline", &desc)?),
+        };
         Ok(ComparePanel {
             pipeline,
+            shadow_pipeline,
             layout,
             source,
         })
     }
 }
 
-/// The mesh pipeline with its shader's positions capture on, for `capture_positions`.
+/// The mesh pipeline with its shader's positions capture on, for `capture_positions`. It is
+/// shaded without shadows whatever the options: a capture draws no shadow pass.
 pub(super) fn capture_pipeline(
     ctx: &Arc<Context>,
     deformation: &Deformation,
     mesh_desc: &GraphicsPipelineDesc<'_>,
+    parts: &PipelineParts,
 ) -> RenderResult<Option<Pipeline>> {
     // CAPTURE_POSITIONS (constant_id 0) = true: the same shader also stores its positions.
     // Only the GPU-skinning shaders have it; the CPU's positions are known on the host.
@@ -518,6 +556,7 @@ pub(super) fn capture_pipeline(
                 ctx,
                 &GraphicsPipelineDesc {
                     name: "skinned mesh capture pipeline",
+                    fragment: &parts.shade_frag,
                     vertex_specialization: Some(&spec),
                     ..*mesh_desc
                 },
