@@ -30,6 +30,12 @@ float shadow_visibility(vec3 world, vec3 n) {
     vec3 p = world + n * (NORMAL_OFFSET * shadow_light.texel.y);
     vec4 clip = shadow_light.view_proj * vec4(p, 1.0);
     vec2 uv = clip.xy * 0.5 + 0.5;
+    // Beyond two texels outside the map every tap's 2x2 footprint is on the border, which is
+    // lit: the result is exactly 1, without the 9 lookups (most of the ground is out there).
+    float margin = 2.0 * shadow_light.texel.x;
+    if (any(lessThan(uv, vec2(-margin))) || any(greaterThan(uv, vec2(1.0 + margin)))) {
+        return 1.0;
+    }
     float ref = min(clip.z, 1.0);
     float lit = 0.0;
     for (int y = -1; y <= 1; ++y) {

@@ -21,7 +21,7 @@ use glam::{DVec3, Mat4, Vec3, Vec4};
 use super::scene::LIGHT_TOWARDS;
 
 /// Texels along each side of the shadow map.
-pub const SHADOW_MAP_SIZE: u32 = 2048;
+pub const SHADOW_MAP_SIZE: u32 = 1024;
 
 /// Descriptor set 2 of the shadow-receiving pipelines, mirrors of `shaders/shadow.glsl`'s
 /// defines (`tests/shader_layout.rs` checks them): the map and the light's uniforms.
