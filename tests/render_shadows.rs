@@ -12,9 +12,16 @@ use common::reference::{Tolerance, assert_matches_reference, driver_string};
 use common::stills::render_stills;
 use image::RgbaImage;
 use marionette::gpu::Validation;
+use marionette::gpu::command::EmptySubmission;
+use marionette::profiling::crowd::{self, Crowd};
+use marionette::profiling::floor::EmptyPass;
+use marionette::profiling::measure::{self, CellSettings};
+use marionette::profiling::plan::MeshKind;
 use marionette::render::animation::FrameLook;
 use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::framing::CameraMode;
+use marionette::render::overlay::Overlay;
+use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
 use marionette::render::upload::{Skinning, UploadPath};
 use marionette::rig::{Retarget, RootMotion};
 
@@ -266,5 +273,83 @@ fn every_upload_path_draws_shadows_clean_under_synchronization_validation() {
         &character,
         &frames,
         &look,
+    );
+}
+
+#[test]
+fn overlays_and_weight_views_draw_over_shadows_clean_under_synchronization_validation() {
+    let data = require_shared_data!();
+    let mut character = sveta(&data);
+    let overlaid = FrameLook {
+        overlay: Overlay::Skeleton,
+        ..shadowed()
+    };
+    stills(
+        Validation::Synchronization,
+        "shadows with the skeleton overlay",
+        &character,
+        &[100, 104, 108],
+        &overlaid,
+    );
+    // A weight view: the per-vertex colours are shadowed like the clay.
+    character.mesh.colors = vec![[200, 40, 40, 255]; character.mesh.vertices.len()];
+    stills(
+        Validation::Synchronization,
+        "shadows with vertex colours",
+        &character,
+        &[100],
+        &shadowed(),
+    );
+}
+
+#[test]
+fn the_benchmark_times_frames_with_the_shadow_pass_for_many_instances() {
+    // `bench`'s own cell measurement on a renderer with shadows: timestamps, several instances
+    // in the shadow pass and the main pass, no readback, every upload path.
+    with_validated_context(
+        Validation::Synchronization,
+        "timed shadowed frames",
+        |ctx| {
+            let empty = EmptySubmission::new(ctx).expect("empty submission");
+            let pass = EmptyPass::new(ctx, 64, 64).expect("empty pass");
+            let mut crowd = Crowd::synthetic(31, 1.0, 4);
+            let mut frame = 0;
+            for upload in UploadPath::ALL {
+                let mut renderer = SkinnedRenderer::with_upload(
+                    ctx,
+                    &crowd::tiny_mesh(31),
+                    RendererOptions {
+                        width: 64,
+                        height: 64,
+                        readback: false,
+                        shadows: true,
+                    },
+                    UploadOptions {
+                        upload,
+                        instances: 4,
+                        timestamps: true,
+                        ..UploadOptions::default()
+                    },
+                )
+                .expect("renderer with shadows");
+                let settings = CellSettings {
+                    mesh: MeshKind::Tiny,
+                    instances: 4,
+                    warmup: 1,
+                    frames: 3,
+                    view_proj: glam::Mat4::IDENTITY,
+                };
+                let cell = measure::measure_cell(
+                    &mut renderer,
+                    &mut crowd,
+                    &settings,
+                    &empty,
+                    &pass,
+                    &mut frame,
+                )
+                .unwrap_or_else(|e| panic!("{upload}: {e}"));
+                assert_eq!(cell.frames, 3, "{upload}");
+            }
+        },
     );
 }
