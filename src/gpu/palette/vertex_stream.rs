@@ -8,6 +8,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::layout::PaletteLayout;
+use crate::gpu::buffer::Buffer;
 use crate::gpu::context::Context;
 use crate::gpu::error::{GpuError, GpuResult};
 use crate::gpu::recorder::Recorder;
@@ -73,8 +74,13 @@ impl VertexStream {
 
     /// Binds instance `instance`'s vertices of frame slot `frame` as vertex buffer `binding`.
     pub fn bind_instance(&self, rec: &Recorder<'_>, binding: u32, frame: u32, instance: u32) {
-        let offset = self.layout.offset(frame, instance);
-        rec.bind_vertex_buffers(binding, &[(self.ring.buffer(), offset)]);
+        rec.bind_vertex_buffers(binding, &[self.instance_vertices(frame, instance)]);
+    }
+
+    /// Where instance `instance`'s vertices of frame slot `frame` lie: the buffer and the byte
+    /// offset to bind it at.
+    pub fn instance_vertices(&self, frame: u32, instance: u32) -> (&Buffer, u64) {
+        (self.ring.buffer(), self.layout.offset(frame, instance))
     }
 
     pub fn memory_properties(&self) -> vk::MemoryPropertyFlags {

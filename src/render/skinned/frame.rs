@@ -8,6 +8,7 @@ use ash::vk;
 use glam::{Mat4, Vec3};
 
 use crate::gpu::GpuError;
+use crate::gpu::buffer::Buffer;
 use crate::gpu::image::RenderTarget;
 use crate::gpu::palette::PaletteSource;
 use crate::gpu::pass;
@@ -353,13 +354,29 @@ impl SkinnedRenderer {
                 self.draw_palette_instances(rec, &**source, layout, draw)
             }
             (None, Deformation::Cpu(cpu)) => {
-                rec.bind_vertex_buffers(1, &[(&self.mesh.albedo, 0)]);
-                for instance in 0..draw.instances {
-                    cpu.stream.bind_instance(rec, 0, draw.ring_slot, instance);
-                    rec.draw_indexed(self.mesh.index_count, 1);
-                }
+                self.draw_pre_skinned(rec, draw, |instance| {
+                    cpu.stream.instance_vertices(draw.ring_slot, instance)
+                });
                 Ok(())
             }
+        }
+    }
+
+    /// Draws every instance from vertices skinned before the draw: `vertices(i)` is where
+    /// instance `i`'s lie (a vertex buffer and byte offset, `SkinnedVertex` records), bound as
+    /// binding 0 of the pass-through vertex input (`cpu_vertex_input`) beside the mesh's albedo.
+    /// `cpu-skinning`'s stream is one such source; any other pre-skinned deformation draws
+    /// through here too, in the main pass and the shadow pass alike. The pipeline is bound.
+    pub(super) fn draw_pre_skinned<'b>(
+        &'b self,
+        rec: &Recorder<'_>,
+        draw: &FrameDraw,
+        vertices: impl Fn(u32) -> (&'b Buffer, u64),
+    ) {
+        rec.bind_vertex_buffers(1, &[(&self.mesh.albedo, 0)]);
+        for instance in 0..draw.instances {
+            rec.bind_vertex_buffers(0, &[vertices(instance)]);
+            rec.draw_indexed(self.mesh.index_count, 1);
         }
     }
 
