@@ -349,6 +349,21 @@ fn the_benchmark_times_frames_with_the_shadow_pass_for_many_instances() {
                 )
                 .unwrap_or_else(|e| panic!("{upload}: {e}"));
                 assert_eq!(cell.frames, 3, "{upload}");
+                // The capture path (`skin --gpu`) draws no shadow pass, on the same renderer.
+                let palette = vec![glam::Mat4::IDENTITY; renderer.bone_count()];
+                let positions = renderer
+                    .capture_positions(&palette)
+                    .unwrap_or_else(|e| panic!("{upload}: capture: {e}"));
+                // The identity palette leaves every vertex at rest.
+                let rest = crowd::tiny_mesh(31).vertices;
+                assert_eq!(positions.len(), rest.len(), "{upload}");
+                for (p, v) in positions.iter().zip(&rest) {
+                    let rest = glam::Vec3::from_array(v.position);
+                    assert!(
+                        (p.truncate() - rest).length() < 1e-5,
+                        "{upload}: {p} vs {rest}"
+                    );
+                }
             }
         },
     );

@@ -141,9 +141,9 @@ impl LightFit {
 
 #[cfg(test)]
 mod tests {
-    use glam::Vec4Swizzles;
+    use glam::{DVec3, Vec4Swizzles};
 
-    use super::{LightView, Vec3};
+    use super::{LightFit, LightView, Vec3};
 
     fn clip(view: &LightView, p: Vec3) -> Vec3 {
         (view.view_proj * p.extend(1.0)).xyz()
@@ -190,6 +190,33 @@ mod tests {
             c.z > 0.0 && c.z < 1.0,
             "the floor under the sphere is in range: {}",
             c.z
+        );
+    }
+
+    #[test]
+    fn a_pose_and_the_skin_around_its_joints_fall_inside_the_map() {
+        // A 1.7-unit figure, arms spread 1.6 units, standing on y = 0.1.
+        let joints = [
+            DVec3::new(0.0, 1.0, 0.0),
+            DVec3::new(0.0, 1.7, 0.1),
+            DVec3::new(-0.8, 1.4, 0.0),
+            DVec3::new(0.8, 1.4, 0.0),
+            DVec3::new(-0.1, 0.1, 0.2),
+            DVec3::new(0.1, 0.1, -0.2),
+        ];
+        let fit = LightFit::new(1.6, 0.1);
+        let view = fit.view(&joints);
+        // The skin reaches 0.2 heights (0.32 units) beyond a joint in any direction.
+        for j in joints {
+            for d in [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z] {
+                let c = clip(&view, j.as_vec3() + d * 0.32);
+                assert!(c.x.abs() < 1.0 && c.y.abs() < 1.0, "{j} + {d}: {c}");
+                assert!((0.0..1.0).contains(&c.z), "{j} + {d}: depth {}", c.z);
+            }
+        }
+        assert!(
+            view.span >= 2.0 * 0.9 * 1.6 - 1e-5,
+            "at least 0.9 heights of radius"
         );
     }
 
