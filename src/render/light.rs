@@ -100,7 +100,7 @@ impl Default for LightView {
     /// A light over a unit sphere at the origin standing on y = 0 (for callers with no
     /// character to fit, e.g. a benchmark that draws no ground).
     fn default() -> Self {
-        LightView::fit(LIGHT_TOWARDS, Vec3::ZERO, 1.0, 0.0, 1)
+        LightView::fit(LIGHT_TOWARDS, Vec3::ZERO, 1.0, 0.0, SHADOW_MAP_SIZE)
     }
 }
 
