@@ -1,7 +1,11 @@
-//! Benchmark: forward kinematics plus skinning matrices for the 31-bone CMU skeleton.
+//! Benchmark: forward kinematics plus skinning matrices for the 31-bone CMU skeleton, and the
+//! bench's crowd palettes (docs/profiling.md, "FK for crowds").
 //!
-//! `cargo bench --bench fk`. Reads subject 02, its 02_01 walk and the shared Pinocchio rig from
-//! `../shared/data` (skips with a message when absent). Each figure is the median over
+//! `cargo bench --bench fk`. The crowd rows come first and need no data: 128 synthetic rigs of
+//! 1024 bones, by the reference evaluation (`baseline`, what `Crowd::fill` was) and the fast one
+//! on one thread and on the crowd's threads, with the cost of starting a scoped thread. The rest
+//! reads subject 02, its 02_01 walk and the shared Pinocchio rig from `../shared/data` (skips
+//! with a message when absent), and ends with sveta's crowd padded to 1024 bones. Each figure is the median over
 //! repeated runs of the per-frame (or per-batch) time, with the minimum beside it; the
 //! machine is noisy.
 
@@ -12,6 +16,8 @@ use std::time::Instant;
 use glam::{DMat4, Mat4};
 use marionette::formats::pinocchio::FittedSkeleton;
 use marionette::formats::{amc::Amc, asf::Asf};
+use marionette::profiling::crowd::Crowd;
+use marionette::render::character::{Character, CharacterSpec};
 use marionette::rig::{
     FrameRange, JointMapping, LocalPose, Motion, Retarget, Rig, RootMotion, RootPlacement,
     Skeleton, Timing,
@@ -19,6 +25,12 @@ use marionette::rig::{
 
 const REPEATS: usize = 501;
 const CHARACTERS: usize = 1000;
+
+/// The crowd case of issue 18: the bench's largest tiny-mesh cell that is FK-bound.
+const CROWD_BONES: usize = 1024;
+const CROWD_INSTANCES: usize = 128;
+/// Repeats of the crowd rows (a baseline frame is about 10 ms).
+const CROWD_REPEATS: usize = 101;
 
 /// Median and minimum of a set of timings.
 #[derive(Clone, Copy)]
@@ -36,9 +48,14 @@ impl Figure {
 
 /// Over `REPEATS` runs of `run`, which does `per_run` units of work: seconds per unit. The
 /// median is the figure to report; the minimum shows what a quiet machine gives.
-fn time_per_unit(per_run: usize, mut run: impl FnMut()) -> Figure {
+fn time_per_unit(per_run: usize, run: impl FnMut()) -> Figure {
+    time_repeated(REPEATS, per_run, run)
+}
+
+/// `time_per_unit` over `repeats` runs.
+fn time_repeated(repeats: usize, per_run: usize, mut run: impl FnMut()) -> Figure {
     run(); // warm up
-    let mut samples: Vec<f64> = (0..REPEATS)
+    let mut samples: Vec<f64> = (0..repeats)
         .map(|_| {
             let start = Instant::now();
             run();
@@ -52,7 +69,72 @@ fn time_per_unit(per_run: usize, mut run: impl FnMut()) -> Figure {
     }
 }
 
+/// One crowd's palettes, `CROWD_INSTANCES` of `crowd.bones()`, by the baseline and the fast
+/// path (one thread, then the crowd's threads), all timed in this run; `ns/bone` is per matrix.
+fn crowd_rows(label: &str, crowd: &mut Crowd<'_>) {
+    let bones = crowd.bones() * CROWD_INSTANCES;
+    let threads = crowd.threads();
+    let mut out = vec![Mat4::IDENTITY; bones];
+    let mut frame = 0;
+    let mut row = |name: &str, fill: &mut dyn FnMut(&mut Crowd<'_>, usize, &mut [Mat4])| {
+        let figure = time_repeated(CROWD_REPEATS, bones, || {
+            frame += 1;
+            fill(crowd, frame, &mut out);
+            black_box(&out);
+        });
+        println!(
+            "  {label} {name:<28} {} ns/bone, {:.3} ms/frame",
+            figure.show(1e9),
+            figure.median * bones as f64 * 1e3
+        );
+    };
+    row("baseline (Mat4, 1 thread)", &mut |c, f, o| {
+        c.fill_mat4(f, CROWD_INSTANCES, o)
+    });
+    row("fast, 1 thread", &mut |c, f, o| {
+        c.fill_on(f, CROWD_INSTANCES, o, 1)
+    });
+    row(
+        &format!("fast, {threads} threads (fill)"),
+        &mut |c, f, o| c.fill(f, CROWD_INSTANCES, o),
+    );
+}
+
+/// The crowd rows that need no data, and what a scoped thread costs to start and join.
+fn synthetic_crowd() {
+    println!(
+        "crowd: {CROWD_INSTANCES} instances x {CROWD_BONES} bones ({} matrices), median of {CROWD_REPEATS} frames",
+        CROWD_INSTANCES * CROWD_BONES
+    );
+    crowd_rows(
+        "synthetic",
+        &mut Crowd::synthetic(CROWD_BONES, 1.0, CROWD_INSTANCES),
+    );
+    let spawn = time_per_unit(1, || {
+        std::thread::scope(|scope| {
+            scope.spawn(|| black_box(0));
+        });
+    });
+    println!(
+        "  std::thread::scope with one spawned thread (start + join): {} us",
+        spawn.show(1e6)
+    );
+}
+
+/// sveta's crowd as the bench's 1024-bone character cells compute it: her 31-bone rig (f64 FK,
+/// the f32 palette) and synthetic bones after it.
+fn character_crowd(data: &std::path::Path) -> Result<(), Box<dyn std::error::Error>> {
+    let spec = CharacterSpec::shared_walk(data, Retarget::Seed, RootMotion::InPlace);
+    let character = Character::load(&spec)?;
+    crowd_rows(
+        "sveta    ",
+        &mut Crowd::character(&character, CROWD_BONES, 1.0, CROWD_INSTANCES),
+    );
+    Ok(())
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    synthetic_crowd();
     let data = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data"));
     if !data.is_dir() {
         eprintln!("SKIPPED fk benchmark: ../shared/data not found");
@@ -146,5 +228,5 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         skeleton.len(),
         sample_time.show(1e6)
     );
-    Ok(())
+    character_crowd(&data)
 }

@@ -6,7 +6,6 @@
 //! for a real rig of that size. Each instance's grid position is folded into its palette
 //! (a translation added to every matrix), so the shaders need no per-instance transform.
 
-use std::f32::consts::TAU;
 use std::path::Path;
 
 use glam::{Mat4, Vec3};
@@ -15,74 +14,12 @@ use crate::formats::obj::ObjMesh;
 use crate::render::character::{Animator, Character};
 use crate::render::first_scene::TORUS_OBJ;
 use crate::render::skinned::{SkinVertex, SkinnedMesh};
+use crate::skin::batch;
+
+pub use super::synthetic_rig::SyntheticRig;
 
 /// Frames between the motion phases of neighbouring instances.
 pub const PHASE_STEP: usize = 7;
-
-/// Seconds of synthetic motion per frame (the synthetic rig's clock).
-const SYNTHETIC_FRAME_TIME: f32 = 1.0 / 30.0;
-
-/// A tree of `bones` bones (bone k's parent is (k - 1) / 2), each a short offset from its parent
-/// and a small oscillating rotation: forward kinematics of a made-up skeleton of any size.
-pub struct SyntheticRig {
-    parents: Vec<usize>,
-    offsets: Vec<Vec3>,
-    axes: Vec<Vec3>,
-    /// The inverse of each bone's rest (bind) transform: a translation, as the rest pose has no
-    /// rotation.
-    rest_inverse: Vec<Mat4>,
-    globals: Vec<Mat4>,
-}
-
-impl SyntheticRig {
-    pub fn new(bones: usize) -> SyntheticRig {
-        let parents: Vec<usize> = (0..bones).map(|k| k.saturating_sub(1) / 2).collect();
-        let offsets: Vec<Vec3> = (0..bones)
-            .map(|k| {
-                let a = k as f32 * 2.4;
-                Vec3::new(a.cos(), 0.5 * (k as f32 * 1.3).sin(), a.sin()) * 0.04
-            })
-            .collect();
-        let axes: Vec<Vec3> = (0..bones)
-            .map(|k| if k % 2 == 0 { Vec3::Z } else { Vec3::X })
-            .collect();
-        let mut rest = vec![Vec3::ZERO; bones];
-        for k in 1..bones {
-            rest[k] = rest[parents[k]] + offsets[k];
-        }
-        SyntheticRig {
-            rest_inverse: rest.iter().map(|&p| Mat4::from_translation(-p)).collect(),
-            parents,
-            offsets,
-            axes,
-            globals: vec![Mat4::IDENTITY; bones],
-        }
-    }
-
-    pub fn len(&self) -> usize {
-        self.parents.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.parents.is_empty()
-    }
-
-    /// FK at synthetic frame `frame`: `out[k] = G_k * R_k^-1`, the skinning matrices.
-    pub fn palette(&mut self, frame: usize, out: &mut [Mat4]) {
-        let t = frame as f32 * SYNTHETIC_FRAME_TIME * TAU * 0.5;
-        for k in 0..self.parents.len().min(out.len()) {
-            let angle = 0.15 * (t + 0.37 * k as f32).sin();
-            let local = Mat4::from_translation(if k == 0 { Vec3::ZERO } else { self.offsets[k] })
-                * Mat4::from_axis_angle(self.axes[k], angle);
-            self.globals[k] = if k == 0 {
-                local
-            } else {
-                self.globals[self.parents[k]] * local
-            };
-            out[k] = self.globals[k] * self.rest_inverse[k];
-        }
-    }
-}
 
 /// The grid position of instance `i` of `n`, `spacing` apart, centred on the origin (x, z).
 pub fn grid_offset(i: usize, n: usize, spacing: f32) -> Vec3 {
@@ -112,7 +49,16 @@ fn place(palette: &mut [Mat4], offset: Vec3) {
     }
 }
 
+/// Below this many matrices in a frame's palettes (instances x bones), `Crowd::fill` stays on
+/// the calling thread: starting and joining a scoped thread costs tens of microseconds
+/// (`cargo bench --bench fk` measures it), as much as FK of a few thousand bones.
+pub const PARALLEL_BONES: usize = 16 * 1024;
+
+/// The most threads `Crowd::fill` uses.
+const MAX_THREADS: usize = 8;
+
 /// Where a crowd's palettes come from.
+#[derive(Clone)]
 pub enum Motion<'a> {
     /// Every bone synthetic (the tiny mesh and the gate's torus).
     Synthetic(SyntheticRig),
@@ -125,9 +71,67 @@ pub enum Motion<'a> {
     },
 }
 
+/// Where the instances of a crowd stand: `grid_offset(i, instances, spacing)`.
+#[derive(Clone, Copy)]
+struct Grid {
+    instances: usize,
+    spacing: f32,
+}
+
+/// Which evaluation of the same palettes (`SyntheticRig`).
+#[derive(Clone, Copy)]
+enum Evaluation {
+    /// `SyntheticRig::palette_placed`.
+    Fast,
+    /// `SyntheticRig::palette_mat4`, then `place`: what `fill` computed before it was made fast.
+    Reference,
+}
+
+impl Motion<'_> {
+    /// The palettes of instances `first..` at `frame` into `out` (whole palettes of `bones`).
+    fn fill_range(
+        &mut self,
+        frame: usize,
+        first: usize,
+        bones: usize,
+        grid: Grid,
+        out: &mut [Mat4],
+        how: Evaluation,
+    ) {
+        for (k, palette) in out.chunks_exact_mut(bones).enumerate() {
+            let i = first + k;
+            let phase = frame + PHASE_STEP * i;
+            let offset = grid_offset(i, grid.instances, grid.spacing);
+            let synthetic = match self {
+                Motion::Synthetic(rig) => (rig, palette),
+                Motion::Character {
+                    animator,
+                    frames,
+                    rig_bones,
+                    padding,
+                } => {
+                    let (own, pad) = palette.split_at_mut(*rig_bones);
+                    animator.palette_f32(phase % *frames, own);
+                    place(own, offset);
+                    (padding, pad)
+                }
+            };
+            match (how, synthetic) {
+                (Evaluation::Fast, (rig, out)) => rig.palette_placed(phase, offset, out),
+                (Evaluation::Reference, (rig, out)) => {
+                    rig.palette_mat4(phase, out);
+                    place(out, offset);
+                }
+            }
+        }
+    }
+}
+
 /// `instances` animated characters in a grid, each palette `bones` matrices long.
 pub struct Crowd<'a> {
-    motion: Motion<'a>,
+    /// One evaluator (rig and scratch) per thread `fill` may use; the first is the calling
+    /// thread's.
+    motions: Vec<Motion<'a>>,
     bones: usize,
     spacing: f32,
     /// The number of instances the grid is laid out for.
@@ -138,11 +142,12 @@ impl<'a> Crowd<'a> {
     /// A crowd of synthetic skeletons of `bones` bones.
     pub fn synthetic(bones: usize, spacing: f32, layout_instances: usize) -> Crowd<'static> {
         Crowd {
-            motion: Motion::Synthetic(SyntheticRig::new(bones)),
+            motions: vec![Motion::Synthetic(SyntheticRig::new(bones))],
             bones,
             spacing,
             layout_instances,
         }
+        .with_threads(batch::default_threads())
     }
 
     /// A crowd of `character`, its palette padded to `bones` (at least the rig's size).
@@ -154,46 +159,96 @@ impl<'a> Crowd<'a> {
     ) -> Crowd<'a> {
         let rig_bones = character.rig.len();
         Crowd {
-            motion: Motion::Character {
+            motions: vec![Motion::Character {
                 animator: character.animator(),
                 frames: character.frame_count().max(1),
                 rig_bones,
                 padding: SyntheticRig::new(bones.saturating_sub(rig_bones)),
-            },
+            }],
             bones: bones.max(rig_bones),
             spacing,
             layout_instances,
         }
+        .with_threads(batch::default_threads())
+    }
+
+    /// The same crowd with up to `threads` threads for its large frames (at least 1, at most
+    /// `MAX_THREADS`); each has its own copy of the rig's scratch, made here, not per frame.
+    pub fn with_threads(mut self, threads: usize) -> Crowd<'a> {
+        let threads = threads.clamp(1, MAX_THREADS);
+        let first = self.motions[0].clone();
+        self.motions.resize(threads, first);
+        self
     }
 
     pub fn bones(&self) -> usize {
         self.bones
     }
 
+    /// The threads `fill` may use.
+    pub fn threads(&self) -> usize {
+        self.motions.len()
+    }
+
     /// Fills `out` (`instances * bones` matrices) with frame `frame`'s palettes: FK per
-    /// instance at its own phase, then its grid position.
+    /// instance at its own phase, then its grid position. Frames of at least `PARALLEL_BONES`
+    /// matrices are split by instances over the crowd's threads.
     pub fn fill(&mut self, frame: usize, instances: usize, out: &mut [Mat4]) {
-        let (bones, spacing, n) = (
-            self.bones,
-            self.spacing,
-            self.layout_instances.max(instances),
-        );
-        for (i, palette) in out.chunks_exact_mut(bones).take(instances).enumerate() {
-            let phase = frame + PHASE_STEP * i;
-            match &mut self.motion {
-                Motion::Synthetic(rig) => rig.palette(phase, palette),
-                Motion::Character {
-                    animator,
-                    frames,
-                    rig_bones,
-                    padding,
-                } => {
-                    let (own, pad) = palette.split_at_mut(*rig_bones);
-                    animator.palette_f32(phase % *frames, own);
-                    padding.palette(phase, pad);
-                }
+        let threads = if instances * self.bones >= PARALLEL_BONES {
+            self.motions.len()
+        } else {
+            1
+        };
+        self.fill_on(frame, instances, out, threads);
+    }
+
+    /// `fill` on `threads` threads (1 to `threads()`), whatever the frame's size: contiguous
+    /// runs of instances, the first on the calling thread. Each instance's palette depends
+    /// only on its index and the frame, so the split does not change a bit.
+    pub fn fill_on(&mut self, frame: usize, instances: usize, out: &mut [Mat4], threads: usize) {
+        let bones = self.bones.max(1);
+        let instances = instances.min(out.len() / bones);
+        let grid = self.grid(instances);
+        let out = &mut out[..instances * bones];
+        let threads = threads.clamp(1, self.motions.len()).min(instances.max(1));
+        let per_thread = instances.div_ceil(threads).max(1);
+        let mut jobs = self
+            .motions
+            .iter_mut()
+            .zip(out.chunks_mut(per_thread * bones));
+        let Some((own, own_out)) = jobs.next() else {
+            return;
+        };
+        let fast = Evaluation::Fast;
+        if threads == 1 {
+            own.fill_range(frame, 0, bones, grid, own_out, fast);
+            return;
+        }
+        std::thread::scope(|scope| {
+            for (t, (motion, chunk)) in jobs.enumerate() {
+                let first = (t + 1) * per_thread;
+                scope.spawn(move || motion.fill_range(frame, first, bones, grid, chunk, fast));
             }
-            place(palette, grid_offset(i, n, spacing));
+            own.fill_range(frame, 0, bones, grid, own_out, fast);
+        });
+    }
+
+    /// The same palettes from the reference evaluation, on the calling thread: glam's general
+    /// `Mat4` products and `f32::sin` for every synthetic bone (`SyntheticRig::palette_mat4`),
+    /// then the grid position added in a second pass. What `fill` computed before it was made
+    /// fast; the "before" row of `cargo bench --bench fk` and the tests' reference.
+    pub fn fill_mat4(&mut self, frame: usize, instances: usize, out: &mut [Mat4]) {
+        let bones = self.bones.max(1);
+        let instances = instances.min(out.len() / bones);
+        let grid = self.grid(instances);
+        let out = &mut out[..instances * bones];
+        self.motions[0].fill_range(frame, 0, bones, grid, out, Evaluation::Reference);
+    }
+
+    fn grid(&self, instances: usize) -> Grid {
+        Grid {
+            instances: self.layout_instances.max(instances),
+            spacing: self.spacing,
         }
     }
 }
@@ -295,15 +350,6 @@ mod tests {
     }
 
     #[test]
-    fn the_synthetic_rig_at_rest_angles_gives_identity_skinning_matrices() {
-        // sin(0.37 k + t) = 0 only at k = 0, t = 0; check the root, whose rest is the origin.
-        let mut rig = SyntheticRig::new(3);
-        let mut out = [Mat4::ZERO; 3];
-        rig.palette(0, &mut out);
-        assert!(out[0].abs_diff_eq(Mat4::IDENTITY, 1e-6));
-    }
-
-    #[test]
     fn each_instance_gets_its_own_phase_and_position() {
         let mut crowd = Crowd::synthetic(8, 2.0, 2);
         let mut out = vec![Mat4::ZERO; 16];
@@ -315,6 +361,50 @@ mod tests {
         Crowd::synthetic(8, 2.0, 2).fill(PHASE_STEP, 1, &mut alone);
         let shift = grid_offset(1, 2, 2.0) - grid_offset(0, 2, 2.0);
         assert!((out[9].w_axis.truncate() - alone[1].w_axis.truncate() - shift).length() < 1e-5);
+    }
+
+    #[test]
+    fn a_threaded_fill_equals_a_single_threaded_one_bit_for_bit() {
+        // 11 instances on 3 threads: runs of 4, 4 and 3, each thread with its own scratch.
+        let (bones, instances) = (64, 11);
+        let mut crowd = Crowd::synthetic(bones, 1.5, instances).with_threads(3);
+        assert_eq!(crowd.threads(), 3);
+        let mut alone = vec![Mat4::ZERO; bones * instances];
+        let mut split = vec![Mat4::IDENTITY; bones * instances];
+        for frame in [0, 5, 1000] {
+            crowd.fill_on(frame, instances, &mut alone, 1);
+            crowd.fill_on(frame, instances, &mut split, 3);
+            assert!(alone == split, "frame {frame}");
+        }
+    }
+
+    #[test]
+    fn a_large_frame_is_split_and_still_equals_the_reference() {
+        // 128 x 1024 matrices: past PARALLEL_BONES, so `fill` uses both threads. Each entry is
+        // within the fast path's rounding of the definition (the bound derived in
+        // `synthetic_rig`'s tests, at the deepest level and the farthest grid place).
+        let (bones, instances) = (1024, 128);
+        assert!(bones * instances >= PARALLEL_BONES);
+        let mut crowd = Crowd::synthetic(bones, 2.0, instances).with_threads(2);
+        let mut fast = vec![Mat4::ZERO; bones * instances];
+        let mut reference = vec![Mat4::ZERO; bones * instances];
+        crowd.fill(3, instances, &mut fast);
+        crowd.fill_mat4(3, instances, &mut reference);
+        // Depths up to 10 (11 levels); a 12 x 11 grid of spacing 2 puts no instance more than
+        // 5.5 steps (11) from the centre on either axis.
+        let e = f32::EPSILON;
+        let rotation = 11.0 * 4.0 * e;
+        let translation = 11.0 * rotation * 0.045 + 4.0 * 11.0 * e + (11.0 + 1.0) * e;
+        for (f, r) in fast.iter().zip(&reference) {
+            for (a, b) in [
+                (f.x_axis, r.x_axis),
+                (f.y_axis, r.y_axis),
+                (f.z_axis, r.z_axis),
+            ] {
+                assert!((a - b).abs().max_element() <= rotation);
+            }
+            assert!((f.w_axis - r.w_axis).abs().max_element() <= translation);
+        }
     }
 
     #[test]

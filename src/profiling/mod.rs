@@ -22,6 +22,7 @@ pub mod measure;
 pub mod plan;
 pub mod plot;
 pub mod report;
+pub mod synthetic_rig;
 
 use std::sync::Arc;
 use std::time::Instant;

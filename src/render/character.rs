@@ -259,7 +259,9 @@ impl Character {
     }
 }
 
-/// Evaluates output frames: FK, then the skinning matrices.
+/// Evaluates output frames: FK, then the skinning matrices. A clone is a second evaluator with
+/// its own scratch (`profiling::crowd` gives each of its threads one).
+#[derive(Clone)]
 pub struct Animator<'a> {
     character: &'a Character,
     local: LocalPose,
