@@ -7,6 +7,7 @@
 //! (a translation added to every matrix), so the shaders need no per-instance transform.
 
 use std::path::Path;
+use std::sync::{Mutex, PoisonError};
 
 use glam::{Mat4, Vec3};
 
@@ -88,40 +89,36 @@ enum Evaluation {
 }
 
 impl Motion<'_> {
-    /// The palettes of instances `first..` at `frame` into `out` (whole palettes of `bones`).
-    fn fill_range(
+    /// Instance `i`'s palette at `frame` into `palette`.
+    fn instance(
         &mut self,
         frame: usize,
-        first: usize,
-        bones: usize,
+        i: usize,
         grid: Grid,
-        out: &mut [Mat4],
+        palette: &mut [Mat4],
         how: Evaluation,
     ) {
-        for (k, palette) in out.chunks_exact_mut(bones).enumerate() {
-            let i = first + k;
-            let phase = frame + PHASE_STEP * i;
-            let offset = grid_offset(i, grid.instances, grid.spacing);
-            let synthetic = match self {
-                Motion::Synthetic(rig) => (rig, palette),
-                Motion::Character {
-                    animator,
-                    frames,
-                    rig_bones,
-                    padding,
-                } => {
-                    let (own, pad) = palette.split_at_mut(*rig_bones);
-                    animator.palette_f32(phase % *frames, own);
-                    place(own, offset);
-                    (padding, pad)
-                }
-            };
-            match (how, synthetic) {
-                (Evaluation::Fast, (rig, out)) => rig.palette_placed(phase, offset, out),
-                (Evaluation::Reference, (rig, out)) => {
-                    rig.palette_mat4(phase, out);
-                    place(out, offset);
-                }
+        let phase = frame + PHASE_STEP * i;
+        let offset = grid_offset(i, grid.instances, grid.spacing);
+        let (rig, synthetic) = match self {
+            Motion::Synthetic(rig) => (rig, palette),
+            Motion::Character {
+                animator,
+                frames,
+                rig_bones,
+                padding,
+            } => {
+                let (own, pad) = palette.split_at_mut(*rig_bones);
+                animator.palette_f32(phase % *frames, own);
+                place(own, offset);
+                (padding, pad)
+            }
+        };
+        match how {
+            Evaluation::Fast => rig.palette_placed(phase, offset, synthetic),
+            Evaluation::Reference => {
+                rig.palette_mat4(phase, synthetic);
+                place(synthetic, offset);
             }
         }
     }
@@ -202,34 +199,43 @@ impl<'a> Crowd<'a> {
         self.fill_on(frame, instances, out, threads);
     }
 
-    /// `fill` on `threads` threads (1 to `threads()`), whatever the frame's size: contiguous
-    /// runs of instances, the first on the calling thread. Each instance's palette depends
+    /// `fill` on `threads` threads (1 to `threads()`), whatever the frame's size, the calling
+    /// thread one of them. The threads take the next instance from a shared queue (a lock held
+    /// for one `next()`, some 0.1 µs against an instance's FK of 10 µs or more), so a thread
+    /// that gets less of a busy core does less of the work. Each instance's palette depends
     /// only on its index and the frame, so the split does not change a bit.
     pub fn fill_on(&mut self, frame: usize, instances: usize, out: &mut [Mat4], threads: usize) {
         let bones = self.bones.max(1);
         let instances = instances.min(out.len() / bones);
         let grid = self.grid(instances);
-        let out = &mut out[..instances * bones];
+        let palettes = out[..instances * bones].chunks_exact_mut(bones).enumerate();
         let threads = threads.clamp(1, self.motions.len()).min(instances.max(1));
-        let per_thread = instances.div_ceil(threads).max(1);
-        let mut jobs = self
-            .motions
-            .iter_mut()
-            .zip(out.chunks_mut(per_thread * bones));
-        let Some((own, own_out)) = jobs.next() else {
+        let Some((own, others)) = self.motions[..threads].split_first_mut() else {
             return;
         };
-        let fast = Evaluation::Fast;
-        if threads == 1 {
-            own.fill_range(frame, 0, bones, grid, own_out, fast);
+        if others.is_empty() {
+            for (i, palette) in palettes {
+                own.instance(frame, i, grid, palette, Evaluation::Fast);
+            }
             return;
         }
-        std::thread::scope(|scope| {
-            for (t, (motion, chunk)) in jobs.enumerate() {
-                let first = (t + 1) * per_thread;
-                scope.spawn(move || motion.fill_range(frame, first, bones, grid, chunk, fast));
+        let queue = Mutex::new(palettes);
+        let work = |motion: &mut Motion<'_>| {
+            loop {
+                // The guard is a temporary of this statement: the lock is released before the
+                // instance is computed (a `while let` would hold it through the body).
+                let next = queue.lock().unwrap_or_else(PoisonError::into_inner).next();
+                let Some((i, palette)) = next else {
+                    break;
+                };
+                motion.instance(frame, i, grid, palette, Evaluation::Fast);
             }
-            own.fill_range(frame, 0, bones, grid, own_out, fast);
+        };
+        std::thread::scope(|scope| {
+            for motion in others {
+                scope.spawn(|| work(motion));
+            }
+            work(own);
         });
     }
 
@@ -239,10 +245,10 @@ impl<'a> Crowd<'a> {
     /// fast; the "before" row of `cargo bench --bench fk` and the tests' reference.
     pub fn fill_mat4(&mut self, frame: usize, instances: usize, out: &mut [Mat4]) {
         let bones = self.bones.max(1);
-        let instances = instances.min(out.len() / bones);
         let grid = self.grid(instances);
-        let out = &mut out[..instances * bones];
-        self.motions[0].fill_range(frame, 0, bones, grid, out, Evaluation::Reference);
+        for (i, palette) in out.chunks_exact_mut(bones).take(instances).enumerate() {
+            self.motions[0].instance(frame, i, grid, palette, Evaluation::Reference);
+        }
     }
 
     fn grid(&self, instances: usize) -> Grid {
@@ -365,7 +371,7 @@ mod tests {
 
     #[test]
     fn a_threaded_fill_equals_a_single_threaded_one_bit_for_bit() {
-        // 11 instances on 3 threads: runs of 4, 4 and 3, each thread with its own scratch.
+        // 11 instances on 3 threads, each with its own scratch, taking instances as they come.
         let (bones, instances) = (64, 11);
         let mut crowd = Crowd::synthetic(bones, 1.5, instances).with_threads(3);
         assert_eq!(crowd.threads(), 3);
