@@ -13,10 +13,12 @@
 //! - `palette` (and `palette_placed`), the fast path. The matrices are affine and every rotation
 //!   is about a coordinate axis, so `G_p * T(o) * Rot` touches two columns of `G_p` (two
 //!   multiply-adds of 4-lane vectors each) and the translation (three), and `* R_k^-1` is one
-//!   more column; the sines are one pass over the bones, branch-free f64 polynomials that the
+//!   more column; the sines are two passes over the bones, branch-free polynomials that the
 //!   compiler vectorises. The products keep the reference's order of operations term for term
 //!   (only the reference's additions of exact zeros are left out), so the two differ only by the
 //!   rounding of the sines and cosines, a few ulps (the bound is derived in the tests).
+//!   The swing's phase sine is in f64 (its argument reaches thousands of radians) and rounded
+//!   once; the swing's own sine and cosine, of an angle below 0.15, in f32, four lanes at once.
 //!
 //! The hierarchy lives in the palette's own layout: an affine matrix's columns have w lanes
 //! 0, 0, 0, 1, and the column combinations above keep them so, so `Mat4` (four SSE vectors) is
@@ -94,6 +96,8 @@ pub struct SyntheticRig {
     globals: Vec<Mat4>,
     /// Scratch: each bone's (sin, cos) of its swing angle.
     swings: Vec<(f32, f32)>,
+    /// Scratch: each bone's swing angle.
+    angles: Vec<f32>,
 }
 
 impl SyntheticRig {
@@ -131,6 +135,7 @@ impl SyntheticRig {
             hinges,
             globals: vec![Mat4::IDENTITY; bones],
             swings: vec![(0.0, 1.0); bones],
+            angles: vec![0.0; bones],
         }
     }
 
@@ -183,8 +188,13 @@ impl SyntheticRig {
         let swings = &mut self.swings[..bones];
         let largest = phases.last().copied().unwrap_or(0.0);
         if t.abs() + largest < FAST_SINE_LIMIT {
-            for (swing, &phase) in swings.iter_mut().zip(phases) {
-                *swing = sin_cos_f32(SWING * sin_f32(t + phase));
+            // Two loops, so that the f32 one is vectorised four lanes wide.
+            let angles = &mut self.angles[..bones];
+            for (angle, &phase) in angles.iter_mut().zip(phases) {
+                *angle = SWING * sin_f32(t + phase);
+            }
+            for (swing, &angle) in swings.iter_mut().zip(angles.iter()) {
+                *swing = small_sin_cos(angle);
             }
         } else {
             for (swing, &phase) in swings.iter_mut().zip(phases) {
@@ -259,21 +269,21 @@ fn sin_f32(x: f32) -> f32 {
     f64::from_bits(sine.to_bits() ^ sign) as f32
 }
 
-/// (sin a, cos a) of a swing angle (|a| <= `SWING`), in f64 and rounded once to f32: Taylor
-/// polynomials to a^9 and a^8, whose truncation (below 0.15^11 / 11! = 2e-17 and
-/// 0.15^10 / 10! = 2e-15) is far below an f32 ulp.
-fn sin_cos_f32(a: f32) -> (f32, f32) {
-    let a = f64::from(a);
+/// (sin a, cos a) of a swing angle (|a| <= `SWING`) in f32: Taylor polynomials to a^7 and
+/// a^8, whose truncation (below 0.15^9 / 9! = 1e-13 and 0.15^10 / 10! = 2e-15) is far below an
+/// ulp. The correction terms are small beside the leading 1 or a (a^2 / 2 <= 0.012), so their
+/// own roundings add about 0.05 ulp to the final addition's half ulp: within an ulp of the
+/// exact values. Four lanes at a time in a separate loop (`sin_f32` needs f64, which would
+/// leave these at two).
+fn small_sin_cos(a: f32) -> (f32, f32) {
     let a2 = a * a;
-    let s = a2 * (1.0 / 362_880.0) - 1.0 / 5_040.0;
-    let s = a2 * s + 1.0 / 120.0;
+    let s = a2 * (-1.0 / 5_040.0) + 1.0 / 120.0;
     let s = a2 * s - 1.0 / 6.0;
     let sine = a + a * a2 * s;
     let c = a2 * (1.0 / 40_320.0) - 1.0 / 720.0;
     let c = a2 * c + 1.0 / 24.0;
     let c = a2 * c - 0.5;
-    let cosine = 1.0 + a2 * c;
-    (sine as f32, cosine as f32)
+    (sine, 1.0 + a2 * c)
 }
 
 #[cfg(test)]
@@ -384,9 +394,13 @@ mod tests {
             let ulp = f32::from_bits(exact.abs().to_bits() + 1) - exact.abs();
             assert!((sin_f32(x) - exact).abs() <= ulp, "sin({x})");
             let a = SWING * exact;
-            let (s, c) = sin_cos_f32(a);
-            assert_eq!(s, f64::from(a).sin() as f32, "sin({a})");
-            assert_eq!(c, f64::from(a).cos() as f32, "cos({a})");
+            let (s, c) = small_sin_cos(a);
+            let near = |fast: f32, exact: f64| {
+                let exact = exact as f32;
+                (fast - exact).abs() <= f32::from_bits(exact.abs().to_bits() + 1) - exact.abs()
+            };
+            assert!(near(s, f64::from(a).sin()), "sin({a})");
+            assert!(near(c, f64::from(a).cos()), "cos({a})");
         }
     }
 }
