@@ -3,7 +3,8 @@
 //!
 //! `cargo bench --bench fk`. The crowd rows come first and need no data: 128 synthetic rigs of
 //! 1024 bones, by the reference evaluation (`baseline`, what `Crowd::fill` was) and the fast one
-//! on one thread and on the crowd's threads, with the cost of starting a scoped thread. The rest
+//! on one thread, on the crowd's threads, and as `Crowd::fill` chooses between them, with the
+//! cost of starting a scoped thread. The rest
 //! reads subject 02, its 02_01 walk and the shared Pinocchio rig from `../shared/data` (skips
 //! with a message when absent), and ends with sveta's crowd padded to 1024 bones. Each figure is the median over
 //! repeated runs of the per-frame (or per-batch) time, with the minimum beside it; the
@@ -70,7 +71,8 @@ fn time_repeated(repeats: usize, per_run: usize, mut run: impl FnMut()) -> Figur
 }
 
 /// One crowd's palettes, `CROWD_INSTANCES` of `crowd.bones()`, by the baseline and the fast
-/// path (one thread, then the crowd's threads), all timed in this run; `ns/bone` is per matrix.
+/// path (one thread, the crowd's threads, `fill`'s choice), all timed in this run; `ns/bone` is
+/// per matrix.
 fn crowd_rows(label: &str, crowd: &mut Crowd<'_>) {
     let bones = crowd.bones() * CROWD_INSTANCES;
     let threads = crowd.threads();
@@ -94,10 +96,12 @@ fn crowd_rows(label: &str, crowd: &mut Crowd<'_>) {
     row("fast, 1 thread", &mut |c, f, o| {
         c.fill_on(f, CROWD_INSTANCES, o, 1)
     });
-    row(
-        &format!("fast, {threads} threads (fill)"),
-        &mut |c, f, o| c.fill(f, CROWD_INSTANCES, o),
-    );
+    row(&format!("fast, {threads} threads"), &mut |c, f, o| {
+        c.fill_on(f, CROWD_INSTANCES, o, threads)
+    });
+    row("fast, fill (its choice)", &mut |c, f, o| {
+        c.fill(f, CROWD_INSTANCES, o)
+    });
 }
 
 /// The crowd rows that need no data, and what a scoped thread costs to start and join.

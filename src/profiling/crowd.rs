@@ -8,6 +8,7 @@
 
 use std::path::Path;
 use std::sync::{Mutex, PoisonError};
+use std::time::Instant;
 
 use glam::{Mat4, Vec3};
 
@@ -18,6 +19,7 @@ use crate::render::skinned::{SkinVertex, SkinnedMesh};
 use crate::skin::batch;
 
 pub use super::synthetic_rig::SyntheticRig;
+use super::thread_choice::{Split, ThreadChoice};
 
 /// Frames between the motion phases of neighbouring instances.
 pub const PHASE_STEP: usize = 7;
@@ -133,6 +135,8 @@ pub struct Crowd<'a> {
     spacing: f32,
     /// The number of instances the grid is laid out for.
     layout_instances: usize,
+    /// One thread or all, for the large fills, by their timings.
+    split: ThreadChoice,
 }
 
 impl<'a> Crowd<'a> {
@@ -143,6 +147,7 @@ impl<'a> Crowd<'a> {
             bones,
             spacing,
             layout_instances,
+            split: ThreadChoice::default(),
         }
         .with_threads(batch::default_threads())
     }
@@ -165,6 +170,7 @@ impl<'a> Crowd<'a> {
             bones: bones.max(rig_bones),
             spacing,
             layout_instances,
+            split: ThreadChoice::default(),
         }
         .with_threads(batch::default_threads())
     }
@@ -189,14 +195,23 @@ impl<'a> Crowd<'a> {
 
     /// Fills `out` (`instances * bones` matrices) with frame `frame`'s palettes: FK per
     /// instance at its own phase, then its grid position. Frames of at least `PARALLEL_BONES`
-    /// matrices are split by instances over the crowd's threads.
+    /// matrices run on one thread or on all the crowd's, whichever their recent fills measured
+    /// faster (`ThreadChoice`); the palettes are the same either way.
     pub fn fill(&mut self, frame: usize, instances: usize, out: &mut [Mat4]) {
-        let threads = if instances * self.bones >= PARALLEL_BONES {
-            self.motions.len()
-        } else {
-            1
+        let matrices = instances * self.bones;
+        if matrices < PARALLEL_BONES || self.motions.len() == 1 {
+            self.fill_on(frame, instances, out, 1);
+            return;
+        }
+        let split = self.split.next();
+        let threads = match split {
+            Split::OneThread => 1,
+            Split::AllThreads => self.motions.len(),
         };
+        let started = Instant::now();
         self.fill_on(frame, instances, out, threads);
+        self.split
+            .record(split, started.elapsed().as_secs_f64() / matrices as f64);
     }
 
     /// `fill` on `threads` threads (1 to `threads()`), whatever the frame's size, the calling
@@ -386,15 +401,15 @@ mod tests {
 
     #[test]
     fn a_large_frame_is_split_and_still_equals_the_reference() {
-        // 128 x 1024 matrices: past PARALLEL_BONES, so `fill` uses both threads. Each entry is
-        // within the fast path's rounding of the definition (the bound derived in
-        // `synthetic_rig`'s tests, at the deepest level and the farthest grid place).
+        // 128 x 1024 matrices, past PARALLEL_BONES, split over both threads. Each entry is within
+        // the fast path's rounding of the definition (the bound derived in `synthetic_rig`'s
+        // tests, at the deepest level and the farthest grid place).
         let (bones, instances) = (1024, 128);
         assert!(bones * instances >= PARALLEL_BONES);
         let mut crowd = Crowd::synthetic(bones, 2.0, instances).with_threads(2);
         let mut fast = vec![Mat4::ZERO; bones * instances];
         let mut reference = vec![Mat4::ZERO; bones * instances];
-        crowd.fill(3, instances, &mut fast);
+        crowd.fill_on(3, instances, &mut fast, 2);
         crowd.fill_mat4(3, instances, &mut reference);
         // Depths up to 10 (11 levels); a 12 x 11 grid of spacing 2 puts no instance more than
         // 5.5 steps (11) from the centre on either axis.

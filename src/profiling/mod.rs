@@ -23,6 +23,7 @@ pub mod plan;
 pub mod plot;
 pub mod report;
 pub mod synthetic_rig;
+pub mod thread_choice;
 
 use std::sync::Arc;
 use std::time::Instant;
