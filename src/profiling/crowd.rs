@@ -216,8 +216,8 @@ impl<'a> Crowd<'a> {
 
     /// `fill` on `threads` threads (1 to `threads()`), whatever the frame's size, the calling
     /// thread one of them. The threads take the next instance from a shared queue (a lock held
-    /// for one `next()`, some 0.1 µs against an instance's FK of 10 µs or more), so a thread
-    /// that gets less of a busy core does less of the work. Each instance's palette depends
+    /// for one `next()`, tens of nanoseconds against an instance's FK: about 0.5 µs at 64
+    /// bones, 9 µs at 1024), so a thread that gets less of a busy core does less of the work. Each instance's palette depends
     /// only on its index and the frame, so the split does not change a bit.
     pub fn fill_on(&mut self, frame: usize, instances: usize, out: &mut [Mat4], threads: usize) {
         let bones = self.bones.max(1);
