@@ -22,6 +22,8 @@ pub mod measure;
 pub mod plan;
 pub mod plot;
 pub mod report;
+pub mod synthetic_rig;
+pub mod thread_choice;
 
 use std::sync::Arc;
 use std::time::Instant;
