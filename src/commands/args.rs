@@ -41,6 +41,15 @@ pub struct CharacterArgs {
     /// Which ASF bone ends at each fitted joint (joint_names.txt format); inferred when absent.
     #[arg(long, value_name = "FILE", requires = "rig")]
     pub joint_map: Option<PathBuf>,
+    /// How the capture drives the fitted skeleton.
+    #[command(flatten)]
+    pub motion: MotionArgs,
+}
+
+/// How a capture drives a fitted skeleton and which of its frames play: the flags `render`,
+/// `skin`, `view` and `export-gltf` share after their files.
+#[derive(clap::Args, Clone, Debug)]
+pub struct MotionArgs {
     /// seed: the fitted rest pose with the capture's local rotations; absolute: the capture's
     /// absolute bone orientations.
     #[arg(long, value_enum, default_value_t)]
@@ -139,10 +148,10 @@ impl CharacterArgs {
             asf: self.asf.clone(),
             amc: self.amc.clone(),
             joint_map: self.joint_map.clone(),
-            retarget: self.retarget.retarget(),
-            root_motion: self.root_motion.root_motion(),
-            frames: self.frames.unwrap_or(FrameRange::ALL),
-            timing: Timing::new(self.source_fps, self.fps)?,
+            retarget: self.motion.retarget.retarget(),
+            root_motion: self.motion.root_motion.root_motion(),
+            frames: self.motion.frames.unwrap_or(FrameRange::ALL),
+            timing: Timing::new(self.motion.source_fps, self.motion.fps)?,
         })
     }
 }

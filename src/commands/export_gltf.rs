@@ -42,7 +42,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
             summary.triangles,
             summary.keyframes,
             summary.duration,
-            args.inputs.fps,
+            args.inputs.motion.fps,
             files.join(" and ")
         );
     }

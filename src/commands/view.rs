@@ -8,9 +8,7 @@ use marionette::viewer::controls::controls_help;
 use marionette::viewer::display_available;
 use marionette::viewer::state::Look;
 
-use marionette::rig::FrameRange;
-
-use super::args::{CharacterArgs, LookArgs, RetargetArg, RootMotionArg, parse_upload};
+use super::args::{CharacterArgs, LookArgs, MotionArgs, parse_upload};
 use super::character::load_character;
 use super::render::CameraArg;
 use super::window::{NO_DISPLAY, WindowArgs, view_window};
@@ -62,21 +60,8 @@ pub struct ViewFiles {
     /// Which ASF bone ends at each fitted joint (joint_names.txt format); inferred when absent.
     #[arg(long, value_name = "FILE")]
     pub joint_map: Option<PathBuf>,
-    /// As for `render`.
-    #[arg(long, value_enum, default_value_t)]
-    pub retarget: RetargetArg,
-    /// As for `render`.
-    #[arg(long, value_enum, default_value_t)]
-    pub root_motion: RootMotionArg,
-    /// AMC frame numbers A..B (half-open), A.. or ..B.
-    #[arg(long, value_name = "A..B")]
-    pub frames: Option<FrameRange>,
-    /// Output frames per second.
-    #[arg(long, default_value_t = 30.0)]
-    pub fps: f64,
-    /// Frames per second of the capture.
-    #[arg(long, default_value_t = 120.0)]
-    pub source_fps: f64,
+    #[command(flatten)]
+    pub motion: MotionArgs,
 }
 
 impl ViewFiles {
@@ -111,11 +96,7 @@ impl ViewFiles {
             asf: file(&self.asf),
             amc: file(&self.amc),
             joint_map: self.joint_map.clone(),
-            retarget: self.retarget,
-            root_motion: self.root_motion,
-            frames: self.frames,
-            fps: self.fps,
-            source_fps: self.source_fps,
+            motion: self.motion.clone(),
         }))
     }
 }
