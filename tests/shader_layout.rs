@@ -193,6 +193,13 @@ fn every_palette_block_sits_where_the_strategies_bind_it_with_their_entry_size()
             shaders::SKIN_MAT3X4_VERT,
             BONE_STRIDE_MAT3X4,
         ),
+        (
+            "skin_instanced.vert",
+            shaders::SKIN_INSTANCED_VERT,
+            BONE_STRIDE,
+        ),
+        // The compute pre-skinning reads its palette where the vertex shaders do (set 1).
+        ("skin.comp", shaders::SKIN_COMP, BONE_STRIDE),
     ] {
         assert_eq!(
             bones_layout(spirv),
@@ -223,6 +230,15 @@ fn the_instance_push_constant_sits_after_the_ground() {
     assert_eq!(
         blocks.get("Instance"),
         Some(&vec![("bone_base".to_string(), INSTANCE_PUSH_OFFSET)]),
+        "{blocks:?}"
+    );
+    let blocks = block_offsets(shaders::SKIN_INSTANCED_VERT);
+    assert_eq!(
+        blocks.get("Instances"),
+        Some(&vec![(
+            "bones_per_instance".to_string(),
+            INSTANCE_PUSH_OFFSET
+        )]),
         "{blocks:?}"
     );
     assert_eq!(

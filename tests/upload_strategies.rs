@@ -1,6 +1,7 @@
 //! Every palette upload strategy renders the same pixels (the benchmark's correctness gate, run
-//! under validation), the transfer strategies are clean under synchronization validation with
-//! two frames in flight, `bench --quick` runs validation-clean and reports every strategy, and
+//! under validation), the strategies with barriers or one range per frame (the transfers,
+//! `instanced`, `compute-skin`'s dispatch) are clean under synchronization validation with two
+//! frames in flight, `bench --quick` runs validation-clean and reports every strategy, and
 //! `render --upload` changes nothing in the frames.
 
 mod common;
@@ -45,7 +46,9 @@ fn transfer_strategies_are_clean_under_synchronization_validation() {
                 UploadPath::Palette(UploadStrategy::StagingCopy),
                 UploadPath::Palette(UploadStrategy::UpdateBuffer),
                 UploadPath::Palette(UploadStrategy::SsboIndexed),
+                UploadPath::Palette(UploadStrategy::Instanced),
                 UploadPath::CpuSkinning,
+                UploadPath::ComputeSkin,
             ] {
                 let frames = gate::render_gate_frames(ctx, strategy, 64).expect("gate frames");
                 assert_eq!(frames.len(), gate::GATE_FRAMES, "{strategy}");
@@ -67,34 +70,38 @@ fn scratch(name: &str) -> std::path::PathBuf {
     dir
 }
 
-#[test]
-fn quick_bench_is_validation_clean_and_reports_every_strategy() {
-    let dir = scratch("bench_quick");
-    let json = dir.join("out.json");
-    // The quick preset with fewer frames: the figures are not the point here, the report is.
+/// Runs `marionette bench ARGS --quiet --json FILE` in scratch folder `name`, asserts it
+/// succeeded with no validation message, and returns the JSON report and stdout (the table).
+fn validated_bench(name: &str, args: &[&str]) -> (serde_json::Value, String) {
+    let json = scratch(name).join("out.json");
     let output = marionette()
-        .args([
-            "bench",
-            "--quick",
-            "--frames",
-            "3",
-            "--warmup",
-            "1",
-            "--quiet",
-            "--validate",
-            "--json",
-        ])
+        .arg("bench")
+        .args(args)
+        .args(["--quiet", "--json"])
         .arg(&json)
         .output()
         .expect("run bench");
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(output.status.success(), "{stderr}");
     assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).expect("json written"))
-            .expect("valid JSON");
+    let report = serde_json::from_str(&std::fs::read_to_string(&json).expect("json written"))
+        .expect("valid JSON");
+    (report, String::from_utf8_lossy(&output.stdout).into_owned())
+}
+
+#[test]
+fn quick_bench_is_validation_clean_and_reports_every_strategy() {
+    // The quick preset with fewer frames: the figures are not the point here, the report is.
+    let (report, stdout) = validated_bench(
+        "bench_quick",
+        &["--quick", "--frames", "3", "--warmup", "1", "--validate"],
+    );
     let gate = report["gate"].as_array().expect("gate");
-    assert_eq!(gate.len(), 8, "every strategy went through the gate");
+    assert_eq!(
+        gate.len(),
+        UploadPath::ALL.len(),
+        "every strategy went through the gate"
+    );
     let cells = report["cells"].as_array().expect("cells");
     for strategy in UploadPath::ALL {
         let measured = cells
@@ -113,8 +120,51 @@ fn quick_bench_is_validation_clean_and_reports_every_strategy() {
         );
     }
     assert_eq!(report["acceptance"].as_array().map(Vec::len), Some(2));
-    let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(stdout.contains("acceptance targets"), "{stdout}");
+}
+
+#[test]
+fn instanced_and_compute_skin_pass_the_gate_under_synchronization_validation_with_their_draw_counts()
+ {
+    let (report, _) = validated_bench(
+        "bench_crowd_sync",
+        &[
+            "--strategies",
+            "ubo-dynamic,instanced,compute-skin",
+            "--mesh",
+            "tiny",
+            "--bones",
+            "31",
+            "--instances",
+            "1,16",
+            "--frames",
+            "2",
+            "--warmup",
+            "1",
+            "--validate-sync",
+        ],
+    );
+    for g in report["gate"].as_array().expect("gate") {
+        assert_eq!(g["verdict"], "byte-identical", "{g}");
+    }
+    // Per frame, by construction: one draw per instance, one draw for all with instancing, and
+    // compute-skin's one dispatch before one pass-through draw per instance.
+    let expected = [
+        ("ubo-dynamic", 16, 16, 0),
+        ("instanced", 16, 1, 0),
+        ("compute-skin", 16, 16, 1),
+        ("instanced", 1, 1, 0),
+        ("compute-skin", 1, 1, 1),
+    ];
+    let cells = report["cells"].as_array().expect("cells");
+    for (strategy, instances, draws, dispatches) in expected {
+        let cell = cells
+            .iter()
+            .find(|c| c["strategy"] == strategy && c["instances"] == instances)
+            .unwrap_or_else(|| panic!("{strategy} x {instances} measured"));
+        assert_eq!(cell["draw_calls"], draws, "{strategy} x {instances}");
+        assert_eq!(cell["dispatches"], dispatches, "{strategy} x {instances}");
+    }
 }
 
 #[test]
@@ -148,7 +198,13 @@ fn render_upload_changes_no_pixel() {
     };
     let reference = scratch("upload_default");
     render("ubo-dynamic", &reference);
-    for upload in ["ssbo-indexed", "staging-copy", "ubo-mat3x4"] {
+    for upload in [
+        "ssbo-indexed",
+        "staging-copy",
+        "ubo-mat3x4",
+        "instanced",
+        "compute-skin",
+    ] {
         let dir = scratch(&format!("upload_{upload}"));
         render(upload, &dir);
         for frame in ["frame_00000.png", "frame_00001.png", "frame_00002.png"] {

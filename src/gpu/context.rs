@@ -475,9 +475,12 @@ fn create_device(
     if present {
         device_extensions.push(ash::khr::swapchain::NAME.as_ptr());
     }
+    // maintenance4 (required of every Vulkan 1.3 device): glslang writes a compute shader's
+    // workgroup size as LocalSizeId for SPIR-V 1.6, which needs it (shaders/skin.comp).
     let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
         .dynamic_rendering(true)
-        .synchronization2(true);
+        .synchronization2(true)
+        .maintenance4(true);
     // Vertex-stage storage writes let the skinning shader capture its own output
     // (`skin --gpu`); every desktop driver and lavapipe offer them.
     let core_features = vk::PhysicalDeviceFeatures::default()
@@ -672,9 +675,12 @@ fn describe_device(
     unsafe { instance.get_physical_device_features2(pd, &mut features2) };
     let vertex_stores = features2.features.vertex_pipeline_stores_and_atomics == vk::TRUE;
     let large_points = features2.features.large_points == vk::TRUE;
-    if features13.dynamic_rendering == vk::FALSE || features13.synchronization2 == vk::FALSE {
+    if features13.dynamic_rendering == vk::FALSE
+        || features13.synchronization2 == vk::FALSE
+        || features13.maintenance4 == vk::FALSE
+    {
         return Err(format!(
-            "{name} lacks dynamic rendering or synchronization2"
+            "{name} lacks dynamic rendering, synchronization2 or maintenance4"
         ));
     }
     // SAFETY: as above.

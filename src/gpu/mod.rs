@@ -6,6 +6,7 @@
 
 pub mod buffer;
 pub mod command;
+pub mod compute_skin;
 pub mod context;
 pub mod descriptor;
 pub mod error;

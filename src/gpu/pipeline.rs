@@ -1,4 +1,5 @@
-//! Pipeline layouts and graphics pipelines for dynamic rendering (no render passes).
+//! Pipeline layouts, graphics pipelines for dynamic rendering (no render passes) and compute
+//! pipelines.
 
 use std::sync::Arc;
 
@@ -141,6 +142,35 @@ impl Pipeline {
         .call("vkCreateGraphicsPipelines")?;
         let raw = pipelines[0];
         ctx.name(raw, desc.name);
+        Ok(Pipeline {
+            ctx: ctx.clone(),
+            raw,
+        })
+    }
+
+    /// A compute pipeline running `shader`'s `main` with `layout`.
+    pub fn compute(
+        ctx: &Arc<Context>,
+        name: &str,
+        layout: &PipelineLayout,
+        shader: &ShaderModule,
+    ) -> GpuResult<Pipeline> {
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(shader.raw())
+            .name(c"main");
+        let info = vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(layout.raw());
+        // SAFETY: the module and layout are alive across the call; destroyed in Drop.
+        let pipelines = unsafe {
+            ctx.device()
+                .create_compute_pipelines(vk::PipelineCache::null(), &[info], None)
+        }
+        .map_err(|(_, result)| result)
+        .call("vkCreateComputePipelines")?;
+        let raw = pipelines[0];
+        ctx.name(raw, name);
         Ok(Pipeline {
             ctx: ctx.clone(),
             raw,

@@ -9,6 +9,8 @@
 //! rendering pass, a missing binding) are the validation layer's to catch; the size and
 //! alignment rules a method can check itself, it checks, and returns an error.
 
+use std::cell::Cell;
+
 use ash::vk;
 
 use super::buffer::Buffer;
@@ -23,12 +25,30 @@ pub const UPDATE_BUFFER_MAX_BYTES: usize = 65536;
 pub struct Recorder<'a> {
     ctx: &'a Context,
     cmd: vk::CommandBuffer,
+    /// Draw and dispatch commands recorded so far: `bench` reports them per frame.
+    draws: Cell<u32>,
+    dispatches: Cell<u32>,
 }
 
 impl<'a> Recorder<'a> {
     /// Wraps `cmd`, which the caller has begun (see `CommandPool::record_with`).
     pub(crate) fn new(ctx: &'a Context, cmd: vk::CommandBuffer) -> Recorder<'a> {
-        Recorder { ctx, cmd }
+        Recorder {
+            ctx,
+            cmd,
+            draws: Cell::new(0),
+            dispatches: Cell::new(0),
+        }
+    }
+
+    /// The draw commands (`vkCmdDraw`, `vkCmdDrawIndexed`) recorded so far.
+    pub fn draw_calls(&self) -> u32 {
+        self.draws.get()
+    }
+
+    /// The `vkCmdDispatch` commands recorded so far.
+    pub fn dispatches(&self) -> u32 {
+        self.dispatches.get()
     }
 
     pub fn ctx(&self) -> &Context {
@@ -62,9 +82,55 @@ impl<'a> Recorder<'a> {
         };
     }
 
-    /// Binds `sets` from `first_set` on; one dynamic offset per dynamic descriptor, in order.
+    pub fn bind_compute_pipeline(&self, pipeline: &Pipeline) {
+        // SAFETY: the command buffer is recording; the pipeline is alive (borrowed).
+        unsafe {
+            self.device().cmd_bind_pipeline(
+                self.cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                pipeline.raw(),
+            )
+        };
+    }
+
+    /// Binds `sets` from `first_set` on for the graphics pipelines; one dynamic offset per
+    /// dynamic descriptor, in order.
     pub fn bind_descriptor_sets(
         &self,
+        layout: &PipelineLayout,
+        first_set: u32,
+        sets: &[vk::DescriptorSet],
+        dynamic_offsets: &[u32],
+    ) {
+        self.bind_sets_at(
+            vk::PipelineBindPoint::GRAPHICS,
+            layout,
+            first_set,
+            sets,
+            dynamic_offsets,
+        );
+    }
+
+    /// `bind_descriptor_sets` for the compute pipelines.
+    pub fn bind_compute_descriptor_sets(
+        &self,
+        layout: &PipelineLayout,
+        first_set: u32,
+        sets: &[vk::DescriptorSet],
+        dynamic_offsets: &[u32],
+    ) {
+        self.bind_sets_at(
+            vk::PipelineBindPoint::COMPUTE,
+            layout,
+            first_set,
+            sets,
+            dynamic_offsets,
+        );
+    }
+
+    fn bind_sets_at(
+        &self,
+        bind_point: vk::PipelineBindPoint,
         layout: &PipelineLayout,
         first_set: u32,
         sets: &[vk::DescriptorSet],
@@ -75,7 +141,7 @@ impl<'a> Recorder<'a> {
         unsafe {
             self.device().cmd_bind_descriptor_sets(
                 self.cmd,
-                vk::PipelineBindPoint::GRAPHICS,
+                bind_point,
                 layout.raw(),
                 first_set,
                 sets,
@@ -176,6 +242,7 @@ impl<'a> Recorder<'a> {
     }
 
     pub fn draw(&self, vertex_count: u32, instance_count: u32) {
+        self.draws.set(self.draws.get() + 1);
         // SAFETY: recording inside a rendering pass with a pipeline bound (validation checks).
         unsafe {
             self.device()
@@ -184,10 +251,22 @@ impl<'a> Recorder<'a> {
     }
 
     pub fn draw_indexed(&self, index_count: u32, instance_count: u32) {
+        self.draws.set(self.draws.get() + 1);
         // SAFETY: as in draw, with an index buffer bound.
         unsafe {
             self.device()
                 .cmd_draw_indexed(self.cmd, index_count, instance_count, 0, 0, 0)
+        };
+    }
+
+    /// `vkCmdDispatch` of `groups` workgroups (x, y, z).
+    pub fn dispatch(&self, groups: [u32; 3]) {
+        self.dispatches.set(self.dispatches.get() + 1);
+        // SAFETY: recording outside a rendering pass with a compute pipeline bound (validation
+        // checks the bindings; the counts are within the device's limits by the caller's check).
+        unsafe {
+            self.device()
+                .cmd_dispatch(self.cmd, groups[0], groups[1], groups[2])
         };
     }
 

@@ -24,9 +24,13 @@ pub const SKIN_SSBO_VERT: &[u8] = spirv!("skin_ssbo.vert");
 pub const SKIN_SSBO_INDEXED_VERT: &[u8] = spirv!("skin_ssbo_indexed.vert");
 /// GPU skinning, 48-byte palette entries (ubo-mat3x4).
 pub const SKIN_MAT3X4_VERT: &[u8] = spirv!("skin_mat3x4.vert");
+/// GPU skinning of every instance in one draw, palette from gl_InstanceIndex (instanced).
+pub const SKIN_INSTANCED_VERT: &[u8] = spirv!("skin_instanced.vert");
 pub const SKIN_DQS_VERT: &[u8] = spirv!("skin_dqs.vert");
-/// Pass-through for CPU-skinned vertices (cpu-skinning).
+/// Pass-through for pre-skinned vertices (cpu-skinning, compute-skin).
 pub const CPU_SKINNED_VERT: &[u8] = spirv!("cpu_skinned.vert");
+/// Linear blend skinning of every instance's vertices into a vertex buffer (compute-skin).
+pub const SKIN_COMP: &[u8] = spirv!("skin.comp");
 pub const GRID_VERT: &[u8] = spirv!("grid.vert");
 pub const GRID_FRAG: &[u8] = spirv!("grid.frag");
 /// The skeleton overlay: world-space lines and points in a flat colour.

@@ -60,6 +60,10 @@ pub struct CellResult {
     pub frames: usize,
     /// Bytes the host writes per frame: palettes (or skinned vertices for cpu-skinning).
     pub bytes_per_frame: u64,
+    /// Draw commands a frame records (every pass), and compute dispatches (compute-skin):
+    /// the same in every frame of a cell.
+    pub draw_calls: u32,
+    pub dispatches: u32,
     /// CPU palette computation: FK of every instance plus its placement in the grid.
     pub fk: Stats,
     pub cpu_skinning: Stats,
@@ -230,6 +234,8 @@ pub fn measure_cell(
         instances,
         frames: kept.len(),
         bytes_per_frame: bytes,
+        draw_calls: kept.iter().map(|(t, _)| t.draw_calls).max().unwrap_or(0),
+        dispatches: kept.iter().map(|(t, _)| t.dispatches).max().unwrap_or(0),
         fk: of(&|t| t.prepare),
         cpu_skinning: of(&|t| t.cpu_skinning),
         host_write: of(&|t| t.host_write),

@@ -46,7 +46,7 @@ pub const FRAMES: usize = 40;
 pub const WARMUP: usize = 5;
 
 impl Plan {
-    /// `--quick`: bones {31, 1024} x instances {1, 128} x every strategy on the tiny mesh.
+    /// `--quick`: bones {31, 1024} x instances {1, 128} x every upload path on the tiny mesh.
     pub fn quick() -> Plan {
         Plan {
             name: "quick".into(),
@@ -114,7 +114,8 @@ mod tests {
 
     #[test]
     fn the_quick_preset_is_2_by_2_by_every_strategy() {
-        assert_eq!(Plan::quick().cell_count(), 2 * 2 * 8);
+        // Eight palette strategies, cpu-skinning and compute-skin.
+        assert_eq!(Plan::quick().cell_count(), 2 * 2 * 10);
     }
 
     #[test]
@@ -122,6 +123,6 @@ mod tests {
         let full = Plan::full();
         assert_eq!(full.instances_for(MeshKind::Tiny), vec![1, 16, 128, 1024]);
         assert_eq!(full.instances_for(MeshKind::Character), vec![1, 16]);
-        assert_eq!(full.cell_count(), (4 + 2) * 4 * 8);
+        assert_eq!(full.cell_count(), (4 + 2) * 4 * 10);
     }
 }

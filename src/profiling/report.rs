@@ -15,6 +15,15 @@ pub const WRITE_TARGET: f64 = 0.5;
 /// At 31 bones x 1 instance on the tiny mesh, the frame stays within this multiple of the floor.
 pub const FLOOR_TARGET: f64 = 1.5;
 
+/// A cell's draw calls per frame, with its dispatches after a `+` when it has any.
+fn draws_column(c: &CellResult) -> String {
+    if c.dispatches == 0 {
+        c.draw_calls.to_string()
+    } else {
+        format!("{}+{}", c.draw_calls, c.dispatches)
+    }
+}
+
 /// One acceptance target of the issue, as measured.
 #[derive(Clone, Debug)]
 pub struct Acceptance {
@@ -185,15 +194,16 @@ impl Report {
             }
             let _ = writeln!(
                 out,
-                "\n{} mesh: medians in µs (frame also p90); write and memcpy in GB/s; ratio = write / memcpy; pass = the empty pass",
+                "\n{} mesh: medians in µs (frame also p90); draws = draw calls per frame (+ compute dispatches); write and memcpy in GB/s; ratio = write / memcpy; pass = the empty pass",
                 mesh.name()
             );
             let _ = writeln!(
                 out,
-                "  {:<16} {:>5} {:>5} {:>10} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8} {:>7} {:>7} {:>7} {:>7} {:>6} {:>6} {:>6}",
+                "  {:<16} {:>5} {:>5} {:>7} {:>10} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8} {:>7} {:>7} {:>7} {:>7} {:>6} {:>6} {:>6}",
                 "strategy",
                 "bones",
                 "inst",
+                "draws",
                 "KiB/frame",
                 "fk",
                 "cpuskin",
@@ -215,10 +225,11 @@ impl Report {
                 let us = |s: Stats| s.median * 1e6;
                 let _ = writeln!(
                     out,
-                    "  {:<16} {:>5} {:>5} {:>10.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>9.1} {:>9} {:>9.1} {:>8} {:>7.1} {:>7.1} {:>7.2} {:>7.2} {:>6.2} {:>6.1} {:>6.1}",
+                    "  {:<16} {:>5} {:>5} {:>7} {:>10.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>9.1} {:>9} {:>9.1} {:>8} {:>7.1} {:>7.1} {:>7.2} {:>7.2} {:>6.2} {:>6.1} {:>6.1}",
                     c.strategy.name(),
                     c.bones,
                     c.instances,
+                    draws_column(c),
                     c.bytes_per_frame as f64 / 1024.0,
                     us(c.fk),
                     us(c.cpu_skinning),
@@ -332,6 +343,8 @@ impl Report {
                 "instances": c.instances,
                 "frames": c.frames,
                 "bytes_per_frame": c.bytes_per_frame,
+                "draw_calls": c.draw_calls,
+                "dispatches": c.dispatches,
                 "fk": stats(c.fk),
                 "cpu_skinning": stats(c.cpu_skinning),
                 "host_write": stats(c.host_write),
@@ -369,7 +382,7 @@ impl Report {
     /// One row per cell; times in microseconds.
     pub fn csv(&self) -> String {
         let mut out = String::from(
-            "strategy,mesh,bones,instances,frames,bytes_per_frame,fk_us,fk_p90_us,cpu_skinning_us,host_write_us,host_write_p90_us,record_us,submit_wait_us,frame_us,frame_p90_us,gpu_transfer_us,gpu_total_us,memcpy_us,write_gb_s,memcpy_gb_s,write_over_memcpy,floor_us,pass_floor_us,host_spans_timestamped\n",
+            "strategy,mesh,bones,instances,frames,bytes_per_frame,draw_calls,dispatches,fk_us,fk_p90_us,cpu_skinning_us,host_write_us,host_write_p90_us,record_us,submit_wait_us,frame_us,frame_p90_us,gpu_transfer_us,gpu_total_us,memcpy_us,write_gb_s,memcpy_gb_s,write_over_memcpy,floor_us,pass_floor_us,host_spans_timestamped\n",
         );
         let opt = |s: Option<Stats>| {
             s.map(|s| format!("{:.3}", s.median * 1e6))
@@ -378,13 +391,15 @@ impl Report {
         for c in &self.cells {
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{},{:.3},{:.4},{:.4},{:.4},{:.3},{:.3},{}",
+                "{},{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{},{:.3},{:.4},{:.4},{:.4},{:.3},{:.3},{}",
                 c.strategy.name(),
                 c.mesh.name(),
                 c.bones,
                 c.instances,
                 c.frames,
                 c.bytes_per_frame,
+                c.draw_calls,
+                c.dispatches,
                 c.fk.median * 1e6,
                 c.fk.p90 * 1e6,
                 c.cpu_skinning.median * 1e6,

@@ -4,9 +4,11 @@
 //! which must render the same image (docs/profiling.md); the method changes the image.
 //!
 //! `cpu-skinning` is an upload path, not a skinning method: it runs the same LBS, on the CPU,
-//! and uploads the skinned vertices instead of a palette. So it sits beside the seven palette
-//! strategies here, while `gpu::palette::UploadStrategy` holds only ways of uploading palettes
-//! and its `create` accepts every value it is given.
+//! and uploads the skinned vertices instead of a palette. `compute-skin` runs it in a compute
+//! shader before the passes, which then draw the skinned vertices as `cpu-skinning`'s are drawn.
+//! So both sit beside the eight palette strategies here, while `gpu::palette::UploadStrategy`
+//! holds only ways of uploading palettes to a vertex shader and its `create` accepts every value
+//! it is given.
 
 use std::fmt;
 
@@ -32,6 +34,10 @@ pub enum UploadPath {
     /// CPU skinning (`cpu-skinning`): LBS on the CPU, the skinned vertices uploaded each frame
     /// (`gpu::palette::VertexStream`, `skin::batch`).
     CpuSkinning,
+    /// Compute pre-skinning (`compute-skin`): the palettes go up packed, a compute shader skins
+    /// every instance into a device-local vertex buffer, the passes draw it
+    /// (`gpu::compute_skin`).
+    ComputeSkin,
 }
 
 impl Default for UploadPath {
@@ -41,16 +47,18 @@ impl Default for UploadPath {
 }
 
 const CPU_SKINNING: &str = "cpu-skinning";
+const COMPUTE_SKIN: &str = "compute-skin";
 
 impl UploadPath {
-    /// Every palette strategy in its order, then `cpu-skinning`.
-    pub const ALL: [UploadPath; UploadStrategy::ALL.len() + 1] = {
-        let mut all = [UploadPath::CpuSkinning; UploadStrategy::ALL.len() + 1];
+    /// Every palette strategy in its order, then `cpu-skinning` and `compute-skin`.
+    pub const ALL: [UploadPath; UploadStrategy::ALL.len() + 2] = {
+        let mut all = [UploadPath::CpuSkinning; UploadStrategy::ALL.len() + 2];
         let mut k = 0;
         while k < UploadStrategy::ALL.len() {
             all[k] = UploadPath::Palette(UploadStrategy::ALL[k]);
             k += 1;
         }
+        all[k + 1] = UploadPath::ComputeSkin;
         all
     };
 
@@ -59,7 +67,14 @@ impl UploadPath {
         match self {
             UploadPath::Palette(strategy) => strategy.name(),
             UploadPath::CpuSkinning => CPU_SKINNING,
+            UploadPath::ComputeSkin => COMPUTE_SKIN,
         }
+    }
+
+    /// Whether the vertices arrive at the vertex shader already skinned (by the CPU or a
+    /// compute shader), so that every pass draws them through the pass-through shader.
+    pub fn pre_skinned(self) -> bool {
+        matches!(self, UploadPath::CpuSkinning | UploadPath::ComputeSkin)
     }
 
     pub fn from_name(name: &str) -> Option<UploadPath> {
@@ -70,17 +85,18 @@ impl UploadPath {
     pub fn unsupported_reason(self, ctx: &Context) -> Option<String> {
         match self {
             UploadPath::Palette(strategy) => strategy.unsupported_reason(ctx),
-            UploadPath::CpuSkinning => None,
+            UploadPath::CpuSkinning | UploadPath::ComputeSkin => None,
         }
     }
 
-    /// The palette this path uploads for `skinning`, or `None` when the CPU skins. Dual
-    /// quaternions have one way up, the `ubo-dynamic` way, and the CPU path skins with LBS only;
-    /// any other pair is refused with the reason.
+    /// The palette this path uploads to the vertex shader for `skinning`, or `None` when the
+    /// vertices arrive skinned (`cpu-skinning`, `compute-skin`). Dual quaternions have one way
+    /// up, the `ubo-dynamic` way, and the pre-skinning paths skin with LBS only; any other pair
+    /// is refused with the reason.
     pub fn palette(self, skinning: Skinning) -> Result<Option<Palette>, String> {
         match (skinning, self) {
             (Skinning::Lbs, UploadPath::Palette(strategy)) => Ok(Some(Palette::Matrices(strategy))),
-            (Skinning::Lbs, UploadPath::CpuSkinning) => Ok(None),
+            (Skinning::Lbs, UploadPath::CpuSkinning | UploadPath::ComputeSkin) => Ok(None),
             (Skinning::Dqs, UploadPath::Palette(UploadStrategy::UboDynamic)) => {
                 Ok(Some(Palette::DualQuats))
             }
@@ -115,7 +131,9 @@ mod tests {
                 "staging-copy",
                 "update-buffer",
                 "ubo-mat3x4",
-                "cpu-skinning"
+                "instanced",
+                "cpu-skinning",
+                "compute-skin"
             ]
         );
         for path in UploadPath::ALL {
@@ -135,6 +153,8 @@ mod tests {
         );
         assert_eq!(UploadPath::CpuSkinning.palette(Skinning::Lbs), Ok(None));
         assert!(UploadPath::CpuSkinning.palette(Skinning::Dqs).is_err());
+        assert_eq!(UploadPath::ComputeSkin.palette(Skinning::Lbs), Ok(None));
+        assert!(UploadPath::ComputeSkin.palette(Skinning::Dqs).is_err());
         assert!(
             UploadPath::Palette(UploadStrategy::UboMat3x4)
                 .palette(Skinning::Dqs)

@@ -17,6 +17,7 @@
 //! | `staging-copy` | device-local uniform buffer, filled by `vkCmdCopyBuffer` | dynamic offset |
 //! | `update-buffer` | device-local uniform buffer, filled by `vkCmdUpdateBuffer` | dynamic offset |
 //! | `ubo-mat3x4` | host-visible ring, uniform buffer, 48-byte entries | dynamic offset |
+//! | `instanced` | host-visible ring, one storage range per frame | `gl_InstanceIndex` of one draw for all |
 //!
 //! Their fixed facts (name, entry encoding, descriptor type, shader, what the device must offer)
 //! are rows of one table (`properties`), and every slot, offset and size comes from one
@@ -33,10 +34,11 @@
 mod device_palette;
 mod dynamic_palette;
 mod encoding;
+mod indexed;
 mod layout;
+mod packed;
 mod properties;
 mod push_descriptor;
-mod ssbo_indexed;
 mod staging_copy;
 mod update_buffer;
 mod vertex_stream;
@@ -51,13 +53,14 @@ use super::error::{GpuError, GpuResult};
 use super::pipeline::PipelineLayout;
 use super::recorder::Recorder;
 use dynamic_palette::DynamicPalette;
+use indexed::IndexedPalette;
 use push_descriptor::PushDescriptor;
-use ssbo_indexed::SsboIndexed;
 use staging_copy::StagingCopy;
 use update_buffer::UpdateBuffer;
 
 pub use encoding::Encoding;
 pub use layout::{PaletteLayout, offset_alignment};
+pub use packed::PackedPalettes;
 pub use properties::{Palette, PaletteProperties, Requirement, UploadStrategy};
 pub use vertex_stream::VertexStream;
 
@@ -118,6 +121,13 @@ pub trait PaletteSource {
     /// Binds what every draw of the frame shares (inside the pass, before the first draw).
     fn bind_frame(&self, _rec: &Recorder<'_>, _layout: &PipelineLayout, _frame: u32) {}
 
+    /// Whether one draw with `instanceCount` = the frame's instances draws them all (the shader
+    /// finds each palette from `gl_InstanceIndex`); otherwise each instance is a draw of its own,
+    /// after `bind_instance`.
+    fn draws_every_instance_at_once(&self) -> bool {
+        false
+    }
+
     /// Points the next draw at palette `instance` of frame slot `frame`.
     fn bind_instance(
         &self,
@@ -146,7 +156,7 @@ pub fn create(
         return Err(GpuError::Unsupported(reason));
     }
     use UploadStrategy::{
-        PushDescriptor as Push, SsboDynamic, SsboIndexed as Indexed, StagingCopy as Staging,
+        Instanced, PushDescriptor as Push, SsboDynamic, SsboIndexed, StagingCopy as Staging,
         UboDynamic, UboMat3x4, UpdateBuffer as Update,
     };
     // The dynamic-offset ring serves every palette that differs only in its table row.
@@ -154,7 +164,9 @@ pub fn create(
         Palette::DualQuats | Palette::Matrices(UboDynamic | SsboDynamic | UboMat3x4) => {
             Box::new(DynamicPalette::new(ctx, palette, spec)?)
         }
-        Palette::Matrices(Indexed) => Box::new(SsboIndexed::new(ctx, spec)?),
+        Palette::Matrices(strategy @ (SsboIndexed | Instanced)) => {
+            Box::new(IndexedPalette::new(ctx, strategy, spec)?)
+        }
         Palette::Matrices(Push) => Box::new(PushDescriptor::new(ctx, spec)?),
         Palette::Matrices(Staging) => Box::new(StagingCopy::new(ctx, spec)?),
         Palette::Matrices(Update) => Box::new(UpdateBuffer::new(ctx, spec)?),

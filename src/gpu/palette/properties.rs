@@ -8,7 +8,7 @@ use super::encoding::Encoding;
 use crate::gpu::context::Context;
 use crate::gpu::shaders;
 
-/// The seven ways of uploading a palette of skinning matrices that `bench` compares. Every one
+/// The eight ways of uploading a palette of skinning matrices that `bench` compares. Every one
 /// renders the same pixels; they differ in where the bytes live and how a draw finds its palette
 /// (docs/profiling.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, PartialOrd, Ord)]
@@ -21,6 +21,7 @@ pub enum UploadStrategy {
     StagingCopy,
     UpdateBuffer,
     UboMat3x4,
+    Instanced,
 }
 
 /// What a palette holds, which decides the blend the vertex shader computes: linear blend
@@ -79,7 +80,7 @@ pub struct PaletteProperties {
 }
 
 /// Indexed by `UploadStrategy as usize`, in the order of `UploadStrategy::ALL`.
-const STRATEGIES: [PaletteProperties; 7] = [
+const STRATEGIES: [PaletteProperties; 8] = [
     PaletteProperties {
         name: "ubo-dynamic",
         description: "each instance's palette in its own slice of a persistently mapped ring, read as a uniform buffer (mat4 bones[MAX_BONES], shaders/skin.vert) and selected by a dynamic offset; no copy, the host writes where the shader reads",
@@ -136,6 +137,14 @@ const STRATEGIES: [PaletteProperties; 7] = [
         shader: shaders::SKIN_MAT3X4_VERT,
         requires: Requirement::Core,
     },
+    PaletteProperties {
+        name: "instanced",
+        description: "every instance's palette back to back in one storage range per frame slot, as for ssbo-indexed, drawn by one vkCmdDrawIndexed with instanceCount = N; the vertex shader reads bone k of instance gl_InstanceIndex at gl_InstanceIndex * bones + k (shaders/skin_instanced.vert)",
+        encoding: Encoding::Mat4,
+        descriptor: vk::DescriptorType::STORAGE_BUFFER_DYNAMIC,
+        shader: shaders::SKIN_INSTANCED_VERT,
+        requires: Requirement::Core,
+    },
 ];
 
 /// Dual quaternion skinning's palette (`--skinning dqs`): not an upload strategy of its own but
@@ -150,7 +159,7 @@ const DUAL_QUATS: PaletteProperties = PaletteProperties {
 };
 
 impl UploadStrategy {
-    pub const ALL: [UploadStrategy; 7] = [
+    pub const ALL: [UploadStrategy; 8] = [
         UploadStrategy::UboDynamic,
         UploadStrategy::SsboDynamic,
         UploadStrategy::SsboIndexed,
@@ -158,6 +167,7 @@ impl UploadStrategy {
         UploadStrategy::StagingCopy,
         UploadStrategy::UpdateBuffer,
         UploadStrategy::UboMat3x4,
+        UploadStrategy::Instanced,
     ];
 
     pub fn properties(self) -> &'static PaletteProperties {
@@ -218,6 +228,7 @@ mod tests {
             "staging-copy",
             "update-buffer",
             "ubo-mat3x4",
+            "instanced",
         ];
         assert_eq!(STRATEGIES.len(), UploadStrategy::ALL.len());
         for (k, strategy) in UploadStrategy::ALL.into_iter().enumerate() {

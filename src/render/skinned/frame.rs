@@ -131,7 +131,10 @@ impl SkinnedRenderer {
         let frame = &self.frames[draw.slot];
         frame.fence.reset()?;
         self.pool.record_with(frame.cmd, |rec| {
-            self.record_frame(rec, index, draw, target, finish)
+            self.record_frame(rec, index, draw, target, finish)?;
+            timings.draw_calls = rec.draw_calls();
+            timings.dispatches = rec.dispatches();
+            Ok(())
         })?;
         timings.record = recording.elapsed().as_secs_f64();
         let submitting = Instant::now();
@@ -170,6 +173,11 @@ impl SkinnedRenderer {
                 let upload = Instant::now();
                 cpu.stream
                     .write(ring_slot, bytemuck::cast_slice(&cpu.skinned[..vertices]))?;
+                timings.host_write = upload.elapsed().as_secs_f64();
+            }
+            Deformation::Compute(compute) => {
+                let upload = Instant::now();
+                compute.write(ring_slot, palettes)?;
                 timings.host_write = upload.elapsed().as_secs_f64();
             }
         }
@@ -218,6 +226,12 @@ impl SkinnedRenderer {
         if let Deformation::Palette(source) = &self.deformation {
             rec.begin_label("palette transfers");
             source.record_transfers(rec, draw.ring_slot)?;
+            rec.end_label();
+        }
+        if let Deformation::Compute(compute) = &self.deformation {
+            // Skinned once here, before every pass that draws the vertices.
+            rec.begin_label("compute skinning");
+            compute.record(rec, draw.ring_slot, draw.instances)?;
             rec.end_label();
         }
         if let Some(compare) = &self.compare {
@@ -309,11 +323,11 @@ impl SkinnedRenderer {
                 rec.bind_graphics_pipeline(pipeline);
                 self.draw_palette_instances(rec, &**source, layout, draw)?;
             }
-            (None, Deformation::Cpu(cpu)) => {
+            (None, deformation @ (Deformation::Cpu(_) | Deformation::Compute(_))) => {
                 rec.bind_graphics_pipeline(pipeline);
                 rec.bind_vertex_buffers(1, &[(&self.mesh.albedo, 0)]);
                 for instance in 0..draw.instances {
-                    cpu.stream.bind_instance(rec, 0, draw.ring_slot, instance);
+                    deformation.bind_pre_skinned(rec, 0, draw.ring_slot, instance);
                     rec.draw_indexed(self.mesh.index_count, 1);
                 }
             }
@@ -335,6 +349,11 @@ impl SkinnedRenderer {
     ) -> Result<(), GpuError> {
         self.mesh.bind_skinning_inputs(rec);
         source.bind_frame(rec, layout, draw.ring_slot);
+        if source.draws_every_instance_at_once() {
+            // One call for the crowd: gl_InstanceIndex finds each instance's palette.
+            rec.draw_indexed(self.mesh.index_count, draw.instances);
+            return Ok(());
+        }
         for instance in 0..draw.instances {
             source.bind_instance(rec, layout, draw.ring_slot, instance)?;
             rec.draw_indexed(self.mesh.index_count, 1);

@@ -13,7 +13,9 @@
 //! How the palettes travel is the upload strategy's business (`crate::gpu::palette`): the
 //! default, `ubo-dynamic`, writes them into a persistently mapped ring that the shader reads as
 //! a uniform buffer. `cpu-skinning` skins the vertices on the CPU instead (`crate::skin::batch`)
-//! and streams them through the same kind of ring.
+//! and streams them through the same kind of ring; `compute-skin` skins them in a compute shader
+//! recorded before the pass (`crate::gpu::compute_skin`). Both draw the skinned vertices with
+//! the pass-through shader.
 //!
 //! This file holds the types, the constructor (a list of steps) and the public API;
 //! `setup.rs` the constructor's steps, each creating one group of Vulkan objects; `frame.rs`
@@ -29,6 +31,7 @@ use glam::{Mat4, Vec3, Vec4};
 use crate::gpu::Context;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::command::{CommandPool, Fence};
+use crate::gpu::compute_skin::ComputeSkin;
 use crate::gpu::image::{RenderTarget, TargetFormats, offscreen_formats};
 use crate::gpu::palette::{PaletteSource, VertexStream};
 use crate::gpu::pass::{self, Readback};
@@ -182,6 +185,29 @@ enum Deformation {
     Palette(Box<dyn PaletteSource>),
     /// CPU skinning (`cpu-skinning`): skinned vertices stream to a pass-through shader.
     Cpu(Box<CpuSkinning>),
+    /// Compute pre-skinning (`compute-skin`): the palettes go up packed, a dispatch before the
+    /// pass skins every instance into a device-local vertex buffer, drawn like `Cpu`'s.
+    Compute(Box<ComputeSkin>),
+}
+
+impl Deformation {
+    /// Binds instance `instance`'s pre-skinned vertices of ring slot `frame` as vertex buffer
+    /// `binding`; false (nothing bound) when the vertex shader skins. Every pass that draws the
+    /// mesh (the main pass, a shadow pass) binds them the same way, so they are skinned once.
+    fn bind_pre_skinned(
+        &self,
+        rec: &Recorder<'_>,
+        binding: u32,
+        frame: u32,
+        instance: u32,
+    ) -> bool {
+        match self {
+            Deformation::Cpu(cpu) => cpu.stream.bind_instance(rec, binding, frame, instance),
+            Deformation::Compute(compute) => compute.bind_instance(rec, binding, frame, instance),
+            Deformation::Palette(_) => return false,
+        }
+        true
+    }
 }
 
 struct CpuSkinning {
@@ -247,6 +273,10 @@ pub struct FrameTimings {
     /// end of the pass.
     pub gpu_transfer: Option<f64>,
     pub gpu_total: Option<f64>,
+    /// Draw commands the frame recorded (every pass: mesh, ground, overlay, HUD) and compute
+    /// dispatches (compute-skin's one).
+    pub draw_calls: u32,
+    pub dispatches: u32,
 }
 
 pub struct SkinnedRenderer {
@@ -402,7 +432,14 @@ impl SkinnedRenderer {
             vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
         )?;
         let palette_spec = palette_spec(mesh, &upload);
-        let deformation = Deformation::new(ctx, mesh, &upload, palettes.first, palette_spec)?;
+        let deformation = Deformation::new(
+            ctx,
+            mesh,
+            &mesh_buffers,
+            &upload,
+            palettes.first,
+            palette_spec,
+        )?;
         let frame_set = FrameSet::new(ctx, &scene_ring, &capture)?;
         let pipeline_layout = skinning_layout(
             ctx,
@@ -547,6 +584,7 @@ impl SkinnedRenderer {
         match &self.deformation {
             Deformation::Palette(source) => source.memory_properties(),
             Deformation::Cpu(cpu) => cpu.stream.memory_properties(),
+            Deformation::Compute(compute) => compute.memory_properties(),
         }
     }
 
@@ -555,6 +593,7 @@ impl SkinnedRenderer {
         match &self.deformation {
             Deformation::Palette(source) => source.bytes_per_frame(instances),
             Deformation::Cpu(cpu) => cpu.stream.bytes_per_frame(instances),
+            Deformation::Compute(compute) => compute.bytes_per_frame(instances),
         }
     }
 
@@ -613,7 +652,7 @@ impl SkinnedRenderer {
 
     /// Renders one frame with the capture pipeline and returns the skinned object-space positions
     /// the vertex shader computed, one per vertex (instance 0). With `cpu-skinning` they are the
-    /// CPU's positions, the ones that are drawn.
+    /// CPU's positions, the ones that are drawn; `compute-skin` has no capture.
     pub fn capture_positions(&mut self, palette: &[Mat4]) -> RenderResult<Vec<Vec4>> {
         if palette.len() != self.bone_count {
             return Err(RenderError::Input(format!(
@@ -628,6 +667,11 @@ impl SkinnedRenderer {
                 .iter()
                 .map(|v| Vec4::from_array(batch::skin_vertex_f32(v, palette).position))
                 .collect());
+        }
+        if let Deformation::Compute(_) = &self.deformation {
+            return Err(RenderError::Input(
+                "capturing skinned positions reads the vertex shader's; compute-skin skins in a compute shader (capture with ubo-dynamic)".into(),
+            ));
         }
         let slot = 0;
         self.frames[slot].fence.wait()?;

@@ -8,6 +8,7 @@ use gpu_allocator::MemoryLocation;
 
 use crate::gpu::buffer::Buffer;
 use crate::gpu::command::{CommandPool, Fence};
+use crate::gpu::compute_skin::{ComputeSkin, SkinInputs};
 use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
 use crate::gpu::image::{RenderTarget, TargetFormats};
 use crate::gpu::palette::{self, Palette, PaletteSource, PaletteSpec, VertexStream};
@@ -17,13 +18,14 @@ use crate::gpu::query::TimestampPool;
 use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
 use crate::gpu::shaders::{self, ShaderModule};
-use crate::gpu::upload::{as_bytes, upload_indices, upload_vertices};
+use crate::gpu::upload::{as_bytes, upload_indices, upload_static, upload_vertices};
 use crate::gpu::{Context, GpuError};
 use crate::render::error::{RenderError, RenderResult};
 use crate::render::layout::{
     BONES_BINDING, CAPTURE_BINDING, INSTANCE_PUSH_OFFSET, MAX_BONES, PALETTE_SET,
     PUSH_CONSTANT_BYTES, SCENE_BINDING,
 };
+use crate::render::upload::UploadPath;
 use crate::skin::batch::{self, SkinnedVertex};
 
 use super::{
@@ -97,7 +99,7 @@ pub(super) fn check_inputs(
                 .map_err(RenderError::Input)?
                 .ok_or_else(|| {
                     RenderError::Input(
-                        "the compared panel skins on the GPU; cpu-skinning cannot be compared"
+                        "the compared panel skins in the vertex shader; cpu-skinning and compute-skin cannot be compared"
                             .into(),
                     )
                 })?,
@@ -130,6 +132,27 @@ pub(super) struct MeshBuffers {
     pub(super) albedo: Buffer,
     pub(super) vertex_count: u32,
     pub(super) index_count: u32,
+    /// 32-bit words of one vertex's joints: 1 (8-bit indices) or 2 (16-bit).
+    pub(super) joint_words: u32,
+}
+
+/// A device-local buffer of vertex data that the vertex input fetches and the compute
+/// pre-skinning (compute-skin) reads as storage.
+fn upload_skin_stream(
+    ctx: &Arc<Context>,
+    pool: &CommandPool,
+    name: &str,
+    bytes: &[u8],
+) -> RenderResult<Buffer> {
+    Ok(upload_static(
+        ctx,
+        pool,
+        name,
+        bytes,
+        vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::STORAGE_BUFFER,
+        vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT | vk::PipelineStageFlags2::COMPUTE_SHADER,
+        vk::AccessFlags2::VERTEX_ATTRIBUTE_READ | vk::AccessFlags2::SHADER_STORAGE_READ,
+    )?)
 }
 
 impl MeshBuffers {
@@ -140,7 +163,7 @@ impl MeshBuffers {
         pool: &CommandPool,
         mesh: &SkinnedMesh,
     ) -> RenderResult<Self> {
-        let vertices = upload_vertices(ctx, pool, "skinned vertices", as_bytes(&mesh.vertices))?;
+        let vertices = upload_skin_stream(ctx, pool, "skinned vertices", as_bytes(&mesh.vertices))?;
         let (_, joint_stride) = joint_format(mesh.bone_count);
         let joint_bytes: Vec<u8> = if joint_stride == 4 {
             mesh.joints
@@ -150,7 +173,7 @@ impl MeshBuffers {
         } else {
             as_bytes(&mesh.joints).to_vec()
         };
-        let joints = upload_vertices(ctx, pool, "skinned joints", &joint_bytes)?;
+        let joints = upload_skin_stream(ctx, pool, "skinned joints", &joint_bytes)?;
         let albedo: Vec<[u8; 4]> = if mesh.colors.is_empty() {
             vec![[255; 4]; mesh.vertices.len()]
         } else {
@@ -165,6 +188,7 @@ impl MeshBuffers {
             albedo,
             vertex_count: mesh.vertices.len() as u32,
             index_count: mesh.indices.len() as u32,
+            joint_words: joint_stride / 4,
         })
     }
 
@@ -211,18 +235,27 @@ pub(super) fn palette_spec(mesh: &SkinnedMesh, upload: &UploadOptions) -> Palett
 }
 
 impl Deformation {
-    /// The deformation that uploads `palette` (GPU skinning), or with none (`cpu-skinning`) a
-    /// ring of skinned vertices (one slice per instance and frame in flight) with the rest
-    /// vertices it skins from.
+    /// The deformation that uploads `palette` (GPU skinning); with none, the compute
+    /// pre-skinning of `buffers` (`compute-skin`) or a ring of CPU-skinned vertices (one slice
+    /// per instance and frame in flight) with the rest vertices it skins from (`cpu-skinning`).
     pub(super) fn new(
         ctx: &Arc<Context>,
         mesh: &SkinnedMesh,
+        buffers: &MeshBuffers,
         upload: &UploadOptions,
         palette: Option<Palette>,
         palette_spec: PaletteSpec,
     ) -> RenderResult<Deformation> {
         Ok(if let Some(palette) = palette {
             Deformation::Palette(palette::create(ctx, palette, palette_spec)?)
+        } else if upload.upload == UploadPath::ComputeSkin {
+            let inputs = SkinInputs {
+                rest: &buffers.vertices,
+                joints: &buffers.joints,
+                vertex_count: buffers.vertex_count,
+                joint_words: buffers.joint_words,
+            };
+            Deformation::Compute(Box::new(ComputeSkin::new(ctx, &inputs, &palette_spec)?))
         } else {
             let rest = mesh.rest_vertices();
             let per_instance = (rest.len() * std::mem::size_of::<SkinnedVertex>()) as u64;
@@ -245,7 +278,7 @@ impl Deformation {
     pub(super) fn palette_source(&self) -> Option<&dyn PaletteSource> {
         match self {
             Deformation::Palette(source) => Some(&**source),
-            Deformation::Cpu(_) => None,
+            Deformation::Cpu(_) | Deformation::Compute(_) => None,
         }
     }
 }
@@ -375,7 +408,7 @@ impl PipelineParts {
     ) -> RenderResult<PipelineParts> {
         let vertex_spirv = match deformation {
             Deformation::Palette(source) => source.vertex_shader(),
-            Deformation::Cpu(_) => shaders::CPU_SKINNED_VERT,
+            Deformation::Cpu(_) | Deformation::Compute(_) => shaders::CPU_SKINNED_VERT,
         };
         let skin_vert = ShaderModule::new(ctx, "skinning vertex shader", vertex_spirv)?;
         let shade_frag = ShaderModule::new(ctx, "shade.frag", shaders::SHADE_FRAG)?;
@@ -409,7 +442,7 @@ impl PipelineParts {
             &[vk::VertexInputAttributeDescription],
         ) = match deformation {
             Deformation::Palette(_) => (&self.skin_input.0, &self.skin_input.1),
-            Deformation::Cpu(_) => (&self.cpu_input.0, &self.cpu_input.1),
+            Deformation::Cpu(_) | Deformation::Compute(_) => (&self.cpu_input.0, &self.cpu_input.1),
         };
         GraphicsPipelineDesc {
             name: "skinned mesh pipeline",
@@ -523,7 +556,7 @@ pub(super) fn capture_pipeline(
                 },
             )?)
         }
-        Deformation::Cpu(_) => None,
+        Deformation::Cpu(_) | Deformation::Compute(_) => None,
     })
 }
 
