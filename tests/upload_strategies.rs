@@ -119,7 +119,8 @@ fn quick_bench_is_validation_clean_and_reports_every_strategy() {
             "{strategy}: {measured} cells"
         );
     }
-    assert_eq!(report["acceptance"].as_array().map(Vec::len), Some(2));
+    // The write and floor targets of issue 7, instanced at 128 and 1024 instances (issue 18).
+    assert_eq!(report["acceptance"].as_array().map(Vec::len), Some(4));
     assert!(stdout.contains("acceptance targets"), "{stdout}");
 }
 

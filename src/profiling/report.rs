@@ -14,6 +14,16 @@ use crate::render::upload::UploadPath;
 pub const WRITE_TARGET: f64 = 0.5;
 /// At 31 bones x 1 instance on the tiny mesh, the frame stays within this multiple of the floor.
 pub const FLOOR_TARGET: f64 = 1.5;
+/// Issue 18: on the tiny mesh at 31 bones, 128 and 1024 instances, `instanced`'s frame is at
+/// most this share of the best per-draw path's (every other path draws one instance per call).
+pub const INSTANCED_TARGET: f64 = 0.5;
+/// The instance counts of that target.
+pub const INSTANCED_TARGET_INSTANCES: [u32; 2] = [128, 1024];
+
+/// The cell with the smallest median frame.
+fn fastest<'a>(cells: impl Iterator<Item = &'a CellResult>) -> Option<&'a CellResult> {
+    cells.min_by(|a, b| a.frame.median.total_cmp(&b.frame.median))
+}
 
 /// A cell's draw calls per frame, with its dispatches after a `+` when it has any.
 fn draws_column(c: &CellResult) -> String {
@@ -47,7 +57,48 @@ impl Report {
         })
     }
 
-    /// The issue's two targets, from this run's own figures.
+    /// `instanced`'s frame over the best per-draw path's in the same cell (tiny mesh, 31
+    /// bones, `instances`), with what it was compared with.
+    fn instanced_against_per_draw(&self, instances: u32) -> Option<(f64, String)> {
+        let cell = |path| self.cell(path, MeshKind::Tiny, 31, instances);
+        let instanced = cell(UploadPath::Palette(UploadStrategy::Instanced))?;
+        let others: Vec<&CellResult> = UploadPath::ALL
+            .into_iter()
+            .filter(|&p| p != UploadPath::Palette(UploadStrategy::Instanced))
+            .filter_map(cell)
+            .collect();
+        let best = fastest(others.iter().copied())?;
+        let best_vertex_shader =
+            fastest(others.iter().copied().filter(|c| !c.strategy.pre_skinned()));
+        let describe = |c: &CellResult| {
+            format!(
+                "{} {:.1} µs ({} draws)",
+                c.strategy.name(),
+                c.frame.median * 1e6,
+                c.draw_calls
+            )
+        };
+        Some((
+            instanced.frame.median / best.frame.median.max(1e-12),
+            format!(
+                "instanced {:.1} µs ({} draw); best per-draw {}{}; fk {:.1} µs of instanced's frame",
+                instanced.frame.median * 1e6,
+                instanced.draw_calls,
+                describe(best),
+                best_vertex_shader
+                    .filter(|c| c.strategy != best.strategy)
+                    .map(|c| format!(
+                        "; best vertex-shader skinning per draw {}, ratio {:.2}",
+                        describe(c),
+                        instanced.frame.median / c.frame.median.max(1e-12)
+                    ))
+                    .unwrap_or_default(),
+                instanced.fk.median * 1e6
+            ),
+        ))
+    }
+
+    /// The issue's targets, from this run's own figures.
     pub fn acceptance(&self) -> Vec<Acceptance> {
         let write = self
             .cell(
@@ -98,7 +149,7 @@ impl Report {
                         .unwrap_or_else(|| "not measured in this run".into()),
                 }
             };
-        vec![
+        let mut targets = vec![
             make(
                 "ubo-dynamic 1024 bones x 128 instances: host write / memcpy",
                 format!(">= {WRITE_TARGET}"),
@@ -111,7 +162,18 @@ impl Report {
                 floor,
                 &|r| r <= FLOOR_TARGET,
             ),
-        ]
+        ];
+        for instances in INSTANCED_TARGET_INSTANCES {
+            targets.push(make(
+                &format!(
+                    "instanced 31 bones x {instances} instances, tiny mesh: frame / best per-draw frame"
+                ),
+                format!("<= {INSTANCED_TARGET}"),
+                self.instanced_against_per_draw(instances),
+                &|r| r <= INSTANCED_TARGET,
+            ));
+        }
+        targets
     }
 
     /// The readable table: environment, floor, gate, one table per mesh, targets.
