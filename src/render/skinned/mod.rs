@@ -702,9 +702,15 @@ impl SkinnedRenderer {
         let ctx = self.ctx.clone();
         let Deformation::Palette(source) = &mut self.deformation else {
             return Err(RenderError::Input(
-                "vertex-stage timing compares GPU skinning with pass-through; cpu-skinning has no GPU skinning".into(),
+                "vertex-stage timing compares GPU skinning with pass-through; cpu-skinning and compute-skin draw pre-skinned vertices".into(),
             ));
         };
+        if source.draws_every_instance_at_once() {
+            // Its shader would read one palette per instance, and only one is written here.
+            return Err(RenderError::Input(
+                "vertex-stage timing draws every instance from one palette; instanced reads one palette per instance".into(),
+            ));
+        }
         let shader = if passthrough {
             ShaderModule::new(&ctx, "mesh.vert (timing)", shaders::MESH_VERT)?
         } else {
