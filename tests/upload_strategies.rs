@@ -149,11 +149,11 @@ fn instanced_and_compute_skin_pass_the_gate_under_synchronization_validation_wit
         assert_eq!(g["verdict"], "byte-identical", "{g}");
     }
     // Per frame, by construction: one draw per instance, one draw for all with instancing, and
-    // compute-skin's one dispatch before one pass-through draw per instance.
+    // compute-skin's one dispatch before one pass-through draw of the whole crowd.
     let expected = [
         ("ubo-dynamic", 16, 16, 0),
         ("instanced", 16, 1, 0),
-        ("compute-skin", 16, 16, 1),
+        ("compute-skin", 16, 1, 1),
         ("instanced", 1, 1, 0),
         ("compute-skin", 1, 1, 1),
     ];

@@ -10,7 +10,10 @@
 //! 2. `record`: a barrier (the previous reads of this slot's output as vertex attributes → the
 //!    compute shader's writes), one dispatch of `ceil(V / 64) x N` workgroups, and a barrier
 //!    (compute shader writes → vertex attribute reads);
-//! 3. each pass binds instance `i`'s skinned vertices (`bind_instance`) and draws them.
+//! 3. each pass draws every instance's skinned vertices with one indexed draw (`draw`): the
+//!    crowd's index buffer repeats the mesh's triangles once per instance, instance `i`'s
+//!    indices offset by `i * V` (and its per-vertex colours repeat likewise), so the draws do not
+//!    grow with the crowd either.
 //!
 //! The output holds one region per frame in flight, so that frame `f + 1` may skin while frame
 //! `f` is still drawn; the palettes follow the ring rule (written after the fence of the frame
@@ -25,6 +28,7 @@ use glam::Mat4;
 use gpu_allocator::MemoryLocation;
 
 use super::buffer::Buffer;
+use super::command::CommandPool;
 use super::context::Context;
 use super::descriptor::{self, DescriptorPool, DescriptorSetLayout};
 use super::error::{GpuError, GpuResult};
@@ -32,6 +36,7 @@ use super::palette::{PackedPalettes, PaletteLayout, PaletteSpec};
 use super::pipeline::{Pipeline, PipelineLayout};
 use super::recorder::Recorder;
 use super::shaders::{self, ShaderModule};
+use super::upload::{upload_indices, upload_vertices};
 
 /// Bindings of the compute set (set 0 of the compute layout), as `skin.comp` declares them.
 pub const REST_BINDING: u32 = 0;
@@ -64,6 +69,11 @@ pub struct SkinInputs<'a> {
     pub joints: &'a Buffer,
     pub vertex_count: u32,
     pub joint_words: u32,
+    /// The mesh's triangles (indices below `vertex_count`).
+    pub indices: &'a [u32],
+    /// A per-vertex stream the pass-through draw reads beside the skinned vertices (the albedo),
+    /// `vertex_count` records of equal size.
+    pub companion: &'a [u8],
 }
 
 pub struct ComputeSkin {
@@ -76,11 +86,15 @@ pub struct ComputeSkin {
     _set_layout: DescriptorSetLayout,
     palettes: PackedPalettes,
     /// Every frame slot's skinned vertices: region `frame % frames` (on the storage offset
-    /// alignment) holds instance `i`'s `vertex_count` vertices at `i * instance_bytes`.
+    /// alignment) holds instance `i`'s `vertex_count` vertices from vertex `i * vertex_count` on.
     skinned: Buffer,
+    /// The mesh's indices once per instance, instance `i`'s offset by `i * vertex_count`, and
+    /// the companion stream once per instance, so that one draw covers the crowd.
+    crowd_indices: Buffer,
+    crowd_companion: Buffer,
+    mesh_index_count: u32,
     /// One entry per frame slot: all its instances' vertices.
     frame_regions: PaletteLayout,
-    instance_bytes: u64,
     vertex_count: u32,
     joint_words: u32,
 }
@@ -90,10 +104,24 @@ impl ComputeSkin {
     /// `spec.frames` frames in flight. The palette is read at `spec.binding` of set 1.
     pub fn new(
         ctx: &Arc<Context>,
+        pool: &CommandPool,
         inputs: &SkinInputs<'_>,
         spec: &PaletteSpec,
     ) -> GpuResult<ComputeSkin> {
         check(ctx, inputs, spec)?;
+        let crowd: Vec<u32> = (0..spec.instances)
+            .flat_map(|i| {
+                let base = i * inputs.vertex_count;
+                inputs.indices.iter().map(move |&k| base + k)
+            })
+            .collect();
+        let crowd_indices = upload_indices(ctx, pool, "compute-skin crowd indices", &crowd)?;
+        let crowd_companion = upload_vertices(
+            ctx,
+            pool,
+            "compute-skin crowd albedo",
+            &inputs.companion.repeat(spec.instances as usize),
+        )?;
         let palettes =
             PackedPalettes::new(ctx, "compute-skin", spec, vk::ShaderStageFlags::COMPUTE)?;
         let instance_bytes = u64::from(inputs.vertex_count) * SKINNED_VERTEX_BYTES;
@@ -186,8 +214,10 @@ impl ComputeSkin {
             _set_layout: set_layout,
             palettes,
             skinned,
+            crowd_indices,
+            crowd_companion,
+            mesh_index_count: inputs.indices.len() as u32,
             frame_regions,
-            instance_bytes,
             vertex_count: inputs.vertex_count,
             joint_words: inputs.joint_words,
         })
@@ -251,12 +281,18 @@ impl ComputeSkin {
         Ok(())
     }
 
-    /// Binds instance `instance`'s skinned vertices of frame `frame` as vertex buffer `binding`
-    /// (after `record` in the same command buffer).
-    pub fn bind_instance(&self, rec: &Recorder<'_>, binding: u32, frame: u32, instance: u32) {
-        let offset =
-            self.frame_regions.offset(frame, 0) + u64::from(instance) * self.instance_bytes;
-        rec.bind_vertex_buffers(binding, &[(&self.skinned, offset)]);
+    /// Draws frame `frame`'s `instances` skinned instances with one indexed draw, their
+    /// vertices bound as vertex buffer `binding` and the companion stream as `binding + 1`
+    /// (after `record` in the same command buffer, inside a pass whose pipeline reads them; any
+    /// number of passes may).
+    pub fn draw(&self, rec: &Recorder<'_>, binding: u32, frame: u32, instances: u32) {
+        let offset = self.frame_regions.offset(frame, 0);
+        rec.bind_vertex_buffers(
+            binding,
+            &[(&self.skinned, offset), (&self.crowd_companion, 0)],
+        );
+        rec.bind_index_buffer(&self.crowd_indices, 0, vk::IndexType::UINT32);
+        rec.draw_indexed(self.mesh_index_count * instances, 1);
     }
 
     /// The property flags of the memory the host writes (the palette ring).
@@ -278,6 +314,8 @@ fn check(ctx: &Context, inputs: &SkinInputs<'_>, spec: &PaletteSpec) -> GpuResul
     let joint_bytes = u64::from(inputs.vertex_count) * 4 * u64::from(inputs.joint_words);
     let region = u64::from(inputs.vertex_count) * SKINNED_VERTEX_BYTES * u64::from(spec.instances);
     let max_range = u64::from(ctx.limits().max_storage_buffer_range);
+    let highest_index = (u64::from(inputs.vertex_count) * u64::from(spec.instances)).max(1) - 1;
+    let max_index = u64::from(ctx.limits().max_draw_indexed_index_value);
     let problem = if spec.set != PALETTE_SET {
         Some(format!(
             "the palette must be set {PALETTE_SET} (skin.comp), not {}",
@@ -297,6 +335,26 @@ fn check(ctx: &Context, inputs: &SkinInputs<'_>, spec: &PaletteSpec) -> GpuResul
         Some(format!(
             "{} instances of {} skinned vertices take {region} bytes a frame, beyond this device's storage range ({max_range} bytes) or a 32-bit dynamic offset",
             spec.instances, inputs.vertex_count
+        ))
+    } else if highest_index > max_index {
+        Some(format!(
+            "{} instances of {} vertices need index {highest_index}, beyond this device's maxDrawIndexedIndexValue {max_index}",
+            spec.instances, inputs.vertex_count
+        ))
+    } else if inputs.indices.is_empty() || inputs.indices.iter().any(|&k| k >= inputs.vertex_count)
+    {
+        Some(format!(
+            "the mesh's {} indices must be some, each below its {} vertices",
+            inputs.indices.len(),
+            inputs.vertex_count
+        ))
+    } else if inputs.companion.is_empty()
+        || inputs.companion.len() % inputs.vertex_count as usize != 0
+    {
+        Some(format!(
+            "a companion stream of {} bytes is not one record per vertex of {}",
+            inputs.companion.len(),
+            inputs.vertex_count
         ))
     } else if !matches!(inputs.joint_words, 1 | 2) {
         Some(format!(

@@ -62,10 +62,12 @@ impl Report {
     fn instanced_against_per_draw(&self, instances: u32) -> Option<(f64, String)> {
         let cell = |path| self.cell(path, MeshKind::Tiny, 31, instances);
         let instanced = cell(UploadPath::Palette(UploadStrategy::Instanced))?;
+        // The per-draw paths: one draw call per instance, as measured (compute-skin draws its
+        // whole crowd in one call too, so it is not one of them).
         let others: Vec<&CellResult> = UploadPath::ALL
             .into_iter()
-            .filter(|&p| p != UploadPath::Palette(UploadStrategy::Instanced))
             .filter_map(cell)
+            .filter(|c| c.draw_calls == instances)
             .collect();
         let best = fastest(others.iter().copied())?;
         let best_vertex_shader =

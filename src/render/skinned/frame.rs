@@ -323,13 +323,18 @@ impl SkinnedRenderer {
                 rec.bind_graphics_pipeline(pipeline);
                 self.draw_palette_instances(rec, &**source, layout, draw)?;
             }
-            (None, deformation @ (Deformation::Cpu(_) | Deformation::Compute(_))) => {
+            (None, Deformation::Cpu(cpu)) => {
                 rec.bind_graphics_pipeline(pipeline);
                 rec.bind_vertex_buffers(1, &[(&self.mesh.albedo, 0)]);
                 for instance in 0..draw.instances {
-                    deformation.bind_pre_skinned(rec, 0, draw.ring_slot, instance);
+                    cpu.stream.bind_instance(rec, 0, draw.ring_slot, instance);
                     rec.draw_indexed(self.mesh.index_count, 1);
                 }
+            }
+            (None, Deformation::Compute(compute)) => {
+                // Skinned once before the passes; every pass draws the crowd in one call.
+                rec.bind_graphics_pipeline(pipeline);
+                compute.draw(rec, 0, draw.ring_slot, draw.instances);
             }
         }
         rec.end_label();

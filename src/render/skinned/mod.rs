@@ -190,26 +190,6 @@ enum Deformation {
     Compute(Box<ComputeSkin>),
 }
 
-impl Deformation {
-    /// Binds instance `instance`'s pre-skinned vertices of ring slot `frame` as vertex buffer
-    /// `binding`; false (nothing bound) when the vertex shader skins. Every pass that draws the
-    /// mesh (the main pass, a shadow pass) binds them the same way, so they are skinned once.
-    fn bind_pre_skinned(
-        &self,
-        rec: &Recorder<'_>,
-        binding: u32,
-        frame: u32,
-        instance: u32,
-    ) -> bool {
-        match self {
-            Deformation::Cpu(cpu) => cpu.stream.bind_instance(rec, binding, frame, instance),
-            Deformation::Compute(compute) => compute.bind_instance(rec, binding, frame, instance),
-            Deformation::Palette(_) => return false,
-        }
-        true
-    }
-}
-
 struct CpuSkinning {
     stream: VertexStream,
     rest: Vec<RestVertex>,
@@ -434,6 +414,7 @@ impl SkinnedRenderer {
         let palette_spec = palette_spec(mesh, &upload);
         let deformation = Deformation::new(
             ctx,
+            &pool,
             mesh,
             &mesh_buffers,
             &upload,

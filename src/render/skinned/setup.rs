@@ -136,6 +136,15 @@ pub(super) struct MeshBuffers {
     pub(super) joint_words: u32,
 }
 
+/// Each vertex's albedo: the mesh's colours, or white.
+fn mesh_albedo(mesh: &SkinnedMesh) -> Vec<[u8; 4]> {
+    if mesh.colors.is_empty() {
+        vec![[255; 4]; mesh.vertices.len()]
+    } else {
+        mesh.colors.clone()
+    }
+}
+
 /// A device-local buffer of vertex data that the vertex input fetches and the compute
 /// pre-skinning (compute-skin) reads as storage.
 fn upload_skin_stream(
@@ -174,12 +183,7 @@ impl MeshBuffers {
             as_bytes(&mesh.joints).to_vec()
         };
         let joints = upload_skin_stream(ctx, pool, "skinned joints", &joint_bytes)?;
-        let albedo: Vec<[u8; 4]> = if mesh.colors.is_empty() {
-            vec![[255; 4]; mesh.vertices.len()]
-        } else {
-            mesh.colors.clone()
-        };
-        let albedo = upload_vertices(ctx, pool, "vertex albedo", as_bytes(&albedo))?;
+        let albedo = upload_vertices(ctx, pool, "vertex albedo", as_bytes(&mesh_albedo(mesh)))?;
         let indices = upload_indices(ctx, pool, "skinned indices", &mesh.indices)?;
         Ok(MeshBuffers {
             vertices,
@@ -240,6 +244,7 @@ impl Deformation {
     /// per instance and frame in flight) with the rest vertices it skins from (`cpu-skinning`).
     pub(super) fn new(
         ctx: &Arc<Context>,
+        pool: &CommandPool,
         mesh: &SkinnedMesh,
         buffers: &MeshBuffers,
         upload: &UploadOptions,
@@ -249,13 +254,21 @@ impl Deformation {
         Ok(if let Some(palette) = palette {
             Deformation::Palette(palette::create(ctx, palette, palette_spec)?)
         } else if upload.upload == UploadPath::ComputeSkin {
+            let albedo = mesh_albedo(mesh);
             let inputs = SkinInputs {
                 rest: &buffers.vertices,
                 joints: &buffers.joints,
                 vertex_count: buffers.vertex_count,
                 joint_words: buffers.joint_words,
+                indices: &mesh.indices,
+                companion: as_bytes(&albedo),
             };
-            Deformation::Compute(Box::new(ComputeSkin::new(ctx, &inputs, &palette_spec)?))
+            Deformation::Compute(Box::new(ComputeSkin::new(
+                ctx,
+                pool,
+                &inputs,
+                &palette_spec,
+            )?))
         } else {
             let rest = mesh.rest_vertices();
             let per_instance = (rest.len() * std::mem::size_of::<SkinnedVertex>()) as u64;
