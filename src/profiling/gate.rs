@@ -5,7 +5,8 @@
 //! whole palette, `GATE_INSTANCES` instances in a grid, each with its own phase, over the
 //! ground, for `GATE_FRAMES` frames (both frame slots of the rings), once per palette size of
 //! the run. The reference is `ubo-dynamic`, itself checked first against the CPU skinning of the
-//! same palette. GPU strategies must match it byte for byte. `cpu-skinning` computes the same
+//! same palette. GPU strategies must match it byte for byte, `compute-skin` too (its compute
+//! shader includes the vertex shaders' blend, `skin_blend.glsl`). `cpu-skinning` computes the same
 //! f32 formula on the CPU, where the compiler's choice of fused multiply-adds differs from the
 //! GPU's, so its frames are compared with `CPU_SKINNING_TOLERANCE` (docs/profiling.md).
 
