@@ -476,8 +476,10 @@ fn create_device(
         device_extensions.push(ash::khr::swapchain::NAME.as_ptr());
     }
     // maintenance4 (which Vulkan 1.3 requires every device to offer) lets a vertex shader write
-    // outputs that a fragment shader does not read: the skinning shaders' world position,
-    // which only the shadow-receiving fragment shaders read (docs/architecture.md, "Shadows").
+    // outputs that a fragment shader does not read (the skinning shaders' world position, which
+    // only the shadow-receiving fragment shaders read: docs/architecture.md, "Shadows"), and
+    // glslang writes a compute shader's workgroup size as LocalSizeId for SPIR-V 1.6, which
+    // needs it too (shaders/skin.comp).
     let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
         .dynamic_rendering(true)
         .synchronization2(true)
@@ -676,9 +678,12 @@ fn describe_device(
     unsafe { instance.get_physical_device_features2(pd, &mut features2) };
     let vertex_stores = features2.features.vertex_pipeline_stores_and_atomics == vk::TRUE;
     let large_points = features2.features.large_points == vk::TRUE;
-    if features13.dynamic_rendering == vk::FALSE || features13.synchronization2 == vk::FALSE {
+    if features13.dynamic_rendering == vk::FALSE
+        || features13.synchronization2 == vk::FALSE
+        || features13.maintenance4 == vk::FALSE
+    {
         return Err(format!(
-            "{name} lacks dynamic rendering or synchronization2"
+            "{name} lacks dynamic rendering, synchronization2 or maintenance4"
         ));
     }
     // SAFETY: as above.

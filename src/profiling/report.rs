@@ -14,6 +14,25 @@ use crate::render::upload::UploadPath;
 pub const WRITE_TARGET: f64 = 0.5;
 /// At 31 bones x 1 instance on the tiny mesh, the frame stays within this multiple of the floor.
 pub const FLOOR_TARGET: f64 = 1.5;
+/// Issue 18: on the tiny mesh at 31 bones, 128 and 1024 instances, `instanced`'s frame is at
+/// most this share of the best per-draw path's (every other path draws one instance per call).
+pub const INSTANCED_TARGET: f64 = 0.5;
+/// The instance counts of that target.
+pub const INSTANCED_TARGET_INSTANCES: [u32; 2] = [128, 1024];
+
+/// The cell with the smallest median frame.
+fn fastest<'a>(cells: impl Iterator<Item = &'a CellResult>) -> Option<&'a CellResult> {
+    cells.min_by(|a, b| a.frame.median.total_cmp(&b.frame.median))
+}
+
+/// A cell's draw calls per frame, with its dispatches after a `+` when it has any.
+fn draws_column(c: &CellResult) -> String {
+    if c.dispatches == 0 {
+        c.draw_calls.to_string()
+    } else {
+        format!("{}+{}", c.draw_calls, c.dispatches)
+    }
+}
 
 /// One acceptance target of the issue, as measured.
 #[derive(Clone, Debug)]
@@ -38,7 +57,50 @@ impl Report {
         })
     }
 
-    /// The issue's two targets, from this run's own figures.
+    /// `instanced`'s frame over the best per-draw path's in the same cell (tiny mesh, 31
+    /// bones, `instances`), with what it was compared with.
+    fn instanced_against_per_draw(&self, instances: u32) -> Option<(f64, String)> {
+        let cell = |path| self.cell(path, MeshKind::Tiny, 31, instances);
+        let instanced = cell(UploadPath::Palette(UploadStrategy::Instanced))?;
+        // The per-draw paths: one draw call per instance, as measured (compute-skin draws its
+        // whole crowd in one call too, so it is not one of them).
+        let others: Vec<&CellResult> = UploadPath::ALL
+            .into_iter()
+            .filter_map(cell)
+            .filter(|c| c.draw_calls == instances)
+            .collect();
+        let best = fastest(others.iter().copied())?;
+        let best_vertex_shader =
+            fastest(others.iter().copied().filter(|c| !c.strategy.pre_skinned()));
+        let describe = |c: &CellResult| {
+            format!(
+                "{} {:.1} µs ({} draws)",
+                c.strategy.name(),
+                c.frame.median * 1e6,
+                c.draw_calls
+            )
+        };
+        Some((
+            instanced.frame.median / best.frame.median.max(1e-12),
+            format!(
+                "instanced {:.1} µs ({} draw); best per-draw {}{}; fk {:.1} µs of instanced's frame",
+                instanced.frame.median * 1e6,
+                instanced.draw_calls,
+                describe(best),
+                best_vertex_shader
+                    .filter(|c| c.strategy != best.strategy)
+                    .map(|c| format!(
+                        "; best vertex-shader skinning per draw {}, ratio {:.2}",
+                        describe(c),
+                        instanced.frame.median / c.frame.median.max(1e-12)
+                    ))
+                    .unwrap_or_default(),
+                instanced.fk.median * 1e6
+            ),
+        ))
+    }
+
+    /// The issue's targets, from this run's own figures.
     pub fn acceptance(&self) -> Vec<Acceptance> {
         let write = self
             .cell(
@@ -89,7 +151,7 @@ impl Report {
                         .unwrap_or_else(|| "not measured in this run".into()),
                 }
             };
-        vec![
+        let mut targets = vec![
             make(
                 "ubo-dynamic 1024 bones x 128 instances: host write / memcpy",
                 format!(">= {WRITE_TARGET}"),
@@ -102,7 +164,18 @@ impl Report {
                 floor,
                 &|r| r <= FLOOR_TARGET,
             ),
-        ]
+        ];
+        for instances in INSTANCED_TARGET_INSTANCES {
+            targets.push(make(
+                &format!(
+                    "instanced 31 bones x {instances} instances, tiny mesh: frame / best per-draw frame"
+                ),
+                format!("<= {INSTANCED_TARGET}"),
+                self.instanced_against_per_draw(instances),
+                &|r| r <= INSTANCED_TARGET,
+            ));
+        }
+        targets
     }
 
     /// The readable table: environment, floor, gate, one table per mesh, targets.
@@ -185,15 +258,16 @@ impl Report {
             }
             let _ = writeln!(
                 out,
-                "\n{} mesh: medians in µs (frame also p90); write and memcpy in GB/s; ratio = write / memcpy; pass = the empty pass",
+                "\n{} mesh: medians in µs (frame also p90); draws = draw calls per frame (+ compute dispatches); write and memcpy in GB/s; ratio = write / memcpy; pass = the empty pass",
                 mesh.name()
             );
             let _ = writeln!(
                 out,
-                "  {:<16} {:>5} {:>5} {:>10} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8} {:>7} {:>7} {:>7} {:>7} {:>6} {:>6} {:>6}",
+                "  {:<16} {:>5} {:>5} {:>7} {:>10} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8} {:>7} {:>7} {:>7} {:>7} {:>6} {:>6} {:>6}",
                 "strategy",
                 "bones",
                 "inst",
+                "draws",
                 "KiB/frame",
                 "fk",
                 "cpuskin",
@@ -215,10 +289,11 @@ impl Report {
                 let us = |s: Stats| s.median * 1e6;
                 let _ = writeln!(
                     out,
-                    "  {:<16} {:>5} {:>5} {:>10.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>9.1} {:>9} {:>9.1} {:>8} {:>7.1} {:>7.1} {:>7.2} {:>7.2} {:>6.2} {:>6.1} {:>6.1}",
+                    "  {:<16} {:>5} {:>5} {:>7} {:>10.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>9.1} {:>9} {:>9.1} {:>8} {:>7.1} {:>7.1} {:>7.2} {:>7.2} {:>6.2} {:>6.1} {:>6.1}",
                     c.strategy.name(),
                     c.bones,
                     c.instances,
+                    draws_column(c),
                     c.bytes_per_frame as f64 / 1024.0,
                     us(c.fk),
                     us(c.cpu_skinning),
@@ -332,6 +407,8 @@ impl Report {
                 "instances": c.instances,
                 "frames": c.frames,
                 "bytes_per_frame": c.bytes_per_frame,
+                "draw_calls": c.draw_calls,
+                "dispatches": c.dispatches,
                 "fk": stats(c.fk),
                 "cpu_skinning": stats(c.cpu_skinning),
                 "host_write": stats(c.host_write),
@@ -369,7 +446,7 @@ impl Report {
     /// One row per cell; times in microseconds.
     pub fn csv(&self) -> String {
         let mut out = String::from(
-            "strategy,mesh,bones,instances,frames,bytes_per_frame,fk_us,fk_p90_us,cpu_skinning_us,host_write_us,host_write_p90_us,record_us,submit_wait_us,frame_us,frame_p90_us,gpu_transfer_us,gpu_total_us,memcpy_us,write_gb_s,memcpy_gb_s,write_over_memcpy,floor_us,pass_floor_us,host_spans_timestamped\n",
+            "strategy,mesh,bones,instances,frames,bytes_per_frame,draw_calls,dispatches,fk_us,fk_p90_us,cpu_skinning_us,host_write_us,host_write_p90_us,record_us,submit_wait_us,frame_us,frame_p90_us,gpu_transfer_us,gpu_total_us,memcpy_us,write_gb_s,memcpy_gb_s,write_over_memcpy,floor_us,pass_floor_us,host_spans_timestamped\n",
         );
         let opt = |s: Option<Stats>| {
             s.map(|s| format!("{:.3}", s.median * 1e6))
@@ -378,13 +455,15 @@ impl Report {
         for c in &self.cells {
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{},{:.3},{:.4},{:.4},{:.4},{:.3},{:.3},{}",
+                "{},{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{},{:.3},{:.4},{:.4},{:.4},{:.3},{:.3},{}",
                 c.strategy.name(),
                 c.mesh.name(),
                 c.bones,
                 c.instances,
                 c.frames,
                 c.bytes_per_frame,
+                c.draw_calls,
+                c.dispatches,
                 c.fk.median * 1e6,
                 c.fk.p90 * 1e6,
                 c.cpu_skinning.median * 1e6,

@@ -13,7 +13,9 @@
 //! How the palettes travel is the upload strategy's business (`crate::gpu::palette`): the
 //! default, `ubo-dynamic`, writes them into a persistently mapped ring that the shader reads as
 //! a uniform buffer. `cpu-skinning` skins the vertices on the CPU instead (`crate::skin::batch`)
-//! and streams them through the same kind of ring.
+//! and streams them through the same kind of ring; `compute-skin` skins them in a compute shader
+//! recorded before the pass (`crate::gpu::compute_skin`). Both draw the skinned vertices with
+//! the pass-through shader.
 //!
 //! This file holds the types, the constructor (a list of steps) and the public API;
 //! `setup.rs` the constructor's steps, each creating one group of Vulkan objects; `frame.rs`
@@ -29,6 +31,7 @@ use glam::{Mat4, Vec3, Vec4};
 use crate::gpu::Context;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::command::{CommandPool, Fence};
+use crate::gpu::compute_skin::ComputeSkin;
 use crate::gpu::image::{RenderTarget, TargetFormats, offscreen_formats};
 use crate::gpu::palette::{PaletteSource, VertexStream};
 use crate::gpu::pass::{self, Readback};
@@ -188,6 +191,9 @@ enum Deformation {
     Palette(Box<dyn PaletteSource>),
     /// CPU skinning (`cpu-skinning`): skinned vertices stream to a pass-through shader.
     Cpu(Box<CpuSkinning>),
+    /// Compute pre-skinning (`compute-skin`): the palettes go up packed, a dispatch before the
+    /// pass skins every instance into a device-local vertex buffer, drawn like `Cpu`'s.
+    Compute(Box<ComputeSkin>),
 }
 
 struct CpuSkinning {
@@ -255,6 +261,10 @@ pub struct FrameTimings {
     /// end of the pass.
     pub gpu_transfer: Option<f64>,
     pub gpu_total: Option<f64>,
+    /// Draw commands the frame recorded (every pass: mesh, ground, overlay, HUD) and compute
+    /// dispatches (compute-skin's one).
+    pub draw_calls: u32,
+    pub dispatches: u32,
 }
 
 pub struct SkinnedRenderer {
@@ -419,7 +429,15 @@ impl SkinnedRenderer {
             vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
         )?;
         let palette_spec = palette_spec(mesh, &upload);
-        let deformation = Deformation::new(ctx, mesh, &upload, palettes.first, palette_spec)?;
+        let deformation = Deformation::new(
+            ctx,
+            &pool,
+            mesh,
+            &mesh_buffers,
+            &upload,
+            palettes.first,
+            palette_spec,
+        )?;
         let frame_set = FrameSet::new(ctx, &scene_ring, &capture)?;
         let shadow_layouts = if options.shadows {
             Some(ShadowSetLayouts::new(ctx)?)
@@ -587,6 +605,7 @@ impl SkinnedRenderer {
         match &self.deformation {
             Deformation::Palette(source) => source.memory_properties(),
             Deformation::Cpu(cpu) => cpu.stream.memory_properties(),
+            Deformation::Compute(compute) => compute.memory_properties(),
         }
     }
 
@@ -595,6 +614,7 @@ impl SkinnedRenderer {
         match &self.deformation {
             Deformation::Palette(source) => source.bytes_per_frame(instances),
             Deformation::Cpu(cpu) => cpu.stream.bytes_per_frame(instances),
+            Deformation::Compute(compute) => compute.bytes_per_frame(instances),
         }
     }
 
@@ -653,7 +673,7 @@ impl SkinnedRenderer {
 
     /// Renders one frame with the capture pipeline and returns the skinned object-space positions
     /// the vertex shader computed, one per vertex (instance 0). With `cpu-skinning` they are the
-    /// CPU's positions, the ones that are drawn.
+    /// CPU's positions, the ones that are drawn; `compute-skin` has no capture.
     pub fn capture_positions(&mut self, palette: &[Mat4]) -> RenderResult<Vec<Vec4>> {
         if palette.len() != self.bone_count {
             return Err(RenderError::Input(format!(
@@ -668,6 +688,11 @@ impl SkinnedRenderer {
                 .iter()
                 .map(|v| Vec4::from_array(batch::skin_vertex_f32(v, palette).position))
                 .collect());
+        }
+        if let Deformation::Compute(_) = &self.deformation {
+            return Err(RenderError::Input(
+                "capturing skinned positions reads the vertex shader's; compute-skin skins in a compute shader (capture with ubo-dynamic)".into(),
+            ));
         }
         let slot = 0;
         self.frames[slot].fence.wait()?;
@@ -698,9 +723,15 @@ impl SkinnedRenderer {
         let ctx = self.ctx.clone();
         let Deformation::Palette(source) = &mut self.deformation else {
             return Err(RenderError::Input(
-                "vertex-stage timing compares GPU skinning with pass-through; cpu-skinning has no GPU skinning".into(),
+                "vertex-stage timing compares GPU skinning with pass-through; cpu-skinning and compute-skin draw pre-skinned vertices".into(),
             ));
         };
+        if source.draws_every_instance_at_once() {
+            // Its shader would read one palette per instance, and only one is written here.
+            return Err(RenderError::Input(
+                "vertex-stage timing draws every instance from one palette; instanced reads one palette per instance".into(),
+            ));
+        }
         let shader = if passthrough {
             ShaderModule::new(&ctx, "mesh.vert (timing)", shaders::MESH_VERT)?
         } else {
