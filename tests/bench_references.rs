@@ -13,6 +13,7 @@ use marionette::profiling::crowd::{self, Crowd};
 use marionette::profiling::floor::EmptyPass;
 use marionette::profiling::measure::{self, CellSettings};
 use marionette::profiling::plan::{MeshKind, Plan};
+use marionette::render::light::LightView;
 use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
 use marionette::render::upload::UploadPath;
 
@@ -48,6 +49,7 @@ fn settings() -> CellSettings {
         warmup: 1,
         frames: 3,
         view_proj: glam::Mat4::IDENTITY,
+        light: LightView::default(),
     }
 }
 

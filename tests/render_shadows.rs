@@ -20,6 +20,7 @@ use marionette::profiling::plan::MeshKind;
 use marionette::render::animation::FrameLook;
 use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::framing::CameraMode;
+use marionette::render::light::LightView;
 use marionette::render::overlay::Overlay;
 use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
 use marionette::render::upload::{Skinning, UploadPath};
@@ -338,6 +339,7 @@ fn the_benchmark_times_frames_with_the_shadow_pass_for_many_instances() {
                     warmup: 1,
                     frames: 3,
                     view_proj: glam::Mat4::IDENTITY,
+                    light: LightView::default(),
                 };
                 let cell = measure::measure_cell(
                     &mut renderer,
@@ -350,7 +352,15 @@ fn the_benchmark_times_frames_with_the_shadow_pass_for_many_instances() {
                 .unwrap_or_else(|e| panic!("{upload}: {e}"));
                 assert_eq!(cell.frames, 3, "{upload}");
                 // The capture path (`skin --gpu`) draws no shadow pass, on the same renderer.
+                // compute-skin has none: it skins in a compute shader, and says so.
                 let palette = vec![glam::Mat4::IDENTITY; renderer.bone_count()];
+                if upload == UploadPath::ComputeSkin {
+                    let refusal = renderer
+                        .capture_positions(&palette)
+                        .expect_err("compute-skin has no vertex-shader capture");
+                    assert!(refusal.to_string().contains("compute"), "{refusal}");
+                    continue;
+                }
                 let positions = renderer
                     .capture_positions(&palette)
                     .unwrap_or_else(|e| panic!("{upload}: capture: {e}"));

@@ -1,8 +1,9 @@
 //! Every palette upload strategy renders the same pixels (the benchmark's correctness gate, run
 //! under validation), the strategies with barriers or one range per frame (the transfers,
 //! `instanced`, `compute-skin`'s dispatch) are clean under synchronization validation with two
-//! frames in flight, `bench --quick` runs validation-clean and reports every strategy, and
-//! `render --upload` changes nothing in the frames.
+//! frames in flight, with and without the shadow pass, `bench --quick` runs validation-clean and
+//! reports every strategy, `bench --passes 2` draws every pass (and `compute-skin` skins once),
+//! and `render --upload` changes nothing in the frames.
 
 mod common;
 
@@ -20,7 +21,7 @@ use marionette::rig::{Retarget, RootMotion};
 fn every_strategy_renders_the_gate_scene_like_ubo_dynamic() {
     // 31 bones: 8-bit joints, small palettes; 1024: 16-bit joints, the largest uniform block.
     let outcomes = with_validated_context(Validation::On, "the gate", |ctx| {
-        gate::run_gate(ctx, &UploadPath::ALL, &[31, 1024])
+        gate::run_gate(ctx, &UploadPath::ALL, &[31, 1024], false)
     });
     assert_eq!(outcomes.len(), UploadPath::ALL.len());
     for outcome in &outcomes {
@@ -50,8 +51,11 @@ fn transfer_strategies_are_clean_under_synchronization_validation() {
                 UploadPath::CpuSkinning,
                 UploadPath::ComputeSkin,
             ] {
-                let frames = gate::render_gate_frames(ctx, strategy, 64).expect("gate frames");
-                assert_eq!(frames.len(), gate::GATE_FRAMES, "{strategy}");
+                for shadows in [false, true] {
+                    let frames =
+                        gate::render_gate_frames(ctx, strategy, 64, shadows).expect("gate frames");
+                    assert_eq!(frames.len(), gate::GATE_FRAMES, "{strategy}");
+                }
             }
         },
     );
@@ -166,6 +170,77 @@ fn instanced_and_compute_skin_pass_the_gate_under_synchronization_validation_wit
         assert_eq!(cell["draw_calls"], draws, "{strategy} x {instances}");
         assert_eq!(cell["dispatches"], dispatches, "{strategy} x {instances}");
     }
+}
+
+#[test]
+fn passes_2_draws_every_pass_and_skins_once_in_compute_skin_under_synchronization_validation() {
+    let (report, stdout) = validated_bench(
+        "bench_passes_2",
+        &[
+            "--strategies",
+            "ubo-dynamic,instanced,compute-skin,cpu-skinning",
+            "--mesh",
+            "tiny",
+            "--bones",
+            "31",
+            "--instances",
+            "1,16",
+            "--passes",
+            "2",
+            "--frames",
+            "2",
+            "--warmup",
+            "1",
+            "--validate-sync",
+        ],
+    );
+    assert_eq!(report["passes"], 2);
+    assert!(stdout.contains("passes 2"), "{stdout}");
+    // The gate renders its scene with the shadow pass too: the GPU paths stay byte-identical
+    // to ubo-dynamic, cpu-skinning within its tolerance.
+    for g in report["gate"].as_array().expect("gate") {
+        let expected = if g["strategy"] == "cpu-skinning" {
+            "within tolerance"
+        } else {
+            "byte-identical"
+        };
+        assert!(
+            g["verdict"]
+                .as_str()
+                .is_some_and(|v| v.starts_with(expected)),
+            "{g}"
+        );
+    }
+    // Per frame, by construction: the shadow pass draws what the main pass draws, so every
+    // draw count doubles; compute-skin still skins once (one dispatch) for both passes.
+    let expected = [
+        ("ubo-dynamic", 16, 32, 0),
+        ("instanced", 16, 2, 0),
+        ("compute-skin", 16, 2, 1),
+        ("cpu-skinning", 16, 32, 0),
+        ("ubo-dynamic", 1, 2, 0),
+        ("compute-skin", 1, 2, 1),
+    ];
+    let cells = report["cells"].as_array().expect("cells");
+    for (strategy, instances, draws, dispatches) in expected {
+        let cell = cells
+            .iter()
+            .find(|c| c["strategy"] == strategy && c["instances"] == instances)
+            .unwrap_or_else(|| panic!("{strategy} x {instances} measured"));
+        assert_eq!(cell["draw_calls"], draws, "{strategy} x {instances}");
+        assert_eq!(cell["dispatches"], dispatches, "{strategy} x {instances}");
+    }
+}
+
+#[test]
+fn bench_refuses_a_third_pass() {
+    let output = marionette()
+        .args(["bench", "--quick", "--passes", "3"])
+        .output()
+        .expect("run bench");
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("--passes"), "{stderr}");
 }
 
 #[test]

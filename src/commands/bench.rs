@@ -42,6 +42,10 @@ pub struct Args {
     /// Warm-up frames per cell, thrown away.
     #[arg(long, value_name = "N")]
     pub warmup: Option<usize>,
+    /// Passes that draw the skinned mesh: 1, the main pass; 2, a shadow map's depth pass before
+    /// it (docs/profiling.md, "Crowds and passes").
+    #[arg(long, value_name = "1|2", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=2))]
+    pub passes: u32,
     /// Frame size in pixels.
     #[arg(long, value_name = "WxH", value_parser = parse_size)]
     pub size: Option<(u32, u32)>,
@@ -118,6 +122,7 @@ impl Args {
         if let Some(n) = self.warmup {
             plan.warmup = n;
         }
+        plan.passes = self.passes;
         if let Some((w, h)) = self.size {
             plan.width = w;
             plan.height = h;

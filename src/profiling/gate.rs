@@ -18,6 +18,7 @@ use super::crowd::{self, Crowd};
 use crate::gpu::Context;
 use crate::gpu::palette::UploadStrategy;
 use crate::render::camera::Camera;
+use crate::render::light::LightView;
 use crate::render::skinned::{GroundPush, RendererOptions, SkinnedRenderer, UploadOptions};
 use crate::render::upload::UploadPath;
 use crate::render::{RenderError, RenderResult};
@@ -94,11 +95,13 @@ pub struct GateOutcome {
     pub verdict: Verdict,
 }
 
-/// Renders the gate scene with `strategy` for a palette of `bones`.
+/// Renders the gate scene with `strategy` for a palette of `bones`; with `shadows`, a shadow
+/// pass draws the instances first and the main pass samples it (`bench --passes 2`).
 pub fn render_gate_frames(
     ctx: &Arc<Context>,
     strategy: UploadPath,
     bones: usize,
+    shadows: bool,
 ) -> RenderResult<Vec<image::RgbaImage>> {
     let mesh = crowd::gate_mesh(bones);
     let (lo, hi) = crowd::mesh_bounds(&mesh);
@@ -106,6 +109,7 @@ pub fn render_gate_frames(
     let (min, max) = crowd::grid_bounds(lo, hi, n, GATE_SPACING);
     let camera = Camera::three_quarter(min, max, 1.0);
     let ground = GroundPush::new((min + max) * 0.5, lo.y, (max - min).length(), 0.5);
+    let light = LightView::around(min, max);
     let mut renderer = SkinnedRenderer::with_upload(
         ctx,
         &mesh,
@@ -113,7 +117,7 @@ pub fn render_gate_frames(
             width: GATE_SIZE,
             height: GATE_SIZE,
             readback: true,
-            shadows: false,
+            shadows,
         },
         UploadOptions {
             upload: strategy,
@@ -130,6 +134,7 @@ pub fn render_gate_frames(
             input.instances = GATE_INSTANCES;
             input.view_proj = camera.view_proj(1.0);
             input.ground = ground;
+            input.light = light;
             Ok(())
         },
         |_, image| {
@@ -204,6 +209,7 @@ pub fn run_gate(
     ctx: &Arc<Context>,
     strategies: &[UploadPath],
     bone_counts: &[u32],
+    shadows: bool,
 ) -> Vec<GateOutcome> {
     let mut verdicts: Vec<Verdict> = strategies
         .iter()
@@ -215,7 +221,12 @@ pub fn run_gate(
     for &bones in bone_counts {
         let bones = bones as usize;
         let reference = check_reference(ctx, bones).and_then(|()| {
-            render_gate_frames(ctx, UploadPath::Palette(UploadStrategy::UboDynamic), bones)
+            render_gate_frames(
+                ctx,
+                UploadPath::Palette(UploadStrategy::UboDynamic),
+                bones,
+                shadows,
+            )
         });
         let reference = match reference {
             Ok(images) if images.len() == GATE_FRAMES => images,
@@ -242,7 +253,7 @@ pub fn run_gate(
             let images = if *strategy == UploadPath::Palette(UploadStrategy::UboDynamic) {
                 Ok(reference.clone())
             } else {
-                render_gate_frames(ctx, *strategy, bones)
+                render_gate_frames(ctx, *strategy, bones, shadows)
             };
             *verdict = judge(*strategy, verdict.clone(), &reference, images, bones);
         }

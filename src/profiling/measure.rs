@@ -22,6 +22,7 @@ use super::floor::EmptyPass;
 use super::plan::MeshKind;
 use crate::gpu::command::EmptySubmission;
 use crate::render::RenderResult;
+use crate::render::light::LightView;
 use crate::render::skinned::{FrameTimings, SkinnedRenderer};
 use crate::render::upload::UploadPath;
 
@@ -133,6 +134,8 @@ pub struct CellSettings {
     pub warmup: usize,
     pub frames: usize,
     pub view_proj: Mat4,
+    /// The light's view, for the shadow pass of `--passes 2`.
+    pub light: LightView,
 }
 
 /// Renders `settings.warmup` frames (and at least `MIN_WARMUP_SECONDS` of them), then
@@ -163,6 +166,7 @@ fn run_frames(
             crowd.fill(index, instances as usize, input.palette);
             input.instances = instances;
             input.view_proj = settings.view_proj;
+            input.light = settings.light;
             input.draw_ground = false;
             Ok(())
         })?;

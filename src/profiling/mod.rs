@@ -36,6 +36,7 @@ use crate::gpu::palette::UploadStrategy;
 use crate::render::RenderResult;
 use crate::render::camera::Camera;
 use crate::render::character::Character;
+use crate::render::light::LightView;
 use crate::render::skinned::{RendererOptions, SkinnedMesh, SkinnedRenderer, UploadOptions};
 use crate::render::upload::UploadPath;
 
@@ -157,7 +158,7 @@ impl Floors {
 /// The correctness gate, reported strategy by strategy.
 fn run_gate(ctx: &Arc<Context>, plan: &Plan, progress: &mut dyn FnMut(&str)) -> Vec<GateOutcome> {
     progress("gate: every strategy renders the gate scene");
-    let gate = gate::run_gate(ctx, &plan.strategies, &plan.bones);
+    let gate = gate::run_gate(ctx, &plan.strategies, &plan.bones, plan.shadows());
     for outcome in &gate {
         progress(&format!(
             "  {:<16} {}",
@@ -180,6 +181,8 @@ struct MeshCase<'c> {
     height: u32,
     spacing: f32,
     view_proj: glam::Mat4,
+    /// The key light's view of the whole grid (drawn only with `--passes 2`).
+    light: LightView,
 }
 
 /// The cells of the matrix as they are measured, with the count for the progress lines.
@@ -267,7 +270,7 @@ impl<'a> Matrix<'a> {
                 Some(c) => crowd::padded(&c.mesh, bones as usize),
                 None => crowd::tiny_mesh(bones as usize),
             };
-            let (spacing, view_proj) = framing(&mesh, capacity as usize, width, height);
+            let (spacing, view_proj, light) = framing(&mesh, capacity as usize, width, height);
             let case = MeshCase {
                 kind,
                 character,
@@ -279,6 +282,7 @@ impl<'a> Matrix<'a> {
                 height,
                 spacing,
                 view_proj,
+                light,
             };
             for &strategy in &plan.strategies {
                 self.measure_strategy(&case, strategy, &empty_pass);
@@ -300,7 +304,7 @@ impl<'a> Matrix<'a> {
                 width: case.width,
                 height: case.height,
                 readback: false,
-                shadows: false,
+                shadows: self.plan.shadows(),
             },
             UploadOptions {
                 upload: strategy,
@@ -474,6 +478,7 @@ impl<'a> Matrix<'a> {
             warmup: self.plan.warmup,
             frames: self.plan.frames,
             view_proj: case.view_proj,
+            light: case.light,
         }
     }
 }
@@ -499,12 +504,21 @@ fn cell_timing(cell: &CellResult) -> String {
 }
 
 /// The grid spacing for `mesh` and a camera that sees `instances` of them.
-fn framing(mesh: &SkinnedMesh, instances: usize, width: u32, height: u32) -> (f32, glam::Mat4) {
+fn framing(
+    mesh: &SkinnedMesh,
+    instances: usize,
+    width: u32,
+    height: u32,
+) -> (f32, glam::Mat4, LightView) {
     let (lo, hi) = crowd::mesh_bounds(mesh);
     let size = hi - lo;
     let spacing = (size.x.max(size.z) * 1.25).max(0.1);
     let (min, max) = crowd::grid_bounds(lo, hi, instances, spacing);
     let aspect = width as f32 / height as f32;
     let camera = Camera::three_quarter(min, max.max(min + Vec3::splat(1e-3)), aspect);
-    (spacing, camera.view_proj(aspect))
+    (
+        spacing,
+        camera.view_proj(aspect),
+        LightView::around(min, max),
+    )
 }

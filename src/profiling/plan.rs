@@ -39,6 +39,11 @@ pub struct Plan {
     /// The frame size of the tiny mesh's cells: one llvmpipe tile, so that clearing the target
     /// costs next to nothing and the upload and per-draw costs stand out.
     pub tiny_size: (u32, u32),
+    /// Passes that draw the skinned mesh each frame: 1, the main pass; 2, a shadow map's
+    /// depth-only pass before it (`--passes 2`, the renderer's shadows), which the vertex-shader
+    /// strategies skin again and `compute-skin` and `cpu-skinning` draw from the vertices they
+    /// skinned once.
+    pub passes: u32,
 }
 
 /// Timed frames per cell (the issue asks for at least 40 after warm-up).
@@ -60,6 +65,7 @@ impl Plan {
             width: 256,
             height: 256,
             tiny_size: (64, 64),
+            passes: 1,
         }
     }
 
@@ -97,6 +103,11 @@ impl Plan {
             MeshKind::Tiny => self.tiny_size,
             MeshKind::Character => (self.width, self.height),
         }
+    }
+
+    /// Whether the cells draw a shadow pass before the main pass (`passes == 2`).
+    pub fn shadows(&self) -> bool {
+        self.passes >= 2
     }
 
     /// Every cell of the plan, in run order.

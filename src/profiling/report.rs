@@ -34,6 +34,31 @@ fn draws_column(c: &CellResult) -> String {
     }
 }
 
+/// What `--passes` drew, for the report's header.
+fn passes_phrase(passes: u32) -> &'static str {
+    if passes >= 2 {
+        "passes 2: a shadow map's depth pass, then the main pass"
+    } else {
+        "passes 1: the main pass alone"
+    }
+}
+
+/// The paths issue 18 compares on sveta with `--passes 2`: skinning in the vertex shader of each
+/// pass, in a compute shader once, and on the CPU once.
+pub const CROSSOVER_PATHS: [UploadPath; 3] = [
+    UploadPath::Palette(UploadStrategy::UboDynamic),
+    UploadPath::ComputeSkin,
+    UploadPath::CpuSkinning,
+];
+
+/// One instance count of the crossover: each path's frame and skinning spans, fastest first.
+#[derive(Clone, Debug)]
+pub struct Crossover {
+    pub bones: u32,
+    pub instances: u32,
+    pub ranked: Vec<CellResult>,
+}
+
 /// One acceptance target of the issue, as measured.
 #[derive(Clone, Debug)]
 pub struct Acceptance {
@@ -98,6 +123,47 @@ impl Report {
                 instanced.fk.median * 1e6
             ),
         ))
+    }
+
+    /// sveta's cells of `CROSSOVER_PATHS` at her own palette size (the smallest of the run),
+    /// ranked by frame at each instance count: where each path wins.
+    pub fn crossover(&self) -> Vec<Crossover> {
+        let Some(bones) = self
+            .cells
+            .iter()
+            .filter(|c| c.mesh == MeshKind::Character)
+            .map(|c| c.bones)
+            .min()
+        else {
+            return Vec::new();
+        };
+        let mut instance_counts: Vec<u32> = self
+            .cells
+            .iter()
+            .filter(|c| c.mesh == MeshKind::Character && c.bones == bones)
+            .map(|c| c.instances)
+            .collect();
+        instance_counts.sort_unstable();
+        instance_counts.dedup();
+        instance_counts
+            .into_iter()
+            .filter_map(|instances| {
+                let mut ranked: Vec<CellResult> = CROSSOVER_PATHS
+                    .iter()
+                    .filter_map(|&p| self.cell(p, MeshKind::Character, bones, instances))
+                    .cloned()
+                    .collect();
+                if ranked.len() < 2 {
+                    return None;
+                }
+                ranked.sort_by(|a, b| a.frame.median.total_cmp(&b.frame.median));
+                Some(Crossover {
+                    bones,
+                    instances,
+                    ranked,
+                })
+            })
+            .collect()
     }
 
     /// The issue's targets, from this run's own figures.
@@ -219,13 +285,14 @@ impl Report {
         );
         let _ = writeln!(
             out,
-            "  frame           {}x{} (sveta), {}x{} (tiny); {} timed frames after {} warm-up, one at a time",
+            "  frame           {}x{} (sveta), {}x{} (tiny); {} timed frames after {} warm-up, one at a time; {}",
             e.frame_width,
             e.frame_height,
             e.tiny_frame.0,
             e.tiny_frame.1,
             self.plan.frames,
-            self.plan.warmup
+            self.plan.warmup,
+            passes_phrase(self.plan.passes)
         );
         let _ = writeln!(
             out,
@@ -341,6 +408,39 @@ impl Report {
                 );
             }
         }
+        let crossover = self.crossover();
+        if !crossover.is_empty() {
+            let _ = writeln!(
+                out,
+                "\nskinning in each pass, once in a compute shader, or once on the CPU: sveta, {} (frame; skinning span: fk + cpuskin on the host, gpu timestamps)",
+                passes_phrase(self.plan.passes)
+            );
+            for x in &crossover {
+                let ranked: Vec<String> = x
+                    .ranked
+                    .iter()
+                    .map(|c| {
+                        format!(
+                            "{} {:.1} µs (cpuskin {:.1}, gpu {})",
+                            c.strategy.name(),
+                            c.frame.median * 1e6,
+                            c.cpu_skinning.median * 1e6,
+                            c.gpu_total
+                                .map(|g| format!("{:.1}", g.median * 1e6))
+                                .unwrap_or_else(|| "-".into())
+                        )
+                    })
+                    .collect();
+                let _ = writeln!(
+                    out,
+                    "  {:>4} instances, {} bones: {} wins; {}",
+                    x.instances,
+                    x.bones,
+                    x.ranked[0].strategy.name(),
+                    ranked.join(" < ")
+                );
+            }
+        }
         let _ = writeln!(out, "\nacceptance targets (this run)");
         for a in self.acceptance() {
             let verdict = match a.passed {
@@ -368,6 +468,7 @@ impl Report {
         let e = &self.environment;
         json!({
             "preset": self.plan.name,
+            "passes": self.plan.passes,
             "seconds": self.seconds,
             "environment": {
                 "device": e.device,
@@ -432,6 +533,14 @@ impl Report {
                 "mesh": s.mesh.map(|m| m.name()),
                 "bones": s.bones,
                 "reason": s.reason,
+            })).collect::<Vec<_>>(),
+            "crossover": self.crossover().iter().map(|x| json!({
+                "bones": x.bones,
+                "instances": x.instances,
+                "fastest_first": x.ranked.iter().map(|c| json!({
+                    "strategy": c.strategy.name(),
+                    "frame_median_s": c.frame.median,
+                })).collect::<Vec<_>>(),
             })).collect::<Vec<_>>(),
             "acceptance": self.acceptance().iter().map(|a| json!({
                 "name": a.name,

@@ -96,6 +96,22 @@ impl LightView {
     }
 }
 
+impl LightView {
+    /// The key light's view of everything inside the box `min..max` standing on its bottom
+    /// (`min.y`): for scenes with no character's joints to fit, such as the benchmark's grid of
+    /// instances.
+    pub fn around(min: Vec3, max: Vec3) -> LightView {
+        let radius = (max - min).length() * 0.5;
+        LightView::fit(
+            LIGHT_TOWARDS,
+            (min + max) * 0.5,
+            radius,
+            min.y,
+            SHADOW_MAP_SIZE,
+        )
+    }
+}
+
 impl Default for LightView {
     /// A light over a unit sphere at the origin standing on y = 0 (for callers with no
     /// character to fit, e.g. a benchmark that draws no ground).
