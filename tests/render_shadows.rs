@@ -8,7 +8,9 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::gpu::with_validated_context;
-use common::reference::{Tolerance, assert_matches_reference, driver_string};
+use common::reference::{
+    Tolerance, assert_identical_to_reference, assert_matches_reference, driver_string,
+};
 use common::stills::render_stills;
 use image::RgbaImage;
 use marionette::gpu::Validation;
@@ -42,15 +44,6 @@ fn shadowed() -> FrameLook {
     }
 }
 
-fn reference(name: &str) -> RgbaImage {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/reference")
-        .join(format!("{name}.png"));
-    image::open(&path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .to_rgba8()
-}
-
 /// The AMC `frames` of `character` at 256x256 with the fixed camera and `look`, through
 /// `render`'s frame loop, on a context validated at `validation` (`what` names it).
 fn stills(
@@ -63,11 +56,6 @@ fn stills(
     with_validated_context(validation, what, |ctx| {
         render_stills(ctx, character, frames, (256, 256), CameraMode::Fixed, look)
     })
-}
-
-fn differing_pixels(a: &RgbaImage, b: &RgbaImage) -> usize {
-    assert_eq!(a.dimensions(), b.dimensions());
-    a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count()
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -116,9 +104,9 @@ fn shadows_off_reproduces_the_sveta_references_byte_for_byte() {
         &frames,
         &FrameLook::default(),
     );
+    let driver = driver();
     for (frame, image) in frames.iter().zip(&images) {
-        let differing = differing_pixels(image, &reference(&format!("sveta_seed_{frame:03}")));
-        assert_eq!(differing, 0, "frame {frame}: {differing} pixels differ");
+        assert_identical_to_reference(&format!("sveta_seed_{frame:03}"), image, &driver);
     }
 }
 
@@ -126,10 +114,9 @@ fn shadows_off_reproduces_the_sveta_references_byte_for_byte() {
 fn demo_with_shadows_off_reproduces_its_references_byte_for_byte() {
     let out = scratch("shadows_off_demo");
     demo(&out, &["--shadows", "off"]);
+    let driver = driver();
     for index in [0usize, 22, 44] {
-        let differing =
-            differing_pixels(&frame(&out, index), &reference(&format!("demo_{index:03}")));
-        assert_eq!(differing, 0, "frame {index}: {differing} pixels differ");
+        assert_identical_to_reference(&format!("demo_{index:03}"), &frame(&out, index), &driver);
     }
 }
 

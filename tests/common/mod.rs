@@ -31,6 +31,12 @@ pub fn shared_data(test: &str) -> Option<PathBuf> {
     None
 }
 
+/// Writes `message` to stderr directly, past libtest's output capture, so that it shows in the
+/// test run's output (a check weakened on this machine, and why).
+pub fn note(message: &str) {
+    let _ = writeln!(std::io::stderr().lock(), "NOTE {message}");
+}
+
 /// `marionette SUBCOMMAND` on `spec`'s input files (the mesh, weights, rig, ASF, AMC and joint
 /// map, if any); every other choice is left to the caller's flags.
 pub fn character_command(

@@ -6,7 +6,11 @@
 //! difference image are written under `target/reference-failures/` and their paths printed.
 //! `MARIONETTE_BLESS=1` rewrites the references instead. A missing reference always fails.
 //! `tests/reference/RENDERER.txt` records the driver the references were made with; a
-//! failure message says when the driver in use differs.
+//! failure message says when the driver in use differs. `tests/reference/CPU.txt` records the CPU
+//! model they were made on: llvmpipe compiles every shader for the CPU it runs on, and on another
+//! model (AMD EPYC with AVX2 against the Intel Xeon of the references) about 700 of a 256x256
+//! frame's pixels move by one level. `assert_identical_to_reference` demands byte identity on the
+//! references' driver and CPU, and on any other machine says so and checks the tolerance instead.
 
 use std::path::PathBuf;
 
@@ -44,6 +48,80 @@ fn renderer_file() -> PathBuf {
     reference_dir().join("RENDERER.txt")
 }
 
+fn cpu_file() -> PathBuf {
+    reference_dir().join("CPU.txt")
+}
+
+/// The host CPU's model name, as `/proc/cpuinfo` gives it ("unknown" where it cannot be read).
+pub fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|info| {
+            info.lines()
+                .find_map(|l| l.strip_prefix("model name"))
+                .and_then(|rest| rest.split_once(':'))
+                .map(|(_, name)| name.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// Why this run cannot reproduce the references bit for bit, or `None` when its driver (`driver`)
+/// and CPU are the ones they were made with.
+pub fn not_the_references_machine(driver: &str) -> Option<String> {
+    let recorded = |path: PathBuf| {
+        std::fs::read_to_string(path)
+            .unwrap_or_default()
+            .trim()
+            .to_string()
+    };
+    let (ref_driver, ref_cpu, cpu) = (recorded(renderer_file()), recorded(cpu_file()), cpu_model());
+    if ref_driver != driver {
+        Some(format!(
+            "the references were made with {ref_driver:?}, this run uses {driver:?}"
+        ))
+    } else if ref_cpu != cpu {
+        Some(format!(
+            "the references were made on {ref_cpu:?}, this run is on {cpu:?} (llvmpipe compiles shaders for the CPU it runs on)"
+        ))
+    } else {
+        None
+    }
+}
+
+/// `actual` equals `tests/reference/{name}.png` pixel for pixel, on the driver and CPU the
+/// references were made with. On another machine byte identity cannot hold, so the frame is
+/// checked within `Tolerance::default()` instead, and a note on stderr says so and why.
+pub fn assert_identical_to_reference(name: &str, actual: &RgbaImage, driver: &str) {
+    if blessing() {
+        assert_matches_reference(name, actual, driver, Tolerance::default());
+        return;
+    }
+    if let Some(why) = not_the_references_machine(driver) {
+        super::note(&format!(
+            "{name}: byte identity is checked only on the references' machine; {why}. Checked within the reference tolerance instead."
+        ));
+        assert_matches_reference(name, actual, driver, Tolerance::default());
+        return;
+    }
+    let reference_path = reference_dir().join(format!("{name}.png"));
+    let reference = image::open(&reference_path)
+        .unwrap_or_else(|e| panic!("{}: {e}", reference_path.display()))
+        .to_rgba8();
+    assert_eq!(reference.dimensions(), actual.dimensions(), "{name}: size");
+    let differing = reference
+        .pixels()
+        .zip(actual.pixels())
+        .filter(|(r, a)| r != a)
+        .count();
+    if differing > 0 {
+        let actual_path = write_failure(name, "actual", actual);
+        panic!(
+            "{name}: {differing} pixels differ from the reference, which must be reproduced byte for byte on this machine; actual image at {}",
+            actual_path.display()
+        );
+    }
+}
+
 fn blessing() -> bool {
     std::env::var("MARIONETTE_BLESS").is_ok_and(|v| v == "1")
 }
@@ -61,6 +139,7 @@ pub fn assert_matches_reference(
         std::fs::create_dir_all(reference_dir()).expect("create tests/reference");
         actual.save(&reference_path).expect("write reference");
         std::fs::write(renderer_file(), format!("{driver}\n")).expect("write RENDERER.txt");
+        std::fs::write(cpu_file(), format!("{}\n", cpu_model())).expect("write CPU.txt");
         return;
     }
     let recorded = std::fs::read_to_string(renderer_file()).unwrap_or_default();
