@@ -93,6 +93,19 @@ fn validated_bench(name: &str, args: &[&str]) -> (serde_json::Value, String) {
     (report, String::from_utf8_lossy(&output.stdout).into_owned())
 }
 
+/// Each `(strategy, instances, draw calls, dispatches)` cell of `report` has those counts.
+fn assert_draw_counts(report: &serde_json::Value, expected: &[(&str, u32, u32, u32)]) {
+    let cells = report["cells"].as_array().expect("cells");
+    for &(strategy, instances, draws, dispatches) in expected {
+        let cell = cells
+            .iter()
+            .find(|c| c["strategy"] == strategy && c["instances"] == instances)
+            .unwrap_or_else(|| panic!("{strategy} x {instances} measured"));
+        assert_eq!(cell["draw_calls"], draws, "{strategy} x {instances}");
+        assert_eq!(cell["dispatches"], dispatches, "{strategy} x {instances}");
+    }
+}
+
 #[test]
 fn quick_bench_is_validation_clean_and_reports_every_strategy() {
     // The quick preset with fewer frames: the figures are not the point here, the report is.
@@ -161,15 +174,7 @@ fn instanced_and_compute_skin_pass_the_gate_under_synchronization_validation_wit
         ("instanced", 1, 1, 0),
         ("compute-skin", 1, 1, 1),
     ];
-    let cells = report["cells"].as_array().expect("cells");
-    for (strategy, instances, draws, dispatches) in expected {
-        let cell = cells
-            .iter()
-            .find(|c| c["strategy"] == strategy && c["instances"] == instances)
-            .unwrap_or_else(|| panic!("{strategy} x {instances} measured"));
-        assert_eq!(cell["draw_calls"], draws, "{strategy} x {instances}");
-        assert_eq!(cell["dispatches"], dispatches, "{strategy} x {instances}");
-    }
+    assert_draw_counts(&report, &expected);
 }
 
 #[test]
@@ -221,15 +226,7 @@ fn passes_2_draws_every_pass_and_skins_once_in_compute_skin_under_synchronizatio
         ("ubo-dynamic", 1, 2, 0),
         ("compute-skin", 1, 2, 1),
     ];
-    let cells = report["cells"].as_array().expect("cells");
-    for (strategy, instances, draws, dispatches) in expected {
-        let cell = cells
-            .iter()
-            .find(|c| c["strategy"] == strategy && c["instances"] == instances)
-            .unwrap_or_else(|| panic!("{strategy} x {instances} measured"));
-        assert_eq!(cell["draw_calls"], draws, "{strategy} x {instances}");
-        assert_eq!(cell["dispatches"], dispatches, "{strategy} x {instances}");
-    }
+    assert_draw_counts(&report, &expected);
 }
 
 #[test]

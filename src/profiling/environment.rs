@@ -79,7 +79,8 @@ pub fn load_average() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-fn cpu_model() -> String {
+/// The host CPU's model name, as `/proc/cpuinfo` gives it ("unknown" where it cannot be read).
+pub fn cpu_model() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|s| {

@@ -52,17 +52,9 @@ fn cpu_file() -> PathBuf {
     reference_dir().join("CPU.txt")
 }
 
-/// The host CPU's model name, as `/proc/cpuinfo` gives it ("unknown" where it cannot be read).
+/// The host CPU's model name (the bench's environment reads it the same way).
 pub fn cpu_model() -> String {
-    std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|info| {
-            info.lines()
-                .find_map(|l| l.strip_prefix("model name"))
-                .and_then(|rest| rest.split_once(':'))
-                .map(|(_, name)| name.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown".into())
+    marionette::profiling::environment::cpu_model()
 }
 
 /// Why this run cannot reproduce the references bit for bit, or `None` when its driver (`driver`)
