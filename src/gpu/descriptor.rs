@@ -98,6 +98,64 @@ impl Drop for DescriptorPool {
     }
 }
 
+/// A descriptor set with one buffer binding, the pool it was allocated from and its layout: each
+/// palette strategy's set 1 (a uniform or storage buffer, usually dynamic).
+pub struct BufferSet {
+    set: vk::DescriptorSet,
+    // The pool (which frees the set) drops before the layout the set was allocated with.
+    _pool: DescriptorPool,
+    layout: DescriptorSetLayout,
+}
+
+impl BufferSet {
+    /// A set whose `binding`, of type `kind` and visible to `stages`, covers `range` bytes of
+    /// `buffer` from its start (for a dynamic descriptor, the dynamic offset moves the range).
+    pub fn new(
+        ctx: &Arc<Context>,
+        name: &str,
+        binding: u32,
+        kind: vk::DescriptorType,
+        stages: vk::ShaderStageFlags,
+        buffer: vk::Buffer,
+        range: u64,
+    ) -> GpuResult<BufferSet> {
+        let layout = DescriptorSetLayout::new(
+            ctx,
+            &format!("{name} set layout"),
+            &[vk::DescriptorSetLayoutBinding::default()
+                .binding(binding)
+                .descriptor_type(kind)
+                .descriptor_count(1)
+                .stage_flags(stages)],
+            vk::DescriptorSetLayoutCreateFlags::empty(),
+        )?;
+        let pool = DescriptorPool::new(
+            ctx,
+            &format!("{name} descriptors"),
+            1,
+            &[vk::DescriptorPoolSize {
+                ty: kind,
+                descriptor_count: 1,
+            }],
+        )?;
+        let set = pool.allocate(&format!("{name} set"), &layout)?;
+        write_buffer(ctx, set, binding, kind, buffer, 0, range);
+        Ok(BufferSet {
+            set,
+            _pool: pool,
+            layout,
+        })
+    }
+
+    pub fn set(&self) -> vk::DescriptorSet {
+        self.set
+    }
+
+    pub fn layout(&self) -> vk::DescriptorSetLayout {
+        self.layout.raw()
+    }
+}
+
 /// Points `binding` of `set` at a buffer range.
 pub fn write_buffer(
     ctx: &Context,

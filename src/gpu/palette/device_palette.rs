@@ -13,7 +13,7 @@ use super::layout::{PaletteLayout, offset_alignment};
 use super::{PaletteSpec, UploadStrategy};
 use crate::gpu::buffer::Buffer;
 use crate::gpu::context::Context;
-use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
+use crate::gpu::descriptor::BufferSet;
 use crate::gpu::error::{GpuError, GpuResult};
 use crate::gpu::pipeline::PipelineLayout;
 use crate::gpu::recorder::Recorder;
@@ -23,9 +23,7 @@ pub(super) struct DevicePalette {
     /// Each palette on minUniformBufferOffsetAlignment, so that a dynamic offset selects it.
     pub(super) layout: PaletteLayout,
     pub(super) buffer: Buffer,
-    set: vk::DescriptorSet,
-    _pool: DescriptorPool,
-    set_layout: DescriptorSetLayout,
+    sets: BufferSet,
 }
 
 impl DevicePalette {
@@ -56,40 +54,25 @@ impl DevicePalette {
             vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuOnly,
         )?;
-        let set_layout = DescriptorSetLayout::new(
+        let sets = BufferSet::new(
             ctx,
-            &format!("{name} set layout"),
-            &[vk::DescriptorSetLayoutBinding::default()
-                .binding(spec.binding)
-                .descriptor_type(kind)
-                .descriptor_count(1)
-                .stage_flags(vk::ShaderStageFlags::VERTEX)],
-            vk::DescriptorSetLayoutCreateFlags::empty(),
+            &name,
+            spec.binding,
+            kind,
+            vk::ShaderStageFlags::VERTEX,
+            buffer.raw(),
+            layout.palette_bytes(),
         )?;
-        let pool = DescriptorPool::new(
-            ctx,
-            &format!("{name} descriptors"),
-            1,
-            &[vk::DescriptorPoolSize {
-                ty: kind,
-                descriptor_count: 1,
-            }],
-        )?;
-        let set = pool.allocate(&format!("{name} set"), &set_layout)?;
-        let range = layout.palette_bytes();
-        descriptor::write_buffer(ctx, set, spec.binding, kind, buffer.raw(), 0, range);
         Ok(DevicePalette {
             spec,
             layout,
             buffer,
-            set,
-            _pool: pool,
-            set_layout,
+            sets,
         })
     }
 
     pub(super) fn set_layout(&self) -> vk::DescriptorSetLayout {
-        self.set_layout.raw()
+        self.sets.layout()
     }
 
     /// Before the transfer overwrites frame slot `frame`'s region: the vertex shaders of the
@@ -142,6 +125,6 @@ impl DevicePalette {
         instance: u32,
     ) {
         let offset = self.layout.offset(frame, instance) as u32;
-        rec.bind_descriptor_sets(layout, self.spec.set, &[self.set], &[offset]);
+        rec.bind_descriptor_sets(layout, self.spec.set, &[self.sets.set()], &[offset]);
     }
 }

@@ -13,7 +13,7 @@ use glam::Mat4;
 use super::layout::{PaletteLayout, offset_alignment};
 use super::{Palette, PaletteSource, PaletteSpec};
 use crate::gpu::context::Context;
-use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
+use crate::gpu::descriptor::BufferSet;
 use crate::gpu::error::{GpuError, GpuResult};
 use crate::gpu::pipeline::PipelineLayout;
 use crate::gpu::recorder::Recorder;
@@ -24,9 +24,7 @@ pub(super) struct DynamicPalette {
     spec: PaletteSpec,
     layout: PaletteLayout,
     ring: UniformRing,
-    set: vk::DescriptorSet,
-    _pool: DescriptorPool,
-    set_layout: DescriptorSetLayout,
+    sets: BufferSet,
 }
 
 impl DynamicPalette {
@@ -55,44 +53,22 @@ impl DynamicPalette {
             kind,
         )?;
         debug_assert_eq!(ring.stride(), layout.stride());
-        let set_layout = DescriptorSetLayout::new(
-            ctx,
-            &format!("{name} set layout"),
-            &[vk::DescriptorSetLayoutBinding::default()
-                .binding(spec.binding)
-                .descriptor_type(kind)
-                .descriptor_count(1)
-                .stage_flags(vk::ShaderStageFlags::VERTEX)],
-            vk::DescriptorSetLayoutCreateFlags::empty(),
-        )?;
-        let pool = DescriptorPool::new(
-            ctx,
-            &format!("{name} descriptors"),
-            1,
-            &[vk::DescriptorPoolSize {
-                ty: kind,
-                descriptor_count: 1,
-            }],
-        )?;
-        let set = pool.allocate(&format!("{name} set"), &set_layout)?;
         // The descriptor covers one palette; the dynamic offset chooses which.
-        descriptor::write_buffer(
+        let sets = BufferSet::new(
             ctx,
-            set,
+            name,
             spec.binding,
             kind,
+            vk::ShaderStageFlags::VERTEX,
             ring.buffer().raw(),
-            0,
             layout.palette_bytes(),
-        );
+        )?;
         Ok(DynamicPalette {
             palette,
             spec,
             layout,
             ring,
-            set,
-            _pool: pool,
-            set_layout,
+            sets,
         })
     }
 }
@@ -107,7 +83,7 @@ impl PaletteSource for DynamicPalette {
     }
 
     fn set_layout(&self) -> vk::DescriptorSetLayout {
-        self.set_layout.raw()
+        self.sets.layout()
     }
 
     /// Writes every instance's palette into its slice and flushes the frame's slices at once.
@@ -128,7 +104,7 @@ impl PaletteSource for DynamicPalette {
         instance: u32,
     ) -> GpuResult<()> {
         let offset = self.ring.offset(self.layout.slot(frame, instance));
-        rec.bind_descriptor_sets(layout, self.spec.set, &[self.set], &[offset]);
+        rec.bind_descriptor_sets(layout, self.spec.set, &[self.sets.set()], &[offset]);
         Ok(())
     }
 

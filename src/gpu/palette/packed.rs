@@ -17,7 +17,7 @@ use super::encoding::Encoding;
 use super::layout::PaletteLayout;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::context::Context;
-use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
+use crate::gpu::descriptor::BufferSet;
 use crate::gpu::error::GpuResult;
 use crate::gpu::ring::UniformRing;
 
@@ -32,10 +32,7 @@ pub struct PackedPalettes {
     layout: PaletteLayout,
     /// One slice per frame slot, holding `spec.instances` palettes; the ring aligns the slices.
     ring: UniformRing,
-    set: vk::DescriptorSet,
-    // The pool (which frees the set) drops before the layout the set was allocated with.
-    _pool: DescriptorPool,
-    set_layout: DescriptorSetLayout,
+    sets: BufferSet,
 }
 
 impl PackedPalettes {
@@ -55,43 +52,17 @@ impl PackedPalettes {
             spec.frames,
             KIND,
         )?;
-        let set_layout = DescriptorSetLayout::new(
-            ctx,
-            &format!("{name} set layout"),
-            &[vk::DescriptorSetLayoutBinding::default()
-                .binding(spec.binding)
-                .descriptor_type(KIND)
-                .descriptor_count(1)
-                .stage_flags(stages)],
-            vk::DescriptorSetLayoutCreateFlags::empty(),
-        )?;
-        let pool = DescriptorPool::new(
-            ctx,
-            &format!("{name} descriptors"),
-            1,
-            &[vk::DescriptorPoolSize {
-                ty: KIND,
-                descriptor_count: 1,
-            }],
-        )?;
-        let set = pool.allocate(&format!("{name} set"), &set_layout)?;
         // The descriptor covers a whole frame's palettes; the dynamic offset picks the frame.
-        descriptor::write_buffer(
+        let sets = BufferSet::new(
             ctx,
-            set,
+            name,
             spec.binding,
             KIND,
+            stages,
             ring.buffer().raw(),
-            0,
             frame_bytes,
-        );
-        Ok(PackedPalettes {
-            layout,
-            ring,
-            set,
-            _pool: pool,
-            set_layout,
-        })
+        )?;
+        Ok(PackedPalettes { layout, ring, sets })
     }
 
     pub fn layout(&self) -> &PaletteLayout {
@@ -99,11 +70,11 @@ impl PackedPalettes {
     }
 
     pub fn set_layout(&self) -> vk::DescriptorSetLayout {
-        self.set_layout.raw()
+        self.sets.layout()
     }
 
     pub fn set(&self) -> vk::DescriptorSet {
-        self.set
+        self.sets.set()
     }
 
     /// The dynamic offset that selects frame `frame`'s palettes.
