@@ -230,6 +230,59 @@ fn passes_2_draws_every_pass_and_skins_once_in_compute_skin_under_synchronizatio
 }
 
 #[test]
+fn passes_2_on_sveta_ranks_the_three_ways_to_skin() {
+    let data = require_shared_data!();
+    let (report, stdout) = validated_bench(
+        "bench_crossover",
+        &[
+            "--data",
+            data.to_str().expect("a UTF-8 path"),
+            "--strategies",
+            "ubo-dynamic,compute-skin,cpu-skinning",
+            "--mesh",
+            "sveta",
+            "--bones",
+            "31",
+            "--instances",
+            "1",
+            "--passes",
+            "2",
+            "--frames",
+            "2",
+            "--warmup",
+            "1",
+            "--validate",
+        ],
+    );
+    let crossover = report["crossover"].as_array().expect("crossover");
+    assert_eq!(crossover.len(), 1, "one instance count: {crossover:?}");
+    assert_eq!(crossover[0]["instances"], 1);
+    assert_eq!(crossover[0]["bones"], 31);
+    let ranked = crossover[0]["fastest_first"].as_array().expect("ranked");
+    let mut names: Vec<&str> = ranked
+        .iter()
+        .filter_map(|r| r["strategy"].as_str())
+        .collect();
+    let frames: Vec<f64> = ranked
+        .iter()
+        .filter_map(|r| r["frame_median_s"].as_f64())
+        .collect();
+    assert!(frames.windows(2).all(|w| w[0] <= w[1]), "{frames:?}");
+    // The ranking is the cells' own frame medians, fastest first.
+    let cells = report["cells"].as_array().expect("cells");
+    for (name, frame) in names.iter().zip(&frames) {
+        let cell = cells
+            .iter()
+            .find(|c| c["strategy"] == *name)
+            .unwrap_or_else(|| panic!("{name} measured"));
+        assert_eq!(cell["frame"]["median_s"].as_f64(), Some(*frame), "{name}");
+    }
+    names.sort_unstable();
+    assert_eq!(names, ["compute-skin", "cpu-skinning", "ubo-dynamic"]);
+    assert!(stdout.contains("wins"), "{stdout}");
+}
+
+#[test]
 fn bench_refuses_a_third_pass() {
     let output = marionette()
         .args(["bench", "--quick", "--passes", "3"])
