@@ -19,7 +19,10 @@ pub const SHORT_BRANCH: f64 = 15.0 * TAU;
 
 /// The rest skeleton's joint height (highest joint above lowest) as a fraction of the mesh's
 /// height, both in the unit frame. Joints sit inside the mesh: the head's end below its top, the
-/// toes above the sole. 0.92 is the ratio of the reference rigs (docs/rigging.md).
+/// toes above the sole. The reference rigs measure 0.970 (sveta's Pinocchio rig) and 0.960 (the
+/// demo's true skeleton); 0.92 starts the search a little short of them, and the refinement's
+/// length term grows the chains back (docs/rigging.md, "The skeleton to embed", has what 0.965
+/// gave instead).
 pub const HEIGHT_RATIO: f64 = 0.92;
 
 /// Two bones are mirror images when one's rest offset, mirrored in the sagittal plane, is
