@@ -103,6 +103,9 @@ fn a_run_reports_both_references_for_every_cell() {
         meshes: vec![MeshKind::Tiny],
         warmup: 1,
         frames: 3,
+        // Every cell is timed again without timestamps, however loaded the machine is (a tiny
+        // cell is far below the 2 ms default, but a busy machine can push it past).
+        retime_below: f64::INFINITY,
         ..Plan::quick()
     };
     let report = with_validated_context(Validation::On, "a run with both references", |ctx| {
@@ -114,9 +117,8 @@ fn a_run_reports_both_references_for_every_cell() {
     assert_eq!(report.cells.len(), 1);
     let cell = &report.cells[0];
     assert!(cell.floor.median > 0.0 && cell.pass_floor.median > 0.0);
-    // A tiny cell is far faster than RETIME_BELOW: its host spans come from frames without
-    // timestamps, its GPU column (where the device has timestamps) from frames with them.
-    assert!(cell.frame.median < measure::RETIME_BELOW);
+    // Timed again: its host spans come from frames without timestamps, its GPU column (where
+    // the device has timestamps) from frames with them.
     assert!(!cell.host_timestamped);
     assert_eq!(
         cell.gpu_total.is_some(),

@@ -7,7 +7,7 @@
 //!    frames differ is refused, so a broken path can never be timed;
 //! 3. every cell of the plan (`plan`): strategy x mesh x palette size x instance count, each
 //!    `plan.frames` frames after `plan.warmup` on a renderer that writes GPU timestamps, with a
-//!    `memcpy` of the same bytes (`measure`); the cells faster than `measure::RETIME_BELOW` are
+//!    `memcpy` of the same bytes (`measure`); the cells faster than `plan.retime_below` (`measure::RETIME_BELOW`) are
 //!    then timed again on a renderer that writes none, so that their host spans leave out the
 //!    timestamps' cost, while the slow cells, where it is noise, are timed once;
 //! 4. the floor again, and the acceptance targets (`report`).
@@ -44,7 +44,7 @@ use crowd::Crowd;
 use environment::Environment;
 use floor::EmptyPass;
 use gate::GateOutcome;
-use measure::{CellResult, CellSettings, RETIME_BELOW, Stats};
+use measure::{CellResult, CellSettings, Stats};
 use plan::{MeshKind, Plan};
 
 /// Empty submits per floor measurement.
@@ -327,7 +327,7 @@ impl<'a> Matrix<'a> {
             return;
         }
         // The first timing writes timestamps (when the device has them), for the GPU
-        // column; the cells faster than RETIME_BELOW are then timed again without them,
+        // column; the cells faster than `plan.retime_below` are then timed again without them,
         // for host spans free of their cost (docs/profiling.md).
         let timestamps = self.ctx.info().timestamp_valid_bits > 0;
         let mut renderer = match self.make_renderer(case, strategy, timestamps) {
@@ -408,7 +408,7 @@ impl<'a> Matrix<'a> {
         }
     }
 
-    /// Times the cells from `first_cell` on that were faster than `RETIME_BELOW` again, on a
+    /// Times the cells from `first_cell` on that were faster than `plan.retime_below` again, on a
     /// renderer without timestamps, keeping the GPU columns of the first timing.
     fn retime_without_timestamps(
         &mut self,
@@ -420,7 +420,8 @@ impl<'a> Matrix<'a> {
     ) {
         let fast: Vec<usize> = (first_cell..self.cells.len())
             .filter(|&k| {
-                self.cells[k].host_timestamped && self.cells[k].frame.median < RETIME_BELOW
+                self.cells[k].host_timestamped
+                    && self.cells[k].frame.median < self.plan.retime_below
             })
             .collect();
         if fast.is_empty() {

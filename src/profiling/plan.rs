@@ -1,5 +1,6 @@
 //! What a benchmark run measures: the presets and the matrix of cells.
 
+use super::measure::RETIME_BELOW;
 use crate::render::upload::UploadPath;
 
 /// The two meshes of the matrix.
@@ -44,6 +45,10 @@ pub struct Plan {
     /// strategies skin again and `compute-skin` and `cpu-skinning` draw from the vertices they
     /// skinned once.
     pub passes: u32,
+    /// The cells whose timestamped frames take less than this (median, seconds) are timed again
+    /// without timestamps (`measure::RETIME_BELOW`; a test raises it to make the second timing
+    /// certain whatever the machine's load).
+    pub retime_below: f64,
 }
 
 /// Timed frames per cell (the issue asks for at least 40 after warm-up).
@@ -66,6 +71,7 @@ impl Plan {
             height: 256,
             tiny_size: (64, 64),
             passes: 1,
+            retime_below: RETIME_BELOW,
         }
     }
 

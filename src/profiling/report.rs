@@ -390,7 +390,7 @@ impl Report {
             let _ = writeln!(
                 out,
                 "\n  * host spans from the frames that also wrote the GPU timestamps, so they include their cost: the cells slower than {:.0} ms, and any faster one whose second timing without them could not run (its progress line says why); the others were timed again without them",
-                super::measure::RETIME_BELOW * 1e3
+                self.plan.retime_below * 1e3
             );
         }
         if !self.skipped.is_empty() {
