@@ -103,7 +103,8 @@ impl Look {
     }
 
     /// `U`: the next upload path that can carry the current skinning and that `supported`
-    /// accepts (the device's support). Every path renders the same pixels.
+    /// accepts (the device's support). Every path renders the same pixels: byte for byte, but
+    /// `cpu-skinning`, within its documented tolerance (docs/profiling.md).
     pub fn next_upload(&mut self, supported: impl Fn(UploadPath) -> bool) {
         let all = UploadPath::ALL;
         let current = all
