@@ -77,7 +77,7 @@ pub struct CellResult {
     pub gpu_transfer: Option<Stats>,
     pub gpu_total: Option<Stats>,
     /// Whether the host spans above come from frames that also wrote the timestamps (and so
-    /// include their cost). The run keeps them only for cells slower than `RETIME_BELOW`.
+    /// include their cost). The run keeps them only for cells slower than `plan::RETIME_BELOW`.
     pub host_timestamped: bool,
     /// A `memcpy` of `bytes_per_frame` bytes between two ordinary host buffers.
     pub memcpy: Stats,
@@ -115,13 +115,6 @@ impl CellResult {
         self.write_bandwidth() / self.memcpy_bandwidth().max(1e-12)
     }
 }
-
-/// A cell whose timestamped frames take less than this (median) is timed again on a renderer
-/// without timestamps, and its host spans come from those frames. On lavapipe writing the
-/// timestamps and reading them back costs about 10 µs a frame (docs/profiling.md): more than
-/// 0.5% of a frame below 2 ms, which the second timing removes; above it, the cost is within
-/// the noise, and the second timing would only double the run.
-pub const RETIME_BELOW: f64 = 2e-3;
 
 /// Warm-up lasts at least this long as well as `warmup` frames: a few frames of a 100 µs cell
 /// are too short for lavapipe's worker threads and the caches to settle.

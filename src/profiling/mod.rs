@@ -7,7 +7,7 @@
 //!    frames differ is refused, so a broken path can never be timed;
 //! 3. every cell of the plan (`plan`): strategy x mesh x palette size x instance count, each
 //!    `plan.frames` frames after `plan.warmup` on a renderer that writes GPU timestamps, with a
-//!    `memcpy` of the same bytes (`measure`); the cells faster than `plan.retime_below` (`measure::RETIME_BELOW`) are
+//!    `memcpy` of the same bytes (`measure`); the cells faster than `plan.retime_below` (`plan::RETIME_BELOW`) are
 //!    then timed again on a renderer that writes none, so that their host spans leave out the
 //!    timestamps' cost, while the slow cells, where it is noise, are timed once;
 //! 4. the floor again, and the acceptance targets (`report`).

@@ -1,6 +1,5 @@
 //! What a benchmark run measures: the presets and the matrix of cells.
 
-use super::measure::RETIME_BELOW;
 use crate::render::upload::UploadPath;
 
 /// The two meshes of the matrix.
@@ -46,10 +45,17 @@ pub struct Plan {
     /// skinned once.
     pub passes: u32,
     /// The cells whose timestamped frames take less than this (median, seconds) are timed again
-    /// without timestamps (`measure::RETIME_BELOW`; a test raises it to make the second timing
+    /// without timestamps (`RETIME_BELOW`; a test raises it to make the second timing
     /// certain whatever the machine's load).
     pub retime_below: f64,
 }
+
+/// A cell whose timestamped frames take less than this (median) is timed again on a renderer
+/// without timestamps, and its host spans come from those frames. On lavapipe writing the
+/// timestamps and reading them back costs about 10 µs a frame (docs/profiling.md): more than
+/// 0.5% of a frame below 2 ms, which the second timing removes; above it, the cost is within
+/// the noise, and the second timing would only double the run.
+pub const RETIME_BELOW: f64 = 2e-3;
 
 /// Timed frames per cell (the issue asks for at least 40 after warm-up).
 pub const FRAMES: usize = 40;
