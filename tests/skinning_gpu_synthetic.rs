@@ -190,3 +190,42 @@ fn above_256_bones_the_joints_travel_as_16_bit_indices() {
         );
     });
 }
+
+#[test]
+fn the_vertex_stage_timing_runs_validation_clean_and_refuses_pre_skinned_paths() {
+    use marionette::render::skinned::UploadOptions;
+    use marionette::render::upload::UploadPath;
+    let (mesh, _, _) = two_bone_torus();
+    let options = RendererOptions {
+        width: 64,
+        height: 64,
+        readback: false,
+        shadows: false,
+    };
+    with_validated_context(Validation::On, "vertex-stage timing", |ctx| {
+        let mut renderer = SkinnedRenderer::new(ctx, &mesh, options).expect("renderer");
+        for passthrough in [false, true] {
+            let seconds = renderer
+                .time_vertex_stage(passthrough, 3, 2)
+                .expect("vertex-stage timing");
+            assert_eq!(seconds.len(), 2);
+            assert!(seconds.iter().all(|s| *s > 0.0), "{seconds:?}");
+        }
+        for upload in [UploadPath::CpuSkinning, UploadPath::ComputeSkin] {
+            let mut renderer = SkinnedRenderer::with_upload(
+                ctx,
+                &mesh,
+                options,
+                UploadOptions {
+                    upload,
+                    ..UploadOptions::default()
+                },
+            )
+            .expect("renderer");
+            let refusal = renderer
+                .time_vertex_stage(false, 1, 1)
+                .expect_err("no vertex-shader skinning to time");
+            assert!(refusal.to_string().contains("pre-skinned"), "{refusal}");
+        }
+    });
+}

@@ -32,7 +32,7 @@ use crate::gpu::Context;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::command::{CommandPool, Fence};
 use crate::gpu::compute_skin::ComputeSkin;
-use crate::gpu::image::{RenderTarget, TargetFormats, offscreen_formats};
+use crate::gpu::image::{RenderTarget, offscreen_formats};
 use crate::gpu::palette::{PaletteSource, VertexStream};
 use crate::gpu::pass::{self, Readback};
 use crate::gpu::pipeline::{
@@ -275,8 +275,9 @@ pub struct SkinnedRenderer {
     // the buffers it points at.
     frames: Vec<FrameSlot>,
     outputs: Vec<OffscreenOutput>,
-    /// The attachment formats of every pipeline, those of the offscreen targets.
-    formats: TargetFormats,
+    /// What every pipeline was made from: its shaders, vertex inputs and attachment formats (those
+    /// of the offscreen targets), kept for the pipelines made later (`time_vertex_stage`).
+    parts: PipelineParts,
     pipeline: Pipeline,
     capture_pipeline: Option<Pipeline>,
     grid_pipeline: Pipeline,
@@ -489,7 +490,7 @@ impl SkinnedRenderer {
             ctx: ctx.clone(),
             frames,
             outputs,
-            formats,
+            parts,
             pipeline,
             capture_pipeline,
             grid_pipeline,
@@ -533,7 +534,7 @@ impl SkinnedRenderer {
                 &self.ctx,
                 &self.pool,
                 hud,
-                self.formats,
+                self.parts.formats,
                 self.extent,
             )?)
         };
@@ -563,7 +564,7 @@ impl SkinnedRenderer {
                 &self.ctx,
                 overlay,
                 &self.pipeline_layout,
-                self.formats,
+                self.parts.formats,
                 FRAMES_IN_FLIGHT,
                 capacity,
             )?),
@@ -721,10 +722,13 @@ impl SkinnedRenderer {
         repeats: usize,
     ) -> RenderResult<Vec<f64>> {
         let ctx = self.ctx.clone();
-        let Deformation::Palette(source) = &mut self.deformation else {
-            return Err(RenderError::Input(
+        let not_vertex_skinning = || {
+            RenderError::Input(
                 "vertex-stage timing compares GPU skinning with pass-through; cpu-skinning and compute-skin draw pre-skinned vertices".into(),
-            ));
+            )
+        };
+        let Deformation::Palette(source) = &self.deformation else {
+            return Err(not_vertex_skinning());
         };
         if source.draws_every_instance_at_once() {
             // Its shader would read one palette per instance, and only one is written here.
@@ -732,22 +736,20 @@ impl SkinnedRenderer {
                 "vertex-stage timing draws every instance from one palette; instanced reads one palette per instance".into(),
             ));
         }
-        let shader = if passthrough {
-            ShaderModule::new(&ctx, "mesh.vert (timing)", shaders::MESH_VERT)?
-        } else {
-            ShaderModule::new(
+        // The mesh pipeline's description, drawing nothing: the rasteriser discards every
+        // primitive, so only the vertex stage is timed, with the skinning shader or without it.
+        let passthrough_vert = if passthrough {
+            Some(ShaderModule::new(
                 &ctx,
-                "skinning vertex shader (timing)",
-                source.vertex_shader(),
-            )?
-        };
-        let frag = ShaderModule::new(&ctx, "shade.frag (timing)", shaders::SHADE_FRAG)?;
-        let (bindings, skin_attributes) = skin_vertex_input(self.bone_count);
-        let attributes: &[vk::VertexInputAttributeDescription] = if passthrough {
-            &skin_attributes[..2]
+                "mesh.vert (timing)",
+                shaders::MESH_VERT,
+            )?)
         } else {
-            &skin_attributes
+            None
         };
+        let mesh = self
+            .parts
+            .mesh_desc(&self.pipeline_layout, &self.deformation);
         let pipeline = Pipeline::graphics(
             &ctx,
             &GraphicsPipelineDesc {
@@ -756,21 +758,22 @@ impl SkinnedRenderer {
                 } else {
                     "skinning timing pipeline"
                 },
-                layout: &self.pipeline_layout,
-                vertex: &shader,
-                fragment: &frag,
-                vertex_specialization: None,
-                vertex_bindings: &bindings,
-                vertex_attributes: attributes,
-                topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+                vertex: passthrough_vert.as_ref().unwrap_or(mesh.vertex),
+                fragment: &self.parts.shade_frag,
+                // The pass-through shader reads the position and normal alone.
+                vertex_attributes: if passthrough {
+                    &mesh.vertex_attributes[..2]
+                } else {
+                    mesh.vertex_attributes
+                },
                 cull_mode: vk::CullModeFlags::NONE,
-                depth_test: true,
-                depth_write: true,
-                color_format: self.formats.color,
-                depth_format: self.formats.depth,
                 rasterizer_discard: true,
+                ..mesh
             },
         )?;
+        let Deformation::Palette(source) = &mut self.deformation else {
+            return Err(not_vertex_skinning());
+        };
         let slot = 0;
         for frame in &mut self.frames {
             frame.fence.wait()?;
