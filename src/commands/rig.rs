@@ -6,7 +6,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 
-use marionette::fit::embed::{FitOptions, SkeletonSource, Stage, rig_files};
+use marionette::files::{FolderLock, prepare_output_folder, write_atomic};
+use marionette::fit::embed::{FitOptions, Pin, SkeletonSource, Stage, rig_files};
 use marionette::fit::picture::front_view;
 use marionette::formats::ObjMesh;
 use marionette::formats::asf::Asf;
@@ -52,6 +53,40 @@ pub struct Args {
     /// Seconds the search may run before it gives up.
     #[arg(long, value_name = "S", default_value_t = FitOptions::default().search.max_time.as_secs_f64())]
     pub max_seconds: f64,
+    /// Fix a joint at a point in mesh coordinates: the ASF bone name (or input skeleton name)
+    /// or the joint's index in skeleton.out. Repeatable. The search and the refinement keep it
+    /// exactly there (docs/rigging.md, "Pins").
+    #[arg(long, value_name = "JOINT=X,Y,Z")]
+    pub pin: Vec<String>,
+    /// A fit that fails its self-checks (fit_report.json) is a warning, exit 0, instead of an
+    /// error.
+    #[arg(long)]
+    pub accept_poor_fit: bool,
+}
+
+/// `JOINT=X,Y,Z`.
+fn parse_pin(text: &str) -> anyhow::Result<Pin> {
+    let expected =
+        "expected JOINT=X,Y,Z (a joint name or index, then three numbers in mesh coordinates)";
+    let Some((joint, point)) = text.split_once('=') else {
+        bail!("--pin {text}: no `=`; {expected}");
+    };
+    let joint = joint.trim();
+    if joint.is_empty() {
+        bail!("--pin {text}: no joint before `=`; {expected}");
+    }
+    let numbers: Vec<&str> = point.split(',').map(str::trim).collect();
+    let parsed: Vec<f64> = numbers
+        .iter()
+        .filter_map(|n| n.parse::<f64>().ok().filter(|v| v.is_finite()))
+        .collect();
+    if numbers.len() != 3 || parsed.len() != 3 {
+        bail!("--pin {text}: `{point}` is not three finite numbers; {expected}");
+    }
+    Ok(Pin {
+        joint: joint.to_string(),
+        position: glam::DVec3::new(parsed[0], parsed[1], parsed[2]),
+    })
 }
 
 pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
@@ -75,6 +110,11 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
     let mut options = FitOptions::default();
     options.search.max_nodes = args.max_nodes;
     options.search.max_time = Duration::from_secs_f64(args.max_seconds);
+    options.pins = args
+        .pin
+        .iter()
+        .map(|p| parse_pin(p))
+        .collect::<anyhow::Result<_>>()?;
 
     let mut progress = |stage: Stage, took: Duration| {
         eprintln!(
@@ -138,10 +178,14 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         rig_files(&obj, source, &options, &mut progress).context(what)?
     };
 
-    std::fs::create_dir_all(&args.out)
+    prepare_output_folder(&args.out)
         .with_context(|| format!("creating the output folder {}", args.out.display()))?;
+    let _lock = FolderLock::acquire(&args.out)
+        .with_context(|| format!("locking the output folder {}", args.out.display()))?;
     write(&args.out.join("skeleton.out"), &files.skeleton)?;
     write(&args.out.join("attachment.out"), &files.attachment)?;
+    let report_path = args.out.join("fit_report.json");
+    write(&report_path, &files.fit.report.to_json())?;
     match &files.joint_names {
         Some(text) => write(&args.out.join("joint_names.txt"), text)?,
         None => eprintln!(
@@ -193,9 +237,39 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         eprintln!("  weights           {:8.1} ms", ms(t.weights));
         eprintln!("  total             {:8.1} ms", ms(t.total()));
     }
-    Ok(())
+    verdict(&files.fit.report, &report_path, args.accept_poor_fit)
+}
+
+/// The verdict line; a poor fit is an error (exit 1) unless `--accept-poor-fit`. The files are
+/// written either way, so that they can be looked at.
+fn verdict(
+    report: &marionette::fit::report::FitReport,
+    report_path: &Path,
+    accept: bool,
+) -> anyhow::Result<()> {
+    let line = report.verdict_line();
+    if report.passed() {
+        eprintln!("rig: {line}");
+        return Ok(());
+    }
+    let others: Vec<&str> = report.failures().skip(1).map(|c| c.name).collect();
+    let more = if others.is_empty() {
+        String::new()
+    } else {
+        format!(" (also failed: {})", others.join(", "))
+    };
+    let written = format!(
+        "the rig files were written anyway, for looking at, beside {}{more}",
+        report_path.display()
+    );
+    if accept {
+        eprintln!("warning: rig: {line}\n  {written}; accepted (--accept-poor-fit)");
+        Ok(())
+    } else {
+        bail!("rig: {line}\n  {written}; pass --accept-poor-fit to accept this fit")
+    }
 }
 
 fn write(path: &Path, text: &str) -> anyhow::Result<()> {
-    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+    write_atomic(path, text.as_bytes()).with_context(|| format!("writing {}", path.display()))
 }

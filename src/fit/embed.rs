@@ -12,10 +12,12 @@ use crate::fit::field::{MedialSpheres, Sphere};
 use crate::fit::graph::SphereGraph;
 use crate::fit::mesh::FitMesh;
 use crate::fit::reduce::ReducedSkeleton;
-use crate::fit::refine::{Energy, RefinedBone, refine};
-use crate::fit::search::{Embedding, Search, SearchFailure, SearchOptions};
+use crate::fit::refine::{Energy, Mirror, MirroredJoints, RefinedBone, refine_within};
+use crate::fit::report::{FitReport, FitState, check_fit};
+use crate::fit::search::{Embedding, Search, SearchFailure, SearchMirror, SearchOptions};
 use crate::fit::skeleton::{FitSkeleton, SkeletonProblem};
 use crate::fit::split::points_along;
+use crate::fit::symmetry::{MirrorPlane, find_mirror_plane};
 use crate::formats::pinocchio::{FittedJoint, InputJoint, JointMap};
 use crate::formats::{ObjMesh, write_attachment, write_fitted_skeleton};
 use crate::rig::export::pinocchio_input;
@@ -37,13 +39,25 @@ pub enum SkeletonSource<'a> {
     },
 }
 
+/// A joint the user fixed (`rig --pin JOINT=X,Y,Z`): the search and the refinement keep it
+/// exactly there (docs/rigging.md, "Pins").
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pin {
+    /// The joint's name (the ASF bone ending there, or the input skeleton's name) or its index
+    /// in skeleton.out.
+    pub joint: String,
+    /// Mesh coordinates.
+    pub position: DVec3,
+}
+
 /// The options of every stage.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct FitOptions {
     pub discretize: DiscretizeOptions,
     pub search: SearchOptions,
     /// Rounds of the refinement (each: all joints, then joint by joint).
     pub refine_passes: usize,
+    pub pins: Vec<Pin>,
 }
 
 impl Default for FitOptions {
@@ -52,6 +66,7 @@ impl Default for FitOptions {
             discretize: DiscretizeOptions::default(),
             search: SearchOptions::default(),
             refine_passes: 10,
+            pins: Vec::new(),
         }
     }
 }
@@ -122,6 +137,35 @@ pub struct Fit {
     pub medial: MedialSpheres,
     pub figures: FitFigures,
     pub timings: FitTimings,
+    /// The self-checks and their verdict (`fit_report.json`).
+    pub report: FitReport,
+}
+
+/// Per joint, its pin in the unit frame; an unknown joint is an error naming the known ones.
+fn resolve_pins(
+    pins: &[Pin],
+    skeleton: &FitSkeleton,
+    mesh: &FitMesh,
+) -> Result<Vec<Option<DVec3>>, FitError> {
+    let mut out = vec![None; skeleton.len()];
+    for pin in pins {
+        let j = skeleton
+            .names
+            .iter()
+            .position(|n| *n == pin.joint)
+            .or_else(|| {
+                pin.joint
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|&i| i < skeleton.len())
+            })
+            .ok_or_else(|| FitError::UnknownPin {
+                joint: pin.joint.clone(),
+                known: skeleton.names.join(", "),
+            })?;
+        out[j] = Some(mesh.normalisation.to_unit(pin.position));
+    }
+    Ok(out)
 }
 
 /// Fits the skeleton into the mesh. `progress` hears of each stage as it ends.
@@ -161,10 +205,21 @@ pub fn fit_skeleton(
     timings.graph = clock.elapsed();
     progress(Stage::Graph, timings.graph);
 
+    let pins = resolve_pins(&options.pins, &skeleton, mesh)?;
+    let plane = find_mirror_plane(&geometry.field, &mesh.positions, unit_height);
+    let mut search_options = options.search;
+    if plane.symmetric {
+        search_options.mirror = Some(SearchMirror {
+            plane: plane.x,
+            height: unit_height,
+        });
+    }
+    let reduced_pins: Vec<Option<DVec3>> = reduced.joints.iter().map(|j| pins[j.joint]).collect();
+
     let clock = Instant::now();
-    let search = Search::new(&graph, &skeleton, &reduced, options.search);
+    let search = Search::new(&graph, &skeleton, &reduced, search_options).with_pins(&reduced_pins);
     let name_of = |r: usize| skeleton.names[reduced.joints[r].joint].clone();
-    let embedding = search.run().map_err(|failure| match failure {
+    let to_error = |failure: SearchFailure| match failure {
         SearchFailure::NoEmbedding { joint } => FitError::NoEmbedding {
             joint: name_of(joint),
         },
@@ -177,20 +232,32 @@ pub fn fit_skeleton(
             seconds: clock.elapsed().as_secs_f64(),
             nodes,
         },
-    })?;
+    };
+    let (embedding, stopped) = search.run_or_complete().map_err(to_error)?;
+    let search_stopped = stopped.map(|failure| to_error(failure).to_string());
+    let search_stopped =
+        search_stopped.map(|text| text.split('\n').next().unwrap_or_default().to_string());
     timings.search = clock.elapsed();
     progress(Stage::Search, timings.search);
 
     let clock = Instant::now();
-    let (mut unit, medial_paths) = split_embedding(&graph, &skeleton, &reduced, &embedding);
+    let (mut unit, medial_paths) = split_embedding(&graph, &skeleton, &reduced, &embedding, &pins);
     let (energy_before, energy_after) = refine_embedding(
         &geometry,
         &skeleton,
         &mut unit,
         &medial_paths,
         options.refine_passes,
+        &pins,
+        plane.symmetric.then_some(&plane),
+        unit_height,
     );
     place_short_branches(&skeleton, &mut unit);
+    for (j, pin) in pins.iter().enumerate() {
+        if let Some(p) = pin {
+            unit[j] = *p;
+        }
+    }
     timings.refine = clock.elapsed();
     progress(Stage::Refine, timings.refine);
 
@@ -214,6 +281,23 @@ pub fn fit_skeleton(
             .collect(),
         edges: geometry.medial.edges.clone(),
     };
+    let state = FitState {
+        skeleton: &skeleton,
+        joints: &unit,
+        field: &geometry.surface,
+        vertices: &mesh.positions,
+        plane,
+        height: unit_height,
+        bottom: mesh
+            .positions
+            .iter()
+            .map(|p| p.y)
+            .fold(f64::INFINITY, f64::min),
+        pins: &pins,
+        search_stopped,
+    };
+    let plane_x_mesh = mesh.normalisation.to_mesh(DVec3::new(plane.x, 0.5, 0.5)).x;
+    let report = check_fit(&state, plane_x_mesh);
     Ok(Fit {
         joints,
         names: skeleton.names.clone(),
@@ -231,21 +315,27 @@ pub fn fit_skeleton(
             energy_after,
         },
         timings,
+        report,
     })
 }
 
 /// Joint positions of the discrete embedding (unit frame): every reduced joint at its vertex,
 /// the joints of its chain along the path there at their rest fractions; and per joint, the
 /// medial path of its chain (centres and radii). Joints placed after the search stay NaN.
+///
+/// A pinned reduced joint's chain runs from its graph vertex on to the pin itself (and a chain
+/// below a pinned joint starts at the pin), so that the joints between are spread up to the
+/// pin rather than left where the graph ends (docs/rigging.md, "Pins").
 fn split_embedding(
     graph: &SphereGraph,
     skeleton: &FitSkeleton,
     reduced: &ReducedSkeleton,
     embedding: &Embedding,
+    pins: &[Option<DVec3>],
 ) -> (Vec<DVec3>, Vec<Vec<(DVec3, f64)>>) {
     let mut unit = vec![DVec3::NAN; skeleton.len()];
     let mut paths = vec![Vec::new(); skeleton.len()];
-    unit[0] = graph.centre(embedding.vertices[0]);
+    unit[0] = pins[0].unwrap_or(graph.centre(embedding.vertices[0]));
     for (r, joint) in reduced.joints.iter().enumerate().skip(1) {
         let Some(parent) = joint.parent else { continue };
         let path = graph.path(embedding.vertices[parent], embedding.vertices[r]);
@@ -253,7 +343,15 @@ fn split_embedding(
             .iter()
             .map(|&v| (graph.centre(v), graph.sphere(v).radius))
             .collect();
-        if joint.leaf {
+        if let Some(pin) = pins[reduced.joints[parent].joint]
+            && let Some(&(_, radius)) = medial.first()
+        {
+            medial.insert(0, (pin, radius));
+        }
+        if let Some(pin) = pins[joint.joint] {
+            let radius = medial.last().map_or(0.0, |m| m.1);
+            medial.push((pin, radius));
+        } else if joint.leaf {
             let start = graph.centre(embedding.vertices[parent]);
             extend_to_extremity(&mut medial, start, joint.rest_length);
         }
@@ -300,17 +398,70 @@ fn extend_to_extremity(medial: &mut Vec<(DVec3, f64)>, start: DVec3, rest_length
     }
 }
 
-/// Refines the searched joints; returns the energy before and after.
+/// The refinement's soft mirror term: a pair `f` of the height from mirror images costs
+/// `MIRROR_PAIR_WEIGHT · f²` (2.5 % costs 0.06, about what a bone half a percent of the height
+/// outside its margin costs in the surface term) on a mesh whose mirrored surface lies within
+/// [`STRICT_P90`] of itself (90 % of it); the weight falls linearly to zero at twice that.
+/// A mesh only roughly symmetric (sveta, whose arms are posed a little differently: 90 %
+/// within 1.47 %) keeps its spine on the plane but its pairs where its surface puts them: with
+/// the pair term at 100 sveta's fit moved from 1.25 % to 1.34 % mean off Pinocchio's
+/// (docs/rigging.md, "Symmetry").
+const MIRROR_PAIR_WEIGHT: f64 = 100.0;
+const STRICT_P90: f64 = 0.005;
+
+/// The pair weight for a mesh whose mirrored surface's 90th percentile is `p90`.
+fn mirror_pair_weight(p90: f64) -> f64 {
+    MIRROR_PAIR_WEIGHT * ((2.0 * STRICT_P90 - p90) / STRICT_P90).clamp(0.0, 1.0)
+}
+
+/// Refines the searched joints, pinned ones held at their pins and, on a symmetric mesh, the
+/// whole skeleton held symmetric about `plane`; returns the energy before and after.
 fn refine_embedding(
     geometry: &Discretization,
     skeleton: &FitSkeleton,
     unit: &mut [DVec3],
     medial_paths: &[Vec<(DVec3, f64)>],
     passes: usize,
+    pins: &[Option<DVec3>],
+    plane: Option<&MirrorPlane>,
+    height: f64,
 ) -> (f64, f64) {
+    for (j, pin) in pins.iter().enumerate() {
+        if let Some(p) = pin {
+            unit[j] = *p;
+        }
+    }
     let searched: Vec<usize> = (0..skeleton.len())
         .filter(|&j| !skeleton.placed_after[j])
         .collect();
+    let free: Vec<usize> = searched
+        .iter()
+        .copied()
+        .filter(|&j| pins[j].is_none())
+        .collect();
+    let mirror = plane.map(|plane| Mirror {
+        plane: plane.x,
+        central: searched
+            .iter()
+            .copied()
+            .filter(|&j| skeleton.central[j])
+            .collect(),
+        // Pairs are held by the soft term below, not projected.
+        pairs: Vec::new(),
+        fixed: pins.iter().map(Option::is_some).collect(),
+    });
+    let mirrored = plane.map(|plane| MirroredJoints {
+        plane: plane.x,
+        weight: mirror_pair_weight(plane.p90) / (height * height),
+        pairs: searched
+            .iter()
+            .filter_map(|&j| {
+                skeleton.mirror[j]
+                    .filter(|&m| m > j && !skeleton.placed_after[m])
+                    .map(|m| (j, m))
+            })
+            .collect(),
+    });
     let mut bones = Vec::new();
     let mut bone_of = vec![None; skeleton.len()];
     for &j in &searched {
@@ -342,8 +493,9 @@ fn refine_embedding(
         distance: &geometry.field,
         bones,
         pairs,
+        mirrored,
     };
-    let report = refine(&energy, unit, &searched, passes);
+    let report = refine_within(&energy, unit, &free, passes, mirror.as_ref());
     (report.start, report.end)
 }
 

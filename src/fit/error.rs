@@ -91,6 +91,11 @@ pub enum FitError {
         seconds: f64,
         nodes: usize,
     },
+    #[error(
+        "--pin {joint}=...: the skeleton has no joint named `{joint}` and no joint of that \
+         index; its joints are: {known}"
+    )]
+    UnknownPin { joint: String, known: String },
     #[error("computing bone heat weights for the fitted skeleton: {detail}")]
     Weights { detail: String },
 }

@@ -21,10 +21,12 @@ pub mod penalty;
 pub mod picture;
 pub mod reduce;
 pub mod refine;
+pub mod report;
 pub mod search;
 pub mod skeleton;
 pub mod split;
 pub mod surface;
+pub mod symmetry;
 pub mod winding;
 
 pub use discretize::{Discretization, DiscretizeOptions, discretize};

@@ -53,6 +53,40 @@ pub struct Energy<'a> {
     pub bones: Vec<RefinedBone>,
     /// Pairs of indices into `bones` that should have equal lengths.
     pub pairs: Vec<(usize, usize)>,
+    /// On a symmetric mesh: joints that should lie at each other's mirror images.
+    pub mirrored: Option<MirroredJoints>,
+}
+
+/// A soft mirror term, `weight · |mirror(x[a]) − x[b]|²` per pair `(a, b)` of joint indices:
+/// soft, so that a mesh symmetric overall but posed a little asymmetrically (an arm held
+/// higher) is followed where its surface insists (docs/rigging.md, "Symmetry").
+#[derive(Clone, Debug)]
+pub struct MirroredJoints {
+    pub plane: f64,
+    pub weight: f64,
+    pub pairs: Vec<(usize, usize)>,
+}
+
+impl MirroredJoints {
+    fn pair_value(&self, x: &[DVec3], a: usize, b: usize) -> f64 {
+        let m = DVec3::new(2.0 * self.plane - x[a].x, x[a].y, x[a].z);
+        self.weight * m.distance_squared(x[b])
+    }
+
+    fn value(&self, x: &[DVec3]) -> f64 {
+        self.pairs
+            .iter()
+            .map(|&(a, b)| self.pair_value(x, a, b))
+            .sum()
+    }
+
+    fn value_touching(&self, x: &[DVec3], joints: &[usize]) -> f64 {
+        self.pairs
+            .iter()
+            .filter(|(a, b)| joints.contains(a) || joints.contains(b))
+            .map(|&(a, b)| self.pair_value(x, a, b))
+            .sum()
+    }
 }
 
 /// The energy's terms, unweighted.
@@ -101,29 +135,36 @@ impl Energy<'_> {
     }
 
     pub fn value(&self, x: &[DVec3]) -> f64 {
-        self.terms(x).total()
+        self.terms(x).total() + self.mirrored.as_ref().map_or(0.0, |m| m.value(x))
     }
 
     /// The energy of the bones touching `joint` (the rest does not change when it moves).
     fn local_value(&self, x: &[DVec3], joint: usize) -> f64 {
+        self.local_value_of(x, &[joint])
+    }
+
+    /// The energy of the bones touching any of `joints`, each bone and pair counted once.
+    fn local_value_of(&self, x: &[DVec3], joints: &[usize]) -> f64 {
+        let touches =
+            |bone: &RefinedBone| joints.iter().any(|&j| bone.joint == j || bone.parent == j);
         let mut e = 0.0;
-        for (k, bone) in self.bones.iter().enumerate() {
-            if bone.joint != joint && bone.parent != joint {
-                continue;
-            }
+        for bone in self.bones.iter().filter(|b| touches(b)) {
             e += SURFACE_WEIGHT * self.bone_surface(bone, x)
                 + LENGTH_WEIGHT * bone_length(bone, x)
                 + ANGLE_WEIGHT * bone_angle(bone, x);
-            for &(a, b) in &self.pairs {
-                if a == k || b == k {
-                    let la = x[self.bones[a].joint].distance(x[self.bones[a].parent]);
-                    let lb = x[self.bones[b].joint].distance(x[self.bones[b].parent]);
-                    if la + lb > 0.0 {
-                        let d = (la - lb) / (la + lb);
-                        e += SYMMETRY_WEIGHT * d * d;
-                    }
+        }
+        for &(a, b) in &self.pairs {
+            if touches(&self.bones[a]) || touches(&self.bones[b]) {
+                let la = x[self.bones[a].joint].distance(x[self.bones[a].parent]);
+                let lb = x[self.bones[b].joint].distance(x[self.bones[b].parent]);
+                if la + lb > 0.0 {
+                    let d = (la - lb) / (la + lb);
+                    e += SYMMETRY_WEIGHT * d * d;
                 }
             }
+        }
+        if let Some(m) = &self.mirrored {
+            e += m.value_touching(x, joints);
         }
         e
     }
@@ -189,9 +230,85 @@ fn distance_to_path(p: DVec3, path: &[(DVec3, f64)]) -> Option<(f64, f64)> {
         .min_by(|x, y| x.0.total_cmp(&y.0))
 }
 
+/// Mirror symmetry held exactly through the refinement (docs/rigging.md, "Symmetry"): central
+/// joints on the plane `x = plane`, paired joints at each other's mirror images. Joints marked
+/// `fixed` (pins) are never moved; a pair with one fixed side follows that side.
+#[derive(Clone, Debug, Default)]
+pub struct Mirror {
+    pub plane: f64,
+    pub central: Vec<usize>,
+    /// Joint index pairs `(a, b)`, each once.
+    pub pairs: Vec<(usize, usize)>,
+    pub fixed: Vec<bool>,
+}
+
+impl Mirror {
+    fn reflect(&self, p: DVec3) -> DVec3 {
+        DVec3::new(2.0 * self.plane - p.x, p.y, p.z)
+    }
+
+    fn is_fixed(&self, j: usize) -> bool {
+        self.fixed.get(j).copied().unwrap_or(false)
+    }
+
+    /// Projects `x` onto the symmetric positions: central joints onto the plane, each pair to
+    /// the mean of one side and the other's mirror image.
+    pub fn apply(&self, x: &mut [DVec3]) {
+        for &j in &self.central {
+            if !self.is_fixed(j) {
+                x[j].x = self.plane;
+            }
+        }
+        for &(a, b) in &self.pairs {
+            match (self.is_fixed(a), self.is_fixed(b)) {
+                (false, false) => {
+                    let m = 0.5 * (x[a] + self.reflect(x[b]));
+                    x[a] = m;
+                    x[b] = self.reflect(m);
+                }
+                (true, false) => x[b] = self.reflect(x[a]),
+                (false, true) => x[a] = self.reflect(x[b]),
+                (true, true) => {}
+            }
+        }
+    }
+
+    /// The joint that moves with `j`.
+    fn partner(&self, j: usize) -> Option<usize> {
+        self.pairs.iter().find_map(|&(a, b)| {
+            if a == j {
+                Some(b)
+            } else if b == j {
+                Some(a)
+            } else {
+                None
+            }
+        })
+    }
+}
+
 /// Minimises the energy over the positions of the joints in `free`, in `passes` rounds of one
 /// step on all of them together and then one on each alone.
 pub fn refine(energy: &Energy, x: &mut [DVec3], free: &[usize], passes: usize) -> RefineReport {
+    refine_within(energy, x, free, passes, None)
+}
+
+/// [`refine`], every trial position first projected by `mirror` when there is one (projected
+/// gradient descent): the result is exactly symmetric, and the energy never rises from the
+/// projected start.
+pub fn refine_within(
+    energy: &Energy,
+    x: &mut [DVec3],
+    free: &[usize],
+    passes: usize,
+    mirror: Option<&Mirror>,
+) -> RefineReport {
+    let project = |y: &mut [DVec3]| {
+        if let Some(m) = mirror {
+            m.apply(y);
+        }
+    };
+    project(x);
     let mut evaluations = 1;
     let start = energy.value(x);
     let mut current = start;
@@ -203,15 +320,23 @@ pub fn refine(energy: &Energy, x: &mut [DVec3], free: &[usize], passes: usize) -
             gradient[j] = numeric_gradient(|y| energy.local_value(y, j), x, j);
             evaluations += 6;
         }
-        let (value, used) = line_search(x, &gradient, current, |y| energy.value(y));
+        let (value, used) = line_search(x, &gradient, current, |y| energy.value(y), &project);
         current = value;
         evaluations += used;
-        // Joint by joint.
+        // Joint by joint (with its mirror partner, which follows it).
         for &j in free {
-            let local = energy.local_value(x, j);
+            let mut moving = vec![j];
+            moving.extend(mirror.and_then(|m| m.partner(j)));
+            let local = energy.local_value_of(x, &moving);
             let mut g = vec![DVec3::ZERO; x.len()];
             g[j] = numeric_gradient(|y| energy.local_value(y, j), x, j);
-            let (value, used) = line_search(x, &g, local, |y| energy.local_value(y, j));
+            let (value, used) = line_search(
+                x,
+                &g,
+                local,
+                |y| energy.local_value_of(y, &moving),
+                &project,
+            );
             evaluations += used + 7;
             current += value - local;
         }
@@ -253,6 +378,7 @@ fn line_search(
     gradient: &[DVec3],
     current: f64,
     f: impl Fn(&[DVec3]) -> f64,
+    project: &dyn Fn(&mut [DVec3]),
 ) -> (f64, usize) {
     let largest = gradient
         .iter()
@@ -268,6 +394,7 @@ fn line_search(
         for (p, (k, g)) in x.iter_mut().zip(keep.iter().zip(gradient)) {
             *p = *k - *g * step;
         }
+        project(x);
         let value = f(x);
         used += 1;
         if value < current {
@@ -307,6 +434,7 @@ mod tests {
             distance: &tube,
             bones: vec![bone(1, 0), bone(2, 1)],
             pairs: vec![(0, 1)],
+            mirrored: None,
         };
         let mut x = vec![
             DVec3::new(0.5, 0.25, 0.5),
@@ -340,6 +468,7 @@ mod tests {
                 ],
             }],
             pairs: Vec::new(),
+            mirrored: None,
         };
         let mut x = vec![DVec3::new(0.5, 0.3, 0.5), DVec3::new(0.5, 0.6, 0.5)];
         let report = refine(&energy, &mut x, &[0, 1], 5);

@@ -26,7 +26,23 @@ pub struct SearchOptions {
     /// Fat joints may only take this many of the largest spheres.
     pub fat_candidates: usize,
     pub weights: Weights,
+    /// The mesh's mirror plane, when it is symmetric (docs/rigging.md, "Symmetry").
+    pub mirror: Option<SearchMirror>,
 }
+
+/// A symmetric mesh's plane `x = plane` and its height, both in the unit frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SearchMirror {
+    pub plane: f64,
+    pub height: f64,
+}
+
+/// A central joint (spine, neck, head) off the mirror plane by a fraction `f` of the height
+/// costs `PLANE_WEIGHT · f²`: 5 % costs 0.05, a quarter of the height is rejected outright.
+pub const PLANE_WEIGHT: f64 = 20.0;
+
+/// A joint `f` of the height from its partner's mirror image costs `MIRROR_WEIGHT · f²`.
+pub const MIRROR_WEIGHT: f64 = 10.0;
 
 impl Default for SearchOptions {
     /// 500 000 nodes and 20 s: the human skeletons tried here finish in a few thousand nodes and
@@ -37,6 +53,7 @@ impl Default for SearchOptions {
             max_time: Duration::from_secs(20),
             fat_candidates: 50,
             weights: WEIGHTS,
+            mirror: None,
         }
     }
 }
@@ -116,6 +133,10 @@ pub struct Search<'a> {
     /// Per reduced joint: the rest bone vectors of its chain and their cumulative fractions.
     rest_bones: Vec<Vec<DVec3>>,
     fractions: Vec<Vec<f64>>,
+    /// Per reduced joint: central (held on the mirror plane of a symmetric mesh).
+    central: Vec<bool>,
+    /// Per reduced joint: the only vertex it may take, when it is pinned.
+    pinned: Vec<Option<[usize; 1]>>,
     memo: RefCell<HashMap<(usize, usize), Candidates>>,
 }
 
@@ -209,14 +230,42 @@ impl<'a> Search<'a> {
             all: (0..n).collect(),
             rest_bones,
             fractions,
+            central: reduced
+                .joints
+                .iter()
+                .map(|j| skeleton.central[j.joint])
+                .collect(),
+            pinned: vec![None; reduced.len()],
             memo: RefCell::new(HashMap::new()),
         }
+    }
+
+    /// Pins reduced joints (unit frame, `None` for free ones): a pinned joint may only take the
+    /// graph vertex nearest its pin, at no cost of its own; the joints below it are judged
+    /// against it as usual (docs/rigging.md, "Pins").
+    pub fn with_pins(mut self, pins: &[Option<DVec3>]) -> Search<'a> {
+        for (r, pin) in pins.iter().enumerate().take(self.reduced.len()) {
+            self.pinned[r] = pin.and_then(|p| {
+                (0..self.graph.len())
+                    .min_by(|&a, &b| {
+                        self.graph
+                            .centre(a)
+                            .distance(p)
+                            .total_cmp(&self.graph.centre(b).distance(p))
+                    })
+                    .map(|v| [v])
+            });
+        }
+        self.memo.borrow_mut().clear();
+        self
     }
 
     /// The vertices joint `r` may take, before any penalty.
     pub fn candidates(&self, r: usize) -> &[usize] {
         let joint = &self.reduced.joints[r];
-        if joint.fat {
+        if let Some(only) = &self.pinned[r] {
+            only
+        } else if joint.fat {
             &self.fat_set
         } else if joint.leaf {
             &self.leaf_sets[r]
@@ -234,6 +283,10 @@ impl<'a> Search<'a> {
         let g = self.graph.distance(parent_vertex, v);
         if !g.is_finite() {
             return None;
+        }
+        if self.pinned[r].is_some() {
+            // The user placed it: nothing about its own position is up for judgement.
+            return Some(0.0);
         }
         let from = self.graph.centre(parent_vertex);
         let to = self.graph.centre(v);
@@ -256,6 +309,12 @@ impl<'a> Search<'a> {
         }
         if joint.leaf && !joint.fat {
             terms.push(w.extremity * penalty::extremity(self.graph, v, &self.from_centre));
+        }
+        if let Some(m) = self.options.mirror
+            && self.central[r]
+        {
+            let off = (to.x - m.plane).abs() / m.height;
+            terms.push(PLANE_WEIGHT * off * off);
         }
         if terms.iter().any(|&t| t > 1.0) {
             return None;
@@ -286,6 +345,9 @@ impl<'a> Search<'a> {
     pub fn shared_cost(&self, vertices: &[usize], r: usize, v: usize) -> Option<f64> {
         let w = &self.options.weights;
         let joints = &self.reduced.joints;
+        if self.pinned[r].is_some() {
+            return Some(0.0);
+        }
         let vertex_of = |k: usize| if k == r { v } else { vertices[k] };
         let chain_vector = |k: usize| -> DVec3 {
             joints[k].parent.map_or(DVec3::ZERO, |p| {
@@ -307,6 +369,7 @@ impl<'a> Search<'a> {
         let mut symmetry = 0.0;
         let mut double_use = 0.0;
         let mut disjoint = 0.0;
+        let mut mirrored = 0.0;
         let own_path = chain_path(r);
         let own_length = chain_length(r);
         for k in 0..r {
@@ -318,6 +381,13 @@ impl<'a> Search<'a> {
             }
             if joints[r].mirror == Some(k) {
                 symmetry += penalty::symmetry(own_length, chain_length(k));
+                if let Some(m) = self.options.mirror {
+                    let p = self.graph.centre(v);
+                    let q = self.graph.centre(vertices[k]);
+                    let image = DVec3::new(2.0 * m.plane - p.x, p.y, p.z);
+                    let off = image.distance(q) / m.height;
+                    mirrored += MIRROR_WEIGHT * off * off;
+                }
             }
             if k > 0 {
                 double_use += penalty::double_use(&own_path, &chain_path(k))?;
@@ -332,6 +402,7 @@ impl<'a> Search<'a> {
             w.symmetry * symmetry,
             w.double_use * double_use,
             w.disjoint * disjoint,
+            mirrored,
         ];
         if terms.iter().any(|&t| t > 1.0) {
             return None;
@@ -388,7 +459,66 @@ impl<'a> Search<'a> {
 
     /// Runs the search.
     pub fn run(&self) -> Result<Embedding, SearchFailure> {
+        self.run_keeping_deepest().map_err(|(failure, _)| failure)
+    }
+
+    /// Runs the search; when a budget runs out, completes the deepest partial embedding
+    /// greedily (each remaining joint at its cheapest candidate that no term rejects, the
+    /// limit of 1 ignored) and returns it with the failure, so that the fit can still be
+    /// written, looked at and judged (docs/rigging.md, "The fit report"). A search that found
+    /// no embedding at all, or whose greedy completion fails, stays an error.
+    pub fn run_or_complete(&self) -> Result<(Embedding, Option<SearchFailure>), SearchFailure> {
+        match self.run_keeping_deepest() {
+            Ok(embedding) => Ok((embedding, None)),
+            Err((failure @ SearchFailure::NoEmbedding { .. }, _)) => Err(failure),
+            Err((failure, deepest)) => match self.complete_greedily(deepest) {
+                Some(mut embedding) => {
+                    embedding.nodes = match failure {
+                        SearchFailure::NodeBudget { nodes, .. }
+                        | SearchFailure::TimeBudget { nodes, .. } => nodes,
+                        SearchFailure::NoEmbedding { .. } => 0,
+                    };
+                    Ok((embedding, Some(failure)))
+                }
+                None => Err(failure),
+            },
+        }
+    }
+
+    fn complete_greedily(&self, mut placed: Vec<usize>) -> Option<Embedding> {
+        if placed.is_empty() {
+            placed.push(*self.candidates(0).first()?);
+        }
+        let mut cost = 0.0;
+        for r in 1..placed.len() {
+            let parent = self.reduced.joints[r].parent?;
+            cost += self.local_cost(r, placed[r], placed[parent]).unwrap_or(1.0);
+            cost += self.shared_cost(&placed[..r], r, placed[r]).unwrap_or(1.0);
+        }
+        while placed.len() < self.reduced.len() {
+            let r = placed.len();
+            let parent = self.reduced.joints[r].parent?;
+            let (local, shared, v) =
+                self.candidates_below(r, placed[parent])
+                    .iter()
+                    .find_map(|&(local, v)| {
+                        self.shared_cost(&placed, r, v)
+                            .map(|shared| (local, shared, v))
+                    })?;
+            cost += local + shared;
+            placed.push(v);
+        }
+        Some(Embedding {
+            vertices: placed,
+            cost,
+            nodes: 0,
+        })
+    }
+
+    /// The search; on failure also the deepest partial embedding taken off the queue.
+    fn run_keeping_deepest(&self) -> Result<Embedding, (SearchFailure, Vec<usize>)> {
         let clock = Instant::now();
+        let mut deepest_partial: Vec<usize> = Vec::new();
         let total = self.reduced.len();
         let mut queue = BinaryHeap::new();
         let mut order = 0u64;
@@ -411,6 +541,9 @@ impl<'a> Search<'a> {
         let mut nodes = 0;
         while let Some(partial) = queue.pop() {
             let placed: Vec<usize> = partial.vertices.iter().map(|&v| v as usize).collect();
+            if placed.len() > deepest_partial.len() {
+                deepest_partial = placed.clone();
+            }
             if placed.len() == total {
                 return Ok(Embedding {
                     vertices: placed,
@@ -421,16 +554,22 @@ impl<'a> Search<'a> {
             nodes += 1;
             let stuck = deepest.min(total - 1);
             if nodes > self.options.max_nodes {
-                return Err(SearchFailure::NodeBudget {
-                    joint: stuck,
-                    nodes,
-                });
+                return Err((
+                    SearchFailure::NodeBudget {
+                        joint: stuck,
+                        nodes,
+                    },
+                    deepest_partial,
+                ));
             }
             if nodes % 256 == 0 && clock.elapsed() > self.options.max_time {
-                return Err(SearchFailure::TimeBudget {
-                    joint: stuck,
-                    nodes,
-                });
+                return Err((
+                    SearchFailure::TimeBudget {
+                        joint: stuck,
+                        nodes,
+                    },
+                    deepest_partial,
+                ));
             }
             let r = placed.len();
             let Some(parent) = self.reduced.joints[r].parent else {
@@ -468,9 +607,12 @@ impl<'a> Search<'a> {
                 order += 1;
             }
         }
-        Err(SearchFailure::NoEmbedding {
-            joint: deepest.min(total - 1),
-        })
+        Err((
+            SearchFailure::NoEmbedding {
+                joint: deepest.min(total - 1),
+            },
+            deepest_partial,
+        ))
     }
 
     /// The full cost of a complete assignment, summed joint by joint as the search sums it;

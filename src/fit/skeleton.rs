@@ -29,6 +29,10 @@ pub const HEIGHT_RATIO: f64 = 0.92;
 /// within this fraction of their length of the other's.
 const MIRROR_TOLERANCE: f64 = 0.2;
 
+/// An unpaired joint within this fraction of the skeleton's height of the root's sagittal
+/// plane is central (spine, neck, head).
+const CENTRAL_BAND: f64 = 0.03;
+
 /// A leaf within this fraction of the skeleton's height above the lowest joint is a foot.
 const FOOT_BAND: f64 = 0.1;
 
@@ -50,6 +54,9 @@ pub struct FitSkeleton {
     pub fat: Vec<bool>,
     /// Joints of short side branches: placed after the search, not by it.
     pub placed_after: Vec<bool>,
+    /// Unpaired joints on the skeleton's own mid-plane (spine, neck, head, a tail): on a
+    /// symmetric mesh they are held on its mirror plane.
+    pub central: Vec<bool>,
     /// The factor from the source's units to the unit frame.
     pub scale: f64,
 }
@@ -132,6 +139,7 @@ impl FitSkeleton {
             foot: vec![false; n],
             fat: vec![false; n],
             placed_after: vec![false; n],
+            central: vec![false; n],
             scale,
         };
         skeleton.placed_after = skeleton.short_side_branches();
@@ -141,6 +149,7 @@ impl FitSkeleton {
             return Err(SkeletonProblem::NoFeet);
         }
         skeleton.fat = skeleton.fat_joints();
+        skeleton.central = skeleton.central_joints();
         Ok(skeleton)
     }
 
@@ -276,6 +285,22 @@ impl FitSkeleton {
                     && self.searched_children(j).next().is_none()
                     && self.rest[j].y <= band
             })
+            .collect()
+    }
+
+    /// Rule: a joint without a mirror partner whose rest position lies within
+    /// [`CENTRAL_BAND`] of the skeleton's height of the root's sagittal plane.
+    fn central_joints(&self) -> Vec<bool> {
+        let (lo, hi) = self
+            .rest
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+                (a.0.min(p.y), a.1.max(p.y))
+            });
+        let band = CENTRAL_BAND * (hi - lo);
+        let x0 = self.rest[0].x;
+        (0..self.len())
+            .map(|j| self.mirror[j].is_none() && (self.rest[j].x - x0).abs() <= band)
             .collect()
     }
 

@@ -1,0 +1,593 @@
+//! The fit's self-checks and verdict (docs/rigging.md, "The fit report"): after the fit, the
+//! joints are judged against what any character's skeleton must satisfy, independently of the
+//! search's own penalties, so that a wrong fit is not written silently. `marionette rig` writes
+//! the result as `fit_report.json` and prints its verdict line.
+
+use glam::DVec3;
+
+use crate::fit::field::SignedDistance;
+use crate::fit::skeleton::FitSkeleton;
+use crate::fit::symmetry::MirrorPlane;
+
+/// Spine joints may lie this fraction of the height off the mirror plane.
+pub const SPINE_LIMIT: f64 = 0.04;
+/// A joint may lie this fraction of the height from its partner's mirror image.
+pub const MIRROR_LIMIT: f64 = 0.06;
+/// A joint may lie this fraction of the height outside the surface.
+pub const INSIDE_LIMIT: f64 = 0.01;
+/// A bone may be this many times longer or shorter than its rest proportion.
+pub const LENGTH_LIMIT: f64 = 2.5;
+/// Bones shorter than this fraction of the height at rest are too small to judge by ratio.
+const SHORT_BONE: f64 = 0.03;
+/// Feet may lie this fraction of the height above the mesh's lowest point.
+pub const FEET_LIMIT: f64 = 0.1;
+/// A leaf may stop this fraction of the height (beyond its local radius) short of the
+/// surface ahead of it.
+pub const EXTREMITY_LIMIT: f64 = 0.06;
+/// Pinned joints may lie this many times farther apart than their rest path allows.
+pub const PIN_STRETCH_LIMIT: f64 = 1.5;
+
+/// One check: its figure, its limit and the joint that gave the figure.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Check {
+    pub name: &'static str,
+    /// What is measured, in words.
+    pub what: &'static str,
+    /// False when it does not apply (an asymmetric mesh, no pins); it then passes.
+    pub applies: bool,
+    pub passed: bool,
+    pub value: f64,
+    pub limit: f64,
+    pub joint: Option<String>,
+    /// What the figure means for this fit, and what to try when it fails.
+    pub detail: String,
+}
+
+/// Every check of one fit, with the mirror plane found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FitReport {
+    pub plane: MirrorPlane,
+    /// The plane's x in mesh coordinates.
+    pub plane_x_mesh: f64,
+    pub checks: Vec<Check>,
+}
+
+impl FitReport {
+    pub fn passed(&self) -> bool {
+        self.checks.iter().all(|c| c.passed)
+    }
+
+    pub fn failures(&self) -> impl Iterator<Item = &Check> {
+        self.checks.iter().filter(|c| !c.passed)
+    }
+
+    /// One line: the verdict, the symmetry found and the first failure when there is one.
+    pub fn verdict_line(&self) -> String {
+        let symmetry = if self.plane.symmetric {
+            format!(
+                "symmetric about x = {:.4} (mirrored surface median {:.2} %, 90 % within {:.2} % of the height)",
+                self.plane_x_mesh,
+                self.plane.median * 100.0,
+                self.plane.p90 * 100.0
+            )
+        } else {
+            format!(
+                "not mirror-symmetric (mirrored surface median {:.2} %, 90 % within {:.2} % of the height): no symmetry used",
+                self.plane.median * 100.0,
+                self.plane.p90 * 100.0
+            )
+        };
+        let applied = self.checks.iter().filter(|c| c.applies).count();
+        match self.failures().next() {
+            None => format!("fit good: {applied} checks passed; mesh {symmetry}"),
+            Some(c) => format!(
+                "fit POOR: check `{}` failed{}: {}",
+                c.name,
+                c.joint
+                    .as_deref()
+                    .map(|j| format!(" at joint `{j}`"))
+                    .unwrap_or_default(),
+                c.detail
+            ),
+        }
+    }
+
+    /// `fit_report.json`.
+    pub fn to_json(&self) -> String {
+        let checks: Vec<serde_json::Value> = self
+            .checks
+            .iter()
+            .map(|c| {
+                serde_json::json!({
+                    "name": c.name,
+                    "what": c.what,
+                    "applies": c.applies,
+                    "passed": c.passed,
+                    "value": finite(c.value),
+                    "limit": finite(c.limit),
+                    "joint": c.joint,
+                    "detail": c.detail,
+                })
+            })
+            .collect();
+        let value = serde_json::json!({
+            "verdict": if self.passed() { "good" } else { "poor" },
+            "verdict_line": self.verdict_line(),
+            "symmetry": {
+                "symmetric": self.plane.symmetric,
+                "plane_x": finite(self.plane_x_mesh),
+                "mirrored_median": finite(self.plane.median),
+                "mirrored_p90": finite(self.plane.p90),
+                "limits": {
+                    "median": crate::fit::symmetry::SYMMETRIC_MEDIAN,
+                    "p90": crate::fit::symmetry::SYMMETRIC_P90,
+                },
+            },
+            "units": "fractions of the mesh's height, except where a check says otherwise",
+            "checks": checks,
+        });
+        let mut text = serde_json::to_string_pretty(&value).unwrap_or_default();
+        text.push('\n');
+        text
+    }
+}
+
+/// JSON has no infinity or NaN: such a figure is written as null.
+fn finite(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+/// What the checks read. Positions in the unit frame; `height` is the mesh's there.
+pub struct FitState<'a> {
+    pub skeleton: &'a FitSkeleton,
+    pub joints: &'a [DVec3],
+    /// The exact signed distance (nearest triangle, winding-number sign): thin parts such as
+    /// flat hands are thinner than the octree's tolerance.
+    pub field: &'a dyn SignedDistance,
+    /// The mesh's vertices.
+    pub vertices: &'a [DVec3],
+    pub plane: MirrorPlane,
+    pub height: f64,
+    /// The lowest point of the mesh (unit frame y).
+    pub bottom: f64,
+    /// Per joint, its pin (unit frame).
+    pub pins: &'a [Option<DVec3>],
+    /// Why the search stopped early, when it did (its partial embedding was completed
+    /// greedily).
+    pub search_stopped: Option<String>,
+}
+
+const HINT: &str = "try --pin JOINT=X,Y,Z for the joints that went astray (look at \
+    --debug-picture), --drop limbs the mesh does not have, or a skeleton in the mesh's pose";
+
+/// Runs every check.
+pub fn check_fit(state: &FitState, plane_x_mesh: f64) -> FitReport {
+    let checks = vec![
+        search_check(state),
+        spine_check(state),
+        mirror_check(state),
+        inside_check(state),
+        length_check(state),
+        head_check(state),
+        feet_check(state),
+        extremity_check(state),
+        pin_check(state),
+    ];
+    FitReport {
+        plane: state.plane,
+        plane_x_mesh,
+        checks,
+    }
+}
+
+fn check(
+    name: &'static str,
+    what: &'static str,
+    value: f64,
+    limit: f64,
+    joint: Option<String>,
+    detail: String,
+) -> Check {
+    Check {
+        name,
+        what,
+        applies: true,
+        passed: value <= limit,
+        value,
+        limit,
+        joint,
+        detail,
+    }
+}
+
+fn not_applied(name: &'static str, what: &'static str, limit: f64, why: &str) -> Check {
+    Check {
+        name,
+        what,
+        applies: false,
+        passed: true,
+        value: f64::NAN,
+        limit,
+        joint: None,
+        detail: why.to_string(),
+    }
+}
+
+/// The largest of `f` over `joints`, and the joint that gave it.
+fn worst(joints: impl Iterator<Item = usize>, f: impl Fn(usize) -> f64) -> Option<(f64, usize)> {
+    joints
+        .map(|j| (f(j), j))
+        .filter(|(v, _)| v.is_finite())
+        .fold(None, |best, (v, j)| match best {
+            Some((b, _)) if b >= v => best,
+            _ => Some((v, j)),
+        })
+}
+
+fn search_check(s: &FitState) -> Check {
+    let what = "the search finished within its node and time budget";
+    match &s.search_stopped {
+        None => check("search", what, 0.0, 0.0, None, "finished".into()),
+        Some(why) => check(
+            "search",
+            what,
+            1.0,
+            0.0,
+            None,
+            format!(
+                "{why}; its deepest partial embedding was completed greedily, so the fit is \
+                 a guess; raise --max-nodes or --max-seconds, or {HINT}"
+            ),
+        ),
+    }
+}
+
+fn spine_check(s: &FitState) -> Check {
+    let what = "largest distance of a spine, neck or head joint from the mirror plane";
+    if !s.plane.symmetric {
+        return not_applied(
+            "spine_on_plane",
+            what,
+            SPINE_LIMIT,
+            "the mesh is not mirror-symmetric",
+        );
+    }
+    let sk = s.skeleton;
+    let found = worst((0..sk.len()).filter(|&j| sk.central[j]), |j| {
+        (s.joints[j].x - s.plane.x).abs() / s.height
+    });
+    let Some((value, j)) = found else {
+        return not_applied("spine_on_plane", what, SPINE_LIMIT, "no central joints");
+    };
+    check(
+        "spine_on_plane",
+        what,
+        value,
+        SPINE_LIMIT,
+        Some(sk.names[j].clone()),
+        format!(
+            "`{}` lies {:.2} % of the height off the mirror plane (limit {:.0} %); {HINT}",
+            sk.names[j],
+            value * 100.0,
+            SPINE_LIMIT * 100.0
+        ),
+    )
+}
+
+fn mirror_check(s: &FitState) -> Check {
+    let what = "largest distance of a joint from its partner's mirror image";
+    if !s.plane.symmetric {
+        return not_applied(
+            "mirror_pairs",
+            what,
+            MIRROR_LIMIT,
+            "the mesh is not mirror-symmetric",
+        );
+    }
+    let sk = s.skeleton;
+    let found = worst(
+        (0..sk.len()).filter(|&j| sk.mirror[j].is_some_and(|m| m > j)),
+        |j| {
+            let m = sk.mirror[j].unwrap_or(j);
+            s.plane.mirror(s.joints[j]).distance(s.joints[m]) / s.height
+        },
+    );
+    let Some((value, j)) = found else {
+        return not_applied("mirror_pairs", what, MIRROR_LIMIT, "no symmetric pairs");
+    };
+    let partner = sk.mirror[j].map_or(String::new(), |m| sk.names[m].clone());
+    check(
+        "mirror_pairs",
+        what,
+        value,
+        MIRROR_LIMIT,
+        Some(sk.names[j].clone()),
+        format!(
+            "`{}` lies {:.2} % of the height from the mirror image of `{partner}` (limit {:.0} %); {HINT}",
+            sk.names[j],
+            value * 100.0,
+            MIRROR_LIMIT * 100.0
+        ),
+    )
+}
+
+fn inside_check(s: &FitState) -> Check {
+    let what = "largest distance of a joint outside the mesh's surface (negative: inside)";
+    let sk = s.skeleton;
+    let (value, j) = worst(0..sk.len(), |j| {
+        s.field.signed_distance(s.joints[j]) / s.height
+    })
+    .unwrap_or((f64::NAN, 0));
+    check(
+        "inside",
+        what,
+        value,
+        INSIDE_LIMIT,
+        Some(sk.names[j].clone()),
+        format!(
+            "`{}` lies {:.2} % of the height outside the surface (limit {:.0} %); {HINT}",
+            sk.names[j],
+            value * 100.0,
+            INSIDE_LIMIT * 100.0
+        ),
+    )
+}
+
+/// The fitted skeleton's size relative to the rest one: total bone length over total rest
+/// length, over the searched bones.
+fn fitted_scale(s: &FitState) -> f64 {
+    let sk = s.skeleton;
+    let (mut fitted, mut rest) = (0.0, 0.0);
+    for j in 0..sk.len() {
+        if let Some(p) = sk.parents[j]
+            && !sk.placed_after[j]
+        {
+            fitted += s.joints[j].distance(s.joints[p]);
+            rest += sk.bone_length(j);
+        }
+    }
+    if fitted > 0.0 && rest > 0.0 {
+        fitted / rest
+    } else {
+        1.0
+    }
+}
+
+fn length_check(s: &FitState) -> Check {
+    let what = "largest factor by which a bone is longer or shorter than its rest proportion";
+    let sk = s.skeleton;
+    let scale = fitted_scale(s);
+    let found = worst(
+        (0..sk.len()).filter(|&j| {
+            sk.parents[j].is_some() && sk.bone_length(j) * scale >= SHORT_BONE * s.height
+        }),
+        |j| {
+            let p = sk.parents[j].unwrap_or(j);
+            let ratio = s.joints[j].distance(s.joints[p]) / (sk.bone_length(j) * scale);
+            if ratio > 0.0 {
+                ratio.max(1.0 / ratio)
+            } else {
+                f64::INFINITY
+            }
+        },
+    );
+    let Some((value, j)) = found else {
+        return not_applied("bone_lengths", what, LENGTH_LIMIT, "no bones long enough");
+    };
+    check(
+        "bone_lengths",
+        what,
+        value,
+        LENGTH_LIMIT,
+        Some(sk.names[j].clone()),
+        format!(
+            "the bone ending at `{}` is {:.2} times off its rest proportion (limit {LENGTH_LIMIT}); {HINT}",
+            sk.names[j], value
+        ),
+    )
+}
+
+/// The head: the highest central leaf at rest; and the shoulders: the joints within two bones
+/// below the last branch joint on the head's way down, off the head's chain.
+fn head_and_shoulders(sk: &FitSkeleton) -> Option<(usize, Vec<usize>)> {
+    let head = (0..sk.len())
+        .filter(|&j| sk.central[j] && sk.children[j].is_empty() && j != 0)
+        .max_by(|&a, &b| sk.rest[a].y.total_cmp(&sk.rest[b].y))?;
+    let mut chain = vec![head];
+    let mut branch = None;
+    let mut j = head;
+    while let Some(p) = sk.parents[j] {
+        if sk.searched_children(p).count() >= 2 {
+            branch = Some(p);
+            break;
+        }
+        chain.push(p);
+        j = p;
+    }
+    let branch = branch?;
+    let mut shoulders = Vec::new();
+    for c in sk.searched_children(branch) {
+        if chain.contains(&c) {
+            continue;
+        }
+        shoulders.push(c);
+        shoulders.extend(sk.searched_children(c));
+    }
+    (!shoulders.is_empty()).then_some((head, shoulders))
+}
+
+fn head_check(s: &FitState) -> Check {
+    let what = "largest height of a shoulder joint above the head's joint (must be below)";
+    let sk = s.skeleton;
+    let Some((head, shoulders)) = head_and_shoulders(sk) else {
+        return not_applied(
+            "head_above_shoulders",
+            what,
+            0.0,
+            "the skeleton has no head above a branch",
+        );
+    };
+    let (value, j) = worst(shoulders.into_iter(), |j| {
+        (s.joints[j].y - s.joints[head].y) / s.height
+    })
+    .unwrap_or((f64::NAN, head));
+    check(
+        "head_above_shoulders",
+        what,
+        value,
+        0.0,
+        Some(sk.names[j].clone()),
+        format!(
+            "`{}` lies {:.2} % of the height above the head's joint `{}`; {HINT}",
+            sk.names[j],
+            value * 100.0,
+            sk.names[head]
+        ),
+    )
+}
+
+fn feet_check(s: &FitState) -> Check {
+    let what = "largest height of a foot joint above the mesh's lowest point";
+    let sk = s.skeleton;
+    let Some((value, j)) = worst((0..sk.len()).filter(|&j| sk.foot[j]), |j| {
+        (s.joints[j].y - s.bottom) / s.height
+    }) else {
+        return not_applied("feet_at_bottom", what, FEET_LIMIT, "no feet");
+    };
+    check(
+        "feet_at_bottom",
+        what,
+        value,
+        FEET_LIMIT,
+        Some(sk.names[j].clone()),
+        format!(
+            "the foot `{}` lies {:.1} % of the height above the bottom of the mesh (limit {:.0} %); {HINT}",
+            sk.names[j],
+            value * 100.0,
+            FEET_LIMIT * 100.0
+        ),
+    )
+}
+
+/// Per leaf, how far the mesh goes on beyond it along its bone, less its local radius (unit
+/// frame): the largest projection onto the bone's direction of the vertices nearer to the leaf
+/// than to any other joint. At an extremity that is about the leaf's own radius; a finger tip
+/// left at the wrist owns the whole hand. Projections, not a ray, so that a flat hand thinner
+/// than a bone's stray does not end the measure early.
+fn beyond_leaves(s: &FitState, leaves: &[usize]) -> Vec<f64> {
+    let sk = s.skeleton;
+    let mut reach = vec![0.0f64; leaves.len()];
+    for &v in s.vertices {
+        let nearest = (0..sk.len()).min_by(|&a, &b| {
+            s.joints[a]
+                .distance_squared(v)
+                .total_cmp(&s.joints[b].distance_squared(v))
+        });
+        let Some(k) = nearest.and_then(|n| leaves.iter().position(|&l| l == n)) else {
+            continue;
+        };
+        let leaf = leaves[k];
+        let Some(p) = sk.parents[leaf] else { continue };
+        let direction = (s.joints[leaf] - s.joints[p]).normalize_or_zero();
+        reach[k] = reach[k].max((v - s.joints[leaf]).dot(direction));
+    }
+    leaves
+        .iter()
+        .zip(reach)
+        .map(|(&leaf, r)| {
+            let radius = (-s.field.signed_distance(s.joints[leaf])).max(0.0);
+            (r - radius).max(0.0)
+        })
+        .collect()
+}
+
+fn extremity_check(s: &FitState) -> Check {
+    let what =
+        "largest length of mesh left beyond a leaf joint along its bone, past its local radius";
+    let sk = s.skeleton;
+    let leaves: Vec<usize> = (0..sk.len())
+        .filter(|&j| !sk.placed_after[j] && sk.searched_children(j).next().is_none() && j != 0)
+        .collect();
+    let beyond = beyond_leaves(s, &leaves);
+    let Some((value, j)) =
+        worst(0..leaves.len(), |k| beyond[k] / s.height).map(|(v, k)| (v, leaves[k]))
+    else {
+        return not_applied("leaves_at_extremities", what, EXTREMITY_LIMIT, "no leaves");
+    };
+    check(
+        "leaves_at_extremities",
+        what,
+        value,
+        EXTREMITY_LIMIT,
+        Some(sk.names[j].clone()),
+        format!(
+            "the mesh goes on {:.1} % of the height beyond the leaf `{}` (limit {:.0} %): it stopped short of the extremity it stands for; {HINT}",
+            value * 100.0,
+            sk.names[j],
+            EXTREMITY_LIMIT * 100.0
+        ),
+    )
+}
+
+/// The rest path length between two joints through their common ancestor.
+fn rest_path(sk: &FitSkeleton, a: usize, b: usize) -> f64 {
+    let up = |mut k: usize| {
+        let mut list = vec![k];
+        while let Some(p) = sk.parents[k] {
+            list.push(p);
+            k = p;
+        }
+        list
+    };
+    let (ua, ub) = (up(a), up(b));
+    let common = ua.iter().copied().find(|k| ub.contains(k)).unwrap_or(0);
+    let sum = |list: &[usize]| -> f64 {
+        list.iter()
+            .take_while(|&&k| k != common)
+            .map(|&k| sk.bone_length(k))
+            .sum()
+    };
+    sum(&ua) + sum(&ub)
+}
+
+fn pin_check(s: &FitState) -> Check {
+    let what =
+        "largest factor by which two pins lie farther apart than the bones between them reach";
+    let sk = s.skeleton;
+    let pinned: Vec<usize> = (0..sk.len())
+        .filter(|&j| s.pins.get(j).is_some_and(|p| p.is_some()))
+        .collect();
+    if pinned.len() < 2 {
+        return not_applied("pins", what, PIN_STRETCH_LIMIT, "fewer than two pins");
+    }
+    let scale = fitted_scale(s);
+    let mut worst_pair = (0.0, pinned[0], pinned[1]);
+    for (k, &a) in pinned.iter().enumerate() {
+        for &b in &pinned[k + 1..] {
+            let (Some(pa), Some(pb)) = (s.pins[a], s.pins[b]) else {
+                continue;
+            };
+            let reach = rest_path(sk, a, b) * scale;
+            let stretch = if reach > 0.0 {
+                pa.distance(pb) / reach
+            } else {
+                f64::INFINITY
+            };
+            if stretch > worst_pair.0 {
+                worst_pair = (stretch, a, b);
+            }
+        }
+    }
+    let (value, a, b) = worst_pair;
+    check(
+        "pins",
+        what,
+        value,
+        PIN_STRETCH_LIMIT,
+        Some(sk.names[a].clone()),
+        format!(
+            "the pins of `{}` and `{}` lie {:.2} times farther apart than the bones between them reach (limit {PIN_STRETCH_LIMIT}): they contradict each other; move or remove one",
+            sk.names[a], sk.names[b], value
+        ),
+    )
+}
