@@ -5,6 +5,8 @@
 //! - [`formats`]: readers and writers for ASF, AMC, Pinocchio's files and OBJ (pure CPU);
 //! - [`rig`]: the skeleton, the motion, forward kinematics and the adaptation to a fitted skeleton (pure CPU);
 //! - [`skin`]: skinning weights and the CPU reference skinning (pure CPU);
+//! - [`character`]: the rigged, animated character every consumer loads: mesh, rig, motion,
+//!   weights and the animator (pure CPU);
 //! - [`fit`]: skeleton fitting, embedding an ASF skeleton into a closed mesh (pure CPU);
 //! - [`gpu`]: the Vulkan layer on ash; it knows nothing of skeletons;
 //! - [`render`]: the one place where rig and skin meet the GPU;
@@ -13,6 +15,7 @@
 //!
 //! `docs/architecture.md` walks through the layers.
 
+pub mod character;
 pub mod demo;
 pub mod export;
 pub mod files;

@@ -5,8 +5,8 @@
 mod common;
 
 use glam::Mat4;
+use marionette::character::{Character, CharacterSpec};
 use marionette::profiling::crowd::Crowd;
-use marionette::render::character::{Character, CharacterSpec};
 use marionette::rig::{Retarget, RootMotion};
 
 const BONES: usize = 1024;

@@ -8,8 +8,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use glam::{DMat4, DQuat, DVec3};
+use marionette::character::{Character, CharacterParts, CharacterSpec};
 use marionette::demo::DemoCharacter;
-use marionette::render::character::{Character, CharacterParts, CharacterSpec};
+use marionette::render::skinned::SkinnedMesh;
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 
 /// A fresh folder for one test under cargo's per-target scratch space.
@@ -268,9 +269,10 @@ fn joints_and_weights_are_the_gpu_s_four_largest() {
     let glb = dir.join("demo.glb");
     marionette::export::write_gltf(&character, &glb).unwrap();
     let skinned = Skinned::read(&glb);
-    assert_eq!(skinned.joints.len(), character.mesh.vertices.len());
-    for (i, vertex) in character.mesh.vertices.iter().enumerate() {
-        assert_eq!(skinned.joints[i], character.mesh.joints[i], "vertex {i}");
+    let gpu = SkinnedMesh::of(&character);
+    assert_eq!(skinned.joints.len(), gpu.vertices.len());
+    for (i, vertex) in gpu.vertices.iter().enumerate() {
+        assert_eq!(skinned.joints[i], gpu.joints[i], "vertex {i}");
         for c in 0..4 {
             assert!(
                 (skinned.weights[i][c] - vertex.weights[c]).abs() <= 2.0 * f32::EPSILON,

@@ -5,9 +5,9 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
+use marionette::character::{Character, CharacterSpec};
 use marionette::formats::asf::Asf;
 use marionette::formats::{Attachment, FittedSkeleton};
-use marionette::render::character::{Character, CharacterSpec};
 use marionette::rig::{Retarget, RootMotion};
 
 fn scratch(name: &str) -> PathBuf {

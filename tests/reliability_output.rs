@@ -6,8 +6,8 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
+use marionette::character::CharacterSpec;
 use marionette::files::FolderLock;
-use marionette::render::character::CharacterSpec;
 use marionette::rig::{Retarget, RootMotion};
 
 fn scratch(name: &str) -> PathBuf {

@@ -9,7 +9,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::framing::{every_tenth_output_frame, measured_fill, median};
-use marionette::render::character::{Character, CharacterSpec};
+use marionette::character::{Character, CharacterSpec};
 use marionette::render::framing::{CameraChoice, CameraMode, Framing};
 use marionette::rig::{Retarget, RootMotion};
 

@@ -13,6 +13,7 @@ use common::reference::{
 };
 use common::stills::render_stills;
 use image::RgbaImage;
+use marionette::character::{Character, CharacterSpec};
 use marionette::gpu::Validation;
 use marionette::gpu::command::EmptySubmission;
 use marionette::profiling::crowd::{self, Crowd};
@@ -20,7 +21,6 @@ use marionette::profiling::floor::EmptyPass;
 use marionette::profiling::measure::{self, CellSettings};
 use marionette::profiling::plan::MeshKind;
 use marionette::render::animation::FrameLook;
-use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::framing::CameraMode;
 use marionette::render::light::LightView;
 use marionette::render::overlay::Overlay;
@@ -182,9 +182,9 @@ fn the_shadow_on_the_ground_moves_with_the_feet() {
     };
     let on = render(&character, &shadowed());
     let off = render(&character, &FrameLook::default());
-    let triangles = std::mem::replace(&mut character.mesh.indices, vec![0, 0, 0]);
+    let triangles = std::mem::replace(&mut character.obj.indices, vec![0, 0, 0]);
     let empty = render(&character, &FrameLook::default());
-    character.mesh.indices = triangles;
+    character.obj.indices = triangles;
 
     let mut ground_shadow = Vec::new();
     let mut body = Vec::new();
@@ -280,7 +280,7 @@ fn overlays_and_weight_views_draw_over_shadows_clean_under_synchronization_valid
         &overlaid,
     );
     // A weight view: the per-vertex colours are shadowed like the clay.
-    character.mesh.colors = vec![[200, 40, 40, 255]; character.mesh.vertices.len()];
+    character.colors = vec![[200, 40, 40, 255]; character.obj.vertices.len()];
     stills(
         Validation::Synchronization,
         "shadows with vertex colours",

@@ -11,15 +11,15 @@ use common::gpu::with_validated_context;
 use common::reference::{Tolerance, assert_matches_reference, driver_string};
 use common::stills::render_stills;
 use glam::{DMat4, Mat4};
+use marionette::character::{Character, CharacterSpec};
 use marionette::gpu::Validation;
 use marionette::render::animation::{
     AnimationOptions, FrameLook, FrameSelection, render_animation,
 };
-use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::framing::CameraMode;
 use marionette::render::output::{FrameWriter, OutputPlan};
 use marionette::render::overlay::{ADAPTED_COLOR, DROPPED_COLOR, Overlay};
-use marionette::render::skinned::{RendererOptions, SkinnedRenderer};
+use marionette::render::skinned::{RendererOptions, SkinnedMesh, SkinnedRenderer};
 use marionette::render::upload::Skinning;
 use marionette::rig::{Retarget, RootMotion};
 
@@ -45,7 +45,7 @@ fn gpu_positions_match_the_cpu_reference_in_both_retarget_modes() {
             let diagonal = bounding_diagonal(&character);
             let mut renderer = SkinnedRenderer::new(
                 &ctx,
-                &character.mesh,
+                &SkinnedMesh::of(&character),
                 RendererOptions {
                     width: 256,
                     height: 256,
@@ -344,7 +344,7 @@ fn weight_views_match_their_references() {
         ),
         ("sveta_view_truncation_100", View::Truncation),
     ] {
-        character.mesh.colors = view_colors(&character, &view).expect("colours");
+        character.colors = view_colors(&character, &view).expect("colours");
         let look = FrameLook {
             legend: view_legend(&view),
             ..FrameLook::default()

@@ -90,8 +90,8 @@ fn truncated_mass_is_what_the_four_largest_leave_out() {
 
 #[test]
 fn back_faces_are_culled_only_on_closed_outward_meshes() {
+    use marionette::character::closed_and_outward;
     use marionette::formats::obj::ObjMesh;
-    use marionette::render::character::closed_and_outward;
     use std::path::Path;
     // A tetrahedron wound outwards (signed volume +1/6), the same flipped, and with a face missing.
     let v = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n";

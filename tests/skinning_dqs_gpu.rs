@@ -5,9 +5,9 @@ mod common;
 
 use common::gpu::with_validated_context;
 use glam::{DMat4, Mat4};
+use marionette::character::{Character, CharacterSpec};
 use marionette::gpu::Validation;
-use marionette::render::character::{Character, CharacterSpec};
-use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
+use marionette::render::skinned::{RendererOptions, SkinnedMesh, SkinnedRenderer, UploadOptions};
 use marionette::render::upload::Skinning;
 use marionette::rig::{Retarget, RootMotion};
 
@@ -24,7 +24,7 @@ fn gpu_dqs_matches_the_cpu_reference_at_three_frames() {
     with_validated_context(Validation::On, "GPU DQS capture", |ctx| {
         let mut renderer = SkinnedRenderer::with_upload(
             &ctx,
-            &character.mesh,
+            &SkinnedMesh::of(&character),
             RendererOptions {
                 width: 256,
                 height: 256,

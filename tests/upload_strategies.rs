@@ -10,10 +10,10 @@ mod common;
 use std::path::Path;
 
 use common::gpu::with_validated_context;
+use marionette::character::CharacterSpec;
 use marionette::gpu::Validation;
 use marionette::gpu::palette::UploadStrategy;
 use marionette::profiling::gate::{self, Verdict};
-use marionette::render::character::CharacterSpec;
 use marionette::render::upload::UploadPath;
 use marionette::rig::{Retarget, RootMotion};
 

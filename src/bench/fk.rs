@@ -15,10 +15,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use glam::{DMat4, Mat4};
+use marionette::character::{Character, CharacterSpec};
 use marionette::formats::pinocchio::FittedSkeleton;
 use marionette::formats::{amc::Amc, asf::Asf};
 use marionette::profiling::crowd::Crowd;
-use marionette::render::character::{Character, CharacterSpec};
 use marionette::rig::{
     FrameRange, JointMapping, LocalPose, Motion, Retarget, Rig, RootMotion, RootPlacement,
     Skeleton, Timing,

@@ -11,9 +11,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use glam::Mat4;
+use marionette::character::{Character, CharacterSpec};
 use marionette::gpu::palette::Encoding;
 use marionette::profiling::crowd::{Crowd, SyntheticRig};
-use marionette::render::character::{Character, CharacterSpec};
+use marionette::render::skinned::SkinnedMesh;
 use marionette::rig::{Retarget, RootMotion};
 use marionette::skin::batch::{self, SkinnedVertex};
 
@@ -116,7 +117,7 @@ fn main() {
         fill * 1e6
     );
     // cpu-skinning's CPU half: where does a second thread pay?
-    let rest = character.mesh.rest_vertices();
+    let rest = SkinnedMesh::of(&character).rest_vertices();
     let available = batch::default_threads();
     for copies in [1usize, 2, 4, 16] {
         let mut out = vec![SkinnedVertex::default(); rest.len() * copies];

@@ -12,11 +12,11 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
+use marionette::character::{Character, CharacterSpec};
 use marionette::gpu::{Context, ContextOptions};
-use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::framing::{CameraMode, Framing};
 use marionette::render::output::{FrameWriter, OutputPlan};
-use marionette::render::skinned::{RendererOptions, SkinnedRenderer};
+use marionette::render::skinned::{RendererOptions, SkinnedMesh, SkinnedRenderer};
 use marionette::rig::{Retarget, RootMotion};
 
 fn median(values: &mut [f64]) -> f64 {
@@ -40,7 +40,7 @@ fn run(
     let framing = Framing::new(character, size, size, CameraMode::Fixed);
     let mut renderer = SkinnedRenderer::new(
         ctx,
-        &character.mesh,
+        &SkinnedMesh::of(character),
         RendererOptions {
             width: size,
             height: size,
@@ -115,7 +115,7 @@ fn main() {
     let frames = character.frame_count();
     println!(
         "sveta walk 02_01: {frames} frames at {size}x{size}, {} GPU vertices, {} bones; median of {repeats} runs",
-        character.mesh.vertices.len(),
+        character.obj.vertices.len(),
         character.rig.len()
     );
     // The three modes take turns within each repeat, so load changes on the shared machine
@@ -159,7 +159,7 @@ fn main() {
 
     let mut renderer = SkinnedRenderer::new(
         &ctx,
-        &character.mesh,
+        &SkinnedMesh::of(&character),
         RendererOptions {
             width: 256,
             height: 256,

@@ -13,12 +13,12 @@
 
 use std::sync::atomic::AtomicBool;
 
+use marionette::character::{Character, CharacterSpec};
 use marionette::gpu::{Context, ContextOptions};
 use marionette::render::RenderResult;
 use marionette::render::animation::{
     AnimationOptions, FrameLook, FrameSelection, render_animation,
 };
-use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::framing::CameraMode;
 use marionette::render::sink::FrameSink;
 use marionette::rig::{Retarget, RootMotion, Timing};

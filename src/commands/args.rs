@@ -6,9 +6,9 @@
 
 use std::path::PathBuf;
 
+use marionette::character::{Character, CharacterSpec};
 use marionette::gpu::palette::UploadStrategy;
 use marionette::render::animation::FrameLook;
-use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::overlay::Overlay;
 use marionette::render::upload::{Skinning, UploadPath};
 use marionette::render::views::{View, view_colors, view_legend};
@@ -293,7 +293,7 @@ impl LookArgs {
         upload: UploadPath,
     ) -> anyhow::Result<FrameLook> {
         let view = self.view.view()?;
-        character.mesh.colors = view_colors(character, &view)?;
+        character.colors = view_colors(character, &view)?;
         let (skinning, compare) = match self.compare {
             None => (self.skinning.method(), None),
             Some(Compare([left, right])) => {

@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 
+use marionette::character::{Character, CharacterSpec};
 use marionette::gpu::Context;
 use marionette::profiling::plan::{MeshKind, Plan};
 use marionette::profiling::{self, plot};
-use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::upload::UploadPath;
 use marionette::rig::{Retarget, RootMotion};
 

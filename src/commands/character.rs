@@ -7,12 +7,12 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 
+use marionette::character::{Character, CharacterParts};
 use marionette::fit::embed::{FitOptions, SkeletonSource, Stage, rig_files};
 use marionette::formats::ObjMesh;
 use marionette::formats::amc::Amc;
 use marionette::formats::asf::Asf;
 use marionette::formats::pinocchio::{Attachment, FittedSkeleton, JointMap};
-use marionette::render::character::{Character, CharacterParts};
 use marionette::rig::{Retarget, Rig, Skeleton};
 
 use super::Globals;

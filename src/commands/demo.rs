@@ -7,9 +7,9 @@ use std::time::Instant;
 
 use anyhow::Context as _;
 
+use marionette::character::{Character, CharacterParts, CharacterSpec};
 use marionette::demo::DemoCharacter;
 use marionette::render::animation::{AnimationOptions, FrameSelection};
-use marionette::render::character::{Character, CharacterParts, CharacterSpec};
 use marionette::render::upload::UploadPath;
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 use marionette::viewer::state::Look;

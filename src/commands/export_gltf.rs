@@ -25,7 +25,7 @@ pub struct Args {
 
 pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     // A wrong extension is reported before any input is read.
-    GltfFormat::of(&args.out).map_err(anyhow::Error::msg)?;
+    GltfFormat::of(&args.out)?;
     let character = load_character(&args.inputs, globals)?;
     let summary = write_gltf(&character, &args.out)
         .with_context(|| format!("writing {}", args.out.display()))?;

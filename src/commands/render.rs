@@ -8,13 +8,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Context as _;
 
+use marionette::character::Character;
 use marionette::files::is_same_file;
 use marionette::gpu::Context;
 use marionette::render::RenderError;
 use marionette::render::animation::{
     AnimationOptions, FrameSelection, default_render_dir, render_animation,
 };
-use marionette::render::character::Character;
 use marionette::render::framing::{CameraChoice, CameraMode};
 use marionette::render::output::{FrameWriter, OutputPlan, is_frame_file_name};
 use marionette::render::upload::UploadPath;

@@ -9,7 +9,7 @@ use glam::{DMat4, Mat4};
 use marionette::files::{is_same_file, write_atomic_creating_folder};
 use marionette::formats::obj::write_obj;
 use marionette::gpu::Context;
-use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
+use marionette::render::skinned::{RendererOptions, SkinnedMesh, SkinnedRenderer, UploadOptions};
 
 use super::args::{CharacterArgs, SkinningArg};
 use super::character::load_character;
@@ -70,7 +70,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
         let captured = {
             let mut renderer = SkinnedRenderer::with_upload(
                 &ctx,
-                &character.mesh,
+                &SkinnedMesh::of(&character),
                 RendererOptions {
                     width: 256,
                     height: 256,

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 #[cfg(feature = "window")]
 use anyhow::Context as _;
 
-use marionette::render::character::Character;
+use marionette::character::Character;
 use marionette::render::framing::CameraMode;
 use marionette::viewer::display_available;
 use marionette::viewer::state::Look;

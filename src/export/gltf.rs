@@ -10,11 +10,10 @@ use gltf_json as json;
 use json::validation::Checked::Valid;
 use json::validation::USize64;
 
-use crate::render::character::Character;
-use crate::render::output::write_atomic;
-use crate::render::{RenderError, RenderResult};
+use crate::character::Character;
 use crate::skin::Influences;
 
+use super::error::{ExportError, ExportResult};
 use super::glb::glb_bytes;
 use super::joints::JointHierarchy;
 
@@ -30,17 +29,16 @@ pub enum GltfFormat {
 impl GltfFormat {
     /// The format `path`'s extension names (case-insensitive), or an error saying what was
     /// expected.
-    pub fn of(path: &Path) -> Result<GltfFormat, String> {
+    pub fn of(path: &Path) -> ExportResult<GltfFormat> {
         let extension = path
             .extension()
             .map(|e| e.to_string_lossy().to_ascii_lowercase());
         match extension.as_deref() {
             Some("glb") => Ok(GltfFormat::Binary),
             Some("gltf") => Ok(GltfFormat::Json),
-            _ => Err(format!(
-                "{}: expected a file name ending in .glb (binary glTF) or .gltf (JSON with a .bin beside it)",
-                path.display()
-            )),
+            _ => Err(ExportError::Extension {
+                path: path.to_path_buf(),
+            }),
         }
     }
 }
@@ -67,9 +65,9 @@ pub struct GltfAsset {
 
 /// Writes `character` to `path` as `.glb`, or as `.gltf` plus `.bin` (docs/gltf.md); every
 /// file atomically, the `.bin` before the `.gltf` that names it.
-pub fn write_gltf(character: &Character, path: &Path) -> RenderResult<GltfSummary> {
-    let format = GltfFormat::of(path).map_err(RenderError::Input)?;
-    let encode = |message: String| RenderError::Encode {
+pub fn write_gltf(character: &Character, path: &Path) -> ExportResult<GltfSummary> {
+    let format = GltfFormat::of(path)?;
+    let encode = |message: String| ExportError::Encode {
         path: path.to_path_buf(),
         message,
     };
@@ -101,6 +99,14 @@ pub fn write_gltf(character: &Character, path: &Path) -> RenderResult<GltfSummar
             Ok(asset.summary)
         }
     }
+}
+
+/// Writes `bytes` to `path` through the one atomic-write helper every command uses.
+fn write_atomic(path: &Path, bytes: &[u8]) -> ExportResult<()> {
+    crate::files::write_atomic(path, bytes).map_err(|source| ExportError::Output {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// The document and buffer of `character`; `buffer_uri` names the external `.bin` (`None`
@@ -163,8 +169,8 @@ pub fn build_asset(character: &Character, buffer_uri: Option<String>) -> GltfAss
 
     let keyframes = doc.animation(character, &joints);
 
-    let triangles = character.mesh.indices.len() / 3;
-    let vertices = character.mesh.vertices.len();
+    let triangles = character.obj.indices.len() / 3;
+    let vertices = character.obj.vertices.len();
     let duration = (keyframes.max(1) - 1) as f64 / character.timing.fps;
     let Document { mut root, buffer } = doc;
     root.asset = json::Asset {
@@ -282,9 +288,9 @@ impl Document {
         use json::buffer::Target;
         use json::mesh::Semantic;
 
-        let mesh = &character.mesh;
-        let positions: Vec<f32> = mesh.vertices.iter().flat_map(|v| v.position).collect();
-        let normals: Vec<f32> = mesh.vertices.iter().flat_map(|v| v.normal).collect();
+        let attributes = || character.vertex_attributes();
+        let positions: Vec<f32> = attributes().flat_map(|(p, _)| p.to_array()).collect();
+        let normals: Vec<f32> = attributes().flat_map(|(_, n)| n.to_array()).collect();
         let weights: Vec<f32> = character
             .influences
             .iter()
@@ -304,11 +310,12 @@ impl Document {
             None,
         );
 
-        let index_bytes: Vec<u8> = mesh.indices.iter().flat_map(|i| i.to_le_bytes()).collect();
+        let triangles = &character.obj.indices;
+        let index_bytes: Vec<u8> = triangles.iter().flat_map(|i| i.to_le_bytes()).collect();
         let indices_view = self.view(&index_bytes, Some(Target::ElementArrayBuffer));
         let indices = self.accessor(
             indices_view,
-            mesh.indices.len(),
+            triangles.len(),
             ComponentType::U32,
             Type::Scalar,
             None,
@@ -533,9 +540,15 @@ mod tests {
 
     #[test]
     fn the_extension_chooses_the_format() {
-        assert_eq!(GltfFormat::of(Path::new("a/b.glb")), Ok(GltfFormat::Binary));
-        assert_eq!(GltfFormat::of(Path::new("b.GLTF")), Ok(GltfFormat::Json));
-        let error = GltfFormat::of(Path::new("b.obj")).unwrap_err();
+        assert_eq!(
+            GltfFormat::of(Path::new("a/b.glb")).ok(),
+            Some(GltfFormat::Binary)
+        );
+        assert_eq!(
+            GltfFormat::of(Path::new("b.GLTF")).ok(),
+            Some(GltfFormat::Json)
+        );
+        let error = GltfFormat::of(Path::new("b.obj")).unwrap_err().to_string();
         assert!(error.contains("b.obj") && error.contains(".glb"), "{error}");
     }
 

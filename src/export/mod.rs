@@ -4,10 +4,16 @@
 //!   matrices and node-local animation (docs/math.md §10);
 //! - [`gltf`]: the glTF 2.0 document (mesh, skin, animation) and its binary buffer, written as
 //!   `.glb` or as `.gltf` with a `.bin` beside it (docs/gltf.md);
-//! - [`glb`]: the GLB container's chunks and their alignment.
+//! - [`glb`]: the GLB container's chunks and their alignment;
+//! - [`error`]: what can go wrong writing one.
+//!
+//! It reads a [`crate::character::Character`] and writes through [`crate::files`]; it never
+//! touches the GPU or `render`.
 
+pub mod error;
 pub mod glb;
 pub mod gltf;
 pub mod joints;
 
+pub use error::{ExportError, ExportResult};
 pub use gltf::{GltfSummary, write_gltf};

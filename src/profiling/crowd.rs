@@ -12,8 +12,8 @@ use std::time::Instant;
 
 use glam::{Mat4, Vec3};
 
+use crate::character::{Animator, Character};
 use crate::formats::obj::ObjMesh;
-use crate::render::character::{Animator, Character};
 use crate::render::first_scene::TORUS_OBJ;
 use crate::render::skinned::{SkinVertex, SkinnedMesh};
 use crate::skin::batch;

@@ -30,12 +30,12 @@ use std::time::Instant;
 
 use glam::Vec3;
 
+use crate::character::Character;
 use crate::gpu::Context;
 use crate::gpu::command::EmptySubmission;
 use crate::gpu::palette::UploadStrategy;
 use crate::render::RenderResult;
 use crate::render::camera::Camera;
-use crate::render::character::Character;
 use crate::render::light::LightView;
 use crate::render::skinned::{RendererOptions, SkinnedMesh, SkinnedRenderer, UploadOptions};
 use crate::render::upload::UploadPath;
@@ -265,9 +265,10 @@ impl<'a> Matrix<'a> {
         };
         let (width, height) = plan.frame_size(kind);
         let empty_pass = EmptyPass::new(self.ctx, width, height)?;
+        let packed = character.map(SkinnedMesh::of);
         for &bones in &plan.bones {
-            let mesh = match character {
-                Some(c) => crowd::padded(&c.mesh, bones as usize),
+            let mesh = match &packed {
+                Some(c) => crowd::padded(c, bones as usize),
                 None => crowd::tiny_mesh(bones as usize),
             };
             let (spacing, view_proj, light) = framing(&mesh, capacity as usize, width, height);

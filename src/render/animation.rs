@@ -7,15 +7,15 @@ use std::time::Instant;
 
 use crate::gpu::Context;
 
-use super::character::Character;
 use super::colors::Legend;
 use super::error::{RenderError, RenderResult};
 use super::framing::{CameraMode, Framing};
 use super::hud::{HudLayout, frame_hud};
 use super::overlay::{Overlay, skeleton_geometry, skeleton_vertex_capacity};
 use super::sink::FrameSink;
-use super::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
+use super::skinned::{RendererOptions, SkinnedMesh, SkinnedRenderer, UploadOptions};
 use super::upload::{Skinning, UploadPath};
+use crate::character::Character;
 
 #[derive(Clone, Debug)]
 pub struct AnimationOptions {
@@ -108,7 +108,7 @@ pub fn render_animation(
     let framing = Framing::new(character, options.width, options.height, options.camera);
     let mut renderer = SkinnedRenderer::with_upload(
         ctx,
-        &character.mesh,
+        &SkinnedMesh::of(character),
         RendererOptions {
             width: options.width,
             height: options.height,

@@ -13,6 +13,8 @@ pub enum RenderError {
     Format(#[from] FormatError),
     #[error(transparent)]
     Rig(#[from] crate::rig::RigError),
+    #[error(transparent)]
+    Character(#[from] crate::character::CharacterError),
     #[error("interrupted after {frames} complete frame(s)")]
     Interrupted { frames: usize },
     #[error("cannot write {path}")]

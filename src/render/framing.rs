@@ -7,10 +7,10 @@
 use glam::{DVec3, Vec3};
 
 use super::camera::Camera;
-use super::character::Character;
 use super::light::LightFit;
 use super::silhouette::{Lens, Silhouettes, View, median};
 use super::skinned::GroundPush;
+use crate::character::Character;
 
 /// How the camera moves.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

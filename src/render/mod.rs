@@ -2,7 +2,6 @@
 
 pub mod animation;
 pub mod camera;
-pub mod character;
 pub mod colors;
 pub mod error;
 pub mod first_scene;

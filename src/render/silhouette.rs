@@ -5,7 +5,7 @@
 use glam::{DMat4, DVec3};
 
 use super::camera::{FOV_Y, ViewAxes};
-use super::character::Character;
+use crate::character::Character;
 
 /// At most this many frames of a clip are skinned to frame it, spread evenly over the clip
 /// (first and last included): enough to catch its extremes, cheap for any clip length.

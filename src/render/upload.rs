@@ -15,15 +15,9 @@ use std::fmt;
 use crate::gpu::Context;
 use crate::gpu::palette::{Palette, UploadStrategy};
 
-/// How vertices follow their bones.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Skinning {
-    /// Linear blend skinning (docs/math.md §8).
-    #[default]
-    Lbs,
-    /// Dual quaternion skinning (docs/math.md §9).
-    Dqs,
-}
+/// How vertices follow their bones: a CPU notion (`skin`), named here too because the
+/// upload paths are chosen together with it.
+pub use crate::skin::Skinning;
 
 /// How each frame's animation reaches the vertex shader: the rows of `bench`'s matrix and the
 /// values of `render --upload`.

@@ -8,9 +8,9 @@
 //! - `truncation`: the weight mass the 4-largest rule drops (docs/math.md §8: up to 0.26 on sveta),
 //!   through viridis over 0..0.3.
 
-use super::character::Character;
 use super::colors::{Legend, categorical, linear_rgba, viridis};
 use super::error::{RenderError, RenderResult};
+use crate::character::Character;
 
 /// What `--view` colours the mesh by.
 #[derive(Clone, Debug, PartialEq, Eq, Default)]

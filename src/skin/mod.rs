@@ -7,3 +7,13 @@ pub mod influences;
 pub mod lbs;
 
 pub use influences::Influences;
+
+/// How vertices follow their bones.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Skinning {
+    /// Linear blend skinning (docs/math.md §8).
+    #[default]
+    Lbs,
+    /// Dual quaternion skinning (docs/math.md §9).
+    Dqs,
+}

@@ -4,10 +4,10 @@
 
 use glam::{Quat, Vec3};
 
+use crate::character::Character;
 use crate::gpu::palette::UploadStrategy;
 use crate::render::animation::FrameLook;
 use crate::render::camera::Camera;
-use crate::render::character::Character;
 use crate::render::framing::CameraMode;
 use crate::render::overlay::Overlay;
 use crate::render::upload::{Skinning, UploadPath};

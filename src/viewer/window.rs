@@ -14,6 +14,7 @@ use winit::keyboard::Key;
 use winit::raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::window::{Window, WindowId};
 
+use crate::character::Character;
 use crate::gpu::present::{
     SWAPCHAIN_COPY_STAGES, ScreenshotBuffer, SwapchainImage, record_copy_to_swapchain,
 };
@@ -22,11 +23,12 @@ use crate::gpu::submit::Semaphores;
 use crate::gpu::surface::WindowHandles;
 use crate::gpu::swapchain::{Acquired, PresentMode, Swapchain};
 use crate::gpu::{Context, ContextOptions, ValidationCounter};
-use crate::render::character::Character;
 use crate::render::framing::{CameraMode, Framing};
 use crate::render::hud::{BACKING_COLOR, HudLayout, scale_for};
 use crate::render::overlay::{Overlay, skeleton_geometry, skeleton_vertex_capacity};
-use crate::render::skinned::{FRAMES_IN_FLIGHT, RendererOptions, SkinnedRenderer, UploadOptions};
+use crate::render::skinned::{
+    FRAMES_IN_FLIGHT, RendererOptions, SkinnedMesh, SkinnedRenderer, UploadOptions,
+};
 use crate::render::views::view_colors;
 use crate::render::{RenderError, RenderResult};
 
@@ -285,10 +287,10 @@ impl App {
         } else {
             extent.width
         };
-        self.character.mesh.colors = view_colors(&self.character, &self.look.view)?;
+        self.character.colors = view_colors(&self.character, &self.look.view)?;
         let mut renderer = SkinnedRenderer::with_upload(
             ctx,
-            &self.character.mesh,
+            &SkinnedMesh::of(&self.character),
             RendererOptions {
                 width: panel_width,
                 height: extent.height,

@@ -9,9 +9,9 @@
 //! grid or the shading, and nothing from the camera code under test.
 
 use image::RgbaImage;
+use marionette::character::Character;
 use marionette::gpu::Validation;
 use marionette::render::animation::FrameLook;
-use marionette::render::character::Character;
 use marionette::render::framing::CameraMode;
 
 use super::gpu::{assert_validation_clean, validated_context};
@@ -67,9 +67,9 @@ pub fn measured_fill(
         )
     };
     let with = render(character);
-    let triangles = std::mem::replace(&mut character.mesh.indices, vec![0, 0, 0]);
+    let triangles = std::mem::replace(&mut character.obj.indices, vec![0, 0, 0]);
     let without = render(character);
-    character.mesh.indices = triangles;
+    character.obj.indices = triangles;
     drop(ctx);
     assert_validation_clean(&counter, "framing measurement");
     with.iter()

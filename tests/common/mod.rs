@@ -41,7 +41,7 @@ pub fn note(message: &str) {
 /// map, if any); every other choice is left to the caller's flags.
 pub fn character_command(
     subcommand: &str,
-    spec: &marionette::render::character::CharacterSpec,
+    spec: &marionette::character::CharacterSpec,
 ) -> std::process::Command {
     let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_marionette"));
     cmd.arg(subcommand)
@@ -62,9 +62,7 @@ pub fn character_command(
 }
 
 /// `marionette render` on `spec`'s input files.
-pub fn render_command(
-    spec: &marionette::render::character::CharacterSpec,
-) -> std::process::Command {
+pub fn render_command(spec: &marionette::character::CharacterSpec) -> std::process::Command {
     character_command("render", spec)
 }
 

@@ -4,11 +4,11 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 use image::RgbaImage;
+use marionette::character::Character;
 use marionette::gpu::Context;
 use marionette::render::animation::{
     AnimationOptions, FrameLook, FrameSelection, render_animation,
 };
-use marionette::render::character::Character;
 use marionette::render::framing::CameraMode;
 
 /// The AMC `frames` of `character`, `width`x`height` a panel, with `camera` (framed on the whole

@@ -28,6 +28,7 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
 
+use crate::character::{Character, closed_and_outward};
 use crate::gpu::Context;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::command::{CommandPool, Fence};
@@ -92,6 +93,28 @@ pub struct SkinnedMesh {
 }
 
 impl SkinnedMesh {
+    /// `character` packed for the GPU: per vertex its rest position, normal and 4 weights
+    /// (binding 0, `SkinVertex`), its 4 palette indices, the triangles and the colours.
+    pub fn of(character: &Character) -> SkinnedMesh {
+        let vertices = character
+            .vertex_attributes()
+            .zip(&character.influences)
+            .map(|((position, normal), inf)| SkinVertex {
+                position: position.to_array(),
+                normal: normal.to_array(),
+                weights: inf.weights.map(|w| w as f32),
+            })
+            .collect();
+        SkinnedMesh {
+            vertices,
+            joints: character.influences.iter().map(|inf| inf.bones).collect(),
+            indices: character.obj.indices.clone(),
+            bone_count: character.rig.len(),
+            cull_back_faces: closed_and_outward(&character.obj),
+            colors: character.colors.clone(),
+        }
+    }
+
     /// The vertices with their influences, as the CPU skinning reads them.
     pub fn rest_vertices(&self) -> Vec<RestVertex> {
         self.vertices

@@ -1,10 +1,19 @@
 //! A rigged, animated character: the one place where formats, rig and skin come together
 //! before anything reaches the GPU. Everything here is CPU work and runs before a Vulkan
 //! context exists, so bad input fails fast with the formats' and rig's errors.
+//!
+//! `render`, `export`, `viewer`, `profiling` and the CLI all load a [`Character`]; only
+//! `render` packs it into GPU vertices (`render::skinned::SkinnedMesh::of`).
+//!
+//! - [`animator`]: the per-frame evaluator (FK, then the skinning matrices);
+//! - [`error`]: what can be wrong with the inputs.
+
+pub mod animator;
+pub mod error;
 
 use std::path::PathBuf;
 
-use glam::{DMat4, DVec3, Mat4};
+use glam::{DMat4, DVec3, Vec3};
 
 use crate::formats::Warning;
 use crate::formats::amc::Amc;
@@ -12,15 +21,13 @@ use crate::formats::asf::Asf;
 use crate::formats::obj::ObjMesh;
 use crate::formats::pinocchio::{Attachment, FittedSkeleton, JointMap};
 use crate::rig::{
-    FrameRange, GlobalPose, JointMapping, LocalPose, Motion, Retarget, Rig, RootMotion,
-    RootPlacement, Skeleton, Timing,
+    FrameRange, JointMapping, Motion, Retarget, Rig, RootMotion, RootPlacement, Skeleton, Timing,
 };
-use crate::skin::Influences;
 use crate::skin::influences::influences_for_row;
+use crate::skin::{Influences, Skinning};
 
-use super::error::{RenderError, RenderResult};
-use super::skinned::{SkinVertex, SkinnedMesh};
-use super::upload::Skinning;
+pub use animator::Animator;
+pub use error::{CharacterError, CharacterResult};
 
 /// The input files and the choices that turn them into an animation.
 #[derive(Clone, Debug)]
@@ -74,8 +81,9 @@ pub struct Character {
     pub timing: Timing,
     /// Per GPU vertex (`obj.vertices`), its 4 influences in rig bone indices.
     pub influences: Vec<Influences>,
-    /// The GPU-ready vertices, joints and triangles.
-    pub mesh: SkinnedMesh,
+    /// Per GPU vertex, its albedo (linear RGBA8) for the weight views; empty draws every vertex
+    /// in the house clay colour.
+    pub colors: Vec<[u8; 4]>,
     pub warnings: Vec<Warning>,
 }
 
@@ -91,7 +99,7 @@ pub struct CharacterParts {
 
 impl Character {
     /// Reads and checks every input file, then prepares the character.
-    pub fn load(spec: &CharacterSpec) -> RenderResult<Character> {
+    pub fn load(spec: &CharacterSpec) -> CharacterResult<Character> {
         let asf = Asf::load(&spec.asf)?;
         let amc = Amc::load(&spec.amc, &asf)?;
         let obj = ObjMesh::load(&spec.mesh)?;
@@ -115,7 +123,7 @@ impl Character {
     }
 
     /// Prepares a character from parsed parts (the file names in `spec` only label errors).
-    pub fn from_parts(parts: CharacterParts, spec: &CharacterSpec) -> RenderResult<Character> {
+    pub fn from_parts(parts: CharacterParts, spec: &CharacterSpec) -> CharacterResult<Character> {
         let CharacterParts {
             obj,
             attachment,
@@ -140,31 +148,18 @@ impl Character {
         let column_bone = rig.attachment_bones().to_vec();
         let segments = fitted_segments(&fitted, rig.len(), &column_bone);
         let mut influences = Vec::with_capacity(obj.vertices.len());
-        let mut mesh = SkinnedMesh {
-            bone_count: rig.len(),
-            cull_back_faces: closed_and_outward(&obj),
-            indices: obj.indices.clone(),
-            ..Default::default()
-        };
         for v in &obj.vertices {
             let index = v.position_index as usize;
             let position = obj.positions[index];
             let row = attachment.row_for_position(&obj, index).ok_or_else(|| {
-                RenderError::Input(format!(
+                CharacterError::Input(format!(
                     "{}: no weight row for vertex {} of {}",
                     spec.weights.display(),
                     index + 1,
                     spec.mesh.display()
                 ))
             })?;
-            let inf = influences_for_row(row, &column_bone, position, &segments);
-            mesh.vertices.push(SkinVertex {
-                position: position.as_vec3().to_array(),
-                normal: v.normal.as_vec3().to_array(),
-                weights: inf.weights.map(|w| w as f32),
-            });
-            mesh.joints.push(inf.bones);
-            influences.push(inf);
+            influences.push(influences_for_row(row, &column_bone, position, &segments));
         }
         let mut warnings = Vec::new();
         warnings.extend(asf.warnings.iter().cloned());
@@ -194,8 +189,17 @@ impl Character {
             root,
             timing: spec.timing,
             influences,
-            mesh,
+            colors: Vec::new(),
             warnings,
+        })
+    }
+
+    /// Per GPU vertex (`obj.vertices`), its rest position and normal in f32, as the GPU and
+    /// glTF take them.
+    pub fn vertex_attributes(&self) -> impl Iterator<Item = (Vec3, Vec3)> + '_ {
+        self.obj.vertices.iter().map(|v| {
+            let position = self.obj.positions[v.position_index as usize];
+            (position.as_vec3(), v.normal.as_vec3())
         })
     }
 
@@ -251,81 +255,7 @@ impl Character {
 
     /// A reusable per-frame evaluator (no allocation per frame).
     pub fn animator(&self) -> Animator<'_> {
-        Animator {
-            character: self,
-            local: self.motion.new_local_pose(),
-            pose: self.rig.new_pose(),
-        }
-    }
-}
-
-/// Evaluates output frames: FK, then the skinning matrices. A clone is a second evaluator with
-/// its own scratch (`profiling::crowd` gives each of its threads one).
-#[derive(Clone)]
-pub struct Animator<'a> {
-    character: &'a Character,
-    local: LocalPose,
-    pose: GlobalPose,
-}
-
-impl Animator<'_> {
-    /// Poses output frame `i` (FK) and returns the pose.
-    pub fn pose(&mut self, i: usize) -> &GlobalPose {
-        let c = self.character;
-        c.motion.sample(i, &c.timing, &mut self.local);
-        c.rig.pose(&self.local, &c.root, &mut self.pose);
-        &self.pose
-    }
-
-    /// Poses the AMC frame with number `number` exactly (no resampling); `None` when the
-    /// selected frames do not include it.
-    pub fn pose_amc_frame(&mut self, number: u64) -> Option<&GlobalPose> {
-        let c = self.character;
-        let index = c.motion.frame_numbers().iter().position(|&n| n == number)?;
-        c.motion.frame(index, &mut self.local);
-        c.rig.pose(&self.local, &c.root, &mut self.pose);
-        Some(&self.pose)
-    }
-
-    /// The skinning matrices of the last posed frame, f32 for the GPU.
-    pub fn current_palette_f32(&self, palette: &mut [Mat4]) {
-        self.character
-            .rig
-            .skinning_matrices_f32(&self.pose, palette);
-    }
-
-    /// The skinning matrices of the last posed frame, f64 for the CPU reference.
-    pub fn current_palette_f64(&self, palette: &mut [DMat4]) {
-        self.character.rig.skinning_matrices(&self.pose, palette);
-    }
-
-    /// The AMC frame number output frame `i` samples (fractional when interpolated).
-    pub fn frame_number(&mut self, i: usize) -> f64 {
-        let c = self.character;
-        c.motion.sample(i, &c.timing, &mut self.local);
-        self.local.frame
-    }
-
-    /// Fills `palette` with output frame `i`'s skinning matrices for the GPU.
-    pub fn palette_f32(&mut self, i: usize, palette: &mut [Mat4]) {
-        self.pose(i);
-        self.current_palette_f32(palette);
-    }
-
-    /// The same in f64, for the CPU reference.
-    pub fn palette_f64(&mut self, i: usize, palette: &mut [DMat4]) {
-        self.pose(i);
-        self.current_palette_f64(palette);
-    }
-
-    /// The last posed frame's global pose (the joint positions its palette comes from).
-    pub fn current_pose(&self) -> &GlobalPose {
-        &self.pose
-    }
-
-    /// The root's position at the last posed frame.
-    pub fn root_position(&self) -> DVec3 {
-        self.pose.ends.first().copied().unwrap_or(DVec3::ZERO)
+        Animator::new(self)
     }
 }
 
@@ -375,6 +305,6 @@ fn fitted_segments(
     segments
 }
 
-fn rig_error(e: crate::rig::RigError) -> RenderError {
-    RenderError::Rig(e)
+fn rig_error(e: crate::rig::RigError) -> CharacterError {
+    CharacterError::Rig(e)
 }
