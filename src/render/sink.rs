@@ -14,6 +14,16 @@ pub trait FrameSink {
     fn take(&mut self, index: usize, image: RgbaImage) -> RenderResult<()>;
 }
 
+/// Drops every frame: for runs that time the readback and want nothing kept (`cargo bench
+/// --bench render`).
+pub struct Discard;
+
+impl FrameSink for Discard {
+    fn take(&mut self, _index: usize, _image: RgbaImage) -> RenderResult<()> {
+        Ok(())
+    }
+}
+
 /// Keeps every frame in memory, in the order rendered.
 impl FrameSink for Vec<RgbaImage> {
     fn take(&mut self, _index: usize, image: RgbaImage) -> RenderResult<()> {

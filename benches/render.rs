@@ -16,6 +16,7 @@ use marionette::character::{Character, CharacterSpec};
 use marionette::gpu::{Context, ContextOptions};
 use marionette::render::framing::{CameraMode, Framing};
 use marionette::render::output::{FrameWriter, OutputPlan};
+use marionette::render::sink::{Discard, FrameSink};
 use marionette::render::skinned::{RendererOptions, SkinnedMesh, SkinnedRenderer};
 use marionette::rig::{Retarget, RootMotion};
 
@@ -57,6 +58,12 @@ fn run(
         })
         .expect("writer")
     });
+    // Each finished frame goes to a sink, as in `render`: the PNG writer, or nowhere.
+    let mut discard = Discard;
+    let sink: &mut dyn FrameSink = match writer.as_mut() {
+        Some(w) => w,
+        None => &mut discard,
+    };
     let mut animator = character.animator();
     let frames = character.frame_count();
     let started = Instant::now();
@@ -69,12 +76,7 @@ fn run(
                 input.ground = framing.ground;
                 Ok(())
             },
-            |i, image| {
-                if let Some(w) = writer.as_mut() {
-                    w.send(i, image)?;
-                }
-                Ok(())
-            },
+            |i, image| sink.take(i, image),
         )
         .expect("render");
     let encode = writer
