@@ -12,11 +12,12 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
+use marionette::character::{Character, CharacterSpec};
 use marionette::gpu::{Context, ContextOptions};
-use marionette::render::character::{Character, CharacterSpec};
 use marionette::render::framing::{CameraMode, Framing};
 use marionette::render::output::{FrameWriter, OutputPlan};
-use marionette::render::skinned::{RendererOptions, SkinnedRenderer};
+use marionette::render::sink::{Discard, FrameSink};
+use marionette::render::skinned::{RendererOptions, SkinnedMesh, SkinnedRenderer};
 use marionette::rig::{Retarget, RootMotion};
 
 fn median(values: &mut [f64]) -> f64 {
@@ -40,7 +41,7 @@ fn run(
     let framing = Framing::new(character, size, size, CameraMode::Fixed);
     let mut renderer = SkinnedRenderer::new(
         ctx,
-        &character.mesh,
+        &SkinnedMesh::of(character),
         RendererOptions {
             width: size,
             height: size,
@@ -57,6 +58,12 @@ fn run(
         })
         .expect("writer")
     });
+    // Each finished frame goes to a sink, as in `render`: the PNG writer, or nowhere.
+    let mut discard = Discard;
+    let sink: &mut dyn FrameSink = match writer.as_mut() {
+        Some(w) => w,
+        None => &mut discard,
+    };
     let mut animator = character.animator();
     let frames = character.frame_count();
     let started = Instant::now();
@@ -69,12 +76,7 @@ fn run(
                 input.ground = framing.ground;
                 Ok(())
             },
-            |i, image| {
-                if let Some(w) = writer.as_mut() {
-                    w.send(i, image)?;
-                }
-                Ok(())
-            },
+            |i, image| sink.take(i, image),
         )
         .expect("render");
     let encode = writer
@@ -115,7 +117,7 @@ fn main() {
     let frames = character.frame_count();
     println!(
         "sveta walk 02_01: {frames} frames at {size}x{size}, {} GPU vertices, {} bones; median of {repeats} runs",
-        character.mesh.vertices.len(),
+        character.obj.vertices.len(),
         character.rig.len()
     );
     // The three modes take turns within each repeat, so load changes on the shared machine
@@ -159,7 +161,7 @@ fn main() {
 
     let mut renderer = SkinnedRenderer::new(
         &ctx,
-        &character.mesh,
+        &SkinnedMesh::of(&character),
         RendererOptions {
             width: 256,
             height: 256,
