@@ -49,8 +49,10 @@ fn bench(name: &str, obj: &ObjMesh, asf: &Asf) {
     stage("distance field", &|t| t.distance_field);
     stage("spheres", &|t| t.spheres);
     stage("graph", &|t| t.graph);
+    stage("mirror plane", &|t| t.symmetry);
     stage("search", &|t| t.search);
     stage("refinement", &|t| t.refine);
+    stage("fit report", &|t| t.checks);
     stage("weights", &|t| t.weights);
     stage("total", &|t| t.total());
 }
@@ -67,4 +69,30 @@ fn main() {
     let obj = ObjMesh::load(&data.join("mesh/sveta.obj")).expect("sveta.obj");
     let asf = Asf::load(&data.join(Path::new("mocap/02.asf"))).expect("02.asf");
     bench("sveta with 02.asf", &obj, &asf);
+    // Issue 22's larger mesh (25k vertices or more): sveta with every triangle split in four.
+    bench("sveta subdivided, 02.asf", &subdivided(&obj), &asf);
+}
+
+/// Every triangle split in four at its edges' midpoints (shared between neighbours), so a
+/// closed mesh stays closed: 7 201 vertices become 28 800.
+fn subdivided(obj: &ObjMesh) -> ObjMesh {
+    let mut positions = obj.positions.clone();
+    let mut middle = std::collections::HashMap::new();
+    let mut mid = |a: u32, b: u32, positions: &mut Vec<glam::DVec3>| -> u32 {
+        *middle.entry((a.min(b), a.max(b))).or_insert_with(|| {
+            positions.push(0.5 * (positions[a as usize] + positions[b as usize]));
+            (positions.len() - 1) as u32
+        })
+    };
+    let mut triangles = Vec::with_capacity(obj.triangles.len() * 4);
+    for &[a, b, c] in &obj.triangles {
+        let (ab, bc, ca) = (
+            mid(a, b, &mut positions),
+            mid(b, c, &mut positions),
+            mid(c, a, &mut positions),
+        );
+        triangles.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+    }
+    let text = marionette::formats::write_obj(&positions, &triangles);
+    ObjMesh::parse(&text, Path::new("sveta-subdivided.obj")).expect("the subdivided mesh")
 }

@@ -232,8 +232,10 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         eprintln!("  distance field    {:8.1} ms", ms(t.distance_field));
         eprintln!("  spheres           {:8.1} ms", ms(t.spheres));
         eprintln!("  graph             {:8.1} ms", ms(t.graph));
+        eprintln!("  mirror plane      {:8.1} ms", ms(t.symmetry));
         eprintln!("  search            {:8.1} ms", ms(t.search));
         eprintln!("  refinement        {:8.1} ms", ms(t.refine));
+        eprintln!("  fit report        {:8.1} ms", ms(t.checks));
         eprintln!("  weights           {:8.1} ms", ms(t.weights));
         eprintln!("  total             {:8.1} ms", ms(t.total()));
     }

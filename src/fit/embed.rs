@@ -116,11 +116,22 @@ pub struct FitTimings {
     pub search: Duration,
     pub refine: Duration,
     pub weights: Duration,
+    /// Finding the mirror plane.
+    pub symmetry: Duration,
+    /// The fit report's checks.
+    pub checks: Duration,
 }
 
 impl FitTimings {
     pub fn total(&self) -> Duration {
-        self.distance_field + self.spheres + self.graph + self.search + self.refine + self.weights
+        self.distance_field
+            + self.spheres
+            + self.graph
+            + self.symmetry
+            + self.search
+            + self.refine
+            + self.checks
+            + self.weights
     }
 }
 
@@ -206,7 +217,9 @@ pub fn fit_skeleton(
     progress(Stage::Graph, timings.graph);
 
     let pins = resolve_pins(&options.pins, &skeleton, mesh)?;
+    let clock = Instant::now();
     let plane = find_mirror_plane(&geometry.field, &mesh.positions, unit_height);
+    timings.symmetry = clock.elapsed();
     let mut search_options = options.search;
     if plane.symmetric {
         search_options.mirror = Some(SearchMirror {
@@ -297,7 +310,9 @@ pub fn fit_skeleton(
         search_stopped,
     };
     let plane_x_mesh = mesh.normalisation.to_mesh(DVec3::new(plane.x, 0.5, 0.5)).x;
+    let clock = Instant::now();
     let report = check_fit(&state, plane_x_mesh);
+    timings.checks = clock.elapsed();
     Ok(Fit {
         joints,
         names: skeleton.names.clone(),
