@@ -490,3 +490,36 @@ fn draw_the_short_wide_pictures() {
         marionette::render::output::write_png(&path, &picture).unwrap();
     }
 }
+
+/// The demo character caught mid-stride: below the root (the origin), its left leg is sheared
+/// forward by 0.35 of its depth below the root, a continuous change of space where the legs
+/// join, so the mesh stays closed. Not mirror-symmetric: the fit uses no symmetry, says so,
+/// and the two symmetry checks do not apply. (A left arm merely made 1.4 times longer is not
+/// caught: mirrored, a cylinder lands on its partner's surface, and that mesh counts as
+/// symmetric; its verdict then fails on `mirror_pairs`.)
+#[test]
+fn an_asymmetric_mesh_is_fitted_without_symmetry_and_says_so() {
+    let demo = DemoCharacter::build().unwrap();
+    let stretched: Vec<DVec3> = demo
+        .mesh
+        .positions
+        .iter()
+        .map(|&p| {
+            if p.x > 0.0 && p.y < 0.0 {
+                DVec3::new(p.x, p.y, p.z - 0.35 * p.y)
+            } else {
+                p
+            }
+        })
+        .collect();
+    let mesh = FitMesh::new(&stretched, &demo.mesh.triangles).unwrap();
+    let fit = fit_asf(&mesh, &demo.asf, &FitOptions::default());
+    let report = &fit.report;
+    eprintln!("demo mid-stride: {}", report.verdict_line());
+    assert!(!report.plane.symmetric, "{:?}", report.plane);
+    assert!(report.verdict_line().contains("no symmetry used") || !report.passed());
+    for name in ["spine_on_plane", "mirror_pairs"] {
+        let check = report.checks.iter().find(|c| c.name == name).unwrap();
+        assert!(!check.applies && check.passed, "{check:?}");
+    }
+}
