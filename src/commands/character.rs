@@ -118,6 +118,17 @@ fn rig_here(args: &CharacterArgs, globals: &Globals) -> anyhow::Result<Character
         args.mesh.display(),
         args.asf.display()
     );
+    // The fit's self-checks (docs/rigging.md, "The fit report"): a poor fit is rendered
+    // anyway, being in memory only, but not silently.
+    let report = &files.fit.report;
+    if report.passed() {
+        eprintln!("rig: {}", report.verdict_line());
+    } else {
+        eprintln!(
+            "warning: rig: {} (`marionette rig` writes fit_report.json and takes --pin)",
+            report.verdict_line()
+        );
+    }
     let spec = args.spec()?;
     let fitted = FittedSkeleton::parse(&files.skeleton, &spec.rig)?;
     let attachment = Attachment::parse(&files.attachment, &spec.weights, fitted.joints.len())?;
