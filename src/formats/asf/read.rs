@@ -1,222 +1,21 @@
-//! ASF (Acclaim skeleton file): units, root, bones and hierarchy. See `docs/formats.md`.
-//!
-//! The reader works by keyword, never by line position (producers reorder the fields), treats
-//! parentheses and commas as whitespace, and stores every angle in radians.
+//! The ASF reader: a line-by-line parser by section and keyword (`docs/formats.md`).
 
 use std::collections::HashMap;
-use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use glam::DVec3;
 
-use super::error::{FormatError, Warning};
-use super::text::{
-    FileKind, asf_tokens, hint_wrong_kind, last_line, number, numbered_lines, parse_extended,
-    parse_integer, parse_magnitude, quote, read_text, strip_comment,
+use crate::formats::error::{FormatError, Warning};
+use crate::formats::text::{
+    asf_tokens, last_line, numbered_lines, parse_extended, parse_integer, parse_magnitude, quote,
+    strip_comment,
 };
+
+use super::{AngleUnit, Asf, AsfBone, AsfRoot, Axis, Dof, Units};
 
 /// How much a direction's length may differ from 1 before the reader warns that it
 /// normalised it. CMU's six-digit directions are within 1e-6 of unit length.
 const DIRECTION_TOLERANCE: f64 = 1e-3;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum AngleUnit {
-    Degrees,
-    Radians,
-}
-
-impl AngleUnit {
-    /// The factor that turns a value in this unit into radians.
-    pub fn to_radians_factor(self) -> f64 {
-        match self {
-            AngleUnit::Degrees => std::f64::consts::PI / 180.0,
-            AngleUnit::Radians => 1.0,
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Axis {
-    X,
-    Y,
-    Z,
-}
-
-impl Axis {
-    pub fn name(self) -> &'static str {
-        match self {
-            Axis::X => "X",
-            Axis::Y => "Y",
-            Axis::Z => "Z",
-        }
-    }
-
-    /// An order such as `XYZ` (any case): the three axes, each once.
-    pub fn parse_order(token: &str) -> Option<[Axis; 3]> {
-        let mut axes = [Axis::X; 3];
-        let mut count = 0;
-        for c in token.chars() {
-            let axis = match c.to_ascii_uppercase() {
-                'X' => Axis::X,
-                'Y' => Axis::Y,
-                'Z' => Axis::Z,
-                _ => return None,
-            };
-            if count == 3 || axes[..count].contains(&axis) {
-                return None;
-            }
-            axes[count] = axis;
-            count += 1;
-        }
-        (count == 3).then_some(axes)
-    }
-
-    pub fn order_name(order: &[Axis; 3]) -> String {
-        order.iter().map(|axis| axis.name()).collect()
-    }
-}
-
-/// A degree of freedom: the meaning of one AMC value.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Dof {
-    Rx,
-    Ry,
-    Rz,
-    Tx,
-    Ty,
-    Tz,
-    /// `l`: a change of bone length. Kept; the rig treats it as 0.
-    L,
-}
-
-impl Dof {
-    /// `rx`, `TX`, `l`, ... in any case.
-    pub fn parse(token: &str) -> Option<Dof> {
-        Some(match token.to_ascii_lowercase().as_str() {
-            "rx" => Dof::Rx,
-            "ry" => Dof::Ry,
-            "rz" => Dof::Rz,
-            "tx" => Dof::Tx,
-            "ty" => Dof::Ty,
-            "tz" => Dof::Tz,
-            "l" => Dof::L,
-            _ => return None,
-        })
-    }
-
-    /// The lowercase name used in bone `dof` lines.
-    pub fn name(self) -> &'static str {
-        match self {
-            Dof::Rx => "rx",
-            Dof::Ry => "ry",
-            Dof::Rz => "rz",
-            Dof::Tx => "tx",
-            Dof::Ty => "ty",
-            Dof::Tz => "tz",
-            Dof::L => "l",
-        }
-    }
-
-    /// Whether the value is an angle (converted to radians on reading).
-    pub fn is_rotation(self) -> bool {
-        matches!(self, Dof::Rx | Dof::Ry | Dof::Rz)
-    }
-}
-
-#[derive(Debug, Clone, PartialEq)]
-pub struct Units {
-    pub mass: f64,
-    pub length: f64,
-    /// The unit the file's angles were in (stored values are radians regardless).
-    pub angle: AngleUnit,
-}
-
-#[derive(Debug, Clone, PartialEq)]
-pub struct AsfRoot {
-    /// The 6 root channels in AMC value order, e.g. `[Tx, Ty, Tz, Rx, Ry, Rz]`.
-    pub order: Vec<Dof>,
-    /// Order in which the root rotations are applied (fixed axes), e.g. XYZ.
-    pub axis: [Axis; 3],
-    pub position: DVec3,
-    /// Radians.
-    pub orientation: DVec3,
-}
-
-#[derive(Debug, Clone, PartialEq)]
-pub struct AsfBone {
-    pub id: Option<i64>,
-    pub name: String,
-    /// Unit vector in the global frame, rest pose (normalised, with a warning if it was not).
-    pub direction: DVec3,
-    pub length: f64,
-    /// The `axis` angles, radians.
-    pub axis: DVec3,
-    /// e.g. XYZ: rotations about fixed axes, X first.
-    pub axis_order: [Axis; 3],
-    /// In AMC value order.
-    pub dofs: Vec<Dof>,
-    /// One per dof, in file units except that rotations are in radians; may be infinite.
-    pub limits: Vec<(f64, f64)>,
-    /// Index into [`Asf::bones`]; `None` when the parent is the root.
-    pub parent: Option<usize>,
-    /// In `:hierarchy` file order.
-    pub children: Vec<usize>,
-    /// Line of the bone's `begin`.
-    pub line: usize,
-}
-
-#[derive(Debug, Clone, PartialEq)]
-pub struct Asf {
-    pub path: PathBuf,
-    pub name: String,
-    pub units: Units,
-    pub root: AsfRoot,
-    /// In `:bonedata` order (CMU: parents before children).
-    pub bones: Vec<AsfBone>,
-    /// In `:hierarchy` file order.
-    pub root_children: Vec<usize>,
-    pub warnings: Vec<Warning>,
-}
-
-impl Asf {
-    pub fn load(path: &Path) -> Result<Asf, FormatError> {
-        let text = read_text(path)?;
-        Asf::parse(&text, path)
-    }
-
-    /// Parses ASF text; `path` only names the source in messages.
-    pub fn parse(text: &str, path: &Path) -> Result<Asf, FormatError> {
-        Parser::new(path)
-            .run(text)
-            .map_err(|error| hint_wrong_kind(error, text, FileKind::Asf))
-    }
-
-    pub fn bone_index(&self, name: &str) -> Option<usize> {
-        self.bones.iter().position(|bone| bone.name == name)
-    }
-
-    /// Bone indices with every parent before its children: bonedata order when it already is,
-    /// otherwise a depth-first walk of the hierarchy in file order.
-    pub fn topological_order(&self) -> Vec<usize> {
-        let in_order = self
-            .bones
-            .iter()
-            .enumerate()
-            .all(|(i, bone)| bone.parent.is_none_or(|p| p < i));
-        if in_order {
-            return (0..self.bones.len()).collect();
-        }
-        let mut order = Vec::with_capacity(self.bones.len());
-        let mut stack: Vec<usize> = self.root_children.iter().rev().copied().collect();
-        while let Some(bone) = stack.pop() {
-            order.push(bone);
-            if let Some(b) = self.bones.get(bone) {
-                stack.extend(b.children.iter().rev().copied());
-            }
-        }
-        order
-    }
-}
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Section {
@@ -252,7 +51,7 @@ struct HierarchyLine {
     names: Vec<String>,
 }
 
-struct Parser<'p> {
+pub(super) struct Parser<'p> {
     path: &'p Path,
     warnings: Vec<Warning>,
     section: Section,
@@ -276,7 +75,7 @@ struct Parser<'p> {
 }
 
 impl<'p> Parser<'p> {
-    fn new(path: &'p Path) -> Self {
+    pub(super) fn new(path: &'p Path) -> Self {
         Parser {
             path,
             warnings: Vec::new(),
@@ -309,7 +108,7 @@ impl<'p> Parser<'p> {
         self.warnings.push(Warning::at(self.path, line, message));
     }
 
-    fn run(mut self, text: &str) -> Result<Asf, FormatError> {
+    pub(super) fn run(mut self, text: &str) -> Result<Asf, FormatError> {
         for (line_no, raw) in numbered_lines(text) {
             if self.section == Section::Documentation && !raw.trim_start().starts_with(':') {
                 continue;
@@ -1078,118 +877,5 @@ impl<'p> Parser<'p> {
             bone.parent = parent;
         }
         Ok(root_children)
-    }
-}
-
-/// An angle converted back from radians, rounded to 1e-9 of its unit: far below any capture's
-/// precision, and enough to undo the conversion's last-bit error.
-fn tidy_angle(value: f64) -> f64 {
-    if value.abs() < 1e6 {
-        (value * 1e9).round() / 1e9
-    } else {
-        value
-    }
-}
-
-/// Writes an ASF that [`Asf::parse`] reads back to the same values (angles in the file's own
-/// unit, converted back from radians and rounded to 1e-9 of that unit).
-pub fn write_asf(asf: &Asf) -> String {
-    let from_radians = 1.0 / asf.units.angle.to_radians_factor();
-    let vec = |v: DVec3| format!("{} {} {}", number(v.x), number(v.y), number(v.z));
-    // Angles are held in radians; converted back, -120° comes out as -119.99999999999999.
-    let angles = |v: DVec3| {
-        vec(DVec3::new(
-            tidy_angle(v.x),
-            tidy_angle(v.y),
-            tidy_angle(v.z),
-        ))
-    };
-    let mut out = String::new();
-    let _ = writeln!(out, "# written by marionette");
-    let _ = writeln!(out, ":version 1.10");
-    let _ = writeln!(out, ":name {}", asf.name);
-    let _ = writeln!(out, ":units");
-    let _ = writeln!(out, "  mass {}", number(asf.units.mass));
-    let _ = writeln!(out, "  length {}", number(asf.units.length));
-    let angle = match asf.units.angle {
-        AngleUnit::Degrees => "deg",
-        AngleUnit::Radians => "rad",
-    };
-    let _ = writeln!(out, "  angle {angle}");
-    let _ = writeln!(out, ":root");
-    let order: Vec<String> = asf
-        .root
-        .order
-        .iter()
-        .map(|dof| dof.name().to_ascii_uppercase())
-        .collect();
-    let _ = writeln!(out, "   order {}", order.join(" "));
-    let _ = writeln!(out, "   axis {}", Axis::order_name(&asf.root.axis));
-    let _ = writeln!(out, "   position {}", vec(asf.root.position));
-    let _ = writeln!(
-        out,
-        "   orientation {}",
-        angles(asf.root.orientation * from_radians)
-    );
-    let _ = writeln!(out, ":bonedata");
-    for bone in &asf.bones {
-        let _ = writeln!(out, "  begin");
-        if let Some(id) = bone.id {
-            let _ = writeln!(out, "     id {id}");
-        }
-        let _ = writeln!(out, "     name {}", bone.name);
-        let _ = writeln!(out, "     direction {}", vec(bone.direction));
-        let _ = writeln!(out, "     length {}", number(bone.length));
-        let _ = writeln!(
-            out,
-            "     axis {} {}",
-            angles(bone.axis * from_radians),
-            Axis::order_name(&bone.axis_order)
-        );
-        if !bone.dofs.is_empty() {
-            let dofs: Vec<&str> = bone.dofs.iter().map(|dof| dof.name()).collect();
-            let _ = writeln!(out, "     dof {}", dofs.join(" "));
-            for (i, ((lo, hi), dof)) in bone.limits.iter().zip(&bone.dofs).enumerate() {
-                let keyword = if i == 0 { "limits" } else { "      " };
-                let (lo, hi) = if dof.is_rotation() {
-                    (tidy_angle(lo * from_radians), tidy_angle(hi * from_radians))
-                } else {
-                    (*lo, *hi)
-                };
-                let _ = writeln!(out, "     {keyword} ({} {})", number(lo), number(hi));
-            }
-        }
-        let _ = writeln!(out, "  end");
-    }
-    let _ = writeln!(out, ":hierarchy");
-    let _ = writeln!(out, "  begin");
-    let name = |i: &usize| asf.bones.get(*i).map_or("?", |b| b.name.as_str());
-    if !asf.root_children.is_empty() {
-        let kids: Vec<&str> = asf.root_children.iter().map(name).collect();
-        let _ = writeln!(out, "    root {}", kids.join(" "));
-    }
-    for i in asf.topological_order() {
-        let Some(bone) = asf.bones.get(i) else {
-            continue;
-        };
-        if !bone.children.is_empty() {
-            let kids: Vec<&str> = bone.children.iter().map(name).collect();
-            let _ = writeln!(out, "    {} {}", bone.name, kids.join(" "));
-        }
-    }
-    let _ = writeln!(out, "  end");
-    out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn axis_orders_are_permutations_of_xyz() {
-        assert_eq!(Axis::parse_order("zyx"), Some([Axis::Z, Axis::Y, Axis::X]));
-        assert_eq!(Axis::parse_order("XXY"), None);
-        assert_eq!(Axis::parse_order("XY"), None);
-        assert_eq!(Axis::parse_order("XYZX"), None);
     }
 }
