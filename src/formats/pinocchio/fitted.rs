@@ -1,0 +1,85 @@
+//! `skeleton.out`: the fitted skeleton Pinocchio writes (`index x y z parent`).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+
+use crate::formats::error::FormatError;
+use crate::formats::text::{FileKind, hint_wrong_kind, last_line, number, read_text};
+
+use super::{content_lines, index_in_order, parent_index, position};
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct FittedJoint {
+    pub position: DVec3,
+    pub parent: Option<usize>,
+}
+
+/// Pinocchio's fitted skeleton: joint positions in the mesh's coordinates. Joint 0 is the root.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FittedSkeleton {
+    pub path: PathBuf,
+    pub joints: Vec<FittedJoint>,
+}
+
+impl FittedSkeleton {
+    pub fn load(path: &Path) -> Result<Self, FormatError> {
+        let text = read_text(path)?;
+        Self::parse(&text, path)
+    }
+
+    /// `index x y z parent` per line; indices 0..n-1 in order, joint 0 the only root (-1),
+    /// every parent earlier than its child, finite coordinates.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, FormatError> {
+        parse_fitted(text, path).map_err(|e| hint_wrong_kind(e, text, FileKind::FittedSkeleton))
+    }
+}
+
+fn parse_fitted(text: &str, path: &Path) -> Result<FittedSkeleton, FormatError> {
+    let mut joints = Vec::new();
+    for (line, tokens) in content_lines(text) {
+        if tokens.len() != 5 {
+            return Err(FormatError::at(
+                path,
+                line,
+                format!(
+                    "expected 5 values `index x y z parent`, found {}",
+                    tokens.len()
+                ),
+            ));
+        }
+        index_in_order(tokens[0], joints.len(), path, line)?;
+        let position = position(&tokens[1..4], path, line)?;
+        let parent = parent_index(tokens[4], joints.len(), path, line)?;
+        joints.push(FittedJoint { position, parent });
+    }
+    if joints.is_empty() {
+        return Err(FormatError::at(
+            path,
+            last_line(text),
+            "expected joints (`index x y z parent` lines), found none",
+        ));
+    }
+    Ok(FittedSkeleton {
+        path: path.to_path_buf(),
+        joints,
+    })
+}
+
+/// `index x y z parent` lines, root parent `-1`, as Pinocchio writes `skeleton.out`.
+pub fn write_fitted_skeleton(joints: &[FittedJoint]) -> String {
+    let mut out = String::new();
+    for (i, joint) in joints.iter().enumerate() {
+        let p = joint.position;
+        let parent = joint.parent.map_or(-1, |p| p as i64);
+        let _ = writeln!(
+            out,
+            "{i} {} {} {} {parent}",
+            number(p.x),
+            number(p.y),
+            number(p.z)
+        );
+    }
+    out
+}
