@@ -19,7 +19,8 @@
 //!
 //! This file holds the types, the constructor (a list of steps) and the public API;
 //! `setup.rs` the constructor's steps, each creating one group of Vulkan objects; `frame.rs`
-//! one frame: the writes for the GPU and the recording of its command buffer.
+//! one frame: the writes for the GPU and the recording of its command buffer; `probe.rs` the
+//! two measurements that are not frames (the captured positions, the vertex-stage timing).
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -35,16 +36,13 @@ use crate::gpu::command::{CommandPool, Fence};
 use crate::gpu::compute_skin::ComputeSkin;
 use crate::gpu::image::{RenderTarget, offscreen_formats};
 use crate::gpu::palette::{PaletteSource, VertexStream};
-use crate::gpu::pass::{self, Readback};
-use crate::gpu::pipeline::{
-    GraphicsPipelineDesc, Pipeline, PipelineLayout, vertex_attribute, vertex_binding,
-};
+use crate::gpu::pass::Readback;
+use crate::gpu::pipeline::{Pipeline, PipelineLayout, vertex_attribute, vertex_binding};
 use crate::gpu::query::TimestampPool;
 use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
-use crate::gpu::shaders::{self, ShaderModule};
 use crate::gpu::submit::Semaphores;
-use crate::skin::batch::{self, RestVertex, SkinnedVertex};
+use crate::skin::batch::{RestVertex, SkinnedVertex};
 
 use super::error::{RenderError, RenderResult};
 use super::hud::{HudLayout, HudPass};
@@ -54,6 +52,7 @@ use super::scene::{BACKGROUND, SceneUniforms};
 use super::upload::{Skinning, UploadPath};
 
 mod frame;
+mod probe;
 mod setup;
 mod shadow;
 
@@ -693,150 +692,6 @@ impl SkinnedRenderer {
             timings.gpu_total = Some((t[2] - t[0]).max(0.0) * 1e-9);
         }
         Ok(timings)
-    }
-
-    /// Renders one frame with the capture pipeline and returns the skinned object-space positions
-    /// the vertex shader computed, one per vertex (instance 0). With `cpu-skinning` they are the
-    /// CPU's positions, the ones that are drawn; `compute-skin` has no capture.
-    pub fn capture_positions(&mut self, palette: &[Mat4]) -> RenderResult<Vec<Vec4>> {
-        if palette.len() != self.bone_count {
-            return Err(RenderError::Input(format!(
-                "{} palette entries for {} bones",
-                palette.len(),
-                self.bone_count
-            )));
-        }
-        if let Deformation::Cpu(cpu) = &self.deformation {
-            return Ok(cpu
-                .rest
-                .iter()
-                .map(|v| Vec4::from_array(batch::skin_vertex_f32(v, palette).position))
-                .collect());
-        }
-        if let Deformation::Compute(_) = &self.deformation {
-            return Err(RenderError::Input(
-                "capturing skinned positions reads the vertex shader's; compute-skin skins in a compute shader (capture with ubo-dynamic)".into(),
-            ));
-        }
-        let slot = 0;
-        self.frames[slot].fence.wait()?;
-        self.frames[slot].pending = None;
-        self.prepare_and_submit(slot, 0, FramePurpose::CapturePositions, |input| {
-            input.palette[..palette.len()].copy_from_slice(palette);
-            input.instances = 1;
-            input.view_proj = Mat4::IDENTITY;
-            Ok(())
-        })?;
-        self.frames[slot].fence.wait()?;
-        self.frames[slot].pending = None;
-        let bytes = self.capture.read()?;
-        let floats: &[f32] = bytemuck::cast_slice(bytes);
-        Ok(floats.chunks_exact(4).map(Vec4::from_slice).collect())
-    }
-
-    /// Benchmark mode: the wall time (submit to fence, seconds) of drawing every vertex of the
-    /// mesh `instances` times with rasterization discarded, so only vertex work counts. With
-    /// `passthrough` the vertex shader is `mesh.vert` (no skinning) on the same vertex buffer.
-    /// Needs a GPU-skinning strategy.
-    pub fn time_vertex_stage(
-        &mut self,
-        passthrough: bool,
-        instances: u32,
-        repeats: usize,
-    ) -> RenderResult<Vec<f64>> {
-        let ctx = self.ctx.clone();
-        let not_vertex_skinning = || {
-            RenderError::Input(
-                "vertex-stage timing compares GPU skinning with pass-through; cpu-skinning and compute-skin draw pre-skinned vertices".into(),
-            )
-        };
-        let Deformation::Palette(source) = &self.deformation else {
-            return Err(not_vertex_skinning());
-        };
-        if source.draws_every_instance_at_once() {
-            // Its shader would read one palette per instance, and only one is written here.
-            return Err(RenderError::Input(
-                "vertex-stage timing draws every instance from one palette; instanced reads one palette per instance".into(),
-            ));
-        }
-        // The mesh pipeline's description, drawing nothing: the rasteriser discards every
-        // primitive, so only the vertex stage is timed, with the skinning shader or without it.
-        let passthrough_vert = if passthrough {
-            Some(ShaderModule::new(
-                &ctx,
-                "mesh.vert (timing)",
-                shaders::MESH_VERT,
-            )?)
-        } else {
-            None
-        };
-        let mesh = self
-            .parts
-            .mesh_desc(&self.pipeline_layout, &self.deformation);
-        let pipeline = Pipeline::graphics(
-            &ctx,
-            &GraphicsPipelineDesc {
-                name: if passthrough {
-                    "pass-through timing pipeline"
-                } else {
-                    "skinning timing pipeline"
-                },
-                vertex: passthrough_vert.as_ref().unwrap_or(mesh.vertex),
-                fragment: &self.parts.shade_frag,
-                // The pass-through shader reads the position and normal alone.
-                vertex_attributes: if passthrough {
-                    &mesh.vertex_attributes[..2]
-                } else {
-                    mesh.vertex_attributes
-                },
-                cull_mode: vk::CullModeFlags::NONE,
-                rasterizer_discard: true,
-                ..mesh
-            },
-        )?;
-        let Deformation::Palette(source) = &mut self.deformation else {
-            return Err(not_vertex_skinning());
-        };
-        let slot = 0;
-        for frame in &mut self.frames {
-            frame.fence.wait()?;
-            frame.pending = None;
-        }
-        let ring_slot = slot as u32;
-        source.write(ring_slot, &self.palette[..self.bone_count])?;
-        let scene = SceneUniforms::lit(Mat4::IDENTITY, Mat4::IDENTITY);
-        self.scene_ring
-            .write(ring_slot, bytemuck::bytes_of(&scene))?;
-        let scene_offset = [self.scene_ring.offset(ring_slot)];
-        let mut seconds = Vec::with_capacity(repeats);
-        for _ in 0..repeats {
-            let frame = &self.frames[slot];
-            let target = &self.outputs[slot].target;
-            frame.fence.reset()?;
-            self.pool.record_with(frame.cmd, |rec| {
-                source.record_transfers(rec, ring_slot)?;
-                pass::begin_pass(rec.device(), rec.raw(), target, BACKGROUND);
-                rec.bind_descriptor_sets(
-                    &self.pipeline_layout,
-                    0,
-                    &[self.frame_set.set],
-                    &scene_offset,
-                );
-                rec.bind_graphics_pipeline(&pipeline);
-                self.mesh.bind_skinning_inputs(rec);
-                source.bind_frame(rec, &self.pipeline_layout, ring_slot);
-                source.bind_instance(rec, &self.pipeline_layout, ring_slot, 0)?;
-                // Non-indexed: every vertex runs exactly once per instance.
-                rec.draw(self.mesh.vertex_count, instances);
-                pass::end_pass(rec.device(), rec.raw());
-                Ok(())
-            })?;
-            let started = Instant::now();
-            self.ctx.submit(frame.cmd, frame.fence.raw())?;
-            frame.fence.wait()?;
-            seconds.push(started.elapsed().as_secs_f64());
-        }
-        Ok(seconds)
     }
 
     /// Waits until slot `slot`'s last submission has completed, so its target, its slices of
