@@ -247,6 +247,22 @@ impl Report {
     /// The readable table: environment, floor, gate, one table per mesh, targets.
     pub fn table(&self) -> String {
         let mut out = String::new();
+        self.write_environment(&mut out);
+        self.write_gate(&mut out);
+        for &mesh in &self.plan.meshes {
+            let cells: Vec<&CellResult> = self.cells.iter().filter(|c| c.mesh == mesh).collect();
+            if !cells.is_empty() {
+                write_mesh_table(&mut out, mesh, &cells);
+            }
+        }
+        self.write_notes(&mut out);
+        self.write_crossover(&mut out);
+        self.write_acceptance(&mut out);
+        out
+    }
+
+    /// The run, the device, the host and the two floors the cells are measured against.
+    fn write_environment(&self, out: &mut String) {
         let e = &self.environment;
         let _ = writeln!(
             out,
@@ -311,6 +327,10 @@ impl Report {
             self.pass_floor.median * 1e6,
             self.pass_floor.p90 * 1e6
         );
+    }
+
+    /// Whether every strategy drew the reference image.
+    fn write_gate(&self, out: &mut String) {
         let _ = writeln!(
             out,
             "\ngate (same scene, every strategy; reference ubo-dynamic)"
@@ -318,74 +338,10 @@ impl Report {
         for g in &self.gate {
             let _ = writeln!(out, "  {:<16} {}", g.strategy.name(), g.verdict.describe());
         }
-        for &mesh in &self.plan.meshes {
-            let cells: Vec<&CellResult> = self.cells.iter().filter(|c| c.mesh == mesh).collect();
-            if cells.is_empty() {
-                continue;
-            }
-            let _ = writeln!(
-                out,
-                "\n{} mesh: medians in µs (frame also p90); draws = draw calls per frame (+ compute dispatches); write and memcpy in GB/s; ratio = write / memcpy; pass = the empty pass",
-                mesh.name()
-            );
-            let _ = writeln!(
-                out,
-                "  {:<16} {:>5} {:>5} {:>7} {:>10} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8} {:>7} {:>7} {:>7} {:>7} {:>6} {:>6} {:>6}",
-                "strategy",
-                "bones",
-                "inst",
-                "draws",
-                "KiB/frame",
-                "fk",
-                "cpuskin",
-                "write",
-                "record",
-                "sub+wait",
-                "frame",
-                "p90",
-                "gpu",
-                "floor",
-                "pass",
-                "write",
-                "memcpy",
-                "ratio",
-                "/floor",
-                "/pass"
-            );
-            for c in cells {
-                let us = |s: Stats| s.median * 1e6;
-                let _ = writeln!(
-                    out,
-                    "  {:<16} {:>5} {:>5} {:>7} {:>10.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>9.1} {:>9} {:>9.1} {:>8} {:>7.1} {:>7.1} {:>7.2} {:>7.2} {:>6.2} {:>6.1} {:>6.1}",
-                    c.strategy.name(),
-                    c.bones,
-                    c.instances,
-                    draws_column(c),
-                    c.bytes_per_frame as f64 / 1024.0,
-                    us(c.fk),
-                    us(c.cpu_skinning),
-                    us(c.host_write),
-                    us(c.record),
-                    us(c.submit_wait),
-                    format!(
-                        "{:.1}{}",
-                        us(c.frame),
-                        if c.host_timestamped { "*" } else { "" }
-                    ),
-                    c.frame.p90 * 1e6,
-                    c.gpu_total
-                        .map(|g| format!("{:.1}", g.median * 1e6))
-                        .unwrap_or_else(|| "-".into()),
-                    c.floor.median * 1e6,
-                    c.pass_floor.median * 1e6,
-                    c.write_bandwidth() / 1e9,
-                    c.memcpy_bandwidth() / 1e9,
-                    c.write_vs_memcpy(),
-                    c.frame_vs_floor(),
-                    c.frame_vs_pass()
-                );
-            }
-        }
+    }
+
+    /// The footnote on host-timestamped cells and the cells not measured.
+    fn write_notes(&self, out: &mut String) {
         if self.cells.iter().any(|c| c.host_timestamped) {
             let _ = writeln!(
                 out,
@@ -408,6 +364,10 @@ impl Report {
                 );
             }
         }
+    }
+
+    /// Where compute or CPU pre-skinning overtakes skinning in every pass.
+    fn write_crossover(&self, out: &mut String) {
         let crossover = self.crossover();
         if !crossover.is_empty() {
             let _ = writeln!(
@@ -441,6 +401,10 @@ impl Report {
                 );
             }
         }
+    }
+
+    /// The acceptance targets as this run measured them.
+    fn write_acceptance(&self, out: &mut String) {
         let _ = writeln!(out, "\nacceptance targets (this run)");
         for a in self.acceptance() {
             let verdict = match a.passed {
@@ -459,7 +423,6 @@ impl Report {
                 a.detail
             );
         }
-        out
     }
 
     /// Every figure, seconds throughout.
@@ -594,5 +557,71 @@ impl Report {
             );
         }
         out
+    }
+}
+
+/// One mesh's table: a row per cell, medians in µs, bandwidths in GB/s.
+fn write_mesh_table(out: &mut String, mesh: MeshKind, cells: &[&CellResult]) {
+    let _ = writeln!(
+        out,
+        "\n{} mesh: medians in µs (frame also p90); draws = draw calls per frame (+ compute dispatches); write and memcpy in GB/s; ratio = write / memcpy; pass = the empty pass",
+        mesh.name()
+    );
+    let _ = writeln!(
+        out,
+        "  {:<16} {:>5} {:>5} {:>7} {:>10} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8} {:>7} {:>7} {:>7} {:>7} {:>6} {:>6} {:>6}",
+        "strategy",
+        "bones",
+        "inst",
+        "draws",
+        "KiB/frame",
+        "fk",
+        "cpuskin",
+        "write",
+        "record",
+        "sub+wait",
+        "frame",
+        "p90",
+        "gpu",
+        "floor",
+        "pass",
+        "write",
+        "memcpy",
+        "ratio",
+        "/floor",
+        "/pass"
+    );
+    for c in cells {
+        let us = |s: Stats| s.median * 1e6;
+        let _ = writeln!(
+            out,
+            "  {:<16} {:>5} {:>5} {:>7} {:>10.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>9.1} {:>9} {:>9.1} {:>8} {:>7.1} {:>7.1} {:>7.2} {:>7.2} {:>6.2} {:>6.1} {:>6.1}",
+            c.strategy.name(),
+            c.bones,
+            c.instances,
+            draws_column(c),
+            c.bytes_per_frame as f64 / 1024.0,
+            us(c.fk),
+            us(c.cpu_skinning),
+            us(c.host_write),
+            us(c.record),
+            us(c.submit_wait),
+            format!(
+                "{:.1}{}",
+                us(c.frame),
+                if c.host_timestamped { "*" } else { "" }
+            ),
+            c.frame.p90 * 1e6,
+            c.gpu_total
+                .map(|g| format!("{:.1}", g.median * 1e6))
+                .unwrap_or_else(|| "-".into()),
+            c.floor.median * 1e6,
+            c.pass_floor.median * 1e6,
+            c.write_bandwidth() / 1e9,
+            c.memcpy_bandwidth() / 1e9,
+            c.write_vs_memcpy(),
+            c.frame_vs_floor(),
+            c.frame_vs_pass()
+        );
     }
 }
