@@ -7,11 +7,16 @@ mod common;
 use std::f64::consts::PI;
 
 use glam::DVec3;
+use marionette::demo::body_plan::METRES_PER_ASF_UNIT;
+use marionette::demo::variant_shapes::NECK_SEAM_Y;
+use marionette::demo::variants::{PIECEWISE_VARIANTS, VARIANT_NAMES, variant};
 use marionette::demo::{DemoCharacter, variants};
+use marionette::fit::Normalisation;
 use marionette::fit::field::SignedDistance;
 use marionette::fit::octree::{OctreeField, OctreeOptions};
 use marionette::fit::surface::SurfaceDistance;
 use marionette::fit::{Discretization, DiscretizeOptions, FitError, FitMesh, discretize};
+use marionette::skin::heat::topology;
 
 const TAU: f64 = 0.003;
 
@@ -393,19 +398,9 @@ fn degenerate_input_is_refused() {
 fn variants_are_closed_connected_manifolds_around_their_skeletons() {
     let all = variants().unwrap();
     let names: Vec<&str> = all.iter().map(|v| v.name).collect();
-    assert_eq!(
-        names,
-        [
-            "t-pose",
-            "a-pose",
-            "tall-thin",
-            "short-wide",
-            "big-head",
-            "big-ears"
-        ]
-    );
+    assert_eq!(names, VARIANT_NAMES);
     let demo = DemoCharacter::build().unwrap();
-    for v in &all {
+    for v in all.iter().filter(|v| !PIECEWISE_VARIANTS.contains(&v.name)) {
         // FitMesh checks closed, manifold, consistently oriented and one piece.
         let mesh = FitMesh::new(&v.mesh.positions, &v.mesh.triangles)
             .unwrap_or_else(|e| panic!("{}: {e}", v.name));
@@ -422,6 +417,70 @@ fn variants_are_closed_connected_manifolds_around_their_skeletons() {
     // The T-pose is the demo character itself.
     assert_eq!(all[0].mesh, demo.mesh);
     assert_eq!(all[0].asf_text, demo.asf_text);
+}
+
+/// The variants made of several pieces or left open: every piece manifold and outward, the
+/// pieces and holes the names promise, and every joint inside by the winding number of all
+/// the pieces together.
+#[test]
+fn piecewise_variants_have_their_pieces_and_holes_and_hold_their_skeletons() {
+    let demo = DemoCharacter::build().unwrap();
+    for name in PIECEWISE_VARIANTS {
+        let v = variant(name).unwrap();
+        let t = topology::analyse(v.mesh.positions.len(), &v.mesh.triangles);
+        assert!(t.non_manifold_edges.is_empty(), "{name}");
+        assert!(t.misoriented_edges.is_empty(), "{name}");
+        assert_eq!(t.labels, t.components, "{name}: a vertex no triangle uses");
+        let height = v
+            .mesh
+            .positions
+            .iter()
+            .map(|p| p.y)
+            .fold(f64::MIN, f64::max)
+            - v.mesh
+                .positions
+                .iter()
+                .map(|p| p.y)
+                .fold(f64::MAX, f64::min);
+        match name {
+            "eyes-teeth" => {
+                // Body, two eyes, two rows of teeth, all closed.
+                assert_eq!(t.components, 5, "{name}");
+                assert!(t.boundary_edges.is_empty(), "{name}");
+            }
+            "open-neck" => {
+                // Head and body, open where they meet: every boundary edge at the seam.
+                assert_eq!(t.components, 2, "{name}");
+                assert!(!t.boundary_edges.is_empty(), "{name}");
+                let seam = NECK_SEAM_Y / METRES_PER_ASF_UNIT;
+                for e in &t.boundary_edges {
+                    let y = 0.5
+                        * (v.mesh.positions[e[0] as usize].y + v.mesh.positions[e[1] as usize].y);
+                    assert!((y - seam).abs() < 0.02 * height, "{name}: boundary at {y}");
+                }
+            }
+            other => panic!("no checks for {other}"),
+        }
+        let (lo, hi) = v.mesh.positions.iter().fold(
+            (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)),
+            |(a, b), &p| (a.min(p), b.max(p)),
+        );
+        let n = Normalisation::of_box(lo, hi);
+        let unit: Vec<DVec3> = v.mesh.positions.iter().map(|&p| n.to_unit(p)).collect();
+        let surface = SurfaceDistance::from_triangles(&unit, &v.mesh.triangles);
+        for (j, joint) in v.rest.joints.iter().enumerate() {
+            let p = n.to_unit(joint.position);
+            // Toe tips may sit on the sole (see above): inside or within tau of the surface.
+            assert!(
+                surface.is_inside(p) || surface.unsigned_distance(p) < TAU,
+                "{name}: joint {j} is outside the mesh"
+            );
+        }
+        assert_eq!(
+            v.rest.joints, demo.fitted.joints,
+            "{name}: the T-pose skeleton"
+        );
+    }
 }
 
 #[test]
@@ -455,6 +514,46 @@ fn variants_move_the_joints_as_their_names_say() {
     let head_bone = |v: usize| (joint(v, "head") - joint(v, "upperneck")).length();
     assert!((head_bone(4) / head_bone(0) - 1.6).abs() < 1e-9);
     assert_eq!(joint(4, "ltoes"), joint(0, "ltoes"));
+    let index = |name: &str| VARIANT_NAMES.iter().position(|n| *n == name).unwrap();
+    let below = |v: usize, side: &str| {
+        let (s, e) = (
+            joint(v, &format!("{side}clavicle")),
+            joint(v, &format!("{side}humerus")),
+        );
+        (s.y - e.y).atan2((e.x - s.x).abs()).to_degrees()
+    };
+    // Arms down: both elbows 80 degrees below their shoulders, the upper arms as long.
+    let down = index("arms-down");
+    for side in ["l", "r"] {
+        assert!(
+            (below(down, side) - 80.0).abs() < 1e-9,
+            "{}",
+            below(down, side)
+        );
+    }
+    assert!((upper_arm(down) - upper_arm(0)).abs() < 1e-9);
+    // The gorilla: upper arms 1.5 times as long, 60 degrees down, the head bone 0.7 times as
+    // long and its end lower than the default's by more than the sink.
+    let g = index("gorilla");
+    assert!((upper_arm(g) / upper_arm(0) - 1.5).abs() < 1e-9);
+    assert!((below(g, "r") - 60.0).abs() < 1e-9);
+    assert!((head_bone(g) / head_bone(0) - 0.7).abs() < 1e-9);
+    assert!(joint(g, "head").y < joint(0, "head").y - 0.05 / 0.0254 * 0.45);
+    // Short legs: from the hip joint (y -0.07 m) to the ankle (-0.89 m) the default leg is
+    // 0.82 m; 0.05 of it lies above the scaled span, 0.01 below, 0.76 within it at 0.45: so
+    // (0.05 + 0.342 + 0.01) / 0.82 of the length. The thorax higher above the root.
+    let leg = |v: usize| (joint(v, "ltibia") - joint(v, "lhipjoint")).length();
+    let sl = index("short-legs");
+    assert!(
+        (leg(sl) / leg(0) - 0.402 / 0.82).abs() < 1e-9,
+        "{}",
+        leg(sl) / leg(0)
+    );
+    assert!(joint(sl, "thorax").y > 1.3 * joint(0, "thorax").y);
+    // The rest keep the default skeleton.
+    for name in ["round-ears", "big-belly", "eyes-teeth", "open-neck"] {
+        assert_eq!(all[index(name)].rest.joints, all[0].rest.joints, "{name}");
+    }
 }
 
 fn report(name: &str, d: &Discretization) {

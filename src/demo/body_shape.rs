@@ -2,7 +2,7 @@
 //! placed on the rest skeleton (metres). `BodyShape::value` is negative inside, positive outside,
 //! and close to a signed distance near the surface. `docs/demo.md` ("Mesh") lists the parts.
 
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 
 use super::body_plan::{BonePlan, ROOT_HEIGHT, SOLE_BELOW_TOES};
 use super::surface_nets::Grid;
@@ -27,6 +27,14 @@ pub enum Primitive {
         sole: f64,
         rounding: f64,
     },
+    /// Another primitive turned rigidly by `rotation` about `pivot`: a limb's parts posed with
+    /// its bones (the variants' lowered arms). Its distance is the inner one at the point turned
+    /// back, exact wherever the inner one is.
+    Turned {
+        inner: Box<Primitive>,
+        pivot: DVec3,
+        rotation: DQuat,
+    },
 }
 
 impl Primitive {
@@ -40,11 +48,16 @@ impl Primitive {
                 sole,
                 rounding,
             } => smooth_max(ellipsoid(p - centre, radii), sole - p.y, rounding),
+            Primitive::Turned {
+                ref inner,
+                pivot,
+                rotation,
+            } => inner.distance(pivot + rotation.inverse() * (p - pivot)),
         }
     }
 
     /// The box that holds the solid.
-    fn bounds(&self) -> (DVec3, DVec3) {
+    pub(super) fn bounds(&self) -> (DVec3, DVec3) {
         match *self {
             Primitive::RoundCone { a, b, ra, rb } => (
                 (a - DVec3::splat(ra)).min(b - DVec3::splat(rb)),
@@ -52,6 +65,26 @@ impl Primitive {
             ),
             Primitive::Ellipsoid { centre, radii }
             | Primitive::SoledEllipsoid { centre, radii, .. } => (centre - radii, centre + radii),
+            // The inner box's corners turned: a box that holds the turned solid.
+            Primitive::Turned {
+                ref inner,
+                pivot,
+                rotation,
+            } => {
+                let (lo, hi) = inner.bounds();
+                (0..8).fold(
+                    (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)),
+                    |(a, b), c| {
+                        let corner = DVec3::new(
+                            if c & 1 == 0 { lo.x } else { hi.x },
+                            if c & 2 == 0 { lo.y } else { hi.y },
+                            if c & 4 == 0 { lo.z } else { hi.z },
+                        );
+                        let q = pivot + rotation * (corner - pivot);
+                        (a.min(q), b.max(q))
+                    },
+                )
+            }
         }
     }
 
@@ -78,6 +111,17 @@ impl Primitive {
                 radii,
                 sole,
                 rounding,
+            },
+            // S R S with S = diag(-1, 1, 1) is the rotation whose quaternion has its y and z
+            // parts negated (docs/demo.md, "Local frames", mirrors angles the same way).
+            Primitive::Turned {
+                inner,
+                pivot,
+                rotation,
+            } => Primitive::Turned {
+                inner: Box::new(inner.mirrored()),
+                pivot: m(pivot),
+                rotation: DQuat::from_xyzw(rotation.x, -rotation.y, -rotation.z, rotation.w),
             },
         }
     }

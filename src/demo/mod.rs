@@ -8,6 +8,7 @@ pub mod mesh;
 pub mod rig;
 pub mod skeleton;
 pub mod surface_nets;
+pub mod variant_shapes;
 pub mod variants;
 pub mod walk;
 pub mod weights;

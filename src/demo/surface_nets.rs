@@ -62,6 +62,16 @@ pub struct TriangleMesh {
     pub triangles: Vec<[u32; 3]>,
 }
 
+impl TriangleMesh {
+    /// Adds `other`'s triangles as a further piece (its vertices after these).
+    pub fn append(&mut self, other: &TriangleMesh) {
+        let first = self.positions.len() as u32;
+        self.positions.extend_from_slice(&other.positions);
+        self.triangles
+            .extend(other.triangles.iter().map(|t| t.map(|v| v + first)));
+    }
+}
+
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum PolygoniseError {
     #[error("{found} samples for a {dims:?} grid")]

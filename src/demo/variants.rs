@@ -1,7 +1,8 @@
 //! Variants of the demo character with known true skeletons, for testing skeleton fitting on
 //! more than one body (docs/demo.md, "Variants"): the default in its T-pose, the arms lowered
 //! into an A-pose, tall and thin, short and wide, big-headed, and in the A-pose with big
-//! cartoon ears.
+//! cartoon ears; then (issue 22, `variant_shapes.rs`) round ears, arms hanging down, a gorilla,
+//! short legs under a long torso, a big belly, separate eyes and teeth, and an open neck seam.
 //!
 //! Each is the default body deformed by a map of space: the true skeleton is the default rest
 //! skeleton carried by the map, and the mesh is the zero set of the default field pulled back
@@ -14,10 +15,14 @@ use glam::DVec3;
 use super::DemoError;
 use super::body_plan::{BonePlan, METRES_PER_ASF_UNIT, bone_plan};
 use super::body_shape::{BodyShape, Part, Primitive, smooth_min};
-use super::mesh::{CELL_METRES, body_mesh};
+use super::mesh::{CELL_METRES, body_mesh, shape_mesh};
 use super::rig::{RestRig, rest_rig};
 use super::skeleton::demo_asf;
 use super::surface_nets::{Grid, TriangleMesh, polygonise};
+use super::variant_shapes::{
+    ARMS_DOWN_DEGREES, HeightMap, LONG_TORSO, SHORT_LEGS, big_belly, chin, eyes_and_teeth, gorilla,
+    lower_arms, open_neck_seam, round_ears,
+};
 use crate::formats::Asf;
 
 /// One test character: its skeleton (the truth a fit is measured against) and its mesh, both
@@ -31,17 +36,32 @@ pub struct Variant {
     /// skeleton (thumbs dropped, as `export-pinocchio` does).
     pub rest: RestRig,
     pub mesh: TriangleMesh,
+    /// The skeleton a fit is given: the variant's own (`asf`), except where the variant is
+    /// about fitting a skeleton in another pose (`arms-down` gets the T-pose one). Its bones
+    /// are the same as `asf`'s, so the fitted joints compare with `rest.joints` one to one.
+    pub fit_asf: Asf,
 }
 
 /// The variants' names, in the order [`variants`] returns them.
-pub const VARIANT_NAMES: [&str; 6] = [
+pub const VARIANT_NAMES: [&str; 13] = [
     "t-pose",
     "a-pose",
     "tall-thin",
     "short-wide",
     "big-head",
     "big-ears",
+    "round-ears",
+    "arms-down",
+    "gorilla",
+    "short-legs",
+    "big-belly",
+    "eyes-teeth",
+    "open-neck",
 ];
+
+/// The variants whose mesh is more than one closed piece, or open: the fit reads them through
+/// the winding number of all their pieces (docs/rigging.md, "Several pieces and open meshes").
+pub const PIECEWISE_VARIANTS: [&str; 2] = ["eyes-teeth", "open-neck"];
 
 /// How far the A-pose lowers each arm from the T-pose, about the front-back axis through the
 /// shoulder joint.
@@ -121,6 +141,28 @@ pub fn variant(name: &str) -> Result<Variant, DemoError> {
             let mesh = field_mesh(lo, hi, A_POSE_CELL_METRES, &field)?;
             ("big-ears", moved, mesh)
         }
+        "round-ears" => ("round-ears", plan, body_mesh(&round_ears(&shape))?),
+        "arms-down" => {
+            let (lowered, moved) = lower_arms(&shape, &plan, ARMS_DOWN_DEGREES);
+            ("arms-down", moved, body_mesh(&lowered)?)
+        }
+        "gorilla" => {
+            // Tilted arms again: the A-pose's spacing has no ambiguous cell here either.
+            let (body, moved) = gorilla(&plan);
+            ("gorilla", moved, shape_mesh(&body, A_POSE_CELL_METRES)?)
+        }
+        "short-legs" => {
+            let map = HeightMap::new(&[SHORT_LEGS, LONG_TORSO]);
+            let moved = move_joints(&plan, |p| DVec3::new(p.x, map.forward(p.y), p.z));
+            let (lo, hi) = shape.bounds();
+            let to = |p: DVec3| DVec3::new(p.x, map.forward(p.y), p.z);
+            let from = |p: DVec3| DVec3::new(p.x, map.inverse(p.y), p.z);
+            let mesh = warped_mesh(&shape, to(lo), to(hi), CELL_METRES, &from)?;
+            ("short-legs", moved, mesh)
+        }
+        "big-belly" => ("big-belly", plan, body_mesh(&big_belly(&shape))?),
+        "eyes-teeth" => ("eyes-teeth", plan, eyes_and_teeth(body_mesh(&shape)?)?),
+        "open-neck" => ("open-neck", plan, open_neck_seam(&body_mesh(&shape)?)),
         other => {
             return Err(DemoError::Plan(format!(
                 "no variant {other:?} (the variants are {})",
@@ -130,12 +172,18 @@ pub fn variant(name: &str) -> Result<Variant, DemoError> {
     };
     let (asf_text, asf) = demo_asf(&plan)?;
     let rest = rest_rig(&asf)?;
+    let fit_asf = if name == "arms-down" {
+        demo_asf(&bone_plan())?.1
+    } else {
+        asf.clone()
+    };
     Ok(Variant {
         name,
         asf_text,
         asf,
         rest,
         mesh,
+        fit_asf,
     })
 }
 
@@ -295,20 +343,7 @@ fn big_ears() -> BodyShape {
 /// the chin (the bottom of the jaw, on the midline), and that point.
 fn big_head(shape: &BodyShape, plan: &[BonePlan]) -> (BodyShape, DVec3) {
     let is_head = |name: &str| matches!(name, "head" | "jaw" | "nose");
-    let neck = plan
-        .iter()
-        .find(|b| b.name == "upperneck")
-        .map_or(DVec3::ZERO, |b| b.end);
-    let chin = shape
-        .parts()
-        .iter()
-        .filter(|p| is_head(p.name))
-        .filter_map(|p| match p.primitive {
-            Primitive::Ellipsoid { centre, radii } => Some(centre.y - radii.y),
-            _ => None,
-        })
-        .fold(f64::INFINITY, f64::min);
-    let pivot = DVec3::new(0.0, chin, neck.z);
+    let pivot = chin(plan);
     let parts = shape
         .parts()
         .iter()
