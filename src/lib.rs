@@ -19,6 +19,7 @@ pub mod files;
 pub mod fit;
 pub mod formats;
 pub mod gpu;
+pub mod mesh;
 pub mod profiling;
 pub mod render;
 pub mod rig;

@@ -16,7 +16,7 @@ use marionette::fit::field::SignedDistance;
 use marionette::fit::octree::{OctreeField, OctreeOptions};
 use marionette::fit::surface::SurfaceDistance;
 use marionette::fit::{Discretization, DiscretizeOptions, FitError, FitMesh, discretize};
-use marionette::skin::heat::topology;
+use marionette::mesh::{MeshError, topology};
 
 const TAU: f64 = 0.003;
 
@@ -332,7 +332,10 @@ fn open_mesh_is_refused_naming_a_boundary_edge() {
     let (positions, mut triangles) = cuboid(DVec3::ZERO, DVec3::ONE, 0, false);
     triangles.truncate(10); // the top face (+z) is missing
     let e = FitMesh::new(&positions, &triangles).unwrap_err();
-    assert!(matches!(e, FitError::OpenMesh { count: 4, .. }), "{e:?}");
+    assert!(
+        matches!(e, FitError::Mesh(MeshError::OpenMesh { count: 4, .. })),
+        "{e:?}"
+    );
     let message = e.to_string();
     assert!(
         message.contains("the mesh is open: 4 boundary edge(s)"),
@@ -369,7 +372,7 @@ fn flipped_face_and_shared_edge_are_refused() {
     triangles[0].swap(1, 2);
     let e = FitMesh::new(&positions, &triangles).unwrap_err();
     assert!(
-        matches!(e, FitError::InconsistentOrientation { .. }),
+        matches!(e, FitError::Mesh(MeshError::InconsistentOrientation { .. })),
         "{e:?}"
     );
     let (positions, mut triangles) = cuboid(DVec3::ZERO, DVec3::ONE, 0, false);
@@ -377,19 +380,28 @@ fn flipped_face_and_shared_edge_are_refused() {
     positions.push(DVec3::new(0.5, -1.0, 0.5));
     triangles.push([0, 1, 8]); // a fin on the edge between corners 0 and 1
     let e = FitMesh::new(&positions, &triangles).unwrap_err();
-    assert!(matches!(e, FitError::NonManifoldEdges { .. }), "{e:?}");
+    assert!(
+        matches!(e, FitError::Mesh(MeshError::NonManifoldEdges { .. })),
+        "{e:?}"
+    );
 }
 
 #[test]
 fn degenerate_input_is_refused() {
-    assert_eq!(FitMesh::new(&[], &[]).unwrap_err(), FitError::EmptyMesh);
+    assert_eq!(
+        FitMesh::new(&[], &[]).unwrap_err(),
+        FitError::Mesh(MeshError::EmptyMesh)
+    );
     let e = FitMesh::new(&[DVec3::ZERO], &[[0, 1, 2]]).unwrap_err();
     assert!(e.to_string().contains("refers to vertex 2"), "{e}");
     let (mut positions, triangles) = cuboid(DVec3::ZERO, DVec3::ONE, 0, false);
     positions[3].y = f64::NAN;
     let e = FitMesh::new(&positions, &triangles).unwrap_err();
     assert!(
-        matches!(e, FitError::NonFinitePosition { position: 3, .. }),
+        matches!(
+            e,
+            FitError::Mesh(MeshError::NonFinitePosition { position: 3, .. })
+        ),
         "{e:?}"
     );
 }

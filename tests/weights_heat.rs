@@ -2,6 +2,7 @@
 //! and every error and fallback path (docs/weights.md, "Robustness").
 
 use glam::DVec3;
+use marionette::mesh::MeshError;
 use marionette::skin::heat::{
     BoneHeatWeights, HeatError, HeatOptions, HeatWarning, VisibilityRule, bone_heat_weights,
 };
@@ -187,7 +188,7 @@ fn open_mesh_is_an_error_naming_a_boundary_edge() {
     t.retain(|t| !t.contains(&(RINGS * SEGMENTS + 1)));
     let e = bone_heat_weights(&p, &t, &j, &parents, &HeatOptions::default()).unwrap_err();
     match e {
-        HeatError::OpenMesh { count, edge } => {
+        HeatError::Mesh(MeshError::OpenMesh { count, edge }) => {
             assert_eq!(count, SEGMENTS as usize);
             assert!(edge.iter().all(|&v| v >= (RINGS - 1) * SEGMENTS));
         }
@@ -226,7 +227,9 @@ fn non_manifold_edge_is_an_error() {
     p.push(DVec3::new(1.0, -0.5, 0.0));
     t.push([0, 1, p.len() as u32 - 1]);
     match bone_heat_weights(&p, &t, &j, &parents, &HeatOptions::default()) {
-        Err(HeatError::NonManifoldEdges { count: 1, edge }) => assert_eq!(edge, [0, 1]),
+        Err(HeatError::Mesh(MeshError::NonManifoldEdges { count: 1, edge })) => {
+            assert_eq!(edge, [0, 1])
+        }
         other => panic!("expected NonManifoldEdges, got {other:?}"),
     }
 }
@@ -237,7 +240,7 @@ fn flipped_face_is_an_orientation_error() {
     let (j, parents) = two_bone_rig(DVec3::ZERO);
     t[100] = [t[100][0], t[100][2], t[100][1]];
     match bone_heat_weights(&p, &t, &j, &parents, &HeatOptions::default()) {
-        Err(HeatError::InconsistentOrientation { count: 3, .. }) => {}
+        Err(HeatError::Mesh(MeshError::InconsistentOrientation { count: 3, .. })) => {}
         other => panic!("expected InconsistentOrientation, got {other:?}"),
     }
 }
@@ -430,16 +433,19 @@ fn invalid_inputs_are_errors() {
         };
         bone_heat_weights(p, t, j, parents, &options).unwrap_err()
     };
-    assert_eq!(run(&p, &[], &j, &parents, 1.0), HeatError::EmptyMesh);
+    assert_eq!(
+        run(&p, &[], &j, &parents, 1.0),
+        HeatError::Mesh(MeshError::EmptyMesh)
+    );
     assert!(matches!(
         run(&p, &[[0, 1, 99_999]], &j, &parents, 1.0),
-        HeatError::IndexOutOfRange { index: 99_999, .. }
+        HeatError::Mesh(MeshError::IndexOutOfRange { index: 99_999, .. })
     ));
     let mut nan = p.clone();
     nan[3].x = f64::NAN;
     assert!(matches!(
         run(&nan, &t, &j, &parents, 1.0),
-        HeatError::NonFinitePosition { position: 3, .. }
+        HeatError::Mesh(MeshError::NonFinitePosition { position: 3, .. })
     ));
     for c in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         assert!(matches!(

@@ -2,51 +2,18 @@
 //! adds its variants beside the others; vertex numbers in messages are 1-based, as in the OBJ's
 //! `f` lines.
 
-use glam::DVec3;
-
 use crate::formats::FormatError;
+use crate::mesh::MeshError;
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FitError {
     #[error(transparent)]
     Format(#[from] FormatError),
-    #[error("the mesh has no triangles")]
-    EmptyMesh,
-    #[error(
-        "triangle {} refers to vertex {}, but there are only {count} vertices (numbered from 1)",
-        triangle + 1,
-        *index as u64 + 1
-    )]
-    IndexOutOfRange {
-        triangle: usize,
-        index: u32,
-        count: usize,
-    },
-    #[error("vertex {} (numbered from 1) is not finite ({value})", position + 1)]
-    NonFinitePosition { position: usize, value: DVec3 },
+    /// The mesh itself (`mesh::MeshError`); an open mesh says what fitting needs.
+    #[error("{}{}", .0, fit_needs(.0))]
+    Mesh(#[from] MeshError),
     #[error("all vertices of the mesh lie at one point: it has no size to fit a skeleton into")]
     PointMesh,
-    #[error(
-        "the mesh is open: {count} boundary edge(s), the first between vertices {} and {} (numbered as in the OBJ's `f` lines); \
-         fitting a skeleton needs a closed surface to tell the inside of the mesh from the outside \
-         (close the holes first, for example by making the mesh watertight)",
-        edge[0] + 1, edge[1] + 1
-    )]
-    OpenMesh { count: usize, edge: [u32; 2] },
-    #[error(
-        "the mesh is not manifold: {count} edge(s) are shared by three or more triangles, the \
-         first between vertices {} and {} (numbered as in the OBJ's `f` lines); inside and outside \
-         are undefined there",
-        edge[0] + 1, edge[1] + 1
-    )]
-    NonManifoldEdges { count: usize, edge: [u32; 2] },
-    #[error(
-        "the mesh is not consistently oriented: {count} edge(s) are traversed the same way by \
-         both of their triangles, the first between vertices {} and {} (numbered as in the OBJ's \
-         `f` lines; a flipped face)",
-        edge[0] + 1, edge[1] + 1
-    )]
-    InconsistentOrientation { count: usize, edge: [u32; 2] },
     #[error(
         "the mesh has {count} separate pieces (vertex {} is in the first, vertex {} in another, \
          numbered as in the OBJ's `f` lines); a skeleton is fitted into one connected surface: \
@@ -93,6 +60,17 @@ pub enum FitError {
     },
     #[error("computing bone heat weights for the fitted skeleton: {detail}")]
     Weights { detail: String },
+}
+
+/// What fitting needs of a mesh that the bare fact of [`MeshError`] does not say.
+fn fit_needs(e: &MeshError) -> &'static str {
+    match e {
+        MeshError::OpenMesh { .. } => {
+            "; fitting a skeleton needs a closed surface to tell the inside of the mesh from the \
+             outside (close the holes first, for example by making the mesh watertight)"
+        }
+        _ => "",
+    }
 }
 
 /// What to try when the search fails.

@@ -8,7 +8,7 @@ use glam::DVec3;
 
 use super::error::FitError;
 use crate::formats::ObjMesh;
-use crate::skin::heat::{signed_volume, topology};
+use crate::mesh::{MeshError, signed_volume, topology};
 
 /// The largest bounding-box extent in the unit frame, and where the box is centred there.
 pub const UNIT_EXTENT: f64 = 0.9;
@@ -81,18 +81,19 @@ impl FitMesh {
         let mut kept = Vec::with_capacity(triangles.len());
         for (index, t) in triangles.iter().enumerate() {
             if let Some(&v) = t.iter().find(|&&v| v as usize >= positions.len()) {
-                return Err(FitError::IndexOutOfRange {
+                return Err(MeshError::IndexOutOfRange {
                     triangle: index,
                     index: v,
                     count: positions.len(),
-                });
+                }
+                .into());
             }
             if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
                 kept.push(*t);
             }
         }
         if kept.is_empty() {
-            return Err(FitError::EmptyMesh);
+            return Err(MeshError::EmptyMesh.into());
         }
         let mut used = vec![false; positions.len()];
         for t in &kept {
@@ -103,7 +104,7 @@ impl FitMesh {
         let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
         for (position, &value) in positions.iter().enumerate().filter(|(i, _)| used[*i]) {
             if !value.is_finite() {
-                return Err(FitError::NonFinitePosition { position, value });
+                return Err(MeshError::NonFinitePosition { position, value }.into());
             }
             lo = lo.min(value);
             hi = hi.max(value);
@@ -150,28 +151,11 @@ impl FitMesh {
     }
 }
 
-/// The checks of bone heat (`skin::heat::topology`), with several pieces an error too: a
+/// The checks of bone heat (`mesh::topology::check`), with several pieces an error too: a
 /// skeleton lies in one body.
 fn check_topology(vertex_count: usize, triangles: &[[u32; 3]]) -> Result<(), FitError> {
     let t = topology::analyse(vertex_count, triangles);
-    if let Some(&edge) = t.non_manifold_edges.first() {
-        return Err(FitError::NonManifoldEdges {
-            count: t.non_manifold_edges.len(),
-            edge,
-        });
-    }
-    if let Some(&edge) = t.boundary_edges.first() {
-        return Err(FitError::OpenMesh {
-            count: t.boundary_edges.len(),
-            edge,
-        });
-    }
-    if let Some(&edge) = t.misoriented_edges.first() {
-        return Err(FitError::InconsistentOrientation {
-            count: t.misoriented_edges.len(),
-            edge,
-        });
-    }
+    topology::check(&t, false)?;
     if t.components > 1 {
         let first_of = |label: u32| {
             t.component_of_vertex

@@ -25,7 +25,6 @@ pub mod search;
 pub mod skeleton;
 pub mod split;
 pub mod surface;
-pub mod winding;
 
 pub use discretize::{Discretization, DiscretizeOptions, discretize};
 pub use error::FitError;

@@ -5,8 +5,8 @@ use glam::DVec3;
 
 use super::field::SignedDistance;
 use super::mesh::FitMesh;
-use super::winding::WindingNumber;
-use crate::skin::heat::bvh::TriangleBvh;
+use crate::mesh::bvh::TriangleBvh;
+use crate::mesh::winding::WindingNumber;
 
 /// A point whose signed distance is already known. The distance is 1-Lipschitz, so it bounds
 /// the search for a point near it, and when the point lies inside the known point's empty ball

@@ -333,7 +333,7 @@ impl Animator<'_> {
 /// and wound outwards (positive signed volume). Anything else (an open or flipped mesh) is drawn
 /// two-sided, so no part of it vanishes.
 pub fn closed_and_outward(obj: &ObjMesh) -> bool {
-    let topology = crate::skin::heat::topology::analyse(obj.positions.len(), &obj.triangles);
+    let topology = crate::mesh::topology::analyse(obj.positions.len(), &obj.triangles);
     if !(topology.boundary_edges.is_empty()
         && topology.non_manifold_edges.is_empty()
         && topology.misoriented_edges.is_empty())

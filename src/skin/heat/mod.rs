@@ -10,14 +10,13 @@
 //! The input is plain slices (positions, triangles, joints and parents), so the algorithm
 //! knows nothing of file formats.
 
-pub mod bvh;
 pub mod cholesky;
 pub mod diffusion;
 pub mod laplacian;
-pub mod topology;
 pub mod visibility;
 
-use bvh::TriangleBvh;
+use crate::mesh::bvh::TriangleBvh;
+use crate::mesh::{MeshError, signed_volume, topology};
 use glam::DVec3;
 use laplacian::CotangentLaplacian;
 use std::fmt;
@@ -60,41 +59,9 @@ impl Default for HeatOptions {
 /// Why no weights could be computed. Vertex indices are 0-based positions of the input.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum HeatError {
-    #[error("the mesh has no triangles")]
-    EmptyMesh,
-    #[error(
-        "triangle {} refers to vertex {}, but there are only {count} vertices (numbered from 1)",
-        triangle + 1,
-        *index as u64 + 1
-    )]
-    IndexOutOfRange {
-        triangle: usize,
-        index: u32,
-        count: usize,
-    },
-    #[error("vertex {} (numbered from 1) is not finite ({value})", position + 1)]
-    NonFinitePosition { position: usize, value: DVec3 },
-    #[error(
-        "the mesh is open: {count} boundary edge(s), the first between vertices {} and {} (numbered as in the OBJ's `f` lines); \
-         bone heat needs a closed surface to tell the inside of the mesh from the outside \
-         (close the holes, or pass --allow-open to see through them)",
-        edge[0] + 1, edge[1] + 1
-    )]
-    OpenMesh { count: usize, edge: [u32; 2] },
-    #[error(
-        "the mesh is not manifold: {count} edge(s) are shared by three or more triangles, the \
-         first between vertices {} and {} (numbered as in the OBJ's `f` lines); inside and outside \
-         are undefined there",
-        edge[0] + 1, edge[1] + 1
-    )]
-    NonManifoldEdges { count: usize, edge: [u32; 2] },
-    #[error(
-        "the mesh is not consistently oriented: {count} edge(s) are traversed the same way by \
-         both of their triangles, the first between vertices {} and {} (numbered as in the OBJ's \
-         `f` lines; a flipped face)",
-        edge[0] + 1, edge[1] + 1
-    )]
-    InconsistentOrientation { count: usize, edge: [u32; 2] },
+    /// The mesh itself (`mesh::MeshError`); an open mesh says what bone heat needs.
+    #[error("{}{}", .0, heat_needs(.0))]
+    Mesh(#[from] MeshError),
     #[error("the rig has {joints} joint(s); bone heat needs at least 2 (one bone)")]
     TooFewJoints { joints: usize },
     #[error("the rig has {joints} joint positions but {parents} parent entries")]
@@ -115,6 +82,17 @@ pub enum HeatError {
     RigOutsideMesh { detail: String },
     #[error("the heat system could not be solved: {0}")]
     Solve(String),
+}
+
+/// What bone heat needs of a mesh that the bare fact of [`MeshError`] does not say.
+fn heat_needs(e: &MeshError) -> &'static str {
+    match e {
+        MeshError::OpenMesh { .. } => {
+            "; bone heat needs a closed surface to tell the inside of the mesh from the outside \
+             (close the holes, or pass --allow-open to see through them)"
+        }
+        _ => "",
+    }
 }
 
 /// Something the computation worked around; the weights are still usable.
@@ -333,27 +311,11 @@ fn checked_topology(
     warnings: &mut Vec<HeatWarning>,
 ) -> Result<topology::Topology, HeatError> {
     let topology = topology::analyse(mesh.positions.len(), &mesh.triangles);
-    if let Some(&edge) = topology.non_manifold_edges.first() {
-        return Err(HeatError::NonManifoldEdges {
-            count: topology.non_manifold_edges.len(),
-            edge: edge.map(|v| mesh.rows[v as usize]),
-        });
-    }
-    if let Some(&edge) = topology.boundary_edges.first() {
-        if !allow_open {
-            return Err(HeatError::OpenMesh {
-                count: topology.boundary_edges.len(),
-                edge: edge.map(|v| mesh.rows[v as usize]),
-            });
-        }
+    topology::check(&topology, allow_open)
+        .map_err(|e| HeatError::Mesh(e.renumbered(|v| mesh.rows[v as usize])))?;
+    if !topology.boundary_edges.is_empty() {
         warnings.push(HeatWarning::OpenMeshAccepted {
             boundary_edges: topology.boundary_edges.len(),
-        });
-    }
-    if let Some(&edge) = topology.misoriented_edges.first() {
-        return Err(HeatError::InconsistentOrientation {
-            count: topology.misoriented_edges.len(),
-            edge: edge.map(|v| mesh.rows[v as usize]),
         });
     }
     if topology.components > 1 {
@@ -610,11 +572,12 @@ impl CompactMesh {
         for (index, t) in triangles.iter().enumerate() {
             for &v in t {
                 if v as usize >= positions.len() {
-                    return Err(HeatError::IndexOutOfRange {
+                    return Err(MeshError::IndexOutOfRange {
                         triangle: index,
                         index: v,
                         count: positions.len(),
-                    });
+                    }
+                    .into());
                 }
             }
             // Every corner counts as referenced, as in the OBJ reader and in Pinocchio, so
@@ -635,16 +598,17 @@ impl CompactMesh {
             });
         }
         if kept.is_empty() {
-            return Err(HeatError::EmptyMesh);
+            return Err(MeshError::EmptyMesh.into());
         }
         let mut row_of = vec![u32::MAX; positions.len()];
         let mut rows = Vec::new();
         for (p, _) in used.iter().enumerate().filter(|(_, u)| **u) {
             if !positions[p].is_finite() {
-                return Err(HeatError::NonFinitePosition {
+                return Err(MeshError::NonFinitePosition {
                     position: p,
                     value: positions[p],
-                });
+                }
+                .into());
             }
             row_of[p] = rows.len() as u32;
             rows.push(p as u32);
@@ -665,19 +629,6 @@ impl CompactMesh {
             triangle_origin: kept,
         })
     }
-}
-
-/// Six times the enclosed volume; negative when the faces wind clockwise seen from outside.
-pub fn signed_volume(positions: &[DVec3], triangles: &[[u32; 3]]) -> f64 {
-    // Relative to the centroid, for precision far from the origin.
-    let centre = positions.iter().sum::<DVec3>() / positions.len().max(1) as f64;
-    triangles
-        .iter()
-        .map(|t| {
-            let p = t.map(|v| positions[v as usize] - centre);
-            p[0].dot(p[1].cross(p[2]))
-        })
-        .sum()
 }
 
 fn bounding_box(positions: &[DVec3]) -> (DVec3, DVec3) {

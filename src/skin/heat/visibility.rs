@@ -20,7 +20,7 @@
 //! test can pass while the segment leaves through the cap at once: the step then lands
 //! outside, and the segment counts as outside from its start.
 
-use super::bvh::{Crossing, Hit, TriangleBvh};
+use crate::mesh::bvh::{Crossing, Hit, TriangleBvh};
 use glam::DVec3;
 
 /// `cos 60°`: the half-angle of the visibility cone around the vertex normal (Pinocchio's).

@@ -5,6 +5,8 @@
 //! closed, consistently oriented surface, and the heat equation decouples into one problem per
 //! connected component (docs/weights.md, "Robustness").
 
+use super::error::MeshError;
+
 /// What [`analyse`] found. Edges are given as vertex pairs `[low, high]`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Topology {
@@ -63,6 +65,32 @@ pub fn analyse(vertex_count: usize, triangles: &[[u32; 3]]) -> Topology {
         components,
         labels,
     }
+}
+
+/// The surface checks, in the order the callers report them: edges of three or more
+/// triangles, then holes (unless `allow_open`), then faces wound against their neighbours.
+pub fn check(t: &Topology, allow_open: bool) -> Result<(), MeshError> {
+    if let Some(&edge) = t.non_manifold_edges.first() {
+        return Err(MeshError::NonManifoldEdges {
+            count: t.non_manifold_edges.len(),
+            edge,
+        });
+    }
+    if let Some(&edge) = t.boundary_edges.first() {
+        if !allow_open {
+            return Err(MeshError::OpenMesh {
+                count: t.boundary_edges.len(),
+                edge,
+            });
+        }
+    }
+    if let Some(&edge) = t.misoriented_edges.first() {
+        return Err(MeshError::InconsistentOrientation {
+            count: t.misoriented_edges.len(),
+            edge,
+        });
+    }
+    Ok(())
 }
 
 /// Union-find over the triangles' vertices; returns the label of each vertex, the number of

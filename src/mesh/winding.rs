@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 
 use glam::DVec3;
 
-use crate::skin::heat::bvh::{NodeView, TriangleBvh};
+use super::bvh::{NodeView, TriangleBvh};
 
 /// A node is summed as a dipole when the point is farther from its centroid than this many
 /// times the node's radius. Barill et al. use 2; the sign only needs the value on the right side
