@@ -27,7 +27,6 @@ pub mod skeleton;
 pub mod split;
 pub mod surface;
 pub mod symmetry;
-pub mod winding;
 
 pub use discretize::{Discretization, DiscretizeOptions, discretize};
 pub use error::FitError;
