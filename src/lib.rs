@@ -9,10 +9,12 @@
 //! - [`gpu`]: the Vulkan layer on ash; it knows nothing of skeletons;
 //! - [`render`]: the one place where rig and skin meet the GPU;
 //! - [`export`]: the rigged, animated character as glTF 2.0 for other tools (pure CPU);
-//! - [`files`]: atomic writes and the output-folder lock, below every layer (pure std).
+//! - [`files`]: atomic writes and the output-folder lock, below every layer (pure std);
+//! - [`batch`]: many render jobs from one manifest, split across tasks (pure CPU and files).
 //!
 //! `docs/architecture.md` walks through the layers.
 
+pub mod batch;
 pub mod demo;
 pub mod export;
 pub mod files;

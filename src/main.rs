@@ -44,6 +44,9 @@ enum Command {
     /// Show the character in a window, through a real swapchain (docs/viewer.md); the same
     /// inputs and look flags as `render`, the demo character without input files.
     View(Box<commands::view::Args>),
+    /// Render the jobs of a manifest (jobs.toml), or this task's share of a job array, with
+    /// resume (docs/batch.md).
+    Batch(Box<commands::batch::Args>),
 }
 
 fn main() -> std::process::ExitCode {
@@ -63,6 +66,7 @@ fn main() -> std::process::ExitCode {
         Command::Weights(args) => commands::weights::run(args, &globals),
         Command::Bench(args) => commands::bench::run(*args, &globals),
         Command::View(args) => commands::view::run(*args, &globals),
+        Command::Batch(args) => commands::batch::run(*args, &globals),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -356,8 +356,5 @@ impl LookArgs {
 
 /// Parses an upload path name (`ubo-dynamic`, ..., `cpu-skinning`).
 pub fn parse_upload(text: &str) -> Result<UploadPath, String> {
-    UploadPath::from_name(text).ok_or_else(|| {
-        let names: Vec<&str> = UploadPath::ALL.iter().map(|s| s.name()).collect();
-        format!("expected one of {}, found {text:?}", names.join(", "))
-    })
+    UploadPath::parse_name(text)
 }

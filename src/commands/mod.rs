@@ -1,6 +1,7 @@
 //! Subcommands. Each file holds a clap `Args` struct and a `run` function.
 
 pub mod args;
+pub mod batch;
 pub mod bench;
 pub mod character;
 pub mod demo;
@@ -57,20 +58,8 @@ impl GpuArgs {
     }
 }
 
-/// Parses `WxH` (e.g. `512x512`).
-pub fn parse_size(text: &str) -> Result<(u32, u32), String> {
-    let (w, h) = text
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("expected WxH such as 512x512, found {text:?}"))?;
-    let parse = |s: &str| {
-        s.trim()
-            .parse::<u32>()
-            .ok()
-            .filter(|&v| (1..=16384).contains(&v))
-            .ok_or_else(|| format!("expected a size of 1 to 16384 pixels, found {s:?} in {text:?}"))
-    };
-    Ok((parse(w)?, parse(h)?))
-}
+/// `WxH`, for every command's `--size` (in the library, where `batch`'s manifest parses it too).
+pub use marionette::render::animation::parse_size;
 
 /// With `--validate`, any validation message fails the run (after saying how many there were).
 pub fn finish_validation(

@@ -24,7 +24,14 @@ impl FolderLock {
     /// Takes the lock on `dir` (which must exist), or fails at once when another process holds
     /// it: "DIR is in use by another marionette run (pid N)".
     pub fn acquire(dir: &Path) -> std::io::Result<FolderLock> {
-        let path = dir.join(LOCK_FILE_NAME);
+        FolderLock::acquire_named(dir, LOCK_FILE_NAME)
+    }
+
+    /// The same lock under another file name in `dir`: `batch` locks one part of a job's
+    /// frames (`.marionette.00000-00100.lock`), so that the parts of one job, run by separate
+    /// tasks, write into one folder side by side (docs/batch.md, "Sharding").
+    pub fn acquire_named(dir: &Path, name: &str) -> std::io::Result<FolderLock> {
+        let path = dir.join(name);
         // The holder removes the file when it is done. A run that opened the file just before
         // that removal could lock an unlinked file while a third run locks a new one; checking
         // that the locked file is still the one at `path` closes that window.

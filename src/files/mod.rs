@@ -13,4 +13,4 @@ pub use atomic::{
     PartialName, partial_path, remove_stale_partials, write_atomic, write_atomic_creating_folder,
 };
 pub use lock::FolderLock;
-pub use paths::{is_same_file, prepare_output_folder};
+pub use paths::{is_same_file, normalised, prepare_output_folder};

@@ -13,7 +13,9 @@ pub fn is_same_file(a: &Path, b: &Path) -> bool {
     normalised(a) == normalised(b)
 }
 
-fn normalised(path: &Path) -> PathBuf {
+/// `path` made absolute and lexically normalised (no `.`, no `..`), without touching the disk:
+/// the key `batch` compares output folders by before any of them exists.
+pub fn normalised(path: &Path) -> PathBuf {
     let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
     let mut out = PathBuf::new();
     for part in absolute.components() {

@@ -40,6 +40,10 @@ pub enum FrameSelection {
     /// These AMC frames, by frame number, exactly as captured (no resampling), in this order:
     /// the stills the reference images are made of.
     Amc(Vec<u64>),
+    /// Output frames `start..end` of the clip, sampled as `Output` samples them: one part of a
+    /// job that `batch` splits by frames (docs/batch.md, "Sharding"). The sink receives them
+    /// numbered from 0, as every run numbers its frames.
+    OutputRange(std::ops::Range<usize>),
 }
 
 /// What a frame shows besides the shaded mesh, and how its palettes reach the GPU.
@@ -139,6 +143,9 @@ pub fn render_animation(
                 FrameSelection::Output => {
                     animator.pose(i);
                 }
+                FrameSelection::OutputRange(range) => {
+                    animator.pose(range.start + i);
+                }
                 FrameSelection::Amc(numbers) => {
                     // Checked by `selected_frames` before any GPU work.
                     let _ = animator.pose_amc_frame(numbers[i]);
@@ -186,6 +193,17 @@ pub fn render_animation(
 fn selected_frames(character: &Character, selection: &FrameSelection) -> RenderResult<usize> {
     match selection {
         FrameSelection::Output => Ok(character.frame_count()),
+        FrameSelection::OutputRange(range) => {
+            let count = character.frame_count();
+            if range.start < range.end && range.end <= count {
+                Ok(range.len())
+            } else {
+                Err(RenderError::Input(format!(
+                    "output frames {}..{} are not within the clip's {count} frames",
+                    range.start, range.end
+                )))
+            }
+        }
         FrameSelection::Amc(numbers) => {
             let clip = character.motion.frame_numbers();
             match numbers.iter().find(|n| !clip.contains(n)) {
@@ -203,4 +221,19 @@ fn selected_frames(character: &Character, selection: &FrameSelection) -> RenderR
 /// The default output folder of `render`.
 pub fn default_render_dir() -> PathBuf {
     PathBuf::from("out/render")
+}
+
+/// Parses `WxH` (e.g. `512x512`): every command's `--size`, and `size` in a batch manifest.
+pub fn parse_size(text: &str) -> Result<(u32, u32), String> {
+    let (w, h) = text
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("expected WxH such as 512x512, found {text:?}"))?;
+    let parse = |s: &str| {
+        s.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|&v| (1..=16384).contains(&v))
+            .ok_or_else(|| format!("expected a size of 1 to 16384 pixels, found {s:?} in {text:?}"))
+    };
+    Ok((parse(w)?, parse(h)?))
 }

@@ -1,6 +1,7 @@
 //! Writing frames: every file goes to a temporary name first and is renamed into place, so an
 //! interrupted run leaves only complete files; the frame folder is locked for the run.
 
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use crate::files::{self, FolderLock, partial_path};
@@ -61,6 +62,15 @@ pub fn is_frame_file_name(name: &str) -> bool {
             .all(|b| b.is_ascii_digit())
 }
 
+/// The index of a frame file's name (`frame_00042.png` is 42), `None` for any other name.
+pub fn frame_index(name: &str) -> Option<usize> {
+    if is_frame_file_name(name) {
+        name["frame_".len()..name.len() - 4].parse().ok()
+    } else {
+        None
+    }
+}
+
 /// GIF frame delays are whole centiseconds: `fps` is rounded to the nearest representable delay
 /// (30 fps gives 3 cs, i.e. 33.3 fps on playback; GIF cannot say 3.33 cs).
 pub fn gif_delay_centiseconds(fps: f64) -> u16 {
@@ -70,6 +80,17 @@ pub fn gif_delay_centiseconds(fps: f64) -> u16 {
 /// Removes `frame_NNNNN.png` files (exactly that pattern) from `dir`, so that a run never
 /// leaves frames of an earlier, longer run beside its own. Returns how many it removed.
 pub fn remove_earlier_frames(dir: &Path) -> RenderResult<usize> {
+    remove_frame_files(dir, |_| true)
+}
+
+/// Removes the frame files numbered `first` and up from `dir`: what an earlier, longer run of
+/// a split job left past its end.
+fn remove_frames_from(dir: &Path, first: usize) -> RenderResult<usize> {
+    remove_frame_files(dir, |name| frame_index(name).is_none_or(|i| i >= first))
+}
+
+/// Removes the frame files of `dir` whose name `which` accepts.
+fn remove_frame_files(dir: &Path, which: impl Fn(&str) -> bool) -> RenderResult<usize> {
     let io = |source| RenderError::Output {
         path: dir.to_path_buf(),
         source,
@@ -81,7 +102,7 @@ pub fn remove_earlier_frames(dir: &Path) -> RenderResult<usize> {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        if is_frame_file_name(&name) && path.is_file() {
+        if is_frame_file_name(&name) && which(&name) && path.is_file() {
             std::fs::remove_file(&path).map_err(|source| RenderError::Output { path, source })?;
             removed += 1;
         }
@@ -114,6 +135,8 @@ pub struct FrameWriter {
     worker: Option<std::thread::JoinHandle<RenderResult<WriterStats>>>,
     /// Held while frames are written; dropped after the worker has finished.
     _lock: Option<FolderLock>,
+    /// Added to each frame's index to name its file: the first frame of a part (`spawn_part`).
+    index_offset: usize,
 }
 
 /// Where the frames go.
@@ -159,8 +182,37 @@ impl FrameWriter {
             },
             None => None,
         };
+        FrameWriter::start(plan.png_dir.clone(), gif, lock, 0)
+    }
+
+    /// Writes frames `frames` of a run of `total` into `dir`, beside the other parts of the
+    /// same run: `batch`'s job split by frames (docs/batch.md, "Sharding"). The sink's frame `i`
+    /// becomes `frame_{frames.start + i}.png`. The part's own lock keeps a second writer of the
+    /// same part out, not the other parts; only frames from `total` on (an earlier, longer
+    /// run's) are removed, and only by the last part, so no part removes another's frames.
+    pub fn spawn_part(dir: &Path, frames: Range<usize>, total: usize) -> RenderResult<FrameWriter> {
+        let io = |source| RenderError::Output {
+            path: dir.to_path_buf(),
+            source,
+        };
+        files::prepare_output_folder(dir).map_err(io)?;
+        let lock_name = format!(".marionette.{:05}-{:05}.lock", frames.start, frames.end);
+        let lock = FolderLock::acquire_named(dir, &lock_name).map_err(io)?;
+        let ours = |name: &str| frame_index(name).is_some_and(|i| frames.contains(&i));
+        report_stale(dir, files::remove_stale_partials(dir, ours))?;
+        if frames.end == total {
+            remove_frames_from(dir, total)?;
+        }
+        FrameWriter::start(Some(dir.to_path_buf()), None, Some(lock), frames.start)
+    }
+
+    fn start(
+        png_dir: Option<PathBuf>,
+        gif: Option<GifOut>,
+        lock: Option<FolderLock>,
+        index_offset: usize,
+    ) -> RenderResult<FrameWriter> {
         let (sender, receiver) = std::sync::mpsc::sync_channel::<Job>(2);
-        let png_dir = plan.png_dir.clone();
         let worker = std::thread::Builder::new()
             .name("frame writer".into())
             .spawn(move || write_frames(png_dir, gif, receiver))
@@ -172,6 +224,7 @@ impl FrameWriter {
             sender: Some(sender),
             worker: Some(worker),
             _lock: lock,
+            index_offset,
         })
     }
 
@@ -190,7 +243,7 @@ impl FrameWriter {
         let sent = self
             .sender
             .as_ref()
-            .map(|s| s.send(Job::Frame(index, image)).is_ok())
+            .map(|s| s.send(Job::Frame(index + self.index_offset, image)).is_ok())
             .unwrap_or(false);
         if sent {
             Ok(())

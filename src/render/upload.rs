@@ -81,6 +81,15 @@ impl UploadPath {
         UploadPath::ALL.into_iter().find(|p| p.name() == name)
     }
 
+    /// [`UploadPath::from_name`], or the error listing every name (`--upload`, and `upload`
+    /// in a batch manifest).
+    pub fn parse_name(text: &str) -> Result<UploadPath, String> {
+        UploadPath::from_name(text).ok_or_else(|| {
+            let names: Vec<&str> = UploadPath::ALL.iter().map(|s| s.name()).collect();
+            format!("expected one of {}, found {text:?}", names.join(", "))
+        })
+    }
+
     /// Why this device cannot run the path, if it cannot.
     pub fn unsupported_reason(self, ctx: &Context) -> Option<String> {
         match self {
