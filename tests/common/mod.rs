@@ -1,6 +1,7 @@
 //! Shared test harness. Each integration test file does `mod common;`.
 #![allow(dead_code)]
 
+pub mod batch;
 pub mod framing;
 pub mod gpu;
 pub mod mutation;
