@@ -6,7 +6,9 @@
 BUILD_PACKAGES := libshaderc-dev libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools fonts-dejavu-core
 # The glTF export's checks (docs/gltf.md): Node for Khronos' validator, Blender for the import.
 # The window tests (docs/viewer.md): an Xvfb server and xdotool for keys and resizes.
-TEST_PACKAGES := nodejs npm blender python3-numpy xvfb xdotool
+# The Slurm test (docs/batch.md): a single-node Slurm with munge, started on loopback from a
+# config under a temporary folder; procps for the `kill` that stops its daemons.
+TEST_PACKAGES := nodejs npm blender python3-numpy xvfb xdotool slurm-wlm munge procps
 CARGO ?= cargo
 
 # Run apt-get directly as root, through sudo otherwise.

@@ -222,10 +222,7 @@ fn a_shard_killed_mid_job_is_rerun_and_redoes_only_that_job() {
     common::note(&format!(
         "resume: after SIGKILL of shard 0/3 during job 3 ({killed}), the rerun skipped job 0 and redid job 3"
     ));
-    run_shards_at_once(&manifest, 3)
-        .iter()
-        .skip(1)
-        .for_each(drop);
+    run_shards_at_once(&manifest, 3);
     assert_same_frames(reference, &out, "killed and rerun");
     for job in SIX_JOBS {
         let leftovers: Vec<String> = std::fs::read_dir(out.join(job))
