@@ -257,3 +257,43 @@ fn status_before_any_run_counts_every_job_pending() {
         "{stdout}"
     );
 }
+
+#[test]
+fn failed_jobs_are_recorded_with_their_error_and_counted_by_status() {
+    // The stand-in ASF is empty: each job fails when its character is read (the Vulkan
+    // context is made first, so this runs on the validated device too).
+    let path = manifest(
+        "failed",
+        &format!(
+            "{GOOD_JOB}\n[[job]]\nname = \"two\"\nmesh = \"b.obj\"\nasf = \"s.asf\"\namc = \"run.amc\"\n"
+        ),
+    );
+    let output = batch(&path, &[]);
+    assert!(!output.status.success());
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        stdout.contains("batch: 2 job(s): 0 rendered, 0 skipped (done), 2 failed"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("failed: 1 two: reading the skeleton (--asf):")
+            && stdout.contains("s.asf:1: expected a `:root` section"),
+        "{stdout}"
+    );
+    assert!(stderr(&output).contains("2 job(s) failed"));
+    let status = batch(&path, &["--status"]);
+    let status = String::from_utf8_lossy(&status.stdout);
+    assert!(
+        status.starts_with("2 job(s): 0 done, 0 pending, 2 failed\n"),
+        "{status}"
+    );
+    let dir = path.parent().unwrap();
+    assert!(dir.join("out/one/failed.json").is_file());
+    assert!(!dir.join("out/one/done.json").exists());
+    // The next run retries them, saying why.
+    let again = stderr(&batch(&path, &[]));
+    assert!(
+        again.contains("batch: run 0 one: the last attempt failed: reading the skeleton"),
+        "{again}"
+    );
+}
