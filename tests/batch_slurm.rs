@@ -34,10 +34,14 @@ fn is_root() -> bool {
     std::fs::metadata("/proc/self").is_ok_and(|m| std::os::unix::fs::MetadataExt::uid(&m) == 0)
 }
 
-/// A port nobody listens on now, on loopback.
-fn free_port() -> u16 {
-    let listener = TcpListener::bind("127.0.0.1:0").expect("bind a loopback port");
-    listener.local_addr().unwrap().port()
+/// Two different ports nobody listens on now, on loopback (both held until both are known).
+fn free_ports() -> (u16, u16) {
+    let bind = || TcpListener::bind("127.0.0.1:0").expect("bind a loopback port");
+    let (a, b) = (bind(), bind());
+    (
+        a.local_addr().unwrap().port(),
+        b.local_addr().unwrap().port(),
+    )
 }
 
 /// The running daemons, stopped by PID (SIGTERM, then SIGKILL after 10 s) in reverse order of
@@ -178,7 +182,8 @@ fn start_cluster(programs: &Programs) -> Cluster {
         .expect("write the munge key");
     let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
     let conf = dir.join("slurm.conf");
-    std::fs::write(&conf, slurm_conf(&dir, free_port(), free_port(), cpus)).unwrap();
+    let (ctld_port, slurmd_port) = free_ports();
+    std::fs::write(&conf, slurm_conf(&dir, ctld_port, slurmd_port, cpus)).unwrap();
     let mut cluster = Cluster {
         dir: dir.clone(),
         conf: conf.clone(),

@@ -11,7 +11,7 @@ use std::process::{Command, Output};
 pub fn six_jobs(data: &Path, out: &str, extra: &str) -> String {
     let d = data.display();
     format!(
-        r#"# The acceptance manifest of docs/batch.md: 3 clips x 2 skinnings.
+        r#"# Issue 26's acceptance manifest (tests/common/batch.rs): 3 clips x 2 skinnings.
 [defaults]
 size = "96x96"
 frames = "0..32"
