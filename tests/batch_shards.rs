@@ -251,3 +251,41 @@ fn a_shard_killed_mid_job_is_rerun_and_redoes_only_that_job() {
     assert_eq!(log.matches("batch: skip ").count(), 5, "{log}");
     assert_same_frames(reference, &out, "repaired");
 }
+
+#[test]
+fn a_batch_job_writes_the_bytes_render_writes_with_the_same_flags() {
+    let data = require_shared_data!();
+    let reference = one_process(&data);
+    let out = scratch("render").join("out");
+    let rig = data.join("pinocchio/cmu02_nothumbs");
+    // Job 3 of the manifest, as render flags.
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_marionette"))
+        .arg("render")
+        .arg("--mesh")
+        .arg(data.join("mesh/sveta.obj"))
+        .arg("--rig")
+        .arg(rig.join("skeleton.out"))
+        .arg("--weights")
+        .arg(rig.join("attachment.out"))
+        .arg("--asf")
+        .arg(data.join("mocap/07.asf"))
+        .arg("--amc")
+        .arg(data.join("mocap/07_05.amc"))
+        .args(["--frames", "0..32", "--size", "96x96", "--camera", "fixed"])
+        .args(["--skinning", "dqs", "--quiet", "--out"])
+        .arg(&out)
+        .env("MARIONETTE_VALIDATION", "1")
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    for i in 0..SIX_JOBS_FRAMES {
+        let name = format!("frame_{i:05}.png");
+        let ours = std::fs::read(reference.join(SIX_JOBS[3]).join(&name)).unwrap();
+        let render = std::fs::read(out.join(&name)).unwrap();
+        assert!(ours == render, "{name} differs from render's");
+    }
+}
