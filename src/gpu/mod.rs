@@ -16,6 +16,7 @@ pub mod pass;
 pub mod pipeline;
 pub mod present;
 pub mod query;
+pub mod readback;
 pub mod recorder;
 pub mod ring;
 pub mod semaphore;

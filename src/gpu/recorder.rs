@@ -19,6 +19,22 @@ use super::error::{GpuError, GpuResult};
 use super::pipeline::{Pipeline, PipelineLayout};
 use super::query::TimestampPool;
 
+/// The one colour layer every copy in this project reads or writes.
+const COLOR_LAYER: vk::ImageSubresourceLayers = vk::ImageSubresourceLayers {
+    aspect_mask: vk::ImageAspectFlags::COLOR,
+    mip_level: 0,
+    base_array_layer: 0,
+    layer_count: 1,
+};
+
+fn extent_3d(extent: vk::Extent2D) -> vk::Extent3D {
+    vk::Extent3D {
+        width: extent.width,
+        height: extent.height,
+        depth: 1,
+    }
+}
+
 /// The most bytes one `vkCmdUpdateBuffer` may write (the Vulkan limit, not a device limit).
 pub const UPDATE_BUFFER_MAX_BYTES: usize = 65536;
 
@@ -55,12 +71,10 @@ impl<'a> Recorder<'a> {
         self.ctx
     }
 
-    pub fn device(&self) -> &ash::Device {
+    /// The device this buffer records for. Private: every command goes through a method, so no
+    /// safe function anywhere records into a raw handle.
+    fn device(&self) -> &ash::Device {
         self.ctx.device()
-    }
-
-    pub fn raw(&self) -> vk::CommandBuffer {
-        self.cmd
     }
 
     pub fn begin_label(&self, label: &str) {
@@ -329,6 +343,140 @@ impl<'a> Recorder<'a> {
             self.device().cmd_pipeline_barrier2(
                 self.cmd,
                 &vk::DependencyInfo::default().buffer_memory_barriers(barriers),
+            )
+        };
+    }
+
+    /// Makes `buffer`'s whole contents, written by `stage` with `access` in this submission,
+    /// visible to the host once the submission's fence signals: the one copy-to-host barrier
+    /// (the readbacks' copies, the capture path's storage writes). Callers say what wrote.
+    pub fn host_read_barrier(
+        &self,
+        buffer: &Buffer,
+        stage: vk::PipelineStageFlags2,
+        access: vk::AccessFlags2,
+    ) {
+        self.buffer_barriers(&[vk::BufferMemoryBarrier2::default()
+            .src_stage_mask(stage)
+            .src_access_mask(access)
+            .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+            .dst_access_mask(vk::AccessFlags2::HOST_READ)
+            .buffer(buffer.raw())
+            .offset(0)
+            .size(vk::WHOLE_SIZE)]);
+    }
+
+    /// Records image memory barriers (synchronization2). Crate-private: the barriers name raw
+    /// images, so only this layer's wrappers (`RenderTarget`, `ShadowMap`, a swapchain image)
+    /// build them; callers comment what each orders.
+    pub(crate) fn image_barriers(&self, barriers: &[vk::ImageMemoryBarrier2<'_>]) {
+        // SAFETY: recording; the barriers name live images (their owners keep them).
+        unsafe {
+            self.device().cmd_pipeline_barrier2(
+                self.cmd,
+                &vk::DependencyInfo::default().image_memory_barriers(barriers),
+            )
+        };
+    }
+
+    /// Begins dynamic rendering over the whole of `extent` into the attachments, whose images
+    /// the caller has moved into their layouts; viewport and scissor cover the whole area.
+    pub(crate) fn begin_rendering(
+        &self,
+        extent: vk::Extent2D,
+        colors: &[vk::RenderingAttachmentInfo<'_>],
+        depth: &vk::RenderingAttachmentInfo<'_>,
+    ) {
+        let area = vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent,
+        };
+        let rendering = vk::RenderingInfo::default()
+            .render_area(area)
+            .layer_count(1)
+            .color_attachments(colors)
+            .depth_attachment(depth);
+        // SAFETY: recording outside a rendering pass; the attachments' images are live and in
+        // the layouts the attachments name (the caller's barriers).
+        unsafe { self.device().cmd_begin_rendering(self.cmd, &rendering) };
+        self.set_viewport(area);
+    }
+
+    /// Ends the rendering pass `begin_rendering` began.
+    pub(crate) fn end_rendering(&self) {
+        // SAFETY: recording inside a rendering pass begun on this command buffer.
+        unsafe { self.device().cmd_end_rendering(self.cmd) };
+    }
+
+    /// Copies all of `src` (in TRANSFER_SRC_OPTIMAL) into `dst` (in TRANSFER_DST_OPTIMAL), texel
+    /// for texel: same extent, same texel order.
+    pub(crate) fn copy_image(&self, src: vk::Image, dst: vk::Image, extent: vk::Extent2D) {
+        let region = vk::ImageCopy::default()
+            .src_subresource(COLOR_LAYER)
+            .dst_subresource(COLOR_LAYER)
+            .extent(extent_3d(extent));
+        // SAFETY: recording outside a rendering pass; both images are live, in the layouts
+        // named, and at least `extent` large.
+        unsafe {
+            self.device().cmd_copy_image(
+                self.cmd,
+                src,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                dst,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[region],
+            )
+        };
+    }
+
+    /// Blits all of `src` into `dst` at the same size with NEAREST: every texel maps to one
+    /// texel, converted per texel (RGBA into BGRA).
+    pub(crate) fn blit_image(&self, src: vk::Image, dst: vk::Image, extent: vk::Extent2D) {
+        let corners = [
+            vk::Offset3D { x: 0, y: 0, z: 0 },
+            vk::Offset3D {
+                x: extent.width as i32,
+                y: extent.height as i32,
+                z: 1,
+            },
+        ];
+        let region = vk::ImageBlit::default()
+            .src_subresource(COLOR_LAYER)
+            .src_offsets(corners)
+            .dst_subresource(COLOR_LAYER)
+            .dst_offsets(corners);
+        // SAFETY: recording outside a rendering pass; both images are live, in the layouts
+        // named, and at least `extent` large.
+        unsafe {
+            self.device().cmd_blit_image(
+                self.cmd,
+                src,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                dst,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[region],
+                vk::Filter::NEAREST,
+            )
+        };
+    }
+
+    /// Copies all of `src` (colour, in TRANSFER_SRC_OPTIMAL) into `dst`, tightly packed rows.
+    pub(crate) fn copy_image_to_buffer(&self, src: vk::Image, extent: vk::Extent2D, dst: &Buffer) {
+        let region = vk::BufferImageCopy::default()
+            .buffer_offset(0)
+            .buffer_row_length(0)
+            .buffer_image_height(0)
+            .image_subresource(COLOR_LAYER)
+            .image_extent(extent_3d(extent));
+        // SAFETY: recording outside a rendering pass; the image is live and in the layout
+        // named; the buffer holds `extent` of 4-byte texels (the readback's size).
+        unsafe {
+            self.device().cmd_copy_image_to_buffer(
+                self.cmd,
+                src,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                dst.raw(),
+                &[region],
             )
         };
     }

@@ -9,7 +9,8 @@ use ash::vk;
 use super::context::Context;
 use super::error::{GpuError, GpuResult, VkCall};
 use super::image::{Image, subresource_range};
-use super::pass::{begin_rendering, cleared_depth_attachment};
+use super::pass::cleared_depth_attachment;
+use super::recorder::Recorder;
 
 /// The layout the map is sampled in, between its pass and the next frame's.
 pub const SHADOW_MAP_READ_LAYOUT: vk::ImageLayout = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
@@ -119,7 +120,7 @@ impl ShadowMap {
 
     /// Clears the map and begins a depth-only rendering pass into it; viewport and scissor cover
     /// the whole map.
-    pub fn begin_pass(&self, device: &ash::Device, cmd: vk::CommandBuffer) {
+    pub fn begin_pass(&self, rec: &Recorder<'_>) {
         let extent = self.depth.extent();
         // The previous use of this map was the fragment shader of a main pass (frame i - 2, this
         // slot's) sampling it, or nothing. Those reads must finish before the pass overwrites it
@@ -142,18 +143,12 @@ impl ShadowMap {
             .subresource_range(subresource_range(vk::ImageAspectFlags::DEPTH))];
         // The map is kept (STORE): the main pass samples it.
         let depth = cleared_depth_attachment(self.depth.view(), vk::AttachmentStoreOp::STORE);
-        // SAFETY: cmd is recording outside a rendering pass; the map's image is live.
-        unsafe {
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&barrier),
-            );
-        }
-        begin_rendering(device, cmd, extent, &[], &depth);
+        rec.image_barriers(&barrier);
+        rec.begin_rendering(extent, &[], &depth);
     }
 
     /// Ends the map's pass and makes its depth readable by the main pass's fragment shaders.
-    pub fn end_pass(&self, device: &ash::Device, cmd: vk::CommandBuffer) {
+    pub fn end_pass(&self, rec: &Recorder<'_>) {
         // Read-after-write: the depth writes of the pass (early and late fragment tests) must be
         // done and visible before a fragment shader samples the map, which moves from the
         // attachment layout to the read-only layout its descriptor names.
@@ -169,14 +164,8 @@ impl ShadowMap {
             .new_layout(SHADOW_MAP_READ_LAYOUT)
             .image(self.depth.raw())
             .subresource_range(subresource_range(vk::ImageAspectFlags::DEPTH))];
-        // SAFETY: pairs with begin_pass on the same recording command buffer; the image is live.
-        unsafe {
-            device.cmd_end_rendering(cmd);
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&barrier),
-            );
-        }
+        rec.end_rendering();
+        rec.image_barriers(&barrier);
     }
 
     pub fn size(&self) -> u32 {

@@ -50,8 +50,8 @@ impl EmptyPass {
     pub fn time(&self) -> GpuResult<f64> {
         let target = &self.target;
         self.pool.record_with(self.cmd, |rec| {
-            pass::begin_pass(rec.device(), rec.raw(), target, BACKGROUND);
-            pass::end_pass(rec.device(), rec.raw());
+            pass::begin_pass(rec, target, BACKGROUND);
+            pass::end_pass(rec);
             Ok(())
         })?;
         let started = Instant::now();

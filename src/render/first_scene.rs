@@ -16,10 +16,11 @@ use crate::gpu::buffer::Buffer;
 use crate::gpu::command::CommandPool;
 use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
 use crate::gpu::image::RenderTarget;
-use crate::gpu::pass::{self, Readback};
+use crate::gpu::pass;
 use crate::gpu::pipeline::{
     GraphicsPipelineDesc, Pipeline, PipelineLayout, vertex_attribute, vertex_binding,
 };
+use crate::gpu::readback::Readback;
 use crate::gpu::shaders::{self, ShaderModule};
 use crate::gpu::upload::{as_bytes, upload_indices, upload_vertices};
 
@@ -138,16 +139,16 @@ pub fn render_first_scene(
     // run_once waits for the fence, so every bound object outlives the submission.
     pool.run_once_with("first scene frame", |rec| {
         rec.begin_label("first scene pass");
-        pass::begin_pass(rec.device(), rec.raw(), &target, BACKGROUND);
+        pass::begin_pass(rec, &target, BACKGROUND);
         rec.bind_graphics_pipeline(&pipeline);
         rec.bind_descriptor_sets(&layout, 0, &[set], &[]);
         rec.bind_vertex_buffers(0, &[(&vertex_buffer, 0)]);
         rec.bind_index_buffer(&index_buffer, 0, vk::IndexType::UINT32);
         rec.draw_indexed(mesh.indices.len() as u32, 1);
-        pass::end_pass(rec.device(), rec.raw());
+        pass::end_pass(rec);
         rec.end_label();
         rec.begin_label("readback");
-        readback.record_copy(rec.device(), rec.raw(), &target);
+        readback.record_copy(rec, &target);
         rec.end_label();
         Ok(())
     })?;

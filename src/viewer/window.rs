@@ -15,9 +15,7 @@ use winit::raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::window::{Window, WindowId};
 
 use crate::character::Character;
-use crate::gpu::present::{
-    SWAPCHAIN_COPY_STAGES, ScreenshotBuffer, SwapchainImage, record_copy_to_swapchain,
-};
+use crate::gpu::present::{SWAPCHAIN_COPY_STAGES, SwapchainImage, record_copy_to_swapchain};
 use crate::gpu::semaphore::Semaphore;
 use crate::gpu::submit::Semaphores;
 use crate::gpu::surface::WindowHandles;
@@ -502,7 +500,7 @@ impl App {
             extent: gfx.swapchain.extent(),
         };
         let screenshot = match &shot_path {
-            Some(_) => Some(ScreenshotBuffer::new(&gfx.ctx, &target)?),
+            Some(_) => Some(target.readback(&gfx.ctx)?),
             None => None,
         };
         // 3. The frame, waiting for the image before its copy, signalling the image's
@@ -519,7 +517,6 @@ impl App {
         let framing = &gfx.framing;
         let camera = self.camera;
         let overlay = self.look.frame.overlay;
-        let device = gfx.ctx.device().clone();
         let shot = screenshot.as_ref();
         gfx.renderer.render_to(
             slot,
@@ -540,7 +537,7 @@ impl App {
             },
             &|rec, rendered| {
                 rec.begin_label("copy to the swapchain image");
-                record_copy_to_swapchain(&device, rec.raw(), rendered, &target, shot);
+                record_copy_to_swapchain(rec, rendered, &target, shot);
                 rec.end_label();
             },
             &semaphores,

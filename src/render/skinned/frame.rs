@@ -45,9 +45,7 @@ impl SkinnedRenderer {
         let finish = |rec: &Recorder<'_>| {
             if copy_out {
                 rec.begin_label("readback");
-                output
-                    .readback
-                    .record_copy(rec.device(), rec.raw(), &output.target);
+                output.readback.record_copy(rec, &output.target);
                 rec.end_label();
             }
         };
@@ -267,7 +265,7 @@ impl SkinnedRenderer {
             self.record_shadow_maps(rec, shadow, draw)?;
             rec.end_label();
         }
-        pass::begin_pass(rec.device(), rec.raw(), target, BACKGROUND);
+        pass::begin_pass(rec, target, BACKGROUND);
         let panels = if capture { 1 } else { self.panels() };
         for panel in 0..panels {
             if panels > 1 {
@@ -285,7 +283,7 @@ impl SkinnedRenderer {
                 hud.record(rec, draw.slot);
             }
         }
-        pass::end_pass(rec.device(), rec.raw());
+        pass::end_pass(rec);
         // Written out of index order: the pass's end (3) comes before the frame's end (2), so
         // the copy out is `t[2] - t[3]` and the readers of 0..=2 are unchanged.
         if let Some(pool) = &frame.timestamps {
@@ -293,15 +291,11 @@ impl SkinnedRenderer {
         }
         if capture {
             // The vertex shader's storage writes must reach the host after the fence.
-            let barrier = [vk::BufferMemoryBarrier2::default()
-                .src_stage_mask(vk::PipelineStageFlags2::VERTEX_SHADER)
-                .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
-                .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-                .dst_access_mask(vk::AccessFlags2::HOST_READ)
-                .buffer(self.capture.raw())
-                .offset(0)
-                .size(vk::WHOLE_SIZE)];
-            rec.buffer_barriers(&barrier);
+            rec.host_read_barrier(
+                &self.capture,
+                vk::PipelineStageFlags2::VERTEX_SHADER,
+                vk::AccessFlags2::SHADER_STORAGE_WRITE,
+            );
         }
         if !capture {
             finish(rec);
@@ -468,11 +462,11 @@ impl SkinnedRenderer {
                 .unwrap_or(&shadow.pipeline);
             let map = shadow.map(draw.slot, panel);
             rec.begin_label(&format!("shadow map, panel {panel}"));
-            map.begin_pass(rec.device(), rec.raw());
+            map.begin_pass(rec);
             rec.bind_descriptor_sets(layout, 0, &[self.frame_set.set], &[draw.light_scene_offset]);
             rec.bind_graphics_pipeline(pipeline);
             self.draw_mesh(rec, compare, layout, draw)?;
-            map.end_pass(rec.device(), rec.raw());
+            map.end_pass(rec);
             rec.end_label();
         }
         Ok(())

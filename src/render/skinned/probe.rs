@@ -139,7 +139,7 @@ impl SkinnedRenderer {
             frame.fence.reset()?;
             self.pool.record_with(frame.cmd, |rec| {
                 source.record_transfers(rec, ring_slot)?;
-                pass::begin_pass(rec.device(), rec.raw(), target, BACKGROUND);
+                pass::begin_pass(rec, target, BACKGROUND);
                 rec.bind_descriptor_sets(
                     &self.pipeline_layout,
                     0,
@@ -152,7 +152,7 @@ impl SkinnedRenderer {
                 source.bind_instance(rec, &self.pipeline_layout, ring_slot, 0)?;
                 // Non-indexed: every vertex runs exactly once per instance.
                 rec.draw(self.mesh.vertex_count, instances);
-                pass::end_pass(rec.device(), rec.raw());
+                pass::end_pass(rec);
                 Ok(())
             })?;
             let started = Instant::now();
