@@ -25,7 +25,7 @@ enum Command {
     Info(commands::info::Args),
     /// Render the built-in character's walk (no input files): out/demo/frame_*.png and demo.gif.
     Demo(Box<commands::demo::Args>),
-    /// Render a Pinocchio-rigged mesh animated by an AMC clip to PNG frames (and a GIF).
+    /// Render a mesh rigged by `rig` (or by Pinocchio) animated by an AMC clip to PNG frames (and a GIF).
     Render(Box<commands::render::Args>),
     /// Write the mesh skinned at one AMC frame as OBJ (CPU reference, or --gpu).
     Skin(Box<commands::skin::Args>),

@@ -1,6 +1,6 @@
 //! The whole fit in one call: mesh → distance field and medial spheres → graph → search →
 //! split → refinement → short branches → joints in mesh coordinates; and the rig files made from
-//! it, in memory (docs/rigging.md, "The pipeline"). Deterministic.
+//! it, in memory (docs/rigging.md, its opening list of the stages). Deterministic.
 
 use std::time::{Duration, Instant};
 

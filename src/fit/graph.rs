@@ -1,6 +1,6 @@
 //! The graph the search embeds the skeleton into: one vertex per medial sphere centre, one edge
 //! per connection the geometric stage allowed, weighted by the Euclidean length between centres,
-//! with every shortest path precomputed (docs/rigging.md, "The graph and its shortest paths").
+//! with every shortest path precomputed (docs/rigging.md, "The graph and the search").
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
