@@ -62,7 +62,9 @@ impl FrameStats {
     }
 }
 
-fn median(values: &mut [f64]) -> Option<f64> {
+/// The median of `values` (the mean of the middle two for an even count), `None` for none: the
+/// one median of the viewer, for the HUD and the closing summary alike.
+pub fn median(values: &mut [f64]) -> Option<f64> {
     if values.is_empty() {
         return None;
     }
@@ -75,10 +77,73 @@ fn median(values: &mut [f64]) -> Option<f64> {
     })
 }
 
+/// How many frames the closing summary's medians cover: the latest ones. A bound, so a window
+/// left open for hours holds the same memory as one open for a minute (about a minute of
+/// frames at 60 Hz, 8 bytes each per series).
+pub const SUMMARY_FRAMES: usize = 4096;
+
+/// One span's seconds (acquire, present, CPU, GPU, copy) over the latest [`SUMMARY_FRAMES`]
+/// frames.
+#[derive(Debug, Default)]
+pub struct Series {
+    values: VecDeque<f64>,
+}
+
+impl Series {
+    pub fn push(&mut self, seconds: f64) {
+        if self.values.len() == SUMMARY_FRAMES {
+            self.values.pop_front();
+        }
+        self.values.push_back(seconds);
+    }
+
+    pub fn last(&self) -> Option<f64> {
+        self.values.back().copied()
+    }
+
+    /// The median of the frames held, `None` when none was pushed.
+    pub fn median(&self) -> Option<f64> {
+        let mut sorted: Vec<f64> = self.values.iter().copied().collect();
+        median(&mut sorted)
+    }
+}
+
+/// The closing summary's five series.
+#[derive(Debug, Default)]
+pub struct FrameTimes {
+    pub acquire: Series,
+    pub present: Series,
+    pub cpu: Series,
+    pub gpu: Series,
+    /// GPU seconds of each frame's copy into its swapchain image (timestamps).
+    pub copy: Series,
+}
+
 #[cfg(test)]
 mod tests {
-    use super::FrameStats;
+    use super::{FrameStats, SUMMARY_FRAMES, Series, median};
     use std::time::{Duration, Instant};
+
+    #[test]
+    fn a_series_keeps_only_the_latest_frames() {
+        let mut series = Series::default();
+        assert_eq!(series.median(), None);
+        // 0, 1, ..., 2 * SUMMARY_FRAMES - 1: the window holds the upper half, whose median is
+        // the mean of its middle two, SUMMARY_FRAMES * 1.5 - 0.5.
+        for i in 0..2 * SUMMARY_FRAMES {
+            series.push(i as f64);
+        }
+        assert_eq!(series.values.len(), SUMMARY_FRAMES);
+        assert_eq!(series.last(), Some((2 * SUMMARY_FRAMES - 1) as f64));
+        assert_eq!(series.median(), Some(SUMMARY_FRAMES as f64 * 1.5 - 0.5));
+    }
+
+    #[test]
+    fn the_median_of_an_even_count_is_the_mean_of_the_middle_two() {
+        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), Some(2.5));
+        assert_eq!(median(&mut [3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(&mut []), None);
+    }
 
     #[test]
     fn eleven_frames_a_tenth_of_a_second_apart_are_ten_fps_with_the_middle_time() {

@@ -16,6 +16,7 @@ use winit::window::{Window, WindowId};
 
 use crate::character::Character;
 use crate::gpu::present::{SWAPCHAIN_COPY_STAGES, SwapchainImage, record_copy_to_swapchain};
+use crate::gpu::readback::Readback;
 use crate::gpu::semaphore::Semaphore;
 use crate::gpu::submit::Semaphores;
 use crate::gpu::surface::WindowHandles;
@@ -23,6 +24,7 @@ use crate::gpu::swapchain::{Acquired, PresentMode, Swapchain};
 use crate::gpu::{Context, ContextOptions, ValidationCounter};
 use crate::render::framing::{CameraMode, Framing};
 use crate::render::hud::{BACKING_COLOR, HudLayout, scale_for};
+use crate::render::output::write_atomic;
 use crate::render::overlay::{Overlay, skeleton_geometry, skeleton_vertex_capacity};
 use crate::render::skinned::{
     FRAMES_IN_FLIGHT, RendererOptions, SkinnedMesh, SkinnedRenderer, UploadOptions,
@@ -32,7 +34,7 @@ use crate::render::{RenderError, RenderResult};
 
 use super::controls::{Action, CONTROLS, key_action};
 use super::state::{CameraOffset, Look, Playback};
-use super::stats::{FrameStats, Summary};
+use super::stats::{FrameStats, FrameTimes, Summary};
 
 /// What `view` asks of the window loop.
 #[derive(Clone, Debug)]
@@ -114,6 +116,20 @@ impl Drop for Gfx {
     }
 }
 
+/// A frame between its acquire and its present.
+struct FrameInFlight {
+    /// Presented frames before this one.
+    index: usize,
+    slot: usize,
+    image_index: u32,
+    suboptimal: bool,
+    image_available: vk::Semaphore,
+    target: SwapchainImage,
+    acquire_seconds: f64,
+    /// After the acquire: the CPU time counts from here to the present.
+    started: Instant,
+}
+
 struct App {
     character: Character,
     look: Look,
@@ -137,13 +153,8 @@ struct App {
     summary: Summary,
     /// What the HUD prints: `summary` as of its last refresh (four times a second).
     shown: Summary,
-    /// Every frame's numbers, for the closing summary.
-    acquire_times: Vec<f64>,
-    present_times: Vec<f64>,
-    cpu_times: Vec<f64>,
-    gpu_times: Vec<f64>,
-    /// GPU seconds of each frame's copy into its swapchain image (timestamps).
-    copy_times: Vec<f64>,
+    /// The latest frames' numbers, for the closing summary (bounded).
+    times: FrameTimes,
     hud_refreshed: Option<Instant>,
     shots_taken: usize,
     shot_requested: bool,
@@ -177,11 +188,7 @@ impl App {
             stats: FrameStats::default(),
             summary: Summary::default(),
             shown: Summary::default(),
-            acquire_times: Vec::new(),
-            present_times: Vec::new(),
-            cpu_times: Vec::new(),
-            gpu_times: Vec::new(),
-            copy_times: Vec::new(),
+            times: FrameTimes::default(),
             hud_refreshed: None,
             shots_taken: 0,
             shot_requested: false,
@@ -210,11 +217,11 @@ impl App {
             presented: self.presented,
             seconds: self.started.elapsed().as_secs_f64(),
             present_mode,
-            acquire: median(&mut self.acquire_times),
-            present: median(&mut self.present_times),
-            cpu: median(&mut self.cpu_times),
-            gpu: (!self.gpu_times.is_empty()).then(|| median(&mut self.gpu_times)),
-            copy: (!self.copy_times.is_empty()).then(|| median(&mut self.copy_times)),
+            acquire: self.times.acquire.median().unwrap_or(0.0),
+            present: self.times.present.median().unwrap_or(0.0),
+            cpu: self.times.cpu.median().unwrap_or(0.0),
+            gpu: self.times.gpu.median(),
+            copy: self.times.copy.median(),
             swapchains_created: self.swapchains_created,
             validation: self.counter.clone(),
         }
@@ -441,6 +448,7 @@ impl App {
     }
 
     /// Draws and presents one frame (the steps of the module comment).
+    /// One presented frame in four steps: acquire, record, present, save.
     fn draw(&mut self) -> RenderResult<()> {
         if self.minimised || self.gfx.is_none() {
             return Ok(());
@@ -460,27 +468,59 @@ impl App {
             self.shown = self.summary;
             self.hud_refreshed = Some(now);
         }
-        let hud = {
-            let gfx = self.gfx.as_ref().expect("checked above");
-            self.hud_layout(gfx.swapchain.extent(), gfx.renderer.panel_extent().width)
-        };
-
         let index = self.presented;
-        let slot = index % FRAMES_IN_FLIGHT;
         let (shot_path, by_key) = match self.screenshot_path(index) {
             Some((path, by_key)) => (Some(path), by_key),
             None => (None, false),
         };
-        let gfx = self.gfx.as_mut().expect("checked above");
-        // 1. The slot's previous frame is done: its semaphore, target and slices are free.
+        let Some(frame) = self.acquire(index)? else {
+            return Ok(());
+        };
+        let screenshot = match &shot_path {
+            Some(_) => Some(frame.target.readback(&self.gfx()?.ctx)?),
+            None => None,
+        };
+        self.record(&frame, screenshot.as_ref())?;
+        self.present(&frame)?;
+        if let (Some(path), Some(readback)) = (shot_path, screenshot) {
+            self.save(&frame, &path, readback, by_key)?;
+        }
+        self.presented += 1;
+        let elapsed = self.last_frame.elapsed().as_secs_f64();
+        self.last_frame = Instant::now();
+        // Test runs step one output frame per presented frame; otherwise the clock leads.
+        let frames = match self.options.frames {
+            Some(_) => 1.0,
+            None => elapsed * self.character.timing.fps,
+        };
+        self.playback.advance(frames);
+        Ok(())
+    }
+
+    fn gfx(&mut self) -> RenderResult<&mut Gfx> {
+        self.gfx
+            .as_mut()
+            .ok_or_else(|| RenderError::Window("the window has no renderer".into()))
+    }
+
+    /// Step 1: waits for the slot's previous frame (its semaphore, target and slices are then
+    /// free), updates the slot's HUD and acquires a swapchain image; `None` when the swapchain
+    /// is out of date (rebuilt before the next redraw).
+    fn acquire(&mut self, index: usize) -> RenderResult<Option<FrameInFlight>> {
+        let slot = index % FRAMES_IN_FLIGHT;
+        let hud = {
+            let gfx = self.gfx()?;
+            let (extent, panel) = (gfx.swapchain.extent(), gfx.renderer.panel_extent().width);
+            self.hud_layout(extent, panel)
+        };
+        let gfx = self.gfx.as_mut().expect("gfx() checked it");
         gfx.renderer.wait_slot(slot)?;
         if let Some(gpu) = gfx.renderer.slot_gpu_times(slot)? {
-            self.gpu_times.push(gpu.total);
-            self.copy_times.push(gpu.copy_out);
+            self.times.gpu.push(gpu.total);
+            self.times.copy.push(gpu.copy_out);
         }
         // The slot's own HUD buffer is free too: no other frame in flight is waited for.
         gfx.renderer.update_hud(slot, &hud)?;
-        // 2. An image to draw into.
         let acquiring = Instant::now();
         let image_available = gfx.image_available[slot].raw();
         let (image_index, suboptimal) = match gfx.swapchain.acquire(image_available)? {
@@ -489,38 +529,48 @@ impl App {
                 // Nothing was acquired and the semaphore stays unsignalled: rebuild and try
                 // again on the next redraw.
                 self.stale = true;
-                return Ok(());
+                return Ok(None);
             }
         };
-        let acquire_seconds = acquiring.elapsed().as_secs_f64();
-        let frame_started = Instant::now();
-        let target = SwapchainImage {
-            image: gfx.swapchain.image(image_index),
-            format: gfx.swapchain.format(),
-            extent: gfx.swapchain.extent(),
-        };
-        let screenshot = match &shot_path {
-            Some(_) => Some(target.readback(&gfx.ctx)?),
-            None => None,
-        };
-        // 3. The frame, waiting for the image before its copy, signalling the image's
-        // "render finished" when done.
-        let render_finished = gfx.swapchain.render_finished(image_index);
-        let waits = [(image_available, SWAPCHAIN_COPY_STAGES)];
-        let signals = [render_finished];
+        Ok(Some(FrameInFlight {
+            index,
+            slot,
+            image_index,
+            suboptimal,
+            image_available,
+            target: SwapchainImage {
+                image: gfx.swapchain.image(image_index),
+                format: gfx.swapchain.format(),
+                extent: gfx.swapchain.extent(),
+            },
+            acquire_seconds: acquiring.elapsed().as_secs_f64(),
+            started: Instant::now(),
+        }))
+    }
+
+    /// Step 2: records and submits the frame, waiting for the image before its copy and
+    /// signalling the image's "render finished" when done; with `screenshot`, the image is
+    /// also copied into it.
+    fn record(&mut self, frame: &FrameInFlight, screenshot: Option<&Readback>) -> RenderResult<()> {
+        let output_frame = self.playback.frame();
+        let camera = self.camera;
+        let overlay = self.look.frame.overlay;
+        let character = &self.character;
+        let gfx = self
+            .gfx
+            .as_mut()
+            .ok_or_else(|| RenderError::Window("the window has no renderer".into()))?;
+        let waits = [(frame.image_available, SWAPCHAIN_COPY_STAGES)];
+        let signals = [gfx.swapchain.render_finished(frame.image_index)];
         let semaphores = Semaphores {
             wait: &waits,
             signal: &signals,
         };
-        let output_frame = self.playback.frame();
-        let character = &self.character;
         let framing = &gfx.framing;
-        let camera = self.camera;
-        let overlay = self.look.frame.overlay;
-        let shot = screenshot.as_ref();
+        let target = &frame.target;
         gfx.renderer.render_to(
-            slot,
-            index,
+            frame.slot,
+            frame.index,
             |input| {
                 let mut animator = character.animator();
                 animator.pose(output_frame);
@@ -537,59 +587,60 @@ impl App {
             },
             &|rec, rendered| {
                 rec.begin_label("copy to the swapchain image");
-                record_copy_to_swapchain(rec, rendered, &target, shot);
+                record_copy_to_swapchain(rec, rendered, target, screenshot);
                 rec.end_label();
             },
             &semaphores,
         )?;
-        // 4. Present once the frame is done.
+        Ok(())
+    }
+
+    /// Step 3: presents once the frame is done, and keeps the frame's timings.
+    fn present(&mut self, frame: &FrameInFlight) -> RenderResult<()> {
         let presenting = Instant::now();
-        let present_stale = gfx.swapchain.present(image_index)?;
+        let present_stale = self.gfx()?.swapchain.present(frame.image_index)?;
         let present_seconds = presenting.elapsed().as_secs_f64();
-        if suboptimal || present_stale {
+        if frame.suboptimal || present_stale {
             self.stale = true;
         }
-        let cpu = frame_started.elapsed().as_secs_f64();
-        self.acquire_times.push(acquire_seconds);
-        self.present_times.push(present_seconds);
-        self.cpu_times.push(cpu);
-        self.stats
-            .push(Instant::now(), cpu, self.gpu_times.last().copied());
+        let cpu = frame.started.elapsed().as_secs_f64();
+        self.times.acquire.push(frame.acquire_seconds);
+        self.times.present.push(present_seconds);
+        self.times.cpu.push(cpu);
+        self.stats.push(Instant::now(), cpu, self.times.gpu.last());
         self.summary = self.stats.summary();
+        Ok(())
+    }
 
-        if let (Some(path), Some(mut buffer)) = (shot_path, screenshot) {
-            gfx.renderer.wait_slot(slot)?;
-            let image = buffer.to_image()?;
-            image.save(&path).map_err(|e| RenderError::Encode {
-                path: path.clone(),
-                message: e.to_string(),
-            })?;
-            println!(
-                "screenshot {} {}x{} frame {} upload {} skinning {} overlay {:?}",
-                path.display(),
-                image.width(),
-                image.height(),
-                output_frame,
-                gfx.renderer.upload(),
-                self.look.skinning_name(),
-                overlay
-            );
-            self.last_saved = path.file_name().map(|n| n.to_string_lossy().into_owned());
-            if by_key {
-                self.shot_requested = false;
-                self.shots_taken += 1;
-            }
+    /// Step 4: saves the frame's screenshot once its copy is done.
+    fn save(
+        &mut self,
+        frame: &FrameInFlight,
+        path: &std::path::Path,
+        mut readback: Readback,
+        by_key: bool,
+    ) -> RenderResult<()> {
+        let output_frame = self.playback.frame();
+        let gfx = self.gfx()?;
+        gfx.renderer.wait_slot(frame.slot)?;
+        let upload = gfx.renderer.upload();
+        let image = readback.to_image()?;
+        save_screenshot(path, &image)?;
+        println!(
+            "screenshot {} {}x{} frame {} upload {} skinning {} overlay {:?}",
+            path.display(),
+            image.width(),
+            image.height(),
+            output_frame,
+            upload,
+            self.look.skinning_name(),
+            self.look.frame.overlay
+        );
+        self.last_saved = path.file_name().map(|n| n.to_string_lossy().into_owned());
+        if by_key {
+            self.shot_requested = false;
+            self.shots_taken += 1;
         }
-
-        self.presented += 1;
-        let elapsed = self.last_frame.elapsed().as_secs_f64();
-        self.last_frame = Instant::now();
-        // Test runs step one output frame per presented frame; otherwise the clock leads.
-        let frames = match self.options.frames {
-            Some(_) => 1.0,
-            None => elapsed * self.character.timing.fps,
-        };
-        self.playback.advance(frames);
         Ok(())
     }
 
@@ -780,10 +831,15 @@ impl ApplicationHandler for App {
     }
 }
 
-fn median(values: &mut [f64]) -> f64 {
-    if values.is_empty() {
-        return 0.0;
-    }
-    values.sort_by(f64::total_cmp);
-    values[values.len() / 2]
+/// Encodes a screenshot in the format its extension names (as `image::save` would) and writes
+/// it through the atomic-write helper, so an interrupted run never leaves half a file.
+fn save_screenshot(path: &std::path::Path, image: &image::RgbaImage) -> RenderResult<()> {
+    let encode = |e: image::ImageError| RenderError::Encode {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let format = image::ImageFormat::from_path(path).map_err(encode)?;
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    image.write_to(&mut bytes, format).map_err(encode)?;
+    write_atomic(path, bytes.get_ref())
 }
