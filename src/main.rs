@@ -35,6 +35,8 @@ enum Command {
     ExportGltf(Box<commands::export_gltf::Args>),
     /// Write the ASF rest pose as a Pinocchio input skeleton, with its joint map.
     ExportPinocchio(commands::export_pinocchio::Args),
+    /// Convert motion capture: ASF/AMC to BVH, or BVH to ASF/AMC.
+    Convert(commands::convert::Args),
     /// Fit a skeleton into a mesh and weight it: skeleton.out, attachment.out, joint_names.txt.
     Rig(commands::rig::Args),
     /// Compute bone heat weights for a mesh and a fitted skeleton (writes attachment.out).
@@ -59,6 +61,7 @@ fn main() -> std::process::ExitCode {
         Command::Pose(args) => commands::pose::run(args, &globals),
         Command::ExportGltf(args) => commands::export_gltf::run(*args, &globals),
         Command::ExportPinocchio(args) => commands::export_pinocchio::run(args, &globals),
+        Command::Convert(args) => commands::convert::run(args, &globals),
         Command::Rig(args) => commands::rig::run(args, &globals),
         Command::Weights(args) => commands::weights::run(args, &globals),
         Command::Bench(args) => commands::bench::run(*args, &globals),

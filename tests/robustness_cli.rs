@@ -53,34 +53,73 @@ fn env_number(name: &str, default: u64) -> u64 {
         .unwrap_or(default)
 }
 
+/// The arguments of one run before the inputs, given its scratch folder (where outputs go).
+type Arguments = fn(&Path) -> Vec<std::ffi::OsString>;
+
+/// `skin` poses one frame and writes it: every input is read and checked as `render` does.
+fn skin_arguments(dir: &Path) -> Vec<std::ffi::OsString> {
+    let mut args: Vec<std::ffi::OsString> = ["skin", "--frame", "1", "--frames", "1..9", "--out"]
+        .iter()
+        .map(Into::into)
+        .collect();
+    args.push(dir.join("posed.obj").into());
+    args
+}
+
+/// `convert --bvh` reads the BVH and writes the ASF and AMC it converts to.
+fn convert_arguments(dir: &Path) -> Vec<std::ffi::OsString> {
+    vec![
+        "convert".into(),
+        "--out-asf".into(),
+        dir.join("o.asf").into(),
+        "--out-amc".into(),
+        dir.join("o.amc").into(),
+    ]
+}
+
 #[test]
 fn mutated_inputs_through_the_cli_end_in_clean_errors_or_success() {
     let data =
         require_shared_data!("mutated_inputs_through_the_cli_end_in_clean_errors_or_success");
-    let scratch = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/target/test-scratch/robustness-cli"
-    ));
-    let _ = std::fs::remove_dir_all(&scratch);
-    std::fs::create_dir_all(&scratch).expect("scratch");
     let pinocchio = data.join("pinocchio/cmu02_nothumbs");
-    let inputs: Vec<Input> = [
+    let inputs = [
         ("--mesh", data.join("mesh/sveta.obj")),
         ("--weights", pinocchio.join("attachment.out")),
         ("--rig", pinocchio.join("skeleton.out")),
         ("--asf", data.join("mocap/02.asf")),
         ("--amc", data.join("mocap/02_01.amc")),
         ("--joint-map", pinocchio.join("joint_names.txt")),
-    ]
-    .into_iter()
-    .map(|(flag, path)| Input {
-        flag,
-        bytes: std::fs::read(&path).expect("shared input"),
-        path,
-    })
-    .collect();
+    ];
+    run_suite("robustness-cli", &inputs, skin_arguments, CASES);
+}
 
-    let cases = env_number("ROBUSTNESS_CLI_CASES", CASES as u64) as usize;
+/// The BVH reader through `convert`, the same mutations (docs/formats.md, "Robustness test").
+#[test]
+fn mutated_bvh_through_convert_ends_in_clean_errors_or_success() {
+    let data = require_shared_data!();
+    let inputs = [("--bvh", data.join("mocap/02_03.bvh"))];
+    run_suite("robustness-cli-bvh", &inputs, convert_arguments, BVH_CASES);
+}
+
+/// BVH cases: one input, so fewer cases cover it as densely as the six inputs of the walk.
+const BVH_CASES: usize = 100;
+
+fn run_suite(name: &str, inputs: &[(&'static str, PathBuf)], arguments: Arguments, cases: usize) {
+    let scratch =
+        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/target/test-scratch")).join(name);
+    let _ = std::fs::remove_dir_all(&scratch);
+    std::fs::create_dir_all(&scratch).expect("scratch");
+    let inputs: Vec<Input> = inputs
+        .iter()
+        .cloned()
+        .map(|(flag, path)| Input {
+            flag,
+            bytes: std::fs::read(&path).expect("shared input"),
+            path,
+        })
+        .collect();
+
+    let cases = env_number("ROBUSTNESS_CLI_CASES", cases as u64) as usize;
     let seed = env_number("ROBUSTNESS_CLI_SEED", SEED);
     let mut rng = Rng(seed);
     // The cases are generated up front (deterministic), then run two at a time.
@@ -111,7 +150,7 @@ fn mutated_inputs_through_the_cli_end_in_clean_errors_or_success() {
                             let dir = scratch.join(format!("w{worker}-{k}"));
                             (
                                 *which,
-                                run_case(inputs, *which, bytes, &dir)
+                                run_case(inputs, *which, bytes, &dir, arguments)
                                     .map_err(|e| format!("{} ({how}): {e}", inputs[*which].flag)),
                             )
                         })
@@ -138,7 +177,7 @@ fn mutated_inputs_through_the_cli_end_in_clean_errors_or_success() {
         }
     }
     eprintln!(
-        "robustness_cli (seed {seed:#x}): {} runs in {:.1} s: {} clean errors ({} naming the mutated file), {} exit 0, {} failures (panics, signals, hangs, unnamed errors)",
+        "{name} (seed {seed:#x}): {} runs in {:.1} s: {} clean errors ({} naming the mutated file), {} exit 0, {} failures (panics, signals, hangs, unnamed errors)",
         counts.runs,
         started.elapsed().as_secs_f64(),
         counts.clean_errors,
@@ -151,15 +190,20 @@ fn mutated_inputs_through_the_cli_end_in_clean_errors_or_success() {
 }
 
 /// Runs `skin` with input `which` replaced by `bytes`; an Err is a failure, described.
-fn run_case(inputs: &[Input], which: usize, bytes: &[u8], dir: &Path) -> Result<Outcome, String> {
+fn run_case(
+    inputs: &[Input],
+    which: usize,
+    bytes: &[u8],
+    dir: &Path,
+    arguments: Arguments,
+) -> Result<Outcome, String> {
     std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
     let mutated = dir.join(inputs[which].path.file_name().expect("name"));
     std::fs::write(&mutated, bytes).map_err(|e| e.to_string())?;
     let mut cmd = Command::new("prlimit");
     cmd.arg(format!("--as={MEMORY_CAP_BYTES}"))
         .arg(env!("CARGO_BIN_EXE_marionette"))
-        .args(["skin", "--frame", "1", "--frames", "1..9", "--out"])
-        .arg(dir.join("posed.obj"));
+        .args(arguments(dir));
     let mut paths = Vec::new();
     for (k, input) in inputs.iter().enumerate() {
         let path = if k == which {

@@ -3,6 +3,7 @@
 pub mod args;
 pub mod bench;
 pub mod character;
+pub mod convert;
 pub mod demo;
 pub mod export_gltf;
 pub mod export_pinocchio;

@@ -1,4 +1,4 @@
-//! File formats: ASF, AMC, Pinocchio files and OBJ. Pure CPU, no Vulkan.
+//! File formats: ASF, AMC, BVH, Pinocchio files and OBJ. Pure CPU, no Vulkan.
 //!
 //! Every reader returns a [`FormatError`] that prints as `path:line: expected ..., found ...`
 //! (plus a hint where one helps) and collects [`Warning`]s for what it accepted but changed.
@@ -6,6 +6,7 @@
 
 pub mod amc;
 pub mod asf;
+pub mod bvh;
 pub mod error;
 pub mod obj;
 pub mod pinocchio;
@@ -13,6 +14,7 @@ pub mod text;
 
 pub use amc::{Amc, AmcFrame, write_amc};
 pub use asf::{AngleUnit, Asf, AsfBone, AsfRoot, Axis, Dof, Units, write_asf};
+pub use bvh::{Bvh, BvhJoint, Channel, write_bvh};
 pub use error::{FormatError, Warning};
 pub use obj::{ObjMesh, ObjVertex, write_obj};
 pub use pinocchio::{

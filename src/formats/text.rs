@@ -198,6 +198,7 @@ pub enum FileKind {
     InputSkeleton,
     JointMap,
     Obj,
+    Bvh,
 }
 
 impl FileKind {
@@ -210,6 +211,7 @@ impl FileKind {
             FileKind::InputSkeleton => "a Pinocchio input skeleton (name x y z parentName)",
             FileKind::JointMap => "a joint map (joint bone_name bone_id parent)",
             FileKind::Obj => "an OBJ mesh",
+            FileKind::Bvh => "a BVH file (HIERARCHY, MOTION)",
         }
     }
 }
@@ -225,6 +227,9 @@ pub fn sniff(text: &str) -> Option<FileKind> {
     let sections = std::iter::once(first).chain(lines.clone());
     for line in sections.take(100) {
         let lower = line.to_ascii_lowercase();
+        if lower == "hierarchy" || lower.starts_with("root ") {
+            return Some(FileKind::Bvh);
+        }
         if lower.starts_with(":bonedata") || lower.starts_with(":hierarchy") || lower == ":root" {
             return Some(FileKind::Asf);
         }

@@ -15,11 +15,13 @@
 //! way Pinocchio's input skeleton does when nothing is dropped, and a CMU skeleton has 31 bones.
 
 pub mod adapt;
+pub mod bvh;
 pub mod error;
 pub mod export;
 pub mod fk;
 pub mod mapping;
 pub mod motion;
+pub mod names;
 pub mod retarget;
 pub mod skeleton;
 
