@@ -14,6 +14,8 @@ use marionette::render::upload::{Skinning, UploadPath};
 use marionette::render::views::{View, view_colors, view_legend};
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 
+use super::capture::BvhArgs;
+
 /// How errors name the rig files that `render` and `skin` compute when they are not given.
 pub const RIGGED_SKELETON: &str = "skeleton.out (fitted by marionette)";
 pub const RIGGED_ATTACHMENT: &str = "attachment.out (computed by marionette)";
@@ -32,12 +34,24 @@ pub struct CharacterArgs {
     /// The skeleton fitted into the mesh (skeleton.out, from `marionette rig` or Pinocchio).
     #[arg(long, value_name = "skeleton.out", requires = "weights")]
     pub rig: Option<PathBuf>,
-    /// The ASF skeleton.
-    #[arg(long, value_name = "S.asf")]
-    pub asf: PathBuf,
-    /// The AMC motion.
-    #[arg(long, value_name = "M.amc")]
-    pub amc: PathBuf,
+    /// The ASF skeleton (or --bvh).
+    #[arg(
+        long,
+        value_name = "S.asf",
+        required_unless_present = "bvh",
+        requires = "amc"
+    )]
+    pub asf: Option<PathBuf>,
+    /// The AMC motion (or --bvh).
+    #[arg(
+        long,
+        value_name = "M.amc",
+        required_unless_present = "bvh",
+        requires = "asf"
+    )]
+    pub amc: Option<PathBuf>,
+    #[command(flatten)]
+    pub bvh: BvhArgs,
     /// Which ASF bone ends at each fitted joint (joint_names.txt format); inferred when absent.
     #[arg(long, value_name = "FILE", requires = "rig")]
     pub joint_map: Option<PathBuf>,
@@ -63,15 +77,19 @@ pub struct MotionArgs {
     /// Output frames per second.
     #[arg(long, default_value_t = 30.0)]
     pub fps: f64,
-    /// Frames per second of the capture.
-    #[arg(long, default_value_t = 120.0)]
-    pub source_fps: f64,
+    /// Frames per second of the capture (default: a BVH's Frame Time; 120 for an AMC, CMU's
+    /// rate, since AMC files do not say).
+    #[arg(long)]
+    pub source_fps: Option<f64>,
 }
 
 impl CharacterArgs {
     /// Every input file, for refusing an output that would overwrite one.
     pub fn paths(&self) -> Vec<&std::path::Path> {
-        let mut paths = vec![self.mesh.as_path(), self.asf.as_path(), self.amc.as_path()];
+        let mut paths = vec![self.mesh.as_path()];
+        paths.extend(self.asf.as_deref());
+        paths.extend(self.amc.as_deref());
+        paths.extend(self.bvh.bvh.as_deref());
         paths.extend(self.weights.as_deref());
         paths.extend(self.rig.as_deref());
         paths.extend(self.joint_map.as_deref());
@@ -133,7 +151,21 @@ impl OverlayArg {
 }
 
 impl CharacterArgs {
-    pub fn spec(&self) -> anyhow::Result<CharacterSpec> {
+    /// The capture's files named for messages: the ASF and AMC, or the BVH for both.
+    pub fn capture_paths(&self) -> (PathBuf, PathBuf) {
+        match (&self.bvh.bvh, &self.asf, &self.amc) {
+            (Some(bvh), _, _) => (bvh.clone(), bvh.clone()),
+            (None, asf, amc) => (
+                asf.clone().unwrap_or_default(),
+                amc.clone().unwrap_or_default(),
+            ),
+        }
+    }
+
+    /// The character's inputs and choices; `source_fps` is the capture's rate
+    /// ([`super::capture::Capture::source_fps`]).
+    pub fn spec(&self, source_fps: f64) -> anyhow::Result<CharacterSpec> {
+        let (asf, amc) = self.capture_paths();
         Ok(CharacterSpec {
             mesh: self.mesh.clone(),
             // Without the files, these name what the fit computes in their place.
@@ -145,13 +177,13 @@ impl CharacterArgs {
                 .rig
                 .clone()
                 .unwrap_or_else(|| PathBuf::from(RIGGED_SKELETON)),
-            asf: self.asf.clone(),
-            amc: self.amc.clone(),
+            asf,
+            amc,
             joint_map: self.joint_map.clone(),
             retarget: self.motion.retarget.retarget(),
             root_motion: self.motion.root_motion.root_motion(),
             frames: self.motion.frames.unwrap_or(FrameRange::ALL),
-            timing: Timing::new(self.motion.source_fps, self.motion.fps)?,
+            timing: Timing::new(source_fps, self.motion.fps)?,
         })
     }
 }

@@ -12,11 +12,12 @@ use marionette::formats::ObjMesh;
 use marionette::formats::amc::Amc;
 use marionette::formats::asf::Asf;
 use marionette::formats::pinocchio::{Attachment, FittedSkeleton, JointMap};
-use marionette::render::character::{Character, CharacterParts};
+use marionette::render::character::{Character, CharacterParts, CharacterSpec};
 use marionette::rig::{Retarget, Rig, Skeleton};
 
 use super::Globals;
 use super::args::{CharacterArgs, RIGGED_JOINT_MAP};
+use super::capture::{Capture, load_capture};
 
 /// Above this per-bone angle of `A` (degrees) the seed method carries a visible rest-pose
 /// difference into every frame, so `pose` and `render` suggest `--retarget absolute`.
@@ -25,11 +26,25 @@ pub const SUGGEST_ABSOLUTE_DEGREES: f64 = 15.0;
 /// Loads the character and reports what the user should know (warnings, the retarget advice).
 /// Without `--rig` and `--weights`, the mesh is rigged here first, as `marionette rig` does.
 pub fn load_character(args: &CharacterArgs, globals: &Globals) -> anyhow::Result<Character> {
-    let spec = args.spec()?;
+    let capture = load_capture(
+        args.asf.as_deref(),
+        args.amc.as_deref(),
+        args.bvh.bvh.as_deref(),
+        args.bvh.bvh_scale,
+    )?;
+    let spec = args.spec(capture.source_fps(args.motion.source_fps))?;
+    let Capture {
+        asf,
+        amc: Some(amc),
+        ..
+    } = capture
+    else {
+        anyhow::bail!("expected a motion: --amc M.amc, or --bvh M.bvh");
+    };
     let character = if args.rig.is_some() {
-        Character::load(&spec)?
+        Character::load_with_capture(&spec, asf, amc)?
     } else {
-        let parts = rig_here(args, globals)?;
+        let parts = rig_here(args, &spec, asf, amc, globals)?;
         Character::from_parts(parts, &spec)?
     };
     for warning in &character.warnings {
@@ -77,15 +92,19 @@ pub fn report_adaptation(rig: &Rig, globals: &Globals) {
 
 /// Reads the inputs and fits the whole ASF skeleton into the mesh, with the weights: the
 /// files `marionette rig` would write, kept in memory. Says so, and how long it took.
-fn rig_here(args: &CharacterArgs, globals: &Globals) -> anyhow::Result<CharacterParts> {
-    let asf = Asf::load(&args.asf).context("reading the skeleton (--asf)")?;
-    let amc = Amc::load(&args.amc, &asf).context("reading the motion (--amc)")?;
+fn rig_here(
+    args: &CharacterArgs,
+    spec: &CharacterSpec,
+    asf: Asf,
+    amc: Amc,
+    globals: &Globals,
+) -> anyhow::Result<CharacterParts> {
     let obj = ObjMesh::load(&args.mesh).context("reading the mesh (--mesh)")?;
     let skeleton = Skeleton::from_asf(&asf).context("building the skeleton")?;
     let dropped = vec![false; skeleton.len()];
     eprintln!(
         "rig: no --rig/--weights given, so fitting {} into {} first",
-        args.asf.display(),
+        spec.asf.display(),
         args.mesh.display()
     );
     let clock = Instant::now();
@@ -111,14 +130,13 @@ fn rig_here(args: &CharacterArgs, globals: &Globals) -> anyhow::Result<Character
             )
         })?;
     eprintln!(
-        "rig: fitted {} joints and computed their weights in {:.2} s; `marionette rig --mesh {} --asf {} --out DIR` \
+        "rig: fitted {} joints and computed their weights in {:.2} s; `marionette rig --mesh {} {} --out DIR` \
          writes them for --rig, --weights and --joint-map next time",
         files.fit.joints.len(),
         clock.elapsed().as_secs_f64(),
         args.mesh.display(),
-        args.asf.display()
+        capture_flag(args),
     );
-    let spec = args.spec()?;
     let fitted = FittedSkeleton::parse(&files.skeleton, &spec.rig)?;
     let attachment = Attachment::parse(&files.attachment, &spec.weights, fitted.joints.len())?;
     let joint_map = match &files.joint_names {
@@ -136,4 +154,12 @@ fn rig_here(args: &CharacterArgs, globals: &Globals) -> anyhow::Result<Character
         amc,
         joint_map,
     })
+}
+
+/// `--asf S.asf` or `--bvh M.bvh`, as the user typed it, for the hint to run `rig`.
+fn capture_flag(args: &CharacterArgs) -> String {
+    match (&args.bvh.bvh, &args.asf) {
+        (Some(bvh), _) => format!("--bvh {}", bvh.display()),
+        (None, asf) => format!("--asf {}", asf.clone().unwrap_or_default().display()),
+    }
 }

@@ -6,18 +6,25 @@ use std::path::PathBuf;
 use anyhow::{Context, bail};
 
 use marionette::files::{is_same_file, write_atomic_creating_folder};
-use marionette::formats::asf::Asf;
 use marionette::formats::pinocchio::write_input_skeleton;
 use marionette::rig::Skeleton;
 use marionette::rig::export::{default_drops, drop_subtrees, pinocchio_input};
+
+use super::capture::load_capture;
 
 /// Writes joint 0 at the root and one joint at each bone's end (bonedata order), scaled into
 /// the unit cube, and the joint map beside it.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// The ASF skeleton.
-    #[arg(long, value_name = "S.asf")]
-    pub asf: PathBuf,
+    #[arg(long, value_name = "S.asf", required_unless_present = "bvh")]
+    pub asf: Option<PathBuf>,
+    /// A BVH whose rest pose is the skeleton (in place of --asf; docs/formats.md, "BVH").
+    #[arg(long, value_name = "M.bvh", conflicts_with = "asf")]
+    pub bvh: Option<PathBuf>,
+    /// Metres per BVH unit (default: guessed from the rest height).
+    #[arg(long, value_name = "METRES", requires = "bvh")]
+    pub bvh_scale: Option<f64>,
     /// Bones whose whole subtrees to leave out, comma-separated, or `none`.
     /// Default: `lthumb,rthumb` where present (Pinocchio's search explodes on the full CMU skeleton).
     #[arg(long, value_name = "bone,...|none")]
@@ -31,7 +38,19 @@ pub struct Args {
 }
 
 pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
-    let asf = Asf::load(&args.asf).context("reading the skeleton (--asf)")?;
+    let asf = load_capture(
+        args.asf.as_deref(),
+        None,
+        args.bvh.as_deref(),
+        args.bvh_scale,
+    )?
+    .asf;
+    let input = args
+        .asf
+        .as_ref()
+        .or(args.bvh.as_ref())
+        .cloned()
+        .unwrap_or_default();
     for warning in &asf.warnings {
         eprintln!("warning: {warning}");
     }
@@ -61,9 +80,9 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         );
     }
     for out in [&args.out, &map_path] {
-        if is_same_file(out, &args.asf) {
+        if is_same_file(out, &input) {
             bail!(
-                "{}: that is the input ASF (--asf); it would be overwritten",
+                "{}: that is the input skeleton (--asf or --bvh); it would be overwritten",
                 out.display()
             );
         }

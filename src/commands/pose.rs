@@ -9,25 +9,27 @@ use std::path::PathBuf;
 
 use anyhow::{Context, bail};
 
-use marionette::formats::amc::Amc;
-use marionette::formats::asf::Asf;
 use marionette::formats::pinocchio::{FittedSkeleton, JointMap};
 use marionette::rig::{FrameRange, JointMapping, Motion, Rig, RootPlacement, Skeleton, Timing};
 
 use super::args::{RetargetArg, RootMotionArg};
+use super::capture::{BvhArgs, load_capture};
 use super::character::report_adaptation;
 
 /// The skeleton and motion to read.
 #[derive(clap::Args, Debug, Clone)]
 pub struct MotionArgs {
-    /// The ASF skeleton.
-    #[arg(long, value_name = "S.asf")]
-    pub asf: PathBuf,
-    /// The AMC motion; without it the rest pose is used (frame 0).
-    #[arg(long, value_name = "M.amc")]
+    /// The ASF skeleton (or --bvh).
+    #[arg(long, value_name = "S.asf", required_unless_present = "bvh")]
+    pub asf: Option<PathBuf>,
+    /// The AMC motion; without it (and without --bvh) the rest pose is used (frame 0).
+    #[arg(long, value_name = "M.amc", requires = "asf")]
     pub amc: Option<PathBuf>,
-    /// AMC frame numbers to use, half-open: `A..B`, `A..` or `..B`.
-    #[arg(long, value_name = "A..B", requires = "amc")]
+    #[command(flatten)]
+    pub bvh: BvhArgs,
+    /// AMC frame numbers to use, half-open: `A..B`, `A..` or `..B` (a BVH's frame i is number
+    /// i + 1).
+    #[arg(long, value_name = "A..B")]
     pub frames: Option<FrameRange>,
 }
 
@@ -36,19 +38,29 @@ pub struct MotionArgs {
 #[derive(clap::Args, Debug, Clone)]
 pub struct TimingArgs {
     /// Output frame rate: resample the motion (slerp of rotations, lerp of the root) at this rate.
-    #[arg(long, value_name = "FPS", requires = "amc")]
+    #[arg(long, value_name = "FPS")]
     pub fps: Option<f64>,
-    /// Frame rate of the capture (AMC files do not say; CMU records at 120).
-    #[arg(long, value_name = "FPS", default_value_t = marionette::rig::motion::DEFAULT_SOURCE_FPS)]
-    pub source_fps: f64,
+    /// Frame rate of the capture (default: a BVH's Frame Time; 120 for an AMC, which does not
+    /// say, CMU's rate).
+    #[arg(long, value_name = "FPS")]
+    pub source_fps: Option<f64>,
 }
 
 impl TimingArgs {
     /// The timing with `--fps`, or `default_fps` without it; `None` when neither is given.
-    pub fn timing(&self, default_fps: Option<f64>) -> anyhow::Result<Option<Timing>> {
+    /// `recorded_fps` is the capture's own rate, when its file says.
+    pub fn timing(
+        &self,
+        default_fps: Option<f64>,
+        recorded_fps: Option<f64>,
+    ) -> anyhow::Result<Option<Timing>> {
+        let source = self
+            .source_fps
+            .or(recorded_fps)
+            .unwrap_or(marionette::rig::motion::DEFAULT_SOURCE_FPS);
         match self.fps.or(default_fps) {
             None => Ok(None),
-            Some(fps) => Ok(Some(Timing::new(self.source_fps, fps)?)),
+            Some(fps) => Ok(Some(Timing::new(source, fps)?)),
         }
     }
 }
@@ -77,6 +89,8 @@ pub struct Animation {
     pub motion: Option<Motion>,
     pub rig: Rig,
     pub root: RootPlacement,
+    /// The capture's own frame rate, when its file records one (a BVH's Frame Time).
+    pub recorded_fps: Option<f64>,
 }
 
 /// Reads the ASF (and AMC), builds the rig (adapted with `--rig`) and reports on stderr:
@@ -87,20 +101,30 @@ pub fn load_animation(
     rig_args: &RigArgs,
     globals: &super::Globals,
 ) -> anyhow::Result<Animation> {
-    let asf = Asf::load(&motion_args.asf).context("reading the skeleton (--asf)")?;
+    let capture = load_capture(
+        motion_args.asf.as_deref(),
+        motion_args.amc.as_deref(),
+        motion_args.bvh.bvh.as_deref(),
+        motion_args.bvh.bvh_scale,
+    )?;
+    let asf = &capture.asf;
     for warning in &asf.warnings {
         eprintln!("warning: {warning}");
     }
-    let skeleton = Skeleton::from_asf(&asf).context("building the skeleton")?;
-    let motion = match &motion_args.amc {
-        None => None,
-        Some(path) => {
-            let amc = Amc::load(path, &asf).context("reading the motion (--amc)")?;
+    let skeleton = Skeleton::from_asf(asf).context("building the skeleton")?;
+    let motion = match &capture.amc {
+        None => {
+            if motion_args.frames.is_some() {
+                bail!("--frames selects frames of a motion: pass --amc M.amc (or --bvh M.bvh)");
+            }
+            None
+        }
+        Some(amc) => {
             for warning in &amc.warnings {
                 eprintln!("warning: {warning}");
             }
             let range = motion_args.frames.unwrap_or(FrameRange::ALL);
-            Some(Motion::from_amc(&skeleton, &amc, range).context("selecting frames (--frames)")?)
+            Some(Motion::from_amc(&skeleton, amc, range).context("selecting frames (--frames)")?)
         }
     };
 
@@ -135,6 +159,7 @@ pub fn load_animation(
         motion,
         rig,
         root,
+        recorded_fps: capture.recorded_fps,
     })
 }
 
@@ -219,8 +244,8 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
     if args.meters && args.rig.rig.is_some() {
         bail!("--meters converts ASF units; with --rig the coordinates are the mesh's");
     }
-    let timing = args.timing.timing(None)?;
     let animation = load_animation(&args.motion, &args.rig, globals)?;
+    let timing = args.timing.timing(None, animation.recorded_fps)?;
     let rig = &animation.rig;
     let factor = if args.meters {
         animation.skeleton.meters_per_unit

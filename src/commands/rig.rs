@@ -9,7 +9,6 @@ use anyhow::{Context, bail};
 use marionette::fit::embed::{FitOptions, SkeletonSource, Stage, rig_files};
 use marionette::fit::picture::front_view;
 use marionette::formats::ObjMesh;
-use marionette::formats::asf::Asf;
 use marionette::formats::pinocchio::{JointMap, parse_input_skeleton};
 use marionette::render::output::write_png;
 use marionette::rig::Skeleton;
@@ -21,8 +20,11 @@ pub struct Args {
     #[arg(long, value_name = "M.obj")]
     pub mesh: PathBuf,
     /// The ASF skeleton whose rest pose is fitted.
-    #[arg(long, value_name = "S.asf", required_unless_present = "skeleton")]
+    #[arg(long, value_name = "S.asf", required_unless_present_any = ["skeleton", "bvh"])]
     pub asf: Option<PathBuf>,
+    /// A BVH whose rest pose is the skeleton to fit (in place of --asf; docs/formats.md, "BVH").
+    #[arg(long, value_name = "M.bvh", conflicts_with_all = ["asf", "skeleton"])]
+    pub bvh: Option<PathBuf>,
     /// A Pinocchio input skeleton instead of an ASF (`name x y z parent` lines). A
     /// `joint_names.txt` beside it names its joints and is written out again.
     #[arg(long, value_name = "skeleton_in.txt", conflicts_with_all = ["asf", "drop"])]
@@ -112,10 +114,11 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         };
         rig_files(&obj, source, &options, &mut progress).context(what)?
     } else {
-        let Some(asf_path) = &args.asf else {
-            bail!("pass --asf S.asf or --skeleton skeleton_in.txt");
-        };
-        let asf = Asf::load(asf_path).context("reading the skeleton (--asf)")?;
+        if args.asf.is_none() && args.bvh.is_none() {
+            bail!("pass --asf S.asf, --bvh M.bvh or --skeleton skeleton_in.txt");
+        }
+        let asf =
+            super::capture::load_capture(args.asf.as_deref(), None, args.bvh.as_deref(), None)?.asf;
         for warning in &asf.warnings {
             eprintln!("warning: {warning}");
         }

@@ -56,7 +56,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
         let numbers = character.motion.frame_numbers();
         anyhow::bail!(
             "{}: frame {} is not among the selected frames ({}..={})",
-            args.inputs.amc.display(),
+            args.inputs.capture_paths().1.display(),
             args.frame,
             numbers.first().copied().unwrap_or(0),
             numbers.last().copied().unwrap_or(0)

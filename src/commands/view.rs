@@ -9,6 +9,7 @@ use marionette::viewer::display_available;
 use marionette::viewer::state::Look;
 
 use super::args::{CharacterArgs, LookArgs, MotionArgs, parse_upload};
+use super::capture::BvhArgs;
 use super::character::load_character;
 use super::render::CameraArg;
 use super::window::{NO_DISPLAY, WindowArgs, view_window};
@@ -61,6 +62,8 @@ pub struct ViewFiles {
     #[arg(long, value_name = "FILE")]
     pub joint_map: Option<PathBuf>,
     #[command(flatten)]
+    pub bvh: BvhArgs,
+    #[command(flatten)]
     pub motion: MotionArgs,
 }
 
@@ -69,11 +72,16 @@ impl ViewFiles {
     /// is an error naming the missing ones.
     pub fn character_args(&self) -> anyhow::Result<Option<CharacterArgs>> {
         // The rig files are optional, as for `render`: without them the mesh is rigged first.
-        let files = [
-            ("--mesh", &self.mesh),
-            ("--asf", &self.asf),
-            ("--amc", &self.amc),
-        ];
+        // A BVH holds the skeleton and the motion: it stands for --asf and --amc.
+        let files = if self.bvh.bvh.is_some() {
+            vec![("--mesh", &self.mesh), ("--bvh", &self.bvh.bvh)]
+        } else {
+            vec![
+                ("--mesh", &self.mesh),
+                ("--asf", &self.asf),
+                ("--amc", &self.amc),
+            ]
+        };
         let missing: Vec<&str> = files
             .iter()
             .filter(|(_, f)| f.is_none())
@@ -84,7 +92,7 @@ impl ViewFiles {
         }
         if !missing.is_empty() {
             anyhow::bail!(
-                "a character needs --mesh, --asf and --amc; missing {} (or name no file for the demo character)",
+                "a character needs --mesh, and --asf and --amc or --bvh; missing {} (or name no file for the demo character)",
                 missing.join(", ")
             );
         }
@@ -93,8 +101,9 @@ impl ViewFiles {
             mesh: file(&self.mesh),
             weights: self.weights.clone(),
             rig: self.rig.clone(),
-            asf: file(&self.asf),
-            amc: file(&self.amc),
+            asf: self.asf.clone(),
+            amc: self.amc.clone(),
+            bvh: self.bvh.clone(),
             joint_map: self.joint_map.clone(),
             motion: self.motion.clone(),
         }))

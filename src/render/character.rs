@@ -94,6 +94,12 @@ impl Character {
     pub fn load(spec: &CharacterSpec) -> RenderResult<Character> {
         let asf = Asf::load(&spec.asf)?;
         let amc = Amc::load(&spec.amc, &asf)?;
+        Character::load_with_capture(spec, asf, amc)
+    }
+
+    /// [`Character::load`] with the capture already read (from a BVH, say): reads and checks
+    /// the mesh and rig files of `spec`, then prepares the character.
+    pub fn load_with_capture(spec: &CharacterSpec, asf: Asf, amc: Amc) -> RenderResult<Character> {
         let obj = ObjMesh::load(&spec.mesh)?;
         let fitted = FittedSkeleton::load(&spec.rig)?;
         let attachment = Attachment::load_for(&spec.weights, &fitted)?;
