@@ -32,6 +32,7 @@ fn on_inputs(subcommand: &str, spec: &CharacterSpec) -> Command {
     cmd.arg("--retarget").arg(match spec.retarget {
         Retarget::Seed => "seed",
         Retarget::Absolute => "absolute",
+        Retarget::Auto => "auto",
     });
     cmd
 }

@@ -176,7 +176,16 @@ fn pose_on_the_rig_reports_mapping_dropped_bones_and_suggests_absolute() {
     let dir = require_shared_data!();
     let rig = dir.join("pinocchio/cmu02_nothumbs/skeleton.out");
     let asf = dir.join("mocap/02.asf");
-    let output = marionette(&["-v", "pose", "--asf", s(&asf), "--rig", s(&rig)]);
+    let output = marionette(&[
+        "-v",
+        "pose",
+        "--asf",
+        s(&asf),
+        "--rig",
+        s(&rig),
+        "--retarget",
+        "seed",
+    ]);
     let stderr = String::from_utf8_lossy(&output.stderr).to_string();
     let rows = rows(&output);
     assert_eq!(rows.len(), 31);

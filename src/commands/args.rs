@@ -65,7 +65,8 @@ pub struct CharacterArgs {
 #[derive(clap::Args, Clone, Debug)]
 pub struct MotionArgs {
     /// seed: the fitted rest pose with the capture's local rotations; absolute: the capture's
-    /// absolute bone orientations.
+    /// absolute bone orientations; auto: seed when the bones turn at most 15° between the two
+    /// rest poses, absolute otherwise.
     #[arg(long, value_enum, default_value_t)]
     pub retarget: RetargetArg,
     /// full: the root travels as captured; in-place: x and z stay put.
@@ -191,8 +192,11 @@ impl CharacterArgs {
 /// `--retarget`.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum RetargetArg {
-    /// Take each bone's direction and length from the fitted skeleton; keep the local rotations.
+    /// seed when the fitted skeleton's bones turn at most 15° from the capture's rest pose
+    /// (where the two agree closely), absolute otherwise; says which on stderr.
     #[default]
+    Auto,
+    /// Take each bone's direction and length from the fitted skeleton; keep the local rotations.
     Seed,
     /// Reproduce the capture's absolute bone orientations with the fitted lengths.
     Absolute,
@@ -211,6 +215,7 @@ pub enum RootMotionArg {
 impl RetargetArg {
     pub fn retarget(self) -> Retarget {
         match self {
+            RetargetArg::Auto => Retarget::Auto,
             RetargetArg::Seed => Retarget::Seed,
             RetargetArg::Absolute => Retarget::Absolute,
         }

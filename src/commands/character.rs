@@ -20,8 +20,9 @@ use super::args::{CharacterArgs, RIGGED_JOINT_MAP};
 use super::capture::{Capture, load_capture};
 
 /// Above this per-bone angle of `A` (degrees) the seed method carries a visible rest-pose
-/// difference into every frame, so `pose` and `render` suggest `--retarget absolute`.
-pub const SUGGEST_ABSOLUTE_DEGREES: f64 = 15.0;
+/// difference into every frame, so `pose` and `render` suggest `--retarget absolute` (and
+/// `--retarget auto` takes it).
+pub const SUGGEST_ABSOLUTE_DEGREES: f64 = marionette::rig::AUTO_SEED_MAX_DEGREES;
 
 /// Loads the character and reports what the user should know (warnings, the retarget advice).
 /// Without `--rig` and `--weights`, the mesh is rigged here first, as `marionette rig` does.
@@ -73,12 +74,20 @@ pub fn report_adaptation(rig: &Rig, globals: &Globals) {
         eprintln!("scale s = {:.6}", rig.scale());
     }
     match rig.largest_adaptation() {
-        None => eprintln!(
-            "adaptation: no bone turns (the fitted skeleton has the ASF's rest directions)"
-        ),
+        None => {
+            eprintln!(
+                "adaptation: no bone turns (the fitted skeleton has the ASF's rest directions)"
+            );
+            if rig.chosen_by_auto() {
+                report_auto(rig.retarget(), 0.0, "no bone");
+            }
+        }
         Some((k, angle)) => {
             let degrees = angle.to_degrees();
             eprintln!("adaptation: largest bone turn {degrees:.1}° ({})", name(k));
+            if rig.chosen_by_auto() {
+                report_auto(rig.retarget(), degrees, name(k));
+            }
             if rig.retarget() == Some(Retarget::Seed) && degrees > SUGGEST_ABSOLUTE_DEGREES {
                 eprintln!(
                     "hint: `{}` turns {degrees:.1}° from the capture's rest pose to the mesh's; the seed method keeps that \
@@ -87,6 +96,22 @@ pub fn report_adaptation(rig: &Rig, globals: &Globals) {
                 );
             }
         }
+    }
+}
+
+/// The one stderr line of `--retarget auto`: the method it took and why (docs/math.md §4.4).
+fn report_auto(method: Option<Retarget>, degrees: f64, bone: &str) {
+    if method == Some(Retarget::Seed) {
+        eprintln!(
+            "retarget: auto took seed: the largest bone turn between the capture's rest pose and the mesh's is \
+             {degrees:.1}° ({bone}), at most {SUGGEST_ABSOLUTE_DEGREES}°, where seed and absolute agree closely"
+        );
+    } else {
+        eprintln!(
+            "retarget: auto took absolute: the largest bone turn between the capture's rest pose and the mesh's is \
+             {degrees:.1}° ({bone}), over {SUGGEST_ABSOLUTE_DEGREES}°, which seed would keep in every frame \
+             (--retarget seed to have it anyway)"
+        );
     }
 }
 

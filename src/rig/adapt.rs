@@ -10,7 +10,7 @@ use crate::rig::mapping::{
     JointMapping, ZERO_LENGTH_FRACTION, check_fitted, fitted_bone, fitted_size,
 };
 use crate::rig::motion::Motion;
-use crate::rig::retarget::{Retarget, RootMotion, RootPlacement};
+use crate::rig::retarget::{AUTO_SEED_MAX_DEGREES, Retarget, RootMotion, RootPlacement};
 use crate::rig::skeleton::Skeleton;
 
 /// A unit direction and whether the vector had one (zero-length vectors do not).
@@ -103,6 +103,17 @@ impl Rig {
             }
         }
 
+        // Auto (docs/math.md §4.4): seed while every turn is small, absolute otherwise.
+        let largest_turn = adaptation
+            .iter()
+            .map(|a| crate::rig::fk::quat_angle(*a))
+            .fold(0.0, f64::max);
+        let chosen_by_auto = retarget == Retarget::Auto;
+        let retarget = match retarget {
+            Retarget::Auto if largest_turn.to_degrees() <= AUTO_SEED_MAX_DEGREES => Retarget::Seed,
+            Retarget::Auto => Retarget::Absolute,
+            other => other,
+        };
         let rest_root = fitted
             .joints
             .first()
@@ -112,6 +123,7 @@ impl Rig {
         let mut rig = Rig {
             skeleton: seed,
             retarget: Some(retarget),
+            chosen_by_auto,
             mapping: Some(mapping.clone()),
             scale,
             root_height: skeleton.rest_root_height(),

@@ -84,7 +84,10 @@ pub struct Rig {
     /// The skeleton FK runs on: adapted directions, lengths and axes in seed mode; the ASF's
     /// directions and axes with the fitted lengths in absolute mode.
     pub(crate) skeleton: Skeleton,
+    /// The method FK runs with (`Seed` or `Absolute`; `None` when unadapted).
     pub(crate) retarget: Option<Retarget>,
+    /// Whether `Retarget::Auto` chose `retarget`.
+    pub(crate) chosen_by_auto: bool,
     pub(crate) mapping: Option<JointMapping>,
     /// `s`: fitted length over ASF length (1 when unadapted).
     pub(crate) scale: f64,
@@ -120,6 +123,7 @@ impl Rig {
         let mut rig = Rig {
             skeleton: skeleton.clone(),
             retarget: None,
+            chosen_by_auto: false,
             mapping: None,
             scale: 1.0,
             root_height: skeleton.rest_root_height(),
@@ -171,6 +175,11 @@ impl Rig {
     /// `None` for an unadapted rig, else the retarget method.
     pub fn retarget(&self) -> Option<Retarget> {
         self.retarget
+    }
+
+    /// Whether `Retarget::Auto` chose the method [`Rig::retarget`] gives.
+    pub fn chosen_by_auto(&self) -> bool {
+        self.chosen_by_auto
     }
 
     /// The fitted-joint mapping of an adapted rig.

@@ -29,7 +29,7 @@ pub use error::RigError;
 pub use fk::{Bounds, GlobalPose, Rig};
 pub use mapping::JointMapping;
 pub use motion::{FrameRange, LocalPose, Motion, Timing};
-pub use retarget::{Retarget, RootMotion, RootPlacement};
+pub use retarget::{AUTO_SEED_MAX_DEGREES, Retarget, RootMotion, RootPlacement};
 pub use skeleton::{Bone, Skeleton};
 
 #[cfg(test)]

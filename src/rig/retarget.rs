@@ -15,7 +15,16 @@ pub enum Retarget {
     /// The capture's absolute bone orientations with the fitted lengths; the skinning
     /// matrices first turn the fitted rest pose onto the ASF's (`A_k^T`).
     Absolute,
+    /// `Seed` when the adaptation's largest bone turn is at most [`AUTO_SEED_MAX_DEGREES`]
+    /// (where the two agree closely), `Absolute` otherwise (docs/math.md §4.4). The rig
+    /// records the method taken ([`crate::rig::Rig::retarget`]) and that auto took it.
+    Auto,
 }
+
+/// The largest bone turn (degrees) at which `Retarget::Auto` takes the seed method: beyond it
+/// the seed method carries a visible rest-pose difference into every frame (arms crossed or
+/// twisted behind the back), and `pose` and `render` suggest `--retarget absolute`.
+pub const AUTO_SEED_MAX_DEGREES: f64 = 15.0;
 
 /// `--root-motion`: whether the root travels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
