@@ -597,3 +597,34 @@ fn render_accepts_both_skeleton_overlays_and_stays_validation_clean() {
         assert!(pixels_of(&frame, ADAPTED_COLOR) > 0, "--overlay {overlay}");
     }
 }
+
+/// sveta on Pinocchio's rig driven by the community BVH of take 02_03 (docs/formats.md, "BVH"),
+/// the default retarget (auto, which takes absolute here), against `sveta_bvh_02_03_{frame}.png`.
+/// BVH frame 1 is a rest pose; 2, 81 and 161 are AMC frames 1, 80 and 160 of the same take.
+#[test]
+fn bvh_run_frames_match_their_references() {
+    use marionette::formats::Bvh;
+    use marionette::rig::bvh::acclaim_from_bvh;
+    let data = require_shared_data!();
+    let bvh_path = data.join("mocap/02_03.bvh");
+    let bvh = Bvh::load(&bvh_path).expect("read the BVH");
+    let (asf, amc) = acclaim_from_bvh(&bvh, None);
+    let spec = CharacterSpec {
+        asf: bvh_path.clone(),
+        amc: bvh_path,
+        ..spec(&data, Retarget::Auto)
+    };
+    let character = Character::load_with_capture(&spec, asf, amc).expect("load");
+    assert_eq!(character.rig.retarget(), Some(Retarget::Absolute));
+    let frames = [2, 81, 161];
+    let (images, driver) =
+        render_amc_frames(&character, &frames, CameraMode::Fixed, Validation::On);
+    for (frame, image) in frames.iter().zip(&images) {
+        assert_matches_reference(
+            &format!("sveta_bvh_02_03_{frame:03}"),
+            image,
+            &driver,
+            Tolerance::default(),
+        );
+    }
+}
