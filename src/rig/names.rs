@@ -1,5 +1,5 @@
 //! What a bone is, from its name: the table of naming conventions that joint correspondence
-//! across skeletons starts from (docs/math.md, "Retargeting across skeletons").
+//! across skeletons starts from (docs/math.md §11.1, "Correspondence by name").
 //!
 //! A [`Role`] names the segment a bone turns, identified by where it *starts*: CMU's ASF
 //! `lfemur`, the CMU/MotionBuilder BVH's `LeftUpLeg`, Mixamo's `mixamorig:LeftUpLeg` and
