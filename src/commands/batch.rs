@@ -25,6 +25,7 @@ use super::args::{
     CharacterArgs, LookArgs, MotionArgs, OverlayArg, RetargetArg, RootMotionArg, ShadowsArg,
     SkinningArg, ViewArgs,
 };
+use super::capture::BvhArgs;
 use super::character::load_character;
 use super::render::{CameraArg, camera_mode, refuse_clashing_outputs};
 use super::{Globals, GpuArgs, finish_validation};
@@ -304,13 +305,15 @@ fn character_args(job: &Job) -> CharacterArgs {
         mesh: mesh.clone(),
         weights: rig.as_ref().map(|r| r.weights.clone()),
         rig: rig.as_ref().map(|r| r.skeleton.clone()),
-        asf: asf.clone(),
-        amc: amc.clone(),
+        asf: Some(asf.clone()),
+        amc: Some(amc.clone()),
+        bvh: BvhArgs::default(),
         joint_map: joint_map.clone(),
         motion: MotionArgs {
             retarget: match o.retarget {
                 Retarget::Seed => RetargetArg::Seed,
                 Retarget::Absolute => RetargetArg::Absolute,
+                Retarget::Auto => RetargetArg::Auto,
             },
             root_motion: match o.root_motion {
                 RootMotion::Full => RootMotionArg::Full,
@@ -318,7 +321,7 @@ fn character_args(job: &Job) -> CharacterArgs {
             },
             frames: Some(o.frames),
             fps: o.timing.fps,
-            source_fps: o.timing.source_fps,
+            source_fps: Some(o.timing.source_fps),
         },
     }
 }

@@ -3,7 +3,9 @@
 pub mod args;
 pub mod batch;
 pub mod bench;
+pub mod capture;
 pub mod character;
+pub mod convert;
 pub mod demo;
 pub mod export_gltf;
 pub mod export_pinocchio;

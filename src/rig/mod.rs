@@ -15,11 +15,13 @@
 //! way Pinocchio's input skeleton does when nothing is dropped, and a CMU skeleton has 31 bones.
 
 pub mod adapt;
+pub mod bvh;
 pub mod error;
 pub mod export;
 pub mod fk;
 pub mod mapping;
 pub mod motion;
+pub mod names;
 pub mod retarget;
 pub mod skeleton;
 
@@ -27,7 +29,7 @@ pub use error::RigError;
 pub use fk::{Bounds, GlobalPose, Rig};
 pub use mapping::JointMapping;
 pub use motion::{FrameRange, LocalPose, Motion, Timing};
-pub use retarget::{Retarget, RootMotion, RootPlacement};
+pub use retarget::{AUTO_SEED_MAX_DEGREES, Retarget, RootMotion, RootPlacement};
 pub use skeleton::{Bone, Skeleton};
 
 #[cfg(test)]
