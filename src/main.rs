@@ -44,6 +44,8 @@ enum Command {
     /// Show the character in a window, through a real swapchain (docs/viewer.md); the same
     /// inputs and look flags as `render`, the demo character without input files.
     View(Box<commands::view::Args>),
+    /// List what a glTF file holds: clips, skins and joints, meshes, materials, what is ignored.
+    Inspect(commands::inspect::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -57,6 +59,7 @@ fn main() -> std::process::ExitCode {
         Command::Render(args) => commands::render::run(*args, &globals),
         Command::Skin(args) => commands::skin::run(*args, &globals),
         Command::Pose(args) => commands::pose::run(args, &globals),
+        Command::Inspect(args) => commands::inspect::run(args, &globals),
         Command::ExportGltf(args) => commands::export_gltf::run(*args, &globals),
         Command::ExportPinocchio(args) => commands::export_pinocchio::run(args, &globals),
         Command::Rig(args) => commands::rig::run(args, &globals),

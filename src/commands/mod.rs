@@ -7,6 +7,7 @@ pub mod demo;
 pub mod export_gltf;
 pub mod export_pinocchio;
 pub mod info;
+pub mod inspect;
 pub mod pose;
 pub mod render;
 pub mod rig;

@@ -1,4 +1,4 @@
-//! File formats: ASF, AMC, Pinocchio files and OBJ. Pure CPU, no Vulkan.
+//! File formats: ASF, AMC, Pinocchio files, OBJ and glTF 2.0 (read in, `formats::gltf`). Pure CPU, no Vulkan.
 //!
 //! Every reader returns a [`FormatError`] that prints as `path:line: expected ..., found ...`
 //! (plus a hint where one helps) and collects [`Warning`]s for what it accepted but changed.
@@ -7,6 +7,7 @@
 pub mod amc;
 pub mod asf;
 pub mod error;
+pub mod gltf;
 pub mod obj;
 pub mod pinocchio;
 pub mod text;
