@@ -712,3 +712,173 @@ fn the_shared_models_load_with_their_skins_and_clips() {
     assert_eq!(kenney.meshes.len(), 6);
     assert_eq!(kenney.clips.len(), 4);
 }
+
+/// The figure's vertices that `instance` (an index into `asset.meshes`) draws.
+fn instance_vertices(figure: &Figure, instance: usize) -> Vec<usize> {
+    let mut out: Vec<usize> = figure
+        .parts
+        .iter()
+        .filter(|p| p.instance == instance)
+        .flat_map(|p| &figure.triangles[p.first_triangle..p.first_triangle + p.triangle_count])
+        .flatten()
+        .map(|&v| v as usize)
+        .collect();
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+fn diagonal(points: &[DVec3]) -> f64 {
+    let (lo, hi) = points
+        .iter()
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(*p), hi.max(*p))
+        });
+    lo.distance(hi)
+}
+
+/// Runs Blender's importer on `file` and compares its evaluated meshes with marionette's CPU
+/// skin at ¼ steps of each named clip. The correspondence (docs/gltf.md, "Import"): a Blender
+/// mesh object is the mesh instance of the node it is named after (Blender's `.001` suffixes
+/// removed), and a Blender vertex is matched to the nearest vertex of that instance at the
+/// same time (Blender merges and splits seam vertices, and its rest pose is its own, so there
+/// is no index or rest-position correspondence); its distance is the error. Returns per clip
+/// and time the largest error as a fraction of the posed figure's bounding-box diagonal.
+fn blender_errors(file: &Path, clips: &[&str]) -> Vec<(String, f64, f64, usize)> {
+    let asset = GltfAsset::load(file).unwrap();
+    let figure = Figure::from_asset(&asset);
+    let scratch = Path::new(env!("CARGO_TARGET_TMPDIR")).join("gltf_import_blender");
+    std::fs::create_dir_all(&scratch).unwrap();
+    let out = scratch.join(format!(
+        "{}.json",
+        file.file_stem().unwrap().to_string_lossy()
+    ));
+    let mut cmd = std::process::Command::new("blender");
+    cmd.args([
+        "-b",
+        "--factory-startup",
+        "--python-exit-code",
+        "1",
+        "--python",
+    ])
+    .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/gltf/blender_import_check.py"))
+    .arg("--")
+    .arg(file)
+    .arg(&out);
+    let mut times = Vec::new();
+    for (k, name) in clips.iter().enumerate() {
+        let c = asset.clip_index(name).unwrap();
+        let clip = &asset.clips[c];
+        if k > 0 {
+            cmd.arg("+");
+        }
+        cmd.arg(name);
+        for q in 0..4 {
+            let t = clip.start + clip.duration() * q as f64 / 4.0;
+            cmd.arg(format!("{t}"));
+            times.push((name.to_string(), c, t));
+        }
+    }
+    let status = cmd.output().expect("blender runs");
+    assert!(
+        status.status.success(),
+        "blender failed: {}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let point = |v: &serde_json::Value| {
+        DVec3::new(
+            v[0].as_f64().unwrap(),
+            v[1].as_f64().unwrap(),
+            v[2].as_f64().unwrap(),
+        )
+    };
+    let mut results = Vec::new();
+    for (name, c, t) in times {
+        let mut pose = asset.new_pose();
+        asset.pose_at(Some(c), t, &mut pose);
+        let mut palette = vec![DMat4::IDENTITY; figure.palette.len()];
+        figure.palette(&pose, &mut palette);
+        let ours = figure.skin_cpu(&palette);
+        let diag = diagonal(&ours);
+        let key = format!("{name}@{}", blender_float(t));
+        let mut worst = 0.0f64;
+        let mut compared = 0;
+        for object in report["objects"].as_array().unwrap() {
+            let object_name = object["name"].as_str().unwrap();
+            let base = object_name.split('.').next().unwrap_or(object_name);
+            let instance = asset
+                .meshes
+                .iter()
+                .position(|m| asset.nodes[m.node].name == object_name)
+                .or_else(|| {
+                    asset
+                        .meshes
+                        .iter()
+                        .position(|m| asset.nodes[m.node].name == base)
+                })
+                .unwrap_or_else(|| panic!("no mesh node named {object_name}"));
+            let candidates = instance_vertices(&figure, instance);
+            let posed = object["posed"][&key]
+                .as_array()
+                .unwrap_or_else(|| panic!("{key}"));
+            for p in posed {
+                let p = point(p);
+                let nearest = candidates
+                    .iter()
+                    .map(|&v| ours[v].distance(p))
+                    .fold(f64::INFINITY, f64::min);
+                worst = worst.max(nearest);
+                compared += 1;
+            }
+        }
+        results.push((name, t, worst / diag, compared));
+    }
+    results
+}
+
+/// Python's `repr` of a float, which names the Blender report's keys.
+fn blender_float(t: f64) -> String {
+    let text = format!("{t:?}");
+    if text.contains('.') || text.contains('e') {
+        text
+    } else {
+        format!("{text}.0")
+    }
+}
+
+#[test]
+fn blender_agrees_with_the_cpu_skin_on_the_shared_models() {
+    let data = require_shared_data!();
+    if std::process::Command::new("blender")
+        .arg("--version")
+        .output()
+        .is_err()
+    {
+        common::note(
+            "blender is not installed (make deps installs it); skipping the Blender check",
+        );
+        return;
+    }
+    let cases: [(&str, &[&str]); 2] = [
+        ("gltf/CesiumMan_with_light.glb", &["Animation_0_Armature"]),
+        ("gltf/RobotExpressive.glb", &["Walking", "Dance"]),
+    ];
+    for (file, clips) in cases {
+        // One Blender session per clip: Blender keeps the last pose of bones a clip does not
+        // key (Dance keys 11 of Walking's 19 channels), where glTF returns them to the nodes'
+        // static transforms.
+        let results = clips
+            .iter()
+            .flat_map(|&clip| blender_errors(&data.join(file), &[clip]));
+        for (clip, t, error, vertices) in results {
+            eprintln!(
+                "blender vs marionette: {file} {clip} t = {t:.4} s: largest error {error:.2e} of the diagonal over {vertices} Blender vertices"
+            );
+            assert!(
+                error <= 1e-4,
+                "{file} {clip} at {t}: {error:e} of the diagonal"
+            );
+        }
+    }
+}

@@ -46,6 +46,84 @@ pub struct CharacterArgs {
     pub motion: MotionArgs,
 }
 
+/// `render`'s inputs, each optional: all five files give that character, none the built-in
+/// demo character (`view`) or the `--gltf` file (`skin`); clap cannot make `CharacterArgs`'
+/// required files optional as a group.
+#[derive(clap::Args, Clone)]
+pub struct ViewFiles {
+    /// The mesh (OBJ); with --weights, --rig, --asf and --amc. None of the five: the demo.
+    #[arg(long, value_name = "M.obj")]
+    pub mesh: Option<PathBuf>,
+    /// Pinocchio's weights (attachment.out).
+    #[arg(long, value_name = "attachment.out")]
+    pub weights: Option<PathBuf>,
+    /// Pinocchio's fitted skeleton (skeleton.out).
+    #[arg(long, value_name = "skeleton.out")]
+    pub rig: Option<PathBuf>,
+    /// The ASF skeleton.
+    #[arg(long, value_name = "S.asf")]
+    pub asf: Option<PathBuf>,
+    /// The AMC motion.
+    #[arg(long, value_name = "M.amc")]
+    pub amc: Option<PathBuf>,
+    /// Which ASF bone ends at each fitted joint (joint_names.txt format); inferred when absent.
+    #[arg(long, value_name = "FILE")]
+    pub joint_map: Option<PathBuf>,
+    #[command(flatten)]
+    pub motion: MotionArgs,
+}
+
+impl ViewFiles {
+    /// `render`'s inputs when all five files are named, `None` when none is; some but not all
+    /// is an error naming the missing ones.
+    pub fn character_args(&self) -> anyhow::Result<Option<CharacterArgs>> {
+        // The rig files are optional, as for `render`: without them the mesh is rigged first.
+        let files = [
+            ("--mesh", &self.mesh),
+            ("--asf", &self.asf),
+            ("--amc", &self.amc),
+        ];
+        let missing: Vec<&str> = files
+            .iter()
+            .filter(|(_, f)| f.is_none())
+            .map(|(name, _)| *name)
+            .collect();
+        if missing.len() == files.len() && self.rig.is_none() && self.weights.is_none() {
+            return Ok(None);
+        }
+        if !missing.is_empty() {
+            anyhow::bail!(
+                "a character needs --mesh, --asf and --amc; missing {} (or name no file for the demo character)",
+                missing.join(", ")
+            );
+        }
+        let file = |f: &Option<PathBuf>| f.clone().unwrap_or_default();
+        Ok(Some(CharacterArgs {
+            mesh: file(&self.mesh),
+            weights: self.weights.clone(),
+            rig: self.rig.clone(),
+            asf: file(&self.asf),
+            amc: file(&self.amc),
+            joint_map: self.joint_map.clone(),
+            motion: self.motion.clone(),
+        }))
+    }
+}
+
+/// `--gltf` and `--animation`: a glTF 2.0 character with its own clips, in place of the
+/// OBJ/rig/weights/ASF/AMC inputs (docs/gltf.md, "Import").
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct GltfArgs {
+    /// A glTF 2.0 character (.glb, or .gltf with its buffers beside it), in place of --mesh,
+    /// --rig, --weights, --asf and --amc.
+    #[arg(long, value_name = "FILE.glb")]
+    pub gltf: Option<PathBuf>,
+    /// The glTF clip to play, by name or index (`marionette inspect --gltf FILE` lists them);
+    /// the first by default.
+    #[arg(long, value_name = "NAME|INDEX", requires = "gltf")]
+    pub animation: Option<String>,
+}
+
 /// How a capture drives a fitted skeleton and which of its frames play: the flags `render`,
 /// `skin`, `view` and `export-gltf` share after their files.
 #[derive(clap::Args, Clone, Debug)]

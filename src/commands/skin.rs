@@ -1,5 +1,6 @@
-//! `marionette skin`: the mesh skinned at one AMC frame, written as OBJ. The CPU reference
-//! (f64 LBS) by default; `--gpu` reads the positions back from the drawing vertex shader.
+//! `marionette skin`: the mesh skinned at one AMC frame (or, with `--gltf`, at `--time` of a
+//! glTF clip), written as OBJ. The CPU reference (f64 LBS) by default; `--gpu` reads the
+//! positions back from the drawing vertex shader.
 
 use std::path::PathBuf;
 
@@ -9,19 +10,27 @@ use glam::{DMat4, Mat4};
 use marionette::files::{is_same_file, write_atomic_creating_folder};
 use marionette::formats::obj::write_obj;
 use marionette::gpu::Context;
-use marionette::render::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
+use marionette::render::gltf_character::GltfCharacter;
+use marionette::render::skinned::{RendererOptions, SkinnedMesh, SkinnedRenderer, UploadOptions};
+use marionette::render::upload::Skinning;
 
-use super::args::{CharacterArgs, SkinningArg};
+use super::args::{GltfArgs, SkinningArg, ViewFiles};
 use super::character::load_character;
 use super::{Globals, GpuArgs, finish_validation};
 
 #[derive(clap::Args)]
 pub struct Args {
+    /// The OBJ/rig/ASF/AMC inputs, or none of them with --gltf.
     #[command(flatten)]
-    pub inputs: CharacterArgs,
+    pub inputs: ViewFiles,
+    #[command(flatten)]
+    pub gltf: GltfArgs,
     /// The AMC frame number to pose.
-    #[arg(long)]
-    pub frame: u64,
+    #[arg(long, required_unless_present = "gltf", conflicts_with = "gltf")]
+    pub frame: Option<u64>,
+    /// With --gltf: the clip time in seconds to pose (from the clip's start; default 0).
+    #[arg(long, value_name = "SECONDS", requires = "gltf")]
+    pub time: Option<f64>,
     /// Where the posed OBJ goes.
     #[arg(long, value_name = "posed.obj")]
     pub out: PathBuf,
@@ -37,8 +46,17 @@ pub struct Args {
 
 pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let method = args.skinning.method();
-    if let Some(input) = args
-        .inputs
+    let inputs = match (&args.inputs.character_args()?, &args.gltf.gltf) {
+        (Some(_), Some(_)) => {
+            anyhow::bail!("--gltf takes the place of --mesh/--asf/--amc; give one or the other")
+        }
+        (None, Some(path)) => return run_gltf(&args, path),
+        (None, None) => anyhow::bail!("give --mesh, --asf and --amc (or --gltf FILE)"),
+        (Some(inputs), None) => inputs.clone(),
+    };
+    let inputs = &inputs;
+    let frame = args.frame.unwrap_or(0);
+    if let Some(input) = inputs
         .paths()
         .into_iter()
         .find(|i| is_same_file(i, &args.out))
@@ -50,14 +68,14 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
         );
     }
 
-    let character = load_character(&args.inputs, globals)?;
+    let character = load_character(inputs, globals)?;
     let mut animator = character.animator();
-    if animator.pose_amc_frame(args.frame).is_none() {
+    if animator.pose_amc_frame(frame).is_none() {
         let numbers = character.motion.frame_numbers();
         anyhow::bail!(
             "{}: frame {} is not among the selected frames ({}..={})",
-            args.inputs.amc.display(),
-            args.frame,
+            inputs.amc.display(),
+            frame,
             numbers.first().copied().unwrap_or(0),
             numbers.last().copied().unwrap_or(0)
         );
@@ -65,29 +83,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let positions = if args.gpu {
         let mut palette = vec![Mat4::IDENTITY; character.rig.len()];
         animator.current_palette_f32(&mut palette);
-        let ctx = Context::new(&args.gpu_args.options()).context("cannot set up Vulkan")?;
-        let counter = ctx.validation_counter();
-        let captured = {
-            let mut renderer = SkinnedRenderer::with_upload(
-                &ctx,
-                &character.mesh,
-                RendererOptions {
-                    width: 256,
-                    height: 256,
-                    readback: false,
-                    shadows: false,
-                },
-                // The skinning method is the palette's form: matrices for LBS, dual
-                // quaternions for DQS, both uploaded the default (ubo-dynamic) way.
-                UploadOptions {
-                    skinning: method,
-                    ..UploadOptions::default()
-                },
-            )?;
-            renderer.capture_positions(&palette)?
-        };
-        drop(ctx);
-        finish_validation(&counter, &args.gpu_args)?;
+        let captured = capture_on_gpu(&character.mesh, &palette, method, &args)?;
         character.scatter_to_positions(&captured)
     } else {
         let mut palette = vec![DMat4::IDENTITY; character.rig.len()];
@@ -96,6 +92,94 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     };
     let text = write_obj(&positions, &character.obj.triangles);
     // Like `render`, `skin` creates the folder its output goes in.
+    write_atomic_creating_folder(&args.out, text.as_bytes())
+        .with_context(|| format!("writing the posed mesh to {}", args.out.display()))?;
+    Ok(())
+}
+
+/// The skinning vertex shader's positions for `palette`, read back (the capture pipeline).
+fn capture_on_gpu(
+    mesh: &SkinnedMesh,
+    palette: &[Mat4],
+    method: Skinning,
+    args: &Args,
+) -> anyhow::Result<Vec<glam::Vec4>> {
+    let ctx = Context::new(&args.gpu_args.options()).context("cannot set up Vulkan")?;
+    let counter = ctx.validation_counter();
+    let captured = {
+        let mut renderer = SkinnedRenderer::with_upload(
+            &ctx,
+            mesh,
+            RendererOptions {
+                width: 256,
+                height: 256,
+                readback: false,
+                shadows: false,
+            },
+            // The skinning method is the palette's form: matrices for LBS, dual
+            // quaternions for DQS, both uploaded the default (ubo-dynamic) way.
+            UploadOptions {
+                skinning: method,
+                ..UploadOptions::default()
+            },
+        )?;
+        renderer.capture_positions(palette)?
+    };
+    drop(ctx);
+    finish_validation(&counter, &args.gpu_args)?;
+    Ok(captured)
+}
+
+/// `skin --gltf`: the glTF figure at `--time` of its clip, every vertex of every drawn mesh
+/// in file order (docs/gltf.md, "Import"). The CPU reference uses every influence; `--gpu`
+/// the 4 the GPU's vertex holds.
+fn run_gltf(args: &Args, path: &std::path::Path) -> anyhow::Result<()> {
+    if is_same_file(path, &args.out) {
+        anyhow::bail!(
+            "--out {}: that is the input file; the posed OBJ would overwrite it",
+            args.out.display()
+        );
+    }
+    if args.skinning.method() != Skinning::Lbs {
+        anyhow::bail!("--gltf skins with LBS only (glTF's skinning); leave out --skinning");
+    }
+    let character = GltfCharacter::load(path, args.gltf.animation.as_deref(), 30.0)?;
+    for warning in &character.asset.warnings {
+        eprintln!("warning: {warning}");
+    }
+    for note in &character.asset.notes {
+        eprintln!("note: {note}");
+    }
+    let time = args.time.unwrap_or(0.0);
+    let duration = character.duration();
+    if !time.is_finite() || time < 0.0 || time > duration + 1e-9 {
+        anyhow::bail!(
+            "{}: --time {time} is outside the clip (0 to {duration:.3} s)",
+            path.display()
+        );
+    }
+    let start = character
+        .clip
+        .map_or(0.0, |c| character.asset.clips[c].start);
+    let mut pose = character.asset.new_pose();
+    let figure = &character.figure;
+    let positions = if args.gpu {
+        if character.truncated_vertices > 0 {
+            eprintln!(
+                "note: {} vertices have more than 4 influences; the GPU blends their largest 4, renormalised",
+                character.truncated_vertices
+            );
+        }
+        let mut palette = vec![Mat4::IDENTITY; figure.palette.len()];
+        character.palette_f32_at(start + time, &mut pose, &mut palette);
+        let captured = capture_on_gpu(&character.mesh, &palette, Skinning::Lbs, args)?;
+        captured.iter().map(|p| p.truncate().as_dvec3()).collect()
+    } else {
+        let mut palette = vec![DMat4::IDENTITY; figure.palette.len()];
+        character.palette_at(start + time, &mut pose, &mut palette);
+        figure.skin_cpu(&palette)
+    };
+    let text = write_obj(&positions, &figure.triangles);
     write_atomic_creating_folder(&args.out, text.as_bytes())
         .with_context(|| format!("writing the posed mesh to {}", args.out.display()))?;
     Ok(())

@@ -1,14 +1,12 @@
 //! `marionette view`: the character in a window, through a real swapchain (docs/viewer.md).
 //! The same inputs and look flags as `render`; with no input files, the demo character.
 
-use std::path::PathBuf;
-
 use marionette::render::upload::UploadPath;
 use marionette::viewer::controls::controls_help;
 use marionette::viewer::display_available;
 use marionette::viewer::state::Look;
 
-use super::args::{CharacterArgs, LookArgs, MotionArgs, parse_upload};
+use super::args::{LookArgs, ViewFiles, parse_upload};
 use super::character::load_character;
 use super::render::CameraArg;
 use super::window::{NO_DISPLAY, WindowArgs, view_window};
@@ -36,69 +34,6 @@ pub struct Args {
     pub window: WindowArgs,
     #[command(flatten)]
     pub gpu: GpuArgs,
-}
-
-/// `render`'s inputs, each optional: all five files give that character, none the built-in
-/// demo character (clap cannot make `CharacterArgs`' required files optional as a group).
-#[derive(clap::Args, Clone)]
-pub struct ViewFiles {
-    /// The mesh (OBJ); with --weights, --rig, --asf and --amc. None of the five: the demo.
-    #[arg(long, value_name = "M.obj")]
-    pub mesh: Option<PathBuf>,
-    /// Pinocchio's weights (attachment.out).
-    #[arg(long, value_name = "attachment.out")]
-    pub weights: Option<PathBuf>,
-    /// Pinocchio's fitted skeleton (skeleton.out).
-    #[arg(long, value_name = "skeleton.out")]
-    pub rig: Option<PathBuf>,
-    /// The ASF skeleton.
-    #[arg(long, value_name = "S.asf")]
-    pub asf: Option<PathBuf>,
-    /// The AMC motion.
-    #[arg(long, value_name = "M.amc")]
-    pub amc: Option<PathBuf>,
-    /// Which ASF bone ends at each fitted joint (joint_names.txt format); inferred when absent.
-    #[arg(long, value_name = "FILE")]
-    pub joint_map: Option<PathBuf>,
-    #[command(flatten)]
-    pub motion: MotionArgs,
-}
-
-impl ViewFiles {
-    /// `render`'s inputs when all five files are named, `None` when none is; some but not all
-    /// is an error naming the missing ones.
-    pub fn character_args(&self) -> anyhow::Result<Option<CharacterArgs>> {
-        // The rig files are optional, as for `render`: without them the mesh is rigged first.
-        let files = [
-            ("--mesh", &self.mesh),
-            ("--asf", &self.asf),
-            ("--amc", &self.amc),
-        ];
-        let missing: Vec<&str> = files
-            .iter()
-            .filter(|(_, f)| f.is_none())
-            .map(|(name, _)| *name)
-            .collect();
-        if missing.len() == files.len() && self.rig.is_none() && self.weights.is_none() {
-            return Ok(None);
-        }
-        if !missing.is_empty() {
-            anyhow::bail!(
-                "a character needs --mesh, --asf and --amc; missing {} (or name no file for the demo character)",
-                missing.join(", ")
-            );
-        }
-        let file = |f: &Option<PathBuf>| f.clone().unwrap_or_default();
-        Ok(Some(CharacterArgs {
-            mesh: file(&self.mesh),
-            weights: self.weights.clone(),
-            rig: self.rig.clone(),
-            asf: file(&self.asf),
-            amc: file(&self.amc),
-            joint_map: self.joint_map.clone(),
-            motion: self.motion.clone(),
-        }))
-    }
 }
 
 pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {

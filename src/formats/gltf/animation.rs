@@ -151,6 +151,7 @@ impl Channel {
 
 pub fn read_clips(r: &Reading<'_>, notes: &mut Vec<String>) -> Result<Vec<Clip>, FormatError> {
     let mut clips = Vec::new();
+    let mut with_weights = Vec::new();
     for animation in r.document.animations() {
         let name = animation
             .name()
@@ -172,9 +173,7 @@ pub fn read_clips(r: &Reading<'_>, notes: &mut Vec<String>) -> Result<Vec<Clip>,
             channels.push(read_channel(r, &channel, property, &label)?);
         }
         if skipped_weights > 0 {
-            notes.push(format!(
-                "animation {name}: {skipped_weights} morph-target weight channels are not applied"
-            ));
+            with_weights.push(name.clone());
         }
         let start = channels
             .iter()
@@ -195,6 +194,12 @@ pub fn read_clips(r: &Reading<'_>, notes: &mut Vec<String>) -> Result<Vec<Clip>,
             start,
             end,
         });
+    }
+    if !with_weights.is_empty() {
+        notes.push(format!(
+            "morph-target weight channels are not applied (animations {})",
+            with_weights.join(", ")
+        ));
     }
     Ok(clips)
 }

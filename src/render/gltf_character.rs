@@ -1,0 +1,154 @@
+//! A glTF character ready for the GPU (docs/gltf.md, "Import"): the file read into a
+//! [`GltfAsset`] and flattened into a [`Figure`], the clip chosen, and the figure packed as the
+//! [`SkinnedMesh`] every palette strategy draws.
+//!
+//! The GPU's vertex keeps 4 influences: a vertex with more keeps its 4 largest, renormalised
+//! (the rule of `skin::influences`, docs/math.md §8), and the count of such vertices is
+//! reported. The CPU reference ([`Figure::skin_cpu`]) uses every influence. Each vertex takes
+//! its material's `baseColorFactor` as its albedo.
+
+use std::path::Path;
+
+use glam::{DMat4, Mat4};
+
+use crate::formats::gltf::scene::JointWeights;
+use crate::formats::gltf::{Figure, GltfAsset, Pose};
+
+use super::error::{RenderError, RenderResult};
+use super::skinned::{SkinVertex, SkinnedMesh};
+
+/// Influences the GPU vertex holds.
+const GPU_INFLUENCES: usize = 4;
+
+pub struct GltfCharacter {
+    pub asset: GltfAsset,
+    pub figure: Figure,
+    /// The played clip (`--animation`), `None` when the file has none (the rest pose).
+    pub clip: Option<usize>,
+    /// Output frames per second.
+    pub fps: f64,
+    pub mesh: SkinnedMesh,
+    /// Vertices with more than 4 influences, which the GPU's 4 drop weight from.
+    pub truncated_vertices: usize,
+}
+
+impl GltfCharacter {
+    /// Reads `path` and picks the clip `animation` (a name or an index; the first by default).
+    pub fn load(path: &Path, animation: Option<&str>, fps: f64) -> RenderResult<GltfCharacter> {
+        let asset = GltfAsset::load(path)?;
+        let clip = match animation {
+            Some(choice) => Some(asset.clip_index(choice)?),
+            None => (!asset.clips.is_empty()).then_some(0),
+        };
+        let figure = Figure::from_asset(&asset);
+        if figure.triangles.is_empty() {
+            return Err(RenderError::Input(format!(
+                "{}: the scene draws no triangles",
+                path.display()
+            )));
+        }
+        if figure.palette.len() > u16::MAX as usize + 1 {
+            return Err(RenderError::Input(format!(
+                "{}: {} palette entries; the GPU's joint indices are 16-bit (at most 65536)",
+                path.display(),
+                figure.palette.len()
+            )));
+        }
+        let (mesh, truncated_vertices) = gpu_mesh(&asset, &figure);
+        Ok(GltfCharacter {
+            asset,
+            figure,
+            clip,
+            fps,
+            mesh,
+            truncated_vertices,
+        })
+    }
+
+    /// The clip's output frames at `fps` (one, the rest pose, without a clip).
+    pub fn frame_count(&self) -> usize {
+        self.clip
+            .map_or(1, |c| self.asset.clips[c].frame_count(self.fps))
+    }
+
+    /// The clip time of output frame `i`, from the frame index.
+    pub fn frame_time(&self, i: usize) -> f64 {
+        self.clip
+            .map_or(0.0, |c| self.asset.clips[c].frame_time(i, self.fps))
+    }
+
+    /// The clip's length in seconds (0 without a clip).
+    pub fn duration(&self) -> f64 {
+        self.clip.map_or(0.0, |c| self.asset.clips[c].duration())
+    }
+
+    /// The palette at clip time `t` (f64, the CPU reference's).
+    pub fn palette_at(&self, t: f64, pose: &mut Pose, palette: &mut [DMat4]) {
+        self.asset.pose_at(self.clip, t, pose);
+        self.figure.palette(pose, palette);
+    }
+
+    /// The same in f32 for the GPU.
+    pub fn palette_f32_at(&self, t: f64, pose: &mut Pose, palette: &mut [Mat4]) {
+        let mut wide = vec![DMat4::IDENTITY; palette.len()];
+        self.palette_at(t, pose, &mut wide);
+        for (out, m) in palette.iter_mut().zip(&wide) {
+            *out = m.as_mat4();
+        }
+    }
+}
+
+/// The 4 largest influences of `w` (already sorted, largest first), renormalised.
+pub fn top4(w: &JointWeights) -> ([u16; 4], [f32; 4]) {
+    let kept = w.count.min(GPU_INFLUENCES);
+    let sum: f64 = w.weights[..kept].iter().sum();
+    let mut joints = [0u16; 4];
+    let mut weights = [0f32; 4];
+    for k in 0..kept {
+        joints[k] = w.joints[k] as u16;
+        weights[k] = (w.weights[k] / sum) as f32;
+    }
+    (joints, weights)
+}
+
+fn gpu_mesh(asset: &GltfAsset, figure: &Figure) -> (SkinnedMesh, usize) {
+    let mut mesh = SkinnedMesh {
+        bone_count: figure.palette.len(),
+        // glTF meshes are often open or single pieces of clothing: draw both faces.
+        cull_back_faces: false,
+        indices: figure.triangles.iter().flatten().copied().collect(),
+        ..Default::default()
+    };
+    let mut truncated = 0;
+    for ((p, n), w) in figure
+        .positions
+        .iter()
+        .zip(&figure.normals)
+        .zip(&figure.influences)
+    {
+        truncated += usize::from(w.count > GPU_INFLUENCES);
+        let (joints, weights) = top4(w);
+        mesh.vertices.push(SkinVertex {
+            position: p.as_vec3().to_array(),
+            normal: n.as_vec3().to_array(),
+            weights,
+        });
+        mesh.joints.push(joints);
+    }
+    // Per-vertex albedo: the material's baseColorFactor (linear RGBA8).
+    let mut colors = vec![[255u8; 4]; figure.positions.len()];
+    for part in &figure.parts {
+        let color = part
+            .material
+            .and_then(|m| asset.materials.get(m))
+            .map_or([1.0; 4], |m| m.base_color)
+            .map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
+        let triangles =
+            &figure.triangles[part.first_triangle..part.first_triangle + part.triangle_count];
+        for &v in triangles.iter().flatten() {
+            colors[v as usize] = color;
+        }
+    }
+    mesh.colors = colors;
+    (mesh, truncated)
+}
