@@ -80,4 +80,28 @@ fn main() {
     report("OBJ sveta.obj (with tobj)", text.len(), || {
         std::hint::black_box(ObjMesh::parse(&text, &path).ok());
     });
+    gltf_loading(&dir);
+}
+
+/// Loading a glTF character, excluding the GPU upload (issue 23: CesiumMan in at most 50 ms):
+/// the parse alone, and everything up to the GPU-ready mesh (the file read, the parse, the
+/// flattened figure and the packed `SkinnedMesh`).
+fn gltf_loading(dir: &Path) {
+    use marionette::formats::gltf::{Figure, GltfAsset};
+    use marionette::render::gltf_character::GltfCharacter;
+    for name in ["CesiumMan_with_light.glb", "RobotExpressive.glb"] {
+        let path = dir.join("gltf").join(name);
+        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        report(&format!("glTF {name} parse"), bytes.len(), || {
+            std::hint::black_box(GltfAsset::parse(&bytes, &path).ok());
+        });
+        report(&format!("glTF {name} to the GPU mesh"), bytes.len(), || {
+            let character = GltfCharacter::load(&path, None, 30.0).ok();
+            std::hint::black_box(character.map(|c| c.mesh.vertices.len()));
+        });
+        let asset = GltfAsset::parse(&bytes, &path).expect("the shared glTF parses");
+        report(&format!("glTF {name} flatten only"), bytes.len(), || {
+            std::hint::black_box(Figure::from_asset(&asset).positions.len());
+        });
+    }
 }
