@@ -882,3 +882,61 @@ fn blender_agrees_with_the_cpu_skin_on_the_shared_models() {
         }
     }
 }
+
+fn obj_positions(path: &Path) -> Vec<DVec3> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .filter_map(|l| l.strip_prefix("v "))
+        .map(|l| {
+            let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            DVec3::new(v[0], v[1], v[2])
+        })
+        .collect()
+}
+
+#[test]
+fn skin_gpu_equals_the_cpu_skin_on_every_shared_model() {
+    let data = require_shared_data!();
+    let scratch = Path::new(env!("CARGO_TARGET_TMPDIR")).join("gltf_import_gpu");
+    std::fs::create_dir_all(&scratch).unwrap();
+    let cases = [
+        ("CesiumMan_with_light.glb", "0", "1.0"),
+        ("RobotExpressive.glb", "Dance", "1.6"),
+        ("kenney_character.glb", "walk", "0.2"),
+    ];
+    for (file, clip, time) in cases {
+        let mut outputs = Vec::new();
+        for gpu in [false, true] {
+            let out = scratch.join(format!("{file}_{gpu}.obj"));
+            let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_marionette"));
+            cmd.arg("skin")
+                .arg("--gltf")
+                .arg(data.join("gltf").join(file))
+                .args(["--animation", clip, "--time", time, "--out"])
+                .arg(&out);
+            if gpu {
+                cmd.args(["--gpu", "--validate"]);
+            }
+            let output = cmd.output().unwrap();
+            assert!(
+                output.status.success(),
+                "{cmd:?}: {}",
+                String::from_utf8_lossy(&output.stderr)
+            );
+            outputs.push(obj_positions(&out));
+        }
+        let diag = diagonal(&outputs[0]);
+        let worst = outputs[0]
+            .iter()
+            .zip(&outputs[1])
+            .map(|(a, b)| a.distance(*b))
+            .fold(0.0, f64::max);
+        eprintln!(
+            "skin --gpu vs CPU: {file} {clip} at {time} s: largest error {:.2e} of the diagonal",
+            worst / diag
+        );
+        assert_eq!(outputs[0].len(), outputs[1].len());
+        assert!(worst <= 1e-5 * diag, "{file}: {worst} (diagonal {diag})");
+    }
+}
