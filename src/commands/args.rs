@@ -402,6 +402,33 @@ impl LookArgs {
         })
     }
 
+    /// The look of a glTF character: the shaded view (its materials' base colours) with
+    /// `--shadows` and an upload strategy; the weight views, the overlay and `--compare` read
+    /// an OBJ character's rig and are refused.
+    pub fn apply_gltf(&self, upload: UploadPath) -> anyhow::Result<FrameLook> {
+        if self.view.view()? != View::Shaded {
+            anyhow::bail!(
+                "--gltf draws the shaded view only; the weight views are not done for glTF characters yet"
+            );
+        }
+        if self.overlay != OverlayArg::None || self.compare.is_some() {
+            anyhow::bail!("--overlay and --compare are not done for glTF characters yet");
+        }
+        let skinning = self.skinning.method();
+        if skinning != Skinning::Lbs {
+            anyhow::bail!("--gltf skins with LBS (glTF's skinning); leave out --skinning");
+        }
+        upload.palette(skinning).map_err(anyhow::Error::msg)?;
+        Ok(FrameLook {
+            upload,
+            skinning,
+            compare: None,
+            overlay: Overlay::None,
+            legend: None,
+            shadows: self.shadows == ShadowsArg::On,
+        })
+    }
+
     /// The command-line flags that give this look (empty for the defaults).
     pub fn flags(&self) -> Vec<String> {
         let mut flags = Vec::new();

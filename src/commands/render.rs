@@ -19,14 +19,20 @@ use marionette::render::framing::{CameraChoice, CameraMode};
 use marionette::render::output::{FrameWriter, OutputPlan, is_frame_file_name};
 use marionette::render::upload::UploadPath;
 
-use super::args::{CharacterArgs, LookArgs, parse_upload};
+use marionette::render::gltf_animation::render_gltf_animation;
+use marionette::render::gltf_character::GltfCharacter;
+
+use super::args::{GltfArgs, LookArgs, ViewFiles, parse_upload};
 use super::character::load_character;
 use super::{Globals, GpuArgs, finish_validation, parse_size};
 
 #[derive(clap::Args)]
 pub struct Args {
+    /// The OBJ/rig/ASF/AMC inputs, or none of them with --gltf.
     #[command(flatten)]
-    pub inputs: CharacterArgs,
+    pub inputs: ViewFiles,
+    #[command(flatten)]
+    pub gltf: GltfArgs,
     /// Output size in pixels.
     #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_size)]
     pub size: (u32, u32),
@@ -77,9 +83,23 @@ pub fn camera_mode(arg: Option<CameraArg>, character: &Character, size: (u32, u3
 
 pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let out = args.out.clone().unwrap_or_else(default_render_dir);
-    refuse_clashing_outputs(&out, args.gif.as_deref(), &args.inputs.paths())?;
+    let inputs = match (args.inputs.character_args()?, &args.gltf.gltf) {
+        (Some(inputs), None) => inputs,
+        (None, Some(path)) if args.inputs.asf.is_some() || args.inputs.amc.is_some() => {
+            anyhow::bail!(
+                "{}: driving a glTF skeleton with an ASF/AMC clip is motion retargeting (issue 24), not done here; leave out --asf/--amc to play the file's own clips",
+                path.display()
+            )
+        }
+        (None, Some(path)) => return run_gltf(&args, path, &out),
+        (Some(_), Some(_)) => anyhow::bail!(
+            "--gltf takes the place of --mesh/--rig/--weights/--asf/--amc; give one or the other"
+        ),
+        (None, None) => anyhow::bail!("give --mesh, --asf and --amc (or --gltf FILE)"),
+    };
+    refuse_clashing_outputs(&out, args.gif.as_deref(), &inputs.paths())?;
     // Every input is read and checked before any GPU work starts.
-    let mut character = load_character(&args.inputs, globals)?;
+    let mut character = load_character(&inputs, globals)?;
     let look = args.look.apply(&mut character, args.upload)?;
     let options = AnimationOptions {
         width: args.size.0,
@@ -136,6 +156,52 @@ pub fn refuse_clashing_outputs(
     Ok(())
 }
 
+/// `render --gltf`: the file's clip (`--animation`) at `--fps`, `--frames A..B` in output
+/// frames, through the same renderer, framing, writer and validation verdict.
+fn run_gltf(args: &Args, path: &Path, out: &Path) -> anyhow::Result<()> {
+    refuse_clashing_outputs(out, args.gif.as_deref(), &[path])?;
+    let motion = &args.inputs.motion;
+    let mut character = GltfCharacter::load(path, args.gltf.animation.as_deref(), motion.fps)?;
+    for warning in &character.asset.warnings {
+        eprintln!("warning: {warning}");
+    }
+    for note in &character.asset.notes {
+        eprintln!("note: {note}");
+    }
+    if let Some(range) = motion.frames {
+        character.select_frames(range.start, range.end)?;
+    }
+    if character.truncated_vertices > 0 {
+        eprintln!(
+            "note: {} vertices have more than 4 influences; the GPU blends their largest 4, renormalised",
+            character.truncated_vertices
+        );
+    }
+    let look = args.look.apply_gltf(args.upload)?;
+    let options = AnimationOptions {
+        width: args.size.0,
+        height: args.size.1,
+        camera: match args.camera {
+            Some(CameraArg::Follow) => CameraMode::Follow,
+            _ => CameraMode::Fixed,
+        },
+        frames: FrameSelection::Output,
+        progress: !args.quiet && std::io::stderr().is_terminal(),
+        look,
+    };
+    let fps = character.fps;
+    write_frames(
+        fps,
+        &args.gpu,
+        out,
+        args.gif.as_deref(),
+        args.quiet,
+        |ctx, writer, interrupt| {
+            render_gltf_animation(ctx, &character, &options, writer, interrupt)
+        },
+    )
+}
+
 /// The GPU half shared by `render` and `demo`: context, frames (PNGs in `out`, and the GIF at
 /// the character's output rate), summary, validation verdict.
 pub fn render_with_gpu(
@@ -145,6 +211,29 @@ pub fn render_with_gpu(
     out: &std::path::Path,
     gif: Option<&std::path::Path>,
     quiet: bool,
+) -> anyhow::Result<()> {
+    write_frames(
+        character.timing.fps,
+        gpu,
+        out,
+        gif,
+        quiet,
+        |ctx, writer, interrupt| render_animation(ctx, character, options, writer, interrupt),
+    )
+}
+
+/// Context, frame writer, the frames `render` makes, the summary and the validation verdict.
+fn write_frames(
+    fps: f64,
+    gpu: &GpuArgs,
+    out: &std::path::Path,
+    gif: Option<&std::path::Path>,
+    quiet: bool,
+    render: impl FnOnce(
+        &Arc<Context>,
+        &mut FrameWriter,
+        &AtomicBool,
+    ) -> Result<marionette::render::animation::AnimationSummary, RenderError>,
 ) -> anyhow::Result<()> {
     let interrupt = Arc::new(AtomicBool::new(false));
     {
@@ -161,9 +250,9 @@ pub fn render_with_gpu(
     // before any GPU work.
     let mut writer = FrameWriter::spawn(OutputPlan {
         png_dir: Some(out.to_path_buf()),
-        gif: gif.map(|g| (g.to_path_buf(), character.timing.fps)),
+        gif: gif.map(|g| (g.to_path_buf(), fps)),
     })?;
-    let result = render_animation(&ctx, character, options, &mut writer, &interrupt);
+    let result = render(&ctx, &mut writer, &interrupt);
     drop(ctx);
     // The frames already handed over are written whether or not the run completed; the GIF is
     // published only by a complete run (README, "Signals").

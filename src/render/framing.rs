@@ -6,6 +6,8 @@
 
 use glam::{DVec3, Vec3};
 
+use crate::rig::Bounds;
+
 use super::camera::Camera;
 use super::character::Character;
 use super::light::LightFit;
@@ -185,9 +187,26 @@ impl Framing {
     /// ground is a grid at the mapped floor, centred under the box of every joint over the
     /// clip and large enough to hold it.
     pub fn new(character: &Character, width: u32, height: u32, mode: CameraMode) -> Framing {
+        Framing::from_samples(
+            Silhouettes::sample(character),
+            character.joint_bounds(),
+            character.floor_height(),
+            (width, height),
+            mode,
+        )
+    }
+
+    /// The same from the skin sampled over a clip, the box of its joints and its floor height:
+    /// the framing of any character, whatever its animation comes from (a glTF clip too).
+    pub fn from_samples(
+        silhouettes: Silhouettes,
+        joint_bounds: Bounds,
+        floor: f64,
+        (width, height): (u32, u32),
+        mode: CameraMode,
+    ) -> Framing {
         let aspect = width as f32 / height as f32;
         let lens = Lens::three_quarter(f64::from(aspect));
-        let silhouettes = Silhouettes::sample(character);
         let (view, framed) = match mode {
             CameraMode::Fixed => (fixed_view(&lens, &silhouettes), silhouettes),
             CameraMode::Follow => {
@@ -203,8 +222,8 @@ impl Framing {
             Camera::three_quarter_at(view.target.as_vec3(), view.distance as f32, radius as f32);
         Framing {
             camera,
-            ground: ground_under(character),
-            light: light_fit(character),
+            ground: ground_under(&joint_bounds, floor),
+            light: light_fit(&joint_bounds, floor),
             aspect,
             mode,
             follow_target: camera.target,
@@ -244,9 +263,8 @@ impl Framing {
 
 /// The grid at the mapped floor, centred under the box of every joint over the clip (the floor
 /// included, padded by a tenth of its height), reaching a body height beyond it.
-fn ground_under(character: &Character) -> GroundPush {
-    let bounds = character.joint_bounds();
-    let floor = character.floor_height() as f32;
+fn ground_under(bounds: &Bounds, floor: f64) -> GroundPush {
+    let floor = floor as f32;
     let (min, max) = if bounds.is_empty() {
         (DVec3::splat(-1.0), DVec3::splat(1.0))
     } else {
@@ -265,14 +283,13 @@ fn ground_under(character: &Character) -> GroundPush {
 }
 
 /// The light's fit to the character: its height, the joints' box over the clip, and its floor.
-fn light_fit(character: &Character) -> LightFit {
-    let bounds = character.joint_bounds();
+fn light_fit(bounds: &Bounds, floor: f64) -> LightFit {
     let height = if bounds.is_empty() {
         1.0
     } else {
         bounds.max.y - bounds.min.y
     };
-    LightFit::new(height as f32, character.floor_height() as f32)
+    LightFit::new(height as f32, floor as f32)
 }
 
 /// A grid line spacing of about a tenth of the body height, rounded to 1, 2 or 5 times a power of ten.

@@ -30,6 +30,8 @@ pub struct GltfCharacter {
     pub mesh: SkinnedMesh,
     /// Vertices with more than 4 influences, which the GPU's 4 drop weight from.
     pub truncated_vertices: usize,
+    /// The selected output frames `first..end` (`--frames A..B`, in output frames).
+    pub frames: (usize, usize),
 }
 
 impl GltfCharacter {
@@ -55,24 +57,50 @@ impl GltfCharacter {
             )));
         }
         let (mesh, truncated_vertices) = gpu_mesh(&asset, &figure);
-        Ok(GltfCharacter {
+        let mut character = GltfCharacter {
             asset,
             figure,
             clip,
             fps,
             mesh,
             truncated_vertices,
-        })
+            frames: (0, 0),
+        };
+        character.frames = (0, character.clip_frames());
+        Ok(character)
     }
 
-    /// The clip's output frames at `fps` (one, the rest pose, without a clip).
-    pub fn frame_count(&self) -> usize {
+    /// Every output frame of the clip at `fps` (one, the rest pose, without a clip).
+    pub fn clip_frames(&self) -> usize {
         self.clip
             .map_or(1, |c| self.asset.clips[c].frame_count(self.fps))
     }
 
-    /// The clip time of output frame `i`, from the frame index.
+    /// Keeps output frames `start..end` of the clip (either end open); an empty or
+    /// out-of-clip range is an error naming the clip's frame count.
+    pub fn select_frames(&mut self, start: Option<u64>, end: Option<u64>) -> RenderResult<()> {
+        let all = self.clip_frames();
+        let first = start.unwrap_or(0) as usize;
+        let last = end.map_or(all, |e| (e as usize).min(all));
+        if first >= last {
+            return Err(RenderError::Input(format!(
+                "{}: --frames selects no output frame (the clip has {all} at {} fps: 0..{all})",
+                self.asset.path.display(),
+                self.fps
+            )));
+        }
+        self.frames = (first, last);
+        Ok(())
+    }
+
+    /// The selected output frames.
+    pub fn frame_count(&self) -> usize {
+        self.frames.1 - self.frames.0
+    }
+
+    /// The clip time of selected frame `i` (output frame `first + i`), from the frame index.
     pub fn frame_time(&self, i: usize) -> f64 {
+        let i = self.frames.0 + i;
         self.clip
             .map_or(0.0, |c| self.asset.clips[c].frame_time(i, self.fps))
     }

@@ -7,6 +7,7 @@ pub mod colors;
 pub mod error;
 pub mod first_scene;
 pub mod framing;
+pub mod gltf_animation;
 pub mod gltf_character;
 pub mod hud;
 pub mod layout;

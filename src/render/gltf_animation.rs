@@ -1,0 +1,143 @@
+//! Rendering a glTF character's clip to frames (docs/gltf.md, "Import"): the glTF side of
+//! `render`'s frame loop. The renderer, the HUD, the shadows and the framing are the ones OBJ
+//! characters get; only where a frame's palette and the clip's silhouettes come from differs.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use glam::{DMat4, DVec3};
+
+use crate::gpu::Context;
+use crate::rig::Bounds;
+
+use super::animation::{AnimationOptions, AnimationSummary};
+use super::error::{RenderError, RenderResult};
+use super::framing::Framing;
+use super::gltf_character::GltfCharacter;
+use super::silhouette::{SampledFrame, Silhouettes};
+use super::sink::FrameSink;
+use super::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
+
+/// At most this many frames of the clip are skinned to frame it (as `render::silhouette`).
+const SAMPLED_FRAMES: usize = 64;
+
+/// The palette nodes' positions at the last posed frame: the "joints" the light is fitted to.
+fn node_positions(character: &GltfCharacter, pose: &crate::formats::gltf::Pose) -> Vec<DVec3> {
+    character
+        .figure
+        .palette
+        .iter()
+        .map(|e| pose.global[e.node].transform_point3(DVec3::ZERO))
+        .collect()
+}
+
+/// The skin at up to 64 frames spread over the selected frames, the box of every sampled
+/// point (the ground and the light are fitted to it) and the floor (the lowest point).
+fn samples(character: &GltfCharacter) -> (Silhouettes, Bounds, f64) {
+    let n = character.frame_count();
+    let count = n.min(SAMPLED_FRAMES);
+    let mut pose = character.asset.new_pose();
+    let mut palette = vec![DMat4::IDENTITY; character.figure.palette.len()];
+    let mut bounds = Bounds::EMPTY;
+    let frames = (0..count)
+        .map(|k| {
+            let i = if count > 1 {
+                k * (n - 1) / (count - 1)
+            } else {
+                0
+            };
+            character.palette_at(character.frame_time(i), &mut pose, &mut palette);
+            let mut points = character.figure.skin_cpu(&palette);
+            points.extend(node_positions(character, &pose));
+            for &p in &points {
+                bounds.include(p);
+            }
+            let sum: DVec3 = points.iter().copied().sum();
+            let centre = sum / points.len().max(1) as f64;
+            SampledFrame {
+                root: DVec3::new(centre.x, 0.0, centre.z),
+                points,
+            }
+        })
+        .collect();
+    let floor = if bounds.is_empty() { 0.0 } else { bounds.min.y };
+    (Silhouettes { frames }, bounds, floor)
+}
+
+/// Renders the selected frames of `character`'s clip and hands each to `sink`, as
+/// `render_animation` does for OBJ characters.
+pub fn render_gltf_animation(
+    ctx: &Arc<Context>,
+    character: &GltfCharacter,
+    options: &AnimationOptions,
+    sink: &mut dyn FrameSink,
+    interrupt: &AtomicBool,
+) -> RenderResult<AnimationSummary> {
+    let look = &options.look;
+    let (silhouettes, bounds, floor) = samples(character);
+    let size = (options.width, options.height);
+    let framing = Framing::from_samples(silhouettes, bounds, floor, size, options.camera);
+    let mut renderer = SkinnedRenderer::with_upload(
+        ctx,
+        &character.mesh,
+        RendererOptions {
+            width: options.width,
+            height: options.height,
+            readback: true,
+            shadows: look.shadows,
+        },
+        UploadOptions {
+            upload: look.upload,
+            skinning: look.skinning,
+            ..UploadOptions::default()
+        },
+    )?;
+    renderer.set_hud(&look.hud(options.width, options.height))?;
+    let frames = character.frame_count();
+    let mut pose = character.asset.new_pose();
+    let mut wide = vec![DMat4::IDENTITY; character.figure.palette.len()];
+    let started = Instant::now();
+    let mut delivered = 0;
+    let result = renderer.render_frames(
+        frames,
+        |i, input| {
+            if interrupt.load(Ordering::SeqCst) {
+                return Err(RenderError::Interrupted { frames: 0 });
+            }
+            character.palette_at(character.frame_time(i), &mut pose, &mut wide);
+            for (out, m) in input.palette.iter_mut().zip(&wide) {
+                *out = m.as_mat4();
+            }
+            let centre = DVec3::new(
+                0.5 * (bounds.min.x + bounds.max.x),
+                0.0,
+                0.5 * (bounds.min.z + bounds.max.z),
+            );
+            let camera = framing.camera_for(centre);
+            input.view_proj = camera.view_proj(framing.aspect());
+            input.ground = framing.ground_for(centre);
+            input.light = framing.light.view(&node_positions(character, &pose));
+            Ok(())
+        },
+        |i, image| {
+            sink.take(i, image)?;
+            delivered += 1;
+            if options.progress {
+                eprint!("\rframe {:>5}/{frames}", i + 1);
+            }
+            Ok(())
+        },
+    );
+    if options.progress {
+        eprintln!();
+    }
+    match result {
+        Err(RenderError::Interrupted { .. }) => Err(RenderError::Interrupted { frames: delivered }),
+        Err(e) => Err(e),
+        Ok(()) => Ok(AnimationSummary {
+            frames,
+            seconds: started.elapsed().as_secs_f64(),
+        }),
+    }
+}
