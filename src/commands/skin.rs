@@ -83,7 +83,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let positions = if args.gpu {
         let mut palette = vec![Mat4::IDENTITY; character.rig.len()];
         animator.current_palette_f32(&mut palette);
-        let captured = capture_on_gpu(&character.mesh, &palette, method, &args)?;
+        let captured = capture_on_gpu(&SkinnedMesh::of(&character), &palette, method, &args)?;
         character.scatter_to_positions(&captured)
     } else {
         let mut palette = vec![DMat4::IDENTITY; character.rig.len()];
