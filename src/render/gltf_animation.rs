@@ -32,10 +32,16 @@ fn node_positions(character: &GltfCharacter, pose: &crate::formats::gltf::Pose) 
         .collect()
 }
 
-/// The skin at up to 64 frames spread over the selected frames, the box of every sampled
-/// point (the ground and the light are fitted to it) and the floor (the lowest point).
+/// The skin at up to 64 frames spread over the whole clip (so a frame looks the same whichever
+/// frames a run renders), the box of every sampled point (the ground and the light are fitted
+/// to it) and the floor (the lowest point).
 fn samples(character: &GltfCharacter) -> (Silhouettes, Bounds, f64) {
-    let n = character.frame_count();
+    let n = character.clip_frames();
+    let clip_time = |i: usize| {
+        character.clip.map_or(0.0, |c| {
+            character.asset.clips[c].frame_time(i, character.fps)
+        })
+    };
     let count = n.min(SAMPLED_FRAMES);
     let mut pose = character.asset.new_pose();
     let mut palette = vec![DMat4::IDENTITY; character.figure.palette.len()];
@@ -47,7 +53,7 @@ fn samples(character: &GltfCharacter) -> (Silhouettes, Bounds, f64) {
             } else {
                 0
             };
-            character.palette_at(character.frame_time(i), &mut pose, &mut palette);
+            character.palette_at(clip_time(i), &mut pose, &mut palette);
             let mut points = character.figure.skin_cpu(&palette);
             points.extend(node_positions(character, &pose));
             for &p in &points {
