@@ -78,3 +78,85 @@ fn robot_expressive_dancing_matches_its_reference() {
         Tolerance::default(),
     );
 }
+
+#[path = "common/gltf_build.rs"]
+mod gltf_build;
+
+#[test]
+fn a_two_thousand_joint_skin_renders_validation_clean_through_a_storage_buffer() {
+    use gltf_build::{Builder, at};
+    use gltf_json as json;
+    use json::accessor::{ComponentType, Type};
+    use marionette::render::gltf_character::upload_for;
+    use marionette::render::upload::UploadPath;
+    // 2,000 joints in a row along x, 0.01 apart; a fan of triangles, each vertex on its own
+    // joint, so every palette entry is read.
+    let n = 2000usize;
+    let mut b = Builder::new();
+    let positions: Vec<[f32; 3]> = (0..3 * n)
+        .map(|i| match i % 3 {
+            0 => [0.0, 0.0, 0.0],
+            1 => [0.0, 1.0, 0.0],
+            _ => [0.0, 0.0, 0.2],
+        })
+        .collect();
+    let joints: Vec<u8> = (0..3 * n)
+        .flat_map(|i| [(i / 3) as u16, 0, 0, 0])
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    let weights: Vec<f32> = [1.0, 0.0, 0.0, 0.0].repeat(3 * n);
+    let j = b.accessor(&joints, 3 * n, ComponentType::U16, Type::Vec4, false);
+    let w = b.floats(&weights, Type::Vec4);
+    let mesh = b.mesh(&positions, &[(j, w)]);
+    let root = b.node(json::Node::default());
+    let nodes: Vec<_> = (0..n)
+        .map(|k| b.node(at([k as f32 * 0.01, 0.0, 0.0])))
+        .collect();
+    b.set_children(root, &nodes);
+    let skin = b.skin(&nodes, None, Some(root));
+    b.node(json::Node {
+        mesh: Some(mesh),
+        skin: Some(skin),
+        ..Default::default()
+    });
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("render_gltf");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("joints_2000.glb");
+    std::fs::write(&file, b.glb()).unwrap();
+    let character = GltfCharacter::load(&file, None, 30.0).unwrap();
+    assert_eq!(character.mesh.bone_count, n);
+    let options = AnimationOptions {
+        width: 256,
+        height: 256,
+        camera: CameraMode::Fixed,
+        frames: FrameSelection::Output,
+        progress: false,
+        look: FrameLook::default(),
+    };
+    let image =
+        common::gpu::with_validated_context(Validation::Synchronization, "2,000 joints", |ctx| {
+            let (upload, note) = upload_for(ctx, n, UploadPath::default());
+            assert!(note.is_some_and(|n| n.contains("2000 joints do not fit ubo-dynamic")));
+            assert_eq!(upload.to_string(), "ssbo-dynamic");
+            let mut options = options.clone();
+            options.look.upload = upload;
+            let mut images: Vec<RgbaImage> = Vec::new();
+            render_gltf_animation(
+                ctx,
+                &character,
+                &options,
+                &mut images,
+                &AtomicBool::new(false),
+            )
+            .expect("render");
+            images.remove(0)
+        });
+    // The strip of triangles is drawn: the lit white mesh (no material: base colour 1) is far
+    // brighter than the dark background and the grid's greys.
+    image.save(dir.join("joints_2000.png")).unwrap();
+    let bright = image
+        .pixels()
+        .filter(|p| p[0] > 180 && p[1] > 180 && p[2] > 180)
+        .count();
+    assert!(bright > 1000, "{bright} bright pixels");
+}

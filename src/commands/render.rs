@@ -20,7 +20,7 @@ use marionette::render::output::{FrameWriter, OutputPlan, is_frame_file_name};
 use marionette::render::upload::UploadPath;
 
 use marionette::render::gltf_animation::render_gltf_animation;
-use marionette::render::gltf_character::GltfCharacter;
+use marionette::render::gltf_character::{GltfCharacter, upload_for};
 
 use super::args::{GltfArgs, LookArgs, ViewFiles, parse_upload};
 use super::character::load_character;
@@ -197,6 +197,13 @@ fn run_gltf(args: &Args, path: &Path, out: &Path) -> anyhow::Result<()> {
         args.gif.as_deref(),
         args.quiet,
         |ctx, writer, interrupt| {
+            // A rig larger than a uniform block falls back to a storage buffer, and says so.
+            let mut options = options.clone();
+            let (upload, note) = upload_for(ctx, character.mesh.bone_count, options.look.upload);
+            if let Some(note) = note {
+                eprintln!("note: {note}");
+            }
+            options.look.upload = upload;
             render_gltf_animation(ctx, &character, &options, writer, interrupt)
         },
     )

@@ -10,9 +10,9 @@ use glam::{DMat4, Mat4};
 use marionette::files::{is_same_file, write_atomic_creating_folder};
 use marionette::formats::obj::write_obj;
 use marionette::gpu::Context;
-use marionette::render::gltf_character::GltfCharacter;
+use marionette::render::gltf_character::{GltfCharacter, upload_for};
 use marionette::render::skinned::{RendererOptions, SkinnedMesh, SkinnedRenderer, UploadOptions};
-use marionette::render::upload::Skinning;
+use marionette::render::upload::{Skinning, UploadPath};
 
 use super::args::{GltfArgs, SkinningArg, ViewFiles};
 use super::character::load_character;
@@ -106,6 +106,11 @@ fn capture_on_gpu(
 ) -> anyhow::Result<Vec<glam::Vec4>> {
     let ctx = Context::new(&args.gpu_args.options()).context("cannot set up Vulkan")?;
     let counter = ctx.validation_counter();
+    // A glTF rig larger than a uniform block falls back to a storage buffer, and says so.
+    let (upload, note) = upload_for(&ctx, mesh.bone_count, UploadPath::default());
+    if let Some(note) = note {
+        eprintln!("note: {note}");
+    }
     let captured = {
         let mut renderer = SkinnedRenderer::with_upload(
             &ctx,
@@ -119,6 +124,7 @@ fn capture_on_gpu(
             // The skinning method is the palette's form: matrices for LBS, dual
             // quaternions for DQS, both uploaded the default (ubo-dynamic) way.
             UploadOptions {
+                upload,
                 skinning: method,
                 ..UploadOptions::default()
             },

@@ -9,13 +9,19 @@
 
 use std::path::Path;
 
+use ash::vk;
 use glam::{DMat4, Mat4};
+
+use crate::gpu::Context;
+use crate::gpu::palette::UploadStrategy;
 
 use crate::formats::gltf::scene::JointWeights;
 use crate::formats::gltf::{Figure, GltfAsset, Pose};
 
 use super::error::{RenderError, RenderResult};
+use super::layout::MAX_BONES;
 use super::skinned::{SkinVertex, SkinnedMesh};
+use super::upload::UploadPath;
 
 /// Influences the GPU vertex holds.
 const GPU_INFLUENCES: usize = 4;
@@ -124,6 +130,33 @@ impl GltfCharacter {
             *out = m.as_mat4();
         }
     }
+}
+
+/// The way a palette of `bones` entries reaches the GPU: `upload`, unless it reads the palette
+/// from a uniform block that cannot hold it (more than `MAX_BONES` entries, or more bytes than
+/// the device's `maxUniformBufferRange`: 1024 mat4 on lavapipe's 64 KiB); then `ssbo-dynamic`,
+/// the same ring read as a storage buffer, which has no such limit. The note says so.
+pub fn upload_for(ctx: &Context, bones: usize, upload: UploadPath) -> (UploadPath, Option<String>) {
+    let UploadPath::Palette(strategy) = upload else {
+        return (upload, None);
+    };
+    let props = strategy.properties();
+    let uniform = matches!(
+        props.descriptor,
+        vk::DescriptorType::UNIFORM_BUFFER | vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC
+    );
+    let bytes = bones * props.encoding.entry_bytes();
+    let range = ctx.limits().max_uniform_buffer_range as usize;
+    if !uniform || (bones <= MAX_BONES && bytes <= range) {
+        return (upload, None);
+    }
+    let fallback = UploadPath::Palette(UploadStrategy::SsboDynamic);
+    let note = format!(
+        "{bones} joints do not fit {}'s uniform block (at most {} mat4 here: MAX_BONES {MAX_BONES}, maxUniformBufferRange {range} bytes); using {fallback}, a storage buffer",
+        props.name,
+        MAX_BONES.min(range / props.encoding.entry_bytes()),
+    );
+    (fallback, Some(note))
 }
 
 /// The 4 largest influences of `w` (already sorted, largest first), renormalised.

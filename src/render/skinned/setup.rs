@@ -63,10 +63,12 @@ pub(super) fn check_inputs(
             mesh.vertices.len()
         )));
     }
-    if mesh.bone_count == 0 || mesh.bone_count > MAX_BONES {
+    // A uniform-block palette holds at most MAX_BONES (the palette sources refuse more, naming
+    // the strategy); storage-buffer palettes have no such bound (docs/gltf.md, "Import": large
+    // glTF rigs fall back to one).
+    if mesh.bone_count == 0 {
         return Err(RenderError::Input(format!(
-            "the skeleton has {} bones; the palette holds 1 to {MAX_BONES} (MAX_BONES in shaders/layout.glsl)",
-            mesh.bone_count
+            "the skeleton has no bones; the palette holds 1 to {MAX_BONES} (MAX_BONES in shaders/layout.glsl) in a uniform block, more in a storage buffer"
         )));
     }
     if let Some(j) = mesh
