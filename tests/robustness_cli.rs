@@ -170,6 +170,17 @@ fn run_case(inputs: &[Input], which: usize, bytes: &[u8], dir: &Path) -> Result<
         cmd.arg(input.flag).arg(&path);
         paths.push(path);
     }
+    classify(cmd, &mutated, &paths, dir)
+}
+
+/// Runs `cmd` (which read the mutated file `mutated` and the inputs `paths`) and says how it
+/// ended; an Err is a failure, described.
+fn classify(
+    mut cmd: Command,
+    mutated: &Path,
+    paths: &[PathBuf],
+    dir: &Path,
+) -> Result<Outcome, String> {
     let mut child = cmd
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -199,10 +210,10 @@ fn run_case(inputs: &[Input], which: usize, bytes: &[u8], dir: &Path) -> Result<
     match status.code() {
         Some(0) => Ok(Outcome::Success),
         Some(1) => {
-            let names = |p: &PathBuf| stderr.contains(&p.display().to_string());
-            if names(&mutated) {
+            let names = |p: &Path| stderr.contains(&p.display().to_string());
+            if names(mutated) {
                 Ok(Outcome::NamesTheMutatedFile)
-            } else if paths.iter().any(names) {
+            } else if paths.iter().any(|p| names(p)) {
                 Ok(Outcome::NamesAnotherInput)
             } else {
                 Err(format!("an error naming no input file: {stderr}"))
@@ -211,4 +222,75 @@ fn run_case(inputs: &[Input], which: usize, bytes: &[u8], dir: &Path) -> Result<
         Some(code) => Err(format!("exit status {code}: {stderr}")),
         None => Err(format!("killed by a signal ({status:?}): {stderr}")),
     }
+}
+
+/// The glTF reader in the same suite: seeded mutations of the shared `.glb` files (the binary
+/// container: truncations, byte changes and insertions land in the header, the chunk lengths,
+/// the JSON and the buffer alike) and of a `.gltf` JSON file, through `skin --gltf` (docs/gltf.md,
+/// "Bad input"), plus a truncated file and a bad chunk length made on purpose.
+#[test]
+fn mutated_gltf_files_through_the_cli_end_in_clean_errors_or_success() {
+    let data =
+        require_shared_data!("mutated_gltf_files_through_the_cli_end_in_clean_errors_or_success");
+    let scratch = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/target/test-scratch/robustness-cli-gltf"
+    ));
+    let _ = std::fs::remove_dir_all(&scratch);
+    std::fs::create_dir_all(&scratch).expect("scratch");
+    let models = [
+        "CesiumMan_with_light.glb",
+        "kenney_character.glb",
+        "RobotExpressive.glb",
+    ];
+    let originals: Vec<Vec<u8>> = models
+        .iter()
+        .map(|m| std::fs::read(data.join("gltf").join(m)).expect("shared model"))
+        .collect();
+    let mut plans: Vec<(&str, Vec<u8>, String)> = Vec::new();
+    let cesium = &originals[0];
+    plans.push((
+        models[0],
+        cesium[..cesium.len() / 2].to_vec(),
+        "truncated to half".into(),
+    ));
+    let mut chunk = cesium.clone();
+    chunk[12..16].copy_from_slice(&u32::MAX.to_le_bytes());
+    plans.push((models[0], chunk, "JSON chunk length 2^32 - 1".into()));
+    let cases = env_number("ROBUSTNESS_CLI_CASES", 300) as usize;
+    let mut rng = Rng(env_number("ROBUSTNESS_CLI_SEED", SEED) ^ 0x676c_7466);
+    for _ in 0..cases {
+        let which = rng.below(models.len());
+        let mut bytes = originals[which].clone();
+        let steps = 1 + rng.below(3);
+        let how: Vec<String> = (0..steps).map(|_| mutate(&mut rng, &mut bytes)).collect();
+        plans.push((models[which], bytes, how.join("; ")));
+    }
+    let mut failures = Vec::new();
+    let mut clean = 0;
+    for (k, (name, bytes, how)) in plans.iter().enumerate() {
+        let dir = scratch.join(format!("case-{k}"));
+        std::fs::create_dir_all(&dir).expect("case dir");
+        let mutated = dir.join(name);
+        std::fs::write(&mutated, bytes).expect("write case");
+        let mut cmd = Command::new("prlimit");
+        cmd.arg(format!("--as={MEMORY_CAP_BYTES}"))
+            .arg(env!("CARGO_BIN_EXE_marionette"))
+            .args(["skin", "--time", "0.1", "--gltf"])
+            .arg(&mutated)
+            .arg("--out")
+            .arg(dir.join("posed.obj"));
+        match classify(cmd, &mutated, std::slice::from_ref(&mutated), &dir) {
+            Ok(Outcome::Success) => {}
+            Ok(_) => clean += 1,
+            Err(e) => failures.push(format!("{name} ({how}): {e}")),
+        }
+    }
+    eprintln!(
+        "robustness_cli glTF: {} runs, {clean} clean errors naming the file, {} failures",
+        plans.len(),
+        failures.len()
+    );
+    assert!(failures.is_empty(), "{failures:#?}");
+    let _ = std::fs::remove_dir_all(&scratch);
 }
