@@ -106,24 +106,8 @@ pub fn render_animation(
     let overlay = look.overlay;
     let frames = selected_frames(character, &options.frames)?;
     let framing = Framing::new(character, options.width, options.height, options.camera);
-    let mut renderer = SkinnedRenderer::with_upload(
-        ctx,
-        &SkinnedMesh::of(character),
-        RendererOptions {
-            width: options.width,
-            height: options.height,
-            readback: true,
-            shadows: look.shadows,
-        },
-        UploadOptions {
-            upload: look.upload,
-            skinning: look.skinning,
-            compare: look.compare.as_ref().map(|(skinning, _)| *skinning),
-            ..UploadOptions::default()
-        },
-    )?;
+    let mut renderer = renderer_for(ctx, &SkinnedMesh::of(character), options)?;
     renderer.enable_overlay(overlay, skeleton_vertex_capacity(character.rig.len()))?;
-    renderer.set_hud(&look.hud(options.width, options.height))?;
     let mut animator = character.animator();
     let started = Instant::now();
     let progress = options.progress;
@@ -171,6 +155,45 @@ pub fn render_animation(
     if progress {
         eprintln!();
     }
+    summarise(result, delivered, frames, started)
+}
+
+/// The renderer a frame loop draws `mesh` with: `options`' size, shadows, upload path,
+/// skinning, compared panel and HUD, reading every frame back (`render --gltf` shares it).
+pub fn renderer_for(
+    ctx: &Arc<Context>,
+    mesh: &SkinnedMesh,
+    options: &AnimationOptions,
+) -> RenderResult<SkinnedRenderer> {
+    let look = &options.look;
+    let mut renderer = SkinnedRenderer::with_upload(
+        ctx,
+        mesh,
+        RendererOptions {
+            width: options.width,
+            height: options.height,
+            readback: true,
+            shadows: look.shadows,
+        },
+        UploadOptions {
+            upload: look.upload,
+            skinning: look.skinning,
+            compare: look.compare.as_ref().map(|(skinning, _)| *skinning),
+            ..UploadOptions::default()
+        },
+    )?;
+    renderer.set_hud(&look.hud(options.width, options.height))?;
+    Ok(renderer)
+}
+
+/// A frame loop's outcome: the summary of `frames` frames, or the interruption carrying the
+/// count of frames handed to the sink.
+pub fn summarise(
+    result: RenderResult<()>,
+    delivered: usize,
+    frames: usize,
+    started: Instant,
+) -> RenderResult<AnimationSummary> {
     match result {
         Err(RenderError::Interrupted { .. }) => Err(RenderError::Interrupted { frames: delivered }),
         Err(e) => Err(e),

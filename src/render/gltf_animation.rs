@@ -11,13 +11,12 @@ use glam::{DMat4, DVec3};
 use crate::gpu::Context;
 use crate::rig::Bounds;
 
-use super::animation::{AnimationOptions, AnimationSummary};
+use super::animation::{AnimationOptions, AnimationSummary, renderer_for, summarise};
 use super::error::{RenderError, RenderResult};
 use super::framing::Framing;
 use super::gltf_character::GltfCharacter;
 use super::silhouette::{SampledFrame, Silhouettes};
 use super::sink::FrameSink;
-use super::skinned::{RendererOptions, SkinnedRenderer, UploadOptions};
 
 /// At most this many frames of the clip are skinned to frame it (as `render::silhouette`).
 const SAMPLED_FRAMES: usize = 64;
@@ -80,26 +79,10 @@ pub fn render_gltf_animation(
     sink: &mut dyn FrameSink,
     interrupt: &AtomicBool,
 ) -> RenderResult<AnimationSummary> {
-    let look = &options.look;
     let (silhouettes, bounds, floor) = samples(character);
     let size = (options.width, options.height);
     let framing = Framing::from_samples(silhouettes, bounds, floor, size, options.camera);
-    let mut renderer = SkinnedRenderer::with_upload(
-        ctx,
-        &character.mesh,
-        RendererOptions {
-            width: options.width,
-            height: options.height,
-            readback: true,
-            shadows: look.shadows,
-        },
-        UploadOptions {
-            upload: look.upload,
-            skinning: look.skinning,
-            ..UploadOptions::default()
-        },
-    )?;
-    renderer.set_hud(&look.hud(options.width, options.height))?;
+    let mut renderer = renderer_for(ctx, &character.mesh, options)?;
     let frames = character.frame_count();
     let mut pose = character.asset.new_pose();
     let mut wide = vec![DMat4::IDENTITY; character.figure.palette.len()];
@@ -138,12 +121,5 @@ pub fn render_gltf_animation(
     if options.progress {
         eprintln!();
     }
-    match result {
-        Err(RenderError::Interrupted { .. }) => Err(RenderError::Interrupted { frames: delivered }),
-        Err(e) => Err(e),
-        Ok(()) => Ok(AnimationSummary {
-            frames,
-            seconds: started.elapsed().as_secs_f64(),
-        }),
-    }
+    summarise(result, delivered, frames, started)
 }
