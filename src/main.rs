@@ -25,7 +25,7 @@ enum Command {
     Info(commands::info::Args),
     /// Render the built-in character's walk (no input files): out/demo/frame_*.png and demo.gif.
     Demo(Box<commands::demo::Args>),
-    /// Render a Pinocchio-rigged mesh animated by an AMC clip to PNG frames (and a GIF).
+    /// Render a mesh rigged by `rig` (or by Pinocchio) animated by an AMC clip to PNG frames (and a GIF).
     Render(Box<commands::render::Args>),
     /// Write the mesh skinned at one AMC frame as OBJ (CPU reference, or --gpu).
     Skin(Box<commands::skin::Args>),
@@ -46,6 +46,9 @@ enum Command {
     View(Box<commands::view::Args>),
     /// List what a glTF file holds: clips, skins and joints, meshes, materials, what is ignored.
     Inspect(commands::inspect::Args),
+    /// Render the jobs of a manifest (jobs.toml), or this task's share of a job array, with
+    /// resume (docs/batch.md).
+    Batch(Box<commands::batch::Args>),
 }
 
 fn main() -> std::process::ExitCode {
@@ -66,6 +69,7 @@ fn main() -> std::process::ExitCode {
         Command::Weights(args) => commands::weights::run(args, &globals),
         Command::Bench(args) => commands::bench::run(*args, &globals),
         Command::View(args) => commands::view::run(*args, &globals),
+        Command::Batch(args) => commands::batch::run(*args, &globals),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
