@@ -1,0 +1,215 @@
+//! A glTF character ready for the GPU (docs/gltf.md, "Import"): the file read into a
+//! [`GltfAsset`] and flattened into a [`Figure`], the clip chosen, and the figure packed as the
+//! [`SkinnedMesh`] every palette strategy draws.
+//!
+//! The GPU's vertex keeps 4 influences: a vertex with more keeps its 4 largest, renormalised
+//! (the rule of `skin::influences`, docs/math.md §8), and the count of such vertices is
+//! reported. The CPU reference ([`Figure::skin_cpu`]) uses every influence. Each vertex takes
+//! its material's `baseColorFactor` as its albedo.
+
+use std::path::Path;
+
+use ash::vk;
+use glam::{DMat4, Mat4};
+
+use crate::gpu::Context;
+use crate::gpu::palette::UploadStrategy;
+
+use crate::formats::gltf::scene::JointWeights;
+use crate::formats::gltf::{Figure, GltfAsset, Pose};
+
+use super::error::{RenderError, RenderResult};
+use super::layout::MAX_BONES;
+use super::skinned::{SkinVertex, SkinnedMesh};
+use super::upload::UploadPath;
+
+/// Influences the GPU vertex holds.
+const GPU_INFLUENCES: usize = 4;
+
+pub struct GltfCharacter {
+    pub asset: GltfAsset,
+    pub figure: Figure,
+    /// The played clip (`--animation`), `None` when the file has none (the rest pose).
+    pub clip: Option<usize>,
+    /// Output frames per second.
+    pub fps: f64,
+    pub mesh: SkinnedMesh,
+    /// Vertices with more than 4 influences, which the GPU's 4 drop weight from.
+    pub truncated_vertices: usize,
+    /// The selected output frames `first..end` (`--frames A..B`, in output frames).
+    pub frames: (usize, usize),
+}
+
+impl GltfCharacter {
+    /// Reads `path` and picks the clip `animation` (a name or an index; the first by default).
+    pub fn load(path: &Path, animation: Option<&str>, fps: f64) -> RenderResult<GltfCharacter> {
+        let asset = GltfAsset::load(path)?;
+        let clip = match animation {
+            Some(choice) => Some(asset.clip_index(choice)?),
+            None => (!asset.clips.is_empty()).then_some(0),
+        };
+        let figure = Figure::from_asset(&asset);
+        if figure.triangles.is_empty() {
+            return Err(RenderError::Input(format!(
+                "{}: the scene draws no triangles",
+                path.display()
+            )));
+        }
+        if figure.palette.len() > u16::MAX as usize + 1 {
+            return Err(RenderError::Input(format!(
+                "{}: {} palette entries; the GPU's joint indices are 16-bit (at most 65536)",
+                path.display(),
+                figure.palette.len()
+            )));
+        }
+        let (mesh, truncated_vertices) = gpu_mesh(&asset, &figure);
+        let mut character = GltfCharacter {
+            asset,
+            figure,
+            clip,
+            fps,
+            mesh,
+            truncated_vertices,
+            frames: (0, 0),
+        };
+        character.frames = (0, character.clip_frames());
+        Ok(character)
+    }
+
+    /// Every output frame of the clip at `fps` (one, the rest pose, without a clip).
+    pub fn clip_frames(&self) -> usize {
+        self.clip
+            .map_or(1, |c| self.asset.clips[c].frame_count(self.fps))
+    }
+
+    /// Keeps output frames `start..end` of the clip (either end open); an empty or
+    /// out-of-clip range is an error naming the clip's frame count.
+    pub fn select_frames(&mut self, start: Option<u64>, end: Option<u64>) -> RenderResult<()> {
+        let all = self.clip_frames();
+        let first = start.unwrap_or(0) as usize;
+        let last = end.map_or(all, |e| (e as usize).min(all));
+        if first >= last {
+            return Err(RenderError::Input(format!(
+                "{}: --frames selects no output frame (the clip has {all} at {} fps: 0..{all})",
+                self.asset.path.display(),
+                self.fps
+            )));
+        }
+        self.frames = (first, last);
+        Ok(())
+    }
+
+    /// The selected output frames.
+    pub fn frame_count(&self) -> usize {
+        self.frames.1 - self.frames.0
+    }
+
+    /// The clip time of selected frame `i` (output frame `first + i`), from the frame index.
+    pub fn frame_time(&self, i: usize) -> f64 {
+        let i = self.frames.0 + i;
+        self.clip
+            .map_or(0.0, |c| self.asset.clips[c].frame_time(i, self.fps))
+    }
+
+    /// The clip's length in seconds (0 without a clip).
+    pub fn duration(&self) -> f64 {
+        self.clip.map_or(0.0, |c| self.asset.clips[c].duration())
+    }
+
+    /// The palette at clip time `t` (f64, the CPU reference's).
+    pub fn palette_at(&self, t: f64, pose: &mut Pose, palette: &mut [DMat4]) {
+        self.asset.pose_at(self.clip, t, pose);
+        self.figure.palette(pose, palette);
+    }
+
+    /// The same in f32 for the GPU.
+    pub fn palette_f32_at(&self, t: f64, pose: &mut Pose, palette: &mut [Mat4]) {
+        let mut wide = vec![DMat4::IDENTITY; palette.len()];
+        self.palette_at(t, pose, &mut wide);
+        for (out, m) in palette.iter_mut().zip(&wide) {
+            *out = m.as_mat4();
+        }
+    }
+}
+
+/// The way a palette of `bones` entries reaches the GPU: `upload`, unless it reads the palette
+/// from a uniform block that cannot hold it (more than `MAX_BONES` entries, or more bytes than
+/// the device's `maxUniformBufferRange`: 1024 mat4 on lavapipe's 64 KiB); then `ssbo-dynamic`,
+/// the same ring read as a storage buffer, which has no such limit. The note says so.
+pub fn upload_for(ctx: &Context, bones: usize, upload: UploadPath) -> (UploadPath, Option<String>) {
+    let UploadPath::Palette(strategy) = upload else {
+        return (upload, None);
+    };
+    let props = strategy.properties();
+    let uniform = matches!(
+        props.descriptor,
+        vk::DescriptorType::UNIFORM_BUFFER | vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC
+    );
+    let bytes = bones * props.encoding.entry_bytes();
+    let range = ctx.limits().max_uniform_buffer_range as usize;
+    if !uniform || (bones <= MAX_BONES && bytes <= range) {
+        return (upload, None);
+    }
+    let fallback = UploadPath::Palette(UploadStrategy::SsboDynamic);
+    let note = format!(
+        "{bones} joints do not fit {}'s uniform block (at most {} mat4 here: MAX_BONES {MAX_BONES}, maxUniformBufferRange {range} bytes); using {fallback}, a storage buffer",
+        props.name,
+        MAX_BONES.min(range / props.encoding.entry_bytes()),
+    );
+    (fallback, Some(note))
+}
+
+/// The 4 largest influences of `w` (already sorted, largest first), renormalised.
+pub fn top4(w: &JointWeights) -> ([u16; 4], [f32; 4]) {
+    let kept = w.count.min(GPU_INFLUENCES);
+    let sum: f64 = w.weights[..kept].iter().sum();
+    let mut joints = [0u16; 4];
+    let mut weights = [0f32; 4];
+    for k in 0..kept {
+        joints[k] = w.joints[k] as u16;
+        weights[k] = (w.weights[k] / sum) as f32;
+    }
+    (joints, weights)
+}
+
+fn gpu_mesh(asset: &GltfAsset, figure: &Figure) -> (SkinnedMesh, usize) {
+    let mut mesh = SkinnedMesh {
+        bone_count: figure.palette.len(),
+        // glTF meshes are often open or single pieces of clothing: draw both faces.
+        cull_back_faces: false,
+        indices: figure.triangles.iter().flatten().copied().collect(),
+        ..Default::default()
+    };
+    let mut truncated = 0;
+    for ((p, n), w) in figure
+        .positions
+        .iter()
+        .zip(&figure.normals)
+        .zip(&figure.influences)
+    {
+        truncated += usize::from(w.count > GPU_INFLUENCES);
+        let (joints, weights) = top4(w);
+        mesh.vertices.push(SkinVertex {
+            position: p.as_vec3().to_array(),
+            normal: n.as_vec3().to_array(),
+            weights,
+        });
+        mesh.joints.push(joints);
+    }
+    // Per-vertex albedo: the material's baseColorFactor (linear RGBA8).
+    let mut colors = vec![[255u8; 4]; figure.positions.len()];
+    for part in &figure.parts {
+        let color = part
+            .material
+            .and_then(|m| asset.materials.get(m))
+            .map_or([1.0; 4], |m| m.base_color)
+            .map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
+        let triangles =
+            &figure.triangles[part.first_triangle..part.first_triangle + part.triangle_count];
+        for &v in triangles.iter().flatten() {
+            colors[v as usize] = color;
+        }
+    }
+    mesh.colors = colors;
+    (mesh, truncated)
+}

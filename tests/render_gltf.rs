@@ -1,0 +1,162 @@
+//! `render --gltf` (issue 23, docs/gltf.md "Import"): glTF characters' own clips through
+//! `render`'s frame loop, under validation with synchronization validation, against reference
+//! images of the shared models (renders of them may be committed, the models may not).
+
+mod common;
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use common::reference::{Tolerance, assert_matches_reference};
+use image::RgbaImage;
+use marionette::gpu::Validation;
+use marionette::render::animation::{AnimationOptions, FrameLook, FrameSelection};
+use marionette::render::framing::CameraMode;
+use marionette::render::gltf_animation::render_gltf_animation;
+use marionette::render::gltf_character::GltfCharacter;
+
+/// Output frame `frame` of `clip` at `fps`, 256x256, the fixed camera framed on the whole
+/// clip, shadows on, as `render --gltf` draws it; with the driver's name.
+fn still(file: &Path, clip: &str, fps: f64, frame: u64) -> (RgbaImage, String) {
+    let mut character = GltfCharacter::load(file, Some(clip), fps).expect("the model loads");
+    character
+        .select_frames(Some(frame), Some(frame + 1))
+        .expect("the frame is in the clip");
+    let options = AnimationOptions {
+        width: 256,
+        height: 256,
+        camera: CameraMode::Fixed,
+        frames: FrameSelection::Output,
+        progress: false,
+        look: FrameLook {
+            shadows: true,
+            ..FrameLook::default()
+        },
+    };
+    common::gpu::with_validated_context(Validation::Synchronization, "render --gltf", |ctx| {
+        let mut images: Vec<RgbaImage> = Vec::new();
+        render_gltf_animation(
+            ctx,
+            &character,
+            &options,
+            &mut images,
+            &AtomicBool::new(false),
+        )
+        .expect("render");
+        assert_eq!(images.len(), 1);
+        let driver = common::reference::driver_string(ctx.info());
+        (images.remove(0), driver)
+    })
+}
+
+#[test]
+fn cesium_man_at_two_times_matches_its_references() {
+    let data = require_shared_data!();
+    let file = data.join("gltf/CesiumMan_with_light.glb");
+    // gltf_cesiumman_050: CesiumMan at 0.5 s of its 2 s walk (output frame 2 at 4 fps),
+    // mid-stride, untextured (white: the texture is not drawn yet), small in the frame because
+    // the framing holds the file's ground plane and its two walls.
+    // gltf_cesiumman_125: the same clip at 1.25 s (frame 5), the legs passing each other.
+    for (frame, name) in [(2, "gltf_cesiumman_050"), (5, "gltf_cesiumman_125")] {
+        let (image, driver) = still(&file, "0", 4.0, frame);
+        assert_matches_reference(name, &image, &driver, Tolerance::default());
+    }
+}
+
+#[test]
+fn robot_expressive_dancing_matches_its_reference() {
+    let data = require_shared_data!();
+    let file = data.join("gltf/RobotExpressive.glb");
+    // gltf_robot_dance_150: RobotExpressive at 1.5 s of `Dance` (frame 3 at 2 fps), leaning,
+    // one arm swung out: its four skins and fifteen rigid parts in their materials' base
+    // colours (orange body, grey metal, black eyes), the face's morph targets not applied.
+    let (image, driver) = still(&file, "Dance", 2.0, 3);
+    assert_matches_reference(
+        "gltf_robot_dance_150",
+        &image,
+        &driver,
+        Tolerance::default(),
+    );
+}
+
+#[path = "common/gltf_build.rs"]
+mod gltf_build;
+
+#[test]
+fn a_two_thousand_joint_skin_renders_validation_clean_through_a_storage_buffer() {
+    use gltf_build::{Builder, at};
+    use gltf_json as json;
+    use json::accessor::{ComponentType, Type};
+    use marionette::render::gltf_character::upload_for;
+    use marionette::render::upload::UploadPath;
+    // 2,000 joints in a row along x, 0.01 apart; a fan of triangles, each vertex on its own
+    // joint, so every palette entry is read.
+    let n = 2000usize;
+    let mut b = Builder::new();
+    let positions: Vec<[f32; 3]> = (0..3 * n)
+        .map(|i| match i % 3 {
+            0 => [0.0, 0.0, 0.0],
+            1 => [0.0, 1.0, 0.0],
+            _ => [0.0, 0.0, 0.2],
+        })
+        .collect();
+    let joints: Vec<u8> = (0..3 * n)
+        .flat_map(|i| [(i / 3) as u16, 0, 0, 0])
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    let weights: Vec<f32> = [1.0, 0.0, 0.0, 0.0].repeat(3 * n);
+    let j = b.accessor(&joints, 3 * n, ComponentType::U16, Type::Vec4, false);
+    let w = b.floats(&weights, Type::Vec4);
+    let mesh = b.mesh(&positions, &[(j, w)]);
+    let root = b.node(json::Node::default());
+    let nodes: Vec<_> = (0..n)
+        .map(|k| b.node(at([k as f32 * 0.01, 0.0, 0.0])))
+        .collect();
+    b.set_children(root, &nodes);
+    let skin = b.skin(&nodes, None, Some(root));
+    b.node(json::Node {
+        mesh: Some(mesh),
+        skin: Some(skin),
+        ..Default::default()
+    });
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("render_gltf");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("joints_2000.glb");
+    std::fs::write(&file, b.glb()).unwrap();
+    let character = GltfCharacter::load(&file, None, 30.0).unwrap();
+    assert_eq!(character.mesh.bone_count, n);
+    let options = AnimationOptions {
+        width: 256,
+        height: 256,
+        camera: CameraMode::Fixed,
+        frames: FrameSelection::Output,
+        progress: false,
+        look: FrameLook::default(),
+    };
+    let image =
+        common::gpu::with_validated_context(Validation::Synchronization, "2,000 joints", |ctx| {
+            let (upload, note) = upload_for(ctx, n, UploadPath::default());
+            assert!(note.is_some_and(|n| n.contains("2000 joints do not fit ubo-dynamic")));
+            assert_eq!(upload.to_string(), "ssbo-dynamic");
+            let mut options = options.clone();
+            options.look.upload = upload;
+            let mut images: Vec<RgbaImage> = Vec::new();
+            render_gltf_animation(
+                ctx,
+                &character,
+                &options,
+                &mut images,
+                &AtomicBool::new(false),
+            )
+            .expect("render");
+            images.remove(0)
+        });
+    // The strip of triangles is drawn: the lit white mesh (no material: base colour 1) is far
+    // brighter than the dark background and the grid's greys.
+    image.save(dir.join("joints_2000.png")).unwrap();
+    let bright = image
+        .pixels()
+        .filter(|p| p[0] > 180 && p[1] > 180 && p[2] > 180)
+        .count();
+    assert!(bright > 1000, "{bright} bright pixels");
+}
