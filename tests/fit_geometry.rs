@@ -327,25 +327,26 @@ fn inward_wound_mesh_is_turned_outward() {
     assert!((surface.signed_distance(DVec3::splat(0.5)) + 0.45).abs() < 1e-12);
 }
 
+/// A box without its lid is open, not refused: the winding number still tells its inside
+/// (about 0.8 at the centre), and the figures say how open it is.
 #[test]
-fn open_mesh_is_refused_naming_a_boundary_edge() {
+fn an_open_box_is_read_through_its_hole() {
     let (positions, mut triangles) = cuboid(DVec3::ZERO, DVec3::ONE, 0, false);
     triangles.truncate(10); // the top face (+z) is missing
-    let e = FitMesh::new(&positions, &triangles).unwrap_err();
+    let mesh = FitMesh::new(&positions, &triangles).unwrap();
+    let f = mesh.figures;
+    assert_eq!((f.pieces, f.open_pieces, f.boundary_edges), (1, 1, 4));
     assert!(
-        matches!(e, FitError::Mesh(MeshError::OpenMesh { count: 4, .. })),
-        "{e:?}"
+        (f.boundary_length - 4.0).abs() < 1e-12,
+        "{}",
+        f.boundary_length
     );
-    let message = e.to_string();
-    assert!(
-        message.contains("the mesh is open: 4 boundary edge(s)"),
-        "{message}"
-    );
-    assert!(message.contains("closed surface"), "{message}");
+    let surface = SurfaceDistance::new(&mesh);
+    assert!(surface.is_inside(DVec3::splat(0.5)));
 }
 
 #[test]
-fn two_pieces_are_refused_naming_a_vertex_of_each() {
+fn two_characters_side_by_side_are_refused_naming_a_vertex_of_each() {
     let (mut positions, mut triangles) = cuboid(DVec3::ZERO, DVec3::ONE, 0, false);
     let (more, more_triangles) = cuboid(DVec3::splat(2.0), DVec3::splat(3.0), 8, false);
     positions.extend(more);
@@ -353,17 +354,112 @@ fn two_pieces_are_refused_naming_a_vertex_of_each() {
     let e = FitMesh::new(&positions, &triangles).unwrap_err();
     assert_eq!(
         e,
-        FitError::SeveralComponents {
+        FitError::SeveralCharacters {
             count: 2,
             first: [0, 8]
         }
     );
     let message = e.to_string();
-    assert!(message.contains("2 separate pieces"), "{message}");
     assert!(
-        message.contains("vertex 1 is in the first, vertex 9 in another"),
+        message.contains("2 separate groups of pieces of similar size"),
         "{message}"
     );
+    assert!(
+        message.contains("vertex 1 is in one, vertex 9 in another"),
+        "{message}"
+    );
+    assert!(message.contains("one character at a time"), "{message}");
+}
+
+/// A body with a small piece beside it (a hat floating just above, an inward-wound eye
+/// inside): one character, fitted into the union; the inner piece's triangles are left out of
+/// the distance field and the inward one is turned outward.
+#[test]
+fn a_body_with_accessories_is_one_character_of_several_pieces() {
+    let (mut positions, mut triangles) = cuboid(DVec3::ZERO, DVec3::new(1.0, 3.0, 1.0), 0, false);
+    let (hat, hat_triangles) = cuboid(
+        DVec3::new(0.2, 3.02, 0.2),
+        DVec3::new(0.8, 3.3, 0.8),
+        8,
+        false,
+    );
+    positions.extend(hat);
+    triangles.extend(hat_triangles);
+    let (eye, eye_triangles) = cuboid(
+        DVec3::new(0.4, 2.5, 0.4),
+        DVec3::new(0.6, 2.7, 0.6),
+        16,
+        true,
+    );
+    positions.extend(eye);
+    triangles.extend(eye_triangles);
+    let mesh = FitMesh::new(&positions, &triangles).unwrap();
+    let f = mesh.figures;
+    assert_eq!((f.pieces, f.open_pieces, f.reversed_pieces), (3, 0, 1));
+    assert_eq!(
+        f.inner_triangles, 12,
+        "the eye's 12 triangles are inside the body"
+    );
+    assert_eq!(mesh.surface_triangles.len(), 24);
+    let surface = SurfaceDistance::new(&mesh);
+    let n = mesh.normalisation;
+    // Inside the body next to the eye: inside, and as far from the surface as the body says.
+    let p = n.to_unit(DVec3::new(0.5, 2.3, 0.5));
+    assert!((surface.signed_distance(p) + n.scale * 0.5).abs() < 1e-9);
+    assert!(
+        surface.is_inside(n.to_unit(DVec3::new(0.5, 3.1, 0.5))),
+        "inside the hat"
+    );
+    assert!(
+        !surface.is_inside(n.to_unit(DVec3::new(0.5, 3.01, 0.5))),
+        "between body and hat"
+    );
+}
+
+#[test]
+fn a_small_hole_is_read_through_and_reported() {
+    let (positions, mut triangles) = cuboid(DVec3::ZERO, DVec3::ONE, 0, false);
+    triangles.remove(11); // half of the top face (+z) is missing
+    let mesh = FitMesh::new(&positions, &triangles).unwrap();
+    let f = mesh.figures;
+    assert_eq!((f.pieces, f.open_pieces, f.boundary_edges), (1, 1, 3));
+    // The hole's rim: two unit sides and the diagonal, over the height 1.
+    assert!(
+        (f.boundary_length - (2.0 + 2f64.sqrt())).abs() < 1e-12,
+        "{}",
+        f.boundary_length
+    );
+    let surface = SurfaceDistance::new(&mesh);
+    assert!(surface.is_inside(mesh.normalisation.to_unit(DVec3::new(0.5, 0.5, 0.3))));
+    assert!(!surface.is_inside(mesh.normalisation.to_unit(DVec3::new(0.5, 0.5, 1.3))));
+}
+
+#[test]
+fn a_flat_sheet_and_a_floor_under_a_body_are_refused() {
+    // Two triangles of a square: no volume.
+    let sheet = [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 0.0, 1.0), DVec3::Z];
+    let e = FitMesh::new(&sheet, &[[0, 1, 2], [0, 2, 3]]).unwrap_err();
+    assert_eq!(e, FitError::FlatSheet);
+    assert!(e.to_string().contains("flat sheet"), "{e}");
+    // A floor 10 wide under a body 1 x 2 x 1: the largest piece is flat and level.
+    let (mut positions, mut triangles) = cuboid(DVec3::ZERO, DVec3::new(1.0, 2.0, 1.0), 0, false);
+    let first = positions.len() as u32;
+    positions.extend([
+        DVec3::new(-5.0, -0.1, -5.0),
+        DVec3::new(5.0, -0.1, -5.0),
+        DVec3::new(5.0, -0.1, 5.0),
+        DVec3::new(-5.0, -0.1, 5.0),
+    ]);
+    triangles.extend([[first, first + 2, first + 1], [first, first + 3, first + 2]]);
+    let e = FitMesh::new(&positions, &triangles).unwrap_err();
+    assert_eq!(
+        e,
+        FitError::FlatLargestPiece {
+            vertex: 8,
+            horizontal: true
+        }
+    );
+    assert!(e.to_string().contains("like a floor"), "{e}");
 }
 
 #[test]

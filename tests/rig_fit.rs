@@ -141,13 +141,15 @@ fn the_demo_character_fits_its_true_rest_skeleton() {
 /// fitted and their figures printed, but they miss: short-wide (docs/rigging.md, "Figures": its
 /// flat hands are too thin in the unit frame for medial spheres, so the finger tips stop at the
 /// wrists), and the issue-22 variants docs/demo.md ("Variants") lists as misses.
-const WITHIN_BOUNDS: [&str; 6] = [
+const WITHIN_BOUNDS: [&str; 8] = [
     "t-pose",
     "a-pose",
     "tall-thin",
     "big-head",
     "big-ears",
     "short-legs",
+    "eyes-teeth",
+    "open-neck",
 ];
 
 #[test]

@@ -17,7 +17,8 @@ use marionette::rig::export::drop_subtrees;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The mesh (OBJ): one closed, consistently oriented surface, standing along +Y, facing +Z.
+    /// The mesh (OBJ): one character, of one or more consistently oriented pieces (small holes
+    /// are read through), standing along +Y (or see --up), facing +Z.
     #[arg(long, value_name = "M.obj")]
     pub mesh: PathBuf,
     /// The ASF skeleton whose rest pose is fitted.
@@ -49,6 +50,10 @@ pub struct Args {
     /// Partial embeddings the search may expand before it gives up.
     #[arg(long, value_name = "N", default_value_t = FitOptions::default().search.max_nodes)]
     pub max_nodes: usize,
+    /// The mesh axis that points up: x, y, z, -x, -y or -z (many exports are Z-up). The
+    /// joints are written in the mesh's own coordinates.
+    #[arg(long, value_name = "AXIS", default_value = "y")]
+    pub up: marionette::fit::orient::Up,
     /// Seconds the search may run before it gives up.
     #[arg(long, value_name = "S", default_value_t = FitOptions::default().search.max_time.as_secs_f64())]
     pub max_seconds: f64,
@@ -75,6 +80,7 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
     let mut options = FitOptions::default();
     options.search.max_nodes = args.max_nodes;
     options.search.max_time = Duration::from_secs_f64(args.max_seconds);
+    options.up = args.up;
 
     let mut progress = |stage: Stage, took: Duration| {
         eprintln!(

@@ -11,6 +11,8 @@ use crate::fit::error::FitError;
 use crate::fit::field::{MedialSpheres, Sphere};
 use crate::fit::graph::SphereGraph;
 use crate::fit::mesh::FitMesh;
+use crate::fit::orient::Up;
+use crate::fit::pieces::check_standing;
 use crate::fit::reduce::ReducedSkeleton;
 use crate::fit::refine::{Energy, RefinedBone, refine};
 use crate::fit::search::{Embedding, Search, SearchFailure, SearchOptions};
@@ -44,6 +46,8 @@ pub struct FitOptions {
     pub search: SearchOptions,
     /// Rounds of the refinement (each: all joints, then joint by joint).
     pub refine_passes: usize,
+    /// The mesh axis that points up (`rig --up`, `fit/orient.rs`).
+    pub up: Up,
 }
 
 impl Default for FitOptions {
@@ -52,6 +56,7 @@ impl Default for FitOptions {
             discretize: DiscretizeOptions::default(),
             search: SearchOptions::default(),
             refine_passes: 10,
+            up: Up::Y,
         }
     }
 }
@@ -414,8 +419,18 @@ pub fn rig_files(
     options: &FitOptions,
     progress: &mut dyn FnMut(Stage, Duration),
 ) -> Result<RigFiles, FitError> {
-    let mesh = FitMesh::from_obj(obj)?;
+    let turned: Vec<DVec3> = obj
+        .positions
+        .iter()
+        .map(|&p| options.up.to_y_up(p))
+        .collect();
+    let mesh = FitMesh::new(&turned, &obj.triangles)?;
+    check_standing(mesh.mesh_bounds.1 - mesh.mesh_bounds.0)?;
     let mut fit = fit_skeleton(&mesh, source, options, progress)?;
+    // The joints back in the mesh's own coordinates, where the weights are computed.
+    for joint in &mut fit.joints {
+        joint.position = options.up.from_y_up(joint.position);
+    }
     let clock = Instant::now();
     let joints: Vec<DVec3> = fit.joints.iter().map(|j| j.position).collect();
     let parents: Vec<Option<usize>> = fit.joints.iter().map(|j| j.parent).collect();
@@ -424,7 +439,12 @@ pub fn rig_files(
         &obj.triangles,
         &joints,
         &parents,
-        &HeatOptions::default(),
+        // A mesh the fit read as open (docs/rigging.md, "Several pieces and open meshes") is
+        // weighted with visibility seeing through its holes.
+        &HeatOptions {
+            allow_open: mesh.figures.boundary_edges > 0,
+            ..HeatOptions::default()
+        },
     )
     .map_err(|e| FitError::Weights {
         detail: e.to_string(),

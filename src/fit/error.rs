@@ -9,18 +9,38 @@ use crate::mesh::MeshError;
 pub enum FitError {
     #[error(transparent)]
     Format(#[from] FormatError),
-    /// The mesh itself (`mesh::MeshError`); an open mesh says what fitting needs.
-    #[error("{}{}", .0, fit_needs(.0))]
+    /// The mesh itself (`mesh::MeshError`): holes are read through, so never `OpenMesh`.
+    #[error(transparent)]
     Mesh(#[from] MeshError),
     #[error("all vertices of the mesh lie at one point: it has no size to fit a skeleton into")]
     PointMesh,
     #[error(
-        "the mesh has {count} separate pieces (vertex {} is in the first, vertex {} in another, \
-         numbered as in the OBJ's `f` lines); a skeleton is fitted into one connected surface: \
-         join the pieces or remove the loose ones",
+        "the mesh encloses no volume: it is a flat sheet (or an open surface with no inside), \
+         and a skeleton is fitted into a body; use a closed character mesh"
+    )]
+    FlatSheet,
+    #[error(
+        "the mesh's largest piece (the one holding vertex {}, numbered as in the OBJ's `f` \
+         lines) is flat and encloses no volume{}: a skeleton is fitted into a character's body; \
+         remove that piece and fit the character alone",
+        vertex + 1,
+        if *horizontal { ", lying level like a floor" } else { "" }
+    )]
+    FlatLargestPiece { vertex: u32, horizontal: bool },
+    #[error(
+        "the mesh holds {count} separate groups of pieces of similar size (vertex {} is in one, \
+         vertex {} in another, numbered as in the OBJ's `f` lines): it looks like several \
+         characters side by side; fit one character at a time (one character per OBJ file)",
         first[0] + 1, first[1] + 1
     )]
-    SeveralComponents { count: usize, first: [u32; 2] },
+    SeveralCharacters { count: usize, first: [u32; 2] },
+    #[error(
+        "the mesh seems to stand along {axis}, not +Y: its y extent is only {:.0} % of its \
+         largest (along {axis}); a skeleton is fitted standing along +Y, so pass \
+         `--up {axis}` to `marionette rig` (or `--up -{axis}` if the head is at the low end)",
+        height * 100.0
+    )]
+    LyingDown { axis: &'static str, height: f64 },
     #[error(
         "no point inside the mesh lies deeper than {depth} of the unit cube the mesh is scaled \
          into: the mesh is too thin to fit a skeleton into"
@@ -62,19 +82,8 @@ pub enum FitError {
     Weights { detail: String },
 }
 
-/// What fitting needs of a mesh that the bare fact of [`MeshError`] does not say.
-fn fit_needs(e: &MeshError) -> &'static str {
-    match e {
-        MeshError::OpenMesh { .. } => {
-            "; fitting a skeleton needs a closed surface to tell the inside of the mesh from the \
-             outside (close the holes first, for example by making the mesh watertight)"
-        }
-        _ => "",
-    }
-}
-
 /// What to try when the search fails.
 pub const FIT_HINT: &str = "hint: --drop the bones of limbs the mesh does not have (e.g. \
-    --drop lthumb,rthumb), use a closed mesh of one piece standing along +Y and facing +Z, and a \
+    --drop lthumb,rthumb), use a mesh of one character standing along +Y and facing +Z, and a \
     skeleton in the mesh's proportions (its rest pose's limbs as long, relative to its height, as \
     the mesh's)";

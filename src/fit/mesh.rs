@@ -1,5 +1,5 @@
-//! The mesh a skeleton is fitted into: checked (closed, consistently oriented, one piece) and
-//! normalised into the unit cube, where every threshold of the fit is set (docs/rigging.md,
+//! The mesh a skeleton is fitted into: checked (manifold, consistently oriented, one character
+//! of one or more pieces, `pieces.rs`) and normalised into the unit cube, where every threshold of the fit is set (docs/rigging.md,
 //! "Distance field").
 
 use std::path::Path;
@@ -7,8 +7,9 @@ use std::path::Path;
 use glam::DVec3;
 
 use super::error::FitError;
+use super::pieces::{MeshFigures, orient_and_check, outer_triangles};
 use crate::formats::ObjMesh;
-use crate::mesh::{MeshError, signed_volume, topology};
+use crate::mesh::{MeshError, topology};
 
 /// The largest bounding-box extent in the unit frame, and where the box is centred there.
 pub const UNIT_EXTENT: f64 = 0.9;
@@ -47,7 +48,8 @@ impl Normalisation {
     }
 }
 
-/// A closed, consistently oriented, connected triangle mesh in the unit frame.
+/// A consistently oriented triangle mesh in the unit frame: one closed piece, or several
+/// pieces, some with small holes, whose union is one character.
 #[derive(Clone, Debug)]
 pub struct FitMesh {
     /// The positions used by some triangle, in input order, mapped into the unit frame.
@@ -61,8 +63,14 @@ pub struct FitMesh {
     pub normalisation: Normalisation,
     /// Bounding box of the referenced positions, mesh coordinates.
     pub mesh_bounds: (DVec3, DVec3),
-    /// The input wound its faces clockwise seen from outside; they were reversed.
+    /// The input wound its faces (of some piece) clockwise seen from outside; they were
+    /// reversed.
     pub reversed: bool,
+    /// The triangles that bound the union of the pieces, which the distance field is built
+    /// from: `triangles` without those inside another piece (all of them for one piece).
+    pub surface_triangles: Vec<[u32; 3]>,
+    /// Pieces, holes and how open the mesh is, for the fit report.
+    pub figures: MeshFigures,
 }
 
 impl FitMesh {
@@ -112,8 +120,6 @@ impl FitMesh {
         if (hi - lo).max_element() <= 0.0 {
             return Err(FitError::PointMesh);
         }
-        check_topology(positions.len(), &kept)?;
-
         let normalisation = Normalisation::of_box(lo, hi);
         let mut row_of = vec![u32::MAX; positions.len()];
         let mut rows = Vec::new();
@@ -128,16 +134,22 @@ impl FitMesh {
         for t in &mut kept {
             *t = t.map(|v| row_of[v as usize]);
         }
-        let reversed = signed_volume(&unit, &kept) < 0.0;
-        if reversed {
-            for t in &mut kept {
-                t.swap(1, 2);
-            }
-        }
+        // Edges of three triangles and flipped faces are refused; holes and several pieces
+        // are read through the winding number (docs/rigging.md, "Several pieces and open
+        // meshes").
+        let t = topology::analyse(unit.len(), &kept);
+        topology::check(&t, true).map_err(|e| e.renumbered(|v| rows[v as usize]))?;
+        let unit_height = ((hi.y - lo.y) * normalisation.scale).max(f64::MIN_POSITIVE);
+        let mut figures = orient_and_check(&unit, &mut kept, &t, unit_height, &rows)?;
+        let surface_triangles = outer_triangles(&unit, &kept, figures.pieces);
+        figures.inner_triangles = kept.len() - surface_triangles.len();
+        let reversed = figures.reversed_pieces > 0;
         Ok(FitMesh {
             positions: unit,
             rows,
             triangles: kept,
+            surface_triangles,
+            figures,
             normalisation,
             mesh_bounds: (lo, hi),
             reversed,
@@ -149,24 +161,4 @@ impl FitMesh {
     pub fn mesh_height(&self) -> f64 {
         self.mesh_bounds.1.y - self.mesh_bounds.0.y
     }
-}
-
-/// The checks of bone heat (`mesh::topology::check`), with several pieces an error too: a
-/// skeleton lies in one body.
-fn check_topology(vertex_count: usize, triangles: &[[u32; 3]]) -> Result<(), FitError> {
-    let t = topology::analyse(vertex_count, triangles);
-    topology::check(&t, false)?;
-    if t.components > 1 {
-        let first_of = |label: u32| {
-            t.component_of_vertex
-                .iter()
-                .position(|&c| c == label)
-                .unwrap_or(0) as u32
-        };
-        return Err(FitError::SeveralComponents {
-            count: t.components,
-            first: [first_of(0), first_of(1)],
-        });
-    }
-    Ok(())
 }

@@ -41,7 +41,7 @@ pub struct SurfaceDistance {
 
 impl SurfaceDistance {
     pub fn new(mesh: &FitMesh) -> SurfaceDistance {
-        SurfaceDistance::from_triangles(&mesh.positions, &mesh.triangles)
+        SurfaceDistance::from_triangles(&mesh.positions, &mesh.surface_triangles)
     }
 
     /// Any triangles, unchecked (counter-clockwise seen from outside; indices in range): for

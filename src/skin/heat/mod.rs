@@ -117,6 +117,8 @@ pub enum HeatWarning {
     },
     /// Joints that are outside the mesh.
     JointsOutside { joints: Vec<usize> },
+    /// Small pieces (eyes, teeth) took their weights from the nearest body surface.
+    SmallPiecesAdopted { pieces: usize, vertices: usize },
     /// Open mesh accepted because of [`HeatOptions::allow_open`].
     OpenMeshAccepted { boundary_edges: usize },
     /// The cotangent system failed to factor (rounding on an extreme mesh; in exact
@@ -162,6 +164,11 @@ impl fmt::Display for HeatWarning {
             HeatWarning::JointsOutside { joints } => {
                 write!(f, "joint(s) {joints:?} lie outside the mesh")
             }
+            HeatWarning::SmallPiecesAdopted { pieces, vertices } => write!(
+                f,
+                "{pieces} small piece(s) ({vertices} vertices: eyes, teeth and the like) take \
+                 the weights of the nearest body surface"
+            ),
             HeatWarning::OpenMeshAccepted { boundary_edges } => write!(
                 f,
                 "the mesh is open ({boundary_edges} boundary edges); visibility sees through \
@@ -291,6 +298,7 @@ pub fn bone_heat_weights(
     for row in weights.chunks_mut(bones.len()) {
         finish_row(row);
     }
+    adopt_small_pieces(&mesh, &topology, &mut weights, bones.len(), &mut warnings);
     timings.solves = solution.solves + clock.elapsed();
 
     Ok(BoneHeatWeights {
@@ -301,6 +309,97 @@ pub fn bone_heat_weights(
         warnings,
         timings,
     })
+}
+
+/// A piece whose box diagonal is below this fraction of the largest piece's is small: an eye,
+/// a tooth, a button (docs/weights.md, "Several pieces").
+const SMALL_PIECE: f64 = 0.25;
+
+/// Small pieces take their weights from the body: each vertex of a piece smaller than
+/// [`SMALL_PIECE`] gets the rows of the nearest point of the large pieces' surface, blended by
+/// that point's barycentric coordinates. Its own diffusion is too coarse to follow the body (an
+/// eyeball would not turn with the head it sits in, teeth inside the jaw see no bone at all).
+fn adopt_small_pieces(
+    mesh: &CompactMesh,
+    topology: &topology::Topology,
+    weights: &mut [f64],
+    bones: usize,
+    warnings: &mut Vec<HeatWarning>,
+) {
+    if topology.components < 2 {
+        return;
+    }
+    let mut boxes = vec![(DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)); topology.labels];
+    for (v, &c) in topology.component_of_vertex.iter().enumerate() {
+        let b = &mut boxes[c as usize];
+        *b = (b.0.min(mesh.positions[v]), b.1.max(mesh.positions[v]));
+    }
+    let diagonal = |c: u32| {
+        let b = boxes[c as usize];
+        if b.0.x > b.1.x {
+            0.0
+        } else {
+            (b.1 - b.0).length()
+        }
+    };
+    let largest = (0..topology.components as u32)
+        .map(diagonal)
+        .fold(0.0, f64::max);
+    let small = |v: usize| diagonal(topology.component_of_vertex[v]) < SMALL_PIECE * largest;
+    let body: Vec<[u32; 3]> = mesh
+        .triangles
+        .iter()
+        .copied()
+        .filter(|t| !small(t[0] as usize))
+        .collect();
+    let adopted: Vec<usize> = (0..mesh.positions.len()).filter(|&v| small(v)).collect();
+    if adopted.is_empty() || body.is_empty() {
+        return;
+    }
+    let bvh = TriangleBvh::new(&mesh.positions, &body);
+    for &v in &adopted {
+        let Some(near) = bvh.nearest(mesh.positions[v], f64::INFINITY) else {
+            continue;
+        };
+        let corners = body[near.triangle as usize];
+        let w = barycentric(bvh.corners(near.triangle), near.point);
+        let mut row = vec![0.0; bones];
+        for (k, &c) in corners.iter().enumerate() {
+            let from = &weights[c as usize * bones..(c as usize + 1) * bones];
+            for (r, f) in row.iter_mut().zip(from) {
+                *r += w[k] * f;
+            }
+        }
+        finish_row(&mut row);
+        weights[v * bones..(v + 1) * bones].copy_from_slice(&row);
+    }
+    let mut pieces: Vec<u32> = adopted
+        .iter()
+        .map(|&v| topology.component_of_vertex[v])
+        .collect();
+    pieces.sort_unstable();
+    pieces.dedup();
+    warnings.push(HeatWarning::SmallPiecesAdopted {
+        pieces: pieces.len(),
+        vertices: adopted.len(),
+    });
+}
+
+/// Barycentric coordinates of `p` (a point of the triangle) in triangle `c`, clamped to the
+/// triangle and summing to 1; the first corner's for a degenerate triangle.
+fn barycentric(c: &[DVec3; 3], p: DVec3) -> [f64; 3] {
+    let (e0, e1, d) = (c[1] - c[0], c[2] - c[0], p - c[0]);
+    let (d00, d01, d11) = (e0.dot(e0), e0.dot(e1), e1.dot(e1));
+    let (d20, d21) = (d.dot(e0), d.dot(e1));
+    let det = d00 * d11 - d01 * d01;
+    if det.abs() < 1e-300 {
+        return [1.0, 0.0, 0.0];
+    }
+    let b = ((d11 * d20 - d01 * d21) / det).clamp(0.0, 1.0);
+    let g = ((d00 * d21 - d01 * d20) / det).clamp(0.0, 1.0);
+    let sum = (b + g).max(1.0);
+    let (b, g) = (b / sum, g / sum);
+    [1.0 - b - g, b, g]
 }
 
 /// The mesh's topology, refused when the heat equation would be ill-posed on it: edges of

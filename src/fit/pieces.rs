@@ -1,0 +1,252 @@
+//! Production meshes: a character made of several closed pieces (body, eyes, teeth, a hat) or
+//! with small holes (an open neck seam, a missing face). The skeleton is fitted into the union
+//! of the pieces, whose inside the generalised winding number of all of them decides
+//! (docs/rigging.md, "Several pieces and open meshes"). What truly cannot be fitted is refused:
+//! a flat sheet, a mesh whose largest piece is flat (a floor), and several characters side by
+//! side.
+
+use glam::DVec3;
+
+use super::error::FitError;
+use crate::mesh::bvh::TriangleBvh;
+use crate::mesh::topology::Topology;
+use crate::mesh::winding::WindingNumber;
+
+/// How the mesh is made, for the report (`FitMesh::figures`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MeshFigures {
+    /// Connected pieces with a triangle.
+    pub pieces: usize,
+    /// Pieces with at least one boundary edge.
+    pub open_pieces: usize,
+    /// Pieces whose faces wound clockwise seen from outside; they were turned outward.
+    pub reversed_pieces: usize,
+    /// Edges used by one triangle only.
+    pub boundary_edges: usize,
+    /// Total length of those edges over the mesh height: how open the mesh is (0 when closed;
+    /// a neck seam open all round, both sides, is about 0.4).
+    pub boundary_length: f64,
+    /// Triangles inside another piece (an eyeball's back, teeth in the jaw), left out of the
+    /// distance field: the union's surface is what the skeleton is fitted into.
+    pub inner_triangles: usize,
+}
+
+/// A group of pieces smaller than this fraction of the largest group (box diagonal) is an
+/// accessory of the character; groups at least this large beside it are other characters.
+const SIMILAR_GROUP: f64 = 0.5;
+/// Boxes of pieces are grown by this fraction of the whole mesh's diagonal before testing
+/// whether they touch: a hat floating a little above a head belongs to it.
+const TOUCH_SLACK: f64 = 0.02;
+/// A piece encloses no volume when |volume| is below this fraction of its box's largest
+/// extent cubed (a unit cube's is 1, a human's about 0.02).
+const FLAT_VOLUME: f64 = 1e-4;
+/// Distance (unit frame) outside a triangle at which the winding number decides whether it
+/// lies inside another piece; far below the distance field's tolerance of 0.003.
+const INNER_PROBE: f64 = 1e-4;
+
+/// Per piece (indexed by its label in the topology): its box, its signed volume (six times),
+/// its first vertex, and whether it has a hole.
+struct Piece {
+    lo: DVec3,
+    hi: DVec3,
+    volume: f64,
+    first: u32,
+    open: bool,
+}
+
+impl Piece {
+    fn diagonal(&self) -> f64 {
+        (self.hi - self.lo).length()
+    }
+}
+
+/// The pieces of `triangles` (unit frame positions), oriented outward one by one, checked, and
+/// the figures. Reverses the triangles of inward pieces in place.
+pub fn orient_and_check(
+    positions: &[DVec3],
+    triangles: &mut [[u32; 3]],
+    t: &Topology,
+    unit_height: f64,
+    input_row: &[u32],
+) -> Result<MeshFigures, FitError> {
+    let pieces = measure(positions, triangles, t);
+    let mut figures = MeshFigures {
+        pieces: pieces.len(),
+        boundary_edges: t.boundary_edges.len(),
+        boundary_length: t
+            .boundary_edges
+            .iter()
+            .map(|e| positions[e[0] as usize].distance(positions[e[1] as usize]))
+            .sum::<f64>()
+            / unit_height,
+        ..MeshFigures::default()
+    };
+    let vertex = |p: &Piece| input_row[p.first as usize];
+    let (lo, hi) = pieces.iter().fold(
+        (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)),
+        |(a, b), p| (a.min(p.lo), b.max(p.hi)),
+    );
+    let extent = (hi - lo).max_element();
+    let total: f64 = pieces.iter().map(|p| p.volume.abs()).sum::<f64>() / 6.0;
+    if total < FLAT_VOLUME * extent.powi(3) {
+        return Err(FitError::FlatSheet);
+    }
+    let largest = (0..pieces.len())
+        .max_by(|&a, &b| pieces[a].diagonal().total_cmp(&pieces[b].diagonal()))
+        .unwrap_or(0);
+    let big = &pieces[largest];
+    if big.volume.abs() / 6.0 < FLAT_VOLUME * (big.hi - big.lo).max_element().powi(3) {
+        let thin = (big.hi - big.lo).min_element();
+        return Err(FitError::FlatLargestPiece {
+            vertex: vertex(big),
+            horizontal: (big.hi - big.lo).y <= thin,
+        });
+    }
+    side_by_side(&pieces, (hi - lo).length(), &vertex)?;
+
+    for (label, piece) in pieces.iter().enumerate() {
+        figures.open_pieces += usize::from(piece.open);
+        if piece.volume < 0.0 {
+            figures.reversed_pieces += 1;
+            for tri in triangles.iter_mut() {
+                if t.component_of_vertex[tri[0] as usize] == label as u32 {
+                    tri.swap(1, 2);
+                }
+            }
+        }
+    }
+    Ok(figures)
+}
+
+/// A character's height is at least this fraction of its largest extent (a T-pose's arm span
+/// is about its height, a dog's length under twice its height); below it the mesh lies down.
+const STANDING: f64 = 0.45;
+
+/// Refuses a mesh (its bounding box's extent) that plainly lies along another axis than +Y,
+/// naming that axis: a character to rig stands along +Y (after `--up`).
+pub fn check_standing(extent: DVec3) -> Result<(), FitError> {
+    let longest = extent.max_element();
+    if extent.y >= STANDING * longest {
+        return Ok(());
+    }
+    let axis = if extent.x >= extent.z { "x" } else { "z" };
+    Err(FitError::LyingDown {
+        axis,
+        height: extent.y / longest,
+    })
+}
+
+fn measure(positions: &[DVec3], triangles: &[[u32; 3]], t: &Topology) -> Vec<Piece> {
+    let mut pieces: Vec<Piece> = (0..t.components)
+        .map(|_| Piece {
+            lo: DVec3::splat(f64::MAX),
+            hi: DVec3::splat(f64::MIN),
+            volume: 0.0,
+            first: u32::MAX,
+            open: false,
+        })
+        .collect();
+    for (v, &label) in t.component_of_vertex.iter().enumerate() {
+        if let Some(p) = pieces.get_mut(label as usize) {
+            p.lo = p.lo.min(positions[v]);
+            p.hi = p.hi.max(positions[v]);
+            p.first = p.first.min(v as u32);
+        }
+    }
+    // Volumes relative to each piece's box centre, for precision (as `signed_volume` does).
+    for tri in triangles {
+        let p = &mut pieces[t.component_of_vertex[tri[0] as usize] as usize];
+        let c = (p.lo + p.hi) * 0.5;
+        let q = tri.map(|v| positions[v as usize] - c);
+        p.volume += q[0].dot(q[1].cross(q[2]));
+    }
+    for e in &t.boundary_edges {
+        pieces[t.component_of_vertex[e[0] as usize] as usize].open = true;
+    }
+    pieces
+}
+
+/// Groups pieces whose (slightly grown) boxes touch; refuses two or more groups of similar
+/// size, which is several characters in one file rather than one with accessories.
+fn side_by_side(
+    pieces: &[Piece],
+    diagonal: f64,
+    vertex: &dyn Fn(&Piece) -> u32,
+) -> Result<(), FitError> {
+    let n = pieces.len();
+    if n < 2 {
+        return Ok(());
+    }
+    let slack = DVec3::splat(TOUCH_SLACK * diagonal);
+    let mut group: Vec<usize> = (0..n).collect();
+    fn root(group: &mut [usize], mut i: usize) -> usize {
+        while group[i] != i {
+            group[i] = group[group[i]];
+            i = group[i];
+        }
+        i
+    }
+    for a in 0..n {
+        for b in a + 1..n {
+            let touch = (pieces[a].lo - slack).cmple(pieces[b].hi).all()
+                && (pieces[b].lo - slack).cmple(pieces[a].hi).all();
+            if touch {
+                let (ra, rb) = (root(&mut group, a), root(&mut group, b));
+                group[ra.max(rb)] = ra.min(rb);
+            }
+        }
+    }
+    // Per group: its box and the first vertex of its first piece.
+    let mut boxes: Vec<(usize, DVec3, DVec3, u32)> = Vec::new();
+    for i in 0..n {
+        let r = root(&mut group, i);
+        match boxes.iter_mut().find(|g| g.0 == r) {
+            Some(g) => {
+                g.1 = g.1.min(pieces[i].lo);
+                g.2 = g.2.max(pieces[i].hi);
+            }
+            None => boxes.push((r, pieces[i].lo, pieces[i].hi, vertex(&pieces[i]))),
+        }
+    }
+    if boxes.len() < 2 {
+        return Ok(());
+    }
+    boxes.sort_by(|a, b| (b.2 - b.1).length().total_cmp(&(a.2 - a.1).length()));
+    let size = |g: &(usize, DVec3, DVec3, u32)| (g.2 - g.1).length();
+    let similar = boxes
+        .iter()
+        .filter(|g| size(g) >= SIMILAR_GROUP * size(&boxes[0]))
+        .count();
+    if similar >= 2 {
+        return Err(FitError::SeveralCharacters {
+            count: similar,
+            first: [boxes[0].3, boxes[1].3],
+        });
+    }
+    Ok(())
+}
+
+/// The triangles that bound the union of the pieces: those not inside another piece, judged
+/// by the winding number of all of them just outside each triangle. A mesh of one piece keeps
+/// them all without the test.
+pub fn outer_triangles(
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    pieces: usize,
+) -> Vec<[u32; 3]> {
+    if pieces < 2 {
+        return triangles.to_vec();
+    }
+    let bvh = TriangleBvh::new(positions, triangles);
+    let winding = WindingNumber::new(&bvh);
+    triangles
+        .iter()
+        .copied()
+        .filter(|tri| {
+            let c = tri.map(|v| positions[v as usize]);
+            let normal = (c[1] - c[0]).cross(c[2] - c[0]).normalize_or_zero();
+            let centre = (c[0] + c[1] + c[2]) / 3.0;
+            winding.at(&bvh, centre + normal * INNER_PROBE) < 0.5
+        })
+        .collect()
+}

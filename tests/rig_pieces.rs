@@ -1,0 +1,162 @@
+//! Production meshes through `rig` and `render` (issue 22, docs/rigging.md "Several pieces and
+//! open meshes"): a character of several closed pieces and one with an open neck seam are
+//! rigged by `render` itself and drawn under validation; the shared multi-piece characters
+//! load and fit.
+
+mod common;
+
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use marionette::demo::DemoCharacter;
+use marionette::demo::variants::variant;
+use marionette::fit::FitError;
+use marionette::fit::FitMesh;
+use marionette::fit::embed::{FitOptions, SkeletonSource, fit_skeleton, rig_files};
+use marionette::fit::orient::Up;
+use marionette::formats::{Asf, ObjMesh, write_obj};
+use marionette::rig::Skeleton;
+
+fn scratch(test: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("rig_pieces")
+        .join(test);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Renders variant `name` with the demo walk, no `--rig`/`--weights`, under validation.
+fn render_variant(name: &str) -> String {
+    let out = scratch(name);
+    let v = variant(name).unwrap();
+    let demo = DemoCharacter::build().unwrap();
+    let mesh = out.join(format!("{name}.obj"));
+    std::fs::write(&mesh, write_obj(&v.mesh.positions, &v.mesh.triangles)).unwrap();
+    std::fs::write(out.join("demo.asf"), &v.asf_text).unwrap();
+    std::fs::write(out.join("demo.amc"), &demo.amc_text).unwrap();
+    let frames = out.join("frames");
+    let mut args: Vec<OsString> = ["render", "--validate", "--quiet", "--size", "128x128"]
+        .map(OsString::from)
+        .to_vec();
+    args.extend([
+        "--mesh".into(),
+        mesh.into(),
+        "--asf".into(),
+        out.join("demo.asf").into(),
+        "--amc".into(),
+        out.join("demo.amc").into(),
+        "--frames".into(),
+        "1..17".into(),
+        "--out".into(),
+        frames.clone().into(),
+    ]);
+    let output = Command::new(env!("CARGO_BIN_EXE_marionette"))
+        .args(&args)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr).to_string();
+    assert!(output.status.success(), "{name}: {stderr}");
+    let count = std::fs::read_dir(&frames)
+        .unwrap()
+        .filter(|e| {
+            let e = e.as_ref().unwrap();
+            e.file_name().to_string_lossy().starts_with("frame_")
+        })
+        .count();
+    // 16 capture frames at 120 fps make 4 at 30 fps.
+    assert_eq!(count, 4, "{name}");
+    stderr
+}
+
+#[test]
+fn a_body_with_separate_eyes_and_teeth_renders_rigged_under_validation() {
+    let stderr = render_variant("eyes-teeth");
+    assert!(stderr.contains("rig: fitted 31 joints"), "{stderr}");
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+}
+
+#[test]
+fn a_body_with_an_open_neck_seam_renders_rigged_under_validation() {
+    let stderr = render_variant("open-neck");
+    assert!(stderr.contains("rig: fitted 31 joints"), "{stderr}");
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+}
+
+/// The shared characters of several pieces with small holes load (before issue 22: "the mesh
+/// is open"); the alien fits. The robot's 63 pieces load, but the search finds no embedding
+/// for CMU's skeleton yet: that, and both characters' accuracy, are the fitter's to meet
+/// (tests/rig_fit.rs), so its outcome is printed, not asserted.
+#[test]
+fn the_shared_multi_piece_characters_load_and_fit() {
+    let data = require_shared_data!();
+    let asf = Asf::load(&data.join("mocap/02.asf")).unwrap();
+    let skeleton = Skeleton::from_asf(&asf).unwrap();
+    let dropped = vec![false; skeleton.len()];
+    for name in ["alien", "robotexpressive"] {
+        let obj = ObjMesh::load(&data.join(format!("mesh/{name}.obj"))).unwrap();
+        let mesh = FitMesh::from_obj(&obj).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let f = mesh.figures;
+        eprintln!(
+            "{name}: {} pieces ({} open, {} turned outward), {} boundary edges, boundary {:.3} of \
+             the height, {} inner triangles",
+            f.pieces,
+            f.open_pieces,
+            f.reversed_pieces,
+            f.boundary_edges,
+            f.boundary_length,
+            f.inner_triangles
+        );
+        assert!(f.pieces > 1 && f.boundary_edges > 0, "{name}");
+        let source = SkeletonSource::Asf {
+            skeleton: &skeleton,
+            dropped: &dropped,
+        };
+        match fit_skeleton(&mesh, source, &FitOptions::default(), &mut |_, _| {}) {
+            Ok(fit) => {
+                eprintln!("{name}: fitted {} joints", fit.joints.len());
+                assert_eq!(fit.joints.len(), 31, "{name}");
+            }
+            Err(e) if name == "robotexpressive" => eprintln!("{name}: not fitted: {e}"),
+            Err(e) => panic!("{name}: {e}"),
+        }
+    }
+}
+
+/// sveta turned Z-up is refused with the axis and the flag that fixes it, and fits with it.
+#[test]
+fn a_z_up_sveta_names_its_axis_and_fits_with_up_z() {
+    let data = require_shared_data!();
+    let mut obj = ObjMesh::load(&data.join("mesh/sveta.obj")).unwrap();
+    for p in &mut obj.positions {
+        *p = Up::Z.from_y_up(*p);
+    }
+    let asf = Asf::load(&data.join("mocap/02.asf")).unwrap();
+    let skeleton = Skeleton::from_asf(&asf).unwrap();
+    let dropped = vec![false; skeleton.len()];
+    let source = SkeletonSource::Asf {
+        skeleton: &skeleton,
+        dropped: &dropped,
+    };
+    let e = rig_files(&obj, source, &FitOptions::default(), &mut |_, _| {}).unwrap_err();
+    let message = e.to_string();
+    eprintln!("{message}");
+    assert!(matches!(e, FitError::LyingDown { axis: "z", .. }), "{e:?}");
+    assert!(message.contains("--up z"), "{message}");
+    let options = FitOptions {
+        up: Up::Z,
+        ..FitOptions::default()
+    };
+    let files = rig_files(&obj, source, &options, &mut |_, _| {}).unwrap();
+    // The head joint (highest in the fit's frame) is highest along +Z in the mesh's frame.
+    let top = files
+        .fit
+        .joints
+        .iter()
+        .map(|j| j.position.z)
+        .fold(f64::MIN, f64::max);
+    let head = &files.fit.joints[files.fit.names.iter().position(|n| n == "head").unwrap()];
+    assert!((head.position.z - top).abs() < 1e-9 || head.position.z > 0.8 * top);
+    assert_eq!(files.fit.joints.len(), 31);
+}
