@@ -23,10 +23,12 @@ pub mod picture;
 pub mod pieces;
 pub mod reduce;
 pub mod refine;
+pub mod report;
 pub mod search;
 pub mod skeleton;
 pub mod split;
 pub mod surface;
+pub mod symmetry;
 
 pub use discretize::{Discretization, DiscretizeOptions, discretize};
 pub use error::FitError;
