@@ -68,11 +68,11 @@ pub struct ViewFiles {
     /// The mesh (OBJ); with --weights, --rig, --asf and --amc. None of the five: the demo.
     #[arg(long, value_name = "M.obj")]
     pub mesh: Option<PathBuf>,
-    /// Pinocchio's weights (attachment.out).
-    #[arg(long, value_name = "attachment.out")]
+    /// Pinocchio's weights (attachment.out); with --rig.
+    #[arg(long, value_name = "attachment.out", requires = "rig")]
     pub weights: Option<PathBuf>,
-    /// Pinocchio's fitted skeleton (skeleton.out).
-    #[arg(long, value_name = "skeleton.out")]
+    /// Pinocchio's fitted skeleton (skeleton.out); with --weights.
+    #[arg(long, value_name = "skeleton.out", requires = "weights")]
     pub rig: Option<PathBuf>,
     /// The ASF skeleton.
     #[arg(long, value_name = "S.asf")]
