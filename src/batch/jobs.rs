@@ -527,7 +527,7 @@ impl Layers<'_> {
             size,
             frames,
             timing,
-            retarget: self.named("retarget", values::RETARGET, Retarget::Seed, |t| {
+            retarget: self.named("retarget", values::RETARGET, Retarget::Auto, |t| {
                 &t.retarget
             })?,
             root_motion: self.named("root_motion", values::ROOT_MOTION, RootMotion::Full, |t| {

@@ -10,7 +10,11 @@ use crate::rig::{Retarget, RootMotion};
 pub type Names<T> = &'static [(&'static str, T)];
 
 pub const SKINNING: Names<Skinning> = &[("lbs", Skinning::Lbs), ("dqs", Skinning::Dqs)];
-pub const RETARGET: Names<Retarget> = &[("seed", Retarget::Seed), ("absolute", Retarget::Absolute)];
+pub const RETARGET: Names<Retarget> = &[
+    ("auto", Retarget::Auto),
+    ("seed", Retarget::Seed),
+    ("absolute", Retarget::Absolute),
+];
 pub const ROOT_MOTION: Names<RootMotion> = &[
     ("full", RootMotion::Full),
     ("in-place", RootMotion::InPlace),
