@@ -312,9 +312,12 @@ fn mirror_check(s: &FitState) -> Check {
 }
 
 fn inside_check(s: &FitState) -> Check {
-    let what = "largest distance of a joint outside the mesh's surface (negative: inside)";
+    let what = "largest distance of a searched joint outside the mesh's surface (negative: inside)";
     let sk = s.skeleton;
-    let (value, j) = worst(0..sk.len(), |j| {
+    // Joints placed along their parent after the search (thumbs, fingers, toes) are extended by
+    // their rest length, not fitted: in a thin hand their tips may end a little outside, which
+    // says nothing about whether the fit went astray.
+    let (value, j) = worst((0..sk.len()).filter(|&j| !sk.placed_after[j]), |j| {
         s.field.signed_distance(s.joints[j]) / s.height
     })
     .unwrap_or((f64::NAN, 0));
