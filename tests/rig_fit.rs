@@ -11,7 +11,7 @@ use marionette::demo::{DemoCharacter, variants};
 use marionette::fit::FitMesh;
 use marionette::fit::embed::{Fit, FitOptions, SkeletonSource, fit_skeleton};
 use marionette::fit::error::FitError;
-use marionette::formats::pinocchio::{FittedJoint, InputJoint, parse_input_skeleton};
+use marionette::formats::pinocchio::{InputJoint, parse_input_skeleton};
 use marionette::formats::{Asf, FittedSkeleton, JointMap, ObjMesh};
 use marionette::rig::Skeleton;
 use marionette::rig::export::{default_drops, drop_subtrees};
@@ -32,21 +32,7 @@ fn fit_asf(mesh: &FitMesh, asf: &Asf, drops: &[String]) -> Result<Fit, FitError>
     )
 }
 
-/// (mean, max, index of the max) joint error as a fraction of `height`.
-fn errors(fitted: &[FittedJoint], reference: &[FittedJoint], height: f64) -> (f64, f64, usize) {
-    assert_eq!(fitted.len(), reference.len());
-    let e: Vec<f64> = fitted
-        .iter()
-        .zip(reference)
-        .map(|(a, b)| a.position.distance(b.position) / height)
-        .collect();
-    let (worst, max) = e
-        .iter()
-        .copied()
-        .enumerate()
-        .fold((0, 0.0), |a, (i, v)| if v > a.1 { (i, v) } else { a });
-    (e.iter().sum::<f64>() / e.len() as f64, max, worst)
-}
+use common::fit::joint_errors as errors;
 
 fn sveta(dir: &Path) -> (ObjMesh, FitMesh) {
     let obj = ObjMesh::load(&dir.join("mesh/sveta.obj")).unwrap();

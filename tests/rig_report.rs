@@ -33,20 +33,7 @@ fn fit_asf(mesh: &FitMesh, asf: &Asf, options: &FitOptions) -> Fit {
     .unwrap()
 }
 
-/// Mean and max joint error over `height`, and the worst joint's index.
-fn errors(fitted: &[FittedJoint], truth: &[FittedJoint], height: f64) -> (f64, f64, usize) {
-    let e: Vec<f64> = fitted
-        .iter()
-        .zip(truth)
-        .map(|(a, b)| a.position.distance(b.position) / height)
-        .collect();
-    let (worst, max) = e
-        .iter()
-        .copied()
-        .enumerate()
-        .fold((0, 0.0), |a, (i, v)| if v > a.1 { (i, v) } else { a });
-    (e.iter().sum::<f64>() / e.len() as f64, max, worst)
-}
+use common::fit::joint_errors as errors;
 
 /// Symmetry figures against the true skeleton's mid-plane (its root's x): the largest distance
 /// of a fitted spine joint (a `root`, `*back`, `thorax`, `*neck`, `head` bone) from it, and the
