@@ -133,6 +133,55 @@ fn every_demo_variant_fits_symmetric_and_passes_its_verdict() {
     assert!(expected.is_empty(), "{expected:#?}");
 }
 
+/// Issue 22, Build 0: the short-legged variant (legs 0.45 of the demo's length, torso 1.4)
+/// fitted with the demo's own human skeleton, whose legs are twice too long for it. Its
+/// proportions must come from the mesh: the crotch sets the legs, the rest fills the height.
+/// Held to the variants' max bound (4 % from the variant's true skeleton) and a mean of 2 %
+/// (the variants' 1.5 % is not met: the variant's feet were built at full size under legs
+/// 0.45 long, and one scale for the leg takes the feet down with it), and to beating the same
+/// fit at the rest proportions (one height ratio), which puts the hips in the belly.
+#[test]
+fn a_human_skeleton_fits_the_short_legged_variant_by_its_anatomy() {
+    let demo = DemoCharacter::build().unwrap();
+    let variant = marionette::demo::variants::variant("short-legs").unwrap();
+    let mesh = FitMesh::new(&variant.mesh.positions, &variant.mesh.triangles).unwrap();
+    let fit = fit_asf(&mesh, &demo.asf, &FitOptions::default());
+    let height = mesh.mesh_height();
+    let truth = &variant.rest.joints;
+    assert_eq!(fit.names.len(), truth.len());
+    let (mean, max, worst) = errors(&fit.joints, truth, height);
+    let rest = FitOptions {
+        anatomy: false,
+        ..FitOptions::default()
+    };
+    let at_rest = fit_asf(&mesh, &demo.asf, &rest);
+    let (rest_mean, rest_max, rest_worst) = errors(&at_rest.joints, truth, height);
+    eprintln!(
+        "short-legs with the demo's skeleton: mean {:.2} %, max {:.2} % ({}); at the rest \
+         proportions {:.2} % / {:.2} % ({}); {}",
+        mean * 100.0,
+        max * 100.0,
+        fit.names[worst],
+        rest_mean * 100.0,
+        rest_max * 100.0,
+        at_rest.names[rest_worst],
+        fit.report.verdict_line()
+    );
+    assert!(fit.report.passed(), "{}", fit.report.verdict_line());
+    let proportions = fit
+        .report
+        .proportions
+        .as_ref()
+        .expect("the crotch is measured");
+    assert!(proportions.applied, "{proportions:?}");
+    assert!(
+        proportions.legs < 1.0 && proportions.upper > 1.0,
+        "{proportions:?}"
+    );
+    assert!(mean <= 0.02 && max <= 0.04, "{mean} / {max}");
+    assert!(mean < rest_mean && max < rest_max);
+}
+
 fn pinocchio_input(dir: &Path) -> (Vec<InputJoint>, JointMap) {
     let path = dir.join("pinocchio/cmu02_nothumbs/skeleton_in.txt");
     let joints = parse_input_skeleton(&std::fs::read_to_string(&path).unwrap(), &path).unwrap();
@@ -255,9 +304,10 @@ fn shared_character(dir: &Path, name: &str, keys: &KeyJoints) -> (f64, f64, Fit)
     (mean, worst.1, fit)
 }
 
-/// The figures of the shared characters that load today (knight, cesiumman). Printed, and held
-/// to what they measure now; issue 22's bounds (mean 3 %, max 7 %) are not met yet
-/// (docs/rigging.md, "Figures").
+/// The figures of the shared characters that load today (knight, cesiumman), printed and held
+/// to issue 22's bounds (mean 3 %, max 7 % of the height from the artist's key joints), except
+/// knight's mean, which is not met yet (docs/rigging.md, "Figures"): it is held to 5 %, well
+/// under the 8.09 % of the fit at CMU's proportions before "Anatomy".
 #[test]
 fn the_shared_characters_key_joints_against_their_artists_skeletons() {
     let dir =
@@ -265,7 +315,9 @@ fn the_shared_characters_key_joints_against_their_artists_skeletons() {
     for (name, keys) in [("knight", &KNIGHT), ("cesiumman", &CESIUM)] {
         let (mean, max, fit) = shared_character(&dir, name, keys);
         assert!(fit.report.plane.symmetric, "{name}: {:?}", fit.report.plane);
-        assert!(mean.is_finite() && max.is_finite());
+        assert!(fit.report.passed(), "{name}: {}", fit.report.verdict_line());
+        let mean_bound = if name == "knight" { 0.05 } else { 0.03 };
+        assert!(mean <= mean_bound && max <= 0.07, "{name}: {mean} / {max}");
     }
 }
 

@@ -6,6 +6,7 @@ use std::time::{Duration, Instant};
 
 use glam::{DQuat, DVec3};
 
+use crate::fit::anatomy;
 use crate::fit::discretize::{Discretization, DiscretizeOptions, discretize};
 use crate::fit::error::FitError;
 use crate::fit::field::{MedialSpheres, Sphere};
@@ -62,6 +63,9 @@ pub struct FitOptions {
     /// The mesh axis that points up (`rig --up`, `fit/orient.rs`).
     pub up: Up,
     pub pins: Vec<Pin>,
+    /// Whether the mesh's own proportions rescale the skeleton (docs/rigging.md, "Anatomy");
+    /// off, one height ratio scales it whole.
+    pub anatomy: bool,
 }
 
 impl Default for FitOptions {
@@ -72,6 +76,7 @@ impl Default for FitOptions {
             refine_passes: 10,
             up: Up::Y,
             pins: Vec::new(),
+            anatomy: true,
         }
     }
 }
@@ -214,8 +219,6 @@ pub fn fit_skeleton(
         SkeletonProblem::Flat => FitError::FlatSkeleton,
         SkeletonProblem::NoFeet => FitError::NoFeet,
     })?;
-    let reduced = ReducedSkeleton::new(&skeleton);
-
     let clock = Instant::now();
     let graph = SphereGraph::new(&geometry.medial);
     timings.graph = clock.elapsed();
@@ -225,59 +228,75 @@ pub fn fit_skeleton(
     let clock = Instant::now();
     let plane = find_mirror_plane(&geometry.field, &mesh.positions, unit_height);
     timings.symmetry = clock.elapsed();
-    let mut search_options = options.search;
-    if plane.symmetric {
-        search_options.mirror = Some(SearchMirror {
-            plane: plane.x,
-            height: unit_height,
-        });
-    }
-    let reduced_pins: Vec<Option<DVec3>> = reduced.joints.iter().map(|j| pins[j.joint]).collect();
-
-    let clock = Instant::now();
-    let search = Search::new(&graph, &skeleton, &reduced, search_options).with_pins(&reduced_pins);
-    let name_of = |r: usize| skeleton.names[reduced.joints[r].joint].clone();
-    let to_error = |failure: SearchFailure| match failure {
-        SearchFailure::NoEmbedding { joint } => FitError::NoEmbedding {
-            joint: name_of(joint),
-        },
-        SearchFailure::NodeBudget { joint, nodes } => FitError::SearchNodeBudget {
-            joint: name_of(joint),
-            nodes,
-        },
-        SearchFailure::TimeBudget { joint, nodes } => FitError::SearchTimeBudget {
-            joint: name_of(joint),
-            seconds: clock.elapsed().as_secs_f64(),
-            nodes,
-        },
+    let bottom = mesh
+        .positions
+        .iter()
+        .map(|p| p.y)
+        .fold(f64::INFINITY, f64::min);
+    let context = PassContext {
+        geometry: &geometry,
+        graph: &graph,
+        options,
+        pins: &pins,
+        plane: &plane,
+        height: unit_height,
     };
-    let (embedding, stopped) = search.run_or_complete().map_err(to_error)?;
-    let search_stopped = stopped.map(|failure| to_error(failure).to_string());
-    let search_stopped =
-        search_stopped.map(|text| text.split('\n').next().unwrap_or_default().to_string());
-    timings.search = clock.elapsed();
-    progress(Stage::Search, timings.search);
-
-    let clock = Instant::now();
-    let (mut unit, medial_paths) = split_embedding(&graph, &skeleton, &reduced, &embedding, &pins);
-    let (energy_before, energy_after) = refine_embedding(
-        &geometry,
-        &skeleton,
-        &mut unit,
-        &medial_paths,
-        options.refine_passes,
-        &pins,
-        plane.symmetric.then_some(&plane),
-        unit_height,
-    );
-    place_short_branches(&skeleton, &mut unit);
-    for (j, pin) in pins.iter().enumerate() {
-        if let Some(p) = pin {
-            unit[j] = *p;
+    let first = embed_pass(&context, &skeleton, &mut timings)?;
+    // The mesh's own proportions (docs/rigging.md, "Anatomy"): where the body ends below the
+    // first embedding's root decides the legs' length, and the rest of the skeleton fills the
+    // height they leave. A second embedding with those proportions replaces the first.
+    let plane_x = if plane.symmetric {
+        plane.x
+    } else {
+        first.unit[0].x
+    };
+    let proportions = options
+        .anatomy
+        .then(|| {
+            anatomy::measure(
+                &geometry.field,
+                &skeleton,
+                &first.unit,
+                plane_x,
+                bottom,
+                unit_height,
+            )
+        })
+        .flatten();
+    let used = |p: &anatomy::Proportions, applied: bool, detail: &str| {
+        anatomy::ProportionsUsed::new(p, bottom, unit_height, applied, detail.to_string())
+    };
+    let (skeleton, pass, proportions) = match proportions {
+        Some(p) if p.is_rest() => {
+            let note = used(&p, false, "within the spread of the rest skeleton's, kept");
+            (skeleton, first, Some(note))
         }
-    }
-    timings.refine = clock.elapsed();
+        Some(p) => {
+            let scaled = anatomy::rescale(&skeleton, &p);
+            match embed_pass(&context, &scaled, &mut timings) {
+                Ok(second) => (
+                    scaled,
+                    second,
+                    Some(used(&p, true, "the skeleton rescaled to them")),
+                ),
+                Err(e) => {
+                    let detail =
+                        format!("the embedding at them failed ({e}); kept the rest proportions");
+                    (skeleton, first, Some(used(&p, false, &detail)))
+                }
+            }
+        }
+        None => (skeleton, first, None),
+    };
+    progress(Stage::Search, timings.search);
     progress(Stage::Refine, timings.refine);
+    let Pass {
+        unit,
+        nodes,
+        cost,
+        energy: (energy_before, energy_after),
+        search_stopped,
+    } = pass;
 
     let joints = unit
         .iter()
@@ -306,17 +325,14 @@ pub fn fit_skeleton(
         vertices: &mesh.positions,
         plane,
         height: unit_height,
-        bottom: mesh
-            .positions
-            .iter()
-            .map(|p| p.y)
-            .fold(f64::INFINITY, f64::min),
+        bottom,
         pins: &pins,
         search_stopped,
     };
     let plane_x_mesh = mesh.normalisation.to_mesh(DVec3::new(plane.x, 0.5, 0.5)).x;
     let clock = Instant::now();
-    let report = check_fit(&state, plane_x_mesh);
+    let mut report = check_fit(&state, plane_x_mesh);
+    report.proportions = proportions;
     timings.checks = clock.elapsed();
     Ok(Fit {
         joints,
@@ -328,14 +344,109 @@ pub fn fit_skeleton(
             octree_leaves: geometry.octree_figures.leaves,
             spheres: graph.len(),
             graph_edges: graph.edge_count(),
-            reduced_joints: reduced.len(),
-            search_nodes: embedding.nodes,
-            search_cost: embedding.cost,
+            reduced_joints: ReducedSkeleton::new(&skeleton).len(),
+            search_nodes: nodes,
+            search_cost: cost,
             energy_before,
             energy_after,
         },
         timings,
         report,
+    })
+}
+
+/// What one embedding needs besides the skeleton.
+struct PassContext<'a> {
+    geometry: &'a Discretization,
+    graph: &'a SphereGraph,
+    options: &'a FitOptions,
+    pins: &'a [Option<DVec3>],
+    plane: &'a MirrorPlane,
+    height: f64,
+}
+
+/// One embedding of one skeleton: the search, the split along its paths, the refinement and
+/// the joints placed afterwards.
+struct Pass {
+    unit: Vec<DVec3>,
+    nodes: usize,
+    cost: f64,
+    energy: (f64, f64),
+    /// Why the search stopped before the end, when a budget ran out.
+    search_stopped: Option<String>,
+}
+
+fn embed_pass(
+    context: &PassContext,
+    skeleton: &FitSkeleton,
+    timings: &mut FitTimings,
+) -> Result<Pass, FitError> {
+    let PassContext {
+        geometry,
+        graph,
+        options,
+        pins,
+        plane,
+        height,
+    } = *context;
+    let reduced = ReducedSkeleton::new(skeleton);
+    let mut search_options = options.search;
+    if plane.symmetric {
+        search_options.mirror = Some(SearchMirror {
+            plane: plane.x,
+            height,
+        });
+    }
+    let reduced_pins: Vec<Option<DVec3>> = reduced.joints.iter().map(|j| pins[j.joint]).collect();
+
+    let clock = Instant::now();
+    let search = Search::new(graph, skeleton, &reduced, search_options).with_pins(&reduced_pins);
+    let name_of = |r: usize| skeleton.names[reduced.joints[r].joint].clone();
+    let to_error = |failure: SearchFailure| match failure {
+        SearchFailure::NoEmbedding { joint } => FitError::NoEmbedding {
+            joint: name_of(joint),
+        },
+        SearchFailure::NodeBudget { joint, nodes } => FitError::SearchNodeBudget {
+            joint: name_of(joint),
+            nodes,
+        },
+        SearchFailure::TimeBudget { joint, nodes } => FitError::SearchTimeBudget {
+            joint: name_of(joint),
+            seconds: clock.elapsed().as_secs_f64(),
+            nodes,
+        },
+    };
+    let (embedding, stopped) = search.run_or_complete().map_err(to_error)?;
+    let search_stopped = stopped.map(|failure| to_error(failure).to_string());
+    let search_stopped =
+        search_stopped.map(|text| text.split('\n').next().unwrap_or_default().to_string());
+    timings.search += clock.elapsed();
+
+    let clock = Instant::now();
+    let (mut unit, medial_paths) = split_embedding(graph, skeleton, &reduced, &embedding, pins);
+    let energy = refine_embedding(
+        geometry,
+        skeleton,
+        &mut unit,
+        &medial_paths,
+        options.refine_passes,
+        pins,
+        plane.symmetric.then_some(plane),
+        height,
+    );
+    place_short_branches(skeleton, &mut unit);
+    for (j, pin) in pins.iter().enumerate() {
+        if let Some(p) = pin {
+            unit[j] = *p;
+        }
+    }
+    timings.refine += clock.elapsed();
+    Ok(Pass {
+        unit,
+        nodes: embedding.nodes,
+        cost: embedding.cost,
+        energy,
+        search_stopped,
     })
 }
 

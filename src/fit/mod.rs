@@ -9,6 +9,7 @@
 //! 4. the reduced skeleton is embedded into that graph by a bounded best-first search;
 //! 5. the embedding is refined continuously.
 
+pub mod anatomy;
 pub mod discretize;
 pub mod embed;
 pub mod error;

@@ -5,6 +5,7 @@
 
 use glam::DVec3;
 
+use crate::fit::anatomy::ProportionsUsed;
 use crate::fit::field::SignedDistance;
 use crate::fit::skeleton::FitSkeleton;
 use crate::fit::symmetry::MirrorPlane;
@@ -50,6 +51,9 @@ pub struct FitReport {
     /// The plane's x in mesh coordinates.
     pub plane_x_mesh: f64,
     pub checks: Vec<Check>,
+    /// The mesh's proportions as measured, and whether the fit took them (docs/rigging.md,
+    /// "Anatomy"); `None` when the mesh says nothing (no crotch below the root, no legs).
+    pub proportions: Option<ProportionsUsed>,
 }
 
 impl FitReport {
@@ -123,6 +127,18 @@ impl FitReport {
                     "p90": crate::fit::symmetry::SYMMETRIC_P90,
                 },
             },
+            "proportions": self.proportions.as_ref().map(|p| serde_json::json!({
+                "crotch": finite(p.crotch),
+                "legs": finite(p.legs),
+                "upper": finite(p.upper),
+                "head_base": p.head_base.map(|(rest, mesh)| serde_json::json!({
+                    "rest": finite(rest),
+                    "mesh": finite(mesh),
+                })),
+                "applied": p.applied,
+                "dead_band": crate::fit::anatomy::DEAD_BAND,
+                "detail": p.detail,
+            })),
             "units": "fractions of the mesh's height, except where a check says otherwise",
             "checks": checks,
         });
@@ -177,6 +193,7 @@ pub fn check_fit(state: &FitState, plane_x_mesh: f64) -> FitReport {
         plane: state.plane,
         plane_x_mesh,
         checks,
+        proportions: None,
     }
 }
 

@@ -1,0 +1,468 @@
+//! The mesh's own proportions (docs/rigging.md, "Anatomy"): where the legs branch from the body
+//! decides how long the skeleton's legs are, instead of the one height ratio that scales the
+//! whole rest skeleton. A character whose legs are 30 % of its height and a human whose legs
+//! are 50 % both fit.
+//!
+//! The first embedding places the root somewhere in the pelvis or belly. Straight down from it,
+//! on the mirror plane, the body ends at the **crotch**: the lowest point where the legs are
+//! still one body. The hip joints sit a fixed fraction above it ([`CROTCH_OF_HIP`] of the hip's
+//! height above the soles, measured on human builds); so the legs below the hips are scaled to
+//! put the hips there, and the rest of the skeleton (spine, neck, head, arms) is scaled to fill
+//! the height the legs leave. Within each part the skeleton's own proportions still place the
+//! joints: knees and elbows land at their limb's fractions.
+
+use glam::DVec3;
+
+use crate::fit::field::SignedDistance;
+use crate::fit::skeleton::{FitSkeleton, HEIGHT_RATIO};
+
+/// The crotch's height above the soles as a fraction of the hip joints' height, the skeleton
+/// taken at the height [`HEIGHT_RATIO`] gives it. Against true skeletons the crotch lies at 0.89
+/// of the hips' height on the demo character (its variants 0.85 to 0.89) and 0.95 on sveta's
+/// Pinocchio rig; the fit scales its rest skeleton to 0.92 / 0.96 of a true one's size (the
+/// refinement grows the chains back), so 0.89 becomes 0.93 here and a human's legs keep their
+/// rest length.
+pub const CROTCH_OF_HIP: f64 = 0.93;
+
+/// Scale factors within this fraction of 1 are the spread of human proportions the rest
+/// skeleton already covers: the fit keeps the rest proportions (and its first embedding). The
+/// demo family measures 0.96 to 1.01, sveta 1.05, the shared cesiumman 0.92, the knight 0.56.
+pub const DEAD_BAND: f64 = 0.07;
+
+/// The range a part's scale may take: beyond it the measurement (a skirt's hem taken for the
+/// crotch, a root outside the body) is more likely wrong than the character.
+pub const SCALE_RANGE: (f64, f64) = (0.4, 2.0);
+
+/// A leg's first bone is a pelvis bone (the hip lies at its end, not at the root) when it is
+/// shorter than this fraction of the leg's rest length (CMU's `hipjoint`: 0.13).
+const PELVIS_BONE: f64 = 0.25;
+
+/// The head base sits where the neck's radius, rising from its narrowest into the head, has
+/// gained this share of the way to the head's widest: 0.1 puts it within 1 % of the height of
+/// the artists' head joints on the shared knight and cesiumman and of the demo's true one.
+const NECK_TOP: f64 = 0.1;
+
+/// A head is only measured when its widest radius is at least this many times the neck's
+/// narrowest: otherwise there is no neck to find.
+const HEAD_OVER_NECK: f64 = 1.5;
+
+/// The head base's fraction of its chain moves only when the mesh puts it this much (of the
+/// chain's length) away from the skeleton's: a human head within the spread of heads keeps
+/// the rest proportions (sveta's neck top lies 0.2 of her head chain below CMU's head base), a
+/// cartoon head twice as big does not (the shared knight's and cesiumman's: 0.4).
+const HEAD_DEAD_BAND: f64 = 0.25;
+
+/// What the mesh says of the skeleton's proportions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Proportions {
+    /// The crotch's height in the unit frame.
+    pub crotch: f64,
+    /// The factor for the legs below the hips.
+    pub legs: f64,
+    /// The factor for everything above the hips: spine, neck, head, arms.
+    pub upper: f64,
+    /// The head: its chain, from the joint the neck leaves (the thorax) to the head's leaf, and
+    /// where along that chain the mesh puts the head base (the leaf's parent), as a fraction of
+    /// the chain's length; `None` when the skeleton has no head chain or the mesh no neck.
+    pub head: Option<Head>,
+}
+
+/// What the fit did with the mesh's proportions, for the fit report (`fit_report.json`'s
+/// `proportions`) and `rig`'s stderr.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProportionsUsed {
+    /// The crotch's height above the mesh's lowest point, as a fraction of the mesh's height.
+    pub crotch: f64,
+    pub legs: f64,
+    pub upper: f64,
+    /// The head base's fraction of its chain: rest and mesh.
+    pub head_base: Option<(f64, f64)>,
+    /// Whether the second embedding, at these proportions, is the fit.
+    pub applied: bool,
+    /// Why it is or is not.
+    pub detail: String,
+}
+
+impl ProportionsUsed {
+    pub fn new(p: &Proportions, bottom: f64, height: f64, applied: bool, detail: String) -> Self {
+        ProportionsUsed {
+            crotch: (p.crotch - bottom) / height,
+            legs: p.legs,
+            upper: p.upper,
+            head_base: p.head.as_ref().map(|h| (h.rest, h.mesh)),
+            applied,
+            detail,
+        }
+    }
+
+    /// One line for stderr.
+    pub fn line(&self) -> String {
+        let head = match self.head_base {
+            Some((rest, mesh)) => format!(
+                ", head base at {:.2} of the neck-and-head chain (rest {:.2})",
+                mesh, rest
+            ),
+            None => String::new(),
+        };
+        format!(
+            "the mesh's proportions: crotch at {:.1} % of the height, legs x{:.2}, the rest x{:.2}{head}; {}",
+            self.crotch * 100.0,
+            self.legs,
+            self.upper,
+            self.detail
+        )
+    }
+}
+
+/// The head chain and the head base's place along it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Head {
+    pub chain: Vec<usize>,
+    /// The head base's fraction of the chain in the rest skeleton.
+    pub rest: f64,
+    /// The same fraction where the mesh's neck ends.
+    pub mesh: f64,
+}
+
+impl Proportions {
+    /// Whether the factors leave the rest proportions as they are.
+    pub fn is_rest(&self) -> bool {
+        (self.legs - 1.0).abs() <= DEAD_BAND
+            && (self.upper - 1.0).abs() <= DEAD_BAND
+            && self.head_moves().is_none()
+    }
+
+    /// The head, when its base moves.
+    fn head_moves(&self) -> Option<&Head> {
+        self.head
+            .as_ref()
+            .filter(|h| (h.mesh - h.rest).abs() > HEAD_DEAD_BAND)
+    }
+}
+
+/// The head chain: from the highest central leaf up its parents to the first joint with
+/// several searched children, when it has at least two bones.
+fn head_chain(skeleton: &FitSkeleton) -> Option<Vec<usize>> {
+    let leaf = (0..skeleton.len())
+        .filter(|&j| {
+            skeleton.central[j]
+                && !skeleton.placed_after[j]
+                && skeleton.searched_children(j).next().is_none()
+        })
+        .max_by(|&a, &b| skeleton.rest[a].y.total_cmp(&skeleton.rest[b].y))?;
+    let mut chain = vec![leaf];
+    let mut j = leaf;
+    while let Some(p) = skeleton.parents[j] {
+        chain.push(p);
+        if skeleton.searched_children(p).count() >= 2 || skeleton.parents[p].is_none() {
+            break;
+        }
+        j = p;
+    }
+    chain.reverse();
+    (chain.len() >= 3).then_some(chain)
+}
+
+/// Cumulative lengths along a polyline, from 0 to its total.
+fn cumulative(points: &[DVec3]) -> Vec<f64> {
+    let mut out = vec![0.0];
+    for w in points.windows(2) {
+        out.push(out.last().copied().unwrap_or(0.0) + w[0].distance(w[1]));
+    }
+    out
+}
+
+/// Where the neck ends along the fitted head chain `points` (thorax first, the head's top
+/// last), as a fraction of the chain's length: the radius (the field's depth) is sampled along
+/// the chain, the head is its widest point, the neck the narrowest before it, and the neck ends
+/// where the radius has risen [`NECK_TOP`] of the way from one to the other.
+fn neck_top(field: &dyn SignedDistance, points: &[DVec3]) -> Option<f64> {
+    const SAMPLES: usize = 200;
+    let along = cumulative(points);
+    let total = *along.last()?;
+    if total <= 0.0 {
+        return None;
+    }
+    let at = |s: f64| {
+        let k = along.partition_point(|&a| a < s).clamp(1, points.len() - 1);
+        let t = ((s - along[k - 1]) / (along[k] - along[k - 1]).max(1e-12)).clamp(0.0, 1.0);
+        points[k - 1].lerp(points[k], t)
+    };
+    let radius: Vec<f64> = (0..=SAMPLES)
+        .map(|i| -field.signed_distance(at(total * i as f64 / SAMPLES as f64)))
+        .collect();
+    let widest = (0..=SAMPLES).max_by(|&a, &b| radius[a].total_cmp(&radius[b]))?;
+    let narrowest = (0..widest).min_by(|&a, &b| radius[a].total_cmp(&radius[b]))?;
+    let (r_min, r_max) = (radius[narrowest], radius[widest]);
+    if !(r_min > 0.0 && r_max >= HEAD_OVER_NECK * r_min) {
+        return None;
+    }
+    let level = r_min + NECK_TOP * (r_max - r_min);
+    let top = (narrowest..=widest).find(|&i| radius[i] >= level)?;
+    Some(top as f64 / SAMPLES as f64)
+}
+
+/// The head chain and where the mesh's neck ends along it, from the first embedding `unit`.
+fn measure_head(
+    field: &dyn SignedDistance,
+    skeleton: &FitSkeleton,
+    unit: &[DVec3],
+) -> Option<Head> {
+    let chain = head_chain(skeleton)?;
+    let points: Vec<DVec3> = chain.iter().filter_map(|&j| unit.get(j).copied()).collect();
+    if points.len() != chain.len() {
+        return None;
+    }
+    let mesh = neck_top(field, &points)?;
+    let lengths: Vec<f64> = chain[1..]
+        .iter()
+        .map(|&j| skeleton.bone_length(j))
+        .collect();
+    let total: f64 = lengths.iter().sum();
+    if total <= 0.0 {
+        return None;
+    }
+    let rest = (total - lengths[lengths.len() - 1]) / total;
+    Some(Head { chain, rest, mesh })
+}
+
+/// The legs of the skeleton: for each searched child of the root whose subtree holds a foot,
+/// the joint where the leg leaves the pelvis (the hip) and the subtree's joints below it.
+struct Legs {
+    hips: Vec<usize>,
+    /// Per joint: whether it lies below a hip, in a leg.
+    below_hip: Vec<bool>,
+    /// The hips' mean rest height above the legs' lowest joint.
+    hip_height: f64,
+}
+
+fn legs(skeleton: &FitSkeleton) -> Option<Legs> {
+    let n = skeleton.len();
+    let mut below_hip = vec![false; n];
+    let mut hips = Vec::new();
+    let (mut hip_y, mut lowest) = (0.0, f64::INFINITY);
+    for first in skeleton.searched_children(0) {
+        let subtree = subtree(skeleton, first);
+        if !subtree.iter().any(|&j| skeleton.foot[j]) {
+            continue;
+        }
+        let leg_length = subtree
+            .iter()
+            .map(|&j| skeleton.bone_length(j))
+            .fold(0.0, f64::max)
+            .max(reach(skeleton, first) + skeleton.bone_length(first));
+        let hip = if skeleton.bone_length(first) < PELVIS_BONE * leg_length {
+            first
+        } else {
+            0
+        };
+        hips.push(hip);
+        hip_y += skeleton.rest[hip].y;
+        for &j in &subtree {
+            lowest = lowest.min(skeleton.rest[j].y);
+            if j != hip {
+                below_hip[j] = true;
+            }
+        }
+    }
+    if hips.is_empty() {
+        return None;
+    }
+    let hip_height = hip_y / hips.len() as f64 - lowest;
+    (hip_height > 0.0).then_some(Legs {
+        hips,
+        below_hip,
+        hip_height,
+    })
+}
+
+/// `j` and every joint below it.
+fn subtree(skeleton: &FitSkeleton, j: usize) -> Vec<usize> {
+    let mut out = vec![j];
+    let mut k = 0;
+    while k < out.len() {
+        out.extend(skeleton.children[out[k]].iter().copied());
+        k += 1;
+    }
+    out
+}
+
+/// The longest rest path below `j`.
+fn reach(skeleton: &FitSkeleton, j: usize) -> f64 {
+    skeleton.children[j]
+        .iter()
+        .map(|&c| skeleton.bone_length(c) + reach(skeleton, c))
+        .fold(0.0, f64::max)
+}
+
+/// The crotch below `root` (unit frame): walking down from the root at `x`, the height where
+/// the field first says outside. `None` when the root is not inside the body.
+pub fn crotch_below(field: &dyn SignedDistance, root: DVec3, x: f64, bottom: f64) -> Option<f64> {
+    const STEP: f64 = 0.001;
+    let mut p = DVec3::new(x, root.y, root.z);
+    if field.signed_distance(p) >= 0.0 {
+        return None;
+    }
+    while p.y > bottom {
+        let next = p - DVec3::Y * STEP;
+        if field.signed_distance(next) >= 0.0 {
+            return Some(p.y);
+        }
+        p = next;
+    }
+    Some(bottom)
+}
+
+/// The proportions the mesh asks of `skeleton`, given the first embedding `unit` (unit frame),
+/// the mirror plane's `x` (or the root's own), the mesh's lowest point and its height.
+pub fn measure(
+    field: &dyn SignedDistance,
+    skeleton: &FitSkeleton,
+    unit: &[DVec3],
+    plane_x: f64,
+    bottom: f64,
+    height: f64,
+) -> Option<Proportions> {
+    let legs = legs(skeleton)?;
+    let crotch = crotch_below(field, *unit.first()?, plane_x, bottom)?;
+    let hip_target = (crotch - bottom) / CROTCH_OF_HIP;
+    // The whole leg below the hips, feet included, takes one scale: a short-legged
+    // character's feet follow its legs (the shared knight's do).
+    let legs_scale = (hip_target / legs.hip_height).clamp(SCALE_RANGE.0, SCALE_RANGE.1);
+    // The rest skeleton spans HEIGHT_RATIO of the mesh's height; with the legs scaled, the
+    // part above the hips fills what is left of that span.
+    let (lowest, highest) = skeleton
+        .rest
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+            (a.0.min(p.y), a.1.max(p.y))
+        });
+    let hip_y = legs.hips.iter().map(|&h| skeleton.rest[h].y).sum::<f64>() / legs.hips.len() as f64;
+    let above = highest - hip_y;
+    let span = HEIGHT_RATIO * height;
+    let upper = if above > 0.0 {
+        ((span - legs_scale * (hip_y - lowest)) / above).clamp(SCALE_RANGE.0, SCALE_RANGE.1)
+    } else {
+        1.0
+    };
+    Some(Proportions {
+        crotch,
+        legs: legs_scale,
+        upper,
+        head: measure_head(field, skeleton, unit),
+    })
+}
+
+/// The rest skeleton with its legs below the hips scaled by `legs` about their hips and
+/// everything else by `upper` about the hips' mean point, the root kept where it is relative to
+/// the hips. Marks (pairs, feet, fat and central joints) stay those of `skeleton`.
+pub fn rescale(skeleton: &FitSkeleton, proportions: &Proportions) -> FitSkeleton {
+    let Some(legs) = legs(skeleton) else {
+        return skeleton.clone();
+    };
+    let mut out = skeleton.clone();
+    let legs_move = (proportions.legs - 1.0).abs() > DEAD_BAND;
+    // A head that moves: the chain keeps its length, the head bone (the last) takes the share
+    // the mesh gives it and the neck's bones the rest, each in its rest proportion.
+    let head_factor = |j: usize| -> f64 {
+        let Some(head) = proportions.head_moves() else {
+            return 1.0;
+        };
+        let Some(k) = head.chain[1..].iter().position(|&c| c == j) else {
+            return 1.0;
+        };
+        if k + 2 == head.chain.len() {
+            (1.0 - head.mesh) / (1.0 - head.rest).max(1e-9)
+        } else {
+            head.mesh / head.rest.max(1e-9)
+        }
+    };
+    // Offsets are scaled bone by bone, parents first (joints are numbered parents first), so
+    // each bone keeps its direction and takes its part's factor.
+    for j in 1..skeleton.len() {
+        let Some(p) = skeleton.parents[j] else {
+            continue;
+        };
+        let offset = skeleton.rest[j] - skeleton.rest[p];
+        let factor = match (legs_move, legs.below_hip[j]) {
+            (false, _) => 1.0,
+            (true, true) => proportions.legs,
+            (true, false) => proportions.upper,
+        };
+        out.rest[j] = out.rest[p] + offset * factor * head_factor(j);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fit::skeleton::tests::stick_figure;
+
+    /// A box-shaped field: inside where |p - centre| < half on every axis.
+    struct Block {
+        lo: DVec3,
+        hi: DVec3,
+    }
+
+    impl SignedDistance for Block {
+        fn signed_distance(&self, p: DVec3) -> f64 {
+            let d = (self.lo - p).max(p - self.hi);
+            d.max_element()
+        }
+    }
+
+    #[test]
+    fn the_crotch_is_where_the_body_ends_below_the_root() {
+        let torso = Block {
+            lo: DVec3::new(0.4, 0.3, 0.4),
+            hi: DVec3::new(0.6, 0.8, 0.6),
+        };
+        let y = crotch_below(&torso, DVec3::new(0.5, 0.5, 0.5), 0.5, 0.05).unwrap();
+        assert!((y - 0.3).abs() <= 0.001, "{y}");
+        // A root outside the body says nothing.
+        assert_eq!(
+            crotch_below(&torso, DVec3::new(0.5, 0.9, 0.5), 0.5, 0.05),
+            None
+        );
+    }
+
+    #[test]
+    fn short_legs_scale_the_legs_down_and_the_upper_body_up() {
+        let height = 0.9;
+        let skeleton = FitSkeleton::from_input(&stick_figure(), None, height).unwrap();
+        let legs = legs(&skeleton).unwrap();
+        let bottom = 0.05;
+        // A body whose crotch lies at CROTCH_OF_HIP of half the rest hip height: legs half as
+        // long as the rest skeleton's.
+        let half = 0.5 * legs.hip_height;
+        let crotch = bottom + CROTCH_OF_HIP * half;
+        let body = Block {
+            lo: DVec3::new(0.3, crotch, 0.3),
+            hi: DVec3::new(0.7, 0.95, 0.7),
+        };
+        let root = DVec3::new(0.5, crotch + 0.05, 0.5);
+        let p = measure(&body, &skeleton, &[root], 0.5, bottom, height).unwrap();
+        assert!((p.legs - 0.5).abs() < 0.01, "{p:?}");
+        let scaled = rescale(&skeleton, &p);
+        let (lo, hi) = scaled
+            .rest
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, q| {
+                (a.0.min(q.y), a.1.max(q.y))
+            });
+        // The whole span is still HEIGHT_RATIO of the height, the legs half as tall.
+        assert!(
+            (hi - lo - HEIGHT_RATIO * height).abs() < 1e-9,
+            "{}",
+            hi - lo
+        );
+        let hip = legs.hips[0];
+        let new_hip_height = scaled.rest[hip].y - lo;
+        assert!(
+            (new_hip_height - p.legs * legs.hip_height).abs() < 1e-9,
+            "{new_hip_height} {half}"
+        );
+        assert!(p.upper > 1.0);
+    }
+}
