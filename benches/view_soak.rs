@@ -8,10 +8,18 @@
 //! of the frame loop itself: a timing series or a per-frame allocation that is never freed.
 //! `MARIONETTE_SOAK_FRAMES` changes the count (at least 4,000). Exits with status 1 when the
 //! memory grows; says so and exits 0 when `xvfb-run` is absent.
+//!
+//! The window is small (64x64) and the shadow map is off because lavapipe's cost per frame is
+//! what bounds the soak's length: the 1024x1024 shadow pass costs the same at any window size
+//! and took the demo to about 22 frames/s on this 2-core machine, so 20,000 frames did not
+//! fit in ten minutes; without it the frame is about three times cheaper. Everything the host
+//! does per frame (fence wait, HUD rewrite, acquire, record, submit, present, timing series)
+//! is the same, and that is what could grow.
 
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Command, Stdio};
+use std::time::Instant;
 
 const WARM_UP_FRAMES: usize = 2_000;
 const ALLOWED_GROWTH_BYTES: u64 = 2 << 20;
@@ -77,7 +85,14 @@ fn main() {
     let sampled: Vec<usize> = (0..SAMPLES).map(|i| WARM_UP_FRAMES + i * step).collect();
     let mut view = Command::new("xvfb-run");
     view.args(["-a", env!("CARGO_BIN_EXE_marionette"), "view"])
-        .args(["--size", "160x120", "--present", "immediate"])
+        .args([
+            "--size",
+            "64x64",
+            "--shadows",
+            "off",
+            "--present",
+            "immediate",
+        ])
         .args(["--present-frames", &frames.to_string()])
         .arg("--screenshot-dir")
         .arg(&dir);
@@ -87,6 +102,7 @@ fn main() {
             dir.join(format!("shot_{k:05}.png")).display()
         ));
     }
+    let started = Instant::now();
     let mut child = view
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
@@ -109,6 +125,12 @@ fn main() {
         }
     }
     let status = child.wait().expect("wait for view");
+    // Wall time is reported, not asserted: it says how long the soak takes on this machine.
+    println!(
+        "view_soak: {frames} frames asked, {} RSS samples, {:.0} s",
+        rss.len(),
+        started.elapsed().as_secs_f64()
+    );
     let _ = std::fs::remove_dir_all(&dir);
     if !status.success() || rss.len() < 2 {
         eprintln!("view_soak: the viewer failed ({status}) or no RSS was sampled");
