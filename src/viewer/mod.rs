@@ -24,6 +24,14 @@
 //! (docs/architecture.md, "Build"), and `view` says how to get it.
 
 pub mod controls;
+#[cfg(feature = "window")]
+mod gfx;
+#[cfg(feature = "window")]
+mod hud;
+#[cfg(feature = "window")]
+mod input;
+#[cfg(feature = "window")]
+mod screenshots;
 pub mod state;
 pub mod stats;
 #[cfg(feature = "window")]

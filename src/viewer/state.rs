@@ -1,6 +1,7 @@
-//! What the viewer shows, apart from the GPU objects: the look (view, overlay, skinning,
-//! compare, upload path), the playback position and the camera offsets. A key changes this
-//! state; the window loop then rebuilds what depends on it (docs/viewer.md, "Controls").
+//! What the viewer shows, apart from the GPU objects: the character, the look (view, overlay,
+//! skinning, compare, upload path), the playback position and the camera offsets, together a
+//! [`Scene`]. A key changes this state; the window loop then rebuilds what depends on it
+//! (docs/viewer.md, "Controls").
 
 use glam::{Quat, Vec3};
 
@@ -12,6 +13,26 @@ use crate::render::framing::CameraMode;
 use crate::render::overlay::Overlay;
 use crate::render::upload::{Skinning, UploadPath};
 use crate::render::views::{View, view_legend};
+
+/// The character and the user's state over it: everything a frame is drawn from, apart from the
+/// GPU objects.
+pub struct Scene {
+    pub character: Character,
+    pub look: Look,
+    pub playback: Playback,
+    pub camera: CameraOffset,
+}
+
+impl Scene {
+    pub fn new(character: Character, look: Look, camera: CameraMode) -> Scene {
+        Scene {
+            playback: Playback::new(character.frame_count()),
+            camera: CameraOffset::new(camera),
+            character,
+            look,
+        }
+    }
+}
 
 /// The look and what it was built from.
 #[derive(Clone, Debug)]

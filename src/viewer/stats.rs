@@ -1,8 +1,12 @@
 //! The HUD's frame statistics: frames per second and the median CPU and GPU frame times over
-//! the last second of frames.
+//! the last second of frames; the closing summary's bounded series; and [`RunStats`], what a
+//! run has done so far.
 
 use std::collections::VecDeque;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+use crate::gpu::ValidationCounter;
 
 /// One presented frame's numbers.
 #[derive(Clone, Copy, Debug)]
@@ -117,6 +121,70 @@ pub struct FrameTimes {
     pub gpu: Series,
     /// GPU seconds of each frame's copy into its swapchain image (timestamps).
     pub copy: Series,
+}
+
+/// What a run has done so far: the frames presented, the swapchains made, the HUD's last
+/// second of frames and the closing summary's series.
+#[derive(Debug)]
+pub struct RunStats {
+    pub presented: usize,
+    pub swapchains_created: usize,
+    /// The device's validation messages (`--validate`), counted up to the end of the run,
+    /// destruction included.
+    pub validation: Option<Arc<ValidationCounter>>,
+    pub times: FrameTimes,
+    recent: FrameStats,
+    started: Instant,
+    last_frame: Instant,
+}
+
+impl Default for RunStats {
+    fn default() -> RunStats {
+        RunStats {
+            presented: 0,
+            swapchains_created: 0,
+            validation: None,
+            times: FrameTimes::default(),
+            recent: FrameStats::default(),
+            started: Instant::now(),
+            last_frame: Instant::now(),
+        }
+    }
+}
+
+impl RunStats {
+    /// The clock starts when the window is up and its GPU objects are made.
+    pub fn start_clock(&mut self) {
+        self.started = Instant::now();
+        self.last_frame = self.started;
+    }
+
+    /// Seconds since [`RunStats::start_clock`].
+    pub fn seconds(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+
+    /// A presented frame's CPU spans; the GPU's arrive later, when its slot is waited for.
+    pub fn push_frame(&mut self, acquire: f64, present: f64, cpu: f64) {
+        self.times.acquire.push(acquire);
+        self.times.present.push(present);
+        self.times.cpu.push(cpu);
+        self.recent.push(Instant::now(), cpu, self.times.gpu.last());
+    }
+
+    /// The HUD's figures over the last second of frames.
+    pub fn recent(&self) -> Summary {
+        self.recent.summary()
+    }
+
+    /// Counts a presented frame; returns the seconds since the previous one (or since the
+    /// clock started), which moves playback when it follows the clock.
+    pub fn count_presented(&mut self) -> f64 {
+        self.presented += 1;
+        let elapsed = self.last_frame.elapsed().as_secs_f64();
+        self.last_frame = Instant::now();
+        elapsed
+    }
 }
 
 #[cfg(test)]
