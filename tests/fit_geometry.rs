@@ -5,6 +5,7 @@
 mod common;
 
 use std::f64::consts::PI;
+use std::time::Duration;
 
 use glam::DVec3;
 use marionette::demo::body_plan::METRES_PER_ASF_UNIT;
@@ -692,19 +693,76 @@ fn report(name: &str, d: &Discretization) {
     );
 }
 
-/// Stage figures and times on sveta and the demo character (`--ignored --nocapture`); the
-/// benchmark `cargo bench --bench rig` measures them properly.
+/// Stage figures and times on sveta and the demo character, printed (`--nocapture`) and held
+/// to what the stages are by definition (docs/rigging.md, "Distance field", "Medial spheres
+/// and graph"); the benchmark
+/// `cargo bench --bench rig` measures the times.
 #[test]
-#[ignore = "prints stage times; speed is measured in benchmarks"]
 fn stage_figures() {
     let data = require_shared_data!("stage_figures");
     let mesh = FitMesh::load(&data.join("mesh/sveta.obj")).unwrap();
-    for threads in [1, 2] {
+    let by_threads = [1, 2].map(|threads| {
         let d = discretize(&mesh, &DiscretizeOptions::with_threads(threads)).unwrap();
         report(&format!("sveta, {threads} thread(s)"), &d);
-    }
+        check_stage_figures(&d);
+        d
+    });
+    // The thread count changes the times only.
+    let [one, two] = &by_threads;
+    assert_eq!(one.octree_figures, two.octree_figures);
+    assert_eq!(one.medial_figures, two.medial_figures);
+    assert_eq!(one.medial.edges, two.medial.edges);
     let demo = DemoCharacter::build().unwrap();
     let mesh = FitMesh::new(&demo.mesh.positions, &demo.mesh.triangles).unwrap();
     let d = discretize(&mesh, &DiscretizeOptions::default()).unwrap();
     report("demo", &d);
+    check_stage_figures(&d);
+}
+
+/// What any discretisation's figures obey: an octree split makes 8 children of a leaf; the
+/// winding numbers, the medial candidates and samples and the spheres are each a subset of the
+/// stage before; every edge is intersecting or segment; every stage takes time.
+fn check_stage_figures(d: &Discretization) {
+    let (o, m) = (d.octree_figures, d.medial_figures);
+    let splits = (o.cells - 1) / 8;
+    assert_eq!((o.cells - 1) % 8, 0, "{o:?}");
+    assert_eq!(o.leaves, o.cells - splits, "{o:?}");
+    assert!(o.pruned_outside <= o.leaves, "{o:?}");
+    let max_depth = DiscretizeOptions::default().octree.max_depth;
+    assert!(o.depth >= 1 && o.depth <= max_depth, "{o:?}");
+    assert!(o.winding_evaluations <= o.exact_evaluations, "{o:?}");
+    // Candidates are lattice points, each evaluated once (the root's 8 corners perhaps apart).
+    assert!(m.candidates <= o.exact_evaluations + 8, "{o:?} {m:?}");
+    assert!(m.samples <= m.candidates && m.spheres <= m.samples, "{m:?}");
+    assert!(
+        m.spheres >= 1 && m.spheres == d.medial.spheres.len(),
+        "{m:?}"
+    );
+    assert_eq!(
+        d.medial.edges.len(),
+        m.intersecting_edges + m.segment_edges,
+        "{m:?}"
+    );
+    for &(a, b) in &d.medial.edges {
+        assert!(
+            a < b && b < m.spheres,
+            "edge ({a}, {b}) of {} spheres",
+            m.spheres
+        );
+    }
+    // The spheres lie inside the mesh, which lies in the unit cube.
+    for s in &d.medial.spheres {
+        let inside = (0..3).all(|a| (0.0..=1.0).contains(&s.centre[a]));
+        assert!(inside && s.radius > 0.0, "{s:?}");
+    }
+    let t = d.timings;
+    for (stage, time) in [
+        ("surface", t.surface),
+        ("field", t.field),
+        ("samples", t.samples),
+        ("spheres", t.spheres),
+        ("edges", t.edges),
+    ] {
+        assert!(time > Duration::ZERO, "{stage} took no time");
+    }
 }

@@ -469,10 +469,10 @@ fn the_debug_picture_is_a_png_with_spheres_graph_and_skeleton() {
     std::fs::remove_dir_all(&work).ok();
 }
 
-/// docs/rigging.md's picture of the cartoon case:
-/// `cargo test --release --test rig_fit -- --ignored --exact draw_the_big_ears_picture`.
+/// docs/rigging.md's picture of the cartoon case, drawn and checked (a PNG of its size with
+/// spheres, graph, bones and joints); `MARIONETTE_BLESS=1 cargo test --release --test rig_fit
+/// -- --exact draw_the_big_ears_picture` writes it into docs/.
 #[test]
-#[ignore]
 fn draw_the_big_ears_picture() {
     let ears = marionette::demo::variants::variant("big-ears").unwrap();
     let mesh = FitMesh::new(&ears.mesh.positions, &ears.mesh.triangles).unwrap();
@@ -484,6 +484,13 @@ fn draw_the_big_ears_picture() {
         &fitted,
         512,
     );
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/rigging_big_ears.png");
+    let path = common::fit::docs_picture_path("rigging_big_ears.png");
     marionette::render::output::write_png(&path, &picture).unwrap();
+    common::fit::assert_front_view_png(&path, 512);
+    eprintln!(
+        "big ears: {} spheres, {} joints drawn to {}",
+        fitted.medial.spheres.len(),
+        fitted.joints.len(),
+        path.display()
+    );
 }

@@ -472,10 +472,10 @@ fn pins_fix_the_short_wide_variant() {
 }
 
 /// The pins' workflow on a cartoon: the short, wide variant as fitted, and pinned at its two
-/// finger tips and the top of its head (docs/rigging.md, "Pins"):
-/// `cargo test --release --test rig_report -- --ignored --exact draw_the_short_wide_pictures`.
+/// finger tips and the top of its head (docs/rigging.md, "Pins"), drawn and checked (PNGs of
+/// their size with spheres, graph, bones and joints); `MARIONETTE_BLESS=1 cargo test --release
+/// --test rig_report -- --exact draw_the_short_wide_pictures` writes them into docs/.
 #[test]
-#[ignore]
 fn draw_the_short_wide_pictures() {
     let variant = marionette::demo::variants::variant("short-wide").unwrap();
     let mesh = FitMesh::new(&variant.mesh.positions, &variant.mesh.triangles).unwrap();
@@ -501,9 +501,15 @@ fn draw_the_short_wide_pictures() {
             fit,
             384,
         );
-        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join(format!("docs/rigging_short_wide_{name}.png"));
+        let path = common::fit::docs_picture_path(&format!("rigging_short_wide_{name}.png"));
         marionette::render::output::write_png(&path, &picture).unwrap();
+        common::fit::assert_front_view_png(&path, 384);
+        eprintln!(
+            "short-wide {name}: {} spheres, {} joints drawn to {}",
+            fit.medial.spheres.len(),
+            fit.joints.len(),
+            path.display()
+        );
     }
 }
 
