@@ -23,6 +23,7 @@ use super::plan::MeshKind;
 use crate::gpu::command::EmptySubmission;
 use crate::render::RenderResult;
 use crate::render::light::LightView;
+use crate::render::silhouette::median;
 use crate::render::skinned::{FrameTimings, SkinnedRenderer};
 use crate::render::upload::UploadPath;
 
@@ -34,8 +35,8 @@ pub struct Stats {
 }
 
 impl Stats {
-    /// The median is the middle sample (the upper one of an even count); p90 the sample at
-    /// rank ceil(0.9 n). Empty input gives zeros.
+    /// The median is the crate's one (`render::silhouette::median`: the middle sample, the upper
+    /// one of an even count); p90 the sample at rank ceil(0.9 n). Empty input gives zeros.
     pub fn of(samples: &[f64]) -> Stats {
         if samples.is_empty() {
             return Stats::default();
@@ -45,7 +46,7 @@ impl Stats {
         let n = sorted.len();
         let p90_rank = ((n as f64 * 0.9).ceil() as usize).clamp(1, n);
         Stats {
-            median: sorted[n / 2],
+            median: median(samples.iter().copied()).unwrap_or(0.0),
             p90: sorted[p90_rank - 1],
         }
     }

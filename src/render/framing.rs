@@ -86,7 +86,7 @@ fn whole_view(lens: &Lens, silhouettes: &Silhouettes) -> View {
 fn fixed_view(lens: &Lens, silhouettes: &Silhouettes) -> View {
     let mut view = whole_view(lens, silhouettes);
     for _ in 0..REFINEMENTS {
-        let fill = median(lens.coverages(view, silhouettes).iter().map(|c| c.fill));
+        let fill = median(lens.coverages(view, silhouettes).iter().map(|c| c.fill)).unwrap_or(0.0);
         if fill <= FOLLOW_FILL {
             break;
         }
@@ -106,10 +106,10 @@ fn follow_view(lens: &Lens, around_root: &Silhouettes) -> View {
         if coverages.is_empty() {
             break;
         }
-        let fill = median(coverages.iter().map(|c| c.fill));
+        let fill = median(coverages.iter().map(|c| c.fill)).unwrap_or(0.0);
         let centre = (
-            median(coverages.iter().map(|c| c.centre.0)),
-            median(coverages.iter().map(|c| c.centre.1)),
+            median(coverages.iter().map(|c| c.centre.0)).unwrap_or(0.0),
+            median(coverages.iter().map(|c| c.centre.1)).unwrap_or(0.0),
         );
         view = lens.shifted(view, centre);
         if fill > 0.0 {
@@ -138,7 +138,8 @@ impl CameraChoice {
         let silhouettes = Silhouettes::sample(character);
         let lens = Lens::three_quarter(f64::from(width) / f64::from(height));
         let view = fixed_view(&lens, &silhouettes);
-        let fixed_fill = median(lens.coverages(view, &silhouettes).iter().map(|c| c.fill));
+        let fixed_fill =
+            median(lens.coverages(view, &silhouettes).iter().map(|c| c.fill)).unwrap_or(0.0);
         CameraChoice {
             mode: if fixed_fill >= FIXED_MIN_FILL {
                 CameraMode::Fixed

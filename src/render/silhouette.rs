@@ -115,6 +115,7 @@ impl Silhouettes {
                 });
             (hi - lo).max(0.0)
         }))
+        .unwrap_or(0.0)
     }
 }
 
@@ -218,9 +219,23 @@ impl Lens {
     }
 }
 
-/// The median of `values` (the upper of the middle two for an even count; 0 for none).
-pub fn median(values: impl Iterator<Item = f64>) -> f64 {
-    let mut sorted: Vec<f64> = values.collect();
+/// The median of `values`: the upper of the middle two for an even count, `None` for none.
+/// The crate's one median: the framing's, the viewer's HUD and closing summary, and `bench`'s
+/// (`profiling::measure::Stats`) all take it, so their figures mean the same thing.
+pub fn median(values: impl IntoIterator<Item = f64>) -> Option<f64> {
+    let mut sorted: Vec<f64> = values.into_iter().collect();
     sorted.sort_by(f64::total_cmp);
-    sorted.get(sorted.len() / 2).copied().unwrap_or(0.0)
+    sorted.get(sorted.len() / 2).copied()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::median;
+
+    #[test]
+    fn the_median_is_the_middle_value_and_the_upper_middle_of_an_even_count() {
+        assert_eq!(median([3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median([4.0, 1.0, 3.0, 2.0]), Some(3.0));
+        assert_eq!(median([]), None);
+    }
 }

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crate::gpu::ValidationCounter;
+use crate::render::silhouette::median;
 
 /// One presented frame's numbers.
 #[derive(Clone, Copy, Debug)]
@@ -51,8 +52,6 @@ impl FrameStats {
             (Some(a), Some(b)) if n > 1 => b.at.duration_since(a.at).as_secs_f64(),
             _ => 0.0,
         };
-        let mut cpu: Vec<f64> = self.samples.iter().map(|s| s.cpu).collect();
-        let mut gpu: Vec<f64> = self.samples.iter().filter_map(|s| s.gpu).collect();
         Summary {
             // n samples span n - 1 intervals.
             fps: if span > 0.0 {
@@ -60,25 +59,10 @@ impl FrameStats {
             } else {
                 0.0
             },
-            cpu: median(&mut cpu).unwrap_or(0.0),
-            gpu: median(&mut gpu),
+            cpu: median(self.samples.iter().map(|s| s.cpu)).unwrap_or(0.0),
+            gpu: median(self.samples.iter().filter_map(|s| s.gpu)),
         }
     }
-}
-
-/// The median of `values` (the mean of the middle two for an even count), `None` for none: the
-/// one median of the viewer, for the HUD and the closing summary alike.
-pub fn median(values: &mut [f64]) -> Option<f64> {
-    if values.is_empty() {
-        return None;
-    }
-    values.sort_by(f64::total_cmp);
-    let mid = values.len() / 2;
-    Some(if values.len() % 2 == 0 {
-        0.5 * (values[mid - 1] + values[mid])
-    } else {
-        values[mid]
-    })
 }
 
 /// How many frames the closing summary's medians cover: the latest ones. A bound, so a window
@@ -105,10 +89,10 @@ impl Series {
         self.values.back().copied()
     }
 
-    /// The median of the frames held, `None` when none was pushed.
+    /// The median of the frames held (the crate's one, `render::silhouette::median`), `None`
+    /// when none was pushed.
     pub fn median(&self) -> Option<f64> {
-        let mut sorted: Vec<f64> = self.values.iter().copied().collect();
-        median(&mut sorted)
+        median(self.values.iter().copied())
     }
 }
 
@@ -189,7 +173,7 @@ impl RunStats {
 
 #[cfg(test)]
 mod tests {
-    use super::{FrameStats, SUMMARY_FRAMES, Series, median};
+    use super::{FrameStats, SUMMARY_FRAMES, Series};
     use std::time::{Duration, Instant};
 
     #[test]
@@ -197,20 +181,13 @@ mod tests {
         let mut series = Series::default();
         assert_eq!(series.median(), None);
         // 0, 1, ..., 2 * SUMMARY_FRAMES - 1: the window holds the upper half, whose median is
-        // the mean of its middle two, SUMMARY_FRAMES * 1.5 - 0.5.
+        // the upper of its middle two, SUMMARY_FRAMES * 1.5.
         for i in 0..2 * SUMMARY_FRAMES {
             series.push(i as f64);
         }
         assert_eq!(series.values.len(), SUMMARY_FRAMES);
         assert_eq!(series.last(), Some((2 * SUMMARY_FRAMES - 1) as f64));
-        assert_eq!(series.median(), Some(SUMMARY_FRAMES as f64 * 1.5 - 0.5));
-    }
-
-    #[test]
-    fn the_median_of_an_even_count_is_the_mean_of_the_middle_two() {
-        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), Some(2.5));
-        assert_eq!(median(&mut [3.0, 1.0, 2.0]), Some(2.0));
-        assert_eq!(median(&mut []), None);
+        assert_eq!(series.median(), Some(SUMMARY_FRAMES as f64 * 1.5));
     }
 
     #[test]
