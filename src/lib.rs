@@ -5,11 +5,13 @@
 //! - [`formats`]: readers and writers for ASF, AMC, Pinocchio's files and OBJ (pure CPU);
 //! - [`rig`]: the skeleton, the motion, forward kinematics and the adaptation to a fitted skeleton (pure CPU);
 //! - [`skin`]: skinning weights and the CPU reference skinning (pure CPU);
+//! - [`mesh`]: the mesh geometry fitting, bone heat and the loaders share (pure CPU);
 //! - [`character`]: the rigged, animated character every consumer loads: mesh, rig, motion,
 //!   weights and the animator (pure CPU);
 //! - [`fit`]: skeleton fitting, embedding an ASF skeleton into a closed mesh (pure CPU);
 //! - [`gpu`]: the Vulkan layer on ash; it knows nothing of skeletons;
 //! - [`render`]: the one place where rig and skin meet the GPU;
+//! - [`viewer`]: `marionette view`, the character in a window through a swapchain;
 //! - [`export`]: the rigged, animated character as glTF 2.0 for other tools (pure CPU);
 //! - [`files`]: atomic writes and the output-folder lock, below every layer (pure std);
 //! - [`batch`]: many render jobs from one manifest, split across tasks (pure CPU and files).
