@@ -1,8 +1,13 @@
 //! The HUD's frame statistics: frames per second and the median CPU and GPU frame times over
-//! the last second of frames.
+//! the last second of frames; the closing summary's bounded series; and [`RunStats`], what a
+//! run has done so far.
 
 use std::collections::VecDeque;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+use crate::gpu::ValidationCounter;
+use crate::render::silhouette::median;
 
 /// One presented frame's numbers.
 #[derive(Clone, Copy, Debug)]
@@ -47,8 +52,6 @@ impl FrameStats {
             (Some(a), Some(b)) if n > 1 => b.at.duration_since(a.at).as_secs_f64(),
             _ => 0.0,
         };
-        let mut cpu: Vec<f64> = self.samples.iter().map(|s| s.cpu).collect();
-        let mut gpu: Vec<f64> = self.samples.iter().filter_map(|s| s.gpu).collect();
         Summary {
             // n samples span n - 1 intervals.
             fps: if span > 0.0 {
@@ -56,25 +59,10 @@ impl FrameStats {
             } else {
                 0.0
             },
-            cpu: median(&mut cpu).unwrap_or(0.0),
-            gpu: median(&mut gpu),
+            cpu: median(self.samples.iter().map(|s| s.cpu)).unwrap_or(0.0),
+            gpu: median(self.samples.iter().filter_map(|s| s.gpu)),
         }
     }
-}
-
-/// The median of `values` (the mean of the middle two for an even count), `None` for none: the
-/// one median of the viewer, for the HUD and the closing summary alike.
-pub fn median(values: &mut [f64]) -> Option<f64> {
-    if values.is_empty() {
-        return None;
-    }
-    values.sort_by(f64::total_cmp);
-    let mid = values.len() / 2;
-    Some(if values.len() % 2 == 0 {
-        0.5 * (values[mid - 1] + values[mid])
-    } else {
-        values[mid]
-    })
 }
 
 /// How many frames the closing summary's medians cover: the latest ones. A bound, so a window
@@ -101,10 +89,10 @@ impl Series {
         self.values.back().copied()
     }
 
-    /// The median of the frames held, `None` when none was pushed.
+    /// The median of the frames held (the crate's one, `render::silhouette::median`), `None`
+    /// when none was pushed.
     pub fn median(&self) -> Option<f64> {
-        let mut sorted: Vec<f64> = self.values.iter().copied().collect();
-        median(&mut sorted)
+        median(self.values.iter().copied())
     }
 }
 
@@ -119,9 +107,73 @@ pub struct FrameTimes {
     pub copy: Series,
 }
 
+/// What a run has done so far: the frames presented, the swapchains made, the HUD's last
+/// second of frames and the closing summary's series.
+#[derive(Debug)]
+pub struct RunStats {
+    pub presented: usize,
+    pub swapchains_created: usize,
+    /// The device's validation messages (`--validate`), counted up to the end of the run,
+    /// destruction included.
+    pub validation: Option<Arc<ValidationCounter>>,
+    pub times: FrameTimes,
+    recent: FrameStats,
+    started: Instant,
+    last_frame: Instant,
+}
+
+impl Default for RunStats {
+    fn default() -> RunStats {
+        RunStats {
+            presented: 0,
+            swapchains_created: 0,
+            validation: None,
+            times: FrameTimes::default(),
+            recent: FrameStats::default(),
+            started: Instant::now(),
+            last_frame: Instant::now(),
+        }
+    }
+}
+
+impl RunStats {
+    /// The clock starts when the window is up and its GPU objects are made.
+    pub fn start_clock(&mut self) {
+        self.started = Instant::now();
+        self.last_frame = self.started;
+    }
+
+    /// Seconds since [`RunStats::start_clock`].
+    pub fn seconds(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+
+    /// A presented frame's CPU spans; the GPU's arrive later, when its slot is waited for.
+    pub fn push_frame(&mut self, acquire: f64, present: f64, cpu: f64) {
+        self.times.acquire.push(acquire);
+        self.times.present.push(present);
+        self.times.cpu.push(cpu);
+        self.recent.push(Instant::now(), cpu, self.times.gpu.last());
+    }
+
+    /// The HUD's figures over the last second of frames.
+    pub fn recent(&self) -> Summary {
+        self.recent.summary()
+    }
+
+    /// Counts a presented frame; returns the seconds since the previous one (or since the
+    /// clock started), which moves playback when it follows the clock.
+    pub fn count_presented(&mut self) -> f64 {
+        self.presented += 1;
+        let elapsed = self.last_frame.elapsed().as_secs_f64();
+        self.last_frame = Instant::now();
+        elapsed
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::{FrameStats, SUMMARY_FRAMES, Series, median};
+    use super::{FrameStats, SUMMARY_FRAMES, Series};
     use std::time::{Duration, Instant};
 
     #[test]
@@ -129,20 +181,13 @@ mod tests {
         let mut series = Series::default();
         assert_eq!(series.median(), None);
         // 0, 1, ..., 2 * SUMMARY_FRAMES - 1: the window holds the upper half, whose median is
-        // the mean of its middle two, SUMMARY_FRAMES * 1.5 - 0.5.
+        // the upper of its middle two, SUMMARY_FRAMES * 1.5.
         for i in 0..2 * SUMMARY_FRAMES {
             series.push(i as f64);
         }
         assert_eq!(series.values.len(), SUMMARY_FRAMES);
         assert_eq!(series.last(), Some((2 * SUMMARY_FRAMES - 1) as f64));
-        assert_eq!(series.median(), Some(SUMMARY_FRAMES as f64 * 1.5 - 0.5));
-    }
-
-    #[test]
-    fn the_median_of_an_even_count_is_the_mean_of_the_middle_two() {
-        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), Some(2.5));
-        assert_eq!(median(&mut [3.0, 1.0, 2.0]), Some(2.0));
-        assert_eq!(median(&mut []), None);
+        assert_eq!(series.median(), Some(SUMMARY_FRAMES as f64 * 1.5));
     }
 
     #[test]
