@@ -11,7 +11,7 @@
 //! the height the legs leave. Within each part the skeleton's own proportions still place the
 //! joints: knees and elbows land at their limb's fractions.
 
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 
 use crate::fit::field::SignedDistance;
 use crate::fit::skeleton::{FitSkeleton, HEIGHT_RATIO};
@@ -41,6 +41,19 @@ const PELVIS_BONE: f64 = 0.25;
 /// gained this share of the way to the head's widest: 0.1 puts it within 1 % of the height of
 /// the artists' head joints on the shared knight and cesiumman and of the demo's true one.
 const NECK_TOP: f64 = 0.1;
+
+/// An arm is turned to its first embedding's direction before the second embedding when the
+/// two differ by more than this many degrees: an arms-down or A-posed mesh fitted with a T-posed
+/// skeleton (the search's angle term otherwise holds the arms to their rest direction, and the
+/// shoulders sink into the chest to make the arms reach down).
+const ARM_TURN: f64 = 30.0;
+
+/// ... and when the first embedding's arm reaches less than this fraction of its rest length
+/// from the shoulder: the angle term held it back (arms-down against a T-pose skeleton: 0.62).
+/// An arm that turned but reached its hand is left as it is: sveta's, 57 to 59 degrees from CMU
+/// 02's at 0.79 to 0.86 of its length, and cesiumman's A-pose, 40 degrees at 0.88 to 0.90,
+/// fit as well or better unturned (sveta vs Pinocchio 1.25 % mean, 1.33 % turned).
+const ARM_SHORT: f64 = 0.75;
 
 /// A head is only measured when its widest radius is at least this many times the neck's
 /// narrowest: otherwise there is no neck to find.
@@ -295,6 +308,90 @@ fn reach(skeleton: &FitSkeleton, j: usize) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// An arm whose first embedding lies turned from its rest direction: posed arms-down or in an
+/// A-pose against a T-posed skeleton.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArmTurn {
+    /// The joint the arm turns about (the shoulder: the end of a short clavicle bone, or the
+    /// joint the arm leaves).
+    pub pivot: usize,
+    /// The joints that turn: the arm below the pivot.
+    pub joints: Vec<usize>,
+    /// The rotation from the rest arm (pivot to its farthest leaf) to the fitted one.
+    pub rotation: DQuat,
+    pub degrees: f64,
+}
+
+/// The arms of `skeleton`: the searched children of its fat joints other than the root (CMU's
+/// thorax) whose subtrees hold no foot and leave the mirror plane; each with the turn that
+/// takes its rest direction (shoulder to its farthest leaf) onto the first embedding's `unit`,
+/// when that turn exceeds [`ARM_TURN`] degrees and the arm stopped short ([`ARM_SHORT`]).
+pub fn arm_turns(skeleton: &FitSkeleton, unit: &[DVec3]) -> Vec<ArmTurn> {
+    let mut out = Vec::new();
+    for fat in (1..skeleton.len()).filter(|&j| skeleton.fat[j]) {
+        for first in skeleton.searched_children(fat) {
+            let subtree = subtree(skeleton, first);
+            if skeleton.central[first] || subtree.iter().any(|&j| skeleton.foot[j]) {
+                continue;
+            }
+            let arm = skeleton.bone_length(first) + reach(skeleton, first);
+            let pivot = if skeleton.bone_length(first) < PELVIS_BONE * arm {
+                first
+            } else {
+                fat
+            };
+            let Some(leaf) = farthest_leaf(skeleton, pivot) else {
+                continue;
+            };
+            let (Some(&p), Some(&l)) = (unit.get(pivot), unit.get(leaf)) else {
+                continue;
+            };
+            let rest = (skeleton.rest[leaf] - skeleton.rest[pivot]).normalize_or_zero();
+            let fitted = (l - p).normalize_or_zero();
+            if rest == DVec3::ZERO || fitted == DVec3::ZERO {
+                continue;
+            }
+            let degrees = rest.dot(fitted).clamp(-1.0, 1.0).acos().to_degrees();
+            let reach = (l - p).length() / (skeleton.rest[leaf] - skeleton.rest[pivot]).length();
+            if degrees <= ARM_TURN || reach >= ARM_SHORT {
+                continue;
+            }
+            let joints = subtree.into_iter().filter(|&j| j != pivot).collect();
+            out.push(ArmTurn {
+                pivot,
+                joints,
+                rotation: DQuat::from_rotation_arc(rest, fitted),
+                degrees,
+            });
+        }
+    }
+    out
+}
+
+/// The searched leaf below `j` farthest from it along the rest bones.
+fn farthest_leaf(skeleton: &FitSkeleton, j: usize) -> Option<usize> {
+    skeleton.children[j]
+        .iter()
+        .filter(|&&c| !skeleton.placed_after[c])
+        .max_by(|&&a, &&b| {
+            (skeleton.bone_length(a) + reach(skeleton, a))
+                .total_cmp(&(skeleton.bone_length(b) + reach(skeleton, b)))
+        })
+        .map(|&c| farthest_leaf(skeleton, c).unwrap_or(c))
+}
+
+/// The rest skeleton with each arm in `turns` turned about its pivot.
+pub fn repose(skeleton: &FitSkeleton, turns: &[ArmTurn]) -> FitSkeleton {
+    let mut out = skeleton.clone();
+    for turn in turns {
+        let pivot = skeleton.rest[turn.pivot];
+        for &j in &turn.joints {
+            out.rest[j] = pivot + turn.rotation * (skeleton.rest[j] - pivot);
+        }
+    }
+    out
+}
+
 /// The crotch below `root` (unit frame): walking down from the root at `x`, the height where
 /// the field first says outside. `None` when the root is not inside the body.
 pub fn crotch_below(field: &dyn SignedDistance, root: DVec3, x: f64, bottom: f64) -> Option<f64> {
@@ -464,5 +561,40 @@ mod tests {
             "{new_hip_height} {half}"
         );
         assert!(p.upper > 1.0);
+    }
+    #[test]
+    fn arms_that_hang_short_of_a_t_pose_are_turned_down_at_full_length() {
+        let skeleton = FitSkeleton::from_input(&stick_figure(), None, 0.9).unwrap();
+        let index = |n: &str| skeleton.names.iter().position(|m| m == n).unwrap();
+        // The first embedding as the rest skeleton: nothing turns.
+        assert!(arm_turns(&skeleton, &skeleton.rest).is_empty());
+        // Both arms hanging straight down from the shoulders, at 0.6 of their length.
+        let mut unit = skeleton.rest.clone();
+        for side in ["l", "r"] {
+            let shoulder = skeleton.rest[index(&format!("{side}shoulder"))];
+            for joint in ["elbow", "wrist", "fingers", "thumb"] {
+                let j = index(&format!("{side}{joint}"));
+                let d = skeleton.rest[j].distance(shoulder);
+                unit[j] = shoulder - DVec3::Y * 0.6 * d;
+            }
+        }
+        let turns = arm_turns(&skeleton, &unit);
+        assert_eq!(turns.len(), 2, "{turns:?}");
+        let posed = repose(&skeleton, &turns);
+        for side in ["l", "r"] {
+            let turn = turns
+                .iter()
+                .find(|t| t.pivot == index(&format!("{side}shoulder")))
+                .unwrap();
+            assert!((turn.degrees - 90.0).abs() < 1e-6, "{turn:?}");
+            let shoulder = posed.rest[turn.pivot];
+            let fingers = posed.rest[index(&format!("{side}fingers"))];
+            let rest_reach = skeleton.rest[index(&format!("{side}fingers"))].distance(shoulder);
+            // Straight down, at the rest length; every bone keeps its length.
+            assert!((fingers - (shoulder - DVec3::Y * rest_reach)).length() < 1e-9);
+            for j in 1..posed.len() {
+                assert!((posed.bone_length(j) - skeleton.bone_length(j)).abs() < 1e-9);
+            }
+        }
     }
 }

@@ -263,30 +263,40 @@ pub fn fit_skeleton(
             )
         })
         .flatten();
-    let used = |p: &anatomy::Proportions, applied: bool, detail: &str| {
-        anatomy::ProportionsUsed::new(p, bottom, unit_height, applied, detail.to_string())
+    let turns = if options.anatomy {
+        anatomy::arm_turns(&skeleton, &first.unit)
+    } else {
+        Vec::new()
     };
-    let (skeleton, pass, proportions) = match proportions {
-        Some(p) if p.is_rest() => {
-            let note = used(&p, false, "within the spread of the rest skeleton's, kept");
-            (skeleton, first, Some(note))
+    let rescales = proportions.as_ref().is_some_and(|p| !p.is_rest());
+    let (skeleton, pass, second) = if rescales || !turns.is_empty() {
+        let mut changed = match &proportions {
+            Some(p) if rescales => anatomy::rescale(&skeleton, p),
+            _ => skeleton.clone(),
+        };
+        changed = anatomy::repose(&changed, &turns);
+        match embed_pass(&context, &changed, &mut timings) {
+            Ok(second) => (changed, second, Ok(())),
+            Err(e) => (skeleton, first, Err(e.to_string())),
         }
-        Some(p) => {
-            let scaled = anatomy::rescale(&skeleton, &p);
-            match embed_pass(&context, &scaled, &mut timings) {
-                Ok(second) => (
-                    scaled,
-                    second,
-                    Some(used(&p, true, "the skeleton rescaled to them")),
-                ),
-                Err(e) => {
-                    let detail =
-                        format!("the embedding at them failed ({e}); kept the rest proportions");
-                    (skeleton, first, Some(used(&p, false, &detail)))
-                }
-            }
-        }
-        None => (skeleton, first, None),
+    } else {
+        (skeleton, first, Ok(()))
+    };
+    let detail = match (&second, rescales) {
+        (Err(e), _) => format!("the embedding at them failed ({e}); kept the first"),
+        (Ok(()), true) => "the skeleton rescaled to them".to_string(),
+        (Ok(()), false) => "within the spread of the rest skeleton's, kept".to_string(),
+    };
+    let proportions = proportions.map(|p| {
+        anatomy::ProportionsUsed::new(&p, bottom, unit_height, rescales && second.is_ok(), detail)
+    });
+    let arms_turned: Vec<(String, f64)> = if second.is_ok() {
+        turns
+            .iter()
+            .map(|t| (skeleton.names[t.pivot].clone(), t.degrees))
+            .collect()
+    } else {
+        Vec::new()
     };
     progress(Stage::Search, timings.search);
     progress(Stage::Refine, timings.refine);
@@ -333,6 +343,7 @@ pub fn fit_skeleton(
     let clock = Instant::now();
     let mut report = check_fit(&state, plane_x_mesh);
     report.proportions = proportions;
+    report.arms_turned = arms_turned;
     timings.checks = clock.elapsed();
     Ok(Fit {
         joints,

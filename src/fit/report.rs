@@ -54,6 +54,9 @@ pub struct FitReport {
     /// The mesh's proportions as measured, and whether the fit took them (docs/rigging.md,
     /// "Anatomy"); `None` when the mesh says nothing (no crotch below the root, no legs).
     pub proportions: Option<ProportionsUsed>,
+    /// The arms turned to the mesh's pose before the second embedding: the joint each turned
+    /// about and by how many degrees (docs/rigging.md, "Anatomy").
+    pub arms_turned: Vec<(String, f64)>,
 }
 
 impl FitReport {
@@ -139,6 +142,10 @@ impl FitReport {
                 "dead_band": crate::fit::anatomy::DEAD_BAND,
                 "detail": p.detail,
             })),
+            "arms_turned": self.arms_turned.iter().map(|(joint, degrees)| serde_json::json!({
+                "about": joint,
+                "degrees": finite(*degrees),
+            })).collect::<Vec<_>>(),
             "units": "fractions of the mesh's height, except where a check says otherwise",
             "checks": checks,
         });
@@ -194,6 +201,7 @@ pub fn check_fit(state: &FitState, plane_x_mesh: f64) -> FitReport {
         plane_x_mesh,
         checks,
         proportions: None,
+        arms_turned: Vec::new(),
     }
 }
 
