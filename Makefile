@@ -14,7 +14,7 @@ CARGO ?= cargo
 # Run apt-get directly as root, through sudo otherwise.
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: build-deps deps test demo build clean views
+.PHONY: build-deps deps test demo build clean views fuzz fuzz-deps fuzz-seeds
 
 # A package also counts as present when a command of its name is (NodeSource's nodejs
 # brings npm and conflicts with Debian's npm package).
@@ -70,6 +70,24 @@ views: build-deps
 	$(call view_shot,skeleton-depth,--overlay skeleton-depth)
 	$(call view_shot,dqs,--skinning dqs)
 	$(call view_shot,compare,--compare lbs$(comma)dqs)
+
+# Fuzzing (docs/formats.md, "Fuzzing"); not part of `make test` or CI. Every target of
+# fuzz/Cargo.toml runs FUZZ_SECONDS (default 5 minutes) from its seeds in fuzz/seeds/, on
+# stable Rust through cargo-fuzz, and a table of executions and crashes ends the run:
+# `FUZZ_SECONDS=60 make fuzz`, `FUZZ_TARGETS="asf gltf" make fuzz`.
+FUZZ_SECONDS ?= 300
+FUZZ_TARGETS ?= asf amc bvh obj pinocchio gltf manifest
+
+fuzz-deps:
+	@command -v cargo-fuzz >/dev/null || $(CARGO) install cargo-fuzz --locked
+
+fuzz: build-deps fuzz-deps
+	cd fuzz && RUSTC_BOOTSTRAP=1 $(CARGO) fuzz build -s none -a
+	fuzz/run.sh $(FUZZ_SECONDS) $(FUZZ_TARGETS)
+
+# Rewrites the generated half of the seed corpus (tests/fuzz_seeds.rs says which files).
+fuzz-seeds: build-deps
+	MARIONETTE_FUZZ_SEEDS=write $(CARGO) test --release --locked --test fuzz_seeds
 
 clean:
 	$(CARGO) clean

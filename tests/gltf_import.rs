@@ -9,7 +9,7 @@ mod gltf_build;
 use std::path::Path;
 
 use glam::{DMat4, DVec3};
-use gltf_build::{Builder, Interpolation, Property, at, translation_matrix};
+use gltf_build::{Builder, Interpolation, Property, at, base64, translation_matrix};
 use gltf_json as json;
 use json::accessor::{ComponentType, Type};
 use marionette::formats::gltf::{Figure, GltfAsset};
@@ -519,25 +519,6 @@ fn a_gltf_with_its_bin_beside_it_and_a_data_uri_load() {
         error.contains("tri.gltf") && error.contains("tri angle.bin"),
         "{error}"
     );
-}
-
-/// An independent base64 encoder (RFC 4648), for the data-URI test.
-fn base64(bytes: &[u8]) -> String {
-    const ALPHABET: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::new();
-    for chunk in bytes.chunks(3) {
-        let word = (chunk[0] as u32) << 16
-            | (*chunk.get(1).unwrap_or(&0) as u32) << 8
-            | *chunk.get(2).unwrap_or(&0) as u32;
-        for k in 0..4 {
-            if k <= chunk.len() {
-                out.push(ALPHABET[(word >> (18 - 6 * k) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
 }
 
 /// A small valid skinned file to break in the bad-input tests.

@@ -1,5 +1,6 @@
-//! Pinocchio's files on arbitrary text: skeleton.out, attachment.out (for 3 and for 31
-//! joints), the input skeleton and the joint map.
+//! Pinocchio's files on arbitrary text: skeleton.out, attachment.out (for 3 joints, and for
+//! the joint count its own rows imply, so a well-formed row reaches the checks past the
+//! width), the input skeleton and the joint map.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -9,7 +10,9 @@ fuzz_target!(|text: &str| {
     let path = std::path::Path::new("fuzz.out");
     let _ = FittedSkeleton::parse(text, path);
     let _ = Attachment::parse(text, path, 3);
-    let _ = Attachment::parse(text, path, 31);
+    if let Some(width) = Attachment::uniform_row_width(text) {
+        let _ = Attachment::parse(text, path, width + 1);
+    }
     let _ = parse_input_skeleton(text, path);
     let _ = JointMap::parse(text, path);
 });
