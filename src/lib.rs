@@ -12,6 +12,7 @@
 //! - [`render`]: the one place where rig and skin meet the GPU;
 //! - [`export`]: the rigged, animated character as glTF 2.0 for other tools (pure CPU);
 //! - [`files`]: atomic writes and the output-folder lock, below every layer (pure std);
+//! - [`progress`]: the progress bar of the long commands, on a terminal only (indicatif);
 //! - [`batch`]: many render jobs from one manifest, split across tasks (pure CPU and files).
 //!
 //! `docs/architecture.md` walks through the layers.
@@ -26,6 +27,7 @@ pub mod formats;
 pub mod gpu;
 pub mod mesh;
 pub mod profiling;
+pub mod progress;
 pub mod render;
 pub mod rig;
 pub mod skin;

@@ -1,7 +1,6 @@
 //! `marionette batch`: the jobs of a manifest, or this task's share of them, rendered through
 //! the path `marionette render` takes (docs/batch.md).
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -267,7 +266,7 @@ fn render_unit(
             Part::Whole => FrameSelection::Output,
             Part::Frames { range, .. } => FrameSelection::OutputRange(range.clone()),
         },
-        progress: !args.quiet && std::io::stderr().is_terminal(),
+        progress: marionette::progress::drawn(args.quiet),
         look,
     };
     let result = render_animation(ctx, &character, &options, &mut writer, interrupt);

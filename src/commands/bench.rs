@@ -9,7 +9,8 @@ use anyhow::Context as _;
 use marionette::character::{Character, CharacterSpec};
 use marionette::gpu::Context;
 use marionette::profiling::plan::{MeshKind, Plan};
-use marionette::profiling::{self, plot};
+use marionette::profiling::{self, Step, plot};
+use marionette::progress::{Progress, drawn};
 use marionette::render::upload::UploadPath;
 use marionette::rig::{Retarget, RootMotion};
 
@@ -167,16 +168,22 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
     let ctx = Context::new(&args.gpu.options()).context("cannot set up Vulkan")?;
     let counter = ctx.validation_counter();
     let quiet = args.quiet;
+    // Every log line as before; on a terminal a bar over the cells below them.
+    let progress = Progress::counting(plan.cell_count() as u64, "cells", drawn(quiet));
     let report = profiling::run(
         &ctx,
         &plan,
         character.as_ref().map_err(|e| e.clone()),
-        &mut |line| {
-            if !quiet {
-                eprintln!("{line}");
+        &mut |step| match step {
+            _ if quiet => {}
+            Step::Line(line) => progress.line(line),
+            Step::Cell { done, line } => {
+                progress.line(line);
+                progress.set_done(done as u64);
             }
         },
     );
+    drop(progress);
     drop(ctx);
     let report = report.context("the benchmark failed")?;
     print!("{}", report.table());

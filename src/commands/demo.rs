@@ -1,7 +1,6 @@
 //! `marionette demo`: the built-in, project-authored character walking, rendered through
 //! exactly the path `render` takes with real data. No input files.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -123,7 +122,7 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
         // The default of `render`: the demo is what `render` makes of its files.
         camera: camera_mode(None, &character, args.size),
         frames: FrameSelection::Output,
-        progress: !args.quiet && std::io::stderr().is_terminal(),
+        progress: marionette::progress::drawn(args.quiet),
         look,
     };
     render_with_gpu(

@@ -1,7 +1,6 @@
 //! `marionette render`: a Pinocchio-rigged mesh animated by an AMC clip, skinned on the GPU,
 //! written as PNG frames (and an animated GIF).
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -106,7 +105,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
         height: args.size.1,
         camera: camera_mode(args.camera, &character, args.size),
         frames: FrameSelection::Output,
-        progress: !args.quiet && std::io::stderr().is_terminal(),
+        progress: marionette::progress::drawn(args.quiet),
         look,
     };
     render_with_gpu(
@@ -186,7 +185,7 @@ fn run_gltf(args: &Args, path: &Path, out: &Path) -> anyhow::Result<()> {
             _ => CameraMode::Fixed,
         },
         frames: FrameSelection::Output,
-        progress: !args.quiet && std::io::stderr().is_terminal(),
+        progress: marionette::progress::drawn(args.quiet),
         look,
     };
     let fps = character.fps;

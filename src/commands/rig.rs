@@ -11,6 +11,7 @@ use marionette::fit::embed::{FitOptions, Pin, SkeletonSource, Stage, rig_files};
 use marionette::fit::picture::front_view;
 use marionette::formats::ObjMesh;
 use marionette::formats::pinocchio::{JointMap, parse_input_skeleton};
+use marionette::progress::{Progress, drawn};
 use marionette::render::output::write_png;
 use marionette::rig::Skeleton;
 use marionette::rig::export::drop_subtrees;
@@ -96,6 +97,16 @@ fn parse_pin(text: &str) -> anyhow::Result<Pin> {
     })
 }
 
+/// The stages of a fit in the order `rig_files` reports them (fit/embed.rs), for the spinner's
+/// "stage under way".
+const STAGES: [Stage; 5] = [
+    Stage::Discretize,
+    Stage::Graph,
+    Stage::Search,
+    Stage::Refine,
+    Stage::Weights,
+];
+
 pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
     let clock = Instant::now();
     let obj = ObjMesh::load(&args.mesh).context("reading the mesh (--mesh)")?;
@@ -124,12 +135,21 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         .map(|p| parse_pin(p))
         .collect::<anyhow::Result<_>>()?;
 
+    // `rig` has no --quiet: its stage lines are its log, above the spinner on a terminal.
+    let bar = Progress::stages(STAGES.len() as u64, "rig", drawn(false));
+    bar.say(STAGES[0].name());
     let mut progress = |stage: Stage, took: Duration| {
-        eprintln!(
+        bar.line(&format!(
             "rig: {:<34} {:8.1} ms",
             stage.name(),
             took.as_secs_f64() * 1e3
-        );
+        ));
+        bar.step();
+        if let Some(next) = STAGES.iter().position(|&s| s == stage).map(|k| k + 1)
+            && let Some(next) = STAGES.get(next)
+        {
+            bar.say(next.name());
+        }
     };
     let what = format!("fitting the skeleton into {}", args.mesh.display());
     let files = if let Some(path) = &args.skeleton {
@@ -186,6 +206,8 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         };
         rig_files(&obj, source, &options, &mut progress).context(what)?
     };
+    // Cleared before the files are written and the summary printed.
+    drop(bar);
 
     prepare_output_folder(&args.out)
         .with_context(|| format!("creating the output folder {}", args.out.display()))?;

@@ -78,12 +78,19 @@ pub struct Report {
 /// The character mesh, or why there is none (the shared data is absent).
 pub type CharacterInput<'a> = Result<&'a Character, String>;
 
+/// What [`run`] reports as it goes: a line of its log (floors, gate, retimings), or a cell
+/// measured, with the count of cells done (skipped ones included) and its own line.
+pub enum Step<'a> {
+    Line(&'a str),
+    Cell { done: usize, line: &'a str },
+}
+
 /// Runs `plan` on `ctx`; `progress` hears about each step.
 pub fn run(
     ctx: &Arc<Context>,
     plan: &Plan,
     character: CharacterInput<'_>,
-    progress: &mut dyn FnMut(&str),
+    progress: &mut dyn FnMut(Step<'_>),
 ) -> RenderResult<Report> {
     let started = Instant::now();
     let mut environment = Environment::new(ctx, plan);
@@ -91,11 +98,11 @@ pub fn run(
     let (tiny_width, tiny_height) = plan.frame_size(MeshKind::Tiny);
     let tiny_pass = EmptyPass::new(ctx, tiny_width, tiny_height)?;
     let mut floors = Floors::before(&empty, &tiny_pass)?;
-    progress(&format!(
+    progress(Step::Line(&format!(
         "floor: empty submit + fence {:.1} µs, empty {tiny_width}x{tiny_height} pass {:.1} µs (medians of {FLOOR_REPEATS})",
         Stats::of(&floors.submit).median * 1e6,
         Stats::of(&floors.pass).median * 1e6
-    ));
+    )));
 
     let gate = run_gate(ctx, plan, progress);
     let mut matrix = Matrix::new(ctx, plan, &empty, &gate, progress);
@@ -156,15 +163,19 @@ impl Floors {
 }
 
 /// The correctness gate, reported strategy by strategy.
-fn run_gate(ctx: &Arc<Context>, plan: &Plan, progress: &mut dyn FnMut(&str)) -> Vec<GateOutcome> {
-    progress("gate: every strategy renders the gate scene");
+fn run_gate(
+    ctx: &Arc<Context>,
+    plan: &Plan,
+    progress: &mut dyn FnMut(Step<'_>),
+) -> Vec<GateOutcome> {
+    progress(Step::Line("gate: every strategy renders the gate scene"));
     let gate = gate::run_gate(ctx, &plan.strategies, &plan.bones, plan.shadows());
     for outcome in &gate {
-        progress(&format!(
+        progress(Step::Line(&format!(
             "  {:<16} {}",
             outcome.strategy.name(),
             outcome.verdict.describe()
-        ));
+        )));
     }
     gate
 }
@@ -190,7 +201,7 @@ struct Matrix<'a> {
     ctx: &'a Arc<Context>,
     plan: &'a Plan,
     empty: &'a EmptySubmission,
-    progress: &'a mut dyn FnMut(&str),
+    progress: &'a mut dyn FnMut(Step<'_>),
     /// The strategies that passed the gate.
     measured: Vec<UploadPath>,
     cells: Vec<CellResult>,
@@ -209,7 +220,7 @@ impl<'a> Matrix<'a> {
         plan: &'a Plan,
         empty: &'a EmptySubmission,
         gate: &[GateOutcome],
-        progress: &'a mut dyn FnMut(&str),
+        progress: &'a mut dyn FnMut(Step<'_>),
     ) -> Matrix<'a> {
         let skipped = gate
             .iter()
@@ -391,13 +402,16 @@ impl<'a> Matrix<'a> {
             &mut self.frame_counter,
         ) {
             Ok(cell) => {
-                (self.progress)(&format!(
-                    "[{:>3}/{}] {}: {}",
-                    self.done,
-                    self.total,
-                    cell_name(strategy, case, instances),
-                    cell_timing(&cell)
-                ));
+                (self.progress)(Step::Cell {
+                    done: self.done,
+                    line: &format!(
+                        "[{:>3}/{}] {}: {}",
+                        self.done,
+                        self.total,
+                        cell_name(strategy, case, instances),
+                        cell_timing(&cell)
+                    ),
+                });
                 self.cells.push(cell);
             }
             Err(e) => self.skipped.push(Skip {
@@ -431,11 +445,11 @@ impl<'a> Matrix<'a> {
         let mut plain = match self.make_renderer(case, strategy, false) {
             Ok(r) => r,
             Err(e) => {
-                (self.progress)(&format!(
+                (self.progress)(Step::Line(&format!(
                     "  {} {} bones: host spans keep the timestamps' cost ({e})",
                     strategy.name(),
                     case.bones
-                ));
+                )));
                 return;
             }
         };
@@ -451,11 +465,11 @@ impl<'a> Matrix<'a> {
                 &mut self.frame_counter,
             ) {
                 Ok(mut host) => {
-                    (self.progress)(&format!(
+                    (self.progress)(Step::Line(&format!(
                         "      {}: again without timestamps, {}",
                         cell_name(strategy, case, instances),
                         cell_timing(&host)
-                    ));
+                    )));
                     let timed = &self.cells[k];
                     host.gpu_transfer = timed.gpu_transfer;
                     host.gpu_total = timed.gpu_total;
@@ -463,12 +477,12 @@ impl<'a> Matrix<'a> {
                 }
                 // The timestamped timing stands (marked *): losing the run for the
                 // second timing of one cell would be worse.
-                Err(e) => (self.progress)(&format!(
+                Err(e) => (self.progress)(Step::Line(&format!(
                     "  {} {} bones {} instances: host spans keep the timestamps' cost ({e})",
                     strategy.name(),
                     case.bones,
                     instances
-                )),
+                ))),
             }
         }
     }

@@ -6,6 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use crate::gpu::Context;
+use crate::progress::Progress;
 
 use super::colors::Legend;
 use super::error::{RenderError, RenderResult};
@@ -24,7 +25,7 @@ pub struct AnimationOptions {
     pub height: u32,
     pub camera: CameraMode,
     pub frames: FrameSelection,
-    /// Draw a progress line on stderr.
+    /// Draw a progress bar on stderr (`progress::drawn`: a terminal, no `--quiet`).
     pub progress: bool,
     pub look: FrameLook,
 }
@@ -114,7 +115,7 @@ pub fn render_animation(
     renderer.enable_overlay(overlay, skeleton_vertex_capacity(character.rig.len()))?;
     let mut animator = character.animator();
     let started = Instant::now();
-    let progress = options.progress;
+    let progress = Progress::counting(frames as u64, "frames", options.progress);
     let mut delivered = 0;
     let result = renderer.render_frames(
         frames,
@@ -148,20 +149,11 @@ pub fn render_animation(
         |i, image| {
             sink.take(i, image)?;
             delivered += 1;
-            if progress {
-                let elapsed = started.elapsed().as_secs_f64().max(1e-9);
-                eprint!(
-                    "\rframe {:>5}/{frames}  {:6.1} frames/s",
-                    i + 1,
-                    (i + 1) as f64 / elapsed
-                );
-            }
+            progress.step();
             Ok(())
         },
     );
-    if progress {
-        eprintln!();
-    }
+    drop(progress);
     summarise(result, delivered, frames, started)
 }
 

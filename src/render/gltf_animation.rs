@@ -9,6 +9,7 @@ use std::time::Instant;
 use glam::{DMat4, DVec3};
 
 use crate::gpu::Context;
+use crate::progress::Progress;
 use crate::rig::Bounds;
 
 use super::animation::{AnimationOptions, AnimationSummary, renderer_for, summarise};
@@ -87,6 +88,7 @@ pub fn render_gltf_animation(
     let mut pose = character.asset.new_pose();
     let mut wide = vec![DMat4::IDENTITY; character.figure.palette.len()];
     let started = Instant::now();
+    let progress = Progress::counting(frames as u64, "frames", options.progress);
     let mut delivered = 0;
     let result = renderer.render_frames(
         frames,
@@ -112,14 +114,10 @@ pub fn render_gltf_animation(
         |i, image| {
             sink.take(i, image)?;
             delivered += 1;
-            if options.progress {
-                eprint!("\rframe {:>5}/{frames}", i + 1);
-            }
+            progress.step();
             Ok(())
         },
     );
-    if options.progress {
-        eprintln!();
-    }
+    drop(progress);
     summarise(result, delivered, frames, started)
 }
