@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 
 use marionette::files::{FolderLock, prepare_output_folder, write_atomic};
-use marionette::fit::embed::{FitOptions, Pin, SkeletonSource, Stage, rig_files};
+use marionette::fit::embed::{Fit, FitOptions, Pin, RigFiles, SkeletonSource, Stage, rig_files};
 use marionette::fit::picture::front_view;
 use marionette::formats::ObjMesh;
 use marionette::formats::pinocchio::{JointMap, parse_input_skeleton};
@@ -113,6 +113,53 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
     for warning in &obj.warnings {
         eprintln!("warning: {warning}");
     }
+    let options = fit_options(&args)?;
+    let files = {
+        // `rig` has no --quiet: its stage lines are its log, above the spinner on a terminal.
+        let progress = Progress::stages(STAGES.len() as u64, "rig", drawn(false));
+        progress.say(STAGES[0].name());
+        let mut report = |stage: Stage, took: Duration| {
+            progress.line(&format!(
+                "rig: {:<34} {:8.1} ms",
+                stage.name(),
+                took.as_secs_f64() * 1e3
+            ));
+            progress.step();
+            if let Some(next) = STAGES.iter().position(|&s| s == stage).map(|k| k + 1)
+                && let Some(next) = STAGES.get(next)
+            {
+                progress.say(next.name());
+            }
+        };
+        fit(&args, &obj, &options, &mut report)?
+    };
+    let report_path = write_rig_files(&args, &files)?;
+    let fit = &files.fit;
+    if let Some(path) = &args.debug_picture {
+        let picture = front_view(&obj.positions, &obj.triangles, fit, args.debug_picture_size);
+        write_png(path, &picture)
+            .with_context(|| format!("writing the debug picture {}", path.display()))?;
+        eprintln!(
+            "rig: drew the spheres, graph and skeleton into {}",
+            path.display()
+        );
+    }
+    eprintln!(
+        "rig: fitted {} joints ({} in the search) into {} in {:.2} s; wrote {}",
+        fit.joints.len(),
+        fit.figures.reduced_joints,
+        args.mesh.display(),
+        clock.elapsed().as_secs_f64(),
+        args.out.display()
+    );
+    if globals.verbose > 0 {
+        print_figures(fit);
+    }
+    verdict(&files.fit.report, &report_path, args.accept_poor_fit)
+}
+
+/// The fit's limits and pins from the command line, each checked.
+fn fit_options(args: &Args) -> anyhow::Result<FitOptions> {
     if !(args.max_seconds > 0.0 && args.max_seconds.is_finite()) {
         bail!(
             "--max-seconds: expected a positive number of seconds, found {}",
@@ -134,25 +181,19 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         .iter()
         .map(|p| parse_pin(p))
         .collect::<anyhow::Result<_>>()?;
+    Ok(options)
+}
 
-    // `rig` has no --quiet: its stage lines are its log, above the spinner on a terminal.
-    let bar = Progress::stages(STAGES.len() as u64, "rig", drawn(false));
-    bar.say(STAGES[0].name());
-    let mut progress = |stage: Stage, took: Duration| {
-        bar.line(&format!(
-            "rig: {:<34} {:8.1} ms",
-            stage.name(),
-            took.as_secs_f64() * 1e3
-        ));
-        bar.step();
-        if let Some(next) = STAGES.iter().position(|&s| s == stage).map(|k| k + 1)
-            && let Some(next) = STAGES.get(next)
-        {
-            bar.say(next.name());
-        }
-    };
+/// The skeleton to fit (an input skeleton with its joint map, or an ASF or BVH less the
+/// dropped subtrees) fitted into `obj`.
+fn fit(
+    args: &Args,
+    obj: &ObjMesh,
+    options: &FitOptions,
+    progress: &mut dyn FnMut(Stage, Duration),
+) -> anyhow::Result<RigFiles> {
     let what = format!("fitting the skeleton into {}", args.mesh.display());
-    let files = if let Some(path) = &args.skeleton {
+    if let Some(path) = &args.skeleton {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("reading the input skeleton {}", path.display()))?;
         let joints =
@@ -178,37 +219,38 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
             joints: &joints,
             map: map.as_ref(),
         };
-        rig_files(&obj, source, &options, &mut progress).context(what)?
-    } else {
-        if args.asf.is_none() && args.bvh.is_none() {
-            bail!("pass --asf S.asf, --bvh M.bvh or --skeleton skeleton_in.txt");
-        }
-        let asf =
-            super::capture::load_capture(args.asf.as_deref(), None, args.bvh.as_deref(), None)?.asf;
-        for warning in &asf.warnings {
-            eprintln!("warning: {warning}");
-        }
-        let skeleton = Skeleton::from_asf(&asf).context("building the skeleton")?;
-        let names: Vec<String> = args
-            .drop
-            .as_deref()
-            .unwrap_or("")
-            .split(',')
-            .map(str::trim)
-            .filter(|s| !s.is_empty() && *s != "none")
-            .map(str::to_string)
-            .collect();
-        let dropped =
-            drop_subtrees(&skeleton, &names).context("choosing the bones to drop (--drop)")?;
-        let source = SkeletonSource::Asf {
-            skeleton: &skeleton,
-            dropped: &dropped,
-        };
-        rig_files(&obj, source, &options, &mut progress).context(what)?
+        return rig_files(obj, source, options, progress).context(what);
+    }
+    if args.asf.is_none() && args.bvh.is_none() {
+        bail!("pass --asf S.asf, --bvh M.bvh or --skeleton skeleton_in.txt");
+    }
+    let asf =
+        super::capture::load_capture(args.asf.as_deref(), None, args.bvh.as_deref(), None)?.asf;
+    for warning in &asf.warnings {
+        eprintln!("warning: {warning}");
+    }
+    let skeleton = Skeleton::from_asf(&asf).context("building the skeleton")?;
+    let names: Vec<String> = args
+        .drop
+        .as_deref()
+        .unwrap_or("")
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty() && *s != "none")
+        .map(str::to_string)
+        .collect();
+    let dropped =
+        drop_subtrees(&skeleton, &names).context("choosing the bones to drop (--drop)")?;
+    let source = SkeletonSource::Asf {
+        skeleton: &skeleton,
+        dropped: &dropped,
     };
-    // Cleared before the files are written and the summary printed.
-    drop(bar);
+    rig_files(obj, source, options, progress).context(what)
+}
 
+/// skeleton.out, attachment.out, fit_report.json and joint_names.txt in `--out`, under its
+/// lock; the report's path.
+fn write_rig_files(args: &Args, files: &RigFiles) -> anyhow::Result<PathBuf> {
     prepare_output_folder(&args.out)
         .with_context(|| format!("creating the output folder {}", args.out.display()))?;
     let _lock = FolderLock::acquire(&args.out)
@@ -223,54 +265,37 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
             "rig: no joint_names.txt written: the input skeleton's joints have no bone names (put a joint_names.txt beside --skeleton)"
         ),
     }
+    Ok(report_path)
+}
 
-    let fit = &files.fit;
-    if let Some(path) = &args.debug_picture {
-        let picture = front_view(&obj.positions, &obj.triangles, fit, args.debug_picture_size);
-        write_png(path, &picture)
-            .with_context(|| format!("writing the debug picture {}", path.display()))?;
-        eprintln!(
-            "rig: drew the spheres, graph and skeleton into {}",
-            path.display()
-        );
-    }
+/// `-v`: the fit's figures and the time of each stage.
+fn print_figures(fit: &Fit) {
     let f = &fit.figures;
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    let t = &fit.timings;
     eprintln!(
-        "rig: fitted {} joints ({} in the search) into {} in {:.2} s; wrote {}",
-        fit.joints.len(),
-        f.reduced_joints,
-        args.mesh.display(),
-        clock.elapsed().as_secs_f64(),
-        args.out.display()
+        "  octree cells      {:>10} ({} leaves)",
+        f.octree_cells, f.octree_leaves
     );
-    if globals.verbose > 0 {
-        let ms = |d: Duration| d.as_secs_f64() * 1e3;
-        let t = &fit.timings;
-        eprintln!(
-            "  octree cells      {:>10} ({} leaves)",
-            f.octree_cells, f.octree_leaves
-        );
-        eprintln!("  spheres           {:>10}", f.spheres);
-        eprintln!("  graph edges       {:>10}", f.graph_edges);
-        eprintln!(
-            "  search nodes      {:>10} (cost {:.4})",
-            f.search_nodes, f.search_cost
-        );
-        eprintln!(
-            "  energy            {:>10.4} -> {:.4}",
-            f.energy_before, f.energy_after
-        );
-        eprintln!("  distance field    {:8.1} ms", ms(t.distance_field));
-        eprintln!("  spheres           {:8.1} ms", ms(t.spheres));
-        eprintln!("  graph             {:8.1} ms", ms(t.graph));
-        eprintln!("  mirror plane      {:8.1} ms", ms(t.symmetry));
-        eprintln!("  search            {:8.1} ms", ms(t.search));
-        eprintln!("  refinement        {:8.1} ms", ms(t.refine));
-        eprintln!("  fit report        {:8.1} ms", ms(t.checks));
-        eprintln!("  weights           {:8.1} ms", ms(t.weights));
-        eprintln!("  total             {:8.1} ms", ms(t.total()));
-    }
-    verdict(&files.fit.report, &report_path, args.accept_poor_fit)
+    eprintln!("  spheres           {:>10}", f.spheres);
+    eprintln!("  graph edges       {:>10}", f.graph_edges);
+    eprintln!(
+        "  search nodes      {:>10} (cost {:.4})",
+        f.search_nodes, f.search_cost
+    );
+    eprintln!(
+        "  energy            {:>10.4} -> {:.4}",
+        f.energy_before, f.energy_after
+    );
+    eprintln!("  distance field    {:8.1} ms", ms(t.distance_field));
+    eprintln!("  spheres           {:8.1} ms", ms(t.spheres));
+    eprintln!("  graph             {:8.1} ms", ms(t.graph));
+    eprintln!("  mirror plane      {:8.1} ms", ms(t.symmetry));
+    eprintln!("  search            {:8.1} ms", ms(t.search));
+    eprintln!("  refinement        {:8.1} ms", ms(t.refine));
+    eprintln!("  fit report        {:8.1} ms", ms(t.checks));
+    eprintln!("  weights           {:8.1} ms", ms(t.weights));
+    eprintln!("  total             {:8.1} ms", ms(t.total()));
 }
 
 /// The verdict line; a poor fit is an error (exit 1) unless `--accept-poor-fit`. The files are
