@@ -13,10 +13,10 @@ fuzz_target!(|bytes: &[u8]| {
         return;
     };
     let figure = Figure::from_asset(&asset);
-    let mut pose = figure.new_pose();
+    let mut pose = asset.new_pose();
     let clip = (!asset.clips.is_empty()).then_some(0);
     let t = clip.map_or(0.0, |c| 0.5 * asset.clips[c].duration());
-    figure.pose_at(clip, t, &mut pose);
+    asset.pose_at(clip, t, &mut pose);
     // glam's default matrix is the identity.
     let mut palette = vec![Default::default(); figure.palette.len()];
     figure.palette(&pose, &mut palette);
