@@ -640,6 +640,79 @@ fn nan_or_huge_keyframes_and_positions_are_errors() {
     }
 }
 
+/// Found by `make fuzz` (the gltf target): gltf-json leaves channel targets unvalidated and
+/// the `gltf` crate unwraps them, so both of these panicked inside it.
+#[test]
+fn a_channel_with_an_unknown_path_or_a_missing_node_is_an_error() {
+    let clip = |b: &mut Builder| {
+        let mesh = b.mesh(&TRIANGLE, &[]);
+        let node = b.node(json::Node {
+            mesh: Some(mesh),
+            ..Default::default()
+        });
+        b.clip(
+            "c",
+            &[(
+                node,
+                Property::Translation,
+                Interpolation::Linear,
+                &[0.0, 1.0],
+                &T_KEYS,
+            )],
+        );
+    };
+    let mut b = Builder::new();
+    clip(&mut b);
+    // The same length, so the GLB's chunk lengths still hold.
+    let bytes = b.glb();
+    let (from, to) = (&b"\"translation\""[..], &b"\"tbanslation\""[..]);
+    let at = bytes
+        .windows(from.len())
+        .position(|w| w == from)
+        .expect("the channel's path in the JSON");
+    let mut bad = bytes.clone();
+    bad[at..at + to.len()].copy_from_slice(to);
+    let error = parse_err(&bad);
+    assert!(
+        error.contains(
+            "animation c channel 0: expected a target path of translation, rotation, scale or weights"
+        ),
+        "{error}"
+    );
+
+    let mut b = Builder::new();
+    clip(&mut b);
+    b.root.animations[0].channels[0].target.node = json::Index::new(7);
+    let error = parse_err(&b.glb());
+    assert!(
+        error.contains("animation c channel 0: expected a target node below 1")
+            && error.contains("found node 7"),
+        "{error}"
+    );
+}
+
+/// Found by `make fuzz` (the gltf target): gltf-json's own validation looked the POSITION
+/// accessor up unchecked and panicked.
+#[test]
+fn a_position_accessor_past_the_last_accessor_is_an_error() {
+    let mut b = Builder::new();
+    let mesh = b.mesh(&TRIANGLE, &[]);
+    b.node(json::Node {
+        mesh: Some(mesh),
+        ..Default::default()
+    });
+    let position = json::validation::Checked::Valid(json::mesh::Semantic::Positions);
+    b.root.meshes[0].primitives[0]
+        .attributes
+        .insert(position, json::Index::new(40));
+    let error = parse_err(&b.glb());
+    assert!(
+        error.contains("POSITION of mesh 0 primitive 0: expected an accessor below")
+            && error.contains("found accessor 40"),
+        "{error}"
+    );
+}
+
 #[test]
 fn an_unsupported_required_extension_is_refused_and_a_used_one_noted() {
     let mut b = Builder::new();

@@ -159,8 +159,10 @@ pub fn read_clips(r: &Reading<'_>, notes: &mut Vec<String>) -> Result<Vec<Clip>,
             .unwrap_or_else(|| format!("animation {}", animation.index()));
         let mut channels = Vec::new();
         let mut skipped_weights = 0;
+        let json = &r.document.as_json().animations[animation.index()];
         for channel in animation.channels() {
-            let property = match channel.target().property() {
+            let label = format!("animation {name} channel {}", channel.index());
+            let property = match target_path(r, &json.channels[channel.index()].target, &label)? {
                 gltf::animation::Property::Translation => Property::Translation,
                 gltf::animation::Property::Rotation => Property::Rotation,
                 gltf::animation::Property::Scale => Property::Scale,
@@ -169,7 +171,6 @@ pub fn read_clips(r: &Reading<'_>, notes: &mut Vec<String>) -> Result<Vec<Clip>,
                     continue;
                 }
             };
-            let label = format!("animation {name} channel {}", channel.index());
             channels.push(read_channel(r, &channel, property, &label)?);
         }
         if skipped_weights > 0 {
@@ -202,6 +203,30 @@ pub fn read_clips(r: &Reading<'_>, notes: &mut Vec<String>) -> Result<Vec<Clip>,
         ));
     }
     Ok(clips)
+}
+
+/// A channel's target path, once its node is known to exist. gltf-json 1.4 validates an
+/// animation's samplers but not its channels' targets, and the `gltf` wrappers unwrap both
+/// (`target().node()`, `target().property()`), so a bad one would panic there: found by
+/// `make fuzz` (the gltf target), checked here first.
+fn target_path(
+    r: &Reading<'_>,
+    target: &gltf::json::animation::Target,
+    label: &str,
+) -> Result<gltf::animation::Property, FormatError> {
+    let nodes = r.document.nodes().len();
+    if target.node.value() >= nodes {
+        return Err(r.error(format!(
+            "{label}: expected a target node below {nodes} (the file has {nodes} nodes), found node {}",
+            target.node.value()
+        )));
+    }
+    match target.path {
+        gltf::json::validation::Checked::Valid(path) => Ok(path),
+        gltf::json::validation::Checked::Invalid => Err(r.error(format!(
+            "{label}: expected a target path of translation, rotation, scale or weights"
+        ))),
+    }
 }
 
 fn read_channel(

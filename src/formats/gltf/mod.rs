@@ -145,6 +145,7 @@ impl GltfAsset {
         // Noted above; the `gltf` crate's validation would refuse them as unsupported.
         root.extensions_required
             .retain(|name| !LOOK_ONLY_EXTENSIONS.contains(&name.as_str()));
+        check_position_accessors(&root, path)?;
         let document = gltf::Document::from_json(root).map_err(|e| {
             FormatError::whole_file(path, format!("the glTF document is not valid: {e}"))
         })?;
@@ -213,6 +214,33 @@ impl GltfAsset {
 }
 
 /// Refuses a required extension marionette does not read; notes the only-used ones.
+/// Every primitive's POSITION accessor exists. gltf-json 1.4's validation looks that accessor
+/// up without a bounds check and panics on one past the end (found by `make fuzz`, the gltf
+/// target), so it is checked before the document is validated.
+fn check_position_accessors(root: &gltf::json::Root, path: &Path) -> Result<(), FormatError> {
+    use gltf::json::mesh::Semantic;
+    use gltf::json::validation::Checked;
+    let accessors = root.accessors.len();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            if let Some(index) = primitive
+                .attributes
+                .get(&Checked::Valid(Semantic::Positions))
+                && index.value() >= accessors
+            {
+                return Err(FormatError::whole_file(
+                    path,
+                    format!(
+                        "POSITION of mesh {m} primitive {p}: expected an accessor below {accessors} (the file has {accessors}), found accessor {}",
+                        index.value()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 fn extension_notes(root: &gltf::json::Root, path: &Path) -> Result<Vec<String>, FormatError> {
     let known = |name: &String| {
         SUPPORTED_EXTENSIONS.contains(&name.as_str())
