@@ -14,6 +14,7 @@
 //! - [`viewer`]: `marionette view`, the character in a window through a swapchain;
 //! - [`export`]: the rigged, animated character as glTF 2.0 for other tools (pure CPU);
 //! - [`files`]: atomic writes and the output-folder lock, below every layer (pure std);
+//! - [`progress`]: the progress bar of the long commands, on a terminal only (indicatif);
 //! - [`batch`]: many render jobs from one manifest, split across tasks (pure CPU and files).
 //!
 //! `docs/architecture.md` walks through the layers.
@@ -28,6 +29,7 @@ pub mod formats;
 pub mod gpu;
 pub mod mesh;
 pub mod profiling;
+pub mod progress;
 pub mod render;
 pub mod rig;
 pub mod skin;
