@@ -152,6 +152,21 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         clock.elapsed().as_secs_f64(),
         args.out.display()
     );
+    if let Some(proportions) = &fit.report.proportions {
+        eprintln!("rig: {}", proportions.line());
+    }
+    if !fit.report.arms_turned.is_empty() {
+        let turns: Vec<String> = fit
+            .report
+            .arms_turned
+            .iter()
+            .map(|(joint, degrees)| format!("about `{joint}` by {degrees:.0} degrees"))
+            .collect();
+        eprintln!(
+            "rig: arms turned to the mesh's pose before fitting again: {}",
+            turns.join(", ")
+        );
+    }
     if globals.verbose > 0 {
         print_figures(fit);
     }
