@@ -129,40 +129,18 @@ mod tests {
     use glam::{DMat4, DQuat, DVec3};
 
     use super::JointHierarchy;
-    use crate::formats::asf::Dof;
     use crate::rig::testing::{Spec, asf, fitted};
     use crate::rig::{JointMapping, LocalPose, Retarget, Rig, RootMotion, RootPlacement, Skeleton};
-
-    const R: &[Dof] = &[Dof::Rx, Dof::Ry, Dof::Rz];
 
     /// root → a → b, plus c off the root; axes and fitted directions all differ from the ASF,
     /// so `A_k` and `C_k` are non-trivial in both modes.
     fn rig(retarget: Retarget) -> Rig {
         let skeleton = Skeleton::from_asf(&asf(&[
-            Spec {
-                name: "a",
-                parent: "root",
-                direction: [1.0, 0.0, 0.0],
-                length: 2.0,
-                axis_degrees: [0.0, 0.0, 20.0],
-                dofs: R,
-            },
-            Spec {
-                name: "b",
-                parent: "a",
-                direction: [1.0, 0.0, 0.0],
-                length: 1.0,
-                axis_degrees: [10.0, 0.0, 0.0],
-                dofs: R,
-            },
-            Spec {
-                name: "c",
-                parent: "root",
-                direction: [0.0, 1.0, 0.0],
-                length: 1.0,
-                axis_degrees: [0.0, 30.0, 0.0],
-                dofs: R,
-            },
+            Spec::bone("a", "root", [1.0, 0.0, 0.0])
+                .length(2.0)
+                .axis([0.0, 0.0, 20.0]),
+            Spec::bone("b", "a", [1.0, 0.0, 0.0]).axis([10.0, 0.0, 0.0]),
+            Spec::bone("c", "root", [0.0, 1.0, 0.0]).axis([0.0, 30.0, 0.0]),
         ]))
         .unwrap();
         let fitted = fitted(&[

@@ -93,156 +93,210 @@ struct Cell {
     lo: [u32; 3],
 }
 
-impl OctreeField {
-    /// Builds the field of `surface` (whose mesh lies in the unit cube).
-    pub fn build(surface: &SurfaceDistance, options: &OctreeOptions) -> OctreeField {
-        let max_depth = options.max_depth.min(DEPTH_LIMIT);
-        // Lattice units per unit length: the half-cell of the deepest level is one unit.
-        let resolution = 1u32 << (max_depth + 1);
-        let to_point =
-            |k: [u32; 3]| DVec3::new(k[0] as f64, k[1] as f64, k[2] as f64) / resolution as f64;
-        let mut figures = OctreeFigures::default();
-        // Per lattice point: the signed distance and the nearest triangle.
-        let mut values: HashMap<u64, (f64, u32), BuildHasherDefault<LatticeHasher>> =
-            HashMap::default();
+/// Per lattice point: the signed distance and the nearest triangle.
+type LatticeValues = HashMap<u64, (f64, u32), BuildHasherDefault<LatticeHasher>>;
 
-        let root_corners: Vec<[u32; 3]> =
-            CORNERS.iter().map(|c| c.map(|x| x * resolution)).collect();
+/// The field while it grows: the nodes so far, every lattice point's value, the figures.
+struct Builder<'s> {
+    surface: &'s SurfaceDistance,
+    threads: usize,
+    tolerance: f64,
+    /// Lattice units per unit length: the half-cell of the deepest level is one unit.
+    resolution: u32,
+    nodes: Vec<Node>,
+    values: LatticeValues,
+    figures: OctreeFigures,
+}
+
+impl Builder<'_> {
+    fn to_point(&self, k: [u32; 3]) -> DVec3 {
+        DVec3::new(k[0] as f64, k[1] as f64, k[2] as f64) / self.resolution as f64
+    }
+
+    /// Evaluates the unit cube's 8 corners into the root node, the first cell to test.
+    fn root(&mut self) -> Cell {
         let mut root = Node {
             children: 0,
             corners: [0.0; 8],
             triangles: [u32::MAX; 8],
         };
-        for (c, &k) in root_corners.iter().enumerate() {
-            let e = surface.evaluate(to_point(k), &[]);
-            figures.exact_evaluations += 1;
-            figures.winding_evaluations += usize::from(e.winding);
+        for (c, corner) in CORNERS.iter().enumerate() {
+            let k = corner.map(|x| x * self.resolution);
+            let e = self.surface.evaluate(self.to_point(k), &[]);
+            self.figures.exact_evaluations += 1;
+            self.figures.winding_evaluations += usize::from(e.winding);
             root.corners[c] = e.value;
             root.triangles[c] = e.triangle;
-            values.insert(key(k), (e.value, e.triangle));
+            self.values.insert(key(k), (e.value, e.triangle));
         }
-        let mut nodes = vec![root];
-        let mut frontier = vec![Cell {
+        self.nodes.push(root);
+        Cell {
             node: 0,
             lo: [0, 0, 0],
-        }];
+        }
+    }
 
-        for level in 0..max_depth {
-            let step = resolution >> level;
-            let half = step / 2;
-            let diagonal = 3f64.sqrt() / f64::from(1u32 << level);
-            let lattice = |cell: &Cell, i: u32, j: u32, k: u32| {
-                [
-                    cell.lo[0] + i * half,
-                    cell.lo[1] + j * half,
-                    cell.lo[2] + k * half,
-                ]
-            };
-            let tested: Vec<Cell> = frontier
-                .iter()
-                .copied()
-                .filter(|cell| {
-                    let outside = nodes[cell.node as usize]
-                        .corners
-                        .iter()
-                        .all(|&v| v > diagonal);
-                    figures.pruned_outside += usize::from(outside);
-                    !outside
-                })
-                .collect();
+    /// The cells of `level` worth testing: a cell whose every corner is farther outside than
+    /// its diagonal holds no surface and stays a leaf.
+    fn prune_outside(&mut self, frontier: &[Cell], level: u32) -> Vec<Cell> {
+        let diagonal = 3f64.sqrt() / f64::from(1u32 << level);
+        let nodes = &self.nodes;
+        let figures = &mut self.figures;
+        frontier
+            .iter()
+            .copied()
+            .filter(|cell| {
+                let outside = nodes[cell.node as usize]
+                    .corners
+                    .iter()
+                    .all(|&v| v > diagonal);
+                figures.pruned_outside += usize::from(outside);
+                !outside
+            })
+            .collect()
+    }
 
-            // The points this level needs and has not seen, each with the corners of the first
-            // cell that asked for it (a deterministic choice: cells are in a fixed order).
-            let mut wanted: Vec<(u64, [u32; 3], usize)> = Vec::new();
-            for (index, cell) in tested.iter().enumerate() {
-                for_each_inner_point(|i, j, k| {
-                    let p = lattice(cell, i, j, k);
-                    let kp = key(p);
-                    if !values.contains_key(&kp) {
-                        wanted.push((kp, p, index));
-                    }
-                });
-            }
-            wanted.sort_by_key(|w| w.0);
-            wanted.dedup_by_key(|w| w.0);
-            let evaluations = parallel_map(&wanted, options.threads, |&(_, p, index)| {
-                let cell = &tested[index];
-                let node = &nodes[cell.node as usize];
-                let known: [Known; 8] = std::array::from_fn(|c| Known {
-                    point: to_point(lattice(
-                        cell,
-                        2 * CORNERS[c][0],
-                        2 * CORNERS[c][1],
-                        2 * CORNERS[c][2],
-                    )),
-                    value: node.corners[c],
-                    triangle: node.triangles[c],
-                });
-                surface.evaluate(to_point(p), &known)
+    /// Evaluates, in parallel, the points the tested cells need and no cell has evaluated yet.
+    fn evaluate_inner_points(&mut self, tested: &[Cell], half: u32) {
+        // The points this level needs and has not seen, each with the corners of the first
+        // cell that asked for it (a deterministic choice: cells are in a fixed order).
+        let mut wanted: Vec<(u64, [u32; 3], usize)> = Vec::new();
+        for (index, cell) in tested.iter().enumerate() {
+            for_each_inner_point(|i, j, k| {
+                let p = lattice(cell, half, i, j, k);
+                let kp = key(p);
+                if !self.values.contains_key(&kp) {
+                    wanted.push((kp, p, index));
+                }
             });
-            for (w, e) in wanted.iter().zip(&evaluations) {
-                values.insert(w.0, (e.value, e.triangle));
-                figures.exact_evaluations += 1;
-                figures.winding_evaluations += usize::from(e.winding);
-            }
+        }
+        wanted.sort_by_key(|w| w.0);
+        wanted.dedup_by_key(|w| w.0);
+        let evaluations = parallel_map(&wanted, self.threads, |&(_, p, index)| {
+            let cell = &tested[index];
+            let node = &self.nodes[cell.node as usize];
+            let known: [Known; 8] = std::array::from_fn(|c| Known {
+                point: self.to_point(lattice(
+                    cell,
+                    half,
+                    2 * CORNERS[c][0],
+                    2 * CORNERS[c][1],
+                    2 * CORNERS[c][2],
+                )),
+                value: node.corners[c],
+                triangle: node.triangles[c],
+            });
+            self.surface.evaluate(self.to_point(p), &known)
+        });
+        for (w, e) in wanted.iter().zip(&evaluations) {
+            self.values.insert(w.0, (e.value, e.triangle));
+            self.figures.exact_evaluations += 1;
+            self.figures.winding_evaluations += usize::from(e.winding);
+        }
+    }
 
-            let mut next = Vec::new();
-            for cell in &tested {
-                let corners = nodes[cell.node as usize].corners;
-                let mut lattice_values = [(0.0, 0u32); 27];
-                let mut worst = 0.0_f64;
-                for k in 0..3u32 {
-                    for j in 0..3u32 {
-                        for i in 0..3u32 {
-                            let v = values[&key(lattice(cell, i, j, k))];
-                            lattice_values[(i + 3 * j + 9 * k) as usize] = v;
-                            let t = DVec3::new(i as f64, j as f64, k as f64) * 0.5;
-                            worst = worst.max((trilinear(&corners, t) - v.0).abs());
-                        }
+    /// Splits every tested cell whose trilinear interpolation misses a point of its 3×3×3
+    /// lattice by more than the tolerance; returns the children, the next level's frontier.
+    fn split(&mut self, tested: &[Cell], half: u32, level: u32) -> Vec<Cell> {
+        let mut next = Vec::new();
+        for cell in tested {
+            let corners = self.nodes[cell.node as usize].corners;
+            let mut lattice_values = [(0.0, 0u32); 27];
+            let mut worst = 0.0_f64;
+            for k in 0..3u32 {
+                for j in 0..3u32 {
+                    for i in 0..3u32 {
+                        let v = self.values[&key(lattice(cell, half, i, j, k))];
+                        lattice_values[(i + 3 * j + 9 * k) as usize] = v;
+                        let t = DVec3::new(i as f64, j as f64, k as f64) * 0.5;
+                        worst = worst.max((trilinear(&corners, t) - v.0).abs());
                     }
                 }
-                if worst <= options.tolerance {
-                    continue;
-                }
-                let first = nodes.len() as u32;
-                nodes[cell.node as usize].children = first;
-                for c in CORNERS {
-                    let child: [(f64, u32); 8] = std::array::from_fn(|d| {
-                        let [i, j, k] = [0, 1, 2].map(|a| c[a] + CORNERS[d][a]);
-                        lattice_values[(i + 3 * j + 9 * k) as usize]
-                    });
-                    let node = nodes.len() as u32;
-                    nodes.push(Node {
-                        children: 0,
-                        corners: child.map(|v| v.0),
-                        triangles: child.map(|v| v.1),
-                    });
-                    next.push(Cell {
-                        node,
-                        lo: [0, 1, 2].map(|a| cell.lo[a] + c[a] * half),
-                    });
-                }
-                figures.depth = figures.depth.max(level + 1);
             }
+            if worst <= self.tolerance {
+                continue;
+            }
+            let first = self.nodes.len() as u32;
+            self.nodes[cell.node as usize].children = first;
+            for c in CORNERS {
+                let child: [(f64, u32); 8] = std::array::from_fn(|d| {
+                    let [i, j, k] = [0, 1, 2].map(|a| c[a] + CORNERS[d][a]);
+                    lattice_values[(i + 3 * j + 9 * k) as usize]
+                });
+                let node = self.nodes.len() as u32;
+                self.nodes.push(Node {
+                    children: 0,
+                    corners: child.map(|v| v.0),
+                    triangles: child.map(|v| v.1),
+                });
+                next.push(Cell {
+                    node,
+                    lo: [0, 1, 2].map(|a| cell.lo[a] + c[a] * half),
+                });
+            }
+            self.figures.depth = self.figures.depth.max(level + 1);
+        }
+        next
+    }
+
+    /// The finished field: its figures counted and its exact points in lattice order.
+    fn finish(mut self) -> OctreeField {
+        self.figures.cells = self.nodes.len();
+        self.figures.leaves = self.nodes.iter().filter(|n| n.children == 0).count();
+        let mut points: Vec<(u64, (f64, u32))> = self.values.into_iter().collect();
+        points.sort_unstable_by_key(|p| p.0);
+        let resolution = self.resolution as f64;
+        let points = points
+            .into_iter()
+            .map(|(k, v)| {
+                let [x, y, z] = unkey(k);
+                (DVec3::new(x as f64, y as f64, z as f64) / resolution, v.0)
+            })
+            .collect();
+        OctreeField {
+            nodes: self.nodes,
+            points,
+            figures: self.figures,
+        }
+    }
+}
+
+/// Lattice point `(i, j, k)` (each 0, 1 or 2) of a cell's 3×3×3 lattice, `half` its half side.
+fn lattice(cell: &Cell, half: u32, i: u32, j: u32, k: u32) -> [u32; 3] {
+    [
+        cell.lo[0] + i * half,
+        cell.lo[1] + j * half,
+        cell.lo[2] + k * half,
+    ]
+}
+
+impl OctreeField {
+    /// Builds the field of `surface` (whose mesh lies in the unit cube), one level at a time:
+    /// drop the cells wholly outside, evaluate the level's new lattice points, split the cells
+    /// that interpolate badly.
+    pub fn build(surface: &SurfaceDistance, options: &OctreeOptions) -> OctreeField {
+        let max_depth = options.max_depth.min(DEPTH_LIMIT);
+        let mut builder = Builder {
+            surface,
+            threads: options.threads,
+            tolerance: options.tolerance,
+            resolution: 1u32 << (max_depth + 1),
+            nodes: Vec::new(),
+            values: HashMap::default(),
+            figures: OctreeFigures::default(),
+        };
+        let mut frontier = vec![builder.root()];
+        for level in 0..max_depth {
+            let half = (builder.resolution >> level) / 2;
+            let tested = builder.prune_outside(&frontier, level);
+            builder.evaluate_inner_points(&tested, half);
+            let next = builder.split(&tested, half, level);
             if next.is_empty() {
                 break;
             }
             frontier = next;
         }
-
-        figures.cells = nodes.len();
-        figures.leaves = nodes.iter().filter(|n| n.children == 0).count();
-        let mut points: Vec<(u64, (f64, u32))> = values.into_iter().collect();
-        points.sort_unstable_by_key(|p| p.0);
-        let points = points
-            .into_iter()
-            .map(|(k, v)| (to_point(unkey(k)), v.0))
-            .collect();
-        OctreeField {
-            nodes,
-            points,
-            figures,
-        }
+        builder.finish()
     }
 
     pub fn figures(&self) -> OctreeFigures {

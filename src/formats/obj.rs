@@ -466,6 +466,9 @@ fn area_weighted_normals(positions: &[DVec3], corners: &[u32]) -> Vec<Option<DVe
     sums.into_iter().map(|n| n.try_normalize()).collect()
 }
 
+/// Loads the mesh in the phases the module comment describes: the index scan, tobj's parse,
+/// the normals, the corner-for-corner match that welds the GPU vertices, and the positions
+/// some face uses.
 fn load(text: &str, path: &Path) -> Result<ObjMesh, FormatError> {
     let Scan {
         positions,
@@ -474,115 +477,19 @@ fn load(text: &str, path: &Path) -> Result<ObjMesh, FormatError> {
         any_corner_has_normal,
         mut warnings,
     } = scan(text, path)?;
-    let internal = |what: String| {
-        FormatError::whole_file(
-            path,
-            format!("internal: tobj and the index scan disagree ({what})"),
-        )
-        .with_hint("please report this file")
-    };
+    let models = tobj_models(text, path)?;
 
-    let options = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ignore_points: true,
-        ignore_lines: true,
-    };
-    // Materials are never used: the loader reports every library as absent (the scan warned).
-    let (models, _materials) = tobj::load_obj_buf(&mut text.as_bytes(), &options, |_| {
-        Err(tobj::LoadError::OpenFileFailed)
-    })
-    .map_err(|e| internal(format!("tobj: {e}")))?;
-
-    let use_file_normals = all_corners_have_normals;
     if any_corner_has_normal && !all_corners_have_normals {
         warnings.push(Warning::whole_file(
             path,
             "some faces have normals and some do not; computed smooth normals for the whole mesh",
         ));
     }
-    let smooth = if use_file_normals {
-        Vec::new()
-    } else {
-        area_weighted_normals(&positions, &corners)
-    };
+    // `None`: every corner has the file's normal, which wins.
+    let smooth = (!all_corners_have_normals).then(|| area_weighted_normals(&positions, &corners));
 
-    let mut vertices: Vec<ObjVertex> = Vec::new();
-    let mut distinct: HashMap<(u32, [u64; 3]), u32> = HashMap::new();
-    let mut indices: Vec<u32> = Vec::with_capacity(corners.len());
-    let mut flat_normals = 0usize;
-    let mut stream = corners.iter();
-    for model in &models {
-        let mesh = &model.mesh;
-        let locals = mesh.positions.len() / 3;
-        // Original position index and GPU vertex of each of tobj's vertices in this model.
-        let mut origin: Vec<Option<u32>> = vec![None; locals];
-        let mut gpu: Vec<Option<u32>> = vec![None; locals];
-        for &local in &mesh.indices {
-            let local = local as usize;
-            let &position = stream
-                .next()
-                .ok_or_else(|| internal("tobj has more corners".into()))?;
-            let slot = origin
-                .get_mut(local)
-                .ok_or_else(|| internal("index past tobj's vertices".into()))?;
-            match *slot {
-                Some(known) if known != position => {
-                    return Err(internal(format!(
-                        "vertex {local} is both position {known} and {position}"
-                    )));
-                }
-                Some(_) => {}
-                None => {
-                    *slot = Some(position);
-                    let ours = positions
-                        .get(position as usize)
-                        .copied()
-                        .ok_or_else(|| internal("position index past the `v` lines".into()))?;
-                    let theirs = DVec3::new(
-                        f64::from(mesh.positions[3 * local]),
-                        f64::from(mesh.positions[3 * local + 1]),
-                        f64::from(mesh.positions[3 * local + 2]),
-                    );
-                    // tobj reads f32: agree to f32 precision.
-                    if (ours - theirs).abs().max_element()
-                        > 1e-6 * ours.abs().max_element().max(1.0)
-                    {
-                        return Err(internal(format!(
-                            "position {position} is {ours} here and {theirs} in tobj"
-                        )));
-                    }
-                    let normal = if use_file_normals {
-                        mesh.normals
-                            .get(3 * local..3 * local + 3)
-                            .map(|n| DVec3::new(n[0].into(), n[1].into(), n[2].into()))
-                            .and_then(DVec3::try_normalize)
-                    } else {
-                        smooth.get(position as usize).copied().flatten()
-                    };
-                    let normal = normal.unwrap_or_else(|| {
-                        flat_normals += 1;
-                        DVec3::Y
-                    });
-                    let key = (position, normal.to_array().map(f64::to_bits));
-                    let next = vertices.len() as u32;
-                    let id = *distinct.entry(key).or_insert_with(|| {
-                        vertices.push(ObjVertex {
-                            position_index: position,
-                            normal,
-                        });
-                        next
-                    });
-                    gpu[local] = Some(id);
-                }
-            }
-            let id = gpu[local].ok_or_else(|| internal("vertex without an id".into()))?;
-            indices.push(id);
-        }
-    }
-    if stream.next().is_some() {
-        return Err(internal("tobj has fewer corners".into()));
-    }
+    let welded = weld(&models, &positions, &corners, smooth.as_deref(), path)?;
+    let flat_normals = welded.flat_normals;
     if flat_normals > 0 {
         warnings.push(Warning::whole_file(
             path,
@@ -596,15 +503,7 @@ fn load(text: &str, path: &Path) -> Result<ObjMesh, FormatError> {
         .chunks_exact(3)
         .map(|t| [t[0], t[1], t[2]])
         .collect();
-    let mut used = vec![false; positions.len()];
-    for &c in &corners {
-        if let Some(u) = used.get_mut(c as usize) {
-            *u = true;
-        }
-    }
-    let referenced: Vec<u32> = (0..positions.len() as u32)
-        .filter(|&i| used[i as usize])
-        .collect();
+    let referenced = referenced_positions(positions.len(), &corners);
     let unused = positions.len() - referenced.len();
     if unused > 0 {
         warnings.push(Warning::whole_file(
@@ -618,10 +517,166 @@ fn load(text: &str, path: &Path) -> Result<ObjMesh, FormatError> {
     Ok(ObjMesh {
         path: path.to_path_buf(),
         positions,
-        vertices,
-        indices,
+        vertices: welded.vertices,
+        indices: welded.indices,
         triangles,
         referenced,
         warnings,
     })
+}
+
+/// A disagreement between tobj and the index scan: a bug in one of them, not in the file.
+fn internal(path: &Path, what: impl std::fmt::Display) -> FormatError {
+    FormatError::whole_file(
+        path,
+        format!("internal: tobj and the index scan disagree ({what})"),
+    )
+    .with_hint("please report this file")
+}
+
+/// tobj's triangulated, single-index models of the text.
+fn tobj_models(text: &str, path: &Path) -> Result<Vec<tobj::Model>, FormatError> {
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    // Materials are never used: the loader reports every library as absent (the scan warned).
+    let (models, _materials) = tobj::load_obj_buf(&mut text.as_bytes(), &options, |_| {
+        Err(tobj::LoadError::OpenFileFailed)
+    })
+    .map_err(|e| internal(path, format!("tobj: {e}")))?;
+    Ok(models)
+}
+
+/// The GPU vertices (one per distinct position and normal) and the triangles into them.
+struct Welded {
+    vertices: Vec<ObjVertex>,
+    indices: Vec<u32>,
+    /// Vertices that had no defined normal and were given +Y.
+    flat_normals: usize,
+    /// (position index, normal bits) → vertex.
+    distinct: HashMap<(u32, [u64; 3]), u32>,
+}
+
+impl Welded {
+    /// The vertex of `position` with `normal`, made on first sight.
+    fn vertex(&mut self, position: u32, normal: Option<DVec3>) -> u32 {
+        let normal = normal.unwrap_or_else(|| {
+            self.flat_normals += 1;
+            DVec3::Y
+        });
+        let key = (position, normal.to_array().map(f64::to_bits));
+        let next = self.vertices.len() as u32;
+        let vertices = &mut self.vertices;
+        *self.distinct.entry(key).or_insert_with(|| {
+            vertices.push(ObjVertex {
+                position_index: position,
+                normal,
+            });
+            next
+        })
+    }
+}
+
+/// Walks tobj's index stream beside the scan's corners, which gives each of tobj's vertices
+/// its original position index (checked against tobj's position), and welds the GPU vertices.
+/// `smooth` holds the computed normals, or is `None` where the file's normals are used.
+fn weld(
+    models: &[tobj::Model],
+    positions: &[DVec3],
+    corners: &[u32],
+    smooth: Option<&[Option<DVec3>]>,
+    path: &Path,
+) -> Result<Welded, FormatError> {
+    let mut welded = Welded {
+        vertices: Vec::new(),
+        indices: Vec::with_capacity(corners.len()),
+        flat_normals: 0,
+        distinct: HashMap::new(),
+    };
+    let mut stream = corners.iter();
+    for model in models {
+        let mesh = &model.mesh;
+        let locals = mesh.positions.len() / 3;
+        // Original position index and GPU vertex of each of tobj's vertices in this model.
+        let mut origin: Vec<Option<u32>> = vec![None; locals];
+        let mut gpu: Vec<Option<u32>> = vec![None; locals];
+        for &local in &mesh.indices {
+            let local = local as usize;
+            let &position = stream
+                .next()
+                .ok_or_else(|| internal(path, "tobj has more corners"))?;
+            let slot = origin
+                .get_mut(local)
+                .ok_or_else(|| internal(path, "index past tobj's vertices"))?;
+            match *slot {
+                Some(known) if known != position => {
+                    return Err(internal(
+                        path,
+                        format!("vertex {local} is both position {known} and {position}"),
+                    ));
+                }
+                Some(_) => {}
+                None => {
+                    *slot = Some(position);
+                    check_position(mesh, local, positions, position, path)?;
+                    let normal = match smooth {
+                        None => mesh
+                            .normals
+                            .get(3 * local..3 * local + 3)
+                            .map(|n| DVec3::new(n[0].into(), n[1].into(), n[2].into()))
+                            .and_then(DVec3::try_normalize),
+                        Some(smooth) => smooth.get(position as usize).copied().flatten(),
+                    };
+                    gpu[local] = Some(welded.vertex(position, normal));
+                }
+            }
+            let id = gpu[local].ok_or_else(|| internal(path, "vertex without an id"))?;
+            welded.indices.push(id);
+        }
+    }
+    if stream.next().is_some() {
+        return Err(internal(path, "tobj has fewer corners"));
+    }
+    Ok(welded)
+}
+
+/// Checks that tobj's vertex `local` sits where the scan's `position` does.
+fn check_position(
+    mesh: &tobj::Mesh,
+    local: usize,
+    positions: &[DVec3],
+    position: u32,
+    path: &Path,
+) -> Result<(), FormatError> {
+    let ours = positions
+        .get(position as usize)
+        .copied()
+        .ok_or_else(|| internal(path, "position index past the `v` lines"))?;
+    let theirs = DVec3::new(
+        f64::from(mesh.positions[3 * local]),
+        f64::from(mesh.positions[3 * local + 1]),
+        f64::from(mesh.positions[3 * local + 2]),
+    );
+    // tobj reads f32: agree to f32 precision.
+    if (ours - theirs).abs().max_element() > 1e-6 * ours.abs().max_element().max(1.0) {
+        return Err(internal(
+            path,
+            format!("position {position} is {ours} here and {theirs} in tobj"),
+        ));
+    }
+    Ok(())
+}
+
+/// Position indices some corner uses, ascending.
+fn referenced_positions(count: usize, corners: &[u32]) -> Vec<u32> {
+    let mut used = vec![false; count];
+    for &c in corners {
+        if let Some(u) = used.get_mut(c as usize) {
+            *u = true;
+        }
+    }
+    (0..count as u32).filter(|&i| used[i as usize]).collect()
 }

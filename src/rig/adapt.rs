@@ -19,6 +19,115 @@ fn unit(v: DVec3) -> Option<DVec3> {
     (length > 0.0 && length.is_finite()).then(|| v / length)
 }
 
+/// The fitted joint at the end of `bone`, if it was not dropped.
+fn joint_of(mapping: &JointMapping, bone: usize) -> Option<usize> {
+    mapping.joint_of_bone.get(bone).copied().flatten()
+}
+
+/// s (docs/math.md eq. (10)): fitted over ASF length, summed over bones with a non-zero
+/// length on both sides.
+fn fitted_scale(
+    skeleton: &Skeleton,
+    fitted: &FittedSkeleton,
+    mapping: &JointMapping,
+    zero: f64,
+) -> Result<f64, RigError> {
+    let mut fitted_sum = 0.0;
+    let mut asf_sum = 0.0;
+    for (k, bone) in skeleton.bones.iter().enumerate().skip(1) {
+        if let Some(j) = joint_of(mapping, k) {
+            let v = fitted_bone(fitted, j);
+            if v.length() > zero && bone.length > 0.0 && unit(bone.direction).is_some() {
+                fitted_sum += v.length();
+                asf_sum += bone.length;
+            }
+        }
+    }
+    if asf_sum <= 0.0 {
+        return Err(RigError::NoScale {
+            path: fitted.path.clone(),
+        });
+    }
+    Ok(fitted_sum / asf_sum)
+}
+
+/// The skeleton adapted both ways, and each bone's turn `A_k`.
+struct Adapted {
+    seed: Skeleton,
+    absolute: Skeleton,
+    adaptation: Vec<DQuat>,
+}
+
+/// Each bone's new length, and for seed its new direction and axis (see [`Rig::adapt`]).
+fn adapt_bones(
+    skeleton: &Skeleton,
+    fitted: &FittedSkeleton,
+    mapping: &JointMapping,
+    zero: f64,
+    scale: f64,
+) -> Result<Adapted, RigError> {
+    let mut seed = skeleton.clone();
+    let mut absolute = skeleton.clone();
+    let mut adaptation = vec![DQuat::IDENTITY; skeleton.len()];
+    for (k, bone) in skeleton.bones.iter().enumerate().skip(1) {
+        let Some(j) = joint_of(mapping, k) else {
+            // Dropped at export: keep direction and axis, follow the parent, scale by s.
+            seed.bones[k].length = bone.length * scale;
+            absolute.bones[k].length = bone.length * scale;
+            continue;
+        };
+        let parent_bone = bone.parent.unwrap_or(0);
+        if joint_of(mapping, parent_bone).is_none() {
+            return Err(RigError::DroppedMidChain {
+                bone: bone.name.clone(),
+                parent: skeleton.bones[parent_bone].name.clone(),
+                joint: j,
+            });
+        }
+        let v = fitted_bone(fitted, j);
+        let length = v.length();
+        seed.bones[k].length = length;
+        absolute.bones[k].length = length;
+        if length <= zero {
+            seed.bones[k].length = 0.0;
+            absolute.bones[k].length = 0.0;
+            continue;
+        }
+        let d_new = v / length;
+        match unit(bone.direction).filter(|_| bone.length > 0.0) {
+            None => {
+                seed.bones[k].direction = d_new;
+                absolute.bones[k].direction = d_new;
+            }
+            Some(d_old) => {
+                // glam handles the antiparallel case with an axis perpendicular to d_old.
+                let a = DQuat::from_rotation_arc(d_old, d_new);
+                adaptation[k] = a;
+                seed.bones[k].axis = (a * bone.axis).normalize();
+                seed.bones[k].direction = d_new;
+            }
+        }
+    }
+    Ok(Adapted {
+        seed,
+        absolute,
+        adaptation,
+    })
+}
+
+/// Auto (docs/math.md §4.4): seed while every turn is small, absolute otherwise.
+fn resolve_auto(retarget: Retarget, adaptation: &[DQuat]) -> Retarget {
+    let largest_turn = adaptation
+        .iter()
+        .map(|a| crate::rig::fk::quat_angle(*a))
+        .fold(0.0, f64::max);
+    match retarget {
+        Retarget::Auto if largest_turn.to_degrees() <= AUTO_SEED_MAX_DEGREES => Retarget::Seed,
+        Retarget::Auto => Retarget::Absolute,
+        other => other,
+    }
+}
+
 impl Rig {
     /// Adapts `skeleton` to `fitted` through `mapping` (docs/math.md §4).
     ///
@@ -39,81 +148,14 @@ impl Rig {
         check_fitted(fitted)?;
         let n = skeleton.len();
         let zero = ZERO_LENGTH_FRACTION * fitted_size(fitted);
-        let joint_of = |bone: usize| mapping.joint_of_bone.get(bone).copied().flatten();
-
-        // s (docs/math.md eq. (10)): over bones with a non-zero length on both sides.
-        let mut fitted_sum = 0.0;
-        let mut asf_sum = 0.0;
-        for (k, bone) in skeleton.bones.iter().enumerate().skip(1) {
-            if let Some(j) = joint_of(k) {
-                let v = fitted_bone(fitted, j);
-                if v.length() > zero && bone.length > 0.0 && unit(bone.direction).is_some() {
-                    fitted_sum += v.length();
-                    asf_sum += bone.length;
-                }
-            }
-        }
-        if asf_sum <= 0.0 {
-            return Err(RigError::NoScale {
-                path: fitted.path.clone(),
-            });
-        }
-        let scale = fitted_sum / asf_sum;
-
-        let mut seed = skeleton.clone();
-        let mut absolute = skeleton.clone();
-        let mut adaptation = vec![DQuat::IDENTITY; n];
-        for (k, bone) in skeleton.bones.iter().enumerate().skip(1) {
-            let Some(j) = joint_of(k) else {
-                // Dropped at export: keep direction and axis, follow the parent, scale by s.
-                seed.bones[k].length = bone.length * scale;
-                absolute.bones[k].length = bone.length * scale;
-                continue;
-            };
-            let parent_bone = bone.parent.unwrap_or(0);
-            if joint_of(parent_bone).is_none() {
-                return Err(RigError::DroppedMidChain {
-                    bone: bone.name.clone(),
-                    parent: skeleton.bones[parent_bone].name.clone(),
-                    joint: j,
-                });
-            }
-            let v = fitted_bone(fitted, j);
-            let length = v.length();
-            seed.bones[k].length = length;
-            absolute.bones[k].length = length;
-            if length <= zero {
-                seed.bones[k].length = 0.0;
-                absolute.bones[k].length = 0.0;
-                continue;
-            }
-            let d_new = v / length;
-            match unit(bone.direction).filter(|_| bone.length > 0.0) {
-                None => {
-                    seed.bones[k].direction = d_new;
-                    absolute.bones[k].direction = d_new;
-                }
-                Some(d_old) => {
-                    // glam handles the antiparallel case with an axis perpendicular to d_old.
-                    let a = DQuat::from_rotation_arc(d_old, d_new);
-                    adaptation[k] = a;
-                    seed.bones[k].axis = (a * bone.axis).normalize();
-                    seed.bones[k].direction = d_new;
-                }
-            }
-        }
-
-        // Auto (docs/math.md §4.4): seed while every turn is small, absolute otherwise.
-        let largest_turn = adaptation
-            .iter()
-            .map(|a| crate::rig::fk::quat_angle(*a))
-            .fold(0.0, f64::max);
+        let scale = fitted_scale(skeleton, fitted, mapping, zero)?;
+        let Adapted {
+            seed,
+            absolute,
+            adaptation,
+        } = adapt_bones(skeleton, fitted, mapping, zero, scale)?;
         let chosen_by_auto = retarget == Retarget::Auto;
-        let retarget = match retarget {
-            Retarget::Auto if largest_turn.to_degrees() <= AUTO_SEED_MAX_DEGREES => Retarget::Seed,
-            Retarget::Auto => Retarget::Absolute,
-            other => other,
-        };
+        let retarget = resolve_auto(retarget, &adaptation);
         let rest_root = fitted
             .joints
             .first()

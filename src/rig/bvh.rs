@@ -116,46 +116,82 @@ struct Source {
     radians: bool,
 }
 
+/// The ASF bones as they are made, with where each bone's AMC values come from.
+#[derive(Default)]
+struct AcclaimBones {
+    bones: Vec<AsfBone>,
+    sources: Vec<Vec<Source>>,
+    root_children: Vec<usize>,
+    names: Vec<String>,
+}
+
+impl AcclaimBones {
+    /// `wanted`, or `wanted_2`, `wanted_3`, … when a bone already has the name.
+    fn unique(&mut self, wanted: String) -> String {
+        let mut name = wanted.clone();
+        let mut n = 2;
+        while self.names.contains(&name) {
+            name = format!("{wanted}_{n}");
+            n += 1;
+        }
+        self.names.push(name.clone());
+        name
+    }
+
+    /// Adds `bone` under its parent (or the root) and returns its index.
+    fn push(&mut self, bone: AsfBone, source: Vec<Source>) -> usize {
+        let index = self.bones.len();
+        match bone.parent {
+            Some(p) => self.bones[p].children.push(index),
+            None => self.root_children.push(index),
+        }
+        self.bones.push(bone);
+        self.sources.push(source);
+        index
+    }
+}
+
 /// A BVH as an ASF skeleton and its AMC motion (frame `i` of the BVH is AMC frame `i + 1`).
 /// `meters_per_unit` sets the ASF `:units length` (`None`: [`guess_meters_per_unit`]).
 /// The warnings say what the Acclaim model cannot hold (a joint whose position channels move).
 pub fn acclaim_from_bvh(bvh: &Bvh, meters_per_unit: Option<f64>) -> (Asf, Amc) {
     let unit = meters_per_unit.unwrap_or_else(|| guess_meters_per_unit(bvh).0);
-    let mut bones: Vec<AsfBone> = Vec::new();
-    let mut sources: Vec<Vec<Source>> = Vec::new();
-    let mut root_children: Vec<usize> = Vec::new();
+    let made = acclaim_bones(bvh);
+    let (root, root_sources) = acclaim_root(&bvh.joints[0]);
+    let frames = amc_frames(bvh, &root_sources, &made.sources);
+    let asf = Asf {
+        path: bvh.path.clone(),
+        name: acclaim_name(&bvh.joints[0].name),
+        units: Units {
+            mass: 1.0,
+            length: METRES_PER_INCH / unit,
+            angle: AngleUnit::Degrees,
+        },
+        root,
+        bones: made.bones,
+        root_children: made.root_children,
+        warnings: moving_joint_warnings(bvh),
+    };
+    let amc = Amc {
+        path: bvh.path.clone(),
+        angle: AngleUnit::Degrees,
+        frames,
+        warnings: Vec::new(),
+    };
+    (asf, amc)
+}
+
+/// One ASF bone per non-root BVH joint, along the joint's principal child, plus a connector
+/// bone wherever a joint does not start where its parent's bone ends.
+fn acclaim_bones(bvh: &Bvh) -> AcclaimBones {
+    let mut made = AcclaimBones::default();
     // Per BVH joint, its ASF bone (`None` for the root).
     let mut bone_of: Vec<Option<usize>> = vec![None; bvh.joints.len()];
-    let mut names: Vec<String> = Vec::new();
-    let mut unique = |wanted: String| -> String {
-        let mut name = wanted.clone();
-        let mut n = 2;
-        while names.contains(&name) {
-            name = format!("{wanted}_{n}");
-            n += 1;
-        }
-        names.push(name.clone());
-        name
-    };
     let principal = |j: &BvhJoint| -> DVec3 {
         match j.children.first() {
             Some(&c) => bvh.joints[c].offset,
             None => j.end_site.unwrap_or(DVec3::ZERO),
         }
-    };
-    let push = |bones: &mut Vec<AsfBone>,
-                sources: &mut Vec<Vec<Source>>,
-                root_children: &mut Vec<usize>,
-                bone: AsfBone,
-                source: Vec<Source>| {
-        let index = bones.len();
-        match bone.parent {
-            Some(p) => bones[p].children.push(index),
-            None => root_children.push(index),
-        }
-        bones.push(bone);
-        sources.push(source);
-        index
     };
     for (j, joint) in bvh.joints.iter().enumerate().skip(1) {
         let parent_joint = joint.parent.unwrap_or(0);
@@ -169,72 +205,56 @@ pub fn acclaim_from_bvh(bvh: &Bvh, meters_per_unit: Option<f64>) -> (Asf, Amc) {
         let parent = if gap == DVec3::ZERO {
             parent_bone
         } else {
-            let name = unique(format!(
+            let name = made.unique(format!(
                 "{}-{}",
                 acclaim_name(&bvh.joints[parent_joint].name),
                 acclaim_name(&joint.name)
             ));
             let connector = segment_bone(name, gap, parent_bone, Vec::new(), joint.line);
-            Some(push(
-                &mut bones,
-                &mut sources,
-                &mut root_children,
-                connector,
-                Vec::new(),
-            ))
+            Some(made.push(connector, Vec::new()))
         };
-        // BVH lists `Zrotation Yrotation Xrotation` for R = Rz Ry Rx (the last listed turns
-        // first); an ASF dof list names the first-applied first (docs/math.md eq. (2)).
-        let rotations: Vec<(Channel, usize)> = joint
-            .channels
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| c.is_rotation())
-            .map(|(i, c)| (*c, joint.first_value + i))
-            .rev()
-            .collect();
-        let dofs = rotations
-            .iter()
-            .filter_map(|(c, _)| rotation_dof(*c))
-            .collect();
-        let source = rotations
-            .iter()
-            .map(|&(_, value)| Source {
-                value,
-                minus: 0.0,
-                radians: true,
-            })
-            .collect();
-        let bone = segment_bone(
-            unique(acclaim_name(&joint.name)),
-            principal(joint),
-            parent,
-            dofs,
-            joint.line,
-        );
-        bone_of[j] = Some(push(
-            &mut bones,
-            &mut sources,
-            &mut root_children,
-            bone,
-            source,
-        ));
+        let (dofs, source) = rotation_sources(joint);
+        let name = made.unique(acclaim_name(&joint.name));
+        let bone = segment_bone(name, principal(joint), parent, dofs, joint.line);
+        bone_of[j] = Some(made.push(bone, source));
     }
-    let (root, root_sources) = acclaim_root(&bvh.joints[0]);
-    let asf = Asf {
-        path: bvh.path.clone(),
-        name: acclaim_name(&bvh.joints[0].name),
-        units: Units {
-            mass: 1.0,
-            length: METRES_PER_INCH / unit,
-            angle: AngleUnit::Degrees,
-        },
-        root,
-        bones,
-        root_children,
-        warnings: moving_joint_warnings(bvh),
-    };
-    let frames = (0..bvh.frame_count())
+    made
+}
+
+/// A joint's rotation dofs in ASF order and the frame values they read.
+fn rotation_sources(joint: &BvhJoint) -> (Vec<Dof>, Vec<Source>) {
+    // BVH lists `Zrotation Yrotation Xrotation` for R = Rz Ry Rx (the last listed turns
+    // first); an ASF dof list names the first-applied first (docs/math.md eq. (2)).
+    let rotations: Vec<(Channel, usize)> = joint
+        .channels
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.is_rotation())
+        .map(|(i, c)| (*c, joint.first_value + i))
+        .rev()
+        .collect();
+    let dofs = rotations
+        .iter()
+        .filter_map(|(c, _)| rotation_dof(*c))
+        .collect();
+    let source = rotations
+        .iter()
+        .map(|&(_, value)| Source {
+            value,
+            minus: 0.0,
+            radians: true,
+        })
+        .collect();
+    (dofs, source)
+}
+
+/// The AMC frames: each BVH frame line read through the root's and the bones' sources.
+fn amc_frames(
+    bvh: &Bvh,
+    root_sources: &[Option<Source>],
+    sources: &[Vec<Source>],
+) -> Vec<AmcFrame> {
+    (0..bvh.frame_count())
         .map(|i| {
             let values = bvh.frame(i);
             let read = |s: &Source| {
@@ -242,7 +262,7 @@ pub fn acclaim_from_bvh(bvh: &Bvh, meters_per_unit: Option<f64>) -> (Asf, Amc) {
                 if s.radians { v * PI / 180.0 } else { v }
             };
             let mut root = [0.0; 6];
-            for (slot, source) in root.iter_mut().zip(&root_sources) {
+            for (slot, source) in root.iter_mut().zip(root_sources) {
                 *slot = source.as_ref().map_or(0.0, read);
             }
             AmcFrame {
@@ -255,14 +275,7 @@ pub fn acclaim_from_bvh(bvh: &Bvh, meters_per_unit: Option<f64>) -> (Asf, Amc) {
                     .collect(),
             }
         })
-        .collect();
-    let amc = Amc {
-        path: bvh.path.clone(),
-        angle: AngleUnit::Degrees,
-        frames,
-        warnings: Vec::new(),
-    };
-    (asf, amc)
+        .collect()
 }
 
 /// A bone without an axis turn running along `vector` (direction +y when it has no length).

@@ -412,29 +412,16 @@ pub fn quat_angle(q: DQuat) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::formats::asf::Dof;
     use crate::rig::retarget::RootMotion;
     use crate::rig::testing::{Spec, asf, small_humanoid};
     use std::f64::consts::FRAC_PI_2;
 
     fn chain(axis_degrees: [f64; 3]) -> Rig {
         let asf = asf(&[
-            Spec {
-                name: "a",
-                parent: "root",
-                direction: [1.0, 0.0, 0.0],
-                length: 2.0,
-                axis_degrees,
-                dofs: &[Dof::Rx, Dof::Ry, Dof::Rz],
-            },
-            Spec {
-                name: "b",
-                parent: "a",
-                direction: [1.0, 0.0, 0.0],
-                length: 1.0,
-                axis_degrees: [0.0; 3],
-                dofs: &[Dof::Rx, Dof::Ry, Dof::Rz],
-            },
+            Spec::bone("a", "root", [1.0, 0.0, 0.0])
+                .length(2.0)
+                .axis(axis_degrees),
+            Spec::bone("b", "a", [1.0, 0.0, 0.0]),
         ]);
         Rig::unadapted(&Skeleton::from_asf(&asf).unwrap())
     }

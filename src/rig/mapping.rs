@@ -6,7 +6,7 @@ use std::path::Path;
 
 use glam::DVec3;
 
-use crate::formats::pinocchio::{FittedSkeleton, JointMap};
+use crate::formats::pinocchio::{FittedSkeleton, JointMap, JointMapEntry};
 use crate::rig::RigError;
 use crate::rig::skeleton::Skeleton;
 
@@ -146,57 +146,7 @@ impl JointMapping {
         let mut joint_of_bone: Vec<Option<usize>> = vec![None; skeleton.len()];
         for entry in &map.entries {
             let j = entry.joint;
-            if j >= joints {
-                return Err(error(
-                    j,
-                    format!(
-                        "expected a joint index below {joints} (the joints of {}), found {j}",
-                        fitted.path.display()
-                    ),
-                ));
-            }
-            let Some(bone) = skeleton.bone_index(&entry.bone_name) else {
-                return Err(error(
-                    j,
-                    format!(
-                        "expected a bone of {}, found `{}`",
-                        skeleton.path.display(),
-                        entry.bone_name
-                    ),
-                ));
-            };
-            if (j == 0) != (bone == 0) {
-                return Err(error(
-                    j,
-                    format!(
-                        "joint 0 and only joint 0 is `root`, found `{}`",
-                        entry.bone_name
-                    ),
-                ));
-            }
-            if let (Some(map_id), Some(asf_id)) = (entry.bone_id, skeleton.bones[bone].id)
-                && map_id != asf_id
-            {
-                return Err(error(
-                    j,
-                    format!(
-                        "bone `{}` has id {asf_id} in the ASF, the map says {map_id}",
-                        entry.bone_name
-                    ),
-                ));
-            }
-            if entry.parent != fitted.joints[j].parent {
-                return Err(error(
-                    j,
-                    format!(
-                        "the map gives parent {}, {} gives parent {}: one of the two files changed \
-                         since they were written together",
-                        show_parent(entry.parent),
-                        fitted.path.display(),
-                        show_parent(fitted.joints[j].parent)
-                    ),
-                ));
-            }
+            let bone = entry_bone(skeleton, fitted, entry).map_err(|detail| error(j, detail))?;
             if bone_of_joint[j].is_some() {
                 return Err(error(j, "the joint is listed twice".into()));
             }
@@ -352,6 +302,53 @@ impl JointMapping {
         mapping.check_hierarchy(skeleton, fitted, None)?;
         Ok(mapping)
     }
+}
+/// The skeleton bone a joint map entry names, once the entry agrees with the fitted skeleton
+/// and the ASF; otherwise what disagrees.
+fn entry_bone(
+    skeleton: &Skeleton,
+    fitted: &FittedSkeleton,
+    entry: &JointMapEntry,
+) -> Result<usize, String> {
+    let j = entry.joint;
+    let joints = fitted.joints.len();
+    if j >= joints {
+        return Err(format!(
+            "expected a joint index below {joints} (the joints of {}), found {j}",
+            fitted.path.display()
+        ));
+    }
+    let Some(bone) = skeleton.bone_index(&entry.bone_name) else {
+        return Err(format!(
+            "expected a bone of {}, found `{}`",
+            skeleton.path.display(),
+            entry.bone_name
+        ));
+    };
+    if (j == 0) != (bone == 0) {
+        return Err(format!(
+            "joint 0 and only joint 0 is `root`, found `{}`",
+            entry.bone_name
+        ));
+    }
+    if let (Some(map_id), Some(asf_id)) = (entry.bone_id, skeleton.bones[bone].id)
+        && map_id != asf_id
+    {
+        return Err(format!(
+            "bone `{}` has id {asf_id} in the ASF, the map says {map_id}",
+            entry.bone_name
+        ));
+    }
+    if entry.parent != fitted.joints[j].parent {
+        return Err(format!(
+            "the map gives parent {}, {} gives parent {}: one of the two files changed \
+                 since they were written together",
+            show_parent(entry.parent),
+            fitted.path.display(),
+            show_parent(fitted.joints[j].parent)
+        ));
+    }
+    Ok(bone)
 }
 
 fn show_parent(parent: Option<usize>) -> String {
@@ -766,13 +763,7 @@ mod tests {
         });
         bones.push(8); // lhand
         let map = map_of(&skeleton, &fitted, &bones);
-        let error = JointMapping::from_joint_map(
-            &skeleton,
-            &fitted,
-            &read_back(&map),
-            Path::new("map.txt"),
-        )
-        .unwrap_err();
+        let error = read_back_error(&skeleton, &fitted, &map);
         // The last entry gives lhand without larm: joint `last`, on line last + 3 (after the
         // two comment lines that write() puts first).
         let last = bones.len() - 1;
@@ -825,19 +816,19 @@ mod tests {
         JointMap::parse(&map.write(), Path::new("map.txt")).unwrap()
     }
 
+    /// The error of mapping through `map` read back from its file.
+    fn read_back_error(skeleton: &Skeleton, fitted: &FittedSkeleton, map: &JointMap) -> RigError {
+        JointMapping::from_joint_map(skeleton, fitted, &read_back(map), Path::new("map.txt"))
+            .unwrap_err()
+    }
+
     #[test]
     fn a_joint_map_error_names_the_line_of_the_entry() {
         let skeleton = skeleton();
         let (fitted, bones) = exported(&skeleton, &[]);
         let mut map = map_of(&skeleton, &fitted, &bones);
         map.entries[3].bone_name = "tail".into();
-        let error = JointMapping::from_joint_map(
-            &skeleton,
-            &fitted,
-            &read_back(&map),
-            Path::new("map.txt"),
-        )
-        .unwrap_err();
+        let error = read_back_error(&skeleton, &fitted, &map);
         // write() puts two comment lines first: entry 3 is on line 6.
         assert!(
             error
@@ -854,13 +845,7 @@ mod tests {
         // Joints 1 and 2 swap bones: each then sits under the other's parent.
         bones.swap(1, 2);
         let map = map_of(&skeleton, &fitted, &bones);
-        let error = JointMapping::from_joint_map(
-            &skeleton,
-            &fitted,
-            &read_back(&map),
-            Path::new("map.txt"),
-        )
-        .unwrap_err();
+        let error = read_back_error(&skeleton, &fitted, &map);
         let RigError::JointMap { line, joint, .. } = &error else {
             panic!("expected a joint map error, got {error}");
         };

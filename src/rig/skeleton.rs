@@ -103,6 +103,98 @@ pub fn euler_fixed_axes(angles: DVec3, order: &[Axis; 3]) -> DQuat {
     c
 }
 
+/// Every parent index names another bone of the file.
+fn check_parents(asf: &Asf) -> Result<(), RigError> {
+    let n = asf.bones.len();
+    for (index, bone) in asf.bones.iter().enumerate() {
+        if let Some(parent) = bone.parent
+            && (parent >= n || parent == index)
+        {
+            return Err(RigError::InvalidHierarchy {
+                path: asf.path.clone(),
+                bone: bone.name.clone(),
+                detail: format!("parent index {parent} is not another of the {n} bones"),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The ASF bones parents before children, bonedata order when the file already has it, and
+/// each ASF bone's skeleton index (the root is skeleton bone 0). Passes over the bones in file
+/// order, placing each once its parent is placed; a pass that places none finds a cycle.
+fn parents_first(asf: &Asf) -> Result<(Vec<usize>, Vec<Option<usize>>), RigError> {
+    let n = asf.bones.len();
+    let mut skeleton_index: Vec<Option<usize>> = vec![None; n];
+    let mut order: Vec<usize> = Vec::with_capacity(n);
+    while order.len() < n {
+        let before = order.len();
+        for (index, bone) in asf.bones.iter().enumerate() {
+            if skeleton_index[index].is_some() {
+                continue;
+            }
+            let parent_placed = match bone.parent {
+                None => true,
+                Some(parent) => skeleton_index[parent].is_some(),
+            };
+            if parent_placed {
+                skeleton_index[index] = Some(order.len() + 1);
+                order.push(index);
+            }
+        }
+        if order.len() == before {
+            let stuck = asf
+                .bones
+                .iter()
+                .enumerate()
+                .find(|(index, _)| skeleton_index[*index].is_none())
+                .map(|(_, bone)| bone.name.clone())
+                .unwrap_or_default();
+            return Err(RigError::InvalidHierarchy {
+                path: asf.path.clone(),
+                bone: stuck,
+                detail: "the hierarchy has a cycle: the bone is not reachable from root".into(),
+            });
+        }
+    }
+    Ok((order, skeleton_index))
+}
+
+/// The root's rotation channels and, for x, y, z, the index of its translation among the 6
+/// AMC root values.
+fn root_channels(asf: &Asf) -> (Vec<RotationChannel>, [Option<usize>; 3]) {
+    let mut rotation = Vec::new();
+    let mut translation = [None; 3];
+    for (value, dof) in asf.root.order.iter().enumerate() {
+        match dof {
+            Dof::Tx => translation[0] = Some(value),
+            Dof::Ty => translation[1] = Some(value),
+            Dof::Tz => translation[2] = Some(value),
+            Dof::Rx => rotation.push(RotationChannel { axis: 0, value }),
+            Dof::Ry => rotation.push(RotationChannel { axis: 1, value }),
+            Dof::Rz => rotation.push(RotationChannel { axis: 2, value }),
+            Dof::L => {}
+        }
+    }
+    (rotation, translation)
+}
+
+/// A bone's rotation dofs with the index of each among its AMC values.
+fn rotation_channels(dofs: &[Dof]) -> Vec<RotationChannel> {
+    dofs.iter()
+        .enumerate()
+        .filter_map(|(value, dof)| {
+            let axis = match dof {
+                Dof::Rx => 0,
+                Dof::Ry => 1,
+                Dof::Rz => 2,
+                _ => return None,
+            };
+            Some(RotationChannel { axis, value })
+        })
+        .collect()
+}
+
 /// The ASF skeleton: bone 0 is the root, then the ASF bones with parents before children
 /// (bonedata order whenever the file already has that property, as CMU's files do).
 #[derive(Clone, Debug)]
@@ -125,69 +217,11 @@ impl Skeleton {
     /// Builds the model from a parsed ASF (docs/math.md §1). The root's `orientation` is not
     /// used (CMU files have it zero and the ASF reader warns otherwise): `G_root = M_root`.
     pub fn from_asf(asf: &Asf) -> Result<Skeleton, RigError> {
-        let n = asf.bones.len();
-        for (index, bone) in asf.bones.iter().enumerate() {
-            if let Some(parent) = bone.parent
-                && (parent >= n || parent == index)
-            {
-                return Err(RigError::InvalidHierarchy {
-                    path: asf.path.clone(),
-                    bone: bone.name.clone(),
-                    detail: format!("parent index {parent} is not another of the {n} bones"),
-                });
-            }
-        }
+        check_parents(asf)?;
+        let (order, skeleton_index) = parents_first(asf)?;
+        let (root_rotation, root_translation_channels) = root_channels(asf);
 
-        // Parents before children; bonedata order when the file already has it. Passes over
-        // the bones in file order, placing each once its parent is placed.
-        let mut skeleton_index: Vec<Option<usize>> = vec![None; n];
-        let mut order: Vec<usize> = Vec::with_capacity(n);
-        while order.len() < n {
-            let before = order.len();
-            for (index, bone) in asf.bones.iter().enumerate() {
-                if skeleton_index[index].is_some() {
-                    continue;
-                }
-                let parent_placed = match bone.parent {
-                    None => true,
-                    Some(parent) => skeleton_index[parent].is_some(),
-                };
-                if parent_placed {
-                    skeleton_index[index] = Some(order.len() + 1);
-                    order.push(index);
-                }
-            }
-            if order.len() == before {
-                let stuck = asf
-                    .bones
-                    .iter()
-                    .enumerate()
-                    .find(|(index, _)| skeleton_index[*index].is_none())
-                    .map(|(_, bone)| bone.name.clone())
-                    .unwrap_or_default();
-                return Err(RigError::InvalidHierarchy {
-                    path: asf.path.clone(),
-                    bone: stuck,
-                    detail: "the hierarchy has a cycle: the bone is not reachable from root".into(),
-                });
-            }
-        }
-
-        let mut root_rotation = Vec::new();
-        let mut root_translation_channels = [None; 3];
-        for (value, dof) in asf.root.order.iter().enumerate() {
-            match dof {
-                Dof::Tx => root_translation_channels[0] = Some(value),
-                Dof::Ty => root_translation_channels[1] = Some(value),
-                Dof::Tz => root_translation_channels[2] = Some(value),
-                Dof::Rx => root_rotation.push(RotationChannel { axis: 0, value }),
-                Dof::Ry => root_rotation.push(RotationChannel { axis: 1, value }),
-                Dof::Rz => root_rotation.push(RotationChannel { axis: 2, value }),
-                Dof::L => {}
-            }
-        }
-
-        let mut bones = Vec::with_capacity(n + 1);
+        let mut bones = Vec::with_capacity(order.len() + 1);
         bones.push(Bone {
             name: "root".to_string(),
             id: Some(0),
@@ -205,20 +239,6 @@ impl Skeleton {
                 None => 0,
                 Some(p) => skeleton_index[p].unwrap_or(0),
             };
-            let rotation_channels = asf_bone
-                .dofs
-                .iter()
-                .enumerate()
-                .filter_map(|(value, dof)| {
-                    let axis = match dof {
-                        Dof::Rx => 0,
-                        Dof::Ry => 1,
-                        Dof::Rz => 2,
-                        _ => return None,
-                    };
-                    Some(RotationChannel { axis, value })
-                })
-                .collect();
             bones.push(Bone {
                 name: asf_bone.name.clone(),
                 id: asf_bone.id,
@@ -228,7 +248,7 @@ impl Skeleton {
                 direction: asf_bone.direction,
                 length: asf_bone.length,
                 axis: euler_fixed_axes(asf_bone.axis, &asf_bone.axis_order),
-                rotation_channels,
+                rotation_channels: rotation_channels(&asf_bone.dofs),
             });
         }
         // Children in bonedata order (the order siblings are exported and matched in).
@@ -351,22 +371,8 @@ mod tests {
     #[test]
     fn dofs_compose_in_file_order_first_token_first() {
         let asf = asf(&[
-            Spec {
-                name: "a",
-                parent: "root",
-                direction: [1.0, 0.0, 0.0],
-                length: 1.0,
-                axis_degrees: [0.0; 3],
-                dofs: &[Dof::Rx, Dof::Ry, Dof::Rz],
-            },
-            Spec {
-                name: "b",
-                parent: "a",
-                direction: [1.0, 0.0, 0.0],
-                length: 1.0,
-                axis_degrees: [0.0; 3],
-                dofs: &[Dof::Rz, Dof::Rx],
-            },
+            Spec::bone("a", "root", [1.0, 0.0, 0.0]),
+            Spec::bone("b", "a", [1.0, 0.0, 0.0]).dofs(&[Dof::Rz, Dof::Rx]),
         ]);
         let skeleton = Skeleton::from_asf(&asf).unwrap();
         // rx ry rz = (90°, 0, 90°): Rz * Ry * Rx takes +y to +z.

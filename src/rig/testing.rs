@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use glam::DVec3;
 
-use crate::formats::asf::{AngleUnit, Asf, AsfBone, AsfRoot, Axis, Dof, Units};
+use crate::formats::asf::{Asf, AsfBone, AsfRoot, Axis, Dof, Units};
 use crate::formats::pinocchio::{FittedJoint, FittedSkeleton};
 
 /// One bone: name, parent name (`root` for the root), direction, length, `axis` in degrees
@@ -84,17 +84,8 @@ pub fn asf(specs: &[Spec]) -> Asf {
     Asf {
         path: PathBuf::from("test.asf"),
         name: "test".to_string(),
-        units: Units {
-            mass: 1.0,
-            length: 0.45,
-            angle: AngleUnit::Degrees,
-        },
-        root: AsfRoot {
-            order: vec![Dof::Tx, Dof::Ty, Dof::Tz, Dof::Rx, Dof::Ry, Dof::Rz],
-            axis: [Axis::X, Axis::Y, Axis::Z],
-            position: DVec3::ZERO,
-            orientation: DVec3::ZERO,
-        },
+        units: Units::cmu(),
+        root: AsfRoot::cmu_at_origin(),
         bones,
         root_children,
         warnings: Vec::new(),
@@ -118,87 +109,30 @@ pub fn fitted(joints: &[([f64; 3], Option<usize>)]) -> FittedSkeleton {
 /// A small humanoid-like tree: two legs of two bones, a spine with a head and two arms.
 /// Bonedata order; every bone points along a distinct direction.
 pub fn small_humanoid() -> Asf {
-    const R: &[Dof] = &[Dof::Rx, Dof::Ry, Dof::Rz];
     asf(&[
-        Spec {
-            name: "lfemur",
-            parent: "root",
-            direction: [0.3, -1.0, 0.0],
-            length: 4.0,
-            axis_degrees: [0.0, 0.0, 20.0],
-            dofs: R,
-        },
-        Spec {
-            name: "ltibia",
-            parent: "lfemur",
-            direction: [0.0, -1.0, 0.0],
-            length: 4.0,
-            axis_degrees: [0.0, 0.0, 20.0],
-            dofs: &[Dof::Rx],
-        },
-        Spec {
-            name: "rfemur",
-            parent: "root",
-            direction: [-0.3, -1.0, 0.0],
-            length: 4.0,
-            axis_degrees: [0.0, 0.0, -20.0],
-            dofs: R,
-        },
-        Spec {
-            name: "rtibia",
-            parent: "rfemur",
-            direction: [0.0, -1.0, 0.0],
-            length: 4.0,
-            axis_degrees: [0.0, 0.0, -20.0],
-            dofs: &[Dof::Rx],
-        },
-        Spec {
-            name: "spine",
-            parent: "root",
-            direction: [0.0, 1.0, 0.0],
-            length: 3.0,
-            axis_degrees: [0.0, 0.0, 0.0],
-            dofs: R,
-        },
-        Spec {
-            name: "head",
-            parent: "spine",
-            direction: [0.0, 1.0, 0.1],
-            length: 1.0,
-            axis_degrees: [0.0, 0.0, 0.0],
-            dofs: R,
-        },
-        Spec {
-            name: "larm",
-            parent: "spine",
-            direction: [1.0, 0.0, 0.0],
-            length: 3.0,
-            axis_degrees: [180.0, -30.0, -90.0],
-            dofs: R,
-        },
-        Spec {
-            name: "lhand",
-            parent: "larm",
-            direction: [1.0, 0.0, 0.0],
-            length: 1.0,
-            axis_degrees: [0.0, 90.0, 90.0],
-            dofs: R,
-        },
-        Spec {
-            name: "rarm",
-            parent: "spine",
-            direction: [-1.0, 0.0, 0.0],
-            length: 3.0,
-            axis_degrees: [180.0, 30.0, 90.0],
-            dofs: R,
-        },
-        Spec {
-            name: "rhand",
-            parent: "rarm",
-            direction: [-1.0, 0.0, 0.0],
-            length: 1.0,
-            axis_degrees: [0.0, -90.0, -90.0],
-            dofs: R,
-        },
+        Spec::bone("lfemur", "root", [0.3, -1.0, 0.0])
+            .length(4.0)
+            .axis([0.0, 0.0, 20.0]),
+        Spec::bone("ltibia", "lfemur", [0.0, -1.0, 0.0])
+            .length(4.0)
+            .axis([0.0, 0.0, 20.0])
+            .dofs(&[Dof::Rx]),
+        Spec::bone("rfemur", "root", [-0.3, -1.0, 0.0])
+            .length(4.0)
+            .axis([0.0, 0.0, -20.0]),
+        Spec::bone("rtibia", "rfemur", [0.0, -1.0, 0.0])
+            .length(4.0)
+            .axis([0.0, 0.0, -20.0])
+            .dofs(&[Dof::Rx]),
+        Spec::bone("spine", "root", [0.0, 1.0, 0.0]).length(3.0),
+        Spec::bone("head", "spine", [0.0, 1.0, 0.1]),
+        Spec::bone("larm", "spine", [1.0, 0.0, 0.0])
+            .length(3.0)
+            .axis([180.0, -30.0, -90.0]),
+        Spec::bone("lhand", "larm", [1.0, 0.0, 0.0]).axis([0.0, 90.0, 90.0]),
+        Spec::bone("rarm", "spine", [-1.0, 0.0, 0.0])
+            .length(3.0)
+            .axis([180.0, 30.0, 90.0]),
+        Spec::bone("rhand", "rarm", [-1.0, 0.0, 0.0]).axis([0.0, -90.0, -90.0]),
     ])
 }

@@ -130,6 +130,18 @@ pub struct Units {
     pub angle: AngleUnit,
 }
 
+impl Units {
+    /// The units the CMU files declare (`mass 1.0`, `length 0.45`, `angle deg`): what a
+    /// skeleton marionette builds itself says, so that it reads like the files it sits beside.
+    pub fn cmu() -> Units {
+        Units {
+            mass: 1.0,
+            length: 0.45,
+            angle: AngleUnit::Degrees,
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct AsfRoot {
     /// The 6 root channels in AMC value order, e.g. `[Tx, Ty, Tz, Rx, Ry, Rz]`.
@@ -139,6 +151,18 @@ pub struct AsfRoot {
     pub position: DVec3,
     /// Radians.
     pub orientation: DVec3,
+}
+
+impl AsfRoot {
+    /// A root at the origin with CMU's channel order (`TX TY TZ RX RY RZ`, axis XYZ).
+    pub fn cmu_at_origin() -> AsfRoot {
+        AsfRoot {
+            order: vec![Dof::Tx, Dof::Ty, Dof::Tz, Dof::Rx, Dof::Ry, Dof::Rz],
+            axis: [Axis::X, Axis::Y, Axis::Z],
+            position: DVec3::ZERO,
+            orientation: DVec3::ZERO,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]

@@ -375,6 +375,8 @@ impl<'p> Parser<'p> {
         Ok(())
     }
 
+    /// A line inside `:bonedata`: `begin` opens a bone, a number continues its `limits`, `end`
+    /// closes it, and any other keyword sets one of its fields (`bone_keyword`).
     fn bone_line(&mut self, key: &str, rest: &[&str], line: usize) -> Result<(), FormatError> {
         let lower = key.to_ascii_lowercase();
         let Some(mut bone) = self.open_bone.take() else {
@@ -403,6 +405,25 @@ impl<'p> Parser<'p> {
             return Ok(());
         }
         bone.in_limits = false;
+        if lower == "end" {
+            let finished = self.finish_bone(bone)?;
+            self.bones.push(finished);
+            return Ok(());
+        }
+        self.bone_keyword(&mut bone, key, &lower, rest, line)?;
+        self.open_bone = Some(bone);
+        Ok(())
+    }
+
+    /// One field of the open bone; each may appear once.
+    fn bone_keyword(
+        &mut self,
+        bone: &mut BoneDraft,
+        key: &str,
+        lower: &str,
+        rest: &[&str],
+        line: usize,
+    ) -> Result<(), FormatError> {
         let duplicate = |first: Option<usize>| -> Result<(), FormatError> {
             match first {
                 Some(first) => Err(FormatError::at(
@@ -415,7 +436,7 @@ impl<'p> Parser<'p> {
                 None => Ok(()),
             }
         };
-        match lower.as_str() {
+        match lower {
             "begin" => {
                 return Err(self.error(
                     line,
@@ -424,11 +445,6 @@ impl<'p> Parser<'p> {
                         bone.line
                     ),
                 ));
-            }
-            "end" => {
-                let finished = self.finish_bone(bone)?;
-                self.bones.push(finished);
-                return Ok(());
             }
             "id" => {
                 duplicate(bone.id.map(|(_, l)| l))?;
@@ -446,56 +462,16 @@ impl<'p> Parser<'p> {
             }
             "length" => {
                 duplicate(bone.length.map(|(_, l)| l))?;
-                let token = self.one_value("length", rest, line)?;
-                let length = parse_magnitude(token, self.path, line, "a bone length")?;
-                if length < 0.0 {
-                    return Err(self.error(
-                        line,
-                        format!(
-                            "expected a bone length of 0 or more, found {}",
-                            quote(token)
-                        ),
-                    ));
-                }
-                bone.length = Some((length, line));
+                bone.length = Some((self.bone_length(rest, line)?, line));
             }
             "axis" => {
                 duplicate(bone.axis.map(|(_, _, l)| l))?;
-                if rest.len() < 4 {
-                    return Err(self.error(
-                        line,
-                        format!(
-                            "expected 3 angles and an order after `axis` (e.g. `axis 0 0 20 XYZ`), found {} values",
-                            rest.len()
-                        ),
-                    ));
-                }
-                let angles = self.vector("axis", &rest[..3], line)?;
-                let order = self.axis_order("axis", &rest[3..].concat(), line)?;
+                let (angles, order) = self.bone_axis(rest, line)?;
                 bone.axis = Some((angles, order, line));
             }
             "dof" => {
                 duplicate(bone.dofs.as_ref().map(|(_, l)| *l))?;
-                let mut dofs = Vec::with_capacity(rest.len().min(7));
-                for token in rest {
-                    let dof = Dof::parse(token).ok_or_else(|| {
-                        self.error(
-                            line,
-                            format!(
-                                "expected a dof (rx ry rz tx ty tz l), found {}",
-                                quote(token)
-                            ),
-                        )
-                    })?;
-                    if dofs.contains(&dof) {
-                        return Err(self.error(
-                            line,
-                            format!("expected each dof once, found {} twice", quote(token)),
-                        ));
-                    }
-                    dofs.push(dof);
-                }
-                bone.dofs = Some((dofs, line));
+                bone.dofs = Some((self.dof_list(rest, line)?, line));
             }
             "limits" => {
                 duplicate(bone.limits.as_ref().map(|(_, l)| *l))?;
@@ -522,8 +498,63 @@ impl<'p> Parser<'p> {
                 );
             }
         }
-        self.open_bone = Some(bone);
         Ok(())
+    }
+
+    /// `length L`, with L ≥ 0.
+    fn bone_length(&self, rest: &[&str], line: usize) -> Result<f64, FormatError> {
+        let token = self.one_value("length", rest, line)?;
+        let length = parse_magnitude(token, self.path, line, "a bone length")?;
+        if length < 0.0 {
+            return Err(self.error(
+                line,
+                format!(
+                    "expected a bone length of 0 or more, found {}",
+                    quote(token)
+                ),
+            ));
+        }
+        Ok(length)
+    }
+
+    /// `axis AX AY AZ ORDER`: three angles, then the order (which may be split into letters).
+    fn bone_axis(&self, rest: &[&str], line: usize) -> Result<(DVec3, [Axis; 3]), FormatError> {
+        if rest.len() < 4 {
+            return Err(self.error(
+                line,
+                format!(
+                    "expected 3 angles and an order after `axis` (e.g. `axis 0 0 20 XYZ`), found {} values",
+                    rest.len()
+                ),
+            ));
+        }
+        let angles = self.vector("axis", &rest[..3], line)?;
+        let order = self.axis_order("axis", &rest[3..].concat(), line)?;
+        Ok((angles, order))
+    }
+
+    /// `dof rx ry …`: each dof once, in AMC value order.
+    fn dof_list(&self, rest: &[&str], line: usize) -> Result<Vec<Dof>, FormatError> {
+        let mut dofs = Vec::with_capacity(rest.len().min(7));
+        for token in rest {
+            let dof = Dof::parse(token).ok_or_else(|| {
+                self.error(
+                    line,
+                    format!(
+                        "expected a dof (rx ry rz tx ty tz l), found {}",
+                        quote(token)
+                    ),
+                )
+            })?;
+            if dofs.contains(&dof) {
+                return Err(self.error(
+                    line,
+                    format!("expected each dof once, found {} twice", quote(token)),
+                ));
+            }
+            dofs.push(dof);
+        }
+        Ok(dofs)
     }
 
     fn finish_bone(&mut self, bone: BoneDraft) -> Result<BoneDraft, FormatError> {

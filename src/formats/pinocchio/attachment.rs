@@ -6,10 +6,11 @@ use std::path::{Path, PathBuf};
 use crate::formats::error::{FormatError, Warning};
 use crate::formats::obj::ObjMesh;
 use crate::formats::text::{
-    FileKind, hint_wrong_kind, last_line, numbered_lines, parse_finite, quote, read_text,
+    FileKind, hint_wrong_kind, numbered_lines, parse_finite, quote, read_text,
 };
 
 use super::fitted::FittedSkeleton;
+use super::no_records;
 
 /// Negative weights down to this are rounding noise and read as 0; below it they are an error.
 /// Pinocchio rounds to 4 decimals, so its own noise is under 5e-5.
@@ -166,6 +167,13 @@ impl OffSums {
     }
 }
 
+/// Tiny negative weights read as 0, for the one summary warning.
+#[derive(Default)]
+struct Clamped {
+    count: usize,
+    first_line: usize,
+}
+
 fn parse_attachment(text: &str, path: &Path, joints: usize) -> Result<Attachment, FormatError> {
     if joints < 2 {
         return Err(FormatError::whole_file(
@@ -178,13 +186,11 @@ fn parse_attachment(text: &str, path: &Path, joints: usize) -> Result<Attachment
     let bones = joints - 1;
     // Grows with the input, never with the declared joint count.
     let mut weights = Vec::new();
-    let mut clamped = 0usize;
-    let mut first_clamped = 0usize;
+    let mut clamped = Clamped::default();
     let mut blank_since: Option<usize> = None;
     let mut off_sums = OffSums::default();
     for (line, raw) in numbered_lines(text) {
-        let mut tokens = raw.split_ascii_whitespace().peekable();
-        if tokens.peek().is_none() {
+        if raw.split_ascii_whitespace().next().is_none() {
             blank_since.get_or_insert(line);
             continue;
         }
@@ -196,45 +202,7 @@ fn parse_attachment(text: &str, path: &Path, joints: usize) -> Result<Attachment
             ));
         }
         let start = weights.len();
-        let mut count = 0usize;
-        for token in tokens.by_ref() {
-            count += 1;
-            if count > bones {
-                break;
-            }
-            // The message is only formatted on failure: this loop runs once per weight.
-            let mut w = match token.parse::<f64>() {
-                Ok(w) if w.is_finite() => w,
-                _ => parse_finite(token, path, line, &format!("weight {count}"))?,
-            };
-            if w < 0.0 {
-                if w < -NEGATIVE_WEIGHT_TOLERANCE {
-                    return Err(FormatError::at(
-                        path,
-                        line,
-                        format!(
-                            "expected weight {count} to be 0 or more, found {}",
-                            quote(token)
-                        ),
-                    ));
-                }
-                if clamped == 0 {
-                    first_clamped = line;
-                }
-                clamped += 1;
-                w = 0.0;
-            }
-            weights.push(w);
-        }
-        if count != bones {
-            // Only on failure: count the rest, so the message gives the row's real width.
-            let found = count + tokens.count();
-            return Err(FormatError::at(
-                path,
-                line,
-                format!("expected {bones} weights (joints - 1) in each row, found {found}"),
-            ));
-        }
+        read_row(raw, bones, path, line, &mut weights, &mut clamped)?;
         // Plausibility (docs/formats.md, "Plausibility"): a row's sum must be finite, or
         // skinning divides by infinity and the vertex collapses to the origin. An all-zero row
         // is Pinocchio's "no bone visible" and is bound to the nearest bone later
@@ -255,18 +223,80 @@ fn parse_attachment(text: &str, path: &Path, joints: usize) -> Result<Attachment
         }
     }
     if weights.is_empty() {
+        return Err(no_records(text, path, "rows of weights"));
+    }
+    Ok(Attachment {
+        path: path.to_path_buf(),
+        bones,
+        weights,
+        warnings: summary_warnings(path, &clamped, &off_sums),
+    })
+}
+
+/// Appends one row of exactly `bones` finite weights, tiny negatives read as 0.
+fn read_row(
+    raw: &str,
+    bones: usize,
+    path: &Path,
+    line: usize,
+    weights: &mut Vec<f64>,
+    clamped: &mut Clamped,
+) -> Result<(), FormatError> {
+    let mut tokens = raw.split_ascii_whitespace();
+    let mut count = 0usize;
+    for token in tokens.by_ref() {
+        count += 1;
+        if count > bones {
+            break;
+        }
+        // The message is only formatted on failure: this loop runs once per weight.
+        let mut w = match token.parse::<f64>() {
+            Ok(w) if w.is_finite() => w,
+            _ => parse_finite(token, path, line, &format!("weight {count}"))?,
+        };
+        if w < 0.0 {
+            if w < -NEGATIVE_WEIGHT_TOLERANCE {
+                return Err(FormatError::at(
+                    path,
+                    line,
+                    format!(
+                        "expected weight {count} to be 0 or more, found {}",
+                        quote(token)
+                    ),
+                ));
+            }
+            if clamped.count == 0 {
+                clamped.first_line = line;
+            }
+            clamped.count += 1;
+            w = 0.0;
+        }
+        weights.push(w);
+    }
+    if count != bones {
+        // Only on failure: count the rest, so the message gives the row's real width.
+        let found = count + tokens.count();
         return Err(FormatError::at(
             path,
-            last_line(text),
-            "expected rows of weights, found none",
+            line,
+            format!("expected {bones} weights (joints - 1) in each row, found {found}"),
         ));
     }
+    Ok(())
+}
+
+/// One warning for the clamped negatives and one for the renormalised rows, each pointing at
+/// the first such line.
+fn summary_warnings(path: &Path, clamped: &Clamped, off_sums: &OffSums) -> Vec<Warning> {
     let mut warnings = Vec::new();
-    if clamped > 0 {
+    if clamped.count > 0 {
         warnings.push(Warning::at(
             path,
-            first_clamped,
-            format!("read {clamped} tiny negative weights as 0 (the first on this line)"),
+            clamped.first_line,
+            format!(
+                "read {} tiny negative weights as 0 (the first on this line)",
+                clamped.count
+            ),
         ));
     }
     if off_sums.rows > 0 {
@@ -283,12 +313,7 @@ fn parse_attachment(text: &str, path: &Path, joints: usize) -> Result<Attachment
             ),
         ));
     }
-    Ok(Attachment {
-        path: path.to_path_buf(),
-        bones,
-        weights,
-        warnings,
-    })
+    warnings
 }
 
 /// Pinocchio's exact format: each weight rounded to 4 decimals, printed like C++'s default

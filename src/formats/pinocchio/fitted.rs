@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 
 use crate::formats::error::FormatError;
-use crate::formats::text::{FileKind, hint_wrong_kind, last_line, number, read_text};
+use crate::formats::text::{FileKind, hint_wrong_kind, number, read_text};
 
-use super::{content_lines, index_in_order, parent_index, position};
+use super::{index_in_order, no_records, parent_index, position, records};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct FittedJoint {
@@ -38,27 +38,18 @@ impl FittedSkeleton {
 
 fn parse_fitted(text: &str, path: &Path) -> Result<FittedSkeleton, FormatError> {
     let mut joints = Vec::new();
-    for (line, tokens) in content_lines(text) {
-        if tokens.len() != 5 {
-            return Err(FormatError::at(
-                path,
-                line,
-                format!(
-                    "expected 5 values `index x y z parent`, found {}",
-                    tokens.len()
-                ),
-            ));
-        }
+    for record in records(text, path, "index x y z parent") {
+        let (line, tokens) = record?;
         index_in_order(tokens[0], joints.len(), path, line)?;
         let position = position(&tokens[1..4], path, line)?;
         let parent = parent_index(tokens[4], joints.len(), path, line)?;
         joints.push(FittedJoint { position, parent });
     }
     if joints.is_empty() {
-        return Err(FormatError::at(
+        return Err(no_records(
+            text,
             path,
-            last_line(text),
-            "expected joints (`index x y z parent` lines), found none",
+            "joints (`index x y z parent` lines)",
         ));
     }
     Ok(FittedSkeleton {

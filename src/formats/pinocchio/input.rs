@@ -7,9 +7,9 @@ use std::path::Path;
 use glam::DVec3;
 
 use crate::formats::error::FormatError;
-use crate::formats::text::{FileKind, hint_wrong_kind, last_line, number, quote};
+use crate::formats::text::{FileKind, hint_wrong_kind, number, quote};
 
-use super::{content_lines, position};
+use super::{no_records, position, records};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct InputJoint {
@@ -54,17 +54,8 @@ pub fn parse_input_skeleton(text: &str, path: &Path) -> Result<Vec<InputJoint>, 
 fn parse_input(text: &str, path: &Path) -> Result<Vec<InputJoint>, FormatError> {
     let mut joints: Vec<InputJoint> = Vec::new();
     let mut index: HashMap<String, usize> = HashMap::new();
-    for (line, tokens) in content_lines(text) {
-        if tokens.len() != 5 {
-            return Err(FormatError::at(
-                path,
-                line,
-                format!(
-                    "expected 5 values `name x y z parentName`, found {}",
-                    tokens.len()
-                ),
-            ));
-        }
+    for record in records(text, path, "name x y z parentName") {
+        let (line, tokens) = record?;
         let name = tokens[0];
         let position = position(&tokens[1..4], path, line)?;
         let parent_name = tokens[4];
@@ -119,10 +110,10 @@ fn parse_input(text: &str, path: &Path) -> Result<Vec<InputJoint>, FormatError> 
         });
     }
     if joints.is_empty() {
-        return Err(FormatError::at(
+        return Err(no_records(
+            text,
             path,
-            last_line(text),
-            "expected joints (`name x y z parentName` lines), found none",
+            "joints (`name x y z parentName` lines)",
         ));
     }
     Ok(joints)

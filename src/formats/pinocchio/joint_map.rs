@@ -4,9 +4,9 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use crate::formats::error::FormatError;
-use crate::formats::text::{FileKind, hint_wrong_kind, last_line, parse_integer, quote, read_text};
+use crate::formats::text::{FileKind, hint_wrong_kind, parse_integer, quote, read_text};
 
-use super::{content_lines, index_in_order, parent_index};
+use super::{index_in_order, no_records, parent_index, records};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointMapEntry {
@@ -85,17 +85,8 @@ impl JointMap {
 fn parse_joint_map(text: &str, path: &Path) -> Result<JointMap, FormatError> {
     let mut entries: Vec<JointMapEntry> = Vec::new();
     let mut lines = Vec::new();
-    for (line, tokens) in content_lines(text) {
-        if tokens.len() != 4 {
-            return Err(FormatError::at(
-                path,
-                line,
-                format!(
-                    "expected 4 values `joint bone_name bone_id parent`, found {}",
-                    tokens.len()
-                ),
-            ));
-        }
+    for record in records(text, path, "joint bone_name bone_id parent") {
+        let (line, tokens) = record?;
         let joint = entries.len();
         index_in_order(tokens[0], joint, path, line)?;
         let bone_name = tokens[1];
@@ -131,10 +122,10 @@ fn parse_joint_map(text: &str, path: &Path) -> Result<JointMap, FormatError> {
         lines.push(line);
     }
     if entries.is_empty() {
-        return Err(FormatError::at(
+        return Err(no_records(
+            text,
             path,
-            last_line(text),
-            "expected joint map lines (`joint bone_name bone_id parent`), found none",
+            "joint map lines (`joint bone_name bone_id parent`)",
         ));
     }
     Ok(JointMap { entries, lines })

@@ -19,7 +19,9 @@ use std::path::Path;
 use glam::DVec3;
 
 use super::error::FormatError;
-use super::text::{numbered_lines, parse_integer, parse_magnitude, quote, strip_comment};
+use super::text::{
+    last_line, numbered_lines, parse_integer, parse_magnitude, quote, strip_comment,
+};
 
 /// Lines of a Pinocchio-style text file that hold something: `#` comments and blank lines
 /// are skipped.
@@ -28,6 +30,36 @@ fn content_lines(text: &str) -> impl Iterator<Item = (usize, Vec<&str>)> {
         let tokens: Vec<&str> = strip_comment(raw).split_ascii_whitespace().collect();
         (!tokens.is_empty()).then_some((line, tokens))
     })
+}
+
+/// The content lines of a file of one record per line laid out as `layout` (e.g. `index x y
+/// z parent`): each must hold as many values as `layout` names.
+fn records<'t>(
+    text: &'t str,
+    path: &'t Path,
+    layout: &'t str,
+) -> impl Iterator<Item = Result<(usize, Vec<&'t str>), FormatError>> + 't {
+    let width = layout.split_ascii_whitespace().count();
+    content_lines(text).map(move |(line, tokens)| {
+        if tokens.len() == width {
+            Ok((line, tokens))
+        } else {
+            Err(FormatError::at(
+                path,
+                line,
+                format!("expected {width} values `{layout}`, found {}", tokens.len()),
+            ))
+        }
+    })
+}
+
+/// The error of a file that holds no records, at its last line: "expected `what`, found none".
+fn no_records(text: &str, path: &Path, what: &str) -> FormatError {
+    FormatError::at(
+        path,
+        last_line(text),
+        format!("expected {what}, found none"),
+    )
 }
 
 /// A parent index: `-1` (none) or an earlier joint.
