@@ -249,8 +249,16 @@ impl ComputeSkin {
                 .dst_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE),
         )]);
         rec.bind_compute_pipeline(&self.pipeline);
-        rec.bind_compute_descriptor_sets(&self.pipeline_layout, 0, &[self.set], &[offset as u32]);
-        rec.bind_compute_descriptor_sets(
+        let compute = vk::PipelineBindPoint::COMPUTE;
+        rec.bind_descriptor_sets_at(
+            compute,
+            &self.pipeline_layout,
+            0,
+            &[self.set],
+            &[offset as u32],
+        );
+        rec.bind_descriptor_sets_at(
+            compute,
             &self.pipeline_layout,
             PALETTE_SET,
             &[self.palettes.set()],

@@ -28,21 +28,11 @@ pub fn begin_pass(rec: &Recorder<'_>, target: &RenderTarget, clear: [f32; 4]) {
             .subresource_range(subresource_range(vk::ImageAspectFlags::COLOR)),
         // Depth: the previous frame's depth writes must finish before this frame clears it
         // (write-after-write); old contents are discarded.
-        vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS)
-            .src_access_mask(vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE)
-            .dst_stage_mask(
-                vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
-                    | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-            )
-            .dst_access_mask(
-                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ
-                    | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
-            )
-            .old_layout(vk::ImageLayout::UNDEFINED)
-            .new_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-            .image(target.depth.raw())
-            .subresource_range(subresource_range(vk::ImageAspectFlags::DEPTH)),
+        depth_clear_barrier(
+            target.depth.raw(),
+            vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+            vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+        ),
     ];
     let color_attachments = [vk::RenderingAttachmentInfo::default()
         .image_view(target.color.view())
@@ -56,6 +46,31 @@ pub fn begin_pass(rec: &Recorder<'_>, target: &RenderTarget, clear: [f32; 4]) {
         cleared_depth_attachment(target.depth.view(), vk::AttachmentStoreOp::DONT_CARE);
     rec.image_barriers(&barriers);
     rec.begin_rendering(extent, &color_attachments, &depth_attachment);
+}
+
+/// The barrier before a pass clears the depth image `depth`: once `after`'s `access` is done,
+/// the depth tests (early and late) may read and write it. Old contents are discarded
+/// (UNDEFINED): the pass clears them. The caller's comment names the hazard `after` orders.
+pub fn depth_clear_barrier(
+    depth: vk::Image,
+    after: vk::PipelineStageFlags2,
+    access: vk::AccessFlags2,
+) -> vk::ImageMemoryBarrier2<'static> {
+    vk::ImageMemoryBarrier2::default()
+        .src_stage_mask(after)
+        .src_access_mask(access)
+        .dst_stage_mask(
+            vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
+                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+        )
+        .dst_access_mask(
+            vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ
+                | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+        )
+        .old_layout(vk::ImageLayout::UNDEFINED)
+        .new_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+        .image(depth)
+        .subresource_range(subresource_range(vk::ImageAspectFlags::DEPTH))
 }
 
 /// A depth attachment in `DEPTH_ATTACHMENT_OPTIMAL`, cleared to 1 (the far plane) at the start

@@ -116,7 +116,7 @@ impl<'a> Recorder<'a> {
         sets: &[vk::DescriptorSet],
         dynamic_offsets: &[u32],
     ) {
-        self.bind_sets_at(
+        self.bind_descriptor_sets_at(
             vk::PipelineBindPoint::GRAPHICS,
             layout,
             first_set,
@@ -125,24 +125,8 @@ impl<'a> Recorder<'a> {
         );
     }
 
-    /// `bind_descriptor_sets` for the compute pipelines.
-    pub fn bind_compute_descriptor_sets(
-        &self,
-        layout: &PipelineLayout,
-        first_set: u32,
-        sets: &[vk::DescriptorSet],
-        dynamic_offsets: &[u32],
-    ) {
-        self.bind_sets_at(
-            vk::PipelineBindPoint::COMPUTE,
-            layout,
-            first_set,
-            sets,
-            dynamic_offsets,
-        );
-    }
-
-    fn bind_sets_at(
+    /// `bind_descriptor_sets` at any bind point (the compute pipelines' among them).
+    pub fn bind_descriptor_sets_at(
         &self,
         bind_point: vk::PipelineBindPoint,
         layout: &PipelineLayout,

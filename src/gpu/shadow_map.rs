@@ -9,7 +9,7 @@ use ash::vk;
 use super::context::Context;
 use super::error::{GpuError, GpuResult, VkCall};
 use super::image::{Image, subresource_range};
-use super::pass::cleared_depth_attachment;
+use super::pass::{cleared_depth_attachment, depth_clear_barrier};
 use super::recorder::Recorder;
 
 /// The layout the map is sampled in, between its pass and the next frame's.
@@ -126,21 +126,11 @@ impl ShadowMap {
         // slot's) sampling it, or nothing. Those reads must finish before the pass overwrites it
         // (write-after-read: an execution dependency, no access to make visible); then the
         // depth tests may read and write. Old contents are discarded (UNDEFINED): the pass clears.
-        let barrier = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::FRAGMENT_SHADER)
-            .src_access_mask(vk::AccessFlags2::NONE)
-            .dst_stage_mask(
-                vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
-                    | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-            )
-            .dst_access_mask(
-                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ
-                    | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
-            )
-            .old_layout(vk::ImageLayout::UNDEFINED)
-            .new_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-            .image(self.depth.raw())
-            .subresource_range(subresource_range(vk::ImageAspectFlags::DEPTH))];
+        let barrier = [depth_clear_barrier(
+            self.depth.raw(),
+            vk::PipelineStageFlags2::FRAGMENT_SHADER,
+            vk::AccessFlags2::NONE,
+        )];
         // The map is kept (STORE): the main pass samples it.
         let depth = cleared_depth_attachment(self.depth.view(), vk::AttachmentStoreOp::STORE);
         rec.image_barriers(&barrier);

@@ -10,12 +10,11 @@ use gpu_allocator::MemoryLocation;
 
 use super::encoding::Encoding;
 use super::layout::{PaletteLayout, offset_alignment};
-use super::{PaletteSpec, UploadStrategy};
+use super::{FrameBinding, PaletteSpec, UploadStrategy};
 use crate::gpu::buffer::Buffer;
 use crate::gpu::context::Context;
 use crate::gpu::descriptor::BufferSet;
 use crate::gpu::error::{GpuError, GpuResult};
-use crate::gpu::pipeline::PipelineLayout;
 use crate::gpu::recorder::Recorder;
 
 pub(super) struct DevicePalette {
@@ -75,56 +74,49 @@ impl DevicePalette {
         self.sets.layout()
     }
 
-    /// Before the transfer overwrites frame slot `frame`'s region: the vertex shaders of the
-    /// frame that last read it (two frames ago) must be done (write-after-read). The host's
-    /// fence wait already ordered that submission before this one; the barrier states the
-    /// hazard on the queue itself, which is what synchronization validation checks.
-    pub(super) fn before_transfer(
+    /// Records `transfer`, which writes frame slot `frame`'s region (`instances` palettes) at
+    /// `transfer_stage`, between the two barriers it needs.
+    pub(super) fn transfer(
         &self,
         rec: &Recorder<'_>,
         frame: u32,
         instances: u32,
         transfer_stage: vk::PipelineStageFlags2,
-    ) {
-        let barrier = [vk::BufferMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::VERTEX_SHADER)
-            .src_access_mask(vk::AccessFlags2::NONE)
-            .dst_stage_mask(transfer_stage)
-            .dst_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .buffer(self.buffer.raw())
-            .offset(self.layout.offset(frame, 0))
-            .size(self.layout.frame_span(instances))];
-        rec.buffer_barriers(&barrier);
+        transfer: impl FnOnce() -> GpuResult<()>,
+    ) -> GpuResult<()> {
+        let region = |barrier: vk::BufferMemoryBarrier2<'static>| {
+            barrier
+                .buffer(self.buffer.raw())
+                .offset(self.layout.offset(frame, 0))
+                .size(self.layout.frame_span(instances))
+        };
+        // Before the transfer overwrites the region: the vertex shaders of the frame that last
+        // read it (two frames ago) must be done (write-after-read). The host's fence wait
+        // already ordered that submission before this one; the barrier states the hazard on
+        // the queue itself, which is what synchronization validation checks.
+        rec.buffer_barriers(&[region(
+            vk::BufferMemoryBarrier2::default()
+                .src_stage_mask(vk::PipelineStageFlags2::VERTEX_SHADER)
+                .src_access_mask(vk::AccessFlags2::NONE)
+                .dst_stage_mask(transfer_stage)
+                .dst_access_mask(vk::AccessFlags2::TRANSFER_WRITE),
+        )]);
+        transfer()?;
+        // After the transfer: its writes must be visible to this frame's vertex shaders'
+        // uniform reads (read-after-write).
+        rec.buffer_barriers(&[region(
+            vk::BufferMemoryBarrier2::default()
+                .src_stage_mask(transfer_stage)
+                .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+                .dst_stage_mask(vk::PipelineStageFlags2::VERTEX_SHADER)
+                .dst_access_mask(vk::AccessFlags2::UNIFORM_READ),
+        )]);
+        Ok(())
     }
 
-    /// After the transfer: its writes must be visible to this frame's vertex shaders' uniform
-    /// reads (read-after-write).
-    pub(super) fn after_transfer(
-        &self,
-        rec: &Recorder<'_>,
-        frame: u32,
-        instances: u32,
-        transfer_stage: vk::PipelineStageFlags2,
-    ) {
-        let barrier = [vk::BufferMemoryBarrier2::default()
-            .src_stage_mask(transfer_stage)
-            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::VERTEX_SHADER)
-            .dst_access_mask(vk::AccessFlags2::UNIFORM_READ)
-            .buffer(self.buffer.raw())
-            .offset(self.layout.offset(frame, 0))
-            .size(self.layout.frame_span(instances))];
-        rec.buffer_barriers(&barrier);
-    }
-
-    pub(super) fn bind_instance(
-        &self,
-        rec: &Recorder<'_>,
-        layout: &PipelineLayout,
-        frame: u32,
-        instance: u32,
-    ) {
-        let offset = self.layout.offset(frame, instance) as u32;
-        rec.bind_descriptor_sets(layout, self.spec.set, &[self.sets.set()], &[offset]);
+    pub(super) fn bind_instance(&self, at: FrameBinding<'_>, instance: u32) {
+        let offset = self.layout.offset(at.frame, instance) as u32;
+        at.rec
+            .bind_descriptor_sets(at.layout, self.spec.set, &[self.sets.set()], &[offset]);
     }
 }

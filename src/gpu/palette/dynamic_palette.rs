@@ -11,12 +11,10 @@ use ash::vk;
 use glam::Mat4;
 
 use super::layout::{PaletteLayout, offset_alignment};
-use super::{Palette, PaletteSource, PaletteSpec};
+use super::{FrameBinding, Palette, PaletteSource, PaletteSpec};
 use crate::gpu::context::Context;
 use crate::gpu::descriptor::BufferSet;
 use crate::gpu::error::{GpuError, GpuResult};
-use crate::gpu::pipeline::PipelineLayout;
-use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
 
 pub(super) struct DynamicPalette {
@@ -78,10 +76,6 @@ impl PaletteSource for DynamicPalette {
         self.palette
     }
 
-    fn vertex_shader(&self) -> &'static [u8] {
-        self.palette.properties().shader
-    }
-
     fn set_layout(&self) -> vk::DescriptorSetLayout {
         self.sets.layout()
     }
@@ -96,15 +90,10 @@ impl PaletteSource for DynamicPalette {
         self.ring.flush_slices(first, instances)
     }
 
-    fn bind_instance(
-        &self,
-        rec: &Recorder<'_>,
-        layout: &PipelineLayout,
-        frame: u32,
-        instance: u32,
-    ) -> GpuResult<()> {
-        let offset = self.ring.offset(self.layout.slot(frame, instance));
-        rec.bind_descriptor_sets(layout, self.spec.set, &[self.sets.set()], &[offset]);
+    fn bind_instance(&self, at: FrameBinding<'_>, instance: u32) -> GpuResult<()> {
+        let offset = self.ring.offset(self.layout.slot(at.frame, instance));
+        at.rec
+            .bind_descriptor_sets(at.layout, self.spec.set, &[self.sets.set()], &[offset]);
         Ok(())
     }
 

@@ -15,11 +15,9 @@ use ash::vk;
 use glam::Mat4;
 
 use super::packed::PackedPalettes;
-use super::{Palette, PaletteSource, PaletteSpec, UploadStrategy};
+use super::{FrameBinding, Palette, PaletteSource, PaletteSpec, UploadStrategy};
 use crate::gpu::context::Context;
 use crate::gpu::error::GpuResult;
-use crate::gpu::pipeline::PipelineLayout;
-use crate::gpu::recorder::Recorder;
 
 pub struct IndexedPalette {
     /// `ssbo-indexed` or `instanced`.
@@ -43,9 +41,9 @@ impl IndexedPalette {
         })
     }
 
-    fn push(&self, rec: &Recorder<'_>, layout: &PipelineLayout, value: u32) {
-        rec.push_constants(
-            layout,
+    fn push(&self, at: FrameBinding<'_>, value: u32) {
+        at.rec.push_constants(
+            at.layout,
             self.spec.push_stages,
             self.spec.push_offset,
             &value.to_ne_bytes(),
@@ -62,19 +60,16 @@ impl PaletteSource for IndexedPalette {
         self.palettes.set_layout()
     }
 
-    fn vertex_shader(&self) -> &'static [u8] {
-        self.strategy.properties().shader
-    }
-
     fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
         self.palettes.write(frame, palettes)
     }
 
-    fn bind_frame(&self, rec: &Recorder<'_>, layout: &PipelineLayout, frame: u32) {
-        let offset = self.palettes.dynamic_offset(frame);
-        rec.bind_descriptor_sets(layout, self.spec.set, &[self.palettes.set()], &[offset]);
+    fn bind_frame(&self, at: FrameBinding<'_>) {
+        let offset = self.palettes.dynamic_offset(at.frame);
+        at.rec
+            .bind_descriptor_sets(at.layout, self.spec.set, &[self.palettes.set()], &[offset]);
         if self.draws_every_instance_at_once() {
-            self.push(rec, layout, self.palettes.layout().entries());
+            self.push(at, self.palettes.layout().entries());
         }
     }
 
@@ -84,15 +79,9 @@ impl PaletteSource for IndexedPalette {
 
     /// `ssbo-indexed` pushes the instance's first bone; `instanced` needs nothing per draw (its
     /// one draw's `gl_InstanceIndex` picks each palette).
-    fn bind_instance(
-        &self,
-        rec: &Recorder<'_>,
-        layout: &PipelineLayout,
-        _frame: u32,
-        instance: u32,
-    ) -> GpuResult<()> {
+    fn bind_instance(&self, at: FrameBinding<'_>, instance: u32) -> GpuResult<()> {
         if !self.draws_every_instance_at_once() {
-            self.push(rec, layout, instance * self.palettes.layout().entries());
+            self.push(at, instance * self.palettes.layout().entries());
         }
         Ok(())
     }

@@ -95,6 +95,15 @@ impl PaletteSpec {
     }
 }
 
+/// Where the draws of one frame bind their palettes: the command buffer inside the pass, the
+/// pipeline layout whose set `spec.set` is the palette set, and the frame slot.
+#[derive(Clone, Copy)]
+pub struct FrameBinding<'a> {
+    pub rec: &'a Recorder<'a>,
+    pub layout: &'a PipelineLayout,
+    pub frame: u32,
+}
+
 /// One way of uploading per-instance palettes, as the renderer drives it each frame:
 /// `write` (host), then inside the command buffer `record_transfers` (before the rendering pass),
 /// `bind_frame` once and `bind_instance` before each draw.
@@ -105,8 +114,11 @@ pub trait PaletteSource {
     /// The layout of the palette's descriptor set (set `spec.set` of the pipeline layout).
     fn set_layout(&self) -> vk::DescriptorSetLayout;
 
-    /// The SPIR-V of the skinning vertex shader that reads this layout.
-    fn vertex_shader(&self) -> &'static [u8];
+    /// The SPIR-V of the skinning vertex shader that reads this layout: the palette's row of
+    /// the properties table names it.
+    fn vertex_shader(&self) -> &'static [u8] {
+        self.palette().properties().shader
+    }
 
     /// Writes frame slot `frame`'s palettes: `palettes` holds `instances` palettes of
     /// `spec.entries` matrices each, back to back.
@@ -119,7 +131,7 @@ pub trait PaletteSource {
     }
 
     /// Binds what every draw of the frame shares (inside the pass, before the first draw).
-    fn bind_frame(&self, _rec: &Recorder<'_>, _layout: &PipelineLayout, _frame: u32) {}
+    fn bind_frame(&self, _at: FrameBinding<'_>) {}
 
     /// Whether one draw with `instanceCount` = the frame's instances draws them all (the shader
     /// finds each palette from `gl_InstanceIndex`); otherwise each instance is a draw of its own,
@@ -128,14 +140,8 @@ pub trait PaletteSource {
         false
     }
 
-    /// Points the next draw at palette `instance` of frame slot `frame`.
-    fn bind_instance(
-        &self,
-        rec: &Recorder<'_>,
-        layout: &PipelineLayout,
-        frame: u32,
-        instance: u32,
-    ) -> GpuResult<()>;
+    /// Points the next draw at palette `instance` of the frame slot `at.frame`.
+    fn bind_instance(&self, at: FrameBinding<'_>, instance: u32) -> GpuResult<()>;
 
     /// The property flags of the memory the host writes (the ring or the staging buffer).
     fn memory_properties(&self) -> vk::MemoryPropertyFlags;

@@ -11,12 +11,10 @@ use ash::vk;
 use glam::Mat4;
 
 use super::layout::{PaletteLayout, offset_alignment};
-use super::{Palette, PaletteSource, PaletteSpec, UploadStrategy};
+use super::{FrameBinding, Palette, PaletteSource, PaletteSpec, UploadStrategy};
 use crate::gpu::context::Context;
 use crate::gpu::descriptor::DescriptorSetLayout;
 use crate::gpu::error::{GpuError, GpuResult};
-use crate::gpu::pipeline::PipelineLayout;
-use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
 
 const PALETTE: Palette = Palette::Matrices(UploadStrategy::PushDescriptor);
@@ -87,10 +85,6 @@ impl PaletteSource for PushDescriptor {
         self.set_layout.raw()
     }
 
-    fn vertex_shader(&self) -> &'static [u8] {
-        PALETTE.properties().shader
-    }
-
     fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
         let instances = self.layout.count(palettes)?;
         let first = self.layout.slot(frame, 0);
@@ -100,20 +94,14 @@ impl PaletteSource for PushDescriptor {
         self.ring.flush_slices(first, instances)
     }
 
-    fn bind_instance(
-        &self,
-        rec: &Recorder<'_>,
-        layout: &PipelineLayout,
-        frame: u32,
-        instance: u32,
-    ) -> GpuResult<()> {
-        rec.push_buffer_descriptor(
-            layout,
+    fn bind_instance(&self, at: FrameBinding<'_>, instance: u32) -> GpuResult<()> {
+        at.rec.push_buffer_descriptor(
+            at.layout,
             self.spec.set,
             self.spec.binding,
             PALETTE.properties().descriptor,
             self.ring.buffer(),
-            self.layout.offset(frame, instance),
+            self.layout.offset(at.frame, instance),
             self.layout.palette_bytes(),
         )
     }

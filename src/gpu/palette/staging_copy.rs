@@ -14,10 +14,9 @@ use ash::vk;
 use glam::Mat4;
 
 use super::device_palette::DevicePalette;
-use super::{Palette, PaletteSource, PaletteSpec, UploadStrategy};
+use super::{FrameBinding, Palette, PaletteSource, PaletteSpec, UploadStrategy};
 use crate::gpu::context::Context;
 use crate::gpu::error::GpuResult;
-use crate::gpu::pipeline::PipelineLayout;
 use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
 
@@ -60,10 +59,6 @@ impl PaletteSource for StagingCopy {
         self.device.set_layout()
     }
 
-    fn vertex_shader(&self) -> &'static [u8] {
-        self.palette().properties().shader
-    }
-
     fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
         let layout = self.device.layout;
         let instances = layout.count(palettes)?;
@@ -83,25 +78,18 @@ impl PaletteSource for StagingCopy {
             return Ok(());
         }
         let stage = vk::PipelineStageFlags2::COPY;
-        self.device.before_transfer(rec, frame, instances, stage);
         let offset = layout.offset(frame, 0);
         let region = vk::BufferCopy::default()
             .src_offset(offset)
             .dst_offset(offset)
             .size(layout.frame_span(instances));
-        rec.copy_buffer(self.staging.buffer(), &self.device.buffer, &[region])?;
-        self.device.after_transfer(rec, frame, instances, stage);
-        Ok(())
+        self.device.transfer(rec, frame, instances, stage, || {
+            rec.copy_buffer(self.staging.buffer(), &self.device.buffer, &[region])
+        })
     }
 
-    fn bind_instance(
-        &self,
-        rec: &Recorder<'_>,
-        layout: &PipelineLayout,
-        frame: u32,
-        instance: u32,
-    ) -> GpuResult<()> {
-        self.device.bind_instance(rec, layout, frame, instance);
+    fn bind_instance(&self, at: FrameBinding<'_>, instance: u32) -> GpuResult<()> {
+        self.device.bind_instance(at, instance);
         Ok(())
     }
 

@@ -11,10 +11,9 @@ use ash::vk;
 use glam::Mat4;
 
 use super::device_palette::DevicePalette;
-use super::{Palette, PaletteSource, PaletteSpec, UploadStrategy};
+use super::{FrameBinding, Palette, PaletteSource, PaletteSpec, UploadStrategy};
 use crate::gpu::context::Context;
 use crate::gpu::error::GpuResult;
-use crate::gpu::pipeline::PipelineLayout;
 use crate::gpu::recorder::{Recorder, UPDATE_BUFFER_MAX_BYTES};
 
 pub struct UpdateBuffer {
@@ -45,10 +44,6 @@ impl PaletteSource for UpdateBuffer {
         self.device.set_layout()
     }
 
-    fn vertex_shader(&self) -> &'static [u8] {
-        self.palette().properties().shader
-    }
-
     fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
         let layout = self.device.layout;
         let instances = layout.count(palettes)?;
@@ -69,30 +64,24 @@ impl PaletteSource for UpdateBuffer {
         // vkCmdUpdateBuffer is a transfer command (the clear stage in synchronization2's terms);
         // ALL_TRANSFER names it whichever transfer stage a driver files it under.
         let stage = vk::PipelineStageFlags2::ALL_TRANSFER;
-        self.device.before_transfer(rec, frame, instances, stage);
         let base = layout.offset(frame, 0);
         let span = layout.frame_span(instances) as usize;
-        // Every piece is a multiple of 4 bytes: palettes are 64-byte matrices and the stride
-        // is a multiple of the (power-of-two) offset alignment.
-        for (k, piece) in self.packed[slot][..span]
-            .chunks(UPDATE_BUFFER_MAX_BYTES)
-            .enumerate()
-        {
-            let offset = base + (k * UPDATE_BUFFER_MAX_BYTES) as u64;
-            rec.update_buffer(&self.device.buffer, offset, piece)?;
-        }
-        self.device.after_transfer(rec, frame, instances, stage);
-        Ok(())
+        self.device.transfer(rec, frame, instances, stage, || {
+            // Every piece is a multiple of 4 bytes: palettes are 64-byte matrices and the
+            // stride is a multiple of the (power-of-two) offset alignment.
+            for (k, piece) in self.packed[slot][..span]
+                .chunks(UPDATE_BUFFER_MAX_BYTES)
+                .enumerate()
+            {
+                let offset = base + (k * UPDATE_BUFFER_MAX_BYTES) as u64;
+                rec.update_buffer(&self.device.buffer, offset, piece)?;
+            }
+            Ok(())
+        })
     }
 
-    fn bind_instance(
-        &self,
-        rec: &Recorder<'_>,
-        layout: &PipelineLayout,
-        frame: u32,
-        instance: u32,
-    ) -> GpuResult<()> {
-        self.device.bind_instance(rec, layout, frame, instance);
+    fn bind_instance(&self, at: FrameBinding<'_>, instance: u32) -> GpuResult<()> {
+        self.device.bind_instance(at, instance);
         Ok(())
     }
 

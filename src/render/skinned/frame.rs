@@ -10,7 +10,7 @@ use glam::{Mat4, Vec3};
 use crate::gpu::GpuError;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::image::RenderTarget;
-use crate::gpu::palette::PaletteSource;
+use crate::gpu::palette::{FrameBinding, PaletteSource};
 use crate::gpu::pass;
 use crate::gpu::pipeline::PipelineLayout;
 use crate::gpu::recorder::Recorder;
@@ -408,14 +408,19 @@ impl SkinnedRenderer {
         draw: &FrameDraw,
     ) -> Result<(), GpuError> {
         self.mesh.bind_skinning_inputs(rec);
-        source.bind_frame(rec, layout, draw.ring_slot);
+        let at = FrameBinding {
+            rec,
+            layout,
+            frame: draw.ring_slot,
+        };
+        source.bind_frame(at);
         if source.draws_every_instance_at_once() {
             // One call for the crowd: gl_InstanceIndex finds each instance's palette.
             rec.draw_indexed(self.mesh.index_count, draw.instances);
             return Ok(());
         }
         for instance in 0..draw.instances {
-            source.bind_instance(rec, layout, draw.ring_slot, instance)?;
+            source.bind_instance(at, instance)?;
             rec.draw_indexed(self.mesh.index_count, 1);
         }
         Ok(())

@@ -8,6 +8,7 @@ use std::time::Instant;
 use ash::vk;
 use glam::{Mat4, Vec4};
 
+use crate::gpu::palette::FrameBinding;
 use crate::gpu::pass;
 use crate::gpu::pipeline::{GraphicsPipelineDesc, Pipeline};
 use crate::gpu::shaders::{self, ShaderModule};
@@ -148,8 +149,13 @@ impl SkinnedRenderer {
                 );
                 rec.bind_graphics_pipeline(&pipeline);
                 self.mesh.bind_skinning_inputs(rec);
-                source.bind_frame(rec, &self.pipeline_layout, ring_slot);
-                source.bind_instance(rec, &self.pipeline_layout, ring_slot, 0)?;
+                let at = FrameBinding {
+                    rec,
+                    layout: &self.pipeline_layout,
+                    frame: ring_slot,
+                };
+                source.bind_frame(at);
+                source.bind_instance(at, 0)?;
                 // Non-indexed: every vertex runs exactly once per instance.
                 rec.draw(self.mesh.vertex_count, instances);
                 pass::end_pass(rec);
