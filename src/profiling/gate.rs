@@ -351,13 +351,19 @@ mod tests {
             .collect()
     }
 
+    /// The verdict on `images` against a reference of grey 10 with nothing judged before.
+    fn judged(
+        strategy: UploadPath,
+        images: RenderResult<Vec<image::RgbaImage>>,
+        bones: usize,
+    ) -> Verdict {
+        judge(strategy, Verdict::Identical, &frames(10), images, bones)
+    }
+
     #[test]
     fn identical_frames_pass_as_identical() {
-        let reference = frames(10);
-        let verdict = judge(
+        let verdict = judged(
             UploadPath::Palette(UploadStrategy::SsboDynamic),
-            Verdict::Identical,
-            &reference,
             Ok(frames(10)),
             31,
         );
@@ -366,13 +372,10 @@ mod tests {
 
     #[test]
     fn one_pixel_off_refuses_a_gpu_strategy() {
-        let reference = frames(10);
         let mut images = frames(10);
         images[1].put_pixel(3, 4, image::Rgba([11, 10, 10, 255]));
-        let verdict = judge(
+        let verdict = judged(
             UploadPath::Palette(UploadStrategy::StagingCopy),
-            Verdict::Identical,
-            &reference,
             Ok(images),
             64,
         );
@@ -384,16 +387,9 @@ mod tests {
 
     #[test]
     fn cpu_skinning_may_differ_by_one_level_on_a_few_pixels() {
-        let reference = frames(10);
         let mut images = frames(10);
         images[0].put_pixel(0, 0, image::Rgba([11, 10, 10, 255]));
-        let verdict = judge(
-            UploadPath::CpuSkinning,
-            Verdict::Identical,
-            &reference,
-            Ok(images),
-            31,
-        );
+        let verdict = judged(UploadPath::CpuSkinning, Ok(images), 31);
         assert_eq!(
             verdict,
             Verdict::WithinTolerance {
@@ -407,30 +403,20 @@ mod tests {
     #[test]
     fn cpu_skinning_beyond_its_tolerance_is_refused() {
         // 0.2% of 10000 pixels is 20: 21 pixels off by 2 exceed it.
-        let reference = frames(10);
         let mut images = frames(10);
         for x in 0..21 {
             images[2].put_pixel(x, 0, image::Rgba([12, 10, 10, 255]));
         }
-        let verdict = judge(
-            UploadPath::CpuSkinning,
-            Verdict::Identical,
-            &reference,
-            Ok(images),
-            31,
-        );
+        let verdict = judged(UploadPath::CpuSkinning, Ok(images), 31);
         assert!(matches!(verdict, Verdict::Refused(_)), "{verdict:?}");
     }
 
     #[test]
     fn a_missing_frame_is_refused() {
-        let reference = frames(10);
         let mut images = frames(10);
         images.pop();
-        let verdict = judge(
+        let verdict = judged(
             UploadPath::Palette(UploadStrategy::UboMat3x4),
-            Verdict::Identical,
-            &reference,
             Ok(images),
             31,
         );

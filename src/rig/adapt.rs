@@ -146,7 +146,6 @@ impl Rig {
         retarget: Retarget,
     ) -> Result<Rig, RigError> {
         check_fitted(fitted)?;
-        let n = skeleton.len();
         let zero = ZERO_LENGTH_FRACTION * fitted_size(fitted);
         let scale = fitted_scale(skeleton, fitted, mapping, zero)?;
         let Adapted {
@@ -161,34 +160,15 @@ impl Rig {
             .first()
             .map(|j| j.position)
             .unwrap_or(DVec3::ZERO);
-        let attachment_bones = mapping.bone_of_joint.iter().skip(1).copied().collect();
-        let mut rig = Rig {
-            skeleton: seed,
-            retarget: Some(retarget),
-            chosen_by_auto,
-            mapping: Some(mapping.clone()),
-            scale,
-            root_height: skeleton.rest_root_height(),
-            asf_root_position: skeleton.root_position,
-            rest_root,
-            adaptation,
-            attachment_bones,
-            parents: Vec::new(),
-            axes: Vec::new(),
-            axes_inverse: Vec::new(),
-            offsets: Vec::new(),
-            bind_starts: Vec::new(),
-            bind_rotations: vec![DQuat::IDENTITY; n],
-            bind_is_identity: true,
-            rest: crate::rig::fk::GlobalPose {
-                rotations: Vec::new(),
-                starts: Vec::new(),
-                ends: Vec::new(),
-            },
-        };
         // The mesh is bound to the seed rest pose (the fitted joints) in both methods.
-        rig.precompute();
-        rig.bind_starts = rig.rest.starts.clone();
+        let mut rig = Rig::bound_at(&seed, rest_root);
+        rig.retarget = Some(retarget);
+        rig.chosen_by_auto = chosen_by_auto;
+        rig.mapping = Some(mapping.clone());
+        rig.scale = scale;
+        rig.root_height = skeleton.rest_root_height();
+        rig.adaptation = adaptation;
+        rig.attachment_bones = mapping.bone_of_joint.iter().skip(1).copied().collect();
         if retarget == Retarget::Absolute {
             rig.skeleton = absolute;
             rig.bind_rotations = rig.adaptation.iter().map(|a| a.conjugate()).collect();

@@ -446,7 +446,7 @@ pub fn bvh_from_motion(skeleton: &Skeleton, motion: &Motion, frame_time: f64, pa
 mod tests {
     use super::*;
     use crate::formats::bvh::write_bvh;
-    use crate::rig::fk::Rig;
+    use crate::rig::fk::{GlobalPose, Rig};
     use crate::rig::motion::FrameRange;
     use crate::rig::testing::small_humanoid;
 
@@ -490,7 +490,12 @@ mod tests {
     fn acclaim_points(asf: &Asf, amc: &Amc, frame: usize) -> Vec<DVec3> {
         let skeleton = Skeleton::from_asf(asf).unwrap();
         let motion = Motion::from_amc(&skeleton, amc, FrameRange::ALL).unwrap();
-        let rig = Rig::unadapted(&skeleton);
+        unadapted_pose(&skeleton, &motion, frame).ends
+    }
+
+    /// Frame `frame` of `motion` posed on the unadapted skeleton, the root where the AMC puts it.
+    fn unadapted_pose(skeleton: &Skeleton, motion: &Motion, frame: usize) -> GlobalPose {
+        let rig = Rig::unadapted(skeleton);
         let mut local = motion.new_local_pose();
         motion.frame(frame, &mut local);
         let mut pose = rig.new_pose();
@@ -499,7 +504,7 @@ mod tests {
             skeleton.root_position + local.root_translation,
             &mut pose,
         );
-        pose.ends.clone()
+        pose
     }
 
     #[test]
@@ -537,16 +542,8 @@ mod tests {
         .unwrap();
         let bvh = bvh_from_motion(&skeleton, &motion, 1.0 / 120.0, Path::new("o.bvh"));
         let bvh = Bvh::parse(&write_bvh(&bvh), Path::new("o.bvh")).unwrap();
-        let rig = Rig::unadapted(&skeleton);
         for frame in 0..2 {
-            let mut local = motion.new_local_pose();
-            motion.frame(frame, &mut local);
-            let mut pose = rig.new_pose();
-            rig.pose_with_root(
-                &local,
-                skeleton.root_position + local.root_translation,
-                &mut pose,
-            );
+            let pose = unadapted_pose(&skeleton, &motion, frame);
             // BVH joints sit at bone starts, leaf end sites at bone ends.
             let points = bvh_fk(&bvh, frame);
             let mut expected = Vec::new();

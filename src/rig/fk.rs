@@ -119,6 +119,12 @@ pub struct Rig {
 impl Rig {
     /// The ASF skeleton itself, in ASF units: the mesh would be bound to the ASF rest pose.
     pub fn unadapted(skeleton: &Skeleton) -> Rig {
+        Rig::bound_at(skeleton, skeleton.root_position)
+    }
+
+    /// `skeleton` unadapted, resting with its root at `rest_root` and bound to that rest pose:
+    /// [`Rig::unadapted`], and what [`Rig::adapt`] starts from.
+    pub(crate) fn bound_at(skeleton: &Skeleton, rest_root: DVec3) -> Rig {
         let n = skeleton.len();
         let mut rig = Rig {
             skeleton: skeleton.clone(),
@@ -128,7 +134,7 @@ impl Rig {
             scale: 1.0,
             root_height: skeleton.rest_root_height(),
             asf_root_position: skeleton.root_position,
-            rest_root: skeleton.root_position,
+            rest_root,
             adaptation: vec![DQuat::IDENTITY; n],
             attachment_bones: (1..n).collect(),
             parents: Vec::new(),
