@@ -6,13 +6,11 @@ use ash::vk;
 
 use super::context::Context;
 use super::error::{GpuResult, VkCall};
+use super::owned::Owned;
 use super::recorder::Recorder;
 
 /// A pool whose command buffers can be reset one by one (each frame in flight re-records its own).
-pub struct CommandPool {
-    ctx: Arc<Context>,
-    raw: vk::CommandPool,
-}
+pub type CommandPool = Owned<vk::CommandPool>;
 
 impl CommandPool {
     pub fn new(ctx: &Arc<Context>, name: &str) -> GpuResult<CommandPool> {
@@ -22,11 +20,7 @@ impl CommandPool {
         // SAFETY: valid create info; destroyed in Drop.
         let raw =
             unsafe { ctx.device().create_command_pool(&info, None) }.call("vkCreateCommandPool")?;
-        ctx.name(raw, name);
-        Ok(CommandPool {
-            ctx: ctx.clone(),
-            raw,
-        })
+        Ok(Owned::created(ctx, name, raw))
     }
 
     /// A primary command buffer; it is freed with the pool.
@@ -121,14 +115,6 @@ impl CommandPool {
     }
 }
 
-impl Drop for CommandPool {
-    fn drop(&mut self) {
-        // SAFETY: owners wait for their fences before dropping the pool, so none of its command
-        // buffers is pending; destroying the pool frees them.
-        unsafe { self.ctx.device().destroy_command_pool(self.raw, None) };
-    }
-}
-
 /// An empty command buffer and its fence, for measuring the bare cost of a submission: the
 /// floor under any frame's submit + fence wait.
 pub struct EmptySubmission {
@@ -169,10 +155,7 @@ impl Drop for EmptySubmission {
     }
 }
 
-pub struct Fence {
-    ctx: Arc<Context>,
-    raw: vk::Fence,
-}
+pub type Fence = Owned<vk::Fence>;
 
 impl Fence {
     pub fn new(ctx: &Arc<Context>, name: &str, signalled: bool) -> GpuResult<Fence> {
@@ -187,15 +170,7 @@ impl Fence {
                 .create_fence(&vk::FenceCreateInfo::default().flags(flags), None)
         }
         .call("vkCreateFence")?;
-        ctx.name(raw, name);
-        Ok(Fence {
-            ctx: ctx.clone(),
-            raw,
-        })
-    }
-
-    pub fn raw(&self) -> vk::Fence {
-        self.raw
+        Ok(Owned::created(ctx, name, raw))
     }
 
     pub fn wait(&self) -> GpuResult<()> {
@@ -211,12 +186,5 @@ impl Fence {
     pub fn reset(&self) -> GpuResult<()> {
         // SAFETY: callers reset only after a wait, so the fence is not in use by a pending submit.
         unsafe { self.ctx.device().reset_fences(&[self.raw]) }.call("vkResetFences")
-    }
-}
-
-impl Drop for Fence {
-    fn drop(&mut self) {
-        // SAFETY: owners wait on the fence (or never submitted it) before dropping it.
-        unsafe { self.ctx.device().destroy_fence(self.raw, None) };
     }
 }

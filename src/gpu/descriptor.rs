@@ -6,11 +6,9 @@ use ash::vk;
 
 use super::context::Context;
 use super::error::{GpuResult, VkCall};
+use super::owned::Owned;
 
-pub struct DescriptorSetLayout {
-    ctx: Arc<Context>,
-    raw: vk::DescriptorSetLayout,
-}
+pub type DescriptorSetLayout = Owned<vk::DescriptorSetLayout>;
 
 impl DescriptorSetLayout {
     pub fn new(
@@ -25,34 +23,12 @@ impl DescriptorSetLayout {
         // SAFETY: valid create info; destroyed in Drop.
         let raw = unsafe { ctx.device().create_descriptor_set_layout(&info, None) }
             .call("vkCreateDescriptorSetLayout")?;
-        ctx.name(raw, name);
-        Ok(DescriptorSetLayout {
-            ctx: ctx.clone(),
-            raw,
-        })
-    }
-
-    pub fn raw(&self) -> vk::DescriptorSetLayout {
-        self.raw
-    }
-}
-
-impl Drop for DescriptorSetLayout {
-    fn drop(&mut self) {
-        // SAFETY: layouts may be destroyed once no further pipeline or set is created from them.
-        unsafe {
-            self.ctx
-                .device()
-                .destroy_descriptor_set_layout(self.raw, None)
-        };
+        Ok(Owned::created(ctx, name, raw))
     }
 }
 
 /// A pool sized for a known set of descriptors; its sets are freed with it.
-pub struct DescriptorPool {
-    ctx: Arc<Context>,
-    raw: vk::DescriptorPool,
-}
+pub type DescriptorPool = Owned<vk::DescriptorPool>;
 
 impl DescriptorPool {
     pub fn new(
@@ -67,11 +43,7 @@ impl DescriptorPool {
         // SAFETY: valid create info; destroyed in Drop.
         let raw = unsafe { ctx.device().create_descriptor_pool(&info, None) }
             .call("vkCreateDescriptorPool")?;
-        ctx.name(raw, name);
-        Ok(DescriptorPool {
-            ctx: ctx.clone(),
-            raw,
-        })
+        Ok(Owned::created(ctx, name, raw))
     }
 
     pub fn allocate(
@@ -88,13 +60,6 @@ impl DescriptorPool {
             .call("vkAllocateDescriptorSets")?;
         self.ctx.name(sets[0], name);
         Ok(sets[0])
-    }
-}
-
-impl Drop for DescriptorPool {
-    fn drop(&mut self) {
-        // SAFETY: owners wait for the GPU before dropping; destroying the pool frees its sets.
-        unsafe { self.ctx.device().destroy_descriptor_pool(self.raw, None) };
     }
 }
 

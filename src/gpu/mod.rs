@@ -11,6 +11,7 @@ pub mod context;
 pub mod descriptor;
 pub mod error;
 pub mod image;
+pub mod owned;
 pub mod palette;
 pub mod pass;
 pub mod pipeline;

@@ -7,12 +7,10 @@ use ash::vk;
 
 use super::context::Context;
 use super::error::{GpuResult, VkCall};
+use super::owned::Owned;
 use super::shaders::ShaderModule;
 
-pub struct PipelineLayout {
-    ctx: Arc<Context>,
-    raw: vk::PipelineLayout,
-}
+pub type PipelineLayout = Owned<vk::PipelineLayout>;
 
 impl PipelineLayout {
     pub fn new(
@@ -27,22 +25,7 @@ impl PipelineLayout {
         // SAFETY: valid create info; destroyed in Drop.
         let raw = unsafe { ctx.device().create_pipeline_layout(&info, None) }
             .call("vkCreatePipelineLayout")?;
-        ctx.name(raw, name);
-        Ok(PipelineLayout {
-            ctx: ctx.clone(),
-            raw,
-        })
-    }
-
-    pub fn raw(&self) -> vk::PipelineLayout {
-        self.raw
-    }
-}
-
-impl Drop for PipelineLayout {
-    fn drop(&mut self) {
-        // SAFETY: owners drop pipelines and wait for the GPU before dropping the layout.
-        unsafe { self.ctx.device().destroy_pipeline_layout(self.raw, None) };
+        Ok(Owned::created(ctx, name, raw))
     }
 }
 
@@ -107,10 +90,7 @@ struct FixedFunction<'a> {
     rendering: vk::PipelineRenderingCreateInfo<'a>,
 }
 
-pub struct Pipeline {
-    ctx: Arc<Context>,
-    raw: vk::Pipeline,
-}
+pub type Pipeline = Owned<vk::Pipeline>;
 
 impl Pipeline {
     pub fn graphics(ctx: &Arc<Context>, desc: &GraphicsPipelineDesc<'_>) -> GpuResult<Pipeline> {
@@ -232,11 +212,7 @@ impl Pipeline {
         .map_err(|(_, result)| result)
         .call("vkCreateGraphicsPipelines")?;
         let raw = pipelines[0];
-        ctx.name(raw, name);
-        Ok(Pipeline {
-            ctx: ctx.clone(),
-            raw,
-        })
+        Ok(Owned::created(ctx, name, raw))
     }
 
     /// A compute pipeline running `shader`'s `main` with `layout`.
@@ -261,22 +237,7 @@ impl Pipeline {
         .map_err(|(_, result)| result)
         .call("vkCreateComputePipelines")?;
         let raw = pipelines[0];
-        ctx.name(raw, name);
-        Ok(Pipeline {
-            ctx: ctx.clone(),
-            raw,
-        })
-    }
-
-    pub fn raw(&self) -> vk::Pipeline {
-        self.raw
-    }
-}
-
-impl Drop for Pipeline {
-    fn drop(&mut self) {
-        // SAFETY: owners wait for the GPU before dropping pipelines.
-        unsafe { self.ctx.device().destroy_pipeline(self.raw, None) };
+        Ok(Owned::created(ctx, name, raw))
     }
 }
 

@@ -11,10 +11,10 @@ use ash::vk;
 
 use super::context::Context;
 use super::error::{GpuError, GpuResult, VkCall};
+use super::owned::Owned;
 
 pub struct TimestampPool {
-    ctx: Arc<Context>,
-    raw: vk::QueryPool,
+    pool: Owned<vk::QueryPool>,
     count: u32,
 }
 
@@ -32,16 +32,14 @@ impl TimestampPool {
         // SAFETY: valid create info; destroyed in Drop.
         let raw =
             unsafe { ctx.device().create_query_pool(&info, None) }.call("vkCreateQueryPool")?;
-        ctx.name(raw, name);
         Ok(TimestampPool {
-            ctx: ctx.clone(),
-            raw,
+            pool: Owned::created(ctx, name, raw),
             count,
         })
     }
 
     pub fn raw(&self) -> vk::QueryPool {
-        self.raw
+        self.pool.raw
     }
 
     pub fn count(&self) -> u32 {
@@ -55,28 +53,21 @@ impl TimestampPool {
         // SAFETY: the pool is alive; the fence of the writing submission signalled, so every
         // query is available (WAIT returns at once).
         unsafe {
-            self.ctx.device().get_query_pool_results(
-                self.raw,
+            self.pool.ctx.device().get_query_pool_results(
+                self.pool.raw,
                 0,
                 &mut ticks,
                 vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
             )
         }
         .call("vkGetQueryPoolResults")?;
-        let bits = self.ctx.info().timestamp_valid_bits;
+        let bits = self.pool.ctx.info().timestamp_valid_bits;
         let mask = if bits >= 64 {
             u64::MAX
         } else {
             (1u64 << bits) - 1
         };
-        let period = f64::from(self.ctx.limits().timestamp_period);
+        let period = f64::from(self.pool.ctx.limits().timestamp_period);
         Ok(ticks.iter().map(|&t| (t & mask) as f64 * period).collect())
-    }
-}
-
-impl Drop for TimestampPool {
-    fn drop(&mut self) {
-        // SAFETY: owners wait for the submissions that use the pool before dropping it.
-        unsafe { self.ctx.device().destroy_query_pool(self.raw, None) };
     }
 }

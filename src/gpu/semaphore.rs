@@ -8,12 +8,10 @@ use ash::vk;
 
 use super::context::Context;
 use super::error::{GpuResult, VkCall};
+use super::owned::Owned;
 
 /// A binary semaphore: GPU-to-GPU ordering between a signal and one wait.
-pub struct Semaphore {
-    ctx: Arc<Context>,
-    raw: vk::Semaphore,
-}
+pub type Semaphore = Owned<vk::Semaphore>;
 
 impl Semaphore {
     pub fn new(ctx: &Arc<Context>, name: &str) -> GpuResult<Semaphore> {
@@ -21,21 +19,6 @@ impl Semaphore {
         // SAFETY: valid create info; destroyed in Drop.
         let raw =
             unsafe { ctx.device().create_semaphore(&info, None) }.call("vkCreateSemaphore")?;
-        ctx.name(raw, name);
-        Ok(Semaphore {
-            ctx: ctx.clone(),
-            raw,
-        })
-    }
-
-    pub fn raw(&self) -> vk::Semaphore {
-        self.raw
-    }
-}
-
-impl Drop for Semaphore {
-    fn drop(&mut self) {
-        // SAFETY: the owner guarantees no pending submission or present still uses it.
-        unsafe { self.ctx.device().destroy_semaphore(self.raw, None) };
+        Ok(Owned::created(ctx, name, raw))
     }
 }

@@ -6,6 +6,7 @@ use ash::vk;
 
 use super::context::Context;
 use super::error::{GpuError, GpuResult, VkCall};
+use super::owned::Owned;
 
 macro_rules! spirv {
     ($file:literal) => {
@@ -45,10 +46,7 @@ pub const JOINTS_FRAG: &[u8] = spirv!("joints.frag");
 pub const HUD_VERT: &[u8] = spirv!("hud.vert");
 pub const HUD_FRAG: &[u8] = spirv!("hud.frag");
 
-pub struct ShaderModule {
-    ctx: Arc<Context>,
-    raw: vk::ShaderModule,
-}
+pub type ShaderModule = Owned<vk::ShaderModule>;
 
 impl ShaderModule {
     pub fn new(ctx: &Arc<Context>, name: &str, spirv: &[u8]) -> GpuResult<ShaderModule> {
@@ -59,21 +57,6 @@ impl ShaderModule {
         // SAFETY: words is SPIR-V produced by glslang at build time; destroyed in Drop.
         let raw = unsafe { ctx.device().create_shader_module(&info, None) }
             .call("vkCreateShaderModule")?;
-        ctx.name(raw, name);
-        Ok(ShaderModule {
-            ctx: ctx.clone(),
-            raw,
-        })
-    }
-
-    pub fn raw(&self) -> vk::ShaderModule {
-        self.raw
-    }
-}
-
-impl Drop for ShaderModule {
-    fn drop(&mut self) {
-        // SAFETY: modules are only needed while pipelines are created; no pipeline refers to them later.
-        unsafe { self.ctx.device().destroy_shader_module(self.raw, None) };
+        Ok(Owned::created(ctx, name, raw))
     }
 }

@@ -9,6 +9,7 @@ use ash::vk;
 use super::context::Context;
 use super::error::{GpuError, GpuResult, VkCall};
 use super::image::{Image, subresource_range};
+use super::owned::Owned;
 use super::pass::{cleared_depth_attachment, depth_clear_barrier};
 use super::recorder::Recorder;
 
@@ -41,10 +42,7 @@ pub fn shadow_map_format(ctx: &Context) -> GpuResult<(vk::Format, bool)> {
 /// around `uv` whose stored depth `d` passes `ref <= d` (lit), filtered bilinearly where the
 /// format allows (four texels weighted: the hardware part of PCF). Outside the map the border
 /// is depth 1, so whatever the light's frustum does not reach is lit.
-pub struct ComparisonSampler {
-    ctx: Arc<Context>,
-    raw: vk::Sampler,
-}
+pub type ComparisonSampler = Owned<vk::Sampler>;
 
 impl ComparisonSampler {
     pub fn new(ctx: &Arc<Context>, name: &str, linear: bool) -> GpuResult<ComparisonSampler> {
@@ -67,22 +65,7 @@ impl ComparisonSampler {
             .max_lod(0.0);
         // SAFETY: valid create info; destroyed in Drop.
         let raw = unsafe { ctx.device().create_sampler(&info, None) }.call("vkCreateSampler")?;
-        ctx.name(raw, name);
-        Ok(ComparisonSampler {
-            ctx: ctx.clone(),
-            raw,
-        })
-    }
-
-    pub fn raw(&self) -> vk::Sampler {
-        self.raw
-    }
-}
-
-impl Drop for ComparisonSampler {
-    fn drop(&mut self) {
-        // SAFETY: owners wait for the GPU before dropping; no descriptor is used after this.
-        unsafe { self.ctx.device().destroy_sampler(self.raw, None) };
+        Ok(Owned::created(ctx, name, raw))
     }
 }
 
