@@ -14,8 +14,7 @@ use glam::DVec3;
 
 use super::error::{FormatError, Warning};
 use super::text::{
-    FileKind, hint_wrong_kind, last_line, numbered_lines, parse_finite, parse_integer,
-    parse_magnitude, quote, read_text,
+    FileKind, last_line, numbered_lines, parse_finite, parse_integer, parse_magnitude, quote,
 };
 
 /// The highest frame rate accepted (the rig's `--fps` limit, `rig::motion::MAX_FPS`): a frame
@@ -116,17 +115,12 @@ pub struct Bvh {
     pub warnings: Vec<Warning>,
 }
 
-impl Bvh {
-    pub fn load(path: &Path) -> Result<Bvh, FormatError> {
-        let text = read_text(path)?;
-        Bvh::parse(&text, path)
-    }
-
+text_format! {
     /// Parses BVH text; `path` only names the source in messages.
-    pub fn parse(text: &str, path: &Path) -> Result<Bvh, FormatError> {
-        parse(text, path).map_err(|error| hint_wrong_kind(error, text, FileKind::Bvh))
-    }
+    Bvh, FileKind::Bvh, parse
+}
 
+impl Bvh {
     /// Number of frames.
     pub fn frame_count(&self) -> usize {
         self.frame_lines.len()

@@ -16,9 +16,7 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 
 use super::error::{FormatError, Warning};
-use super::text::{
-    FileKind, hint_wrong_kind, last_line, number, numbered_lines, parse_magnitude, quote, read_text,
-};
+use super::text::{FileKind, last_line, number, numbered_lines, parse_magnitude, quote};
 
 /// One GPU vertex: a distinct (position, normal) pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,18 +44,13 @@ pub struct ObjMesh {
     pub warnings: Vec<Warning>,
 }
 
-impl ObjMesh {
-    pub fn load(path: &Path) -> Result<Self, FormatError> {
-        let text = read_text(path)?;
-        Self::parse(&text, path)
-    }
-
-    /// Parses OBJ text. `path` names the source in messages and is where `mtllib` files are
-    /// looked for (only to warn when one is missing: materials are not used).
-    pub fn parse(text: &str, path: &Path) -> Result<Self, FormatError> {
-        load(text, path).map_err(|e| hint_wrong_kind(e, text, FileKind::Obj))
-    }
+text_format! {
+    /// Parses OBJ text. `path` names the source in messages and is where `mtllib` files are looked
+    /// for (only to warn when one is missing: materials are not used).
+    ObjMesh, FileKind::Obj, load
 }
+
+impl ObjMesh {}
 
 /// `v` lines then `f` lines (1-based), as Pinocchio reads them.
 pub fn write_obj(positions: &[DVec3], triangles: &[[u32; 3]]) -> String {

@@ -11,12 +11,12 @@ mod write;
 
 pub use write::write_asf;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use glam::DVec3;
 
-use super::error::{FormatError, Warning};
-use super::text::{FileKind, hint_wrong_kind, read_text};
+use super::error::Warning;
+use super::text::FileKind;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum AngleUnit {
@@ -201,19 +201,12 @@ pub struct Asf {
     pub warnings: Vec<Warning>,
 }
 
-impl Asf {
-    pub fn load(path: &Path) -> Result<Asf, FormatError> {
-        let text = read_text(path)?;
-        Asf::parse(&text, path)
-    }
-
+text_format! {
     /// Parses ASF text; `path` only names the source in messages.
-    pub fn parse(text: &str, path: &Path) -> Result<Asf, FormatError> {
-        read::Parser::new(path)
-            .run(text)
-            .map_err(|error| hint_wrong_kind(error, text, FileKind::Asf))
-    }
+    Asf, FileKind::Asf, |text, path| read::Parser::new(path).run(text)
+}
 
+impl Asf {
     pub fn bone_index(&self, name: &str) -> Option<usize> {
         self.bones.iter().position(|bone| bone.name == name)
     }

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 
 use crate::formats::error::FormatError;
-use crate::formats::text::{FileKind, hint_wrong_kind, number, read_text};
+use crate::formats::text::{FileKind, number};
 
 use super::{index_in_order, no_records, parent_index, position, records};
 
@@ -23,18 +23,13 @@ pub struct FittedSkeleton {
     pub joints: Vec<FittedJoint>,
 }
 
-impl FittedSkeleton {
-    pub fn load(path: &Path) -> Result<Self, FormatError> {
-        let text = read_text(path)?;
-        Self::parse(&text, path)
-    }
-
-    /// `index x y z parent` per line; indices 0..n-1 in order, joint 0 the only root (-1),
-    /// every parent earlier than its child, finite coordinates.
-    pub fn parse(text: &str, path: &Path) -> Result<Self, FormatError> {
-        parse_fitted(text, path).map_err(|e| hint_wrong_kind(e, text, FileKind::FittedSkeleton))
-    }
+text_format! {
+    /// `index x y z parent` per line; indices 0..n-1 in order, joint 0 the only root (-1), every
+    /// parent earlier than its child, finite coordinates.
+    FittedSkeleton, FileKind::FittedSkeleton, parse_fitted
 }
+
+impl FittedSkeleton {}
 
 fn parse_fitted(text: &str, path: &Path) -> Result<FittedSkeleton, FormatError> {
     let mut joints = Vec::new();

@@ -4,7 +4,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use crate::formats::error::FormatError;
-use crate::formats::text::{FileKind, hint_wrong_kind, parse_integer, quote, read_text};
+use crate::formats::text::{FileKind, parse_integer, quote};
 
 use super::{index_in_order, no_records, parent_index, records};
 
@@ -29,6 +29,11 @@ pub struct JointMap {
     pub lines: Vec<usize>,
 }
 
+text_format! {
+    /// `joint bone_name bone_id parent` lines, `#` comments.
+    JointMap, FileKind::JointMap, parse_joint_map
+}
+
 /// Two maps are equal when they map the same joints; where they were read from does not count.
 impl PartialEq for JointMap {
     fn eq(&self, other: &Self) -> bool {
@@ -37,16 +42,6 @@ impl PartialEq for JointMap {
 }
 
 impl JointMap {
-    pub fn load(path: &Path) -> Result<Self, FormatError> {
-        let text = read_text(path)?;
-        Self::parse(&text, path)
-    }
-
-    /// `joint bone_name bone_id parent` lines, `#` comments.
-    pub fn parse(text: &str, path: &Path) -> Result<Self, FormatError> {
-        parse_joint_map(text, path).map_err(|e| hint_wrong_kind(e, text, FileKind::JointMap))
-    }
-
     /// The format of `../shared/data/.../joint_names.txt`, with its header comment.
     pub fn write(&self) -> String {
         let mut out = String::new();
