@@ -300,114 +300,8 @@ fn body_parts(plan: &[BonePlan]) -> Vec<Part> {
             .find(|b| b.name == name)
             .map_or(DVec3::ZERO, |b| b.end)
     };
-    let v = DVec3::new;
-    let round_cone = |a, b, ra, rb| Primitive::RoundCone { a, b, ra, rb };
-    let ellipsoid = |centre, radii| Primitive::Ellipsoid { centre, radii };
-    let part = |name, primitive, blend| Part {
-        name,
-        primitive,
-        blend,
-    };
-
-    let sole = -ROOT_HEIGHT - SOLE_BELOW_TOES;
-    let (hip, knee, ankle) = (joint("lhipjoint"), joint("lfemur"), joint("ltibia"));
-    let (shoulder, elbow, wrist_end) = (joint("lclavicle"), joint("lhumerus"), joint("lwrist"));
-    let (thorax, fingers) = (joint("thorax"), joint("lfingers"));
-    let hand_centre = 0.5 * (wrist_end + fingers) - v(0.0, 0.002, 0.0);
-    let hand_length = 0.5 * (fingers.x - wrist_end.x) + 0.015;
-
-    // Parts that come in pairs, written for the left side.
-    let sided = vec![
-        part(
-            "buttock",
-            ellipsoid(v(0.068, -0.085, -0.04), v(0.085, 0.09, 0.075)),
-            0.04,
-        ),
-        part("thigh", round_cone(hip, knee, 0.072, 0.047), 0.04),
-        part("shin", round_cone(knee, ankle, 0.046, 0.032), 0.008),
-        part(
-            "calf",
-            ellipsoid(knee + v(0.0, -0.14, -0.018), v(0.05, 0.11, 0.052)),
-            0.03,
-        ),
-        part(
-            "foot",
-            Primitive::SoledEllipsoid {
-                centre: v(ankle.x, sole + 0.021, 0.055),
-                radii: v(0.047, 0.06, 0.135),
-                sole,
-                rounding: 0.012,
-            },
-            0.03,
-        ),
-        part("shoulder", round_cone(thorax, shoulder, 0.075, 0.05), 0.04),
-        part(
-            "deltoid",
-            ellipsoid(shoulder + v(0.02, -0.005, -0.005), v(0.075, 0.062, 0.062)),
-            0.04,
-        ),
-        part("upper arm", round_cone(shoulder, elbow, 0.05, 0.037), 0.03),
-        part("forearm", round_cone(elbow, wrist_end, 0.036, 0.025), 0.008),
-        part(
-            "forearm muscle",
-            ellipsoid(elbow + v(0.07, 0.0, 0.0), v(0.09, 0.036, 0.042)),
-            0.02,
-        ),
-        part(
-            "hand",
-            ellipsoid(hand_centre, v(hand_length, 0.019, 0.042)),
-            0.02,
-        ),
-        part(
-            "thumb",
-            round_cone(
-                wrist_end + v(0.01, -0.004, 0.02),
-                wrist_end + v(0.04, -0.004, 0.05),
-                0.014,
-                0.011,
-            ),
-            0.012,
-        ),
-    ];
-
-    let neck_top = joint("upperneck") + v(0.0, 0.03, 0.0);
-    let mut parts = vec![
-        part(
-            "pelvis",
-            ellipsoid(v(0.0, -0.035, -0.005), v(0.16, 0.105, 0.11)),
-            0.0,
-        ),
-        part(
-            "waist",
-            ellipsoid(v(0.0, 0.12, 0.0), v(0.138, 0.14, 0.098)),
-            0.09,
-        ),
-        part(
-            "chest",
-            ellipsoid(v(0.0, 0.29, 0.005), v(0.158, 0.14, 0.108)),
-            0.09,
-        ),
-        part(
-            "neck",
-            round_cone(thorax - v(0.0, 0.005, 0.005), neck_top, 0.062, 0.05),
-            0.03,
-        ),
-        part(
-            "head",
-            ellipsoid(v(0.0, 0.655, 0.018), v(0.083, 0.11, 0.098)),
-            0.03,
-        ),
-        part(
-            "jaw",
-            ellipsoid(v(0.0, 0.595, 0.04), v(0.062, 0.055, 0.07)),
-            0.025,
-        ),
-        part(
-            "nose",
-            ellipsoid(v(0.0, 0.645, 0.113), v(0.015, 0.024, 0.02)),
-            0.012,
-        ),
-    ];
+    let sided = parts::sided(&joint);
+    let mut parts = parts::midline(&joint);
     for p in &sided {
         parts.push(p.clone());
         parts.push(Part {
@@ -416,6 +310,137 @@ fn body_parts(plan: &[BonePlan]) -> Vec<Part> {
         });
     }
     parts
+}
+
+/// The table of parts, its constructors named after the primitives they build.
+mod parts {
+    use glam::DVec3;
+
+    use super::{Part, Primitive, ROOT_HEIGHT, SOLE_BELOW_TOES};
+
+    fn round_cone(a: DVec3, b: DVec3, ra: f64, rb: f64) -> Primitive {
+        Primitive::RoundCone { a, b, ra, rb }
+    }
+
+    fn ellipsoid(centre: DVec3, radii: DVec3) -> Primitive {
+        Primitive::Ellipsoid { centre, radii }
+    }
+
+    fn part(name: &'static str, primitive: Primitive, blend: f64) -> Part {
+        Part {
+            name,
+            primitive,
+            blend,
+        }
+    }
+
+    /// The parts that come in pairs, written for the left side: legs and arms.
+    pub(super) fn sided(joint: &impl Fn(&str) -> DVec3) -> Vec<Part> {
+        let v = DVec3::new;
+        let sole = -ROOT_HEIGHT - SOLE_BELOW_TOES;
+        let (hip, knee, ankle) = (joint("lhipjoint"), joint("lfemur"), joint("ltibia"));
+        let (shoulder, elbow, wrist_end) = (joint("lclavicle"), joint("lhumerus"), joint("lwrist"));
+        let (thorax, fingers) = (joint("thorax"), joint("lfingers"));
+        let hand_centre = 0.5 * (wrist_end + fingers) - v(0.0, 0.002, 0.0);
+        let hand_length = 0.5 * (fingers.x - wrist_end.x) + 0.015;
+
+        vec![
+            part(
+                "buttock",
+                ellipsoid(v(0.068, -0.085, -0.04), v(0.085, 0.09, 0.075)),
+                0.04,
+            ),
+            part("thigh", round_cone(hip, knee, 0.072, 0.047), 0.04),
+            part("shin", round_cone(knee, ankle, 0.046, 0.032), 0.008),
+            part(
+                "calf",
+                ellipsoid(knee + v(0.0, -0.14, -0.018), v(0.05, 0.11, 0.052)),
+                0.03,
+            ),
+            part(
+                "foot",
+                Primitive::SoledEllipsoid {
+                    centre: v(ankle.x, sole + 0.021, 0.055),
+                    radii: v(0.047, 0.06, 0.135),
+                    sole,
+                    rounding: 0.012,
+                },
+                0.03,
+            ),
+            part("shoulder", round_cone(thorax, shoulder, 0.075, 0.05), 0.04),
+            part(
+                "deltoid",
+                ellipsoid(shoulder + v(0.02, -0.005, -0.005), v(0.075, 0.062, 0.062)),
+                0.04,
+            ),
+            part("upper arm", round_cone(shoulder, elbow, 0.05, 0.037), 0.03),
+            part("forearm", round_cone(elbow, wrist_end, 0.036, 0.025), 0.008),
+            part(
+                "forearm muscle",
+                ellipsoid(elbow + v(0.07, 0.0, 0.0), v(0.09, 0.036, 0.042)),
+                0.02,
+            ),
+            part(
+                "hand",
+                ellipsoid(hand_centre, v(hand_length, 0.019, 0.042)),
+                0.02,
+            ),
+            part(
+                "thumb",
+                round_cone(
+                    wrist_end + v(0.01, -0.004, 0.02),
+                    wrist_end + v(0.04, -0.004, 0.05),
+                    0.014,
+                    0.011,
+                ),
+                0.012,
+            ),
+        ]
+    }
+
+    /// The parts on the midline: trunk, neck and head.
+    pub(super) fn midline(joint: &impl Fn(&str) -> DVec3) -> Vec<Part> {
+        let v = DVec3::new;
+        let thorax = joint("thorax");
+        let neck_top = joint("upperneck") + v(0.0, 0.03, 0.0);
+        vec![
+            part(
+                "pelvis",
+                ellipsoid(v(0.0, -0.035, -0.005), v(0.16, 0.105, 0.11)),
+                0.0,
+            ),
+            part(
+                "waist",
+                ellipsoid(v(0.0, 0.12, 0.0), v(0.138, 0.14, 0.098)),
+                0.09,
+            ),
+            part(
+                "chest",
+                ellipsoid(v(0.0, 0.29, 0.005), v(0.158, 0.14, 0.108)),
+                0.09,
+            ),
+            part(
+                "neck",
+                round_cone(thorax - v(0.0, 0.005, 0.005), neck_top, 0.062, 0.05),
+                0.03,
+            ),
+            part(
+                "head",
+                ellipsoid(v(0.0, 0.655, 0.018), v(0.083, 0.11, 0.098)),
+                0.03,
+            ),
+            part(
+                "jaw",
+                ellipsoid(v(0.0, 0.595, 0.04), v(0.062, 0.055, 0.07)),
+                0.025,
+            ),
+            part(
+                "nose",
+                ellipsoid(v(0.0, 0.645, 0.113), v(0.015, 0.024, 0.02)),
+                0.012,
+            ),
+        ]
+    }
 }
 
 #[cfg(test)]
