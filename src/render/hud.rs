@@ -15,6 +15,7 @@
 //!   so the bar shows exactly the colours the mesh is painted with;
 //! - solid quads (backings, ticks, the panel separator) have every glyph bit set.
 
+use std::mem::offset_of;
 use std::sync::Arc;
 
 use ash::vk;
@@ -271,23 +272,11 @@ impl HudPass {
             attribute(
                 0,
                 vk::Format::R32G32_SFLOAT,
-                std::mem::offset_of!(HudVertex, position),
+                offset_of!(HudVertex, position),
             ),
-            attribute(
-                1,
-                vk::Format::R32G32_SFLOAT,
-                std::mem::offset_of!(HudVertex, texel),
-            ),
-            attribute(
-                2,
-                vk::Format::R8G8B8A8_UNORM,
-                std::mem::offset_of!(HudVertex, color),
-            ),
-            attribute(
-                3,
-                vk::Format::R32G32_UINT,
-                std::mem::offset_of!(HudVertex, rows),
-            ),
+            attribute(1, vk::Format::R32G32_SFLOAT, offset_of!(HudVertex, texel)),
+            attribute(2, vk::Format::R8G8B8A8_UNORM, offset_of!(HudVertex, color)),
+            attribute(3, vk::Format::R32G32_UINT, offset_of!(HudVertex, rows)),
         ];
         let pipeline = Pipeline::graphics(
             ctx,
@@ -392,9 +381,9 @@ mod tests {
     fn a_hud_vertex_is_the_28_bytes_hud_vert_reads() {
         // locations 0, 1: R32G32_SFLOAT at 0 and 8; 2: R8G8B8A8_UNORM at 16; 3: R32G32_UINT at 20.
         assert_eq!(std::mem::size_of::<HudVertex>(), 28);
-        assert_eq!(std::mem::offset_of!(HudVertex, texel), 8);
-        assert_eq!(std::mem::offset_of!(HudVertex, color), 16);
-        assert_eq!(std::mem::offset_of!(HudVertex, rows), 20);
+        assert_eq!(offset_of!(HudVertex, texel), 8);
+        assert_eq!(offset_of!(HudVertex, color), 16);
+        assert_eq!(offset_of!(HudVertex, rows), 20);
     }
 
     #[test]

@@ -9,6 +9,7 @@
 //! `skeleton` draws with the depth test off, so bones inside the body stay visible;
 //! `skeleton-depth` with it on (the mesh hides what is behind it).
 
+use std::mem::offset_of;
 use std::sync::Arc;
 
 use ash::vk;
@@ -155,13 +156,13 @@ impl SkeletonOverlay {
                 0,
                 0,
                 vk::Format::R32G32B32_SFLOAT,
-                std::mem::offset_of!(OverlayVertex, position),
+                offset_of!(OverlayVertex, position),
             ),
             vertex_attribute(
                 1,
                 0,
                 vk::Format::R8G8B8A8_UNORM,
-                std::mem::offset_of!(OverlayVertex, color),
+                offset_of!(OverlayVertex, color),
             ),
         ];
         // POINT_SIZE (constant_id 0 of lines.vert).
@@ -285,8 +286,8 @@ mod tests {
     fn an_overlay_vertex_is_the_16_bytes_lines_vert_reads() {
         // location 0: R32G32B32_SFLOAT at 0 (12 bytes); location 1: R8G8B8A8_UNORM at 12.
         assert_eq!(std::mem::size_of::<OverlayVertex>(), 16);
-        assert_eq!(std::mem::offset_of!(OverlayVertex, position), 0);
-        assert_eq!(std::mem::offset_of!(OverlayVertex, color), 12);
+        assert_eq!(offset_of!(OverlayVertex, position), 0);
+        assert_eq!(offset_of!(OverlayVertex, color), 12);
     }
 
     #[test]

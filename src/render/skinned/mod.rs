@@ -22,6 +22,7 @@
 //! one frame: the writes for the GPU and the recording of its command buffer; `probe.rs` the
 //! two measurements that are not frames (the captured positions, the vertex-stage timing).
 
+use std::mem::offset_of;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -366,19 +367,19 @@ fn skin_vertex_input(
             0,
             0,
             vk::Format::R32G32B32_SFLOAT,
-            std::mem::offset_of!(SkinVertex, position),
+            offset_of!(SkinVertex, position),
         ),
         vertex_attribute(
             1,
             0,
             vk::Format::R32G32B32_SFLOAT,
-            std::mem::offset_of!(SkinVertex, normal),
+            offset_of!(SkinVertex, normal),
         ),
         vertex_attribute(
             2,
             0,
             vk::Format::R32G32B32A32_SFLOAT,
-            std::mem::offset_of!(SkinVertex, weights),
+            offset_of!(SkinVertex, weights),
         ),
         vertex_attribute(3, 1, joint_format, 0),
         vertex_attribute(ALBEDO_LOCATION, 2, vk::Format::R8G8B8A8_UNORM, 0),
@@ -406,13 +407,13 @@ fn cpu_vertex_input() -> (
                 0,
                 0,
                 vk::Format::R32G32B32A32_SFLOAT,
-                std::mem::offset_of!(SkinnedVertex, position),
+                offset_of!(SkinnedVertex, position),
             ),
             vertex_attribute(
                 1,
                 0,
                 vk::Format::R32G32B32_SFLOAT,
-                std::mem::offset_of!(SkinnedVertex, normal),
+                offset_of!(SkinnedVertex, normal),
             ),
             vertex_attribute(ALBEDO_LOCATION, 1, vk::Format::R8G8B8A8_UNORM, 0),
         ],
