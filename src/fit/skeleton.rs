@@ -398,23 +398,25 @@ pub(crate) mod tests {
         assert_eq!(skeleton.mirror, named.mirror);
     }
 
+    /// The names of the joints whose entry in `flags` is set, in joint order.
+    fn names_where<'a>(skeleton: &'a FitSkeleton, flags: &[bool]) -> Vec<&'a str> {
+        (0..skeleton.len())
+            .filter(|&j| flags[j])
+            .map(|j| skeleton.names[j].as_str())
+            .collect()
+    }
+
     #[test]
     fn the_toes_are_the_feet() {
         let skeleton = FitSkeleton::new(&stick_figure(), None, 0.9).unwrap();
-        let feet: Vec<&str> = (0..skeleton.len())
-            .filter(|&j| skeleton.foot[j])
-            .map(|j| skeleton.names[j].as_str())
-            .collect();
+        let feet = names_where(&skeleton, &skeleton.foot);
         assert_eq!(feet, ["ltoe", "rtoe"]);
     }
 
     #[test]
     fn root_and_chest_are_fat() {
         let skeleton = FitSkeleton::new(&stick_figure(), None, 0.9).unwrap();
-        let fat: Vec<&str> = (0..skeleton.len())
-            .filter(|&j| skeleton.fat[j])
-            .map(|j| skeleton.names[j].as_str())
-            .collect();
+        let fat = names_where(&skeleton, &skeleton.fat);
         assert_eq!(fat, ["root", "chest"]);
     }
 
@@ -423,10 +425,7 @@ pub(crate) mod tests {
         // The thumb reaches 0.36 of 10 height units: 0.03 at mesh height 0.9, under 15 τ = 0.045;
         // the fingers reach 0.8 (0.066).
         let skeleton = FitSkeleton::new(&stick_figure(), None, 0.9).unwrap();
-        let after: Vec<&str> = (0..skeleton.len())
-            .filter(|&j| skeleton.placed_after[j])
-            .map(|j| skeleton.names[j].as_str())
-            .collect();
+        let after = names_where(&skeleton, &skeleton.placed_after);
         assert_eq!(after, ["lthumb", "rthumb"]);
     }
 

@@ -127,24 +127,36 @@ impl Buffer {
 
     /// Makes host writes in `[offset, offset+len)` available to the device. A no-op on coherent memory.
     pub fn flush(&self, offset: u64, len: u64) -> GpuResult<()> {
-        if self.is_coherent() || len == 0 {
-            return Ok(());
-        }
-        let range = self.atom_range(offset, len);
         // SAFETY: the range lies within this buffer's mapped allocation (see atom_range).
-        unsafe { self.ctx.device().flush_mapped_memory_ranges(&[range]) }
-            .call("vkFlushMappedMemoryRanges")
+        self.on_mapped_range(offset, len, |device, ranges| unsafe {
+            device
+                .flush_mapped_memory_ranges(ranges)
+                .call("vkFlushMappedMemoryRanges")
+        })
     }
 
     /// Makes device writes in `[offset, offset+len)` visible to the host. A no-op on coherent memory.
     pub fn invalidate(&self, offset: u64, len: u64) -> GpuResult<()> {
+        // SAFETY: as in flush.
+        self.on_mapped_range(offset, len, |device, ranges| unsafe {
+            device
+                .invalidate_mapped_memory_ranges(ranges)
+                .call("vkInvalidateMappedMemoryRanges")
+        })
+    }
+
+    /// Runs `call` (a flush or an invalidate) on the atom-aligned range around
+    /// `[offset, offset+len)`; nothing on coherent memory or for an empty range.
+    fn on_mapped_range(
+        &self,
+        offset: u64,
+        len: u64,
+        call: impl FnOnce(&ash::Device, &[vk::MappedMemoryRange<'static>]) -> GpuResult<()>,
+    ) -> GpuResult<()> {
         if self.is_coherent() || len == 0 {
             return Ok(());
         }
-        let range = self.atom_range(offset, len);
-        // SAFETY: as in flush.
-        unsafe { self.ctx.device().invalidate_mapped_memory_ranges(&[range]) }
-            .call("vkInvalidateMappedMemoryRanges")
+        call(self.ctx.device(), &[self.atom_range(offset, len)])
     }
 
     /// Reads the mapped bytes after making device writes visible.
