@@ -122,6 +122,65 @@ impl Drop for Image {
     }
 }
 
+/// One side of a barrier: the pipeline stages, and the memory accesses in them, that the
+/// barrier waits for (its source) or holds back (its destination).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Scope(pub vk::PipelineStageFlags2, pub vk::AccessFlags2);
+
+impl Scope {
+    /// A pass's colour attachment writes.
+    pub const COLOR_WRITES: Scope = Scope(
+        vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+    );
+    /// Both depth tests (early and late), reading and writing the depth attachment.
+    pub const DEPTH_TESTS: Scope = Scope(
+        vk::PipelineStageFlags2::from_raw(
+            vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw()
+                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw(),
+        ),
+        vk::AccessFlags2::from_raw(
+            vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ.as_raw()
+                | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE.as_raw(),
+        ),
+    );
+    /// A copy (`vkCmdCopy*`) reading its source.
+    pub const COPY_READ: Scope = Scope(
+        vk::PipelineStageFlags2::COPY,
+        vk::AccessFlags2::TRANSFER_READ,
+    );
+    /// Any transfer command (a copy or a blit) reading its source.
+    pub const TRANSFER_READ: Scope = Scope(
+        vk::PipelineStageFlags2::ALL_TRANSFER,
+        vk::AccessFlags2::TRANSFER_READ,
+    );
+    /// Any transfer command (a copy or a blit) writing its destination.
+    pub const TRANSFER_WRITE: Scope = Scope(
+        vk::PipelineStageFlags2::ALL_TRANSFER,
+        vk::AccessFlags2::TRANSFER_WRITE,
+    );
+}
+
+/// The barrier that moves all of `image`'s `aspect` (its one mip and layer) from layout
+/// `layouts.0` to `layouts.1` once `scopes.0` is done and before `scopes.1` begins. The caller's
+/// comment names the hazard it orders.
+pub fn transition(
+    image: vk::Image,
+    aspect: vk::ImageAspectFlags,
+    (src, dst): (Scope, Scope),
+    (old, new): (vk::ImageLayout, vk::ImageLayout),
+) -> vk::ImageMemoryBarrier2<'static> {
+    vk::ImageMemoryBarrier2::default()
+        .src_stage_mask(src.0)
+        .src_access_mask(src.1)
+        .dst_stage_mask(dst.0)
+        .dst_access_mask(dst.1)
+        .old_layout(old)
+        .new_layout(new)
+        .image(image)
+        .subresource_range(subresource_range(aspect))
+}
+
 pub fn subresource_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
     vk::ImageSubresourceRange::default()
         .aspect_mask(aspect)

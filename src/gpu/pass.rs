@@ -3,29 +3,30 @@
 
 use ash::vk;
 
-use super::image::{RenderTarget, subresource_range};
+use super::image::{RenderTarget, Scope, transition};
 use super::recorder::Recorder;
 
 /// Clears `target` and begins rendering into it; viewport and scissor cover the whole target.
 pub fn begin_pass(rec: &Recorder<'_>, target: &RenderTarget, clear: [f32; 4]) {
     let extent = target.extent();
+    // ALL_TRANSFER: the copy out may be a blit (a BGRA swapchain image).
+    let copied_out = Scope(
+        vk::PipelineStageFlags2::ALL_TRANSFER | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        vk::AccessFlags2::NONE,
+    );
     let barriers = [
         // Colour: the previous use of this image was a copy out of it (into a readback
         // buffer or a swapchain image) or nothing. Wait for that copy to finish reading before the attachment is overwritten (write-after-read), and
         // discard the old contents (UNDEFINED): the pass clears it anyway.
-        vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(
-                // ALL_TRANSFER: the copy out may be a blit (a BGRA swapchain image).
-                vk::PipelineStageFlags2::ALL_TRANSFER
-                    | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-            )
-            .src_access_mask(vk::AccessFlags2::NONE)
-            .dst_stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
-            .dst_access_mask(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE)
-            .old_layout(vk::ImageLayout::UNDEFINED)
-            .new_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .image(target.color.raw())
-            .subresource_range(subresource_range(vk::ImageAspectFlags::COLOR)),
+        transition(
+            target.color.raw(),
+            vk::ImageAspectFlags::COLOR,
+            (copied_out, Scope::COLOR_WRITES),
+            (
+                vk::ImageLayout::UNDEFINED,
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            ),
+        ),
         // Depth: the previous frame's depth writes must finish before this frame clears it
         // (write-after-write); old contents are discarded.
         depth_clear_barrier(
@@ -56,21 +57,15 @@ pub fn depth_clear_barrier(
     after: vk::PipelineStageFlags2,
     access: vk::AccessFlags2,
 ) -> vk::ImageMemoryBarrier2<'static> {
-    vk::ImageMemoryBarrier2::default()
-        .src_stage_mask(after)
-        .src_access_mask(access)
-        .dst_stage_mask(
-            vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
-                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-        )
-        .dst_access_mask(
-            vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ
-                | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
-        )
-        .old_layout(vk::ImageLayout::UNDEFINED)
-        .new_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-        .image(depth)
-        .subresource_range(subresource_range(vk::ImageAspectFlags::DEPTH))
+    transition(
+        depth,
+        vk::ImageAspectFlags::DEPTH,
+        (Scope(after, access), Scope::DEPTH_TESTS),
+        (
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+        ),
+    )
 }
 
 /// A depth attachment in `DEPTH_ATTACHMENT_OPTIMAL`, cleared to 1 (the far plane) at the start

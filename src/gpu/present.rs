@@ -9,7 +9,7 @@ use ash::vk;
 
 use super::context::Context;
 use super::error::GpuResult;
-use super::image::{OFFSCREEN_COLOR_FORMAT, RenderTarget, subresource_range};
+use super::image::{OFFSCREEN_COLOR_FORMAT, RenderTarget, Scope, transition};
 use super::readback::Readback;
 use super::recorder::Recorder;
 
@@ -69,47 +69,50 @@ pub fn record_copy_to_swapchain(
 
 /// The first barriers: the target to a copy source, the swapchain image to a copy destination.
 fn to_transfer(rec: &Recorder<'_>, target: &RenderTarget, dst: &SwapchainImage) {
-    let color = subresource_range(vk::ImageAspectFlags::COLOR);
+    let color = vk::ImageAspectFlags::COLOR;
     rec.image_barriers(&[
         // The target: the pass's colour writes must land before the copy reads them
         // (read-after-write); the copy reads it in TRANSFER_SRC_OPTIMAL.
-        vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
-            .src_access_mask(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::ALL_TRANSFER)
-            .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
-            .old_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-            .image(target.color.raw())
-            .subresource_range(color),
+        transition(
+            target.color.raw(),
+            color,
+            (Scope::COLOR_WRITES, Scope::TRANSFER_READ),
+            (
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            ),
+        ),
         // The swapchain image: its source stages are those the "image available" wait
         // blocks, so this transition is ordered after the presentation engine's reads of its
         // previous contents (write-after-read, through the semaphore). The old contents are
         // discarded (UNDEFINED): the copy overwrites every texel.
-        vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(SWAPCHAIN_COPY_STAGES)
-            .src_access_mask(vk::AccessFlags2::NONE)
-            .dst_stage_mask(vk::PipelineStageFlags2::ALL_TRANSFER)
-            .dst_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .old_layout(vk::ImageLayout::UNDEFINED)
-            .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-            .image(dst.image)
-            .subresource_range(color),
+        transition(
+            dst.image,
+            color,
+            (
+                Scope(SWAPCHAIN_COPY_STAGES, vk::AccessFlags2::NONE),
+                Scope::TRANSFER_WRITE,
+            ),
+            (
+                vk::ImageLayout::UNDEFINED,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            ),
+        ),
     ]);
 }
 
 /// `--screenshot-at`: the swapchain image, now holding the frame, copied into `readback`.
 fn copy_out(rec: &Recorder<'_>, dst: &SwapchainImage, readback: &Readback) {
     // The copy's writes must land before the copy out reads them (read-after-write).
-    rec.image_barriers(&[vk::ImageMemoryBarrier2::default()
-        .src_stage_mask(vk::PipelineStageFlags2::ALL_TRANSFER)
-        .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-        .dst_stage_mask(vk::PipelineStageFlags2::COPY)
-        .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
-        .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-        .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-        .image(dst.image)
-        .subresource_range(subresource_range(vk::ImageAspectFlags::COLOR))]);
+    rec.image_barriers(&[transition(
+        dst.image,
+        vk::ImageAspectFlags::COLOR,
+        (Scope::TRANSFER_WRITE, Scope::COPY_READ),
+        (
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        ),
+    )]);
     readback.record_copy_from(rec, dst.image);
 }
 
@@ -124,15 +127,16 @@ fn to_present(
     // in this submission touches it; the present waits on the "render finished" semaphore the
     // submission signals when it completes, which makes the writes available to the
     // presentation engine.
-    rec.image_barriers(&[vk::ImageMemoryBarrier2::default()
-        .src_stage_mask(vk::PipelineStageFlags2::ALL_TRANSFER)
-        .src_access_mask(written_by)
-        .dst_stage_mask(vk::PipelineStageFlags2::NONE)
-        .dst_access_mask(vk::AccessFlags2::NONE)
-        .old_layout(present_from)
-        .new_layout(vk::ImageLayout::PRESENT_SRC_KHR)
-        .image(dst.image)
-        .subresource_range(subresource_range(vk::ImageAspectFlags::COLOR))]);
+    let nothing = Scope(vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE);
+    rec.image_barriers(&[transition(
+        dst.image,
+        vk::ImageAspectFlags::COLOR,
+        (
+            Scope(vk::PipelineStageFlags2::ALL_TRANSFER, written_by),
+            nothing,
+        ),
+        (present_from, vk::ImageLayout::PRESENT_SRC_KHR),
+    )]);
 }
 
 /// Whether a swapchain of `format` takes the offscreen bytes by a plain copy.

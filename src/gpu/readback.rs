@@ -11,7 +11,7 @@ use gpu_allocator::MemoryLocation;
 use super::buffer::Buffer;
 use super::context::Context;
 use super::error::GpuResult;
-use super::image::{OFFSCREEN_COLOR_FORMAT, RenderTarget, subresource_range};
+use super::image::{OFFSCREEN_COLOR_FORMAT, RenderTarget, Scope, transition};
 use super::recorder::Recorder;
 
 /// A host-visible buffer for a copy of a `format` image of `extent`.
@@ -54,15 +54,15 @@ impl Readback {
     pub fn record_copy(&self, rec: &Recorder<'_>, target: &RenderTarget) {
         // The pass's colour writes must land before the copy reads the image, which moves to
         // TRANSFER_SRC_OPTIMAL for the copy.
-        rec.image_barriers(&[vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
-            .src_access_mask(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::COPY)
-            .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
-            .old_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-            .image(target.color.raw())
-            .subresource_range(subresource_range(vk::ImageAspectFlags::COLOR))]);
+        rec.image_barriers(&[transition(
+            target.color.raw(),
+            vk::ImageAspectFlags::COLOR,
+            (Scope::COLOR_WRITES, Scope::COPY_READ),
+            (
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            ),
+        )]);
         self.record_copy_from(rec, target.color.raw());
     }
 

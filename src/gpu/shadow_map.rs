@@ -8,7 +8,7 @@ use ash::vk;
 
 use super::context::Context;
 use super::error::{GpuError, GpuResult, VkCall};
-use super::image::{Image, subresource_range};
+use super::image::{Image, Scope, transition};
 use super::owned::Owned;
 use super::pass::{cleared_depth_attachment, depth_clear_barrier};
 use super::recorder::Recorder;
@@ -125,18 +125,23 @@ impl ShadowMap {
         // Read-after-write: the depth writes of the pass (early and late fragment tests) must be
         // done and visible before a fragment shader samples the map, which moves from the
         // attachment layout to the read-only layout its descriptor names.
-        let barrier = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(
-                vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
-                    | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-            )
-            .src_access_mask(vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::FRAGMENT_SHADER)
-            .dst_access_mask(vk::AccessFlags2::SHADER_SAMPLED_READ)
-            .old_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-            .new_layout(SHADOW_MAP_READ_LAYOUT)
-            .image(self.depth.raw())
-            .subresource_range(subresource_range(vk::ImageAspectFlags::DEPTH))];
+        let depth_writes = Scope(
+            Scope::DEPTH_TESTS.0,
+            vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+        );
+        let sampled = Scope(
+            vk::PipelineStageFlags2::FRAGMENT_SHADER,
+            vk::AccessFlags2::SHADER_SAMPLED_READ,
+        );
+        let barrier = [transition(
+            self.depth.raw(),
+            vk::ImageAspectFlags::DEPTH,
+            (depth_writes, sampled),
+            (
+                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+                SHADOW_MAP_READ_LAYOUT,
+            ),
+        )];
         rec.end_rendering();
         rec.image_barriers(&barrier);
     }
