@@ -141,11 +141,7 @@ impl ComputeSkin {
             MemoryLocation::GpuOnly,
         )?;
         let storage = |binding: u32, kind: vk::DescriptorType| {
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(binding)
-                .descriptor_type(kind)
-                .descriptor_count(1)
-                .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            descriptor::layout_binding(binding, kind, vk::ShaderStageFlags::COMPUTE)
         };
         let set_layout = DescriptorSetLayout::new(
             ctx,
@@ -162,14 +158,8 @@ impl ComputeSkin {
             "compute-skin descriptors",
             1,
             &[
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::STORAGE_BUFFER,
-                    descriptor_count: 2,
-                },
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::STORAGE_BUFFER_DYNAMIC,
-                    descriptor_count: 1,
-                },
+                descriptor::pool_size(vk::DescriptorType::STORAGE_BUFFER, 2),
+                descriptor::pool_size(vk::DescriptorType::STORAGE_BUFFER_DYNAMIC, 1),
             ],
         )?;
         let set = pool.allocate("compute-skin set", &set_layout)?;

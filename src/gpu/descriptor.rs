@@ -8,6 +8,27 @@ use super::context::Context;
 use super::error::{GpuResult, VkCall};
 use super::owned::Owned;
 
+/// Room in a pool for `count` descriptors of type `kind`.
+pub fn pool_size(kind: vk::DescriptorType, count: u32) -> vk::DescriptorPoolSize {
+    vk::DescriptorPoolSize {
+        ty: kind,
+        descriptor_count: count,
+    }
+}
+
+/// Binding `binding` of a set layout: one descriptor of type `kind`, seen by `stages`.
+pub fn layout_binding(
+    binding: u32,
+    kind: vk::DescriptorType,
+    stages: vk::ShaderStageFlags,
+) -> vk::DescriptorSetLayoutBinding<'static> {
+    vk::DescriptorSetLayoutBinding::default()
+        .binding(binding)
+        .descriptor_type(kind)
+        .descriptor_count(1)
+        .stage_flags(stages)
+}
+
 pub type DescriptorSetLayout = Owned<vk::DescriptorSetLayout>;
 
 impl DescriptorSetLayout {
@@ -87,21 +108,14 @@ impl BufferSet {
         let layout = DescriptorSetLayout::new(
             ctx,
             &format!("{name} set layout"),
-            &[vk::DescriptorSetLayoutBinding::default()
-                .binding(binding)
-                .descriptor_type(kind)
-                .descriptor_count(1)
-                .stage_flags(stages)],
+            &[layout_binding(binding, kind, stages)],
             vk::DescriptorSetLayoutCreateFlags::empty(),
         )?;
         let pool = DescriptorPool::new(
             ctx,
             &format!("{name} descriptors"),
             1,
-            &[vk::DescriptorPoolSize {
-                ty: kind,
-                descriptor_count: 1,
-            }],
+            &[pool_size(kind, 1)],
         )?;
         let set = pool.allocate(&format!("{name} set"), &layout)?;
         write_buffer(ctx, set, binding, kind, buffer, 0, range);

@@ -81,21 +81,18 @@ pub fn render_first_scene(
     let set_layout = DescriptorSetLayout::new(
         ctx,
         "scene set layout",
-        &[vk::DescriptorSetLayoutBinding::default()
-            .binding(0)
-            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT)],
+        &[descriptor::layout_binding(
+            0,
+            vk::DescriptorType::UNIFORM_BUFFER,
+            vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+        )],
         vk::DescriptorSetLayoutCreateFlags::empty(),
     )?;
     let descriptor_pool = DescriptorPool::new(
         ctx,
         "first scene descriptors",
         1,
-        &[vk::DescriptorPoolSize {
-            ty: vk::DescriptorType::UNIFORM_BUFFER,
-            descriptor_count: 1,
-        }],
+        &[descriptor::pool_size(vk::DescriptorType::UNIFORM_BUFFER, 1)],
     )?;
     let set = descriptor_pool.allocate("scene set", &set_layout)?;
     descriptor::write_buffer(

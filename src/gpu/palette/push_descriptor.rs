@@ -13,7 +13,7 @@ use glam::Mat4;
 use super::layout::{PaletteLayout, offset_alignment};
 use super::{FrameBinding, Palette, PaletteSource, PaletteSpec, UploadStrategy};
 use crate::gpu::context::Context;
-use crate::gpu::descriptor::DescriptorSetLayout;
+use crate::gpu::descriptor::{DescriptorSetLayout, layout_binding};
 use crate::gpu::error::{GpuError, GpuResult};
 use crate::gpu::ring::UniformRing;
 
@@ -60,11 +60,11 @@ impl PushDescriptor {
         let set_layout = DescriptorSetLayout::new(
             ctx,
             "push-descriptor set layout",
-            &[vk::DescriptorSetLayoutBinding::default()
-                .binding(spec.binding)
-                .descriptor_type(props.descriptor)
-                .descriptor_count(1)
-                .stage_flags(vk::ShaderStageFlags::VERTEX)],
+            &[layout_binding(
+                spec.binding,
+                props.descriptor,
+                vk::ShaderStageFlags::VERTEX,
+            )],
             vk::DescriptorSetLayoutCreateFlags::PUSH_DESCRIPTOR_KHR,
         )?;
         Ok(PushDescriptor {

@@ -319,16 +319,16 @@ impl FrameSet {
             ctx,
             "frame set layout",
             &[
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(SCENE_BINDING)
-                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC)
-                    .descriptor_count(1)
-                    .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT),
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(CAPTURE_BINDING)
-                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                    .descriptor_count(1)
-                    .stage_flags(vk::ShaderStageFlags::VERTEX),
+                descriptor::layout_binding(
+                    SCENE_BINDING,
+                    vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
+                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                ),
+                descriptor::layout_binding(
+                    CAPTURE_BINDING,
+                    vk::DescriptorType::STORAGE_BUFFER,
+                    vk::ShaderStageFlags::VERTEX,
+                ),
             ],
             vk::DescriptorSetLayoutCreateFlags::empty(),
         )?;
@@ -337,14 +337,8 @@ impl FrameSet {
             "frame descriptors",
             1,
             &[
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
-                    descriptor_count: 1,
-                },
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::STORAGE_BUFFER,
-                    descriptor_count: 1,
-                },
+                descriptor::pool_size(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC, 1),
+                descriptor::pool_size(vk::DescriptorType::STORAGE_BUFFER, 1),
             ],
         )?;
         let set = pool.allocate("frame set", &layout)?;

@@ -56,16 +56,16 @@ impl ShadowSetLayouts {
             ctx,
             "shadow set layout",
             &[
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(SHADOW_MAP_BINDING)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .descriptor_count(1)
-                    .stage_flags(vk::ShaderStageFlags::FRAGMENT),
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(SHADOW_LIGHT_BINDING)
-                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-                    .descriptor_count(1)
-                    .stage_flags(vk::ShaderStageFlags::FRAGMENT),
+                descriptor::layout_binding(
+                    SHADOW_MAP_BINDING,
+                    vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                    vk::ShaderStageFlags::FRAGMENT,
+                ),
+                descriptor::layout_binding(
+                    SHADOW_LIGHT_BINDING,
+                    vk::DescriptorType::UNIFORM_BUFFER,
+                    vk::ShaderStageFlags::FRAGMENT,
+                ),
             ],
             vk::DescriptorSetLayoutCreateFlags::empty(),
         )?;
@@ -162,14 +162,8 @@ impl ShadowPass {
             "shadow descriptors",
             count as u32,
             &[
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                    descriptor_count: count as u32,
-                },
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::UNIFORM_BUFFER,
-                    descriptor_count: count as u32,
-                },
+                descriptor::pool_size(vk::DescriptorType::COMBINED_IMAGE_SAMPLER, count as u32),
+                descriptor::pool_size(vk::DescriptorType::UNIFORM_BUFFER, count as u32),
             ],
         )?;
         let mut sets = Vec::with_capacity(count);
