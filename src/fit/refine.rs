@@ -411,15 +411,20 @@ mod tests {
     use super::*;
     use crate::fit::testing::Capsules;
 
+    /// A straight tube along y from 0.2 to 0.8, radius 0.05.
+    fn tube() -> Capsules {
+        Capsules(vec![(
+            DVec3::new(0.5, 0.2, 0.5),
+            DVec3::new(0.5, 0.8, 0.5),
+            0.05,
+        )])
+    }
+
     /// A straight tube along y from 0.2 to 0.8, radius 0.05, and a two-bone chain bent out of
     /// it: the refinement must lower the energy and pull the middle joint back inside.
     #[test]
     fn refinement_lowers_the_energy_and_pulls_a_joint_back_inside() {
-        let tube = Capsules(vec![(
-            DVec3::new(0.5, 0.2, 0.5),
-            DVec3::new(0.5, 0.8, 0.5),
-            0.05,
-        )]);
+        let tube = tube();
         let medial: Vec<(DVec3, f64)> = (0..=6)
             .map(|i| (DVec3::new(0.5, 0.2 + 0.1 * i as f64, 0.5), 0.05))
             .collect();
@@ -450,11 +455,7 @@ mod tests {
 
     #[test]
     fn refinement_never_raises_the_energy_of_an_optimum() {
-        let tube = Capsules(vec![(
-            DVec3::new(0.5, 0.2, 0.5),
-            DVec3::new(0.5, 0.8, 0.5),
-            0.05,
-        )]);
+        let tube = tube();
         let energy = Energy {
             distance: &tube,
             bones: vec![RefinedBone {

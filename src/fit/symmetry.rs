@@ -140,6 +140,15 @@ mod tests {
     use super::*;
     use crate::fit::testing::Capsules;
 
+    /// Two legs at x = 0.45 and 0.55 and a body between, symmetric about x = 0.5.
+    fn legs_and_body() -> Vec<(DVec3, DVec3, f64)> {
+        vec![
+            (DVec3::new(0.45, 0.1, 0.5), DVec3::new(0.45, 0.4, 0.5), 0.04),
+            (DVec3::new(0.55, 0.1, 0.5), DVec3::new(0.55, 0.4, 0.5), 0.04),
+            (DVec3::new(0.5, 0.45, 0.5), DVec3::new(0.5, 0.8, 0.5), 0.08),
+        ]
+    }
+
     fn vertices_of(capsules: &Capsules) -> Vec<DVec3> {
         // Points on each capsule's surface, in rings along its axis.
         let mut out = Vec::new();
@@ -161,11 +170,7 @@ mod tests {
     /// Two legs at x = 0.45 and 0.55 and a body between: the plane is x = 0.5.
     #[test]
     fn a_symmetric_figure_s_plane_is_found_and_called_symmetric() {
-        let figure = Capsules(vec![
-            (DVec3::new(0.45, 0.1, 0.5), DVec3::new(0.45, 0.4, 0.5), 0.04),
-            (DVec3::new(0.55, 0.1, 0.5), DVec3::new(0.55, 0.4, 0.5), 0.04),
-            (DVec3::new(0.5, 0.45, 0.5), DVec3::new(0.5, 0.8, 0.5), 0.08),
-        ]);
+        let figure = Capsules(legs_and_body());
         // Shift the whole figure by 0.013 in x: the plane follows.
         let shift = DVec3::new(0.013, 0.0, 0.0);
         let moved = Capsules(
@@ -183,12 +188,9 @@ mod tests {
     /// The same figure with a long sword held out to one side: not symmetric.
     #[test]
     fn a_figure_holding_a_sword_to_one_side_is_not_symmetric() {
-        let figure = Capsules(vec![
-            (DVec3::new(0.45, 0.1, 0.5), DVec3::new(0.45, 0.4, 0.5), 0.04),
-            (DVec3::new(0.55, 0.1, 0.5), DVec3::new(0.55, 0.4, 0.5), 0.04),
-            (DVec3::new(0.5, 0.45, 0.5), DVec3::new(0.5, 0.8, 0.5), 0.08),
-            (DVec3::new(0.58, 0.6, 0.5), DVec3::new(0.9, 0.7, 0.5), 0.03),
-        ]);
+        let mut parts = legs_and_body();
+        parts.push((DVec3::new(0.58, 0.6, 0.5), DVec3::new(0.9, 0.7, 0.5), 0.03));
+        let figure = Capsules(parts);
         let plane = find_mirror_plane(&figure, &vertices_of(&figure), 0.78);
         assert!(!plane.symmetric, "{plane:?}");
     }

@@ -792,8 +792,7 @@ mod tests {
         let (fitted, bones) = exported(&skeleton, &[]);
         let mut map = map_of(&skeleton, &fitted, &bones);
         map.entries[3].bone_name = "tail".into();
-        let error = JointMapping::from_joint_map(&skeleton, &fitted, &map, Path::new("map.txt"))
-            .unwrap_err();
+        let error = map_error(&skeleton, &fitted, &map);
         assert!(error.to_string().contains("`tail`"), "{error}");
     }
 
@@ -803,8 +802,7 @@ mod tests {
         let (fitted, bones) = exported(&skeleton, &[]);
         let mut map = map_of(&skeleton, &fitted, &bones);
         map.entries[2].parent = Some(0);
-        let error = JointMapping::from_joint_map(&skeleton, &fitted, &map, Path::new("map.txt"))
-            .unwrap_err();
+        let error = map_error(&skeleton, &fitted, &map);
         assert!(
             matches!(error, RigError::JointMap { joint: 2, .. }),
             "{error}"
@@ -816,10 +814,14 @@ mod tests {
         JointMap::parse(&map.write(), Path::new("map.txt")).unwrap()
     }
 
+    /// The error of mapping through `map`.
+    fn map_error(skeleton: &Skeleton, fitted: &FittedSkeleton, map: &JointMap) -> RigError {
+        JointMapping::from_joint_map(skeleton, fitted, map, Path::new("map.txt")).unwrap_err()
+    }
+
     /// The error of mapping through `map` read back from its file.
     fn read_back_error(skeleton: &Skeleton, fitted: &FittedSkeleton, map: &JointMap) -> RigError {
-        JointMapping::from_joint_map(skeleton, fitted, &read_back(map), Path::new("map.txt"))
-            .unwrap_err()
+        map_error(skeleton, fitted, &read_back(map))
     }
 
     #[test]
