@@ -882,9 +882,27 @@ impl<'p> Parser<'p> {
                 ));
             }
         }
-        // Every bone has exactly one parent; it is a tree exactly when all are reachable.
+        drop(index);
+        self.check_reachable(bones, &root_children, &children, &parent_line, end)?;
+        for ((bone, kids), parent) in bones.iter_mut().zip(children).zip(parents) {
+            bone.children = kids;
+            bone.parent = parent;
+        }
+        Ok(root_children)
+    }
+
+    /// Every bone has exactly one parent (`parent_line` says where it was given); the bones
+    /// form a tree exactly when all are reachable from the root's children.
+    fn check_reachable(
+        &self,
+        bones: &[AsfBone],
+        root_children: &[usize],
+        children: &[Vec<usize>],
+        parent_line: &[Option<usize>],
+        end: usize,
+    ) -> Result<(), FormatError> {
         let mut reached = vec![false; bones.len()];
-        let mut stack = root_children.clone();
+        let mut stack = root_children.to_vec();
         while let Some(bone) = stack.pop() {
             if let Some(seen) = reached.get_mut(bone) {
                 if !*seen {
@@ -893,20 +911,15 @@ impl<'p> Parser<'p> {
                 }
             }
         }
-        if let Some(lost) = reached.iter().position(|r| !r) {
-            return Err(self.error(
+        match reached.iter().position(|r| !r) {
+            Some(lost) => Err(self.error(
                 parent_line[lost].unwrap_or(end),
                 format!(
                     "expected a tree rooted at `root`, found a cycle through bone {}",
                     quote(&bones[lost].name)
                 ),
-            ));
+            )),
+            None => Ok(()),
         }
-        drop(index);
-        for ((bone, kids), parent) in bones.iter_mut().zip(children).zip(parents) {
-            bone.children = kids;
-            bone.parent = parent;
-        }
-        Ok(root_children)
     }
 }
