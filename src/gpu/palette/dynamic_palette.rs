@@ -82,12 +82,10 @@ impl PaletteSource for DynamicPalette {
 
     /// Writes every instance's palette into its slice and flushes the frame's slices at once.
     fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
-        let instances = self.layout.count(palettes)?;
-        let first = self.layout.slot(frame, 0);
-        let dst = self.ring.slices_mut(first, instances)?;
+        let encoding = self.palette.properties().encoding;
         self.layout
-            .scatter(self.palette.properties().encoding, palettes, dst);
-        self.ring.flush_slices(first, instances)
+            .write_ring(&mut self.ring, frame, encoding, palettes)?;
+        Ok(())
     }
 
     fn bind_instance(&self, at: FrameBinding<'_>, instance: u32) -> GpuResult<()> {

@@ -13,7 +13,7 @@ use glam::Mat4;
 use super::PaletteSpec;
 use super::encoding::Encoding;
 use crate::gpu::error::{GpuError, GpuResult};
-use crate::gpu::ring::align_up;
+use crate::gpu::ring::{UniformRing, align_up};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PaletteLayout {
@@ -121,6 +121,22 @@ impl PaletteLayout {
     /// Bytes of a buffer that holds every slot.
     pub fn buffer_bytes(&self) -> u64 {
         u64::from(self.slots()) * self.stride
+    }
+
+    /// Writes `palettes` (encoded as `encoding`) into frame slot `frame`'s slices of `ring`
+    /// and flushes them to the device; returns how many instances that was.
+    pub fn write_ring(
+        &self,
+        ring: &mut UniformRing,
+        frame: u32,
+        encoding: Encoding,
+        palettes: &[Mat4],
+    ) -> GpuResult<u32> {
+        let instances = self.count(palettes)?;
+        let first = self.slot(frame, 0);
+        self.scatter(encoding, palettes, ring.slices_mut(first, instances)?);
+        ring.flush_slices(first, instances)?;
+        Ok(instances)
     }
 
     /// Writes palette `i` of `palettes` at slot `i` of `dst` (a frame slot's bytes), each entry

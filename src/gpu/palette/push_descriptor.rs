@@ -86,12 +86,10 @@ impl PaletteSource for PushDescriptor {
     }
 
     fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
-        let instances = self.layout.count(palettes)?;
-        let first = self.layout.slot(frame, 0);
-        let dst = self.ring.slices_mut(first, instances)?;
         let encoding = PALETTE.properties().encoding;
-        self.layout.scatter(encoding, palettes, dst);
-        self.ring.flush_slices(first, instances)
+        self.layout
+            .write_ring(&mut self.ring, frame, encoding, palettes)?;
+        Ok(())
     }
 
     fn bind_instance(&self, at: FrameBinding<'_>, instance: u32) -> GpuResult<()> {

@@ -61,12 +61,8 @@ impl PaletteSource for StagingCopy {
 
     fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
         let layout = self.device.layout;
-        let instances = layout.count(palettes)?;
-        let first = layout.slot(frame, 0);
         let encoding = self.palette().properties().encoding;
-        let dst = self.staging.slices_mut(first, instances)?;
-        layout.scatter(encoding, palettes, dst);
-        self.staging.flush_slices(first, instances)?;
+        let instances = layout.write_ring(&mut self.staging, frame, encoding, palettes)?;
         self.written[layout.frame_slot(frame) as usize] = instances;
         Ok(())
     }
