@@ -10,6 +10,7 @@ use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 
 use super::context::Context;
 use super::error::{GpuError, GpuResult, VkCall};
+use super::image::Scope;
 
 pub struct Buffer {
     ctx: Arc<Context>,
@@ -75,6 +76,25 @@ impl Buffer {
 
     pub fn raw(&self) -> vk::Buffer {
         self.raw
+    }
+
+    /// The barrier on bytes `[offset, offset + size)` of this buffer (`0, vk::WHOLE_SIZE`: all
+    /// of it): once `scopes.0` is done and before `scopes.1` begins. The caller's comment names
+    /// the hazard it orders.
+    pub fn barrier(
+        &self,
+        offset: u64,
+        size: u64,
+        (src, dst): (Scope, Scope),
+    ) -> vk::BufferMemoryBarrier2<'static> {
+        vk::BufferMemoryBarrier2::default()
+            .src_stage_mask(src.0)
+            .src_access_mask(src.1)
+            .dst_stage_mask(dst.0)
+            .dst_access_mask(dst.1)
+            .buffer(self.raw)
+            .offset(offset)
+            .size(size)
     }
 
     pub fn size(&self) -> u64 {

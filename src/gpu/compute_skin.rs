@@ -32,6 +32,7 @@ use super::command::CommandPool;
 use super::context::Context;
 use super::descriptor::{self, DescriptorPool, DescriptorSetLayout};
 use super::error::{GpuError, GpuResult};
+use super::image::Scope;
 use super::palette::{PackedPalettes, PaletteLayout, PaletteSpec};
 use super::pipeline::{Pipeline, PipelineLayout};
 use super::recorder::Recorder;
@@ -225,19 +226,19 @@ impl ComputeSkin {
         // gives it (fewer instances than the capacity write less of it).
         let offset = self.frame_regions.offset(frame, 0);
         let size = self.frame_regions.palette_bytes();
-        let region = |barrier: vk::BufferMemoryBarrier2<'static>| {
-            barrier.buffer(self.skinned.raw()).offset(offset).size(size)
-        };
+        let region = |scopes| self.skinned.barrier(offset, size, scopes);
+        let (attribute_stage, shader_stage) = (
+            vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT,
+            vk::PipelineStageFlags2::COMPUTE_SHADER,
+        );
         // Write after read: this frame slot's vertices were last read as vertex attributes by
         // the passes of the frame two submissions ago. Its fence has signalled on the host, but
         // only a barrier orders the device's new writes after those reads.
-        rec.buffer_barriers(&[region(
-            vk::BufferMemoryBarrier2::default()
-                .src_stage_mask(vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT)
-                .src_access_mask(vk::AccessFlags2::NONE)
-                .dst_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
-                .dst_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE),
-        )]);
+        let storage_writes = Scope(shader_stage, vk::AccessFlags2::SHADER_STORAGE_WRITE);
+        rec.buffer_barriers(&[region((
+            Scope(attribute_stage, vk::AccessFlags2::NONE),
+            storage_writes,
+        ))]);
         rec.bind_compute_pipeline(&self.pipeline);
         let compute = vk::PipelineBindPoint::COMPUTE;
         rec.bind_descriptor_sets_at(
@@ -269,13 +270,10 @@ impl ComputeSkin {
         // Read after write: every pass of this frame (a shadow pass, the main pass) fetches the
         // skinned vertices as vertex attributes; the compute shader's writes must be visible
         // there. One barrier covers all of them, since they all come after it.
-        rec.buffer_barriers(&[region(
-            vk::BufferMemoryBarrier2::default()
-                .src_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
-                .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
-                .dst_stage_mask(vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT)
-                .dst_access_mask(vk::AccessFlags2::VERTEX_ATTRIBUTE_READ),
-        )]);
+        rec.buffer_barriers(&[region((
+            storage_writes,
+            Scope(attribute_stage, vk::AccessFlags2::VERTEX_ATTRIBUTE_READ),
+        ))]);
         Ok(())
     }
 

@@ -16,6 +16,7 @@ use ash::vk;
 use super::buffer::Buffer;
 use super::context::Context;
 use super::error::{GpuError, GpuResult};
+use super::image::Scope;
 use super::pipeline::{Pipeline, PipelineLayout};
 use super::query::TimestampPool;
 
@@ -340,14 +341,12 @@ impl<'a> Recorder<'a> {
         stage: vk::PipelineStageFlags2,
         access: vk::AccessFlags2,
     ) {
-        self.buffer_barriers(&[vk::BufferMemoryBarrier2::default()
-            .src_stage_mask(stage)
-            .src_access_mask(access)
-            .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-            .dst_access_mask(vk::AccessFlags2::HOST_READ)
-            .buffer(buffer.raw())
-            .offset(0)
-            .size(vk::WHOLE_SIZE)]);
+        let host_read = Scope(vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ);
+        self.buffer_barriers(&[buffer.barrier(
+            0,
+            vk::WHOLE_SIZE,
+            (Scope(stage, access), host_read),
+        )]);
     }
 
     /// Records image memory barriers (synchronization2). Crate-private: the barriers name raw

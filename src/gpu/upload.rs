@@ -13,6 +13,7 @@ use super::buffer::Buffer;
 use super::command::CommandPool;
 use super::context::Context;
 use super::error::GpuResult;
+use super::image::Scope;
 
 /// Creates a device-local buffer holding `bytes`, ready for `dst_stage`/`dst_access` reads.
 pub fn upload_static(
@@ -44,14 +45,11 @@ pub fn upload_static(
         let region = vk::BufferCopy::default().size(size);
         // The copy's writes must be visible to whoever reads the buffer next (vertex input,
         // index fetch or a shader); host writes to staging are made visible by the submit itself.
-        let barrier = [vk::BufferMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COPY)
-            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .dst_stage_mask(dst_stage)
-            .dst_access_mask(dst_access)
-            .buffer(buffer.raw())
-            .offset(0)
-            .size(vk::WHOLE_SIZE)];
+        let copied = Scope(
+            vk::PipelineStageFlags2::COPY,
+            vk::AccessFlags2::TRANSFER_WRITE,
+        );
+        let barrier = [buffer.barrier(0, vk::WHOLE_SIZE, (copied, Scope(dst_stage, dst_access)))];
         // SAFETY: cmd is recording; both buffers are live and large enough for the region.
         unsafe {
             device.cmd_copy_buffer(cmd, staging.raw(), buffer.raw(), &[region]);

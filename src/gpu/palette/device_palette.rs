@@ -15,6 +15,7 @@ use crate::gpu::buffer::Buffer;
 use crate::gpu::context::Context;
 use crate::gpu::descriptor::BufferSet;
 use crate::gpu::error::{GpuError, GpuResult};
+use crate::gpu::image::Scope;
 use crate::gpu::recorder::Recorder;
 
 pub(super) struct DevicePalette {
@@ -84,33 +85,33 @@ impl DevicePalette {
         transfer_stage: vk::PipelineStageFlags2,
         transfer: impl FnOnce() -> GpuResult<()>,
     ) -> GpuResult<()> {
-        let region = |barrier: vk::BufferMemoryBarrier2<'static>| {
-            barrier
-                .buffer(self.buffer.raw())
-                .offset(self.layout.offset(frame, 0))
-                .size(self.layout.frame_span(instances))
-        };
+        let (offset, size) = (
+            self.layout.offset(frame, 0),
+            self.layout.frame_span(instances),
+        );
+        let region = |scopes| self.buffer.barrier(offset, size, scopes);
         // Before the transfer overwrites the region: the vertex shaders of the frame that last
         // read it (two frames ago) must be done (write-after-read). The host's fence wait
         // already ordered that submission before this one; the barrier states the hazard on
         // the queue itself, which is what synchronization validation checks.
-        rec.buffer_barriers(&[region(
-            vk::BufferMemoryBarrier2::default()
-                .src_stage_mask(vk::PipelineStageFlags2::VERTEX_SHADER)
-                .src_access_mask(vk::AccessFlags2::NONE)
-                .dst_stage_mask(transfer_stage)
-                .dst_access_mask(vk::AccessFlags2::TRANSFER_WRITE),
-        )]);
+        let transfer_write = Scope(transfer_stage, vk::AccessFlags2::TRANSFER_WRITE);
+        rec.buffer_barriers(&[region((
+            Scope(
+                vk::PipelineStageFlags2::VERTEX_SHADER,
+                vk::AccessFlags2::NONE,
+            ),
+            transfer_write,
+        ))]);
         transfer()?;
         // After the transfer: its writes must be visible to this frame's vertex shaders'
         // uniform reads (read-after-write).
-        rec.buffer_barriers(&[region(
-            vk::BufferMemoryBarrier2::default()
-                .src_stage_mask(transfer_stage)
-                .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-                .dst_stage_mask(vk::PipelineStageFlags2::VERTEX_SHADER)
-                .dst_access_mask(vk::AccessFlags2::UNIFORM_READ),
-        )]);
+        rec.buffer_barriers(&[region((
+            transfer_write,
+            Scope(
+                vk::PipelineStageFlags2::VERTEX_SHADER,
+                vk::AccessFlags2::UNIFORM_READ,
+            ),
+        ))]);
         Ok(())
     }
 
