@@ -10,6 +10,7 @@ use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 
 use super::context::Context;
 use super::error::{GpuError, GpuResult, VkCall};
+use super::image::Scope;
 
 pub struct Buffer {
     ctx: Arc<Context>,
@@ -77,6 +78,25 @@ impl Buffer {
         self.raw
     }
 
+    /// The barrier on bytes `[offset, offset + size)` of this buffer (`0, vk::WHOLE_SIZE`: all
+    /// of it): once `scopes.0` is done and before `scopes.1` begins. The caller's comment names
+    /// the hazard it orders.
+    pub fn barrier(
+        &self,
+        offset: u64,
+        size: u64,
+        (src, dst): (Scope, Scope),
+    ) -> vk::BufferMemoryBarrier2<'static> {
+        vk::BufferMemoryBarrier2::default()
+            .src_stage_mask(src.0)
+            .src_access_mask(src.1)
+            .dst_stage_mask(dst.0)
+            .dst_access_mask(dst.1)
+            .buffer(self.raw)
+            .offset(offset)
+            .size(size)
+    }
+
     pub fn size(&self) -> u64 {
         self.size
     }
@@ -127,24 +147,36 @@ impl Buffer {
 
     /// Makes host writes in `[offset, offset+len)` available to the device. A no-op on coherent memory.
     pub fn flush(&self, offset: u64, len: u64) -> GpuResult<()> {
-        if self.is_coherent() || len == 0 {
-            return Ok(());
-        }
-        let range = self.atom_range(offset, len);
         // SAFETY: the range lies within this buffer's mapped allocation (see atom_range).
-        unsafe { self.ctx.device().flush_mapped_memory_ranges(&[range]) }
-            .call("vkFlushMappedMemoryRanges")
+        self.on_mapped_range(offset, len, |device, ranges| unsafe {
+            device
+                .flush_mapped_memory_ranges(ranges)
+                .call("vkFlushMappedMemoryRanges")
+        })
     }
 
     /// Makes device writes in `[offset, offset+len)` visible to the host. A no-op on coherent memory.
     pub fn invalidate(&self, offset: u64, len: u64) -> GpuResult<()> {
+        // SAFETY: as in flush.
+        self.on_mapped_range(offset, len, |device, ranges| unsafe {
+            device
+                .invalidate_mapped_memory_ranges(ranges)
+                .call("vkInvalidateMappedMemoryRanges")
+        })
+    }
+
+    /// Runs `call` (a flush or an invalidate) on the atom-aligned range around
+    /// `[offset, offset+len)`; nothing on coherent memory or for an empty range.
+    fn on_mapped_range(
+        &self,
+        offset: u64,
+        len: u64,
+        call: impl FnOnce(&ash::Device, &[vk::MappedMemoryRange<'static>]) -> GpuResult<()>,
+    ) -> GpuResult<()> {
         if self.is_coherent() || len == 0 {
             return Ok(());
         }
-        let range = self.atom_range(offset, len);
-        // SAFETY: as in flush.
-        unsafe { self.ctx.device().invalidate_mapped_memory_ranges(&[range]) }
-            .call("vkInvalidateMappedMemoryRanges")
+        call(self.ctx.device(), &[self.atom_range(offset, len)])
     }
 
     /// Reads the mapped bytes after making device writes visible.

@@ -6,11 +6,30 @@ use ash::vk;
 
 use super::context::Context;
 use super::error::{GpuResult, VkCall};
+use super::owned::Owned;
 
-pub struct DescriptorSetLayout {
-    ctx: Arc<Context>,
-    raw: vk::DescriptorSetLayout,
+/// Room in a pool for `count` descriptors of type `kind`.
+pub fn pool_size(kind: vk::DescriptorType, count: u32) -> vk::DescriptorPoolSize {
+    vk::DescriptorPoolSize {
+        ty: kind,
+        descriptor_count: count,
+    }
 }
+
+/// Binding `binding` of a set layout: one descriptor of type `kind`, seen by `stages`.
+pub fn layout_binding(
+    binding: u32,
+    kind: vk::DescriptorType,
+    stages: vk::ShaderStageFlags,
+) -> vk::DescriptorSetLayoutBinding<'static> {
+    vk::DescriptorSetLayoutBinding::default()
+        .binding(binding)
+        .descriptor_type(kind)
+        .descriptor_count(1)
+        .stage_flags(stages)
+}
+
+pub type DescriptorSetLayout = Owned<vk::DescriptorSetLayout>;
 
 impl DescriptorSetLayout {
     pub fn new(
@@ -25,34 +44,12 @@ impl DescriptorSetLayout {
         // SAFETY: valid create info; destroyed in Drop.
         let raw = unsafe { ctx.device().create_descriptor_set_layout(&info, None) }
             .call("vkCreateDescriptorSetLayout")?;
-        ctx.name(raw, name);
-        Ok(DescriptorSetLayout {
-            ctx: ctx.clone(),
-            raw,
-        })
-    }
-
-    pub fn raw(&self) -> vk::DescriptorSetLayout {
-        self.raw
-    }
-}
-
-impl Drop for DescriptorSetLayout {
-    fn drop(&mut self) {
-        // SAFETY: layouts may be destroyed once no further pipeline or set is created from them.
-        unsafe {
-            self.ctx
-                .device()
-                .destroy_descriptor_set_layout(self.raw, None)
-        };
+        Ok(Owned::created(ctx, name, raw))
     }
 }
 
 /// A pool sized for a known set of descriptors; its sets are freed with it.
-pub struct DescriptorPool {
-    ctx: Arc<Context>,
-    raw: vk::DescriptorPool,
-}
+pub type DescriptorPool = Owned<vk::DescriptorPool>;
 
 impl DescriptorPool {
     pub fn new(
@@ -67,11 +64,7 @@ impl DescriptorPool {
         // SAFETY: valid create info; destroyed in Drop.
         let raw = unsafe { ctx.device().create_descriptor_pool(&info, None) }
             .call("vkCreateDescriptorPool")?;
-        ctx.name(raw, name);
-        Ok(DescriptorPool {
-            ctx: ctx.clone(),
-            raw,
-        })
+        Ok(Owned::created(ctx, name, raw))
     }
 
     pub fn allocate(
@@ -88,13 +81,6 @@ impl DescriptorPool {
             .call("vkAllocateDescriptorSets")?;
         self.ctx.name(sets[0], name);
         Ok(sets[0])
-    }
-}
-
-impl Drop for DescriptorPool {
-    fn drop(&mut self) {
-        // SAFETY: owners wait for the GPU before dropping; destroying the pool frees its sets.
-        unsafe { self.ctx.device().destroy_descriptor_pool(self.raw, None) };
     }
 }
 
@@ -122,21 +108,14 @@ impl BufferSet {
         let layout = DescriptorSetLayout::new(
             ctx,
             &format!("{name} set layout"),
-            &[vk::DescriptorSetLayoutBinding::default()
-                .binding(binding)
-                .descriptor_type(kind)
-                .descriptor_count(1)
-                .stage_flags(stages)],
+            &[layout_binding(binding, kind, stages)],
             vk::DescriptorSetLayoutCreateFlags::empty(),
         )?;
         let pool = DescriptorPool::new(
             ctx,
             &format!("{name} descriptors"),
             1,
-            &[vk::DescriptorPoolSize {
-                ty: kind,
-                descriptor_count: 1,
-            }],
+            &[pool_size(kind, 1)],
         )?;
         let set = pool.allocate(&format!("{name} set"), &layout)?;
         write_buffer(ctx, set, binding, kind, buffer, 0, range);

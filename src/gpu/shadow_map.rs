@@ -8,8 +8,9 @@ use ash::vk;
 
 use super::context::Context;
 use super::error::{GpuError, GpuResult, VkCall};
-use super::image::{Image, subresource_range};
-use super::pass::cleared_depth_attachment;
+use super::image::{Image, Scope, transition};
+use super::owned::Owned;
+use super::pass::{cleared_depth_attachment, depth_clear_barrier};
 use super::recorder::Recorder;
 
 /// The layout the map is sampled in, between its pass and the next frame's.
@@ -41,10 +42,7 @@ pub fn shadow_map_format(ctx: &Context) -> GpuResult<(vk::Format, bool)> {
 /// around `uv` whose stored depth `d` passes `ref <= d` (lit), filtered bilinearly where the
 /// format allows (four texels weighted: the hardware part of PCF). Outside the map the border
 /// is depth 1, so whatever the light's frustum does not reach is lit.
-pub struct ComparisonSampler {
-    ctx: Arc<Context>,
-    raw: vk::Sampler,
-}
+pub type ComparisonSampler = Owned<vk::Sampler>;
 
 impl ComparisonSampler {
     pub fn new(ctx: &Arc<Context>, name: &str, linear: bool) -> GpuResult<ComparisonSampler> {
@@ -67,22 +65,7 @@ impl ComparisonSampler {
             .max_lod(0.0);
         // SAFETY: valid create info; destroyed in Drop.
         let raw = unsafe { ctx.device().create_sampler(&info, None) }.call("vkCreateSampler")?;
-        ctx.name(raw, name);
-        Ok(ComparisonSampler {
-            ctx: ctx.clone(),
-            raw,
-        })
-    }
-
-    pub fn raw(&self) -> vk::Sampler {
-        self.raw
-    }
-}
-
-impl Drop for ComparisonSampler {
-    fn drop(&mut self) {
-        // SAFETY: owners wait for the GPU before dropping; no descriptor is used after this.
-        unsafe { self.ctx.device().destroy_sampler(self.raw, None) };
+        Ok(Owned::created(ctx, name, raw))
     }
 }
 
@@ -126,21 +109,11 @@ impl ShadowMap {
         // slot's) sampling it, or nothing. Those reads must finish before the pass overwrites it
         // (write-after-read: an execution dependency, no access to make visible); then the
         // depth tests may read and write. Old contents are discarded (UNDEFINED): the pass clears.
-        let barrier = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::FRAGMENT_SHADER)
-            .src_access_mask(vk::AccessFlags2::NONE)
-            .dst_stage_mask(
-                vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
-                    | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-            )
-            .dst_access_mask(
-                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ
-                    | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
-            )
-            .old_layout(vk::ImageLayout::UNDEFINED)
-            .new_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-            .image(self.depth.raw())
-            .subresource_range(subresource_range(vk::ImageAspectFlags::DEPTH))];
+        let barrier = [depth_clear_barrier(
+            self.depth.raw(),
+            vk::PipelineStageFlags2::FRAGMENT_SHADER,
+            vk::AccessFlags2::NONE,
+        )];
         // The map is kept (STORE): the main pass samples it.
         let depth = cleared_depth_attachment(self.depth.view(), vk::AttachmentStoreOp::STORE);
         rec.image_barriers(&barrier);
@@ -152,18 +125,23 @@ impl ShadowMap {
         // Read-after-write: the depth writes of the pass (early and late fragment tests) must be
         // done and visible before a fragment shader samples the map, which moves from the
         // attachment layout to the read-only layout its descriptor names.
-        let barrier = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(
-                vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
-                    | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-            )
-            .src_access_mask(vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::FRAGMENT_SHADER)
-            .dst_access_mask(vk::AccessFlags2::SHADER_SAMPLED_READ)
-            .old_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-            .new_layout(SHADOW_MAP_READ_LAYOUT)
-            .image(self.depth.raw())
-            .subresource_range(subresource_range(vk::ImageAspectFlags::DEPTH))];
+        let depth_writes = Scope(
+            Scope::DEPTH_TESTS.0,
+            vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+        );
+        let sampled = Scope(
+            vk::PipelineStageFlags2::FRAGMENT_SHADER,
+            vk::AccessFlags2::SHADER_SAMPLED_READ,
+        );
+        let barrier = [transition(
+            self.depth.raw(),
+            vk::ImageAspectFlags::DEPTH,
+            (depth_writes, sampled),
+            (
+                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+                SHADOW_MAP_READ_LAYOUT,
+            ),
+        )];
         rec.end_rendering();
         rec.image_barriers(&barrier);
     }

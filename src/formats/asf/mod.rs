@@ -11,12 +11,12 @@ mod write;
 
 pub use write::write_asf;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use glam::DVec3;
 
-use super::error::{FormatError, Warning};
-use super::text::{FileKind, hint_wrong_kind, read_text};
+use super::error::Warning;
+use super::text::FileKind;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum AngleUnit {
@@ -130,6 +130,18 @@ pub struct Units {
     pub angle: AngleUnit,
 }
 
+impl Units {
+    /// The units the CMU files declare (`mass 1.0`, `length 0.45`, `angle deg`): what a
+    /// skeleton marionette builds itself says, so that it reads like the files it sits beside.
+    pub fn cmu() -> Units {
+        Units {
+            mass: 1.0,
+            length: 0.45,
+            angle: AngleUnit::Degrees,
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct AsfRoot {
     /// The 6 root channels in AMC value order, e.g. `[Tx, Ty, Tz, Rx, Ry, Rz]`.
@@ -139,6 +151,18 @@ pub struct AsfRoot {
     pub position: DVec3,
     /// Radians.
     pub orientation: DVec3,
+}
+
+impl AsfRoot {
+    /// A root at the origin with CMU's channel order (`TX TY TZ RX RY RZ`, axis XYZ).
+    pub fn cmu_at_origin() -> AsfRoot {
+        AsfRoot {
+            order: vec![Dof::Tx, Dof::Ty, Dof::Tz, Dof::Rx, Dof::Ry, Dof::Rz],
+            axis: [Axis::X, Axis::Y, Axis::Z],
+            position: DVec3::ZERO,
+            orientation: DVec3::ZERO,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -177,19 +201,12 @@ pub struct Asf {
     pub warnings: Vec<Warning>,
 }
 
-impl Asf {
-    pub fn load(path: &Path) -> Result<Asf, FormatError> {
-        let text = read_text(path)?;
-        Asf::parse(&text, path)
-    }
-
+text_format! {
     /// Parses ASF text; `path` only names the source in messages.
-    pub fn parse(text: &str, path: &Path) -> Result<Asf, FormatError> {
-        read::Parser::new(path)
-            .run(text)
-            .map_err(|error| hint_wrong_kind(error, text, FileKind::Asf))
-    }
+    Asf, FileKind::Asf, |text, path| read::Parser::new(path).run(text)
+}
 
+impl Asf {
     pub fn bone_index(&self, name: &str) -> Option<usize> {
         self.bones.iter().position(|bone| bone.name == name)
     }

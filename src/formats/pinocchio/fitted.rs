@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 
 use crate::formats::error::FormatError;
-use crate::formats::text::{FileKind, hint_wrong_kind, last_line, number, read_text};
+use crate::formats::text::{FileKind, number};
 
-use super::{content_lines, index_in_order, parent_index, position};
+use super::{index_in_order, no_records, parent_index, position, records};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct FittedJoint {
@@ -23,42 +23,28 @@ pub struct FittedSkeleton {
     pub joints: Vec<FittedJoint>,
 }
 
-impl FittedSkeleton {
-    pub fn load(path: &Path) -> Result<Self, FormatError> {
-        let text = read_text(path)?;
-        Self::parse(&text, path)
-    }
-
-    /// `index x y z parent` per line; indices 0..n-1 in order, joint 0 the only root (-1),
-    /// every parent earlier than its child, finite coordinates.
-    pub fn parse(text: &str, path: &Path) -> Result<Self, FormatError> {
-        parse_fitted(text, path).map_err(|e| hint_wrong_kind(e, text, FileKind::FittedSkeleton))
-    }
+text_format! {
+    /// `index x y z parent` per line; indices 0..n-1 in order, joint 0 the only root (-1), every
+    /// parent earlier than its child, finite coordinates.
+    FittedSkeleton, FileKind::FittedSkeleton, parse_fitted
 }
+
+impl FittedSkeleton {}
 
 fn parse_fitted(text: &str, path: &Path) -> Result<FittedSkeleton, FormatError> {
     let mut joints = Vec::new();
-    for (line, tokens) in content_lines(text) {
-        if tokens.len() != 5 {
-            return Err(FormatError::at(
-                path,
-                line,
-                format!(
-                    "expected 5 values `index x y z parent`, found {}",
-                    tokens.len()
-                ),
-            ));
-        }
+    for record in records(text, path, "index x y z parent") {
+        let (line, tokens) = record?;
         index_in_order(tokens[0], joints.len(), path, line)?;
         let position = position(&tokens[1..4], path, line)?;
         let parent = parent_index(tokens[4], joints.len(), path, line)?;
         joints.push(FittedJoint { position, parent });
     }
     if joints.is_empty() {
-        return Err(FormatError::at(
+        return Err(no_records(
+            text,
             path,
-            last_line(text),
-            "expected joints (`index x y z parent` lines), found none",
+            "joints (`index x y z parent` lines)",
         ));
     }
     Ok(FittedSkeleton {
