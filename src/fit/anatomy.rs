@@ -312,8 +312,8 @@ fn reach(skeleton: &FitSkeleton, j: usize) -> f64 {
 /// A-pose against a T-posed skeleton.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ArmTurn {
-    /// The joint the arm turns about (the shoulder: the end of a short clavicle bone, or the
-    /// joint the arm leaves).
+    /// The joint the arm turns about (the shoulder: the end of the short bones the arm starts
+    /// with, such as a clavicle, or the joint the arm leaves).
     pub pivot: usize,
     /// The joints that turn: the arm below the pivot.
     pub joints: Vec<usize>,
@@ -334,12 +334,18 @@ pub fn arm_turns(skeleton: &FitSkeleton, unit: &[DVec3]) -> Vec<ArmTurn> {
             if skeleton.central[first] || subtree.iter().any(|&j| skeleton.foot[j]) {
                 continue;
             }
+            // The shoulder: past the short bones the arm starts with (CMU's clavicle; a BVH's
+            // Spine1-to-LeftShoulder offset and its clavicle), where the first long one starts.
             let arm = skeleton.bone_length(first) + reach(skeleton, first);
-            let pivot = if skeleton.bone_length(first) < PELVIS_BONE * arm {
-                first
-            } else {
-                fat
-            };
+            let mut pivot = fat;
+            let mut next = Some(first);
+            while let Some(j) = next.filter(|&j| skeleton.bone_length(j) < PELVIS_BONE * arm) {
+                pivot = j;
+                next = skeleton
+                    .searched_children(j)
+                    .next()
+                    .filter(|_| skeleton.searched_children(j).count() == 1);
+            }
             let Some(leaf) = farthest_leaf(skeleton, pivot) else {
                 continue;
             };
@@ -356,7 +362,13 @@ pub fn arm_turns(skeleton: &FitSkeleton, unit: &[DVec3]) -> Vec<ArmTurn> {
             if degrees <= ARM_TURN || reach >= ARM_SHORT {
                 continue;
             }
-            let joints = subtree.into_iter().filter(|&j| j != pivot).collect();
+            // Below the shoulder: the short bones before it (a clavicle) keep their direction.
+            let below = if subtree.contains(&pivot) {
+                self::subtree(skeleton, pivot)
+            } else {
+                subtree
+            };
+            let joints = below.into_iter().filter(|&j| j != pivot).collect();
             out.push(ArmTurn {
                 pivot,
                 joints,
@@ -595,6 +607,56 @@ mod tests {
             for j in 1..posed.len() {
                 assert!((posed.bone_length(j) - skeleton.bone_length(j)).abs() < 1e-9);
             }
+        }
+    }
+    #[test]
+    fn an_arm_turns_about_its_shoulder_past_the_short_bones_it_starts_with() {
+        // The stick figure with each arm as a BVH has it: the chest, a short offset to a
+        // collar joint, a short clavicle to the shoulder, then the long bones. Rebuilt by
+        // name, parents first.
+        let figure = stick_figure();
+        let mut joints: Vec<crate::formats::pinocchio::InputJoint> = Vec::new();
+        let position_of = |joints: &[crate::formats::pinocchio::InputJoint], name: &str| {
+            joints.iter().position(|j| j.name == name)
+        };
+        for j in &figure {
+            let parent_name = j.parent.map(|p| figure[p].name.clone());
+            let mut parent = parent_name.as_deref().and_then(|n| position_of(&joints, n));
+            if j.name.ends_with("shoulder") {
+                joints.push(crate::formats::pinocchio::InputJoint {
+                    name: j.name.replace("shoulder", "collar"),
+                    position: DVec3::new(0.2 * j.position.x, 8.0, 0.0),
+                    parent,
+                });
+                parent = Some(joints.len() - 1);
+            }
+            joints.push(crate::formats::pinocchio::InputJoint {
+                name: j.name.clone(),
+                position: j.position,
+                parent,
+            });
+        }
+        let skeleton = FitSkeleton::from_input(&joints, None, 0.9).unwrap();
+        let index = |n: &str| skeleton.names.iter().position(|m| m == n).unwrap();
+        let mut unit = skeleton.rest.clone();
+        for side in ["l", "r"] {
+            let shoulder = skeleton.rest[index(&format!("{side}shoulder"))];
+            for joint in ["elbow", "wrist", "fingers", "thumb"] {
+                let j = index(&format!("{side}{joint}"));
+                unit[j] = shoulder - DVec3::Y * 0.6 * skeleton.rest[j].distance(shoulder);
+            }
+        }
+        let turns = arm_turns(&skeleton, &unit);
+        assert_eq!(turns.len(), 2, "{turns:?}");
+        for turn in &turns {
+            let name = &skeleton.names[turn.pivot];
+            assert!(name.ends_with("shoulder"), "turned about {name}");
+            let turned: Vec<&str> = turn
+                .joints
+                .iter()
+                .map(|&j| skeleton.names[j].as_str())
+                .collect();
+            assert!(!turned.iter().any(|n| n.ends_with("collar")), "{turned:?}");
         }
     }
 }

@@ -269,28 +269,59 @@ pub fn fit_skeleton(
         Vec::new()
     };
     let rescales = proportions.as_ref().is_some_and(|p| !p.is_rest());
-    let (skeleton, pass, second) = if rescales || !turns.is_empty() {
+    // Each embedding is judged by the fit report's checks; the second replaces the first only
+    // when it passes them, or when the first fails them too.
+    let plane_x_mesh = mesh.normalisation.to_mesh(DVec3::new(plane.x, 0.5, 0.5)).x;
+    let judge = |skeleton: &FitSkeleton, pass: &Pass| {
+        let state = FitState {
+            skeleton,
+            joints: &pass.unit,
+            field: &geometry.surface,
+            vertices: &mesh.positions,
+            plane,
+            height: unit_height,
+            bottom,
+            pins: &pins,
+            search_stopped: pass.search_stopped.clone(),
+        };
+        check_fit(&state, plane_x_mesh)
+    };
+    let clock = Instant::now();
+    let (skeleton, pass, second, mut report) = if rescales || !turns.is_empty() {
         let mut changed = match &proportions {
             Some(p) if rescales => anatomy::rescale(&skeleton, p),
             _ => skeleton.clone(),
         };
         changed = anatomy::repose(&changed, &turns);
-        match embed_pass(&context, &changed, &mut timings) {
-            Ok(second) => (changed, second, Ok(())),
-            Err(e) => (skeleton, first, Err(e.to_string())),
+        let attempt = embed_pass(&context, &changed, &mut timings);
+        let first_report = judge(&skeleton, &first);
+        match attempt {
+            Ok(second) => {
+                let second_report = judge(&changed, &second);
+                if second_report.passed() || !first_report.passed() {
+                    (changed, second, Ok(()), second_report)
+                } else {
+                    let failed = second_report.failures().next().map_or("", |c| c.name);
+                    let why = format!("its fit failed check `{failed}`, the first passed");
+                    (skeleton, first, Err(why), first_report)
+                }
+            }
+            Err(e) => (skeleton, first, Err(e.to_string()), first_report),
         }
     } else {
-        (skeleton, first, Ok(()))
+        let report = judge(&skeleton, &first);
+        (skeleton, first, Ok(()), report)
     };
+    timings.checks = clock.elapsed();
     let detail = match (&second, rescales) {
-        (Err(e), _) => format!("the embedding at them failed ({e}); kept the first"),
+        (Err(e), _) => format!("the embedding at them was not kept ({e}); kept the first"),
         (Ok(()), true) => "the skeleton rescaled to them".to_string(),
         (Ok(()), false) => "within the spread of the rest skeleton's, kept".to_string(),
     };
-    let proportions = proportions.map(|p| {
+    report.proportions = proportions.map(|p| {
         anatomy::ProportionsUsed::new(&p, bottom, unit_height, rescales && second.is_ok(), detail)
     });
-    let arms_turned: Vec<(String, f64)> = if second.is_ok() {
+    report.arms_turned = if second.is_ok() {
         turns
             .iter()
             .map(|t| (skeleton.names[t.pivot].clone(), t.degrees))
@@ -305,7 +336,7 @@ pub fn fit_skeleton(
         nodes,
         cost,
         energy: (energy_before, energy_after),
-        search_stopped,
+        search_stopped: _,
     } = pass;
 
     let joints = unit
@@ -328,23 +359,6 @@ pub fn fit_skeleton(
             .collect(),
         edges: geometry.medial.edges.clone(),
     };
-    let state = FitState {
-        skeleton: &skeleton,
-        joints: &unit,
-        field: &geometry.surface,
-        vertices: &mesh.positions,
-        plane,
-        height: unit_height,
-        bottom,
-        pins: &pins,
-        search_stopped,
-    };
-    let plane_x_mesh = mesh.normalisation.to_mesh(DVec3::new(plane.x, 0.5, 0.5)).x;
-    let clock = Instant::now();
-    let mut report = check_fit(&state, plane_x_mesh);
-    report.proportions = proportions;
-    report.arms_turned = arms_turned;
-    timings.checks = clock.elapsed();
     Ok(Fit {
         joints,
         names: skeleton.names.clone(),
