@@ -156,17 +156,7 @@ fn run_gltf(args: &Args, path: &std::path::Path) -> anyhow::Result<()> {
     for note in &character.asset.notes {
         eprintln!("note: {note}");
     }
-    let time = args.time.unwrap_or(0.0);
-    let duration = character.duration();
-    if !time.is_finite() || time < 0.0 || time > duration + 1e-9 {
-        anyhow::bail!(
-            "{}: --time {time} is outside the clip (0 to {duration:.3} s)",
-            path.display()
-        );
-    }
-    let start = character
-        .clip
-        .map_or(0.0, |c| character.asset.clips[c].start);
+    let time = character.time_in_clip(args.time.unwrap_or(0.0))?;
     let mut pose = character.asset.new_pose();
     let figure = &character.figure;
     let positions = if args.gpu {
@@ -177,12 +167,12 @@ fn run_gltf(args: &Args, path: &std::path::Path) -> anyhow::Result<()> {
             );
         }
         let mut palette = vec![Mat4::IDENTITY; figure.palette.len()];
-        character.palette_f32_at(start + time, &mut pose, &mut palette);
+        character.palette_f32_at(time, &mut pose, &mut palette);
         let captured = capture_on_gpu(&character.mesh, &palette, Skinning::Lbs, args)?;
         captured.iter().map(|p| p.truncate().as_dvec3()).collect()
     } else {
         let mut palette = vec![DMat4::IDENTITY; figure.palette.len()];
-        character.palette_at(start + time, &mut pose, &mut palette);
+        character.palette_at(time, &mut pose, &mut palette);
         figure.skin_cpu(&palette)
     };
     let text = write_obj(&positions, &figure.triangles);

@@ -26,6 +26,9 @@ use super::upload::UploadPath;
 /// Influences the GPU vertex holds.
 const GPU_INFLUENCES: usize = 4;
 
+/// The highest output frame rate a clip is sampled at.
+const MAX_FPS: f64 = 1000.0;
+
 pub struct GltfCharacter {
     pub asset: GltfAsset,
     pub figure: Figure,
@@ -43,6 +46,11 @@ pub struct GltfCharacter {
 impl GltfCharacter {
     /// Reads `path` and picks the clip `animation` (a name or an index; the first by default).
     pub fn load(path: &Path, animation: Option<&str>, fps: f64) -> RenderResult<GltfCharacter> {
+        if !(fps.is_finite() && fps > 0.0 && fps <= MAX_FPS) {
+            return Err(RenderError::Input(format!(
+                "--fps {fps}: expected an output frame rate above 0 and at most {MAX_FPS}"
+            )));
+        }
         let asset = GltfAsset::load(path)?;
         let clip = match animation {
             Some(choice) => Some(asset.clip_index(choice)?),
@@ -114,6 +122,19 @@ impl GltfCharacter {
     /// The clip's length in seconds (0 without a clip).
     pub fn duration(&self) -> f64 {
         self.clip.map_or(0.0, |c| self.asset.clips[c].duration())
+    }
+
+    /// The clip time of `--time seconds`, counted from the clip's start (`skin` and `pose`); a
+    /// time outside the clip is an error naming its length.
+    pub fn time_in_clip(&self, seconds: f64) -> RenderResult<f64> {
+        let duration = self.duration();
+        if !seconds.is_finite() || seconds < 0.0 || seconds > duration + 1e-9 {
+            return Err(RenderError::Input(format!(
+                "{}: --time {seconds} is outside the clip (0 to {duration:.3} s)",
+                self.asset.path.display()
+            )));
+        }
+        Ok(self.clip.map_or(0.0, |c| self.asset.clips[c].start) + seconds)
     }
 
     /// The palette at clip time `t` (f64, the CPU reference's).
