@@ -1,26 +1,28 @@
-//! `marionette pose`: every joint position per frame, as CSV or JSON.
+//! `marionette pose`: every joint position per frame, as CSV or JSON; with `--gltf`, the glTF
+//! skin's joints over the file's own clip (docs/gltf.md, "Import").
 //!
 //! The argument groups [`MotionArgs`] and [`RigArgs`] and the loader [`load_animation`] are
 //! shared with `render`, so both commands read, adapt and report a rig the same way.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 
 use marionette::formats::pinocchio::{FittedSkeleton, JointMap};
+use marionette::render::gltf_character::GltfCharacter;
 use marionette::rig::{FrameRange, JointMapping, Motion, Rig, RootPlacement, Skeleton, Timing};
 
-use super::args::{RetargetArg, RootMotionArg};
+use super::args::{GltfArgs, RetargetArg, RootMotionArg};
 use super::capture::{BvhArgs, load_capture};
 use super::character::report_adaptation;
 
 /// The skeleton and motion to read.
 #[derive(clap::Args, Debug, Clone)]
 pub struct MotionArgs {
-    /// The ASF skeleton (or --bvh).
-    #[arg(long, value_name = "S.asf", required_unless_present = "bvh")]
+    /// The ASF skeleton (or --bvh, or --gltf).
+    #[arg(long, value_name = "S.asf", required_unless_present_any = ["bvh", "gltf"])]
     pub asf: Option<PathBuf>,
     /// The AMC motion; without it (and without --bvh) the rest pose is used (frame 0).
     #[arg(long, value_name = "M.amc", requires = "asf")]
@@ -28,13 +30,13 @@ pub struct MotionArgs {
     #[command(flatten)]
     pub bvh: BvhArgs,
     /// AMC frame numbers to use, half-open: `A..B`, `A..` or `..B` (a BVH's frame i is number
-    /// i + 1).
+    /// i + 1; with --gltf, output frames of the clip at --fps).
     #[arg(long, value_name = "A..B")]
     pub frames: Option<FrameRange>,
 }
 
-/// Frame rates. `pose` prints every AMC frame unless `--fps` is given; `render` passes its
-/// default output rate to [`TimingArgs::timing`].
+/// Frame rates. `pose` prints every AMC frame unless `--fps` is given (a glTF clip: 30 fps
+/// without it); `render` passes its default output rate to [`TimingArgs::timing`].
 #[derive(clap::Args, Debug, Clone)]
 pub struct TimingArgs {
     /// Output frame rate: resample the motion (slerp of rotations, lerp of the root) at this rate.
@@ -173,11 +175,24 @@ pub enum Format {
 /// Prints every joint position per frame: the root, then the end of every ASF bone in
 /// bonedata order. Frames are the selected AMC frames, or samples at `--fps` (labelled with
 /// their fractional AMC frame number). Coordinates are in ASF units, in metres with
-/// `--meters`, or in the mesh's coordinates with `--rig`.
+/// `--meters`, or in the mesh's coordinates with `--rig`. With `--gltf`: the world position of
+/// every joint node of the file's skins at each output frame of its clip (docs/gltf.md).
 #[derive(clap::Args, Debug)]
 pub struct Args {
     #[command(flatten)]
     pub motion: MotionArgs,
+    /// A glTF 2.0 character in place of --asf/--amc/--bvh/--rig, and its clip.
+    #[command(flatten)]
+    pub gltf: GltfArgs,
+    /// With --gltf: one pose, at this clip time in seconds (from the clip's start), instead of
+    /// every output frame.
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        requires = "gltf",
+        conflicts_with = "frames"
+    )]
+    pub time: Option<f64>,
     #[command(flatten)]
     pub rig: RigArgs,
     #[command(flatten)]
@@ -241,6 +256,9 @@ fn json_number(v: f64) -> String {
 }
 
 pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
+    if let Some(path) = &args.gltf.gltf {
+        return run_gltf(&args, path);
+    }
     if args.meters && args.rig.rig.is_some() {
         bail!("--meters converts ASF units; with --rig the coordinates are the mesh's");
     }
@@ -286,15 +304,145 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         }
     }
 
+    let units = if args.rig.rig.is_some() {
+        "mesh"
+    } else if args.meters {
+        "metres"
+    } else {
+        "asf"
+    };
+    let floor_y = animation.root.floor_height() * factor;
+    print_frames(args.format, units, floor_y, &names, &frames)
+}
+
+/// Output frames per second of a glTF clip without `--fps` (`render`'s default).
+const GLTF_FPS: f64 = 30.0;
+
+/// `pose --gltf`: every joint of the file's skins (each once, in skin order, a skin's joints in
+/// its order), at every output frame of the clip at `--fps` (`--frames A..B` of them), or at
+/// `--time S`. A joint's position is its node's global translation, the scene's roots included.
+/// A file without a skin gets the nodes its clip animates instead, and a note saying so.
+fn run_gltf(args: &Args, path: &Path) -> anyhow::Result<()> {
+    let m = &args.motion;
+    if m.asf.is_some() || m.amc.is_some() || m.bvh.bvh.is_some() || args.rig.rig.is_some() {
+        bail!("--gltf takes the place of --asf/--amc/--bvh/--rig; give one or the other");
+    }
+    if args.meters {
+        bail!("--meters converts ASF units; glTF coordinates are already metres");
+    }
+    if args.timing.source_fps.is_some() {
+        bail!("--source-fps is a capture's rate; a glTF clip's keys carry their own times");
+    }
+    let fps = args.timing.fps.unwrap_or(GLTF_FPS);
+    let mut character = GltfCharacter::load(path, args.gltf.animation.as_deref(), fps)?;
+    for warning in &character.asset.warnings {
+        eprintln!("warning: {warning}");
+    }
+    for note in &character.asset.notes {
+        eprintln!("note: {note}");
+    }
+    let joints = gltf_joints(&character)?;
+    // (frame label, clip time): output frame numbers; `--time` is labelled `time * fps`.
+    let times: Vec<(String, f64)> = match args.time {
+        Some(seconds) => vec![(frame_label(seconds * fps), character.time_in_clip(seconds)?)],
+        None => {
+            if let Some(range) = m.frames {
+                character.select_frames(range.start, range.end)?;
+            }
+            (0..character.frame_count())
+                .map(|i| {
+                    (
+                        (character.frames.0 + i).to_string(),
+                        character.frame_time(i),
+                    )
+                })
+                .collect()
+        }
+    };
+    let asset = &character.asset;
+    let mut pose = asset.new_pose();
+    let mut floor_y = f64::INFINITY;
+    let frames: Vec<(String, Vec<glam::DVec3>)> = times
+        .into_iter()
+        .map(|(label, t)| {
+            asset.pose_at(character.clip, t, &mut pose);
+            let positions: Vec<glam::DVec3> = joints
+                .iter()
+                .map(|&n| pose.global[n].transform_point3(glam::DVec3::ZERO))
+                .collect();
+            floor_y = positions.iter().map(|p| p.y).fold(floor_y, f64::min);
+            (label, positions)
+        })
+        .collect();
+    let names: Vec<&str> = joints
+        .iter()
+        .map(|&n| asset.nodes[n].name.as_str())
+        .collect();
+    print_frames(args.format, "metres", floor_y, &names, &frames)
+}
+
+/// The nodes `pose --gltf` prints: every skin's joints, each once; without a skin, the nodes
+/// the clip animates (in node order), with a note; neither is an error.
+fn gltf_joints(character: &GltfCharacter) -> anyhow::Result<Vec<usize>> {
+    let asset = &character.asset;
+    let mut seen = vec![false; asset.nodes.len()];
+    let mut joints = Vec::new();
+    for &j in asset.skins.iter().flat_map(|s| &s.joints) {
+        if seen.get_mut(j).is_some_and(|s| !std::mem::replace(s, true)) {
+            joints.push(j);
+        }
+    }
+    if !joints.is_empty() {
+        return Ok(joints);
+    }
+    let Some(clip) = character.clip.map(|c| &asset.clips[c]) else {
+        bail!(
+            "{}: no skin and no animation: there are no joints to print",
+            asset.path.display()
+        );
+    };
+    for channel in &clip.channels {
+        if let Some(s) = seen.get_mut(channel.node) {
+            *s = true;
+        }
+    }
+    let animated: Vec<usize> = (0..seen.len()).filter(|&n| seen[n]).collect();
+    eprintln!(
+        "note: {} has no skin; printing the {} nodes clip {:?} animates",
+        asset.path.display(),
+        animated.len(),
+        clip.name
+    );
+    Ok(animated)
+}
+
+/// A CSV field: quoted (quotes doubled) when it holds a comma, a quote or a line break.
+fn csv_field(s: &str) -> std::borrow::Cow<'_, str> {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\"")).into()
+    } else {
+        s.into()
+    }
+}
+
+/// Writes `frames` (label, one position per name) to stdout as CSV or JSON.
+fn print_frames(
+    format: Format,
+    units: &str,
+    floor_y: f64,
+    names: &[&str],
+    frames: &[(String, Vec<glam::DVec3>)],
+) -> anyhow::Result<()> {
     let mut out = String::new();
-    match args.format {
+    match format {
         Format::Csv => {
             out.push_str("frame,joint,x,y,z\n");
-            for (label, joints) in &frames {
+            for (label, joints) in frames {
                 for (name, p) in names.iter().zip(joints) {
                     let _ = writeln!(
                         out,
-                        "{label},{name},{},{},{}",
+                        "{label},{},{},{},{}",
+                        csv_field(name),
                         number(p.x),
                         number(p.y),
                         number(p.z)
@@ -303,20 +451,9 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
             }
         }
         Format::Json => {
-            let units = if args.rig.rig.is_some() {
-                "mesh"
-            } else if args.meters {
-                "metres"
-            } else {
-                "asf"
-            };
             let _ = writeln!(out, "{{");
             let _ = writeln!(out, "  \"units\": \"{units}\",");
-            let _ = writeln!(
-                out,
-                "  \"floor_y\": {},",
-                json_number(animation.root.floor_height() * factor)
-            );
+            let _ = writeln!(out, "  \"floor_y\": {},", json_number(floor_y));
             let joint_list: Vec<String> = names.iter().map(|n| json_string(n)).collect();
             let _ = writeln!(out, "  \"joints\": [{}],", joint_list.join(", "));
             let _ = writeln!(out, "  \"frames\": [");
