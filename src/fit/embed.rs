@@ -205,20 +205,7 @@ pub fn fit_skeleton(
         ..FitTimings::default()
     };
     let unit_height = mesh.mesh_height() * mesh.normalisation.scale;
-    let (skeleton, joint_map) = match source {
-        SkeletonSource::Asf { skeleton, dropped } => (
-            FitSkeleton::from_asf(skeleton, dropped, unit_height),
-            Some(pinocchio_input(skeleton, dropped).map),
-        ),
-        SkeletonSource::Input { joints, map } => (
-            FitSkeleton::from_input(joints, map, unit_height),
-            map.filter(|m| m.entries.len() == joints.len()).cloned(),
-        ),
-    };
-    let skeleton = skeleton.map_err(|problem| match problem {
-        SkeletonProblem::Flat => FitError::FlatSkeleton,
-        SkeletonProblem::NoFeet => FitError::NoFeet,
-    })?;
+    let (skeleton, joint_map) = skeleton_to_fit(source, unit_height)?;
     let clock = Instant::now();
     let graph = SphereGraph::new(&geometry.medial);
     timings.graph = clock.elapsed();
@@ -234,101 +221,17 @@ pub fn fit_skeleton(
         .map(|p| p.y)
         .fold(f64::INFINITY, f64::min);
     let context = PassContext {
+        mesh,
         geometry: &geometry,
         graph: &graph,
         options,
         pins: &pins,
         plane: &plane,
         height: unit_height,
+        bottom,
     };
     let first = embed_pass(&context, &skeleton, &mut timings)?;
-    // The mesh's own proportions (docs/rigging.md, "Anatomy"): where the body ends below the
-    // first embedding's root decides the legs' length, and the rest of the skeleton fills the
-    // height they leave. A second embedding with those proportions replaces the first.
-    let plane_x = if plane.symmetric {
-        plane.x
-    } else {
-        first.unit[0].x
-    };
-    let proportions = options
-        .anatomy
-        .then(|| {
-            anatomy::measure(
-                &geometry.field,
-                &skeleton,
-                &first.unit,
-                plane_x,
-                bottom,
-                unit_height,
-            )
-        })
-        .flatten();
-    let turns = if options.anatomy {
-        anatomy::arm_turns(&skeleton, &first.unit)
-    } else {
-        Vec::new()
-    };
-    let rescales = proportions.as_ref().is_some_and(|p| !p.is_rest());
-    // Each embedding is judged by the fit report's checks; the second replaces the first only
-    // when it passes them, or when the first fails them too.
-    let plane_x_mesh = mesh.normalisation.to_mesh(DVec3::new(plane.x, 0.5, 0.5)).x;
-    let judge = |skeleton: &FitSkeleton, pass: &Pass| {
-        let state = FitState {
-            skeleton,
-            joints: &pass.unit,
-            field: &geometry.surface,
-            vertices: &mesh.positions,
-            plane,
-            height: unit_height,
-            bottom,
-            pins: &pins,
-            search_stopped: pass.search_stopped.clone(),
-        };
-        check_fit(&state, plane_x_mesh)
-    };
-    let clock = Instant::now();
-    let (skeleton, pass, second, mut report) = if rescales || !turns.is_empty() {
-        let mut changed = match &proportions {
-            Some(p) if rescales => anatomy::rescale(&skeleton, p),
-            _ => skeleton.clone(),
-        };
-        changed = anatomy::repose(&changed, &turns);
-        let attempt = embed_pass(&context, &changed, &mut timings);
-        let first_report = judge(&skeleton, &first);
-        match attempt {
-            Ok(second) => {
-                let second_report = judge(&changed, &second);
-                if second_report.passed() || !first_report.passed() {
-                    (changed, second, Ok(()), second_report)
-                } else {
-                    let failed = second_report.failures().next().map_or("", |c| c.name);
-                    let why = format!("its fit failed check `{failed}`, the first passed");
-                    (skeleton, first, Err(why), first_report)
-                }
-            }
-            Err(e) => (skeleton, first, Err(e.to_string()), first_report),
-        }
-    } else {
-        let report = judge(&skeleton, &first);
-        (skeleton, first, Ok(()), report)
-    };
-    timings.checks = clock.elapsed();
-    let detail = match (&second, rescales) {
-        (Err(e), _) => format!("the embedding at them was not kept ({e}); kept the first"),
-        (Ok(()), true) => "the skeleton rescaled to them".to_string(),
-        (Ok(()), false) => "within the spread of the rest skeleton's, kept".to_string(),
-    };
-    report.proportions = proportions.map(|p| {
-        anatomy::ProportionsUsed::new(&p, bottom, unit_height, rescales && second.is_ok(), detail)
-    });
-    report.arms_turned = if second.is_ok() {
-        turns
-            .iter()
-            .map(|t| (skeleton.names[t.pivot].clone(), t.degrees))
-            .collect()
-    } else {
-        Vec::new()
-    };
+    let (skeleton, pass, report) = second_embedding(&context, skeleton, first, &mut timings);
     progress(Stage::Search, timings.search);
     progress(Stage::Refine, timings.refine);
     let Pass {
@@ -347,18 +250,7 @@ pub fn fit_skeleton(
             parent,
         })
         .collect();
-    let medial = MedialSpheres {
-        spheres: geometry
-            .medial
-            .spheres
-            .iter()
-            .map(|s| Sphere {
-                centre: mesh.normalisation.to_mesh(s.centre),
-                radius: mesh.normalisation.length_to_mesh(s.radius),
-            })
-            .collect(),
-        edges: geometry.medial.edges.clone(),
-    };
+    let medial = medial_in_mesh(&geometry, mesh);
     Ok(Fit {
         joints,
         names: skeleton.names.clone(),
@@ -380,14 +272,169 @@ pub fn fit_skeleton(
     })
 }
 
+/// The first embedding `first` of `skeleton` judged, and when the mesh's own proportions or the
+/// arms' pose differ from the skeleton's (docs/rigging.md, "Anatomy"), a second embedding at
+/// them, which replaces the first only when it passes the checks the first passed. Returns the
+/// skeleton and embedding that stand, with their report.
+fn second_embedding(
+    context: &PassContext,
+    skeleton: FitSkeleton,
+    first: Pass,
+    timings: &mut FitTimings,
+) -> (FitSkeleton, Pass, FitReport) {
+    let PassContext {
+        geometry,
+        options,
+        plane,
+        height,
+        bottom,
+        ..
+    } = *context;
+    // Where the body ends below the first embedding's root decides the legs' length, and the
+    // rest of the skeleton fills the height they leave.
+    let plane_x = if plane.symmetric {
+        plane.x
+    } else {
+        first.unit[0].x
+    };
+    let proportions = options
+        .anatomy
+        .then(|| {
+            anatomy::measure(
+                &geometry.field,
+                &skeleton,
+                &first.unit,
+                plane_x,
+                bottom,
+                height,
+            )
+        })
+        .flatten();
+    let turns = if options.anatomy {
+        anatomy::arm_turns(&skeleton, &first.unit)
+    } else {
+        Vec::new()
+    };
+    let rescales = proportions.as_ref().is_some_and(|p| !p.is_rest());
+    let clock = Instant::now();
+    let (skeleton, pass, second, mut report) = if rescales || !turns.is_empty() {
+        let mut changed = match &proportions {
+            Some(p) if rescales => anatomy::rescale(&skeleton, p),
+            _ => skeleton.clone(),
+        };
+        changed = anatomy::repose(&changed, &turns);
+        let attempt = embed_pass(context, &changed, timings);
+        let first_report = context.judge(&skeleton, &first);
+        match attempt {
+            Ok(second) => {
+                let second_report = context.judge(&changed, &second);
+                if second_report.passed() || !first_report.passed() {
+                    (changed, second, Ok(()), second_report)
+                } else {
+                    let failed = second_report.failures().next().map_or("", |c| c.name);
+                    let why = format!("its fit failed check `{failed}`, the first passed");
+                    (skeleton, first, Err(why), first_report)
+                }
+            }
+            Err(e) => (skeleton, first, Err(e.to_string()), first_report),
+        }
+    } else {
+        let report = context.judge(&skeleton, &first);
+        (skeleton, first, Ok(()), report)
+    };
+    timings.checks = clock.elapsed();
+    let detail = match (&second, rescales) {
+        (Err(e), _) => format!("the embedding at them was not kept ({e}); kept the first"),
+        (Ok(()), true) => "the skeleton rescaled to them".to_string(),
+        (Ok(()), false) => "within the spread of the rest skeleton's, kept".to_string(),
+    };
+    report.proportions = proportions.map(|p| {
+        anatomy::ProportionsUsed::new(&p, bottom, height, rescales && second.is_ok(), detail)
+    });
+    report.arms_turned = if second.is_ok() {
+        turns
+            .iter()
+            .map(|t| (skeleton.names[t.pivot].clone(), t.degrees))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    (skeleton, pass, report)
+}
+
+/// The medial spheres and their graph, in mesh coordinates.
+fn medial_in_mesh(geometry: &Discretization, mesh: &FitMesh) -> MedialSpheres {
+    MedialSpheres {
+        spheres: geometry
+            .medial
+            .spheres
+            .iter()
+            .map(|s| Sphere {
+                centre: mesh.normalisation.to_mesh(s.centre),
+                radius: mesh.normalisation.length_to_mesh(s.radius),
+            })
+            .collect(),
+        edges: geometry.medial.edges.clone(),
+    }
+}
+
+/// The skeleton the source describes, at the mesh's height, and the joint map that names its
+/// joints.
+fn skeleton_to_fit(
+    source: SkeletonSource,
+    unit_height: f64,
+) -> Result<(FitSkeleton, Option<JointMap>), FitError> {
+    let (skeleton, joint_map) = match source {
+        SkeletonSource::Asf { skeleton, dropped } => (
+            FitSkeleton::from_asf(skeleton, dropped, unit_height),
+            Some(pinocchio_input(skeleton, dropped).map),
+        ),
+        SkeletonSource::Input { joints, map } => (
+            FitSkeleton::from_input(joints, map, unit_height),
+            map.filter(|m| m.entries.len() == joints.len()).cloned(),
+        ),
+    };
+    let skeleton = skeleton.map_err(|problem| match problem {
+        SkeletonProblem::Flat => FitError::FlatSkeleton,
+        SkeletonProblem::NoFeet => FitError::NoFeet,
+    })?;
+    Ok((skeleton, joint_map))
+}
+
 /// What one embedding needs besides the skeleton.
 struct PassContext<'a> {
+    mesh: &'a FitMesh,
     geometry: &'a Discretization,
     graph: &'a SphereGraph,
     options: &'a FitOptions,
     pins: &'a [Option<DVec3>],
     plane: &'a MirrorPlane,
     height: f64,
+    /// The mesh's lowest point (unit frame y).
+    bottom: f64,
+}
+
+impl PassContext<'_> {
+    /// The fit report's checks on one embedding.
+    fn judge(&self, skeleton: &FitSkeleton, pass: &Pass) -> FitReport {
+        let state = FitState {
+            skeleton,
+            joints: &pass.unit,
+            field: &self.geometry.surface,
+            vertices: &self.mesh.positions,
+            plane: *self.plane,
+            height: self.height,
+            bottom: self.bottom,
+            pins: self.pins,
+            search_stopped: pass.search_stopped.clone(),
+        };
+        let plane_x_mesh = self
+            .mesh
+            .normalisation
+            .to_mesh(DVec3::new(self.plane.x, 0.5, 0.5))
+            .x;
+        check_fit(&state, plane_x_mesh)
+    }
 }
 
 /// One embedding of one skeleton: the search, the split along its paths, the refinement and
@@ -413,6 +460,7 @@ fn embed_pass(
         pins,
         plane,
         height,
+        ..
     } = *context;
     let reduced = ReducedSkeleton::new(skeleton);
     let mut search_options = options.search;
