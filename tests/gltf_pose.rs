@@ -68,7 +68,11 @@ fn chain() -> PathBuf {
             &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, SQRT_HALF, SQRT_HALF],
         )],
     );
-    let path = scratch("chain.glb");
+    // One file per call: the tests run in parallel, and one rewriting a shared file while
+    // another reads it gave the reader a half-written file.
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let path = scratch(&format!("chain-{call}.glb"));
     std::fs::write(&path, b.glb()).unwrap();
     path
 }
