@@ -1,6 +1,7 @@
 //! The whole fit in one call: mesh → distance field and medial spheres → graph → search →
-//! split → refinement → short branches → joints in mesh coordinates; and the rig files made from
-//! it, in memory (docs/rigging.md, its opening list of the stages). Deterministic.
+//! split → refinement → short branches → the mesh's proportions and a second embedding at them
+//! ("Anatomy") → joints in mesh coordinates; and the rig files made from it, in memory
+//! (docs/rigging.md, the list of stages under its title). Deterministic.
 
 use std::time::{Duration, Instant};
 

@@ -1,6 +1,7 @@
 //! The penalty terms of the discrete embedding, each a function of what it compares, and the
-//! weights Baran and Popović learned for them (docs/rigging.md, "Penalties"). A term returns its
-//! unweighted value, or `None` for a hard rejection; the search multiplies by [`Weights`].
+//! weights Baran and Popović learned for them (docs/rigging.md, "The graph and the search" and
+//! "Where the penalties depart from the paper, and why"). A term returns its unweighted value,
+//! or `None` for a hard rejection; the search multiplies by [`Weights`].
 //!
 //! Every term is scaled so that the violation a real character shows (arms 45° below the rest
 //! pose's T, a chain a quarter longer than its rest length) costs a few units, and a clearly

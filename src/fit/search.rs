@@ -1,6 +1,6 @@
 //! The discrete embedding: a best-first (A*) search that gives each reduced joint a sphere
 //! centre, parents before children, minimising the weighted penalties of `penalty`, with an
-//! admissible lower bound and a node and time budget (docs/rigging.md, "The search").
+//! admissible lower bound and a node and time budget (docs/rigging.md, "The graph and the search").
 
 use std::cell::RefCell;
 use std::cmp::Ordering;
