@@ -85,3 +85,10 @@ pub struct BvhArgs {
     #[arg(long, value_name = "METRES", requires = "bvh")]
     pub bvh_scale: Option<f64>,
 }
+
+impl BvhArgs {
+    /// Reads the capture with `--asf` and `--amc` beside these flags, as `load_capture` does.
+    pub fn load_with(&self, asf: Option<&Path>, amc: Option<&Path>) -> anyhow::Result<Capture> {
+        load_capture(asf, amc, self.bvh.as_deref(), self.bvh_scale)
+    }
+}

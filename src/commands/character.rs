@@ -17,7 +17,7 @@ use marionette::rig::{Retarget, Rig, Skeleton};
 
 use super::Globals;
 use super::args::{CharacterArgs, RIGGED_JOINT_MAP};
-use super::capture::{Capture, load_capture};
+use super::capture::Capture;
 
 /// Above this per-bone angle of `A` (degrees) the seed method carries a visible rest-pose
 /// difference into every frame, so `pose` and `render` suggest `--retarget absolute` (and
@@ -27,12 +27,9 @@ pub const SUGGEST_ABSOLUTE_DEGREES: f64 = marionette::rig::AUTO_SEED_MAX_DEGREES
 /// Loads the character and reports what the user should know (warnings, the retarget advice).
 /// Without `--rig` and `--weights`, the mesh is rigged here first, as `marionette rig` does.
 pub fn load_character(args: &CharacterArgs, globals: &Globals) -> anyhow::Result<Character> {
-    let capture = load_capture(
-        args.asf.as_deref(),
-        args.amc.as_deref(),
-        args.bvh.bvh.as_deref(),
-        args.bvh.bvh_scale,
-    )?;
+    let capture = args
+        .bvh
+        .load_with(args.asf.as_deref(), args.amc.as_deref())?;
     let spec = args.spec(capture.source_fps(args.motion.source_fps))?;
     let Capture {
         asf,

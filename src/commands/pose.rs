@@ -15,7 +15,7 @@ use marionette::render::gltf_character::GltfCharacter;
 use marionette::rig::{FrameRange, JointMapping, Motion, Rig, RootPlacement, Skeleton, Timing};
 
 use super::args::{GltfArgs, RetargetArg, RootMotionArg};
-use super::capture::{BvhArgs, load_capture};
+use super::capture::BvhArgs;
 use super::character::report_adaptation;
 
 /// The skeleton and motion to read.
@@ -103,12 +103,9 @@ pub fn load_animation(
     rig_args: &RigArgs,
     globals: &super::Globals,
 ) -> anyhow::Result<Animation> {
-    let capture = load_capture(
-        motion_args.asf.as_deref(),
-        motion_args.amc.as_deref(),
-        motion_args.bvh.bvh.as_deref(),
-        motion_args.bvh.bvh_scale,
-    )?;
+    let capture = motion_args
+        .bvh
+        .load_with(motion_args.asf.as_deref(), motion_args.amc.as_deref())?;
     let asf = &capture.asf;
     for warning in &asf.warnings {
         eprintln!("warning: {warning}");

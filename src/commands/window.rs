@@ -71,25 +71,9 @@ pub const NO_DISPLAY: &str = "no display: marionette view opens a window, and ne
 #[cfg(not(feature = "window"))]
 pub const NO_WINDOW: &str = "this marionette was built without its window (cargo's `--no-default-features` leaves out the `window` feature and winit)\n  hint: write the frames to PNG files with `marionette render`, or rebuild with the default features: `cargo build --release`";
 
-/// Without the `window` feature: the clear error, after the same display check.
-#[cfg(not(feature = "window"))]
-pub fn view_window(
-    _character: Character,
-    _look: Look,
-    _camera: CameraMode,
-    _size: (u32, u32),
-    _window: &WindowArgs,
-    _gpu: &GpuArgs,
-) -> anyhow::Result<()> {
-    if !display_available() {
-        anyhow::bail!(NO_DISPLAY);
-    }
-    anyhow::bail!(NO_WINDOW)
-}
-
 /// The window half shared by `view` and `demo --window`: runs it, then prints the summary and
-/// the validation verdict.
-#[cfg(feature = "window")]
+/// the validation verdict. Without the `window` feature: the clear error, after the same
+/// display check.
 pub fn view_window(
     character: Character,
     look: Look,
@@ -101,38 +85,47 @@ pub fn view_window(
     if !display_available() {
         anyhow::bail!(NO_DISPLAY);
     }
-    let options = ViewerOptions {
-        size,
-        camera,
-        present: window.present.mode(),
-        context: gpu.options(),
-        frames: window.present_frames,
-        screenshots: window.screenshot_at.clone(),
-        screenshot_dir: window.screenshot_dir.clone(),
-        hud: !window.no_hud,
+    #[cfg(not(feature = "window"))]
+    let outcome = {
+        let _ = (character, look, camera, size, window, gpu);
+        Err(anyhow::anyhow!(NO_WINDOW))
     };
-    if !window.screenshot_at.is_empty() || window.present_frames.is_none() {
-        std::fs::create_dir_all(&window.screenshot_dir)
-            .with_context(|| format!("cannot create {}", window.screenshot_dir.display()))?;
-    }
-    let summary = run_viewer(character, look, options)?;
-    println!(
-        "view: {} frames in {:.2} s ({:.1} frames/s), present mode {}, {} swapchain(s); per frame (median): cpu {:.3} ms, acquire {:.3} ms, present {:.3} ms, gpu {} (copy to the swapchain image {})",
-        summary.presented,
-        summary.seconds,
-        summary.presented as f64 / summary.seconds.max(1e-9),
-        summary.present_mode.name(),
-        summary.swapchains_created,
-        summary.cpu * 1e3,
-        summary.acquire * 1e3,
-        summary.present * 1e3,
-        milliseconds(summary.gpu),
-        milliseconds(summary.copy),
-    );
-    match summary.validation {
-        Some(counter) => finish_validation(&counter, gpu),
-        None => Ok(()),
-    }
+    #[cfg(feature = "window")]
+    let outcome = {
+        let options = ViewerOptions {
+            size,
+            camera,
+            present: window.present.mode(),
+            context: gpu.options(),
+            frames: window.present_frames,
+            screenshots: window.screenshot_at.clone(),
+            screenshot_dir: window.screenshot_dir.clone(),
+            hud: !window.no_hud,
+        };
+        if !window.screenshot_at.is_empty() || window.present_frames.is_none() {
+            std::fs::create_dir_all(&window.screenshot_dir)
+                .with_context(|| format!("cannot create {}", window.screenshot_dir.display()))?;
+        }
+        let summary = run_viewer(character, look, options)?;
+        println!(
+            "view: {} frames in {:.2} s ({:.1} frames/s), present mode {}, {} swapchain(s); per frame (median): cpu {:.3} ms, acquire {:.3} ms, present {:.3} ms, gpu {} (copy to the swapchain image {})",
+            summary.presented,
+            summary.seconds,
+            summary.presented as f64 / summary.seconds.max(1e-9),
+            summary.present_mode.name(),
+            summary.swapchains_created,
+            summary.cpu * 1e3,
+            summary.acquire * 1e3,
+            summary.present * 1e3,
+            milliseconds(summary.gpu),
+            milliseconds(summary.copy),
+        );
+        match summary.validation {
+            Some(counter) => finish_validation(&counter, gpu),
+            None => Ok(()),
+        }
+    };
+    outcome
 }
 
 #[cfg(feature = "window")]
