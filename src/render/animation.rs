@@ -14,7 +14,7 @@ use super::framing::{CameraMode, Framing};
 use super::hud::{HudLayout, frame_hud};
 use super::overlay::{Overlay, skeleton_geometry, skeleton_vertex_capacity};
 use super::sink::FrameSink;
-use super::skinned::{RendererOptions, SkinnedMesh, SkinnedRenderer, UploadOptions};
+use super::skinned::{FrameInput, RendererOptions, SkinnedMesh, SkinnedRenderer, UploadOptions};
 use super::upload::{Skinning, UploadPath};
 use crate::character::Character;
 
@@ -114,47 +114,29 @@ pub fn render_animation(
     let mut renderer = renderer_for(ctx, &SkinnedMesh::of(character), options)?;
     renderer.enable_overlay(overlay, skeleton_vertex_capacity(character.rig.len()))?;
     let mut animator = character.animator();
-    let started = Instant::now();
-    let progress = Progress::counting(frames as u64, "frames", options.progress);
-    let mut delivered = 0;
-    let result = renderer.render_frames(
-        frames,
-        |i, input| {
-            if interrupt.load(Ordering::SeqCst) {
-                // The count of delivered frames is filled in below.
-                return Err(RenderError::Interrupted { frames: 0 });
+    play_frames(renderer, frames, options, sink, interrupt, |i, input| {
+        match &options.frames {
+            FrameSelection::Output => {
+                animator.pose(i);
             }
-            match &options.frames {
-                FrameSelection::Output => {
-                    animator.pose(i);
-                }
-                FrameSelection::OutputRange(range) => {
-                    animator.pose(range.start + i);
-                }
-                FrameSelection::Amc(numbers) => {
-                    // Checked by `selected_frames` before any GPU work.
-                    let _ = animator.pose_amc_frame(numbers[i]);
-                }
+            FrameSelection::OutputRange(range) => {
+                animator.pose(range.start + i);
             }
-            animator.current_palette_f32(input.palette);
-            if overlay != Overlay::None {
-                skeleton_geometry(&character.rig, animator.current_pose(), input.overlay);
+            FrameSelection::Amc(numbers) => {
+                // Checked by `selected_frames` before any GPU work.
+                let _ = animator.pose_amc_frame(numbers[i]);
             }
-            let camera = framing.camera_for(animator.root_position());
-            input.view_proj = camera.view_proj(framing.aspect());
-            input.ground = framing.ground_for(animator.root_position());
-            input.light = framing.light.view(animator.current_pose().joints());
-            Ok(())
-        },
-        |i, image| {
-            sink.take(i, image)?;
-            delivered += 1;
-            progress.step();
-            Ok(())
-        },
-    );
-    drop(progress);
-    summarise(result, delivered, frames, started)
+        }
+        animator.current_palette_f32(input.palette);
+        if overlay != Overlay::None {
+            skeleton_geometry(&character.rig, animator.current_pose(), input.overlay);
+        }
+        let camera = framing.camera_for(animator.root_position());
+        input.view_proj = camera.view_proj(framing.aspect());
+        input.ground = framing.ground_for(animator.root_position());
+        input.light = framing.light.view(animator.current_pose().joints());
+        Ok(())
+    })
 }
 
 /// The renderer a frame loop draws `mesh` with: `options`' size, shadows, upload path,
@@ -185,14 +167,38 @@ pub fn renderer_for(
     Ok(renderer)
 }
 
-/// A frame loop's outcome: the summary of `frames` frames, or the interruption carrying the
-/// count of frames handed to the sink.
-pub fn summarise(
-    result: RenderResult<()>,
-    delivered: usize,
+/// The frame loop `render_animation` and `render_gltf_animation` share: `pose` fills each of
+/// the `frames` frames' input, every image goes to `sink` as the progress line counts it, and
+/// `interrupt` is polled before each frame. The outcome is the summary, or the interruption
+/// carrying the count of frames handed to the sink.
+pub fn play_frames(
+    mut renderer: SkinnedRenderer,
     frames: usize,
-    started: Instant,
+    options: &AnimationOptions,
+    sink: &mut dyn FrameSink,
+    interrupt: &AtomicBool,
+    mut pose: impl FnMut(usize, &mut FrameInput<'_>) -> RenderResult<()>,
 ) -> RenderResult<AnimationSummary> {
+    let started = Instant::now();
+    let progress = Progress::counting(frames as u64, "frames", options.progress);
+    let mut delivered = 0;
+    let result = renderer.render_frames(
+        frames,
+        |i, input| {
+            if interrupt.load(Ordering::SeqCst) {
+                // The count of delivered frames is filled in below.
+                return Err(RenderError::Interrupted { frames: 0 });
+            }
+            pose(i, input)
+        },
+        |i, image| {
+            sink.take(i, image)?;
+            delivered += 1;
+            progress.step();
+            Ok(())
+        },
+    );
+    drop(progress);
     match result {
         Err(RenderError::Interrupted { .. }) => Err(RenderError::Interrupted { frames: delivered }),
         Err(e) => Err(e),

@@ -3,17 +3,15 @@
 //! characters get; only where a frame's palette and the clip's silhouettes come from differs.
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
+use std::sync::atomic::AtomicBool;
 
 use glam::{DMat4, DVec3};
 
 use crate::gpu::Context;
-use crate::progress::Progress;
 use crate::rig::Bounds;
 
-use super::animation::{AnimationOptions, AnimationSummary, renderer_for, summarise};
-use super::error::{RenderError, RenderResult};
+use super::animation::{AnimationOptions, AnimationSummary, play_frames, renderer_for};
+use super::error::RenderResult;
 use super::framing::Framing;
 use super::gltf_character::GltfCharacter;
 use super::silhouette::{SampledFrame, Silhouettes};
@@ -83,41 +81,24 @@ pub fn render_gltf_animation(
     let (silhouettes, bounds, floor) = samples(character);
     let size = (options.width, options.height);
     let framing = Framing::from_samples(silhouettes, bounds, floor, size, options.camera);
-    let mut renderer = renderer_for(ctx, &character.mesh, options)?;
+    let renderer = renderer_for(ctx, &character.mesh, options)?;
     let frames = character.frame_count();
     let mut pose = character.asset.new_pose();
     let mut wide = vec![DMat4::IDENTITY; character.figure.palette.len()];
-    let started = Instant::now();
-    let progress = Progress::counting(frames as u64, "frames", options.progress);
-    let mut delivered = 0;
-    let result = renderer.render_frames(
-        frames,
-        |i, input| {
-            if interrupt.load(Ordering::SeqCst) {
-                return Err(RenderError::Interrupted { frames: 0 });
-            }
-            character.palette_at(character.frame_time(i), &mut pose, &mut wide);
-            for (out, m) in input.palette.iter_mut().zip(&wide) {
-                *out = m.as_mat4();
-            }
-            let centre = DVec3::new(
-                0.5 * (bounds.min.x + bounds.max.x),
-                0.0,
-                0.5 * (bounds.min.z + bounds.max.z),
-            );
-            let camera = framing.camera_for(centre);
-            input.view_proj = camera.view_proj(framing.aspect());
-            input.ground = framing.ground_for(centre);
-            input.light = framing.light.view(&node_positions(character, &pose));
-            Ok(())
-        },
-        |i, image| {
-            sink.take(i, image)?;
-            delivered += 1;
-            progress.step();
-            Ok(())
-        },
-    );
-    drop(progress);
-    summarise(result, delivered, frames, started)
+    play_frames(renderer, frames, options, sink, interrupt, |i, input| {
+        character.palette_at(character.frame_time(i), &mut pose, &mut wide);
+        for (out, m) in input.palette.iter_mut().zip(&wide) {
+            *out = m.as_mat4();
+        }
+        let centre = DVec3::new(
+            0.5 * (bounds.min.x + bounds.max.x),
+            0.0,
+            0.5 * (bounds.min.z + bounds.max.z),
+        );
+        let camera = framing.camera_for(centre);
+        input.view_proj = camera.view_proj(framing.aspect());
+        input.ground = framing.ground_for(centre);
+        input.light = framing.light.view(&node_positions(character, &pose));
+        Ok(())
+    })
 }
