@@ -144,26 +144,15 @@ impl ComputeSkin {
         let storage = |binding: u32, kind: vk::DescriptorType| {
             descriptor::layout_binding(binding, kind, vk::ShaderStageFlags::COMPUTE)
         };
-        let set_layout = DescriptorSetLayout::new(
+        let (set, pool, set_layout) = descriptor::single_set(
             ctx,
-            "compute-skin set layout",
+            "compute-skin",
             &[
                 storage(REST_BINDING, vk::DescriptorType::STORAGE_BUFFER),
                 storage(JOINTS_BINDING, vk::DescriptorType::STORAGE_BUFFER),
                 storage(SKINNED_BINDING, vk::DescriptorType::STORAGE_BUFFER_DYNAMIC),
             ],
-            vk::DescriptorSetLayoutCreateFlags::empty(),
         )?;
-        let pool = DescriptorPool::new(
-            ctx,
-            "compute-skin descriptors",
-            1,
-            &[
-                descriptor::pool_size(vk::DescriptorType::STORAGE_BUFFER, 2),
-                descriptor::pool_size(vk::DescriptorType::STORAGE_BUFFER_DYNAMIC, 1),
-            ],
-        )?;
-        let set = pool.allocate("compute-skin set", &set_layout)?;
         for (binding, buffer) in [(REST_BINDING, inputs.rest), (JOINTS_BINDING, inputs.joints)] {
             descriptor::write_buffer(
                 ctx,

@@ -84,6 +84,32 @@ impl DescriptorPool {
     }
 }
 
+/// One set of `bindings` with its layout and a pool sized for it alone (each binding's
+/// descriptors, summed by type), named `{name} set layout`, `{name} descriptors` and
+/// `{name} set`. The pool frees the set: drop it before the layout.
+pub fn single_set(
+    ctx: &Arc<Context>,
+    name: &str,
+    bindings: &[vk::DescriptorSetLayoutBinding<'_>],
+) -> GpuResult<(vk::DescriptorSet, DescriptorPool, DescriptorSetLayout)> {
+    let layout = DescriptorSetLayout::new(
+        ctx,
+        &format!("{name} set layout"),
+        bindings,
+        vk::DescriptorSetLayoutCreateFlags::empty(),
+    )?;
+    let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();
+    for binding in bindings {
+        match sizes.iter_mut().find(|s| s.ty == binding.descriptor_type) {
+            Some(size) => size.descriptor_count += binding.descriptor_count,
+            None => sizes.push(pool_size(binding.descriptor_type, binding.descriptor_count)),
+        }
+    }
+    let pool = DescriptorPool::new(ctx, &format!("{name} descriptors"), 1, &sizes)?;
+    let set = pool.allocate(&format!("{name} set"), &layout)?;
+    Ok((set, pool, layout))
+}
+
 /// A descriptor set with one buffer binding, the pool it was allocated from and its layout: each
 /// palette strategy's set 1 (a uniform or storage buffer, usually dynamic).
 pub struct BufferSet {
@@ -105,19 +131,7 @@ impl BufferSet {
         buffer: vk::Buffer,
         range: u64,
     ) -> GpuResult<BufferSet> {
-        let layout = DescriptorSetLayout::new(
-            ctx,
-            &format!("{name} set layout"),
-            &[layout_binding(binding, kind, stages)],
-            vk::DescriptorSetLayoutCreateFlags::empty(),
-        )?;
-        let pool = DescriptorPool::new(
-            ctx,
-            &format!("{name} descriptors"),
-            1,
-            &[pool_size(kind, 1)],
-        )?;
-        let set = pool.allocate(&format!("{name} set"), &layout)?;
+        let (set, pool, layout) = single_set(ctx, name, &[layout_binding(binding, kind, stages)])?;
         write_buffer(ctx, set, binding, kind, buffer, 0, range);
         Ok(BufferSet {
             set,

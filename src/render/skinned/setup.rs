@@ -315,9 +315,9 @@ impl FrameSet {
         scene_ring: &UniformRing,
         capture: &Buffer,
     ) -> RenderResult<Self> {
-        let layout = DescriptorSetLayout::new(
+        let (set, pool, layout) = descriptor::single_set(
             ctx,
-            "frame set layout",
+            "frame",
             &[
                 descriptor::layout_binding(
                     SCENE_BINDING,
@@ -330,18 +330,7 @@ impl FrameSet {
                     vk::ShaderStageFlags::VERTEX,
                 ),
             ],
-            vk::DescriptorSetLayoutCreateFlags::empty(),
         )?;
-        let pool = DescriptorPool::new(
-            ctx,
-            "frame descriptors",
-            1,
-            &[
-                descriptor::pool_size(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC, 1),
-                descriptor::pool_size(vk::DescriptorType::STORAGE_BUFFER, 1),
-            ],
-        )?;
-        let set = pool.allocate("frame set", &layout)?;
         descriptor::write_buffer(
             ctx,
             set,
