@@ -4,7 +4,7 @@
 //! Argument parsing only: loading lives in `character.rs`, so every command reaches these
 //! groups without reaching another command.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use marionette::character::{Character, CharacterSpec};
 use marionette::gpu::palette::UploadStrategy;
@@ -87,6 +87,37 @@ pub struct ViewFiles {
     pub bvh: BvhArgs,
     #[command(flatten)]
     pub motion: MotionArgs,
+}
+
+/// `render`'s and `skin`'s inputs: a character's files, or a glTF character in their place.
+#[derive(clap::Args, Clone)]
+pub struct CharacterSource {
+    /// The OBJ/rig/ASF/AMC inputs, or none of them with --gltf.
+    #[command(flatten)]
+    pub files: ViewFiles,
+    #[command(flatten)]
+    pub gltf: GltfArgs,
+}
+
+/// Which of a `CharacterSource`'s inputs were given.
+pub enum Source<'a> {
+    Files(CharacterArgs),
+    Gltf(&'a Path),
+}
+
+impl CharacterSource {
+    /// The character's files or the glTF file; both is an error naming `replaced` (the flags
+    /// --gltf takes the place of), neither an error naming what to give.
+    pub fn source(&self, replaced: &str) -> anyhow::Result<Source<'_>> {
+        match (self.files.character_args()?, &self.gltf.gltf) {
+            (Some(files), None) => Ok(Source::Files(files)),
+            (None, Some(path)) => Ok(Source::Gltf(path)),
+            (Some(_), Some(_)) => {
+                anyhow::bail!("--gltf takes the place of {replaced}; give one or the other")
+            }
+            (None, None) => anyhow::bail!("give --mesh, --asf and --amc (or --gltf FILE)"),
+        }
+    }
 }
 
 impl ViewFiles {

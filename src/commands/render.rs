@@ -21,17 +21,14 @@ use marionette::render::upload::UploadPath;
 use marionette::render::gltf_animation::render_gltf_animation;
 use marionette::render::gltf_character::{GltfCharacter, upload_for};
 
-use super::args::{GltfArgs, LookArgs, ViewFiles, parse_upload};
+use super::args::{CharacterSource, LookArgs, Source, parse_upload};
 use super::character::load_character;
 use super::{Globals, GpuArgs, finish_validation, parse_size};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// The OBJ/rig/ASF/AMC inputs, or none of them with --gltf.
     #[command(flatten)]
-    pub inputs: ViewFiles,
-    #[command(flatten)]
-    pub gltf: GltfArgs,
+    pub source: CharacterSource,
     /// Output size in pixels.
     #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_size)]
     pub size: (u32, u32),
@@ -82,19 +79,17 @@ pub fn camera_mode(arg: Option<CameraArg>, character: &Character, size: (u32, u3
 
 pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let out = args.out.clone().unwrap_or_else(default_render_dir);
-    let inputs = match (args.inputs.character_args()?, &args.gltf.gltf) {
-        (Some(inputs), None) => inputs,
-        (None, Some(path)) if args.inputs.asf.is_some() || args.inputs.amc.is_some() => {
+    let inputs = match args.source.source("--mesh/--rig/--weights/--asf/--amc")? {
+        Source::Files(inputs) => inputs,
+        Source::Gltf(path)
+            if args.source.files.asf.is_some() || args.source.files.amc.is_some() =>
+        {
             anyhow::bail!(
                 "{}: driving a glTF skeleton with an ASF/AMC clip is motion retargeting (issue 24), not done here; leave out --asf/--amc to play the file's own clips",
                 path.display()
             )
         }
-        (None, Some(path)) => return run_gltf(&args, path, &out),
-        (Some(_), Some(_)) => anyhow::bail!(
-            "--gltf takes the place of --mesh/--rig/--weights/--asf/--amc; give one or the other"
-        ),
-        (None, None) => anyhow::bail!("give --mesh, --asf and --amc (or --gltf FILE)"),
+        Source::Gltf(path) => return run_gltf(&args, path, &out),
     };
     refuse_clashing_outputs(&out, args.gif.as_deref(), &inputs.paths())?;
     // Every input is read and checked before any GPU work starts.
@@ -159,8 +154,9 @@ pub fn refuse_clashing_outputs(
 /// frames, through the same renderer, framing, writer and validation verdict.
 fn run_gltf(args: &Args, path: &Path, out: &Path) -> anyhow::Result<()> {
     refuse_clashing_outputs(out, args.gif.as_deref(), &[path])?;
-    let motion = &args.inputs.motion;
-    let mut character = GltfCharacter::load(path, args.gltf.animation.as_deref(), motion.fps)?;
+    let motion = &args.source.files.motion;
+    let mut character =
+        GltfCharacter::load(path, args.source.gltf.animation.as_deref(), motion.fps)?;
     for warning in &character.asset.warnings {
         eprintln!("warning: {warning}");
     }

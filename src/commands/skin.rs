@@ -14,17 +14,14 @@ use marionette::render::gltf_character::{GltfCharacter, upload_for};
 use marionette::render::skinned::{RendererOptions, SkinnedMesh, SkinnedRenderer, UploadOptions};
 use marionette::render::upload::{Skinning, UploadPath};
 
-use super::args::{GltfArgs, SkinningArg, ViewFiles};
+use super::args::{CharacterSource, SkinningArg, Source};
 use super::character::load_character;
 use super::{Globals, GpuArgs, finish_validation};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// The OBJ/rig/ASF/AMC inputs, or none of them with --gltf.
     #[command(flatten)]
-    pub inputs: ViewFiles,
-    #[command(flatten)]
-    pub gltf: GltfArgs,
+    pub source: CharacterSource,
     /// The AMC frame number to pose.
     #[arg(long, required_unless_present = "gltf", conflicts_with = "gltf")]
     pub frame: Option<u64>,
@@ -46,13 +43,9 @@ pub struct Args {
 
 pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let method = args.skinning.method();
-    let inputs = match (&args.inputs.character_args()?, &args.gltf.gltf) {
-        (Some(_), Some(_)) => {
-            anyhow::bail!("--gltf takes the place of --mesh/--asf/--amc; give one or the other")
-        }
-        (None, Some(path)) => return run_gltf(&args, path),
-        (None, None) => anyhow::bail!("give --mesh, --asf and --amc (or --gltf FILE)"),
-        (Some(inputs), None) => inputs.clone(),
+    let inputs = match args.source.source("--mesh/--asf/--amc")? {
+        Source::Gltf(path) => return run_gltf(&args, path),
+        Source::Files(inputs) => inputs,
     };
     let inputs = &inputs;
     let frame = args.frame.unwrap_or(0);
@@ -149,7 +142,7 @@ fn run_gltf(args: &Args, path: &std::path::Path) -> anyhow::Result<()> {
     if args.skinning.method() != Skinning::Lbs {
         anyhow::bail!("--gltf skins with LBS only (glTF's skinning); leave out --skinning");
     }
-    let character = GltfCharacter::load(path, args.gltf.animation.as_deref(), 30.0)?;
+    let character = GltfCharacter::load(path, args.source.gltf.animation.as_deref(), 30.0)?;
     for warning in &character.asset.warnings {
         eprintln!("warning: {warning}");
     }
