@@ -101,7 +101,7 @@ pub struct CharacterSource {
 
 /// Which of a `CharacterSource`'s inputs were given.
 pub enum Source<'a> {
-    Files(CharacterArgs),
+    Files(Box<CharacterArgs>),
     Gltf(&'a Path),
 }
 
@@ -110,7 +110,7 @@ impl CharacterSource {
     /// --gltf takes the place of), neither an error naming what to give.
     pub fn source(&self, replaced: &str) -> anyhow::Result<Source<'_>> {
         match (self.files.character_args()?, &self.gltf.gltf) {
-            (Some(files), None) => Ok(Source::Files(files)),
+            (Some(files), None) => Ok(Source::Files(Box::new(files))),
             (None, Some(path)) => Ok(Source::Gltf(path)),
             (Some(_), Some(_)) => {
                 anyhow::bail!("--gltf takes the place of {replaced}; give one or the other")

@@ -80,7 +80,7 @@ pub fn camera_mode(arg: Option<CameraArg>, character: &Character, size: (u32, u3
 pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let out = args.out.clone().unwrap_or_else(default_render_dir);
     let inputs = match args.source.source("--mesh/--rig/--weights/--asf/--amc")? {
-        Source::Files(inputs) => inputs,
+        Source::Files(inputs) => *inputs,
         Source::Gltf(path)
             if args.source.files.asf.is_some() || args.source.files.amc.is_some() =>
         {

@@ -45,7 +45,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let method = args.skinning.method();
     let inputs = match args.source.source("--mesh/--asf/--amc")? {
         Source::Gltf(path) => return run_gltf(&args, path),
-        Source::Files(inputs) => inputs,
+        Source::Files(inputs) => *inputs,
     };
     let inputs = &inputs;
     let frame = args.frame.unwrap_or(0);
