@@ -180,14 +180,17 @@ mod tests {
         assert!(text.contains(" 12/240 frames  "), "{text:?}");
         assert!(text.contains("/s  "), "no rate in {text:?}");
         assert!(text.contains(" left"), "no time left in {text:?}");
-        // One decimal on the rate, not indicatif's default four.
+        // At most one decimal on the rate, not indicatif's default four (the rate is wall
+        // clock: twelve steps in microseconds read in the hundred thousands per second, which
+        // indicatif writes with separators and no decimal at all).
         let last = text
             .rsplit('\r')
             .find(|l| !l.is_empty())
             .unwrap_or_default();
         let rate = last.split("/s").next().unwrap_or_default();
         let rate = rate.rsplit(' ').next().unwrap_or_default();
-        assert_eq!(rate.split('.').nth(1).map(str::len), Some(1), "{last:?}");
+        let decimals = rate.split('.').nth(1).map(str::len);
+        assert!(matches!(decimals, None | Some(1)), "{last:?}");
     }
 
     #[test]
