@@ -402,6 +402,46 @@ fn rig_command(args: &[&std::ffi::OsStr]) -> (bool, String) {
     )
 }
 
+/// `rig` on the knight (short legs, big head) measures its proportions and refits, says so
+/// on stderr and in fit_report.json; `--keep-proportions` fits at the skeleton's own, with no
+/// proportions in the report and no arms turned, and another skeleton.out.
+#[test]
+fn keep_proportions_turns_the_anatomy_off() {
+    let dir = require_shared_data!("keep_proportions_turns_the_anatomy_off");
+    let mesh = dir.join("mesh/knight.obj");
+    let skeleton = dir.join("pinocchio/cmu02_nothumbs/skeleton_in.txt");
+    let run = |name: &str, extra: &[&str]| {
+        let out = std::env::temp_dir().join(format!("rig_report_{name}_{}", std::process::id()));
+        let mut args = vec![
+            "--mesh".as_ref(),
+            mesh.as_os_str(),
+            "--skeleton".as_ref(),
+            skeleton.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ];
+        args.extend(extra.iter().map(std::ffi::OsStr::new));
+        let (ok, stderr) = rig_command(&args);
+        assert!(ok, "{stderr}");
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("fit_report.json")).unwrap())
+                .unwrap();
+        let fitted = std::fs::read_to_string(out.join("skeleton.out")).unwrap();
+        std::fs::remove_dir_all(&out).ok();
+        (stderr, report, fitted)
+    };
+    let (stderr, report, measured) = run("anatomy", &[]);
+    assert!(stderr.contains("rig: the mesh's proportions: "), "{stderr}");
+    assert_eq!(report["proportions"]["applied"], true, "{report}");
+    let legs = report["proportions"]["legs"].as_f64().unwrap();
+    assert!(legs < 1.0 - marionette::fit::anatomy::DEAD_BAND, "{legs}");
+    let (stderr, report, kept) = run("kept", &["--keep-proportions"]);
+    assert!(!stderr.contains("the mesh's proportions"), "{stderr}");
+    assert!(report["proportions"].is_null(), "{report}");
+    assert_eq!(report["arms_turned"], serde_json::json!([]), "{report}");
+    assert_ne!(measured, kept);
+}
+
 /// sveta with a search budget of 10 nodes: the search's deepest partial embedding is completed
 /// greedily, the files are written, and the verdict fails on the `search` check with exit 1;
 /// `--accept-poor-fit` makes it a warning.

@@ -70,6 +70,11 @@ pub struct Args {
     /// error.
     #[arg(long)]
     pub accept_poor_fit: bool,
+    /// Keep the skeleton's own proportions and pose: no rescaling to the mesh's crotch and
+    /// neck, no arms turned (docs/rigging.md, "Anatomy"). For a mesh whose measurement misleads,
+    /// such as a skirt read as the crotch.
+    #[arg(long)]
+    pub keep_proportions: bool,
 }
 
 /// `JOINT=X,Y,Z`.
@@ -191,6 +196,7 @@ fn fit_options(args: &Args) -> anyhow::Result<FitOptions> {
     options.search.max_nodes = args.max_nodes;
     options.search.max_time = Duration::from_secs_f64(args.max_seconds);
     options.up = args.up;
+    options.anatomy = !args.keep_proportions;
     options.pins = args
         .pin
         .iter()
