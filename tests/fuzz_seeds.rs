@@ -16,7 +16,6 @@ use std::sync::OnceLock;
 
 use gltf_build::{Builder, Interpolation, Property, at, base64};
 use gltf_json as json;
-use json::accessor::{ComponentType, Type};
 use marionette::batch::{Source, resolve};
 use marionette::demo::DemoCharacter;
 use marionette::formats::gltf::GltfAsset;
@@ -201,13 +200,10 @@ fn generated() -> Vec<(&'static str, &'static str, Vec<u8>)> {
 fn small_gltf() -> (Vec<u8>, Vec<u8>) {
     let build = || {
         let mut b = Builder::new();
-        let joints: Vec<u8> = [0u8, 1, 1].iter().flat_map(|&j| [j, 0, 0, 0]).collect();
-        let weights: Vec<f32> = (0..3).flat_map(|_| [1.0, 0.0, 0.0, 0.0]).collect();
-        let j = b.accessor(&joints, 3, ComponentType::U8, Type::Vec4, false);
-        let w = b.floats(&weights, Type::Vec4);
+        let influences = b.rigid_influences(&[0, 1, 1]);
         let mesh = b.mesh(
             &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
-            &[(j, w)],
+            &[influences],
         );
         let root = b.node(at([0.0, 0.0, 0.0]));
         let tip = b.node(at([0.0, 1.0, 0.0]));

@@ -164,24 +164,11 @@ fn matrix_and_trs_nodes_place_a_mesh_alike() {
     assert_near(v[3], DVec3::new(1.0, 3.0, 3.0));
 }
 
-/// u8 joints [0, 0, 0, 0] and f32 weights [1, 0, 0, 0] for `n` vertices.
-fn all_on_joint(
-    b: &mut Builder,
-    n: usize,
-    joint: u8,
-) -> (json::Index<json::Accessor>, json::Index<json::Accessor>) {
-    let joints: Vec<u8> = (0..n).flat_map(|_| [joint, 0, 0, 0]).collect();
-    let weights: Vec<f32> = (0..n).flat_map(|_| [1.0, 0.0, 0.0, 0.0]).collect();
-    let j = b.accessor(&joints, n, ComponentType::U8, Type::Vec4, false);
-    let w = b.floats(&weights, Type::Vec4);
-    (j, w)
-}
-
 #[test]
 fn the_skinned_nodes_own_transform_is_ignored() {
     // Mesh node at (100, 0, 0), joint at (0, 1, 0) with an identity IBM: (1,0,0) -> (1,1,0).
     let mut b = Builder::new();
-    let influences = all_on_joint(&mut b, 3, 0);
+    let influences = b.rigid_influences(&[0; 3]);
     let mesh = b.mesh(&TRIANGLE, &[influences]);
     let joint = b.node(at([0.0, 1.0, 0.0]));
     let skin = b.skin(&[joint], Some(&[translation_matrix([0.0; 3])]), None);
@@ -200,7 +187,7 @@ fn the_skinned_nodes_own_transform_is_ignored() {
 #[test]
 fn missing_inverse_bind_matrices_are_the_identity() {
     let mut b = Builder::new();
-    let influences = all_on_joint(&mut b, 3, 0);
+    let influences = b.rigid_influences(&[0; 3]);
     let mesh = b.mesh(&TRIANGLE, &[influences]);
     let joint = b.node(at([0.0, 1.0, 0.0]));
     let skin = b.skin(&[joint], None, None);
@@ -217,7 +204,7 @@ fn missing_inverse_bind_matrices_are_the_identity() {
 #[test]
 fn an_inverse_bind_matrix_undoes_the_joints_rest_placement() {
     let mut b = Builder::new();
-    let influences = all_on_joint(&mut b, 3, 0);
+    let influences = b.rigid_influences(&[0; 3]);
     let mesh = b.mesh(&TRIANGLE, &[influences]);
     let joint = b.node(at([0.0, 1.0, 0.0]));
     let skin = b.skin(
@@ -250,7 +237,7 @@ fn an_inverse_bind_matrix_undoes_the_joints_rest_placement() {
 fn joints_outside_the_skeleton_roots_subtree_still_move_the_mesh() {
     // skeleton = node A; the joint B is A's sibling at (0, 0, 5).
     let mut b = Builder::new();
-    let influences = all_on_joint(&mut b, 3, 0);
+    let influences = b.rigid_influences(&[0; 3]);
     let mesh = b.mesh(&TRIANGLE, &[influences]);
     let a = b.node(at([7.0, 0.0, 0.0]));
     let joint = b.node(at([0.0, 0.0, 5.0]));
@@ -269,7 +256,7 @@ fn joints_outside_the_skeleton_roots_subtree_still_move_the_mesh() {
 #[test]
 fn two_meshes_sharing_one_skin_share_its_palette_entries() {
     let mut b = Builder::new();
-    let influences = all_on_joint(&mut b, 3, 0);
+    let influences = b.rigid_influences(&[0; 3]);
     let first = b.mesh(&TRIANGLE, &[influences]);
     let second = b.mesh(&TRIANGLE, &[influences]);
     let joint = b.node(at([0.0, 2.0, 0.0]));
@@ -524,7 +511,7 @@ fn a_gltf_with_its_bin_beside_it_and_a_data_uri_load() {
 /// A small valid skinned file to break in the bad-input tests.
 fn small_skinned() -> Vec<u8> {
     let mut b = Builder::new();
-    let influences = all_on_joint(&mut b, 3, 0);
+    let influences = b.rigid_influences(&[0; 3]);
     let mesh = b.mesh(&TRIANGLE, &[influences]);
     let joint = b.node(at([0.0, 1.0, 0.0]));
     let skin = b.skin(&[joint], None, None);
@@ -562,7 +549,7 @@ fn a_chunk_longer_than_the_file_is_a_bad_chunk_length() {
 #[test]
 fn an_accessor_past_its_buffer_view_is_an_error_naming_it() {
     let mut b = Builder::new();
-    let influences = all_on_joint(&mut b, 3, 0);
+    let influences = b.rigid_influences(&[0; 3]);
     let mesh = b.mesh(&TRIANGLE, &[influences]);
     b.node(json::Node {
         mesh: Some(mesh),
@@ -581,7 +568,7 @@ fn an_accessor_past_its_buffer_view_is_an_error_naming_it() {
 #[test]
 fn a_joint_index_beyond_the_skin_is_an_error() {
     let mut b = Builder::new();
-    let influences = all_on_joint(&mut b, 3, 5);
+    let influences = b.rigid_influences(&[5; 3]);
     let mesh = b.mesh(&TRIANGLE, &[influences]);
     let joint = b.node(at([0.0, 1.0, 0.0]));
     let skin = b.skin(&[joint], None, None);

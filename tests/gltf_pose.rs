@@ -11,7 +11,6 @@ use std::process::{Command, Output};
 
 use gltf_build::{Builder, Interpolation, Property, at};
 use gltf_json as json;
-use json::accessor::{ComponentType, Type};
 
 const EPS: f64 = 1e-6;
 const SQRT_HALF: f32 = std::f32::consts::FRAC_1_SQRT_2;
@@ -28,13 +27,10 @@ fn scratch(name: &str) -> PathBuf {
 /// at (10, 2, 0) + 2 (cos θ, sin θ, 0), θ = 90° t.
 fn chain() -> PathBuf {
     let mut b = Builder::new();
-    let joints: Vec<u8> = [0u8, 1, 1].iter().flat_map(|&j| [j, 0, 0, 0]).collect();
-    let weights: Vec<f32> = (0..3).flat_map(|_| [1.0, 0.0, 0.0, 0.0]).collect();
-    let j = b.accessor(&joints, 3, ComponentType::U8, Type::Vec4, false);
-    let w = b.floats(&weights, Type::Vec4);
+    let influences = b.rigid_influences(&[0, 1, 1]);
     let mesh = b.mesh(
         &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
-        &[(j, w)],
+        &[influences],
     );
     let root = b.node(json::Node {
         name: Some("root".into()),

@@ -102,6 +102,20 @@ impl Builder {
         self.root.nodes[parent.value()].children = Some(children.to_vec());
     }
 
+    /// `JOINTS_0`/`WEIGHTS_0` accessors binding vertex `v` wholly to joint `joints[v]`: u8
+    /// joints `[j, 0, 0, 0]`, f32 weights `[1, 0, 0, 0]`.
+    pub fn rigid_influences(
+        &mut self,
+        joints: &[u8],
+    ) -> (json::Index<json::Accessor>, json::Index<json::Accessor>) {
+        let n = joints.len();
+        let indices: Vec<u8> = joints.iter().flat_map(|&j| [j, 0, 0, 0]).collect();
+        let weights: Vec<f32> = (0..n).flat_map(|_| [1.0, 0.0, 0.0, 0.0]).collect();
+        let j = self.accessor(&indices, n, ComponentType::U8, Type::Vec4, false);
+        let w = self.floats(&weights, Type::Vec4);
+        (j, w)
+    }
+
     /// A triangle mesh with `POSITION` (and, given, `JOINTS_n`/`WEIGHTS_n` accessors).
     pub fn mesh(
         &mut self,
