@@ -291,6 +291,18 @@ fn second_embedding(
         bottom,
         ..
     } = *context;
+    let mut checks = Duration::ZERO;
+    let mut judge = |skeleton: &FitSkeleton, pass: &Pass| {
+        let clock = Instant::now();
+        let report = context.judge(skeleton, pass);
+        checks += clock.elapsed();
+        report
+    };
+    if !options.anatomy {
+        let report = judge(&skeleton, &first);
+        timings.checks = checks;
+        return (skeleton, first, report);
+    }
     // Where the body ends below the first embedding's root decides the legs' length, and the
     // rest of the skeleton fills the height they leave.
     let plane_x = if plane.symmetric {
@@ -298,52 +310,48 @@ fn second_embedding(
     } else {
         first.unit[0].x
     };
-    let proportions = options
-        .anatomy
-        .then(|| {
-            anatomy::measure(
-                &geometry.field,
-                &skeleton,
-                &first.unit,
-                plane_x,
-                bottom,
-                height,
-            )
-        })
-        .flatten();
-    let turns = if options.anatomy {
-        anatomy::arm_turns(&skeleton, &first.unit)
-    } else {
-        Vec::new()
-    };
+    let proportions = anatomy::measure(
+        &geometry.field,
+        &skeleton,
+        &first.unit,
+        plane_x,
+        bottom,
+        height,
+    );
+    let turns = anatomy::arm_turns(&skeleton, &first.unit);
     let rescales = proportions.as_ref().is_some_and(|p| !p.is_rest());
-    let clock = Instant::now();
     let (skeleton, pass, second, mut report) = if rescales || !turns.is_empty() {
         let mut changed = match &proportions {
             Some(p) if rescales => anatomy::rescale(&skeleton, p),
             _ => skeleton.clone(),
         };
         changed = anatomy::repose(&changed, &turns);
-        let attempt = embed_pass(context, &changed, timings);
-        let first_report = context.judge(&skeleton, &first);
-        match attempt {
+        match embed_pass(context, &changed, timings) {
             Ok(second) => {
-                let second_report = context.judge(&changed, &second);
-                if second_report.passed() || !first_report.passed() {
+                let second_report = judge(&changed, &second);
+                if second_report.passed() {
                     (changed, second, Ok(()), second_report)
                 } else {
-                    let failed = second_report.failures().next().map_or("", |c| c.name);
-                    let why = format!("its fit failed check `{failed}`, the first passed");
-                    (skeleton, first, Err(why), first_report)
+                    let first_report = judge(&skeleton, &first);
+                    if first_report.passed() {
+                        let failed = second_report.failures().next().map_or("", |c| c.name);
+                        let why = format!("its fit failed check `{failed}`, the first passed");
+                        (skeleton, first, Err(why), first_report)
+                    } else {
+                        (changed, second, Ok(()), second_report)
+                    }
                 }
             }
-            Err(e) => (skeleton, first, Err(e.to_string()), first_report),
+            Err(e) => {
+                let first_report = judge(&skeleton, &first);
+                (skeleton, first, Err(e.to_string()), first_report)
+            }
         }
     } else {
-        let report = context.judge(&skeleton, &first);
+        let report = judge(&skeleton, &first);
         (skeleton, first, Ok(()), report)
     };
-    timings.checks = clock.elapsed();
+    timings.checks = checks;
     let detail = match (&second, rescales) {
         (Err(e), _) => format!("the embedding at them was not kept ({e}); kept the first"),
         (Ok(()), true) => "the skeleton rescaled to them".to_string(),
