@@ -156,13 +156,7 @@ impl Proportions {
 /// The head chain: from the highest central leaf up its parents to the first joint with
 /// several searched children, when it has at least two bones.
 fn head_chain(skeleton: &FitSkeleton) -> Option<Vec<usize>> {
-    let leaf = (0..skeleton.len())
-        .filter(|&j| {
-            skeleton.central[j]
-                && !skeleton.placed_after[j]
-                && skeleton.searched_children(j).next().is_none()
-        })
-        .max_by(|&a, &b| skeleton.rest[a].y.total_cmp(&skeleton.rest[b].y))?;
+    let leaf = skeleton.head()?;
     let mut chain = vec![leaf];
     let mut j = leaf;
     while let Some(p) = skeleton.parents[j] {
@@ -263,7 +257,7 @@ fn legs(skeleton: &FitSkeleton) -> Option<Legs> {
             .iter()
             .map(|&j| skeleton.bone_length(j))
             .fold(0.0, f64::max)
-            .max(reach(skeleton, first) + skeleton.bone_length(first));
+            .max(skeleton.reach(first) + skeleton.bone_length(first));
         let hip = if skeleton.bone_length(first) < PELVIS_BONE * leg_length {
             first
         } else {
@@ -300,14 +294,6 @@ fn subtree(skeleton: &FitSkeleton, j: usize) -> Vec<usize> {
     out
 }
 
-/// The longest rest path below `j`.
-fn reach(skeleton: &FitSkeleton, j: usize) -> f64 {
-    skeleton.children[j]
-        .iter()
-        .map(|&c| skeleton.bone_length(c) + reach(skeleton, c))
-        .fold(0.0, f64::max)
-}
-
 /// An arm whose first embedding lies turned from its rest direction: posed arms-down or in an
 /// A-pose against a T-posed skeleton.
 #[derive(Clone, Debug, PartialEq)]
@@ -336,7 +322,7 @@ pub fn arm_turns(skeleton: &FitSkeleton, unit: &[DVec3]) -> Vec<ArmTurn> {
             }
             // The shoulder: past the short bones the arm starts with (CMU's clavicle; a BVH's
             // Spine1-to-LeftShoulder offset and its clavicle), where the first long one starts.
-            let arm = skeleton.bone_length(first) + reach(skeleton, first);
+            let arm = skeleton.bone_length(first) + skeleton.reach(first);
             let mut pivot = fat;
             let mut next = Some(first);
             while let Some(j) = next.filter(|&j| skeleton.bone_length(j) < PELVIS_BONE * arm) {
@@ -386,8 +372,8 @@ fn farthest_leaf(skeleton: &FitSkeleton, j: usize) -> Option<usize> {
         .iter()
         .filter(|&&c| !skeleton.placed_after[c])
         .max_by(|&&a, &&b| {
-            (skeleton.bone_length(a) + reach(skeleton, a))
-                .total_cmp(&(skeleton.bone_length(b) + reach(skeleton, b)))
+            (skeleton.bone_length(a) + skeleton.reach(a))
+                .total_cmp(&(skeleton.bone_length(b) + skeleton.reach(b)))
         })
         .map(|&c| farthest_leaf(skeleton, c).unwrap_or(c))
 }

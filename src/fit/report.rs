@@ -418,9 +418,7 @@ fn length_check(s: &FitState) -> Check {
 /// The head: the highest central leaf at rest; and the shoulders: the joints within two bones
 /// below the last branch joint on the head's way down, off the head's chain.
 fn head_and_shoulders(sk: &FitSkeleton) -> Option<(usize, Vec<usize>)> {
-    let head = (0..sk.len())
-        .filter(|&j| sk.central[j] && sk.children[j].is_empty() && j != 0)
-        .max_by(|&a, &b| sk.rest[a].y.total_cmp(&sk.rest[b].y))?;
+    let head = sk.head()?;
     let mut chain = vec![head];
     let mut branch = None;
     let mut j = head;

@@ -167,6 +167,14 @@ impl FitSkeleton {
     }
 
     /// The children of `j` that take part in the search.
+    /// The head: the highest central leaf at rest (the end of CMU's `head` bone, the top of the
+    /// skull), the root excepted.
+    pub fn head(&self) -> Option<usize> {
+        (1..self.len())
+            .filter(|&j| self.central[j] && self.children[j].is_empty())
+            .max_by(|&a, &b| self.rest[a].y.total_cmp(&self.rest[b].y))
+    }
+
     pub fn searched_children(&self, j: usize) -> impl Iterator<Item = usize> + '_ {
         self.children[j]
             .iter()
@@ -175,7 +183,7 @@ impl FitSkeleton {
     }
 
     /// The longest rest path from `j` down to a leaf of its subtree, `j`'s own bone excluded.
-    fn reach(&self, j: usize) -> f64 {
+    pub fn reach(&self, j: usize) -> f64 {
         self.children[j]
             .iter()
             .map(|&c| self.bone_length(c) + self.reach(c))
