@@ -14,6 +14,7 @@
 use glam::{DQuat, DVec3};
 
 use crate::fit::field::SignedDistance;
+use crate::fit::neck::{HEAD_OVER_NECK, NECK_TOP, Neck, find_neck};
 use crate::fit::skeleton::{FitSkeleton, HEIGHT_RATIO};
 
 /// The crotch's height above the soles as a fraction of the hip joints' height, the skeleton
@@ -33,14 +34,13 @@ pub const DEAD_BAND: f64 = 0.07;
 /// crotch, a root outside the body) is more likely wrong than the character.
 pub const SCALE_RANGE: (f64, f64) = (0.4, 2.0);
 
+/// The range of the neck-and-head chain's factor: the head's top is the mesh's, so a cartoon
+/// head three times a human's is measured, not guessed.
+const CHAIN_RANGE: (f64, f64) = (0.4, 4.0);
+
 /// A leg's first bone is a pelvis bone (the hip lies at its end, not at the root) when it is
 /// shorter than this fraction of the leg's rest length (CMU's `hipjoint`: 0.13).
 const PELVIS_BONE: f64 = 0.25;
-
-/// The head base sits where the neck's radius, rising from its narrowest into the head, has
-/// gained this share of the way to the head's widest: 0.1 puts it within 1 % of the height of
-/// the artists' head joints on the shared knight and cesiumman and of the demo's true one.
-const NECK_TOP: f64 = 0.1;
 
 /// An arm is turned to its first embedding's direction before the second embedding when the
 /// two differ by more than this many degrees: an arms-down or A-posed mesh fitted with a T-posed
@@ -54,10 +54,6 @@ const ARM_TURN: f64 = 30.0;
 /// 02's at 0.79 to 0.86 of its length, and cesiumman's A-pose, 40 degrees at 0.88 to 0.90,
 /// fit as well or better unturned (sveta vs Pinocchio 1.25 % mean, 1.33 % turned).
 const ARM_SHORT: f64 = 0.75;
-
-/// A head is only measured when its widest radius is at least this many times the neck's
-/// narrowest: otherwise there is no neck to find.
-const HEAD_OVER_NECK: f64 = 1.5;
 
 /// The head base's fraction of its chain moves only when the mesh puts it this much (of the
 /// chain's length) away from the skeleton's: a human head within the spread of heads keeps
@@ -78,6 +74,22 @@ pub struct Proportions {
     /// where along that chain the mesh puts the head base (the leaf's parent), as a fraction of
     /// the chain's length; `None` when the skeleton has no head chain or the mesh no neck.
     pub head: Option<Head>,
+    /// The spine up to the neck's base, when the skeleton's thorax would lie in the mesh's
+    /// neck or head.
+    pub torso: Option<Torso>,
+}
+
+/// The spine from the root to the joint the neck leaves (CMU's lowerback, upperback and
+/// thorax) scaled to end at the mesh's neck base, and the neck-and-head chain above it scaled
+/// to fill the span from there to the top.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Torso {
+    /// The joints whose bones form the spine, root excluded.
+    pub spine: Vec<usize>,
+    pub factor: f64,
+    /// The joints whose bones form the neck-and-head chain above it, and their factor.
+    pub chain_joints: Vec<usize>,
+    pub chain: f64,
 }
 
 /// What the fit did with the mesh's proportions, for the fit report (`fit_report.json`'s
@@ -90,6 +102,8 @@ pub struct ProportionsUsed {
     pub upper: f64,
     /// The head base's fraction of its chain: rest and mesh.
     pub head_base: Option<(f64, f64)>,
+    /// The spine's and the neck-and-head chain's factors, when the neck's base moved them.
+    pub torso: Option<(f64, f64)>,
     /// Whether the second embedding, at these proportions, is the fit.
     pub applied: bool,
     /// Why it is or is not.
@@ -103,6 +117,7 @@ impl ProportionsUsed {
             legs: p.legs,
             upper: p.upper,
             head_base: p.head.as_ref().map(|h| (h.rest, h.mesh)),
+            torso: p.torso.as_ref().map(|t| (t.factor, t.chain)),
             applied,
             detail,
         }
@@ -117,8 +132,14 @@ impl ProportionsUsed {
             ),
             None => String::new(),
         };
+        let torso = match self.torso {
+            Some((spine, chain)) => {
+                format!(" (the spine to the neck x{spine:.2}, the neck and head x{chain:.2})")
+            }
+            None => String::new(),
+        };
         format!(
-            "the mesh's proportions: crotch at {:.1} % of the height, legs x{:.2}, the rest x{:.2}{head}; {}",
+            "the mesh's proportions: crotch at {:.1} % of the height, legs x{:.2}, the rest x{:.2}{torso}{head}; {}",
             self.crotch * 100.0,
             self.legs,
             self.upper,
@@ -143,13 +164,15 @@ impl Proportions {
         (self.legs - 1.0).abs() <= DEAD_BAND
             && (self.upper - 1.0).abs() <= DEAD_BAND
             && self.head_moves().is_none()
+            && self.torso.is_none()
     }
 
-    /// The head, when its base moves.
+    /// The head, when its base moves: beyond the dead band, or always with a thorax moved to
+    /// the neck's base, whose chain the mesh's neck measured anew.
     fn head_moves(&self) -> Option<&Head> {
         self.head
             .as_ref()
-            .filter(|h| (h.mesh - h.rest).abs() > HEAD_DEAD_BAND)
+            .filter(|h| self.torso.is_some() || (h.mesh - h.rest).abs() > HEAD_DEAD_BAND)
     }
 }
 
@@ -209,7 +232,8 @@ fn neck_top(field: &dyn SignedDistance, points: &[DVec3]) -> Option<f64> {
     Some(top as f64 / SAMPLES as f64)
 }
 
-/// The head chain and where the mesh's neck ends along it, from the first embedding `unit`.
+/// The head chain and where the mesh's neck ends along it, from the first embedding `unit`:
+/// the fallback where the mid-line shows no neck ([`find_neck`]).
 fn measure_head(
     field: &dyn SignedDistance,
     skeleton: &FitSkeleton,
@@ -221,16 +245,80 @@ fn measure_head(
         return None;
     }
     let mesh = neck_top(field, &points)?;
+    let rest = head_base_fraction(skeleton, &chain)?;
+    Some(Head { chain, rest, mesh })
+}
+
+/// The head base's fraction of the head chain's length in the rest skeleton.
+fn head_base_fraction(skeleton: &FitSkeleton, chain: &[usize]) -> Option<f64> {
     let lengths: Vec<f64> = chain[1..]
         .iter()
         .map(|&j| skeleton.bone_length(j))
         .collect();
     let total: f64 = lengths.iter().sum();
-    if total <= 0.0 {
+    let last = *lengths.last()?;
+    (total > 0.0).then(|| (total - last) / total)
+}
+
+/// The spine and the head chain when the skeleton, at the factors the rescaling will use
+/// (`legs` and `upper`), would branch its arms and neck above the mesh's neck: its thorax above
+/// the neck's narrowest point, in the neck or the head (a cartoon head twice a human's on a
+/// short torso). The spine is then scaled to end at the neck's base and the neck-and-head chain
+/// to fill the span above it, with the head base at the neck's top. `None` when the thorax lies
+/// below the neck, where the rest proportions place it: the neck's base, read from the mesh,
+/// lies anywhere from the thorax to the lower neck of human skeletons (CMU's thorax end lies
+/// 0.03 to 0.56 of the way from the narrowest neck to the chest's thickness on the shared and
+/// demo characters), so it only corrects a thorax that is plainly wrong.
+///
+/// Heights are above the skeleton's lowest joint, which stands on the mesh's `bottom`; the
+/// skeleton spans `span`.
+fn thorax_in_neck(
+    skeleton: &FitSkeleton,
+    legs: &Legs,
+    neck: &Neck,
+    (legs_factor, upper): (f64, f64),
+    bottom: f64,
+    span: f64,
+) -> Option<(Torso, Option<Head>)> {
+    let chain = head_chain(skeleton)?;
+    let (thorax, leaf) = (chain[0], *chain.last()?);
+    let hip_y = legs.hips.iter().map(|&h| skeleton.rest[h].y).sum::<f64>() / legs.hips.len() as f64;
+    let root_y = skeleton.rest[0].y;
+    let root = legs_factor * legs.hip_height + upper * (root_y - hip_y);
+    let rest_spine = skeleton.rest[thorax].y - root_y;
+    let rest_chain = skeleton.rest[leaf].y - skeleton.rest[thorax].y;
+    if !(rest_spine > 0.0 && rest_chain > 0.0)
+        || root + upper * rest_spine <= neck.narrowest - bottom
+    {
         return None;
     }
-    let rest = (total - lengths[lengths.len() - 1]) / total;
-    Some(Head { chain, rest, mesh })
+    let target = neck.base - bottom;
+    let factor = ((target - root) / rest_spine).clamp(SCALE_RANGE.0, SCALE_RANGE.1);
+    let mut spine = Vec::new();
+    let mut j = thorax;
+    while let Some(p) = skeleton.parents[j] {
+        spine.push(j);
+        j = p;
+    }
+    let torso = Torso {
+        spine,
+        factor,
+        chain_joints: chain[1..].to_vec(),
+        chain: ((span - target) / rest_chain).clamp(CHAIN_RANGE.0, CHAIN_RANGE.1),
+    };
+    // The head base's share of the chain between the thorax's new place and the top.
+    let thorax_at = root + factor * rest_spine;
+    let head = (span > thorax_at)
+        .then(|| {
+            let mesh = ((neck.top - bottom - thorax_at) / (span - thorax_at)).clamp(0.0, 1.0);
+            head_base_fraction(skeleton, &chain).map(|rest| Head {
+                chain: chain.clone(),
+                rest,
+                mesh,
+            })
+        })
+        .flatten();
+    Some((torso, head))
 }
 
 /// The legs of the skeleton: for each searched child of the root whose subtree holds a foot,
@@ -440,12 +528,29 @@ pub fn measure(
     } else {
         1.0
     };
-    Some(Proportions {
+    // A thorax the mesh's neck shows to be in the neck or the head moves to the neck's base,
+    // the head base to the neck's top; otherwise the head base is read along the first
+    // embedding's head chain.
+    let moves = (legs_scale - 1.0).abs() > DEAD_BAND;
+    let used = if moves {
+        (legs_scale, upper)
+    } else {
+        (1.0, 1.0)
+    };
+    let parts = find_neck(field, plane_x, crotch, bottom + height)
+        .and_then(|neck| thorax_in_neck(skeleton, &legs, &neck, used, bottom, span));
+    let (torso, head) = match parts {
+        Some((torso, head)) => (Some(torso), head),
+        None => (None, measure_head(field, skeleton, unit)),
+    };
+    let p = Proportions {
         crotch,
         legs: legs_scale,
         upper,
-        head: measure_head(field, skeleton, unit),
-    })
+        head,
+        torso,
+    };
+    Some(p)
 }
 
 /// The rest skeleton with its legs below the hips scaled by `legs` about their hips and
@@ -479,10 +584,16 @@ pub fn rescale(skeleton: &FitSkeleton, proportions: &Proportions) -> FitSkeleton
             continue;
         };
         let offset = skeleton.rest[j] - skeleton.rest[p];
-        let factor = match (legs_move, legs.below_hip[j]) {
-            (false, _) => 1.0,
-            (true, true) => proportions.legs,
-            (true, false) => proportions.upper,
+        let (legs_factor, upper) = if legs_move {
+            (proportions.legs, proportions.upper)
+        } else {
+            (1.0, 1.0)
+        };
+        let factor = match &proportions.torso {
+            _ if legs.below_hip[j] => legs_factor,
+            Some(t) if t.spine.contains(&j) => t.factor,
+            Some(t) if t.chain_joints.contains(&j) => t.chain,
+            _ => upper,
         };
         out.rest[j] = out.rest[p] + offset * factor * head_factor(j);
     }
@@ -560,6 +671,85 @@ mod tests {
         );
         assert!(p.upper > 1.0);
     }
+    /// The stick figure with a neck: root, back, chest (where the arms and the neck leave),
+    /// neck, head base and the head's top.
+    fn stick_figure_with_a_neck() -> FitSkeleton {
+        let mut joints = stick_figure();
+        let chest = joints.iter().position(|j| j.name == "chest").unwrap();
+        let head = joints.iter().position(|j| j.name == "head").unwrap();
+        joints[head].position = DVec3::new(0.0, 9.0, 0.0);
+        joints[head].name = "neck".into();
+        joints.push(crate::formats::pinocchio::InputJoint {
+            name: "head".into(),
+            position: DVec3::new(0.0, 10.5, 0.0),
+            parent: Some(head),
+        });
+        assert_eq!(joints[head].parent, Some(chest));
+        FitSkeleton::from_input(&joints, None, 0.9).unwrap()
+    }
+
+    #[test]
+    fn a_thorax_the_mesh_shows_in_the_neck_moves_to_the_necks_base() {
+        let skeleton = stick_figure_with_a_neck();
+        let index = |n: &str| skeleton.names.iter().position(|m| m == n).unwrap();
+        let legs = legs(&skeleton).unwrap();
+        let (bottom, span) = (0.05, HEIGHT_RATIO * 0.9);
+        let lowest = skeleton
+            .rest
+            .iter()
+            .map(|p| p.y)
+            .fold(f64::INFINITY, f64::min);
+        let above = |j: usize| skeleton.rest[j].y - lowest;
+        let chest = index("chest");
+        // A neck above the chest, as the rest skeleton has it: nothing moves.
+        let high = Neck {
+            narrowest: bottom + above(chest) + 0.05,
+            top: bottom + above(chest) + 0.08,
+            base: bottom + above(chest) + 0.02,
+        };
+        assert!(thorax_in_neck(&skeleton, &legs, &high, (1.0, 1.0), bottom, span).is_none());
+        // A neck below the chest: the chest moves down to the neck's base, the head's top
+        // stays at the span's, and the head base goes to the neck's top.
+        let low = Neck {
+            narrowest: bottom + above(chest) - 0.10,
+            top: bottom + above(chest) - 0.07,
+            base: bottom + above(chest) - 0.13,
+        };
+        let (torso, head) =
+            thorax_in_neck(&skeleton, &legs, &low, (1.0, 1.0), bottom, span).unwrap();
+        let proportions = Proportions {
+            crotch: 0.3,
+            legs: 1.0,
+            upper: 1.0,
+            head,
+            torso: Some(torso),
+        };
+        assert!(!proportions.is_rest());
+        let scaled = rescale(&skeleton, &proportions);
+        let lowest_after = scaled
+            .rest
+            .iter()
+            .map(|p| p.y)
+            .fold(f64::INFINITY, f64::min);
+        let at = |j: usize| scaled.rest[j].y - lowest_after + bottom;
+        assert!(
+            (at(chest) - low.base).abs() < 1e-9,
+            "{} {}",
+            at(chest),
+            low.base
+        );
+        assert!(
+            (at(index("neck")) - low.top).abs() < 1e-9,
+            "{}",
+            at(index("neck"))
+        );
+        assert!((at(index("head")) - bottom - span).abs() < 1e-9);
+        // The legs keep their length; the arms, outside the spine, keep theirs.
+        for j in ["lknee", "lankle", "lelbow", "lwrist"].map(index) {
+            assert!((scaled.bone_length(j) - skeleton.bone_length(j)).abs() < 1e-9);
+        }
+    }
+
     #[test]
     fn arms_that_hang_short_of_a_t_pose_are_turned_down_at_full_length() {
         let skeleton = FitSkeleton::from_input(&stick_figure(), None, 0.9).unwrap();

@@ -17,6 +17,7 @@ pub mod field;
 pub mod graph;
 pub mod medial;
 pub mod mesh;
+pub mod neck;
 pub mod octree;
 pub mod orient;
 pub mod penalty;

@@ -138,6 +138,10 @@ impl FitReport {
                     "rest": finite(rest),
                     "mesh": finite(mesh),
                 })),
+                "thorax_in_neck": p.torso.map(|(spine, chain)| serde_json::json!({
+                    "spine": finite(spine),
+                    "neck_and_head": finite(chain),
+                })),
                 "applied": p.applied,
                 "dead_band": crate::fit::anatomy::DEAD_BAND,
                 "detail": p.detail,
