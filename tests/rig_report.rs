@@ -305,32 +305,31 @@ fn shared_character(dir: &Path, name: &str, keys: &KeyJoints) -> (f64, f64, Fit)
 }
 
 /// The figures of the shared characters that fit today (knight, cesiumman, alien), printed.
-/// knight and cesiumman are held to issue 22's bounds (mean 3 %, max 7 % of the height from the
-/// artist's key joints), except knight's mean, which is not met yet (docs/rigging.md,
-/// "Figures"): it is held to 5 %, well under the 8.09 % of the fit at CMU's proportions before
-/// "Anatomy". alien is a known miss the verdict does not see (its thorax in the neck, mean
-/// 6.9 %, max 22.8 %): printed only, until the fit places it.
+/// cesiumman is held to issue 22's bounds (mean 3 %, max 7 % of the height from the artist's
+/// key joints). knight's mean and alien's are not met yet (docs/rigging.md, "Figures"): knight
+/// is held to 5 % / 7 %, well under the 8.09 % mean of the fit at CMU's proportions before
+/// "Anatomy"; alien, its wrists out along hands a third of its arm, to 5 % / 8 %, well under the
+/// 6.89 / 22.77 % of the fit with its thorax in the neck before the neck's profile.
 #[test]
 fn the_shared_characters_key_joints_against_their_artists_skeletons() {
     let dir =
         require_shared_data!("the_shared_characters_key_joints_against_their_artists_skeletons");
     // alien's rig is knight's (both Quaternius'), so it has the same correspondence.
-    for (name, keys, mean_bound) in [
-        ("knight", &KNIGHT, Some(0.05)),
-        ("cesiumman", &CESIUM, Some(0.03)),
-        ("alien", &KNIGHT, None),
+    for (name, keys, mean_bound, max_bound) in [
+        ("knight", &KNIGHT, 0.05, 0.07),
+        ("cesiumman", &CESIUM, 0.03, 0.07),
+        ("alien", &KNIGHT, 0.05, 0.08),
     ] {
         let (mean, max, fit) = shared_character(&dir, name, keys);
         assert!(mean.is_finite() && max.is_finite(), "{name}");
-        let Some(mean_bound) = mean_bound else {
-            eprintln!(
-                "{name}: a known miss, not held to the bounds (docs/rigging.md, \"Figures\")"
-            );
-            continue;
-        };
-        assert!(fit.report.plane.symmetric, "{name}: {:?}", fit.report.plane);
         assert!(fit.report.passed(), "{name}: {}", fit.report.verdict_line());
-        assert!(mean <= mean_bound && max <= 0.07, "{name}: {mean} / {max}");
+        if name != "alien" {
+            assert!(fit.report.plane.symmetric, "{name}: {:?}", fit.report.plane);
+        }
+        assert!(
+            mean <= mean_bound && max <= max_bound,
+            "{name}: {mean} / {max}"
+        );
     }
 }
 
