@@ -243,23 +243,81 @@ fn a_skeleton_without_legs_is_refused_for_having_no_feet() {
 
 /// A closed box `w × h × d`, outward-facing triangles.
 fn box_obj(size: DVec3) -> String {
+    boxes_obj(&[(DVec3::ZERO, size)])
+}
+
+/// An OBJ of axis-aligned boxes `(lowest corner, size)`, each a closed piece of its own.
+fn boxes_obj(boxes: &[(DVec3, DVec3)]) -> String {
     let mut text = String::new();
-    for i in 0..8 {
-        let c = DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64) * size;
-        text += &format!("v {} {} {}\n", c.x, c.y, c.z);
-    }
-    // Faces as quads split in two, counter-clockwise seen from outside.
-    for [a, b, c, d] in [
-        [1, 3, 4, 2],
-        [5, 6, 8, 7],
-        [1, 2, 6, 5],
-        [3, 7, 8, 4],
-        [1, 5, 7, 3],
-        [2, 4, 8, 6],
-    ] {
-        text += &format!("f {a} {b} {c}\nf {a} {c} {d}\n");
+    for (n, &(lo, size)) in boxes.iter().enumerate() {
+        for i in 0..8 {
+            let c = DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64);
+            let c = lo + c * size;
+            text += &format!("v {} {} {}\n", c.x, c.y, c.z);
+        }
+        // Faces as quads split in two, counter-clockwise seen from outside.
+        for face in [
+            [1, 3, 4, 2],
+            [5, 6, 8, 7],
+            [1, 2, 6, 5],
+            [3, 7, 8, 4],
+            [1, 5, 7, 3],
+            [2, 4, 8, 6],
+        ] {
+            let [a, b, c, d] = face.map(|v| v + 8 * n);
+            text += &format!("f {a} {b} {c}\nf {a} {c} {d}\n");
+        }
     }
     text
+}
+
+/// A torso with a head floating 3 cm above it: one character of two pieces (their boxes,
+/// grown by 2 % of the diagonal, touch), whose inside no path of medial spheres crosses. The
+/// search cannot place a skeleton in it, and the error says why: two parts, the head's above
+/// the torso's, rather than only "no embedding".
+#[test]
+fn a_body_cut_into_parts_by_a_gap_is_refused_naming_the_parts() {
+    let work = std::env::temp_dir().join(format!("rig_fit_parts_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    DemoCharacter::build().unwrap().export(&work).unwrap();
+    let mesh = work.join("parts.obj");
+    let torso = (DVec3::new(-0.2, 0.0, -0.15), DVec3::new(0.4, 1.4, 0.3));
+    let head = (DVec3::new(-0.15, 1.43, -0.15), DVec3::new(0.3, 0.3, 0.3));
+    std::fs::write(&mesh, boxes_obj(&[torso, head])).unwrap();
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_marionette"))
+        .arg("rig")
+        .arg("--mesh")
+        .arg(&mesh)
+        .arg("--asf")
+        .arg(work.join("demo.asf"))
+        .arg("--out")
+        .arg(work.join("rig"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success(), "{stderr}");
+    assert!(stderr.contains("parts.obj"), "{stderr}");
+    assert!(
+        stderr.contains("the mesh's inside falls into 2 parts"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("join the pieces"), "{stderr}");
+    // The parts' boxes (every `A..B` of the message, x, y and z per part), largest (the torso)
+    // first, each inside its own box of the mesh.
+    let ranges: Vec<(f64, f64)> = stderr
+        .split([' ', ',', ';', ')'])
+        .filter_map(|w| w.split_once(".."))
+        .filter_map(|(a, b)| Some((a.parse().ok()?, b.parse().ok()?)))
+        .collect();
+    assert_eq!(ranges.len(), 6, "{stderr}");
+    for (part, (lo, size)) in ranges.chunks(3).zip([torso, head]) {
+        let hi = lo + size;
+        for (axis, &(from, to)) in part.iter().enumerate() {
+            assert!(from >= lo[axis] - 1e-3 && to <= hi[axis] + 1e-3, "{stderr}");
+        }
+    }
+    assert!(!work.join("rig/skeleton.out").exists());
+    std::fs::remove_dir_all(&work).ok();
 }
 
 #[test]

@@ -85,9 +85,10 @@ fn a_body_with_an_open_neck_seam_renders_rigged_under_validation() {
 }
 
 /// The shared characters of several pieces with small holes load (before issue 22: "the mesh
-/// is open"); the alien fits. The robot's 63 pieces load, but the search finds no embedding
-/// for CMU's skeleton yet: that, and both characters' accuracy, are the fitter's to meet
-/// (tests/rig_fit.rs), so its outcome is printed, not asserted.
+/// is open"); the alien fits. The robot's 63 pieces load, but its inside falls into parts no
+/// path of medial spheres joins (thin upper arms, a gap under the head), and the fit is refused
+/// saying so (docs/rigging.md, "Several pieces and open meshes"); both characters' accuracy is
+/// tests/rig_report.rs's to hold.
 #[test]
 fn the_shared_multi_piece_characters_load_and_fit() {
     let data = require_shared_data!();
@@ -118,7 +119,13 @@ fn the_shared_multi_piece_characters_load_and_fit() {
                 eprintln!("{name}: fitted {} joints", fit.joints.len());
                 assert_eq!(fit.joints.len(), 31, "{name}");
             }
-            Err(e) if name == "robotexpressive" => eprintln!("{name}: not fitted: {e}"),
+            Err(e @ FitError::InsideInParts { parts, .. }) if name == "robotexpressive" => {
+                eprintln!("{name}: not fitted: {e}");
+                assert!(
+                    parts >= 4,
+                    "{name}: head, torso and both forearms apart: {e}"
+                );
+            }
             Err(e) => panic!("{name}: {e}"),
         }
     }

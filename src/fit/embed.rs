@@ -485,9 +485,11 @@ fn embed_pass(
     let search = Search::new(graph, skeleton, &reduced, search_options).with_pins(&reduced_pins);
     let name_of = |r: usize| skeleton.names[reduced.joints[r].joint].clone();
     let to_error = |failure: SearchFailure| match failure {
-        SearchFailure::NoEmbedding { joint } => FitError::NoEmbedding {
-            joint: name_of(joint),
-        },
+        SearchFailure::NoEmbedding { joint } => {
+            inside_in_parts(context, name_of(joint)).unwrap_or(FitError::NoEmbedding {
+                joint: name_of(joint),
+            })
+        }
         SearchFailure::NodeBudget { joint, nodes } => FitError::SearchNodeBudget {
             joint: name_of(joint),
             nodes,
@@ -529,6 +531,73 @@ fn embed_pass(
         cost: embedding.cost,
         energy,
         search_stopped,
+    })
+}
+
+/// A part of the graph beyond the largest holding at least this share of the spheres' volume
+/// makes a failed search's error [`FitError::InsideInParts`]: the body itself is cut apart, not
+/// just an accessory left on its own.
+const PART_SHARE: f64 = 0.05;
+
+/// Parts of the graph with at least this share of the volume are counted and listed (up to
+/// [`PARTS_LISTED`]) in [`FitError::InsideInParts`]: limbs, not crumbs.
+const LISTED_SHARE: f64 = 0.01;
+const PARTS_LISTED: usize = 4;
+
+/// When the search found no embedding because the sphere graph is cut into parts of the body
+/// (docs/rigging.md, "Several pieces and open meshes"), the error that says so: how many parts,
+/// where the largest lie and how thin a limb may be before it has no spheres. `None` when one
+/// part holds nearly all of it, and the search failed for another reason.
+fn inside_in_parts(context: &PassContext, joint: String) -> Option<FitError> {
+    let graph = context.graph;
+    let volume =
+        |part: &[usize]| -> f64 { part.iter().map(|&v| graph.sphere(v).radius.powi(3)).sum() };
+    let parts = graph.components();
+    let total: f64 = parts.iter().map(|p| volume(p)).sum();
+    if parts
+        .iter()
+        .filter(|p| volume(p) >= PART_SHARE * total)
+        .count()
+        < 2
+    {
+        return None;
+    }
+    let body: Vec<&Vec<usize>> = parts
+        .iter()
+        .filter(|p| volume(p) >= LISTED_SHARE * total)
+        .collect();
+    let to_mesh = |p: DVec3| context.mesh.normalisation.to_mesh(p);
+    let described = body
+        .iter()
+        .take(PARTS_LISTED)
+        .map(|part| {
+            let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+            for &v in part.iter() {
+                let s = graph.sphere(v);
+                lo = lo.min(to_mesh(s.centre - DVec3::splat(s.radius)));
+                hi = hi.max(to_mesh(s.centre + DVec3::splat(s.radius)));
+            }
+            format!(
+                "x {:.3}..{:.3}, y {:.3}..{:.3}, z {:.3}..{:.3}",
+                lo.x, hi.x, lo.y, hi.y, lo.z, hi.z
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
+    let more = body.len().saturating_sub(PARTS_LISTED);
+    let described = if more > 0 {
+        format!("{described}; and {more} more")
+    } else {
+        described
+    };
+    Some(FitError::InsideInParts {
+        joint,
+        parts: body.len(),
+        described,
+        thinnest: context
+            .mesh
+            .normalisation
+            .length_to_mesh(2.0 * context.options.discretize.medial.min_depth),
     })
 }
 

@@ -65,6 +65,22 @@ pub enum FitError {
     )]
     NoEmbedding { joint: String },
     #[error(
+        "no embedding places joint `{joint}`: the mesh's inside falls into {parts} parts that \
+         no path of medial spheres joins (largest first, in mesh coordinates: {described}), and a skeleton's joints must all lie in \
+         one connected inside. Pieces that only nearly touch (rigid parts with gaps between \
+         them) and limbs thinner than {thinnest:.3} mesh units (no medial sphere fits them) \
+         split it.\n  hint: join the pieces (weld or overlap them, close the gaps) and thicken \
+         the thin limbs, or fit a joined copy of the character"
+    )]
+    InsideInParts {
+        joint: String,
+        parts: usize,
+        /// The largest parts' boxes, in mesh coordinates.
+        described: String,
+        /// The thinnest limb a sphere fits, in mesh units: twice the smallest sphere radius.
+        thinnest: f64,
+    },
+    #[error(
         "the embedding search stopped after {nodes} nodes (its node budget) without placing \
          joint `{joint}`.\n  {FIT_HINT}"
     )]

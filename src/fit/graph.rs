@@ -139,6 +139,36 @@ impl SphereGraph {
         &self.adjacency[v]
     }
 
+    /// The connected parts of the graph, each as its vertices in increasing order; the part
+    /// with the most sphere volume (the sum of the radii cubed) first, ties by lowest vertex.
+    pub fn components(&self) -> Vec<Vec<usize>> {
+        let n = self.len();
+        let mut seen = vec![false; n];
+        let mut parts = Vec::new();
+        for start in 0..n {
+            if seen[start] {
+                continue;
+            }
+            seen[start] = true;
+            let (mut part, mut stack) = (Vec::new(), vec![start]);
+            while let Some(v) = stack.pop() {
+                part.push(v);
+                for &(u, _) in &self.adjacency[v] {
+                    if !seen[u] {
+                        seen[u] = true;
+                        stack.push(u);
+                    }
+                }
+            }
+            part.sort_unstable();
+            parts.push(part);
+        }
+        let volume =
+            |part: &[usize]| -> f64 { part.iter().map(|&v| self.spheres[v].radius.powi(3)).sum() };
+        parts.sort_by(|a, b| volume(b).total_cmp(&volume(a)).then(a[0].cmp(&b[0])));
+        parts
+    }
+
     /// The shortest path length from `a` to `b`; infinite when they are not connected.
     pub fn distance(&self, a: usize, b: usize) -> f64 {
         self.distance[a * self.len() + b]
@@ -215,6 +245,19 @@ mod tests {
             ],
             edges: vec![(0, 1), (1, 2), (2, 3), (0, 3), (0, 2), (0, 1)],
         })
+    }
+
+    #[test]
+    fn the_square_and_the_lone_vertex_are_two_parts_the_square_first() {
+        assert_eq!(square().components(), vec![vec![0, 1, 2, 3], vec![4]]);
+        // A lone sphere bigger than the square's four together comes first.
+        let mut spheres = square().spheres().to_vec();
+        spheres[4].radius = 0.2;
+        let graph = SphereGraph::new(&MedialSpheres {
+            spheres,
+            edges: vec![(0, 1), (1, 2), (2, 3)],
+        });
+        assert_eq!(graph.components(), vec![vec![4], vec![0, 1, 2, 3]]);
     }
 
     #[test]
