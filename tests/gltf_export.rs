@@ -607,19 +607,6 @@ impl Skinned {
     }
 }
 
-/// The `v` positions of an OBJ file, read directly.
-fn obj_positions(path: &Path) -> Vec<DVec3> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .filter_map(|l| l.strip_prefix("v "))
-        .map(|l| {
-            let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
-            DVec3::new(v[0], v[1], v[2])
-        })
-        .collect()
-}
-
 /// `marionette skin` at AMC frame `frame` (the f64 CPU reference), written into `dir`.
 fn posed_obj(spec: &CharacterSpec, frame: u64, dir: &Path) -> PathBuf {
     std::fs::create_dir_all(dir).unwrap();
@@ -653,7 +640,7 @@ fn round_trip(retarget: Retarget, name: &str) {
     for frame in [1u64, 100, 300] {
         let time = (frame - 1) as f32 / 120.0;
         assert!(skinned.times.contains(&time), "frame {frame} is a keyframe");
-        let expected = obj_positions(&posed_obj(&spec, frame, &dir));
+        let expected = common::obj_positions(&posed_obj(&spec, frame, &dir));
         let actual = skinned.skin_at(time);
         // glTF vertex i is the OBJ's GPU vertex i: the position it was made from.
         let worst = obj
@@ -697,7 +684,7 @@ fn blender_imports_the_bones_the_frames_and_the_posed_mesh() {
         return;
     }
     let dir = scratch("blender");
-    let tolerance = 1e-4 * diagonal(&obj_positions(&data.join("mesh/sveta.obj")));
+    let tolerance = 1e-4 * diagonal(&common::obj_positions(&data.join("mesh/sveta.obj")));
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/gltf/blender_check.py");
     for (retarget, name) in [(Retarget::Seed, "seed"), (Retarget::Absolute, "absolute")] {
         let spec = CharacterSpec::shared_walk(&data, retarget, RootMotion::Full);

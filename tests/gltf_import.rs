@@ -419,31 +419,15 @@ fn joints_1_and_weights_1_give_eight_influences() {
 
 #[test]
 fn a_two_thousand_joint_skin_loads_and_skins() {
-    // Joint k at (k, 0, 0) under one root; vertex i bound to joint 1999 - i.
-    let mut b = Builder::new();
+    // Joint k at (k, 0, 0) under one root; triangle k's vertices bound to joint k
+    // (`gltf_build::joint_row`), so vertex 3k + c sits at corner c moved by (k, 0, 0).
     let n = 2000usize;
-    let joints: Vec<u8> = (0..3u16)
-        .flat_map(|i| [1999 - i, 0, 0, 0])
-        .flat_map(|v| v.to_le_bytes())
-        .collect();
-    let weights: Vec<f32> = [1.0, 0.0, 0.0, 0.0].repeat(3);
-    let j = b.accessor(&joints, 3, ComponentType::U16, Type::Vec4, false);
-    let w = b.floats(&weights, Type::Vec4);
-    let mesh = b.mesh(&[[0.0; 3]; 3], &[(j, w)]);
-    let root = b.node(json::Node::default());
-    let nodes: Vec<_> = (0..n).map(|k| b.node(at([k as f32, 0.0, 0.0]))).collect();
-    b.set_children(root, &nodes);
-    let skin = b.skin(&nodes, None, Some(root));
-    b.node(json::Node {
-        mesh: Some(mesh),
-        skin: Some(skin),
-        ..Default::default()
-    });
-    let asset = parse(&b.glb());
+    let asset = parse(&gltf_build::joint_row(n, 1.0));
     assert_eq!(Figure::from_asset(&asset).palette.len(), n);
     let v = skinned(&asset, None, 0.0);
-    assert_near(v[0], DVec3::new(1999.0, 0.0, 0.0));
-    assert_near(v[2], DVec3::new(1997.0, 0.0, 0.0));
+    assert_near(v[3 * 1999], DVec3::new(1999.0, 0.0, 0.0));
+    assert_near(v[3 * 1997 + 1], DVec3::new(1997.0, 1.0, 0.0));
+    assert_near(v[2], DVec3::new(0.0, 0.0, 0.2));
 }
 
 #[test]
@@ -924,18 +908,6 @@ fn blender_agrees_with_the_cpu_skin_on_the_shared_models() {
     }
 }
 
-fn obj_positions(path: &Path) -> Vec<DVec3> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .filter_map(|l| l.strip_prefix("v "))
-        .map(|l| {
-            let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
-            DVec3::new(v[0], v[1], v[2])
-        })
-        .collect()
-}
-
 #[test]
 fn skin_gpu_equals_the_cpu_skin_on_every_shared_model() {
     let data = require_shared_data!();
@@ -965,7 +937,7 @@ fn skin_gpu_equals_the_cpu_skin_on_every_shared_model() {
                 "{cmd:?}: {}",
                 String::from_utf8_lossy(&output.stderr)
             );
-            outputs.push(obj_positions(&out));
+            outputs.push(common::obj_positions(&out));
         }
         let diag = diagonal(&outputs[0]);
         let worst = outputs[0]

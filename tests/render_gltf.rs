@@ -84,45 +84,15 @@ mod gltf_build;
 
 #[test]
 fn a_two_thousand_joint_skin_renders_validation_clean_through_a_storage_buffer() {
-    use gltf_build::{Builder, at};
-    use gltf_json as json;
-    use json::accessor::{ComponentType, Type};
     use marionette::render::gltf_character::upload_for;
     use marionette::render::upload::UploadPath;
     // 2,000 joints in a row along x, 0.01 apart; a fan of triangles, each vertex on its own
     // joint, so every palette entry is read.
     let n = 2000usize;
-    let mut b = Builder::new();
-    let positions: Vec<[f32; 3]> = (0..3 * n)
-        .map(|i| match i % 3 {
-            0 => [0.0, 0.0, 0.0],
-            1 => [0.0, 1.0, 0.0],
-            _ => [0.0, 0.0, 0.2],
-        })
-        .collect();
-    let joints: Vec<u8> = (0..3 * n)
-        .flat_map(|i| [(i / 3) as u16, 0, 0, 0])
-        .flat_map(|v| v.to_le_bytes())
-        .collect();
-    let weights: Vec<f32> = [1.0, 0.0, 0.0, 0.0].repeat(3 * n);
-    let j = b.accessor(&joints, 3 * n, ComponentType::U16, Type::Vec4, false);
-    let w = b.floats(&weights, Type::Vec4);
-    let mesh = b.mesh(&positions, &[(j, w)]);
-    let root = b.node(json::Node::default());
-    let nodes: Vec<_> = (0..n)
-        .map(|k| b.node(at([k as f32 * 0.01, 0.0, 0.0])))
-        .collect();
-    b.set_children(root, &nodes);
-    let skin = b.skin(&nodes, None, Some(root));
-    b.node(json::Node {
-        mesh: Some(mesh),
-        skin: Some(skin),
-        ..Default::default()
-    });
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("render_gltf");
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("joints_2000.glb");
-    std::fs::write(&file, b.glb()).unwrap();
+    std::fs::write(&file, gltf_build::joint_row(n, 0.01)).unwrap();
     let character = GltfCharacter::load(&file, None, 30.0).unwrap();
     assert_eq!(character.mesh.bone_count, n);
     let options = AnimationOptions {

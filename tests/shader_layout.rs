@@ -182,7 +182,9 @@ fn every_palette_block_sits_where_the_strategies_bind_it_with_their_entry_size()
     assert_eq!(BONE_STRIDE_MAT3X4, 48);
     for (shader, spirv, entry) in [
         ("skin.vert", shaders::SKIN_VERT, BONE_STRIDE),
+        ("skin8.vert", shaders::SKIN8_VERT, BONE_STRIDE),
         ("skin_ssbo.vert", shaders::SKIN_SSBO_VERT, BONE_STRIDE),
+        ("skin_ssbo8.vert", shaders::SKIN_SSBO8_VERT, BONE_STRIDE),
         (
             "skin_ssbo_indexed.vert",
             shaders::SKIN_SSBO_INDEXED_VERT,
@@ -200,6 +202,7 @@ fn every_palette_block_sits_where_the_strategies_bind_it_with_their_entry_size()
         ),
         // The compute pre-skinning reads its palette where the vertex shaders do (set 1).
         ("skin.comp", shaders::SKIN_COMP, BONE_STRIDE),
+        ("skin8.comp", shaders::SKIN8_COMP, BONE_STRIDE),
     ] {
         assert_eq!(
             bones_layout(spirv),
@@ -290,6 +293,36 @@ fn cpu_skinned_vertices_match_the_pass_through_shaders_inputs() {
     assert_eq!(std::mem::offset_of!(SkinnedVertex, position), 0);
     assert_eq!(std::mem::offset_of!(SkinnedVertex, normal), 16);
     assert_eq!(std::mem::size_of::<SkinnedVertex>(), 28);
+}
+
+#[test]
+fn the_second_influence_set_matches_the_eight_influence_shaders_inputs() {
+    use marionette::gpu::compute_skin::{SECOND_BINDING, SECOND_INFLUENCES_BYTES};
+    use marionette::render::skinned::{
+        SECOND_JOINTS_LOCATION, SECOND_WEIGHTS_LOCATION, SecondInfluences,
+    };
+    // skin_inputs.glsl: location 5 vec4 weights (R32G32B32A32_SFLOAT), location 7 uvec4 joints
+    // (R16G16B16A16_UINT), one 24-byte record; skin8.comp reads the same record as 6 words.
+    assert_eq!(std::mem::offset_of!(SecondInfluences, weights), 0);
+    assert_eq!(std::mem::offset_of!(SecondInfluences, joints), 16);
+    assert_eq!(std::mem::size_of::<SecondInfluences>(), 24);
+    assert_eq!(SECOND_INFLUENCES_BYTES, 24);
+    assert_eq!(
+        define("skin_compute.glsl", "SECOND_BINDING"),
+        SECOND_BINDING
+    );
+    let text = std::fs::read_to_string(format!(
+        "{}/shaders/skin_inputs.glsl",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    for (location, name) in [
+        (SECOND_WEIGHTS_LOCATION, "in vec4 in_weights1;"),
+        (SECOND_JOINTS_LOCATION, "in uvec4 in_joints1;"),
+    ] {
+        let line = format!("layout(location = {location}) {name}");
+        assert!(text.contains(&line), "skin_inputs.glsl lacks `{line}`");
+    }
 }
 
 #[test]

@@ -16,6 +16,7 @@ use marionette::render::animation::{
 };
 use marionette::render::framing::{CameraChoice, CameraMode};
 use marionette::render::output::{FrameWriter, OutputPlan, is_frame_file_name};
+use marionette::render::skinned::UploadOptions;
 use marionette::render::upload::UploadPath;
 
 use marionette::render::gltf_animation::render_gltf_animation;
@@ -166,12 +167,6 @@ fn run_gltf(args: &Args, path: &Path, out: &Path) -> anyhow::Result<()> {
     if let Some(range) = motion.frames {
         character.select_frames(range.start, range.end)?;
     }
-    if character.truncated_vertices > 0 {
-        eprintln!(
-            "note: {} vertices have more than 4 influences; the GPU blends their largest 4, renormalised",
-            character.truncated_vertices
-        );
-    }
     let look = args.look.apply_gltf(args.upload)?;
     let options = AnimationOptions {
         width: args.size.0,
@@ -199,6 +194,14 @@ fn run_gltf(args: &Args, path: &Path, out: &Path) -> anyhow::Result<()> {
                 eprintln!("note: {note}");
             }
             options.look.upload = upload;
+            let path = UploadOptions {
+                upload,
+                skinning: options.look.skinning,
+                ..UploadOptions::default()
+            };
+            if let Some(note) = character.influence_note(&path) {
+                eprintln!("note: {note}");
+            }
             render_gltf_animation(ctx, &character, &options, writer, interrupt)
         },
     )

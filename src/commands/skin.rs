@@ -76,7 +76,13 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let positions = if args.gpu {
         let mut palette = vec![Mat4::IDENTITY; character.rig.len()];
         animator.current_palette_f32(&mut palette);
-        let captured = capture_on_gpu(&SkinnedMesh::of(&character), &palette, method, &args)?;
+        let captured = capture_on_gpu(
+            &SkinnedMesh::of(&character),
+            &palette,
+            method,
+            &args,
+            &|_| None,
+        )?;
         character.scatter_to_positions(&captured)
     } else {
         let mut palette = vec![DMat4::IDENTITY; character.rig.len()];
@@ -90,18 +96,30 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The skinning vertex shader's positions for `palette`, read back (the capture pipeline).
+/// The skinning vertex shader's positions for `palette`, read back (the capture pipeline);
+/// `note_for` says what the upload path drops (a glTF vertex's influences beyond its 4).
 fn capture_on_gpu(
     mesh: &SkinnedMesh,
     palette: &[Mat4],
     method: Skinning,
     args: &Args,
+    note_for: &dyn Fn(&UploadOptions) -> Option<String>,
 ) -> anyhow::Result<Vec<glam::Vec4>> {
     let ctx = Context::new(&args.gpu_args.options()).context("cannot set up Vulkan")?;
     let counter = ctx.validation_counter();
     // A glTF rig larger than a uniform block falls back to a storage buffer, and says so.
     let (upload, note) = upload_for(&ctx, mesh.bone_count, UploadPath::default());
     if let Some(note) = note {
+        eprintln!("note: {note}");
+    }
+    // The skinning method is the palette's form: matrices for LBS, dual quaternions for DQS,
+    // both uploaded the default (ubo-dynamic) way.
+    let upload = UploadOptions {
+        upload,
+        skinning: method,
+        ..UploadOptions::default()
+    };
+    if let Some(note) = note_for(&upload) {
         eprintln!("note: {note}");
     }
     let captured = {
@@ -114,13 +132,7 @@ fn capture_on_gpu(
                 readback: false,
                 shadows: false,
             },
-            // The skinning method is the palette's form: matrices for LBS, dual
-            // quaternions for DQS, both uploaded the default (ubo-dynamic) way.
-            UploadOptions {
-                upload,
-                skinning: method,
-                ..UploadOptions::default()
-            },
+            upload,
         )?;
         renderer.capture_positions(palette)?
     };
@@ -153,15 +165,10 @@ fn run_gltf(args: &Args, path: &std::path::Path) -> anyhow::Result<()> {
     let mut pose = character.asset.new_pose();
     let figure = &character.figure;
     let positions = if args.gpu {
-        if character.truncated_vertices > 0 {
-            eprintln!(
-                "note: {} vertices have more than 4 influences; the GPU blends their largest 4, renormalised",
-                character.truncated_vertices
-            );
-        }
         let mut palette = vec![Mat4::IDENTITY; figure.palette.len()];
         character.palette_f32_at(time, &mut pose, &mut palette);
-        let captured = capture_on_gpu(&character.mesh, &palette, Skinning::Lbs, args)?;
+        let note = |upload: &UploadOptions| character.influence_note(upload);
+        let captured = capture_on_gpu(&character.mesh, &palette, Skinning::Lbs, args, &note)?;
         captured.iter().map(|p| p.truncate().as_dvec3()).collect()
     } else {
         let mut palette = vec![DMat4::IDENTITY; figure.palette.len()];

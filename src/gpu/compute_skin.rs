@@ -43,6 +43,8 @@ use super::upload::{upload_indices, upload_vertices};
 pub const REST_BINDING: u32 = 0;
 pub const JOINTS_BINDING: u32 = 1;
 pub const SKINNED_BINDING: u32 = 2;
+/// The second influence set of `skin8.comp` (a mesh with a vertex of more than 4).
+pub const SECOND_BINDING: u32 = 3;
 /// The palette set of the compute layout: `PALETTE_SET` of shaders/layout.glsl, as in the
 /// vertex shaders.
 const PALETTE_SET: u32 = 1;
@@ -52,6 +54,9 @@ pub const WORKGROUP_SIZE: u32 = 64;
 pub const REST_VERTEX_BYTES: u64 = 40;
 /// Bytes of one skinned vertex as `skin.comp` writes it (7 floats: position xyzw, normal xyz).
 pub const SKINNED_VERTEX_BYTES: u64 = 28;
+/// Bytes of one vertex's second influence set as `skin8.comp` reads it (4 float weights, 4
+/// joints of 16 bits).
+pub const SECOND_INFLUENCES_BYTES: u64 = 24;
 
 /// The push constants of `skin.comp` (`Dispatch`).
 #[repr(C)]
@@ -70,6 +75,9 @@ pub struct SkinInputs<'a> {
     pub joints: &'a Buffer,
     pub vertex_count: u32,
     pub joint_words: u32,
+    /// Each vertex's 5th to 8th influences, `SECOND_INFLUENCES_BYTES` each, for an
+    /// 8-influence mesh (skinned by `skin8.comp`); `None` skins 4 (`skin.comp`).
+    pub second: Option<&'a Buffer>,
     /// The mesh's triangles (indices below `vertex_count`).
     pub indices: &'a [u32],
     /// A per-vertex stream the pass-through draw reads beside the skinned vertices (the albedo),
@@ -144,16 +152,18 @@ impl ComputeSkin {
         let storage = |binding: u32, kind: vk::DescriptorType| {
             descriptor::layout_binding(binding, kind, vk::ShaderStageFlags::COMPUTE)
         };
-        let (set, pool, set_layout) = descriptor::single_set(
-            ctx,
-            "compute-skin",
-            &[
-                storage(REST_BINDING, vk::DescriptorType::STORAGE_BUFFER),
-                storage(JOINTS_BINDING, vk::DescriptorType::STORAGE_BUFFER),
-                storage(SKINNED_BINDING, vk::DescriptorType::STORAGE_BUFFER_DYNAMIC),
-            ],
-        )?;
-        for (binding, buffer) in [(REST_BINDING, inputs.rest), (JOINTS_BINDING, inputs.joints)] {
+        let mut bindings = vec![
+            storage(REST_BINDING, vk::DescriptorType::STORAGE_BUFFER),
+            storage(JOINTS_BINDING, vk::DescriptorType::STORAGE_BUFFER),
+            storage(SKINNED_BINDING, vk::DescriptorType::STORAGE_BUFFER_DYNAMIC),
+        ];
+        let mut read = vec![(REST_BINDING, inputs.rest), (JOINTS_BINDING, inputs.joints)];
+        if let Some(second) = inputs.second {
+            bindings.push(storage(SECOND_BINDING, vk::DescriptorType::STORAGE_BUFFER));
+            read.push((SECOND_BINDING, second));
+        }
+        let (set, pool, set_layout) = descriptor::single_set(ctx, "compute-skin", &bindings)?;
+        for (binding, buffer) in read {
             descriptor::write_buffer(
                 ctx,
                 set,
@@ -184,7 +194,10 @@ impl ComputeSkin {
                 size: std::mem::size_of::<DispatchPush>() as u32,
             }],
         )?;
-        let shader = ShaderModule::new(ctx, "skin.comp", shaders::SKIN_COMP)?;
+        let shader = match inputs.second {
+            None => ShaderModule::new(ctx, "skin.comp", shaders::SKIN_COMP)?,
+            Some(_) => ShaderModule::new(ctx, "skin8.comp", shaders::SKIN8_COMP)?,
+        };
         let pipeline = Pipeline::compute(ctx, "compute-skin pipeline", &pipeline_layout, &shader)?;
         Ok(ComputeSkin {
             pipeline,
@@ -348,11 +361,15 @@ fn check(ctx: &Context, inputs: &SkinInputs<'_>, spec: &PaletteSpec) -> GpuResul
         ))
     } else if inputs.rest.size() < u64::from(inputs.vertex_count) * REST_VERTEX_BYTES
         || inputs.joints.size() < joint_bytes
+        || inputs
+            .second
+            .is_some_and(|b| b.size() < u64::from(inputs.vertex_count) * SECOND_INFLUENCES_BYTES)
     {
         Some(format!(
-            "the rest vertices ({} bytes) or joints ({} bytes) are smaller than {} vertices need",
+            "the rest vertices ({} bytes), joints ({} bytes) or second influences ({} bytes) are smaller than {} vertices need",
             inputs.rest.size(),
             inputs.joints.size(),
+            inputs.second.map_or(0, |b| b.size()),
             inputs.vertex_count
         ))
     } else {

@@ -19,8 +19,12 @@ pub const SHADE_FRAG: &[u8] = spirv!("shade.frag");
 /// GPU skinning, palette in a uniform buffer of mat4 (ubo-dynamic, push-descriptor,
 /// staging-copy, update-buffer).
 pub const SKIN_VERT: &[u8] = spirv!("skin.vert");
+/// `skin.vert` with 8 influences a vertex (ubo-dynamic, for meshes with a vertex of more than 4).
+pub const SKIN8_VERT: &[u8] = spirv!("skin8.vert");
 /// GPU skinning, one instance's palette in a storage buffer (ssbo-dynamic).
 pub const SKIN_SSBO_VERT: &[u8] = spirv!("skin_ssbo.vert");
+/// `skin_ssbo.vert` with 8 influences a vertex (ssbo-dynamic, the large-rig fallback).
+pub const SKIN_SSBO8_VERT: &[u8] = spirv!("skin_ssbo8.vert");
 /// GPU skinning, every instance's palette in one storage buffer, base index pushed (ssbo-indexed).
 pub const SKIN_SSBO_INDEXED_VERT: &[u8] = spirv!("skin_ssbo_indexed.vert");
 /// GPU skinning, 48-byte palette entries (ubo-mat3x4).
@@ -32,6 +36,8 @@ pub const SKIN_DQS_VERT: &[u8] = spirv!("skin_dqs.vert");
 pub const CPU_SKINNED_VERT: &[u8] = spirv!("cpu_skinned.vert");
 /// Linear blend skinning of every instance's vertices into a vertex buffer (compute-skin).
 pub const SKIN_COMP: &[u8] = spirv!("skin.comp");
+/// `skin.comp` with 8 influences a vertex, the second set in a fourth buffer (compute-skin).
+pub const SKIN8_COMP: &[u8] = spirv!("skin8.comp");
 pub const GRID_VERT: &[u8] = spirv!("grid.vert");
 pub const GRID_FRAG: &[u8] = spirv!("grid.frag");
 /// The lit surface and the ground with the directional light's shadow map (`--shadows on`).

@@ -2,10 +2,12 @@
 //! [`GltfAsset`] and flattened into a [`Figure`], the clip chosen, and the figure packed as the
 //! [`SkinnedMesh`] every palette strategy draws.
 //!
-//! The GPU's vertex keeps 4 influences: a vertex with more keeps its 4 largest, renormalised
-//! (the rule of `skin::influences`, docs/math.md §8), and the count of such vertices is
-//! reported. The CPU reference ([`Figure::skin_cpu`]) uses every influence. Each vertex takes
-//! its material's `baseColorFactor` as its albedo.
+//! The GPU's vertex keeps up to 8 influences: a figure with a vertex of more than 4 is packed
+//! with a second set (`SkinnedMesh::second`), which `ubo-dynamic`, `ssbo-dynamic` and
+//! `compute-skin` blend; the other paths keep each vertex's 4 largest, renormalised (the rule
+//! of `skin::influences`, docs/math.md §8), and [`GltfCharacter::influence_note`] says so. The
+//! CPU reference ([`Figure::skin_cpu`]) uses every influence. Each vertex takes its material's
+//! `baseColorFactor` as its albedo.
 
 use std::path::Path;
 
@@ -16,14 +18,14 @@ use crate::gpu::Context;
 use crate::gpu::palette::UploadStrategy;
 
 use crate::formats::gltf::scene::JointWeights;
-use crate::formats::gltf::{Figure, GltfAsset, Pose};
+use crate::formats::gltf::{Figure, GltfAsset, MAX_INFLUENCES, Pose};
 
 use super::error::{RenderError, RenderResult};
 use super::layout::MAX_BONES;
-use super::skinned::{SkinVertex, SkinnedMesh};
+use super::skinned::{SecondInfluences, SkinVertex, SkinnedMesh, UploadOptions};
 use super::upload::UploadPath;
 
-/// Influences the GPU vertex holds.
+/// Influences the GPU vertex holds in its first set (all of them on the 4-influence paths).
 const GPU_INFLUENCES: usize = 4;
 
 /// The highest output frame rate a clip is sampled at.
@@ -37,7 +39,7 @@ pub struct GltfCharacter {
     /// Output frames per second.
     pub fps: f64,
     pub mesh: SkinnedMesh,
-    /// Vertices with more than 4 influences, which the GPU's 4 drop weight from.
+    /// Vertices with more than 4 influences, which the 4-influence paths drop weight from.
     pub truncated_vertices: usize,
     /// The selected output frames `first..end` (`--frames A..B`, in output frames).
     pub frames: (usize, usize),
@@ -137,6 +139,23 @@ impl GltfCharacter {
         Ok(self.clip.map_or(0.0, |c| self.asset.clips[c].start) + seconds)
     }
 
+    /// The one-line note that `upload` blends fewer influences than some vertices have, if it
+    /// does: the 4-influence paths take the 4 largest, renormalised.
+    pub fn influence_note(&self, upload: &UploadOptions) -> Option<String> {
+        (self.truncated_vertices > 0 && upload.influences() < self.figure.max_influences()).then(
+            || {
+                format!(
+                    "{} vertices have more than {} influences (up to {}); {} blends their largest {}, renormalised (ubo-dynamic, ssbo-dynamic and compute-skin keep 8)",
+                    self.truncated_vertices,
+                    upload.influences(),
+                    self.figure.max_influences(),
+                    upload.upload,
+                    upload.influences()
+                )
+            },
+        )
+    }
+
     /// The palette at clip time `t` (f64, the CPU reference's).
     pub fn palette_at(&self, t: f64, pose: &mut Pose, palette: &mut [DMat4]) {
         self.asset.pose_at(self.clip, t, pose);
@@ -193,6 +212,26 @@ pub fn top4(w: &JointWeights) -> ([u16; 4], [f32; 4]) {
     (joints, weights)
 }
 
+/// Up to 8 influences of `w` (sorted, largest first, summing to 1) in two sets of 4, as they
+/// are; unused slots joint 0, weight 0.
+pub fn eight_influences(w: &JointWeights) -> (([u16; 4], [f32; 4]), SecondInfluences) {
+    let mut joints = [0u16; MAX_INFLUENCES];
+    let mut weights = [0f32; MAX_INFLUENCES];
+    for k in 0..w.count.min(MAX_INFLUENCES) {
+        joints[k] = w.joints[k] as u16;
+        weights[k] = w.weights[k] as f32;
+    }
+    let first = (
+        [joints[0], joints[1], joints[2], joints[3]],
+        [weights[0], weights[1], weights[2], weights[3]],
+    );
+    let second = SecondInfluences {
+        weights: [weights[4], weights[5], weights[6], weights[7]],
+        joints: [joints[4], joints[5], joints[6], joints[7]],
+    };
+    (first, second)
+}
+
 fn gpu_mesh(asset: &GltfAsset, figure: &Figure) -> (SkinnedMesh, usize) {
     let mut mesh = SkinnedMesh {
         bone_count: figure.palette.len(),
@@ -201,15 +240,27 @@ fn gpu_mesh(asset: &GltfAsset, figure: &Figure) -> (SkinnedMesh, usize) {
         indices: figure.triangles.iter().flatten().copied().collect(),
         ..Default::default()
     };
-    let mut truncated = 0;
+    let truncated = figure
+        .influences
+        .iter()
+        .filter(|w| w.count > GPU_INFLUENCES)
+        .count();
+    // With a vertex of more than 4 influences every vertex gets a second set, and its first
+    // set holds its 4 largest as they are (all 8 sum to 1); else the first set alone, top4.
+    let eight = truncated > 0;
     for ((p, n), w) in figure
         .positions
         .iter()
         .zip(&figure.normals)
         .zip(&figure.influences)
     {
-        truncated += usize::from(w.count > GPU_INFLUENCES);
-        let (joints, weights) = top4(w);
+        let (joints, weights) = if eight {
+            let (first, second) = eight_influences(w);
+            mesh.second.push(second);
+            first
+        } else {
+            top4(w)
+        };
         mesh.vertices.push(SkinVertex {
             position: p.as_vec3().to_array(),
             normal: n.as_vec3().to_array(),

@@ -284,6 +284,45 @@ impl Builder {
     }
 }
 
+/// Vertex `i` of a `joint_row` file: triangle `i / 3`'s corner `i % 3`, the same triangle for
+/// every joint.
+pub fn row_triangle_vertex(i: usize) -> [f32; 3] {
+    match i % 3 {
+        0 => [0.0, 0.0, 0.0],
+        1 => [0.0, 1.0, 0.0],
+        _ => [0.0, 0.0, 0.2],
+    }
+}
+
+/// A `.glb` of `n` joints in a row, joint k at (spacing k, 0, 0) under one root, no inverse bind
+/// matrices (the identity), so at rest joint k's skinning matrix is T(spacing k, 0, 0); a fan of
+/// `n` triangles, triangle k's three vertices (`row_triangle_vertex`) bound wholly to joint k
+/// (u16 joints), so every palette entry is read and moves its own triangle by its offset.
+pub fn joint_row(n: usize, spacing: f32) -> Vec<u8> {
+    let mut b = Builder::new();
+    let positions: Vec<[f32; 3]> = (0..3 * n).map(row_triangle_vertex).collect();
+    let joints: Vec<u8> = (0..3 * n)
+        .flat_map(|i| [(i / 3) as u16, 0, 0, 0])
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    let weights: Vec<f32> = [1.0, 0.0, 0.0, 0.0].repeat(3 * n);
+    let j = b.accessor(&joints, 3 * n, ComponentType::U16, Type::Vec4, false);
+    let w = b.floats(&weights, Type::Vec4);
+    let mesh = b.mesh(&positions, &[(j, w)]);
+    let root = b.node(json::Node::default());
+    let nodes: Vec<_> = (0..n)
+        .map(|k| b.node(at([k as f32 * spacing, 0.0, 0.0])))
+        .collect();
+    b.set_children(root, &nodes);
+    let skin = b.skin(&nodes, None, Some(root));
+    b.node(json::Node {
+        mesh: Some(mesh),
+        skin: Some(skin),
+        ..Default::default()
+    });
+    b.glb()
+}
+
 /// An independent base64 encoder (RFC 4648), for data URIs.
 pub fn base64(bytes: &[u8]) -> String {
     const ALPHABET: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";

@@ -39,6 +39,19 @@ pub fn note(message: &str) {
     let _ = writeln!(std::io::stderr().lock(), "NOTE {message}");
 }
 
+/// The `v x y z` positions of an OBJ file, in order.
+pub fn obj_positions(path: &std::path::Path) -> Vec<glam::DVec3> {
+    std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .lines()
+        .filter_map(|l| l.strip_prefix("v "))
+        .map(|l| {
+            let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            glam::DVec3::new(v[0], v[1], v[2])
+        })
+        .collect()
+}
+
 /// `marionette SUBCOMMAND` on `spec`'s input files (the mesh, weights, rig, ASF, AMC and joint
 /// map, if any); every other choice is left to the caller's flags.
 pub fn character_command(

@@ -76,6 +76,10 @@ pub struct PaletteProperties {
     pub descriptor: vk::DescriptorType,
     /// The SPIR-V of the skinning vertex shader that reads the palette in this form.
     pub shader: &'static [u8],
+    /// The same shader reading 8 influences a vertex (a second weights/joints set at vertex
+    /// locations 5 and 7, docs/gltf.md "Import"), drawn only for meshes that have a vertex with
+    /// more than 4; `None` where the palette keeps 4, the largest, renormalised.
+    pub shader8: Option<&'static [u8]>,
     pub requires: Requirement,
 }
 
@@ -87,6 +91,7 @@ const STRATEGIES: [PaletteProperties; 8] = [
         encoding: Encoding::Mat4,
         descriptor: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
         shader: shaders::SKIN_VERT,
+        shader8: Some(shaders::SKIN8_VERT),
         requires: Requirement::Core,
     },
     PaletteProperties {
@@ -95,6 +100,7 @@ const STRATEGIES: [PaletteProperties; 8] = [
         encoding: Encoding::Mat4,
         descriptor: vk::DescriptorType::STORAGE_BUFFER_DYNAMIC,
         shader: shaders::SKIN_SSBO_VERT,
+        shader8: Some(shaders::SKIN_SSBO8_VERT),
         requires: Requirement::Core,
     },
     PaletteProperties {
@@ -103,6 +109,7 @@ const STRATEGIES: [PaletteProperties; 8] = [
         encoding: Encoding::Mat4,
         descriptor: vk::DescriptorType::STORAGE_BUFFER_DYNAMIC,
         shader: shaders::SKIN_SSBO_INDEXED_VERT,
+        shader8: None,
         requires: Requirement::Core,
     },
     PaletteProperties {
@@ -111,6 +118,7 @@ const STRATEGIES: [PaletteProperties; 8] = [
         encoding: Encoding::Mat4,
         descriptor: vk::DescriptorType::UNIFORM_BUFFER,
         shader: shaders::SKIN_VERT,
+        shader8: None,
         requires: Requirement::PushDescriptor,
     },
     PaletteProperties {
@@ -119,6 +127,7 @@ const STRATEGIES: [PaletteProperties; 8] = [
         encoding: Encoding::Mat4,
         descriptor: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
         shader: shaders::SKIN_VERT,
+        shader8: None,
         requires: Requirement::Core,
     },
     PaletteProperties {
@@ -127,6 +136,7 @@ const STRATEGIES: [PaletteProperties; 8] = [
         encoding: Encoding::Mat4,
         descriptor: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
         shader: shaders::SKIN_VERT,
+        shader8: None,
         requires: Requirement::Core,
     },
     PaletteProperties {
@@ -135,6 +145,7 @@ const STRATEGIES: [PaletteProperties; 8] = [
         encoding: Encoding::AffineRows,
         descriptor: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
         shader: shaders::SKIN_MAT3X4_VERT,
+        shader8: None,
         requires: Requirement::Core,
     },
     PaletteProperties {
@@ -143,6 +154,7 @@ const STRATEGIES: [PaletteProperties; 8] = [
         encoding: Encoding::Mat4,
         descriptor: vk::DescriptorType::STORAGE_BUFFER_DYNAMIC,
         shader: shaders::SKIN_INSTANCED_VERT,
+        shader8: None,
         requires: Requirement::Core,
     },
 ];
@@ -155,6 +167,7 @@ const DUAL_QUATS: PaletteProperties = PaletteProperties {
     encoding: Encoding::DualQuat,
     descriptor: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
     shader: shaders::SKIN_DQS_VERT,
+    shader8: None,
     requires: Requirement::Core,
 };
 

@@ -76,12 +76,28 @@ pub struct SkinVertex {
     pub weights: [f32; 4],
 }
 
+/// A vertex's second set of 4 influences (its 5th to 8th largest; glTF's `JOINTS_1` and
+/// `WEIGHTS_1`): binding 3 of the 8-influence vertex input, locations 5 (weights) and 7
+/// (joints, 16-bit), and the fourth buffer of `skin8.comp`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct SecondInfluences {
+    pub weights: [f32; 4],
+    pub joints: [u16; 4],
+}
+
 /// A mesh ready for the GPU: vertices, the palette index of each weight, triangles.
 #[derive(Clone, Debug, Default)]
 pub struct SkinnedMesh {
+    /// The rest vertices; their `weights` are the 4 largest, renormalised to sum 1, unless
+    /// `second` holds the rest of 8, when all 8 sum to 1.
     pub vertices: Vec<SkinVertex>,
     /// Palette indices of the 4 weights of each vertex.
     pub joints: Vec<[u16; 4]>,
+    /// Each vertex's 5th to 8th influences, for a mesh with a vertex of more than 4 (a glTF
+    /// character's); empty for every other mesh, which keeps the 4-influence vertex input and
+    /// shaders (docs/gltf.md, "Import").
+    pub second: Vec<SecondInfluences>,
     pub indices: Vec<u32>,
     /// Palette entries the mesh refers to (every joint index is below this).
     pub bone_count: usize,
@@ -108,11 +124,36 @@ impl SkinnedMesh {
         SkinnedMesh {
             vertices,
             joints: character.influences.iter().map(|inf| inf.bones).collect(),
+            second: Vec::new(),
             indices: character.obj.indices.clone(),
             bone_count: character.rig.len(),
             cull_back_faces: closed_and_outward(&character.obj),
             colors: character.colors.clone(),
         }
+    }
+
+    /// Influences a vertex of this mesh holds on the GPU: 8 with a second set, else 4.
+    pub fn influences(&self) -> usize {
+        if self.second.is_empty() { 4 } else { 8 }
+    }
+
+    /// The mesh as the 4-influence paths draw it: each vertex's 4 largest influences (the first
+    /// set), renormalised to sum 1, and no second set (docs/gltf.md, "Import").
+    pub fn with_four_influences(&self) -> SkinnedMesh {
+        let mut four = SkinnedMesh {
+            second: Vec::new(),
+            ..self.clone()
+        };
+        if self.second.is_empty() {
+            return four;
+        }
+        for v in &mut four.vertices {
+            let sum: f32 = v.weights.iter().sum();
+            if sum > 0.0 {
+                v.weights = v.weights.map(|w| w / sum);
+            }
+        }
+        four
     }
 
     /// The vertices with their influences, as the CPU skinning reads them.
@@ -255,6 +296,24 @@ pub struct UploadOptions {
     pub compare: Option<Skinning>,
 }
 
+impl UploadOptions {
+    /// Influences a vertex keeps on this path: 8 where every palette it draws has an
+    /// 8-influence shader (`ubo-dynamic`, `ssbo-dynamic`) and on `compute-skin`; 4 on the
+    /// others, which blend a vertex's 4 largest, renormalised (docs/gltf.md, "Import").
+    pub fn influences(&self) -> usize {
+        let eight = |skinning: Skinning| match self.upload.palette(skinning) {
+            Ok(Some(palette)) => palette.properties().shader8.is_some(),
+            Ok(None) => self.upload == UploadPath::ComputeSkin,
+            Err(_) => false,
+        };
+        if eight(self.skinning) && self.compare.is_none_or(eight) {
+            8
+        } else {
+            4
+        }
+    }
+}
+
 impl Default for UploadOptions {
     fn default() -> Self {
         UploadOptions {
@@ -349,20 +408,22 @@ pub struct RendererOptions {
 }
 
 /// The vertex input of the GPU-skinning shaders: binding 0 the rest vertices, binding 1 the
-/// joints, binding 2 the per-vertex albedo.
+/// joints, binding 2 the per-vertex albedo; with `eight` influences binding 3 the second set
+/// (`SecondInfluences`, locations 5 and 7 of skin_inputs.glsl).
 fn skin_vertex_input(
     bone_count: usize,
+    eight: bool,
 ) -> (
-    [vk::VertexInputBindingDescription; 3],
-    [vk::VertexInputAttributeDescription; 5],
+    Vec<vk::VertexInputBindingDescription>,
+    Vec<vk::VertexInputAttributeDescription>,
 ) {
     let (joint_format, joint_stride) = joint_format(bone_count);
-    let bindings = [
+    let mut bindings = vec![
         vertex_binding(0, std::mem::size_of::<SkinVertex>()),
         vertex_binding(1, joint_stride as usize),
         vertex_binding(2, 4),
     ];
-    let attributes = [
+    let mut attributes = vec![
         vertex_attribute(
             0,
             0,
@@ -384,8 +445,33 @@ fn skin_vertex_input(
         vertex_attribute(3, 1, joint_format, 0),
         vertex_attribute(ALBEDO_LOCATION, 2, vk::Format::R8G8B8A8_UNORM, 0),
     ];
+    if eight {
+        bindings.push(vertex_binding(
+            SECOND_BINDING,
+            std::mem::size_of::<SecondInfluences>(),
+        ));
+        attributes.push(vertex_attribute(
+            SECOND_WEIGHTS_LOCATION,
+            SECOND_BINDING,
+            vk::Format::R32G32B32A32_SFLOAT,
+            offset_of!(SecondInfluences, weights),
+        ));
+        // 16-bit whatever the palette's size: R16G16B16A16_UINT has mandatory support.
+        attributes.push(vertex_attribute(
+            SECOND_JOINTS_LOCATION,
+            SECOND_BINDING,
+            vk::Format::R16G16B16A16_UINT,
+            offset_of!(SecondInfluences, joints),
+        ));
+    }
     (bindings, attributes)
 }
+
+/// The vertex binding of the second influence set, and the locations of skin_inputs.glsl's
+/// `in_weights1` and `in_joints1` (4 is the albedo's, 6 the texture coordinate's).
+pub const SECOND_BINDING: u32 = 3;
+pub const SECOND_WEIGHTS_LOCATION: u32 = 5;
+pub const SECOND_JOINTS_LOCATION: u32 = 7;
 
 /// `layout(location = 4) in vec4 in_albedo` of skin_output.glsl: per-vertex albedo, RGBA8
 /// (binding 2 for GPU skinning, binding 1 for cpu-skinning).
@@ -439,6 +525,14 @@ impl SkinnedRenderer {
         upload: UploadOptions,
     ) -> RenderResult<SkinnedRenderer> {
         let palettes = check_inputs(ctx, mesh, &upload)?;
+        // A path that keeps 4 influences draws each vertex's 4 largest, renormalised.
+        let four;
+        let mesh = if mesh.influences() > upload.influences() {
+            four = mesh.with_four_influences();
+            &four
+        } else {
+            mesh
+        };
         let pool = CommandPool::new(ctx, "skinned renderer commands")?;
         let mesh_buffers = MeshBuffers::upload(ctx, &pool, mesh)?;
         let capture = capture_buffer(ctx, mesh)?;

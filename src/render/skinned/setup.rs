@@ -71,10 +71,18 @@ pub(super) fn check_inputs(
             "the skeleton has no bones; the palette holds 1 to {MAX_BONES} (MAX_BONES in shaders/layout.glsl) in a uniform block, more in a storage buffer"
         )));
     }
+    if !mesh.second.is_empty() && mesh.second.len() != mesh.vertices.len() {
+        return Err(RenderError::Input(format!(
+            "{} second influence sets for {} vertices",
+            mesh.second.len(),
+            mesh.vertices.len()
+        )));
+    }
     if let Some(j) = mesh
         .joints
         .iter()
         .flatten()
+        .chain(mesh.second.iter().flat_map(|s| &s.joints))
         .find(|&&j| j as usize >= mesh.bone_count)
     {
         return Err(RenderError::Input(format!(
@@ -133,6 +141,8 @@ pub(super) struct MeshBuffers {
     pub(super) indices: Buffer,
     /// Per-vertex albedo (white unless a weight view colours the mesh).
     pub(super) albedo: Buffer,
+    /// The second influence set (`SecondInfluences`), binding 3, for an 8-influence mesh.
+    pub(super) second: Option<Buffer>,
     pub(super) vertex_count: u32,
     pub(super) index_count: u32,
     /// 32-bit words of one vertex's joints: 1 (8-bit indices) or 2 (16-bit).
@@ -187,24 +197,37 @@ impl MeshBuffers {
         };
         let joints = upload_skin_stream(ctx, pool, "skinned joints", &joint_bytes)?;
         let albedo = upload_vertices(ctx, pool, "vertex albedo", as_bytes(&mesh_albedo(mesh)))?;
+        let second = if mesh.second.is_empty() {
+            None
+        } else {
+            Some(upload_skin_stream(
+                ctx,
+                pool,
+                "second influences",
+                as_bytes(&mesh.second),
+            )?)
+        };
         let indices = upload_indices(ctx, pool, "skinned indices", &mesh.indices)?;
         Ok(MeshBuffers {
             vertices,
             joints,
             indices,
             albedo,
+            second,
             vertex_count: mesh.vertices.len() as u32,
             index_count: mesh.indices.len() as u32,
             joint_words: joint_stride / 4,
         })
     }
 
-    /// Binds the three vertex streams of the GPU-skinning shaders (`skin_vertex_input`).
+    /// Binds the vertex streams of the GPU-skinning shaders (`skin_vertex_input`): three, and
+    /// the second influence set as the fourth for an 8-influence mesh.
     pub(super) fn bind_skinning_inputs(&self, rec: &Recorder<'_>) {
-        rec.bind_vertex_buffers(
-            0,
-            &[(&self.vertices, 0), (&self.joints, 0), (&self.albedo, 0)],
-        );
+        let mut streams = vec![(&self.vertices, 0), (&self.joints, 0), (&self.albedo, 0)];
+        if let Some(second) = &self.second {
+            streams.push((second, 0));
+        }
+        rec.bind_vertex_buffers(0, &streams);
     }
 }
 
@@ -263,6 +286,7 @@ impl Deformation {
                 joints: &buffers.joints,
                 vertex_count: buffers.vertex_count,
                 joint_words: buffers.joint_words,
+                second: buffers.second.as_ref(),
                 indices: &mesh.indices,
                 companion: as_bytes(&albedo),
             };
@@ -401,14 +425,30 @@ pub(super) struct PipelineParts {
     /// The attachment formats of the target the pipelines draw into.
     pub(super) formats: TargetFormats,
     pub(super) skin_input: (
-        [vk::VertexInputBindingDescription; 3],
-        [vk::VertexInputAttributeDescription; 5],
+        Vec<vk::VertexInputBindingDescription>,
+        Vec<vk::VertexInputAttributeDescription>,
     ),
     pub(super) cpu_input: (
         [vk::VertexInputBindingDescription; 2],
         [vk::VertexInputAttributeDescription; 3],
     ),
     pub(super) cull_mode: vk::CullModeFlags,
+}
+
+/// The vertex shader that skins with `source`'s palette: its 8-influence variant for a mesh
+/// with a second influence set (`UploadOptions::influences` sent every other mesh to the
+/// 4-influence paths before this).
+fn skin_shader(source: &dyn PaletteSource, eight: bool) -> RenderResult<&'static [u8]> {
+    if !eight {
+        return Ok(source.vertex_shader());
+    }
+    let props = source.palette().properties();
+    props.shader8.ok_or_else(|| {
+        RenderError::Input(format!(
+            "{} blends 4 influences a vertex; the mesh holds 8",
+            props.name
+        ))
+    })
 }
 
 impl PipelineParts {
@@ -419,8 +459,9 @@ impl PipelineParts {
         formats: TargetFormats,
         shadows: bool,
     ) -> RenderResult<PipelineParts> {
+        let eight = !mesh.second.is_empty();
         let vertex_spirv = match deformation {
-            Deformation::Palette(source) => source.vertex_shader(),
+            Deformation::Palette(source) => skin_shader(&**source, eight)?,
             Deformation::Cpu(_) | Deformation::Compute(_) => shaders::CPU_SKINNED_VERT,
         };
         let skin_vert = ShaderModule::new(ctx, "skinning vertex shader", vertex_spirv)?;
@@ -442,7 +483,7 @@ impl PipelineParts {
             grid_frag,
             shadowed_frags,
             formats,
-            skin_input: skin_vertex_input(mesh.bone_count),
+            skin_input: skin_vertex_input(mesh.bone_count, eight),
             cpu_input: cpu_vertex_input(),
             cull_mode: if mesh.cull_back_faces {
                 vk::CullModeFlags::BACK
@@ -534,10 +575,12 @@ impl ComparePanel {
             Some(source.set_layout()),
             shadow,
         )?;
+        // The second set of the vertex input is there only for an 8-influence shader.
+        let eight = parts.skin_input.0.len() > 3;
         let vert = ShaderModule::new(
             ctx,
             "compared skinning vertex shader",
-            source.vertex_shader(),
+            skin_shader(&*source, eight)?,
         )?;
         let desc = GraphicsPipelineDesc {
             name: "compared skinned mesh pipeline",
