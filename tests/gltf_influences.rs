@@ -29,6 +29,17 @@ fn scratch(name: &str) -> PathBuf {
     dir.join(name)
 }
 
+/// Writes `bytes` to a scratch file of its own for this call: the tests run in parallel (and
+/// another test run may share the folder), and one rewriting a shared file while another reads
+/// it gives the reader a half-written file.
+fn write_scratch(stem: &str, bytes: &[u8]) -> PathBuf {
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let file = scratch(&format!("{stem}-{}-{call}.glb", std::process::id()));
+    std::fs::write(&file, bytes).unwrap();
+    file
+}
+
 /// Joint k's offset: the skin's joints are children of the root at these translations, with no
 /// inverse bind matrices (the identity), so at rest joint k's skinning matrix is T(OFFSETS[k])
 /// and a vertex moves by sum_i w_i OFFSETS[j_i]. The last four point along y, far from the
@@ -153,9 +164,7 @@ fn eight_influence_file() -> PathBuf {
         skin: Some(skin),
         ..Default::default()
     });
-    let file = scratch("eight_influences.glb");
-    std::fs::write(&file, b.glb()).unwrap();
-    file
+    write_scratch("eight_influences", &b.glb())
 }
 
 /// The largest distance between `got` and `want`, over the diagonal of `want`'s box.
@@ -371,9 +380,7 @@ const JOINTS: usize = 2000;
 const SPACING: f32 = 0.01;
 
 fn two_thousand_joint_file() -> PathBuf {
-    let file = scratch("joints_2000.glb");
-    std::fs::write(&file, gltf_build::joint_row(JOINTS, SPACING)).unwrap();
-    file
+    write_scratch("joints_2000", &gltf_build::joint_row(JOINTS, SPACING))
 }
 
 #[test]
@@ -440,4 +447,201 @@ fn the_gpu_skin_equals_the_cpu_skin_on_the_shared_models_over_their_clips() {
             }
         }
     });
+}
+
+/// Joints of the tube, along y at `TUBE_LENGTH * k / 7`.
+const TUBE_JOINTS: usize = 8;
+const TUBE_LENGTH: f64 = 2.0;
+
+/// The raw weight of tube joint `k` at height `y`: a Gaussian of width 0.8 around the joint,
+/// in f32 as the file stores it (the importer divides by the sum).
+fn tube_weight(y: f64, k: usize) -> f32 {
+    let joint = TUBE_LENGTH * k as f64 / (TUBE_JOINTS - 1) as f64;
+    (-((y - joint) / 0.8).powi(2)).exp() as f32
+}
+
+/// A tube of radius 0.2 along y from 0 to 2 (9 rings of 16 segments, as a triangle soup), each
+/// vertex weighted to all 8 joints (`tube_weight`: 4 in set 0, 4 in set 1), inverse bind
+/// matrices undoing the joints' translations, so the rest skin is the rest shape. Returns the
+/// file and each vertex's height.
+fn tube_file() -> (PathBuf, Vec<f64>) {
+    let (rings, segments) = (9usize, 16usize);
+    let ring_y = |r: usize| TUBE_LENGTH * r as f64 / (rings - 1) as f64;
+    let corner = |r: usize, s: usize| {
+        let a = std::f64::consts::TAU * (s % segments) as f64 / segments as f64;
+        [
+            (0.2 * a.cos()) as f32,
+            ring_y(r) as f32,
+            (0.2 * a.sin()) as f32,
+        ]
+    };
+    let mut positions = Vec::new();
+    for r in 0..rings - 1 {
+        for s in 0..segments {
+            let quad = [(r, s), (r + 1, s), (r + 1, s + 1), (r, s + 1)];
+            for k in [0, 1, 2, 0, 2, 3] {
+                positions.push(corner(quad[k].0, quad[k].1));
+            }
+        }
+    }
+    let heights: Vec<f64> = positions.iter().map(|p| f64::from(p[1])).collect();
+    let mut b = Builder::new();
+    let n = positions.len();
+    let mut sets = Vec::new();
+    for set in 0..2 {
+        let joints: Vec<u8> = (0..n)
+            .flat_map(|_| [0, 1, 2, 3].map(|k| (4 * set + k) as u8))
+            .collect();
+        let weights: Vec<f32> = heights
+            .iter()
+            .flat_map(|&y| [0, 1, 2, 3].map(|k| tube_weight(y, 4 * set + k)))
+            .collect();
+        let j = b.accessor(&joints, n, ComponentType::U8, Type::Vec4, false);
+        sets.push((j, b.floats(&weights, Type::Vec4)));
+    }
+    let mesh = b.mesh(&positions, &sets);
+    let root = b.node(json::Node::default());
+    let offsets: Vec<[f32; 3]> = (0..TUBE_JOINTS)
+        .map(|k| {
+            [
+                0.0,
+                (TUBE_LENGTH * k as f64 / (TUBE_JOINTS - 1) as f64) as f32,
+                0.0,
+            ]
+        })
+        .collect();
+    let joints: Vec<_> = offsets.iter().map(|&t| b.node(at(t))).collect();
+    b.set_children(root, &joints);
+    let inverse: Vec<[f32; 16]> = offsets
+        .iter()
+        .map(|t| gltf_build::translation_matrix([0.0, -t[1], 0.0]))
+        .collect();
+    let skin = b.skin(&joints, Some(&inverse), Some(root));
+    b.node(json::Node {
+        mesh: Some(mesh),
+        skin: Some(skin),
+        ..Default::default()
+    });
+    (write_scratch("tube", &b.glb()), heights)
+}
+
+/// The weight the 4-largest rule drops at height `y`, by hand: the 8 stored weights, the 4
+/// smallest over the sum of all.
+fn tube_dropped(y: f64) -> f64 {
+    let mut w: Vec<f64> = (0..TUBE_JOINTS)
+        .map(|k| f64::from(tube_weight(y, k)))
+        .collect();
+    w.sort_by(|a, b| b.total_cmp(a));
+    w[4..].iter().sum::<f64>() / w.iter().sum::<f64>()
+}
+
+#[test]
+fn the_truncation_view_colours_each_vertex_by_the_weight_the_four_influence_paths_drop() {
+    use marionette::render::colors::{linear_rgba, viridis};
+    use marionette::render::views::{TRUNCATION_SCALE, View, gltf_view_colors};
+    let (file, heights) = tube_file();
+    let character = GltfCharacter::load(&file, None, 30.0).unwrap();
+    let colors = gltf_view_colors(&character.figure, &View::Truncation)
+        .unwrap()
+        .expect("the truncation view colours the mesh");
+    assert_eq!(colors.len(), heights.len());
+    let mut largest: f64 = 0.0;
+    for (color, &y) in colors.iter().zip(&heights) {
+        let dropped = tube_dropped(y);
+        largest = largest.max(dropped);
+        let want = linear_rgba(viridis(dropped / TRUNCATION_SCALE));
+        let off = color.iter().zip(want).map(|(a, b)| a.abs_diff(b)).max();
+        assert!(
+            off <= Some(1),
+            "at y = {y}: {color:?}, want {want:?} ({dropped} dropped)"
+        );
+    }
+    eprintln!("the tube's 4-influence paths drop up to {largest:.3} of a vertex's weight");
+    assert!(largest > 0.05, "the tube must drop something: {largest}");
+    // The shaded view keeps the materials' colours.
+    assert_eq!(
+        gltf_view_colors(&character.figure, &View::Shaded).unwrap(),
+        None
+    );
+}
+
+#[test]
+fn render_gltf_view_truncation_of_an_eight_influence_tube_matches_its_reference() {
+    let (file, _) = tube_file();
+    let (_, image) = render_cli(&file, &scratch("truncation"), &["--view", "truncation"]);
+    let driver = common::gpu::with_validated_context(Validation::On, "driver", |ctx| {
+        common::reference::driver_string(ctx.info())
+    });
+    // gltf_truncation_tube: `render --gltf tube.glb --view truncation` of the test's synthetic
+    // tube, 8 joints along it and every vertex weighted to all 8: dark at both ends, where the
+    // 4 largest leave out 0.06 of the weight, brightest in the middle, where they leave out
+    // the most (0.28); the legend's bar runs over 0..0.3.
+    common::reference::assert_matches_reference(
+        "gltf_truncation_tube",
+        &image,
+        &driver,
+        common::reference::Tolerance::default(),
+    );
+}
+
+#[test]
+fn render_gltf_refuses_the_views_that_read_an_obj_rig() {
+    let (file, _) = tube_file();
+    for view in [
+        &["--view", "dominant"][..],
+        &["--view", "weights", "--bone", "j0"],
+    ] {
+        let output = std::process::Command::new(env!("CARGO_BIN_EXE_marionette"))
+            .arg("render")
+            .arg("--gltf")
+            .arg(&file)
+            .args(view)
+            .arg("--out")
+            .arg(scratch("refused"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "{view:?}");
+        assert!(
+            stderr.contains("the dominant and weights views are not done for glTF characters"),
+            "{view:?}: {stderr}"
+        );
+    }
+}
+
+#[test]
+fn the_shared_models_drop_no_weight_in_the_truncation_view() {
+    use marionette::render::colors::{linear_rgba, viridis};
+    use marionette::render::views::{View, gltf_view_colors};
+    let data = require_shared_data!();
+    for file in ["CesiumMan_with_light.glb", "RobotExpressive.glb"] {
+        let character = GltfCharacter::load(&data.join("gltf").join(file), None, 30.0).unwrap();
+        let colors = gltf_view_colors(&character.figure, &View::Truncation)
+            .unwrap()
+            .unwrap();
+        // At most 4 influences a vertex: every vertex takes the scale's bottom colour.
+        let zero = linear_rgba(viridis(0.0));
+        assert!(colors.iter().all(|&c| c == zero), "{file}");
+    }
+}
+
+/// `render --gltf FILE --size 256x256 --validate-sync` with `extra` flags into `out`: its stderr and
+/// its one frame.
+fn render_cli(file: &Path, out: &Path, extra: &[&str]) -> (String, image::RgbaImage) {
+    let _ = std::fs::remove_dir_all(out);
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_marionette"));
+    cmd.arg("render")
+        .arg("--gltf")
+        .arg(file)
+        .args(["--size", "256x256", "--quiet", "--validate-sync"])
+        .args(extra)
+        .arg("--out")
+        .arg(out);
+    let output = cmd.output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+    assert!(output.status.success(), "{cmd:?}: {stderr}");
+    let frame = image::open(out.join("frame_00000.png"))
+        .unwrap_or_else(|e| panic!("{cmd:?}: frame 0: {e}"))
+        .to_rgba8();
+    (stderr, frame)
 }

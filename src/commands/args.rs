@@ -9,9 +9,10 @@ use std::path::{Path, PathBuf};
 use marionette::character::{Character, CharacterSpec};
 use marionette::gpu::palette::UploadStrategy;
 use marionette::render::animation::FrameLook;
+use marionette::render::gltf_character::GltfCharacter;
 use marionette::render::overlay::Overlay;
 use marionette::render::upload::{Skinning, UploadPath};
-use marionette::render::views::{View, view_colors, view_legend};
+use marionette::render::views::{View, gltf_view_colors, view_colors, view_legend};
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
 
 use super::capture::BvhArgs;
@@ -478,14 +479,18 @@ impl LookArgs {
         })
     }
 
-    /// The look of a glTF character: the shaded view (its materials' base colours) with
-    /// `--shadows` and an upload strategy; the weight views, the overlay and `--compare` read
-    /// an OBJ character's rig and are refused.
-    pub fn apply_gltf(&self, upload: UploadPath) -> anyhow::Result<FrameLook> {
-        if self.view.view()? != View::Shaded {
-            anyhow::bail!(
-                "--gltf draws the shaded view only; the weight views are not done for glTF characters yet"
-            );
+    /// The look of a glTF character: the shaded view (its materials' base colours) or the
+    /// truncation view (which colours `character`), with `--shadows` and an upload strategy;
+    /// the other weight views, the overlay and `--compare` read an OBJ character's rig and are
+    /// refused.
+    pub fn apply_gltf(
+        &self,
+        character: &mut GltfCharacter,
+        upload: UploadPath,
+    ) -> anyhow::Result<FrameLook> {
+        let view = self.view.view()?;
+        if let Some(colors) = gltf_view_colors(&character.figure, &view)? {
+            character.mesh.colors = colors;
         }
         if self.overlay != OverlayArg::None || self.compare.is_some() {
             anyhow::bail!("--overlay and --compare are not done for glTF characters yet");
@@ -500,7 +505,7 @@ impl LookArgs {
             skinning,
             compare: None,
             overlay: Overlay::None,
-            legend: None,
+            legend: view_legend(&view),
             shadows: self.shadows == ShadowsArg::On,
         })
     }

@@ -167,7 +167,7 @@ fn run_gltf(args: &Args, path: &Path, out: &Path) -> anyhow::Result<()> {
     if let Some(range) = motion.frames {
         character.select_frames(range.start, range.end)?;
     }
-    let look = args.look.apply_gltf(args.upload)?;
+    let look = args.look.apply_gltf(&mut character, args.upload)?;
     let options = AnimationOptions {
         width: args.size.0,
         height: args.size.1,

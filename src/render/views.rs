@@ -11,6 +11,8 @@
 use super::colors::{Legend, categorical, linear_rgba, viridis};
 use super::error::{RenderError, RenderResult};
 use crate::character::Character;
+use crate::formats::gltf::Figure;
+use crate::skin::influences::truncated_mass;
 
 /// What `--view` colours the mesh by.
 #[derive(Clone, Debug, PartialEq, Eq, Default)]
@@ -71,13 +73,34 @@ pub fn view_colors(character: &Character, view: &View) -> RenderResult<Vec<[u8; 
                         .unwrap_or(0.0);
                     viridis(w)
                 }
-                View::Truncation => {
-                    viridis(crate::skin::influences::truncated_mass(row) / TRUNCATION_SCALE)
-                }
+                View::Truncation => viridis(truncated_mass(row) / TRUNCATION_SCALE),
             };
             Ok(linear_rgba(srgb))
         })
         .collect()
+}
+
+/// The per-vertex colours of `view` for a glTF figure, or `None` for the shaded view (the
+/// materials' colours stay). `truncation` colours each vertex by the weight the 4-influence
+/// paths drop from its up to 8 (docs/gltf.md, "Influences and truncation"); the other views
+/// read an OBJ character's rig and are refused.
+pub fn gltf_view_colors(figure: &Figure, view: &View) -> RenderResult<Option<Vec<[u8; 4]>>> {
+    match view {
+        View::Shaded => Ok(None),
+        View::Truncation => Ok(Some(
+            figure
+                .influences
+                .iter()
+                .map(|w| {
+                    let mass = truncated_mass(&w.weights[..w.count]);
+                    linear_rgba(viridis(mass / TRUNCATION_SCALE))
+                })
+                .collect(),
+        )),
+        View::Dominant | View::Weights(_) => Err(RenderError::Input(
+            "--gltf draws the shaded and truncation views; the dominant and weights views are not done for glTF characters yet".into(),
+        )),
+    }
 }
 
 /// The column with the largest weight (ties: the lower column), 0 for an all-zero row.
