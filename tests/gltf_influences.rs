@@ -1,7 +1,8 @@
 //! More than four influences and rigs larger than a uniform block (issue 23, docs/gltf.md
 //! "Import"): a synthetic glTF with `JOINTS_1`/`WEIGHTS_1` skinned by every path against
-//! positions worked out by hand, a 2,000-joint skin through the storage-buffer fallback, and the
-//! GPU's skin against the CPU's on the shared models.
+//! positions worked out by hand, `--view truncation` of a synthetic tube, a 2,000-joint skin
+//! through the storage-buffer fallback on every path and through `render`/`skin --gltf`, and
+//! the GPU's skin against the CPU's on the shared models.
 
 mod common;
 #[path = "common/gltf_build.rs"]
@@ -350,27 +351,34 @@ fn compute_skin_draws_the_eight_influence_skin_that_ubo_dynamic_draws() {
     );
 }
 
+/// `skin --gltf FILE --out NAME.obj` (with `gpu`, `--gpu --validate-sync`): its stderr and the
+/// skinned positions.
+fn skin_cli(file: &Path, name: &str, gpu: bool) -> (String, Vec<DVec3>) {
+    let out = scratch(&format!("{name}_{gpu}.obj"));
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_marionette"));
+    cmd.arg("skin")
+        .arg("--gltf")
+        .arg(file)
+        .arg("--out")
+        .arg(&out);
+    if gpu {
+        cmd.args(["--gpu", "--validate-sync"]);
+    }
+    let output = cmd.output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+    assert!(output.status.success(), "{cmd:?}: {stderr}");
+    (stderr, common::obj_positions(&out))
+}
+
 #[test]
 fn skin_gpu_gltf_equals_the_hand_skin_with_eight_influences() {
     let file = eight_influence_file();
     let eight: Vec<DVec3> = (0..3).map(|v| by_hand(v, false)).collect();
     for gpu in [false, true] {
-        let out = scratch(&format!("eight_{gpu}.obj"));
-        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_marionette"));
-        cmd.arg("skin")
-            .arg("--gltf")
-            .arg(&file)
-            .arg("--out")
-            .arg(&out);
-        if gpu {
-            cmd.args(["--gpu", "--validate"]);
-        }
-        let output = cmd.output().unwrap();
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        assert!(output.status.success(), "{cmd:?}: {stderr}");
+        let (stderr, positions) = skin_cli(&file, "eight", gpu);
         // ubo-dynamic keeps all 8: no note about dropped influences.
         assert!(!stderr.contains("renormalised"), "{stderr}");
-        let error = relative_error(&common::obj_positions(&out), &eight);
+        let error = relative_error(&positions, &eight);
         assert!(error <= 1e-5, "gpu {gpu}: {error:e} of the diagonal");
     }
 }
@@ -383,34 +391,15 @@ fn two_thousand_joint_file() -> PathBuf {
     write_scratch("joints_2000", &gltf_build::joint_row(JOINTS, SPACING))
 }
 
-#[test]
-fn a_two_thousand_joint_skin_falls_back_to_a_storage_buffer_and_moves_each_vertex_by_its_joint() {
-    let character = GltfCharacter::load(&two_thousand_joint_file(), None, 30.0).unwrap();
-    assert_eq!(character.mesh.bone_count, JOINTS);
-    let want: Vec<DVec3> = (0..3 * JOINTS)
+/// The 2,000-joint file's vertices at rest, by hand: vertex 3k + c is corner c moved by joint
+/// k's offset.
+fn row_by_hand() -> Vec<DVec3> {
+    (0..3 * JOINTS)
         .map(|i| {
             let p = Vec3::from(gltf_build::row_triangle_vertex(i)).as_dvec3();
             p + DVec3::new(f64::from(SPACING) * (i / 3) as f64, 0.0, 0.0)
         })
-        .collect();
-    let palette = rest_palette(&character);
-    let got =
-        common::gpu::with_validated_context(Validation::Synchronization, "2,000 joints", |ctx| {
-            // 2,000 mat4 are 128,000 bytes: more than lavapipe's 65,536-byte uniform range and
-            // MAX_BONES (1024) on any device.
-            let (upload, note) = upload_for(ctx, JOINTS, UploadPath::default());
-            let note = note.expect("the fallback says so");
-            eprintln!("note: {note}");
-            assert!(
-                note.contains("2000 joints do not fit ubo-dynamic"),
-                "{note}"
-            );
-            assert_eq!(upload, UploadPath::Palette(UploadStrategy::SsboDynamic));
-            captured(ctx, &character.mesh, &palette, upload)
-        });
-    let error = relative_error(&got, &want);
-    eprintln!("2,000 joints through ssbo-dynamic: largest error {error:.2e} of the diagonal");
-    assert!(error <= 1e-5, "{error:e} of the diagonal");
+        .collect()
 }
 
 #[test]
@@ -625,6 +614,78 @@ fn the_shared_models_drop_no_weight_in_the_truncation_view() {
     }
 }
 
+#[test]
+fn every_upload_path_skins_the_two_thousand_joint_rig_or_falls_back_to_a_storage_buffer() {
+    let character = GltfCharacter::load(&two_thousand_joint_file(), None, 30.0).unwrap();
+    let want = row_by_hand();
+    let palette = rest_palette(&character);
+    common::gpu::with_validated_context(Validation::Synchronization, "2,000 joints", |ctx| {
+        let push = ctx.push_descriptor().is_some();
+        for path in UploadPath::ALL {
+            // compute-skin has no capture: `render --gltf` draws it below.
+            if path == UploadPath::ComputeSkin
+                || (path == UploadPath::Palette(UploadStrategy::PushDescriptor) && !push)
+            {
+                continue;
+            }
+            let (upload, note) = upload_for(ctx, JOINTS, path);
+            // A palette read as a uniform block cannot hold 2,000 mat4 (MAX_BONES 1024); the
+            // storage-buffer strategies and the CPU's skin can.
+            let uniform = matches!(
+                path,
+                UploadPath::Palette(
+                    UploadStrategy::UboDynamic
+                        | UploadStrategy::PushDescriptor
+                        | UploadStrategy::StagingCopy
+                        | UploadStrategy::UpdateBuffer
+                        | UploadStrategy::UboMat3x4
+                )
+            );
+            if uniform {
+                let note = note.unwrap_or_else(|| panic!("{path}: the fallback says so"));
+                assert!(
+                    note.starts_with(&format!("2000 joints do not fit {path}'s uniform block")),
+                    "{note}"
+                );
+                assert_eq!(upload, UploadPath::Palette(UploadStrategy::SsboDynamic));
+            } else {
+                assert_eq!((upload, note), (path, None), "{path}");
+            }
+            let error = relative_error(&captured(ctx, &character.mesh, &palette, upload), &want);
+            eprintln!(
+                "2,000 joints, {path} (drawn by {upload}): largest error {error:.2e} of the diagonal"
+            );
+            assert!(error <= 1e-5, "{path}: {error:e} of the diagonal");
+        }
+    });
+}
+
+#[test]
+fn skin_gpu_gltf_skins_two_thousand_joints_through_a_storage_buffer_and_says_so() {
+    let file = two_thousand_joint_file();
+    let want = row_by_hand();
+    for gpu in [false, true] {
+        let (stderr, positions) = skin_cli(&file, "joints_2000", gpu);
+        let notes: Vec<&str> = stderr
+            .lines()
+            .filter(|l| l.contains("do not fit"))
+            .collect();
+        // The CPU's skin has no uniform block; the GPU's default, ubo-dynamic, falls back.
+        assert_eq!(notes.len(), usize::from(gpu), "{stderr}");
+        if gpu {
+            assert!(
+                notes[0].starts_with("note: 2000 joints do not fit ubo-dynamic's uniform block"),
+                "{stderr}"
+            );
+        }
+        let error = relative_error(&positions, &want);
+        eprintln!(
+            "skin --gltf, 2,000 joints, gpu {gpu}: largest error {error:.2e} of the diagonal"
+        );
+        assert!(error <= 1e-5, "gpu {gpu}: {error:e} of the diagonal");
+    }
+}
+
 /// `render --gltf FILE --size 256x256 --validate-sync` with `extra` flags into `out`: its stderr and
 /// its one frame.
 fn render_cli(file: &Path, out: &Path, extra: &[&str]) -> (String, image::RgbaImage) {
@@ -644,4 +705,61 @@ fn render_cli(file: &Path, out: &Path, extra: &[&str]) -> (String, image::RgbaIm
         .unwrap_or_else(|e| panic!("{cmd:?}: frame 0: {e}"))
         .to_rgba8();
     (stderr, frame)
+}
+
+#[test]
+fn render_gltf_draws_two_thousand_joints_through_a_storage_buffer_as_the_cpu_skin_does() {
+    let file = two_thousand_joint_file();
+    // The CPU's skin (`cpu-skinning`: skin::batch, then a pass-through draw) is the reference.
+    let (stderr, reference) = render_cli(
+        &file,
+        &scratch("render_2000_cpu"),
+        &["--upload", "cpu-skinning"],
+    );
+    assert!(!stderr.contains("do not fit"), "{stderr}");
+    // The mesh is drawn: the lit white strip (no material, base colour 1) is far brighter
+    // than the background and the grid's greys.
+    let bright = reference
+        .pixels()
+        .filter(|p| p[0] > 180 && p[1] > 180 && p[2] > 180)
+        .count();
+    assert!(bright > 1000, "{bright} bright pixels");
+    for (upload, falls_back) in [
+        ("ubo-dynamic", true),
+        ("staging-copy", true),
+        ("ssbo-dynamic", false),
+        ("compute-skin", false),
+    ] {
+        let out = scratch(&format!("render_2000_{upload}"));
+        let (stderr, image) = render_cli(&file, &out, &["--upload", upload]);
+        // One line on stderr says so; nothing else mentions the palette's size.
+        let notes: Vec<&str> = stderr
+            .lines()
+            .filter(|l| l.contains("do not fit"))
+            .collect();
+        if falls_back {
+            assert_eq!(notes.len(), 1, "{upload}: {stderr}");
+            assert!(
+                notes[0].starts_with(&format!(
+                    "note: 2000 joints do not fit {upload}'s uniform block"
+                )),
+                "{stderr}"
+            );
+            assert!(
+                notes[0].ends_with("using ssbo-dynamic, a storage buffer"),
+                "{stderr}"
+            );
+        } else {
+            assert!(notes.is_empty(), "{upload}: {stderr}");
+        }
+        let differing = reference
+            .pixels()
+            .zip(image.pixels())
+            .filter(|(p, q)| p.0.iter().zip(q.0).any(|(x, y)| x.abs_diff(y) > 2))
+            .count();
+        eprintln!(
+            "render --gltf, 2,000 joints, --upload {upload}: {differing} pixels differ from cpu-skinning's by more than 2 levels"
+        );
+        assert!(differing < 20, "{upload}: {differing} pixels differ");
+    }
 }
