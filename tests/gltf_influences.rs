@@ -763,3 +763,36 @@ fn render_gltf_draws_two_thousand_joints_through_a_storage_buffer_as_the_cpu_ski
         assert!(differing < 20, "{upload}: {differing} pixels differ");
     }
 }
+
+#[test]
+fn render_gltf_says_when_a_strategy_blends_only_the_largest_four() {
+    let file = eight_influence_file();
+    for (upload, four) in [
+        ("ubo-dynamic", false),
+        ("compute-skin", false),
+        ("staging-copy", true),
+        ("cpu-skinning", true),
+    ] {
+        let (stderr, _) = render_cli(
+            &file,
+            &scratch(&format!("note_{upload}")),
+            &["--upload", upload],
+        );
+        let notes: Vec<&str> = stderr
+            .lines()
+            .filter(|l| l.contains("renormalised"))
+            .collect();
+        if four {
+            // Vertices 0 and 1 have 8 and 5 influences.
+            assert_eq!(
+                notes,
+                [format!(
+                    "note: 2 vertices have more than 4 influences (up to 8); {upload} blends their largest 4, renormalised (ubo-dynamic, ssbo-dynamic and compute-skin keep 8)"
+                )],
+                "{stderr}"
+            );
+        } else {
+            assert!(notes.is_empty(), "{upload}: {stderr}");
+        }
+    }
+}
