@@ -351,14 +351,15 @@ fn compute_skin_draws_the_eight_influence_skin_that_ubo_dynamic_draws() {
     );
 }
 
-/// `skin --gltf FILE --out NAME.obj` (with `gpu`, `--gpu --validate-sync`): its stderr and the
-/// skinned positions.
-fn skin_cli(file: &Path, name: &str, gpu: bool) -> (String, Vec<DVec3>) {
+/// `skin --gltf FILE --out NAME.obj` with `extra` flags (and with `gpu`, `--gpu
+/// --validate-sync`): its stderr and the skinned positions.
+fn skin_cli(file: &Path, name: &str, gpu: bool, extra: &[&str]) -> (String, Vec<DVec3>) {
     let out = scratch(&format!("{name}_{gpu}.obj"));
     let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_marionette"));
     cmd.arg("skin")
         .arg("--gltf")
         .arg(file)
+        .args(extra)
         .arg("--out")
         .arg(&out);
     if gpu {
@@ -375,7 +376,7 @@ fn skin_gpu_gltf_equals_the_hand_skin_with_eight_influences() {
     let file = eight_influence_file();
     let eight: Vec<DVec3> = (0..3).map(|v| by_hand(v, false)).collect();
     for gpu in [false, true] {
-        let (stderr, positions) = skin_cli(&file, "eight", gpu);
+        let (stderr, positions) = skin_cli(&file, "eight", gpu, &[]);
         // ubo-dynamic keeps all 8: no note about dropped influences.
         assert!(!stderr.contains("renormalised"), "{stderr}");
         let error = relative_error(&positions, &eight);
@@ -449,11 +450,22 @@ fn tube_weight(y: f64, k: usize) -> f32 {
     (-((y - joint) / 0.8).powi(2)).exp() as f32
 }
 
+/// Tube joint `k`'s height, in f32 as the file stores it.
+fn tube_joint_y(k: usize) -> f32 {
+    (TUBE_LENGTH * k as f64 / (TUBE_JOINTS - 1) as f64) as f32
+}
+
+/// Tube joint `k`'s turn about z at the end (t = 1 s) of the `bend` clip.
+fn tube_bend(k: usize) -> f64 {
+    0.15 * k as f64
+}
+
 /// A tube of radius 0.2 along y from 0 to 2 (9 rings of 16 segments, as a triangle soup), each
 /// vertex weighted to all 8 joints (`tube_weight`: 4 in set 0, 4 in set 1), inverse bind
-/// matrices undoing the joints' translations, so the rest skin is the rest shape. Returns the
-/// file and each vertex's height.
-fn tube_file() -> (PathBuf, Vec<f64>) {
+/// matrices undoing the joints' translations, so the rest skin is the rest shape. With `bend`,
+/// a clip `bend` turns joint k about z from 0 to `tube_bend(k)` over 1 s (LINEAR). Returns the
+/// file and the rest positions.
+fn tube_file(bend: bool) -> (PathBuf, Vec<[f32; 3]>) {
     let (rings, segments) = (9usize, 16usize);
     let ring_y = |r: usize| TUBE_LENGTH * r as f64 / (rings - 1) as f64;
     let corner = |r: usize, s: usize| {
@@ -491,13 +503,7 @@ fn tube_file() -> (PathBuf, Vec<f64>) {
     let mesh = b.mesh(&positions, &sets);
     let root = b.node(json::Node::default());
     let offsets: Vec<[f32; 3]> = (0..TUBE_JOINTS)
-        .map(|k| {
-            [
-                0.0,
-                (TUBE_LENGTH * k as f64 / (TUBE_JOINTS - 1) as f64) as f32,
-                0.0,
-            ]
-        })
+        .map(|k| [0.0, tube_joint_y(k), 0.0])
         .collect();
     let joints: Vec<_> = offsets.iter().map(|&t| b.node(at(t))).collect();
     b.set_children(root, &joints);
@@ -511,7 +517,53 @@ fn tube_file() -> (PathBuf, Vec<f64>) {
         skin: Some(skin),
         ..Default::default()
     });
-    (write_scratch("tube", &b.glb()), heights)
+    if bend {
+        let keys: Vec<[f32; 8]> = (0..TUBE_JOINTS)
+            .map(|k| {
+                let half = (tube_bend(k) / 2.0) as f32;
+                [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, half.sin(), half.cos()]
+            })
+            .collect();
+        let channels: Vec<_> = joints
+            .iter()
+            .zip(&keys)
+            .map(|(&joint, keys)| {
+                (
+                    joint,
+                    gltf_build::Property::Rotation,
+                    gltf_build::Interpolation::Linear,
+                    &[0.0f32, 1.0][..],
+                    &keys[..],
+                )
+            })
+            .collect();
+        b.clip("bend", &channels);
+    }
+    (write_scratch("tube", &b.glb()), positions)
+}
+
+/// The bent tube at clip time `t` by hand: joint k's skinning matrix turns about its point
+/// (0, y_k, 0) by t * `tube_bend(k)` (LINEAR slerp from the identity about one axis turns
+/// linearly), and vertex p goes to sum_k w_k (R_k (p - c_k) + c_k), the weights divided by
+/// their sum.
+fn bent_by_hand(positions: &[[f32; 3]], t: f64) -> Vec<DVec3> {
+    positions
+        .iter()
+        .map(|&p| {
+            let p = Vec3::from(p).as_dvec3();
+            let w: Vec<f64> = (0..TUBE_JOINTS)
+                .map(|k| f64::from(tube_weight(p.y, k)))
+                .collect();
+            let sum: f64 = w.iter().sum();
+            (0..TUBE_JOINTS)
+                .map(|k| {
+                    let c = DVec3::new(0.0, f64::from(tube_joint_y(k)), 0.0);
+                    let turned = glam::DQuat::from_rotation_z(t * tube_bend(k)) * (p - c) + c;
+                    turned * w[k] / sum
+                })
+                .sum()
+        })
+        .collect()
 }
 
 /// The weight the 4-largest rule drops at height `y`, by hand: the 8 stored weights, the 4
@@ -528,7 +580,8 @@ fn tube_dropped(y: f64) -> f64 {
 fn the_truncation_view_colours_each_vertex_by_the_weight_the_four_influence_paths_drop() {
     use marionette::render::colors::{linear_rgba, viridis};
     use marionette::render::views::{TRUNCATION_SCALE, View, gltf_view_colors};
-    let (file, heights) = tube_file();
+    let (file, positions) = tube_file(false);
+    let heights: Vec<f64> = positions.iter().map(|p| f64::from(p[1])).collect();
     let character = GltfCharacter::load(&file, None, 30.0).unwrap();
     let colors = gltf_view_colors(&character.figure, &View::Truncation)
         .unwrap()
@@ -556,7 +609,7 @@ fn the_truncation_view_colours_each_vertex_by_the_weight_the_four_influence_path
 
 #[test]
 fn render_gltf_view_truncation_of_an_eight_influence_tube_matches_its_reference() {
-    let (file, _) = tube_file();
+    let (file, _) = tube_file(false);
     let (_, image) = render_cli(&file, &scratch("truncation"), &["--view", "truncation"]);
     let driver = common::gpu::with_validated_context(Validation::On, "driver", |ctx| {
         common::reference::driver_string(ctx.info())
@@ -575,7 +628,7 @@ fn render_gltf_view_truncation_of_an_eight_influence_tube_matches_its_reference(
 
 #[test]
 fn render_gltf_refuses_the_views_that_read_an_obj_rig() {
-    let (file, _) = tube_file();
+    let (file, _) = tube_file(false);
     for view in [
         &["--view", "dominant"][..],
         &["--view", "weights", "--bone", "j0"],
@@ -665,7 +718,7 @@ fn skin_gpu_gltf_skins_two_thousand_joints_through_a_storage_buffer_and_says_so(
     let file = two_thousand_joint_file();
     let want = row_by_hand();
     for gpu in [false, true] {
-        let (stderr, positions) = skin_cli(&file, "joints_2000", gpu);
+        let (stderr, positions) = skin_cli(&file, "joints_2000", gpu, &[]);
         let notes: Vec<&str> = stderr
             .lines()
             .filter(|l| l.contains("do not fit"))
@@ -795,4 +848,38 @@ fn render_gltf_says_when_a_strategy_blends_only_the_largest_four() {
             assert!(notes.is_empty(), "{upload}: {stderr}");
         }
     }
+}
+
+#[test]
+fn skin_gpu_gltf_equals_the_cpu_skin_on_a_bent_eight_influence_tube() {
+    let (file, positions) = tube_file(true);
+    for time in ["0.5", "1"] {
+        let t: f64 = time.parse().unwrap();
+        let want = bent_by_hand(&positions, t);
+        let name = format!("bent_{time}");
+        let (_, cpu) = skin_cli(&file, &name, false, &["--time", time]);
+        let (stderr, gpu) = skin_cli(&file, &name, true, &["--time", time]);
+        // ubo-dynamic keeps all 8 (the file's weights, Gaussians, are renormalised on reading,
+        // with a warning).
+        assert!(!stderr.contains("blends their largest"), "{stderr}");
+        let (cpu_error, gpu_error) = (relative_error(&cpu, &want), relative_error(&gpu, &cpu));
+        eprintln!(
+            "bent tube at {time} s: the CPU skin {cpu_error:.2e} of the diagonal from the hand skin, skin --gpu {gpu_error:.2e} from the CPU's"
+        );
+        assert!(cpu_error <= 1e-5, "at {time} s: {cpu_error:e}");
+        assert!(gpu_error <= 1e-5, "at {time} s: {gpu_error:e}");
+    }
+    // The pose is one where the 4 dropped influences matter: a 4-influence path draws the
+    // tube far outside the tolerance.
+    let character = GltfCharacter::load(&file, Some("bend"), 30.0).unwrap();
+    let mut pose = character.asset.new_pose();
+    let mut palette = vec![Mat4::IDENTITY; character.figure.palette.len()];
+    character.palette_f32_at(1.0, &mut pose, &mut palette);
+    let four = common::gpu::with_validated_context(Validation::On, "bent tube", |ctx| {
+        let path = UploadPath::Palette(UploadStrategy::StagingCopy);
+        captured(ctx, &character.mesh, &palette, path)
+    });
+    let error = relative_error(&four, &bent_by_hand(&positions, 1.0));
+    eprintln!("bent tube at 1 s through staging-copy (the largest 4): {error:.2e} of the diagonal");
+    assert!(error > 1e-3, "{error:e}");
 }
