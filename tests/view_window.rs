@@ -17,7 +17,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::mpsc::{Receiver, channel};
 use std::time::Duration;
 
-use common::reference::Tolerance;
+use common::reference::{Tolerance, within_tolerance};
 
 const BIN: &str = env!("CARGO_BIN_EXE_marionette");
 /// Generous: every frame runs under the validation layer on a CPU driver.
@@ -196,20 +196,69 @@ fn a_presented_frame_is_renders_frame() {
         160 * 120
     );
     let tolerance = Tolerance::default();
-    let beyond = presented
-        .pixels()
-        .zip(offscreen.pixels())
-        .filter(|(a, b)| {
-            a.0.iter()
-                .zip(b.0.iter())
-                .any(|(x, y)| x.abs_diff(*y) > tolerance.channel)
-        })
-        .count();
+    let (within, beyond) = within_tolerance(&presented, &offscreen, tolerance);
     assert!(
-        beyond as f64 <= tolerance.pixel_budget * (160.0 * 120.0),
+        within,
         "{beyond} pixels differ by more than {}",
         tolerance.channel
     );
+}
+
+#[test]
+fn a_gltf_character_plays_its_clip_in_the_window() {
+    let data = require_shared_data!();
+    let cesium = data.join("gltf/CesiumMan_with_light.glb");
+    let xvfb = Xvfb::start();
+    let dir = out_dir("gltf");
+    let (first, later) = (dir.join("shot_00.png"), dir.join("shot_15.png"));
+    // Presented frame K shows output frame K of the clip at 30 fps (0.5 s for K = 15).
+    let view = xvfb
+        .command(BIN)
+        .arg("view")
+        .arg("--gltf")
+        .arg(&cesium)
+        .args(["--size", "160x120", "--present-frames", "16", "--no-hud"])
+        .arg("--screenshot-at")
+        .arg(format!("0={}", first.display()))
+        .arg("--screenshot-at")
+        .arg(format!("15={}", later.display()))
+        .args(["--validate", "--screenshot-dir"])
+        .arg(&dir)
+        .output()
+        .expect("run view");
+    let stdout = String::from_utf8_lossy(&view.stdout);
+    let stderr = String::from_utf8_lossy(&view.stderr);
+    assert!(view.status.success(), "view failed:\n{stdout}\n{stderr}");
+    assert!(stdout.contains("view: 16 frames"), "{stdout}");
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+    let render = Command::new(BIN)
+        .arg("render")
+        .arg("--gltf")
+        .arg(&cesium)
+        .args(["--size", "160x120", "--frames", "0..16", "--quiet", "--out"])
+        .arg(dir.join("render"))
+        .output()
+        .expect("run render");
+    assert!(
+        render.status.success(),
+        "{}",
+        String::from_utf8_lossy(&render.stderr)
+    );
+    let (shot_0, shot_15) = (load(&first), load(&later));
+    assert_eq!(shot_15.dimensions(), (160, 120));
+    // Not empty: the character, the ground and the clear colour make many colours, and the clip
+    // plays (frame 15 is not frame 0).
+    let colours: std::collections::HashSet<[u8; 4]> = shot_15.pixels().map(|p| p.0).collect();
+    assert!(colours.len() > 50, "{} colours only", colours.len());
+    assert!(shot_0 != shot_15, "frames 0 and 15 of the walk must differ");
+    // The window shows `render --gltf`'s frame.
+    let tolerance = Tolerance::default();
+    let (within, beyond) = within_tolerance(
+        &shot_15,
+        &load(&dir.join("render/frame_00015.png")),
+        tolerance,
+    );
+    assert!(within, "{beyond} pixels differ from render's frame 15");
 }
 
 /// The viewer's stdout, line by line, as it comes.

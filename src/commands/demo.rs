@@ -11,7 +11,7 @@ use marionette::demo::DemoCharacter;
 use marionette::render::animation::{AnimationOptions, FrameSelection};
 use marionette::render::upload::UploadPath;
 use marionette::rig::{FrameRange, Retarget, RootMotion, Timing};
-use marionette::viewer::state::Look;
+use marionette::viewer::state::{Look, Subject};
 
 use super::args::LookArgs;
 use super::render::{camera_mode, render_with_gpu};
@@ -100,10 +100,11 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
     }
     let look = args.look.apply(&mut character, UploadPath::default())?;
     if args.window {
-        let look = Look::new(args.look.view.view()?, look, &character);
         let camera = camera_mode(None, &character, args.size);
+        let subject = Subject::Rig(Box::new(character));
+        let look = Look::new(args.look.view.view()?, look, &subject);
         return view_window(
-            character,
+            subject,
             look,
             camera,
             args.size,

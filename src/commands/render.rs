@@ -21,7 +21,7 @@ use marionette::render::upload::UploadPath;
 use marionette::render::gltf_animation::render_gltf_animation;
 use marionette::render::gltf_character::{GltfCharacter, upload_for};
 
-use super::args::{CharacterSource, LookArgs, Source, parse_upload};
+use super::args::{CharacterSource, GltfArgs, LookArgs, MotionArgs, Source, parse_upload};
 use super::character::load_character;
 use super::{Globals, GpuArgs, finish_validation, parse_size};
 
@@ -154,24 +154,7 @@ pub fn refuse_clashing_outputs(
 /// frames, through the same renderer, framing, writer and validation verdict.
 fn run_gltf(args: &Args, path: &Path, out: &Path) -> anyhow::Result<()> {
     refuse_clashing_outputs(out, args.gif.as_deref(), &[path])?;
-    let motion = &args.source.files.motion;
-    let mut character =
-        GltfCharacter::load(path, args.source.gltf.animation.as_deref(), motion.fps)?;
-    for warning in &character.asset.warnings {
-        eprintln!("warning: {warning}");
-    }
-    for note in &character.asset.notes {
-        eprintln!("note: {note}");
-    }
-    if let Some(range) = motion.frames {
-        character.select_frames(range.start, range.end)?;
-    }
-    if character.truncated_vertices > 0 {
-        eprintln!(
-            "note: {} vertices have more than 4 influences; the GPU blends their largest 4, renormalised",
-            character.truncated_vertices
-        );
-    }
+    let character = load_gltf(path, &args.source.gltf, &args.source.files.motion)?;
     let look = args.look.apply_gltf(args.upload)?;
     let options = AnimationOptions {
         width: args.size.0,
@@ -202,6 +185,33 @@ fn run_gltf(args: &Args, path: &Path, out: &Path) -> anyhow::Result<()> {
             render_gltf_animation(ctx, &character, &options, writer, interrupt)
         },
     )
+}
+
+/// The glTF character of `--gltf` with its clip (`--animation`) at `--fps`, `--frames A..B` in
+/// output frames; the file's warnings and notes, and the influences the GPU drops, on stderr.
+/// `render`, `view` and `export-gltf` read it this way.
+pub fn load_gltf(
+    path: &Path,
+    gltf: &GltfArgs,
+    motion: &MotionArgs,
+) -> anyhow::Result<GltfCharacter> {
+    let mut character = GltfCharacter::load(path, gltf.animation.as_deref(), motion.fps)?;
+    for warning in &character.asset.warnings {
+        eprintln!("warning: {warning}");
+    }
+    for note in &character.asset.notes {
+        eprintln!("note: {note}");
+    }
+    if let Some(range) = motion.frames {
+        character.select_frames(range.start, range.end)?;
+    }
+    if character.truncated_vertices > 0 {
+        eprintln!(
+            "note: {} vertices have more than 4 influences; the GPU blends their largest 4, renormalised",
+            character.truncated_vertices
+        );
+    }
+    Ok(character)
 }
 
 /// The GPU half shared by `render` and `demo`: context, frames (PNGs in `out`, and the GIF at

@@ -1,22 +1,28 @@
 //! `marionette view`: the character in a window, through a real swapchain (docs/viewer.md).
-//! The same inputs and look flags as `render`; with no input files, the demo character.
+//! The same inputs and look flags as `render` (`--gltf FILE` too); with no input files, the demo
+//! character.
 
+use std::path::Path;
+
+use marionette::render::framing::CameraMode;
 use marionette::render::upload::UploadPath;
+use marionette::render::views::View;
 use marionette::viewer::controls::controls_help;
 use marionette::viewer::display_available;
-use marionette::viewer::state::Look;
+use marionette::viewer::state::{Look, Subject};
 
-use super::args::{LookArgs, ViewFiles, parse_upload};
+use super::args::{CharacterSource, LookArgs, parse_upload};
 use super::character::load_character;
-use super::render::CameraArg;
+use super::render::{CameraArg, load_gltf};
 use super::window::{NO_DISPLAY, WindowArgs, view_window};
 use super::{Globals, GpuArgs, parse_size};
 
 #[derive(clap::Args)]
 #[command(after_help = controls_help())]
 pub struct Args {
+    /// The character's files, none of them for the demo, or `--gltf FILE`.
     #[command(flatten)]
-    pub inputs: ViewFiles,
+    pub source: CharacterSource,
     /// The window's initial size in pixels.
     #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_size)]
     pub size: (u32, u32),
@@ -41,7 +47,16 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     if !display_available() {
         anyhow::bail!(NO_DISPLAY);
     }
-    let mut character = match &args.inputs.character_args()? {
+    let files = args.source.files.character_args()?;
+    if let Some(path) = &args.source.gltf.gltf {
+        if files.is_some() {
+            anyhow::bail!(
+                "--gltf takes the place of --mesh/--rig/--weights/--asf/--amc; give one or the other"
+            );
+        }
+        return view_gltf(&args, path);
+    }
+    let mut character = match &files {
         Some(inputs) => load_character(inputs, globals)?,
         None => super::demo::demo_character()?,
     };
@@ -50,6 +65,21 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let camera = super::render::camera_mode(args.camera, &character, args.size);
     let look = args.look.apply(&mut character, args.upload)?;
     let view = args.look.view.view()?;
-    let look = Look::new(view, look, &character);
-    view_window(character, look, camera, args.size, &args.window, &args.gpu)
+    let subject = Subject::Rig(Box::new(character));
+    let look = Look::new(view, look, &subject);
+    view_window(subject, look, camera, args.size, &args.window, &args.gpu)
+}
+
+/// `view --gltf`: the file's clip (`--animation`) looping at `--fps`, shaded in its materials'
+/// base colours, framed as `render --gltf` frames it (fixed unless `--camera follow`).
+fn view_gltf(args: &Args, path: &Path) -> anyhow::Result<()> {
+    let look = args.look.apply_gltf(args.upload)?;
+    let character = load_gltf(path, &args.source.gltf, &args.source.files.motion)?;
+    let camera = match args.camera {
+        Some(CameraArg::Follow) => CameraMode::Follow,
+        _ => CameraMode::Fixed,
+    };
+    let subject = Subject::Gltf(Box::new(character));
+    let look = Look::new(View::Shaded, look, &subject);
+    view_window(subject, look, camera, args.size, &args.window, &args.gpu)
 }

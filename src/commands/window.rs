@@ -6,10 +6,9 @@ use std::path::PathBuf;
 #[cfg(feature = "window")]
 use anyhow::Context as _;
 
-use marionette::character::Character;
 use marionette::render::framing::CameraMode;
 use marionette::viewer::display_available;
-use marionette::viewer::state::Look;
+use marionette::viewer::state::{Look, Subject};
 #[cfg(feature = "window")]
 use marionette::viewer::{ViewerOptions, run_viewer};
 
@@ -75,7 +74,7 @@ pub const NO_WINDOW: &str = "this marionette was built without its window (cargo
 /// the validation verdict. Without the `window` feature: the clear error, after the same
 /// display check.
 pub fn view_window(
-    character: Character,
+    subject: Subject,
     look: Look,
     camera: CameraMode,
     size: (u32, u32),
@@ -87,7 +86,7 @@ pub fn view_window(
     }
     #[cfg(not(feature = "window"))]
     let outcome = {
-        let _ = (character, look, camera, size, window, gpu);
+        let _ = (subject, look, camera, size, window, gpu);
         Err(anyhow::anyhow!(NO_WINDOW))
     };
     #[cfg(feature = "window")]
@@ -106,7 +105,7 @@ pub fn view_window(
             std::fs::create_dir_all(&window.screenshot_dir)
                 .with_context(|| format!("cannot create {}", window.screenshot_dir.display()))?;
         }
-        let summary = run_viewer(character, look, options)?;
+        let summary = run_viewer(subject, look, options)?;
         println!(
             "view: {} frames in {:.2} s ({:.1} frames/s), present mode {}, {} swapchain(s); per frame (median): cpu {:.3} ms, acquire {:.3} ms, present {:.3} ms, gpu {} (copy to the swapchain image {})",
             summary.presented,

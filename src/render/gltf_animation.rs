@@ -7,21 +7,24 @@ use std::sync::atomic::AtomicBool;
 
 use glam::{DMat4, DVec3};
 
+use crate::formats::gltf::Pose;
 use crate::gpu::Context;
 use crate::rig::Bounds;
 
 use super::animation::{AnimationOptions, AnimationSummary, play_frames, renderer_for};
+use super::camera::Camera;
 use super::error::RenderResult;
-use super::framing::Framing;
+use super::framing::{CameraMode, Framing};
 use super::gltf_character::GltfCharacter;
 use super::silhouette::{SampledFrame, Silhouettes};
 use super::sink::FrameSink;
+use super::skinned::FrameInput;
 
 /// At most this many frames of the clip are skinned to frame it (as `render::silhouette`).
 const SAMPLED_FRAMES: usize = 64;
 
 /// The palette nodes' positions at the last posed frame: the "joints" the light is fitted to.
-fn node_positions(character: &GltfCharacter, pose: &crate::formats::gltf::Pose) -> Vec<DVec3> {
+fn node_positions(character: &GltfCharacter, pose: &Pose) -> Vec<DVec3> {
     character
         .figure
         .palette
@@ -69,6 +72,52 @@ fn samples(character: &GltfCharacter) -> (Silhouettes, Bounds, f64) {
     (Silhouettes { frames }, bounds, floor)
 }
 
+/// The camera, ground and light of a glTF character's clip, framed once on the whole clip, and
+/// how one output frame's palette and view are written: shared by `render --gltf` and
+/// `view --gltf`, so the window shows the frames `render` writes.
+pub struct GltfFraming {
+    pub framing: Framing,
+    /// The middle of the clip's box on the floor: the fixed camera's root.
+    centre: DVec3,
+}
+
+impl GltfFraming {
+    /// Frames `character`'s whole clip for `size` pixels.
+    pub fn new(character: &GltfCharacter, size: (u32, u32), mode: CameraMode) -> GltfFraming {
+        let (silhouettes, bounds, floor) = samples(character);
+        let centre = DVec3::new(
+            0.5 * (bounds.min.x + bounds.max.x),
+            0.0,
+            0.5 * (bounds.min.z + bounds.max.z),
+        );
+        GltfFraming {
+            framing: Framing::from_samples(silhouettes, bounds, floor, size, mode),
+            centre,
+        }
+    }
+
+    /// Writes selected frame `i`'s palette, camera (through `adjust`: the viewer's orbit and
+    /// zoom), ground and light into `input`; `pose` and `wide` are scratch.
+    pub fn write_frame(
+        &self,
+        character: &GltfCharacter,
+        i: usize,
+        pose: &mut Pose,
+        wide: &mut [DMat4],
+        input: &mut FrameInput<'_>,
+        adjust: impl FnOnce(Camera) -> Camera,
+    ) {
+        character.palette_at(character.frame_time(i), pose, wide);
+        for (out, m) in input.palette.iter_mut().zip(wide.iter()) {
+            *out = m.as_mat4();
+        }
+        let camera = adjust(self.framing.camera_for(self.centre));
+        input.view_proj = camera.view_proj(self.framing.aspect());
+        input.ground = self.framing.ground_for(self.centre);
+        input.light = self.framing.light.view(&node_positions(character, pose));
+    }
+}
+
 /// Renders the selected frames of `character`'s clip and hands each to `sink`, as
 /// `render_animation` does for OBJ characters.
 pub fn render_gltf_animation(
@@ -78,27 +127,14 @@ pub fn render_gltf_animation(
     sink: &mut dyn FrameSink,
     interrupt: &AtomicBool,
 ) -> RenderResult<AnimationSummary> {
-    let (silhouettes, bounds, floor) = samples(character);
     let size = (options.width, options.height);
-    let framing = Framing::from_samples(silhouettes, bounds, floor, size, options.camera);
+    let framing = GltfFraming::new(character, size, options.camera);
     let renderer = renderer_for(ctx, &character.mesh, options)?;
     let frames = character.frame_count();
     let mut pose = character.asset.new_pose();
     let mut wide = vec![DMat4::IDENTITY; character.figure.palette.len()];
     play_frames(renderer, frames, options, sink, interrupt, |i, input| {
-        character.palette_at(character.frame_time(i), &mut pose, &mut wide);
-        for (out, m) in input.palette.iter_mut().zip(&wide) {
-            *out = m.as_mat4();
-        }
-        let centre = DVec3::new(
-            0.5 * (bounds.min.x + bounds.max.x),
-            0.0,
-            0.5 * (bounds.min.z + bounds.max.z),
-        );
-        let camera = framing.camera_for(centre);
-        input.view_proj = camera.view_proj(framing.aspect());
-        input.ground = framing.ground_for(centre);
-        input.light = framing.light.view(&node_positions(character, &pose));
+        framing.write_frame(character, i, &mut pose, &mut wide, input, |c| c);
         Ok(())
     })
 }

@@ -7,9 +7,11 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use ash::vk;
+use glam::DMat4;
 use winit::raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::window::Window;
 
+use crate::formats::gltf::Pose;
 use crate::gpu::present::{SWAPCHAIN_COPY_STAGES, SwapchainImage, record_copy_to_swapchain};
 use crate::gpu::readback::Readback;
 use crate::gpu::semaphore::Semaphore;
@@ -18,6 +20,8 @@ use crate::gpu::surface::WindowHandles;
 use crate::gpu::swapchain::{Acquired, PresentMode, Swapchain};
 use crate::gpu::{Context, ContextOptions};
 use crate::render::framing::Framing;
+use crate::render::gltf_animation::GltfFraming;
+use crate::render::gltf_character::upload_for;
 use crate::render::hud::HudLayout;
 use crate::render::overlay::{Overlay, skeleton_geometry, skeleton_vertex_capacity};
 use crate::render::skinned::{
@@ -26,7 +30,7 @@ use crate::render::skinned::{
 use crate::render::views::view_colors;
 use crate::render::{RenderError, RenderResult};
 
-use super::state::Scene;
+use super::state::{Scene, Subject};
 use super::stats::{FrameTimes, RunStats};
 
 /// What must be rebuilt before the next frame; a later need includes the earlier ones.
@@ -48,7 +52,7 @@ pub struct Gfx {
     pub swapchain: Swapchain,
     /// Per frame slot: signalled by the acquire, waited on by the slot's submission.
     image_available: Vec<Semaphore>,
-    framing: Framing,
+    framing: SubjectFraming,
     pub ctx: Arc<Context>,
     pub window: Arc<Window>,
     pub outdated: Outdated,
@@ -61,6 +65,17 @@ impl Drop for Gfx {
         // Presents and submissions may be pending; nothing may be destroyed under them.
         let _ = self.ctx.wait_idle();
     }
+}
+
+/// The framing of the panels: a rigged character's, or a glTF character's with the scratch its
+/// frames are posed in.
+enum SubjectFraming {
+    Rig(Framing),
+    Gltf {
+        framing: GltfFraming,
+        pose: Pose,
+        wide: Vec<DMat4>,
+    },
 }
 
 /// A frame between its acquire and its present.
@@ -211,30 +226,55 @@ impl Gfx {
     ) -> RenderResult<()> {
         let output_frame = scene.playback.frame();
         let overlay = scene.look.frame.overlay;
-        let (character, camera) = (&scene.character, scene.camera);
+        let (subject, camera) = (&scene.subject, scene.camera);
         let waits = [(frame.image_available, SWAPCHAIN_COPY_STAGES)];
         let signals = [self.swapchain.render_finished(frame.image_index)];
         let semaphores = Semaphores {
             wait: &waits,
             signal: &signals,
         };
-        let framing = &self.framing;
+        let framing = &mut self.framing;
         let target = &frame.target;
         self.renderer.render_to(
             frame.slot,
             frame.index,
             |input| {
-                let mut animator = character.animator();
-                animator.pose(output_frame);
-                animator.current_palette_f32(input.palette);
-                if overlay != Overlay::None {
-                    skeleton_geometry(&character.rig, animator.current_pose(), input.overlay);
+                match (subject, framing) {
+                    (Subject::Rig(character), SubjectFraming::Rig(framing)) => {
+                        let mut animator = character.animator();
+                        animator.pose(output_frame);
+                        animator.current_palette_f32(input.palette);
+                        if overlay != Overlay::None {
+                            skeleton_geometry(
+                                &character.rig,
+                                animator.current_pose(),
+                                input.overlay,
+                            );
+                        }
+                        let root = animator.root_position();
+                        let view = camera.apply(framing.camera_for(root));
+                        input.view_proj = view.view_proj(framing.aspect());
+                        input.ground = framing.ground_for(root);
+                        input.light = framing.light.view(animator.current_pose().joints());
+                    }
+                    (
+                        Subject::Gltf(character),
+                        SubjectFraming::Gltf {
+                            framing,
+                            pose,
+                            wide,
+                        },
+                    ) => {
+                        framing.write_frame(character, output_frame, pose, wide, input, |c| {
+                            camera.apply(c)
+                        });
+                    }
+                    _ => {
+                        return Err(RenderError::Window(
+                            "the framing was made for another character".into(),
+                        ));
+                    }
                 }
-                let root = animator.root_position();
-                let view = camera.apply(framing.camera_for(root));
-                input.view_proj = view.view_proj(framing.aspect());
-                input.ground = framing.ground_for(root);
-                input.light = framing.light.view(animator.current_pose().joints());
                 Ok(())
             },
             &|rec, rendered| {
@@ -289,7 +329,7 @@ fn create_renderer(
     ctx: &Arc<Context>,
     extent: vk::Extent2D,
     scene: &mut Scene,
-) -> RenderResult<(SkinnedRenderer, Framing)> {
+) -> RenderResult<(SkinnedRenderer, SubjectFraming)> {
     let frame = &scene.look.frame;
     // Two panels: each half the window (rounded up; the copy crops the odd column).
     let panel_width = if frame.compare.is_some() {
@@ -297,10 +337,27 @@ fn create_renderer(
     } else {
         extent.width
     };
-    scene.character.colors = view_colors(&scene.character, &scene.look.view)?;
+    let (mesh, upload, overlay_joints) = match &mut scene.subject {
+        Subject::Rig(character) => {
+            character.colors = view_colors(character, &scene.look.view)?;
+            (
+                SkinnedMesh::of(character),
+                frame.upload,
+                Some(character.rig.len()),
+            )
+        }
+        Subject::Gltf(character) => {
+            // A rig larger than a uniform block falls back to a storage buffer, as in `render`.
+            let (upload, note) = upload_for(ctx, character.mesh.bone_count, frame.upload);
+            if let Some(note) = note {
+                eprintln!("note: {note}");
+            }
+            (character.mesh.clone(), upload, None)
+        }
+    };
     let mut renderer = SkinnedRenderer::with_upload(
         ctx,
-        &SkinnedMesh::of(&scene.character),
+        &mesh,
         RendererOptions {
             width: panel_width,
             height: extent.height,
@@ -308,22 +365,26 @@ fn create_renderer(
             shadows: frame.shadows,
         },
         UploadOptions {
-            upload: frame.upload,
+            upload,
             skinning: frame.skinning,
             compare: frame.compare.as_ref().map(|(skinning, _)| *skinning),
             timestamps: ctx.info().timestamp_valid_bits > 0,
             ..UploadOptions::default()
         },
     )?;
-    renderer.enable_overlay(
-        frame.overlay,
-        skeleton_vertex_capacity(scene.character.rig.len()),
-    )?;
-    let framing = Framing::new(
-        &scene.character,
-        panel_width,
-        extent.height,
-        scene.camera.mode,
-    );
+    let size = (panel_width, extent.height);
+    let framing = match &scene.subject {
+        Subject::Rig(character) => {
+            SubjectFraming::Rig(Framing::new(character, size.0, size.1, scene.camera.mode))
+        }
+        Subject::Gltf(character) => SubjectFraming::Gltf {
+            framing: GltfFraming::new(character, size, scene.camera.mode),
+            pose: character.asset.new_pose(),
+            wide: vec![DMat4::IDENTITY; character.figure.palette.len()],
+        },
+    };
+    if let Some(joints) = overlay_joints {
+        renderer.enable_overlay(frame.overlay, skeleton_vertex_capacity(joints))?;
+    }
     Ok((renderer, framing))
 }

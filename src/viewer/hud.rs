@@ -10,7 +10,7 @@ use crate::render::hud::{BACKING_COLOR, HudLayout, scale_for};
 
 use super::controls::CONTROLS;
 use super::gfx::Gfx;
-use super::state::Scene;
+use super::state::{Scene, Subject};
 use super::stats::{RunStats, Summary};
 
 /// How often the HUD's timings change, so that they can be read.
@@ -79,20 +79,40 @@ impl Hud {
     /// The AMC frame and time, the timings, the upload path, skinning, present mode and camera.
     fn status_lines(&self, scene: &Scene, gfx: &Gfx) -> Vec<String> {
         let frame = scene.playback.frame();
-        let timing = &scene.character.timing;
-        // Output frame `frame` samples the capture at index `frame * step` (docs/math.md): the
-        // HUD names the AMC frame nearest to it, as numbered in the file.
-        let index = (frame as f64 * timing.step()).round() as usize;
-        let numbers = scene.character.motion.frame_numbers();
-        let amc = numbers
-            .get(index.min(numbers.len().saturating_sub(1)))
-            .copied()
-            .unwrap_or(index as u64);
+        let where_ = match &scene.subject {
+            Subject::Rig(character) => {
+                let timing = &character.timing;
+                // Output frame `frame` samples the capture at index `frame * step`
+                // (docs/math.md): the HUD names the AMC frame nearest to it, as numbered in the
+                // file.
+                let index = (frame as f64 * timing.step()).round() as usize;
+                let numbers = character.motion.frame_numbers();
+                let amc = numbers
+                    .get(index.min(numbers.len().saturating_sub(1)))
+                    .copied()
+                    .unwrap_or(index as u64);
+                format!(
+                    "AMC frame {amc} ({:.2} s)",
+                    frame as f64 / timing.fps.max(1e-9)
+                )
+            }
+            Subject::Gltf(character) => {
+                let clip = character
+                    .clip
+                    .map_or("rest pose", |c| character.asset.clips[c].name.as_str());
+                let start = character
+                    .clip
+                    .map_or(0.0, |c| character.asset.clips[c].start);
+                format!(
+                    "{clip} frame {frame} ({:.2} s)",
+                    character.frame_time(frame) - start
+                )
+            }
+        };
         let s = &self.shown;
         let mut lines = vec![
             format!(
-                "AMC frame {amc} ({:.2} s){}  x{}",
-                frame as f64 / timing.fps.max(1e-9),
+                "{where_}{}  x{}",
                 if scene.playback.paused {
                     "  paused"
                 } else {

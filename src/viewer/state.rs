@@ -10,25 +10,59 @@ use crate::gpu::palette::UploadStrategy;
 use crate::render::animation::FrameLook;
 use crate::render::camera::Camera;
 use crate::render::framing::CameraMode;
+use crate::render::gltf_character::GltfCharacter;
 use crate::render::overlay::Overlay;
 use crate::render::upload::{Skinning, UploadPath};
 use crate::render::views::{View, view_legend};
 
+/// What the window plays: a rigged character (OBJ, rig, weights and a capture, or the demo),
+/// or a glTF character with its own clip (`view --gltf`, docs/gltf.md, "Import").
+pub enum Subject {
+    Rig(Box<Character>),
+    Gltf(Box<GltfCharacter>),
+}
+
+impl Subject {
+    /// Output frames of the clip (the selected ones).
+    pub fn frame_count(&self) -> usize {
+        match self {
+            Subject::Rig(c) => c.frame_count(),
+            Subject::Gltf(g) => g.frame_count(),
+        }
+    }
+
+    /// Output frames per second.
+    pub fn fps(&self) -> f64 {
+        match self {
+            Subject::Rig(c) => c.timing.fps,
+            Subject::Gltf(g) => g.fps,
+        }
+    }
+
+    /// The rigged character, which the weight views, the skeleton overlay and DQS need.
+    pub fn rig(&self) -> Option<&Character> {
+        match self {
+            Subject::Rig(c) => Some(c),
+            Subject::Gltf(_) => None,
+        }
+    }
+}
+
 /// The character and the user's state over it: everything a frame is drawn from, apart from the
 /// GPU objects.
 pub struct Scene {
-    pub character: Character,
+    pub subject: Subject,
     pub look: Look,
     pub playback: Playback,
     pub camera: CameraOffset,
 }
 
 impl Scene {
-    pub fn new(character: Character, look: Look, camera: CameraMode) -> Scene {
+    pub fn new(subject: Subject, look: Look, camera: CameraMode) -> Scene {
         Scene {
-            playback: Playback::new(character.frame_count()),
+            playback: Playback::new(subject.frame_count()),
             camera: CameraOffset::new(camera),
-            character,
+            subject,
             look,
         }
     }
@@ -44,13 +78,10 @@ pub struct Look {
 }
 
 impl Look {
-    pub fn new(view: View, frame: FrameLook, character: &Character) -> Look {
+    pub fn new(view: View, frame: FrameLook, subject: &Subject) -> Look {
         let bone = match &view {
             View::Weights(bone) => bone.clone(),
-            _ => weighted_bones(character)
-                .first()
-                .cloned()
-                .unwrap_or_default(),
+            _ => weighted_bones(subject).first().cloned().unwrap_or_default(),
         };
         Look { view, bone, frame }
     }
@@ -67,8 +98,8 @@ impl Look {
     }
 
     /// `B`: the next bone that has weights; the weights view follows it.
-    pub fn next_bone(&mut self, character: &Character) {
-        let bones = weighted_bones(character);
+    pub fn next_bone(&mut self, subject: &Subject) {
+        let bones = weighted_bones(subject);
         if bones.is_empty() {
             return;
         }
@@ -153,8 +184,12 @@ impl Look {
     }
 }
 
-/// The bones with a weight column, by ASF name, in bonedata order.
-fn weighted_bones(character: &Character) -> Vec<String> {
+/// The bones with a weight column, by ASF name, in bonedata order (none for a glTF character,
+/// which has no weight views).
+fn weighted_bones(subject: &Subject) -> Vec<String> {
+    let Some(character) = subject.rig() else {
+        return Vec::new();
+    };
     let bones = &character.rig.skeleton().bones;
     character
         .rig

@@ -13,7 +13,6 @@ use winit::event_loop::{ActiveEventLoop, EventLoop};
 use winit::keyboard::Key;
 use winit::window::{Window, WindowId};
 
-use crate::character::Character;
 use crate::gpu::readback::Readback;
 use crate::gpu::swapchain::PresentMode;
 use crate::gpu::{ContextOptions, ValidationCounter};
@@ -25,7 +24,7 @@ use super::gfx::{FrameInFlight, Gfx, Outdated};
 use super::hud::Hud;
 use super::input::Mouse;
 use super::screenshots::{Screenshots, Shot};
-use super::state::{Look, Scene};
+use super::state::{Look, Scene, Subject};
 use super::stats::RunStats;
 
 /// What `view` asks of the window loop.
@@ -70,7 +69,7 @@ pub struct ViewerSummary {
 /// Opens the window and runs until it is closed, `Esc` is pressed or `options.frames` frames
 /// are presented.
 pub fn run_viewer(
-    character: Character,
+    subject: Subject,
     look: Look,
     options: ViewerOptions,
 ) -> RenderResult<ViewerSummary> {
@@ -79,7 +78,7 @@ pub fn run_viewer(
             "cannot open the display ({e}); marionette view needs an X11 server (or XWayland)"
         ))
     })?;
-    let mut app = App::new(character, look, options);
+    let mut app = App::new(subject, look, options);
     let run = event_loop.run_app(&mut app);
     // The GPU objects go before the window they present to.
     let summary = app.finish();
@@ -105,13 +104,13 @@ struct App {
 }
 
 impl App {
-    fn new(character: Character, look: Look, mut options: ViewerOptions) -> App {
+    fn new(subject: Subject, look: Look, mut options: ViewerOptions) -> App {
         let shots = Screenshots::new(
             std::mem::take(&mut options.screenshots),
             options.screenshot_dir.clone(),
         );
         App {
-            scene: Scene::new(character, look, options.camera),
+            scene: Scene::new(subject, look, options.camera),
             hud: Hud::new(options.hud),
             options,
             gfx: None,
@@ -189,7 +188,7 @@ impl App {
         // Test runs step one output frame per presented frame; otherwise the clock leads.
         let frames = match self.options.frames {
             Some(_) => 1.0,
-            None => elapsed * self.scene.character.timing.fps,
+            None => elapsed * self.scene.subject.fps(),
         };
         self.scene.playback.advance(frames);
         Ok(())
@@ -231,6 +230,19 @@ impl App {
     fn act(&mut self, event_loop: &ActiveEventLoop, action: Action) {
         let mut rebuild = false;
         let scene = &mut self.scene;
+        let needs_rig = matches!(
+            action,
+            Action::CycleOverlay
+                | Action::CycleView
+                | Action::NextBone
+                | Action::ToggleSkinning
+                | Action::ToggleCompare
+        );
+        if needs_rig && scene.subject.rig().is_none() {
+            // A glTF character has no weight views, skeleton overlay or DQS yet (docs/gltf.md).
+            println!("key {action:?}: a glTF character is drawn shaded with LBS only");
+            return;
+        }
         match action {
             Action::Quit => event_loop.exit(),
             Action::PlayPause => scene.playback.paused = !scene.playback.paused,
@@ -255,7 +267,7 @@ impl App {
                 rebuild = true;
             }
             Action::NextBone => {
-                scene.look.next_bone(&scene.character);
+                scene.look.next_bone(&scene.subject);
                 rebuild = true;
             }
             Action::ToggleSkinning => {

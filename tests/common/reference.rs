@@ -212,3 +212,24 @@ fn write_failure(name: &str, kind: &str, image: &RgbaImage) -> PathBuf {
 pub fn driver_string(info: &marionette::gpu::DeviceInfo) -> String {
     format!("{}: {}", info.driver_name, info.driver_info)
 }
+
+/// The pixels of `a` and `b` (of one size) that differ by more than `channel` in some channel.
+pub fn pixels_beyond(a: &RgbaImage, b: &RgbaImage, channel: u8) -> usize {
+    assert_eq!(a.dimensions(), b.dimensions(), "images of different sizes");
+    a.pixels()
+        .zip(b.pixels())
+        .filter(|(x, y)| {
+            x.0.iter()
+                .zip(y.0.iter())
+                .any(|(p, q)| p.abs_diff(*q) > channel)
+        })
+        .count()
+}
+
+/// Whether `a` and `b` agree within `tolerance` (at most `pixel_budget` of the pixels beyond
+/// `channel`); the count beyond, for the message.
+pub fn within_tolerance(a: &RgbaImage, b: &RgbaImage, tolerance: Tolerance) -> (bool, usize) {
+    let beyond = pixels_beyond(a, b, tolerance.channel);
+    let total = f64::from(a.width()) * f64::from(a.height());
+    (beyond as f64 <= tolerance.pixel_budget * total, beyond)
+}
