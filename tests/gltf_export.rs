@@ -736,3 +736,95 @@ fn blender_imports_the_bones_the_frames_and_the_posed_mesh() {
         eprintln!("{name}: {line}");
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Round trip through `render --gltf` (issue 23, "Round trip")
+
+/// The demo's frames as `demo` renders them, and the frames of its exported `demo.glb` read back
+/// as a glTF character, both drawn under the demo's camera, ground and light: they agree within
+/// the reference tolerance. The file carries marionette's clay albedo as its material (without
+/// it a reader draws glTF's default white), and its 30 fps keys are the demo's output frames.
+///
+/// The framing is shared on purpose: `render --gltf` frames a glTF file on what the file holds,
+/// its lowest skinned point as the floor and the skin's box for the ground's extent, while
+/// `demo` puts the ground at the capture's floor (y = 0 of the AMC, mapped) sized on the joints'
+/// box, bone ends included; neither is in a glTF file (docs/gltf.md, "Round trip").
+#[test]
+fn the_demo_glb_read_back_draws_the_demo_s_frames() {
+    use image::RgbaImage;
+    use marionette::gpu::Validation;
+    use marionette::render::animation::{
+        AnimationOptions, FrameLook, FrameSelection, play_frames, render_animation, renderer_for,
+    };
+    use marionette::render::framing::{CameraMode, Framing};
+    use marionette::render::gltf_character::GltfCharacter;
+    use std::sync::atomic::AtomicBool;
+
+    let dir = scratch("render_round_trip");
+    let character = demo_character();
+    let glb = dir.join("demo.glb");
+    marionette::export::write_gltf(&character, &glb).expect("demo.glb is written");
+    let gltf = GltfCharacter::load(&glb, None, character.timing.fps).expect("demo.glb loads");
+    let frames = character.frame_count();
+    assert_eq!(gltf.clip_frames(), frames, "one key per output frame");
+    let (width, height) = (256, 256);
+    let options = AnimationOptions {
+        width,
+        height,
+        camera: CameraMode::Fixed,
+        frames: FrameSelection::Output,
+        progress: false,
+        look: FrameLook {
+            shadows: true,
+            ..FrameLook::default()
+        },
+    };
+    let (demo, read_back) =
+        common::gpu::with_validated_context(Validation::On, "demo.glb round trip", |ctx| {
+            let interrupt = AtomicBool::new(false);
+            let mut demo: Vec<RgbaImage> = Vec::new();
+            render_animation(ctx, &character, &options, &mut demo, &interrupt).expect("demo");
+            let framing = Framing::new(&character, width, height, options.camera);
+            let renderer = renderer_for(ctx, &gltf.mesh, &options).expect("renderer");
+            let mut animator = character.animator();
+            let mut pose = gltf.asset.new_pose();
+            let mut palette = vec![glam::Mat4::IDENTITY; gltf.figure.palette.len()];
+            let mut read_back: Vec<RgbaImage> = Vec::new();
+            play_frames(
+                renderer,
+                frames,
+                &options,
+                &mut read_back,
+                &interrupt,
+                |i, input| {
+                    gltf.palette_f32_at(gltf.frame_time(i), &mut pose, &mut palette);
+                    input.palette.copy_from_slice(&palette);
+                    // The demo's camera, ground and light at the same output frame.
+                    animator.pose(i);
+                    let root = animator.root_position();
+                    input.view_proj = framing.camera_for(root).view_proj(framing.aspect());
+                    input.ground = framing.ground_for(root);
+                    input.light = framing.light.view(animator.current_pose().joints());
+                    Ok(())
+                },
+            )
+            .expect("demo.glb frames");
+            (demo, read_back)
+        });
+    let tolerance = common::reference::Tolerance::default();
+    // The first, the last and three between.
+    for frame in [0, frames / 4, frames / 2, 3 * frames / 4, frames - 1] {
+        let (within, beyond) =
+            common::reference::within_tolerance(&demo[frame], &read_back[frame], tolerance);
+        common::note(&format!(
+            "demo.glb round trip, frame {frame} of {frames}: {beyond} of {} pixels beyond {}/255",
+            width * height,
+            tolerance.channel
+        ));
+        assert!(
+            within,
+            "frame {frame}: {beyond} pixels differ by more than {}/255 from demo's",
+            tolerance.channel
+        );
+    }
+}

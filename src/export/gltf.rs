@@ -11,6 +11,7 @@ use json::validation::Checked::Valid;
 use json::validation::USize64;
 
 use crate::character::Character;
+use crate::render::scene::BASE_COLOR;
 use crate::skin::Influences;
 
 use super::error::{ExportError, ExportResult};
@@ -321,6 +322,10 @@ impl Document {
             None,
         );
 
+        // marionette shades an OBJ character in its clay albedo; the material carries it, so a
+        // reader (and `render --gltf`) shows the colour `render` draws instead of its default
+        // white.
+        let material = self.material("marionette clay", BASE_COLOR.extend(1.0).to_array());
         let attributes = [
             (Semantic::Positions, position),
             (Semantic::Normals, normal),
@@ -339,11 +344,26 @@ impl Document {
                 extensions: None,
                 extras: Default::default(),
                 indices: Some(indices),
-                material: None,
+                material: Some(material),
                 mode: Valid(json::mesh::Mode::Triangles),
                 targets: None,
             }],
             weights: None,
+        })
+    }
+
+    /// A matte material of base colour `rgba` (linear): not metallic, fully rough, the diffuse
+    /// surface marionette shades.
+    pub(super) fn material(&mut self, name: &str, rgba: [f32; 4]) -> json::Index<json::Material> {
+        self.root.push(json::Material {
+            name: Some(name.to_string()),
+            pbr_metallic_roughness: json::material::PbrMetallicRoughness {
+                base_color_factor: json::material::PbrBaseColorFactor(rgba),
+                metallic_factor: json::material::StrengthFactor(0.0),
+                roughness_factor: json::material::StrengthFactor(1.0),
+                ..Default::default()
+            },
+            ..Default::default()
         })
     }
 

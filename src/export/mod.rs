@@ -8,7 +8,7 @@
 //! - [`error`]: what can go wrong writing one.
 //!
 //! It reads a [`crate::character::Character`] and writes through [`crate::files`]; it never
-//! touches the GPU or `render`.
+//! touches the GPU, and takes only the clay albedo constant from `render::scene`.
 
 pub mod error;
 pub mod glb;
