@@ -768,16 +768,18 @@ fn the_demo_glb_read_back_draws_the_demo_s_frames() {
     let frames = character.frame_count();
     assert_eq!(gltf.clip_frames(), frames, "one key per output frame");
     let (width, height) = (256, 256);
+    // The demo's look: every output frame, the fixed camera, shadows on.
+    let look = FrameLook {
+        shadows: true,
+        ..FrameLook::default()
+    };
     let options = AnimationOptions {
         width,
         height,
         camera: CameraMode::Fixed,
         frames: FrameSelection::Output,
         progress: false,
-        look: FrameLook {
-            shadows: true,
-            ..FrameLook::default()
-        },
+        look,
     };
     let (demo, read_back) =
         common::gpu::with_validated_context(Validation::On, "demo.glb round trip", |ctx| {
