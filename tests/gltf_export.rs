@@ -100,6 +100,10 @@ struct Report {
     infos: u64,
     hints: u64,
     codes: Vec<(String, u64)>,
+    /// The validator's own counts over the scene's draw calls (`info.totalVertexCount`,
+    /// `info.totalTriangleCount`).
+    vertices: u64,
+    triangles: u64,
 }
 
 /// Runs `tests/gltf/validate.mjs` (the npm package pinned in tests/gltf/package.json) on `path`.
@@ -140,6 +144,8 @@ fn validate(path: &Path) -> Report {
         infos: count("numInfos"),
         hints: count("numHints"),
         codes,
+        vertices: json["info"]["totalVertexCount"].as_u64().unwrap_or(0),
+        triangles: json["info"]["totalTriangleCount"].as_u64().unwrap_or(0),
     };
     eprintln!(
         "validator on {}: {} errors, {} warnings, {} infos, {} hints",
@@ -828,5 +834,115 @@ fn the_demo_glb_read_back_draws_the_demo_s_frames() {
             "frame {frame}: {beyond} pixels differ by more than {}/255 from demo's",
             tolerance.channel
         );
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Re-export of a glTF character (issue 23, "Every command")
+
+/// The CPU skin (every influence, f64) of `file`'s clip `clip` at `times` seconds into it.
+fn gltf_skin(file: &Path, clip: usize, times: &[f64]) -> Vec<Vec<DVec3>> {
+    use marionette::formats::gltf::{Figure, GltfAsset};
+    let asset = GltfAsset::load(file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+    let figure = Figure::from_asset(&asset);
+    let start = asset.clips[clip].start;
+    let mut pose = asset.new_pose();
+    let mut palette = vec![DMat4::IDENTITY; figure.palette.len()];
+    times
+        .iter()
+        .map(|&t| {
+            asset.pose_at(Some(clip), start + t, &mut pose);
+            figure.palette(&pose, &mut palette);
+            figure.skin_cpu(&palette)
+        })
+        .collect()
+}
+
+/// `export-gltf --gltf` on CesiumMan (as `.glb`) and RobotExpressive's `Dance` (as `.gltf` +
+/// `.bin`): the validator reports 0 errors and 0 warnings, and the file read back skins, vertex
+/// for vertex, to the input's positions at five times of the clip within 1e-5 of the posed
+/// bounding box's diagonal (the file stores f32, the reading is f64).
+#[test]
+fn export_gltf_re_exports_a_gltf_character_that_skins_as_the_input() {
+    let data = require_shared_data!();
+    let dir = scratch("re_export");
+    let cases = [
+        ("CesiumMan_with_light.glb", "0", "cesium.glb", 2.0),
+        ("RobotExpressive.glb", "Dance", "robot dance.gltf", 3.333),
+    ];
+    for (input, animation, output, length) in cases {
+        let input = data.join("gltf").join(input);
+        let out = dir.join(output);
+        let printed = run_ok(
+            marionette()
+                .arg("export-gltf")
+                .arg("--gltf")
+                .arg(&input)
+                .args(["--animation", animation, "--out"])
+                .arg(&out),
+        );
+        eprintln!("{}", String::from_utf8_lossy(&printed.stdout).trim());
+        let written = validate(&out);
+        assert_clean(&written, output);
+        // The validator counts the same vertices and triangles in both files.
+        let read = validate(&input);
+        assert_eq!(
+            (written.vertices, written.triangles),
+            (read.vertices, read.triangles),
+            "{output}: vertices and triangles against the input's"
+        );
+        let input_clip = marionette::formats::gltf::GltfAsset::load(&input)
+            .expect("the input loads")
+            .clip_index(animation)
+            .expect("the clip");
+        let times: Vec<f64> = [0.0, 0.2, 0.45, 0.7, 1.0].map(|f| f * length).to_vec();
+        let expected = gltf_skin(&input, input_clip, &times);
+        // The output holds the one clip written.
+        let actual = gltf_skin(&out, 0, &times);
+        for ((t, want), got) in times.iter().zip(&expected).zip(&actual) {
+            assert_eq!(want.len(), got.len(), "{output}: vertex count");
+            let diag = diagonal(want);
+            let worst = want
+                .iter()
+                .zip(got)
+                .map(|(a, b)| (*a - *b).length())
+                .fold(0.0, f64::max);
+            common::note(&format!(
+                "{output} at {t:.3} s: largest vertex error {worst:.2e} ({:.2e} of the diagonal {diag:.3})",
+                worst / diag
+            ));
+            assert!(
+                worst <= 1e-5 * diag,
+                "{output} at {t} s: {worst} > 1e-5 of {diag}"
+            );
+        }
+    }
+}
+
+/// `export-gltf --gltf` copies the clip's keys, so `--frames` is refused, and an unknown clip
+/// is an error naming it; neither writes a file.
+#[test]
+fn export_gltf_from_gltf_refuses_frames_and_an_unknown_clip() {
+    let data = require_shared_data!();
+    let dir = scratch("re_export_refusals");
+    let input = data.join("gltf/CesiumMan_with_light.glb");
+    let out = dir.join("x.glb");
+    for (args, expected) in [
+        (["--frames", "0..3"], "--frames"),
+        (["--animation", "NoSuchClip"], "NoSuchClip"),
+    ] {
+        let output = marionette()
+            .arg("export-gltf")
+            .arg("--gltf")
+            .arg(&input)
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .expect("marionette runs");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
     }
 }

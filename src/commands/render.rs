@@ -9,6 +9,7 @@ use anyhow::Context as _;
 
 use marionette::character::Character;
 use marionette::files::is_same_file;
+use marionette::formats::gltf::GltfAsset;
 use marionette::gpu::Context;
 use marionette::render::RenderError;
 use marionette::render::animation::{
@@ -189,29 +190,41 @@ fn run_gltf(args: &Args, path: &Path, out: &Path) -> anyhow::Result<()> {
 
 /// The glTF character of `--gltf` with its clip (`--animation`) at `--fps`, `--frames A..B` in
 /// output frames; the file's warnings and notes, and the influences the GPU drops, on stderr.
-/// `render`, `view` and `export-gltf` read it this way.
+/// `render` and `view` read it this way.
 pub fn load_gltf(
     path: &Path,
     gltf: &GltfArgs,
     motion: &MotionArgs,
 ) -> anyhow::Result<GltfCharacter> {
     let mut character = GltfCharacter::load(path, gltf.animation.as_deref(), motion.fps)?;
-    for warning in &character.asset.warnings {
-        eprintln!("warning: {warning}");
-    }
-    for note in &character.asset.notes {
-        eprintln!("note: {note}");
-    }
+    report_gltf(&character);
     if let Some(range) = motion.frames {
         character.select_frames(range.start, range.end)?;
     }
+    Ok(character)
+}
+
+/// On stderr: the file's warnings and notes, and the influences the GPU drops (`bench` reads
+/// its glTF mesh with these reports too).
+pub fn report_gltf(character: &GltfCharacter) {
+    report_asset(&character.asset);
     if character.truncated_vertices > 0 {
         eprintln!(
             "note: {} vertices have more than 4 influences; the GPU blends their largest 4, renormalised",
             character.truncated_vertices
         );
     }
-    Ok(character)
+}
+
+/// The file's warnings and notes on stderr (`export-gltf --gltf` reads the file without the GPU
+/// mesh, so without the truncation note).
+pub fn report_asset(asset: &GltfAsset) {
+    for warning in &asset.warnings {
+        eprintln!("warning: {warning}");
+    }
+    for note in &asset.notes {
+        eprintln!("note: {note}");
+    }
 }
 
 /// The GPU half shared by `render` and `demo`: context, frames (PNGs in `out`, and the GIF at

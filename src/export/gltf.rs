@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use glam::{DQuat, DVec3};
+use glam::{DMat4, DQuat, DVec3};
 use gltf_json as json;
 use json::validation::Checked::Valid;
 use json::validation::USize64;
@@ -67,6 +67,15 @@ pub struct GltfAsset {
 /// Writes `character` to `path` as `.glb`, or as `.gltf` plus `.bin` (docs/gltf.md); every
 /// file atomically, the `.bin` before the `.gltf` that names it.
 pub fn write_gltf(character: &Character, path: &Path) -> ExportResult<GltfSummary> {
+    write_asset(path, |uri| Ok(build_asset(character, uri)))
+}
+
+/// Writes the asset `build` makes (given the `.bin`'s URI for a `.gltf`, `None` for a `.glb`)
+/// to `path`, as [`write_gltf`] does.
+pub(super) fn write_asset(
+    path: &Path,
+    build: impl FnOnce(Option<String>) -> ExportResult<GltfAsset>,
+) -> ExportResult<GltfSummary> {
     let format = GltfFormat::of(path)?;
     let encode = |message: String| ExportError::Encode {
         path: path.to_path_buf(),
@@ -74,7 +83,7 @@ pub fn write_gltf(character: &Character, path: &Path) -> ExportResult<GltfSummar
     };
     match format {
         GltfFormat::Binary => {
-            let mut asset = build_asset(character, None);
+            let mut asset = build(None)?;
             let json = asset.root.to_vec().map_err(|e| encode(e.to_string()))?;
             let bytes = glb_bytes(&json, &asset.buffer).ok_or_else(|| {
                 encode("the asset is larger than the 4 GiB a .glb can hold; write .gltf".into())
@@ -89,7 +98,7 @@ pub fn write_gltf(character: &Character, path: &Path) -> ExportResult<GltfSummar
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default();
-            let mut asset = build_asset(character, Some(uri_escape(&bin_name)));
+            let mut asset = build(Some(uri_escape(&bin_name)))?;
             let json = asset
                 .root
                 .to_vec_pretty()
@@ -131,64 +140,21 @@ pub fn build_asset(character: &Character, buffer_uri: Option<String>) -> GltfAss
     }
 
     let mesh = doc.mesh(character, joints.len());
-    let inverse_bind: Vec<f32> = joints
-        .inverse_bind
-        .iter()
-        .flat_map(|m| m.as_mat4().to_cols_array())
-        .collect();
-    let ibm_view = doc.view(&f32_bytes(&inverse_bind), None);
-    let ibm = doc.accessor(
-        ibm_view,
-        joints.len(),
-        json::accessor::ComponentType::F32,
-        json::accessor::Type::Mat4,
-        None,
+    let root = json::Index::new(0);
+    let skin = doc.skin(
+        "rig",
+        &joints.inverse_bind,
+        (0..joints.len() as u32).map(json::Index::new).collect(),
+        root,
     );
-    let skin = doc.root.push(json::Skin {
-        extensions: None,
-        extras: Default::default(),
-        inverse_bind_matrices: Some(ibm),
-        joints: (0..joints.len() as u32).map(json::Index::new).collect(),
-        name: Some("rig".to_string()),
-        skeleton: Some(json::Index::new(0)),
-    });
-    let mesh_node = doc.root.push(json::Node {
-        name: Some(mesh_name(character)),
-        mesh: Some(mesh),
-        skin: Some(skin),
-        ..Default::default()
-    });
-    // The mesh node is a scene root with no transform of its own: glTF ignores a skinned
-    // mesh node's transform, so leaving it out keeps every reader in agreement.
-    let scene = doc.root.push(json::Scene {
-        extensions: None,
-        extras: Default::default(),
-        name: Some("marionette".to_string()),
-        nodes: vec![json::Index::new(0), mesh_node],
-    });
-    doc.root.scene = Some(scene);
+    doc.skinned_scene(mesh_name(character), mesh, skin, root);
 
     let keyframes = doc.animation(character, &joints);
 
     let triangles = character.obj.indices.len() / 3;
     let vertices = character.obj.vertices.len();
     let duration = (keyframes.max(1) - 1) as f64 / character.timing.fps;
-    let Document { mut root, buffer } = doc;
-    root.asset = json::Asset {
-        copyright: None,
-        extensions: None,
-        extras: Default::default(),
-        generator: Some(format!("marionette {}", env!("CARGO_PKG_VERSION"))),
-        min_version: None,
-        version: "2.0".to_string(),
-    };
-    root.buffers.push(json::Buffer {
-        byte_length: USize64(buffer.len() as u64),
-        name: None,
-        uri: buffer_uri,
-        extensions: None,
-        extras: Default::default(),
-    });
+    let (root, buffer) = doc.finish(buffer_uri);
     GltfAsset {
         root,
         buffer,
@@ -205,15 +171,92 @@ pub fn build_asset(character: &Character, buffer_uri: Option<String>) -> GltfAss
 
 /// The document being built and its one buffer.
 #[derive(Default)]
-struct Document {
-    root: json::Root,
-    buffer: Vec<u8>,
+pub(super) struct Document {
+    pub(super) root: json::Root,
+    pub(super) buffer: Vec<u8>,
 }
 
 impl Document {
+    /// The finished document, naming marionette as its generator, and its buffer (`uri`: the
+    /// `.bin` of a `.gltf`, `None` for a `.glb`'s binary chunk).
+    pub(super) fn finish(self, uri: Option<String>) -> (json::Root, Vec<u8>) {
+        let Document { mut root, buffer } = self;
+        root.asset = json::Asset {
+            copyright: None,
+            extensions: None,
+            extras: Default::default(),
+            generator: Some(format!("marionette {}", env!("CARGO_PKG_VERSION"))),
+            min_version: None,
+            version: "2.0".to_string(),
+        };
+        root.buffers.push(json::Buffer {
+            byte_length: USize64(buffer.len() as u64),
+            name: None,
+            uri,
+            extensions: None,
+            extras: Default::default(),
+        });
+        (root, buffer)
+    }
+
+    /// A skin over `joints`, joint k bound by `inverse_bind[k]`, with `skeleton` as its root.
+    pub(super) fn skin(
+        &mut self,
+        name: &str,
+        inverse_bind: &[DMat4],
+        joints: Vec<json::Index<json::Node>>,
+        skeleton: json::Index<json::Node>,
+    ) -> json::Index<json::Skin> {
+        let matrices: Vec<f32> = inverse_bind
+            .iter()
+            .flat_map(|m| m.as_mat4().to_cols_array())
+            .collect();
+        let view = self.view(&f32_bytes(&matrices), None);
+        let ibm = self.accessor(
+            view,
+            inverse_bind.len(),
+            json::accessor::ComponentType::F32,
+            json::accessor::Type::Mat4,
+            None,
+        );
+        self.root.push(json::Skin {
+            extensions: None,
+            extras: Default::default(),
+            inverse_bind_matrices: Some(ibm),
+            joints,
+            name: Some(name.to_string()),
+            skeleton: Some(skeleton),
+        })
+    }
+
+    /// The node `name` drawing `mesh` with `skin`, and the default scene of `skeleton` and it.
+    /// The mesh node is a scene root with no transform of its own: glTF ignores a skinned mesh
+    /// node's transform, so leaving it out keeps every reader in agreement.
+    pub(super) fn skinned_scene(
+        &mut self,
+        name: String,
+        mesh: json::Index<json::Mesh>,
+        skin: json::Index<json::Skin>,
+        skeleton: json::Index<json::Node>,
+    ) {
+        let mesh_node = self.root.push(json::Node {
+            name: Some(name),
+            mesh: Some(mesh),
+            skin: Some(skin),
+            ..Default::default()
+        });
+        let scene = self.root.push(json::Scene {
+            extensions: None,
+            extras: Default::default(),
+            name: Some("marionette".to_string()),
+            nodes: vec![skeleton, mesh_node],
+        });
+        self.root.scene = Some(scene);
+    }
+
     /// Appends `bytes` as a buffer view starting on a 4-byte boundary (every component type's
     /// alignment, glTF 2.0 §3.6.2.4).
-    fn view(
+    pub(super) fn view(
         &mut self,
         bytes: &[u8],
         target: Option<json::buffer::Target>,
@@ -234,7 +277,7 @@ impl Document {
     }
 
     /// An accessor over a whole, tightly packed view; `bounds` are its min and max.
-    fn accessor(
+    pub(super) fn accessor(
         &mut self,
         view: json::Index<json::buffer::View>,
         count: usize,
@@ -263,7 +306,7 @@ impl Document {
     }
 
     /// A float accessor of `width`-component elements, with min and max when `bounded`.
-    fn floats(
+    pub(super) fn floats(
         &mut self,
         values: &[f32],
         width: usize,
@@ -401,29 +444,11 @@ impl Document {
         }
 
         let input = self.floats(&times, 1, Type::Scalar, None, true);
-        let mut samplers = Vec::with_capacity(n + 1);
-        let mut channels = Vec::with_capacity(n + 1);
+        let mut clip = ClipJson::default();
         let mut channel = |doc: &mut Document, node: usize, property, values: &[f32], type_| {
             let width = if property == Property::Rotation { 4 } else { 3 };
             let output = doc.floats(values, width, type_, None, false);
-            channels.push(json::animation::Channel {
-                sampler: json::Index::new(samplers.len() as u32),
-                target: json::animation::Target {
-                    extensions: None,
-                    extras: Default::default(),
-                    node: json::Index::new(node as u32),
-                    path: Valid(property),
-                },
-                extensions: None,
-                extras: Default::default(),
-            });
-            samplers.push(json::animation::Sampler {
-                extensions: None,
-                extras: Default::default(),
-                input,
-                interpolation: Valid(Interpolation::Linear),
-                output,
-            });
+            clip.channel(node, property, input, output, Interpolation::Linear);
         };
         channel(
             self,
@@ -435,14 +460,57 @@ impl Document {
         for (k, values) in rotations.iter().enumerate() {
             channel(self, k, Property::Rotation, values, Type::Vec4);
         }
-        self.root.push(json::Animation {
+        clip.finish(self, clip_name(character));
+        frames
+    }
+}
+
+/// An animation's channels as they are written, each with its own sampler.
+#[derive(Default)]
+pub(super) struct ClipJson {
+    channels: Vec<json::animation::Channel>,
+    samplers: Vec<json::animation::Sampler>,
+}
+
+impl ClipJson {
+    /// A channel setting `node`'s `path` from the keys `input` (times) and `output` (values).
+    pub(super) fn channel(
+        &mut self,
+        node: usize,
+        path: json::animation::Property,
+        input: json::Index<json::Accessor>,
+        output: json::Index<json::Accessor>,
+        interpolation: json::animation::Interpolation,
+    ) {
+        self.channels.push(json::animation::Channel {
+            sampler: json::Index::new(self.samplers.len() as u32),
+            target: json::animation::Target {
+                extensions: None,
+                extras: Default::default(),
+                node: json::Index::new(node as u32),
+                path: Valid(path),
+            },
             extensions: None,
             extras: Default::default(),
-            channels,
-            name: Some(clip_name(character)),
-            samplers,
         });
-        frames
+        self.samplers.push(json::animation::Sampler {
+            extensions: None,
+            extras: Default::default(),
+            input,
+            interpolation: Valid(interpolation),
+            output,
+        });
+    }
+
+    /// The animation `name` of these channels, added to `doc`.
+    pub(super) fn finish(self, doc: &mut Document, name: String) {
+        doc.root.push(json::Animation {
+            extensions: None,
+            extras: Default::default(),
+            channels: self.channels,
+            name: Some(name),
+            samplers: self.samplers,
+        });
     }
 }
 
@@ -456,7 +524,7 @@ fn clip_name(character: &Character) -> String {
     stem(&character.motion.path, "clip")
 }
 
-fn stem(path: &Path, fallback: &str) -> String {
+pub(super) fn stem(path: &Path, fallback: &str) -> String {
     path.file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| fallback.to_string())
@@ -485,7 +553,7 @@ fn joint_indices(
 }
 
 /// Little-endian bytes of `values` (glTF buffers are little-endian, §3.6.2.1).
-fn f32_bytes(values: &[f32]) -> Vec<u8> {
+pub(super) fn f32_bytes(values: &[f32]) -> Vec<u8> {
     values.iter().flat_map(|v| v.to_le_bytes()).collect()
 }
 
@@ -507,12 +575,20 @@ fn component_bounds(values: &[f32], width: usize) -> (Vec<f32>, Vec<f32>) {
 /// as the GPU's f64 sum is (readers check it, glTF 2.0 §3.7.3.3).
 fn unit_sum_f32(weights: [f64; 4]) -> [f32; 4] {
     let mut w = weights.map(|x| x as f32);
-    let largest = (0..4)
+    put_rounding_in_largest(&mut w);
+    w
+}
+
+/// Replaces the largest of `w` by 1 minus the f32 sum of the others (the first of equal ones),
+/// so the f32 weights sum to 1 (`unit_sum_f32`, for any number of weights).
+pub(super) fn put_rounding_in_largest(w: &mut [f32]) {
+    let largest = (0..w.len())
         .max_by(|&a, &b| w[a].total_cmp(&w[b]).then(b.cmp(&a)))
         .unwrap_or(0);
-    let others: f32 = (0..4).filter(|&i| i != largest).map(|i| w[i]).sum();
-    w[largest] = 1.0 - others;
-    w
+    let others: f32 = (0..w.len()).filter(|&i| i != largest).map(|i| w[i]).sum();
+    if let Some(l) = w.get_mut(largest) {
+        *l = 1.0 - others;
+    }
 }
 
 /// `name` as a relative URI: unreserved characters as they are, every other byte
