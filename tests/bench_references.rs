@@ -9,6 +9,7 @@ use common::gpu::with_validated_context;
 use marionette::gpu::Validation;
 use marionette::gpu::command::EmptySubmission;
 use marionette::gpu::palette::UploadStrategy;
+use marionette::profiling::Characters;
 use marionette::profiling::crowd::{self, Crowd};
 use marionette::profiling::floor::EmptyPass;
 use marionette::profiling::measure::{self, CellSettings};
@@ -109,7 +110,7 @@ fn a_run_reports_both_references_for_every_cell() {
         ..Plan::quick()
     };
     let report = with_validated_context(Validation::On, "a run with both references", |ctx| {
-        marionette::profiling::run(ctx, &plan, Err("no character".into()), &mut |_| {})
+        marionette::profiling::run(ctx, &plan, &Characters::none("no character"), &mut |_| {})
             .expect("run")
     });
     assert!(report.floor.median > 0.0);

@@ -3,6 +3,7 @@
 //! `instanced`, `compute-skin`'s dispatch) are clean under synchronization validation with two
 //! frames in flight, with and without the shadow pass, `bench --quick` runs validation-clean and
 //! reports every strategy, `bench --passes 2` draws every pass (and `compute-skin` skins once),
+//! `bench` draws CesiumMan as its gltf mesh (and skips it, saying why, without the shared data),
 //! and `render --upload` changes nothing in the frames.
 
 mod common;
@@ -339,4 +340,114 @@ fn render_upload_changes_no_pixel() {
             assert!(a == b, "{upload}: {frame} differs from ubo-dynamic's");
         }
     }
+}
+
+#[test]
+fn bench_draws_cesium_man_as_a_character_of_the_matrix_under_synchronization_validation() {
+    let data = require_shared_data!();
+    let (report, stdout) = validated_bench(
+        "bench_gltf",
+        &[
+            "--data",
+            data.to_str().expect("a UTF-8 path"),
+            "--strategies",
+            "ubo-dynamic,instanced,compute-skin",
+            "--mesh",
+            "gltf",
+            "--bones",
+            "31",
+            "--instances",
+            "1,4",
+            "--frames",
+            "2",
+            "--warmup",
+            "1",
+            "--validate-sync",
+        ],
+    );
+    // CesiumMan by default: its skin's 19 joints (the issue) and one entry for each of its 3
+    // unskinned primitives (4 draw calls, the validator's info); 5709 vertices and 4678
+    // triangles, as the validator counts them.
+    let described = report["environment"]["gltf_mesh"]
+        .as_str()
+        .expect("the gltf mesh is described");
+    assert!(
+        described.starts_with(
+            "CesiumMan_with_light.glb: 22 palette entries, 5709 vertices, 4678 triangles"
+        ),
+        "{described}"
+    );
+    let cells = report["cells"].as_array().expect("cells");
+    assert_eq!(cells.len(), 3 * 2, "every strategy at 1 and 4 instances");
+    assert!(
+        cells
+            .iter()
+            .all(|c| c["mesh"] == "gltf" && c["bones"] == 31),
+        "{cells:?}"
+    );
+    // One figure per instance, as for sveta: a draw each, one for all with instancing, one
+    // dispatch and one draw for compute-skin.
+    let expected = [
+        ("ubo-dynamic", 4, 4, 0),
+        ("instanced", 4, 1, 0),
+        ("compute-skin", 4, 1, 1),
+    ];
+    assert_draw_counts(&report, &expected);
+    assert!(stdout.contains("gltf mesh: medians"), "{stdout}");
+    assert!(
+        stdout.contains("gltf mesh       CesiumMan_with_light.glb"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn bench_without_the_shared_data_skips_the_gltf_cells_and_says_so() {
+    let (report, _) = validated_bench(
+        "bench_gltf_absent",
+        &[
+            "--data",
+            "/nonexistent/shared-data",
+            "--mesh",
+            "gltf",
+            "--strategies",
+            "ubo-dynamic",
+            "--bones",
+            "31",
+            "--frames",
+            "1",
+            "--validate",
+        ],
+    );
+    assert_eq!(report["cells"].as_array().map(Vec::len), Some(0));
+    let skipped = report["skipped"].as_array().expect("skipped");
+    let reason = skipped
+        .iter()
+        .find(|s| s["mesh"] == "gltf")
+        .and_then(|s| s["reason"].as_str())
+        .unwrap_or_else(|| panic!("the gltf cells are skipped: {skipped:?}"));
+    assert!(
+        reason.ends_with(
+            "CesiumMan_with_light.glb not found, so the gltf (CesiumMan) cells are skipped"
+        ),
+        "{reason}"
+    );
+}
+
+#[test]
+fn bench_gltf_needs_the_gltf_mesh_in_the_plan() {
+    let output = marionette()
+        .args(["bench", "--mesh", "tiny", "--gltf", "x.glb"])
+        .output()
+        .expect("run bench");
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("--gltf x.glb"), "{stderr}");
+    assert!(stderr.contains("which --mesh leaves out"), "{stderr}");
+    let output = marionette()
+        .args(["bench", "--gltf", "/nonexistent/x.glb", "--mesh", "gltf"])
+        .output()
+        .expect("run bench");
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("/nonexistent/x.glb"), "{stderr}");
 }

@@ -10,11 +10,13 @@ use std::path::Path;
 use std::sync::{Mutex, PoisonError};
 use std::time::Instant;
 
-use glam::{Mat4, Vec3};
+use glam::{DMat4, Mat4, Vec3};
 
 use crate::character::{Animator, Character};
+use crate::formats::gltf::Pose;
 use crate::formats::obj::ObjMesh;
 use crate::render::first_scene::TORUS_OBJ;
+use crate::render::gltf_character::GltfCharacter;
 use crate::render::skinned::{SkinVertex, SkinnedMesh};
 use crate::skin::batch;
 
@@ -72,6 +74,16 @@ pub enum Motion<'a> {
         rig_bones: usize,
         padding: SyntheticRig,
     },
+    /// A glTF character's own skin over its clip (output frame `phase % frames` at its fps,
+    /// posed in f64 as `render --gltf` poses it), synthetic bones after its palette.
+    Gltf {
+        character: &'a GltfCharacter,
+        frames: usize,
+        pose: Pose,
+        /// The f64 palette before its conversion (one per thread, made once).
+        wide: Vec<DMat4>,
+        padding: SyntheticRig,
+    },
 }
 
 /// Where the instances of a crowd stand: `grid_offset(i, instances, spacing)`.
@@ -115,6 +127,21 @@ impl Motion<'_> {
                 place(own, offset);
                 (padding, pad)
             }
+            Motion::Gltf {
+                character,
+                frames,
+                pose,
+                wide,
+                padding,
+            } => {
+                let (own, pad) = palette.split_at_mut(wide.len());
+                character.palette_at(character.frame_time(phase % *frames), pose, wide);
+                for (out, m) in own.iter_mut().zip(wide.iter()) {
+                    *out = m.as_mat4();
+                }
+                place(own, offset);
+                (padding, pad)
+            }
         };
         match how {
             Evaluation::Fast => rig.palette_placed(phase, offset, synthetic),
@@ -142,14 +169,12 @@ pub struct Crowd<'a> {
 impl<'a> Crowd<'a> {
     /// A crowd of synthetic skeletons of `bones` bones.
     pub fn synthetic(bones: usize, spacing: f32, layout_instances: usize) -> Crowd<'static> {
-        Crowd {
-            motions: vec![Motion::Synthetic(SyntheticRig::new(bones))],
+        Crowd::of(
+            Motion::Synthetic(SyntheticRig::new(bones)),
             bones,
             spacing,
             layout_instances,
-            split: ThreadChoice::default(),
-        }
-        .with_threads(batch::default_threads())
+        )
     }
 
     /// A crowd of `character`, its palette padded to `bones` (at least the rig's size).
@@ -160,14 +185,38 @@ impl<'a> Crowd<'a> {
         layout_instances: usize,
     ) -> Crowd<'a> {
         let rig_bones = character.rig.len();
+        let motion = Motion::Character {
+            animator: character.animator(),
+            frames: character.frame_count().max(1),
+            rig_bones,
+            padding: SyntheticRig::new(bones.saturating_sub(rig_bones)),
+        };
+        Crowd::of(motion, bones.max(rig_bones), spacing, layout_instances)
+    }
+
+    /// A crowd of the glTF `character` playing its selected frames, its palette padded to
+    /// `bones` (at least the figure's palette).
+    pub fn gltf(
+        character: &'a GltfCharacter,
+        bones: usize,
+        spacing: f32,
+        layout_instances: usize,
+    ) -> Crowd<'a> {
+        let own = character.figure.palette.len();
+        let motion = Motion::Gltf {
+            character,
+            frames: character.frame_count().max(1),
+            pose: character.asset.new_pose(),
+            wide: vec![DMat4::IDENTITY; own],
+            padding: SyntheticRig::new(bones.saturating_sub(own)),
+        };
+        Crowd::of(motion, bones.max(own), spacing, layout_instances)
+    }
+
+    fn of(motion: Motion<'a>, bones: usize, spacing: f32, layout_instances: usize) -> Crowd<'a> {
         Crowd {
-            motions: vec![Motion::Character {
-                animator: character.animator(),
-                frames: character.frame_count().max(1),
-                rig_bones,
-                padding: SyntheticRig::new(bones.saturating_sub(rig_bones)),
-            }],
-            bones: bones.max(rig_bones),
+            motions: vec![motion],
+            bones,
             spacing,
             layout_instances,
             split: ThreadChoice::default(),

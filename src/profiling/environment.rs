@@ -25,10 +25,12 @@ pub struct Environment {
     pub lp_num_threads: Option<String>,
     pub cpu_threads: usize,
     pub cpu_model: String,
-    /// Frame size of the character cells, and of the tiny mesh's.
+    /// Frame size of the character cells (sveta's and the glTF mesh's), and of the tiny mesh's.
     pub frame_width: u32,
     pub frame_height: u32,
     pub tiny_frame: (u32, u32),
+    /// The glTF mesh's file, palette, mesh and clip, when the plan draws it.
+    pub gltf_mesh: Option<String>,
     /// `/proc/loadavg`'s 1, 5 and 15-minute averages at the start and at the end of the run.
     pub load_before: String,
     pub load_after: String,
@@ -65,6 +67,7 @@ impl Environment {
             frame_width: width,
             frame_height: height,
             tiny_frame: plan.frame_size(MeshKind::Tiny),
+            gltf_mesh: None,
             load_before: load_average(),
             load_after: String::new(),
         }

@@ -12,7 +12,8 @@
 //!    timestamps' cost, while the slow cells, where it is noise, are timed once;
 //! 4. the floor again, and the acceptance targets (`report`).
 //!
-//! The scene is a grid of instances, each its own palette and motion phase (`crowd`).
+//! The scene is a grid of instances, each its own palette and motion phase (`crowd`), of one of
+//! three meshes: the tiny quad, sveta, or a glTF character (CesiumMan by default).
 
 pub mod crowd;
 pub mod environment;
@@ -36,6 +37,7 @@ use crate::gpu::command::EmptySubmission;
 use crate::gpu::palette::UploadStrategy;
 use crate::render::RenderResult;
 use crate::render::camera::Camera;
+use crate::render::gltf_character::GltfCharacter;
 use crate::render::light::LightView;
 use crate::render::skinned::{RendererOptions, SkinnedMesh, SkinnedRenderer, UploadOptions};
 use crate::render::upload::UploadPath;
@@ -78,6 +80,41 @@ pub struct Report {
 /// The character mesh, or why there is none (the shared data is absent).
 pub type CharacterInput<'a> = Result<&'a Character, String>;
 
+/// The two characters a plan may draw besides the tiny mesh, each one or why there is none.
+pub struct Characters<'a> {
+    /// sveta (`MeshKind::Character`).
+    pub sveta: CharacterInput<'a>,
+    /// The glTF character (`MeshKind::Gltf`).
+    pub gltf: Result<&'a GltfCharacter, String>,
+}
+
+impl Characters<'_> {
+    /// Neither character, for `reason` (a plan of the tiny mesh only).
+    pub fn none(reason: &str) -> Characters<'static> {
+        Characters {
+            sveta: Err(reason.to_string()),
+            gltf: Err(reason.to_string()),
+        }
+    }
+}
+
+/// The character a mesh kind's cells animate.
+#[derive(Clone, Copy)]
+enum Subject<'a> {
+    Obj(&'a Character),
+    Gltf(&'a GltfCharacter),
+}
+
+impl Subject<'_> {
+    /// The mesh the GPU draws, before its palette is padded.
+    fn mesh(self) -> SkinnedMesh {
+        match self {
+            Subject::Obj(c) => SkinnedMesh::of(c),
+            Subject::Gltf(c) => c.mesh.clone(),
+        }
+    }
+}
+
 /// What [`run`] reports as it goes: a line of its log (floors, gate, retimings), or a cell
 /// measured, with the count of cells done (skipped ones included) and its own line.
 pub enum Step<'a> {
@@ -89,11 +126,14 @@ pub enum Step<'a> {
 pub fn run(
     ctx: &Arc<Context>,
     plan: &Plan,
-    character: CharacterInput<'_>,
+    characters: &Characters<'_>,
     progress: &mut dyn FnMut(Step<'_>),
 ) -> RenderResult<Report> {
     let started = Instant::now();
     let mut environment = Environment::new(ctx, plan);
+    if let (true, Ok(gltf)) = (plan.meshes.contains(&MeshKind::Gltf), &characters.gltf) {
+        environment.gltf_mesh = Some(describe_gltf(gltf));
+    }
     let empty = EmptySubmission::new(ctx)?;
     let (tiny_width, tiny_height) = plan.frame_size(MeshKind::Tiny);
     let tiny_pass = EmptyPass::new(ctx, tiny_width, tiny_height)?;
@@ -107,7 +147,7 @@ pub fn run(
     let gate = run_gate(ctx, plan, progress);
     let mut matrix = Matrix::new(ctx, plan, &empty, &gate, progress);
     for &mesh_kind in &plan.meshes {
-        matrix.measure_mesh(mesh_kind, &character)?;
+        matrix.measure_mesh(mesh_kind, characters)?;
     }
     let Matrix {
         cells,
@@ -183,7 +223,7 @@ fn run_gate(
 /// One mesh kind at one palette size, shared by the strategies timed on it.
 struct MeshCase<'c> {
     kind: MeshKind,
-    character: Option<&'c Character>,
+    character: Option<Subject<'c>>,
     mesh: SkinnedMesh,
     bones: u32,
     instance_counts: Vec<u32>,
@@ -252,16 +292,21 @@ impl<'a> Matrix<'a> {
         }
     }
 
-    /// Every palette size and strategy on one mesh kind; the character's cells are skipped,
-    /// with the reason, when there is no character.
-    fn measure_mesh(&mut self, kind: MeshKind, character: &CharacterInput<'_>) -> RenderResult<()> {
+    /// Every palette size and strategy on one mesh kind; a character's cells are skipped, with
+    /// the reason, when there is no such character.
+    fn measure_mesh(&mut self, kind: MeshKind, characters: &Characters<'_>) -> RenderResult<()> {
         let plan = self.plan;
         let instance_counts = plan.instances_for(kind);
         let Some(&capacity) = instance_counts.iter().max() else {
             return Ok(());
         };
-        let character = match (kind, character) {
-            (MeshKind::Character, Err(reason)) => {
+        let character = match kind {
+            MeshKind::Tiny => Ok(None),
+            MeshKind::Character => characters.sveta.as_ref().map(|&c| Some(Subject::Obj(c))),
+            MeshKind::Gltf => characters.gltf.as_ref().map(|&c| Some(Subject::Gltf(c))),
+        };
+        let character = match character {
+            Err(reason) => {
                 self.skipped.push(Skip {
                     strategy: None,
                     mesh: Some(kind),
@@ -271,13 +316,26 @@ impl<'a> Matrix<'a> {
                 self.done += instance_counts.len() * plan.bones.len() * plan.strategies.len();
                 return Ok(());
             }
-            (MeshKind::Character, Ok(c)) => Some(*c),
-            (MeshKind::Tiny, _) => None,
+            Ok(subject) => subject,
         };
         let (width, height) = plan.frame_size(kind);
         let empty_pass = EmptyPass::new(self.ctx, width, height)?;
-        let packed = character.map(SkinnedMesh::of);
+        let packed = character.map(Subject::mesh);
         for &bones in &plan.bones {
+            // A palette smaller than the character's own is not this size's cell (it would be
+            // padded to the character's, and measured again under another name).
+            if let Some(own) = packed.as_ref().map(|m| m.bone_count)
+                && own > bones as usize
+            {
+                self.skipped.push(Skip {
+                    strategy: None,
+                    mesh: Some(kind),
+                    bones: Some(bones),
+                    reason: format!("the mesh's own palette has {own} entries, more than {bones}"),
+                });
+                self.done += instance_counts.len() * plan.strategies.len();
+                continue;
+            }
             let mesh = match &packed {
                 Some(c) => crowd::padded(c, bones as usize),
                 None => crowd::tiny_mesh(bones as usize),
@@ -363,7 +421,12 @@ impl<'a> Matrix<'a> {
         let bones_in_palette = case.mesh.bone_count;
         let layout_instances = case.capacity as usize;
         let mut crowd = match case.character {
-            Some(c) => Crowd::character(c, bones_in_palette, case.spacing, layout_instances),
+            Some(Subject::Obj(c)) => {
+                Crowd::character(c, bones_in_palette, case.spacing, layout_instances)
+            }
+            Some(Subject::Gltf(c)) => {
+                Crowd::gltf(c, bones_in_palette, case.spacing, layout_instances)
+            }
             None => Crowd::synthetic(bones_in_palette, case.spacing, layout_instances),
         };
         let first_cell = self.cells.len();
@@ -516,6 +579,30 @@ fn cell_timing(cell: &CellResult) -> String {
         "frame {:>9.1} µs, write {:>8.1} µs",
         cell.frame.median * 1e6,
         cell.host_write.median * 1e6
+    )
+}
+
+/// The glTF mesh as the report names it: the file, its palette and mesh, the clip it plays.
+pub fn describe_gltf(character: &GltfCharacter) -> String {
+    let name = character.asset.path.file_name().map_or_else(
+        || character.asset.path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    let clip = character
+        .clip
+        .map_or("no clip (the rest pose)".to_string(), |c| {
+            format!(
+                "clip {:?}, {} frames at {} fps",
+                character.asset.clips[c].name,
+                character.frame_count(),
+                character.fps
+            )
+        });
+    format!(
+        "{name}: {} palette entries, {} vertices, {} triangles; {clip}",
+        character.figure.palette.len(),
+        character.mesh.vertices.len(),
+        character.mesh.indices.len() / 3
     )
 }
 

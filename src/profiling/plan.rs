@@ -2,13 +2,15 @@
 
 use crate::render::upload::UploadPath;
 
-/// The two meshes of the matrix.
+/// The meshes of the matrix.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum MeshKind {
     /// One back-facing quad: upload and per-draw cost only (`crowd::tiny_mesh`).
     Tiny,
     /// The real skinned mesh (sveta with the shared Pinocchio rig and the 02_01 walk).
     Character,
+    /// A glTF character with its own skin and clip (CesiumMan, or `bench --gltf FILE`).
+    Gltf,
 }
 
 impl MeshKind {
@@ -16,6 +18,7 @@ impl MeshKind {
         match self {
             MeshKind::Tiny => "tiny",
             MeshKind::Character => "sveta",
+            MeshKind::Gltf => "gltf",
         }
     }
 }
@@ -31,9 +34,13 @@ pub struct Plan {
     /// The most instances of the character mesh: its vertex work alone grows with the count
     /// (7201 vertices each), and above this the run would not fit its time budget on lavapipe.
     pub character_instance_limit: Option<u32>,
+    /// The most instances of the glTF mesh. CesiumMan brings its ground plane and two walls:
+    /// on lavapipe 16 of them took 45 to 91 ms a frame (`bench --mesh gltf --instances 1,16`),
+    /// so the 40 cells of 16 would add over 2 minutes (45 frames each) to the full run.
+    pub gltf_instance_limit: Option<u32>,
     pub warmup: usize,
     pub frames: usize,
-    /// The frame size of the character mesh's cells.
+    /// The frame size of the character meshes' cells.
     pub width: u32,
     pub height: u32,
     /// The frame size of the tiny mesh's cells: one llvmpipe tile, so that clearing the target
@@ -71,6 +78,7 @@ impl Plan {
             instances: vec![1, 128],
             meshes: vec![MeshKind::Tiny],
             character_instance_limit: None,
+            gltf_instance_limit: None,
             warmup: WARMUP,
             frames: FRAMES,
             width: 256,
@@ -82,16 +90,18 @@ impl Plan {
     }
 
     /// The full matrix: bones {31, 64, 256, 1024} x instances {1, 16, 128, 1024} x every
-    /// strategy x both meshes, the character up to 16 instances: on lavapipe 16 sveta take about
-    /// 40 ms a frame (230k triangles to set up), 128 about 0.35 s, which would put the run far
-    /// past its 3-minute budget (`--mesh sveta --instances 128,1024` measures them on purpose).
+    /// strategy x the three meshes, sveta up to 16 instances: on lavapipe 16 sveta take about 40
+    /// ms a frame (230k triangles to set up), 128 about 0.35 s, which would put the run far past
+    /// its budget (`--mesh sveta --instances 128,1024` measures them on purpose); the glTF mesh
+    /// at 1 instance (`gltf_instance_limit`).
     pub fn full() -> Plan {
         Plan {
             name: "full".into(),
             bones: vec![31, 64, 256, 1024],
             instances: vec![1, 16, 128, 1024],
-            meshes: vec![MeshKind::Tiny, MeshKind::Character],
+            meshes: vec![MeshKind::Tiny, MeshKind::Character, MeshKind::Gltf],
             character_instance_limit: Some(16),
+            gltf_instance_limit: Some(1),
             ..Plan::quick()
         }
     }
@@ -100,6 +110,7 @@ impl Plan {
     pub fn instances_for(&self, mesh: MeshKind) -> Vec<u32> {
         let limit = match mesh {
             MeshKind::Character => self.character_instance_limit.unwrap_or(u32::MAX),
+            MeshKind::Gltf => self.gltf_instance_limit.unwrap_or(u32::MAX),
             MeshKind::Tiny => u32::MAX,
         };
         self.instances
@@ -113,7 +124,7 @@ impl Plan {
     pub fn frame_size(&self, mesh: MeshKind) -> (u32, u32) {
         match mesh {
             MeshKind::Tiny => self.tiny_size,
-            MeshKind::Character => (self.width, self.height),
+            MeshKind::Character | MeshKind::Gltf => (self.width, self.height),
         }
     }
 
@@ -142,10 +153,11 @@ mod tests {
     }
 
     #[test]
-    fn the_full_matrix_limits_only_the_character() {
+    fn the_full_matrix_limits_only_the_characters() {
         let full = Plan::full();
         assert_eq!(full.instances_for(MeshKind::Tiny), vec![1, 16, 128, 1024]);
         assert_eq!(full.instances_for(MeshKind::Character), vec![1, 16]);
-        assert_eq!(full.cell_count(), (4 + 2) * 4 * 10);
+        assert_eq!(full.instances_for(MeshKind::Gltf), vec![1]);
+        assert_eq!(full.cell_count(), (4 + 2 + 1) * 4 * 10);
     }
 }

@@ -301,7 +301,7 @@ impl Report {
         );
         let _ = writeln!(
             out,
-            "  frame           {}x{} (sveta), {}x{} (tiny); {} timed frames after {} warm-up, one at a time; {}",
+            "  frame           {}x{} (sveta, gltf), {}x{} (tiny); {} timed frames after {} warm-up, one at a time; {}",
             e.frame_width,
             e.frame_height,
             e.tiny_frame.0,
@@ -310,6 +310,9 @@ impl Report {
             self.plan.warmup,
             passes_phrase(self.plan.passes)
         );
+        if let Some(gltf) = &e.gltf_mesh {
+            let _ = writeln!(out, "  gltf mesh       {gltf}");
+        }
         let _ = writeln!(
             out,
             "  load average    {} at the start, {} at the end",
@@ -452,6 +455,7 @@ impl Report {
                 "cpu_model": e.cpu_model,
                 "frame_size": [e.frame_width, e.frame_height],
                 "tiny_frame_size": [e.tiny_frame.0, e.tiny_frame.1],
+                "gltf_mesh": e.gltf_mesh,
                 "load_average_start": e.load_before,
                 "load_average_end": e.load_after,
                 "warmup_frames": self.plan.warmup,
