@@ -9,6 +9,7 @@ use anyhow::Context as _;
 
 use marionette::character::Character;
 use marionette::files::is_same_file;
+use marionette::formats::gltf::GltfAsset;
 use marionette::gpu::Context;
 use marionette::render::RenderError;
 use marionette::render::animation::{
@@ -22,7 +23,7 @@ use marionette::render::upload::UploadPath;
 use marionette::render::gltf_animation::render_gltf_animation;
 use marionette::render::gltf_character::{GltfCharacter, upload_for};
 
-use super::args::{CharacterSource, LookArgs, Source, parse_upload};
+use super::args::{CharacterSource, GltfArgs, LookArgs, MotionArgs, Source, parse_upload};
 use super::character::load_character;
 use super::{Globals, GpuArgs, finish_validation, parse_size};
 
@@ -155,18 +156,7 @@ pub fn refuse_clashing_outputs(
 /// frames, through the same renderer, framing, writer and validation verdict.
 fn run_gltf(args: &Args, path: &Path, out: &Path) -> anyhow::Result<()> {
     refuse_clashing_outputs(out, args.gif.as_deref(), &[path])?;
-    let motion = &args.source.files.motion;
-    let mut character =
-        GltfCharacter::load(path, args.source.gltf.animation.as_deref(), motion.fps)?;
-    for warning in &character.asset.warnings {
-        eprintln!("warning: {warning}");
-    }
-    for note in &character.asset.notes {
-        eprintln!("note: {note}");
-    }
-    if let Some(range) = motion.frames {
-        character.select_frames(range.start, range.end)?;
-    }
+    let mut character = load_gltf(path, &args.source.gltf, &args.source.files.motion)?;
     let look = args.look.apply_gltf(&mut character, args.upload)?;
     let options = AnimationOptions {
         width: args.size.0,
@@ -205,6 +195,39 @@ fn run_gltf(args: &Args, path: &Path, out: &Path) -> anyhow::Result<()> {
             render_gltf_animation(ctx, &character, &options, writer, interrupt)
         },
     )
+}
+
+/// The glTF character of `--gltf` with its clip (`--animation`) at `--fps`, `--frames A..B` in
+/// output frames; the file's warnings and notes, and the influences the GPU drops, on stderr.
+/// `render` and `view` read it this way.
+pub fn load_gltf(
+    path: &Path,
+    gltf: &GltfArgs,
+    motion: &MotionArgs,
+) -> anyhow::Result<GltfCharacter> {
+    let mut character = GltfCharacter::load(path, gltf.animation.as_deref(), motion.fps)?;
+    report_gltf(&character);
+    if let Some(range) = motion.frames {
+        character.select_frames(range.start, range.end)?;
+    }
+    Ok(character)
+}
+
+/// On stderr: the file's warnings and notes (`bench` reads its glTF mesh with these reports
+/// too). The influences a strategy drops are its own note (`GltfCharacter::influence_note`).
+pub fn report_gltf(character: &GltfCharacter) {
+    report_asset(&character.asset);
+}
+
+/// The file's warnings and notes on stderr (`export-gltf --gltf` reads the file without the GPU
+/// mesh, so without the truncation note).
+pub fn report_asset(asset: &GltfAsset) {
+    for warning in &asset.warnings {
+        eprintln!("warning: {warning}");
+    }
+    for note in &asset.notes {
+        eprintln!("note: {note}");
+    }
 }
 
 /// The GPU half shared by `render` and `demo`: context, frames (PNGs in `out`, and the GIF at
