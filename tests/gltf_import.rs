@@ -953,3 +953,38 @@ fn skin_gpu_equals_the_cpu_skin_on_every_shared_model() {
         assert!(worst <= 1e-5 * diag, "{file}: {worst} (diagonal {diag})");
     }
 }
+
+/// The flags that drive a capture on a fitted rig mean nothing to a glTF character: with
+/// --gltf they are refused by name before the file is read, on every command that takes both,
+/// rather than silently dropped.
+#[test]
+fn capture_flags_with_gltf_are_refused_naming_them() {
+    let scratch = Path::new(env!("CARGO_TARGET_TMPDIR")).join("gltf_capture_flags");
+    let out = scratch.join("out.glb");
+    for command in ["render", "skin", "export-gltf"] {
+        for (flags, named) in [
+            (
+                &["--retarget", "absolute"][..],
+                "--retarget drives a capture",
+            ),
+            (&["--root-motion", "in-place"][..], "--root-motion drives"),
+            (
+                &["--joint-map", "names.txt", "--source-fps", "60"][..],
+                "--joint-map, --source-fps drive a capture",
+            ),
+        ] {
+            let output = std::process::Command::new(env!("CARGO_BIN_EXE_marionette"))
+                .arg(command)
+                .args(["--gltf", "missing.glb", "--out"])
+                .arg(&out)
+                .args(flags)
+                .output()
+                .unwrap();
+            let stderr = String::from_utf8_lossy(&output.stderr);
+            assert!(!output.status.success(), "{command} {flags:?}: {stderr}");
+            assert!(stderr.contains(named), "{command} {flags:?}: {stderr}");
+            assert!(stderr.contains("plays its own clip"), "{stderr}");
+        }
+    }
+    assert!(!out.exists());
+}

@@ -112,7 +112,10 @@ impl CharacterSource {
     pub fn source(&self, replaced: &str) -> anyhow::Result<Source<'_>> {
         match (self.files.character_args()?, &self.gltf.gltf) {
             (Some(files), None) => Ok(Source::Files(Box::new(files))),
-            (None, Some(path)) => Ok(Source::Gltf(path)),
+            (None, Some(path)) => {
+                self.files.refuse_with_gltf()?;
+                Ok(Source::Gltf(path))
+            }
             (Some(_), Some(_)) => {
                 anyhow::bail!("--gltf takes the place of {replaced}; give one or the other")
             }
@@ -122,6 +125,33 @@ impl CharacterSource {
 }
 
 impl ViewFiles {
+    /// The flags that drive a capture on a fitted rig mean nothing to a glTF character, which
+    /// plays its own clip: given with --gltf they are an error, not silently dropped. (A flag
+    /// given at its default value cannot be told from one left out, and passes.)
+    pub fn refuse_with_gltf(&self) -> anyhow::Result<()> {
+        let motion = &self.motion;
+        let given = [
+            ("--joint-map", self.joint_map.is_some()),
+            ("--bvh-scale", self.bvh.bvh_scale.is_some()),
+            ("--source-fps", motion.source_fps.is_some()),
+            ("--retarget", motion.retarget != RetargetArg::default()),
+            (
+                "--root-motion",
+                motion.root_motion != RootMotionArg::default(),
+            ),
+        ];
+        let given: Vec<&str> = given.iter().filter(|(_, g)| *g).map(|(f, _)| *f).collect();
+        if !given.is_empty() {
+            anyhow::bail!(
+                "{} {} a capture (ASF/AMC or BVH) on a fitted rig; a --gltf character plays its own clip at --fps (a CMU clip on a glTF skeleton is motion retargeting, issue 24): leave {} out",
+                given.join(", "),
+                if given.len() == 1 { "drives" } else { "drive" },
+                if given.len() == 1 { "it" } else { "them" }
+            );
+        }
+        Ok(())
+    }
+
     /// `render`'s inputs when all five files are named, `None` when none is; some but not all
     /// is an error naming the missing ones.
     pub fn character_args(&self) -> anyhow::Result<Option<CharacterArgs>> {

@@ -54,6 +54,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
                 "--gltf takes the place of --mesh/--rig/--weights/--asf/--amc; give one or the other"
             );
         }
+        args.source.files.refuse_with_gltf()?;
         return view_gltf(&args, path);
     }
     let mut character = match &files {
