@@ -271,19 +271,17 @@ fn boxes_obj(boxes: &[(DVec3, DVec3)]) -> String {
     text
 }
 
-/// A torso with a head floating 3 cm above it: one character of two pieces (their boxes,
-/// grown by 2 % of the diagonal, touch), whose inside no path of medial spheres crosses. The
-/// search cannot place a skeleton in it, and the error says why: two parts, the head's above
-/// the torso's, rather than only "no embedding".
-#[test]
-fn a_body_cut_into_parts_by_a_gap_is_refused_naming_the_parts() {
-    let work = std::env::temp_dir().join(format!("rig_fit_parts_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&work);
-    DemoCharacter::build().unwrap().export(&work).unwrap();
-    let mesh = work.join("parts.obj");
-    let torso = (DVec3::new(-0.2, 0.0, -0.15), DVec3::new(0.4, 1.4, 0.3));
-    let head = (DVec3::new(-0.15, 1.43, -0.15), DVec3::new(0.3, 0.3, 0.3));
-    std::fs::write(&mesh, boxes_obj(&[torso, head])).unwrap();
+/// `rig` of the boxes, written to `work/NAME`, with the demo's ASF exported there first, into
+/// `work/rig`: the command's output and its stderr.
+fn rig_boxes_with_the_demo_skeleton(
+    work: &Path,
+    name: &str,
+    boxes: &[(DVec3, DVec3)],
+) -> (std::process::Output, String) {
+    let _ = std::fs::remove_dir_all(work);
+    DemoCharacter::build().unwrap().export(work).unwrap();
+    let mesh = work.join(name);
+    std::fs::write(&mesh, boxes_obj(boxes)).unwrap();
     let output = std::process::Command::new(env!("CARGO_BIN_EXE_marionette"))
         .arg("rig")
         .arg("--mesh")
@@ -294,7 +292,21 @@ fn a_body_cut_into_parts_by_a_gap_is_refused_naming_the_parts() {
         .arg(work.join("rig"))
         .output()
         .unwrap();
-    let stderr = String::from_utf8_lossy(&output.stderr);
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+    (output, stderr)
+}
+
+/// A torso with a head floating 7 cm above it: one character of two pieces (their boxes,
+/// grown by 2 % of the diagonal, touch), whose inside no path of medial spheres crosses, and
+/// no bridge either (the gap is 4 % of the height, over the 2 % a bridge may run outside).
+/// The search cannot place a skeleton in it, and the error says why: two parts, the head's
+/// above the torso's, rather than only "no embedding".
+#[test]
+fn a_body_cut_into_parts_by_a_gap_is_refused_naming_the_parts() {
+    let work = std::env::temp_dir().join(format!("rig_fit_parts_{}", std::process::id()));
+    let torso = (DVec3::new(-0.2, 0.0, -0.15), DVec3::new(0.4, 1.4, 0.3));
+    let head = (DVec3::new(-0.15, 1.47, -0.15), DVec3::new(0.3, 0.3, 0.3));
+    let (output, stderr) = rig_boxes_with_the_demo_skeleton(&work, "parts.obj", &[torso, head]);
     assert!(!output.status.success(), "{stderr}");
     assert!(stderr.contains("parts.obj"), "{stderr}");
     assert!(
@@ -347,6 +359,63 @@ fn a_mesh_too_thin_for_the_skeleton_fails_with_a_message_and_a_nonzero_exit() {
         "{stderr}"
     );
     assert!(!work.join("skeleton.out").exists());
+    std::fs::remove_dir_all(&work).ok();
+}
+
+/// A robot of six boxes, each a closed piece 1 cm from the next (torso, head, two legs, two
+/// arms in a T-pose): the medial spheres of one box never meet another's, so the graph falls
+/// into six parts, and the bridges across the gaps (1 cm, 0.6 % of the height) join them. The
+/// demo's skeleton then fits: each key joint lies in the box of its part, by the boxes' own
+/// coordinates, left on +x; and fit_report.json names the parts and the bridges.
+#[test]
+fn a_robot_of_boxes_a_centimetre_apart_fits_across_the_gaps() {
+    let work = std::env::temp_dir().join(format!("rig_fit_boxbot_{}", std::process::id()));
+    let corners = |lo: [f64; 3], hi: [f64; 3]| (DVec3::from(lo), DVec3::from(hi) - DVec3::from(lo));
+    let torso = corners([-0.2, 0.8, -0.12], [0.2, 1.45, 0.12]);
+    let head = corners([-0.15, 1.46, -0.15], [0.15, 1.76, 0.15]);
+    let left_leg = corners([0.04, 0.0, -0.07], [0.17, 0.79, 0.07]);
+    let right_leg = corners([-0.17, 0.0, -0.07], [-0.04, 0.79, 0.07]);
+    let left_arm = corners([0.21, 1.3, -0.05], [0.85, 1.4, 0.05]);
+    let right_arm = corners([-0.85, 1.3, -0.05], [-0.21, 1.4, 0.05]);
+    let boxes = [torso, head, left_leg, right_leg, left_arm, right_arm];
+    let (output, stderr) = rig_boxes_with_the_demo_skeleton(&work, "boxbot.obj", &boxes);
+    assert!(output.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("fell into 6 parts") && stderr.contains("5 bridges"),
+        "{stderr}"
+    );
+    let rig = FittedSkeleton::load(&work.join("rig/skeleton.out")).unwrap();
+    let map = JointMap::load(&work.join("rig/joint_names.txt")).unwrap();
+    let at = |bone: &str| {
+        let entry = map.entries.iter().find(|e| e.bone_name == bone).unwrap();
+        rig.joints[entry.joint].position
+    };
+    let inside = |p: DVec3, (lo, size): (DVec3, DVec3)| {
+        (p - lo).cmpge(DVec3::ZERO).all() && (lo + size - p).cmpge(DVec3::ZERO).all()
+    };
+    for (bone, part) in [
+        ("lfemur", left_leg),
+        ("rfemur", right_leg),
+        ("ltibia", left_leg),
+        ("rtibia", right_leg),
+        ("lradius", left_arm),
+        ("rradius", right_arm),
+        ("lhumerus", left_arm),
+        ("rhumerus", right_arm),
+        ("thorax", torso),
+        ("head", head),
+    ] {
+        assert!(
+            inside(at(bone), part),
+            "{bone} at {} outside its box",
+            at(bone)
+        );
+    }
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(work.join("rig/fit_report.json")).unwrap())
+            .unwrap();
+    assert_eq!(report["bridges"]["parts"], 6, "{report}");
+    assert_eq!(report["bridges"]["ends"].as_array().unwrap().len(), 5);
     std::fs::remove_dir_all(&work).ok();
 }
 

@@ -85,10 +85,9 @@ fn a_body_with_an_open_neck_seam_renders_rigged_under_validation() {
 }
 
 /// The shared characters of several pieces with small holes load (before issue 22: "the mesh
-/// is open"); the alien fits. The robot's 63 pieces load, but its inside falls into parts no
-/// path of medial spheres joins (thin upper arms, a gap under the head), and the fit is refused
-/// saying so (docs/rigging.md, "Several pieces and open meshes"); both characters' accuracy is
-/// tests/rig_report.rs's to hold.
+/// is open") and fit: the alien directly, the robot's 63 pieces once bridges join the parts its
+/// inside falls into (thin upper arms, a gap under the head; docs/rigging.md, "Several pieces
+/// and open meshes"). Both characters' accuracy is tests/rig_report.rs's to hold.
 #[test]
 fn the_shared_multi_piece_characters_load_and_fit() {
     let data = require_shared_data!();
@@ -118,13 +117,10 @@ fn the_shared_multi_piece_characters_load_and_fit() {
             Ok(fit) => {
                 eprintln!("{name}: fitted {} joints", fit.joints.len());
                 assert_eq!(fit.joints.len(), 31, "{name}");
-            }
-            Err(e @ FitError::InsideInParts { parts, .. }) if name == "robotexpressive" => {
-                eprintln!("{name}: not fitted: {e}");
-                assert!(
-                    parts >= 4,
-                    "{name}: head, torso and both forearms apart: {e}"
-                );
+                if name == "robotexpressive" {
+                    let bridges = fit.report.bridges.as_ref().expect("the robot's bridges");
+                    assert!(bridges.parts >= 5, "{name}: {bridges:?}");
+                }
             }
             Err(e) => panic!("{name}: {e}"),
         }

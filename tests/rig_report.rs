@@ -240,6 +240,21 @@ const CESIUM: KeyJoints = KeyJoints {
     ],
 };
 
+/// RobotExpressive: `Neck` starts the neck, `Head` the head, `UpperArm` the upper arm,
+/// `LowerArm` the forearm, `Palm2` (the middle finger's palm bone) the hand at the wrist;
+/// `UpperLeg`, `LowerLeg` and `Foot` the hip, knee and ankle.
+const ROBOT: KeyJoints = KeyJoints {
+    single: &[("thorax", "Neck"), ("upperneck", "Head")],
+    pairs: &[
+        ("lhipjoint", "rhipjoint", "UpperLegL", "UpperLegR"),
+        ("lfemur", "rfemur", "LowerLegL", "LowerLegR"),
+        ("ltibia", "rtibia", "FootL", "FootR"),
+        ("lclavicle", "rclavicle", "UpperArmL", "UpperArmR"),
+        ("lhumerus", "rhumerus", "LowerArmL", "LowerArmR"),
+        ("lradius", "rradius", "Palm2L", "Palm2R"),
+    ],
+};
+
 /// Per key joint: (CMU name, error over the height).
 fn key_joint_errors(
     fit: &Fit,
@@ -304,7 +319,7 @@ fn shared_character(dir: &Path, name: &str, keys: &KeyJoints) -> (f64, f64, Fit)
     (mean, worst.1, fit)
 }
 
-/// The figures of the shared characters that fit today (knight, cesiumman, alien), printed.
+/// The figures of the shared characters (knight, cesiumman, alien, robotexpressive), printed.
 /// cesiumman is held to issue 22's bounds (mean 3 %, max 7 % of the height from the artist's
 /// key joints). knight's mean and alien's are not met yet (docs/rigging.md, "Figures"): knight
 /// is held to 5 % / 7 %, well under the 8.09 % mean of the fit at CMU's proportions before
@@ -319,7 +334,19 @@ fn the_shared_characters_key_joints_against_their_artists_skeletons() {
         ("knight", &KNIGHT, 0.05, 0.07),
         ("cesiumman", &CESIUM, 0.03, 0.07),
         ("alien", &KNIGHT, 0.05, 0.08),
+        ("robotexpressive", &ROBOT, f64::INFINITY, f64::INFINITY),
     ] {
+        if name == "robotexpressive" {
+            // A known miss, printed only: it fits across its bridges, but its elbows sit at
+            // CMU's fraction of an arm whose forearm is twice its upper arm, and its verdict
+            // fails honestly (the head's leaf short of its huge head).
+            let (mean, max, fit) = shared_character(&dir, name, keys);
+            assert!(mean.is_finite() && max.is_finite() && fit.report.bridges.is_some());
+            eprintln!(
+                "{name}: a known miss, not held to the bounds (docs/rigging.md, \"Figures\")"
+            );
+            continue;
+        }
         let (mean, max, fit) = shared_character(&dir, name, keys);
         assert!(mean.is_finite() && max.is_finite(), "{name}");
         assert!(fit.report.passed(), "{name}: {}", fit.report.verdict_line());

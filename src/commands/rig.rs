@@ -157,6 +157,9 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         clock.elapsed().as_secs_f64(),
         args.out.display()
     );
+    if let Some(bridges) = &fit.report.bridges {
+        eprintln!("rig: {}", bridges.line());
+    }
     if let Some(proportions) = &fit.report.proportions {
         eprintln!("rig: {}", proportions.line());
     }

@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 use glam::{DQuat, DVec3};
 
 use crate::fit::anatomy;
+use crate::fit::bridge;
 use crate::fit::discretize::{Discretization, DiscretizeOptions, discretize};
 use crate::fit::error::FitError;
 use crate::fit::field::{MedialSpheres, Sphere};
@@ -17,7 +18,7 @@ use crate::fit::orient::Up;
 use crate::fit::pieces::check_standing;
 use crate::fit::reduce::ReducedSkeleton;
 use crate::fit::refine::{Energy, Mirror, MirroredJoints, RefinedBone, refine_within};
-use crate::fit::report::{FitReport, FitState, check_fit};
+use crate::fit::report::{Bridges, FitReport, FitState, check_fit};
 use crate::fit::search::{Embedding, Search, SearchFailure, SearchMirror, SearchOptions};
 use crate::fit::skeleton::{FitSkeleton, SkeletonProblem};
 use crate::fit::split::points_along;
@@ -208,7 +209,23 @@ pub fn fit_skeleton(
     let unit_height = mesh.mesh_height() * mesh.normalisation.scale;
     let (skeleton, joint_map) = skeleton_to_fit(source, unit_height)?;
     let clock = Instant::now();
-    let graph = SphereGraph::new(&geometry.medial);
+    let mut graph = SphereGraph::new(&geometry.medial);
+    let bridges = bridge::bridges(&graph, &geometry.field, &geometry.surface, unit_height);
+    let bridged = (!bridges.is_empty()).then(|| Bridges {
+        parts: graph.components().len(),
+        ends: bridges
+            .iter()
+            .map(|&(a, b)| {
+                let to_mesh = |v: usize| mesh.normalisation.to_mesh(graph.centre(v));
+                (to_mesh(a), to_mesh(b))
+            })
+            .collect(),
+    });
+    if !bridges.is_empty() {
+        let mut medial = geometry.medial.clone();
+        medial.edges.extend(&bridges);
+        graph = SphereGraph::new(&medial);
+    }
     timings.graph = clock.elapsed();
     progress(Stage::Graph, timings.graph);
 
@@ -232,7 +249,8 @@ pub fn fit_skeleton(
         bottom,
     };
     let first = embed_pass(&context, &skeleton, &mut timings)?;
-    let (skeleton, pass, report) = second_embedding(&context, skeleton, first, &mut timings);
+    let (skeleton, pass, mut report) = second_embedding(&context, skeleton, first, &mut timings);
+    report.bridges = bridged;
     progress(Stage::Search, timings.search);
     progress(Stage::Refine, timings.refine);
     let Pass {
@@ -534,11 +552,6 @@ fn embed_pass(
     })
 }
 
-/// A part of the graph beyond the largest holding at least this share of the spheres' volume
-/// makes a failed search's error [`FitError::InsideInParts`]: the body itself is cut apart, not
-/// just an accessory left on its own.
-const PART_SHARE: f64 = 0.05;
-
 /// Parts of the graph with at least this share of the volume are counted and listed (up to
 /// [`PARTS_LISTED`]) in [`FitError::InsideInParts`]: limbs, not crumbs.
 const LISTED_SHARE: f64 = 0.01;
@@ -550,21 +563,14 @@ const PARTS_LISTED: usize = 4;
 /// part holds nearly all of it, and the search failed for another reason.
 fn inside_in_parts(context: &PassContext, joint: String) -> Option<FitError> {
     let graph = context.graph;
-    let volume =
-        |part: &[usize]| -> f64 { part.iter().map(|&v| graph.sphere(v).radius.powi(3)).sum() };
     let parts = graph.components();
-    let total: f64 = parts.iter().map(|p| volume(p)).sum();
-    if parts
-        .iter()
-        .filter(|p| volume(p) >= PART_SHARE * total)
-        .count()
-        < 2
-    {
+    if !bridge::body_is_cut(graph, &parts) {
         return None;
     }
+    let total: f64 = parts.iter().map(|p| bridge::volume(graph, p)).sum();
     let body: Vec<&Vec<usize>> = parts
         .iter()
-        .filter(|p| volume(p) >= LISTED_SHARE * total)
+        .filter(|p| bridge::volume(graph, p) >= LISTED_SHARE * total)
         .collect();
     let to_mesh = |p: DVec3| context.mesh.normalisation.to_mesh(p);
     let described = body

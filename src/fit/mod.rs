@@ -10,6 +10,7 @@
 //! 5. the embedding is refined continuously.
 
 pub mod anatomy;
+pub mod bridge;
 pub mod discretize;
 pub mod embed;
 pub mod error;

@@ -57,6 +57,29 @@ pub struct FitReport {
     /// The arms turned to the mesh's pose before the second embedding: the joint each turned
     /// about and by how many degrees (docs/rigging.md, "Anatomy").
     pub arms_turned: Vec<(String, f64)>,
+    /// The edges that joined a cut inside (docs/rigging.md, "Several pieces and open meshes"):
+    /// the parts the graph fell into, and each bridge's ends in mesh coordinates.
+    pub bridges: Option<Bridges>,
+}
+
+/// The sphere graph's parts joined by bridges (`fit/bridge.rs`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bridges {
+    /// The parts the graph fell into, crumbs included.
+    pub parts: usize,
+    /// Each bridge's ends, mesh coordinates.
+    pub ends: Vec<(DVec3, DVec3)>,
+}
+
+impl Bridges {
+    /// `rig`'s line.
+    pub fn line(&self) -> String {
+        format!(
+            "the mesh's inside fell into {} parts that no sphere edge joins (pieces that only nearly touch, or limbs too thin for a sphere); {} bridges across gaps and thin limbs joined them",
+            self.parts,
+            self.ends.len()
+        )
+    }
 }
 
 impl FitReport {
@@ -150,6 +173,13 @@ impl FitReport {
                 "about": joint,
                 "degrees": finite(*degrees),
             })).collect::<Vec<_>>(),
+            "bridges": self.bridges.as_ref().map(|b| serde_json::json!({
+                "parts": b.parts,
+                "ends": b.ends.iter().map(|(from, to)| [
+                    [finite(from.x), finite(from.y), finite(from.z)],
+                    [finite(to.x), finite(to.y), finite(to.z)],
+                ]).collect::<Vec<_>>(),
+            })),
             "units": "fractions of the mesh's height, except where a check says otherwise",
             "checks": checks,
         });
@@ -206,6 +236,7 @@ pub fn check_fit(state: &FitState, plane_x_mesh: f64) -> FitReport {
         checks,
         proportions: None,
         arms_turned: Vec::new(),
+        bridges: None,
     }
 }
 
