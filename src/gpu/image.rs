@@ -28,6 +28,20 @@ impl Image {
         usage: vk::ImageUsageFlags,
         aspect: vk::ImageAspectFlags,
     ) -> GpuResult<Image> {
+        Image::with_levels(ctx, name, extent, format, usage, aspect, 1)
+    }
+
+    /// A device-local 2D image with `levels` mip levels and a view over all of them (a
+    /// sampled texture's mip chain, `texture::Texture`).
+    pub fn with_levels(
+        ctx: &Arc<Context>,
+        name: &str,
+        extent: vk::Extent2D,
+        format: vk::Format,
+        usage: vk::ImageUsageFlags,
+        aspect: vk::ImageAspectFlags,
+        levels: u32,
+    ) -> GpuResult<Image> {
         let device = ctx.device();
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
@@ -37,7 +51,7 @@ impl Image {
                 height: extent.height,
                 depth: 1,
             })
-            .mip_levels(1)
+            .mip_levels(levels)
             .array_layers(1)
             .samples(vk::SampleCountFlags::TYPE_1)
             .tiling(vk::ImageTiling::OPTIMAL)
@@ -81,7 +95,7 @@ impl Image {
             .image(raw)
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(format)
-            .subresource_range(subresource_range(aspect));
+            .subresource_range(subresource_range(aspect).level_count(levels));
         // SAFETY: the image is live with bound memory; the view is destroyed before it in Drop.
         image.view =
             unsafe { device.create_image_view(&view_info, None) }.call("vkCreateImageView")?;

@@ -26,6 +26,7 @@ pub mod shadow_map;
 pub mod submit;
 pub mod surface;
 pub mod swapchain;
+pub mod texture;
 pub mod upload;
 pub mod validation;
 
