@@ -4,9 +4,11 @@
 #ifndef MARIONETTE_LAYOUT_GLSL
 #define MARIONETTE_LAYOUT_GLSL
 
-// Descriptor set 0 (the renderer's): the scene uniforms and the captured positions.
+// Descriptor set 0 (the renderer's): the scene uniforms, the captured positions and the
+// base-colour texture (shade_body.glsl with BASE_COLOR_TEXTURE; 1x1 white without one).
 #define SCENE_BINDING 0
 #define CAPTURE_BINDING 2
+#define BASE_COLOR_TEXTURE_BINDING 3
 
 // Descriptor set 1 (the upload strategy's, src/gpu/palette/): the bone palette.
 #define PALETTE_SET 1

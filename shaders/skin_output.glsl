@@ -16,8 +16,14 @@ layout(location = 2) out vec3 out_world;
 // Per-vertex albedo: white, or a weight view's colour (render --view).
 layout(location = 4) in vec4 in_albedo;
 
+// The base-colour texture coordinate (TEXCOORD_0) in xy, and in z whether the vertex's material
+// is textured (1) or not (0); the albedo stream's second attribute. Passed on unchanged.
+layout(location = 6) in vec3 in_uv;
+layout(location = 3) out vec3 out_uv;
+
 void emit_skinned(vec4 skinned, vec3 skinned_normal) {
     out_albedo = in_albedo;
+    out_uv = in_uv;
     vec4 world = scene.model * skinned;
     out_normal = mat3(scene.model) * skinned_normal;
     out_world = world.xyz;

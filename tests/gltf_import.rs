@@ -725,9 +725,20 @@ fn an_unsupported_required_extension_is_refused_and_a_used_one_noted() {
         mesh: Some(mesh),
         ..Default::default()
     });
-    b.root.extensions_used = vec!["KHR_texture_transform".into()];
+    b.root.extensions_used = vec!["KHR_materials_unlit".into()];
     let asset = parse(&b.glb());
-    assert_eq!(asset.notes, vec!["extension KHR_texture_transform is used by the file but ignored (it changes only the look)".to_string()]);
+    assert_eq!(asset.notes, vec!["extension KHR_materials_unlit is used by the file but ignored (it changes only the look)".to_string()]);
+
+    // KHR_texture_transform is read (docs/gltf.md, "Materials"): no note.
+    let mut b = Builder::new();
+    let mesh = b.mesh(&TRIANGLE, &[]);
+    b.node(json::Node {
+        mesh: Some(mesh),
+        ..Default::default()
+    });
+    b.root.extensions_used = vec!["KHR_texture_transform".into()];
+    b.root.extensions_required = vec!["KHR_texture_transform".into()];
+    assert!(parse(&b.glb()).notes.is_empty());
 }
 
 #[test]

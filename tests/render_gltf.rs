@@ -5,15 +5,50 @@
 mod common;
 
 use std::path::Path;
+use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 use common::reference::{Tolerance, assert_matches_reference};
 use image::RgbaImage;
-use marionette::gpu::Validation;
+use marionette::gpu::{Context, Validation};
 use marionette::render::animation::{AnimationOptions, FrameLook, FrameSelection};
 use marionette::render::framing::CameraMode;
 use marionette::render::gltf_animation::render_gltf_animation;
 use marionette::render::gltf_character::GltfCharacter;
+
+/// `render --gltf`'s options at 256x256: the fixed camera framed on the whole clip, every
+/// output frame selected by the character, with shadows or without.
+fn fixed_256(shadows: bool) -> AnimationOptions {
+    AnimationOptions {
+        width: 256,
+        height: 256,
+        camera: CameraMode::Fixed,
+        frames: FrameSelection::Output,
+        progress: false,
+        look: FrameLook {
+            shadows,
+            ..FrameLook::default()
+        },
+    }
+}
+
+/// The character's selected frames drawn by `render --gltf`'s frame loop on `ctx`.
+fn draw(
+    ctx: &Arc<Context>,
+    character: &GltfCharacter,
+    options: &AnimationOptions,
+) -> Vec<RgbaImage> {
+    let mut images: Vec<RgbaImage> = Vec::new();
+    render_gltf_animation(
+        ctx,
+        character,
+        options,
+        &mut images,
+        &AtomicBool::new(false),
+    )
+    .expect("render");
+    images
+}
 
 /// Output frame `frame` of `clip` at `fps`, 256x256, the fixed camera framed on the whole
 /// clip, shadows on, as `render --gltf` draws it; with the driver's name.
@@ -22,27 +57,8 @@ fn still(file: &Path, clip: &str, fps: f64, frame: u64) -> (RgbaImage, String) {
     character
         .select_frames(Some(frame), Some(frame + 1))
         .expect("the frame is in the clip");
-    let options = AnimationOptions {
-        width: 256,
-        height: 256,
-        camera: CameraMode::Fixed,
-        frames: FrameSelection::Output,
-        progress: false,
-        look: FrameLook {
-            shadows: true,
-            ..FrameLook::default()
-        },
-    };
     common::gpu::with_validated_context(Validation::Synchronization, "render --gltf", |ctx| {
-        let mut images: Vec<RgbaImage> = Vec::new();
-        render_gltf_animation(
-            ctx,
-            &character,
-            &options,
-            &mut images,
-            &AtomicBool::new(false),
-        )
-        .expect("render");
+        let mut images = draw(ctx, &character, &fixed_256(true));
         assert_eq!(images.len(), 1);
         let driver = common::reference::driver_string(ctx.info());
         (images.remove(0), driver)
@@ -159,4 +175,343 @@ fn a_two_thousand_joint_skin_renders_validation_clean_through_a_storage_buffer()
         .filter(|p| p[0] > 180 && p[1] > 180 && p[2] > 180)
         .count();
     assert!(bright > 1000, "{bright} bright pixels");
+}
+
+/// The base-colour texture of `textured_quad_glb`: `width x height` sRGB RGBA8 texels (rows top
+/// first), sampled with clamp-to-edge wrapping or glTF's default repeat, and through
+/// `KHR_texture_transform` (offset, scale) when given.
+struct QuadTexture {
+    width: u32,
+    height: u32,
+    texels: Vec<u8>,
+    clamp: bool,
+    transform: Option<([f32; 2], [f32; 2])>,
+}
+
+/// A unit quad standing in the x-y plane (y up, floor at 0), `TEXCOORD_0` with glTF's origin at
+/// the image's top-left: v = 0 along its top edge (y = 1), v = 1 along its bottom. Its material
+/// has `factor` as its `baseColorFactor` and samples `texture` as its `baseColorTexture` (none:
+/// untextured). A second, untextured triangle with a green `baseColorFactor` stands beside it.
+fn textured_quad_glb(texture: Option<&QuadTexture>, factor: [f32; 4]) -> Vec<u8> {
+    use gltf_build::Builder;
+    use gltf_json as json;
+    use json::accessor::Type;
+    use json::validation::Checked::Valid;
+    let mut b = Builder::new();
+    let corners = [
+        ([0.0, 1.0, 0.0], [0.0, 0.0]),
+        ([0.0, 0.0, 0.0], [0.0, 1.0]),
+        ([1.0, 0.0, 0.0], [1.0, 1.0]),
+        ([0.0, 1.0, 0.0], [0.0, 0.0]),
+        ([1.0, 0.0, 0.0], [1.0, 1.0]),
+        ([1.0, 1.0, 0.0], [1.0, 0.0]),
+    ];
+    let positions: Vec<[f32; 3]> = corners.iter().map(|c| c.0).collect();
+    let uvs: Vec<f32> = corners.iter().flat_map(|c| c.1).collect();
+    let quad = b.mesh(&positions, &[]);
+    let uv = b.floats(&uvs, Type::Vec2);
+    let base_color_texture = texture.map(|t| {
+        let mut png = Vec::new();
+        RgbaImage::from_raw(t.width, t.height, t.texels.clone())
+            .expect("width * height texels")
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .expect("encode the PNG");
+        let view = b.view(&png);
+        let image = b.root.push(json::Image {
+            buffer_view: Some(view),
+            mime_type: Some(json::image::MimeType("image/png".into())),
+            name: Some("quad texels".into()),
+            uri: None,
+            extensions: None,
+            extras: Default::default(),
+        });
+        let sampler = t.clamp.then(|| {
+            let clamp = Valid(json::texture::WrappingMode::ClampToEdge);
+            b.root.push(json::texture::Sampler {
+                wrap_s: clamp,
+                wrap_t: clamp,
+                ..Default::default()
+            })
+        });
+        let texture = b.root.push(json::Texture {
+            name: None,
+            sampler,
+            source: image,
+            extensions: None,
+            extras: Default::default(),
+        });
+        let extensions = t.transform.map(|(offset, scale)| {
+            use json::extensions::texture as ext;
+            ext::Info {
+                texture_transform: Some(ext::TextureTransform {
+                    offset: ext::TextureTransformOffset(offset),
+                    rotation: ext::TextureTransformRotation(0.0),
+                    scale: ext::TextureTransformScale(scale),
+                    tex_coord: None,
+                    extras: Default::default(),
+                }),
+            }
+        });
+        json::texture::Info {
+            index: texture,
+            tex_coord: 0,
+            extensions,
+            extras: Default::default(),
+        }
+    });
+    if texture.is_some_and(|t| t.transform.is_some()) {
+        b.root.extensions_used = vec!["KHR_texture_transform".into()];
+    }
+    let quad_material = b.root.push(json::Material {
+        pbr_metallic_roughness: json::material::PbrMetallicRoughness {
+            base_color_factor: json::material::PbrBaseColorFactor(factor),
+            base_color_texture,
+            ..Default::default()
+        },
+        ..Default::default()
+    });
+    let green = b.root.push(json::Material {
+        pbr_metallic_roughness: json::material::PbrMetallicRoughness {
+            base_color_factor: json::material::PbrBaseColorFactor([0.0, 1.0, 0.0, 1.0]),
+            ..Default::default()
+        },
+        ..Default::default()
+    });
+    let primitive = &mut b.root.meshes[quad.value()].primitives[0];
+    primitive
+        .attributes
+        .insert(Valid(json::mesh::Semantic::TexCoords(0)), uv);
+    primitive.material = Some(quad_material);
+    let side = b.mesh(&[[1.2, 0.0, 0.0], [1.6, 0.0, 0.0], [1.4, 0.8, 0.0]], &[]);
+    b.root.meshes[side.value()].primitives[0].material = Some(green);
+    b.node(json::Node {
+        mesh: Some(quad),
+        ..Default::default()
+    });
+    b.node(json::Node {
+        mesh: Some(side),
+        ..Default::default()
+    });
+    b.glb()
+}
+
+/// `glb` written to the test directory as `name.glb`, loaded, and its first frame drawn at
+/// 256x256 (fixed camera, no shadows) under synchronization validation.
+fn render_quad(name: &str, glb: Vec<u8>) -> (GltfCharacter, RgbaImage) {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("render_gltf");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join(format!("{name}.glb"));
+    std::fs::write(&file, glb).unwrap();
+    let character = GltfCharacter::load(&file, None, 30.0).unwrap();
+    let image = common::gpu::with_validated_context(Validation::Synchronization, name, |ctx| {
+        draw(ctx, &character, &fixed_256(false)).remove(0)
+    });
+    image.save(dir.join(format!("{name}.png"))).unwrap();
+    (character, image)
+}
+
+/// The quad's pixels in `textured`: those where it differs from `white`, the same file drawn
+/// with the quad untextured and white (the grid's red and blue axes, the green triangle and the
+/// background are alike in both).
+fn quad_pixels(textured: &RgbaImage, white: &RgbaImage) -> Vec<(u32, u32)> {
+    white
+        .enumerate_pixels()
+        .filter(|&(x, y, p)| {
+            let t = textured.get_pixel(x, y);
+            (0..3).any(|c| t[c].abs_diff(p[c]) > 4)
+        })
+        .map(|(x, y, _)| (x, y))
+        .collect()
+}
+
+/// The mean image row (0 at the top) of the pixels of `among` that `pick` selects, and their
+/// count.
+fn mean_row(
+    image: &RgbaImage,
+    among: &[(u32, u32)],
+    pick: impl Fn(&image::Rgba<u8>) -> bool,
+) -> (f64, usize) {
+    let rows: Vec<u32> = among
+        .iter()
+        .filter(|&&(x, y)| pick(image.get_pixel(x, y)))
+        .map(|&(_, y)| y)
+        .collect();
+    let sum: f64 = rows.iter().map(|&y| f64::from(y)).sum();
+    (sum / rows.len().max(1) as f64, rows.len())
+}
+
+#[test]
+fn the_base_color_texture_is_drawn_upright_and_through_its_transform() {
+    // A pixel whose channel `c` is bright and over 3 times each other channel.
+    let dominant = |c: usize| {
+        move |p: &image::Rgba<u8>| {
+            let [r, g, b] = [p[0], p[1], p[2]].map(u32::from);
+            let others = [r, g, b]
+                .iter()
+                .enumerate()
+                .filter(|&(k, _)| k != c)
+                .map(|(_, &v)| v)
+                .max()
+                .unwrap_or(0);
+            [r, g, b][c] > 60 && [r, g, b][c] > 3 * others
+        }
+    };
+    let (red, green, blue) = (dominant(0), dominant(1), dominant(2));
+    // An 8x8 PNG, top half red and bottom half blue. No transform: the image's top rows (red)
+    // lie on the quad's top half, so red is drawn above blue (a smaller mean row). With the
+    // transform v' = 1 - v (scale (1, -1), offset (0, 1)) the halves swap. The untextured
+    // triangle keeps its green factor either way (as many green pixels as without the texture).
+    let (_, white) = render_quad("quad_untextured", textured_quad_glb(None, [1.0; 4]));
+    let all: Vec<(u32, u32)> = white.enumerate_pixels().map(|(x, y, _)| (x, y)).collect();
+    let (_, greens) = mean_row(&white, &all, green);
+    let halves: Vec<u8> = (0..8 * 8)
+        .flat_map(|i| {
+            if i < 32 {
+                [255, 0, 0, 255]
+            } else {
+                [0, 0, 255, 255]
+            }
+        })
+        .collect();
+    for (name, transform, red_on_top) in [
+        ("quad_plain", None, true),
+        ("quad_flipped", Some(([0.0, 1.0], [1.0, -1.0])), false),
+    ] {
+        let texture = QuadTexture {
+            width: 8,
+            height: 8,
+            texels: halves.clone(),
+            clamp: false,
+            transform,
+        };
+        let (character, image) = render_quad(name, textured_quad_glb(Some(&texture), [1.0; 4]));
+        let drawn = character
+            .mesh
+            .texture
+            .as_ref()
+            .expect("the texture is drawn");
+        assert_eq!((drawn.texels.width, drawn.texels.height), (8, 8));
+        let quad = quad_pixels(&image, &white);
+        let (red_row, reds) = mean_row(&image, &quad, red);
+        let (blue_row, blues) = mean_row(&image, &quad, blue);
+        let greens_now = mean_row(&image, &all, green).1;
+        assert!(
+            greens_now.abs_diff(greens) < 10,
+            "{name}: {greens_now} green pixels, {greens} untextured"
+        );
+        assert!(
+            reds > 500 && blues > 500 && greens > 100,
+            "{name}: {reds} red, {blues} blue, {greens} green pixels"
+        );
+        assert_eq!(
+            red_row < blue_row,
+            red_on_top,
+            "{name}: red at row {red_row:.1}, blue at {blue_row:.1}"
+        );
+    }
+}
+
+/// The sRGB transfer function (IEC 61966-2-1), 8-bit code to linear light.
+fn srgb_to_linear(code: u8) -> f64 {
+    let c = f64::from(code) / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// Its inverse, linear light to the nearest 8-bit code.
+fn linear_to_srgb(linear: f64) -> f64 {
+    let c = if linear <= 0.0031308 {
+        12.92 * linear
+    } else {
+        1.055 * linear.powf(1.0 / 2.4) - 0.055
+    };
+    c * 255.0
+}
+
+#[test]
+fn textured_pixels_are_the_lit_factor_times_the_decoded_texels() {
+    // A 2x2 texture of known sRGB colours, sampled clamp-to-edge, on the quad with the factor
+    // (1, 0.5, 1): the quad faces one way and nothing shadows it, so every pixel of it is lit
+    // alike, and the shading is linear in the albedo: a pixel of it is
+    //   encode(L * factor * decode(texel))
+    // where L is the lit colour of a white albedo (the same quad drawn untextured, factor 1)
+    // and encode/decode the sRGB transfer function. Near each corner of the quad (u, v < 1/4
+    // from it) the bilinear filter reads the corner texel alone, clamped, so each texel's
+    // colour appears exactly there. A texture read without the sRGB decode, or a factor not
+    // applied, gives other colours (128 would scale by 0.502 instead of 0.216).
+    let texels: [[u8; 4]; 4] = [
+        [255, 128, 0, 255], // top left
+        [0, 255, 64, 255],  // top right
+        [64, 0, 255, 255],  // bottom left
+        [128, 128, 128, 255],
+    ];
+    let factor = [1.0, 0.5, 1.0, 1.0];
+    let texture = QuadTexture {
+        width: 2,
+        height: 2,
+        texels: texels.concat(),
+        clamp: true,
+        transform: None,
+    };
+    let (character, textured) =
+        render_quad("quad_texels", textured_quad_glb(Some(&texture), factor));
+    assert!(character.mesh.texture.is_some());
+    let (_, white) = render_quad("quad_white", textured_quad_glb(None, [1.0; 4]));
+    // The quad's pixels: those the texture changed (no texel is white under the factor).
+    let quad = quad_pixels(&textured, &white);
+    assert!(quad.len() > 2000, "{} quad pixels", quad.len());
+    // L: the untextured quad is one flat colour (to a code of rounding), its commonest.
+    let mut counts = std::collections::HashMap::new();
+    for &(x, y) in &quad {
+        *counts.entry(white.get_pixel(x, y).0).or_insert(0usize) += 1;
+    }
+    let lit = counts
+        .into_iter()
+        .max_by_key(|&(_, n)| n)
+        .map(|(p, _)| p)
+        .expect("quad pixels");
+    let flat = quad
+        .iter()
+        .filter(|&&(x, y)| (0..3).all(|c| white.get_pixel(x, y)[c].abs_diff(lit[c]) <= 1))
+        .count();
+    assert!(
+        flat * 100 >= quad.len() * 99,
+        "{flat} of {} pixels flat",
+        quad.len()
+    );
+    let mut rows = Vec::new();
+    for (k, texel) in texels.iter().enumerate() {
+        let expected: Vec<f64> = (0..3)
+            .map(|c| {
+                linear_to_srgb(
+                    srgb_to_linear(lit[c]) * f64::from(factor[c]) * srgb_to_linear(texel[c]),
+                )
+            })
+            .collect();
+        let matching: Vec<(u32, u32)> = quad
+            .iter()
+            .copied()
+            .filter(|&(x, y)| {
+                let p = textured.get_pixel(x, y);
+                (0..3).all(|c| (f64::from(p[c]) - expected[c]).abs() <= 2.5)
+            })
+            .collect();
+        // Each corner region is 1/16 of the quad; a few edge pixels are lost to coverage.
+        assert!(
+            matching.len() * 25 >= quad.len(),
+            "texel {k} {texel:?}: {} of {} quad pixels within 2.5 codes of {expected:.1?} (lit {lit:?})",
+            matching.len(),
+            quad.len()
+        );
+        let mean = matching.iter().map(|&(_, y)| f64::from(y)).sum::<f64>() / matching.len() as f64;
+        rows.push(mean);
+    }
+    // The top texels are drawn on the quad's top (smaller rows), the bottom ones below.
+    assert!(
+        rows[0].max(rows[1]) < rows[2].min(rows[3]),
+        "mean rows of the texels' pixels: {rows:?}"
+    );
 }

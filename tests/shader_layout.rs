@@ -270,6 +270,10 @@ fn the_layout_defines_match_their_rust_mirrors() {
     let define = |name: &str| -> u64 { u64::from(define("layout.glsl", name)) };
     assert_eq!(define("SCENE_BINDING"), u64::from(rust::SCENE_BINDING));
     assert_eq!(define("CAPTURE_BINDING"), u64::from(rust::CAPTURE_BINDING));
+    assert_eq!(
+        define("BASE_COLOR_TEXTURE_BINDING"),
+        u64::from(rust::BASE_COLOR_TEXTURE_BINDING)
+    );
     assert_eq!(define("PALETTE_SET"), u64::from(rust::PALETTE_SET));
     assert_eq!(define("BONES_BINDING"), u64::from(rust::BONES_BINDING));
     assert_eq!(

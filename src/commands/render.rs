@@ -89,7 +89,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
                 path.display()
             )
         }
-        Source::Gltf(path) => return run_gltf(&args, path, &out),
+        Source::Gltf(path) => return run_gltf(&args, path, &out, globals),
     };
     refuse_clashing_outputs(&out, args.gif.as_deref(), &inputs.paths())?;
     // Every input is read and checked before any GPU work starts.
@@ -152,7 +152,7 @@ pub fn refuse_clashing_outputs(
 
 /// `render --gltf`: the file's clip (`--animation`) at `--fps`, `--frames A..B` in output
 /// frames, through the same renderer, framing, writer and validation verdict.
-fn run_gltf(args: &Args, path: &Path, out: &Path) -> anyhow::Result<()> {
+fn run_gltf(args: &Args, path: &Path, out: &Path, globals: &Globals) -> anyhow::Result<()> {
     refuse_clashing_outputs(out, args.gif.as_deref(), &[path])?;
     let motion = &args.source.files.motion;
     let mut character =
@@ -199,9 +199,32 @@ fn run_gltf(args: &Args, path: &Path, out: &Path) -> anyhow::Result<()> {
                 eprintln!("note: {note}");
             }
             options.look.upload = upload;
-            render_gltf_animation(ctx, &character, &options, writer, interrupt)
+            let summary = render_gltf_animation(ctx, &character, &options, writer, interrupt)?;
+            if globals.verbose > 0 {
+                eprintln!("{}", texture_timing(&character, summary.texture_upload));
+            }
+            Ok(summary)
         },
     )
+}
+
+/// `-v`'s line on the base-colour texture: its decoding (PNG or JPEG to RGBA8, on the CPU) and
+/// its upload (staging, copy, mip chain blitted on the GPU, waited for), timed separately.
+fn texture_timing(character: &GltfCharacter, (upload, levels): (f64, u32)) -> String {
+    match (&character.mesh.texture, character.texture_decode_seconds) {
+        (Some(texture), Some(decode)) => format!(
+            "texture: {} ({}x{}): decoded in {:.1} ms, uploaded with {levels} mip levels in {:.1} ms",
+            texture.name,
+            texture.texels.width,
+            texture.texels.height,
+            decode * 1e3,
+            upload * 1e3
+        ),
+        _ => format!(
+            "texture: none drawn (a 1x1 white texture, uploaded in {:.1} ms)",
+            upload * 1e3
+        ),
+    }
 }
 
 /// The GPU half shared by `render` and `demo`: context, frames (PNGs in `out`, and the GIF at

@@ -16,6 +16,8 @@ macro_rules! spirv {
 
 pub const MESH_VERT: &[u8] = spirv!("mesh.vert");
 pub const SHADE_FRAG: &[u8] = spirv!("shade.frag");
+/// `shade.frag` with the base-colour texture (the skinned renderer's, set 0).
+pub const SHADE_TEXTURED_FRAG: &[u8] = spirv!("shade_textured.frag");
 /// GPU skinning, palette in a uniform buffer of mat4 (ubo-dynamic, push-descriptor,
 /// staging-copy, update-buffer).
 pub const SKIN_VERT: &[u8] = spirv!("skin.vert");

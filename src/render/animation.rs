@@ -82,6 +82,9 @@ impl FrameLook {
 pub struct AnimationSummary {
     pub frames: usize,
     pub seconds: f64,
+    /// Seconds the renderer's base-colour texture upload took (staging, copy, mip chain on
+    /// the GPU, waited for), and the mip levels it made (`-v` prints them for `render --gltf`).
+    pub texture_upload: (f64, u32),
 }
 
 impl AnimationSummary {
@@ -180,6 +183,10 @@ pub fn play_frames(
     mut pose: impl FnMut(usize, &mut FrameInput<'_>) -> RenderResult<()>,
 ) -> RenderResult<AnimationSummary> {
     let started = Instant::now();
+    let texture_upload = (
+        renderer.texture_upload_seconds(),
+        renderer.texture_levels().1,
+    );
     let progress = Progress::counting(frames as u64, "frames", options.progress);
     let mut delivered = 0;
     let result = renderer.render_frames(
@@ -205,6 +212,7 @@ pub fn play_frames(
         Ok(()) => Ok(AnimationSummary {
             frames,
             seconds: started.elapsed().as_secs_f64(),
+            texture_upload,
         }),
     }
 }

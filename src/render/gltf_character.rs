@@ -5,9 +5,12 @@
 //! The GPU's vertex keeps 4 influences: a vertex with more keeps its 4 largest, renormalised
 //! (the rule of `skin::influences`, docs/math.md §8), and the count of such vertices is
 //! reported. The CPU reference ([`Figure::skin_cpu`]) uses every influence. Each vertex takes
-//! its material's `baseColorFactor` as its albedo.
+//! its material's `baseColorFactor` as its albedo, multiplied in the fragment shader by the
+//! character's base-colour texture where its material samples it (one texture per character:
+//! `base_color_texture`).
 
 use std::path::Path;
+use std::time::Instant;
 
 use ash::vk;
 use glam::{DMat4, Mat4};
@@ -16,11 +19,12 @@ use crate::gpu::Context;
 use crate::gpu::palette::UploadStrategy;
 
 use crate::formats::gltf::scene::JointWeights;
+use crate::formats::gltf::texture::decode;
 use crate::formats::gltf::{Figure, GltfAsset, Pose};
 
 use super::error::{RenderError, RenderResult};
 use super::layout::MAX_BONES;
-use super::skinned::{SkinVertex, SkinnedMesh};
+use super::skinned::{MeshTexture, SkinVertex, SkinnedMesh};
 use super::upload::UploadPath;
 
 /// Influences the GPU vertex holds.
@@ -41,6 +45,9 @@ pub struct GltfCharacter {
     pub truncated_vertices: usize,
     /// The selected output frames `first..end` (`--frames A..B`, in output frames).
     pub frames: (usize, usize),
+    /// Seconds the drawn base-colour texture took to decode (PNG or JPEG to RGBA8), `None`
+    /// without one.
+    pub texture_decode_seconds: Option<f64>,
 }
 
 impl GltfCharacter {
@@ -70,7 +77,9 @@ impl GltfCharacter {
                 figure.palette.len()
             )));
         }
-        let (mesh, truncated_vertices) = gpu_mesh(&asset, &figure);
+        let (mut mesh, truncated_vertices) = gpu_mesh(&asset, &figure);
+        let mut asset = asset;
+        let texture_decode_seconds = base_color_texture(&mut asset, &figure, &mut mesh);
         let mut character = GltfCharacter {
             asset,
             figure,
@@ -79,6 +88,7 @@ impl GltfCharacter {
             mesh,
             truncated_vertices,
             frames: (0, 0),
+            texture_decode_seconds,
         };
         character.frames = (0, character.clip_frames());
         Ok(character)
@@ -233,4 +243,95 @@ fn gpu_mesh(asset: &GltfAsset, figure: &Figure) -> (SkinnedMesh, usize) {
     }
     mesh.colors = colors;
     (mesh, truncated)
+}
+
+/// The character's one drawn base-colour texture: the first material (in part order) whose
+/// `baseColorTexture` reads `TEXCOORD_0` and decodes. Its texels become `mesh.texture`, and the
+/// vertices of every part whose material samples that image get their UVs (through the
+/// material's `KHR_texture_transform`) and `textured` = 1; all others draw their factor alone.
+/// Each texture that is not drawn gets a note saying why. Returns the decoding time.
+fn base_color_texture(
+    asset: &mut GltfAsset,
+    figure: &Figure,
+    mesh: &mut SkinnedMesh,
+) -> Option<f64> {
+    let mut chosen: Option<usize> = None;
+    let mut seconds = None;
+    let mut notes = Vec::new();
+    let mut uvs = vec![[0.0f32; 3]; figure.positions.len()];
+    let mut seen = Vec::new();
+    for part in &figure.parts {
+        let Some(material) = part.material.and_then(|m| asset.materials.get(m)) else {
+            continue;
+        };
+        let Some((image, set)) = material.base_color_texture else {
+            continue;
+        };
+        let first_look = !seen.contains(&(image, set));
+        seen.push((image, set));
+        let drawn = match chosen {
+            Some(c) => c == image && set == 0,
+            None if set != 0 || !first_look => false,
+            None => match asset.images.get(image).map(|i| (&i.name, &i.bytes)) {
+                Some((name, Ok(bytes))) => {
+                    let started = Instant::now();
+                    match decode(bytes) {
+                        Ok(texels) => {
+                            seconds = Some(started.elapsed().as_secs_f64());
+                            mesh.texture = Some(MeshTexture {
+                                name: name.clone(),
+                                texels,
+                                wrap: material.base_color_sampling.wrap,
+                            });
+                            chosen = Some(image);
+                            true
+                        }
+                        Err(e) => {
+                            notes.push(format!(
+                                "material {}: baseColorTexture image {image} ({name}): {e}; drawn with its baseColorFactor",
+                                material.name
+                            ));
+                            false
+                        }
+                    }
+                }
+                Some((name, Err(e))) => {
+                    notes.push(format!(
+                        "material {}: baseColorTexture image {image} ({name}): {e}; drawn with its baseColorFactor",
+                        material.name
+                    ));
+                    false
+                }
+                None => false,
+            },
+        };
+        if !drawn && first_look && set != 0 {
+            notes.push(format!(
+                "material {}: baseColorTexture reads TEXCOORD_{set}, which is not read; drawn with its baseColorFactor",
+                material.name
+            ));
+        } else if !drawn && first_look && chosen.is_some_and(|c| c != image) {
+            notes.push(format!(
+                "material {}: baseColorTexture image {image} is not drawn (one texture per character, image {} is); drawn with its baseColorFactor",
+                material.name,
+                chosen.unwrap_or(0)
+            ));
+        }
+        if !drawn {
+            continue;
+        }
+        let transform = material.base_color_sampling.transform;
+        let triangles =
+            &figure.triangles[part.first_triangle..part.first_triangle + part.triangle_count];
+        for &v in triangles.iter().flatten() {
+            let uv = figure.uvs[v as usize];
+            let [u, w] = transform.map_or(uv, |t| t.apply(uv));
+            uvs[v as usize] = [u as f32, w as f32, 1.0];
+        }
+    }
+    if chosen.is_some() {
+        mesh.uvs = uvs;
+    }
+    asset.notes.extend(notes);
+    seconds
 }

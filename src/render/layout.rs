@@ -4,6 +4,8 @@
 /// Descriptor set 0 (the renderer's) bindings.
 pub const SCENE_BINDING: u32 = 0;
 pub const CAPTURE_BINDING: u32 = 2;
+/// The base-colour texture (a combined image sampler; 1×1 white for a mesh without one).
+pub const BASE_COLOR_TEXTURE_BINDING: u32 = 3;
 
 /// Descriptor set 1 holds the bone palette; the upload strategy (`crate::gpu::palette`) owns it.
 pub const PALETTE_SET: u32 = 1;

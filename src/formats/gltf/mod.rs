@@ -11,13 +11,15 @@
 //! - `accessor.rs`: typed, bounds-checked accessor reads;
 //! - `scene.rs`: nodes, skins, meshes and materials;
 //! - `animation.rs`: clips and their interpolation (STEP, LINEAR, CUBICSPLINE);
-//! - `figure.rs`: the flattened, drawable character, posing and the CPU skin.
+//! - `figure.rs`: the flattened, drawable character, posing and the CPU skin;
+//! - `texture.rs`: base-colour images, their sampling and decoding.
 
 pub mod accessor;
 pub mod animation;
 pub mod container;
 pub mod figure;
 pub mod scene;
+pub mod texture;
 
 use std::path::{Path, PathBuf};
 
@@ -28,10 +30,11 @@ use crate::formats::error::{FormatError, Warning};
 pub use animation::{Channel, Clip, Interpolation, Property};
 pub use figure::{Figure, PaletteEntry, Pose};
 pub use scene::{GltfMaterial, GltfPrimitive, MeshInstance};
+pub use texture::{GltfImage, Texels, TextureSampling, Wrap};
 
 /// The extensions marionette reads. Any other in `extensionsRequired` is an error naming it
 /// (unless it is [`LOOK_ONLY_EXTENSIONS`]); in `extensionsUsed` only, a one-line note.
-pub const SUPPORTED_EXTENSIONS: &[&str] = &[];
+pub const SUPPORTED_EXTENSIONS: &[&str] = &["KHR_texture_transform"];
 
 /// Extensions that change only how a file looks (lights, material models, texture placement),
 /// never its geometry or motion: even when required, the character is drawn without them, and
@@ -48,7 +51,6 @@ pub const LOOK_ONLY_EXTENSIONS: &[&str] = &[
     "KHR_materials_unlit",
     "KHR_materials_variants",
     "KHR_materials_volume",
-    "KHR_texture_transform",
 ];
 
 /// The most influences a vertex keeps (`JOINTS_0`/`WEIGHTS_0` and `JOINTS_1`/`WEIGHTS_1`); a
@@ -116,6 +118,8 @@ pub struct GltfAsset {
     /// Every node of the scene that draws a mesh, in node order.
     pub meshes: Vec<MeshInstance>,
     pub materials: Vec<GltfMaterial>,
+    /// Every image, still encoded (`texture::decode` decodes one).
+    pub images: Vec<GltfImage>,
     pub clips: Vec<Clip>,
     /// What the file holds that is not drawn (morph targets, used extensions, lights), one
     /// line each.
@@ -169,6 +173,7 @@ impl GltfAsset {
         let mut warnings = Vec::new();
         let meshes = scene::read_meshes(&reading, &nodes, &skins, &mut notes, &mut warnings)?;
         let materials = scene::read_materials(&reading);
+        let images = texture::read_images(&document, &buffers, path);
         let clips = animation::read_clips(&reading, &mut notes)?;
         Ok(GltfAsset {
             path: path.to_path_buf(),
@@ -177,6 +182,7 @@ impl GltfAsset {
             skins,
             meshes,
             materials,
+            images,
             clips,
             notes,
             warnings,

@@ -18,6 +18,7 @@ use crate::formats::error::{FormatError, Warning};
 use crate::formats::text::MAX_MAGNITUDE;
 
 use super::accessor::{self, Elements};
+use super::texture::{self, TextureSampling, Wrap};
 use super::{GltfNode, GltfSkin, LocalTransform, MAX_INFLUENCES};
 
 /// A weight sum further than this from 1 counts as "not normalised" in the warning (the same
@@ -95,8 +96,11 @@ pub struct GltfMaterial {
     pub name: String,
     /// Linear RGBA.
     pub base_color: [f64; 4],
-    /// The image index of `baseColorTexture`, and its `TEXCOORD_n` set.
+    /// The image index of `baseColorTexture`, and its `TEXCOORD_n` set (the
+    /// `KHR_texture_transform` override included).
     pub base_color_texture: Option<(usize, u32)>,
+    /// How `baseColorTexture` is sampled (repeat, no transform without one).
+    pub base_color_sampling: TextureSampling,
     /// Inputs marionette does not draw (`normalTexture`, `emissiveFactor`, ...).
     pub ignored: Vec<&'static str>,
 }
@@ -612,15 +616,24 @@ pub fn read_materials(r: &Reading<'_>) -> Vec<GltfMaterial> {
             if m.alpha_mode() != gltf::material::AlphaMode::Opaque {
                 ignored.push("alphaMode");
             }
+            let texture = pbr.base_color_texture().map(|info| {
+                let (sampling, set) = texture::sampling(&info);
+                (info.texture().source().index(), set, sampling)
+            });
             GltfMaterial {
                 name: m
                     .name()
                     .map(str::to_string)
                     .unwrap_or_else(|| format!("material {}", m.index().unwrap_or(0))),
                 base_color: pbr.base_color_factor().map(f64::from),
-                base_color_texture: pbr
-                    .base_color_texture()
-                    .map(|info| (info.texture().source().index(), info.tex_coord())),
+                base_color_texture: texture.map(|(image, set, _)| (image, set)),
+                base_color_sampling: texture.map_or(
+                    TextureSampling {
+                        wrap: [Wrap::Repeat; 2],
+                        transform: None,
+                    },
+                    |(_, _, sampling)| sampling,
+                ),
                 ignored,
             }
         })

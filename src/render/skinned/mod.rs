@@ -31,6 +31,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
 
 use crate::character::{Character, closed_and_outward};
+use crate::formats::gltf::{Texels, Wrap};
 use crate::gpu::Context;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::command::{CommandPool, Fence};
@@ -43,6 +44,7 @@ use crate::gpu::readback::Readback;
 use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
 use crate::gpu::submit::Semaphores;
+use crate::gpu::texture::Texture;
 use crate::skin::batch::{RestVertex, SkinnedVertex};
 
 use super::error::{RenderError, RenderResult};
@@ -59,7 +61,7 @@ mod shadow;
 
 use setup::{
     FrameSet, MeshBuffers, PipelineParts, capture_buffer, capture_pipeline, check_inputs,
-    palette_spec, skinning_layout, target_extents,
+    mesh_texture, palette_spec, skinning_layout, target_extents,
 };
 use shadow::{ShadowPass, ShadowSetLayouts};
 
@@ -90,6 +92,32 @@ pub struct SkinnedMesh {
     /// Per-vertex albedo (linear RGBA8) for the weight views; empty draws every vertex in the
     /// house clay colour.
     pub colors: Vec<[u8; 4]>,
+    /// Per-vertex base-colour texture coordinates `(u, v, textured)`: `textured` is 1 where
+    /// the vertex's material samples `texture`, 0 elsewhere. Empty: no vertex is textured.
+    pub uvs: Vec<[f32; 3]>,
+    /// The base-colour texture; without one a 1×1 white texture is bound, so one pipeline
+    /// serves textured and untextured meshes.
+    pub texture: Option<MeshTexture>,
+}
+
+/// A mesh's base-colour texture: sRGB RGBA8 texels (rows top first, glTF's UV origin) and
+/// how u and v wrap.
+#[derive(Clone, Debug)]
+pub struct MeshTexture {
+    pub name: String,
+    pub texels: Texels,
+    pub wrap: [Wrap; 2],
+}
+
+/// One vertex of the albedo stream (binding 2 for GPU skinning, 1 for pre-skinned vertices):
+/// its albedo and its base-colour texture coordinate, 16 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+struct SurfaceVertex {
+    /// Linear RGBA8 (`layout(location = 4) in vec4 in_albedo`).
+    albedo: [u8; 4],
+    /// `(u, v, textured)` (`layout(location = 6) in vec3 in_uv`).
+    uv: [f32; 3],
 }
 
 impl SkinnedMesh {
@@ -112,6 +140,8 @@ impl SkinnedMesh {
             bone_count: character.rig.len(),
             cull_back_faces: closed_and_outward(&character.obj),
             colors: character.colors.clone(),
+            uvs: Vec::new(),
+            texture: None,
         }
     }
 
@@ -309,6 +339,10 @@ pub struct SkinnedRenderer {
     pipeline_layout: PipelineLayout,
     compare: Option<ComparePanel>,
     frame_set: FrameSet,
+    /// The mesh's base-colour texture (1×1 white without one), read through `frame_set`.
+    texture: Texture,
+    /// Seconds the texture's upload took (staging, copy, mip blits, waited for).
+    texture_upload_seconds: f64,
     scene_ring: UniformRing,
     deformation: Deformation,
     /// The upload path `deformation` was made for.
@@ -354,13 +388,13 @@ fn skin_vertex_input(
     bone_count: usize,
 ) -> (
     [vk::VertexInputBindingDescription; 3],
-    [vk::VertexInputAttributeDescription; 5],
+    [vk::VertexInputAttributeDescription; 6],
 ) {
     let (joint_format, joint_stride) = joint_format(bone_count);
     let bindings = [
         vertex_binding(0, std::mem::size_of::<SkinVertex>()),
         vertex_binding(1, joint_stride as usize),
-        vertex_binding(2, 4),
+        vertex_binding(2, std::mem::size_of::<SurfaceVertex>()),
     ];
     let attributes = [
         vertex_attribute(
@@ -382,7 +416,8 @@ fn skin_vertex_input(
             offset_of!(SkinVertex, weights),
         ),
         vertex_attribute(3, 1, joint_format, 0),
-        vertex_attribute(ALBEDO_LOCATION, 2, vk::Format::R8G8B8A8_UNORM, 0),
+        albedo_attribute(2),
+        uv_attribute(2),
     ];
     (bindings, attributes)
 }
@@ -391,16 +426,38 @@ fn skin_vertex_input(
 /// (binding 2 for GPU skinning, binding 1 for cpu-skinning).
 const ALBEDO_LOCATION: u32 = 4;
 
+/// `layout(location = 6) in vec3 in_uv` of skin_output.glsl: the base-colour texture
+/// coordinate, beside the albedo in the same stream (`SurfaceVertex`).
+const UV_LOCATION: u32 = 6;
+
+fn albedo_attribute(binding: u32) -> vk::VertexInputAttributeDescription {
+    vertex_attribute(
+        ALBEDO_LOCATION,
+        binding,
+        vk::Format::R8G8B8A8_UNORM,
+        offset_of!(SurfaceVertex, albedo),
+    )
+}
+
+fn uv_attribute(binding: u32) -> vk::VertexInputAttributeDescription {
+    vertex_attribute(
+        UV_LOCATION,
+        binding,
+        vk::Format::R32G32B32_SFLOAT,
+        offset_of!(SurfaceVertex, uv),
+    )
+}
+
 /// The vertex input of `cpu_skinned.vert`: binding 0 the skinned `SkinnedVertex`, binding 1
 /// the per-vertex albedo.
 fn cpu_vertex_input() -> (
     [vk::VertexInputBindingDescription; 2],
-    [vk::VertexInputAttributeDescription; 3],
+    [vk::VertexInputAttributeDescription; 4],
 ) {
     (
         [
             vertex_binding(0, std::mem::size_of::<SkinnedVertex>()),
-            vertex_binding(1, 4),
+            vertex_binding(1, std::mem::size_of::<SurfaceVertex>()),
         ],
         [
             vertex_attribute(
@@ -415,7 +472,8 @@ fn cpu_vertex_input() -> (
                 vk::Format::R32G32B32_SFLOAT,
                 offset_of!(SkinnedVertex, normal),
             ),
-            vertex_attribute(ALBEDO_LOCATION, 1, vk::Format::R8G8B8A8_UNORM, 0),
+            albedo_attribute(1),
+            uv_attribute(1),
         ],
     )
 }
@@ -441,6 +499,9 @@ impl SkinnedRenderer {
         let palettes = check_inputs(ctx, mesh, &upload)?;
         let pool = CommandPool::new(ctx, "skinned renderer commands")?;
         let mesh_buffers = MeshBuffers::upload(ctx, &pool, mesh)?;
+        let started = Instant::now();
+        let texture = mesh_texture(ctx, &pool, mesh)?;
+        let texture_upload_seconds = started.elapsed().as_secs_f64();
         let capture = capture_buffer(ctx, mesh)?;
         // A slice per frame in flight; with shadows a second one each, the light's view
         // (slot + FRAMES_IN_FLIGHT), which the shadow pass selects by its dynamic offset.
@@ -462,7 +523,7 @@ impl SkinnedRenderer {
             palettes.first,
             palette_spec,
         )?;
-        let frame_set = FrameSet::new(ctx, &scene_ring, &capture)?;
+        let frame_set = FrameSet::new(ctx, &scene_ring, &capture, &texture)?;
         let shadow_layouts = if options.shadows {
             Some(ShadowSetLayouts::new(ctx)?)
         } else {
@@ -520,6 +581,8 @@ impl SkinnedRenderer {
             shadow,
             pipeline_layout,
             frame_set,
+            texture,
+            texture_upload_seconds,
             scene_ring,
             deformation,
             upload: upload.upload,
@@ -597,6 +660,17 @@ impl SkinnedRenderer {
 
     pub fn bone_count(&self) -> usize {
         self.bone_count
+    }
+
+    /// Seconds the base-colour texture's upload took at creation (a 1×1 white one without a
+    /// texture): staging, copy, mip chain, waited for.
+    pub fn texture_upload_seconds(&self) -> f64 {
+        self.texture_upload_seconds
+    }
+
+    /// The base-colour texture's size and mip levels.
+    pub fn texture_levels(&self) -> (vk::Extent2D, u32) {
+        (self.texture.extent(), self.texture.levels())
     }
 
     /// The whole target (and every delivered image): all panels.

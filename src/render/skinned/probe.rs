@@ -86,12 +86,12 @@ impl SkinnedRenderer {
         }
         // The mesh pipeline's description, drawing nothing: the rasteriser discards every
         // primitive, so only the vertex stage is timed, with the skinning shader or without it.
-        let passthrough_vert = if passthrough {
-            Some(ShaderModule::new(
-                &ctx,
-                "mesh.vert (timing)",
-                shaders::MESH_VERT,
-            )?)
+        // mesh.vert passes no texture coordinate on, so it pairs with the untextured shade.frag.
+        let passthrough_shaders = if passthrough {
+            Some((
+                ShaderModule::new(&ctx, "mesh.vert (timing)", shaders::MESH_VERT)?,
+                ShaderModule::new(&ctx, "shade.frag (timing)", shaders::SHADE_FRAG)?,
+            ))
         } else {
             None
         };
@@ -106,8 +106,10 @@ impl SkinnedRenderer {
                 } else {
                     "skinning timing pipeline"
                 },
-                vertex: passthrough_vert.as_ref().unwrap_or(mesh.vertex),
-                fragment: &self.parts.shade_frag,
+                vertex: passthrough_shaders.as_ref().map_or(mesh.vertex, |s| &s.0),
+                fragment: passthrough_shaders
+                    .as_ref()
+                    .map_or(&self.parts.shade_frag, |s| &s.1),
                 // The pass-through shader reads the position and normal alone.
                 vertex_attributes: if passthrough {
                     &mesh.vertex_attributes[..2]

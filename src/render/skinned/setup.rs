@@ -6,6 +6,7 @@ use std::sync::Arc;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
+use crate::formats::gltf::Wrap;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::command::{CommandPool, Fence};
 use crate::gpu::compute_skin::{ComputeSkin, SkinInputs};
@@ -18,12 +19,13 @@ use crate::gpu::readback::Readback;
 use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
 use crate::gpu::shaders::{self, ShaderModule};
+use crate::gpu::texture::Texture;
 use crate::gpu::upload::{as_bytes, upload_indices, upload_static, upload_vertices};
 use crate::gpu::{Context, GpuError};
 use crate::render::error::{RenderError, RenderResult};
 use crate::render::layout::{
-    BONES_BINDING, CAPTURE_BINDING, INSTANCE_PUSH_OFFSET, MAX_BONES, PALETTE_SET,
-    PUSH_CONSTANT_BYTES, SCENE_BINDING,
+    BASE_COLOR_TEXTURE_BINDING, BONES_BINDING, CAPTURE_BINDING, INSTANCE_PUSH_OFFSET, MAX_BONES,
+    PALETTE_SET, PUSH_CONSTANT_BYTES, SCENE_BINDING,
 };
 use crate::render::upload::UploadPath;
 use crate::skin::batch::{self, SkinnedVertex};
@@ -31,8 +33,8 @@ use crate::skin::batch::{self, SkinnedVertex};
 use super::shadow::ShadowSetLayouts;
 use super::{
     ComparePanel, CpuSkinning, Deformation, FRAMES_IN_FLIGHT, FrameSlot, OffscreenOutput,
-    RendererOptions, SkinnedMesh, TIMESTAMPS, UploadOptions, cpu_vertex_input, joint_format,
-    skin_vertex_input,
+    RendererOptions, SkinnedMesh, SurfaceVertex, TIMESTAMPS, UploadOptions, cpu_vertex_input,
+    joint_format, skin_vertex_input,
 };
 
 /// The palettes the upload options name: the first panel's (none when the CPU skins) and the
@@ -120,6 +122,13 @@ pub(super) fn check_inputs(
             mesh.vertices.len()
         )));
     }
+    if !mesh.uvs.is_empty() && mesh.uvs.len() != mesh.vertices.len() {
+        return Err(RenderError::Input(format!(
+            "{} texture coordinates for {} vertices",
+            mesh.uvs.len(),
+            mesh.vertices.len()
+        )));
+    }
     Ok(Palettes { first, compared })
 }
 
@@ -131,7 +140,8 @@ pub(super) struct MeshBuffers {
     /// The joint indices of each vertex, 8 or 16 bits each (`joint_format`): binding 1.
     pub(super) joints: Buffer,
     pub(super) indices: Buffer,
-    /// Per-vertex albedo (white unless a weight view colours the mesh).
+    /// Per-vertex albedo (white unless a weight view colours the mesh) and base-colour
+    /// texture coordinate, `SurfaceVertex`es.
     pub(super) albedo: Buffer,
     pub(super) vertex_count: u32,
     pub(super) index_count: u32,
@@ -139,13 +149,47 @@ pub(super) struct MeshBuffers {
     pub(super) joint_words: u32,
 }
 
-/// Each vertex's albedo: the mesh's colours, or white.
-fn mesh_albedo(mesh: &SkinnedMesh) -> Vec<[u8; 4]> {
-    if mesh.colors.is_empty() {
-        vec![[255; 4]; mesh.vertices.len()]
-    } else {
-        mesh.colors.clone()
-    }
+/// Each vertex's albedo (the mesh's colours, or white) and texture coordinate (untextured
+/// without any).
+fn mesh_albedo(mesh: &SkinnedMesh) -> Vec<SurfaceVertex> {
+    (0..mesh.vertices.len())
+        .map(|v| SurfaceVertex {
+            albedo: mesh.colors.get(v).copied().unwrap_or([255; 4]),
+            uv: mesh.uvs.get(v).copied().unwrap_or([0.0; 3]),
+        })
+        .collect()
+}
+
+/// The mesh's base-colour texture on the GPU, with its mip chain; a 1×1 white one without a
+/// texture, so the shading is the factor alone and one pipeline serves both.
+pub(super) fn mesh_texture(
+    ctx: &Arc<Context>,
+    pool: &CommandPool,
+    mesh: &SkinnedMesh,
+) -> RenderResult<Texture> {
+    let address = |w: Wrap| match w {
+        Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
+        Wrap::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,
+        Wrap::ClampToEdge => vk::SamplerAddressMode::CLAMP_TO_EDGE,
+    };
+    Ok(match &mesh.texture {
+        Some(t) => Texture::upload(
+            ctx,
+            pool,
+            &format!("base colour texture {}", t.name),
+            (t.texels.width, t.texels.height),
+            &t.texels.rgba,
+            t.wrap.map(address),
+        )?,
+        None => Texture::upload(
+            ctx,
+            pool,
+            "white base colour texture",
+            (1, 1),
+            &[255; 4],
+            [vk::SamplerAddressMode::REPEAT; 2],
+        )?,
+    })
 }
 
 /// A device-local buffer of vertex data that the vertex input fetches and the compute
@@ -301,7 +345,7 @@ impl Deformation {
 
 /// Descriptor set 0, the renderer's, with the layout and pool it comes from: the scene
 /// uniforms (a dynamic uniform buffer: each frame in flight picks its slice of the ring by the
-/// dynamic offset, so one set serves both) and the captured positions.
+/// dynamic offset, so one set serves both), the captured positions and the base-colour texture.
 pub(super) struct FrameSet {
     // The pool (which frees the set) drops before the layout the set was allocated with.
     pub(super) set: vk::DescriptorSet,
@@ -314,6 +358,7 @@ impl FrameSet {
         ctx: &Arc<Context>,
         scene_ring: &UniformRing,
         capture: &Buffer,
+        texture: &Texture,
     ) -> RenderResult<Self> {
         let (set, pool, layout) = descriptor::single_set(
             ctx,
@@ -329,8 +374,21 @@ impl FrameSet {
                     vk::DescriptorType::STORAGE_BUFFER,
                     vk::ShaderStageFlags::VERTEX,
                 ),
+                descriptor::layout_binding(
+                    BASE_COLOR_TEXTURE_BINDING,
+                    vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                    vk::ShaderStageFlags::FRAGMENT,
+                ),
             ],
         )?;
+        descriptor::write_sampled_image(
+            ctx,
+            set,
+            BASE_COLOR_TEXTURE_BINDING,
+            texture.view(),
+            texture.sampler(),
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        );
         descriptor::write_buffer(
             ctx,
             set,
@@ -402,11 +460,11 @@ pub(super) struct PipelineParts {
     pub(super) formats: TargetFormats,
     pub(super) skin_input: (
         [vk::VertexInputBindingDescription; 3],
-        [vk::VertexInputAttributeDescription; 5],
+        [vk::VertexInputAttributeDescription; 6],
     ),
     pub(super) cpu_input: (
         [vk::VertexInputBindingDescription; 2],
-        [vk::VertexInputAttributeDescription; 3],
+        [vk::VertexInputAttributeDescription; 4],
     ),
     pub(super) cull_mode: vk::CullModeFlags,
 }
@@ -424,7 +482,8 @@ impl PipelineParts {
             Deformation::Cpu(_) | Deformation::Compute(_) => shaders::CPU_SKINNED_VERT,
         };
         let skin_vert = ShaderModule::new(ctx, "skinning vertex shader", vertex_spirv)?;
-        let shade_frag = ShaderModule::new(ctx, "shade.frag", shaders::SHADE_FRAG)?;
+        let shade_frag =
+            ShaderModule::new(ctx, "shade_textured.frag", shaders::SHADE_TEXTURED_FRAG)?;
         let grid_vert = ShaderModule::new(ctx, "grid.vert", shaders::GRID_VERT)?;
         let grid_frag = ShaderModule::new(ctx, "grid.frag", shaders::GRID_FRAG)?;
         let shadowed_frags = if shadows {
