@@ -70,8 +70,9 @@ fn cesium_man_at_two_times_matches_its_references() {
     let data = require_shared_data!();
     let file = data.join("gltf/CesiumMan_with_light.glb");
     // gltf_cesiumman_050: CesiumMan at 0.5 s of its 2 s walk (output frame 2 at 4 fps),
-    // mid-stride, untextured (white: the texture is not drawn yet), small in the frame because
-    // the framing holds the file's ground plane and its two walls.
+    // mid-stride, with its JPEG base-colour texture (a white suit with blue and green panels),
+    // small in the frame because the framing holds the file's ground plane and its two walls
+    // (no material: glTF's default white).
     // gltf_cesiumman_125: the same clip at 1.25 s (frame 5), the legs passing each other.
     for (frame, name) in [(2, "gltf_cesiumman_050"), (5, "gltf_cesiumman_125")] {
         let (image, driver) = still(&file, "0", 4.0, frame);
