@@ -516,3 +516,94 @@ fn textured_pixels_are_the_lit_factor_times_the_decoded_texels() {
         "mean rows of the texels' pixels: {rows:?}"
     );
 }
+
+#[test]
+fn the_mip_chain_averages_the_texels_in_linear_light() {
+    // A 512x512 checkerboard of black and white texels on the quad, which covers about 100
+    // pixels across: minified 4 to 5 times, so the sampler reads levels 2 and beyond, never
+    // level 0. Each blitted level halves the one above with a linear filter, which averages
+    // 2x2 texels in linear light (the format is sRGB): every level from 1 down is uniformly
+    // 0.5, and the quad is drawn as encode(L x 0.5), L its untextured lit colour (188 for a
+    // white L = 255). Without the mip chain the checks alias into black and white speckle;
+    // averaged in sRGB codes instead the grey would be decode(127.5) = 0.212 of L.
+    let side = 512;
+    let checker: Vec<u8> = (0..side * side)
+        .flat_map(|i| {
+            let (x, y) = (i % side, i / side);
+            if (x + y) % 2 == 0 {
+                [0, 0, 0, 255]
+            } else {
+                [255; 4]
+            }
+        })
+        .collect();
+    let texture = QuadTexture {
+        width: side as u32,
+        height: side as u32,
+        texels: checker,
+        clamp: false,
+        transform: None,
+    };
+    let (character, textured) =
+        render_quad("quad_checker", textured_quad_glb(Some(&texture), [1.0; 4]));
+    assert!(character.mesh.texture.is_some());
+    let (_, white) = render_quad("quad_checker_white", textured_quad_glb(None, [1.0; 4]));
+    let quad = quad_pixels(&textured, &white);
+    assert!(quad.len() > 2000, "{} quad pixels", quad.len());
+    let grey = quad
+        .iter()
+        .filter(|&&(x, y)| {
+            let (t, w) = (textured.get_pixel(x, y), white.get_pixel(x, y));
+            (0..3).all(|c| {
+                let expected = linear_to_srgb(srgb_to_linear(w[c]) * 0.5);
+                (f64::from(t[c]) - expected).abs() <= 3.0
+            })
+        })
+        .count();
+    assert!(
+        grey * 100 >= quad.len() * 95,
+        "{grey} of {} quad pixels within 3 codes of encode(L x 0.5)",
+        quad.len()
+    );
+}
+
+#[test]
+fn an_image_that_does_not_decode_leaves_the_factor_and_says_why() {
+    // The quad's texture swapped for bytes that are no image: the file still loads, nothing is
+    // textured, and a note names the material, the image and the cause.
+    let glb = textured_quad_glb(
+        Some(&QuadTexture {
+            width: 1,
+            height: 1,
+            texels: vec![255; 4],
+            clamp: false,
+            transform: None,
+        }),
+        [1.0; 4],
+    );
+    let png_signature = [0x89, b'P', b'N', b'G'];
+    let at = glb
+        .windows(4)
+        .position(|w| w == png_signature)
+        .expect("the PNG is in the binary chunk");
+    let mut broken = glb.clone();
+    broken[at..at + 4].copy_from_slice(b"JUNK");
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("render_gltf");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("quad_junk_image.glb");
+    std::fs::write(&file, broken).unwrap();
+    let character = GltfCharacter::load(&file, None, 30.0).expect("loads without the texture");
+    assert!(character.mesh.texture.is_none());
+    assert!(character.mesh.uvs.is_empty());
+    assert!(
+        character
+            .asset
+            .notes
+            .iter()
+            .any(|n| n.contains("baseColorTexture image 0 (quad texels)")
+                && n.contains("expected a PNG or JPEG image")
+                && n.contains("drawn with its baseColorFactor")),
+        "{:?}",
+        character.asset.notes
+    );
+}
