@@ -185,6 +185,8 @@ fn record_upload(
                 .cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().image_memory_barriers(b))
         };
     };
+    // The staging buffer's host write needs no barrier: the submission makes host writes made
+    // before it visible to the device (vkQueueSubmit's implicit host-write ordering).
     // Every level to TRANSFER_DST before the copy and the blits write it. Nothing ran on the
     // new image before, so the source scope is empty; UNDEFINED discards nothing of value.
     barrier(&[levels_barrier(

@@ -20,7 +20,7 @@ use crate::gpu::palette::UploadStrategy;
 
 use crate::formats::gltf::scene::JointWeights;
 use crate::formats::gltf::texture::decode;
-use crate::formats::gltf::{Figure, GltfAsset, Pose};
+use crate::formats::gltf::{Figure, GltfAsset, GltfMaterial, Pose};
 
 use super::error::{RenderError, RenderResult};
 use super::layout::MAX_BONES;
@@ -249,17 +249,26 @@ fn gpu_mesh(asset: &GltfAsset, figure: &Figure) -> (SkinnedMesh, usize) {
 /// `baseColorTexture` reads `TEXCOORD_0` and decodes. Its texels become `mesh.texture`, and the
 /// vertices of every part whose material samples that image get their UVs (through the
 /// material's `KHR_texture_transform`) and `textured` = 1; all others draw their factor alone.
-/// Each texture that is not drawn gets a note saying why. Returns the decoding time.
+/// Each texture that is not drawn gets one note saying why. Returns the decoding time.
 fn base_color_texture(
     asset: &mut GltfAsset,
     figure: &Figure,
     mesh: &mut SkinnedMesh,
 ) -> Option<f64> {
-    let mut chosen: Option<usize> = None;
-    let mut seconds = None;
-    let mut notes = Vec::new();
+    let mut notes: Vec<String> = Vec::new();
+    let mut note = |material: &GltfMaterial, why: String| {
+        let line = format!(
+            "material {}: baseColorTexture {why}; drawn with its baseColorFactor",
+            material.name
+        );
+        if !notes.contains(&line) {
+            notes.push(line);
+        }
+    };
+    // The drawn image and its decoding time; the images that failed to read or decode.
+    let mut drawn: Option<(usize, f64)> = None;
+    let mut failed: Vec<usize> = Vec::new();
     let mut uvs = vec![[0.0f32; 3]; figure.positions.len()];
-    let mut seen = Vec::new();
     for part in &figure.parts {
         let Some(material) = part.material.and_then(|m| asset.materials.get(m)) else {
             continue;
@@ -267,58 +276,48 @@ fn base_color_texture(
         let Some((image, set)) = material.base_color_texture else {
             continue;
         };
-        let first_look = !seen.contains(&(image, set));
-        seen.push((image, set));
-        let drawn = match chosen {
-            Some(c) => c == image && set == 0,
-            None if set != 0 || !first_look => false,
-            None => match asset.images.get(image).map(|i| (&i.name, &i.bytes)) {
-                Some((name, Ok(bytes))) => {
-                    let started = Instant::now();
-                    match decode(bytes) {
-                        Ok(texels) => {
-                            seconds = Some(started.elapsed().as_secs_f64());
-                            mesh.texture = Some(MeshTexture {
-                                name: name.clone(),
-                                texels,
-                                wrap: material.base_color_sampling.wrap,
-                            });
-                            chosen = Some(image);
-                            true
-                        }
-                        Err(e) => {
-                            notes.push(format!(
-                                "material {}: baseColorTexture image {image} ({name}): {e}; drawn with its baseColorFactor",
-                                material.name
-                            ));
-                            false
-                        }
+        if set != 0 {
+            note(material, format!("reads TEXCOORD_{set}, which is not read"));
+            continue;
+        }
+        match drawn {
+            Some((chosen, _)) if chosen != image => {
+                note(
+                    material,
+                    format!(
+                        "image {image} is not drawn (one texture per character: image {chosen} is)"
+                    ),
+                );
+                continue;
+            }
+            Some(_) => {}
+            None if failed.contains(&image) => continue,
+            None => {
+                let Some(encoded) = asset.images.get(image) else {
+                    continue;
+                };
+                let started = Instant::now();
+                let texels = encoded
+                    .bytes
+                    .as_ref()
+                    .map_err(String::clone)
+                    .and_then(|b| decode(b));
+                match texels {
+                    Ok(texels) => {
+                        drawn = Some((image, started.elapsed().as_secs_f64()));
+                        mesh.texture = Some(MeshTexture {
+                            name: encoded.name.clone(),
+                            texels,
+                            wrap: material.base_color_sampling.wrap,
+                        });
+                    }
+                    Err(e) => {
+                        note(material, format!("image {image} ({}): {e}", encoded.name));
+                        failed.push(image);
+                        continue;
                     }
                 }
-                Some((name, Err(e))) => {
-                    notes.push(format!(
-                        "material {}: baseColorTexture image {image} ({name}): {e}; drawn with its baseColorFactor",
-                        material.name
-                    ));
-                    false
-                }
-                None => false,
-            },
-        };
-        if !drawn && first_look && set != 0 {
-            notes.push(format!(
-                "material {}: baseColorTexture reads TEXCOORD_{set}, which is not read; drawn with its baseColorFactor",
-                material.name
-            ));
-        } else if !drawn && first_look && chosen.is_some_and(|c| c != image) {
-            notes.push(format!(
-                "material {}: baseColorTexture image {image} is not drawn (one texture per character, image {} is); drawn with its baseColorFactor",
-                material.name,
-                chosen.unwrap_or(0)
-            ));
-        }
-        if !drawn {
-            continue;
+            }
         }
         let transform = material.base_color_sampling.transform;
         let triangles =
@@ -329,9 +328,9 @@ fn base_color_texture(
             uvs[v as usize] = [u as f32, w as f32, 1.0];
         }
     }
-    if chosen.is_some() {
+    if drawn.is_some() {
         mesh.uvs = uvs;
     }
     asset.notes.extend(notes);
-    seconds
+    drawn.map(|(_, seconds)| seconds)
 }
