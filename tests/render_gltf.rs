@@ -606,4 +606,16 @@ fn an_image_that_does_not_decode_leaves_the_factor_and_says_why() {
         "{:?}",
         character.asset.notes
     );
+    // `skin` and `pose` load without decoding: no texture and no note about it.
+    let untextured = GltfCharacter::load_untextured(&file, None, 30.0).unwrap();
+    assert!(untextured.mesh.texture.is_none() && untextured.texture_decode_seconds.is_none());
+    assert!(
+        !untextured
+            .asset
+            .notes
+            .iter()
+            .any(|n| n.contains("baseColorTexture")),
+        "{:?}",
+        untextured.asset.notes
+    );
 }

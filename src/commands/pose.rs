@@ -331,7 +331,7 @@ fn run_gltf(args: &Args, path: &Path) -> anyhow::Result<()> {
         bail!("--source-fps is a capture's rate; a glTF clip's keys carry their own times");
     }
     let fps = args.timing.fps.unwrap_or(GLTF_FPS);
-    let mut character = GltfCharacter::load(path, args.gltf.animation.as_deref(), fps)?;
+    let mut character = GltfCharacter::load_untextured(path, args.gltf.animation.as_deref(), fps)?;
     for warning in &character.asset.warnings {
         eprintln!("warning: {warning}");
     }

@@ -142,7 +142,8 @@ fn run_gltf(args: &Args, path: &std::path::Path) -> anyhow::Result<()> {
     if args.skinning.method() != Skinning::Lbs {
         anyhow::bail!("--gltf skins with LBS only (glTF's skinning); leave out --skinning");
     }
-    let character = GltfCharacter::load(path, args.source.gltf.animation.as_deref(), 30.0)?;
+    let character =
+        GltfCharacter::load_untextured(path, args.source.gltf.animation.as_deref(), 30.0)?;
     for warning in &character.asset.warnings {
         eprintln!("warning: {warning}");
     }

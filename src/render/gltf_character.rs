@@ -51,8 +51,22 @@ pub struct GltfCharacter {
 }
 
 impl GltfCharacter {
-    /// Reads `path` and picks the clip `animation` (a name or an index; the first by default).
+    /// Reads `path`, picks the clip `animation` (a name or an index; the first by default) and
+    /// decodes the base-colour texture the shaded view draws (`render`, `view`).
     pub fn load(path: &Path, animation: Option<&str>, fps: f64) -> RenderResult<GltfCharacter> {
+        let mut character = GltfCharacter::load_untextured(path, animation, fps)?;
+        character.texture_decode_seconds =
+            base_color_texture(&mut character.asset, &character.figure, &mut character.mesh);
+        Ok(character)
+    }
+
+    /// [`GltfCharacter::load`] without decoding any image: for the commands that read the
+    /// geometry and never the colour (`skin`, `pose`); every vertex draws its factor.
+    pub fn load_untextured(
+        path: &Path,
+        animation: Option<&str>,
+        fps: f64,
+    ) -> RenderResult<GltfCharacter> {
         if !(fps.is_finite() && fps > 0.0 && fps <= MAX_FPS) {
             return Err(RenderError::Input(format!(
                 "--fps {fps}: expected an output frame rate above 0 and at most {MAX_FPS}"
@@ -77,9 +91,7 @@ impl GltfCharacter {
                 figure.palette.len()
             )));
         }
-        let (mut mesh, truncated_vertices) = gpu_mesh(&asset, &figure);
-        let mut asset = asset;
-        let texture_decode_seconds = base_color_texture(&mut asset, &figure, &mut mesh);
+        let (mesh, truncated_vertices) = gpu_mesh(&asset, &figure);
         let mut character = GltfCharacter {
             asset,
             figure,
@@ -88,7 +100,7 @@ impl GltfCharacter {
             mesh,
             truncated_vertices,
             frames: (0, 0),
-            texture_decode_seconds,
+            texture_decode_seconds: None,
         };
         character.frames = (0, character.clip_frames());
         Ok(character)
