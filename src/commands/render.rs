@@ -201,30 +201,12 @@ fn run_gltf(args: &Args, path: &Path, out: &Path, globals: &Globals) -> anyhow::
             options.look.upload = upload;
             let summary = render_gltf_animation(ctx, &character, &options, writer, interrupt)?;
             if globals.verbose > 0 {
-                eprintln!("{}", texture_timing(&character, summary.texture_upload));
+                let (upload, levels) = summary.texture_upload;
+                eprintln!("{}", character.texture_timing(upload, levels));
             }
             Ok(summary)
         },
     )
-}
-
-/// `-v`'s line on the base-colour texture: its decoding (PNG or JPEG to RGBA8, on the CPU) and
-/// its upload (staging, copy, mip chain blitted on the GPU, waited for), timed separately.
-fn texture_timing(character: &GltfCharacter, (upload, levels): (f64, u32)) -> String {
-    match (&character.mesh.texture, character.texture_decode_seconds) {
-        (Some(texture), Some(decode)) => format!(
-            "texture: {} ({}x{}): decoded in {:.1} ms, uploaded with {levels} mip levels in {:.1} ms",
-            texture.name,
-            texture.texels.width,
-            texture.texels.height,
-            decode * 1e3,
-            upload * 1e3
-        ),
-        _ => format!(
-            "texture: none drawn (a 1x1 white texture, uploaded in {:.1} ms)",
-            upload * 1e3
-        ),
-    }
 }
 
 /// The GPU half shared by `render` and `demo`: context, frames (PNGs in `out`, and the GIF at

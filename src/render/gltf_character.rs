@@ -106,6 +106,26 @@ impl GltfCharacter {
         Ok(character)
     }
 
+    /// `-v`'s line on the base-colour texture: its decoding (PNG or JPEG to RGBA8, on the CPU)
+    /// and its upload (`upload_seconds`: staging, copy, mip chain blitted on the GPU, waited
+    /// for; `SkinnedRenderer::texture_upload_seconds`), timed separately.
+    pub fn texture_timing(&self, upload_seconds: f64, levels: u32) -> String {
+        match (&self.mesh.texture, self.texture_decode_seconds) {
+            (Some(texture), Some(decode)) => format!(
+                "texture: {} ({}x{}): decoded in {:.1} ms, uploaded with {levels} mip levels in {:.1} ms",
+                texture.name,
+                texture.texels.width,
+                texture.texels.height,
+                decode * 1e3,
+                upload_seconds * 1e3
+            ),
+            _ => format!(
+                "texture: none drawn (a 1x1 white texture, uploaded in {:.1} ms)",
+                upload_seconds * 1e3
+            ),
+        }
+    }
+
     /// Every output frame of the clip at `fps` (one, the rest pose, without a clip).
     pub fn clip_frames(&self) -> usize {
         self.clip
