@@ -179,13 +179,15 @@ fn a_two_thousand_joint_skin_renders_validation_clean_through_a_storage_buffer()
 }
 
 /// The base-colour texture of `textured_quad_glb`: `width x height` sRGB RGBA8 texels (rows top
-/// first), sampled with clamp-to-edge wrapping or glTF's default repeat, and through
-/// `KHR_texture_transform` (offset, scale) when given.
+/// first), sampled with clamp-to-edge wrapping or glTF's default repeat, with `NEAREST`
+/// filters or the default ones (unset: linear, mipmapped), and through `KHR_texture_transform`
+/// (offset, scale) when given.
 struct QuadTexture {
     width: u32,
     height: u32,
     texels: Vec<u8>,
     clamp: bool,
+    nearest: bool,
     transform: Option<([f32; 2], [f32; 2])>,
 }
 
@@ -226,11 +228,18 @@ fn textured_quad_glb(texture: Option<&QuadTexture>, factor: [f32; 4]) -> Vec<u8>
             extensions: None,
             extras: Default::default(),
         });
-        let sampler = t.clamp.then(|| {
-            let clamp = Valid(json::texture::WrappingMode::ClampToEdge);
-            b.root.push(json::texture::Sampler {
-                wrap_s: clamp,
-                wrap_t: clamp,
+        let sampler = (t.clamp || t.nearest).then(|| {
+            use json::texture::{MagFilter, MinFilter, Sampler, WrappingMode};
+            let wrap = Valid(if t.clamp {
+                WrappingMode::ClampToEdge
+            } else {
+                WrappingMode::Repeat
+            });
+            b.root.push(Sampler {
+                wrap_s: wrap,
+                wrap_t: wrap,
+                mag_filter: t.nearest.then_some(Valid(MagFilter::Nearest)),
+                min_filter: t.nearest.then_some(Valid(MinFilter::Nearest)),
                 ..Default::default()
             })
         });
@@ -383,6 +392,7 @@ fn the_base_color_texture_is_drawn_upright_and_through_its_transform() {
             height: 8,
             texels: halves.clone(),
             clamp: false,
+            nearest: false,
             transform,
         };
         let (character, image) = render_quad(name, textured_quad_glb(Some(&texture), [1.0; 4]));
@@ -439,10 +449,12 @@ fn textured_pixels_are_the_lit_factor_times_the_decoded_texels() {
     // alike, and the shading is linear in the albedo: a pixel of it is
     //   encode(L * factor * decode(texel))
     // where L is the lit colour of a white albedo (the same quad drawn untextured, factor 1)
-    // and encode/decode the sRGB transfer function. Near each corner of the quad (u, v < 1/4
-    // from it) the bilinear filter reads the corner texel alone, clamped, so each texel's
-    // colour appears exactly there. A texture read without the sRGB decode, or a factor not
-    // applied, gives other colours (128 would scale by 0.502 instead of 0.216).
+    // and encode/decode the sRGB transfer function. A texture read without the sRGB decode,
+    // or a factor not applied, gives other colours (128 would scale by 0.502 instead of 0.216).
+    // With the default (linear) filters, near each corner of the quad (u, v < 1/4 from it) the
+    // bilinear filter reads the corner texel alone, clamped, so each texel's colour appears
+    // exactly there (1/16 of the quad each). With the sampler's magFilter and minFilter
+    // NEAREST, each texel's colour fills its whole quarter of the quad.
     let texels: [[u8; 4]; 4] = [
         [255, 128, 0, 255], // top left
         [0, 255, 64, 255],  // top right
@@ -450,71 +462,91 @@ fn textured_pixels_are_the_lit_factor_times_the_decoded_texels() {
         [128, 128, 128, 255],
     ];
     let factor = [1.0, 0.5, 1.0, 1.0];
-    let texture = QuadTexture {
-        width: 2,
-        height: 2,
-        texels: texels.concat(),
-        clamp: true,
-        transform: None,
-    };
-    let (character, textured) =
-        render_quad("quad_texels", textured_quad_glb(Some(&texture), factor));
-    assert!(character.mesh.texture.is_some());
     let (_, white) = render_quad("quad_white", textured_quad_glb(None, [1.0; 4]));
-    // The quad's pixels: those the texture changed (no texel is white under the factor).
-    let quad = quad_pixels(&textured, &white);
-    assert!(quad.len() > 2000, "{} quad pixels", quad.len());
-    // L: the untextured quad is one flat colour (to a code of rounding), its commonest.
-    let mut counts = std::collections::HashMap::new();
-    for &(x, y) in &quad {
-        *counts.entry(white.get_pixel(x, y).0).or_insert(0usize) += 1;
-    }
-    let lit = counts
-        .into_iter()
-        .max_by_key(|&(_, n)| n)
-        .map(|(p, _)| p)
-        .expect("quad pixels");
-    let flat = quad
-        .iter()
-        .filter(|&&(x, y)| (0..3).all(|c| white.get_pixel(x, y)[c].abs_diff(lit[c]) <= 1))
-        .count();
-    assert!(
-        flat * 100 >= quad.len() * 99,
-        "{flat} of {} pixels flat",
-        quad.len()
-    );
-    let mut rows = Vec::new();
-    for (k, texel) in texels.iter().enumerate() {
-        let expected: Vec<f64> = (0..3)
-            .map(|c| {
-                linear_to_srgb(
-                    srgb_to_linear(lit[c]) * f64::from(factor[c]) * srgb_to_linear(texel[c]),
-                )
-            })
-            .collect();
-        let matching: Vec<(u32, u32)> = quad
+    for nearest in [false, true] {
+        let name = if nearest {
+            "quad_texels_nearest"
+        } else {
+            "quad_texels"
+        };
+        let texture = QuadTexture {
+            width: 2,
+            height: 2,
+            texels: texels.concat(),
+            clamp: true,
+            nearest,
+            transform: None,
+        };
+        let (character, textured) = render_quad(name, textured_quad_glb(Some(&texture), factor));
+        assert!(character.mesh.texture.is_some());
+        // The quad's pixels: those the texture changed (no texel is white under the factor).
+        let quad = quad_pixels(&textured, &white);
+        assert!(quad.len() > 2000, "{name}: {} quad pixels", quad.len());
+        // L: the untextured quad is one flat colour (to a code of rounding), its commonest.
+        let mut counts = std::collections::HashMap::new();
+        for &(x, y) in &quad {
+            *counts.entry(white.get_pixel(x, y).0).or_insert(0usize) += 1;
+        }
+        let lit = counts
+            .into_iter()
+            .max_by_key(|&(_, n)| n)
+            .map(|(p, _)| p)
+            .expect("quad pixels");
+        let flat = quad
             .iter()
-            .copied()
-            .filter(|&(x, y)| {
-                let p = textured.get_pixel(x, y);
-                (0..3).all(|c| (f64::from(p[c]) - expected[c]).abs() <= 2.5)
-            })
-            .collect();
-        // Each corner region is 1/16 of the quad; a few edge pixels are lost to coverage.
+            .filter(|&&(x, y)| (0..3).all(|c| white.get_pixel(x, y)[c].abs_diff(lit[c]) <= 1))
+            .count();
         assert!(
-            matching.len() * 25 >= quad.len(),
-            "texel {k} {texel:?}: {} of {} quad pixels within 2.5 codes of {expected:.1?} (lit {lit:?})",
-            matching.len(),
+            flat * 100 >= quad.len() * 99,
+            "{flat} of {} pixels flat",
             quad.len()
         );
-        let mean = matching.iter().map(|&(_, y)| f64::from(y)).sum::<f64>() / matching.len() as f64;
-        rows.push(mean);
+        let mut rows = Vec::new();
+        let mut matched = 0;
+        for (k, texel) in texels.iter().enumerate() {
+            let expected: Vec<f64> = (0..3)
+                .map(|c| {
+                    linear_to_srgb(
+                        srgb_to_linear(lit[c]) * f64::from(factor[c]) * srgb_to_linear(texel[c]),
+                    )
+                })
+                .collect();
+            let matching: Vec<(u32, u32)> = quad
+                .iter()
+                .copied()
+                .filter(|&(x, y)| {
+                    let p = textured.get_pixel(x, y);
+                    (0..3).all(|c| (f64::from(p[c]) - expected[c]).abs() <= 2.5)
+                })
+                .collect();
+            // A corner region is 1/16 of the quad, a quarter 1/4 (seen in perspective, a
+            // far quarter covers fewer pixels); a few edge pixels are lost to coverage.
+            let share = if nearest { 8 } else { 25 };
+            assert!(
+                matching.len() * share >= quad.len(),
+                "{name}: texel {k} {texel:?}: {} of {} quad pixels within 2.5 codes of {expected:.1?} (lit {lit:?})",
+                matching.len(),
+                quad.len()
+            );
+            matched += matching.len();
+            let mean =
+                matching.iter().map(|&(_, y)| f64::from(y)).sum::<f64>() / matching.len() as f64;
+            rows.push(mean);
+        }
+        // Nearest: every pixel is one texel's colour, none a blend.
+        if nearest {
+            assert!(
+                matched * 100 >= quad.len() * 98,
+                "{name}: {matched} of {} pixels are a texel's colour",
+                quad.len()
+            );
+        }
+        // The top texels are drawn on the quad's top (smaller rows), the bottom ones below.
+        assert!(
+            rows[0].max(rows[1]) < rows[2].min(rows[3]),
+            "{name}: mean rows of the texels' pixels: {rows:?}"
+        );
     }
-    // The top texels are drawn on the quad's top (smaller rows), the bottom ones below.
-    assert!(
-        rows[0].max(rows[1]) < rows[2].min(rows[3]),
-        "mean rows of the texels' pixels: {rows:?}"
-    );
 }
 
 #[test]
@@ -542,6 +574,7 @@ fn the_mip_chain_averages_the_texels_in_linear_light() {
         height: side as u32,
         texels: checker,
         clamp: false,
+        nearest: false,
         transform: None,
     };
     let (character, textured) =
@@ -577,6 +610,7 @@ fn an_image_that_does_not_decode_leaves_the_factor_and_says_why() {
             height: 1,
             texels: vec![255; 4],
             clamp: false,
+            nearest: false,
             transform: None,
         }),
         [1.0; 4],

@@ -38,6 +38,16 @@ pub struct Texture {
     levels: u32,
 }
 
+/// How a texture is sampled: `address` wrapping in u and v, the filters when magnified and
+/// minified, and between mip levels (`None`: level 0 alone).
+#[derive(Clone, Copy, Debug)]
+pub struct Sampling {
+    pub address: [vk::SamplerAddressMode; 2],
+    pub magnify: vk::Filter,
+    pub minify: vk::Filter,
+    pub mipmap: Option<vk::SamplerMipmapMode>,
+}
+
 /// Mip levels of a full chain down to 1×1: `floor(log2(max(w, h))) + 1`.
 pub fn full_chain_levels(width: u32, height: u32) -> u32 {
     32 - width.max(height).max(1).leading_zeros()
@@ -46,14 +56,15 @@ pub fn full_chain_levels(width: u32, height: u32) -> u32 {
 impl Texture {
     /// Uploads `rgba` (`width * height` sRGB RGBA8 texels, rows top first) through `pool`, with
     /// its mip chain when the device can blit the format with linear filtering (one level
-    /// otherwise), sampled with `address` (u, v) wrapping.
+    /// otherwise), sampled as `sampling` says. The chain is made whatever `sampling` says, so
+    /// that one upload path serves every sampler.
     pub fn upload(
         ctx: &Arc<Context>,
         pool: &CommandPool,
         name: &str,
         (width, height): (u32, u32),
         rgba: &[u8],
-        address: [vk::SamplerAddressMode; 2],
+        sampling: Sampling,
     ) -> GpuResult<Texture> {
         let limit = ctx.limits().max_image_dimension2_d;
         if width == 0 || height == 0 || width > limit || height > limit {
@@ -96,7 +107,7 @@ impl Texture {
             record_upload(device, cmd, &staging, &image, levels);
             Ok(())
         })?;
-        let sampler = sampler(ctx, &format!("{name} sampler"), levels, address)?;
+        let sampler = sampler(ctx, &format!("{name} sampler"), levels, sampling)?;
         Ok(Texture {
             image,
             sampler,
@@ -282,23 +293,29 @@ fn record_upload(
     barrier(&to_shader);
 }
 
-/// Linear magnification and minification, linear between mip levels over the whole chain,
-/// `address` wrapping in u and v (glTF's `wrapS`, `wrapT`).
+/// The sampler `sampling` describes, over the whole chain of `levels`, or over level 0 alone
+/// without a mipmap filter: then `maxLod` is 0.25, the Vulkan spec's advice for OpenGL's
+/// non-mipmapped minification (level 0 is read, and a minified texel still takes the minify
+/// filter, which `maxLod` 0 would turn into the magnify one).
 fn sampler(
     ctx: &Arc<Context>,
     name: &str,
     levels: u32,
-    address: [vk::SamplerAddressMode; 2],
+    sampling: Sampling,
 ) -> GpuResult<Owned<vk::Sampler>> {
+    let (mipmap_mode, max_lod) = match sampling.mipmap {
+        Some(mode) => (mode, levels as f32),
+        None => (vk::SamplerMipmapMode::NEAREST, 0.25),
+    };
     let info = vk::SamplerCreateInfo::default()
-        .mag_filter(vk::Filter::LINEAR)
-        .min_filter(vk::Filter::LINEAR)
-        .mipmap_mode(vk::SamplerMipmapMode::LINEAR)
-        .address_mode_u(address[0])
-        .address_mode_v(address[1])
+        .mag_filter(sampling.magnify)
+        .min_filter(sampling.minify)
+        .mipmap_mode(mipmap_mode)
+        .address_mode_u(sampling.address[0])
+        .address_mode_v(sampling.address[1])
         .address_mode_w(vk::SamplerAddressMode::REPEAT)
         .min_lod(0.0)
-        .max_lod(levels as f32);
+        .max_lod(max_lod);
     // SAFETY: valid create info; destroyed in Drop.
     let raw = unsafe { ctx.device().create_sampler(&info, None) }.call("vkCreateSampler")?;
     Ok(Owned::created(ctx, name, raw))

@@ -341,6 +341,7 @@ fn base_color_texture(
                             name: encoded.name.clone(),
                             texels,
                             wrap: material.base_color_sampling.wrap,
+                            filters: material.base_color_sampling.filters,
                         });
                     }
                     Err(e) => {

@@ -30,7 +30,7 @@ use crate::formats::error::{FormatError, Warning};
 pub use animation::{Channel, Clip, Interpolation, Property};
 pub use figure::{Figure, PaletteEntry, Pose};
 pub use scene::{GltfMaterial, GltfPrimitive, MeshInstance};
-pub use texture::{GltfImage, Texels, TextureSampling, Wrap};
+pub use texture::{Filter, Filters, GltfImage, Texels, TextureSampling, Wrap};
 
 /// The extensions marionette reads. Any other in `extensionsRequired` is an error naming it
 /// (unless it is [`LOOK_ONLY_EXTENSIONS`]); in `extensionsUsed` only, a one-line note.

@@ -18,7 +18,7 @@ use crate::formats::error::{FormatError, Warning};
 use crate::formats::text::MAX_MAGNITUDE;
 
 use super::accessor::{self, Elements};
-use super::texture::{self, TextureSampling, Wrap};
+use super::texture::{self, Filters, TextureSampling, Wrap};
 use super::{GltfNode, GltfSkin, LocalTransform, MAX_INFLUENCES};
 
 /// A weight sum further than this from 1 counts as "not normalised" in the warning (the same
@@ -630,6 +630,7 @@ pub fn read_materials(r: &Reading<'_>) -> Vec<GltfMaterial> {
                 base_color_sampling: texture.map_or(
                     TextureSampling {
                         wrap: [Wrap::Repeat; 2],
+                        filters: Filters::default(),
                         transform: None,
                     },
                     |(_, _, sampling)| sampling,

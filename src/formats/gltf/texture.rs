@@ -47,11 +47,39 @@ impl UvTransform {
     }
 }
 
+/// A texel filter: the nearest texel (or level), or a linear blend.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Filter {
+    Nearest,
+    Linear,
+}
+
+/// Texel filtering, glTF sampler `magFilter` and `minFilter`; linear and mipmapped (linear
+/// between levels) where the file leaves them unset, as it lets the renderer choose.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Filters {
+    pub magnify: Filter,
+    pub minify: Filter,
+    /// Between mip levels; `None` reads level 0 alone (`minFilter` NEAREST or LINEAR).
+    pub mipmap: Option<Filter>,
+}
+
+impl Default for Filters {
+    fn default() -> Filters {
+        Filters {
+            magnify: Filter::Linear,
+            minify: Filter::Linear,
+            mipmap: Some(Filter::Linear),
+        }
+    }
+}
+
 /// How a material's `baseColorTexture` is sampled.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TextureSampling {
     /// `wrapS`, `wrapT` (repeat when the texture has no sampler).
     pub wrap: [Wrap; 2],
+    pub filters: Filters,
     /// `KHR_texture_transform`, when present and not the identity.
     pub transform: Option<UvTransform>,
 }
@@ -81,6 +109,31 @@ pub fn wrap(mode: gltf::texture::WrappingMode) -> Wrap {
     }
 }
 
+/// The filters of a glTF sampler (the default where a filter is unset).
+pub fn filters(sampler: &gltf::texture::Sampler<'_>) -> Filters {
+    use Filter::{Linear, Nearest};
+    use gltf::texture::{MagFilter, MinFilter};
+    let default = Filters::default();
+    let magnify = match sampler.mag_filter() {
+        Some(MagFilter::Nearest) => Nearest,
+        Some(MagFilter::Linear) | None => default.magnify,
+    };
+    let (minify, mipmap) = match sampler.min_filter() {
+        Some(MinFilter::Nearest) => (Nearest, None),
+        Some(MinFilter::Linear) => (Linear, None),
+        Some(MinFilter::NearestMipmapNearest) => (Nearest, Some(Nearest)),
+        Some(MinFilter::LinearMipmapNearest) => (Linear, Some(Nearest)),
+        Some(MinFilter::NearestMipmapLinear) => (Nearest, Some(Linear)),
+        Some(MinFilter::LinearMipmapLinear) => (Linear, Some(Linear)),
+        None => (default.minify, default.mipmap),
+    };
+    Filters {
+        magnify,
+        minify,
+        mipmap,
+    }
+}
+
 /// The sampling of `info` (a material's `baseColorTexture`) and the `TEXCOORD_n` set it reads
 /// (the transform's `texCoord` overrides the texture's).
 pub fn sampling(info: &gltf::texture::Info<'_>) -> (TextureSampling, u32) {
@@ -100,6 +153,7 @@ pub fn sampling(info: &gltf::texture::Info<'_>) -> (TextureSampling, u32) {
     (
         TextureSampling {
             wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())],
+            filters: filters(&sampler),
             transform,
         },
         tex_coord,

@@ -31,7 +31,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
 
 use crate::character::{Character, closed_and_outward};
-use crate::formats::gltf::{Texels, Wrap};
+use crate::formats::gltf::{Filters, Texels, Wrap};
 use crate::gpu::Context;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::command::{CommandPool, Fence};
@@ -101,12 +101,13 @@ pub struct SkinnedMesh {
 }
 
 /// A mesh's base-colour texture: sRGB RGBA8 texels (rows top first, glTF's UV origin) and
-/// how u and v wrap.
+/// how u and v wrap and texels are filtered.
 #[derive(Clone, Debug)]
 pub struct MeshTexture {
     pub name: String,
     pub texels: Texels,
     pub wrap: [Wrap; 2],
+    pub filters: Filters,
 }
 
 /// One vertex of the albedo stream (binding 2 for GPU skinning, 1 for pre-skinned vertices):

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use crate::formats::gltf::Wrap;
+use crate::formats::gltf::{Filter, Filters, Wrap};
 use crate::gpu::buffer::Buffer;
 use crate::gpu::command::{CommandPool, Fence};
 use crate::gpu::compute_skin::{ComputeSkin, SkinInputs};
@@ -19,7 +19,7 @@ use crate::gpu::readback::Readback;
 use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
 use crate::gpu::shaders::{self, ShaderModule};
-use crate::gpu::texture::Texture;
+use crate::gpu::texture::{Sampling, Texture};
 use crate::gpu::upload::{as_bytes, upload_indices, upload_static, upload_vertices};
 use crate::gpu::{Context, GpuError};
 use crate::render::error::{RenderError, RenderResult};
@@ -172,6 +172,20 @@ pub(super) fn mesh_texture(
         Wrap::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,
         Wrap::ClampToEdge => vk::SamplerAddressMode::CLAMP_TO_EDGE,
     };
+    let filter = |f: Filter| match f {
+        Filter::Nearest => vk::Filter::NEAREST,
+        Filter::Linear => vk::Filter::LINEAR,
+    };
+    let mipmap = |f: Filter| match f {
+        Filter::Nearest => vk::SamplerMipmapMode::NEAREST,
+        Filter::Linear => vk::SamplerMipmapMode::LINEAR,
+    };
+    let sampling = |wrap: [Wrap; 2], filters: Filters| Sampling {
+        address: wrap.map(address),
+        magnify: filter(filters.magnify),
+        minify: filter(filters.minify),
+        mipmap: filters.mipmap.map(mipmap),
+    };
     Ok(match &mesh.texture {
         Some(t) => Texture::upload(
             ctx,
@@ -179,7 +193,7 @@ pub(super) fn mesh_texture(
             &format!("base colour texture {}", t.name),
             (t.texels.width, t.texels.height),
             &t.texels.rgba,
-            t.wrap.map(address),
+            sampling(t.wrap, t.filters),
         )?,
         None => Texture::upload(
             ctx,
@@ -187,7 +201,7 @@ pub(super) fn mesh_texture(
             "white base colour texture",
             (1, 1),
             &[255; 4],
-            [vk::SamplerAddressMode::REPEAT; 2],
+            sampling([Wrap::Repeat; 2], Filters::default()),
         )?,
     })
 }
