@@ -305,17 +305,23 @@ fn textured_quad_glb(texture: Option<&QuadTexture>, factor: [f32; 4]) -> Vec<u8>
     b.glb()
 }
 
-/// `glb` written to the test directory as `name.glb`, loaded, and its first frame drawn at
-/// 256x256 (fixed camera, no shadows) under synchronization validation.
-fn render_quad(name: &str, glb: Vec<u8>) -> (GltfCharacter, RgbaImage) {
+/// `glb` written to the test directory as `name.glb` and loaded.
+fn load_quad(name: &str, glb: Vec<u8>) -> GltfCharacter {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("render_gltf");
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join(format!("{name}.glb"));
     std::fs::write(&file, glb).unwrap();
-    let character = GltfCharacter::load(&file, None, 30.0).unwrap();
+    GltfCharacter::load(&file, None, 30.0).unwrap()
+}
+
+/// `glb` loaded (`load_quad`) and its first frame drawn at 256x256 (fixed camera, no shadows)
+/// under synchronization validation, saved as `name.png`.
+fn render_quad(name: &str, glb: Vec<u8>) -> (GltfCharacter, RgbaImage) {
+    let character = load_quad(name, glb);
     let image = common::gpu::with_validated_context(Validation::Synchronization, name, |ctx| {
         draw(ctx, &character, &fixed_256(false)).remove(0)
     });
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("render_gltf");
     image.save(dir.join(format!("{name}.png"))).unwrap();
     (character, image)
 }
@@ -332,6 +338,18 @@ fn quad_pixels(textured: &RgbaImage, white: &RgbaImage) -> Vec<(u32, u32)> {
         })
         .map(|(x, y, _)| (x, y))
         .collect()
+}
+
+/// A 1x1 white PNG with the default sampler.
+fn one_white_texel() -> QuadTexture {
+    QuadTexture {
+        width: 1,
+        height: 1,
+        texels: vec![255; 4],
+        clamp: false,
+        nearest: false,
+        transform: None,
+    }
 }
 
 /// The mean image row (0 at the top) of the pixels of `among` that `pick` selects, and their
@@ -604,17 +622,7 @@ fn the_mip_chain_averages_the_texels_in_linear_light() {
 fn an_image_that_does_not_decode_leaves_the_factor_and_says_why() {
     // The quad's texture swapped for bytes that are no image: the file still loads, nothing is
     // textured, and a note names the material, the image and the cause.
-    let glb = textured_quad_glb(
-        Some(&QuadTexture {
-            width: 1,
-            height: 1,
-            texels: vec![255; 4],
-            clamp: false,
-            nearest: false,
-            transform: None,
-        }),
-        [1.0; 4],
-    );
+    let glb = textured_quad_glb(Some(&one_white_texel()), [1.0; 4]);
     let png_signature = [0x89, b'P', b'N', b'G'];
     let at = glb
         .windows(4)
@@ -652,4 +660,18 @@ fn an_image_that_does_not_decode_leaves_the_factor_and_says_why() {
         "{:?}",
         untextured.asset.notes
     );
+}
+
+#[test]
+fn a_weight_views_colours_replace_the_texture_too() {
+    // A view's colours (`--view truncation`) are drawn as they are, not times the texels.
+    let mut viewed = load_quad(
+        "quad_viewed",
+        textured_quad_glb(Some(&one_white_texel()), [1.0; 4]),
+    );
+    assert!(viewed.mesh.texture.is_some() && !viewed.mesh.uvs.is_empty());
+    let colors = vec![[10, 20, 30, 255]; viewed.figure.positions.len()];
+    viewed.show_view_colors(colors.clone());
+    assert_eq!(viewed.mesh.colors, colors);
+    assert!(viewed.mesh.texture.is_none() && viewed.mesh.uvs.is_empty());
 }

@@ -106,6 +106,15 @@ impl GltfCharacter {
         Ok(character)
     }
 
+    /// Draws every vertex in `colors` (a weight view's, one per figure vertex) instead of its
+    /// material: the base-colour texture is dropped too, so the view's colours are not
+    /// multiplied by the texels.
+    pub fn show_view_colors(&mut self, colors: Vec<[u8; 4]>) {
+        self.mesh.colors = colors;
+        self.mesh.texture = None;
+        self.mesh.uvs.clear();
+    }
+
     /// `-v`'s line on the base-colour texture: its decoding (PNG or JPEG to RGBA8, on the CPU)
     /// and its upload (`upload_seconds`: staging, copy, mip chain blitted on the GPU, waited
     /// for; `SkinnedRenderer::texture_upload_seconds`), timed separately.
