@@ -100,6 +100,10 @@ struct Report {
     infos: u64,
     hints: u64,
     codes: Vec<(String, u64)>,
+    /// The validator's own counts over the scene's draw calls (`info.totalVertexCount`,
+    /// `info.totalTriangleCount`).
+    vertices: u64,
+    triangles: u64,
 }
 
 /// Runs `tests/gltf/validate.mjs` (the npm package pinned in tests/gltf/package.json) on `path`.
@@ -140,6 +144,8 @@ fn validate(path: &Path) -> Report {
         infos: count("numInfos"),
         hints: count("numHints"),
         codes,
+        vertices: json["info"]["totalVertexCount"].as_u64().unwrap_or(0),
+        triangles: json["info"]["totalTriangleCount"].as_u64().unwrap_or(0),
     };
     eprintln!(
         "validator on {}: {} errors, {} warnings, {} infos, {} hints",
@@ -607,19 +613,6 @@ impl Skinned {
     }
 }
 
-/// The `v` positions of an OBJ file, read directly.
-fn obj_positions(path: &Path) -> Vec<DVec3> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .filter_map(|l| l.strip_prefix("v "))
-        .map(|l| {
-            let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
-            DVec3::new(v[0], v[1], v[2])
-        })
-        .collect()
-}
-
 /// `marionette skin` at AMC frame `frame` (the f64 CPU reference), written into `dir`.
 fn posed_obj(spec: &CharacterSpec, frame: u64, dir: &Path) -> PathBuf {
     std::fs::create_dir_all(dir).unwrap();
@@ -653,7 +646,7 @@ fn round_trip(retarget: Retarget, name: &str) {
     for frame in [1u64, 100, 300] {
         let time = (frame - 1) as f32 / 120.0;
         assert!(skinned.times.contains(&time), "frame {frame} is a keyframe");
-        let expected = obj_positions(&posed_obj(&spec, frame, &dir));
+        let expected = common::obj_positions(&posed_obj(&spec, frame, &dir));
         let actual = skinned.skin_at(time);
         // glTF vertex i is the OBJ's GPU vertex i: the position it was made from.
         let worst = obj
@@ -697,7 +690,7 @@ fn blender_imports_the_bones_the_frames_and_the_posed_mesh() {
         return;
     }
     let dir = scratch("blender");
-    let tolerance = 1e-4 * diagonal(&obj_positions(&data.join("mesh/sveta.obj")));
+    let tolerance = 1e-4 * diagonal(&common::obj_positions(&data.join("mesh/sveta.obj")));
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/gltf/blender_check.py");
     for (retarget, name) in [(Retarget::Seed, "seed"), (Retarget::Absolute, "absolute")] {
         let spec = CharacterSpec::shared_walk(&data, retarget, RootMotion::Full);
@@ -734,5 +727,209 @@ fn blender_imports_the_bones_the_frames_and_the_posed_mesh() {
             .find(|l| l.starts_with("blender check:"))
             .expect("the script's summary line");
         eprintln!("{name}: {line}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Round trip through `render --gltf` (issue 23, "Round trip")
+
+/// The demo's frames as `demo` renders them, and the frames of its exported `demo.glb` read back
+/// as a glTF character, both drawn under the demo's camera, ground and light: they agree within
+/// the reference tolerance. The file carries marionette's clay albedo as its material (without
+/// it a reader draws glTF's default white), and its 30 fps keys are the demo's output frames.
+///
+/// The framing is shared on purpose: `render --gltf` frames a glTF file on what the file holds,
+/// its lowest skinned point as the floor and the skin's box for the ground's extent, while
+/// `demo` puts the ground at the capture's floor (y = 0 of the AMC, mapped) sized on the joints'
+/// box, bone ends included; neither is in a glTF file (docs/gltf.md, "Round trip").
+#[test]
+fn the_demo_glb_read_back_draws_the_demo_s_frames() {
+    use image::RgbaImage;
+    use marionette::gpu::Validation;
+    use marionette::render::animation::{
+        AnimationOptions, FrameLook, FrameSelection, play_frames, render_animation, renderer_for,
+    };
+    use marionette::render::framing::{CameraMode, Framing};
+    use marionette::render::gltf_character::GltfCharacter;
+    use std::sync::atomic::AtomicBool;
+
+    let dir = scratch("render_round_trip");
+    let character = demo_character();
+    let glb = dir.join("demo.glb");
+    marionette::export::write_gltf(&character, &glb).expect("demo.glb is written");
+    let gltf = GltfCharacter::load(&glb, None, character.timing.fps).expect("demo.glb loads");
+    let frames = character.frame_count();
+    assert_eq!(gltf.clip_frames(), frames, "one key per output frame");
+    let (width, height) = (256, 256);
+    // The demo's look: every output frame, the fixed camera, shadows on.
+    let look = FrameLook {
+        shadows: true,
+        ..FrameLook::default()
+    };
+    let options = AnimationOptions {
+        width,
+        height,
+        camera: CameraMode::Fixed,
+        frames: FrameSelection::Output,
+        progress: false,
+        look,
+    };
+    let (demo, read_back) =
+        common::gpu::with_validated_context(Validation::On, "demo.glb round trip", |ctx| {
+            let interrupt = AtomicBool::new(false);
+            let mut demo: Vec<RgbaImage> = Vec::new();
+            render_animation(ctx, &character, &options, &mut demo, &interrupt).expect("demo");
+            let framing = Framing::new(&character, width, height, options.camera);
+            let renderer = renderer_for(ctx, &gltf.mesh, &options).expect("renderer");
+            let mut animator = character.animator();
+            let mut pose = gltf.asset.new_pose();
+            let mut palette = vec![glam::Mat4::IDENTITY; gltf.figure.palette.len()];
+            let mut read_back: Vec<RgbaImage> = Vec::new();
+            play_frames(
+                renderer,
+                frames,
+                &options,
+                &mut read_back,
+                &interrupt,
+                |i, input| {
+                    gltf.palette_f32_at(gltf.frame_time(i), &mut pose, &mut palette);
+                    input.palette.copy_from_slice(&palette);
+                    // The demo's camera, ground and light at the same output frame.
+                    animator.pose(i);
+                    let root = animator.root_position();
+                    input.view_proj = framing.camera_for(root).view_proj(framing.aspect());
+                    input.ground = framing.ground_for(root);
+                    input.light = framing.light.view(animator.current_pose().joints());
+                    Ok(())
+                },
+            )
+            .expect("demo.glb frames");
+            (demo, read_back)
+        });
+    let tolerance = common::reference::Tolerance::default();
+    // The first, the last and three between.
+    for frame in [0, frames / 4, frames / 2, 3 * frames / 4, frames - 1] {
+        let (within, beyond) =
+            common::reference::within_tolerance(&demo[frame], &read_back[frame], tolerance);
+        common::note(&format!(
+            "demo.glb round trip, frame {frame} of {frames}: {beyond} of {} pixels beyond {}/255",
+            width * height,
+            tolerance.channel
+        ));
+        assert!(
+            within,
+            "frame {frame}: {beyond} pixels differ by more than {}/255 from demo's",
+            tolerance.channel
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Re-export of a glTF character (issue 23, "Every command")
+
+/// The CPU skin (every influence, f64) of `file`'s clip `clip` at `times` seconds into it.
+fn gltf_skin(file: &Path, clip: usize, times: &[f64]) -> Vec<Vec<DVec3>> {
+    use marionette::formats::gltf::{Figure, GltfAsset};
+    let asset = GltfAsset::load(file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+    let figure = Figure::from_asset(&asset);
+    let start = asset.clips[clip].start;
+    let mut pose = asset.new_pose();
+    let mut palette = vec![DMat4::IDENTITY; figure.palette.len()];
+    times
+        .iter()
+        .map(|&t| {
+            asset.pose_at(Some(clip), start + t, &mut pose);
+            figure.palette(&pose, &mut palette);
+            figure.skin_cpu(&palette)
+        })
+        .collect()
+}
+
+/// `export-gltf --gltf` on CesiumMan (as `.glb`) and RobotExpressive's `Dance` (as `.gltf` +
+/// `.bin`): the validator reports 0 errors and 0 warnings, and the file read back skins, vertex
+/// for vertex, to the input's positions at five times of the clip within 1e-5 of the posed
+/// bounding box's diagonal (the file stores f32, the reading is f64).
+#[test]
+fn export_gltf_re_exports_a_gltf_character_that_skins_as_the_input() {
+    let data = require_shared_data!();
+    let dir = scratch("re_export");
+    let cases = [
+        ("CesiumMan_with_light.glb", "0", "cesium.glb", 2.0),
+        ("RobotExpressive.glb", "Dance", "robot dance.gltf", 3.333),
+    ];
+    for (input, animation, output, length) in cases {
+        let input = data.join("gltf").join(input);
+        let out = dir.join(output);
+        let printed = run_ok(
+            marionette()
+                .arg("export-gltf")
+                .arg("--gltf")
+                .arg(&input)
+                .args(["--animation", animation, "--out"])
+                .arg(&out),
+        );
+        eprintln!("{}", String::from_utf8_lossy(&printed.stdout).trim());
+        let written = validate(&out);
+        assert_clean(&written, output);
+        // The validator counts the same vertices and triangles in both files.
+        let read = validate(&input);
+        assert_eq!(
+            (written.vertices, written.triangles),
+            (read.vertices, read.triangles),
+            "{output}: vertices and triangles against the input's"
+        );
+        let input_clip = marionette::formats::gltf::GltfAsset::load(&input)
+            .expect("the input loads")
+            .clip_index(animation)
+            .expect("the clip");
+        let times: Vec<f64> = [0.0, 0.2, 0.45, 0.7, 1.0].map(|f| f * length).to_vec();
+        let expected = gltf_skin(&input, input_clip, &times);
+        // The output holds the one clip written.
+        let actual = gltf_skin(&out, 0, &times);
+        for ((t, want), got) in times.iter().zip(&expected).zip(&actual) {
+            assert_eq!(want.len(), got.len(), "{output}: vertex count");
+            let diag = diagonal(want);
+            let worst = want
+                .iter()
+                .zip(got)
+                .map(|(a, b)| (*a - *b).length())
+                .fold(0.0, f64::max);
+            common::note(&format!(
+                "{output} at {t:.3} s: largest vertex error {worst:.2e} ({:.2e} of the diagonal {diag:.3})",
+                worst / diag
+            ));
+            assert!(
+                worst <= 1e-5 * diag,
+                "{output} at {t} s: {worst} > 1e-5 of {diag}"
+            );
+        }
+    }
+}
+
+/// `export-gltf --gltf` copies the clip's keys, so `--frames` is refused, and an unknown clip
+/// is an error naming it; neither writes a file.
+#[test]
+fn export_gltf_from_gltf_refuses_frames_and_an_unknown_clip() {
+    let data = require_shared_data!();
+    let dir = scratch("re_export_refusals");
+    let input = data.join("gltf/CesiumMan_with_light.glb");
+    let out = dir.join("x.glb");
+    for (args, expected) in [
+        (["--frames", "0..3"], "--frames"),
+        (["--animation", "NoSuchClip"], "NoSuchClip"),
+    ] {
+        let output = marionette()
+            .arg("export-gltf")
+            .arg("--gltf")
+            .arg(&input)
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .expect("marionette runs");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
     }
 }
