@@ -214,7 +214,7 @@ fn a_gltf_character_plays_its_clip_in_the_window() {
     // Presented frame K shows output frame K of the clip at 30 fps (0.5 s for K = 15).
     let view = xvfb
         .command(BIN)
-        .arg("view")
+        .args(["view", "-v"])
         .arg("--gltf")
         .arg(&cesium)
         .args(["--size", "160x120", "--present-frames", "16", "--no-hud"])
@@ -231,6 +231,12 @@ fn a_gltf_character_plays_its_clip_in_the_window() {
     assert!(view.status.success(), "view failed:\n{stdout}\n{stderr}");
     assert!(stdout.contains("view: 16 frames"), "{stdout}");
     assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+    // -v times the base-colour texture (its JPEG, 1024x1024, and the mip chain to 1x1).
+    assert!(
+        stderr.contains("texture: Image_0 (1024x1024): decoded in")
+            && stderr.contains("uploaded with 11 mip levels in"),
+        "{stderr}"
+    );
     let render = Command::new(BIN)
         .arg("render")
         .arg("--gltf")

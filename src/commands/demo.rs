@@ -78,7 +78,7 @@ pub fn demo_spec(
     })
 }
 
-pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
+pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let started = Instant::now();
     let demo = DemoCharacter::build().context("building the demo character")?;
     let generated = started.elapsed().as_secs_f64();
@@ -110,6 +110,7 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
             args.size,
             &args.window_args,
             &args.gpu,
+            globals.verbose > 0,
         );
     }
     let prepared = started.elapsed().as_secs_f64();

@@ -55,7 +55,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
             );
         }
         args.source.files.refuse_with_gltf()?;
-        return view_gltf(&args, path);
+        return view_gltf(&args, path, globals);
     }
     let mut character = match &files {
         Some(inputs) => load_character(inputs, globals)?,
@@ -68,12 +68,21 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let view = args.look.view.view()?;
     let subject = Subject::Rig(Box::new(character));
     let look = Look::new(view, look, &subject);
-    view_window(subject, look, camera, args.size, &args.window, &args.gpu)
+    let verbose = globals.verbose > 0;
+    view_window(
+        subject,
+        look,
+        camera,
+        args.size,
+        &args.window,
+        &args.gpu,
+        verbose,
+    )
 }
 
 /// `view --gltf`: the file's clip (`--animation`) looping at `--fps`, shaded in its materials'
 /// base colours, framed as `render --gltf` frames it (fixed unless `--camera follow`).
-fn view_gltf(args: &Args, path: &Path) -> anyhow::Result<()> {
+fn view_gltf(args: &Args, path: &Path, globals: &Globals) -> anyhow::Result<()> {
     if args.look.view.view()? != View::Shaded {
         anyhow::bail!(
             "view --gltf draws the shaded view only; `render --gltf --view truncation` draws the weights the 4-influence strategies drop"
@@ -87,5 +96,14 @@ fn view_gltf(args: &Args, path: &Path) -> anyhow::Result<()> {
     };
     let subject = Subject::Gltf(Box::new(character));
     let look = Look::new(View::Shaded, look, &subject);
-    view_window(subject, look, camera, args.size, &args.window, &args.gpu)
+    let verbose = globals.verbose > 0;
+    view_window(
+        subject,
+        look,
+        camera,
+        args.size,
+        &args.window,
+        &args.gpu,
+        verbose,
+    )
 }

@@ -80,13 +80,14 @@ pub fn view_window(
     size: (u32, u32),
     window: &WindowArgs,
     gpu: &GpuArgs,
+    verbose: bool,
 ) -> anyhow::Result<()> {
     if !display_available() {
         anyhow::bail!(NO_DISPLAY);
     }
     #[cfg(not(feature = "window"))]
     let outcome = {
-        let _ = (subject, look, camera, size, window, gpu);
+        let _ = (subject, look, camera, size, window, gpu, verbose);
         Err(anyhow::anyhow!(NO_WINDOW))
     };
     #[cfg(feature = "window")]
@@ -100,6 +101,7 @@ pub fn view_window(
             screenshots: window.screenshot_at.clone(),
             screenshot_dir: window.screenshot_dir.clone(),
             hud: !window.no_hud,
+            verbose,
         };
         if !window.screenshot_at.is_empty() || window.present_frames.is_none() {
             std::fs::create_dir_all(&window.screenshot_dir)

@@ -47,6 +47,9 @@ pub struct ViewerOptions {
     /// Draw the HUD's text lines (the look's legend and panel labels are drawn regardless, as
     /// `render` draws them).
     pub hud: bool,
+    /// `-v`: a glTF character's base-colour texture line (decoding and upload, as `render -v`
+    /// prints it) once the first renderer is made.
+    pub verbose: bool,
 }
 
 /// What a run did.
@@ -333,6 +336,11 @@ impl ApplicationHandler for App {
         );
         match gfx {
             Ok(gfx) => {
+                if let (true, Subject::Gltf(character)) = (options.verbose, &self.scene.subject) {
+                    let (_, levels) = gfx.renderer.texture_levels();
+                    let upload = gfx.renderer.texture_upload_seconds();
+                    eprintln!("{}", character.texture_timing(upload, levels));
+                }
                 self.run.start_clock();
                 gfx.window.request_redraw();
                 self.gfx = Some(gfx);
