@@ -68,6 +68,17 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let view = args.look.view.view()?;
     let subject = Subject::Rig(Box::new(character));
     let look = Look::new(view, look, &subject);
+    open_window(&args, globals, subject, look, camera)
+}
+
+/// The window on `subject`, with `args`' size, window and GPU options and `-v`.
+fn open_window(
+    args: &Args,
+    globals: &Globals,
+    subject: Subject,
+    look: Look,
+    camera: CameraMode,
+) -> anyhow::Result<()> {
     let verbose = globals.verbose > 0;
     view_window(
         subject,
@@ -81,7 +92,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
 }
 
 /// `view --gltf`: the file's clip (`--animation`) looping at `--fps`, shaded in its materials'
-/// base colours, framed as `render --gltf` frames it (fixed unless `--camera follow`).
+/// base colours and base-colour texture, framed as `render --gltf` frames it (fixed unless `--camera follow`).
 fn view_gltf(args: &Args, path: &Path, globals: &Globals) -> anyhow::Result<()> {
     if args.look.view.view()? != View::Shaded {
         anyhow::bail!(
@@ -96,14 +107,5 @@ fn view_gltf(args: &Args, path: &Path, globals: &Globals) -> anyhow::Result<()> 
     };
     let subject = Subject::Gltf(Box::new(character));
     let look = Look::new(View::Shaded, look, &subject);
-    let verbose = globals.verbose > 0;
-    view_window(
-        subject,
-        look,
-        camera,
-        args.size,
-        &args.window,
-        &args.gpu,
-        verbose,
-    )
+    open_window(args, globals, subject, look, camera)
 }
