@@ -96,7 +96,7 @@ fn gltf_loading(dir: &Path) {
             std::hint::black_box(GltfAsset::parse(&bytes, &path).ok());
         });
         report(&format!("glTF {name} to the GPU mesh"), bytes.len(), || {
-            let character = GltfCharacter::load(&path, None, 30.0).ok();
+            let character = GltfCharacter::load_untextured(&path, None, 30.0).ok();
             std::hint::black_box(character.map(|c| c.mesh.vertices.len()));
         });
         let asset = GltfAsset::parse(&bytes, &path).expect("the shared glTF parses");

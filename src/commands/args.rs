@@ -520,7 +520,7 @@ impl LookArgs {
     ) -> anyhow::Result<FrameLook> {
         let view = self.view.view()?;
         if let Some(colors) = gltf_view_colors(&character.figure, &view)? {
-            character.mesh.colors = colors;
+            character.show_view_colors(colors);
         }
         if self.overlay != OverlayArg::None || self.compare.is_some() {
             anyhow::bail!("--overlay and --compare are not done for glTF characters yet");

@@ -91,7 +91,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
                 path.display()
             )
         }
-        Source::Gltf(path) => return run_gltf(&args, path, &out),
+        Source::Gltf(path) => return run_gltf(&args, path, &out, globals),
     };
     refuse_clashing_outputs(&out, args.gif.as_deref(), &inputs.paths())?;
     // Every input is read and checked before any GPU work starts.
@@ -154,7 +154,7 @@ pub fn refuse_clashing_outputs(
 
 /// `render --gltf`: the file's clip (`--animation`) at `--fps`, `--frames A..B` in output
 /// frames, through the same renderer, framing, writer and validation verdict.
-fn run_gltf(args: &Args, path: &Path, out: &Path) -> anyhow::Result<()> {
+fn run_gltf(args: &Args, path: &Path, out: &Path, globals: &Globals) -> anyhow::Result<()> {
     refuse_clashing_outputs(out, args.gif.as_deref(), &[path])?;
     let mut character = load_gltf(path, &args.source.gltf, &args.source.files.motion)?;
     let look = args.look.apply_gltf(&mut character, args.upload)?;
@@ -192,7 +192,12 @@ fn run_gltf(args: &Args, path: &Path, out: &Path) -> anyhow::Result<()> {
             if let Some(note) = character.influence_note(&path) {
                 eprintln!("note: {note}");
             }
-            render_gltf_animation(ctx, &character, &options, writer, interrupt)
+            let summary = render_gltf_animation(ctx, &character, &options, writer, interrupt)?;
+            if globals.verbose > 0 {
+                let (upload, levels) = summary.texture_upload;
+                eprintln!("{}", character.texture_timing(upload, levels));
+            }
+            Ok(summary)
         },
     )
 }

@@ -55,7 +55,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
             );
         }
         args.source.files.refuse_with_gltf()?;
-        return view_gltf(&args, path);
+        return view_gltf(&args, path, globals);
     }
     let mut character = match &files {
         Some(inputs) => load_character(inputs, globals)?,
@@ -68,12 +68,32 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let view = args.look.view.view()?;
     let subject = Subject::Rig(Box::new(character));
     let look = Look::new(view, look, &subject);
-    view_window(subject, look, camera, args.size, &args.window, &args.gpu)
+    open_window(&args, globals, subject, look, camera)
+}
+
+/// The window on `subject`, with `args`' size, window and GPU options and `-v`.
+fn open_window(
+    args: &Args,
+    globals: &Globals,
+    subject: Subject,
+    look: Look,
+    camera: CameraMode,
+) -> anyhow::Result<()> {
+    let verbose = globals.verbose > 0;
+    view_window(
+        subject,
+        look,
+        camera,
+        args.size,
+        &args.window,
+        &args.gpu,
+        verbose,
+    )
 }
 
 /// `view --gltf`: the file's clip (`--animation`) looping at `--fps`, shaded in its materials'
-/// base colours, framed as `render --gltf` frames it (fixed unless `--camera follow`).
-fn view_gltf(args: &Args, path: &Path) -> anyhow::Result<()> {
+/// base colours and base-colour texture, framed as `render --gltf` frames it (fixed unless `--camera follow`).
+fn view_gltf(args: &Args, path: &Path, globals: &Globals) -> anyhow::Result<()> {
     if args.look.view.view()? != View::Shaded {
         anyhow::bail!(
             "view --gltf draws the shaded view only; `render --gltf --view truncation` draws the weights the 4-influence strategies drop"
@@ -87,5 +107,5 @@ fn view_gltf(args: &Args, path: &Path) -> anyhow::Result<()> {
     };
     let subject = Subject::Gltf(Box::new(character));
     let look = Look::new(View::Shaded, look, &subject);
-    view_window(subject, look, camera, args.size, &args.window, &args.gpu)
+    open_window(args, globals, subject, look, camera)
 }

@@ -7,9 +7,12 @@
 //! `compute-skin` blend; the other paths keep each vertex's 4 largest, renormalised (the rule
 //! of `skin::influences`, docs/math.md §8), and [`GltfCharacter::influence_note`] says so. The
 //! CPU reference ([`Figure::skin_cpu`]) uses every influence. Each vertex takes its material's
-//! `baseColorFactor` as its albedo.
+//! `baseColorFactor` as its albedo, multiplied in the fragment shader by the character's
+//! base-colour texture where its material samples it (one texture per character:
+//! `base_color_texture`).
 
 use std::path::Path;
+use std::time::Instant;
 
 use ash::vk;
 use glam::{DMat4, Mat4};
@@ -18,11 +21,12 @@ use crate::gpu::Context;
 use crate::gpu::palette::UploadStrategy;
 
 use crate::formats::gltf::scene::JointWeights;
-use crate::formats::gltf::{Figure, GltfAsset, MAX_INFLUENCES, Pose};
+use crate::formats::gltf::texture::decode;
+use crate::formats::gltf::{Figure, GltfAsset, GltfMaterial, MAX_INFLUENCES, Pose};
 
 use super::error::{RenderError, RenderResult};
 use super::layout::MAX_BONES;
-use super::skinned::{SecondInfluences, SkinVertex, SkinnedMesh, UploadOptions};
+use super::skinned::{MeshTexture, SecondInfluences, SkinVertex, SkinnedMesh, UploadOptions};
 use super::upload::UploadPath;
 
 /// Influences the GPU vertex holds in its first set (all of them on the 4-influence paths).
@@ -43,11 +47,28 @@ pub struct GltfCharacter {
     pub truncated_vertices: usize,
     /// The selected output frames `first..end` (`--frames A..B`, in output frames).
     pub frames: (usize, usize),
+    /// Seconds the drawn base-colour texture took to decode (PNG or JPEG to RGBA8), `None`
+    /// without one.
+    pub texture_decode_seconds: Option<f64>,
 }
 
 impl GltfCharacter {
-    /// Reads `path` and picks the clip `animation` (a name or an index; the first by default).
+    /// Reads `path`, picks the clip `animation` (a name or an index; the first by default) and
+    /// decodes the base-colour texture the shaded view draws (`render`, `view`).
     pub fn load(path: &Path, animation: Option<&str>, fps: f64) -> RenderResult<GltfCharacter> {
+        let mut character = GltfCharacter::load_untextured(path, animation, fps)?;
+        character.texture_decode_seconds =
+            base_color_texture(&mut character.asset, &character.figure, &mut character.mesh);
+        Ok(character)
+    }
+
+    /// [`GltfCharacter::load`] without decoding any image: for the commands that read the
+    /// geometry and never the colour (`skin`, `pose`); every vertex draws its factor.
+    pub fn load_untextured(
+        path: &Path,
+        animation: Option<&str>,
+        fps: f64,
+    ) -> RenderResult<GltfCharacter> {
         if !(fps.is_finite() && fps > 0.0 && fps <= MAX_FPS) {
             return Err(RenderError::Input(format!(
                 "--fps {fps}: expected an output frame rate above 0 and at most {MAX_FPS}"
@@ -81,9 +102,39 @@ impl GltfCharacter {
             mesh,
             truncated_vertices,
             frames: (0, 0),
+            texture_decode_seconds: None,
         };
         character.frames = (0, character.clip_frames());
         Ok(character)
+    }
+
+    /// Draws every vertex in `colors` (a weight view's, one per figure vertex) instead of its
+    /// material: the base-colour texture is dropped too, so the view's colours are not
+    /// multiplied by the texels.
+    pub fn show_view_colors(&mut self, colors: Vec<[u8; 4]>) {
+        self.mesh.colors = colors;
+        self.mesh.texture = None;
+        self.mesh.uvs.clear();
+    }
+
+    /// `-v`'s line on the base-colour texture: its decoding (PNG or JPEG to RGBA8, on the CPU)
+    /// and its upload (`upload_seconds`: staging, copy, mip chain blitted on the GPU, waited
+    /// for; `SkinnedRenderer::texture_upload_seconds`), timed separately.
+    pub fn texture_timing(&self, upload_seconds: f64, levels: u32) -> String {
+        match (&self.mesh.texture, self.texture_decode_seconds) {
+            (Some(texture), Some(decode)) => format!(
+                "texture: {} ({}x{}): decoded in {:.1} ms, uploaded with {levels} mip levels in {:.1} ms",
+                texture.name,
+                texture.texels.width,
+                texture.texels.height,
+                decode * 1e3,
+                upload_seconds * 1e3
+            ),
+            _ => format!(
+                "texture: none drawn (a 1x1 white texture, uploaded in {:.1} ms)",
+                upload_seconds * 1e3
+            ),
+        }
     }
 
     /// Every output frame of the clip at `fps` (one, the rest pose, without a clip).
@@ -284,4 +335,95 @@ fn gpu_mesh(asset: &GltfAsset, figure: &Figure) -> (SkinnedMesh, usize) {
     }
     mesh.colors = colors;
     (mesh, truncated)
+}
+
+/// The character's one drawn base-colour texture: the first material (in part order) whose
+/// `baseColorTexture` reads `TEXCOORD_0` and decodes. Its texels become `mesh.texture`, and the
+/// vertices of every part whose material samples that image get their UVs (through the
+/// material's `KHR_texture_transform`) and `textured` = 1; all others draw their factor alone.
+/// Each texture that is not drawn gets one note saying why. Returns the decoding time.
+fn base_color_texture(
+    asset: &mut GltfAsset,
+    figure: &Figure,
+    mesh: &mut SkinnedMesh,
+) -> Option<f64> {
+    let mut notes: Vec<String> = Vec::new();
+    let mut note = |material: &GltfMaterial, why: String| {
+        let line = format!(
+            "material {}: baseColorTexture {why}; drawn with its baseColorFactor",
+            material.name
+        );
+        if !notes.contains(&line) {
+            notes.push(line);
+        }
+    };
+    // The drawn image and its decoding time; the images that failed to read or decode.
+    let mut drawn: Option<(usize, f64)> = None;
+    let mut failed: Vec<usize> = Vec::new();
+    let mut uvs = vec![[0.0f32; 3]; figure.positions.len()];
+    for part in &figure.parts {
+        let Some(material) = part.material.and_then(|m| asset.materials.get(m)) else {
+            continue;
+        };
+        let Some((image, set)) = material.base_color_texture else {
+            continue;
+        };
+        if set != 0 {
+            note(material, format!("reads TEXCOORD_{set}, which is not read"));
+            continue;
+        }
+        match drawn {
+            Some((chosen, _)) if chosen != image => {
+                note(
+                    material,
+                    format!(
+                        "image {image} is not drawn (one texture per character: image {chosen} is)"
+                    ),
+                );
+                continue;
+            }
+            Some(_) => {}
+            None if failed.contains(&image) => continue,
+            None => {
+                let Some(encoded) = asset.images.get(image) else {
+                    continue;
+                };
+                let started = Instant::now();
+                let texels = encoded
+                    .bytes
+                    .as_ref()
+                    .map_err(String::clone)
+                    .and_then(|b| decode(b));
+                match texels {
+                    Ok(texels) => {
+                        drawn = Some((image, started.elapsed().as_secs_f64()));
+                        mesh.texture = Some(MeshTexture {
+                            name: encoded.name.clone(),
+                            texels,
+                            wrap: material.base_color_sampling.wrap,
+                            filters: material.base_color_sampling.filters,
+                        });
+                    }
+                    Err(e) => {
+                        note(material, format!("image {image} ({}): {e}", encoded.name));
+                        failed.push(image);
+                        continue;
+                    }
+                }
+            }
+        }
+        let transform = material.base_color_sampling.transform;
+        let triangles =
+            &figure.triangles[part.first_triangle..part.first_triangle + part.triangle_count];
+        for &v in triangles.iter().flatten() {
+            let uv = figure.uvs[v as usize];
+            let [u, w] = transform.map_or(uv, |t| t.apply(uv));
+            uvs[v as usize] = [u as f32, w as f32, 1.0];
+        }
+    }
+    if drawn.is_some() {
+        mesh.uvs = uvs;
+    }
+    asset.notes.extend(notes);
+    drawn.map(|(_, seconds)| seconds)
 }
