@@ -139,12 +139,7 @@ impl EmptySubmission {
 
     /// Seconds from `vkQueueSubmit2` of the empty command buffer to its fence's signal.
     pub fn time(&self) -> GpuResult<f64> {
-        let started = std::time::Instant::now();
-        self.ctx.submit(self.cmd, self.fence.raw())?;
-        self.fence.wait()?;
-        let seconds = started.elapsed().as_secs_f64();
-        self.fence.reset()?;
-        Ok(seconds)
+        self.fence.time_submission(self.cmd)
     }
 }
 
@@ -186,5 +181,17 @@ impl Fence {
     pub fn reset(&self) -> GpuResult<()> {
         // SAFETY: callers reset only after a wait, so the fence is not in use by a pending submit.
         unsafe { self.ctx.device().reset_fences(&[self.raw]) }.call("vkResetFences")
+    }
+
+    /// Seconds from `vkQueueSubmit2` of the recorded `cmd`, signalling this (unsignalled) fence,
+    /// to the fence's signal; the fence is reset after, ready for the next measurement. The
+    /// bare submission floor and the empty pass are both timed this way, so they compare.
+    pub fn time_submission(&self, cmd: vk::CommandBuffer) -> GpuResult<f64> {
+        let started = std::time::Instant::now();
+        self.ctx.submit(cmd, self.raw)?;
+        self.wait()?;
+        let seconds = started.elapsed().as_secs_f64();
+        self.reset()?;
+        Ok(seconds)
     }
 }

@@ -8,7 +8,6 @@
 //!   frame / empty pass is what the upload and the draws add over it.
 
 use std::sync::Arc;
-use std::time::Instant;
 
 use ash::vk;
 
@@ -54,12 +53,7 @@ impl EmptyPass {
             pass::end_pass(rec);
             Ok(())
         })?;
-        let started = Instant::now();
-        self.ctx.submit(self.cmd, self.fence.raw())?;
-        self.fence.wait()?;
-        let seconds = started.elapsed().as_secs_f64();
-        self.fence.reset()?;
-        Ok(seconds)
+        self.fence.time_submission(self.cmd)
     }
 }
 
