@@ -242,6 +242,28 @@ fn not_applied(name: &'static str, what: &'static str, limit: f64, why: &str) ->
     }
 }
 
+/// Why the checks against the mirror plane do not apply to an asymmetric mesh.
+const NOT_SYMMETRIC: &str = "the mesh is not mirror-symmetric";
+
+/// A check whose value is the worst joint's distance in shares of the mesh height, limited in
+/// the same unit; its detail says where `joint` lies (`place`: "off the mirror plane") in
+/// percent, the wording every such check shares.
+fn height_check(
+    name: &'static str,
+    what: &'static str,
+    value: f64,
+    limit: f64,
+    joint: &str,
+    place: &str,
+) -> Check {
+    let detail = format!(
+        "`{joint}` lies {:.2} % of the height {place} (limit {:.0} %); {HINT}",
+        value * 100.0,
+        limit * 100.0
+    );
+    check(name, what, value, limit, Some(joint.to_string()), detail)
+}
+
 /// The largest of `f` over `joints`, and the joint that gave it.
 fn worst(joints: impl Iterator<Item = usize>, f: impl Fn(usize) -> f64) -> Option<(f64, usize)> {
     joints
@@ -274,12 +296,7 @@ fn search_check(s: &FitState) -> Check {
 fn spine_check(s: &FitState) -> Check {
     let what = "largest distance of a spine, neck or head joint from the mirror plane";
     if !s.plane.symmetric {
-        return not_applied(
-            "spine_on_plane",
-            what,
-            SPINE_LIMIT,
-            "the mesh is not mirror-symmetric",
-        );
+        return not_applied("spine_on_plane", what, SPINE_LIMIT, NOT_SYMMETRIC);
     }
     let sk = s.skeleton;
     let found = worst((0..sk.len()).filter(|&j| sk.central[j]), |j| {
@@ -288,30 +305,21 @@ fn spine_check(s: &FitState) -> Check {
     let Some((value, j)) = found else {
         return not_applied("spine_on_plane", what, SPINE_LIMIT, "no central joints");
     };
-    check(
+    let place = "off the mirror plane";
+    height_check(
         "spine_on_plane",
         what,
         value,
         SPINE_LIMIT,
-        Some(sk.names[j].clone()),
-        format!(
-            "`{}` lies {:.2} % of the height off the mirror plane (limit {:.0} %); {HINT}",
-            sk.names[j],
-            value * 100.0,
-            SPINE_LIMIT * 100.0
-        ),
+        &sk.names[j],
+        place,
     )
 }
 
 fn mirror_check(s: &FitState) -> Check {
     let what = "largest distance of a joint from its partner's mirror image";
     if !s.plane.symmetric {
-        return not_applied(
-            "mirror_pairs",
-            what,
-            MIRROR_LIMIT,
-            "the mesh is not mirror-symmetric",
-        );
+        return not_applied("mirror_pairs", what, MIRROR_LIMIT, NOT_SYMMETRIC);
     }
     let sk = s.skeleton;
     let found = worst(
@@ -325,18 +333,14 @@ fn mirror_check(s: &FitState) -> Check {
         return not_applied("mirror_pairs", what, MIRROR_LIMIT, "no symmetric pairs");
     };
     let partner = sk.mirror[j].map_or(String::new(), |m| sk.names[m].clone());
-    check(
+    let place = format!("from the mirror image of `{partner}`");
+    height_check(
         "mirror_pairs",
         what,
         value,
         MIRROR_LIMIT,
-        Some(sk.names[j].clone()),
-        format!(
-            "`{}` lies {:.2} % of the height from the mirror image of `{partner}` (limit {:.0} %); {HINT}",
-            sk.names[j],
-            value * 100.0,
-            MIRROR_LIMIT * 100.0
-        ),
+        &sk.names[j],
+        &place,
     )
 }
 
@@ -350,19 +354,8 @@ fn inside_check(s: &FitState) -> Check {
         s.field.signed_distance(s.joints[j]) / s.height
     })
     .unwrap_or((f64::NAN, 0));
-    check(
-        "inside",
-        what,
-        value,
-        INSIDE_LIMIT,
-        Some(sk.names[j].clone()),
-        format!(
-            "`{}` lies {:.2} % of the height outside the surface (limit {:.0} %); {HINT}",
-            sk.names[j],
-            value * 100.0,
-            INSIDE_LIMIT * 100.0
-        ),
-    )
+    let place = "outside the surface";
+    height_check("inside", what, value, INSIDE_LIMIT, &sk.names[j], place)
 }
 
 /// The fitted skeleton's size relative to the rest one: total bone length over total rest
