@@ -46,6 +46,13 @@ struct BoneDraft {
     in_limits: bool,
 }
 
+/// How the errors of a list of distinct dofs name what they expected: `one` for a token that is
+/// not one ("a dof (rx ry rz tx ty tz l)"), `each` for one given twice ("dof").
+struct DofWords {
+    one: &'static str,
+    each: &'static str,
+}
+
 struct HierarchyLine {
     line: usize,
     names: Vec<String>,
@@ -104,6 +111,11 @@ impl<'p> Parser<'p> {
         FormatError::at(self.path, line, message)
     }
 
+    /// The parser's usual complaint: `expected WHAT, found "TOKEN"` (quoted as read).
+    fn expected(&self, line: usize, what: &str, token: &str) -> FormatError {
+        self.error(line, format!("expected {what}, found {}", quote(token)))
+    }
+
     fn warn(&mut self, line: usize, message: impl Into<String>) {
         self.warnings.push(Warning::at(self.path, line, message));
     }
@@ -125,21 +137,17 @@ impl<'p> Parser<'p> {
             let rest: Vec<&str> = tokens.collect();
             match self.section {
                 Section::Start => {
-                    return Err(self.error(
+                    return Err(self.expected(
                         line_no,
-                        format!(
-                            "expected a section keyword such as `:version` or `:root`, found {}",
-                            quote(first)
-                        ),
+                        "a section keyword such as `:version` or `:root`",
+                        first,
                     ));
                 }
                 Section::Version | Section::Name => {
-                    return Err(self.error(
+                    return Err(self.expected(
                         line_no,
-                        format!(
-                            "expected the next section keyword (a line starting with `:`), found {}",
-                            quote(first)
-                        ),
+                        "the next section keyword (a line starting with `:`)",
+                        first,
                     ));
                 }
                 Section::Units => self.units_line(first, &rest, line_no)?,
@@ -264,10 +272,7 @@ impl<'p> Parser<'p> {
         if value > 0.0 {
             Ok(value)
         } else {
-            Err(self.error(
-                line,
-                format!("expected a positive {key} unit, found {}", quote(token)),
-            ))
+            Err(self.expected(line, &format!("a positive {key} unit"), token))
         }
     }
 
@@ -281,13 +286,7 @@ impl<'p> Parser<'p> {
                     "deg" | "degree" | "degrees" => AngleUnit::Degrees,
                     "rad" | "radian" | "radians" => AngleUnit::Radians,
                     _ => {
-                        return Err(self.error(
-                            line,
-                            format!(
-                                "expected the angle unit `deg` or `rad`, found {}",
-                                quote(token)
-                            ),
-                        ));
+                        return Err(self.expected(line, "the angle unit `deg` or `rad`", token));
                     }
                 });
                 self.angle_line = line;
@@ -313,12 +312,10 @@ impl<'p> Parser<'p> {
 
     fn axis_order(&self, key: &str, token: &str, line: usize) -> Result<[Axis; 3], FormatError> {
         Axis::parse_order(token).ok_or_else(|| {
-            self.error(
+            self.expected(
                 line,
-                format!(
-                    "expected an axis order after `{key}` (X, Y and Z once each, e.g. `XYZ`), found {}",
-                    quote(token)
-                ),
+                &format!("an axis order after `{key}` (X, Y and Z once each, e.g. `XYZ`)"),
+                token,
             )
         })
     }
@@ -326,30 +323,11 @@ impl<'p> Parser<'p> {
     fn root_line(&mut self, key: &str, rest: &[&str], line: usize) -> Result<(), FormatError> {
         match key.to_ascii_lowercase().as_str() {
             "order" => {
-                let mut order = Vec::with_capacity(6);
-                for token in rest {
-                    let dof = Dof::parse(token)
-                        .filter(|dof| *dof != Dof::L)
-                        .ok_or_else(|| {
-                            self.error(
-                                line,
-                                format!(
-                                    "expected a root channel (TX TY TZ RX RY RZ), found {}",
-                                    quote(token)
-                                ),
-                            )
-                        })?;
-                    if order.contains(&dof) {
-                        return Err(self.error(
-                            line,
-                            format!(
-                                "expected each root channel once, found {} twice",
-                                quote(token)
-                            ),
-                        ));
-                    }
-                    order.push(dof);
-                }
+                let channel = DofWords {
+                    one: "a root channel (TX TY TZ RX RY RZ)",
+                    each: "root channel",
+                };
+                let order = self.distinct_dofs(rest, line, |dof| dof != Dof::L, channel)?;
                 if order.len() != 6 {
                     return Err(self.error(
                         line,
@@ -387,13 +365,7 @@ impl<'p> Parser<'p> {
                 });
                 return Ok(());
             }
-            return Err(self.error(
-                line,
-                format!(
-                    "expected `begin` (the start of a bone), found {}",
-                    quote(key)
-                ),
-            ));
+            return Err(self.expected(line, "`begin` (the start of a bone)", key));
         };
         if bone.in_limits && key.parse::<f64>().is_ok() {
             if let Some((numbers, _)) = &mut bone.limits {
@@ -506,13 +478,7 @@ impl<'p> Parser<'p> {
         let token = self.one_value("length", rest, line)?;
         let length = parse_magnitude(token, self.path, line, "a bone length")?;
         if length < 0.0 {
-            return Err(self.error(
-                line,
-                format!(
-                    "expected a bone length of 0 or more, found {}",
-                    quote(token)
-                ),
-            ));
+            return Err(self.expected(line, "a bone length of 0 or more", token));
         }
         Ok(length)
     }
@@ -535,21 +501,35 @@ impl<'p> Parser<'p> {
 
     /// `dof rx ry …`: each dof once, in AMC value order.
     fn dof_list(&self, rest: &[&str], line: usize) -> Result<Vec<Dof>, FormatError> {
+        let dof = DofWords {
+            one: "a dof (rx ry rz tx ty tz l)",
+            each: "dof",
+        };
+        self.distinct_dofs(rest, line, |_| true, dof)
+    }
+
+    /// Each token of `rest` as a dof that `accept`s, in order and each once (a root's `order`,
+    /// a bone's `dof`); `words` name what was expected in the errors.
+    fn distinct_dofs(
+        &self,
+        rest: &[&str],
+        line: usize,
+        accept: impl Fn(Dof) -> bool,
+        words: DofWords,
+    ) -> Result<Vec<Dof>, FormatError> {
         let mut dofs = Vec::with_capacity(rest.len().min(7));
         for token in rest {
-            let dof = Dof::parse(token).ok_or_else(|| {
-                self.error(
-                    line,
-                    format!(
-                        "expected a dof (rx ry rz tx ty tz l), found {}",
-                        quote(token)
-                    ),
-                )
-            })?;
+            let dof = Dof::parse(token)
+                .filter(|&dof| accept(dof))
+                .ok_or_else(|| self.expected(line, words.one, token))?;
             if dofs.contains(&dof) {
                 return Err(self.error(
                     line,
-                    format!("expected each dof once, found {} twice", quote(token)),
+                    format!(
+                        "expected each {} once, found {} twice",
+                        words.each,
+                        quote(token)
+                    ),
                 ));
             }
             dofs.push(dof);
@@ -626,26 +606,14 @@ impl<'p> Parser<'p> {
     fn hierarchy_line(&mut self, key: &str, rest: &[&str], line: usize) -> Result<(), FormatError> {
         let lower = key.to_ascii_lowercase();
         if self.hierarchy_ended {
-            return Err(self.error(
-                line,
-                format!(
-                    "expected nothing after the :hierarchy `end`, found {}",
-                    quote(key)
-                ),
-            ));
+            return Err(self.expected(line, "nothing after the :hierarchy `end`", key));
         }
         if self.hierarchy_begun.is_none() {
             if lower == "begin" && rest.is_empty() {
                 self.hierarchy_begun = Some(line);
                 return Ok(());
             }
-            return Err(self.error(
-                line,
-                format!(
-                    "expected `begin` to open the :hierarchy, found {}",
-                    quote(key)
-                ),
-            ));
+            return Err(self.expected(line, "`begin` to open the :hierarchy", key));
         }
         if lower == "end" && rest.is_empty() {
             self.hierarchy_ended = true;
