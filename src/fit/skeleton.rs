@@ -276,15 +276,20 @@ impl FitSkeleton {
         mirror
     }
 
-    /// Rule: every searched leaf within [`FOOT_BAND`] of the skeleton's height above its lowest
-    /// joint is a foot (for a biped, the lowest leaf of each leg chain: the toes).
-    fn feet(&self) -> Vec<bool> {
-        let (lo, hi) = self
-            .rest
+    /// The lowest and the highest rest joint's height (y): the span the height bands of
+    /// [`FitSkeleton::feet`] and [`FitSkeleton::central_joints`] are shares of.
+    fn rest_heights(&self) -> (f64, f64) {
+        self.rest
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
                 (a.0.min(p.y), a.1.max(p.y))
-            });
+            })
+    }
+
+    /// Rule: every searched leaf within [`FOOT_BAND`] of the skeleton's height above its lowest
+    /// joint is a foot (for a biped, the lowest leaf of each leg chain: the toes).
+    fn feet(&self) -> Vec<bool> {
+        let (lo, hi) = self.rest_heights();
         let band = lo + FOOT_BAND * (hi - lo);
         (0..self.len())
             .map(|j| {
@@ -299,12 +304,7 @@ impl FitSkeleton {
     /// Rule: a joint without a mirror partner whose rest position lies within
     /// [`CENTRAL_BAND`] of the skeleton's height of the root's sagittal plane.
     fn central_joints(&self) -> Vec<bool> {
-        let (lo, hi) = self
-            .rest
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
-                (a.0.min(p.y), a.1.max(p.y))
-            });
+        let (lo, hi) = self.rest_heights();
         let band = CENTRAL_BAND * (hi - lo);
         let x0 = self.rest[0].x;
         (0..self.len())
@@ -336,14 +336,18 @@ pub(crate) mod tests {
     /// A stick figure in a T-pose, height 10 from toe to head: root at (0, 5), legs down to
     /// feet at y = 0 with a short toe forward, spine up to a chest at (0, 8) where the neck (to
     /// a head at y = 10) and two arms branch; each hand has long fingers and a short thumb.
+    fn input_joint(name: &str, p: [f64; 3], parent: Option<usize>) -> InputJoint {
+        InputJoint {
+            name: name.to_string(),
+            position: DVec3::from_array(p),
+            parent,
+        }
+    }
+
     pub(crate) fn stick_figure() -> Vec<InputJoint> {
         let mut joints = Vec::new();
         let mut add = |name: &str, p: [f64; 3], parent: Option<usize>| {
-            joints.push(InputJoint {
-                name: name.to_string(),
-                position: DVec3::from_array(p),
-                parent,
-            });
+            joints.push(input_joint(name, p, parent));
             joints.len() - 1
         };
         let root = add("root", [0.0, 5.0, 0.0], None);
@@ -367,6 +371,11 @@ pub(crate) mod tests {
         joints
     }
 
+    /// The stick figure prepared for a mesh 0.9 units tall.
+    fn stick() -> FitSkeleton {
+        FitSkeleton::new(&stick_figure(), None, 0.9).unwrap()
+    }
+
     fn index(skeleton: &FitSkeleton, name: &str) -> usize {
         skeleton.names.iter().position(|n| n == name).unwrap()
     }
@@ -384,7 +393,7 @@ pub(crate) mod tests {
 
     #[test]
     fn names_with_l_and_r_prefixes_pair_up() {
-        let skeleton = FitSkeleton::new(&stick_figure(), None, 0.9).unwrap();
+        let skeleton = stick();
         for (a, b) in [("lhip", "rhip"), ("lknee", "rknee"), ("lthumb", "rthumb")] {
             assert_eq!(
                 skeleton.mirror[index(&skeleton, a)],
@@ -402,38 +411,35 @@ pub(crate) mod tests {
             joint.name = format!("j{i}");
         }
         let skeleton = FitSkeleton::new(&joints, None, 0.9).unwrap();
-        let named = FitSkeleton::new(&stick_figure(), None, 0.9).unwrap();
+        let named = stick();
         assert_eq!(skeleton.mirror, named.mirror);
     }
 
-    /// The names of the joints whose entry in `flags` is set, in joint order.
-    fn names_where<'a>(skeleton: &'a FitSkeleton, flags: &[bool]) -> Vec<&'a str> {
+    /// The names of the stick figure's joints whose entry in `flags` is set, in joint order.
+    fn stick_names_where(flags: impl Fn(&FitSkeleton) -> &[bool]) -> Vec<String> {
+        let skeleton = stick();
+        let flags = flags(&skeleton);
         (0..skeleton.len())
             .filter(|&j| flags[j])
-            .map(|j| skeleton.names[j].as_str())
+            .map(|j| skeleton.names[j].clone())
             .collect()
     }
 
     #[test]
     fn the_toes_are_the_feet() {
-        let skeleton = FitSkeleton::new(&stick_figure(), None, 0.9).unwrap();
-        let feet = names_where(&skeleton, &skeleton.foot);
-        assert_eq!(feet, ["ltoe", "rtoe"]);
+        assert_eq!(stick_names_where(|s| &s.foot), ["ltoe", "rtoe"]);
     }
 
     #[test]
     fn root_and_chest_are_fat() {
-        let skeleton = FitSkeleton::new(&stick_figure(), None, 0.9).unwrap();
-        let fat = names_where(&skeleton, &skeleton.fat);
-        assert_eq!(fat, ["root", "chest"]);
+        assert_eq!(stick_names_where(|s| &s.fat), ["root", "chest"]);
     }
 
     #[test]
     fn the_thumbs_are_placed_after_the_search_and_the_fingers_are_not() {
         // The thumb reaches 0.36 of 10 height units: 0.03 at mesh height 0.9, under 15 τ = 0.045;
         // the fingers reach 0.8 (0.066).
-        let skeleton = FitSkeleton::new(&stick_figure(), None, 0.9).unwrap();
-        let after = names_where(&skeleton, &skeleton.placed_after);
+        let after = stick_names_where(|s| &s.placed_after);
         assert_eq!(after, ["lthumb", "rthumb"]);
     }
 
@@ -441,31 +447,11 @@ pub(crate) mod tests {
     fn a_skeleton_without_legs_has_no_feet() {
         // Only the spine, head and arms: the lowest leaf (the head) is the top of the skeleton.
         let joints: Vec<InputJoint> = vec![
-            InputJoint {
-                name: "root".into(),
-                position: DVec3::new(0.0, 0.0, 0.0),
-                parent: None,
-            },
-            InputJoint {
-                name: "chest".into(),
-                position: DVec3::new(0.0, 3.0, 0.0),
-                parent: Some(0),
-            },
-            InputJoint {
-                name: "head".into(),
-                position: DVec3::new(0.0, 5.0, 0.0),
-                parent: Some(1),
-            },
-            InputJoint {
-                name: "larm".into(),
-                position: DVec3::new(3.0, 3.0, 0.0),
-                parent: Some(1),
-            },
-            InputJoint {
-                name: "rarm".into(),
-                position: DVec3::new(-3.0, 3.0, 0.0),
-                parent: Some(1),
-            },
+            input_joint("root", [0.0, 0.0, 0.0], None),
+            input_joint("chest", [0.0, 3.0, 0.0], Some(0)),
+            input_joint("head", [0.0, 5.0, 0.0], Some(1)),
+            input_joint("larm", [3.0, 3.0, 0.0], Some(1)),
+            input_joint("rarm", [-3.0, 3.0, 0.0], Some(1)),
         ];
         assert_eq!(
             FitSkeleton::new(&joints, None, 0.9).unwrap_err(),
