@@ -569,16 +569,20 @@ fn parse_motion(text: &str, motion_line: usize, bvh: &mut Bvh) -> Result<(), For
     let found = bvh.frame_lines.len() as u64;
     if found != declared.0 {
         let at = bvh.frame_lines.last().copied().unwrap_or(declared.1);
-        return Err(FormatError::at(
-            path,
-            at,
-            format!(
-                "expected {} frame lines (`Frames: {}` on line {}), found {found}",
-                declared.0, declared.0, declared.1
-            ),
-        ));
+        return Err(frame_count_error(path, at, declared, &found.to_string()));
     }
     Ok(())
+}
+
+/// The frame lines do not match `declared` (`Frames:`'s count and line): `found` of them
+/// (a count, or "more" at the first line past it), reported at `line`.
+fn frame_count_error(path: &Path, line: usize, declared: (u64, usize), found: &str) -> FormatError {
+    let (count, header) = declared;
+    FormatError::at(
+        path,
+        line,
+        format!("expected {count} frame lines (`Frames: {count}` on line {header}), found {found}"),
+    )
 }
 
 /// The value after `Frames:` or `Frame Time:`, whatever the spacing around the colon; `None`
@@ -607,14 +611,7 @@ fn read_frame(
 ) -> Result<(), FormatError> {
     let path = bvh.path.as_path();
     if bvh.frame_lines.len() as u64 == declared.0 {
-        return Err(FormatError::at(
-            path,
-            line,
-            format!(
-                "expected {} frame lines (`Frames: {}` on line {}), found more",
-                declared.0, declared.0, declared.1
-            ),
-        ));
+        return Err(frame_count_error(path, line, declared, "more"));
     }
     let start = bvh.values.len();
     let mut count = 0;
@@ -761,52 +758,51 @@ mod tests {
         Bvh::parse(text, path()).unwrap_err()
     }
 
+    /// `SMALL` with `from` replaced by `to` is refused at `line` with a message that contains
+    /// each of `words`.
+    fn assert_refused(from: &str, to: &str, line: usize, words: &[&str]) {
+        let e = error(&SMALL.replace(from, to));
+        assert_eq!(e.line, Some(line), "{e}");
+        for word in words {
+            assert!(e.message.contains(word), "{e}");
+        }
+    }
+
     #[test]
     fn a_missing_brace_names_the_open_one() {
-        let text = SMALL.replace("\t}\r\n}\r\nMOTION", "\t}\r\nMOTION");
-        let e = error(&text);
-        assert_eq!(e.line, Some(15), "{e}");
-        assert!(e.message.contains("closing the `{` of line 3"), "{e}");
+        let (from, to) = ("\t}\r\n}\r\nMOTION", "\t}\r\nMOTION");
+        assert_refused(from, to, 15, &["closing the `{` of line 3"]);
     }
 
     #[test]
     fn an_unknown_channel_is_named() {
-        let e = error(&SMALL.replace("Zrotation Yrotation Xrotation", "Zrotation Wrotation X"));
-        assert_eq!(e.line, Some(5));
-        assert!(e.message.contains("`Wrotation`"), "{e}");
+        let (from, to) = ("Zrotation Yrotation Xrotation", "Zrotation Wrotation X");
+        assert_refused(from, to, 5, &["`Wrotation`"]);
     }
 
     #[test]
     fn a_frame_short_by_one_value_names_both_counts() {
-        let e = error(&SMALL.replace("4 5 6 0 0 0 1 -2 0 0 0 0", "4 5 6 0 0 0 1 -2 0 0 0"));
-        assert_eq!(e.line, Some(20));
-        assert!(e.message.contains("expected 12 values"), "{e}");
-        assert!(e.message.contains("found 11"), "{e}");
+        let (from, to) = ("4 5 6 0 0 0 1 -2 0 0 0 0", "4 5 6 0 0 0 1 -2 0 0 0");
+        assert_refused(from, to, 20, &["expected 12 values", "found 11"]);
     }
 
     #[test]
     fn fewer_frame_lines_than_declared_is_an_error() {
-        let e = error(&SMALL.replace("Frames: 2", "Frames: 3"));
-        assert_eq!(e.line, Some(20));
-        assert!(e.message.contains("expected 3 frame lines"), "{e}");
-        assert!(e.message.contains("found 2"), "{e}");
-        let e = error(&SMALL.replace("Frames: 2", "Frames: 1"));
-        assert_eq!(e.line, Some(20));
+        let words = ["expected 3 frame lines", "found 2"];
+        assert_refused("Frames: 2", "Frames: 3", 20, &words);
+        assert_refused("Frames: 2", "Frames: 1", 20, &[]);
     }
 
     #[test]
     fn a_zero_or_negative_frame_time_is_an_error() {
         for bad in ["0", "-0.01", "1e-9"] {
-            let e = error(&SMALL.replace("0.0333333", bad));
-            assert_eq!(e.line, Some(18), "{e}");
-            assert!(e.message.contains("positive frame time"), "{e}");
+            assert_refused("0.0333333", bad, 18, &["positive frame time"]);
         }
     }
 
     #[test]
     fn implausible_values_are_errors() {
-        let e = error(&SMALL.replace("OFFSET 1 -2 0", "OFFSET 1e300 -2 0"));
-        assert_eq!(e.line, Some(8));
+        assert_refused("OFFSET 1 -2 0", "OFFSET 1e300 -2 0", 8, &[]);
         let e = error(&SMALL.replace("4 5 6", "4 1e30 6"));
         assert!(e.message.contains("Yposition of `Hips`"), "{e}");
     }
