@@ -788,25 +788,29 @@ mod tests {
 
     #[test]
     fn a_joint_map_naming_an_unknown_bone_is_an_error() {
-        let skeleton = skeleton();
-        let (fitted, bones) = exported(&skeleton, &[]);
-        let mut map = map_of(&skeleton, &fitted, &bones);
-        map.entries[3].bone_name = "tail".into();
+        let (skeleton, fitted, map) = edited_map(|map| map.entries[3].bone_name = "tail".into());
         let error = map_error(&skeleton, &fitted, &map);
         assert!(error.to_string().contains("`tail`"), "{error}");
     }
 
     #[test]
     fn a_joint_map_disagreeing_with_the_fitted_parents_is_an_error() {
-        let skeleton = skeleton();
-        let (fitted, bones) = exported(&skeleton, &[]);
-        let mut map = map_of(&skeleton, &fitted, &bones);
-        map.entries[2].parent = Some(0);
+        let (skeleton, fitted, map) = edited_map(|map| map.entries[2].parent = Some(0));
         let error = map_error(&skeleton, &fitted, &map);
         assert!(
             matches!(error, RigError::JointMap { joint: 2, .. }),
             "{error}"
         );
+    }
+
+    /// The skeleton, exported with nothing dropped, its fitted skeleton and its own joint map
+    /// after `edit`.
+    fn edited_map(edit: impl FnOnce(&mut JointMap)) -> (Skeleton, FittedSkeleton, JointMap) {
+        let skeleton = skeleton();
+        let (fitted, bones) = exported(&skeleton, &[]);
+        let mut map = map_of(&skeleton, &fitted, &bones);
+        edit(&mut map);
+        (skeleton, fitted, map)
     }
 
     /// `map` as a file would hold it (two comment lines first), read back: entry i on line i + 3.
@@ -826,10 +830,7 @@ mod tests {
 
     #[test]
     fn a_joint_map_error_names_the_line_of_the_entry() {
-        let skeleton = skeleton();
-        let (fitted, bones) = exported(&skeleton, &[]);
-        let mut map = map_of(&skeleton, &fitted, &bones);
-        map.entries[3].bone_name = "tail".into();
+        let (skeleton, fitted, map) = edited_map(|map| map.entries[3].bone_name = "tail".into());
         let error = read_back_error(&skeleton, &fitted, &map);
         // write() puts two comment lines first: entry 3 is on line 6.
         assert!(
