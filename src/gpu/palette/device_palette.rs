@@ -24,6 +24,8 @@ pub(super) struct DevicePalette {
     pub(super) layout: PaletteLayout,
     pub(super) buffer: Buffer,
     sets: BufferSet,
+    /// Palettes the host wrote per frame slot: the transfer moves only those.
+    written: Vec<u32>,
 }
 
 impl DevicePalette {
@@ -68,6 +70,7 @@ impl DevicePalette {
             layout,
             buffer,
             sets,
+            written: vec![0; spec.frames as usize],
         })
     }
 
@@ -75,16 +78,25 @@ impl DevicePalette {
         self.sets.layout()
     }
 
-    /// Records `transfer`, which writes frame slot `frame`'s region (`instances` palettes) at
-    /// `transfer_stage`, between the two barriers it needs.
+    /// Notes that the host wrote `instances` palettes for frame `frame`, for its transfer.
+    pub(super) fn wrote(&mut self, frame: u32, instances: u32) {
+        self.written[self.layout.frame_slot(frame) as usize] = instances;
+    }
+
+    /// Records `transfer`, which writes frame slot `frame`'s region (the palettes the host
+    /// wrote for it, whose count it is given) at `transfer_stage`, between the two barriers it
+    /// needs; nothing when the host wrote none.
     pub(super) fn transfer(
         &self,
         rec: &Recorder<'_>,
         frame: u32,
-        instances: u32,
         transfer_stage: vk::PipelineStageFlags2,
-        transfer: impl FnOnce() -> GpuResult<()>,
+        transfer: impl FnOnce(u32) -> GpuResult<()>,
     ) -> GpuResult<()> {
+        let instances = self.written[self.layout.frame_slot(frame) as usize];
+        if instances == 0 {
+            return Ok(());
+        }
         let (offset, size) = (
             self.layout.offset(frame, 0),
             self.layout.frame_span(instances),
@@ -102,7 +114,7 @@ impl DevicePalette {
             ),
             transfer_write,
         ))]);
-        transfer()?;
+        transfer(instances)?;
         // After the transfer: its writes must be visible to this frame's vertex shaders'
         // uniform reads (read-after-write).
         rec.buffer_barriers(&[region((

@@ -24,8 +24,6 @@ pub struct StagingCopy {
     device: DevicePalette,
     /// Host-visible; the same slice layout as the device-local buffer, so one copy moves a frame.
     staging: UniformRing,
-    /// Palettes written per frame slot (the copy moves only those).
-    written: Vec<u32>,
 }
 
 impl StagingCopy {
@@ -42,11 +40,7 @@ impl StagingCopy {
             vk::BufferUsageFlags::TRANSFER_SRC,
             layout.stride(),
         )?;
-        Ok(StagingCopy {
-            device,
-            staging,
-            written: vec![0; spec.frames as usize],
-        })
+        Ok(StagingCopy { device, staging })
     }
 }
 
@@ -63,23 +57,19 @@ impl PaletteSource for StagingCopy {
         let layout = self.device.layout;
         let encoding = self.palette().properties().encoding;
         let instances = layout.write_ring(&mut self.staging, frame, encoding, palettes)?;
-        self.written[layout.frame_slot(frame) as usize] = instances;
+        self.device.wrote(frame, instances);
         Ok(())
     }
 
     fn record_transfers(&self, rec: &Recorder<'_>, frame: u32) -> GpuResult<()> {
         let layout = self.device.layout;
-        let instances = self.written[layout.frame_slot(frame) as usize];
-        if instances == 0 {
-            return Ok(());
-        }
         let stage = vk::PipelineStageFlags2::COPY;
         let offset = layout.offset(frame, 0);
-        let region = vk::BufferCopy::default()
-            .src_offset(offset)
-            .dst_offset(offset)
-            .size(layout.frame_span(instances));
-        self.device.transfer(rec, frame, instances, stage, || {
+        self.device.transfer(rec, frame, stage, |instances| {
+            let region = vk::BufferCopy::default()
+                .src_offset(offset)
+                .dst_offset(offset)
+                .size(layout.frame_span(instances));
             rec.copy_buffer(self.staging.buffer(), &self.device.buffer, &[region])
         })
     }

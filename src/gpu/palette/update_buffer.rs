@@ -20,7 +20,6 @@ pub struct UpdateBuffer {
     device: DevicePalette,
     /// Per frame slot, the packed bytes of its palettes, laid out as in the device buffer.
     packed: Vec<Vec<u8>>,
-    written: Vec<u32>,
 }
 
 impl UpdateBuffer {
@@ -30,7 +29,6 @@ impl UpdateBuffer {
         Ok(UpdateBuffer {
             device,
             packed: vec![vec![0; span]; spec.frames as usize],
-            written: vec![0; spec.frames as usize],
         })
     }
 }
@@ -50,23 +48,19 @@ impl PaletteSource for UpdateBuffer {
         let slot = layout.frame_slot(frame) as usize;
         let encoding = self.palette().properties().encoding;
         layout.scatter(encoding, palettes, &mut self.packed[slot]);
-        self.written[slot] = instances;
+        self.device.wrote(frame, instances);
         Ok(())
     }
 
     fn record_transfers(&self, rec: &Recorder<'_>, frame: u32) -> GpuResult<()> {
         let layout = self.device.layout;
         let slot = layout.frame_slot(frame) as usize;
-        let instances = self.written[slot];
-        if instances == 0 {
-            return Ok(());
-        }
         // vkCmdUpdateBuffer is a transfer command (the clear stage in synchronization2's terms);
         // ALL_TRANSFER names it whichever transfer stage a driver files it under.
         let stage = vk::PipelineStageFlags2::ALL_TRANSFER;
         let base = layout.offset(frame, 0);
-        let span = layout.frame_span(instances) as usize;
-        self.device.transfer(rec, frame, instances, stage, || {
+        self.device.transfer(rec, frame, stage, |instances| {
+            let span = layout.frame_span(instances) as usize;
             // Every piece is a multiple of 4 bytes: palettes are 64-byte matrices and the
             // stride is a multiple of the (power-of-two) offset alignment.
             for (k, piece) in self.packed[slot][..span]
