@@ -205,14 +205,11 @@ impl Pipeline {
             info = info.color_blend_state(blend);
         }
         // SAFETY: all referenced state lives across the call; the pipeline is destroyed in Drop.
-        let pipelines = unsafe {
+        let created = unsafe {
             ctx.device()
                 .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
-        }
-        .map_err(|(_, result)| result)
-        .call("vkCreateGraphicsPipelines")?;
-        let raw = pipelines[0];
-        Ok(Owned::created(ctx, name, raw))
+        };
+        Pipeline::single(ctx, name, created, "vkCreateGraphicsPipelines")
     }
 
     /// A compute pipeline running `shader`'s `main` with `layout`.
@@ -230,14 +227,23 @@ impl Pipeline {
             .stage(stage)
             .layout(layout.raw());
         // SAFETY: the module and layout are alive across the call; destroyed in Drop.
-        let pipelines = unsafe {
+        let created = unsafe {
             ctx.device()
                 .create_compute_pipelines(vk::PipelineCache::null(), &[info], None)
-        }
-        .map_err(|(_, result)| result)
-        .call("vkCreateComputePipelines")?;
-        let raw = pipelines[0];
-        Ok(Owned::created(ctx, name, raw))
+        };
+        Pipeline::single(ctx, name, created, "vkCreateComputePipelines")
+    }
+
+    /// The one pipeline that `call` (a `vkCreate*Pipelines` given one create info) made,
+    /// named `name`; its error when it failed (no pipeline is left to destroy then).
+    fn single(
+        ctx: &Arc<Context>,
+        name: &str,
+        created: Result<Vec<vk::Pipeline>, (Vec<vk::Pipeline>, vk::Result)>,
+        call: &'static str,
+    ) -> GpuResult<Pipeline> {
+        let pipelines = created.map_err(|(_, result)| result).call(call)?;
+        Ok(Owned::created(ctx, name, pipelines[0]))
     }
 }
 
