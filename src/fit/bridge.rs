@@ -29,6 +29,10 @@ const SAMPLES_PER_HEIGHT: f64 = 200.0;
 /// Pairs tried per pair of parts, nearest surfaces first.
 const PAIRS_TRIED: usize = 12;
 
+/// The largest parts (by volume) that bridges may join; the crumbs beyond them (a mesh of many
+/// loose bits) stay apart, so the pairs of parts tried stay few.
+const MAX_PARTS: usize = 32;
+
 /// The sum of the radii cubed of `part`'s spheres.
 pub fn volume(graph: &SphereGraph, part: &[usize]) -> f64 {
     part.iter().map(|&v| graph.sphere(v).radius.powi(3)).sum()
@@ -54,10 +58,11 @@ pub fn bridges(
     surface: &dyn SignedDistance,
     height: f64,
 ) -> Vec<(usize, usize)> {
-    let parts = graph.components();
+    let mut parts = graph.components();
     if !body_is_cut(graph, &parts) {
         return Vec::new();
     }
+    parts.truncate(MAX_PARTS);
     let outside = |p: DVec3| field.signed_distance(p) > 0.0 && surface.signed_distance(p) > 0.0;
     // Per pair of parts, the allowed bridge with the smallest gap, if any (symmetric).
     let n = parts.len();
@@ -119,4 +124,69 @@ fn outside_length(a: DVec3, b: DVec3, outside: &dyn Fn(DVec3) -> bool, height: f
         .filter(|&s| outside(a.lerp(b, (s as f64 + 0.5) / n as f64)))
         .count();
     length * count as f64 / n as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fit::testing::Capsules;
+
+    /// Two capsules of radius 0.05 end to end along y, `gap` apart between their tips, and a
+    /// crumb (a tiny ball) far to the side; the mesh is 1 high.
+    fn two_pieces(gap: f64) -> (Capsules, SphereGraph) {
+        let lower = (DVec3::ZERO, DVec3::new(0.0, 0.45, 0.0), 0.05);
+        let start = 0.45 + 0.1 + gap;
+        let upper = (
+            DVec3::new(0.0, start, 0.0),
+            DVec3::new(0.0, start + 0.4, 0.0),
+            0.05,
+        );
+        let crumb = (DVec3::new(0.5, 0.5, 0.0), DVec3::new(0.5, 0.5, 0.0), 0.01);
+        let body = Capsules(vec![lower, upper, crumb]);
+        let graph = SphereGraph::new(&body.medial_spheres());
+        (body, graph)
+    }
+
+    #[test]
+    fn pieces_a_small_gap_apart_are_bridged_tip_to_tip_and_the_crumb_left_alone() {
+        let (body, graph) = two_pieces(0.01);
+        assert_eq!(graph.components().len(), 3);
+        let bridges = bridges(&graph, &body, &body, 1.0);
+        assert_eq!(bridges.len(), 1, "{bridges:?}");
+        let (a, b) = bridges[0];
+        // The spheres all have the capsules' radius, so the nearest surfaces are those of the
+        // lower piece's highest sphere and the upper piece's lowest.
+        let ys = |keep: &dyn Fn(f64) -> bool| -> Vec<f64> {
+            (0..graph.len())
+                .map(|v| graph.centre(v))
+                .filter(|c| c.x == 0.0 && keep(c.y))
+                .map(|c| c.y)
+                .collect()
+        };
+        let top_of_lower = ys(&|y| y < 0.5).into_iter().fold(f64::MIN, f64::max);
+        let bottom_of_upper = ys(&|y| y > 0.5).into_iter().fold(f64::MAX, f64::min);
+        let mut ends = [graph.centre(a).y, graph.centre(b).y];
+        ends.sort_by(f64::total_cmp);
+        assert_eq!(ends, [top_of_lower, bottom_of_upper]);
+        assert!(graph.centre(a).x == 0.0 && graph.centre(b).x == 0.0);
+    }
+
+    #[test]
+    fn a_gap_wider_than_the_outside_limit_is_not_bridged() {
+        // 3 % of the height outside, over the 2 % a bridge may cross.
+        let (body, graph) = two_pieces(0.03);
+        assert!(body_is_cut(&graph, &graph.components()));
+        assert!(bridges(&graph, &body, &body, 1.0).is_empty());
+    }
+
+    #[test]
+    fn a_body_with_only_a_crumb_apart_is_not_cut() {
+        let lower = (DVec3::ZERO, DVec3::new(0.0, 0.9, 0.0), 0.05);
+        let crumb = (DVec3::new(0.5, 0.5, 0.0), DVec3::new(0.5, 0.5, 0.0), 0.01);
+        let body = Capsules(vec![lower, crumb]);
+        let graph = SphereGraph::new(&body.medial_spheres());
+        assert_eq!(graph.components().len(), 2);
+        assert!(!body_is_cut(&graph, &graph.components()));
+        assert!(bridges(&graph, &body, &body, 1.0).is_empty());
+    }
 }
