@@ -438,34 +438,32 @@ struct WeightReport {
 }
 
 impl WeightReport {
+    /// One warning per kind of repair that happened, led by how many vertices it touched.
     fn warn(&self, path: &Path, warnings: &mut Vec<Warning>) {
-        if self.off_sum > 0 {
-            let (lo, hi) = self.range.unwrap_or((0.0, 0.0));
-            warnings.push(Warning::whole_file(
-                path,
+        let (lo, hi) = self.range.unwrap_or((0.0, 0.0));
+        let repairs = [
+            (
+                self.off_sum,
                 format!(
-                    "{} vertices' weights do not sum to 1 (min {lo:.3}, max {hi:.3}); renormalised",
-                    self.off_sum
+                    "vertices' weights do not sum to 1 (min {lo:.3}, max {hi:.3}); renormalised"
                 ),
-            ));
-        }
-        if self.zero_sum > 0 {
-            warnings.push(Warning::whole_file(
-                path,
+            ),
+            (
+                self.zero_sum,
+                "vertices have weights summing to 0; each is bound to the joint nearest to it in the bind pose"
+                    .to_owned(),
+            ),
+            (
+                self.dropped,
                 format!(
-                    "{} vertices have weights summing to 0; each is bound to the joint nearest to it in the bind pose",
-                    self.zero_sum
+                    "vertices have more than {MAX_INFLUENCES} influences; the largest {MAX_INFLUENCES} are kept, renormalised"
                 ),
-            ));
-        }
-        if self.dropped > 0 {
-            warnings.push(Warning::whole_file(
-                path,
-                format!(
-                    "{} vertices have more than {MAX_INFLUENCES} influences; the largest {MAX_INFLUENCES} are kept, renormalised",
-                    self.dropped
-                ),
-            ));
+            ),
+        ];
+        for (vertices, repair) in repairs {
+            if vertices > 0 {
+                warnings.push(Warning::whole_file(path, format!("{vertices} {repair}")));
+            }
         }
     }
 }
