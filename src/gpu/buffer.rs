@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
-use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::vulkan::Allocation;
 
 use super::context::Context;
 use super::error::{GpuError, GpuResult, VkCall};
@@ -41,24 +41,14 @@ impl Buffer {
         let raw = unsafe { device.create_buffer(&info, None) }.call("vkCreateBuffer")?;
         // SAFETY: raw is a live buffer of this device.
         let requirements = unsafe { device.get_buffer_memory_requirements(raw) };
-        let allocation = ctx.allocator().allocate(&AllocationCreateDesc {
-            name,
-            requirements,
-            location,
-            linear: true,
-            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-        });
-        let allocation = match allocation {
-            Ok(a) => a,
-            Err(source) => {
+        let allocation = ctx
+            .allocate(name, requirements, location, true, || {
+                format!("buffer {name:?} ({size} bytes)")
+            })
+            .inspect_err(|_| {
                 // SAFETY: raw has no memory bound and no other user.
                 unsafe { device.destroy_buffer(raw, None) };
-                return Err(GpuError::Allocation {
-                    what: format!("buffer {name:?} ({size} bytes)"),
-                    source,
-                });
-            }
-        };
+            })?;
         let buffer = Buffer {
             ctx: ctx.clone(),
             raw,

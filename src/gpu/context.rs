@@ -7,7 +7,10 @@ use std::mem::ManuallyDrop;
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use ash::vk;
-use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+use gpu_allocator::MemoryLocation;
+use gpu_allocator::vulkan::{
+    Allocation, AllocationCreateDesc, AllocationScheme, Allocator, AllocatorCreateDesc,
+};
 
 use super::error::{GpuError, GpuResult, VkCall};
 use super::submit::Semaphores;
@@ -226,6 +229,30 @@ impl Context {
         self.allocator
             .lock()
             .unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+
+    /// Memory in `location` for a fresh buffer (`linear`) or optimal-tiling image, named `name`
+    /// in the allocator's reports; on failure the error names the object as `what` gives it.
+    pub(crate) fn allocate(
+        &self,
+        name: &str,
+        requirements: vk::MemoryRequirements,
+        location: MemoryLocation,
+        linear: bool,
+        what: impl FnOnce() -> String,
+    ) -> GpuResult<Allocation> {
+        self.allocator()
+            .allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location,
+                linear,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })
+            .map_err(|source| GpuError::Allocation {
+                what: what(),
+                source,
+            })
     }
 
     /// Gives a Vulkan object a debug name, so validation messages and RenderDoc captures read like

@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
-use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::vulkan::Allocation;
 
 use super::context::Context;
 use super::error::{GpuError, GpuResult, VkCall};
@@ -62,23 +62,14 @@ impl Image {
         let raw = unsafe { device.create_image(&info, None) }.call("vkCreateImage")?;
         // SAFETY: raw is a live image of this device.
         let requirements = unsafe { device.get_image_memory_requirements(raw) };
-        let allocation = match ctx.allocator().allocate(&AllocationCreateDesc {
-            name,
-            requirements,
-            location: MemoryLocation::GpuOnly,
-            linear: false,
-            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-        }) {
-            Ok(a) => a,
-            Err(source) => {
+        let allocation = ctx
+            .allocate(name, requirements, MemoryLocation::GpuOnly, false, || {
+                format!("image {name:?}")
+            })
+            .inspect_err(|_| {
                 // SAFETY: no memory bound, no other user.
                 unsafe { device.destroy_image(raw, None) };
-                return Err(GpuError::Allocation {
-                    what: format!("image {name:?}"),
-                    source,
-                });
-            }
-        };
+            })?;
         let mut image = Image {
             ctx: ctx.clone(),
             raw,
