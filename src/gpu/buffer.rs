@@ -64,6 +64,20 @@ impl Buffer {
         Ok(buffer)
     }
 
+    /// A host-visible transfer source named `"{name} staging"`, holding `bytes`: where data
+    /// waits for the copy into device-local memory (`upload`, `texture`).
+    pub fn staging(ctx: &Arc<Context>, name: &str, bytes: &[u8]) -> GpuResult<Buffer> {
+        let mut staging = Buffer::new(
+            ctx,
+            &format!("{name} staging"),
+            bytes.len() as u64,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::CpuToGpu,
+        )?;
+        staging.write(0, bytes)?;
+        Ok(staging)
+    }
+
     pub fn raw(&self) -> vk::Buffer {
         self.raw
     }

@@ -9,7 +9,6 @@
 use std::sync::Arc;
 
 use ash::vk;
-use gpu_allocator::MemoryLocation;
 
 use super::buffer::Buffer;
 use super::command::CommandPool;
@@ -84,14 +83,7 @@ impl Texture {
         } else {
             1
         };
-        let mut staging = Buffer::new(
-            ctx,
-            &format!("{name} staging"),
-            bytes,
-            vk::BufferUsageFlags::TRANSFER_SRC,
-            MemoryLocation::CpuToGpu,
-        )?;
-        staging.write(0, rgba)?;
+        let staging = Buffer::staging(ctx, name, rgba)?;
         let image = Image::with_levels(
             ctx,
             name,

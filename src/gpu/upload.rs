@@ -26,14 +26,7 @@ pub fn upload_static(
     dst_access: vk::AccessFlags2,
 ) -> GpuResult<Buffer> {
     let size = bytes.len() as u64;
-    let mut staging = Buffer::new(
-        ctx,
-        &format!("{name} staging"),
-        size,
-        vk::BufferUsageFlags::TRANSFER_SRC,
-        MemoryLocation::CpuToGpu,
-    )?;
-    staging.write(0, bytes)?;
+    let staging = Buffer::staging(ctx, name, bytes)?;
     let buffer = Buffer::new(
         ctx,
         name,
