@@ -366,36 +366,34 @@ fn read_primitive(
             indices.len()
         )));
     }
-    let normals = match attribute(primitive, gltf::Semantic::Normals) {
-        Some(a) => {
-            let what = format!("NORMAL of {label}");
-            let e = r.read(&a, &what)?;
-            if e.components != 3 || e.count() != n {
-                return Err(r.error(format!("{what}: expected {n} VEC3 normals")));
-            }
-            check_vector(r, &e.values, &what)?;
-            (0..n)
-                .map(|i| DVec3::from_slice(e.element(i)).normalize_or(DVec3::Y))
-                .collect()
-        }
+    let vertex_attribute = |semantic, name, components, expected| {
+        read_vertex_attribute(
+            r,
+            primitive,
+            semantic,
+            &format!("{name} of {label}"),
+            n,
+            components,
+            expected,
+        )
+    };
+    let normals = match vertex_attribute(gltf::Semantic::Normals, "NORMAL", 3, "VEC3 normals")? {
+        Some(e) => (0..n)
+            .map(|i| DVec3::from_slice(e.element(i)).normalize_or(DVec3::Y))
+            .collect(),
         None => smooth_normals(&positions, &indices),
     };
-    let uvs = match attribute(primitive, gltf::Semantic::TexCoords(0)) {
-        Some(a) => {
-            let what = format!("TEXCOORD_0 of {label}");
-            let e = r.read(&a, &what)?;
-            if e.components != 2 || e.count() != n {
-                return Err(r.error(format!("{what}: expected {n} VEC2 coordinates")));
-            }
-            check_vector(r, &e.values, &what)?;
-            Some(
-                (0..n)
-                    .map(|i| [e.values[2 * i], e.values[2 * i + 1]])
-                    .collect(),
-            )
-        }
-        None => None,
-    };
+    let uvs = vertex_attribute(
+        gltf::Semantic::TexCoords(0),
+        "TEXCOORD_0",
+        2,
+        "VEC2 coordinates",
+    )?
+    .map(|e| {
+        (0..n)
+            .map(|i| [e.values[2 * i], e.values[2 * i + 1]])
+            .collect()
+    });
     let influences = match skin {
         Some(skin) => Some(read_influences(
             r, primitive, label, skin, &positions, report,
@@ -410,6 +408,28 @@ fn read_primitive(
         influences,
         material: primitive.material().index(),
     })
+}
+
+/// The primitive's optional per-vertex attribute `semantic` (`what` in messages): `n` elements
+/// of `components` finite values each (`expected` says which), or `None` when it has none.
+fn read_vertex_attribute(
+    r: &Reading<'_>,
+    primitive: &gltf::Primitive<'_>,
+    semantic: gltf::Semantic,
+    what: &str,
+    n: usize,
+    components: usize,
+    expected: &str,
+) -> Result<Option<Elements>, FormatError> {
+    let Some(a) = attribute(primitive, semantic) else {
+        return Ok(None);
+    };
+    let e = r.read(&a, what)?;
+    if e.components != components || e.count() != n {
+        return Err(r.error(format!("{what}: expected {n} {expected}")));
+    }
+    check_vector(r, &e.values, what)?;
+    Ok(Some(e))
 }
 
 /// Area-weighted vertex normals, for a primitive without `NORMAL`.
