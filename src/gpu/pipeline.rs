@@ -29,15 +29,22 @@ impl PipelineLayout {
     }
 }
 
+/// The vertex side of a pipeline: the vertex shader, its specialization and the vertex input
+/// it reads. A mesh's shadow pass reuses its main pass's (`DepthPipelineDesc`).
+#[derive(Clone, Copy)]
+pub struct VertexStage<'a> {
+    pub shader: &'a ShaderModule,
+    pub specialization: Option<&'a vk::SpecializationInfo<'a>>,
+    pub bindings: &'a [vk::VertexInputBindingDescription],
+    pub attributes: &'a [vk::VertexInputAttributeDescription],
+}
+
 /// Everything that varies between marionette's graphics pipelines.
 pub struct GraphicsPipelineDesc<'a> {
     pub name: &'a str,
     pub layout: &'a PipelineLayout,
-    pub vertex: &'a ShaderModule,
+    pub vertex: VertexStage<'a>,
     pub fragment: &'a ShaderModule,
-    pub vertex_specialization: Option<&'a vk::SpecializationInfo<'a>>,
-    pub vertex_bindings: &'a [vk::VertexInputBindingDescription],
-    pub vertex_attributes: &'a [vk::VertexInputAttributeDescription],
     pub topology: vk::PrimitiveTopology,
     pub cull_mode: vk::CullModeFlags,
     pub depth_test: bool,
@@ -53,10 +60,7 @@ pub struct GraphicsPipelineDesc<'a> {
 pub struct DepthPipelineDesc<'a> {
     pub name: &'a str,
     pub layout: &'a PipelineLayout,
-    pub vertex: &'a ShaderModule,
-    pub vertex_specialization: Option<&'a vk::SpecializationInfo<'a>>,
-    pub vertex_bindings: &'a [vk::VertexInputBindingDescription],
-    pub vertex_attributes: &'a [vk::VertexInputAttributeDescription],
+    pub vertex: VertexStage<'a>,
     pub cull_mode: vk::CullModeFlags,
     pub depth_format: vk::Format,
     pub depth_bias: DepthBias,
@@ -80,8 +84,7 @@ const FRONT_FACE: vk::FrontFace = vk::FrontFace::COUNTER_CLOCKWISE;
 struct FixedFunction<'a> {
     layout: &'a PipelineLayout,
     stages: &'a [vk::PipelineShaderStageCreateInfo<'a>],
-    vertex_bindings: &'a [vk::VertexInputBindingDescription],
-    vertex_attributes: &'a [vk::VertexInputAttributeDescription],
+    vertex: VertexStage<'a>,
     topology: vk::PrimitiveTopology,
     raster: vk::PipelineRasterizationStateCreateInfo<'a>,
     depth: vk::PipelineDepthStencilStateCreateInfo<'a>,
@@ -95,7 +98,7 @@ pub type Pipeline = Owned<vk::Pipeline>;
 impl Pipeline {
     pub fn graphics(ctx: &Arc<Context>, desc: &GraphicsPipelineDesc<'_>) -> GpuResult<Pipeline> {
         let stages = [
-            vertex_stage(desc.vertex, desc.vertex_specialization),
+            vertex_stage(&desc.vertex),
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::FRAGMENT)
                 .module(desc.fragment.raw())
@@ -126,8 +129,7 @@ impl Pipeline {
             &FixedFunction {
                 layout: desc.layout,
                 stages: &stages,
-                vertex_bindings: desc.vertex_bindings,
-                vertex_attributes: desc.vertex_attributes,
+                vertex: desc.vertex,
                 topology: desc.topology,
                 raster,
                 depth,
@@ -141,7 +143,7 @@ impl Pipeline {
     /// tested and written with a slope-scaled bias (a shadow map's pass, docs/architecture.md,
     /// "Shadows").
     pub fn depth_only(ctx: &Arc<Context>, desc: &DepthPipelineDesc<'_>) -> GpuResult<Pipeline> {
-        let stages = [vertex_stage(desc.vertex, desc.vertex_specialization)];
+        let stages = [vertex_stage(&desc.vertex)];
         let raster = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(vk::PolygonMode::FILL)
             .cull_mode(desc.cull_mode)
@@ -162,8 +164,7 @@ impl Pipeline {
             &FixedFunction {
                 layout: desc.layout,
                 stages: &stages,
-                vertex_bindings: desc.vertex_bindings,
-                vertex_attributes: desc.vertex_attributes,
+                vertex: desc.vertex,
                 topology: vk::PrimitiveTopology::TRIANGLE_LIST,
                 raster,
                 depth,
@@ -177,8 +178,8 @@ impl Pipeline {
     /// what `desc` varies, then `vkCreateGraphicsPipelines`.
     fn create(ctx: &Arc<Context>, name: &str, desc: &FixedFunction<'_>) -> GpuResult<Pipeline> {
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
-            .vertex_binding_descriptions(desc.vertex_bindings)
-            .vertex_attribute_descriptions(desc.vertex_attributes);
+            .vertex_binding_descriptions(desc.vertex.bindings)
+            .vertex_attribute_descriptions(desc.vertex.attributes);
         let input_assembly =
             vk::PipelineInputAssemblyStateCreateInfo::default().topology(desc.topology);
         // Viewport and scissor are dynamic, so one pipeline serves every target size.
@@ -247,16 +248,13 @@ impl Pipeline {
     }
 }
 
-/// The vertex stage of `module`'s `main`, specialized by `spec`.
-fn vertex_stage<'a>(
-    module: &ShaderModule,
-    spec: Option<&'a vk::SpecializationInfo<'a>>,
-) -> vk::PipelineShaderStageCreateInfo<'a> {
+/// The vertex stage of `vertex.shader`'s `main`, specialized by `vertex.specialization`.
+fn vertex_stage<'a>(vertex: &VertexStage<'a>) -> vk::PipelineShaderStageCreateInfo<'a> {
     let stage = vk::PipelineShaderStageCreateInfo::default()
         .stage(vk::ShaderStageFlags::VERTEX)
-        .module(module.raw())
+        .module(vertex.shader.raw())
         .name(c"main");
-    match spec {
+    match vertex.specialization {
         Some(spec) => stage.specialization_info(spec),
         None => stage,
     }

@@ -18,7 +18,7 @@ use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
 use crate::gpu::image::RenderTarget;
 use crate::gpu::pass;
 use crate::gpu::pipeline::{
-    GraphicsPipelineDesc, Pipeline, PipelineLayout, vertex_attribute, vertex_binding,
+    GraphicsPipelineDesc, Pipeline, PipelineLayout, VertexStage, vertex_attribute, vertex_binding,
 };
 use crate::gpu::readback::Readback;
 use crate::gpu::shaders::{self, ShaderModule};
@@ -114,14 +114,16 @@ pub fn render_first_scene(
         &GraphicsPipelineDesc {
             name: "first scene pipeline",
             layout: &layout,
-            vertex: &vert,
+            vertex: VertexStage {
+                shader: &vert,
+                specialization: None,
+                bindings: &[vertex_binding(0, std::mem::size_of::<StaticVertex>())],
+                attributes: &[
+                    vertex_attribute(0, 0, vk::Format::R32G32B32_SFLOAT, 0),
+                    vertex_attribute(1, 0, vk::Format::R32G32B32_SFLOAT, 12),
+                ],
+            },
             fragment: &frag,
-            vertex_specialization: None,
-            vertex_bindings: &[vertex_binding(0, std::mem::size_of::<StaticVertex>())],
-            vertex_attributes: &[
-                vertex_attribute(0, 0, vk::Format::R32G32B32_SFLOAT, 0),
-                vertex_attribute(1, 0, vk::Format::R32G32B32_SFLOAT, 12),
-            ],
             topology: vk::PrimitiveTopology::TRIANGLE_LIST,
             cull_mode: vk::CullModeFlags::BACK,
             depth_test: true,

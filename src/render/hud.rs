@@ -26,7 +26,7 @@ use crate::gpu::buffer::Buffer;
 use crate::gpu::command::CommandPool;
 use crate::gpu::image::TargetFormats;
 use crate::gpu::pipeline::{
-    GraphicsPipelineDesc, Pipeline, PipelineLayout, vertex_attribute, vertex_binding,
+    GraphicsPipelineDesc, Pipeline, PipelineLayout, VertexStage, vertex_attribute, vertex_binding,
 };
 use crate::gpu::recorder::Recorder;
 use crate::gpu::shaders::{self, ShaderModule};
@@ -283,11 +283,13 @@ impl HudPass {
             &GraphicsPipelineDesc {
                 name: "hud pipeline",
                 layout: &layout,
-                vertex: &vert,
+                vertex: VertexStage {
+                    shader: &vert,
+                    specialization: None,
+                    bindings: &bindings,
+                    attributes: &attributes,
+                },
                 fragment: &frag,
-                vertex_specialization: None,
-                vertex_bindings: &bindings,
-                vertex_attributes: &attributes,
                 topology: vk::PrimitiveTopology::TRIANGLE_LIST,
                 cull_mode: vk::CullModeFlags::NONE,
                 // Over everything, and leaving depth alone.

@@ -19,7 +19,7 @@ use gpu_allocator::MemoryLocation;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::image::TargetFormats;
 use crate::gpu::pipeline::{
-    GraphicsPipelineDesc, Pipeline, PipelineLayout, vertex_attribute, vertex_binding,
+    GraphicsPipelineDesc, Pipeline, PipelineLayout, VertexStage, vertex_attribute, vertex_binding,
 };
 use crate::gpu::recorder::Recorder;
 use crate::gpu::shaders::{self, ShaderModule};
@@ -179,11 +179,13 @@ impl SkeletonOverlay {
         let desc = |name, topology, fragment| GraphicsPipelineDesc {
             name,
             layout,
-            vertex: &vert,
+            vertex: VertexStage {
+                shader: &vert,
+                specialization: Some(&spec),
+                bindings: &bindings,
+                attributes: &attributes,
+            },
             fragment,
-            vertex_specialization: Some(&spec),
-            vertex_bindings: &bindings,
-            vertex_attributes: &attributes,
             topology,
             cull_mode: vk::CullModeFlags::NONE,
             depth_test,

@@ -10,7 +10,7 @@ use glam::{Mat4, Vec4};
 
 use crate::gpu::palette::FrameBinding;
 use crate::gpu::pass;
-use crate::gpu::pipeline::{GraphicsPipelineDesc, Pipeline};
+use crate::gpu::pipeline::{GraphicsPipelineDesc, Pipeline, VertexStage};
 use crate::gpu::shaders::{self, ShaderModule};
 use crate::skin::batch;
 
@@ -106,16 +106,21 @@ impl SkinnedRenderer {
                 } else {
                     "skinning timing pipeline"
                 },
-                vertex: passthrough_shaders.as_ref().map_or(mesh.vertex, |s| &s.0),
+                vertex: VertexStage {
+                    shader: passthrough_shaders
+                        .as_ref()
+                        .map_or(mesh.vertex.shader, |s| &s.0),
+                    // The pass-through shader reads the position and normal alone.
+                    attributes: if passthrough {
+                        &mesh.vertex.attributes[..2]
+                    } else {
+                        mesh.vertex.attributes
+                    },
+                    ..mesh.vertex
+                },
                 fragment: passthrough_shaders
                     .as_ref()
                     .map_or(&self.parts.shade_frag, |s| &s.1),
-                // The pass-through shader reads the position and normal alone.
-                vertex_attributes: if passthrough {
-                    &mesh.vertex_attributes[..2]
-                } else {
-                    mesh.vertex_attributes
-                },
                 cull_mode: vk::CullModeFlags::NONE,
                 rasterizer_discard: true,
                 ..mesh

@@ -13,7 +13,7 @@ use crate::gpu::compute_skin::{ComputeSkin, SkinInputs};
 use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
 use crate::gpu::image::{RenderTarget, TargetFormats};
 use crate::gpu::palette::{self, Palette, PaletteSource, PaletteSpec, VertexStream};
-use crate::gpu::pipeline::{GraphicsPipelineDesc, Pipeline, PipelineLayout};
+use crate::gpu::pipeline::{GraphicsPipelineDesc, Pipeline, PipelineLayout, VertexStage};
 use crate::gpu::query::TimestampPool;
 use crate::gpu::readback::Readback;
 use crate::gpu::recorder::Recorder;
@@ -584,14 +584,16 @@ impl PipelineParts {
         GraphicsPipelineDesc {
             name: "skinned mesh pipeline",
             layout,
-            vertex: &self.skin_vert,
+            vertex: VertexStage {
+                shader: &self.skin_vert,
+                specialization: None,
+                bindings,
+                attributes,
+            },
             fragment: self
                 .shadowed_frags
                 .as_ref()
                 .map_or(&self.shade_frag, |f| &f.0),
-            vertex_specialization: None,
-            vertex_bindings: bindings,
-            vertex_attributes: attributes,
             topology: vk::PrimitiveTopology::TRIANGLE_LIST,
             cull_mode: self.cull_mode,
             depth_test: true,
@@ -608,14 +610,16 @@ impl PipelineParts {
         GraphicsPipelineDesc {
             name: "ground grid pipeline",
             layout,
-            vertex: &self.grid_vert,
+            vertex: VertexStage {
+                shader: &self.grid_vert,
+                specialization: None,
+                bindings: &[],
+                attributes: &[],
+            },
             fragment: self
                 .shadowed_frags
                 .as_ref()
                 .map_or(&self.grid_frag, |f| &f.1),
-            vertex_specialization: None,
-            vertex_bindings: &[],
-            vertex_attributes: &[],
             topology: vk::PrimitiveTopology::TRIANGLE_STRIP,
             cull_mode: vk::CullModeFlags::NONE,
             depth_test: true,
@@ -658,9 +662,12 @@ impl ComparePanel {
         let desc = GraphicsPipelineDesc {
             name: "compared skinned mesh pipeline",
             layout: &layout,
-            vertex: &vert,
-            vertex_bindings: &parts.skin_input.0,
-            vertex_attributes: &parts.skin_input.1,
+            vertex: VertexStage {
+                shader: &vert,
+                bindings: &parts.skin_input.0,
+                attributes: &parts.skin_input.1,
+                ..mesh_desc.vertex
+            },
             ..*mesh_desc
         };
         let pipeline = Pipeline::graphics(ctx, &desc)?;
@@ -703,8 +710,11 @@ pub(super) fn capture_pipeline(
                 ctx,
                 &GraphicsPipelineDesc {
                     name: "skinned mesh capture pipeline",
+                    vertex: VertexStage {
+                        specialization: Some(&spec),
+                        ..mesh_desc.vertex
+                    },
                     fragment: &parts.shade_frag,
-                    vertex_specialization: Some(&spec),
                     ..*mesh_desc
                 },
             )?)

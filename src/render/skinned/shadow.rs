@@ -19,7 +19,9 @@ use ash::vk;
 use crate::gpu::Context;
 use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
 use crate::gpu::error::GpuError;
-use crate::gpu::pipeline::{DepthBias, DepthPipelineDesc, GraphicsPipelineDesc, Pipeline};
+use crate::gpu::pipeline::{
+    DepthBias, DepthPipelineDesc, GraphicsPipelineDesc, Pipeline, VertexStage,
+};
 use crate::gpu::ring::UniformRing;
 use crate::gpu::shadow_map::{
     ComparisonSampler, SHADOW_MAP_READ_LAYOUT, ShadowMap, shadow_map_format,
@@ -97,10 +99,10 @@ impl ShadowSetLayouts {
             &DepthPipelineDesc {
                 name,
                 layout: mesh.layout,
-                vertex: mesh.vertex,
-                vertex_specialization: None,
-                vertex_bindings: mesh.vertex_bindings,
-                vertex_attributes: mesh.vertex_attributes,
+                vertex: VertexStage {
+                    specialization: None,
+                    ..mesh.vertex
+                },
                 cull_mode: vk::CullModeFlags::NONE,
                 depth_format: self.format,
                 depth_bias: SHADOW_DEPTH_BIAS,
