@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
-use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::vulkan::Allocation;
 
 use super::context::Context;
 use super::error::{GpuError, GpuResult, VkCall};
@@ -41,24 +41,14 @@ impl Buffer {
         let raw = unsafe { device.create_buffer(&info, None) }.call("vkCreateBuffer")?;
         // SAFETY: raw is a live buffer of this device.
         let requirements = unsafe { device.get_buffer_memory_requirements(raw) };
-        let allocation = ctx.allocator().allocate(&AllocationCreateDesc {
-            name,
-            requirements,
-            location,
-            linear: true,
-            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-        });
-        let allocation = match allocation {
-            Ok(a) => a,
-            Err(source) => {
+        let allocation = ctx
+            .allocate(name, requirements, location, true, || {
+                format!("buffer {name:?} ({size} bytes)")
+            })
+            .inspect_err(|_| {
                 // SAFETY: raw has no memory bound and no other user.
                 unsafe { device.destroy_buffer(raw, None) };
-                return Err(GpuError::Allocation {
-                    what: format!("buffer {name:?} ({size} bytes)"),
-                    source,
-                });
-            }
-        };
+            })?;
         let buffer = Buffer {
             ctx: ctx.clone(),
             raw,
@@ -72,6 +62,20 @@ impl Buffer {
             .call("vkBindBufferMemory")?;
         ctx.name(raw, name);
         Ok(buffer)
+    }
+
+    /// A host-visible transfer source named `"{name} staging"`, holding `bytes`: where data
+    /// waits for the copy into device-local memory (`upload`, `texture`).
+    pub fn staging(ctx: &Arc<Context>, name: &str, bytes: &[u8]) -> GpuResult<Buffer> {
+        let mut staging = Buffer::new(
+            ctx,
+            &format!("{name} staging"),
+            bytes.len() as u64,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::CpuToGpu,
+        )?;
+        staging.write(0, bytes)?;
+        Ok(staging)
     }
 
     pub fn raw(&self) -> vk::Buffer {
