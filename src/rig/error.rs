@@ -104,6 +104,18 @@ pub enum RigError {
     #[error("{path}: fitted joint {joint} has a non-finite position")]
     NonFinite { path: PathBuf, joint: usize },
 
+    /// A `--joint-map` line of a cross-skeleton correspondence that cannot be used.
+    #[error("{}: {detail}", location(.path, Some(*.line)))]
+    CorrespondenceMap {
+        path: PathBuf,
+        line: usize,
+        detail: String,
+    },
+
+    /// A target skeleton the clip cannot drive: no legs to walk on, no height.
+    #[error("{path}: {detail}")]
+    TargetShape { path: PathBuf, detail: String },
+
     /// `--drop` names a bone the ASF does not have, or the root.
     #[error("{path}: cannot drop `{name}`: {detail}")]
     Drop {

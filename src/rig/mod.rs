@@ -16,6 +16,7 @@
 
 pub mod adapt;
 pub mod bvh;
+pub mod correspondence;
 pub mod error;
 pub mod export;
 pub mod fk;
