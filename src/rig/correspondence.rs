@@ -23,8 +23,8 @@ use crate::rig::names::{Part, Role, Side, role_of};
 use crate::rig::skeleton::Skeleton;
 
 /// A target joint is left unmatched rather than paired with a source joint whose arc length
-/// differs by more than this fraction of the height (6 %: about 10 cm on an adult).
-pub const SKIP_COST: f64 = 0.06;
+/// differs by more than this (a fraction of the leg, spine or arm length, §11.2).
+pub const SKIP_COST: f64 = 0.1;
 
 /// How a tree's names label its joints.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -234,7 +234,7 @@ impl JointTree {
         claimed[0] = true;
         let mut out = Vec::new();
         // The unclaimed part of the path to `leaf` (the claimed joints are its prefix).
-        let mut claim = |leaf: usize, claimed: &mut Vec<bool>| {
+        let claim = |leaf: usize, claimed: &mut Vec<bool>| {
             let path: Vec<usize> = self
                 .path_to(leaf)
                 .into_iter()
@@ -286,22 +286,59 @@ impl JointTree {
         out
     }
 
-    /// Where each joint of `chain` sits, as a point comparable across skeletons: for legs and
-    /// spine, which stand the same way in every rest pose, the position relative to the root
-    /// over the height; for arms, which may rest in a T or an A pose, the arc length from the
-    /// chain's start (its first joint's parent) over the height, as the x of a point.
-    fn chain_coordinates(&self, kind: Chain, chain: &[usize], height: f64) -> Vec<DVec3> {
+    /// The last joints of the two leg chains (left, right), if the tree has both.
+    pub fn feet(&self) -> Option<[usize; 2]> {
+        let chains = self.chains();
+        let end = |leg: Chain| {
+            chains
+                .iter()
+                .find(|(c, _)| *c == leg)
+                .and_then(|(_, joints)| joints.last().copied())
+        };
+        Some([end(Chain::LeftLeg)?, end(Chain::RightLeg)?])
+    }
+
+    /// Where each joint of `chain` sits, as a point comparable across skeletons of other
+    /// proportions and rest poses:
+    /// - legs: height and forward offset (y, z) relative to the root over the leg length (x is
+    ///   left out: CMU's rest legs are spread by 20°, other skeletons' are not);
+    /// - spine: the position relative to the root over the spine's height;
+    /// - arms, which may rest in a T or an A pose: the arc length from the chain's start (its
+    ///   first joint's parent) over the arm's length, as the x of a point. The arm's length
+    ///   runs to the wrist where names place one, else to the chain's last joint.
+    fn chain_coordinates(&self, kind: Chain, chain: &[usize]) -> Vec<DVec3> {
         let root = self.positions[0];
+        let leg = self.leg_length().max(f64::MIN_POSITIVE);
+        let spine = chain
+            .iter()
+            .map(|&j| self.positions[j].y - root.y)
+            .fold(f64::MIN_POSITIVE, f64::max);
         let mut s = 0.0;
+        let arcs: Vec<f64> = chain
+            .iter()
+            .map(|&j| {
+                let p = self.parents[j].unwrap_or(0);
+                s += (self.positions[j] - self.positions[p]).length();
+                s
+            })
+            .collect();
+        let wrist = chain.iter().position(|&j| {
+            point_of(&self.names[j], self.naming).is_some_and(|p| p.part == Part::Wrist && !p.tip)
+        });
+        let arm = wrist
+            .or(chain.len().checked_sub(1))
+            .map_or(1.0, |i| arcs[i])
+            .max(f64::MIN_POSITIVE);
         chain
             .iter()
-            .map(|&j| match kind {
-                Chain::LeftArm | Chain::RightArm => {
-                    let p = self.parents[j].unwrap_or(0);
-                    s += (self.positions[j] - self.positions[p]).length();
-                    DVec3::new(s / height, 0.0, 0.0)
+            .zip(&arcs)
+            .map(|(&j, &arc)| {
+                let d = self.positions[j] - root;
+                match kind {
+                    Chain::LeftArm | Chain::RightArm => DVec3::new(arc / arm, 0.0, 0.0),
+                    Chain::Spine => d / spine,
+                    Chain::LeftLeg | Chain::RightLeg => DVec3::new(0.0, d.y, d.z) / leg,
                 }
-                _ => (self.positions[j] - root) / height,
             })
             .collect()
     }
@@ -386,8 +423,8 @@ impl Correspondence {
                 .iter()
                 .map(|&j| point_of(&source.names[j], source.naming))
                 .collect();
-            let t_u = target.chain_coordinates(*chain, t_joints, th);
-            let s_u = source.chain_coordinates(*chain, s_joints, sh);
+            let t_u = target.chain_coordinates(*chain, t_joints);
+            let s_u = source.chain_coordinates(*chain, s_joints);
             let cost = |i: usize, k: usize| match (t_points[i], s_points[k]) {
                 (Some(a), Some(b)) => (a == b).then_some((0.0, Found::Names)),
                 (_, b) => {

@@ -21,6 +21,9 @@ pub struct GlobalPose {
     pub starts: Vec<DVec3>,
     /// End point of each bone: the joint positions. `ends[0]` is the root.
     pub ends: Vec<DVec3>,
+    /// For a rig of another skeleton, the source skeleton's pose of the same frame (kept to
+    /// reuse its storage).
+    pub(crate) source: Option<Box<GlobalPose>>,
 }
 
 impl GlobalPose {
@@ -29,10 +32,11 @@ impl GlobalPose {
             rotations: vec![DQuat::IDENTITY; n],
             starts: vec![DVec3::ZERO; n],
             ends: vec![DVec3::ZERO; n],
+            source: None,
         }
     }
 
-    fn resize(&mut self, n: usize) {
+    pub(crate) fn resize(&mut self, n: usize) {
         self.rotations.resize(n, DQuat::IDENTITY);
         self.starts.resize(n, DVec3::ZERO);
         self.ends.resize(n, DVec3::ZERO);
@@ -101,6 +105,8 @@ pub struct Rig {
     pub(crate) adaptation: Vec<DQuat>,
     /// Per bone the weight column's bone: bone ending at joint `j + 1` for column `j`.
     pub(crate) attachment_bones: Vec<usize>,
+    /// For a rig of another skeleton ([`Rig::cross`]): the source skeleton and the chords.
+    pub(crate) cross: Option<Box<CrossDrive>>,
 
     // Precomputed per bone for the per-frame loop.
     pub(crate) parents: Vec<Option<usize>>,
@@ -137,6 +143,7 @@ impl Rig {
             rest_root,
             adaptation: vec![DQuat::IDENTITY; n],
             attachment_bones: (1..n).collect(),
+            cross: None,
             parents: Vec::new(),
             axes: Vec::new(),
             axes_inverse: Vec::new(),
@@ -255,8 +262,14 @@ impl Rig {
     /// `G_k = G_p C_k M_k C_k^T`, `start_k = end_p`, `end_k = start_k + G_k (length_k direction_k)`,
     /// with `G_root = M_root` and the root at `root.root_position(local.root_translation)`.
     /// Missing local rotations count as identity. No allocation when `out` has the right size.
+    /// For a rig of another skeleton ([`Rig::cross`]) `local` is the source's local pose and
+    /// docs/math.md §11.3 replaces eq. (4)–(6).
     pub fn pose(&self, local: &LocalPose, root: &RootPlacement, out: &mut GlobalPose) {
-        self.pose_with_root(local, root.root_position(local.root_translation), out);
+        let root_position = root.root_position(local.root_translation);
+        match &self.cross {
+            Some(drive) => self.cross_pose(drive, local, root_position, out),
+            None => self.pose_with_root(local, root_position, out),
+        }
     }
 
     /// [`Rig::pose`] with an explicit root position.
@@ -413,6 +426,83 @@ fn path_outliers(frames: &[Bounds]) -> Vec<usize> {
 /// The rotation angle of a unit quaternion in [0, pi].
 pub fn quat_angle(q: DQuat) -> f64 {
     2.0 * q.xyz().length().atan2(q.w.abs())
+}
+
+/// The source segment a target bone follows: from the end of source bone `from` (an ancestor)
+/// to the end of source bone `to`.
+#[derive(Clone, Debug)]
+pub(crate) struct Chord {
+    pub from: usize,
+    pub to: usize,
+    /// The chord's unit direction in the source rest pose.
+    pub rest: DVec3,
+    /// `A_j`: turns the target bone's rest direction onto `rest`.
+    pub align: DQuat,
+}
+
+/// What [`Rig::pose`] needs for a rig of another skeleton.
+#[derive(Clone, Debug)]
+pub(crate) struct CrossDrive {
+    /// The clip's skeleton, unadapted: its FK gives the source rotations and chords.
+    pub source: Rig,
+    /// Per target joint j > 0, the chord bone j follows (`None`: it follows its parent).
+    pub chords: Vec<Option<Chord>>,
+}
+
+impl Rig {
+    /// For a rig of another skeleton, per target joint the source joint its bone's chord ends
+    /// at (`None` for bones that follow their parent); `None` for other rigs.
+    pub fn cross_chords(&self) -> Option<Vec<Option<(usize, usize)>>> {
+        self.cross.as_ref().map(|c| {
+            c.chords
+                .iter()
+                .map(|chord| chord.as_ref().map(|c| (c.from, c.to)))
+                .collect()
+        })
+    }
+
+    /// [`Rig::pose`] of a rig of another skeleton: `local` is the source's local pose.
+    pub(crate) fn cross_pose(
+        &self,
+        drive: &CrossDrive,
+        local: &LocalPose,
+        root_position: DVec3,
+        out: &mut GlobalPose,
+    ) {
+        let mut source = out
+            .source
+            .take()
+            .unwrap_or_else(|| Box::new(drive.source.new_pose()));
+        drive
+            .source
+            .pose_with_root(local, drive.source.rest_root(), &mut source);
+        let n = self.parents.len();
+        out.resize(n);
+        for k in 0..n {
+            let (q, start) = match self.parents[k] {
+                None => (source.rotations[0], root_position),
+                Some(p) => {
+                    let q = match drive.chords.get(k).and_then(Option::as_ref) {
+                        Some(c) => {
+                            let g = source.rotations[c.to];
+                            let now = source.ends[c.to] - source.ends[c.from];
+                            let turned = g * c.rest;
+                            match now.try_normalize() {
+                                Some(now) => DQuat::from_rotation_arc(turned, now) * g * c.align,
+                                None => g * c.align,
+                            }
+                        }
+                        None => out.rotations[p],
+                    };
+                    (q, out.ends[p])
+                }
+            };
+            out.rotations[k] = q;
+            out.starts[k] = start;
+            out.ends[k] = start + q * self.offsets[k];
+        }
+        out.source = Some(source);
+    }
 }
 
 #[cfg(test)]

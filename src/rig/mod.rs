@@ -16,7 +16,9 @@
 
 pub mod adapt;
 pub mod bvh;
+pub mod contact;
 pub mod correspondence;
+pub mod cross;
 pub mod error;
 pub mod export;
 pub mod fk;

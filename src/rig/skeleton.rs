@@ -279,6 +279,51 @@ impl Skeleton {
         })
     }
 
+    /// A skeleton of joints (`names`, `parents` with joint 0 the root and parents first, rest
+    /// `positions`): bone k ends at joint k, with identity axes and no channels. Units and root
+    /// channels are `like`'s, the skeleton a clip of `like` drives (docs/math.md §11.3).
+    pub(crate) fn from_joints(
+        like: &Skeleton,
+        names: &[String],
+        parents: &[Option<usize>],
+        positions: &[DVec3],
+    ) -> Skeleton {
+        let mut bones: Vec<Bone> = (0..positions.len())
+            .map(|k| {
+                let parent = parents.get(k).copied().flatten().filter(|&p| p < k);
+                let offset = parent.map_or(DVec3::ZERO, |p| positions[k] - positions[p]);
+                Bone {
+                    name: names
+                        .get(k)
+                        .cloned()
+                        .unwrap_or_else(|| format!("joint_{k}")),
+                    id: None,
+                    asf_index: None,
+                    parent,
+                    children: Vec::new(),
+                    direction: offset.normalize_or_zero(),
+                    length: offset.length(),
+                    axis: DQuat::IDENTITY,
+                    rotation_channels: Vec::new(),
+                }
+            })
+            .collect();
+        for k in 0..bones.len() {
+            if let Some(p) = bones[k].parent {
+                bones[p].children.push(k);
+            }
+        }
+        Skeleton {
+            path: like.path.clone(),
+            name: like.name.clone(),
+            bonedata_order: (0..bones.len()).collect(),
+            bones,
+            root_position: positions.first().copied().unwrap_or(DVec3::ZERO),
+            root_translation_channels: like.root_translation_channels,
+            meters_per_unit: like.meters_per_unit,
+        }
+    }
+
     /// Number of bones, the root included (31 for CMU).
     pub fn len(&self) -> usize {
         self.bones.len()

@@ -1,0 +1,81 @@
+//! Driving a rig of another skeleton (docs/math.md §11.3 and §11.4): a clip's source skeleton
+//! runs its own forward kinematics, and each target bone whose two joints both correspond to
+//! source joints ([`Correspondence`]) turns so that it points where the source's chord between
+//! those joints points, twisting with the source bone that ends at its end; other target bones
+//! keep their rest orientation relative to their parent. The root travels by the source's
+//! root translation scaled by the legs' length ratio.
+
+use glam::DQuat;
+
+use crate::formats::pinocchio::FittedSkeleton;
+use crate::rig::RigError;
+use crate::rig::correspondence::{Correspondence, JointTree};
+use crate::rig::fk::{Chord, CrossDrive, Rig};
+use crate::rig::mapping::check_fitted;
+use crate::rig::retarget::Retarget;
+use crate::rig::skeleton::Skeleton;
+
+impl Rig {
+    /// A rig of the target skeleton `fitted` (joint names and correspondence in `target` and
+    /// `correspondence`) driven by clips of `source` (docs/math.md §11.3). The mesh is bound
+    /// to the fitted joints; [`Rig::pose`] takes the source's local pose.
+    pub fn cross(
+        source: &Skeleton,
+        fitted: &FittedSkeleton,
+        target: &JointTree,
+        correspondence: &Correspondence,
+    ) -> Result<Rig, RigError> {
+        check_fitted(fitted)?;
+        let source_tree = JointTree::from_skeleton(source);
+        let (leg_target, leg_source) = (target.leg_length(), source_tree.leg_length());
+        if !(leg_target > 0.0 && leg_source > 0.0) {
+            return Err(RigError::TargetShape {
+                path: fitted.path.clone(),
+                detail: format!(
+                    "the root must stand above the lowest joint in both skeletons (legs of length {leg_target} here and {leg_source} in {}) for the root's travel to scale by the legs",
+                    source.path.display()
+                ),
+            });
+        }
+        let skeleton =
+            Skeleton::from_joints(source, &target.names, &target.parents, &target.positions);
+        let mut rig = Rig::bound_at(&skeleton, target.positions[0]);
+        let chords = (0..target.len())
+            .map(|j| chord(j, target, &source_tree, source, correspondence))
+            .collect();
+        rig.retarget = Some(Retarget::Absolute);
+        rig.scale = leg_target / leg_source;
+        rig.root_height = source.rest_root_height();
+        rig.asf_root_position = source.root_position;
+        rig.cross = Some(Box::new(CrossDrive {
+            source: Rig::unadapted(source),
+            chords,
+        }));
+        Ok(rig)
+    }
+}
+
+/// The chord target bone `j` follows: both its joints correspond, the start's source joint is a
+/// proper ancestor of the end's, and both the chord and the bone have a length.
+fn chord(
+    j: usize,
+    target: &JointTree,
+    source_tree: &JointTree,
+    source: &Skeleton,
+    correspondence: &Correspondence,
+) -> Option<Chord> {
+    let p = target.parents.get(j).copied().flatten()?;
+    let from = correspondence.source_of_target.get(p).copied().flatten()?;
+    let to = correspondence.source_of_target.get(j).copied().flatten()?;
+    if from == to || !source.is_in_subtree(to, from) {
+        return None;
+    }
+    let rest = (source_tree.positions[to] - source_tree.positions[from]).try_normalize()?;
+    let bone = (target.positions[j] - target.positions[p]).try_normalize()?;
+    Some(Chord {
+        from,
+        to,
+        rest,
+        align: DQuat::from_rotation_arc(bone, rest),
+    })
+}
