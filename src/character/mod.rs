@@ -147,9 +147,16 @@ impl Character {
         let mapping = match &joint_map {
             Some((map, path)) => JointMapping::from_joint_map(&skeleton, &fitted, map, path),
             None => JointMapping::infer(&skeleton, &fitted),
+        };
+        let rig = match mapping {
+            Ok(mapping) => Rig::adapt(&skeleton, &fitted, &mapping, spec.retarget),
+            // The rig was fitted for another skeleton: drive it across skeletons (§11).
+            Err(crate::rig::RigError::MappingImpossible { .. }) if joint_map.is_none() => {
+                crate::rig::cross::across(&skeleton, &fitted)
+            }
+            Err(error) => Err(error),
         }
         .map_err(rig_error)?;
-        let rig = Rig::adapt(&skeleton, &fitted, &mapping, spec.retarget).map_err(rig_error)?;
         let motion = Motion::from_amc(&skeleton, &amc, spec.frames).map_err(rig_error)?;
         let root = RootPlacement::new(&rig, &motion, spec.root_motion);
 

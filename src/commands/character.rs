@@ -49,12 +49,24 @@ pub fn load_character(args: &CharacterArgs, globals: &Globals) -> anyhow::Result
         eprintln!("warning: {warning}");
     }
     report_adaptation(&character.rig, globals);
+    report_feet(&character, globals);
     Ok(character)
 }
 
 /// Reports the adaptation on stderr: with `-v` the mapping, the dropped bones and `s`; always
 /// the largest bone turn, with the `--retarget absolute` suggestion in seed mode.
 pub fn report_adaptation(rig: &Rig, globals: &Globals) {
+    if let Some((table, _, _)) = rig.cross_report() {
+        eprintln!(
+            "retarget: the rig's skeleton ({} joints) is not the clip's: each matched bone follows the clip's global rotation (docs/math.md §11), root travel scaled by the legs, s = {:.6}",
+            rig.len(),
+            rig.scale()
+        );
+        if globals.verbose > 0 {
+            eprint!("correspondence (target joint = end of source bone):\n{table}");
+        }
+        return;
+    }
     let skeleton = rig.skeleton();
     let name = |k: usize| skeleton.bones.get(k).map_or("?", |b| b.name.as_str());
     if let (true, Some(mapping)) = (globals.verbose > 0, rig.mapping()) {
@@ -195,4 +207,31 @@ fn capture_flag(args: &CharacterArgs) -> String {
         (Some(bvh), _) => format!("--bvh {}", bvh.display()),
         (None, asf) => format!("--asf {}", asf.clone().unwrap_or_default().display()),
     }
+}
+
+/// `-v` on a rig of another skeleton: the feet's contact height and sliding over the clip
+/// (docs/math.md §11.5).
+fn report_feet(character: &Character, globals: &Globals) {
+    let Some((_, Some(feet), leg)) = character.rig.cross_report() else {
+        return;
+    };
+    if globals.verbose == 0 {
+        return;
+    }
+    let r = marionette::rig::contact::foot_report(
+        &character.rig,
+        &character.motion,
+        &character.root,
+        feet,
+        leg,
+    );
+    eprintln!(
+        "feet: contact height {:.2} % of the leg ({:.4}), sliding {:.2} % of the stride ({:.4} of {:.4}), {} contacts",
+        100.0 * r.contact_height / leg,
+        r.contact_height,
+        100.0 * r.sliding / r.stride.max(f64::MIN_POSITIVE),
+        r.sliding,
+        r.stride,
+        r.contacts
+    );
 }

@@ -24,7 +24,7 @@ use crate::rig::skeleton::Skeleton;
 
 /// A target joint is left unmatched rather than paired with a source joint whose arc length
 /// differs by more than this (a fraction of the leg, spine or arm length, §11.2).
-pub const SKIP_COST: f64 = 0.1;
+pub const SKIP_COST: f64 = 0.2;
 
 /// How a tree's names label its joints.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -50,6 +50,9 @@ impl Rig {
         rig.cross = Some(Box::new(CrossDrive {
             source: Rig::unadapted(source),
             chords,
+            table: correspondence.to_joint_map(target, &source_tree),
+            feet: target.feet(),
+            leg_length: leg_target,
         }));
         Ok(rig)
     }
@@ -78,4 +81,14 @@ fn chord(
         rest,
         align: DQuat::from_rotation_arc(bone, rest),
     })
+}
+
+/// The rig of `fitted`, a skeleton of another kind than `source` (no joint names), driven
+/// across skeletons with the inferred correspondence (docs/math.md §11).
+pub fn across(source: &Skeleton, fitted: &FittedSkeleton) -> Result<Rig, RigError> {
+    let target =
+        JointTree::from_fitted(fitted, None, crate::rig::correspondence::Naming::JointStart);
+    let source_tree = JointTree::from_skeleton(source);
+    let correspondence = Correspondence::infer(&target, &source_tree, &fitted.path)?;
+    Rig::cross(source, fitted, &target, &correspondence)
 }

@@ -447,6 +447,11 @@ pub(crate) struct CrossDrive {
     pub source: Rig,
     /// Per target joint j > 0, the chord bone j follows (`None`: it follows its parent).
     pub chords: Vec<Option<Chord>>,
+    /// The correspondence as `--print-joint-map` writes it.
+    pub table: String,
+    /// The target's feet (the ends of its leg chains) and leg length, for the foot report.
+    pub feet: Option<[usize; 2]>,
+    pub leg_length: f64,
 }
 
 impl Rig {
@@ -459,6 +464,14 @@ impl Rig {
                 .map(|chord| chord.as_ref().map(|c| (c.from, c.to)))
                 .collect()
         })
+    }
+
+    /// For a rig of another skeleton: the correspondence table (the `--print-joint-map`
+    /// format), the target's feet and its leg length.
+    pub fn cross_report(&self) -> Option<(&str, Option<[usize; 2]>, f64)> {
+        self.cross
+            .as_ref()
+            .map(|c| (c.table.as_str(), c.feet, c.leg_length))
     }
 
     /// [`Rig::pose`] of a rig of another skeleton: `local` is the source's local pose.
