@@ -112,6 +112,54 @@ fn the_walk_drives_the_knight_of_another_skeleton() {
     );
     assert!(stderr.contains("feet: contact height"), "{stderr}");
 
+    // --print-joint-map writes the table; edited, --joint-map reads it back; a bone the clip
+    // does not have is an error naming the file and line.
+    let printed = dir.join("map.txt");
+    let quick = |extra: &[&std::ffi::OsStr]| {
+        let mut cmd = common::render_command(&spec);
+        cmd.arg("--frames")
+            .arg("1..2")
+            .arg("--size")
+            .arg("32x32")
+            .arg("--out")
+            .arg(dir.join("quick"))
+            .args(extra);
+        cmd.output().unwrap()
+    };
+    let out = quick(&["--print-joint-map".as_ref(), printed.as_os_str()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = std::fs::read_to_string(&printed).unwrap();
+    assert!(table.contains("joint_13 lradius"), "{table}");
+    let edited = dir.join("edited.txt");
+    std::fs::write(
+        &edited,
+        table.replace("joint_13 lradius", "joint_13 lwrist"),
+    )
+    .unwrap();
+    let out = quick(&["-v".as_ref(), "--joint-map".as_ref(), edited.as_os_str()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("joint_13 lwrist # joint 13, left arm, joint map"),
+        "{stderr}"
+    );
+    let bad = dir.join("bad.txt");
+    std::fs::write(&bad, "# a typo on line 2\njoint_2 lfemurr\n").unwrap();
+    let out = quick(&["--joint-map".as_ref(), bad.as_os_str()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains(&format!(
+            "{}:2: the source skeleton has no bone `lfemurr`",
+            bad.display()
+        )),
+        "{stderr}"
+    );
+
     let character = Character::load(&spec).expect("load");
     let rig = &character.rig;
     let chords = rig.cross_chords().expect("driven across skeletons");

@@ -11,7 +11,7 @@
 pub mod animator;
 pub mod error;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use glam::{DMat4, DVec3, Vec3};
 
@@ -116,6 +116,8 @@ impl Character {
         let fitted = FittedSkeleton::load(&spec.rig)?;
         let attachment = Attachment::load_for(&spec.weights, &fitted)?;
         let joint_map = match &spec.joint_map {
+            // A map in the cross-skeleton format is read when the rig turns out to need it.
+            Some(path) if cross_map(path).is_some() => None,
             Some(path) => Some((JointMap::load(path)?, path.clone())),
             None => None,
         };
@@ -148,11 +150,25 @@ impl Character {
             Some((map, path)) => JointMapping::from_joint_map(&skeleton, &fitted, map, path),
             None => JointMapping::infer(&skeleton, &fitted),
         };
+        let cross_text = match &joint_map {
+            None => spec.joint_map.as_deref().and_then(cross_map),
+            Some(_) => None,
+        };
         let rig = match mapping {
+            Ok(_) if cross_text.is_some() => {
+                return Err(CharacterError::Input(format!(
+                    "{}: a joint map of another skeleton (`target_joint source_bone` lines, docs/math.md §11.2), but {} was fitted from the clip's own skeleton: pass its joint_names.txt, or no --joint-map",
+                    spec.joint_map.as_deref().unwrap_or(Path::new("")).display(),
+                    spec.rig.display()
+                )));
+            }
             Ok(mapping) => Rig::adapt(&skeleton, &fitted, &mapping, spec.retarget),
             // The rig was fitted for another skeleton: drive it across skeletons (§11).
             Err(crate::rig::RigError::MappingImpossible { .. }) if joint_map.is_none() => {
-                crate::rig::cross::across(&skeleton, &fitted)
+                let map = cross_text
+                    .as_deref()
+                    .zip(spec.joint_map.as_deref());
+                crate::rig::cross::across(&skeleton, &fitted, map)
             }
             Err(error) => Err(error),
         }
@@ -296,6 +312,13 @@ pub fn closed_and_outward(obj: &ObjMesh) -> bool {
         })
         .sum();
     volume > 0.0
+}
+
+/// The text of `path` when it is a joint map in the cross-skeleton format (docs/math.md §11.2).
+fn cross_map(path: &Path) -> Option<String> {
+    std::fs::read_to_string(path)
+        .ok()
+        .filter(|text| crate::rig::correspondence::is_correspondence_map(text))
 }
 
 /// Per rig bone its rest segment in the fitted skeleton (start at the parent joint, end at the

@@ -56,6 +56,8 @@ pub struct CharacterArgs {
     /// Which ASF bone ends at each fitted joint (joint_names.txt format); inferred when absent.
     #[arg(long, value_name = "FILE", requires = "rig")]
     pub joint_map: Option<PathBuf>,
+    #[command(flatten)]
+    pub cross: super::retarget_args::RetargetArgs,
     /// How the capture drives the fitted skeleton.
     #[command(flatten)]
     pub motion: MotionArgs,
@@ -84,6 +86,8 @@ pub struct ViewFiles {
     /// Which ASF bone ends at each fitted joint (joint_names.txt format); inferred when absent.
     #[arg(long, value_name = "FILE")]
     pub joint_map: Option<PathBuf>,
+    #[command(flatten)]
+    pub cross: super::retarget_args::RetargetArgs,
     #[command(flatten)]
     pub bvh: BvhArgs,
     #[command(flatten)]
@@ -189,6 +193,7 @@ impl ViewFiles {
             amc: self.amc.clone(),
             bvh: self.bvh.clone(),
             joint_map: self.joint_map.clone(),
+            cross: self.cross.clone(),
             motion: self.motion.clone(),
         }))
     }

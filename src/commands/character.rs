@@ -50,6 +50,22 @@ pub fn load_character(args: &CharacterArgs, globals: &Globals) -> anyhow::Result
     }
     report_adaptation(&character.rig, globals);
     report_feet(&character, globals);
+    if let Some(path) = &args.cross.print_joint_map {
+        let Some((table, _, _)) = character.rig.cross_report() else {
+            anyhow::bail!(
+                "--print-joint-map {}: {} was fitted from the clip's own skeleton, so there is no correspondence across skeletons to write (its mapping is joint_names.txt's)",
+                path.display(),
+                spec.rig.display()
+            );
+        };
+        std::fs::write(path, table).with_context(|| {
+            format!(
+                "writing the joint map (--print-joint-map {})",
+                path.display()
+            )
+        })?;
+        eprintln!("retarget: wrote the correspondence to {}", path.display());
+    }
     Ok(character)
 }
 

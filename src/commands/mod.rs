@@ -13,6 +13,7 @@ pub mod info;
 pub mod inspect;
 pub mod pose;
 pub mod render;
+pub mod retarget_args;
 pub mod rig;
 pub mod skin;
 pub mod view;

@@ -541,6 +541,17 @@ impl Correspondence {
     }
 }
 
+/// Whether `text` is in the `--joint-map` format of this module (two fields a line) rather than
+/// `joint_names.txt`'s four, so one flag can take either.
+pub fn is_correspondence_map(text: &str) -> bool {
+    let mut lines = text
+        .lines()
+        .map(|l| l.split('#').next().unwrap_or("").trim())
+        .filter(|l| !l.is_empty())
+        .peekable();
+    lines.peek().is_some() && lines.all(|l| l.split_whitespace().count() == 2)
+}
+
 /// The order-keeping pairing of `n` target with `m` source joints of least cost: a target joint
 /// left out costs [`SKIP_COST`], a source joint left out nothing, a pair `cost(i, k)` (`None`:
 /// not allowed).

@@ -84,11 +84,19 @@ fn chord(
 }
 
 /// The rig of `fitted`, a skeleton of another kind than `source` (no joint names), driven
-/// across skeletons with the inferred correspondence (docs/math.md §11).
-pub fn across(source: &Skeleton, fitted: &FittedSkeleton) -> Result<Rig, RigError> {
+/// across skeletons with the inferred correspondence, overridden by a `--joint-map` file
+/// (`map`: its text and path) in the format of docs/math.md §11.2.
+pub fn across(
+    source: &Skeleton,
+    fitted: &FittedSkeleton,
+    map: Option<(&str, &std::path::Path)>,
+) -> Result<Rig, RigError> {
     let target =
         JointTree::from_fitted(fitted, None, crate::rig::correspondence::Naming::JointStart);
     let source_tree = JointTree::from_skeleton(source);
-    let correspondence = Correspondence::infer(&target, &source_tree, &fitted.path)?;
+    let mut correspondence = Correspondence::infer(&target, &source_tree, &fitted.path)?;
+    if let Some((text, path)) = map {
+        correspondence.apply_joint_map(text, path, &target, &source_tree)?;
+    }
     Rig::cross(source, fitted, &target, &correspondence)
 }
