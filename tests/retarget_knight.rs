@@ -160,6 +160,29 @@ fn the_walk_drives_the_knight_of_another_skeleton() {
         "{stderr}"
     );
 
+    // `pose` prints the 17 target joints per frame.
+    let out = marionette()
+        .arg("pose")
+        .arg("--asf")
+        .arg(&spec.asf)
+        .arg("--amc")
+        .arg(&spec.amc)
+        .arg("--frames")
+        .arg("1..2")
+        .arg("--rig")
+        .arg(&spec.rig)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows: Vec<&str> = stdout.lines().filter(|l| l.starts_with("1,")).collect();
+    assert_eq!(rows.len(), 17, "{stdout}");
+    assert!(rows[16].starts_with("1,joint_16,"), "{stdout}");
+
     let character = Character::load(&spec).expect("load");
     let rig = &character.rig;
     let chords = rig.cross_chords().expect("driven across skeletons");

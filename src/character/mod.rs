@@ -162,17 +162,20 @@ impl Character {
                     spec.rig.display()
                 )));
             }
-            Ok(mapping) => Rig::adapt(&skeleton, &fitted, &mapping, spec.retarget),
-            // The rig was fitted for another skeleton: drive it across skeletons (§11).
-            Err(crate::rig::RigError::MappingImpossible { .. }) if joint_map.is_none() => {
-                let map = cross_text
-                    .as_deref()
-                    .zip(spec.joint_map.as_deref());
-                crate::rig::cross::across(&skeleton, &fitted, map)
+            Ok(mapping) => {
+                Rig::adapt(&skeleton, &fitted, &mapping, spec.retarget).map_err(rig_error)
             }
-            Err(error) => Err(error),
-        }
-        .map_err(rig_error)?;
+            // The rig was fitted for another skeleton: drive it across skeletons (§11).
+            Err(error @ crate::rig::RigError::MappingImpossible { .. }) if joint_map.is_none() => {
+                let map = cross_text.as_deref().zip(spec.joint_map.as_deref());
+                crate::rig::cross::across(&skeleton, &fitted, map).map_err(|cross| {
+                    CharacterError::Input(format!(
+                        "{error}\n  nor can it be driven across skeletons: {cross}"
+                    ))
+                })
+            }
+            Err(error) => Err(rig_error(error)),
+        }?;
         let motion = Motion::from_amc(&skeleton, &amc, spec.frames).map_err(rig_error)?;
         let root = RootPlacement::new(&rig, &motion, spec.root_motion);
 

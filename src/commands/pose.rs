@@ -132,18 +132,48 @@ pub fn load_animation(
         Some(path) => {
             let fitted =
                 FittedSkeleton::load(path).context("reading the fitted skeleton (--rig)")?;
-            let mapping = match &rig_args.joint_map {
-                Some(map_path) => {
+            let cross_text = rig_args
+                .joint_map
+                .as_ref()
+                .and_then(|path| std::fs::read_to_string(path).ok())
+                .filter(|text| marionette::rig::correspondence::is_correspondence_map(text));
+            let mut unmatched = None;
+            let mapping = match (&rig_args.joint_map, &cross_text) {
+                (Some(map_path), None) => {
                     let map =
                         JointMap::load(map_path).context("reading the joint map (--joint-map)")?;
-                    JointMapping::from_joint_map(&skeleton, &fitted, &map, map_path)
-                        .context("checking the joint map against the ASF and the fitted skeleton")?
+                    Some(
+                        JointMapping::from_joint_map(&skeleton, &fitted, &map, map_path).context(
+                            "checking the joint map against the ASF and the fitted skeleton",
+                        )?,
+                    )
                 }
-                None => JointMapping::infer(&skeleton, &fitted)
-                    .context("matching the fitted joints to ASF bones")?,
+                (_, Some(_)) => None,
+                // A rig fitted for another skeleton is driven across skeletons (docs/math.md §11).
+                (None, None) => match JointMapping::infer(&skeleton, &fitted) {
+                    Err(error @ marionette::rig::RigError::MappingImpossible { .. }) => {
+                        unmatched = Some(error);
+                        None
+                    }
+                    other => Some(other.context("matching the fitted joints to ASF bones")?),
+                },
             };
-            let rig = Rig::adapt(&skeleton, &fitted, &mapping, rig_args.retarget.retarget())
-                .context("adapting the ASF skeleton to the fitted skeleton")?;
+            let rig = match mapping {
+                Some(mapping) => {
+                    Rig::adapt(&skeleton, &fitted, &mapping, rig_args.retarget.retarget())
+                        .context("adapting the ASF skeleton to the fitted skeleton")?
+                }
+                None => {
+                    let map = cross_text.as_deref().zip(rig_args.joint_map.as_deref());
+                    marionette::rig::cross::across(&skeleton, &fitted, map).map_err(|cross| {
+                        let why = format!("nor can it be driven across skeletons: {cross}");
+                        match unmatched {
+                            Some(error) => anyhow::anyhow!("{error}\n  {why}"),
+                            None => anyhow::anyhow!("driving the rig across skeletons: {cross}"),
+                        }
+                    })?
+                }
+            };
             report_adaptation(&rig, globals);
             rig
         }

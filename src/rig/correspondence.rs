@@ -562,9 +562,7 @@ fn align(
 ) -> Vec<(usize, usize, Found)> {
     // best[i][k]: least cost of the first i target and first k source joints.
     let mut best = vec![vec![f64::INFINITY; m + 1]; n + 1];
-    for k in 0..=m {
-        best[0][k] = 0.0;
-    }
+    best[0].fill(0.0);
     for i in 1..=n {
         best[i][0] = best[i - 1][0] + SKIP_COST;
         for k in 1..=m {
