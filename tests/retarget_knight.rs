@@ -15,9 +15,10 @@ use marionette::character::{Character, CharacterSpec};
 use marionette::gpu::Validation;
 use marionette::render::animation::FrameLook;
 use marionette::render::framing::CameraMode;
-use marionette::rig::contact::foot_report;
+use marionette::rig::contact::own_foot_report;
 use marionette::rig::correspondence::JointTree;
 use marionette::rig::mapping::angle_between;
+use marionette::rig::plant::Feet;
 use marionette::rig::{Retarget, Rig, RootMotion, RootPlacement};
 
 /// A Human3.6M-like 17-joint skeleton in the knight's coordinates (its hips at 196, knees at
@@ -110,7 +111,10 @@ fn the_walk_drives_the_knight_of_another_skeleton() {
         stderr.contains("joint_13 lradius # joint 13, left arm"),
         "{stderr}"
     );
-    assert!(stderr.contains("feet: contact height"), "{stderr}");
+    assert!(
+        stderr.contains("feet (planted): over ") && stderr.contains("% of the stride"),
+        "{stderr}"
+    );
 
     // --print-joint-map writes the table; edited, --joint-map reads it back; a bone the clip
     // does not have is an error naming the file and line.
@@ -132,6 +136,10 @@ fn the_walk_drives_the_knight_of_another_skeleton() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    let out = quick(&["-v".as_ref(), "--feet".as_ref(), "free".as_ref()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("feet (free): over "), "{stderr}");
     let table = std::fs::read_to_string(&printed).unwrap();
     assert!(table.contains("joint_13 lradius"), "{table}");
     let edited = dir.join("edited.txt");
@@ -183,62 +191,147 @@ fn the_walk_drives_the_knight_of_another_skeleton() {
     assert_eq!(rows.len(), 17, "{stdout}");
     assert!(rows[16].starts_with("1,joint_16,"), "{stdout}");
 
-    let character = Character::load(&spec).expect("load");
-    let rig = &character.rig;
-    let chords = rig.cross_chords().expect("driven across skeletons");
+    let mut character = Character::load(&spec).expect("load");
+    let chords = character
+        .rig
+        .cross_chords()
+        .expect("driven across skeletons");
     assert_eq!(
         chords.iter().filter(|c| c.is_some()).count(),
         16,
         "{chords:?}"
     );
 
-    // Directions against the capture's own FK.
+    // Directions against the capture's own FK: every matched bone within 5° outside the
+    // planting of its foot; a planted leg's thigh and shin are bent by the IK, by design, and
+    // measured apart. MY17's joints 1-3 are the left leg, 4-6 the right.
+    let leg_of = |j: usize| match j {
+        1..=3 => Some(0),
+        4..=6 => Some(1),
+        _ => None,
+    };
     let skeleton = marionette::rig::Skeleton::from_asf(
         &marionette::formats::asf::Asf::load(&spec.asf).unwrap(),
     )
     .unwrap();
     let plain = Rig::unadapted(&skeleton);
     let plain_root = RootPlacement::new(&plain, &character.motion, RootMotion::Full);
+    let rig = &character.rig;
     let mut local = character.motion.new_local_pose();
     let (mut source, mut pose) = (plain.new_pose(), rig.new_pose());
-    let mut worst: f64 = 0.0;
+    let (mut worst, mut worst_planted): (f64, f64) = (0.0, 0.0);
     for i in 0..character.motion.len() {
         character.motion.frame(i, &mut local);
         plain.pose(&local, &plain_root, &mut source);
         rig.pose(&local, &character.root, &mut pose);
+        let weights = [0, 1].map(|f| rig.planting_weight(f, local.frame));
         for (j, chord) in chords.iter().enumerate() {
             if let Some((from, to)) = chord {
                 let want = source.ends[*to] - source.ends[*from];
-                worst = worst.max(angle_between(want, pose.ends[j] - pose.starts[j]).to_degrees());
+                let angle = angle_between(want, pose.ends[j] - pose.starts[j]).to_degrees();
+                match leg_of(j) {
+                    Some(f) if weights[f] > 0.0 => worst_planted = worst_planted.max(angle),
+                    _ => worst = worst.max(angle),
+                }
             }
         }
     }
     assert!(worst < 5.0, "{worst}°");
 
-    // The feet against the capture's own ankles, measured the same way.
+    // The feet (docs/math.md §11.5): the capture's own ankles against their own contacts, and
+    // the knight's, free and planted, against the capture's contacts and the drawn floor.
     let source_tree = JointTree::from_skeleton(&skeleton);
-    let own = foot_report(
+    let ankles = ["ltibia", "rtibia"]
+        .map(|name| skeleton.bones.iter().position(|b| b.name == name).unwrap());
+    let own = own_foot_report(
         &plain,
         &character.motion,
         &plain_root,
-        [3, 8],
+        ankles,
         source_tree.leg_length(),
+        120.0,
     );
-    let (_, feet, leg) = rig.cross_report().unwrap();
-    let r = foot_report(rig, &character.motion, &character.root, feet.unwrap(), leg);
-    let (height, own_height) = (r.contact_height / leg, own.contact_height / own.leg_length);
-    let (sliding, own_sliding) = (r.sliding / r.stride, own.sliding / own.stride);
+    let planted = rig
+        .cross_foot_report(&character.motion, &character.root)
+        .unwrap();
+    character.set_feet(Feet::Free);
+    let free = character
+        .rig
+        .cross_foot_report(&character.motion, &character.root)
+        .unwrap();
+    character.set_feet(Feet::Plant);
     eprintln!(
-        "knight: worst direction {worst:.1e}°, contact height {:.2} % of the leg (capture {:.2} %), sliding {:.2} % of the stride (capture {:.2} %)",
-        100.0 * height,
-        100.0 * own_height,
-        100.0 * sliding,
-        100.0 * own_sliding
+        "knight: worst direction {worst:.1e}° outside planting, {worst_planted:.2}° for a planted thigh or shin; \
+         over {} contacts, height above the floor {:.2} % of the leg (free {:.2} %, the capture's own ankles {:.2} %), \
+         sliding {:.2} % of the stride (free {:.2} %, the capture's {:.2} %)",
+        planted.contacts,
+        100.0 * planted.height_fraction(),
+        100.0 * free.height_fraction(),
+        100.0 * own.height_fraction(),
+        100.0 * planted.sliding_fraction(),
+        100.0 * free.sliding_fraction(),
+        100.0 * own.sliding_fraction(),
     );
-    assert!(height <= own_height + 0.01, "{height} against {own_height}");
+    assert!(planted.contacts >= 4, "{planted:?}");
+    assert!(planted.height_fraction() <= 0.02, "{planted:?}");
+    assert!(planted.sliding_fraction() <= 0.05, "{planted:?}");
+
+    // An independent check on the mesh: in every 4th frame of each contact, the knight skinned
+    // on the CPU has the lowest vertex of the planted foot (the mesh below the rest ankle that
+    // the weights give mostly to that leg's shin) within 2 % of the leg of the drawn floor.
+    let rig = &character.rig;
+    let ankle_joints = rig.ankles().unwrap();
+    let contacts = rig.foot_contacts().unwrap().clone();
+    let leg = planted.leg_length;
+    let floor = character.floor_height();
+    let feet = ankle_joints.map(|a| {
+        let below = rig.rest_pose().ends[a].y;
+        let mut feet: Vec<usize> = character
+            .obj
+            .vertices
+            .iter()
+            .zip(&character.influences)
+            .filter(|(v, inf)| {
+                let top = (0..4).max_by(|&i, &j| inf.weights[i].total_cmp(&inf.weights[j]));
+                top.is_some_and(|i| usize::from(inf.bones[i]) == a)
+                    && character.obj.positions[v.position_index as usize].y < below
+            })
+            .map(|(v, _)| v.position_index as usize)
+            .collect();
+        feet.sort_unstable();
+        feet.dedup();
+        feet
+    });
+    assert!(feet.iter().all(|f| !f.is_empty()));
+    let mut animator = character.animator();
+    let mut palette = vec![glam::DMat4::IDENTITY; rig.len()];
+    let (mut lowest_above, mut highest_above): (f64, f64) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (f, runs) in contacts.iter().enumerate() {
+        for run in runs {
+            for i in run.clone().step_by(4) {
+                let number = character.motion.frame_numbers()[i];
+                let pose = animator.pose_amc_frame(number).unwrap();
+                let _ = pose;
+                animator.current_palette_f64(&mut palette);
+                let skinned = character.skin_cpu(&palette);
+                let near = feet[f]
+                    .iter()
+                    .map(|&k| skinned[k].y)
+                    .fold(f64::INFINITY, f64::min);
+                let above = (near - floor) / leg;
+                lowest_above = lowest_above.min(above);
+                highest_above = highest_above.max(above);
+            }
+        }
+    }
+    eprintln!(
+        "knight mesh: in contact the lowest foot vertex lies {:.2} % to {:.2} % of the leg above the floor",
+        100.0 * lowest_above,
+        100.0 * highest_above
+    );
     assert!(
-        sliding <= own_sliding + 0.02,
-        "{sliding} against {own_sliding}"
+        lowest_above >= -0.02 && highest_above <= 0.02,
+        "{lowest_above} .. {highest_above}"
     );
 
     // The reference frames, under validation.

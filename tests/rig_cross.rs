@@ -10,9 +10,10 @@ use std::path::PathBuf;
 use glam::DVec3;
 use marionette::formats::pinocchio::{FittedJoint, FittedSkeleton};
 use marionette::formats::{amc::Amc, asf::Asf};
-use marionette::rig::contact::foot_report;
+use marionette::rig::contact::own_foot_report;
 use marionette::rig::correspondence::{Correspondence, JointTree, Naming};
 use marionette::rig::mapping::angle_between;
+use marionette::rig::plant::Feet;
 use marionette::rig::{FrameRange, Motion, Rig, RootMotion, RootPlacement, Skeleton};
 
 /// A Human3.6M-like 17-joint skeleton, 2 units tall, a broad chest and short legs (the
@@ -50,71 +51,157 @@ fn fitted() -> FittedSkeleton {
     }
 }
 
+struct Clip {
+    skeleton: Skeleton,
+    motion: Motion,
+}
+
+fn clip(dir: &std::path::Path, subject: &str, take: &str) -> Clip {
+    let asf = Asf::load(&dir.join(format!("mocap/{subject}.asf"))).unwrap();
+    let amc = Amc::load(&dir.join(format!("mocap/{take}.amc")), &asf).unwrap();
+    let skeleton = Skeleton::from_asf(&asf).unwrap();
+    let motion = Motion::from_amc(&skeleton, &amc, FrameRange::ALL).unwrap();
+    Clip { skeleton, motion }
+}
+
+/// The capture's ankles: the ends of `ltibia` and `rtibia`.
+fn ankles(skeleton: &Skeleton) -> [usize; 2] {
+    ["ltibia", "rtibia"].map(|name| skeleton.bones.iter().position(|b| b.name == name).unwrap())
+}
+
+/// The 17-joint rig driven by `clip`, its feet planned at 120 fps (CMU's rate).
+fn seventeen(clip: &Clip, feet: Feet) -> (Rig, JointTree) {
+    let fitted = fitted();
+    let target = JointTree::from_fitted(&fitted, None, Naming::JointStart);
+    let source = JointTree::from_skeleton(&clip.skeleton);
+    let c = Correspondence::infer(&target, &source, &fitted.path).unwrap();
+    let mut rig = Rig::cross(&clip.skeleton, &fitted, &target, &c).unwrap();
+    rig.plan_feet(&clip.motion, 120.0, feet, None);
+    (rig, target)
+}
+
 #[test]
 fn a_walk_drives_seventeen_joints_within_5_degrees_with_planted_feet() {
     let dir = require_shared_data!();
-    let asf = Asf::load(&dir.join("mocap/02.asf")).unwrap();
-    let amc = Amc::load(&dir.join("mocap/02_01.amc"), &asf).unwrap();
-    let skeleton = Skeleton::from_asf(&asf).unwrap();
-    let motion = Motion::from_amc(&skeleton, &amc, FrameRange::ALL).unwrap();
+    let Clip { skeleton, motion } = clip(&dir, "02", "02_01");
     let fitted = fitted();
     let target = JointTree::from_fitted(&fitted, None, Naming::JointStart);
     let source = JointTree::from_skeleton(&skeleton);
     let c = Correspondence::infer(&target, &source, &fitted.path).unwrap();
     eprint!("{}", c.to_joint_map(&target, &source));
-    let rig = Rig::cross(&skeleton, &fitted, &target, &c).unwrap();
+    let mut rig = Rig::cross(&skeleton, &fitted, &target, &c).unwrap();
+    rig.plan_feet(&motion, 120.0, Feet::Plant, None);
     let chords = rig.cross_chords().unwrap();
     let matched = chords.iter().filter(|c| c.is_some()).count();
     // Legs (3 + 3), spine (4) and arms (shoulder to elbow, elbow to wrist: 2 + 2); the
     // shoulders' first bones start on the chest, which corresponds to a spine joint.
     assert!(matched >= 14, "{matched} matched bones: {chords:?}");
 
+    // Every matched bone follows its source chord, except the thigh and shin of a foot being
+    // planted (its weight above 0): there the IK bends the leg by design, measured apart.
+    // Joints 1-3 are the left leg, 4-6 the right.
+    let leg_of = |j: usize| match j {
+        1..=3 => Some(0),
+        4..=6 => Some(1),
+        _ => None,
+    };
     let plain = Rig::unadapted(&skeleton);
     let plain_root = RootPlacement::new(&plain, &motion, RootMotion::Full);
     let root = RootPlacement::new(&rig, &motion, RootMotion::Full);
     let mut local = motion.new_local_pose();
     let (mut source_pose, mut pose) = (plain.new_pose(), rig.new_pose());
-    let mut worst: f64 = 0.0;
+    let (mut worst, mut worst_planted): (f64, f64) = (0.0, 0.0);
+    let mut planted_frames = 0;
     for i in 0..motion.len() {
         motion.frame(i, &mut local);
         plain.pose(&local, &plain_root, &mut source_pose);
         rig.pose(&local, &root, &mut pose);
+        let weights = [0, 1].map(|f| rig.planting_weight(f, local.frame));
+        planted_frames += usize::from(weights.iter().any(|&w| w > 0.0));
         for (j, chord) in chords.iter().enumerate() {
             if let Some((from, to)) = chord {
                 let want = source_pose.ends[*to] - source_pose.ends[*from];
                 let got = pose.ends[j] - pose.starts[j];
-                worst = worst.max(angle_between(want, got).to_degrees());
+                let angle = angle_between(want, got).to_degrees();
+                match leg_of(j) {
+                    Some(f) if weights[f] > 0.0 => worst_planted = worst_planted.max(angle),
+                    _ => worst = worst.max(angle),
+                }
             }
         }
     }
     eprintln!(
-        "worst direction error over {} frames: {worst:.2e} degrees",
+        "worst direction error over {} frames: {worst:.2e} degrees outside planting, {worst_planted:.2} degrees for a planted leg's thigh and shin ({planted_frames} frames with a foot planted)",
         motion.len()
     );
     assert!(worst < 5.0, "{worst}°");
+    assert!(planted_frames > 0);
 
-    // The capture's own ankles, measured the same way, are what the target's are held to:
-    // the figures of docs/math.md §11.5 include the heel's rise and roll of the capture.
-    let source_leg = source.leg_length();
-    let own = foot_report(&plain, &motion, &plain_root, [3, 8], source_leg);
-    let own_height = own.contact_height / source_leg;
-    let own_sliding = own.sliding / own.stride;
-    let leg = target.leg_length();
-    let report = foot_report(&rig, &motion, &root, target.feet().unwrap(), leg);
-    let height = report.contact_height / leg;
-    let sliding = report.sliding / report.stride;
-    eprintln!(
-        "target ankles: contact height {:.2} % of the leg {leg:.3} (the capture's {:.2} %), sliding {:.2} % of the stride {:.4} (the capture's {:.2} %), {} contacts",
-        100.0 * height,
-        100.0 * own_height,
-        100.0 * sliding,
-        report.stride,
-        100.0 * own_sliding,
-        report.contacts
+    // The capture's own ankles against their own contacts, and the target's ankles, free and
+    // planted, against the capture's contacts and the target's floor (docs/math.md §11.5).
+    let own = own_foot_report(
+        &plain,
+        &motion,
+        &plain_root,
+        ankles(&skeleton),
+        source.leg_length(),
+        120.0,
     );
-    assert!(height <= own_height + 0.01, "{height} against {own_height}");
-    assert!(
-        sliding <= own_sliding + 0.02,
-        "{sliding} against {own_sliding}"
+    let report = rig.cross_foot_report(&motion, &root).unwrap();
+    let (free_rig, _) = seventeen(
+        &Clip {
+            skeleton: skeleton.clone(),
+            motion: motion.clone(),
+        },
+        Feet::Free,
     );
+    let free = free_rig.cross_foot_report(&motion, &root).unwrap();
+    for (what, r) in [("capture", &own), ("free", &free), ("planted", &report)] {
+        eprintln!(
+            "{what}: {} contacts, height {:.2} % of the leg, sliding {:.2} % of the stride {:.4}",
+            r.contacts,
+            100.0 * r.height_fraction(),
+            100.0 * r.sliding_fraction(),
+            r.stride
+        );
+    }
+    assert!(report.contacts >= 4, "{report:?}");
+    assert!(report.height_fraction() <= 0.02, "{report:?}");
+    assert!(report.sliding_fraction() <= 0.05, "{report:?}");
+}
+
+/// Walks and a run of other subjects: the contacts found on the capture's own ankles
+/// alternate between the feet like a gait, and the 17-joint rig driven by each keeps its
+/// planted feet within the bounds.
+#[test]
+fn contacts_of_other_walks_and_runs() {
+    let dir = require_shared_data!();
+    for (subject, take) in [("02", "02_01"), ("07", "07_05"), ("09", "09_06")] {
+        let clip = clip(&dir, subject, take);
+        let (rig, _) = seventeen(&clip, Feet::Plant);
+        let runs = rig.foot_contacts().unwrap().clone();
+        let root = RootPlacement::new(&rig, &clip.motion, RootMotion::Full);
+        let report = rig.cross_foot_report(&clip.motion, &root).unwrap();
+        let mut all: Vec<(usize, usize, usize)> = (0..2)
+            .flat_map(|f| runs[f].iter().map(move |r| (*r.start(), *r.end(), f)))
+            .collect();
+        all.sort();
+        eprintln!(
+            "{take}: {} frames, contacts (first..=last frame, foot) {all:?}; planted: height {:.2} % of the leg, sliding {:.2} % of the stride {:.4}",
+            clip.motion.len(),
+            100.0 * report.height_fraction(),
+            100.0 * report.sliding_fraction(),
+            report.stride
+        );
+        // Gait: the feet take turns (a foot's contacts are separated by one of the other's).
+        for w in all.windows(2) {
+            assert_ne!(
+                w[0].2, w[1].2,
+                "{take}: two contacts of one foot in a row: {all:?}"
+            );
+        }
+        assert!(all.len() >= 2, "{take}: {all:?}");
+        assert!(report.height_fraction() <= 0.02, "{take}: {report:?}");
+        assert!(report.sliding_fraction() <= 0.05, "{take}: {report:?}");
+    }
 }

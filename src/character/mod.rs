@@ -20,6 +20,7 @@ use crate::formats::amc::Amc;
 use crate::formats::asf::Asf;
 use crate::formats::obj::ObjMesh;
 use crate::formats::pinocchio::{Attachment, FittedSkeleton, JointMap};
+use crate::rig::plant::Feet;
 use crate::rig::{
     FrameRange, JointMapping, Motion, Retarget, Rig, RootMotion, RootPlacement, Skeleton, Timing,
 };
@@ -197,6 +198,19 @@ impl Character {
             })?;
             influences.push(influences_for_row(row, &column_bone, position, &segments));
         }
+        // A rig driven across skeletons plants its feet (docs/math.md §11.5), each standing on
+        // its sole where no foot bone carries it.
+        let mut rig = rig;
+        if let Some(ankles) = rig.ankles() {
+            let soles = ankles.map(|a| sole(&obj, &influences, a, rig.rest_pose().ends[a].y));
+            rig.set_soles(soles);
+        }
+        rig.plan_feet(
+            &motion,
+            spec.timing.source_fps,
+            Feet::default(),
+            lowest_point(&obj),
+        );
         let mut warnings = Vec::new();
         warnings.extend(asf.warnings.iter().cloned());
         warnings.extend(amc.warnings.iter().cloned());
@@ -289,6 +303,14 @@ impl Character {
         out
     }
 
+    /// Whether a rig driven across skeletons plants its feet (`--feet`, docs/math.md §11.5;
+    /// planted unless told otherwise): plans them again for the character's clip.
+    pub fn set_feet(&mut self, feet: Feet) {
+        let floor = lowest_point(&self.obj);
+        self.rig
+            .plan_feet(&self.motion, self.timing.source_fps, feet, floor);
+    }
+
     /// A reusable per-frame evaluator (no allocation per frame).
     pub fn animator(&self) -> Animator<'_> {
         Animator::new(self)
@@ -315,6 +337,35 @@ pub fn closed_and_outward(obj: &ObjMesh) -> bool {
         })
         .sum();
     volume > 0.0
+}
+
+/// The rest mesh's lowest height: where the character stands, the floor its planted feet are
+/// held above by their rest height (docs/math.md §11.5).
+fn lowest_point(obj: &ObjMesh) -> Option<f64> {
+    let y = obj
+        .positions
+        .iter()
+        .map(|p| p.y)
+        .fold(f64::INFINITY, f64::min);
+    y.is_finite().then_some(y)
+}
+
+/// The rest points of the mesh that ride with `bone` (their largest weight) below the height
+/// `below`: for a shin whose ankle ends its chain, the foot's sole.
+fn sole(obj: &ObjMesh, influences: &[Influences], bone: usize, below: f64) -> Vec<DVec3> {
+    obj.vertices
+        .iter()
+        .zip(influences)
+        .filter_map(|(v, inf)| {
+            let (k, _) = inf
+                .bones
+                .iter()
+                .zip(&inf.weights)
+                .max_by(|a, b| a.1.total_cmp(b.1))?;
+            let p = obj.positions[v.position_index as usize];
+            (usize::from(*k) == bone && p.y < below).then_some(p)
+        })
+        .collect()
 }
 
 /// The text of `path` when it is a joint map in the cross-skeleton format (docs/math.md §11.2).

@@ -18,6 +18,7 @@ use marionette::rig::{Retarget, Rig, Skeleton};
 use super::Globals;
 use super::args::{CharacterArgs, RIGGED_JOINT_MAP};
 use super::capture::Capture;
+use super::retarget_args::FeetArg;
 
 /// Above this per-bone angle of `A` (degrees) the seed method carries a visible rest-pose
 /// difference into every frame, so `pose` and `render` suggest `--retarget absolute` (and
@@ -39,12 +40,15 @@ pub fn load_character(args: &CharacterArgs, globals: &Globals) -> anyhow::Result
     else {
         anyhow::bail!("expected a motion: --amc M.amc, or --bvh M.bvh");
     };
-    let character = if args.rig.is_some() {
+    let mut character = if args.rig.is_some() {
         Character::load_with_capture(&spec, asf, amc)?
     } else {
         let parts = rig_here(args, &spec, asf, amc, globals)?;
         Character::from_parts(parts, &spec)?
     };
+    if args.cross.feet != FeetArg::default() {
+        character.set_feet(args.cross.feet.feet());
+    }
     for warning in &character.warnings {
         eprintln!("warning: {warning}");
     }
@@ -225,29 +229,40 @@ fn capture_flag(args: &CharacterArgs) -> String {
     }
 }
 
-/// `-v` on a rig of another skeleton: the feet's contact height and sliding over the clip
-/// (docs/math.md §11.5).
+/// `-v` on a rig of another skeleton: the feet over the capture's contacts, their height
+/// above the target's floor and their sliding (docs/math.md §11.5).
 fn report_feet(character: &Character, globals: &Globals) {
-    let Some((_, Some(feet), leg)) = character.rig.cross_report() else {
+    if globals.verbose > 0 {
+        print_feet(&character.rig, &character.motion, &character.root);
+    }
+}
+
+/// The `feet:` line of `-v` for a rig driven across skeletons (nothing for other rigs).
+pub fn print_feet(
+    rig: &Rig,
+    motion: &marionette::rig::Motion,
+    root: &marionette::rig::RootPlacement,
+) {
+    let Some(r) = rig.cross_foot_report(motion, root) else {
+        if rig.cross_report().is_some() {
+            eprintln!(
+                "feet: not planted: the target has no ankle two joints below each hip that corresponds to the clip's"
+            );
+        }
         return;
     };
-    if globals.verbose == 0 {
-        return;
-    }
-    let r = marionette::rig::contact::foot_report(
-        &character.rig,
-        &character.motion,
-        &character.root,
-        feet,
-        leg,
-    );
+    let planted = if rig.feet_planted() {
+        "planted"
+    } else {
+        "free"
+    };
     eprintln!(
-        "feet: contact height {:.2} % of the leg ({:.4}), sliding {:.2} % of the stride ({:.4} of {:.4}), {} contacts",
-        100.0 * r.contact_height / leg,
+        "feet ({planted}): over {} contacts of the capture's ankles, height above the floor {:.2} % of the leg ({:.4}), sliding {:.2} % of the stride ({:.4} of {:.4})",
+        r.contacts,
+        100.0 * r.height_fraction(),
         r.contact_height,
-        100.0 * r.sliding / r.stride.max(f64::MIN_POSITIVE),
+        100.0 * r.sliding_fraction(),
         r.sliding,
         r.stride,
-        r.contacts
     );
 }

@@ -82,6 +82,10 @@ pub struct RigArgs {
     /// Whether the root travels.
     #[arg(long, value_enum, default_value_t)]
     pub root_motion: RootMotionArg,
+    /// For a rig fitted for another skeleton: plant the feet during the capture's foot
+    /// contacts, or leave them free (docs/math.md §11.5).
+    #[arg(long, value_enum, default_value_t)]
+    pub feet: super::retarget_args::FeetArg,
 }
 
 /// What `pose` and `render` work from.
@@ -289,8 +293,21 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
     if args.meters && args.rig.rig.is_some() {
         bail!("--meters converts ASF units; with --rig the coordinates are the mesh's");
     }
-    let animation = load_animation(&args.motion, &args.rig, globals)?;
+    let mut animation = load_animation(&args.motion, &args.rig, globals)?;
     let timing = args.timing.timing(None, animation.recorded_fps)?;
+    if let Some(motion) = &animation.motion {
+        let source_fps = args
+            .timing
+            .source_fps
+            .or(animation.recorded_fps)
+            .unwrap_or(marionette::rig::motion::DEFAULT_SOURCE_FPS);
+        animation
+            .rig
+            .plan_feet(motion, source_fps, args.rig.feet.feet(), None);
+        if globals.verbose > 0 {
+            super::character::print_feet(&animation.rig, motion, &animation.root);
+        }
+    }
     let rig = &animation.rig;
     let factor = if args.meters {
         animation.skeleton.meters_per_unit

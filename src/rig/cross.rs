@@ -53,6 +53,8 @@ impl Rig {
             table: correspondence.to_joint_map(target, &source_tree),
             feet: target.feet(),
             leg_length: leg_target,
+            legs: crate::rig::plant::legs(target, correspondence),
+            plan: None,
         }));
         Ok(rig)
     }

@@ -6,6 +6,7 @@
 
 use glam::{DMat3, DMat4, DQuat, DVec3, Mat4};
 
+use crate::rig::foot_ik::{self, Bones, Joints};
 use crate::rig::mapping::JointMapping;
 use crate::rig::motion::{LocalPose, Motion};
 use crate::rig::retarget::{Retarget, RootPlacement};
@@ -262,13 +263,31 @@ impl Rig {
     /// `G_k = G_p C_k M_k C_k^T`, `start_k = end_p`, `end_k = start_k + G_k (length_k direction_k)`,
     /// with `G_root = M_root` and the root at `root.root_position(local.root_translation)`.
     /// Missing local rotations count as identity. No allocation when `out` has the right size.
-    /// For a rig of another skeleton ([`Rig::cross`]) `local` is the source's local pose and
-    /// docs/math.md §11.3 replaces eq. (4)–(6).
+    /// For a rig of another skeleton ([`Rig::cross`]) `local` is the source's local pose,
+    /// docs/math.md §11.3 replaces eq. (4)–(6), and the feet are planted as
+    /// [`Rig::plan_feet`] planned (§11.5).
     pub fn pose(&self, local: &LocalPose, root: &RootPlacement, out: &mut GlobalPose) {
         let root_position = root.root_position(local.root_translation);
-        match &self.cross {
-            Some(drive) => self.cross_pose(drive, local, root_position, out),
-            None => self.pose_with_root(local, root_position, out),
+        let Some(drive) = &self.cross else {
+            return self.pose_with_root(local, root_position, out);
+        };
+        self.cross_pose(drive, local, root_position, out);
+        if let (Some(legs), Some(plan)) = (&drive.legs, &drive.plan) {
+            let joints = Joints {
+                rotations: &mut out.rotations,
+                starts: &mut out.starts,
+                ends: &mut out.ends,
+            };
+            foot_ik::plant(&self.bones(), legs, plan, local.frame, root, joints);
+        }
+    }
+
+    /// The per-bone data foot planting needs.
+    pub(crate) fn bones(&self) -> Bones<'_> {
+        Bones {
+            parents: &self.parents,
+            offsets: &self.offsets,
+            bind_rotations: &self.bind_rotations,
         }
     }
 
@@ -452,6 +471,11 @@ pub(crate) struct CrossDrive {
     /// The target's feet (the ends of its leg chains) and leg length, for the foot report.
     pub feet: Option<[usize; 2]>,
     pub leg_length: f64,
+    /// The IK chains of the legs, for planting the feet (`None`: the target has no ankle two
+    /// joints below a hip on both sides, or no source ankle for one).
+    pub legs: Option<[foot_ik::Leg; 2]>,
+    /// The clip's foot contacts, once [`Rig::plan_feet`] has run.
+    pub plan: Option<foot_ik::FootPlan>,
 }
 
 impl Rig {

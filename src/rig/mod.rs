@@ -22,9 +22,12 @@ pub mod cross;
 pub mod error;
 pub mod export;
 pub mod fk;
+pub mod foot_ik;
+pub mod ik;
 pub mod mapping;
 pub mod motion;
 pub mod names;
+pub mod plant;
 pub mod retarget;
 pub mod skeleton;
 

@@ -1,0 +1,247 @@
+//! The per-frame part of foot planting (docs/math.md §11.5): the legs' IK chains, the clip's
+//! contacts as `rig::plant` plans them, and the planting of one frame's pose, the
+//! drop of the body, the two-bone IK and the sole. Kept apart from `plant.rs` (which plans, on
+//! a `Rig`) so that forward kinematics can call it without a module cycle.
+
+use std::ops::RangeInclusive;
+
+use glam::{DQuat, DVec3};
+
+use crate::rig::ik::two_bone;
+use crate::rig::retarget::{RootMotion, RootPlacement};
+
+/// What the planting needs of the rig, per bone: parent, rest offset and bind rotation.
+pub(crate) struct Bones<'a> {
+    pub parents: &'a [Option<usize>],
+    pub offsets: &'a [DVec3],
+    pub bind_rotations: &'a [DQuat],
+}
+
+/// A pose's global state (the fields of a `GlobalPose`), planted in place.
+pub(crate) struct Joints<'a> {
+    pub rotations: &'a mut [DQuat],
+    pub starts: &'a mut [DVec3],
+    pub ends: &'a mut [DVec3],
+}
+
+/// One leg of the target: the IK chain and the source joint that says when it is planted.
+#[derive(Clone, Debug)]
+pub(crate) struct Leg {
+    pub hip: usize,
+    pub knee: usize,
+    pub ankle: usize,
+    /// The source joint corresponding to the ankle (the capture's ankle).
+    pub source_ankle: usize,
+    /// The rest ankle's height (y).
+    pub rest_height: f64,
+    /// The sole: the rest mesh's points skinned to the shin below the ankle, relative to the
+    /// rest ankle (`Rig::set_soles`); empty when no mesh was given.
+    pub sole: Vec<DVec3>,
+    /// The joints below the knee after it, parents first, and whether each hangs below the
+    /// ankle (it keeps its global orientation) or from the knee beside it (it turns with the
+    /// thigh).
+    pub below: Vec<(usize, bool)>,
+}
+
+/// A contact of one foot, in AMC frame numbers, and where it holds the ankle: the mean over
+/// the contact of the unplanted ankle (root-relative) and of the capture's root translation,
+/// so that the plant follows any [`RootPlacement`] the pose is made with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Contact {
+    pub first: f64,
+    pub last: f64,
+    pub translation: DVec3,
+    pub offset: DVec3,
+}
+
+/// The contacts of both legs over one clip.
+#[derive(Clone, Debug)]
+pub(crate) struct FootPlan {
+    pub contacts: [Vec<Contact>; 2],
+    /// `plant::BLEND_SECONDS` in AMC frames.
+    pub blend: f64,
+    /// The contacts as runs of motion frame indices (for the foot report).
+    pub runs: [Vec<RangeInclusive<usize>>; 2],
+    /// Whether the feet are planted (`--feet plant`) or only measured (`--feet free`).
+    pub active: bool,
+    /// Per leg, how high above the floor its ankle is planted: the rest ankle's height above
+    /// the rest pose's floor.
+    pub clearance: [f64; 2],
+    /// How far the whole body comes down (AMC frame number, drop), one entry per contact at
+    /// its middle, in time order: the unplanted ankle's greatest height above the target's
+    /// floor during the contact. A capture's floor is seldom level with its y = 0 over a whole clip;
+    /// this takes the difference out so that the planted leg reaches the target's floor by
+    /// bending, not by stretching beyond its length.
+    pub drops: Vec<(f64, f64)>,
+}
+
+/// The contact of `foot` nearest to `frame` that weighs on it, and its weight.
+pub(crate) fn nearest(plan: &FootPlan, foot: usize, frame: f64) -> Option<(f64, &Contact)> {
+    let smooth = |t: f64| {
+        let t = t.clamp(0.0, 1.0);
+        t * t * (3.0 - 2.0 * t)
+    };
+    if !plan.active {
+        return None;
+    }
+    plan.contacts
+        .get(foot)?
+        .iter()
+        .map(|c| {
+            let outside = (c.first - frame).max(frame - c.last).max(0.0);
+            let w = if plan.blend > 0.0 {
+                smooth(1.0 - outside / plan.blend)
+            } else if outside == 0.0 {
+                1.0
+            } else {
+                0.0
+            };
+            (w, c)
+        })
+        .filter(|(w, _)| *w > 0.0)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+}
+
+/// The body's drop at AMC frame `frame`: linear between the contacts' middles, the first's
+/// before it and the last's after it, 0 without contacts.
+fn drop_at(drops: &[(f64, f64)], frame: f64) -> f64 {
+    let after = drops.partition_point(|&(at, _)| at <= frame);
+    match (after.checked_sub(1).map(|i| drops[i]), drops.get(after)) {
+        (Some((a, da)), Some(&(b, db))) if b > a => da + (db - da) * (frame - a) / (b - a),
+        (Some((_, d)), _) | (None, Some(&(_, d))) => d,
+        (None, None) => 0.0,
+    }
+}
+
+/// Plants the legs of `pose` (the state of an unplanted pose of a rig driven across skeletons at AMC frame
+/// `frame`) by `plan`: each ankle goes to its contact's place, blended by the weight, on the
+/// floor of `root` raised by the ankle's clearance; with `--root-motion in-place` the
+/// ankle keeps its horizontal place and is only held on the floor.
+pub(crate) fn plant(
+    bones: &Bones,
+    legs: &[Leg; 2],
+    plan: &FootPlan,
+    frame: f64,
+    root: &RootPlacement,
+    mut pose: Joints,
+) {
+    if !plan.active {
+        return;
+    }
+    // The body comes down by the drop between contacts, and in a contact at least by the
+    // foot's own height above its floor (blended by the weight), so that the planted leg
+    // reaches the floor by bending, never by stretching beyond its length.
+    let between = drop_at(&plan.drops, frame);
+    let drop = legs
+        .iter()
+        .enumerate()
+        .filter_map(|(f, leg)| {
+            let (w, _) = nearest(plan, f, frame)?;
+            let above = foot_height(bones, leg, plan.clearance[f], pose.rotations, pose.ends)
+                - root.floor_height();
+            Some(w * above + (1.0 - w) * between)
+        })
+        .fold(between, f64::max);
+    if drop != 0.0 {
+        for p in pose.starts.iter_mut().chain(pose.ends.iter_mut()) {
+            p.y -= drop;
+        }
+    }
+    for (f, leg) in legs.iter().enumerate() {
+        let Some((w, contact)) = nearest(plan, f, frame) else {
+            continue;
+        };
+        let ankle = pose.ends[leg.ankle];
+        let mut place = root.root_position(contact.translation) + contact.offset;
+        if root.mode == RootMotion::InPlace {
+            place = DVec3::new(ankle.x, place.y, ankle.z);
+        }
+        // The ankle's height: its clearance above the floor; with a sole, so high that the
+        // sole's lowest point, turned with the shin the IK gives, touches the floor (the shin's
+        // turn depends on the height a little: three rounds settle it).
+        place.y = root.floor_height() + plan.clearance[f];
+        let mut solved = bend(leg, pose.ends, ankle + w * (place - ankle));
+        if !leg.sole.is_empty() {
+            for _ in 0..3 {
+                let turn =
+                    solved.shin * pose.rotations[leg.ankle] * bones.bind_rotations[leg.ankle];
+                let below = lowest_sole(leg, turn);
+                place.y = root.floor_height() - below;
+                solved = bend(leg, pose.ends, ankle + w * (place - ankle));
+            }
+        }
+        apply(bones, leg, &solved, &mut pose);
+    }
+}
+
+/// The IK of one leg: the thigh's and shin's turns and where the knee and the ankle go.
+struct Bend {
+    thigh: DQuat,
+    shin: DQuat,
+    knee: DVec3,
+    ankle: DVec3,
+}
+
+/// Solves `leg` of `pose` for its ankle at `goal` (docs/math.md §11.5).
+fn bend(leg: &Leg, ends: &[DVec3], goal: DVec3) -> Bend {
+    let (hip, knee, ankle) = (ends[leg.hip], ends[leg.knee], ends[leg.ankle]);
+    let solved = two_bone(hip, knee, ankle, goal);
+    let arc = |from: DVec3, to: DVec3| match (from.try_normalize(), to.try_normalize()) {
+        (Some(a), Some(b)) => DQuat::from_rotation_arc(a, b),
+        _ => DQuat::IDENTITY,
+    };
+    let thigh = arc(knee - hip, solved.knee - hip);
+    Bend {
+        thigh,
+        shin: arc(thigh * (ankle - knee), solved.ankle - solved.knee) * thigh,
+        knee: solved.knee,
+        ankle: solved.ankle,
+    }
+}
+
+/// Writes a solved leg into `pose`: the thigh and shin turn, the joints below the ankle keep
+/// their global orientation and move with it, other joints below the knee turn with the thigh.
+fn apply(bones: &Bones, leg: &Leg, bend: &Bend, pose: &mut Joints) {
+    pose.rotations[leg.knee] = (bend.thigh * pose.rotations[leg.knee]).normalize();
+    pose.ends[leg.knee] = bend.knee;
+    pose.rotations[leg.ankle] = (bend.shin * pose.rotations[leg.ankle]).normalize();
+    pose.starts[leg.ankle] = bend.knee;
+    pose.ends[leg.ankle] = bend.ankle;
+    for &(j, under_ankle) in &leg.below {
+        let Some(p) = bones.parents[j].filter(|_| j != leg.ankle) else {
+            continue;
+        };
+        if !under_ankle {
+            pose.rotations[j] = (bend.thigh * pose.rotations[j]).normalize();
+        }
+        pose.starts[j] = pose.ends[p];
+        pose.ends[j] = pose.starts[j] + pose.rotations[j] * bones.offsets[j];
+    }
+}
+
+/// The lowest point of `leg`'s sole relative to its ankle (negative: below it) when the shin's
+/// skinning rotation is `turn`.
+fn lowest_sole(leg: &Leg, turn: DQuat) -> f64 {
+    leg.sole
+        .iter()
+        .map(|p| (turn * *p).y)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The height of the bottom of `leg`'s foot in a pose (its `rotations` and joint positions
+/// `ends`): its sole's lowest point, or without a sole the ankle less its `clearance`.
+pub(crate) fn foot_height(
+    bones: &Bones,
+    leg: &Leg,
+    clearance: f64,
+    rotations: &[DQuat],
+    ends: &[DVec3],
+) -> f64 {
+    let ankle = ends[leg.ankle].y;
+    if leg.sole.is_empty() {
+        ankle - clearance
+    } else {
+        let turn = rotations[leg.ankle] * bones.bind_rotations[leg.ankle];
+        ankle + lowest_sole(leg, turn)
+    }
+}
