@@ -570,6 +570,12 @@ fn pins_fix_the_short_wide_variant() {
     let free = fit_asf(&mesh, &variant.fit_asf, &FitOptions::default());
     eprintln!("short-wide without pins: {}", free.report.verdict_line());
     assert!(!free.report.passed());
+    // Its head chain bends into the face: the head's true joint is 9 % of the height away.
+    assert!(
+        free.report.failures().any(|c| c.name == "head_upright"),
+        "{}",
+        free.report.verdict_line()
+    );
     let truth = |name: &str| {
         let k = free.names.iter().position(|n| n == name).unwrap();
         variant.rest.joints[k].position

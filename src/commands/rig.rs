@@ -163,18 +163,16 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
     if let Some(proportions) = &fit.report.proportions {
         eprintln!("rig: {}", proportions.line());
     }
-    if !fit.report.arms_turned.is_empty() {
-        let turns: Vec<String> = fit
-            .report
-            .arms_turned
-            .iter()
-            .map(|(joint, degrees)| format!("about `{joint}` by {degrees:.0} degrees"))
-            .collect();
-        eprintln!(
-            "rig: arms turned to the mesh's pose before fitting again: {}",
-            turns.join(", ")
-        );
-    }
+    print_arms(
+        "arms turned to the mesh's pose before fitting again",
+        &fit.report.arms_turned,
+        |joint, degrees| format!("about `{joint}` by {degrees:.0} degrees"),
+    );
+    print_arms(
+        "arms stretched to the extremities their leaves stopped short of",
+        &fit.report.arms_stretched,
+        |joint, factor| format!("about `{joint}` x{factor:.2}"),
+    );
     if globals.verbose > 0 {
         print_figures(fit);
     }
@@ -290,6 +288,16 @@ fn write_rig_files(args: &Args, files: &RigFiles) -> anyhow::Result<PathBuf> {
         ),
     }
     Ok(report_path)
+}
+
+/// One stderr line listing the arms the fit changed (`what`), each as `each(joint, figure)`;
+/// nothing when there are none.
+fn print_arms(what: &str, arms: &[(String, f64)], each: impl Fn(&str, f64) -> String) {
+    if arms.is_empty() {
+        return;
+    }
+    let list: Vec<String> = arms.iter().map(|(joint, v)| each(joint, *v)).collect();
+    eprintln!("rig: {what}: {}", list.join(", "));
 }
 
 /// `-v`: the fit's figures and the time of each stage.

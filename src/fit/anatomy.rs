@@ -396,11 +396,19 @@ pub struct ArmTurn {
     pub degrees: f64,
 }
 
+/// One arm of the skeleton: where it turns or stretches, what moves, and its farthest leaf.
+struct Arm {
+    /// The shoulder: the end of the short bones the arm starts with (CMU's clavicle), or the
+    /// joint the arm leaves.
+    pivot: usize,
+    /// The arm below the pivot.
+    joints: Vec<usize>,
+    leaf: usize,
+}
+
 /// The arms of `skeleton`: the searched children of its fat joints other than the root (CMU's
-/// thorax) whose subtrees hold no foot and leave the mirror plane; each with the turn that
-/// takes its rest direction (shoulder to its farthest leaf) onto the first embedding's `unit`,
-/// when that turn exceeds [`ARM_TURN`] degrees and the arm stopped short ([`ARM_SHORT`]).
-pub fn arm_turns(skeleton: &FitSkeleton, unit: &[DVec3]) -> Vec<ArmTurn> {
+/// thorax) whose subtrees hold no foot and leave the mirror plane.
+fn arms(skeleton: &FitSkeleton) -> Vec<Arm> {
     let mut out = Vec::new();
     for fat in (1..skeleton.len()).filter(|&j| skeleton.fat[j]) {
         for first in skeleton.searched_children(fat) {
@@ -423,19 +431,6 @@ pub fn arm_turns(skeleton: &FitSkeleton, unit: &[DVec3]) -> Vec<ArmTurn> {
             let Some(leaf) = farthest_leaf(skeleton, pivot) else {
                 continue;
             };
-            let (Some(&p), Some(&l)) = (unit.get(pivot), unit.get(leaf)) else {
-                continue;
-            };
-            let rest = (skeleton.rest[leaf] - skeleton.rest[pivot]).normalize_or_zero();
-            let fitted = (l - p).normalize_or_zero();
-            if rest == DVec3::ZERO || fitted == DVec3::ZERO {
-                continue;
-            }
-            let degrees = rest.dot(fitted).clamp(-1.0, 1.0).acos().to_degrees();
-            let reach = (l - p).length() / (skeleton.rest[leaf] - skeleton.rest[pivot]).length();
-            if degrees <= ARM_TURN || reach >= ARM_SHORT {
-                continue;
-            }
             // Below the shoulder: the short bones before it (a clavicle) keep their direction.
             let below = if subtree.contains(&pivot) {
                 self::subtree(skeleton, pivot)
@@ -443,15 +438,109 @@ pub fn arm_turns(skeleton: &FitSkeleton, unit: &[DVec3]) -> Vec<ArmTurn> {
                 subtree
             };
             let joints = below.into_iter().filter(|&j| j != pivot).collect();
-            out.push(ArmTurn {
+            out.push(Arm {
                 pivot,
                 joints,
-                rotation: DQuat::from_rotation_arc(rest, fitted),
-                degrees,
+                leaf,
             });
         }
     }
     out
+}
+
+/// The arms whose first embedding `unit` lies turned from their rest direction (shoulder to
+/// farthest leaf) by more than [`ARM_TURN`] degrees while stopping short ([`ARM_SHORT`]); each
+/// with the turn that takes its rest direction onto the embedded one.
+pub fn arm_turns(skeleton: &FitSkeleton, unit: &[DVec3]) -> Vec<ArmTurn> {
+    let mut out = Vec::new();
+    for Arm {
+        pivot,
+        joints,
+        leaf,
+    } in arms(skeleton)
+    {
+        let (Some(&p), Some(&l)) = (unit.get(pivot), unit.get(leaf)) else {
+            continue;
+        };
+        let rest = (skeleton.rest[leaf] - skeleton.rest[pivot]).normalize_or_zero();
+        let fitted = (l - p).normalize_or_zero();
+        if rest == DVec3::ZERO || fitted == DVec3::ZERO {
+            continue;
+        }
+        let degrees = rest.dot(fitted).clamp(-1.0, 1.0).acos().to_degrees();
+        let reach = (l - p).length() / (skeleton.rest[leaf] - skeleton.rest[pivot]).length();
+        if degrees <= ARM_TURN || reach >= ARM_SHORT {
+            continue;
+        }
+        out.push(ArmTurn {
+            pivot,
+            joints,
+            rotation: DQuat::from_rotation_arc(rest, fitted),
+            degrees,
+        });
+    }
+    out
+}
+
+/// An embedded arm whose leaf stopped short of the extremity it stands for, and the factor
+/// about its shoulder that takes the leaf there.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArmStretch {
+    /// The shoulder the arm stretches from, and the joints below it.
+    pub pivot: usize,
+    pub joints: Vec<usize>,
+    /// The factor on every embedded joint's offset from the shoulder.
+    pub factor: f64,
+}
+
+/// An arm's leaf that stops more than this fraction of the height short of the mesh's
+/// extremity (past its local radius) is stretched to it: well under the fit report's
+/// `EXTREMITY_LIMIT` (6 %), well over what a good fit leaves (the demo family's arms leave 0 to
+/// 0.6 %).
+pub const ARM_SHORTFALL: f64 = 0.02;
+
+/// The most an arm stretches: further, the shortfall more likely measures another part (a
+/// hand resting on a thigh) than the arm.
+const ARM_FACTOR_MAX: f64 = 1.5;
+
+/// The arms of `skeleton` whose embedding `unit` leaves the mesh going on beyond their leaf:
+/// `shortfall(leaves)` gives, per leaf, how far (unit frame, past the leaf's radius). Each
+/// such arm is scaled about its shoulder so that its reach becomes the embedded reach plus the
+/// shortfall: a chain that the distance field held back (a hand thinner than the sphere graph
+/// resolves) reaches its extremity, with its joints at their fractions of the limb.
+pub fn arm_stretches(
+    skeleton: &FitSkeleton,
+    unit: &[DVec3],
+    height: f64,
+    shortfall: impl FnOnce(&[usize]) -> Vec<f64>,
+) -> Vec<ArmStretch> {
+    let arms = arms(skeleton);
+    let leaves: Vec<usize> = arms.iter().map(|a| a.leaf).collect();
+    let short = shortfall(&leaves);
+    arms.into_iter()
+        .zip(short)
+        .filter_map(|(arm, short)| {
+            let (Some(&p), Some(&l)) = (unit.get(arm.pivot), unit.get(arm.leaf)) else {
+                return None;
+            };
+            let reach = l.distance(p);
+            (short > ARM_SHORTFALL * height && reach > 0.0).then(|| ArmStretch {
+                pivot: arm.pivot,
+                joints: arm.joints,
+                factor: ((reach + short) / reach).min(ARM_FACTOR_MAX),
+            })
+        })
+        .collect()
+}
+
+/// The embedding `unit` with each arm in `stretches` scaled about its shoulder.
+pub fn stretch(unit: &mut [DVec3], stretches: &[ArmStretch]) {
+    for s in stretches {
+        let pivot = unit[s.pivot];
+        for &j in &s.joints {
+            unit[j] = pivot + s.factor * (unit[j] - pivot);
+        }
+    }
 }
 
 /// The searched leaf below `j` farthest from it along the rest bones.
@@ -834,5 +923,45 @@ mod tests {
                 .collect();
             assert!(!turned.iter().any(|n| n.ends_with("collar")), "{turned:?}");
         }
+    }
+
+    #[test]
+    fn an_arm_that_stopped_short_of_its_hand_stretches_about_its_shoulder_to_it() {
+        let height = 0.9;
+        let skeleton = FitSkeleton::from_input(&stick_figure(), None, height).unwrap();
+        let index = |n: &str| skeleton.names.iter().position(|m| m == n).unwrap();
+        // Both arms embedded at 0.8 of their rest reach; the mesh goes on a quarter of the
+        // embedded reach beyond the finger tips (by hand: 0.8 R + 0.25 * 0.8 R = R).
+        let mut unit = skeleton.rest.clone();
+        let mut reach = 0.0;
+        for side in ["l", "r"] {
+            let shoulder = skeleton.rest[index(&format!("{side}shoulder"))];
+            reach = skeleton.rest[index(&format!("{side}fingers"))].distance(shoulder);
+            for joint in ["elbow", "wrist", "fingers", "thumb"] {
+                let j = index(&format!("{side}{joint}"));
+                unit[j] = shoulder + 0.8 * (skeleton.rest[j] - shoulder);
+            }
+        }
+        let short = 0.25 * 0.8 * reach;
+        assert!(short > ARM_SHORTFALL * height);
+        let stretches = arm_stretches(&skeleton, &unit, height, |leaves| {
+            assert_eq!(leaves.len(), 2);
+            vec![short; leaves.len()]
+        });
+        assert_eq!(stretches.len(), 2, "{stretches:?}");
+        for s in &stretches {
+            assert!((s.factor - 1.25).abs() < 1e-12, "{s:?}");
+        }
+        stretch(&mut unit, &stretches);
+        for (j, (a, b)) in unit.iter().zip(&skeleton.rest).enumerate() {
+            assert!(
+                a.distance(*b) < 1e-12,
+                "{}: {a} against {b}",
+                skeleton.names[j]
+            );
+        }
+        // A leaf within the shortfall's threshold of its extremity stays.
+        let close = 0.5 * ARM_SHORTFALL * height;
+        assert!(arm_stretches(&skeleton, &unit, height, |l| vec![close; l.len()]).is_empty());
     }
 }

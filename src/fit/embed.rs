@@ -18,7 +18,7 @@ use crate::fit::orient::Up;
 use crate::fit::pieces::check_standing;
 use crate::fit::reduce::ReducedSkeleton;
 use crate::fit::refine::{Energy, Mirror, MirroredJoints, RefinedBone, refine_within};
-use crate::fit::report::{Bridges, FitReport, FitState, check_fit};
+use crate::fit::report::{Bridges, FitReport, FitState, beyond_leaves, check_fit};
 use crate::fit::search::{Embedding, Search, SearchFailure, SearchMirror, SearchOptions};
 use crate::fit::skeleton::{FitSkeleton, SkeletonProblem};
 use crate::fit::split::points_along;
@@ -369,6 +369,14 @@ fn second_embedding(
         let report = judge(&skeleton, &first);
         (skeleton, first, Ok(()), report)
     };
+    let (pass, stretched) = reach_extremities(context, &skeleton, pass, &mut judge);
+    if let Some((stretched_report, stretches)) = stretched {
+        report = stretched_report;
+        report.arms_stretched = stretches
+            .iter()
+            .map(|s| (skeleton.names[s.pivot].clone(), s.factor))
+            .collect();
+    }
     timings.checks = checks;
     let detail = match (&second, rescales) {
         (Err(e), _) => format!("the embedding at them was not kept ({e}); kept the first"),
@@ -387,6 +395,42 @@ fn second_embedding(
         Vec::new()
     };
     (skeleton, pass, report)
+}
+
+/// The embedding `pass` with the arms whose leaves stopped short of their extremities stretched
+/// to them ([`anatomy::arm_stretches`]), and its report with the stretches, when any arm
+/// stretched and the stretched fit passes its checks wherever the embedding as it was passed
+/// them (a stretch that takes a joint out of the mesh is not kept).
+fn reach_extremities(
+    context: &PassContext,
+    skeleton: &FitSkeleton,
+    mut pass: Pass,
+    judge: &mut impl FnMut(&FitSkeleton, &Pass) -> FitReport,
+) -> (Pass, Option<(FitReport, Vec<anatomy::ArmStretch>)>) {
+    let mut stretches = anatomy::arm_stretches(skeleton, &pass.unit, context.height, |leaves| {
+        context.shortfalls(skeleton, &pass, leaves)
+    });
+    // A pin holds its arm where the user put it.
+    stretches.retain(|s| {
+        context.pins[s.pivot].is_none() && s.joints.iter().all(|&j| context.pins[j].is_none())
+    });
+    if stretches.is_empty() {
+        return (pass, None);
+    }
+    let before = judge(skeleton, &pass);
+    let kept = pass.unit.clone();
+    anatomy::stretch(&mut pass.unit, &stretches);
+    let after = judge(skeleton, &pass);
+    let worse = before
+        .checks
+        .iter()
+        .zip(&after.checks)
+        .any(|(b, a)| b.passed && !a.passed);
+    if worse {
+        pass.unit = kept;
+        return (pass, None);
+    }
+    (pass, Some((after, stretches)))
 }
 
 /// The medial spheres and their graph, in mesh coordinates.
@@ -442,9 +486,9 @@ struct PassContext<'a> {
 }
 
 impl PassContext<'_> {
-    /// The fit report's checks on one embedding.
-    fn judge(&self, skeleton: &FitSkeleton, pass: &Pass) -> FitReport {
-        let state = FitState {
+    /// One embedding as the fit report's checks see it.
+    fn state<'a>(&'a self, skeleton: &'a FitSkeleton, pass: &'a Pass) -> FitState<'a> {
+        FitState {
             skeleton,
             joints: &pass.unit,
             field: &self.geometry.surface,
@@ -454,7 +498,17 @@ impl PassContext<'_> {
             bottom: self.bottom,
             pins: self.pins,
             search_stopped: pass.search_stopped.clone(),
-        };
+        }
+    }
+
+    /// Per leaf in `leaves`, how far the mesh goes on beyond it past its radius (unit frame).
+    fn shortfalls(&self, skeleton: &FitSkeleton, pass: &Pass, leaves: &[usize]) -> Vec<f64> {
+        beyond_leaves(&self.state(skeleton, pass), leaves)
+    }
+
+    /// The fit report's checks on one embedding.
+    fn judge(&self, skeleton: &FitSkeleton, pass: &Pass) -> FitReport {
+        let state = self.state(skeleton, pass);
         let plane_x_mesh = self
             .mesh
             .normalisation
@@ -536,6 +590,9 @@ fn embed_pass(
         plane.symmetric.then_some(plane),
         height,
     );
+    if plane.symmetric && plane.p90 <= STRICT_P90 {
+        mirror_pairs_exactly(skeleton, &mut unit, pins, plane);
+    }
     place_short_branches(skeleton, &mut unit);
     for (j, pin) in pins.iter().enumerate() {
         if let Some(p) = pin {
@@ -787,6 +844,30 @@ fn refine_embedding(
     (report.start, report.end)
 }
 
+/// On a mesh symmetric within [`STRICT_P90`], each searched pair of mirror joints is put at the
+/// mean of its two places, one the other's mirror image: the soft pair term of the refinement
+/// leaves a pair the search embedded on different sides of a wide part (a hip in a big belly)
+/// apart by what the distance term holds them to. A pinned joint stays at its pin and its
+/// partner is its mirror image; two pinned partners stay as they are.
+fn mirror_pairs_exactly(
+    skeleton: &FitSkeleton,
+    unit: &mut [DVec3],
+    pins: &[Option<DVec3>],
+    plane: &MirrorPlane,
+) {
+    let pairs = (0..skeleton.len())
+        .filter_map(|j| skeleton.mirror[j].map(|m| (j, m)))
+        .filter(|&(j, m)| m > j && !skeleton.placed_after[j] && !skeleton.placed_after[m])
+        .collect();
+    let mirror = Mirror {
+        plane: plane.x,
+        central: Vec::new(),
+        pairs,
+        fixed: pins.iter().map(Option::is_some).collect(),
+    };
+    mirror.apply(unit);
+}
+
 /// The embedding's size relative to the rest skeleton: total fitted bone length over total
 /// rest bone length, over the searched bones.
 fn embedded_scale(skeleton: &FitSkeleton, unit: &[DVec3]) -> f64 {
@@ -931,5 +1012,49 @@ mod tests {
         assert!((long[2].0 - DVec3::new(0.0, -0.15, 0.0)).length() < 1e-12);
         assert!(long[2].1.abs() < 1e-12);
         assert_eq!(extended(0.08), path);
+    }
+
+    /// On a symmetric mesh the pair of hips the search left apart meet at the mean of their
+    /// places mirrored, by hand: (0.30, 0.40, 0.02) and (-0.26, 0.44, 0.06) mirrored in
+    /// x = 0.01 give (0.29, 0.42, 0.04) and (-0.27, 0.42, 0.04); a pin holds its joint and
+    /// mirrors its partner.
+    #[test]
+    fn mirror_pairs_meet_at_their_mean_mirrored() {
+        let skeleton =
+            FitSkeleton::from_input(&crate::fit::skeleton::tests::stick_figure(), None, 0.9)
+                .unwrap();
+        let index = |n: &str| skeleton.names.iter().position(|m| m == n).unwrap();
+        let (l, r) = (index("lhip"), index("rhip"));
+        assert_eq!(skeleton.mirror[l], Some(r));
+        let plane = MirrorPlane {
+            x: 0.01,
+            median: 0.0,
+            p90: 0.0,
+            symmetric: true,
+        };
+        let mut unit = skeleton.rest.clone();
+        unit[l] = DVec3::new(0.30, 0.40, 0.02);
+        unit[r] = DVec3::new(-0.26, 0.44, 0.06);
+        let mut pins = vec![None; skeleton.len()];
+        mirror_pairs_exactly(&skeleton, &mut unit, &pins, &plane);
+        assert!(
+            unit[l].distance(DVec3::new(0.29, 0.42, 0.04)) < 1e-12,
+            "{}",
+            unit[l]
+        );
+        assert!(
+            unit[r].distance(DVec3::new(-0.27, 0.42, 0.04)) < 1e-12,
+            "{}",
+            unit[r]
+        );
+        pins[r] = Some(DVec3::new(-0.26, 0.44, 0.06));
+        unit[r] = DVec3::new(-0.26, 0.44, 0.06);
+        mirror_pairs_exactly(&skeleton, &mut unit, &pins, &plane);
+        assert!(unit[r].distance(DVec3::new(-0.26, 0.44, 0.06)) < 1e-12);
+        assert!(
+            unit[l].distance(DVec3::new(0.28, 0.44, 0.06)) < 1e-12,
+            "{}",
+            unit[l]
+        );
     }
 }

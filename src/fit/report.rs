@@ -25,6 +25,8 @@ pub const FEET_LIMIT: f64 = 0.1;
 /// A leaf may stop this fraction of the height (beyond its local radius) short of the
 /// surface ahead of it.
 pub const EXTREMITY_LIMIT: f64 = 0.06;
+/// The head's bone (to the top of the skull) may turn this many degrees from its rest direction.
+pub const HEAD_TURN_LIMIT: f64 = 45.0;
 /// Pinned joints may lie this many times farther apart than their rest path allows.
 pub const PIN_STRETCH_LIMIT: f64 = 1.5;
 
@@ -57,6 +59,9 @@ pub struct FitReport {
     /// The arms turned to the mesh's pose before the second embedding: the joint each turned
     /// about and by how many degrees (docs/rigging.md, "Anatomy").
     pub arms_turned: Vec<(String, f64)>,
+    /// The arms stretched about their shoulders to reach the extremities their leaves stopped
+    /// short of: the shoulder and the factor (docs/rigging.md, "Anatomy").
+    pub arms_stretched: Vec<(String, f64)>,
     /// The edges that joined a cut inside (docs/rigging.md, "Several pieces and open meshes"):
     /// the parts the graph fell into, and each bridge's ends in mesh coordinates.
     pub bridges: Option<Bridges>,
@@ -173,6 +178,10 @@ impl FitReport {
                 "about": joint,
                 "degrees": finite(*degrees),
             })).collect::<Vec<_>>(),
+            "arms_stretched": self.arms_stretched.iter().map(|(joint, factor)| serde_json::json!({
+                "about": joint,
+                "factor": finite(*factor),
+            })).collect::<Vec<_>>(),
             "bridges": self.bridges.as_ref().map(|b| serde_json::json!({
                 "parts": b.parts,
                 "ends": b.ends.iter().map(|(from, to)| [
@@ -226,6 +235,7 @@ pub fn check_fit(state: &FitState, plane_x_mesh: f64) -> FitReport {
         inside_check(state),
         length_check(state),
         head_check(state),
+        head_turn_check(state),
         feet_check(state),
         extremity_check(state),
         pin_check(state),
@@ -236,6 +246,7 @@ pub fn check_fit(state: &FitState, plane_x_mesh: f64) -> FitReport {
         checks,
         proportions: None,
         arms_turned: Vec::new(),
+        arms_stretched: Vec::new(),
         bridges: None,
     }
 }
@@ -500,6 +511,48 @@ fn head_check(s: &FitState) -> Check {
     )
 }
 
+/// A head chain folded into the face: the head's bone turned from its rest direction (up the
+/// skull, in a mesh standing in its rest pose) towards the nose or the back of the head, where
+/// the head's top is out of the chain's reach.
+fn head_turn_check(s: &FitState) -> Check {
+    let what =
+        "angle in degrees between the head's bone (to the top of the skull) and its rest direction";
+    let sk = s.skeleton;
+    let bone = sk
+        .head()
+        .and_then(|head| sk.parents[head].map(|parent| (head, parent)));
+    let Some((head, parent)) = bone else {
+        return not_applied(
+            "head_upright",
+            what,
+            HEAD_TURN_LIMIT,
+            "the skeleton has no head",
+        );
+    };
+    let rest = (sk.rest[head] - sk.rest[parent]).normalize_or_zero();
+    let fitted = (s.joints[head] - s.joints[parent]).normalize_or_zero();
+    if rest == DVec3::ZERO || fitted == DVec3::ZERO {
+        return not_applied(
+            "head_upright",
+            what,
+            HEAD_TURN_LIMIT,
+            "the head's bone has no length",
+        );
+    }
+    let degrees = rest.dot(fitted).clamp(-1.0, 1.0).acos().to_degrees();
+    check(
+        "head_upright",
+        what,
+        degrees,
+        HEAD_TURN_LIMIT,
+        Some(sk.names[head].clone()),
+        format!(
+            "the bone ending at the head's joint `{}` turns {degrees:.0}° from its rest direction (limit {HEAD_TURN_LIMIT:.0}°): the head chain bends into the face or the back of the head; {HINT}",
+            sk.names[head]
+        ),
+    )
+}
+
 fn feet_check(s: &FitState) -> Check {
     let what = "largest height of a foot joint above the mesh's lowest point";
     let sk = s.skeleton;
@@ -528,7 +581,7 @@ fn feet_check(s: &FitState) -> Check {
 /// than to any other joint. At an extremity that is about the leaf's own radius; a finger tip
 /// left at the wrist owns the whole hand. Projections, not a ray, so that a flat hand thinner
 /// than a bone's stray does not end the measure early.
-fn beyond_leaves(s: &FitState, leaves: &[usize]) -> Vec<f64> {
+pub(crate) fn beyond_leaves(s: &FitState, leaves: &[usize]) -> Vec<f64> {
     let sk = s.skeleton;
     let mut reach = vec![0.0f64; leaves.len()];
     for &v in s.vertices {
