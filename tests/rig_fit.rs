@@ -123,10 +123,10 @@ fn the_demo_character_fits_its_true_rest_skeleton() {
     assert!(max <= 0.03, "max {max} at {}", fitted.names[worst]);
 }
 
-/// The variants whose fit is within the bounds (mean 1.5 %, max 3 %) today. The others are
-/// fitted and their figures printed, but they miss: short-wide (docs/rigging.md, "Figures": its
-/// flat hands are too thin in the unit frame for medial spheres, so the finger tips stop at the
-/// wrists), and the issue-22 variants docs/demo.md ("Variants") lists as misses.
+/// The variants whose fit is within the bounds (mean 1.5 %, max 3 %) today, and those within
+/// issue 22's (mean 1.5 %, max 4 %). The others are fitted and their figures printed, but they
+/// miss: short-wide (docs/rigging.md, "Figures": its head chain bends into the face), and the
+/// issue-22 variants docs/demo.md ("Variants") lists as misses.
 const WITHIN_BOUNDS: [&str; 8] = [
     "t-pose",
     "a-pose",
@@ -137,6 +137,7 @@ const WITHIN_BOUNDS: [&str; 8] = [
     "eyes-teeth",
     "open-neck",
 ];
+const WITHIN_ISSUE_BOUNDS: [&str; 1] = ["gorilla"];
 
 #[test]
 fn the_demo_variants_fit_their_true_rest_skeletons() {
@@ -164,7 +165,14 @@ fn the_demo_variants_fit_their_true_rest_skeletons() {
             max * 100.0,
             fitted.names[worst]
         );
-        if WITHIN_BOUNDS.contains(&variant.name) && (mean > 0.015 || max > 0.03) {
+        let max_bound = if WITHIN_ISSUE_BOUNDS.contains(&variant.name) {
+            0.04
+        } else {
+            0.03
+        };
+        let held =
+            WITHIN_BOUNDS.contains(&variant.name) || WITHIN_ISSUE_BOUNDS.contains(&variant.name);
+        if held && (mean > 0.015 || max > max_bound) {
             misses.push(format!(
                 "{}: mean {mean}, max {max} at {}",
                 variant.name, fitted.names[worst]
@@ -176,6 +184,7 @@ fn the_demo_variants_fit_their_true_rest_skeletons() {
         .filter(|m| {
             WITHIN_BOUNDS
                 .iter()
+                .chain(&WITHIN_ISSUE_BOUNDS)
                 .any(|n| m.starts_with(&format!("{n}:")))
         })
         .cloned()

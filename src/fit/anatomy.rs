@@ -543,6 +543,44 @@ pub fn stretch(unit: &mut [DVec3], stretches: &[ArmStretch]) {
     }
 }
 
+/// The short bones each arm starts with (CMU's clavicle; a BVH's collar offset and clavicle),
+/// from the fat joint the arm leaves to its shoulder, in order outwards: the joints at their
+/// ends. Empty for an arm that starts with its long bones.
+pub fn shoulder_girdles(skeleton: &FitSkeleton) -> Vec<Vec<usize>> {
+    arms(skeleton)
+        .into_iter()
+        .filter_map(|arm| {
+            let mut chain = vec![arm.pivot];
+            let mut j = arm.pivot;
+            while let Some(p) = skeleton.parents[j] {
+                if skeleton.fat[p] {
+                    chain.reverse();
+                    return Some(chain);
+                }
+                chain.push(p);
+                j = p;
+            }
+            None
+        })
+        .filter(|chain| !chain.is_empty() && !skeleton.fat[chain[chain.len() - 1]])
+        .collect()
+}
+
+/// The embedding `unit` with each shoulder girdle's bones turned back to their rest directions
+/// at their embedded lengths: the joints the arm hangs from do not drop with the arm.
+pub fn hold_girdles(skeleton: &FitSkeleton, unit: &mut [DVec3], girdles: &[Vec<usize>]) {
+    for chain in girdles {
+        for &j in chain {
+            let Some(p) = skeleton.parents[j] else {
+                continue;
+            };
+            let rest = (skeleton.rest[j] - skeleton.rest[p]).normalize_or_zero();
+            let length = unit[j].distance(unit[p]);
+            unit[j] = unit[p] + rest * length;
+        }
+    }
+}
+
 /// The searched leaf below `j` farthest from it along the rest bones.
 fn farthest_leaf(skeleton: &FitSkeleton, j: usize) -> Option<usize> {
     skeleton.children[j]
@@ -963,5 +1001,28 @@ mod tests {
         // A leaf within the shortfall's threshold of its extremity stays.
         let close = 0.5 * ARM_SHORTFALL * height;
         assert!(arm_stretches(&skeleton, &unit, height, |l| vec![close; l.len()]).is_empty());
+    }
+
+    #[test]
+    fn a_sunk_shoulder_turns_back_to_its_rest_direction_at_its_embedded_length() {
+        let skeleton = FitSkeleton::from_input(&stick_figure(), None, 0.9).unwrap();
+        let index = |n: &str| skeleton.names.iter().position(|m| m == n).unwrap();
+        let girdles = shoulder_girdles(&skeleton);
+        // The stick figure's arms start with a short shoulder bone off the chest.
+        assert_eq!(girdles.len(), 2, "{girdles:?}");
+        for chain in &girdles {
+            assert_eq!(chain.len(), 1);
+            assert!(skeleton.names[chain[0]].ends_with("shoulder"));
+        }
+        // The left shoulder sunk 0.05 below the chest, 0.1 out: back to the rest direction
+        // (+x) at its embedded length, by hand sqrt(0.1² + 0.05²); the elbow stays.
+        let (chest, shoulder, elbow) = (index("chest"), index("lshoulder"), index("lelbow"));
+        let mut unit = skeleton.rest.clone();
+        unit[shoulder] = unit[chest] + DVec3::new(0.1, -0.05, 0.0);
+        let elbow_before = unit[elbow];
+        hold_girdles(&skeleton, &mut unit, &girdles);
+        let want = unit[chest] + DVec3::X * (0.1f64.powi(2) + 0.05f64.powi(2)).sqrt();
+        assert!(unit[shoulder].distance(want) < 1e-12, "{}", unit[shoulder]);
+        assert_eq!(unit[elbow], elbow_before);
     }
 }

@@ -369,9 +369,14 @@ fn second_embedding(
         let report = judge(&skeleton, &first);
         (skeleton, first, Ok(()), report)
     };
-    let (pass, stretched) = reach_extremities(context, &skeleton, pass, &mut judge);
-    if let Some((stretched_report, stretches)) = stretched {
-        report = stretched_report;
+    let mut pass = pass;
+    if let Some(held) = hold_girdles(context, &skeleton, &mut pass, &report, &mut judge) {
+        report = held;
+    }
+    if let Some((stretched, stretches)) =
+        reach_extremities(context, &skeleton, &mut pass, &report, &mut judge)
+    {
+        report = stretched;
         report.arms_stretched = stretches
             .iter()
             .map(|s| (skeleton.names[s.pivot].clone(), s.factor))
@@ -397,30 +402,18 @@ fn second_embedding(
     (skeleton, pass, report)
 }
 
-/// The embedding `pass` with the arms whose leaves stopped short of their extremities stretched
-/// to them ([`anatomy::arm_stretches`]), and its report with the stretches, when any arm
-/// stretched and the stretched fit passes its checks wherever the embedding as it was passed
-/// them (a stretch that takes a joint out of the mesh is not kept).
-fn reach_extremities(
-    context: &PassContext,
+/// Applies `change` to the embedding `pass` judged `before`, and keeps it when no check that
+/// passed fails for it: its report then, `None` (and `pass` as it was) otherwise.
+fn keep_if_no_worse(
     skeleton: &FitSkeleton,
-    mut pass: Pass,
+    pass: &mut Pass,
+    before: &FitReport,
     judge: &mut impl FnMut(&FitSkeleton, &Pass) -> FitReport,
-) -> (Pass, Option<(FitReport, Vec<anatomy::ArmStretch>)>) {
-    let mut stretches = anatomy::arm_stretches(skeleton, &pass.unit, context.height, |leaves| {
-        context.shortfalls(skeleton, &pass, leaves)
-    });
-    // A pin holds its arm where the user put it.
-    stretches.retain(|s| {
-        context.pins[s.pivot].is_none() && s.joints.iter().all(|&j| context.pins[j].is_none())
-    });
-    if stretches.is_empty() {
-        return (pass, None);
-    }
-    let before = judge(skeleton, &pass);
+    change: impl FnOnce(&mut [DVec3]),
+) -> Option<FitReport> {
     let kept = pass.unit.clone();
-    anatomy::stretch(&mut pass.unit, &stretches);
-    let after = judge(skeleton, &pass);
+    change(&mut pass.unit);
+    let after = judge(skeleton, pass);
     let worse = before
         .checks
         .iter()
@@ -428,9 +421,65 @@ fn reach_extremities(
         .any(|(b, a)| b.passed && !a.passed);
     if worse {
         pass.unit = kept;
-        return (pass, None);
+        return None;
     }
-    (pass, Some((after, stretches)))
+    Some(after)
+}
+
+/// The embedding `pass`, judged `report`, with each shoulder sunk below the joint its girdle
+/// leaves (where the rest skeleton holds it above) turned back to its girdle's rest directions
+/// ([`anatomy::hold_girdles`]); the new report when it changed and no check that passed fails.
+/// Pinned girdles stay.
+fn hold_girdles(
+    context: &PassContext,
+    skeleton: &FitSkeleton,
+    pass: &mut Pass,
+    report: &FitReport,
+    judge: &mut impl FnMut(&FitSkeleton, &Pass) -> FitReport,
+) -> Option<FitReport> {
+    let girdles: Vec<Vec<usize>> = anatomy::shoulder_girdles(skeleton)
+        .into_iter()
+        .filter(|chain| chain.iter().all(|&j| context.pins[j].is_none()))
+        .filter(|chain| {
+            let (first, last) = (chain[0], chain[chain.len() - 1]);
+            skeleton.parents[first].is_some_and(|start| {
+                pass.unit[last].y < pass.unit[start].y
+                    && skeleton.rest[last].y > skeleton.rest[start].y
+            })
+        })
+        .collect();
+    if girdles.is_empty() {
+        return None;
+    }
+    keep_if_no_worse(skeleton, pass, report, judge, |unit| {
+        anatomy::hold_girdles(skeleton, unit, &girdles)
+    })
+}
+
+/// The embedding `pass`, judged `report`, with the arms whose leaves stopped short of their
+/// extremities stretched to them ([`anatomy::arm_stretches`]); the new report and the
+/// stretches when any arm stretched and no check that passed fails (a stretch that takes a
+/// joint out of the mesh is not kept). Pinned arms stay.
+fn reach_extremities(
+    context: &PassContext,
+    skeleton: &FitSkeleton,
+    pass: &mut Pass,
+    report: &FitReport,
+    judge: &mut impl FnMut(&FitSkeleton, &Pass) -> FitReport,
+) -> Option<(FitReport, Vec<anatomy::ArmStretch>)> {
+    let mut stretches = anatomy::arm_stretches(skeleton, &pass.unit, context.height, |leaves| {
+        context.shortfalls(skeleton, pass, leaves)
+    });
+    stretches.retain(|s| {
+        context.pins[s.pivot].is_none() && s.joints.iter().all(|&j| context.pins[j].is_none())
+    });
+    if stretches.is_empty() {
+        return None;
+    }
+    keep_if_no_worse(skeleton, pass, report, judge, |unit| {
+        anatomy::stretch(unit, &stretches)
+    })
+    .map(|after| (after, stretches))
 }
 
 /// The medial spheres and their graph, in mesh coordinates.
