@@ -73,8 +73,8 @@ fn a_cell_timed_with_timestamps_says_its_host_spans_include_them() {
         )
         .expect("timestamped frames");
         assert_eq!(cell.frames, 3);
-        assert_eq!(cell.gpu_total.is_some(), has_timestamps);
-        assert_eq!(cell.gpu_transfer.is_some(), has_timestamps);
+        assert_eq!(cell.spans.gpu_total.is_some(), has_timestamps);
+        assert_eq!(cell.spans.gpu_transfer.is_some(), has_timestamps);
         assert_eq!(cell.host_timestamped, has_timestamps);
         let mut plain = tiny_renderer(ctx, false);
         let cell = measure::measure_cell(
@@ -87,7 +87,7 @@ fn a_cell_timed_with_timestamps_says_its_host_spans_include_them() {
         )
         .expect("plain frames");
         assert_eq!(
-            cell.gpu_total, None,
+            cell.spans.gpu_total, None,
             "frames without timestamps carry no GPU figures"
         );
         assert!(!cell.host_timestamped);
@@ -122,7 +122,7 @@ fn a_run_reports_both_references_for_every_cell() {
     // the device has timestamps) from frames with them.
     assert!(!cell.host_timestamped);
     assert_eq!(
-        cell.gpu_total.is_some(),
+        cell.spans.gpu_total.is_some(),
         report.environment.timestamp_valid_bits > 0
     );
     // The two ratios are the frame over each reference, nothing else.

@@ -24,7 +24,7 @@ use crate::gpu::command::EmptySubmission;
 use crate::render::RenderResult;
 use crate::render::light::LightView;
 use crate::render::silhouette::median;
-use crate::render::skinned::{FrameTimings, SkinnedRenderer};
+use crate::render::skinned::{FrameSpans, FrameTimings, SkinnedRenderer};
 use crate::render::upload::UploadPath;
 
 /// Median and 90th percentile of a set of samples (seconds).
@@ -66,17 +66,11 @@ pub struct CellResult {
     /// the same in every frame of a cell.
     pub draw_calls: u32,
     pub dispatches: u32,
-    /// CPU palette computation: FK of every instance plus its placement in the grid.
-    pub fk: Stats,
-    pub cpu_skinning: Stats,
-    pub host_write: Stats,
-    pub record: Stats,
-    pub submit_wait: Stats,
+    /// The frame's spans: `prepare` is the CPU palette computation (FK of every instance plus
+    /// its placement in the grid); the GPU's are none when the device has no timestamps.
+    pub spans: FrameSpans<Stats>,
     /// The whole frame on the host: from before FK to after the fence.
     pub frame: Stats,
-    /// GPU timestamps: none when the device has no timestamps.
-    pub gpu_transfer: Option<Stats>,
-    pub gpu_total: Option<Stats>,
     /// Whether the host spans above come from frames that also wrote the timestamps (and so
     /// include their cost). The run keeps them only for cells slower than `plan::RETIME_BELOW`.
     pub host_timestamped: bool,
@@ -93,7 +87,7 @@ pub struct CellResult {
 impl CellResult {
     /// Effective host-write bandwidth, bytes per second (median).
     pub fn write_bandwidth(&self) -> f64 {
-        self.bytes_per_frame as f64 / self.host_write.median.max(1e-12)
+        self.bytes_per_frame as f64 / self.spans.host_write.median.max(1e-12)
     }
 
     pub fn memcpy_bandwidth(&self) -> f64 {
@@ -213,18 +207,9 @@ pub fn measure_cell(
             Ok(())
         },
     )?;
-    let gpu = |f: &dyn Fn(&FrameTimings) -> Option<f64>| {
-        kept.iter()
-            .map(|(t, _)| f(t))
-            .collect::<Option<Vec<f64>>>()
-            .map(|s| Stats::of(&s))
-    };
-    let gpu_transfer = gpu(&|t| t.gpu_transfer);
-    let gpu_total = gpu(&|t| t.gpu_total);
     let bytes = renderer.bytes_per_frame(instances);
-    let of = |f: &dyn Fn(&FrameTimings) -> f64| {
-        Stats::of(&kept.iter().map(|(t, _)| f(t)).collect::<Vec<_>>())
-    };
+    let spans = kept.iter().map(|(t, _)| t.spans).collect::<Vec<_>>();
+    let spans = FrameSpans::over(&spans, Stats::of);
     Ok(CellResult {
         strategy: renderer.upload(),
         mesh: settings.mesh,
@@ -234,15 +219,9 @@ pub fn measure_cell(
         bytes_per_frame: bytes,
         draw_calls: kept.iter().map(|(t, _)| t.draw_calls).max().unwrap_or(0),
         dispatches: kept.iter().map(|(t, _)| t.dispatches).max().unwrap_or(0),
-        fk: of(&|t| t.prepare),
-        cpu_skinning: of(&|t| t.cpu_skinning),
-        host_write: of(&|t| t.host_write),
-        record: of(&|t| t.record),
-        submit_wait: of(&|t| t.submit_wait),
         frame: Stats::of(&kept.iter().map(|(_, f)| *f).collect::<Vec<_>>()),
-        host_timestamped: gpu_total.is_some(),
-        gpu_transfer,
-        gpu_total,
+        host_timestamped: spans.gpu_total.is_some(),
+        spans,
         memcpy: time_memcpy(bytes as usize, settings.frames.max(1)),
         floor: Stats::of(&floor),
         pass_floor: Stats::of(&pass_floor),

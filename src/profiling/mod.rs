@@ -534,8 +534,8 @@ impl<'a> Matrix<'a> {
                         cell_timing(&host)
                     )));
                     let timed = &self.cells[k];
-                    host.gpu_transfer = timed.gpu_transfer;
-                    host.gpu_total = timed.gpu_total;
+                    host.spans.gpu_transfer = timed.spans.gpu_transfer;
+                    host.spans.gpu_total = timed.spans.gpu_total;
                     self.cells[k] = host;
                 }
                 // The timestamped timing stands (marked *): losing the run for the
@@ -578,7 +578,7 @@ fn cell_timing(cell: &CellResult) -> String {
     format!(
         "frame {:>9.1} µs, write {:>8.1} µs",
         cell.frame.median * 1e6,
-        cell.host_write.median * 1e6
+        cell.spans.host_write.median * 1e6
     )
 }
 

@@ -120,7 +120,7 @@ impl Report {
                         instanced.frame.median / c.frame.median.max(1e-12)
                     ))
                     .unwrap_or_default(),
-                instanced.fk.median * 1e6
+                instanced.spans.prepare.median * 1e6
             ),
         ))
     }
@@ -182,7 +182,7 @@ impl Report {
                     format!(
                         "host write {:.2} GB/s ({:.1} µs for {} KiB), memcpy {:.2} GB/s",
                         c.write_bandwidth() / 1e9,
-                        c.host_write.median * 1e6,
+                        c.spans.host_write.median * 1e6,
                         c.bytes_per_frame / 1024,
                         c.memcpy_bandwidth() / 1e9
                     ),
@@ -197,7 +197,7 @@ impl Report {
                         "frame {:.1} µs, floor (empty submit + fence, timed after each of its frames) {:.1} µs; the frame's GPU work alone {}; for reference, the empty pass (the same pass, no upload, no draws) {:.1} µs, frame / empty pass {:.2}",
                         c.frame.median * 1e6,
                         c.floor.median * 1e6,
-                        c.gpu_total
+                        c.spans.gpu_total
                             .map(|g| format!("{:.1} µs", g.median * 1e6))
                             .unwrap_or_else(|| "not timed".into()),
                         c.pass_floor.median * 1e6,
@@ -387,8 +387,9 @@ impl Report {
                             "{} {:.1} µs (cpuskin {:.1}, gpu {})",
                             c.strategy.name(),
                             c.frame.median * 1e6,
-                            c.cpu_skinning.median * 1e6,
-                            c.gpu_total
+                            c.spans.cpu_skinning.median * 1e6,
+                            c.spans
+                                .gpu_total
                                 .map(|g| format!("{:.1}", g.median * 1e6))
                                 .unwrap_or_else(|| "-".into())
                         )
@@ -477,14 +478,14 @@ impl Report {
                 "bytes_per_frame": c.bytes_per_frame,
                 "draw_calls": c.draw_calls,
                 "dispatches": c.dispatches,
-                "fk": stats(c.fk),
-                "cpu_skinning": stats(c.cpu_skinning),
-                "host_write": stats(c.host_write),
-                "record": stats(c.record),
-                "submit_wait": stats(c.submit_wait),
+                "fk": stats(c.spans.prepare),
+                "cpu_skinning": stats(c.spans.cpu_skinning),
+                "host_write": stats(c.spans.host_write),
+                "record": stats(c.spans.record),
+                "submit_wait": stats(c.spans.submit_wait),
                 "frame": stats(c.frame),
-                "gpu_transfer": c.gpu_transfer.map(stats),
-                "gpu_total": c.gpu_total.map(stats),
+                "gpu_transfer": c.spans.gpu_transfer.map(stats),
+                "gpu_total": c.spans.gpu_total.map(stats),
                 "host_spans_timestamped": c.host_timestamped,
                 "memcpy": stats(c.memcpy),
                 "floor": stats(c.floor),
@@ -540,17 +541,17 @@ impl Report {
                 c.bytes_per_frame,
                 c.draw_calls,
                 c.dispatches,
-                c.fk.median * 1e6,
-                c.fk.p90 * 1e6,
-                c.cpu_skinning.median * 1e6,
-                c.host_write.median * 1e6,
-                c.host_write.p90 * 1e6,
-                c.record.median * 1e6,
-                c.submit_wait.median * 1e6,
+                c.spans.prepare.median * 1e6,
+                c.spans.prepare.p90 * 1e6,
+                c.spans.cpu_skinning.median * 1e6,
+                c.spans.host_write.median * 1e6,
+                c.spans.host_write.p90 * 1e6,
+                c.spans.record.median * 1e6,
+                c.spans.submit_wait.median * 1e6,
                 c.frame.median * 1e6,
                 c.frame.p90 * 1e6,
-                opt(c.gpu_transfer),
-                opt(c.gpu_total),
+                opt(c.spans.gpu_transfer),
+                opt(c.spans.gpu_total),
                 c.memcpy.median * 1e6,
                 c.write_bandwidth() / 1e9,
                 c.memcpy_bandwidth() / 1e9,
@@ -605,18 +606,19 @@ fn write_mesh_table(out: &mut String, mesh: MeshKind, cells: &[&CellResult]) {
             c.instances,
             draws_column(c),
             c.bytes_per_frame as f64 / 1024.0,
-            us(c.fk),
-            us(c.cpu_skinning),
-            us(c.host_write),
-            us(c.record),
-            us(c.submit_wait),
+            us(c.spans.prepare),
+            us(c.spans.cpu_skinning),
+            us(c.spans.host_write),
+            us(c.spans.record),
+            us(c.spans.submit_wait),
             format!(
                 "{:.1}{}",
                 us(c.frame),
                 if c.host_timestamped { "*" } else { "" }
             ),
             c.frame.p90 * 1e6,
-            c.gpu_total
+            c.spans
+                .gpu_total
                 .map(|g| format!("{:.1}", g.median * 1e6))
                 .unwrap_or_else(|| "-".into()),
             c.floor.median * 1e6,

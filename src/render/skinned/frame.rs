@@ -92,11 +92,11 @@ impl SkinnedRenderer {
                 self.instances
             )));
         }
-        timings.prepare = started.elapsed().as_secs_f64();
+        timings.spans.prepare = started.elapsed().as_secs_f64();
 
         let ring_slot = slot as u32;
         self.write_deformation(ring_slot, instances, &mut timings)?;
-        self.upload_seconds.push(timings.host_write);
+        self.upload_seconds.push(timings.spans.host_write);
         let mut scene = SceneUniforms::lit(view_proj, Mat4::IDENTITY);
         if self.colored {
             // A weight view: the vertex colours are the albedo, untinted.
@@ -152,11 +152,11 @@ impl SkinnedRenderer {
             timings.dispatches = rec.dispatches();
             Ok(())
         })?;
-        timings.record = recording.elapsed().as_secs_f64();
+        timings.spans.record = recording.elapsed().as_secs_f64();
         let submitting = Instant::now();
         self.ctx
             .submit_with(frame.cmd, semaphores, frame.fence.raw())?;
-        timings.submit_wait = submitting.elapsed().as_secs_f64();
+        timings.spans.submit_wait = submitting.elapsed().as_secs_f64();
         Ok(())
     }
 
@@ -173,7 +173,7 @@ impl SkinnedRenderer {
             Deformation::Palette(source) => {
                 let upload = Instant::now();
                 source.write(ring_slot, palettes)?;
-                timings.host_write = upload.elapsed().as_secs_f64();
+                timings.spans.host_write = upload.elapsed().as_secs_f64();
             }
             Deformation::Cpu(cpu) => {
                 let skinning = Instant::now();
@@ -185,22 +185,22 @@ impl SkinnedRenderer {
                     &mut cpu.skinned[..vertices],
                     batch::threads_for(vertices, cpu.threads),
                 );
-                timings.cpu_skinning = skinning.elapsed().as_secs_f64();
+                timings.spans.cpu_skinning = skinning.elapsed().as_secs_f64();
                 let upload = Instant::now();
                 cpu.stream
                     .write(ring_slot, bytemuck::cast_slice(&cpu.skinned[..vertices]))?;
-                timings.host_write = upload.elapsed().as_secs_f64();
+                timings.spans.host_write = upload.elapsed().as_secs_f64();
             }
             Deformation::Compute(compute) => {
                 let upload = Instant::now();
                 compute.write(ring_slot, palettes)?;
-                timings.host_write = upload.elapsed().as_secs_f64();
+                timings.spans.host_write = upload.elapsed().as_secs_f64();
             }
         }
         if let Some(compare) = &mut self.compare {
             let upload = Instant::now();
             compare.source.write(ring_slot, palettes)?;
-            timings.host_write += upload.elapsed().as_secs_f64();
+            timings.spans.host_write += upload.elapsed().as_secs_f64();
         }
         Ok(())
     }

@@ -357,23 +357,52 @@ impl Default for UploadOptions {
     }
 }
 
-/// Host-side spans of one frame, in seconds, and the GPU's (from timestamps) when enabled.
+/// The spans of a frame: on the host, and on the GPU (from timestamps) when enabled. One
+/// frame's seconds (`FrameTimings`), or their statistics over a bench cell's frames
+/// (`profiling::CellResult`).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct FrameTimings {
+pub struct FrameSpans<T> {
     /// The caller's `prepare` (forward kinematics and palette fill).
-    pub prepare: f64,
+    pub prepare: T,
     /// Skinning the vertices on the CPU (cpu-skinning only).
-    pub cpu_skinning: f64,
+    pub cpu_skinning: T,
     /// Writing the palettes (or skinned vertices) for the GPU: copies into mapped memory, flushes.
-    pub host_write: f64,
+    pub host_write: T,
     /// Recording the command buffer.
-    pub record: f64,
+    pub record: T,
     /// Submission to the fence's signal, waited for at once (`timed_frame` only).
-    pub submit_wait: f64,
+    pub submit_wait: T,
     /// GPU time from the start of the command buffer to the end of its transfers, and to the
     /// end of the pass.
-    pub gpu_transfer: Option<f64>,
-    pub gpu_total: Option<f64>,
+    pub gpu_transfer: Option<T>,
+    pub gpu_total: Option<T>,
+}
+
+impl<T: Copy> FrameSpans<T> {
+    /// `summary` of each span's series over `frames`; a GPU span only when every frame has it.
+    pub fn over<U>(frames: &[FrameSpans<T>], summary: impl Fn(&[T]) -> U) -> FrameSpans<U> {
+        let host =
+            |span: fn(&FrameSpans<T>) -> T| summary(&frames.iter().map(span).collect::<Vec<T>>());
+        let gpu = |span: fn(&FrameSpans<T>) -> Option<T>| {
+            let series = frames.iter().map(span).collect::<Option<Vec<T>>>();
+            series.map(|series| summary(&series))
+        };
+        FrameSpans {
+            prepare: host(|s| s.prepare),
+            cpu_skinning: host(|s| s.cpu_skinning),
+            host_write: host(|s| s.host_write),
+            record: host(|s| s.record),
+            submit_wait: host(|s| s.submit_wait),
+            gpu_transfer: gpu(|s| s.gpu_transfer),
+            gpu_total: gpu(|s| s.gpu_total),
+        }
+    }
+}
+
+/// One frame's spans, in seconds, and what it recorded.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FrameTimings {
+    pub spans: FrameSpans<f64>,
     /// Draw commands the frame recorded (every pass: mesh, ground, overlay, HUD) and compute
     /// dispatches (compute-skin's one).
     pub draw_calls: u32,
@@ -854,12 +883,12 @@ impl SkinnedRenderer {
         let mut timings = self.prepare_and_submit(slot, index, FramePurpose::Picture, prepare)?;
         let started = Instant::now();
         self.frames[slot].fence.wait()?;
-        timings.submit_wait += started.elapsed().as_secs_f64();
+        timings.spans.submit_wait += started.elapsed().as_secs_f64();
         self.frames[slot].pending = None;
         if let Some(pool) = &self.frames[slot].timestamps {
             let t = pool.read_nanoseconds()?;
-            timings.gpu_transfer = Some((t[1] - t[0]).max(0.0) * 1e-9);
-            timings.gpu_total = Some((t[2] - t[0]).max(0.0) * 1e-9);
+            timings.spans.gpu_transfer = Some((t[1] - t[0]).max(0.0) * 1e-9);
+            timings.spans.gpu_total = Some((t[2] - t[0]).max(0.0) * 1e-9);
         }
         Ok(timings)
     }
