@@ -278,4 +278,32 @@ mod tests {
             }
         );
     }
+
+    #[test]
+    fn a_cells_spans_summarise_each_span_and_keep_a_gpu_span_only_when_every_frame_has_it() {
+        let frame = |k: f64, gpu: Option<f64>| FrameSpans {
+            prepare: k,
+            cpu_skinning: 10.0 * k,
+            host_write: 100.0 * k,
+            record: -k,
+            submit_wait: 0.5,
+            gpu_transfer: gpu,
+            gpu_total: Some(k),
+        };
+        let frames = [
+            frame(3.0, Some(1.0)),
+            frame(1.0, None),
+            frame(2.0, Some(1.0)),
+        ];
+        let cell = FrameSpans::over(&frames, Stats::of);
+        // Three samples: the median is the middle one, p90 the 3rd (rank ceil(2.7)).
+        let stats = |median, p90| Stats { median, p90 };
+        assert_eq!(cell.prepare, stats(2.0, 3.0));
+        assert_eq!(cell.cpu_skinning, stats(20.0, 30.0));
+        assert_eq!(cell.host_write, stats(200.0, 300.0));
+        assert_eq!(cell.record, stats(-2.0, -1.0));
+        assert_eq!(cell.submit_wait, stats(0.5, 0.5));
+        assert_eq!(cell.gpu_transfer, None);
+        assert_eq!(cell.gpu_total, Some(stats(2.0, 3.0)));
+    }
 }
