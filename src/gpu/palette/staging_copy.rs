@@ -13,77 +13,59 @@ use std::sync::Arc;
 use ash::vk;
 use glam::Mat4;
 
-use super::device_palette::DevicePalette;
-use super::{FrameBinding, Palette, PaletteSource, PaletteSpec, UploadStrategy};
+use super::device_palette::{HostHalf, OnDevice, Region};
+use super::layout::PaletteLayout;
+use super::{PaletteSpec, UploadStrategy};
+use crate::gpu::buffer::Buffer;
 use crate::gpu::context::Context;
 use crate::gpu::error::GpuResult;
 use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
 
-pub struct StagingCopy {
-    device: DevicePalette,
-    /// Host-visible; the same slice layout as the device-local buffer, so one copy moves a frame.
+/// The host half: a staging ring with the device buffer's slice layout, so one copy moves a
+/// frame.
+pub(super) struct StagingCopy {
+    /// Host-visible; the same slice layout as the device-local buffer.
     staging: UniformRing,
 }
 
 impl StagingCopy {
-    pub fn new(ctx: &Arc<Context>, spec: PaletteSpec) -> GpuResult<StagingCopy> {
-        let device = DevicePalette::new(ctx, UploadStrategy::StagingCopy, spec)?;
-        let layout = device.layout;
-        // Aligned to the device buffer's stride, so that its slices sit where the device
-        // buffer's do and one copy moves a frame.
-        let staging = UniformRing::with_usage(
-            ctx,
-            "staging-copy staging ring",
-            layout.palette_bytes(),
-            layout.slots(),
-            vk::BufferUsageFlags::TRANSFER_SRC,
-            layout.stride(),
-        )?;
-        Ok(StagingCopy { device, staging })
+    pub(super) fn new(ctx: &Arc<Context>, spec: PaletteSpec) -> GpuResult<OnDevice<StagingCopy>> {
+        OnDevice::new(ctx, spec, |layout| {
+            // Aligned to the device buffer's stride, so that its slices sit where the device
+            // buffer's do and one copy moves a frame.
+            let staging = UniformRing::with_usage(
+                ctx,
+                "staging-copy staging ring",
+                layout.palette_bytes(),
+                layout.slots(),
+                vk::BufferUsageFlags::TRANSFER_SRC,
+                layout.stride(),
+            )?;
+            Ok(StagingCopy { staging })
+        })
     }
 }
 
-impl PaletteSource for StagingCopy {
-    fn palette(&self) -> Palette {
-        Palette::Matrices(UploadStrategy::StagingCopy)
+impl HostHalf for StagingCopy {
+    const STRATEGY: UploadStrategy = UploadStrategy::StagingCopy;
+    const TRANSFER_STAGE: vk::PipelineStageFlags2 = vk::PipelineStageFlags2::COPY;
+
+    fn write(&mut self, layout: &PaletteLayout, frame: u32, palettes: &[Mat4]) -> GpuResult<u32> {
+        let encoding = Self::STRATEGY.properties().encoding;
+        layout.write_ring(&mut self.staging, frame, encoding, palettes)
     }
 
-    fn set_layout(&self) -> vk::DescriptorSetLayout {
-        self.device.set_layout()
+    fn record(&self, rec: &Recorder<'_>, to: Region<'_>) -> GpuResult<()> {
+        // The staging ring's slices sit where the device buffer's do: the same offsets.
+        let region = vk::BufferCopy::default()
+            .src_offset(to.offset)
+            .dst_offset(to.offset)
+            .size(to.size);
+        rec.copy_buffer(self.staging.buffer(), to.buffer, &[region])
     }
 
-    fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
-        let layout = self.device.layout;
-        let encoding = self.palette().properties().encoding;
-        let instances = layout.write_ring(&mut self.staging, frame, encoding, palettes)?;
-        self.device.wrote(frame, instances);
-        Ok(())
-    }
-
-    fn record_transfers(&self, rec: &Recorder<'_>, frame: u32) -> GpuResult<()> {
-        let layout = self.device.layout;
-        let stage = vk::PipelineStageFlags2::COPY;
-        let offset = layout.offset(frame, 0);
-        self.device.transfer(rec, frame, stage, |instances| {
-            let region = vk::BufferCopy::default()
-                .src_offset(offset)
-                .dst_offset(offset)
-                .size(layout.frame_span(instances));
-            rec.copy_buffer(self.staging.buffer(), &self.device.buffer, &[region])
-        })
-    }
-
-    fn bind_instance(&self, at: FrameBinding<'_>, instance: u32) -> GpuResult<()> {
-        self.device.bind_instance(at, instance);
-        Ok(())
-    }
-
-    fn memory_properties(&self) -> vk::MemoryPropertyFlags {
+    fn memory_properties(&self, _device: &Buffer) -> vk::MemoryPropertyFlags {
         self.staging.buffer().memory_properties()
-    }
-
-    fn bytes_per_frame(&self, instances: u32) -> u64 {
-        self.device.layout.payload(instances)
     }
 }

@@ -10,81 +10,58 @@ use std::sync::Arc;
 use ash::vk;
 use glam::Mat4;
 
-use super::device_palette::DevicePalette;
-use super::{FrameBinding, Palette, PaletteSource, PaletteSpec, UploadStrategy};
+use super::device_palette::{HostHalf, OnDevice, Region};
+use super::layout::PaletteLayout;
+use super::{PaletteSpec, UploadStrategy};
+use crate::gpu::buffer::Buffer;
 use crate::gpu::context::Context;
 use crate::gpu::error::GpuResult;
 use crate::gpu::recorder::{Recorder, UPDATE_BUFFER_MAX_BYTES};
 
-pub struct UpdateBuffer {
-    device: DevicePalette,
+/// The host half: the packed bytes of each frame slot, recorded into the command buffer.
+pub(super) struct UpdateBuffer {
     /// Per frame slot, the packed bytes of its palettes, laid out as in the device buffer.
     packed: Vec<Vec<u8>>,
 }
 
 impl UpdateBuffer {
-    pub fn new(ctx: &Arc<Context>, spec: PaletteSpec) -> GpuResult<UpdateBuffer> {
-        let device = DevicePalette::new(ctx, UploadStrategy::UpdateBuffer, spec)?;
-        let span = device.layout.frame_span(spec.instances) as usize;
-        Ok(UpdateBuffer {
-            device,
-            packed: vec![vec![0; span]; spec.frames as usize],
+    pub(super) fn new(ctx: &Arc<Context>, spec: PaletteSpec) -> GpuResult<OnDevice<UpdateBuffer>> {
+        OnDevice::new(ctx, spec, |layout| {
+            let span = layout.frame_span(spec.instances) as usize;
+            Ok(UpdateBuffer {
+                packed: vec![vec![0; span]; spec.frames as usize],
+            })
         })
     }
 }
 
-impl PaletteSource for UpdateBuffer {
-    fn palette(&self) -> Palette {
-        Palette::Matrices(UploadStrategy::UpdateBuffer)
-    }
+impl HostHalf for UpdateBuffer {
+    const STRATEGY: UploadStrategy = UploadStrategy::UpdateBuffer;
+    // vkCmdUpdateBuffer is a transfer command (the clear stage in synchronization2's terms);
+    // ALL_TRANSFER names it whichever transfer stage a driver files it under.
+    const TRANSFER_STAGE: vk::PipelineStageFlags2 = vk::PipelineStageFlags2::ALL_TRANSFER;
 
-    fn set_layout(&self) -> vk::DescriptorSetLayout {
-        self.device.set_layout()
-    }
-
-    fn write(&mut self, frame: u32, palettes: &[Mat4]) -> GpuResult<()> {
-        let layout = self.device.layout;
+    fn write(&mut self, layout: &PaletteLayout, frame: u32, palettes: &[Mat4]) -> GpuResult<u32> {
         let instances = layout.count(palettes)?;
         let slot = layout.frame_slot(frame) as usize;
-        let encoding = self.palette().properties().encoding;
+        let encoding = Self::STRATEGY.properties().encoding;
         layout.scatter(encoding, palettes, &mut self.packed[slot]);
-        self.device.wrote(frame, instances);
+        Ok(instances)
+    }
+
+    fn record(&self, rec: &Recorder<'_>, to: Region<'_>) -> GpuResult<()> {
+        // Every piece is a multiple of 4 bytes: palettes are 64-byte matrices and the
+        // stride is a multiple of the (power-of-two) offset alignment.
+        let packed = &self.packed[to.slot][..to.size as usize];
+        for (k, piece) in packed.chunks(UPDATE_BUFFER_MAX_BYTES).enumerate() {
+            let offset = to.offset + (k * UPDATE_BUFFER_MAX_BYTES) as u64;
+            rec.update_buffer(to.buffer, offset, piece)?;
+        }
         Ok(())
     }
 
-    fn record_transfers(&self, rec: &Recorder<'_>, frame: u32) -> GpuResult<()> {
-        let layout = self.device.layout;
-        let slot = layout.frame_slot(frame) as usize;
-        // vkCmdUpdateBuffer is a transfer command (the clear stage in synchronization2's terms);
-        // ALL_TRANSFER names it whichever transfer stage a driver files it under.
-        let stage = vk::PipelineStageFlags2::ALL_TRANSFER;
-        let base = layout.offset(frame, 0);
-        self.device.transfer(rec, frame, stage, |instances| {
-            let span = layout.frame_span(instances) as usize;
-            // Every piece is a multiple of 4 bytes: palettes are 64-byte matrices and the
-            // stride is a multiple of the (power-of-two) offset alignment.
-            for (k, piece) in self.packed[slot][..span]
-                .chunks(UPDATE_BUFFER_MAX_BYTES)
-                .enumerate()
-            {
-                let offset = base + (k * UPDATE_BUFFER_MAX_BYTES) as u64;
-                rec.update_buffer(&self.device.buffer, offset, piece)?;
-            }
-            Ok(())
-        })
-    }
-
-    fn bind_instance(&self, at: FrameBinding<'_>, instance: u32) -> GpuResult<()> {
-        self.device.bind_instance(at, instance);
-        Ok(())
-    }
-
-    fn memory_properties(&self) -> vk::MemoryPropertyFlags {
+    fn memory_properties(&self, device: &Buffer) -> vk::MemoryPropertyFlags {
         // The host writes ordinary memory; the device buffer is what the shader reads.
-        self.device.buffer.memory_properties()
-    }
-
-    fn bytes_per_frame(&self, instances: u32) -> u64 {
-        self.device.layout.payload(instances)
+        device.memory_properties()
     }
 }
