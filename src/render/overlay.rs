@@ -176,40 +176,40 @@ impl SkeletonOverlay {
         let spec = vk::SpecializationInfo::default()
             .map_entries(&spec_entries)
             .data(&spec_data);
-        let desc = |name, topology, fragment| GraphicsPipelineDesc {
-            name,
-            layout,
-            vertex: VertexStage {
-                shader: &vert,
-                specialization: Some(&spec),
-                bindings: &bindings,
-                attributes: &attributes,
-            },
-            fragment,
-            topology,
-            cull_mode: vk::CullModeFlags::NONE,
-            depth_test,
-            // The overlay is the last thing drawn; it leaves the depth buffer to the scene.
-            depth_write: false,
-            color_format: formats.color,
-            depth_format: formats.depth,
-            rasterizer_discard: false,
+        // The lines and the joints differ only in their topology and fragment shader.
+        let pipeline = |name, topology, fragment| {
+            Pipeline::graphics(
+                ctx,
+                &GraphicsPipelineDesc {
+                    name,
+                    layout,
+                    vertex: VertexStage {
+                        shader: &vert,
+                        specialization: Some(&spec),
+                        bindings: &bindings,
+                        attributes: &attributes,
+                    },
+                    fragment,
+                    topology,
+                    cull_mode: vk::CullModeFlags::NONE,
+                    depth_test,
+                    // The overlay is the last thing drawn; it leaves the depth buffer to the scene.
+                    depth_write: false,
+                    color_format: formats.color,
+                    depth_format: formats.depth,
+                    rasterizer_discard: false,
+                },
+            )
         };
-        let lines = Pipeline::graphics(
-            ctx,
-            &desc(
-                "skeleton overlay lines",
-                vk::PrimitiveTopology::LINE_LIST,
-                &line_frag,
-            ),
+        let lines = pipeline(
+            "skeleton overlay lines",
+            vk::PrimitiveTopology::LINE_LIST,
+            &line_frag,
         )?;
-        let points = Pipeline::graphics(
-            ctx,
-            &desc(
-                "skeleton overlay joints",
-                vk::PrimitiveTopology::POINT_LIST,
-                &joint_frag,
-            ),
+        let points = pipeline(
+            "skeleton overlay joints",
+            vk::PrimitiveTopology::POINT_LIST,
+            &joint_frag,
         )?;
         let bytes = (capacity * std::mem::size_of::<OverlayVertex>()) as u64;
         let buffers = (0..slots)
