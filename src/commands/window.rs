@@ -115,11 +115,11 @@ pub fn view_window(
             summary.presented as f64 / summary.seconds.max(1e-9),
             summary.present_mode.name(),
             summary.swapchains_created,
-            summary.cpu * 1e3,
-            summary.acquire * 1e3,
-            summary.present * 1e3,
-            milliseconds(summary.gpu),
-            milliseconds(summary.copy),
+            summary.times.cpu.unwrap_or(0.0) * 1e3,
+            summary.times.acquire.unwrap_or(0.0) * 1e3,
+            summary.times.present.unwrap_or(0.0) * 1e3,
+            milliseconds(summary.times.gpu),
+            milliseconds(summary.times.copy),
         );
         match summary.validation {
             Some(counter) => finish_validation(&counter, gpu),

@@ -31,7 +31,7 @@ use crate::render::views::view_colors;
 use crate::render::{RenderError, RenderResult};
 
 use super::state::{Scene, Subject};
-use super::stats::{FrameTimes, RunStats};
+use super::stats::{FrameTimes, RunStats, Series};
 
 /// What must be rebuilt before the next frame; a later need includes the earlier ones.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -178,7 +178,7 @@ impl Gfx {
         &mut self,
         index: usize,
         hud: &HudLayout,
-        times: &mut FrameTimes,
+        times: &mut FrameTimes<Series>,
     ) -> RenderResult<Option<FrameInFlight>> {
         let slot = index % FRAMES_IN_FLIGHT;
         self.renderer.wait_slot(slot)?;

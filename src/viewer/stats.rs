@@ -96,15 +96,34 @@ impl Series {
     }
 }
 
-/// The closing summary's five series.
-#[derive(Debug, Default)]
-pub struct FrameTimes {
-    pub acquire: Series,
-    pub present: Series,
-    pub cpu: Series,
-    pub gpu: Series,
-    /// GPU seconds of each frame's copy into its swapchain image (timestamps).
-    pub copy: Series,
+/// The closing summary's five spans of a frame: a series of each while the window runs
+/// (`FrameTimes<Series>`), their medians at the end (`FrameTimes<Option<f64>>`, `None` for a
+/// span no frame timed).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FrameTimes<T> {
+    /// CPU seconds spent in vkAcquireNextImageKHR and in vkQueuePresentKHR.
+    pub acquire: T,
+    pub present: T,
+    /// CPU frame time (from the wait for the frame slot to the present) and GPU frame time
+    /// (timestamps).
+    pub cpu: T,
+    pub gpu: T,
+    /// GPU seconds of each frame's copy (or blit) into its swapchain image (timestamps), part
+    /// of `gpu`.
+    pub copy: T,
+}
+
+impl<T> FrameTimes<T> {
+    /// `f` of each span.
+    pub fn map<U>(&self, f: impl Fn(&T) -> U) -> FrameTimes<U> {
+        FrameTimes {
+            acquire: f(&self.acquire),
+            present: f(&self.present),
+            cpu: f(&self.cpu),
+            gpu: f(&self.gpu),
+            copy: f(&self.copy),
+        }
+    }
 }
 
 /// What a run has done so far: the frames presented, the swapchains made, the HUD's last
@@ -116,7 +135,7 @@ pub struct RunStats {
     /// The device's validation messages (`--validate`), counted up to the end of the run,
     /// destruction included.
     pub validation: Option<Arc<ValidationCounter>>,
-    pub times: FrameTimes,
+    pub times: FrameTimes<Series>,
     recent: FrameStats,
     started: Instant,
     last_frame: Instant,
@@ -173,7 +192,7 @@ impl RunStats {
 
 #[cfg(test)]
 mod tests {
-    use super::{FrameStats, SUMMARY_FRAMES, Series};
+    use super::{FrameStats, FrameTimes, SUMMARY_FRAMES, Series};
     use std::time::{Duration, Instant};
 
     #[test]
@@ -209,5 +228,23 @@ mod tests {
         // A sample 2 s later leaves only itself and those within the last second.
         stats.push(start + Duration::from_secs(3), 1.0, Some(2e-3));
         assert_eq!(stats.summary().gpu, Some(2e-3));
+    }
+
+    #[test]
+    fn the_summary_is_each_series_median_and_none_for_a_span_no_frame_timed() {
+        let mut times = FrameTimes::<Series>::default();
+        for (k, seconds) in [3.0, 1.0, 2.0].into_iter().enumerate() {
+            times.acquire.push(seconds);
+            times.present.push(10.0 * seconds);
+            times.cpu.push(k as f64);
+        }
+        times.copy.push(0.5);
+        let medians = times.map(Series::median);
+        // Sorted 1, 2, 3: the middle is 2; the CPU's 0, 1, 2: 1.
+        assert_eq!(medians.acquire, Some(2.0));
+        assert_eq!(medians.present, Some(20.0));
+        assert_eq!(medians.cpu, Some(1.0));
+        assert_eq!(medians.gpu, None);
+        assert_eq!(medians.copy, Some(0.5));
     }
 }

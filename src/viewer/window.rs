@@ -25,7 +25,7 @@ use super::hud::Hud;
 use super::input::Mouse;
 use super::screenshots::{Screenshots, Shot};
 use super::state::{Look, Scene, Subject};
-use super::stats::RunStats;
+use super::stats::{FrameTimes, RunStats, Series};
 
 /// What `view` asks of the window loop.
 #[derive(Clone, Debug)]
@@ -57,14 +57,8 @@ pub struct ViewerSummary {
     pub presented: usize,
     pub seconds: f64,
     pub present_mode: PresentMode,
-    /// Median CPU seconds per frame spent in vkAcquireNextImageKHR and in vkQueuePresentKHR.
-    pub acquire: f64,
-    pub present: f64,
-    /// Median CPU frame time and GPU frame time over the whole run.
-    pub cpu: f64,
-    pub gpu: Option<f64>,
-    /// Median GPU seconds of the copy (or blit) into the swapchain image, part of `gpu`.
-    pub copy: Option<f64>,
+    /// The medians of the run's frame times (`None` for a span no frame timed).
+    pub times: FrameTimes<Option<f64>>,
     pub swapchains_created: usize,
     pub validation: Option<Arc<ValidationCounter>>,
 }
@@ -139,16 +133,11 @@ impl App {
         // The GPU objects go before the window (`Gfx`'s fields), and before the validation
         // count is read, so that their destruction is counted too.
         self.gfx = None;
-        let times = &self.run.times;
         ViewerSummary {
             presented: self.run.presented,
             seconds: self.run.seconds(),
             present_mode,
-            acquire: times.acquire.median().unwrap_or(0.0),
-            present: times.present.median().unwrap_or(0.0),
-            cpu: times.cpu.median().unwrap_or(0.0),
-            gpu: times.gpu.median(),
-            copy: times.copy.median(),
+            times: self.run.times.map(Series::median),
             swapchains_created: self.run.swapchains_created,
             validation: self.run.validation.clone(),
         }
