@@ -428,8 +428,21 @@ impl<'a> Recorder<'a> {
             .src_offsets(corners)
             .dst_subresource(COLOR_LAYER)
             .dst_offsets(corners);
+        self.blit(src, dst, &[region], vk::Filter::NEAREST);
+    }
+
+    /// Blits `regions` of `src` (in TRANSFER_SRC_OPTIMAL) into `dst` (in TRANSFER_DST_OPTIMAL)
+    /// with `filter`; `src` and `dst` may be two levels of one image. The caller sizes the
+    /// regions to the images and checked the format's blit features for `filter`.
+    pub(crate) fn blit(
+        &self,
+        src: vk::Image,
+        dst: vk::Image,
+        regions: &[vk::ImageBlit],
+        filter: vk::Filter,
+    ) {
         // SAFETY: recording outside a rendering pass; both images are live, in the layouts
-        // named, and at least `extent` large.
+        // named, and hold the regions (the caller's contract above).
         unsafe {
             self.device().cmd_blit_image(
                 self.cmd,
@@ -437,8 +450,29 @@ impl<'a> Recorder<'a> {
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
                 dst,
                 vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                regions,
+                filter,
+            )
+        };
+    }
+
+    /// Copies `src` into `region` of `dst` (in TRANSFER_DST_OPTIMAL); the caller checked that
+    /// `src` holds the region's texels.
+    pub(crate) fn copy_buffer_to_image(
+        &self,
+        src: &Buffer,
+        dst: vk::Image,
+        region: vk::BufferImageCopy,
+    ) {
+        // SAFETY: recording outside a rendering pass; the buffer and the image are live, the
+        // image in the layout named, the buffer large enough (the caller's contract above).
+        unsafe {
+            self.device().cmd_copy_buffer_to_image(
+                self.cmd,
+                src.raw(),
+                dst,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
                 &[region],
-                vk::Filter::NEAREST,
             )
         };
     }

@@ -16,6 +16,7 @@ use super::context::Context;
 use super::error::{GpuError, GpuResult, VkCall};
 use super::image::{Image, Scope, subresource_range, transition};
 use super::owned::Owned;
+use super::recorder::Recorder;
 
 /// The texture's format: glTF base-colour images are sRGB-encoded, so sampling decodes them to
 /// linear light, where the shader multiplies them with the linear `baseColorFactor`.
@@ -95,8 +96,8 @@ impl Texture {
             vk::ImageAspectFlags::COLOR,
             levels,
         )?;
-        pool.run_once(&format!("upload {name}"), |device, cmd| {
-            record_upload(device, cmd, &staging, &image, levels);
+        pool.run_once_with(&format!("upload {name}"), |rec| {
+            record_upload(rec, &staging, &image, levels);
             Ok(())
         })?;
         let sampler = sampler(ctx, &format!("{name} sampler"), levels, sampling)?;
@@ -167,13 +168,7 @@ fn level_corner(extent: vk::Extent2D, level: u32) -> vk::Offset3D {
 }
 
 /// Records the copy into level 0, the blit chain and the final transitions.
-fn record_upload(
-    device: &ash::Device,
-    cmd: vk::CommandBuffer,
-    staging: &Buffer,
-    image: &Image,
-    levels: u32,
-) {
+fn record_upload(rec: &Recorder<'_>, staging: &Buffer, image: &Image, levels: u32) {
     let raw = image.raw();
     let extent = image.extent();
     let layout_only = Scope(vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE);
@@ -181,18 +176,11 @@ fn record_upload(
         vk::PipelineStageFlags2::FRAGMENT_SHADER,
         vk::AccessFlags2::SHADER_SAMPLED_READ,
     );
-    let barrier = |b: &[vk::ImageMemoryBarrier2<'_>]| {
-        // SAFETY: cmd is recording; the barriers name this live image's levels.
-        unsafe {
-            device
-                .cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().image_memory_barriers(b))
-        };
-    };
     // The staging buffer's host write needs no barrier: the submission makes host writes made
     // before it visible to the device (vkQueueSubmit's implicit host-write ordering).
     // Every level to TRANSFER_DST before the copy and the blits write it. Nothing ran on the
     // new image before, so the source scope is empty; UNDEFINED discards nothing of value.
-    barrier(&[levels_barrier(
+    rec.image_barriers(&[levels_barrier(
         raw,
         (0, levels),
         (layout_only, Scope::TRANSFER_WRITE),
@@ -208,21 +196,13 @@ fn record_upload(
             height: extent.height,
             depth: 1,
         });
-    // SAFETY: cmd is recording; the staging buffer holds width * height RGBA8 texels (checked
-    // by `upload`) and level 0 is in TRANSFER_DST_OPTIMAL.
-    unsafe {
-        device.cmd_copy_buffer_to_image(
-            cmd,
-            staging.raw(),
-            raw,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            &[region],
-        )
-    };
+    // The staging buffer holds width * height RGBA8 texels (checked by `upload`); level 0 is
+    // in TRANSFER_DST_OPTIMAL.
+    rec.copy_buffer_to_image(staging, raw, region);
     for level in 1..levels {
         // Read after write: the blit reads level - 1, which the copy (level 0) or the previous
         // blit wrote; the level moves to TRANSFER_SRC for it.
-        barrier(&[levels_barrier(
+        rec.image_barriers(&[levels_barrier(
             raw,
             (level - 1, 1),
             (Scope::TRANSFER_WRITE, Scope::TRANSFER_READ),
@@ -236,20 +216,10 @@ fn record_upload(
             .src_offsets([vk::Offset3D::default(), level_corner(extent, level - 1)])
             .dst_subresource(level_layers(level))
             .dst_offsets([vk::Offset3D::default(), level_corner(extent, level)]);
-        // SAFETY: cmd is recording; level - 1 is in TRANSFER_SRC_OPTIMAL and level in
-        // TRANSFER_DST_OPTIMAL, both within the image; the format supports linear blits
-        // (`mip_blits_supported`, or there is no level 1).
-        unsafe {
-            device.cmd_blit_image(
-                cmd,
-                raw,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                raw,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &[blit],
-                vk::Filter::LINEAR,
-            )
-        };
+        // Level - 1 is in TRANSFER_SRC_OPTIMAL and level in TRANSFER_DST_OPTIMAL, both within
+        // the image; the format supports linear blits (`mip_blits_supported`, or there is no
+        // level 1).
+        rec.blit(raw, raw, &[blit], vk::Filter::LINEAR);
     }
     // Read after write, for the fragment shader: the last level was written by the copy or the
     // last blit (still TRANSFER_DST), the others were last read by a blit (TRANSFER_SRC; their
@@ -282,7 +252,7 @@ fn record_upload(
             ),
         ));
     }
-    barrier(&to_shader);
+    rec.image_barriers(&to_shader);
 }
 
 /// The sampler `sampling` describes, over the whole chain of `levels`, or over level 0 alone

@@ -34,7 +34,7 @@ pub fn upload_static(
         usage | vk::BufferUsageFlags::TRANSFER_DST,
         MemoryLocation::GpuOnly,
     )?;
-    pool.run_once(&format!("upload {name}"), |device, cmd| {
+    pool.run_once_with(&format!("upload {name}"), |rec| {
         let region = vk::BufferCopy::default().size(size);
         // The copy's writes must be visible to whoever reads the buffer next (vertex input,
         // index fetch or a shader); host writes to staging are made visible by the submit itself.
@@ -43,14 +43,8 @@ pub fn upload_static(
             vk::AccessFlags2::TRANSFER_WRITE,
         );
         let barrier = [buffer.barrier(0, vk::WHOLE_SIZE, (copied, Scope(dst_stage, dst_access)))];
-        // SAFETY: cmd is recording; both buffers are live and large enough for the region.
-        unsafe {
-            device.cmd_copy_buffer(cmd, staging.raw(), buffer.raw(), &[region]);
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().buffer_memory_barriers(&barrier),
-            );
-        }
+        rec.copy_buffer(&staging, &buffer, &[region])?;
+        rec.buffer_barriers(&barrier);
         Ok(())
     })?;
     Ok(buffer)
