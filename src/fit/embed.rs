@@ -18,7 +18,7 @@ use crate::fit::orient::Up;
 use crate::fit::pieces::check_standing;
 use crate::fit::reduce::ReducedSkeleton;
 use crate::fit::refine::{Energy, Mirror, MirroredJoints, RefinedBone, refine_within};
-use crate::fit::report::{Bridges, FitReport, FitState, check_fit};
+use crate::fit::report::{Bridges, FitReport, FitState, beyond_leaves, check_fit};
 use crate::fit::search::{Embedding, Search, SearchFailure, SearchMirror, SearchOptions};
 use crate::fit::skeleton::{FitSkeleton, SkeletonProblem};
 use crate::fit::split::points_along;
@@ -369,6 +369,19 @@ fn second_embedding(
         let report = judge(&skeleton, &first);
         (skeleton, first, Ok(()), report)
     };
+    let mut pass = pass;
+    if let Some(held) = hold_girdles(context, &skeleton, &mut pass, &report, &mut judge) {
+        report = held;
+    }
+    if let Some((stretched, stretches)) =
+        reach_extremities(context, &skeleton, &mut pass, &report, &mut judge)
+    {
+        report = stretched;
+        report.arms_stretched = stretches
+            .iter()
+            .map(|s| (skeleton.names[s.pivot].clone(), s.factor))
+            .collect();
+    }
     timings.checks = checks;
     let detail = match (&second, rescales) {
         (Err(e), _) => format!("the embedding at them was not kept ({e}); kept the first"),
@@ -387,6 +400,86 @@ fn second_embedding(
         Vec::new()
     };
     (skeleton, pass, report)
+}
+
+/// Applies `change` to the embedding `pass` judged `before`, and keeps it when no check that
+/// passed fails for it: its report then, `None` (and `pass` as it was) otherwise.
+fn keep_if_no_worse(
+    skeleton: &FitSkeleton,
+    pass: &mut Pass,
+    before: &FitReport,
+    judge: &mut impl FnMut(&FitSkeleton, &Pass) -> FitReport,
+    change: impl FnOnce(&mut [DVec3]),
+) -> Option<FitReport> {
+    let kept = pass.unit.clone();
+    change(&mut pass.unit);
+    let after = judge(skeleton, pass);
+    let worse = before
+        .checks
+        .iter()
+        .zip(&after.checks)
+        .any(|(b, a)| b.passed && !a.passed);
+    if worse {
+        pass.unit = kept;
+        return None;
+    }
+    Some(after)
+}
+
+/// The embedding `pass`, judged `report`, with each shoulder sunk below the joint its girdle
+/// leaves (where the rest skeleton holds it above) turned back to its girdle's rest directions
+/// ([`anatomy::hold_girdles`]); the new report when it changed and no check that passed fails.
+/// Pinned girdles stay.
+fn hold_girdles(
+    context: &PassContext,
+    skeleton: &FitSkeleton,
+    pass: &mut Pass,
+    report: &FitReport,
+    judge: &mut impl FnMut(&FitSkeleton, &Pass) -> FitReport,
+) -> Option<FitReport> {
+    let girdles: Vec<Vec<usize>> = anatomy::shoulder_girdles(skeleton)
+        .into_iter()
+        .filter(|chain| chain.iter().all(|&j| context.pins[j].is_none()))
+        .filter(|chain| {
+            let (first, last) = (chain[0], chain[chain.len() - 1]);
+            skeleton.parents[first].is_some_and(|start| {
+                pass.unit[last].y < pass.unit[start].y
+                    && skeleton.rest[last].y > skeleton.rest[start].y
+            })
+        })
+        .collect();
+    if girdles.is_empty() {
+        return None;
+    }
+    keep_if_no_worse(skeleton, pass, report, judge, |unit| {
+        anatomy::hold_girdles(skeleton, unit, &girdles)
+    })
+}
+
+/// The embedding `pass`, judged `report`, with the arms whose leaves stopped short of their
+/// extremities stretched to them ([`anatomy::arm_stretches`]); the new report and the
+/// stretches when any arm stretched and no check that passed fails (a stretch that takes a
+/// joint out of the mesh is not kept). Pinned arms stay.
+fn reach_extremities(
+    context: &PassContext,
+    skeleton: &FitSkeleton,
+    pass: &mut Pass,
+    report: &FitReport,
+    judge: &mut impl FnMut(&FitSkeleton, &Pass) -> FitReport,
+) -> Option<(FitReport, Vec<anatomy::ArmStretch>)> {
+    let mut stretches = anatomy::arm_stretches(skeleton, &pass.unit, context.height, |leaves| {
+        context.shortfalls(skeleton, pass, leaves)
+    });
+    stretches.retain(|s| {
+        context.pins[s.pivot].is_none() && s.joints.iter().all(|&j| context.pins[j].is_none())
+    });
+    if stretches.is_empty() {
+        return None;
+    }
+    keep_if_no_worse(skeleton, pass, report, judge, |unit| {
+        anatomy::stretch(unit, &stretches)
+    })
+    .map(|after| (after, stretches))
 }
 
 /// The medial spheres and their graph, in mesh coordinates.
@@ -442,9 +535,9 @@ struct PassContext<'a> {
 }
 
 impl PassContext<'_> {
-    /// The fit report's checks on one embedding.
-    fn judge(&self, skeleton: &FitSkeleton, pass: &Pass) -> FitReport {
-        let state = FitState {
+    /// One embedding as the fit report's checks see it.
+    fn state<'a>(&'a self, skeleton: &'a FitSkeleton, pass: &'a Pass) -> FitState<'a> {
+        FitState {
             skeleton,
             joints: &pass.unit,
             field: &self.geometry.surface,
@@ -454,7 +547,17 @@ impl PassContext<'_> {
             bottom: self.bottom,
             pins: self.pins,
             search_stopped: pass.search_stopped.clone(),
-        };
+        }
+    }
+
+    /// Per leaf in `leaves`, how far the mesh goes on beyond it past its radius (unit frame).
+    fn shortfalls(&self, skeleton: &FitSkeleton, pass: &Pass, leaves: &[usize]) -> Vec<f64> {
+        beyond_leaves(&self.state(skeleton, pass), leaves)
+    }
+
+    /// The fit report's checks on one embedding.
+    fn judge(&self, skeleton: &FitSkeleton, pass: &Pass) -> FitReport {
+        let state = self.state(skeleton, pass);
         let plane_x_mesh = self
             .mesh
             .normalisation
@@ -536,6 +639,9 @@ fn embed_pass(
         plane.symmetric.then_some(plane),
         height,
     );
+    if plane.symmetric && plane.p90 <= STRICT_P90 {
+        mirror_pairs_exactly(skeleton, &mut unit, pins, plane);
+    }
     place_short_branches(skeleton, &mut unit);
     for (j, pin) in pins.iter().enumerate() {
         if let Some(p) = pin {
@@ -787,6 +893,30 @@ fn refine_embedding(
     (report.start, report.end)
 }
 
+/// On a mesh symmetric within [`STRICT_P90`], each searched pair of mirror joints is put at the
+/// mean of its two places, one the other's mirror image: the soft pair term of the refinement
+/// leaves a pair the search embedded on different sides of a wide part (a hip in a big belly)
+/// apart by what the distance term holds them to. A pinned joint stays at its pin and its
+/// partner is its mirror image; two pinned partners stay as they are.
+fn mirror_pairs_exactly(
+    skeleton: &FitSkeleton,
+    unit: &mut [DVec3],
+    pins: &[Option<DVec3>],
+    plane: &MirrorPlane,
+) {
+    let pairs = (0..skeleton.len())
+        .filter_map(|j| skeleton.mirror[j].map(|m| (j, m)))
+        .filter(|&(j, m)| m > j && !skeleton.placed_after[j] && !skeleton.placed_after[m])
+        .collect();
+    let mirror = Mirror {
+        plane: plane.x,
+        central: Vec::new(),
+        pairs,
+        fixed: pins.iter().map(Option::is_some).collect(),
+    };
+    mirror.apply(unit);
+}
+
 /// The embedding's size relative to the rest skeleton: total fitted bone length over total
 /// rest bone length, over the searched bones.
 fn embedded_scale(skeleton: &FitSkeleton, unit: &[DVec3]) -> f64 {
@@ -931,5 +1061,49 @@ mod tests {
         assert!((long[2].0 - DVec3::new(0.0, -0.15, 0.0)).length() < 1e-12);
         assert!(long[2].1.abs() < 1e-12);
         assert_eq!(extended(0.08), path);
+    }
+
+    /// On a symmetric mesh the pair of hips the search left apart meet at the mean of their
+    /// places mirrored, by hand: (0.30, 0.40, 0.02) and (-0.26, 0.44, 0.06) mirrored in
+    /// x = 0.01 give (0.29, 0.42, 0.04) and (-0.27, 0.42, 0.04); a pin holds its joint and
+    /// mirrors its partner.
+    #[test]
+    fn mirror_pairs_meet_at_their_mean_mirrored() {
+        let skeleton =
+            FitSkeleton::from_input(&crate::fit::skeleton::tests::stick_figure(), None, 0.9)
+                .unwrap();
+        let index = |n: &str| skeleton.names.iter().position(|m| m == n).unwrap();
+        let (l, r) = (index("lhip"), index("rhip"));
+        assert_eq!(skeleton.mirror[l], Some(r));
+        let plane = MirrorPlane {
+            x: 0.01,
+            median: 0.0,
+            p90: 0.0,
+            symmetric: true,
+        };
+        let mut unit = skeleton.rest.clone();
+        unit[l] = DVec3::new(0.30, 0.40, 0.02);
+        unit[r] = DVec3::new(-0.26, 0.44, 0.06);
+        let mut pins = vec![None; skeleton.len()];
+        mirror_pairs_exactly(&skeleton, &mut unit, &pins, &plane);
+        assert!(
+            unit[l].distance(DVec3::new(0.29, 0.42, 0.04)) < 1e-12,
+            "{}",
+            unit[l]
+        );
+        assert!(
+            unit[r].distance(DVec3::new(-0.27, 0.42, 0.04)) < 1e-12,
+            "{}",
+            unit[r]
+        );
+        pins[r] = Some(DVec3::new(-0.26, 0.44, 0.06));
+        unit[r] = DVec3::new(-0.26, 0.44, 0.06);
+        mirror_pairs_exactly(&skeleton, &mut unit, &pins, &plane);
+        assert!(unit[r].distance(DVec3::new(-0.26, 0.44, 0.06)) < 1e-12);
+        assert!(
+            unit[l].distance(DVec3::new(0.28, 0.44, 0.06)) < 1e-12,
+            "{}",
+            unit[l]
+        );
     }
 }
