@@ -303,22 +303,25 @@ fn the_walk_drives_the_knight_of_another_skeleton() {
         feet
     });
     assert!(feet.iter().all(|f| !f.is_empty()));
-    let mut animator = character.animator();
+    // The lowest vertex of foot f skinned on the CPU at AMC frame `number`, above the floor
+    // in leg lengths.
     let mut palette = vec![glam::DMat4::IDENTITY; rig.len()];
+    let mut foot_bottom = |character: &Character, number: u64, f: usize| {
+        let mut animator = character.animator();
+        animator.pose_amc_frame(number).unwrap();
+        animator.current_palette_f64(&mut palette);
+        let skinned = character.skin_cpu(&palette);
+        let low = feet[f]
+            .iter()
+            .map(|&k| skinned[k].y)
+            .fold(f64::INFINITY, f64::min);
+        (low - floor) / leg
+    };
     let (mut lowest_above, mut highest_above): (f64, f64) = (f64::INFINITY, f64::NEG_INFINITY);
     for (f, runs) in contacts.iter().enumerate() {
         for run in runs {
             for i in run.clone().step_by(4) {
-                let number = character.motion.frame_numbers()[i];
-                let pose = animator.pose_amc_frame(number).unwrap();
-                let _ = pose;
-                animator.current_palette_f64(&mut palette);
-                let skinned = character.skin_cpu(&palette);
-                let near = feet[f]
-                    .iter()
-                    .map(|&k| skinned[k].y)
-                    .fold(f64::INFINITY, f64::min);
-                let above = (near - floor) / leg;
+                let above = foot_bottom(&character, character.motion.frame_numbers()[i], f);
                 lowest_above = lowest_above.min(above);
                 highest_above = highest_above.max(above);
             }
@@ -332,6 +335,36 @@ fn the_walk_drives_the_knight_of_another_skeleton() {
     assert!(
         lowest_above >= -0.02 && highest_above <= 0.02,
         "{lowest_above} .. {highest_above}"
+    );
+    // A swinging foot (weight 0) is left to the retarget: the foot rides rigidly with the
+    // shin, which tilts ahead of it at toe-off, so it dips below the floor with the feet free
+    // too; the body's drop may add at most 2 % of the leg to that.
+    let swinging: Vec<(u64, usize)> = character
+        .motion
+        .frame_numbers()
+        .iter()
+        .step_by(2)
+        .flat_map(|&n| (0..2).map(move |f| (n, f)))
+        .filter(|&(n, f)| rig.planting_weight(f, n as f64) == 0.0)
+        .collect();
+    let mut swing_lowest = |character: &Character| {
+        swinging
+            .iter()
+            .map(|&(number, f)| foot_bottom(character, number, f))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let planted_swing = swing_lowest(&character);
+    character.set_feet(Feet::Free);
+    let free_swing = swing_lowest(&character);
+    character.set_feet(Feet::Plant);
+    eprintln!(
+        "knight mesh: a swinging foot's lowest vertex comes down to {:.2} % of the leg from the floor (feet free: {:.2} %)",
+        100.0 * planted_swing,
+        100.0 * free_swing
+    );
+    assert!(
+        planted_swing >= free_swing - 0.02,
+        "{planted_swing} against {free_swing}"
     );
 
     // The reference frames, under validation.

@@ -148,6 +148,7 @@ fn a_walk_drives_seventeen_joints_within_5_degrees_with_planted_feet() {
         120.0,
     );
     let report = rig.cross_foot_report(&motion, &root).unwrap();
+    let leg_length = target.leg_length();
     let (free_rig, _) = seventeen(
         &Clip {
             skeleton: skeleton.clone(),
@@ -168,6 +169,33 @@ fn a_walk_drives_seventeen_joints_within_5_degrees_with_planted_feet() {
     assert!(report.contacts >= 4, "{report:?}");
     assert!(report.height_fraction() <= 0.02, "{report:?}");
     assert!(report.sliding_fraction() <= 0.05, "{report:?}");
+
+    // No pop: the planted ankles' largest step from one frame to the next is about the free
+    // ankles' (a swinging foot's), not a jump where a contact or its blend begins or ends.
+    let ankles_of = |rig: &Rig| {
+        marionette::rig::contact::foot_paths(rig, &motion, &root, rig.ankles().unwrap())
+    };
+    let largest_step = |paths: &[Vec<DVec3>; 2]| {
+        paths
+            .iter()
+            .flat_map(|p| p.windows(2).map(|w| (w[1] - w[0]).length()))
+            .fold(0.0, f64::max)
+    };
+    let (planted_step, free_step) = (
+        largest_step(&ankles_of(&rig)),
+        largest_step(&ankles_of(&free_rig)),
+    );
+    eprintln!(
+        "largest ankle step between frames: planted {:.4}, free {:.4} ({:.2} % and {:.2} % of the leg)",
+        planted_step,
+        free_step,
+        100.0 * planted_step / leg_length,
+        100.0 * free_step / leg_length
+    );
+    assert!(
+        planted_step <= 1.25 * free_step,
+        "{planted_step} against {free_step}"
+    );
 }
 
 /// Walks and a run of other subjects: the contacts found on the capture's own ankles
