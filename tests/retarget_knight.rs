@@ -220,6 +220,7 @@ fn the_walk_drives_the_knight_of_another_skeleton() {
     let mut local = character.motion.new_local_pose();
     let (mut source, mut pose) = (plain.new_pose(), rig.new_pose());
     let (mut worst, mut worst_planted): (f64, f64) = (0.0, 0.0);
+    let mut planted_angles = Vec::new();
     for i in 0..character.motion.len() {
         character.motion.frame(i, &mut local);
         plain.pose(&local, &plain_root, &mut source);
@@ -230,13 +231,26 @@ fn the_walk_drives_the_knight_of_another_skeleton() {
                 let want = source.ends[*to] - source.ends[*from];
                 let angle = angle_between(want, pose.ends[j] - pose.starts[j]).to_degrees();
                 match leg_of(j) {
-                    Some(f) if weights[f] > 0.0 => worst_planted = worst_planted.max(angle),
+                    Some(f) if weights[f] > 0.0 => {
+                        worst_planted = worst_planted.max(angle);
+                        planted_angles.push(angle);
+                    }
                     _ => worst = worst.max(angle),
                 }
             }
         }
     }
     assert!(worst < 5.0, "{worst}°");
+    planted_angles.sort_by(f64::total_cmp);
+    let planted_at =
+        |q: f64| planted_angles[((planted_angles.len() - 1) as f64 * q).round() as usize];
+    eprintln!(
+        "knight: a planted thigh or shin against its chord: median {:.2}°, 90 % within {:.2}°, {:.1} % of them within 5°",
+        planted_at(0.5),
+        planted_at(0.9),
+        100.0 * planted_angles.iter().filter(|&&a| a <= 5.0).count() as f64
+            / planted_angles.len() as f64
+    );
 
     // The feet (docs/math.md §11.5): the capture's own ankles against their own contacts, and
     // the knight's, free and planted, against the capture's contacts and the drawn floor.
