@@ -137,7 +137,7 @@ const WITHIN_BOUNDS: [&str; 8] = [
     "eyes-teeth",
     "open-neck",
 ];
-const WITHIN_ISSUE_BOUNDS: [&str; 1] = ["gorilla"];
+const WITHIN_ISSUE_BOUNDS: [&str; 2] = ["gorilla", "big-belly"];
 
 #[test]
 fn the_demo_variants_fit_their_true_rest_skeletons() {

@@ -62,7 +62,7 @@ fn symmetry_figures(fit: &Fit, truth: &[FittedJoint], height: f64) -> (f64, f64)
 /// The variants within issue 22's bounds (mean 1.5 %, max 4 % of the height from the true
 /// skeleton) today; they must also lie symmetric (spine 2 %, pairs 3 %) and pass their
 /// verdict. The others are fitted and their figures printed (docs/rigging.md, "Figures").
-const WITHIN_BOUNDS: [&str; 8] = [
+const WITHIN_BOUNDS: [&str; 12] = [
     "demo",
     "t-pose",
     "a-pose",
@@ -70,7 +70,11 @@ const WITHIN_BOUNDS: [&str; 8] = [
     "big-head",
     "big-ears",
     "round-ears",
+    "gorilla",
     "short-legs",
+    "big-belly",
+    "eyes-teeth",
+    "open-neck",
 ];
 
 #[test]

@@ -173,6 +173,12 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         &fit.report.arms_stretched,
         |joint, factor| format!("about `{joint}` x{factor:.2}"),
     );
+    if let Some(lift) = fit.report.spine_lifted {
+        eprintln!(
+            "rig: the trunk lifted by {:.1} % of the height to the top of the head its leaf stopped short of",
+            100.0 * lift
+        );
+    }
     if globals.verbose > 0 {
         print_figures(fit);
     }

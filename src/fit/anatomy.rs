@@ -398,6 +398,9 @@ pub struct ArmTurn {
 
 /// One arm of the skeleton: where it turns or stretches, what moves, and its farthest leaf.
 struct Arm {
+    /// The arm's first joint, a child of the fat joint it leaves: the girdle and the arm below
+    /// are its subtree.
+    start: usize,
     /// The shoulder: the end of the short bones the arm starts with (CMU's clavicle), or the
     /// joint the arm leaves.
     pivot: usize,
@@ -439,6 +442,7 @@ fn arms(skeleton: &FitSkeleton) -> Vec<Arm> {
             };
             let joints = below.into_iter().filter(|&j| j != pivot).collect();
             out.push(Arm {
+                start: first,
                 pivot,
                 joints,
                 leaf,
@@ -457,6 +461,7 @@ pub fn arm_turns(skeleton: &FitSkeleton, unit: &[DVec3]) -> Vec<ArmTurn> {
         pivot,
         joints,
         leaf,
+        ..
     } in arms(skeleton)
     {
         let (Some(&p), Some(&l)) = (unit.get(pivot), unit.get(leaf)) else {
@@ -540,6 +545,82 @@ pub fn stretch(unit: &mut [DVec3], stretches: &[ArmStretch]) {
         for &j in &s.joints {
             unit[j] = pivot + s.factor * (unit[j] - pivot);
         }
+    }
+}
+
+/// The embedded trunk lifted along the height: the root, the spine, the neck and the head move
+/// up together; the legs and the arms stay where they were embedded, and the bones that join
+/// them to the trunk (CMU's hip joints and clavicles) take up the difference.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpineLift {
+    /// The lift, unit frame.
+    pub lift: f64,
+    /// The joints that move.
+    pub joints: Vec<usize>,
+}
+
+/// The head's leaf stopping short of the top of the head by more than this fraction of the
+/// height (past its local radius) is the trunk sunk as a whole: the search gave the root and
+/// the thorax the largest spheres, which a big belly or arms hanging at the sides hold lower
+/// than a human's pelvis and chest. The demo family's T-posed heads leave 0.1 to 0.8 % (a
+/// short neck or a big head the most), arms-down and big-belly 1.8 %, sveta 1.1 %.
+pub const SPINE_SHORTFALL: f64 = 0.01;
+
+/// The lift of the trunk that takes the head's leaf to the extremity it stopped short of
+/// (`shortfall(leaves)` as for [`arm_stretches`]) when it stopped short by more than
+/// [`SPINE_SHORTFALL`] of the height: by the shortfall, straight up, and at most as far as
+/// puts the root above the legs' lowest joint where the rest skeleton at the mesh's full height
+/// has it (the search's rest skeleton is [`HEIGHT_RATIO`] of that). `None` with no head, no
+/// legs or nothing to lift.
+pub fn spine_lift(
+    skeleton: &FitSkeleton,
+    unit: &[DVec3],
+    height: f64,
+    shortfall: impl FnOnce(&[usize]) -> Vec<f64>,
+) -> Option<SpineLift> {
+    let n = skeleton.len();
+    let head = skeleton.head()?;
+    if unit.len() != n {
+        return None;
+    }
+    let short = *shortfall(&[head]).first()?;
+    if !(short > SPINE_SHORTFALL * height) {
+        return None;
+    }
+    let mut moves = vec![true; n];
+    let mut lowest = (f64::INFINITY, f64::INFINITY);
+    for first in skeleton.searched_children(0) {
+        let leg = subtree(skeleton, first);
+        if !leg.iter().any(|&j| skeleton.foot[j]) {
+            continue;
+        }
+        for j in leg {
+            moves[j] = false;
+            lowest = (lowest.0.min(unit[j].y), lowest.1.min(skeleton.rest[j].y));
+        }
+    }
+    if !lowest.0.is_finite() {
+        return None;
+    }
+    for arm in arms(skeleton) {
+        for j in subtree(skeleton, arm.start) {
+            moves[j] = false;
+        }
+    }
+    let fitted = unit[0].y - lowest.0;
+    let full = (skeleton.rest[0].y - lowest.1) / HEIGHT_RATIO;
+    let lift = short.min(full - fitted);
+    if !(lift > 0.0) {
+        return None;
+    }
+    let joints = (0..n).filter(|&j| moves[j]).collect();
+    Some(SpineLift { lift, joints })
+}
+
+/// The embedding `unit` with the trunk lifted by `lift`.
+pub fn lift_spine(unit: &mut [DVec3], lift: &SpineLift) {
+    for &j in &lift.joints {
+        unit[j].y += lift.lift;
     }
 }
 
@@ -1001,6 +1082,53 @@ mod tests {
         // A leaf within the shortfall's threshold of its extremity stays.
         let close = 0.5 * ARM_SHORTFALL * height;
         assert!(arm_stretches(&skeleton, &unit, height, |l| vec![close; l.len()]).is_empty());
+    }
+
+    #[test]
+    fn a_trunk_sunk_below_the_heads_top_lifts_to_it_and_the_limbs_stay() {
+        let height = 0.9;
+        let skeleton = FitSkeleton::from_input(&stick_figure(), None, height).unwrap();
+        let index = |n: &str| skeleton.names.iter().position(|m| m == n).unwrap();
+        // The trunk (root, chest, head) embedded 3 % of the height below its rest place, the
+        // legs and the arms where they rest; the mesh goes on that far past the head's leaf.
+        let sunk = 0.03 * height;
+        let trunk = [index("root"), index("chest"), index("head")];
+        let mut unit = skeleton.rest.clone();
+        for &j in &trunk {
+            unit[j].y -= sunk;
+        }
+        let lift = spine_lift(&skeleton, &unit, height, |leaves| {
+            assert_eq!(leaves, [index("head")]);
+            vec![sunk]
+        })
+        .unwrap();
+        let mut moved = lift.joints.clone();
+        moved.sort_unstable();
+        let mut want = trunk.to_vec();
+        want.sort_unstable();
+        assert_eq!(moved, want, "{lift:?}");
+        assert!((lift.lift - sunk).abs() < 1e-15, "{lift:?}");
+        lift_spine(&mut unit, &lift);
+        for (j, (a, b)) in unit.iter().zip(&skeleton.rest).enumerate() {
+            assert!(
+                a.distance(*b) < 1e-12,
+                "{}: {a} against {b}",
+                skeleton.names[j]
+            );
+        }
+        // A shortfall far beyond what the legs allow lifts the root only as high above the
+        // toes as the rest skeleton at the full height holds it: by hand, the rest root stands
+        // 5 units of the stick figure's 10 above its toes, and 10 units span HEIGHT_RATIO of
+        // the height, so the full-height root stands 0.5 * height above them.
+        let lift = spine_lift(&skeleton, &unit, height, |_| vec![height]).unwrap();
+        let toes = skeleton.rest[index("ltoe")].y;
+        assert!(
+            (unit[0].y + lift.lift - toes - 0.5 * height).abs() < 1e-12,
+            "{lift:?}"
+        );
+        // A head within the threshold of its top stays.
+        let close = 0.5 * SPINE_SHORTFALL * height;
+        assert!(spine_lift(&skeleton, &unit, height, |_| vec![close]).is_none());
     }
 
     #[test]

@@ -370,6 +370,11 @@ fn second_embedding(
         (skeleton, first, Ok(()), report)
     };
     let mut pass = pass;
+    let mut spine_lifted = None;
+    if let Some((lifted, lift)) = lift_trunk(context, &skeleton, &mut pass, &report, &mut judge) {
+        report = lifted;
+        spine_lifted = Some(lift / height);
+    }
     if let Some(held) = hold_girdles(context, &skeleton, &mut pass, &report, &mut judge) {
         report = held;
     }
@@ -382,6 +387,7 @@ fn second_embedding(
             .map(|s| (skeleton.names[s.pivot].clone(), s.factor))
             .collect();
     }
+    report.spine_lifted = spine_lifted;
     timings.checks = checks;
     let detail = match (&second, rescales) {
         (Err(e), _) => format!("the embedding at them was not kept ({e}); kept the first"),
@@ -424,6 +430,28 @@ fn keep_if_no_worse(
         return None;
     }
     Some(after)
+}
+
+/// The embedding `pass`, judged `report`, with a trunk sunk below the head's extremity lifted
+/// to it ([`anatomy::spine_lift`]); the new report and the lift (unit frame) when it moved and
+/// no check that passed fails. A trunk with a pinned joint stays.
+fn lift_trunk(
+    context: &PassContext,
+    skeleton: &FitSkeleton,
+    pass: &mut Pass,
+    report: &FitReport,
+    judge: &mut impl FnMut(&FitSkeleton, &Pass) -> FitReport,
+) -> Option<(FitReport, f64)> {
+    let lift = anatomy::spine_lift(skeleton, &pass.unit, context.height, |leaves| {
+        context.shortfalls(skeleton, pass, leaves)
+    })?;
+    if lift.joints.iter().any(|&j| context.pins[j].is_some()) {
+        return None;
+    }
+    keep_if_no_worse(skeleton, pass, report, judge, |unit| {
+        anatomy::lift_spine(unit, &lift)
+    })
+    .map(|after| (after, lift.lift))
 }
 
 /// The embedding `pass`, judged `report`, with each shoulder sunk below the joint its girdle

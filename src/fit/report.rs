@@ -62,6 +62,9 @@ pub struct FitReport {
     /// The arms stretched about their shoulders to reach the extremities their leaves stopped
     /// short of: the shoulder and the factor (docs/rigging.md, "Anatomy").
     pub arms_stretched: Vec<(String, f64)>,
+    /// The trunk (root, spine, head) lifted to the head's extremity it had sunk below, with the
+    /// legs stretched to it: the lift as a fraction of the height (docs/rigging.md, "Anatomy").
+    pub spine_lifted: Option<f64>,
     /// The edges that joined a cut inside (docs/rigging.md, "Several pieces and open meshes"):
     /// the parts the graph fell into, and each bridge's ends in mesh coordinates.
     pub bridges: Option<Bridges>,
@@ -182,6 +185,7 @@ impl FitReport {
                 "about": joint,
                 "factor": finite(*factor),
             })).collect::<Vec<_>>(),
+            "spine_lifted": self.spine_lifted.map(finite),
             "bridges": self.bridges.as_ref().map(|b| serde_json::json!({
                 "parts": b.parts,
                 "ends": b.ends.iter().map(|(from, to)| [
@@ -247,6 +251,7 @@ pub fn check_fit(state: &FitState, plane_x_mesh: f64) -> FitReport {
         proportions: None,
         arms_turned: Vec::new(),
         arms_stretched: Vec::new(),
+        spine_lifted: None,
         bridges: None,
     }
 }
