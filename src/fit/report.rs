@@ -62,8 +62,8 @@ pub struct FitReport {
     /// The arms stretched about their shoulders to reach the extremities their leaves stopped
     /// short of: the shoulder and the factor (docs/rigging.md, "Anatomy").
     pub arms_stretched: Vec<(String, f64)>,
-    /// The trunk (root, spine, head) lifted to the head's extremity it had sunk below, with the
-    /// legs stretched to it: the lift as a fraction of the height (docs/rigging.md, "Anatomy").
+    /// The trunk (root, spine, head) lifted to the head's extremity it had sunk below, the legs
+    /// and arms staying: the lift as a fraction of the height (docs/rigging.md, "Anatomy").
     pub spine_lifted: Option<f64>,
     /// The edges that joined a cut inside (docs/rigging.md, "Several pieces and open meshes"):
     /// the parts the graph fell into, and each bridge's ends in mesh coordinates.
