@@ -8,7 +8,8 @@
 //! side). Left is +x: the characters face +z. Target and source joints of the same chain are
 //! aligned in order by a dynamic programme that minimises the summed distances between their
 //! places on the chain ([`JointTree::chain_coordinates`]), a target joint farther than
-//! [`SKIP_COST`] from every candidate staying unmatched. Names come first: where both joints have a role from their names
+//! [`SKIP_COST`] from every candidate staying unmatched (and leaving a joint out costs
+//! [`LEAVE_OUT_COST`], more than any pair, so a joint with a candidate in reach is paired). Names come first: where both joints have a role from their names
 //! ([`crate::rig::names`]), only joints at the same point may be paired (cost 0), so names
 //! decide and geometry fills in the joints whose names say nothing (`Bone_12`).
 
@@ -117,6 +118,14 @@ fn is_major(point: Point) -> bool {
         _ => false,
     }
 }
+
+/// What leaving a target joint out costs the alignment: more than any pair it could have had
+/// (at most [`SKIP_COST`]), so that a joint with a candidate in reach is paired whenever the
+/// order allows. At [`SKIP_COST`] itself the alignment could trade a near joint for a slightly
+/// nearer pair further down the chain: CesiumMan's ankle, 0.08 from the capture's, was left
+/// out for its toe at 0.03 from it (0.234 against 0.237 in all), and the shin followed the
+/// thigh.
+pub const LEAVE_OUT_COST: f64 = 2.0 * SKIP_COST;
 
 /// See [`is_major`]: half of [`SKIP_COST`].
 pub const MINOR_POINT_COST: f64 = 0.03;
@@ -553,8 +562,8 @@ pub fn is_correspondence_map(text: &str) -> bool {
 }
 
 /// The order-keeping pairing of `n` target with `m` source joints of least cost: a target joint
-/// left out costs [`SKIP_COST`], a source joint left out nothing, a pair `cost(i, k)` (`None`:
-/// not allowed).
+/// left out costs [`LEAVE_OUT_COST`], a source joint left out nothing, a pair `cost(i, k)`
+/// (`None`: not allowed).
 fn align(
     n: usize,
     m: usize,
@@ -564,9 +573,9 @@ fn align(
     let mut best = vec![vec![f64::INFINITY; m + 1]; n + 1];
     best[0].fill(0.0);
     for i in 1..=n {
-        best[i][0] = best[i - 1][0] + SKIP_COST;
+        best[i][0] = best[i - 1][0] + LEAVE_OUT_COST;
         for k in 1..=m {
-            let mut b = (best[i - 1][k] + SKIP_COST).min(best[i][k - 1]);
+            let mut b = (best[i - 1][k] + LEAVE_OUT_COST).min(best[i][k - 1]);
             if let Some((c, _)) = cost(i - 1, k - 1) {
                 b = b.min(best[i - 1][k - 1] + c);
             }

@@ -191,15 +191,20 @@ fn unnamed(joints: &Joints) -> JointTree {
 /// The CMU joints as an ASF skeleton (each bone from its parent's joint to its own), through
 /// [`JointTree::from_skeleton`].
 fn cmu_source() -> JointTree {
-    let at = |name: &str| DVec3::from_array(CMU.iter().find(|(n, _, _)| *n == name).unwrap().2);
-    let offsets: Vec<([f64; 3], f64)> = CMU[1..]
+    source_of(CMU)
+}
+
+/// CMU-named `joints` as an ASF skeleton, as [`cmu_source`].
+fn source_of(joints: &Joints) -> JointTree {
+    let at = |name: &str| DVec3::from_array(joints.iter().find(|(n, _, _)| *n == name).unwrap().2);
+    let offsets: Vec<([f64; 3], f64)> = joints[1..]
         .iter()
         .map(|(name, parent, _)| {
             let v = at(name) - at(parent);
             (v.normalize().to_array(), v.length())
         })
         .collect();
-    let specs: Vec<Spec> = CMU[1..]
+    let specs: Vec<Spec> = joints[1..]
         .iter()
         .zip(&offsets)
         .map(|((name, parent, _), (d, l))| Spec::bone(name, parent, *d).length(*l))
@@ -208,7 +213,10 @@ fn cmu_source() -> JointTree {
     asf.root.position = at("root");
     let skeleton = Skeleton::from_asf(&asf).unwrap();
     let t = JointTree::from_skeleton(&skeleton);
-    assert_eq!(t.names, CMU.iter().map(|(n, _, _)| *n).collect::<Vec<_>>());
+    assert_eq!(
+        t.names,
+        joints.iter().map(|(n, _, _)| *n).collect::<Vec<_>>()
+    );
     t
 }
 
@@ -425,4 +433,48 @@ fn the_printed_joint_map_reads_back_to_the_same_correspondence() {
     read.apply_joint_map(&text, Path::new("printed.txt"), &target, &source)
         .unwrap();
     assert_eq!(read.source_of_target, inferred.source_of_target);
+}
+
+#[test]
+fn an_ankle_within_reach_is_paired_rather_than_left_out_for_the_toe() {
+    // The legs of 02.asf over its leg length (ankle 0.966 below the root, the ball and the toe
+    // tip 0.17 and 0.24 forward on the floor) and of CesiumMan (a high ankle, 0.902 below, and
+    // a short foot, its toe 0.04 forward). Leaving the ankle out (0.2) for the toe on the
+    // capture's ankle (0.034) once cost 0.234 against 0.237 for the two pairs (0.078, then
+    // 0.129 + 0.03 for the toe on the ball, a minor point); leaving a joint out now costs more
+    // than any pair, so both are paired in order.
+    let mut joints = CMU.to_vec();
+    for (name, _, p) in joints.iter_mut() {
+        let (x, y, z) = match name.trim_start_matches(['l', 'r']) {
+            "hipjoint" => (0.1, -0.110, 0.038),
+            "femur" => (0.12, -0.547, 0.038),
+            "tibia" => (0.12, -0.966, 0.038),
+            "foot" => (0.12, -0.999, 0.170),
+            "toes" => (0.12, -1.0, 0.238),
+            _ => continue,
+        };
+        let x = if name.starts_with('l') { x } else { -x };
+        *p = [x, 1.0 + y, z];
+    }
+    let source = source_of(&joints);
+    let leg: &Joints = &[
+        ("pelvis", "", [0.0, 1.0, 0.0]),
+        ("hip_l", "pelvis", [0.07, 0.901, 0.036]),
+        ("knee_l", "hip_l", [0.08, 0.503, 0.104]),
+        ("ankle_l", "knee_l", [0.08, 0.098, -0.007]),
+        ("toe_l", "ankle_l", [0.08, 0.0, 0.041]),
+        ("hip_r", "pelvis", [-0.07, 0.901, 0.036]),
+        ("knee_r", "hip_r", [-0.08, 0.503, 0.104]),
+        ("ankle_r", "knee_r", [-0.08, 0.098, -0.007]),
+        ("toe_r", "ankle_r", [-0.08, 0.0, 0.041]),
+        ("spine", "pelvis", [0.0, 1.3, 0.0]),
+        ("head", "spine", [0.0, 1.7, 0.0]),
+    ];
+    let target = unnamed(leg);
+    let c = Correspondence::infer(&target, &source, Path::new("t.out")).unwrap();
+    let got = |j: usize| c.source_of_target[j].map(|k| source.names[k].as_str());
+    assert_eq!(
+        [got(3), got(4), got(7), got(8)],
+        [Some("ltibia"), Some("lfoot"), Some("rtibia"), Some("rfoot")]
+    );
 }
