@@ -108,12 +108,23 @@ pub struct CharacterSource {
 pub enum Source<'a> {
     Files(Box<CharacterArgs>),
     Gltf(&'a Path),
+    /// `--gltf` with `--asf`/`--amc` or `--bvh`: the capture drives the file's skin
+    /// (docs/gltf.md, "Driven by a capture").
+    GltfCapture(&'a Path),
 }
 
 impl CharacterSource {
     /// The character's files or the glTF file; both is an error naming `replaced` (the flags
     /// --gltf takes the place of), neither an error naming what to give.
     pub fn source(&self, replaced: &str) -> anyhow::Result<Source<'_>> {
+        let files = &self.files;
+        let capture = files.asf.is_some() || files.amc.is_some() || files.bvh.bvh.is_some();
+        if let Some(path) = &self.gltf.gltf
+            && capture
+            && files.mesh.is_none()
+        {
+            return self.gltf_capture(path);
+        }
         match (self.files.character_args()?, &self.gltf.gltf) {
             (Some(files), None) => Ok(Source::Files(Box::new(files))),
             (None, Some(path)) => {
@@ -125,6 +136,45 @@ impl CharacterSource {
             }
             (None, None) => anyhow::bail!("give --mesh, --asf and --amc (or --gltf FILE)"),
         }
+    }
+}
+
+impl CharacterSource {
+    /// `--gltf` driven by a capture: the rig files and `--retarget` mean nothing there (the
+    /// skin is the rig, and it is always driven by the clip's global rotations), and
+    /// `--animation` would pick one of the file's clips, which the capture replaces.
+    fn gltf_capture<'a>(&self, path: &'a Path) -> anyhow::Result<Source<'a>> {
+        let files = &self.files;
+        let given = [
+            ("--rig", files.rig.is_some()),
+            ("--weights", files.weights.is_some()),
+            ("--animation", self.gltf.animation.is_some()),
+            (
+                "--retarget",
+                files.motion.retarget != RetargetArg::default(),
+            ),
+        ];
+        let given: Vec<&str> = given.iter().filter(|(_, g)| *g).map(|(f, _)| *f).collect();
+        if !given.is_empty() {
+            anyhow::bail!(
+                "{}: a capture (--asf/--amc or --bvh) drives the skin of {} by each matched joint's global rotation (docs/math.md §11.7), in place of its own clips and of a fitted rig: leave out {}",
+                given.join(", "),
+                path.display(),
+                given.join(", ")
+            );
+        }
+        if files.bvh.bvh.is_none() && (files.asf.is_none() || files.amc.is_none()) {
+            anyhow::bail!(
+                "driving {} by a capture needs --asf and --amc (or --bvh); missing {}",
+                path.display(),
+                if files.asf.is_none() {
+                    "--asf"
+                } else {
+                    "--amc"
+                }
+            );
+        }
+        Ok(Source::GltfCapture(path))
     }
 }
 
@@ -147,7 +197,7 @@ impl ViewFiles {
         let given: Vec<&str> = given.iter().filter(|(_, g)| *g).map(|(f, _)| *f).collect();
         if !given.is_empty() {
             anyhow::bail!(
-                "{} {} a capture (ASF/AMC or BVH) on a fitted rig; a --gltf character plays its own clip at --fps (a CMU clip on a glTF skeleton is motion retargeting, issue 24): leave {} out",
+                "{} {} a capture (ASF/AMC or BVH) on a fitted rig; a --gltf character plays its own clip at --fps unless --asf/--amc (or --bvh) drive its skin (docs/gltf.md, \"Driven by a capture\"): leave {} out or name the capture",
                 given.join(", "),
                 if given.len() == 1 { "drives" } else { "drive" },
                 if given.len() == 1 { "it" } else { "them" }

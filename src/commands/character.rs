@@ -58,15 +58,21 @@ pub fn load_character(args: &CharacterArgs, globals: &Globals) -> anyhow::Result
                 spec.rig.display()
             );
         };
-        std::fs::write(path, table).with_context(|| {
-            format!(
-                "writing the joint map (--print-joint-map {})",
-                path.display()
-            )
-        })?;
-        eprintln!("retarget: wrote the correspondence to {}", path.display());
+        write_joint_map(path, table)?;
     }
     Ok(character)
+}
+
+/// `--print-joint-map FILE`: writes the correspondence `table` and says so.
+pub fn write_joint_map(path: &Path, table: &str) -> anyhow::Result<()> {
+    std::fs::write(path, table).with_context(|| {
+        format!(
+            "writing the joint map (--print-joint-map {})",
+            path.display()
+        )
+    })?;
+    eprintln!("retarget: wrote the correspondence to {}", path.display());
+    Ok(())
 }
 
 /// Reports the adaptation on stderr: with `-v` the mapping, the dropped bones and `s`; always
@@ -234,14 +240,29 @@ fn report_feet(character: &Character, globals: &Globals) {
     if globals.verbose == 0 {
         return;
     }
-    let r = marionette::rig::contact::foot_report(
-        &character.rig,
-        &character.motion,
-        &character.root,
-        feet,
-        leg,
-    );
     eprintln!(
+        "{}",
+        feet_line(
+            &character.rig,
+            &character.motion,
+            &character.root,
+            feet,
+            leg
+        )
+    );
+}
+
+/// The `feet:` line of `-v`: `rig`'s two `feet` over `motion`, measured against `leg`
+/// (docs/math.md §11.5); `render --gltf` with a capture prints it too.
+pub fn feet_line(
+    rig: &Rig,
+    motion: &marionette::rig::Motion,
+    root: &marionette::rig::RootPlacement,
+    feet: [usize; 2],
+    leg: f64,
+) -> String {
+    let r = marionette::rig::contact::foot_report(rig, motion, root, feet, leg);
+    format!(
         "feet: contact height {:.2} % of the leg ({:.4}), sliding {:.2} % of the stride ({:.4} of {:.4}), {} contacts",
         100.0 * r.contact_height / leg,
         r.contact_height,
@@ -249,5 +270,5 @@ fn report_feet(character: &Character, globals: &Globals) {
         r.sliding,
         r.stride,
         r.contacts
-    );
+    )
 }

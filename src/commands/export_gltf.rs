@@ -35,6 +35,10 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let inputs = match args.source.source("--mesh/--rig/--weights/--asf/--amc")? {
         Source::Files(inputs) => *inputs,
         Source::Gltf(path) => return run_gltf(&args, path),
+        Source::GltfCapture(path) => anyhow::bail!(
+            "{}: exporting a glTF skin driven by a capture is not built; `render --gltf` draws it (docs/gltf.md, \"Driven by a capture\")",
+            path.display()
+        ),
     };
     let character = load_character(&inputs, globals)?;
     let summary = write_gltf(&character, &args.out)

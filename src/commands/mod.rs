@@ -9,6 +9,7 @@ pub mod convert;
 pub mod demo;
 pub mod export_gltf;
 pub mod export_pinocchio;
+pub mod gltf_capture;
 pub mod info;
 pub mod inspect;
 pub mod pose;

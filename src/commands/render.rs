@@ -83,15 +83,8 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let out = args.out.clone().unwrap_or_else(default_render_dir);
     let inputs = match args.source.source("--mesh/--rig/--weights/--asf/--amc")? {
         Source::Files(inputs) => *inputs,
-        Source::Gltf(path)
-            if args.source.files.asf.is_some() || args.source.files.amc.is_some() =>
-        {
-            anyhow::bail!(
-                "{}: driving a glTF skeleton with an ASF/AMC clip is motion retargeting (issue 24), not done here; leave out --asf/--amc to play the file's own clips",
-                path.display()
-            )
-        }
-        Source::Gltf(path) => return run_gltf(&args, path, &out, globals),
+        Source::Gltf(path) => return run_gltf(&args, path, false, &out, globals),
+        Source::GltfCapture(path) => return run_gltf(&args, path, true, &out, globals),
     };
     refuse_clashing_outputs(&out, args.gif.as_deref(), &inputs.paths())?;
     // Every input is read and checked before any GPU work starts.
@@ -153,10 +146,21 @@ pub fn refuse_clashing_outputs(
 }
 
 /// `render --gltf`: the file's clip (`--animation`) at `--fps`, `--frames A..B` in output
-/// frames, through the same renderer, framing, writer and validation verdict.
-fn run_gltf(args: &Args, path: &Path, out: &Path, globals: &Globals) -> anyhow::Result<()> {
+/// frames, or with `driven` the capture of `--asf`/`--amc` (or `--bvh`) driving its skin,
+/// through the same renderer, framing, writer and validation verdict.
+fn run_gltf(
+    args: &Args,
+    path: &Path,
+    driven: bool,
+    out: &Path,
+    globals: &Globals,
+) -> anyhow::Result<()> {
     refuse_clashing_outputs(out, args.gif.as_deref(), &[path])?;
-    let mut character = load_gltf(path, &args.source.gltf, &args.source.files.motion)?;
+    let mut character = if driven {
+        super::gltf_capture::load_driven(path, &args.source, globals, report_gltf)?
+    } else {
+        load_gltf(path, &args.source.gltf, &args.source.files.motion)?
+    };
     let look = args.look.apply_gltf(&mut character, args.upload)?;
     let options = AnimationOptions {
         width: args.size.0,

@@ -45,6 +45,10 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let method = args.skinning.method();
     let inputs = match args.source.source("--mesh/--asf/--amc")? {
         Source::Gltf(path) => return run_gltf(&args, path),
+        Source::GltfCapture(path) => anyhow::bail!(
+            "{}: skinning a glTF skin driven by a capture is not built; `render --gltf` draws it (docs/gltf.md, \"Driven by a capture\")",
+            path.display()
+        ),
         Source::Files(inputs) => *inputs,
     };
     let inputs = &inputs;

@@ -38,11 +38,6 @@ fn node_positions(character: &GltfCharacter, pose: &Pose) -> Vec<DVec3> {
 /// to it) and the floor (the lowest point).
 fn samples(character: &GltfCharacter) -> (Silhouettes, Bounds, f64) {
     let n = character.clip_frames();
-    let clip_time = |i: usize| {
-        character.clip.map_or(0.0, |c| {
-            character.asset.clips[c].frame_time(i, character.fps)
-        })
-    };
     let count = n.min(SAMPLED_FRAMES);
     let mut pose = character.asset.new_pose();
     let mut palette = vec![DMat4::IDENTITY; character.figure.palette.len()];
@@ -54,7 +49,7 @@ fn samples(character: &GltfCharacter) -> (Silhouettes, Bounds, f64) {
             } else {
                 0
             };
-            character.palette_at(clip_time(i), &mut pose, &mut palette);
+            character.palette_at(character.clip_time(i), &mut pose, &mut palette);
             let mut points = character.figure.skin_cpu(&palette);
             points.extend(node_positions(character, &pose));
             for &p in &points {

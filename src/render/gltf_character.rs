@@ -19,12 +19,14 @@ use glam::{DMat4, Mat4};
 
 use crate::gpu::Context;
 use crate::gpu::palette::UploadStrategy;
+use crate::rig::{Motion, RootMotion, Skeleton, Timing};
 
 use crate::formats::gltf::scene::JointWeights;
 use crate::formats::gltf::texture::decode;
 use crate::formats::gltf::{Figure, GltfAsset, GltfMaterial, MAX_INFLUENCES, Pose};
 
 use super::error::{RenderError, RenderResult};
+use super::gltf_driven::{CaptureDrive, capture_palette};
 use super::layout::MAX_BONES;
 use super::skinned::{MeshTexture, SecondInfluences, SkinVertex, SkinnedMesh, UploadOptions};
 use super::upload::UploadPath;
@@ -50,6 +52,9 @@ pub struct GltfCharacter {
     /// Seconds the drawn base-colour texture took to decode (PNG or JPEG to RGBA8), `None`
     /// without one.
     pub texture_decode_seconds: Option<f64>,
+    /// A capture of another skeleton driving the skin in place of the file's clips
+    /// ([`GltfCharacter::drive_with`]); `clip` is then `None`.
+    pub capture: Option<Box<CaptureDrive>>,
 }
 
 impl GltfCharacter {
@@ -103,9 +108,30 @@ impl GltfCharacter {
             truncated_vertices,
             frames: (0, 0),
             texture_decode_seconds: None,
+            capture: None,
         };
         character.frames = (0, character.clip_frames());
         Ok(character)
+    }
+
+    /// Drives the skin by `motion` of `skeleton` at the output rate (`source_fps` the
+    /// capture's), the correspondence inferred or read from `map` (its text and path, the
+    /// `--joint-map` format; docs/gltf.md, "Driven by a capture"). The file's clips no longer
+    /// play, and every output frame of the motion is selected.
+    pub fn drive_with(
+        &mut self,
+        skeleton: &Skeleton,
+        motion: Motion,
+        map: Option<(&str, &Path)>,
+        root_motion: RootMotion,
+        source_fps: f64,
+    ) -> RenderResult<()> {
+        let timing = Timing::new(source_fps, self.fps)?;
+        let capture = CaptureDrive::new(&self.asset, skeleton, motion, map, root_motion, timing)?;
+        self.clip = None;
+        self.capture = Some(Box::new(capture));
+        self.frames = (0, self.clip_frames());
+        Ok(())
     }
 
     /// Draws every vertex in `colors` (a weight view's, one per figure vertex) instead of its
@@ -137,10 +163,23 @@ impl GltfCharacter {
         }
     }
 
-    /// Every output frame of the clip at `fps` (one, the rest pose, without a clip).
+    /// Every output frame of the clip (or the capture) at `fps` (one, the rest pose, without
+    /// either).
     pub fn clip_frames(&self) -> usize {
+        if let Some(capture) = &self.capture {
+            return capture.frames();
+        }
         self.clip
             .map_or(1, |c| self.asset.clips[c].frame_count(self.fps))
+    }
+
+    /// The clip time of output frame `i` of the whole clip (or seconds into the capture).
+    pub fn clip_time(&self, i: usize) -> f64 {
+        if self.capture.is_some() {
+            return i as f64 / self.fps;
+        }
+        self.clip
+            .map_or(0.0, |c| self.asset.clips[c].frame_time(i, self.fps))
     }
 
     /// Keeps output frames `start..end` of the clip (either end open); an empty or
@@ -167,13 +206,14 @@ impl GltfCharacter {
 
     /// The clip time of selected frame `i` (output frame `first + i`), from the frame index.
     pub fn frame_time(&self, i: usize) -> f64 {
-        let i = self.frames.0 + i;
-        self.clip
-            .map_or(0.0, |c| self.asset.clips[c].frame_time(i, self.fps))
+        self.clip_time(self.frames.0 + i)
     }
 
-    /// The clip's length in seconds (0 without a clip).
+    /// The clip's (or the capture's) length in seconds (0 without either).
     pub fn duration(&self) -> f64 {
+        if let Some(capture) = &self.capture {
+            return capture.duration();
+        }
         self.clip.map_or(0.0, |c| self.asset.clips[c].duration())
     }
 
@@ -209,6 +249,9 @@ impl GltfCharacter {
 
     /// The palette at clip time `t` (f64, the CPU reference's).
     pub fn palette_at(&self, t: f64, pose: &mut Pose, palette: &mut [DMat4]) {
+        if let Some(capture) = &self.capture {
+            return capture_palette(&self.asset, &self.figure, capture, t, pose, palette);
+        }
         self.asset.pose_at(self.clip, t, pose);
         self.figure.palette(pose, palette);
     }

@@ -8,6 +8,7 @@ pub mod first_scene;
 pub mod framing;
 pub mod gltf_animation;
 pub mod gltf_character;
+pub mod gltf_driven;
 pub mod hud;
 pub mod layout;
 pub mod light;

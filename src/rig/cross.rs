@@ -53,6 +53,7 @@ impl Rig {
             table: correspondence.to_joint_map(target, &source_tree),
             feet: target.feet(),
             leg_length: leg_target,
+            placed: Vec::new(),
         }));
         Ok(rig)
     }

@@ -452,6 +452,10 @@ pub(crate) struct CrossDrive {
     /// The target's feet (the ends of its leg chains) and leg length, for the foot report.
     pub feet: Option<[usize; 2]>,
     pub leg_length: f64,
+    /// Per target joint (empty: none), whether it takes the source joint's position, scaled
+    /// about the root, instead of the end of its parent's chain: the IK-style rule of
+    /// docs/math.md §11.7, for a joint whose parent in the target file is not its parent here.
+    pub placed: Vec<bool>,
 }
 
 impl Rig {
@@ -472,6 +476,15 @@ impl Rig {
         self.cross
             .as_ref()
             .map(|c| (c.table.as_str(), c.feet, c.leg_length))
+    }
+
+    /// For a rig of another skeleton: joint `j` with `placed[j]` (and a chord) is placed at
+    /// its source joint's position relative to the source root, scaled by [`Rig::scale`]
+    /// about the root (docs/math.md §11.7). No effect on other rigs.
+    pub fn place_at_source(&mut self, placed: Vec<bool>) {
+        if let Some(drive) = self.cross.as_mut() {
+            drive.placed = placed;
+        }
     }
 
     /// [`Rig::pose`] of a rig of another skeleton: `local` is the source's local pose.
@@ -512,7 +525,12 @@ impl Rig {
             };
             out.rotations[k] = q;
             out.starts[k] = start;
-            out.ends[k] = start + q * self.offsets[k];
+            out.ends[k] = match drive.chords.get(k).and_then(Option::as_ref) {
+                Some(c) if drive.placed.get(k) == Some(&true) => {
+                    root_position + self.scale * (source.ends[c.to] - source.ends[0])
+                }
+                _ => start + q * self.offsets[k],
+            };
         }
         out.source = Some(source);
     }

@@ -22,6 +22,7 @@ pub mod cross;
 pub mod error;
 pub mod export;
 pub mod fk;
+pub mod gltf_target;
 pub mod mapping;
 pub mod motion;
 pub mod names;

@@ -1,0 +1,354 @@
+//! 02_01 (walk) driving glTF skins of other skeletons (issue 24, "glTF skin as target";
+//! docs/math.md §11.7, docs/gltf.md "Driven by a capture"): RobotExpressive, whose feet hang
+//! from a floor root (an IK-style rig), and CesiumMan, whose joints are unnamed (`Bone_12`).
+//! Per file: every matched bone's direction against the capture's own forward kinematics, the
+//! feet against the capture's own figures (§11.5), the node matrices the skin is drawn with,
+//! `render -v` on the command line, and frames rendered under validation against references.
+
+mod common;
+
+use std::path::Path;
+
+use common::reference::{Tolerance, assert_matches_reference};
+use common::stills::render_gltf_stills;
+use glam::DVec3;
+use image::RgbaImage;
+use marionette::formats::amc::Amc;
+use marionette::formats::asf::Asf;
+use marionette::render::animation::FrameLook;
+use marionette::render::framing::CameraMode;
+use marionette::render::gltf_character::GltfCharacter;
+use marionette::rig::contact::foot_report;
+use marionette::rig::correspondence::{Found, JointTree};
+use marionette::rig::mapping::angle_between;
+use marionette::rig::{FrameRange, Motion, Rig, RootMotion, RootPlacement, Skeleton};
+
+/// `marionette` itself.
+const MARIONETTE: &str = env!("CARGO_BIN_EXE_marionette");
+
+/// The walk: 02.asf's skeleton and every frame of 02_01.
+fn walk(data: &Path) -> (Skeleton, Motion) {
+    let asf = Asf::load(&data.join("mocap/02.asf")).expect("02.asf");
+    let skeleton = Skeleton::from_asf(&asf).expect("skeleton");
+    let amc = Amc::load(&data.join("mocap/02_01.amc"), &asf).expect("02_01.amc");
+    let motion = Motion::from_amc(&skeleton, &amc, FrameRange::ALL).expect("motion");
+    (skeleton, motion)
+}
+
+/// The capture's own figures: the worst chord direction error of the driven rig over the clip
+/// (degrees), and the feet's contact height over the leg and sliding over the stride, for the
+/// rig and for the capture itself.
+struct Figures {
+    worst_degrees: f64,
+    /// The largest angle between a placed joint's segment from its parent and its chord.
+    gap_degrees: f64,
+    chords: usize,
+    height: f64,
+    own_height: f64,
+    sliding: f64,
+    own_sliding: f64,
+}
+
+fn measure(character: &GltfCharacter, skeleton: &Skeleton) -> Figures {
+    let capture = character.capture.as_ref().expect("driven by the capture");
+    let rig = &capture.drive.rig;
+    let motion = &capture.motion;
+    let chords = rig.cross_chords().expect("driven across skeletons");
+    let plain = Rig::unadapted(skeleton);
+    let plain_root = RootPlacement::new(&plain, motion, RootMotion::Full);
+    let mut local = motion.new_local_pose();
+    let (mut source, mut pose) = (plain.new_pose(), rig.new_pose());
+    let mut nodes = character.asset.new_pose();
+    let target = &capture.drive.target;
+    let (mut worst, mut gap): (f64, f64) = (0.0, 0.0);
+    for i in 0..motion.len() {
+        motion.frame(i, &mut local);
+        plain.pose(&local, &plain_root, &mut source);
+        rig.pose(&local, &capture.root, &mut pose);
+        capture
+            .drive
+            .node_globals(&character.asset, &pose, &mut nodes);
+        for (j, chord) in chords.iter().enumerate() {
+            let (Some((from, to)), Some(p)) = (chord, target.tree.parents[j]) else {
+                continue;
+            };
+            let want = source.ends[*to] - source.ends[*from];
+            // In the tree's frame (the file's turned to face +z).
+            let at = |k: usize| {
+                target.facing * nodes.global[target.nodes[k]].transform_point3(DVec3::ZERO)
+            };
+            if !target.attached[j] {
+                // Where the drawn nodes put the bone: from the parent node to the child node.
+                worst = worst.max(angle_between(want, at(j) - at(p)).to_degrees());
+                continue;
+            }
+            // A joint placed by the IK-style rule: the parent node's frame carries its rest
+            // bone along the chord; how far the placed joint lies off that line is the gap a
+            // leg of other proportions leaves without IK.
+            let (pn, jn) = (target.nodes[p], target.nodes[j]);
+            let bind = |n: usize| target.bind(n).unwrap();
+            let rest_bone =
+                bind(jn).transform_point3(DVec3::ZERO) - bind(pn).transform_point3(DVec3::ZERO);
+            let turn = glam::DMat3::from_mat4(nodes.global[pn])
+                * glam::DMat3::from_mat4(bind(pn)).inverse();
+            let carried = target.facing * (turn * rest_bone);
+            worst = worst.max(angle_between(want, carried).to_degrees());
+            gap = gap.max(angle_between(want, at(j) - at(p)).to_degrees());
+        }
+    }
+    let source_tree = JointTree::from_skeleton(skeleton);
+    let ankle = |name: &str| skeleton.bones.iter().position(|b| b.name == name).unwrap();
+    let own = foot_report(
+        &plain,
+        motion,
+        &plain_root,
+        [ankle("ltibia"), ankle("rtibia")],
+        source_tree.leg_length(),
+    );
+    let (_, feet, leg) = rig.cross_report().unwrap();
+    let r = foot_report(rig, motion, &capture.root, feet.expect("two feet"), leg);
+    Figures {
+        worst_degrees: worst,
+        gap_degrees: gap,
+        chords: chords.iter().filter(|c| c.is_some()).count(),
+        height: r.contact_height / leg,
+        own_height: own.contact_height / own.leg_length,
+        sliding: r.sliding / r.stride,
+        own_sliding: own.sliding / own.stride,
+    }
+}
+
+fn driven(data: &Path, file: &str, fps: f64) -> (GltfCharacter, Skeleton) {
+    let (skeleton, motion) = walk(data);
+    let mut character = GltfCharacter::load(&data.join(file), None, fps).expect("the model loads");
+    character
+        .drive_with(&skeleton, motion, None, RootMotion::Full, 120.0)
+        .expect("driven by the walk");
+    (character, skeleton)
+}
+
+/// `render --gltf`'s frames at 256x256 under validation, the fixed camera framed on the whole
+/// walk, on output `frames` (at the character's rate).
+fn stills(character: &mut GltfCharacter, frames: &[u64]) -> (Vec<RgbaImage>, String) {
+    render_gltf_stills(
+        character,
+        frames,
+        (256, 256),
+        CameraMode::Fixed,
+        &FrameLook::default(),
+    )
+}
+
+fn report(name: &str, f: &Figures) {
+    common::note(&format!(
+        "{name}: {} chords, worst direction {:.1e}° (placed joints off their chord by up to {:.1}°), contact height {:.2} % of the leg (capture {:.2} %), sliding {:.2} % of the stride (capture {:.2} %)",
+        f.chords,
+        f.worst_degrees,
+        f.gap_degrees,
+        100.0 * f.height,
+        100.0 * f.own_height,
+        100.0 * f.sliding,
+        100.0 * f.own_sliding
+    ));
+}
+
+/// Issue 24's acceptance is contact height at most 2 % of the leg and sliding at most 5 % of
+/// the stride; the capture's own ankles, measured the same way, show 7.4 % and 9.2 % (the
+/// measure counts the ankle's height above its lowest, and a walking ankle rises with the heel
+/// before the toes leave the floor). Without foot planting the target can only keep the
+/// capture's figures: they are asserted against the capture's, as for the knight
+/// (tests/retarget_knight.rs), and the acceptance's figures reported.
+fn assert_figures(name: &str, f: &Figures) {
+    assert!(f.worst_degrees < 5.0, "{name}: {}°", f.worst_degrees);
+    assert!(
+        f.height <= f.own_height + 0.01,
+        "{name}: contact height {} against the capture's {}",
+        f.height,
+        f.own_height
+    );
+    assert!(
+        f.sliding <= f.own_sliding + 0.02,
+        "{name}: sliding {} against the capture's {}",
+        f.sliding,
+        f.own_sliding
+    );
+    if f.height > 0.02 || f.sliding > 0.05 {
+        common::note(&format!(
+            "{name}: the feet miss issue 24's 2 % / 5 % (as the capture's own ankles do) until foot planting drives this target"
+        ));
+    }
+}
+
+/// The figures of `character` on the walk, reported and asserted, then three frames under
+/// validation against the references `PREFIX_02_01_FRAME`: mid-stride, the legs passing, the
+/// other stride (output frames 10, 40, 70 at 30 fps).
+fn measure_and_draw(character: &mut GltfCharacter, skeleton: &Skeleton, name: &str, prefix: &str) {
+    let f = measure(character, skeleton);
+    report(name, &f);
+    assert_figures(name, &f);
+    let frames = [10, 40, 70];
+    let (images, driver) = stills(character, &frames);
+    for (frame, image) in frames.iter().zip(&images) {
+        let reference = format!("{prefix}_02_01_{frame:03}");
+        assert_matches_reference(&reference, image, &driver, Tolerance::default());
+    }
+}
+
+#[test]
+fn the_walk_drives_robot_expressive_with_ik_style_feet() {
+    let data = require_shared_data!();
+    let (mut character, skeleton) = driven(&data, "gltf/RobotExpressive.glb", 30.0);
+    let capture = character.capture.as_ref().unwrap();
+    let tree = &capture.drive.target.tree;
+    let joint = |n: &str| tree.names.iter().position(|m| m == n).expect(n);
+    // The floor root `Bone` and the pole targets are left out; the pelvis is `Body`; the feet,
+    // which hang from `Bone` in the file, continue the legs and take the capture's ankles.
+    assert_eq!(tree.names[0], "Body");
+    let mut left_out: Vec<&str> = capture
+        .drive
+        .target
+        .left_out
+        .iter()
+        .map(|&k| character.asset.nodes[k].name.as_str())
+        .collect();
+    left_out.sort_unstable();
+    assert_eq!(left_out, ["Bone", "PoleTargetL", "PoleTargetR"]);
+    assert_eq!(tree.parents[joint("FootL")], Some(joint("LowerLegL")));
+    assert_eq!(tree.parents[joint("FootR")], Some(joint("LowerLegR")));
+    let bone = |n: &str| skeleton.bones.iter().position(|b| b.name == n).unwrap();
+    let source = &capture.drive.correspondence.source_of_target;
+    // Joint names at segment starts against bone names at ends: the foot starts at the ankle,
+    // where ltibia ends; the upper arm at the shoulder, where lclavicle ends.
+    for (target, bone_name) in [
+        ("FootL", "ltibia"),
+        ("FootR", "rtibia"),
+        ("LowerLegL", "lfemur"),
+        ("UpperLegR", "rhipjoint"),
+        ("UpperArmL", "lclavicle"),
+        ("LowerArmR", "rhumerus"),
+        ("Head", "upperneck"),
+    ] {
+        assert_eq!(source[joint(target)], Some(bone(bone_name)), "{target}");
+    }
+    measure_and_draw(&mut character, &skeleton, "RobotExpressive", "gltf_robot");
+}
+
+#[test]
+fn the_walk_drives_cesium_man_of_unnamed_bones() {
+    let data = require_shared_data!();
+    let (mut character, skeleton) = driven(&data, "gltf/CesiumMan_with_light.glb", 30.0);
+    let capture = character.capture.as_ref().unwrap();
+    // Every joint is `Bone_N`: all 19 pair by geometry, in the frame where the man faces +z
+    // (he faces +x in the file, told from where his toes point).
+    let c = &capture.drive.correspondence;
+    assert!(c.found.iter().all(|f| *f == Some(Found::Geometry)), "{c:?}");
+    let facing = capture.drive.target.facing * DVec3::X;
+    assert!(
+        angle_between(facing, DVec3::Z).to_degrees() < 1.0,
+        "{facing}"
+    );
+    let tree = &capture.drive.target.tree;
+    let joint = |n: &str| tree.names.iter().position(|m| m == n).expect(n);
+    let bone = |n: &str| skeleton.bones.iter().position(|b| b.name == n).unwrap();
+    // His ankles (Bone_9, Bone_5: 0.09 above the floor, the toes at 0.02).
+    assert_eq!(c.source_of_target[joint("Bone_9")], Some(bone("ltibia")));
+    assert_eq!(c.source_of_target[joint("Bone_5")], Some(bone("rtibia")));
+    measure_and_draw(&mut character, &skeleton, "CesiumMan", "gltf_cesiumman");
+}
+
+#[test]
+fn render_drives_a_gltf_skin_from_the_command_line() {
+    let data = require_shared_data!();
+    let dir = common::batch::scratch("retarget_gltf");
+    let glb = data.join("gltf/RobotExpressive.glb");
+    let render = |extra: &[&std::ffi::OsStr]| {
+        std::process::Command::new(MARIONETTE)
+            .arg("render")
+            .arg("--gltf")
+            .arg(&glb)
+            .arg("--asf")
+            .arg(data.join("mocap/02.asf"))
+            .arg("--amc")
+            .arg(data.join("mocap/02_01.amc"))
+            .arg("--frames")
+            .arg("1..9")
+            .arg("--size")
+            .arg("32x32")
+            .arg("--out")
+            .arg(dir.join("frames"))
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let succeeds = |out: std::process::Output| {
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(out.status.success(), "{stderr}");
+        stderr
+    };
+    let fails = |out: std::process::Output, expected: &str| {
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && stderr.contains(expected),
+            "{stderr}"
+        );
+    };
+    // One line says what drives the skin; -v adds the table and the feet.
+    let stderr = succeeds(render(&["-v".as_ref()]));
+    for line in [
+        "retarget: the glTF skin (40 joints driven, 3 left at rest) follows",
+        "FootL ltibia # joint 38, left leg, names",
+        "feet: contact height",
+    ] {
+        assert!(stderr.contains(line), "{line}: {stderr}");
+    }
+    assert_eq!(std::fs::read_dir(dir.join("frames")).unwrap().count(), 2);
+
+    // The printed table, edited, reads back; a bone the clip does not have is an error
+    // naming the file and the line.
+    let printed = dir.join("map.txt");
+    succeeds(render(&["--print-joint-map".as_ref(), printed.as_os_str()]));
+    let table = std::fs::read_to_string(&printed).unwrap();
+    let edited = dir.join("edited.txt");
+    std::fs::write(&edited, table.replace("Head upperneck", "Head head")).unwrap();
+    let stderr = succeeds(render(&[
+        "-v".as_ref(),
+        "--joint-map".as_ref(),
+        edited.as_os_str(),
+    ]));
+    assert!(
+        stderr.contains("Head head # joint 5, spine, joint map"),
+        "{stderr}"
+    );
+    let bad = dir.join("bad.txt");
+    std::fs::write(&bad, "# a typo on line 2\nFootL ltibiaa\n").unwrap();
+    let expected = format!(
+        "{}:2: the source skeleton has no bone `ltibiaa`",
+        bad.display()
+    );
+    fails(
+        render(&["--joint-map".as_ref(), bad.as_os_str()]),
+        &expected,
+    );
+
+    // --animation picks one of the file's own clips, which the capture replaces.
+    fails(
+        render(&["--animation".as_ref(), "Walking".as_ref()]),
+        "--animation: a capture",
+    );
+
+    // A figure without a skin has no skeleton to drive: the error names the file.
+    let kenney = data.join("gltf/kenney_character.glb");
+    let out = std::process::Command::new(MARIONETTE)
+        .arg("render")
+        .arg("--gltf")
+        .arg(&kenney)
+        .arg("--asf")
+        .arg(data.join("mocap/02.asf"))
+        .arg("--amc")
+        .arg(data.join("mocap/02_01.amc"))
+        .arg("--out")
+        .arg(dir.join("kenney"))
+        .output()
+        .unwrap();
+    fails(out, &format!("{}: the file has no skin", kenney.display()));
+}
