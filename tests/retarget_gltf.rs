@@ -261,15 +261,16 @@ fn render_drives_a_gltf_skin_from_the_command_line() {
     let data = require_shared_data!();
     let dir = common::batch::scratch("retarget_gltf");
     let glb = data.join("gltf/RobotExpressive.glb");
+    // `marionette COMMAND --gltf FILE` driven by 02_01.
+    let driven = |command: &str, file: &Path| {
+        let mut cmd = std::process::Command::new(MARIONETTE);
+        cmd.arg(command).arg("--gltf").arg(file);
+        cmd.arg("--asf").arg(data.join("mocap/02.asf"));
+        cmd.arg("--amc").arg(data.join("mocap/02_01.amc"));
+        cmd
+    };
     let render = |extra: &[&std::ffi::OsStr]| {
-        std::process::Command::new(MARIONETTE)
-            .arg("render")
-            .arg("--gltf")
-            .arg(&glb)
-            .arg("--asf")
-            .arg(data.join("mocap/02.asf"))
-            .arg("--amc")
-            .arg(data.join("mocap/02_01.amc"))
+        driven("render", &glb)
             .arg("--frames")
             .arg("1..9")
             .arg("--size")
@@ -336,16 +337,44 @@ fn render_drives_a_gltf_skin_from_the_command_line() {
         "--animation: a capture",
     );
 
+    // `skin` poses the driven figure at --time seconds into the capture, on the CPU (f64,
+    // every influence) and through the drawing vertex shader (--gpu, under validation): the
+    // two agree, and the pose is not the file's rest.
+    let skin = |out: &Path, extra: &[&str]| {
+        driven("skin", &glb)
+            .arg("--out")
+            .arg(out)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let (cpu, gpu) = (dir.join("cpu.obj"), dir.join("gpu.obj"));
+    succeeds(skin(&cpu, &["--time", "0.5"]));
+    succeeds(skin(&gpu, &["--time", "0.5", "--gpu", "--validate"]));
+    let (cpu, gpu) = (common::obj_positions(&cpu), common::obj_positions(&gpu));
+    assert_eq!(cpu.len(), gpu.len());
+    let worst = cpu
+        .iter()
+        .zip(&gpu)
+        .map(|(a, b)| (*a - *b).length())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-4, "skin --gpu against the CPU: {worst}");
+    let first = dir.join("first.obj");
+    succeeds(skin(&first, &[]));
+    let moved = common::obj_positions(&first)
+        .iter()
+        .zip(&cpu)
+        .map(|(a, b)| (*a - *b).length())
+        .fold(0.0, f64::max);
+    assert!(moved > 0.1, "{moved}");
+    fails(
+        skin(&first, &["--time", "9"]),
+        "--time 9 is outside the clip",
+    );
+
     // A figure without a skin has no skeleton to drive: the error names the file.
     let kenney = data.join("gltf/kenney_character.glb");
-    let out = std::process::Command::new(MARIONETTE)
-        .arg("render")
-        .arg("--gltf")
-        .arg(&kenney)
-        .arg("--asf")
-        .arg(data.join("mocap/02.asf"))
-        .arg("--amc")
-        .arg(data.join("mocap/02_01.amc"))
+    let out = driven("render", &kenney)
         .arg("--out")
         .arg(dir.join("kenney"))
         .output()

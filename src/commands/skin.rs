@@ -16,6 +16,8 @@ use marionette::render::upload::{Skinning, UploadPath};
 
 use super::args::{CharacterSource, SkinningArg, Source};
 use super::character::load_character;
+use super::gltf_capture::load_driven;
+use super::render::report_gltf;
 use super::{Globals, GpuArgs, finish_validation};
 
 #[derive(clap::Args)]
@@ -25,7 +27,8 @@ pub struct Args {
     /// The AMC frame number to pose.
     #[arg(long, required_unless_present = "gltf", conflicts_with = "gltf")]
     pub frame: Option<u64>,
-    /// With --gltf: the clip time in seconds to pose (from the clip's start; default 0).
+    /// With --gltf: the clip time in seconds to pose (from the clip's start, or with a capture
+    /// from its first selected frame; default 0).
     #[arg(long, value_name = "SECONDS", requires = "gltf")]
     pub time: Option<f64>,
     /// Where the posed OBJ goes.
@@ -44,11 +47,8 @@ pub struct Args {
 pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     let method = args.skinning.method();
     let inputs = match args.source.source("--mesh/--asf/--amc")? {
-        Source::Gltf(path) => return run_gltf(&args, path),
-        Source::GltfCapture(path) => anyhow::bail!(
-            "{}: skinning a glTF skin driven by a capture is not built; `render --gltf` draws it (docs/gltf.md, \"Driven by a capture\")",
-            path.display()
-        ),
+        Source::Gltf(path) => return run_gltf(&args, path, false, globals),
+        Source::GltfCapture(path) => return run_gltf(&args, path, true, globals),
         Source::Files(inputs) => *inputs,
     };
     let inputs = &inputs;
@@ -145,10 +145,16 @@ fn capture_on_gpu(
     Ok(captured)
 }
 
-/// `skin --gltf`: the glTF figure at `--time` of its clip, every vertex of every drawn mesh
-/// in file order (docs/gltf.md, "Import"). The CPU reference uses every influence; `--gpu`
+/// `skin --gltf`: the glTF figure at `--time` of its clip (with `driven`, seconds into the
+/// capture of `--asf`/`--amc` or `--bvh` driving its skin), every vertex of every drawn mesh
+/// in file order (docs/gltf.md, "Import" and "Driven by a capture"). The CPU reference uses every influence; `--gpu`
 /// the 4 the GPU's vertex holds.
-fn run_gltf(args: &Args, path: &std::path::Path) -> anyhow::Result<()> {
+fn run_gltf(
+    args: &Args,
+    path: &std::path::Path,
+    driven: bool,
+    globals: &Globals,
+) -> anyhow::Result<()> {
     if is_same_file(path, &args.out) {
         anyhow::bail!(
             "--out {}: that is the input file; the posed OBJ would overwrite it",
@@ -158,14 +164,14 @@ fn run_gltf(args: &Args, path: &std::path::Path) -> anyhow::Result<()> {
     if args.skinning.method() != Skinning::Lbs {
         anyhow::bail!("--gltf skins with LBS only (glTF's skinning); leave out --skinning");
     }
-    let character =
-        GltfCharacter::load_untextured(path, args.source.gltf.animation.as_deref(), 30.0)?;
-    for warning in &character.asset.warnings {
-        eprintln!("warning: {warning}");
-    }
-    for note in &character.asset.notes {
-        eprintln!("note: {note}");
-    }
+    let character = if driven {
+        load_driven(path, &args.source, globals, report_gltf)?
+    } else {
+        let character =
+            GltfCharacter::load_untextured(path, args.source.gltf.animation.as_deref(), 30.0)?;
+        report_gltf(&character);
+        character
+    };
     let time = character.time_in_clip(args.time.unwrap_or(0.0))?;
     let mut pose = character.asset.new_pose();
     let figure = &character.figure;
