@@ -230,41 +230,50 @@ impl GltfTarget {
     }
 }
 
+/// A foot's last segment counts as a toe pointing forward when its horizontal part is at least
+/// this fraction of its length (CesiumMan's ankle-to-toe 0.45; RobotExpressive's knee-to-foot,
+/// which hangs straight down, 0.15).
+pub const TOE_SLOPE: f64 = 0.35;
+
 /// The turn about y that makes the character face +z (left at +x), from the bind pose: where
-/// names give sides, the left joints' mean minus the right ones' is the left; else the feet
-/// point forward (the horizontal direction from each of the two lowest leaves' parents to
-/// them); else the character faces +z already, as glTF 2.0 says an asset's front does.
+/// the two lowest leaves end toe-like segments ([`TOE_SLOPE`]) that agree, the toes point
+/// forward; else, where names give sides, the left joints' mean minus the right ones' is the
+/// left; else the character faces +z already, as glTF 2.0 says an asset's front does.
 pub fn facing(names: &[String], positions: &[DVec3], parents: &[Option<usize>]) -> DQuat {
-    let horizontal = |v: DVec3| DVec3::new(v.x, 0.0, v.z).try_normalize();
-    let mut sides = [DVec3::ZERO; 2];
-    let mut counts = [0usize; 2];
-    for (name, p) in names.iter().zip(positions) {
-        let side = match role_of(name).map(|r| r.side) {
-            Some(Side::Left) => 0,
-            Some(Side::Right) => 1,
-            _ => continue,
-        };
-        sides[side] += *p;
-        counts[side] += 1;
-    }
-    let by_names = (counts[0] > 0 && counts[1] > 0)
-        .then(|| sides[0] / counts[0] as f64 - sides[1] / counts[1] as f64)
-        .and_then(horizontal)
-        .map(|left| left.cross(DVec3::Y));
-    let by_feet = || {
-        let mut leaves: Vec<usize> = (1..positions.len())
-            .filter(|&j| !parents.contains(&Some(j)))
-            .collect();
-        leaves.sort_by(|&a, &b| positions[a].y.total_cmp(&positions[b].y));
-        let toes: DVec3 = leaves
-            .iter()
-            .take(2)
-            .filter_map(|&j| parents[j].map(|p| positions[j] - positions[p]))
-            .filter_map(horizontal)
-            .sum();
-        horizontal(toes)
+    let horizontal = |v: DVec3| DVec3::new(v.x, 0.0, v.z);
+    let mut leaves: Vec<usize> = (1..positions.len())
+        .filter(|&j| !parents.contains(&Some(j)))
+        .collect();
+    leaves.sort_by(|&a, &b| positions[a].y.total_cmp(&positions[b].y));
+    let toes: Vec<DVec3> = leaves
+        .iter()
+        .take(2)
+        .filter_map(|&j| parents[j].map(|p| positions[j] - positions[p]))
+        .filter(|v| horizontal(*v).length() >= TOE_SLOPE * v.length())
+        .filter_map(|v| horizontal(v).try_normalize())
+        .collect();
+    let by_toes = match toes[..] {
+        [a, b] if a.dot(b) > 0.5 => (a + b).try_normalize(),
+        _ => None,
     };
-    let forward = by_names.or_else(by_feet).unwrap_or(DVec3::Z);
+    let by_names = || {
+        let mut sides = [DVec3::ZERO; 2];
+        let mut counts = [0usize; 2];
+        for (name, p) in names.iter().zip(positions) {
+            let side = match role_of(name).map(|r| r.side) {
+                Some(Side::Left) => 0,
+                Some(Side::Right) => 1,
+                _ => continue,
+            };
+            sides[side] += *p;
+            counts[side] += 1;
+        }
+        (counts[0] > 0 && counts[1] > 0)
+            .then(|| sides[0] / counts[0] as f64 - sides[1] / counts[1] as f64)
+            .and_then(|left| horizontal(left).try_normalize())
+            .map(|left| left.cross(DVec3::Y))
+    };
+    let forward = by_toes.or_else(by_names).unwrap_or(DVec3::Z);
     // About y only: the shortest arc from -z to +z could turn about any horizontal axis.
     DQuat::from_rotation_y(-forward.x.atan2(forward.z))
 }

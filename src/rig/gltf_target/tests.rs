@@ -316,7 +316,8 @@ fn no_legs_and_no_skin_are_errors_naming_the_file() {
 
 #[test]
 fn a_rig_facing_away_is_turned_about_y_to_face_z() {
-    // The IK rig turned half round: its left (named .L) at -x, its toes pointing to -z.
+    // The IK rig turned half round: its left (named .L) at -x, its toes pointing to -z: the
+    // toes tell the front.
     let turned: Vec<_> = IK_RIG
         .iter()
         .map(|&(n, p, [x, y, z])| (n, p, [-x, y, -z]))
@@ -329,12 +330,21 @@ fn a_rig_facing_away_is_turned_about_y_to_face_z() {
     for (a, b) in target.tree.positions.iter().zip(&plain.tree.positions) {
         assert!((*a - *b).length() < 1e-12, "{a} {b}");
     }
-    // Without names to tell the sides, the toes tell the front.
-    let mut unnamed = asset_of(&turned, "unnamed.glb");
+    assert!((target.facing * DVec3::NEG_Z - DVec3::Z).length() < 1e-12);
+    assert!((target.facing * DVec3::Y - DVec3::Y).length() < 1e-12);
+    // Without toes (the feet the lowest leaves, hanging straight below the knees), the names
+    // tell the sides; without either, glTF's +z front is kept.
+    let toeless: Vec<_> = turned
+        .iter()
+        .copied()
+        .filter(|(n, _, _)| !n.starts_with("Toe"))
+        .collect();
+    let target = GltfTarget::from_asset(&asset_of(&toeless, "toeless.glb")).unwrap();
+    assert!((target.facing * DVec3::NEG_Z - DVec3::Z).length() < 1e-12);
+    let mut unnamed = asset_of(&toeless, "unnamed.glb");
     for (i, node) in unnamed.nodes.iter_mut().enumerate() {
         node.name = format!("Bone_{i}");
     }
     let target = GltfTarget::from_asset(&unnamed).unwrap();
-    assert!((target.facing * DVec3::NEG_Z - DVec3::Z).length() < 1e-12);
-    assert!((target.facing * DVec3::Y - DVec3::Y).length() < 1e-12);
+    assert!((target.facing * DVec3::Z - DVec3::Z).length() < 1e-12);
 }
