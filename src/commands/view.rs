@@ -47,6 +47,16 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
     if !display_available() {
         anyhow::bail!(NO_DISPLAY);
     }
+    let f = &args.source.files;
+    if let Some(path) = &args.source.gltf.gltf
+        && f.mesh.is_none()
+        && (f.asf.is_some() || f.amc.is_some() || f.bvh.bvh.is_some())
+    {
+        anyhow::bail!(
+            "{}: view --gltf does not take a capture yet; `render --gltf` and `skin --gltf` with --asf/--amc (or --bvh) drive its skin (docs/gltf.md, \"Driven by a capture\")",
+            path.display()
+        );
+    }
     let files = args.source.files.character_args()?;
     if let Some(path) = &args.source.gltf.gltf {
         if files.is_some() {
