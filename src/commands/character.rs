@@ -62,15 +62,21 @@ pub fn load_character(args: &CharacterArgs, globals: &Globals) -> anyhow::Result
                 spec.rig.display()
             );
         };
-        std::fs::write(path, table).with_context(|| {
-            format!(
-                "writing the joint map (--print-joint-map {})",
-                path.display()
-            )
-        })?;
-        eprintln!("retarget: wrote the correspondence to {}", path.display());
+        write_joint_map(path, table)?;
     }
     Ok(character)
+}
+
+/// `--print-joint-map FILE`: writes the correspondence `table` and says so.
+pub fn write_joint_map(path: &Path, table: &str) -> anyhow::Result<()> {
+    std::fs::write(path, table).with_context(|| {
+        format!(
+            "writing the joint map (--print-joint-map {})",
+            path.display()
+        )
+    })?;
+    eprintln!("retarget: wrote the correspondence to {}", path.display());
+    Ok(())
 }
 
 /// Reports the adaptation on stderr: with `-v` the mapping, the dropped bones and `s`; always

@@ -55,6 +55,7 @@ impl Rig {
             leg_length: leg_target,
             legs: crate::rig::plant::legs(target, correspondence),
             plan: None,
+            placed: Vec::new(),
         }));
         Ok(rig)
     }

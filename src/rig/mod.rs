@@ -23,6 +23,7 @@ pub mod error;
 pub mod export;
 pub mod fk;
 pub mod foot_ik;
+pub mod gltf_target;
 pub mod ik;
 pub mod mapping;
 pub mod motion;
