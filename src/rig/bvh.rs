@@ -123,6 +123,8 @@ struct AcclaimBones {
     sources: Vec<Vec<Source>>,
     root_children: Vec<usize>,
     names: Vec<String>,
+    /// Per BVH joint, its ASF bone (`None` for the root).
+    bone_of: Vec<Option<usize>>,
 }
 
 impl AcclaimBones {
@@ -155,23 +157,8 @@ impl AcclaimBones {
 /// `meters_per_unit` sets the ASF `:units length` (`None`: [`guess_meters_per_unit`]).
 /// The warnings say what the Acclaim model cannot hold (a joint whose position channels move).
 pub fn acclaim_from_bvh(bvh: &Bvh, meters_per_unit: Option<f64>) -> (Asf, Amc) {
-    let unit = meters_per_unit.unwrap_or_else(|| guess_meters_per_unit(bvh).0);
-    let made = acclaim_bones(bvh);
-    let (root, root_sources) = acclaim_root(&bvh.joints[0]);
-    let frames = amc_frames(bvh, &root_sources, &made.sources);
-    let asf = Asf {
-        path: bvh.path.clone(),
-        name: acclaim_name(&bvh.joints[0].name),
-        units: Units {
-            mass: 1.0,
-            length: METRES_PER_INCH / unit,
-            angle: AngleUnit::Degrees,
-        },
-        root,
-        bones: made.bones,
-        root_children: made.root_children,
-        warnings: moving_joint_warnings(bvh),
-    };
+    let (asf, sources, root_sources) = acclaim_parts(bvh, meters_per_unit);
+    let frames = amc_frames(bvh, &root_sources, &sources.sources);
     let amc = Amc {
         path: bvh.path.clone(),
         angle: AngleUnit::Degrees,
@@ -181,12 +168,45 @@ pub fn acclaim_from_bvh(bvh: &Bvh, meters_per_unit: Option<f64>) -> (Asf, Amc) {
     (asf, amc)
 }
 
+/// A BVH's skeleton as an ASF ([`acclaim_from_bvh`] without the motion) and, per BVH joint,
+/// the index in `asf.bones` of the bone it became (`None` for the root, which is the ASF root).
+/// The other bones are the connectors of the module docs.
+pub fn acclaim_skeleton(bvh: &Bvh, meters_per_unit: Option<f64>) -> (Asf, Vec<Option<usize>>) {
+    let (asf, made, _) = acclaim_parts(bvh, meters_per_unit);
+    (asf, made.bone_of)
+}
+
+/// The ASF of a BVH, the bones' value sources (their `bones` moved into the ASF) and the root's.
+fn acclaim_parts(
+    bvh: &Bvh,
+    meters_per_unit: Option<f64>,
+) -> (Asf, AcclaimBones, [Option<Source>; 6]) {
+    let unit = meters_per_unit.unwrap_or_else(|| guess_meters_per_unit(bvh).0);
+    let mut made = acclaim_bones(bvh);
+    let (root, root_sources) = acclaim_root(&bvh.joints[0]);
+    let asf = Asf {
+        path: bvh.path.clone(),
+        name: acclaim_name(&bvh.joints[0].name),
+        units: Units {
+            mass: 1.0,
+            length: METRES_PER_INCH / unit,
+            angle: AngleUnit::Degrees,
+        },
+        root,
+        bones: std::mem::take(&mut made.bones),
+        root_children: std::mem::take(&mut made.root_children),
+        warnings: moving_joint_warnings(bvh),
+    };
+    (asf, made, root_sources)
+}
+
 /// One ASF bone per non-root BVH joint, along the joint's principal child, plus a connector
 /// bone wherever a joint does not start where its parent's bone ends.
 fn acclaim_bones(bvh: &Bvh) -> AcclaimBones {
-    let mut made = AcclaimBones::default();
-    // Per BVH joint, its ASF bone (`None` for the root).
-    let mut bone_of: Vec<Option<usize>> = vec![None; bvh.joints.len()];
+    let mut made = AcclaimBones {
+        bone_of: vec![None; bvh.joints.len()],
+        ..AcclaimBones::default()
+    };
     let principal = |j: &BvhJoint| -> DVec3 {
         match j.children.first() {
             Some(&c) => bvh.joints[c].offset,
@@ -195,7 +215,7 @@ fn acclaim_bones(bvh: &Bvh) -> AcclaimBones {
     };
     for (j, joint) in bvh.joints.iter().enumerate().skip(1) {
         let parent_joint = joint.parent.unwrap_or(0);
-        let parent_bone = bone_of[parent_joint];
+        let parent_bone = made.bone_of[parent_joint];
         let start = if parent_joint == 0 {
             DVec3::ZERO
         } else {
@@ -205,10 +225,13 @@ fn acclaim_bones(bvh: &Bvh) -> AcclaimBones {
         let parent = if gap == DVec3::ZERO {
             parent_bone
         } else {
+            // The child's namespace is left out: `mixamorig:Hips-mixamorig:LeftUpLeg` would read
+            // as the thigh (docs/math.md §11.1 drops what comes before the last `:`).
+            let child = joint.name.rsplit([':', '|']).next().unwrap_or(&joint.name);
             let name = made.unique(format!(
                 "{}-{}",
                 acclaim_name(&bvh.joints[parent_joint].name),
-                acclaim_name(&joint.name)
+                acclaim_name(child)
             ));
             let connector = segment_bone(name, gap, parent_bone, Vec::new(), joint.line);
             Some(made.push(connector, Vec::new()))
@@ -216,7 +239,7 @@ fn acclaim_bones(bvh: &Bvh) -> AcclaimBones {
         let (dofs, source) = rotation_sources(joint);
         let name = made.unique(acclaim_name(&joint.name));
         let bone = segment_bone(name, principal(joint), parent, dofs, joint.line);
-        bone_of[j] = Some(made.push(bone, source));
+        made.bone_of[j] = Some(made.push(bone, source));
     }
     made
 }
@@ -557,6 +580,24 @@ mod tests {
             for (p, e) in points.iter().zip(&expected) {
                 assert!((*p - *e).length() < 1e-9, "frame {frame}: {p} vs {e}");
             }
+        }
+    }
+
+    #[test]
+    fn connectors_leave_the_childs_namespace_out_and_joints_know_their_bones() {
+        // Mixamo-style: the legs start off the root, so each hangs from a connector.
+        let text = BRANCHED
+            .replace("Hips", "mixamorig:Hips")
+            .replace("JOINT Spine", "JOINT mixamorig:LeftUpLeg");
+        let bvh = Bvh::parse(&text, Path::new("m.bvh")).unwrap();
+        let (asf, bone_of) = acclaim_skeleton(&bvh, Some(1.0));
+        let names: Vec<&str> = asf.bones.iter().map(|b| b.name.as_str()).collect();
+        assert_eq!(names[0], "mixamorig:Hips-LeftUpLeg");
+        // `mixamorig:Hips-mixamorig:LeftUpLeg` would read as the thigh.
+        assert_eq!(crate::rig::names::role_of(names[0]), None);
+        assert_eq!(bone_of[0], None);
+        for (j, joint) in bvh.joints.iter().enumerate().skip(1) {
+            assert_eq!(asf.bones[bone_of[j].unwrap()].name, joint.name);
         }
     }
 
