@@ -58,8 +58,10 @@ impl Rig {
     }
 }
 
-/// The chord target bone `j` follows: both its joints correspond, the start's source joint is a
-/// proper ancestor of the end's, and both the chord and the bone have a length.
+/// The chord target bone `j` follows: its end corresponds, and so does its start or, where the
+/// start corresponds to nothing (a joint the source has no point for, Mixamo's `Spine2`), the
+/// nearest ancestor that does; that source joint is a proper ancestor of the end's, and both
+/// the chord and the bone have a length.
 fn chord(
     j: usize,
     target: &JointTree,
@@ -68,8 +70,16 @@ fn chord(
     correspondence: &Correspondence,
 ) -> Option<Chord> {
     let p = target.parents.get(j).copied().flatten()?;
-    let from = correspondence.source_of_target.get(p).copied().flatten()?;
     let to = correspondence.source_of_target.get(j).copied().flatten()?;
+    let source_of = |k: usize| correspondence.source_of_target.get(k).copied().flatten();
+    let mut start = Some(p);
+    let from = loop {
+        let k = start?;
+        if let Some(from) = source_of(k) {
+            break from;
+        }
+        start = target.parents.get(k).copied().flatten().filter(|&q| q < k);
+    };
     if from == to || !source.is_in_subtree(to, from) {
         return None;
     }
@@ -99,4 +109,65 @@ pub fn across(
         correspondence.apply_joint_map(text, path, &target, &source_tree)?;
     }
     Rig::cross(source, fitted, &target, &correspondence)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rig::correspondence::Naming;
+    use crate::rig::motion::LocalPose;
+    use crate::rig::retarget::{RootMotion, RootPlacement};
+    use crate::rig::testing::{fitted, small_humanoid};
+
+    /// The small humanoid's joints with one more in the middle of its spine, which corresponds
+    /// to nothing: the bone after it measures from the root, the nearest joint that does.
+    #[test]
+    fn a_bone_after_an_unmatched_joint_follows_the_chord_from_its_nearest_matched_ancestor() {
+        let source = Skeleton::from_asf(&small_humanoid()).unwrap();
+        let rest = source.rest_joints();
+        let spine = source.bone_index("spine").unwrap();
+        let mut joints: Vec<([f64; 3], Option<usize>)> = Vec::new();
+        let mut source_of_target = Vec::new();
+        // Target joint of each source joint, parents first; the extra one before the spine's end.
+        let mut target_of = vec![0; source.len()];
+        for (k, bone) in source.bones.iter().enumerate() {
+            let mut parent = bone.parent.map(|p| target_of[p]);
+            if k == spine {
+                let mid = (rest[0] + rest[spine]) * 0.5;
+                joints.push((mid.to_array(), parent));
+                source_of_target.push(None);
+                parent = Some(joints.len() - 1);
+            }
+            target_of[k] = joints.len();
+            joints.push((rest[k].to_array(), parent));
+            source_of_target.push(Some(k));
+        }
+        let fitted = fitted(&joints);
+        let target = JointTree::from_fitted(&fitted, None, Naming::JointStart);
+        let n = joints.len();
+        let correspondence = Correspondence {
+            source_of_target,
+            found: vec![None; n],
+            chain_of_target: vec![None; n],
+        };
+        let rig = Rig::cross(&source, &fitted, &target, &correspondence).unwrap();
+        let chords = rig.cross_chords().unwrap();
+        let (mid, end) = (target_of[spine] - 1, target_of[spine]);
+        assert_eq!(chords[mid], None);
+        assert_eq!(chords[end], Some((0, spine)));
+        // Posed, the bone from the extra joint points along the source's root-to-spine chord.
+        let mut local = LocalPose::rest(source.len());
+        local.rotations[0] = DQuat::from_rotation_z(0.4);
+        local.rotations[spine] = DQuat::from_rotation_x(-0.7);
+        let plain = Rig::unadapted(&source);
+        let mut source_pose = plain.new_pose();
+        plain.pose_with_root(&local, source.root_position, &mut source_pose);
+        let mut pose = rig.new_pose();
+        let root = RootPlacement::with_first_root(&rig, source.root_position, RootMotion::Full);
+        rig.pose(&local, &root, &mut pose);
+        let bone = pose.ends[end] - pose.ends[mid];
+        let chord = source_pose.ends[spine] - source_pose.ends[0];
+        let angle = bone.cross(chord).length().atan2(bone.dot(chord));
+        assert!(angle < 1e-12, "{angle}");
+    }
 }
