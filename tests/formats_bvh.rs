@@ -8,8 +8,8 @@ mod common;
 use std::collections::HashMap;
 use std::path::Path;
 
-use glam::{DQuat, DVec3};
-use marionette::formats::bvh::{Bvh, Channel, write_bvh};
+use glam::DVec3;
+use marionette::formats::bvh::{Bvh, write_bvh};
 use marionette::formats::{Amc, Asf, write_amc, write_asf};
 use marionette::rig::bvh::{acclaim_from_bvh, bvh_from_motion};
 use marionette::rig::names::{Part, role_of};
@@ -46,36 +46,15 @@ fn height(skeleton: &Skeleton) -> f64 {
     ys.clone().fold(f64::NEG_INFINITY, f64::max) - ys.fold(f64::INFINITY, f64::min)
 }
 
-/// BVH forward kinematics written out here, independently of the converter: a joint's rotation
-/// is the product of its rotation channels in listed order, `G_j = G_parent R_j`,
-/// `p_j = p_parent + G_parent offset_j`, a position channel replaces that axis of the offset.
-/// Returns each joint's position by name.
+/// Each joint's position by name in frame `frame`, by the FK written out in `common::bvh`
+/// (independently of the converter).
 fn bvh_fk(bvh: &Bvh, frame: usize) -> HashMap<String, DVec3> {
-    let values = bvh.frame(frame);
-    let mut rotations: Vec<DQuat> = Vec::new();
-    let mut positions: Vec<DVec3> = Vec::new();
-    let mut out = HashMap::new();
-    for joint in &bvh.joints {
-        let mut r = DQuat::IDENTITY;
-        let mut offset = joint.offset;
-        for (i, c) in joint.channels.iter().enumerate() {
-            let v = values[joint.first_value + i];
-            match c {
-                Channel::Xrotation => r *= DQuat::from_rotation_x(v.to_radians()),
-                Channel::Yrotation => r *= DQuat::from_rotation_y(v.to_radians()),
-                Channel::Zrotation => r *= DQuat::from_rotation_z(v.to_radians()),
-                _ => offset[c.axis()] = v,
-            }
-        }
-        let (g, p) = match joint.parent {
-            None => (r, offset),
-            Some(q) => (rotations[q] * r, positions[q] + rotations[q] * offset),
-        };
-        rotations.push(g);
-        positions.push(p);
-        out.insert(joint.name.clone(), p);
-    }
-    out
+    let pose = common::bvh::bvh_pose(bvh, Some(frame));
+    bvh.joints
+        .iter()
+        .zip(pose.positions)
+        .map(|(joint, p)| (joint.name.clone(), p))
+        .collect()
 }
 
 #[test]

@@ -101,6 +101,26 @@ fn mutated_bvh_through_convert_ends_in_clean_errors_or_success() {
     run_suite("robustness-cli-bvh", &inputs, convert_arguments, BVH_CASES);
 }
 
+/// `convert --onto` retargets 02_01 onto the (mutated) target BVH (docs/math.md §11.7).
+fn onto_arguments(dir: &Path) -> Vec<std::ffi::OsString> {
+    let mocap = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/mocap"));
+    let mut args: Vec<std::ffi::OsString> = vec!["convert".into()];
+    for (flag, file) in [("--asf", "02.asf"), ("--amc", "02_01.amc")] {
+        args.extend([flag.into(), mocap.join(file).into()]);
+    }
+    args.extend(["--out".into(), dir.join("o.bvh").into()]);
+    args
+}
+
+/// The BVH target of a retarget, the same mutations: the skeleton reader, the correspondence
+/// and the channel layout all meet bad input.
+#[test]
+fn mutated_target_bvh_through_convert_onto_ends_in_clean_errors_or_success() {
+    let data = require_shared_data!();
+    let inputs = [("--onto", data.join("mocap/02_03.bvh"))];
+    run_suite("robustness-cli-onto", &inputs, onto_arguments, BVH_CASES);
+}
+
 /// BVH cases: one input, so fewer cases cover it as densely as the six inputs of the walk.
 const BVH_CASES: usize = 100;
 

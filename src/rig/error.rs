@@ -116,6 +116,14 @@ pub enum RigError {
     #[error("{path}: {detail}")]
     TargetShape { path: PathBuf, detail: String },
 
+    /// A target BVH joint whose channels cannot carry the rotations a retarget writes.
+    #[error("{}: {detail}", location(.path, Some(*.line)))]
+    TargetChannels {
+        path: PathBuf,
+        line: usize,
+        detail: String,
+    },
+
     /// `--drop` names a bone the ASF does not have, or the root.
     #[error("{path}: cannot drop `{name}`: {detail}")]
     Drop {

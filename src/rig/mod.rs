@@ -25,6 +25,7 @@ pub mod fk;
 pub mod mapping;
 pub mod motion;
 pub mod names;
+pub mod onto_bvh;
 pub mod retarget;
 pub mod skeleton;
 

@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod batch;
+pub mod bvh;
 pub mod fit;
 pub mod framing;
 pub mod gpu;
