@@ -386,19 +386,33 @@ fn walk_onto(
     }
     let (direction, rest) = check_against_the_clip(&made, &walk, &target);
     let count = made.follows.iter().filter(|f| f.is_some()).count();
+    // The largest change of a rotation channel from one frame to the next.
+    let bvh = &made.bvh;
+    let mut step = 0.0f64;
+    for joint in &bvh.joints {
+        for (k, c) in joint.channels.iter().enumerate() {
+            let v = |i: usize| bvh.frame(i)[joint.first_value + k];
+            for i in (1..bvh.frame_count()).filter(|_| c.is_rotation()) {
+                step = step.max((v(i) - v(i - 1)).abs());
+            }
+        }
+    }
     let others: Vec<&str> = (1..target.joints.len())
         .filter(|&j| made.follows[j].is_none())
         .map(|j| target.joints[j].name.as_str())
         .collect();
     common::note(&format!(
         "02_01 onto {name}: {count} of {} joints follow a chord, largest angle to it over 343 frames {direction:.2e}°; \
-         the joints that follow nothing (the root and {others:?}) turn at most {rest:.2e}° from their parent; s = {:.6}",
+         the joints that follow nothing (the root and {others:?}) turn at most {rest:.2e}° from their parent; s = {:.6}; no rotation channel moves more than {step:.2}° a frame",
         target.joints.len(),
         made.scale
     ));
     assert!(direction < DIRECTION_BOUND_DEGREES, "{direction}°");
     assert!(rest < REST_BOUND_DEGREES, "{rest}°");
     assert_eq!(count, following, "{others:?}");
+    // A walk at 120 fps turns no joint by more than a few degrees a frame (6.7° measured); a
+    // channel that flipped by 180° or wrapped by 360° would show here.
+    assert!(step < 30.0, "{step}°");
 }
 
 #[test]

@@ -90,6 +90,39 @@ fn euler_order(
     }))
 }
 
+/// The Euler angles (degrees) of `r` in `order` nearest `previous`, so that a joint that turns
+/// smoothly has smooth channels: of the two triples every rotation has, `(a, b, c)` and
+/// `(a + 180, 180 - b, c + 180)`, each angle moved by whole turns to the previous frame's, the
+/// one nearer it (the first frame takes `b` within ±90°).
+fn continuous_euler(r: DQuat, order: EulerRot, previous: Option<[f64; 3]>) -> [f64; 3] {
+    let (a, b, c) = r.to_euler(order);
+    let first = [a.to_degrees(), b.to_degrees(), c.to_degrees()];
+    let Some(previous) = previous else {
+        return first;
+    };
+    let near = |angles: [f64; 3]| {
+        let mut out = angles;
+        for (v, p) in out.iter_mut().zip(previous) {
+            *v += 360.0 * ((p - *v) / 360.0).round();
+        }
+        out
+    };
+    let distance = |angles: &[f64; 3]| -> f64 {
+        angles
+            .iter()
+            .zip(previous)
+            .map(|(v, p)| (v - p).abs())
+            .sum()
+    };
+    let one = near(first);
+    let other = near([first[0] + 180.0, 180.0 - first[1], first[2] + 180.0]);
+    if distance(&other) < distance(&one) {
+        other
+    } else {
+        one
+    }
+}
+
 /// `motion` of `source` retargeted onto the skeleton of `target` (module docs), `frame_time`
 /// seconds a frame, the correspondence inferred and overridden by a `--joint-map` file (`map`:
 /// its text and path). `out` names the result.
@@ -204,6 +237,7 @@ pub fn onto_bvh(
     let mut local = motion.new_local_pose();
     let mut pose = rig.new_pose();
     let mut globals = vec![DQuat::IDENTITY; target.joints.len()];
+    let mut previous = vec![[0.0; 3]; target.joints.len()];
     let mut values = Vec::with_capacity(motion.len() * target.channel_count);
     for i in 0..motion.len() {
         motion.frame(i, &mut local);
@@ -218,9 +252,9 @@ pub fn onto_bvh(
             };
             let r = (parent.conjugate() * globals[j]).normalize();
             let angles = orders[j].map_or([0.0; 3], |order| {
-                let (a, b, c) = r.to_euler(order);
-                [a.to_degrees(), b.to_degrees(), c.to_degrees()]
+                continuous_euler(r, order, (i > 0).then_some(previous[j]))
             });
+            previous[j] = angles;
             let mut next_angle = angles.iter();
             for channel in &joint.channels {
                 values.push(match channel {
@@ -273,27 +307,69 @@ mod tests {
             })
     }
 
-    #[test]
-    fn every_order_of_three_rotation_channels_reads_back_the_rotation() {
+    /// The six orders of three rotation channels, with the Euler order each reads as.
+    fn every_order() -> Vec<([Channel; 3], EulerRot)> {
         use Channel::{Xrotation as X, Yrotation as Y, Zrotation as Z};
-        let r = DQuat::from_axis_angle(DVec3::new(0.3, -0.5, 0.8).normalize(), 1.1);
-        for channels in [
+        let orders = [
             [X, Y, Z],
             [X, Z, Y],
             [Y, X, Z],
             [Y, Z, X],
             [Z, X, Y],
             [Z, Y, X],
-        ] {
-            let order = euler_order(&channels, Path::new("t.bvh"), 1, "j")
-                .unwrap()
-                .unwrap();
+        ];
+        orders
+            .into_iter()
+            .map(|c| {
+                (
+                    c,
+                    euler_order(&c, Path::new("t.bvh"), 1, "j")
+                        .unwrap()
+                        .unwrap(),
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn every_order_of_three_rotation_channels_reads_back_the_rotation() {
+        let r = DQuat::from_axis_angle(DVec3::new(0.3, -0.5, 0.8).normalize(), 1.1);
+        for (channels, order) in every_order() {
             let (a, b, c) = r.to_euler(order);
-            let back = composed(&channels, &[a.to_degrees(), b.to_degrees(), c.to_degrees()]);
+            let [a, b, c] = [a.to_degrees(), b.to_degrees(), c.to_degrees()];
+            let back = composed(&channels, &[a, b, c]);
             assert!(
                 back.dot(r).abs() > 1.0 - 1e-12,
                 "{channels:?}: {back} vs {r}"
             );
+            // The other triple of the same rotation (continuous_euler's choice).
+            let other = composed(&channels, &[a + 180.0, 180.0 - b, c + 180.0]);
+            assert!(
+                other.dot(r).abs() > 1.0 - 1e-12,
+                "{channels:?}: {other} vs {r}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_channels_of_a_smooth_turn_are_smooth() {
+        for (channels, order) in every_order() {
+            // Two full turns about a tilted axis: through ±180° and through the middle angle's
+            // ±90° of every order.
+            let axis = DVec3::new(0.2, 0.9, -0.4).normalize();
+            let mut previous = None;
+            for step in 0..=720 {
+                let r = DQuat::from_axis_angle(axis, (step as f64).to_radians() * 2.0)
+                    * DQuat::from_rotation_x(0.3);
+                let angles = continuous_euler(r, order, previous);
+                let back = composed(&channels, &angles);
+                assert!(back.dot(r).abs() > 1.0 - 1e-12, "{channels:?} step {step}");
+                if let Some(p) = previous {
+                    let jump = (0..3).map(|k| (angles[k] - p[k]).abs()).fold(0.0, f64::max);
+                    assert!(jump < 20.0, "{channels:?} step {step}: {p:?} to {angles:?}");
+                }
+                previous = Some(angles);
+            }
         }
     }
 
