@@ -449,7 +449,9 @@ fn the_same_take_onto_its_community_bvh_lands_on_its_frames() {
     let run = clip(&dir, "02_03.amc");
     let target = Bvh::load(&dir.join("mocap/02_03.bvh")).unwrap();
     let made = drive(&run, &target);
-    let (direction, _) = check_against_the_clip(&made, &run, &target);
+    let (direction, rest) = check_against_the_clip(&made, &run, &target);
+    assert!(direction < DIRECTION_BOUND_DEGREES, "{direction}°");
+    assert!(rest < REST_BOUND_DEGREES, "{rest}°");
     let height = {
         let rest = bvh_pose(&target, None);
         let ys: Vec<f64> = rest
@@ -496,7 +498,7 @@ fn the_same_take_onto_its_community_bvh_lands_on_its_frames() {
     common::note(&format!(
         "02_03.amc onto 02_03.bvh over {} frames, {} of {} joints following a chord: every joint within {worst_position:.2e} of the height ({height:.3} units) \
          of the BVH's own frame; every segment that follows a chord within {worst_following:.2e}° of the BVH's (and \
-         {direction:.2e}° of the chord); the segments of {others:?}, on no chain (§11.2), keep their rest turn and differ \
+         {direction:.2e}° of the chord; the joints that follow nothing turn {rest:.2e}° from their parent); the segments of {others:?}, on no chain (§11.2), keep their rest turn and differ \
          by up to {worst_other:.1}°; s = {:.7}",
         made.bvh.frame_count(),
         made.follows.iter().filter(|f| f.is_some()).count(),
