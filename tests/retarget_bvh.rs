@@ -626,6 +626,11 @@ fn convert_onto_refuses_a_target_without_legs_and_a_bad_map_line() {
         e.contains("map.txt:3") && e.contains("no joint `mixamorig:Tail`"),
         "{e}"
     );
+    let e = convert(&target, &["--print-joint-map", s(&result)]);
+    assert!(
+        e.contains("--print-joint-map and --out name the same file"),
+        "{e}"
+    );
     std::fs::write(&map, "mixamorig:LeftUpLeg lfemurr\n").unwrap();
     let e = convert(&target, &["--joint-map", s(&map)]);
     assert!(

@@ -110,6 +110,9 @@ fn onto(args: &Args, target_path: &Path, globals: &super::Globals) -> anyhow::Re
     refuse_overwriting(&[out], &all_inputs)?;
     if let Some(print) = &args.print_joint_map {
         refuse_overwriting(&[print], &all_inputs)?;
+        if is_same_file(print, out) {
+            bail!("--print-joint-map and --out name the same file");
+        }
     }
     let target = Bvh::load(target_path).context("reading the target skeleton (--onto)")?;
     for warning in &target.warnings {
