@@ -693,3 +693,39 @@ fn a_joint_without_rotation_channels_keeps_its_rest_turn_with_a_warning() {
     assert!(direction < DIRECTION_BOUND_DEGREES, "{direction}°");
     assert!(rest < REST_BOUND_DEGREES, "{rest}°");
 }
+
+/// A helper listed first under the upper back (a prop pointing forward, on no chain): the
+/// joint's rotation then follows its first matched connector, the one to the neck, and the
+/// helper turns with it.
+#[test]
+fn a_joint_whose_first_child_is_a_helper_follows_a_connector() {
+    let dir = require_shared_data!();
+    let walk = clip(&dir, "02_01.amc");
+    let mut joints = unnamed();
+    let back = joints.iter().position(|j| j.name == "Bone_10").unwrap();
+    for j in &mut joints {
+        j.parent = j.parent.map(|p| if p > back { p + 1 } else { p });
+    }
+    let mut helper = spec(
+        "Helper",
+        Some(back),
+        [0.0, 0.02, 0.12],
+        "Yrotation Xrotation Zrotation",
+    );
+    helper.end = Some([0.0, 0.0, 0.05]);
+    joints.insert(back + 1, helper);
+    let target = Bvh::parse(&bvh_text(&joints, 1), Path::new("helper.bvh")).unwrap();
+    let made = drive(&walk, &target);
+    let neck = target.joint_index("Bone_11").unwrap();
+    let follow = made.follows[back].expect("the upper back follows a chord");
+    assert_eq!(follow.child, Some(neck), "{follow:?}");
+    let (direction, rest) = check_against_the_clip(&made, &walk, &target);
+    common::note(&format!(
+        "02_01 onto the child's build with a helper first under its upper back: {} of {} joints follow a chord, \
+         largest angle to it {direction:.2e}°, unmatched joints' turn {rest:.2e}°",
+        made.follows.iter().filter(|f| f.is_some()).count(),
+        target.joints.len()
+    ));
+    assert!(direction < DIRECTION_BOUND_DEGREES, "{direction}°");
+    assert!(rest < REST_BOUND_DEGREES, "{rest}°");
+}

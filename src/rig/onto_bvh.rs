@@ -170,24 +170,32 @@ pub fn onto_bvh(
     let rig = Rig::cross(source, &fitted, &tree, &correspondence)?;
     let chords = rig.cross_chords().unwrap_or_default();
 
-    // Per BVH joint, the segment (a bone of `skeleton`) whose chord sets its rotation.
+    // Per BVH joint, the segment (a bone of `skeleton`) whose chord sets its rotation, and the
+    // turn from the joint's segment to that bone's rest direction: the identity for its own
+    // bone; a connector starts at the end of the joint's bone, not at the joint, so the
+    // segment from the joint to that child is turned onto the connector first (§11.7).
     let mut follows = vec![None; target.joints.len()];
     let mut driver = vec![None; target.joints.len()];
     for (j, joint) in target.joints.iter().enumerate().skip(1) {
         let k = bone_of[j];
-        let principal = (k, joint.children.first().copied());
+        let principal = (k, joint.children.first().copied(), DQuat::IDENTITY);
         let connectors = skeleton.bones[k].children.iter().filter_map(|&c| {
-            let child = skeleton.bones[c]
+            if joint_of[c].is_some() {
+                return None;
+            }
+            let g = skeleton.bones[c]
                 .children
                 .first()
-                .and_then(|&g| joint_of[g]);
-            (joint_of[c].is_none()).then_some((c, child))
+                .and_then(|&g| joint_of[g])?;
+            let segment = target.joints[g].offset.try_normalize()?;
+            let connector = skeleton.bones[c].offset().try_normalize()?;
+            Some((c, Some(g), DQuat::from_rotation_arc(segment, connector)))
         });
         let found = std::iter::once(principal)
             .chain(connectors)
-            .find_map(|(bone, child)| {
+            .find_map(|(bone, child, turn)| {
                 let (from, to) = chords.get(bone).copied().flatten()?;
-                Some((bone, Follow { from, to, child }))
+                Some(((bone, turn), Follow { from, to, child }))
             });
         if let Some((bone, follow)) = found {
             driver[j] = Some(bone);
@@ -247,7 +255,7 @@ pub fn onto_bvh(
             let parent = joint.parent.map_or(DQuat::IDENTITY, |p| globals[p]);
             globals[j] = match (joint.parent, driver[j]) {
                 (None, _) if orders[0].is_some() => pose.rotations[0],
-                (Some(_), Some(bone)) => pose.rotations[bone],
+                (Some(_), Some((bone, turn))) => pose.rotations[bone] * turn,
                 _ => parent,
             };
             let r = (parent.conjugate() * globals[j]).normalize();
