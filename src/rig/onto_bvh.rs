@@ -6,8 +6,9 @@
 //! (or its End Site), turned by `j`'s global rotation, and every other child hangs from a
 //! connector bone that turns with `j`. [`Rig::cross`] drives that skeleton across skeletons
 //! (§11.3), and each BVH joint takes the global rotation of the first of its segments (its
-//! bone, then its connectors) that follows a source chord; a joint none of whose segments does
-//! keeps its rest rotation relative to its parent (`R_j = I`). The root turns with the source's
+//! bone, then its connectors) that follows a source chord, so that the segment from the joint
+//! to that child points along the chord; a joint none of whose segments does keeps its rest
+//! rotation relative to its parent (`R_j = I`). The root turns with the source's
 //! root and stands at `s r(t)` (§11.7).
 
 use std::path::Path;
