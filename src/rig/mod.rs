@@ -22,10 +22,13 @@ pub mod cross;
 pub mod error;
 pub mod export;
 pub mod fk;
+pub mod foot_ik;
+pub mod ik;
 pub mod mapping;
 pub mod motion;
 pub mod names;
 pub mod onto_bvh;
+pub mod plant;
 pub mod retarget;
 pub mod skeleton;
 
