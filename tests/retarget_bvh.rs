@@ -729,3 +729,32 @@ fn a_joint_whose_first_child_is_a_helper_follows_a_connector() {
     assert!(direction < DIRECTION_BOUND_DEGREES, "{direction}°");
     assert!(rest < REST_BOUND_DEGREES, "{rest}°");
 }
+
+/// A twist helper listed first under the forearm, at the elbow itself: the forearm's own bone
+/// has no length, so the segment its name stands for is the connector to the hand, which
+/// takes the name and follows the source's forearm.
+#[test]
+fn a_twist_helper_listed_first_leaves_the_forearm_to_its_hand() {
+    let dir = require_shared_data!();
+    let walk = clip(&dir, "02_01.amc");
+    let mut joints = mixamo();
+    let fore = joints
+        .iter()
+        .position(|j| j.name == "mixamorig:LeftForeArm")
+        .unwrap();
+    for j in &mut joints {
+        j.parent = j.parent.map(|p| if p > fore { p + 1 } else { p });
+    }
+    let mut twist = spec("mixamorig:LeftForeArmTwist", Some(fore), [0.0; 3], ZXY);
+    twist.end = Some([5.0, -4.0, 0.0]);
+    joints.insert(fore + 1, twist);
+    let target = Bvh::parse(&bvh_text(&joints, 1), Path::new("twist.bvh")).unwrap();
+    let made = drive(&walk, &target);
+    assert_follows(&made, &walk, "mixamorig:LeftForeArm", "lhumerus", "lradius");
+    assert_follows(&made, &walk, "mixamorig:LeftHand", "lradius", "lwrist");
+    let hand = target.joint_index("mixamorig:LeftHand").unwrap();
+    assert_eq!(made.follows[fore].unwrap().child, Some(hand));
+    let (direction, rest) = check_against_the_clip(&made, &walk, &target);
+    assert!(direction < DIRECTION_BOUND_DEGREES, "{direction}°");
+    assert!(rest < REST_BOUND_DEGREES, "{rest}°");
+}

@@ -153,7 +153,23 @@ pub fn onto_bvh(
             joint_of[k] = Some(j);
         }
     }
-    let tree = JointTree::from_skeleton(&skeleton);
+    let mut tree = JointTree::from_skeleton(&skeleton);
+    // A joint whose first child sits on it (a twist helper listed first) has a bone of no
+    // length. Its name tells where the segment from the joint runs (`LeftForeArm`: to the
+    // wrist), and that is its first connector with a length: the two swap names.
+    for &k in bone_of.iter().skip(1) {
+        if skeleton.bones[k].length > 0.0 {
+            continue;
+        }
+        let connector = skeleton.bones[k]
+            .children
+            .iter()
+            .copied()
+            .find(|&c| joint_of[c].is_none() && skeleton.bones[c].length > 0.0);
+        if let Some(c) = connector {
+            tree.names.swap(k, c);
+        }
+    }
     let source_tree = JointTree::from_skeleton(source);
     let mut correspondence = Correspondence::infer(&tree, &source_tree, &target.path)?;
     if let Some((text, path)) = map {
