@@ -28,6 +28,7 @@ pub mod ik;
 pub mod mapping;
 pub mod motion;
 pub mod names;
+pub mod onto_bvh;
 pub mod plant;
 pub mod retarget;
 pub mod skeleton;
