@@ -124,22 +124,27 @@ fn continuous_euler(r: DQuat, order: EulerRot, previous: Option<[f64; 3]>) -> [f
     }
 }
 
-/// `motion` of `source` retargeted onto the skeleton of `target` (module docs), `frame_time`
-/// seconds a frame, the correspondence inferred and overridden by a `--joint-map` file (`map`:
-/// its text and path). `out` names the result.
-pub fn onto_bvh(
-    source: &Skeleton,
-    motion: &Motion,
-    target: &Bvh,
-    map: Option<(&str, &Path)>,
-    frame_time: f64,
-    out: &Path,
-) -> Result<OntoBvh, RigError> {
-    let orders = target
-        .joints
-        .iter()
-        .map(|j| euler_order(&j.channels, &target.path, j.line, &j.name))
-        .collect::<Result<Vec<_>, _>>()?;
+/// The BVH target read as an ASF skeleton (module docs), with the maps between its joints and
+/// the skeleton's bones.
+struct TargetSkeleton {
+    /// The target's OFFSET pose as an ASF skeleton ([`acclaim_skeleton`]).
+    skeleton: Skeleton,
+    /// Per BVH joint, its bone in `skeleton`.
+    bone_of: Vec<usize>,
+    /// Per bone of `skeleton`, the BVH joint it is (`None`: a connector).
+    joint_of: Vec<Option<usize>>,
+    /// `skeleton` as the correspondence sees it, zero-length bones' names swapped with their
+    /// first connector with a length.
+    tree: JointTree,
+}
+
+/// What a driven BVH joint's rotation takes: the bone of the target skeleton whose global
+/// rotation it follows, and the turn from the joint's segment onto that bone (§11.8).
+type Driver = (usize, DQuat);
+
+/// Reads `target` as an ASF skeleton, maps its joints to bones and back, and names the tree
+/// the correspondence matches (a twist helper's zero-length bone gives its name away).
+fn target_skeleton(target: &Bvh) -> Result<TargetSkeleton, RigError> {
     let (asf, asf_bone_of) = acclaim_skeleton(target, None);
     let skeleton = Skeleton::from_asf(&asf)?;
     // Per BVH joint its bone in `skeleton`, and per bone the BVH joint it is (None: a connector).
@@ -170,23 +175,29 @@ pub fn onto_bvh(
             tree.names.swap(k, c);
         }
     }
-    let source_tree = JointTree::from_skeleton(source);
-    let mut correspondence = Correspondence::infer(&tree, &source_tree, &target.path)?;
-    if let Some((text, path)) = map {
-        correspondence.apply_joint_map(text, path, &tree, &source_tree)?;
-    }
-    let fitted = FittedSkeleton {
-        path: target.path.clone(),
-        joints: tree
-            .positions
-            .iter()
-            .zip(&tree.parents)
-            .map(|(&position, &parent)| FittedJoint { position, parent })
-            .collect(),
-    };
-    let rig = Rig::cross(source, &fitted, &tree, &correspondence)?;
-    let chords = rig.cross_chords().unwrap_or_default();
+    Ok(TargetSkeleton {
+        skeleton,
+        bone_of,
+        joint_of,
+        tree,
+    })
+}
 
+/// Per BVH joint, the first of its segments (its bone, then its connectors) that follows a
+/// source chord (`chords`, per bone of the target skeleton): the bone whose pose the joint
+/// takes with the turn from the joint's segment onto it, and the chord it follows (`None`
+/// for the root and for a joint none of whose segments follows one).
+fn drivers(
+    target: &Bvh,
+    shape: &TargetSkeleton,
+    chords: &[Option<(usize, usize)>],
+) -> (Vec<Option<Driver>>, Vec<Option<Follow>>) {
+    let TargetSkeleton {
+        skeleton,
+        bone_of,
+        joint_of,
+        ..
+    } = shape;
     // Per BVH joint, the segment (a bone of `skeleton`) whose chord sets its rotation, and the
     // turn from the joint's segment to that bone's rest direction: the identity for its own
     // bone; a connector starts at the end of the joint's bone, not at the joint, so the
@@ -219,6 +230,18 @@ pub fn onto_bvh(
             follows[j] = Some(follow);
         }
     }
+    (driver, follows)
+}
+
+/// What the target's channels cannot carry, as warnings on its lines: a driven joint without
+/// rotation channels loses its driver (`driver`, `follows`) and keeps its rest rotation; a
+/// root without position or rotation channels loses the clip's travel or turn.
+fn channel_warnings(
+    target: &Bvh,
+    orders: &[Option<EulerRot>],
+    driver: &mut [Option<Driver>],
+    follows: &mut [Option<Follow>],
+) -> Vec<Warning> {
     let mut warnings = Vec::new();
     for (j, joint) in target.joints.iter().enumerate() {
         if orders[j].is_none() && driver[j].is_some() {
@@ -250,7 +273,22 @@ pub fn onto_bvh(
                 .to_string(),
         ));
     }
+    warnings
+}
 
+/// The channel values of every frame of `motion` posed by `rig` on `target`'s joints. A
+/// joint's global rotation is its driver bone's (`driver`) times the segment's turn, the
+/// root's (with rotation channels) the source root's, any other's its parent's; its angles
+/// are read in its Euler order (`orders`) nearest the previous frame's. The root's position
+/// channels carry `s r(t)`, every other joint's its offset.
+fn frame_values(
+    source: &Skeleton,
+    motion: &Motion,
+    target: &Bvh,
+    rig: &Rig,
+    orders: &[Option<EulerRot>],
+    driver: &[Option<Driver>],
+) -> Vec<f64> {
     // The capture's origin and floor stay the output's: p_root = s r(t).
     let placement = RootPlacement {
         origin: DVec3::ZERO,
@@ -290,6 +328,46 @@ pub fn onto_bvh(
             }
         }
     }
+    values
+}
+
+/// `motion` of `source` retargeted onto the skeleton of `target` (module docs), `frame_time`
+/// seconds a frame, the correspondence inferred and overridden by a `--joint-map` file (`map`:
+/// its text and path). `out` names the result.
+pub fn onto_bvh(
+    source: &Skeleton,
+    motion: &Motion,
+    target: &Bvh,
+    map: Option<(&str, &Path)>,
+    frame_time: f64,
+    out: &Path,
+) -> Result<OntoBvh, RigError> {
+    let orders = target
+        .joints
+        .iter()
+        .map(|j| euler_order(&j.channels, &target.path, j.line, &j.name))
+        .collect::<Result<Vec<_>, _>>()?;
+    let shape = target_skeleton(target)?;
+    let tree = &shape.tree;
+    let source_tree = JointTree::from_skeleton(source);
+    let mut correspondence = Correspondence::infer(tree, &source_tree, &target.path)?;
+    if let Some((text, path)) = map {
+        correspondence.apply_joint_map(text, path, tree, &source_tree)?;
+    }
+    let fitted = FittedSkeleton {
+        path: target.path.clone(),
+        joints: tree
+            .positions
+            .iter()
+            .zip(&tree.parents)
+            .map(|(&position, &parent)| FittedJoint { position, parent })
+            .collect(),
+    };
+    let rig = Rig::cross(source, &fitted, tree, &correspondence)?;
+    let chords = rig.cross_chords().unwrap_or_default();
+    let (mut driver, mut follows) = drivers(target, &shape, &chords);
+    let warnings = channel_warnings(target, &orders, &mut driver, &mut follows);
+    let values = frame_values(source, motion, target, &rig, &orders, &driver);
     let bvh = Bvh {
         path: out.to_path_buf(),
         joints: target.joints.clone(),
