@@ -84,15 +84,8 @@ impl GltfTarget {
             detail,
         };
         let n = asset.nodes.len();
-        let mut is_joint = vec![false; n];
-        for skin in &asset.skins {
-            for &node in &skin.joints {
-                if let Some(j) = is_joint.get_mut(node) {
-                    *j = true;
-                }
-            }
-        }
-        if !is_joint.iter().any(|&j| j) {
+        let forest = JointForest::of(asset);
+        if !forest.is_joint.iter().any(|&j| j) {
             return Err(shape(
                 "the file has no skin: expected a skin whose joints a clip can drive (a rigid figure has no skeleton to retarget onto)".into(),
             ));
@@ -100,32 +93,8 @@ impl GltfTarget {
         let rest = asset.new_pose().global;
         let bind = bind_pose(asset, &rest);
         let position = |node: usize| bind[node].transform_point3(DVec3::ZERO);
-        // The nearest ancestor that is a joint, per joint node.
-        let joint_parent = |node: usize| {
-            let mut p = asset.nodes[node].parent;
-            while let Some(q) = p {
-                if is_joint[q] {
-                    return Some(q);
-                }
-                p = asset.nodes[q].parent;
-            }
-            None
-        };
-        let joints: Vec<usize> = asset
-            .order
-            .iter()
-            .copied()
-            .filter(|&k| is_joint[k])
-            .collect();
-        let mut children: Vec<Vec<usize>> = vec![Vec::new(); n];
-        let mut tops = Vec::new();
-        for &k in &joints {
-            match joint_parent(k) {
-                Some(p) => children[p].push(k),
-                None => tops.push(k),
-            }
-        }
-        let (lowest, highest) = joints
+        let (lowest, highest) = forest
+            .joints
             .iter()
             .map(|&k| position(k).y)
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| {
@@ -137,50 +106,27 @@ impl GltfTarget {
                 "the skin's joints have no height (all at one y in the bind pose)".into(),
             ));
         }
-        let root = pelvis(&tops, &children, |k| position(k).y, lowest, height);
+        let root = pelvis(
+            &forest.tops,
+            &forest.children,
+            |k| position(k).y,
+            lowest,
+            height,
+        );
         let mut tree = Building {
             nodes: Vec::new(),
             parents: Vec::new(),
             attached: Vec::new(),
             index_of: vec![None; n],
         };
-        tree.add(root, None, false, &children);
-        let body = tree.nodes.clone();
-        // Arc length from the pelvis along the bones, per joint of its subtree.
-        let mut reach = vec![0.0; n];
-        for &k in &body {
-            if let Some(p) = joint_parent(k).filter(|_| k != root) {
-                reach[k] = reach[p] + (position(k) - position(p)).length();
-            }
-        }
-        // The joints outside the pelvis' subtree, parents first: the floor root above it is
-        // left out, and each other one is attached with its subtree or left out (module docs).
-        let mut left_out = Vec::new();
-        for &k in &joints {
-            if tree.index_of[k].is_some() {
-                continue;
-            }
-            let name = asset.nodes[k].name.to_ascii_lowercase();
-            let helper = HELPER_WORDS.iter().any(|w| name.contains(w));
-            let distance = |b: usize| (position(b) - position(k)).length();
-            let nearest = body
-                .iter()
-                .copied()
-                .min_by(|&a, &b| distance(a).total_cmp(&distance(b)));
-            match nearest {
-                Some(b) if !helper && !is_above(asset, k, root) && distance(b) <= reach[b] => {
-                    tree.add(k, tree.index_of[b], true, &children);
-                }
-                _ => left_out.push(k),
-            }
-        }
+        tree.add(root, None, false, &forest.children);
+        let left_out = attach_outside(asset, &forest, &mut tree, root, position);
         let Building {
             nodes: tree_nodes,
             parents: tree_parents,
             attached,
             ..
         } = tree;
-        left_out.sort_unstable();
         let names: Vec<String> = tree_nodes
             .iter()
             .map(|&k| asset.nodes[k].name.clone())
@@ -314,6 +260,109 @@ fn is_above(asset: &GltfAsset, k: usize, root: usize) -> bool {
         p = asset.nodes[q].parent;
     }
     false
+}
+
+/// The skin joints of a file as a forest: each joint hangs from its nearest ancestor that is a
+/// joint.
+struct JointForest {
+    /// Per node, whether some skin lists it as a joint.
+    is_joint: Vec<bool>,
+    /// The joint nodes, parents first.
+    joints: Vec<usize>,
+    /// Per node, its joint children.
+    children: Vec<Vec<usize>>,
+    /// The joints without a joint ancestor.
+    tops: Vec<usize>,
+}
+
+impl JointForest {
+    /// The joints of every skin of `asset`, as one forest.
+    fn of(asset: &GltfAsset) -> JointForest {
+        let n = asset.nodes.len();
+        let mut is_joint = vec![false; n];
+        for skin in &asset.skins {
+            for &node in &skin.joints {
+                if let Some(j) = is_joint.get_mut(node) {
+                    *j = true;
+                }
+            }
+        }
+        let joints: Vec<usize> = asset
+            .order
+            .iter()
+            .copied()
+            .filter(|&k| is_joint[k])
+            .collect();
+        let mut forest = JointForest {
+            is_joint,
+            joints,
+            children: vec![Vec::new(); n],
+            tops: Vec::new(),
+        };
+        for &k in &forest.joints {
+            match forest.joint_parent(asset, k) {
+                Some(p) => forest.children[p].push(k),
+                None => forest.tops.push(k),
+            }
+        }
+        forest
+    }
+
+    /// The nearest ancestor of `node` that is a joint.
+    fn joint_parent(&self, asset: &GltfAsset, node: usize) -> Option<usize> {
+        let mut p = asset.nodes[node].parent;
+        while let Some(q) = p {
+            if self.is_joint[q] {
+                return Some(q);
+            }
+            p = asset.nodes[q].parent;
+        }
+        None
+    }
+}
+
+/// Adds to `tree` (the pelvis' subtree, rooted at node `root`) the joints outside it that are
+/// attached (module docs), each with its subtree, and returns the joint nodes left out (the
+/// floor root above the pelvis, helpers, joints too far from the body), sorted. `position` is a
+/// node's bind-pose position.
+fn attach_outside(
+    asset: &GltfAsset,
+    forest: &JointForest,
+    tree: &mut Building,
+    root: usize,
+    position: impl Fn(usize) -> DVec3,
+) -> Vec<usize> {
+    let body = tree.nodes.clone();
+    // Arc length from the pelvis along the bones, per joint of its subtree.
+    let mut reach = vec![0.0; asset.nodes.len()];
+    for &k in &body {
+        if let Some(p) = forest.joint_parent(asset, k).filter(|_| k != root) {
+            reach[k] = reach[p] + (position(k) - position(p)).length();
+        }
+    }
+    // The joints outside the pelvis' subtree, parents first: the floor root above it is
+    // left out, and each other one is attached with its subtree or left out (module docs).
+    let mut left_out = Vec::new();
+    for &k in &forest.joints {
+        if tree.index_of[k].is_some() {
+            continue;
+        }
+        let name = asset.nodes[k].name.to_ascii_lowercase();
+        let helper = HELPER_WORDS.iter().any(|w| name.contains(w));
+        let distance = |b: usize| (position(b) - position(k)).length();
+        let nearest = body
+            .iter()
+            .copied()
+            .min_by(|&a, &b| distance(a).total_cmp(&distance(b)));
+        match nearest {
+            Some(b) if !helper && !is_above(asset, k, root) && distance(b) <= reach[b] => {
+                tree.add(k, tree.index_of[b], true, &forest.children);
+            }
+            _ => left_out.push(k),
+        }
+    }
+    left_out.sort_unstable();
+    left_out
 }
 
 /// The tree as it is built: tree joint → node, parents, attached flags, node → tree joint.
