@@ -594,6 +594,37 @@ fn cpu_vertex_input() -> (
     )
 }
 
+/// The ring of scene uniforms: a slice per frame in flight; with `shadows` a second one each,
+/// the light's view (slot + FRAMES_IN_FLIGHT), which the shadow pass selects by its dynamic
+/// offset.
+fn scene_ring(ctx: &Arc<Context>, shadows: bool) -> RenderResult<UniformRing> {
+    let views = if shadows { 2 } else { 1 };
+    Ok(UniformRing::new(
+        ctx,
+        "scene uniforms ring",
+        std::mem::size_of::<SceneUniforms>() as u64,
+        (FRAMES_IN_FLIGHT * views) as u32,
+        vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
+    )?)
+}
+
+/// The frames in flight: every slot's own resources (with `timestamps`, its timestamp pool),
+/// then every slot's offscreen output at the whole target's `extent`.
+fn frames_in_flight(
+    ctx: &Arc<Context>,
+    pool: &CommandPool,
+    extent: vk::Extent2D,
+    timestamps: bool,
+) -> RenderResult<(Vec<FrameSlot>, Vec<OffscreenOutput>)> {
+    let frames = (0..FRAMES_IN_FLIGHT)
+        .map(|slot| FrameSlot::new(ctx, pool, slot, timestamps))
+        .collect::<RenderResult<Vec<_>>>()?;
+    let outputs = (0..FRAMES_IN_FLIGHT)
+        .map(|slot| OffscreenOutput::new(ctx, slot, extent))
+        .collect::<RenderResult<Vec<_>>>()?;
+    Ok((frames, outputs))
+}
+
 impl SkinnedRenderer {
     /// A renderer with the default upload (`ubo-dynamic`, one instance).
     pub fn new(
@@ -627,16 +658,7 @@ impl SkinnedRenderer {
         let texture = mesh_texture(ctx, &pool, mesh)?;
         let texture_upload_seconds = started.elapsed().as_secs_f64();
         let capture = capture_buffer(ctx, mesh)?;
-        // A slice per frame in flight; with shadows a second one each, the light's view
-        // (slot + FRAMES_IN_FLIGHT), which the shadow pass selects by its dynamic offset.
-        let views = if options.shadows { 2 } else { 1 };
-        let scene_ring = UniformRing::new(
-            ctx,
-            "scene uniforms ring",
-            std::mem::size_of::<SceneUniforms>() as u64,
-            (FRAMES_IN_FLIGHT * views) as u32,
-            vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
-        )?;
+        let scene_ring = scene_ring(ctx, options.shadows)?;
         let palette_spec = palette_spec(mesh, &upload);
         let deformation = Deformation::new(
             ctx,
@@ -688,12 +710,7 @@ impl SkinnedRenderer {
         };
 
         let (panel, extent) = target_extents(&options, compare.is_some())?;
-        let frames = (0..FRAMES_IN_FLIGHT)
-            .map(|slot| FrameSlot::new(ctx, &pool, slot, upload.timestamps))
-            .collect::<RenderResult<Vec<_>>>()?;
-        let outputs = (0..FRAMES_IN_FLIGHT)
-            .map(|slot| OffscreenOutput::new(ctx, slot, extent))
-            .collect::<RenderResult<Vec<_>>>()?;
+        let (frames, outputs) = frames_in_flight(ctx, &pool, extent, upload.timestamps)?;
         Ok(SkinnedRenderer {
             ctx: ctx.clone(),
             frames,
