@@ -211,9 +211,15 @@ fn report(name: &str, f: &Figures) {
 /// Issue 24's acceptance: contact height at most 2 % of the leg and sliding at most 5 % of the
 /// stride, over the capture's own contacts (the capture's ankles, measured against their own,
 /// show 6.8 % and 4.7 %: a walking ankle rises with the heel before the toes leave the floor).
-/// The planted feet hold them; every matched bone outside a planted leg keeps its chord.
-fn assert_figures(name: &str, f: &Figures) {
+/// The planted feet hold them; every matched bone outside a planted leg keeps its chord, and a
+/// planted leg's bones are off theirs by at most `planted` (median, 90 %, largest): a foot
+/// planted alone is reached by moving the body (median 0), the IK bends a leg only in double
+/// support and the blends (docs/math.md §11.5).
+fn assert_figures(name: &str, f: &Figures, planted: [f64; 3]) {
     assert!(f.worst_degrees < 5.0, "{name}: {}°", f.worst_degrees);
+    for (got, bound) in f.planted_degrees.iter().zip(planted) {
+        assert!(*got < bound, "{name}: planted {:?}°", f.planted_degrees);
+    }
     assert!(f.contacts >= 4, "{name}: {} contacts", f.contacts);
     assert!(f.height <= 0.02, "{name}: contact height {}", f.height);
     assert!(f.sliding <= 0.05, "{name}: sliding {}", f.sliding);
@@ -222,10 +228,16 @@ fn assert_figures(name: &str, f: &Figures) {
 /// The figures of `character` on the walk, reported and asserted, then three frames under
 /// validation against the references `PREFIX_02_01_FRAME`: mid-stride, the legs passing, the
 /// other stride (output frames 10, 40, 70 at 30 fps).
-fn measure_and_draw(character: &mut GltfCharacter, skeleton: &Skeleton, name: &str, prefix: &str) {
+fn measure_and_draw(
+    character: &mut GltfCharacter,
+    skeleton: &Skeleton,
+    name: &str,
+    prefix: &str,
+    planted: [f64; 3],
+) {
     let f = measure(character, skeleton);
     report(name, &f);
-    assert_figures(name, &f);
+    assert_figures(name, &f, planted);
     let frames = [10, 40, 70];
     let (images, driver) = stills(character, &frames);
     for (frame, image) in frames.iter().zip(&images) {
@@ -270,7 +282,15 @@ fn the_walk_drives_robot_expressive_with_ik_style_feet() {
     ] {
         assert_eq!(source[joint(target)], Some(bone(bone_name)), "{target}");
     }
-    measure_and_draw(&mut character, &skeleton, "RobotExpressive", "gltf_robot");
+    // Measured: median 0.00°, 90 % within 2.31°, at most 6.87°.
+    let planted = [0.01, 3.0, 7.5];
+    measure_and_draw(
+        &mut character,
+        &skeleton,
+        "RobotExpressive",
+        "gltf_robot",
+        planted,
+    );
 }
 
 #[test]
@@ -293,7 +313,15 @@ fn the_walk_drives_cesium_man_of_unnamed_bones() {
     // His ankles (Bone_9, Bone_5: 0.09 above the floor, the toes at 0.02).
     assert_eq!(c.source_of_target[joint("Bone_9")], Some(bone("ltibia")));
     assert_eq!(c.source_of_target[joint("Bone_5")], Some(bone("rtibia")));
-    measure_and_draw(&mut character, &skeleton, "CesiumMan", "gltf_cesiumman");
+    // Measured: median 0.00°, 90 % within 6.87°, at most 32.17°.
+    let planted = [0.01, 7.5, 33.0];
+    measure_and_draw(
+        &mut character,
+        &skeleton,
+        "CesiumMan",
+        "gltf_cesiumman",
+        planted,
+    );
 }
 
 #[test]

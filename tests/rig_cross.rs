@@ -110,7 +110,8 @@ fn a_walk_drives_seventeen_joints_within_5_degrees_with_planted_feet() {
     let root = RootPlacement::new(&rig, &motion, RootMotion::Full);
     let mut local = motion.new_local_pose();
     let (mut source_pose, mut pose) = (plain.new_pose(), rig.new_pose());
-    let (mut worst, mut worst_planted): (f64, f64) = (0.0, 0.0);
+    let mut worst: f64 = 0.0;
+    let mut planted_angles = Vec::new();
     let mut planted_frames = 0;
     for i in 0..motion.len() {
         motion.frame(i, &mut local);
@@ -124,18 +125,28 @@ fn a_walk_drives_seventeen_joints_within_5_degrees_with_planted_feet() {
                 let got = pose.ends[j] - pose.starts[j];
                 let angle = angle_between(want, got).to_degrees();
                 match leg_of(j) {
-                    Some(f) if weights[f] > 0.0 => worst_planted = worst_planted.max(angle),
+                    Some(f) if weights[f] > 0.0 => planted_angles.push(angle),
                     _ => worst = worst.max(angle),
                 }
             }
         }
     }
+    planted_angles.sort_by(f64::total_cmp);
+    let n = planted_angles.len();
+    let [median, p90, worst_planted] = [n / 2, n * 9 / 10, n.saturating_sub(1)]
+        .map(|i| planted_angles.get(i).copied().unwrap_or(0.0));
     eprintln!(
-        "worst direction error over {} frames: {worst:.2e} degrees outside planting, {worst_planted:.2} degrees for a planted leg's thigh and shin ({planted_frames} frames with a foot planted)",
+        "worst direction error over {} frames: {worst:.2e} degrees outside planting; a planted leg's thigh and shin: median {median:.2}, 90 % within {p90:.2}, at most {worst_planted:.2} degrees ({planted_frames} frames with a foot planted)",
         motion.len()
     );
     assert!(worst < 5.0, "{worst}°");
     assert!(planted_frames > 0);
+    // A foot planted alone is reached by moving the body, so its leg keeps the capture's
+    // directions (median 0); only in double support and the blends does the IK bend it
+    // (docs/math.md §11.5; measured 0.00°, 2.85°, 11.19°).
+    assert!(median < 0.01, "{median}°");
+    assert!(p90 < 4.0, "{p90}°");
+    assert!(worst_planted < 12.0, "{worst_planted}°");
 
     // The capture's own ankles against their own contacts, and the target's ankles, free and
     // planted, against the capture's contacts and the target's floor (docs/math.md §11.5).

@@ -1,6 +1,7 @@
 //! The per-frame part of foot planting (docs/math.md §11.5): the legs' IK chains, the clip's
-//! contacts as `rig::plant` plans them, and the planting of one frame's pose, the
-//! drop of the body, the two-bone IK and the sole. Kept apart from `plant.rs` (which plans, on
+//! contacts as `rig::plant` plans them, and the planting of one frame's pose: the
+//! body's move that plants a foot without turning a bone, the two-bone IK for what is left, and
+//! the sole. Kept apart from `plant.rs` (which plans, on
 //! a `Rig`) so that forward kinematics can call it without a module cycle.
 
 use std::ops::RangeInclusive;
@@ -116,7 +117,9 @@ fn drop_at(drops: &[(f64, f64)], frame: f64) -> f64 {
 /// Plants the legs of `pose` (the state of an unplanted pose of a rig driven across skeletons at AMC frame
 /// `frame`) by `plan`: each ankle goes to its contact's place, blended by the weight, on the
 /// floor of `root` raised by the ankle's clearance; with `--root-motion in-place` the
-/// ankle keeps its horizontal place and is only held on the floor.
+/// ankle keeps its horizontal place and is only held on the floor. The body moves first, by
+/// [`body_offset`], so that a foot planted alone lands on its place with every bone keeping
+/// its direction; only what is left when both feet weigh goes to the two-bone IK.
 pub(crate) fn plant(
     bones: &Bones,
     legs: &[Leg; 2],
@@ -128,50 +131,104 @@ pub(crate) fn plant(
     if !plan.active {
         return;
     }
-    // The body comes down by the drop between contacts, and in a contact at least by the
-    // foot's own height above its floor (blended by the weight), so that the planted leg
-    // reaches the floor by bending, never by stretching beyond its length.
-    let between = drop_at(&plan.drops, frame);
-    let drop = legs
-        .iter()
-        .enumerate()
-        .filter_map(|(f, leg)| {
-            let (w, _) = nearest(plan, f, frame)?;
-            let above = foot_height(bones, leg, plan.clearance[f], pose.rotations, pose.ends)
-                - root.floor_height();
-            Some(w * above + (1.0 - w) * between)
-        })
-        .fold(between, f64::max);
-    if drop != 0.0 {
-        for p in pose.starts.iter_mut().chain(pose.ends.iter_mut()) {
-            p.y -= drop;
-        }
-    }
+    // The body comes down by the capture's floor drift between contacts; each planted foot's
+    // error is then where its ankle is held less where it is.
+    shift(
+        &mut pose,
+        DVec3::new(0.0, -drop_at(&plan.drops, frame), 0.0),
+    );
+    let held = [0, 1].map(|f| {
+        let (w, contact) = nearest(plan, f, frame)?;
+        let clearance = plan.clearance[f];
+        let place = held_place(bones, &legs[f], clearance, contact, root, &pose, None);
+        Some((w, place - pose.ends[legs[f].ankle], contact))
+    });
+    let body = body_offset(held.map(|h| h.map_or((0.0, DVec3::ZERO), |(w, e, _)| (w, e))));
+    shift(&mut pose, body);
     for (f, leg) in legs.iter().enumerate() {
-        let Some((w, contact)) = nearest(plan, f, frame) else {
+        let Some((w, error, contact)) = held[f] else {
             continue;
         };
+        // The goal blends from where the body took the ankle (weight 0: a swinging foot rides
+        // with the body) to its place (weight 1); the IK takes what the body's move left.
         let ankle = pose.ends[leg.ankle];
-        let mut place = root.root_position(contact.translation) + contact.offset;
-        if root.mode == RootMotion::InPlace {
-            place = DVec3::new(ankle.x, place.y, ankle.z);
+        let goal = |error: DVec3| ankle + w * (error - body);
+        if (goal(error) - ankle).length_squared() <= RESIDUAL * RESIDUAL {
+            continue;
         }
-        // The ankle's height: its clearance above the floor; with a sole, so high that the
-        // sole's lowest point, turned with the shin the IK gives, touches the floor (the shin's
-        // turn depends on the height a little: three rounds settle it).
-        place.y = root.floor_height() + plan.clearance[f];
-        let mut solved = bend(leg, pose.ends, ankle + w * (place - ankle));
+        let mut solved = bend(leg, pose.ends, goal(error));
+        // With a sole the ankle's height depends on the shin's turn, and the turn on the
+        // height a little: three rounds settle it.
         if !leg.sole.is_empty() {
             for _ in 0..3 {
-                let turn =
-                    solved.shin * pose.rotations[leg.ankle] * bones.bind_rotations[leg.ankle];
-                let below = lowest_sole(leg, turn);
-                place.y = root.floor_height() - below;
-                solved = bend(leg, pose.ends, ankle + w * (place - ankle));
+                let turn = solved.shin * pose.rotations[leg.ankle];
+                let clearance = plan.clearance[f];
+                let place = held_place(bones, leg, clearance, contact, root, &pose, Some(turn));
+                solved = bend(leg, pose.ends, goal(place - (ankle - body)));
             }
         }
         apply(bones, leg, &solved, &mut pose);
     }
+}
+
+/// How far a goal may lie from the ankle before the IK is solved for it: below this the leg
+/// keeps the capture's directions exactly.
+const RESIDUAL: f64 = 1e-12;
+
+/// Moves every joint of `pose` by `by`: no bone's direction changes.
+fn shift(pose: &mut Joints, by: DVec3) {
+    if by != DVec3::ZERO {
+        for p in pose.starts.iter_mut().chain(pose.ends.iter_mut()) {
+            *p += by;
+        }
+    }
+}
+
+/// Where `leg`'s ankle is held during `contact` (docs/math.md §11.5): horizontally at the
+/// contact's place (with `--root-motion in-place` where the ankle is), vertically at its
+/// `clearance` above the floor, or with a sole so high that the sole's lowest point, turned
+/// with the shin (its global rotation `shin`, the pose's without one), touches the floor.
+fn held_place(
+    bones: &Bones,
+    leg: &Leg,
+    clearance: f64,
+    contact: &Contact,
+    root: &RootPlacement,
+    pose: &Joints,
+    shin: Option<DQuat>,
+) -> DVec3 {
+    let ankle = pose.ends[leg.ankle];
+    let mut place = root.root_position(contact.translation) + contact.offset;
+    if root.mode == RootMotion::InPlace {
+        place = DVec3::new(ankle.x, place.y, ankle.z);
+    }
+    let floor = root.floor_height();
+    place.y = if leg.sole.is_empty() {
+        floor + clearance
+    } else {
+        let shin = shin.unwrap_or(pose.rotations[leg.ankle]);
+        floor - lowest_sole(leg, shin * bones.bind_rotations[leg.ankle])
+    };
+    place
+}
+
+/// How far the whole body moves when the feet, each with its planting weight and error
+/// `(w, e)`, are planted (docs/math.md §11.5). One foot alone (the other's weight 0) moves it
+/// by `w e`: at full weight the foot lands on its place and no bone turns. When both weigh, it goes
+/// horizontally by the weighted mean `(w0² e0 + w1² e1) / (w0 + w1)`, halfway between the two
+/// corrections in double support (the smallest the larger of the two legs' IK can be), and
+/// down by `w0 e0 + w1 e1 - w0 w1 max(e0, e1)` in y, the lower of the two (the foot that has
+/// further to come down reaches without the leg stretching; the other rises by bending). Both
+/// are continuous in the weights, so nothing pops as a contact blends in or out.
+pub(crate) fn body_offset(feet: [(f64, DVec3); 2]) -> DVec3 {
+    let [(w0, e0), (w1, e1)] = feet;
+    let sum = w0 + w1;
+    if sum <= 0.0 {
+        return DVec3::ZERO;
+    }
+    let across = (w0 * w0 * e0 + w1 * w1 * e1) / sum;
+    let y = w0 * e0.y + w1 * e1.y - w0 * w1 * e0.y.max(e1.y);
+    DVec3::new(across.x, y, across.z)
 }
 
 /// The IK of one leg: the thigh's and shin's turns and where the knee and the ankle go.
@@ -243,5 +300,49 @@ pub(crate) fn foot_height(
     } else {
         let turn = rotations[leg.ankle] * bones.bind_rotations[leg.ankle];
         ankle + lowest_sole(leg, turn)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LEFT: DVec3 = DVec3::new(0.3, -0.2, 0.1);
+    const RIGHT: DVec3 = DVec3::new(-0.1, 0.4, -0.5);
+
+    #[test]
+    fn one_foot_moves_the_body_by_its_blended_error() {
+        for w in [0.0, 0.25, 1.0] {
+            let alone = body_offset([(w, LEFT), (0.0, RIGHT)]);
+            assert!((alone - w * LEFT).length() < 1e-15, "{w}: {alone}");
+            let alone = body_offset([(0.0, LEFT), (w, RIGHT)]);
+            assert!((alone - w * RIGHT).length() < 1e-15, "{w}: {alone}");
+        }
+    }
+
+    #[test]
+    fn both_feet_split_across_and_come_down_to_the_lower() {
+        let both = body_offset([(1.0, LEFT), (1.0, RIGHT)]);
+        // Halfway across (0.1, -0.2): the mean of x and of z; in y the lower need, -0.2.
+        assert!(
+            (both - DVec3::new(0.1, -0.2, -0.2)).length() < 1e-15,
+            "{both}"
+        );
+        // Either way round.
+        let swapped = body_offset([(1.0, RIGHT), (1.0, LEFT)]);
+        assert!((both - swapped).length() < 1e-15, "{swapped}");
+    }
+
+    #[test]
+    fn the_offset_is_continuous_as_a_foot_blends_in() {
+        // From the left alone to both feet in steps of 1e-4 of the weight: no jump larger than
+        // the steps' share of the errors (|e| < 1 here, so a few steps' worth at most).
+        let mut last = body_offset([(1.0, LEFT), (0.0, RIGHT)]);
+        for i in 1..=10_000 {
+            let w = f64::from(i) * 1e-4;
+            let now = body_offset([(1.0, LEFT), (w, RIGHT)]);
+            assert!((now - last).length() < 3e-4, "{w}: {last} to {now}");
+            last = now;
+        }
     }
 }

@@ -1,6 +1,7 @@
 //! Foot planting for a rig driven across skeletons (docs/math.md §11.5): during each of a
 //! foot's contacts, found from the capture's own ankle ([`crate::rig::contact`]), the target's
-//! ankle is held at one place on the target's floor by two-bone IK on the thigh and shin
+//! ankle is held at one place on the target's floor, by moving the whole body and, for what
+//! that leaves when both feet are planted, by two-bone IK on the thigh and shin
 //! ([`crate::rig::ik`]), blending in and out over [`BLEND_SECONDS`] around the contact.
 
 use glam::DVec3;
