@@ -142,11 +142,12 @@ fn a_walk_drives_seventeen_joints_within_5_degrees_with_planted_feet() {
     assert!(worst < 5.0, "{worst}°");
     assert!(planted_frames > 0);
     // A foot planted alone is reached by moving the body, so its leg keeps the capture's
-    // directions (median 0); only in double support and the blends does the IK bend it
-    // (docs/math.md §11.5; measured 0.00°, 2.85°, 11.19°).
+    // directions (median 0); only in double support, and in the blends for the error at the contact's edge, does the IK
+    // bend it
+    // (docs/math.md §11.5; measured 0.00°, 1.14°, 7.18°).
     assert!(median < 0.01, "{median}°");
-    assert!(p90 < 4.0, "{p90}°");
-    assert!(worst_planted < 12.0, "{worst_planted}°");
+    assert!(p90 < 1.5, "{p90}°");
+    assert!(worst_planted < 8.0, "{worst_planted}°");
 
     // The capture's own ankles against their own contacts, and the target's ankles, free and
     // planted, against the capture's contacts and the target's floor (docs/math.md §11.5).

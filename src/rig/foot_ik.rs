@@ -53,6 +53,23 @@ pub(crate) struct Contact {
     pub last: f64,
     pub translation: DVec3,
     pub offset: DVec3,
+    /// The contact's first and last frames: in the blends the foot keeps the error it had
+    /// there.
+    pub edges: [Edge; 2],
+}
+
+/// The unplanted foot at one frame of a contact, so that its error there can be found under
+/// any [`RootPlacement`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Edge {
+    /// The AMC frame number.
+    pub frame: f64,
+    /// The capture's root translation.
+    pub translation: DVec3,
+    /// The ankle, root-relative.
+    pub offset: DVec3,
+    /// The bottom of the foot ([`foot_height`]), root-relative.
+    pub bottom: f64,
 }
 
 /// The contacts of both legs over one clip.
@@ -141,7 +158,27 @@ pub(crate) fn plant(
         let (w, contact) = nearest(plan, f, frame)?;
         let clearance = plan.clearance[f];
         let place = held_place(bones, &legs[f], clearance, contact, root, &pose, None);
-        Some((w, place - pose.ends[legs[f].ankle], contact))
+        let mut error = place - pose.ends[legs[f].ankle];
+        // In a blend the goal keeps the error of the contact's nearer edge, so that a foot
+        // landing or lifting moves as the capture's does, only shifted, rather than being
+        // pulled back towards its place as the capture's foot swings away.
+        let edge = if frame < contact.first {
+            Some(&contact.edges[0])
+        } else if frame > contact.last {
+            Some(&contact.edges[1])
+        } else {
+            None
+        };
+        if let Some(edge) = edge {
+            let at = root.root_position(edge.translation);
+            let bottom = at.y + edge.bottom - drop_at(&plan.drops, edge.frame);
+            error.y = root.floor_height() - bottom;
+            if root.mode != RootMotion::InPlace {
+                let then = place - (at + edge.offset);
+                error = DVec3::new(then.x, error.y, then.z);
+            }
+        }
+        Some((w, error, contact))
     });
     let body = body_offset(held.map(|h| h.map_or((0.0, DVec3::ZERO), |(w, e, _)| (w, e))));
     shift(&mut pose, body);

@@ -11,7 +11,7 @@ use std::ops::RangeInclusive;
 use crate::rig::contact::{CONTACT, FootReport, detect, lowest, measure};
 use crate::rig::correspondence::{Chain, Correspondence, JointTree};
 use crate::rig::fk::{CrossDrive, Rig};
-use crate::rig::foot_ik::{Contact, FootPlan, Leg, foot_height, nearest};
+use crate::rig::foot_ik::{Contact, Edge, FootPlan, Leg, foot_height, nearest};
 use crate::rig::motion::Motion;
 use crate::rig::retarget::{RootMotion, RootPlacement};
 
@@ -123,6 +123,7 @@ impl Rig {
         let (mut source_pose, mut pose) = (source.new_pose(), self.new_pose());
         let mut ankles = [Vec::new(), Vec::new()];
         let mut offsets = [Vec::new(), Vec::new()];
+        let mut bottoms = [Vec::new(), Vec::new()];
         for i in 0..motion.len() {
             motion.frame(i, &mut local);
             let at = source.rest_root() + local.root_translation;
@@ -131,6 +132,14 @@ impl Rig {
             for f in 0..2 {
                 ankles[f].push(source_pose.ends[legs[f].source_ankle]);
                 offsets[f].push(pose.ends[legs[f].ankle]);
+                let (rotations, ends) = (&pose.rotations, &pose.ends);
+                bottoms[f].push(foot_height(
+                    &self.bones(),
+                    &legs[f],
+                    clearance[f],
+                    rotations,
+                    ends,
+                ));
             }
         }
         let floor = lowest(&ankles[0]).min(lowest(&ankles[1]));
@@ -170,6 +179,12 @@ impl Rig {
                         last: numbers[*run.end()] as f64,
                         translation: mean(&|i| motion.root_translation(i)),
                         offset: mean(&|i| offsets[f][i]),
+                        edges: [*run.start(), *run.end()].map(|i| Edge {
+                            frame: numbers[i] as f64,
+                            translation: motion.root_translation(i),
+                            offset: offsets[f][i],
+                            bottom: bottoms[f][i],
+                        }),
                     }
                 })
                 .collect()
