@@ -254,9 +254,9 @@ fn the_walk_drives_the_knight_of_another_skeleton() {
     // A foot planted alone is reached by moving the body, so its leg keeps the capture's
     // directions; the IK bends it only in double support and the blends, where the shin that
     // stands the foot on its sole turns far (docs/math.md §11.5; measured median 0.00°, 90 %
-    // within 7.77°, at most 34.55°).
+    // within 6.96°, at most 34.55°).
     assert!(planted_at(0.5) < 0.01, "median {}°", planted_at(0.5));
-    assert!(planted_at(0.9) < 8.5, "90 % {}°", planted_at(0.9));
+    assert!(planted_at(0.9) < 7.5, "90 % {}°", planted_at(0.9));
     assert!(worst_planted < 36.0, "{worst_planted}°");
 
     // The feet (docs/math.md §11.5): the capture's own ankles against their own contacts, and

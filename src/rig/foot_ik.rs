@@ -157,7 +157,7 @@ pub(crate) fn plant(
     let held = [0, 1].map(|f| {
         let (w, contact) = nearest(plan, f, frame)?;
         let clearance = plan.clearance[f];
-        let place = held_place(bones, &legs[f], clearance, contact, root, &pose, None);
+        let place = held_place(bones, &legs[f], clearance, contact, root, &pose);
         let mut error = place - pose.ends[legs[f].ankle];
         // In a blend the goal keeps the error of the contact's nearer edge, so that a foot
         // landing or lifting moves as the capture's does, only shifted, rather than being
@@ -178,12 +178,12 @@ pub(crate) fn plant(
                 error = DVec3::new(then.x, error.y, then.z);
             }
         }
-        Some((w, error, contact))
+        Some((w, error))
     });
-    let body = body_offset(held.map(|h| h.map_or((0.0, DVec3::ZERO), |(w, e, _)| (w, e))));
+    let body = body_offset(held.map(|h| h.unwrap_or((0.0, DVec3::ZERO))));
     shift(&mut pose, body);
     for (f, leg) in legs.iter().enumerate() {
-        let Some((w, error, contact)) = held[f] else {
+        let Some((w, error)) = held[f] else {
             continue;
         };
         // The goal blends from where the body took the ankle (weight 0: a swinging foot rides
@@ -197,11 +197,11 @@ pub(crate) fn plant(
         // With a sole the ankle's height depends on the shin's turn, and the turn on the
         // height a little: three rounds settle it.
         if !leg.sole.is_empty() {
+            let sole = |shin: DQuat| lowest_sole(leg, shin * bones.bind_rotations[leg.ankle]);
+            let unturned = sole(pose.rotations[leg.ankle]);
             for _ in 0..3 {
-                let turn = solved.shin * pose.rotations[leg.ankle];
-                let clearance = plan.clearance[f];
-                let place = held_place(bones, leg, clearance, contact, root, &pose, Some(turn));
-                solved = bend(leg, pose.ends, goal(place - (ankle - body)));
+                let turned = sole(solved.shin * pose.rotations[leg.ankle]);
+                solved = bend(leg, pose.ends, goal(error + DVec3::Y * (unturned - turned)));
             }
         }
         apply(bones, leg, &solved, &mut pose);
@@ -224,7 +224,7 @@ fn shift(pose: &mut Joints, by: DVec3) {
 /// Where `leg`'s ankle is held during `contact` (docs/math.md §11.5): horizontally at the
 /// contact's place (with `--root-motion in-place` where the ankle is), vertically at its
 /// `clearance` above the floor, or with a sole so high that the sole's lowest point, turned
-/// with the shin (its global rotation `shin`, the pose's without one), touches the floor.
+/// with the shin as the pose has it, touches the floor.
 fn held_place(
     bones: &Bones,
     leg: &Leg,
@@ -232,7 +232,6 @@ fn held_place(
     contact: &Contact,
     root: &RootPlacement,
     pose: &Joints,
-    shin: Option<DQuat>,
 ) -> DVec3 {
     let ankle = pose.ends[leg.ankle];
     let mut place = root.root_position(contact.translation) + contact.offset;
@@ -243,8 +242,11 @@ fn held_place(
     place.y = if leg.sole.is_empty() {
         floor + clearance
     } else {
-        let shin = shin.unwrap_or(pose.rotations[leg.ankle]);
-        floor - lowest_sole(leg, shin * bones.bind_rotations[leg.ankle])
+        floor
+            - lowest_sole(
+                leg,
+                pose.rotations[leg.ankle] * bones.bind_rotations[leg.ankle],
+            )
     };
     place
 }
