@@ -346,6 +346,153 @@ pub(crate) fn foot_height(
 mod tests {
     use super::*;
 
+    /// A made-up pair of legs, hip, knee and ankle each, below a pelvis at (0, 1, 0), bones
+    /// at rest (identity rotations), and a plan with one contact of the left foot over AMC
+    /// frames 10 to 20 that holds its ankle at (0.13, 0.1, 0.02), 0.1 above the floor y = 0;
+    /// unplanted, that ankle stands at (0.1, 0.12, 0), and it stood 0.05 further back in z at
+    /// the contact's last frame (as a capture's foot that slid).
+    struct Walk {
+        parents: Vec<Option<usize>>,
+        offsets: Vec<DVec3>,
+        binds: Vec<DQuat>,
+        legs: [Leg; 2],
+        plan: FootPlan,
+        root: RootPlacement,
+    }
+
+    const POINTS: [DVec3; 7] = [
+        DVec3::new(0.0, 1.0, 0.0),
+        DVec3::new(0.1, 1.0, 0.0),
+        DVec3::new(0.1, 0.56, 0.08),
+        DVec3::new(0.1, 0.12, 0.0),
+        DVec3::new(-0.1, 1.0, 0.0),
+        DVec3::new(-0.1, 0.56, 0.08),
+        DVec3::new(-0.1, 0.12, 0.0),
+    ];
+
+    fn walk() -> Walk {
+        let parents = vec![None, Some(0), Some(1), Some(2), Some(0), Some(4), Some(5)];
+        let offsets = (0..7)
+            .map(|j| parents[j].map_or(DVec3::ZERO, |p: usize| POINTS[j] - POINTS[p]))
+            .collect();
+        let leg = |hip: usize| Leg {
+            hip,
+            knee: hip + 1,
+            ankle: hip + 2,
+            source_ankle: hip + 2,
+            rest_height: 0.1,
+            sole: Vec::new(),
+            below: vec![(hip + 2, true)],
+        };
+        let edge = |frame: f64, back: f64| Edge {
+            frame,
+            translation: DVec3::ZERO,
+            offset: POINTS[3] - DVec3::new(0.0, 0.0, back),
+            bottom: POINTS[3].y - 0.1,
+        };
+        let contact = Contact {
+            first: 10.0,
+            last: 20.0,
+            translation: DVec3::ZERO,
+            offset: DVec3::new(0.13, 0.1, 0.02),
+            edges: [edge(10.0, 0.0), edge(20.0, 0.05)],
+        };
+        Walk {
+            parents,
+            offsets,
+            binds: vec![DQuat::IDENTITY; 7],
+            legs: [leg(1), leg(4)],
+            plan: FootPlan {
+                contacts: [vec![contact], Vec::new()],
+                blend: 5.0,
+                runs: [vec![10..=20], Vec::new()],
+                active: true,
+                clearance: [0.1, 0.1],
+                drops: Vec::new(),
+            },
+            root: RootPlacement {
+                origin: DVec3::ZERO,
+                scale: 1.0,
+                reference: DVec3::ZERO,
+                asf_position: DVec3::ZERO,
+                mode: RootMotion::Full,
+            },
+        }
+    }
+
+    /// The made-up walk planted at `frame`: rotations, starts and ends.
+    fn planted(frame: f64) -> (Vec<DQuat>, Vec<DVec3>, Vec<DVec3>) {
+        let w = walk();
+        let mut rotations = vec![DQuat::IDENTITY; 7];
+        let mut starts: Vec<DVec3> = (0..7)
+            .map(|j| w.parents[j].map_or(POINTS[j], |p| POINTS[p]))
+            .collect();
+        let mut ends = POINTS.to_vec();
+        let bones = Bones {
+            parents: &w.parents,
+            offsets: &w.offsets,
+            bind_rotations: &w.binds,
+        };
+        let joints = Joints {
+            rotations: &mut rotations,
+            starts: &mut starts,
+            ends: &mut ends,
+        };
+        plant(&bones, &w.legs, &w.plan, frame, &w.root, joints);
+        (rotations, starts, ends)
+    }
+
+    #[test]
+    fn a_foot_planted_alone_is_reached_by_moving_the_body() {
+        let (rotations, starts, ends) = planted(15.0);
+        // The ankle on its place; every joint moved by the same (0.03, -0.02, 0.02).
+        assert!(
+            (ends[3] - DVec3::new(0.13, 0.1, 0.02)).length() < 1e-12,
+            "{}",
+            ends[3]
+        );
+        for j in 0..7 {
+            assert!((ends[j] - POINTS[j] - DVec3::new(0.03, -0.02, 0.02)).length() < 1e-12);
+            assert!(
+                (ends[j] - starts[j] - walk().offsets[j]).length() < 1e-12,
+                "bone {j}"
+            );
+            assert!(rotations[j].abs_diff_eq(DQuat::IDENTITY, 1e-12), "bone {j}");
+        }
+    }
+
+    #[test]
+    fn in_a_blend_the_swinging_leg_rides_with_the_body_and_the_foot_keeps_the_edge_error() {
+        // Two frames after the contact, 3/5 of the blend is left: w = smoothstep(0.6).
+        let w = 0.6 * 0.6 * (3.0 - 2.0 * 0.6);
+        // The error at the last frame: (0.13 - 0.1, 0 - 0.02, 0.02 - (-0.05)).
+        let error = DVec3::new(0.03, -0.02, 0.07);
+        let (rotations, starts, ends) = planted(22.0);
+        // The body moves by w e (the right leg, weight 0, keeps its directions), the left
+        // ankle by that and w (e - w e) more, through the IK.
+        for j in 4..7 {
+            assert!(
+                (ends[j] - POINTS[j] - w * error).length() < 1e-12,
+                "joint {j}"
+            );
+            assert!(rotations[j].abs_diff_eq(DQuat::IDENTITY, 1e-12), "bone {j}");
+        }
+        let want = POINTS[3] + w * (2.0 - w) * error;
+        assert!(
+            (ends[3] - want).length() < 1e-12,
+            "{} against {want}",
+            ends[3]
+        );
+        // The IK keeps the thigh's and shin's lengths.
+        for j in 2..4 {
+            let length = (ends[j] - starts[j]).length();
+            assert!(
+                (length - walk().offsets[j].length()).abs() < 1e-12,
+                "bone {j}"
+            );
+        }
+    }
+
     const LEFT: DVec3 = DVec3::new(0.3, -0.2, 0.1);
     const RIGHT: DVec3 = DVec3::new(-0.1, 0.4, -0.5);
 
