@@ -88,8 +88,8 @@ pub(crate) struct FootPlan {
     /// How far the whole body comes down (AMC frame number, drop), one entry per contact at
     /// its middle, in time order: the unplanted ankle's greatest height above the target's
     /// floor during the contact. A capture's floor is seldom level with its y = 0 over a whole clip;
-    /// this takes the difference out so that the planted leg reaches the target's floor by
-    /// bending, not by stretching beyond its length.
+    /// interpolated between the contacts, this takes the difference out where no foot is
+    /// planted, and the body's move of `plant` settles each planted foot from there.
     pub drops: Vec<(f64, f64)>,
 }
 
