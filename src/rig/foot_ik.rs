@@ -1,6 +1,7 @@
 //! The per-frame part of foot planting (docs/math.md §11.5): the legs' IK chains, the clip's
-//! contacts as `rig::plant` plans them, and the planting of one frame's pose, the
-//! drop of the body, the two-bone IK and the sole. Kept apart from `plant.rs` (which plans, on
+//! contacts as `rig::plant` plans them, and the planting of one frame's pose: the
+//! body's move that plants a foot without turning a bone, the two-bone IK for what is left, and
+//! the sole. Kept apart from `plant.rs` (which plans, on
 //! a `Rig`) so that forward kinematics can call it without a module cycle.
 
 use std::ops::RangeInclusive;
@@ -52,6 +53,23 @@ pub(crate) struct Contact {
     pub last: f64,
     pub translation: DVec3,
     pub offset: DVec3,
+    /// The contact's first and last frames: in the blends the foot keeps the error it had
+    /// there.
+    pub edges: [Edge; 2],
+}
+
+/// The unplanted foot at one frame of a contact, so that its error there can be found under
+/// any [`RootPlacement`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Edge {
+    /// The AMC frame number.
+    pub frame: f64,
+    /// The capture's root translation.
+    pub translation: DVec3,
+    /// The ankle, root-relative.
+    pub offset: DVec3,
+    /// The bottom of the foot ([`foot_height`]), root-relative.
+    pub bottom: f64,
 }
 
 /// The contacts of both legs over one clip.
@@ -70,8 +88,8 @@ pub(crate) struct FootPlan {
     /// How far the whole body comes down (AMC frame number, drop), one entry per contact at
     /// its middle, in time order: the unplanted ankle's greatest height above the target's
     /// floor during the contact. A capture's floor is seldom level with its y = 0 over a whole clip;
-    /// this takes the difference out so that the planted leg reaches the target's floor by
-    /// bending, not by stretching beyond its length.
+    /// interpolated between the contacts, this takes the difference out where no foot is
+    /// planted, and the body's move of `plant` settles each planted foot from there.
     pub drops: Vec<(f64, f64)>,
 }
 
@@ -116,7 +134,9 @@ fn drop_at(drops: &[(f64, f64)], frame: f64) -> f64 {
 /// Plants the legs of `pose` (the state of an unplanted pose of a rig driven across skeletons at AMC frame
 /// `frame`) by `plan`: each ankle goes to its contact's place, blended by the weight, on the
 /// floor of `root` raised by the ankle's clearance; with `--root-motion in-place` the
-/// ankle keeps its horizontal place and is only held on the floor.
+/// ankle keeps its horizontal place and is only held on the floor. The body moves first, by
+/// [`body_offset`], so that a foot planted alone lands on its place with every bone keeping
+/// its direction; only what is left when both feet weigh goes to the two-bone IK.
 pub(crate) fn plant(
     bones: &Bones,
     legs: &[Leg; 2],
@@ -128,50 +148,126 @@ pub(crate) fn plant(
     if !plan.active {
         return;
     }
-    // The body comes down by the drop between contacts, and in a contact at least by the
-    // foot's own height above its floor (blended by the weight), so that the planted leg
-    // reaches the floor by bending, never by stretching beyond its length.
-    let between = drop_at(&plan.drops, frame);
-    let drop = legs
-        .iter()
-        .enumerate()
-        .filter_map(|(f, leg)| {
-            let (w, _) = nearest(plan, f, frame)?;
-            let above = foot_height(bones, leg, plan.clearance[f], pose.rotations, pose.ends)
-                - root.floor_height();
-            Some(w * above + (1.0 - w) * between)
-        })
-        .fold(between, f64::max);
-    if drop != 0.0 {
-        for p in pose.starts.iter_mut().chain(pose.ends.iter_mut()) {
-            p.y -= drop;
+    // The body comes down by the capture's floor drift between contacts; each planted foot's
+    // error is then where its ankle is held less where it is.
+    shift(
+        &mut pose,
+        DVec3::new(0.0, -drop_at(&plan.drops, frame), 0.0),
+    );
+    let held = [0, 1].map(|f| {
+        let (w, contact) = nearest(plan, f, frame)?;
+        let clearance = plan.clearance[f];
+        let place = held_place(bones, &legs[f], clearance, contact, root, &pose);
+        let mut error = place - pose.ends[legs[f].ankle];
+        // In a blend the goal keeps the error of the contact's nearer edge, so that a foot
+        // landing or lifting moves as the capture's does, only shifted, rather than being
+        // pulled back towards its place as the capture's foot swings away.
+        let edge = if frame < contact.first {
+            Some(&contact.edges[0])
+        } else if frame > contact.last {
+            Some(&contact.edges[1])
+        } else {
+            None
+        };
+        if let Some(edge) = edge {
+            let at = root.root_position(edge.translation);
+            let bottom = at.y + edge.bottom - drop_at(&plan.drops, edge.frame);
+            error.y = root.floor_height() - bottom;
+            if root.mode != RootMotion::InPlace {
+                let then = place - (at + edge.offset);
+                error = DVec3::new(then.x, error.y, then.z);
+            }
         }
-    }
+        Some((w, error))
+    });
+    let body = body_offset(held.map(|h| h.unwrap_or((0.0, DVec3::ZERO))));
+    shift(&mut pose, body);
     for (f, leg) in legs.iter().enumerate() {
-        let Some((w, contact)) = nearest(plan, f, frame) else {
+        let Some((w, error)) = held[f] else {
             continue;
         };
+        // The goal blends from where the body took the ankle (weight 0: a swinging foot rides
+        // with the body) to its place (weight 1); the IK takes what the body's move left.
         let ankle = pose.ends[leg.ankle];
-        let mut place = root.root_position(contact.translation) + contact.offset;
-        if root.mode == RootMotion::InPlace {
-            place = DVec3::new(ankle.x, place.y, ankle.z);
+        let goal = |error: DVec3| ankle + w * (error - body);
+        if (goal(error) - ankle).length_squared() <= RESIDUAL * RESIDUAL {
+            continue;
         }
-        // The ankle's height: its clearance above the floor; with a sole, so high that the
-        // sole's lowest point, turned with the shin the IK gives, touches the floor (the shin's
-        // turn depends on the height a little: three rounds settle it).
-        place.y = root.floor_height() + plan.clearance[f];
-        let mut solved = bend(leg, pose.ends, ankle + w * (place - ankle));
+        let mut solved = bend(leg, pose.ends, goal(error));
+        // With a sole the ankle's height depends on the shin's turn, and the turn on the
+        // height a little: three rounds settle it.
         if !leg.sole.is_empty() {
+            let sole = |shin: DQuat| lowest_sole(leg, shin * bones.bind_rotations[leg.ankle]);
+            let unturned = sole(pose.rotations[leg.ankle]);
             for _ in 0..3 {
-                let turn =
-                    solved.shin * pose.rotations[leg.ankle] * bones.bind_rotations[leg.ankle];
-                let below = lowest_sole(leg, turn);
-                place.y = root.floor_height() - below;
-                solved = bend(leg, pose.ends, ankle + w * (place - ankle));
+                let turned = sole(solved.shin * pose.rotations[leg.ankle]);
+                solved = bend(leg, pose.ends, goal(error + DVec3::Y * (unturned - turned)));
             }
         }
         apply(bones, leg, &solved, &mut pose);
     }
+}
+
+/// How far a goal may lie from the ankle before the IK is solved for it: below this the leg
+/// keeps the capture's directions exactly.
+const RESIDUAL: f64 = 1e-12;
+
+/// Moves every joint of `pose` by `by`: no bone's direction changes.
+fn shift(pose: &mut Joints, by: DVec3) {
+    if by != DVec3::ZERO {
+        for p in pose.starts.iter_mut().chain(pose.ends.iter_mut()) {
+            *p += by;
+        }
+    }
+}
+
+/// Where `leg`'s ankle is held during `contact` (docs/math.md §11.5): horizontally at the
+/// contact's place (with `--root-motion in-place` where the ankle is), vertically at its
+/// `clearance` above the floor, or with a sole so high that the sole's lowest point, turned
+/// with the shin as the pose has it, touches the floor.
+fn held_place(
+    bones: &Bones,
+    leg: &Leg,
+    clearance: f64,
+    contact: &Contact,
+    root: &RootPlacement,
+    pose: &Joints,
+) -> DVec3 {
+    let ankle = pose.ends[leg.ankle];
+    let mut place = root.root_position(contact.translation) + contact.offset;
+    if root.mode == RootMotion::InPlace {
+        place = DVec3::new(ankle.x, place.y, ankle.z);
+    }
+    let floor = root.floor_height();
+    place.y = if leg.sole.is_empty() {
+        floor + clearance
+    } else {
+        floor
+            - lowest_sole(
+                leg,
+                pose.rotations[leg.ankle] * bones.bind_rotations[leg.ankle],
+            )
+    };
+    place
+}
+
+/// How far the whole body moves when the feet, each with its planting weight and error
+/// `(w, e)`, are planted (docs/math.md §11.5). One foot alone (the other's weight 0) moves it
+/// by `w e`: at full weight the foot lands on its place and no bone turns. When both weigh, it goes
+/// horizontally by the weighted mean `(w0² e0 + w1² e1) / (w0 + w1)`, halfway between the two
+/// corrections in double support (the smallest the larger of the two legs' IK can be), and
+/// down by `w0 e0 + w1 e1 - w0 w1 max(e0, e1)` in y, the lower of the two (the foot that has
+/// further to come down reaches without the leg stretching; the other rises by bending). Both
+/// are continuous in the weights, so nothing pops as a contact blends in or out.
+pub(crate) fn body_offset(feet: [(f64, DVec3); 2]) -> DVec3 {
+    let [(w0, e0), (w1, e1)] = feet;
+    let sum = w0 + w1;
+    if sum <= 0.0 {
+        return DVec3::ZERO;
+    }
+    let across = (w0 * w0 * e0 + w1 * w1 * e1) / sum;
+    let y = w0 * e0.y + w1 * e1.y - w0 * w1 * e0.y.max(e1.y);
+    DVec3::new(across.x, y, across.z)
 }
 
 /// The IK of one leg: the thigh's and shin's turns and where the knee and the ankle go.
@@ -243,5 +339,196 @@ pub(crate) fn foot_height(
     } else {
         let turn = rotations[leg.ankle] * bones.bind_rotations[leg.ankle];
         ankle + lowest_sole(leg, turn)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A made-up pair of legs, hip, knee and ankle each, below a pelvis at (0, 1, 0), bones
+    /// at rest (identity rotations), and a plan with one contact of the left foot over AMC
+    /// frames 10 to 20 that holds its ankle at (0.13, 0.1, 0.02), 0.1 above the floor y = 0;
+    /// unplanted, that ankle stands at (0.1, 0.12, 0), and it stood 0.05 further back in z at
+    /// the contact's last frame (as a capture's foot that slid).
+    struct Walk {
+        parents: Vec<Option<usize>>,
+        offsets: Vec<DVec3>,
+        binds: Vec<DQuat>,
+        legs: [Leg; 2],
+        plan: FootPlan,
+        root: RootPlacement,
+    }
+
+    const POINTS: [DVec3; 7] = [
+        DVec3::new(0.0, 1.0, 0.0),
+        DVec3::new(0.1, 1.0, 0.0),
+        DVec3::new(0.1, 0.56, 0.08),
+        DVec3::new(0.1, 0.12, 0.0),
+        DVec3::new(-0.1, 1.0, 0.0),
+        DVec3::new(-0.1, 0.56, 0.08),
+        DVec3::new(-0.1, 0.12, 0.0),
+    ];
+
+    fn walk() -> Walk {
+        let parents = vec![None, Some(0), Some(1), Some(2), Some(0), Some(4), Some(5)];
+        let offsets = (0..7)
+            .map(|j| parents[j].map_or(DVec3::ZERO, |p: usize| POINTS[j] - POINTS[p]))
+            .collect();
+        let leg = |hip: usize| Leg {
+            hip,
+            knee: hip + 1,
+            ankle: hip + 2,
+            source_ankle: hip + 2,
+            rest_height: 0.1,
+            sole: Vec::new(),
+            below: vec![(hip + 2, true)],
+        };
+        let edge = |frame: f64, back: f64| Edge {
+            frame,
+            translation: DVec3::ZERO,
+            offset: POINTS[3] - DVec3::new(0.0, 0.0, back),
+            bottom: POINTS[3].y - 0.1,
+        };
+        let contact = Contact {
+            first: 10.0,
+            last: 20.0,
+            translation: DVec3::ZERO,
+            offset: DVec3::new(0.13, 0.1, 0.02),
+            edges: [edge(10.0, 0.0), edge(20.0, 0.05)],
+        };
+        Walk {
+            parents,
+            offsets,
+            binds: vec![DQuat::IDENTITY; 7],
+            legs: [leg(1), leg(4)],
+            plan: FootPlan {
+                contacts: [vec![contact], Vec::new()],
+                blend: 5.0,
+                runs: [vec![10..=20], Vec::new()],
+                active: true,
+                clearance: [0.1, 0.1],
+                drops: Vec::new(),
+            },
+            root: RootPlacement {
+                origin: DVec3::ZERO,
+                scale: 1.0,
+                reference: DVec3::ZERO,
+                asf_position: DVec3::ZERO,
+                mode: RootMotion::Full,
+            },
+        }
+    }
+
+    /// The made-up walk planted at `frame`: rotations, starts and ends.
+    fn planted(frame: f64) -> (Vec<DQuat>, Vec<DVec3>, Vec<DVec3>) {
+        let w = walk();
+        let mut rotations = vec![DQuat::IDENTITY; 7];
+        let mut starts: Vec<DVec3> = (0..7)
+            .map(|j| w.parents[j].map_or(POINTS[j], |p| POINTS[p]))
+            .collect();
+        let mut ends = POINTS.to_vec();
+        let bones = Bones {
+            parents: &w.parents,
+            offsets: &w.offsets,
+            bind_rotations: &w.binds,
+        };
+        let joints = Joints {
+            rotations: &mut rotations,
+            starts: &mut starts,
+            ends: &mut ends,
+        };
+        plant(&bones, &w.legs, &w.plan, frame, &w.root, joints);
+        (rotations, starts, ends)
+    }
+
+    #[test]
+    fn a_foot_planted_alone_is_reached_by_moving_the_body() {
+        let (rotations, starts, ends) = planted(15.0);
+        // The ankle on its place; every joint moved by the same (0.03, -0.02, 0.02).
+        assert!(
+            (ends[3] - DVec3::new(0.13, 0.1, 0.02)).length() < 1e-12,
+            "{}",
+            ends[3]
+        );
+        for j in 0..7 {
+            assert!((ends[j] - POINTS[j] - DVec3::new(0.03, -0.02, 0.02)).length() < 1e-12);
+            assert!(
+                (ends[j] - starts[j] - walk().offsets[j]).length() < 1e-12,
+                "bone {j}"
+            );
+            assert!(rotations[j].abs_diff_eq(DQuat::IDENTITY, 1e-12), "bone {j}");
+        }
+    }
+
+    #[test]
+    fn in_a_blend_the_swinging_leg_rides_with_the_body_and_the_foot_keeps_the_edge_error() {
+        // Two frames after the contact, 3/5 of the blend is left: w = smoothstep(0.6).
+        let w = 0.6 * 0.6 * (3.0 - 2.0 * 0.6);
+        // The error at the last frame: (0.13 - 0.1, 0 - 0.02, 0.02 - (-0.05)).
+        let error = DVec3::new(0.03, -0.02, 0.07);
+        let (rotations, starts, ends) = planted(22.0);
+        // The body moves by w e (the right leg, weight 0, keeps its directions), the left
+        // ankle by that and w (e - w e) more, through the IK.
+        for j in 4..7 {
+            assert!(
+                (ends[j] - POINTS[j] - w * error).length() < 1e-12,
+                "joint {j}"
+            );
+            assert!(rotations[j].abs_diff_eq(DQuat::IDENTITY, 1e-12), "bone {j}");
+        }
+        let want = POINTS[3] + w * (2.0 - w) * error;
+        assert!(
+            (ends[3] - want).length() < 1e-12,
+            "{} against {want}",
+            ends[3]
+        );
+        // The IK keeps the thigh's and shin's lengths.
+        for j in 2..4 {
+            let length = (ends[j] - starts[j]).length();
+            assert!(
+                (length - walk().offsets[j].length()).abs() < 1e-12,
+                "bone {j}"
+            );
+        }
+    }
+
+    const LEFT: DVec3 = DVec3::new(0.3, -0.2, 0.1);
+    const RIGHT: DVec3 = DVec3::new(-0.1, 0.4, -0.5);
+
+    #[test]
+    fn one_foot_moves_the_body_by_its_blended_error() {
+        for w in [0.0, 0.25, 1.0] {
+            let alone = body_offset([(w, LEFT), (0.0, RIGHT)]);
+            assert!((alone - w * LEFT).length() < 1e-15, "{w}: {alone}");
+            let alone = body_offset([(0.0, LEFT), (w, RIGHT)]);
+            assert!((alone - w * RIGHT).length() < 1e-15, "{w}: {alone}");
+        }
+    }
+
+    #[test]
+    fn both_feet_split_across_and_come_down_to_the_lower() {
+        let both = body_offset([(1.0, LEFT), (1.0, RIGHT)]);
+        // Halfway across (0.1, -0.2): the mean of x and of z; in y the lower need, -0.2.
+        assert!(
+            (both - DVec3::new(0.1, -0.2, -0.2)).length() < 1e-15,
+            "{both}"
+        );
+        // Either way round.
+        let swapped = body_offset([(1.0, RIGHT), (1.0, LEFT)]);
+        assert!((both - swapped).length() < 1e-15, "{swapped}");
+    }
+
+    #[test]
+    fn the_offset_is_continuous_as_a_foot_blends_in() {
+        // From the left alone to both feet in steps of 1e-4 of the weight: no jump larger than
+        // the steps' share of the errors (|e| < 1 here, so a few steps' worth at most).
+        let mut last = body_offset([(1.0, LEFT), (0.0, RIGHT)]);
+        for i in 1..=10_000 {
+            let w = f64::from(i) * 1e-4;
+            let now = body_offset([(1.0, LEFT), (w, RIGHT)]);
+            assert!((now - last).length() < 3e-4, "{w}: {last} to {now}");
+            last = now;
+        }
     }
 }
