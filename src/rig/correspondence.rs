@@ -18,7 +18,7 @@ use std::path::Path;
 
 use glam::DVec3;
 
-use crate::formats::pinocchio::FittedSkeleton;
+use crate::formats::pinocchio::{FittedJoint, FittedSkeleton};
 use crate::rig::RigError;
 use crate::rig::names::{Part, Role, Side, role_of};
 use crate::rig::skeleton::Skeleton;
@@ -159,6 +159,21 @@ impl JointTree {
             parents: skeleton.bones.iter().map(|b| b.parent).collect(),
             positions: skeleton.rest_joints(),
             naming: Naming::BoneEnd,
+        }
+    }
+
+    /// The tree as a fitted skeleton (what [`crate::rig::Rig::cross`] binds to), named after
+    /// `path`: the inverse of [`JointTree::from_fitted`] for a tree read from another format
+    /// (a glTF skin, a BVH's rest pose).
+    pub fn to_fitted(&self, path: &Path) -> FittedSkeleton {
+        FittedSkeleton {
+            path: path.to_path_buf(),
+            joints: self
+                .positions
+                .iter()
+                .zip(&self.parents)
+                .map(|(&position, &parent)| FittedJoint { position, parent })
+                .collect(),
         }
     }
 

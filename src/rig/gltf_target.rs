@@ -24,7 +24,6 @@ use std::path::Path;
 use glam::{DMat3, DMat4, DQuat, DVec3};
 
 use crate::formats::gltf::{GltfAsset, Pose};
-use crate::formats::pinocchio::{FittedJoint, FittedSkeleton};
 use crate::rig::RigError;
 use crate::rig::correspondence::{Chain, Correspondence, JointTree, Naming};
 use crate::rig::fk::{GlobalPose, Rig};
@@ -159,20 +158,6 @@ impl GltfTarget {
     /// `M_mesh * IBM^-1`; another node's rest world matrix).
     pub fn bind(&self, node: usize) -> Option<DMat4> {
         self.bind.get(node).copied()
-    }
-
-    /// The tree as a fitted skeleton (what [`Rig::cross`] binds to), named after `path`.
-    fn fitted(&self, path: &Path) -> FittedSkeleton {
-        FittedSkeleton {
-            path: path.to_path_buf(),
-            joints: self
-                .tree
-                .positions
-                .iter()
-                .zip(&self.tree.parents)
-                .map(|(&position, &parent)| FittedJoint { position, parent })
-                .collect(),
-        }
     }
 }
 
@@ -453,7 +438,12 @@ impl GltfDrive {
         if let Some((text, map_path)) = map {
             correspondence.apply_joint_map(text, map_path, &target.tree, &source_tree)?;
         }
-        let mut rig = Rig::cross(source, &target.fitted(path), &target.tree, &correspondence)?;
+        let mut rig = Rig::cross(
+            source,
+            &target.tree.to_fitted(path),
+            &target.tree,
+            &correspondence,
+        )?;
         let chords = rig.cross_chords().unwrap_or_default();
         let placed: Vec<bool> = (0..target.tree.len())
             .map(|j| target.attached[j] && chords.get(j).is_some_and(Option::is_some))

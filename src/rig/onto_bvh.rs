@@ -17,7 +17,6 @@ use glam::{DQuat, DVec3, EulerRot};
 
 use crate::formats::bvh::{Bvh, Channel};
 use crate::formats::error::Warning;
-use crate::formats::pinocchio::{FittedJoint, FittedSkeleton};
 use crate::rig::RigError;
 use crate::rig::bvh::acclaim_skeleton;
 use crate::rig::correspondence::{Correspondence, JointTree};
@@ -354,16 +353,7 @@ pub fn onto_bvh(
     if let Some((text, path)) = map {
         correspondence.apply_joint_map(text, path, tree, &source_tree)?;
     }
-    let fitted = FittedSkeleton {
-        path: target.path.clone(),
-        joints: tree
-            .positions
-            .iter()
-            .zip(&tree.parents)
-            .map(|(&position, &parent)| FittedJoint { position, parent })
-            .collect(),
-    };
-    let rig = Rig::cross(source, &fitted, tree, &correspondence)?;
+    let rig = Rig::cross(source, &tree.to_fitted(&target.path), tree, &correspondence)?;
     let chords = rig.cross_chords().unwrap_or_default();
     let (mut driver, mut follows) = drivers(target, &shape, &chords);
     let warnings = channel_warnings(target, &orders, &mut driver, &mut follows);
