@@ -570,17 +570,25 @@ pub const SPINE_SHORTFALL: f64 = 0.01;
 /// (`shortfall(leaves)` as for [`arm_stretches`]) when it stopped short by more than
 /// [`SPINE_SHORTFALL`] of the height: by the shortfall, straight up, and at most as far as
 /// puts the root above the legs' lowest joint where the rest skeleton at the mesh's full height
-/// has it (the search's rest skeleton is [`HEIGHT_RATIO`] of that). `None` with no head, no
-/// legs or nothing to lift.
+/// has it (the search's rest skeleton is [`HEIGHT_RATIO`] of that). Only a trunk that sank
+/// lifts: its hips must lie below `hip_target`, the height the mesh's crotch puts them at
+/// ([`CROTCH_OF_HIP`]); a head short of a hat, a crest or ears above it, over hips where they
+/// belong, stays. `None` with no head, no legs, no crotch measured or nothing to lift.
 pub fn spine_lift(
     skeleton: &FitSkeleton,
     unit: &[DVec3],
     height: f64,
+    hip_target: Option<f64>,
     shortfall: impl FnOnce(&[usize]) -> Vec<f64>,
 ) -> Option<SpineLift> {
     let n = skeleton.len();
     let head = skeleton.head()?;
     if unit.len() != n {
+        return None;
+    }
+    let hips = legs(skeleton)?.hips;
+    let hip_y = hips.iter().map(|&h| unit[h].y).sum::<f64>() / hips.len() as f64;
+    if !(hip_y < hip_target?) {
         return None;
     }
     let short = *shortfall(&[head]).first()?;
@@ -1097,7 +1105,10 @@ mod tests {
         for &j in &trunk {
             unit[j].y -= sunk;
         }
-        let lift = spine_lift(&skeleton, &unit, height, |leaves| {
+        // The crotch puts the hips a little above where the legs hold them: the trunk sank.
+        let hips = skeleton.rest[index("lhip")].y;
+        let sank = Some(hips + 0.01 * height);
+        let lift = spine_lift(&skeleton, &unit, height, sank, |leaves| {
             assert_eq!(leaves, [index("head")]);
             vec![sunk]
         })
@@ -1120,7 +1131,7 @@ mod tests {
         // toes as the rest skeleton at the full height holds it: by hand, the rest root stands
         // 5 units of the stick figure's 10 above its toes, and 10 units span HEIGHT_RATIO of
         // the height, so the full-height root stands 0.5 * height above them.
-        let lift = spine_lift(&skeleton, &unit, height, |_| vec![height]).unwrap();
+        let lift = spine_lift(&skeleton, &unit, height, sank, |_| vec![height]).unwrap();
         let toes = skeleton.rest[index("ltoe")].y;
         assert!(
             (unit[0].y + lift.lift - toes - 0.5 * height).abs() < 1e-12,
@@ -1128,7 +1139,12 @@ mod tests {
         );
         // A head within the threshold of its top stays.
         let close = 0.5 * SPINE_SHORTFALL * height;
-        assert!(spine_lift(&skeleton, &unit, height, |_| vec![close]).is_none());
+        assert!(spine_lift(&skeleton, &unit, height, sank, |_| vec![close]).is_none());
+        // Hips at or above where the crotch puts them: the head's shortfall is something above
+        // it (a hat, ears), not a sunk trunk, and nothing lifts; nor without a crotch.
+        let level = Some(hips);
+        assert!(spine_lift(&skeleton, &unit, height, level, |_| vec![sunk]).is_none());
+        assert!(spine_lift(&skeleton, &unit, height, None, |_| vec![sunk]).is_none());
     }
 
     #[test]

@@ -371,7 +371,12 @@ fn second_embedding(
     };
     let mut pass = pass;
     let mut spine_lifted = None;
-    if let Some((lifted, lift)) = lift_trunk(context, &skeleton, &mut pass, &report, &mut judge) {
+    let hip_target = proportions
+        .as_ref()
+        .map(|p| bottom + (p.crotch - bottom) / anatomy::CROTCH_OF_HIP);
+    if let Some((lifted, lift)) = lift_trunk(
+        context, &skeleton, &mut pass, hip_target, &report, &mut judge,
+    ) {
         report = lifted;
         spine_lifted = Some(lift / height);
     }
@@ -439,10 +444,11 @@ fn lift_trunk(
     context: &PassContext,
     skeleton: &FitSkeleton,
     pass: &mut Pass,
+    hip_target: Option<f64>,
     report: &FitReport,
     judge: &mut impl FnMut(&FitSkeleton, &Pass) -> FitReport,
 ) -> Option<(FitReport, f64)> {
-    let lift = anatomy::spine_lift(skeleton, &pass.unit, context.height, |leaves| {
+    let lift = anatomy::spine_lift(skeleton, &pass.unit, context.height, hip_target, |leaves| {
         context.shortfalls(skeleton, pass, leaves)
     })?;
     if lift.joints.iter().any(|&j| context.pins[j].is_some()) {
