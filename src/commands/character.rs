@@ -55,7 +55,7 @@ pub fn load_character(args: &CharacterArgs, globals: &Globals) -> anyhow::Result
     report_adaptation(&character.rig, globals);
     report_feet(&character, globals);
     if let Some(path) = &args.cross.print_joint_map {
-        let Some((table, _, _)) = character.rig.cross_report() else {
+        let Some(table) = character.rig.cross_table() else {
             anyhow::bail!(
                 "--print-joint-map {}: {} was fitted from the clip's own skeleton, so there is no correspondence across skeletons to write (its mapping is joint_names.txt's)",
                 path.display(),
@@ -82,7 +82,7 @@ pub fn write_joint_map(path: &Path, table: &str) -> anyhow::Result<()> {
 /// Reports the adaptation on stderr: with `-v` the mapping, the dropped bones and `s`; always
 /// the largest bone turn, with the `--retarget absolute` suggestion in seed mode.
 pub fn report_adaptation(rig: &Rig, globals: &Globals) {
-    if let Some((table, _, _)) = rig.cross_report() {
+    if let Some(table) = rig.cross_table() {
         eprintln!(
             "retarget: the rig's skeleton ({} joints) is not the clip's: each matched bone follows the clip's global rotation (docs/math.md §11), root travel scaled by the legs, s = {:.6}",
             rig.len(),
@@ -250,7 +250,7 @@ pub fn print_feet(
     root: &marionette::rig::RootPlacement,
 ) {
     let Some(r) = rig.cross_foot_report(motion, root) else {
-        if rig.cross_report().is_some() {
+        if rig.cross_table().is_some() {
             eprintln!(
                 "feet: not planted: the target has no ankle two joints below each hip that corresponds to the clip's"
             );

@@ -66,7 +66,7 @@ pub fn load_driven(
     };
     eprintln!("{}", capture.summary());
     let rig = &capture.drive.rig;
-    if let Some((table, _, _)) = rig.cross_report() {
+    if let Some(table) = rig.cross_table() {
         if globals.verbose > 0 {
             eprint!("correspondence (target joint = end of source bone):\n{table}");
             print_feet(rig, &capture.motion, &capture.root);

@@ -51,7 +51,6 @@ impl Rig {
             source: Rig::unadapted(source),
             chords,
             table: correspondence.to_joint_map(target, &source_tree),
-            feet: target.feet(),
             leg_length: leg_target,
             legs: crate::rig::plant::legs(target, correspondence),
             plan: None,

@@ -468,8 +468,7 @@ pub(crate) struct CrossDrive {
     pub chords: Vec<Option<Chord>>,
     /// The correspondence as `--print-joint-map` writes it.
     pub table: String,
-    /// The target's feet (the ends of its leg chains) and leg length, for the foot report.
-    pub feet: Option<[usize; 2]>,
+    /// The target's leg length, for the foot report.
     pub leg_length: f64,
     /// The IK chains of the legs, for planting the feet (`None`: the target has no ankle two
     /// joints below a hip on both sides, or no source ankle for one).
@@ -495,11 +494,9 @@ impl Rig {
     }
 
     /// For a rig of another skeleton: the correspondence table (the `--print-joint-map`
-    /// format), the target's feet and its leg length.
-    pub fn cross_report(&self) -> Option<(&str, Option<[usize; 2]>, f64)> {
-        self.cross
-            .as_ref()
-            .map(|c| (c.table.as_str(), c.feet, c.leg_length))
+    /// format).
+    pub fn cross_table(&self) -> Option<&str> {
+        self.cross.as_ref().map(|c| c.table.as_str())
     }
 
     /// For a rig of another skeleton: joint `j` with `placed[j]` (and a chord) is placed at

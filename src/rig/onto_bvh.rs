@@ -367,10 +367,7 @@ pub fn onto_bvh(
         frame_lines: (0..motion.len()).map(|i| i + 1).collect(),
         warnings: Vec::new(),
     };
-    let table = rig
-        .cross_report()
-        .map(|(table, _, _)| table.to_string())
-        .unwrap_or_default();
+    let table = rig.cross_table().unwrap_or_default().to_string();
     Ok(OntoBvh {
         bvh,
         table,
