@@ -67,9 +67,10 @@ pub fn load_character(args: &CharacterArgs, globals: &Globals) -> anyhow::Result
     Ok(character)
 }
 
-/// `--print-joint-map FILE`: writes the correspondence `table` and says so.
+/// `--print-joint-map FILE`: writes the correspondence `table` (atomically, like every other
+/// output) and says so.
 pub fn write_joint_map(path: &Path, table: &str) -> anyhow::Result<()> {
-    std::fs::write(path, table).with_context(|| {
+    marionette::files::write_atomic(path, table.as_bytes()).with_context(|| {
         format!(
             "writing the joint map (--print-joint-map {})",
             path.display()
