@@ -389,6 +389,22 @@ pub struct Correspondence {
 }
 
 impl Correspondence {
+    /// The correspondence inferred from names and geometry, overridden by a `--joint-map` file
+    /// (`map`: its text and path, docs/math.md §11.2) where one is given: what every target of
+    /// a cross-skeleton drive (a `skeleton.out`, a glTF skin, a BVH) is paired by.
+    pub fn infer_with_map(
+        target: &JointTree,
+        source: &JointTree,
+        target_path: &Path,
+        map: Option<(&str, &Path)>,
+    ) -> Result<Correspondence, RigError> {
+        let mut correspondence = Correspondence::infer(target, source, target_path)?;
+        if let Some((text, map_path)) = map {
+            correspondence.apply_joint_map(text, map_path, target, source)?;
+        }
+        Ok(correspondence)
+    }
+
     /// Infers the correspondence (module docs). A target without both legs cannot walk and is
     /// an error naming `target_path`.
     pub fn infer(

@@ -106,10 +106,7 @@ pub fn across(
     let target =
         JointTree::from_fitted(fitted, None, crate::rig::correspondence::Naming::JointStart);
     let source_tree = JointTree::from_skeleton(source);
-    let mut correspondence = Correspondence::infer(&target, &source_tree, &fitted.path)?;
-    if let Some((text, path)) = map {
-        correspondence.apply_joint_map(text, path, &target, &source_tree)?;
-    }
+    let correspondence = Correspondence::infer_with_map(&target, &source_tree, &fitted.path, map)?;
     Rig::cross(source, fitted, &target, &correspondence)
 }
 

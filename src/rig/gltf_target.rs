@@ -434,10 +434,7 @@ impl GltfDrive {
                 source_chains[j] = Some(chain);
             }
         }
-        let mut correspondence = Correspondence::infer(&target.tree, &source_tree, path)?;
-        if let Some((text, map_path)) = map {
-            correspondence.apply_joint_map(text, map_path, &target.tree, &source_tree)?;
-        }
+        let correspondence = Correspondence::infer_with_map(&target.tree, &source_tree, path, map)?;
         let mut rig = Rig::cross(
             source,
             &target.tree.to_fitted(path),

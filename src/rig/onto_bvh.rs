@@ -349,10 +349,7 @@ pub fn onto_bvh(
     let shape = target_skeleton(target)?;
     let tree = &shape.tree;
     let source_tree = JointTree::from_skeleton(source);
-    let mut correspondence = Correspondence::infer(tree, &source_tree, &target.path)?;
-    if let Some((text, path)) = map {
-        correspondence.apply_joint_map(text, path, tree, &source_tree)?;
-    }
+    let correspondence = Correspondence::infer_with_map(tree, &source_tree, &target.path, map)?;
     let rig = Rig::cross(source, &tree.to_fitted(&target.path), tree, &correspondence)?;
     let chords = rig.cross_chords().unwrap_or_default();
     let (mut driver, mut follows) = drivers(target, &shape, &chords);
