@@ -123,22 +123,12 @@ mod tests {
 
     #[test]
     fn every_upload_path_has_its_command_line_name() {
+        // The palette strategies first, in their own order (their names are pinned by
+        // `gpu::palette`'s table test), then the two paths that upload no palette.
         let names: Vec<&str> = UploadPath::ALL.iter().map(|p| p.name()).collect();
-        assert_eq!(
-            names,
-            [
-                "ubo-dynamic",
-                "ssbo-dynamic",
-                "ssbo-indexed",
-                "push-descriptor",
-                "staging-copy",
-                "update-buffer",
-                "ubo-mat3x4",
-                "instanced",
-                "cpu-skinning",
-                "compute-skin"
-            ]
-        );
+        let strategies: Vec<&str> = UploadStrategy::ALL.iter().map(|s| s.name()).collect();
+        assert_eq!(names[..strategies.len()], strategies[..]);
+        assert_eq!(names[strategies.len()..], ["cpu-skinning", "compute-skin"]);
         for path in UploadPath::ALL {
             assert_eq!(UploadPath::from_name(path.name()), Some(path));
         }

@@ -239,6 +239,15 @@ mod tests {
     }
 
     /// `skeleton` adapted to `fitted`, joint j being the end of bone j.
+    /// A fitted chain from a root at the origin through `joints`, each the child of the one
+    /// before.
+    fn chain_fit(joints: &[[f64; 3]]) -> FittedSkeleton {
+        let chain: Vec<([f64; 3], Option<usize>)> = std::iter::once(([0.0; 3], None))
+            .chain(joints.iter().enumerate().map(|(k, p)| (*p, Some(k))))
+            .collect();
+        fitted(&chain)
+    }
+
     fn adapted(skeleton: &Skeleton, fitted: &FittedSkeleton, retarget: Retarget) -> Rig {
         let mapping = JointMapping::identity(fitted.joints.len());
         Rig::adapt(skeleton, fitted, &mapping, retarget).unwrap()
@@ -248,12 +257,7 @@ mod tests {
     fn an_antiparallel_fitted_bone_turns_the_frame_half_a_turn() {
         let skeleton = chain();
         // a points along -x in the fitted skeleton: exactly opposite; b and c keep their directions.
-        let fitted = fitted(&[
-            ([0.0; 3], None),
-            ([-2.0, 0.0, 0.0], Some(0)),
-            ([-1.0, 0.0, 0.0], Some(1)),
-            ([-1.0, 1.0, 0.0], Some(2)),
-        ]);
+        let fitted = chain_fit(&[[-2.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, 1.0, 0.0]]);
         let rig = adapted(&skeleton, &fitted, Retarget::Seed);
         let a = rig.adaptation_rotation(1);
         assert!(a.is_finite() && a.is_normalized());
@@ -273,12 +277,7 @@ mod tests {
     fn a_zero_length_fitted_bone_keeps_direction_and_axis() {
         let skeleton = chain();
         // b has zero length in the fitted skeleton (joints 1 and 2 coincide).
-        let fitted = fitted(&[
-            ([0.0; 3], None),
-            ([2.0, 0.0, 0.0], Some(0)),
-            ([2.0, 0.0, 0.0], Some(1)),
-            ([2.0, 1.0, 0.0], Some(2)),
-        ]);
+        let fitted = chain_fit(&[[2.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 1.0, 0.0]]);
         let rig = adapted(&skeleton, &fitted, Retarget::Seed);
         let b = &rig.skeleton().bones[2];
         assert_eq!(b.length, 0.0);
@@ -292,12 +291,7 @@ mod tests {
     fn a_zero_length_asf_bone_takes_the_fitted_direction_without_turning_its_frame() {
         let mut skeleton = chain();
         skeleton.bones[2].length = 0.0;
-        let fitted = fitted(&[
-            ([0.0; 3], None),
-            ([2.0, 0.0, 0.0], Some(0)),
-            ([2.0, 0.0, 1.0], Some(1)),
-            ([2.0, 1.0, 1.0], Some(2)),
-        ]);
+        let fitted = chain_fit(&[[2.0, 0.0, 0.0], [2.0, 0.0, 1.0], [2.0, 1.0, 1.0]]);
         let rig = adapted(&skeleton, &fitted, Retarget::Seed);
         assert_eq!(rig.adaptation_rotation(2), DQuat::IDENTITY);
         assert_eq!(rig.skeleton().bones[2].axis, skeleton.bones[2].axis);
@@ -309,11 +303,7 @@ mod tests {
         let skeleton = chain();
         // c is dropped; a and b are fitted with lengths 3 and 3 where the ASF has 2 and 1:
         // s = 6 / 3 = 2, so c (length 1) becomes 2 long, along +y, following b.
-        let fitted = fitted(&[
-            ([0.0; 3], None),
-            ([0.0, 0.0, 3.0], Some(0)),
-            ([0.0, 0.0, 6.0], Some(1)),
-        ]);
+        let fitted = chain_fit(&[[0.0, 0.0, 3.0], [0.0, 0.0, 6.0]]);
         let rig = Rig::adapt(
             &skeleton,
             &fitted,
@@ -333,12 +323,7 @@ mod tests {
     fn zero_length_bones_do_not_count_towards_the_scale() {
         let skeleton = chain();
         // b is zero in the fitted skeleton: s = |a_fit| / |a_asf| = 4 / 2, c counted too: (4 + 1) / (2 + 1).
-        let fitted = fitted(&[
-            ([0.0; 3], None),
-            ([4.0, 0.0, 0.0], Some(0)),
-            ([4.0, 0.0, 0.0], Some(1)),
-            ([4.0, 1.0, 0.0], Some(2)),
-        ]);
+        let fitted = chain_fit(&[[4.0, 0.0, 0.0], [4.0, 0.0, 0.0], [4.0, 1.0, 0.0]]);
         let rig = adapted(&skeleton, &fitted, Retarget::Seed);
         assert!((rig.scale() - 5.0 / 3.0).abs() < 1e-15);
     }
@@ -347,11 +332,7 @@ mod tests {
     fn a_mapping_that_drops_a_bone_mid_chain_is_an_error() {
         let skeleton = chain();
         // Joint 2 claims to be the end of c while b has no joint.
-        let fitted = fitted(&[
-            ([0.0; 3], None),
-            ([2.0, 0.0, 0.0], Some(0)),
-            ([2.0, 1.0, 0.0], Some(1)),
-        ]);
+        let fitted = chain_fit(&[[2.0, 0.0, 0.0], [2.0, 1.0, 0.0]]);
         let error = Rig::adapt(
             &skeleton,
             &fitted,
@@ -365,12 +346,7 @@ mod tests {
     #[test]
     fn absolute_keeps_asf_directions_and_binds_through_a_transposed() {
         let skeleton = chain();
-        let fitted = fitted(&[
-            ([0.0; 3], None),
-            ([0.0, 2.0, 0.0], Some(0)),
-            ([0.0, 3.0, 0.0], Some(1)),
-            ([-1.0, 3.0, 0.0], Some(2)),
-        ]);
+        let fitted = chain_fit(&[[0.0, 2.0, 0.0], [0.0, 3.0, 0.0], [-1.0, 3.0, 0.0]]);
         let rig = adapted(&skeleton, &fitted, Retarget::Absolute);
         for k in 1..4 {
             assert_eq!(

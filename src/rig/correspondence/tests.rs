@@ -47,103 +47,36 @@ const CMU: &Joints = &[
     ("rthumb", "rwrist", [-0.78, 1.45, 0.05]),
 ];
 
-/// Mixamo's names (joints at segment starts), another spine and no clavicle-end joint.
+/// Mixamo's joints (at segment starts), another spine and no clavicle-end joint; the names
+/// without their `mixamorig:` prefix, which [`mixamo`] adds.
 const MIXAMO: &Joints = &[
-    ("mixamorig:Hips", "", [0.0, 1.0, 0.0]),
-    ("mixamorig:LeftUpLeg", "mixamorig:Hips", [0.1, 0.95, 0.0]),
-    (
-        "mixamorig:LeftLeg",
-        "mixamorig:LeftUpLeg",
-        [0.11, 0.52, 0.0],
-    ),
-    ("mixamorig:LeftFoot", "mixamorig:LeftLeg", [0.11, 0.1, 0.0]),
-    (
-        "mixamorig:LeftToeBase",
-        "mixamorig:LeftFoot",
-        [0.11, 0.02, 0.12],
-    ),
-    (
-        "mixamorig:LeftToe_End",
-        "mixamorig:LeftToeBase",
-        [0.11, 0.02, 0.2],
-    ),
-    ("mixamorig:RightUpLeg", "mixamorig:Hips", [-0.1, 0.95, 0.0]),
-    (
-        "mixamorig:RightLeg",
-        "mixamorig:RightUpLeg",
-        [-0.11, 0.52, 0.0],
-    ),
-    (
-        "mixamorig:RightFoot",
-        "mixamorig:RightLeg",
-        [-0.11, 0.1, 0.0],
-    ),
-    (
-        "mixamorig:RightToeBase",
-        "mixamorig:RightFoot",
-        [-0.11, 0.02, 0.12],
-    ),
-    (
-        "mixamorig:RightToe_End",
-        "mixamorig:RightToeBase",
-        [-0.11, 0.02, 0.2],
-    ),
-    ("mixamorig:Spine", "mixamorig:Hips", [0.0, 1.1, 0.0]),
-    ("mixamorig:Spine1", "mixamorig:Spine", [0.0, 1.25, 0.0]),
-    ("mixamorig:Spine2", "mixamorig:Spine1", [0.0, 1.38, 0.0]),
-    ("mixamorig:Neck", "mixamorig:Spine2", [0.0, 1.5, 0.0]),
-    ("mixamorig:Head", "mixamorig:Neck", [0.0, 1.6, 0.0]),
-    ("mixamorig:HeadTop_End", "mixamorig:Head", [0.0, 1.8, 0.0]),
-    (
-        "mixamorig:LeftShoulder",
-        "mixamorig:Spine2",
-        [0.05, 1.45, 0.0],
-    ),
-    (
-        "mixamorig:LeftArm",
-        "mixamorig:LeftShoulder",
-        [0.17, 1.45, 0.0],
-    ),
-    (
-        "mixamorig:LeftForeArm",
-        "mixamorig:LeftArm",
-        [0.45, 1.45, 0.0],
-    ),
-    (
-        "mixamorig:LeftHand",
-        "mixamorig:LeftForeArm",
-        [0.7, 1.45, 0.0],
-    ),
-    (
-        "mixamorig:LeftHandIndex1",
-        "mixamorig:LeftHand",
-        [0.78, 1.45, 0.0],
-    ),
-    (
-        "mixamorig:RightShoulder",
-        "mixamorig:Spine2",
-        [-0.05, 1.45, 0.0],
-    ),
-    (
-        "mixamorig:RightArm",
-        "mixamorig:RightShoulder",
-        [-0.17, 1.45, 0.0],
-    ),
-    (
-        "mixamorig:RightForeArm",
-        "mixamorig:RightArm",
-        [-0.45, 1.45, 0.0],
-    ),
-    (
-        "mixamorig:RightHand",
-        "mixamorig:RightForeArm",
-        [-0.7, 1.45, 0.0],
-    ),
-    (
-        "mixamorig:RightHandIndex1",
-        "mixamorig:RightHand",
-        [-0.78, 1.45, 0.0],
-    ),
+    ("Hips", "", [0.0, 1.0, 0.0]),
+    ("LeftUpLeg", "Hips", [0.1, 0.95, 0.0]),
+    ("LeftLeg", "LeftUpLeg", [0.11, 0.52, 0.0]),
+    ("LeftFoot", "LeftLeg", [0.11, 0.1, 0.0]),
+    ("LeftToeBase", "LeftFoot", [0.11, 0.02, 0.12]),
+    ("LeftToe_End", "LeftToeBase", [0.11, 0.02, 0.2]),
+    ("RightUpLeg", "Hips", [-0.1, 0.95, 0.0]),
+    ("RightLeg", "RightUpLeg", [-0.11, 0.52, 0.0]),
+    ("RightFoot", "RightLeg", [-0.11, 0.1, 0.0]),
+    ("RightToeBase", "RightFoot", [-0.11, 0.02, 0.12]),
+    ("RightToe_End", "RightToeBase", [-0.11, 0.02, 0.2]),
+    ("Spine", "Hips", [0.0, 1.1, 0.0]),
+    ("Spine1", "Spine", [0.0, 1.25, 0.0]),
+    ("Spine2", "Spine1", [0.0, 1.38, 0.0]),
+    ("Neck", "Spine2", [0.0, 1.5, 0.0]),
+    ("Head", "Neck", [0.0, 1.6, 0.0]),
+    ("HeadTop_End", "Head", [0.0, 1.8, 0.0]),
+    ("LeftShoulder", "Spine2", [0.05, 1.45, 0.0]),
+    ("LeftArm", "LeftShoulder", [0.17, 1.45, 0.0]),
+    ("LeftForeArm", "LeftArm", [0.45, 1.45, 0.0]),
+    ("LeftHand", "LeftForeArm", [0.7, 1.45, 0.0]),
+    ("LeftHandIndex1", "LeftHand", [0.78, 1.45, 0.0]),
+    ("RightShoulder", "Spine2", [-0.05, 1.45, 0.0]),
+    ("RightArm", "RightShoulder", [-0.17, 1.45, 0.0]),
+    ("RightForeArm", "RightArm", [-0.45, 1.45, 0.0]),
+    ("RightHand", "RightForeArm", [-0.7, 1.45, 0.0]),
+    ("RightHandIndex1", "RightHand", [-0.78, 1.45, 0.0]),
 ];
 
 /// A 17-joint skeleton in the manner of Human3.6M's (the arms branching from the chest at
@@ -180,6 +113,13 @@ fn tree(joints: &Joints, naming: Naming) -> JointTree {
             .collect(),
         naming,
     }
+}
+
+/// The Mixamo joints as Mixamo names them, `mixamorig:` first.
+fn mixamo() -> JointTree {
+    let mut t = tree(MIXAMO, Naming::JointStart);
+    t.names = t.names.iter().map(|n| format!("mixamorig:{n}")).collect();
+    t
 }
 
 fn unnamed(joints: &Joints) -> JointTree {
@@ -233,7 +173,7 @@ fn check(c: &Correspondence, target: &JointTree, source: &JointTree, expected: &
 #[test]
 fn mixamo_names_onto_cmu_bones() {
     let source = cmu_source();
-    let target = tree(MIXAMO, Naming::JointStart);
+    let target = mixamo();
     let c = Correspondence::infer(&target, &source, Path::new("t.out")).unwrap();
     let side = |l: &str| {
         [
@@ -337,7 +277,7 @@ fn seventeen_unnamed_joints_onto_cmu_bones_by_geometry() {
 #[test]
 fn seventeen_unnamed_joints_onto_mixamo_joints() {
     // A BVH-like source named at segment starts; the ankles go to the feet's starts.
-    let source = tree(MIXAMO, Naming::JointStart);
+    let source = mixamo();
     let target = unnamed(SEVENTEEN);
     let c = Correspondence::infer(&target, &source, Path::new("t.out")).unwrap();
     let by_reading = [
