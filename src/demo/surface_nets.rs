@@ -87,32 +87,19 @@ pub enum PolygoniseError {
     Empty,
 }
 
-/// Corner offsets of a cell, bit c of a corner mask = corner c.
+/// Corner offsets of a cell, bit c of a corner mask = corner c (a row per z layer).
+#[rustfmt::skip]
 const CORNERS: [[usize; 3]; 8] = [
-    [0, 0, 0],
-    [1, 0, 0],
-    [0, 1, 0],
-    [1, 1, 0],
-    [0, 0, 1],
-    [1, 0, 1],
-    [0, 1, 1],
-    [1, 1, 1],
+    [0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0],
+    [0, 0, 1], [1, 0, 1], [0, 1, 1], [1, 1, 1],
 ];
 
-/// The 12 cell edges as corner pairs.
+/// The 12 cell edges as corner pairs: along x, along y, along z.
+#[rustfmt::skip]
 const EDGES: [[usize; 2]; 12] = [
-    [0, 1],
-    [2, 3],
-    [4, 5],
-    [6, 7],
-    [0, 2],
-    [1, 3],
-    [4, 6],
-    [5, 7],
-    [0, 4],
-    [1, 5],
-    [2, 6],
-    [3, 7],
+    [0, 1], [2, 3], [4, 5], [6, 7],
+    [0, 2], [1, 3], [4, 6], [5, 7],
+    [0, 4], [1, 5], [2, 6], [3, 7],
 ];
 
 /// Polygonises `samples` (laid out as `Grid::index`), refining vertices with `field` (the function

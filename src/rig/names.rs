@@ -88,52 +88,28 @@ const CMU_ASF: [(&str, Part); 17] = [
     ("upperneck", Part::UpperNeck),
 ];
 
-/// The general body words (lower case, separators removed), for every other convention.
-const WORDS: [(&str, Part); 44] = [
-    ("hips", Part::Hips),
-    ("pelvis", Part::Hips),
-    ("root", Part::Hips),
-    ("hipjoint", Part::HipJoint),
-    ("upleg", Part::Thigh),
-    ("upperleg", Part::Thigh),
-    ("thigh", Part::Thigh),
-    ("femur", Part::Thigh),
-    ("leg", Part::Shin),
-    ("lowerleg", Part::Shin),
-    ("shin", Part::Shin),
-    ("calf", Part::Shin),
-    ("knee", Part::Shin),
-    ("foot", Part::Foot),
-    ("ankle", Part::Foot),
-    ("toebase", Part::Toe),
-    ("toe", Part::Toe),
-    ("toes", Part::Toe),
-    ("ball", Part::Toe),
-    ("lowerback", Part::LowerBack),
-    ("spine", Part::UpperBack),
-    ("spine1", Part::Thorax),
-    ("chest", Part::Thorax),
-    ("upperback", Part::UpperBack),
-    ("thorax", Part::Thorax),
-    ("neck", Part::LowerNeck),
-    ("neck1", Part::UpperNeck),
-    ("lowerneck", Part::LowerNeck),
-    ("upperneck", Part::UpperNeck),
-    ("head", Part::Head),
-    ("shoulder", Part::Clavicle),
-    ("clavicle", Part::Clavicle),
-    ("collar", Part::Clavicle),
-    ("arm", Part::UpperArm),
-    ("upperarm", Part::UpperArm),
-    ("forearm", Part::Forearm),
-    ("lowerarm", Part::Forearm),
-    ("elbow", Part::Forearm),
-    ("hand", Part::Wrist),
-    ("wrist", Part::Wrist),
-    ("fingerbase", Part::Hand),
-    ("handindex1", Part::Fingers),
-    ("fingers", Part::Fingers),
-    ("thumb", Part::Thumb),
+/// The general body words (lower case, separators removed) of each part, for every other
+/// convention.
+const WORDS: [(Part, &[&str]); 19] = [
+    (Part::Hips, &["hips", "pelvis", "root"]),
+    (Part::HipJoint, &["hipjoint"]),
+    (Part::Thigh, &["upleg", "upperleg", "thigh", "femur"]),
+    (Part::Shin, &["leg", "lowerleg", "shin", "calf", "knee"]),
+    (Part::Foot, &["foot", "ankle"]),
+    (Part::Toe, &["toebase", "toe", "toes", "ball"]),
+    (Part::LowerBack, &["lowerback"]),
+    (Part::UpperBack, &["spine", "upperback"]),
+    (Part::Thorax, &["spine1", "chest", "thorax"]),
+    (Part::LowerNeck, &["neck", "lowerneck"]),
+    (Part::UpperNeck, &["neck1", "upperneck"]),
+    (Part::Head, &["head"]),
+    (Part::Clavicle, &["shoulder", "clavicle", "collar"]),
+    (Part::UpperArm, &["arm", "upperarm"]),
+    (Part::Forearm, &["forearm", "lowerarm", "elbow"]),
+    (Part::Wrist, &["hand", "wrist"]),
+    (Part::Hand, &["fingerbase"]),
+    (Part::Fingers, &["handindex1", "fingers"]),
+    (Part::Thumb, &["thumb"]),
 ];
 
 /// Parts that sit on the midline; the others come in pairs and need a side.
@@ -180,8 +156,8 @@ pub fn role_of(name: &str) -> Option<Role> {
 fn word(squashed: &str) -> Option<Part> {
     WORDS
         .iter()
-        .find(|(w, _)| *w == squashed)
-        .map(|&(_, part)| part)
+        .find(|(_, words)| words.contains(&squashed))
+        .map(|&(part, _)| part)
 }
 
 /// `lfemur`, `rthumb`, `thorax`, ...: CMU's names, exactly (lower case).
