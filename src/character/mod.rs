@@ -137,21 +137,13 @@ impl Character {
 
     /// Prepares a character from parsed parts (the file names in `spec` only label errors).
     pub fn from_parts(parts: CharacterParts, spec: &CharacterSpec) -> CharacterResult<Character> {
-        let CharacterParts {
-            obj,
-            attachment,
-            fitted,
-            asf,
-            amc,
-            joint_map,
-        } = parts;
-        attachment.check_against(&obj)?;
-        let skeleton = Skeleton::from_asf(&asf).map_err(rig_error)?;
-        let mapping = match &joint_map {
-            Some((map, path)) => JointMapping::from_joint_map(&skeleton, &fitted, map, path),
-            None => JointMapping::infer(&skeleton, &fitted),
+        parts.attachment.check_against(&parts.obj)?;
+        let skeleton = Skeleton::from_asf(&parts.asf).map_err(rig_error)?;
+        let mapping = match &parts.joint_map {
+            Some((map, path)) => JointMapping::from_joint_map(&skeleton, &parts.fitted, map, path),
+            None => JointMapping::infer(&skeleton, &parts.fitted),
         };
-        let cross_text = match &joint_map {
+        let cross_text = match &parts.joint_map {
             None => spec.joint_map.as_deref().and_then(cross_map),
             Some(_) => None,
         };
@@ -164,12 +156,14 @@ impl Character {
                 )));
             }
             Ok(mapping) => {
-                Rig::adapt(&skeleton, &fitted, &mapping, spec.retarget).map_err(rig_error)
+                Rig::adapt(&skeleton, &parts.fitted, &mapping, spec.retarget).map_err(rig_error)
             }
             // The rig was fitted for another skeleton: drive it across skeletons (§11).
-            Err(error @ crate::rig::RigError::MappingImpossible { .. }) if joint_map.is_none() => {
+            Err(error @ crate::rig::RigError::MappingImpossible { .. })
+                if parts.joint_map.is_none() =>
+            {
                 let map = cross_text.as_deref().zip(spec.joint_map.as_deref());
-                crate::rig::cross::across(&skeleton, &fitted, map).map_err(|cross| {
+                crate::rig::cross::across(&skeleton, &parts.fitted, map).map_err(|cross| {
                     CharacterError::Input(format!(
                         "{error}\n  nor can it be driven across skeletons: {cross}"
                     ))
@@ -177,45 +171,48 @@ impl Character {
             }
             Err(error) => Err(rig_error(error)),
         }?;
-        let motion = Motion::from_amc(&skeleton, &amc, spec.frames).map_err(rig_error)?;
+        let motion = Motion::from_amc(&skeleton, &parts.amc, spec.frames).map_err(rig_error)?;
         let root = RootPlacement::new(&rig, &motion, spec.root_motion);
 
         // Weight column j belongs to the bone ending at fitted joint j + 1; the palette is
         // indexed by rig bone, so each column is renamed to its bone.
         let column_bone = rig.attachment_bones().to_vec();
-        let segments = fitted_segments(&fitted, rig.len(), &column_bone);
-        let mut influences = Vec::with_capacity(obj.vertices.len());
-        for v in &obj.vertices {
+        let segments = fitted_segments(&parts.fitted, rig.len(), &column_bone);
+        let mut influences = Vec::with_capacity(parts.obj.vertices.len());
+        for v in &parts.obj.vertices {
             let index = v.position_index as usize;
-            let position = obj.positions[index];
-            let row = attachment.row_for_position(&obj, index).ok_or_else(|| {
-                CharacterError::Input(format!(
-                    "{}: no weight row for vertex {} of {}",
-                    spec.weights.display(),
-                    index + 1,
-                    spec.mesh.display()
-                ))
-            })?;
+            let position = parts.obj.positions[index];
+            let row = parts
+                .attachment
+                .row_for_position(&parts.obj, index)
+                .ok_or_else(|| {
+                    CharacterError::Input(format!(
+                        "{}: no weight row for vertex {} of {}",
+                        spec.weights.display(),
+                        index + 1,
+                        spec.mesh.display()
+                    ))
+                })?;
             influences.push(influences_for_row(row, &column_bone, position, &segments));
         }
         // A rig driven across skeletons plants its feet (docs/math.md §11.5), each standing on
         // its sole where no foot bone carries it.
         let mut rig = rig;
         if let Some(ankles) = rig.ankles() {
-            let soles = ankles.map(|a| sole(&obj, &influences, a, rig.rest_pose().ends[a].y));
+            let soles = ankles.map(|a| sole(&parts.obj, &influences, a, rig.rest_pose().ends[a].y));
             rig.set_soles(soles);
         }
         rig.plan_feet(
             &motion,
             spec.timing.source_fps,
             Feet::default(),
-            lowest_point(&obj),
+            lowest_point(&parts.obj),
         );
         let mut warnings = Vec::new();
-        warnings.extend(asf.warnings.iter().cloned());
-        warnings.extend(amc.warnings.iter().cloned());
-        warnings.extend(obj.warnings.iter().cloned());
-        warnings.extend(attachment.warnings.iter().cloned());
+        warnings.extend(parts.asf.warnings.iter().cloned());
+        warnings.extend(parts.amc.warnings.iter().cloned());
+        warnings.extend(parts.obj.warnings.iter().cloned());
+        warnings.extend(parts.attachment.warnings.iter().cloned());
         let (_, outliers) = rig.robust_joint_bounds(&motion, &root);
         if let Some(&first) = outliers.first() {
             let numbers = motion.frame_numbers();
@@ -231,9 +228,9 @@ impl Character {
             ));
         }
         Ok(Character {
-            obj,
-            attachment,
-            fitted,
+            obj: parts.obj,
+            attachment: parts.attachment,
+            fitted: parts.fitted,
             rig,
             motion,
             root,

@@ -118,40 +118,21 @@ impl Side {
     }
 }
 
-/// One row of the plan as written below, on the left side; the builder mirrors it.
-struct Row {
-    name: &'static str,
-    id: i64,
-    parent: &'static str,
-    end: [f64; 3],
-    axis: [f64; 3],
-    dofs: &'static [&'static str],
-    limits: &'static [(f64, f64)],
-}
-
-const fn row(
-    name: &'static str,
-    id: i64,
-    parent: &'static str,
-    end: [f64; 3],
-    axis: [f64; 3],
-    dofs: &'static [&'static str],
-    limits: &'static [(f64, f64)],
-) -> Row {
-    Row {
-        name,
-        id,
-        parent,
-        end,
-        axis,
-        dofs,
-        limits,
-    }
-}
+/// One row of the plan as written below, on the left side; the builder mirrors it: the bone's
+/// name, ASF id, parent's name, end point, axis (degrees), dofs and their limits (degrees).
+struct Row(
+    &'static str,
+    i64,
+    &'static str,
+    [f64; 3],
+    [f64; 3],
+    &'static [&'static str],
+    &'static [(f64, f64)],
+);
 
 const LEFT_LEG: [Row; 5] = [
-    row("lhipjoint", 1, "root", HIP, AXIS_ZERO, &[], &[]),
-    row(
+    Row("lhipjoint", 1, "root", HIP, AXIS_ZERO, &[], &[]),
+    Row(
         "lfemur",
         2,
         "lhipjoint",
@@ -160,7 +141,7 @@ const LEFT_LEG: [Row; 5] = [
         DOF_XYZ,
         &[(-120.0, 30.0), (-45.0, 45.0), (-40.0, 40.0)],
     ),
-    row(
+    Row(
         "ltibia",
         3,
         "lfemur",
@@ -169,7 +150,7 @@ const LEFT_LEG: [Row; 5] = [
         &["rx"],
         &[(-5.0, 150.0)],
     ),
-    row(
+    Row(
         "lfoot",
         4,
         "ltibia",
@@ -178,7 +159,7 @@ const LEFT_LEG: [Row; 5] = [
         &["rx", "rz"],
         &[(-45.0, 50.0), (-30.0, 30.0)],
     ),
-    row(
+    Row(
         "ltoes",
         5,
         "lfoot",
@@ -190,7 +171,7 @@ const LEFT_LEG: [Row; 5] = [
 ];
 
 const SPINE: [Row; 6] = [
-    row(
+    Row(
         "lowerback",
         11,
         "root",
@@ -199,7 +180,7 @@ const SPINE: [Row; 6] = [
         DOF_XYZ,
         SPINE_LIMITS,
     ),
-    row(
+    Row(
         "upperback",
         12,
         "lowerback",
@@ -208,7 +189,7 @@ const SPINE: [Row; 6] = [
         DOF_XYZ,
         SPINE_LIMITS,
     ),
-    row(
+    Row(
         "thorax",
         13,
         "upperback",
@@ -217,7 +198,7 @@ const SPINE: [Row; 6] = [
         DOF_XYZ,
         SPINE_LIMITS,
     ),
-    row(
+    Row(
         "lowerneck",
         14,
         "thorax",
@@ -226,7 +207,7 @@ const SPINE: [Row; 6] = [
         DOF_XYZ,
         SPINE_LIMITS,
     ),
-    row(
+    Row(
         "upperneck",
         15,
         "lowerneck",
@@ -235,7 +216,7 @@ const SPINE: [Row; 6] = [
         DOF_XYZ,
         SPINE_LIMITS,
     ),
-    row(
+    Row(
         "head",
         16,
         "upperneck",
@@ -247,7 +228,7 @@ const SPINE: [Row; 6] = [
 ];
 
 const LEFT_ARM: [Row; 7] = [
-    row(
+    Row(
         "lclavicle",
         17,
         "thorax",
@@ -256,7 +237,7 @@ const LEFT_ARM: [Row; 7] = [
         &["ry", "rz"],
         &[(-20.0, 20.0), (-20.0, 20.0)],
     ),
-    row(
+    Row(
         "lhumerus",
         18,
         "lclavicle",
@@ -265,7 +246,7 @@ const LEFT_ARM: [Row; 7] = [
         DOF_XYZ,
         &[(-90.0, 120.0), (-90.0, 90.0), (-100.0, 100.0)],
     ),
-    row(
+    Row(
         "lradius",
         19,
         "lhumerus",
@@ -274,7 +255,7 @@ const LEFT_ARM: [Row; 7] = [
         &["rx"],
         &[(-5.0, 150.0)],
     ),
-    row(
+    Row(
         "lwrist",
         20,
         "lradius",
@@ -283,7 +264,7 @@ const LEFT_ARM: [Row; 7] = [
         &["ry"],
         &[(-90.0, 90.0)],
     ),
-    row(
+    Row(
         "lhand",
         21,
         "lwrist",
@@ -292,7 +273,7 @@ const LEFT_ARM: [Row; 7] = [
         &["rx", "rz"],
         &[(-70.0, 70.0), (-30.0, 30.0)],
     ),
-    row(
+    Row(
         "lfingers",
         22,
         "lhand",
@@ -301,7 +282,7 @@ const LEFT_ARM: [Row; 7] = [
         &["rx"],
         &[(-10.0, 90.0)],
     ),
-    row(
+    Row(
         "lthumb",
         23,
         "lwrist",
@@ -323,24 +304,25 @@ fn mirrored_name(name: &str) -> String {
 /// The 30 bones in CMU's bonedata order (parents before children), ids 1..=30.
 pub fn bone_plan() -> Vec<BonePlan> {
     let mut bones: Vec<BonePlan> = Vec::with_capacity(30);
-    let mut push = |row: &Row, side: Side, id_offset: i64| {
-        let (name, parent_name) = match side {
-            Side::Right => (mirrored_name(row.name), mirrored_name(row.parent)),
-            Side::Left | Side::Middle => (row.name.to_string(), row.parent.to_string()),
+    let mut push =
+        |&Row(name, id, parent, end, axis, dofs, limits): &Row, side: Side, id_offset: i64| {
+            let (name, parent_name) = match side {
+                Side::Right => (mirrored_name(name), mirrored_name(parent)),
+                Side::Left | Side::Middle => (name.to_string(), parent.to_string()),
+            };
+            let parent = bones.iter().position(|b| b.name == parent_name);
+            let start = parent.map_or(DVec3::ZERO, |p| bones[p].end);
+            bones.push(BonePlan {
+                name,
+                id: id + id_offset,
+                parent,
+                start,
+                end: side.point(end),
+                axis_deg: side.axis(axis),
+                dofs,
+                limits_deg: side.limits(dofs, limits),
+            });
         };
-        let parent = bones.iter().position(|b| b.name == parent_name);
-        let start = parent.map_or(DVec3::ZERO, |p| bones[p].end);
-        bones.push(BonePlan {
-            name,
-            id: row.id + id_offset,
-            parent,
-            start,
-            end: side.point(row.end),
-            axis_deg: side.axis(row.axis),
-            dofs: row.dofs,
-            limits_deg: side.limits(row.dofs, row.limits),
-        });
-    };
     for row in &LEFT_LEG {
         push(row, Side::Left, 0);
     }

@@ -19,21 +19,9 @@ pub struct Image {
 }
 
 impl Image {
-    /// A device-local 2D image with one mip level and a view over all of it.
+    /// A device-local 2D image with `levels` mip levels (1 for an attachment, a sampled
+    /// texture's mip chain for `texture::Texture`) and a view over all of them.
     pub fn new_2d(
-        ctx: &Arc<Context>,
-        name: &str,
-        extent: vk::Extent2D,
-        format: vk::Format,
-        usage: vk::ImageUsageFlags,
-        aspect: vk::ImageAspectFlags,
-    ) -> GpuResult<Image> {
-        Image::with_levels(ctx, name, extent, format, usage, aspect, 1)
-    }
-
-    /// A device-local 2D image with `levels` mip levels and a view over all of them (a
-    /// sampled texture's mip chain, `texture::Texture`).
-    pub fn with_levels(
         ctx: &Arc<Context>,
         name: &str,
         extent: vk::Extent2D,
@@ -244,6 +232,7 @@ impl RenderTarget {
             OFFSCREEN_COLOR_FORMAT,
             vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
             vk::ImageAspectFlags::COLOR,
+            1,
         )?;
         let depth = Image::new_2d(
             ctx,
@@ -252,6 +241,7 @@ impl RenderTarget {
             depth_format(ctx)?,
             vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
             vk::ImageAspectFlags::DEPTH,
+            1,
         )?;
         Ok(RenderTarget { color, depth })
     }

@@ -97,6 +97,7 @@ impl ShadowMap {
             format,
             vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
             vk::ImageAspectFlags::DEPTH,
+            1,
         )?;
         Ok(ShadowMap { depth })
     }

@@ -85,7 +85,7 @@ impl Texture {
             1
         };
         let staging = Buffer::staging(ctx, name, rgba)?;
-        let image = Image::with_levels(
+        let image = Image::new_2d(
             ctx,
             name,
             vk::Extent2D { width, height },
