@@ -115,7 +115,6 @@ impl Character {
     ) -> CharacterResult<Character> {
         let obj = ObjMesh::load(&spec.mesh)?;
         let fitted = FittedSkeleton::load(&spec.rig)?;
-        let attachment = Attachment::load_for(&spec.weights, &fitted)?;
         let joint_map = match &spec.joint_map {
             // A map in the cross-skeleton format is read when the rig turns out to need it.
             Some(path) if cross_map(path).is_some() => None,
@@ -125,7 +124,7 @@ impl Character {
         Character::from_parts(
             CharacterParts {
                 obj,
-                attachment,
+                attachment: Attachment::load_for(&spec.weights, &fitted)?,
                 fitted,
                 asf,
                 amc,

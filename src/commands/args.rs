@@ -22,45 +22,14 @@ pub const RIGGED_SKELETON: &str = "skeleton.out (fitted by marionette)";
 pub const RIGGED_ATTACHMENT: &str = "attachment.out (computed by marionette)";
 pub const RIGGED_JOINT_MAP: &str = "joint_names.txt (written by marionette)";
 
-/// The inputs and animation choices `render` and `skin` share.
-#[derive(clap::Args, Clone)]
+/// The inputs and animation choices `render` and `skin` share, once checked: a mesh, and a
+/// capture (--asf and --amc, or --bvh). What [`ViewFiles::character_args`] (the command line)
+/// and `batch` (a manifest's job) build.
+#[derive(Clone)]
 pub struct CharacterArgs {
-    /// The mesh (OBJ).
-    #[arg(long, value_name = "M.obj")]
+    /// The mesh (OBJ): `files.mesh`, given.
     pub mesh: PathBuf,
-    /// The bone weights (attachment.out, from `marionette rig` or Pinocchio). Without --rig and
-    /// --weights the mesh is rigged first, as `marionette rig` would (about a second).
-    #[arg(long, value_name = "attachment.out", requires = "rig")]
-    pub weights: Option<PathBuf>,
-    /// The skeleton fitted into the mesh (skeleton.out, from `marionette rig` or Pinocchio).
-    #[arg(long, value_name = "skeleton.out", requires = "weights")]
-    pub rig: Option<PathBuf>,
-    /// The ASF skeleton (or --bvh).
-    #[arg(
-        long,
-        value_name = "S.asf",
-        required_unless_present = "bvh",
-        requires = "amc"
-    )]
-    pub asf: Option<PathBuf>,
-    /// The AMC motion (or --bvh).
-    #[arg(
-        long,
-        value_name = "M.amc",
-        required_unless_present = "bvh",
-        requires = "asf"
-    )]
-    pub amc: Option<PathBuf>,
-    #[command(flatten)]
-    pub bvh: BvhArgs,
-    /// Which ASF bone ends at each fitted joint (joint_names.txt format); inferred when absent.
-    #[arg(long, value_name = "FILE", requires = "rig")]
-    pub joint_map: Option<PathBuf>,
-    #[command(flatten)]
-    pub cross: super::retarget_args::RetargetArgs,
-    /// How the capture drives the fitted skeleton.
-    #[command(flatten)]
-    pub motion: MotionArgs,
+    pub files: ViewFiles,
 }
 
 /// `render`'s inputs, each optional: all five files give that character, none the built-in
@@ -71,10 +40,12 @@ pub struct ViewFiles {
     /// The mesh (OBJ); with --weights, --rig, --asf and --amc. None of the five: the demo.
     #[arg(long, value_name = "M.obj")]
     pub mesh: Option<PathBuf>,
-    /// Pinocchio's weights (attachment.out); with --rig.
+    /// The bone weights (attachment.out, from `marionette rig` or Pinocchio); with --rig.
+    /// Without --rig and --weights the mesh is rigged first, as `marionette rig` would.
     #[arg(long, value_name = "attachment.out", requires = "rig")]
     pub weights: Option<PathBuf>,
-    /// Pinocchio's fitted skeleton (skeleton.out); with --weights.
+    /// The skeleton fitted into the mesh (skeleton.out, from `marionette rig` or Pinocchio);
+    /// with --weights.
     #[arg(long, value_name = "skeleton.out", requires = "weights")]
     pub rig: Option<PathBuf>,
     /// The ASF skeleton.
@@ -234,17 +205,9 @@ impl ViewFiles {
                 missing.join(", ")
             );
         }
-        let file = |f: &Option<PathBuf>| f.clone().unwrap_or_default();
         Ok(Some(CharacterArgs {
-            mesh: file(&self.mesh),
-            weights: self.weights.clone(),
-            rig: self.rig.clone(),
-            asf: self.asf.clone(),
-            amc: self.amc.clone(),
-            bvh: self.bvh.clone(),
-            joint_map: self.joint_map.clone(),
-            cross: self.cross.clone(),
-            motion: self.motion.clone(),
+            mesh: self.mesh.clone().unwrap_or_default(),
+            files: self.clone(),
         }))
     }
 }
@@ -291,12 +254,12 @@ impl CharacterArgs {
     /// Every input file, for refusing an output that would overwrite one.
     pub fn paths(&self) -> Vec<&std::path::Path> {
         let mut paths = vec![self.mesh.as_path()];
-        paths.extend(self.asf.as_deref());
-        paths.extend(self.amc.as_deref());
-        paths.extend(self.bvh.bvh.as_deref());
-        paths.extend(self.weights.as_deref());
-        paths.extend(self.rig.as_deref());
-        paths.extend(self.joint_map.as_deref());
+        paths.extend(self.files.asf.as_deref());
+        paths.extend(self.files.amc.as_deref());
+        paths.extend(self.files.bvh.bvh.as_deref());
+        paths.extend(self.files.weights.as_deref());
+        paths.extend(self.files.rig.as_deref());
+        paths.extend(self.files.joint_map.as_deref());
         paths
     }
 }
@@ -357,7 +320,7 @@ impl OverlayArg {
 impl CharacterArgs {
     /// The capture's files named for messages: the ASF and AMC, or the BVH for both.
     pub fn capture_paths(&self) -> (PathBuf, PathBuf) {
-        match (&self.bvh.bvh, &self.asf, &self.amc) {
+        match (&self.files.bvh.bvh, &self.files.asf, &self.files.amc) {
             (Some(bvh), _, _) => (bvh.clone(), bvh.clone()),
             (None, asf, amc) => (
                 asf.clone().unwrap_or_default(),
@@ -374,20 +337,22 @@ impl CharacterArgs {
             mesh: self.mesh.clone(),
             // Without the files, these name what the fit computes in their place.
             weights: self
+                .files
                 .weights
                 .clone()
                 .unwrap_or_else(|| PathBuf::from(RIGGED_ATTACHMENT)),
             rig: self
+                .files
                 .rig
                 .clone()
                 .unwrap_or_else(|| PathBuf::from(RIGGED_SKELETON)),
             asf,
             amc,
-            joint_map: self.joint_map.clone(),
-            retarget: self.motion.retarget.retarget(),
-            root_motion: self.motion.root_motion.root_motion(),
-            frames: self.motion.frames.unwrap_or(FrameRange::ALL),
-            timing: Timing::new(source_fps, self.motion.fps)?,
+            joint_map: self.files.joint_map.clone(),
+            retarget: self.files.motion.retarget.retarget(),
+            root_motion: self.files.motion.root_motion.root_motion(),
+            frames: self.files.motion.frames.unwrap_or(FrameRange::ALL),
+            timing: Timing::new(source_fps, self.files.motion.fps)?,
         })
     }
 }

@@ -22,7 +22,7 @@ use marionette::rig::{Retarget, RootMotion};
 
 use super::args::{
     CharacterArgs, LookArgs, MotionArgs, OverlayArg, RetargetArg, RootMotionArg, ShadowsArg,
-    SkinningArg, ViewArgs,
+    SkinningArg, ViewArgs, ViewFiles,
 };
 use super::capture::BvhArgs;
 use super::character::load_character;
@@ -300,8 +300,8 @@ fn character_args(job: &Job) -> CharacterArgs {
     } = &job.character;
     let MotionInput::Acclaim { asf, amc } = &job.motion;
     let o = &job.options;
-    CharacterArgs {
-        mesh: mesh.clone(),
+    let files = ViewFiles {
+        mesh: Some(mesh.clone()),
         weights: rig.as_ref().map(|r| r.weights.clone()),
         rig: rig.as_ref().map(|r| r.skeleton.clone()),
         asf: Some(asf.clone()),
@@ -323,6 +323,10 @@ fn character_args(job: &Job) -> CharacterArgs {
             fps: o.timing.fps,
             source_fps: Some(o.timing.source_fps),
         },
+    };
+    CharacterArgs {
+        mesh: mesh.clone(),
+        files,
     }
 }
 

@@ -29,9 +29,10 @@ pub const SUGGEST_ABSOLUTE_DEGREES: f64 = marionette::rig::AUTO_SEED_MAX_DEGREES
 /// Without `--rig` and `--weights`, the mesh is rigged here first, as `marionette rig` does.
 pub fn load_character(args: &CharacterArgs, globals: &Globals) -> anyhow::Result<Character> {
     let capture = args
+        .files
         .bvh
-        .load_with(args.asf.as_deref(), args.amc.as_deref())?;
-    let spec = args.spec(capture.source_fps(args.motion.source_fps))?;
+        .load_with(args.files.asf.as_deref(), args.files.amc.as_deref())?;
+    let spec = args.spec(capture.source_fps(args.files.motion.source_fps))?;
     let Capture {
         asf,
         amc: Some(amc),
@@ -40,21 +41,21 @@ pub fn load_character(args: &CharacterArgs, globals: &Globals) -> anyhow::Result
     else {
         anyhow::bail!("expected a motion: --amc M.amc, or --bvh M.bvh");
     };
-    let mut character = if args.rig.is_some() {
+    let mut character = if args.files.rig.is_some() {
         Character::load_with_capture(&spec, asf, amc)?
     } else {
         let parts = rig_here(args, &spec, asf, amc, globals)?;
         Character::from_parts(parts, &spec)?
     };
-    if args.cross.feet != FeetArg::default() {
-        character.set_feet(args.cross.feet.feet());
+    if args.files.cross.feet != FeetArg::default() {
+        character.set_feet(args.files.cross.feet.feet());
     }
     for warning in &character.warnings {
         eprintln!("warning: {warning}");
     }
     report_adaptation(&character.rig, globals);
     report_feet(&character, globals);
-    if let Some(path) = &args.cross.print_joint_map {
+    if let Some(path) = &args.files.cross.print_joint_map {
         let Some(table) = character.rig.cross_table() else {
             anyhow::bail!(
                 "--print-joint-map {}: {} was fitted from the clip's own skeleton, so there is no correspondence across skeletons to write (its mapping is joint_names.txt's)",
@@ -230,7 +231,7 @@ fn rig_here(
 
 /// `--asf S.asf` or `--bvh M.bvh`, as the user typed it, for the hint to run `rig`.
 fn capture_flag(args: &CharacterArgs) -> String {
-    match (&args.bvh.bvh, &args.asf) {
+    match (&args.files.bvh.bvh, &args.files.asf) {
         (Some(bvh), _) => format!("--bvh {}", bvh.display()),
         (None, asf) => format!("--asf {}", asf.clone().unwrap_or_default().display()),
     }

@@ -51,7 +51,7 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
             summary.triangles,
             summary.keyframes,
             summary.duration,
-            inputs.motion.fps,
+            inputs.files.motion.fps,
             files(&summary)
         );
     }

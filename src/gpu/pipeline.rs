@@ -123,20 +123,17 @@ impl Pipeline {
         let rendering = vk::PipelineRenderingCreateInfo::default()
             .color_attachment_formats(&color_formats)
             .depth_attachment_format(desc.depth_format);
-        Pipeline::create(
-            ctx,
-            desc.name,
-            &FixedFunction {
-                layout: desc.layout,
-                stages: &stages,
-                vertex: desc.vertex,
-                topology: desc.topology,
-                raster,
-                depth,
-                blend: Some(blend),
-                rendering,
-            },
-        )
+        let fixed = FixedFunction {
+            layout: desc.layout,
+            stages: &stages,
+            vertex: desc.vertex,
+            topology: desc.topology,
+            raster,
+            depth,
+            blend: Some(blend),
+            rendering,
+        };
+        Pipeline::create(ctx, desc.name, &fixed)
     }
 
     /// A depth-only pipeline: a vertex stage and no fragment stage or colour attachment, depth
@@ -158,20 +155,17 @@ impl Pipeline {
             .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
         let rendering =
             vk::PipelineRenderingCreateInfo::default().depth_attachment_format(desc.depth_format);
-        Pipeline::create(
-            ctx,
-            desc.name,
-            &FixedFunction {
-                layout: desc.layout,
-                stages: &stages,
-                vertex: desc.vertex,
-                topology: vk::PrimitiveTopology::TRIANGLE_LIST,
-                raster,
-                depth,
-                blend: None,
-                rendering,
-            },
-        )
+        let fixed = FixedFunction {
+            layout: desc.layout,
+            stages: &stages,
+            vertex: desc.vertex,
+            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+            raster,
+            depth,
+            blend: None,
+            rendering,
+        };
+        Pipeline::create(ctx, desc.name, &fixed)
     }
 
     /// The state every pipeline here shares (dynamic viewport and scissor, one sample) around
