@@ -7,6 +7,26 @@ use glam::DVec3;
 use crate::formats::asf::{Asf, AsfBone, AsfRoot, Axis, Dof, Units};
 use crate::formats::pinocchio::{FittedJoint, FittedSkeleton};
 
+/// One joint of a made-up skeleton's table: name, parent name (`""` for the root), rest
+/// position.
+pub type JointRow = (&'static str, &'static str, [f64; 3]);
+
+/// Reads a joint table: `name parent x y z` lines, `-` for the root's parent, `#` comments.
+/// The tables are the tests' own files; a malformed line fails the test that reads it.
+pub fn joint_table(text: &'static str) -> Vec<JointRow> {
+    text.lines()
+        .map(|line| line.split('#').next().unwrap_or("").trim())
+        .filter(|line| !line.is_empty())
+        .map(|line| {
+            let f: Vec<&'static str> = line.split_whitespace().collect();
+            assert_eq!(f.len(), 5, "joint table line `{line}`: name parent x y z");
+            let n = |i: usize| -> f64 { f[i].parse().expect("a number") };
+            let parent = if f[1] == "-" { "" } else { f[1] };
+            (f[0], parent, [n(2), n(3), n(4)])
+        })
+        .collect()
+}
+
 /// One bone: name, parent name (`root` for the root), direction, length, `axis` in degrees
 /// (order XYZ), rotation dofs.
 pub struct Spec<'a> {

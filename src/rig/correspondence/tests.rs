@@ -3,104 +3,29 @@
 //! other joint counts.
 
 use std::path::Path;
+use std::sync::LazyLock;
 
 use glam::DVec3;
 
 use super::*;
-use crate::rig::testing::{Spec, asf};
+use crate::rig::testing::{JointRow, Spec, asf, joint_table};
 
 /// (name, parent, rest position) per joint, root first, left = +x, metres.
-type Joints = [(&'static str, &'static str, [f64; 3])];
+type Joints = [JointRow];
 
 /// A CMU-named skeleton's joints: joint k at the end of ASF bone k.
-const CMU: &Joints = &[
-    ("root", "", [0.0, 1.0, 0.0]),
-    ("lhipjoint", "root", [0.1, 0.92, 0.0]),
-    ("lfemur", "lhipjoint", [0.12, 0.5, 0.0]),
-    ("ltibia", "lfemur", [0.12, 0.08, 0.0]),
-    ("lfoot", "ltibia", [0.12, 0.02, 0.12]),
-    ("ltoes", "lfoot", [0.12, 0.02, 0.18]),
-    ("rhipjoint", "root", [-0.1, 0.92, 0.0]),
-    ("rfemur", "rhipjoint", [-0.12, 0.5, 0.0]),
-    ("rtibia", "rfemur", [-0.12, 0.08, 0.0]),
-    ("rfoot", "rtibia", [-0.12, 0.02, 0.12]),
-    ("rtoes", "rfoot", [-0.12, 0.02, 0.18]),
-    ("lowerback", "root", [0.0, 1.12, 0.0]),
-    ("upperback", "lowerback", [0.0, 1.25, 0.0]),
-    ("thorax", "upperback", [0.0, 1.45, 0.0]),
-    ("lowerneck", "thorax", [0.0, 1.55, 0.0]),
-    ("upperneck", "lowerneck", [0.0, 1.62, 0.0]),
-    ("head", "upperneck", [0.0, 1.78, 0.0]),
-    ("lclavicle", "thorax", [0.18, 1.45, 0.0]),
-    ("lhumerus", "lclavicle", [0.46, 1.45, 0.0]),
-    ("lradius", "lhumerus", [0.70, 1.45, 0.0]),
-    ("lwrist", "lradius", [0.74, 1.45, 0.0]),
-    ("lhand", "lwrist", [0.80, 1.45, 0.0]),
-    ("lfingers", "lhand", [0.84, 1.45, 0.0]),
-    ("lthumb", "lwrist", [0.78, 1.45, 0.05]),
-    ("rclavicle", "thorax", [-0.18, 1.45, 0.0]),
-    ("rhumerus", "rclavicle", [-0.46, 1.45, 0.0]),
-    ("rradius", "rhumerus", [-0.70, 1.45, 0.0]),
-    ("rwrist", "rradius", [-0.74, 1.45, 0.0]),
-    ("rhand", "rwrist", [-0.80, 1.45, 0.0]),
-    ("rfingers", "rhand", [-0.84, 1.45, 0.0]),
-    ("rthumb", "rwrist", [-0.78, 1.45, 0.05]),
-];
+static CMU: LazyLock<Vec<JointRow>> = LazyLock::new(|| joint_table(include_str!("cmu.joints")));
 
 /// Mixamo's joints (at segment starts), another spine and no clavicle-end joint; the names
 /// without their `mixamorig:` prefix, which [`mixamo`] adds.
-const MIXAMO: &Joints = &[
-    ("Hips", "", [0.0, 1.0, 0.0]),
-    ("LeftUpLeg", "Hips", [0.1, 0.95, 0.0]),
-    ("LeftLeg", "LeftUpLeg", [0.11, 0.52, 0.0]),
-    ("LeftFoot", "LeftLeg", [0.11, 0.1, 0.0]),
-    ("LeftToeBase", "LeftFoot", [0.11, 0.02, 0.12]),
-    ("LeftToe_End", "LeftToeBase", [0.11, 0.02, 0.2]),
-    ("RightUpLeg", "Hips", [-0.1, 0.95, 0.0]),
-    ("RightLeg", "RightUpLeg", [-0.11, 0.52, 0.0]),
-    ("RightFoot", "RightLeg", [-0.11, 0.1, 0.0]),
-    ("RightToeBase", "RightFoot", [-0.11, 0.02, 0.12]),
-    ("RightToe_End", "RightToeBase", [-0.11, 0.02, 0.2]),
-    ("Spine", "Hips", [0.0, 1.1, 0.0]),
-    ("Spine1", "Spine", [0.0, 1.25, 0.0]),
-    ("Spine2", "Spine1", [0.0, 1.38, 0.0]),
-    ("Neck", "Spine2", [0.0, 1.5, 0.0]),
-    ("Head", "Neck", [0.0, 1.6, 0.0]),
-    ("HeadTop_End", "Head", [0.0, 1.8, 0.0]),
-    ("LeftShoulder", "Spine2", [0.05, 1.45, 0.0]),
-    ("LeftArm", "LeftShoulder", [0.17, 1.45, 0.0]),
-    ("LeftForeArm", "LeftArm", [0.45, 1.45, 0.0]),
-    ("LeftHand", "LeftForeArm", [0.7, 1.45, 0.0]),
-    ("LeftHandIndex1", "LeftHand", [0.78, 1.45, 0.0]),
-    ("RightShoulder", "Spine2", [-0.05, 1.45, 0.0]),
-    ("RightArm", "RightShoulder", [-0.17, 1.45, 0.0]),
-    ("RightForeArm", "RightArm", [-0.45, 1.45, 0.0]),
-    ("RightHand", "RightForeArm", [-0.7, 1.45, 0.0]),
-    ("RightHandIndex1", "RightHand", [-0.78, 1.45, 0.0]),
-];
+static MIXAMO: LazyLock<Vec<JointRow>> =
+    LazyLock::new(|| joint_table(include_str!("mixamo.joints")));
 
 /// A 17-joint skeleton in the manner of Human3.6M's (the arms branching from the chest at
 /// shoulder height, a neck joint at the base of the head, the head top as the last spine
 /// joint; stockier, the knees bent forward); named here for reading, its names are replaced by `Bone_N` in the tests.
-pub(crate) const SEVENTEEN: &Joints = &[
-    ("pelvis", "", [0.0, 1.0, 0.0]),
-    ("hip_l", "pelvis", [0.12, 0.95, 0.0]),
-    ("knee_l", "hip_l", [0.13, 0.52, 0.02]),
-    ("ankle_l", "knee_l", [0.13, 0.1, 0.0]),
-    ("hip_r", "pelvis", [-0.12, 0.95, 0.0]),
-    ("knee_r", "hip_r", [-0.13, 0.52, 0.02]),
-    ("ankle_r", "knee_r", [-0.13, 0.1, 0.0]),
-    ("spine", "pelvis", [0.0, 1.2, 0.0]),
-    ("chest", "spine", [0.0, 1.38, 0.0]),
-    ("neck", "chest", [0.0, 1.6, 0.0]),
-    ("head", "neck", [0.0, 1.78, 0.0]),
-    ("shoulder_l", "chest", [0.2, 1.45, 0.0]),
-    ("elbow_l", "shoulder_l", [0.48, 1.45, 0.0]),
-    ("wrist_l", "elbow_l", [0.72, 1.45, 0.0]),
-    ("shoulder_r", "chest", [-0.2, 1.45, 0.0]),
-    ("elbow_r", "shoulder_r", [-0.48, 1.45, 0.0]),
-    ("wrist_r", "elbow_r", [-0.72, 1.45, 0.0]),
-];
+static SEVENTEEN: LazyLock<Vec<JointRow>> =
+    LazyLock::new(|| joint_table(include_str!("seventeen.joints")));
 
 fn tree(joints: &Joints, naming: Naming) -> JointTree {
     let index = |name: &str| joints.iter().position(|(n, _, _)| *n == name);
@@ -117,7 +42,7 @@ fn tree(joints: &Joints, naming: Naming) -> JointTree {
 
 /// The Mixamo joints as Mixamo names them, `mixamorig:` first.
 fn mixamo() -> JointTree {
-    let mut t = tree(MIXAMO, Naming::JointStart);
+    let mut t = tree(&MIXAMO, Naming::JointStart);
     t.names = t.names.iter().map(|n| format!("mixamorig:{n}")).collect();
     t
 }
@@ -131,7 +56,7 @@ fn unnamed(joints: &Joints) -> JointTree {
 /// The CMU joints as an ASF skeleton (each bone from its parent's joint to its own), through
 /// [`JointTree::from_skeleton`].
 fn cmu_source() -> JointTree {
-    source_of(CMU)
+    source_of(&CMU)
 }
 
 /// CMU-named `joints` as an ASF skeleton, as [`cmu_source`].
@@ -225,7 +150,7 @@ fn mixamo_names_onto_cmu_bones() {
 #[test]
 fn cmu_names_onto_cmu_bones_of_other_proportions_are_the_identity() {
     let source = cmu_source();
-    let mut target = tree(CMU, Naming::BoneEnd);
+    let mut target = tree(&CMU, Naming::BoneEnd);
     for p in &mut target.positions {
         *p *= DVec3::new(1.3, 0.8, 1.0);
     }
@@ -244,7 +169,7 @@ fn cmu_names_onto_cmu_bones_of_other_proportions_are_the_identity() {
 #[test]
 fn seventeen_unnamed_joints_onto_cmu_bones_by_geometry() {
     let source = cmu_source();
-    let target = unnamed(SEVENTEEN);
+    let target = unnamed(&SEVENTEEN);
     let c = Correspondence::infer(&target, &source, Path::new("t.out")).unwrap();
     let by_reading: [&str; 17] = [
         "root",
@@ -278,7 +203,7 @@ fn seventeen_unnamed_joints_onto_cmu_bones_by_geometry() {
 fn seventeen_unnamed_joints_onto_mixamo_joints() {
     // A BVH-like source named at segment starts; the ankles go to the feet's starts.
     let source = mixamo();
-    let target = unnamed(SEVENTEEN);
+    let target = unnamed(&SEVENTEEN);
     let c = Correspondence::infer(&target, &source, Path::new("t.out")).unwrap();
     let by_reading = [
         "Hips",
@@ -316,7 +241,7 @@ fn seventeen_unnamed_joints_onto_mixamo_joints() {
 fn a_target_without_legs_is_an_error_naming_it() {
     let source = cmu_source();
     // Only the spine and arms of the 17-joint skeleton: nothing below the root.
-    let mut target = unnamed(SEVENTEEN);
+    let mut target = unnamed(&SEVENTEEN);
     for p in &mut target.positions[1..7] {
         p.y = 1.6;
     }
@@ -328,7 +253,7 @@ fn a_target_without_legs_is_an_error_naming_it() {
 #[test]
 fn a_joint_map_overrides_and_a_missing_bone_names_file_and_line() {
     let source = cmu_source();
-    let target = unnamed(SEVENTEEN);
+    let target = unnamed(&SEVENTEEN);
     let mut c = Correspondence::infer(&target, &source, Path::new("t.out")).unwrap();
     let text = "# my map\nBone_13 lwrist\n9 -  # leave the neck alone\n";
     c.apply_joint_map(text, Path::new("map.txt"), &target, &source)
@@ -361,7 +286,7 @@ fn a_joint_map_overrides_and_a_missing_bone_names_file_and_line() {
 #[test]
 fn the_printed_joint_map_reads_back_to_the_same_correspondence() {
     let source = cmu_source();
-    let target = unnamed(SEVENTEEN);
+    let target = unnamed(&SEVENTEEN);
     let inferred = Correspondence::infer(&target, &source, Path::new("t.out")).unwrap();
     let text = inferred.to_joint_map(&target, &source);
     assert!(

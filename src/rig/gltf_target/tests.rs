@@ -2,6 +2,7 @@
 //! targets), driven by a made-up CMU-named source; figures by hand or from the source's own FK.
 
 use std::path::PathBuf;
+use std::sync::LazyLock;
 
 use glam::{DMat4, DQuat, DVec3};
 
@@ -10,37 +11,15 @@ use crate::formats::gltf::{GltfNode, GltfSkin, LocalTransform};
 use crate::rig::mapping::angle_between;
 use crate::rig::motion::LocalPose;
 use crate::rig::retarget::{RootMotion, RootPlacement};
-use crate::rig::testing::{Spec, asf};
+use crate::rig::testing::{JointRow, Spec, asf, joint_table};
 
 /// (name, parent, world rest position) per node, parents first; left = +x, facing +z.
-type Nodes = [(&'static str, &'static str, [f64; 3])];
+type Nodes = [JointRow];
 
 /// An IK-style rig: the floor root `Root` carries the pelvis, the feet and the pole targets;
 /// the legs end at the knees' bones (`Shin.L` ends where `Foot.L` hangs).
-const IK_RIG: &Nodes = &[
-    ("Root", "", [0.0, 0.0, 0.0]),
-    ("Pelvis", "Root", [0.0, 1.0, 0.0]),
-    ("Thigh.L", "Pelvis", [0.1, 0.95, 0.0]),
-    ("Shin.L", "Thigh.L", [0.1, 0.5, 0.0]),
-    ("Thigh.R", "Pelvis", [-0.1, 0.95, 0.0]),
-    ("Shin.R", "Thigh.R", [-0.1, 0.5, 0.0]),
-    ("Spine", "Pelvis", [0.0, 1.2, 0.0]),
-    ("Chest", "Spine", [0.0, 1.4, 0.0]),
-    ("Neck", "Chest", [0.0, 1.55, 0.0]),
-    ("Head", "Neck", [0.0, 1.7, 0.0]),
-    ("UpperArm.L", "Chest", [0.2, 1.45, 0.0]),
-    ("LowerArm.L", "UpperArm.L", [0.45, 1.45, 0.0]),
-    ("Hand.L", "LowerArm.L", [0.7, 1.45, 0.0]),
-    ("UpperArm.R", "Chest", [-0.2, 1.45, 0.0]),
-    ("LowerArm.R", "UpperArm.R", [-0.45, 1.45, 0.0]),
-    ("Hand.R", "LowerArm.R", [-0.7, 1.45, 0.0]),
-    ("Foot.L", "Root", [0.1, 0.06, 0.0]),
-    ("Toe.L", "Foot.L", [0.1, 0.02, 0.12]),
-    ("PoleTarget.L", "Root", [0.1, 0.5, 0.8]),
-    ("Foot.R", "Root", [-0.1, 0.06, 0.0]),
-    ("Toe.R", "Foot.R", [-0.1, 0.02, 0.12]),
-    ("PoleTarget.R", "Root", [-0.1, 0.5, 0.8]),
-];
+static IK_RIG: LazyLock<Vec<JointRow>> =
+    LazyLock::new(|| joint_table(include_str!("ik_rig.joints")));
 
 /// A glTF asset of `nodes`, every node a joint of one skin, each node's world rotation a
 /// different turn (so that local and world frames differ), plus a non-joint prop node
@@ -128,7 +107,7 @@ fn bone(skeleton: &Skeleton, name: &str) -> usize {
 
 #[test]
 fn the_pelvis_roots_the_tree_and_ik_feet_join_their_legs() {
-    let asset = asset_of(IK_RIG, "ik.glb");
+    let asset = asset_of(&IK_RIG, "ik.glb");
     let target = GltfTarget::from_asset(&asset).unwrap();
     let name = |j: usize| target.tree.names[j].as_str();
     let joint = |n: &str| target.tree.names.iter().position(|m| m == n).unwrap();
@@ -192,12 +171,18 @@ fn some_pose(skeleton: &Skeleton, t: f64) -> LocalPose {
     local
 }
 
-#[test]
-fn ik_feet_take_the_source_ankle_scaled_about_the_root() {
-    let asset = asset_of(IK_RIG, "ik.glb");
+/// The IK rig driven by the CMU-named source, and both.
+fn ik_drive() -> (GltfAsset, Skeleton, GltfDrive) {
+    let asset = asset_of(&IK_RIG, "ik.glb");
     let skeleton = source();
     let target = GltfTarget::from_asset(&asset).unwrap();
     let drive = GltfDrive::new(&skeleton, target, &asset.path, None).unwrap();
+    (asset, skeleton, drive)
+}
+
+#[test]
+fn ik_feet_take_the_source_ankle_scaled_about_the_root() {
+    let (asset, skeleton, drive) = ik_drive();
     let joint = |n: &str| drive.target.tree.names.iter().position(|m| m == n).unwrap();
     let foot = joint("Foot.L");
     // Matched by names: the foot's start is the end of ltibia.
@@ -248,10 +233,7 @@ fn ik_feet_take_the_source_ankle_scaled_about_the_root() {
 
 #[test]
 fn every_driven_node_carries_its_bone_along_the_source_chord() {
-    let asset = asset_of(IK_RIG, "ik.glb");
-    let skeleton = source();
-    let target = GltfTarget::from_asset(&asset).unwrap();
-    let drive = GltfDrive::new(&skeleton, target, &asset.path, None).unwrap();
+    let (asset, skeleton, drive) = ik_drive();
     let chords = drive.rig.cross_chords().unwrap();
     let plain = Rig::unadapted(&skeleton);
     let root = RootPlacement::with_first_root(&drive.rig, skeleton.root_position, RootMotion::Full);
@@ -305,7 +287,7 @@ fn no_legs_and_no_skin_are_errors_naming_the_file() {
     let text = error.to_string();
     assert!(text.starts_with("bust.glb: no left leg found"), "{text}");
 
-    let mut rigid = asset_of(IK_RIG, "rigid.glb");
+    let mut rigid = asset_of(&IK_RIG, "rigid.glb");
     rigid.skins.clear();
     let text = GltfTarget::from_asset(&rigid).unwrap_err().to_string();
     assert!(
@@ -324,7 +306,7 @@ fn a_rig_facing_away_is_turned_about_y_to_face_z() {
         .collect();
     let asset = asset_of(&turned, "turned.glb");
     let target = GltfTarget::from_asset(&asset).unwrap();
-    let plain = GltfTarget::from_asset(&asset_of(IK_RIG, "ik.glb")).unwrap();
+    let plain = GltfTarget::from_asset(&asset_of(&IK_RIG, "ik.glb")).unwrap();
     // The tree is the unturned rig's, up stays up.
     assert_eq!(target.tree.names, plain.tree.names);
     for (a, b) in target.tree.positions.iter().zip(&plain.tree.positions) {
