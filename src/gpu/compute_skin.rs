@@ -37,7 +37,7 @@ use super::palette::{PackedPalettes, PaletteLayout, PaletteSpec};
 use super::pipeline::{Pipeline, PipelineLayout};
 use super::recorder::Recorder;
 use super::shaders::{self, ShaderModule};
-use super::upload::{upload_indices, upload_vertices};
+use super::upload::{StaticUse, as_bytes, upload_static};
 
 /// Bindings of the compute set (set 0 of the compute layout), as `skin.comp` declares them.
 pub const REST_BINDING: u32 = 0;
@@ -124,12 +124,19 @@ impl ComputeSkin {
                 inputs.indices.iter().map(move |&k| base + k)
             })
             .collect();
-        let crowd_indices = upload_indices(ctx, pool, "compute-skin crowd indices", &crowd)?;
-        let crowd_companion = upload_vertices(
+        let crowd_indices = upload_static(
+            ctx,
+            pool,
+            "compute-skin crowd indices",
+            as_bytes(&crowd),
+            StaticUse::INDICES,
+        )?;
+        let crowd_companion = upload_static(
             ctx,
             pool,
             "compute-skin crowd albedo",
             &inputs.companion.repeat(spec.instances as usize),
+            StaticUse::VERTICES,
         )?;
         let palettes =
             PackedPalettes::new(ctx, "compute-skin", spec, vk::ShaderStageFlags::COMPUTE)?;

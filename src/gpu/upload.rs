@@ -15,15 +15,40 @@ use super::context::Context;
 use super::error::GpuResult;
 use super::image::Scope;
 
-/// Creates a device-local buffer holding `bytes`, ready for `dst_stage`/`dst_access` reads.
+/// What a static buffer is for: its usage, and the reads the upload's barrier makes the copy
+/// visible to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StaticUse {
+    pub usage: vk::BufferUsageFlags,
+    pub reader: Scope,
+}
+
+impl StaticUse {
+    /// Vertex attributes, fetched by the vertex input.
+    pub const VERTICES: StaticUse = StaticUse {
+        usage: vk::BufferUsageFlags::VERTEX_BUFFER,
+        reader: Scope(
+            vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT,
+            vk::AccessFlags2::VERTEX_ATTRIBUTE_READ,
+        ),
+    };
+    /// 32-bit indices, fetched by the index input.
+    pub const INDICES: StaticUse = StaticUse {
+        usage: vk::BufferUsageFlags::INDEX_BUFFER,
+        reader: Scope(
+            vk::PipelineStageFlags2::INDEX_INPUT,
+            vk::AccessFlags2::INDEX_READ,
+        ),
+    };
+}
+
+/// Creates a device-local buffer holding `bytes`, ready for `used`'s reads.
 pub fn upload_static(
     ctx: &Arc<Context>,
     pool: &CommandPool,
     name: &str,
     bytes: &[u8],
-    usage: vk::BufferUsageFlags,
-    dst_stage: vk::PipelineStageFlags2,
-    dst_access: vk::AccessFlags2,
+    used: StaticUse,
 ) -> GpuResult<Buffer> {
     let size = bytes.len() as u64;
     let staging = Buffer::staging(ctx, name, bytes)?;
@@ -31,7 +56,7 @@ pub fn upload_static(
         ctx,
         name,
         size,
-        usage | vk::BufferUsageFlags::TRANSFER_DST,
+        used.usage | vk::BufferUsageFlags::TRANSFER_DST,
         MemoryLocation::GpuOnly,
     )?;
     pool.run_once_with(&format!("upload {name}"), |rec| {
@@ -42,7 +67,7 @@ pub fn upload_static(
             vk::PipelineStageFlags2::COPY,
             vk::AccessFlags2::TRANSFER_WRITE,
         );
-        let barrier = [buffer.barrier(0, vk::WHOLE_SIZE, (copied, Scope(dst_stage, dst_access)))];
+        let barrier = [buffer.barrier(0, vk::WHOLE_SIZE, (copied, used.reader))];
         rec.copy_buffer(&staging, &buffer, &[region])?;
         rec.buffer_barriers(&barrier);
         Ok(())
@@ -53,40 +78,4 @@ pub fn upload_static(
 /// Views a slice of plain-old-data values as bytes for upload.
 pub fn as_bytes<T: bytemuck::Pod>(values: &[T]) -> &[u8] {
     bytemuck::cast_slice(values)
-}
-
-/// A device-local vertex buffer holding `bytes`, ready for vertex attribute fetch.
-pub fn upload_vertices(
-    ctx: &Arc<Context>,
-    pool: &CommandPool,
-    name: &str,
-    bytes: &[u8],
-) -> GpuResult<Buffer> {
-    upload_static(
-        ctx,
-        pool,
-        name,
-        bytes,
-        vk::BufferUsageFlags::VERTEX_BUFFER,
-        vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT,
-        vk::AccessFlags2::VERTEX_ATTRIBUTE_READ,
-    )
-}
-
-/// A device-local index buffer holding `indices`, ready for index fetch.
-pub fn upload_indices(
-    ctx: &Arc<Context>,
-    pool: &CommandPool,
-    name: &str,
-    indices: &[u32],
-) -> GpuResult<Buffer> {
-    upload_static(
-        ctx,
-        pool,
-        name,
-        as_bytes(indices),
-        vk::BufferUsageFlags::INDEX_BUFFER,
-        vk::PipelineStageFlags2::INDEX_INPUT,
-        vk::AccessFlags2::INDEX_READ,
-    )
 }

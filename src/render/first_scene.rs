@@ -22,7 +22,7 @@ use crate::gpu::pipeline::{
 };
 use crate::gpu::readback::Readback;
 use crate::gpu::shaders::{self, ShaderModule};
-use crate::gpu::upload::{as_bytes, upload_indices, upload_vertices};
+use crate::gpu::upload::{StaticUse, as_bytes, upload_static};
 
 use super::camera::Camera;
 use super::error::RenderResult;
@@ -58,8 +58,20 @@ pub fn render_first_scene(
         .collect();
 
     let pool = CommandPool::new(ctx, "first scene commands")?;
-    let vertex_buffer = upload_vertices(ctx, &pool, "torus vertices", as_bytes(&vertices))?;
-    let index_buffer = upload_indices(ctx, &pool, "torus indices", &mesh.indices)?;
+    let vertex_buffer = upload_static(
+        ctx,
+        &pool,
+        "torus vertices",
+        as_bytes(&vertices),
+        StaticUse::VERTICES,
+    )?;
+    let index_buffer = upload_static(
+        ctx,
+        &pool,
+        "torus indices",
+        as_bytes(&mesh.indices),
+        StaticUse::INDICES,
+    )?;
 
     // The torus tilted towards the camera so that its hole and both sides of the tube show.
     let model = Mat4::from_rotation_x(1.1) * Mat4::from_rotation_z(0.35);

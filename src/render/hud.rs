@@ -30,7 +30,7 @@ use crate::gpu::pipeline::{
 };
 use crate::gpu::recorder::Recorder;
 use crate::gpu::shaders::{self, ShaderModule};
-use crate::gpu::upload::{as_bytes, upload_vertices};
+use crate::gpu::upload::{StaticUse, as_bytes, upload_static};
 use gpu_allocator::MemoryLocation;
 
 use super::colors::{Legend, linear_rgba};
@@ -300,7 +300,13 @@ impl HudPass {
                 rasterizer_discard: false,
             },
         )?;
-        let vertices = upload_vertices(ctx, pool, "hud vertices", as_bytes(hud.vertices()))?;
+        let vertices = upload_static(
+            ctx,
+            pool,
+            "hud vertices",
+            as_bytes(hud.vertices()),
+            StaticUse::VERTICES,
+        )?;
         Ok(HudPass {
             pipeline,
             layout,

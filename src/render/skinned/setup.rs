@@ -11,6 +11,7 @@ use crate::gpu::buffer::Buffer;
 use crate::gpu::command::{CommandPool, Fence};
 use crate::gpu::compute_skin::{ComputeSkin, SkinInputs};
 use crate::gpu::descriptor::{self, DescriptorPool, DescriptorSetLayout};
+use crate::gpu::image::Scope;
 use crate::gpu::image::{RenderTarget, TargetFormats};
 use crate::gpu::palette::{self, Palette, PaletteSource, PaletteSpec, VertexStream};
 use crate::gpu::pipeline::{GraphicsPipelineDesc, Pipeline, PipelineLayout, VertexStage};
@@ -20,7 +21,7 @@ use crate::gpu::recorder::Recorder;
 use crate::gpu::ring::UniformRing;
 use crate::gpu::shaders::{self, ShaderModule};
 use crate::gpu::texture::{Sampling, Texture};
-use crate::gpu::upload::{as_bytes, upload_indices, upload_static, upload_vertices};
+use crate::gpu::upload::{StaticUse, as_bytes, upload_static};
 use crate::gpu::{Context, GpuError};
 use crate::render::error::{RenderError, RenderResult};
 use crate::render::layout::{
@@ -224,15 +225,15 @@ fn upload_skin_stream(
     name: &str,
     bytes: &[u8],
 ) -> RenderResult<Buffer> {
-    Ok(upload_static(
-        ctx,
-        pool,
-        name,
-        bytes,
-        vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::STORAGE_BUFFER,
-        vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT | vk::PipelineStageFlags2::COMPUTE_SHADER,
-        vk::AccessFlags2::VERTEX_ATTRIBUTE_READ | vk::AccessFlags2::SHADER_STORAGE_READ,
-    )?)
+    let used = StaticUse {
+        usage: vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::STORAGE_BUFFER,
+        reader: Scope(
+            vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT
+                | vk::PipelineStageFlags2::COMPUTE_SHADER,
+            vk::AccessFlags2::VERTEX_ATTRIBUTE_READ | vk::AccessFlags2::SHADER_STORAGE_READ,
+        ),
+    };
+    Ok(upload_static(ctx, pool, name, bytes, used)?)
 }
 
 impl MeshBuffers {
@@ -254,7 +255,13 @@ impl MeshBuffers {
             as_bytes(&mesh.joints).to_vec()
         };
         let joints = upload_skin_stream(ctx, pool, "skinned joints", &joint_bytes)?;
-        let albedo = upload_vertices(ctx, pool, "vertex albedo", as_bytes(&mesh_albedo(mesh)))?;
+        let albedo = upload_static(
+            ctx,
+            pool,
+            "vertex albedo",
+            as_bytes(&mesh_albedo(mesh)),
+            StaticUse::VERTICES,
+        )?;
         let second = if mesh.second.is_empty() {
             None
         } else {
@@ -265,7 +272,13 @@ impl MeshBuffers {
                 as_bytes(&mesh.second),
             )?)
         };
-        let indices = upload_indices(ctx, pool, "skinned indices", &mesh.indices)?;
+        let indices = upload_static(
+            ctx,
+            pool,
+            "skinned indices",
+            as_bytes(&mesh.indices),
+            StaticUse::INDICES,
+        )?;
         Ok(MeshBuffers {
             vertices,
             joints,
