@@ -227,15 +227,22 @@ mod tests {
         .unwrap()
     }
 
-    fn mapping_of(bones: &[usize], n: usize) -> JointMapping {
-        let mut joint_of_bone = vec![None; n];
+    /// Adapts `skeleton` (seed) to `fitted` with fitted joint `j` at the end of bone
+    /// `bones[j]`: bones left out of `bones` are dropped.
+    fn adapt_dropping(
+        skeleton: &Skeleton,
+        fitted: &FittedSkeleton,
+        bones: &[usize],
+    ) -> Result<Rig, RigError> {
+        let mut joint_of_bone = vec![None; skeleton.len()];
         for (j, &k) in bones.iter().enumerate() {
             joint_of_bone[k] = Some(j);
         }
-        JointMapping {
+        let mapping = JointMapping {
             bone_of_joint: bones.to_vec(),
             joint_of_bone,
-        }
+        };
+        Rig::adapt(skeleton, fitted, &mapping, Retarget::Seed)
     }
 
     /// `skeleton` adapted to `fitted`, joint j being the end of bone j.
@@ -304,13 +311,7 @@ mod tests {
         // c is dropped; a and b are fitted with lengths 3 and 3 where the ASF has 2 and 1:
         // s = 6 / 3 = 2, so c (length 1) becomes 2 long, along +y, following b.
         let fitted = chain_fit(&[[0.0, 0.0, 3.0], [0.0, 0.0, 6.0]]);
-        let rig = Rig::adapt(
-            &skeleton,
-            &fitted,
-            &mapping_of(&[0, 1, 2], 4),
-            Retarget::Seed,
-        )
-        .unwrap();
+        let rig = adapt_dropping(&skeleton, &fitted, &[0, 1, 2]).unwrap();
         assert!((rig.scale() - 2.0).abs() < 1e-15);
         let c = &rig.skeleton().bones[3];
         assert!((c.length - 2.0).abs() < 1e-15);
@@ -333,13 +334,7 @@ mod tests {
         let skeleton = chain();
         // Joint 2 claims to be the end of c while b has no joint.
         let fitted = chain_fit(&[[2.0, 0.0, 0.0], [2.0, 1.0, 0.0]]);
-        let error = Rig::adapt(
-            &skeleton,
-            &fitted,
-            &mapping_of(&[0, 1, 3], 4),
-            Retarget::Seed,
-        )
-        .unwrap_err();
+        let error = adapt_dropping(&skeleton, &fitted, &[0, 1, 3]).unwrap_err();
         assert!(matches!(error, RigError::DroppedMidChain { .. }), "{error}");
     }
 
