@@ -487,19 +487,14 @@ fn skin_vertex_input(
         vertex_binding(1, joint_stride as usize),
         vertex_binding(2, std::mem::size_of::<SurfaceVertex>()),
     ];
+    let [position, normal] = position_and_normal(
+        vk::Format::R32G32B32_SFLOAT,
+        offset_of!(SkinVertex, position),
+        offset_of!(SkinVertex, normal),
+    );
     let mut attributes = vec![
-        vertex_attribute(
-            0,
-            0,
-            vk::Format::R32G32B32_SFLOAT,
-            offset_of!(SkinVertex, position),
-        ),
-        vertex_attribute(
-            1,
-            0,
-            vk::Format::R32G32B32_SFLOAT,
-            offset_of!(SkinVertex, normal),
-        ),
+        position,
+        normal,
         vertex_attribute(
             2,
             0,
@@ -507,9 +502,8 @@ fn skin_vertex_input(
             offset_of!(SkinVertex, weights),
         ),
         vertex_attribute(3, 1, joint_format, 0),
-        albedo_attribute(2),
-        uv_attribute(2),
     ];
+    attributes.extend(surface_attributes(2));
     if eight {
         bindings.push(vertex_binding(
             SECOND_BINDING,
@@ -546,22 +540,29 @@ const ALBEDO_LOCATION: u32 = 4;
 /// coordinate, beside the albedo in the same stream (`SurfaceVertex`).
 const UV_LOCATION: u32 = 6;
 
-fn albedo_attribute(binding: u32) -> vk::VertexInputAttributeDescription {
-    vertex_attribute(
-        ALBEDO_LOCATION,
-        binding,
-        vk::Format::R8G8B8A8_UNORM,
-        offset_of!(SurfaceVertex, albedo),
-    )
+/// Locations 0 and 1 of binding 0, the same in every mesh shader: the position (in
+/// `position_format`, at byte `position`) and the normal (a vec3 at byte `normal`).
+fn position_and_normal(
+    position_format: vk::Format,
+    position: usize,
+    normal: usize,
+) -> [vk::VertexInputAttributeDescription; 2] {
+    [
+        vertex_attribute(0, 0, position_format, position),
+        vertex_attribute(1, 0, vk::Format::R32G32B32_SFLOAT, normal),
+    ]
 }
 
-fn uv_attribute(binding: u32) -> vk::VertexInputAttributeDescription {
-    vertex_attribute(
-        UV_LOCATION,
-        binding,
-        vk::Format::R32G32B32_SFLOAT,
+/// The `SurfaceVertex` stream on `binding`: the albedo and the texture coordinate.
+fn surface_attributes(binding: u32) -> [vk::VertexInputAttributeDescription; 2] {
+    let [albedo, uv] = [
+        offset_of!(SurfaceVertex, albedo),
         offset_of!(SurfaceVertex, uv),
-    )
+    ];
+    [
+        vertex_attribute(ALBEDO_LOCATION, binding, vk::Format::R8G8B8A8_UNORM, albedo),
+        vertex_attribute(UV_LOCATION, binding, vk::Format::R32G32B32_SFLOAT, uv),
+    ]
 }
 
 /// The vertex input of `cpu_skinned.vert`: binding 0 the skinned `SkinnedVertex`, binding 1
@@ -570,27 +571,19 @@ fn cpu_vertex_input() -> (
     [vk::VertexInputBindingDescription; 2],
     [vk::VertexInputAttributeDescription; 4],
 ) {
+    // The position's w carries the sum of the weights.
+    let [position, normal] = position_and_normal(
+        vk::Format::R32G32B32A32_SFLOAT,
+        offset_of!(SkinnedVertex, position),
+        offset_of!(SkinnedVertex, normal),
+    );
+    let [albedo, uv] = surface_attributes(1);
     (
         [
             vertex_binding(0, std::mem::size_of::<SkinnedVertex>()),
             vertex_binding(1, std::mem::size_of::<SurfaceVertex>()),
         ],
-        [
-            vertex_attribute(
-                0,
-                0,
-                vk::Format::R32G32B32A32_SFLOAT,
-                offset_of!(SkinnedVertex, position),
-            ),
-            vertex_attribute(
-                1,
-                0,
-                vk::Format::R32G32B32_SFLOAT,
-                offset_of!(SkinnedVertex, normal),
-            ),
-            albedo_attribute(1),
-            uv_attribute(1),
-        ],
+        [position, normal, albedo, uv],
     )
 }
 
