@@ -821,6 +821,17 @@ mod tests {
     use super::*;
     use crate::fit::skeleton::tests::stick_figure;
 
+    /// Every joint of `unit` within 1e-12 of the rest skeleton's.
+    fn assert_at_rest(unit: &[DVec3], skeleton: &FitSkeleton) {
+        for (j, (a, b)) in unit.iter().zip(&skeleton.rest).enumerate() {
+            assert!(
+                a.distance(*b) < 1e-12,
+                "{}: {a} against {b}",
+                skeleton.names[j]
+            );
+        }
+    }
+
     /// A box-shaped field: inside where |p - centre| < half on every axis.
     struct Block {
         lo: DVec3,
@@ -1080,13 +1091,7 @@ mod tests {
             assert!((s.factor - 1.25).abs() < 1e-12, "{s:?}");
         }
         stretch(&mut unit, &stretches);
-        for (j, (a, b)) in unit.iter().zip(&skeleton.rest).enumerate() {
-            assert!(
-                a.distance(*b) < 1e-12,
-                "{}: {a} against {b}",
-                skeleton.names[j]
-            );
-        }
+        assert_at_rest(&unit, &skeleton);
         // A leaf within the shortfall's threshold of its extremity stays.
         let close = 0.5 * ARM_SHORTFALL * height;
         assert!(arm_stretches(&skeleton, &unit, height, |l| vec![close; l.len()]).is_empty());
@@ -1120,13 +1125,7 @@ mod tests {
         assert_eq!(moved, want, "{lift:?}");
         assert!((lift.lift - sunk).abs() < 1e-15, "{lift:?}");
         lift_spine(&mut unit, &lift);
-        for (j, (a, b)) in unit.iter().zip(&skeleton.rest).enumerate() {
-            assert!(
-                a.distance(*b) < 1e-12,
-                "{}: {a} against {b}",
-                skeleton.names[j]
-            );
-        }
+        assert_at_rest(&unit, &skeleton);
         // A shortfall far beyond what the legs allow lifts the root only as high above the
         // toes as the rest skeleton at the full height holds it: by hand, the rest root stands
         // 5 units of the stick figure's 10 above its toes, and 10 units span HEIGHT_RATIO of

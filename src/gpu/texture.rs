@@ -290,9 +290,8 @@ mod tests {
     #[test]
     fn a_full_chain_ends_at_one_texel() {
         // 1 → 1 level; 2 → 2 (2, 1); 1024 → 11 (1024 .. 1); 1000x3 → 10 (512 > 1000 >= 512).
-        assert_eq!(full_chain_levels(1, 1), 1);
-        assert_eq!(full_chain_levels(2, 1), 2);
-        assert_eq!(full_chain_levels(1024, 1024), 11);
-        assert_eq!(full_chain_levels(1000, 3), 10);
+        for (width, height, levels) in [(1, 1, 1), (2, 1, 2), (1024, 1024, 11), (1000, 3, 10)] {
+            assert_eq!(full_chain_levels(width, height), levels, "{width}x{height}");
+        }
     }
 }

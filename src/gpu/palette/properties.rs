@@ -83,6 +83,21 @@ pub struct PaletteProperties {
     pub requires: Requirement,
 }
 
+/// `staging-copy` and `update-buffer`: the palette read as `ubo-dynamic` reads it (skin.vert,
+/// a dynamic uniform buffer), from device-local memory that a transfer command fills; no
+/// 8-influence shader.
+const fn device_local_ubo(name: &'static str, description: &'static str) -> PaletteProperties {
+    PaletteProperties {
+        name,
+        description,
+        encoding: Encoding::Mat4,
+        descriptor: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
+        shader: shaders::SKIN_VERT,
+        shader8: None,
+        requires: Requirement::Core,
+    }
+}
+
 /// Indexed by `UploadStrategy as usize`, in the order of `UploadStrategy::ALL`.
 const STRATEGIES: [PaletteProperties; 8] = [
     PaletteProperties {
@@ -121,24 +136,14 @@ const STRATEGIES: [PaletteProperties; 8] = [
         shader8: None,
         requires: Requirement::PushDescriptor,
     },
-    PaletteProperties {
-        name: "staging-copy",
-        description: "a host-visible staging ring copied by vkCmdCopyBuffer into a device-local uniform buffer before the pass, selected by a dynamic offset",
-        encoding: Encoding::Mat4,
-        descriptor: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
-        shader: shaders::SKIN_VERT,
-        shader8: None,
-        requires: Requirement::Core,
-    },
-    PaletteProperties {
-        name: "update-buffer",
-        description: "the palettes travel inside the command buffer: vkCmdUpdateBuffer calls of at most 65536 bytes into a device-local uniform buffer, selected by a dynamic offset",
-        encoding: Encoding::Mat4,
-        descriptor: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
-        shader: shaders::SKIN_VERT,
-        shader8: None,
-        requires: Requirement::Core,
-    },
+    device_local_ubo(
+        "staging-copy",
+        "a host-visible staging ring copied by vkCmdCopyBuffer into a device-local uniform buffer before the pass, selected by a dynamic offset",
+    ),
+    device_local_ubo(
+        "update-buffer",
+        "the palettes travel inside the command buffer: vkCmdUpdateBuffer calls of at most 65536 bytes into a device-local uniform buffer, selected by a dynamic offset",
+    ),
     PaletteProperties {
         name: "ubo-mat3x4",
         description: "ubo-dynamic with 48-byte entries, the top three rows of each affine matrix (mat3x4 bones[MAX_BONES], shaders/skin_mat3x4.vert): 25% fewer bytes, paid for with a transposition on the host and a rebuild of the mat4 in the shader",
