@@ -58,20 +58,9 @@ pub fn render_first_scene(
         .collect();
 
     let pool = CommandPool::new(ctx, "first scene commands")?;
-    let vertex_buffer = upload_static(
-        ctx,
-        &pool,
-        "torus vertices",
-        as_bytes(&vertices),
-        StaticUse::VERTICES,
-    )?;
-    let index_buffer = upload_static(
-        ctx,
-        &pool,
-        "torus indices",
-        as_bytes(&mesh.indices),
-        StaticUse::INDICES,
-    )?;
+    let upload = |name: &str, bytes: &[u8], used| upload_static(ctx, &pool, name, bytes, used);
+    let vertex_buffer = upload("torus vertices", as_bytes(&vertices), StaticUse::VERTICES)?;
+    let index_buffer = upload("torus indices", as_bytes(&mesh.indices), StaticUse::INDICES)?;
 
     // The torus tilted towards the camera so that its hole and both sides of the tube show.
     let model = Mat4::from_rotation_x(1.1) * Mat4::from_rotation_z(0.35);
