@@ -142,12 +142,13 @@ fn a_walk_drives_seventeen_joints_within_5_degrees_with_planted_feet() {
     assert!(worst < 5.0, "{worst}°");
     assert!(planted_frames > 0);
     // A foot planted alone is reached by moving the body, so its leg keeps the capture's
-    // directions (median 0); only in double support, and in the blends for the error at the contact's edge, does the IK
-    // bend it
-    // (docs/math.md §11.5; measured 0.00°, 1.14°, 7.18°).
+    // directions (median 0); with the places chained, only where both feet weigh and stand at
+    // other heights than the level floor allows does the IK bend a leg, most at the clip's
+    // first frames, where the capture starts in double support (docs/math.md §11.5; measured
+    // 0.00°, 0.77°, 7.09°).
     assert!(median < 0.01, "{median}°");
-    assert!(p90 < 1.5, "{p90}°");
-    assert!(worst_planted < 8.0, "{worst_planted}°");
+    assert!(p90 < 1.0, "{p90}°");
+    assert!(worst_planted < 7.5, "{worst_planted}°");
 
     // The capture's own ankles against their own contacts, and the target's ankles, free and
     // planted, against the capture's contacts and the target's floor (docs/math.md §11.5).
@@ -207,6 +208,22 @@ fn a_walk_drives_seventeen_joints_within_5_degrees_with_planted_feet() {
     assert!(
         planted_step <= 1.25 * free_step,
         "{planted_step} against {free_step}"
+    );
+
+    // The price of chaining the places (docs/math.md §11.5): the body walks at its own legs'
+    // pace, away from the root's scaled travel by the feet's accumulated slide.
+    let (mut planted_pose, mut free_pose) = (rig.new_pose(), free_rig.new_pose());
+    let mut away: f64 = 0.0;
+    for i in 0..motion.len() {
+        motion.frame(i, &mut local);
+        rig.pose(&local, &root, &mut planted_pose);
+        free_rig.pose(&local, &root, &mut free_pose);
+        let d = planted_pose.ends[0] - free_pose.ends[0];
+        away = away.max(DVec3::new(d.x, 0.0, d.z).length());
+    }
+    eprintln!(
+        "the planted body's largest horizontal distance from the free one's: {:.2} % of the leg",
+        100.0 * away / leg_length
     );
 }
 

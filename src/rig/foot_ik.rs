@@ -85,12 +85,15 @@ pub(crate) struct FootPlan {
     /// Per leg, how high above the floor its ankle is planted: the rest ankle's height above
     /// the rest pose's floor.
     pub clearance: [f64; 2],
-    /// How far the whole body comes down (AMC frame number, drop), one entry per contact at
-    /// its middle, in time order: the unplanted ankle's greatest height above the target's
-    /// floor during the contact. A capture's floor is seldom level with its y = 0 over a whole clip;
-    /// interpolated between the contacts, this takes the difference out where no foot is
-    /// planted, and the body's move of `plant` settles each planted foot from there.
-    pub drops: Vec<(f64, f64)>,
+    /// How far the whole body moves (AMC frame number, shift), one entry per contact at its
+    /// middle, in time order. Down by the drop: the unplanted ankle's greatest height above
+    /// the target's floor during the contact (a capture's floor is seldom level with its y = 0
+    /// over a whole clip; interpolated between the contacts, this takes the difference out
+    /// where no foot is planted). Across by the contact's drift: its place less the mean of
+    /// the unplanted ankle over it, where `plant::chain_places` chained it (so that the
+    /// body carries the chain's drift between contacts too). The body's move of `plant`
+    /// settles each planted foot from there.
+    pub shifts: Vec<(f64, DVec3)>,
 }
 
 /// The contact of `foot` nearest to `frame` that weighs on it, and its weight.
@@ -120,14 +123,20 @@ pub(crate) fn nearest(plan: &FootPlan, foot: usize, frame: f64) -> Option<(f64, 
         .max_by(|a, b| a.0.total_cmp(&b.0))
 }
 
-/// The body's drop at AMC frame `frame`: linear between the contacts' middles, the first's
-/// before it and the last's after it, 0 without contacts.
-fn drop_at(drops: &[(f64, f64)], frame: f64) -> f64 {
-    let after = drops.partition_point(|&(at, _)| at <= frame);
-    match (after.checked_sub(1).map(|i| drops[i]), drops.get(after)) {
+/// The body's shift at AMC frame `frame`: linear between the contacts' middles, the first's
+/// before it and the last's after it, none without contacts; with `--root-motion in-place`
+/// only its height (the feet are held only vertically).
+fn shift_at(plan: &FootPlan, root: &RootPlacement, frame: f64) -> DVec3 {
+    let shifts = &plan.shifts;
+    let after = shifts.partition_point(|&(at, _)| at <= frame);
+    let by = match (after.checked_sub(1).map(|i| shifts[i]), shifts.get(after)) {
         (Some((a, da)), Some(&(b, db))) if b > a => da + (db - da) * (frame - a) / (b - a),
         (Some((_, d)), _) | (None, Some(&(_, d))) => d,
-        (None, None) => 0.0,
+        (None, None) => DVec3::ZERO,
+    };
+    match root.mode {
+        RootMotion::Full => by,
+        RootMotion::InPlace => DVec3::new(0.0, by.y, 0.0),
     }
 }
 
@@ -148,12 +157,10 @@ pub(crate) fn plant(
     if !plan.active {
         return;
     }
-    // The body comes down by the capture's floor drift between contacts; each planted foot's
-    // error is then where its ankle is held less where it is.
-    shift(
-        &mut pose,
-        DVec3::new(0.0, -drop_at(&plan.drops, frame), 0.0),
-    );
+    // The body comes down by the capture's floor drift between contacts and carries the
+    // chained places' drift; each planted foot's error is then where its ankle is held less
+    // where it is.
+    shift(&mut pose, shift_at(plan, root, frame));
     let held = [0, 1].map(|f| {
         let (w, contact) = nearest(plan, f, frame)?;
         let clearance = plan.clearance[f];
@@ -170,8 +177,8 @@ pub(crate) fn plant(
             None
         };
         if let Some(edge) = edge {
-            let at = root.root_position(edge.translation);
-            let bottom = at.y + edge.bottom - drop_at(&plan.drops, edge.frame);
+            let at = root.root_position(edge.translation) + shift_at(plan, root, edge.frame);
+            let bottom = at.y + edge.bottom;
             error.y = root.floor_height() - bottom;
             if root.mode != RootMotion::InPlace {
                 let then = place - (at + edge.offset);
@@ -253,19 +260,21 @@ fn held_place(
 
 /// How far the whole body moves when the feet, each with its planting weight and error
 /// `(w, e)`, are planted (docs/math.md §11.5). One foot alone (the other's weight 0) moves it
-/// by `w e`: at full weight the foot lands on its place and no bone turns. When both weigh, it goes
-/// horizontally by the weighted mean `(w0² e0 + w1² e1) / (w0 + w1)`, halfway between the two
-/// corrections in double support (the smallest the larger of the two legs' IK can be), and
-/// down by `w0 e0 + w1 e1 - w0 w1 max(e0, e1)` in y, the lower of the two (the foot that has
-/// further to come down reaches without the leg stretching; the other rises by bending). Both
-/// are continuous in the weights, so nothing pops as a contact blends in or out.
+/// by `w e`: at full weight the foot lands on its place and no bone turns. When both weigh, it
+/// goes horizontally by `(w0 + w1 - w0 w1) (w0 e0 + w1 e1) / (w0 + w1)`: halfway between the
+/// two corrections in double support (the smallest the larger of the two legs' IK can be), and
+/// by the whole of an error the two feet share (chained places) whenever one weighs 1, so
+/// that neither leg bends; and by `w0 e0 + w1 e1 - w0 w1 max(e0, e1)` in y, the lower of the
+/// two (the foot that has further to come down reaches without the leg stretching; the other
+/// rises by bending). Both are continuous in the weights, so nothing pops as a contact blends
+/// in or out.
 pub(crate) fn body_offset(feet: [(f64, DVec3); 2]) -> DVec3 {
     let [(w0, e0), (w1, e1)] = feet;
     let sum = w0 + w1;
     if sum <= 0.0 {
         return DVec3::ZERO;
     }
-    let across = (w0 * w0 * e0 + w1 * w1 * e1) / sum;
+    let across = (sum - w0 * w1) * (w0 * e0 + w1 * e1) / sum;
     let y = w0 * e0.y + w1 * e1.y - w0 * w1 * e0.y.max(e1.y);
     DVec3::new(across.x, y, across.z)
 }
@@ -408,7 +417,7 @@ mod tests {
                 runs: [vec![10..=20], Vec::new()],
                 active: true,
                 clearance: [0.1, 0.1],
-                drops: Vec::new(),
+                shifts: Vec::new(),
             },
             root: RootPlacement {
                 origin: DVec3::ZERO,
@@ -503,6 +512,20 @@ mod tests {
             assert!((alone - w * LEFT).length() < 1e-15, "{w}: {alone}");
             let alone = body_offset([(0.0, LEFT), (w, RIGHT)]);
             assert!((alone - w * RIGHT).length() < 1e-15, "{w}: {alone}");
+        }
+    }
+
+    #[test]
+    fn equal_errors_move_the_body_by_them_and_leave_the_ik_nothing() {
+        // Two chained feet (docs/math.md §11.5) in a blend: with one at full weight the body
+        // moves by the whole error, so neither leg bends; with neither, by the share
+        // w0 + w1 - w0 w1 (the larger weight and more), never jumping.
+        for w in [0.0, 0.1, 0.41, 0.9, 1.0] {
+            let full = body_offset([(1.0, LEFT), (w, LEFT)]);
+            assert!((full - LEFT).length() < 1e-15, "{w}: {full}");
+            let part = body_offset([(w, RIGHT), (0.5, RIGHT)]);
+            let share = w + 0.5 - 0.5 * w;
+            assert!((part - share * RIGHT).length() < 1e-15, "{w}: {part}");
         }
     }
 

@@ -80,6 +80,85 @@ pub(crate) fn legs(target: &JointTree, correspondence: &Correspondence) -> Optio
     Some([leg(Chain::LeftLeg)?, leg(Chain::RightLeg)?])
 }
 
+/// Chains the horizontal places of the contacts (docs/math.md §11.5). Where a contact's span
+/// with its blends overlaps the other foot's previous one (`c.first - p.last < 2 blend`: both
+/// weigh at once), it is planted where the retarget puts its ankle relative to the other's
+/// ankle, from the other's place: over the frames both are in contact, by the mean of the two
+/// unplanted ankles' difference; with a gap between the contacts (the two weigh only in the
+/// blends, each with the error of its nearer edge), by the ankles' difference between the
+/// earlier contact's last frame and the later one's first. Both feet then have the same
+/// horizontal error where both weigh, and the body's move plants both without the IK. Each
+/// run of chained contacts is then moved as one, by the mean of its contacts' offsets from
+/// the places of their own (the mean over each contact of the unplanted ankle), so that the
+/// chain is the least-squares fit to those. `translation(i)` is the capture's root translation
+/// at motion frame index `i`, `offsets[f][i]` foot `f`'s unplanted ankle relative to the root
+/// and `root` the placement the offsets are measured in (any other moves a chain as one).
+fn chain_places(
+    contacts: &mut [Vec<Contact>; 2],
+    runs: &[Vec<RangeInclusive<usize>>; 2],
+    offsets: &[Vec<DVec3>; 2],
+    translation: &dyn Fn(usize) -> DVec3,
+    blend: f64,
+    root: &RootPlacement,
+) -> [Vec<DVec3>; 2] {
+    let horizontal = |v: DVec3, y: f64| DVec3::new(v.x, y, v.z);
+    let place = |c: &Contact| root.root_position(c.translation) + c.offset;
+    let mut order: Vec<(usize, usize)> = (0..2)
+        .flat_map(|f| (0..contacts[f].len()).map(move |k| (f, k)))
+        .collect();
+    order.sort_by(|a, b| {
+        contacts[a.0][a.1]
+            .first
+            .total_cmp(&contacts[b.0][b.1].first)
+    });
+    let mut last: [Option<usize>; 2] = [None; 2];
+    // The chains, as (foot, contact, offset from its own place), and each contact's chain.
+    let mut chains: Vec<Vec<(usize, usize, DVec3)>> = Vec::new();
+    let mut chain_of = contacts.each_ref().map(|c| vec![0; c.len()]);
+    for (g, k) in order {
+        let f = 1 - g;
+        let own = contacts[g][k];
+        let previous = last[f].filter(|&p| own.first - contacts[f][p].last < 2.0 * blend);
+        last[g] = Some(k);
+        let Some(p) = previous else {
+            chain_of[g][k] = chains.len();
+            chains.push(vec![(g, k, DVec3::ZERO)]);
+            continue;
+        };
+        let before = contacts[f][p];
+        let (start, end) = (*runs[g][k].start(), *runs[f][p].end());
+        let (moved, apart) = if start <= end {
+            let both = start..=end.min(*runs[g][k].end());
+            let count = both.clone().count() as f64;
+            let apart = both.map(|i| offsets[g][i] - offsets[f][i]).sum::<DVec3>() / count;
+            (DVec3::ZERO, apart)
+        } else {
+            (
+                translation(start) - translation(end),
+                offsets[g][start] - offsets[f][end],
+            )
+        };
+        let chained = Contact {
+            translation: horizontal(before.translation + moved, own.translation.y),
+            offset: horizontal(before.offset + apart, own.offset.y),
+            ..own
+        };
+        contacts[g][k] = chained;
+        chain_of[g][k] = chain_of[f][p];
+        let off = horizontal(place(&chained) - place(&own), 0.0);
+        chains[chain_of[f][p]].push((g, k, off));
+    }
+    let mut drifts = contacts.each_ref().map(|c| vec![DVec3::ZERO; c.len()]);
+    for chain in chains {
+        let mean = chain.iter().map(|&(_, _, off)| off).sum::<DVec3>() / chain.len() as f64;
+        for (f, k, off) in chain {
+            contacts[f][k].offset -= mean;
+            drifts[f][k] = off - mean;
+        }
+    }
+    drifts
+}
+
 impl Rig {
     /// Plans the feet of a rig driven across skeletons for `motion` at `source_fps`
     /// (docs/math.md §11.5): each foot's contacts from the capture's own ankle, and where the
@@ -147,26 +226,24 @@ impl Rig {
             [0, 1].map(|f| detect(&ankles[f], floor, 1.0 / source_fps, source_leg, &CONTACT));
         let numbers = motion.frame_numbers();
         // The drop is the same under any root placement of this rig: the root's height and
-        // the floor's both move with `origin` and `reference`.
+        // the floor's both move with `origin` and `reference`; so are the drifts of
+        // `chain_places`, differences of places that move with them.
         let root = RootPlacement::new(self, motion, RootMotion::Full);
         let height = |f: usize, i: usize| {
             root.root_position(motion.root_translation(i)).y + offsets[f][i].y
                 - (root.floor_height() + clearance[f])
         };
-        let mut drops: Vec<(f64, f64)> = (0..2)
-            .flat_map(|f| {
-                runs[f].iter().map(move |run| {
-                    let middle = 0.5 * (numbers[*run.start()] + numbers[*run.end()]) as f64;
-                    let high = run
-                        .clone()
+        let drops = [0, 1].map(|f| {
+            runs[f]
+                .iter()
+                .map(|run| {
+                    run.clone()
                         .map(|i| height(f, i))
-                        .fold(f64::NEG_INFINITY, f64::max);
-                    (middle, high)
+                        .fold(f64::NEG_INFINITY, f64::max)
                 })
-            })
-            .collect();
-        drops.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let contacts = [0, 1].map(|f| {
+                .collect::<Vec<_>>()
+        });
+        let mut contacts = [0, 1].map(|f| {
             runs[f]
                 .iter()
                 .map(|run| {
@@ -189,13 +266,32 @@ impl Rig {
                 })
                 .collect()
         });
+        let blend = BLEND_SECONDS * source_fps;
+        let drifts = chain_places(
+            &mut contacts,
+            &runs,
+            &offsets,
+            &|i| motion.root_translation(i),
+            blend,
+            &root,
+        );
+        let mut shifts: Vec<(f64, DVec3)> = (0..2)
+            .flat_map(|f| {
+                let (contacts, drops, drifts) = (&contacts[f], &drops[f], &drifts[f]);
+                (0..contacts.len()).map(move |k| {
+                    let middle = 0.5 * (contacts[k].first + contacts[k].last);
+                    (middle, DVec3::new(drifts[k].x, -drops[k], drifts[k].z))
+                })
+            })
+            .collect();
+        shifts.sort_by(|a, b| a.0.total_cmp(&b.0));
         FootPlan {
             contacts,
-            blend: BLEND_SECONDS * source_fps,
+            blend,
             runs,
             active: true,
             clearance,
-            drops,
+            shifts,
         }
     }
 
@@ -284,5 +380,128 @@ impl Rig {
     /// [`Rig::plan_feet`] has run on a rig driven across skeletons.
     pub fn foot_contacts(&self) -> Option<&[Vec<RangeInclusive<usize>>; 2]> {
         Some(&self.cross.as_deref()?.plan.as_ref()?.runs)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Per foot: the contacts, their runs of frame indices and the unplanted ankles.
+    type Walk = (
+        [Vec<Contact>; 2],
+        [Vec<RangeInclusive<usize>>; 2],
+        [Vec<DVec3>; 2],
+    );
+
+    /// A made-up walk of 72 frames (AMC frame numbers equal to the indices): the root goes
+    /// forward 0.01 a frame, the left foot's unplanted ankle slides back 0.012 a frame and the
+    /// right one's 0.009 (a rig whose legs do not match the root's scaling), sideways apart
+    /// by 0.2. Contacts: left 0..=15, right 12..=30 (both in contact over 12..=15), left
+    /// 36..=40 (a gap of 6 frames, under two blends of 5), right 60..=70 (far from the rest).
+    fn walk() -> Walk {
+        let offsets = [(0.1, 0.3, 0.012), (-0.1, 0.5, 0.009)].map(|(x, z, back)| {
+            (0..72)
+                .map(|i| DVec3::new(x, 0.1 + 0.001 * i as f64, z - back * i as f64))
+                .collect::<Vec<_>>()
+        });
+        let runs = [vec![0..=15, 36..=40], vec![12..=30, 60..=70]];
+        let contacts = [0, 1].map(|f| {
+            runs[f]
+                .iter()
+                .map(|run| {
+                    let count = run.clone().count() as f64;
+                    let mean =
+                        |v: &dyn Fn(usize) -> DVec3| run.clone().map(v).sum::<DVec3>() / count;
+                    let edge = |i: usize| Edge {
+                        frame: i as f64,
+                        translation: translation(i),
+                        offset: offsets[f][i],
+                        bottom: 0.0,
+                    };
+                    Contact {
+                        first: *run.start() as f64,
+                        last: *run.end() as f64,
+                        translation: mean(&translation),
+                        offset: mean(&|i| offsets[f][i]),
+                        edges: [edge(*run.start()), edge(*run.end())],
+                    }
+                })
+                .collect()
+        });
+        (contacts, runs, offsets)
+    }
+
+    fn translation(i: usize) -> DVec3 {
+        DVec3::new(0.0, 0.9, 0.01 * i as f64)
+    }
+
+    fn placement(origin: DVec3, scale: f64) -> RootPlacement {
+        RootPlacement {
+            origin,
+            scale,
+            reference: DVec3::new(0.0, 0.9, 0.0),
+            asf_position: DVec3::ZERO,
+            mode: RootMotion::Full,
+        }
+    }
+
+    /// The horizontal error of a foot held at `contact`'s place whose unplanted ankle is at
+    /// frame `i`'s, under `root`.
+    fn error(root: &RootPlacement, contact: &Contact, offsets: &[DVec3], i: usize) -> DVec3 {
+        let e = root.root_position(contact.translation) + contact.offset
+            - (root.root_position(translation(i)) + offsets[i]);
+        DVec3::new(e.x, 0.0, e.z)
+    }
+
+    #[test]
+    fn chained_feet_have_the_same_error_where_both_weigh() {
+        let (mut contacts, runs, offsets) = walk();
+        let own = contacts.clone();
+        let plan_root = placement(DVec3::ZERO, 1.5);
+        let drifts = chain_places(
+            &mut contacts,
+            &runs,
+            &offsets,
+            &translation,
+            5.0,
+            &plan_root,
+        );
+        // Under the plan's placement and under another one (moved, other scale).
+        for root in [plan_root, placement(DVec3::new(3.0, 0.2, -1.0), 0.7)] {
+            // Both in contact over 12..=15: the two feet's errors agree on average there.
+            let apart = (12..=15)
+                .map(|i| {
+                    error(&root, &contacts[1][0], &offsets[1], i)
+                        - error(&root, &contacts[0][0], &offsets[0], i)
+                })
+                .sum::<DVec3>();
+            assert!(apart.length() < 1e-12, "{apart}");
+            // Across the gap each blend keeps its edge's error: the right foot's at frame 30,
+            // the left one's at 36; they are the same.
+            let gap = error(&root, &contacts[0][1], &offsets[0], 36)
+                - error(&root, &contacts[1][0], &offsets[1], 30);
+            assert!(gap.length() < 1e-12, "{gap}");
+        }
+        // The contact 30 frames from any other keeps its own place, and no drift.
+        assert_eq!(contacts[1][1], own[1][1]);
+        assert_eq!(drifts[1][1], DVec3::ZERO);
+        // The chain of the first three is moved so that its places lie where their own would on
+        // average; the drifts are what each was moved by, across only.
+        let moved = [(0, 0), (1, 0), (0, 1)].map(|(f, k)| {
+            let place = |c: &Contact| plan_root.root_position(c.translation) + c.offset;
+            let by = place(&contacts[f][k]) - place(&own[f][k]);
+            assert!((by - drifts[f][k]).length() < 1e-12, "{f} {k}: {by}");
+            assert_eq!(by.y, 0.0);
+            by
+        });
+        let mean = moved.iter().sum::<DVec3>() / 3.0;
+        assert!(mean.length() < 1e-12, "{mean}");
+        // The legs make shorter steps than the root's scaling: the chain drifts, the later
+        // contacts back.
+        assert!(
+            moved[0].z > moved[1].z && moved[1].z > moved[2].z,
+            "{moved:?}"
+        );
     }
 }
