@@ -282,8 +282,8 @@ fn the_walk_drives_robot_expressive_with_ik_style_feet() {
     ] {
         assert_eq!(source[joint(target)], Some(bone(bone_name)), "{target}");
     }
-    // Measured: median 0.00°, 90 % within 0.40°, at most 5.76°.
-    let planted = [0.01, 0.5, 6.0];
+    // Measured: median 0.00°, 90 % within 0.47°, at most 2.70°.
+    let planted = [0.01, 0.6, 3.0];
     measure_and_draw(
         &mut character,
         &skeleton,
@@ -313,8 +313,8 @@ fn the_walk_drives_cesium_man_of_unnamed_bones() {
     // His ankles (Bone_9, Bone_5: 0.09 above the floor, the toes at 0.02).
     assert_eq!(c.source_of_target[joint("Bone_9")], Some(bone("ltibia")));
     assert_eq!(c.source_of_target[joint("Bone_5")], Some(bone("rtibia")));
-    // Measured: median 0.00°, 90 % within 0.94°, at most 8.68°.
-    let planted = [0.01, 1.2, 9.0];
+    // Measured: median 0.00°, 90 % within 1.15°, at most 4.23°: within issue 24's 5°.
+    let planted = [0.01, 1.5, 5.0];
     measure_and_draw(
         &mut character,
         &skeleton,

@@ -145,10 +145,10 @@ fn a_walk_drives_seventeen_joints_within_5_degrees_with_planted_feet() {
     // directions (median 0); with the places chained, only where both feet weigh and stand at
     // other heights than the level floor allows does the IK bend a leg, most at the clip's
     // first frames, where the capture starts in double support (docs/math.md §11.5; measured
-    // 0.00°, 0.77°, 7.09°).
+    // 0.00°, 0.94°, 6.28°).
     assert!(median < 0.01, "{median}°");
     assert!(p90 < 1.0, "{p90}°");
-    assert!(worst_planted < 7.5, "{worst_planted}°");
+    assert!(worst_planted < 6.5, "{worst_planted}°");
 
     // The capture's own ankles against their own contacts, and the target's ankles, free and
     // planted, against the capture's contacts and the target's floor (docs/math.md §11.5).

@@ -145,7 +145,8 @@ fn shift_at(plan: &FootPlan, root: &RootPlacement, frame: f64) -> DVec3 {
 /// floor of `root` raised by the ankle's clearance; with `--root-motion in-place` the
 /// ankle keeps its horizontal place and is only held on the floor. The body moves first, by
 /// [`body_offset`], so that a foot planted alone lands on its place with every bone keeping
-/// its direction; only what is left when both feet weigh goes to the two-bone IK.
+/// its direction, and in double support rises by [`level`]'s share; only what is left when
+/// both feet weigh goes to the two-bone IK.
 pub(crate) fn plant(
     bones: &Bones,
     legs: &[Leg; 2],
@@ -187,7 +188,13 @@ pub(crate) fn plant(
         }
         Some((w, error))
     });
-    let body = body_offset(held.map(|h| h.unwrap_or((0.0, DVec3::ZERO))));
+    let mut body = body_offset(held.map(|h| h.unwrap_or((0.0, DVec3::ZERO))));
+    if let [Some((w0, e0)), Some((w1, e1))] = held {
+        // Where both weigh, the body rises from the lower need towards the higher as far as
+        // that bends the legs less, by the share both weights give (continuous again).
+        let joints = (&*pose.rotations, &*pose.ends);
+        body.y += w0 * w1 * (level(bones, legs, joints, [e0, e1], body) - e0.y.min(e1.y));
+    }
     shift(&mut pose, body);
     for (f, leg) in legs.iter().enumerate() {
         let Some((w, error)) = held[f] else {
@@ -200,19 +207,32 @@ pub(crate) fn plant(
         if (goal(error) - ankle).length_squared() <= RESIDUAL * RESIDUAL {
             continue;
         }
-        let mut solved = bend(leg, pose.ends, goal(error));
-        // With a sole the ankle's height depends on the shin's turn, and the turn on the
-        // height a little: three rounds settle it.
-        if !leg.sole.is_empty() {
-            let sole = |shin: DQuat| lowest_sole(leg, shin * bones.bind_rotations[leg.ankle]);
-            let unturned = sole(pose.rotations[leg.ankle]);
-            for _ in 0..3 {
-                let turned = sole(solved.shin * pose.rotations[leg.ankle]);
-                solved = bend(leg, pose.ends, goal(error + DVec3::Y * (unturned - turned)));
-            }
-        }
+        let solved = solve(bones, leg, pose.rotations, pose.ends, goal(error), w);
         apply(bones, leg, &solved, &mut pose);
     }
+}
+
+/// Solves `leg` for its ankle at `goal` (the IK of [`bend`]); with a sole the ankle's height
+/// depends on the shin's turn, and the turn on the height a little: three rounds settle it,
+/// the goal rising by `w` times what the turn lowers the sole's lowest point.
+fn solve(
+    bones: &Bones,
+    leg: &Leg,
+    rotations: &[DQuat],
+    ends: &[DVec3],
+    goal: DVec3,
+    w: f64,
+) -> Bend {
+    let mut solved = bend(leg, ends, goal);
+    if !leg.sole.is_empty() {
+        let sole = |shin: DQuat| lowest_sole(leg, shin * bones.bind_rotations[leg.ankle]);
+        let unturned = sole(rotations[leg.ankle]);
+        for _ in 0..3 {
+            let turned = sole(solved.shin * rotations[leg.ankle]);
+            solved = bend(leg, ends, goal + w * DVec3::Y * (unturned - turned));
+        }
+    }
+    solved
 }
 
 /// How far a goal may lie from the ankle before the IK is solved for it: below this the leg
@@ -266,8 +286,8 @@ fn held_place(
 /// by the whole of an error the two feet share (chained places) whenever one weighs 1, so
 /// that neither leg bends; and by `w0 e0 + w1 e1 - w0 w1 max(e0, e1)` in y, the lower of the
 /// two (the foot that has further to come down reaches without the leg stretching; the other
-/// rises by bending). Both are continuous in the weights, so nothing pops as a contact blends
-/// in or out.
+/// rises by bending; `plant` then raises the body where that bends the legs less). Both are
+/// continuous in the weights, so nothing pops as a contact blends in or out.
 pub(crate) fn body_offset(feet: [(f64, DVec3); 2]) -> DVec3 {
     let [(w0, e0), (w1, e1)] = feet;
     let sum = w0 + w1;
@@ -277,6 +297,49 @@ pub(crate) fn body_offset(feet: [(f64, DVec3); 2]) -> DVec3 {
     let across = (sum - w0 * w1) * (w0 * e0 + w1 * e1) / sum;
     let y = w0 * e0.y + w1 * e1.y - w0 * w1 * e0.y.max(e1.y);
     DVec3::new(across.x, y, across.z)
+}
+
+/// The body's height in double support (docs/math.md §11.5): with both feet at full weight,
+/// errors `errors` and the body across at `body`, the move in y between the lower and the
+/// higher need (the feet's `e.y`) that turns the more-turned of the two legs' thighs and shins
+/// least. At the lower need the leg with the higher one bends by the whole difference; rising,
+/// that leg bends less and the other stretches, as far as it reaches (its goal within its two
+/// bones' length, so the foot still lands).
+fn level(
+    bones: &Bones,
+    legs: &[Leg; 2],
+    (rotations, ends): (&[DQuat], &[DVec3]),
+    errors: [DVec3; 2],
+    body: DVec3,
+) -> f64 {
+    let (low, high) = if errors[0].y <= errors[1].y {
+        (0, 1)
+    } else {
+        (1, 0)
+    };
+    let turn = |f: usize, y: f64| {
+        let leg = &legs[f];
+        let goal = ends[leg.ankle] + errors[f] - DVec3::new(body.x, y, body.z);
+        if (goal - ends[leg.hip]).length()
+            > (ends[leg.knee] - ends[leg.hip]).length()
+                + (ends[leg.ankle] - ends[leg.knee]).length()
+        {
+            return f64::INFINITY;
+        }
+        let solved = solve(bones, leg, rotations, ends, goal, 1.0);
+        let shin = solved.shin.angle_between(DQuat::IDENTITY);
+        solved.thigh.angle_between(DQuat::IDENTITY).max(shin)
+    };
+    let (mut lo, mut hi) = (errors[low].y, errors[high].y);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if turn(low, mid) < turn(high, mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
 }
 
 /// The IK of one leg: the thigh's and shin's turns and where the knee and the ankle go.
@@ -527,6 +590,51 @@ mod tests {
             let share = w + 0.5 - 0.5 * w;
             assert!((part - share * RIGHT).length() < 1e-15, "{w}: {part}");
         }
+    }
+
+    /// The made-up legs at rest, both feet planted with errors `e` (left, right): the body's
+    /// height by `level` and the two legs' turns there (the larger of thigh's and shin's).
+    fn levelled(e: [DVec3; 2]) -> (f64, [f64; 2]) {
+        let w = walk();
+        let bones = Bones {
+            parents: &w.parents,
+            offsets: &w.offsets,
+            bind_rotations: &w.binds,
+        };
+        let rotations = vec![DQuat::IDENTITY; 7];
+        let y = level(&bones, &w.legs, (&rotations, &POINTS), e, DVec3::ZERO);
+        let turns = [0, 1].map(|f| {
+            let goal = POINTS[w.legs[f].ankle] + e[f] - DVec3::new(0.0, y, 0.0);
+            let solved = bend(&w.legs[f], &POINTS, goal);
+            let angle = |q: DQuat| q.angle_between(DQuat::IDENTITY);
+            angle(solved.thigh).max(angle(solved.shin))
+        });
+        (y, turns)
+    }
+
+    #[test]
+    fn in_double_support_the_body_rises_until_both_legs_bend_alike() {
+        // The right foot has 0.004 further to rise than the left; each leg's knee is bent
+        // (0.88 from hip to ankle of 0.894 of bones), so the left can stretch that far.
+        let (y, [left, right]) = levelled([DVec3::ZERO, DVec3::new(0.0, 0.004, 0.0)]);
+        assert!(y > 0.0 && y < 0.004, "{y}");
+        assert!((left - right).abs() < 1e-9, "{left} against {right}");
+        // Less than the right leg's whole bend at the lower need.
+        let w = walk();
+        let solved = bend(&w.legs[1], &POINTS, POINTS[6] + DVec3::new(0.0, 0.004, 0.0));
+        let whole = solved.thigh.angle_between(DQuat::IDENTITY);
+        assert!(right < 0.75 * whole, "{right} against {whole}");
+    }
+
+    #[test]
+    fn the_stretching_leg_stops_at_its_reach() {
+        // 0.2 is far more than the left leg's slack (0.894 - 0.88): the body rises until that
+        // leg is straight, with its foot still on its place.
+        let (y, _) = levelled([DVec3::ZERO, DVec3::new(0.0, 0.2, 0.0)]);
+        let reach = (POINTS[2] - POINTS[1]).length() + (POINTS[3] - POINTS[2]).length();
+        let hip_to_goal = (POINTS[3] - DVec3::new(0.0, y, 0.0) - POINTS[1]).length();
+        assert!(hip_to_goal <= reach, "{hip_to_goal} against {reach}");
+        assert!(reach - hip_to_goal < 1e-9, "{hip_to_goal} against {reach}");
     }
 
     #[test]
