@@ -85,12 +85,15 @@ pub(crate) struct FootPlan {
     /// Per leg, how high above the floor its ankle is planted: the rest ankle's height above
     /// the rest pose's floor.
     pub clearance: [f64; 2],
-    /// How far the whole body comes down (AMC frame number, drop), one entry per contact at
-    /// its middle, in time order: the unplanted ankle's greatest height above the target's
-    /// floor during the contact. A capture's floor is seldom level with its y = 0 over a whole clip;
-    /// interpolated between the contacts, this takes the difference out where no foot is
-    /// planted, and the body's move of `plant` settles each planted foot from there.
-    pub drops: Vec<(f64, f64)>,
+    /// How far the whole body moves (AMC frame number, shift), one entry per contact at its
+    /// middle, in time order. Down by the drop: the unplanted ankle's greatest height above
+    /// the target's floor during the contact (a capture's floor is seldom level with its y = 0
+    /// over a whole clip; interpolated between the contacts, this takes the difference out
+    /// where no foot is planted). Across by the contact's drift: its place less the mean of
+    /// the unplanted ankle over it, where `plant::chain_places` chained it (so that the
+    /// body carries the chain's drift between contacts too). The body's move of `plant`
+    /// settles each planted foot from there.
+    pub shifts: Vec<(f64, DVec3)>,
 }
 
 /// The contact of `foot` nearest to `frame` that weighs on it, and its weight.
@@ -120,14 +123,20 @@ pub(crate) fn nearest(plan: &FootPlan, foot: usize, frame: f64) -> Option<(f64, 
         .max_by(|a, b| a.0.total_cmp(&b.0))
 }
 
-/// The body's drop at AMC frame `frame`: linear between the contacts' middles, the first's
-/// before it and the last's after it, 0 without contacts.
-fn drop_at(drops: &[(f64, f64)], frame: f64) -> f64 {
-    let after = drops.partition_point(|&(at, _)| at <= frame);
-    match (after.checked_sub(1).map(|i| drops[i]), drops.get(after)) {
+/// The body's shift at AMC frame `frame`: linear between the contacts' middles, the first's
+/// before it and the last's after it, none without contacts; with `--root-motion in-place`
+/// only its height (the feet are held only vertically).
+fn shift_at(plan: &FootPlan, root: &RootPlacement, frame: f64) -> DVec3 {
+    let shifts = &plan.shifts;
+    let after = shifts.partition_point(|&(at, _)| at <= frame);
+    let by = match (after.checked_sub(1).map(|i| shifts[i]), shifts.get(after)) {
         (Some((a, da)), Some(&(b, db))) if b > a => da + (db - da) * (frame - a) / (b - a),
         (Some((_, d)), _) | (None, Some(&(_, d))) => d,
-        (None, None) => 0.0,
+        (None, None) => DVec3::ZERO,
+    };
+    match root.mode {
+        RootMotion::Full => by,
+        RootMotion::InPlace => DVec3::new(0.0, by.y, 0.0),
     }
 }
 
@@ -136,7 +145,8 @@ fn drop_at(drops: &[(f64, f64)], frame: f64) -> f64 {
 /// floor of `root` raised by the ankle's clearance; with `--root-motion in-place` the
 /// ankle keeps its horizontal place and is only held on the floor. The body moves first, by
 /// [`body_offset`], so that a foot planted alone lands on its place with every bone keeping
-/// its direction; only what is left when both feet weigh goes to the two-bone IK.
+/// its direction, and in double support rises by [`level`]'s share; only what is left when
+/// both feet weigh goes to the two-bone IK.
 pub(crate) fn plant(
     bones: &Bones,
     legs: &[Leg; 2],
@@ -148,12 +158,10 @@ pub(crate) fn plant(
     if !plan.active {
         return;
     }
-    // The body comes down by the capture's floor drift between contacts; each planted foot's
-    // error is then where its ankle is held less where it is.
-    shift(
-        &mut pose,
-        DVec3::new(0.0, -drop_at(&plan.drops, frame), 0.0),
-    );
+    // The body comes down by the capture's floor drift between contacts and carries the
+    // chained places' drift; each planted foot's error is then where its ankle is held less
+    // where it is.
+    shift(&mut pose, shift_at(plan, root, frame));
     let held = [0, 1].map(|f| {
         let (w, contact) = nearest(plan, f, frame)?;
         let clearance = plan.clearance[f];
@@ -170,8 +178,8 @@ pub(crate) fn plant(
             None
         };
         if let Some(edge) = edge {
-            let at = root.root_position(edge.translation);
-            let bottom = at.y + edge.bottom - drop_at(&plan.drops, edge.frame);
+            let at = root.root_position(edge.translation) + shift_at(plan, root, edge.frame);
+            let bottom = at.y + edge.bottom;
             error.y = root.floor_height() - bottom;
             if root.mode != RootMotion::InPlace {
                 let then = place - (at + edge.offset);
@@ -180,7 +188,13 @@ pub(crate) fn plant(
         }
         Some((w, error))
     });
-    let body = body_offset(held.map(|h| h.unwrap_or((0.0, DVec3::ZERO))));
+    let mut body = body_offset(held.map(|h| h.unwrap_or((0.0, DVec3::ZERO))));
+    if let [Some((w0, e0)), Some((w1, e1))] = held {
+        // Where both weigh, the body rises from the lower need towards the higher as far as
+        // that bends the legs less, by the share both weights give (continuous again).
+        let joints = (&*pose.rotations, &*pose.ends);
+        body.y += w0 * w1 * (level(bones, legs, joints, [e0, e1], body) - e0.y.min(e1.y));
+    }
     shift(&mut pose, body);
     for (f, leg) in legs.iter().enumerate() {
         let Some((w, error)) = held[f] else {
@@ -193,19 +207,32 @@ pub(crate) fn plant(
         if (goal(error) - ankle).length_squared() <= RESIDUAL * RESIDUAL {
             continue;
         }
-        let mut solved = bend(leg, pose.ends, goal(error));
-        // With a sole the ankle's height depends on the shin's turn, and the turn on the
-        // height a little: three rounds settle it.
-        if !leg.sole.is_empty() {
-            let sole = |shin: DQuat| lowest_sole(leg, shin * bones.bind_rotations[leg.ankle]);
-            let unturned = sole(pose.rotations[leg.ankle]);
-            for _ in 0..3 {
-                let turned = sole(solved.shin * pose.rotations[leg.ankle]);
-                solved = bend(leg, pose.ends, goal(error + DVec3::Y * (unturned - turned)));
-            }
-        }
+        let solved = solve(bones, leg, pose.rotations, pose.ends, goal(error), w);
         apply(bones, leg, &solved, &mut pose);
     }
+}
+
+/// Solves `leg` for its ankle at `goal` (the IK of [`bend`]); with a sole the ankle's height
+/// depends on the shin's turn, and the turn on the height a little: three rounds settle it,
+/// the goal rising by `w` times what the turn lowers the sole's lowest point.
+fn solve(
+    bones: &Bones,
+    leg: &Leg,
+    rotations: &[DQuat],
+    ends: &[DVec3],
+    goal: DVec3,
+    w: f64,
+) -> Bend {
+    let mut solved = bend(leg, ends, goal);
+    if !leg.sole.is_empty() {
+        let sole = |shin: DQuat| lowest_sole(leg, shin * bones.bind_rotations[leg.ankle]);
+        let unturned = sole(rotations[leg.ankle]);
+        for _ in 0..3 {
+            let turned = sole(solved.shin * rotations[leg.ankle]);
+            solved = bend(leg, ends, goal + w * DVec3::Y * (unturned - turned));
+        }
+    }
+    solved
 }
 
 /// How far a goal may lie from the ankle before the IK is solved for it: below this the leg
@@ -253,21 +280,66 @@ fn held_place(
 
 /// How far the whole body moves when the feet, each with its planting weight and error
 /// `(w, e)`, are planted (docs/math.md §11.5). One foot alone (the other's weight 0) moves it
-/// by `w e`: at full weight the foot lands on its place and no bone turns. When both weigh, it goes
-/// horizontally by the weighted mean `(w0² e0 + w1² e1) / (w0 + w1)`, halfway between the two
-/// corrections in double support (the smallest the larger of the two legs' IK can be), and
-/// down by `w0 e0 + w1 e1 - w0 w1 max(e0, e1)` in y, the lower of the two (the foot that has
-/// further to come down reaches without the leg stretching; the other rises by bending). Both
-/// are continuous in the weights, so nothing pops as a contact blends in or out.
+/// by `w e`: at full weight the foot lands on its place and no bone turns. When both weigh, it
+/// goes horizontally by `(w0 + w1 - w0 w1) (w0 e0 + w1 e1) / (w0 + w1)`: halfway between the
+/// two corrections in double support (the smallest the larger of the two legs' IK can be), and
+/// by the whole of an error the two feet share (chained places) whenever one weighs 1, so
+/// that neither leg bends; and by `w0 e0 + w1 e1 - w0 w1 max(e0, e1)` in y, the lower of the
+/// two (the foot that has further to come down reaches without the leg stretching; the other
+/// rises by bending; `plant` then raises the body where that bends the legs less). Both are
+/// continuous in the weights, so nothing pops as a contact blends in or out.
 pub(crate) fn body_offset(feet: [(f64, DVec3); 2]) -> DVec3 {
     let [(w0, e0), (w1, e1)] = feet;
     let sum = w0 + w1;
     if sum <= 0.0 {
         return DVec3::ZERO;
     }
-    let across = (w0 * w0 * e0 + w1 * w1 * e1) / sum;
+    let across = (sum - w0 * w1) * (w0 * e0 + w1 * e1) / sum;
     let y = w0 * e0.y + w1 * e1.y - w0 * w1 * e0.y.max(e1.y);
     DVec3::new(across.x, y, across.z)
+}
+
+/// The body's height in double support (docs/math.md §11.5): with both feet at full weight,
+/// errors `errors` and the body across at `body`, the move in y between the lower and the
+/// higher need (the feet's `e.y`) that turns the more-turned of the two legs' thighs and shins
+/// least. At the lower need the leg with the higher one bends by the whole difference; rising,
+/// that leg bends less and the other stretches, as far as it reaches (its goal within its two
+/// bones' length, so the foot still lands).
+fn level(
+    bones: &Bones,
+    legs: &[Leg; 2],
+    (rotations, ends): (&[DQuat], &[DVec3]),
+    errors: [DVec3; 2],
+    body: DVec3,
+) -> f64 {
+    let (low, high) = if errors[0].y <= errors[1].y {
+        (0, 1)
+    } else {
+        (1, 0)
+    };
+    let turn = |f: usize, y: f64| {
+        let leg = &legs[f];
+        let goal = ends[leg.ankle] + errors[f] - DVec3::new(body.x, y, body.z);
+        if (goal - ends[leg.hip]).length()
+            > (ends[leg.knee] - ends[leg.hip]).length()
+                + (ends[leg.ankle] - ends[leg.knee]).length()
+        {
+            return f64::INFINITY;
+        }
+        let solved = solve(bones, leg, rotations, ends, goal, 1.0);
+        let shin = solved.shin.angle_between(DQuat::IDENTITY);
+        solved.thigh.angle_between(DQuat::IDENTITY).max(shin)
+    };
+    let (mut lo, mut hi) = (errors[low].y, errors[high].y);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if turn(low, mid) < turn(high, mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
 }
 
 /// The IK of one leg: the thigh's and shin's turns and where the knee and the ankle go.
@@ -408,7 +480,7 @@ mod tests {
                 runs: [vec![10..=20], Vec::new()],
                 active: true,
                 clearance: [0.1, 0.1],
-                drops: Vec::new(),
+                shifts: Vec::new(),
             },
             root: RootPlacement {
                 origin: DVec3::ZERO,
@@ -504,6 +576,65 @@ mod tests {
             let alone = body_offset([(0.0, LEFT), (w, RIGHT)]);
             assert!((alone - w * RIGHT).length() < 1e-15, "{w}: {alone}");
         }
+    }
+
+    #[test]
+    fn equal_errors_move_the_body_by_them_and_leave_the_ik_nothing() {
+        // Two chained feet (docs/math.md §11.5) in a blend: with one at full weight the body
+        // moves by the whole error, so neither leg bends; with neither, by the share
+        // w0 + w1 - w0 w1 (the larger weight and more), never jumping.
+        for w in [0.0, 0.1, 0.41, 0.9, 1.0] {
+            let full = body_offset([(1.0, LEFT), (w, LEFT)]);
+            assert!((full - LEFT).length() < 1e-15, "{w}: {full}");
+            let part = body_offset([(w, RIGHT), (0.5, RIGHT)]);
+            let share = w + 0.5 - 0.5 * w;
+            assert!((part - share * RIGHT).length() < 1e-15, "{w}: {part}");
+        }
+    }
+
+    /// The made-up legs at rest, both feet planted with errors `e` (left, right): the body's
+    /// height by `level` and the two legs' turns there (the larger of thigh's and shin's).
+    fn levelled(e: [DVec3; 2]) -> (f64, [f64; 2]) {
+        let w = walk();
+        let bones = Bones {
+            parents: &w.parents,
+            offsets: &w.offsets,
+            bind_rotations: &w.binds,
+        };
+        let rotations = vec![DQuat::IDENTITY; 7];
+        let y = level(&bones, &w.legs, (&rotations, &POINTS), e, DVec3::ZERO);
+        let turns = [0, 1].map(|f| {
+            let goal = POINTS[w.legs[f].ankle] + e[f] - DVec3::new(0.0, y, 0.0);
+            let solved = bend(&w.legs[f], &POINTS, goal);
+            let angle = |q: DQuat| q.angle_between(DQuat::IDENTITY);
+            angle(solved.thigh).max(angle(solved.shin))
+        });
+        (y, turns)
+    }
+
+    #[test]
+    fn in_double_support_the_body_rises_until_both_legs_bend_alike() {
+        // The right foot has 0.004 further to rise than the left; each leg's knee is bent
+        // (0.88 from hip to ankle of 0.894 of bones), so the left can stretch that far.
+        let (y, [left, right]) = levelled([DVec3::ZERO, DVec3::new(0.0, 0.004, 0.0)]);
+        assert!(y > 0.0 && y < 0.004, "{y}");
+        assert!((left - right).abs() < 1e-9, "{left} against {right}");
+        // Less than the right leg's whole bend at the lower need.
+        let w = walk();
+        let solved = bend(&w.legs[1], &POINTS, POINTS[6] + DVec3::new(0.0, 0.004, 0.0));
+        let whole = solved.thigh.angle_between(DQuat::IDENTITY);
+        assert!(right < 0.75 * whole, "{right} against {whole}");
+    }
+
+    #[test]
+    fn the_stretching_leg_stops_at_its_reach() {
+        // 0.2 is far more than the left leg's slack (0.894 - 0.88): the body rises until that
+        // leg is straight, with its foot still on its place.
+        let (y, _) = levelled([DVec3::ZERO, DVec3::new(0.0, 0.2, 0.0)]);
+        let reach = (POINTS[2] - POINTS[1]).length() + (POINTS[3] - POINTS[2]).length();
+        let hip_to_goal = (POINTS[3] - DVec3::new(0.0, y, 0.0) - POINTS[1]).length();
+        assert!(hip_to_goal <= reach, "{hip_to_goal} against {reach}");
+        assert!(reach - hip_to_goal < 1e-9, "{hip_to_goal} against {reach}");
     }
 
     #[test]
