@@ -421,7 +421,13 @@ mod tests {
                 })
                 .collect(),
         };
-        let rig = adapt_dropping(&source, &dropped, &kept).unwrap();
+        let rig = Rig::adapt(
+            &source,
+            &dropped,
+            &mapping_of(&kept, source.len()),
+            Retarget::Seed,
+        )
+        .unwrap();
         assert!((rig.scale() - 2.0).abs() < 1e-12, "{}", rig.scale());
         let length = rig.skeleton().bones[hand].length;
         assert!((length - 37.5 / 27.0).abs() < 1e-12, "{length}");
