@@ -517,56 +517,6 @@ fn the_same_take_onto_its_community_bvh_lands_on_its_frames() {
     assert!(worst_position < 1e-5, "{worst_position}");
 }
 
-/// The `scale s = ...` line of `marionette skin -v` for sveta on Pinocchio's rig of 02 at the
-/// capture's frame `frame`, driven by `capture` (`--asf/--amc` or `--bvh`).
-fn skin_scale(dir: &Path, capture: &[&str], frame: &str, out: &Path) -> f64 {
-    let rig = dir.join("pinocchio/cmu02_nothumbs");
-    let output = Command::new(env!("CARGO_BIN_EXE_marionette"))
-        .args(["skin", "-v", "--mesh", s(&dir.join("mesh/sveta.obj"))])
-        .args(["--rig", s(&rig.join("skeleton.out"))])
-        .args(["--weights", s(&rig.join("attachment.out"))])
-        .args(capture)
-        .args(["--frame", frame, "--out", s(out)])
-        .output()
-        .unwrap();
-    let err = stderr(&output);
-    assert!(output.status.success(), "{err}");
-    err.lines()
-        .find_map(|l| l.strip_prefix("scale s = "))
-        .and_then(|v| v.trim().parse().ok())
-        .unwrap_or_else(|| panic!("no `scale s = ` line in:\n{err}"))
-}
-
-/// The same take as ASF/AMC and as the community BVH, on one rig: the BVH's skeleton lacks
-/// the thorax's and the wrists' lengths but has the ASF's legs, so the root travels alike
-/// (docs/math.md eq. (10a)); over every bone (eq. (10)) the two differed by 1.1 %.
-#[test]
-fn the_same_take_as_asf_and_as_bvh_travels_alike_on_one_rig() {
-    let dir = require_shared_data!();
-    let out = common::batch::scratch("retarget-bvh-travel");
-    let mocap = dir.join("mocap");
-    let amc = skin_scale(
-        &dir,
-        &[
-            "--asf",
-            s(&mocap.join("02.asf")),
-            "--amc",
-            s(&mocap.join("02_03.amc")),
-        ],
-        "1",
-        &out.join("amc.obj"),
-    );
-    let bvh = skin_scale(
-        &dir,
-        &["--bvh", s(&mocap.join("02_03.bvh"))],
-        "2",
-        &out.join("bvh.obj"),
-    );
-    common::note(&format!("s: {amc} from the ASF, {bvh} from the BVH"));
-    // `-v` prints six decimals; the BVH's offsets are the ASF's lengths rounded to five.
-    assert!((amc - bvh).abs() <= 2e-6, "{amc} against {bvh}");
-}
-
 /// `marionette convert` with `--onto`: the same file as the library writes, the table with -v
 /// and in `--print-joint-map`.
 #[test]

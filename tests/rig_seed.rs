@@ -129,21 +129,7 @@ fn dropped_thumbs_keep_direction_and_follow_their_wrists_scaled_by_s() {
         fit += (joint.position - parent).length();
         asf += skeleton.bones[mapping.bone_of_joint[j]].length;
     }
-    // The root travels by the legs alone (eq. (10a)): the same sum over the bones of the two
-    // leg chains, named here (CMU 02's hip joints to toes).
-    let (mut leg_fit, mut leg_asf) = (0.0, 0.0);
-    for (j, joint) in fitted.joints.iter().enumerate().skip(1) {
-        let bone = &skeleton.bones[mapping.bone_of_joint[j]];
-        let leg = ["hipjoint", "femur", "tibia", "foot", "toes"]
-            .iter()
-            .any(|part| bone.name == format!("l{part}") || bone.name == format!("r{part}"));
-        if leg {
-            let parent = fitted.joints[joint.parent.unwrap()].position;
-            leg_fit += (joint.position - parent).length();
-            leg_asf += bone.length;
-        }
-    }
-    assert!((rig.scale() - leg_fit / leg_asf).abs() < 1e-12);
+    assert!((rig.scale() - fit / asf).abs() < 1e-12);
     for (thumb, wrist) in [("lthumb", "lwrist"), ("rthumb", "rwrist")] {
         let k = skeleton.bone_index(thumb).unwrap();
         let bone = &rig.skeleton().bones[k];

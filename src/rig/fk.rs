@@ -94,7 +94,7 @@ pub struct Rig {
     /// Whether `Retarget::Auto` chose `retarget`.
     pub(crate) chosen_by_auto: bool,
     pub(crate) mapping: Option<JointMapping>,
-    /// `s`: the root's travel scale, see [`Rig::scale`] (1 when unadapted).
+    /// `s`: fitted length over ASF length (1 when unadapted).
     pub(crate) scale: f64,
     /// `h`: the root's height above the lowest joint of the original ASF rest pose.
     pub(crate) root_height: f64,
@@ -201,9 +201,7 @@ impl Rig {
         self.mapping.as_ref()
     }
 
-    /// The root's travel scale `s`: the legs' fitted over source lengths for an adapted rig
-    /// (docs/math.md eq. (10a)), the legs' ratio across skeletons (§11.4); 1 for an
-    /// unadapted rig.
+    /// The scale factor `s` (docs/math.md eq. (10)); 1 for an unadapted rig.
     pub fn scale(&self) -> f64 {
         self.scale
     }
