@@ -125,8 +125,7 @@ fn the_demo_character_fits_its_true_rest_skeleton() {
 
 /// The variants whose fit is within the bounds (mean 1.5 %, max 3 %) today, and those within
 /// issue 22's (mean 1.5 %, max 4 %). The others are fitted and their figures printed, but they
-/// miss: short-wide (docs/rigging.md, "Figures": its head chain bends into the face), and the
-/// issue-22 variants docs/demo.md ("Variants") lists as misses.
+/// miss: short-wide (docs/rigging.md, "Figures": its head chain bends into the face).
 const WITHIN_BOUNDS: [&str; 8] = [
     "t-pose",
     "a-pose",
@@ -137,7 +136,7 @@ const WITHIN_BOUNDS: [&str; 8] = [
     "eyes-teeth",
     "open-neck",
 ];
-const WITHIN_ISSUE_BOUNDS: [&str; 2] = ["gorilla", "big-belly"];
+const WITHIN_ISSUE_BOUNDS: [&str; 3] = ["gorilla", "big-belly", "arms-down"];
 
 #[test]
 fn the_demo_variants_fit_their_true_rest_skeletons() {

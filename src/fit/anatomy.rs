@@ -555,8 +555,9 @@ pub fn stretch(unit: &mut [DVec3], stretches: &[ArmStretch]) {
 pub struct SpineLift {
     /// The lift, unit frame.
     pub lift: f64,
-    /// The joints that move.
-    pub joints: Vec<usize>,
+    /// The joints that move, each by its share of the lift: the trunk's by all of it, a leg's
+    /// by its height between the leg's lowest joint and the root.
+    pub joints: Vec<(usize, f64)>,
 }
 
 /// The head's leaf stopping short of the top of the head by more than this fraction of the
@@ -595,15 +596,18 @@ pub fn spine_lift(
     if !(short > SPINE_SHORTFALL * height) {
         return None;
     }
-    let mut moves = vec![true; n];
+    let mut share = vec![Some(1.0); n];
     let mut lowest = (f64::INFINITY, f64::INFINITY);
     for first in skeleton.searched_children(0) {
         let leg = subtree(skeleton, first);
         if !leg.iter().any(|&j| skeleton.foot[j]) {
             continue;
         }
+        let floor = leg.iter().map(|&j| unit[j].y).fold(f64::INFINITY, f64::min);
+        let span = unit[0].y - floor;
         for j in leg {
-            moves[j] = false;
+            // The leg stretches between its lowest joint, which stays, and the root.
+            share[j] = (span > 0.0).then(|| ((unit[j].y - floor) / span).clamp(0.0, 1.0));
             lowest = (lowest.0.min(unit[j].y), lowest.1.min(skeleton.rest[j].y));
         }
     }
@@ -612,7 +616,7 @@ pub fn spine_lift(
     }
     for arm in arms(skeleton) {
         for j in subtree(skeleton, arm.start) {
-            moves[j] = false;
+            share[j] = None;
         }
     }
     let fitted = unit[0].y - lowest.0;
@@ -621,14 +625,16 @@ pub fn spine_lift(
     if !(lift > 0.0) {
         return None;
     }
-    let joints = (0..n).filter(|&j| moves[j]).collect();
+    let joints = (0..n)
+        .filter_map(|j| share[j].filter(|&w| w > 0.0).map(|w| (j, w)))
+        .collect();
     Some(SpineLift { lift, joints })
 }
 
 /// The embedding `unit` with the trunk lifted by `lift`.
 pub fn lift_spine(unit: &mut [DVec3], lift: &SpineLift) {
-    for &j in &lift.joints {
-        unit[j].y += lift.lift;
+    for &(j, share) in &lift.joints {
+        unit[j].y += share * lift.lift;
     }
 }
 
@@ -1098,7 +1104,7 @@ mod tests {
     }
 
     #[test]
-    fn a_trunk_sunk_below_the_heads_top_lifts_to_it_and_the_limbs_stay() {
+    fn a_trunk_sunk_below_the_heads_top_lifts_to_it_and_the_legs_stretch_after_it() {
         let height = 0.9;
         let skeleton = FitSkeleton::from_input(&stick_figure(), None, height).unwrap();
         let index = |n: &str| skeleton.names.iter().position(|m| m == n).unwrap();
@@ -1118,18 +1124,38 @@ mod tests {
             vec![sunk]
         })
         .unwrap();
-        let mut moved = lift.joints.clone();
-        moved.sort_unstable();
-        let mut want = trunk.to_vec();
-        want.sort_unstable();
-        assert_eq!(moved, want, "{lift:?}");
         assert!((lift.lift - sunk).abs() < 1e-15, "{lift:?}");
+        // By hand, the stick figure's legs stand 5 units from the toes to the root (hip 4.5,
+        // knee 2.5, ankle 0.3, toe 0), scaled by `unit` = the rest's toe-to-root span over 5;
+        // the sunk root is `sunk` lower, so a leg joint k units above the toes rises by
+        // sunk * k * unit / (5 * unit - sunk), the toes not at all. The trunk rises by all of
+        // it, the arms not at all.
+        let rest = skeleton.rest.clone();
+        let toe = rest[index("ltoe")].y;
+        let scale = (rest[0].y - toe) / 5.0;
+        let leg_rise = |k: f64| sunk * k * scale / (5.0 * scale - sunk);
+        let rise = |name: &str| match name {
+            "lhip" | "rhip" => leg_rise(4.5),
+            "lknee" | "rknee" => leg_rise(2.5),
+            "lankle" | "rankle" => leg_rise(0.3),
+            // The trunk back at rest; the toes and the arms where they were.
+            _ => 0.0,
+        };
         lift_spine(&mut unit, &lift);
-        assert_at_rest(&unit, &skeleton);
-        // A shortfall far beyond what the legs allow lifts the root only as high above the
-        // toes as the rest skeleton at the full height holds it: by hand, the rest root stands
+        for (j, name) in skeleton.names.iter().enumerate() {
+            let want = rest[j] + DVec3::new(0.0, rise(name), 0.0);
+            assert!(
+                unit[j].distance(want) < 1e-12,
+                "{name}: {} against {want}",
+                unit[j]
+            );
+        }
+        // From the rest pose: a shortfall far beyond what the legs allow lifts the root only as
+        // high above the toes as the rest skeleton at the full height holds it: by hand, the
+        // rest root stands
         // 5 units of the stick figure's 10 above its toes, and 10 units span HEIGHT_RATIO of
         // the height, so the full-height root stands 0.5 * height above them.
+        let unit = rest;
         let lift = spine_lift(&skeleton, &unit, height, sank, |_| vec![height]).unwrap();
         let toes = skeleton.rest[index("ltoe")].y;
         assert!(

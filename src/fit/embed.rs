@@ -451,7 +451,7 @@ fn lift_trunk(
     let lift = anatomy::spine_lift(skeleton, &pass.unit, context.height, hip_target, |leaves| {
         context.shortfalls(skeleton, pass, leaves)
     })?;
-    if lift.joints.iter().any(|&j| context.pins[j].is_some()) {
+    if lift.joints.iter().any(|&(j, _)| context.pins[j].is_some()) {
         return None;
     }
     keep_if_no_worse(skeleton, pass, report, judge, |unit| {
