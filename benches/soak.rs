@@ -46,7 +46,7 @@ struct RssSampler {
 impl FrameSink for RssSampler {
     fn take(&mut self, index: usize, image: image::RgbaImage) -> RenderResult<()> {
         std::hint::black_box(image.as_raw().first());
-        if index % SAMPLE_EVERY == 0 {
+        if index.is_multiple_of(SAMPLE_EVERY) {
             self.samples.push((index, rss_bytes()));
         }
         Ok(())

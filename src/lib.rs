@@ -19,6 +19,10 @@
 //!
 //! `docs/architecture.md` walks through the layers.
 
+// `!(value <= limit)` is how the checks here say "fails unless a number within the limit": a
+// NaN fails it, where `value > limit` would let it through.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod batch;
 pub mod character;
 pub mod demo;

@@ -44,7 +44,7 @@ fn gpu_positions_match_the_cpu_reference_in_both_retarget_modes() {
             let character = Character::load(&spec(&data, retarget)).expect("load sveta");
             let diagonal = bounding_diagonal(&character);
             let mut renderer = SkinnedRenderer::new(
-                &ctx,
+                ctx,
                 &SkinnedMesh::of(&character),
                 RendererOptions {
                     width: 256,

@@ -23,7 +23,7 @@ fn gpu_dqs_matches_the_cpu_reference_at_three_frames() {
     let diagonal = (hi - lo).length();
     with_validated_context(Validation::On, "GPU DQS capture", |ctx| {
         let mut renderer = SkinnedRenderer::with_upload(
-            &ctx,
+            ctx,
             &SkinnedMesh::of(&character),
             RendererOptions {
                 width: 256,

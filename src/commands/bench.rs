@@ -219,20 +219,20 @@ pub fn run(args: Args, _globals: &Globals) -> anyhow::Result<()> {
     } else {
         Err("the sveta mesh is not in this plan".into())
     };
-    if let Err(reason) = &character {
-        if plan.meshes.contains(&MeshKind::Character) {
-            eprintln!("note: {reason}");
-        }
+    if let Err(reason) = &character
+        && plan.meshes.contains(&MeshKind::Character)
+    {
+        eprintln!("note: {reason}");
     }
     let gltf = if plan.meshes.contains(&MeshKind::Gltf) {
         load_gltf_mesh(&args)?
     } else {
         Err("the gltf mesh is not in this plan".into())
     };
-    if let Err(reason) = &gltf {
-        if plan.meshes.contains(&MeshKind::Gltf) {
-            eprintln!("note: {reason}");
-        }
+    if let Err(reason) = &gltf
+        && plan.meshes.contains(&MeshKind::Gltf)
+    {
+        eprintln!("note: {reason}");
     }
     let characters = Characters {
         sveta: character.as_ref().map_err(|e| e.clone()),

@@ -31,15 +31,15 @@ impl PartialName {
         if inner.is_empty() {
             return None;
         }
-        if let Some((name, pid)) = inner.rsplit_once('.') {
-            if !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()) {
-                if let Ok(pid) = pid.parse() {
-                    return Some(PartialName {
-                        final_name: name.to_string(),
-                        pid: Some(pid),
-                    });
-                }
-            }
+        if let Some((name, pid)) = inner.rsplit_once('.')
+            && !pid.is_empty()
+            && pid.bytes().all(|b| b.is_ascii_digit())
+            && let Ok(pid) = pid.parse()
+        {
+            return Some(PartialName {
+                final_name: name.to_string(),
+                pid: Some(pid),
+            });
         }
         Some(PartialName {
             final_name: inner.to_string(),

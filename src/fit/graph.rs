@@ -67,7 +67,7 @@ impl SphereGraph {
             adjacency[b].push((a, length));
         }
         for list in &mut adjacency {
-            list.sort_by(|x, y| x.0.cmp(&y.0));
+            list.sort_by_key(|x| x.0);
             list.dedup_by(|x, y| x.0 == y.0);
             edge_count += list.len();
         }

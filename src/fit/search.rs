@@ -525,17 +525,17 @@ impl<'a> Search<'a> {
         let mut deepest = 0usize;
         for &v in self.candidates(0) {
             let vertices = [v];
-            if let Some(bound) = self.bound(&vertices) {
-                if bound <= 1.0 {
-                    queue.push(Partial {
-                        bound,
-                        cost: 0.0,
-                        order,
-                        vertices: vec![v as u32],
-                    });
-                    order += 1;
-                    deepest = deepest.max(1);
-                }
+            if let Some(bound) = self.bound(&vertices)
+                && bound <= 1.0
+            {
+                queue.push(Partial {
+                    bound,
+                    cost: 0.0,
+                    order,
+                    vertices: vec![v as u32],
+                });
+                order += 1;
+                deepest = deepest.max(1);
             }
         }
         let mut nodes = 0;

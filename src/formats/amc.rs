@@ -262,10 +262,11 @@ impl<'a> Parser<'a> {
         };
         for (i, seen) in self.seen_bone.iter_mut().enumerate() {
             let has_dofs = self.asf.bones.get(i).is_some_and(|b| !b.dofs.is_empty());
-            if *seen == 0 && has_dofs {
-                if let Some(slot) = self.missing.get_mut(i) {
-                    note(slot);
-                }
+            if *seen == 0
+                && has_dofs
+                && let Some(slot) = self.missing.get_mut(i)
+            {
+                note(slot);
             }
             *seen = 0;
         }

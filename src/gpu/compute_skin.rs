@@ -354,7 +354,10 @@ fn check(ctx: &Context, inputs: &SkinInputs<'_>, spec: &PaletteSpec) -> GpuResul
             inputs.vertex_count
         ))
     } else if inputs.companion.is_empty()
-        || inputs.companion.len() % inputs.vertex_count as usize != 0
+        || !inputs
+            .companion
+            .len()
+            .is_multiple_of(inputs.vertex_count as usize)
     {
         Some(format!(
             "a companion stream of {} bytes is not one record per vertex of {}",

@@ -302,8 +302,8 @@ impl<'a> Recorder<'a> {
         let len = bytes.len() as u64;
         if bytes.is_empty()
             || bytes.len() > UPDATE_BUFFER_MAX_BYTES
-            || len % 4 != 0
-            || offset % 4 != 0
+            || !len.is_multiple_of(4)
+            || !offset.is_multiple_of(4)
             || offset + len > dst.size()
         {
             return Err(GpuError::Unsupported(format!(

@@ -63,10 +63,10 @@ impl ValidationCounter {
         } else {
             self.warnings.fetch_add(1, Ordering::SeqCst);
         }
-        if let Ok(mut kept) = self.first_messages.lock() {
-            if kept.len() < KEPT_MESSAGES {
-                kept.push(text);
-            }
+        if let Ok(mut kept) = self.first_messages.lock()
+            && kept.len() < KEPT_MESSAGES
+        {
+            kept.push(text);
         }
     }
 }

@@ -210,14 +210,15 @@ impl TriangleBvh {
                 continue;
             }
             for &t in &self.order[node.start as usize..(node.start + node.count) as usize] {
-                if let Some((s, crossing)) = intersect(&self.corners[t as usize], origin, dir) {
-                    if s > 0.0 && s <= t_max {
-                        out.push(Hit {
-                            t: s,
-                            triangle: t,
-                            crossing,
-                        });
-                    }
+                if let Some((s, crossing)) = intersect(&self.corners[t as usize], origin, dir)
+                    && s > 0.0
+                    && s <= t_max
+                {
+                    out.push(Hit {
+                        t: s,
+                        triangle: t,
+                        crossing,
+                    });
                 }
             }
         }

@@ -76,13 +76,13 @@ pub fn check(t: &Topology, allow_open: bool) -> Result<(), MeshError> {
             edge,
         });
     }
-    if let Some(&edge) = t.boundary_edges.first() {
-        if !allow_open {
-            return Err(MeshError::OpenMesh {
-                count: t.boundary_edges.len(),
-                edge,
-            });
-        }
+    if let Some(&edge) = t.boundary_edges.first()
+        && !allow_open
+    {
+        return Err(MeshError::OpenMesh {
+            count: t.boundary_edges.len(),
+            edge,
+        });
     }
     if let Some(&edge) = t.misoriented_edges.first() {
         return Err(MeshError::InconsistentOrientation {

@@ -55,7 +55,7 @@ impl ThreadChoice {
             [Some(one), Some(all)] if all < one => Split::AllThreads,
             _ => Split::OneThread,
         };
-        if self.fills % EXPLORE_EVERY == 0 {
+        if self.fills.is_multiple_of(EXPLORE_EVERY) {
             best.other()
         } else {
             best

@@ -10,10 +10,10 @@ use super::influences::Influences;
 pub fn blend(influences: &Influences, palette: &[DMat4]) -> DMat4 {
     let mut m = DMat4::ZERO;
     for (&bone, &w) in influences.bones.iter().zip(&influences.weights) {
-        if w != 0.0 {
-            if let Some(s) = palette.get(bone as usize) {
-                m += *s * w;
-            }
+        if w != 0.0
+            && let Some(s) = palette.get(bone as usize)
+        {
+            m += *s * w;
         }
     }
     m

@@ -314,10 +314,10 @@ fn create_swapchain(
         height: size.height.max(1),
     };
     let (swapchain, fallback) = Swapchain::new(ctx, wanted, present, old)?;
-    if let Some(message) = fallback {
-        if run.swapchains_created == 0 {
-            eprintln!("view: {message}");
-        }
+    if let Some(message) = fallback
+        && run.swapchains_created == 0
+    {
+        eprintln!("view: {message}");
     }
     run.swapchains_created += 1;
     Ok(swapchain)

@@ -29,7 +29,7 @@ impl Builder {
 
     /// A buffer view over `bytes`, appended to the one buffer (4-byte aligned).
     pub fn view(&mut self, bytes: &[u8]) -> json::Index<json::buffer::View> {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let offset = self.bin.len();
@@ -258,7 +258,7 @@ impl Builder {
             nodes: roots,
         }];
         self.root.scene = Some(json::Index::new(0));
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         self.root.buffers = vec![json::Buffer {

@@ -570,21 +570,21 @@ impl<'p> Parser<'p> {
             ));
         }
         let dof_count = bone.dofs.as_ref().map_or(0, |(d, _)| d.len());
-        if let Some((numbers, limits_line)) = &bone.limits {
-            if numbers.len() != 2 * dof_count {
-                let found = if numbers.len() % 2 == 0 {
-                    format!("{} limits", numbers.len() / 2)
-                } else {
-                    format!("{} numbers (not pairs)", numbers.len())
-                };
-                return Err(self.error(
-                    *limits_line,
-                    format!(
-                        "expected {dof_count} limits (one `(min max)` per dof of {}), found {found}",
-                        quote(name)
-                    ),
-                ));
-            }
+        if let Some((numbers, limits_line)) = &bone.limits
+            && numbers.len() != 2 * dof_count
+        {
+            let found = if numbers.len() % 2 == 0 {
+                format!("{} limits", numbers.len() / 2)
+            } else {
+                format!("{} numbers (not pairs)", numbers.len())
+            };
+            return Err(self.error(
+                *limits_line,
+                format!(
+                    "expected {dof_count} limits (one `(min max)` per dof of {}), found {found}",
+                    quote(name)
+                ),
+            ));
         }
         if let (Some((id, id_line)), Some(other)) = (
             bone.id,
@@ -762,13 +762,13 @@ impl<'p> Parser<'p> {
         bones: &mut [AsfBone],
         end: usize,
     ) -> Result<Vec<usize>, FormatError> {
-        if let Some(begun) = self.hierarchy_begun {
-            if !self.hierarchy_ended {
-                return Err(self.error(
-                    begun,
-                    "expected `end` for the :hierarchy that begins here, found the end of the file",
-                ));
-            }
+        if let Some(begun) = self.hierarchy_begun
+            && !self.hierarchy_ended
+        {
+            return Err(self.error(
+                begun,
+                "expected `end` for the :hierarchy that begins here, found the end of the file",
+            ));
         }
         if self.seen_hierarchy.is_none() && !bones.is_empty() {
             return Err(self.error(
@@ -872,11 +872,11 @@ impl<'p> Parser<'p> {
         let mut reached = vec![false; bones.len()];
         let mut stack = root_children.to_vec();
         while let Some(bone) = stack.pop() {
-            if let Some(seen) = reached.get_mut(bone) {
-                if !*seen {
-                    *seen = true;
-                    stack.extend(children[bone].iter().copied());
-                }
+            if let Some(seen) = reached.get_mut(bone)
+                && !*seen
+            {
+                *seen = true;
+                stack.extend(children[bone].iter().copied());
             }
         }
         match reached.iter().position(|r| !r) {

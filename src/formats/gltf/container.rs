@@ -81,7 +81,7 @@ pub fn split_glb<'a>(bytes: &'a [u8], path: &Path) -> Result<GlbChunks<'a>, Form
         };
         chunks.push((kind, &body[start..end]));
         // Chunks are padded to 4 bytes; a writer that did not pad still ends at `end`.
-        at = (end + 3) / 4 * 4;
+        at = end.div_ceil(4) * 4;
     }
     let Some(&(CHUNK_JSON, json)) = chunks.first() else {
         return Err(error(

@@ -12,7 +12,7 @@ use gpu_allocator::MemoryLocation;
 
 use super::encoding::Encoding;
 use super::layout::{PaletteLayout, offset_alignment};
-use super::{FrameBinding, Palette, PaletteSource, PaletteSpec, UploadStrategy};
+use super::{FrameBinding, Palette, PaletteSource, PaletteSpec, UploadStrategy, one_palette_set};
 use crate::gpu::buffer::Buffer;
 use crate::gpu::context::Context;
 use crate::gpu::descriptor::BufferSet;
@@ -58,15 +58,7 @@ impl DevicePalette {
             vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuOnly,
         )?;
-        let sets = BufferSet::new(
-            ctx,
-            &name,
-            spec.binding,
-            kind,
-            vk::ShaderStageFlags::VERTEX,
-            buffer.raw(),
-            layout.palette_bytes(),
-        )?;
+        let sets = one_palette_set(ctx, name, &spec, kind, buffer.raw(), &layout)?;
         Ok(DevicePalette {
             spec,
             layout,

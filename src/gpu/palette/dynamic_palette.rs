@@ -11,7 +11,7 @@ use ash::vk;
 use glam::Mat4;
 
 use super::layout::{PaletteLayout, offset_alignment};
-use super::{FrameBinding, Palette, PaletteSource, PaletteSpec};
+use super::{FrameBinding, Palette, PaletteSource, PaletteSpec, one_palette_set};
 use crate::gpu::context::Context;
 use crate::gpu::descriptor::BufferSet;
 use crate::gpu::error::{GpuError, GpuResult};
@@ -52,15 +52,7 @@ impl DynamicPalette {
         )?;
         debug_assert_eq!(ring.stride(), layout.stride());
         // The descriptor covers one palette; the dynamic offset chooses which.
-        let sets = BufferSet::new(
-            ctx,
-            name,
-            spec.binding,
-            kind,
-            vk::ShaderStageFlags::VERTEX,
-            ring.buffer().raw(),
-            layout.palette_bytes(),
-        )?;
+        let sets = one_palette_set(ctx, name, &spec, kind, ring.buffer().raw(), &layout)?;
         Ok(DynamicPalette {
             palette,
             spec,

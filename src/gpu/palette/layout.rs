@@ -166,7 +166,7 @@ impl PaletteLayout {
         let entries = self.entries as usize;
         let instances = palettes.len() / entries.max(1);
         if entries == 0
-            || palettes.len() % entries != 0
+            || !palettes.len().is_multiple_of(entries)
             || instances == 0
             || instances > self.instances as usize
         {

@@ -49,6 +49,7 @@ use ash::vk;
 use glam::Mat4;
 
 use super::context::Context;
+use super::descriptor::BufferSet;
 use super::error::{GpuError, GpuResult};
 use super::pipeline::PipelineLayout;
 use super::recorder::Recorder;
@@ -63,6 +64,28 @@ pub use layout::{PaletteLayout, offset_alignment};
 pub use packed::PackedPalettes;
 pub use properties::{Palette, PaletteProperties, Requirement, UploadStrategy};
 pub use vertex_stream::VertexStream;
+
+/// The descriptor set of a palette the vertex shader reads through `spec`'s binding, of
+/// `kind`, over one palette of `buffer` (`layout.palette_bytes()`; for a dynamic descriptor the
+/// dynamic offset picks which).
+fn one_palette_set(
+    ctx: &Arc<Context>,
+    name: &str,
+    spec: &PaletteSpec,
+    kind: vk::DescriptorType,
+    buffer: vk::Buffer,
+    layout: &PaletteLayout,
+) -> GpuResult<BufferSet> {
+    BufferSet::new(
+        ctx,
+        name,
+        spec.binding,
+        kind,
+        vk::ShaderStageFlags::VERTEX,
+        buffer,
+        layout.palette_bytes(),
+    )
+}
 
 /// What a palette source holds and where the shader expects it.
 #[derive(Clone, Copy, Debug)]

@@ -49,7 +49,7 @@ impl VertexStream {
     pub fn write(&mut self, frame: u32, bytes: &[u8]) -> GpuResult<()> {
         let per = self.layout.palette_bytes() as usize;
         let instances = bytes.len() / per.max(1);
-        if bytes.len() % per.max(1) != 0
+        if !bytes.len().is_multiple_of(per.max(1))
             || instances == 0
             || instances > self.layout.instances() as usize
         {

@@ -113,10 +113,10 @@ impl SkinnedRenderer {
                 .write(light_slot, bytemuck::bytes_of(&light_scene))?;
             shadow.write(ring_slot, &light)?;
         }
-        if let Some(overlay) = &mut self.overlay {
-            if purpose == FramePurpose::Picture {
-                overlay.write(slot, &self.overlay_geometry)?;
-            }
+        if let Some(overlay) = &mut self.overlay
+            && purpose == FramePurpose::Picture
+        {
+            overlay.write(slot, &self.overlay_geometry)?;
         }
         let draw = FrameDraw {
             slot,
@@ -277,11 +277,11 @@ impl SkinnedRenderer {
                 rec.end_label();
             }
         }
-        if let Some(hud) = &self.hud {
-            if !capture {
-                rec.set_viewport(self.full_rect());
-                hud.record(rec, draw.slot);
-            }
+        if let Some(hud) = &self.hud
+            && !capture
+        {
+            rec.set_viewport(self.full_rect());
+            hud.record(rec, draw.slot);
         }
         pass::end_pass(rec);
         // Written out of index order: the pass's end (3) comes before the frame's end (2), so

@@ -966,11 +966,11 @@ impl SkinnedRenderer {
     ) -> RenderResult<()> {
         let frame = &mut self.frames[slot];
         frame.fence.wait()?;
-        if let Some(index) = frame.pending.take() {
-            if self.readback {
-                let image = self.outputs[slot].readback.to_image()?;
-                deliver(index, image)?;
-            }
+        if let Some(index) = frame.pending.take()
+            && self.readback
+        {
+            let image = self.outputs[slot].readback.to_image()?;
+            deliver(index, image)?;
         }
         Ok(())
     }

@@ -87,10 +87,11 @@ fn merged(mut hits: Vec<Hit>, scale: f64) -> Vec<Hit> {
     hits.sort_by(|a, b| a.t.total_cmp(&b.t));
     let mut out: Vec<Hit> = Vec::with_capacity(hits.len());
     for h in hits {
-        if let Some(last) = out.last() {
-            if last.crossing == h.crossing && h.t - last.t <= 1e-10 * scale.max(h.t.abs()) {
-                continue;
-            }
+        if let Some(last) = out.last()
+            && last.crossing == h.crossing
+            && h.t - last.t <= 1e-10 * scale.max(h.t.abs())
+        {
+            continue;
         }
         out.push(h);
     }
@@ -134,12 +135,11 @@ pub fn segment_stays_inside(
         depth -= exit_sign(h, flip);
         if depth <= 0 && outside_since.is_none() {
             outside_since = Some(h.t);
-        } else if depth >= 1 {
-            if let Some(t0) = outside_since.take() {
-                if h.t - t0 > 2.0 * tolerance {
-                    return false;
-                }
-            }
+        } else if depth >= 1
+            && let Some(t0) = outside_since.take()
+            && h.t - t0 > 2.0 * tolerance
+        {
+            return false;
         }
     }
     match outside_since {
@@ -211,10 +211,10 @@ pub fn nearest_visible_bones(
                 if rule == VisibilityRule::NearestIfVisible && d > nearest * (1.0 + TIE_RELATIVE) {
                     break;
                 }
-                if let Some(s) = &seen {
-                    if d > s.distance * (1.0 + TIE_RELATIVE) {
-                        break;
-                    }
+                if let Some(s) = &seen
+                    && d > s.distance * (1.0 + TIE_RELATIVE)
+                {
+                    break;
                 }
                 let p = bones[b].closest_point(pos);
                 let out = pos - p;
