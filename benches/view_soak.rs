@@ -25,12 +25,17 @@ const WARM_UP_FRAMES: usize = 2_000;
 const ALLOWED_GROWTH_BYTES: u64 = 2 << 20;
 const SAMPLES: usize = 10;
 
-/// VmRSS of process `pid` in bytes, from /proc/PID/status.
-fn rss_bytes(pid: u32) -> Option<u64> {
+/// The `key` field of /proc/PID/status in bytes (VmRSS, RssAnon, RssFile: kB there).
+fn status_bytes(pid: u32, key: &str) -> Option<u64> {
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
+    let line = status.lines().find(|l| l.starts_with(key))?;
     let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kib * 1024)
+}
+
+/// VmRSS of process `pid` in bytes: what the soak bounds.
+fn rss_bytes(pid: u32) -> Option<u64> {
+    status_bytes(pid, "VmRSS:")
 }
 
 /// The process named `marionette` among the descendants of `root` (xvfb-run runs it).
@@ -118,7 +123,15 @@ fn main() {
             let k = sampled.get(rss.len()).copied().unwrap_or(0);
             if let Some(bytes) = pid.and_then(rss_bytes) {
                 rss.push((k, bytes));
-                println!("  frame {k:>6}: RSS {:8.2} MiB", bytes as f64 / 1048576.0);
+                // Of it, the heap and other anonymous memory (where a leak would show) and the
+                // mapped files (the binary's and the drivers' code, paged in as it first runs).
+                let part = |key| pid.and_then(|p| status_bytes(p, key)).unwrap_or(0) as f64;
+                println!(
+                    "  frame {k:>6}: RSS {:8.2} MiB (anonymous {:.2}, files {:.2})",
+                    bytes as f64 / 1048576.0,
+                    part("RssAnon:") / 1048576.0,
+                    part("RssFile:") / 1048576.0
+                );
             }
         } else if line.starts_with("view: ") {
             println!("{line}");
