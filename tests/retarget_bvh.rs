@@ -696,6 +696,15 @@ fn a_joint_without_rotation_channels_keeps_its_rest_turn_with_a_warning() {
     assert!(rest < REST_BOUND_DEGREES, "{rest}°");
 }
 
+/// `joints` with `child` listed right after joint `parent`, its first child: the joints after
+/// it move one place down, and so do the parents that name them.
+fn insert_first_child(joints: &mut Vec<Spec>, parent: usize, child: Spec) {
+    for j in joints.iter_mut() {
+        j.parent = j.parent.map(|p| if p > parent { p + 1 } else { p });
+    }
+    joints.insert(parent + 1, child);
+}
+
 /// A helper listed first under the upper back (a prop pointing forward, on no chain): the
 /// joint's rotation then follows its first matched connector, the one to the neck, and the
 /// helper turns with it.
@@ -705,9 +714,6 @@ fn a_joint_whose_first_child_is_a_helper_follows_a_connector() {
     let walk = clip(&dir, "02_01.amc");
     let mut joints = unnamed();
     let back = joints.iter().position(|j| j.name == "Bone_10").unwrap();
-    for j in &mut joints {
-        j.parent = j.parent.map(|p| if p > back { p + 1 } else { p });
-    }
     let mut helper = spec(
         "Helper",
         Some(back),
@@ -715,7 +721,7 @@ fn a_joint_whose_first_child_is_a_helper_follows_a_connector() {
         "Yrotation Xrotation Zrotation",
     );
     helper.end = Some([0.0, 0.0, 0.05]);
-    joints.insert(back + 1, helper);
+    insert_first_child(&mut joints, back, helper);
     let target = Bvh::parse(&bvh_text(&joints, 1), Path::new("helper.bvh")).unwrap();
     let made = drive(&walk, &target);
     let neck = target.joint_index("Bone_11").unwrap();
@@ -744,12 +750,9 @@ fn a_twist_helper_listed_first_leaves_the_forearm_to_its_hand() {
         .iter()
         .position(|j| j.name == "mixamorig:LeftForeArm")
         .unwrap();
-    for j in &mut joints {
-        j.parent = j.parent.map(|p| if p > fore { p + 1 } else { p });
-    }
     let mut twist = spec("mixamorig:LeftForeArmTwist", Some(fore), [0.0; 3], ZXY);
     twist.end = Some([5.0, -4.0, 0.0]);
-    joints.insert(fore + 1, twist);
+    insert_first_child(&mut joints, fore, twist);
     let target = Bvh::parse(&bvh_text(&joints, 1), Path::new("twist.bvh")).unwrap();
     let made = drive(&walk, &target);
     assert_follows(&made, &walk, "mixamorig:LeftForeArm", "lhumerus", "lradius");
