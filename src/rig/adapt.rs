@@ -51,6 +51,20 @@ fn fitted_scale(
     Ok(fitted_sum / asf_sum)
 }
 
+/// Bone `k`'s rest direction in the capture (docs/math.md §4.1): its own, or for a bone of
+/// zero length (a BVH's joint with no offset to its child: the community CMU conversion's
+/// thorax and wrists) the nearest ancestor's, as if its chain went on straight; `None` where no
+/// ancestor below the root has one.
+fn capture_direction(skeleton: &Skeleton, k: usize) -> Option<DVec3> {
+    let mut bone = skeleton.bones.get(k)?;
+    loop {
+        if let Some(d) = unit(bone.direction).filter(|_| bone.length > 0.0) {
+            return Some(d);
+        }
+        bone = skeleton.bones.get(bone.parent.filter(|&p| p > 0)?)?;
+    }
+}
+
 /// The skeleton adapted both ways, and each bone's turn `A_k`.
 struct Adapted {
     seed: Skeleton,
@@ -94,7 +108,7 @@ fn adapt_bones(
             continue;
         }
         let d_new = v / length;
-        match unit(bone.direction).filter(|_| bone.length > 0.0) {
+        match capture_direction(skeleton, k) {
             None => {
                 seed.bones[k].direction = d_new;
                 absolute.bones[k].direction = d_new;
@@ -105,6 +119,7 @@ fn adapt_bones(
                 adaptation[k] = a;
                 seed.bones[k].axis = (a * bone.axis).normalize();
                 seed.bones[k].direction = d_new;
+                absolute.bones[k].direction = d_old;
             }
         }
     }
@@ -137,7 +152,8 @@ impl Rig {
     /// Absolute: direction and axis stay the ASF's, `length_k := |v|`, and the skinning
     /// matrices apply `A_k^T` first.
     /// A zero-length fitted bone keeps direction and axis (`A = I`, length 0); an ASF bone of
-    /// zero length has no direction to keep, so it takes `d_new` with `A = I`. Dropped bones
+    /// zero length takes its nearest ancestor's rest direction as `d_old`
+    /// ([`capture_direction`]), and `d_new` with `A = I` where there is none. Dropped bones
     /// keep direction and axis and scale their length by `s`. The root rests at `P[0]`.
     pub fn adapt(
         skeleton: &Skeleton,
@@ -295,14 +311,33 @@ mod tests {
     }
 
     #[test]
-    fn a_zero_length_asf_bone_takes_the_fitted_direction_without_turning_its_frame() {
+    fn a_zero_length_asf_bone_continues_its_parents_direction() {
+        // b has no length in the capture (a BVH joint with no offset to its child): its rest
+        // direction is taken to be a's, +x. Fitted along +z, it turns a quarter about -y.
         let mut skeleton = chain();
         skeleton.bones[2].length = 0.0;
+        skeleton.bones[2].direction = DVec3::ZERO;
         let fitted = chain_fit(&[[2.0, 0.0, 0.0], [2.0, 0.0, 1.0], [2.0, 1.0, 1.0]]);
-        let rig = adapted(&skeleton, &fitted, Retarget::Seed);
-        assert_eq!(rig.adaptation_rotation(2), DQuat::IDENTITY);
-        assert_eq!(rig.skeleton().bones[2].axis, skeleton.bones[2].axis);
-        assert!((rig.rest_pose().ends[2] - DVec3::new(2.0, 0.0, 1.0)).length() < 1e-12);
+        let quarter = DQuat::from_rotation_y(-PI / 2.0);
+        let seed = adapted(&skeleton, &fitted, Retarget::Seed);
+        assert!((seed.adaptation_rotation(2).dot(quarter).abs() - 1.0).abs() < 1e-12);
+        let axis = quarter * skeleton.bones[2].axis;
+        assert!(seed.skeleton().bones[2].axis.dot(axis).abs() > 1.0 - 1e-12);
+        assert!((seed.rest_pose().ends[2] - DVec3::new(2.0, 0.0, 1.0)).length() < 1e-12);
+        // Absolute: b points where the capture's chain would, along +x, at its fitted length.
+        let absolute = adapted(&skeleton, &fitted, Retarget::Absolute);
+        assert_eq!(absolute.skeleton().bones[2].direction, DVec3::X);
+        assert!((absolute.rest_pose().ends[2] - DVec3::new(3.0, 0.0, 0.0)).length() < 1e-12);
+        // A zero-length bone with no ancestor below the root to continue takes the fitted
+        // direction without turning its frame.
+        let mut skeleton = chain();
+        skeleton.bones[1].length = 0.0;
+        skeleton.bones[1].direction = DVec3::ZERO;
+        let fitted = chain_fit(&[[0.0, 0.0, 2.0], [1.0, 0.0, 2.0], [1.0, 1.0, 2.0]]);
+        let rig = adapted(&skeleton, &fitted, Retarget::Absolute);
+        assert_eq!(rig.adaptation_rotation(1), DQuat::IDENTITY);
+        assert_eq!(rig.skeleton().bones[1].direction, DVec3::Z);
+        assert!((rig.rest_pose().ends[1] - DVec3::new(0.0, 0.0, 2.0)).length() < 1e-12);
     }
 
     #[test]
