@@ -51,20 +51,6 @@ fn fitted_scale(
     Ok(fitted_sum / asf_sum)
 }
 
-/// Bone `k`'s rest direction in the capture (docs/math.md §4.1): its own, or for a bone of
-/// zero length (a BVH's joint with no offset to its child: the community CMU conversion's
-/// thorax and wrists) the nearest ancestor's, as if its chain went on straight; `None` where no
-/// ancestor below the root has one.
-fn capture_direction(skeleton: &Skeleton, k: usize) -> Option<DVec3> {
-    let mut bone = skeleton.bones.get(k)?;
-    loop {
-        if let Some(d) = unit(bone.direction).filter(|_| bone.length > 0.0) {
-            return Some(d);
-        }
-        bone = skeleton.bones.get(bone.parent.filter(|&p| p > 0)?)?;
-    }
-}
-
 /// The skeleton adapted both ways, and each bone's turn `A_k`.
 struct Adapted {
     seed: Skeleton,
@@ -108,7 +94,7 @@ fn adapt_bones(
             continue;
         }
         let d_new = v / length;
-        match capture_direction(skeleton, k) {
+        match skeleton.chain_direction(k) {
             None => {
                 seed.bones[k].direction = d_new;
                 absolute.bones[k].direction = d_new;
@@ -153,7 +139,7 @@ impl Rig {
     /// matrices apply `A_k^T` first.
     /// A zero-length fitted bone keeps direction and axis (`A = I`, length 0); an ASF bone of
     /// zero length takes its nearest ancestor's rest direction as `d_old`
-    /// ([`capture_direction`]), and `d_new` with `A = I` where there is none. Dropped bones
+    /// ([`Skeleton::chain_direction`]), and `d_new` with `A = I` where there is none. Dropped bones
     /// keep direction and axis and scale their length by `s`. The root rests at `P[0]`.
     pub fn adapt(
         skeleton: &Skeleton,

@@ -62,8 +62,8 @@ impl Rig {
 
 /// The chord target bone `j` follows: its end corresponds, and so does its start or, where the
 /// start corresponds to nothing (a joint the source has no point for, Mixamo's `Spine2`), the
-/// nearest ancestor that does; that source joint is a proper ancestor of the end's, and both
-/// the chord and the bone have a length.
+/// nearest ancestor that does; that source joint is a proper ancestor of the end's, and the
+/// bone has a length. A chord of zero length takes the direction of the source's chain.
 fn chord(
     j: usize,
     target: &JointTree,
@@ -85,7 +85,12 @@ fn chord(
     if from == to || !source.is_in_subtree(to, from) {
         return None;
     }
-    let rest = (source_tree.positions[to] - source_tree.positions[from]).try_normalize()?;
+    // A chord of zero length (the community CMU BVH's thorax, `Spine1`, with no offset to the
+    // neck) points where its chain would have gone on: it turns with the source bone ending
+    // at `to`, as the absolute adaptation's zero-length bones do (docs/math.md §4.1).
+    let rest = (source_tree.positions[to] - source_tree.positions[from])
+        .try_normalize()
+        .or_else(|| source.chain_direction(to))?;
     let bone = (target.positions[j] - target.positions[p]).try_normalize()?;
     Some(Chord {
         from,
@@ -117,6 +122,7 @@ mod tests {
     use crate::rig::motion::LocalPose;
     use crate::rig::retarget::{RootMotion, RootPlacement};
     use crate::rig::testing::{fitted, small_humanoid};
+    use glam::DVec3;
 
     /// The small humanoid's joints with one more in the middle of its spine, which corresponds
     /// to nothing: the bone after it measures from the root, the nearest joint that does.
@@ -168,5 +174,62 @@ mod tests {
         let chord = source_pose.ends[spine] - source_pose.ends[0];
         let angle = bone.cross(chord).length().atan2(bone.dot(chord));
         assert!(angle < 1e-12, "{angle}");
+    }
+
+    /// The small humanoid posed through a target fitted at its rest joints, with the left
+    /// hand's end moved to `hand` (the target has a hand where the source may have none).
+    fn posed_hand(source: &Skeleton, hand: DVec3, local: &LocalPose) -> DVec3 {
+        let lhand = source.bone_index("lhand").unwrap();
+        let mut joints: Vec<([f64; 3], Option<usize>)> = source
+            .rest_joints()
+            .iter()
+            .zip(&source.bones)
+            .map(|(p, b)| (p.to_array(), b.parent))
+            .collect();
+        joints[lhand].0 = hand.to_array();
+        let fitted = fitted(&joints);
+        let target = JointTree::from_fitted(&fitted, None, Naming::JointStart);
+        let n = joints.len();
+        let correspondence = Correspondence {
+            source_of_target: (0..n).map(Some).collect(),
+            found: vec![None; n],
+            chain_of_target: vec![None; n],
+        };
+        let rig = Rig::cross(source, &fitted, &target, &correspondence).unwrap();
+        assert!(rig.cross_chords().unwrap()[lhand].is_some());
+        let mut pose = rig.new_pose();
+        let root = RootPlacement::with_first_root(&rig, source.root_position, RootMotion::Full);
+        rig.pose(local, &root, &mut pose);
+        (pose.ends[lhand] - pose.starts[lhand]).normalize()
+    }
+
+    /// A source bone of zero length (a BVH wrist or thorax) still turns the target bone its
+    /// chord maps to: as a bone of its chain's direction would, not frozen to its parent.
+    #[test]
+    fn a_zero_length_source_bone_turns_its_target_bone_as_its_chain_would() {
+        let with_hand = Skeleton::from_asf(&small_humanoid()).unwrap();
+        let mut without = small_humanoid();
+        let lhand = with_hand.bone_index("lhand").unwrap();
+        let at = without
+            .bones
+            .iter()
+            .position(|b| b.name == "lhand")
+            .unwrap();
+        without.bones[at].length = 0.0;
+        let without = Skeleton::from_asf(&without).unwrap();
+        assert_eq!(without.bones[lhand].length, 0.0);
+        let mut local = LocalPose::rest(with_hand.len());
+        local.rotations[with_hand.bone_index("larm").unwrap()] = DQuat::from_rotation_y(0.5);
+        local.rotations[lhand] = DQuat::from_rotation_z(0.8);
+        let larm_end = with_hand.rest_joints()[with_hand.bone_index("larm").unwrap()];
+        let hand = larm_end + DVec3::new(0.8, -0.6, 0.0);
+        let expected = posed_hand(&with_hand, hand, &local);
+        let got = posed_hand(&without, hand, &local);
+        assert!(
+            (got - expected).length() < 1e-12,
+            "{got} against {expected}"
+        );
+        // The hand did turn away from the forearm's direction.
+        assert!(got.dot(DVec3::new(0.8, -0.6, 0.0)) < 0.99);
     }
 }

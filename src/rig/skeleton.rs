@@ -371,6 +371,21 @@ impl Skeleton {
         ends
     }
 
+    /// Bone `k`'s unit rest direction: its own, or for a bone of zero length (a BVH joint with
+    /// no offset to its child: the community CMU conversion's thorax and wrists) the nearest
+    /// ancestor's, as if its chain went on straight (docs/math.md §4.1); `None` where no
+    /// ancestor below the root has one.
+    pub fn chain_direction(&self, k: usize) -> Option<DVec3> {
+        let mut bone = self.bones.get(k)?;
+        loop {
+            let length = bone.direction.length();
+            if bone.length > 0.0 && length > 0.0 && length.is_finite() {
+                return Some(bone.direction / length);
+            }
+            bone = self.bones.get(bone.parent.filter(|&p| p > 0)?)?;
+        }
+    }
+
     /// The root's height above the lowest joint of the rest pose: `h` of the root mapping
     /// (docs/math.md eq. (11)).
     pub fn rest_root_height(&self) -> f64 {
