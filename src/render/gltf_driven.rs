@@ -63,7 +63,7 @@ impl CaptureDrive {
         let count = |how| c.found.iter().filter(|f| **f == how).count();
         let placed = self.drive.target.attached.iter().filter(|a| **a).count();
         format!(
-            "retarget: the glTF skin ({} joints driven, {} left at rest) follows {}: each matched bone takes the clip's global rotation (docs/math.md §11), root travel scaled by the legs, s = {:.6}; correspondence: {} by names, {} by geometry, {} from --joint-map, {} unmatched; {} joint(s) outside the pelvis' subtree take the clip's global pose",
+            "retarget: the glTF skin ({} joints driven, {} left at rest) follows {}: each matched bone takes the clip's global rotation (docs/math.md §11), root travel scaled by the legs, s = {:.6}; correspondence: {} by names, {} by geometry, {} from --joint-map, {} unmatched; {} joint(s) outside the pelvis' subtree continue the chain they hang beside",
             self.drive.target.tree.len(),
             self.drive.target.left_out.len(),
             self.motion.path.display(),

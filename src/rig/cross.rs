@@ -54,7 +54,6 @@ impl Rig {
             leg_length: leg_target,
             legs: crate::rig::plant::legs(target, correspondence),
             plan: None,
-            placed: Vec::new(),
         }));
         Ok(rig)
     }

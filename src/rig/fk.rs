@@ -475,10 +475,6 @@ pub(crate) struct CrossDrive {
     pub legs: Option<[foot_ik::Leg; 2]>,
     /// The clip's foot contacts, once [`Rig::plan_feet`] has run.
     pub plan: Option<foot_ik::FootPlan>,
-    /// Per target joint (empty: none), whether it takes the source joint's position, scaled
-    /// about the root, instead of the end of its parent's chain: the IK-style rule of
-    /// docs/math.md §11.7, for a joint whose parent in the target file is not its parent here.
-    pub placed: Vec<bool>,
 }
 
 impl Rig {
@@ -497,15 +493,6 @@ impl Rig {
     /// format).
     pub fn cross_table(&self) -> Option<&str> {
         self.cross.as_ref().map(|c| c.table.as_str())
-    }
-
-    /// For a rig of another skeleton: joint `j` with `placed[j]` (and a chord) is placed at
-    /// its source joint's position relative to the source root, scaled by [`Rig::scale`]
-    /// about the root (docs/math.md §11.7). No effect on other rigs.
-    pub fn place_at_source(&mut self, placed: Vec<bool>) {
-        if let Some(drive) = self.cross.as_mut() {
-            drive.placed = placed;
-        }
     }
 
     /// [`Rig::pose`] of a rig of another skeleton: `local` is the source's local pose.
@@ -546,12 +533,7 @@ impl Rig {
             };
             out.rotations[k] = q;
             out.starts[k] = start;
-            out.ends[k] = match drive.chords.get(k).and_then(Option::as_ref) {
-                Some(c) if drive.placed.get(k) == Some(&true) => {
-                    root_position + self.scale * (source.ends[c.to] - source.ends[0])
-                }
-                _ => start + q * self.offsets[k],
-            };
+            out.ends[k] = start + q * self.offsets[k];
         }
         out.source = Some(source);
     }

@@ -15,9 +15,10 @@
 //!   to the nearest joint of the pelvis' subtree, unless its name calls it a helper (`pole`,
 //!   `target`, `ik`) or it lies farther from that joint than the joint is from the pelvis
 //!   along the bones; helpers are left out and keep their rest transforms. An attached joint
-//!   that is matched gets the source joint's global pose: its position is the source joint's,
-//!   relative to the source root, scaled by the legs' ratio about the target root, rather than
-//!   the end of its parent's chain (§11.7).
+//!   that is matched gets a global pose, not a turn from the floor root its file parent is: its
+//!   orientation the source's, its position the end of the chain it was attached to, so a
+//!   robot's foot stays under its shin and the feet's planting holds it on the floor
+//!   (docs/math.md §11.7.3).
 
 use std::path::Path;
 
@@ -435,17 +436,13 @@ impl GltfDrive {
             }
         }
         let correspondence = Correspondence::infer_with_map(&target.tree, &source_tree, path, map)?;
-        let mut rig = Rig::cross(
+        let rig = Rig::cross(
             source,
             &target.tree.to_fitted(path),
             &target.tree,
             &correspondence,
         )?;
         let chords = rig.cross_chords().unwrap_or_default();
-        let placed: Vec<bool> = (0..target.tree.len())
-            .map(|j| target.attached[j] && chords.get(j).is_some_and(Option::is_some))
-            .collect();
-        rig.place_at_source(placed);
         let turns = (0..target.tree.len())
             .map(|j| {
                 turn(

@@ -181,7 +181,7 @@ fn ik_drive() -> (GltfAsset, Skeleton, GltfDrive) {
 }
 
 #[test]
-fn ik_feet_take_the_source_ankle_scaled_about_the_root() {
+fn ik_feet_continue_their_shin_along_the_source_shin() {
     let (asset, skeleton, drive) = ik_drive();
     let joint = |n: &str| drive.target.tree.names.iter().position(|m| m == n).unwrap();
     let foot = joint("Foot.L");
@@ -203,7 +203,12 @@ fn ik_feet_take_the_source_ankle_scaled_about_the_root() {
         let local = some_pose(&skeleton, t);
         drive.rig.pose(&local, &root, &mut pose);
         plain.pose_with_root(&local, skeleton.root_position, &mut own);
-        let want = pose.ends[0] + s * (own.ends[ankle] - own.ends[0]);
+        // At the end of the leg it hangs beside (docs/math.md §11.7.3): the knee plus the
+        // target's rest shin length along the source's shin.
+        let knee = drive.target.tree.parents[foot].unwrap();
+        let tree = &drive.target.tree.positions;
+        let shin = own.ends[ankle] - own.ends[bone(&skeleton, "lfemur")];
+        let want = pose.ends[knee] + (tree[foot] - tree[knee]).length() * shin.normalize();
         assert!((pose.ends[foot] - want).length() < 1e-12, "t {t}");
         drive.node_globals(&asset, &pose, &mut nodes);
         let node = drive.target.nodes[foot];
