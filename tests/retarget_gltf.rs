@@ -288,10 +288,10 @@ fn the_walk_drives_robot_expressive_with_ik_style_feet() {
     ] {
         assert_eq!(source[joint(target)], Some(bone(bone_name)), "{target}");
     }
-    // Measured: median 0.00°, 90 % within 4.53°, at most 12.52°. In double support both of
+    // Measured: median 0.00°, 90 % within 3.72°, at most 11.40°. In double support both of
     // its short legs (the shin half again the thigh, CMU's the same) bend to stand on their
     // places: issue 24's 5° is not met there (docs/math.md §11.7.3).
-    let planted = [0.01, 5.0, 13.0];
+    let planted = [0.01, 4.0, 12.0];
     measure_and_draw(
         &mut character,
         &skeleton,

@@ -255,11 +255,12 @@ fn the_walk_drives_the_knight_of_another_skeleton() {
     // directions; the IK bends it only where both feet weigh, in height: at toe-off the shin
     // tilts the foot's sole toe-down, and standing it on the floor needs the rear ankle higher
     // than the front leg can follow, so the rear knee bends (docs/math.md §11.5; measured median
-    // 0.00°, 90 % within 7.94°, at most 28.47°: levelling shares the bend between the legs,
-    // which lowers the largest and raises the 90 %).
+    // 0.00°, 90 % within 5.15°, at most 26.94°: levelling shares the bend between the legs, and
+    // a foot stops up to 0.5 % of the leg short of its place where that keeps the bend within
+    // 4.5°, which is not enough here).
     assert!(planted_at(0.5) < 0.01, "median {}°", planted_at(0.5));
-    assert!(planted_at(0.9) < 8.0, "90 % {}°", planted_at(0.9));
-    assert!(worst_planted < 29.0, "{worst_planted}°");
+    assert!(planted_at(0.9) < 5.5, "90 % {}°", planted_at(0.9));
+    assert!(worst_planted < 27.5, "{worst_planted}°");
 
     // The feet (docs/math.md §11.5): the capture's own ankles against their own contacts, and
     // the knight's, free and planted, against the capture's contacts and the drawn floor.

@@ -207,9 +207,67 @@ pub(crate) fn plant(
         if (goal(error) - ankle).length_squared() <= RESIDUAL * RESIDUAL {
             continue;
         }
-        let solved = solve(bones, leg, pose.rotations, pose.ends, goal(error), w);
+        let solved = held_in_turn(bones, leg, &pose, ankle, goal(error), w);
         apply(bones, leg, &solved, &mut pose);
     }
+}
+
+/// The most a planted thigh or shin turns from the capture's direction while its foot can stay
+/// within [`FOOT_SLACK`] of its goal (docs/math.md §11.5): half a degree under issue 24's 5°,
+/// for what the sole's rounds and the levelled body add.
+const PLANTED_TURN_DEGREES: f64 = 4.5;
+
+/// How far a planted ankle may stay from its goal, as a fraction of the leg's thigh and shin,
+/// so that its thigh and shin turn no more than [`PLANTED_TURN_DEGREES`]: 4 mm on a leg of
+/// 80 cm, a quarter of the 2 % of the leg the feet's height is held to.
+const FOOT_SLACK: f64 = 0.005;
+
+/// `leg` solved towards `goal` from its `ankle`: all the way where that turns its thigh and
+/// shin at most [`PLANTED_TURN_DEGREES`]; otherwise as far along as keeps that turn, but never
+/// stopping farther than [`FOOT_SLACK`] of the leg short of the goal.
+fn held_in_turn(
+    bones: &Bones,
+    leg: &Leg,
+    pose: &Joints,
+    ankle: DVec3,
+    goal: DVec3,
+    w: f64,
+) -> Bend {
+    let at = |t: f64| {
+        solve(
+            bones,
+            leg,
+            pose.rotations,
+            pose.ends,
+            ankle + t * (goal - ankle),
+            w,
+        )
+    };
+    let cap = PLANTED_TURN_DEGREES.to_radians();
+    let turn = |b: &Bend| {
+        let shin = b.shin.angle_between(DQuat::IDENTITY);
+        b.thigh.angle_between(DQuat::IDENTITY).max(shin)
+    };
+    let full = at(1.0);
+    if turn(&full) <= cap {
+        return full;
+    }
+    let ends = &pose.ends;
+    let leg_length =
+        (ends[leg.knee] - ends[leg.hip]).length() + (ends[leg.ankle] - ends[leg.knee]).length();
+    // The least fraction of the way that leaves the ankle within the slack of its goal (0 or
+    // less where the goal lies within it).
+    let nearest = 1.0 - FOOT_SLACK * leg_length / (goal - ankle).length();
+    let (mut within, mut beyond) = (0.0, 1.0);
+    for _ in 0..30 {
+        let mid = 0.5 * (within + beyond);
+        if turn(&at(mid)) <= cap {
+            within = mid;
+        } else {
+            beyond = mid;
+        }
+    }
+    at(within.max(nearest))
 }
 
 /// Solves `leg` for its ankle at `goal` (the IK of [`bend`]); with a sole the ankle's height
@@ -661,5 +719,64 @@ mod tests {
             assert!((now - last).length() < 3e-4, "{w}: {last} to {now}");
             last = now;
         }
+    }
+
+    /// The walk's left leg with its knee `forward` in front of the hip–ankle line, at rest,
+    /// solved by [`held_in_turn`] for its ankle raised by `rise`: the bend and the turn of its
+    /// more-turned bone, in degrees.
+    fn raised(forward: f64, rise: f64) -> (Bend, f64, DVec3) {
+        let w = walk();
+        let mut ends = POINTS.to_vec();
+        ends[2].z = forward;
+        let mut starts: Vec<DVec3> = (0..7)
+            .map(|j| w.parents[j].map_or(ends[j], |p: usize| ends[p]))
+            .collect();
+        let mut rotations = vec![DQuat::IDENTITY; 7];
+        let offsets: Vec<DVec3> = (0..7).map(|j| ends[j] - starts[j]).collect();
+        let bones = Bones {
+            parents: &w.parents,
+            offsets: &offsets,
+            bind_rotations: &w.binds,
+        };
+        let leg = &w.legs[0];
+        let ankle = ends[leg.ankle];
+        let goal = ankle + DVec3::Y * rise;
+        let pose = Joints {
+            rotations: &mut rotations,
+            starts: &mut starts,
+            ends: &mut ends,
+        };
+        let bend = held_in_turn(&bones, leg, &pose, ankle, goal, 1.0);
+        let turn = bend
+            .thigh
+            .angle_between(DQuat::IDENTITY)
+            .max(bend.shin.angle_between(DQuat::IDENTITY));
+        (bend, turn.to_degrees(), goal)
+    }
+
+    #[test]
+    fn a_planted_leg_turns_at_most_its_limit_while_the_foot_stays_within_its_slack() {
+        // Thigh and shin of 0.44 (hip 1.0, ankle 0.12), the knee 0.005 forward: nearly straight.
+        let leg = 2.0 * (0.44f64 * 0.44 + 0.005 * 0.005).sqrt();
+        let slack = FOOT_SLACK * leg;
+        // Raised by 0.004, under the slack (0.0044): reaching it would turn the thigh from
+        // 0.65° off the hip–ankle line to 5.5° (tan = 0.042 / 0.438), 4.9°, more than the
+        // limit; the leg turns by the limit and the foot stops short, within the slack.
+        let (bend, turn, goal) = raised(0.005, 0.004);
+        assert!(
+            (turn - PLANTED_TURN_DEGREES).abs() < 1e-6,
+            "{turn}° against {PLANTED_TURN_DEGREES}°"
+        );
+        assert!((bend.ankle - goal).length() <= slack, "{}", bend.ankle);
+        assert!((bend.ankle - goal).length() > 0.0);
+        // Raised by 0.1: the limit would leave the foot far short, so it stops at the slack
+        // and the leg bends as far as that needs.
+        let (bend, turn, goal) = raised(0.005, 0.1);
+        assert!(turn > PLANTED_TURN_DEGREES, "{turn}°");
+        assert!(((bend.ankle - goal).length() - slack).abs() < 1e-9);
+        // A bent leg reaches a small rise within the limit: planted exactly.
+        let (bend, turn, goal) = raised(0.08, 0.004);
+        assert!(turn < PLANTED_TURN_DEGREES, "{turn}°");
+        assert!((bend.ankle - goal).length() < 1e-12);
     }
 }
