@@ -255,10 +255,15 @@ fn held_in_turn(
     let ends = &pose.ends;
     let leg_length =
         (ends[leg.knee] - ends[leg.hip]).length() + (ends[leg.ankle] - ends[leg.knee]).length();
-    // The least fraction of the way that leaves the ankle within the slack of its goal (0 or
-    // less where the goal lies within it).
-    let nearest = 1.0 - FOOT_SLACK * leg_length / (goal - ankle).length();
-    let (mut within, mut beyond) = (0.0, 1.0);
+    // The least fraction of the way that leaves the ankle within the slack of its goal (0
+    // where the goal lies within it). The turn grows along the way: where it is over the limit
+    // there already, the leg goes that far; else as far beyond as stays within the limit.
+    let nearest = (1.0 - FOOT_SLACK * leg_length / (goal - ankle).length()).max(0.0);
+    let least = at(nearest);
+    if turn(&least) > cap {
+        return least;
+    }
+    let (mut within, mut beyond) = (nearest, 1.0);
     for _ in 0..30 {
         let mid = 0.5 * (within + beyond);
         if turn(&at(mid)) <= cap {
@@ -267,7 +272,7 @@ fn held_in_turn(
             beyond = mid;
         }
     }
-    at(within.max(nearest))
+    at(within)
 }
 
 /// Solves `leg` for its ankle at `goal` (the IK of [`bend`]); with a sole the ankle's height
