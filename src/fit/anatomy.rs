@@ -488,13 +488,15 @@ pub fn arm_turns(skeleton: &FitSkeleton, unit: &[DVec3]) -> Vec<ArmTurn> {
 }
 
 /// An embedded arm whose leaf stopped short of the extremity it stands for, and the factor
-/// about its shoulder that takes the leaf there.
+/// about its pivot that takes the leaf there.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ArmStretch {
-    /// The shoulder the arm stretches from, and the joints below it.
+    /// The joint the arm stretches from, and the joints that move: the joint the arm leaves
+    /// (CMU's thorax) and the whole arm when its girdle lies in line with it
+    /// ([`GIRDLE_IN_LINE`]), the shoulder and the arm below it otherwise.
     pub pivot: usize,
     pub joints: Vec<usize>,
-    /// The factor on every embedded joint's offset from the shoulder.
+    /// The factor on every embedded joint's offset from the pivot.
     pub factor: f64,
 }
 
@@ -508,11 +510,22 @@ pub const ARM_SHORTFALL: f64 = 0.02;
 /// hand resting on a thigh) than the arm.
 const ARM_FACTOR_MAX: f64 = 1.5;
 
+/// A girdle (the short bones an arm starts with: CMU's clavicle) whose direction, from the
+/// joint the arm leaves to the shoulder, lies within this many degrees of the arm's (shoulder
+/// to leaf) stretches with the arm: a T-posed arm and its clavicle were split along one path,
+/// which stopped short for both. The short, wide variant's girdles lie 12° from its arms,
+/// sveta's 80° (her arms hang at her sides, and her clavicles keep their length).
+const GIRDLE_IN_LINE: f64 = 45.0;
+
 /// The arms of `skeleton` whose embedding `unit` leaves the mesh going on beyond their leaf:
 /// `shortfall(leaves)` gives, per leaf, how far (unit frame, past the leaf's radius). Each
-/// such arm is scaled about its shoulder so that its reach becomes the embedded reach plus the
-/// shortfall: a chain that the distance field held back (a hand thinner than the sphere graph
-/// resolves) reaches its extremity, with its joints at their fractions of the limb.
+/// such arm is scaled so that its reach becomes the embedded reach plus the shortfall: a
+/// chain that the distance field held back (a hand thinner than the sphere graph resolves)
+/// reaches its extremity, with its joints at their fractions of the limb. An arm in line
+/// with its girdle ([`GIRDLE_IN_LINE`]) scales about the joint it leaves, girdle included:
+/// the split spread the clavicle along the same path that stopped short (scaled about the
+/// shoulder instead, the short, wide variant's shoulders stayed 2 % of the height inside the
+/// true ones and its elbows 2.8 %); any other about its shoulder.
 pub fn arm_stretches(
     skeleton: &FitSkeleton,
     unit: &[DVec3],
@@ -525,20 +538,33 @@ pub fn arm_stretches(
     arms.into_iter()
         .zip(short)
         .filter_map(|(arm, short)| {
-            let (Some(&p), Some(&l)) = (unit.get(arm.pivot), unit.get(arm.leaf)) else {
+            let (Some(&shoulder), Some(&l)) = (unit.get(arm.pivot), unit.get(arm.leaf)) else {
                 return None;
             };
-            let reach = l.distance(p);
+            // A girdle in line with its arm (a T-pose) was spread along the same path as the
+            // arm and stretches with it; one the arm turns away from (arms at the sides) keeps
+            // its length, the arm stretching about the shoulder.
+            let fat = skeleton.parents[arm.start]?;
+            let girdle = (shoulder - *unit.get(fat)?).normalize_or_zero();
+            let along = (l - shoulder).normalize_or_zero();
+            let in_line =
+                girdle != DVec3::ZERO && girdle.dot(along) >= GIRDLE_IN_LINE.to_radians().cos();
+            let (pivot, joints) = if in_line {
+                (fat, subtree(skeleton, arm.start))
+            } else {
+                (arm.pivot, arm.joints)
+            };
+            let reach = l.distance(unit[pivot]);
             (short > ARM_SHORTFALL * height && reach > 0.0).then(|| ArmStretch {
-                pivot: arm.pivot,
-                joints: arm.joints,
+                pivot,
+                joints,
                 factor: ((reach + short) / reach).min(ARM_FACTOR_MAX),
             })
         })
         .collect()
 }
 
-/// The embedding `unit` with each arm in `stretches` scaled about its shoulder.
+/// The embedding `unit` with each arm in `stretches` scaled about its pivot.
 pub fn stretch(unit: &mut [DVec3], stretches: &[ArmStretch]) {
     for s in stretches {
         let pivot = unit[s.pivot];
@@ -1070,20 +1096,21 @@ mod tests {
     }
 
     #[test]
-    fn an_arm_that_stopped_short_of_its_hand_stretches_about_its_shoulder_to_it() {
+    fn an_arm_that_stopped_short_of_its_hand_stretches_about_the_joint_it_leaves_to_it() {
         let height = 0.9;
         let skeleton = FitSkeleton::from_input(&stick_figure(), None, height).unwrap();
         let index = |n: &str| skeleton.names.iter().position(|m| m == n).unwrap();
-        // Both arms embedded at 0.8 of their rest reach; the mesh goes on a quarter of the
-        // embedded reach beyond the finger tips (by hand: 0.8 R + 0.25 * 0.8 R = R).
+        // Both arms, shoulders included, embedded at 0.8 of their rest reach from the chest;
+        // the mesh goes on a quarter of the embedded reach beyond the finger tips (by hand:
+        // 0.8 R + 0.25 * 0.8 R = R).
         let mut unit = skeleton.rest.clone();
         let mut reach = 0.0;
+        let chest = skeleton.rest[index("chest")];
         for side in ["l", "r"] {
-            let shoulder = skeleton.rest[index(&format!("{side}shoulder"))];
-            reach = skeleton.rest[index(&format!("{side}fingers"))].distance(shoulder);
-            for joint in ["elbow", "wrist", "fingers", "thumb"] {
+            reach = skeleton.rest[index(&format!("{side}fingers"))].distance(chest);
+            for joint in ["shoulder", "elbow", "wrist", "fingers", "thumb"] {
                 let j = index(&format!("{side}{joint}"));
-                unit[j] = shoulder + 0.8 * (skeleton.rest[j] - shoulder);
+                unit[j] = chest + 0.8 * (skeleton.rest[j] - chest);
             }
         }
         let short = 0.25 * 0.8 * reach;
@@ -1095,12 +1122,28 @@ mod tests {
         assert_eq!(stretches.len(), 2, "{stretches:?}");
         for s in &stretches {
             assert!((s.factor - 1.25).abs() < 1e-12, "{s:?}");
+            assert_eq!(s.pivot, index("chest"));
         }
         stretch(&mut unit, &stretches);
         assert_at_rest(&unit, &skeleton);
         // A leaf within the shortfall's threshold of its extremity stays.
         let close = 0.5 * ARM_SHORTFALL * height;
         assert!(arm_stretches(&skeleton, &unit, height, |l| vec![close; l.len()]).is_empty());
+        // Arms hanging straight down from their shoulders, 90 degrees from the girdle (chest
+        // to shoulder, along x): they stretch about the shoulder, which stays.
+        for side in ["l", "r"] {
+            let shoulder = skeleton.rest[index(&format!("{side}shoulder"))];
+            for joint in ["elbow", "wrist", "fingers", "thumb"] {
+                let j = index(&format!("{side}{joint}"));
+                unit[j] = shoulder - DVec3::Y * skeleton.rest[j].distance(shoulder);
+            }
+        }
+        let hanging = arm_stretches(&skeleton, &unit, height, |l| vec![short; l.len()]);
+        assert_eq!(hanging.len(), 2, "{hanging:?}");
+        for s in &hanging {
+            assert!(skeleton.names[s.pivot].ends_with("shoulder"), "{s:?}");
+            assert!(!s.joints.contains(&s.pivot));
+        }
     }
 
     #[test]
