@@ -124,12 +124,13 @@ fn the_demo_character_fits_its_true_rest_skeleton() {
 }
 
 /// The variants whose fit is within the bounds (mean 1.5 %, max 3 %) today, and those within
-/// issue 22's (mean 1.5 %, max 4 %). The others are fitted and their figures printed, but they
-/// miss: short-wide (docs/rigging.md, "Figures": its head chain bends into the face).
-const WITHIN_BOUNDS: [&str; 8] = [
+/// issue 22's (mean 1.5 %, max 4 %): every variant (short-wide since its head is held upright
+/// and its clavicles stretch with its arms: docs/rigging.md, "Anatomy").
+const WITHIN_BOUNDS: [&str; 9] = [
     "t-pose",
     "a-pose",
     "tall-thin",
+    "short-wide",
     "big-head",
     "big-ears",
     "short-legs",

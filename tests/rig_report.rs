@@ -62,11 +62,12 @@ fn symmetry_figures(fit: &Fit, truth: &[FittedJoint], height: f64) -> (f64, f64)
 /// The variants within issue 22's bounds (mean 1.5 %, max 4 % of the height from the true
 /// skeleton) today; they must also lie symmetric (spine 2 %, pairs 3 %) and pass their
 /// verdict. The others are fitted and their figures printed (docs/rigging.md, "Figures").
-const WITHIN_BOUNDS: [&str; 12] = [
+const WITHIN_BOUNDS: [&str; 13] = [
     "demo",
     "t-pose",
     "a-pose",
     "tall-thin",
+    "short-wide",
     "big-head",
     "big-ears",
     "round-ears",
@@ -558,10 +559,12 @@ fn contradictory_pins_fail_the_verdict() {
     std::fs::remove_dir_all(&work).ok();
 }
 
-/// The short, wide variant fails its verdict (its finger tips stop at the wrists, its head goes
-/// to the nose: docs/rigging.md, "Figures"); pinned where a user would click in the debug
-/// picture (the two finger tips and the top of the head, each 0.5 % of the height off the true
-/// joint), it fits within issue 22's bounds and passes.
+/// The short, wide variant fitted without the mesh's anatomy (`rig --keep-proportions`) fails
+/// its verdict (its finger tips stop at the wrists, its head goes to the nose; the anatomy's
+/// arm stretch and upright head fix both: docs/rigging.md, "Anatomy"); pinned where a user
+/// would click in the debug picture (the two finger tips and the top of the head, each 0.5 %
+/// of the height off the true joint), it fits within issue 22's bounds and passes, with the
+/// anatomy off as without pins, and on.
 #[test]
 fn pins_fix_the_short_wide_variant() {
     let variant = variants()
@@ -571,8 +574,15 @@ fn pins_fix_the_short_wide_variant() {
         .unwrap();
     let mesh = FitMesh::new(&variant.mesh.positions, &variant.mesh.triangles).unwrap();
     let height = mesh.mesh_height();
-    let free = fit_asf(&mesh, &variant.fit_asf, &FitOptions::default());
-    eprintln!("short-wide without pins: {}", free.report.verdict_line());
+    let keep_proportions = FitOptions {
+        anatomy: false,
+        ..FitOptions::default()
+    };
+    let free = fit_asf(&mesh, &variant.fit_asf, &keep_proportions);
+    eprintln!(
+        "short-wide without pins, anatomy off: {}",
+        free.report.verdict_line()
+    );
     assert!(!free.report.passed());
     // Its head chain bends into the face: the head's true joint is 9 % of the height away.
     assert!(
@@ -585,34 +595,39 @@ fn pins_fix_the_short_wide_variant() {
         variant.rest.joints[k].position
     };
     let nudge = DVec3::new(0.003, -0.004, 0.002) * height;
-    let options = FitOptions {
-        pins: ["lfingers", "rfingers", "head"]
-            .iter()
-            .map(|n| Pin {
-                joint: n.to_string(),
-                position: truth(n) + nudge,
-            })
-            .collect(),
-        ..FitOptions::default()
-    };
-    let pinned = fit_asf(&mesh, &variant.fit_asf, &options);
-    let (mean, max, worst) = errors(&pinned.joints, &variant.rest.joints, height);
-    eprintln!(
-        "short-wide pinned: mean {:.2} %, max {:.2} % ({}); {}",
-        mean * 100.0,
-        max * 100.0,
-        pinned.names[worst],
-        pinned.report.verdict_line()
-    );
-    for n in ["lfingers", "rfingers", "head"] {
-        let k = pinned.names.iter().position(|m| m == n).unwrap();
-        assert!(pinned.joints[k].position.distance(truth(n) + nudge) <= 1e-9 * height);
+    let pins: Vec<Pin> = ["lfingers", "rfingers", "head"]
+        .iter()
+        .map(|n| Pin {
+            joint: n.to_string(),
+            position: truth(n) + nudge,
+        })
+        .collect();
+    for (anatomy, what) in [(false, "anatomy off"), (true, "anatomy on")] {
+        let options = FitOptions {
+            pins: pins.clone(),
+            anatomy,
+            ..FitOptions::default()
+        };
+        let pinned = fit_asf(&mesh, &variant.fit_asf, &options);
+        let (mean, max, worst) = errors(&pinned.joints, &variant.rest.joints, height);
+        eprintln!(
+            "short-wide pinned, {what}: mean {:.2} %, max {:.2} % ({}); {}",
+            mean * 100.0,
+            max * 100.0,
+            pinned.names[worst],
+            pinned.report.verdict_line()
+        );
+        for n in ["lfingers", "rfingers", "head"] {
+            let k = pinned.names.iter().position(|m| m == n).unwrap();
+            assert!(pinned.joints[k].position.distance(truth(n) + nudge) <= 1e-9 * height);
+        }
+        assert!(pinned.report.passed(), "{}", pinned.report.verdict_line());
+        assert!(mean <= 0.015 && max <= 0.04, "mean {mean} max {max}");
     }
-    assert!(pinned.report.passed(), "{}", pinned.report.verdict_line());
-    assert!(mean <= 0.015 && max <= 0.04, "mean {mean} max {max}");
 }
 
-/// The pins' workflow on a cartoon: the short, wide variant as fitted, and pinned at its two
+/// The pins' workflow on a cartoon: the short, wide variant as fitted without the mesh's
+/// anatomy (`--keep-proportions`, where it fails its verdict), and pinned at its two
 /// finger tips and the top of its head (docs/rigging.md, "Pins"), drawn and checked (PNGs of
 /// their size with spheres, graph, bones and joints); `MARIONETTE_BLESS=1 cargo test --release
 /// --test rig_report -- --exact draw_the_short_wide_pictures` writes them into docs/.
@@ -620,7 +635,11 @@ fn pins_fix_the_short_wide_variant() {
 fn draw_the_short_wide_pictures() {
     let variant = marionette::demo::variants::variant("short-wide").unwrap();
     let mesh = FitMesh::new(&variant.mesh.positions, &variant.mesh.triangles).unwrap();
-    let free = fit_asf(&mesh, &variant.asf, &FitOptions::default());
+    let keep_proportions = FitOptions {
+        anatomy: false,
+        ..FitOptions::default()
+    };
+    let free = fit_asf(&mesh, &variant.asf, &keep_proportions);
     let nudge = DVec3::new(0.003, -0.004, 0.002) * mesh.mesh_height();
     let options = FitOptions {
         pins: ["lfingers", "rfingers", "head"]

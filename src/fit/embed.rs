@@ -14,11 +14,12 @@ use crate::fit::error::FitError;
 use crate::fit::field::{MedialSpheres, Sphere};
 use crate::fit::graph::SphereGraph;
 use crate::fit::mesh::FitMesh;
+use crate::fit::neck::{find_neck, head_middle};
 use crate::fit::orient::Up;
 use crate::fit::pieces::check_standing;
 use crate::fit::reduce::ReducedSkeleton;
 use crate::fit::refine::{Energy, Mirror, MirroredJoints, RefinedBone, refine_within};
-use crate::fit::report::{Bridges, FitReport, FitState, beyond_leaves, check_fit};
+use crate::fit::report::{Bridges, EXTREMITY_LIMIT, FitReport, FitState, beyond_leaves, check_fit};
 use crate::fit::search::{Embedding, Search, SearchFailure, SearchMirror, SearchOptions};
 use crate::fit::skeleton::{FitSkeleton, SkeletonProblem};
 use crate::fit::split::points_along;
@@ -370,6 +371,12 @@ fn second_embedding(
         (skeleton, first, Ok(()), report)
     };
     let mut pass = pass;
+    let crotch = proportions.as_ref().map(|p| p.crotch);
+    if let Some(upright) = upright_head(
+        context, &skeleton, &mut pass, &report, crotch, timings, &mut judge,
+    ) {
+        report = upright;
+    }
     let mut spine_lifted = None;
     let hip_target = proportions
         .as_ref()
@@ -413,6 +420,83 @@ fn second_embedding(
     (skeleton, pass, report)
 }
 
+/// Where a head bent into the face is held ([`upright_head`]): above the head's middle (its
+/// deepest point on the mirror plane) by this share of the depth there, that is, of the way
+/// to the top of a round head. The demo family's true head joints lie 0.39 to 0.86 of it
+/// above the middle (median 0.61), and the fit's own leaves, where the search finds the head,
+/// 0.35 to 0.67 on all but two; the low end, since a leaf held higher pulls the thorax up
+/// with it (docs/rigging.md, "Anatomy", "A head bent into the face").
+const HEAD_LEAF_RISE: f64 = 0.4;
+
+/// The embedding `pass`, judged `report`, whose head's bone turned from its rest direction
+/// into the face or the back of the head (the `head_upright` check failed), embedded again
+/// with the head's leaf held above the middle of the mesh's head ([`head_middle`]: the
+/// deepest point on the mirror plane above the neck [`find_neck`] finds; [`HEAD_LEAF_RISE`]),
+/// as a pin holds a joint. The new report when that embedding passes `head_upright` and every
+/// check the first passed; `None` (and `pass` as it was) otherwise, or with the head pinned,
+/// no crotch measured or no neck on the mid-line.
+fn upright_head(
+    context: &PassContext,
+    skeleton: &FitSkeleton,
+    pass: &mut Pass,
+    report: &FitReport,
+    crotch: Option<f64>,
+    timings: &mut FitTimings,
+    judge: &mut impl FnMut(&FitSkeleton, &Pass) -> FitReport,
+) -> Option<FitReport> {
+    let head = skeleton.head()?;
+    let bent = report
+        .checks
+        .iter()
+        .any(|c| c.name == "head_upright" && c.applies && !c.passed);
+    if !bent || context.pins[head].is_some() {
+        return None;
+    }
+    // A leaf bent into the face reached an extremity there (the nose); one that also stopped
+    // short of an extremity (as the `leaves_at_extremities` check measures) is another
+    // failure (docs/rigging.md, "A head bent into the face").
+    let short = context.shortfalls(skeleton, pass, &[head]);
+    if short.iter().any(|&s| s > EXTREMITY_LIMIT * context.height) {
+        return None;
+    }
+    let field = &context.geometry.field;
+    let plane_x = if context.plane.symmetric {
+        context.plane.x
+    } else {
+        pass.unit[0].x
+    };
+    let top = context.bottom + context.height;
+    let neck = find_neck(field, plane_x, crotch?, top)?;
+    let (middle, depth) = head_middle(field, plane_x, &neck, top)?;
+    let leaf = middle + DVec3::Y * HEAD_LEAF_RISE * depth;
+    let mut pins = context.pins.to_vec();
+    pins[head] = Some(leaf);
+    let held = PassContext {
+        pins: &pins,
+        ..*context
+    };
+    let upright = embed_pass(&held, skeleton, timings).ok()?;
+    let after = judge(skeleton, &upright);
+    let straightened = after
+        .checks
+        .iter()
+        .any(|c| c.name == "head_upright" && c.passed);
+    if !straightened || lost_a_check(report, &after) {
+        return None;
+    }
+    *pass = upright;
+    Some(after)
+}
+
+/// Whether a check that passed `before` fails `after`.
+fn lost_a_check(before: &FitReport, after: &FitReport) -> bool {
+    before
+        .checks
+        .iter()
+        .zip(&after.checks)
+        .any(|(b, a)| b.passed && !a.passed)
+}
+
 /// Applies `change` to the embedding `pass` judged `before`, and keeps it when no check that
 /// passed fails for it: its report then, `None` (and `pass` as it was) otherwise.
 fn keep_if_no_worse(
@@ -425,12 +509,7 @@ fn keep_if_no_worse(
     let kept = pass.unit.clone();
     change(&mut pass.unit);
     let after = judge(skeleton, pass);
-    let worse = before
-        .checks
-        .iter()
-        .zip(&after.checks)
-        .any(|(b, a)| b.passed && !a.passed);
-    if worse {
+    if lost_a_check(before, &after) {
         pass.unit = kept;
         return None;
     }

@@ -51,8 +51,9 @@ const HEIGHTS: usize = 240;
 const DEPTHS: usize = 100;
 
 /// The body's half-thickness at `HEIGHTS + 1` heights from `from` to `to` on the plane
-/// `x = plane_x`: per height, the largest depth inside the mesh over z.
-fn mid_line(field: &dyn SignedDistance, plane_x: f64, from: f64, to: f64) -> Vec<f64> {
+/// `x = plane_x`: per height, the largest depth inside the mesh over z, and the z where it
+/// lies.
+fn mid_line(field: &dyn SignedDistance, plane_x: f64, from: f64, to: f64) -> Vec<(f64, f64)> {
     let depth = |y: f64, z: f64| -field.signed_distance(DVec3::new(plane_x, y, z));
     (0..=HEIGHTS)
         .map(|i| {
@@ -67,10 +68,15 @@ fn mid_line(field: &dyn SignedDistance, plane_x: f64, from: f64, to: f64) -> Vec
                 }
             }
             // The coarse step may straddle a thin part's deepest point: refine about it.
+            let coarse = at;
             for k in -10..=10 {
-                best = best.max(depth(y, at + step * k as f64 / 10.0));
+                let z = coarse + step * k as f64 / 10.0;
+                let d = depth(y, z);
+                if d > best {
+                    (best, at) = (d, z);
+                }
             }
-            best
+            (best, at)
         })
         .collect()
 }
@@ -121,8 +127,32 @@ pub fn find_neck(field: &dyn SignedDistance, plane_x: f64, crotch: f64, top: f64
     if !(top > crotch) {
         return None;
     }
-    let profile = mid_line(field, plane_x, crotch, top);
+    let profile: Vec<f64> = mid_line(field, plane_x, crotch, top)
+        .iter()
+        .map(|&(depth, _)| depth)
+        .collect();
     neck_in(&profile, crotch, (top - crotch) / HEIGHTS as f64)
+}
+
+/// The middle of the head above the neck: on the plane `x = plane_x`, between the neck's
+/// top and the mesh's `top` (unit frame heights), the deepest point inside the mesh, and its
+/// depth. `None` when nothing there lies inside.
+pub fn head_middle(
+    field: &dyn SignedDistance,
+    plane_x: f64,
+    neck: &Neck,
+    top: f64,
+) -> Option<(DVec3, f64)> {
+    if !(top > neck.top) {
+        return None;
+    }
+    let profile = mid_line(field, plane_x, neck.top, top);
+    let step = (top - neck.top) / HEIGHTS as f64;
+    let (i, &(depth, z)) = profile
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.0.total_cmp(&b.1.0))?;
+    (depth > 0.0).then(|| (DVec3::new(plane_x, neck.top + step * i as f64, z), depth))
 }
 
 #[cfg(test)]
@@ -156,6 +186,33 @@ mod tests {
         // Down into the torso: depth 0.04 + 0.1 * (0.15 - 0.04) = 0.051 where the torso
         // ball's depth 0.15 - (y - 0.35) reaches it, y = 0.449.
         assert!((neck.base - 0.449).abs() < 0.01, "{neck:?}");
+    }
+
+    #[test]
+    fn the_middle_of_a_snowmans_head_is_its_head_ball_s_centre() {
+        let neck = find_neck(&Snowman, 0.5, 0.2, 0.9).unwrap();
+        let (middle, depth) = head_middle(&Snowman, 0.5, &neck, 0.9).unwrap();
+        // The head ball (centre (0.5, 0.8, 0.5), radius 0.1) is deepest at its centre, 0.1 deep;
+        // heights are sampled (0.9 - 0.746) / 240 apart, depths 0.001 apart in z.
+        assert!(
+            middle.distance(DVec3::new(0.5, 0.8, 0.5)) < 0.002,
+            "{middle}"
+        );
+        assert!((depth - 0.1).abs() < 0.002, "{depth}");
+        // Nothing inside above the top: no middle.
+        assert_eq!(
+            head_middle(
+                &Snowman,
+                0.5,
+                &Neck {
+                    narrowest: 0.95,
+                    top: 0.96,
+                    base: 0.94
+                },
+                0.99
+            ),
+            None
+        );
     }
 
     #[test]
