@@ -126,6 +126,14 @@ fn every_demo_variant_fits_symmetric_and_passes_its_verdict() {
                 report.verdict_line()
             ));
         }
+        // Only short-wide's head chain bends into its face (its nose's sphere lies above its
+        // head's: docs/rigging.md, "A head bent into the face"), and the fit report says
+        // where its leaf was held.
+        let json: serde_json::Value = serde_json::from_str(&report.to_json()).unwrap();
+        let held = &json["head_held"];
+        if (name == "short-wide") != held.is_array() {
+            misses.push(format!("{name}: head held {held}"));
+        }
     }
     let expected: Vec<&String> = misses
         .iter()

@@ -173,6 +173,12 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         &fit.report.arms_stretched,
         |joint, factor| format!("about `{joint}` x{factor:.2}"),
     );
+    if let Some(p) = fit.report.head_held {
+        eprintln!(
+            "rig: the head chain bent into the face; fitted again with the head's leaf held above the middle of the head, at {:.4},{:.4},{:.4}",
+            p.x, p.y, p.z
+        );
+    }
     if let Some(lift) = fit.report.spine_lifted {
         eprintln!(
             "rig: the trunk lifted by {:.1} % of the height to the top of the head its leaf stopped short of",

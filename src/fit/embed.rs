@@ -372,10 +372,12 @@ fn second_embedding(
     };
     let mut pass = pass;
     let crotch = proportions.as_ref().map(|p| p.crotch);
-    if let Some(upright) = upright_head(
+    let mut head_held = None;
+    if let Some((upright, leaf)) = upright_head(
         context, &skeleton, &mut pass, &report, crotch, timings, &mut judge,
     ) {
         report = upright;
+        head_held = Some(context.mesh.normalisation.to_mesh(leaf));
     }
     let mut spine_lifted = None;
     let hip_target = proportions
@@ -400,6 +402,7 @@ fn second_embedding(
             .collect();
     }
     report.spine_lifted = spine_lifted;
+    report.head_held = head_held;
     timings.checks = checks;
     let detail = match (&second, rescales) {
         (Err(e), _) => format!("the embedding at them was not kept ({e}); kept the first"),
@@ -432,9 +435,9 @@ const HEAD_LEAF_RISE: f64 = 0.4;
 /// into the face or the back of the head (the `head_upright` check failed), embedded again
 /// with the head's leaf held above the middle of the mesh's head ([`head_middle`]: the
 /// deepest point on the mirror plane above the neck [`find_neck`] finds; [`HEAD_LEAF_RISE`]),
-/// as a pin holds a joint. The new report when that embedding passes `head_upright` and every
-/// check the first passed; `None` (and `pass` as it was) otherwise, or with the head pinned,
-/// no crotch measured or no neck on the mid-line.
+/// as a pin holds a joint. The new report and where the leaf was held (unit frame) when that
+/// embedding passes `head_upright` and every check the first passed; `None` (and `pass` as it
+/// was) otherwise, or with the head pinned, no crotch measured or no neck on the mid-line.
 fn upright_head(
     context: &PassContext,
     skeleton: &FitSkeleton,
@@ -443,7 +446,7 @@ fn upright_head(
     crotch: Option<f64>,
     timings: &mut FitTimings,
     judge: &mut impl FnMut(&FitSkeleton, &Pass) -> FitReport,
-) -> Option<FitReport> {
+) -> Option<(FitReport, DVec3)> {
     let head = skeleton.head()?;
     let bent = report
         .checks
@@ -485,7 +488,7 @@ fn upright_head(
         return None;
     }
     *pass = upright;
-    Some(after)
+    Some((after, leaf))
 }
 
 /// Whether a check that passed `before` fails `after`.

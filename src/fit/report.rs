@@ -59,12 +59,17 @@ pub struct FitReport {
     /// The arms turned to the mesh's pose before the second embedding: the joint each turned
     /// about and by how many degrees (docs/rigging.md, "Anatomy").
     pub arms_turned: Vec<(String, f64)>,
-    /// The arms stretched about their shoulders to reach the extremities their leaves stopped
-    /// short of: the shoulder and the factor (docs/rigging.md, "Anatomy").
+    /// The arms stretched to reach the extremities their leaves stopped short of: the joint
+    /// each scaled about (its shoulder, or the joint it leaves when its clavicle lies in line
+    /// with it) and the factor (docs/rigging.md, "Anatomy").
     pub arms_stretched: Vec<(String, f64)>,
     /// The trunk (root, spine, head) lifted to the head's extremity it had sunk below, the legs
     /// and arms staying: the lift as a fraction of the height (docs/rigging.md, "Anatomy").
     pub spine_lifted: Option<f64>,
+    /// Where the head's leaf was held after its chain bent into the face (mesh coordinates, in
+    /// the fit's +Y-up frame as the bridges' ends; docs/rigging.md, "A head bent into the
+    /// face").
+    pub head_held: Option<DVec3>,
     /// The edges that joined a cut inside (docs/rigging.md, "Several pieces and open meshes"):
     /// the parts the graph fell into, and each bridge's ends in mesh coordinates.
     pub bridges: Option<Bridges>,
@@ -186,6 +191,7 @@ impl FitReport {
                 "factor": finite(*factor),
             })).collect::<Vec<_>>(),
             "spine_lifted": self.spine_lifted.map(finite),
+            "head_held": self.head_held.map(|p| [finite(p.x), finite(p.y), finite(p.z)]),
             "bridges": self.bridges.as_ref().map(|b| serde_json::json!({
                 "parts": b.parts,
                 "ends": b.ends.iter().map(|(from, to)| [
@@ -252,6 +258,7 @@ pub fn check_fit(state: &FitState, plane_x_mesh: f64) -> FitReport {
         arms_turned: Vec::new(),
         arms_stretched: Vec::new(),
         spine_lifted: None,
+        head_held: None,
         bridges: None,
     }
 }
