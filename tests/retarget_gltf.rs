@@ -288,10 +288,11 @@ fn the_walk_drives_robot_expressive_with_ik_style_feet() {
     ] {
         assert_eq!(source[joint(target)], Some(bone(bone_name)), "{target}");
     }
-    // Measured: median 0.00°, 90 % within 3.72°, at most 11.40°. In double support both of
-    // its short legs (the shin half again the thigh, CMU's the same) bend to stand on their
-    // places: issue 24's 5° is not met there (docs/math.md §11.7.3).
-    let planted = [0.01, 4.0, 12.0];
+    // Measured: median 0.00°, 90 % within 3.48°, at most 4.50°. In double support both of
+    // its short legs (the shin half again the thigh, CMU's the same) must turn to stand on
+    // their places; the body moves to where the larger turn is least, within issue 24's 5°
+    // (docs/math.md §11.5, §11.7.3).
+    let planted = [0.01, 3.5, 5.0];
     measure_and_draw(
         &mut character,
         &skeleton,

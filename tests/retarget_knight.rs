@@ -252,15 +252,16 @@ fn the_walk_drives_the_knight_of_another_skeleton() {
             / planted_angles.len() as f64
     );
     // A foot planted alone is reached by moving the body, so its leg keeps the capture's
-    // directions; the IK bends it only where both feet weigh, in height: at toe-off the shin
+    // directions; the IK turns it only where both feet weigh, in height: at toe-off the shin
     // tilts the foot's sole toe-down, and standing it on the floor needs the rear ankle higher
-    // than the front leg can follow, so the rear knee bends (docs/math.md §11.5; measured median
-    // 0.00°, 90 % within 5.15°, at most 26.94°: levelling shares the bend between the legs, and
-    // a foot stops up to 0.5 % of the leg short of its place where that keeps the bend within
-    // 4.5°, which is not enough here).
+    // than the front leg, nearly straight, can follow. The body then moves to where the larger
+    // of the two legs' turns is least (both turn as a whole rather than the rear knee
+    // bending), each foot free to stand up to 1 % of the leg off its place where that keeps
+    // the turn within 4.5° (docs/math.md §11.5; measured median 0.00°, 90 % within 3.97°, at
+    // most 4.50°: issue 24's 5° for every matched bone).
     assert!(planted_at(0.5) < 0.01, "median {}°", planted_at(0.5));
-    assert!(planted_at(0.9) < 5.5, "90 % {}°", planted_at(0.9));
-    assert!(worst_planted < 27.5, "{worst_planted}°");
+    assert!(planted_at(0.9) < 4.5, "90 % {}°", planted_at(0.9));
+    assert!(worst_planted < 5.0, "{worst_planted}°");
 
     // The feet (docs/math.md §11.5): the capture's own ankles against their own contacts, and
     // the knight's, free and planted, against the capture's contacts and the drawn floor.

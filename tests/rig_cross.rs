@@ -144,9 +144,10 @@ fn a_walk_drives_seventeen_joints_within_5_degrees_with_planted_feet() {
     // A foot planted alone is reached by moving the body, so its leg keeps the capture's
     // directions (median 0); with the places chained, only where both feet weigh and stand at
     // other heights than the level floor allows does the IK bend a leg, most at the clip's
-    // first frames, where the capture starts in double support; there the foot may stop up to
-    // 0.5 % of the leg short of its place to keep the bend within 4.5° (docs/math.md §11.5;
-    // measured 0.00°, 0.94°, 4.68°: issue 24's 5° for every matched bone).
+    // first frames, where the capture starts in double support; there the body moves to where
+    // the larger of the two legs' turns is least and a foot may stand up to 1 % of the leg off
+    // its place to keep the turn within 4.5° (docs/math.md §11.5; measured 0.00°, 0.94°,
+    // 4.50°: issue 24's 5° for every matched bone).
     assert!(median < 0.01, "{median}°");
     assert!(p90 < 1.0, "{p90}°");
     assert!(worst_planted < 5.0, "{worst_planted}°");

@@ -145,8 +145,9 @@ fn shift_at(plan: &FootPlan, root: &RootPlacement, frame: f64) -> DVec3 {
 /// floor of `root` raised by the ankle's clearance; with `--root-motion in-place` the
 /// ankle keeps its horizontal place and is only held on the floor. The body moves first, by
 /// [`body_offset`], so that a foot planted alone lands on its place with every bone keeping
-/// its direction, and in double support rises by [`level`]'s share; only what is left when
-/// both feet weigh goes to the two-bone IK.
+/// its direction, and in double support rises by [`level`]'s share and then moves to where
+/// the legs turn least ([`settle`]); only what is left when both feet weigh goes to the
+/// two-bone IK.
 pub(crate) fn plant(
     bones: &Bones,
     legs: &[Leg; 2],
@@ -195,20 +196,188 @@ pub(crate) fn plant(
         let joints = (&*pose.rotations, &*pose.ends);
         body.y += w0 * w1 * (level(bones, legs, joints, [e0, e1], body) - e0.y.min(e1.y));
     }
+    // Each weighing foot's goal blends from where that move takes the ankle (weight 0: a
+    // swinging foot rides with the body) to its place (weight 1).
+    let goals = [0, 1].map(|f| {
+        held[f].map(|(w, error)| (w, pose.ends[legs[f].ankle] + body + w * (error - body)))
+    });
+    let (body, goals, slack) = settle(bones, legs, &pose, goals, body);
     shift(&mut pose, body);
     for (f, leg) in legs.iter().enumerate() {
-        let Some((w, error)) = held[f] else {
+        let Some((w, goal)) = goals[f] else {
             continue;
         };
-        // The goal blends from where the body took the ankle (weight 0: a swinging foot rides
-        // with the body) to its place (weight 1); the IK takes what the body's move left.
+        // The IK takes what the body's move left.
         let ankle = pose.ends[leg.ankle];
-        let goal = |error: DVec3| ankle + w * (error - body);
-        if (goal(error) - ankle).length_squared() <= RESIDUAL * RESIDUAL {
+        if (goal - ankle).length_squared() <= RESIDUAL * RESIDUAL {
             continue;
         }
-        let solved = held_in_turn(bones, leg, &pose, ankle, goal(error), w);
+        let solved = held_in_turn(bones, leg, &pose, (ankle, goal, slack[f]), w);
         apply(bones, leg, &solved, &mut pose);
+    }
+}
+
+/// Per foot, where it weighs, its weight and the goal of its ankle.
+type Goals = [Option<(f64, DVec3)>; 2];
+
+/// The body's move, and each foot's goal, that reach the feet's `goals` (weight, goal of the
+/// ankle, where the pose is not yet moved) with the least bend (docs/math.md §11.5). One foot
+/// alone: the move takes its ankle onto its goal, so that no bone turns. Two: the move from
+/// `start` that makes the larger of the two legs' IK turns smallest (a foot's turn times its
+/// weight over [`FULL_WEIGHT`] while that is under 1), each foot free to stand up to
+/// [`FOOT_SLACK`] of the leg above or below its goal where that keeps the turns within
+/// [`PLANTED_TURN_DEGREES`] (and otherwise to bend less); a simplex search, with a goal out of
+/// a leg's reach counting far more than any turn. The weights keep it continuous: as one
+/// foot's weight goes to 0 the move goes to the other's own. Also what is left of each foot's
+/// slack.
+fn settle(
+    bones: &Bones,
+    legs: &[Leg; 2],
+    pose: &Joints,
+    goals: Goals,
+    start: DVec3,
+) -> (DVec3, Goals, [f64; 2]) {
+    let (rotations, ends) = (&*pose.rotations, &*pose.ends);
+    let reach = |leg: &Leg| {
+        (ends[leg.knee] - ends[leg.hip]).length() + (ends[leg.ankle] - ends[leg.knee]).length()
+    };
+    let slack = [0, 1].map(|f| FOOT_SLACK * reach(&legs[f]));
+    let (w0, g0, w1, g1) = match goals {
+        [Some((_, g)), None] => return (g - ends[legs[0].ankle], goals, slack),
+        [None, Some((_, g))] => return (g - ends[legs[1].ankle], goals, slack),
+        [None, None] => return (start, goals, slack),
+        [Some((w0, g0)), Some((w1, g1))] => (w0, g0, w1, g1),
+    };
+    let cap = PLANTED_TURN_DEGREES.to_radians();
+    let scale = reach(&legs[0]);
+    // x: the body's move, then the two feet's rises in slacks.
+    let feet = |x: &[f64; 5]| {
+        [(0, w0, g0), (1, w1, g1)]
+            .map(|(f, w, g)| (f, w, g + DVec3::Y * (x[3 + f].clamp(-1.0, 1.0) * slack[f])))
+    };
+    let cost = |x: &[f64; 5]| {
+        let o = DVec3::new(x[0], x[1], x[2]);
+        let mut worst: f64 = 0.0;
+        let mut out = 0.0;
+        for (f, w, g) in feet(x) {
+            let leg = &legs[f];
+            let goal = g - o;
+            out += ((goal - ends[leg.hip]).length() / reach(leg) - 1.0).max(0.0)
+                + (x[3 + f].abs() - 1.0).max(0.0);
+            let solved = solve(bones, leg, rotations, ends, goal, w);
+            let turn = solved
+                .thigh
+                .angle_between(DQuat::IDENTITY)
+                .max(solved.shin.angle_between(DQuat::IDENTITY));
+            worst = worst.max((w / FULL_WEIGHT).min(1.0) * turn);
+        }
+        // Within the limit, the feet as near their goals as can be; beyond it, the least turn.
+        let moved = (o - start).length() / scale;
+        worst.max(cap)
+            + SLACK_COST * (x[3].abs() + x[4].abs())
+            + MOVE_COST * moved
+            + OUT_OF_REACH * out
+    };
+    // A simplex can stall where the larger turn changes leg: restarted from where it stopped
+    // until a restart gains nothing.
+    let steps = [0.02 * scale, 0.02 * scale, 0.02 * scale, 0.5, 0.5];
+    let mut x = [start.x, start.y, start.z, 0.0, 0.0];
+    for _ in 0..RESTARTS {
+        let next = nelder_mead(&cost, x, steps, 1e-9);
+        let gain = cost(&x) - cost(&next);
+        x = next;
+        if gain <= 1e-12 {
+            break;
+        }
+    }
+    let held = feet(&x).map(|(_, w, g)| Some((w, g)));
+    // What is left of each foot's slack for the IK's own limit (`held_in_turn`).
+    let left = [0, 1].map(|f| slack[f] * (1.0 - x[3 + f].abs().min(1.0)));
+    (DVec3::new(x[0], x[1], x[2]), held, left)
+}
+
+/// What using a foot's whole slack costs in [`settle`] (radians): little against a degree, so
+/// that it is used wherever it lowers a turn above the limit, and otherwise not at all.
+const SLACK_COST: f64 = 1e-4;
+
+/// What moving the body from where [`settle`] starts costs, per leg length (radians): little
+/// against a degree, so that of the moves that turn the legs alike the nearest is taken and
+/// the body moves on smoothly from frame to frame.
+const MOVE_COST: f64 = 0.01;
+
+/// How much a goal out of a leg's reach costs in [`settle`], per leg length beyond it
+/// (radians): far more than any turn.
+const OUT_OF_REACH: f64 = 1000.0;
+
+/// The point near `start` where `cost` is least, by a Nelder–Mead simplex of first sizes
+/// `steps`, until the simplex spans less than `tolerance` of them (or 1000 rounds). Never
+/// worse than `start`.
+fn nelder_mead<const N: usize>(
+    cost: &dyn Fn(&[f64; N]) -> f64,
+    start: [f64; N],
+    steps: [f64; N],
+    tolerance: f64,
+) -> [f64; N] {
+    let mut simplex: Vec<([f64; N], f64)> = (0..=N)
+        .map(|k| {
+            let mut p = start;
+            if k > 0 {
+                p[k - 1] += steps[k - 1];
+            }
+            (p, cost(&p))
+        })
+        .collect();
+    let along = |from: &[f64; N], to: &[f64; N], t: f64| {
+        std::array::from_fn(|i| from[i] + t * (to[i] - from[i]))
+    };
+    for _ in 0..1000 {
+        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let size = simplex[1..]
+            .iter()
+            .flat_map(|(p, _)| (0..N).map(|i| (p[i] - simplex[0].0[i]).abs() / steps[i]))
+            .fold(0.0, f64::max);
+        if size < tolerance {
+            break;
+        }
+        let centroid: [f64; N] =
+            std::array::from_fn(|i| simplex[..N].iter().map(|(p, _)| p[i]).sum::<f64>() / N as f64);
+        let (worst, worst_cost) = simplex[N];
+        let at = |t: f64| {
+            let p = along(&centroid, &worst, t);
+            (p, cost(&p))
+        };
+        let reflected = at(-1.0);
+        if reflected.1 < simplex[0].1 {
+            let expanded = at(-2.0);
+            simplex[N] = if expanded.1 < reflected.1 {
+                expanded
+            } else {
+                reflected
+            };
+        } else if reflected.1 < simplex[N - 1].1 {
+            simplex[N] = reflected;
+        } else {
+            let contracted = if reflected.1 < worst_cost {
+                at(-0.5)
+            } else {
+                at(0.5)
+            };
+            if contracted.1 < worst_cost.min(reflected.1) {
+                simplex[N] = contracted;
+            } else {
+                let best = simplex[0].0;
+                for v in simplex.iter_mut().skip(1) {
+                    let p = along(&best, &v.0, 0.5);
+                    *v = (p, cost(&p));
+                }
+            }
+        }
+    }
+    simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+    if simplex[0].1 < cost(&start) {
+        simplex[0].0
+    } else {
+        start
     }
 }
 
@@ -218,19 +387,26 @@ pub(crate) fn plant(
 const PLANTED_TURN_DEGREES: f64 = 4.5;
 
 /// How far a planted ankle may stay from its goal, as a fraction of the leg's thigh and shin,
-/// so that its thigh and shin turn no more than [`PLANTED_TURN_DEGREES`]: 4 mm on a leg of
-/// 80 cm, a quarter of the 2 % of the leg the feet's height is held to.
-const FOOT_SLACK: f64 = 0.005;
+/// so that its thigh and shin turn no more than [`PLANTED_TURN_DEGREES`]: 8 mm on a leg of
+/// 80 cm, half the 2 % of the leg the feet's height is held to (the other half for the sole's
+/// rounds). [`settle`] spends it first, in height; [`held_in_turn`] what is left.
+const FOOT_SLACK: f64 = 0.01;
+
+/// In [`settle`], a foot's turn counts in full from this weight on, and by its weight over
+/// this below it (so that the body's move stays continuous as a foot's weight goes to 0).
+const FULL_WEIGHT: f64 = 0.25;
+
+/// How many times [`settle`]'s simplex search starts again from where it stopped.
+const RESTARTS: usize = 10;
 
 /// `leg` solved towards `goal` from its `ankle`: all the way where that turns its thigh and
 /// shin at most [`PLANTED_TURN_DEGREES`]; otherwise as far along as keeps that turn, but never
-/// stopping farther than [`FOOT_SLACK`] of the leg short of the goal.
+/// stopping farther than `slack` short of the goal, and never turning more than at the goal.
 fn held_in_turn(
     bones: &Bones,
     leg: &Leg,
     pose: &Joints,
-    ankle: DVec3,
-    goal: DVec3,
+    (ankle, goal, slack): (DVec3, DVec3, f64),
     w: f64,
 ) -> Bend {
     let at = |t: f64| {
@@ -252,12 +428,9 @@ fn held_in_turn(
     if turn(&full) <= cap {
         return full;
     }
-    let ends = &pose.ends;
-    let leg_length =
-        (ends[leg.knee] - ends[leg.hip]).length() + (ends[leg.ankle] - ends[leg.knee]).length();
     // The least fraction of the way that leaves the ankle within the slack of its goal (0 or
     // less where the goal lies within it).
-    let nearest = 1.0 - FOOT_SLACK * leg_length / (goal - ankle).length();
+    let nearest = 1.0 - slack / (goal - ankle).length();
     let (mut within, mut beyond) = (0.0, 1.0);
     for _ in 0..30 {
         let mid = 0.5 * (within + beyond);
@@ -267,7 +440,14 @@ fn held_in_turn(
             beyond = mid;
         }
     }
-    at(within.max(nearest))
+    // The line from the ankle to the goal may pass where the leg turns more than at the goal
+    // (a leg the body's move turned as a whole, nearly straight): never worse than the goal.
+    let held = at(within.max(nearest));
+    if turn(&held) <= turn(&full) {
+        held
+    } else {
+        full
+    }
 }
 
 /// Solves `leg` for its ankle at `goal` (the IK of [`bend`]); with a sole the ankle's height
@@ -592,35 +772,107 @@ mod tests {
     }
 
     #[test]
-    fn in_a_blend_the_swinging_leg_rides_with_the_body_and_the_foot_keeps_the_edge_error() {
+    fn in_a_blend_a_foot_planted_alone_moves_the_body_by_its_blended_error() {
         // Two frames after the contact, 3/5 of the blend is left: w = smoothstep(0.6).
         let w = 0.6 * 0.6 * (3.0 - 2.0 * 0.6);
         // The error at the last frame: (0.13 - 0.1, 0 - 0.02, 0.02 - (-0.05)).
         let error = DVec3::new(0.03, -0.02, 0.07);
         let (rotations, starts, ends) = planted(22.0);
-        // The body moves by w e (the right leg, weight 0, keeps its directions), the left
-        // ankle by that and w (e - w e) more, through the IK.
-        for j in 4..7 {
+        // The foot's goal: where the body's blended move w e takes the ankle, and w (e - w e)
+        // more towards its place. Alone, the foot is taken there by the body, the whole of
+        // w (2 - w) e: every joint moves by it and no bone turns.
+        let by = w * (2.0 - w) * error;
+        for j in 0..7 {
             assert!(
-                (ends[j] - POINTS[j] - w * error).length() < 1e-12,
-                "joint {j}"
+                (ends[j] - POINTS[j] - by).length() < 1e-12,
+                "joint {j}: {}",
+                ends[j]
+            );
+            assert!(
+                (ends[j] - starts[j] - walk().offsets[j]).length() < 1e-12,
+                "bone {j}"
             );
             assert!(rotations[j].abs_diff_eq(DQuat::IDENTITY, 1e-12), "bone {j}");
         }
-        let want = POINTS[3] + w * (2.0 - w) * error;
-        assert!(
-            (ends[3] - want).length() < 1e-12,
-            "{} against {want}",
-            ends[3]
-        );
-        // The IK keeps the thigh's and shin's lengths.
-        for j in 2..4 {
-            let length = (ends[j] - starts[j]).length();
-            assert!(
-                (length - walk().offsets[j].length()).abs() < 1e-12,
-                "bone {j}"
-            );
+    }
+
+    /// The walk's bones at rest with their joints at `ends`: starts, rotations and offsets.
+    fn at_rest(w: &Walk, ends: &[DVec3]) -> (Vec<DVec3>, Vec<DQuat>, Vec<DVec3>) {
+        let starts: Vec<DVec3> = (0..7)
+            .map(|j| w.parents[j].map_or(ends[j], |p: usize| ends[p]))
+            .collect();
+        let offsets = (0..7).map(|j| ends[j] - starts[j]).collect();
+        (starts, vec![DQuat::IDENTITY; 7], offsets)
+    }
+
+    /// The larger of the two legs' IK turns (degrees) with the body moved by `body` and the
+    /// ankles of `ends` sent to `goals` (where the pose is not yet moved).
+    fn larger_turn(legs: &[Leg; 2], ends: &[DVec3], goals: [DVec3; 2], body: DVec3) -> f64 {
+        let moved: Vec<DVec3> = ends.iter().map(|&p| p + body).collect();
+        (0..2)
+            .map(|f| {
+                let b = bend(&legs[f], &moved, goals[f]);
+                let angle = |q: DQuat| q.angle_between(DQuat::IDENTITY).to_degrees();
+                angle(b.thigh).max(angle(b.shin))
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn in_double_support_the_body_moves_where_the_legs_turn_least() {
+        // The walk's legs in stride: the left turned 20° forward about its hip, the right 20°
+        // back; the rear foot must stand 0.03 higher than the capture has it (a sole tilted
+        // toe-down), the front one where it is, both at full weight.
+        let w = walk();
+        let mut ends = POINTS.to_vec();
+        for (hip, angle) in [(1, 20f64), (4, -20.0)] {
+            let turn = DQuat::from_rotation_x(-angle.to_radians());
+            for j in hip + 1..hip + 3 {
+                ends[j] = POINTS[hip] + turn * (POINTS[j] - POINTS[hip]);
+            }
         }
+        let (mut starts, mut rotations, offsets) = at_rest(&w, &ends);
+        let bones = Bones {
+            parents: &w.parents,
+            offsets: &offsets,
+            bind_rotations: &w.binds,
+        };
+        let goals = [ends[3], ends[6] + DVec3::new(0.0, 0.03, 0.0)];
+        let rest = ends.clone();
+        // Where the move of `body_offset` and `level` puts the body: the lower need, raised as
+        // far as the front leg reaches.
+        let errors = [DVec3::ZERO, goals[1] - ends[6]];
+        let mut start = body_offset([(1.0, errors[0]), (1.0, errors[1])]);
+        start.y = level(&bones, &w.legs, (&rotations, &ends), errors, start);
+        let pose = Joints {
+            rotations: &mut rotations,
+            starts: &mut starts,
+            ends: &mut ends,
+        };
+        let (body, held, _) = settle(
+            &bones,
+            &w.legs,
+            &pose,
+            [Some((1.0, goals[0])), Some((1.0, goals[1]))],
+            start,
+        );
+        let held = held.map(|h| h.unwrap().1);
+        // Each foot within its slack of its goal, in height only.
+        let leg = (POINTS[2] - POINTS[1]).length() + (POINTS[3] - POINTS[2]).length();
+        for f in 0..2 {
+            let off = held[f] - goals[f];
+            assert!(off.x == 0.0 && off.z == 0.0, "{off}");
+            assert!(off.y.abs() <= FOOT_SLACK * leg + 1e-12, "{off}");
+        }
+        // The turn at the start is over issue 24's 5°; moved, both legs turn as a whole more
+        // than they bend, within the limit.
+        let before = larger_turn(&w.legs, &rest, goals, start);
+        let after = larger_turn(&w.legs, &rest, held, body);
+        assert!(before > 5.0, "{before}°");
+        assert!(
+            after <= PLANTED_TURN_DEGREES + 1e-6,
+            "{after}° (from {before}°)"
+        );
     }
 
     const LEFT: DVec3 = DVec3::new(0.3, -0.2, 0.1);
@@ -728,11 +980,7 @@ mod tests {
         let w = walk();
         let mut ends = POINTS.to_vec();
         ends[2].z = forward;
-        let mut starts: Vec<DVec3> = (0..7)
-            .map(|j| w.parents[j].map_or(ends[j], |p: usize| ends[p]))
-            .collect();
-        let mut rotations = vec![DQuat::IDENTITY; 7];
-        let offsets: Vec<DVec3> = (0..7).map(|j| ends[j] - starts[j]).collect();
+        let (mut starts, mut rotations, offsets) = at_rest(&w, &ends);
         let bones = Bones {
             parents: &w.parents,
             offsets: &offsets,
@@ -741,12 +989,13 @@ mod tests {
         let leg = &w.legs[0];
         let ankle = ends[leg.ankle];
         let goal = ankle + DVec3::Y * rise;
+        let slack = FOOT_SLACK * ((ends[2] - ends[1]).length() + (ends[3] - ends[2]).length());
         let pose = Joints {
             rotations: &mut rotations,
             starts: &mut starts,
             ends: &mut ends,
         };
-        let bend = held_in_turn(&bones, leg, &pose, ankle, goal, 1.0);
+        let bend = held_in_turn(&bones, leg, &pose, (ankle, goal, slack), 1.0);
         let turn = bend
             .thigh
             .angle_between(DQuat::IDENTITY)
@@ -759,7 +1008,7 @@ mod tests {
         // Thigh and shin of 0.44 (hip 1.0, ankle 0.12), the knee 0.005 forward: nearly straight.
         let leg = 2.0 * (0.44f64 * 0.44 + 0.005 * 0.005).sqrt();
         let slack = FOOT_SLACK * leg;
-        // Raised by 0.004, under the slack (0.0044): reaching it would turn the thigh from
+        // Raised by 0.004, under the slack (0.0088): reaching it would turn the thigh from
         // 0.65° off the hip–ankle line to 5.5° (tan = 0.042 / 0.438), 4.9°, more than the
         // limit; the leg turns by the limit and the foot stops short, within the slack.
         let (bend, turn, goal) = raised(0.005, 0.004);
