@@ -345,27 +345,7 @@ fn second_embedding(
             _ => skeleton.clone(),
         };
         changed = anatomy::repose(&changed, &turns);
-        match embed_pass(context, &changed, timings) {
-            Ok(second) => {
-                let second_report = judge(&changed, &second);
-                if second_report.passed() {
-                    (changed, second, Ok(()), second_report)
-                } else {
-                    let first_report = judge(&skeleton, &first);
-                    if first_report.passed() {
-                        let failed = second_report.failures().next().map_or("", |c| c.name);
-                        let why = format!("its fit failed check `{failed}`, the first passed");
-                        (skeleton, first, Err(why), first_report)
-                    } else {
-                        (changed, second, Ok(()), second_report)
-                    }
-                }
-            }
-            Err(e) => {
-                let first_report = judge(&skeleton, &first);
-                (skeleton, first, Err(e.to_string()), first_report)
-            }
-        }
+        embed_again(context, (skeleton, first), changed, timings, &mut judge)
     } else {
         let report = judge(&skeleton, &first);
         (skeleton, first, Ok(()), report)
@@ -421,6 +401,38 @@ fn second_embedding(
         Vec::new()
     };
     (skeleton, pass, report)
+}
+
+/// The skeleton `changed` (rescaled or reposed from `first`'s) embedded again: it stands when
+/// its fit passes the checks, or when the first's fails them too; otherwise the first stands,
+/// with why the second was not kept.
+fn embed_again(
+    context: &PassContext,
+    (skeleton, first): (FitSkeleton, Pass),
+    changed: FitSkeleton,
+    timings: &mut FitTimings,
+    judge: &mut impl FnMut(&FitSkeleton, &Pass) -> FitReport,
+) -> (FitSkeleton, Pass, Result<(), String>, FitReport) {
+    match embed_pass(context, &changed, timings) {
+        Ok(second) => {
+            let second_report = judge(&changed, &second);
+            if second_report.passed() {
+                return (changed, second, Ok(()), second_report);
+            }
+            let first_report = judge(&skeleton, &first);
+            if first_report.passed() {
+                let failed = second_report.failures().next().map_or("", |c| c.name);
+                let why = format!("its fit failed check `{failed}`, the first passed");
+                (skeleton, first, Err(why), first_report)
+            } else {
+                (changed, second, Ok(()), second_report)
+            }
+        }
+        Err(e) => {
+            let first_report = judge(&skeleton, &first);
+            (skeleton, first, Err(e.to_string()), first_report)
+        }
+    }
 }
 
 /// Where a head bent into the face is held ([`upright_head`]): above the head's middle (its
