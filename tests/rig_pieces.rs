@@ -163,3 +163,44 @@ fn a_z_up_sveta_names_its_axis_and_fits_with_up_z() {
     assert!((head.position.z - top).abs() < 1e-9 || head.position.z > 0.8 * top);
     assert_eq!(files.fit.joints.len(), 31);
 }
+
+/// The shared robot, whose inside the bridges join, fitted standing and turned Z-up with
+/// `--up z`: the two fits are the same (the turn is exact), and the report's bridge ends are
+/// the standing fit's, turned into the mesh's own coordinates like the joints.
+#[test]
+fn the_reports_points_follow_the_mesh_turned_by_up() {
+    let data = require_shared_data!();
+    let standing = ObjMesh::load(&data.join("mesh/robotexpressive.obj")).unwrap();
+    let mut lying = standing.clone();
+    for p in &mut lying.positions {
+        *p = Up::Z.from_y_up(*p);
+    }
+    let asf = Asf::load(&data.join("mocap/02.asf")).unwrap();
+    let skeleton = Skeleton::from_asf(&asf).unwrap();
+    let dropped = vec![false; skeleton.len()];
+    let source = SkeletonSource::Asf {
+        skeleton: &skeleton,
+        dropped: &dropped,
+    };
+    let fit = |obj: &ObjMesh, up: Up| {
+        let options = FitOptions {
+            up,
+            ..FitOptions::default()
+        };
+        rig_files(obj, source, &options, &mut |_, _| {})
+            .unwrap()
+            .fit
+    };
+    let (a, b) = (fit(&standing, Up::Y), fit(&lying, Up::Z));
+    let ends = |f: &marionette::fit::embed::Fit| f.report.bridges.clone().expect("bridged").ends;
+    let (a_ends, b_ends) = (ends(&a), ends(&b));
+    assert!(!a_ends.is_empty());
+    assert_eq!(a_ends.len(), b_ends.len());
+    for ((p, q), (r, s)) in a_ends.iter().zip(&b_ends) {
+        assert!((Up::Z.from_y_up(*p) - *r).length() < 1e-9, "{p} {r}");
+        assert!((Up::Z.from_y_up(*q) - *s).length() < 1e-9, "{q} {s}");
+    }
+    for (j, k) in a.joints.iter().zip(&b.joints) {
+        assert!((Up::Z.from_y_up(j.position) - k.position).length() < 1e-9);
+    }
+}

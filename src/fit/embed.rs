@@ -1125,9 +1125,18 @@ pub fn rig_files(
         pin.position = options.up.to_y_up(pin.position);
     }
     let mut fit = fit_skeleton(&mesh, source, &turned_options, progress)?;
-    // The joints back in the mesh's own coordinates, where the weights are computed.
+    // The joints, and the points the report gives, back in the mesh's own coordinates, where
+    // the weights are computed.
     for joint in &mut fit.joints {
         joint.position = options.up.from_y_up(joint.position);
+    }
+    if let Some(held) = fit.report.head_held.as_mut() {
+        *held = options.up.from_y_up(*held);
+    }
+    if let Some(bridges) = fit.report.bridges.as_mut() {
+        for (a, b) in &mut bridges.ends {
+            (*a, *b) = (options.up.from_y_up(*a), options.up.from_y_up(*b));
+        }
     }
     let clock = Instant::now();
     let joints: Vec<DVec3> = fit.joints.iter().map(|j| j.position).collect();
