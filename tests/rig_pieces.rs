@@ -127,17 +127,28 @@ fn the_shared_multi_piece_characters_load_and_fit() {
     }
 }
 
+/// `obj` turned to stand along +Z, as a Z-up export would have it.
+fn z_up(mut obj: ObjMesh) -> ObjMesh {
+    for p in &mut obj.positions {
+        *p = Up::Z.from_y_up(*p);
+    }
+    obj
+}
+
+/// CMU subject 02's skeleton, nothing dropped.
+fn cmu02(data: &Path) -> (Skeleton, Vec<bool>) {
+    let asf = Asf::load(&data.join("mocap/02.asf")).unwrap();
+    let skeleton = Skeleton::from_asf(&asf).unwrap();
+    let dropped = vec![false; skeleton.len()];
+    (skeleton, dropped)
+}
+
 /// sveta turned Z-up is refused with the axis and the flag that fixes it, and fits with it.
 #[test]
 fn a_z_up_sveta_names_its_axis_and_fits_with_up_z() {
     let data = require_shared_data!();
-    let mut obj = ObjMesh::load(&data.join("mesh/sveta.obj")).unwrap();
-    for p in &mut obj.positions {
-        *p = Up::Z.from_y_up(*p);
-    }
-    let asf = Asf::load(&data.join("mocap/02.asf")).unwrap();
-    let skeleton = Skeleton::from_asf(&asf).unwrap();
-    let dropped = vec![false; skeleton.len()];
+    let obj = z_up(ObjMesh::load(&data.join("mesh/sveta.obj")).unwrap());
+    let (skeleton, dropped) = cmu02(&data);
     let source = SkeletonSource::Asf {
         skeleton: &skeleton,
         dropped: &dropped,
@@ -171,13 +182,8 @@ fn a_z_up_sveta_names_its_axis_and_fits_with_up_z() {
 fn the_reports_points_follow_the_mesh_turned_by_up() {
     let data = require_shared_data!();
     let standing = ObjMesh::load(&data.join("mesh/robotexpressive.obj")).unwrap();
-    let mut lying = standing.clone();
-    for p in &mut lying.positions {
-        *p = Up::Z.from_y_up(*p);
-    }
-    let asf = Asf::load(&data.join("mocap/02.asf")).unwrap();
-    let skeleton = Skeleton::from_asf(&asf).unwrap();
-    let dropped = vec![false; skeleton.len()];
+    let lying = z_up(standing.clone());
+    let (skeleton, dropped) = cmu02(&data);
     let source = SkeletonSource::Asf {
         skeleton: &skeleton,
         dropped: &dropped,

@@ -67,8 +67,8 @@ pub struct FitReport {
     /// and arms staying: the lift as a fraction of the height (docs/rigging.md, "Anatomy").
     pub spine_lifted: Option<f64>,
     /// Where the head's leaf was held after its chain bent into the face, in mesh coordinates
-    /// (turned back by `--up` in [`rig_files`](crate::fit::embed::rig_files), as the bridges'
-    /// ends are; docs/rigging.md, "A head bent into the face").
+    /// (turned back by `--up` in `embed::rig_files`, as the bridges' ends are; docs/rigging.md,
+    /// "A head bent into the face").
     pub head_held: Option<DVec3>,
     /// The edges that joined a cut inside (docs/rigging.md, "Several pieces and open meshes"):
     /// the parts the graph fell into, and each bridge's ends in mesh coordinates.
