@@ -238,9 +238,7 @@ fn settle(
     start: DVec3,
 ) -> (DVec3, Goals, [f64; 2]) {
     let (rotations, ends) = (&*pose.rotations, &*pose.ends);
-    let reach = |leg: &Leg| {
-        (ends[leg.knee] - ends[leg.hip]).length() + (ends[leg.ankle] - ends[leg.knee]).length()
-    };
+    let reach = |leg: &Leg| leg.reach(ends);
     let slack = [0, 1].map(|f| FOOT_SLACK * reach(&legs[f]));
     let (w0, g0, w1, g1) = match goals {
         [Some((_, g)), None] => return (g - ends[legs[0].ankle], goals, slack),
@@ -264,11 +262,7 @@ fn settle(
             let goal = g - o;
             out += ((goal - ends[leg.hip]).length() / reach(leg) - 1.0).max(0.0)
                 + (x[3 + f].abs() - 1.0).max(0.0);
-            let solved = solve(bones, leg, rotations, ends, goal, w);
-            let turn = solved
-                .thigh
-                .angle_between(DQuat::IDENTITY)
-                .max(solved.shin.angle_between(DQuat::IDENTITY));
+            let turn = solve(bones, leg, rotations, ends, goal, w).turn();
             worst = worst.max((w / FULL_WEIGHT).min(1.0) * turn);
         }
         // Within the limit, the feet as near their goals as can be; beyond it, the least turn.
@@ -420,12 +414,8 @@ fn held_in_turn(
         )
     };
     let cap = PLANTED_TURN_DEGREES.to_radians();
-    let turn = |b: &Bend| {
-        let shin = b.shin.angle_between(DQuat::IDENTITY);
-        b.thigh.angle_between(DQuat::IDENTITY).max(shin)
-    };
     let full = at(1.0);
-    if turn(&full) <= cap {
+    if full.turn() <= cap {
         return full;
     }
     // The least fraction of the way that leaves the ankle within the slack of its goal (0 or
@@ -434,7 +424,7 @@ fn held_in_turn(
     let (mut within, mut beyond) = (0.0, 1.0);
     for _ in 0..30 {
         let mid = 0.5 * (within + beyond);
-        if turn(&at(mid)) <= cap {
+        if at(mid).turn() <= cap {
             within = mid;
         } else {
             beyond = mid;
@@ -443,7 +433,7 @@ fn held_in_turn(
     // The line from the ankle to the goal may pass where the leg turns more than at the goal
     // (a leg the body's move turned as a whole, nearly straight): never worse than the goal.
     let held = at(within.max(nearest));
-    if turn(&held) <= turn(&full) {
+    if held.turn() <= full.turn() {
         held
     } else {
         full
@@ -558,15 +548,10 @@ fn level(
     let turn = |f: usize, y: f64| {
         let leg = &legs[f];
         let goal = ends[leg.ankle] + errors[f] - DVec3::new(body.x, y, body.z);
-        if (goal - ends[leg.hip]).length()
-            > (ends[leg.knee] - ends[leg.hip]).length()
-                + (ends[leg.ankle] - ends[leg.knee]).length()
-        {
+        if (goal - ends[leg.hip]).length() > leg.reach(ends) {
             return f64::INFINITY;
         }
-        let solved = solve(bones, leg, rotations, ends, goal, 1.0);
-        let shin = solved.shin.angle_between(DQuat::IDENTITY);
-        solved.thigh.angle_between(DQuat::IDENTITY).max(shin)
+        solve(bones, leg, rotations, ends, goal, 1.0).turn()
     };
     let (mut lo, mut hi) = (errors[low].y, errors[high].y);
     for _ in 0..40 {
@@ -586,6 +571,22 @@ struct Bend {
     shin: DQuat,
     knee: DVec3,
     ankle: DVec3,
+}
+
+impl Bend {
+    /// The larger of the thigh's and the shin's turns (radians): what the planting's limits
+    /// hold (docs/math.md §11.5).
+    fn turn(&self) -> f64 {
+        let shin = self.shin.angle_between(DQuat::IDENTITY);
+        self.thigh.angle_between(DQuat::IDENTITY).max(shin)
+    }
+}
+
+impl Leg {
+    /// The thigh's and the shin's lengths together in a pose's joint positions `ends`.
+    fn reach(&self, ends: &[DVec3]) -> f64 {
+        (ends[self.knee] - ends[self.hip]).length() + (ends[self.ankle] - ends[self.knee]).length()
+    }
 }
 
 /// Solves `leg` of `pose` for its ankle at `goal` (docs/math.md §11.5).
@@ -996,11 +997,8 @@ mod tests {
             ends: &mut ends,
         };
         let bend = held_in_turn(&bones, leg, &pose, (ankle, goal, slack), 1.0);
-        let turn = bend
-            .thigh
-            .angle_between(DQuat::IDENTITY)
-            .max(bend.shin.angle_between(DQuat::IDENTITY));
-        (bend, turn.to_degrees(), goal)
+        let turn = bend.turn().to_degrees();
+        (bend, turn, goal)
     }
 
     #[test]
