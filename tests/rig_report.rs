@@ -441,9 +441,10 @@ fn rig_command(args: &[&std::ffi::OsStr]) -> (bool, String) {
     )
 }
 
-/// `rig` on the knight (short legs, big head) measures its proportions and refits, says so
-/// on stderr and in fit_report.json; `--keep-proportions` fits at the skeleton's own, with no
-/// proportions in the report and no arms turned, and another skeleton.out.
+/// `rig` on the knight (short legs, big head) measures its proportions and refits, moves its
+/// elbows to its arms' narrowing, says so on stderr and in fit_report.json;
+/// `--keep-proportions` fits at the skeleton's own, with no proportions in the report, no arms
+/// turned and no limb bent, and another skeleton.out.
 #[test]
 fn keep_proportions_turns_the_anatomy_off() {
     let dir = require_shared_data!("keep_proportions_turns_the_anatomy_off");
@@ -474,7 +475,22 @@ fn keep_proportions_turns_the_anatomy_off() {
     assert_eq!(report["proportions"]["applied"], true, "{report}");
     let legs = report["proportions"]["legs"].as_f64().unwrap();
     assert!(legs < 1.0 - marionette::fit::anatomy::DEAD_BAND, "{legs}");
+    // Its arms narrow at the elbows (docs/rigging.md, "Knees and elbows at a narrowing"): both
+    // elbows move towards the shoulder, where its artist has them (48 % of the arm, against
+    // CMU's 57 % as fitted).
+    let bent = report["limbs_bent"].as_array().unwrap();
+    assert_eq!(bent.len(), 2, "{report}");
+    for b in bent {
+        let (from, to) = (b["from"].as_f64().unwrap(), b["to"].as_f64().unwrap());
+        assert!(to < from && (0.45..0.55).contains(&to), "{b}");
+    }
+    assert_eq!(
+        stderr.matches("moved to where its limb narrows").count(),
+        2,
+        "{stderr}"
+    );
     let (stderr, report, kept) = run("kept", &["--keep-proportions"]);
+    assert_eq!(report["limbs_bent"], serde_json::json!([]), "{report}");
     assert!(!stderr.contains("the mesh's proportions"), "{stderr}");
     assert!(report["proportions"].is_null(), "{report}");
     assert_eq!(report["arms_turned"], serde_json::json!([]), "{report}");

@@ -173,6 +173,13 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         &fit.report.arms_stretched,
         |joint, factor| format!("about `{joint}` x{factor:.2}"),
     );
+    for (joint, from, to) in &fit.report.limbs_bent {
+        eprintln!(
+            "rig: `{joint}` moved to where its limb narrows, from {:.0} % to {:.0} % of the limb",
+            100.0 * from,
+            100.0 * to
+        );
+    }
     if let Some(p) = fit.report.head_held {
         eprintln!(
             "rig: the head chain bent into the face; fitted again with the head's leaf held above the middle of the head, at {:.4},{:.4},{:.4}",

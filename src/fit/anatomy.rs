@@ -371,6 +371,42 @@ fn legs(skeleton: &FitSkeleton) -> Option<Legs> {
     })
 }
 
+/// Where each limb starts: per arm its shoulder and the arm's first joint below it, per leg its
+/// hip and the leg's first joint below it (the root and the leg's first joint, for a leg with
+/// no pelvis bone).
+pub fn limb_starts(skeleton: &FitSkeleton) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    for arm in arms(skeleton) {
+        if let Some(first) = arm
+            .joints
+            .iter()
+            .copied()
+            .find(|&j| skeleton.parents[j] == Some(arm.pivot))
+        {
+            out.push((arm.pivot, first));
+        }
+    }
+    if let Some(legs) = legs(skeleton) {
+        for first in skeleton.searched_children(0) {
+            let leg = subtree(skeleton, first);
+            let Some(&hip) = legs.hips.iter().find(|&&h| h == 0 || leg.contains(&h)) else {
+                continue;
+            };
+            if hip == 0 {
+                if leg.iter().any(|&j| skeleton.foot[j]) {
+                    out.push((0, first));
+                }
+            } else if let Some(&below) = skeleton.children[hip]
+                .iter()
+                .find(|&&c| !skeleton.placed_after[c])
+            {
+                out.push((hip, below));
+            }
+        }
+    }
+    out
+}
+
 /// `j` and every joint below it.
 fn subtree(skeleton: &FitSkeleton, j: usize) -> Vec<usize> {
     let mut out = vec![j];

@@ -14,6 +14,7 @@ use crate::fit::error::FitError;
 use crate::fit::field::{MedialSpheres, Sphere};
 use crate::fit::graph::SphereGraph;
 use crate::fit::mesh::FitMesh;
+use crate::fit::narrowing;
 use crate::fit::neck::{find_neck, head_middle};
 use crate::fit::orient::Up;
 use crate::fit::pieces::check_standing;
@@ -381,6 +382,7 @@ fn second_embedding(
             .map(|s| (skeleton.names[s.pivot].clone(), s.factor))
             .collect();
     }
+    bend_at_narrowings(context, &skeleton, &mut pass, &mut report, &mut judge);
     report.spine_lifted = spine_lifted;
     report.head_held = head_held;
     timings.checks = checks;
@@ -608,6 +610,39 @@ fn reach_extremities(
         anatomy::stretch(unit, &stretches)
     })
     .map(|after| (after, stretches))
+}
+
+/// The embedding `pass`, judged `report`, with each limb's middle joint (knee, elbow) moved
+/// to where the mesh narrows along it ([`narrowing::narrowing`]) when any joint moves and no
+/// check that passed fails: `report` then becomes the new one, with the moves in its
+/// `limbs_bent`. Pinned joints stay.
+fn bend_at_narrowings(
+    context: &PassContext,
+    skeleton: &FitSkeleton,
+    pass: &mut Pass,
+    report: &mut FitReport,
+    judge: &mut impl FnMut(&FitSkeleton, &Pass) -> FitReport,
+) {
+    let bends: Vec<narrowing::Bend> = narrowing::limbs(skeleton, &anatomy::limb_starts(skeleton))
+        .into_iter()
+        .filter(|limb| context.pins[limb.middle].is_none())
+        .filter_map(|limb| narrowing::narrowing(&context.geometry.field, &pass.unit, limb))
+        .collect();
+    if bends.is_empty() {
+        return;
+    }
+    let moved = keep_if_no_worse(skeleton, pass, report, judge, |unit| {
+        for bend in &bends {
+            unit[bend.limb.middle] = bend.at;
+        }
+    });
+    if let Some(after) = moved {
+        *report = after;
+        report.limbs_bent = bends
+            .iter()
+            .map(|b| (skeleton.names[b.limb.middle].clone(), b.from, b.to))
+            .collect();
+    }
 }
 
 /// The medial spheres and their graph, in mesh coordinates.

@@ -18,6 +18,7 @@ pub mod field;
 pub mod graph;
 pub mod medial;
 pub mod mesh;
+pub mod narrowing;
 pub mod neck;
 pub mod octree;
 pub mod orient;

@@ -66,6 +66,10 @@ pub struct FitReport {
     /// The trunk (root, spine, head) lifted to the head's extremity it had sunk below, the legs
     /// and arms staying: the lift as a fraction of the height (docs/rigging.md, "Anatomy").
     pub spine_lifted: Option<f64>,
+    /// The knees and elbows moved to where their limb narrows: the joint, and where it lay and
+    /// where it went as fractions of its limb from the limb's start (docs/rigging.md, "Knees
+    /// and elbows at a narrowing").
+    pub limbs_bent: Vec<(String, f64, f64)>,
     /// Where the head's leaf was held after its chain bent into the face, in mesh coordinates
     /// (turned back by `--up` in `embed::rig_files`, as the bridges' ends are; docs/rigging.md,
     /// "A head bent into the face").
@@ -190,6 +194,11 @@ impl FitReport {
                 "about": joint,
                 "factor": finite(*factor),
             })).collect::<Vec<_>>(),
+            "limbs_bent": self.limbs_bent.iter().map(|(joint, from, to)| serde_json::json!({
+                "joint": joint,
+                "from": finite(*from),
+                "to": finite(*to),
+            })).collect::<Vec<_>>(),
             "spine_lifted": self.spine_lifted.map(finite),
             "head_held": self.head_held.map(|p| [finite(p.x), finite(p.y), finite(p.z)]),
             "bridges": self.bridges.as_ref().map(|b| serde_json::json!({
@@ -257,6 +266,7 @@ pub fn check_fit(state: &FitState, plane_x_mesh: f64) -> FitReport {
         proportions: None,
         arms_turned: Vec::new(),
         arms_stretched: Vec::new(),
+        limbs_bent: Vec::new(),
         spine_lifted: None,
         head_held: None,
         bridges: None,
