@@ -763,21 +763,70 @@ pub fn repose(skeleton: &FitSkeleton, turns: &[ArmTurn]) -> FitSkeleton {
 }
 
 /// The crotch below `root` (unit frame): walking down from the root at `x`, the height where
-/// the field first says outside. `None` when the root is not inside the body.
-pub fn crotch_below(field: &dyn SignedDistance, root: DVec3, x: f64, bottom: f64) -> Option<f64> {
+/// the field first says outside, or, where the thighs press together below the crotch (a
+/// realistic mesh standing feet together: its mid-line stays inside), where the mid-line's
+/// depth stops falling once the slice across has split into two legs ([`two_legs`]): above
+/// the crotch the depth falls as fast as the walk goes down, between pressed thighs barely.
+/// `height` is the mesh's. `None` when the root is not inside the body.
+pub fn crotch_below(
+    field: &dyn SignedDistance,
+    root: DVec3,
+    x: f64,
+    bottom: f64,
+    height: f64,
+) -> Option<f64> {
     const STEP: f64 = 0.001;
+    let depth = |p: DVec3| -field.signed_distance(p);
     let mut p = DVec3::new(x, root.y, root.z);
-    if field.signed_distance(p) >= 0.0 {
+    if depth(p) <= 0.0 {
         return None;
     }
+    let mut split = false;
+    // The depths of the last FALL_WINDOW steps, newest last.
+    let mut recent = std::collections::VecDeque::with_capacity(FALL_WINDOW + 1);
     while p.y > bottom {
         let next = p - DVec3::Y * STEP;
-        if field.signed_distance(next) >= 0.0 {
+        let d = depth(next);
+        if d <= 0.0 {
             return Some(p.y);
+        }
+        split = split || two_legs(field, next, d, height);
+        recent.push_back(d);
+        if recent.len() > FALL_WINDOW {
+            let oldest = recent.pop_front().unwrap_or(d);
+            if split && oldest - d < FALL_RATE * STEP * FALL_WINDOW as f64 {
+                return Some(next.y + STEP * FALL_WINDOW as f64);
+            }
         }
         p = next;
     }
     Some(bottom)
+}
+
+/// Over this many steps of [`crotch_below`]'s walk, the mid-line's depth falling by less than
+/// [`FALL_RATE`] of the way walked is the thighs pressed together, not the crotch's bottom
+/// (which the depth falls towards as fast as the walk).
+const FALL_WINDOW: usize = 5;
+const FALL_RATE: f64 = 0.5;
+
+/// How far across (fraction of the height, each side of the mid-line) [`two_legs`] looks for
+/// the legs: past a human's thighs (their middles 4 to 6 % out), short of arms hanging beside
+/// them.
+const LEGS_ACROSS: f64 = 0.08;
+
+/// The slice across `p` (depth `d`, on the mid-line) has split into two legs when, within
+/// [`LEGS_ACROSS`] on each side, the body lies more than twice as deep as on the mid-line.
+fn two_legs(field: &dyn SignedDistance, p: DVec3, d: f64, height: f64) -> bool {
+    const SAMPLES: usize = 24;
+    let deepest = |side: f64| {
+        (1..=SAMPLES)
+            .map(|k| {
+                let dx = side * LEGS_ACROSS * height * k as f64 / SAMPLES as f64;
+                -field.signed_distance(p + DVec3::X * dx)
+            })
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    deepest(-1.0) > 2.0 * d && deepest(1.0) > 2.0 * d
 }
 
 /// The proportions the mesh asks of `skeleton`, given the first embedding `unit` (unit frame),
@@ -791,7 +840,7 @@ pub fn measure(
     height: f64,
 ) -> Option<Proportions> {
     let legs = legs(skeleton)?;
-    let crotch = crotch_below(field, *unit.first()?, plane_x, bottom)?;
+    let crotch = crotch_below(field, *unit.first()?, plane_x, bottom, height)?;
     let hip_target = (crotch - bottom) / CROTCH_OF_HIP;
     // The whole leg below the hips, feet included, takes one scale: a short-legged
     // character's feet follow its legs (the shared knight's do).
@@ -919,13 +968,41 @@ mod tests {
             lo: DVec3::new(0.4, 0.3, 0.4),
             hi: DVec3::new(0.6, 0.8, 0.6),
         };
-        let y = crotch_below(&torso, DVec3::new(0.5, 0.5, 0.5), 0.5, 0.05).unwrap();
+        let y = crotch_below(&torso, DVec3::new(0.5, 0.5, 0.5), 0.5, 0.05, 0.9).unwrap();
         assert!((y - 0.3).abs() <= 0.001, "{y}");
         // A root outside the body says nothing.
         assert_eq!(
-            crotch_below(&torso, DVec3::new(0.5, 0.9, 0.5), 0.5, 0.05),
+            crotch_below(&torso, DVec3::new(0.5, 0.9, 0.5), 0.5, 0.05, 0.9),
             None
         );
+    }
+
+    /// A pelvis (a capsule across, its bottom at y 0.47) on two legs 0.04 thick whose middles
+    /// lie `apart` each side of the mid-line x = 0.5.
+    fn pelvis_on_legs(apart: f64) -> crate::fit::testing::Capsules {
+        let leg = |x: f64| (DVec3::new(x, 0.1, 0.5), DVec3::new(x, 0.5, 0.5), 0.04);
+        crate::fit::testing::Capsules(vec![
+            (
+                DVec3::new(0.42, 0.55, 0.5),
+                DVec3::new(0.58, 0.55, 0.5),
+                0.08,
+            ),
+            leg(0.5 - apart),
+            leg(0.5 + apart),
+        ])
+    }
+
+    #[test]
+    fn thighs_pressed_together_put_the_crotch_where_the_legs_meet_not_at_the_feet() {
+        let root = DVec3::new(0.5, 0.55, 0.5);
+        // Apart: the mid-line leaves the body at the pelvis's bottom.
+        let apart = crotch_below(&pelvis_on_legs(0.06), root, 0.5, 0.05, 0.9).unwrap();
+        assert!((apart - 0.47).abs() <= 0.002, "{apart}");
+        // Pressed together (their middles 0.85 of a thickness apart): the mid-line stays
+        // 0.006 inside all the way down, and the crotch is where the pelvis's depth falls to
+        // the thighs' (y 0.476), not at the feet.
+        let pressed = crotch_below(&pelvis_on_legs(0.034), root, 0.5, 0.05, 0.9).unwrap();
+        assert!((0.47..0.49).contains(&pressed), "{pressed}");
     }
 
     #[test]
