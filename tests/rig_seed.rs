@@ -122,14 +122,29 @@ fn dropped_thumbs_keep_direction_and_follow_their_wrists_scaled_by_s() {
     let fitted = fitted(&dir);
     let mapping = JointMapping::infer(&skeleton, &fitted).unwrap();
     let rig = Rig::adapt(&skeleton, &fitted, &mapping, Retarget::Seed).unwrap();
-    // s by hand: summed fitted bone lengths over summed ASF lengths of the 28 mapped bones.
-    let (mut fit, mut asf) = (0.0, 0.0);
+    // s by hand: summed fitted bone lengths over summed ASF lengths of the 28 mapped bones
+    // (eq. (10)), which the dropped thumbs scale by; the root travels by the same sum over the
+    // two legs' bones alone (eq. (10a)).
+    let legs = ["hipjoint", "femur", "tibia", "foot", "toes"];
+    let (mut fit, mut asf, mut fit_legs, mut asf_legs) = (0.0, 0.0, 0.0, 0.0);
     for (j, joint) in fitted.joints.iter().enumerate().skip(1) {
         let parent = fitted.joints[joint.parent.unwrap()].position;
+        let bone = &skeleton.bones[mapping.bone_of_joint[j]];
         fit += (joint.position - parent).length();
-        asf += skeleton.bones[mapping.bone_of_joint[j]].length;
+        asf += bone.length;
+        if legs
+            .iter()
+            .any(|l| bone.name == format!("l{l}") || bone.name == format!("r{l}"))
+        {
+            fit_legs += (joint.position - parent).length();
+            asf_legs += bone.length;
+        }
     }
-    assert!((rig.scale() - fit / asf).abs() < 1e-12);
+    assert!((rig.scale() - fit_legs / asf_legs).abs() < 1e-12);
+    assert!(
+        (fit_legs / asf_legs - fit / asf).abs() > 1e-4,
+        "the two sums agree here"
+    );
     for (thumb, wrist) in [("lthumb", "lwrist"), ("rthumb", "rwrist")] {
         let k = skeleton.bone_index(thumb).unwrap();
         let bone = &rig.skeleton().bones[k];

@@ -108,7 +108,10 @@ pub fn report_adaptation(rig: &Rig, globals: &Globals) {
         } else {
             eprintln!("dropped bones: {}", dropped.join(", "));
         }
-        eprintln!("scale s = {:.6}", rig.scale());
+        eprintln!(
+            "root travel scale s = {:.6} (the legs', docs/math.md eq. (10a))",
+            rig.scale()
+        );
     }
     match rig.largest_adaptation() {
         None => {

@@ -5,6 +5,7 @@ use glam::{DQuat, DVec3};
 
 use crate::formats::pinocchio::FittedSkeleton;
 use crate::rig::RigError;
+use crate::rig::correspondence::{Chain, JointTree};
 use crate::rig::fk::Rig;
 use crate::rig::mapping::{
     JointMapping, ZERO_LENGTH_FRACTION, check_fitted, fitted_bone, fitted_size,
@@ -24,17 +25,21 @@ fn joint_of(mapping: &JointMapping, bone: usize) -> Option<usize> {
     mapping.joint_of_bone.get(bone).copied().flatten()
 }
 
-/// s (docs/math.md eq. (10)): fitted over ASF length, summed over bones with a non-zero
-/// length on both sides.
-fn fitted_scale(
+/// s (docs/math.md eq. (10)): fitted over ASF length, summed over the bones `counts` admits
+/// with a non-zero length on both sides; `None` when none has.
+fn summed_scale(
     skeleton: &Skeleton,
     fitted: &FittedSkeleton,
     mapping: &JointMapping,
     zero: f64,
-) -> Result<f64, RigError> {
+    counts: impl Fn(usize) -> bool,
+) -> Option<f64> {
     let mut fitted_sum = 0.0;
     let mut asf_sum = 0.0;
     for (k, bone) in skeleton.bones.iter().enumerate().skip(1) {
+        if !counts(k) {
+            continue;
+        }
         if let Some(j) = joint_of(mapping, k) {
             let v = fitted_bone(fitted, j);
             if v.length() > zero && bone.length > 0.0 && unit(bone.direction).is_some() {
@@ -43,12 +48,48 @@ fn fitted_scale(
             }
         }
     }
-    if asf_sum <= 0.0 {
-        return Err(RigError::NoScale {
-            path: fitted.path.clone(),
-        });
+    (asf_sum > 0.0).then(|| fitted_sum / asf_sum)
+}
+
+/// s over every bone (eq. (10)): the factor for the bones the fit dropped.
+fn fitted_scale(
+    skeleton: &Skeleton,
+    fitted: &FittedSkeleton,
+    mapping: &JointMapping,
+    zero: f64,
+) -> Result<f64, RigError> {
+    summed_scale(skeleton, fitted, mapping, zero, |_| true).ok_or_else(|| RigError::NoScale {
+        path: fitted.path.clone(),
+    })
+}
+
+/// The root's travel scale (docs/math.md eq. (10a)): eq. (10) over the bones of the two leg
+/// chains alone, since the legs carry the root over the floor; `all` (eq. (10)) for a
+/// skeleton without two legs. A source whose upper body is segmented otherwise (a BVH without
+/// the thorax's length) or whose arms are longer then travels as far on the same legs.
+fn travel_scale(
+    skeleton: &Skeleton,
+    fitted: &FittedSkeleton,
+    mapping: &JointMapping,
+    zero: f64,
+    all: f64,
+) -> f64 {
+    let mut in_leg = vec![false; skeleton.len()];
+    let chains = JointTree::from_skeleton(skeleton).chains();
+    let legs: Vec<&Vec<usize>> = chains
+        .iter()
+        .filter(|(c, _)| matches!(c, Chain::LeftLeg | Chain::RightLeg))
+        .map(|(_, joints)| joints)
+        .collect();
+    if legs.len() != 2 {
+        return all;
     }
-    Ok(fitted_sum / asf_sum)
+    for &k in legs.into_iter().flatten() {
+        if let Some(slot) = in_leg.get_mut(k) {
+            *slot = true;
+        }
+    }
+    summed_scale(skeleton, fitted, mapping, zero, |k| in_leg[k]).unwrap_or(all)
 }
 
 /// The skeleton adapted both ways, and each bone's turn `A_k`.
@@ -140,7 +181,8 @@ impl Rig {
     /// A zero-length fitted bone keeps direction and axis (`A = I`, length 0); an ASF bone of
     /// zero length takes its nearest ancestor's rest direction as `d_old`
     /// ([`Skeleton::chain_direction`]), and `d_new` with `A = I` where there is none. Dropped bones
-    /// keep direction and axis and scale their length by `s`. The root rests at `P[0]`.
+    /// keep direction and axis and scale their length by `s`. The root rests at `P[0]` and
+    /// travels by the legs' `s` (eq. (10a)).
     pub fn adapt(
         skeleton: &Skeleton,
         fitted: &FittedSkeleton,
@@ -167,7 +209,7 @@ impl Rig {
         rig.retarget = Some(retarget);
         rig.chosen_by_auto = chosen_by_auto;
         rig.mapping = Some(mapping.clone());
-        rig.scale = scale;
+        rig.scale = travel_scale(skeleton, fitted, mapping, zero, scale);
         rig.root_height = skeleton.rest_root_height();
         rig.adaptation = adaptation;
         rig.attachment_bones = mapping.bone_of_joint.iter().skip(1).copied().collect();
@@ -348,6 +390,62 @@ mod tests {
         let fitted = chain_fit(&[[4.0, 0.0, 0.0], [4.0, 0.0, 0.0], [4.0, 1.0, 0.0]]);
         let rig = adapted(&skeleton, &fitted, Retarget::Seed);
         assert!((rig.scale() - 5.0 / 3.0).abs() < 1e-15);
+    }
+
+    /// The small humanoid fitted with its rest joints, each bone's offset times `legs` in the
+    /// legs and times `upper` elsewhere.
+    fn humanoid_fitted(skeleton: &Skeleton, legs: f64, upper: f64) -> FittedSkeleton {
+        let rest = skeleton.rest_joints();
+        let mut joints: Vec<([f64; 3], Option<usize>)> = Vec::new();
+        for (k, bone) in skeleton.bones.iter().enumerate() {
+            let Some(p) = bone.parent else {
+                joints.push((rest[0].to_array(), None));
+                continue;
+            };
+            let factor = if bone.name.contains("femur") || bone.name.contains("tibia") {
+                legs
+            } else {
+                upper
+            };
+            let at = DVec3::from_array(joints[p].0) + (rest[k] - rest[p]) * factor;
+            joints.push((at.to_array(), Some(p)));
+        }
+        fitted(&joints)
+    }
+
+    #[test]
+    fn the_root_travels_by_the_legs_and_dropped_bones_scale_by_all() {
+        let source = Skeleton::from_asf(&crate::rig::testing::small_humanoid()).unwrap();
+        // Legs twice their length, the upper body half: the legs' s is 2 whatever the upper
+        // body does, while eq. (10) over every bone mixes the two.
+        let rig = adapted(&source, &humanoid_fitted(&source, 2.0, 0.5), Retarget::Seed);
+        assert!((rig.scale() - 2.0).abs() < 1e-12, "{}", rig.scale());
+        // The same legs under another upper body travel as far.
+        let other = adapted(&source, &humanoid_fitted(&source, 2.0, 3.0), Retarget::Seed);
+        assert!((other.scale() - 2.0).abs() < 1e-12, "{}", other.scale());
+        // A dropped hand (length 1) scales by eq. (10) over the bones kept: the legs' 16 units
+        // twice, the upper body's other 11 (spine 3, head 1, two arms of 3, a hand of 1) half,
+        // (32 + 5.5) / 27; the root still travels by the legs.
+        let fitted = humanoid_fitted(&source, 2.0, 0.5);
+        let hand = source.bone_index("lhand").unwrap();
+        let kept: Vec<usize> = (0..source.len()).filter(|&k| k != hand).collect();
+        let dropped = FittedSkeleton {
+            path: fitted.path.clone(),
+            joints: kept
+                .iter()
+                .map(|&k| {
+                    let mut joint = fitted.joints[k].clone();
+                    joint.parent = joint
+                        .parent
+                        .map(|p| kept.iter().position(|&q| q == p).unwrap());
+                    joint
+                })
+                .collect(),
+        };
+        let rig = adapt_dropping(&source, &dropped, &kept).unwrap();
+        assert!((rig.scale() - 2.0).abs() < 1e-12, "{}", rig.scale());
+        let length = rig.skeleton().bones[hand].length;
+        assert!((length - 37.5 / 27.0).abs() < 1e-12, "{length}");
     }
 
     #[test]

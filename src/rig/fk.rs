@@ -201,7 +201,8 @@ impl Rig {
         self.mapping.as_ref()
     }
 
-    /// The scale factor `s` (docs/math.md eq. (10)); 1 for an unadapted rig.
+    /// The root's travel scale: the legs' `s` (docs/math.md eq. (10a)), or `s` over every bone
+    /// (eq. (10)) for a skeleton without two legs; 1 for an unadapted rig.
     pub fn scale(&self) -> f64 {
         self.scale
     }
