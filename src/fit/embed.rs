@@ -799,8 +799,7 @@ fn embed_pass(
         &medial_paths,
         options.refine_passes,
         pins,
-        plane.symmetric.then_some(plane),
-        height,
+        (plane.symmetric.then_some(plane), height),
     );
     if plane.symmetric && plane.p90 <= STRICT_P90 {
         mirror_pairs_exactly(skeleton, &mut unit, pins, plane);
@@ -972,7 +971,8 @@ fn mirror_pair_weight(p90: f64) -> f64 {
 }
 
 /// Refines the searched joints, pinned ones held at their pins and, on a symmetric mesh, the
-/// whole skeleton held symmetric about `plane`; returns the energy before and after.
+/// whole skeleton held symmetric about `plane` (the mirror pairs' weight scaled by the mesh's
+/// `height`); returns the energy before and after.
 fn refine_embedding(
     geometry: &Discretization,
     skeleton: &FitSkeleton,
@@ -980,8 +980,7 @@ fn refine_embedding(
     medial_paths: &[Vec<(DVec3, f64)>],
     passes: usize,
     pins: &[Option<DVec3>],
-    plane: Option<&MirrorPlane>,
-    height: f64,
+    (plane, height): (Option<&MirrorPlane>, f64),
 ) -> (f64, f64) {
     for (j, pin) in pins.iter().enumerate() {
         if let Some(p) = pin {

@@ -198,14 +198,14 @@ fn side_by_side(
     }
     // Per group: its box and the first vertex of its first piece.
     let mut boxes: Vec<(usize, DVec3, DVec3, u32)> = Vec::new();
-    for i in 0..n {
+    for (i, piece) in pieces.iter().enumerate().take(n) {
         let r = root(&mut group, i);
         match boxes.iter_mut().find(|g| g.0 == r) {
             Some(g) => {
-                g.1 = g.1.min(pieces[i].lo);
-                g.2 = g.2.max(pieces[i].hi);
+                g.1 = g.1.min(piece.lo);
+                g.2 = g.2.max(piece.hi);
             }
-            None => boxes.push((r, pieces[i].lo, pieces[i].hi, vertex(&pieces[i]))),
+            None => boxes.push((r, piece.lo, piece.hi, vertex(piece))),
         }
     }
     if boxes.len() < 2 {

@@ -320,9 +320,9 @@ impl FitSkeleton {
         let n = self.len();
         let mut fat = vec![false; n];
         fat[0] = true;
-        for j in 0..n {
+        for (j, fat) in fat.iter_mut().enumerate() {
             if !self.placed_after[j] && self.searched_children(j).count() >= 2 {
-                fat[j] = true;
+                *fat = true;
             }
         }
         fat

@@ -252,7 +252,7 @@ impl<'a> Crowd<'a> {
             self.fill_on(frame, instances, out, 1);
             return;
         }
-        let split = self.split.next();
+        let split = self.split.choose();
         let threads = match split {
             Split::OneThread => 1,
             Split::AllThreads => self.motions.len(),

@@ -47,7 +47,7 @@ pub struct ThreadChoice {
 impl ThreadChoice {
     /// The way to run the next large fill: each once first, then the faster one, and every
     /// `EXPLORE_EVERY`th fill the other.
-    pub fn next(&mut self) -> Split {
+    pub fn choose(&mut self) -> Split {
         self.fills += 1;
         let best = match self.recent {
             [None, _] => return Split::OneThread,
@@ -79,12 +79,12 @@ mod tests {
     #[test]
     fn each_way_is_tried_once_then_the_faster_kept() {
         let mut choice = ThreadChoice::default();
-        assert_eq!(choice.next(), Split::OneThread);
+        assert_eq!(choice.choose(), Split::OneThread);
         choice.record(Split::OneThread, 10e-9);
-        assert_eq!(choice.next(), Split::AllThreads);
+        assert_eq!(choice.choose(), Split::AllThreads);
         choice.record(Split::AllThreads, 5e-9);
         // Fills 3 to 7 keep the faster way; the 8th tries the other.
-        let picks: Vec<Split> = (3..=EXPLORE_EVERY).map(|_| choice.next()).collect();
+        let picks: Vec<Split> = (3..=EXPLORE_EVERY).map(|_| choice.choose()).collect();
         assert!(
             picks[..picks.len() - 1]
                 .iter()
@@ -104,6 +104,6 @@ mod tests {
             choice.record(Split::AllThreads, 20e-9);
         }
         choice.fills = 1;
-        assert_eq!(choice.next(), Split::OneThread);
+        assert_eq!(choice.choose(), Split::OneThread);
     }
 }

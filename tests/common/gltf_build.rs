@@ -9,6 +9,16 @@ use json::accessor::{ComponentType, GenericComponentType, Type};
 use json::validation::Checked::Valid;
 use json::validation::USize64;
 
+/// One animation channel for [`Builder::clip`]: the node, the property, the
+/// interpolation, the key times and the flat key values.
+pub type Channel<'a> = (
+    json::Index<json::Node>,
+    Property,
+    Interpolation,
+    &'a [f32],
+    &'a [f32],
+);
+
 pub use json::animation::{Interpolation, Property};
 
 #[derive(Default)]
@@ -190,17 +200,7 @@ impl Builder {
     }
 
     /// A clip with one channel per (node, property, interpolation, times, flat values).
-    pub fn clip(
-        &mut self,
-        name: &str,
-        channels: &[(
-            json::Index<json::Node>,
-            Property,
-            Interpolation,
-            &[f32],
-            &[f32],
-        )],
-    ) {
+    pub fn clip(&mut self, name: &str, channels: &[Channel]) {
         let mut samplers = Vec::new();
         let mut out = Vec::new();
         for (i, &(node, property, interpolation, times, values)) in channels.iter().enumerate() {
