@@ -659,6 +659,18 @@ fn variants_move_the_joints_as_their_names_say() {
         leg(sl) / leg(0)
     );
     assert!(joint(sl, "thorax").y > 1.3 * joint(0, "thorax").y);
+    // Thighs together: each leg 3 cm nearer the mid-plane below y -0.15 m (knees and ankles,
+    // default x 0.085 m), by a third of that at the hip joints (y -0.07 m, a third of the way
+    // down the ramp from -0.03 m); the trunk and the arms where they were.
+    let tt = index("thighs-together");
+    for (bone, x) in [("lfemur", 0.055), ("ltibia", 0.055), ("lhipjoint", 0.075)] {
+        let ratio = joint(tt, bone).x / joint(0, bone).x;
+        assert!((ratio - x / 0.085).abs() < 1e-9, "{bone}: {ratio}");
+        assert_eq!(joint(tt, bone).y, joint(0, bone).y, "{bone}");
+    }
+    for bone in ["root", "thorax", "head", "lhumerus", "rradius"] {
+        assert_eq!(joint(tt, bone), joint(0, bone), "{bone}");
+    }
     // The rest keep the default skeleton.
     for name in ["round-ears", "big-belly", "eyes-teeth", "open-neck"] {
         assert_eq!(all[index(name)].rest.joints, all[0].rest.joints, "{name}");

@@ -62,7 +62,7 @@ fn symmetry_figures(fit: &Fit, truth: &[FittedJoint], height: f64) -> (f64, f64)
 /// The variants within issue 22's bounds (mean 1.5 %, max 4 % of the height from the true
 /// skeleton) today; they must also lie symmetric (spine 2 %, pairs 3 %) and pass their
 /// verdict. The others are fitted and their figures printed (docs/rigging.md, "Figures").
-const WITHIN_BOUNDS: [&str; 13] = [
+const WITHIN_BOUNDS: [&str; 14] = [
     "demo",
     "t-pose",
     "a-pose",
@@ -76,6 +76,7 @@ const WITHIN_BOUNDS: [&str; 13] = [
     "big-belly",
     "eyes-teeth",
     "open-neck",
+    "thighs-together",
 ];
 
 #[test]
@@ -114,6 +115,9 @@ fn every_demo_variant_fits_symmetric_and_passes_its_verdict() {
             pairs * 100.0,
             report.verdict_line()
         );
+        if let Some(p) = &report.proportions {
+            eprintln!("  {}", p.line());
+        }
         let good = report.plane.symmetric
             && off <= 0.02
             && pairs <= 0.03

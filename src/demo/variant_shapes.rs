@@ -40,6 +40,35 @@ pub const GORILLA_HEAD_SINK: f64 = 0.05;
 pub const SHORT_LEGS: (f64, f64, f64) = (-0.88, -0.12, 0.45);
 pub const LONG_TORSO: (f64, f64, f64) = (-0.02, 0.33, 1.4);
 
+/// Thighs pressed together (a realistic mesh standing feet together): below the root each leg
+/// moves [`THIGHS_TOGETHER`] towards the mid-plane, in full from the height `.1` down and by a
+/// linear share between `.0` and `.1` (metres). The thighs, 2.6 cm apart at the top on the
+/// default body, then overlap by 3.4 cm there and part again above the knees; the knees, calves
+/// and feet stay 0.5 to 1.6 cm apart.
+pub const THIGHS_TOGETHER: f64 = 0.03;
+pub const THIGHS_RAMP: (f64, f64) = (-0.03, -0.15);
+
+/// [`THIGHS_TOGETHER`]'s map: `target` takes a default-body point to the variant, `source`
+/// back (for the points it reaches: the strip of width twice the shift about the mid-plane is
+/// not reached, which in the pelvis narrows it by that much).
+pub struct ThighSqueeze;
+
+impl ThighSqueeze {
+    fn shift(y: f64) -> f64 {
+        let (top, full) = THIGHS_RAMP;
+        THIGHS_TOGETHER * ((top - y) / (top - full)).clamp(0.0, 1.0)
+    }
+
+    pub fn target(p: DVec3) -> DVec3 {
+        let moved = (p.x.abs() - Self::shift(p.y)).max(0.0);
+        DVec3::new(moved.copysign(p.x), p.y, p.z)
+    }
+
+    pub fn source(p: DVec3) -> DVec3 {
+        DVec3::new(p.x + Self::shift(p.y).copysign(p.x), p.y, p.z)
+    }
+}
+
 /// The big belly (metres): an ellipsoid on the front of the waist, blended over
 /// [`BELLY_BLEND`]; its front lies 14 cm before the default waist's.
 pub const BELLY_CENTRE: DVec3 = DVec3::new(0.0, 0.07, 0.07);

@@ -20,8 +20,8 @@ use super::rig::{RestRig, rest_rig};
 use super::skeleton::demo_asf;
 use super::surface_nets::{Grid, TriangleMesh, polygonise};
 use super::variant_shapes::{
-    ARMS_DOWN_DEGREES, HeightMap, LONG_TORSO, SHORT_LEGS, big_belly, chin, eyes_and_teeth, gorilla,
-    lower_arms, open_neck_seam, round_ears,
+    ARMS_DOWN_DEGREES, HeightMap, LONG_TORSO, SHORT_LEGS, ThighSqueeze, big_belly, chin,
+    eyes_and_teeth, gorilla, lower_arms, open_neck_seam, round_ears,
 };
 use crate::formats::Asf;
 
@@ -43,7 +43,7 @@ pub struct Variant {
 }
 
 /// The variants' names, in the order [`variants`] returns them.
-pub const VARIANT_NAMES: [&str; 13] = [
+pub const VARIANT_NAMES: [&str; 14] = [
     "t-pose",
     "a-pose",
     "tall-thin",
@@ -57,6 +57,7 @@ pub const VARIANT_NAMES: [&str; 13] = [
     "big-belly",
     "eyes-teeth",
     "open-neck",
+    "thighs-together",
 ];
 
 /// The variants whose mesh is more than one closed piece, or open: the fit reads them through
@@ -163,6 +164,12 @@ pub fn variant(name: &str) -> Result<Variant, DemoError> {
         "big-belly" => ("big-belly", plan, body_mesh(&big_belly(&shape))?),
         "eyes-teeth" => ("eyes-teeth", plan, eyes_and_teeth(body_mesh(&shape)?)?),
         "open-neck" => ("open-neck", plan, open_neck_seam(&body_mesh(&shape)?)),
+        "thighs-together" => {
+            let moved = move_joints(&plan, ThighSqueeze::target);
+            let (lo, hi) = shape.bounds();
+            let mesh = warped_mesh(&shape, lo, hi, CELL_METRES, &ThighSqueeze::source)?;
+            ("thighs-together", moved, mesh)
+        }
         other => {
             return Err(DemoError::Plan(format!(
                 "no variant {other:?} (the variants are {})",
