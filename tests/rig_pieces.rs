@@ -210,3 +210,54 @@ fn the_reports_points_follow_the_mesh_turned_by_up() {
         assert!((Up::Z.from_y_up(j.position) - k.position).length() < 1e-9);
     }
 }
+
+/// sveta turned about the vertical to face -Z, or +X, fits with its toes in its own toes,
+/// which the adaptation would turn round under a body facing back: the verdict fails on
+/// `feet_forward`, naming where the mesh faces and the skeleton's +Z; sveta as she stands
+/// (facing +Z, Pinocchio's convention) passes it.
+#[test]
+fn a_mesh_facing_away_from_the_skeleton_fails_feet_forward() {
+    let data = require_shared_data!();
+    let standing = ObjMesh::load(&data.join("mesh/sveta.obj")).unwrap();
+    let (skeleton, dropped) = cmu02(&data);
+    let source = SkeletonSource::Asf {
+        skeleton: &skeleton,
+        dropped: &dropped,
+    };
+    let facing = |obj: &ObjMesh| {
+        let files = rig_files(obj, source, &FitOptions::default(), &mut |_, _| {}).unwrap();
+        let report = files.fit.report;
+        let check = report
+            .checks
+            .iter()
+            .find(|c| c.name == "feet_forward")
+            .cloned()
+            .unwrap();
+        (report.passed(), check)
+    };
+    let (passed, check) = facing(&standing);
+    assert!(passed && check.passed && check.value < 30.0, "{check:?}");
+    let turned = |f: fn(glam::DVec3) -> glam::DVec3| {
+        let mut obj = standing.clone();
+        for p in &mut obj.positions {
+            *p = f(*p);
+        }
+        obj
+    };
+    // Half a turn about +Y: facing -Z.
+    let back = turned(|p| glam::DVec3::new(-p.x, p.y, -p.z));
+    // A quarter turn about +Y takes +Z to +X: facing +X.
+    let side = turned(|p| glam::DVec3::new(p.z, p.y, -p.x));
+    for (obj, faces) in [(back, "-z"), (side, "+x")] {
+        let (passed, check) = facing(&obj);
+        eprintln!("{}", check.detail);
+        assert!(!passed && !check.passed && check.value > 60.0, "{check:?}");
+        assert!(
+            check.detail.contains(&format!(
+                "the mesh seems to face {faces} where the skeleton faces +z"
+            )),
+            "{}",
+            check.detail
+        );
+    }
+}

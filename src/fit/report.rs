@@ -256,6 +256,7 @@ pub fn check_fit(state: &FitState, plane_x_mesh: f64) -> FitReport {
         head_check(state),
         head_turn_check(state),
         feet_check(state),
+        facing_check(state),
         extremity_check(state),
         pin_check(state),
     ];
@@ -594,6 +595,86 @@ fn feet_check(s: &FitState) -> Check {
             sk.names[j],
             value * 100.0,
             FEET_LIMIT * 100.0
+        ),
+    )
+}
+
+/// The horizontal direction (x, z) of `v`, when it is at least [`LEVEL_SHARE`] of `v`.
+fn level_direction(v: DVec3) -> Option<DVec3> {
+    let level = DVec3::new(v.x, 0.0, v.z);
+    (v.length() > 0.0 && level.length() >= LEVEL_SHARE * v.length()).then(|| level.normalize())
+}
+
+/// A foot's vector (from the joint two bones above its leaf, the ankle, to the leaf, the toe
+/// tip) counts towards [`facing_check`] when its horizontal part is at least this share of it.
+const LEVEL_SHARE: f64 = 0.5;
+
+/// The feet's mean direction turned about the vertical more than this many degrees from the
+/// skeleton's: the mesh faces another way ([`facing_check`]). Feet turned out alike (15 to 40°
+/// on a duck-footed stance) keep their mean direction.
+pub const FACING_LIMIT: f64 = 60.0;
+
+/// The axis label nearest the horizontal direction `d`.
+fn axis_name(d: DVec3) -> &'static str {
+    if d.z.abs() >= d.x.abs() {
+        if d.z >= 0.0 { "+z" } else { "-z" }
+    } else if d.x >= 0.0 {
+        "+x"
+    } else {
+        "-x"
+    }
+}
+
+/// The fitted feet point where the skeleton's do: a mesh facing another way than the skeleton
+/// (Pinocchio's convention is +Z; many exports face -Z or +X) fits with its toes in its own
+/// toes, which is a good fit and a broken animation (the adaptation turns the feet round while
+/// the trunk keeps the mesh's facing). The value is the turn about the vertical of the fitted
+/// feet's mean direction from the rest feet's, degrees.
+fn facing_check(s: &FitState) -> Check {
+    let what = "turn about the vertical of the feet's mean direction (ankle to toe tip) from the skeleton's, degrees";
+    let sk = s.skeleton;
+    let mut turns = Vec::new();
+    let (mut fitted_sum, mut rest_sum) = (DVec3::ZERO, DVec3::ZERO);
+    for leaf in (0..sk.len()).filter(|&j| sk.foot[j]) {
+        let Some(ankle) = sk.parents[leaf].and_then(|p| sk.parents[p]) else {
+            continue;
+        };
+        let (Some(rest), Some(fitted)) = (
+            level_direction(sk.rest[leaf] - sk.rest[ankle]),
+            level_direction(s.joints[leaf] - s.joints[ankle]),
+        ) else {
+            continue;
+        };
+        turns.push((rest.dot(fitted).clamp(-1.0, 1.0).acos().to_degrees(), leaf));
+        fitted_sum += fitted;
+        rest_sum += rest;
+    }
+    let Some(&(_, leaf)) = turns.iter().max_by(|a, b| a.0.total_cmp(&b.0)) else {
+        return not_applied("feet_forward", what, FACING_LIMIT, "no level feet");
+    };
+    // The feet's mean directions: feet turned out alike (a duck's) cancel. Feet pointing
+    // apart have no mean direction; their mean turn stands for it.
+    let n = turns.len() as f64;
+    let value = if fitted_sum.length() >= 0.5 * n && rest_sum.length() >= 0.5 * n {
+        let (f, r) = (fitted_sum.normalize(), rest_sum.normalize());
+        f.dot(r).clamp(-1.0, 1.0).acos().to_degrees()
+    } else {
+        turns.iter().map(|t| t.0).sum::<f64>() / n
+    };
+    let (faces, skeleton_faces) = (axis_name(fitted_sum), axis_name(rest_sum));
+    check(
+        "feet_forward",
+        what,
+        value,
+        FACING_LIMIT,
+        Some(sk.names[leaf].clone()),
+        format!(
+            "the feet point {value:.0}° from the skeleton's (`{}` the most): toes along \
+             {faces}, the skeleton's along {skeleton_faces} (limit {FACING_LIMIT:.0}°): the mesh \
+             seems to face {faces} where the skeleton faces {skeleton_faces}, and an animation \
+             would turn its feet round under a body facing back; turn the mesh to face \
+             {skeleton_faces}, or give a skeleton facing {faces}",
+            sk.names[leaf]
         ),
     )
 }
