@@ -568,6 +568,11 @@ fn piecewise_variants_have_their_pieces_and_holes_and_hold_their_skeletons() {
                     assert!((y - seam).abs() < 0.02 * height, "{name}: boundary at {y}");
                 }
             }
+            "skirt" => {
+                // Body and skirt, both closed, the legs' tops inside the skirt.
+                assert_eq!(t.components, 2, "{name}");
+                assert!(t.boundary_edges.is_empty(), "{name}");
+            }
             other => panic!("no checks for {other}"),
         }
         let (lo, hi) = v.mesh.positions.iter().fold(
@@ -671,8 +676,38 @@ fn variants_move_the_joints_as_their_names_say() {
     for bone in ["root", "thorax", "head", "lhumerus", "rradius"] {
         assert_eq!(joint(tt, bone), joint(0, bone), "{bone}");
     }
+    // Wide stance: each knee 25 degrees out from straight below its hip, the thigh as long.
+    let ws = index("wide-stance");
+    for side in ["l", "r"] {
+        let (hip, knee) = (
+            joint(ws, &format!("{side}hipjoint")),
+            joint(ws, &format!("{side}femur")),
+        );
+        let out = (knee.x - hip.x).abs().atan2(hip.y - knee.y).to_degrees();
+        assert!((out - 25.0).abs() < 1e-9, "{side}: {out}");
+    }
+    assert!((leg(ws) - leg(0)).abs() < 1e-9);
+    // Arms forward: each elbow 80 degrees forward of straight out, level with its shoulder.
+    let af = index("arms-forward");
+    for side in ["l", "r"] {
+        let (s, e) = (
+            joint(af, &format!("{side}clavicle")),
+            joint(af, &format!("{side}humerus")),
+        );
+        let forward = (e.z - s.z).atan2((e.x - s.x).abs()).to_degrees();
+        assert!((forward - 80.0).abs() < 1e-9, "{side}: {forward}");
+        assert!((e.y - s.y).abs() < 1e-9);
+    }
+    assert!((upper_arm(af) - upper_arm(0)).abs() < 1e-9);
     // The rest keep the default skeleton.
-    for name in ["round-ears", "big-belly", "eyes-teeth", "open-neck"] {
+    for name in [
+        "round-ears",
+        "big-belly",
+        "eyes-teeth",
+        "open-neck",
+        "tail",
+        "skirt",
+    ] {
         assert_eq!(all[index(name)].rest.joints, all[0].rest.joints, "{name}");
     }
 }

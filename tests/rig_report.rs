@@ -61,8 +61,9 @@ fn symmetry_figures(fit: &Fit, truth: &[FittedJoint], height: f64) -> (f64, f64)
 
 /// The variants within issue 22's bounds (mean 1.5 %, max 4 % of the height from the true
 /// skeleton) today; they must also lie symmetric (spine 2 %, pairs 3 %) and pass their
-/// verdict. The others are fitted and their figures printed (docs/rigging.md, "Figures").
-const WITHIN_BOUNDS: [&str; 14] = [
+/// verdict. The others are fitted and their figures printed (docs/rigging.md, "Figures"):
+/// arms-down, and the skirt, a known miss (its crotch read at the hem, "Anatomy").
+const WITHIN_BOUNDS: [&str; 17] = [
     "demo",
     "t-pose",
     "a-pose",
@@ -77,6 +78,9 @@ const WITHIN_BOUNDS: [&str; 14] = [
     "eyes-teeth",
     "open-neck",
     "thighs-together",
+    "tail",
+    "wide-stance",
+    "arms-forward",
 ];
 
 #[test]

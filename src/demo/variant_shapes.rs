@@ -111,13 +111,7 @@ const ARM_PARTS: [&str; 6] = [
 const ARM_BONES: [&str; 6] = ["humerus", "radius", "wrist", "hand", "fingers", "thumb"];
 
 fn is_arm_bone(name: &str) -> Option<f64> {
-    let (side, rest) = name.split_at(1);
-    let sign = match side {
-        "l" => 1.0,
-        "r" => -1.0,
-        _ => return None,
-    };
-    ARM_BONES.contains(&rest).then_some(sign)
+    side_of(name, &ARM_BONES)
 }
 
 fn joint(plan: &[BonePlan], name: &str) -> DVec3 {
@@ -166,46 +160,9 @@ pub fn lower_arms(
     plan: &[BonePlan],
     degrees: f64,
 ) -> (BodyShape, Vec<BonePlan>) {
-    let shoulder = joint(plan, "lclavicle");
     // The left arm turns clockwise seen from the front (+z), the right one mirrors it.
-    let left = DQuat::from_rotation_z(-degrees.to_radians());
-    let turn = |side: f64, p: DVec3| {
-        let pivot = DVec3::new(side * shoulder.x, shoulder.y, shoulder.z);
-        let rotation = if side > 0.0 { left } else { left.inverse() };
-        pivot + rotation * (p - pivot)
-    };
-    let parts = shape
-        .parts()
-        .iter()
-        .map(|part| {
-            if !ARM_PARTS.contains(&part.name) {
-                return part.clone();
-            }
-            let (lo, hi) = part.primitive.bounds();
-            let side = (lo.x + hi.x).signum();
-            let pivot = DVec3::new(side * shoulder.x, shoulder.y, shoulder.z);
-            Part {
-                primitive: Primitive::Turned {
-                    inner: Box::new(part.primitive.clone()),
-                    pivot,
-                    rotation: if side > 0.0 { left } else { left.inverse() },
-                },
-                ..part.clone()
-            }
-        })
-        .collect();
-    let moved = plan
-        .iter()
-        .map(|b| match is_arm_bone(&b.name) {
-            Some(side) => BonePlan {
-                start: turn(side, b.start),
-                end: turn(side, b.end),
-                ..b.clone()
-            },
-            None => b.clone(),
-        })
-        .collect();
-    (BodyShape::new(parts), moved)
+    let down = DQuat::from_rotation_z(-degrees.to_radians());
+    turn_limbs(shape, plan, Limbs::Arms, down)
 }
 
 /// The gorilla build: returns its body and its plan.
@@ -486,4 +443,130 @@ mod tests {
         assert!(m.distance(DVec3::new(-0.0, -1.0, 0.0)) < -0.09);
         assert!(m.distance(DVec3::new(1.0, 0.0, 0.0)) > 0.3);
     }
+}
+
+/// A tail (metres): a round cone from the small of the back ([`TAIL`]`.0`, radius `.2`) down
+/// to the floor behind the heels (`.1`, radius `.3`), blended over [`TAIL_BLEND`]; no bone in
+/// it. Long and limb-like, reaching the floor, it is a third leg to a search that only sees
+/// runs of the graph.
+pub const TAIL: (DVec3, DVec3, f64, f64) = (
+    DVec3::new(0.0, -0.05, -0.08),
+    DVec3::new(0.0, -0.90, -0.75),
+    0.07,
+    0.025,
+);
+const TAIL_BLEND: f64 = 0.04;
+
+/// The body with a tail.
+pub fn tail(shape: &BodyShape) -> BodyShape {
+    let (a, b, ra, rb) = TAIL;
+    let mut parts = shape.parts().to_vec();
+    parts.push(Part {
+        name: "tail",
+        primitive: Primitive::RoundCone { a, b, ra, rb },
+        blend: TAIL_BLEND,
+    });
+    BodyShape::new(parts)
+}
+
+/// A wide stance: each leg turned out by this many degrees about the front-back axis through
+/// its hip joint.
+pub const WIDE_STANCE_DEGREES: f64 = 25.0;
+
+/// Arms held forward: each arm turned this many degrees forward about the vertical through its
+/// shoulder joint (fitted with the T-pose skeleton, as `arms-down` is).
+pub const ARMS_FORWARD_DEGREES: f64 = 80.0;
+
+const LEG_PARTS: [&str; 4] = ["thigh", "shin", "calf", "foot"];
+const LEG_BONES: [&str; 4] = ["femur", "tibia", "foot", "toes"];
+
+/// The side (1 left, -1 right) of a bone named `l`/`r` + one of `bones`.
+fn side_of(name: &str, bones: &[&str]) -> Option<f64> {
+    let (side, rest) = name.split_at(1);
+    let sign = match side {
+        "l" => 1.0,
+        "r" => -1.0,
+        _ => return None,
+    };
+    bones.contains(&rest).then_some(sign)
+}
+
+/// The limbs [`turn_limbs`] turns: the arms about their shoulder joints, or the legs about
+/// their hip joints.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Limbs {
+    Arms,
+    Legs,
+}
+
+/// Both arms or both legs of `shape` (built around `plan`) and their joints in `plan`, turned
+/// rigidly about the left limb's shoulder or hip joint by `left` and the right limb about its
+/// own by the mirror image (the inverse, for a turn about y or z).
+pub fn turn_limbs(
+    shape: &BodyShape,
+    plan: &[BonePlan],
+    limbs: Limbs,
+    left: DQuat,
+) -> (BodyShape, Vec<BonePlan>) {
+    let (parts, bones, pivot): (&[&str], &[&str], _) = match limbs {
+        Limbs::Arms => (&ARM_PARTS, &ARM_BONES, joint(plan, "lclavicle")),
+        Limbs::Legs => (&LEG_PARTS, &LEG_BONES, joint(plan, "lhipjoint")),
+    };
+    let pivot = |side: f64| DVec3::new(side * pivot.x, pivot.y, pivot.z);
+    let rotation = |side: f64| if side > 0.0 { left } else { left.inverse() };
+    let turned = shape
+        .parts()
+        .iter()
+        .map(|part| {
+            if !parts.contains(&part.name) {
+                return part.clone();
+            }
+            let (lo, hi) = part.primitive.bounds();
+            let side = (lo.x + hi.x).signum();
+            Part {
+                primitive: Primitive::Turned {
+                    inner: Box::new(part.primitive.clone()),
+                    pivot: pivot(side),
+                    rotation: rotation(side),
+                },
+                ..part.clone()
+            }
+        })
+        .collect();
+    let moved = plan
+        .iter()
+        .map(|b| match side_of(&b.name, bones) {
+            Some(side) => {
+                let t = |p: DVec3| pivot(side) + rotation(side) * (p - pivot(side));
+                BonePlan {
+                    start: t(b.start),
+                    end: t(b.end),
+                    ..b.clone()
+                }
+            }
+            None => b.clone(),
+        })
+        .collect();
+    (BodyShape::new(turned), moved)
+}
+
+/// A balloon skirt (metres): an ellipsoid over the hips and thighs to mid-thigh, a separate
+/// closed piece polygonised on its own grid ([`SKIRT_CELL`]), the legs inside it.
+pub const SKIRT_CENTRE: DVec3 = DVec3::new(0.0, -0.22, -0.01);
+pub const SKIRT_RADII: DVec3 = DVec3::new(0.24, 0.30, 0.19);
+const SKIRT_CELL: f64 = 0.01;
+
+/// The body and a balloon skirt, two closed pieces.
+pub fn skirt(body: TriangleMesh) -> Result<TriangleMesh, DemoError> {
+    let mut mesh = body;
+    let skirt = BodyShape::new(vec![Part {
+        name: "skirt",
+        primitive: Primitive::Ellipsoid {
+            centre: SKIRT_CENTRE,
+            radii: SKIRT_RADII,
+        },
+        blend: 0.0,
+    }]);
+    mesh.append(&shape_mesh(&skirt, SKIRT_CELL)?);
+    Ok(mesh)
 }

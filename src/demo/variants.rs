@@ -10,7 +10,7 @@
 //! rigid around a joint, the joint sits in the body exactly as it does in the default. The
 //! default character itself (`DemoCharacter`) is not touched by any of this.
 
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 
 use super::DemoError;
 use super::body_plan::{BonePlan, METRES_PER_ASF_UNIT, bone_plan};
@@ -20,8 +20,9 @@ use super::rig::{RestRig, rest_rig};
 use super::skeleton::demo_asf;
 use super::surface_nets::{Grid, TriangleMesh, polygonise};
 use super::variant_shapes::{
-    ARMS_DOWN_DEGREES, HeightMap, LONG_TORSO, SHORT_LEGS, ThighSqueeze, big_belly, chin,
-    eyes_and_teeth, gorilla, lower_arms, open_neck_seam, round_ears,
+    ARMS_DOWN_DEGREES, ARMS_FORWARD_DEGREES, HeightMap, LONG_TORSO, Limbs, SHORT_LEGS,
+    ThighSqueeze, WIDE_STANCE_DEGREES, big_belly, chin, eyes_and_teeth, gorilla, lower_arms,
+    open_neck_seam, round_ears, skirt, tail, turn_limbs,
 };
 use crate::formats::Asf;
 
@@ -43,7 +44,7 @@ pub struct Variant {
 }
 
 /// The variants' names, in the order [`variants`] returns them.
-pub const VARIANT_NAMES: [&str; 14] = [
+pub const VARIANT_NAMES: [&str; 18] = [
     "t-pose",
     "a-pose",
     "tall-thin",
@@ -58,11 +59,15 @@ pub const VARIANT_NAMES: [&str; 14] = [
     "eyes-teeth",
     "open-neck",
     "thighs-together",
+    "tail",
+    "wide-stance",
+    "arms-forward",
+    "skirt",
 ];
 
 /// The variants whose mesh is more than one closed piece, or open: the fit reads them through
 /// the winding number of all their pieces (docs/rigging.md, "Several pieces and open meshes").
-pub const PIECEWISE_VARIANTS: [&str; 2] = ["eyes-teeth", "open-neck"];
+pub const PIECEWISE_VARIANTS: [&str; 3] = ["eyes-teeth", "open-neck", "skirt"];
 
 /// How far the A-pose lowers each arm from the T-pose, about the front-back axis through the
 /// shoulder joint.
@@ -164,6 +169,21 @@ pub fn variant(name: &str) -> Result<Variant, DemoError> {
         "big-belly" => ("big-belly", plan, body_mesh(&big_belly(&shape))?),
         "eyes-teeth" => ("eyes-teeth", plan, eyes_and_teeth(body_mesh(&shape)?)?),
         "open-neck" => ("open-neck", plan, open_neck_seam(&body_mesh(&shape)?)),
+        "tail" => ("tail", plan, shape_mesh(&tail(&shape), A_POSE_CELL_METRES)?),
+        "wide-stance" | "arms-forward" => {
+            // The left leg turns out anticlockwise seen from the front; about +y, a negative
+            // angle takes +x (the left arm) towards +z (the front).
+            let (name, limbs, left) = if name == "wide-stance" {
+                let out = DQuat::from_rotation_z(WIDE_STANCE_DEGREES.to_radians());
+                ("wide-stance", Limbs::Legs, out)
+            } else {
+                let forward = DQuat::from_rotation_y(-ARMS_FORWARD_DEGREES.to_radians());
+                ("arms-forward", Limbs::Arms, forward)
+            };
+            let (body, moved) = turn_limbs(&shape, &plan, limbs, left);
+            (name, moved, shape_mesh(&body, A_POSE_CELL_METRES)?)
+        }
+        "skirt" => ("skirt", plan, skirt(body_mesh(&shape)?)?),
         "thighs-together" => {
             let moved = move_joints(&plan, ThighSqueeze::target);
             let (lo, hi) = shape.bounds();
@@ -179,7 +199,7 @@ pub fn variant(name: &str) -> Result<Variant, DemoError> {
     };
     let (asf_text, asf) = demo_asf(&plan)?;
     let rest = rest_rig(&asf)?;
-    let fit_asf = if name == "arms-down" {
+    let fit_asf = if name == "arms-down" || name == "arms-forward" {
         demo_asf(&bone_plan())?.1
     } else {
         asf.clone()
