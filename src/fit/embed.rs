@@ -233,7 +233,9 @@ pub fn fit_skeleton(
 
     let pins = resolve_pins(&options.pins, &skeleton, mesh)?;
     let clock = Instant::now();
-    let plane = find_mirror_plane(&geometry.field, &mesh.positions, unit_height);
+    // Measured on the union's surface: a piece's vertices inside another lie off it, at
+    // their depth, mirrored or not.
+    let plane = find_mirror_plane(&geometry.field, &mesh.surface_positions(), unit_height);
     timings.symmetry = clock.elapsed();
     let bottom = mesh
         .positions

@@ -156,6 +156,21 @@ impl FitMesh {
         })
     }
 
+    /// The positions on the union's surface: those of `surface_triangles`, in order. A piece's
+    /// vertices inside another piece (a body's inside a skirt, teeth inside a jaw) are not on
+    /// it.
+    pub fn surface_positions(&self) -> Vec<DVec3> {
+        let mut on = vec![false; self.positions.len()];
+        for &v in self.surface_triangles.iter().flatten() {
+            on[v as usize] = true;
+        }
+        self.positions
+            .iter()
+            .zip(&on)
+            .filter_map(|(&p, &on)| on.then_some(p))
+            .collect()
+    }
+
     /// Height of the bounding box (its y extent) in mesh units: joint errors are given as
     /// fractions of it.
     pub fn mesh_height(&self) -> f64 {
