@@ -62,7 +62,7 @@ fn symmetry_figures(fit: &Fit, truth: &[FittedJoint], height: f64) -> (f64, f64)
 /// The variants within issue 22's bounds (mean 1.5 %, max 4 % of the height from the true
 /// skeleton) today; they must also lie symmetric (spine 2 %, pairs 3 %) and pass their
 /// verdict. The others are fitted and their figures printed (docs/rigging.md, "Figures"):
-/// arms-down, and the skirt, a known miss (its crotch read at the hem, "Anatomy").
+/// arms-down, and the skirt, a known miss (its hips inside the solid skirt, "Anatomy").
 const WITHIN_BOUNDS: [&str; 17] = [
     "demo",
     "t-pose",

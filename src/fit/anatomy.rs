@@ -66,6 +66,9 @@ const HEAD_DEAD_BAND: f64 = 0.25;
 pub struct Proportions {
     /// The crotch's height in the unit frame.
     pub crotch: f64,
+    /// The crotch read as a hem ([`HEM_RATIO`]): how much wider the body is above it than the
+    /// legs below. The legs and the rest then keep their rest proportions.
+    pub hem: Option<f64>,
     /// The factor for the legs below the hips.
     pub legs: f64,
     /// The factor for everything above the hips: spine, neck, head, arms.
@@ -98,6 +101,8 @@ pub struct Torso {
 pub struct ProportionsUsed {
     /// The crotch's height above the mesh's lowest point, as a fraction of the mesh's height.
     pub crotch: f64,
+    /// The crotch read as a hem: the body's width above it over the legs' below.
+    pub hem: Option<f64>,
     pub legs: f64,
     pub upper: f64,
     /// The head base's fraction of its chain: rest and mesh.
@@ -118,6 +123,7 @@ impl ProportionsUsed {
             upper: p.upper,
             head_base: p.head.as_ref().map(|h| (h.rest, h.mesh)),
             torso: p.torso.as_ref().map(|t| (t.factor, t.chain)),
+            hem: p.hem,
             applied,
             detail,
         }
@@ -138,8 +144,14 @@ impl ProportionsUsed {
             }
             None => String::new(),
         };
+        let hem = match self.hem {
+            Some(r) => format!(
+                " (a hem, the body above it {r:.2} times as wide as the legs below: the legs' length not read from it)"
+            ),
+            None => String::new(),
+        };
         format!(
-            "the mesh's proportions: crotch at {:.1} % of the height, legs x{:.2}, the rest x{:.2}{torso}{head}; {}",
+            "the mesh's proportions: crotch at {:.1} % of the height{hem}, legs x{:.2}, the rest x{:.2}{torso}{head}; {}",
             self.crotch * 100.0,
             self.legs,
             self.upper,
@@ -803,6 +815,51 @@ pub fn crotch_below(
     Some(bottom)
 }
 
+/// How much wider the body is over the band above `crotch` (the widest run across x through
+/// the mid-line `x`, at depth `z`, from 1 to 12 % of the `height` above it) than the two legs
+/// just below it (3 % of the height below: from the outer edge of the first inside run on one
+/// side of the mid-line to that on the other). A crotch reads about 1 (the pelvis over its
+/// thighs); a skirt's hem, the body as wide as the skirt over legs that are not, more.
+pub fn hem_ratio(
+    field: &dyn SignedDistance,
+    (x, z): (f64, f64),
+    crotch: f64,
+    height: f64,
+) -> Option<f64> {
+    const STEP: f64 = 0.001;
+    let reach = 0.4 * height;
+    let inside = |dx: f64, y: f64| field.signed_distance(DVec3::new(x + dx, y, z)) < 0.0;
+    let out = |side: f64, y: f64, from: f64| {
+        let mut d = from;
+        while d < reach && inside(side * (d + STEP), y) {
+            d += STEP;
+        }
+        d
+    };
+    let wide = (1..=12)
+        .map(|k| crotch + 0.01 * f64::from(k) * height)
+        .filter(|&y| inside(0.0, y))
+        .map(|y| out(-1.0, y, 0.0) + out(1.0, y, 0.0))
+        .fold(0.0, f64::max);
+    let below = crotch - 0.03 * height;
+    let leg = |side: f64| {
+        let mut d = 0.0;
+        while d < reach && !inside(side * d, below) {
+            d += STEP;
+        }
+        let edge = out(side, below, d);
+        (edge < reach).then_some(edge)
+    };
+    let legs = leg(-1.0)? + leg(1.0)?;
+    (legs > 0.0).then(|| wide / legs)
+}
+
+/// A crotch whose [`hem_ratio`] is at least this is a hem (a skirt's, a robe's): the legs'
+/// scale it gives is not taken. The crotches here read 0.87 to 1.16 (1.42 between thighs
+/// pressed together, whose legs the rule leaves alone: they measure within the dead band); a
+/// balloon skirt to mid-thigh 1.68.
+pub const HEM_RATIO: f64 = 1.5;
+
 /// Over this many steps of [`crotch_below`]'s walk, the mid-line's depth falling by less than
 /// [`FALL_RATE`] of the way walked is the thighs pressed together, not the crotch's bottom
 /// (which the depth falls towards as fast as the walk).
@@ -844,7 +901,17 @@ pub fn measure(
     let hip_target = (crotch - bottom) / CROTCH_OF_HIP;
     // The whole leg below the hips, feet included, takes one scale: a short-legged
     // character's feet follow its legs (the shared knight's do).
-    let legs_scale = (hip_target / legs.hip_height).clamp(SCALE_RANGE.0, SCALE_RANGE.1);
+    let mut legs_scale = (hip_target / legs.hip_height).clamp(SCALE_RANGE.0, SCALE_RANGE.1);
+    // Legs that would shorten beyond the dead band below a body much wider than them: the
+    // crotch is a hem, and what it says of the legs is not taken.
+    let root = *unit.first()?;
+    let hem = (legs_scale < 1.0 - DEAD_BAND)
+        .then(|| hem_ratio(field, (plane_x, root.z), crotch, height))
+        .flatten()
+        .filter(|&r| r >= HEM_RATIO);
+    if hem.is_some() {
+        legs_scale = 1.0;
+    }
     // The rest skeleton spans HEIGHT_RATIO of the mesh's height; with the legs scaled, the
     // part above the hips fills what is left of that span.
     let (lowest, highest) = skeleton
@@ -882,6 +949,7 @@ pub fn measure(
         upper,
         head,
         torso,
+        hem,
     };
     Some(p)
 }
@@ -1095,6 +1163,7 @@ mod tests {
             upper: 1.0,
             head,
             torso: Some(torso),
+            hem: None,
         };
         assert!(!proportions.is_rest());
         let scaled = rescale(&skeleton, &proportions);

@@ -182,6 +182,7 @@ impl FitReport {
                     "spine": finite(spine),
                     "neck_and_head": finite(chain),
                 })),
+                "hem": p.hem.map(finite),
                 "applied": p.applied,
                 "dead_band": crate::fit::anatomy::DEAD_BAND,
                 "detail": p.detail,
