@@ -261,3 +261,63 @@ fn a_mesh_facing_away_from_the_skeleton_fails_feet_forward() {
         );
     }
 }
+
+/// sveta with six hair cards (open quads, no volume) standing 10 cm above her head: the cards
+/// bound nothing and are left out of the fit, which is sveta's own to the last bit, with a
+/// good verdict; their vertices are weighted, mostly to the head and neck.
+#[test]
+fn hair_cards_are_left_out_of_the_fit_and_weighted() {
+    let data = require_shared_data!();
+    let sveta = ObjMesh::load(&data.join("mesh/sveta.obj")).unwrap();
+    let mut hair = sveta.clone();
+    let first = hair.positions.len() as u32;
+    for k in 0..6 {
+        let a = std::f64::consts::TAU * f64::from(k) / 6.0;
+        let (c, d) = (
+            glam::DVec3::new(0.012 + 0.09 * a.cos(), 0.0, 0.09 * a.sin()),
+            glam::DVec3::new(-0.04 * a.sin(), 0.0, 0.04 * a.cos()),
+        );
+        for (side, y) in [(-1.0, 0.95), (1.0, 0.95), (1.0, 0.70), (-1.0, 0.70)] {
+            hair.positions.push(c + side * d + glam::DVec3::Y * y);
+        }
+        let b = first + 4 * k;
+        hair.triangles
+            .extend([[b, b + 1, b + 2], [b, b + 2, b + 3]]);
+    }
+    hair.referenced = (0..hair.positions.len() as u32).collect();
+    let (skeleton, dropped) = cmu02(&data);
+    let source = SkeletonSource::Asf {
+        skeleton: &skeleton,
+        dropped: &dropped,
+    };
+    let fit =
+        |obj: &ObjMesh| rig_files(obj, source, &FitOptions::default(), &mut |_, _| {}).unwrap();
+    let (alone, with) = (fit(&sveta), fit(&hair));
+    assert!(
+        with.fit.report.passed(),
+        "{}",
+        with.fit.report.verdict_line()
+    );
+    assert_eq!(with.fit.joints, alone.fit.joints);
+    // One weight row per vertex: the cards' rows sum to 1, their largest weight on a bone of
+    // the neck or head.
+    let rows: Vec<Vec<f64>> = with
+        .attachment
+        .lines()
+        .map(|l| l.split_whitespace().map(|w| w.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), hair.positions.len());
+    let names = &with.fit.names;
+    for row in &rows[first as usize..] {
+        assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-3, "{row:?}");
+        let top = (0..row.len())
+            .max_by(|&a, &b| row[a].total_cmp(&row[b]))
+            .unwrap();
+        // Column i is the bone ending at joint i + 1.
+        let bone = &names[top + 1];
+        assert!(
+            ["lowerneck", "upperneck", "head"].contains(&bone.as_str()),
+            "{bone}"
+        );
+    }
+}

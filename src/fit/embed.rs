@@ -208,7 +208,15 @@ pub fn fit_skeleton(
         spheres: geometry.timings.samples + geometry.timings.spheres + geometry.timings.edges,
         ..FitTimings::default()
     };
+    // The body's height (its box, sheets left out: `FitMesh::new`) and floor come from the
+    // surface the skeleton is fitted into: a hair card above the head or a sheet below the
+    // feet is not the character's.
     let unit_height = mesh.mesh_height() * mesh.normalisation.scale;
+    let bottom = mesh
+        .surface_positions()
+        .iter()
+        .map(|p| p.y)
+        .fold(f64::INFINITY, f64::min);
     let (skeleton, joint_map) = skeleton_to_fit(source, unit_height)?;
     let clock = Instant::now();
     let mut graph = SphereGraph::new(&geometry.medial);
@@ -235,13 +243,8 @@ pub fn fit_skeleton(
     let clock = Instant::now();
     // Measured on the union's surface: a piece's vertices inside another lie off it, at
     // their depth, mirrored or not.
-    let plane = find_mirror_plane(&geometry.field, &mesh.surface_positions(), unit_height);
+    let plane = find_mirror_plane(&geometry.field, mesh.surface_positions(), unit_height);
     timings.symmetry = clock.elapsed();
-    let bottom = mesh
-        .positions
-        .iter()
-        .map(|p| p.y)
-        .fold(f64::INFINITY, f64::min);
     let context = PassContext {
         mesh,
         geometry: &geometry,
@@ -706,7 +709,7 @@ impl PassContext<'_> {
             skeleton,
             joints: &pass.unit,
             field: &self.geometry.surface,
-            vertices: &self.mesh.positions,
+            vertices: self.mesh.surface_positions(),
             plane: *self.plane,
             height: self.height,
             bottom: self.bottom,

@@ -7,7 +7,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use super::error::FitError;
-use super::pieces::{MeshFigures, orient_and_check, outer_triangles};
+use super::pieces::{self, MeshFigures, orient_and_check, outer_triangles};
 use crate::formats::ObjMesh;
 use crate::mesh::{MeshError, topology};
 
@@ -61,7 +61,8 @@ pub struct FitMesh {
     /// way).
     pub triangles: Vec<[u32; 3]>,
     pub normalisation: Normalisation,
-    /// Bounding box of the referenced positions, mesh coordinates.
+    /// Bounding box of the referenced positions, mesh coordinates; of the body's alone when
+    /// sheets (hair cards) were left out.
     pub mesh_bounds: (DVec3, DVec3),
     /// The input wound its faces (of some piece) clockwise seen from outside; they were
     /// reversed.
@@ -71,6 +72,8 @@ pub struct FitMesh {
     pub surface_triangles: Vec<[u32; 3]>,
     /// Pieces, holes and how open the mesh is, for the fit report.
     pub figures: MeshFigures,
+    /// The positions of `surface_triangles` ([`FitMesh::surface_positions`]).
+    surface_positions: Vec<DVec3>,
 }
 
 impl FitMesh {
@@ -141,34 +144,65 @@ impl FitMesh {
         topology::check(&t, true).map_err(|e| e.renumbered(|v| rows[v as usize]))?;
         let unit_height = ((hi.y - lo.y) * normalisation.scale).max(f64::MIN_POSITIVE);
         let mut figures = orient_and_check(&unit, &mut kept, &t, unit_height, &rows)?;
-        let surface_triangles = outer_triangles(&unit, &kept, figures.pieces);
-        figures.inner_triangles = kept.len() - surface_triangles.len();
+        // Sheets (hair cards) bound nothing: the fit's surface is the other pieces' union.
+        let sheet = pieces::sheets(&unit, &kept, &t);
+        figures.sheet_pieces = sheet.iter().filter(|&&s| s).count();
+        let body: Vec<[u32; 3]> = kept
+            .iter()
+            .copied()
+            .filter(|tri| !sheet[t.component_of_vertex[tri[0] as usize] as usize])
+            .collect();
+        let surface_triangles =
+            outer_triangles(&unit, &body, figures.pieces - figures.sheet_pieces);
+        figures.inner_triangles = body.len() - surface_triangles.len();
         let reversed = figures.reversed_pieces > 0;
+        let mut on = vec![false; unit.len()];
+        for &v in surface_triangles.iter().flatten() {
+            on[v as usize] = true;
+        }
+        // With sheets left out, the unit frame is the body's: the fit sees the same body,
+        // at the same scale, with hair cards or without (theirs may lie outside the cube).
+        let (mut unit, mut normalisation, mut bounds) = (unit, normalisation, (lo, hi));
+        if figures.sheet_pieces > 0 {
+            let body = rows
+                .iter()
+                .zip(&on)
+                .filter(|(_, on)| **on)
+                .map(|(&p, _)| positions[p as usize]);
+            let (lo, hi) = body.fold(
+                (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+                |(a, b), p| (a.min(p), b.max(p)),
+            );
+            normalisation = Normalisation::of_box(lo, hi);
+            unit = rows
+                .iter()
+                .map(|&p| normalisation.to_unit(positions[p as usize]))
+                .collect();
+            bounds = (lo, hi);
+        }
+        let surface_positions = unit
+            .iter()
+            .zip(&on)
+            .filter_map(|(&p, &on)| on.then_some(p))
+            .collect();
         Ok(FitMesh {
+            surface_positions,
             positions: unit,
             rows,
             triangles: kept,
             surface_triangles,
             figures,
             normalisation,
-            mesh_bounds: (lo, hi),
+            mesh_bounds: bounds,
             reversed,
         })
     }
 
     /// The positions on the union's surface: those of `surface_triangles`, in order. A piece's
     /// vertices inside another piece (a body's inside a skirt, teeth inside a jaw) are not on
-    /// it.
-    pub fn surface_positions(&self) -> Vec<DVec3> {
-        let mut on = vec![false; self.positions.len()];
-        for &v in self.surface_triangles.iter().flatten() {
-            on[v as usize] = true;
-        }
-        self.positions
-            .iter()
-            .zip(&on)
-            .filter_map(|(&p, &on)| on.then_some(p))
-            .collect()
+    /// it, nor a sheet's (a hair card's).
+    pub fn surface_positions(&self) -> &[DVec3] {
+        &self.surface_positions
     }
 
     /// Height of the bounding box (its y extent) in mesh units: joint errors are given as

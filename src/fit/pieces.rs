@@ -19,6 +19,8 @@ pub struct MeshFigures {
     pub pieces: usize,
     /// Pieces with at least one boundary edge.
     pub open_pieces: usize,
+    /// Of those, sheets (open, enclosing no volume: hair cards), left out of the fit.
+    pub sheet_pieces: usize,
     /// Pieces whose faces wound clockwise seen from outside; they were turned outward.
     pub reversed_pieces: usize,
     /// Edges used by one triangle only.
@@ -134,6 +136,17 @@ pub fn check_standing(extent: DVec3) -> Result<(), FitError> {
         axis,
         height: extent.y / longest,
     })
+}
+
+/// Per piece (by its label in `t`): whether it is a sheet, open and enclosing no volume (a
+/// hair card, an eyelash strip, a one-sided cape), among pieces that do enclose one. Sheets
+/// take no part in the fit's geometry: they bound nothing, and their vertices would stand for
+/// extremities the body does not have. Their vertices still get weights (docs/weights.md).
+pub fn sheets(positions: &[DVec3], triangles: &[[u32; 3]], t: &Topology) -> Vec<bool> {
+    measure(positions, triangles, t)
+        .iter()
+        .map(|p| p.open && p.volume.abs() / 6.0 < FLAT_VOLUME * (p.hi - p.lo).max_element().powi(3))
+        .collect()
 }
 
 fn measure(positions: &[DVec3], triangles: &[[u32; 3]], t: &Topology) -> Vec<Piece> {
