@@ -298,6 +298,7 @@ fn hair_cards_are_left_out_of_the_fit_and_weighted() {
         "{}",
         with.fit.report.verdict_line()
     );
+    assert_eq!((with.fit.report.sheets, alone.fit.report.sheets), (6, 0));
     assert_eq!(with.fit.joints, alone.fit.joints);
     // One weight row per vertex: the cards' rows sum to 1, their largest weight on a bone of
     // the neck or head.

@@ -157,6 +157,12 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         clock.elapsed().as_secs_f64(),
         args.out.display()
     );
+    if fit.report.sheets > 0 {
+        eprintln!(
+            "rig: {} open sheet(s) enclosing no volume (hair cards, eyelashes) left out of the fit; their vertices are weighted with the rest",
+            fit.report.sheets
+        );
+    }
     if let Some(bridges) = &fit.report.bridges {
         eprintln!("rig: {}", bridges.line());
     }

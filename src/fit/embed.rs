@@ -258,6 +258,7 @@ pub fn fit_skeleton(
     let first = embed_pass(&context, &skeleton, &mut timings)?;
     let (skeleton, pass, mut report) = second_embedding(&context, skeleton, first, &mut timings);
     report.bridges = bridged;
+    report.sheets = mesh.figures.sheet_pieces;
     progress(Stage::Search, timings.search);
     progress(Stage::Refine, timings.refine);
     let Pass {

@@ -77,6 +77,9 @@ pub struct FitReport {
     /// The edges that joined a cut inside (docs/rigging.md, "Several pieces and open meshes"):
     /// the parts the graph fell into, and each bridge's ends in mesh coordinates.
     pub bridges: Option<Bridges>,
+    /// Open pieces enclosing no volume (hair cards) left out of the fit (docs/rigging.md,
+    /// "Several pieces and open meshes").
+    pub sheets: usize,
 }
 
 /// The sphere graph's parts joined by bridges (`fit/bridge.rs`).
@@ -202,6 +205,7 @@ impl FitReport {
             })).collect::<Vec<_>>(),
             "spine_lifted": self.spine_lifted.map(finite),
             "head_held": self.head_held.map(|p| [finite(p.x), finite(p.y), finite(p.z)]),
+            "sheets": self.sheets,
             "bridges": self.bridges.as_ref().map(|b| serde_json::json!({
                 "parts": b.parts,
                 "ends": b.ends.iter().map(|(from, to)| [
@@ -272,6 +276,7 @@ pub fn check_fit(state: &FitState, plane_x_mesh: f64) -> FitReport {
         spine_lifted: None,
         head_held: None,
         bridges: None,
+        sheets: 0,
     }
 }
 
