@@ -7,7 +7,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use super::error::FitError;
-use super::pieces::{self, MeshFigures, orient_and_check, outer_triangles};
+use super::pieces::{MeshFigures, orient_and_check, outer_triangles};
 use crate::formats::ObjMesh;
 use crate::mesh::{MeshError, topology};
 
@@ -143,10 +143,8 @@ impl FitMesh {
         let t = topology::analyse(unit.len(), &kept);
         topology::check(&t, true).map_err(|e| e.renumbered(|v| rows[v as usize]))?;
         let unit_height = ((hi.y - lo.y) * normalisation.scale).max(f64::MIN_POSITIVE);
-        let mut figures = orient_and_check(&unit, &mut kept, &t, unit_height, &rows)?;
         // Sheets (hair cards) bound nothing: the fit's surface is the other pieces' union.
-        let sheet = pieces::sheets(&unit, &kept, &t);
-        figures.sheet_pieces = sheet.iter().filter(|&&s| s).count();
+        let (mut figures, sheet) = orient_and_check(&unit, &mut kept, &t, unit_height, &rows)?;
         let body: Vec<[u32; 3]> = kept
             .iter()
             .copied()

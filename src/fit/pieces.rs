@@ -60,17 +60,27 @@ impl Piece {
     fn diagonal(&self) -> f64 {
         (self.hi - self.lo).length()
     }
+
+    /// Whether the piece encloses no volume ([`FLAT_VOLUME`] of its box's largest extent
+    /// cubed).
+    fn encloses_nothing(&self) -> bool {
+        self.volume.abs() / 6.0 < FLAT_VOLUME * (self.hi - self.lo).max_element().powi(3)
+    }
 }
 
 /// The pieces of `triangles` (unit frame positions), oriented outward one by one, checked, and
-/// the figures. Reverses the triangles of inward pieces in place.
+/// the figures, with per piece (by its label in `t`) whether it is a sheet: open and enclosing
+/// no volume (a hair card, an eyelash strip, a one-sided cape), among pieces that do enclose
+/// one. Sheets take no part in the fit's geometry: they bound nothing, and their vertices would
+/// stand for extremities the body does not have; their vertices still get weights
+/// (docs/weights.md). Reverses the triangles of inward pieces in place.
 pub fn orient_and_check(
     positions: &[DVec3],
     triangles: &mut [[u32; 3]],
     t: &Topology,
     unit_height: f64,
     input_row: &[u32],
-) -> Result<MeshFigures, FitError> {
+) -> Result<(MeshFigures, Vec<bool>), FitError> {
     let pieces = measure(positions, triangles, t);
     let mut figures = MeshFigures {
         pieces: pieces.len(),
@@ -97,7 +107,7 @@ pub fn orient_and_check(
         .max_by(|&a, &b| pieces[a].diagonal().total_cmp(&pieces[b].diagonal()))
         .unwrap_or(0);
     let big = &pieces[largest];
-    if big.volume.abs() / 6.0 < FLAT_VOLUME * (big.hi - big.lo).max_element().powi(3) {
+    if big.encloses_nothing() {
         let thin = (big.hi - big.lo).min_element();
         return Err(FitError::FlatLargestPiece {
             vertex: vertex(big),
@@ -106,6 +116,11 @@ pub fn orient_and_check(
     }
     side_by_side(&pieces, (hi - lo).length(), &vertex)?;
 
+    let sheets: Vec<bool> = pieces
+        .iter()
+        .map(|p| p.open && p.encloses_nothing())
+        .collect();
+    figures.sheet_pieces = sheets.iter().filter(|&&s| s).count();
     for (label, piece) in pieces.iter().enumerate() {
         figures.open_pieces += usize::from(piece.open);
         if piece.volume < 0.0 {
@@ -117,7 +132,7 @@ pub fn orient_and_check(
             }
         }
     }
-    Ok(figures)
+    Ok((figures, sheets))
 }
 
 /// A character's height is at least this fraction of its largest extent (a T-pose's arm span
@@ -136,17 +151,6 @@ pub fn check_standing(extent: DVec3) -> Result<(), FitError> {
         axis,
         height: extent.y / longest,
     })
-}
-
-/// Per piece (by its label in `t`): whether it is a sheet, open and enclosing no volume (a
-/// hair card, an eyelash strip, a one-sided cape), among pieces that do enclose one. Sheets
-/// take no part in the fit's geometry: they bound nothing, and their vertices would stand for
-/// extremities the body does not have. Their vertices still get weights (docs/weights.md).
-pub fn sheets(positions: &[DVec3], triangles: &[[u32; 3]], t: &Topology) -> Vec<bool> {
-    measure(positions, triangles, t)
-        .iter()
-        .map(|p| p.open && p.volume.abs() / 6.0 < FLAT_VOLUME * (p.hi - p.lo).max_element().powi(3))
-        .collect()
 }
 
 fn measure(positions: &[DVec3], triangles: &[[u32; 3]], t: &Topology) -> Vec<Piece> {
