@@ -128,6 +128,14 @@ fn every_demo_variant_fits_symmetric_and_passes_its_verdict() {
             && mean <= 0.015
             && max <= 0.04
             && report.passed();
+        // The skirt, a known miss: its hem is recognised, not taken for the crotch (the legs
+        // ×0.56 it gives fitted 4.95 / 20.38 %), and the mean is within the bound.
+        if name == "skirt" {
+            let hem = report.proportions.as_ref().and_then(|p| p.hem);
+            if !(hem.is_some() && mean <= 0.015) {
+                misses.push(format!("skirt's hem: {hem:?}, mean {mean}"));
+            }
+        }
         if WITHIN_BOUNDS.contains(&name) && !good {
             misses.push(format!(
                 "{name}: {mean} / {max}, {off} / {pairs}, {}",
@@ -148,6 +156,7 @@ fn every_demo_variant_fits_symmetric_and_passes_its_verdict() {
         .filter(|m| {
             WITHIN_BOUNDS
                 .iter()
+                .chain(&["skirt's hem"])
                 .any(|n| m.starts_with(&format!("{n}:")))
         })
         .collect();
@@ -371,9 +380,9 @@ fn the_shared_characters_key_joints_against_their_artists_skeletons() {
         let (mean, max, fit) = shared_character(&dir, name, keys);
         assert!(mean.is_finite() && max.is_finite(), "{name}");
         assert!(fit.report.passed(), "{name}: {}", fit.report.verdict_line());
-        if name != "alien" {
-            assert!(fit.report.plane.symmetric, "{name}: {:?}", fit.report.plane);
-        }
+        // All three are mirror-symmetric meshes; alien's inner pieces once read as
+        // asymmetry (docs/rigging.md, "Symmetry").
+        assert!(fit.report.plane.symmetric, "{name}: {:?}", fit.report.plane);
         assert!(
             mean <= mean_bound && max <= max_bound,
             "{name}: {mean} / {max}"
