@@ -128,9 +128,14 @@ fn the_shared_multi_piece_characters_load_and_fit() {
 }
 
 /// `obj` turned to stand along +Z, as a Z-up export would have it.
-fn z_up(mut obj: ObjMesh) -> ObjMesh {
+fn z_up(obj: ObjMesh) -> ObjMesh {
+    moved(obj, |p| Up::Z.from_y_up(p))
+}
+
+/// `obj` with every position moved by `f`.
+fn moved(mut obj: ObjMesh, f: impl Fn(glam::DVec3) -> glam::DVec3) -> ObjMesh {
     for p in &mut obj.positions {
-        *p = Up::Z.from_y_up(*p);
+        *p = f(*p);
     }
     obj
 }
@@ -237,17 +242,10 @@ fn a_mesh_facing_away_from_the_skeleton_fails_feet_forward() {
     };
     let (passed, check) = facing(&standing);
     assert!(passed && check.passed && check.value < 30.0, "{check:?}");
-    let turned = |f: fn(glam::DVec3) -> glam::DVec3| {
-        let mut obj = standing.clone();
-        for p in &mut obj.positions {
-            *p = f(*p);
-        }
-        obj
-    };
     // Half a turn about +Y: facing -Z.
-    let back = turned(|p| glam::DVec3::new(-p.x, p.y, -p.z));
+    let back = moved(standing.clone(), |p| glam::DVec3::new(-p.x, p.y, -p.z));
     // A quarter turn about +Y takes +Z to +X: facing +X.
-    let side = turned(|p| glam::DVec3::new(p.z, p.y, -p.x));
+    let side = moved(standing.clone(), |p| glam::DVec3::new(p.z, p.y, -p.x));
     for (obj, faces) in [(back, "-z"), (side, "+x")] {
         let (passed, check) = facing(&obj);
         eprintln!("{}", check.detail);

@@ -10,6 +10,7 @@ use glam::DVec3;
 
 use crate::fit::field::SignedDistance;
 use crate::fit::skeleton::FitSkeleton;
+use crate::fit::split::points_along;
 
 /// A limb, by joint index.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -112,19 +113,15 @@ pub fn narrowing(field: &dyn SignedDistance, unit: &[DVec3], limb: Limb) -> Opti
     if !(l1 > 0.0 && l2 > 0.0) {
         return None;
     }
-    let at = |t: f64| {
-        let s = t * length;
-        if s <= l1 {
-            a + (b - a) * (s / l1)
-        } else {
-            b + (c - b) * ((s - l1) / l2)
-        }
-    };
-    let raw: Vec<f64> = (0..=SAMPLES)
-        .map(|k| {
-            let t = k as f64 / SAMPLES as f64;
-            let along = if t * length <= l1 { b - a } else { c - b };
-            depth_across(field, at(t), along.normalize())
+    let t = |k: usize| k as f64 / SAMPLES as f64;
+    let path = [a, b, c];
+    let fractions: Vec<f64> = (0..=SAMPLES).map(t).collect();
+    let raw: Vec<f64> = points_along(&path, &fractions)
+        .into_iter()
+        .zip(&fractions)
+        .map(|(p, &f)| {
+            let along = if f * length <= l1 { b - a } else { c - b };
+            depth_across(field, p, along.normalize())
         })
         .collect();
     // A three-point mean: the path is not the limb's medial line, and a facet's corner is not
@@ -135,7 +132,6 @@ pub fn narrowing(field: &dyn SignedDistance, unit: &[DVec3], limb: Limb) -> Opti
             w.iter().sum::<f64>() / w.len() as f64
         })
         .collect();
-    let t = |k: usize| k as f64 / SAMPLES as f64;
     let span: Vec<usize> = (0..radius.len())
         .filter(|&k| (SPAN.0..=SPAN.1).contains(&t(k)))
         .collect();
@@ -166,7 +162,7 @@ pub fn narrowing(field: &dyn SignedDistance, unit: &[DVec3], limb: Limb) -> Opti
         limb,
         from,
         to: t(k),
-        at: at(t(k)),
+        at: points_along(&path, &[t(k)])[0],
     })
 }
 
