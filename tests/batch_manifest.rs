@@ -297,3 +297,51 @@ fn failed_jobs_are_recorded_with_their_error_and_counted_by_status() {
         "{again}"
     );
 }
+
+/// `up` (as `render --up`) is a character's: set in `[defaults]` or on one of a sweep's
+/// characters, and recorded in `done.json`'s options only when it is not +Y (so folders done
+/// before it existed stay done); a value it does not know names its line and the choices.
+#[test]
+fn up_is_taken_per_character_and_a_bad_axis_names_its_line() {
+    use marionette::fit::orient::Up;
+    let path = manifest(
+        "up",
+        r#"[defaults]
+asf = "s.asf"
+amc = "walk.amc"
+
+[[job]]
+name = "standing"
+mesh = "a.obj"
+
+[[sweep]]
+characters = [{ mesh = "a.obj" }, { name = "lying", mesh = "b.obj", up = "z" }]
+clips = [{ amc = "walk.amc" }]
+out = "frames/{name}"
+"#,
+    );
+    let (_, jobs, _) = marionette::batch::load(&path).unwrap();
+    let ups: Vec<(&str, Up)> = jobs
+        .iter()
+        .map(|j| (j.name.as_str(), j.options.up))
+        .collect();
+    assert_eq!(
+        ups,
+        [
+            ("standing", Up::Y),
+            ("a_walk_lbs", Up::Y),
+            ("lying_walk_lbs", Up::Z)
+        ]
+    );
+    assert!(jobs[0].options.describe().get("up").is_none());
+    assert_eq!(jobs[2].options.describe()["up"], "z");
+
+    let path = manifest("bad-up", &format!("[defaults]\nup = \"w\"\n\n{GOOD_JOB}"));
+    let output = batch(&path, &["--list"]);
+    assert!(!output.status.success());
+    let message = stderr(&output);
+    assert!(
+        message.contains("jobs.toml:2: up: expected one of y, z, x, -y, -z, -x, found \"w\""),
+        "{message}"
+    );
+}

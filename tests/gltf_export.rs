@@ -38,15 +38,7 @@ fn on_inputs(subcommand: &str, spec: &CharacterSpec) -> Command {
     cmd
 }
 
-fn run_ok(cmd: &mut Command) -> std::process::Output {
-    let output = cmd.output().expect("marionette runs");
-    assert!(
-        output.status.success(),
-        "{cmd:?} failed:\n{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    output
-}
+use common::run_ok;
 
 /// Exports sveta walking (`spec`) at `fps` to `out`.
 fn export_walk(spec: &CharacterSpec, fps: f64, out: &Path) {
@@ -74,6 +66,7 @@ fn demo_character() -> Character {
         root_motion: RootMotion::Full,
         frames: FrameRange::ALL,
         timing: Timing::new(demo.source_fps, 30.0).unwrap(),
+        up: Default::default(),
     };
     Character::from_parts(
         CharacterParts {
@@ -374,6 +367,7 @@ fn bad_input_gets_the_same_error_as_render() {
         root_motion: RootMotion::Full,
         frames: FrameRange::ALL,
         timing: Timing::default(),
+        up: Default::default(),
     };
     let out = dir.join("walk.glb");
     let export = on_inputs("export-gltf", &spec)

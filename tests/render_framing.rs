@@ -46,6 +46,7 @@ fn demo_character() -> Character {
         root_motion: RootMotion::Full,
         frames: "1..262".parse().expect("range"),
         timing: Default::default(),
+        up: Default::default(),
     };
     Character::load(&spec).expect("load the exported demo")
 }

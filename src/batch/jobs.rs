@@ -10,6 +10,7 @@ use std::str::FromStr;
 use toml::Spanned;
 
 use crate::files::normalised;
+use crate::fit::orient::Up;
 use crate::render::animation::parse_size;
 use crate::render::framing::CameraMode;
 use crate::render::overlay::Overlay;
@@ -84,12 +85,14 @@ pub struct JobOptions {
     pub overlay: Overlay,
     pub shadows: bool,
     pub upload: UploadPath,
+    /// The mesh axis that points up (`render --up`).
+    pub up: Up,
 }
 
 impl JobOptions {
     /// The options in their manifest spelling: what `done.json` records and compares.
     pub fn describe(&self) -> serde_json::Value {
-        serde_json::json!({
+        let mut described = serde_json::json!({
             "size": format!("{}x{}", self.size.0, self.size.1),
             "frames": self.frames.to_string(),
             "fps": self.timing.fps,
@@ -101,7 +104,14 @@ impl JobOptions {
             "overlay": values::name(values::OVERLAY, &self.overlay),
             "shadows": values::name(values::SHADOWS, &self.shadows),
             "upload": self.upload.name(),
-        })
+        });
+        // Recorded only when set, so a folder done before `up` existed is still done.
+        if self.up != Up::Y
+            && let Some(map) = described.as_object_mut()
+        {
+            map.insert("up".into(), values::name(values::UP, &self.up).into());
+        }
+        described
     }
 }
 
@@ -252,6 +262,7 @@ fn character_layer(c: &CharacterTable) -> Table {
         rig: c.rig.clone(),
         weights: c.weights.clone(),
         joint_map: c.joint_map.clone(),
+        up: c.up.clone(),
         ..Table::default()
     }
 }
@@ -538,6 +549,7 @@ impl Layers<'_> {
             overlay: self.named("overlay", values::OVERLAY, Overlay::None, |t| &t.overlay)?,
             shadows: self.named("shadows", values::SHADOWS, true, |t| &t.shadows)?,
             upload,
+            up: self.named("up", values::UP, Up::Y, |t| &t.up)?,
         })
     }
 }

@@ -46,6 +46,8 @@ pub struct Table {
     pub rig: Value<String>,
     pub weights: Value<String>,
     pub joint_map: Value<String>,
+    /// The mesh axis that points up, as `render --up` takes it.
+    pub up: Value<String>,
     // The motion: Acclaim ASF/AMC (likewise `jobs::MotionInput`).
     pub asf: Value<String>,
     pub amc: Value<String>,
@@ -78,6 +80,7 @@ pub struct CharacterTable {
     pub rig: Value<String>,
     pub weights: Value<String>,
     pub joint_map: Value<String>,
+    pub up: Value<String>,
 }
 
 /// One entry of a sweep's `clips`.

@@ -1,6 +1,7 @@
 //! The manifest's option values, spelled as `marionette render`'s flags take them
 //! (`skinning = "dqs"` is `--skinning dqs`), and their canonical spelling for `done.json`.
 
+use crate::fit::orient::Up;
 use crate::render::framing::CameraMode;
 use crate::render::overlay::Overlay;
 use crate::render::upload::Skinning;
@@ -9,6 +10,14 @@ use crate::rig::{Retarget, RootMotion};
 /// A value's spellings: (name, value), in the order the error lists them.
 pub type Names<T> = &'static [(&'static str, T)];
 
+pub const UP: Names<Up> = &[
+    ("y", Up::Y),
+    ("z", Up::Z),
+    ("x", Up::X),
+    ("-y", Up::NegY),
+    ("-z", Up::NegZ),
+    ("-x", Up::NegX),
+];
 pub const SKINNING: Names<Skinning> = &[("lbs", Skinning::Lbs), ("dqs", Skinning::Dqs)];
 pub const RETARGET: Names<Retarget> = &[
     ("auto", Retarget::Auto),

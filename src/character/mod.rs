@@ -15,6 +15,9 @@ use std::path::{Path, PathBuf};
 
 use glam::{DMat4, DVec3, Vec3};
 
+use crate::fit::error::FitError;
+use crate::fit::orient::Up;
+use crate::fit::pieces::check_standing;
 use crate::formats::Warning;
 use crate::formats::amc::Amc;
 use crate::formats::asf::Asf;
@@ -43,6 +46,9 @@ pub struct CharacterSpec {
     pub root_motion: RootMotion,
     pub frames: FrameRange,
     pub timing: Timing,
+    /// The mesh axis that points up (`--up`): the mesh and its rig are turned so that it
+    /// becomes +Y, the capture's up, when they are read (docs/rigging.md, "Orientation").
+    pub up: Up,
 }
 
 impl CharacterSpec {
@@ -66,6 +72,7 @@ impl CharacterSpec {
             root_motion,
             frames: FrameRange::ALL,
             timing: Timing::default(),
+            up: Up::Y,
         }
     }
 }
@@ -86,6 +93,9 @@ pub struct Character {
     /// in the house clay colour.
     pub colors: Vec<[u8; 4]>,
     pub warnings: Vec<Warning>,
+    /// The mesh file's up axis (`--up`): `obj` and `fitted` are held turned so that it is +Y;
+    /// [`Up::from_y_up`] turns a posed point back into the file's coordinates (`skin`).
+    pub up: Up,
 }
 
 /// Parts that are already in memory (the built-in demo), in the same form as the files.
@@ -96,6 +106,53 @@ pub struct CharacterParts {
     pub asf: Asf,
     pub amc: Amc,
     pub joint_map: Option<(JointMap, PathBuf)>,
+}
+
+impl CharacterParts {
+    /// The mesh and the fitted joints turned by the same proper rotation, so that `up` becomes
+    /// +Y, the capture's up (a Z-up mesh rigged with `rig --up z` keeps its rig in the file's
+    /// own coordinates). Exact: each turn only swaps and negates coordinates.
+    fn stood_up(mut self, up: Up) -> CharacterParts {
+        if up == Up::Y {
+            return self;
+        }
+        for p in &mut self.obj.positions {
+            *p = up.to_y_up(*p);
+        }
+        for v in &mut self.obj.vertices {
+            v.normal = up.to_y_up(v.normal);
+        }
+        for joint in &mut self.fitted.joints {
+            joint.position = up.to_y_up(joint.position);
+        }
+        self
+    }
+}
+
+/// A warning when the mesh, as `up` stands it, plainly lies along another axis than +Y: it
+/// is drawn lying down, and the capture walks it along the floor on its back.
+fn lying_down(obj: &ObjMesh, up: Up) -> Option<Warning> {
+    let (lo, hi) = obj.positions.iter().fold(
+        (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    );
+    let Err(FitError::LyingDown { axis, height }) = check_standing(hi - lo) else {
+        return None;
+    };
+    let turned = if up == Up::Y {
+        String::new()
+    } else {
+        format!(" once turned by --up {up}")
+    };
+    Some(Warning::whole_file(
+        &obj.path,
+        format!(
+            "the mesh seems to stand along {axis}, not +Y{turned}: its y extent is only {:.0} % of its largest; \
+             it is drawn lying down and animated so; pass the axis that points up in the file, \
+             e.g. --up {axis} (or --up -{axis} if the head is at the low end)",
+            height * 100.0
+        ),
+    ))
 }
 
 impl Character {
@@ -136,6 +193,7 @@ impl Character {
 
     /// Prepares a character from parsed parts (the file names in `spec` only label errors).
     pub fn from_parts(parts: CharacterParts, spec: &CharacterSpec) -> CharacterResult<Character> {
+        let parts = parts.stood_up(spec.up);
         parts.attachment.check_against(&parts.obj)?;
         let skeleton = Skeleton::from_asf(&parts.asf).map_err(rig_error)?;
         let mapping = match &parts.joint_map {
@@ -208,6 +266,7 @@ impl Character {
             lowest_point(&parts.obj),
         );
         let mut warnings = Vec::new();
+        warnings.extend(lying_down(&parts.obj, spec.up));
         warnings.extend(parts.asf.warnings.iter().cloned());
         warnings.extend(parts.amc.warnings.iter().cloned());
         warnings.extend(parts.obj.warnings.iter().cloned());
@@ -237,6 +296,7 @@ impl Character {
             influences,
             colors: Vec::new(),
             warnings,
+            up: spec.up,
         })
     }
 

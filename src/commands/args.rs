@@ -7,6 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use marionette::character::{Character, CharacterSpec};
+use marionette::fit::orient::Up;
 use marionette::gpu::palette::UploadStrategy;
 use marionette::render::animation::FrameLook;
 use marionette::render::gltf_character::GltfCharacter;
@@ -57,6 +58,11 @@ pub struct ViewFiles {
     /// Which ASF bone ends at each fitted joint (joint_names.txt format); inferred when absent.
     #[arg(long, value_name = "FILE")]
     pub joint_map: Option<PathBuf>,
+    /// The mesh axis that points up: x, y, z, -x, -y or -z (many exports are Z-up, and `rig
+    /// --up` fits them so). The mesh and its rig are turned so that axis becomes the capture's
+    /// +Y; `skin` writes its OBJ back in the mesh's own axes.
+    #[arg(long, value_name = "AXIS", default_value = "y")]
+    pub up: Up,
     #[command(flatten)]
     pub cross: super::retarget_args::RetargetArgs,
     #[command(flatten)]
@@ -89,6 +95,15 @@ impl CharacterSource {
     /// --gltf takes the place of), neither an error naming what to give.
     pub fn source(&self, replaced: &str) -> anyhow::Result<Source<'_>> {
         let files = &self.files;
+        if let Some(path) = &self.gltf.gltf
+            && files.up != Up::Y
+        {
+            anyhow::bail!(
+                "--up {}: {} is a glTF file, which stands +Y up by the glTF specification (docs/gltf.md); leave --up out",
+                files.up,
+                path.display()
+            );
+        }
         let capture = files.asf.is_some() || files.amc.is_some() || files.bvh.bvh.is_some();
         if let Some(path) = &self.gltf.gltf
             && capture
@@ -353,6 +368,7 @@ impl CharacterArgs {
             root_motion: self.files.motion.root_motion.root_motion(),
             frames: self.files.motion.frames.unwrap_or(FrameRange::ALL),
             timing: Timing::new(source_fps, self.files.motion.fps)?,
+            up: self.files.up,
         })
     }
 }

@@ -308,6 +308,7 @@ fn character_args(job: &Job) -> CharacterArgs {
         amc: Some(amc.clone()),
         bvh: BvhArgs::default(),
         joint_map: joint_map.clone(),
+        up: o.up,
         cross: Default::default(),
         motion: MotionArgs {
             retarget: match o.retarget {

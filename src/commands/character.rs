@@ -9,6 +9,7 @@ use anyhow::Context as _;
 
 use marionette::character::{Character, CharacterParts, CharacterSpec};
 use marionette::fit::embed::{FitOptions, SkeletonSource, Stage, rig_files};
+use marionette::fit::orient::Up;
 use marionette::formats::ObjMesh;
 use marionette::formats::amc::Amc;
 use marionette::formats::asf::Asf;
@@ -187,13 +188,18 @@ fn rig_here(
         skeleton: &skeleton,
         dropped: &dropped,
     };
-    let files =
-        rig_files(&obj, source, &FitOptions::default(), &mut progress).with_context(|| {
-            format!(
-                "rigging {} (or pass a rig: --rig skeleton.out --weights attachment.out)",
-                args.mesh.display()
-            )
-        })?;
+    // Fitted in the file's own axes, as `rig --up` writes them; `Character::from_parts` turns
+    // mesh and rig up together.
+    let options = FitOptions {
+        up: spec.up,
+        ..FitOptions::default()
+    };
+    let files = rig_files(&obj, source, &options, &mut progress).with_context(|| {
+        format!(
+            "rigging {} (or pass a rig: --rig skeleton.out --weights attachment.out)",
+            args.mesh.display()
+        )
+    })?;
     eprintln!(
         "rig: fitted {} joints and computed their weights in {:.2} s; `marionette rig --mesh {} {} --out DIR` \
          writes them for --rig, --weights and --joint-map next time",
@@ -232,11 +238,16 @@ fn rig_here(
     })
 }
 
-/// `--asf S.asf` or `--bvh M.bvh`, as the user typed it, for the hint to run `rig`.
+/// `--asf S.asf` or `--bvh M.bvh`, as the user typed it (and `--up` when given), for the hint
+/// to run `rig`.
 fn capture_flag(args: &CharacterArgs) -> String {
-    match (&args.files.bvh.bvh, &args.files.asf) {
+    let capture = match (&args.files.bvh.bvh, &args.files.asf) {
         (Some(bvh), _) => format!("--bvh {}", bvh.display()),
         (None, asf) => format!("--asf {}", asf.clone().unwrap_or_default().display()),
+    };
+    match args.files.up {
+        Up::Y => capture,
+        up => format!("{capture} --up {up}"),
     }
 }
 

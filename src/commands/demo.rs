@@ -75,6 +75,7 @@ pub fn demo_spec(
         root_motion: RootMotion::Full,
         frames,
         timing: Timing::new(demo.source_fps, DEMO_FPS)?,
+        up: Default::default(),
     })
 }
 

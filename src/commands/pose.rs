@@ -76,6 +76,11 @@ pub struct RigArgs {
     /// Which ASF bone ends at each fitted joint (`joint_names.txt` format); inferred without it.
     #[arg(long, value_name = "FILE", requires = "rig")]
     pub joint_map: Option<PathBuf>,
+    /// The mesh axis that points up in the rig's coordinates (`rig --up`): x, y, z, -x, -y or
+    /// -z. The rig is turned so that axis becomes the capture's +Y, and the joints are printed
+    /// in those turned coordinates (the floor is then `floor_y`).
+    #[arg(long, value_name = "AXIS", default_value = "y", requires = "rig")]
+    pub up: marionette::fit::orient::Up,
     /// How the capture drives the fitted skeleton.
     #[arg(long, value_enum, default_value_t)]
     pub retarget: RetargetArg,
@@ -134,8 +139,11 @@ pub fn load_animation(
     let rig = match &rig_args.rig {
         None => Rig::unadapted(&skeleton),
         Some(path) => {
-            let fitted =
+            let mut fitted =
                 FittedSkeleton::load(path).context("reading the fitted skeleton (--rig)")?;
+            for joint in &mut fitted.joints {
+                joint.position = rig_args.up.to_y_up(joint.position);
+            }
             let cross_text = rig_args
                 .joint_map
                 .as_ref()

@@ -93,6 +93,11 @@ pub fn run(args: Args, globals: &Globals) -> anyhow::Result<()> {
         animator.current_palette_f64(&mut palette);
         character.skin_cpu_with(&palette, method)
     };
+    // Posed in the capture's +Y-up world; written in the mesh file's own axes (`--up`).
+    let positions: Vec<_> = positions
+        .into_iter()
+        .map(|p| character.up.from_y_up(p))
+        .collect();
     let text = write_obj(&positions, &character.obj.triangles);
     // Like `render`, `skin` creates the folder its output goes in.
     write_atomic_creating_folder(&args.out, text.as_bytes())
