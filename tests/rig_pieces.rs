@@ -13,7 +13,7 @@ use marionette::demo::DemoCharacter;
 use marionette::demo::variants::variant;
 use marionette::fit::FitError;
 use marionette::fit::FitMesh;
-use marionette::fit::embed::{FitOptions, SkeletonSource, fit_skeleton, rig_files};
+use marionette::fit::embed::{FitOptions, RigFiles, SkeletonSource, fit_skeleton, rig_files};
 use marionette::fit::orient::Up;
 use marionette::formats::{Asf, ObjMesh, write_obj};
 use marionette::rig::Skeleton;
@@ -138,6 +138,16 @@ fn moved(mut obj: ObjMesh, f: impl Fn(glam::DVec3) -> glam::DVec3) -> ObjMesh {
         *p = f(*p);
     }
     obj
+}
+
+/// `obj` rigged with CMU subject 02's skeleton at the default options.
+fn rigged(data: &Path, obj: &ObjMesh) -> RigFiles {
+    let (skeleton, dropped) = cmu02(data);
+    let source = SkeletonSource::Asf {
+        skeleton: &skeleton,
+        dropped: &dropped,
+    };
+    rig_files(obj, source, &FitOptions::default(), &mut |_, _| {}).unwrap()
 }
 
 /// CMU subject 02's skeleton, nothing dropped.
@@ -283,14 +293,7 @@ fn hair_cards_are_left_out_of_the_fit_and_weighted() {
             .extend([[b, b + 1, b + 2], [b, b + 2, b + 3]]);
     }
     hair.referenced = (0..hair.positions.len() as u32).collect();
-    let (skeleton, dropped) = cmu02(&data);
-    let source = SkeletonSource::Asf {
-        skeleton: &skeleton,
-        dropped: &dropped,
-    };
-    let fit =
-        |obj: &ObjMesh| rig_files(obj, source, &FitOptions::default(), &mut |_, _| {}).unwrap();
-    let (alone, with) = (fit(&sveta), fit(&hair));
+    let (alone, with) = (rigged(&data, &sveta), rigged(&data, &hair));
     assert!(
         with.fit.report.passed(),
         "{}",
@@ -318,5 +321,65 @@ fn hair_cards_are_left_out_of_the_fit_and_weighted() {
             ["lowerneck", "upperneck", "head"].contains(&bone.as_str()),
             "{bone}"
         );
+    }
+}
+
+/// sveta written as a triangle soup (each face its own three vertices, as STL-derived and
+/// seam-split exports give): without joining it would be 14 406 open patches enclosing
+/// nothing. Joined (`mesh::weld`), it fits as sveta does, within 1 % of the height (the
+/// welded mesh is hers with its vertices in face order), and bone heat on the soup gives
+/// every one of its vertices sveta's own row at that place, for the same joints.
+#[test]
+fn a_triangle_soup_fits_and_weights_as_the_welded_mesh() {
+    let data = require_shared_data!();
+    let sveta = ObjMesh::load(&data.join("mesh/sveta.obj")).unwrap();
+    let mut soup = sveta.clone();
+    soup.positions = sveta
+        .triangles
+        .iter()
+        .flatten()
+        .map(|&v| sveta.positions[v as usize])
+        .collect();
+    soup.triangles = (0..sveta.triangles.len() as u32)
+        .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+        .collect();
+    soup.referenced = (0..soup.positions.len() as u32).collect();
+    let (welded, alone) = (rigged(&data, &soup), rigged(&data, &sveta));
+    let report = &welded.fit.report;
+    assert!(report.passed(), "{}", report.verdict_line());
+    assert_eq!(report.welded, soup.positions.len() - sveta.positions.len());
+    assert_eq!(report.sheets, 0);
+    let height = 1.83;
+    for (a, b) in welded.fit.joints.iter().zip(&alone.fit.joints) {
+        assert!(
+            a.position.distance(b.position) < 0.01 * height,
+            "{a:?} {b:?}"
+        );
+    }
+    let joints: Vec<glam::DVec3> = alone.fit.joints.iter().map(|j| j.position).collect();
+    let parents: Vec<Option<usize>> = alone.fit.joints.iter().map(|j| j.parent).collect();
+    let heat = |obj: &ObjMesh| {
+        let options = marionette::skin::heat::HeatOptions::default();
+        marionette::skin::heat::bone_heat_weights(
+            &obj.positions,
+            &obj.triangles,
+            &joints,
+            &parents,
+            &options,
+        )
+        .unwrap()
+    };
+    let (from_soup, own) = (heat(&soup), heat(&sveta));
+    assert_eq!(from_soup.rows.len(), soup.positions.len());
+    assert!(
+        from_soup
+            .warnings
+            .iter()
+            .any(|w| w.to_string().contains("lie exactly where another does"))
+    );
+    for (r, &v) in from_soup.rows.iter().enumerate() {
+        let corner = sveta.triangles[v as usize / 3][v as usize % 3];
+        let row = own.rows.binary_search(&corner).unwrap();
+        assert_eq!(from_soup.row(r), own.row(row), "soup vertex {v}");
     }
 }

@@ -157,6 +157,12 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         clock.elapsed().as_secs_f64(),
         args.out.display()
     );
+    if fit.report.welded > 0 {
+        eprintln!(
+            "rig: {} vertex(es) lie exactly where another does (a mesh split at its UV or normal seams, or a triangle soup): joined for the fit and the weights, each keeps its row in attachment.out",
+            fit.report.welded
+        );
+    }
     if fit.report.sheets > 0 {
         eprintln!(
             "rig: {} open sheet(s) enclosing no volume (hair cards, eyelashes) left out of the fit; their vertices are weighted with the rest",

@@ -259,6 +259,7 @@ pub fn fit_skeleton(
     let (skeleton, pass, mut report) = second_embedding(&context, skeleton, first, &mut timings);
     report.bridges = bridged;
     report.sheets = mesh.figures.sheet_pieces;
+    report.welded = mesh.figures.welded;
     progress(Stage::Search, timings.search);
     progress(Stage::Refine, timings.refine);
     let Pass {

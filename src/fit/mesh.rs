@@ -9,6 +9,7 @@ use glam::DVec3;
 use super::error::FitError;
 use super::pieces::{MeshFigures, orient_and_check, outer_triangles};
 use crate::formats::ObjMesh;
+use crate::mesh::weld::weld_exact;
 use crate::mesh::{MeshError, topology};
 
 /// The largest bounding-box extent in the unit frame, and where the box is centred there.
@@ -86,9 +87,14 @@ impl FitMesh {
         FitMesh::new(&obj.positions, &obj.triangles)
     }
 
-    /// Checks `triangles` (indices into `positions`) and normalises. Triangles that repeat a
-    /// corner are dropped first, as bone heat drops them (docs/weights.md, "Robustness").
+    /// Checks `triangles` (indices into `positions`) and normalises. Exactly coincident
+    /// vertices are joined first ([`weld_exact`]), then triangles that repeat a corner are
+    /// dropped, as bone heat does both (docs/weights.md, "Robustness").
     pub fn new(positions: &[DVec3], triangles: &[[u32; 3]]) -> Result<FitMesh, FitError> {
+        // A mesh split at its seams is the closed body it draws (docs/rigging.md, "Several
+        // pieces and open meshes").
+        let welded = weld_exact(positions, triangles);
+        let triangles = welded.as_ref().map_or(triangles, |w| &w.triangles[..]);
         let mut kept = Vec::with_capacity(triangles.len());
         for (index, t) in triangles.iter().enumerate() {
             if let Some(&v) = t.iter().find(|&&v| v as usize >= positions.len()) {
@@ -153,6 +159,7 @@ impl FitMesh {
         let surface_triangles =
             outer_triangles(&unit, &body, figures.pieces - figures.sheet_pieces);
         figures.inner_triangles = body.len() - surface_triangles.len();
+        figures.welded = welded.map_or(0, |w| w.joined);
         let reversed = figures.reversed_pieces > 0;
         let mut on = vec![false; unit.len()];
         for &v in surface_triangles.iter().flatten() {

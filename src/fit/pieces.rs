@@ -31,6 +31,9 @@ pub struct MeshFigures {
     /// Triangles inside another piece (an eyeball's back, teeth in the jaw), left out of the
     /// distance field: the union's surface is what the skeleton is fitted into.
     pub inner_triangles: usize,
+    /// Vertices at exactly the place of another (a mesh split at its seams, a triangle soup),
+    /// joined before anything else (`mesh::weld`).
+    pub welded: usize,
 }
 
 /// A group of pieces smaller than this fraction of the largest group (box diagonal) is an

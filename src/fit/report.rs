@@ -80,6 +80,8 @@ pub struct FitReport {
     /// Open pieces enclosing no volume (hair cards) left out of the fit (docs/rigging.md,
     /// "Several pieces and open meshes").
     pub sheets: usize,
+    /// Vertices joined onto another at exactly their place (a mesh split at its seams).
+    pub welded: usize,
 }
 
 /// The sphere graph's parts joined by bridges (`fit/bridge.rs`).
@@ -206,6 +208,7 @@ impl FitReport {
             "spine_lifted": self.spine_lifted.map(finite),
             "head_held": self.head_held.map(|p| [finite(p.x), finite(p.y), finite(p.z)]),
             "sheets": self.sheets,
+            "welded": self.welded,
             "bridges": self.bridges.as_ref().map(|b| serde_json::json!({
                 "parts": b.parts,
                 "ends": b.ends.iter().map(|(from, to)| [
@@ -277,6 +280,7 @@ pub fn check_fit(state: &FitState, plane_x_mesh: f64) -> FitReport {
         head_held: None,
         bridges: None,
         sheets: 0,
+        welded: 0,
     }
 }
 

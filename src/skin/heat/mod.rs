@@ -16,6 +16,7 @@ pub mod laplacian;
 pub mod visibility;
 
 use crate::mesh::bvh::TriangleBvh;
+use crate::mesh::weld::weld_exact;
 use crate::mesh::{MeshError, signed_volume, topology};
 use glam::DVec3;
 use laplacian::CotangentLaplacian;
@@ -100,6 +101,9 @@ fn heat_needs(e: &MeshError) -> &'static str {
 pub enum HeatWarning {
     /// Positions used by no triangle: they get no weight row (as in Pinocchio).
     UnreferencedPositions { count: usize },
+    /// Vertices at exactly the place of another (a mesh split at its seams, a triangle soup),
+    /// joined for the diffusion; each keeps its own row, a copy of its twin's.
+    Welded { joined: usize },
     /// Triangles with a repeated corner index, dropped before anything else; a vertex used
     /// only by such triangles takes its nearest bone(s).
     RepeatedCornerTriangles { count: usize, first: usize },
@@ -133,6 +137,11 @@ impl fmt::Display for HeatWarning {
             HeatWarning::UnreferencedPositions { count } => write!(
                 f,
                 "{count} position(s) are used by no triangle and get no weight row"
+            ),
+            HeatWarning::Welded { joined } => write!(
+                f,
+                "{joined} vertex(es) lie exactly where another does (a mesh split at its seams, \
+                 or a triangle soup); joined for the heat diffusion, each keeps its own weight row"
             ),
             HeatWarning::RepeatedCornerTriangles { count, first } => write!(
                 f,
@@ -271,7 +280,15 @@ pub fn bone_heat_weights(
         return Err(HeatError::BadStiffness(options.stiffness));
     }
     let bones = bones_of_rig(joints, parents)?;
-    let mesh = CompactMesh::new(positions, triangles, &mut warnings)?;
+    // A mesh split at its seams (or a soup) diffuses as the closed body it draws; each of its
+    // vertices still gets its own row, its joined copy's.
+    let welded = weld_exact(positions, triangles);
+    if let Some(w) = &welded {
+        warnings.push(HeatWarning::Welded { joined: w.joined });
+    }
+    let working = welded.as_ref().map_or(triangles, |w| &w.triangles[..]);
+    let joined = welded.as_ref().map_or(0, |w| w.joined);
+    let mesh = CompactMesh::new(positions, working, joined, &mut warnings)?;
     let topology = checked_topology(&mesh, options.allow_open, &mut warnings)?;
     timings.topology = clock.elapsed();
 
@@ -300,15 +317,45 @@ pub fn bone_heat_weights(
     }
     adopt_small_pieces(&mesh, &topology, &mut weights, bones.len(), &mut warnings);
     timings.solves = solution.solves + clock.elapsed();
+    let (rows, weights) = match &welded {
+        None => (mesh.rows, weights),
+        Some(w) => unweld_rows(triangles, &w.canonical, &mesh.rows, &weights, bones.len()),
+    };
 
     Ok(BoneHeatWeights {
         bones: bones.len(),
-        rows: mesh.rows,
+        rows,
         weights,
         unseen_vertices: visibility.unseen_vertices,
         warnings,
         timings,
     })
+}
+
+/// The rows of every position a corner of `triangles` uses (ascending, as [`CompactMesh`]
+/// numbers them), each a copy of the row of the position it was joined onto (`canonical`),
+/// from the welded mesh's `rows` and `weights` (`bones` columns).
+fn unweld_rows(
+    triangles: &[[u32; 3]],
+    canonical: &[u32],
+    rows: &[u32],
+    weights: &[f64],
+    bones: usize,
+) -> (Vec<u32>, Vec<f64>) {
+    let mut used = vec![false; canonical.len()];
+    for &v in triangles.iter().flatten() {
+        used[v as usize] = true;
+    }
+    let mut out_rows = Vec::new();
+    let mut out = Vec::new();
+    for (v, _) in used.iter().enumerate().filter(|(_, u)| **u) {
+        // Every corner's canonical position is a corner of the welded mesh, so it has a row.
+        if let Ok(r) = rows.binary_search(&canonical[v]) {
+            out_rows.push(v as u32);
+            out.extend_from_slice(&weights[r * bones..(r + 1) * bones]);
+        }
+    }
+    (out_rows, out)
 }
 
 /// A piece whose box diagonal is below this fraction of the largest piece's is small: an eye,
@@ -660,9 +707,11 @@ struct CompactMesh {
 }
 
 impl CompactMesh {
+    /// `joined`: how many referenced positions `triangles` no longer name, welded onto a twin.
     fn new(
         positions: &[DVec3],
         triangles: &[[u32; 3]],
+        joined: usize,
         warnings: &mut Vec<HeatWarning>,
     ) -> Result<Self, HeatError> {
         let mut used = vec![false; positions.len()];
@@ -712,7 +761,8 @@ impl CompactMesh {
             row_of[p] = rows.len() as u32;
             rows.push(p as u32);
         }
-        let unreferenced = positions.len() - rows.len();
+        // Positions joined onto a twin are referenced, though no welded triangle names them.
+        let unreferenced = positions.len() - rows.len() - joined;
         if unreferenced > 0 {
             warnings.push(HeatWarning::UnreferencedPositions {
                 count: unreferenced,
