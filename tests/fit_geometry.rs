@@ -463,15 +463,19 @@ fn a_flat_sheet_and_a_floor_under_a_body_are_refused() {
     assert!(e.to_string().contains("like a floor"), "{e}");
 }
 
+/// A face wound against its neighbours is turned round (the cuboid as built, one face
+/// counted); a fin, a third triangle on an edge, is refused.
 #[test]
-fn flipped_face_and_shared_edge_are_refused() {
-    let (positions, mut triangles) = cuboid(DVec3::ZERO, DVec3::ONE, 0, false);
-    triangles[0].swap(1, 2);
-    let e = FitMesh::new(&positions, &triangles).unwrap_err();
-    assert!(
-        matches!(e, FitError::Mesh(MeshError::InconsistentOrientation { .. })),
-        "{e:?}"
+fn a_flipped_face_is_turned_round_and_a_shared_edge_refused() {
+    let (positions, triangles) = cuboid(DVec3::ZERO, DVec3::ONE, 0, false);
+    let mut flipped = triangles.clone();
+    flipped[0].swap(1, 2);
+    let (built, turned) = (
+        FitMesh::new(&positions, &triangles).unwrap(),
+        FitMesh::new(&positions, &flipped).unwrap(),
     );
+    assert_eq!((turned.figures.rewound, built.figures.rewound), (1, 0));
+    assert_eq!(turned.triangles, built.triangles);
     let (positions, mut triangles) = cuboid(DVec3::ZERO, DVec3::ONE, 0, false);
     let mut positions = positions;
     positions.push(DVec3::new(0.5, -1.0, 0.5));

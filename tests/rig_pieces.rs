@@ -383,3 +383,22 @@ fn a_triangle_soup_fits_and_weights_as_the_welded_mesh() {
         assert_eq!(from_soup.row(r), own.row(row), "soup vertex {v}");
     }
 }
+
+/// sveta with every 1000th face wound the wrong way (15 faces, as a careless export leaves
+/// them; "recalculate normals" in a modeller fixes them) fits and weights to the last bit as
+/// she does: each is turned round to agree with its piece, and the report counts them.
+#[test]
+fn faces_wound_against_their_neighbours_are_turned_round() {
+    let data = require_shared_data!();
+    let sveta = ObjMesh::load(&data.join("mesh/sveta.obj")).unwrap();
+    let mut flipped = sveta.clone();
+    for t in flipped.triangles.iter_mut().step_by(1000) {
+        t.swap(1, 2);
+    }
+    let count = sveta.triangles.len().div_ceil(1000);
+    let (own, turned) = (rigged(&data, &sveta), rigged(&data, &flipped));
+    assert_eq!(turned.fit.report.rewound, count);
+    assert_eq!(own.fit.report.rewound, 0);
+    assert_eq!(turned.fit.joints, own.fit.joints);
+    assert_eq!(turned.attachment, own.attachment);
+}

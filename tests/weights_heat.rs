@@ -234,13 +234,52 @@ fn non_manifold_edge_is_an_error() {
     }
 }
 
+/// One face wound against its neighbours is turned round with its piece: the weights are
+/// those of the cylinder as built, with a warning.
 #[test]
-fn flipped_face_is_an_orientation_error() {
-    let (p, mut t) = cylinder(DVec3::ZERO);
+fn a_flipped_face_is_turned_round_with_a_warning() {
+    let (p, t) = cylinder(DVec3::ZERO);
     let (j, parents) = two_bone_rig(DVec3::ZERO);
-    t[100] = [t[100][0], t[100][2], t[100][1]];
-    match bone_heat_weights(&p, &t, &j, &parents, &HeatOptions::default()) {
-        Err(HeatError::Mesh(MeshError::InconsistentOrientation { count: 3, .. })) => {}
+    let mut flipped = t.clone();
+    flipped[100] = [t[100][0], t[100][2], t[100][1]];
+    let (a, b) = (
+        weights_of(&p, &t, &j, &parents),
+        weights_of(&p, &flipped, &j, &parents),
+    );
+    assert_eq!(b.warnings, vec![HeatWarning::Rewound { flipped: 1 }]);
+    assert_eq!(a.weights, b.weights);
+}
+
+/// A Möbius strip cannot be wound consistently: still an orientation error, open mesh
+/// allowed. Its 6 quads run round a ring; the last joins the top edge to the bottom.
+#[test]
+fn a_moebius_strip_is_an_orientation_error() {
+    let n = 6u32;
+    let p: Vec<DVec3> = (0..2 * n)
+        .map(|k| {
+            let a = std::f64::consts::TAU * f64::from(k % n) / f64::from(n);
+            DVec3::new(a.cos(), if k < n { 0.2 } else { -0.2 }, a.sin())
+        })
+        .collect();
+    let (top, bottom) = (|i: u32| i % n, |i: u32| n + i % n);
+    let mut t = Vec::new();
+    for i in 0..n - 1 {
+        t.push([top(i), bottom(i), bottom(i + 1)]);
+        t.push([top(i), bottom(i + 1), top(i + 1)]);
+    }
+    // The twist: top(n - 1) meets bottom(0), bottom(n - 1) meets top(0).
+    t.push([top(n - 1), bottom(n - 1), top(0)]);
+    t.push([top(n - 1), top(0), bottom(0)]);
+    let (j, parents) = (
+        vec![DVec3::new(-1.0, 0.0, 0.0), DVec3::new(1.0, 0.0, 0.0)],
+        vec![None, Some(0)],
+    );
+    let options = HeatOptions {
+        allow_open: true,
+        ..HeatOptions::default()
+    };
+    match bone_heat_weights(&p, &t, &j, &parents, &options) {
+        Err(HeatError::Mesh(MeshError::InconsistentOrientation { .. })) => {}
         other => panic!("expected InconsistentOrientation, got {other:?}"),
     }
 }

@@ -163,6 +163,12 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
             fit.report.welded
         );
     }
+    if fit.report.rewound > 0 {
+        eprintln!(
+            "rig: {} face(s) were wound against their neighbours (flipped normals); turned round to agree with the rest of their piece, for the fit and the weights",
+            fit.report.rewound
+        );
+    }
     if fit.report.sheets > 0 {
         eprintln!(
             "rig: {} open sheet(s) enclosing no volume (hair cards, eyelashes) left out of the fit; their vertices are weighted with the rest",

@@ -260,6 +260,7 @@ pub fn fit_skeleton(
     report.bridges = bridged;
     report.sheets = mesh.figures.sheet_pieces;
     report.welded = mesh.figures.welded;
+    report.rewound = mesh.figures.rewound;
     progress(Stage::Search, timings.search);
     progress(Stage::Refine, timings.refine);
     let Pass {

@@ -77,6 +77,32 @@ pub struct FitMesh {
     surface_positions: Vec<DVec3>,
 }
 
+/// `triangles` without those that repeat a corner; an index out of range or no triangle left
+/// is an error.
+fn without_repeated_corners(
+    count: usize,
+    triangles: &[[u32; 3]],
+) -> Result<Vec<[u32; 3]>, FitError> {
+    let mut kept = Vec::with_capacity(triangles.len());
+    for (index, t) in triangles.iter().enumerate() {
+        if let Some(&v) = t.iter().find(|&&v| v as usize >= count) {
+            return Err(MeshError::IndexOutOfRange {
+                triangle: index,
+                index: v,
+                count,
+            }
+            .into());
+        }
+        if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
+            kept.push(*t);
+        }
+    }
+    if kept.is_empty() {
+        return Err(MeshError::EmptyMesh.into());
+    }
+    Ok(kept)
+}
+
 impl FitMesh {
     /// Reads and checks an OBJ file.
     pub fn load(path: &Path) -> Result<FitMesh, FitError> {
@@ -94,24 +120,10 @@ impl FitMesh {
         // A mesh split at its seams is the closed body it draws (docs/rigging.md, "Several
         // pieces and open meshes").
         let welded = weld_exact(positions, triangles);
-        let triangles = welded.as_ref().map_or(triangles, |w| &w.triangles[..]);
-        let mut kept = Vec::with_capacity(triangles.len());
-        for (index, t) in triangles.iter().enumerate() {
-            if let Some(&v) = t.iter().find(|&&v| v as usize >= positions.len()) {
-                return Err(MeshError::IndexOutOfRange {
-                    triangle: index,
-                    index: v,
-                    count: positions.len(),
-                }
-                .into());
-            }
-            if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
-                kept.push(*t);
-            }
-        }
-        if kept.is_empty() {
-            return Err(MeshError::EmptyMesh.into());
-        }
+        let mut kept = without_repeated_corners(
+            positions.len(),
+            welded.as_ref().map_or(triangles, |w| &w.triangles[..]),
+        )?;
         let mut used = vec![false; positions.len()];
         for t in &kept {
             for &v in t {
@@ -143,9 +155,17 @@ impl FitMesh {
         for t in &mut kept {
             *t = t.map(|v| row_of[v as usize]);
         }
-        // Edges of three triangles and flipped faces are refused; holes and several pieces
-        // are read through the winding number (docs/rigging.md, "Several pieces and open
-        // meshes").
+        // A few faces wound against their neighbours are turned round with their piece (which
+        // way the piece faces is `orient_and_check`'s); edges of three triangles are refused;
+        // holes and several pieces are read through the winding number (docs/rigging.md,
+        // "Several pieces and open meshes").
+        let rewound = match topology::consistently_wound(&kept) {
+            Some((wound, flipped)) => {
+                kept = wound;
+                flipped
+            }
+            None => 0,
+        };
         let t = topology::analyse(unit.len(), &kept);
         topology::check(&t, true).map_err(|e| e.renumbered(|v| rows[v as usize]))?;
         let unit_height = ((hi.y - lo.y) * normalisation.scale).max(f64::MIN_POSITIVE);
@@ -160,6 +180,7 @@ impl FitMesh {
             outer_triangles(&unit, &body, figures.pieces - figures.sheet_pieces);
         figures.inner_triangles = body.len() - surface_triangles.len();
         figures.welded = welded.map_or(0, |w| w.joined);
+        figures.rewound = rewound;
         let reversed = figures.reversed_pieces > 0;
         let mut on = vec![false; unit.len()];
         for &v in surface_triangles.iter().flatten() {

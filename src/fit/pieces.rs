@@ -34,6 +34,8 @@ pub struct MeshFigures {
     /// Vertices at exactly the place of another (a mesh split at its seams, a triangle soup),
     /// joined before anything else (`mesh::weld`).
     pub welded: usize,
+    /// Faces wound against their neighbours, turned round with their piece.
+    pub rewound: usize,
 }
 
 /// A group of pieces smaller than this fraction of the largest group (box diagonal) is an

@@ -82,6 +82,8 @@ pub struct FitReport {
     pub sheets: usize,
     /// Vertices joined onto another at exactly their place (a mesh split at its seams).
     pub welded: usize,
+    /// Faces wound against their neighbours, turned round with their piece.
+    pub rewound: usize,
 }
 
 /// The sphere graph's parts joined by bridges (`fit/bridge.rs`).
@@ -209,6 +211,7 @@ impl FitReport {
             "head_held": self.head_held.map(|p| [finite(p.x), finite(p.y), finite(p.z)]),
             "sheets": self.sheets,
             "welded": self.welded,
+            "rewound": self.rewound,
             "bridges": self.bridges.as_ref().map(|b| serde_json::json!({
                 "parts": b.parts,
                 "ends": b.ends.iter().map(|(from, to)| [
@@ -281,6 +284,7 @@ pub fn check_fit(state: &FitState, plane_x_mesh: f64) -> FitReport {
         bridges: None,
         sheets: 0,
         welded: 0,
+        rewound: 0,
     }
 }
 

@@ -93,6 +93,75 @@ pub fn check(t: &Topology, allow_open: bool) -> Result<(), MeshError> {
     Ok(())
 }
 
+/// `triangles` with the faces wound against their neighbours turned round, and how many were:
+/// each piece, walked across its edges of exactly two triangles, is given one winding, the
+/// one most of its faces already have (a few flipped faces in an export, which a modeller's
+/// "recalculate normals" fixes too). Whether that winding faces outward is the caller's
+/// (the signed volume). `None` when every face already agrees with its neighbours, or when a
+/// piece cannot be wound consistently (a Möbius strip; the misoriented edges stay for
+/// [`check`] to report). Edges of one or three and more triangles are not walked across.
+pub fn consistently_wound(triangles: &[[u32; 3]]) -> Option<(Vec<[u32; 3]>, usize)> {
+    // Half-edges by undirected key, with their triangle and whether they run low -> high.
+    let mut half_edges: Vec<(u64, u32, bool)> = Vec::with_capacity(triangles.len() * 3);
+    for (i, t) in triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+            half_edges.push(((u64::from(lo) << 32) | u64::from(hi), i as u32, a < b));
+        }
+    }
+    half_edges.sort_unstable();
+    // Neighbours across two-triangle edges: (triangle, whether the two disagree).
+    let mut neighbours: Vec<Vec<(u32, bool)>> = vec![Vec::new(); triangles.len()];
+    let mut disagreeing = 0;
+    for group in half_edges.chunk_by(|x, y| x.0 == y.0) {
+        if let [(_, t1, d1), (_, t2, d2)] = group {
+            neighbours[*t1 as usize].push((*t2, d1 == d2));
+            neighbours[*t2 as usize].push((*t1, d1 == d2));
+            disagreeing += usize::from(d1 == d2);
+        }
+    }
+    if disagreeing == 0 {
+        return None;
+    }
+    let mut flip: Vec<Option<bool>> = vec![None; triangles.len()];
+    let mut out = triangles.to_vec();
+    let mut flipped = 0;
+    for seed in 0..triangles.len() {
+        if flip[seed].is_some() {
+            continue;
+        }
+        flip[seed] = Some(false);
+        let mut piece = vec![seed];
+        let mut next = 0;
+        while let Some(&t) = piece.get(next) {
+            next += 1;
+            let here = flip[t] == Some(true);
+            for &(n, differs) in &neighbours[t] {
+                let wanted = here ^ differs;
+                match flip[n as usize] {
+                    None => {
+                        flip[n as usize] = Some(wanted);
+                        piece.push(n as usize);
+                    }
+                    Some(f) if f != wanted => return None,
+                    Some(_) => {}
+                }
+            }
+        }
+        // Keep the winding most of the piece has: turn the minority round.
+        let against = piece.iter().filter(|&&t| flip[t] == Some(true)).count();
+        let turn_flipped = 2 * against <= piece.len();
+        for &t in &piece {
+            if (flip[t] == Some(true)) == turn_flipped {
+                out[t].swap(1, 2);
+                flipped += 1;
+            }
+        }
+    }
+    (flipped > 0).then_some((out, flipped))
+}
+
 /// Union-find over the triangles' vertices; returns the label of each vertex, the number of
 /// components with a triangle, and the number of labels.
 fn label_components(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, usize, usize) {
@@ -171,6 +240,26 @@ mod tests {
         tris[0] = [0, 1, 2];
         let t = analyse(4, &tris);
         assert_eq!(t.misoriented_edges, vec![[0, 1], [0, 2], [1, 2]]);
+    }
+
+    /// Two faces of a tetrahedron turned round are turned back, the two only (the majority
+    /// winding kept), and the result is consistent; a consistent mesh gives `None`.
+    #[test]
+    fn a_few_flipped_faces_are_wound_back_with_their_piece() {
+        assert_eq!(consistently_wound(&tetrahedron()), None);
+        let mut tris = tetrahedron();
+        tris.extend(tetrahedron().iter().map(|t| t.map(|v| v + 4)));
+        // One face flipped in the first tetrahedron, three of four in the second: there the
+        // flipped ones are the majority, so the unflipped one is turned.
+        tris[0] = [0, 1, 2];
+        for t in &mut tris[5..8] {
+            t.swap(1, 2);
+        }
+        let (wound, flipped) = consistently_wound(&tris).expect("flipped faces");
+        assert_eq!(flipped, 2);
+        assert_eq!(wound[0], [0, 2, 1]);
+        assert_eq!(wound[4], [4, 5, 6]);
+        assert!(analyse(8, &wound).misoriented_edges.is_empty());
     }
 
     #[test]

@@ -104,6 +104,9 @@ pub enum HeatWarning {
     /// Vertices at exactly the place of another (a mesh split at its seams, a triangle soup),
     /// joined for the diffusion; each keeps its own row, a copy of its twin's.
     Welded { joined: usize },
+    /// Faces wound against their neighbours, turned round with their piece
+    /// (`topology::consistently_wound`).
+    Rewound { flipped: usize },
     /// Triangles with a repeated corner index, dropped before anything else; a vertex used
     /// only by such triangles takes its nearest bone(s).
     RepeatedCornerTriangles { count: usize, first: usize },
@@ -137,6 +140,11 @@ impl fmt::Display for HeatWarning {
             HeatWarning::UnreferencedPositions { count } => write!(
                 f,
                 "{count} position(s) are used by no triangle and get no weight row"
+            ),
+            HeatWarning::Rewound { flipped } => write!(
+                f,
+                "{flipped} face(s) were wound against their neighbours; turned round to agree \
+                 with the rest of their piece"
             ),
             HeatWarning::Welded { joined } => write!(
                 f,
@@ -288,7 +296,11 @@ pub fn bone_heat_weights(
     }
     let working = welded.as_ref().map_or(triangles, |w| &w.triangles[..]);
     let joined = welded.as_ref().map_or(0, |w| w.joined);
-    let mesh = CompactMesh::new(positions, working, joined, &mut warnings)?;
+    let mut mesh = CompactMesh::new(positions, working, joined, &mut warnings)?;
+    if let Some((wound, flipped)) = topology::consistently_wound(&mesh.triangles) {
+        mesh.triangles = wound;
+        warnings.push(HeatWarning::Rewound { flipped });
+    }
     let topology = checked_topology(&mesh, options.allow_open, &mut warnings)?;
     timings.topology = clock.elapsed();
 
