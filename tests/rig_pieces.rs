@@ -272,7 +272,8 @@ fn a_mesh_facing_away_from_the_skeleton_fails_feet_forward() {
 
 /// sveta with six hair cards (open quads, no volume) standing 10 cm above her head: the cards
 /// bound nothing and are left out of the fit, which is sveta's own to the last bit, with a
-/// good verdict; their vertices are weighted, mostly to the head and neck.
+/// good verdict, also when they are double-sided; their vertices are weighted, mostly to the
+/// head and neck.
 #[test]
 fn hair_cards_are_left_out_of_the_fit_and_weighted() {
     let data = require_shared_data!();
@@ -301,6 +302,27 @@ fn hair_cards_are_left_out_of_the_fit_and_weighted() {
     );
     assert_eq!((with.fit.report.sheets, alone.fit.report.sheets), (6, 0));
     assert_eq!(with.fit.joints, alone.fit.joints);
+    // The cards exported double-sided, each side with its own vertices (a back wound the
+    // other way): joined, each face counts once, and the fit is the same.
+    let mut double = hair.clone();
+    let cards = first as usize..hair.positions.len();
+    let back = double.positions.len() as u32 - first;
+    double.positions.extend_from_within(cards);
+    let fronts = double.triangles[sveta.triangles.len()..].to_vec();
+    double.triangles.extend(
+        fronts
+            .iter()
+            .map(|t| [t[0] + back, t[2] + back, t[1] + back]),
+    );
+    double.referenced = (0..double.positions.len() as u32).collect();
+    let doubled = rigged(&data, &double);
+    let report = &doubled.fit.report;
+    assert_eq!(
+        (report.sheets, report.welded, report.repeated_faces),
+        (6, 24, 12)
+    );
+    assert_eq!(doubled.fit.joints, alone.fit.joints);
+    assert_eq!(doubled.attachment.lines().count(), double.positions.len());
     // One weight row per vertex: the cards' rows sum to 1, their largest weight on a bone of
     // the neck or head.
     let rows: Vec<Vec<f64>> = with

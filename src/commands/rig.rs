@@ -163,6 +163,12 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
             fit.report.welded
         );
     }
+    if fit.report.repeated_faces > 0 {
+        eprintln!(
+            "rig: {} face(s) have the same corners as another (the back of a double-sided face); each such face counts once",
+            fit.report.repeated_faces
+        );
+    }
     if fit.report.rewound > 0 {
         eprintln!(
             "rig: {} face(s) were wound against their neighbours (flipped normals); turned round to agree with the rest of their piece, for the fit and the weights",

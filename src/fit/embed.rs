@@ -261,6 +261,7 @@ pub fn fit_skeleton(
     report.sheets = mesh.figures.sheet_pieces;
     report.welded = mesh.figures.welded;
     report.rewound = mesh.figures.rewound;
+    report.repeated_faces = mesh.figures.repeated_faces;
     progress(Stage::Search, timings.search);
     progress(Stage::Refine, timings.refine);
     let Pass {

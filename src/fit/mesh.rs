@@ -9,7 +9,7 @@ use glam::DVec3;
 use super::error::FitError;
 use super::pieces::{MeshFigures, orient_and_check, outer_triangles};
 use crate::formats::ObjMesh;
-use crate::mesh::weld::weld_exact;
+use crate::mesh::weld::{repeated_faces, weld_exact};
 use crate::mesh::{MeshError, topology};
 
 /// The largest bounding-box extent in the unit frame, and where the box is centred there.
@@ -124,6 +124,16 @@ impl FitMesh {
             positions.len(),
             welded.as_ref().map_or(triangles, |w| &w.triangles[..]),
         )?;
+        // A double-sided face (its copies joined) is kept once: the sheet it draws.
+        let repeated = repeated_faces(&kept);
+        let repeated_count = repeated.iter().filter(|&&r| r).count();
+        if repeated_count > 0 {
+            kept = kept
+                .into_iter()
+                .zip(repeated)
+                .filter_map(|(t, r)| (!r).then_some(t))
+                .collect();
+        }
         let mut used = vec![false; positions.len()];
         for t in &kept {
             for &v in t {
@@ -181,6 +191,7 @@ impl FitMesh {
         figures.inner_triangles = body.len() - surface_triangles.len();
         figures.welded = welded.map_or(0, |w| w.joined);
         figures.rewound = rewound;
+        figures.repeated_faces = repeated_count;
         let reversed = figures.reversed_pieces > 0;
         let mut on = vec![false; unit.len()];
         for &v in surface_triangles.iter().flatten() {

@@ -36,6 +36,9 @@ pub struct MeshFigures {
     pub welded: usize,
     /// Faces wound against their neighbours, turned round with their piece.
     pub rewound: usize,
+    /// Faces with the same three corners as an earlier one (the back of a double-sided
+    /// face), left out.
+    pub repeated_faces: usize,
 }
 
 /// A group of pieces smaller than this fraction of the largest group (box diagonal) is an

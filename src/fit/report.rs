@@ -84,6 +84,8 @@ pub struct FitReport {
     pub welded: usize,
     /// Faces wound against their neighbours, turned round with their piece.
     pub rewound: usize,
+    /// Faces repeating an earlier one's corners (a double-sided face's back), left out.
+    pub repeated_faces: usize,
 }
 
 /// The sphere graph's parts joined by bridges (`fit/bridge.rs`).
@@ -212,6 +214,7 @@ impl FitReport {
             "sheets": self.sheets,
             "welded": self.welded,
             "rewound": self.rewound,
+            "repeated_faces": self.repeated_faces,
             "bridges": self.bridges.as_ref().map(|b| serde_json::json!({
                 "parts": b.parts,
                 "ends": b.ends.iter().map(|(from, to)| [
@@ -285,6 +288,7 @@ pub fn check_fit(state: &FitState, plane_x_mesh: f64) -> FitReport {
         sheets: 0,
         welded: 0,
         rewound: 0,
+        repeated_faces: 0,
     }
 }
 

@@ -63,6 +63,22 @@ pub fn weld_exact(positions: &[DVec3], triangles: &[[u32; 3]]) -> Option<Welded>
     })
 }
 
+/// Per triangle: whether an earlier one has the same three corners, in either winding. The
+/// two sides of a double-sided face (a hair card exported with its back), once their copies
+/// are joined, would make every edge of it one of four triangles; kept once, the face is the
+/// sheet it draws.
+pub fn repeated_faces(triangles: &[[u32; 3]]) -> Vec<bool> {
+    let mut seen = std::collections::HashSet::with_capacity(triangles.len());
+    triangles
+        .iter()
+        .map(|t| {
+            let mut key = *t;
+            key.sort_unstable();
+            !seen.insert(key)
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -96,6 +112,13 @@ mod tests {
             welded.triangles,
             [[0, 1, 2], [0, 2, 5], [0, 5, 1], [2, 1, 5]]
         );
+    }
+
+    /// The back of a double-sided face repeats its front; a face sharing only an edge does not.
+    #[test]
+    fn a_face_and_its_back_repeat() {
+        let faces = [[0, 1, 2], [0, 2, 1], [2, 0, 1], [1, 2, 3]];
+        assert_eq!(repeated_faces(&faces), [false, true, true, false]);
     }
 
     /// A mesh without duplicates, and positions no triangle uses, are left alone; vertices

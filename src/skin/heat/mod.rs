@@ -16,7 +16,7 @@ pub mod laplacian;
 pub mod visibility;
 
 use crate::mesh::bvh::TriangleBvh;
-use crate::mesh::weld::weld_exact;
+use crate::mesh::weld::{repeated_faces, weld_exact};
 use crate::mesh::{MeshError, signed_volume, topology};
 use glam::DVec3;
 use laplacian::CotangentLaplacian;
@@ -107,6 +107,9 @@ pub enum HeatWarning {
     /// Faces wound against their neighbours, turned round with their piece
     /// (`topology::consistently_wound`).
     Rewound { flipped: usize },
+    /// Faces with the same three corners as an earlier one (the back of a double-sided face),
+    /// left out: the face counts once.
+    RepeatedFaces { count: usize },
     /// Triangles with a repeated corner index, dropped before anything else; a vertex used
     /// only by such triangles takes its nearest bone(s).
     RepeatedCornerTriangles { count: usize, first: usize },
@@ -140,6 +143,11 @@ impl fmt::Display for HeatWarning {
             HeatWarning::UnreferencedPositions { count } => write!(
                 f,
                 "{count} position(s) are used by no triangle and get no weight row"
+            ),
+            HeatWarning::RepeatedFaces { count } => write!(
+                f,
+                "{count} face(s) have the same corners as another (the back of a double-sided \
+                 face); each such face counts once"
             ),
             HeatWarning::Rewound { flipped } => write!(
                 f,
@@ -728,6 +736,8 @@ impl CompactMesh {
     ) -> Result<Self, HeatError> {
         let mut used = vec![false; positions.len()];
         let mut kept = Vec::with_capacity(triangles.len());
+        let twice = repeated_faces(triangles);
+        let mut doubled = 0;
         let mut repeated = Vec::new();
         for (index, t) in triangles.iter().enumerate() {
             for &v in t {
@@ -749,7 +759,15 @@ impl CompactMesh {
                 repeated.push(index);
                 continue;
             }
+            // The back of a double-sided face (its copies joined): the face is kept once.
+            if twice[index] {
+                doubled += 1;
+                continue;
+            }
             kept.push(index);
+        }
+        if doubled > 0 {
+            warnings.push(HeatWarning::RepeatedFaces { count: doubled });
         }
         if let Some(&first) = repeated.first() {
             warnings.push(HeatWarning::RepeatedCornerTriangles {
