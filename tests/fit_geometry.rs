@@ -464,9 +464,9 @@ fn a_flat_sheet_and_a_floor_under_a_body_are_refused() {
 }
 
 /// A face wound against its neighbours is turned round (the cuboid as built, one face
-/// counted); a fin, a third triangle on an edge, is refused.
+/// counted); a fin, a third triangle on an edge, is accepted and counted.
 #[test]
-fn a_flipped_face_is_turned_round_and_a_shared_edge_refused() {
+fn a_flipped_face_is_turned_round_and_a_shared_edge_accepted() {
     let (positions, triangles) = cuboid(DVec3::ZERO, DVec3::ONE, 0, false);
     let mut flipped = triangles.clone();
     flipped[0].swap(1, 2);
@@ -480,10 +480,13 @@ fn a_flipped_face_is_turned_round_and_a_shared_edge_refused() {
     let mut positions = positions;
     positions.push(DVec3::new(0.5, -1.0, 0.5));
     triangles.push([0, 1, 8]); // a fin on the edge between corners 0 and 1
-    let e = FitMesh::new(&positions, &triangles).unwrap_err();
-    assert!(
-        matches!(e, FitError::Mesh(MeshError::NonManifoldEdges { .. })),
-        "{e:?}"
+    let finned = FitMesh::new(&positions, &triangles).unwrap();
+    assert_eq!(
+        (
+            finned.figures.non_manifold_edges,
+            finned.figures.boundary_edges
+        ),
+        (1, 2)
     );
 }
 

@@ -318,7 +318,11 @@ fn hair_cards_are_left_out_of_the_fit_and_weighted() {
     let doubled = rigged(&data, &double);
     let report = &doubled.fit.report;
     assert_eq!(
-        (report.sheets, report.welded, report.repeated_faces),
+        (
+            report.sheets,
+            report.mesh.welded,
+            report.mesh.repeated_faces
+        ),
         (6, 24, 12)
     );
     assert_eq!(doubled.fit.joints, alone.fit.joints);
@@ -369,7 +373,10 @@ fn a_triangle_soup_fits_and_weights_as_the_welded_mesh() {
     let (welded, alone) = (rigged(&data, &soup), rigged(&data, &sveta));
     let report = &welded.fit.report;
     assert!(report.passed(), "{}", report.verdict_line());
-    assert_eq!(report.welded, soup.positions.len() - sveta.positions.len());
+    assert_eq!(
+        report.mesh.welded,
+        soup.positions.len() - sveta.positions.len()
+    );
     assert_eq!(report.sheets, 0);
     let height = 1.83;
     for (a, b) in welded.fit.joints.iter().zip(&alone.fit.joints) {
@@ -419,8 +426,46 @@ fn faces_wound_against_their_neighbours_are_turned_round() {
     }
     let count = sveta.triangles.len().div_ceil(1000);
     let (own, turned) = (rigged(&data, &sveta), rigged(&data, &flipped));
-    assert_eq!(turned.fit.report.rewound, count);
-    assert_eq!(own.fit.report.rewound, 0);
+    assert_eq!(turned.fit.report.mesh.rewound, count);
+    assert_eq!(own.fit.report.mesh.rewound, 0);
     assert_eq!(turned.fit.joints, own.fit.joints);
     assert_eq!(turned.attachment, own.attachment);
+}
+
+/// sveta with a fin, a third triangle on one of her edges (as a collar or skirt sewn onto a
+/// body puts on a whole edge loop), fits to the last bit as she does, with a good verdict and
+/// the edge counted in the report, and every vertex is weighted.
+#[test]
+fn an_edge_of_three_triangles_is_accepted() {
+    let data = require_shared_data!();
+    let sveta = ObjMesh::load(&data.join("mesh/sveta.obj")).unwrap();
+    let mut finned = sveta.clone();
+    let [a, b, _] = sveta.triangles[100];
+    let tip = sveta.positions[a as usize] + glam::DVec3::new(0.02, 0.0, 0.02);
+    finned.positions.push(tip);
+    finned
+        .triangles
+        .push([b, a, finned.positions.len() as u32 - 1]);
+    finned.referenced = (0..finned.positions.len() as u32).collect();
+    let (own, with) = (rigged(&data, &sveta), rigged(&data, &finned));
+    assert_eq!(with.fit.report.mesh.non_manifold_edges, 1);
+    assert!(
+        with.fit.report.passed(),
+        "{}",
+        with.fit.report.verdict_line()
+    );
+    assert_eq!(with.fit.joints, own.fit.joints);
+    // Every vertex weighted; the fin's tip (open, it is weighted with visibility seeing
+    // through the fin's free edges) goes with the bone its base is on.
+    let rows: Vec<Vec<f64>> = with
+        .attachment
+        .lines()
+        .map(|l| l.split_whitespace().map(|w| w.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), finned.positions.len());
+    let top = |row: &[f64]| (0..row.len()).max_by(|&x, &y| row[x].total_cmp(&row[y]));
+    for row in &rows {
+        assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-3);
+    }
+    assert_eq!(top(&rows[rows.len() - 1]), top(&rows[a as usize]));
 }

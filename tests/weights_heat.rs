@@ -219,19 +219,30 @@ fn open_mesh_is_accepted_on_request_with_a_warning() {
     assert_rows_are_partitions_of_unity(&w);
 }
 
+/// A fin, a third triangle on an edge, is accepted with a warning naming the edge (the
+/// winding number and the heat equation are defined there); its two free edges make the mesh
+/// open, which takes `allow_open` as any hole does.
 #[test]
-fn non_manifold_edge_is_an_error() {
+fn a_non_manifold_edge_is_accepted_with_a_warning() {
     let (mut p, mut t) = cylinder(DVec3::ZERO);
     let (j, parents) = two_bone_rig(DVec3::ZERO);
     // A fin: a third triangle on the edge between vertices 0 and 1 of the bottom ring.
     p.push(DVec3::new(1.0, -0.5, 0.0));
     t.push([0, 1, p.len() as u32 - 1]);
     match bone_heat_weights(&p, &t, &j, &parents, &HeatOptions::default()) {
-        Err(HeatError::Mesh(MeshError::NonManifoldEdges { count: 1, edge })) => {
-            assert_eq!(edge, [0, 1])
-        }
-        other => panic!("expected NonManifoldEdges, got {other:?}"),
+        Err(HeatError::Mesh(MeshError::OpenMesh { count: 2, .. })) => {}
+        other => panic!("expected OpenMesh, got {other:?}"),
     }
+    let options = HeatOptions {
+        allow_open: true,
+        ..HeatOptions::default()
+    };
+    let w = bone_heat_weights(&p, &t, &j, &parents, &options).unwrap();
+    assert!(w.warnings.contains(&HeatWarning::NonManifoldAccepted {
+        edges: 1,
+        first: [0, 1]
+    }));
+    assert_rows_are_partitions_of_unity(&w);
 }
 
 /// One face wound against its neighbours is turned round with its piece: the weights are

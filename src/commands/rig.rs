@@ -157,23 +157,8 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
         clock.elapsed().as_secs_f64(),
         args.out.display()
     );
-    if fit.report.welded > 0 {
-        eprintln!(
-            "rig: {} vertex(es) lie exactly where another does (a mesh split at its UV or normal seams, or a triangle soup): joined for the fit and the weights, each keeps its row in attachment.out",
-            fit.report.welded
-        );
-    }
-    if fit.report.repeated_faces > 0 {
-        eprintln!(
-            "rig: {} face(s) have the same corners as another (the back of a double-sided face); each such face counts once",
-            fit.report.repeated_faces
-        );
-    }
-    if fit.report.rewound > 0 {
-        eprintln!(
-            "rig: {} face(s) were wound against their neighbours (flipped normals); turned round to agree with the rest of their piece, for the fit and the weights",
-            fit.report.rewound
-        );
+    if let Some(line) = fit.report.mesh.line() {
+        eprintln!("rig: {line}");
     }
     if fit.report.sheets > 0 {
         eprintln!(

@@ -259,9 +259,7 @@ pub fn fit_skeleton(
     let (skeleton, pass, mut report) = second_embedding(&context, skeleton, first, &mut timings);
     report.bridges = bridged;
     report.sheets = mesh.figures.sheet_pieces;
-    report.welded = mesh.figures.welded;
-    report.rewound = mesh.figures.rewound;
-    report.repeated_faces = mesh.figures.repeated_faces;
+    report.mesh = mesh.figures;
     progress(Stage::Search, timings.search);
     progress(Stage::Refine, timings.refine);
     let Pass {

@@ -25,6 +25,8 @@ pub struct MeshFigures {
     pub reversed_pieces: usize,
     /// Edges used by one triangle only.
     pub boundary_edges: usize,
+    /// Edges used by three or more triangles (a fin, a skirt sewn onto a waist).
+    pub non_manifold_edges: usize,
     /// Total length of those edges over the mesh height: how open the mesh is (0 when closed;
     /// a neck seam open all round, both sides, is about 0.4).
     pub boundary_length: f64,
@@ -39,6 +41,51 @@ pub struct MeshFigures {
     /// Faces with the same three corners as an earlier one (the back of a double-sided
     /// face), left out.
     pub repeated_faces: usize,
+}
+
+impl MeshFigures {
+    /// One line on what the mesh is made of and what was mended, when it is anything but one
+    /// closed, clean piece (the sheets have their own line).
+    pub fn line(&self) -> Option<String> {
+        let mut parts = Vec::new();
+        if self.pieces > 1 {
+            parts.push(format!("{} pieces", self.pieces));
+        }
+        if self.boundary_edges > 0 {
+            parts.push(format!(
+                "open: {} of its pieces, {} boundary edge(s), {:.2} of the height long (holes are read through)",
+                self.open_pieces, self.boundary_edges, self.boundary_length
+            ));
+        }
+        let mended = [
+            (
+                self.non_manifold_edges,
+                "edge(s) of three or more triangles (fins, pieces sewn on), accepted",
+            ),
+            (
+                self.welded,
+                "vertex(es) lying exactly where another does (a mesh split at its UV or normal seams, or a triangle soup) joined, each keeping its row in attachment.out",
+            ),
+            (
+                self.repeated_faces,
+                "face(s) with the same corners as another (the back of a double-sided face) counted once",
+            ),
+            (
+                self.rewound,
+                "face(s) wound against their neighbours (flipped normals) turned round",
+            ),
+            (
+                self.reversed_pieces,
+                "piece(s) wound inside out turned outward",
+            ),
+        ];
+        for (count, what) in mended {
+            if count > 0 {
+                parts.push(format!("{count} {what}"));
+            }
+        }
+        (!parts.is_empty()).then(|| format!("the mesh: {}", parts.join("; ")))
+    }
 }
 
 /// A group of pieces smaller than this fraction of the largest group (box diagonal) is an
@@ -93,6 +140,7 @@ pub fn orient_and_check(
     let mut figures = MeshFigures {
         pieces: pieces.len(),
         boundary_edges: t.boundary_edges.len(),
+        non_manifold_edges: t.non_manifold_edges.len(),
         boundary_length: t
             .boundary_edges
             .iter()

@@ -7,6 +7,7 @@ use glam::DVec3;
 
 use crate::fit::anatomy::ProportionsUsed;
 use crate::fit::field::SignedDistance;
+use crate::fit::pieces::MeshFigures;
 use crate::fit::skeleton::FitSkeleton;
 use crate::fit::symmetry::MirrorPlane;
 
@@ -80,12 +81,9 @@ pub struct FitReport {
     /// Open pieces enclosing no volume (hair cards) left out of the fit (docs/rigging.md,
     /// "Several pieces and open meshes").
     pub sheets: usize,
-    /// Vertices joined onto another at exactly their place (a mesh split at its seams).
-    pub welded: usize,
-    /// Faces wound against their neighbours, turned round with their piece.
-    pub rewound: usize,
-    /// Faces repeating an earlier one's corners (a double-sided face's back), left out.
-    pub repeated_faces: usize,
+    /// How the mesh is made and what was mended before the fit: pieces, holes, joined
+    /// vertices, turned faces (docs/rigging.md, "Several pieces and open meshes").
+    pub mesh: MeshFigures,
 }
 
 /// The sphere graph's parts joined by bridges (`fit/bridge.rs`).
@@ -212,9 +210,19 @@ impl FitReport {
             "spine_lifted": self.spine_lifted.map(finite),
             "head_held": self.head_held.map(|p| [finite(p.x), finite(p.y), finite(p.z)]),
             "sheets": self.sheets,
-            "welded": self.welded,
-            "rewound": self.rewound,
-            "repeated_faces": self.repeated_faces,
+            "mesh": {
+                "pieces": self.mesh.pieces,
+                "open_pieces": self.mesh.open_pieces,
+                "sheets": self.mesh.sheet_pieces,
+                "pieces_turned_outward": self.mesh.reversed_pieces,
+                "boundary_edges": self.mesh.boundary_edges,
+                "boundary_length": finite(self.mesh.boundary_length),
+                "non_manifold_edges": self.mesh.non_manifold_edges,
+                "inner_triangles": self.mesh.inner_triangles,
+                "welded_vertices": self.mesh.welded,
+                "faces_turned": self.mesh.rewound,
+                "repeated_faces": self.mesh.repeated_faces,
+            },
             "bridges": self.bridges.as_ref().map(|b| serde_json::json!({
                 "parts": b.parts,
                 "ends": b.ends.iter().map(|(from, to)| [
@@ -286,9 +294,7 @@ pub fn check_fit(state: &FitState, plane_x_mesh: f64) -> FitReport {
         head_held: None,
         bridges: None,
         sheets: 0,
-        welded: 0,
-        rewound: 0,
-        repeated_faces: 0,
+        mesh: MeshFigures::default(),
     }
 }
 

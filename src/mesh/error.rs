@@ -28,13 +28,6 @@ pub enum MeshError {
     )]
     OpenMesh { count: usize, edge: [u32; 2] },
     #[error(
-        "the mesh is not manifold: {count} edge(s) are shared by three or more triangles, the \
-         first between vertices {} and {} (numbered as in the OBJ's `f` lines); inside and outside \
-         are undefined there",
-        edge[0] + 1, edge[1] + 1
-    )]
-    NonManifoldEdges { count: usize, edge: [u32; 2] },
-    #[error(
         "the mesh is not consistently oriented: {count} edge(s) are traversed the same way by \
          both of their triangles, the first between vertices {} and {} (numbered as in the OBJ's \
          `f` lines; a flipped face)",
@@ -49,10 +42,6 @@ impl MeshError {
     pub fn renumbered(self, row: impl Fn(u32) -> u32) -> MeshError {
         match self {
             MeshError::OpenMesh { count, edge } => MeshError::OpenMesh {
-                count,
-                edge: edge.map(row),
-            },
-            MeshError::NonManifoldEdges { count, edge } => MeshError::NonManifoldEdges {
                 count,
                 edge: edge.map(row),
             },

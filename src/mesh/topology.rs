@@ -67,15 +67,11 @@ pub fn analyse(vertex_count: usize, triangles: &[[u32; 3]]) -> Topology {
     }
 }
 
-/// The surface checks, in the order the callers report them: edges of three or more
-/// triangles, then holes (unless `allow_open`), then faces wound against their neighbours.
+/// The surface checks, in the order the callers report them: holes (unless `allow_open`),
+/// then faces wound against their neighbours. Edges of three or more triangles (a fin, a
+/// skirt sewn onto a waist) are not refused: the winding number still tells inside from
+/// outside, and the heat equation is defined on them; the callers say how many there are.
 pub fn check(t: &Topology, allow_open: bool) -> Result<(), MeshError> {
-    if let Some(&edge) = t.non_manifold_edges.first() {
-        return Err(MeshError::NonManifoldEdges {
-            count: t.non_manifold_edges.len(),
-            edge,
-        });
-    }
     if let Some(&edge) = t.boundary_edges.first()
         && !allow_open
     {

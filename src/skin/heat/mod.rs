@@ -129,6 +129,9 @@ pub enum HeatWarning {
     JointsOutside { joints: Vec<usize> },
     /// Small pieces (eyes, teeth) took their weights from the nearest body surface.
     SmallPiecesAdopted { pieces: usize, vertices: usize },
+    /// Edges of three or more triangles (a fin, a skirt sewn onto a waist): the Laplacian
+    /// sums their triangles' cotangents as on any edge. `first` in input numbering.
+    NonManifoldAccepted { edges: usize, first: [u32; 2] },
     /// Open mesh accepted because of [`HeatOptions::allow_open`].
     OpenMeshAccepted { boundary_edges: usize },
     /// The cotangent system failed to factor (rounding on an extreme mesh; in exact
@@ -193,6 +196,14 @@ impl fmt::Display for HeatWarning {
                 f,
                 "{pieces} small piece(s) ({vertices} vertices: eyes, teeth and the like) take \
                  the weights of the nearest body surface"
+            ),
+            HeatWarning::NonManifoldAccepted { edges, first } => write!(
+                f,
+                "{edges} edge(s) are shared by three or more triangles (the first between \
+                 vertices {} and {}, numbered as in the OBJ's `f` lines): heat flows across \
+                 all of them",
+                first[0] + 1,
+                first[1] + 1
             ),
             HeatWarning::OpenMeshAccepted { boundary_edges } => write!(
                 f,
@@ -479,6 +490,12 @@ fn checked_topology(
     let topology = topology::analyse(mesh.positions.len(), &mesh.triangles);
     topology::check(&topology, allow_open)
         .map_err(|e| HeatError::Mesh(e.renumbered(|v| mesh.rows[v as usize])))?;
+    if let Some(&edge) = topology.non_manifold_edges.first() {
+        warnings.push(HeatWarning::NonManifoldAccepted {
+            edges: topology.non_manifold_edges.len(),
+            first: edge.map(|v| mesh.rows[v as usize]),
+        });
+    }
     if !topology.boundary_edges.is_empty() {
         warnings.push(HeatWarning::OpenMeshAccepted {
             boundary_edges: topology.boundary_edges.len(),
