@@ -315,7 +315,7 @@ name = "standing"
 mesh = "a.obj"
 
 [[sweep]]
-characters = [{ mesh = "a.obj" }, { name = "lying", mesh = "b.obj", up = "z" }]
+characters = [{ mesh = "a.obj" }, { name = "lying", mesh = "b.obj", up = "z" }, { name = "side", mesh = "b.obj", up = "z", front = "x" }]
 clips = [{ amc = "walk.amc" }]
 out = "frames/{name}"
 "#,
@@ -325,17 +325,29 @@ out = "frames/{name}"
         .iter()
         .map(|j| (j.name.as_str(), j.options.up))
         .collect();
+    let side = Up::Z.facing(marionette::fit::orient::Axis::X).unwrap();
     assert_eq!(
         ups,
         [
             ("standing", Up::Y),
             ("a_walk_lbs", Up::Y),
-            ("lying_walk_lbs", Up::Z)
+            ("lying_walk_lbs", Up::Z),
+            ("side_walk_lbs", side)
         ]
     );
+    assert_eq!(jobs[3].options.describe()["front"], "x");
     assert!(jobs[0].options.describe().get("up").is_none());
     assert_eq!(jobs[2].options.describe()["up"], "z");
 
+    let path = manifest(
+        "bad-front",
+        &format!("[defaults]\nup = \"z\"\nfront = \"-z\"\n\n{GOOD_JOB}"),
+    );
+    let message = stderr(&batch(&path, &["--list"]));
+    assert!(
+        message.contains("jobs.toml:3: front: --front -z lies along --up z"),
+        "{message}"
+    );
     let path = manifest("bad-up", &format!("[defaults]\nup = \"w\"\n\n{GOOD_JOB}"));
     let output = batch(&path, &["--list"]);
     assert!(!output.status.success());

@@ -12,7 +12,7 @@ use std::process::Command;
 use common::run_ok;
 
 use glam::DVec3;
-use marionette::fit::orient::Up;
+use marionette::fit::orient::{Axis, Up};
 use marionette::formats::obj::{ObjMesh, write_obj};
 use marionette::formats::pinocchio::FittedSkeleton;
 
@@ -30,12 +30,17 @@ fn scratch(name: &str) -> PathBuf {
 /// The posed OBJ `z` (written with `--up z`) is the posed OBJ `y` turned Z-up: every vertex
 /// within 1e-9 of sveta's height (1.83 units).
 fn assert_turned(y: &Path, z: &Path) {
+    assert_turned_by(y, z, Up::Z);
+}
+
+/// The posed OBJ `z` is the posed OBJ `y` turned by `up` (into a file standing so).
+fn assert_turned_by(y: &Path, z: &Path, up: Up) {
     let (a, b) = (common::obj_positions(y), common::obj_positions(z));
     assert_eq!(a.len(), b.len());
     let worst = a
         .iter()
         .zip(&b)
-        .map(|(&p, &q)| (Up::Z.from_y_up(p) - q).length())
+        .map(|(&p, &q)| (up.from_y_up(p) - q).length())
         .fold(0.0, f64::max);
     assert!(worst < 1e-9 * 1.83, "{}: {worst}", z.display());
 }
@@ -43,9 +48,16 @@ fn assert_turned(y: &Path, z: &Path) {
 /// sveta and Pinocchio's rig of her, both turned Z-up (head along +Z, front along -Y) into
 /// `dir`: the mesh, skeleton.out and the unchanged attachment.out.
 fn z_up_files(data: &Path, dir: &Path) -> [PathBuf; 3] {
+    turned_files(data, dir, Up::Z)
+}
+
+/// The same turned to stand as `up` says (`--up`, `--front`).
+fn turned_files(data: &Path, dir: &Path, up: Up) -> [PathBuf; 3] {
+    let dir = dir.join(up.flags().replace([' ', '-'], "_"));
+    std::fs::create_dir_all(&dir).unwrap();
     let obj = ObjMesh::load(&data.join("mesh/sveta.obj")).unwrap();
-    let turned: Vec<DVec3> = obj.positions.iter().map(|&p| Up::Z.from_y_up(p)).collect();
-    let mesh = dir.join("sveta_z_up.obj");
+    let turned: Vec<DVec3> = obj.positions.iter().map(|&p| up.from_y_up(p)).collect();
+    let mesh = dir.join("sveta_turned.obj");
     std::fs::write(&mesh, write_obj(&turned, &obj.triangles)).unwrap();
     let rig_dir = data.join("pinocchio/cmu02_nothumbs");
     let fitted = FittedSkeleton::load(&rig_dir.join("skeleton.out")).unwrap();
@@ -54,7 +66,7 @@ fn z_up_files(data: &Path, dir: &Path) -> [PathBuf; 3] {
         .iter()
         .enumerate()
         .map(|(i, j)| {
-            let p = Up::Z.from_y_up(j.position);
+            let p = up.from_y_up(j.position);
             let parent = j.parent.map_or(-1, |p| p as i64);
             format!("{i} {} {} {} {parent}\n", p.x, p.y, p.z)
         })
@@ -116,6 +128,47 @@ fn skin_with_up_z_is_the_standing_skin_turned() {
         );
         assert_turned(&a, &b);
     }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `skin --front` (with and without `--up`) on sveta turned to face -Z, or Z-up facing +X,
+/// or +X-up facing +Y: the standing skin turned, as for `--up` alone; `--front` along the up
+/// axis is refused naming both.
+#[test]
+fn skin_with_front_is_the_standing_skin_turned() {
+    let data = require_shared_data!();
+    let dir = scratch("front");
+    let a = dir.join("standing.obj");
+    run_ok(
+        on("skin", &data, &standing(&data))
+            .args(["--frame", "60"])
+            .arg("--out")
+            .arg(&a),
+    );
+    for up in [
+        Up::Y.facing(Axis::NegZ).unwrap(),
+        Up::Z.facing(Axis::X).unwrap(),
+        Up::X.facing(Axis::Y).unwrap(),
+    ] {
+        let files = turned_files(&data, &dir, up);
+        let b = files[0].with_extension("posed.obj");
+        run_ok(
+            on("skin", &data, &files)
+                .args(["--frame", "60"])
+                .args(up.flags().split_whitespace())
+                .arg("--out")
+                .arg(&b),
+        );
+        assert_turned_by(&a, &b, up);
+    }
+    let output = on("skin", &data, &standing(&data))
+        .args(["--frame", "60", "--up", "z", "--front", "-z", "--out"])
+        .arg(dir.join("refused.obj"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(stderr.contains("--front -z lies along --up z"), "{stderr}");
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -234,7 +287,7 @@ fn pose_takes_up_and_gltf_refuses_it() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(!output.status.success());
     assert!(
-        stderr.contains("--up z") && stderr.contains("glTF"),
+        stderr.contains("--up/--front") && stderr.contains("glTF"),
         "{stderr}"
     );
     std::fs::remove_dir_all(&dir).ok();

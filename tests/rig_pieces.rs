@@ -14,7 +14,7 @@ use marionette::demo::variants::variant;
 use marionette::fit::FitError;
 use marionette::fit::FitMesh;
 use marionette::fit::embed::{FitOptions, RigFiles, SkeletonSource, fit_skeleton, rig_files};
-use marionette::fit::orient::Up;
+use marionette::fit::orient::{Axis, Up};
 use marionette::formats::{Asf, ObjMesh, write_obj};
 use marionette::rig::Skeleton;
 
@@ -228,8 +228,9 @@ fn the_reports_points_follow_the_mesh_turned_by_up() {
 
 /// sveta turned about the vertical to face -Z, or +X, fits with its toes in its own toes,
 /// which the adaptation would turn round under a body facing back: the verdict fails on
-/// `feet_forward`, naming where the mesh faces and the skeleton's +Z; sveta as she stands
-/// (facing +Z, Pinocchio's convention) passes it.
+/// `feet_forward`, naming where the mesh faces, the skeleton's +Z and the `--front` that
+/// turns it; with that flag each fits as sveta standing does, turned to the last bit. sveta as
+/// she stands (facing +Z, Pinocchio's convention) passes it.
 #[test]
 fn a_mesh_facing_away_from_the_skeleton_fails_feet_forward() {
     let data = require_shared_data!();
@@ -239,9 +240,15 @@ fn a_mesh_facing_away_from_the_skeleton_fails_feet_forward() {
         skeleton: &skeleton,
         dropped: &dropped,
     };
+    let fit = |obj: &ObjMesh, up: Up| {
+        let options = FitOptions {
+            up,
+            ..FitOptions::default()
+        };
+        rig_files(obj, source, &options, &mut |_, _| {}).unwrap()
+    };
     let facing = |obj: &ObjMesh| {
-        let files = rig_files(obj, source, &FitOptions::default(), &mut |_, _| {}).unwrap();
-        let report = files.fit.report;
+        let report = fit(obj, Up::Y).fit.report;
         let check = report
             .checks
             .iter()
@@ -256,8 +263,20 @@ fn a_mesh_facing_away_from_the_skeleton_fails_feet_forward() {
     let back = moved(standing.clone(), |p| glam::DVec3::new(-p.x, p.y, -p.z));
     // A quarter turn about +Y takes +Z to +X: facing +X.
     let side = moved(standing.clone(), |p| glam::DVec3::new(p.z, p.y, -p.x));
-    for (obj, faces) in [(back, "-z"), (side, "+x")] {
+    let own = fit(&standing, Up::Y).fit.joints;
+    for (obj, faces, front) in [(back, "-z", Axis::NegZ), (side, "+x", Axis::X)] {
         let (passed, check) = facing(&obj);
+        let up = Up::Y.facing(front).unwrap();
+        assert!(
+            check.detail.contains(&format!("pass `--front {front}`")),
+            "{}",
+            check.detail
+        );
+        let turned = fit(&obj, up);
+        assert!(turned.fit.report.passed());
+        for (j, k) in own.iter().zip(&turned.fit.joints) {
+            assert_eq!(up.from_y_up(j.position), k.position);
+        }
         eprintln!("{}", check.detail);
         assert!(!passed && !check.passed && check.value > 60.0, "{check:?}");
         assert!(

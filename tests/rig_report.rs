@@ -436,6 +436,7 @@ fn a_fit_with_its_legs_swapped_into_the_arms_fails_the_verdict() {
             .fold(f64::INFINITY, f64::min),
         pins: &vec![None; fs.len()],
         search_stopped: None,
+        up: Default::default(),
     };
     let report = check_fit(&state, fit.report.plane_x_mesh);
     let failed: Vec<&str> = report.failures().map(|c| c.name).collect();

@@ -10,7 +10,7 @@ use std::str::FromStr;
 use toml::Spanned;
 
 use crate::files::normalised;
-use crate::fit::orient::Up;
+use crate::fit::orient::{Axis, Up};
 use crate::render::animation::parse_size;
 use crate::render::framing::CameraMode;
 use crate::render::overlay::Overlay;
@@ -109,7 +109,8 @@ impl JobOptions {
         if self.up != Up::Y
             && let Some(map) = described.as_object_mut()
         {
-            map.insert("up".into(), values::name(values::UP, &self.up).into());
+            map.insert("up".into(), self.up.up().to_string().into());
+            map.insert("front".into(), self.up.front().to_string().into());
         }
         described
     }
@@ -263,6 +264,7 @@ fn character_layer(c: &CharacterTable) -> Table {
         weights: c.weights.clone(),
         joint_map: c.joint_map.clone(),
         up: c.up.clone(),
+        front: c.front.clone(),
         ..Table::default()
     }
 }
@@ -358,6 +360,17 @@ impl Layers<'_> {
             Some((text, span)) => values::parse(names, &text)
                 .map_err(|e| self.source.error(span, format!("{key}: {e}"))),
         }
+    }
+
+    /// `up` and `front` (as `render --up --front`): how the mesh stands.
+    fn orientation(&self) -> Result<Up, ManifestError> {
+        let up = self.named("up", values::UP, Up::Y, |t| &t.up)?;
+        let Some((text, span)) = self.string(|t| &t.front) else {
+            return Ok(up);
+        };
+        text.parse::<Axis>()
+            .and_then(|front| up.facing(front))
+            .map_err(|e| self.source.error(span, format!("front: {e}")))
     }
 
     /// An input file: absolute, and checked to exist (named with its line before any work).
@@ -549,7 +562,7 @@ impl Layers<'_> {
             overlay: self.named("overlay", values::OVERLAY, Overlay::None, |t| &t.overlay)?,
             shadows: self.named("shadows", values::SHADOWS, true, |t| &t.shadows)?,
             upload,
-            up: self.named("up", values::UP, Up::Y, |t| &t.up)?,
+            up: self.orientation()?,
         })
     }
 }

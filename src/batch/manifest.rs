@@ -46,8 +46,10 @@ pub struct Table {
     pub rig: Value<String>,
     pub weights: Value<String>,
     pub joint_map: Value<String>,
-    /// The mesh axis that points up, as `render --up` takes it.
+    /// The mesh axis that points up, and the one the character faces, as `render --up
+    /// --front` take them.
     pub up: Value<String>,
+    pub front: Value<String>,
     // The motion: Acclaim ASF/AMC (likewise `jobs::MotionInput`).
     pub asf: Value<String>,
     pub amc: Value<String>,
@@ -81,6 +83,7 @@ pub struct CharacterTable {
     pub weights: Value<String>,
     pub joint_map: Value<String>,
     pub up: Value<String>,
+    pub front: Value<String>,
 }
 
 /// One entry of a sweep's `clips`.

@@ -14,9 +14,9 @@ pub const UP: Names<Up> = &[
     ("y", Up::Y),
     ("z", Up::Z),
     ("x", Up::X),
-    ("-y", Up::NegY),
-    ("-z", Up::NegZ),
-    ("-x", Up::NegX),
+    ("-y", Up::NEG_Y),
+    ("-z", Up::NEG_Z),
+    ("-x", Up::NEG_X),
 ];
 pub const SKINNING: Names<Skinning> = &[("lbs", Skinning::Lbs), ("dqs", Skinning::Dqs)];
 pub const RETARGET: Names<Retarget> = &[

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use marionette::character::{Character, CharacterSpec};
-use marionette::fit::orient::Up;
+use marionette::fit::orient::{Axis, Up};
 use marionette::gpu::palette::UploadStrategy;
 use marionette::render::animation::FrameLook;
 use marionette::render::gltf_character::GltfCharacter;
@@ -61,8 +61,17 @@ pub struct ViewFiles {
     /// The mesh axis that points up: x, y, z, -x, -y or -z (many exports are Z-up, and `rig
     /// --up` fits them so). The mesh and its rig are turned so that axis becomes the capture's
     /// +Y; `skin` writes its OBJ back in the mesh's own axes.
-    #[arg(long, value_name = "AXIS", default_value = "y")]
+    #[arg(
+        long,
+        value_name = "AXIS",
+        allow_hyphen_values = true,
+        default_value = "y"
+    )]
     pub up: Up,
+    /// The mesh axis the character faces, across --up (`rig --front`): the mesh and its rig
+    /// are turned so that it becomes the capture's +Z.
+    #[arg(long, value_name = "AXIS", allow_hyphen_values = true)]
+    pub front: Option<Axis>,
     #[command(flatten)]
     pub cross: super::retarget_args::RetargetArgs,
     #[command(flatten)]
@@ -96,11 +105,10 @@ impl CharacterSource {
     pub fn source(&self, replaced: &str) -> anyhow::Result<Source<'_>> {
         let files = &self.files;
         if let Some(path) = &self.gltf.gltf
-            && files.up != Up::Y
+            && (files.up != Up::Y || files.front.is_some())
         {
             anyhow::bail!(
-                "--up {}: {} is a glTF file, which stands +Y up by the glTF specification (docs/gltf.md); leave --up out",
-                files.up,
+                "--up/--front: {} is a glTF file, which stands +Y up and faces +Z by the glTF specification (docs/gltf.md); leave them out",
                 path.display()
             );
         }
@@ -368,7 +376,11 @@ impl CharacterArgs {
             root_motion: self.files.motion.root_motion.root_motion(),
             frames: self.files.motion.frames.unwrap_or(FrameRange::ALL),
             timing: Timing::new(source_fps, self.files.motion.fps)?,
-            up: self.files.up,
+            up: self
+                .files
+                .up
+                .facing_opt(self.files.front)
+                .map_err(anyhow::Error::msg)?,
         })
     }
 }

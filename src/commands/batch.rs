@@ -309,6 +309,7 @@ fn character_args(job: &Job) -> CharacterArgs {
         bvh: BvhArgs::default(),
         joint_map: joint_map.clone(),
         up: o.up,
+        front: None,
         cross: Default::default(),
         motion: MotionArgs {
             retarget: match o.retarget {

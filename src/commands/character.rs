@@ -245,9 +245,10 @@ fn capture_flag(args: &CharacterArgs) -> String {
         (Some(bvh), _) => format!("--bvh {}", bvh.display()),
         (None, asf) => format!("--asf {}", asf.clone().unwrap_or_default().display()),
     };
-    match args.files.up {
-        Up::Y => capture,
-        up => format!("{capture} --up {up}"),
+    // The orientation as given; an invalid one was refused before the fit.
+    match args.files.up.facing_opt(args.files.front).map(Up::flags) {
+        Ok(flags) if !flags.is_empty() => format!("{capture} {flags}"),
+        _ => capture,
     }
 }
 

@@ -79,8 +79,23 @@ pub struct RigArgs {
     /// The mesh axis that points up in the rig's coordinates (`rig --up`): x, y, z, -x, -y or
     /// -z. The rig is turned so that axis becomes the capture's +Y, and the joints are printed
     /// in those turned coordinates (the floor is then `floor_y`).
-    #[arg(long, value_name = "AXIS", default_value = "y", requires = "rig")]
+    #[arg(
+        long,
+        value_name = "AXIS",
+        allow_hyphen_values = true,
+        default_value = "y",
+        requires = "rig"
+    )]
     pub up: marionette::fit::orient::Up,
+    /// The mesh axis the character faces in the rig's coordinates (`rig --front`), across
+    /// --up; turned to the capture's +Z with the rest.
+    #[arg(
+        long,
+        value_name = "AXIS",
+        allow_hyphen_values = true,
+        requires = "rig"
+    )]
+    pub front: Option<marionette::fit::orient::Axis>,
     /// How the capture drives the fitted skeleton.
     #[arg(long, value_enum, default_value_t)]
     pub retarget: RetargetArg,
@@ -141,8 +156,12 @@ pub fn load_animation(
         Some(path) => {
             let mut fitted =
                 FittedSkeleton::load(path).context("reading the fitted skeleton (--rig)")?;
+            let up = rig_args
+                .up
+                .facing_opt(rig_args.front)
+                .map_err(anyhow::Error::msg)?;
             for joint in &mut fitted.joints {
-                joint.position = rig_args.up.to_y_up(joint.position);
+                joint.position = up.to_y_up(joint.position);
             }
             let cross_text = rig_args
                 .joint_map

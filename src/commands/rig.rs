@@ -56,8 +56,18 @@ pub struct Args {
     pub max_nodes: usize,
     /// The mesh axis that points up: x, y, z, -x, -y or -z (many exports are Z-up). The
     /// joints are written in the mesh's own coordinates.
-    #[arg(long, value_name = "AXIS", default_value = "y")]
+    #[arg(
+        long,
+        value_name = "AXIS",
+        allow_hyphen_values = true,
+        default_value = "y"
+    )]
     pub up: marionette::fit::orient::Up,
+    /// The mesh axis the character faces, across --up: x, y, z, -x, -y or -z (default: +z,
+    /// or the axis --up's turn takes to +z, -y for a Z-up export). Pinocchio's convention is
+    /// facing +Z; a mesh facing another way fails the verdict's `feet_forward` without it.
+    #[arg(long, value_name = "AXIS", allow_hyphen_values = true)]
+    pub front: Option<marionette::fit::orient::Axis>,
     /// Seconds the search may run before it gives up.
     #[arg(long, value_name = "S", default_value_t = FitOptions::default().search.max_time.as_secs_f64())]
     pub max_seconds: f64,
@@ -224,7 +234,7 @@ fn fit_options(args: &Args) -> anyhow::Result<FitOptions> {
     let mut options = FitOptions::default();
     options.search.max_nodes = args.max_nodes;
     options.search.max_time = Duration::from_secs_f64(args.max_seconds);
-    options.up = args.up;
+    options.up = args.up.facing_opt(args.front).map_err(anyhow::Error::msg)?;
     options.anatomy = !args.keep_proportions;
     options.pins = args
         .pin

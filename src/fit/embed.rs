@@ -717,6 +717,7 @@ impl PassContext<'_> {
             bottom: self.bottom,
             pins: self.pins,
             search_stopped: pass.search_stopped.clone(),
+            up: self.options.up,
         }
     }
 

@@ -7,6 +7,7 @@ use glam::DVec3;
 
 use crate::fit::anatomy::ProportionsUsed;
 use crate::fit::field::SignedDistance;
+use crate::fit::orient::{Axis, Up};
 use crate::fit::pieces::MeshFigures;
 use crate::fit::skeleton::FitSkeleton;
 use crate::fit::symmetry::MirrorPlane;
@@ -262,6 +263,9 @@ pub struct FitState<'a> {
     /// Why the search stopped early, when it did (its partial embedding was completed
     /// greedily).
     pub search_stopped: Option<String>,
+    /// How the mesh was turned for the fit (`--up`, `--front`), for the hints that name a
+    /// flag.
+    pub up: Up,
 }
 
 const HINT: &str = "try --pin JOINT=X,Y,Z for the joints that went astray (look at \
@@ -686,6 +690,15 @@ fn facing_check(s: &FitState) -> Check {
         turns.iter().map(|t| t.0).sum::<f64>() / n
     };
     let (faces, skeleton_faces) = (axis_name(fitted_sum), axis_name(rest_sum));
+    // With the skeleton facing +Z (Pinocchio's convention), `--front` names the mesh axis the
+    // toes point along in the file, and turns mesh and rig for the fit and the animation.
+    let fix = match s.up.facing(Axis::nearest(s.up.from_y_up(fitted_sum))) {
+        Ok(turned) if skeleton_faces == "+z" && turned != s.up => format!(
+            "pass `{}` (the axis the mesh faces in its file) to `rig` and to what renders it, or turn the mesh to face {skeleton_faces}",
+            turned.flags()
+        ),
+        _ => format!("turn the mesh to face {skeleton_faces}"),
+    };
     check(
         "feet_forward",
         what,
@@ -696,8 +709,8 @@ fn facing_check(s: &FitState) -> Check {
             "the feet point {value:.0}° from the skeleton's (`{}` the most): toes along \
              {faces}, the skeleton's along {skeleton_faces} (limit {FACING_LIMIT:.0}°): the mesh \
              seems to face {faces} where the skeleton faces {skeleton_faces}, and an animation \
-             would turn its feet round under a body facing back; turn the mesh to face \
-             {skeleton_faces}, or give a skeleton facing {faces}",
+             would turn its feet round under a body facing back; {fix}, or give a skeleton \
+             facing {faces}",
             sk.names[leaf]
         ),
     )

@@ -54,7 +54,7 @@ pub fn obj_positions(path: &std::path::Path) -> Vec<glam::DVec3> {
 }
 
 /// `marionette SUBCOMMAND` on `spec`'s input files (the mesh, weights, rig, ASF, AMC and joint
-/// map, if any, and `--up` when it is not +Y); every other choice is left to the caller's flags.
+/// map, if any, and `--up`/`--front` when they are not the default); every other choice is left to the caller's flags.
 pub fn character_command(
     subcommand: &str,
     spec: &marionette::character::CharacterSpec,
@@ -74,9 +74,7 @@ pub fn character_command(
     if let Some(map) = &spec.joint_map {
         cmd.arg("--joint-map").arg(map);
     }
-    if spec.up != marionette::fit::orient::Up::Y {
-        cmd.arg("--up").arg(spec.up.to_string());
-    }
+    cmd.args(spec.up.flags().split_whitespace());
     cmd
 }
 
