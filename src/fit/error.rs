@@ -37,7 +37,8 @@ pub enum FitError {
     #[error(
         "the mesh seems to stand along {axis}, not +Y: its y extent is only {:.0} % of its \
          largest (along {axis}); a skeleton is fitted standing along +Y, so pass \
-         `--up {axis}` to `marionette rig` (or `--up -{axis}` if the head is at the low end)",
+         `--up {axis}` (or `--up -{axis}` if the head is at the low end) to `rig`, and the same \
+         to whatever renders the rig",
         height * 100.0
     )]
     LyingDown { axis: &'static str, height: f64 },
