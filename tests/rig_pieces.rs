@@ -142,12 +142,21 @@ fn moved(mut obj: ObjMesh, f: impl Fn(glam::DVec3) -> glam::DVec3) -> ObjMesh {
 
 /// `obj` rigged with CMU subject 02's skeleton at the default options.
 fn rigged(data: &Path, obj: &ObjMesh) -> RigFiles {
+    rigged_standing(data, obj, Up::Y)
+}
+
+/// [`rigged`], the mesh standing as `up` says (`rig --up --front`).
+fn rigged_standing(data: &Path, obj: &ObjMesh, up: Up) -> RigFiles {
     let (skeleton, dropped) = cmu02(data);
     let source = SkeletonSource::Asf {
         skeleton: &skeleton,
         dropped: &dropped,
     };
-    rig_files(obj, source, &FitOptions::default(), &mut |_, _| {}).unwrap()
+    let options = FitOptions {
+        up,
+        ..FitOptions::default()
+    };
+    rig_files(obj, source, &options, &mut |_, _| {}).unwrap()
 }
 
 /// CMU subject 02's skeleton, nothing dropped.
@@ -198,21 +207,10 @@ fn the_reports_points_follow_the_mesh_turned_by_up() {
     let data = require_shared_data!();
     let standing = ObjMesh::load(&data.join("mesh/robotexpressive.obj")).unwrap();
     let lying = z_up(standing.clone());
-    let (skeleton, dropped) = cmu02(&data);
-    let source = SkeletonSource::Asf {
-        skeleton: &skeleton,
-        dropped: &dropped,
-    };
-    let fit = |obj: &ObjMesh, up: Up| {
-        let options = FitOptions {
-            up,
-            ..FitOptions::default()
-        };
-        rig_files(obj, source, &options, &mut |_, _| {})
-            .unwrap()
-            .fit
-    };
-    let (a, b) = (fit(&standing, Up::Y), fit(&lying, Up::Z));
+    let (a, b) = (
+        rigged(&data, &standing).fit,
+        rigged_standing(&data, &lying, Up::Z).fit,
+    );
     let ends = |f: &marionette::fit::embed::Fit| f.report.bridges.clone().expect("bridged").ends;
     let (a_ends, b_ends) = (ends(&a), ends(&b));
     assert!(!a_ends.is_empty());
@@ -235,18 +233,7 @@ fn the_reports_points_follow_the_mesh_turned_by_up() {
 fn a_mesh_facing_away_from_the_skeleton_fails_feet_forward() {
     let data = require_shared_data!();
     let standing = ObjMesh::load(&data.join("mesh/sveta.obj")).unwrap();
-    let (skeleton, dropped) = cmu02(&data);
-    let source = SkeletonSource::Asf {
-        skeleton: &skeleton,
-        dropped: &dropped,
-    };
-    let fit = |obj: &ObjMesh, up: Up| {
-        let options = FitOptions {
-            up,
-            ..FitOptions::default()
-        };
-        rig_files(obj, source, &options, &mut |_, _| {}).unwrap()
-    };
+    let fit = |obj: &ObjMesh, up: Up| rigged_standing(&data, obj, up);
     let facing = |obj: &ObjMesh| {
         let report = fit(obj, Up::Y).fit.report;
         let check = report

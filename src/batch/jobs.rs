@@ -85,7 +85,7 @@ pub struct JobOptions {
     pub overlay: Overlay,
     pub shadows: bool,
     pub upload: UploadPath,
-    /// The mesh axis that points up (`render --up`).
+    /// How the mesh stands (`render --up --front`).
     pub up: Up,
 }
 

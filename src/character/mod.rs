@@ -46,8 +46,9 @@ pub struct CharacterSpec {
     pub root_motion: RootMotion,
     pub frames: FrameRange,
     pub timing: Timing,
-    /// The mesh axis that points up (`--up`): the mesh and its rig are turned so that it
-    /// becomes +Y, the capture's up, when they are read (docs/rigging.md, "Orientation").
+    /// How the mesh stands (`--up`, `--front`): the mesh and its rig are turned so that its
+    /// up becomes +Y and its front +Z, the capture's, when they are read (docs/rigging.md,
+    /// "Orientation").
     pub up: Up,
 }
 
@@ -93,8 +94,9 @@ pub struct Character {
     /// in the house clay colour.
     pub colors: Vec<[u8; 4]>,
     pub warnings: Vec<Warning>,
-    /// The mesh file's up axis (`--up`): `obj` and `fitted` are held turned so that it is +Y;
-    /// [`Up::from_y_up`] turns a posed point back into the file's coordinates (`skin`).
+    /// How the mesh file stands (`--up`, `--front`): `obj` and `fitted` are held turned to
+    /// +Y up, facing +Z; [`Up::from_y_up`] turns a posed point back into the file's
+    /// coordinates (`skin`).
     pub up: Up,
 }
 
@@ -109,8 +111,8 @@ pub struct CharacterParts {
 }
 
 impl CharacterParts {
-    /// The mesh and the fitted joints turned by the same proper rotation, so that `up` becomes
-    /// +Y, the capture's up (a Z-up mesh rigged with `rig --up z` keeps its rig in the file's
+    /// The mesh and the fitted joints turned by the same proper rotation, so that the mesh
+    /// stands +Y up and faces +Z, as the capture does (a Z-up mesh rigged with `rig --up z` keeps its rig in the file's
     /// own coordinates). Exact: each turn only swaps and negates coordinates.
     fn stood_up(mut self, up: Up) -> CharacterParts {
         if up == Up::Y {
@@ -139,10 +141,9 @@ fn lying_down(obj: &ObjMesh, up: Up) -> Option<Warning> {
     let Err(FitError::LyingDown { axis, height }) = check_standing(hi - lo) else {
         return None;
     };
-    let turned = if up == Up::Y {
-        String::new()
-    } else {
-        format!(" once turned by --up {up}")
+    let turned = match up.flags() {
+        flags if flags.is_empty() => flags,
+        flags => format!(" once turned by {flags}"),
     };
     Some(Warning::whole_file(
         &obj.path,

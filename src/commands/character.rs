@@ -206,7 +206,7 @@ fn rig_here(
         files.fit.joints.len(),
         clock.elapsed().as_secs_f64(),
         args.mesh.display(),
-        capture_flag(args),
+        capture_flag(args, spec.up),
     );
     // The fit's self-checks (docs/rigging.md, "The fit report"): a poor fit is rendered
     // anyway, being in memory only, but not silently.
@@ -238,17 +238,16 @@ fn rig_here(
     })
 }
 
-/// `--asf S.asf` or `--bvh M.bvh`, as the user typed it (and `--up` when given), for the hint
-/// to run `rig`.
-fn capture_flag(args: &CharacterArgs) -> String {
+/// `--asf S.asf` or `--bvh M.bvh`, as the user typed it, and the flags of `up` (`--up`,
+/// `--front`) when it is not the default, for the hint to run `rig`.
+fn capture_flag(args: &CharacterArgs, up: Up) -> String {
     let capture = match (&args.files.bvh.bvh, &args.files.asf) {
         (Some(bvh), _) => format!("--bvh {}", bvh.display()),
         (None, asf) => format!("--asf {}", asf.clone().unwrap_or_default().display()),
     };
-    // The orientation as given; an invalid one was refused before the fit.
-    match args.files.up.facing_opt(args.files.front).map(Up::flags) {
-        Ok(flags) if !flags.is_empty() => format!("{capture} {flags}"),
-        _ => capture,
+    match up.flags() {
+        flags if flags.is_empty() => capture,
+        flags => format!("{capture} {flags}"),
     }
 }
 
