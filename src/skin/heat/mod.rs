@@ -809,7 +809,7 @@ impl CompactMesh {
             rows.push(p as u32);
         }
         // Positions joined onto a twin are referenced, though no welded triangle names them.
-        let unreferenced = positions.len() - rows.len() - joined;
+        let unreferenced = positions.len().saturating_sub(rows.len() + joined);
         if unreferenced > 0 {
             warnings.push(HeatWarning::UnreferencedPositions {
                 count: unreferenced,
