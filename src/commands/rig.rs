@@ -18,8 +18,9 @@ use marionette::rig::export::drop_subtrees;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The mesh (OBJ): one character, of one or more consistently oriented pieces (small holes
-    /// are read through), standing along +Y (or see --up), facing +Z.
+    /// The mesh (OBJ): one character, of one or more pieces (small holes, vertices split at
+    /// seams, flipped faces and fins are read through), standing along +Y (or see --up),
+    /// facing +Z (or see --front).
     #[arg(long, value_name = "M.obj")]
     pub mesh: PathBuf,
     /// The ASF skeleton whose rest pose is fitted.
