@@ -274,6 +274,24 @@ fn a_mesh_facing_away_from_the_skeleton_fails_feet_forward() {
             check.detail
         );
     }
+    // The same side-facing sveta written Z-up: the message names the file's axes (Z-up's
+    // front is -Y) and both flags.
+    let side_z_up = z_up(moved(standing, |p| glam::DVec3::new(p.z, p.y, -p.x)));
+    let report = fit(&side_z_up, Up::Z).fit.report;
+    let check = report
+        .checks
+        .iter()
+        .find(|c| c.name == "feet_forward")
+        .unwrap();
+    assert!(!check.passed);
+    assert!(
+        check
+            .detail
+            .contains("the mesh seems to face +x where the skeleton faces -y")
+            && check.detail.contains("pass `--up z --front x`"),
+        "{}",
+        check.detail
+    );
 }
 
 /// sveta with six hair cards (open quads, no volume) standing 10 cm above her head: the cards

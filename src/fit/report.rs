@@ -642,14 +642,11 @@ const LEVEL_SHARE: f64 = 0.5;
 /// on a duck-footed stance) keep their mean direction.
 pub const FACING_LIMIT: f64 = 60.0;
 
-/// The axis label nearest the horizontal direction `d`.
-fn axis_name(d: DVec3) -> &'static str {
-    if d.z.abs() >= d.x.abs() {
-        if d.z >= 0.0 { "+z" } else { "-z" }
-    } else if d.x >= 0.0 {
-        "+x"
-    } else {
-        "-x"
+/// The axis label nearest the direction `d` (`+z`, `-x`, ...).
+fn axis_name(d: DVec3) -> String {
+    match Axis::nearest(d) {
+        a @ (Axis::X | Axis::Y | Axis::Z) => format!("+{a}"),
+        a => a.to_string(),
     }
 }
 
@@ -689,11 +686,14 @@ fn facing_check(s: &FitState) -> Check {
     } else {
         turns.iter().map(|t| t.0).sum::<f64>() / n
     };
-    let (faces, skeleton_faces) = (axis_name(fitted_sum), axis_name(rest_sum));
+    // Where the toes point, named in the mesh file's axes (the fit's frame is turned by
+    // `--up`/`--front`).
+    let in_file = |d: DVec3| axis_name(s.up.from_y_up(d));
+    let (faces, skeleton_faces) = (in_file(fitted_sum), in_file(rest_sum));
     // With the skeleton facing +Z (Pinocchio's convention), `--front` names the mesh axis the
     // toes point along in the file, and turns mesh and rig for the fit and the animation.
     let fix = match s.up.facing(Axis::nearest(s.up.from_y_up(fitted_sum))) {
-        Ok(turned) if skeleton_faces == "+z" && turned != s.up => format!(
+        Ok(turned) if axis_name(rest_sum) == "+z" && turned != s.up => format!(
             "pass `{}` (the axis the mesh faces in its file) to `rig` and to what renders it, or turn the mesh to face {skeleton_faces}",
             turned.flags()
         ),
