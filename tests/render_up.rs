@@ -21,7 +21,9 @@ fn marionette() -> Command {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("render_up_{name}_{}", std::process::id()));
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("render_up")
+        .join(name);
     std::fs::remove_dir_all(&dir).ok();
     std::fs::create_dir_all(&dir).unwrap();
     dir
@@ -93,6 +95,17 @@ fn on(subcommand: &str, data: &Path, files: &[PathBuf; 3]) -> Command {
     cmd
 }
 
+/// `skin --frame FRAME EXTRA --out OUT` on `files` (mesh, rig, weights), which must succeed.
+fn skin_frame(data: &Path, files: &[PathBuf; 3], frame: &str, extra: &[&str], out: &Path) {
+    run_ok(
+        on("skin", data, files)
+            .args(["--frame", frame])
+            .args(extra)
+            .arg("--out")
+            .arg(out),
+    );
+}
+
 fn standing(data: &Path) -> [PathBuf; 3] {
     let rig = data.join("pinocchio/cmu02_nothumbs");
     [
@@ -114,18 +127,8 @@ fn skin_with_up_z_is_the_standing_skin_turned() {
             dir.join(format!("y{frame}.obj")),
             dir.join(format!("z{frame}.obj")),
         );
-        run_ok(
-            on("skin", &data, &standing(&data))
-                .args(["--frame", frame])
-                .arg("--out")
-                .arg(&a),
-        );
-        run_ok(
-            on("skin", &data, &lying)
-                .args(["--frame", frame, "--up", "z"])
-                .arg("--out")
-                .arg(&b),
-        );
+        skin_frame(&data, &standing(&data), frame, &[], &a);
+        skin_frame(&data, &lying, frame, &["--up", "z"], &b);
         assert_turned(&a, &b);
     }
     std::fs::remove_dir_all(&dir).ok();
@@ -139,12 +142,7 @@ fn skin_with_front_is_the_standing_skin_turned() {
     let data = require_shared_data!();
     let dir = scratch("front");
     let a = dir.join("standing.obj");
-    run_ok(
-        on("skin", &data, &standing(&data))
-            .args(["--frame", "60"])
-            .arg("--out")
-            .arg(&a),
-    );
+    skin_frame(&data, &standing(&data), "60", &[], &a);
     for up in [
         Up::Y.facing(Axis::NegZ).unwrap(),
         Up::Z.facing(Axis::X).unwrap(),
@@ -152,13 +150,9 @@ fn skin_with_front_is_the_standing_skin_turned() {
     ] {
         let files = turned_files(&data, &dir, up);
         let b = files[0].with_extension("posed.obj");
-        run_ok(
-            on("skin", &data, &files)
-                .args(["--frame", "60"])
-                .args(up.flags().split_whitespace())
-                .arg("--out")
-                .arg(&b),
-        );
+        let flags = up.flags();
+        let flags: Vec<&str> = flags.split_whitespace().collect();
+        skin_frame(&data, &files, "60", &flags, &b);
         assert_turned_by(&a, &b, up);
     }
     let output = on("skin", &data, &standing(&data))

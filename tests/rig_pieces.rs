@@ -159,6 +159,19 @@ fn rigged_standing(data: &Path, obj: &ObjMesh, up: Up) -> RigFiles {
     rig_files(obj, source, &options, &mut |_, _| {}).unwrap()
 }
 
+/// attachment.out's rows, one per vertex.
+fn weight_rows(attachment: &str) -> Vec<Vec<f64>> {
+    attachment
+        .lines()
+        .map(|l| l.split_whitespace().map(|w| w.parse().unwrap()).collect())
+        .collect()
+}
+
+/// The column of a row's largest weight (column i: the bone ending at joint i + 1).
+fn heaviest(row: &[f64]) -> Option<usize> {
+    (0..row.len()).max_by(|&a, &b| row[a].total_cmp(&row[b]))
+}
+
 /// CMU subject 02's skeleton, nothing dropped.
 fn cmu02(data: &Path) -> (Skeleton, Vec<bool>) {
     let asf = Asf::load(&data.join("mocap/02.asf")).unwrap();
@@ -353,18 +366,12 @@ fn hair_cards_are_left_out_of_the_fit_and_weighted() {
     assert_eq!(doubled.attachment.lines().count(), double.positions.len());
     // One weight row per vertex: the cards' rows sum to 1, their largest weight on a bone of
     // the neck or head.
-    let rows: Vec<Vec<f64>> = with
-        .attachment
-        .lines()
-        .map(|l| l.split_whitespace().map(|w| w.parse().unwrap()).collect())
-        .collect();
+    let rows = weight_rows(&with.attachment);
     assert_eq!(rows.len(), hair.positions.len());
     let names = &with.fit.names;
     for row in &rows[first as usize..] {
         assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-3, "{row:?}");
-        let top = (0..row.len())
-            .max_by(|&a, &b| row[a].total_cmp(&row[b]))
-            .unwrap();
+        let top = heaviest(row).unwrap();
         // Column i is the bone ending at joint i + 1.
         let bone = &names[top + 1];
         assert!(
@@ -481,15 +488,10 @@ fn an_edge_of_three_triangles_is_accepted() {
     assert_eq!(with.fit.joints, own.fit.joints);
     // Every vertex weighted; the fin's tip (open, it is weighted with visibility seeing
     // through the fin's free edges) goes with the bone its base is on.
-    let rows: Vec<Vec<f64>> = with
-        .attachment
-        .lines()
-        .map(|l| l.split_whitespace().map(|w| w.parse().unwrap()).collect())
-        .collect();
+    let rows = weight_rows(&with.attachment);
     assert_eq!(rows.len(), finned.positions.len());
-    let top = |row: &[f64]| (0..row.len()).max_by(|&x, &y| row[x].total_cmp(&row[y]));
     for row in &rows {
         assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-3);
     }
-    assert_eq!(top(&rows[rows.len() - 1]), top(&rows[a as usize]));
+    assert_eq!(heaviest(&rows[rows.len() - 1]), heaviest(&rows[a as usize]));
 }
