@@ -125,8 +125,9 @@ fn the_demo_character_fits_its_true_rest_skeleton() {
 
 /// The variants whose fit is within the bounds (mean 1.5 %, max 3 %) today, and those within
 /// issue 22's (mean 1.5 %, max 4 %): every variant (short-wide since its head is held upright
-/// and its clavicles stretch with its arms: docs/rigging.md, "Anatomy").
-const WITHIN_BOUNDS: [&str; 10] = [
+/// and its clavicles stretch with its arms, the skirt since its hips are parted:
+/// docs/rigging.md, "Anatomy").
+const WITHIN_BOUNDS: [&str; 14] = [
     "t-pose",
     "a-pose",
     "tall-thin",
@@ -137,8 +138,12 @@ const WITHIN_BOUNDS: [&str; 10] = [
     "short-legs",
     "eyes-teeth",
     "open-neck",
+    "tail",
+    "wide-stance",
+    "arms-forward",
+    "skirt",
 ];
-const WITHIN_ISSUE_BOUNDS: [&str; 3] = ["gorilla", "big-belly", "arms-down"];
+const WITHIN_ISSUE_BOUNDS: [&str; 4] = ["gorilla", "big-belly", "arms-down", "thighs-together"];
 
 #[test]
 fn the_demo_variants_fit_their_true_rest_skeletons() {

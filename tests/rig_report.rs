@@ -59,30 +59,9 @@ fn symmetry_figures(fit: &Fit, truth: &[FittedJoint], height: f64) -> (f64, f64)
     (off, pairs)
 }
 
-/// The variants within issue 22's bounds (mean 1.5 %, max 4 % of the height from the true
-/// skeleton) today; they must also lie symmetric (spine 2 %, pairs 3 %) and pass their
-/// verdict. The others are fitted and their figures printed (docs/rigging.md, "Figures"):
-/// arms-down, and the skirt, a known miss (its hips inside the solid skirt, "Anatomy").
-const WITHIN_BOUNDS: [&str; 17] = [
-    "demo",
-    "t-pose",
-    "a-pose",
-    "tall-thin",
-    "short-wide",
-    "big-head",
-    "big-ears",
-    "round-ears",
-    "gorilla",
-    "short-legs",
-    "big-belly",
-    "eyes-teeth",
-    "open-neck",
-    "thighs-together",
-    "tail",
-    "wide-stance",
-    "arms-forward",
-];
-
+/// Every variant, and the demo character, within issue 22's bounds (mean 1.5 %, max 4 % of the
+/// height from the true skeleton), symmetric (spine 2 %, pairs 3 %) and passing its verdict
+/// (docs/rigging.md, "Figures").
 #[test]
 fn every_demo_variant_fits_symmetric_and_passes_its_verdict() {
     let demo = DemoCharacter::build().unwrap();
@@ -128,39 +107,32 @@ fn every_demo_variant_fits_symmetric_and_passes_its_verdict() {
             && mean <= 0.015
             && max <= 0.04
             && report.passed();
-        // The skirt, a known miss: its hem is recognised, not taken for the crotch (the legs
-        // ×0.56 it gives fitted 4.95 / 20.38 %), and the mean is within the bound.
-        if name == "skirt" {
-            let hem = report.proportions.as_ref().and_then(|p| p.hem);
-            if !(hem.is_some() && mean <= 0.015) {
-                misses.push(format!("skirt's hem: {hem:?}, mean {mean}"));
-            }
+        // The skirt: its hem is recognised, not taken for the crotch (the legs ×0.56 it gives
+        // fitted 4.95 / 20.38 %), and its hips, on one point in the solid skirt, are parted
+        // (5.87 % off before); no other variant's are.
+        let hem = report.proportions.as_ref().and_then(|p| p.hem);
+        if (name == "skirt") != (hem.is_some() && report.hips_parted) {
+            misses.push(format!(
+                "{name}: the skirt's hem {hem:?}, hips parted {}",
+                report.hips_parted
+            ));
         }
-        if WITHIN_BOUNDS.contains(&name) && !good {
+        if !good {
             misses.push(format!(
                 "{name}: {mean} / {max}, {off} / {pairs}, {}",
                 report.verdict_line()
             ));
         }
         // Only short-wide's head chain bends into its face (its nose's sphere lies above its
-        // head's: docs/rigging.md, "A head bent into the face"), and the fit report says
-        // where its leaf was held.
+        // head's: docs/rigging.md, "A head bent into the face"), and the skirt's, and the fit
+        // report says where the leaf was held.
         let json: serde_json::Value = serde_json::from_str(&report.to_json()).unwrap();
         let held = &json["head_held"];
-        if (name == "short-wide") != held.is_array() {
+        if matches!(name, "short-wide" | "skirt") != held.is_array() {
             misses.push(format!("{name}: head held {held}"));
         }
     }
-    let expected: Vec<&String> = misses
-        .iter()
-        .filter(|m| {
-            WITHIN_BOUNDS
-                .iter()
-                .chain(&["skirt's hem"])
-                .any(|n| m.starts_with(&format!("{n}:")))
-        })
-        .collect();
-    assert!(expected.is_empty(), "{expected:#?}");
+    assert!(misses.is_empty(), "{misses:#?}");
 }
 
 /// Issue 22, Build 0: the short-legged variant (legs 0.45 of the demo's length, torso 1.4)

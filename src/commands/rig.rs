@@ -212,6 +212,11 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
             100.0 * lift
         );
     }
+    if fit.report.hips_parted {
+        eprintln!(
+            "rig: the hips lay together in one solid mass (a skirt or robe over the legs); put at the rest skeleton's offsets from the root"
+        );
+    }
     if globals.verbose > 0 {
         print_figures(fit);
     }

@@ -383,6 +383,40 @@ fn legs(skeleton: &FitSkeleton) -> Option<Legs> {
     })
 }
 
+/// Two hips closer together than this fraction of their rest distance apart were not told
+/// apart by the mesh. Measured after the refinement: 0.56 between thighs pressed together, 0.77
+/// to 1.02 on the other demo variants, 0.79 to 1.25 on sveta and cesiumman, 1.7 to 2.0 on the
+/// knight and the robot; 0.002 in the skirt variant's solid balloon.
+const HIPS_TOGETHER: f64 = 0.25;
+
+/// Hips the mesh did not tell apart, put at the rest skeleton's offsets from the root: a skirt
+/// or a robe modelled as one closed piece over the legs makes the pelvis one solid mass, the
+/// medial path to each knee runs down its middle, and the split puts both hips there, on the
+/// mid-line (docs/rigging.md, "Anatomy"). Pinned hips stay at their pins. Returns whether any
+/// moved.
+pub fn part_hips(skeleton: &FitSkeleton, unit: &mut [DVec3], pins: &[Option<DVec3>]) -> bool {
+    let Some(legs) = legs(skeleton) else {
+        return false;
+    };
+    let mut parted = false;
+    for &h in legs.hips.iter().filter(|&&h| h != 0) {
+        let Some(m) = skeleton.mirror[h].filter(|&m| m > h && legs.hips.contains(&m)) else {
+            continue;
+        };
+        let rest = skeleton.rest[h].distance(skeleton.rest[m]);
+        if !(rest > 0.0 && unit[h].distance(unit[m]) < HIPS_TOGETHER * rest) {
+            continue;
+        }
+        for j in [h, m] {
+            if pins[j].is_none() {
+                unit[j] = unit[0] + (skeleton.rest[j] - skeleton.rest[0]);
+                parted = true;
+            }
+        }
+    }
+    parted
+}
+
 /// Where each limb starts: per arm its shoulder and the arm's first joint below it, per leg its
 /// hip and the leg's first joint below it (the root and the leg's first joint, for a leg with
 /// no pelvis bone).
@@ -1418,5 +1452,41 @@ mod tests {
         let want = unit[chest] + DVec3::X * (0.1f64.powi(2) + 0.05f64.powi(2)).sqrt();
         assert!(unit[shoulder].distance(want) < 1e-12, "{}", unit[shoulder]);
         assert_eq!(unit[elbow], elbow_before);
+    }
+
+    #[test]
+    fn hips_on_one_point_are_parted_at_their_rest_offsets_and_hips_apart_stay() {
+        let skeleton = FitSkeleton::from_input(&stick_figure(), None, 0.9).unwrap();
+        let index = |n: &str| skeleton.names.iter().position(|m| m == n).unwrap();
+        let (l, r) = (index("lhip"), index("rhip"));
+        let free = vec![None; skeleton.len()];
+        // The embedding moved 0.1 up from the rest, both hips on one point below the root (a
+        // skirt's): each goes to the root plus its rest offset, by hand (±s, -0.5 s, 0) with
+        // s the skeleton's scale (the rest hip is one unit out of the stick figure's 2 apart).
+        let up = DVec3::new(0.0, 0.1, 0.0);
+        let mut unit: Vec<DVec3> = skeleton.rest.iter().map(|&p| p + up).collect();
+        let below = unit[0] - DVec3::new(0.0, 0.05, 0.0);
+        (unit[l], unit[r]) = (below, below);
+        let s = skeleton.rest[l].distance(skeleton.rest[r]) / 2.0;
+        assert!(part_hips(&skeleton, &mut unit, &free));
+        for (j, side) in [(l, 1.0), (r, -1.0)] {
+            let want = unit[0] + DVec3::new(side * s, -0.5 * s, 0.0);
+            assert!(unit[j].distance(want) < 1e-12, "{} {want}", unit[j]);
+        }
+        // Hips apart by more than a quarter of their rest distance stay where they are.
+        let mut apart: Vec<DVec3> = skeleton.rest.iter().map(|&p| p + up).collect();
+        apart[l].x = apart[0].x + 0.3 * s;
+        apart[r].x = apart[0].x - 0.3 * s;
+        let before = apart.clone();
+        assert!(!part_hips(&skeleton, &mut apart, &free));
+        assert_eq!(apart, before);
+        // A pinned hip stays at its pin; its partner is parted.
+        let mut pinned: Vec<DVec3> = skeleton.rest.clone();
+        (pinned[l], pinned[r]) = (below, below);
+        let mut pins = free.clone();
+        pins[l] = Some(below);
+        assert!(part_hips(&skeleton, &mut pinned, &pins));
+        assert_eq!(pinned[l], below);
+        assert!(pinned[r].distance(pinned[0] + DVec3::new(-s, -0.5 * s, 0.0)) < 1e-12);
     }
 }

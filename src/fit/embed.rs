@@ -268,7 +268,9 @@ pub fn fit_skeleton(
         cost,
         energy: (energy_before, energy_after),
         search_stopped: _,
+        hips_parted,
     } = pass;
+    report.hips_parted = hips_parted;
 
     let joints = unit
         .iter()
@@ -747,6 +749,9 @@ struct Pass {
     energy: (f64, f64),
     /// Why the search stopped before the end, when a budget ran out.
     search_stopped: Option<String>,
+    /// Whether the hips were put at the rest skeleton's offsets from the root, the mesh not
+    /// telling them apart ([`anatomy::part_hips`]).
+    hips_parted: bool,
 }
 
 fn embed_pass(
@@ -812,6 +817,7 @@ fn embed_pass(
     if plane.symmetric && plane.p90 <= STRICT_P90 {
         mirror_pairs_exactly(skeleton, &mut unit, pins, plane);
     }
+    let hips_parted = anatomy::part_hips(skeleton, &mut unit, pins);
     place_short_branches(skeleton, &mut unit);
     for (j, pin) in pins.iter().enumerate() {
         if let Some(p) = pin {
@@ -825,6 +831,7 @@ fn embed_pass(
         cost: embedding.cost,
         energy,
         search_stopped,
+        hips_parted,
     })
 }
 

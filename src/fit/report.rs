@@ -68,6 +68,9 @@ pub struct FitReport {
     /// The trunk (root, spine, head) lifted to the head's extremity it had sunk below, the legs
     /// and arms staying: the lift as a fraction of the height (docs/rigging.md, "Anatomy").
     pub spine_lifted: Option<f64>,
+    /// The hips put at the rest skeleton's offsets from the root: the mesh did not tell them
+    /// apart, as in a skirt modelled as one closed piece (docs/rigging.md, "Anatomy").
+    pub hips_parted: bool,
     /// The knees and elbows moved to where their limb narrows: the joint, and where it lay and
     /// where it went as fractions of its limb from the limb's start (docs/rigging.md, "Knees
     /// and elbows at a narrowing").
@@ -209,6 +212,7 @@ impl FitReport {
                 "to": finite(*to),
             })).collect::<Vec<_>>(),
             "spine_lifted": self.spine_lifted.map(finite),
+            "hips_parted": self.hips_parted,
             "head_held": self.head_held.map(|p| [finite(p.x), finite(p.y), finite(p.z)]),
             "sheets": self.sheets,
             "mesh": {
@@ -295,6 +299,7 @@ pub fn check_fit(state: &FitState, plane_x_mesh: f64) -> FitReport {
         arms_stretched: Vec::new(),
         limbs_bent: Vec::new(),
         spine_lifted: None,
+        hips_parted: false,
         head_held: None,
         bridges: None,
         sheets: 0,
