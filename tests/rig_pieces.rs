@@ -381,6 +381,59 @@ fn hair_cards_are_left_out_of_the_fit_and_weighted() {
     }
 }
 
+/// sveta in an open tube dress from her waist to mid-thigh (single-sided, rims not closed):
+/// her body passes through it, so it is a garment, left out of the fit, which is hers to the
+/// last bit with a good verdict. Read through, it filled the space about her legs and the fit
+/// failed `mirror_pairs` with a hip in the dress's wall (docs/rigging.md). Its vertices are
+/// weighted, from the pelvis and the thighs.
+#[test]
+fn a_dress_is_left_out_of_the_fit_and_weighted_from_the_thighs() {
+    let data = require_shared_data!();
+    let sveta = ObjMesh::load(&data.join("mesh/sveta.obj")).unwrap();
+    let mut dressed = sveta.clone();
+    let first = dressed.positions.len() as u32;
+    let (rings, around) = (12u32, 48u32);
+    for i in 0..=rings {
+        let t = f64::from(i) / f64::from(rings);
+        let (y, r) = (0.02 - 0.47 * t, 0.19 + 0.11 * t);
+        for j in 0..around {
+            let a = std::f64::consts::TAU * f64::from(j) / f64::from(around);
+            dressed.positions.push(glam::DVec3::new(
+                0.0123 + r * a.cos(),
+                y,
+                0.015 + 0.75 * r * a.sin(),
+            ));
+        }
+    }
+    let at = |i: u32, j: u32| first + i * around + j % around;
+    for i in 0..rings {
+        for j in 0..around {
+            dressed.triangles.extend([
+                [at(i, j), at(i, j + 1), at(i + 1, j + 1)],
+                [at(i, j), at(i + 1, j + 1), at(i + 1, j)],
+            ]);
+        }
+    }
+    dressed.referenced = (0..dressed.positions.len() as u32).collect();
+    let (alone, with) = (rigged(&data, &sveta), rigged(&data, &dressed));
+    let report = &with.fit.report;
+    assert!(report.passed(), "{}", report.verdict_line());
+    assert_eq!((report.sheets, report.mesh.garment_pieces), (1, 1));
+    assert_eq!(with.fit.joints, alone.fit.joints);
+    let rows = weight_rows(&with.attachment);
+    assert_eq!(rows.len(), dressed.positions.len());
+    let names = &with.fit.names;
+    for row in &rows[first as usize..] {
+        assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-3, "{row:?}");
+        // Column i is the bone ending at joint i + 1.
+        let bone = &names[heaviest(row).unwrap() + 1];
+        assert!(
+            ["lhipjoint", "rhipjoint", "lfemur", "rfemur"].contains(&bone.as_str()),
+            "{bone}"
+        );
+    }
+}
+
 /// sveta written as a triangle soup (each face its own three vertices, as STL-derived and
 /// seam-split exports give): without joining it would be 14 406 open patches enclosing
 /// nothing. Joined (`mesh::weld`), it fits as sveta does, within 1 % of the height (the

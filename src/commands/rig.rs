@@ -171,10 +171,16 @@ pub fn run(args: Args, globals: &super::Globals) -> anyhow::Result<()> {
     if let Some(line) = fit.report.mesh.line() {
         eprintln!("rig: {line}");
     }
-    if fit.report.sheets > 0 {
+    let garments = fit.report.mesh.garment_pieces;
+    if fit.report.sheets > garments {
         eprintln!(
             "rig: {} open sheet(s) enclosing no volume (hair cards, eyelashes) left out of the fit; their vertices are weighted with the rest",
-            fit.report.sheets
+            fit.report.sheets - garments
+        );
+    }
+    if garments > 0 {
+        eprintln!(
+            "rig: {garments} garment(s) (open pieces the body passes through: a dress, a jacket) left out of the fit; their vertices are weighted with the rest"
         );
     }
     if let Some(bridges) = &fit.report.bridges {

@@ -19,8 +19,11 @@ pub struct MeshFigures {
     pub pieces: usize,
     /// Pieces with at least one boundary edge.
     pub open_pieces: usize,
-    /// Of those, sheets (open, enclosing no volume: hair cards), left out of the fit.
+    /// Of those, sheets (open, enclosing no volume: hair cards) and garments (open pieces a
+    /// larger piece passes through: a dress), left out of the fit.
     pub sheet_pieces: usize,
+    /// Of the sheets, the garments.
+    pub garment_pieces: usize,
     /// Pieces whose faces wound clockwise seen from outside; they were turned outward.
     pub reversed_pieces: usize,
     /// Edges used by one triangle only.
@@ -172,10 +175,15 @@ pub fn orient_and_check(
     }
     side_by_side(&pieces, (hi - lo).length(), &vertex)?;
 
-    let sheets: Vec<bool> = pieces
+    let mut sheets: Vec<bool> = pieces
         .iter()
         .map(|p| p.open && p.encloses_nothing())
         .collect();
+    let worn = garments(positions, triangles, t, &pieces, &sheets);
+    figures.garment_pieces = worn.iter().filter(|&&g| g).count();
+    for (sheet, garment) in sheets.iter_mut().zip(&worn) {
+        *sheet |= *garment;
+    }
     figures.sheet_pieces = sheets.iter().filter(|&&s| s).count();
     for (label, piece) in pieces.iter().enumerate() {
         figures.open_pieces += usize::from(piece.open);
@@ -207,6 +215,94 @@ pub fn check_standing(extent: DVec3) -> Result<(), FitError> {
         axis,
         height: extent.y / longest,
     })
+}
+
+/// A larger piece passes through an open piece (a body through a dress or a jacket) when at
+/// least this share of its vertices within the open piece's box lie inside the open piece, by
+/// the open piece's own winding number, and at least [`WORN_MIN`] of them do.
+const WORN_SHARE: f64 = 0.1;
+const WORN_MIN: usize = 8;
+/// Vertices of the larger piece tested per open piece, at most (an even stride through them).
+const WORN_SAMPLES: usize = 2000;
+/// ... and those vertices span at least this share of the open piece's box across the axis
+/// the larger piece passes along (sveta in a dress: 0.62).
+const WORN_FILL: f64 = 0.25;
+
+/// Per piece: whether it is a garment, an open piece (not a sheet) that a larger piece passes
+/// through, reaching out of its box on both sides along one axis: a dress or skirt with the
+/// legs below it and the torso above, a jacket, a sleeve. Its holes read through would fill the
+/// space between it and the body, and the fit would find the legs in the dress's walls; so,
+/// as sheets are, it is left out of the fit's geometry, and its vertices are weighted from the
+/// body's (docs/weights.md). A hat the head only enters, a helmet, a closed piece and the
+/// largest piece are not garments.
+fn garments(
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    t: &Topology,
+    pieces: &[Piece],
+    sheets: &[bool],
+) -> Vec<bool> {
+    let mut out = vec![false; pieces.len()];
+    if pieces.len() < 2 {
+        return out;
+    }
+    let mut vertices_of: Vec<Vec<usize>> = vec![Vec::new(); pieces.len()];
+    for (v, &label) in t.component_of_vertex.iter().enumerate() {
+        if let Some(list) = vertices_of.get_mut(label as usize) {
+            list.push(v);
+        }
+    }
+    for (g, garment) in pieces.iter().enumerate() {
+        if !garment.open || sheets[g] {
+            continue;
+        }
+        let through = |b: &Piece| {
+            (0..3).find(|&axis| b.lo[axis] < garment.lo[axis] && b.hi[axis] > garment.hi[axis])
+        };
+        let wearers: Vec<(usize, usize)> = (0..pieces.len())
+            .filter(|&b| b != g && !sheets[b] && pieces[b].diagonal() > garment.diagonal())
+            .filter_map(|b| through(&pieces[b]).map(|axis| (b, axis)))
+            .collect();
+        if wearers.is_empty() {
+            continue;
+        }
+        let own: Vec<[u32; 3]> = triangles
+            .iter()
+            .copied()
+            .filter(|tri| t.component_of_vertex[tri[0] as usize] as usize == g)
+            .collect();
+        let bvh = TriangleBvh::new(positions, &own);
+        let winding = WindingNumber::new(&bvh);
+        let inside_box = |p: DVec3| p.cmpge(garment.lo).all() && p.cmple(garment.hi).all();
+        out[g] = wearers.iter().any(|&(b, axis)| {
+            let within: Vec<DVec3> = vertices_of[b]
+                .iter()
+                .map(|&v| positions[v])
+                .filter(|&p| inside_box(p))
+                .collect();
+            // A rod through a tube (a robot's limb) fills little of it across; a body fills
+            // its dress or jacket.
+            let (lo, hi) = within.iter().fold(
+                (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+                |(a, c), &p| (a.min(p), c.max(p)),
+            );
+            let across = garment.hi - garment.lo;
+            let fills = (0..3)
+                .filter(|&k| k != axis && across[k] > 0.0)
+                .any(|k| (hi[k] - lo[k]) >= WORN_FILL * across[k]);
+            if !fills {
+                return false;
+            }
+            let stride = within.len().div_ceil(WORN_SAMPLES).max(1);
+            let tested: Vec<DVec3> = within.into_iter().step_by(stride).collect();
+            let inside = tested
+                .iter()
+                .filter(|&&p| winding.at(&bvh, p).abs() >= 0.5)
+                .count();
+            inside >= WORN_MIN && inside as f64 >= WORN_SHARE * tested.len() as f64
+        });
+    }
+    out
 }
 
 fn measure(positions: &[DVec3], triangles: &[[u32; 3]], t: &Topology) -> Vec<Piece> {
@@ -322,4 +418,101 @@ pub fn outer_triangles(
             winding.at(&bvh, centre + normal * INNER_PROBE) < 0.5
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::topology::analyse;
+
+    /// A tube about the y axis through `(x, z)`: `rings` + 1 rings of 16 vertices from `y0` to
+    /// `y1`, outward-wound, capped at the bottom and or the top (a fan to a centre vertex).
+    fn tube(
+        mesh: &mut (Vec<DVec3>, Vec<[u32; 3]>),
+        radius: f64,
+        (y0, y1): (f64, f64),
+        rings: u32,
+        (bottom, top): (bool, bool),
+    ) {
+        const AROUND: u32 = 16;
+        let (positions, triangles) = mesh;
+        let first = positions.len() as u32;
+        for i in 0..=rings {
+            let y = y0 + (y1 - y0) * f64::from(i) / f64::from(rings);
+            for j in 0..AROUND {
+                let a = std::f64::consts::TAU * f64::from(j) / f64::from(AROUND);
+                positions.push(DVec3::new(radius * a.cos(), y, radius * a.sin()));
+            }
+        }
+        let at = |i: u32, j: u32| first + i * AROUND + j % AROUND;
+        for i in 0..rings {
+            for j in 0..AROUND {
+                triangles.push([at(i, j), at(i + 1, j + 1), at(i + 1, j)]);
+                triangles.push([at(i, j), at(i, j + 1), at(i + 1, j + 1)]);
+            }
+        }
+        for (cap, ring, y) in [(bottom, 0, y0), (top, rings, y1)] {
+            if !cap {
+                continue;
+            }
+            let centre = positions.len() as u32;
+            positions.push(DVec3::new(0.0, y, 0.0));
+            for j in 0..AROUND {
+                let (a, b) = (at(ring, j), at(ring, j + 1));
+                triangles.push(if ring == 0 {
+                    [centre, b, a]
+                } else {
+                    [centre, a, b]
+                });
+            }
+        }
+    }
+
+    /// The garments `orient_and_check` finds: their count and which pieces are left out.
+    fn left_out(mesh: &(Vec<DVec3>, Vec<[u32; 3]>)) -> (usize, Vec<bool>) {
+        let (positions, triangles) = mesh;
+        let mut triangles = triangles.clone();
+        let t = analyse(positions.len(), &triangles);
+        let rows: Vec<u32> = (0..positions.len() as u32).collect();
+        let (figures, sheets) =
+            orient_and_check(positions, &mut triangles, &t, 1.0, &rows).unwrap();
+        (figures.garment_pieces, sheets)
+    }
+
+    /// A closed body: a capped column 0.2 across and 1 tall, in 20 rings.
+    fn body() -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        let mut mesh = (Vec::new(), Vec::new());
+        tube(&mut mesh, 0.1, (0.0, 1.0), 20, (true, true));
+        mesh
+    }
+
+    #[test]
+    fn an_open_tube_the_body_passes_through_is_a_garment() {
+        // A dress: open at both ends, twice the body's width, from 0.2 to 0.8.
+        let mut dressed = body();
+        tube(&mut dressed, 0.2, (0.2, 0.8), 6, (false, false));
+        assert_eq!(left_out(&dressed), (1, vec![false, true]));
+    }
+
+    #[test]
+    fn a_hat_a_rod_through_a_tube_and_an_empty_tube_are_not_garments() {
+        // A hat, closed at its top, that the body only enters from below.
+        let mut hat = body();
+        tube(&mut hat, 0.2, (0.8, 1.1), 3, (false, true));
+        assert_eq!(left_out(&hat), (0, vec![false, false]));
+        // A thin rod, longer than the tube, through it: it fills a tenth of it across.
+        let mut rod = (Vec::new(), Vec::new());
+        tube(&mut rod, 0.2, (0.2, 0.8), 6, (false, false));
+        tube(&mut rod, 0.02, (-0.5, 1.5), 40, (true, true));
+        assert_eq!(left_out(&rod).0, 0);
+        // An open tube beside the body (a bag at its hip, within the touching slack, so one
+        // character), nothing through it.
+        let mut beside = body();
+        let first = beside.0.len();
+        tube(&mut beside, 0.2, (0.2, 0.8), 6, (false, false));
+        for p in &mut beside.0[first..] {
+            p.x += 0.32;
+        }
+        assert_eq!(left_out(&beside).0, 0);
+    }
 }

@@ -82,7 +82,8 @@ pub struct FitReport {
     /// The edges that joined a cut inside (docs/rigging.md, "Several pieces and open meshes"):
     /// the parts the graph fell into, and each bridge's ends in mesh coordinates.
     pub bridges: Option<Bridges>,
-    /// Open pieces enclosing no volume (hair cards) left out of the fit (docs/rigging.md,
+    /// Open pieces enclosing no volume (hair cards), and garments (open pieces a larger piece
+    /// passes through: `mesh.garment_pieces` of them), left out of the fit (docs/rigging.md,
     /// "Several pieces and open meshes").
     pub sheets: usize,
     /// How the mesh is made and what was mended before the fit: pieces, holes, joined
@@ -219,6 +220,7 @@ impl FitReport {
                 "pieces": self.mesh.pieces,
                 "open_pieces": self.mesh.open_pieces,
                 "sheets": self.mesh.sheet_pieces,
+                "garments": self.mesh.garment_pieces,
                 "pieces_turned_outward": self.mesh.reversed_pieces,
                 "boundary_edges": self.mesh.boundary_edges,
                 "boundary_length": finite(self.mesh.boundary_length),
