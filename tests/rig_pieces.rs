@@ -420,6 +420,40 @@ fn a_dress_is_left_out_of_the_fit_and_weighted_from_the_thighs() {
     assert!(report.passed(), "{}", report.verdict_line());
     assert_eq!((report.sheets, report.mesh.garment_pieces), (1, 1));
     assert_eq!(with.fit.joints, alone.fit.joints);
+    // A hat (an open cup over her head) is no garment: her head enters it and does not come
+    // out; the fit is into the union, as with a closed hat.
+    let mut hatted = sveta.clone();
+    let base = hatted.positions.len() as u32;
+    for i in 0..=8u32 {
+        for j in 0..around {
+            let a = std::f64::consts::TAU * f64::from(j) / f64::from(around);
+            hatted.positions.push(glam::DVec3::new(
+                0.0123 + 0.13 * a.cos(),
+                0.72 + 0.26 * f64::from(i) / 8.0,
+                0.02 + 0.13 * a.sin(),
+            ));
+        }
+    }
+    let top = hatted.positions.len() as u32;
+    hatted.positions.push(glam::DVec3::new(0.0123, 0.98, 0.02));
+    let ring = |i: u32, j: u32| base + i * around + j % around;
+    for i in 0..8 {
+        for j in 0..around {
+            hatted.triangles.extend([
+                [ring(i, j), ring(i + 1, j + 1), ring(i, j + 1)],
+                [ring(i, j), ring(i + 1, j), ring(i + 1, j + 1)],
+            ]);
+        }
+    }
+    hatted
+        .triangles
+        .extend((0..around).map(|j| [top, ring(8, j), ring(8, j + 1)]));
+    hatted.referenced = (0..hatted.positions.len() as u32).collect();
+    let hat = rigged(&data, &hatted).fit.report;
+    assert_eq!(
+        (hat.sheets, hat.mesh.garment_pieces, hat.mesh.pieces),
+        (0, 0, 2)
+    );
     let rows = weight_rows(&with.attachment);
     assert_eq!(rows.len(), dressed.positions.len());
     let names = &with.fit.names;

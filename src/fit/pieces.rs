@@ -229,7 +229,7 @@ const WORN_SAMPLES: usize = 2000;
 const WORN_FILL: f64 = 0.25;
 
 /// Per piece: whether it is a garment, an open piece (not a sheet) that a larger piece passes
-/// through, reaching out of its box on both sides along one axis: a dress or skirt with the
+/// through, coming out of its box on both sides along one axis within its cross-section: a dress or skirt with the
 /// legs below it and the torso above, a jacket, a sleeve. Its holes read through would fill the
 /// space between it and the body, and the fit would find the legs in the dress's walls; so,
 /// as sheets are, it is left out of the fit's geometry, and its vertices are weighted from the
@@ -256,12 +256,30 @@ fn garments(
         if !garment.open || sheets[g] {
             continue;
         }
-        let through = |b: &Piece| {
-            (0..3).find(|&axis| b.lo[axis] < garment.lo[axis] && b.hi[axis] > garment.hi[axis])
+        // Along an axis, the larger piece comes out of the open piece's box on both sides
+        // within its cross-section: out of a dress's waist and hem, not only into a hat.
+        let through = |b: usize| {
+            (0..3).find(|&axis| {
+                let across = |p: DVec3| {
+                    (0..3).all(|k| k == axis || (garment.lo[k] <= p[k] && p[k] <= garment.hi[k]))
+                };
+                let out = |side: f64| {
+                    vertices_of[b].iter().any(|&v| {
+                        let p = positions[v];
+                        let beyond = if side < 0.0 {
+                            p[axis] < garment.lo[axis]
+                        } else {
+                            p[axis] > garment.hi[axis]
+                        };
+                        beyond && across(p)
+                    })
+                };
+                out(-1.0) && out(1.0)
+            })
         };
         let wearers: Vec<(usize, usize)> = (0..pieces.len())
             .filter(|&b| b != g && !sheets[b] && pieces[b].diagonal() > garment.diagonal())
-            .filter_map(|b| through(&pieces[b]).map(|axis| (b, axis)))
+            .filter_map(|b| through(b).map(|axis| (b, axis)))
             .collect();
         if wearers.is_empty() {
             continue;
