@@ -362,11 +362,11 @@ fn the_shared_characters_key_joints_against_their_artists_skeletons() {
     }
 }
 
-/// The demo character's good fit with each leg's joints swapped with its arm's, joint for
-/// joint from the body outwards: the verdict must fail it (the feet are no longer at the
-/// bottom, the head below the hands' new joints).
-#[test]
-fn a_fit_with_its_legs_swapped_into_the_arms_fails_the_verdict() {
+/// The demo character's good fit, its joints (unit frame) changed by `change`, judged again:
+/// the report and its failed checks. `change` gets the joints and a lookup by name.
+fn demo_fit_changed(
+    change: impl FnOnce(&mut [DVec3], &dyn Fn(&str) -> usize),
+) -> Vec<&'static str> {
     let demo = DemoCharacter::build().unwrap();
     let mesh = FitMesh::new(&demo.mesh.positions, &demo.mesh.triangles).unwrap();
     let fit = fit_asf(&mesh, &demo.asf, &FitOptions::default());
@@ -381,25 +381,15 @@ fn a_fit_with_its_legs_swapped_into_the_arms_fails_the_verdict() {
         .iter()
         .map(|j| mesh.normalisation.to_unit(j.position))
         .collect();
-    let index = |n: &str| fit.names.iter().position(|m| m == n);
-    for side in ["l", "r"] {
-        let leg = ["hipjoint", "femur", "tibia", "foot", "toes"];
-        let arm = ["clavicle", "humerus", "radius", "wrist", "fingers"];
-        for (a, b) in leg.iter().zip(arm) {
-            let (Some(a), Some(b)) = (index(&format!("{side}{a}")), index(&format!("{side}{b}")))
-            else {
-                continue;
-            };
-            unit.swap(a, b);
-        }
-    }
-    let plane = fit.report.plane;
+    change(&mut unit, &|n: &str| {
+        fit.names.iter().position(|m| m == n).unwrap()
+    });
     let state = FitState {
         skeleton: &fs,
         joints: &unit,
         field: &geometry.surface,
         vertices: &mesh.positions,
-        plane,
+        plane: fit.report.plane,
         height,
         bottom: mesh
             .positions
@@ -411,12 +401,40 @@ fn a_fit_with_its_legs_swapped_into_the_arms_fails_the_verdict() {
         up: Default::default(),
     };
     let report = check_fit(&state, fit.report.plane_x_mesh);
-    let failed: Vec<&str> = report.failures().map(|c| c.name).collect();
-    eprintln!(
-        "legs swapped into the arms: {}; failed {failed:?}",
-        report.verdict_line()
-    );
+    eprintln!("{}", report.verdict_line());
+    report.failures().map(|c| c.name).collect()
+}
+
+/// The demo character's good fit with each leg's joints swapped with its arm's, joint for
+/// joint from the body outwards: the verdict must fail it (the feet are no longer at the
+/// bottom, the head below the hands' new joints).
+#[test]
+fn a_fit_with_its_legs_swapped_into_the_arms_fails_the_verdict() {
+    let failed = demo_fit_changed(|unit, index| {
+        for side in ["l", "r"] {
+            let leg = ["hipjoint", "femur", "tibia", "foot", "toes"];
+            let arm = ["clavicle", "humerus", "radius", "wrist", "fingers"];
+            for (a, b) in leg.iter().zip(arm) {
+                unit.swap(index(&format!("{side}{a}")), index(&format!("{side}{b}")));
+            }
+        }
+    });
     assert!(failed.contains(&"feet_at_bottom"), "{failed:?}");
+}
+
+/// The demo character's good fit with its right hip sunk straight down by half the hips'
+/// distance apart, as a misread crotch leaves a hip on a mesh caught mid-stride: the line
+/// between the hips tilts atan(1/2) = 26.6° (by hand). The hip moves about 5 % of the height,
+/// inside `mirror_pairs`' 6 %, so only `pelvis_level` fails; on a mesh posed off its mirror
+/// symmetry it is the only check that sees it.
+#[test]
+fn a_hip_sunk_into_its_thigh_fails_pelvis_level() {
+    let failed = demo_fit_changed(|unit, index| {
+        let (l, r) = (index("lhipjoint"), index("rhipjoint"));
+        let apart = unit[l].distance(unit[r]);
+        unit[r].y -= 0.5 * apart;
+    });
+    assert_eq!(failed, ["pelvis_level"]);
 }
 
 fn rig_command(args: &[&std::ffi::OsStr]) -> (bool, String) {

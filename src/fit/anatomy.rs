@@ -417,6 +417,17 @@ pub fn part_hips(skeleton: &FitSkeleton, unit: &mut [DVec3], pins: &[Option<DVec
     parted
 }
 
+/// The two hips at the ends of pelvis bones (a leg's short first bone from the root,
+/// [`PELVIS_BONE`]), when they are each other's mirror partners.
+pub fn pelvis_pair(skeleton: &FitSkeleton) -> Option<(usize, usize)> {
+    let legs = legs(skeleton)?;
+    let hips: Vec<usize> = legs.hips.into_iter().filter(|&h| h != 0).collect();
+    match hips[..] {
+        [a, b] if skeleton.mirror[a] == Some(b) => Some((a, b)),
+        _ => None,
+    }
+}
+
 /// Where each limb starts: per arm its shoulder and the arm's first joint below it, per leg its
 /// hip and the leg's first joint below it (the root and the leg's first joint, for a leg with
 /// no pelvis bone).

@@ -31,6 +31,11 @@ pub const EXTREMITY_LIMIT: f64 = 0.06;
 pub const HEAD_TURN_LIMIT: f64 = 45.0;
 /// Pinned joints may lie this many times farther apart than their rest path allows.
 pub const PIN_STRETCH_LIMIT: f64 = 1.5;
+/// The line between the hips may tilt this many degrees further from level than the rest
+/// skeleton's. A pelvis tilts sideways a few degrees standing and under 10 walking; sveta's
+/// fits lie within 3 (16 on the BVH's), mid-walk ones that are right within 17, and those with
+/// a hip sunk into its thigh 27 to 34 (docs/rigging.md, "The fit report").
+pub const PELVIS_TILT_LIMIT: f64 = 20.0;
 
 /// One check: its figure, its limit and the joint that gave the figure.
 #[derive(Clone, Debug, PartialEq)]
@@ -288,6 +293,7 @@ pub fn check_fit(state: &FitState, plane_x_mesh: f64) -> FitReport {
         head_check(state),
         head_turn_check(state),
         feet_check(state),
+        pelvis_check(state),
         facing_check(state),
         extremity_check(state),
         pin_check(state),
@@ -630,6 +636,44 @@ fn feet_check(s: &FitState) -> Check {
             sk.names[j],
             value * 100.0,
             FEET_LIMIT * 100.0
+        ),
+    )
+}
+
+/// How far the line between two points tilts from level, in degrees.
+fn tilt(a: DVec3, b: DVec3) -> f64 {
+    let d = b - a;
+    d.y.abs()
+        .atan2(DVec3::new(d.x, 0.0, d.z).length())
+        .to_degrees()
+}
+
+/// The hips at the ends of the pelvis bones tilted from level further than the rest skeleton's
+/// ([`PELVIS_TILT_LIMIT`]): a hip sunk into its thigh, as where the crotch was misread on a
+/// mesh caught mid-stride.
+fn pelvis_check(s: &FitState) -> Check {
+    let what = "degrees the line between the hips tilts from level beyond the rest skeleton's";
+    let sk = s.skeleton;
+    let Some((l, r)) = crate::fit::anatomy::pelvis_pair(sk) else {
+        return not_applied(
+            "pelvis_level",
+            what,
+            PELVIS_TILT_LIMIT,
+            "no pair of hips at the ends of pelvis bones",
+        );
+    };
+    let rest = tilt(sk.rest[l], sk.rest[r]);
+    let value = (tilt(s.joints[l], s.joints[r]) - rest).max(0.0);
+    let lower = if s.joints[l].y < s.joints[r].y { l } else { r };
+    check(
+        "pelvis_level",
+        what,
+        value,
+        PELVIS_TILT_LIMIT,
+        Some(sk.names[lower].clone()),
+        format!(
+            "the hips `{}` and `{}` tilt {value:.0}° further from level than the rest skeleton's (limit {PELVIS_TILT_LIMIT:.0}°): `{}` sank into its thigh (on a mesh posed mid-stride, the crotch is misread); {HINT}",
+            sk.names[l], sk.names[r], sk.names[lower]
         ),
     )
 }
