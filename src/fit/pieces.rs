@@ -229,12 +229,12 @@ const WORN_SAMPLES: usize = 2000;
 const WORN_FILL: f64 = 0.25;
 
 /// Per piece: whether it is a garment, an open piece (not a sheet) that a larger piece passes
-/// through, coming out of its box on both sides along one axis within its cross-section: a dress or skirt with the
-/// legs below it and the torso above, a jacket, a sleeve. Its holes read through would fill the
-/// space between it and the body, and the fit would find the legs in the dress's walls; so,
-/// as sheets are, it is left out of the fit's geometry, and its vertices are weighted from the
-/// body's (docs/weights.md). A hat the head only enters, a helmet, a closed piece and the
-/// largest piece are not garments.
+/// through, coming out of its box on both sides along one axis within its cross-section: a
+/// dress or skirt with the legs below it and the torso above, a jacket, a sleeve. Its holes
+/// read through would fill the space between it and the body, and the fit would find the legs
+/// in the dress's walls; so, as sheets are, it is left out of the fit's geometry, and its
+/// vertices are weighted with the body's (docs/weights.md). A hat the head only enters, a
+/// helmet, a closed piece and the largest piece are not garments.
 fn garments(
     positions: &[DVec3],
     triangles: &[[u32; 3]],
@@ -246,40 +246,19 @@ fn garments(
     if pieces.len() < 2 {
         return out;
     }
-    let mut vertices_of: Vec<Vec<usize>> = vec![Vec::new(); pieces.len()];
+    let mut vertices_of: Vec<Vec<DVec3>> = vec![Vec::new(); pieces.len()];
     for (v, &label) in t.component_of_vertex.iter().enumerate() {
         if let Some(list) = vertices_of.get_mut(label as usize) {
-            list.push(v);
+            list.push(positions[v]);
         }
     }
     for (g, garment) in pieces.iter().enumerate() {
         if !garment.open || sheets[g] {
             continue;
         }
-        // Along an axis, the larger piece comes out of the open piece's box on both sides
-        // within its cross-section: out of a dress's waist and hem, not only into a hat.
-        let through = |b: usize| {
-            (0..3).find(|&axis| {
-                let across = |p: DVec3| {
-                    (0..3).all(|k| k == axis || (garment.lo[k] <= p[k] && p[k] <= garment.hi[k]))
-                };
-                let out = |side: f64| {
-                    vertices_of[b].iter().any(|&v| {
-                        let p = positions[v];
-                        let beyond = if side < 0.0 {
-                            p[axis] < garment.lo[axis]
-                        } else {
-                            p[axis] > garment.hi[axis]
-                        };
-                        beyond && across(p)
-                    })
-                };
-                out(-1.0) && out(1.0)
-            })
-        };
         let wearers: Vec<(usize, usize)> = (0..pieces.len())
             .filter(|&b| b != g && !sheets[b] && pieces[b].diagonal() > garment.diagonal())
-            .filter_map(|b| through(b).map(|axis| (b, axis)))
+            .filter_map(|b| through_axis(garment, &vertices_of[b]).map(|axis| (b, axis)))
             .collect();
         if wearers.is_empty() {
             continue;
@@ -291,36 +270,57 @@ fn garments(
             .collect();
         let bvh = TriangleBvh::new(positions, &own);
         let winding = WindingNumber::new(&bvh);
-        let inside_box = |p: DVec3| p.cmpge(garment.lo).all() && p.cmple(garment.hi).all();
-        out[g] = wearers.iter().any(|&(b, axis)| {
-            let within: Vec<DVec3> = vertices_of[b]
-                .iter()
-                .map(|&v| positions[v])
-                .filter(|&p| inside_box(p))
-                .collect();
-            // A rod through a tube (a robot's limb) fills little of it across; a body fills
-            // its dress or jacket.
-            let (lo, hi) = within.iter().fold(
-                (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-                |(a, c), &p| (a.min(p), c.max(p)),
-            );
-            let across = garment.hi - garment.lo;
-            let fills = (0..3)
-                .filter(|&k| k != axis && across[k] > 0.0)
-                .any(|k| (hi[k] - lo[k]) >= WORN_FILL * across[k]);
-            if !fills {
-                return false;
-            }
-            let stride = within.len().div_ceil(WORN_SAMPLES).max(1);
-            let tested: Vec<DVec3> = within.into_iter().step_by(stride).collect();
-            let inside = tested
-                .iter()
-                .filter(|&&p| winding.at(&bvh, p).abs() >= 0.5)
-                .count();
-            inside >= WORN_MIN && inside as f64 >= WORN_SHARE * tested.len() as f64
-        });
+        let inside = |p: DVec3| winding.at(&bvh, p).abs() >= 0.5;
+        out[g] = wearers
+            .iter()
+            .any(|&(b, axis)| worn(garment, axis, &vertices_of[b], &inside));
     }
     out
+}
+
+/// The axis along which the points `wearer` (a larger piece's vertices) come out of the box of
+/// `garment` on both sides within its cross-section: out of a dress's waist and hem, not only
+/// into a hat.
+fn through_axis(garment: &Piece, wearer: &[DVec3]) -> Option<usize> {
+    (0..3).find(|&axis| {
+        let across = |p: &DVec3| {
+            (0..3).all(|k| k == axis || (garment.lo[k] <= p[k] && p[k] <= garment.hi[k]))
+        };
+        let below = wearer
+            .iter()
+            .any(|p| p[axis] < garment.lo[axis] && across(p));
+        let above = wearer
+            .iter()
+            .any(|p| p[axis] > garment.hi[axis] && across(p));
+        below && above
+    })
+}
+
+/// Whether the points `wearer` within the box of `garment` fill it across `axis` (a body its
+/// dress, not a rod a robot's tube: [`WORN_FILL`]) and lie inside it by `inside` (the garment's
+/// own winding number), [`WORN_SHARE`] and [`WORN_MIN`] of them, tested on at most
+/// [`WORN_SAMPLES`].
+fn worn(garment: &Piece, axis: usize, wearer: &[DVec3], inside: &dyn Fn(DVec3) -> bool) -> bool {
+    let within: Vec<DVec3> = wearer
+        .iter()
+        .copied()
+        .filter(|p| p.cmpge(garment.lo).all() && p.cmple(garment.hi).all())
+        .collect();
+    let (lo, hi) = within.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(a, c), &p| (a.min(p), c.max(p)),
+    );
+    let across = garment.hi - garment.lo;
+    let fills = (0..3)
+        .filter(|&k| k != axis && across[k] > 0.0)
+        .any(|k| hi[k] - lo[k] >= WORN_FILL * across[k]);
+    if !fills {
+        return false;
+    }
+    let stride = within.len().div_ceil(WORN_SAMPLES).max(1);
+    let tested: Vec<DVec3> = within.into_iter().step_by(stride).collect();
+    let count = tested.iter().filter(|&&p| inside(p)).count();
+    count >= WORN_MIN && count as f64 >= WORN_SHARE * tested.len() as f64
 }
 
 fn measure(positions: &[DVec3], triangles: &[[u32; 3]], t: &Topology) -> Vec<Piece> {
