@@ -437,6 +437,133 @@ fn a_hip_sunk_into_its_thigh_fails_pelvis_level() {
     assert_eq!(failed, ["pelvis_level"]);
 }
 
+/// sveta caught mid-stride: her own rig (`rig` with 02.asf) skinned at frames 40, 80 and 120
+/// of the 02_01 walk, in place, each posed mesh rigged again. Its joints are held to that
+/// rig's at the frame (`pose --rig`, forward kinematics, not the fit): mean 2 %, hips 3 % of
+/// the height. Walking straight down from the root, the crotch was read down one thigh (32 to
+/// 41 % of the height), the legs were rescaled ×0.70 to ×0.90 and a hip sank 6 to 10 % into
+/// it; between the legs' paths it reads 45 to 46 % (docs/rigging.md, "Anatomy").
+#[test]
+fn sveta_caught_mid_stride_fits_her_posing_rig() {
+    let data = require_shared_data!();
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("mid_stride");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (mesh, asf, amc) = (
+        data.join("mesh/sveta.obj"),
+        data.join("mocap/02.asf"),
+        data.join("mocap/02_01.amc"),
+    );
+    let bin = env!("CARGO_BIN_EXE_marionette");
+    let own = dir.join("own");
+    common::run_ok(
+        std::process::Command::new(bin)
+            .arg("rig")
+            .arg("--mesh")
+            .arg(&mesh)
+            .arg("--asf")
+            .arg(&asf)
+            .arg("--out")
+            .arg(&own),
+    );
+    let names: Vec<String> = std::fs::read_to_string(own.join("joint_names.txt"))
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .map(|l| l.split_whitespace().nth(1).unwrap().to_string())
+        .collect();
+    for frame in [40, 80, 120] {
+        let posed = dir.join(format!("posed_{frame}.obj"));
+        let common_args = |cmd: &mut std::process::Command| {
+            cmd.arg("--asf")
+                .arg(&asf)
+                .arg("--amc")
+                .arg(&amc)
+                .arg("--rig")
+                .arg(own.join("skeleton.out"))
+                .args(["--root-motion", "in-place"]);
+        };
+        let mut skin = std::process::Command::new(bin);
+        skin.arg("skin")
+            .arg("--mesh")
+            .arg(&mesh)
+            .arg("--weights")
+            .arg(own.join("attachment.out"));
+        common_args(&mut skin);
+        common::run_ok(
+            skin.arg("--frame")
+                .arg(frame.to_string())
+                .arg("--out")
+                .arg(&posed),
+        );
+        let mut pose = std::process::Command::new(bin);
+        pose.arg("pose");
+        common_args(&mut pose);
+        let csv =
+            common::run_ok(pose.arg("--frames").arg(format!("{frame}..{}", frame + 1))).stdout;
+        let truth: Vec<(String, DVec3)> = String::from_utf8(csv)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                let n = |i: usize| f[i].parse::<f64>().unwrap();
+                (f[1].to_string(), DVec3::new(n(2), n(3), n(4)))
+            })
+            .collect();
+        let out = dir.join(format!("rig_{frame}"));
+        let (ok, stderr) = rig_command(&[
+            "--mesh".as_ref(),
+            posed.as_os_str(),
+            "--asf".as_ref(),
+            asf.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ]);
+        assert!(ok, "frame {frame}: {stderr}");
+        let fitted = std::fs::read_to_string(out.join("skeleton.out")).unwrap();
+        let obj = ObjMesh::load(&posed).unwrap();
+        let (lo, hi) = obj
+            .positions
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+                (a.0.min(p.y), a.1.max(p.y))
+            });
+        let errors: Vec<(String, f64)> = fitted
+            .lines()
+            .filter(|l| !l.trim().is_empty())
+            .zip(&names)
+            .map(|(l, name)| {
+                let f: Vec<f64> = l
+                    .split_whitespace()
+                    .skip(1)
+                    .take(3)
+                    .map(|x| x.parse().unwrap())
+                    .collect();
+                let at = truth.iter().find(|(n, _)| n == name).unwrap().1;
+                (
+                    name.clone(),
+                    DVec3::new(f[0], f[1], f[2]).distance(at) / (hi - lo),
+                )
+            })
+            .collect();
+        let mean = errors.iter().map(|e| e.1).sum::<f64>() / errors.len() as f64;
+        let hips = errors
+            .iter()
+            .filter(|e| e.0.ends_with("hipjoint"))
+            .map(|e| e.1)
+            .fold(0.0, f64::max);
+        eprintln!(
+            "frame {frame}: mean {:.2} %, hips {:.2} %",
+            mean * 100.0,
+            hips * 100.0
+        );
+        assert!(
+            mean <= 0.02 && hips <= 0.03,
+            "frame {frame}: mean {mean}, hips {hips}"
+        );
+    }
+}
+
 fn rig_command(args: &[&std::ffi::OsStr]) -> (bool, String) {
     let output = std::process::Command::new(env!("CARGO_BIN_EXE_marionette"))
         .arg("rig")

@@ -860,6 +860,39 @@ pub fn crotch_below(
     Some(bottom)
 }
 
+/// Where the first point of `path` at height `y` lies, walking it from its start.
+fn path_at(path: &[DVec3], y: f64) -> Option<DVec3> {
+    path.windows(2).find_map(|w| {
+        let (a, b) = (w[0], w[1]);
+        let (lo, hi) = (a.y.min(b.y), a.y.max(b.y));
+        (lo <= y && y <= hi && hi > lo).then(|| a.lerp(b, (y - a.y) / (b.y - a.y)))
+    })
+}
+
+/// The crotch between the legs: walking down from the root's height `top`, the first height
+/// where the point halfway between the two legs' medial paths (the first embedding's, root
+/// first) is outside the body. Where the legs stand side by side it is the line below the
+/// root's crotch; in a stride, a leg forward and a leg back, that line runs down one thigh
+/// and this one down the gap between them (docs/rigging.md, "Anatomy"). `None` where a path
+/// does not reach down that far.
+fn crotch_between(
+    field: &dyn SignedDistance,
+    [a, b]: &[Vec<DVec3>; 2],
+    top: f64,
+    bottom: f64,
+) -> Option<f64> {
+    const STEP: f64 = 0.001;
+    let mut y = top;
+    while y > bottom {
+        let (p, q) = (path_at(a, y)?, path_at(b, y)?);
+        if field.signed_distance(p.lerp(q, 0.5)) >= 0.0 {
+            return Some(y + STEP);
+        }
+        y -= STEP;
+    }
+    None
+}
+
 /// How much wider the body is over the band above `crotch` (the widest run across x through
 /// the mid-line `x`, at depth `z`, from 1 to 12 % of the `height` above it) than the two legs
 /// just below it (3 % of the height below: from the outer edge of the first inside run on one
@@ -931,18 +964,24 @@ fn two_legs(field: &dyn SignedDistance, p: DVec3, d: f64, height: f64) -> bool {
     deepest(-1.0) > 2.0 * d && deepest(1.0) > 2.0 * d
 }
 
-/// The proportions the mesh asks of `skeleton`, given the first embedding `unit` (unit frame),
-/// the mirror plane's `x` (or the root's own), the mesh's lowest point and its height.
+/// The proportions the mesh asks of `skeleton`, given the first embedding `unit` (unit frame)
+/// and its two legs' medial paths, the mirror plane's `x` (or the root's own), the mesh's
+/// lowest point and its height.
 pub fn measure(
     field: &dyn SignedDistance,
     skeleton: &FitSkeleton,
-    unit: &[DVec3],
+    (unit, leg_paths): (&[DVec3], Option<&[Vec<DVec3>; 2]>),
     plane_x: f64,
     bottom: f64,
     height: f64,
 ) -> Option<Proportions> {
     let legs = legs(skeleton)?;
-    let crotch = crotch_below(field, *unit.first()?, plane_x, bottom, height)?;
+    // Straight down from the root, or between the legs where that is higher: on a mesh caught
+    // mid-stride the line below the root runs down one thigh.
+    let mut crotch = crotch_below(field, *unit.first()?, plane_x, bottom, height)?;
+    if let Some(between) = leg_paths.and_then(|p| crotch_between(field, p, unit[0].y, bottom)) {
+        crotch = crotch.max(between);
+    }
     let hip_target = (crotch - bottom) / CROTCH_OF_HIP;
     // The whole leg below the hips, feet included, takes one scale: a short-legged
     // character's feet follow its legs (the shared knight's do).
@@ -1105,6 +1144,33 @@ mod tests {
         ])
     }
 
+    /// A stride: a pelvis (as [`pelvis_on_legs`]'s) on two legs 0.04 thick from (0.5, 0.5, 0.5)
+    /// down to y 0.1, one forward to z 0.62, one back to 0.38; the root above the front thigh.
+    #[test]
+    fn in_a_stride_the_crotch_is_between_the_legs_not_down_the_front_thigh() {
+        let foot = |z: f64| DVec3::new(0.5, 0.1, z);
+        let top = DVec3::new(0.5, 0.5, 0.5);
+        let body = crate::fit::testing::Capsules(vec![
+            (
+                DVec3::new(0.42, 0.55, 0.5),
+                DVec3::new(0.58, 0.55, 0.5),
+                0.08,
+            ),
+            (top, foot(0.62), 0.04),
+            (top, foot(0.38), 0.04),
+        ]);
+        let root = DVec3::new(0.5, 0.58, 0.53);
+        // Straight down from the root the walk stays in the front thigh to y 0.26.
+        let line = crotch_below(&body, root, 0.5, 0.05, 0.9).unwrap();
+        assert!(line < 0.3, "{line}");
+        // Halfway between the legs' paths the body ends where the thighs part: each axis 0.3
+        // (0.5 - y) off the middle in z, at 0.958 of that across it (the legs lean 16.7°), is
+        // a thigh's radius 0.04 away at y = 0.5 - 0.04 / (0.3 * 0.958) = 0.3608, by hand.
+        let paths = [vec![root, top, foot(0.62)], vec![root, top, foot(0.38)]];
+        let between = crotch_between(&body, &paths, root.y, 0.05).unwrap();
+        assert!((between - 0.3608).abs() <= 0.002, "{between}");
+    }
+
     #[test]
     fn thighs_pressed_together_put_the_crotch_where_the_legs_meet_not_at_the_feet() {
         let root = DVec3::new(0.5, 0.55, 0.5);
@@ -1133,7 +1199,7 @@ mod tests {
             hi: DVec3::new(0.7, 0.95, 0.7),
         };
         let root = DVec3::new(0.5, crotch + 0.05, 0.5);
-        let p = measure(&body, &skeleton, &[root], 0.5, bottom, height).unwrap();
+        let p = measure(&body, &skeleton, (&[root], None), 0.5, bottom, height).unwrap();
         assert!((p.legs - 0.5).abs() < 0.01, "{p:?}");
         let scaled = rescale(&skeleton, &p);
         let (lo, hi) = scaled

@@ -269,6 +269,7 @@ pub fn fit_skeleton(
         energy: (energy_before, energy_after),
         search_stopped: _,
         hips_parted,
+        leg_paths: _,
     } = pass;
     report.hips_parted = hips_parted;
 
@@ -342,7 +343,7 @@ fn second_embedding(
     let proportions = anatomy::measure(
         &geometry.field,
         &skeleton,
-        &first.unit,
+        (&first.unit, first.leg_paths.as_ref()),
         plane_x,
         bottom,
         height,
@@ -752,6 +753,28 @@ struct Pass {
     /// Whether the hips were put at the rest skeleton's offsets from the root, the mesh not
     /// telling them apart ([`anatomy::part_hips`]).
     hips_parted: bool,
+    /// The two legs' medial paths from the root (sphere centres, unit frame).
+    leg_paths: Option<[Vec<DVec3>; 2]>,
+}
+
+/// The two legs' medial paths from the root: the sphere centres the split placed each leg
+/// along, root first.
+fn leg_paths(
+    skeleton: &FitSkeleton,
+    reduced: &ReducedSkeleton,
+    paths: &[Vec<(DVec3, f64)>],
+) -> Option<[Vec<DVec3>; 2]> {
+    let legs: Vec<Vec<DVec3>> = reduced
+        .joints
+        .iter()
+        .filter(|r| r.parent == Some(0) && r.chain.iter().any(|&j| skeleton.foot[j]))
+        .filter_map(|r| {
+            r.chain
+                .first()
+                .map(|&j| paths[j].iter().map(|m| m.0).collect())
+        })
+        .collect();
+    <[Vec<DVec3>; 2]>::try_from(legs).ok()
 }
 
 fn embed_pass(
@@ -818,6 +841,7 @@ fn embed_pass(
         mirror_pairs_exactly(skeleton, &mut unit, pins, plane);
     }
     let hips_parted = anatomy::part_hips(skeleton, &mut unit, pins);
+    let leg_paths = leg_paths(skeleton, &reduced, &medial_paths);
     place_short_branches(skeleton, &mut unit);
     for (j, pin) in pins.iter().enumerate() {
         if let Some(p) = pin {
@@ -832,6 +856,7 @@ fn embed_pass(
         energy,
         search_stopped,
         hips_parted,
+        leg_paths,
     })
 }
 
