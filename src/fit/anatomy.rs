@@ -305,7 +305,12 @@ fn thorax_in_neck(
         return None;
     }
     let target = neck.base - bottom;
-    let factor = ((target - root) / rest_spine).clamp(SCALE_RANGE.0, SCALE_RANGE.1);
+    // A spine that would take a factor outside the range is a neck read where none can be (an
+    // arm against the chest of a posed mesh): the head is measured along its chain instead.
+    let factor = (target - root) / rest_spine;
+    if !(SCALE_RANGE.0..=SCALE_RANGE.1).contains(&factor) {
+        return None;
+    }
     let mut spine = Vec::new();
     let mut j = thorax;
     while let Some(p) = skeleton.parents[j] {
@@ -860,8 +865,13 @@ pub fn crotch_below(
     Some(bottom)
 }
 
-/// Where the first point of `path` at height `y` lies, walking it from its start.
+/// Where the first point of `path` at height `y` lies, walking it from its start; its start
+/// while `y` is above it (the root's sphere may lie below the refined root).
 fn path_at(path: &[DVec3], y: f64) -> Option<DVec3> {
+    let start = *path.first()?;
+    if y >= start.y {
+        return Some(start);
+    }
     path.windows(2).find_map(|w| {
         let (a, b) = (w[0], w[1]);
         let (lo, hi) = (a.y.min(b.y), a.y.max(b.y));
@@ -1169,6 +1179,10 @@ mod tests {
         let paths = [vec![root, top, foot(0.62)], vec![root, top, foot(0.38)]];
         let between = crotch_between(&body, &paths, root.y, 0.05).unwrap();
         assert!((between - 0.3608).abs() <= 0.002, "{between}");
+        // Walked from above the paths' start (the refined root above its sphere): the same,
+        // within a step.
+        let from_above = crotch_between(&body, &paths, root.y + 0.05, 0.05).unwrap();
+        assert!((from_above - between).abs() <= 0.0011, "{from_above}");
     }
 
     #[test]
@@ -1266,6 +1280,17 @@ mod tests {
             top: bottom + above(chest) - 0.07,
             base: bottom + above(chest) - 0.13,
         };
+        // A "neck" so low that the spine would shrink below SCALE_RANGE's 0.4 (an arm held
+        // against the chest of a posed mesh read as one): not taken.
+        let root_above = above(0);
+        let chest_above = above(chest);
+        let far = bottom + root_above + 0.3 * (chest_above - root_above);
+        let misread = Neck {
+            narrowest: far + 0.03,
+            top: far + 0.06,
+            base: far,
+        };
+        assert!(thorax_in_neck(&skeleton, &legs, &misread, (1.0, 1.0), bottom, span).is_none());
         let (torso, head) =
             thorax_in_neck(&skeleton, &legs, &low, (1.0, 1.0), bottom, span).unwrap();
         let proportions = Proportions {
