@@ -381,6 +381,44 @@ fn hair_cards_are_left_out_of_the_fit_and_weighted() {
     }
 }
 
+/// Vertices per ring of [`append_tube`].
+const AROUND: u32 = 48;
+
+/// Appends an open tube about the vertical through `(x, z)` to `obj`: `rings` + 1 rings of
+/// [`AROUND`] vertices, ring `t` (0 to 1) at the height and radius `at(t)`, `depth` times as
+/// deep (z) as wide. Returns a vertex index by ring and place round it.
+fn append_tube<F: Fn(f64) -> (f64, f64)>(
+    obj: &mut ObjMesh,
+    (x, z): (f64, f64),
+    depth: f64,
+    rings: u32,
+    at: F,
+) -> impl Fn(u32, u32) -> u32 + use<F> {
+    let first = obj.positions.len() as u32;
+    for i in 0..=rings {
+        let (y, r) = at(f64::from(i) / f64::from(rings));
+        for j in 0..AROUND {
+            let a = std::f64::consts::TAU * f64::from(j) / f64::from(AROUND);
+            obj.positions.push(glam::DVec3::new(
+                x + r * a.cos(),
+                y,
+                z + depth * r * a.sin(),
+            ));
+        }
+    }
+    let index = move |i: u32, j: u32| first + i * AROUND + j % AROUND;
+    for i in 0..rings {
+        for j in 0..AROUND {
+            obj.triangles.extend([
+                [index(i, j), index(i, j + 1), index(i + 1, j + 1)],
+                [index(i, j), index(i + 1, j + 1), index(i + 1, j)],
+            ]);
+        }
+    }
+    obj.referenced = (0..obj.positions.len() as u32).collect();
+    index
+}
+
 /// sveta in an open tube dress from her waist to mid-thigh (single-sided, rims not closed):
 /// her body passes through it, so it is a garment, left out of the fit, which is hers to the
 /// last bit with a good verdict. Read through, it filled the space about her legs and the fit
@@ -392,29 +430,9 @@ fn a_dress_is_left_out_of_the_fit_and_weighted_from_the_thighs() {
     let sveta = ObjMesh::load(&data.join("mesh/sveta.obj")).unwrap();
     let mut dressed = sveta.clone();
     let first = dressed.positions.len() as u32;
-    let (rings, around) = (12u32, 48u32);
-    for i in 0..=rings {
-        let t = f64::from(i) / f64::from(rings);
-        let (y, r) = (0.02 - 0.47 * t, 0.19 + 0.11 * t);
-        for j in 0..around {
-            let a = std::f64::consts::TAU * f64::from(j) / f64::from(around);
-            dressed.positions.push(glam::DVec3::new(
-                0.0123 + r * a.cos(),
-                y,
-                0.015 + 0.75 * r * a.sin(),
-            ));
-        }
-    }
-    let at = |i: u32, j: u32| first + i * around + j % around;
-    for i in 0..rings {
-        for j in 0..around {
-            dressed.triangles.extend([
-                [at(i, j), at(i, j + 1), at(i + 1, j + 1)],
-                [at(i, j), at(i + 1, j + 1), at(i + 1, j)],
-            ]);
-        }
-    }
-    dressed.referenced = (0..dressed.positions.len() as u32).collect();
+    append_tube(&mut dressed, (0.0123, 0.015), 0.75, 12, |t| {
+        (0.02 - 0.47 * t, 0.19 + 0.11 * t)
+    });
     let (alone, with) = (rigged(&data, &sveta), rigged(&data, &dressed));
     let report = &with.fit.report;
     assert!(report.passed(), "{}", report.verdict_line());
@@ -423,31 +441,14 @@ fn a_dress_is_left_out_of_the_fit_and_weighted_from_the_thighs() {
     // A hat (an open cup over her head) is no garment: her head enters it and does not come
     // out; the fit is into the union, as with a closed hat.
     let mut hatted = sveta.clone();
-    let base = hatted.positions.len() as u32;
-    for i in 0..=8u32 {
-        for j in 0..around {
-            let a = std::f64::consts::TAU * f64::from(j) / f64::from(around);
-            hatted.positions.push(glam::DVec3::new(
-                0.0123 + 0.13 * a.cos(),
-                0.72 + 0.26 * f64::from(i) / 8.0,
-                0.02 + 0.13 * a.sin(),
-            ));
-        }
-    }
+    let ring = append_tube(&mut hatted, (0.0123, 0.02), 1.0, 8, |t| {
+        (0.72 + 0.26 * t, 0.13)
+    });
     let top = hatted.positions.len() as u32;
     hatted.positions.push(glam::DVec3::new(0.0123, 0.98, 0.02));
-    let ring = |i: u32, j: u32| base + i * around + j % around;
-    for i in 0..8 {
-        for j in 0..around {
-            hatted.triangles.extend([
-                [ring(i, j), ring(i + 1, j + 1), ring(i, j + 1)],
-                [ring(i, j), ring(i + 1, j), ring(i + 1, j + 1)],
-            ]);
-        }
-    }
     hatted
         .triangles
-        .extend((0..around).map(|j| [top, ring(8, j), ring(8, j + 1)]));
+        .extend((0..AROUND).map(|j| [top, ring(8, j), ring(8, j + 1)]));
     hatted.referenced = (0..hatted.positions.len() as u32).collect();
     let hat = rigged(&data, &hatted).fit.report;
     assert_eq!(
