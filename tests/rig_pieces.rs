@@ -430,7 +430,7 @@ fn a_dress_is_left_out_of_the_fit_and_weighted_from_the_thighs() {
     let sveta = ObjMesh::load(&data.join("mesh/sveta.obj")).unwrap();
     let mut dressed = sveta.clone();
     let first = dressed.positions.len() as u32;
-    append_tube(&mut dressed, (0.0123, 0.015), 0.75, 12, |t| {
+    let _ = append_tube(&mut dressed, (0.0123, 0.015), 0.75, 12, |t| {
         (0.02 - 0.47 * t, 0.19 + 0.11 * t)
     });
     let (alone, with) = (rigged(&data, &sveta), rigged(&data, &dressed));
