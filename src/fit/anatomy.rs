@@ -400,14 +400,8 @@ const HIPS_TOGETHER: f64 = 0.25;
 /// mid-line (docs/rigging.md, "Anatomy"). Pinned hips stay at their pins. Returns whether any
 /// moved.
 pub fn part_hips(skeleton: &FitSkeleton, unit: &mut [DVec3], pins: &[Option<DVec3>]) -> bool {
-    let Some(legs) = legs(skeleton) else {
-        return false;
-    };
     let mut parted = false;
-    for &h in legs.hips.iter().filter(|&&h| h != 0) {
-        let Some(m) = skeleton.mirror[h].filter(|&m| m > h && legs.hips.contains(&m)) else {
-            continue;
-        };
+    for (h, m) in pelvis_pairs(skeleton) {
         let rest = skeleton.rest[h].distance(skeleton.rest[m]);
         if !(rest > 0.0 && unit[h].distance(unit[m]) < HIPS_TOGETHER * rest) {
             continue;
@@ -422,15 +416,30 @@ pub fn part_hips(skeleton: &FitSkeleton, unit: &mut [DVec3], pins: &[Option<DVec
     parted
 }
 
-/// The two hips at the ends of pelvis bones (a leg's short first bone from the root,
-/// [`PELVIS_BONE`]), when they are each other's mirror partners.
+/// The hips at the ends of pelvis bones (a leg's short first bone from the root,
+/// [`PELVIS_BONE`]), in pairs of mirror partners, each pair once (lower index first).
+fn pelvis_pairs(skeleton: &FitSkeleton) -> Vec<(usize, usize)> {
+    let Some(legs) = legs(skeleton) else {
+        return Vec::new();
+    };
+    let hips: Vec<usize> = legs.hips.into_iter().filter(|&h| h != 0).collect();
+    hips.iter()
+        .filter_map(|&h| {
+            skeleton.mirror[h]
+                .filter(|&m| m > h && hips.contains(&m))
+                .map(|m| (h, m))
+        })
+        .collect()
+}
+
+/// The two hips at the ends of pelvis bones, when the skeleton has exactly two and they are
+/// each other's mirror partners (a biped's).
 pub fn pelvis_pair(skeleton: &FitSkeleton) -> Option<(usize, usize)> {
     let legs = legs(skeleton)?;
-    let hips: Vec<usize> = legs.hips.into_iter().filter(|&h| h != 0).collect();
-    match hips[..] {
-        [a, b] if skeleton.mirror[a] == Some(b) => Some((a, b)),
-        _ => None,
+    if legs.hips.iter().filter(|&&h| h != 0).count() != 2 {
+        return None;
     }
+    pelvis_pairs(skeleton).first().copied()
 }
 
 /// Where each limb starts: per arm its shoulder and the arm's first joint below it, per leg its
